@@ -1,0 +1,425 @@
+"""The mobile manipulator in Pinocchio: kinematics, dynamics, suspension and interaction.
+
+Coordinates (MODEL.md): q = [x, y, psi, theta1, theta2] with x, y the vehicle CoM in {S} [m],
+psi its pitch [rad] (CCW about Z), theta1 link 1 from the vehicle x-axis [rad], theta2 link 2
+relative to link 1 [rad]; qd = dq/dt, qdd = d^2q/dt^2. Generalized forces are conjugate to q:
+[N, N, N m, N m, N m].
+
+Implementation: the URDF's root link (the vehicle) is attached to the world by a composite
+PX-PY-RZ joint, so Pinocchio's q and v are exactly the minimal q and qd (no cos/sin storage, no
+body-frame velocities). Gravity is -g Y. The vehicle's own weight is balanced by its static spring
+preload (y is measured from that equilibrium), so every RNEA/ABA call carries an external upward
+force m_B g at the vehicle CoM: ``bias_forces``, ``inverse_dynamics`` and ``forward_dynamics``
+never contain m_B g. Pinocchio's external forces (fext) are spatial forces in each joint's LOCAL
+frame: for the root joint that is {B} at the CoM.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ._checks import as_scalar, as_vector
+from .errors import InputError, ModelError
+from .params import Params
+from .road import HarmonicRoad
+from .urdf import DEFAULT_URDF_PATH, generate_urdf, read_urdf, validate_urdf
+
+__all__ = ["MobileManipulator", "COORDINATES", "FRAME_POINTS"]
+
+#: Names of the generalized coordinates, in order.
+COORDINATES = ("x", "y", "psi", "theta1", "theta2")
+#: Names of the points returned by :meth:`MobileManipulator.frame_positions`.
+FRAME_POINTS = ("com", "rear_axle", "front_axle", "joint1", "link1_com", "joint2",
+                "link2_com", "end_effector")
+
+_DEFLECTIONS = ("small_angle", "exact")
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def _root_joint() -> pin.JointModelComposite:
+    root = pin.JointModelComposite(3)
+    root.addJoint(pin.JointModelPX())
+    root.addJoint(pin.JointModelPY())
+    root.addJoint(pin.JointModelRZ())
+    return root
+
+
+class MobileManipulator:
+    """The two-link arm on a heave-and-pitch vehicle, as a Pinocchio model.
+
+    Args:
+        params: physical parameters (Table I when None).
+        urdf: path of a URDF file; when None the URDF is generated from ``params``. A given
+            URDF's rigid-body data (masses, lengths, joint positions) must agree with
+            ``params`` (else :class:`pinmm.ModelError` names the mismatch).
+        deflection: ``"small_angle"`` (the paper's spring deflections y -/+ l psi, default) or
+            ``"exact"`` (y -/+ l sin psi: a potential force, used for energy checks).
+        road: ground profile under the wheels (``height(X)``, ``slope(X)``); default
+            ``HarmonicRoad(params.U0, params.wavelength)``.
+
+    Attributes:
+        model, data: the Pinocchio model and its data (5 DoF, gravity -g Y).
+        params: the :class:`Params`.
+        road: the road profile.
+        deflection: the spring deflection option.
+
+    Example:
+        >>> import numpy as np, pinmm
+        >>> mm = pinmm.MobileManipulator()
+        >>> q = np.array([0.0, 0.0, 0.0, np.pi / 2, 0.0])
+        >>> mm.end_effector(q).round(6)          # arm straight up from (c, e) = (0.2, 0.2)
+        array([0.2, 1.6])
+        >>> float(mm.mass_matrix(q)[0, 0])       # total mass [kg]
+        27.0
+    """
+
+    def __init__(self, params: Params | None = None, urdf=None, deflection: str = "small_angle",
+                 road=None):
+        if params is None:
+            params = Params()
+        if not isinstance(params, Params):
+            raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+        if deflection not in _DEFLECTIONS:
+            raise InputError(f"deflection must be one of {_DEFLECTIONS}, got {deflection!r}")
+        self.params = params
+        self.deflection = deflection
+        if urdf is None:
+            text, source = generate_urdf(params), "<generated from Params>"
+        else:
+            text, source = read_urdf(urdf), str(urdf)
+        self.urdf_text = text
+        self.urdf_source = source
+        summary = validate_urdf(text, source)
+        if urdf is not None:
+            self._check_consistency(summary, source)
+        try:
+            self.model = pin.buildModelFromXML(text, _root_joint(), "root")
+        except (RuntimeError, ValueError) as exc:
+            raise ModelError(f"{source}: Pinocchio could not build the model: {exc}") from exc
+        self._check_model(source)
+        if urdf is not None:
+            self._check_rigid_body_data(source)
+        self.model.gravity = pin.Motion(np.array([0.0, -params.g, 0.0, 0.0, 0.0, 0.0]))
+        self.data = self.model.createData()
+        # A twin with zero gravity: -rnea(q, 0, 0, fext) on it is the generalized force J^T f.
+        self._model0 = self.model.copy()
+        self._model0.gravity = pin.Motion.Zero()
+        self._data0 = self._model0.createData()
+        self.road = road if road is not None else HarmonicRoad(params.U0, params.wavelength)
+        fid = self.model.getFrameId
+        self._fid = {name: fid(name) for name in ("vehicle", "rear_axle", "front_axle",
+                                                   "link1", "link2", "end_effector")}
+        self._jid = {name: self.model.getJointId(name) for name in ("root", "theta1", "theta2")}
+        self._fext = pin.StdVec_Force()
+        for _ in range(self.model.njoints):
+            self._fext.append(pin.Force.Zero())
+        self._zero5 = np.zeros(5)
+        p = params
+        self._weight = p.m_B * p.g
+        self._w_gen = np.array([0.0, self._weight, 0.0, 0.0, 0.0])
+        self._preload = p.static_preload
+
+    # ------------------------------------------------------------------ construction checks
+    def _check_consistency(self, summary: dict, source: str) -> None:
+        p = self.params
+        expect = {
+            "mass of link 'vehicle' [kg]": (summary["masses"]["vehicle"], p.m_B),
+            "mass of link 'link1' [kg]": (summary["masses"]["link1"], p.m1),
+            "mass of link 'link2' [kg]": (summary["masses"]["link2"], p.m2),
+            "origin x of joint theta1 (c) [m]": (summary["joint_origins"]["theta1"][0], p.c),
+            "origin y of joint theta1 (e) [m]": (summary["joint_origins"]["theta1"][1], p.e),
+            "origin x of joint theta2 (l1) [m]": (summary["joint_origins"]["theta2"][0], p.l1),
+        }
+        for what, (got, want) in expect.items():
+            if not math.isclose(got, want, rel_tol=1e-12, abs_tol=1e-15):
+                raise ModelError(f"{source}: {what} is {got} in the URDF but {want} in params")
+
+    def _check_rigid_body_data(self, source: str) -> None:
+        """A given URDF must carry the same rigid-body data as ``params`` (from Pinocchio)."""
+        p, m = self.params, self.model
+        frame = {f.name: f for f in m.frames}
+        checks = [
+            ("vehicle central inertia izz (I_G) [kg m^2]", m.inertias[1].inertia[2, 2], p.I_G),
+            ("vehicle CoM offset from the root [m]", float(np.abs(m.inertias[1].lever).max()),
+             0.0),
+            ("link1 mass position (l1/2) [m]", m.inertias[2].lever[0], p.l1 / 2),
+            ("link2 mass position (l2/2) [m]", m.inertias[3].lever[0], p.l2 / 2),
+            ("link1 central inertia izz [kg m^2]",
+             m.inertias[2].inertia[2, 2], 0.0),
+            ("link2 central inertia izz [kg m^2]",
+             m.inertias[3].inertia[2, 2], 0.0),
+            ("end-effector offset along link 2 (l2) [m]",
+             frame["end_effector"].placement.translation[0], p.l2),
+            ("rear axle x in {B} (-b) [m]", frame["rear_axle"].placement.translation[0], -p.b),
+            ("front axle x in {B} (a - b) [m]", frame["front_axle"].placement.translation[0],
+             p.a - p.b),
+        ]
+        for what, got, want in checks:
+            if not math.isclose(float(got), want, rel_tol=1e-12, abs_tol=1e-12):
+                raise ModelError(f"{source}: {what} is {float(got)} in the URDF but {want} from "
+                                 "params")
+
+    def _check_model(self, source: str) -> None:
+        m = self.model
+        names = list(m.names)
+        if m.nq != 5 or m.nv != 5 or names != ["universe", "root", "theta1", "theta2"]:
+            raise ModelError(f"{source}: expected joints [root, theta1, theta2] with nq = nv = 5, "
+                             f"got {names[1:]} with nq = {m.nq}, nv = {m.nv}")
+        for name in ("rear_axle", "front_axle", "end_effector"):
+            if not m.existFrame(name):
+                raise ModelError(f"{source}: frame {name!r} missing from the Pinocchio model")
+        total = sum(inertia.mass for inertia in m.inertias)
+        if not math.isclose(total, self.params.total_mass, rel_tol=1e-12) and \
+                source.startswith("<generated"):
+            raise ModelError(f"{source}: total mass {total} kg != {self.params.total_mass} kg")
+
+    # ------------------------------------------------------------------ helpers
+    @staticmethod
+    def _q(q, name: str = "q") -> np.ndarray:
+        return as_vector(q, name, 5)
+
+    def _road_inputs(self, x: float, xd: float):
+        """(U1, U2, dU1, dU2) [m, m/s] under the nominal wheel positions x - b, x + a - b."""
+        p, road = self.params, self.road
+        X1, X2 = x - p.b, x + p.a - p.b
+        if type(road) is HarmonicRoad:  # scalar fast path of the paper's road
+            k, U0, ph = road.wavenumber, road.U0, road.phase
+            a1, a2 = k * X1 + ph, k * X2 + ph
+            return (U0 * math.sin(a1), U0 * math.sin(a2), U0 * k * math.cos(a1) * xd,
+                    U0 * k * math.cos(a2) * xd)
+        X = np.array([X1, X2])
+        U = np.asarray(road.height(X), dtype=float)
+        dU = np.asarray(road.slope(X), dtype=float) * xd
+        return float(U[0]), float(U[1]), float(dU[0]), float(dU[1])
+
+    def _suspension(self, q, qd) -> tuple[float, float]:
+        p = self.params
+        y, psi, yd, psid = q[1], q[2], qd[1], qd[2]
+        U1, U2, dU1, dU2 = self._road_inputs(q[0], qd[0])
+        if self.deflection == "small_angle":
+            s1, s2, ds1, ds2 = p.b * psi, (p.a - p.b) * psi, p.b * psid, (p.a - p.b) * psid
+        else:
+            sp, cp = math.sin(psi), math.cos(psi)
+            s1, s2 = p.b * sp, (p.a - p.b) * sp
+            ds1, ds2 = p.b * cp * psid, (p.a - p.b) * cp * psid
+        F1 = p.k1 * (U1 - y + s1) + p.c1 * (dU1 - yd + ds1)
+        F2 = p.k2 * (U2 - y - s2) + p.c2 * (dU2 - yd - ds2)
+        return float(F1), float(F2)
+
+    def _fext_root(self, psi: float, F1: float, F2: float, lift: float) -> pin.Force:
+        """Root-local spatial force of: the world-vertical forces F1 at the rear axle, F2 at
+        the front axle, and ``lift`` [N] upward at the CoM."""
+        p = self.params
+        sp, cp = math.sin(psi), math.cos(psi)
+        Ftot = F1 + F2 + lift
+        lin = np.array([Ftot * sp, Ftot * cp, 0.0])  # R(psi)^T (0, F)
+        # moment about the CoM of vertical forces at body points (-b, 0), (a - b, 0): r x f_local
+        tz = (-p.b * F1 + (p.a - p.b) * F2) * cp
+        return pin.Force(lin, np.array([0.0, 0.0, tz]))
+
+    # ------------------------------------------------------------------ kinematics
+    def end_effector(self, q) -> np.ndarray:
+        """Position (X, Y) of the end effector in {S} [m] (Eqs. 19-21)."""
+        q = self._q(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        return pin.updateFramePlacement(self.model, self.data,
+                                        self._fid["end_effector"]).translation[:2].copy()
+
+    def frame_positions(self, q) -> dict[str, np.ndarray]:
+        """Named points in {S} [m], each an array (X, Y): ``com`` (vehicle CoM), ``rear_axle``,
+        ``front_axle``, ``joint1`` (origin of {0}), ``link1_com``, ``joint2``, ``link2_com``,
+        ``end_effector``."""
+        q = self._q(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        d, f = self.data, self._fid
+        out = {
+            "com": d.oMf[f["vehicle"]].translation[:2].copy(),
+            "rear_axle": d.oMf[f["rear_axle"]].translation[:2].copy(),
+            "front_axle": d.oMf[f["front_axle"]].translation[:2].copy(),
+            "joint1": d.oMi[self._jid["theta1"]].translation[:2].copy(),
+            "joint2": d.oMi[self._jid["theta2"]].translation[:2].copy(),
+            "end_effector": d.oMf[f["end_effector"]].translation[:2].copy(),
+        }
+        p = self.params
+        out["link1_com"] = d.oMi[self._jid["theta1"]].act(np.array([p.l1 / 2, 0, 0]))[:2]
+        out["link2_com"] = d.oMi[self._jid["theta2"]].act(np.array([p.l2 / 2, 0, 0]))[:2]
+        return {k: out[k] for k in FRAME_POINTS}
+
+    def homogeneous_transforms(self, q) -> dict[str, np.ndarray]:
+        """The paper's 4x4 homogeneous transforms, from Pinocchio's placements.
+
+        Keys (the paper's ``{}^A_B T``, frame B relative to frame A):
+        ``"S_B"`` (Eq. 4, vehicle in world), ``"B_0"`` (Eq. 3, arm base in vehicle),
+        ``"0_1"`` (Eq. 2), ``"1_2"`` (Eq. 1), ``"2_3"`` (end effector in link 2, translation
+        l2), and ``"S_3"`` (their product, Eq. 19: the end effector in {S}). Lengths in [m].
+        """
+        q = self._q(q)
+        pin.forwardKinematics(self.model, self.data, q)
+        pin.updateFramePlacements(self.model, self.data)
+        d, j = self.data, self._jid
+        B_0 = self.model.jointPlacements[j["theta1"]]
+        T = {
+            "S_B": d.oMi[j["root"]].homogeneous,
+            "B_0": B_0.homogeneous,
+            "0_1": (B_0.inverse() * d.liMi[j["theta1"]]).homogeneous,
+            "1_2": d.liMi[j["theta2"]].homogeneous,
+            "2_3": (d.oMi[j["theta2"]].inverse() * d.oMf[self._fid["end_effector"]]).homogeneous,
+            "S_3": d.oMf[self._fid["end_effector"]].homogeneous,
+        }
+        return {k: np.array(v) for k, v in T.items()}
+
+    def end_effector_jacobian(self, q) -> np.ndarray:
+        """J (2, 5): d(end-effector position in {S})/dq [m/m, m/rad]."""
+        q = self._q(q)
+        J = pin.computeFrameJacobian(self.model, self.data, q, self._fid["end_effector"], _LWA)
+        return J[:2].copy()
+
+    def end_effector_velocity(self, q, qd) -> np.ndarray:
+        """Velocity of the end effector in {S} [m/s] (= J qd)."""
+        q, qd = self._q(q), self._q(qd, "qd")
+        pin.forwardKinematics(self.model, self.data, q, qd)
+        return pin.getFrameVelocity(self.model, self.data, self._fid["end_effector"],
+                                    _LWA).linear[:2].copy()
+
+    def end_effector_acceleration(self, q, qd, qdd) -> np.ndarray:
+        """Acceleration of the end effector in {S} [m/s^2] (= J qdd + dJ/dt qd, the classical
+        acceleration of the point)."""
+        q, qd, qdd = self._q(q), self._q(qd, "qd"), self._q(qdd, "qdd")
+        pin.forwardKinematics(self.model, self.data, q, qd, qdd)
+        return pin.getFrameClassicalAcceleration(self.model, self.data,
+                                                 self._fid["end_effector"], _LWA).linear[:2].copy()
+
+    # ------------------------------------------------------------------ dynamics
+    def mass_matrix(self, q) -> np.ndarray:
+        """Joint-space inertia matrix M(q) (5, 5) [kg, kg m, kg m^2] (Pinocchio CRBA)."""
+        q = self._q(q)
+        M = pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    # The vehicle's weight is cancelled by an upward force m_B g at its CoM. The CoM is the
+    # origin of the PX-PY-RZ root, whose point Jacobian is [[1, 0, 0, 0, 0], [0, 1, 0, 0, 0]],
+    # so that force's generalized force is exactly m_B g e_y: the fast path subtracts it from
+    # RNEA (adds it to ABA's tau) instead of passing fext; ``weight_compensation_fext`` gives the
+    # same as a Pinocchio external wrench, and the tests check that the two agree.
+    def weight_compensation_fext(self, q) -> pin.StdVec_Force:
+        """The upward force m_B g at the vehicle CoM as Pinocchio external forces (one per joint,
+        in each joint's LOCAL frame; only the root's is non-zero)."""
+        q = self._q(q)
+        fext = pin.StdVec_Force()
+        for _ in range(self.model.njoints):
+            fext.append(pin.Force.Zero())
+        w = self._weight
+        fext[1] = pin.Force(np.array([w * math.sin(q[2]), w * math.cos(q[2]), 0.0]), np.zeros(3))
+        return fext
+
+    def bias_forces(self, q, qd) -> np.ndarray:
+        """h(q, qd) = C(q, qd) qd + g(q) (5,) [N, N, N m, N m, N m]: Coriolis, centrifugal and the
+        links' gravity; the vehicle's weight m_B g is excluded (MODEL.md)."""
+        q, qd = self._q(q), self._q(qd, "qd")
+        h = pin.rnea(self.model, self.data, q, qd, self._zero5)
+        return h - self._w_gen
+
+    def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
+        """Generalized forces M(q) qdd + h(q, qd) (5,) [N, N, N m, N m, N m] (Pinocchio RNEA),
+        without the suspension and traction; entries 3, 4 are the joint torques tau1, tau2."""
+        q, qd, qdd = self._q(q), self._q(qd, "qd"), self._q(qdd, "qdd")
+        return pin.rnea(self.model, self.data, q, qd, qdd) - self._w_gen
+
+    def forward_dynamics(self, q, qd, tau) -> np.ndarray:
+        """qdd (5,) with M(q) qdd + h(q, qd) = tau (Pinocchio ABA); ``tau`` are generalized forces
+        [N, N, N m, N m, N m] (add :meth:`suspension_generalized_forces` to include springs)."""
+        q, qd, tau = self._q(q), self._q(qd, "qd"), self._q(tau, "tau")
+        return pin.aba(self.model, self.data, q, qd, tau + self._w_gen).copy()
+
+    def suspension_forces(self, q, qd) -> tuple[float, float]:
+        """Spring-damper forces (F1 rear, F2 front) [N], vertical in {S}, positive upward on the
+        vehicle, excluding the static preload; the road is read under the nominal wheel
+        positions X1 = x - b, X2 = x + a - b with dU/dt = U'(X) xd."""
+        return self._suspension(self._q(q), self._q(qd, "qd"))
+
+    def wheel_loads(self, q, qd) -> tuple[float, float]:
+        """Normal wheel loads (N1 rear, N2 front) [N], including the static preload of the
+        vehicle's weight (lever rule); a wheel lifts off when its load is <= 0."""
+        F1, F2 = self.suspension_forces(q, qd)
+        return (self._preload[0] + F1, self._preload[1] + F2)
+
+    def suspension_generalized_forces(self, q, qd) -> np.ndarray:
+        """Generalized force (5,) [N, N, N m, 0, 0] of the suspension, computed by Pinocchio from
+        the forces F1, F2 applied as external wrenches at the axle points (= J_axle^T F)."""
+        q, qd = self._q(q), self._q(qd, "qd")
+        F1, F2 = self._suspension(q, qd)
+        self._fext[1] = self._fext_root(q[2], F1, F2, 0.0)
+        return -pin.rnea(self._model0, self._data0, q, self._zero5, self._zero5, self._fext)
+
+    def traction_generalized_force(self, q, f) -> np.ndarray:
+        """Generalized force (5,) of a horizontal traction ``f`` [N] in {S} at the rear axle:
+        f [1, 0, b sin psi, 0, 0]."""
+        q = self._q(q)
+        f = as_scalar(f, "f")
+        return f * np.array([1.0, 0.0, self.params.b * math.sin(q[2]), 0.0, 0.0])
+
+    def interaction_wrench(self, q, qd, qdd) -> np.ndarray:
+        """(fx [N], fy [N], tau1 [N m]): the force and torque the vehicle exerts on link 1 at the
+        arm base {0}, expressed in {0} (the paper's Eqs. 8-12), from Pinocchio's RNEA joint
+        forces; the vehicle feels the opposite."""
+        q, qd, qdd = self._q(q), self._q(qd, "qd"), self._q(qdd, "qdd")
+        pin.rnea(self.model, self.data, q, qd, qdd)
+        f = self.data.f[self._jid["theta1"]]  # in joint-1 frame, rotated theta1 from {0}
+        c, s = math.cos(q[3]), math.sin(q[3])
+        fl = f.linear
+        return np.array([c * fl[0] - s * fl[1], s * fl[0] + c * fl[1], f.angular[2]])
+
+    def actuation(self, q, qd, qdd) -> np.ndarray:
+        """(tau1 [N m], tau2 [N m], f [N]): actuator torques and rear-axle traction that realise
+        the motion (q, qd, qdd) in the generalized-force balance
+        M qdd + h = Q_suspension + f [1, 0, b sin psi, 0, 0] + [0, 0, 0, tau1, tau2]
+        (rows x, theta1, theta2; f keeps xdd as given, normally 0). The y, psi rows are the
+        vehicle's equations of motion; :meth:`vehicle_residual` returns them."""
+        tau = self.inverse_dynamics(q, qd, qdd)
+        return np.array([tau[3], tau[4], tau[0]])
+
+    def vehicle_residual(self, q, qd, qdd) -> np.ndarray:
+        """Residual (2,) [N, N m] of the y and psi equations of motion for the motion
+        (q, qd, qdd) with the traction of :meth:`actuation`: zero on a physical trajectory."""
+        tau = self.inverse_dynamics(q, qd, qdd)
+        Q = self.suspension_generalized_forces(q, qd)
+        Qf = self.traction_generalized_force(q, tau[0])
+        return (tau - Q - Qf)[1:3]
+
+    # ------------------------------------------------------------------ energy
+    def kinetic_energy(self, q, qd) -> float:
+        """Kinetic energy of vehicle and links [J]."""
+        q, qd = self._q(q), self._q(qd, "qd")
+        return float(pin.computeKineticEnergy(self.model, self.data, q, qd))
+
+    def gravity_potential_energy(self, q) -> float:
+        """Potential energy of the links' weight, m1 g Y_c1 + m2 g Y_c2 [J] (the vehicle's weight
+        is carried by the preload and excluded, MODEL.md)."""
+        q = self._q(q)
+        pe = pin.computePotentialEnergy(self.model, self.data, q)
+        return float(pe - self.params.m_B * self.params.g * q[1])
+
+    def spring_potential_energy(self, q) -> float:
+        """Potential of the springs for the ``"exact"`` deflection on the current road
+        [J]: 1/2 k1 (U1 - Y1)^2 + 1/2 k2 (U2 - Y2)^2 with Y_i = y -/+ l_i sin psi. Only the exact
+        deflection has a potential; for ``"small_angle"`` this raises InputError."""
+        if self.deflection != "exact":
+            raise InputError("spring_potential_energy is defined for deflection='exact' only: the "
+                             "small-angle deflection with exact moment arms is not a potential force")
+        q = self._q(q)
+        p = self.params
+        X = np.array([q[0] - p.b, q[0] + p.a - p.b])
+        U = np.asarray(self.road.height(X), dtype=float)
+        s = math.sin(q[2])
+        d1 = U[0] - (q[1] - p.b * s)
+        d2 = U[1] - (q[1] + (p.a - p.b) * s)
+        return float(0.5 * p.k1 * d1 * d1 + 0.5 * p.k2 * d2 * d2)
+
+    # ------------------------------------------------------------------ summary
+    def __repr__(self) -> str:
+        return (f"MobileManipulator(nq={self.model.nq}, mass={self.params.total_mass} kg, "
+                f"deflection={self.deflection!r}, road={self.road!r})")

@@ -1,0 +1,463 @@
+"""The tracking problem: the vehicle crosses the road while the end effector follows a line.
+
+``method="exact"`` solves the servo-constraint formulation of MODEL.md: the state is
+s = (y, psi, dy, dpsi); at each evaluation the arm pose comes from the inverse kinematics (so
+the end effector is on the line by construction), the arm rates from the velocity constraint
+J qd = v_des, and the accelerations and forces [ydd, psidd, theta1dd, theta2dd, tau1, tau2, f]
+from the 7x7 linear system
+
+    M(q)[:, 1:] qdd[1:] - S^T tau - f e_f = -(h(q, qd) - Q_s(q, qd))      (5 equations of motion)
+    J(q)[:, 1:] qdd[1:]                   = a_des - dJ/dt qd               (2 tracking rows)
+
+with xdd = 0, S selecting theta1, theta2 and e_f = [1, 0, b sin psi, 0, 0] (traction at the rear
+axle). M, h - Q_s, J and dJ/dt qd come from Pinocchio (CRBA, RNEA with the suspension and the
+vehicle-weight compensation as external wrenches, frame Jacobian, classical acceleration). The
+system is solved by eliminating tau, f and the arm accelerations (a 2x2 Schur complement on
+ydd, psidd); a vanishing determinant of that complement (the 7x7 system losing rank) stops the
+run. The state is integrated by scipy's error-controlled DOP853 stepper.
+
+``method="paper"`` is Section V of the paper: fixed steps, arm rates and accelerations from
+finite differences of the inverse kinematics, iterated until the changes fall below epsilon.
+
+``interaction=False``: the vehicle alone (m_B ydd = F1 + F2, I_G psidd = -b cos psi F1 +
+(a - b) cos psi F2) while the arm follows the line by kinematics; its torques are then what the
+actuators would need, computed from the arm's motion, but they do not act back on the vehicle.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.integrate import DOP853
+
+from ._checks import as_scalar
+from .errors import InputError, ReachError, SimulationError, SingularityError
+from .model import MobileManipulator
+from .params import Params
+from .results import SimulationResult
+from .tasks import StraightLine, arm_inverse_kinematics
+
+__all__ = ["simulate", "TrackingProblem", "METHODS", "SINGULAR_RCOND"]
+
+METHODS = ("exact", "paper")
+#: Reciprocal condition (2 sigma_min / sigma_max estimate) of the Schur complement below which
+#: the coupled system counts as singular.
+SINGULAR_RCOND = 1e-9
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class _Singular(Exception):
+    def __init__(self, t: float, rcond: float):
+        super().__init__(t, rcond)
+        self.t, self.rcond = t, rcond
+
+
+@dataclass
+class _State:
+    """Everything known at one instant (internal)."""
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray  # (tau1, tau2)
+    f: float
+    F: tuple
+    power: np.ndarray  # (suspension, traction, actuators) [W]
+
+
+class TrackingProblem:
+    """The right-hand side of the tracking problem for one model, task and option set.
+
+    Args:
+        model: a :class:`MobileManipulator`.
+        task: the end-effector task (``desired(t)`` -> position, velocity, acceleration).
+        interaction: couple the arm's reactions into the vehicle (True) or not.
+        elbow: +1 (theta2 > 0) or -1.
+    """
+
+    def __init__(self, model: MobileManipulator, task, interaction: bool = True, elbow: int = 1):
+        self.mm = model
+        self.p = model.params
+        self.task = task
+        self.interaction = bool(interaction)
+        self.elbow = int(elbow)
+        self.nfev = 0
+        m = model.model
+        self._m, self._d = m, model.data
+        self._fee = model._fid["end_effector"]
+        self._fext = model._fext
+        self._zero5 = np.zeros(5)
+
+    # -- kinematics ---------------------------------------------------------------------
+    def arm_pose(self, t: float, y: float, psi: float):
+        """theta1, theta2 [rad] on the line at time t for vehicle heave y [m], pitch psi."""
+        pos, vel, acc = self.task.desired(t)
+        th1, th2 = arm_inverse_kinematics(self.p, self.p.v * t, y, psi, pos, self.elbow, t)
+        return th1, th2, pos, vel, acc
+
+    def evaluate(self, t: float, s, full: bool = False):
+        """Derivative of s = (y, psi, dy, dpsi, W_susp, W_trac, W_act) at t; with ``full`` also
+        the :class:`_State`. Raises ReachError / SingularityError / _Singular."""
+        self.nfev += 1
+        p, m, d = self.p, self._m, self._d
+        y, psi, dy, dpsi = float(s[0]), float(s[1]), float(s[2]), float(s[3])
+        th1, th2, pos, vel, acc = self.arm_pose(t, y, psi)
+        v = p.v
+        q = np.array([v * t, y, psi, th1, th2])
+        J = pin.computeFrameJacobian(m, d, q, self._fee, _LWA)
+        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = J[0].tolist(), J[1].tolist()
+        # arm rates from J qd = v_des
+        det = J03 * J14 - J04 * J13
+        r0 = vel[0] - (J00 * v + J01 * dy + J02 * dpsi)
+        r1 = vel[1] - (J10 * v + J11 * dy + J12 * dpsi)
+        g00, g01, g10, g11 = J14 / det, -J04 / det, -J13 / det, J03 / det  # G = J_arm^-1
+        thd1 = g00 * r0 + g01 * r1
+        thd2 = g10 * r0 + g11 * r1
+        qd = np.array([v, dy, dpsi, thd1, thd2])
+        # dJ/dt qd: classical acceleration of the end effector with qdd = 0
+        pin.forwardKinematics(m, d, q, qd, self._zero5)
+        aee = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear
+        e0, e1 = acc[0] - aee[0], acc[1] - aee[1]
+        F1, F2 = self.mm._suspension(q, qd)
+        sp, cp = math.sin(psi), math.cos(psi)
+        if self.interaction:
+            # b = h - Q_s: RNEA with the suspension and the weight compensation as fext
+            self._fext[1] = self.mm._fext_root(psi, F1, F2, self.mm._weight)
+            b0, b1, b2, b3, b4 = pin.rnea(m, d, q, qd, self._zero5, self._fext).tolist()
+            Mu = pin.crba(m, d, q)  # upper triangle valid
+            (M00, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24) = \
+                Mu[0].tolist(), Mu[1].tolist(), Mu[2].tolist()
+            bs = p.b * sp
+            # rows y and (psi - b sin(psi) x): the traction f eliminated
+            T01, T02, T03, T04 = M11, M12, M13, M14
+            T11, T12 = M12 - bs * M01, M22 - bs * M02
+            T13, T14 = M23 - bs * M03, M24 - bs * M04
+            t0, t1 = b1, b2 - bs * b0
+            # arm accelerations a_a = G e - (G J_b) a_b
+            Ge0, Ge1 = g00 * e0 + g01 * e1, g10 * e0 + g11 * e1
+            H00, H01 = g00 * J01 + g01 * J11, g00 * J02 + g01 * J12
+            H10, H11 = g10 * J01 + g11 * J11, g10 * J02 + g11 * J12
+            # Schur complement S a_b = rhs
+            S00 = T01 - (T03 * H00 + T04 * H10)
+            S01 = T02 - (T03 * H01 + T04 * H11)
+            S10 = T11 - (T13 * H00 + T14 * H10)
+            S11 = T12 - (T13 * H01 + T14 * H11)
+            R0 = -(t0 + T03 * Ge0 + T04 * Ge1)
+            R1 = -(t1 + T13 * Ge0 + T14 * Ge1)
+            detS = S00 * S11 - S01 * S10
+            rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
+            if not rcond > SINGULAR_RCOND:
+                raise _Singular(t, rcond)
+            ydd = (S11 * R0 - S01 * R1) / detS
+            psidd = (-S10 * R0 + S00 * R1) / detS
+            th1dd = Ge0 - H00 * ydd - H01 * psidd
+            th2dd = Ge1 - H10 * ydd - H11 * psidd
+            # generalized forces S^T tau + f e_f = M qdd + b (rows x, theta1, theta2)
+            f = M01 * ydd + M02 * psidd + M03 * th1dd + M04 * th2dd + b0
+            tau1 = M13 * ydd + M23 * psidd + Mu[3, 3] * th1dd + Mu[3, 4] * th2dd + b3
+            tau2 = M14 * ydd + M24 * psidd + Mu[3, 4] * th1dd + Mu[4, 4] * th2dd + b4
+        else:
+            ydd = (F1 + F2) / p.m_B
+            psidd = (-p.b * F1 + (p.a - p.b) * F2) * cp / p.I_G
+            c0, c1 = e0 - J01 * ydd - J02 * psidd, e1 - J11 * ydd - J12 * psidd
+            th1dd = g00 * c0 + g01 * c1
+            th2dd = g10 * c0 + g11 * c1
+            if full:  # what the actuators would need; it does not act back on the vehicle
+                gen = self.mm.inverse_dynamics(q, qd, np.array([0.0, ydd, psidd, th1dd, th2dd]))
+                f, tau1, tau2 = float(gen[0]), float(gen[3]), float(gen[4])
+            else:
+                f = tau1 = tau2 = 0.0
+        # powers [W]: suspension (vertical forces at the axle points), traction, actuators
+        P_s = F1 * (dy - p.b * cp * dpsi) + F2 * (dy + (p.a - p.b) * cp * dpsi)
+        P_f = f * (v + p.b * sp * dpsi)
+        P_a = tau1 * thd1 + tau2 * thd2
+        ds = np.array([dy, dpsi, ydd, psidd, P_s, P_f, P_a])
+        if not full:
+            return ds
+        return ds, _State(q, qd, np.array([0.0, ydd, psidd, th1dd, th2dd]),
+                          np.array([tau1, tau2]), float(f), (F1, F2), np.array([P_s, P_f, P_a]))
+
+    def rhs(self, t: float, s):
+        """ds/dt for scipy (s = y, psi, dy, dpsi and three work integrals)."""
+        return self.evaluate(t, s)
+
+    def servo_system(self, t: float, s):
+        """The 7x7 system (A, r) of the exact method at (t, s): A z = r with
+        z = [ydd, psidd, theta1dd, theta2dd, tau1, tau2, f] (for tests and inspection)."""
+        p = self.p
+        y, psi, dy, dpsi = s[0], s[1], s[2], s[3]
+        th1, th2, pos, vel, acc = self.arm_pose(t, y, psi)
+        q = np.array([p.v * t, y, psi, th1, th2])
+        J = self.mm.end_effector_jacobian(q)
+        thd = np.linalg.solve(J[:, 3:], vel - J[:, :3] @ np.array([p.v, dy, dpsi]))
+        qd = np.array([p.v, dy, dpsi, *thd])
+        M = self.mm.mass_matrix(q)
+        h = self.mm.bias_forces(q, qd)
+        Qs = self.mm.suspension_generalized_forces(q, qd)
+        dJqd = self.mm.end_effector_acceleration(q, qd, np.zeros(5))
+        A = np.zeros((7, 7))
+        A[:5, :4] = M[:, 1:]
+        A[3, 4] = A[4, 5] = -1.0
+        A[0, 6] = -1.0
+        A[2, 6] = -p.b * math.sin(psi)
+        A[5:, :4] = J[:, 1:]
+        r = np.concatenate([Qs - h, acc - dJqd])
+        return A, r
+
+
+def _check_options(t_end, elbow, method, dt, rtol, atol, interaction):
+    t_end = as_scalar(t_end, "t_end")
+    if t_end <= 0:
+        raise InputError(f"t_end = {t_end} [s] is invalid: must be > 0")
+    if elbow not in (1, -1) or isinstance(elbow, bool):
+        raise InputError(f"elbow = {elbow!r} is invalid: must be +1 (theta2 > 0) or -1")
+    if method not in METHODS:
+        raise InputError(f"method = {method!r} is invalid: must be one of {METHODS}")
+    dt = as_scalar(dt, "dt")
+    if dt <= 0:
+        raise InputError(f"dt = {dt} [s] is invalid: must be > 0")
+    if dt > t_end:
+        raise InputError(f"dt = {dt} [s] is invalid: must be <= t_end = {t_end} s")
+    rtol, atol = as_scalar(rtol, "rtol"), as_scalar(atol, "atol")
+    if not 0 < rtol < 1:
+        raise InputError(f"rtol = {rtol} is invalid: must lie in (0, 1)")
+    if not atol > 0:
+        raise InputError(f"atol = {atol} is invalid: must be > 0")
+    if not isinstance(interaction, (bool, np.bool_)):
+        raise InputError(f"interaction = {interaction!r} is invalid: must be True or False")
+    return t_end, int(elbow), dt, rtol, atol
+
+
+def simulate(task, params: Params | None = None, t_end: float = 10.0, interaction: bool = True,
+             elbow: int = 1, method: str = "exact", dt: float = 0.01, y0=None,
+             rtol: float = 1e-9, atol: float = 1e-12, *, model: MobileManipulator | None = None,
+             road=None, deflection: str = "small_angle", epsilon: float = 0.01,
+             max_iterations: int = 100) -> SimulationResult:
+    """Simulate the vehicle crossing the road while the end effector tracks ``task``.
+
+    Args:
+        task: a :class:`StraightLine` (its ``v_f`` None means ``params.v_f``).
+        params: parameters (Table I by default); the vehicle travels at x = params.v t.
+        t_end: duration [s] (> 0).
+        interaction: with (True) or without (False) the arm's dynamic reaction on the vehicle.
+        elbow: +1 (theta2 > 0) or -1 (theta2 < 0) inverse-kinematics branch.
+        method: "exact" (servo constraint, error-controlled DOP853) or "paper" (Section V).
+        dt: output sampling interval [s]; for "paper" also its fixed step.
+        y0: initial (y [m], psi [rad], dy [m/s], dpsi [rad/s]); zeros by default.
+        rtol, atol: integrator tolerances ("exact").
+        model: a prebuilt :class:`MobileManipulator` (must use ``params``); overrides ``road``
+            and ``deflection``.
+        road: road profile (default HarmonicRoad(U0, wavelength)).
+        deflection: "small_angle" (default) or "exact" spring deflections.
+        epsilon: convergence threshold of the "paper" iteration (the paper's 0.01).
+        max_iterations: cap on the "paper" iterations per step.
+
+    Returns:
+        A :class:`SimulationResult`. If the target leaves the workspace, the arm becomes
+        singular or the coupled equations lose rank, the run stops cleanly: the result keeps
+        the samples computed so far and ``status`` / ``message`` say why.
+    """
+    if params is None:
+        params = model.params if model is not None else Params()
+    if not isinstance(params, Params):
+        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    t_end, elbow, dt, rtol, atol = _check_options(t_end, elbow, method, dt, rtol, atol,
+                                                  interaction)
+    if not hasattr(task, "desired"):
+        raise InputError(f"task must have a desired(t) method (e.g. pinmm.StraightLine), got "
+                         f"{task!r}")
+    if isinstance(task, StraightLine):
+        task = task.resolved(params)
+    if y0 is None:
+        y0 = np.zeros(4)
+    else:
+        from ._checks import as_vector
+        y0 = as_vector(y0, "y0", 4)
+    if model is None:
+        model = MobileManipulator(params, deflection=deflection, road=road)
+    elif model.params != params:
+        raise InputError("model.params differ from params: pass one or the other")
+    prob = TrackingProblem(model, task, interaction, elbow)
+    # the initial arm pose must exist
+    try:
+        prob.arm_pose(0.0, y0[0], y0[1])
+    except ReachError as exc:
+        raise ReachError(f"the task is unreachable at the start: {exc}") from None
+    n = int(math.floor(t_end / dt + 1e-9))
+    t_grid = np.arange(n + 1) * dt
+    start = time.perf_counter()
+    if method == "exact":
+        samples, status, message = _run_exact(prob, y0, t_grid, t_end, rtol, atol)
+    else:
+        samples, status, message = _run_paper(prob, y0, t_grid, epsilon, max_iterations)
+    wall = time.perf_counter() - start
+    return _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0, wall)
+
+
+def _stop_reason(exc: Exception, t: float) -> tuple[str, str]:
+    if isinstance(exc, _Singular):
+        return ("singular", f"the coupled equations became singular at t = {exc.t:.6g} s "
+                            f"(reciprocal condition {exc.rcond:.3g} of the 7x7 system's reduced "
+                            "form): the arm can no longer hold the line against the vehicle")
+    if isinstance(exc, SingularityError):
+        return ("arm singular", f"stopped near t = {t:.6g} s: {exc}")
+    if isinstance(exc, ReachError):
+        return ("left workspace", f"stopped near t = {t:.6g} s: {exc}")
+    raise exc
+
+
+def _run_exact(prob: TrackingProblem, y0, t_grid, t_end, rtol, atol):
+    s0 = np.concatenate([y0, np.zeros(3)])
+    out_t, out_s = [t_grid[0]], [s0]
+    k = 1
+    status, message = "finished", ""
+    solver = DOP853(prob.rhs, 0.0, s0, t_end, rtol=rtol, atol=atol)
+    while k < t_grid.size:
+        try:
+            err = solver.step()
+        except (ReachError, _Singular) as exc:
+            status, message = _stop_reason(exc, solver.t)
+            break
+        if solver.status == "failed":
+            status, message = "integrator failed", f"DOP853 failed at t = {solver.t:.6g} s: {err}"
+            break
+        t_hi = solver.t
+        if k < t_grid.size and t_grid[k] <= t_hi + 1e-12:
+            dense = solver.dense_output()
+            while k < t_grid.size and t_grid[k] <= t_hi + 1e-12:
+                out_t.append(t_grid[k])
+                out_s.append(dense(min(t_grid[k], t_hi)))
+                k += 1
+        if solver.status == "finished":
+            break
+    return (np.array(out_t), np.array(out_s)), status, message
+
+
+def _run_paper(prob: TrackingProblem, y0, t_grid, eps, max_iter):
+    """Section V: fixed steps h, arm rates/accelerations by finite differences of the inverse
+    kinematics, iterated until the changes of theta, dtheta, ddtheta are below eps."""
+    p, mm = prob.p, prob.mm
+    h = t_grid[1] - t_grid[0]
+
+    def vehicle_acc(t, s, arm):
+        th, thd, thdd = arm
+        q = np.array([p.v * t, s[0], s[1], th[0], th[1]])
+        qd = np.array([p.v, s[2], s[3], thd[0], thd[1]])
+        F1, F2 = mm._suspension(q, qd)
+        if not prob.interaction:
+            cp = math.cos(s[1])
+            return np.array([(F1 + F2) / p.m_B, (-p.b * F1 + (p.a - p.b) * F2) * cp / p.I_G]), \
+                q, qd, (F1, F2)
+        # rows x, y, psi with the arm motion known: unknowns ydd, psidd, f
+        mm._fext[1] = mm._fext_root(s[1], F1, F2, mm._weight)
+        qdd0 = np.array([0.0, 0.0, 0.0, thdd[0], thdd[1]])
+        bvec = pin.rnea(mm.model, mm.data, q, qd, qdd0, mm._fext)
+        M = mm.mass_matrix(q)
+        A = np.array([[M[0, 1], M[0, 2], -1.0],
+                      [M[1, 1], M[1, 2], 0.0],
+                      [M[2, 1], M[2, 2], -p.b * math.sin(s[1])]])
+        z = np.linalg.solve(A, -bvec[:3])
+        return z[:2], q, qd, (F1, F2)
+
+    th0 = np.array(prob.arm_pose(0.0, y0[0], y0[1])[:2])
+    arm = (th0, np.zeros(2), np.zeros(2))  # step 1: rates and accelerations zero
+    s = np.array(y0, dtype=float)
+    states, arms = [s.copy()], [arm]
+    status, message = "finished", ""
+    nonconv = 0
+    for k in range(1, t_grid.size):
+        t0, t1 = t_grid[k - 1], t_grid[k]
+        a0 = vehicle_acc(t0, s, arm)[0]
+        new = arm
+        try:
+            for it in range(max_iter):
+                a1 = vehicle_acc(t1, s + h * np.concatenate([s[2:], a0]), new)[0]
+                # trapezoidal (Heun) step of the vehicle equations with the arm estimate at t1
+                s1 = s + 0.5 * h * np.concatenate([s[2:] + (s[2:] + h * a0), a0 + a1])
+                th = np.array(prob.arm_pose(t1, s1[0], s1[1])[:2])
+                thd = (th - arm[0]) / h
+                thdd = (thd - arm[1]) / h
+                change = max(np.max(np.abs(th - new[0])), np.max(np.abs(thd - new[1])),
+                             np.max(np.abs(thdd - new[2])))
+                new = (th, thd, thdd)
+                if change < eps:
+                    break
+            else:
+                nonconv += 1
+        except ReachError as exc:
+            status, message = _stop_reason(exc, t1)
+            break
+        except np.linalg.LinAlgError:
+            status, message = "singular", f"the vehicle equations became singular at t = {t1:.6g} s"
+            break
+        s, arm = s1, new
+        states.append(s.copy())
+        arms.append(arm)
+    prob.extra = {"nonconverged_steps": nonconv, "arms": arms}
+    return (t_grid[:len(states)], np.array(states)), status, message
+
+
+def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0, wall):
+    t, S = samples
+    p, mm = prob.p, prob.mm
+    N = t.size
+    q = np.zeros((N, 5)); qd = np.zeros((N, 5)); qdd = np.zeros((N, 5))
+    tau = np.zeros((N, 2)); f = np.zeros(N); Fs = np.zeros((N, 2)); wrench = np.zeros((N, 3))
+    ee = np.zeros((N, 2)); des = np.zeros((N, 2)); work = np.zeros(N); energy = np.zeros(N)
+    arms = getattr(prob, "extra", {}).get("arms") if method == "paper" else None
+    for i in range(N):
+        if method == "exact":
+            ds, st = prob.evaluate(t[i], S[i], full=True)
+            q[i], qd[i], qdd[i], tau[i], f[i] = st.q, st.qd, st.qdd, st.tau, st.f
+            Fs[i] = st.F
+            work[i] = S[i, 4] + S[i, 5] + S[i, 6]
+        else:
+            th, thd, thdd = arms[i]
+            q[i] = [p.v * t[i], S[i, 0], S[i, 1], th[0], th[1]]
+            qd[i] = [p.v, S[i, 2], S[i, 3], thd[0], thd[1]]
+            # vehicle accelerations consistent with the paper's arm estimate
+            if i > 0:
+                qdd[i, 1:3] = (S[i, 2:4] - S[i - 1, 2:4]) / dt
+            qdd[i, 3:] = thdd
+            Fs[i] = mm.suspension_forces(q[i], qd[i])
+            gen = mm.inverse_dynamics(q[i], qd[i], qdd[i])
+            tau[i], f[i] = gen[3:], gen[0]
+        wrench[i] = mm.interaction_wrench(q[i], qd[i], qdd[i])
+        ee[i] = mm.end_effector(q[i])
+        des[i] = prob.task.desired(t[i])[0]
+        energy[i] = mm.kinetic_energy(q[i], qd[i]) + mm.gravity_potential_energy(q[i])
+    if method == "paper":
+        # power integrated by the trapezoidal rule (the paper's scheme has no work integral)
+        Pw = np.array([Fs[i, 0] * (qd[i, 1] - p.b * math.cos(q[i, 2]) * qd[i, 2])
+                       + Fs[i, 1] * (qd[i, 1] + (p.a - p.b) * math.cos(q[i, 2]) * qd[i, 2])
+                       + f[i] * (p.v + p.b * math.sin(q[i, 2]) * qd[i, 2])
+                       + tau[i] @ qd[i, 3:] for i in range(N)])
+        work = np.concatenate([[0.0], np.cumsum(0.5 * dt * (Pw[1:] + Pw[:-1]))])
+    loads = Fs + np.array(p.static_preload)
+    lift = None
+    low = np.nonzero(np.min(loads, axis=1) <= 0.0)[0]
+    if low.size:
+        i = int(low[0])
+        if i == 0:
+            lift = 0.0
+        else:  # linear interpolation of the first crossing
+            w = np.min(loads[i - 1]), np.min(loads[i])
+            lift = float(t[i - 1] + (t[i] - t[i - 1]) * w[0] / (w[0] - w[1]))
+    err = np.linalg.norm(ee - des, axis=1)
+    if status == "finished" and N and t[-1] < t_end - dt * 0.5:
+        status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
+    if status == "finished":
+        message = f"reached t_end = {t_end:g} s"
+    extra = {}
+    if method == "paper":
+        extra["nonconverged_steps"] = prob.extra["nonconverged_steps"]
+    return SimulationResult(
+        t=t, q=q, qd=qd, qdd=qdd, tau1=tau[:, 0], tau2=tau[:, 1], traction=f,
+        fx=wrench[:, 0], fy=wrench[:, 1], suspension_forces=Fs, wheel_loads=loads, ee=ee,
+        desired=des, ee_error=err, work=work, energy=energy, params=p, task=prob.task,
+        interaction=prob.interaction, elbow=prob.elbow, method=method, dt=dt, t_end=t_end,
+        rtol=rtol, atol=atol, y0=np.asarray(y0, dtype=float), status=status, message=message,
+        lift_off=lift, nfev=prob.nfev, wall_time=wall, extra=extra)

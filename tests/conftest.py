@@ -1,0 +1,39 @@
+"""Shared fixtures: random states and random (asymmetric) parameters."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pinmm
+
+
+def random_params(rng: np.random.Generator) -> pinmm.Params:
+    """Random physical parameters with c != e, l1 != l2, m1 != m2, b != a/2."""
+    a = rng.uniform(0.6, 1.6)
+    return pinmm.Params(
+        m_B=rng.uniform(10, 40), I_G=rng.uniform(0.5, 4), a=a, b=rng.uniform(0.2, 0.8) * a,
+        c=rng.uniform(-0.4, 0.4), e=rng.uniform(0.05, 0.5), k1=rng.uniform(500, 3000),
+        k2=rng.uniform(500, 3000), c1=rng.uniform(10, 200), c2=rng.uniform(10, 200),
+        l1=rng.uniform(0.3, 1.0), l2=rng.uniform(0.3, 1.0), m1=rng.uniform(1, 8),
+        m2=rng.uniform(1, 8), U0=rng.uniform(0.0, 0.05), wavelength=rng.uniform(0.2, 2.0),
+        v=rng.uniform(0.1, 1.0), v_f=rng.uniform(0.1, 1.0), g=9.81)
+
+
+def random_state(rng: np.random.Generator):
+    """(q, qd, qdd) with angles over full turns and rates of a few rad/s."""
+    q = np.concatenate([rng.uniform(-2, 2, 1), rng.uniform(-0.2, 0.2, 1),
+                        rng.uniform(-0.5, 0.5, 1), rng.uniform(-np.pi, np.pi, 2)])
+    qd = rng.normal(0, 1.5, 5)
+    qdd = rng.normal(0, 5, 5)
+    return q, qd, qdd
+
+
+@pytest.fixture
+def rng():
+    return np.random.default_rng(20011)
+
+
+@pytest.fixture(scope="session")
+def table_model():
+    return pinmm.MobileManipulator()

@@ -1,0 +1,102 @@
+"""Params: Table I defaults, units and validation."""
+
+import dataclasses
+import math
+
+import pytest
+
+import pinmm
+from pinmm import ParameterError, Params
+
+TABLE_I = dict(c1=120.0, c2=80.0, c=0.2, e=0.2, k1=1200.0, k2=800.0, wavelength=0.3, v=0.3,
+               I_G=2.0, b=0.4, a=1.0, l1=0.7, m_B=20.0, m1=4.0, U0=0.03, v_f=0.3, m2=3.0,
+               l2=0.7, g=9.81)
+
+
+def test_defaults_are_table_I():
+    p = Params()
+    assert p.to_dict() == TABLE_I
+    assert p.total_mass == 27.0
+
+
+def test_every_field_has_a_unit_and_is_documented():
+    units = Params.units()
+    assert set(units) == set(TABLE_I)
+    assert units["k1"] == "N/m" and units["c1"] == "N s/m" and units["I_G"] == "kg m^2"
+    for name in TABLE_I:
+        assert f"{name}:" in Params.__doc__, name
+
+
+def test_frozen():
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        Params().k1 = 3.0
+
+
+def test_static_preload_lever_rule():
+    p = Params()
+    n1, n2 = p.static_preload
+    assert math.isclose(n1 + n2, p.m_B * p.g, rel_tol=1e-15)
+    assert math.isclose(n1 * p.b, n2 * (p.a - p.b), rel_tol=1e-14)  # moments about the CoM
+
+
+@pytest.mark.parametrize("name", ["m_B", "I_G", "a", "k1", "k2", "l1", "l2", "m1", "m2",
+                                  "wavelength"])
+@pytest.mark.parametrize("value", [0.0, -1.0])
+def test_positive_fields(name, value):
+    with pytest.raises(ParameterError) as exc:
+        Params(**{name: value})
+    msg = str(exc.value)
+    assert name in msg and repr(value) in msg and "> 0" in msg
+
+
+@pytest.mark.parametrize("name", ["c1", "c2", "U0", "v", "v_f", "g"])
+def test_nonnegative_fields(name):
+    Params(**{name: 0.0})  # allowed
+    with pytest.raises(ParameterError, match=rf"{name} = -0.5 .*>= 0"):
+        Params(**{name: -0.5})
+
+
+@pytest.mark.parametrize("name", list(TABLE_I))
+@pytest.mark.parametrize("value", [math.nan, math.inf, -math.inf])
+def test_non_finite(name, value):
+    with pytest.raises(ParameterError, match=rf"{name} = .*finite"):
+        Params(**{name: value})
+
+
+@pytest.mark.parametrize("b", [-0.1, 1.2])
+def test_b_outside_wheelbase(b):
+    with pytest.raises(ParameterError, match=r"b = .* \[0, a\] = \[0, 1.0\]"):
+        Params(b=b)
+
+
+def test_b_at_the_ends_is_allowed():
+    Params(b=0.0)
+    Params(b=1.0)
+
+
+def test_not_a_number():
+    with pytest.raises(ParameterError, match="k1 = 'stiff'"):
+        Params(k1="stiff")
+    with pytest.raises(ParameterError, match="must be a number"):
+        Params(m1=True)
+
+
+def test_parameter_error_is_value_error_and_pinmm_error():
+    with pytest.raises(ValueError):
+        Params(k1=-1)
+    with pytest.raises(pinmm.PinmmError):
+        Params(k1=-1)
+
+
+def test_replace_and_assignments():
+    p = Params().replace(k1=1500.0)
+    assert p.k1 == 1500.0 and p.k2 == 800.0
+    assert Params.from_assignments(["k1=1500", "c1=100"]) == Params(k1=1500.0, c1=100.0)
+    with pytest.raises(ParameterError, match="unknown parameter.*'kk'"):
+        Params().replace(kk=1.0)
+    with pytest.raises(ParameterError, match="NAME=VALUE"):
+        Params.from_assignments(["k1"])
+    with pytest.raises(ParameterError, match="k1 = 'abc'"):
+        Params.from_assignments(["k1=abc"])
+    with pytest.raises(ParameterError, match="k1 = -5.0"):
+        Params.from_assignments(["k1=-5"])

@@ -1,0 +1,43 @@
+"""Road profiles."""
+
+import numpy as np
+import pytest
+
+from pinmm import FlatRoad, HarmonicRoad, HarmonicSumRoad, ParameterError
+
+
+def test_harmonic_road_values_and_slope():
+    r = HarmonicRoad(0.03, 0.3)
+    X = np.linspace(-1, 2, 101)
+    assert np.allclose(r.height(X), 0.03 * np.sin(2 * np.pi * X / 0.3), rtol=0, atol=1e-15)
+    h = 1e-6
+    fd = (r.height(X + h) - r.height(X - h)) / (2 * h)
+    assert np.max(np.abs(fd - r.slope(X))) < 1e-8
+
+
+def test_harmonic_sum_equals_single_harmonic():
+    r1 = HarmonicRoad(0.02, 0.7, phase=0.3)
+    r2 = HarmonicSumRoad((0.02,), (0.7,), (0.3,))
+    X = np.linspace(0, 3, 50)
+    assert np.array_equal(r1.height(X), r2.height(X)) or \
+        np.max(np.abs(r1.height(X) - r2.height(X))) < 1e-17
+    assert np.max(np.abs(r1.slope(X) - r2.slope(X))) < 1e-15
+
+
+def test_flat_road():
+    assert np.all(FlatRoad().height(np.arange(3.0)) == 0)
+
+
+@pytest.mark.parametrize("kw, match", [({"U0": -1, "wavelength": 1}, "U0 = -1.0"),
+                                       ({"U0": 0.1, "wavelength": 0}, "wavelength = 0.0"),
+                                       ({"U0": np.nan, "wavelength": 1}, "U0 = nan")])
+def test_road_errors(kw, match):
+    with pytest.raises(ParameterError, match=match):
+        HarmonicRoad(**kw)
+
+
+def test_sum_road_errors():
+    with pytest.raises(ParameterError, match="equal lengths"):
+        HarmonicSumRoad((1, 2), (1,), (0, 0))
+    with pytest.raises(ParameterError, match="wavelengths"):
+        HarmonicSumRoad((1,), (-1,), (0,))

@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# Install everything the tests need (Debian chromium for the browser tests, the package with
+# its test extra in .venv) and run the test suite. Used by README.md and by .ci/run.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+if ! command -v chromium >/dev/null 2>&1; then
+    if [ "$(id -u)" = "0" ] && command -v apt-get >/dev/null 2>&1; then
+        echo "installing Debian chromium for the browser tests" >&2
+        apt-get update -qq >/dev/null && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium >/dev/null \
+            || echo "WARNING: chromium could not be installed; browser tests will be skipped" >&2
+    else
+        echo "WARNING: chromium is missing and apt-get is not usable; browser tests will be skipped" >&2
+    fi
+fi
+PY=${PYTHON:-python3}
+[ -x .venv/bin/python ] || "$PY" -m venv .venv
+.venv/bin/python -m pip install -q --upgrade pip
+.venv/bin/python -m pip install -q -e '.[test]'
+exec .venv/bin/python -m pytest "$@"
