@@ -1,21 +1,32 @@
 """pinmm: dynamics of a two-link mobile manipulator on a heave-and-pitch suspension.
 
-Built on Pinocchio. See MODEL.md for frames and coordinates: q = [x, y, psi, theta1, theta2].
+Built on Pinocchio. Frames and coordinates follow MODEL.md: q = [x, y, psi, theta1, theta2]
+with x, y the vehicle CoM in the world frame {S} (X forward, Y up) [m], psi the pitch [rad],
+theta1 link 1 from the vehicle x-axis and theta2 link 2 relative to link 1 [rad].
 """
 
+from .analysis import amplitude, sweep
 from .errors import (InputError, ModelError, ModelFileNotFoundError, ParameterError, PinmmError,
                      ReachError, SimulationError, SingularityError, ViewerError)
 from .model import COORDINATES, FRAME_POINTS, MobileManipulator
 from .params import Params
+from .results import SimulationResult, SweepResult
 from .road import FlatRoad, HarmonicRoad, HarmonicSumRoad
+from .simulate import simulate
+from .tasks import StraightLine, arm_inverse_kinematics, example_task
 from .urdf import generate_urdf, write_urdf
 
 __version__ = "0.1.0"
 
 __all__ = [
+    # errors
     "PinmmError", "ParameterError", "ModelError", "ModelFileNotFoundError", "InputError",
     "ReachError", "SingularityError", "SimulationError", "ViewerError",
-    "Params", "HarmonicRoad", "HarmonicSumRoad", "FlatRoad",
-    "generate_urdf", "write_urdf",
+    # model
+    "Params", "HarmonicRoad", "HarmonicSumRoad", "FlatRoad", "generate_urdf", "write_urdf",
     "MobileManipulator", "COORDINATES", "FRAME_POINTS",
+    # tasks and simulation
+    "StraightLine", "example_task", "arm_inverse_kinematics", "simulate", "SimulationResult",
+    # analysis
+    "amplitude", "sweep", "SweepResult",
 ]

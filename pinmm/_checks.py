@@ -9,14 +9,29 @@ import numpy as np
 from .errors import InputError
 
 
-_INF = float("inf")
+_F64 = np.dtype(np.float64)
+_ND = np.ndarray
+
+
+def vectors5(a, b, c, names: tuple[str, str, str]):
+    """Validate three 5-vectors at once (the hot path of the dynamics calls).
+
+    Fast path: float64 arrays of shape (5,) whose sum is finite (a NaN or inf anywhere makes
+    the sum non-finite; a finite sum that overflows falls back to the full check)."""
+    if (type(a) is _ND and type(b) is _ND and type(c) is _ND and a.dtype is _F64
+            and b.dtype is _F64 and c.dtype is _F64 and a.shape == (5,) and b.shape == (5,)
+            and c.shape == (5,)):
+        s = sum(a.tolist()) + sum(b.tolist()) + sum(c.tolist())
+        if s - s == 0.0:
+            return a, b, c
+    return as_vector(a, names[0], 5), as_vector(b, names[1], 5), as_vector(c, names[2], 5)
 
 
 def as_vector(value, name: str, size: int) -> np.ndarray:
     """Return ``value`` as a finite float array of shape ``(size,)`` or raise InputError."""
-    if type(value) is np.ndarray and value.dtype == np.float64 and value.shape == (size,):
-        s = value.dot(value)  # fast path: finite and not huge -> no NaN/inf inside
-        if s < _INF:
+    if type(value) is _ND and value.dtype is _F64 and value.shape == (size,):
+        s = sum(value.tolist())  # fast path: NaN/inf make the sum non-finite
+        if s - s == 0.0:
             return value
     try:
         arr = np.asarray(value, dtype=float)

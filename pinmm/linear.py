@@ -59,7 +59,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_scalar, as_vector
+from ._checks import as_vector
 from .errors import InputError, SimulationError
 from .model import MobileManipulator
 from .params import Params
@@ -455,6 +455,20 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
 
 
 # ---------------------------------------------------------------------------------- modes
+def _pair_real(real: list, vec: np.ndarray) -> list:
+    """Pair real eigenvalues (indices sorted by |lambda|) so that the two members of each pair
+    have the most parallel (y, psi) eigenvector parts (private)."""
+    if len(real) < 2:
+        return []
+    if len(real) == 2:
+        return [(real[0], real[1])]
+    shape = {i: vec[:2, i] / max(np.linalg.norm(vec[:2, i]), 1e-300) for i in real}
+    a, b, c, d = real[:4]
+    options = [((a, b), (c, d)), ((a, c), (b, d)), ((a, d), (b, c))]
+    score = [sum(abs(np.vdot(shape[i], shape[j])) for i, j in opt) for opt in options]
+    return list(options[int(np.argmax(score))])
+
+
 @dataclass
 class Modes:
     """Vibration modes of a linear model (eigen-analysis of A).
@@ -469,8 +483,10 @@ class Modes:
     For a real pair lambda1, lambda2 < 0 (an overdamped mode) the pair is read as
     s^2 + 2 zeta omega s + omega^2 = (s - lambda1)(s - lambda2): natural frequency
     sqrt(lambda1 lambda2) / 2 pi, damped frequency 0, damping ratio
-    -(lambda1 + lambda2) / (2 sqrt(lambda1 lambda2)) >= 1. Left-over real eigenvalues are
-    paired in ascending order of magnitude. Modes are sorted by ascending natural frequency.
+    -(lambda1 + lambda2) / (2 sqrt(lambda1 lambda2)) >= 1 -- the same f_n and zeta as the
+    underdamped formulas applied to the mode's characteristic polynomial. Real eigenvalues are
+    paired so that the members of each pair have the most parallel (y, psi) eigenvector parts
+    (exact for decoupled heave and pitch). Modes are sorted by ascending natural frequency.
 
     Attributes:
         eigenvalues: (n_modes, 2) complex [1/s], the pair of each mode (upper half-plane
@@ -478,10 +494,11 @@ class Modes:
         natural_frequencies, damped_frequencies: (n_modes,) [Hz].
         damping_ratios: (n_modes,) [-].
         shapes: (2, n_modes) complex: the (y [m], psi [rad]) part of each mode's eigenvector
-            (of the first eigenvalue of the pair), scaled to unit 2-norm with its largest
+            (of the first eigenvalue of the pair: Im > 0, or the smaller |lambda| of a real
+            pair), scaled to unit 2-norm with its largest
             entry real and positive.
-        dominant: per mode "heave" or "pitch" (the larger entry of the shape; note the units
-            differ, m against rad).
+        dominant: per mode "heave" or "pitch": the coordinate with the larger share of the
+            vehicle's kinetic energy in the mode, m_B |y|^2 against I_G |psi|^2.
         critical_speeds: natural frequency times the road wavelength [m/s]: the travel speed
             at which the road excites the mode (v = f lambda).
         wavelength: the road wavelength used [m].
@@ -499,8 +516,10 @@ class Modes:
     label: str = ""
 
     @classmethod
-    def from_matrix(cls, A, wavelength: float, label: str = "") -> "Modes":
-        """Modes of the 4x4 state matrix A (state y, psi, dy, dpsi)."""
+    def from_matrix(cls, A, wavelength: float, label: str = "",
+                    inertia=(1.0, 1.0)) -> "Modes":
+        """Modes of the 4x4 state matrix A (state y, psi, dy, dpsi); ``inertia`` = (m_B [kg],
+        I_G [kg m^2]) weighs the shape entries for the ``dominant`` label."""
         lam, vec = np.linalg.eig(np.asarray(A, dtype=float))
         scale = max(1.0, float(np.max(np.abs(lam))))
         used = np.zeros(lam.size, dtype=bool)
@@ -513,9 +532,8 @@ class Modes:
             j = min(cand, key=lambda j: abs(lam[j] - np.conj(lam[i])))
             used[i] = used[j] = True
             pairs.append((i, j))
-        real = [i for i in np.argsort(np.abs(lam)) if not used[i]]
-        for k in range(0, len(real) - 1, 2):
-            pairs.append((real[k], real[k + 1]))
+        real = [int(i) for i in np.argsort(np.abs(lam)) if not used[i]]
+        pairs += _pair_real(real, vec)
         nat, damped, zeta, eig, shp, dom = [], [], [], [], [], []
         for i, j in pairs:
             l1, l2 = lam[i], lam[j]
@@ -532,12 +550,13 @@ class Modes:
             s = s / np.linalg.norm(s)
             k = int(np.argmax(np.abs(s)))
             s = s * np.exp(-1j * np.angle(s[k]))
+            energy = np.asarray(inertia, dtype=float) * np.abs(s) ** 2
             nat.append(wn / (2 * math.pi))
             damped.append(wd / (2 * math.pi))
             zeta.append(z)
             eig.append([l1, l2])
             shp.append(s)
-            dom.append("heave" if k == 0 else "pitch")
+            dom.append("heave" if energy[0] >= energy[1] else "pitch")
         order = np.argsort(nat)
         nat = np.array(nat)[order]
         return cls(eigenvalues=np.array(eig, dtype=complex)[order],
@@ -590,17 +609,25 @@ def modes(task=None, params: Params | None = None, interaction: bool = True,
         elbow: +1 or -1 (coupled system).
 
     With Table I the vehicle alone has uncoupled heave and pitch modes at 1.592 Hz and
-    2.466 Hz (critical speeds 0.477 and 0.740 m/s for the 0.3 m road wavelength).
+    2.466 Hz (critical speeds 0.477 and 0.740 m/s for the 0.3 m road wavelength):
+
+    >>> m = modes()
+    >>> [round(float(f), 3) for f in m.natural_frequencies], m.dominant
+    ([1.592, 2.466], ('heave', 'pitch'))
+    >>> [round(float(v), 3) for v in m.critical_speeds]
+    [0.477, 0.74]
     """
     params = params if params is not None else Params()
     if not isinstance(params, Params):
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
     if task is None or not interaction:
         A, _ = vehicle_alone_matrices(params)
-        return Modes.from_matrix(A, params.wavelength, "vehicle alone")
+        return Modes.from_matrix(A, params.wavelength, "vehicle alone",
+                                 (params.m_B, params.I_G))
     lm = linearize(task, params, interaction=True, elbow=elbow)
     return Modes.from_matrix(lm.A, params.wavelength,
-                             f"with interaction, elbow {lm.elbow:+d}, {lm.task.describe()}")
+                             f"with interaction, elbow {lm.elbow:+d}, {lm.task.describe()}",
+                             (params.m_B, params.I_G))
 
 
 # ---------------------------------------------------------------------------------- response

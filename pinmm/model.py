@@ -21,7 +21,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_scalar, as_vector
+from ._checks import as_scalar, as_vector, vectors5
 from .errors import InputError, ModelError
 from .params import Params
 from .road import HarmonicRoad
@@ -319,21 +319,26 @@ class MobileManipulator:
     def bias_forces(self, q, qd) -> np.ndarray:
         """h(q, qd) = C(q, qd) qd + g(q) (5,) [N, N, N m, N m, N m]: Coriolis, centrifugal and the
         links' gravity; the vehicle's weight m_B g is excluded (MODEL.md)."""
-        q, qd = self._q(q), self._q(qd, "qd")
+        q, qd, _ = vectors5(q, qd, self._zero5, ("q", "qd", "qdd"))
         h = pin.rnea(self.model, self.data, q, qd, self._zero5)
-        return h - self._w_gen
+        h[1] -= self._weight
+        return h
 
     def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
         """Generalized forces M(q) qdd + h(q, qd) (5,) [N, N, N m, N m, N m] (Pinocchio RNEA),
         without the suspension and traction; entries 3, 4 are the joint torques tau1, tau2."""
-        q, qd, qdd = self._q(q), self._q(qd, "qd"), self._q(qdd, "qdd")
-        return pin.rnea(self.model, self.data, q, qd, qdd) - self._w_gen
+        q, qd, qdd = vectors5(q, qd, qdd, ("q", "qd", "qdd"))
+        tau = pin.rnea(self.model, self.data, q, qd, qdd)  # a fresh array
+        tau[1] -= self._weight
+        return tau
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         """qdd (5,) with M(q) qdd + h(q, qd) = tau (Pinocchio ABA); ``tau`` are generalized forces
         [N, N, N m, N m, N m] (add :meth:`suspension_generalized_forces` to include springs)."""
-        q, qd, tau = self._q(q), self._q(qd, "qd"), self._q(tau, "tau")
-        return pin.aba(self.model, self.data, q, qd, tau + self._w_gen).copy()
+        q, qd, tau = vectors5(q, qd, tau, ("q", "qd", "tau"))
+        tau = tau.copy()
+        tau[1] += self._weight
+        return pin.aba(self.model, self.data, q, qd, tau)  # a fresh array
 
     def suspension_forces(self, q, qd) -> tuple[float, float]:
         """Spring-damper forces (F1 rear, F2 front) [N], vertical in {S}, positive upward on the

@@ -801,3 +801,33 @@ def end_effector(p: "Params", q):
     q = _unpack(q, "q")
     x, y, psi, t1, t2 = q
     return np.array([eq20(p, x, psi, t1, t2), eq21(p, y, psi, t1, t2)], dtype=float)
+
+
+def generalized_forces(p: "Params", q, qd, qdd):
+    """M(q) qdd + h(q, qd) assembled from the corrected closed forms (the hand-derived
+    inverse dynamics; vehicle weight excluded, no suspension or traction).
+
+    Rows: x: fx cos psi - fy sin psi + m_B ddx (Eq. 14 with the vehicle's inertia) [N];
+    y: m_B ddy + fx sin psi + fy cos psi (Eq. 16) [N]; psi: I_G ddpsi - fx e + fy c + tau1
+    (Eq. 18) [N m]; theta1, theta2: tau1 (Eq. 9), tau2 (Eq. A-20) [N m].
+
+    Args: q, qd, qdd in minimal coordinates [x, y, psi, theta1, theta2] (m, rad, rates).
+    """
+    q, qd, qdd = _unpack(q, "q"), _unpack(qd, "qd"), _unpack(qdd, "qdd")
+    fx, fy, tau1 = interaction_wrench(p, q, qd, qdd)
+    _, tau2 = joint_torques(p, q, qd, qdd)
+    s, c = np.sin(q[2]), np.cos(q[2])
+    return np.array([fx * c - fy * s + p.m_B * qdd[0], p.m_B * qdd[1] + fx * s + fy * c,
+                     p.I_G * qdd[2] - fx * p.e + fy * p.c + tau1, tau1, tau2])
+
+
+def forward_dynamics(p: "Params", q, qd, tau):
+    """qdd with M qdd + h = tau from the corrected closed forms: h = generalized_forces at
+    qdd = 0, the columns of M by unit accelerations, then a dense solve (5 x 5).
+
+    Args: q, qd [m, rad, rates]; tau generalized forces [N, N, N m, N m, N m].
+    """
+    q, qd, tau = _unpack(q, "q"), _unpack(qd, "qd"), _unpack(tau, "tau")
+    h = generalized_forces(p, q, qd, np.zeros(5))
+    M = np.column_stack([generalized_forces(p, q, qd, e) - h for e in np.eye(5)])
+    return np.linalg.solve(M, tau - h)

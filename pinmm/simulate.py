@@ -66,6 +66,7 @@ class _State:
     f: float
     F: tuple
     power: np.ndarray  # (suspension, traction, actuators) [W]
+    rcond: float  # reciprocal condition of the reduced servo system (nan without interaction)
 
 
 class TrackingProblem:
@@ -178,7 +179,8 @@ class TrackingProblem:
         if not full:
             return ds
         return ds, _State(q, qd, np.array([0.0, ydd, psidd, th1dd, th2dd]),
-                          np.array([tau1, tau2]), float(f), (F1, F2), np.array([P_s, P_f, P_a]))
+                          np.array([tau1, tau2]), float(f), (F1, F2), np.array([P_s, P_f, P_a]),
+                          rcond if self.interaction else math.nan)
 
     def rhs(self, t: float, s):
         """ds/dt for scipy (s = y, psi, dy, dpsi and three work integrals)."""
@@ -309,12 +311,37 @@ def _stop_reason(exc: Exception, t: float) -> tuple[str, str]:
     raise exc
 
 
+def _integrator_failure(prob: TrackingProblem, solver, err) -> tuple[str, str]:
+    """Classify a DOP853 failure: near the edge of the arm's workspace the servo accelerations
+    grow without bound (like (reach - d)^-3/2), which is what stops the stepper."""
+    p, t = prob.p, solver.t
+    y, psi = solver.y[0], solver.y[1]
+    pos = prob.task.desired(t)[0]
+    cp, sp = math.cos(psi), math.sin(psi)
+    bx = p.v * t + cp * p.c - sp * p.e
+    by = y + sp * p.c + cp * p.e
+    d = math.hypot(pos[0] - bx, pos[1] - by)
+    outer, inner = p.l1 + p.l2, abs(p.l1 - p.l2)
+    margin = min(outer - d, d - inner)
+    if margin < 1e-2 * outer:
+        return ("left workspace",
+                f"stopped at t = {t:.6g} s: the end-effector target is {d:.6g} m from the arm "
+                f"base, {margin:.3g} m from the edge of the reach [{inner:.6g}, {outer:.6g}] m; "
+                "the arm accelerations needed to stay on the line grow without bound there "
+                f"(integrator: {err})")
+    return ("integrator failed", f"DOP853 failed at t = {t:.6g} s: {err}")
+
+
 def _run_exact(prob: TrackingProblem, y0, t_grid, t_end, rtol, atol):
     s0 = np.concatenate([y0, np.zeros(3)])
     out_t, out_s = [t_grid[0]], [s0]
     k = 1
     status, message = "finished", ""
-    solver = DOP853(prob.rhs, 0.0, s0, t_end, rtol=rtol, atol=atol)
+    try:
+        solver = DOP853(prob.rhs, 0.0, s0, t_end, rtol=rtol, atol=atol)
+    except _Singular as exc:
+        raise SimulationError(f"the coupled equations are singular at the initial state "
+                              f"(reciprocal condition {exc.rcond:.3g} <= {SINGULAR_RCOND:g})") from None
     while k < t_grid.size:
         try:
             err = solver.step()
@@ -322,7 +349,7 @@ def _run_exact(prob: TrackingProblem, y0, t_grid, t_end, rtol, atol):
             status, message = _stop_reason(exc, solver.t)
             break
         if solver.status == "failed":
-            status, message = "integrator failed", f"DOP853 failed at t = {solver.t:.6g} s: {err}"
+            status, message = _integrator_failure(prob, solver, err)
             break
         t_hi = solver.t
         if k < t_grid.size and t_grid[k] <= t_hi + 1e-12:
@@ -408,11 +435,13 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
     tau = np.zeros((N, 2)); f = np.zeros(N); Fs = np.zeros((N, 2)); wrench = np.zeros((N, 3))
     ee = np.zeros((N, 2)); des = np.zeros((N, 2)); work = np.zeros(N); energy = np.zeros(N)
     arms = getattr(prob, "extra", {}).get("arms") if method == "paper" else None
+    rcond = np.full(N, math.nan)
     for i in range(N):
         if method == "exact":
             ds, st = prob.evaluate(t[i], S[i], full=True)
             q[i], qd[i], qdd[i], tau[i], f[i] = st.q, st.qd, st.qdd, st.tau, st.f
             Fs[i] = st.F
+            rcond[i] = st.rcond
             work[i] = S[i, 4] + S[i, 5] + S[i, 6]
         else:
             th, thd, thdd = arms[i]
@@ -451,7 +480,7 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
         status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
     if status == "finished":
         message = f"reached t_end = {t_end:g} s"
-    extra = {}
+    extra = {"rcond": rcond} if method == "exact" else {}
     if method == "paper":
         extra["nonconverged_steps"] = prob.extra["nonconverged_steps"]
     return SimulationResult(

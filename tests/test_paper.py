@@ -433,3 +433,27 @@ def test_road_inputs_match_model_road():
         assert (U1, U2) == pytest.approx((road.height(X1), road.height(X2)), abs=1e-15)
         assert (dU1, dU2) == pytest.approx((road.slope(X1) * dx, road.slope(X2) * dx),
                                            abs=1e-14)
+
+
+def test_generalized_forces_and_forward_dynamics_equal_pinocchio():
+    """The hand-derived inverse and forward dynamics equal Pinocchio's RNEA and ABA."""
+    import pinmm
+    from pinmm import paper as P
+    rng = np.random.default_rng(515)
+    for _ in range(10):
+        a = rng.uniform(0.6, 1.5)
+        p = pinmm.Params(m_B=rng.uniform(10, 30), I_G=rng.uniform(0.5, 3), a=a,
+                         b=rng.uniform(0.2, 0.8) * a, c=rng.uniform(-0.3, 0.3),
+                         e=rng.uniform(0.05, 0.4), l1=rng.uniform(0.3, 1), l2=rng.uniform(0.3, 1),
+                         m1=rng.uniform(1, 6), m2=rng.uniform(1, 6))
+        mm = pinmm.MobileManipulator(p)
+        for _ in range(10):
+            q = rng.uniform(-np.pi, np.pi, 5)
+            qd, qdd = rng.normal(0, 2, 5), rng.normal(0, 5, 5)
+            ref = mm.inverse_dynamics(q, qd, qdd)
+            got = P.generalized_forces(p, q, qd, qdd)
+            assert np.max(np.abs(got - ref)) / max(1, np.max(np.abs(ref))) < 1e-10
+            tau = rng.normal(0, 30, 5)
+            ref = mm.forward_dynamics(q, qd, tau)
+            got = P.forward_dynamics(p, q, qd, tau)
+            assert np.max(np.abs(got - ref)) / max(1, np.max(np.abs(ref))) < 1e-10

@@ -1,0 +1,249 @@
+"""The paper's figures (Figs. 3-16) and a force overview, as matplotlib Figures.
+
+Every function returns a :class:`matplotlib.figure.Figure` built without pyplot: no window is
+opened, no global figure registry grows, and ``fig.savefig("x.png")`` renders with Agg. Angles
+are drawn in degrees, lengths in metres, forces in newtons and torques in newton metres.
+
+The paper's convention is kept: solid lines are *with* dynamic interaction, dashed lines
+*without* (the vehicle alone, the arm following by kinematics).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from .errors import InputError
+
+__all__ = ["QUANTITY_LABELS", "QUANTITY_UNITS", "AMPLITUDE_LABELS", "COLORS", "quantity",
+           "sweep_values", "trajectory_figure", "time_history_figure", "amplitude_figure",
+           "forces_figure", "save_figure"]
+
+#: Display unit of each plotted quantity (angles in degrees).
+QUANTITY_UNITS = {
+    "x": "m", "y": "m", "psi": "deg", "theta1": "deg", "theta2": "deg",
+    "tau1": "N m", "tau2": "N m", "traction": "N", "N1": "N", "N2": "N",
+    "F1": "N", "F2": "N", "fx": "N", "fy": "N", "ee_error": "m",
+}
+
+#: Axis label (with unit) of each quantity accepted by :func:`quantity`.
+QUANTITY_LABELS = {
+    "x": "x [m]",
+    "y": "y [m]",
+    "psi": r"$\psi$ [deg]",
+    "theta1": r"$\theta_1$ [deg]",
+    "theta2": r"$\theta_2$ [deg]",
+    "tau1": r"$\tau_1$ [N m]",
+    "tau2": r"$\tau_2$ [N m]",
+    "traction": "traction f [N]",
+    "N1": "rear wheel load N1 [N]",
+    "N2": "front wheel load N2 [N]",
+    "F1": "rear suspension force F1 [N]",
+    "F2": "front suspension force F2 [N]",
+    "fx": r"$f_x$ [N]",
+    "fy": r"$f_y$ [N]",
+    "ee_error": "end-effector error [m]",
+}
+
+#: Axis label (with unit) of the amplitude of each sweep quantity (angles in degrees).
+AMPLITUDE_LABELS = {
+    "y": "amplitude of y [m]",
+    "psi": r"amplitude of $\psi$ [deg]",
+    "theta1": r"amplitude of $\theta_1$ [deg]",
+    "theta2": r"amplitude of $\theta_2$ [deg]",
+    "tau1": r"amplitude of $\tau_1$ [N m]",
+    "tau2": r"amplitude of $\tau_2$ [N m]",
+    "N1": "amplitude of N1 [N]",
+    "N2": "amplitude of N2 [N]",
+}
+
+#: Line colours: with interaction, without interaction, desired path.
+COLORS = {"with": "tab:blue", "without": "tab:red", "desired": "0.35"}
+
+_ANGLES = ("psi", "theta1", "theta2")
+
+_GETTERS = {
+    "x": lambda r: r.q[:, 0],
+    "y": lambda r: r.q[:, 1],
+    "psi": lambda r: r.q[:, 2],
+    "theta1": lambda r: r.q[:, 3],
+    "theta2": lambda r: r.q[:, 4],
+    "tau1": lambda r: r.tau1,
+    "tau2": lambda r: r.tau2,
+    "traction": lambda r: r.traction,
+    "N1": lambda r: r.wheel_loads[:, 0],
+    "N2": lambda r: r.wheel_loads[:, 1],
+    "F1": lambda r: r.suspension_forces[:, 0],
+    "F2": lambda r: r.suspension_forces[:, 1],
+    "fx": lambda r: r.fx,
+    "fy": lambda r: r.fy,
+    "ee_error": lambda r: r.ee_error,
+}
+
+
+def _check_name(name: str, valid) -> None:
+    if name not in valid:
+        raise InputError(f"unknown quantity {name!r}; valid names: {list(valid)}")
+
+
+def quantity(result, name: str) -> np.ndarray:
+    """The samples of quantity ``name`` of a :class:`pinmm.results.SimulationResult`, in display
+    units: "x", "y" [m]; "psi", "theta1", "theta2" converted from rad to [deg]; "tau1", "tau2"
+    [N m]; "traction", "N1", "N2" (wheel loads incl. preload), "F1", "F2" (suspension forces),
+    "fx", "fy" [N]; "ee_error" [m]. Returns a new float array of shape (N,).
+
+    Raises:
+        InputError: ``name`` is not one of the names above.
+    """
+    _check_name(name, _GETTERS)
+    values = np.array(_GETTERS[name](result), dtype=float)
+    return np.degrees(values) if name in _ANGLES else values
+
+
+def sweep_values(sweep, name: str) -> np.ndarray:
+    """Amplitudes of ``name`` from a :class:`pinmm.results.SweepResult` in display units:
+    angles (stored in rad) converted to [deg], others as stored ("y" [m], torques [N m],
+    loads [N])."""
+    if name not in sweep.amplitudes:
+        raise InputError(f"the sweep has no amplitude {name!r}; it has {sorted(sweep.amplitudes)}")
+    a = np.array(sweep.amplitudes[name], dtype=float)
+    return np.degrees(a) if name in _ANGLES else a
+
+
+def _title(result) -> str:
+    name = getattr(result.task, "name", "") or ""
+    describe = getattr(result.task, "describe", None)
+    line = describe() if callable(describe) else repr(result.task)
+    return f"{name}: {line}" if name else line
+
+
+def trajectory_figure(with_result, without_result) -> Figure:
+    """Figs. 3 and 8: the desired line and the actual end-effector path in {S} (X vs Y [m]),
+    with interaction (solid) and without (dashed); below, the tracking error |ee - desired|
+    [m] against time [s].
+
+    Args:
+        with_result, without_result: :class:`SimulationResult` of the same task with and
+            without dynamic interaction.
+    """
+    fig = Figure(figsize=(7.0, 6.0), layout="constrained")
+    ax, ax_err = fig.subplots(2, 1, height_ratios=(3, 1.3))
+    d = with_result.desired
+    ax.plot(d[:, 0], d[:, 1], "-", color=COLORS["desired"], lw=4.0, alpha=0.35,
+            label="desired line")
+    ax.plot(with_result.ee[:, 0], with_result.ee[:, 1], "-", color=COLORS["with"], lw=1.4,
+            label="actual, with interaction")
+    ax.plot(without_result.ee[:, 0], without_result.ee[:, 1], "--", color=COLORS["without"],
+            lw=1.4, label="actual, without interaction")
+    ax.set_xlabel("X in {S} [m]")
+    ax.set_ylabel("Y in {S} [m]")
+    ax.set_title("End-effector trajectory — " + _title(with_result), fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    ax_err.plot(with_result.t, with_result.ee_error, "-", color=COLORS["with"], lw=1.0,
+                label="with interaction")
+    ax_err.plot(without_result.t, without_result.ee_error, "--", color=COLORS["without"], lw=1.0,
+                label="without interaction")
+    ax_err.set_xlabel("t [s]")
+    ax_err.set_ylabel(QUANTITY_LABELS["ee_error"])
+    ax_err.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
+    ax_err.grid(True, alpha=0.3)
+    return fig
+
+
+def time_history_figure(with_result, without_result, name: str) -> Figure:
+    """Figs. 4-7 and 9-12: quantity ``name`` (see :func:`quantity`) against time [s], solid
+    with dynamic interaction and dashed without, as in the paper."""
+    _check_name(name, _GETTERS)
+    fig = Figure(figsize=(7.0, 3.4), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(with_result.t, quantity(with_result, name), "-", color=COLORS["with"], lw=1.2,
+            label="with dynamic interaction")
+    ax.plot(without_result.t, quantity(without_result, name), "--", color=COLORS["without"],
+            lw=1.2, label="without dynamic interaction")
+    ax.set_xlabel("t [s]")
+    ax.set_ylabel(QUANTITY_LABELS[name])
+    ax.set_title(_title(with_result), fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return fig
+
+
+def amplitude_figure(sweep_with, sweep_without, name: str, linear_with=None,
+                     linear_without=None, marks=()) -> Figure:
+    """Figs. 13-16: amplitude (half peak-to-peak, display units of :func:`sweep_values`) of
+    ``name`` against travel speed v [m/s]. Time-domain sweeps are drawn with markers, solid
+    with interaction and dashed without; optional linear frequency responses as thin lines of
+    the same colours (solid with, dashed without).
+
+    Args:
+        sweep_with, sweep_without: :class:`SweepResult` (method "time") with / without
+            interaction.
+        name: "y", "psi", "theta1", "theta2" (or any other key of both sweeps).
+        linear_with, linear_without: optional :class:`SweepResult` (method "linear").
+        marks: speeds [m/s] to mark with vertical dotted lines (e.g. v = f_n lambda).
+    """
+    fig = Figure(figsize=(7.0, 3.8), layout="constrained")
+    ax = fig.subplots()
+    ax.plot(sweep_with.speeds, sweep_values(sweep_with, name), "-o", color=COLORS["with"],
+            lw=1.6, ms=3.5, label="with interaction (time domain)")
+    ax.plot(sweep_without.speeds, sweep_values(sweep_without, name), "--s",
+            color=COLORS["without"], lw=1.6, ms=3.5, label="without interaction (time domain)")
+    if linear_with is not None:
+        ax.plot(linear_with.speeds, sweep_values(linear_with, name), "-", color=COLORS["with"],
+                lw=0.7, label="with interaction (linear)")
+    if linear_without is not None:
+        ax.plot(linear_without.speeds, sweep_values(linear_without, name), "--",
+                color=COLORS["without"], lw=0.7, label="without interaction (linear)")
+    for v in marks:
+        if v is not None and math.isfinite(v):
+            ax.axvline(v, color="0.5", ls=":", lw=0.9)
+    ax.set_xlabel("vehicle speed v [m/s] (v_f = v)")
+    ax.set_ylabel(AMPLITUDE_LABELS.get(name, f"amplitude of {name}"))
+    ax.set_title(f"Amplitude of {name} against speed", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(loc="best", fontsize=8)
+    return fig
+
+
+def forces_figure(result) -> Figure:
+    """Actuator torques tau1, tau2 [N m], the rear-axle traction [N] and the wheel loads N1, N2
+    [N] (with a zero line: a wheel lifts off where its load reaches it) against time [s]; the
+    first lift-off, if any, is marked by a vertical line."""
+    fig = Figure(figsize=(7.0, 7.0), layout="constrained")
+    ax_tau, ax_f, ax_n = fig.subplots(3, 1, sharex=True)
+    ax_tau.plot(result.t, quantity(result, "tau1"), "-", color="tab:blue", lw=1.1,
+                label=r"$\tau_1$")
+    ax_tau.plot(result.t, quantity(result, "tau2"), "-", color="tab:green", lw=1.1,
+                label=r"$\tau_2$")
+    ax_tau.set_ylabel("actuator torque [N m]")
+    ax_f.plot(result.t, quantity(result, "traction"), "-", color="tab:purple", lw=1.1,
+              label="traction f")
+    ax_f.set_ylabel(QUANTITY_LABELS["traction"])
+    ax_n.plot(result.t, quantity(result, "N1"), "-", color="tab:orange", lw=1.1,
+              label="N1 (rear)")
+    ax_n.plot(result.t, quantity(result, "N2"), "-", color="tab:brown", lw=1.1,
+              label="N2 (front)")
+    ax_n.axhline(0.0, color="k", lw=0.8, label="zero (lift-off)")
+    ax_n.set_ylabel("wheel load [N]")
+    ax_n.set_xlabel("t [s]")
+    for ax in (ax_tau, ax_f, ax_n):
+        if result.lift_off is not None:
+            ax.axvline(result.lift_off, color="k", ls=":", lw=0.9)
+        ax.grid(True, alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    mode = "with" if result.interaction else "without"
+    ax_tau.set_title(f"Forces — {_title(result)} ({mode} interaction)", fontsize=10)
+    return fig
+
+
+def save_figure(fig: Figure, path, dpi: int = 110) -> Path:
+    """Write ``fig`` to ``path`` (format from the suffix, e.g. PNG), creating the folder;
+    returns the path. The figure is not kept anywhere by matplotlib afterwards."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    return path

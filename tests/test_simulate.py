@@ -1,0 +1,236 @@
+"""The tracking simulation: exact servo-constraint method, the paper's method, no interaction."""
+
+import math
+
+import numpy as np
+import pytest
+
+import pinmm
+from pinmm import InputError, Params, PinmmError, StraightLine, example_task, simulate
+from pinmm.analysis import amplitude
+from pinmm.simulate import TrackingProblem
+
+
+@pytest.fixture(scope="module")
+def ex1():
+    return simulate(example_task(1))
+
+
+@pytest.fixture(scope="module")
+def ex1_without():
+    return simulate(example_task(1), interaction=False)
+
+
+def test_result_shapes_and_views(ex1):
+    r = ex1
+    N = 1001
+    assert r.finished and r.status == "finished"
+    assert r.t.shape == (N,) and np.allclose(np.diff(r.t), 0.01, rtol=0, atol=1e-12)
+    for name in ("q", "qd", "qdd"):
+        assert getattr(r, name).shape == (N, 5)
+    for name in ("tau1", "tau2", "traction", "fx", "fy", "ee_error", "work", "energy"):
+        assert getattr(r, name).shape == (N,)
+    assert r.wheel_loads.shape == (N, 2) and r.ee.shape == (N, 2)
+    assert np.array_equal(r.y, r.q[:, 1]) and np.array_equal(r.theta2, r.q[:, 4])
+    assert np.allclose(r.x, 0.3 * r.t, rtol=0, atol=1e-14)
+    assert np.all(r.qdd[:, 0] == 0.0)
+    assert r.params == Params() and r.task.v_f == 0.3 and r.interaction and r.elbow == 1
+    assert np.all(r.theta2 > 0)  # elbow +1
+
+
+@pytest.mark.parametrize("number", [1, 2])
+@pytest.mark.parametrize("interaction", [True, False])
+def test_tracking_error(number, interaction):
+    r = simulate(example_task(number), interaction=interaction, t_end=6.0)
+    assert r.finished
+    assert np.max(r.ee_error) < 1e-8
+    # and the end effector really moves along the line at v_f
+    assert np.allclose(r.ee[:, 0], 0.3 * r.t * math.cos(math.atan(r.task.alpha)), atol=1e-8)
+
+
+def test_elbow_down_branch():
+    r = simulate(example_task(1), elbow=-1, t_end=2.0)
+    assert r.finished and np.all(r.theta2 < 0) and np.max(r.ee_error) < 1e-8
+
+
+def test_rhs_solves_the_7x7_system(rng):
+    """The Schur-complement solve equals the full 7x7 servo-constraint system."""
+    mm = pinmm.MobileManipulator()
+    prob = TrackingProblem(mm, example_task(1).resolved(mm.params))
+    for _ in range(20):
+        t = rng.uniform(0, 10)
+        s = np.concatenate([rng.normal(0, 0.02, 2), rng.normal(0, 0.2, 2), np.zeros(3)])
+        A, rvec = prob.servo_system(t, s)
+        z = np.linalg.solve(A, rvec)
+        ds, st = prob.evaluate(t, s, full=True)
+        got = np.array([*st.qdd[1:], st.tau[0], st.tau[1], st.f])
+        assert np.max(np.abs(got - z)) / max(1.0, np.max(np.abs(z))) < 1e-11
+        # the accelerations satisfy the equations of motion with these forces
+        Q = mm.suspension_generalized_forces(st.q, st.qd) + mm.traction_generalized_force(st.q, st.f) \
+            + np.array([0, 0, 0, *st.tau])
+        assert np.max(np.abs(mm.inverse_dynamics(st.q, st.qd, st.qdd) - Q)) < 1e-10
+        # and keep the end-effector acceleration at the desired one (zero)
+        assert np.max(np.abs(mm.end_effector_acceleration(st.q, st.qd, st.qdd))) < 1e-11
+
+
+def test_work_energy_balance(ex1):
+    """Work of suspension, traction and actuators equals the change of kinetic + link gravity
+    energy (the vehicle's weight and preload cancel) to 1e-6 relative."""
+    r = ex1
+    dE = r.energy - r.energy[0]
+    scale = max(np.max(np.abs(r.work)), np.max(np.abs(dE)))
+    assert scale > 0.1
+    assert np.max(np.abs(dE - r.work)) / scale < 1e-6
+
+
+def test_massless_arm_equals_no_interaction():
+    p = Params(m1=1e-9, m2=1e-9)
+    a = simulate(example_task(1), p, t_end=5.0)
+    b = simulate(example_task(1), p, t_end=5.0, interaction=False)
+    for name in ("y", "psi", "theta1", "theta2"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert np.max(np.abs(x - y)) / np.max(np.abs(y)) < 1e-7, name
+
+
+def test_interaction_shifts_y_down(ex1, ex1_without):
+    """The links' weight pushes the vehicle below its vehicle-alone equilibrium."""
+    tail = ex1.t > 6
+    assert np.mean(ex1.y[tail]) < np.mean(ex1_without.y[tail]) - 0.01
+    assert abs(np.mean(ex1_without.y[tail])) < 1e-3
+
+
+def test_paper_method_converges_towards_exact():
+    task = example_task(1)
+    exact = simulate(task, t_end=3.0, dt=0.0025)
+    errors = []
+    for dt in (0.01, 0.005, 0.0025):
+        r = simulate(task, t_end=3.0, dt=dt, method="paper", epsilon=1e-9)
+        step = int(round(0.01 / 0.0025))
+        k = int(round(dt / 0.0025))
+        ye = exact.y[::k]
+        errors.append(np.max(np.abs(r.y - ye[: r.y.size])))
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 0.5 * errors[0]
+
+
+def test_paper_method_with_the_papers_epsilon(ex1):
+    r = simulate(example_task(1), method="paper")
+    assert r.finished and r.method == "paper"
+    err = np.max(np.abs(r.y - ex1.y))
+    assert 0 < err < np.ptp(ex1.y)  # close to exact, but not equal: the paper's error
+
+
+def _vehicle_frf(p: Params, omega: float):
+    """Analytic steady-state amplitudes (y, psi) of the linear vehicle alone."""
+    l1, l2 = p.b, p.a - p.b
+    M = np.diag([p.m_B, p.I_G])
+    K = np.array([[p.k1 + p.k2, -p.k1 * l1 + p.k2 * l2],
+                  [-p.k1 * l1 + p.k2 * l2, p.k1 * l1 ** 2 + p.k2 * l2 ** 2]])
+    C = np.array([[p.c1 + p.c2, -p.c1 * l1 + p.c2 * l2],
+                  [-p.c1 * l1 + p.c2 * l2, p.c1 * l1 ** 2 + p.c2 * l2 ** 2]])
+    k = 2 * math.pi / p.wavelength
+    U = p.U0 * np.exp(1j * k * np.array([-p.b, p.a - p.b]))  # phases of the two wheels
+    B = np.array([[p.k1, p.k2], [-p.k1 * l1, p.k2 * l2]]) + 1j * omega * \
+        np.array([[p.c1, p.c2], [-p.c1 * l1, p.c2 * l2]])
+    Z = np.linalg.solve(-omega ** 2 * M + 1j * omega * C + K, B @ U)
+    return np.abs(Z)
+
+
+@pytest.mark.parametrize("v", [0.2, 0.45, 0.6])
+def test_no_interaction_matches_vehicle_frequency_response(v):
+    p = Params(U0=1e-4, v=v, v_f=v, k1=1500.0)  # k1 changed: heave and pitch coupled
+    r = simulate(example_task(1), p, t_end=14.0, interaction=False)
+    window = max(4.0, 2 * p.wavelength / v)
+    expect = _vehicle_frf(p, 2 * math.pi * v / p.wavelength)
+    got = np.array([amplitude(r.y, r.t, window), amplitude(r.psi, r.t, window)])
+    assert np.max(np.abs(got - expect) / expect) < 1e-4
+
+
+def test_lift_off_detected():
+    # near the pitch resonance; the road phase puts both wheels at rest on a crest/trough at t = 0
+    p = Params(U0=0.08, wavelength=0.4, v=1.0, v_f=1.0)
+    road = pinmm.HarmonicRoad(p.U0, p.wavelength, math.pi / 2)
+    r = simulate(example_task(1), p, t_end=3.0, interaction=False, road=road)
+    assert np.min(r.wheel_loads[0]) > 0
+    assert r.lift_off is not None
+    i = int(np.argmax(np.min(r.wheel_loads, axis=1) <= 0))
+    assert r.t[i - 1] <= r.lift_off <= r.t[i]
+    assert simulate(example_task(1), t_end=2.0).lift_off is None
+
+
+def test_leaving_the_workspace_stops_cleanly():
+    task = StraightLine(0.0, 1.2, v_f=0.6)  # the end effector outruns the vehicle (v = 0.3)
+    r = simulate(task, t_end=10.0)
+    assert not r.finished
+    assert r.status in ("left workspace", "arm singular")
+    assert "t =" in r.message and "m" in r.message
+    assert 3.0 < r.t[-1] < 4.5 and r.t.size == r.q.shape[0]
+    assert np.all(np.isfinite(r.q)) and np.max(r.ee_error) < 1e-6
+
+
+def test_singular_system_stops_cleanly(monkeypatch):
+    """Raise the rank threshold so that it trips mid-run: the run stops with status
+    'singular', keeps its samples and returns no exploding values."""
+    import importlib
+    sim = importlib.import_module("pinmm.simulate")
+    ok = simulate(example_task(1), t_end=3.0)
+    rc = ok.extra["rcond"]
+    assert np.all(rc > 1e-3)  # the real Example 1 is far from singular
+    prob = TrackingProblem(pinmm.MobileManipulator(), example_task(1).resolved(Params()))
+    A, _ = prob.servo_system(0.0, np.zeros(7))
+    assert 1.0 / np.linalg.cond(A) > 1e-4
+    assert rc.min() < rc[0]
+    monkeypatch.setattr(sim, "SINGULAR_RCOND", 0.5 * (rc[0] + rc.min()))
+    r = simulate(example_task(1), t_end=3.0)
+    assert r.status == "singular" and "became singular at t =" in r.message
+    assert 0 < r.t[-1] < 3.0 and r.t.size == r.q.shape[0]
+    assert np.all(np.isfinite(r.q)) and np.all(np.isfinite(r.tau1))
+    monkeypatch.setattr(sim, "SINGULAR_RCOND", 10.0)  # singular from the start: an error
+    with pytest.raises(pinmm.SimulationError, match="singular at the initial state"):
+        simulate(example_task(1), t_end=1.0)
+
+
+def test_unreachable_start():
+    with pytest.raises(pinmm.ReachError, match="unreachable at the start.*distance"):
+        simulate(StraightLine(0.0, 3.0))
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"t_end": 0.0}, "t_end"), ({"t_end": -1.0}, "t_end"), ({"elbow": 0}, "elbow"),
+    ({"elbow": 2}, "elbow"), ({"method": "rk4"}, "method"), ({"dt": 0.0}, "dt"),
+    ({"dt": -0.01}, "dt"), ({"t_end": float("nan")}, "t_end"), ({"rtol": 0.0}, "rtol"),
+    ({"interaction": "yes"}, "interaction"), ({"y0": [0, 0, 0]}, "y0"),
+])
+def test_argument_errors(kw, match):
+    with pytest.raises(InputError, match=match) as exc:
+        simulate(example_task(1), **kw)
+    assert isinstance(exc.value, ValueError) and isinstance(exc.value, PinmmError)
+
+
+@pytest.mark.parametrize("alpha, beta", [(float("nan"), 1.0), (0.0, float("inf"))])
+def test_task_errors(alpha, beta):
+    with pytest.raises(InputError, match="alpha|beta"):
+        StraightLine(alpha, beta)
+
+
+def test_csv_and_dict(ex1, tmp_path):
+    path = ex1.to_csv(tmp_path / "r.csv")
+    lines = path.read_text().splitlines()
+    assert lines[0].startswith("t [s],x [m],y [m],psi [rad]")
+    assert len(lines) == 1 + ex1.t.size
+    row = [float(v) for v in lines[500].split(",")]
+    assert row[0] == ex1.t[499] and row[2] == ex1.y[499]
+    d = ex1.to_dict()
+    assert d["inputs"]["interaction"] is True and d["status"] == "finished"
+    assert d["arrays"]["tau1"][10] == ex1.tau1[10]
+    import json
+    json.dumps(d)
+
+
+def test_plot(ex1, ex1_without):
+    import matplotlib
+    matplotlib.use("Agg")
+    axes = ex1.plot()
+    ex1_without.plot(axes=axes, linestyle="--")
+    assert len(axes) == 4 and len(axes[0].lines) == 2
+    assert "[m]" in axes[0].get_ylabel()
