@@ -4,8 +4,8 @@ Example 1 (Y = 1.2 m, alpha = 0), with interaction, elbow +1, v_f = v, Table I o
 
 * Linear: :func:`pinmm.linear.frequency_response` over 1000 speeds in [0.05, 1] m/s,
   linearisation included; best of 5 repetitions (wall time).
-* Time domain: :func:`pinmm.simulate.simulate` (DOP853, rtol 1e-9, atol 1e-12, sampling
-  dt = 0.005 s) at the 20 speeds 0.05, 0.10, ..., 1.00 m/s, from y = psi = 0. The amplitude
+* Time domain: :func:`pinmm.simulate.simulate` (its default error-controlled integrator,
+  rtol 1e-9, atol 1e-12, sampling dt = 0.005 s) at the 20 speeds 0.05, 0.10, ..., 1.00 m/s, from y = psi = 0. The amplitude
   (half peak-to-peak, parabola-refined extremes, :func:`pinmm.analysis.amplitude`) is taken
   over a window of whole road periods lasting at least 3 s (one period, 6 s, at 0.05 m/s),
   after a settling time of 6 s (the slowest mode decays as exp(-4.1 t)). The 20 runs go to a
@@ -81,6 +81,13 @@ def _one(job):
             window, cpu)
 
 
+def _integrator() -> str:
+    """The integrator simulate() uses by default (recorded in the JSON)."""
+    import inspect
+    par = inspect.signature(simulate).parameters.get("integrator")
+    return str(par.default) if par is not None else "DOP853"
+
+
 def _linear_timing(params, repeats=5):
     best = math.inf
     for _ in range(repeats):
@@ -112,6 +119,7 @@ def main() -> dict:
                                           int(LINEAR_SPEEDS.size)],
                         "time_speeds": TIME_SPEEDS.tolist(), "settle_s": SETTLE,
                         "min_window_s": MIN_WINDOW, "dt_s": DT, "rtol": 1e-9, "atol": 1e-12,
+                        "integrator": _integrator(),
                         "workers": WORKERS},
               "cases": {}}
     print(f"pinmm speed sweep, Example 1 with interaction (elbow +1), {os.cpu_count()} CPUs")
@@ -135,6 +143,7 @@ def main() -> dict:
             "linear_per_speed_s": lin[U0]["wall"] / LINEAR_SPEEDS.size,
             "speedup_per_speed": (serial / len(res)) / (lin[U0]["wall"] / LINEAR_SPEEDS.size),
             "speedup_whole_sweep_serial": serial / lin[U0]["wall"],
+            "speedup_per_speed_cpu": (cpu / len(res)) / (lin[U0]["wall"] / LINEAR_SPEEDS.size),
             "status": status,
             "max_rel_diff": {k: worst[k][0] for k in OUTPUTS},
             "max_rel_diff_at_speed": {k: worst[k][1] for k in OUTPUTS},
@@ -157,6 +166,7 @@ def main() -> dict:
     line("linear per speed [s]", "linear_per_speed_s", ".2e")
     line("speed-up per speed [-]", "speedup_per_speed", ".3g")
     line("speed-up, whole sweeps [-]", "speedup_whole_sweep_serial", ".3g")
+    line("speed-up per speed, CPU time [-]", "speedup_per_speed_cpu", ".3g")
     print(f"{'time, both cases, 2-worker pool [s]':34}{pool_wall:>16.2f}")
     print("\nmax |time - linear| / linear over the 20 speeds (speed of the max in m/s)")
     for k in OUTPUTS:

@@ -6,6 +6,7 @@ theta1 link 1 from the vehicle x-axis and theta2 link 2 relative to link 1 [rad]
 """
 
 from .analysis import amplitude, sweep
+from .linear import LinearModel, Modes, frequency_response, linearize, modes
 from .errors import (InputError, ModelError, ModelFileNotFoundError, ParameterError, PinmmError,
                      ReachError, SimulationError, SingularityError, ViewerError)
 from .model import COORDINATES, FRAME_POINTS, MobileManipulator
@@ -29,4 +30,6 @@ __all__ = [
     "StraightLine", "example_task", "arm_inverse_kinematics", "simulate", "SimulationResult",
     # analysis
     "amplitude", "sweep", "SweepResult",
+    # linearised analysis
+    "linearize", "LinearModel", "modes", "Modes", "frequency_response",
 ]

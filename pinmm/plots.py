@@ -64,6 +64,8 @@ AMPLITUDE_LABELS = {
 COLORS = {"with": "tab:blue", "without": "tab:red", "desired": "0.35"}
 
 _ANGLES = ("psi", "theta1", "theta2")
+_SYMBOLS = {"y": "y", "psi": r"$\psi$", "theta1": r"$\theta_1$", "theta2": r"$\theta_2$",
+            "tau1": r"$\tau_1$", "tau2": r"$\tau_2$"}
 
 _GETTERS = {
     "x": lambda r: r.q[:, 0],
@@ -198,12 +200,15 @@ def amplitude_figure(sweep_with, sweep_without, name: str, linear_with=None,
     if linear_without is not None:
         ax.plot(linear_without.speeds, sweep_values(linear_without, name), "--",
                 color=COLORS["without"], lw=0.7, label="without interaction (linear)")
+    first = True
     for v in marks:
         if v is not None and math.isfinite(v):
-            ax.axvline(v, color="0.5", ls=":", lw=0.9)
+            ax.axvline(v, color="0.5", ls=":", lw=0.9,
+                       label=r"v = $f_n \lambda$ (vehicle alone)" if first else None)
+            first = False
     ax.set_xlabel("vehicle speed v [m/s] (v_f = v)")
     ax.set_ylabel(AMPLITUDE_LABELS.get(name, f"amplitude of {name}"))
-    ax.set_title(f"Amplitude of {name} against speed", fontsize=10)
+    ax.set_title(f"Amplitude of {_SYMBOLS.get(name, name)} against speed", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     return fig

@@ -302,23 +302,6 @@ def _linear_modes(params):
         return None, None, f"pinmm.linear.modes failed ({type(exc).__name__}: {exc})"
 
 
-def _export_animations(results, out_dir: Path):
-    """Write example1.html / example2.html with pinmm.viz.export_html; returns (files, note)."""
-    try:
-        from pinmm.viz import export_html
-    except ImportError as exc:
-        return {}, f"pinmm.viz is not importable ({exc}): no HTML animations were written"
-    files = {}
-    try:
-        for k in (1, 2):
-            path = out_dir / f"example{k}.html"
-            export_html(results[f"ex{k}_with"], path)
-            files[path.name] = path
-    except Exception as exc:
-        return files, f"the HTML export failed ({type(exc).__name__}: {exc})"
-    return files, None
-
-
 # ---------------------------------------------------------------------------------------------
 # numbers
 
@@ -567,6 +550,15 @@ def _why(numbers, claims, lin_note) -> list[str]:
         "drift and is the fairer reading of 'amplitude'. "
         + ("Its trend agrees with the paper for every quantity." if not bad_e2 else
            f"Its trend disagrees with the paper for {', '.join(bad_e2)}."))
+    cm = numbers.get("coupled_modes")
+    if cm:
+        out.append(
+            "**Why the sweep curves shift (S-*).** Linearised about Example 1, the coupled "
+            "system has modes at " + ", ".join(_g(f) for f in cm["natural_frequencies_hz"])
+            + " Hz (critical speeds " + ", ".join(_g(v) for v in cm["critical_speeds_m_s"])
+            + " m/s), below the vehicle-alone " + ", ".join(
+                _g(f) for f in numbers["natural_frequencies_hz"]) + " Hz: the arm adds mass "
+            "and inertia to the vehicle, so resonant features move to lower speeds.")
     if any(not by[f"S-{k}"].verdict.startswith("yes") for k in ("y", "psi", "theta1",
                                                                   "theta2")):
         out.append(
@@ -640,6 +632,13 @@ def _write_report(path: Path, params, numbers, claims, notes, timings, speeds, f
     lines.append(_table(rows, ("run", "status", "lift-off", "max ee error [m]",
                                "max abs tau1 [N m]", "max abs tau2 [N m]",
                                "max abs traction [N]", "min N1 [N]", "min N2 [N]")))
+    cm = numbers.get("coupled_modes")
+    lines += ["", "Coupled modes (pinmm.linear, linearised about Example 1 with interaction): "
+              + ("unavailable." if not cm else ", ".join(
+                  f"{_g(f)} Hz ({d}, damping ratio {_g(z, 3)}, critical speed {_g(v)} m/s)"
+                  for f, d, z, v in zip(cm["natural_frequencies_hz"], cm["dominant"],
+                                        cm["damping_ratios"], cm["critical_speeds_m_s"]))
+              + ".")]
     lines += ["", "Runs ending in `_paper` use the paper's Section V scheme (fixed 0.01 s "
               "steps); their Example 1 changes due to interaction are "
               + ", ".join(f"{k} {_pct(numbers['example1']['paper']['change_percent'][k])}"
@@ -652,6 +651,49 @@ def _write_report(path: Path, params, numbers, claims, notes, timings, speeds, f
               ", ".join(f"{k} {v:.2f} s" for k, v in timings.items()), ""]
     path.write_text("\n".join(lines))
 
+
+
+def _render(job):
+    """Render one file: a figure of :mod:`pinmm.plots` (PNG) or an HTML animation of
+    :mod:`pinmm.viz`; ``job`` = (function name, args, kwargs, path). Returns None, or the
+    error text of a failed HTML export (a failed figure raises)."""
+    kind, args, kwargs, path = job
+    if kind == "export_html":
+        try:
+            from pinmm.viz import export_html
+            export_html(*args, path, **kwargs)
+        except Exception as exc:  # another engineer's module: report, do not crash
+            return f"{type(exc).__name__}: {exc}"
+        return None
+    from . import plots
+    plots.save_figure(getattr(plots, kind)(*args, **kwargs), path)
+    return None
+
+
+def _write_data(out: Path, results, sweeps, numbers) -> dict:
+    """The four exact runs as CSV and the sweeps (with crossovers and peaks) as JSON."""
+    files = {}
+    for k in ("ex1_with", "ex1_without", "ex2_with", "ex2_without"):
+        files[f"{k}.csv"] = results[k].to_csv(out / f"{k}.csv")
+    doc = {k: s.to_dict() for k, s in sweeps.items()}
+    doc["crossovers"] = numbers["sweep"]["crossovers"]
+    doc["peaks"] = numbers["sweep"]["peaks"]
+    (out / "sweep.json").write_text(json.dumps(doc, indent=1, default=_json_default))
+    files["sweep.json"] = out / "sweep.json"
+    return files
+
+
+def _coupled_modes(params):
+    """Modes of the coupled system linearised on Example 1 (pinmm.linear), as a dict, or None."""
+    try:
+        from pinmm.linear import modes
+        md = modes(example_task(1), params, interaction=True)
+        return {"natural_frequencies_hz": [float(f) for f in md.natural_frequencies],
+                "critical_speeds_m_s": [float(v) for v in md.critical_speeds],
+                "damping_ratios": [float(z) for z in md.damping_ratios],
+                "dominant": list(md.dominant)}
+    except Exception:  # ImportError or a failure of another engineer's module
+        return None
 
 # ---------------------------------------------------------------------------------------------
 
@@ -683,47 +725,61 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
     params = params if params is not None else Params()
     if not isinstance(params, Params):
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
-    if speeds is None:
-        speeds = DEFAULT_SPEEDS
-    elif isinstance(speeds, (int, np.integer)) and not isinstance(speeds, bool):
-        if speeds < 2:
-            raise InputError(f"speeds = {speeds} is invalid: need at least 2 speeds")
-        speeds = np.linspace(0.05, 1.0, int(speeds))
-    speeds = np.asarray(speeds, dtype=float).ravel()
-    if speeds.size < 2 or not np.all(np.isfinite(speeds)) or np.any(speeds <= 0):
-        raise InputError(f"speeds must hold at least 2 finite speeds > 0 m/s, got "
-                         f"{speeds.tolist()}")
+    speeds = _check_speeds(speeds)
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    timings: dict = {}
-    notes: list = []
-    files: dict = {}
-
     own = executor is None
     pool = executor
     if own:
         workers = os.cpu_count() or 1
         pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
     try:
-        t0 = time.perf_counter()
-        jobs = {k: (example_task(ex), params, inter, method)
-                for k, (ex, inter, method) in _RUNS.items()}
-        _log(progress, "examples 1 and 2, with and without interaction (10 s each)")
-        futures = {k: pool.submit(_run, j) for k, j in jobs.items()} if pool else {}
-        sweeps: dict = {}
-        task1 = example_task(1)
-        sweeps["time_with"] = sweep(speeds, task1, params, interaction=True, executor=pool,
-                                    progress=progress) if pool else \
-            sweep(speeds, task1, params, interaction=True, max_workers=1, progress=progress)
-        sweeps["time_without"] = sweep(speeds, task1, params, interaction=False, executor=pool,
-                                       progress=progress) if pool else \
-            sweep(speeds, task1, params, interaction=False, max_workers=1, progress=progress)
-        results = {k: f.result() for k, f in futures.items()} if pool else \
-            {k: _run(j) for k, j in jobs.items()}
-        timings["simulations"] = time.perf_counter() - t0
+        return _reproduce(out, params, speeds, pool, progress, html, start)
     finally:
         if own and pool is not None:
             pool.shutdown()
+
+
+def _check_speeds(speeds) -> np.ndarray:
+    if speeds is None:
+        return DEFAULT_SPEEDS.copy()
+    if isinstance(speeds, (int, np.integer)) and not isinstance(speeds, bool):
+        if speeds < 2:
+            raise InputError(f"speeds = {speeds} is invalid: need at least 2 speeds")
+        return np.linspace(0.05, 1.0, int(speeds))
+    sp = np.asarray(speeds, dtype=float).ravel()
+    if sp.size < 2 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
+        raise InputError(f"speeds must hold at least 2 finite speeds > 0 m/s, got "
+                         f"{sp.tolist()}")
+    return sp
+
+
+def _map(pool, fn, jobs):
+    """fn over jobs, on the pool when there is one (results in order)."""
+    if pool is None:
+        return [fn(j) for j in jobs]
+    return [f.result() for f in [pool.submit(fn, j) for j in jobs]]
+
+
+def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> ReproduceResult:
+    timings: dict = {}
+    notes: list = []
+    files: dict = {}
+
+    # 1. simulations: the example runs are queued first, then the two sweeps on the same pool
+    t0 = time.perf_counter()
+    run_jobs = {k: (example_task(ex), params, inter, method)
+                for k, (ex, inter, method) in _RUNS.items()}
+    _log(progress, "examples 1 and 2 with and without interaction (10 s each), then the sweeps")
+    futures = {k: pool.submit(_run, j) for k, j in run_jobs.items()} if pool else {}
+    task1 = example_task(1)
+    sweeps: dict = {}
+    for key, inter in (("time_with", True), ("time_without", False)):
+        sweeps[key] = sweep(speeds, task1, params, interaction=inter, executor=pool,
+                            max_workers=1 if pool is None else None, progress=progress)
+    results = ({k: f.result() for k, f in futures.items()} if pool else
+               {k: _run(j) for k, j in run_jobs.items()})
+    timings["simulations"] = time.perf_counter() - t0
     for k, r in results.items():
         if not r.finished:
             notes.append(f"run {k} stopped at t = {r.t[-1]:.4g} s ({r.status}: {r.message}); "
@@ -735,9 +791,10 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
             notes.append(f"sweep {key}: simulations that did not finish (amplitude NaN): "
                          + "; ".join(bad))
 
+    # 2. linear analysis (optional module)
     t0 = time.perf_counter()
     lin_speeds = np.linspace(speeds.min(), speeds.max(), LINEAR_SPEEDS)
-    lw, lo, lin_note = _linear_sweeps(lin_speeds, example_task(1), params, progress)
+    lw, lo, lin_note = _linear_sweeps(lin_speeds, task1, params, progress)
     if lin_note:
         notes.append(lin_note)
     else:
@@ -747,53 +804,53 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         notes.append(modes_note)
     timings["linear"] = time.perf_counter() - t0
 
+    # 3. numbers and claims
     numbers = _compute_numbers(params, results, sweeps)
     numbers["linear_modes"] = None if lf is None else {"natural_frequencies_hz": lf,
                                                       "critical_speeds_m_s": lv}
+    numbers["coupled_modes"] = _coupled_modes(params)
     claims = _claims(params, numbers, (lf, lv))
 
+    # 4. figures and HTML animations, one pool job per file; data files meanwhile
     t0 = time.perf_counter()
-    _log(progress, f"figures and data into {out}")
-    from . import plots
+    jobs = []
+    if html:
+        try:
+            import pinmm.viz  # noqa: F401
+            jobs += [("export_html", (results[f"ex{k}_with"],), {}, out / f"example{k}.html")
+                     for k in (1, 2)]
+        except ImportError as exc:
+            notes.append(f"pinmm.viz is not importable ({exc}): no HTML animations were "
+                         "written")
+    else:
+        notes.append("HTML animations not requested (html=False)")
     for k in (1, 2):
         rw, ro = results[f"ex{k}_with"], results[f"ex{k}_without"]
         first = 3 if k == 1 else 8
-        figs = [(f"fig{first:02d}_trajectory_ex{k}.png", plots.trajectory_figure(rw, ro))]
-        figs += [(f"fig{first + 1 + i:02d}_{n}_ex{k}.png", plots.time_history_figure(rw, ro, n))
-                 for i, n in enumerate(_NAMES)]
-        figs += [(f"forces_ex{k}.png", plots.forces_figure(rw))]
-        for name, fig in figs:
-            files[name] = plots.save_figure(fig, out / name)
-    marks = numbers["critical_speeds_m_s"]
-    for i, n in enumerate(_NAMES):
-        name = f"fig{13 + i:02d}_amp_{n}.png"
-        fig = plots.amplitude_figure(sweeps["time_with"], sweeps["time_without"], n,
-                                     sweeps.get("linear_with"), sweeps.get("linear_without"),
-                                     marks=marks)
-        files[name] = plots.save_figure(fig, out / name)
-    timings["figures"] = time.perf_counter() - t0
+        jobs.append(("trajectory_figure", (rw, ro), {},
+                     out / f"fig{first:02d}_trajectory_ex{k}.png"))
+        jobs += [("time_history_figure", (rw, ro, n), {},
+                  out / f"fig{first + 1 + i:02d}_{n}_ex{k}.png") for i, n in enumerate(_NAMES)]
+        jobs.append(("forces_figure", (rw,), {}, out / f"forces_ex{k}.png"))
+    marks = tuple(numbers["critical_speeds_m_s"])
+    jobs += [("amplitude_figure", (sweeps["time_with"], sweeps["time_without"], n,
+                                   sweeps.get("linear_with"), sweeps.get("linear_without")),
+              {"marks": marks}, out / f"fig{13 + i:02d}_amp_{n}.png")
+             for i, n in enumerate(_NAMES)]
+    _log(progress, f"{len(jobs)} figures{' and animations' if html else ''} into {out}")
+    futs = [pool.submit(_render, j) for j in jobs] if pool else None
+    files.update(_write_data(out, results, sweeps, numbers))
+    outcomes = [f.result() for f in futs] if pool else [_render(j) for j in jobs]
+    for (kind, _, _, path), err in zip(jobs, outcomes):
+        if err is None:
+            files[path.name] = path
+        elif kind == "export_html":
+            notes.append(f"the HTML export of {path.name} failed ({err})")
+        else:
+            raise RuntimeError(f"rendering {path.name} failed: {err}")
+    timings["files"] = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
-    for k in ("ex1_with", "ex1_without", "ex2_with", "ex2_without"):
-        files[f"{k}.csv"] = results[k].to_csv(out / f"{k}.csv")
-    sweep_doc = {k: s.to_dict() for k, s in sweeps.items()}
-    sweep_doc["crossovers"] = numbers["sweep"]["crossovers"]
-    sweep_doc["peaks"] = numbers["sweep"]["peaks"]
-    (out / "sweep.json").write_text(json.dumps(sweep_doc, indent=1))
-    files["sweep.json"] = out / "sweep.json"
-    timings["data"] = time.perf_counter() - t0
-
-    if html:
-        t0 = time.perf_counter()
-        _log(progress, "HTML animations")
-        hf, note = _export_animations(results, out)
-        files.update(hf)
-        if note:
-            notes.append(note)
-        timings["html"] = time.perf_counter() - t0
-    else:
-        notes.append("HTML animations not requested (html=False)")
-
+    # 5. numbers.json and report.md
     files["numbers.json"] = out / "numbers.json"
     files["report.md"] = out / "report.md"
     timings["total"] = time.perf_counter() - start

@@ -185,7 +185,7 @@ class SimulationResult:
 
 #: Quantities of a sweep, with units (angles in rad, torques in N m).
 SWEEP_QUANTITIES = {"y": "m", "psi": "rad", "theta1": "rad", "theta2": "rad", "tau1": "N m",
-                    "tau2": "N m"}
+                    "tau2": "N m", "N1": "N", "N2": "N", "ee_error": "m"}
 
 
 @dataclass

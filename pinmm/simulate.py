@@ -14,7 +14,9 @@ axle). M, h - Q_s, J and dJ/dt qd come from Pinocchio (CRBA, RNEA with the suspe
 vehicle-weight compensation as external wrenches, frame Jacobian, classical acceleration). The
 system is solved by eliminating tau, f and the arm accelerations (a 2x2 Schur complement on
 ydd, psidd); a vanishing determinant of that complement (the 7x7 system losing rank) stops the
-run. The state is integrated by scipy's error-controlled DOP853 stepper.
+run. The state is integrated by one of scipy's error-controlled steppers (``integrator``:
+LSODA by default, whose variable-order Adams method needs about half the right-hand-side
+evaluations of DOP853 here at equal accuracy; "DOP853", "RK45", "Radau", "BDF" also work).
 
 ``method="paper"`` is Section V of the paper: fixed steps, arm rates and accelerations from
 finite differences of the inverse kinematics, iterated until the changes fall below epsilon.
@@ -32,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
-from scipy.integrate import DOP853
+from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau
 
 from ._checks import as_scalar
 from .errors import InputError, ReachError, SimulationError, SingularityError
@@ -44,6 +46,8 @@ from .tasks import StraightLine, arm_inverse_kinematics
 __all__ = ["simulate", "TrackingProblem", "METHODS", "SINGULAR_RCOND"]
 
 METHODS = ("exact", "paper")
+#: scipy steppers accepted by ``simulate(..., integrator=...)``.
+INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF}
 #: Reciprocal condition (2 sigma_min / sigma_max estimate) of the Schur complement below which
 #: the coupled system counts as singular.
 SINGULAR_RCOND = 1e-9
@@ -51,9 +55,9 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 class _Singular(Exception):
-    def __init__(self, t: float, rcond: float):
+    def __init__(self, t: float, rcond: float, y: float = 0.0, psi: float = 0.0):
         super().__init__(t, rcond)
-        self.t, self.rcond = t, rcond
+        self.t, self.rcond, self.y, self.psi = t, rcond, y, psi
 
 
 @dataclass
@@ -101,8 +105,10 @@ class TrackingProblem:
 
     def evaluate(self, t: float, s, full: bool = False):
         """Derivative of s = (y, psi, dy, dpsi, W_susp, W_trac, W_act) at t; with ``full`` also
-        the :class:`_State`. Raises ReachError / SingularityError / _Singular."""
-        self.nfev += 1
+        the :class:`_State`. Raises ReachError / SingularityError / _Singular. ``nfev`` counts
+        the integrator's calls (not the ``full`` ones used to sample the output)."""
+        if not full:
+            self.nfev += 1
         p, m, d = self.p, self._m, self._d
         y, psi, dy, dpsi = float(s[0]), float(s[1]), float(s[2]), float(s[3])
         th1, th2, pos, vel, acc = self.arm_pose(t, y, psi)
@@ -151,7 +157,7 @@ class TrackingProblem:
             detS = S00 * S11 - S01 * S10
             rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
             if not rcond > SINGULAR_RCOND:
-                raise _Singular(t, rcond)
+                raise _Singular(t, rcond, y, psi)
             ydd = (S11 * R0 - S01 * R1) / detS
             psidd = (-S10 * R0 + S00 * R1) / detS
             th1dd = Ge0 - H00 * ydd - H01 * psidd
@@ -237,7 +243,7 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
              elbow: int = 1, method: str = "exact", dt: float = 0.01, y0=None,
              rtol: float = 1e-9, atol: float = 1e-12, *, model: MobileManipulator | None = None,
              road=None, deflection: str = "small_angle", epsilon: float = 0.01,
-             max_iterations: int = 100) -> SimulationResult:
+             max_iterations: int = 100, integrator: str = "LSODA") -> SimulationResult:
     """Simulate the vehicle crossing the road while the end effector tracks ``task``.
 
     Args:
@@ -246,7 +252,7 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         t_end: duration [s] (> 0).
         interaction: with (True) or without (False) the arm's dynamic reaction on the vehicle.
         elbow: +1 (theta2 > 0) or -1 (theta2 < 0) inverse-kinematics branch.
-        method: "exact" (servo constraint, error-controlled DOP853) or "paper" (Section V).
+        method: "exact" (servo constraint, error-controlled integration) or "paper" (Section V).
         dt: output sampling interval [s]; for "paper" also its fixed step.
         y0: initial (y [m], psi [rad], dy [m/s], dpsi [rad/s]); zeros by default.
         rtol, atol: integrator tolerances ("exact").
@@ -256,6 +262,8 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         deflection: "small_angle" (default) or "exact" spring deflections.
         epsilon: convergence threshold of the "paper" iteration (the paper's 0.01).
         max_iterations: cap on the "paper" iterations per step.
+        integrator: the scipy stepper of the exact method ("LSODA" default, "DOP853", "RK45",
+            "Radau", "BDF").
 
     Returns:
         A :class:`SimulationResult`. If the target leaves the workspace, the arm becomes
@@ -268,6 +276,9 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
     t_end, elbow, dt, rtol, atol = _check_options(t_end, elbow, method, dt, rtol, atol,
                                                   interaction)
+    if integrator not in INTEGRATORS:
+        raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
+                         f"{list(INTEGRATORS)}")
     if not hasattr(task, "desired"):
         raise InputError(f"task must have a desired(t) method (e.g. pinmm.StraightLine), got "
                          f"{task!r}")
@@ -292,18 +303,36 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     t_grid = np.arange(n + 1) * dt
     start = time.perf_counter()
     if method == "exact":
-        samples, status, message = _run_exact(prob, y0, t_grid, t_end, rtol, atol)
+        samples, status, message = _run_exact(prob, y0, t_grid, t_end, rtol, atol,
+                                              INTEGRATORS[integrator])
     else:
         samples, status, message = _run_paper(prob, y0, t_grid, epsilon, max_iterations)
     wall = time.perf_counter() - start
     return _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0, wall)
 
 
-def _stop_reason(exc: Exception, t: float) -> tuple[str, str]:
+def _reach(prob: TrackingProblem, t: float, y: float, psi: float):
+    """(distance of the target from the arm base, margin to the nearest reach limit, inner,
+    outer) [m] at time t for the vehicle state (y, psi)."""
+    p = prob.p
+    pos = prob.task.desired(t)[0]
+    cp, sp = math.cos(psi), math.sin(psi)
+    bx = p.v * t + cp * p.c - sp * p.e
+    by = y + sp * p.c + cp * p.e
+    d = math.hypot(pos[0] - bx, pos[1] - by)
+    outer, inner = p.l1 + p.l2, abs(p.l1 - p.l2)
+    return d, min(outer - d, d - inner), inner, outer
+
+
+def _stop_reason(exc: Exception, t: float, prob: TrackingProblem | None = None):
     if isinstance(exc, _Singular):
-        return ("singular", f"the coupled equations became singular at t = {exc.t:.6g} s "
-                            f"(reciprocal condition {exc.rcond:.3g} of the 7x7 system's reduced "
-                            "form): the arm can no longer hold the line against the vehicle")
+        msg = (f"the coupled equations became singular at t = {exc.t:.6g} s (reciprocal "
+               f"condition {exc.rcond:.3g} of the 7x7 system's reduced form)")
+        if prob is not None:
+            d, margin, inner, outer = _reach(prob, exc.t, exc.y, exc.psi)
+            msg += (f"; the end-effector target is {d:.6g} m from the arm base, {margin:.3g} m "
+                    f"inside the edge of the reach [{inner:.6g}, {outer:.6g}] m")
+        return ("singular", msg)
     if isinstance(exc, SingularityError):
         return ("arm singular", f"stopped near t = {t:.6g} s: {exc}")
     if isinstance(exc, ReachError):
@@ -312,33 +341,27 @@ def _stop_reason(exc: Exception, t: float) -> tuple[str, str]:
 
 
 def _integrator_failure(prob: TrackingProblem, solver, err) -> tuple[str, str]:
-    """Classify a DOP853 failure: near the edge of the arm's workspace the servo accelerations
-    grow without bound (like (reach - d)^-3/2), which is what stops the stepper."""
-    p, t = prob.p, solver.t
-    y, psi = solver.y[0], solver.y[1]
-    pos = prob.task.desired(t)[0]
-    cp, sp = math.cos(psi), math.sin(psi)
-    bx = p.v * t + cp * p.c - sp * p.e
-    by = y + sp * p.c + cp * p.e
-    d = math.hypot(pos[0] - bx, pos[1] - by)
-    outer, inner = p.l1 + p.l2, abs(p.l1 - p.l2)
-    margin = min(outer - d, d - inner)
+    """Classify an integrator failure: near the edge of the arm's workspace the servo
+    accelerations grow without bound (like (reach - d)^-3/2), which is what stops the stepper."""
+    t = solver.t
+    d, margin, inner, outer = _reach(prob, t, solver.y[0], solver.y[1])
     if margin < 1e-2 * outer:
         return ("left workspace",
                 f"stopped at t = {t:.6g} s: the end-effector target is {d:.6g} m from the arm "
                 f"base, {margin:.3g} m from the edge of the reach [{inner:.6g}, {outer:.6g}] m; "
                 "the arm accelerations needed to stay on the line grow without bound there "
                 f"(integrator: {err})")
-    return ("integrator failed", f"DOP853 failed at t = {t:.6g} s: {err}")
+    return ("integrator failed", f"{type(solver).__name__} failed at t = {t:.6g} s: {err}")
 
 
-def _run_exact(prob: TrackingProblem, y0, t_grid, t_end, rtol, atol):
+def _run_exact(prob: TrackingProblem, y0, t_grid, t_end, rtol, atol, stepper):
     s0 = np.concatenate([y0, np.zeros(3)])
     out_t, out_s = [t_grid[0]], [s0]
     k = 1
     status, message = "finished", ""
     try:
-        solver = DOP853(prob.rhs, 0.0, s0, t_end, rtol=rtol, atol=atol)
+        prob.evaluate(0.0, s0)
+        solver = stepper(prob.rhs, 0.0, s0, t_end, rtol=rtol, atol=atol)
     except _Singular as exc:
         raise SimulationError(f"the coupled equations are singular at the initial state "
                               f"(reciprocal condition {exc.rcond:.3g} <= {SINGULAR_RCOND:g})") from None
@@ -346,7 +369,7 @@ def _run_exact(prob: TrackingProblem, y0, t_grid, t_end, rtol, atol):
         try:
             err = solver.step()
         except (ReachError, _Singular) as exc:
-            status, message = _stop_reason(exc, solver.t)
+            status, message = _stop_reason(exc, solver.t, prob)
             break
         if solver.status == "failed":
             status, message = _integrator_failure(prob, solver, err)
@@ -438,7 +461,12 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
     rcond = np.full(N, math.nan)
     for i in range(N):
         if method == "exact":
-            ds, st = prob.evaluate(t[i], S[i], full=True)
+            try:
+                ds, st = prob.evaluate(t[i], S[i], full=True)
+            except (ReachError, _Singular) as exc:  # an interpolated sample past the edge
+                status, message = _stop_reason(exc, t[i], prob)
+                N = i
+                break
             q[i], qd[i], qdd[i], tau[i], f[i] = st.q, st.qd, st.qdd, st.tau, st.f
             Fs[i] = st.F
             rcond[i] = st.rcond
@@ -458,6 +486,10 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
         ee[i] = mm.end_effector(q[i])
         des[i] = prob.task.desired(t[i])[0]
         energy[i] = mm.kinetic_energy(q[i], qd[i]) + mm.gravity_potential_energy(q[i])
+    if N < t.size:
+        t, S = t[:N], S[:N]
+        q, qd, qdd, tau, f, Fs, wrench = q[:N], qd[:N], qdd[:N], tau[:N], f[:N], Fs[:N], wrench[:N]
+        ee, des, work, energy, rcond = ee[:N], des[:N], work[:N], energy[:N], rcond[:N]
     if method == "paper":
         # power integrated by the trapezoidal rule (the paper's scheme has no work integral)
         Pw = np.array([Fs[i, 0] * (qd[i, 1] - p.b * math.cos(q[i, 2]) * qd[i, 2])
@@ -476,7 +508,8 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
             w = np.min(loads[i - 1]), np.min(loads[i])
             lift = float(t[i - 1] + (t[i] - t[i - 1]) * w[0] / (w[0] - w[1]))
     err = np.linalg.norm(ee - des, axis=1)
-    if status == "finished" and N and t[-1] < t_end - dt * 0.5:
+    last = math.floor(t_end / dt + 1e-9) * dt  # the last sample time of the grid
+    if status == "finished" and N and t[-1] < last - 1e-9 * max(1.0, last):
         status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
     if status == "finished":
         message = f"reached t_end = {t_end:g} s"

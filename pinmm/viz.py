@@ -1197,8 +1197,10 @@ def _result_from_args(args):
     from .simulate import simulate
     from .tasks import example_task
     params = Params.from_assignments(getattr(args, "set", []) or [])
-    return simulate(example_task(args.example), params, t_end=args.t_end,
-                    interaction=not args.no_interaction, elbow=args.elbow)
+    return simulate(example_task(getattr(args, "example", 1)), params,
+                    t_end=getattr(args, "t_end", 10.0),
+                    interaction=not getattr(args, "no_interaction", False),
+                    elbow=getattr(args, "elbow", 1))
 
 
 def _report(result, out) -> None:
@@ -1214,7 +1216,9 @@ def cli_animate(args, out=None) -> int:
     result = _result_from_args(args)
     _report(result, out)
     start = time.perf_counter()
-    path = export_html(result, args.html, follow=not args.static_camera)
+    follow = not getattr(args, "static_camera", False)
+    path = export_html(result, getattr(args, "html", None) or "pinmm_animation.html",
+                       follow=follow)
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, {time.perf_counter() - start:.2f}"
           " s); open it in a web browser (works offline)", file=out)
     return 0
@@ -1227,16 +1231,18 @@ def cli_view(args, out=None) -> int:
     out = out if out is not None else sys.stdout
     result = _result_from_args(args)
     _report(result, out)
-    timeout = args.timeout if args.timeout is not None else 300.0
-    with Viewer(params=result.params, port=args.port, open=getattr(args, "open", False)) as v:
+    timeout = getattr(args, "timeout", None) or 300.0
+    follow = not getattr(args, "static_camera", False)
+    with Viewer(params=result.params, port=getattr(args, "port", None),
+                open=getattr(args, "open", False)) as v:
         print(f"meshcat viewer: {v.url}  (listening on 127.0.0.1 only; Ctrl-C to stop)",
               file=out, flush=True)
         v.wait_for_browser(timeout)
         if getattr(args, "html", None):
-            path = v.export_html(result, args.html, follow=not args.static_camera)
+            path = v.export_html(result, args.html, follow=follow)
             print(f"wrote {path}", file=out)
         else:
-            v.animate(result, follow=not args.static_camera)
+            v.animate(result, follow=follow)
         print("browser connected; playing the animation (replay it from Open Controls -> "
               "Animations). Ctrl-C to stop.", file=out, flush=True)
         try:

@@ -38,7 +38,8 @@ def test_simulate_writes_csv_and_json(tmp_path, capsys):
 
 def test_simulate_stopped_early_exit_status(capsys):
     assert main(["simulate", "--beta", "1.2", "--set", "v_f=0.6", "--t-end", "6"]) == 3
-    assert "left workspace" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "status: " in out and "reach" in out and "finished" not in out.split("status:")[1][:12]
 
 
 def test_unreachable_task_is_a_clean_error(capsys):

@@ -48,6 +48,11 @@ def test_tracking_error(number, interaction):
     assert np.allclose(r.ee[:, 0], 0.3 * r.t * math.cos(math.atan(r.task.alpha)), atol=1e-8)
 
 
+def test_t_end_off_the_sampling_grid():
+    r = simulate(example_task(1), t_end=1.2345, dt=0.01)
+    assert r.finished and r.t[-1] == pytest.approx(1.23, abs=1e-12)
+
+
 def test_elbow_down_branch():
     r = simulate(example_task(1), elbow=-1, t_end=2.0)
     assert r.finished and np.all(r.theta2 < 0) and np.max(r.ee_error) < 1e-8
@@ -162,8 +167,9 @@ def test_leaving_the_workspace_stops_cleanly():
     task = StraightLine(0.0, 1.2, v_f=0.6)  # the end effector outruns the vehicle (v = 0.3)
     r = simulate(task, t_end=10.0)
     assert not r.finished
-    assert r.status in ("left workspace", "arm singular")
-    assert "t =" in r.message and "m" in r.message
+    # the arm nears full stretch (1.4 m): the servo system degenerates or the target leaves
+    assert r.status in ("left workspace", "arm singular", "singular")
+    assert "t =" in r.message and "reach" in r.message
     assert 3.0 < r.t[-1] < 4.5 and r.t.size == r.q.shape[0]
     assert np.all(np.isfinite(r.q)) and np.max(r.ee_error) < 1e-6
 

@@ -253,7 +253,6 @@ def test_screenshot_shows_the_system(static_page, result, tmp_path):
     counts = {name: int(_hsv_mask(img, viz.COLORS[name]).sum())
               for name in ("vehicle", "link1", "link2", "end_effector", "trace")}
     # the body is ~1.2 m x 0.16 m, the links 0.7 m x 0.05 m, the sphere 0.09 m across
-    print("pixel counts", counts)
     assert counts["vehicle"] > 15_000, counts
     assert counts["link1"] > 2_000 and counts["link2"] > 2_000, counts
     assert counts["end_effector"] > 300, counts

@@ -1,0 +1,457 @@
+"""pinmm.plots (figures, units) and pinmm.report (the Section VI reproduction).
+
+The reproduction runs once per module with a 4-speed sweep and no HTML; its report.md is
+parsed back and every number of the claims table is compared with the same number recomputed
+here from the returned runs and sweeps (amplitudes by pinmm.analysis.amplitude, crossovers by
+an independent interpolation, natural frequencies from the closed forms of the decoupled
+Table I vehicle).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import re
+import sys
+
+import matplotlib.image
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+
+from pinmm import plots, report
+from pinmm.analysis import amplitude
+from pinmm.errors import InputError
+from pinmm.params import Params
+from pinmm.results import SweepResult
+from pinmm.simulate import simulate
+from pinmm.tasks import example_task
+
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+SPEEDS = np.array([0.2, 0.45, 0.7, 0.95])
+CLAIM_IDS = ["N-freq", "N-speed", "E1-y", "E1-psi", "E1-theta1", "E1-theta2", "E1-shift",
+             "E2-y", "E2-psi", "E2-theta1", "E2-theta2", "S-y", "S-psi", "S-theta1",
+             "S-theta2"]
+
+
+# --------------------------------------------------------------------------- fixtures
+@pytest.fixture(scope="module")
+def runs():
+    """Short (1 s) Example 1 runs with and without interaction."""
+    task = example_task(1)
+    return (simulate(task, t_end=1.0, interaction=True),
+            simulate(task, t_end=1.0, interaction=False))
+
+
+@pytest.fixture(scope="module")
+def sweeps():
+    """Synthetic sweeps (SweepResult objects built by hand) for the amplitude figure."""
+    v = np.linspace(0.1, 1.0, 7)
+    amps = {k: 0.01 + 0.02 * np.sin(3 * v) for k in ("y", "psi", "theta1", "theta2")}
+    make = lambda inter, method, f: SweepResult(  # noqa: E731
+        speeds=v, amplitudes={k: f * a for k, a in amps.items()}, interaction=inter,
+        method=method, params=Params())
+    return make(True, "time", 1.2), make(False, "time", 1.0), make(True, "linear", 1.1), \
+        make(False, "linear", 0.9)
+
+
+@pytest.fixture(scope="module")
+def repro(tmp_path_factory):
+    out = tmp_path_factory.mktemp("reproduce")
+    return report.reproduce(out, speeds=SPEEDS, progress=False, html=False)
+
+
+def _rows(text: str) -> dict:
+    """The claims table of report.md: id -> list of cells."""
+    section = text.split("## Claims of the paper")[1].split("\n## ")[0]
+    rows = {}
+    for line in section.splitlines():
+        if line.startswith("| ") and not line.startswith("| id "):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            rows[cells[0]] = cells
+    return rows
+
+
+def _floats(cell: str) -> list[float]:
+    return [float(x) for x in report.NUMBER_RE.findall(cell)]
+
+
+def _assert_numbers(parsed, expected, what):
+    assert len(parsed) >= len(expected), f"{what}: {parsed} vs {expected}"
+    for p, e in zip(parsed, expected):
+        assert p == pytest.approx(e, rel=1e-3, abs=1e-9), f"{what}: {parsed} vs {expected}"
+
+
+# --------------------------------------------------------------------------- plots: units
+def test_quantity_converts_angles_to_degrees_and_keeps_si(runs):
+    r, _ = runs
+    for i, name in ((2, "psi"), (3, "theta1"), (4, "theta2")):
+        np.testing.assert_allclose(plots.quantity(r, name), r.q[:, i] * 180.0 / math.pi,
+                                   rtol=1e-15)
+    np.testing.assert_array_equal(plots.quantity(r, "y"), r.q[:, 1])
+    np.testing.assert_array_equal(plots.quantity(r, "tau1"), r.tau1)
+    np.testing.assert_array_equal(plots.quantity(r, "tau2"), r.tau2)
+    np.testing.assert_array_equal(plots.quantity(r, "traction"), r.traction)
+    np.testing.assert_array_equal(plots.quantity(r, "N1"), r.wheel_loads[:, 0])
+    np.testing.assert_array_equal(plots.quantity(r, "N2"), r.wheel_loads[:, 1])
+    np.testing.assert_array_equal(plots.quantity(r, "fx"), r.fx)
+    np.testing.assert_array_equal(plots.quantity(r, "fy"), r.fy)
+    np.testing.assert_array_equal(plots.quantity(r, "ee_error"), r.ee_error)
+
+
+def test_quantity_returns_a_copy_and_rejects_unknown_names(runs):
+    r, _ = runs
+    before = r.q[:, 1].copy()
+    plots.quantity(r, "y")[:] = 99.0
+    np.testing.assert_array_equal(r.q[:, 1], before)
+    with pytest.raises(InputError, match="unknown quantity 'speed'"):
+        plots.quantity(r, "speed")
+
+
+def test_every_label_names_its_unit():
+    for name, label in plots.QUANTITY_LABELS.items():
+        unit = plots.QUANTITY_UNITS[name]
+        assert label.endswith(f"[{unit}]"), (name, label)
+    for name in ("psi", "theta1", "theta2"):
+        assert plots.QUANTITY_UNITS[name] == "deg"
+    for name in ("tau1", "tau2"):
+        assert plots.QUANTITY_UNITS[name] == "N m"
+    for name in ("traction", "N1", "N2", "fx", "fy"):
+        assert plots.QUANTITY_UNITS[name] == "N"
+    assert set(plots.QUANTITY_UNITS) == set(plots.QUANTITY_LABELS)
+
+
+# --------------------------------------------------------------------------- plots: figures
+def test_time_history_figure_solid_with_dashed_without(runs):
+    rw, ro = runs
+    fig = plots.time_history_figure(rw, ro, "theta2")
+    assert isinstance(fig, Figure)
+    (ax,) = fig.axes
+    lines = ax.get_lines()
+    assert [ln.get_linestyle() for ln in lines] == ["-", "--"]
+    assert "with" in lines[0].get_label() and "without" in lines[1].get_label()
+    np.testing.assert_allclose(lines[0].get_ydata(), np.degrees(rw.theta2))
+    np.testing.assert_allclose(lines[1].get_ydata(), np.degrees(ro.theta2))
+    np.testing.assert_allclose(lines[0].get_xdata(), rw.t)
+    assert ax.get_xlabel() == "t [s]"
+    assert ax.get_ylabel() == plots.QUANTITY_LABELS["theta2"] and "[deg]" in ax.get_ylabel()
+    with pytest.raises(InputError):
+        plots.time_history_figure(rw, ro, "nope")
+
+
+def test_trajectory_figure_draws_desired_and_both_paths(runs):
+    rw, ro = runs
+    fig = plots.trajectory_figure(rw, ro)
+    ax, ax_err = fig.axes
+    desired, with_line, without_line = ax.get_lines()
+    np.testing.assert_allclose(desired.get_xdata(), rw.desired[:, 0])
+    np.testing.assert_allclose(desired.get_ydata(), rw.desired[:, 1])
+    np.testing.assert_allclose(with_line.get_xdata(), rw.ee[:, 0])
+    np.testing.assert_allclose(without_line.get_ydata(), ro.ee[:, 1])
+    assert (with_line.get_linestyle(), without_line.get_linestyle()) == ("-", "--")
+    assert ax.get_xlabel().endswith("[m]") and ax.get_ylabel().endswith("[m]")
+    assert ax_err.get_ylabel() == plots.QUANTITY_LABELS["ee_error"]
+    np.testing.assert_allclose(ax_err.get_lines()[0].get_ydata(), rw.ee_error)
+
+
+def test_amplitude_figure_time_and_linear_curves(sweeps):
+    tw, to, lw, lo = sweeps
+    fig = plots.amplitude_figure(tw, to, "psi")
+    (ax,) = fig.axes
+    lines = ax.get_lines()
+    assert [ln.get_linestyle() for ln in lines] == ["-", "--"]
+    np.testing.assert_allclose(lines[0].get_ydata(), np.degrees(tw.amplitudes["psi"]))
+    np.testing.assert_allclose(lines[1].get_xdata(), to.speeds)
+    assert ax.get_ylabel().endswith("[deg]") and "[m/s]" in ax.get_xlabel()
+
+    fig = plots.amplitude_figure(tw, to, "y", lw, lo, marks=(0.477, 0.74))
+    (ax,) = fig.axes
+    data = [ln for ln in ax.get_lines() if len(ln.get_xdata()) > 2]
+    assert len(data) == 4
+    (a, b, c, d) = data
+    assert a.get_color() == c.get_color() and b.get_color() == d.get_color()
+    assert a.get_color() != b.get_color()
+    assert c.get_linewidth() < a.get_linewidth() and d.get_linewidth() < b.get_linewidth()
+    assert (c.get_linestyle(), d.get_linestyle()) == ("-", "--")
+    np.testing.assert_allclose(c.get_ydata(), lw.amplitudes["y"])  # metres, not converted
+    verticals = [ln for ln in ax.get_lines() if len(ln.get_xdata()) == 2]
+    assert sorted(ln.get_xdata()[0] for ln in verticals) == [0.477, 0.74]
+    assert ax.get_ylabel().endswith("[m]")
+
+
+def test_forces_figure_has_torques_traction_and_loads_with_zero_line(runs):
+    rw, _ = runs
+    fig = plots.forces_figure(rw)
+    ax_tau, ax_f, ax_n = fig.axes
+    np.testing.assert_allclose(ax_tau.get_lines()[0].get_ydata(), rw.tau1)
+    np.testing.assert_allclose(ax_tau.get_lines()[1].get_ydata(), rw.tau2)
+    assert "[N m]" in ax_tau.get_ylabel()
+    np.testing.assert_allclose(ax_f.get_lines()[0].get_ydata(), rw.traction)
+    assert ax_f.get_ylabel().endswith("[N]") and ax_n.get_ylabel().endswith("[N]")
+    n1, n2 = ax_n.get_lines()[:2]
+    np.testing.assert_allclose(n1.get_ydata(), rw.wheel_loads[:, 0])
+    np.testing.assert_allclose(n2.get_ydata(), rw.wheel_loads[:, 1])
+    assert any(np.all(np.asarray(ln.get_ydata(), dtype=float) == 0.0)
+               for ln in ax_n.get_lines()[2:])
+    assert ax_n.get_xlabel() == "t [s]"
+
+
+def test_result_plot_uses_the_labels(runs):
+    rw, _ = runs
+    axes = rw.plot(quantities=("y", "psi"))
+    assert [ax.get_ylabel() for ax in axes] == [plots.QUANTITY_LABELS["y"],
+                                                plots.QUANTITY_LABELS["psi"]]
+    np.testing.assert_allclose(axes[1].get_lines()[0].get_ydata(), np.degrees(rw.psi))
+    import matplotlib.pyplot as plt
+    plt.close(axes[0].figure)
+
+
+def test_save_figure_writes_a_png(runs, tmp_path):
+    path = plots.save_figure(plots.forces_figure(runs[0]), tmp_path / "sub" / "f.png")
+    assert path.read_bytes()[:8] == PNG_MAGIC
+
+
+# --------------------------------------------------------------------------- report helpers
+def test_crossovers_interpolate_linearly_with_direction():
+    v = np.array([0.1, 0.3, 0.5, 0.7, 0.9])
+    without = np.ones(5)
+    # difference 0.2, 0.1, -0.1, -0.3, 0.1: crossings at 0.4 (+ to -) and 0.85 (- to +)
+    with_ = without + np.array([0.2, 0.1, -0.1, -0.3, 0.1])
+    cs = report.crossovers(v, with_, without)
+    assert [d for _, d in cs] == ["higher below", "lower below"]
+    np.testing.assert_allclose([c for c, _ in cs], [0.4, 0.85])
+    assert report.crossovers(v, without + 1.0, without) == []
+    with_nan = with_.copy()
+    with_nan[1] = np.nan
+    np.testing.assert_allclose([c for c, _ in report.crossovers(v, with_nan, without)],
+                               [0.1 + 0.4 * 0.2 / 0.3, 0.85])
+
+
+def test_local_peaks_refine_a_parabola_exactly():
+    v = np.linspace(0.0, 1.0, 11)
+    a = 2.0 - 5.0 * (v - 0.33) ** 2
+    (peak,) = report.local_peaks(v, a)
+    assert peak == pytest.approx((0.33, 2.0), rel=1e-12)
+    two = np.sin(2 * np.pi * 2 * v[:10])  # maxima near 0.125 and 0.625
+    assert len(report.local_peaks(v[:10], two)) == 2
+    assert report.local_peaks(v, v) == [(1.0, 1.0)]  # monotone: the end sample
+
+
+def test_oscillation_removes_a_drift_and_keeps_the_sine():
+    t = np.arange(0.0, 10.0 + 1e-9, 0.01)
+    s = 0.5 * np.sin(2 * np.pi * t) + 3.0 * t + 0.2 * t ** 2
+    o = report.oscillation(s, t, 1.0)
+    inner = np.isfinite(o)
+    assert inner.sum() == t.size - 100  # half a period (50 samples) lost at each end
+    # the trapezoidal one-period mean removes the sine exactly, and of the quadratic leaves
+    # minus 0.2 times the trapezoidal mean of u^2 over [-1/2, 1/2]: 1/12 + dt^2/6
+    np.testing.assert_allclose(o[inner], 0.5 * np.sin(2 * np.pi * t[inner])
+                               - 0.2 * (1 / 12 + 0.01 ** 2 / 6), atol=1e-9)
+    assert report.window_amplitude(o, t, 2.0, 5.0) == pytest.approx(0.5, rel=1e-6)
+    assert math.isnan(report.window_amplitude(o, t, 9.6, 10.0))  # needs the missing mean
+    assert math.isnan(report.window_amplitude(s, t, 8.0, 11.0))  # beyond the record
+
+
+def test_vehicle_natural_frequencies_closed_form_when_decoupled():
+    p = Params()
+    assert p.k1 * p.b == pytest.approx(p.k2 * (p.a - p.b))  # Table I decouples the modes
+    f = report.vehicle_natural_frequencies(p)
+    heave = math.sqrt((p.k1 + p.k2) / p.m_B) / (2 * math.pi)
+    pitch = math.sqrt((p.k1 * p.b ** 2 + p.k2 * (p.a - p.b) ** 2) / p.I_G) / (2 * math.pi)
+    np.testing.assert_allclose(f, sorted([heave, pitch]), rtol=1e-12)
+
+
+def test_linear_and_viz_missing_give_notes_not_errors(monkeypatch, tmp_path, runs):
+    monkeypatch.setitem(sys.modules, "pinmm.linear", None)  # import now raises ImportError
+    lw, lo, note = report._linear_sweeps(SPEEDS, example_task(1), Params(), False)
+    assert lw is None and lo is None and "unavailable" in note
+    f, v, note = report._linear_modes(Params())
+    assert f is None and v is None and "not importable" in note
+    assert report._coupled_modes(Params()) is None
+    monkeypatch.setitem(sys.modules, "pinmm.viz", None)
+    err = report._render(("export_html", (runs[0],), {}, tmp_path / "a.html"))
+    assert "ImportError" in err or "ModuleNotFoundError" in err
+    assert not (tmp_path / "a.html").exists()
+
+
+def test_reproduce_rejects_bad_inputs(tmp_path):
+    with pytest.raises(InputError, match="at least 2"):
+        report.reproduce(tmp_path, speeds=1, progress=False)
+    with pytest.raises(InputError, match="speeds"):
+        report.reproduce(tmp_path, speeds=[0.5, -1.0], progress=False)
+    with pytest.raises(InputError, match="Params"):
+        report.reproduce(tmp_path, params={"k1": 1.0}, speeds=SPEEDS, progress=False)
+
+
+# --------------------------------------------------------------------------- reproduce
+def test_reproduce_writes_every_figure_as_a_valid_png(repro):
+    assert len(report.FIGURE_FILES) == 16
+    for name in report.FIGURE_FILES:
+        path = repro.out_dir / name
+        data = path.read_bytes()
+        assert data[:8] == PNG_MAGIC and len(data) > 5000, name
+        img = matplotlib.image.imread(path)
+        assert img.ndim == 3 and img.shape[0] > 200 and img.shape[1] > 400, name
+        assert img.std() > 0.01, name  # not a blank image
+        assert repro.files[name] == path
+    expected = {f"fig{n:02d}" for n in range(3, 17)}
+    assert {n[:5] for n in report.FIGURE_FILES if n.startswith("fig")} == expected
+
+
+def test_reproduce_writes_csv_and_json(repro):
+    for k in ("ex1_with", "ex1_without", "ex2_with", "ex2_without"):
+        lines = (repro.out_dir / f"{k}.csv").read_text().splitlines()
+        assert lines[0].startswith("t [s],x [m],y [m],psi [rad]")
+        assert len(lines) == 1 + repro.results[k].t.size
+    doc = json.loads((repro.out_dir / "sweep.json").read_text())
+    assert doc["time_with"]["speeds"] == SPEEDS.tolist()
+    assert doc["time_without"]["interaction"] is False
+    np.testing.assert_allclose(doc["time_with"]["amplitudes"]["y"],
+                               repro.sweeps["time_with"].amplitudes["y"])
+    assert "crossovers" in doc and "peaks" in doc
+    nums = json.loads((repro.out_dir / "numbers.json").read_text())
+    assert nums["example1"]["exact"]["change_percent"]["y"] == pytest.approx(
+        repro.numbers["example1"]["exact"]["change_percent"]["y"])
+
+
+def test_report_has_a_row_with_numbers_for_every_claim(repro):
+    text = repro.report.read_text()
+    rows = _rows(text)
+    assert list(rows) == CLAIM_IDS
+    assert [c.id for c in repro.claims] == CLAIM_IDS
+    for cid, cells in rows.items():
+        _, claim, paper, ours, verdict, figure = cells
+        assert claim and paper and verdict, cid
+        assert "n/a" not in ours and _floats(ours), (cid, ours)
+        if cid.startswith(("E", "S")):
+            assert figure.endswith(".png") and (repro.out_dir / figure.split(",")[0]).exists()
+    assert "last 4 s of the 10 s run" in text
+    assert "t = 2 to 5 s" in text and "t = 6.5 to 9.5 s" in text
+    assert "## Why they differ" in text and "lift-off" in text
+
+
+def test_report_numbers_equal_those_recomputed_from_the_runs(repro):
+    rows = _rows(repro.report.read_text())
+    ours = {cid: cells[3] for cid, cells in rows.items()}
+    p = Params()
+    heave = math.sqrt((p.k1 + p.k2) / p.m_B) / (2 * math.pi)
+    pitch = math.sqrt((p.k1 * p.b ** 2 + p.k2 * (p.a - p.b) ** 2) / p.I_G) / (2 * math.pi)
+    _assert_numbers(_floats(ours["N-freq"]), [heave, pitch], "N-freq")
+    _assert_numbers(_floats(ours["N-speed"]), [heave * p.wavelength, pitch * p.wavelength],
+                    "N-speed")
+    R = repro.results
+    scale = {"y": 1e3, "psi": 180 / math.pi, "theta1": 180 / math.pi, "theta2": 180 / math.pi}
+    for k in ("y", "psi", "theta1", "theta2"):
+        aw = amplitude(getattr(R["ex1_with"], k), R["ex1_with"].t, 4.0)
+        ao = amplitude(getattr(R["ex1_without"], k), R["ex1_without"].t, 4.0)
+        _assert_numbers(_floats(ours[f"E1-{k}"]),
+                        [100 * (aw - ao) / ao, ao * scale[k], aw * scale[k]], f"E1-{k}")
+    late = R["ex1_with"].t >= 6.0 - 1e-9
+    shift = [(R["ex1_with"].y[late].mean() - R["ex1_without"].y[late].mean()) * 1e3,
+             np.degrees(R["ex1_with"].psi[late].mean() - R["ex1_without"].psi[late].mean())]
+    _assert_numbers(_floats(ours["E1-shift"]), shift, "E1-shift")
+
+    def win(r, s, a, b):
+        m = (r.t >= a - 1e-9) & (r.t <= b + 1e-9)
+        return amplitude(s[m], r.t[m], r.t[m][-1] - r.t[m][0])
+
+    period = p.wavelength / p.v
+    for k in ("y", "psi", "theta1", "theta2"):
+        vals = []
+        for mode in ("with", "without"):
+            r = R[f"ex2_{mode}"]
+            o = report.oscillation(getattr(r, k), r.t, period)
+            e, l_ = win(r, o, 2.0, 5.0) * scale[k], win(r, o, 6.5, 9.5) * scale[k]
+            vals += [e, l_] + ([100 * (l_ - e) / e] if mode == "with" else [])
+        r = R["ex2_with"]
+        vals += [win(r, getattr(r, k), 2.0, 5.0) * scale[k],
+                 win(r, getattr(r, k), 6.5, 9.5) * scale[k]]
+        _assert_numbers(_floats(ours[f"E2-{k}"]), vals, f"E2-{k}")
+
+    sw, so = repro.sweeps["time_with"], repro.sweeps["time_without"]
+    np.testing.assert_array_equal(sw.speeds, SPEEDS)
+    for k in ("y", "psi"):
+        d = sw.amplitudes[k] - so.amplitudes[k]
+        cross = [v0 - d0 * (v1 - v0) / (d1 - d0)
+                 for v0, v1, d0, d1 in zip(SPEEDS, SPEEDS[1:], d, d[1:]) if d0 * d1 < 0]
+        time_part = ours[f"S-{k}"].split("; linear")[0]
+        if cross:
+            _assert_numbers(_floats(time_part), cross, f"S-{k}")
+        else:
+            assert "none" in time_part
+    for k in ("theta1", "theta2"):
+        expect = []
+        for s in (sw, so):
+            for v, a in report.local_peaks(s.speeds, s.amplitudes[k]):
+                expect += [a * scale[k], v]
+        _assert_numbers(_floats(ours[f"S-{k}"].split("; linear")[0]), expect, f"S-{k}")
+
+
+def test_report_lists_run_extras_recomputed(repro):
+    text = repro.report.read_text()
+    section = text.split("## Other results")[1]
+    for k in ("ex1_with", "ex1_without", "ex2_with", "ex2_without"):
+        r = repro.results[k]
+        line = next(ln for ln in section.splitlines() if ln.startswith(f"| {k} |"))
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        assert cells[1] == r.status
+        assert cells[2] == ("none" if r.lift_off is None else f"{r.lift_off:.4g} s")
+        assert float(cells[3]) == pytest.approx(np.max(r.ee_error), rel=5e-3)
+        assert float(cells[4]) == pytest.approx(np.max(np.abs(r.tau1)), rel=1e-3)
+        assert float(cells[5]) == pytest.approx(np.max(np.abs(r.tau2)), rel=1e-3)
+
+
+def test_linear_curves_present_or_reported_unavailable(repro):
+    text = repro.report.read_text()
+    try:
+        import pinmm.linear  # noqa: F401
+    except ImportError:
+        assert "linear_with" not in repro.sweeps
+        assert "unavailable" in text
+        return
+    lw = repro.sweeps["linear_with"]
+    assert lw.method == "linear" and lw.speeds.size == report.LINEAR_SPEEDS
+    assert "; linear:" in _rows(text)["S-y"][3]
+
+
+def test_report_without_linear_sweeps_says_unavailable(repro, tmp_path):
+    time_only = {k: v for k, v in repro.sweeps.items() if k.startswith("time")}
+    numbers = report._compute_numbers(Params(), repro.results, time_only)
+    claims = report._claims(Params(), numbers, (None, None))
+    path = tmp_path / "report.md"
+    report._write_report(path, Params(), numbers, claims, ["linear unavailable (test)"], {},
+                         SPEEDS, {}, "unavailable")
+    text = path.read_text()
+    assert "Linear curves: unavailable" in text and "; linear" not in text
+    assert list(_rows(text)) == CLAIM_IDS
+
+
+def test_cli_arguments_reach_reproduce(monkeypatch, repro, capsys):
+    ap = argparse.ArgumentParser()
+    report.add_reproduce_arguments(ap)
+    defaults = ap.parse_args([])
+    assert (defaults.out, defaults.speeds, defaults.html, defaults.quiet) == (
+        "reproduce", 20, True, False)
+    args = ap.parse_args(["--out", "X", "--speeds", "5", "--no-html", "--set", "k1=1500",
+                          "--set", "c1=100", "--quiet"])
+    seen = {}
+
+    def fake(out_dir, params=None, speeds=None, executor=None, progress=True, html=True):
+        seen.update(out_dir=out_dir, params=params, speeds=speeds, progress=progress,
+                    html=html)
+        return repro
+
+    monkeypatch.setattr(report, "reproduce", fake)
+    assert report.cli_reproduce(args) == 0
+    assert seen["out_dir"] == "X" and seen["speeds"] == 5
+    assert seen["html"] is False and seen["progress"] is False
+    assert seen["params"] == Params(k1=1500.0, c1=100.0)
+    printed = capsys.readouterr().out
+    assert all(f"| {cid} |" in printed for cid in CLAIM_IDS)
+
+
+def test_reproduce_records_timings(repro):
+    assert repro.wall_time > 0
+    assert set(repro.timings) >= {"simulations", "linear", "files", "total"}
+    assert all(v >= 0 for v in repro.timings.values())
