@@ -19,6 +19,15 @@ from .urdf import generate_urdf, write_urdf
 
 __version__ = "0.1.0"
 
+_LAZY = {"Viewer": "viz", "export_html": "viz", "load_result": "viz"}
+
+
+def __getattr__(name):  # the meshcat viewer is imported on first use (meshcat costs ~0.3 s)
+    if name in _LAZY:
+        import importlib
+        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
+    raise AttributeError(f"module 'pinmm' has no attribute {name!r}")
+
 __all__ = [
     # errors
     "PinmmError", "ParameterError", "ModelError", "ModelFileNotFoundError", "InputError",
@@ -32,4 +41,6 @@ __all__ = [
     "amplitude", "sweep", "SweepResult",
     # linearised analysis
     "linearize", "LinearModel", "modes", "Modes", "frequency_response",
+    # browser view (meshcat)
+    "Viewer", "export_html", "load_result",
 ]

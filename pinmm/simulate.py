@@ -71,6 +71,9 @@ class _State:
     F: tuple
     power: np.ndarray  # (suspension, traction, actuators) [W]
     rcond: float  # reciprocal condition of the reduced servo system (nan without interaction)
+    wrench: tuple = ()  # (fx, fy, tau1) of the base on link 1 at {0}, in {0}
+    ee: np.ndarray | None = None  # end effector in {S} (Pinocchio)
+    energy: float = math.nan  # kinetic + link gravity energy [J]
 
 
 class TrackingProblem:
@@ -95,6 +98,9 @@ class TrackingProblem:
         self._fee = model._fid["end_effector"]
         self._fext = model._fext
         self._zero5 = np.zeros(5)
+        self._j1 = model._jid["theta1"]
+        self._links = ((model._jid["theta1"], self.p.m1, self.p.l1 / 2),
+                       (model._jid["theta2"], self.p.m2, self.p.l2 / 2))
 
     # -- kinematics ---------------------------------------------------------------------
     def arm_pose(self, t: float, y: float, psi: float):
@@ -184,9 +190,24 @@ class TrackingProblem:
         ds = np.array([dy, dpsi, ydd, psidd, P_s, P_f, P_a])
         if not full:
             return ds
-        return ds, _State(q, qd, np.array([0.0, ydd, psidd, th1dd, th2dd]),
-                          np.array([tau1, tau2]), float(f), (F1, F2), np.array([P_s, P_f, P_a]),
-                          rcond if self.interaction else math.nan)
+        qdd = np.array([0.0, ydd, psidd, th1dd, th2dd])
+        # one more RNEA with the actual accelerations: its joint-1 force is the interaction
+        # wrench (in the link-1 frame, rotated theta1 from {0}); it also updates the placements
+        pin.rnea(m, d, q, qd, qdd)
+        fj = d.f[self._j1]
+        c1, s1 = math.cos(th1), math.sin(th1)
+        fl = fj.linear
+        wrench = (c1 * fl[0] - s1 * fl[1], s1 * fl[0] + c1 * fl[1], fj.angular[2])
+        ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].copy()
+        # link-gravity potential (vehicle weight excluded) and kinetic energy
+        pe = 0.0
+        for j, mass, half in self._links:
+            oMi = d.oMi[j]
+            pe += mass * p.g * (oMi.translation[1] + oMi.rotation[1, 0] * half)
+        ke = pin.computeKineticEnergy(m, d, q, qd)
+        return ds, _State(q, qd, qdd, np.array([tau1, tau2]), float(f), (F1, F2),
+                          np.array([P_s, P_f, P_a]), rcond if self.interaction else math.nan,
+                          wrench, ee, ke + pe)
 
     def rhs(self, t: float, s):
         """ds/dt for scipy (s = y, psi, dy, dpsi and three work integrals)."""
@@ -471,6 +492,9 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
             Fs[i] = st.F
             rcond[i] = st.rcond
             work[i] = S[i, 4] + S[i, 5] + S[i, 6]
+            wrench[i], ee[i], energy[i] = st.wrench, st.ee, st.energy
+            des[i] = prob.task.desired(t[i])[0]
+            continue
         else:
             th, thd, thdd = arms[i]
             q[i] = [p.v * t[i], S[i, 0], S[i, 1], th[0], th[1]]

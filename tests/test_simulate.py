@@ -240,3 +240,20 @@ def test_plot(ex1, ex1_without):
     ex1_without.plot(axes=axes, linestyle="--")
     assert len(axes) == 4 and len(axes[0].lines) == 2
     assert "[m]" in axes[0].get_ylabel()
+
+
+@pytest.mark.parametrize("interaction", [True, False])
+def test_sampled_outputs_equal_the_model_methods(interaction):
+    """The fast sampling path (shared Pinocchio passes) equals the public model methods."""
+    r = simulate(example_task(2), t_end=2.0, interaction=interaction)
+    mm = pinmm.MobileManipulator()
+    for i in (0, 57, 123, r.t.size - 1):
+        q, qd, qdd = r.q[i], r.qd[i], r.qdd[i]
+        w = mm.interaction_wrench(q, qd, qdd)
+        assert np.max(np.abs([r.fx[i] - w[0], r.fy[i] - w[1], r.tau1[i] - w[2]])) < 1e-10
+        assert np.max(np.abs(r.ee[i] - mm.end_effector(q))) < 1e-15
+        E = mm.kinetic_energy(q, qd) + mm.gravity_potential_energy(q)
+        assert abs(r.energy[i] - E) < 1e-12 * max(1.0, abs(E))
+        tau1, tau2, f = mm.actuation(q, qd, qdd)
+        assert abs(r.tau2[i] - tau2) < 1e-10 and abs(r.traction[i] - f) < 1e-10
+        assert np.allclose(r.wheel_loads[i], mm.wheel_loads(q, qd), rtol=0, atol=1e-10)
