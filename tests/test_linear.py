@@ -356,3 +356,27 @@ def test_cli_modes(tmp_path, capsys):
         modes(EX1.with_speed(p.v), p, elbow=-1).natural_frequencies.tolist(), rel=1e-14)
     with pytest.raises(InputError, match="alpha"):
         cli_modes(parser.parse_args(["--example", "2"]))
+
+
+def test_pinocchio_composite_root_derivatives_are_wrong_upstream():
+    """Canary for the upstream defect that linear.py works around (docs/pinocchio-notes.md):
+    Pinocchio's computeRNEADerivatives on the composite PX-PY-RZ root disagrees with finite
+    differences of its own RNEA, while the serial twin agrees to ~1e-8. If Pinocchio fixes
+    it, this test fails and the serial twin can be retired."""
+    import pinocchio as pin
+
+    from pinmm import MobileManipulator
+    from pinmm.linear import _serial_twin
+    mm = MobileManipulator()
+    rng = np.random.default_rng(4)
+    q, v, a = rng.uniform(-1, 1, 5), rng.normal(size=5), rng.normal(size=5)
+    h = 1e-6
+    for model, expect_ok in ((mm.model, False), (_serial_twin(mm.model), True)):
+        data = model.createData()
+        pin.computeRNEADerivatives(model, data, q, v, a)
+        fd = np.column_stack([(pin.rnea(model, data, q + h * e, v, a)
+                               - pin.rnea(model, data, q - h * e, v, a)) / (2 * h)
+                              for e in np.eye(5)])
+        pin.computeRNEADerivatives(model, data, q, v, a)
+        err = np.max(np.abs(data.dtau_dq - fd))
+        assert (err < 1e-6) == expect_ok, err
