@@ -99,6 +99,21 @@ class TrackingProblem:
         self._fext = model._fext
         self._zero5 = np.zeros(5)
         self._j1 = model._jid["theta1"]
+        self._weight = model._weight
+        self._ab = self.p.a - self.p.b
+        # scalar fast paths: the paper's road and a straight line (else the generic interfaces)
+        from .road import HarmonicRoad
+        road = model.road
+        self._road = ((road.wavenumber, road.U0, road.phase) if type(road) is HarmonicRoad
+                      else None)
+        pp = self.p
+        self._susp = (pp.v, pp.b, pp.a - pp.b, pp.k1, pp.k2, pp.c1, pp.c2)
+        self._small_angle = model.deflection == "small_angle"
+        if type(task) is StraightLine and task.v_f is not None:
+            phi = math.atan(task.alpha)
+            self._line = (math.cos(phi), math.sin(phi), task.v_f, task.alpha, task.beta)
+        else:
+            self._line = None
         self._links = ((model._jid["theta1"], self.p.m1, self.p.l1 / 2),
                        (model._jid["theta2"], self.p.m2, self.p.l2 / 2))
 
@@ -109,6 +124,34 @@ class TrackingProblem:
         th1, th2 = arm_inverse_kinematics(self.p, self.p.v * t, y, psi, pos, self.elbow, t)
         return th1, th2, pos, vel, acc
 
+    def _line_target(self, t: float):
+        """(X, Y, dX, dY, ddX, ddY) of the task at t: a scalar fast path for StraightLine."""
+        if self._line is not None:
+            c, sn, v_f, alpha, beta = self._line
+            X = v_f * t * c
+            return X, alpha * X + beta, v_f * c, v_f * sn, 0.0, 0.0
+        pos, vel, acc = self.task.desired(t)
+        return (float(pos[0]), float(pos[1]), float(vel[0]), float(vel[1]), float(acc[0]),
+                float(acc[1]))
+
+    def _wheel_forces(self, x: float, y: float, psi: float, dy: float, dpsi: float):
+        """(F1, F2) [N]: a scalar fast path of MobileManipulator.suspension_forces."""
+        if self._road is None:
+            q = np.array([x, y, psi, 0.0, 0.0])
+            return self.mm._suspension(q, np.array([self.p.v, dy, dpsi, 0.0, 0.0]))
+        k, U0, ph = self._road
+        v, b, ab, k1, k2, c1, c2 = self._susp
+        a1, a2 = k * (x - b) + ph, k * (x + ab) + ph
+        U1, U2 = U0 * math.sin(a1), U0 * math.sin(a2)
+        dU1, dU2 = U0 * k * math.cos(a1) * v, U0 * k * math.cos(a2) * v
+        if self._small_angle:
+            s1, s2, ds1, ds2 = b * psi, ab * psi, b * dpsi, ab * dpsi
+        else:
+            sp, cp = math.sin(psi), math.cos(psi)
+            s1, s2, ds1, ds2 = b * sp, ab * sp, b * cp * dpsi, ab * cp * dpsi
+        return (k1 * (U1 - y + s1) + c1 * (dU1 - dy + ds1),
+                k2 * (U2 - y - s2) + c2 * (dU2 - dy - ds2))
+
     def evaluate(self, t: float, s, full: bool = False):
         """Derivative of s = (y, psi, dy, dpsi, W_susp, W_trac, W_act) at t; with ``full`` also
         the :class:`_State`. Raises ReachError / SingularityError / _Singular. ``nfev`` counts
@@ -117,15 +160,17 @@ class TrackingProblem:
             self.nfev += 1
         p, m, d = self.p, self._m, self._d
         y, psi, dy, dpsi = float(s[0]), float(s[1]), float(s[2]), float(s[3])
-        th1, th2, pos, vel, acc = self.arm_pose(t, y, psi)
         v = p.v
-        q = np.array([v * t, y, psi, th1, th2])
-        J = pin.computeFrameJacobian(m, d, q, self._fee, _LWA)
-        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = J[0].tolist(), J[1].tolist()
+        x = v * t
+        X, Y, vX, vY, aX, aY = self._line_target(t)
+        th1, th2 = arm_inverse_kinematics(p, x, y, psi, (X, Y), self.elbow, t)
+        q = np.array([x, y, psi, th1, th2])
+        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
+            pin.computeFrameJacobian(m, d, q, self._fee, _LWA)[:2].tolist()
         # arm rates from J qd = v_des
         det = J03 * J14 - J04 * J13
-        r0 = vel[0] - (J00 * v + J01 * dy + J02 * dpsi)
-        r1 = vel[1] - (J10 * v + J11 * dy + J12 * dpsi)
+        r0 = vX - (J00 * v + J01 * dy + J02 * dpsi)
+        r1 = vY - (J10 * v + J11 * dy + J12 * dpsi)
         g00, g01, g10, g11 = J14 / det, -J04 / det, -J13 / det, J03 / det  # G = J_arm^-1
         thd1 = g00 * r0 + g01 * r1
         thd2 = g10 * r0 + g11 * r1
@@ -133,16 +178,23 @@ class TrackingProblem:
         # dJ/dt qd: classical acceleration of the end effector with qdd = 0
         pin.forwardKinematics(m, d, q, qd, self._zero5)
         aee = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear
-        e0, e1 = acc[0] - aee[0], acc[1] - aee[1]
-        F1, F2 = self.mm._suspension(q, qd)
+        e0, e1 = aX - aee[0], aY - aee[1]
+        F1, F2 = self._wheel_forces(x, y, psi, dy, dpsi)
         sp, cp = math.sin(psi), math.cos(psi)
         if self.interaction:
             # b = h - Q_s: RNEA with the suspension and the weight compensation as fext
-            self._fext[1] = self.mm._fext_root(psi, F1, F2, self.mm._weight)
-            b0, b1, b2, b3, b4 = pin.rnea(m, d, q, qd, self._zero5, self._fext).tolist()
-            Mu = pin.crba(m, d, q)  # upper triangle valid
-            (M00, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24) = \
-                Mu[0].tolist(), Mu[1].tolist(), Mu[2].tolist()
+            # The external wrenches (vertical F1, F2 at the axle points and the upward m_B g at
+            # the CoM) enter through their generalized force [0, F1 + F2 + m_B g,
+            # (-b F1 + (a - b) F2) cos psi, 0, 0], which is exactly what Pinocchio's RNEA makes of
+            # them as fext on the root (MobileManipulator.suspension_generalized_forces; checked
+            # against J^T F in the tests): subtracting it here saves building a pin.Force per
+            # call, the most expensive Python step of this function.
+            b0, b1, b2, b3, b4 = pin.rnea(m, d, q, qd, self._zero5).tolist()
+            b1 -= F1 + F2 + self._weight
+            b2 -= (self._ab * F2 - p.b * F1) * cp
+            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+            (M00, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24), \
+                (_, _, _, M33, M34), (_, _, _, _, M44) = Mu
             bs = p.b * sp
             # rows y and (psi - b sin(psi) x): the traction f eliminated
             T01, T02, T03, T04 = M11, M12, M13, M14
@@ -170,8 +222,8 @@ class TrackingProblem:
             th2dd = Ge1 - H10 * ydd - H11 * psidd
             # generalized forces S^T tau + f e_f = M qdd + b (rows x, theta1, theta2)
             f = M01 * ydd + M02 * psidd + M03 * th1dd + M04 * th2dd + b0
-            tau1 = M13 * ydd + M23 * psidd + Mu[3, 3] * th1dd + Mu[3, 4] * th2dd + b3
-            tau2 = M14 * ydd + M24 * psidd + Mu[3, 4] * th1dd + Mu[4, 4] * th2dd + b4
+            tau1 = M13 * ydd + M23 * psidd + M33 * th1dd + M34 * th2dd + b3
+            tau2 = M14 * ydd + M24 * psidd + M34 * th1dd + M44 * th2dd + b4
         else:
             ydd = (F1 + F2) / p.m_B
             psidd = (-p.b * F1 + (p.a - p.b) * F2) * cp / p.I_G
