@@ -15,7 +15,6 @@ Target: pinmm within 3x of the raw Pinocchio call (a thin wrapper).
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 from pathlib import Path
@@ -23,8 +22,10 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import pinmm  # noqa: E402
+from _common import write_json  # noqa: E402
 from pinmm import paper  # noqa: E402
 
 
@@ -112,9 +113,7 @@ def main(argv=None) -> dict:
               f"{c['paper_closed_form_us']:11.2f} {c['pinmm_over_raw']:10.2f} "
               f"{c['paper_over_raw']:10.1f} {e['pinmm']:10.1e} {e['paper']:10.1e}")
     print(f"target (pinmm within 3x of raw): {'met' if out['target_met'] else 'NOT met'}")
-    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps(out, indent=2))
-    print(f"wrote {args.json}")
+    write_json(out, args.json)
     return out
 
 

@@ -16,7 +16,6 @@ Prints a table and writes JSON. Targets: Example 1 with interaction < 0.1 s; rep
 from __future__ import annotations
 
 import argparse
-import json
 import os
 import subprocess
 import sys
@@ -27,8 +26,10 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 sys.path.insert(0, str(ROOT))
 import pinmm  # noqa: E402
+from _common import write_json  # noqa: E402
 
 
 def max_error(r, ref) -> float:
@@ -107,9 +108,7 @@ def main(argv=None) -> dict:
               f"(returncode {out['reproduce']['returncode']})")
     print(f"Example 1 target (< 0.1 s): {'met' if out['example1_target_met'] else 'NOT met'} "
           f"(best {best:.4f} s); load average {out['load_average_1min']:.2f}")
-    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-    Path(args.json).write_text(json.dumps(out, indent=2))
-    print(f"wrote {args.json}")
+    write_json(out, args.json)
     return out
 
 

@@ -38,7 +38,6 @@ try:
     import pinmm
 except ImportError:  # run from a source checkout without installing
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
-    import pinmm
 import pinocchio as pin
 
 from pinmm.analysis import amplitude

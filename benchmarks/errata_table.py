@@ -33,45 +33,14 @@ except ImportError:  # run from a source checkout without installing
     import pinmm
 from pinmm import paper as P
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
+from pinocchio_reference import CraigReference  # noqa: E402
+
 LOCAL = pin.ReferenceFrame.LOCAL
 
 
-class PinRef:
-    """Pinocchio reference values for one parameter set (uses pinmm.MobileManipulator and its
-    Pinocchio model, with frames added at the arm base {0} and the link mass points)."""
-
-    def __init__(self, p: pinmm.Params):
-        self.p = p
-        self.mm = pinmm.MobileManipulator(p)
-        model = self.mm.model.copy()
-        j_root, j1, j2 = (model.getJointId(n) for n in ("root", "theta1", "theta2"))
-        self.j1, self.j2 = j1, j2
-        self.f0 = model.addFrame(pin.Frame("ref_base0", j_root, model.jointPlacements[j1],
-                                           pin.FrameType.OP_FRAME))
-        self.fc1 = model.addFrame(pin.Frame("ref_c1", j1, pin.SE3(np.eye(3), np.array(
-            [p.l1 / 2, 0, 0])), pin.FrameType.OP_FRAME))
-        self.fc2 = model.addFrame(pin.Frame("ref_c2", j2, pin.SE3(np.eye(3), np.array(
-            [p.l2 / 2, 0, 0])), pin.FrameType.OP_FRAME))
-        self.model, self.data = model, model.createData()
-
-    def accelerations(self, q, qd, qdd):
-        """Craig-style accelerations (classical acceleration + g upward, in the local frame)
-        [m/s^2]: {0} origin, {1} origin, link-1 mass point, {2} origin, link-2 mass point."""
-        m, d = self.model, self.data
-        pin.forwardKinematics(m, d, q, qd, qdd)
-        pin.updateFramePlacements(m, d)
-        up = np.array([0.0, self.p.g, 0.0])
-
-        def frame(fid):
-            a = pin.getFrameClassicalAcceleration(m, d, fid, LOCAL).linear
-            return a + d.oMf[fid].rotation.T @ up
-
-        def joint(jid):
-            a = pin.getClassicalAcceleration(m, d, jid, LOCAL).linear
-            return a + d.oMi[jid].rotation.T @ up
-
-        return {"0": frame(self.f0), "1": joint(self.j1), "c1": frame(self.fc1),
-                "2": joint(self.j2), "c2": frame(self.fc2)}
+class PinRef(CraigReference):
+    """Pinocchio reference values for one parameter set (tests/pinocchio_reference.py)."""
 
     def values(self, q, qd, qdd, alpha, beta, t):
         """All reference quantities of the errata table at one state."""

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import math
 import sys
 
 import numpy as np
@@ -69,20 +68,11 @@ def _cmd_info(args) -> int:
           f"(m_B = {p.m_B:g}, m1 = {p.m1:g}, m2 = {p.m2:g})")
     print(f"  gravity: {m.gravity.linear.tolist()} m/s^2 (vehicle weight carried by the preload)")
     print(f"  static wheel loads: N1 = {p.static_preload[0]:.4g} N, N2 = {p.static_preload[1]:.4g} N")
-    try:
-        from .linear import modes
-        md = modes(None, p)
-        fr = ", ".join(f"{f:.4g}" for f in md.natural_frequencies)
-        cs = ", ".join(f"{v:.4g}" for v in md.critical_speeds)
-        print(f"  vehicle alone: natural frequencies {fr} Hz; critical speeds v = f lambda "
-              f"{cs} m/s")
-    except ImportError:  # linear analysis not installed in this build
-        M = np.diag([p.m_B, p.I_G])
-        K = np.array([[p.k1 + p.k2, -p.k1 * p.b + p.k2 * (p.a - p.b)],
-                      [-p.k1 * p.b + p.k2 * (p.a - p.b), p.k1 * p.b ** 2 + p.k2 * (p.a - p.b) ** 2]])
-        w = np.sqrt(np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)) / (2 * math.pi)
-        print(f"  vehicle alone: undamped natural frequencies "
-              f"{', '.join(f'{f:.4g}' for f in w)} Hz")
+    from .linear import modes
+    md = modes(None, p)
+    fr = ", ".join(f"{f:.4g}" for f in md.natural_frequencies)
+    cs = ", ".join(f"{v:.4g}" for v in md.critical_speeds)
+    print(f"  vehicle alone: natural frequencies {fr} Hz; critical speeds v = f lambda {cs} m/s")
     return 0
 
 
@@ -176,30 +166,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
 
-    try:
-        from .linear import add_modes_arguments, cli_modes
-        p = sub.add_parser("modes", help="natural frequencies, damping, critical speeds")
-        add_modes_arguments(p)
-        p.set_defaults(func=cli_modes)
-    except ImportError:
-        pass
-    try:
-        from .report import add_reproduce_arguments, cli_reproduce
-        p = sub.add_parser("reproduce", help="reproduce the paper's Section VI into a folder")
-        add_reproduce_arguments(p)
-        p.set_defaults(func=cli_reproduce)
-    except ImportError:
-        pass
-    try:
-        from .viz import add_animate_arguments, add_view_arguments, cli_animate, cli_view
-        p = sub.add_parser("view", help="serve the meshcat view on localhost until Ctrl-C")
-        add_view_arguments(p)
-        p.set_defaults(func=cli_view)
-        p = sub.add_parser("animate", help="export the animation as a static HTML file")
-        add_animate_arguments(p)
-        p.set_defaults(func=cli_animate)
-    except ImportError:
-        pass
+    from .linear import add_modes_arguments, cli_modes
+    from .report import add_reproduce_arguments, cli_reproduce
+    from .viz import add_animate_arguments, add_view_arguments, cli_animate, cli_view
+    for name, help_, add, func in (
+            ("modes", "natural frequencies, damping, critical speeds", add_modes_arguments,
+             cli_modes),
+            ("reproduce", "reproduce the paper's Section VI into a folder",
+             add_reproduce_arguments, cli_reproduce),
+            ("view", "serve the meshcat view on localhost until Ctrl-C", add_view_arguments,
+             cli_view),
+            ("animate", "export the animation as a static HTML file", add_animate_arguments,
+             cli_animate)):
+        p = sub.add_parser(name, help=help_)
+        add(p)
+        p.set_defaults(func=func)
     return ap
 
 

@@ -25,7 +25,7 @@ from ._checks import as_scalar, as_vector, vectors5
 from .errors import InputError, ModelError
 from .params import Params
 from .road import HarmonicRoad
-from .urdf import DEFAULT_URDF_PATH, generate_urdf, read_urdf, validate_urdf
+from .urdf import generate_urdf, read_urdf, validate_urdf
 
 __all__ = ["MobileManipulator", "COORDINATES", "FRAME_POINTS"]
 

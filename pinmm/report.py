@@ -163,7 +163,7 @@ def local_peaks(speeds, amp) -> list[tuple[float, float]]:
     peaks = []
     for i in range(1, a.size - 1):
         if a[i] > a[i - 1] and a[i] >= a[i + 1]:
-            x0, x1, x2 = v[i - 1] - v[i], 0.0, v[i + 1] - v[i]
+            x0, x2 = v[i - 1] - v[i], v[i + 1] - v[i]
             y0, y1, y2 = a[i - 1], a[i], a[i + 1]
             den = x0 * x2 * (x0 - x2)
             A = (x2 * (y0 - y1) - x0 * (y2 - y1)) / den

@@ -1,6 +1,5 @@
 """Amplitudes and sweeps."""
 
-import math
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np

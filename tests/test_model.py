@@ -243,7 +243,6 @@ def test_interaction_wrench_is_newton_on_the_arm(models, rng):
 
 def test_actuation_recovers_the_forces(models, rng):
     for mm in models:
-        p = mm.params
         q, qd, _ = random_state(rng)
         tau1, tau2, f = rng.normal(0, 20, 3)
         Q = mm.suspension_generalized_forces(q, qd) + mm.traction_generalized_force(q, f) \

@@ -110,7 +110,6 @@ def test_paper_method_converges_towards_exact():
     errors = []
     for dt in (0.01, 0.005, 0.0025):
         r = simulate(task, t_end=3.0, dt=dt, method="paper", epsilon=1e-9)
-        step = int(round(0.01 / 0.0025))
         k = int(round(dt / 0.0025))
         ye = exact.y[::k]
         errors.append(np.max(np.abs(r.y - ye[: r.y.size])))
