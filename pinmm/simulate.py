@@ -109,6 +109,11 @@ class TrackingProblem:
         pp = self.p
         self._susp = (pp.v, pp.b, pp.a - pp.b, pp.k1, pp.k2, pp.c1, pp.c2)
         self._small_angle = model.deflection == "small_angle"
+        # squared distances strictly inside the reach (the singular band excluded)
+        from .tasks import SINGULARITY_TOL
+        lo = abs(pp.l1 - pp.l2) + 2 * SINGULARITY_TOL
+        hi = pp.l1 + pp.l2 - 2 * SINGULARITY_TOL
+        self._ik = (pp.c, pp.e, pp.l1, pp.l2, lo * lo, hi * hi)
         if type(task) is StraightLine and task.v_f is not None:
             phi = math.atan(task.alpha)
             self._line = (math.cos(phi), math.sin(phi), task.v_f, task.alpha, task.beta)
@@ -163,7 +168,20 @@ class TrackingProblem:
         v = p.v
         x = v * t
         X, Y, vX, vY, aX, aY = self._line_target(t)
-        th1, th2 = arm_inverse_kinematics(p, x, y, psi, (X, Y), self.elbow, t)
+        # inverse kinematics (inline fast path of tasks.arm_inverse_kinematics, which is called
+        # for the error message whenever the target is out of reach or singular)
+        c0, e0_, l1, l2, lo, hi = self._ik
+        cp, sp = math.cos(psi), math.sin(psi)
+        dx = X - (x + cp * c0 - sp * e0_)
+        dyb = Y - (y + sp * c0 + cp * e0_)
+        rx, ry = cp * dx + sp * dyb, -sp * dx + cp * dyb
+        dd = rx * rx + ry * ry
+        if not lo < dd < hi:
+            th1, th2 = arm_inverse_kinematics(p, x, y, psi, (X, Y), self.elbow, t)
+        else:
+            c2 = (dd - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+            th2 = math.copysign(math.acos(c2), self.elbow)
+            th1 = math.atan2(ry, rx) - math.atan2(l2 * math.sin(th2), l1 + l2 * c2)
         q = np.array([x, y, psi, th1, th2])
         (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
             pin.computeFrameJacobian(m, d, q, self._fee, _LWA)[:2].tolist()
@@ -180,7 +198,6 @@ class TrackingProblem:
         aee = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear
         e0, e1 = aX - aee[0], aY - aee[1]
         F1, F2 = self._wheel_forces(x, y, psi, dy, dpsi)
-        sp, cp = math.sin(psi), math.cos(psi)
         if self.interaction:
             # b = h - Q_s: RNEA with the suspension and the weight compensation as fext
             # The external wrenches (vertical F1, F2 at the axle points and the upward m_B g at
@@ -251,12 +268,9 @@ class TrackingProblem:
         fl = fj.linear
         wrench = (c1 * fl[0] - s1 * fl[1], s1 * fl[0] + c1 * fl[1], fj.angular[2])
         ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].copy()
-        # link-gravity potential (vehicle weight excluded) and kinetic energy
-        pe = 0.0
-        for j, mass, half in self._links:
-            oMi = d.oMi[j]
-            pe += mass * p.g * (oMi.translation[1] + oMi.rotation[1, 0] * half)
+        # kinetic and link-gravity potential energy (the vehicle's weight excluded)
         ke = pin.computeKineticEnergy(m, d, q, qd)
+        pe = pin.computePotentialEnergy(m, d, q) - self._weight * y
         return ds, _State(q, qd, qdd, np.array([tau1, tau2]), float(f), (F1, F2),
                           np.array([P_s, P_f, P_a]), rcond if self.interaction else math.nan,
                           wrench, ee, ke + pe)
@@ -448,12 +462,14 @@ def _run_exact(prob: TrackingProblem, y0, t_grid, t_end, rtol, atol, stepper):
             status, message = _integrator_failure(prob, solver, err)
             break
         t_hi = solver.t
-        if k < t_grid.size and t_grid[k] <= t_hi + 1e-12:
-            dense = solver.dense_output()
-            while k < t_grid.size and t_grid[k] <= t_hi + 1e-12:
-                out_t.append(t_grid[k])
-                out_s.append(dense(min(t_grid[k], t_hi)))
-                k += 1
+        if t_grid[k] <= t_hi + 1e-12:  # samples in this step: one vectorised dense evaluation
+            j = k
+            while j < t_grid.size and t_grid[j] <= t_hi + 1e-12:
+                j += 1
+            ts = np.minimum(t_grid[k:j], t_hi)
+            out_t.extend(t_grid[k:j])
+            out_s.extend(solver.dense_output()(ts).T)
+            k = j
         if solver.status == "finished":
             break
     return (np.array(out_t), np.array(out_s)), status, message
@@ -532,22 +548,26 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
     ee = np.zeros((N, 2)); des = np.zeros((N, 2)); work = np.zeros(N); energy = np.zeros(N)
     arms = getattr(prob, "extra", {}).get("arms") if method == "paper" else None
     rcond = np.full(N, math.nan)
-    for i in range(N):
-        if method == "exact":
+    if method == "exact":
+        rows = []
+        for i in range(N):
             try:
-                ds, st = prob.evaluate(t[i], S[i], full=True)
+                rows.append(prob.evaluate(t[i], S[i], full=True)[1])
             except (ReachError, _Singular) as exc:  # an interpolated sample past the edge
                 status, message = _stop_reason(exc, t[i], prob)
-                N = i
                 break
-            q[i], qd[i], qdd[i], tau[i], f[i] = st.q, st.qd, st.qdd, st.tau, st.f
-            Fs[i] = st.F
-            rcond[i] = st.rcond
-            work[i] = S[i, 4] + S[i, 5] + S[i, 6]
-            wrench[i], ee[i], energy[i] = st.wrench, st.ee, st.energy
-            des[i] = prob.task.desired(t[i])[0]
-            continue
-        else:
+        if rows:
+            q = np.array([r.q for r in rows]); qd = np.array([r.qd for r in rows])
+            qdd = np.array([r.qdd for r in rows]); tau = np.array([r.tau for r in rows])
+            f = np.array([r.f for r in rows]); Fs = np.array([r.F for r in rows])
+            rcond = np.array([r.rcond for r in rows])
+            wrench = np.array([r.wrench for r in rows]); ee = np.array([r.ee for r in rows])
+            energy = np.array([r.energy for r in rows])
+            work = S[:len(rows), 4] + S[:len(rows), 5] + S[:len(rows), 6]
+            des = np.array([prob.task.desired(ti)[0] for ti in t[:len(rows)]])
+        N = len(rows)
+    if method == "paper":  # the paper's arm estimates; forces from the model's public API
+        for i in range(N):
             th, thd, thdd = arms[i]
             q[i] = [p.v * t[i], S[i, 0], S[i, 1], th[0], th[1]]
             qd[i] = [p.v, S[i, 2], S[i, 3], thd[0], thd[1]]
@@ -558,10 +578,10 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
             Fs[i] = mm.suspension_forces(q[i], qd[i])
             gen = mm.inverse_dynamics(q[i], qd[i], qdd[i])
             tau[i], f[i] = gen[3:], gen[0]
-        wrench[i] = mm.interaction_wrench(q[i], qd[i], qdd[i])
-        ee[i] = mm.end_effector(q[i])
-        des[i] = prob.task.desired(t[i])[0]
-        energy[i] = mm.kinetic_energy(q[i], qd[i]) + mm.gravity_potential_energy(q[i])
+            wrench[i] = mm.interaction_wrench(q[i], qd[i], qdd[i])
+            ee[i] = mm.end_effector(q[i])
+            des[i] = prob.task.desired(t[i])[0]
+            energy[i] = mm.kinetic_energy(q[i], qd[i]) + mm.gravity_potential_energy(q[i])
     if N < t.size:
         t, S = t[:N], S[:N]
         q, qd, qdd, tau, f, Fs, wrench = q[:N], qd[:N], qdd[:N], tau[:N], f[:N], Fs[:N], wrench[:N]
