@@ -61,8 +61,11 @@ def amplitude(signal, t, window: float) -> float:
     >>> round(amplitude(0.5 + 2.0 * np.sin(2 * np.pi * 1.3 * t + 0.3), t, 5.0), 6)
     2.0
     """
-    s = np.asarray(signal, dtype=float)
-    t = np.asarray(t, dtype=float)
+    try:
+        s = np.asarray(signal, dtype=float)
+        t = np.asarray(t, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError("signal and t must be arrays of numbers") from None
     if s.ndim != 1 or t.shape != s.shape:
         raise InputError(f"signal and t must be 1-D arrays of equal length, got shapes "
                          f"{s.shape} and {t.shape}")
@@ -70,6 +73,10 @@ def amplitude(signal, t, window: float) -> float:
         raise InputError(f"signal needs at least 3 samples, got {s.size}")
     if not (np.all(np.isfinite(s)) and np.all(np.isfinite(t))):
         raise InputError("signal and t must be finite")
+    if not np.all(np.diff(t) > 0):
+        i = int(np.argmax(~(np.diff(t) > 0)))
+        raise InputError(f"t must be strictly increasing, but t[{i + 1}] = {t[i + 1]} <= "
+                         f"t[{i}] = {t[i]}")
     window = as_scalar(window, "window")
     span = t[-1] - t[0]
     if not 0 < window <= span + 1e-12:
@@ -92,7 +99,7 @@ def _one_speed(args):
     window = steady_window(params.v, params.wavelength)
     r = simulate(task, params, t_end=window + t_settle, interaction=interaction, elbow=elbow,
                  dt=dt, rtol=rtol, atol=atol)
-    if not r.finished or r.t[-1] - r.t[0] < window:
+    if not r.finished:
         return {k: math.nan for k in outputs}, r.status + ": " + r.message, window
     return {k: amplitude(SWEEP_OUTPUTS[k](r), r.t, window) for k in outputs}, r.status, window
 
@@ -133,7 +140,8 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
             :func:`pinmm.linearize`, instantaneous).
         t_settle: settling time before the window [s] (time method).
         dt, rtol, atol: sampling and tolerances of each simulation.
-        outputs: which amplitudes to compute (keys of ``SWEEP_OUTPUTS``).
+        outputs: which amplitudes to compute (keys of ``SWEEP_OUTPUTS``; for "linear" the keys
+            of ``pinmm.linear.FREQUENCY_RESPONSE_OUTPUTS``).
         executor: any ``concurrent.futures.Executor`` (e.g. Dask's or Ray's) to run the
             simulations on; default a process pool over this machine's cores.
         max_workers: size of the default process pool.
@@ -141,15 +149,34 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
 
     Returns:
         A :class:`SweepResult` (amplitudes in m, rad, N m; ``window`` the longest window used).
+        A speed whose simulation stopped early (e.g. the target left the workspace) has NaN
+        amplitudes, and its entry of ``status`` says why; all other entries are "finished".
     """
     params = params if params is not None else Params()
-    sp = np.asarray(speeds, dtype=float).ravel()
+    try:
+        sp = np.asarray(speeds, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"speeds must be numbers [m/s], got {speeds!r}") from None
     if sp.size == 0 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
         raise InputError(f"speeds must be a non-empty array of finite speeds > 0 m/s, got "
                          f"{np.asarray(speeds).tolist()}")
+    if not isinstance(task, StraightLine):
+        raise InputError(f"task must be a pinmm.StraightLine, got {task!r}")
+    t_settle = as_scalar(t_settle, "t_settle")
+    if t_settle < 0:
+        raise InputError(f"t_settle = {t_settle} s is invalid: must be >= 0")
+    if executor is not None and not callable(getattr(executor, "submit", None)):
+        raise InputError(f"executor must be a concurrent.futures.Executor (with submit()), got "
+                         f"{executor!r}")
     if method == "linear":
-        from .linear import frequency_response
-        return frequency_response(sp, task, params, interaction=interaction, elbow=elbow)
+        from .linear import FREQUENCY_RESPONSE_OUTPUTS, frequency_response
+        default = ("y", "psi", "theta1", "theta2", "tau1", "tau2")
+        wanted = None if tuple(outputs) == default else tuple(outputs)
+        unknown = [k for k in (wanted or ()) if k not in FREQUENCY_RESPONSE_OUTPUTS]
+        if unknown:
+            raise InputError(f"unknown outputs {unknown}; valid: {list(FREQUENCY_RESPONSE_OUTPUTS)}")
+        return frequency_response(sp, task, params, interaction=interaction, elbow=elbow,
+                                  outputs=wanted)
     if method != "time":
         raise InputError(f"method = {method!r} is invalid: must be 'time' or 'linear'")
     unknown = [k for k in outputs if k not in SWEEP_OUTPUTS]

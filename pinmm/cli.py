@@ -193,6 +193,11 @@ def main(argv=None) -> int:
     except PinmmError as exc:
         print(f"pinmm {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:  # an output path that cannot be written
+        where = f" {exc.filename!r}" if getattr(exc, "filename", None) else ""
+        print(f"pinmm {args.command}: error: cannot write{where}: {exc.strerror or exc}",
+              file=sys.stderr)
+        return 2
     except KeyboardInterrupt:
         print("interrupted", file=sys.stderr)
         return 130

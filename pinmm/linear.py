@@ -51,6 +51,7 @@ speed (tests/test_linear.py checks the claim).
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import time
@@ -72,19 +73,25 @@ __all__ = ["LinearModel", "Modes", "linearize", "modes", "frequency_response",
            "vehicle_alone_matrices", "STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES",
            "FREQUENCY_RESPONSE_OUTPUTS", "add_modes_arguments", "cli_modes"]
 
-#: State of the linear model (deviations from the operating point).
+#: State of the linear model (deviations from the operating point): heave y of the CoM and
+#: pitch psi of the vehicle in {S} and their rates.
 STATE_NAMES = ("y", "psi", "dy", "dpsi")
+#: Units of ``STATE_NAMES``.
 STATE_UNITS = ("m", "rad", "m/s", "rad/s")
-#: Inputs: road height under the rear (1) and front (2) wheel and its rate.
+#: Inputs: road height under the rear (1) and front (2) wheel [m] and its time rate [m/s].
 INPUT_NAMES = ("U1", "U2", "dU1", "dU2")
+#: Units of ``INPUT_NAMES``.
 INPUT_UNITS = ("m", "m", "m/s", "m/s")
-#: Outputs (deviations from the operating point).
+#: Outputs (deviations from the operating point); the end-effector error is in {S}.
 OUTPUT_NAMES = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2", "ee_error_X",
                 "ee_error_Y")
+#: Units of ``OUTPUT_NAMES``.
 OUTPUT_UNITS = ("m", "rad", "rad", "rad", "N m", "N m", "N", "N", "m", "m")
-#: Keys of ``frequency_response(...).amplitudes``.
+#: Keys of ``frequency_response(...).amplitudes`` (units: m, rad, rad, rad, N m, N m, N, N, m).
 FREQUENCY_RESPONSE_OUTPUTS = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2",
                               "ee_error")
+_FR_UNITS = dict(zip(FREQUENCY_RESPONSE_OUTPUTS,
+                     ("m", "rad", "rad", "rad", "N m", "N m", "N", "N", "m")))
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: Newton's method on the static equations: stop when the acceleration residual is below this

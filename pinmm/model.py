@@ -24,7 +24,7 @@ import pinocchio as pin
 from ._checks import as_scalar, as_vector, vectors5
 from .errors import InputError, ModelError
 from .params import Params
-from .road import HarmonicRoad
+from .road import HarmonicRoad, check_road
 from .urdf import generate_urdf, read_urdf, validate_urdf
 
 __all__ = ["MobileManipulator", "COORDINATES", "FRAME_POINTS"]
@@ -108,7 +108,8 @@ class MobileManipulator:
         self._model0 = self.model.copy()
         self._model0.gravity = pin.Motion.Zero()
         self._data0 = self._model0.createData()
-        self.road = road if road is not None else HarmonicRoad(params.U0, params.wavelength)
+        self.road = (check_road(road) if road is not None
+                     else HarmonicRoad(params.U0, params.wavelength))
         fid = self.model.getFrameId
         self._fid = {name: fid(name) for name in ("vehicle", "rear_axle", "front_axle",
                                                    "link1", "link2", "end_effector")}

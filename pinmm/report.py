@@ -540,13 +540,15 @@ def _why(numbers, claims, lin_note) -> list[str]:
             f"**Example 1 percentages (E1-*).** This model gives {ours}, against the paper's "
             "+65, +23, +62 and +142 %. The integration scheme is not the cause: the paper's own "
             f"Section V scheme (fixed 0.01 s steps, finite differences) applied to the same "
-            f"equations gives {pap}. What we cannot reproduce from the text alone is the paper's "
-            "own program: its printed equations contain errors (docs/errata.md; e.g. the "
-            "x-row of (A-13) and the sign of the dpsi^2 terms of (9) and (A-20)); a program "
-            "built on them would couple the arm and the vehicle differently, but we have not "
-            "simulated the printed equations, so this remains a hypothesis. The paper also "
-            "does not say over which window it measured its amplitudes. We report the model as "
-            "defined in MODEL.md and did not tune any parameter.")
+            f"equations gives {pap}. Nor are the paper's printed errata: simulating Example 1 with "
+            "the equations as printed (and with each Appendix A erratum switched on alone) "
+            "gives changes of the same size as ours, at most +12 % for y "
+            "(docs/printed-equations.md, benchmarks/printed_equations_experiment.py). Only "
+            "readings that are not steady-state amplitudes come near the paper's ordering (a "
+            "0-10 s window that includes the start-up sag gives y +34 %, theta2 +79 %), so the "
+            "cause lies in the authors' program or in how they read amplitudes off their "
+            "figures, which the text does not show. We report the model as defined in MODEL.md "
+            "and did not tune any parameter.")
     if by["E1-shift"].verdict == "yes":
         out.append(
             f"**Downward shift (E1-shift)** agrees, and its size is explained: y is measured "

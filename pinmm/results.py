@@ -40,7 +40,8 @@ class SimulationResult:
     Scalars: ``lift_off`` (first time [s] a wheel load is <= 0, or None), ``status``
     ("finished" or why the run stopped early), ``message``, ``nfev`` (RHS evaluations),
     ``wall_time`` [s], and the inputs (``params``, ``task``, ``interaction``, ``elbow``,
-    ``method``, ``dt``, ``rtol``, ``atol``, ``y0``, ``t_end``).
+    ``method``, ``dt``, ``rtol``, ``atol``, ``y0``, ``t_end``, ``road`` (the profile object),
+    ``deflection``, ``integrator`` (exact method) and ``epsilon`` (paper method)).
     """
 
     t: np.ndarray
@@ -74,6 +75,10 @@ class SimulationResult:
     lift_off: float | None = None
     nfev: int = 0
     wall_time: float = 0.0
+    road: object = None
+    deflection: str = "small_angle"
+    integrator: str = ""
+    epsilon: float | None = None
     extra: dict = field(default_factory=dict)
 
     # named views -------------------------------------------------------------------------
@@ -147,7 +152,9 @@ class SimulationResult:
             "inputs": {"params": self.params.to_dict(), "task": task_d,
                        "interaction": self.interaction, "elbow": self.elbow,
                        "method": self.method, "dt": self.dt, "t_end": self.t_end,
-                       "rtol": self.rtol, "atol": self.atol, "y0": list(map(float, self.y0))},
+                       "rtol": self.rtol, "atol": self.atol, "y0": list(map(float, self.y0)),
+                       "road": repr(self.road), "deflection": self.deflection,
+                       "integrator": self.integrator, "epsilon": self.epsilon},
             "status": self.status, "message": self.message, "lift_off": self.lift_off,
             "nfev": self.nfev, "wall_time": self.wall_time,
             "units": dict(CSV_COLUMNS),

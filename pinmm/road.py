@@ -15,18 +15,43 @@ import numpy as np
 
 from .errors import ParameterError
 
-__all__ = ["HarmonicRoad", "HarmonicSumRoad", "FlatRoad"]
+__all__ = ["HarmonicRoad", "HarmonicSumRoad", "FlatRoad", "check_road"]
+
+
+def check_road(road):
+    """Return ``road`` if it has callable ``height(X)`` and ``slope(X)`` returning finite
+    numbers at X = 0 [m]; else raise :class:`pinmm.ParameterError` saying what is missing."""
+    for name in ("height", "slope"):
+        if not callable(getattr(road, name, None)):
+            raise ParameterError(f"road must have a callable {name}(X) [m -> m, m/m] (like "
+                                 f"pinmm.HarmonicRoad), got {road!r}")
+    try:
+        vals = np.asarray([road.height(np.array([0.0, 1.0])), road.slope(np.array([0.0, 1.0]))],
+                          dtype=float)
+    except Exception as exc:  # noqa: BLE001 - any failure of a user's road is reported
+        raise ParameterError(f"road {road!r} failed on X = [0, 1] m: {exc}") from None
+    if vals.shape != (2, 2) or not np.all(np.isfinite(vals)):
+        raise ParameterError(f"road {road!r} must return one finite height and slope per X, got "
+                             f"{vals.tolist()} for X = [0, 1] m")
+    return road
+
+
+def _number(name: str, value, unit: str) -> float:
+    try:
+        return float(value)
+    except (TypeError, ValueError):
+        raise ParameterError(f"{name} = {value!r} [{unit}] is invalid: must be a number") from None
 
 
 def _positive(name: str, value: float, unit: str) -> float:
-    value = float(value)
+    value = _number(name, value, unit)
     if not math.isfinite(value) or value <= 0.0:
         raise ParameterError(f"{name} = {value!r} [{unit}] is invalid: must be finite and > 0")
     return value
 
 
 def _finite(name: str, value: float, unit: str) -> float:
-    value = float(value)
+    value = _number(name, value, unit)
     if not math.isfinite(value):
         raise ParameterError(f"{name} = {value!r} [{unit}] is invalid: must be finite")
     return value
@@ -83,7 +108,8 @@ class HarmonicSumRoad:
     """U(X) = sum_i A_i sin(2 pi X / L_i + phi_i): a sum of harmonics [m].
 
     Args:
-        amplitudes: A_i [m]; wavelengths: L_i [m] (> 0); phases: phi_i [rad].
+        amplitudes: A_i [m] (any sign: a negative amplitude is a phase shift of pi);
+        wavelengths: L_i [m] (> 0); phases: phi_i [rad].
     """
 
     amplitudes: tuple
@@ -91,9 +117,13 @@ class HarmonicSumRoad:
     phases: tuple
 
     def __post_init__(self) -> None:
-        A = np.asarray(self.amplitudes, dtype=float).ravel()
-        L = np.asarray(self.wavelengths, dtype=float).ravel()
-        P = np.asarray(self.phases, dtype=float).ravel()
+        try:
+            A = np.asarray(self.amplitudes, dtype=float).ravel()
+            L = np.asarray(self.wavelengths, dtype=float).ravel()
+            P = np.asarray(self.phases, dtype=float).ravel()
+        except (TypeError, ValueError):
+            raise ParameterError("amplitudes [m], wavelengths [m] and phases [rad] must be "
+                                 "numbers") from None
         if not (A.shape == L.shape == P.shape):
             raise ParameterError(
                 f"amplitudes, wavelengths, phases must have equal lengths, got "
@@ -127,7 +157,7 @@ class HarmonicSumRoad:
 
 @dataclass(frozen=True)
 class FlatRoad:
-    """Level ground, U = 0."""
+    """Level ground: U(X) = 0 [m] and dU/dX = 0 for every X [m] in {S}."""
 
     def height(self, X):
         """0 [m]."""

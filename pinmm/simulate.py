@@ -363,6 +363,13 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
     t_end, elbow, dt, rtol, atol = _check_options(t_end, elbow, method, dt, rtol, atol,
                                                   interaction)
+    epsilon = as_scalar(epsilon, "epsilon")
+    if not epsilon > 0:
+        raise InputError(f"epsilon = {epsilon} is invalid: must be > 0 (the paper uses 0.01)")
+    if isinstance(max_iterations, bool) or not isinstance(max_iterations, (int, np.integer)) \
+            or max_iterations < 1:
+        raise InputError(f"max_iterations = {max_iterations!r} is invalid: must be an integer "
+                         ">= 1")
     if integrator not in INTEGRATORS:
         raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
                          f"{list(INTEGRATORS)}")
@@ -395,7 +402,11 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     else:
         samples, status, message = _run_paper(prob, y0, t_grid, epsilon, max_iterations)
     wall = time.perf_counter() - start
-    return _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0, wall)
+    result = _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0, wall)
+    result.road, result.deflection = model.road, model.deflection
+    result.integrator = integrator if method == "exact" else ""
+    result.epsilon = epsilon if method == "paper" else None
+    return result
 
 
 def _reach(prob: TrackingProblem, t: float, y: float, psi: float):
@@ -511,14 +522,19 @@ def _run_paper(prob: TrackingProblem, y0, t_grid, eps, max_iter):
         t0, t1 = t_grid[k - 1], t_grid[k]
         a0 = vehicle_acc(t0, s, arm)[0]
         new = arm
+        s1 = s + h * np.concatenate([s[2:], a0])  # explicit Euler predictor
         try:
             for it in range(max_iter):
-                a1 = vehicle_acc(t1, s + h * np.concatenate([s[2:], a0]), new)[0]
-                # trapezoidal (Heun) step of the vehicle equations with the arm estimate at t1
-                s1 = s + 0.5 * h * np.concatenate([s[2:] + (s[2:] + h * a0), a0 + a1])
+                # steps 4-5: integrate Eqs. (16), (18) over the step (trapezoidal rule) with the
+                # current estimate of the arm motion at t1, then solve (24), (25) for the arm
+                a1 = vehicle_acc(t1, s1, new)[0]
+                v1 = s[2:] + 0.5 * h * (a0 + a1)
+                s1 = np.concatenate([s[:2] + 0.5 * h * (s[2:] + v1), v1])
                 th = np.array(prob.arm_pose(t1, s1[0], s1[1])[:2])
+                # step 6: arm rates and accelerations by backward differences
                 thd = (th - arm[0]) / h
                 thdd = (thd - arm[1]) / h
+                # step 7: repeat until theta, dtheta, ddtheta change by less than epsilon
                 change = max(np.max(np.abs(th - new[0])), np.max(np.abs(thd - new[1])),
                              np.max(np.abs(thdd - new[2])))
                 new = (th, thd, thdd)
@@ -611,7 +627,10 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
         message = f"reached t_end = {t_end:g} s"
     extra = {"rcond": rcond} if method == "exact" else {}
     if method == "paper":
-        extra["nonconverged_steps"] = prob.extra["nonconverged_steps"]
+        extra["nonconverged_steps"] = nc = prob.extra["nonconverged_steps"]
+        if nc:
+            message += (f"; the Section V iteration did not reach epsilon within the iteration "
+                        f"cap in {nc} of {N - 1} steps")
     return SimulationResult(
         t=t, q=q, qd=qd, qdd=qdd, tau1=tau[:, 0], tau2=tau[:, 1], traction=f,
         fx=wrench[:, 0], fy=wrench[:, 1], suspension_forces=Fs, wheel_loads=loads, ee=ee,

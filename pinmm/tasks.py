@@ -70,6 +70,7 @@ class StraightLine:
     def desired(self, t: float):
         """Desired (position [m], velocity [m/s], acceleration [m/s^2]) in {S} at time t [s],
         each an array (X, Y)."""
+        t = as_scalar(t, "t")
         v_f = self.v_f if self.v_f is not None else Params().v_f
         phi = math.atan(self.alpha)
         c, s = math.cos(phi), math.sin(phi)
@@ -107,6 +108,16 @@ def arm_inverse_kinematics(params: Params, x: float, y: float, psi: float, targe
         SingularityError: the target is within ``SINGULARITY_TOL`` of those limits.
     """
     p = params
+    if isinstance(elbow, bool) or elbow not in (1, -1):
+        raise InputError(f"elbow = {elbow!r} is invalid: must be +1 (theta2 > 0) or -1")
+    try:
+        tx, ty = (float(v) for v in target)
+    except (TypeError, ValueError):
+        raise InputError(f"target must be a point (X, Y) [m] in {{S}}, got {target!r}") from None
+    x, y, psi = as_scalar(x, "x"), as_scalar(y, "y"), as_scalar(psi, "psi")
+    if not (math.isfinite(tx) and math.isfinite(ty)):
+        raise InputError(f"target must be finite, got ({tx}, {ty})")
+    target = (tx, ty)
     cp, sp = math.cos(psi), math.sin(psi)
     # arm base {0} in {S}, and the target in {0}
     bx = x + cp * p.c - sp * p.e

@@ -84,3 +84,29 @@ def test_sweep_errors(kw, match):
     speeds = kw.pop("speeds")
     with pytest.raises(InputError, match=match):
         sweep(speeds, example_task(1), progress=False, **kw)
+
+
+def test_amplitude_needs_increasing_times():
+    with pytest.raises(InputError, match=r"strictly increasing, but t\[2\] = 1.0 <= t\[1\] = 2.0"):
+        amplitude([1, 2, 3], [0, 2, 1], 1.0)
+    with pytest.raises(InputError, match="arrays of numbers"):
+        amplitude("abc", [0, 1, 2], 1.0)
+
+
+@pytest.mark.parametrize("kw, match", [
+    ({"task": None}, "task must be a pinmm.StraightLine"),
+    ({"executor": 5}, "executor must be a concurrent.futures.Executor"),
+    ({"t_settle": -1.0}, "t_settle = -1.0 s"),
+    ({"method": "linear", "outputs": ("foo",)}, r"unknown outputs \['foo'\]"),
+])
+def test_sweep_argument_errors(kw, match):
+    task = kw.pop("task", example_task(1))
+    with pytest.raises(InputError, match=match):
+        sweep([0.3], task, progress=False, **kw)
+    with pytest.raises(InputError, match="speeds must be numbers"):
+        sweep(["a"], example_task(1), progress=False)
+
+
+def test_linear_sweep_honours_outputs():
+    r = sweep([0.3, 0.5], example_task(1), method="linear", outputs=("y", "N1"))
+    assert set(r.amplitudes) == {"y", "N1"}

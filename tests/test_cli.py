@@ -60,3 +60,10 @@ def test_console_script_module():
     out = subprocess.run([sys.executable, "-m", "pinmm", "--help"], capture_output=True,
                          text=True, timeout=60)
     assert out.returncode == 0 and "simulate" in out.stdout
+
+
+def test_unwritable_output_is_a_clean_error(capsys, tmp_path):
+    assert main(["sweep", "--method", "linear", "--speeds", "2", "--json",
+                 "/nonexistent-dir/x.json"]) == 2
+    err = capsys.readouterr().err
+    assert "cannot write '/nonexistent-dir/x.json'" in err and "Traceback" not in err

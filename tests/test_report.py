@@ -246,7 +246,7 @@ def test_oscillation_removes_a_drift_and_keeps_the_sine():
     # the trapezoidal one-period mean removes the sine exactly, and of the quadratic leaves
     # minus 0.2 times the trapezoidal mean of u^2 over [-1/2, 1/2]: 1/12 + dt^2/6
     np.testing.assert_allclose(o[inner], 0.5 * np.sin(2 * np.pi * t[inner])
-                               - 0.2 * (1 / 12 + 0.01 ** 2 / 6), atol=1e-9)
+                               - 0.2 * (1 / 12 + 0.01 ** 2 / 6), rtol=0, atol=1e-12)
     assert report.window_amplitude(o, t, 2.0, 5.0) == pytest.approx(0.5, rel=1e-6)
     assert math.isnan(report.window_amplitude(o, t, 9.6, 10.0))  # needs the missing mean
     assert math.isnan(report.window_amplitude(s, t, 8.0, 11.0))  # beyond the record

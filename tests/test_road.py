@@ -41,3 +41,25 @@ def test_sum_road_errors():
         HarmonicSumRoad((1, 2), (1,), (0, 0))
     with pytest.raises(ParameterError, match="wavelengths"):
         HarmonicSumRoad((1,), (-1,), (0,))
+
+
+def test_custom_roads_are_checked():
+    import pinmm
+    with pytest.raises(ParameterError, match="callable height"):
+        pinmm.MobileManipulator(road=5)
+
+    class Broken:
+        def height(self, X):
+            return np.full_like(X, np.nan)
+
+        def slope(self, X):
+            return np.zeros_like(X)
+
+    with pytest.raises(ParameterError, match="finite height and slope"):
+        pinmm.MobileManipulator(road=Broken())
+    with pytest.raises(ParameterError, match="U0 = 'a'"):
+        HarmonicRoad("a", 0.3)
+    # any object with the interface works, e.g. a flat road: no suspension input at all
+    mm = pinmm.MobileManipulator(road=FlatRoad())
+    assert mm.suspension_forces(np.array([0.3, 0, 0, 1, 1.0]), np.array([0.3, 0, 0, 0, 0.0])) \
+        == (0.0, 0.0)

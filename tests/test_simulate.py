@@ -94,34 +94,58 @@ def test_massless_arm_equals_no_interaction():
     b = simulate(example_task(1), p, t_end=5.0, interaction=False)
     for name in ("y", "psi", "theta1", "theta2"):
         x, y = getattr(a, name), getattr(b, name)
-        assert np.max(np.abs(x - y)) / np.max(np.abs(y)) < 1e-7, name
+        assert np.max(np.abs(x - y)) / np.max(np.abs(y)) < 1e-8, name  # O(1e-9) masses
 
 
-def test_interaction_shifts_y_down(ex1, ex1_without):
-    """The links' weight pushes the vehicle below its vehicle-alone equilibrium."""
-    tail = ex1.t > 6
-    assert np.mean(ex1.y[tail]) < np.mean(ex1_without.y[tail]) - 0.01
-    assert abs(np.mean(ex1_without.y[tail])) < 1e-3
+def test_interaction_shifts_y_and_psi_down_to_the_static_equilibrium(ex1, ex1_without):
+    """The links' weight moves the vehicle below its vehicle-alone equilibrium. Over the
+    steady window (4 whole road periods) the mean heave equals the static equilibrium y* with
+    the arm on the line (linearize's operating point, = -(m1 + m2) g / (k1 + k2) here since
+    Table I decouples heave and pitch); the mean pitch differs from psi* by the small
+    second-order (rectification) effect of the cos(psi) moment arms (5e-5 rad measured)."""
+    p = ex1.params
+    qstar = pinmm.linearize(example_task(1)).operating_point["q"]
+    assert qstar[1] == pytest.approx(-(p.m1 + p.m2) * p.g / (p.k1 + p.k2), rel=1e-12)
+    tail = ex1.t >= 6.0
+    mean = lambda a: np.trapezoid(a[tail], ex1.t[tail]) / 4.0  # noqa: E731
+    assert abs(mean(ex1.y) - qstar[1]) < 1e-9
+    assert abs(mean(ex1.psi) - qstar[2]) < 1e-4
+    assert abs(mean(ex1_without.y)) < 1e-9 and abs(mean(ex1_without.psi)) < 1e-9
 
 
 def test_paper_method_converges_towards_exact():
+    """Section V's scheme is first order in its step (backward-difference arm accelerations):
+    halving the step halves the error against the exact solution."""
     task = example_task(1)
     exact = simulate(task, t_end=3.0, dt=0.0025)
     errors = []
     for dt in (0.01, 0.005, 0.0025):
         r = simulate(task, t_end=3.0, dt=dt, method="paper", epsilon=1e-9)
+        assert r.finished and r.extra["nonconverged_steps"] == 0
         k = int(round(dt / 0.0025))
-        ye = exact.y[::k]
-        errors.append(np.max(np.abs(r.y - ye[: r.y.size])))
-    assert errors[0] > errors[1] > errors[2]
-    assert errors[2] < 0.5 * errors[0]
+        errors.append(np.max(np.abs(r.y - exact.y[::k][: r.y.size])))
+    assert 1.7 < errors[0] / errors[1] < 2.3
+    assert 1.7 < errors[1] / errors[2] < 2.3
 
 
-def test_paper_method_with_the_papers_epsilon(ex1):
-    r = simulate(example_task(1), method="paper")
-    assert r.finished and r.method == "paper"
-    err = np.max(np.abs(r.y - ex1.y))
-    assert 0 < err < np.ptp(ex1.y)  # close to exact, but not equal: the paper's error
+def test_paper_method_iterates_to_epsilon(ex1):
+    """Step 7's iteration really runs: a tighter epsilon changes the result and brings it
+    closer to the exact solution; what is left is the scheme's first-order step error."""
+    loose = simulate(example_task(1), method="paper")
+    tight = simulate(example_task(1), method="paper", epsilon=1e-9)
+    assert loose.finished and tight.finished
+    e_loose = np.max(np.abs(loose.y - ex1.y))
+    e_tight = np.max(np.abs(tight.y - ex1.y))
+    assert np.max(np.abs(loose.y - tight.y)) > 1e-7
+    assert e_tight < e_loose
+    half = simulate(example_task(1), method="paper", epsilon=1e-9, dt=0.005)
+    e_half = np.max(np.abs(half.y[::2] - ex1.y))
+    assert 1.7 < e_tight / e_half < 2.3
+
+
+def test_paper_method_reports_non_convergence():
+    r = simulate(example_task(1), t_end=0.5, method="paper", epsilon=1e-300, max_iterations=1)
+    assert r.extra["nonconverged_steps"] > 0 and "did not reach epsilon" in r.message
 
 
 def _vehicle_frf(p: Params, omega: float):
@@ -205,6 +229,9 @@ def test_unreachable_start():
     ({"elbow": 2}, "elbow"), ({"method": "rk4"}, "method"), ({"dt": 0.0}, "dt"),
     ({"dt": -0.01}, "dt"), ({"t_end": float("nan")}, "t_end"), ({"rtol": 0.0}, "rtol"),
     ({"interaction": "yes"}, "interaction"), ({"y0": [0, 0, 0]}, "y0"),
+    ({"y0": [0, np.nan, 0, 0]}, "y0"), ({"epsilon": 0.0}, "epsilon"),
+    ({"epsilon": float("nan")}, "epsilon"), ({"max_iterations": 0}, "max_iterations"),
+    ({"integrator": "euler"}, "integrator"),
 ])
 def test_argument_errors(kw, match):
     with pytest.raises(InputError, match=match) as exc:

@@ -76,3 +76,17 @@ def test_singular_targets(offset, limit):
 
 def test_singularity_error_is_a_reach_error_and_value_error():
     assert issubclass(SingularityError, ReachError) and issubclass(SingularityError, ValueError)
+
+
+def test_inverse_kinematics_argument_errors():
+    p = Params()
+    with pytest.raises(InputError, match="elbow = 0"):
+        arm_inverse_kinematics(p, 0, 0, 0, (0.5, 1.0), elbow=0)
+    with pytest.raises(InputError, match=r"target must be a point \(X, Y\)"):
+        arm_inverse_kinematics(p, 0, 0, 0, (0.5,))
+    with pytest.raises(InputError, match="target must be finite"):
+        arm_inverse_kinematics(p, 0, 0, 0, (0.5, np.nan))
+    with pytest.raises(InputError, match="psi must be finite"):
+        arm_inverse_kinematics(p, 0, 0, np.inf, (0.5, 1.0))
+    with pytest.raises(InputError, match="t must be finite"):
+        example_task(1).desired(np.nan)

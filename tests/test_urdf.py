@@ -90,6 +90,14 @@ def test_malformed(text, match, tmp_path):
      "needs a <limit>"),
     ('<origin xyz="0.2 0.2 0" rpy="0 0 0"/>', '<origin xyz="0.2 0.2 0" rpy="0.1 0 0"/>',
      "must lie in the XY plane"),
+    # what urdfdom only prints (and then loads anyway)
+    ('izz="2.0"', 'izz="abc"', "inertia izz of link 'vehicle'"),
+    ('izz="2.0"', 'izz="nan"', "finite"),
+    ('ixx="2.0"', 'ixx="-2.0"', "ixx of link 'vehicle' is -2.0"),
+    ('<box size="1.24 0.16 0.3"/>', '<box size="abc 0.16 0.3"/>', "box size of link 'vehicle'"),
+    ('<sphere radius="0.045"/>', '<sphere radius="0"/>', "non-positive size"),
+    ('lower="-100.0" upper="100.0"', 'lower="-0.1" upper="0.1"', "wide limits"),
+    ('lower="-100.0" upper="100.0"', 'lower="100.0" upper="-100.0"', "wide limits"),
 ])
 def test_invalid_content(old, new, match):
     with pytest.raises(ModelError, match=match):
@@ -115,3 +123,10 @@ def test_urdf_must_agree_with_params(tmp_path):
                             '<child link="end_effector"/>\n    <origin xyz="0.9 0 0"'))
     with pytest.raises(ModelError, match="end-effector offset"):
         pinmm.MobileManipulator(urdf=path)
+
+
+def test_urdf_without_visuals_is_rejected():
+    import re
+    text = re.sub(r"<visual.*?</visual>", "", generate_urdf(), flags=re.S)
+    with pytest.raises(ModelError, match="have no <visual>"):
+        validate_urdf(text)
