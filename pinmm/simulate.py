@@ -74,6 +74,20 @@ class _State:
     wrench: tuple = ()  # (fx, fy, tau1) of the base on link 1 at {0}, in {0}
     ee: np.ndarray | None = None  # end effector in {S} (Pinocchio)
     energy: float = math.nan  # kinetic + link gravity energy [J]
+    row: tuple = ()  # all of the above as one flat row of floats (see ROW)
+
+    #: Layout of ``row``: q (5), qd (5), qdd (5), tau (2), f, F (2), power (3), rcond,
+    #: wrench (3), ee (2), energy: 30 floats.
+    ROW = {"q": slice(0, 5), "qd": slice(5, 10), "qdd": slice(10, 15), "tau": slice(15, 17),
+           "f": 17, "F": slice(18, 20), "power": slice(20, 23), "rcond": 23,
+           "wrench": slice(24, 27), "ee": slice(27, 29), "energy": 29}
+
+    @classmethod
+    def from_row(cls, row: tuple) -> "_State":
+        r = np.array(row)
+        L = cls.ROW
+        return cls(r[L["q"]], r[L["qd"]], r[L["qdd"]], r[L["tau"]], row[17], tuple(row[18:20]),
+                   r[L["power"]], row[23], tuple(row[24:27]), r[L["ee"]], row[29], row)
 
 
 class TrackingProblem:
@@ -157,7 +171,7 @@ class TrackingProblem:
         return (k1 * (U1 - y + s1) + c1 * (dU1 - dy + ds1),
                 k2 * (U2 - y - s2) + c2 * (dU2 - dy - ds2))
 
-    def evaluate(self, t: float, s, full: bool = False):
+    def evaluate(self, t: float, s, full: bool = False, _row: bool = False):
         """Derivative of s = (y, psi, dy, dpsi, W_susp, W_trac, W_act) at t; with ``full`` also
         the :class:`_State`. Raises ReachError / SingularityError / _Singular. ``nfev`` counts
         the integrator's calls (not the ``full`` ones used to sample the output)."""
@@ -263,17 +277,16 @@ class TrackingProblem:
         # one more RNEA with the actual accelerations: its joint-1 force is the interaction
         # wrench (in the link-1 frame, rotated theta1 from {0}); it also updates the placements
         pin.rnea(m, d, q, qd, qdd)
-        fj = d.f[self._j1]
+        f0, f1, _, _, _, n2 = d.f[self._j1].vector.tolist()
         c1, s1 = math.cos(th1), math.sin(th1)
-        fl = fj.linear
-        wrench = (c1 * fl[0] - s1 * fl[1], s1 * fl[0] + c1 * fl[1], fj.angular[2])
-        ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].copy()
+        X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()
         # kinetic and link-gravity potential energy (the vehicle's weight excluded)
-        ke = pin.computeKineticEnergy(m, d, q, qd)
-        pe = pin.computePotentialEnergy(m, d, q) - self._weight * y
-        return ds, _State(q, qd, qdd, np.array([tau1, tau2]), float(f), (F1, F2),
-                          np.array([P_s, P_f, P_a]), rcond if self.interaction else math.nan,
-                          wrench, ee, ke + pe)
+        energy = (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
+                  - self._weight * y)
+        row = (x, y, psi, th1, th2, v, dy, dpsi, thd1, thd2, 0.0, ydd, psidd, th1dd, th2dd,
+               tau1, tau2, f, F1, F2, P_s, P_f, P_a, rcond if self.interaction else math.nan,
+               c1 * f0 - s1 * f1, s1 * f0 + c1 * f1, n2, X_ee, Y_ee, energy)
+        return (ds, row) if _row else (ds, _State.from_row(row))
 
     def rhs(self, t: float, s):
         """ds/dt for scipy (s = y, psi, dy, dpsi and three work integrals)."""
@@ -568,17 +581,15 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
         rows = []
         for i in range(N):
             try:
-                rows.append(prob.evaluate(t[i], S[i], full=True)[1])
+                rows.append(prob.evaluate(t[i], S[i], full=True, _row=True)[1])
             except (ReachError, _Singular) as exc:  # an interpolated sample past the edge
                 status, message = _stop_reason(exc, t[i], prob)
                 break
         if rows:
-            q = np.array([r.q for r in rows]); qd = np.array([r.qd for r in rows])
-            qdd = np.array([r.qdd for r in rows]); tau = np.array([r.tau for r in rows])
-            f = np.array([r.f for r in rows]); Fs = np.array([r.F for r in rows])
-            rcond = np.array([r.rcond for r in rows])
-            wrench = np.array([r.wrench for r in rows]); ee = np.array([r.ee for r in rows])
-            energy = np.array([r.energy for r in rows])
+            R, L = np.array(rows), _State.ROW
+            q, qd, qdd, tau = R[:, L["q"]], R[:, L["qd"]], R[:, L["qdd"]], R[:, L["tau"]]
+            f, Fs, rcond = R[:, L["f"]], R[:, L["F"]], R[:, L["rcond"]]
+            wrench, ee, energy = R[:, L["wrench"]], R[:, L["ee"]], R[:, L["energy"]]
             work = S[:len(rows), 4] + S[:len(rows), 5] + S[:len(rows), 6]
             des = np.array([prob.task.desired(ti)[0] for ti in t[:len(rows)]])
         N = len(rows)
