@@ -54,6 +54,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import numbers
 import time
 from dataclasses import dataclass, field
 
@@ -182,7 +183,10 @@ def vehicle_alone_matrices(params: Params | None = None, psi: float = 0.0):
     """A (4x4), B (4x4) of the vehicle alone linearised at pitch ``psi`` [rad] (y arbitrary,
     rates zero, suspension forces zero): m_B ydd = F1 + F2,
     I_G psidd = -b cos(psi) F1 + (a - b) cos(psi) F2 with the small-angle deflections of
-    MODEL.md. State (y, psi, dy, dpsi), inputs (U1, U2, dU1, dU2)."""
+    MODEL.md (y, psi: heave of the CoM and pitch in {S}). State (y, psi, dy, dpsi) [m, rad, m/s,
+    rad/s], inputs (U1, U2, dU1, dU2) [m, m, m/s, m/s]: road height under the rear / front wheel
+    and its rate. Entries are in the units of d(state)/dt per state or input unit, e.g.
+    A[2, 0] = -(k1 + k2) / m_B [(m/s^2)/m]. ``params`` defaults to Table I."""
     p = params if params is not None else Params()
     dF = _suspension_jacobian(p, psi, "small_angle")
     cp = math.cos(psi)
@@ -249,7 +253,7 @@ class LinearModel:
     _problem: TrackingProblem | None = field(default=None, repr=False, compare=False)
 
     def output_index(self, name: str) -> int:
-        """Row of output ``name`` in C and D."""
+        """Row of output ``name`` (one of ``output_names``; units ``output_units``) in C and D."""
         try:
             return self.output_names.index(name)
         except ValueError:
@@ -263,7 +267,9 @@ class LinearModel:
 
     def transfer(self, omega) -> np.ndarray:
         """Frequency response G(j omega) = C (j omega I - A)^-1 B + D, shape (K, 10, 4) for the
-        angular frequencies ``omega`` (K,) [rad/s] (batched solve)."""
+        angular frequencies ``omega`` (K,) [rad/s] (batched solve). Entry [k, i, j] is the
+        complex gain from input j (``input_units``: m or m/s) to output i (``output_units``),
+        e.g. [m/m] from U1 to y."""
         w = np.atleast_1d(np.asarray(omega, dtype=float))
         Z = 1j * w[:, None, None] * np.eye(4) - self.A
         X = np.linalg.solve(Z, np.broadcast_to(self.B.astype(complex), (w.size, 4, 4)))
@@ -272,10 +278,15 @@ class LinearModel:
     def nonlinear(self, dx=None, du=None, t: float = 0.0):
         """The exact nonlinear model at the state x* + dx and inputs du (u* = 0).
 
-        Returns (xdot (4,), outputs (10,)) with xdot = d(y, psi, dy, dpsi)/dt from
-        :meth:`TrackingProblem.evaluate` and the outputs as deviations from the operating point
-        -- the functions that A, B, C, D linearise (for finite-difference checks). The road
-        inputs are imposed at time ``t`` [s] through a stub road object."""
+        Args:
+            dx: (4,) state deviation (y, psi, dy, dpsi) [m, rad, m/s, rad/s] (default 0).
+            du: (4,) inputs (U1, U2, dU1, dU2) [m, m, m/s, m/s] (default 0).
+            t: time [s] at which the road inputs are imposed (through a stub road object).
+
+        Returns (xdot (4,), outputs (10,)) with xdot = d(y, psi, dy, dpsi)/dt [m/s, rad/s,
+        m/s^2, rad/s^2] from :meth:`TrackingProblem.evaluate` and the outputs as deviations
+        from the operating point in ``output_units`` (end-effector error in {S}) -- the
+        functions that A, B, C, D linearise (for finite-difference checks)."""
         dx = np.zeros(4) if dx is None else as_vector(dx, "dx", 4)
         du = np.zeros(4) if du is None else as_vector(du, "du", 4)
         prob = self._problem
@@ -294,7 +305,8 @@ class LinearModel:
         return ds[:4].copy(), out
 
     def summary(self) -> str:
-        """Operating point and eigenvalues as text."""
+        """Operating point (y* [m], psi* [rad], theta* [rad], tau* [N m], wheel loads N* [N])
+        and the eigenvalues of A [1/s] as text."""
         op = self.operating_point
         lines = [f"LinearModel({'with' if self.interaction else 'without'} interaction, "
                  f"elbow {self.elbow:+d}, task {self.task.describe()})",
@@ -305,6 +317,58 @@ class LinearModel:
                  f"residual {op['residual']:.1e}",
                  "  eigenvalues: " + ", ".join(f"{z:.6g}" for z in self.eigenvalues)]
         return "\n".join(lines)
+
+    def plot(self, frequencies=None, outputs=("y", "psi", "theta1", "theta2"), axes=None):
+        """Magnitude of the road response per unit road amplitude, against frequency.
+
+        The x-axis is the road's excitation frequency f = v / lambda [Hz] (``lambda`` =
+        ``params.wavelength``); a secondary axis on top gives the corresponding travel speed
+        v = f lambda [m/s]. The input is the harmonic road of :func:`frequency_response` with
+        U0 = 1 m and the same wheelbase phasing: U_i = sin(omega t + phi_i), omega = 2 pi f,
+        phi1 = -2 pi b / lambda, phi2 = 2 pi (a - b) / lambda, dU_i = omega cos(omega t +
+        phi_i). So each curve is ``frequency_response(v, ...).amplitudes[name] / U0`` at
+        v = f lambda, in [m/m] (y, ee_error), [deg/m] (angles, drawn in degrees), [N m/m]
+        (torques) or [N/m] (wheel loads). The natural frequencies of A are marked by dotted
+        vertical lines.
+
+        Args:
+            frequencies: excitation frequencies f [Hz], finite and > 0 (default 500 points
+                from 0.01 Hz to 2.5 times the highest natural frequency).
+            outputs: names among ``FREQUENCY_RESPONSE_OUTPUTS``, one axis each.
+            axes: matplotlib Axes to draw on (one per output); default a new figure.
+
+        Returns:
+            The axes (array of matplotlib Axes). Drawing needs no display (works with the Agg
+            backend); nothing is shown.
+        """
+        outputs = _check_outputs(outputs)
+        nat = Modes.from_matrix(self.A, self.params.wavelength).natural_frequencies
+        if frequencies is None:
+            top = 2.5 * float(np.nanmax(nat)) if nat.size and np.any(np.isfinite(nat)) else 5.0
+            f = np.linspace(0.01, top, 500)
+        else:
+            f = _check_positive(frequencies, "frequencies", "Hz")
+        omega = 2.0 * math.pi * f
+        Y = _road_phasors(self, omega, 1.0, self.params)
+        amps = _output_amplitudes(self, Y, outputs)
+        axes = _make_axes(axes, len(outputs))
+        lam = self.params.wavelength
+        for ax, name in zip(axes, outputs):
+            unit = _FR_UNITS[name]
+            a = amps[name]
+            if unit == "rad":
+                a, unit = np.degrees(a), "deg"
+            ax.plot(f, a, label=f"{'with' if self.interaction else 'without'} interaction, "
+                                f"elbow {self.elbow:+d}")
+            for fn in nat[np.isfinite(nat)]:
+                ax.axvline(fn, color="0.5", linestyle=":", linewidth=1.0)
+            ax.set_ylabel(f"|{name}| / U0 [{unit}/m]")
+            ax.grid(True, alpha=0.3)
+        axes[-1].set_xlabel("road excitation frequency f = v / lambda [Hz]")
+        sec = axes[0].secondary_xaxis("top", functions=(lambda x: x * lam, lambda x: x / lam))
+        sec.set_xlabel(f"travel speed v = f lambda [m/s] (lambda = {lam:g} m)")
+        axes[0].legend(loc="best")
+        return axes
 
     def __repr__(self) -> str:
         op = self.operating_point
@@ -391,11 +455,19 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
               elbow: int = 1, deflection: str = "small_angle") -> LinearModel:
     """Linearise the tracking system about its steady configuration on a flat road.
 
+    Frames and units: positions in the world frame {S} (X forward, Y up) [m], angles [rad]
+    (psi the vehicle pitch, theta1 link 1 from the vehicle x-axis, theta2 link 2 relative to
+    link 1), SI throughout. The linear model's state is x = (y, psi, dy, dpsi) - (y*, psi*, 0,
+    0) [m, rad, m/s, rad/s], its inputs u = (U1, U2, dU1, dU2) [m, m, m/s, m/s] (road height
+    under the rear / front wheel and its rate), its outputs deviations in ``OUTPUT_UNITS``
+    (see the module docstring).
+
     Args:
-        task: a level :class:`StraightLine` (alpha = 0) with v_f = v (v_f None means
-            ``params.v_f``); default Example 1 (Y = 1.2 m).
-        params: parameters (Table I by default); the road fields U0, wavelength are unused
-            (the road is the input).
+        task: a level :class:`StraightLine` Y = alpha X + beta in {S} (alpha = 0 [-], beta
+            [m]) with v_f = v [m/s] (v_f None means ``params.v_f``); default Example 1
+            (Y = 1.2 m).
+        params: parameters (Table I by default, SI units); the road fields U0 [m],
+            wavelength [m] are unused (the road is the input).
         interaction: couple the arm's reaction into the vehicle (True) or not (the vehicle
             alone; the arm outputs then follow by kinematics and its torques by the arm's
             inverse dynamics).
@@ -403,7 +475,8 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
         deflection: "small_angle" (MODEL.md's default) or "exact" spring deflections.
 
     Returns:
-        A :class:`LinearModel`.
+        A :class:`LinearModel`: A, B, C, D in the units of the states, inputs and outputs
+        above, and the operating point (q* [m, rad], tau* [N m], wheel loads [N]).
 
     Raises:
         InputError: the task is not stationary (alpha != 0, or v_f cos(atan alpha) != v), or
@@ -525,8 +598,9 @@ class Modes:
     @classmethod
     def from_matrix(cls, A, wavelength: float, label: str = "",
                     inertia=(1.0, 1.0)) -> "Modes":
-        """Modes of the 4x4 state matrix A (state y, psi, dy, dpsi); ``inertia`` = (m_B [kg],
-        I_G [kg m^2]) weighs the shape entries for the ``dominant`` label."""
+        """Modes of the 4x4 state matrix A (state y, psi, dy, dpsi [m, rad, m/s, rad/s]);
+        ``wavelength`` [m] is the road wavelength for the critical speeds [m/s]; ``inertia`` =
+        (m_B [kg], I_G [kg m^2]) weighs the shape entries for the ``dominant`` label."""
         lam, vec = np.linalg.eig(np.asarray(A, dtype=float))
         scale = max(1.0, float(np.max(np.abs(lam))))
         used = np.zeros(lam.size, dtype=bool)
@@ -575,7 +649,8 @@ class Modes:
                    critical_speeds=nat * wavelength, wavelength=float(wavelength), label=label)
 
     def table(self) -> str:
-        """A text table: one row per mode."""
+        """A text table: one row per mode (f_n, f_d [Hz], zeta [-], v_crit [m/s], shape
+        (y [m], psi [rad]))."""
         head = (f"{self.label or 'modes'} (road wavelength {self.wavelength:g} m)\n"
                 f"{'mode':>4} {'dominant':>8} {'f_n [Hz]':>10} {'f_d [Hz]':>10} "
                 f"{'zeta [-]':>9} {'v_crit [m/s]':>13} {'shape (y [m], psi [rad])':>30}")
@@ -591,7 +666,9 @@ class Modes:
         return self.table()
 
     def to_dict(self) -> dict:
-        """JSON-serialisable dict (complex numbers as [re, im])."""
+        """JSON-serialisable dict (complex numbers as [re, im]): wavelength [m], frequencies
+        [Hz], damping ratios [-], critical speeds [m/s], eigenvalues [1/s], shapes (y [m],
+        psi [rad])."""
         c = lambda z: [float(np.real(z)), float(np.imag(z))]  # noqa: E731
         return {"label": self.label, "wavelength": self.wavelength,
                 "natural_frequencies_Hz": self.natural_frequencies.tolist(),
@@ -603,15 +680,44 @@ class Modes:
                 "shapes": [[c(z) for z in self.shapes[:, k]]
                            for k in range(self.shapes.shape[1])]}
 
+    def plot(self, axes=None):
+        """Bar chart of the mode shapes: for each mode, |y| [m] and |psi| [rad] of its unit
+        2-norm (y, psi) shape (``shapes``), the mode labelled with its natural frequency f_n
+        [Hz], damping ratio zeta [-] and dominant coordinate.
+
+        Args:
+            axes: a matplotlib Axes to draw on (default a new figure).
+
+        Returns:
+            The Axes. Drawing needs no display (works with the Agg backend).
+        """
+        ax = _make_axes(axes, 1)[0]
+        n = self.natural_frequencies.size
+        k = np.arange(n)
+        w = 0.38
+        ax.bar(k - w / 2, np.abs(self.shapes[0]), w, label="|y| [m]")
+        ax.bar(k + w / 2, np.abs(self.shapes[1]), w, label="|psi| [rad]")
+        ax.set_xticks(k)
+        ax.set_xticklabels([f"mode {i + 1} ({self.dominant[i]})\n"
+                            f"f_n = {self.natural_frequencies[i]:.3f} Hz\n"
+                            f"zeta = {self.damping_ratios[i]:.3f}" for i in range(n)])
+        ax.set_ylabel("|shape component| (y [m], psi [rad]), unit 2-norm")
+        ax.set_ylim(0.0, 1.08)
+        ax.set_title(self.label or "modes")
+        ax.grid(True, axis="y", alpha=0.3)
+        ax.legend(loc="best")
+        return ax
+
 
 def modes(task=None, params: Params | None = None, interaction: bool = True,
           elbow: int = 1) -> Modes:
-    """Natural frequencies [Hz], damping ratios, mode shapes and critical speeds [m/s].
+    """Natural frequencies [Hz], damping ratios [-], mode shapes (y [m], psi [rad]) and
+    critical speeds [m/s] (natural frequency times ``params.wavelength`` [m]).
 
     Args:
-        task: a level line with v_f = v (see :func:`linearize`); None analyses the vehicle
-            alone.
-        params: parameters (Table I by default).
+        task: a level line Y = beta in {S} with v_f = v [m/s] (see :func:`linearize`); None
+            analyses the vehicle alone.
+        params: parameters (Table I by default, SI units).
         interaction: False analyses the vehicle alone as well (the arm does not act on it).
         elbow: +1 or -1 (coupled system).
 
@@ -646,6 +752,128 @@ def _ellipse_major(ex: np.ndarray, ey: np.ndarray) -> np.ndarray:
     return np.sqrt(0.5 * (s + r))
 
 
+def _check_positive(values, name: str, unit: str) -> np.ndarray:
+    """``values`` flattened to a float array of finite numbers > 0 (else InputError naming
+    ``name``, the offending entries and the limit)."""
+    try:
+        raw = np.asarray(values)
+    except (TypeError, ValueError):  # ragged nesting
+        raise InputError(f"{name} = {_short(values)} is invalid: must be an array of numbers "
+                         f"[{unit}] (finite and > 0 {unit})") from None
+    if raw.dtype.kind not in "iufO":
+        raise InputError(f"{name} = {_short(values)} is invalid: must be numbers [{unit}] "
+                         f"(finite and > 0 {unit}), got dtype {raw.dtype}")
+    try:
+        if raw.dtype.kind == "O" and not all(
+                isinstance(x, (numbers.Real, np.integer, np.floating))
+                and not isinstance(x, (bool, np.bool_)) for x in raw.ravel()):
+            raise TypeError
+        arr = np.asarray(raw, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {_short(values)} is invalid: must be numbers [{unit}] "
+                         f"(finite and > 0 {unit})") from None
+    if arr.size == 0:
+        raise InputError(f"{name} is empty: give at least one value > 0 {unit}")
+    bad = np.flatnonzero(~(np.isfinite(arr) & (arr > 0)))
+    if bad.size:
+        shown = ", ".join(f"{name}[{i}] = {float(arr[i])!r}" for i in bad[:5])
+        more = f" (and {bad.size - 5} more)" if bad.size > 5 else ""
+        raise InputError(f"{shown}{more} is invalid: every entry of {name} must be finite and "
+                         f"> 0 {unit}")
+    return arr
+
+
+def _short(values, limit: int = 80) -> str:
+    text = repr(values)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _check_outputs(outputs) -> tuple:
+    outputs = (outputs,) if isinstance(outputs, str) else tuple(outputs)
+    unknown = [k for k in outputs if k not in FREQUENCY_RESPONSE_OUTPUTS]
+    if unknown or not outputs:
+        raise InputError(f"unknown outputs {unknown or list(outputs)}; valid: "
+                         f"{list(FREQUENCY_RESPONSE_OUTPUTS)}")
+    return outputs
+
+
+def _road_phases(p: Params) -> np.ndarray:
+    """Phases (phi1, phi2) [rad] of the road U0 sin(2 pi X / lambda) under the rear wheel
+    (X1 = v t - b) and the front wheel (X2 = v t + a - b) relative to U0 sin(omega t)."""
+    return np.array([-2.0 * math.pi * p.b / p.wavelength,
+                     2.0 * math.pi * (p.a - p.b) / p.wavelength])
+
+
+def _road_input(omega: np.ndarray, U0: float, p: Params) -> np.ndarray:
+    """Complex input phasors u (K, 4) = U0 [e^{j phi1}, e^{j phi2}, j omega e^{j phi1},
+    j omega e^{j phi2}] [m, m, m/s, m/s] at the angular frequencies ``omega`` (K,) [rad/s]
+    (private; see :func:`frequency_response`)."""
+    e = np.exp(1j * _road_phases(p))
+    return U0 * np.concatenate([np.broadcast_to(e, (omega.size, 2)),
+                                1j * omega[:, None] * e[None, :]], axis=1)
+
+
+def _road_phasors(lm: LinearModel, omega: np.ndarray, U0: float, p: Params) -> np.ndarray:
+    """Output phasors Y (K, 10) of ``lm`` for the harmonic road of amplitude U0 [m] at the
+    angular frequencies ``omega`` [rad/s], wheelbase phasing from ``p`` (private)."""
+    u = _road_input(omega, U0, p)
+    Z = 1j * omega[:, None, None] * np.eye(4) - lm.A
+    X = np.linalg.solve(Z, (lm.B @ u[:, :, None]))[:, :, 0]  # (K, 4) state phasors
+    return X @ lm.C.T + u @ lm.D.T                            # (K, 10) output phasors
+
+
+def _output_amplitudes(lm: LinearModel, Y: np.ndarray, outputs) -> dict:
+    amps = {}
+    for k in outputs:
+        if k == "ee_error":
+            i, j = lm.output_index("ee_error_X"), lm.output_index("ee_error_Y")
+            amps[k] = _ellipse_major(Y[:, i], Y[:, j])
+        else:
+            amps[k] = np.abs(Y[:, lm.output_index(k)])
+    return amps
+
+
+def _make_axes(axes, n: int):
+    """``n`` matplotlib Axes: new ones (a figure of n rows) or the given ones (private)."""
+    if axes is None:
+        import matplotlib.pyplot as plt
+        _, ax = plt.subplots(n, 1, sharex=True, figsize=(7, 2.2 * n + 0.8), squeeze=False)
+        return ax[:, 0]
+    arr = np.atleast_1d(np.asarray(axes, dtype=object)).ravel()
+    if arr.size != n or not all(hasattr(a, "plot") for a in arr):
+        raise InputError(f"axes must be {n} matplotlib Axes (one per output), got "
+                         f"{_short(axes)}")
+    return arr
+
+
+def _check_same_model(lm: LinearModel, task: StraightLine, params: Params,
+                      interaction, elbow) -> None:
+    """InputError unless ``lm`` was linearised for these inputs (v, v_f excepted)."""
+    if not isinstance(lm, LinearModel):
+        raise InputError(f"linear_model must be a pinmm.LinearModel (from linearize), got "
+                         f"{type(lm).__name__}")
+    like = dataclasses.replace(params, v=lm.params.v, v_f=lm.params.v_f)
+    if like != lm.params:
+        diff = [f"{n}: linear_model.params.{n} = {getattr(lm.params, n)!r}, params.{n} = "
+                f"{getattr(params, n)!r}" for n in Params.field_names()
+                if getattr(lm.params, n) != getattr(like, n)]
+        raise InputError("linear_model does not match params (they must be equal apart from "
+                         "v and v_f): " + "; ".join(diff) + "; build it with "
+                         "linearize(task, params) or drop linear_model")
+    if not isinstance(interaction, (bool, np.bool_)):
+        raise InputError(f"interaction = {interaction!r} is invalid: must be True or False")
+    if bool(interaction) != lm.interaction:
+        raise InputError(f"interaction = {interaction!r} does not match linear_model."
+                         f"interaction = {lm.interaction!r}")
+    elbow = _check_elbow(elbow)
+    if elbow != lm.elbow:
+        raise InputError(f"elbow = {elbow:+d} does not match linear_model.elbow = "
+                         f"{lm.elbow:+d}")
+    if (task.alpha, task.beta) != (lm.task.alpha, lm.task.beta):
+        raise InputError(f"task {task.describe()} does not match linear_model.task "
+                         f"{lm.task.describe()} (alpha and beta must be equal)")
+
+
 def frequency_response(speeds, task=None, params: Params | None = None,
                        interaction: bool = True, elbow: int = 1, outputs=None,
                        linear_model: LinearModel | None = None) -> SweepResult:
@@ -660,33 +888,40 @@ def frequency_response(speeds, task=None, params: Params | None = None,
     amplitude is |G(j omega) u| (for "ee_error" the largest norm of the error vector over a
     period). The linear model does not depend on v when v_f = v, so it is built once.
 
+    Frames and units: heave y and pitch psi of the vehicle and the end-effector error are in
+    the world frame {S} (X forward, Y up); phases are relative to the road under the CoM,
+    U0 sin(omega t) at X = v t.
+
     Args:
-        speeds: travel speeds v [m/s] (> 0), any shape (flattened).
-        task: a level line (alpha = 0); its v_f is replaced by each v. Default Example 1.
-        params: parameters (Table I by default); U0 [m] and wavelength [m] define the road, v
-            and v_f are set per speed.
+        speeds: travel speeds v [m/s] (finite, > 0), any shape (flattened).
+        task: a level line Y = beta in {S} (alpha = 0, beta [m]); its v_f is replaced by each
+            v. Default Example 1.
+        params: parameters (Table I by default); U0 [m] and wavelength [m] define the road, a,
+            b [m] the wheelbase phasing; v and v_f [m/s] are set per speed.
         interaction, elbow: as for :func:`linearize`.
         outputs: names among ``FREQUENCY_RESPONSE_OUTPUTS`` (default all).
-        linear_model: a prebuilt :class:`LinearModel` to reuse (must match the other inputs).
+        linear_model: a prebuilt :class:`LinearModel` to reuse. It must have been linearised
+            for the same inputs: ``linear_model.params`` equal to ``params`` apart from v and
+            v_f (on which the model does not depend), the same line (alpha, beta),
+            ``interaction`` and ``elbow`` -- else InputError.
 
     Returns:
         :class:`pinmm.results.SweepResult` with ``method="linear"``, amplitudes in m, rad, N m,
         N (half peak-to-peak of the steady sinusoid), ``extra`` holding the complex phasors
         (``"phasors"``), the angular frequencies (``"omega"`` [rad/s]), the operating point and
-        the time spent linearising (``"linearize_time"`` [s]).
+        the time spent linearising (``"linearize_time"`` [s]) and the input phases
+        (``"input_phases"`` phi1, phi2 [rad]).
+
+    Raises:
+        InputError: a speed is not a finite number > 0 m/s, an output is unknown, or
+            ``linear_model`` does not match the other inputs.
     """
     start = time.perf_counter()
     params = params if params is not None else Params()
     if not isinstance(params, Params):
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
-    sp = np.asarray(speeds, dtype=float).ravel()
-    if sp.size == 0 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
-        raise InputError(f"speeds must be a non-empty array of finite speeds > 0 m/s, got "
-                         f"{np.asarray(speeds).tolist()}")
-    outputs = FREQUENCY_RESPONSE_OUTPUTS if outputs is None else tuple(outputs)
-    unknown = [k for k in outputs if k not in FREQUENCY_RESPONSE_OUTPUTS]
-    if unknown:
-        raise InputError(f"unknown outputs {unknown}; valid: {list(FREQUENCY_RESPONSE_OUTPUTS)}")
+    sp = _check_positive(speeds, "speeds", "m/s")
+    outputs = FREQUENCY_RESPONSE_OUTPUTS if outputs is None else _check_outputs(outputs)
     task = example_task(1) if task is None else task
     if not isinstance(task, StraightLine):
         raise InputError(f"task must be a pinmm.StraightLine, got {task!r}")
@@ -694,25 +929,15 @@ def frequency_response(speeds, task=None, params: Params | None = None,
         v0 = params.v
         linear_model = linearize(task.with_speed(v0), params.replace(v=v0, v_f=v0),
                                  interaction=interaction, elbow=elbow)
+    else:
+        _check_same_model(linear_model, task, params, interaction, elbow)
     lin_time = time.perf_counter() - start
     lm = linear_model
     p = params
     omega = 2.0 * math.pi * sp / p.wavelength
-    phi = np.array([-2.0 * math.pi * p.b / p.wavelength,
-                    2.0 * math.pi * (p.a - p.b) / p.wavelength])
-    e = np.exp(1j * phi)
-    u = p.U0 * np.concatenate([np.broadcast_to(e, (sp.size, 2)),
-                               1j * omega[:, None] * e[None, :]], axis=1)  # (K, 4)
-    Z = 1j * omega[:, None, None] * np.eye(4) - lm.A
-    X = np.linalg.solve(Z, (lm.B @ u[:, :, None]))[:, :, 0]  # (K, 4) state phasors
-    Y = X @ lm.C.T + u @ lm.D.T                              # (K, 10) output phasors
-    amps = {}
-    for k in outputs:
-        if k == "ee_error":
-            i, j = lm.output_index("ee_error_X"), lm.output_index("ee_error_Y")
-            amps[k] = _ellipse_major(Y[:, i], Y[:, j])
-        else:
-            amps[k] = np.abs(Y[:, lm.output_index(k)])
+    phi = _road_phases(p)
+    Y = _road_phasors(lm, omega, p.U0, p)
+    amps = _output_amplitudes(lm, Y, outputs)
     wall = time.perf_counter() - start
     return SweepResult(speeds=sp, amplitudes=amps, interaction=lm.interaction, method="linear",
                        params=params, task=lm.task, elbow=lm.elbow, window=None,
@@ -724,7 +949,8 @@ def frequency_response(speeds, task=None, params: Params | None = None,
 
 # ---------------------------------------------------------------------------------- CLI
 def add_modes_arguments(parser) -> None:
-    """Add the options of ``pinmm modes`` to an argparse (sub)parser."""
+    """Add the options of ``pinmm modes`` to an argparse (sub)parser: ``--example``,
+    ``--elbow``, ``--set NAME=VALUE`` (SI units, e.g. k1 [N/m]) and ``--json FILE``."""
     parser.add_argument("--example", type=int, choices=(1, 2), default=1,
                         help="the paper's example task (1: Y = 1.2 m; 2 is not level and "
                              "cannot be linearised) [default 1]")

@@ -46,6 +46,7 @@ import html as _html
 import json
 import math
 import os
+import re
 import select
 import subprocess
 import sys
@@ -167,7 +168,12 @@ class _ServerWindow:
         self.zmq_socket.setsockopt(zmq.LINGER, 0)
         self.zmq_socket.setsockopt(zmq.RCVTIMEO, ms)
         self.zmq_socket.setsockopt(zmq.SNDTIMEO, ms)
-        self.zmq_socket.connect(self.zmq_url)
+        try:
+            self.zmq_socket.connect(self.zmq_url)
+        except zmq.error.ZMQError as exc:
+            self.zmq_socket.close(linger=0)
+            raise ViewerError(f"cannot connect to the meshcat server at zmq_url = "
+                              f"{self.zmq_url!r}: {exc}; expected {_ZMQ_URL_FORM}") from None
 
     def reconnect(self) -> None:
         self.zmq_socket.close(linger=0)
@@ -296,6 +302,20 @@ def _check_port(port) -> int | None:
     return int(port)
 
 
+#: What a ``zmq_url`` must look like (for messages).
+_ZMQ_URL_FORM = ("the ZMQ address of a running meshcat server, tcp://127.0.0.1:PORT with PORT "
+                 "in 1..65535 (e.g. tcp://127.0.0.1:6000, as printed by meshcat-server)")
+_ZMQ_URL_RE = re.compile(r"^tcp://(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9][A-Za-z0-9.\-]*):(\d{1,5})$")
+
+
+def _check_zmq_url(url) -> str:
+    """``url`` if it has the form tcp://HOST:PORT (1 <= PORT <= 65535), else ViewerError."""
+    m = _ZMQ_URL_RE.match(url.strip()) if isinstance(url, str) else None
+    if m is None or not 1 <= int(m.group(2)) <= 65535:
+        raise ViewerError(f"zmq_url = {url!r} is invalid: expected {_ZMQ_URL_FORM}")
+    return url.strip()
+
+
 def _positive_timeout(value, name: str) -> float:
     try:
         v = float(value)
@@ -314,17 +334,19 @@ class Viewer:
             ``params`` when None). :meth:`animate` uses a model built from the result's own
             parameters when they differ from this model's.
         params: parameters for the default model (Table I when None).
-        zmq_url: connect to an already running meshcat server at this ZMQ URL instead of
-            starting one (pinmm then does not own it and :meth:`close` leaves it running).
+        zmq_url: connect to an already running meshcat server at this ZMQ URL,
+            ``tcp://127.0.0.1:PORT``, instead of starting one (pinmm then does not own it and
+            :meth:`close` leaves it running); another form raises ViewerError.
         open: open the viewer's URL in the default web browser.
         port: TCP port of the web page; None: the first free port in 7000-7099; 0: any free port.
         host: loopback address to listen on (127.0.0.1 by default; others are refused).
-        start_timeout: seconds to wait for the server to come up.
-        timeout: seconds to wait for each answer of the server.
+        start_timeout: seconds to wait for the server to come up [s].
+        timeout: seconds to wait for each answer of the server [s].
 
     Raises:
-        ViewerError: the port is taken, the server did not come up within ``start_timeout``, or
-            it exited (the message says why).
+        ViewerError: the port is taken, the server did not come up within ``start_timeout``,
+            it exited (the message says why), or ``zmq_url`` is not tcp://HOST:PORT or does
+            not answer.
         InputError: an invalid argument.
 
     The server is meshcat's ZMQ/websocket bridge in a subprocess owned by this object; it is
@@ -364,7 +386,7 @@ class Viewer:
             if zmq_url is None:
                 self._start_server()
             else:
-                self._connect_existing(str(zmq_url))
+                self._connect_existing(_check_zmq_url(zmq_url))
         except BaseException:
             self.close()
             raise
@@ -547,14 +569,27 @@ class Viewer:
 
     def animate(self, result, *, road=None, follow: bool = True, play: bool = True) -> None:
         """Play ``result`` (a :class:`pinmm.SimulationResult`) in the browser(s) as a meshcat
-        animation: one key frame per sample (the result's sample rate), real-time playback,
-        with the time slider and play / pause / reset controls under "Animations".
+        animation: one key frame per sample (the result's sample rate), real-time playback
+        (animation time t - t[0] [s], 1 s of animation per simulated second), with the time
+        slider and play / pause / reset controls under "Animations".
+
+        Frames and units: the scene is drawn in the XY plane of the world frame {S} (X
+        forward, Y up, Z towards the camera) in metres, under the node ``ROOT_NODE``
+        (/meshcat/pinmm) whose transform maps {S} to meshcat's Z-up world (see the module
+        docstring); the robot is placed from the result's q = [x, y, psi, theta1, theta2]
+        [m, m, rad, rad, rad] by Pinocchio, the road is drawn ``GROUND_OFFSET`` [m] below
+        U(X), the end-effector path from ``result.ee`` [m, in {S}].
 
         Args:
-            road: the road the run was simulated on (default: the model's road for the
-                result's parameters; SimulationResult does not store it).
+            result: a :class:`pinmm.SimulationResult` (``t`` [s] strictly increasing, ``q``).
+            road: the road the run was simulated on, an object with ``height(X)`` [m] of X [m]
+                in {S} (default: the model's road for the result's parameters;
+                SimulationResult does not store it).
             follow: the camera travels with the vehicle (True) or stays on the first frame.
             play: start playing at once.
+
+        Raises:
+            InputError: ``result`` or ``road`` is invalid. ViewerError: the server is gone.
         """
         vis = self._visualizer()
         vis["pinmm"].delete()
@@ -571,7 +606,12 @@ class Viewer:
     def export_html(self, result, path, *, road=None, follow: bool = True,
                     title: str | None = None) -> Path:
         """Show ``result`` in the browser(s) like :meth:`animate` and write the same animation
-        as a self-contained static HTML file (see :func:`export_html`); returns the path."""
+        as a self-contained static HTML file (see :func:`export_html`); returns the path.
+
+        Frames and units as in :meth:`animate`: the XY plane of {S} (X forward, Y up) in m,
+        q in [m, rad], animation time t - t[0] in s (real time). ``path`` is the HTML file
+        (parent folders are created); ``road`` has ``height(X)`` [m]; ``title`` is the page
+        title."""
         vis = self._visualizer()
         vis["pinmm"].delete()
         model = self._model_for(result)
@@ -1034,9 +1074,17 @@ def export_html(result, path, *, model=None, road=None, follow: bool = True,
     """Write ``result`` as a self-contained, offline HTML animation; returns the path.
 
     The page embeds meshcat's viewer (three.js included) and the scene as meshcat commands; it
-    loads nothing from the network. It autoplays once in real time; the time slider and the
-    play / pause / reset buttons are under "Open Controls" -> "Animations". A caption explains
-    the colours. No meshcat server is started.
+    loads nothing from the network. It autoplays once in real time (animation time
+    t - t[0] [s], one key frame per sample); the time slider and the play / pause / reset
+    buttons are under "Open Controls" -> "Animations". A caption explains the colours. No
+    meshcat server is started.
+
+    Frames and units: everything is drawn in the XY plane of the world frame {S} (X forward,
+    Y up, Z towards the camera), lengths in m, under the node ``/meshcat/pinmm`` whose
+    transform maps {S} to meshcat's Z-up world (positions relative to that node are positions
+    in {S}). The robot is placed from ``result.q`` = [x, y, psi, theta1, theta2] [m, m, rad,
+    rad, rad] by Pinocchio's kinematics, the road at U(X) - ``GROUND_OFFSET`` [m], the
+    end-effector path from ``result.ee`` [m] and the desired line Y = alpha X + beta [m].
 
     Args:
         result: a :class:`pinmm.SimulationResult` (from :func:`pinmm.simulate.simulate` or
@@ -1045,7 +1093,8 @@ def export_html(result, path, *, model=None, road=None, follow: bool = True,
         model: the :class:`pinmm.MobileManipulator` to draw (default: built from
             ``result.params``; a model with other parameters is replaced by one with the
             result's).
-        road: the road the run used (default: HarmonicRoad(U0, wavelength) of the params).
+        road: the road the run used, with ``height(X)`` [m] of X [m] in {S} (default:
+            HarmonicRoad(U0 [m], wavelength [m]) of the params).
         follow: the camera follows the vehicle (True) or stays framed on the first sample.
         title: the page's title (default from the task and the interaction option).
 
@@ -1056,89 +1105,192 @@ def export_html(result, path, *, model=None, road=None, follow: bool = True,
 
 
 # --------------------------------------------------------------------------- saved results
+#: Arrays written by SimulationResult.to_json that load_result needs.
+_REQUIRED_ARRAYS = ("t", "x", "y", "psi", "theta1", "theta2", "ee_X", "ee_Y")
+#: Arrays it reads when present (all (N,), finite).
+_OPTIONAL_ARRAYS = tuple(f"{d}{n}" for d in ("d", "dd")
+                         for n in ("x", "y", "psi", "theta1", "theta2")) + (
+    "tau1", "tau2", "traction", "fx", "fy", "F1", "F2", "N1", "N2", "ee_error")
+_METHODS = ("exact", "paper")
+
+
+def _is_number(v) -> bool:
+    return isinstance(v, (int, float)) and not isinstance(v, bool)
+
+
 def load_result(path):
     """Read a result saved by :meth:`pinmm.SimulationResult.to_json` back into a
     :class:`pinmm.SimulationResult`.
 
-    The JSON holds the sampled arrays and the inputs (parameters, task, options); ``work`` and
+    The JSON holds the sampled arrays (SI units: t [s], x, y [m], psi, theta1, theta2 [rad],
+    ee_X, ee_Y [m] in {S}, ...) and the inputs (parameters, task, options); ``work`` and
     ``energy`` are not saved and come back as NaN arrays, ``y0`` and the tolerances as saved.
 
+    The file is validated before use: the keys ``inputs`` (with ``params`` and ``task``) and
+    ``arrays`` (with t, x, y, psi, theta1, theta2, ee_X, ee_Y) are required; every array must
+    be numeric, finite and of the shape (N,) of ``t`` (N >= 1), ``t`` strictly increasing;
+    ``inputs.params`` must be valid :class:`pinmm.Params` fields; ``inputs.task`` a straight
+    line {alpha, beta (finite), v_f (None or >= 0 m/s), name}; ``elbow`` +1 or -1;
+    ``interaction`` true or false; ``method`` "exact" or "paper"; ``dt`` > 0 s, ``t_end``,
+    ``rtol``, ``atol``, ``y0`` (4 values) finite.
+
     Raises:
-        InputError: the file is missing, is not JSON, or lacks the fields a result needs (the
-            message names them).
+        InputError: the file is missing or not a file, is not JSON, or a field is missing or
+            invalid (the message names the path and the field, e.g. ``arrays.psi`` or
+            ``inputs.elbow``, with the offending value and the rule).
     """
+    from .errors import ParameterError
     from .params import Params
     from .results import SimulationResult
     from .tasks import StraightLine
 
     path = Path(os.fspath(path))
+    where = repr(str(path))
+    if not path.exists():
+        raise InputError(f"result file not found: {where}")
     if not path.is_file():
-        raise InputError(f"result file not found: {str(path)!r}")
+        raise InputError(f"result path {where} is not a file (a directory?)")
     try:
         d = json.loads(path.read_text(encoding="utf-8"))
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"cannot read the result file {str(path)!r} as JSON: {exc}") from None
-    if not isinstance(d, dict) or "inputs" not in d or "arrays" not in d:
-        raise InputError(f"{str(path)!r} is not a pinmm result: expected the keys 'inputs' and "
-                         "'arrays' written by SimulationResult.to_json")
+        raise InputError(f"cannot read the result file {where} as JSON: {exc}") from None
+
+    def bad(field_name: str, why: str) -> InputError:
+        return InputError(f"{where}: {field_name} {why}")
+
+    if not isinstance(d, dict) or not isinstance(d.get("inputs"), dict) or \
+            not isinstance(d.get("arrays"), dict):
+        raise InputError(f"{where} is not a pinmm result: expected the keys 'inputs' and "
+                         "'arrays' (objects) written by SimulationResult.to_json")
     inputs, arrays = d["inputs"], d["arrays"]
-    need = ["t", "x", "y", "psi", "theta1", "theta2", "ee_X", "ee_Y"]
-    missing = [k for k in need if k not in arrays]
+    # ------------------------------------------------------------------ arrays
+    missing = [k for k in _REQUIRED_ARRAYS if k not in arrays]
     if missing:
-        raise InputError(f"{str(path)!r}: the result's arrays lack {missing}")
-    try:
-        params = Params(**inputs.get("params", {}))
-    except TypeError as exc:
-        raise InputError(f"{str(path)!r}: invalid parameters in 'inputs': {exc}") from None
-
-    def arr(name, default=None):
-        if name in arrays:
-            try:
-                a = np.asarray(arrays[name], dtype=float)
-            except (TypeError, ValueError):
-                raise InputError(f"{str(path)!r}: array {name!r} is not numeric") from None
-            return a
-        return default
-
-    t = arr("t")
+        raise bad("arrays", f"lack {missing} (required: {list(_REQUIRED_ARRAYS)})")
+    loaded: dict[str, np.ndarray] = {}
+    for name in _REQUIRED_ARRAYS + _OPTIONAL_ARRAYS:
+        if name not in arrays:
+            continue
+        raw = arrays[name]
+        if not isinstance(raw, list) or not all(_is_number(x) for x in raw):
+            raise bad(f"arrays.{name}", f"= {_short(raw)} is invalid: must be a flat list of "
+                                        "numbers")
+        a = np.asarray(raw, dtype=float)
+        bad_idx = np.flatnonzero(~np.isfinite(a))
+        if bad_idx.size:
+            i = int(bad_idx[0])
+            raise bad(f"arrays.{name}", f"has {bad_idx.size} non-finite value(s) ({name}[{i}] "
+                                        f"= {float(a[i])!r}): every sample must be finite")
+        loaded[name] = a
+    t = loaded["t"]
     N = t.size
-    names = ("x", "y", "psi", "theta1", "theta2")
-    for name in need + [f"d{n}" for n in names] + [f"dd{n}" for n in names]:
-        a = arr(name)
-        if a is not None and a.shape != (N,):
-            raise InputError(f"{str(path)!r}: array {name!r} has shape {a.shape}, expected ({N},)")
+    if N < 1:
+        raise bad("arrays.t", "is empty: a result needs at least one sample")
+    for name, a in loaded.items():
+        if a.shape != (N,):
+            raise bad(f"arrays.{name}", f"has shape {a.shape}, expected ({N},) like arrays.t")
+    if N > 1 and not np.all(np.diff(t) > 0):
+        i = int(np.flatnonzero(~(np.diff(t) > 0))[0])
+        raise bad("arrays.t", f"must be strictly increasing [s]: t[{i}] = {t[i]!r}, "
+                              f"t[{i + 1}] = {t[i + 1]!r}")
+    # ------------------------------------------------------------------ inputs
+    for key in ("params", "task"):
+        if key not in inputs:
+            raise bad("inputs", f"lack {key!r} (required: ['params', 'task'])")
+    if not isinstance(inputs["params"], dict):
+        raise bad("inputs.params", f"= {_short(inputs['params'])} is invalid: must be an "
+                                   "object of Params fields")
+    try:
+        params = Params(**inputs["params"])
+    except (TypeError, ParameterError) as exc:
+        raise bad("inputs.params", f"is invalid: {exc}") from None
+    task_d = inputs["task"]
+    if not isinstance(task_d, dict) or "alpha" not in task_d or "beta" not in task_d:
+        raise bad("inputs.task", f"= {_short(task_d)} is invalid: expected a straight line "
+                                 "{'alpha', 'beta', 'v_f', 'name'} (results of other task "
+                                 "objects cannot be loaded)")
+    for key in ("alpha", "beta"):
+        v = task_d[key]
+        if not _is_number(v) or not math.isfinite(v):
+            raise bad(f"inputs.task.{key}", f"= {v!r} is invalid: must be a finite number "
+                                            f"({'[m/m]' if key == 'alpha' else '[m]'})")
+    v_f = task_d.get("v_f")
+    if v_f is not None and (not _is_number(v_f) or not math.isfinite(v_f) or v_f < 0):
+        raise bad("inputs.task.v_f", f"= {v_f!r} is invalid: must be null or a finite speed "
+                                     ">= 0 m/s")
+    name = task_d.get("name", "")
+    if not isinstance(name, str):
+        raise bad("inputs.task.name", f"= {name!r} is invalid: must be a string")
+    task = StraightLine(task_d["alpha"], task_d["beta"], v_f, name)
+    elbow = inputs.get("elbow", 1)
+    if not _is_number(elbow) or elbow not in (1, -1):
+        raise bad("inputs.elbow", f"= {elbow!r} is invalid: must be +1 or -1")
+    interaction = inputs.get("interaction", True)
+    if not isinstance(interaction, bool):
+        raise bad("inputs.interaction", f"= {interaction!r} is invalid: must be true or false")
+    method = inputs.get("method", "exact")
+    if method not in _METHODS:
+        raise bad("inputs.method", f"= {method!r} is invalid: must be one of {list(_METHODS)}")
+
+    def scalar(key, default, rule, unit):
+        v = inputs.get(key, default)
+        ok = _is_number(v) and math.isfinite(v) and (
+            rule == "finite" or (rule == "> 0" and v > 0) or (rule == ">= 0" and v >= 0))
+        if not ok:
+            raise bad(f"inputs.{key}", f"= {v!r} is invalid: must be a finite number "
+                                       f"{'' if rule == 'finite' else rule + ' '}[{unit}]")
+        return float(v)
+
+    dt = scalar("dt", float(np.median(np.diff(t))) if N > 1 else 0.01, "> 0", "s")
+    t_end = scalar("t_end", float(t[-1]), ">= 0", "s")
+    rtol = scalar("rtol", 1e-9, "> 0", "-")
+    atol = scalar("atol", 1e-12, "> 0", "-")
+    y0 = inputs.get("y0", [0.0] * 4)
+    if not isinstance(y0, list) or len(y0) != 4 or not all(
+            _is_number(x) and math.isfinite(x) for x in y0):
+        raise bad("inputs.y0", f"= {_short(y0)} is invalid: must be 4 finite numbers "
+                               "(y [m], psi [rad], dy [m/s], dpsi [rad/s])")
+    for key in ("status", "message"):
+        if key in d and not isinstance(d[key], str):
+            raise bad(key, f"= {_short(d[key])} is invalid: must be a string")
+    lift_off = d.get("lift_off")
+    if lift_off is not None and (not _is_number(lift_off) or not math.isfinite(lift_off)):
+        raise bad("lift_off", f"= {lift_off!r} is invalid: must be null or a time [s]")
+    nfev = d.get("nfev", 0) or 0
+    if not isinstance(nfev, int) or isinstance(nfev, bool) or nfev < 0:
+        raise bad("nfev", f"= {nfev!r} is invalid: must be an integer >= 0")
+    wall = d.get("wall_time", 0.0) or 0.0
+    if not _is_number(wall) or not math.isfinite(wall) or wall < 0:
+        raise bad("wall_time", f"= {wall!r} is invalid: must be a finite time >= 0 s")
+
     zeros, nans = np.zeros(N), np.full(N, np.nan)
+
+    def arr(key, default=None):
+        return loaded.get(key, default)
+
+    names = ("x", "y", "psi", "theta1", "theta2")
     q = np.column_stack([arr(n) for n in names])
     qd = np.column_stack([arr("d" + n, zeros) for n in names])
     qdd = np.column_stack([arr("dd" + n, zeros) for n in names])
-    task_d = inputs.get("task")
-    if isinstance(task_d, dict) and "alpha" in task_d:
-        task = StraightLine(task_d["alpha"], task_d["beta"], task_d.get("v_f"),
-                            task_d.get("name", ""))
-        desired = np.array([task.desired(ti)[0] for ti in t]).reshape(N, 2)
-    else:
-        task = task_d
-        desired = np.column_stack([arr("ee_X"), arr("ee_Y")])
+    desired = np.array([task.desired(ti)[0] for ti in t]).reshape(N, 2)
     ee = np.column_stack([arr("ee_X"), arr("ee_Y")])
     F = np.column_stack([arr("F1", nans), arr("F2", nans)])
     loads = np.column_stack([arr("N1", nans), arr("N2", nans)])
-    elbow = int(inputs.get("elbow", 1))
-    dt = float(inputs.get("dt", float(np.median(np.diff(t))) if N > 1 else 0.01))
     return SimulationResult(
         t=t, q=q, qd=qd, qdd=qdd, tau1=arr("tau1", nans), tau2=arr("tau2", nans),
         traction=arr("traction", nans), fx=arr("fx", nans), fy=arr("fy", nans),
         suspension_forces=F, wheel_loads=loads, ee=ee, desired=desired,
         ee_error=arr("ee_error", np.linalg.norm(ee - desired, axis=1)), work=nans.copy(),
-        energy=nans.copy(), params=params, task=task,
-        interaction=bool(inputs.get("interaction", True)), elbow=elbow,
-        method=str(inputs.get("method", "exact")), dt=dt,
-        t_end=float(inputs.get("t_end", t[-1] if N else 0.0)),
-        rtol=float(inputs.get("rtol", 1e-9)), atol=float(inputs.get("atol", 1e-12)),
-        y0=np.asarray(inputs.get("y0", [0.0] * 4), dtype=float),
-        status=str(d.get("status", "finished")), message=str(d.get("message", "")),
-        lift_off=d.get("lift_off"), nfev=int(d.get("nfev", 0) or 0),
-        wall_time=float(d.get("wall_time", 0.0) or 0.0),
-        extra={"loaded_from": str(path), "not_saved": ["work", "energy"]})
+        energy=nans.copy(), params=params, task=task, interaction=interaction,
+        elbow=int(elbow), method=method, dt=dt, t_end=t_end, rtol=rtol, atol=atol,
+        y0=np.asarray(y0, dtype=float), status=str(d.get("status", "finished")),
+        message=str(d.get("message", "")), lift_off=lift_off, nfev=nfev,
+        wall_time=float(wall), extra={"loaded_from": str(path), "not_saved": ["work", "energy"]})
+
+
+def _short(value, limit: int = 60) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 # --------------------------------------------------------------------------- command line
@@ -1166,13 +1318,14 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPars
     """Options of ``pinmm view`` (live viewer in the browser)."""
     _common_arguments(parser)
     parser.add_argument("--port", type=int, default=None,
-                        help="port of the viewer page on 127.0.0.1 (default: first free in "
-                             "7000-7099)")
+                        help="port of the viewer page on 127.0.0.1, 1..65535 or 0 for any free "
+                             "port (default: first free in 7000-7099)")
     parser.add_argument("--timeout", type=float, default=300.0, metavar="SECONDS",
                         help="give up if no browser connects within this time (default 300)")
     parser.add_argument("--open", action="store_true", help="open the page in a web browser")
     parser.add_argument("--html", metavar="FILE",
-                        help="also write the animation as a self-contained HTML file")
+                        help="also write the animation as a self-contained HTML file (its "
+                             "folder must exist)")
     return parser
 
 
@@ -1180,10 +1333,64 @@ def add_animate_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentP
     """Options of ``pinmm animate`` (writes a self-contained HTML animation, no server)."""
     _common_arguments(parser)
     parser.add_argument("--html", metavar="FILE", default="pinmm_animation.html",
-                        help="the HTML file to write (default pinmm_animation.html)")
+                        help="the HTML file to write, in an existing folder (default "
+                             "pinmm_animation.html)")
     parser.add_argument("--port", type=int, default=None, help=argparse.SUPPRESS)
     parser.add_argument("--timeout", type=float, default=None, help=argparse.SUPPRESS)
     return parser
+
+
+def _check_html_path(path, option: str = "--html") -> Path:
+    """The HTML output path, checked before any simulation: not a directory, its folder
+    exists and is writable, an existing file is writable (InputError otherwise)."""
+    try:
+        p = Path(os.fspath(path))
+    except TypeError:
+        raise InputError(f"{option} = {path!r} is invalid: must be a file path") from None
+    if not str(p).strip() or p.name in ("", ".", ".."):
+        raise InputError(f"{option} = {str(path)!r} is invalid: must name an HTML file")
+    if p.is_dir():
+        raise InputError(f"{option} = {str(p)!r} is invalid: it is a directory; give a file "
+                         "name such as run.html")
+    parent = p.parent
+    if not parent.exists():
+        raise InputError(f"{option} = {str(p)!r} is invalid: its folder {str(parent)!r} does "
+                         "not exist (create it first)")
+    if not parent.is_dir():
+        raise InputError(f"{option} = {str(p)!r} is invalid: {str(parent)!r} is not a folder")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError(f"{option} = {str(p)!r} is invalid: the folder {str(parent)!r} is not "
+                         "writable")
+    if p.exists() and (not p.is_file() or not os.access(p, os.W_OK)):
+        raise InputError(f"{option} = {str(p)!r} is invalid: the existing file is not "
+                         "writable")
+    return p
+
+
+def _check_cli_port(port) -> int | None:
+    if port is None:
+        return None
+    if isinstance(port, bool) or not isinstance(port, (int, np.integer)) or \
+            not 0 <= port <= 65535:
+        raise InputError(f"--port {port!r} is invalid: must be a TCP port in 1..65535 (or 0: "
+                         "any free port)")
+    return int(port)
+
+
+def _check_cli_args(args, command: str) -> None:
+    """Validate the options of ``pinmm view`` / ``pinmm animate`` that are only used after
+    the run (port, HTML path, timeout), so that a mistake fails at once instead of after
+    the simulation (InputError naming the option, the value and the rule)."""
+    if command == "view":
+        _check_cli_port(getattr(args, "port", None))
+        timeout = getattr(args, "timeout", None)
+        if timeout is not None:
+            _positive_timeout(timeout, "--timeout")
+        html = getattr(args, "html", None)
+        if html:
+            _check_html_path(html)
+    else:
+        _check_html_path(getattr(args, "html", None) or "pinmm_animation.html")
 
 
 def _result_from_args(args):
@@ -1211,8 +1418,12 @@ def _report(result, out) -> None:
 
 def cli_animate(args, out=None) -> int:
     """``pinmm animate``: simulate (or load) a run and write it as an offline HTML animation.
-    Starts no server. Returns the exit status (0)."""
+    Starts no server. Returns the exit status (0).
+
+    The HTML path (``--html``: not a directory, in an existing writable folder) is checked
+    before simulating; a bad one raises InputError at once."""
     out = out if out is not None else sys.stdout
+    _check_cli_args(args, "animate")
     result = _result_from_args(args)
     _report(result, out)
     start = time.perf_counter()
@@ -1226,9 +1437,13 @@ def cli_animate(args, out=None) -> int:
 
 def cli_view(args, out=None) -> int:
     """``pinmm view``: serve the animation on http://127.0.0.1:PORT/static/, print the URL,
-    wait for a browser (``--timeout``), keep serving until Ctrl-C, then stop the server.
-    Returns the exit status (0; a browser that never comes raises ViewerError)."""
+    wait for a browser (``--timeout`` [s]), keep serving until Ctrl-C, then stop the server.
+    Returns the exit status (0; a browser that never comes raises ViewerError).
+
+    ``--port`` (1..65535, or 0 for any free port), ``--timeout`` (> 0 s) and ``--html`` are
+    checked before simulating; a bad one raises InputError at once."""
     out = out if out is not None else sys.stdout
+    _check_cli_args(args, "view")
     result = _result_from_args(args)
     _report(result, out)
     timeout = getattr(args, "timeout", None) or 300.0

@@ -7,16 +7,19 @@
 * The linear model does not depend on the travel speed when v_f = v.
 * Vehicle alone: 1.592 Hz / 2.466 Hz and 0.477 / 0.740 m/s (the paper's values, Table I).
 * Linear amplitudes equal time-domain amplitudes (pinmm.simulate + pinmm.analysis.amplitude)
-  to 1e-4 relative on a small road (U0 = 1e-4 m); on the paper's road (U0 = 0.03 m) the
-  difference is printed (run pytest -s to see it).
+  to 1e-4 relative on a small road (U0 = 1e-4 m); on the paper's road (U0 = 0.03 m) y, psi and
+  theta1 agree to 2e-3 relative and differ by more than 10x the small road's difference (the
+  nonlinearity is real); the table is printed (run pytest -s to see it).
+* No test asserts a wall-clock time: the 1000-speed target lives in
+  benchmarks/bench_sweep.py.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import dataclasses
 import math
-import time
 
 import numpy as np
 import pinocchio as pin
@@ -182,12 +185,59 @@ def test_linearize_rejects_non_stationary_tasks():
         linearize(EX1, elbow=0)
     with pytest.raises(InputError, match="interaction"):
         linearize(EX1, interaction="yes")
-    with pytest.raises(InputError, match="speeds"):
+    with pytest.raises(InputError, match=r"speeds\[1\] = 0\.0 is invalid.*> 0 m/s"):
         frequency_response([0.3, 0.0], EX1)
     with pytest.raises(InputError, match="unknown outputs"):
         frequency_response([0.3], EX1, outputs=["y", "zeta"])
     with pytest.raises(InputError, match="unknown output"):
         linearize(EX1).output_index("N3")
+
+
+@pytest.mark.parametrize("speeds,match", [
+    (["a"], r"speeds = \['a'\] is invalid: must be numbers \[m/s\]"),
+    (["0.3"], r"speeds = \['0\.3'\] is invalid: must be numbers"),
+    ([0.3, None], r"speeds = \[0\.3, None\] is invalid: must be numbers"),
+    ([[0.3], [0.4, 0.5]], r"speeds = .* is invalid: must be an array of numbers"),
+    ([0.3, float("nan")], r"speeds\[1\] = nan is invalid: .* finite and > 0 m/s"),
+    ([-0.2, 0.3, 0.0], r"speeds\[0\] = -0\.2, speeds\[2\] = 0\.0 is invalid"),
+    ([float("inf")], r"speeds\[0\] = inf is invalid"),
+    ([], r"speeds is empty"),
+    ([True], r"must be numbers"),
+])
+def test_frequency_response_rejects_bad_speeds(speeds, match):
+    with pytest.raises(InputError, match=match):
+        frequency_response(speeds, EX1)
+
+
+def test_frequency_response_rejects_a_mismatched_linear_model(lin):
+    """The road (U0, wavelength, a, b) comes from ``params``, the dynamics from the model:
+    both must describe the same system (v and v_f excepted)."""
+    p = Params()
+    # v and v_f may differ: the model does not depend on them
+    ok = frequency_response([0.3, 0.6], EX1, p.replace(v=0.9, v_f=0.1), linear_model=lin)
+    ref = frequency_response([0.3, 0.6], EX1, p)
+    assert np.array_equal(ok.amplitudes["y"], ref.amplitudes["y"])
+    for change, field in (({"k1": 1500.0}, "k1"), ({"a": 1.2}, "a"), ({"b": 0.5}, "b"),
+                          ({"U0": 0.01}, "U0"), ({"wavelength": 0.5}, "wavelength"),
+                          ({"m1": 5.0}, "m1")):
+        other = dataclasses.replace(p, **change)
+        with pytest.raises(InputError, match=rf"does not match params .*{field}: "
+                                             rf"linear_model\.params\.{field} = "):
+            frequency_response([0.3], EX1, other, linear_model=lin)
+    with pytest.raises(InputError, match=r"interaction = False does not match linear_model"):
+        frequency_response([0.3], EX1, p, interaction=False, linear_model=lin)
+    with pytest.raises(InputError, match=r"interaction = 'no' is invalid"):
+        frequency_response([0.3], EX1, p, interaction="no", linear_model=lin)
+    with pytest.raises(InputError, match=r"elbow = -1 does not match linear_model.elbow = \+1"):
+        frequency_response([0.3], EX1, p, elbow=-1, linear_model=lin)
+    with pytest.raises(InputError, match=r"task Y = 0 X \+ 1\.1 m .* does not match"):
+        frequency_response([0.3], StraightLine(0.0, 1.1), p, linear_model=lin)
+    with pytest.raises(InputError, match=r"linear_model must be a pinmm.LinearModel"):
+        frequency_response([0.3], EX1, p, linear_model=lin.A)
+    # a model of the vehicle alone is accepted with interaction=False
+    alone = linearize(EX1, interaction=False)
+    fr = frequency_response([0.3], EX1, p, interaction=False, linear_model=alone)
+    assert not fr.interaction
 
 
 # ------------------------------------------------------------------------------ modes
@@ -258,14 +308,11 @@ def test_modes_table_and_dict():
 
 
 # ------------------------------------------------------------------------------ response
-def test_frequency_response_is_fast_and_consistent(lin):
+def test_frequency_response_is_consistent(lin):
+    """1000 speeds in one batched solve (its wall time is benchmarks/bench_sweep.py's
+    business, not a test's)."""
     speeds = np.linspace(0.05, 1.0, 1000)
-    frequency_response(speeds[:3], EX1)  # warm-up
-    start = time.perf_counter()
     fr = frequency_response(speeds, EX1)
-    elapsed = time.perf_counter() - start
-    print(f"\nlinear sweep of 1000 speeds: {elapsed * 1e3:.1f} ms (incl. linearisation)")
-    assert elapsed < 0.5
     assert fr.method == "linear" and fr.window is None and fr.interaction
     assert set(fr.amplitudes) == set(FREQUENCY_RESPONSE_OUTPUTS)
     assert all(a.shape == (1000,) and np.all(np.isfinite(a)) for a in fr.amplitudes.values())
@@ -318,26 +365,107 @@ def test_linear_matches_time_domain_vehicle_alone():
         assert abs(amps[k] - lin_a) <= 1e-4 * lin_a, (k, amps[k], lin_a)
 
 
+#: On the paper's road (U0 = 0.03 m) at v = 0.2, 0.3, 0.45, 0.7 m/s the measured
+#: |time - linear| / linear of y, psi, theta1 is at most 4.3e-4 (psi at 0.45 m/s; theta2
+#: reaches 8.4e-4 at 0.45 and 2.5e-3 at 0.7 m/s, the torques more where their linear amplitude
+#: is small), against at most 5e-8 on the small road (U0 = 1e-4 m, the solver's and the
+#: amplitude estimate's noise): the paper-road differences are the nonlinearity (they scale
+#: with U0). Bound: 2e-3 (4.6x the largest measured value); the nonlinear difference must
+#: exceed 10x the small road's (measured: > 1200x, y the closest).
+PAPER_ROAD_RTOL = 2e-3
+NONLINEARITY_FACTOR = 10.0
+PAPER_ROAD_OUTPUTS = ("y", "psi", "theta1")
+
+
 def test_linear_vs_time_domain_on_the_paper_road():
-    """Reported, not asserted: the nonlinearity of the paper's road (U0 = 0.03 m)."""
-    p = Params()
+    """The paper's road (U0 = 0.03 m) is mildly nonlinear: the linear amplitudes of y, psi and
+    theta1 stay within 2e-3 of the time-domain ones, and the difference is more than 10x the
+    small road's (U0 = 1e-4 m) at the same speeds, i.e. it is the nonlinearity, not noise."""
     speeds = [0.2, 0.3, 0.45, 0.7]
-    fr = frequency_response(speeds, EX1, p)
-    print("\nlinear vs time domain, U0 = 0.03 m: (time - linear) / linear")
-    print("   v [m/s] " + " ".join(f"{k:>10}" for k in TIME_OUTPUTS))
-    worst = (0.0, None, None, None)
-    for i, v in enumerate(speeds):
-        amps = _time_amplitudes(v, p, t_end=12.0)
-        rel = [(amps[k] - fr.amplitudes[k][i]) / fr.amplitudes[k][i] for k in TIME_OUTPUTS]
-        print(f"{v:10.3f} " + " ".join(f"{r:+10.2e}" for r in rel))
-        assert np.all(np.isfinite(rel))
-        j = int(np.argmax(np.abs(rel)))
-        if abs(rel[j]) > worst[0]:
-            k = list(TIME_OUTPUTS)[j]
-            worst = (abs(rel[j]), f"{k} at v = {v} m/s", amps[k], fr.amplitudes[k][i])
-    print(f"largest |relative difference|: {worst[0]:.3g} ({worst[1]}: time {worst[2]:.4g}, "
-          f"linear {worst[3]:.4g})")
-    assert math.isfinite(worst[0])
+    rel = {}
+    for U0 in (0.03, 1e-4):
+        p = Params(U0=U0)
+        fr = frequency_response(speeds, EX1, p)
+        rows = []
+        for i, v in enumerate(speeds):
+            amps = _time_amplitudes(v, p, t_end=12.0)
+            rows.append([(amps[k] - fr.amplitudes[k][i]) / fr.amplitudes[k][i]
+                         for k in TIME_OUTPUTS])
+        rel[U0] = np.array(rows)  # (speeds, outputs)
+        print(f"\nlinear vs time domain, U0 = {U0:g} m: (time - linear) / linear")
+        print("   v [m/s] " + " ".join(f"{k:>10}" for k in TIME_OUTPUTS))
+        for v, row in zip(speeds, rows):
+            print(f"{v:10.3f} " + " ".join(f"{r:+10.2e}" for r in row))
+        assert np.all(np.isfinite(rel[U0]))
+    cols = [list(TIME_OUTPUTS).index(k) for k in PAPER_ROAD_OUTPUTS]
+    paper = np.max(np.abs(rel[0.03][:, cols]), axis=0)   # per output, over the speeds
+    small = np.max(np.abs(rel[1e-4][:, cols]), axis=0)
+    for k, big, tiny in zip(PAPER_ROAD_OUTPUTS, paper, small):
+        print(f"{k}: max |rel diff| {big:.3g} (U0 = 0.03 m), {tiny:.3g} (U0 = 1e-4 m)")
+        assert big < PAPER_ROAD_RTOL, (k, big)
+        assert big > NONLINEARITY_FACTOR * tiny, (k, big, tiny)
+
+
+# ------------------------------------------------------------------------------ plots
+@pytest.fixture
+def agg():
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    yield plt
+    plt.close("all")
+
+
+def test_modes_plot(agg):
+    m = modes(EX1)
+    ax = m.plot()
+    bars = [r for r in ax.patches]
+    assert len(bars) == 2 * m.natural_frequencies.size
+    heights = sorted(b.get_height() for b in bars)
+    assert heights == pytest.approx(sorted(np.abs(m.shapes).ravel().tolist()), rel=1e-12)
+    labels = [t.get_text() for t in ax.get_legend().get_texts()]
+    assert labels == ["|y| [m]", "|psi| [rad]"]
+    ticks = [t.get_text() for t in ax.get_xticklabels()]
+    assert all("Hz" in t and "zeta" in t for t in ticks)
+    assert f"f_n = {m.natural_frequencies[0]:.3f} Hz" in ticks[0]
+    assert "[m]" in ax.get_ylabel() and "[rad]" in ax.get_ylabel()
+    # onto given axes
+    _, mine = agg.subplots()
+    assert modes().plot(axes=mine) is mine
+
+
+def test_linear_model_plot(agg, lin):
+    outputs = ("y", "psi", "theta1", "theta2", "tau1", "N2", "ee_error")
+    f = np.linspace(0.1, 6.0, 120)
+    axes = lin.plot(frequencies=f, outputs=outputs)
+    assert len(axes) == len(outputs)
+    units = {"y": "[m/m]", "psi": "[deg/m]", "theta1": "[deg/m]", "theta2": "[deg/m]",
+             "tau1": "[N m/m]", "N2": "[N/m]", "ee_error": "[m/m]"}
+    # the curves are frequency_response per unit road amplitude at v = f lambda
+    fr = frequency_response(f * lin.params.wavelength, EX1, Params(U0=1.0), linear_model=None)
+    for ax, name in zip(axes, outputs):
+        line = ax.get_lines()[0]
+        x, y = line.get_data()
+        assert np.array_equal(x, f)
+        want = fr.amplitudes[name]
+        want = np.degrees(want) if units[name] == "[deg/m]" else want
+        np.testing.assert_allclose(y, want, rtol=1e-12, atol=1e-30)
+        assert ax.get_ylabel() == f"|{name}| / U0 {units[name]}"
+    assert axes[-1].get_xlabel().endswith("[Hz]")
+    # the natural frequencies are marked
+    nat = modes(EX1).natural_frequencies
+    marks = sorted(ln.get_xdata()[0] for ln in axes[0].get_lines()[1:])
+    assert marks == pytest.approx(sorted(nat), rel=1e-12)
+    # default frequencies, onto given axes
+    _, mine = agg.subplots(2, 1)
+    out = lin.plot(outputs=("y", "psi"), axes=mine)
+    assert list(out) == list(mine) and len(mine[0].get_lines()[0].get_xdata()) == 500
+    with pytest.raises(InputError, match=r"frequencies\[0\] = -1\.0 is invalid.*> 0 Hz"):
+        lin.plot(frequencies=[-1.0, 1.0])
+    with pytest.raises(InputError, match="unknown outputs"):
+        lin.plot(outputs=("y", "zeta"))
+    with pytest.raises(InputError, match="axes must be 2 matplotlib Axes"):
+        lin.plot(outputs=("y", "psi"), axes=mine[0])
 
 
 # ------------------------------------------------------------------------------ CLI

@@ -370,6 +370,30 @@ def test_unreachable_zmq_url_times_out():
     assert time.monotonic() - t0 < 5
 
 
+@pytest.mark.parametrize("url", ["garbage", "tcp://", "tcp://127.0.0.1", "tcp://127.0.0.1:x",
+                                 "tcp://127.0.0.1:0", "tcp://127.0.0.1:99999",
+                                 "http://127.0.0.1:6000", "tcp://127.0.0.1:6000/path", "", 6000])
+def test_malformed_zmq_url_is_a_viewer_error(url):
+    before = _pinmm_servers()
+    t0 = time.monotonic()
+    with pytest.raises(ViewerError) as info:
+        viz.Viewer(zmq_url=url, timeout=0.5)
+    msg = str(info.value)
+    assert f"zmq_url = {url!r} is invalid" in msg and "tcp://127.0.0.1:PORT" in msg
+    assert "1..65535" in msg
+    assert time.monotonic() - t0 < 2  # refused before any connection attempt
+    assert _pinmm_servers() == before
+
+
+def test_zmq_connect_failure_is_a_viewer_error():
+    """An address that zmq itself refuses at connect() gives a ViewerError naming the URL and
+    the expected form, not a raw zmq.ZMQError (the client window is used directly: Viewer's
+    own URL check already rejects this one)."""
+    with pytest.raises(ViewerError, match=r"cannot connect to the meshcat server at zmq_url = "
+                                          r"'tcp://-a:6000'.*tcp://127\.0\.0\.1:PORT"):
+        viz._ServerWindow("tcp://-a:6000", 0.5)
+
+
 @pytest.mark.browser
 def test_live_viewer_in_browser(browser, result):
     mm = MobileManipulator(result.params)
@@ -407,8 +431,11 @@ def test_load_result_round_trip(result, tmp_path):
 
 
 def test_load_result_errors(tmp_path):
-    with pytest.raises(InputError, match="not found"):
-        viz.load_result(tmp_path / "none.json")
+    missing = tmp_path / "none.json"
+    with pytest.raises(InputError, match=f"result file not found: {re.escape(repr(str(missing)))}"):
+        viz.load_result(missing)
+    with pytest.raises(InputError, match="is not a file"):
+        viz.load_result(tmp_path)
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     with pytest.raises(InputError, match="JSON"):
@@ -419,6 +446,79 @@ def test_load_result_errors(tmp_path):
     bad.write_text(json.dumps({"inputs": {}, "arrays": {"t": [0.0]}}))
     with pytest.raises(InputError, match="lack"):
         viz.load_result(bad)
+    bad.write_text(json.dumps([1, 2]))
+    with pytest.raises(InputError, match="not a pinmm result"):
+        viz.load_result(bad)
+
+
+def _corrupt(result, tmp_path, edit):
+    """A saved result with ``edit(dict)`` applied, written as JSON (NaN allowed)."""
+    d = json.loads(result.to_json(tmp_path / "good.json").read_text())
+    edit(d)
+    path = tmp_path / "corrupt.json"
+    path.write_text(json.dumps(d))
+    return path
+
+
+def _set(*keys, value=None, delete=False):
+    def edit(d):
+        for k in keys[:-1]:
+            d = d[k]
+        if delete:
+            del d[keys[-1]]
+        else:
+            d[keys[-1]] = value
+    return edit
+
+
+def _set_sample(name, i, value):
+    def edit(d):
+        d["arrays"][name][i] = value
+    return edit
+
+
+@pytest.mark.parametrize("edit,match", [
+    (_set_sample("psi", 3, float("nan")), r"arrays\.psi has 1 non-finite value\(s\) \(psi\[3\] = nan\)"),
+    (_set_sample("tau1", 0, float("inf")), r"arrays\.tau1 has 1 non-finite .*tau1\[0\] = inf"),
+    (_set_sample("y", 2, None), r"arrays\.y = .* is invalid: must be a flat list of numbers"),
+    (_set_sample("x", 1, "1.0"), r"arrays\.x = .* must be a flat list of numbers"),
+    (_set("arrays", "theta1", value=[0.1, 0.2]), r"arrays\.theta1 has shape \(2,\), expected \(201,\)"),
+    (_set("arrays", "N1", value=[[1.0]] * 201), r"arrays\.N1 = .* must be a flat list"),
+    (_set("arrays", "ee_Y", delete=True), r"arrays lack \['ee_Y'\]"),
+    (_set("arrays", "t", value=[0.0] * 201), r"arrays\.t must be strictly increasing \[s\]: t\[0\]"),
+    (_set("inputs", "elbow", value=7), r"inputs\.elbow = 7 is invalid: must be \+1 or -1"),
+    (_set("inputs", "elbow", value=True), r"inputs\.elbow = True is invalid"),
+    (_set("inputs", "task", value="garbage"), r"inputs\.task = 'garbage' is invalid: expected a straight line"),
+    (_set("inputs", "task", "alpha", value=float("nan")), r"inputs\.task\.alpha = nan is invalid: must be a finite number"),
+    (_set("inputs", "task", "beta", value="1.2"), r"inputs\.task\.beta = '1\.2' is invalid"),
+    (_set("inputs", "task", "v_f", value=-1.0), r"inputs\.task\.v_f = -1\.0 is invalid.*>= 0 m/s"),
+    (_set("inputs", "task", delete=True), r"inputs lack 'task'"),
+    (_set("inputs", "params", delete=True), r"inputs lack 'params'"),
+    (_set("inputs", "params", "k1", value=-5.0), r"inputs\.params is invalid: k1 = -5\.0 \[N/m\] is invalid: must be > 0"),
+    (_set("inputs", "params", "zeta", value=1.0), r"inputs\.params is invalid: .*zeta"),
+    (_set("inputs", "params", value=[1, 2]), r"inputs\.params = \[1, 2\] is invalid"),
+    (_set("inputs", "interaction", value="yes"), r"inputs\.interaction = 'yes' is invalid: must be true or false"),
+    (_set("inputs", "method", value="rk4"), r"inputs\.method = 'rk4' is invalid"),
+    (_set("inputs", "dt", value=0.0), r"inputs\.dt = 0\.0 is invalid: must be a finite number > 0 \[s\]"),
+    (_set("inputs", "rtol", value=float("nan")), r"inputs\.rtol = nan is invalid"),
+    (_set("inputs", "y0", value=[0.0, 0.0]), r"inputs\.y0 = \[0\.0, 0\.0\] is invalid: must be 4 finite numbers"),
+    (_set("lift_off", value="soon"), r"lift_off = 'soon' is invalid"),
+])
+def test_load_result_validates_the_fields(result, tmp_path, edit, match):
+    path = _corrupt(result, tmp_path, edit)
+    with pytest.raises(InputError, match=match) as info:
+        viz.load_result(path)
+    assert repr(str(path)) in str(info.value)  # names the file too
+
+
+def test_load_result_keeps_valid_optional_fields(result, tmp_path):
+    path = _corrupt(result, tmp_path, lambda d: [d["inputs"].pop(k) for k in
+                                                 ("elbow", "interaction", "dt", "y0")])
+    back = viz.load_result(path)
+    assert back.elbow == 1 and back.interaction is True and back.dt == pytest.approx(0.01)
+    assert np.array_equal(back.y0, np.zeros(4))
+    path = _corrupt(result, tmp_path, _set("inputs", "elbow", value=-1))
+    assert viz.load_result(path).elbow == -1
 
 
 # ----------------------------------------------------------------------------- CLI functions
@@ -443,6 +543,67 @@ def test_cli_animate_writes_html_and_leaves_no_server(tmp_path, result, capsys):
     with pytest.raises(InputError, match="--set"):
         viz.cli_animate(args)
     assert _pinmm_servers() == before
+
+
+def _no_simulation(monkeypatch):
+    """Make any simulation fail loudly: the options must be rejected before it."""
+    import pinmm.simulate  # noqa: F401  (pinmm.simulate the attribute is the function)
+
+    def boom(*a, **k):
+        raise AssertionError("simulate() was called before the options were validated")
+    monkeypatch.setattr(sys.modules["pinmm.simulate"], "simulate", boom)
+
+
+@pytest.mark.parametrize("argv,match", [
+    (["view", "--port", "99999"], r"--port 99999 is invalid: must be a TCP port in 1\.\.65535"),
+    (["view", "--port", "-3"], r"--port -3 is invalid"),
+    (["view", "--timeout", "0"], r"--timeout = 0\.0 is invalid: must be a positive number"),
+    (["view", "--timeout", "nan"], r"--timeout = nan is invalid"),
+    (["view", "--html", "{tmp}"], r"--html = '{tmp}' is invalid: it is a directory"),
+    (["animate", "--html", "{tmp}"], r"--html = '{tmp}' is invalid: it is a directory"),
+    (["animate", "--html", "{tmp}/no/such/dir/a.html"],
+     r"its folder '{tmp}/no/such/dir' does not exist"),
+    (["animate", "--html", "{tmp}/file.txt/a.html"], r"'{tmp}/file.txt' is not a folder"),
+])
+def test_cli_rejects_bad_options_before_simulating(argv, match, tmp_path, monkeypatch, capsys):
+    from pinmm.cli import main
+    _no_simulation(monkeypatch)
+    (tmp_path / "file.txt").write_text("x")
+    argv = [a.replace("{tmp}", str(tmp_path)) for a in argv]
+    t0 = time.monotonic()
+    assert main(argv) == 2
+    assert time.monotonic() - t0 < 5
+    err = capsys.readouterr().err
+    assert err.startswith(f"pinmm {argv[0]}: error: "), err
+    assert re.search(match.replace("{tmp}", re.escape(str(tmp_path))), err), err
+    assert "Traceback" not in err
+
+
+def test_cli_rejects_an_unwritable_html_path(tmp_path, monkeypatch):
+    """(Permissions cannot be denied to root, so os.access is stubbed for the folder.)"""
+    _no_simulation(monkeypatch)
+    real = os.access
+    monkeypatch.setattr(viz.os, "access",
+                        lambda p, mode: False if Path(p) == tmp_path else real(p, mode))
+    args = _parse(viz.add_animate_arguments, ["--html", str(tmp_path / "a.html")])
+    with pytest.raises(InputError, match=r"the folder .* is not writable"):
+        viz.cli_animate(args)
+    args = _parse(viz.add_view_arguments, ["--html", str(tmp_path / "a.html")])
+    with pytest.raises(InputError, match=r"is not writable"):
+        viz.cli_view(args, out=io.StringIO())
+
+
+def test_import_is_cheap():
+    """``import pinmm.viz`` (and building the CLI parser, which imports it) loads neither
+    meshcat nor its dependencies: they are imported inside the functions that draw."""
+    code = ("import sys, pinmm.viz, pinmm.cli; pinmm.cli.build_parser(); "
+            "print([m for m in ('meshcat', 'zmq', 'tornado', 'umsgpack', 'pinocchio.visualize',"
+            " 'matplotlib') if m in sys.modules])")
+    env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60, env=env, cwd=REPO, check=False)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]", out.stdout
 
 
 def test_cli_view_without_browser_stops_server():
