@@ -58,6 +58,7 @@ from pinmm import paper as PP  # noqa: E402
 from pinmm.analysis import amplitude  # noqa: E402
 from pinmm.errors import ReachError, SingularityError  # noqa: E402
 from pinmm.params import Params  # noqa: E402
+from pinmm.simulate import section_v_steps  # noqa: E402
 from pinmm.tasks import arm_inverse_kinematics, example_task  # noqa: E402
 from _common import write_json  # noqa: E402
 
@@ -280,48 +281,24 @@ class Run:
         self.wall = time.perf_counter() - start
         return self
 
-    # (b) the paper's Section V scheme (as pinmm.simulate._run_paper, on the paper's equations)
+    # (b) the paper's Section V scheme (pinmm.simulate.section_v_steps, the same stepping as
+    # simulate(method="paper"), on the paper's equations)
     def _run_paper(self, eps=0.01, max_iter=100):
-        h = DT
 
         def acc(t, s, arm):
             th, thd, thdd = arm
             return solve_vehicle(t, s, lambda zy, zp: (th[0], th[1], thd[0], thd[1],
                                                        thdd[0] + 0 * zy, thdd[1] + 0 * zy),
                                  self.wrench)
-        s = self.y0.copy()
-        th0 = np.array(arm_inverse_kinematics(P, 0.0, s[0], s[1], TASK.desired(0.0)[0],
-                                              self.elbow, 0.0))
-        arm = (th0, np.zeros(2), np.zeros(2))
-        states, ths = [s.copy()], [th0]
-        self.nonconverged = 0
-        for k in range(1, GRID.size):
-            t0, t1 = GRID[k - 1], GRID[k]
-            try:
-                a0 = acc(t0, s, arm)
-                new = arm
-                for _ in range(max_iter):
-                    a1 = acc(t1, s + h * np.concatenate([s[2:], a0]), new)
-                    s1 = s + 0.5 * h * np.concatenate([s[2:] + (s[2:] + h * a0), a0 + a1])
-                    th = np.array(arm_inverse_kinematics(P, P.v * t1, s1[0], s1[1],
-                                                         TASK.desired(t1)[0], self.elbow, t1))
-                    thd = (th - arm[0]) / h
-                    thdd = (thd - arm[1]) / h
-                    change = max(np.max(np.abs(th - new[0])), np.max(np.abs(thd - new[1])),
-                                 np.max(np.abs(thdd - new[2])))
-                    new = (th, thd, thdd)
-                    if change < eps:
-                        break
-                else:
-                    self.nonconverged += 1
-            except (ReachError, SingularityError, np.linalg.LinAlgError) as exc:
-                self.status = f"stopped at t = {t1:.3f} s: {type(exc).__name__}"
-                break
-            s, arm = s1, new
-            states.append(s.copy())
-            ths.append(arm[0])
+        def pose(t, y, psi):
+            return arm_inverse_kinematics(P, P.v * t, y, psi, TASK.desired(t)[0], self.elbow, t)
+
+        states, arms, self.nonconverged, status, message = section_v_steps(
+            GRID, self.y0, acc, pose, eps, max_iter)
+        if status != "finished":
+            self.status = message
         n = len(states)
-        return GRID[:n], np.array(states), np.array(ths)
+        return GRID[:n], np.array(states), np.array([arm[0] for arm in arms])
 
     def series(self, name):
         return getattr(self, name)

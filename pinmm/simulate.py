@@ -43,7 +43,7 @@ from .params import Params
 from .results import SimulationResult
 from .tasks import StraightLine, arm_inverse_kinematics
 
-__all__ = ["simulate", "TrackingProblem", "METHODS", "SINGULAR_RCOND"]
+__all__ = ["simulate", "TrackingProblem", "METHODS", "SINGULAR_RCOND", "section_v_steps"]
 
 METHODS = ("exact", "paper")
 #: scipy steppers accepted by ``simulate(..., integrator=...)``.
@@ -503,7 +503,6 @@ def _run_paper(prob: TrackingProblem, y0, t_grid, eps, max_iter):
     """Section V: fixed steps h, arm rates/accelerations by finite differences of the inverse
     kinematics, iterated until the changes of theta, dtheta, ddtheta are below eps."""
     p, mm = prob.p, prob.mm
-    h = t_grid[1] - t_grid[0]
 
     def vehicle_acc(t, s, arm):
         th, thd, thdd = arm
@@ -525,25 +524,48 @@ def _run_paper(prob: TrackingProblem, y0, t_grid, eps, max_iter):
         z = np.linalg.solve(A, -bvec[:3])
         return z[:2], q, qd, (F1, F2)
 
-    th0 = np.array(prob.arm_pose(0.0, y0[0], y0[1])[:2])
+    states, arms, nonconv, status, message = section_v_steps(
+        t_grid, y0, lambda t, s, arm: vehicle_acc(t, s, arm)[0],
+        lambda t, y, psi: prob.arm_pose(t, y, psi)[:2], eps, max_iter)
+    prob.extra = {"nonconverged_steps": nonconv, "arms": arms}
+    return (t_grid[:len(states)], np.array(states)), status, message
+
+
+def section_v_steps(t_grid, s0, vehicle_acc, arm_pose, eps: float = 0.01, max_iter: int = 100):
+    """The paper's Section V procedure (steps 1-8) on any vehicle equations.
+
+    Args:
+        t_grid: step times [s], equally spaced (the step h is t_grid[1] - t_grid[0]).
+        s0: initial vehicle state (y [m], psi [rad], dy [m/s], dpsi [rad/s]).
+        vehicle_acc: ``(t, s, (theta, dtheta, ddtheta)) -> (ydd, psidd)``: Eqs. (16), (18) solved
+            for the vehicle accelerations with the arm motion given.
+        arm_pose: ``(t, y, psi) -> (theta1, theta2)``: Eqs. (24), (25) (inverse kinematics).
+        eps: step 7's threshold on the changes of theta, dtheta, ddtheta.
+        max_iter: iteration cap per step.
+
+    Returns:
+        (states (list of s), arms (list of (theta, dtheta, ddtheta)), number of steps that hit
+        the cap, status, message); the run stops at the first ReachError / LinAlgError.
+    """
+    h = t_grid[1] - t_grid[0]
+    s = np.array(s0, dtype=float)
+    th0 = np.array(arm_pose(t_grid[0], s[0], s[1]))
     arm = (th0, np.zeros(2), np.zeros(2))  # step 1: rates and accelerations zero
-    s = np.array(y0, dtype=float)
     states, arms = [s.copy()], [arm]
-    status, message = "finished", ""
-    nonconv = 0
+    status, message, nonconv = "finished", "", 0
     for k in range(1, t_grid.size):
         t0, t1 = t_grid[k - 1], t_grid[k]
-        a0 = vehicle_acc(t0, s, arm)[0]
-        new = arm
-        s1 = s + h * np.concatenate([s[2:], a0])  # explicit Euler predictor
         try:
-            for it in range(max_iter):
-                # steps 4-5: integrate Eqs. (16), (18) over the step (trapezoidal rule) with the
-                # current estimate of the arm motion at t1, then solve (24), (25) for the arm
-                a1 = vehicle_acc(t1, s1, new)[0]
+            a0 = np.asarray(vehicle_acc(t0, s, arm))
+            new = arm
+            s1 = s + h * np.concatenate([s[2:], a0])  # explicit Euler predictor
+            for _ in range(max_iter):
+                # steps 4-5: integrate Eqs. (16), (18) over the step (trapezoidal rule) with
+                # the current estimate of the arm motion at t1, then solve (24), (25)
+                a1 = np.asarray(vehicle_acc(t1, s1, new))
                 v1 = s[2:] + 0.5 * h * (a0 + a1)
                 s1 = np.concatenate([s[:2] + 0.5 * h * (s[2:] + v1), v1])
-                th = np.array(prob.arm_pose(t1, s1[0], s1[1])[:2])
+                th = np.array(arm_pose(t1, s1[0], s1[1]))
                 # step 6: arm rates and accelerations by backward differences
                 thd = (th - arm[0]) / h
                 thdd = (thd - arm[1]) / h
@@ -564,8 +586,7 @@ def _run_paper(prob: TrackingProblem, y0, t_grid, eps, max_iter):
         s, arm = s1, new
         states.append(s.copy())
         arms.append(arm)
-    prob.extra = {"nonconverged_steps": nonconv, "arms": arms}
-    return (t_grid[:len(states)], np.array(states)), status, message
+    return states, arms, nonconv, status, message
 
 
 def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0, wall):
