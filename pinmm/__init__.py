@@ -7,8 +7,8 @@ theta1 link 1 from the vehicle x-axis and theta2 link 2 relative to link 1 [rad]
 
 from .analysis import amplitude, sweep
 from .linear import LinearModel, Modes, frequency_response, linearize, modes
-from .errors import (InputError, ModelError, ModelFileNotFoundError, ParameterError, PinmmError,
-                     ReachError, SimulationError, SingularityError, ViewerError)
+from .errors import (InputError, ModelError, ModelFileNotFoundError, OutputError, ParameterError,
+                     PinmmError, ReachError, SimulationError, SingularityError, ViewerError)
 from .model import COORDINATES, FRAME_POINTS, MobileManipulator
 from .params import Params
 from .results import SimulationResult, SweepResult
@@ -31,7 +31,7 @@ def __getattr__(name):  # the meshcat viewer is imported on first use (meshcat c
 __all__ = [
     # errors
     "PinmmError", "ParameterError", "ModelError", "ModelFileNotFoundError", "InputError",
-    "ReachError", "SingularityError", "SimulationError", "ViewerError",
+    "ReachError", "SingularityError", "SimulationError", "ViewerError", "OutputError",
     # model
     "Params", "HarmonicRoad", "HarmonicSumRoad", "FlatRoad", "generate_urdf", "write_urdf",
     "MobileManipulator", "COORDINATES", "FRAME_POINTS",

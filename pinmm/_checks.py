@@ -6,7 +6,11 @@ import math
 
 import numpy as np
 
-from .errors import InputError
+import contextlib
+import os
+from pathlib import Path
+
+from .errors import InputError, OutputError
 
 
 _F64 = np.dtype(np.float64)
@@ -54,3 +58,19 @@ def as_scalar(value, name: str) -> float:
     if not math.isfinite(x):
         raise InputError(f"{name} must be finite, got {x}")
     return x
+
+
+@contextlib.contextmanager
+def output_path(path, what: str = "output file"):
+    """Yield ``path`` as a Path (its folder created); an OSError while writing becomes an
+    :class:`OutputError` naming the path."""
+    try:
+        p = Path(os.fspath(path))
+    except TypeError:
+        raise InputError(f"{what} path = {path!r} is invalid: must be a str or os.PathLike") \
+            from None
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        yield p
+    except OSError as exc:
+        raise OutputError(f"cannot write the {what} {str(p)!r}: {exc.strerror or exc}") from None

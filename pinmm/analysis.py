@@ -97,8 +97,9 @@ def steady_window(v: float, wavelength: float, periods: float = 2.0, minimum: fl
 def _one_speed(args):
     task, params, interaction, elbow, t_settle, dt, rtol, atol, outputs = args
     window = steady_window(params.v, params.wavelength)
-    r = simulate(task, params, t_end=window + t_settle, interaction=interaction, elbow=elbow,
-                 dt=dt, rtol=rtol, atol=atol)
+    # one sample interval more than settle + window, so that the record covers the window
+    r = simulate(task, params, t_end=window + t_settle + dt, interaction=interaction,
+                 elbow=elbow, dt=dt, rtol=rtol, atol=atol)
     if not r.finished:
         return {k: math.nan for k in outputs}, r.status + ": " + r.message, window
     return {k: amplitude(SWEEP_OUTPUTS[k](r), r.t, window) for k in outputs}, r.status, window
@@ -153,6 +154,8 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
         amplitudes, and its entry of ``status`` says why; all other entries are "finished".
     """
     params = params if params is not None else Params()
+    if not isinstance(params, Params):
+        raise InputError(f"params must be a pinmm.Params, got {params!r}")
     try:
         sp = np.asarray(speeds, dtype=float).ravel()
     except (TypeError, ValueError):

@@ -127,7 +127,10 @@ def _cmd_sweep(args) -> int:
         with open(args.json, "w") as fh:
             json.dump(r.to_dict(), fh)
         print(f"# wrote {args.json}")
-    return 0
+    failed = [(v, st) for v, st in zip(r.speeds, r.status) if st != "finished"]
+    for v, st in failed:
+        print(f"# v = {v:.5g} m/s: no amplitude (nan): {st}")
+    return 3 if failed else 0
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -18,6 +18,7 @@ __all__ = [
     "SingularityError",
     "SimulationError",
     "ViewerError",
+    "OutputError",
 ]
 
 
@@ -58,3 +59,7 @@ class SimulationError(PinmmError, RuntimeError):
 
 class ViewerError(PinmmError, RuntimeError):
     """The meshcat viewer could not start, connect or export."""
+
+
+class OutputError(PinmmError, OSError):
+    """An output file or folder cannot be written (the message names the path)."""

@@ -270,7 +270,14 @@ class LinearModel:
         angular frequencies ``omega`` (K,) [rad/s] (batched solve). Entry [k, i, j] is the
         complex gain from input j (``input_units``: m or m/s) to output i (``output_units``),
         e.g. [m/m] from U1 to y."""
-        w = np.atleast_1d(np.asarray(omega, dtype=float))
+        try:
+            w = np.atleast_1d(np.asarray(omega, dtype=float))
+        except (TypeError, ValueError):
+            raise InputError(f"omega must be angular frequencies [rad/s], got {omega!r}") \
+                from None
+        if w.ndim != 1 or not np.all(np.isfinite(w)):
+            raise InputError(f"omega must be a 1-D array of finite angular frequencies "
+                             f"[rad/s], got {w.tolist()}")
         Z = 1j * w[:, None, None] * np.eye(4) - self.A
         X = np.linalg.solve(Z, np.broadcast_to(self.B.astype(complex), (w.size, 4, 4)))
         return self.C @ X + self.D
@@ -601,7 +608,14 @@ class Modes:
         """Modes of the 4x4 state matrix A (state y, psi, dy, dpsi [m, rad, m/s, rad/s]);
         ``wavelength`` [m] is the road wavelength for the critical speeds [m/s]; ``inertia`` =
         (m_B [kg], I_G [kg m^2]) weighs the shape entries for the ``dominant`` label."""
-        lam, vec = np.linalg.eig(np.asarray(A, dtype=float))
+        try:
+            A = np.asarray(A, dtype=float)
+        except (TypeError, ValueError):
+            raise InputError(f"A must be a 4x4 real matrix, got {A!r}") from None
+        if A.shape != (4, 4) or not np.all(np.isfinite(A)):
+            raise InputError(f"A must be a finite 4x4 state matrix (y, psi, dy, dpsi), got shape "
+                             f"{A.shape}")
+        lam, vec = np.linalg.eig(A)
         scale = max(1.0, float(np.max(np.abs(lam))))
         used = np.zeros(lam.size, dtype=bool)
         pairs = []
@@ -872,6 +886,10 @@ def _check_same_model(lm: LinearModel, task: StraightLine, params: Params,
     if (task.alpha, task.beta) != (lm.task.alpha, lm.task.beta):
         raise InputError(f"task {task.describe()} does not match linear_model.task "
                          f"{lm.task.describe()} (alpha and beta must be equal)")
+    if lm.deflection != "small_angle":
+        raise InputError(f"linear_model.deflection = {lm.deflection!r}: frequency_response uses "
+                         "the default small-angle spring deflection; pass a model from "
+                         "linearize(..., deflection='small_angle') or drop linear_model")
 
 
 def frequency_response(speeds, task=None, params: Params | None = None,

@@ -39,6 +39,18 @@ _DEFLECTIONS = ("small_angle", "exact")
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
+def _finite_sum(a: np.ndarray) -> bool:
+    s = sum(a.tolist())
+    return s - s == 0.0
+
+
+def _overflow(name: str, *args) -> None:
+    """Raise InputError for inputs so large that the result overflowed to inf/NaN."""
+    biggest = max(float(np.max(np.abs(a))) for a in args)
+    raise InputError(f"{name}: the inputs are too large for floating point (largest |value| "
+                     f"= {biggest:.3g}); the result overflowed to inf/NaN")
+
+
 def _root_joint() -> pin.JointModelComposite:
     root = pin.JointModelComposite(3)
     root.addJoint(pin.JointModelPX())
@@ -331,6 +343,8 @@ class MobileManipulator:
         q, qd, qdd = vectors5(q, qd, qdd, ("q", "qd", "qdd"))
         tau = pin.rnea(self.model, self.data, q, qd, qdd)  # a fresh array
         tau[1] -= self._weight
+        if not _finite_sum(tau):
+            _overflow("inverse_dynamics", q, qd, qdd)
         return tau
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
@@ -339,7 +353,10 @@ class MobileManipulator:
         q, qd, tau = vectors5(q, qd, tau, ("q", "qd", "tau"))
         tau = tau.copy()
         tau[1] += self._weight
-        return pin.aba(self.model, self.data, q, qd, tau)  # a fresh array
+        qdd = pin.aba(self.model, self.data, q, qd, tau)  # a fresh array
+        if not _finite_sum(qdd):
+            _overflow("forward_dynamics", q, qd, tau)
+        return qdd
 
     def suspension_forces(self, q, qd) -> tuple[float, float]:
         """Spring-damper forces (F1 rear, F2 front) [N], vertical in {S}, positive upward on the

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ._checks import output_path
 from .params import Params
 
 __all__ = ["SimulationResult", "SweepResult", "SWEEP_QUANTITIES"]
@@ -132,10 +133,8 @@ class SimulationResult:
 
     def to_csv(self, path) -> Path:
         """Write the sampled arrays as CSV; the header gives each column's unit."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
         cols = self._columns()
-        with path.open("w", newline="") as fh:
+        with output_path(path, "CSV file") as path, path.open("w", newline="") as fh:
             w = csv.writer(fh)
             w.writerow([f"{name} [{unit}]" for name, unit in CSV_COLUMNS])
             data = np.column_stack([cols[name] for name, _ in CSV_COLUMNS])
@@ -163,9 +162,8 @@ class SimulationResult:
 
     def to_json(self, path) -> Path:
         """Write :meth:`to_dict` as JSON."""
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        path.write_text(json.dumps(self.to_dict()))
+        with output_path(path, "JSON file") as path:
+            path.write_text(json.dumps(self.to_dict()))
         return path
 
     def plot(self, axes=None, quantities=("y", "psi", "theta1", "theta2"), **style):

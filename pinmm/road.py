@@ -50,6 +50,18 @@ def _positive(name: str, value: float, unit: str) -> float:
     return value
 
 
+def _positions(X) -> np.ndarray:
+    """X [m] as a float array; non-numbers and non-finite positions raise InputError."""
+    from .errors import InputError
+    try:
+        arr = np.asarray(X, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"X must be positions in metres (numbers), got {X!r}") from None
+    if not np.all(np.isfinite(arr)):
+        raise InputError(f"X must be finite positions [m], got {arr.tolist()}")
+    return arr
+
+
 def _finite(name: str, value: float, unit: str) -> float:
     value = _number(name, value, unit)
     if not math.isfinite(value):
@@ -90,17 +102,17 @@ class HarmonicRoad:
 
     def height(self, X):
         """Ground height U(X) [m] at horizontal position X [m] in {S}."""
-        return self.U0 * np.sin(self.wavenumber * np.asarray(X, dtype=float) + self.phase)
+        return self.U0 * np.sin(self.wavenumber * _positions(X) + self.phase)
 
     def slope(self, X):
         """dU/dX [m/m] at X [m]; the wheel input rate is dU/dt = slope * dX/dt."""
         k = self.wavenumber
-        return self.U0 * k * np.cos(k * np.asarray(X, dtype=float) + self.phase)
+        return self.U0 * k * np.cos(k * _positions(X) + self.phase)
 
     def curvature(self, X):
         """d^2U/dX^2 [1/m] at X [m]."""
         k = self.wavenumber
-        return -self.U0 * k * k * np.sin(k * np.asarray(X, dtype=float) + self.phase)
+        return -self.U0 * k * k * np.sin(k * _positions(X) + self.phase)
 
 
 @dataclass(frozen=True)
@@ -138,7 +150,7 @@ class HarmonicSumRoad:
         object.__setattr__(self, "phases", tuple(P))
 
     def _terms(self, X):
-        X = np.asarray(X, dtype=float)
+        X = _positions(X)
         A = np.asarray(self.amplitudes)
         k = 2.0 * np.pi / np.asarray(self.wavelengths)
         arg = np.multiply.outer(X, k) + np.asarray(self.phases)
@@ -161,8 +173,8 @@ class FlatRoad:
 
     def height(self, X):
         """0 [m]."""
-        return np.zeros_like(np.asarray(X, dtype=float))
+        return np.zeros_like(_positions(X))
 
     def slope(self, X):
         """0 [m/m]."""
-        return np.zeros_like(np.asarray(X, dtype=float))
+        return np.zeros_like(_positions(X))

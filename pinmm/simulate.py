@@ -370,6 +370,8 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         singular or the coupled equations lose rank, the run stops cleanly: the result keeps
         the samples computed so far and ``status`` / ``message`` say why.
     """
+    if model is not None and not isinstance(model, MobileManipulator):
+        raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
     if params is None:
         params = model.params if model is not None else Params()
     if not isinstance(params, Params):
@@ -383,7 +385,7 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
             or max_iterations < 1:
         raise InputError(f"max_iterations = {max_iterations!r} is invalid: must be an integer "
                          ">= 1")
-    if integrator not in INTEGRATORS:
+    if not isinstance(integrator, str) or integrator not in INTEGRATORS:
         raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
                          f"{list(INTEGRATORS)}")
     if not hasattr(task, "desired"):
@@ -398,6 +400,8 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         y0 = as_vector(y0, "y0", 4)
     if model is None:
         model = MobileManipulator(params, deflection=deflection, road=road)
+    elif not isinstance(model, MobileManipulator):
+        raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
     elif model.params != params:
         raise InputError("model.params differ from params: pass one or the other")
     prob = TrackingProblem(model, task, interaction, elbow)

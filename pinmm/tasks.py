@@ -108,7 +108,9 @@ def arm_inverse_kinematics(params: Params, x: float, y: float, psi: float, targe
         SingularityError: the target is within ``SINGULARITY_TOL`` of those limits.
     """
     p = params
-    if isinstance(elbow, bool) or elbow not in (1, -1):
+    if not isinstance(p, Params):
+        raise InputError(f"params must be a pinmm.Params, got {p!r}")
+    if isinstance(elbow, bool) or not isinstance(elbow, (int, np.integer)) or elbow not in (1, -1):
         raise InputError(f"elbow = {elbow!r} is invalid: must be +1 (theta2 > 0) or -1")
     try:
         tx, ty = (float(v) for v in target)

@@ -15,7 +15,8 @@ import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from .errors import ModelError, ModelFileNotFoundError
+from ._checks import output_path
+from .errors import InputError, ModelError, ModelFileNotFoundError
 from .params import Params
 
 __all__ = ["generate_urdf", "write_urdf", "read_urdf", "validate_urdf", "DEFAULT_URDF_PATH",
@@ -51,6 +52,8 @@ def generate_urdf(params: Params | None = None) -> str:
     Returns:
         The URDF as a string (deterministic: equal params give byte-identical text).
     """
+    if params is not None and not isinstance(params, Params):
+        raise InputError(f"params must be a pinmm.Params, got {params!r}")
     p = params if params is not None else Params()
     half_len = 0.5 * (p.a + 2 * WHEEL_RADIUS)
     body_cx = 0.5 * p.a - p.b  # mid-wheelbase in {B}
@@ -147,9 +150,9 @@ def generate_urdf(params: Params | None = None) -> str:
 
 def write_urdf(path, params: Params | None = None) -> Path:
     """Write :func:`generate_urdf` to ``path``; returns the path."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(generate_urdf(params))
+    text = generate_urdf(params)
+    with output_path(path, "URDF file") as path:
+        path.write_text(text)
     return path
 
 

@@ -1115,7 +1115,15 @@ _METHODS = ("exact", "paper")
 
 
 def _is_number(v) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
+    """A JSON number representable as a float (an integer too large for one is not; NaN and
+    inf are numbers here and are reported by the finiteness checks)."""
+    if not isinstance(v, (int, float)) or isinstance(v, bool):
+        return False
+    try:
+        float(v)
+    except OverflowError:
+        return False
+    return True
 
 
 def load_result(path):
@@ -1144,7 +1152,11 @@ def load_result(path):
     from .results import SimulationResult
     from .tasks import StraightLine
 
-    path = Path(os.fspath(path))
+    try:
+        path = Path(os.fspath(path))
+    except TypeError:
+        raise InputError(f"path = {path!r} is invalid: must be a file path (str or "
+                         "os.PathLike)") from None
     where = repr(str(path))
     if not path.exists():
         raise InputError(f"result file not found: {where}")
@@ -1307,6 +1319,12 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
                      help="inverse-kinematics branch: +1 (theta2 > 0, default) or -1")
     src.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
                      help="change a parameter (SI units), e.g. --set k1=1500; repeatable")
+    src.add_argument("--alpha", type=float, default=None,
+                     help="slope of the line (overrides --example)")
+    src.add_argument("--beta", type=float, default=None,
+                     help="intercept of the line [m] (overrides --example)")
+    src.add_argument("--method", choices=("exact", "paper"), default="exact",
+                     help="the exact servo-constraint method (default) or the paper's Section V")
     src.add_argument("--result", metavar="FILE",
                      help="show a saved result (JSON from SimulationResult.to_json) instead of "
                           "simulating")
@@ -1364,6 +1382,15 @@ def _check_html_path(path, option: str = "--html") -> Path:
     if p.exists() and (not p.is_file() or not os.access(p, os.W_OK)):
         raise InputError(f"{option} = {str(p)!r} is invalid: the existing file is not "
                          "writable")
+    existed = p.exists()
+    try:  # the real test (os.access says yes to root everywhere, /proc included)
+        with open(p, "a"):
+            pass
+    except OSError as exc:
+        raise InputError(f"{option} = {str(p)!r} is invalid: cannot write there "
+                         f"({exc.strerror or exc})") from None
+    if not existed:
+        p.unlink()
     return p
 
 
@@ -1390,7 +1417,8 @@ def _check_cli_args(args, command: str) -> None:
         if html:
             _check_html_path(html)
     else:
-        _check_html_path(getattr(args, "html", None) or "pinmm_animation.html")
+        html = getattr(args, "html", None)
+        _check_html_path("pinmm_animation.html" if html is None else html)
 
 
 def _result_from_args(args):
@@ -1402,12 +1430,16 @@ def _result_from_args(args):
         return load_result(args.result)
     from .params import Params
     from .simulate import simulate
-    from .tasks import example_task
+    from .tasks import StraightLine, example_task
     params = Params.from_assignments(getattr(args, "set", []) or [])
-    return simulate(example_task(getattr(args, "example", 1)), params,
-                    t_end=getattr(args, "t_end", 10.0),
+    task = example_task(getattr(args, "example", 1))
+    alpha, beta = getattr(args, "alpha", None), getattr(args, "beta", None)
+    if alpha is not None or beta is not None:
+        task = StraightLine(task.alpha if alpha is None else alpha,
+                            task.beta if beta is None else beta, name="custom")
+    return simulate(task, params, t_end=getattr(args, "t_end", 10.0),
                     interaction=not getattr(args, "no_interaction", False),
-                    elbow=getattr(args, "elbow", 1))
+                    elbow=getattr(args, "elbow", 1), method=getattr(args, "method", "exact"))
 
 
 def _report(result, out) -> None:
@@ -1428,8 +1460,8 @@ def cli_animate(args, out=None) -> int:
     _report(result, out)
     start = time.perf_counter()
     follow = not getattr(args, "static_camera", False)
-    path = export_html(result, getattr(args, "html", None) or "pinmm_animation.html",
-                       follow=follow)
+    html = getattr(args, "html", None)
+    path = export_html(result, "pinmm_animation.html" if html is None else html, follow=follow)
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, {time.perf_counter() - start:.2f}"
           " s); open it in a web browser (works offline)", file=out)
     return 0

@@ -49,7 +49,7 @@ def test_sweep_serial_equals_simulation():
     # the first speed by hand
     p = Params(v=0.3, v_f=0.3)
     window = max(3.0, 2 * p.wavelength / 0.3)
-    sim = pinmm.simulate(example_task(1).with_speed(0.3), p, t_end=window + 5.0, rtol=1e-8,
+    sim = pinmm.simulate(example_task(1).with_speed(0.3), p, t_end=window + 5.0 + 0.01, rtol=1e-8,
                          atol=1e-10)
     assert r.amplitudes["y"][0] == amplitude(sim.y, sim.t, window)
     assert r.status == ["finished", "finished"]
@@ -103,8 +103,18 @@ def test_sweep_argument_errors(kw, match):
     task = kw.pop("task", example_task(1))
     with pytest.raises(InputError, match=match):
         sweep([0.3], task, progress=False, **kw)
+
+
+def test_sweep_speed_and_params_errors():
     with pytest.raises(InputError, match="speeds must be numbers"):
         sweep(["a"], example_task(1), progress=False)
+    with pytest.raises(InputError, match="params must be a pinmm.Params"):
+        sweep([0.3], example_task(1), params="x", progress=False)
+
+
+def test_sweep_without_settling_time_covers_its_window():
+    r = sweep([0.3], example_task(1), t_settle=0.0, dt=0.07, max_workers=1, progress=False)
+    assert r.status == ["finished"] and np.all(np.isfinite(r.amplitudes["y"]))
 
 
 def test_linear_sweep_honours_outputs():

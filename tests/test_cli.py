@@ -67,3 +67,11 @@ def test_unwritable_output_is_a_clean_error(capsys, tmp_path):
                  "/nonexistent-dir/x.json"]) == 2
     err = capsys.readouterr().err
     assert "cannot write '/nonexistent-dir/x.json'" in err and "Traceback" not in err
+
+
+def test_sweep_reports_speeds_without_an_amplitude(capsys):
+    # Example 2 with v_f = v leaves the workspace before a steady window at these speeds
+    code = main(["sweep", "--example", "2", "--speeds", "1", "--v-min", "0.9", "--v-max", "0.9",
+                 "--quiet"])
+    out = capsys.readouterr().out
+    assert code == 3 and "no amplitude (nan)" in out and "v = 0.9 m/s" in out

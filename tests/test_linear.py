@@ -451,6 +451,16 @@ def test_linear_model_plot(agg, lin):
         want = np.degrees(want) if units[name] == "[deg/m]" else want
         np.testing.assert_allclose(y, want, rtol=1e-12, atol=1e-30)
         assert ax.get_ylabel() == f"|{name}| / U0 {units[name]}"
+    # and, independently of the shared phasor code, the y curve is |C (jw - A)^-1 B u| with the
+    # wheel inputs U1 = sin(w t - k b), U2 = sin(w t + k (a - b)) (k = 2 pi / lambda, U0 = 1 m)
+    p = lin.params
+    k, w = 2 * np.pi / p.wavelength, 2 * np.pi * f
+    U = np.exp(1j * k * np.array([-p.b, p.a - p.b]))  # phasors of U1, U2 per unit amplitude
+    iy = lin.output_names.index("y")
+    for wi, yi in zip(w, axes[0].get_lines()[0].get_ydata()):
+        u = np.concatenate([U, 1j * wi * U])  # (U1, U2, dU1, dU2)
+        G = lin.C @ np.linalg.solve(1j * wi * np.eye(4) - lin.A, lin.B) + lin.D
+        assert abs(abs((G @ u)[iy]) - yi) <= 1e-12 * yi
     assert axes[-1].get_xlabel().endswith("[Hz]")
     # the natural frequencies are marked
     nat = modes(EX1).natural_frequencies
@@ -508,3 +518,21 @@ def test_pinocchio_composite_root_derivatives_are_wrong_upstream():
         pin.computeRNEADerivatives(model, data, q, v, a)
         err = np.max(np.abs(data.dtau_dq - fd))
         assert (err < 1e-6) == expect_ok, err
+
+
+def test_transfer_and_from_matrix_argument_errors(lin):
+    with pytest.raises(InputError, match="omega must be angular frequencies"):
+        lin.transfer("a")
+    with pytest.raises(InputError, match="finite angular frequencies"):
+        lin.transfer([np.nan])
+    from pinmm.linear import Modes
+    with pytest.raises(InputError, match="finite 4x4 state matrix"):
+        Modes.from_matrix(np.eye(3), 0.3)
+    with pytest.raises(InputError, match="finite 4x4 state matrix"):
+        Modes.from_matrix(np.full((4, 4), np.nan), 0.3)
+
+
+def test_frequency_response_rejects_an_exact_deflection_model():
+    lm = linearize(EX1, deflection="exact")
+    with pytest.raises(InputError, match="deflection = 'exact'"):
+        frequency_response([0.3], EX1, linear_model=lm)

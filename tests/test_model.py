@@ -352,3 +352,11 @@ def test_constructor_errors():
 
 def test_lists_are_accepted(table_model):
     assert table_model.end_effector([0, 0, 0, 0, 0]).shape == (2,)
+
+
+def test_overflowing_inputs_raise_instead_of_returning_nan(table_model):
+    q, big = np.zeros(5), np.full(5, 1e200)
+    with pytest.raises(InputError, match="too large for floating point.*1e\\+200"):
+        table_model.inverse_dynamics(q, big, q)
+    with pytest.raises(InputError, match="too large"):
+        table_model.forward_dynamics(q, big, q)

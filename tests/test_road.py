@@ -63,3 +63,12 @@ def test_custom_roads_are_checked():
     mm = pinmm.MobileManipulator(road=FlatRoad())
     assert mm.suspension_forces(np.array([0.3, 0, 0, 1, 1.0]), np.array([0.3, 0, 0, 0, 0.0])) \
         == (0.0, 0.0)
+
+
+def test_road_positions_are_checked():
+    from pinmm import InputError
+    r = HarmonicRoad(0.03, 0.3)
+    with pytest.raises(InputError, match="positions in metres"):
+        r.height("abc")
+    with pytest.raises(InputError, match="finite positions"):
+        r.slope([0.0, np.nan])

@@ -231,7 +231,8 @@ def test_unreachable_start():
     ({"interaction": "yes"}, "interaction"), ({"y0": [0, 0, 0]}, "y0"),
     ({"y0": [0, np.nan, 0, 0]}, "y0"), ({"epsilon": 0.0}, "epsilon"),
     ({"epsilon": float("nan")}, "epsilon"), ({"max_iterations": 0}, "max_iterations"),
-    ({"integrator": "euler"}, "integrator"),
+    ({"integrator": "euler"}, "integrator"), ({"integrator": ["LSODA"]}, "integrator"),
+    ({"model": "x"}, "model must be a pinmm.MobileManipulator"),
 ])
 def test_argument_errors(kw, match):
     with pytest.raises(InputError, match=match) as exc:
@@ -283,3 +284,25 @@ def test_sampled_outputs_equal_the_model_methods(interaction):
         tau1, tau2, f = mm.actuation(q, qd, qdd)
         assert abs(r.tau2[i] - tau2) < 1e-10 and abs(r.traction[i] - f) < 1e-10
         assert np.allclose(r.wheel_loads[i], mm.wheel_loads(q, qd), rtol=0, atol=1e-10)
+
+
+def test_result_files_that_cannot_be_written(ex1, tmp_path):
+    with pytest.raises(pinmm.OutputError, match="cannot write the CSV file") as exc:
+        ex1.to_csv(tmp_path)  # a directory
+    assert isinstance(exc.value, OSError) and isinstance(exc.value, PinmmError)
+    with pytest.raises(pinmm.OutputError, match="cannot write the JSON file"):
+        ex1.to_json(tmp_path)
+    with pytest.raises(pinmm.OutputError, match="cannot write the URDF file"):
+        pinmm.write_urdf(tmp_path)
+    with pytest.raises(InputError, match="params must be a pinmm.Params"):
+        pinmm.generate_urdf("x")
+
+
+def test_result_records_its_options(ex1):
+    r = simulate(example_task(1), t_end=0.5, method="paper", epsilon=1e-3,
+                 deflection="exact")
+    assert (r.integrator, r.epsilon, r.deflection) == ("", 1e-3, "exact")
+    assert ex1.integrator == "LSODA" and ex1.epsilon is None
+    assert isinstance(ex1.road, pinmm.HarmonicRoad)
+    d = r.to_dict()["inputs"]
+    assert d["deflection"] == "exact" and d["epsilon"] == 1e-3 and "HarmonicRoad" in d["road"]

@@ -656,3 +656,33 @@ def test_cli_view_end_to_end(browser):
         if proc.poll() is None:
             proc.kill()
             proc.wait(timeout=5)
+
+
+def test_animate_accepts_the_simulate_task_options(tmp_path, capsys):
+    from pinmm.cli import main
+    out = tmp_path / "line.html"
+    assert main(["animate", "--alpha", "0.1", "--beta", "1.1", "--t-end", "0.3",
+                 "--method", "paper", "--html", str(out)]) == 0
+    assert out.stat().st_size > 100_000
+    assert "Y = 0.1 X + 1.1 m" in out.read_text()
+
+
+def test_animate_rejects_an_empty_or_unwritable_html_path(tmp_path, capsys, monkeypatch):
+    from pinmm.cli import main
+    monkeypatch.chdir(tmp_path)
+    assert main(["animate", "--t-end", "0.2", "--html", ""]) == 2
+    assert "must name an HTML file" in capsys.readouterr().err
+    assert not list(tmp_path.iterdir())
+    assert main(["animate", "--t-end", "0.2", "--html", "/proc/pinmm.html"]) == 2
+    assert "cannot write there" in capsys.readouterr().err
+
+
+def test_load_result_rejects_non_paths_and_huge_integers(tmp_path):
+    with pytest.raises(InputError, match="must be a file path"):
+        viz.load_result(5)
+    r = simulate(example_task(1), t_end=0.05)
+    path = r.to_json(tmp_path / "r.json")
+    text = path.read_text().replace('"psi": [0.0', '"psi": [' + "1" * 400, 1)
+    path.write_text(text)
+    with pytest.raises(InputError, match="arrays.psi"):
+        viz.load_result(path)
