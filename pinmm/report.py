@@ -542,7 +542,7 @@ def _why(numbers, claims, lin_note) -> list[str]:
             f"Section V scheme (fixed 0.01 s steps, finite differences) applied to the same "
             f"equations gives {pap}. Nor are the paper's printed errata: simulating Example 1 with "
             "the equations as printed (and with each Appendix A erratum switched on alone) "
-            "gives changes of the same size as ours, at most +12 % for y "
+            "gives changes of the same size as ours, at most +12.6 % for y "
             "(docs/printed-equations.md, benchmarks/printed_equations_experiment.py). Only "
             "readings that are not steady-state amplitudes come near the paper's ordering (a "
             "0-10 s window that includes the start-up sag gives y +34 %, theta2 +79 %), so the "
