@@ -14,9 +14,11 @@ axle). M, h - Q_s, J and dJ/dt qd come from Pinocchio (CRBA, RNEA with the suspe
 vehicle-weight compensation as external wrenches, frame Jacobian, classical acceleration). The
 system is solved by eliminating tau, f and the arm accelerations (a 2x2 Schur complement on
 ydd, psidd); a vanishing determinant of that complement (the 7x7 system losing rank) stops the
-run. The state is integrated by one of scipy's error-controlled steppers (``integrator``:
+run. The state is integrated by one of scipy's error-controlled integrators (``integrator``):
 LSODA by default, whose variable-order Adams method needs about half the right-hand-side
-evaluations of DOP853 here at equal accuracy; "DOP853", "RK45", "Radau", "BDF" also work).
+evaluations of DOP853 here at equal accuracy, run through ``scipy.integrate.ode`` so that
+LSODA itself interpolates the state at the sampling times; "DOP853", "RK45", "Radau", "BDF"
+use the steppers of ``scipy.integrate.solve_ivp``.
 
 ``method="paper"`` is Section V of the paper: fixed steps, arm rates and accelerations from
 finite differences of the inverse kinematics, iterated until the changes fall below epsilon.
@@ -414,8 +416,11 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     t_grid = np.arange(n + 1) * dt
     start = time.perf_counter()
     if method == "exact":
-        samples, status, message = _run_exact(prob, y0, t_grid, t_end, rtol, atol,
-                                              INTEGRATORS[integrator])
+        if integrator == "LSODA":
+            samples, status, message = _run_lsoda(prob, y0, t_grid, rtol, atol)
+        else:
+            samples, status, message = _run_exact(prob, y0, t_grid, t_end, rtol, atol,
+                                                  INTEGRATORS[integrator])
     else:
         samples, status, message = _run_paper(prob, y0, t_grid, epsilon, max_iterations)
     wall = time.perf_counter() - start
@@ -455,7 +460,7 @@ def _stop_reason(exc: Exception, t: float, prob: TrackingProblem | None = None):
     raise exc
 
 
-def _integrator_failure(prob: TrackingProblem, solver, err) -> tuple[str, str]:
+def _integrator_failure(prob: TrackingProblem, solver, err, name: str = "") -> tuple[str, str]:
     """Classify an integrator failure: near the edge of the arm's workspace the servo
     accelerations grow without bound (like (reach - d)^-3/2), which is what stops the stepper."""
     t = solver.t
@@ -466,7 +471,39 @@ def _integrator_failure(prob: TrackingProblem, solver, err) -> tuple[str, str]:
                 f"base, {margin:.3g} m from the edge of the reach [{inner:.6g}, {outer:.6g}] m; "
                 "the arm accelerations needed to stay on the line grow without bound there "
                 f"(integrator: {err})")
-    return ("integrator failed", f"{type(solver).__name__} failed at t = {t:.6g} s: {err}")
+    return ("integrator failed", f"{name or type(solver).__name__} failed at t = {t:.6g} s: "
+                                 f"{err}")
+
+
+def _run_lsoda(prob: TrackingProblem, y0, t_grid, rtol, atol):
+    """The exact method with LSODA through ``scipy.integrate.ode``: the same error-controlled
+    Fortran LSODA as solve_ivp's, asked for the state at each sampling time (itask 1: LSODA
+    steps past the time and interpolates its own Nordsieck history), which avoids solve_ivp's
+    per-step Python dense-output objects (a third of the integration's cost here)."""
+    from scipy.integrate import ode
+    s0 = np.concatenate([y0, np.zeros(3)])
+    try:
+        prob.evaluate(0.0, s0)
+    except _Singular as exc:
+        raise SimulationError(f"the coupled equations are singular at the initial state "
+                              f"(reciprocal condition {exc.rcond:.3g} <= {SINGULAR_RCOND:g})") from None
+    solver = ode(prob.rhs).set_integrator("lsoda", rtol=rtol, atol=atol, nsteps=1_000_000)
+    solver.set_initial_value(s0, 0.0)
+    out = [s0]
+    status, message = "finished", ""
+    for k in range(1, t_grid.size):
+        try:
+            state = solver.integrate(t_grid[k])
+        except (ReachError, _Singular) as exc:
+            status, message = _stop_reason(exc, t_grid[k - 1], prob)
+            break
+        if not solver.successful():
+            status, message = _integrator_failure(prob, solver, f"LSODA return code "
+                                                  f"{solver.get_return_code()}", "LSODA")
+            break
+        out.append(state.copy())
+    n = len(out)
+    return (t_grid[:n].copy(), np.array(out)), status, message
 
 
 def _run_exact(prob: TrackingProblem, y0, t_grid, t_end, rtol, atol, stepper):
