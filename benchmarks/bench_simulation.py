@@ -2,9 +2,10 @@
 
 In one run:
 1. a reference solution (DOP853, rtol 1e-12, atol 1e-14);
-2. the exact method at the tolerances that give 1e-8 accuracy (the loosest of a ladder of
-   tolerances whose max error in y, psi, theta1, theta2 against the reference is <= 1e-8), for
-   each scipy stepper: wall time (best of 3), RHS evaluations, error;
+2. the exact method at the tolerances that give 1e-8 accuracy (of a ladder of (rtol, atol,
+   work_atol), the setting with the fewest RHS evaluations whose max error in y, psi, theta1,
+   theta2 against the reference is <= 1e-8), for LSODA and DOP853: wall time (best of 5), RHS
+   evaluations, error;
 3. the paper's Section V method (0.01 s steps, epsilon = 0.01, and a tight epsilon): error
    against the reference and cost;
 4. the whole ``pinmm reproduce`` in a subprocess (skipped with --no-reproduce).
@@ -38,12 +39,17 @@ def max_error(r, ref) -> float:
                      for k in ("y", "psi", "theta1", "theta2")))
 
 
-def timed(fn, repeats=3):
+def timed(fn, repeats=3, runs=None):
+    """Best wall time [s] of ``repeats`` calls and the last result; the individual times are
+    appended to ``runs`` when given."""
     best, out = np.inf, None
     for _ in range(repeats):
         t0 = time.perf_counter()
         out = fn()
-        best = min(best, time.perf_counter() - t0)
+        dt = time.perf_counter() - t0
+        best = min(best, dt)
+        if runs is not None:
+            runs.append(dt)
     return best, out
 
 
@@ -56,18 +62,28 @@ def main(argv=None) -> dict:
     ref = pinmm.simulate(task, rtol=1e-12, atol=1e-14, integrator="DOP853")
     out = {"reference": {"integrator": "DOP853", "rtol": 1e-12, "atol": 1e-14,
                          "nfev": ref.nfev}, "exact": {}, "paper": {}}
-    ladder = [(1e-6, 1e-9), (1e-7, 1e-10), (1e-8, 1e-11), (1e-9, 1e-12), (1e-10, 1e-13)]
+    # (rtol, atol on the vehicle state, atol on the work integrals [J]); for each integrator the
+    # cheapest setting (fewest RHS evaluations) whose error against the reference is <= 1e-8
+    ladder = [(r, a, w) for r in (1e-6, 3e-7, 1e-7, 5e-8, 3e-8, 2e-8, 1e-8, 1e-9)
+              for a in (1e-9, 1e-10, 1e-11) for w in (None, 1e-8)]
+    out["ladder"] = []
     for integ in ("LSODA", "DOP853"):
-        for rtol, atol in ladder:
-            r = pinmm.simulate(task, rtol=rtol, atol=atol, integrator=integ)
+        best = None
+        for rtol, atol, watol in ladder:
+            r = pinmm.simulate(task, rtol=rtol, atol=atol, work_atol=watol, integrator=integ)
             err = max_error(r, ref)
-            if err <= 1e-8:
-                wall, r = timed(lambda: pinmm.simulate(task, rtol=rtol, atol=atol,
-                                                       integrator=integ))
-                out["exact"][integ] = {"rtol": rtol, "atol": atol, "wall_s": wall,
-                                       "integration_s": r.wall_time, "nfev": r.nfev,
-                                       "max_error": err, "max_ee_error_m": float(np.max(r.ee_error))}
-                break
+            out["ladder"].append({"integrator": integ, "rtol": rtol, "atol": atol,
+                                  "work_atol": watol, "nfev": r.nfev, "max_error": err})
+            if err <= 1e-8 and (best is None or r.nfev < best[3]):
+                best = (rtol, atol, watol, r.nfev, err)
+        rtol, atol, watol, _, err = best
+        runs = []
+        wall, r = timed(lambda: pinmm.simulate(task, rtol=rtol, atol=atol, work_atol=watol,
+                                               integrator=integ), repeats=9, runs=runs)
+        out["exact"][integ] = {"rtol": rtol, "atol": atol, "work_atol": watol, "wall_s": wall,
+                               "wall_median_s": float(np.median(runs)), "wall_runs_s": runs,
+                               "integration_s": r.wall_time, "nfev": r.nfev, "max_error": err,
+                               "max_ee_error_m": float(np.max(r.ee_error))}
     default_wall, rd = timed(lambda: pinmm.simulate(task))
     out["exact"]["default (LSODA, rtol 1e-9, atol 1e-12)"] = {
         "wall_s": default_wall, "integration_s": rd.wall_time, "nfev": rd.nfev,
@@ -82,6 +98,8 @@ def main(argv=None) -> dict:
     out["target_example1_s"] = 0.1
     out["example1_best_wall_s"] = best
     out["example1_target_met"] = best < 0.1
+    out["example1_median_wall_s"] = min(v["wall_median_s"] for k, v in out["exact"].items()
+                                        if "wall_median_s" in v)
     for k, v in out["paper"].items():
         v["wall_over_best_exact"] = v["wall_s"] / best
     if not args.no_reproduce:
@@ -107,7 +125,8 @@ def main(argv=None) -> dict:
         print(f"{'pinmm reproduce':44s} {out['reproduce']['wall_s']:9.2f}  "
               f"(returncode {out['reproduce']['returncode']})")
     print(f"Example 1 target (< 0.1 s): {'met' if out['example1_target_met'] else 'NOT met'} "
-          f"(best {best:.4f} s); load average {out['load_average_1min']:.2f}")
+          f"(best of 9 {best:.4f} s, median {out['example1_median_wall_s']:.4f} s); load "
+          f"average {out['load_average_1min']:.2f}")
     write_json(out, args.json)
     return out
 

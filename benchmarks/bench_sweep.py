@@ -50,7 +50,7 @@ from pathlib import Path
 import numpy as np
 
 try:
-    import pinmm
+    import pinmm  # noqa: F401 (is pinmm importable?)
 except ImportError:  # run from a source checkout without installing
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import pinocchio as pin

@@ -345,7 +345,8 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
              elbow: int = 1, method: str = "exact", dt: float = 0.01, y0=None,
              rtol: float = 1e-9, atol: float = 1e-12, *, model: MobileManipulator | None = None,
              road=None, deflection: str = "small_angle", epsilon: float = 0.01,
-             max_iterations: int = 100, integrator: str = "LSODA") -> SimulationResult:
+             max_iterations: int = 100, integrator: str = "LSODA",
+             work_atol: float | None = None) -> SimulationResult:
     """Simulate the vehicle crossing the road while the end effector tracks ``task``.
 
     Args:
@@ -357,7 +358,10 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         method: "exact" (servo constraint, error-controlled integration) or "paper" (Section V).
         dt: output sampling interval [s]; for "paper" also its fixed step.
         y0: initial (y [m], psi [rad], dy [m/s], dpsi [rad/s]); zeros by default.
-        rtol, atol: integrator tolerances ("exact").
+        rtol, atol: integrator tolerances ("exact"); ``atol`` is absolute on the vehicle state
+            (y [m], psi [rad], dy [m/s], dpsi [rad/s]).
+        work_atol: absolute tolerance [J] on the three work integrals carried along for the
+            energy balance (default: ``atol``).
         model: a prebuilt :class:`MobileManipulator` (must use ``params``); overrides ``road``
             and ``deflection``.
         road: road profile (default HarmonicRoad(U0, wavelength)).
@@ -387,6 +391,11 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
             or max_iterations < 1:
         raise InputError(f"max_iterations = {max_iterations!r} is invalid: must be an integer "
                          ">= 1")
+    if work_atol is None:
+        work_atol = atol
+    work_atol = as_scalar(work_atol, "work_atol")
+    if not work_atol > 0:
+        raise InputError(f"work_atol = {work_atol} [J] is invalid: must be > 0")
     if not isinstance(integrator, str) or integrator not in INTEGRATORS:
         raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
                          f"{list(INTEGRATORS)}")
@@ -416,10 +425,11 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     t_grid = np.arange(n + 1) * dt
     start = time.perf_counter()
     if method == "exact":
+        atols = np.array([atol] * 4 + [work_atol] * 3)
         if integrator == "LSODA":
-            samples, status, message = _run_lsoda(prob, y0, t_grid, rtol, atol)
+            samples, status, message = _run_lsoda(prob, y0, t_grid, rtol, atols)
         else:
-            samples, status, message = _run_exact(prob, y0, t_grid, t_end, rtol, atol,
+            samples, status, message = _run_exact(prob, y0, t_grid, t_end, rtol, atols,
                                                   INTEGRATORS[integrator])
     else:
         samples, status, message = _run_paper(prob, y0, t_grid, epsilon, max_iterations)
@@ -428,6 +438,7 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     result.road, result.deflection = model.road, model.deflection
     result.integrator = integrator if method == "exact" else ""
     result.epsilon = epsilon if method == "paper" else None
+    result.extra["work_atol"] = work_atol
     return result
 
 
@@ -641,11 +652,12 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
     rcond = np.full(N, math.nan)
     if method == "exact":
         rows = []
-        for i in range(N):
+        evaluate = prob.evaluate
+        for ti, si in zip(t.tolist(), S.tolist()):
             try:
-                rows.append(prob.evaluate(t[i], S[i], full=True, _row=True)[1])
+                rows.append(evaluate(ti, si, True, True)[1])
             except (ReachError, _Singular) as exc:  # an interpolated sample past the edge
-                status, message = _stop_reason(exc, t[i], prob)
+                status, message = _stop_reason(exc, ti, prob)
                 break
         if rows:
             R, L = np.array(rows), _State.ROW
@@ -653,7 +665,12 @@ def _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0,
             f, Fs, rcond = R[:, L["f"]], R[:, L["F"]], R[:, L["rcond"]]
             wrench, ee, energy = R[:, L["wrench"]], R[:, L["ee"]], R[:, L["energy"]]
             work = S[:len(rows), 4] + S[:len(rows), 5] + S[:len(rows), 6]
-            des = np.array([prob.task.desired(ti)[0] for ti in t[:len(rows)]])
+            if prob._line is not None:  # the straight line, vectorised
+                c, sn, v_f, alpha, beta = prob._line
+                Xd = v_f * t[:len(rows)] * c
+                des = np.column_stack([Xd, alpha * Xd + beta])
+            else:
+                des = np.array([prob.task.desired(ti)[0] for ti in t[:len(rows)]])
         N = len(rows)
     if method == "paper":  # the paper's arm estimates; forces from the model's public API
         for i in range(N):

@@ -306,3 +306,20 @@ def test_result_records_its_options(ex1):
     assert isinstance(ex1.road, pinmm.HarmonicRoad)
     d = r.to_dict()["inputs"]
     assert d["deflection"] == "exact" and d["epsilon"] == 1e-3 and "HarmonicRoad" in d["road"]
+
+
+def test_every_integrator_gives_the_same_run():
+    """LSODA (through scipy.integrate.ode, the default) and the solve_ivp steppers agree to
+    their tolerances."""
+    base = simulate(example_task(1), t_end=2.0, rtol=1e-11, atol=1e-13)
+    for integ in ("DOP853", "RK45", "Radau"):
+        r = simulate(example_task(1), t_end=2.0, rtol=1e-10, atol=1e-12, integrator=integ)
+        assert r.integrator == integ and r.finished
+        assert np.max(np.abs(r.y - base.y)) < 1e-8 and np.max(np.abs(r.theta2 - base.theta2)) < 1e-8
+
+
+def test_work_atol():
+    r = simulate(example_task(1), t_end=2.0, work_atol=1e-8)
+    assert r.extra["work_atol"] == 1e-8
+    with pytest.raises(InputError, match=r"work_atol = -1.0 \[J\]"):
+        simulate(example_task(1), work_atol=-1.0)
