@@ -132,7 +132,6 @@ class MobileManipulator:
         self._zero5 = np.zeros(5)
         p = params
         self._weight = p.m_B * p.g
-        self._w_gen = np.array([0.0, self._weight, 0.0, 0.0, 0.0])
         self._preload = p.static_preload
 
     # ------------------------------------------------------------------ construction checks

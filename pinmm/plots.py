@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from .analysis import SWEEP_OUTPUTS
 from .errors import InputError
 
 __all__ = ["QUANTITY_LABELS", "QUANTITY_UNITS", "AMPLITUDE_LABELS", "COLORS", "quantity",
@@ -67,17 +68,12 @@ _ANGLES = ("psi", "theta1", "theta2")
 _SYMBOLS = {"y": "y", "psi": r"$\psi$", "theta1": r"$\theta_1$", "theta2": r"$\theta_2$",
             "tau1": r"$\tau_1$", "tau2": r"$\tau_2$"}
 
+#: How to read each quantity from a SimulationResult: the sweep outputs of pinmm.analysis
+#: (y, psi, theta1, theta2, tau1, tau2, N1, N2) and the other time histories.
 _GETTERS = {
-    "x": lambda r: r.q[:, 0],
-    "y": lambda r: r.q[:, 1],
-    "psi": lambda r: r.q[:, 2],
-    "theta1": lambda r: r.q[:, 3],
-    "theta2": lambda r: r.q[:, 4],
-    "tau1": lambda r: r.tau1,
-    "tau2": lambda r: r.tau2,
+    "x": lambda r: r.x,
+    **SWEEP_OUTPUTS,
     "traction": lambda r: r.traction,
-    "N1": lambda r: r.wheel_loads[:, 0],
-    "N2": lambda r: r.wheel_loads[:, 1],
     "F1": lambda r: r.suspension_forces[:, 0],
     "F2": lambda r: r.suspension_forces[:, 1],
     "fx": lambda r: r.fx,

@@ -399,25 +399,21 @@ def _claims(params, numbers, lin_modes) -> list[Claim]:
     fn, vc = numbers["natural_frequencies_hz"], numbers["critical_speeds_m_s"]
     lin_f, lin_v = lin_modes
 
-    def close(ours, paper):
-        return all(abs(o - p) <= TOL_FREQ * p for o, p in zip(ours, paper))
+    def pair_claim(cid, claim, paper_text, paper, ours, lin, unit, note=""):
+        """A claim about the two vehicle-alone values (ours, and the linear modes' if any)."""
+        text = f"{_g(ours[0])}, {_g(ours[1])} {unit}{note}"
+        vals = list(ours)
+        if lin:
+            text += "; linear modes: " + ", ".join(_g(x) for x in lin) + f" {unit}"
+            vals += list(lin)
+        agrees = all(abs(o - p) <= TOL_FREQ * p for o, p in zip(ours, paper))
+        return Claim(cid, claim, paper_text, text, vals, "yes" if agrees else "no", "-")
 
-    ours = f"{_g(fn[0])}, {_g(fn[1])} Hz (undamped, vehicle alone)"
-    vals = list(fn)
-    if lin_f:
-        ours += "; linear modes: " + ", ".join(_g(f) for f in lin_f) + " Hz"
-        vals += list(lin_f)
-    rows.append(Claim("N-freq", "vehicle-alone natural frequencies",
-                      "1.592, 2.466 Hz", ours, vals,
-                      "yes" if close(fn, PAPER["natural_frequencies"]) else "no", "-"))
-    ours = f"{_g(vc[0])}, {_g(vc[1])} m/s"
-    vals = list(vc)
-    if lin_v:
-        ours += "; linear modes: " + ", ".join(_g(v) for v in lin_v) + " m/s"
-        vals += list(lin_v)
-    rows.append(Claim("N-speed", "speeds matching them, v = f lambda",
-                      "0.477, 0.740 m/s", ours, vals,
-                      "yes" if close(vc, PAPER["critical_speeds"]) else "no", "-"))
+    rows.append(pair_claim("N-freq", "vehicle-alone natural frequencies", "1.592, 2.466 Hz",
+                           PAPER["natural_frequencies"], fn, lin_f, "Hz",
+                           " (undamped, vehicle alone)"))
+    rows.append(pair_claim("N-speed", "speeds matching them, v = f lambda", "0.477, 0.740 m/s",
+                           PAPER["critical_speeds"], vc, lin_v, "m/s"))
 
     e1 = numbers["example1"]["exact"]
     for i, k in enumerate(_NAMES):

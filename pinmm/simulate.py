@@ -112,7 +112,6 @@ class TrackingProblem:
         m = model.model
         self._m, self._d = m, model.data
         self._fee = model._fid["end_effector"]
-        self._fext = model._fext
         self._zero5 = np.zeros(5)
         self._j1 = model._jid["theta1"]
         self._weight = model._weight
@@ -135,8 +134,6 @@ class TrackingProblem:
             self._line = (math.cos(phi), math.sin(phi), task.v_f, task.alpha, task.beta)
         else:
             self._line = None
-        self._links = ((model._jid["theta1"], self.p.m1, self.p.l1 / 2),
-                       (model._jid["theta2"], self.p.m2, self.p.l2 / 2))
 
     # -- kinematics ---------------------------------------------------------------------
     def arm_pose(self, t: float, y: float, psi: float):
@@ -263,11 +260,7 @@ class TrackingProblem:
             c0, c1 = e0 - J01 * ydd - J02 * psidd, e1 - J11 * ydd - J12 * psidd
             th1dd = g00 * c0 + g01 * c1
             th2dd = g10 * c0 + g11 * c1
-            if full:  # what the actuators would need; it does not act back on the vehicle
-                gen = self.mm.inverse_dynamics(q, qd, np.array([0.0, ydd, psidd, th1dd, th2dd]))
-                f, tau1, tau2 = float(gen[0]), float(gen[3]), float(gen[4])
-            else:
-                f = tau1 = tau2 = 0.0
+            f = tau1 = tau2 = 0.0  # the arm does not act back on the vehicle
         # powers [W]: suspension (vertical forces at the axle points), traction, actuators
         P_s = F1 * (dy - p.b * cp * dpsi) + F2 * (dy + (p.a - p.b) * cp * dpsi)
         P_f = f * (v + p.b * sp * dpsi)
@@ -277,8 +270,14 @@ class TrackingProblem:
             return ds
         qdd = np.array([0.0, ydd, psidd, th1dd, th2dd])
         # one more RNEA with the actual accelerations: its joint-1 force is the interaction
-        # wrench (in the link-1 frame, rotated theta1 from {0}); it also updates the placements
-        pin.rnea(m, d, q, qd, qdd)
+        # wrench (in the link-1 frame, rotated theta1 from {0})
+        gen = pin.rnea(m, d, q, qd, qdd).tolist()
+        if not self.interaction:
+            # what the actuators and the traction would need (rows theta1, theta2, x of
+            # M qdd + h - Q_s; Q_s and the weight compensation have no such components)
+            f, tau1, tau2 = gen[0], gen[3], gen[4]
+            P_f = f * (v + p.b * sp * dpsi)
+            P_a = tau1 * thd1 + tau2 * thd2
         f0, f1, _, _, _, n2 = d.f[self._j1].vector.tolist()
         c1, s1 = math.cos(th1), math.sin(th1)
         X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()

@@ -224,10 +224,9 @@ def validate_urdf(text: str, source: str = "<string>") -> dict:
         if inertia is None:
             raise ModelError(f"{source}: link {name!r} has an <inertial> without <inertia>")
         for key in ("ixx", "ixy", "ixz", "iyy", "iyz", "izz"):
-            val = _vec(inertia.get(key), 1, f"{source}: inertia {key} of link {name!r}")[0] \
-                if inertia.get(key) is not None else None
-            if val is None:
+            if inertia.get(key) is None:
                 raise ModelError(f"{source}: inertia of link {name!r} lacks {key}")
+            val = _vec(inertia.get(key), 1, f"{source}: inertia {key} of link {name!r}")[0]
             if key in ("ixx", "iyy", "izz") and val < 0:
                 raise ModelError(f"{source}: inertia {key} of link {name!r} is {val} kg m^2, "
                                  "must be >= 0")
