@@ -6,7 +6,7 @@ Example 1 (Y = 1.2 m, alpha = 0), with interaction, elbow +1, v_f = v, Table I o
   linearisation included; best of 5 repetitions (wall time).
 * Time domain: :func:`pinmm.simulate.simulate` (its default error-controlled integrator,
   rtol 1e-9, atol 1e-12, sampling dt = 0.005 s) at the 20 speeds 0.05, 0.10, ..., 1.00 m/s, from y = psi = 0. The amplitude
-  (half peak-to-peak, parabola-refined extremes, :func:`pinmm.analysis.amplitude`) is taken
+  (half peak-to-peak, parabola-refined extremes, :func:`pinmm.studies.amplitude`) is taken
   over a window of whole road periods lasting at least 3 s (one period, 6 s, at 0.05 m/s),
   after a settling time of 6 s (the slowest mode decays as exp(-4.1 t)). The 20 runs go to a
   ProcessPoolExecutor of 2 workers; the serial cost is the sum of the per-run wall times
@@ -55,7 +55,7 @@ except ImportError:  # run from a source checkout without installing
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 import pinocchio as pin
 
-from pinmm.analysis import amplitude
+from pinmm.studies import amplitude
 from pinmm.linear import frequency_response, linearize
 from pinmm.params import Params
 from pinmm.simulate import simulate

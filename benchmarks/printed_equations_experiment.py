@@ -30,7 +30,7 @@ Verification first: with the corrected equations, (a) must reproduce
 ``pinmm.simulate(..., method="exact")`` and (b) ``pinmm.simulate(..., method="paper")``
 (y, psi, theta1, theta2 on the 0.01 s grid); the script stops if they do not.
 
-Amplitude: ``pinmm.analysis.amplitude`` (half peak-to-peak) over the last 4 s of a 10 s run;
+Amplitude: ``pinmm.studies.amplitude`` (half peak-to-peak) over the last 4 s of a 10 s run;
 change = (with - without) / without. Alternative readings of the paper's setup that are NOT
 errata (other windows, other initial state, "without interaction" = the arm's static weight
 still acting, the other elbow branch, amplitude as the peak deviation from the undisturbed
@@ -55,7 +55,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 import pinmm  # noqa: E402
 from pinmm import paper as PP  # noqa: E402
-from pinmm.analysis import amplitude  # noqa: E402
+from pinmm.studies import amplitude  # noqa: E402
 from pinmm.errors import ReachError, SingularityError  # noqa: E402
 from pinmm.params import Params  # noqa: E402
 from pinmm.simulate import section_v_steps  # noqa: E402
@@ -372,7 +372,7 @@ def main():
     global REF_STATE
     t_start = time.perf_counter()
     out = {"description": __doc__.split("\n\n")[0], "window": f"last {WINDOW} s of a "
-           f"{T_END} s run", "amplitude": "half peak-to-peak (pinmm.analysis.amplitude)",
+           f"{T_END} s run", "amplitude": "half peak-to-peak (pinmm.studies.amplitude)",
            "change": "(with - without) / without [%]", "paper_percent": PAPER,
            "integrator": f"DOP853 rtol {RTOL} atol {ATOL}", "elbow": "+1 unless stated"}
 

@@ -5,17 +5,17 @@ with x, y the vehicle CoM in the world frame {S} (X forward, Y up) [m], psi the 
 theta1 link 1 from the vehicle x-axis and theta2 link 2 relative to link 1 [rad].
 """
 
-from .analysis import amplitude, sweep
+from .studies import amplitude, sweep
 from .linear import LinearModel, Modes, frequency_response, linearize, modes
 from .errors import (InputError, ModelError, ModelFileNotFoundError, OutputError, ParameterError,
                      PinmmError, ReachError, SimulationError, SingularityError, ViewerError)
-from .model import COORDINATES, FRAME_POINTS, MobileManipulator
+from .system.model import COORDINATES, FRAME_POINTS, MobileManipulator
 from .params import Params
 from .results import SimulationResult, SweepResult
 from .road import FlatRoad, HarmonicRoad, HarmonicSumRoad
 from .simulate import simulate
 from .tasks import StraightLine, arm_inverse_kinematics, example_task
-from .urdf import generate_urdf, write_urdf
+from .system.urdf import generate_urdf, write_urdf
 
 __version__ = "0.1.0"
 

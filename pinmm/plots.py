@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from .analysis import SWEEP_OUTPUTS
+from .studies import SWEEP_OUTPUTS
 from .errors import InputError
 
 __all__ = ["QUANTITY_LABELS", "QUANTITY_UNITS", "AMPLITUDE_LABELS", "COLORS", "quantity",
@@ -68,7 +68,7 @@ _ANGLES = ("psi", "theta1", "theta2")
 _SYMBOLS = {"y": "y", "psi": r"$\psi$", "theta1": r"$\theta_1$", "theta2": r"$\theta_2$",
             "tau1": r"$\tau_1$", "tau2": r"$\tau_2$"}
 
-#: How to read each quantity from a SimulationResult: the sweep outputs of pinmm.analysis
+#: How to read each quantity from a SimulationResult: the sweep outputs of pinmm.studies
 #: (y, psi, theta1, theta2, tau1, tau2, N1, N2) and the other time histories.
 _GETTERS = {
     "x": lambda r: r.x,

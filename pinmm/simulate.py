@@ -40,7 +40,7 @@ from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau
 
 from ._checks import as_scalar
 from .errors import InputError, ReachError, SimulationError, SingularityError
-from .model import MobileManipulator
+from .system.model import MobileManipulator
 from .params import Params
 from .results import SimulationResult
 from .tasks import StraightLine, arm_inverse_kinematics

@@ -6,7 +6,7 @@
 * The static equilibrium solves the exact equations to ~1e-13 and balances the links' weight.
 * The linear model does not depend on the travel speed when v_f = v.
 * Vehicle alone: 1.592 Hz / 2.466 Hz and 0.477 / 0.740 m/s (the paper's values, Table I).
-* Linear amplitudes equal time-domain amplitudes (pinmm.simulate + pinmm.analysis.amplitude)
+* Linear amplitudes equal time-domain amplitudes (pinmm.simulate + pinmm.studies.amplitude)
   to 1e-4 relative on a small road (U0 = 1e-4 m); on the paper's road (U0 = 0.03 m) y, psi and
   theta1 agree to 2e-3 relative and differ by more than 10x the small road's difference (the
   nonlinearity is real); the table is printed (run pytest -s to see it).
@@ -25,12 +25,12 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from pinmm.analysis import amplitude
+from pinmm.studies import amplitude
 from pinmm.errors import InputError
 from pinmm.linear import (FREQUENCY_RESPONSE_OUTPUTS, OUTPUT_NAMES, Modes, _serial_twin,
                           add_modes_arguments, cli_modes, frequency_response, linearize, modes,
                           vehicle_alone_matrices)
-from pinmm.model import MobileManipulator
+from pinmm.system.model import MobileManipulator
 from pinmm.params import Params
 from pinmm.simulate import simulate
 from pinmm.tasks import StraightLine, example_task

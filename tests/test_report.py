@@ -2,7 +2,7 @@
 
 The reproduction runs once per module with a 4-speed sweep and no HTML; its report.md is
 parsed back and every number of the claims table is compared with the same number recomputed
-here from the returned runs and sweeps (amplitudes by pinmm.analysis.amplitude, crossovers by
+here from the returned runs and sweeps (amplitudes by pinmm.studies.amplitude, crossovers by
 an independent interpolation, natural frequencies from the closed forms of the decoupled
 Table I vehicle).
 """
@@ -20,7 +20,7 @@ import pytest
 from matplotlib.figure import Figure
 
 from pinmm import plots, report
-from pinmm.analysis import amplitude
+from pinmm.studies import amplitude
 from pinmm.errors import InputError
 from pinmm.params import Params
 from pinmm.results import SweepResult

@@ -7,7 +7,7 @@ import pytest
 
 import pinmm
 from pinmm import InputError, Params, PinmmError, StraightLine, example_task, simulate
-from pinmm.analysis import amplitude
+from pinmm.studies import amplitude
 from pinmm.simulate import TrackingProblem
 
 

@@ -9,7 +9,7 @@ import pytest
 import pinmm
 from pinmm import ModelError, ModelFileNotFoundError, Params
 from pinmm.cli import main
-from pinmm.urdf import DEFAULT_URDF_PATH, generate_urdf, validate_urdf
+from pinmm.system.urdf import DEFAULT_URDF_PATH, generate_urdf, validate_urdf
 
 ROOT = Path(__file__).resolve().parent.parent
 

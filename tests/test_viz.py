@@ -25,7 +25,7 @@ import numpy as np
 import pytest
 
 from pinmm.errors import InputError, ViewerError
-from pinmm.model import MobileManipulator
+from pinmm.system.model import MobileManipulator
 from pinmm.simulate import simulate
 from pinmm.tasks import example_task
 from pinmm import viz

@@ -8,7 +8,7 @@ tuned to the paper: the model's numbers are reported as they come out.
 
 Definitions used throughout (also written into the report):
 
-* amplitude: half the peak-to-peak value (:func:`pinmm.analysis.amplitude`, extremes refined
+* amplitude: half the peak-to-peak value (:func:`pinmm.studies.amplitude`, extremes refined
   by a parabola through the neighbouring samples);
 * Example 1 steady state: the last ``EX1_WINDOW`` = 4 s of the 10 s run (6-10 s);
 * Example 2 early / late windows: ``EX2_EARLY`` = 2-5 s and ``EX2_LATE`` = 6.5-9.5 s, on the
@@ -32,11 +32,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .analysis import amplitude, sweep
-from .errors import InputError
-from .params import Params
-from .simulate import simulate
-from .tasks import example_task
+from ..studies import amplitude, sweep
+from ..errors import InputError
+from ..params import Params
+from ..simulate import simulate
+from ..tasks import example_task
 
 __all__ = ["reproduce", "ReproduceResult", "Claim", "cli_reproduce", "add_reproduce_arguments",
            "crossovers", "local_peaks", "oscillation", "window_amplitude",
@@ -603,7 +603,7 @@ def _write_report(path: Path, params, numbers, claims, notes, timings, speeds, f
         "",
         "## Definitions",
         "",
-        "- **Amplitude**: half the peak-to-peak value in a window (`pinmm.analysis.amplitude`, "
+        "- **Amplitude**: half the peak-to-peak value in a window (`pinmm.studies.amplitude`, "
         "extremes refined by a parabola through the neighbouring samples).",
         f"- **Example 1 steady state**: the last {EX1_WINDOW:g} s of the {T_END:g} s run "
         f"(t = {T_END - EX1_WINDOW:g} to {T_END:g} s). Change due to interaction = "
@@ -680,7 +680,7 @@ def _render(job):
         except Exception as exc:  # another engineer's module: report, do not crash
             return f"{type(exc).__name__}: {exc}"
         return None
-    from . import plots
+    from .. import plots
     plots.save_figure(getattr(plots, kind)(*args, **kwargs), path)
     return None
 

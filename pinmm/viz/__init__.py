@@ -56,7 +56,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, PinmmError, ViewerError
+from ..errors import InputError, PinmmError, ViewerError
 
 __all__ = [
     "Viewer", "export_html", "scene_html", "load_result", "ViewerError",
@@ -95,7 +95,7 @@ _LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 def _ground_offset() -> float:
-    from .urdf import BODY_HEIGHT, WHEEL_RADIUS
+    from ..system.urdf import BODY_HEIGHT, WHEEL_RADIUS
     return BODY_HEIGHT / 2.0 + 2.0 * WHEEL_RADIUS
 
 
@@ -364,7 +364,7 @@ class Viewer:
 
     def __init__(self, model=None, params=None, zmq_url=None, open=False, port=None,
                  host="127.0.0.1", start_timeout: float = 15.0, timeout: float = 10.0):
-        from .model import MobileManipulator
+        from ..system.model import MobileManipulator
         self.host = _check_host(host)
         self.port = _check_port(port)
         self.start_timeout = _positive_timeout(start_timeout, "start_timeout")
@@ -597,7 +597,7 @@ class Viewer:
 
     def show(self, q, *, road=None) -> None:
         """Show the model at one configuration q = [x, y, psi, theta1, theta2] [m, rad]."""
-        from ._checks import as_vector
+        from .._checks import as_vector
         q = as_vector(q, "q", 5)
         vis = self._visualizer()
         vis["pinmm"].delete()
@@ -625,7 +625,7 @@ class Viewer:
         return win.request([b"get_scene"], "the request for its scene").decode("utf-8")
 
     def _model_for(self, result):
-        from .model import MobileManipulator
+        from ..system.model import MobileManipulator
         params = getattr(result, "params", None)
         if params is None or params == self.model.params:
             return self.model
@@ -731,7 +731,7 @@ def _check_result(result):
 
 def _frame_points(mm, q: np.ndarray, road) -> np.ndarray:
     """Points (k, 2) in {S} that the view must contain for configuration q."""
-    from .urdf import BODY_HEIGHT, WHEEL_RADIUS
+    from ..system.urdf import BODY_HEIGHT, WHEEL_RADIUS
     p = mm.params
     pts = mm.frame_positions(q)
     half = 0.5 * (p.a + 2 * WHEEL_RADIUS)
@@ -1057,7 +1057,7 @@ def scene_html(result, *, model=None, road=None, follow: bool = True,
                title: str | None = None) -> str:
     """The self-contained HTML page of :func:`export_html`, as a string (no server needed)."""
     meshcat = _import_meshcat()
-    from .model import MobileManipulator
+    from ..system.model import MobileManipulator
     _check_result(result)
     if model is not None and not isinstance(model, MobileManipulator):
         raise InputError(f"model must be a pinmm.MobileManipulator, got {type(model).__name__}")
@@ -1147,10 +1147,10 @@ def load_result(path):
             invalid (the message names the path and the field, e.g. ``arrays.psi`` or
             ``inputs.elbow``, with the offending value and the rule).
     """
-    from .errors import ParameterError
-    from .params import Params
-    from .results import SimulationResult
-    from .tasks import StraightLine
+    from ..errors import ParameterError
+    from ..params import Params
+    from ..results import SimulationResult
+    from ..tasks import StraightLine
 
     try:
         path = Path(os.fspath(path))
@@ -1428,9 +1428,9 @@ def _result_from_args(args):
             raise InputError("--set cannot change a saved --result (its parameters are stored "
                              "in the file); drop one of the two")
         return load_result(args.result)
-    from .params import Params
-    from .simulate import simulate
-    from .tasks import StraightLine, example_task
+    from ..params import Params
+    from ..simulate import simulate
+    from ..tasks import StraightLine, example_task
     params = Params.from_assignments(getattr(args, "set", []) or [])
     task = example_task(getattr(args, "example", 1))
     alpha, beta = getattr(args, "alpha", None), getattr(args, "beta", None)

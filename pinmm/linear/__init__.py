@@ -61,14 +61,14 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_vector
-from .errors import InputError, SimulationError
-from .model import MobileManipulator
-from .params import Params
-from .results import SweepResult
-from .road import FlatRoad
-from .simulate import TrackingProblem
-from .tasks import StraightLine, example_task
+from .._checks import as_vector
+from ..errors import InputError, SimulationError
+from ..system.model import MobileManipulator
+from ..params import Params
+from ..results import SweepResult
+from ..road import FlatRoad
+from ..simulate import TrackingProblem
+from ..tasks import StraightLine, example_task
 
 __all__ = ["LinearModel", "Modes", "linearize", "modes", "frequency_response",
            "vehicle_alone_matrices", "STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES",

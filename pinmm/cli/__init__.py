@@ -19,7 +19,7 @@ import sys
 
 import numpy as np
 
-from .errors import PinmmError
+from ..errors import PinmmError
 
 __all__ = ["main", "build_parser", "add_task_options", "task_from_args", "params_from_args"]
 
@@ -41,13 +41,13 @@ def add_task_options(parser: argparse.ArgumentParser, speed: bool = True) -> Non
 
 def params_from_args(args):
     """Params with the ``--set`` overrides applied."""
-    from .params import Params
+    from ..params import Params
     return Params.from_assignments(getattr(args, "assignments", []) or [])
 
 
 def task_from_args(args):
     """The StraightLine chosen by --example / --alpha / --beta."""
-    from .tasks import StraightLine, example_task
+    from ..tasks import StraightLine, example_task
     task = example_task(args.example)
     if args.alpha is not None or args.beta is not None:
         task = StraightLine(task.alpha if args.alpha is None else args.alpha,
@@ -56,7 +56,7 @@ def task_from_args(args):
 
 
 def _cmd_info(args) -> int:
-    from .model import MobileManipulator
+    from ..system.model import MobileManipulator
     p = params_from_args(args)
     mm = MobileManipulator(p)
     m = mm.model
@@ -68,7 +68,7 @@ def _cmd_info(args) -> int:
           f"(m_B = {p.m_B:g}, m1 = {p.m1:g}, m2 = {p.m2:g})")
     print(f"  gravity: {m.gravity.linear.tolist()} m/s^2 (vehicle weight carried by the preload)")
     print(f"  static wheel loads: N1 = {p.static_preload[0]:.4g} N, N2 = {p.static_preload[1]:.4g} N")
-    from .linear import modes
+    from ..linear import modes
     md = modes(None, p)
     fr = ", ".join(f"{f:.4g}" for f in md.natural_frequencies)
     cs = ", ".join(f"{v:.4g}" for v in md.critical_speeds)
@@ -77,7 +77,7 @@ def _cmd_info(args) -> int:
 
 
 def _cmd_urdf(args) -> int:
-    from .urdf import generate_urdf, write_urdf
+    from ..system.urdf import generate_urdf, write_urdf
     p = params_from_args(args)
     if args.out:
         path = write_urdf(args.out, p)
@@ -88,7 +88,7 @@ def _cmd_urdf(args) -> int:
 
 
 def _cmd_simulate(args) -> int:
-    from .simulate import simulate
+    from ..simulate import simulate
     p = params_from_args(args)
     task = task_from_args(args)
     r = simulate(task, p, t_end=args.t_end, interaction=args.interaction, elbow=args.elbow,
@@ -109,7 +109,7 @@ def _cmd_simulate(args) -> int:
 
 
 def _cmd_sweep(args) -> int:
-    from .analysis import sweep
+    from ..studies import sweep
     p = params_from_args(args)
     task = task_from_args(args)
     speeds = np.linspace(args.v_min, args.v_max, args.speeds)
@@ -169,9 +169,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_sweep)
 
-    from .linear import add_modes_arguments, cli_modes
-    from .report import add_reproduce_arguments, cli_reproduce
-    from .viz import add_animate_arguments, add_view_arguments, cli_animate, cli_view
+    from ..linear import add_modes_arguments, cli_modes
+    from ..report import add_reproduce_arguments, cli_reproduce
+    from ..viz import add_animate_arguments, add_view_arguments, cli_animate, cli_view
     for name, help_, add, func in (
             ("modes", "natural frequencies, damping, critical speeds", add_modes_arguments,
              cli_modes),

@@ -21,10 +21,10 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ._checks import as_scalar, as_vector, vectors5
-from .errors import InputError, ModelError
-from .params import Params
-from .road import HarmonicRoad, check_road
+from .._checks import as_scalar, as_vector, vectors5
+from ..errors import InputError, ModelError
+from ..params import Params
+from ..road import HarmonicRoad, check_road
 from .urdf import generate_urdf, read_urdf, validate_urdf
 
 __all__ = ["MobileManipulator", "COORDINATES", "FRAME_POINTS"]

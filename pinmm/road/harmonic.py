@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import ParameterError
+from ..errors import ParameterError
 
 __all__ = ["HarmonicRoad", "HarmonicSumRoad", "FlatRoad", "check_road"]
 
@@ -52,7 +52,7 @@ def _positive(name: str, value: float, unit: str) -> float:
 
 def _positions(X) -> np.ndarray:
     """X [m] as a float array; non-numbers and non-finite positions raise InputError."""
-    from .errors import InputError
+    from ..errors import InputError
     try:
         arr = np.asarray(X, dtype=float)
     except (TypeError, ValueError):

@@ -1,0 +1,1 @@
+"""Formulations: bodies + force elements + a task -> equations to integrate."""
