@@ -22,10 +22,10 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_scalar, as_vector, vectors5
-from ..errors import InputError, ModelError
+from ..errors import InputError
 from ..params import Params
 from ..road import HarmonicRoad, check_road
-from .urdf import generate_urdf, read_urdf, validate_urdf
+from .build import build_model
 
 __all__ = ["MobileManipulator", "COORDINATES", "FRAME_POINTS"]
 
@@ -49,14 +49,6 @@ def _overflow(name: str, *args) -> None:
     biggest = max(float(np.max(np.abs(a))) for a in args)
     raise InputError(f"{name}: the inputs are too large for floating point (largest |value| "
                      f"= {biggest:.3g}); the result overflowed to inf/NaN")
-
-
-def _root_joint() -> pin.JointModelComposite:
-    root = pin.JointModelComposite(3)
-    root.addJoint(pin.JointModelPX())
-    root.addJoint(pin.JointModelPY())
-    root.addJoint(pin.JointModelRZ())
-    return root
 
 
 class MobileManipulator:
@@ -98,23 +90,9 @@ class MobileManipulator:
             raise InputError(f"deflection must be one of {_DEFLECTIONS}, got {deflection!r}")
         self.params = params
         self.deflection = deflection
-        if urdf is None:
-            text, source = generate_urdf(params), "<generated from Params>"
-        else:
-            text, source = read_urdf(urdf), str(urdf)
-        self.urdf_text = text
-        self.urdf_source = source
-        summary = validate_urdf(text, source)
-        if urdf is not None:
-            self._check_consistency(summary, source)
-        try:
-            self.model = pin.buildModelFromXML(text, _root_joint(), "root")
-        except (RuntimeError, ValueError) as exc:
-            raise ModelError(f"{source}: Pinocchio could not build the model: {exc}") from exc
-        self._check_model(source)
-        if urdf is not None:
-            self._check_rigid_body_data(source)
-        self.model.gravity = pin.Motion(np.array([0.0, -params.g, 0.0, 0.0, 0.0, 0.0]))
+        built = build_model(params, urdf)
+        self.urdf_text, self.urdf_source = built.text, built.source
+        self.model = built.model
         self.data = self.model.createData()
         # A twin with zero gravity: -rnea(q, 0, 0, fext) on it is the generalized force J^T f.
         self._model0 = self.model.copy()
@@ -133,60 +111,6 @@ class MobileManipulator:
         p = params
         self._weight = p.m_B * p.g
         self._preload = p.static_preload
-
-    # ------------------------------------------------------------------ construction checks
-    def _check_consistency(self, summary: dict, source: str) -> None:
-        p = self.params
-        expect = {
-            "mass of link 'vehicle' [kg]": (summary["masses"]["vehicle"], p.m_B),
-            "mass of link 'link1' [kg]": (summary["masses"]["link1"], p.m1),
-            "mass of link 'link2' [kg]": (summary["masses"]["link2"], p.m2),
-            "origin x of joint theta1 (c) [m]": (summary["joint_origins"]["theta1"][0], p.c),
-            "origin y of joint theta1 (e) [m]": (summary["joint_origins"]["theta1"][1], p.e),
-            "origin x of joint theta2 (l1) [m]": (summary["joint_origins"]["theta2"][0], p.l1),
-        }
-        for what, (got, want) in expect.items():
-            if not math.isclose(got, want, rel_tol=1e-12, abs_tol=1e-15):
-                raise ModelError(f"{source}: {what} is {got} in the URDF but {want} in params")
-
-    def _check_rigid_body_data(self, source: str) -> None:
-        """A given URDF must carry the same rigid-body data as ``params`` (from Pinocchio)."""
-        p, m = self.params, self.model
-        frame = {f.name: f for f in m.frames}
-        checks = [
-            ("vehicle central inertia izz (I_G) [kg m^2]", m.inertias[1].inertia[2, 2], p.I_G),
-            ("vehicle CoM offset from the root [m]", float(np.abs(m.inertias[1].lever).max()),
-             0.0),
-            ("link1 mass position (l1/2) [m]", m.inertias[2].lever[0], p.l1 / 2),
-            ("link2 mass position (l2/2) [m]", m.inertias[3].lever[0], p.l2 / 2),
-            ("link1 central inertia izz [kg m^2]",
-             m.inertias[2].inertia[2, 2], 0.0),
-            ("link2 central inertia izz [kg m^2]",
-             m.inertias[3].inertia[2, 2], 0.0),
-            ("end-effector offset along link 2 (l2) [m]",
-             frame["end_effector"].placement.translation[0], p.l2),
-            ("rear axle x in {B} (-b) [m]", frame["rear_axle"].placement.translation[0], -p.b),
-            ("front axle x in {B} (a - b) [m]", frame["front_axle"].placement.translation[0],
-             p.a - p.b),
-        ]
-        for what, got, want in checks:
-            if not math.isclose(float(got), want, rel_tol=1e-12, abs_tol=1e-12):
-                raise ModelError(f"{source}: {what} is {float(got)} in the URDF but {want} from "
-                                 "params")
-
-    def _check_model(self, source: str) -> None:
-        m = self.model
-        names = list(m.names)
-        if m.nq != 5 or m.nv != 5 or names != ["universe", "root", "theta1", "theta2"]:
-            raise ModelError(f"{source}: expected joints [root, theta1, theta2] with nq = nv = 5, "
-                             f"got {names[1:]} with nq = {m.nq}, nv = {m.nv}")
-        for name in ("rear_axle", "front_axle", "end_effector"):
-            if not m.existFrame(name):
-                raise ModelError(f"{source}: frame {name!r} missing from the Pinocchio model")
-        total = sum(inertia.mass for inertia in m.inertias)
-        if not math.isclose(total, self.params.total_mass, rel_tol=1e-12) and \
-                source.startswith("<generated"):
-            raise ModelError(f"{source}: total mass {total} kg != {self.params.total_mass} kg")
 
     # ------------------------------------------------------------------ helpers
     @staticmethod
