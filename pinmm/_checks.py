@@ -1,20 +1,51 @@
-"""Input validation shared by the public functions (private)."""
+"""Input validation shared by the public functions (private).
+
+* :func:`as_vector`, :func:`vectors5`, :func:`as_scalar`: numbers in, finite float arrays out,
+  or an :class:`InputError` naming the argument, what was given and what was expected
+  (with units for the generalized coordinates q = [x, y, psi, theta1, theta2] and friends).
+* :func:`check_output_path`, :func:`output_path`: the one rule for every file pinmm writes.
+  pinmm never creates folders: a missing folder is an :class:`OutputError` naming the first
+  missing one, an empty or non-path value an :class:`InputError`, and any failure while
+  writing an :class:`OutputError` (an ``OSError``) naming the file.
+"""
 
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
 import contextlib
+import math
 import os
 from pathlib import Path
 
-from .errors import InputError, OutputError
+import numpy as np
 
+from .errors import InputError, OutputError
 
 _F64 = np.dtype(np.float64)
 _ND = np.ndarray
+
+#: Units of the vectors whose names the public API uses throughout (see MODEL.md: the minimal
+#: coordinates q = [x, y, psi, theta1, theta2], their rates and generalized forces; the vehicle
+#: state (y, psi, dy, dpsi) of ``simulate(y0=...)`` and of the linear model).
+VECTOR_UNITS = {
+    ("q", 5): "m, m, rad, rad, rad",
+    ("qd", 5): "m/s, m/s, rad/s, rad/s, rad/s",
+    ("qdd", 5): "m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2",
+    ("tau", 5): "N, N, N m, N m, N m",
+    ("y0", 4): "m, rad, m/s, rad/s",
+    ("dx", 4): "m, rad, m/s, rad/s",
+    ("du", 4): "m, m, m/s, m/s",
+}
+
+
+def _expected(name: str, size: int, units: str | None) -> str:
+    """'an array of 5 numbers [m, m, rad, rad, rad]' (the units when known)."""
+    units = units if units is not None else VECTOR_UNITS.get((name, size))
+    return f"an array of {size} numbers" + (f" [{units}]" if units else "")
+
+
+def _given(value) -> str:
+    text = repr(value.tolist() if isinstance(value, np.ndarray) else value)
+    return text if len(text) <= 120 else text[:117] + "..."
 
 
 def vectors5(a, b, c, names: tuple[str, str, str]):
@@ -31,18 +62,28 @@ def vectors5(a, b, c, names: tuple[str, str, str]):
     return as_vector(a, names[0], 5), as_vector(b, names[1], 5), as_vector(c, names[2], 5)
 
 
-def as_vector(value, name: str, size: int) -> np.ndarray:
-    """Return ``value`` as a finite float array of shape ``(size,)`` or raise InputError."""
+def as_vector(value, name: str, size: int, units: str | None = None) -> np.ndarray:
+    """Return ``value`` as a finite float array of shape ``(size,)`` or raise InputError.
+
+    The message names the argument, its expected size and units (``units``, e.g.
+    ``"m, m, rad, rad, rad"``; by default those of ``VECTOR_UNITS`` for the usual names) and
+    what was given, e.g. "q must be an array of 5 numbers [m, m, rad, rad, rad], got None"."""
     if type(value) is _ND and value.dtype is _F64 and value.shape == (size,):
         s = sum(value.tolist())  # fast path: NaN/inf make the sum non-finite
         if s - s == 0.0:
             return value
+    expected = f"{name} must be {_expected(name, size, units)}"
+    if value is None or isinstance(value, (str, bytes, dict, set)):
+        raise InputError(f"{expected}, got {_given(value)}")
     try:
         arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as exc:
-        raise InputError(f"{name} must be an array of {size} numbers, got {value!r}") from exc
+    except (TypeError, ValueError):
+        raise InputError(f"{expected}, got {_given(value)}") from None
+    if arr.ndim == 0:
+        raise InputError(f"{expected}, got the single number {_given(value)}")
     if arr.shape != (size,):
-        raise InputError(f"{name} must have shape ({size},), got shape {arr.shape}")
+        raise InputError(f"{name} must have shape ({size},), got shape {arr.shape}: "
+                         f"{_given(value)} (expected {_expected(name, size, units)})")
     if not np.all(np.isfinite(arr)):
         bad = [i for i in range(size) if not math.isfinite(arr[i])]
         raise InputError(f"{name} must be finite, got {arr.tolist()} (non-finite at index {bad})")
@@ -55,22 +96,70 @@ def as_scalar(value, name: str) -> float:
         x = float(value)
     except (TypeError, ValueError) as exc:
         raise InputError(f"{name} must be a finite number, got {value!r}") from exc
+    except OverflowError as exc:  # float(10**400)
+        raise InputError(f"{name} must be finite, got an integer too large for a float") from exc
     if not math.isfinite(x):
         raise InputError(f"{name} must be finite, got {x}")
     return x
 
 
+def check_output_path(path, what: str = "output file") -> Path:
+    """Check that the file ``path`` can be written, creating nothing; return it as a Path.
+
+    Raises:
+        InputError: ``path`` is not a str or os.PathLike, or is empty.
+        OutputError: ``path`` is a folder, a folder on the way is missing (the message names
+            the first missing one: pinmm never creates folders) or is a file, or the folder or
+            the existing file is not writable.
+    """
+    try:
+        raw = os.fspath(path)
+    except TypeError:
+        raise InputError(f"the {what} path {path!r} is invalid: must be a str or os.PathLike") \
+            from None
+    if isinstance(raw, bytes):
+        raw = os.fsdecode(raw)
+    if not raw.strip():
+        raise InputError(f"the {what} path {raw!r} is empty: give a file name")
+    p = Path(raw)
+    head = f"cannot write the {what} {raw!r}"
+    if p.is_dir():
+        raise OutputError(f"{head}: it is a folder; give a file name")
+    parent = p.parent
+    if not parent.is_dir():
+        # walk up to the deepest ancestor that exists; the one below it is the first missing
+        missing = parent
+        while not missing.parent.exists() and missing.parent != missing:
+            missing = missing.parent
+        above = missing.parent
+        if missing.exists() or not above.is_dir():
+            blocker = missing if missing.exists() else above
+            raise OutputError(f"{head}: {str(blocker)!r} is a file, not a folder")
+        raise OutputError(f"{head}: the folder {str(missing)!r} does not exist (pinmm does "
+                          "not create folders: create it first)")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise OutputError(f"{head}: the folder {str(parent)!r} is not writable")
+    if p.exists() and not os.access(p, os.W_OK):
+        raise OutputError(f"{head}: the file exists and is not writable")
+    return p
+
+
 @contextlib.contextmanager
 def output_path(path, what: str = "output file"):
-    """Yield ``path`` as a Path (its folder created); an OSError while writing becomes an
-    :class:`OutputError` naming the path."""
+    """Context manager for writing one file: yield ``path`` as a Path checked by
+    :func:`check_output_path` (no folder is created), and turn any ``OSError`` raised while
+    writing into an :class:`OutputError` naming the file.
+
+    >>> with output_path("/no/such/folder/r.csv", "CSV file") as p:  # doctest: +ELLIPSIS
+    ...     p.write_text("x")
+    Traceback (most recent call last):
+    ...
+    pinmm.errors.OutputError: cannot write the CSV file '/no/such/folder/r.csv': the folder '/no' does not exist ...
+    """
+    p = check_output_path(path, what)
     try:
-        p = Path(os.fspath(path))
-    except TypeError:
-        raise InputError(f"{what} path = {path!r} is invalid: must be a str or os.PathLike") \
-            from None
-    try:
-        p.parent.mkdir(parents=True, exist_ok=True)
         yield p
+    except OutputError:
+        raise
     except OSError as exc:
-        raise OutputError(f"cannot write the {what} {str(p)!r}: {exc.strerror or exc}") from None
+        raise OutputError(f"cannot write the {what} {str(p)!r}: {exc.strerror or exc}") from exc
