@@ -7,6 +7,7 @@ users can compare term by term; ``wavelength`` is the paper's lambda.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field, fields
 
@@ -24,7 +25,8 @@ class Params:
     """Parameters of the vehicle, suspension, arm, road and task (Table I defaults, SI units).
 
     Every field is validated on construction; an invalid value raises
-    :class:`pinmm.ParameterError` naming the field, the value and the rule.
+    :class:`pinmm.ParameterError` naming the field, the value and the rule; an unknown field
+    name (``Params(zz=1)``) is a ParameterError naming it and listing the valid names.
 
     Attributes:
         m_B: vehicle (sprung) mass [kg].
@@ -127,11 +129,7 @@ class Params:
 
     def replace(self, **changes) -> "Params":
         """A copy with some fields changed (validated), e.g. ``p.replace(k1=1500.0)``."""
-        unknown = sorted(set(changes) - set(self.field_names()))
-        if unknown:
-            raise ParameterError(
-                f"unknown parameter(s) {unknown}; valid names are {list(self.field_names())}"
-            )
+        _check_names(changes)
         return dataclasses.replace(self, **changes)
 
     @classmethod
@@ -165,3 +163,35 @@ class Params:
                     f"{name} = {value!r} is invalid: must be a number"
                 ) from None
         return base.replace(**changes)
+
+
+def _check_call(args: tuple, kwargs: dict) -> None:
+    """ParameterError for a call ``Params(*args, **kwargs)`` that the dataclass __init__ would
+    refuse with a raw TypeError: an unknown name, too many values, a value given twice."""
+    names = Params.field_names()
+    if len(args) > len(names):
+        raise ParameterError(f"Params takes at most {len(names)} positional values "
+                             f"({', '.join(names)}), got {len(args)}")
+    _check_names(kwargs)
+    twice = sorted(set(names[:len(args)]) & set(kwargs))
+    if twice:
+        raise ParameterError(f"parameter(s) {twice} given both by position and by name")
+
+
+def _checked_init(init):
+    @functools.wraps(init)  # keeps the dataclass signature for help() and inspect
+    def __init__(self, *args, **kwargs):
+        _check_call(args, kwargs)
+        init(self, *args, **kwargs)
+    return __init__
+
+
+Params.__init__ = _checked_init(Params.__init__)
+
+
+def _check_names(values: dict) -> None:
+    """ParameterError naming the keys of ``values`` that are not fields of Params."""
+    valid = Params.field_names()
+    unknown = sorted(set(values) - set(valid), key=str)
+    if unknown:
+        raise ParameterError(f"unknown parameter(s) {unknown}; valid names are {list(valid)}")

@@ -100,3 +100,33 @@ def test_replace_and_assignments():
         Params.from_assignments(["k1=abc"])
     with pytest.raises(ParameterError, match="k1 = -5.0"):
         Params.from_assignments(["k1=-5"])
+
+
+def test_unknown_field_is_a_parameter_error_listing_the_valid_names():
+    with pytest.raises(ParameterError) as exc:
+        Params(zz=1)
+    msg = str(exc.value)
+    assert "unknown parameter(s) ['zz']" in msg
+    assert f"valid names are {list(TABLE_I_ORDER)}" in msg
+    with pytest.raises(ValueError, match=r"\['kk', 'zz'\]"):  # every unknown name, sorted
+        Params(zz=1, k1=1500.0, kk=2)
+
+
+def test_surplus_or_doubled_values_are_parameter_errors():
+    with pytest.raises(ParameterError, match="at most 19 positional values .*got 20"):
+        Params(*range(1, 21))
+    with pytest.raises(ParameterError, match=r"\['m_B'\] given both by position and by name"):
+        Params(20.0, m_B=30.0)
+    assert Params(30.0).m_B == 30.0  # positional values still work, in field order
+
+
+def test_checked_constructor_keeps_signature_and_pickles():
+    import inspect
+    import pickle
+    assert list(inspect.signature(Params).parameters) == list(TABLE_I_ORDER)
+    p = Params(k1=1500.0)
+    assert pickle.loads(pickle.dumps(p)) == p
+
+
+TABLE_I_ORDER = ("m_B", "I_G", "a", "b", "c", "e", "k1", "k2", "c1", "c2", "l1", "l2", "m1",
+                 "m2", "U0", "wavelength", "v", "v_f", "g")
