@@ -4,8 +4,24 @@ import json
 import subprocess
 import sys
 
+import numpy as np
+import pytest
 
+import pinmm
+import pinmm.cli
+import pinmm.cli.simulate
 from pinmm.cli import main
+from pinmm.cli.modes import cli_modes
+from pinmm.cli.sweep import DEFAULT_MAX_SPEEDS, failed_speeds
+from pinmm.results import SweepResult
+
+
+def _one_clean_line(err: str) -> str:
+    """The stderr of a failed command: exactly one line, no traceback."""
+    lines = err.strip("\n").splitlines()
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    return lines[0]
 
 
 def test_info(capsys):
@@ -43,7 +59,7 @@ def test_simulate_stopped_early_exit_status(capsys):
 
 def test_unreachable_task_is_a_clean_error(capsys):
     assert main(["simulate", "--beta", "5"]) == 2
-    assert "unreachable" in capsys.readouterr().err
+    assert "unreachable" in _one_clean_line(capsys.readouterr().err)
 
 
 def test_sweep_time(capsys, tmp_path):
@@ -62,16 +78,261 @@ def test_console_script_module():
     assert out.returncode == 0 and "simulate" in out.stdout
 
 
-def test_unwritable_output_is_a_clean_error(capsys, tmp_path):
-    assert main(["sweep", "--method", "linear", "--speeds", "2", "--json",
-                 "/nonexistent-dir/x.json"]) == 2
-    err = capsys.readouterr().err
-    assert "cannot write '/nonexistent-dir/x.json'" in err and "Traceback" not in err
-
-
 def test_sweep_reports_speeds_without_an_amplitude(capsys):
     # Example 2 with v_f = v leaves the workspace before a steady window at these speeds
     code = main(["sweep", "--example", "2", "--speeds", "1", "--v-min", "0.9", "--v-max", "0.9",
                  "--quiet"])
     out = capsys.readouterr().out
     assert code == 3 and "no amplitude (nan)" in out and "v = 0.9 m/s" in out
+    assert "reach" in out.split("no amplitude (nan):")[1]  # and says why
+
+
+# ------------------------------------------------------------- 1. the README's linear sweep
+def test_readme_linear_sweep_succeeds(capsys):
+    assert main(["sweep", "--method", "linear", "--speeds", "1000"]) == 0
+    out = capsys.readouterr().out
+    rows = [l for l in out.splitlines() if not l.startswith("#")]
+    assert len(rows) == 1000
+    assert "no amplitude" not in out
+
+
+def _sweep_result(amplitude_y, status):
+    speeds = np.array([0.3, 0.5])
+    return SweepResult(speeds=speeds, amplitudes={"y": np.asarray(amplitude_y, float)},
+                       interaction=True, method="time", params=pinmm.Params(), status=status)
+
+
+def test_a_speed_fails_only_without_a_finite_amplitude():
+    assert failed_speeds(_sweep_result([0.01, 0.02], ["linear", "linear"])) == []
+    assert failed_speeds(_sweep_result([0.01, 0.02], ["finished", "finished"])) == []
+    assert failed_speeds(_sweep_result([0.01, np.nan], ["finished", "reach: target left"])) \
+        == [(0.5, "reach: target left")]
+    # a NaN under a "finished" status still fails, and the reason names the output
+    assert failed_speeds(_sweep_result([np.nan, 0.02], ["finished", "finished"])) \
+        == [(0.3, "non-finite amplitude of y")]
+
+
+# ------------------------------------------------------------- 2. one line and exit 2
+@pytest.mark.parametrize("argv, words", [
+    (["sweep", "--speeds", "-3"], ["--speeds", "'-3'", ">= 1"]),
+    (["sweep", "--speeds", "0"], ["--speeds", ">= 1"]),
+    (["sweep", "--speeds", "many"], ["--speeds", "not an integer"]),
+    (["sweep", "--v-min", "0.5", "--v-max", "0.1", "--quiet"], ["--v-min", "--v-max"]),
+    (["sweep", "--v-min", "-1"], ["--v-min", "> 0"]),
+    (["simulate", "--t-end", "abc"], ["--t-end", "not a number"]),
+    (["simulate", "--t-end", "-1"], ["--t-end", "> 0"]),
+    (["simulate", "--dt", "0"], ["--dt", "> 0"]),
+    (["simulate", "--dt", "nan"], ["--dt", "finite"]),
+    (["simulate", "--max-samples", "0"], ["--max-samples", ">= 1"]),
+    (["simulate", "--joints", "shoulder"], ["--joints", "two joint names"]),
+    (["simulate", "--method", "euler"], ["--method", "invalid choice"]),
+    (["info", "--set", "zz=1"], ["unknown parameter(s) ['zz']", "valid names are", "'k1'"]),
+    (["info", "--set", "k1"], ["NAME=VALUE"]),
+    (["nosuch"], ["invalid choice", "'nosuch'"]),
+    ([], ["required"]),
+])
+def test_errors_are_one_line_and_exit_2(argv, words, capsys):
+    assert main(argv) == 2
+    line = _one_clean_line(capsys.readouterr().err)
+    assert line.startswith("pinmm")
+    for w in words:
+        assert w in line, (w, line)
+
+
+def test_too_many_speeds_are_refused_before_allocating(capsys):
+    assert main(["sweep", "--method", "linear", "--speeds", "100000000"]) == 2
+    line = _one_clean_line(capsys.readouterr().err)
+    assert "100000000" in line and str(DEFAULT_MAX_SPEEDS) in line and "--max-speeds" in line
+
+
+def test_max_speeds_raises_the_limit(capsys):
+    assert main(["sweep", "--method", "linear", "--speeds", "3", "--max-speeds", "2"]) == 2
+    assert "limit of 2 speeds" in _one_clean_line(capsys.readouterr().err)
+    assert main(["sweep", "--method", "linear", "--speeds", "3", "--max-speeds", "3"]) == 0
+
+
+def test_huge_t_end_is_a_clean_error(capsys):
+    # used to be an OverflowError traceback from inside simulate
+    assert main(["simulate", "--t-end", "1e308"]) == 2
+    line = _one_clean_line(capsys.readouterr().err)
+    assert "t_end" in line or "samples" in line
+
+
+def test_a_usage_error_from_the_console_is_one_line():
+    out = subprocess.run([sys.executable, "-m", "pinmm", "sweep", "--speeds", "-3"],
+                         capture_output=True, text=True, timeout=60)
+    assert out.returncode == 2 and out.stdout == ""
+    assert "--speeds" in _one_clean_line(out.stderr)
+
+
+def _explode(args):
+    raise ZeroDivisionError("division by zero in a command")
+
+
+def test_an_unexpected_exception_is_an_internal_error(monkeypatch, capsys):
+    monkeypatch.setattr(pinmm.cli, "cli_info", _explode)
+    monkeypatch.delenv("PINMM_DEBUG", raising=False)
+    assert main(["info"]) == 1
+    line = _one_clean_line(capsys.readouterr().err)
+    assert line == ("pinmm info: error: ZeroDivisionError: division by zero in a command "
+                    "(internal error; please report)")
+
+
+def test_pinmm_debug_shows_the_traceback(monkeypatch, capsys):
+    monkeypatch.setattr(pinmm.cli, "cli_info", _explode)
+    monkeypatch.setenv("PINMM_DEBUG", "1")
+    assert main(["info"]) == 1
+    err = capsys.readouterr().err
+    assert "Traceback" in err and "_explode" in err and err.rstrip().endswith(
+        "(internal error; please report)")
+    monkeypatch.setattr(pinmm.cli, "cli_info", lambda args: pinmm.Params(k1=-1))
+    assert main(["info"]) == 2
+    assert "Traceback" in capsys.readouterr().err
+
+
+def test_interrupt_exit_status(monkeypatch, capsys):
+    def interrupted(args):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(pinmm.cli, "cli_info", interrupted)
+    assert main(["info"]) == 130
+    assert _one_clean_line(capsys.readouterr().err) == "pinmm info: interrupted"
+
+
+# ------------------------------------------------------------- 3. runs of bounded size
+def test_max_samples_is_passed_to_simulate(monkeypatch, capsys):
+    seen = {}
+
+    def fake(task, params, **kwargs):
+        seen.update(kwargs)
+        raise pinmm.InputError("stopped by the test")
+    monkeypatch.setattr(pinmm.cli.simulate, "simulate", fake)
+    assert main(["simulate", "--max-samples", "1234"]) == 2
+    assert seen["max_samples"] == 1234
+    assert main(["simulate"]) == 2
+    assert seen["max_samples"] == pinmm.cli.options.DEFAULT_MAX_SAMPLES
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("argv", [["--t-end", "1", "--dt", "1e-7"], ["--t-end", "1e6"],
+                                  ["--t-end", "1", "--max-samples", "50"]])
+def test_runs_above_max_samples_are_refused(argv, capsys):
+    assert main(["simulate", *argv]) == 2
+    assert "samples" in _one_clean_line(capsys.readouterr().err)
+
+
+# ------------------------------------------------------------- 4. output paths
+@pytest.mark.parametrize("argv, what", [
+    (["simulate", "--t-end", "0.1", "--csv"], "CSV file"),
+    (["simulate", "--t-end", "0.1", "--json"], "JSON file"),
+    (["sweep", "--method", "linear", "--speeds", "2", "--json"], "JSON file"),
+    (["modes", "--json"], "JSON file"),
+    (["urdf", "--out"], "URDF file"),
+])
+def test_a_missing_output_folder_is_refused_not_created(argv, what, tmp_path, capsys):
+    missing = tmp_path / "missing"
+    target = missing / "deeper" / "x.out"
+    assert main([*argv, str(target)]) == 2
+    line = _one_clean_line(capsys.readouterr().err)
+    assert what in line and str(target) in line
+    assert f"the folder {str(missing)!r} does not exist" in line
+    assert not missing.exists()
+
+
+@pytest.mark.parametrize("argv", [["simulate", "--t-end", "0.1", "--csv", ""],
+                                  ["simulate", "--t-end", "0.1", "--json", " "],
+                                  ["sweep", "--method", "linear", "--speeds", "2", "--json", ""],
+                                  ["modes", "--json", ""], ["urdf", "--out", ""]])
+def test_an_empty_output_path_is_an_input_error(argv, capsys):
+    assert main(argv) == 2
+    assert "is empty" in _one_clean_line(capsys.readouterr().err)
+
+
+def test_an_output_path_that_is_a_folder(tmp_path, capsys):
+    assert main(["simulate", "--t-end", "0.1", "--csv", str(tmp_path)]) == 2
+    assert "it is a folder" in _one_clean_line(capsys.readouterr().err)
+
+
+def test_output_files_in_existing_folders(tmp_path, capsys):
+    urdf, modes_json = tmp_path / "m.urdf", tmp_path / "modes.json"
+    assert main(["urdf", "--out", str(urdf)]) == 0
+    assert urdf.read_text() == pinmm.generate_urdf()
+    assert main(["modes", "--json", str(modes_json)]) == 0
+    d = json.loads(modes_json.read_text())
+    assert d["vehicle_alone"] == json.loads(json.dumps(pinmm.modes().to_dict()))
+
+
+# ------------------------------------------------------------- 5. --dt help
+def _option_help(help_text: str, option: str) -> str:
+    """The help of one option in an argparse --help text, as one line."""
+    lines = help_text.splitlines()
+    start = next(i for i, line in enumerate(lines) if line.lstrip().startswith(option + " "))
+    end = next((i for i in range(start + 1, len(lines)) if lines[i].lstrip().startswith("-")),
+               len(lines))
+    return " ".join(" ".join(lines[start:end]).split())
+
+
+def test_dt_help_says_sampling_and_paper_step(capsys):
+    assert main(["simulate", "--help"]) == 0
+    dt_help = _option_help(capsys.readouterr().out, "--dt")
+    assert "output sampling interval [s]" in dt_help
+    assert "for --method paper also that method's fixed integration step" in dt_help
+
+
+# ------------------------------------------------------------- 7. the modes command
+def test_modes_command_lives_in_the_cli(monkeypatch, capsys):
+    # the command needs nothing of pinmm.linear but its public analysis functions
+    for name in ("add_modes_arguments", "cli_modes"):
+        monkeypatch.delattr(pinmm.linear, name, raising=False)
+    assert pinmm.cli.cli_modes is cli_modes
+    assert main(["modes"]) == 0
+    assert "vehicle alone" in capsys.readouterr().out
+
+
+def test_modes_command(capsys):
+    assert main(["modes"]) == 0
+    out = capsys.readouterr().out
+    alone = pinmm.modes()
+    coupled = pinmm.modes(pinmm.example_task(1).with_speed(pinmm.Params().v), pinmm.Params())
+    assert alone.table() in out and coupled.table() in out
+    assert main(["modes", "--example", "2"]) == 2
+    assert "Traceback" not in capsys.readouterr().err
+
+
+# ------------------------------------------------------------- 8. a user's URDF with other names
+def _renamed_urdf(tmp_path):
+    """The generated URDF with the joints theta1, theta2 renamed shoulder, elbow and the
+    end-effector link (and the joint attaching it) renamed tool0 (every quoted name)."""
+    text = pinmm.generate_urdf()
+    for old, new in (('"theta1"', '"shoulder"'), ('"theta2"', '"elbow"'),
+                     ('"end_effector"', '"tool0"'), ('"end_effector_joint"', '"tool0_joint"')):
+        assert old in text, old
+        text = text.replace(old, new)
+    path = tmp_path / "renamed.urdf"
+    path.write_text(text)
+    return path
+
+
+def test_info_with_a_given_urdf(tmp_path, capsys):
+    path = tmp_path / "same.urdf"
+    path.write_text(pinmm.generate_urdf())
+    assert main(["info", "--urdf", str(path)]) == 0
+    assert f"URDF: {path}" in capsys.readouterr().out
+    assert main(["info", "--urdf", str(tmp_path / "none.urdf")]) == 2
+    assert "none.urdf" in _one_clean_line(capsys.readouterr().err)
+
+
+def test_simulate_with_a_renamed_urdf(tmp_path, capsys):
+    path = _renamed_urdf(tmp_path)
+    names = ["--urdf", str(path), "--joints", "shoulder,elbow", "--end-effector", "tool0"]
+    assert main(["info", *names]) == 0
+    assert "'shoulder', 'elbow'" in capsys.readouterr().out
+    ref, js = tmp_path / "ref.json", tmp_path / "renamed.json"
+    assert main(["simulate", "--t-end", "0.5", "--json", str(ref)]) == 0
+    assert main(["simulate", "--t-end", "0.5", "--json", str(js), *names]) == 0
+    a, b = json.loads(ref.read_text())["arrays"], json.loads(js.read_text())["arrays"]
+    for key in ("y", "psi", "theta1", "theta2", "tau1", "tau2"):
+        # the same model: the runs agree to the integrator's relative tolerance (1e-9)
+        np.testing.assert_allclose(b[key], a[key], rtol=1e-9, atol=1e-12, err_msg=key)
+    # the default names do not exist in the renamed file: a clean ModelError
+    assert main(["simulate", "--t-end", "0.5", "--urdf", str(path)]) == 2
+    assert "theta1" in _one_clean_line(capsys.readouterr().err)

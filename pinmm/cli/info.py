@@ -1,0 +1,58 @@
+"""``pinmm info`` (model summary and vehicle-alone natural frequencies) and ``pinmm urdf``
+(the URDF generated from the parameters)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+
+from ..linear import modes
+from ..system.urdf import generate_urdf, write_urdf
+from .options import add_model_options, add_param_options, model_from_args, params_from_args
+
+__all__ = ["add_info_arguments", "cli_info", "add_urdf_arguments", "cli_urdf"]
+
+
+def add_info_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``pinmm info``: ``--set NAME=VALUE`` and the model options."""
+    add_param_options(parser)
+    add_model_options(parser)
+
+
+def cli_info(args) -> int:
+    """Print the model (URDF source, joints, masses [kg], gravity [m/s^2] in {S}, static wheel
+    loads [N]) and the vehicle-alone natural frequencies [Hz] and critical speeds [m/s]."""
+    p = params_from_args(args)
+    mm = model_from_args(args, p, always=True)
+    m = mm.model
+    print("pinmm mobile manipulator")
+    print(f"  URDF: {mm.urdf_source}")
+    print(f"  joints: {list(m.names)[1:]}  (nq = {m.nq}, nv = {m.nv}); "
+          "q = [x, y, psi, theta1, theta2]")
+    print(f"  total mass: {sum(i.mass for i in m.inertias):g} kg "
+          f"(m_B = {p.m_B:g}, m1 = {p.m1:g}, m2 = {p.m2:g})")
+    print(f"  gravity: {m.gravity.linear.tolist()} m/s^2 (vehicle weight carried by the preload)")
+    print(f"  static wheel loads: N1 = {p.static_preload[0]:.4g} N, "
+          f"N2 = {p.static_preload[1]:.4g} N")
+    md = modes(None, p)
+    fr = ", ".join(f"{f:.4g}" for f in md.natural_frequencies)
+    cs = ", ".join(f"{v:.4g}" for v in md.critical_speeds)
+    print(f"  vehicle alone: natural frequencies {fr} Hz; critical speeds v = f lambda {cs} m/s")
+    return 0
+
+
+def add_urdf_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``pinmm urdf``: ``--out FILE`` and ``--set NAME=VALUE``."""
+    parser.add_argument("--out", default=None, metavar="FILE",
+                        help="output file, in an existing folder (stdout when omitted)")
+    add_param_options(parser)
+
+
+def cli_urdf(args) -> int:
+    """Write (``--out``) or print the URDF generated from the parameters."""
+    p = params_from_args(args)
+    if args.out is not None:
+        print(f"wrote {write_urdf(args.out, p)}")
+    else:
+        sys.stdout.write(generate_urdf(p))
+    return 0

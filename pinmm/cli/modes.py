@@ -1,0 +1,48 @@
+"""``pinmm modes``: natural frequencies [Hz], damping ratios and critical speeds [m/s] of the
+vehicle alone and of the coupled system (from the public :mod:`pinmm.linear` functions)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+from .._checks import output_path
+from ..linear import modes
+from ..tasks import example_task
+from .options import add_param_options, check_output_option, params_from_args
+
+__all__ = ["add_modes_arguments", "cli_modes"]
+
+
+def add_modes_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``pinmm modes``: ``--example``, ``--elbow``, ``--set NAME=VALUE`` (SI units,
+    e.g. k1 [N/m]) and ``--json FILE``."""
+    parser.add_argument("--example", type=int, choices=(1, 2), default=1,
+                        help="the paper's example task (1: Y = 1.2 m; 2 is not level and "
+                             "cannot be linearised) [default 1]")
+    parser.add_argument("--elbow", type=int, choices=(1, -1), default=1,
+                        help="inverse-kinematics branch: +1 (theta2 > 0) or -1 [default +1]")
+    add_param_options(parser)
+    parser.add_argument("--json", dest="json_path", default=None, metavar="FILE",
+                        help="also write the modes as JSON to FILE (the folder must exist)")
+
+
+def cli_modes(args) -> int:
+    """Print the modes of the vehicle alone and of the coupled system. The tracking speed is
+    set to the travel speed (v_f = v; the modes do not depend on v). Returns 0; pinmm errors
+    (e.g. Example 2, which is not level) propagate as :class:`pinmm.InputError`."""
+    js = check_output_option(getattr(args, "json_path", None), "--json", "JSON file")
+    params = params_from_args(args)
+    task = example_task(args.example).with_speed(params.v)
+    alone = modes(None, params)
+    coupled = modes(task, params, interaction=True, elbow=args.elbow)
+    print(alone.table())
+    print()
+    print(coupled.table())
+    if js is not None:
+        with output_path(js, "JSON file") as path:
+            path.write_text(json.dumps({"params": params.to_dict(), "example": args.example,
+                                        "elbow": args.elbow, "vehicle_alone": alone.to_dict(),
+                                        "coupled": coupled.to_dict()}, indent=2))
+        print(f"\nwrote {path}")
+    return 0

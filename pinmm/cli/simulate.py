@@ -1,0 +1,65 @@
+"""``pinmm simulate``: one run, a summary on stdout, optional CSV / JSON output."""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from ..simulate import simulate
+from .options import (add_max_samples_option, add_model_options, add_task_options,
+                      check_output_option, model_from_args, params_from_args, positive_float,
+                      task_from_args)
+
+__all__ = ["add_simulate_arguments", "cli_simulate"]
+
+#: The quantities summarised (min and max) after a run.
+SUMMARY = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "traction")
+
+
+def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``pinmm simulate``."""
+    add_task_options(parser)
+    add_model_options(parser)
+    g = parser.add_argument_group("run")
+    g.add_argument("--t-end", type=positive_float, default=10.0, metavar="SECONDS",
+                   help="duration [s] [default 10]")
+    g.add_argument("--dt", type=positive_float, default=0.01, metavar="SECONDS",
+                   help="output sampling interval [s] (the results are sampled every dt); for "
+                        "--method paper also that method's fixed integration step "
+                        "[default 0.01, the paper's]")
+    g.add_argument("--method", choices=("exact", "paper"), default="exact",
+                   help="exact: error-controlled integration of the servo-constrained "
+                        "equations; paper: the paper's Section V fixed-step iteration "
+                        "[default exact]")
+    add_max_samples_option(g)
+    g.add_argument("--csv", default=None, metavar="FILE",
+                   help="write the samples as CSV (the folder must exist)")
+    g.add_argument("--json", default=None, metavar="FILE",
+                   help="write the result as JSON (the folder must exist)")
+
+
+def cli_simulate(args) -> int:
+    """Run one simulation and print its status and the range of the main quantities; exit
+    status 0 when it finished, 3 when it stopped early (the message says why)."""
+    csv = check_output_option(args.csv, "--csv", "CSV file")
+    js = check_output_option(args.json, "--json", "JSON file")
+    p = params_from_args(args)
+    task = task_from_args(args)
+    model = model_from_args(args, p)
+    r = simulate(task, p, t_end=args.t_end, interaction=args.interaction, elbow=args.elbow,
+                 method=args.method, dt=args.dt, model=model, max_samples=args.max_samples)
+    print(r)
+    print(f"  status: {r.status} ({r.message})")
+    print(f"  wall time {r.wall_time:.3f} s, {r.nfev} RHS evaluations")
+    if r.lift_off is not None:
+        print(f"  a wheel lifts off at t = {r.lift_off:.4g} s")
+    for name in SUMMARY:
+        a = np.asarray(getattr(r, name))
+        if a.size:
+            print(f"  {name:8s} min {a.min(): .6g}  max {a.max(): .6g}")
+    if csv is not None:
+        print(f"wrote {r.to_csv(csv)}")
+    if js is not None:
+        print(f"wrote {r.to_json(js)}")
+    return 0 if r.finished else 3

@@ -1,0 +1,93 @@
+"""``pinmm sweep``: steady-state amplitudes against travel speed (the paper's Figs. 13-16)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+
+import numpy as np
+
+from .._checks import output_path
+from ..errors import InputError
+from ..results import SWEEP_QUANTITIES
+from ..studies import sweep
+from .options import (add_task_options, check_output_option, params_from_args,
+                      positive_float, positive_int, task_from_args)
+
+__all__ = ["add_sweep_arguments", "cli_sweep", "DEFAULT_MAX_SPEEDS", "failed_speeds"]
+
+#: Default of ``--max-speeds``: more speeds must be asked for explicitly (the linear method
+#: holds a few hundred bytes per speed, the time method runs one simulation per speed).
+DEFAULT_MAX_SPEEDS = 100_000
+#: Amplitudes printed, in this order; angles are printed in degrees.
+COLUMNS = ("y", "psi", "theta1", "theta2", "tau1", "tau2")
+_ANGLES = ("psi", "theta1", "theta2")
+
+
+def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``pinmm sweep``."""
+    add_task_options(parser)
+    g = parser.add_argument_group("sweep")
+    g.add_argument("--method", choices=("time", "linear"), default="time",
+                   help="time: one simulation per speed; linear: the frequency response of "
+                        "the linearised model [default time]")
+    g.add_argument("--speeds", type=positive_int, default=20, metavar="N",
+                   help="number of speeds, evenly spaced from --v-min to --v-max [default 20]")
+    g.add_argument("--max-speeds", dest="max_speeds", type=positive_int,
+                   default=DEFAULT_MAX_SPEEDS, metavar="N",
+                   help=f"refuse more than N speeds [default {DEFAULT_MAX_SPEEDS}]")
+    g.add_argument("--v-min", type=positive_float, default=0.05, metavar="M_PER_S",
+                   help="lowest speed [m/s] [default 0.05]")
+    g.add_argument("--v-max", type=positive_float, default=1.0, metavar="M_PER_S",
+                   help="highest speed [m/s] [default 1]")
+    g.add_argument("--json", default=None, metavar="FILE",
+                   help="write the sweep as JSON (the folder must exist)")
+    g.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def failed_speeds(result) -> list[tuple[float, str]]:
+    """(speed [m/s], why) of each speed without a finite amplitude. A speed fails when one of
+    its amplitudes is not finite; the reason is its status when that is not "finished"."""
+    failed = []
+    for i, v in enumerate(result.speeds):
+        bad = [k for k, a in result.amplitudes.items() if not np.isfinite(a[i])]
+        if bad:
+            st = result.status[i] if i < len(result.status) else "finished"
+            why = st if st != "finished" else f"non-finite amplitude of {', '.join(bad)}"
+            failed.append((float(v), why))
+    return failed
+
+
+def _unit(key: str) -> str:
+    return "deg" if key in _ANGLES else SWEEP_QUANTITIES.get(key, "")
+
+
+def cli_sweep(args) -> int:
+    """Print the amplitudes (y [m], psi, theta1, theta2 [deg], tau1, tau2 [N m]) per speed;
+    exit status 0, or 3 when a speed has no amplitude (each such speed is listed, with why)."""
+    if args.speeds > args.max_speeds:
+        raise InputError(f"--speeds {args.speeds} is more than the limit of {args.max_speeds} "
+                         "speeds; raise the limit with --max-speeds N if you mean it")
+    if args.v_min > args.v_max:
+        raise InputError(f"--v-min {args.v_min:g} m/s is above --v-max {args.v_max:g} m/s")
+    js = check_output_option(args.json, "--json", "JSON file")
+    p = params_from_args(args)
+    task = task_from_args(args)
+    speeds = np.linspace(args.v_min, args.v_max, args.speeds)
+    r = sweep(speeds, task, p, interaction=args.interaction, elbow=args.elbow,
+              method=args.method, progress=not args.quiet)
+    keys = [k for k in COLUMNS if k in r.amplitudes]
+    print(f"# {r!r}; wall time {r.wall_time:.4f} s")
+    print("# v [m/s]  " + "  ".join(f"{k} [{_unit(k)}]" for k in keys))
+    for i, v in enumerate(r.speeds):
+        vals = [np.degrees(r.amplitudes[k][i]) if k in _ANGLES else r.amplitudes[k][i]
+                for k in keys]
+        print(f"{v:9.5f}  " + "  ".join(f"{x:.6g}" for x in vals))
+    if js is not None:
+        with output_path(js, "JSON file") as path:
+            path.write_text(json.dumps(r.to_dict()))
+        print(f"# wrote {path}")
+    failed = failed_speeds(r)
+    for v, why in failed:
+        print(f"# v = {v:.5g} m/s: no amplitude (nan): {why}")
+    return 3 if failed else 0
