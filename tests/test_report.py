@@ -1,6 +1,7 @@
 """pinmm.plots (figures, units) and pinmm.report (the Section VI reproduction).
 
-The reproduction runs once per module with a 4-speed sweep and no HTML; its report.md is
+The reproduction runs once per module with a 4-speed sweep and no HTML, into a folder that
+holds the HTML animations of an "earlier run" and unrelated files; its report.md is
 parsed back and every number of the claims table is compared with the same number recomputed
 here from the returned runs and sweeps (amplitudes by pinmm.studies.amplitude, crossovers by
 an independent interpolation, natural frequencies from the closed forms of the decoupled
@@ -19,12 +20,14 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
-from pinmm import plots, report
-from pinmm.studies import amplitude
+from pinmm import plots, report, simulate
+from pinmm.cli import reproduce as cli_reproduce
 from pinmm.errors import InputError
 from pinmm.params import Params
+from pinmm.report import files as report_files
+from pinmm.report import runs as report_runs
 from pinmm.results import SweepResult
-from pinmm.simulate import simulate
+from pinmm.studies import amplitude
 from pinmm.tasks import example_task
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -55,9 +58,20 @@ def sweeps():
         make(False, "linear", 0.9)
 
 
+#: Files of an "earlier run" (stale: reproduce with html=False must remove them) and of the
+#: user (reproduce must keep them), put into the reproduction folder before it runs.
+STALE = ("example1.html", "example2.html")
+KEEP = {"example3.html": "<html>mine</html>", "notes.txt": "my notes",
+        "example1.html.bak": "backup"}
+
+
 @pytest.fixture(scope="module")
 def repro(tmp_path_factory):
     out = tmp_path_factory.mktemp("reproduce")
+    for name in STALE:
+        (out / name).write_text("<html>an earlier run</html>")
+    for name, text in KEEP.items():
+        (out / name).write_text(text)
     return report.reproduce(out, speeds=SPEEDS, progress=False, html=False)
 
 
@@ -234,7 +248,33 @@ def test_local_peaks_refine_a_parabola_exactly():
     assert peak == pytest.approx((0.33, 2.0), rel=1e-12)
     two = np.sin(2 * np.pi * 2 * v[:10])  # maxima near 0.125 and 0.625
     assert len(report.local_peaks(v[:10], two)) == 2
-    assert report.local_peaks(v, v) == [(1.0, 1.0)]  # monotone: the end sample
+
+
+def test_an_end_of_the_speed_range_is_never_a_peak():
+    v = np.linspace(0.0, 1.0, 11)
+    assert report.local_peaks(v, v) == []  # rising: the largest sample is the upper end
+    assert report.local_peaks(v, 1.0 - v) == []  # falling: the lower end
+    assert report.local_peaks(v[:2], np.array([1.0, 2.0])) == []  # two speeds
+    dip = np.array([1.0, 0.5, 0.7])  # a minimum inside, maxima only at the ends
+    assert report.local_peaks(v[:3], dip) == []
+    assert report.largest_sample(v, v) == (1.0, 1.0)
+    assert report.largest_sample(v[:3], dip) == (0.0, 1.0)
+    assert report.largest_sample(v[:2], np.array([np.nan, np.nan])) is None
+    # an interior maximum beside a larger end sample is still a peak (and only it)
+    (p,) = report.local_peaks(v[:5], np.array([3.0, 1.0, 2.0, 1.0, 0.5]))
+    assert 0.1 < p[0] < 0.3
+
+
+def test_extreme_of_a_window_and_its_time():
+    t = np.arange(0.0, 1.0001, 0.1)
+    s = np.array([-5.0, 1, 2, 3, -4, 0, 1, 2, 6, 1, 0])
+    assert report.extreme(s, t, "min") == (-5.0, 0.0)
+    assert report.extreme(s, t, "max_abs", start=0.2) == (6.0, pytest.approx(0.8))
+    assert report.extreme(s, t, "min", start=0.2) == (-4.0, pytest.approx(0.4))
+    assert report.extreme(s, t, "max", 0.1, 0.5) == (3.0, pytest.approx(0.3))
+    assert all(math.isnan(x) for x in report.extreme(s, t, "max", 2.0, 3.0))
+    with pytest.raises(InputError, match="'median'"):
+        report.extreme(s, t, "median")
 
 
 def test_oscillation_removes_a_drift_and_keeps_the_sine():
@@ -261,17 +301,32 @@ def test_vehicle_natural_frequencies_closed_form_when_decoupled():
     np.testing.assert_allclose(f, sorted([heave, pitch]), rtol=1e-12)
 
 
-def test_linear_and_viz_missing_give_notes_not_errors(monkeypatch, tmp_path, runs):
-    monkeypatch.setitem(sys.modules, "pinmm.linear", None)  # import now raises ImportError
-    lw, lo, note = report._linear_sweeps(SPEEDS, example_task(1), Params(), False)
-    assert lw is None and lo is None and "unavailable" in note
-    f, v, note = report._linear_modes(Params())
-    assert f is None and v is None and "not importable" in note
-    assert report._coupled_modes(Params()) is None
-    monkeypatch.setitem(sys.modules, "pinmm.viz", None)
-    err = report._render(("export_html", (runs[0],), {}, tmp_path / "a.html"))
-    assert "ImportError" in err or "ModuleNotFoundError" in err
+def test_linear_failures_and_missing_viz_give_notes_not_errors(monkeypatch, tmp_path, runs):
+    def broken(*args, **kwargs):
+        raise RuntimeError("broken on purpose")
+
+    monkeypatch.setattr(report_runs, "sweep", broken)
+    monkeypatch.setattr(report_runs, "modes", broken)
+    lin, note = report_runs.linear_sweeps(SPEEDS, Params())
+    assert lin == {} and "RuntimeError: broken on purpose" in note and "unavailable" in note
+    md, note = report_runs.linear_modes(Params())
+    assert md is None and "RuntimeError: broken on purpose" in note
+    cm, note = report_runs.coupled_modes(Params())
+    assert cm is None and "RuntimeError: broken on purpose" in note
+    monkeypatch.setitem(sys.modules, "pinmm.viz", None)  # import now raises ImportError
+    err = report_files.render(("export_html", (runs[0],), {}, tmp_path / "a.html"))
+    assert err.startswith(("ImportError", "ModuleNotFoundError")) and "pinmm.viz" in err
     assert not (tmp_path / "a.html").exists()
+
+
+def test_remove_stale_html_removes_only_its_own_files(tmp_path):
+    (tmp_path / "example1.html").write_text("old")
+    (tmp_path / "example2.html").mkdir()  # not a file: left alone
+    (tmp_path / "other.html").write_text("mine")
+    removed, kept = report_files.remove_stale_html(tmp_path)
+    assert removed == ["example1.html"] and kept == ["example2.html"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["example2.html", "other.html"]
+    assert report_files.remove_stale_html(tmp_path) == ([], ["example2.html"])
 
 
 def test_reproduce_rejects_bad_inputs(tmp_path):
@@ -308,16 +363,32 @@ def test_reproduce_writes_csv_and_json(repro):
     assert doc["time_without"]["interaction"] is False
     np.testing.assert_allclose(doc["time_with"]["amplitudes"]["y"],
                                repro.sweeps["time_with"].amplitudes["y"])
-    assert "crossovers" in doc and "peaks" in doc
+    assert doc["crossovers"] == repro.numbers["sweep"]["crossovers"]
+    assert doc["peaks"] == repro.numbers["sweep"]["peaks"]
     nums = json.loads((repro.out_dir / "numbers.json").read_text())
     assert nums["example1"]["exact"]["change_percent"]["y"] == pytest.approx(
         repro.numbers["example1"]["exact"]["change_percent"]["y"])
 
 
+def test_reproduce_without_html_removes_the_stale_animations_only(repro):
+    names = {p.name for p in repro.out_dir.iterdir()}
+    assert not names & set(STALE)
+    assert not set(STALE) & set(repro.files)
+    for name, text in KEEP.items():
+        assert (repro.out_dir / name).read_text() == text
+    assert repro.removed == list(STALE)
+    note = next(n for n in repro.notes if n.startswith("removed "))
+    assert all(name in note for name in STALE) and "earlier run" in note
+    notes = repro.report.read_text().split("## Notes")[1]
+    assert note in notes
+    files = repro.report.read_text().split("## Files")[1].split("## Notes")[0]
+    assert not any(name in files for name in STALE)
+
+
 def test_report_has_a_row_with_numbers_for_every_claim(repro):
     text = repro.report.read_text()
     rows = _rows(text)
-    assert list(rows) == CLAIM_IDS
+    assert list(rows) == CLAIM_IDS == list(report.CLAIM_IDS)
     assert [c.id for c in repro.claims] == CLAIM_IDS
     for cid, cells in rows.items():
         _, claim, paper, ours, verdict, figure = cells
@@ -382,45 +453,158 @@ def test_report_numbers_equal_those_recomputed_from_the_runs(repro):
     for k in ("theta1", "theta2"):
         expect = []
         for s in (sw, so):
-            for v, a in report.local_peaks(s.speeds, s.amplitudes[k]):
-                expect += [a * scale[k], v]
+            a = s.amplitudes[k]
+            interior = [i for i in range(1, a.size - 1) if a[i] > a[i - 1] and a[i] >= a[i + 1]]
+            if interior:
+                for v, amp in report.local_peaks(s.speeds, a):
+                    expect += [amp * scale[k], v]
+            else:
+                i = int(np.argmax(a))
+                expect += [a[i] * scale[k], s.speeds[i]]
         _assert_numbers(_floats(ours[f"S-{k}"].split("; linear")[0]), expect, f"S-{k}")
 
 
-def test_report_lists_run_extras_recomputed(repro):
+def _synthetic_two_speed_sweeps():
+    """Sweeps of two speeds (as with ``--speeds 2``): every curve rises from 0.05 to 1 m/s."""
+    v = np.array([0.05, 1.0])
+    make = lambda inter, f: SweepResult(  # noqa: E731
+        speeds=v, amplitudes={k: f * np.array([0.01, 0.03]) for k in
+                              ("y", "psi", "theta1", "theta2")},
+        interaction=inter, method="time", params=Params())
+    return {"time_with": make(True, 1.2), "time_without": make(False, 1.0)}
+
+
+def test_two_speeds_give_no_peak_at_an_end_of_the_range(repro, tmp_path):
+    sweeps = _synthetic_two_speed_sweeps()
+    numbers = report.compute_numbers(Params(), repro.results, sweeps)
+    claims = {c.id: c for c in report.build_claims(Params(), numbers, (None, None))}
+    for k in ("theta1", "theta2"):
+        assert numbers["sweep"]["peaks"][k] == {"time_with": [], "time_without": []}
+        c = claims[f"S-{k}"]
+        assert c.ours.count("no interior peak in the range") == 2, c.ours
+        assert not c.verdict.startswith(("yes", "rises", "moves", "no:")), c.verdict
+        assert "no interior peak" in c.verdict
+        # the largest sample is named as such, at the end of the range, not as a peak
+        big = numbers["sweep"]["largest"][k]["time_with"]
+        assert big == [1.0, pytest.approx(1.2 * 0.03)]
+        assert "peaks with: no interior peak in the range (largest sample" in c.ours
+    path = tmp_path / "report.md"
+    report.write_report(path, Params(), numbers, list(claims.values()), [], {}, sweeps[
+        "time_with"].speeds, {}, "unavailable")
+    rows = _rows(path.read_text())
+    for k in ("theta1", "theta2"):
+        assert rows[f"S-{k}"][3] == claims[f"S-{k}"].ours
+        assert rows[f"S-{k}"][4] == claims[f"S-{k}"].verdict
+
+
+def test_report_lists_run_status_recomputed(repro):
     text = repro.report.read_text()
     section = text.split("## Other results")[1]
-    for k in ("ex1_with", "ex1_without", "ex2_with", "ex2_without"):
-        r = repro.results[k]
-        line = next(ln for ln in section.splitlines() if ln.startswith(f"| {k} |"))
+    for k, r in repro.results.items():
+        line = next(ln for ln in section.splitlines() if ln.startswith(f"| {k} | {r.method} |"))
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
-        assert cells[1] == r.status
-        assert cells[2] == ("none" if r.lift_off is None else f"{r.lift_off:.4g} s")
-        assert float(cells[3]) == pytest.approx(np.max(r.ee_error), rel=5e-3)
-        assert float(cells[4]) == pytest.approx(np.max(np.abs(r.tau1)), rel=1e-3)
-        assert float(cells[5]) == pytest.approx(np.max(np.abs(r.tau2)), rel=1e-3)
+        assert cells[2] == r.status
+        assert cells[3] == ("none" if r.lift_off is None else f"{r.lift_off:.4g} s")
+        assert float(cells[4]) == pytest.approx(np.max(r.ee_error), rel=5e-3)
 
 
-def test_linear_curves_present_or_reported_unavailable(repro):
-    text = repro.report.read_text()
-    try:
-        import pinmm.linear  # noqa: F401
-    except ImportError:
-        assert "linear_with" not in repro.sweeps
-        assert "unavailable" in text
-        return
+def _extreme_rows(text: str) -> dict:
+    """(run, samples) -> cells of the extremes table of "Other results"."""
+    section = text.split("## Other results")[1].split("\n## ")[0]
+    table = section.split("| run | samples |")[1].split("\n\n")[0]
+    rows = {}
+    for line in table.splitlines()[2:]:
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        rows[cells[0], cells[1].split(",")[0].split(" ")[0]] = cells[2:]
+    return rows
+
+
+def test_extremes_whole_run_after_start_up_and_steady_state_recomputed(repro):
+    """The whole-run extremes, those without the first 2 samples and those over t = 6-10 s,
+    in numbers.json and in the report, against values recomputed from the runs; a whole-run
+    extreme inside the first 2 samples is marked "start-up"."""
+    rows = _extreme_rows(repro.report.read_text())
+    nums = json.loads((repro.out_dir / "numbers.json").read_text())
+    signals = {"max_abs_tau1": lambda r: np.abs(r.tau1),
+               "max_abs_tau2": lambda r: np.abs(r.tau2),
+               "max_abs_traction": lambda r: np.abs(r.traction),
+               "min_N1": lambda r: -r.wheel_loads[:, 0], "max_N1": lambda r: r.wheel_loads[:, 0],
+               "min_N2": lambda r: -r.wheel_loads[:, 1], "max_N2": lambda r: r.wheel_loads[:, 1]}
+    marked = 0
+    for k, r in repro.results.items():
+        ex = nums["runs"][k]["extremes"]
+        steady = (r.t >= 6.0 - 1e-9) & (r.t <= 10.0 + 1e-9)
+        after = np.arange(r.t.size) >= 2
+        assert ex["startup_s"] == pytest.approx(2 * r.dt)
+        for col, (key, get) in enumerate(signals.items()):
+            s = get(r)
+            sign = -1.0 if key.startswith("min") else 1.0
+            i = int(np.argmax(s))
+            whole, t_whole = sign * s[i], r.t[i]
+            e = ex[key]
+            assert e["whole"] == whole and e["t"] == pytest.approx(t_whole), (k, key)
+            assert e["after_startup"] == sign * s[after].max(), (k, key)
+            assert e["steady"] == sign * s[steady].max(), (k, key)
+            if key in nums["runs"][k]:  # the whole-run keys numbers.json always had
+                assert nums["runs"][k][key] == whole
+            assert e["at_startup"] == (i < 2), (k, key)
+            cell = rows[k, "whole"][col]
+            assert float(_floats(cell)[0]) == pytest.approx(whole, rel=1e-3), (k, key, cell)
+            assert ("start-up" in cell) == (i < 2), (k, key, cell)
+            marked += i < 2
+            assert float(rows[k, "t"][col]) == pytest.approx(sign * s[after].max(), rel=1e-3)
+            assert float(rows[k, "steady"][col]) == pytest.approx(sign * s[steady].max(),
+                                                                  rel=1e-3)
+    assert marked > 0  # the runs start with a transient: some whole-run extreme lies there
+
+
+def test_report_names_the_start_up_values(repro):
+    """Every whole-run extreme inside the start-up samples is explained in the report: the
+    paper scheme's torque at its first step (t = dt) as a finite-difference artefact with its
+    value without the first steps beside it; values at t = 0 as the start-up transient."""
+    section = repro.report.read_text().split("## Other results")[1].split("\n## ")[0]
+    paper = next((ln for ln in section.splitlines()
+                  if ln.startswith("- **First-step artefacts")), "")
+    transient = next((ln for ln in section.splitlines()
+                      if ln.startswith("- **Start-up transient")), "")
+    artefacts = 0
+    for k, r in repro.results.items():
+        a = np.abs(r.tau1)
+        i = int(np.argmax(a))
+        if r.method == "paper" and i == 1:
+            assert (f"max |tau1| {a.max():.4g} N m of {k} at t = {r.t[1]:g} s (without the "
+                    f"first 2 steps {a[2:].max():.4g} N m") in paper, (k, paper)
+            assert f"{k} ({a.max():.4g} N m)" not in transient
+            artefacts += 1
+        elif i < 2:
+            assert f"{k} ({a.max():.4g} N m)" in transient.split("max |tau1| in ")[1] \
+                .split(";")[0], (k, transient)
+        else:
+            assert f"of {k} at" not in paper.split("max |traction|")[0]
+        n1 = r.wheel_loads[:, 0]
+        assert (f"{k} ({n1.min():.4g} N)" in transient.split("min N1 in ")[-1].split(";")[0]) \
+            == (int(np.argmin(n1)) < 2), k
+    assert artefacts > 0, "the paper scheme's first-step torque is the premise of this test"
+    assert "finite-difference artefacts" in paper and "rates and accelerations as zero" in paper
+    assert "start-up values" in transient
+
+
+def test_linear_curves_present(repro):
     lw = repro.sweeps["linear_with"]
     assert lw.method == "linear" and lw.speeds.size == report.LINEAR_SPEEDS
-    assert "; linear:" in _rows(text)["S-y"][3]
+    assert repro.sweeps["linear_without"].interaction is False
+    assert "; linear:" in _rows(repro.report.read_text())["S-y"][3]
+    assert repro.numbers["linear_modes"]["natural_frequencies_hz"] == pytest.approx(
+        repro.numbers["natural_frequencies_hz"], rel=1e-9)
 
 
 def test_report_without_linear_sweeps_says_unavailable(repro, tmp_path):
     time_only = {k: v for k, v in repro.sweeps.items() if k.startswith("time")}
-    numbers = report._compute_numbers(Params(), repro.results, time_only)
-    claims = report._claims(Params(), numbers, (None, None))
+    numbers = report.compute_numbers(Params(), repro.results, time_only)
+    claims = report.build_claims(Params(), numbers, (None, None))
     path = tmp_path / "report.md"
-    report._write_report(path, Params(), numbers, claims, ["linear unavailable (test)"], {},
-                         SPEEDS, {}, "unavailable")
+    report.write_report(path, Params(), numbers, claims, ["linear unavailable (test)"], {},
+                        SPEEDS, {}, "unavailable")
     text = path.read_text()
     assert "Linear curves: unavailable" in text and "; linear" not in text
     assert list(_rows(text)) == CLAIM_IDS
@@ -428,7 +612,7 @@ def test_report_without_linear_sweeps_says_unavailable(repro, tmp_path):
 
 def test_cli_arguments_reach_reproduce(monkeypatch, repro, capsys):
     ap = argparse.ArgumentParser()
-    report.add_reproduce_arguments(ap)
+    cli_reproduce.add_reproduce_arguments(ap)
     defaults = ap.parse_args([])
     assert (defaults.out, defaults.speeds, defaults.html, defaults.quiet) == (
         "reproduce", 20, True, False)
@@ -441,8 +625,8 @@ def test_cli_arguments_reach_reproduce(monkeypatch, repro, capsys):
                     html=html)
         return repro
 
-    monkeypatch.setattr(report, "reproduce", fake)
-    assert report.cli_reproduce(args) == 0
+    monkeypatch.setattr(cli_reproduce, "reproduce", fake)
+    assert cli_reproduce.cli_reproduce(args) == 0
     assert seen["out_dir"] == "X" and seen["speeds"] == 5
     assert seen["html"] is False and seen["progress"] is False
     assert seen["params"] == Params(k1=1500.0, c1=100.0)
@@ -450,7 +634,46 @@ def test_cli_arguments_reach_reproduce(monkeypatch, repro, capsys):
     assert all(f"| {cid} |" in printed for cid in CLAIM_IDS)
 
 
-def test_reproduce_records_timings(repro):
-    assert repro.wall_time > 0
-    assert set(repro.timings) >= {"simulations", "linear", "files", "total"}
-    assert all(v >= 0 for v in repro.timings.values())
+def test_reproduce_records_its_stages_consistently(repro):
+    """Stages and totals agree between the result, numbers.json and report.md (the stages
+    run one after another inside the total)."""
+    stages = ("simulations", "linear", "files")
+    assert list(repro.timings) == [*stages, "total"]
+    assert sum(repro.timings[s] for s in stages) <= repro.timings["total"] <= repro.wall_time
+    nums = json.loads((repro.out_dir / "numbers.json").read_text())
+    assert nums["timings_s"] == repro.timings
+    line = repro.report.read_text().split("## Timings")[1].strip().splitlines()[0]
+    assert line == ", ".join(f"{k} {v:.2f} s" for k, v in repro.timings.items())
+
+
+# --------------------------------------------------------------------------- compare_numbers
+def _compare(tmp_path, old, new, *extra):
+    import subprocess
+    from pathlib import Path
+    tool = Path(__file__).resolve().parents[1] / "tools" / "compare_numbers.py"
+    (tmp_path / "old.json").write_text(json.dumps(old))
+    (tmp_path / "new.json").write_text(json.dumps(new))
+    p = subprocess.run([sys.executable, str(tool), str(tmp_path / "old.json"),
+                        str(tmp_path / "new.json"), *extra], capture_output=True, text=True)
+    return p.returncode, p.stdout
+
+
+def test_compare_numbers_flags_every_changed_or_missing_value(tmp_path):
+    old = {"a": {"x": 1.0, "s": "finished", "l": [0.5, [2.0, "higher below"]], "n": None},
+           "runs": {"r": {"wall_time": 0.1, "v": 3.0}}, "timings_s": {"total": 1.0}}
+    same = json.loads(json.dumps(old))
+    same["runs"]["r"]["wall_time"], same["timings_s"]["total"] = 9.0, 5.0  # measured: ignored
+    same["a"]["x"] = 1.0 + 1e-13  # within rtol 1e-12
+    same["extra"] = {"k": 1.0}  # added keys are allowed
+    rc, out = _compare(tmp_path, old, same)
+    assert rc == 0 and "added: extra.k" in out and "differs" not in out
+    changed = json.loads(json.dumps(same))
+    changed["a"]["l"][1][0] = 2.0 * (1 + 1e-11)
+    changed["a"]["s"] = "stopped"
+    del changed["runs"]["r"]["v"]
+    rc, out = _compare(tmp_path, old, changed)
+    assert rc == 1
+    assert "differs: a.l[1][0]" in out and "differs: a.s: 'finished' -> 'stopped'" in out
+    assert "missing: runs.r.v" in out
+    rc, out = _compare(tmp_path, old, changed, "--rtol", "1e-10", "--ignore", "s", "runs.r.v")
+    assert rc == 0, out

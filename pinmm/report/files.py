@@ -1,0 +1,114 @@
+"""The files :func:`pinmm.report.reproduce` writes besides ``report.md``: the figures (PNG, by
+:mod:`pinmm.plots`), the HTML animations (by :mod:`pinmm.viz`), the four exact runs as CSV,
+the sweeps as ``sweep.json`` and the numbers as ``numbers.json``; and the removal of HTML
+files of an earlier run that this run does not write again."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+
+from .definitions import NAMES
+
+__all__ = ["FIGURE_FILES", "HTML_FILES", "CSV_RUNS", "render", "render_jobs", "write_data",
+           "write_numbers", "json_default", "remove_stale_html"]
+
+#: Figure files written by :func:`pinmm.report.reproduce` (paper figure number in the name).
+FIGURE_FILES = (
+    ["fig03_trajectory_ex1.png"]
+    + [f"fig{4 + i:02d}_{n}_ex1.png" for i, n in enumerate(NAMES)]
+    + ["fig08_trajectory_ex2.png"]
+    + [f"fig{9 + i:02d}_{n}_ex2.png" for i, n in enumerate(NAMES)]
+    + [f"fig{13 + i:02d}_amp_{n}.png" for i, n in enumerate(NAMES)]
+    + ["forces_ex1.png", "forces_ex2.png"]
+)
+#: HTML animations (Example 1 and 2 with interaction), written only with html=True.
+HTML_FILES = ("example1.html", "example2.html")
+#: The runs written as CSV, ``<key>.csv``.
+CSV_RUNS = ("ex1_with", "ex1_without", "ex2_with", "ex2_without")
+
+
+def render(job):
+    """Render one file: a figure of :mod:`pinmm.plots` (PNG) or an HTML animation of
+    :mod:`pinmm.viz`; ``job`` = (function name, args, kwargs, path). Returns None, or the
+    error text of a failed HTML export (a failed figure raises)."""
+    kind, args, kwargs, path = job
+    if kind == "export_html":
+        try:
+            from ..viz import export_html  # meshcat costs start-up time: imported on use
+            export_html(*args, path, **kwargs)
+        except Exception as exc:  # another engineer's module: report it, do not crash
+            return f"{type(exc).__name__}: {exc}"
+        return None
+    from .. import plots  # matplotlib costs start-up time (the CLI imports this module)
+    plots.save_figure(getattr(plots, kind)(*args, **kwargs), path)
+    return None
+
+
+def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool) -> list:
+    """The :func:`render` jobs of every figure of :data:`FIGURE_FILES` into ``out`` and, with
+    ``html``, of the :data:`HTML_FILES` (HTML first: they take longest). ``marks`` are the
+    speeds [m/s] marked on the amplitude figures."""
+    jobs = []
+    if html:
+        jobs += [("export_html", (results[f"ex{k}_with"],), {}, out / f"example{k}.html")
+                 for k in (1, 2)]
+    for k in (1, 2):
+        rw, ro = results[f"ex{k}_with"], results[f"ex{k}_without"]
+        first = 3 if k == 1 else 8
+        jobs.append(("trajectory_figure", (rw, ro), {},
+                     out / f"fig{first:02d}_trajectory_ex{k}.png"))
+        jobs += [("time_history_figure", (rw, ro, n), {},
+                  out / f"fig{first + 1 + i:02d}_{n}_ex{k}.png") for i, n in enumerate(NAMES)]
+        jobs.append(("forces_figure", (rw,), {}, out / f"forces_ex{k}.png"))
+    jobs += [("amplitude_figure", (sweeps["time_with"], sweeps["time_without"], n,
+                                   sweeps.get("linear_with"), sweeps.get("linear_without")),
+              {"marks": tuple(marks)}, out / f"fig{13 + i:02d}_amp_{n}.png")
+             for i, n in enumerate(NAMES)]
+    return jobs
+
+
+def remove_stale_html(out: Path) -> tuple[list[str], list[str]]:
+    """Remove the :data:`HTML_FILES` that an earlier run left in ``out`` (regular files or
+    links of exactly those names; nothing else is touched), before this run writes its own.
+    Returns (names removed, names kept because they are not files, e.g. folders)."""
+    removed, kept = [], []
+    for name in HTML_FILES:
+        p = out / name
+        if p.is_symlink() or p.is_file():
+            p.unlink()
+            removed.append(name)
+        elif p.exists():
+            kept.append(name)
+    return removed, kept
+
+
+def json_default(o):
+    """JSON encoding of numpy scalars and arrays (TypeError for anything else)."""
+    if isinstance(o, (np.floating, np.integer)):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def write_data(out: Path, results: dict, sweeps: dict, numbers: dict) -> dict:
+    """The runs of :data:`CSV_RUNS` as CSV and the sweeps (with their crossovers and peaks)
+    as ``sweep.json`` in ``out``; returns name -> path."""
+    files = {}
+    for k in CSV_RUNS:
+        files[f"{k}.csv"] = results[k].to_csv(out / f"{k}.csv")
+    doc = {k: s.to_dict() for k, s in sweeps.items()}
+    doc["crossovers"] = numbers["sweep"]["crossovers"]
+    doc["peaks"] = numbers["sweep"]["peaks"]
+    (out / "sweep.json").write_text(json.dumps(doc, indent=1, default=json_default))
+    files["sweep.json"] = out / "sweep.json"
+    return files
+
+
+def write_numbers(path: Path, numbers: dict) -> Path:
+    """``numbers`` as JSON (indent 1) to ``path``; returns ``path``."""
+    path.write_text(json.dumps(numbers, indent=1, default=json_default))
+    return path

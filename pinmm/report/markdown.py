@@ -1,0 +1,266 @@
+"""The markdown writer: ``report.md`` from the numbers, the claims and the notes.
+
+Sections: parameters and method, definitions (windows, amplitude, crossover, peak, start-up
+samples, verdict tolerances), the claims table, why the numbers differ, other results of every
+run (status, accuracy, extremes and what the start-up samples are), files, notes, timings."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from ..params import Params
+from .claims import TOL_CROSS, TOL_FREQ, TOL_PERCENT
+from .definitions import (EX1_WINDOW, EX2_EARLY, EX2_LATE, LINEAR_SPEEDS, NAMES, START_STEPS,
+                          STEADY_WINDOW, T_END)
+from .numbers import EXTREMES
+from .text import fmt, fmt_percent, markdown_table
+
+__all__ = ["write_report", "why_they_differ", "other_results", "startup_remarks"]
+
+#: Column headers of the extremes (keys of pinmm.report.numbers.EXTREMES), units included.
+_EXTREME_HEADERS = {
+    "max_abs_tau1": "max abs tau1 [N m]", "max_abs_tau2": "max abs tau2 [N m]",
+    "max_abs_traction": "max abs traction [N]", "min_N1": "min N1 [N]", "max_N1": "max N1 [N]",
+    "min_N2": "min N2 [N]", "max_N2": "max N2 [N]",
+}
+_SYMBOLS = {"max_abs_tau1": ("|tau1|", "N m"), "max_abs_tau2": ("|tau2|", "N m"),
+            "max_abs_traction": ("|traction|", "N"), "min_N1": ("N1", "N"),
+            "max_N1": ("N1", "N"), "min_N2": ("N2", "N"), "max_N2": ("N2", "N")}
+#: Extremes of quantities the paper's scheme computes from its finite-difference estimates.
+_FD_QUANTITIES = ("max_abs_tau1", "max_abs_tau2", "max_abs_traction")
+
+
+def other_results(numbers: dict) -> list[str]:
+    """Lines of "Other results": per run its status, lift-off and accuracy; a table of its
+    extremes over the whole run (a value in the start-up samples marked "start-up"), without
+    the start-up samples, and over the steady-state window; and :func:`startup_remarks`."""
+    runs = numbers["runs"]
+    rows = []
+    for k, rn in runs.items():
+        lo = "none" if rn["lift_off"] is None else f"{rn['lift_off']:.4g} s"
+        rows.append((k, rn["method"], rn["status"], lo, fmt(rn["max_ee_error"], 3)))
+    lines = [markdown_table(rows, ("run", "method", "status", "lift-off",
+                                   "max ee error [m]")), ""]
+    lines.append(f"Extremes of every run: over the whole run; without the first {START_STEPS} "
+                 f"samples (the start-up samples); over the steady-state window t = "
+                 f"{STEADY_WINDOW[0]:g} to {STEADY_WINDOW[1]:g} s. A whole-run extreme that "
+                 "lies in the start-up samples is marked (t = its time, start-up).")
+    lines.append("")
+    rows = []
+    for k, rn in runs.items():
+        ex = rn["extremes"]
+        whole = []
+        for key in EXTREMES:
+            e = ex[key]
+            whole.append(fmt(e["whole"]) + (f" (t = {e['t']:g} s, start-up)" if e["at_startup"]
+                                            else ""))
+        rows.append((k, "whole run", *whole))
+        rows.append((k, f"t >= {ex['startup_s']:g} s",
+                     *(fmt(ex[key]["after_startup"]) for key in EXTREMES)))
+        rows.append((k, f"steady, t = {STEADY_WINDOW[0]:g} to {STEADY_WINDOW[1]:g} s",
+                     *(fmt(ex[key]["steady"]) for key in EXTREMES)))
+    lines.append(markdown_table(rows, ("run", "samples", *(_EXTREME_HEADERS[k]
+                                                           for k in EXTREMES))))
+    remarks = startup_remarks(numbers)
+    if remarks:
+        lines += [""] + [f"- {s}" for s in remarks]
+    return lines
+
+
+def startup_remarks(numbers: dict) -> list[str]:
+    """What the whole-run extremes that lie in the start-up samples are. The paper's Section V
+    scheme takes the arm rates and accelerations as zero in its step 1, so its torques and
+    traction at the first step (t = dt) are a finite-difference artefact: each is given with
+    its value without the start-up samples beside it. Every other start-up extreme (any at
+    t = 0, and all of the exact method) is the start-up transient of the initial state, at
+    rest at y = psi = 0."""
+    paper, transient = [], {}
+    for k, rn in numbers["runs"].items():
+        for key in EXTREMES:
+            e = rn["extremes"][key]
+            if not e["at_startup"]:
+                continue
+            if rn["method"] == "paper" and key in _FD_QUANTITIES and e["t"] > 0.0:
+                paper.append((k, key, e))
+            else:
+                transient.setdefault(key, []).append((k, e))
+    out = []
+    if paper:
+        parts = []
+        for k, key, e in paper:
+            sym, unit = _SYMBOLS[key]
+            parts.append(f"max {sym} {fmt(e['whole'])} {unit} of {k} at t = {e['t']:g} s "
+                         f"(without the first {START_STEPS} steps {fmt(e['after_startup'])} "
+                         f"{unit}, steady state {fmt(e['steady'])} {unit})")
+        out.append(
+            "**First-step artefacts of the paper's scheme.** " + "; ".join(parts) + ". These "
+            "lie in the scheme's first step and are finite-difference artefacts, not "
+            "dynamics: step 1 of Section V takes the arm rates and accelerations as zero, so "
+            "the first difference quotients of the joint angles jump from zero to the actual "
+            "rates and the accelerations, torques and traction of that step are spurious. "
+            "Read the values without the first steps.")
+    if transient:
+        parts = []
+        for key, items in transient.items():
+            sym, unit = _SYMBOLS[key]
+            what = ("max " if key.startswith("max") else "min ") + sym
+            parts.append(f"{what} in " + ", ".join(f"{k} ({fmt(e['whole'])} {unit})"
+                                                   for k, e in items))
+        out.append(
+            "**Start-up transient.** Every run starts at rest at y = psi = 0 (the static "
+            "equilibrium of the vehicle alone on a level road) while the wheels already ride "
+            "the road profile, so the suspension forces of the first samples are not those of "
+            "the motion that follows. These whole-run extremes are start-up values and say "
+            "nothing about the steady motion (read the steady-state rows): "
+            + "; ".join(parts) + ".")
+    return out
+
+
+def why_they_differ(numbers: dict, claims: list, lin_note: str | None) -> list[str]:
+    """The bullets of "Why they differ": one per group of claims that disagree (or agree for
+    an explained reason), with the numbers that explain it."""
+    by = {c.id: c for c in claims}
+    out = []
+    e1, e1p = numbers["example1"]["exact"], numbers["example1"]["paper"]
+    if any(not by[f"E1-{k}"].verdict.startswith("yes") for k in NAMES):
+        ours = ", ".join(f"{k} {fmt_percent(e1['change_percent'][k])}" for k in NAMES)
+        pap = ", ".join(f"{k} {fmt_percent(e1p['change_percent'][k])}" for k in NAMES)
+        out.append(
+            f"**Example 1 percentages (E1-*).** This model gives {ours}, against the paper's "
+            "+65, +23, +62 and +142 %. The integration scheme is not the cause: the paper's own "
+            f"Section V scheme (fixed 0.01 s steps, finite differences) applied to the same "
+            f"equations gives {pap}. Nor are the paper's printed errata: simulating Example 1 with "
+            "the equations as printed (and with each Appendix A erratum switched on alone) "
+            "gives changes of the same size as ours, at most +12.6 % for y "
+            "(docs/printed-equations.md, benchmarks/printed_equations_experiment.py). Only "
+            "readings that are not steady-state amplitudes come near the paper's ordering (a "
+            "0-10 s window that includes the start-up sag gives y +34 %, theta2 +79 %), so the "
+            "cause lies in the authors' program or in how they read amplitudes off their "
+            "figures, which the text does not show. We report the model as defined in MODEL.md "
+            "and did not tune any parameter.")
+    if by["E1-shift"].verdict == "yes":
+        out.append(
+            f"**Downward shift (E1-shift)** agrees, and its size is explained: y is measured "
+            "from the static equilibrium of the vehicle alone, and the links' weight sags the "
+            f"springs by (m1 + m2) g / (k1 + k2) = {fmt(numbers['static_sag_m'] * 1e3)} mm.")
+    bad_e2 = [k for k in NAMES if not by[f"E2-{k}"].verdict.startswith("yes")]
+    raw = numbers["example2"]["raw"]
+    growth = "; ".join(
+        f"{k}: {fmt(raw['with'][k][0] * 180 / math.pi)} to {fmt(raw['with'][k][1] * 180 / math.pi)}"
+        f" deg with interaction, {fmt(raw['without'][k][0] * 180 / math.pi)} to "
+        f"{fmt(raw['without'][k][1] * 180 / math.pi)} deg without" for k in ("theta1", "theta2"))
+    out.append(
+        "**Example 2 (E2-*).** The raw half peak-to-peak of theta1 and theta2 grows mainly "
+        "because the arm's configuration drifts as the end effector climbs the sloped line, "
+        f"with or without interaction ({growth}); the oscillatory part removes that drift and "
+        "is the fairer reading of 'amplitude'. "
+        + ("Its trend agrees with the paper for every quantity." if not bad_e2 else
+           f"Its trend disagrees with the paper for {', '.join(bad_e2)}."))
+    cm = numbers.get("coupled_modes")
+    if cm:
+        out.append(
+            "**Coupled modes (S-*).** Linearised about Example 1, the coupled "
+            "system has modes at " + ", ".join(fmt(f) for f in cm["natural_frequencies_hz"])
+            + " Hz (critical speeds " + ", ".join(fmt(v) for v in cm["critical_speeds_m_s"])
+            + " m/s), below the vehicle-alone " + ", ".join(
+                fmt(f) for f in numbers["natural_frequencies_hz"]) + " Hz: the arm adds mass "
+            "and inertia to the vehicle, so resonant features move to lower speeds.")
+    if any(not by[f"S-{k}"].verdict.startswith("yes") for k in ("y", "psi", "theta1",
+                                                                  "theta2")):
+        out.append(
+            "**Sweep (S-*).** The crossover speeds and peak shifts follow from the same coupled "
+            "equations that give the smaller Example 1 changes, so they differ from the paper "
+            "for the same (unresolved) reason; with a coarse speed grid the interpolated "
+            "crossover is only as accurate as the grid step"
+            + (", and the linear frequency response is the finer check." if lin_note is None
+               else "."))
+    return out
+
+
+def write_report(path: Path, params: Params, numbers: dict, claims: list, notes: list,
+                 timings: dict, speeds, files, lin_note: str | None) -> Path:
+    """Write ``report.md`` to ``path``: parameters, definitions, the claims table, why the
+    numbers differ, the other results of every run (status, accuracy, extremes over the whole
+    run, without the start-up samples and over the steady-state window, and what the start-up
+    samples are), the files written (names of ``files``), ``notes`` and ``timings`` [s].
+    ``speeds`` [m/s] are those of the time-domain sweep; ``lin_note`` is None when the linear
+    curves are present. Returns ``path``."""
+    base = Params()
+    changed = {k: v for k, v in params.to_dict().items() if v != getattr(base, k)}
+    e2 = numbers["example2"]
+    lines = [
+        "# Reproduction of Naderi, Meghdari & Durali (2001), Section VI",
+        "",
+        "Generated by `pinmm.report.reproduce`. Parameters: "
+        + ("Table I." if not changed else
+           "Table I with " + ", ".join(f"{k} = {v:g}" for k, v in changed.items()) + "."),
+        f"Runs: {T_END:g} s, exact method (servo-constrained equations; {numbers['runs']['ex1_with']['integrator'] or 'the default'} "
+        f"integrator, rtol {numbers['runs']['ex1_with']['rtol']:g}, atol "
+        f"{numbers['runs']['ex1_with']['atol']:g}), elbow branch +1 (theta2 > 0), initial "
+        "state y = psi = 0 at rest; v = v_f from the parameters. Nothing was tuned to the "
+        "paper.",
+        "",
+        "## Definitions",
+        "",
+        "- **Amplitude**: half the peak-to-peak value in a window (`pinmm.studies.amplitude`, "
+        "extremes refined by a parabola through the neighbouring samples).",
+        f"- **Example 1 steady state**: the last {EX1_WINDOW:g} s of the {T_END:g} s run "
+        f"(t = {T_END - EX1_WINDOW:g} to {T_END:g} s). Change due to interaction = "
+        "(with - without) / without. Shift = mean over the same window, with minus without.",
+        f"- **Example 2 growth**: early window t = {EX2_EARLY[0]:g} to {EX2_EARLY[1]:g} s, "
+        f"late window t = {EX2_LATE[0]:g} to {EX2_LATE[1]:g} s, applied to the *oscillatory "
+        "part* (signal minus its centred moving mean over one road period lambda / v = "
+        f"{fmt(e2['road_period_s'])} s; the late window ends half a period before the end of "
+        "the run so that the mean is defined) and, for comparison, to the raw signal.",
+        f"- **Sweep**: Example 1 with v_f = v, {len(speeds)} speeds from {fmt(min(speeds))} to "
+        f"{fmt(max(speeds))} m/s; each simulation settles 5 s, then its amplitude is taken over "
+        "the last max(3 s, two road periods). Linear curves: "
+        + ("`pinmm.linear` frequency response at "
+           f"{LINEAR_SPEEDS} speeds over the same range." if lin_note is None else
+           "unavailable (see Notes)."),
+        "- **Crossover**: where amplitude with minus amplitude without changes sign, by linear "
+        "interpolation between neighbouring sweep speeds. Peaks: interior local maxima of a "
+        "curve (a sample above its lower-speed neighbour and not below its higher-speed one; "
+        "an end of the speed range is never a peak), refined by a parabola through three "
+        "samples, highest first.",
+        f"- **Start-up samples**: the first {START_STEPS} samples of a run (t < {START_STEPS} "
+        "dt). Extremes are given over the whole run, without the start-up samples and over "
+        f"the steady-state window t = {STEADY_WINDOW[0]:g} to {STEADY_WINDOW[1]:g} s; a "
+        "whole-run extreme that lies in the start-up samples is marked as such.",
+        f"- **Verdicts**: frequencies and speeds agree within {TOL_FREQ * 100:g} %; a "
+        f"percentage within {TOL_PERCENT * 100:g} % of the paper's value; a crossover within "
+        f"{TOL_CROSS:g} m/s.",
+        "",
+        "Units in the table: y in mm, angles in deg, speeds in m/s.",
+        "",
+        "## Claims of the paper and what this model gives",
+        "",
+        markdown_table([(c.id, c.claim, c.paper, c.ours, c.verdict, c.figure) for c in claims],
+               ("id", "claim", "paper", "pinmm", "agrees?", "figure")),
+        "",
+        "## Why they differ",
+        "",
+    ]
+    lines += [f"- {s}" for s in why_they_differ(numbers, claims, lin_note)]
+    lines += ["", "## Other results", ""]
+    lines += other_results(numbers)
+    cm = numbers.get("coupled_modes")
+    lines += ["", "Coupled modes (pinmm.linear, linearised about Example 1 with interaction): "
+              + ("unavailable." if not cm else ", ".join(
+                  f"{fmt(f)} Hz ({d}, damping ratio {fmt(z, 3)}, critical speed {fmt(v)} m/s)"
+                  for f, d, z, v in zip(cm["natural_frequencies_hz"], cm["dominant"],
+                                        cm["damping_ratios"], cm["critical_speeds_m_s"]))
+              + ".")]
+    lines += ["", "Runs ending in `_paper` use the paper's Section V scheme (fixed 0.01 s "
+              "steps); their Example 1 changes due to interaction are "
+              + ", ".join(f"{k} {fmt_percent(numbers['example1']['paper']['change_percent'][k])}"
+                          for k in NAMES) + ".", ""]
+    lines += ["## Files", ""]
+    lines += [f"- `{name}`" for name in sorted(files)]
+    lines += ["", "## Notes", ""]
+    lines += [f"- {n}" for n in notes] if notes else ["- none"]
+    lines += ["", "## Timings", "",
+              ", ".join(f"{k} {v:.2f} s" for k, v in timings.items()), ""]
+    path.write_text("\n".join(lines))
+    return path

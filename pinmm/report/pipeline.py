@@ -1,0 +1,176 @@
+""":func:`reproduce`: the paper's Section VI into a folder, stage by stage (runs, linear
+analysis, numbers and claims, figures and data files, numbers.json and report.md), and the
+:class:`ReproduceResult` it returns."""
+
+from __future__ import annotations
+
+import os
+import time
+from concurrent.futures import Executor, ProcessPoolExecutor
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ..errors import InputError
+from ..params import Params
+from .claims import build_claims
+from .files import remove_stale_html, render, render_jobs, write_data, write_numbers
+from .markdown import write_report
+from .numbers import compute_numbers
+from .runs import check_speeds, coupled_modes, linear_modes, linear_sweeps, log, run_simulations
+
+__all__ = ["reproduce", "ReproduceResult"]
+
+
+@dataclass
+class ReproduceResult:
+    """What :func:`reproduce` wrote and computed.
+
+    Attributes:
+        out_dir: the output folder.
+        report: path of report.md.
+        files: name -> path of every file written (figures, CSV, JSON, HTML).
+        results: the :class:`SimulationResult` of each run ("ex1_with", "ex1_without",
+            "ex2_with", "ex2_without", and "ex1_with_paper", "ex1_without_paper" with the
+            paper's Section V scheme).
+        sweeps: "time_with", "time_without" and, when available, "linear_with",
+            "linear_without" (:class:`SweepResult`; amplitudes in m, rad, N m).
+        numbers: the key numbers (SI: m, rad, Hz, m/s, N, N m, %), as in numbers.json.
+        claims: the rows of the claims table.
+        notes: remarks written into the report (unavailable parts, warnings, removed files).
+        removed: names of stale files of an earlier run that were removed from out_dir.
+        timings: wall time of each stage [s]; wall_time: total [s].
+    """
+
+    out_dir: Path
+    report: Path
+    files: dict
+    results: dict
+    sweeps: dict
+    numbers: dict
+    claims: list
+    notes: list = field(default_factory=list)
+    removed: list = field(default_factory=list)
+    timings: dict = field(default_factory=dict)
+    wall_time: float = 0.0
+
+    def __repr__(self) -> str:
+        return (f"ReproduceResult(out_dir={str(self.out_dir)!r}, files={len(self.files)}, "
+                f"claims={len(self.claims)}, wall_time={self.wall_time:.1f} s)")
+
+
+def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Executor | None = None,
+              progress: bool = True, html: bool = True) -> ReproduceResult:
+    """Reproduce the paper's Section VI into ``out_dir``.
+
+    Runs Examples 1 and 2 with and without interaction (10 s, exact method; Example 1 also with
+    the paper's Section V scheme, as a diagnostic), the time-domain speed sweep of Figs. 13-16
+    (v_f = v) with and without interaction, and the linear sweep of :mod:`pinmm.linear`.
+    Writes the figures (:data:`pinmm.report.FIGURE_FILES`), ``ex{1,2}_{with,without}.csv``,
+    ``sweep.json``, ``numbers.json``, ``report.md`` and, with ``html``, ``example1.html`` /
+    ``example2.html``. HTML files of those two names that an earlier run left in ``out_dir``
+    are removed first, so that the folder never holds an animation of other runs; the report's
+    notes say so when this run does not write them again. Nothing else in ``out_dir`` is
+    removed.
+
+    Args:
+        out_dir: output folder (created).
+        params: parameters (Table I by default).
+        speeds: sweep speeds [m/s] (array), or an int N for N speeds from 0.05 to 1 m/s;
+            default 20 speeds.
+        executor: a ``concurrent.futures.Executor`` for the simulations (default: a process
+            pool over this machine's cores, shut down at the end).
+        progress: progress messages and bars on stderr.
+        html: export the HTML animations (:mod:`pinmm.viz`).
+
+    Returns:
+        A :class:`ReproduceResult`.
+    """
+    start = time.perf_counter()
+    params = params if params is not None else Params()
+    if not isinstance(params, Params):
+        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    speeds = check_speeds(speeds)
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    own = executor is None
+    pool = executor
+    if own:
+        workers = os.cpu_count() or 1
+        pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+    try:
+        return _reproduce(out, params, speeds, pool, progress, html, start)
+    finally:
+        if own and pool is not None:
+            pool.shutdown()
+
+
+def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> ReproduceResult:
+    timings: dict = {}
+    files: dict = {}
+
+    # 1. simulations: the example runs are queued first, then the two sweeps on the same pool
+    t0 = time.perf_counter()
+    results, sweeps, notes = run_simulations(params, speeds, pool, progress)
+    timings["simulations"] = time.perf_counter() - t0
+
+    # 2. linear analysis
+    t0 = time.perf_counter()
+    lin, lin_note = linear_sweeps(speeds, params)
+    sweeps.update(lin)
+    lin_modes, modes_note = linear_modes(params)
+    cm, cm_note = coupled_modes(params)
+    notes += [n for n in (lin_note, modes_note, cm_note) if n]
+    timings["linear"] = time.perf_counter() - t0
+
+    # 3. numbers and claims
+    numbers = compute_numbers(params, results, sweeps)
+    numbers["linear_modes"] = lin_modes
+    numbers["coupled_modes"] = cm
+    lf = lv = None
+    if lin_modes is not None:
+        lf, lv = lin_modes["natural_frequencies_hz"], lin_modes["critical_speeds_m_s"]
+    claims = build_claims(params, numbers, (lf, lv))
+
+    # 4. figures and HTML animations, one pool job per file; data files meanwhile
+    t0 = time.perf_counter()
+    removed, kept = remove_stale_html(out)
+    if not html:
+        notes.append("HTML animations not requested (html=False)")
+    jobs = render_jobs(out, results, sweeps, numbers["critical_speeds_m_s"], html)
+    log(progress, f"{len(jobs)} figures{' and animations' if html else ''} into {out}")
+    futs = [pool.submit(render, j) for j in jobs] if pool else None
+    files.update(write_data(out, results, sweeps, numbers))
+    outcomes = [f.result() for f in futs] if pool else [render(j) for j in jobs]
+    for (kind, _, _, path), err in zip(jobs, outcomes):
+        if err is None:
+            files[path.name] = path
+        elif kind == "export_html":
+            notes.append(f"the HTML export of {path.name} failed ({err})")
+            if path.exists() and not path.is_dir():  # a partial file of this run
+                path.unlink()
+        else:
+            raise RuntimeError(f"rendering {path.name} failed: {err}")
+    gone = [n for n in removed if n not in files]
+    if gone:
+        notes.append("removed " + ", ".join(gone) + " left in the folder by an earlier run: "
+                     "this run wrote no animation of " + ("that name" if len(gone) == 1 else
+                                                          "those names")
+                     + ", so the file would have shown another run")
+    if kept:
+        notes.append(", ".join(kept) + " in the folder " + ("is" if len(kept) == 1 else "are")
+                     + " not a file and was left alone: not an animation of this run")
+    timings["files"] = time.perf_counter() - t0
+
+    # 5. numbers.json and report.md
+    files["numbers.json"] = out / "numbers.json"
+    files["report.md"] = out / "report.md"
+    timings["total"] = time.perf_counter() - start
+    numbers["timings_s"] = dict(timings)
+    write_numbers(out / "numbers.json", numbers)
+    write_report(out / "report.md", params, numbers, claims, notes, timings, speeds, files,
+                 lin_note)
+    wall = time.perf_counter() - start
+    log(progress, f"done in {wall:.1f} s: {out / 'report.md'}")
+    return ReproduceResult(out_dir=out, report=out / "report.md", files=files, results=results,
+                           sweeps=sweeps, numbers=numbers, claims=claims, notes=notes,
+                           removed=removed, timings=timings, wall_time=wall)

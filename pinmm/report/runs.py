@@ -1,0 +1,130 @@
+"""The runs the report needs and their orchestration: Examples 1 and 2 with and without
+dynamic interaction (and Example 1 with the paper's Section V scheme), the time-domain speed
+sweeps, and the linear sweeps and modes of :mod:`pinmm.linear`, on one executor."""
+
+from __future__ import annotations
+
+import sys
+from concurrent.futures import Executor
+
+import numpy as np
+
+from ..errors import InputError
+from ..linear import modes
+from ..params import Params
+from .. import simulate  # the public function (its module is being restructured)
+from ..studies import sweep
+from ..tasks import example_task
+from .definitions import DEFAULT_SPEEDS, LINEAR_SPEEDS, T_END
+
+__all__ = ["RUNS", "check_speeds", "log", "run_example", "run_simulations", "linear_sweeps",
+           "linear_modes", "coupled_modes"]
+
+#: The example runs, key: (example, interaction, method).
+RUNS = {
+    "ex1_with": (1, True, "exact"), "ex1_without": (1, False, "exact"),
+    "ex2_with": (2, True, "exact"), "ex2_without": (2, False, "exact"),
+    "ex1_with_paper": (1, True, "paper"), "ex1_without_paper": (1, False, "paper"),
+}
+
+
+def log(progress: bool, msg: str) -> None:
+    """Write ``reproduce: msg`` to stderr when ``progress``."""
+    if progress:
+        sys.stderr.write(f"reproduce: {msg}\n")
+        sys.stderr.flush()
+
+
+def check_speeds(speeds) -> np.ndarray:
+    """The sweep speeds [m/s]: :data:`DEFAULT_SPEEDS` for None, N speeds from 0.05 to 1 m/s
+    for an int N >= 2, or an array of at least 2 finite speeds > 0 (InputError otherwise)."""
+    if speeds is None:
+        return DEFAULT_SPEEDS.copy()
+    if isinstance(speeds, (int, np.integer)) and not isinstance(speeds, bool):
+        if speeds < 2:
+            raise InputError(f"speeds = {speeds} is invalid: need at least 2 speeds")
+        return np.linspace(0.05, 1.0, int(speeds))
+    sp = np.asarray(speeds, dtype=float).ravel()
+    if sp.size < 2 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
+        raise InputError(f"speeds must hold at least 2 finite speeds > 0 m/s, got "
+                         f"{sp.tolist()}")
+    return sp
+
+
+def run_example(job):
+    """One example run of :data:`RUNS`: ``job`` = (task, params, interaction, method); a
+    :class:`SimulationResult` of ``T_END`` s, elbow branch +1."""
+    task, params, interaction, method = job
+    return simulate(task, params, t_end=T_END, interaction=interaction, elbow=1, method=method)
+
+
+def run_simulations(params: Params, speeds, pool: Executor | None,
+                    progress: bool) -> tuple[dict, dict, list]:
+    """(results, sweeps, notes): every run of :data:`RUNS` and the time-domain sweeps
+    "time_with", "time_without" of Example 1 (v_f = v) over ``speeds`` [m/s]. The example runs
+    are queued on ``pool`` first, then the sweeps on the same pool (in this process without
+    one). ``notes`` names every run or sweep speed that did not finish."""
+    run_jobs = {k: (example_task(ex), params, inter, method)
+                for k, (ex, inter, method) in RUNS.items()}
+    log(progress, "examples 1 and 2 with and without interaction (10 s each), then the sweeps")
+    futures = {k: pool.submit(run_example, j) for k, j in run_jobs.items()} if pool else {}
+    task1 = example_task(1)
+    sweeps: dict = {}
+    for key, inter in (("time_with", True), ("time_without", False)):
+        sweeps[key] = sweep(speeds, task1, params, interaction=inter, executor=pool,
+                            max_workers=1 if pool is None else None, progress=progress)
+    results = ({k: f.result() for k, f in futures.items()} if pool else
+               {k: run_example(j) for k, j in run_jobs.items()})
+    notes = []
+    for k, r in results.items():
+        if not r.finished:
+            notes.append(f"run {k} stopped at t = {r.t[-1]:.4g} s ({r.status}: {r.message}); "
+                         "its windowed numbers are n/a")
+    for key in ("time_with", "time_without"):
+        bad = [f"{v:g} m/s ({s})" for v, s in zip(sweeps[key].speeds, sweeps[key].status)
+               if s != "finished"]
+        if bad:
+            notes.append(f"sweep {key}: simulations that did not finish (amplitude NaN): "
+                         + "; ".join(bad))
+    return results, sweeps, notes
+
+
+def linear_sweeps(speeds, params: Params) -> tuple[dict, str | None]:
+    """({"linear_with": ..., "linear_without": ...}, None): the :mod:`pinmm.linear` frequency
+    response of Example 1 at :data:`LINEAR_SPEEDS` speeds over the range of ``speeds`` [m/s];
+    or ({}, note) when that sweep fails (the report then says the linear curves are
+    unavailable)."""
+    lin = np.linspace(np.min(speeds), np.max(speeds), LINEAR_SPEEDS)
+    task = example_task(1)
+    try:
+        lw = sweep(lin, task, params, interaction=True, method="linear", progress=False)
+        lo = sweep(lin, task, params, interaction=False, method="linear", progress=False)
+    except Exception as exc:  # another engineer's module: report it, do not crash
+        return {}, (f"the linear sweep failed ({type(exc).__name__}: {exc}): the linear "
+                    "curves are unavailable")
+    return {"linear_with": lw, "linear_without": lo}, None
+
+
+def linear_modes(params: Params) -> tuple[dict | None, str | None]:
+    """({"natural_frequencies_hz", "critical_speeds_m_s"}, None) of the vehicle alone by
+    :func:`pinmm.linear.modes`, or (None, note) when it fails."""
+    try:
+        md = modes(None, params)
+        return {"natural_frequencies_hz": [float(f) for f in md.natural_frequencies],
+                "critical_speeds_m_s": [float(v) for v in md.critical_speeds]}, None
+    except Exception as exc:  # another engineer's module: report it, do not crash
+        return None, f"pinmm.linear.modes failed ({type(exc).__name__}: {exc})"
+
+
+def coupled_modes(params: Params) -> tuple[dict | None, str | None]:
+    """(modes, None) of the coupled system linearised on Example 1 with interaction
+    (frequencies [Hz], critical speeds [m/s], damping ratios, dominant motion), or
+    (None, note) when :func:`pinmm.linear.modes` fails."""
+    try:
+        md = modes(example_task(1), params, interaction=True)
+        return {"natural_frequencies_hz": [float(f) for f in md.natural_frequencies],
+                "critical_speeds_m_s": [float(v) for v in md.critical_speeds],
+                "damping_ratios": [float(z) for z in md.damping_ratios],
+                "dominant": list(md.dominant)}, None
+    except Exception as exc:  # another engineer's module: report it, do not crash
+        return None, f"the coupled modes failed ({type(exc).__name__}: {exc})"
