@@ -9,7 +9,9 @@ import pytest
 import pinmm
 from pinmm import ModelError, ModelFileNotFoundError, Params
 from pinmm.cli import main
-from pinmm.system.urdf import DEFAULT_URDF_PATH, generate_urdf, validate_urdf
+from pinmm.system.build import root_joint
+from pinmm.system.urdf import (BODY_HEIGHT, DEFAULT_URDF_PATH, VISUAL_LINKS, arm_base_column,
+                               generate_urdf, validate_urdf)
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -28,7 +30,8 @@ def test_cli_writes_the_same_file(tmp_path):
 def test_generation_is_deterministic_and_follows_params():
     assert generate_urdf() == generate_urdf(Params())
     text = generate_urdf(Params(l1=0.9, m2=5.0))
-    assert 'xyz="0.9 0.0 0"' in text and '<mass value="5.0"/>' in text
+    assert 'xyz="0.9 0.0 0.0"' in text and '<mass value="5.0"/>' in text
+    assert "-0.0" not in generate_urdf()  # yourdfpy's rpy signs are written plainly
 
 
 def test_pinocchio_facts():
@@ -48,7 +51,8 @@ def test_pinocchio_facts():
         assert m.upperPositionLimit[j + 1] >= 50 and m.lowerPositionLimit[j + 1] <= -50
     geom = pin.buildGeomFromUrdfString(m, DEFAULT_URDF_PATH.read_text(), pin.VISUAL)
     names = sorted(o.name.rsplit("_", 1)[0] for o in geom.geometryObjects)
-    assert names == ["end_effector", "front_wheel", "link1", "link2", "rear_wheel", "vehicle"]
+    # the vehicle carries two visuals: the body box and the arm-base column
+    assert names == sorted(VISUAL_LINKS + ("vehicle",))
 
 
 def test_summary():
@@ -66,14 +70,20 @@ def _broken(old: str, new: str) -> str:
 @pytest.mark.parametrize("text, match", [
     ("<robot", "malformed URDF XML"),
     ("<notrobot/>", "root element must be <robot>"),
-    (None, "missing joint"),
+    ("removed", r"single root link \(the vehicle\), got \['vehicle', 'link2'\]; pinmm needs two "
+                "revolute joints about Z in series"),
+    ("renamed", "joint 'theta2' not found; joints in the URDF: .*revolute joints in the URDF: "
+                r"\['theta1', 'elbow'\]: pass their names as joints=\(joint1, joint2\); pinmm "
+                "needs two revolute joints about Z in series from the root link"),
 ])
 def test_malformed(text, match, tmp_path):
-    if text is None:
-        t = generate_urdf()
+    t = generate_urdf()
+    if text == "removed":
         a = t.index('  <joint name="theta2"')
         b = t.index("</joint>", a) + len("</joint>")
         text = t[:a] + t[b:]
+    elif text == "renamed":
+        text = t.replace('<joint name="theta2"', '<joint name="elbow"')
     with pytest.raises(ModelError, match=match):
         validate_urdf(text)
 
@@ -81,25 +91,57 @@ def test_malformed(text, match, tmp_path):
 @pytest.mark.parametrize("old, new, match", [
     ('<joint name="theta1" type="revolute">', '<joint name="theta1" type="continuous">',
      "must be 'revolute'.*continuous"),
-    ('<axis xyz="0 0 1"/>', '<axis xyz="1 0 0"/>', "must turn about Z"),
+    ('<axis xyz="0.0 0.0 1.0"/>', '<axis xyz="1 0 0"/>', "joint 'theta1' must turn about Z"),
     ('<mass value="4.0"/>', '<mass value="-4.0"/>', "mass of link 'link1' is -4.0"),
     ('<mass value="4.0"/>', '<mass value="nan"/>', "finite"),
-    ('<link name="end_effector">', '<link name="tool">', "missing link.*end_effector"),
     ('<mass value="20.0"/>', '<mass value="0.0"/>', "'vehicle' must have a positive mass"),
-    ('<limit lower="-100.0" upper="100.0" effort="1e6" velocity="1e3"/>', '',
-     "needs a <limit>"),
-    ('<origin xyz="0.2 0.2 0" rpy="0 0 0"/>', '<origin xyz="0.2 0.2 0" rpy="0.1 0 0"/>',
-     "must lie in the XY plane"),
+    ('<limit effort="1000000.0" velocity="1000.0" lower="-100.0" upper="100.0"/>', '',
+     r"joint 'theta1': URDFIncompleteError: The <limit> .* is missing"),
+    ('<origin xyz="0.2 0.2 0.0" rpy="0.0 0.0 0.0"/>', '<origin xyz="0.2 0.2 0" rpy="0.1 0 0"/>',
+     "joint 'theta1' must lie in the XY plane"),
+    ('type="revolute"', 'type="hinge"', "joint 'theta1': URDFAttributeValueError"),
+    ('<origin xyz="0.0 0.0 0.0" rpy="0.0 0.0 0.0"/>\n      <mass value="20.0"/>',
+     '<mass value="20.0"/>', None),  # an <inertial> <origin> may be omitted (identity)
+    ('ixy="0.0" ixz="0.0" iyy="2.0"', 'ixz="0.0" iyy="2.0"',
+     r"the <inertia> of link 'vehicle' lacks \['ixy'\]"),
+    ('<sphere radius="0.045"/>', '<sphere radius="0.045"/><box size="1 1 1"/>',
+     "visual> of link 'end_effector' needs a <geometry> with exactly one"),
+    ('<sphere radius="0.045"/>', '', "needs a <geometry> with exactly one.*got 0"),
+    ('<mass value="4.0"/>', '', r"link 'link1' has an <inertial> without <mass"),
+    ('<joint name="theta2" type="revolute">', '<joint type="revolute">',
+     "a <joint> has no name attribute"),
+    ('<parent link="link1"/>', '<parent link="link9"/>',
+     r"joint 'theta2' refers to unknown link 'link9'; links in the URDF: \['vehicle'"),
+    ('<parent link="link1"/>', '<parent link="vehicle"/>',
+     "joint 2 'theta2' connects 'vehicle' -> 'link2', but it must start at link 1 'link1'"),
+    ('<joint name="end_effector_joint" type="fixed">',
+     '<joint name="end_effector_joint" type="floating">',
+     "joint 'end_effector_joint' has type 'floating'; only 'theta1' and 'theta2' may move"),
+    ('<parent link="link2"/>', '<parent link="link1"/>',
+     "end-effector link 'end_effector' is fixed to 'link1', but it must be fixed to 'link2'"),
+    ('<child link="rear_wheel"/>', '<child link="rear_axle"/>',
+     "link 'rear_axle' is the child of two joints"),
+    ('<parent link="rear_axle"/>\n    <child link="rear_wheel"/>',
+     '<parent link="rear_wheel"/>\n    <child link="rear_wheel"/>',
+     r"links \['rear_wheel'\] form a cycle, not connected to the root link 'vehicle'"),
+    ('<cylinder radius="0.025" length="0.7"/>', '<cylinder radius="0.025" length="-0.7"/>',
+     r"cylinder \(radius, length\) of visual of link 'link1' has non-positive size"),
     # what urdfdom only prints (and then loads anyway)
-    ('izz="2.0"', 'izz="abc"', "inertia izz of link 'vehicle'"),
+    ('izz="2.0"', 'izz="abc"', "yourdfpy cannot parse link 'vehicle' .*izz='abc'.*ValueError"),
     ('izz="2.0"', 'izz="nan"', "finite"),
     ('ixx="2.0"', 'ixx="-2.0"', "ixx of link 'vehicle' is -2.0"),
-    ('<box size="1.24 0.16 0.3"/>', '<box size="abc 0.16 0.3"/>', "box size of link 'vehicle'"),
+    ('<box size="1.24 0.16 0.3"/>', '<box size="abc 0.16 0.3"/>',
+     "yourdfpy cannot parse link 'vehicle' .*size='abc 0.16 0.3'"),
+    ('<box size="1.24 0.16 0.3"/>', '<box size="1.24 0.16"/>',
+     "box size of visual of link 'vehicle': expected 3 numbers"),
     ('<sphere radius="0.045"/>', '<sphere radius="0"/>', "non-positive size"),
     ('lower="-100.0" upper="100.0"', 'lower="-0.1" upper="0.1"', "wide limits"),
     ('lower="-100.0" upper="100.0"', 'lower="100.0" upper="-100.0"', "wide limits"),
 ])
 def test_invalid_content(old, new, match):
+    if match is None:
+        validate_urdf(_broken(old, new))
+        return
     with pytest.raises(ModelError, match=match):
         validate_urdf(_broken(old, new))
 
@@ -119,8 +161,8 @@ def test_urdf_must_agree_with_params(tmp_path):
         pinmm.MobileManipulator(urdf=path)
     pinmm.MobileManipulator(Params(m1=5.0), urdf=path)  # consistent: fine
     # the end-effector offset and link-2 mass position are checked too
-    path.write_text(_broken('<child link="end_effector"/>\n    <origin xyz="0.7 0 0"',
-                            '<child link="end_effector"/>\n    <origin xyz="0.9 0 0"'))
+    path.write_text(_broken('<child link="end_effector"/>\n    <origin xyz="0.7 0.0 0.0"',
+                            '<child link="end_effector"/>\n    <origin xyz="0.9 0.0 0.0"'))
     with pytest.raises(ModelError, match="end-effector offset"):
         pinmm.MobileManipulator(urdf=path)
 
@@ -130,3 +172,61 @@ def test_urdf_without_visuals_is_rejected():
     text = re.sub(r"<visual.*?</visual>", "", generate_urdf(), flags=re.S)
     with pytest.raises(ModelError, match="have no <visual>"):
         validate_urdf(text)
+
+
+def test_a_body_without_visual_is_rejected():
+    text = _broken('<visual name="link1">', '<collision name="link1">')
+    text = text.replace('<material name="link1"/>\n    </visual>', '</collision>', 1)
+    with pytest.raises(ModelError, match=r"link\(s\) \['link1'\] have no <visual>"):
+        validate_urdf(text)
+
+
+def _visuals(text: str) -> dict:
+    """link -> {visual name: (box size, origin translation)} of a URDF, read by yourdfpy."""
+    import io
+
+    import yourdfpy
+    robot = yourdfpy.URDF.load(io.BytesIO(text.encode()), build_scene_graph=False,
+                               load_meshes=False).robot
+    return {link.name: {v.name: (v.geometry.box.size if v.geometry.box is not None else None,
+                                 v.origin[:3, 3]) for v in link.visuals} for link in robot.links}
+
+
+@pytest.mark.parametrize("p", [Params(), Params(c=-0.3, e=0.5), Params(e=-0.45)])
+def test_arm_base_column_spans_from_the_body_to_the_arm_base(p):
+    vis = _visuals(generate_urdf(p))["vehicle"]
+    assert list(vis) == ["vehicle_body", "arm_base"]
+    size, origin = vis["arm_base"]
+    y0, y1 = arm_base_column(p)
+    assert y0 == (BODY_HEIGHT / 2 if p.e > 0 else -BODY_HEIGHT / 2) and y1 == p.e
+    assert origin[0] == p.c and origin[2] == 0.0
+    # the box's ends: the body's top (or bottom) and the arm base {0} at (c, e) in {B}
+    ends = sorted([origin[1] - size[1] / 2, origin[1] + size[1] / 2])
+    assert ends == pytest.approx(sorted([y0, y1]), abs=1e-15)
+    assert size[0] == size[2] < size[1]
+
+
+@pytest.mark.parametrize("e", [0.0, BODY_HEIGHT / 2, -BODY_HEIGHT / 2, 0.05])
+def test_no_arm_base_column_when_the_base_is_within_the_body(e):
+    p = Params(e=e)
+    assert arm_base_column(p) is None
+    assert list(_visuals(generate_urdf(p))["vehicle"]) == ["vehicle_body"]
+    validate_urdf(generate_urdf(p))
+
+
+def test_arm_base_column_is_visual_only():
+    """The column has no mass: without it, the Pinocchio model is the same bit for bit."""
+    import re
+    text = generate_urdf()
+    bare = re.sub(r'\s*<visual name="arm_base">.*?</visual>', "", text, flags=re.S)
+    assert '<visual name="arm_base">' in text and '<visual name="arm_base">' not in bare
+    m1 = pin.buildModelFromXML(text, root_joint(), "root")
+    m0 = pin.buildModelFromXML(bare, root_joint(), "root")
+    for a, b in zip(m0.inertias, m1.inertias):
+        assert a.toDynamicParameters().tobytes() == b.toDynamicParameters().tobytes()
+    assert [f.name for f in m0.frames] == [f.name for f in m1.frames]
+    # Pinocchio draws it on the vehicle's joint, at (c, (top + e)/2) in {B}
+    geom = pin.buildGeomFromUrdfString(m1, text, pin.VISUAL)
+    (col,) = [g for g in geom.geometryObjects
+              if g.parentJoint == 1 and abs(g.placement.translation[0] - Params().c) < 1e-15]
+    assert col.placement.translation[1] == pytest.approx((BODY_HEIGHT / 2 + Params().e) / 2)
