@@ -571,11 +571,13 @@ def validate_urdf(text: str, source: str = "<string>", *, joints=DEFAULT_JOINTS,
     for name in links:
         body_of(name)
 
-    for role, name, body in (("end-effector", end_effector, j2.child),
-                             ("rear axle", axles[0], vehicle), ("front axle", axles[1], vehicle)):
+    for role, name, body, arg in (
+            ("end-effector", end_effector, j2.child, "end_effector=..."),
+            ("rear axle", axles[0], vehicle, "axles=(rear, front)"),
+            ("front axle", axles[1], vehicle, "axles=(rear, front)")):
         if name not in links:
             raise ModelError(f"{source}: {role} link {name!r} not found; links in the URDF: "
-                             f"{list(links)}; {STRUCTURE}")
+                             f"{list(links)} (pass its name as {arg}); {STRUCTURE}")
         if body_of(name) != body:
             raise ModelError(f"{source}: {role} link {name!r} is fixed to {body_of(name)!r}, but "
                              f"it must be fixed to {body!r}; {STRUCTURE}")
