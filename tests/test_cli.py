@@ -294,8 +294,21 @@ def test_modes_command(capsys):
     alone = pinmm.modes()
     coupled = pinmm.modes(pinmm.example_task(1).with_speed(pinmm.Params().v), pinmm.Params())
     assert alone.table() in out and coupled.table() in out
-    assert main(["modes", "--example", "2"]) == 2
-    assert "Traceback" not in capsys.readouterr().err
+    assert main(["modes", "--example", "2"]) == 2  # not level: cannot be linearised
+    assert "alpha" in _one_clean_line(capsys.readouterr().err)
+
+
+def test_modes_options_and_json(tmp_path, capsys):
+    out = tmp_path / "modes.json"
+    assert main(["modes", "--elbow", "-1", "--set", "k1=1500", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "vehicle alone" in text and "with interaction, elbow -1" in text
+    data = json.loads(out.read_text())
+    p = pinmm.Params(k1=1500.0)
+    assert data["params"] == p.to_dict() and data["elbow"] == -1
+    # the file holds exactly what the API gives for the same inputs
+    assert data["coupled"] == json.loads(json.dumps(
+        pinmm.modes(pinmm.example_task(1).with_speed(p.v), p, elbow=-1).to_dict()))
 
 
 # ------------------------------------------------------------- 8. a user's URDF with other names
