@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, OutputError
+from .errors import InputError, OutputError, PinmmError
 
 _F64 = np.dtype(np.float64)
 _ND = np.ndarray
@@ -107,7 +107,7 @@ def check_output_path(path, what: str = "output file") -> Path:
     """Check that the file ``path`` can be written, creating nothing; return it as a Path.
 
     Raises:
-        InputError: ``path`` is not a str or os.PathLike, or is empty.
+        InputError: ``path`` is not a str or os.PathLike, is empty or ends with a separator.
         OutputError: ``path`` is a folder, a folder on the way is missing (the message names
             the first missing one: pinmm never creates folders) or is a file, or the folder or
             the existing file is not writable.
@@ -121,6 +121,8 @@ def check_output_path(path, what: str = "output file") -> Path:
         raw = os.fsdecode(raw)
     if not raw.strip():
         raise InputError(f"the {what} path {raw!r} is empty: give a file name")
+    if raw.endswith(("/", os.sep)):
+        raise InputError(f"the {what} path {raw!r} ends with a separator: give a file name")
     p = Path(raw)
     head = f"cannot write the {what} {raw!r}"
     if p.is_dir():
@@ -159,7 +161,7 @@ def output_path(path, what: str = "output file"):
     p = check_output_path(path, what)
     try:
         yield p
-    except OutputError:
+    except PinmmError:  # already says what went wrong (e.g. ModelFileNotFoundError)
         raise
     except OSError as exc:
         raise OutputError(f"cannot write the {what} {str(p)!r}: {exc.strerror or exc}") from exc

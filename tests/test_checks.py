@@ -139,6 +139,18 @@ def test_an_empty_path_is_an_input_error(path):
         check_output_path(path, "CSV file")
 
 
+def test_a_path_ending_with_a_separator_is_an_input_error(tmp_path):
+    with pytest.raises(InputError, match="ends with a separator: give a file name"):
+        check_output_path(f"{tmp_path}/new/", "CSV file")
+    assert not (tmp_path / "new").exists()
+
+
+def test_pinmm_errors_inside_pass_unchanged(tmp_path):
+    with pytest.raises(pinmm.ModelFileNotFoundError, match="inner"):
+        with output_path(tmp_path / "r.csv", "CSV file"):
+            raise pinmm.ModelFileNotFoundError("inner")
+
+
 @pytest.mark.parametrize("path", [None, 123, 1.5])
 def test_a_non_path_is_an_input_error(path):
     with pytest.raises(InputError, match=rf"the CSV file path {path!r} is invalid"):

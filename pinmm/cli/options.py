@@ -73,9 +73,9 @@ def add_param_options(parser: argparse.ArgumentParser) -> None:
                              "e.g. --set k1=1500")
 
 
-def add_task_options(parser: argparse.ArgumentParser, speed: bool = True) -> None:
-    """Options shared by the commands that simulate: task, parameters, interaction, elbow.
-    (``speed`` is accepted for compatibility and ignored: v and v_f are set with --set.)"""
+def add_task_options(parser: argparse.ArgumentParser) -> None:
+    """Options shared by the commands that simulate: task (--example, --alpha, --beta),
+    parameters (--set), --elbow, --no-interaction."""
     g = parser.add_argument_group("task and parameters")
     g.add_argument("--example", type=int, choices=(1, 2), default=1,
                    help="the paper's Example 1 (Y = 1.2 m) or 2 (Y = 0.35 X + 0.4 m)")
