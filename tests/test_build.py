@@ -203,3 +203,21 @@ def test_mobile_manipulator_from_the_committed_file_equals_generated():
     qd = np.array([0.3, 0.05, 0.1, -0.2, 0.4])
     assert _bits(a.mass_matrix(q)) == _bits(b.mass_matrix(q))
     assert _bits(a.bias_forces(q, qd)) == _bits(b.bias_forces(q, qd))
+
+
+def test_a_user_urdf_with_meshes_and_extra_fixed_links_builds(tmp_path):
+    """Meshes are not loaded (only Pinocchio's viewer would need the files); massless links
+    fixed anywhere (a camera on link 1) change nothing."""
+    text = generate_urdf().replace(
+        '<sphere radius="0.045"/>', '<mesh filename="package://tools/meshes/gripper.stl"/>')
+    text = text.replace("</robot>", '<link name="camera"><visual><geometry><box size="0.1 0.1 '
+                        '0.1"/></geometry></visual></link><joint name="camera_mount" '
+                        'type="fixed"><parent link="link1"/><child link="camera"/><origin '
+                        'xyz="0.3 0.05 0.1" rpy="0.3 0 1.2"/></joint></robot>')
+    path = tmp_path / "meshes.urdf"
+    path.write_text(text)
+    built = build_model(Params(), urdf=path)
+    ref = build_model(Params())
+    q = np.array([0.2, -0.01, 0.03, 0.8, -1.2])
+    assert _bits(pin.crba(built.model, built.model.createData(), q)) == \
+        _bits(pin.crba(ref.model, ref.model.createData(), q))

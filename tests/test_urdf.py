@@ -230,3 +230,13 @@ def test_arm_base_column_is_visual_only():
     (col,) = [g for g in geom.geometryObjects
               if g.parentJoint == 1 and abs(g.placement.translation[0] - Params().c) < 1e-15]
     assert col.placement.translation[1] == pytest.approx((BODY_HEIGHT / 2 + Params().e) / 2)
+
+
+def test_yourdfpy_parse_errors_name_the_element():
+    text = _broken('<sphere radius="0.045"/>', '<capsule radius="0.045" length="0.1"/>')
+    with pytest.raises(ModelError, match="yourdfpy cannot parse link 'end_effector'.*Unknown tag"):
+        validate_urdf(text)
+    text = _broken('<limit effort="1000000.0"', '<limit effort="lots"')
+    with pytest.raises(ModelError, match="yourdfpy cannot parse joint 'theta1' "
+                       r"\(<limit effort='lots'>\)"):
+        validate_urdf(text)

@@ -244,7 +244,7 @@ def read_urdf(path) -> str:
     if isinstance(name, bytes):
         raise InputError(f"urdf must be the path of a URDF file (a str or os.PathLike), got "
                          f"{type(path).__name__} giving bytes")
-    if "<robot" in name:
+    if name.lstrip().startswith("<"):
         shown = name if len(name) <= 60 else name[:57] + "..."
         raise ModelFileNotFoundError(f"URDF file not found: {shown!r} (urdf takes the path of a "
                                      "file, not URDF text: write the text to a file)")
