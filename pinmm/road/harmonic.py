@@ -1,9 +1,8 @@
-"""Road profiles: the ground height under each wheel.
+"""Harmonic road profiles: the paper's sine road, sums of sines, and level ground.
 
-A road is any object with ``height(X)`` and ``slope(X)`` (vectorised over X [m] in {S},
-returning [m] and [m/m]). :class:`HarmonicRoad` is the paper's U(X) = U0 sin(2 pi X / lambda);
-:class:`HarmonicSumRoad` is a sum of harmonics (e.g. an ISO 8608 realisation); :class:`FlatRoad`
-is level ground.
+:class:`HarmonicRoad` is the paper's U(X) = U0 sin(2 pi X / lambda); :class:`HarmonicSumRoad`
+is a sum of harmonics; :class:`FlatRoad` is level ground. All are unbounded (defined for every
+X [m] in {S}).
 """
 
 from __future__ import annotations
@@ -14,63 +13,14 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import ParameterError
+from ._validate import finite, fmt, positions, positive
+from .base import Road, check_road
 
 __all__ = ["HarmonicRoad", "HarmonicSumRoad", "FlatRoad", "check_road"]
 
 
-def check_road(road):
-    """Return ``road`` if it has callable ``height(X)`` and ``slope(X)`` returning finite
-    numbers at X = 0 [m]; else raise :class:`pinmm.ParameterError` saying what is missing."""
-    for name in ("height", "slope"):
-        if not callable(getattr(road, name, None)):
-            raise ParameterError(f"road must have a callable {name}(X) [m -> m, m/m] (like "
-                                 f"pinmm.HarmonicRoad), got {road!r}")
-    try:
-        vals = np.asarray([road.height(np.array([0.0, 1.0])), road.slope(np.array([0.0, 1.0]))],
-                          dtype=float)
-    except Exception as exc:  # noqa: BLE001 - any failure of a user's road is reported
-        raise ParameterError(f"road {road!r} failed on X = [0, 1] m: {exc}") from None
-    if vals.shape != (2, 2) or not np.all(np.isfinite(vals)):
-        raise ParameterError(f"road {road!r} must return one finite height and slope per X, got "
-                             f"{vals.tolist()} for X = [0, 1] m")
-    return road
-
-
-def _number(name: str, value, unit: str) -> float:
-    try:
-        return float(value)
-    except (TypeError, ValueError):
-        raise ParameterError(f"{name} = {value!r} [{unit}] is invalid: must be a number") from None
-
-
-def _positive(name: str, value: float, unit: str) -> float:
-    value = _number(name, value, unit)
-    if not math.isfinite(value) or value <= 0.0:
-        raise ParameterError(f"{name} = {value!r} [{unit}] is invalid: must be finite and > 0")
-    return value
-
-
-def _positions(X) -> np.ndarray:
-    """X [m] as a float array; non-numbers and non-finite positions raise InputError."""
-    from ..errors import InputError
-    try:
-        arr = np.asarray(X, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"X must be positions in metres (numbers), got {X!r}") from None
-    if not np.all(np.isfinite(arr)):
-        raise InputError(f"X must be finite positions [m], got {arr.tolist()}")
-    return arr
-
-
-def _finite(name: str, value: float, unit: str) -> float:
-    value = _number(name, value, unit)
-    if not math.isfinite(value):
-        raise ParameterError(f"{name} = {value!r} [{unit}] is invalid: must be finite")
-    return value
-
-
 @dataclass(frozen=True)
-class HarmonicRoad:
+class HarmonicRoad(Road):
     """U(X) = U0 sin(2 pi X / wavelength + phase), X in {S} [m].
 
     Args:
@@ -87,13 +37,15 @@ class HarmonicRoad:
     wavelength: float
     phase: float = 0.0
 
+    kind = "harmonic"
+
     def __post_init__(self) -> None:
-        u0 = _finite("U0", self.U0, "m")
+        u0 = finite("U0", self.U0, "m")
         if u0 < 0:
             raise ParameterError(f"U0 = {u0!r} [m] is invalid: must be >= 0")
         object.__setattr__(self, "U0", u0)
-        object.__setattr__(self, "wavelength", _positive("wavelength", self.wavelength, "m"))
-        object.__setattr__(self, "phase", _finite("phase", self.phase, "rad"))
+        object.__setattr__(self, "wavelength", positive("wavelength", self.wavelength, "m"))
+        object.__setattr__(self, "phase", finite("phase", self.phase, "rad"))
 
     @property
     def wavenumber(self) -> float:
@@ -102,31 +54,43 @@ class HarmonicRoad:
 
     def height(self, X):
         """Ground height U(X) [m] at horizontal position X [m] in {S}."""
-        return self.U0 * np.sin(self.wavenumber * _positions(X) + self.phase)
+        return self.U0 * np.sin(self.wavenumber * positions(X) + self.phase)
 
     def slope(self, X):
         """dU/dX [m/m] at X [m]; the wheel input rate is dU/dt = slope * dX/dt."""
         k = self.wavenumber
-        return self.U0 * k * np.cos(k * _positions(X) + self.phase)
+        return self.U0 * k * np.cos(k * positions(X) + self.phase)
 
     def curvature(self, X):
         """d^2U/dX^2 [1/m] at X [m]."""
         k = self.wavenumber
-        return -self.U0 * k * k * np.sin(k * _positions(X) + self.phase)
+        return -self.U0 * k * k * np.sin(k * positions(X) + self.phase)
+
+    def describe(self) -> str:
+        """E.g. 'harmonic road U0 = 0.03 m, wavelength = 0.3 m, phase = 0 rad'."""
+        return (f"harmonic road U0 = {fmt(self.U0)} m, wavelength = {fmt(self.wavelength)} m, "
+                f"phase = {fmt(self.phase)} rad")
+
+    def to_dict(self) -> dict:
+        """{"type": "harmonic", "U0": [m], "wavelength": [m], "phase": [rad]}."""
+        return {"type": self.kind, "U0": self.U0, "wavelength": self.wavelength,
+                "phase": self.phase}
 
 
 @dataclass(frozen=True)
-class HarmonicSumRoad:
-    """U(X) = sum_i A_i sin(2 pi X / L_i + phi_i): a sum of harmonics [m].
+class HarmonicSumRoad(Road):
+    """U(X) = sum_i A_i sin(2 pi X / L_i + phi_i): a sum of harmonics [m], X in {S} [m].
 
     Args:
         amplitudes: A_i [m] (any sign: a negative amplitude is a phase shift of pi);
-        wavelengths: L_i [m] (> 0); phases: phi_i [rad].
+        wavelengths: L_i [m] (> 0); phases: phi_i [rad]. Stored as tuples of floats.
     """
 
     amplitudes: tuple
     wavelengths: tuple
     phases: tuple
+
+    kind = "harmonic_sum"
 
     def __post_init__(self) -> None:
         try:
@@ -145,12 +109,12 @@ class HarmonicSumRoad:
             raise ParameterError("amplitudes and phases must be finite")
         if not np.all(np.isfinite(L)) or np.any(L <= 0):
             raise ParameterError(f"wavelengths must be finite and > 0, got {L.tolist()}")
-        object.__setattr__(self, "amplitudes", tuple(A))
-        object.__setattr__(self, "wavelengths", tuple(L))
-        object.__setattr__(self, "phases", tuple(P))
+        object.__setattr__(self, "amplitudes", tuple(A.tolist()))
+        object.__setattr__(self, "wavelengths", tuple(L.tolist()))
+        object.__setattr__(self, "phases", tuple(P.tolist()))
 
     def _terms(self, X):
-        X = _positions(X)
+        X = positions(X)
         A = np.asarray(self.amplitudes)
         k = 2.0 * np.pi / np.asarray(self.wavelengths)
         arg = np.multiply.outer(X, k) + np.asarray(self.phases)
@@ -166,15 +130,48 @@ class HarmonicSumRoad:
         A, k, arg = self._terms(X)
         return np.sum(A * k * np.cos(arg), axis=-1)
 
+    def curvature(self, X):
+        """d^2U/dX^2 [1/m] at X [m]."""
+        A, k, arg = self._terms(X)
+        return -np.sum(A * k * k * np.sin(arg), axis=-1)
+
+    def describe(self) -> str:
+        """E.g. 'sum of 3 harmonics, wavelengths 0.3-2 m, |amplitudes| <= 0.02 m'."""
+        n = len(self.amplitudes)
+        if n == 0:
+            return "sum of 0 harmonics (level ground)"
+        return (f"sum of {n} harmonic{'s' if n != 1 else ''}, wavelengths "
+                f"{fmt(min(self.wavelengths))}-{fmt(max(self.wavelengths))} m, |amplitudes| <= "
+                f"{fmt(max(abs(a) for a in self.amplitudes))} m")
+
+    def to_dict(self) -> dict:
+        """{"type": "harmonic_sum", "amplitudes": [m], "wavelengths": [m], "phases": [rad]}."""
+        return {"type": self.kind, "amplitudes": list(self.amplitudes),
+                "wavelengths": list(self.wavelengths), "phases": list(self.phases)}
+
 
 @dataclass(frozen=True)
-class FlatRoad:
+class FlatRoad(Road):
     """Level ground: U(X) = 0 [m] and dU/dX = 0 for every X [m] in {S}."""
+
+    kind = "flat"
 
     def height(self, X):
         """0 [m]."""
-        return np.zeros_like(_positions(X))
+        return np.zeros_like(positions(X))
 
     def slope(self, X):
         """0 [m/m]."""
-        return np.zeros_like(_positions(X))
+        return np.zeros_like(positions(X))
+
+    def curvature(self, X):
+        """0 [1/m]."""
+        return np.zeros_like(positions(X))
+
+    def describe(self) -> str:
+        """'flat road (U = 0 m)'."""
+        return "flat road (U = 0 m)"
+
+    def to_dict(self) -> dict:
+        """{"type": "flat"}."""
+        return {"type": self.kind}
