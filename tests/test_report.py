@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+import pinmm.signals
 from pinmm import plots, report, simulate
 from pinmm.cli import reproduce as cli_reproduce
 from pinmm.errors import InputError
@@ -122,19 +123,6 @@ def test_quantity_returns_a_copy_and_rejects_unknown_names(runs):
         plots.quantity(r, "speed")
 
 
-def test_every_label_names_its_unit():
-    for name, label in plots.QUANTITY_LABELS.items():
-        unit = plots.QUANTITY_UNITS[name]
-        assert label.endswith(f"[{unit}]"), (name, label)
-    for name in ("psi", "theta1", "theta2"):
-        assert plots.QUANTITY_UNITS[name] == "deg"
-    for name in ("tau1", "tau2"):
-        assert plots.QUANTITY_UNITS[name] == "N m"
-    for name in ("traction", "N1", "N2", "fx", "fy"):
-        assert plots.QUANTITY_UNITS[name] == "N"
-    assert set(plots.QUANTITY_UNITS) == set(plots.QUANTITY_LABELS)
-
-
 # --------------------------------------------------------------------------- plots: figures
 def test_time_history_figure_solid_with_dashed_without(runs):
     rw, ro = runs
@@ -148,7 +136,7 @@ def test_time_history_figure_solid_with_dashed_without(runs):
     np.testing.assert_allclose(lines[1].get_ydata(), np.degrees(ro.theta2))
     np.testing.assert_allclose(lines[0].get_xdata(), rw.t)
     assert ax.get_xlabel() == "t [s]"
-    assert ax.get_ylabel() == plots.QUANTITY_LABELS["theta2"] and "[deg]" in ax.get_ylabel()
+    assert ax.get_ylabel() == pinmm.signals.SIGNALS["theta2"].label and "[deg]" in ax.get_ylabel()
     with pytest.raises(InputError):
         plots.time_history_figure(rw, ro, "nope")
 
@@ -164,7 +152,7 @@ def test_trajectory_figure_draws_desired_and_both_paths(runs):
     np.testing.assert_allclose(without_line.get_ydata(), ro.ee[:, 1])
     assert (with_line.get_linestyle(), without_line.get_linestyle()) == ("-", "--")
     assert ax.get_xlabel().endswith("[m]") and ax.get_ylabel().endswith("[m]")
-    assert ax_err.get_ylabel() == plots.QUANTITY_LABELS["ee_error"]
+    assert ax_err.get_ylabel() == pinmm.signals.SIGNALS["ee_error"].label
     np.testing.assert_allclose(ax_err.get_lines()[0].get_ydata(), rw.ee_error)
 
 
@@ -213,8 +201,8 @@ def test_forces_figure_has_torques_traction_and_loads_with_zero_line(runs):
 def test_result_plot_uses_the_labels(runs):
     rw, _ = runs
     axes = rw.plot(quantities=("y", "psi"))
-    assert [ax.get_ylabel() for ax in axes] == [plots.QUANTITY_LABELS["y"],
-                                                plots.QUANTITY_LABELS["psi"]]
+    assert [ax.get_ylabel() for ax in axes] == [pinmm.signals.SIGNALS["y"].label,
+                                                pinmm.signals.SIGNALS["psi"].label]
     np.testing.assert_allclose(axes[1].get_lines()[0].get_ydata(), np.degrees(rw.psi))
     import matplotlib.pyplot as plt
     plt.close(axes[0].figure)
@@ -677,3 +665,7 @@ def test_compare_numbers_flags_every_changed_or_missing_value(tmp_path):
     assert "missing: runs.r.v" in out
     rc, out = _compare(tmp_path, old, changed, "--rtol", "1e-10", "--ignore", "s", "runs.r.v")
     assert rc == 0, out
+    noise = json.loads(json.dumps(old))
+    noise["a"]["l"][0] = 0.5 + 3e-15
+    assert _compare(tmp_path, old, noise, "--rtol", "0")[0] == 1
+    assert _compare(tmp_path, old, noise, "--rtol", "0", "--atol", "1e-14")[0] == 0
