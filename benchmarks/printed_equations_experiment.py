@@ -14,7 +14,7 @@ It simulates Example 1 with an independent harness built only on the closed-form
 * the interaction wrench (fx, fy, tau1): either the expanded Eqs. (9), (11), (12), printed or
   corrected, or the Newton-Euler recursion of Appendix A ((A-4), (A-8), (A-13), (A-15), (A-20),
   (A-22), (A-23)/(A-24)) with any subset of its printed errata switched on;
-* the arm: on the line by the inverse kinematics (``pinmm.tasks.arm_inverse_kinematics``, which
+* the arm: on the line by the inverse kinematics (``pinmm.kinematics.arm_inverse_kinematics``, which
   solves Eqs. (24)-(25)); its rates and accelerations either
   (a) exact, from the velocity and acceleration of the end effector (analytic Jacobian of
       Eqs. (20)-(21), checked against ``MobileManipulator.end_effector_jacobian`` and
@@ -59,7 +59,8 @@ from pinmm.studies import amplitude  # noqa: E402
 from pinmm.errors import ReachError, SingularityError  # noqa: E402
 from pinmm.params import Params  # noqa: E402
 from pinmm.simulate import section_v_steps  # noqa: E402
-from pinmm.tasks import arm_inverse_kinematics, example_task  # noqa: E402
+from pinmm.kinematics import arm_inverse_kinematics
+from pinmm.tasks import example_task  # noqa: E402
 from _common import write_json  # noqa: E402
 
 P = Params()

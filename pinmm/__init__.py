@@ -14,7 +14,8 @@ from .params import Params
 from .results import SimulationResult, SweepResult
 from .road import FlatRoad, HarmonicRoad, HarmonicSumRoad
 from .simulate import simulate
-from .tasks import StraightLine, arm_inverse_kinematics, example_task
+from .kinematics import arm_inverse_kinematics
+from .tasks import StraightLine, example_task
 from .system.urdf import generate_urdf, write_urdf
 
 __version__ = "0.1.0"

@@ -16,89 +16,26 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
-from .studies import SWEEP_OUTPUTS
 from .errors import InputError
+from .signals import signal
 
-__all__ = ["QUANTITY_LABELS", "QUANTITY_UNITS", "AMPLITUDE_LABELS", "COLORS", "quantity",
+__all__ = ["COLORS", "quantity",
            "sweep_values", "trajectory_figure", "time_history_figure", "amplitude_figure",
            "forces_figure", "save_figure"]
-
-#: Display unit of each plotted quantity (angles in degrees).
-QUANTITY_UNITS = {
-    "x": "m", "y": "m", "psi": "deg", "theta1": "deg", "theta2": "deg",
-    "tau1": "N m", "tau2": "N m", "traction": "N", "N1": "N", "N2": "N",
-    "F1": "N", "F2": "N", "fx": "N", "fy": "N", "ee_error": "m",
-}
-
-#: Axis label (with unit) of each quantity accepted by :func:`quantity`.
-QUANTITY_LABELS = {
-    "x": "x [m]",
-    "y": "y [m]",
-    "psi": r"$\psi$ [deg]",
-    "theta1": r"$\theta_1$ [deg]",
-    "theta2": r"$\theta_2$ [deg]",
-    "tau1": r"$\tau_1$ [N m]",
-    "tau2": r"$\tau_2$ [N m]",
-    "traction": "traction f [N]",
-    "N1": "rear wheel load N1 [N]",
-    "N2": "front wheel load N2 [N]",
-    "F1": "rear suspension force F1 [N]",
-    "F2": "front suspension force F2 [N]",
-    "fx": r"$f_x$ [N]",
-    "fy": r"$f_y$ [N]",
-    "ee_error": "end-effector error [m]",
-}
-
-#: Axis label (with unit) of the amplitude of each sweep quantity (angles in degrees).
-AMPLITUDE_LABELS = {
-    "y": "amplitude of y [m]",
-    "psi": r"amplitude of $\psi$ [deg]",
-    "theta1": r"amplitude of $\theta_1$ [deg]",
-    "theta2": r"amplitude of $\theta_2$ [deg]",
-    "tau1": r"amplitude of $\tau_1$ [N m]",
-    "tau2": r"amplitude of $\tau_2$ [N m]",
-    "N1": "amplitude of N1 [N]",
-    "N2": "amplitude of N2 [N]",
-}
 
 #: Line colours: with interaction, without interaction, desired path.
 COLORS = {"with": "tab:blue", "without": "tab:red", "desired": "0.35"}
 
-_ANGLES = ("psi", "theta1", "theta2")
-_SYMBOLS = {"y": "y", "psi": r"$\psi$", "theta1": r"$\theta_1$", "theta2": r"$\theta_2$",
-            "tau1": r"$\tau_1$", "tau2": r"$\tau_2$"}
-
-#: How to read each quantity from a SimulationResult: the sweep outputs of pinmm.studies
-#: (y, psi, theta1, theta2, tau1, tau2, N1, N2) and the other time histories.
-_GETTERS = {
-    "x": lambda r: r.x,
-    **SWEEP_OUTPUTS,
-    "traction": lambda r: r.traction,
-    "F1": lambda r: r.suspension_forces[:, 0],
-    "F2": lambda r: r.suspension_forces[:, 1],
-    "fx": lambda r: r.fx,
-    "fy": lambda r: r.fy,
-    "ee_error": lambda r: r.ee_error,
-}
-
-
-def _check_name(name: str, valid) -> None:
-    if name not in valid:
-        raise InputError(f"unknown quantity {name!r}; valid names: {list(valid)}")
-
 
 def quantity(result, name: str) -> np.ndarray:
-    """The samples of quantity ``name`` of a :class:`pinmm.results.SimulationResult`, in display
-    units: "x", "y" [m]; "psi", "theta1", "theta2" converted from rad to [deg]; "tau1", "tau2"
-    [N m]; "traction", "N1", "N2" (wheel loads incl. preload), "F1", "F2" (suspension forces),
-    "fx", "fy" [N]; "ee_error" [m]. Returns a new float array of shape (N,).
+    """The samples of signal ``name`` (:data:`pinmm.signals.SIGNALS`) of a
+    :class:`pinmm.SimulationResult`, in display units (angles converted from rad to [deg],
+    everything else SI). Returns a new float array of shape (N,).
 
     Raises:
-        InputError: ``name`` is not one of the names above.
+        InputError: ``name`` is not a signal, or the result lacks it.
     """
-    _check_name(name, _GETTERS)
-    values = np.array(_GETTERS[name](result), dtype=float)
-    return np.degrees(values) if name in _ANGLES else values
+    return signal(name).display(result)
 
 
 def sweep_values(sweep, name: str) -> np.ndarray:
@@ -107,8 +44,7 @@ def sweep_values(sweep, name: str) -> np.ndarray:
     loads [N])."""
     if name not in sweep.amplitudes:
         raise InputError(f"the sweep has no amplitude {name!r}; it has {sorted(sweep.amplitudes)}")
-    a = np.array(sweep.amplitudes[name], dtype=float)
-    return np.degrees(a) if name in _ANGLES else a
+    return signal(name).display_scale * np.array(sweep.amplitudes[name], dtype=float)
 
 
 def _title(result) -> str:
@@ -146,7 +82,7 @@ def trajectory_figure(with_result, without_result) -> Figure:
     ax_err.plot(without_result.t, without_result.ee_error, "--", color=COLORS["without"], lw=1.0,
                 label="without interaction")
     ax_err.set_xlabel("t [s]")
-    ax_err.set_ylabel(QUANTITY_LABELS["ee_error"])
+    ax_err.set_ylabel(signal("ee_error").label)
     ax_err.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
     ax_err.grid(True, alpha=0.3)
     return fig
@@ -155,7 +91,7 @@ def trajectory_figure(with_result, without_result) -> Figure:
 def time_history_figure(with_result, without_result, name: str) -> Figure:
     """Figs. 4-7 and 9-12: quantity ``name`` (see :func:`quantity`) against time [s], solid
     with dynamic interaction and dashed without, as in the paper."""
-    _check_name(name, _GETTERS)
+    sig = signal(name)
     fig = Figure(figsize=(7.0, 3.4), layout="constrained")
     ax = fig.subplots()
     ax.plot(with_result.t, quantity(with_result, name), "-", color=COLORS["with"], lw=1.2,
@@ -163,7 +99,7 @@ def time_history_figure(with_result, without_result, name: str) -> Figure:
     ax.plot(without_result.t, quantity(without_result, name), "--", color=COLORS["without"],
             lw=1.2, label="without dynamic interaction")
     ax.set_xlabel("t [s]")
-    ax.set_ylabel(QUANTITY_LABELS[name])
+    ax.set_ylabel(sig.label)
     ax.set_title(_title(with_result), fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
@@ -203,8 +139,9 @@ def amplitude_figure(sweep_with, sweep_without, name: str, linear_with=None,
                        label=r"v = $f_n \lambda$ (vehicle alone)" if first else None)
             first = False
     ax.set_xlabel("vehicle speed v [m/s] (v_f = v)")
-    ax.set_ylabel(AMPLITUDE_LABELS.get(name, f"amplitude of {name}"))
-    ax.set_title(f"Amplitude of {_SYMBOLS.get(name, name)} against speed", fontsize=10)
+    sig = signal(name)
+    ax.set_ylabel(sig.amplitude_label)
+    ax.set_title(f"Amplitude of {sig.symbol} against speed", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     return fig
@@ -223,7 +160,7 @@ def forces_figure(result) -> Figure:
     ax_tau.set_ylabel("actuator torque [N m]")
     ax_f.plot(result.t, quantity(result, "traction"), "-", color="tab:purple", lw=1.1,
               label="traction f")
-    ax_f.set_ylabel(QUANTITY_LABELS["traction"])
+    ax_f.set_ylabel(signal("traction").label)
     ax_n.plot(result.t, quantity(result, "N1"), "-", color="tab:orange", lw=1.1,
               label="N1 (rear)")
     ax_n.plot(result.t, quantity(result, "N2"), "-", color="tab:brown", lw=1.1,

@@ -14,17 +14,14 @@ from ._checks import as_scalar
 from .errors import InputError
 from .params import Params
 from .results import SweepResult
+from .signals import SIGNALS, SWEEP_SIGNALS
 from .simulate import simulate
 from .tasks import StraightLine
 
 __all__ = ["amplitude", "steady_window", "sweep", "SWEEP_OUTPUTS"]
 
-#: Outputs of a time-domain sweep and how to read them from a SimulationResult.
-SWEEP_OUTPUTS = {
-    "y": lambda r: r.y, "psi": lambda r: r.psi, "theta1": lambda r: r.theta1,
-    "theta2": lambda r: r.theta2, "tau1": lambda r: r.tau1, "tau2": lambda r: r.tau2,
-    "N1": lambda r: r.wheel_loads[:, 0], "N2": lambda r: r.wheel_loads[:, 1],
-}
+#: Outputs of a time-domain sweep: the registry's sweep signals (pinmm.signals).
+SWEEP_OUTPUTS = SWEEP_SIGNALS
 
 
 def _refine(t: np.ndarray, s: np.ndarray, i: int) -> float:
@@ -102,7 +99,8 @@ def _one_speed(args):
                  elbow=elbow, dt=dt, rtol=rtol, atol=atol)
     if not r.finished:
         return {k: math.nan for k in outputs}, r.status + ": " + r.message, window
-    return {k: amplitude(SWEEP_OUTPUTS[k](r), r.t, window) for k in outputs}, r.status, window
+    return ({k: amplitude(SIGNALS[k].values(r), r.t, window) for k in outputs}, r.status,
+            window)
 
 
 class _Progress:
@@ -216,4 +214,4 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
                        params=params, task=task, elbow=int(elbow),
                        window=float(max(r[2] for r in results)),
                        status=[r[1] for r in results], wall_time=time.perf_counter() - start,
-                       extra={"windows": [r[2] for r in results], "t_settle": t_settle})
+                       windows=np.array([r[2] for r in results]), t_settle=t_settle)

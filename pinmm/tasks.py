@@ -1,4 +1,4 @@
-"""End-effector tasks and the two-link arm's inverse kinematics.
+"""End-effector tasks: where the end effector should be.
 
 A task gives the desired end-effector position, velocity and acceleration in {S} at time t.
 :class:`StraightLine` is the paper's line Y = alpha X + beta travelled at constant speed v_f
@@ -13,13 +13,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from ._checks import as_scalar
-from .errors import InputError, ReachError, SingularityError
+from .errors import InputError
 from .params import Params
 
-__all__ = ["StraightLine", "example_task", "arm_inverse_kinematics", "SINGULARITY_TOL"]
-
-#: A target closer than this [m] to full stretch (l1 + l2) or full fold (|l1 - l2|) is singular.
-SINGULARITY_TOL = 1e-6
+__all__ = ["StraightLine", "example_task"]
 
 
 @dataclass(frozen=True)
@@ -52,6 +49,8 @@ class StraightLine:
             if v_f < 0:
                 raise InputError(f"v_f = {v_f} [m/s] is invalid: must be >= 0")
             object.__setattr__(self, "v_f", v_f)
+        phi = math.atan(self.alpha)
+        object.__setattr__(self, "_direction", (math.cos(phi), math.sin(phi)))
 
     def with_speed(self, v_f: float) -> "StraightLine":
         """The same line travelled at ``v_f`` [m/s]."""
@@ -78,6 +77,13 @@ class StraightLine:
         return (np.array([X, self.alpha * X + self.beta]), np.array([v_f * c, v_f * s]),
                 np.zeros(2))
 
+    def target(self, t: float) -> tuple[float, float, float, float, float, float]:
+        """(X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] in {S} at time t [s] as floats (the
+        formulations' fast path; ``v_f`` must be resolved)."""
+        c, s = self._direction
+        X = self.v_f * t * c
+        return X, self.alpha * X + self.beta, self.v_f * c, self.v_f * s, 0.0, 0.0
+
     def describe(self) -> str:
         """e.g. 'Y = 0.35 X + 0.4 m at v_f = 0.3 m/s'."""
         v = "params.v_f" if self.v_f is None else f"{self.v_f:g} m/s"
@@ -92,55 +98,3 @@ def example_task(number: int) -> StraightLine:
     if number == 2:
         return StraightLine(0.35, 0.40, name="Example 2")
     raise InputError(f"example number must be 1 or 2, got {number!r}")
-
-
-def arm_inverse_kinematics(params: Params, x: float, y: float, psi: float, target,
-                           elbow: int = 1, t: float | None = None) -> tuple[float, float]:
-    """Joint angles (theta1, theta2) [rad] that put the end effector at ``target`` (X, Y) [m] in
-    {S}, with the vehicle CoM at (x, y) [m] and pitch psi [rad].
-
-    Args:
-        elbow: +1 for theta2 > 0 (default), -1 for theta2 < 0.
-        t: the time [s], only used in error messages.
-
-    Raises:
-        ReachError: the target is farther than l1 + l2 or closer than |l1 - l2| from {0}.
-        SingularityError: the target is within ``SINGULARITY_TOL`` of those limits.
-    """
-    p = params
-    if not isinstance(p, Params):
-        raise InputError(f"params must be a pinmm.Params, got {p!r}")
-    if isinstance(elbow, bool) or not isinstance(elbow, (int, np.integer)) or elbow not in (1, -1):
-        raise InputError(f"elbow = {elbow!r} is invalid: must be +1 (theta2 > 0) or -1")
-    try:
-        tx, ty = (float(v) for v in target)
-    except (TypeError, ValueError):
-        raise InputError(f"target must be a point (X, Y) [m] in {{S}}, got {target!r}") from None
-    x, y, psi = as_scalar(x, "x"), as_scalar(y, "y"), as_scalar(psi, "psi")
-    if not (math.isfinite(tx) and math.isfinite(ty)):
-        raise InputError(f"target must be finite, got ({tx}, {ty})")
-    target = (tx, ty)
-    cp, sp = math.cos(psi), math.sin(psi)
-    # arm base {0} in {S}, and the target in {0}
-    bx = x + cp * p.c - sp * p.e
-    by = y + sp * p.c + cp * p.e
-    dx, dy = float(target[0]) - bx, float(target[1]) - by
-    rx, ry = cp * dx + sp * dy, -sp * dx + cp * dy
-    d = math.hypot(rx, ry)
-    outer, inner = p.l1 + p.l2, abs(p.l1 - p.l2)
-    when = f" at t = {t:.6g} s" if t is not None else ""
-    if not (inner <= d <= outer):
-        raise ReachError(
-            f"end-effector target ({float(target[0]):.6g}, {float(target[1]):.6g}) m{when} is at "
-            f"distance {d:.6g} m from the arm base, outside the reach [{inner:.6g}, {outer:.6g}] m "
-            "(|l1 - l2|, l1 + l2)")
-    if d > outer - SINGULARITY_TOL or d < inner + SINGULARITY_TOL:
-        raise SingularityError(
-            f"end-effector target{when} is at distance {d:.9g} m from the arm base, within "
-            f"{SINGULARITY_TOL:g} m of the {'full stretch' if d > outer - SINGULARITY_TOL else 'fold'}"
-            f" limit {outer if d > outer - SINGULARITY_TOL else inner:.9g} m: the arm is singular")
-    c2 = (d * d - p.l1 * p.l1 - p.l2 * p.l2) / (2.0 * p.l1 * p.l2)
-    c2 = min(1.0, max(-1.0, c2))
-    th2 = math.copysign(math.acos(c2), elbow)
-    th1 = math.atan2(ry, rx) - math.atan2(p.l2 * math.sin(th2), p.l1 + p.l2 * c2)
-    return th1, th2

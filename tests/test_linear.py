@@ -27,9 +27,10 @@ import pytest
 
 from pinmm.studies import amplitude
 from pinmm.errors import InputError
-from pinmm.linear import (FREQUENCY_RESPONSE_OUTPUTS, OUTPUT_NAMES, Modes, _serial_twin,
-                          add_modes_arguments, cli_modes, frequency_response, linearize, modes,
-                          vehicle_alone_matrices)
+from pinmm.cli.modes import add_modes_arguments, cli_modes
+from pinmm.linear import (FREQUENCY_RESPONSE_OUTPUTS, OUTPUT_NAMES, Modes, frequency_response,
+                          linearize, modes, vehicle_alone_matrices)
+from pinmm.linear.model import _serial_twin
 from pinmm.system.model import MobileManipulator
 from pinmm.params import Params
 from pinmm.simulate import simulate
@@ -504,7 +505,6 @@ def test_pinocchio_composite_root_derivatives_are_wrong_upstream():
     import pinocchio as pin
 
     from pinmm import MobileManipulator
-    from pinmm.linear import _serial_twin
     mm = MobileManipulator()
     rng = np.random.default_rng(4)
     q, v, a = rng.uniform(-1, 1, 5), rng.normal(size=5), rng.normal(size=5)

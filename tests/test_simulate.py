@@ -8,7 +8,7 @@ import pytest
 import pinmm
 from pinmm import InputError, Params, PinmmError, StraightLine, example_task, simulate
 from pinmm.studies import amplitude
-from pinmm.simulate import TrackingProblem
+from pinmm.formulations.servo import TrackingProblem
 
 
 @pytest.fixture(scope="module")
@@ -48,9 +48,31 @@ def test_tracking_error(number, interaction):
     assert np.allclose(r.ee[:, 0], 0.3 * r.t * math.cos(math.atan(r.task.alpha)), atol=1e-8)
 
 
-def test_t_end_off_the_sampling_grid():
+def test_t_end_off_the_sampling_grid_ends_on_t_end():
+    """dt does not divide t_end: the exact method adds a last sample at t_end itself (it used
+    to stop at 1.23 s and say "reached t_end = 1.2345 s")."""
     r = simulate(example_task(1), t_end=1.2345, dt=0.01)
-    assert r.finished and r.t[-1] == pytest.approx(1.23, abs=1e-12)
+    assert r.finished and r.t[-1] == 1.2345 and r.t[-2] == pytest.approx(1.23, abs=1e-12)
+    assert r.message == "reached t_end = 1.2345 s"
+    ref = simulate(example_task(1), t_end=1.2345, dt=0.0005)  # 1.2345 is on this grid
+    assert abs(r.y[-1] - ref.y[-1]) < 1e-9 and abs(r.tau1[-1] - ref.tau1[-1]) < 1e-7
+
+
+def test_paper_method_says_where_it_ended_off_the_grid():
+    r = simulate(example_task(1), t_end=1.0, dt=0.03, method="paper", interaction=False)
+    assert r.finished and r.t[-1] == pytest.approx(0.99, abs=1e-12)
+    assert "ended at t = 0.99 s" in r.message and "t_end = 1 s" in r.message
+
+
+@pytest.mark.parametrize("interaction", [True, False])
+def test_paper_method_step_too_large_says_so(interaction):
+    """dt = 0.3 s blows the Section V scheme up in one step; it used to be reported as 'left
+    workspace, 3.94 m from the arm base'."""
+    r = simulate(example_task(1), t_end=1.0, dt=0.3, method="paper", interaction=interaction)
+    assert r.status == "step too large"
+    assert "dt = 0.3 s is too large for the method" in r.message and "use dt <=" in r.message
+    ok = simulate(example_task(1), t_end=1.0, dt=0.05, method="paper", interaction=interaction)
+    assert ok.finished
 
 
 def test_elbow_down_branch():
@@ -121,7 +143,7 @@ def test_paper_method_converges_towards_exact():
     errors = []
     for dt in (0.01, 0.005, 0.0025):
         r = simulate(task, t_end=3.0, dt=dt, method="paper", epsilon=1e-9)
-        assert r.finished and r.extra["nonconverged_steps"] == 0
+        assert r.finished and r.nonconverged_steps == 0
         k = int(round(dt / 0.0025))
         errors.append(np.max(np.abs(r.y - exact.y[::k][: r.y.size])))
     assert 1.7 < errors[0] / errors[1] < 2.3
@@ -145,7 +167,7 @@ def test_paper_method_iterates_to_epsilon(ex1):
 
 def test_paper_method_reports_non_convergence():
     r = simulate(example_task(1), t_end=0.5, method="paper", epsilon=1e-300, max_iterations=1)
-    assert r.extra["nonconverged_steps"] > 0 and "did not reach epsilon" in r.message
+    assert r.nonconverged_steps > 0 and "did not reach epsilon" in r.message
 
 
 def _vehicle_frf(p: Params, omega: float):
@@ -201,11 +223,12 @@ def test_singular_system_stops_cleanly(monkeypatch):
     """Raise the rank threshold so that it trips mid-run: the run stops with status
     'singular', keeps its samples and returns no exploding values."""
     import importlib
-    sim = importlib.import_module("pinmm.simulate")
+    sim = importlib.import_module("pinmm.formulations.servo")
     ok = simulate(example_task(1), t_end=3.0)
-    rc = ok.extra["rcond"]
-    assert np.all(rc > 1e-3)  # the real Example 1 is far from singular
     prob = TrackingProblem(pinmm.MobileManipulator(), example_task(1).resolved(Params()))
+    rc = np.array([prob.evaluate(t, np.concatenate([ok.q[i, 1:3], ok.qd[i, 1:3], np.zeros(3)]),
+                                 full=True)[1].rcond for i, t in enumerate(ok.t)])
+    assert np.all(rc > 1e-3)  # the real Example 1 is far from singular
     A, _ = prob.servo_system(0.0, np.zeros(7))
     assert 1.0 / np.linalg.cond(A) > 1e-4
     assert rc.min() < rc[0]
@@ -305,7 +328,7 @@ def test_result_records_its_options(ex1):
     assert ex1.integrator == "LSODA" and ex1.epsilon is None
     assert isinstance(ex1.road, pinmm.HarmonicRoad)
     d = r.to_dict()["inputs"]
-    assert d["deflection"] == "exact" and d["epsilon"] == 1e-3 and "HarmonicRoad" in d["road"]
+    assert d["deflection"] == "exact" and d["epsilon"] == 1e-3 and d["road"]["type"] == "harmonic"
 
 
 def test_every_integrator_gives_the_same_run():
@@ -320,6 +343,6 @@ def test_every_integrator_gives_the_same_run():
 
 def test_work_atol():
     r = simulate(example_task(1), t_end=2.0, work_atol=1e-8)
-    assert r.extra["work_atol"] == 1e-8
+    assert r.work_atol == 1e-8
     with pytest.raises(InputError, match=r"work_atol = -1.0 \[J\]"):
         simulate(example_task(1), work_atol=-1.0)

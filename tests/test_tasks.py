@@ -8,7 +8,7 @@ import pytest
 import pinmm
 from pinmm import (InputError, Params, ReachError, SingularityError, StraightLine,
                    arm_inverse_kinematics, example_task)
-from pinmm.tasks import SINGULARITY_TOL
+from pinmm.kinematics import SINGULARITY_TOL
 
 from conftest import random_params
 

@@ -21,11 +21,12 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .._checks import as_scalar, as_vector, vectors5
+from .._checks import as_vector, vectors5
 from ..errors import InputError
 from ..params import Params
-from ..road import HarmonicRoad, check_road
+from ..road import HarmonicRoad
 from .build import build_model
+from .forces import DEFLECTIONS, ForceSet
 
 __all__ = ["MobileManipulator", "COORDINATES", "FRAME_POINTS"]
 
@@ -35,7 +36,6 @@ COORDINATES = ("x", "y", "psi", "theta1", "theta2")
 FRAME_POINTS = ("com", "rear_axle", "front_axle", "joint1", "link1_com", "joint2",
                 "link2_com", "end_effector")
 
-_DEFLECTIONS = ("small_angle", "exact")
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -63,12 +63,17 @@ class MobileManipulator:
             ``"exact"`` (y -/+ l sin psi: a potential force, used for energy checks).
         road: ground profile under the wheels (``height(X)``, ``slope(X)``); default
             ``HarmonicRoad(params.U0, params.wavelength)``.
+        forces: the user's force elements (objects with ``generalized_force(t, q, qd)`` ->
+            (5,) [N, N, N m, N m, N m], see :mod:`pinmm.system.forces`), added to the
+            suspension, the weight compensation and the traction.
 
     Attributes:
         model, data: the Pinocchio model and its data (5 DoF, gravity -g Y).
         params: the :class:`Params`.
         road: the road profile.
         deflection: the spring deflection option.
+        forces: the :class:`pinmm.system.forces.ForceSet` (suspension, weight compensation,
+            traction, the user's elements).
 
     Example:
         >>> import numpy as np, pinmm
@@ -81,16 +86,17 @@ class MobileManipulator:
     """
 
     def __init__(self, params: Params | None = None, urdf=None, deflection: str = "small_angle",
-                 road=None):
+                 road=None, forces=None):
         if params is None:
             params = Params()
         if not isinstance(params, Params):
             raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
-        if deflection not in _DEFLECTIONS:
-            raise InputError(f"deflection must be one of {_DEFLECTIONS}, got {deflection!r}")
+        if deflection not in DEFLECTIONS:
+            raise InputError(f"deflection must be one of {DEFLECTIONS}, got {deflection!r}")
         self.params = params
         self.deflection = deflection
         built = build_model(params, urdf)
+        self._urdf_arg = urdf
         self.urdf_text, self.urdf_source = built.text, built.source
         self.model = built.model
         self.data = self.model.createData()
@@ -98,8 +104,8 @@ class MobileManipulator:
         self._model0 = self.model.copy()
         self._model0.gravity = pin.Motion.Zero()
         self._data0 = self._model0.createData()
-        self.road = (check_road(road) if road is not None
-                     else HarmonicRoad(params.U0, params.wavelength))
+        self.forces = ForceSet(params, road if road is not None
+                               else HarmonicRoad(params.U0, params.wavelength), deflection, forces)
         fid = self.model.getFrameId
         self._fid = {name: fid(name) for name in ("vehicle", "rear_axle", "front_axle",
                                                    "link1", "link2", "end_effector")}
@@ -108,42 +114,35 @@ class MobileManipulator:
         for _ in range(self.model.njoints):
             self._fext.append(pin.Force.Zero())
         self._zero5 = np.zeros(5)
-        p = params
-        self._weight = p.m_B * p.g
-        self._preload = p.static_preload
+        self._weight = self.forces.weight.weight
+
+    @property
+    def road(self):
+        """The road profile under the wheels (``height(X)`` [m], ``slope(X)`` [m/m])."""
+        return self.forces.road
+
+    @road.setter
+    def road(self, road) -> None:  # TEMPORARY during the restructure (linear sets it)
+        self.forces = self.forces.with_road(road)
+
+    def frame_id(self, name: str) -> int:
+        """Pinocchio frame id of ``name``: "vehicle", "rear_axle", "front_axle", "link1",
+        "link2" or "end_effector"."""
+        return self._fid[name]
+
+    def joint_id(self, name: str) -> int:
+        """Pinocchio joint id of ``name``: "root", "theta1" or "theta2"."""
+        return self._jid[name]
+
+    def with_road(self, road) -> "MobileManipulator":
+        """The same system (URDF, deflection, the user's forces) on another road."""
+        return MobileManipulator(self.params, self._urdf_arg, self.deflection, road,
+                                 list(self.forces.user))
 
     # ------------------------------------------------------------------ helpers
     @staticmethod
     def _q(q, name: str = "q") -> np.ndarray:
         return as_vector(q, name, 5)
-
-    def _road_inputs(self, x: float, xd: float):
-        """(U1, U2, dU1, dU2) [m, m/s] under the nominal wheel positions x - b, x + a - b."""
-        p, road = self.params, self.road
-        X1, X2 = x - p.b, x + p.a - p.b
-        if type(road) is HarmonicRoad:  # scalar fast path of the paper's road
-            k, U0, ph = road.wavenumber, road.U0, road.phase
-            a1, a2 = k * X1 + ph, k * X2 + ph
-            return (U0 * math.sin(a1), U0 * math.sin(a2), U0 * k * math.cos(a1) * xd,
-                    U0 * k * math.cos(a2) * xd)
-        X = np.array([X1, X2])
-        U = np.asarray(road.height(X), dtype=float)
-        dU = np.asarray(road.slope(X), dtype=float) * xd
-        return float(U[0]), float(U[1]), float(dU[0]), float(dU[1])
-
-    def _suspension(self, q, qd) -> tuple[float, float]:
-        p = self.params
-        y, psi, yd, psid = q[1], q[2], qd[1], qd[2]
-        U1, U2, dU1, dU2 = self._road_inputs(q[0], qd[0])
-        if self.deflection == "small_angle":
-            s1, s2, ds1, ds2 = p.b * psi, (p.a - p.b) * psi, p.b * psid, (p.a - p.b) * psid
-        else:
-            sp, cp = math.sin(psi), math.cos(psi)
-            s1, s2 = p.b * sp, (p.a - p.b) * sp
-            ds1, ds2 = p.b * cp * psid, (p.a - p.b) * cp * psid
-        F1 = p.k1 * (U1 - y + s1) + p.c1 * (dU1 - yd + ds1)
-        F2 = p.k2 * (U2 - y - s2) + p.c2 * (dU2 - yd - ds2)
-        return float(F1), float(F2)
 
     def _fext_root(self, psi: float, F1: float, F2: float, lift: float) -> pin.Force:
         """Root-local spatial force of: the world-vertical forces F1 at the rear axle, F2 at
@@ -285,28 +284,33 @@ class MobileManipulator:
         """Spring-damper forces (F1 rear, F2 front) [N], vertical in {S}, positive upward on the
         vehicle, excluding the static preload; the road is read under the nominal wheel
         positions X1 = x - b, X2 = x + a - b with dU/dt = U'(X) xd."""
-        return self._suspension(self._q(q), self._q(qd, "qd"))
+        return self.forces.suspension_forces(0.0, self._q(q), self._q(qd, "qd"))
 
     def wheel_loads(self, q, qd) -> tuple[float, float]:
         """Normal wheel loads (N1 rear, N2 front) [N], including the static preload of the
         vehicle's weight (lever rule); a wheel lifts off when its load is <= 0."""
-        F1, F2 = self.suspension_forces(q, qd)
-        return (self._preload[0] + F1, self._preload[1] + F2)
+        q, qd = self._q(q), self._q(qd, "qd")
+        return tuple(float(s.load(0.0, q, qd)) for s in self.forces.suspension)
 
     def suspension_generalized_forces(self, q, qd) -> np.ndarray:
         """Generalized force (5,) [N, N, N m, 0, 0] of the suspension, computed by Pinocchio from
         the forces F1, F2 applied as external wrenches at the axle points (= J_axle^T F)."""
         q, qd = self._q(q), self._q(qd, "qd")
-        F1, F2 = self._suspension(q, qd)
+        F1, F2 = self.forces.suspension_forces(0.0, q, qd)
         self._fext[1] = self._fext_root(q[2], F1, F2, 0.0)
         return -pin.rnea(self._model0, self._data0, q, self._zero5, self._zero5, self._fext)
+
+    def external_generalized_forces(self, q, qd, t: float = 0.0) -> np.ndarray:
+        """Generalized force (5,) [N, N, N m, N m, N m] of the force elements at time t [s]:
+        the suspension and the user's elements (the weight compensation is already part of
+        :meth:`inverse_dynamics`, and the traction is an unknown)."""
+        return self.forces.generalized_force(t, self._q(q), self._q(qd, "qd"),
+                                             include_weight=False)
 
     def traction_generalized_force(self, q, f) -> np.ndarray:
         """Generalized force (5,) of a horizontal traction ``f`` [N] in {S} at the rear axle:
         f [1, 0, b sin psi, 0, 0]."""
-        q = self._q(q)
-        f = as_scalar(f, "f")
-        return f * np.array([1.0, 0.0, self.params.b * math.sin(q[2]), 0.0, 0.0])
+        return self.forces.traction.generalized_force(self._q(q), f)
 
     def interaction_wrench(self, q, qd, qdd) -> np.ndarray:
         """(fx [N], fy [N], tau1 [N m]): the force and torque the vehicle exerts on link 1 at the
@@ -332,7 +336,7 @@ class MobileManipulator:
         """Residual (2,) [N, N m] of the y and psi equations of motion for the motion
         (q, qd, qdd) with the traction of :meth:`actuation`: zero on a physical trajectory."""
         tau = self.inverse_dynamics(q, qd, qdd)
-        Q = self.suspension_generalized_forces(q, qd)
+        Q = self.external_generalized_forces(q, qd)
         Qf = self.traction_generalized_force(q, tau[0])
         return (tau - Q - Qf)[1:3]
 

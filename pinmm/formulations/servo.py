@@ -1,0 +1,364 @@
+"""The servo-constraint formulation: the end effector tracks its line exactly (MODEL.md, "Task").
+
+The state is s = (y, psi, dy, dpsi) plus three work integrals (external forces, traction,
+actuators) [m, rad, m/s, rad/s, J, J, J]. At each evaluation the arm pose comes from the
+inverse kinematics (:mod:`pinmm.kinematics`, so the end effector is on the line by
+construction), the arm rates from the velocity constraint J qd = v_des, and the accelerations
+and forces z = [ydd, psidd, theta1dd, theta2dd, tau1, tau2, f] from the 7x7 linear system
+
+    M(q)[:, 1:] qdd[1:] - S^T tau - f e_f = Q(q, qd) - h(q, qd)     (5 equations of motion)
+    J(q)[:, 1:] qdd[1:]                   = a_des - dJ/dt qd         (2 tracking rows)
+
+with xdd = 0, S selecting theta1, theta2, e_f = [1, 0, b sin psi, 0, 0] (the traction
+element's direction) and Q the generalized force of the force elements
+(:mod:`pinmm.system.forces`: suspension, weight compensation, the user's). M, h, J and
+dJ/dt qd come from Pinocchio (CRBA, RNEA, frame Jacobian, classical acceleration).
+
+The system is solved by eliminating tau, f and the arm accelerations: a 2x2 Schur complement
+S on (ydd, psidd), the vehicle's effective inertia under the servo-constrained arm (equal to
+the full 7x7 solve, tested). Its determinant, normalised by its value at the start of a run,
+is the **servo margin**: where it vanishes (an *impasse*), no finite torques keep the end
+effector on the line, and no solution continues past that point.
+
+``interaction=False``: the vehicle alone (m_B ydd = Q_y, I_G psidd = Q_psi of the external
+forces without the weight compensation) while the arm follows the line by kinematics; its
+torques are then what the actuators would need, computed from the arm's motion, but they do not
+act back on the vehicle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from ..errors import InputError
+from ..kinematics import inverse_kinematics, reach_limits
+from ..system.model import MobileManipulator
+from ..tasks import StraightLine
+
+__all__ = ["ServoProblem", "TrackingProblem", "ServoState", "servo_matrix", "SINGULAR_RCOND",
+           "Singular"]
+
+#: Reciprocal condition (2 |det| / ||S||_F^2) of the Schur complement below which the coupled
+#: system counts as numerically singular (a guard against dividing by zero; the impasse event
+#: of :mod:`pinmm.integrate` stops a run long before).
+SINGULAR_RCOND = 1e-9
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class Singular(Exception):
+    """The coupled system is numerically singular at (t, y, psi) (internal signal)."""
+
+    def __init__(self, t: float, rcond: float, y: float = 0.0, psi: float = 0.0,
+                 margin: float = math.nan):
+        super().__init__(t, rcond)
+        self.t, self.rcond, self.y, self.psi, self.margin = t, rcond, y, psi, margin
+
+
+@dataclass
+class ServoState:
+    """Everything known at one instant of a servo run.
+
+    Attributes: ``q``, ``qd``, ``qdd`` (5,) [m, rad and rates]; ``tau`` (tau1, tau2) [N m];
+    ``f`` traction [N]; ``F`` (F1, F2) suspension forces [N]; ``power`` (external forces,
+    traction, actuators) [W]; ``rcond`` of the Schur complement; ``det`` its determinant
+    [kg^2 m^2] (nan without interaction); ``wrench`` (fx [N], fy [N], tau1 [N m]) of the base
+    on link 1 at {0}, in {0}; ``ee`` end effector in {S} [m]; ``energy`` kinetic + link gravity
+    energy [J]; ``row`` all of it as one flat tuple (layout ``ROW``)."""
+
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    f: float
+    F: tuple
+    power: np.ndarray
+    rcond: float
+    det: float
+    wrench: tuple
+    ee: np.ndarray
+    energy: float
+    row: tuple
+
+    #: Layout of ``row``: q (5), qd (5), qdd (5), tau (2), f, F (2), power (3), rcond,
+    #: wrench (3), ee (2), energy, det: 31 floats.
+    ROW = {"q": slice(0, 5), "qd": slice(5, 10), "qdd": slice(10, 15), "tau": slice(15, 17),
+           "f": 17, "F": slice(18, 20), "power": slice(20, 23), "rcond": 23,
+           "wrench": slice(24, 27), "ee": slice(27, 29), "energy": 29, "det": 30}
+
+    @classmethod
+    def from_row(cls, row: tuple) -> "ServoState":
+        r = np.array(row)
+        L = cls.ROW
+        return cls(r[L["q"]], r[L["qd"]], r[L["qdd"]], r[L["tau"]], row[17], tuple(row[18:20]),
+                   r[L["power"]], row[23], row[30], tuple(row[24:27]), r[L["ee"]], row[29], row)
+
+
+def servo_matrix(M: np.ndarray, J: np.ndarray, e_f: np.ndarray) -> np.ndarray:
+    """The 7x7 matrix of MODEL.md's servo system, unknowns z = [ydd, psidd, theta1dd,
+    theta2dd, tau1, tau2, f]: rows 0-4 M[:, 1:] qdd[1:] - S^T tau - e_f f (equations of
+    motion), rows 5-6 J[:, 1:] qdd[1:] (tracking). ``M`` (5, 5) mass matrix [kg, kg m,
+    kg m^2], ``J`` (2, 5) end-effector Jacobian in {S}, ``e_f`` (5,) traction direction."""
+    A = np.zeros((7, 7))
+    A[:5, :4] = M[:, 1:]
+    A[3, 4] = A[4, 5] = -1.0
+    A[:5, 6] = -np.asarray(e_f, dtype=float)
+    A[5:, :4] = J[:, 1:]
+    return A
+
+
+class ServoProblem:
+    """The right-hand side of the servo-constrained tracking problem for one model, task and
+    option set.
+
+    Args:
+        model: a :class:`pinmm.MobileManipulator` (its force elements push on the system).
+        task: the end-effector task (``desired(t)`` -> position [m], velocity [m/s],
+            acceleration [m/s^2] in {S}); a :class:`StraightLine` must have v_f resolved.
+        interaction: couple the arm's reactions into the vehicle (True) or not.
+        elbow: +1 (theta2 > 0) or -1.
+        forces: a :class:`pinmm.system.forces.ForceSet` to use instead of ``model.forces``
+            (e.g. the same forces on another road).
+
+    Attributes:
+        nfev: right-hand-side evaluations by the integrator.
+        det0: the Schur determinant at the run's start (set by :meth:`set_reference`), the
+            normalisation of :meth:`margin`.
+    """
+
+    def __init__(self, model: MobileManipulator, task, interaction: bool = True, elbow: int = 1,
+                 forces=None):
+        if not isinstance(model, MobileManipulator):
+            raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
+        self.mm = model
+        self.p = p = model.params
+        self.task = task
+        self.interaction = bool(interaction)
+        self.elbow = int(elbow)
+        self.nfev = 0
+        self.det0 = math.nan
+        self.inv_det0 = math.nan
+        self.last_det = math.nan
+        self.min_margin = math.inf
+        m = model.model
+        self._m, self._d = m, model.data
+        self._fee = model.frame_id("end_effector")
+        self._j1 = model.joint_id("theta1")
+        self._zero5 = np.zeros(5)
+        forces = model.forces if forces is None else forces
+        self.forces = forces
+        self._weight = forces.weight.weight
+        self._b = forces.traction.b
+        # vertical point forces on the vehicle (rear, front, [weight], user's) and the rest
+        self._pf = forces.vehicle_point_forces(include_weight=self.interaction)
+        self._pf_work = tuple(not getattr(e, "cancels_vehicle_weight", False) for e in self._pf)
+        self._gf = forces.general_forces()
+        self._geom = (p.c, p.e, p.l1, p.l2)
+        self._target = (task.target if type(task) is StraightLine and task.v_f is not None
+                        else None)
+
+    # -- kinematics ---------------------------------------------------------------------
+    def line_target(self, t: float):
+        """(X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] of the task in {S} at t [s]."""
+        if self._target is not None:
+            return self._target(t)
+        pos, vel, acc = self.task.desired(t)
+        return (float(pos[0]), float(pos[1]), float(vel[0]), float(vel[1]), float(acc[0]),
+                float(acc[1]))
+
+    def arm_pose(self, t: float, y: float, psi: float):
+        """(theta1, theta2) [rad] on the line at time t [s] for vehicle heave y [m] and pitch
+        psi [rad] (raises ReachError / SingularityError off the workspace)."""
+        X, Y = self.line_target(t)[:2]
+        c, e, l1, l2 = self._geom
+        return inverse_kinematics(c, e, l1, l2, self.p.v * t, y, psi, X, Y, self.elbow, t)
+
+    def reach(self, t: float, y: float, psi: float) -> tuple[float, float, float, float]:
+        """(d, margin, inner, outer) [m]: the distance of the line target from the arm base at
+        time t [s] for the vehicle state (y, psi), its margin to the nearest reach limit, and
+        the limits |l1 - l2|, l1 + l2."""
+        p = self.p
+        X, Y = self.line_target(t)[:2]
+        cp, sp = math.cos(psi), math.sin(psi)
+        d = math.hypot(X - (p.v * t + cp * p.c - sp * p.e), Y - (y + sp * p.c + cp * p.e))
+        inner, outer = reach_limits(p.l1, p.l2)
+        return d, min(outer - d, d - inner), inner, outer
+
+    # -- the right-hand side -------------------------------------------------------------
+    def set_reference(self, t: float, s) -> float:
+        """Evaluate at (t, s) and keep its Schur determinant as the margin's reference."""
+        self.evaluate(t, s, full=True)
+        self.det0 = self.last_det
+        self.inv_det0 = 1.0 / self.det0 if self.interaction else math.nan
+        return self.det0
+
+    def margin(self, t: float, s) -> float:
+        """The servo margin det S(t, s) / det S(t0, s0) [-] (1 at the start; 0 at an
+        impasse; nan without interaction). Not counted in ``nfev``."""
+        self.evaluate(t, s, full=True)
+        return self.last_det / self.det0
+
+    def evaluate(self, t: float, s, full: bool = False, _row: bool = False):
+        """Derivative of s = (y, psi, dy, dpsi, W_ext, W_trac, W_act) at t; with ``full``
+        also the :class:`ServoState` (or its row with ``_row``). Raises ReachError /
+        SingularityError (the arm) or :class:`Singular`. ``nfev`` counts the integrator's
+        calls (not the ``full`` ones used to sample the output)."""
+        if not full:
+            self.nfev += 1
+        p, m, d = self.p, self._m, self._d
+        y, psi, dy, dpsi = float(s[0]), float(s[1]), float(s[2]), float(s[3])
+        v = p.v
+        x = v * t
+        X, Y, vX, vY, aX, aY = self.line_target(t)
+        c0, e0, l1, l2 = self._geom
+        th1, th2 = inverse_kinematics(c0, e0, l1, l2, x, y, psi, X, Y, self.elbow, t)
+        cp, sp = math.cos(psi), math.sin(psi)
+        q = np.array([x, y, psi, th1, th2])
+        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
+            pin.computeFrameJacobian(m, d, q, self._fee, _LWA)[:2].tolist()
+        # arm rates from J qd = v_des
+        det = J03 * J14 - J04 * J13
+        r0 = vX - (J00 * v + J01 * dy + J02 * dpsi)
+        r1 = vY - (J10 * v + J11 * dy + J12 * dpsi)
+        g00, g01, g10, g11 = J14 / det, -J04 / det, -J13 / det, J03 / det  # G = J_arm^-1
+        thd1 = g00 * r0 + g01 * r1
+        thd2 = g10 * r0 + g11 * r1
+        qd = np.array([v, dy, dpsi, thd1, thd2])
+        # dJ/dt qd: classical acceleration of the end effector with qdd = 0
+        pin.forwardKinematics(m, d, q, qd, self._zero5)
+        aee = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear
+        e0_, e1_ = aX - aee[0], aY - aee[1]
+        # force elements: vertical point forces on the vehicle summed as scalars (force Fv,
+        # moment Mv about the CoM, power P_ext), the others as generalized forces
+        Fv = Mv = P_ext = 0.0
+        Fp = []
+        for el, counts in zip(self._pf, self._pf_work):
+            F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
+            Fp.append(F)
+            Fv += F
+            Mv += el.x_body * F
+            if counts:
+                P_ext += F * (dy + el.x_body * cp * dpsi)
+        F1, F2 = Fp[0], Fp[1]
+        Qg = None
+        if self._gf:
+            Qg = np.zeros(5)
+            for el in self._gf:
+                Qg += el.generalized_force(t, q, qd)
+            P_ext += float(Qg @ qd)
+        if self.interaction:
+            # b = h - Q: RNEA minus the generalized forces of the elements
+            b0, b1, b2, b3, b4 = pin.rnea(m, d, q, qd, self._zero5).tolist()
+            b1 -= Fv
+            b2 -= Mv * cp
+            if Qg is not None:
+                b0, b1, b2, b3, b4 = b0 - Qg[0], b1 - Qg[1], b2 - Qg[2], b3 - Qg[3], b4 - Qg[4]
+            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+            (M00, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24), \
+                (_, _, _, M33, M34), (_, _, _, _, M44) = Mu
+            bs = self._b * sp
+            # rows y and (psi - b sin(psi) x): the traction f eliminated
+            T01, T02, T03, T04 = M11, M12, M13, M14
+            T11, T12 = M12 - bs * M01, M22 - bs * M02
+            T13, T14 = M23 - bs * M03, M24 - bs * M04
+            t0, t1 = b1, b2 - bs * b0
+            # arm accelerations a_a = G e - (G J_b) a_b
+            Ge0, Ge1 = g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_
+            H00, H01 = g00 * J01 + g01 * J11, g00 * J02 + g01 * J12
+            H10, H11 = g10 * J01 + g11 * J11, g10 * J02 + g11 * J12
+            # Schur complement S a_b = rhs
+            S00 = T01 - (T03 * H00 + T04 * H10)
+            S01 = T02 - (T03 * H01 + T04 * H11)
+            S10 = T11 - (T13 * H00 + T14 * H10)
+            S11 = T12 - (T13 * H01 + T14 * H11)
+            R0 = -(t0 + T03 * Ge0 + T04 * Ge1)
+            R1 = -(t1 + T13 * Ge0 + T14 * Ge1)
+            detS = S00 * S11 - S01 * S10
+            self.last_det = detS
+            if not full:  # the impasse monitor of pinmm.integrate
+                mg = detS * self.inv_det0
+                if mg < self.min_margin:
+                    self.min_margin = mg
+            rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
+            if not rcond > SINGULAR_RCOND:
+                raise Singular(t, rcond, y, psi, detS / self.det0)
+            ydd = (S11 * R0 - S01 * R1) / detS
+            psidd = (-S10 * R0 + S00 * R1) / detS
+            th1dd = Ge0 - H00 * ydd - H01 * psidd
+            th2dd = Ge1 - H10 * ydd - H11 * psidd
+            # generalized forces S^T tau + f e_f = M qdd + b (rows x, theta1, theta2)
+            f = M01 * ydd + M02 * psidd + M03 * th1dd + M04 * th2dd + b0
+            tau1 = M13 * ydd + M23 * psidd + M33 * th1dd + M34 * th2dd + b3
+            tau2 = M14 * ydd + M24 * psidd + M34 * th1dd + M44 * th2dd + b4
+        else:
+            detS = rcond = math.nan
+            if Qg is None:
+                ydd = Fv / p.m_B
+                psidd = Mv * cp / p.I_G
+            else:
+                ydd = (Fv + Qg[1]) / p.m_B
+                psidd = (Mv * cp + Qg[2]) / p.I_G
+            c0_, c1_ = e0_ - J01 * ydd - J02 * psidd, e1_ - J11 * ydd - J12 * psidd
+            th1dd = g00 * c0_ + g01 * c1_
+            th2dd = g10 * c0_ + g11 * c1_
+            f = tau1 = tau2 = 0.0  # the arm does not act back on the vehicle
+        # powers [W]: external forces, traction, actuators
+        P_f = f * (v + self._b * sp * dpsi)
+        P_a = tau1 * thd1 + tau2 * thd2
+        ds = np.array([dy, dpsi, ydd, psidd, P_ext, P_f, P_a])
+        if not full:
+            return ds
+        qdd = np.array([0.0, ydd, psidd, th1dd, th2dd])
+        # one more RNEA with the actual accelerations: its joint-1 force is the interaction
+        # wrench (in the link-1 frame, rotated theta1 from {0})
+        gen = pin.rnea(m, d, q, qd, qdd).tolist()
+        if not self.interaction:
+            # what the actuators and the traction would need (rows theta1, theta2, x of
+            # M qdd + h - Q; the suspension and the weight compensation have no such
+            # components, the user's elements may)
+            if Qg is None:
+                f, tau1, tau2 = gen[0], gen[3], gen[4]
+            else:
+                f, tau1, tau2 = gen[0] - Qg[0], gen[3] - Qg[3], gen[4] - Qg[4]
+            P_f = f * (v + self._b * sp * dpsi)
+            P_a = tau1 * thd1 + tau2 * thd2
+        f0, f1, _, _, _, n2 = d.f[self._j1].vector.tolist()
+        c1, s1 = math.cos(th1), math.sin(th1)
+        X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()
+        # kinetic and link-gravity potential energy (the vehicle's weight excluded)
+        energy = (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
+                  - self._weight * y)
+        row = (x, y, psi, th1, th2, v, dy, dpsi, thd1, thd2, 0.0, ydd, psidd, th1dd, th2dd,
+               tau1, tau2, f, F1, F2, P_ext, P_f, P_a, rcond,
+               c1 * f0 - s1 * f1, s1 * f0 + c1 * f1, n2, X_ee, Y_ee, energy, detS)
+        return (ds, row) if _row else (ds, ServoState.from_row(row))
+
+    def rhs(self, t: float, s):
+        """ds/dt for scipy (s = y, psi, dy, dpsi and three work integrals)."""
+        return self.evaluate(t, s)
+
+    def servo_system(self, t: float, s):
+        """The 7x7 system (A, r) at (t, s): A z = r with z = [ydd, psidd, theta1dd, theta2dd,
+        tau1, tau2, f], built from the model's public methods (for tests and inspection)."""
+        mm = self.mm
+        y, psi, dy, dpsi = s[0], s[1], s[2], s[3]
+        th1, th2 = self.arm_pose(t, y, psi)
+        _, vel, acc = self.task.desired(t)
+        q = np.array([self.p.v * t, y, psi, th1, th2])
+        J = mm.end_effector_jacobian(q)
+        thd = np.linalg.solve(J[:, 3:], vel - J[:, :3] @ np.array([self.p.v, dy, dpsi]))
+        qd = np.array([self.p.v, dy, dpsi, *thd])
+        M = mm.mass_matrix(q)
+        h = mm.bias_forces(q, qd)
+        Q = self.forces.generalized_force(t, q, qd, include_weight=False)
+        dJqd = mm.end_effector_acceleration(q, qd, np.zeros(5))
+        A = servo_matrix(M, J, self.forces.traction.direction(psi))
+        r = np.concatenate([Q - h, acc - dJqd])
+        return A, r
+
+
+#: The name used before the formulations were split out (same class).
+TrackingProblem = ServoProblem

@@ -1,0 +1,166 @@
+"""Definitions shared by the modules of :mod:`pinmm.linear`: the names and units of the
+linear model's states, inputs and outputs, option checks, and the harmonic road's phasors."""
+
+from __future__ import annotations
+
+import math
+import numbers
+
+import numpy as np
+
+from ..errors import InputError
+from ..params import Params
+from ..tasks import StraightLine
+
+#: State of the linear model (deviations from the operating point): heave y of the CoM and
+#: pitch psi of the vehicle in {S} and their rates.
+STATE_NAMES = ("y", "psi", "dy", "dpsi")
+#: Units of ``STATE_NAMES``.
+STATE_UNITS = ("m", "rad", "m/s", "rad/s")
+#: Inputs: road height under the rear (1) and front (2) wheel [m] and its time rate [m/s].
+INPUT_NAMES = ("U1", "U2", "dU1", "dU2")
+#: Units of ``INPUT_NAMES``.
+INPUT_UNITS = ("m", "m", "m/s", "m/s")
+#: Outputs (deviations from the operating point); the end-effector error is in {S}.
+OUTPUT_NAMES = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2", "ee_error_X",
+                "ee_error_Y")
+#: Units of ``OUTPUT_NAMES``.
+OUTPUT_UNITS = ("m", "rad", "rad", "rad", "N m", "N m", "N", "N", "m", "m")
+#: Keys of ``frequency_response(...).amplitudes`` (units: m, rad, rad, rad, N m, N m, N, N, m).
+FREQUENCY_RESPONSE_OUTPUTS = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2",
+                              "ee_error")
+_FR_UNITS = dict(zip(FREQUENCY_RESPONSE_OUTPUTS,
+                     ("m", "rad", "rad", "rad", "N m", "N m", "N", "N", "m")))
+
+#: Newton's method on the static equations: stop when the acceleration residual is below this
+#: [m/s^2, rad/s^2] (a few ulps of the terms that cancel).
+_NEWTON_TOL = 1e-13
+_NEWTON_MAXITER = 30
+
+
+def _check_elbow(elbow) -> int:
+    if isinstance(elbow, bool) or elbow not in (1, -1):
+        raise InputError(f"elbow = {elbow!r} is invalid: must be +1 (theta2 > 0) or -1")
+    return int(elbow)
+
+
+def _check_stationary(task, params: Params) -> StraightLine:
+    if not isinstance(task, StraightLine):
+        raise InputError(f"task must be a pinmm.StraightLine, got {task!r}")
+    task = task.resolved(params)
+    if abs(task.alpha) > 1e-12:
+        raise InputError(
+            f"alpha = {task.alpha:g} is invalid for linearisation: the line must be level "
+            "(alpha = 0) for the arm pose relative to the vehicle to be stationary")
+    tol = 1e-12 * max(1.0, abs(params.v))
+    vx = task.v_f * math.cos(math.atan(task.alpha))
+    if abs(vx - params.v) > tol:
+        raise InputError(
+            f"v_f = {task.v_f:g} m/s is invalid for linearisation: the end effector's forward "
+            f"speed v_f cos(atan alpha) = {vx:g} m/s must equal the vehicle speed v = "
+            f"{params.v:g} m/s (set v_f = v) for the arm pose to be stationary")
+    return task
+
+
+def _ellipse_major(ex: np.ndarray, ey: np.ndarray) -> np.ndarray:
+    """Largest |e(t)| over a period of e(t) = Re([ex, ey] exp(j omega t)) (the major semi-axis
+    of the ellipse the vector traces)."""
+    s = np.abs(ex) ** 2 + np.abs(ey) ** 2
+    r = np.abs(ex * ex + ey * ey)
+    return np.sqrt(0.5 * (s + r))
+
+
+def _check_positive(values, name: str, unit: str) -> np.ndarray:
+    """``values`` flattened to a float array of finite numbers > 0 (else InputError naming
+    ``name``, the offending entries and the limit)."""
+    try:
+        raw = np.asarray(values)
+    except (TypeError, ValueError):  # ragged nesting
+        raise InputError(f"{name} = {_short(values)} is invalid: must be an array of numbers "
+                         f"[{unit}] (finite and > 0 {unit})") from None
+    if raw.dtype.kind not in "iufO":
+        raise InputError(f"{name} = {_short(values)} is invalid: must be numbers [{unit}] "
+                         f"(finite and > 0 {unit}), got dtype {raw.dtype}")
+    try:
+        if raw.dtype.kind == "O" and not all(
+                isinstance(x, (numbers.Real, np.integer, np.floating))
+                and not isinstance(x, (bool, np.bool_)) for x in raw.ravel()):
+            raise TypeError
+        arr = np.asarray(raw, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {_short(values)} is invalid: must be numbers [{unit}] "
+                         f"(finite and > 0 {unit})") from None
+    if arr.size == 0:
+        raise InputError(f"{name} is empty: give at least one value > 0 {unit}")
+    bad = np.flatnonzero(~(np.isfinite(arr) & (arr > 0)))
+    if bad.size:
+        shown = ", ".join(f"{name}[{i}] = {float(arr[i])!r}" for i in bad[:5])
+        more = f" (and {bad.size - 5} more)" if bad.size > 5 else ""
+        raise InputError(f"{shown}{more} is invalid: every entry of {name} must be finite and "
+                         f"> 0 {unit}")
+    return arr
+
+
+def _short(values, limit: int = 80) -> str:
+    text = repr(values)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def _check_outputs(outputs) -> tuple:
+    outputs = (outputs,) if isinstance(outputs, str) else tuple(outputs)
+    unknown = [k for k in outputs if k not in FREQUENCY_RESPONSE_OUTPUTS]
+    if unknown or not outputs:
+        raise InputError(f"unknown outputs {unknown or list(outputs)}; valid: "
+                         f"{list(FREQUENCY_RESPONSE_OUTPUTS)}")
+    return outputs
+
+
+def _road_phases(p: Params) -> np.ndarray:
+    """Phases (phi1, phi2) [rad] of the road U0 sin(2 pi X / lambda) under the rear wheel
+    (X1 = v t - b) and the front wheel (X2 = v t + a - b) relative to U0 sin(omega t)."""
+    return np.array([-2.0 * math.pi * p.b / p.wavelength,
+                     2.0 * math.pi * (p.a - p.b) / p.wavelength])
+
+
+def _road_input(omega: np.ndarray, U0: float, p: Params) -> np.ndarray:
+    """Complex input phasors u (K, 4) = U0 [e^{j phi1}, e^{j phi2}, j omega e^{j phi1},
+    j omega e^{j phi2}] [m, m, m/s, m/s] at the angular frequencies ``omega`` (K,) [rad/s]
+    (private; see :func:`frequency_response`)."""
+    e = np.exp(1j * _road_phases(p))
+    return U0 * np.concatenate([np.broadcast_to(e, (omega.size, 2)),
+                                1j * omega[:, None] * e[None, :]], axis=1)
+
+
+def _road_phasors(lm: LinearModel, omega: np.ndarray, U0: float, p: Params) -> np.ndarray:
+    """Output phasors Y (K, 10) of ``lm`` for the harmonic road of amplitude U0 [m] at the
+    angular frequencies ``omega`` [rad/s], wheelbase phasing from ``p`` (private)."""
+    u = _road_input(omega, U0, p)
+    Z = 1j * omega[:, None, None] * np.eye(4) - lm.A
+    X = np.linalg.solve(Z, (lm.B @ u[:, :, None]))[:, :, 0]  # (K, 4) state phasors
+    return X @ lm.C.T + u @ lm.D.T                            # (K, 10) output phasors
+
+
+def _output_amplitudes(lm: LinearModel, Y: np.ndarray, outputs) -> dict:
+    amps = {}
+    for k in outputs:
+        if k == "ee_error":
+            i, j = lm.output_index("ee_error_X"), lm.output_index("ee_error_Y")
+            amps[k] = _ellipse_major(Y[:, i], Y[:, j])
+        else:
+            amps[k] = np.abs(Y[:, lm.output_index(k)])
+    return amps
+
+
+def _make_axes(axes, n: int):
+    """``n`` matplotlib Axes: new ones (a figure of n rows) or the given ones (private)."""
+    if axes is None:
+        import matplotlib.pyplot as plt
+        _, ax = plt.subplots(n, 1, sharex=True, figsize=(7, 2.2 * n + 0.8), squeeze=False)
+        return ax[:, 0]
+    arr = np.atleast_1d(np.asarray(axes, dtype=object)).ravel()
+    if arr.size != n or not all(hasattr(a, "plot") for a in arr):
+        raise InputError(f"axes must be {n} matplotlib Axes (one per output), got "
+                         f"{_short(axes)}")
+    return arr
+
+

@@ -1,0 +1,536 @@
+"""Linearisation about the steady tracking configuration, modes and frequency response.
+
+Operating point (MODEL.md). On a level line (alpha = 0) travelled at the vehicle's speed
+(v_f = v) the end effector keeps a fixed horizontal offset from the vehicle, so on a flat road
+the servo-constrained system has a static equilibrium: the vehicle deflected by the links'
+weight to (y*, psi*), the arm at the inverse-kinematics pose theta*(y*, psi*) with zero joint
+rates, and the actuators holding the arm (tau*). It is found by Newton's method on the exact
+right-hand side :meth:`pinmm.simulate.TrackingProblem.evaluate` (flat road), to a residual
+near machine precision.
+
+Linear model. State x = (y, psi, dy, dpsi) - (y*, psi*, 0, 0) [m, rad, m/s, rad/s]; inputs
+u = (U1, U2, dU1, dU2): road height under the rear and front wheel [m] and their rates [m/s];
+outputs are deviations from the operating point:
+
+====================  ======================================================  ==========
+name                  meaning                                                 unit
+====================  ======================================================  ==========
+y, psi                heave of the CoM, pitch                                 m, rad
+theta1, theta2        joint angles (inverse kinematics theta(y, psi))         rad
+tau1, tau2            actuator torques                                        N m
+N1, N2                wheel loads, rear and front (= preload + F1, F2)        N
+ee_error_X/_Y         end-effector position error in {S} (ee - desired)       m
+====================  ======================================================  ==========
+
+The end-effector error is identically zero in the exact servo formulation (the arm pose is the
+inverse kinematics of the vehicle pose), so its C and D rows vanish; they are computed, not
+set, as J_vehicle + J_arm K (K = d theta / d(y, psi)), and are zero to machine precision
+(``LinearModel.ee_residual`` holds their largest entry).
+
+How the Jacobians are obtained:
+
+* rigid-body part: Pinocchio's analytical derivatives -- ``pin.computeRNEADerivatives`` for
+  d(M qdd + h)/dq, d/dqd and M, and ``pin.computeForwardKinematicsDerivatives`` +
+  ``pin.getPointClassicAccelerationDerivatives`` for the end-effector (classical) acceleration
+  of the tracking rows; the frame Jacobian ``pin.computeFrameJacobian`` gives J. The vehicle's
+  weight enters as the constant generalized force [0, m_B g, 0, 0, 0] of the upward force at
+  the CoM, so it has no derivative;
+* suspension (world-vertical F1, F2 at the axle points, generalized force
+  [0, F1 + F2, cos psi (-b F1 + (a - b) F2), 0, 0]), traction (f [1, 0, b sin psi, 0, 0]) and
+  the servo constraint (theta(y, psi) with dtheta/d(y, psi) = K = -J_arm^-1 J_vehicle, and
+  dtheta/dt = K (dy, dpsi) since J_x v = v_des on a level line) in closed form;
+* the seven unknowns z = [ydd, psidd, theta1dd, theta2dd, tau1, tau2, f] solve G(z, w) = 0
+  (five equations of motion, two tracking rows); by the implicit-function theorem
+  dz/dw = -(dG/dz)^-1 dG/dw with dG/dz the 7x7 matrix of MODEL.md and w = (x, u).
+
+Independence of the speed: with v_f = v the rows y, psi, theta of the equations of motion are
+Galilean invariant (the forward speed only adds a uniform translation), so A, B, C, D do not
+depend on v; ``frequency_response`` therefore linearises once and reuses the model at every
+speed (tests/test_linear.py checks the claim).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+
+from .._checks import as_vector
+from ..errors import InputError, SimulationError, SingularityError
+from ..formulations.servo import ServoProblem, servo_matrix
+from ..formulations.vehicle import vehicle_alone_state_matrices
+from ..params import Params
+from ..road import FlatRoad
+from ..system.forces import ForceSet, SpringDamper
+from ..system.model import MobileManipulator
+from ..tasks import StraightLine, example_task
+from ._common import (_FR_UNITS, _NEWTON_MAXITER, _NEWTON_TOL, INPUT_NAMES, INPUT_UNITS,
+                      OUTPUT_NAMES, OUTPUT_UNITS, STATE_NAMES, STATE_UNITS, _check_elbow,
+                      _check_outputs, _check_positive, _check_stationary, _make_axes,
+                      _output_amplitudes, _road_phasors)
+from .modal import Modes
+
+__all__ = ["LinearModel", "linearize", "vehicle_alone_matrices"]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+# ---------------------------------------------------------------------------------- helpers
+class _InputRoad:
+    """A stub road that imposes given wheel inputs: at the rear wheel position X1 it reports
+    height U1 and slope dU1 / v, at the front wheel U2 and dU2 / v (so that dU = slope * v is
+    the requested rate). Only meaningful at the instant it was made for (private)."""
+
+    def __init__(self, X1: float, X2: float, v: float, u):
+        self.X1, self.X2, self.v = float(X1), float(X2), float(v)
+        self.u = np.asarray(u, dtype=float)
+
+    def _pick(self, X, first, second):
+        X = np.asarray(X, dtype=float)
+        return np.where(np.abs(X - self.X1) <= np.abs(X - self.X2), first, second)
+
+    def height(self, X):
+        return self._pick(X, self.u[0], self.u[1])
+
+    def slope(self, X):
+        if self.v == 0.0:
+            if self.u[2] != 0.0 or self.u[3] != 0.0:
+                raise InputError("wheel-input rates dU1, dU2 need a travel speed v > 0 m/s")
+            return self._pick(X, 0.0, 0.0)
+        return self._pick(X, self.u[2] / self.v, self.u[3] / self.v)
+
+
+def _serial_twin(model: pin.Model) -> pin.Model:
+    """The same multibody system with the composite PX-PY-RZ root split into three simple
+    joints (massless x and y carriages, the vehicle on the revolute joint), so that q and v
+    keep their layout [x, y, psi, theta1, theta2] (private).
+
+    Why: Pinocchio 4.1's analytical derivatives (``computeRNEADerivatives``,
+    ``computeForwardKinematicsDerivatives``) are wrong for a JointModelComposite whose
+    motion subspace depends on its own configuration (the translations are world-aligned,
+    the output frame is rotated by psi): the psi and rate columns miss the terms of the
+    composite's internal rotation (up to 260 N m/rad in dtau/dq at Table I, found by finite
+    differences). For a chain of simple joints the derivatives are exact; RNEA, CRBA and
+    kinematics of the twin equal those of the composite model (tests/test_linear.py)."""
+    twin = pin.Model()
+    one = pin.SE3.Identity()
+    jx = twin.addJoint(0, pin.JointModelPX(), one, "root_x")
+    jy = twin.addJoint(jx, pin.JointModelPY(), one, "root_y")
+    ids = {0: 0, 1: twin.addJoint(jy, pin.JointModelRZ(), model.jointPlacements[1], "root")}
+    twin.appendBodyToJoint(ids[1], model.inertias[1], one)
+    for j in range(2, model.njoints):
+        ids[j] = twin.addJoint(ids[model.parents[j]], model.joints[j], model.jointPlacements[j],
+                               model.names[j])
+        twin.appendBodyToJoint(ids[j], model.inertias[j], one)
+    twin.gravity = model.gravity
+    if twin.nq != model.nq or twin.nv != model.nv:  # pragma: no cover - structure guard
+        raise SimulationError(f"serial twin has nq = {twin.nq}, nv = {twin.nv}; expected "
+                              f"{model.nq}, {model.nv}")
+    return twin
+
+
+def vehicle_alone_matrices(params: Params | None = None, psi: float = 0.0, forces=None):
+    """A (4x4), B (4x4) of the vehicle alone linearised at pitch ``psi`` [rad] (y arbitrary,
+    rates zero, flat road): m_B ydd = Q_y, I_G psidd = Q_psi of the force elements (the
+    suspension with the small-angle deflections of MODEL.md, and the user's ``forces``).
+    State (y, psi, dy, dpsi) [m, rad, m/s, rad/s], inputs (U1, U2, dU1, dU2) [m, m, m/s, m/s]:
+    road height under the rear / front wheel and its rate. Entries are in the units of
+    d(state)/dt per state or input unit, e.g. A[2, 0] = -(k1 + k2) / m_B [(m/s^2)/m].
+    ``params`` defaults to Table I."""
+    p = params if params is not None else Params()
+    fs = ForceSet(p, FlatRoad(), "small_angle", forces)
+    q = np.array([0.0, 0.0, psi, 0.0, 0.0])
+    qd = np.array([p.v, 0.0, 0.0, 0.0, 0.0])
+    A = vehicle_alone_state_matrices(fs, 0.0, q, qd)[0]
+    dQu = _input_jacobian(fs, p, psi)
+    B = np.zeros((4, 4))
+    B[2] = dQu[1] / p.m_B
+    B[3] = dQu[2] / p.I_G
+    return A, B
+
+
+def _wheel_of(element, p: Params) -> int:
+    """0 (rear) or 1 (front): the wheel whose road input a SpringDamper reads."""
+    for i, xb in enumerate((-p.b, p.a - p.b)):
+        if abs(element.x_body - xb) <= 1e-12 * max(1.0, p.a):
+            return i
+    raise InputError(f"{element!r} reads the road at x_body = {element.x_body:g} m, not under a "
+                     f"wheel (x_body = -b = {-p.b:g} m or a - b = {p.a - p.b:g} m): the linear "
+                     "model's inputs are the road under the two wheels only")
+
+
+def _input_jacobian(forces: ForceSet, p: Params, psi: float) -> np.ndarray:
+    """dQ/du (5 x 4), u = (U1, U2, dU1, dU2): the road-driven spring-dampers' inputs."""
+    dQu = np.zeros((5, 4))
+    cp = np.cos(psi)
+    for e in forces.elements:
+        if isinstance(e, SpringDamper):
+            w = _wheel_of(e, p)
+            dF = e.input_jacobian()
+            for col, val in ((w, dF[0]), (w + 2, dF[1])):
+                dQu[1, col] += val
+                dQu[2, col] += e.x_body * cp * val
+    return dQu
+
+
+# ---------------------------------------------------------------------------------- model
+@dataclass
+class LinearModel:
+    """The linearised tracking system dx/dt = A x + B u, y_out = C x + D u.
+
+    Attributes:
+        A: (4, 4) state matrix, state ``state_names`` = (y, psi, dy, dpsi) [m, rad, m/s,
+            rad/s], deviations from (y*, psi*, 0, 0).
+        B: (4, 4) input matrix, inputs ``input_names`` = (U1, U2, dU1, dU2) [m, m, m/s, m/s]:
+            road height under the rear / front wheel and its time rate.
+        C: (10, 4), D: (10, 4) output matrices, outputs ``output_names`` (see the module
+            docstring for the units), deviations from the operating point.
+        operating_point: dict with ``q`` (5,) [x, y*, psi*, theta1*, theta2*] at t = 0 (x = 0)
+            [m, rad], ``qd`` (5,) [v, 0, 0, 0, 0], ``tau`` (tau1*, tau2*) [N m], ``traction``
+            f* [N], ``suspension_forces`` (F1*, F2*) [N], ``wheel_loads`` (N1*, N2*) [N],
+            ``ee`` end-effector position [m] and ``residual`` (max |(ydd, psidd)| of the exact
+            right-hand side there [m/s^2, rad/s^2]), ``newton_iterations``.
+        K: (2, 2) d(theta1, theta2)/d(y, psi) of the inverse kinematics [rad/m, rad/rad].
+        ee_residual: largest |entry| of the end-effector error rows of C and D [m per unit]
+            (zero in exact arithmetic).
+        params, task, interaction, elbow, deflection: the inputs (``task`` with v_f resolved).
+    """
+
+    A: np.ndarray
+    B: np.ndarray
+    C: np.ndarray
+    D: np.ndarray
+    operating_point: dict
+    K: np.ndarray
+    ee_residual: float
+    params: Params
+    task: StraightLine
+    interaction: bool
+    elbow: int
+    deflection: str = "small_angle"
+    state_names: tuple = STATE_NAMES
+    input_names: tuple = INPUT_NAMES
+    output_names: tuple = OUTPUT_NAMES
+    state_units: tuple = STATE_UNITS
+    input_units: tuple = INPUT_UNITS
+    output_units: tuple = OUTPUT_UNITS
+    _problem: ServoProblem | None = field(default=None, repr=False, compare=False)
+
+    def output_index(self, name: str) -> int:
+        """Row of output ``name`` (one of ``output_names``; units ``output_units``) in C and D."""
+        try:
+            return self.output_names.index(name)
+        except ValueError:
+            raise InputError(f"unknown output {name!r}; valid: {list(self.output_names)}") \
+                from None
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        """Eigenvalues of A [1/s]."""
+        return np.linalg.eigvals(self.A)
+
+    def transfer(self, omega) -> np.ndarray:
+        """Frequency response G(j omega) = C (j omega I - A)^-1 B + D, shape (K, 10, 4) for the
+        angular frequencies ``omega`` (K,) [rad/s] (batched solve). Entry [k, i, j] is the
+        complex gain from input j (``input_units``: m or m/s) to output i (``output_units``),
+        e.g. [m/m] from U1 to y."""
+        try:
+            w = np.atleast_1d(np.asarray(omega, dtype=float))
+        except (TypeError, ValueError):
+            raise InputError(f"omega must be angular frequencies [rad/s], got {omega!r}") \
+                from None
+        if w.ndim != 1 or not np.all(np.isfinite(w)):
+            raise InputError(f"omega must be a 1-D array of finite angular frequencies "
+                             f"[rad/s], got {w.tolist()}")
+        Z = 1j * w[:, None, None] * np.eye(4) - self.A
+        X = np.linalg.solve(Z, np.broadcast_to(self.B.astype(complex), (w.size, 4, 4)))
+        return self.C @ X + self.D
+
+    def nonlinear(self, dx=None, du=None, t: float = 0.0):
+        """The exact nonlinear model at the state x* + dx and inputs du (u* = 0).
+
+        Args:
+            dx: (4,) state deviation (y, psi, dy, dpsi) [m, rad, m/s, rad/s] (default 0).
+            du: (4,) inputs (U1, U2, dU1, dU2) [m, m, m/s, m/s] (default 0).
+            t: time [s] at which the road inputs are imposed (through a stub road object).
+
+        Returns (xdot (4,), outputs (10,)) with xdot = d(y, psi, dy, dpsi)/dt [m/s, rad/s,
+        m/s^2, rad/s^2] from :meth:`TrackingProblem.evaluate` and the outputs as deviations
+        from the operating point in ``output_units`` (end-effector error in {S}) -- the
+        functions that A, B, C, D linearise (for finite-difference checks)."""
+        dx = np.zeros(4) if dx is None else as_vector(dx, "dx", 4)
+        du = np.zeros(4) if du is None else as_vector(du, "du", 4)
+        base = self._problem
+        p, mm = self.params, base.mm
+        x = p.v * t
+        road = _InputRoad(x - p.b, x + p.a - p.b, p.v, du)
+        prob = ServoProblem(mm, base.task, base.interaction, base.elbow,
+                            forces=base.forces.with_road(road))
+        prob.det0 = base.det0
+        op = self.operating_point
+        s = np.zeros(7)
+        s[0], s[1] = op["q"][1] + dx[0], op["q"][2] + dx[1]
+        s[2], s[3] = dx[2], dx[3]
+        ds, st = prob.evaluate(t, s, full=True)
+        ee = mm.end_effector(st.q) - self.task.desired(t)[0]
+        N = np.array(st.F) + np.array(p.static_preload)
+        out = np.concatenate([st.q[1:5] - op["q"][1:5], st.tau - op["tau"],
+                              N - op["wheel_loads"], ee])
+        return ds[:4].copy(), out
+
+    def summary(self) -> str:
+        """Operating point (y* [m], psi* [rad], theta* [rad], tau* [N m], wheel loads N* [N])
+        and the eigenvalues of A [1/s] as text."""
+        op = self.operating_point
+        lines = [f"LinearModel({'with' if self.interaction else 'without'} interaction, "
+                 f"elbow {self.elbow:+d}, task {self.task.describe()})",
+                 f"  y* = {op['q'][1]:.6e} m, psi* = {op['q'][2]:.6e} rad, "
+                 f"theta* = ({op['q'][3]:.6f}, {op['q'][4]:.6f}) rad",
+                 f"  tau* = ({op['tau'][0]:.6f}, {op['tau'][1]:.6f}) N m, "
+                 f"N* = ({op['wheel_loads'][0]:.4f}, {op['wheel_loads'][1]:.4f}) N, "
+                 f"residual {op['residual']:.1e}",
+                 "  eigenvalues: " + ", ".join(f"{z:.6g}" for z in self.eigenvalues)]
+        return "\n".join(lines)
+
+    def plot(self, frequencies=None, outputs=("y", "psi", "theta1", "theta2"), axes=None):
+        """Magnitude of the road response per unit road amplitude, against frequency.
+
+        The x-axis is the road's excitation frequency f = v / lambda [Hz] (``lambda`` =
+        ``params.wavelength``); a secondary axis on top gives the corresponding travel speed
+        v = f lambda [m/s]. The input is the harmonic road of :func:`frequency_response` with
+        U0 = 1 m and the same wheelbase phasing: U_i = sin(omega t + phi_i), omega = 2 pi f,
+        phi1 = -2 pi b / lambda, phi2 = 2 pi (a - b) / lambda, dU_i = omega cos(omega t +
+        phi_i). So each curve is ``frequency_response(v, ...).amplitudes[name] / U0`` at
+        v = f lambda, in [m/m] (y, ee_error), [deg/m] (angles, drawn in degrees), [N m/m]
+        (torques) or [N/m] (wheel loads). The natural frequencies of A are marked by dotted
+        vertical lines.
+
+        Args:
+            frequencies: excitation frequencies f [Hz], finite and > 0 (default 500 points
+                from 0.01 Hz to 2.5 times the highest natural frequency).
+            outputs: names among ``FREQUENCY_RESPONSE_OUTPUTS``, one axis each.
+            axes: matplotlib Axes to draw on (one per output); default a new figure.
+
+        Returns:
+            The axes (array of matplotlib Axes). Drawing needs no display (works with the Agg
+            backend); nothing is shown.
+        """
+        outputs = _check_outputs(outputs)
+        nat = Modes.from_matrix(self.A, self.params.wavelength).natural_frequencies
+        if frequencies is None:
+            top = 2.5 * float(np.nanmax(nat)) if nat.size and np.any(np.isfinite(nat)) else 5.0
+            f = np.linspace(0.01, top, 500)
+        else:
+            f = _check_positive(frequencies, "frequencies", "Hz")
+        omega = 2.0 * math.pi * f
+        Y = _road_phasors(self, omega, 1.0, self.params)
+        amps = _output_amplitudes(self, Y, outputs)
+        axes = _make_axes(axes, len(outputs))
+        lam = self.params.wavelength
+        for ax, name in zip(axes, outputs):
+            unit = _FR_UNITS[name]
+            a = amps[name]
+            if unit == "rad":
+                a, unit = np.degrees(a), "deg"
+            ax.plot(f, a, label=f"{'with' if self.interaction else 'without'} interaction, "
+                                f"elbow {self.elbow:+d}")
+            for fn in nat[np.isfinite(nat)]:
+                ax.axvline(fn, color="0.5", linestyle=":", linewidth=1.0)
+            ax.set_ylabel(f"|{name}| / U0 [{unit}/m]")
+            ax.grid(True, alpha=0.3)
+        axes[-1].set_xlabel("road excitation frequency f = v / lambda [Hz]")
+        sec = axes[0].secondary_xaxis("top", functions=(lambda x: x * lam, lambda x: x / lam))
+        sec.set_xlabel(f"travel speed v = f lambda [m/s] (lambda = {lam:g} m)")
+        axes[0].legend(loc="best")
+        return axes
+
+    def __repr__(self) -> str:
+        op = self.operating_point
+        return (f"LinearModel(interaction={self.interaction}, elbow={self.elbow:+d}, "
+                f"y*={op['q'][1]:.4g} m, psi*={op['q'][2]:.4g} rad, "
+                f"states={list(self.state_names)}, inputs={list(self.input_names)}, "
+                f"outputs={list(self.output_names)})")
+
+
+def _derivatives(prob: ServoProblem, twin, y: float, psi: float, interaction: bool):
+    """Linearisation at the static state (y, psi, 0, 0) with zero road inputs (private).
+
+    Returns dz/dw (7, 8) with z = [ydd, psidd, th1dd, th2dd, tau1, tau2, f] and
+    w = (y, psi, dy, dpsi, U1, U2, dU1, dU2), plus the pieces used for the outputs and the
+    operating point."""
+    mm, p = prob.mm, prob.p
+    m, d = mm.model, mm.data
+    tw, td = twin
+    ds, st = prob.evaluate(0.0, np.array([y, psi, 0.0, 0.0, 0.0, 0.0, 0.0]), full=True)
+    q, qd, qdd = st.q, st.qd, st.qdd
+    if np.max(np.abs(qd[1:])) > 1e-9 * max(1.0, p.v):  # joint rates zero at a static state
+        raise SimulationError(f"the arm rates {qd[3:].tolist()} rad/s are not zero at the "
+                              "static state: the task is not stationary")
+    f = st.f
+    cp = math.cos(psi)
+    fee = mm.frame_id("end_effector")
+    # servo constraint: theta(y, psi) with K = -J_a^-1 J_b, rates K (dy, dpsi)
+    J = pin.computeFrameJacobian(m, d, q, fee, _LWA)[:2].copy()
+    K = -np.linalg.solve(J[:, 3:5], J[:, 1:3])
+    Pq = np.zeros((5, 8))
+    Pq[1, 0] = Pq[2, 1] = 1.0
+    Pq[3:5, 0:2] = K
+    Pv = np.zeros((5, 8))
+    Pv[1, 2] = Pv[2, 3] = 1.0
+    Pv[3:5, 2:4] = K
+    # rigid body: RNEA derivatives (the vehicle-weight compensation is a constant force)
+    dtau_dq, dtau_dv, M = (np.array(a, copy=True) for a in
+                           pin.computeRNEADerivatives(tw, td, q, qd, qdd))
+    M = np.triu(M) + np.triu(M, 1).T
+    # tracking rows: classical acceleration of the end-effector point
+    pin.computeForwardKinematicsDerivatives(tw, td, q, qd, qdd)
+    frame = m.frames[fee]
+    # returns (v_dq, a_dq, a_dv, a_da) of the point's classical velocity / acceleration
+    _, a_dq, a_dv, a_da = (np.array(a, copy=True) for a in
+                           pin.getPointClassicAccelerationDerivatives(
+                               tw, td, frame.parentJoint + 2, frame.placement, _LWA))
+    a_dq, a_dv, a_da = a_dq[:2], a_dv[:2], a_da[:2]
+    # the force elements (suspension, user's): state and road-input Jacobians
+    Jq, Jv = prob.forces.jacobians(0.0, q, qd, include_weight=False)
+    dQs = np.zeros((5, 8))
+    dQs[:, :4] = Jq @ Pq[:, :4] + Jv @ Pv[:, :4]
+    dQs[:, 4:] = _input_jacobian(prob.forces, p, psi)
+    dF = np.array([np.concatenate([e.state_jacobian(psi), e.input_jacobian()[[0]] * (k == 0),
+                                   e.input_jacobian()[[0]] * (k == 1),
+                                   e.input_jacobian()[[1]] * (k == 0),
+                                   e.input_jacobian()[[1]] * (k == 1)])
+                   for k, e in enumerate(prob.forces.suspension)])
+    dID = dtau_dq @ Pq + dtau_dv @ Pv           # d(M qdd + h)/dw at fixed qdd
+    dacc = a_dq @ Pq + a_dv @ Pv                # d(a_ee)/dw at fixed qdd
+    dz = np.zeros((7, 8))
+    if interaction:
+        dG = np.zeros((7, 8))
+        dG[:5] = dID - dQs
+        dG[2, 1] -= f * p.b * cp                 # traction f b sin(psi)
+        dG[5:] = dacc
+        A7 = servo_matrix(M, a_da, prob.forces.traction.direction(psi))
+        dz = -np.linalg.solve(A7, dG)
+    else:
+        # vehicle alone; the arm follows by kinematics, its torques by inverse dynamics
+        dz[0] = dQs[1] / p.m_B
+        dz[1] = dQs[2] / p.I_G
+        # a_ee linearised: dacc + a_da[:, 1:3] dzb + a_da[:, 3:5] dthdd = 0
+        dz[2:4] = -np.linalg.solve(a_da[:, 3:5], dacc + a_da[:, 1:3] @ dz[0:2])
+        dgen = dID + M[:, 1:5] @ dz[0:4] - dQs
+        dz[4:6] = dgen[3:5]
+        dz[6] = dgen[0]
+    return {"dz": dz, "K": K, "J": J, "Pq": Pq, "dF": dF, "state": st, "ds": ds}
+
+
+def _check_impasse(mm: MobileManipulator, st, tol: float) -> None:
+    """SingularityError when the operating point is within ``tol`` of an impasse."""
+    M = mm.mass_matrix(st.q)
+    ref = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
+    ratio = st.det / ref
+    if not ratio > tol:
+        raise SingularityError(
+            f"the operating point is at an impasse of the servo-constrained system: det S / "
+            f"det M_vv = {ratio:.3g} <= impasse_tol = {tol:g} (theta2 = {st.q[4]:.4g} rad). The "
+            "vehicle's effective inertia under the servo-constrained arm (nearly) vanishes, so "
+            "no finite torques keep the end effector on the line and the linearisation is "
+            "meaningless there")
+
+
+def linearize(task=None, params: Params | None = None, interaction: bool = True,
+              elbow: int = 1, deflection: str = "small_angle", forces=None,
+              impasse_tol: float = 1e-2) -> LinearModel:
+    """Linearise the tracking system about its steady configuration on a flat road.
+
+    Frames and units: positions in the world frame {S} (X forward, Y up) [m], angles [rad]
+    (psi the vehicle pitch, theta1 link 1 from the vehicle x-axis, theta2 link 2 relative to
+    link 1), SI throughout. The linear model's state is x = (y, psi, dy, dpsi) - (y*, psi*, 0,
+    0) [m, rad, m/s, rad/s], its inputs u = (U1, U2, dU1, dU2) [m, m, m/s, m/s] (road height
+    under the rear / front wheel and its rate), its outputs deviations in ``OUTPUT_UNITS``
+    (see the module docstring).
+
+    Args:
+        task: a level :class:`StraightLine` Y = alpha X + beta in {S} (alpha = 0 [-], beta
+            [m]) with v_f = v [m/s] (v_f None means ``params.v_f``); default Example 1
+            (Y = 1.2 m).
+        params: parameters (Table I by default, SI units); the road fields U0 [m],
+            wavelength [m] are unused (the road is the input).
+        interaction: couple the arm's reaction into the vehicle (True) or not (the vehicle
+            alone; the arm outputs then follow by kinematics and its torques by the arm's
+            inverse dynamics).
+        elbow: +1 (theta2 > 0) or -1 inverse-kinematics branch.
+        deflection: "small_angle" (MODEL.md's default) or "exact" spring deflections.
+        forces: the user's force elements (see :mod:`pinmm.system.forces`); their Jacobians
+            are analytical where they give them, else by central differences. Road-driven
+            :class:`~pinmm.system.forces.SpringDamper` elements must sit under a wheel and
+            are put on the flat road of the operating point.
+        impasse_tol: refuse an operating point whose servo system is this close to an
+            impasse: det S below ``impasse_tol`` times det M_vv, the determinant of the
+            (y, psi) block of the mass matrix (the vehicle's inertia with the arm locked).
+
+    Returns:
+        A :class:`LinearModel`: A, B, C, D in the units of the states, inputs and outputs
+        above, and the operating point (q* [m, rad], tau* [N m], wheel loads [N]).
+
+    Raises:
+        InputError: the task is not stationary (alpha != 0, or v_f cos(atan alpha) != v), or
+            an option is invalid.
+        ReachError: the line is out of reach at the operating point.
+        SimulationError: Newton's method on the static equations did not converge.
+    """
+    params = params if params is not None else Params()
+    if not isinstance(params, Params):
+        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    task = example_task(1) if task is None else task
+    task = _check_stationary(task, params)
+    elbow = _check_elbow(elbow)
+    if not isinstance(interaction, (bool, np.bool_)):
+        raise InputError(f"interaction = {interaction!r} is invalid: must be True or False")
+    interaction = bool(interaction)
+    mm = MobileManipulator(params, deflection=deflection, road=FlatRoad(), forces=forces)
+    prob = ServoProblem(mm, task, interaction, elbow)
+    tw = _serial_twin(mm.model)
+    twin = (tw, tw.createData())
+    # Newton on (ydd, psidd)(y, psi) = 0 with the analytical Jacobian
+    yp = np.zeros(2)
+    impasse_tol = float(impasse_tol)
+    if not 0.0 <= impasse_tol < 1.0:
+        raise InputError(f"impasse_tol = {impasse_tol} is invalid: must lie in [0, 1)")
+    for it in range(1, _NEWTON_MAXITER + 1):
+        lin = _derivatives(prob, twin, yp[0], yp[1], interaction)
+        res = lin["ds"][2:4]
+        if np.max(np.abs(res)) <= _NEWTON_TOL:
+            break
+        step = np.linalg.solve(lin["dz"][0:2, 0:2], res)
+        yp = yp - step
+    else:
+        raise SimulationError(
+            f"Newton's method for the static equilibrium did not converge in "
+            f"{_NEWTON_MAXITER} iterations (residual {np.max(np.abs(res)):.3g} m/s^2)")
+    dz, K, J, Pq, dF, st = lin["dz"], lin["K"], lin["J"], lin["Pq"], lin["dF"], lin["state"]
+    if interaction:
+        _check_impasse(mm, st, impasse_tol)
+    A = np.zeros((4, 4))
+    A[0, 2] = A[1, 3] = 1.0
+    A[2:] = dz[0:2, :4]
+    B = np.zeros((4, 4))
+    B[2:] = dz[0:2, 4:]
+    rows = np.zeros((10, 8))
+    rows[0, 0] = rows[1, 1] = 1.0
+    rows[2:4] = Pq[3:5]
+    rows[4:6] = dz[4:6]
+    rows[6:8] = dF
+    rows[8:10] = J @ Pq     # end-effector error: J_b + J_a K = 0 up to rounding
+    C, D = rows[:, :4].copy(), rows[:, 4:].copy()
+    ee_res = float(np.max(np.abs(rows[8:10])))
+    op = {"q": st.q.copy(), "qd": st.qd.copy(), "tau": st.tau.copy(), "traction": float(st.f),
+          "suspension_forces": np.array(st.F), "wheel_loads":
+              np.array(st.F) + np.array(params.static_preload),
+          "ee": mm.end_effector(st.q), "residual": float(np.max(np.abs(lin["ds"][2:4]))),
+          "newton_iterations": it}
+    return LinearModel(A=A, B=B, C=C, D=D, operating_point=op, K=K, ee_residual=ee_res,
+                       params=params, task=task, interaction=interaction, elbow=elbow,
+                       deflection=deflection, _problem=prob)
+
+

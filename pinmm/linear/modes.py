@@ -1,0 +1,48 @@
+"""Natural frequencies, damping ratios, shapes and critical speeds: of the vehicle alone or of
+the coupled, servo-constrained system linearised by :func:`pinmm.linear.linearize`."""
+
+from __future__ import annotations
+
+from ..errors import InputError
+from ..params import Params
+from .modal import Modes
+from .model import linearize, vehicle_alone_matrices
+
+__all__ = ["modes"]
+
+
+def modes(task=None, params: Params | None = None, interaction: bool = True,
+          elbow: int = 1, forces=None) -> Modes:
+    """Natural frequencies [Hz], damping ratios [-], mode shapes (y [m], psi [rad]) and
+    critical speeds [m/s] (natural frequency times ``params.wavelength`` [m]).
+
+    Args:
+        task: a level line Y = beta in {S} with v_f = v [m/s] (see :func:`linearize`); None
+            analyses the vehicle alone.
+        params: parameters (Table I by default, SI units).
+        interaction: False analyses the vehicle alone as well (the arm does not act on it).
+        elbow: +1 or -1 (coupled system).
+        forces: the user's force elements (see :func:`linearize`).
+
+    With Table I the vehicle alone has uncoupled heave and pitch modes at 1.592 Hz and
+    2.466 Hz (critical speeds 0.477 and 0.740 m/s for the 0.3 m road wavelength):
+
+    >>> m = modes()
+    >>> [round(float(f), 3) for f in m.natural_frequencies], m.dominant
+    ([1.592, 2.466], ('heave', 'pitch'))
+    >>> [round(float(v), 3) for v in m.critical_speeds]
+    [0.477, 0.74]
+    """
+    params = params if params is not None else Params()
+    if not isinstance(params, Params):
+        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    if task is None or not interaction:
+        A, _ = vehicle_alone_matrices(params, forces=forces)
+        return Modes.from_matrix(A, params.wavelength, "vehicle alone",
+                                 (params.m_B, params.I_G))
+    lm = linearize(task, params, interaction=True, elbow=elbow, forces=forces)
+    return Modes.from_matrix(lm.A, params.wavelength,
+                             f"with interaction, elbow {lm.elbow:+d}, {lm.task.describe()}",
+                             (params.m_B, params.I_G))
+
+

@@ -1,0 +1,177 @@
+"""The one registry of output quantities (signals): name, unit, plot label, how computed.
+
+Every per-sample output of a :class:`pinmm.SimulationResult` is listed here once. Results
+(CSV/JSON columns and their units), plots (axis labels, display units), sweeps (which
+amplitudes exist), the report and the command line read this table; nothing else keeps its own
+list of names and units.
+
+A signal's ``get(result)`` reads the samples (N,) from any object with the
+:class:`SimulationResult` attributes (``q``, ``qd``, ``tau1``, ...), in SI units; ``display``
+gives the factor and unit used on plots (angles in degrees).
+
+>>> SIGNALS["psi"].unit, SIGNALS["psi"].display_unit
+('rad', 'deg')
+>>> [s.name for s in signals_with_unit("N m")]
+['tau1', 'tau2']
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Callable
+
+import numpy as np
+
+from .errors import InputError
+
+__all__ = ["Signal", "SIGNALS", "signal", "signals_with_unit", "CSV_SIGNALS", "SWEEP_SIGNALS",
+           "COORDINATE_NAMES"]
+
+#: The generalized coordinates, in order (MODEL.md).
+COORDINATE_NAMES = ("x", "y", "psi", "theta1", "theta2")
+_COORD_UNITS = ("m", "m", "rad", "rad", "rad")
+_COORD_TEX = ("x", "y", r"\psi", r"\theta_1", r"\theta_2")
+_DEG = 180.0 / math.pi
+
+
+@dataclass(frozen=True)
+class Signal:
+    """One output quantity.
+
+    Attributes:
+        name: its key (CSV column, ``amplitudes`` key, ``quantity`` name).
+        unit: SI unit of the stored samples, e.g. "m", "rad", "N m".
+        description: what it is, with its frame (e.g. "heave of the vehicle CoM in {S}").
+        get: ``get(result) -> (N,)`` samples in ``unit``.
+        symbol: plot symbol (matplotlib mathtext allowed).
+        display_scale, display_unit: plots show ``display_scale * samples`` in
+            ``display_unit`` (angles in degrees).
+        sweep: True if a time-domain sweep can give its steady-state amplitude.
+        optional: True if a result may lack it (``get`` returns None then).
+    """
+
+    name: str
+    unit: str
+    description: str
+    get: Callable
+    symbol: str = ""
+    display_scale: float = 1.0
+    display_unit: str = ""
+    sweep: bool = False
+    optional: bool = False
+
+    def __post_init__(self) -> None:
+        if not self.display_unit:
+            object.__setattr__(self, "display_unit", self.unit)
+        if not self.symbol:
+            object.__setattr__(self, "symbol", self.name)
+
+    @property
+    def label(self) -> str:
+        """Axis label with the display unit, e.g. "$\\psi$ [deg]"."""
+        return f"{self.symbol} [{self.display_unit}]"
+
+    @property
+    def amplitude_label(self) -> str:
+        """Axis label of the signal's amplitude, e.g. "amplitude of $\\psi$ [deg]"."""
+        return f"amplitude of {self.symbol} [{self.display_unit}]"
+
+    @property
+    def header(self) -> str:
+        """CSV header cell, e.g. "psi [rad]"."""
+        return f"{self.name} [{self.unit}]"
+
+    def values(self, result) -> np.ndarray | None:
+        """The samples (N,) in ``unit`` as a float array (None for a missing optional one)."""
+        v = self.get(result)
+        return None if v is None else np.asarray(v, dtype=float)
+
+    def display(self, result) -> np.ndarray:
+        """The samples in the display unit (a new array)."""
+        v = self.values(result)
+        if v is None:
+            raise InputError(f"this result has no {self.name!r} ({self.description})")
+        return self.display_scale * v
+
+
+def _col(attr: str, j: int):
+    return lambda r: getattr(r, attr)[:, j]
+
+
+def _opt(attr: str):
+    return lambda r: getattr(r, attr, None)
+
+
+def _build() -> dict[str, Signal]:
+    s: list[Signal] = [Signal("t", "s", "time", lambda r: r.t)]
+    for prefix, suffix, what, attr in (("", "", "", "q"), ("d", "/s", "rate of ", "qd"),
+                                       ("dd", "/s^2", "acceleration of ", "qdd")):
+        for j, (name, unit, tex) in enumerate(zip(COORDINATE_NAMES, _COORD_UNITS, _COORD_TEX)):
+            angle = unit == "rad"
+            dots = {"": "", "d": r"\dot ", "dd": r"\ddot "}[prefix]
+            s.append(Signal(prefix + name, unit + suffix,
+                            f"{what}the coordinate {name} (MODEL.md)", _col(attr, j),
+                            symbol=f"${dots}{{{tex}}}$" if prefix or tex.startswith("\\")
+                            else name,
+                            display_scale=_DEG if angle else 1.0,
+                            display_unit=("deg" + suffix) if angle else unit + suffix,
+                            sweep=(prefix == "" and name != "x")))
+    s += [
+        Signal("tau1", "N m", "actuator torque on theta1 (reacts on the vehicle)",
+               lambda r: r.tau1, symbol=r"$\tau_1$", sweep=True),
+        Signal("tau2", "N m", "actuator torque on theta2", lambda r: r.tau2,
+               symbol=r"$\tau_2$", sweep=True),
+        Signal("traction", "N", "horizontal traction f in {S} at the rear axle",
+               lambda r: r.traction, symbol="traction f"),
+        Signal("fx", "N", "force of the base on link 1 at {0}, x in {0}", lambda r: r.fx,
+               symbol=r"$f_x$"),
+        Signal("fy", "N", "force of the base on link 1 at {0}, y in {0}", lambda r: r.fy,
+               symbol=r"$f_y$"),
+        Signal("F1", "N", "rear suspension force, vertical in {S}, preload excluded",
+               _col("suspension_forces", 0), symbol="rear suspension force F1"),
+        Signal("F2", "N", "front suspension force, vertical in {S}, preload excluded",
+               _col("suspension_forces", 1), symbol="front suspension force F2"),
+        Signal("N1", "N", "rear wheel load (preload + F1)", _col("wheel_loads", 0),
+               symbol="rear wheel load N1", sweep=True),
+        Signal("N2", "N", "front wheel load (preload + F2)", _col("wheel_loads", 1),
+               symbol="front wheel load N2", sweep=True),
+        Signal("ee_X", "m", "end effector X in {S}", _col("ee", 0), symbol="end effector X"),
+        Signal("ee_Y", "m", "end effector Y in {S}", _col("ee", 1), symbol="end effector Y"),
+        Signal("ee_error", "m", "distance of the end effector from its target",
+               lambda r: r.ee_error, symbol="end-effector error", sweep=True),
+        Signal("desired_X", "m", "end-effector target X in {S}", _col("desired", 0),
+               symbol="target X"),
+        Signal("desired_Y", "m", "end-effector target Y in {S}", _col("desired", 1),
+               symbol="target Y"),
+        Signal("work", "J", "work of the external forces, traction and actuators since t = 0",
+               lambda r: r.work, symbol="work"),
+        Signal("energy", "J", "kinetic + link gravity energy (vehicle weight excluded)",
+               lambda r: r.energy, symbol="energy"),
+        Signal("servo_margin", "1", "det S / det S(0) of the servo-constrained system "
+               "(0 at an impasse; with interaction only)", _opt("servo_margin"),
+               symbol="servo margin", optional=True),
+    ]
+    return {x.name: x for x in s}
+
+
+#: Every signal, by name.
+SIGNALS: dict[str, Signal] = _build()
+#: The columns of :meth:`SimulationResult.to_csv`, in order.
+CSV_SIGNALS: tuple[str, ...] = tuple(SIGNALS)
+#: The signals whose steady-state amplitude a time-domain sweep can compute.
+SWEEP_SIGNALS: tuple[str, ...] = tuple(n for n, s in SIGNALS.items() if s.sweep)
+
+
+def signal(name: str) -> Signal:
+    """The :class:`Signal` called ``name``; an unknown name raises InputError listing the
+    valid ones."""
+    try:
+        return SIGNALS[name]
+    except (KeyError, TypeError):
+        raise InputError(f"unknown signal {name!r}; valid names: {list(SIGNALS)}") from None
+
+
+def signals_with_unit(unit: str) -> list[Signal]:
+    """The signals stored in ``unit`` (e.g. "N m")."""
+    return [s for s in SIGNALS.values() if s.unit == unit]

@@ -1,0 +1,410 @@
+"""Force elements: everything that pushes on the system besides the actuators.
+
+A force element maps the state to a generalized force conjugate to the minimal coordinates
+q = [x, y, psi, theta1, theta2]::
+
+    generalized_force(t, q, qd) -> (5,)   [N, N, N m, N m, N m]
+
+and may give its derivatives for the linearisation::
+
+    jacobians(t, q, qd) -> (dQ/dq, dQ/dqd)   (5x5 each) [N/m, N/rad, ... ; N s/m, ...]
+
+An element that gives none (``jacobians`` returns None) is differentiated numerically by
+:func:`numerical_jacobians` (central differences). Any object with a ``generalized_force``
+method is a force element; subclass :class:`ForceElement` to inherit the defaults.
+
+Built-ins (MODEL.md, "Forces"):
+
+* :class:`SpringDamper`: a vertical spring-damper between the road and the vehicle at a body
+  point (x_body, 0) of {B}; the suspension is two of them (rear k1, c1 at x_body = -b, front
+  k2, c2 at x_body = a - b), with the small-angle or exact deflection.
+* :class:`WeightCompensation`: the upward force m_B g at the vehicle CoM that cancels the
+  vehicle's own weight (y is measured from the vehicle's static equilibrium).
+* :class:`Traction`: the horizontal force f in {S} at the rear axle point, the unknown of the
+  x row (it keeps xdd = 0); its generalized force is f [1, 0, b sin psi, 0, 0].
+
+:class:`VehiclePointForce` is the family of world-vertical forces F on the vehicle at a body
+point (x_body, 0): their generalized force is [0, F, x_body cos(psi) F, 0, 0] and the
+formulations sum them as scalars (the fast path of the right-hand side).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .._checks import as_scalar, as_vector
+from ..errors import InputError, ParameterError
+from ..params import Params
+from ..road import HarmonicRoad, check_road
+
+__all__ = ["ForceElement", "VehiclePointForce", "SpringDamper", "WeightCompensation",
+           "Traction", "ForceSet", "numerical_jacobians", "check_force_element",
+           "DEFLECTIONS"]
+
+#: The spring deflection options: "small_angle" (y + x_body psi, the paper's) or "exact"
+#: (y + x_body sin psi, a potential force).
+DEFLECTIONS = ("small_angle", "exact")
+
+
+class ForceElement:
+    """Base class of the force elements (see the module docstring for the protocol).
+
+    Subclasses implement :meth:`generalized_force`; :meth:`jacobians` defaults to None
+    (numerical differentiation by the caller)."""
+
+    #: A short name for messages and results.
+    name: str = "force element"
+
+    def generalized_force(self, t: float, q, qd) -> np.ndarray:  # pragma: no cover - abstract
+        """Generalized force (5,) [N, N, N m, N m, N m] at time t [s], state q, qd."""
+        raise NotImplementedError
+
+    def jacobians(self, t: float, q, qd):
+        """(dQ/dq, dQ/dqd), each (5, 5), or None for numerical differentiation."""
+        return None
+
+    def power(self, t: float, q, qd) -> float:
+        """Power Q . qd [W] that the element delivers to the system."""
+        return float(np.dot(self.generalized_force(t, q, qd), qd))
+
+
+class VehiclePointForce(ForceElement):
+    """A force F [N] vertical in {S} (positive up) on the vehicle at the body point
+    (x_body, 0) of {B}; its generalized force is [0, F, x_body cos(psi) F, 0, 0].
+
+    Subclasses implement :meth:`vertical_force`."""
+
+    x_body: float = 0.0
+
+    def vertical_force(self, t: float, x: float, y: float, psi: float, dx: float, dy: float,
+                       dpsi: float) -> float:  # pragma: no cover - abstract
+        """F [N] at time t [s] for the vehicle pose (x [m], y [m], psi [rad]) and its rates."""
+        raise NotImplementedError
+
+    def generalized_force(self, t: float, q, qd) -> np.ndarray:
+        F = self.vertical_force(t, q[0], q[1], q[2], qd[0], qd[1], qd[2])
+        return np.array([0.0, F, self.x_body * F * math.cos(q[2]), 0.0, 0.0])
+
+    def point_velocity(self, psi: float, dy: float, dpsi: float) -> float:
+        """Vertical velocity [m/s] of the body point (x_body, 0) in {S}."""
+        return dy + self.x_body * math.cos(psi) * dpsi
+
+
+def _number(value, name: str, unit: str, rule: str = "finite") -> float:
+    try:
+        v = as_scalar(value, name)
+    except InputError:
+        raise ParameterError(f"{name} = {value!r} [{unit}] is invalid: must be a finite "
+                             "number") from None
+    if rule == ">= 0" and v < 0:
+        raise ParameterError(f"{name} = {v!r} [{unit}] is invalid: must be >= 0")
+    return v
+
+
+class SpringDamper(VehiclePointForce):
+    """A vertical spring-damper between the road and the vehicle at the body point
+    (x_body, 0) of {B}, acting vertically in {S} (MODEL.md, "Forces").
+
+    F = k (U - y - s) + c (dU - dy - ds), with the road U = U(x + x_body) under the point
+    (its nominal position), dU = U'(x + x_body) dx, and the deflection s = x_body psi,
+    ds = x_body dpsi ("small_angle", the paper's) or s = x_body sin psi,
+    ds = x_body cos(psi) dpsi ("exact"). F excludes the static preload: the wheel load is
+    ``preload + F``.
+
+    Args:
+        k: stiffness [N/m] (> 0 for a suspension spring; >= 0 for an added one).
+        c: damping [N s/m] (>= 0).
+        x_body: body x-coordinate of the point in {B} [m] (-b: rear axle, a - b: front axle).
+        road: the road profile (``height(X)`` [m], ``slope(X)`` [m/m]).
+        deflection: "small_angle" or "exact".
+        preload: static share of the vehicle's weight carried here [N] (0 for an added
+            spring): only used for :meth:`load`.
+        name: a label.
+    """
+
+    def __init__(self, k: float, c: float, x_body: float, road, deflection: str = "small_angle",
+                 preload: float = 0.0, name: str = "spring-damper"):
+        self.k = _number(k, "k", "N/m", ">= 0")
+        self.c = _number(c, "c", "N s/m", ">= 0")
+        self.x_body = _number(x_body, "x_body", "m")
+        self.preload = _number(preload, "preload", "N")
+        if deflection not in DEFLECTIONS:
+            raise InputError(f"deflection = {deflection!r} is invalid: must be one of "
+                             f"{DEFLECTIONS}")
+        self.deflection = deflection
+        self.road = check_road(road)
+        self.name = str(name)
+        # scalar fast path of the paper's road: (wavenumber [rad/m], U0 [m], phase [rad])
+        self._harmonic = ((road.wavenumber, road.U0, road.phase) if type(road) is HarmonicRoad
+                          else None)
+        self._small_angle = deflection == "small_angle"
+
+    def road_input(self, x: float, dx: float) -> tuple[float, float]:
+        """(U [m], dU/dt [m/s]) of the road under the point, at vehicle position x [m] and
+        forward speed dx [m/s]."""
+        X = x + self.x_body
+        h = self._harmonic
+        if h is not None:
+            k, U0, ph = h
+            a = k * X + ph
+            return U0 * math.sin(a), U0 * k * math.cos(a) * dx
+        Xa = np.array([X])
+        return float(self.road.height(Xa)[0]), float(self.road.slope(Xa)[0]) * dx
+
+    def vertical_force(self, t, x, y, psi, dx, dy, dpsi) -> float:
+        U, dU = self.road_input(x, dx)
+        xb = self.x_body
+        if self._small_angle:
+            s, ds = xb * psi, xb * dpsi
+        else:
+            s, ds = xb * math.sin(psi), xb * math.cos(psi) * dpsi
+        return self.k * (U - y - s) + self.c * (dU - dy - ds)
+
+    def load(self, t: float, q, qd) -> float:
+        """Normal load [N] of the wheel under this spring: preload + F."""
+        return self.preload + self.vertical_force(t, q[0], q[1], q[2], qd[0], qd[1], qd[2])
+
+    def deflection_slope(self, psi: float) -> float:
+        """d s / d psi [m/rad] of the deflection s(psi) at pitch psi [rad]."""
+        return self.x_body if self._small_angle else self.x_body * math.cos(psi)
+
+    def state_jacobian(self, psi: float, dpsi: float = 0.0) -> np.ndarray:
+        """dF/d(y, psi, dy, dpsi) (4,) [N/m, N/rad, N s/m, N s/rad]."""
+        g = self.deflection_slope(psi)
+        dF_dpsi = -self.k * g
+        if not self._small_angle:  # d/dpsi of c x_body cos(psi) dpsi
+            dF_dpsi += self.c * self.x_body * math.sin(psi) * dpsi
+        return np.array([-self.k, dF_dpsi, -self.c, -self.c * g])
+
+    def input_jacobian(self) -> np.ndarray:
+        """dF/d(U, dU) (2,) [N/m, N s/m]: the road height and rate under the point."""
+        return np.array([self.k, self.c])
+
+    def jacobians(self, t, q, qd):
+        psi, dpsi = float(q[2]), float(qd[2])
+        F = self.vertical_force(t, q[0], q[1], psi, qd[0], qd[1], dpsi)
+        dF = self.state_jacobian(psi, dpsi)
+        U, dU = self.road_input(float(q[0]), float(qd[0]))
+        # d(U, dU)/dx and d(dU)/d(dx): the road moves under the point as x advances
+        X = np.array([float(q[0]) + self.x_body])
+        slope = float(self.road.slope(X)[0])
+        curv = (float(self.road.curvature(X)[0]) if hasattr(self.road, "curvature")
+                else _central_slope_derivative(self.road, float(X[0])))
+        dF_dx = self.k * slope + self.c * curv * float(qd[0])
+        dF_ddx = self.c * slope
+        cp, sp = math.cos(psi), math.sin(psi)
+        dQ_dq = np.zeros((5, 5))
+        dQ_dqd = np.zeros((5, 5))
+        row_F_q = np.array([dF_dx, dF[0], dF[1], 0.0, 0.0])
+        row_F_qd = np.array([dF_ddx, dF[2], dF[3], 0.0, 0.0])
+        dQ_dq[1] = row_F_q
+        dQ_dq[2] = self.x_body * cp * row_F_q
+        dQ_dq[2, 2] -= self.x_body * sp * F
+        dQ_dqd[1] = row_F_qd
+        dQ_dqd[2] = self.x_body * cp * row_F_qd
+        return dQ_dq, dQ_dqd
+
+    def with_road(self, road) -> "SpringDamper":
+        """The same spring-damper on another road."""
+        return SpringDamper(self.k, self.c, self.x_body, road, self.deflection, self.preload,
+                            self.name)
+
+    def __repr__(self) -> str:
+        return (f"SpringDamper(k={self.k:g} N/m, c={self.c:g} N s/m, x_body={self.x_body:g} m, "
+                f"deflection={self.deflection!r}, name={self.name!r})")
+
+
+def _central_slope_derivative(road, X: float, h: float = 1e-5) -> float:
+    """d(slope)/dX [1/m] by a central difference (for roads without ``curvature``)."""
+    s = road.slope(np.array([X - h, X + h]))
+    return float((s[1] - s[0]) / (2 * h))
+
+
+class WeightCompensation(VehiclePointForce):
+    """The upward force m_B g [N] at the vehicle CoM (x_body = 0) that cancels the vehicle's
+    weight: y is measured from the static equilibrium of the vehicle alone, so the equations
+    of motion never contain m_B g (MODEL.md, "Bodies"). Its work cancels that of the
+    vehicle's weight, so it is not counted in the work integrals."""
+
+    name = "weight compensation"
+    #: The element cancels the vehicle's weight: energy balances leave both out.
+    cancels_vehicle_weight = True
+
+    def __init__(self, weight: float):
+        self.weight = _number(weight, "weight", "N", ">= 0")
+        self.x_body = 0.0
+
+    def vertical_force(self, t, x, y, psi, dx, dy, dpsi) -> float:
+        return self.weight
+
+    def jacobians(self, t, q, qd):
+        return np.zeros((5, 5)), np.zeros((5, 5))
+
+    def __repr__(self) -> str:
+        return f"WeightCompensation(weight={self.weight:g} N)"
+
+
+class Traction:
+    """The horizontal traction f [N] in {S} at the rear axle point (world position
+    (x - b cos psi, y - b sin psi)): the unknown of the x row that keeps xdd = 0. Its
+    generalized force is f [1, 0, b sin psi, 0, 0] (MODEL.md, "Forces")."""
+
+    name = "traction"
+
+    def __init__(self, b: float):
+        self.b = _number(b, "b", "m")
+
+    def direction(self, psi: float) -> np.ndarray:
+        """d(generalized force)/df (5,) [1, 0, b sin psi, 0, 0] [-, -, m, -, -]."""
+        return np.array([1.0, 0.0, self.b * math.sin(psi), 0.0, 0.0])
+
+    def generalized_force(self, q, f: float) -> np.ndarray:
+        """f [1, 0, b sin psi, 0, 0] [N, N, N m, N m, N m] for the traction f [N]."""
+        return as_scalar(f, "f") * self.direction(float(q[2]))
+
+    def power(self, psi: float, dx: float, dpsi: float, f: float) -> float:
+        """f (dx + b sin(psi) dpsi) [W]."""
+        return f * (dx + self.b * math.sin(psi) * dpsi)
+
+    def __repr__(self) -> str:
+        return f"Traction(b={self.b:g} m)"
+
+
+def check_force_element(element):
+    """Return ``element`` if it has a callable ``generalized_force``; else raise InputError."""
+    if not callable(getattr(element, "generalized_force", None)):
+        raise InputError(f"a force element needs a generalized_force(t, q, qd) method "
+                         f"returning 5 generalized forces [N, N, N m, N m, N m]; got {element!r}")
+    return element
+
+
+def _call_force(element, t, q, qd) -> np.ndarray:
+    try:
+        Q = element.generalized_force(t, q, qd)
+    except Exception as exc:  # noqa: BLE001 - a user's element failing is reported with its name
+        raise InputError(f"force element {element!r} failed at t = {t:.6g} s: {exc}") from exc
+    try:
+        return as_vector(Q, f"generalized_force of {element!r}", 5)
+    except InputError as exc:
+        raise InputError(f"{exc} (at t = {t:.6g} s)") from None
+
+
+#: Relative step of the central differences in :func:`numerical_jacobians`: the truncation
+#: error is O(h^2) and the rounding error O(eps / h); h = eps^(1/3) balances them, giving about
+#: 1e-10 relative accuracy for smooth elements (the tests require 1e-8).
+_FD_STEP = float(np.finfo(float).eps ** (1.0 / 3.0))
+
+
+def numerical_jacobians(element, t: float, q, qd):
+    """(dQ/dq, dQ/dqd) (5x5 each) of ``element`` by central differences, with the step
+    h_i = eps^(1/3) max(1, |z_i|) per coordinate (about 1e-10 relative accuracy for smooth
+    elements)."""
+    q = as_vector(q, "q", 5)
+    qd = as_vector(qd, "qd", 5)
+    out = []
+    for which in (0, 1):
+        J = np.zeros((5, 5))
+        base = (q, qd)[which]
+        for i in range(5):
+            h = _FD_STEP * max(1.0, abs(base[i]))
+            zp, zm = base.copy(), base.copy()
+            zp[i] += h
+            zm[i] -= h
+            if which == 0:
+                Qp, Qm = _call_force(element, t, zp, qd), _call_force(element, t, zm, qd)
+            else:
+                Qp, Qm = _call_force(element, t, q, zp), _call_force(element, t, q, zm)
+            J[:, i] = (Qp - Qm) / (zp[i] - zm[i])
+        out.append(J)
+    return out[0], out[1]
+
+
+class ForceSet:
+    """The force elements acting on one system.
+
+    Attributes:
+        suspension: (rear, front) :class:`SpringDamper` (k1, c1 at -b; k2, c2 at a - b).
+        weight: the :class:`WeightCompensation`.
+        traction: the :class:`Traction` (the unknown of the x row).
+        user: the user's elements (any objects with ``generalized_force``).
+    """
+
+    def __init__(self, params: Params, road, deflection: str = "small_angle", user=()):
+        p = params
+        self.params = p
+        self.deflection = deflection
+        self.road = check_road(road)
+        pre = p.static_preload
+        self.suspension = (
+            SpringDamper(p.k1, p.c1, -p.b, road, deflection, pre[0], "rear suspension (k1, c1)"),
+            SpringDamper(p.k2, p.c2, p.a - p.b, road, deflection, pre[1],
+                         "front suspension (k2, c2)"))
+        self.weight = WeightCompensation(p.m_B * p.g)
+        self.traction = Traction(p.b)
+        if user is None:
+            user = ()
+        if not isinstance(user, (list, tuple)):
+            raise InputError(f"forces must be a list of force elements, got {user!r}")
+        self.user = tuple(check_force_element(e) for e in user)
+
+    @property
+    def elements(self) -> tuple:
+        """Every element except the traction: suspension (rear, front), weight, user's."""
+        return (*self.suspension, self.weight, *self.user)
+
+    def vehicle_point_forces(self, include_weight: bool = True) -> tuple:
+        """The elements that are vertical point forces on the vehicle (summed as scalars),
+        in the order rear, front, weight, user's."""
+        els = (*self.suspension, self.weight) if include_weight else self.suspension
+        return els + tuple(e for e in self.user if isinstance(e, VehiclePointForce))
+
+    def general_forces(self) -> tuple:
+        """The user's elements that are not vertical point forces on the vehicle."""
+        return tuple(e for e in self.user if not isinstance(e, VehiclePointForce))
+
+    def generalized_force(self, t: float, q, qd, include_weight: bool = True) -> np.ndarray:
+        """Sum of the elements' generalized forces (5,) [N, N, N m, N m, N m] (the traction
+        excluded: it is an unknown)."""
+        q = as_vector(q, "q", 5)
+        qd = as_vector(qd, "qd", 5)
+        Q = np.zeros(5)
+        for e in self.elements:
+            if e is self.weight and not include_weight:
+                continue
+            Q += _call_force(e, t, q, qd)
+        return Q
+
+    def jacobians(self, t: float, q, qd, include_weight: bool = True):
+        """(dQ/dq, dQ/dqd) (5x5 each) of the sum: analytical where an element gives them,
+        else by :func:`numerical_jacobians`."""
+        q = as_vector(q, "q", 5)
+        qd = as_vector(qd, "qd", 5)
+        Jq, Jv = np.zeros((5, 5)), np.zeros((5, 5))
+        for e in self.elements:
+            if e is self.weight and not include_weight:
+                continue
+            jac = e.jacobians(t, q, qd) if callable(getattr(e, "jacobians", None)) else None
+            if jac is None:
+                jac = numerical_jacobians(e, t, q, qd)
+            Jq += np.asarray(jac[0], dtype=float)
+            Jv += np.asarray(jac[1], dtype=float)
+        return Jq, Jv
+
+    def suspension_forces(self, t: float, q, qd) -> tuple[float, float]:
+        """(F1 rear, F2 front) [N], vertical in {S}, excluding the preload."""
+        r, f = self.suspension
+        args = (t, q[0], q[1], q[2], qd[0], qd[1], qd[2])
+        return float(r.vertical_force(*args)), float(f.vertical_force(*args))
+
+    def with_road(self, road) -> "ForceSet":
+        """The same forces on another road: the suspension, and every user element that has a
+        ``with_road(road)`` method (e.g. a :class:`SpringDamper`); the others are shared."""
+        user = [e.with_road(road) if callable(getattr(e, "with_road", None)) else e
+                for e in self.user]
+        return ForceSet(self.params, road, self.deflection, user)
+
+    def __repr__(self) -> str:
+        return (f"ForceSet(suspension={list(self.suspension)}, weight={self.weight!r}, "
+                f"traction={self.traction!r}, user={list(self.user)})")
