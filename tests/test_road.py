@@ -276,6 +276,10 @@ def test_sums():
         RoadSum(())
     with pytest.raises(ParameterError, match=r"parts\[1\]"):
         RoadSum((a, 3))
+    m1 = MeasuredRoad([0.0, 1.0, 2.0, 3.0], [0.0, 0.1, 0.0, 0.1])
+    m2 = MeasuredRoad([5.0, 6.0, 7.0, 8.0], [0.0, 0.1, 0.0, 0.1])
+    with pytest.raises(ParameterError, match=r"must overlap.*\[5, 3\] m"):
+        m1 + a + m2
 
 
 def test_require_and_extent():

@@ -55,7 +55,7 @@ def positions(X) -> np.ndarray:
         arr = np.asarray(X, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"X must be positions in metres (numbers), got {X!r}") from None
-    if not np.all(np.isfinite(arr)):
+    if not np.isfinite(arr).all():
         raise InputError(f"X must be finite positions [m], got {arr.tolist()}")
     return arr
 

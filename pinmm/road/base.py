@@ -151,6 +151,13 @@ class RoadSum(Road):
         if not flat:
             raise ParameterError("parts = () is invalid: a road sum needs at least one road")
         object.__setattr__(self, "parts", tuple(flat))
+        lo, hi = self.extent
+        if lo > hi:
+            raise ParameterError(
+                f"the parts of a road sum must overlap: their extents have an empty "
+                f"intersection [{fmt(lo)}, {fmt(hi)}] m ("
+                + "; ".join(f"{p.describe()}: [{fmt(p.extent[0])}, {fmt(p.extent[1])}] m"
+                            for p in flat if p.extent != (-math.inf, math.inf)) + ")")
 
     def height(self, X):
         """Sum of the parts' heights [m] at X [m] in {S}."""

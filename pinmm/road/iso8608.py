@@ -63,7 +63,7 @@ def _prepare(n, dn, A, phi):
     and k = a B + b (0 <= b < B), exp(i 2 pi n_k X) = exp(i 2 pi n_0 X) exp(i 2 pi dn B a X)
     exp(i 2 pi dn b X), so the sum is za^T C zb: about 2 sqrt(N) complex exponentials per
     position and a matrix product instead of N cosines (equal to the direct sum to rounding).
-    Returns (B, [2 pi dn b | 2 pi dn B a], 2 pi n_0, {"h", "s", "c": (B, Na) matrices})."""
+    Returns (B, i [2 pi dn b | 2 pi (dn B a + n_0)], {"h", "s", "c": (B, Na) matrices})."""
     N = n.size
     B = max(1, math.isqrt(N - 1) + 1) if N > 1 else 1
     Na = -(-N // B)
@@ -76,20 +76,20 @@ def _prepare(n, dn, A, phi):
         mat = np.ascontiguousarray(padded.reshape(Na, B).T)
         mat.setflags(write=False)
         mats[key] = mat
-    wab = np.concatenate([2.0 * np.pi * dn * np.arange(B), 2.0 * np.pi * dn * B * np.arange(Na)])
-    wab.setflags(write=False)
-    return (B, wab, 2.0 * np.pi * float(n[0]), mats)
+    # i (2 pi dn b | 2 pi dn B a + 2 pi n_0): x times this, exponentiated, is [zb | za]
+    iw = 1j * np.concatenate([2.0 * np.pi * dn * np.arange(B),
+                              2.0 * np.pi * (dn * B * np.arange(Na) + float(n[0]))])
+    iw.setflags(write=False)
+    return (B, iw, mats)
 
 
-def _combine(x, B, wab, w0, mats, which):
+def _combine(x, B, iw, mats, which):
     """The sums for the 1-D positions x [m]: one complex exponential matrix
     [zb | za] = exp(i x (2 pi dn b | 2 pi dn B a + 2 pi n_0)), then Re sum_a za (zb @ C)."""
     m = x.size
     if m == 1:  # one position through the same matrix-matrix product as many (bitwise equal)
         x = np.concatenate([x, x])
-    arg = np.multiply.outer(x, wab)
-    arg[:, B:] += (w0 * x)[:, None]
-    e = np.exp(1j * arg)
+    e = np.exp(np.multiply.outer(x, iw))
     zb, za = e[:, :B], e[:, B:]
     return [((zb @ mats[key]) * za).real.sum(axis=1)[:m] for key in which]
 
@@ -243,15 +243,15 @@ class ISO8608Road(Road):
         """Re[sum_k C_k exp(i 2 pi n_k X)] for the coefficient sets ``which`` (a tuple of
         "h", "s", "c"), by the factorisation of :func:`_prepare`."""
         X = positions(X)
-        B, wab, w0, mats = self._fact
+        B, iw, mats = self._fact
         flat = X.reshape(-1)
         m = flat.size
-        step = max(1, _CHUNK_ELEMENTS // wab.size)
+        step = max(1, _CHUNK_ELEMENTS // iw.size)
         if m <= step:
-            return [o.reshape(X.shape) for o in _combine(flat, B, wab, w0, mats, which)]
+            return [o.reshape(X.shape) for o in _combine(flat, B, iw, mats, which)]
         outs = [np.empty(m) for _ in which]
         for i in range(0, m, step):
-            for out, part in zip(outs, _combine(flat[i:i + step], B, wab, w0, mats, which)):
+            for out, part in zip(outs, _combine(flat[i:i + step], B, iw, mats, which)):
                 out[i:i + step] = part
         return [o.reshape(X.shape) for o in outs]
 
