@@ -11,8 +11,7 @@ on the midpoint grid of N = ``n_harmonics`` equal bins:
     dn = (n_max - n_min) / N,   n_k = n_min + (k + 1/2) dn,   k = 0 .. N - 1,
 
 with phases ``phi = 2 pi numpy.random.default_rng(seed).random(N)`` (independent, uniform on
-[0, 2 pi); the same seed gives the same road in any process and on any platform numpy
-supports).
+[0, 2 pi), numpy's PCG64 stream: the same seed gives the same road in any process).
 
 Variance. The PSD's integral over the band is exact: ``variance`` = G_d(n0) n0^2
 (1/n_min - 1/n_max) [m^2]. The realisation's mean square (over a long distance) is the discrete
@@ -27,8 +26,9 @@ position instead of N cosines (~15-20 us for X of shape (2,) with N = 2000, agai
 the direct sum); it equals the direct sum to rounding (~1e-13 relative).
 
 Length. Frequencies are spaced by dn, so the components are orthogonal over
-``repeat_length`` = 1/dn [m] (201 m by default) and the pattern recurs (with a common phase
-shift) after it: keep runs shorter than 1/dn or raise ``n_harmonics``.
+``repeat_length`` = 1/dn [m] (201 m by default), and U(X + 1/dn) is U(X) with every phase
+shifted by the same angle 2 pi (n_min / dn + 1/2) (an exact repeat when n_min / dn + 1/2 is an
+integer): keep runs shorter than 1/dn or raise ``n_harmonics``.
 """
 
 from __future__ import annotations
@@ -63,19 +63,23 @@ def _prepare(n, dn, A, phi):
     and k = a B + b (0 <= b < B), exp(i 2 pi n_k X) = exp(i 2 pi n_0 X) exp(i 2 pi dn B a X)
     exp(i 2 pi dn b X), so the sum is za^T C zb: about 2 sqrt(N) complex exponentials per
     position and a matrix product instead of N cosines (equal to the direct sum to rounding).
-    Returns (B, i [2 pi dn b | 2 pi (dn B a + n_0)], {"h", "s", "c": (B, Na) matrices})."""
+    Returns (B, i [2 pi dn b | 2 pi (dn B a + n_0)], {which: [C_which...] (B, q Na)}), with
+    C_h, C_s, C_c the coefficients of height, slope and curvature as (B, Na) matrices."""
     N = n.size
     B = max(1, math.isqrt(N - 1) + 1) if N > 1 else 1
     Na = -(-N // B)
     w = 2.0 * np.pi * n
     c = A * np.exp(1j * phi)
-    mats = {}
+    cols = {}
     for key, coef in (("h", c), ("s", 1j * w * c), ("c", -(w * w) * c)):
         padded = np.zeros(Na * B, dtype=complex)
         padded[:N] = coef
-        mat = np.ascontiguousarray(padded.reshape(Na, B).T)
+        cols[key] = padded.reshape(Na, B).T
+    mats = {}
+    for which in (("h", "s"), ("c",)):
+        mat = np.ascontiguousarray(np.concatenate([cols[k] for k in which], axis=1))
         mat.setflags(write=False)
-        mats[key] = mat
+        mats[which] = mat
     # i (2 pi dn b | 2 pi dn B a + 2 pi n_0): x times this, exponentiated, is [zb | za]
     iw = 1j * np.concatenate([2.0 * np.pi * dn * np.arange(B),
                               2.0 * np.pi * (dn * B * np.arange(Na) + float(n[0]))])
@@ -85,13 +89,16 @@ def _prepare(n, dn, A, phi):
 
 def _combine(x, B, iw, mats, which):
     """The sums for the 1-D positions x [m]: one complex exponential matrix
-    [zb | za] = exp(i x (2 pi dn b | 2 pi dn B a + 2 pi n_0)), then Re sum_a za (zb @ C)."""
+    [zb | za] = exp(i x (2 pi dn b | 2 pi dn B a + 2 pi n_0)), then Re sum_a za (zb @ C) for
+    the coefficient matrices C of ``which`` side by side (one matrix product)."""
     m = x.size
     if m == 1:  # one position through the same matrix-matrix product as many (bitwise equal)
         x = np.concatenate([x, x])
     e = np.exp(np.multiply.outer(x, iw))
     zb, za = e[:, :B], e[:, B:]
-    return [((zb @ mats[key]) * za).real.sum(axis=1)[:m] for key in which]
+    P = (zb @ mats[which]).reshape(x.size, len(which), za.shape[1])
+    out = (P * za[:, None, :]).sum(axis=2).real
+    return [out[:m, j] for j in range(len(which))]
 
 
 class _DefaultClass(str):
@@ -240,8 +247,10 @@ class ISO8608Road(Road):
 
     # -- profile -------------------------------------------------------------------------
     def _eval(self, X, which):
-        """Re[sum_k C_k exp(i 2 pi n_k X)] for the coefficient sets ``which`` (a tuple of
-        "h", "s", "c"), by the factorisation of :func:`_prepare`."""
+        """Re[sum_k C_k exp(i 2 pi n_k X)] for the coefficient sets ``which``: ("h", "s")
+        (height and slope, always together, so that ``height``, ``slope`` and
+        ``height_slope`` agree bit for bit) or ("c",), by the factorisation of
+        :func:`_prepare`."""
         X = positions(X)
         B, iw, mats = self._fact
         flat = X.reshape(-1)
@@ -257,11 +266,11 @@ class ISO8608Road(Road):
 
     def height(self, X):
         """U(X) [m] at X [m] in {S}: sum_k A_k cos(2 pi n_k X + phi_k)."""
-        return self._eval(X, ("h",))[0]
+        return self._eval(X, ("h", "s"))[0]
 
     def slope(self, X):
         """dU/dX [m/m] at X [m] in {S}: -sum_k A_k 2 pi n_k sin(2 pi n_k X + phi_k)."""
-        return self._eval(X, ("s",))[0]
+        return self._eval(X, ("h", "s"))[1]
 
     def curvature(self, X):
         """d^2U/dX^2 [1/m] at X [m] in {S}: -sum_k A_k (2 pi n_k)^2 cos(2 pi n_k X + phi_k)."""
