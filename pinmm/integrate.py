@@ -11,7 +11,9 @@ integrator fails, or the arm leaves its workspace), the interval since the last 
 integrated again with DOP853 at rtol 1e-10 and the first crossing m(t) = impasse_tol is located
 by Brent's method on that step's interpolant. The run stops there with status ``impasse``; the
 samples before the stop are kept, none after it. A sign change of m cannot be missed: m is
-continuous and starts at 1, so it crosses impasse_tol >= 0 first.
+continuous and starts at 1, so it crosses impasse_tol > 0 first. (The threshold must be > 0:
+as m -> 0 the accelerations grow like 1/m, so no integrator can follow the solution to m = 0
+itself.)
 
 Stop reasons (``status``): "finished", "impasse", "left workspace", "arm singular",
 "singular" (the Schur complement numerically singular without an impasse crossing),
@@ -195,7 +197,7 @@ def integrate_servo(prob: ServoProblem, s0, t_grid: np.ndarray, integrator: str 
         t_grid: sampling times [s], increasing, from 0.
         integrator: a key of ``INTEGRATORS``.
         rtol, atol: tolerances (atol a scalar or a (7,) vector).
-        impasse_tol: the servo-margin threshold of the impasse event (0 <= tol < 1).
+        impasse_tol: the servo-margin threshold of the impasse event (0 < tol < 1).
         progress: an object with ``update(n)`` (e.g. a tqdm bar), or None.
     """
     s0 = np.asarray(s0, dtype=float)
@@ -227,7 +229,8 @@ def _lsoda(prob: ServoProblem, run: _Run, rtol, atol) -> Trajectory:
         except (ReachError, Singular) as exc:
             failure = exc
         if failure is not None or prob.min_margin <= tol:
-            hit = run.impasse_since_last(float(grid[k]))
+            # a failure may come from a stage past an impasse: look up to t_end
+            hit = run.impasse_since_last(float(grid[k] if failure is None else grid[-1]))
             if hit is not None:
                 return run.trajectory(*hit)
             if isinstance(failure, Exception):
@@ -254,7 +257,8 @@ def _stepper(prob: ServoProblem, run: _Run, stepper, rtol, atol) -> Trajectory:
         except (ReachError, Singular) as exc:
             failure = exc
         if failure is not None or prob.min_margin <= tol:
-            hit = run.impasse_since_last(min(float(grid[-1]), max(solver.t, grid[k])))
+            horizon = grid[-1] if failure is not None else min(grid[-1], max(solver.t, grid[k]))
+            hit = run.impasse_since_last(float(horizon))
             if hit is not None:
                 return run.trajectory(*hit)
             if isinstance(failure, Exception):

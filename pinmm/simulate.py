@@ -119,7 +119,7 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         integrator: the scipy integrator of the exact method ("LSODA" default, "DOP853",
             "RK45", "Radau", "BDF").
         impasse_tol: the run stops (status "impasse") where the servo margin
-            det S / det S(0) falls to this value, 0 <= impasse_tol < 1 (with interaction).
+            det S / det S(0) falls to this value, 0 < impasse_tol < 1 (with interaction).
         max_samples: refuse a run of more output samples than this (the message gives the
             estimated size); raise it for longer runs.
         progress: show a progress bar on stderr for runs that take more than 3 s.
@@ -149,9 +149,10 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     if not work_atol > 0:
         raise InputError(f"work_atol = {work_atol} [J] is invalid: must be > 0")
     impasse_tol = as_scalar(impasse_tol, "impasse_tol")
-    if not 0.0 <= impasse_tol < 1.0:
-        raise InputError(f"impasse_tol = {impasse_tol} is invalid: must lie in [0, 1) (a "
-                         "fraction of the servo margin's initial value 1)")
+    if not 0.0 < impasse_tol < 1.0:
+        raise InputError(f"impasse_tol = {impasse_tol} is invalid: must lie in (0, 1), a "
+                         "fraction of the servo margin's initial value 1 (at 0 the "
+                         "accelerations are infinite: no integrator can reach it)")
     if not isinstance(integrator, str) or integrator not in INTEGRATORS:
         raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
                          f"{list(INTEGRATORS)}")

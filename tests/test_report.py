@@ -119,7 +119,7 @@ def test_quantity_returns_a_copy_and_rejects_unknown_names(runs):
     before = r.q[:, 1].copy()
     plots.quantity(r, "y")[:] = 99.0
     np.testing.assert_array_equal(r.q[:, 1], before)
-    with pytest.raises(InputError, match="unknown quantity 'speed'"):
+    with pytest.raises(InputError, match="unknown signal 'speed'"):
         plots.quantity(r, "speed")
 
 

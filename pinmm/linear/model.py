@@ -495,8 +495,8 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
     # Newton on (ydd, psidd)(y, psi) = 0 with the analytical Jacobian
     yp = np.zeros(2)
     impasse_tol = float(impasse_tol)
-    if not 0.0 <= impasse_tol < 1.0:
-        raise InputError(f"impasse_tol = {impasse_tol} is invalid: must lie in [0, 1)")
+    if not 0.0 < impasse_tol < 1.0:
+        raise InputError(f"impasse_tol = {impasse_tol} is invalid: must lie in (0, 1)")
     for it in range(1, _NEWTON_MAXITER + 1):
         lin = _derivatives(prob, twin, yp[0], yp[1], interaction)
         res = lin["ds"][2:4]

@@ -66,6 +66,9 @@ class MobileManipulator:
         forces: the user's force elements (objects with ``generalized_force(t, q, qd)`` ->
             (5,) [N, N, N m, N m, N m], see :mod:`pinmm.system.forces`), added to the
             suspension, the weight compensation and the traction.
+        joints: the URDF's names of joint 1 (theta1) and joint 2 (theta2), for a user's URDF
+            whose names differ; end_effector: its end-effector link; axles: its (rear, front)
+            axle links (see :func:`pinmm.system.build.build_model`).
 
     Attributes:
         model, data: the Pinocchio model and its data (5 DoF, gravity -g Y).
@@ -86,7 +89,8 @@ class MobileManipulator:
     """
 
     def __init__(self, params: Params | None = None, urdf=None, deflection: str = "small_angle",
-                 road=None, forces=None):
+                 road=None, forces=None, *, joints=("theta1", "theta2"),
+                 end_effector: str = "end_effector", axles=("rear_axle", "front_axle")):
         if params is None:
             params = Params()
         if not isinstance(params, Params):
@@ -95,8 +99,11 @@ class MobileManipulator:
             raise InputError(f"deflection must be one of {DEFLECTIONS}, got {deflection!r}")
         self.params = params
         self.deflection = deflection
-        built = build_model(params, urdf)
-        self._urdf_arg = urdf
+        built = build_model(params, urdf, joints=joints, end_effector=end_effector, axles=axles)
+        self._urdf_args = (urdf, joints, end_effector, axles)
+        #: The URDF's names of the parts pinmm needs ("vehicle", "joint1", "joint2", "link1",
+        #: "link2", "end_effector", "rear_axle", "front_axle").
+        self.urdf_names = dict(built.names)
         self.urdf_text, self.urdf_source = built.text, built.source
         self.model = built.model
         self.data = self.model.createData()
@@ -106,10 +113,9 @@ class MobileManipulator:
         self._data0 = self._model0.createData()
         self.forces = ForceSet(params, road if road is not None
                                else HarmonicRoad(params.U0, params.wavelength), deflection, forces)
-        fid = self.model.getFrameId
-        self._fid = {name: fid(name) for name in ("vehicle", "rear_axle", "front_axle",
-                                                   "link1", "link2", "end_effector")}
-        self._jid = {name: self.model.getJointId(name) for name in ("root", "theta1", "theta2")}
+        self._fid = dict(built.frame_ids)
+        self._jid = {"root": built.joint_ids["root"], "theta1": built.joint_ids["joint1"],
+                     "theta2": built.joint_ids["joint2"]}
         self._fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
             self._fext.append(pin.Force.Zero())
@@ -121,13 +127,10 @@ class MobileManipulator:
         """The road profile under the wheels (``height(X)`` [m], ``slope(X)`` [m/m])."""
         return self.forces.road
 
-    @road.setter
-    def road(self, road) -> None:  # TEMPORARY during the restructure (linear sets it)
-        self.forces = self.forces.with_road(road)
-
     def frame_id(self, name: str) -> int:
         """Pinocchio frame id of ``name``: "vehicle", "rear_axle", "front_axle", "link1",
-        "link2" or "end_effector"."""
+        "link2" or "end_effector" (pinmm's names for the parts, whatever the URDF calls
+        them)."""
         return self._fid[name]
 
     def joint_id(self, name: str) -> int:
@@ -136,8 +139,9 @@ class MobileManipulator:
 
     def with_road(self, road) -> "MobileManipulator":
         """The same system (URDF, deflection, the user's forces) on another road."""
-        return MobileManipulator(self.params, self._urdf_arg, self.deflection, road,
-                                 list(self.forces.user))
+        urdf, joints, end_effector, axles = self._urdf_args
+        return MobileManipulator(self.params, urdf, self.deflection, road, list(self.forces.user),
+                                 joints=joints, end_effector=end_effector, axles=axles)
 
     # ------------------------------------------------------------------ helpers
     @staticmethod
