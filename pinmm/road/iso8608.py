@@ -66,7 +66,7 @@ def _prepare(n, dn, A, phi):
     Returns (B, i [2 pi dn b | 2 pi (dn B a + n_0)], {which: [C_which...] (B, q Na)}), with
     C_h, C_s, C_c the coefficients of height, slope and curvature as (B, Na) matrices."""
     N = n.size
-    B = max(1, math.isqrt(N - 1) + 1) if N > 1 else 1
+    B = math.isqrt(N - 1) + 1  # ceil(sqrt(N)) for N >= 1
     Na = -(-N // B)
     w = 2.0 * np.pi * n
     c = A * np.exp(1j * phi)
@@ -178,6 +178,11 @@ class ISO8608Road(Road):
             object.__setattr__(self, name, val)
         object.__setattr__(self, "_fact", _prepare(n, dn, A, phi))
 
+    def __reduce__(self):
+        # pickle the arguments only; the arrays are rebuilt (same seed, same numbers)
+        return (type(self), (self.road_class, self.seed, self.n_min, self.n_max,
+                             self.n_harmonics, self.Gd0))
+
     # -- spectrum ------------------------------------------------------------------------
     @property
     def Gd_n0(self) -> float:
@@ -241,8 +246,8 @@ class ISO8608Road(Road):
 
     @property
     def repeat_length(self) -> float:
-        """1/dn [m]: the components are orthogonal over this length and the pattern recurs
-        after it (with a common phase shift)."""
+        """1/dn [m]: the components are orthogonal over this length, and U(X + 1/dn) is U(X)
+        with all phases shifted by 2 pi (n_min / dn + 1/2)."""
         return 1.0 / self._dn
 
     # -- profile -------------------------------------------------------------------------

@@ -80,6 +80,10 @@ class MeasuredRoad(Road):
         object.__setattr__(self, "_lo", float(X[0]))
         object.__setattr__(self, "_hi", float(X[-1]))
 
+    def __reduce__(self):
+        # pickle the samples only; the spline is rebuilt
+        return (type(self), (self.X, self.U))
+
     @classmethod
     def from_csv(cls, path) -> "MeasuredRoad":
         """Read a profile from a CSV file of ``X,U`` lines [m] (format in the module
