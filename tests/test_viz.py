@@ -86,8 +86,11 @@ def test_export_errors(result, tmp_path):  # noqa: F811
 
 @pytest.mark.parametrize("bad", [123, 1.5, None, ["a.html"]])
 def test_export_path_of_the_wrong_type_is_an_input_error(result, bad):  # noqa: F811
-    with pytest.raises(InputError, match=r"path = .* is invalid: must be a str or os\.PathLike"):
-        viz.export_html(result, bad)
+    import pinmm
+    for export in (viz.export_html, pinmm.export_html):
+        with pytest.raises(InputError, match=r"path = .* is invalid: must be a str or "
+                                             r"os\.PathLike naming the HTML file"):
+            export(result, bad)
 
 
 def test_export_follows_the_output_path_rule(result, tmp_path):  # noqa: F811

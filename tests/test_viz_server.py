@@ -142,11 +142,14 @@ def test_server_start_timeout_is_a_clear_error():
     assert pinmm_servers() == before
 
 
-def test_no_browser_timeout(viewer):
-    with pytest.raises(ViewerError, match="no browser connected .* within 0.4 s"):
-        viewer.wait_for_browser(0.4)
-    with pytest.raises(InputError):
-        viewer.wait_for_browser(-1)
+def test_no_browser_timeout():
+    with viz.Viewer(port=0) as v:
+        with pytest.raises(ViewerError, match="no browser connected .* within 0.4 s"):
+            v.wait_for_browser(0.4)
+        with pytest.raises(InputError):
+            v.wait_for_browser(-1)
+        pid = v.pid
+    assert not Path(f"/proc/{pid}").exists()
 
 
 def test_bad_arguments():
