@@ -140,7 +140,7 @@ def vehicle_alone_matrices(params: Params | None = None, psi: float = 0.0, force
     d(state)/dt per state or input unit, e.g. A[2, 0] = -(k1 + k2) / m_B [(m/s^2)/m].
     ``params`` defaults to Table I."""
     p = params if params is not None else Params()
-    fs = ForceSet(p, FlatRoad(), "small_angle", forces)
+    fs = ForceSet(p, FlatRoad(), "small_angle", forces).with_road(FlatRoad())
     q = np.array([0.0, 0.0, psi, 0.0, 0.0])
     qd = np.array([p.v, 0.0, 0.0, 0.0, 0.0])
     A = vehicle_alone_state_matrices(fs, 0.0, q, qd)[0]
@@ -489,7 +489,8 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
         raise InputError(f"interaction = {interaction!r} is invalid: must be True or False")
     interaction = bool(interaction)
     mm = MobileManipulator(params, deflection=deflection, road=FlatRoad(), forces=forces)
-    prob = ServoProblem(mm, task, interaction, elbow)
+    # the user's road-driven elements on the flat road of the operating point too
+    prob = ServoProblem(mm, task, interaction, elbow, forces=mm.forces.with_road(FlatRoad()))
     tw = _serial_twin(mm.model)
     twin = (tw, tw.createData())
     # Newton on (ydd, psidd)(y, psi) = 0 with the analytical Jacobian
