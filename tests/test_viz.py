@@ -234,3 +234,23 @@ def test_import_is_cheap():
                          timeout=60, env=env, cwd=REPO, check=False)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]", out.stdout
+
+
+def test_wheels_of_a_renamed_urdf_are_found_by_their_axles(result, tmp_path):  # noqa: F811
+    """A user's URDF with other link names: the wheels are the visuals below the axle links
+    the model names (``axles=``), whatever they are called."""
+    text = generate_urdf(result.params)
+    for old, new in (("rear_axle", "hub_r"), ("front_axle", "hub_f"),
+                     ("rear_wheel", "tyre_r"), ("front_wheel", "tyre_f")):
+        text = text.replace(f'"{old}', f'"{new}')
+    urdf = tmp_path / "renamed.urdf"
+    urdf.write_text(text)
+    mm = MobileManipulator(result.params, urdf=urdf, axles=("hub_r", "hub_f"))
+    messages, info = record_scene(result, model=mm)
+    assert info["wheels"] == {"tyre_r_0": 0, "tyre_f_0": 1}
+    tracks = animation_tracks(messages)
+    X = _nominal_wheel_x(result.params, result.q)
+    for name, w in info["wheels"].items():
+        pos = np.array(tracks[f"{viz.ROOT_NODE}/{viz.ROBOT_NODE}/{name}"][".position"])
+        road = _road(result.params, X[:, w]) - viz.GROUND_OFFSET
+        assert np.abs(pos[:, 1] - WHEEL_RADIUS - road).max() < 1e-9

@@ -36,10 +36,10 @@ from __future__ import annotations
 from ..errors import ViewerError
 from .export import export_html, scene_html
 from .load import load_result
-from .scene import COLORS, GROUND_OFFSET, ROBOT_NODE, ROOT_NODE, WHEEL_LINKS
+from .scene import COLORS, GROUND_OFFSET, ROBOT_NODE, ROOT_NODE, WHEEL_AXLES
 from .server import Viewer
 
 __all__ = [
     "Viewer", "export_html", "scene_html", "load_result", "ViewerError",
-    "GROUND_OFFSET", "COLORS", "ROBOT_NODE", "ROOT_NODE", "WHEEL_LINKS",
+    "GROUND_OFFSET", "COLORS", "ROBOT_NODE", "ROOT_NODE", "WHEEL_AXLES",
 ]

@@ -6,8 +6,9 @@ camera, lengths in m):
 - the mobile manipulator from the URDF's visual geometry (vehicle body, the arm-base column,
   wheels, two links, end-effector sphere, and any visual a user's URDF adds), each geometry
   placed by Pinocchio's kinematics (``pinocchio.updateGeometryPlacements`` on the result's q)
-  at every sample, EXCEPT the wheels (the visuals attached to the links ``rear_wheel`` and
-  ``front_wheel``): the model's wheels are weightless and follow the road (MODEL.md), so each
+  at every sample, EXCEPT the wheels (the visuals on the rear or front axle link, or on a
+  link fixed below it, e.g. the generated URDF's ``rear_wheel`` and ``front_wheel``; the axle
+  links are the model's ``urdf_names["rear_axle"]`` and ``["front_axle"]``): the model's wheels are weightless and follow the road (MODEL.md), so each
   wheel is drawn at its nominal position X1 = x - b, X2 = x + (a - b) with its bottom on the
   drawn road. The wheel heights Z_i [m] come from ``result.wheel_heights`` (an (N, 2) array:
   rear, front) when the result has it (e.g. airborne wheels under unilateral contact), else
@@ -43,7 +44,7 @@ from ..system.urdf import BODY_HEIGHT, WHEEL_RADIUS
 from ._meshcat import import_meshcat
 from .shapes import dashed_ribbon, mesh, polyline_ribbon, spring_polyline
 
-__all__ = ["COLORS", "ROOT_NODE", "ROBOT_NODE", "GROUND_OFFSET", "WHEEL_LINKS",
+__all__ = ["COLORS", "ROOT_NODE", "ROBOT_NODE", "GROUND_OFFSET", "WHEEL_AXLES",
            "build_scene", "check_result", "wheel_heights", "root_transform"]
 
 #: Colours [r, g, b] in [0, 1] of the legend and of what pinmm draws besides the URDF (whose
@@ -67,9 +68,9 @@ COLORS = {
 ROOT_NODE = "/meshcat/pinmm"
 #: meshcat path, below ROOT_NODE, of the URDF visuals (one node per Pinocchio geometry).
 ROBOT_NODE = "robot/visuals"
-#: URDF links whose visuals are wheels (drawn on the road, see the module docstring), and
+#: The axle roles (names in ``MobileManipulator.urdf_names``) whose visuals are wheels, and
 #: which wheel each one is: 0 rear, 1 front (the columns of ``wheel_heights``).
-WHEEL_LINKS = {"rear_wheel": 0, "front_wheel": 1}
+WHEEL_AXLES = {"rear_axle": 0, "front_axle": 1}
 
 #: Distance [m] from an axle point down to the bottom of its wheel in the generated URDF at
 #: static equilibrium: the road is drawn at U(X) - GROUND_OFFSET.
@@ -205,17 +206,24 @@ def _visual_names(urdf_text: str) -> dict[str, str]:
     return out
 
 
-def _wheel_of(model, frame_id: int):
-    """0 (rear) / 1 (front) if the frame is, or hangs below, a wheel link; else None."""
-    seen = 0
-    while seen < 64:
+def _axle_links(mm) -> dict[str, int]:
+    """URDF link name of each axle -> 0 (rear) / 1 (front)."""
+    names = getattr(mm, "urdf_names", None) or {}
+    return {names.get(role, role): w for role, w in WHEEL_AXLES.items()}
+
+
+def _wheel_of(model, frame_id: int, axles: dict[str, int]):
+    """0 (rear) / 1 (front) if the frame is an axle link's, or hangs below one through fixed
+    joints; else None."""
+    import pinocchio as pin
+    for _ in range(64):
         frame = model.frames[frame_id]
-        if frame.name in WHEEL_LINKS:
-            return WHEEL_LINKS[frame.name]
-        if frame.parentFrame == frame_id or frame_id == 0:
-            return None
+        if frame.type == pin.FrameType.BODY and frame.name in axles:
+            return axles[frame.name]
+        if frame.type not in (pin.FrameType.BODY, pin.FrameType.FIXED_JOINT) or frame_id == 0 \
+                or frame.parentFrame == frame_id:
+            return None  # a moving joint (the root, theta1, theta2) comes first: not a wheel
         frame_id = frame.parentFrame
-        seen += 1
     return None  # pragma: no cover
 
 
@@ -315,7 +323,8 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
     mv.loadViewerModel(rootNodeName="robot")
     objs = list(gmodel.geometryObjects)
     names = [g.name for g in objs]
-    wheel = {k: _wheel_of(mm.model, g.parentFrame) for k, g in enumerate(objs)}
+    axles = _axle_links(mm)
+    wheel = {k: _wheel_of(mm.model, g.parentFrame, axles) for k, g in enumerate(objs)}
     wheel = {k: w for k, w in wheel.items() if w is not None}
     bottom = {k: _bottom_offset(objs[k].geometry) for k in wheel}
 
