@@ -211,8 +211,9 @@ def integrate_servo(prob: ServoProblem, s0, t_grid: np.ndarray, integrator: str 
             traj = _lsoda(prob, run, rtol, atol)
         else:
             traj = _stepper(prob, run, INTEGRATORS[integrator], rtol, atol)
-    if traj.status == "integrator failed" and caught:
-        traj.message += "; scipy said: " + "; ".join(sorted({str(w.message) for w in caught}))
+    if caught:  # never a third-party warning as the only explanation: it goes in the message
+        said = "; ".join(sorted({str(w.message).strip() for w in caught}))
+        traj.message = (traj.message + "; " if traj.message else "") + f"scipy warned: {said}"
     return traj
 
 

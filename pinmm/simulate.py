@@ -164,6 +164,10 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     y0 = np.zeros(4) if y0 is None else as_vector(y0, "y0", 4)
     # the size of the run, before anything is computed
     n_steps = t_end / dt
+    if not math.isfinite(n_steps):
+        raise InputError(f"t_end / dt = {t_end:g} / {dt:g} s overflows: the run would have "
+                         f"more samples than floating point can count (max_samples = "
+                         f"{max_samples})")
     if not n_steps + 1 <= max_samples:
         raise InputError(
             f"the run would have {n_steps + 1:.4g} samples (t_end / dt = {t_end:g} / {dt:g} s), "
@@ -285,7 +289,7 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
             else:
                 status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
         else:
-            message = f"reached t_end = {t_end:g} s"
+            message = f"reached t_end = {t_end:g} s" + (f"; {message}" if message else "")
     if method == "paper" and nonconverged:
         message += (f"; the Section V iteration did not reach epsilon within the iteration "
                     f"cap in {nonconverged} of {N - 1} steps")

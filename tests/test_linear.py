@@ -25,6 +25,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
+import pinmm
 from pinmm.studies import amplitude
 from pinmm.errors import InputError
 from pinmm.cli.modes import add_modes_arguments, cli_modes
@@ -536,3 +537,12 @@ def test_frequency_response_rejects_an_exact_deflection_model():
     lm = linearize(EX1, deflection="exact")
     with pytest.raises(InputError, match="deflection = 'exact'"):
         frequency_response([0.3], EX1, linear_model=lm)
+
+
+def test_linear_sweep_reports_finished_and_never_returns_nan():
+    """The linear method used to set status 'linear' (the CLI then reported every speed as
+    failed), and sweep([1e308]) returned NaN amplitudes with only numpy warnings."""
+    s = pinmm.sweep([0.2, 0.5], example_task(1), method="linear")
+    assert s.status == ["finished", "finished"]
+    with pytest.raises(InputError, match=r"speeds\[1\] = 1e\+308 m/s: the excitation frequency"):
+        pinmm.sweep([0.3, 1e308], example_task(1), method="linear")

@@ -346,3 +346,28 @@ def test_work_atol():
     assert r.work_atol == 1e-8
     with pytest.raises(InputError, match=r"work_atol = -1.0 \[J\]"):
         simulate(example_task(1), work_atol=-1.0)
+
+
+def test_runs_of_unbounded_size_are_refused_with_the_estimate():
+    with pytest.raises(pinmm.InputError, match=r"1e\+07 samples .*about 14 GB.*max_samples = "
+                                               r"1000000"):
+        simulate(example_task(1), t_end=1.0, dt=1e-7)
+    with pytest.raises(pinmm.InputError, match="overflows"):
+        simulate(example_task(1), t_end=1e308)
+    r = simulate(example_task(1), t_end=0.5, dt=0.01, max_samples=51)  # exactly at the limit
+    assert r.t.size == 51
+    with pytest.raises(pinmm.InputError, match="max_samples = 50"):
+        simulate(example_task(1), t_end=0.5, dt=0.01, max_samples=50)
+
+
+def test_a_road_faster_than_the_sampling_is_refused():
+    """--set wavelength=1e-9 used to run 30 s, leak scipy's 'Excess work done' and exit 3."""
+    with pytest.raises(pinmm.InputError, match=r"f = v / wavelength = 0.3 / 1e-09 = 3e\+08 Hz, "
+                                               r"above the sampling's Nyquist frequency"):
+        simulate(example_task(1), Params(wavelength=1e-9))
+
+
+def test_no_third_party_warning_leaks(recwarn):
+    r = simulate(example_task(1), t_end=2.0, rtol=1e-4, atol=1e-6)
+    assert r.finished
+    assert not [w for w in recwarn if "scipy" in str(w.filename) or "lsoda" in str(w.message)]

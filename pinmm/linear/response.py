@@ -109,8 +109,15 @@ def frequency_response(speeds, task=None, params: Params | None = None,
         _check_same_model(linear_model, task, params, interaction, elbow)
     lm = linear_model
     p = params
-    omega = 2.0 * math.pi * sp / p.wavelength
-    Y = _road_phasors(lm, omega, p.U0, p)
+    with np.errstate(over="ignore", invalid="ignore"):
+        omega = 2.0 * math.pi * sp / p.wavelength
+        Y = _road_phasors(lm, omega, p.U0, p)
+    bad = np.flatnonzero(~np.all(np.isfinite(Y), axis=1))
+    if bad.size:
+        shown = ", ".join(f"speeds[{i}] = {sp[i]:g} m/s" for i in bad[:5])
+        raise InputError(f"{shown}: the excitation frequency 2 pi v / wavelength = "
+                         f"{omega[bad[0]]:.3g} rad/s is too large for floating point (the "
+                         "response overflows to inf/NaN); give speeds of a physical size")
     amps = _output_amplitudes(lm, Y, outputs)
     wall = time.perf_counter() - start
     return SweepResult(speeds=sp, amplitudes=amps, interaction=lm.interaction, method="linear",
