@@ -3,24 +3,29 @@
 Built on Pinocchio. Frames and coordinates follow MODEL.md: q = [x, y, psi, theta1, theta2]
 with x, y the vehicle CoM in the world frame {S} (X forward, Y up) [m], psi the pitch [rad],
 theta1 link 1 from the vehicle x-axis and theta2 link 2 relative to link 1 [rad].
+
+The top level holds the everyday names (``__all__``); the rest lives in its module:
+:mod:`pinmm.errors` (the exception tree, whose classes are also reachable here),
+:mod:`pinmm.road` (road profiles), :mod:`pinmm.system` (URDF, Pinocchio model, force elements),
+:mod:`pinmm.signals` (output quantities), :mod:`pinmm.linear`, :mod:`pinmm.viz`, ...
 """
 
-from .studies import amplitude, sweep
-from .linear import LinearModel, Modes, frequency_response, linearize, modes
-from .errors import (InputError, ModelError, ModelFileNotFoundError, OutputError, ParameterError,
-                     PinmmError, ReachError, SimulationError, SingularityError, ViewerError)
-from .system.model import COORDINATES, FRAME_POINTS, MobileManipulator
+from .errors import (InputError, ModelError, ModelFileNotFoundError, OutputError,  # noqa: F401
+                     ParameterError, PinmmError, ReachError, SimulationError, SingularityError,
+                     ViewerError)
+from .linear import frequency_response, linearize, modes
 from .params import Params
 from .results import SimulationResult, SweepResult
-from .road import FlatRoad, HarmonicRoad, HarmonicSumRoad
+from .road import FlatRoad, HarmonicRoad  # noqa: F401
 from .simulate import simulate
-from .kinematics import arm_inverse_kinematics
+from .studies import amplitude, sweep
+from .system.model import MobileManipulator
+from .system.urdf import generate_urdf, write_urdf  # noqa: F401
 from .tasks import StraightLine, example_task
-from .system.urdf import generate_urdf, write_urdf
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
-_LAZY = {"Viewer": "viz", "export_html": "viz", "load_result": "viz"}
+_LAZY = {"Viewer": "viz", "export_html": "viz"}
 
 
 def __getattr__(name):  # the meshcat viewer is imported on first use (meshcat costs ~0.3 s)
@@ -29,19 +34,9 @@ def __getattr__(name):  # the meshcat viewer is imported on first use (meshcat c
         return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
     raise AttributeError(f"module 'pinmm' has no attribute {name!r}")
 
+
 __all__ = [
-    # errors
-    "PinmmError", "ParameterError", "ModelError", "ModelFileNotFoundError", "InputError",
-    "ReachError", "SingularityError", "SimulationError", "ViewerError", "OutputError",
-    # model
-    "Params", "HarmonicRoad", "HarmonicSumRoad", "FlatRoad", "generate_urdf", "write_urdf",
-    "MobileManipulator", "COORDINATES", "FRAME_POINTS",
-    # tasks and simulation
-    "StraightLine", "example_task", "arm_inverse_kinematics", "simulate", "SimulationResult",
-    # analysis
-    "amplitude", "sweep", "SweepResult",
-    # linearised analysis
-    "linearize", "LinearModel", "modes", "Modes", "frequency_response",
-    # browser view (meshcat)
-    "Viewer", "export_html", "load_result",
+    "PinmmError", "Params", "MobileManipulator", "StraightLine", "example_task", "HarmonicRoad",
+    "simulate", "SimulationResult", "sweep", "SweepResult", "amplitude",
+    "linearize", "modes", "frequency_response", "Viewer", "export_html",
 ]

@@ -2,7 +2,9 @@
 
 Integrators: scipy's error-controlled LSODA (default), run through ``scipy.integrate.ode`` so
 that LSODA interpolates the state at the sampling times itself, or the steppers of
-``scipy.integrate.solve_ivp`` ("DOP853", "RK45", "Radau", "BDF").
+``scipy.integrate.solve_ivp`` ("DOP853", "RK45", "Radau", "BDF"). On a road of finite extent
+(a measured profile) LSODA runs as solve_ivp's stepper, which never evaluates past t_end
+(``scipy.integrate.ode``'s LSODA steps beyond the last sampling time and interpolates back).
 
 The impasse event. The servo margin m(t) = det S(t) / det S(0) (the normalised determinant of
 the vehicle's effective inertia under the servo-constrained arm, :mod:`pinmm.formulations.servo`)
@@ -207,7 +209,8 @@ def integrate_servo(prob: ServoProblem, s0, t_grid: np.ndarray, integrator: str 
     prob.min_margin = math.inf
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        if integrator == "LSODA":
+        bounded = np.all(np.isfinite(getattr(prob.forces.road, "extent", (-np.inf, np.inf))))
+        if integrator == "LSODA" and not bounded:
             traj = _lsoda(prob, run, rtol, atol)
         else:
             traj = _stepper(prob, run, INTEGRATORS[integrator], rtol, atol)

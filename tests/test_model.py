@@ -59,7 +59,7 @@ def test_frame_positions_and_transforms(models, rng):
         p = mm.params
         q = random_state(rng)[0]
         pts = mm.frame_positions(q)
-        assert list(pts) == list(pinmm.FRAME_POINTS)
+        assert list(pts) == list(pinmm.system.model.FRAME_POINTS)
         x, y, psi = q[:3]
         R = np.array([[math.cos(psi), -math.sin(psi)], [math.sin(psi), math.cos(psi)]])
         assert rel(pts["com"], [x, y]) < 1e-15

@@ -19,7 +19,8 @@ import numpy as np
 
 from .._checks import check_output_path
 from ..errors import InputError, OutputError, ViewerError
-from ..viz import Viewer, export_html, load_result
+from ..results import SimulationResult
+from ..viz import Viewer, export_html
 from ..viz.server import positive_timeout
 
 __all__ = ["add_view_arguments", "add_animate_arguments", "cli_view", "cli_animate"]
@@ -140,7 +141,7 @@ def _result_from_args(args):
         if getattr(args, "set", None):
             raise InputError("--set cannot change a saved --result (its parameters are stored "
                              "in the file); drop one of the two")
-        return load_result(args.result)
+        return SimulationResult.from_json(args.result)
     from ..params import Params
     from ..simulate import simulate
     from ..tasks import StraightLine, example_task

@@ -27,6 +27,10 @@ from ._validate import fmt, positions
 __all__ = ["Road", "RoadSum", "check_road"]
 
 
+#: Relative slack [-] at the ends of a bounded profile: positions within EXTENT_SLACK
+#: max(1 m, |end|) of an end (rounding of x = v t) count as the end itself.
+EXTENT_SLACK = 1e-12
+
 class Road:
     """Base class of pinmm's road profiles U(X) [m] over X [m] in {S}.
 
@@ -67,7 +71,9 @@ class Road:
         and the distance the profile has."""
         lo, hi = _interval(X_lo, X_hi)
         a, b = self.extent
-        if lo < a or hi > b:
+        slack = EXTENT_SLACK * max(1.0, abs(a) if math.isfinite(a) else 0.0,
+                                   abs(b) if math.isfinite(b) else 0.0)
+        if lo < a - slack or hi > b + slack:
             raise InputError(
                 f"the run needs the road over X = [{fmt(lo)}, {fmt(hi)}] m (a distance of "
                 f"{fmt(hi - lo)} m) but {self.describe()} covers X = [{fmt(a)}, {fmt(b)}] m "

@@ -23,7 +23,7 @@ from scipy.interpolate import CubicSpline
 
 from ..errors import InputError, OutputError, ParameterError
 from ._validate import fmt, positions
-from .base import Road
+from .base import EXTENT_SLACK, Road
 
 __all__ = ["MeasuredRoad", "MIN_SAMPLES"]
 
@@ -147,10 +147,13 @@ class MeasuredRoad(Road):
         X = positions(X)
         lo, hi = self._lo, self._hi
         if X.size and (X.min() < lo or X.max() > hi):
-            out = X[(X < lo) | (X > hi)].ravel()
-            raise InputError(
-                f"X = {float(out[0])!r} m is outside the measured road profile, which covers "
-                f"X = [{fmt(lo)}, {fmt(hi)}] m (no extrapolation)")
+            slack = EXTENT_SLACK * max(1.0, abs(lo), abs(hi))
+            out = X[(X < lo - slack) | (X > hi + slack)].ravel()
+            if out.size:
+                raise InputError(
+                    f"X = {float(out[0])!r} m is outside the measured road profile, which covers "
+                    f"X = [{fmt(lo)}, {fmt(hi)}] m (no extrapolation)")
+            X = np.clip(X, lo, hi)  # rounding-level overshoot of an end: the end itself
         return X
 
     # -- profile -------------------------------------------------------------------------

@@ -140,6 +140,8 @@ class SpringDamper(VehiclePointForce):
         self._harmonic = ((road.wavenumber, road.U0, road.phase) if type(road) is HarmonicRoad
                           else None)
         self._small_angle = deflection == "small_angle"
+        hs = getattr(road, "height_slope", None)  # one evaluation for both (pinmm.road.Road)
+        self._height_slope = hs if callable(hs) else None
 
     def road_input(self, x: float, dx: float) -> tuple[float, float]:
         """(U [m], dU/dt [m/s]) of the road under the point, at vehicle position x [m] and
@@ -151,6 +153,9 @@ class SpringDamper(VehiclePointForce):
             a = k * X + ph
             return U0 * math.sin(a), U0 * k * math.cos(a) * dx
         Xa = np.array([X])
+        if self._height_slope is not None:
+            U, S = self._height_slope(Xa)
+            return float(U[0]), float(S[0]) * dx
         return float(self.road.height(Xa)[0]), float(self.road.slope(Xa)[0]) * dx
 
     def vertical_force(self, t, x, y, psi, dx, dy, dpsi) -> float:

@@ -9,7 +9,6 @@ Modules (one concept each):
   :func:`scene_html`) with its legend column;
 - :mod:`pinmm.viz.server`: meshcat's server in a subprocess pinmm owns (loopback only, Host
   header checked) and :class:`Viewer`;
-- :mod:`pinmm.viz.load`: :func:`load_result` (a saved JSON result back to a SimulationResult);
 - :mod:`pinmm.viz.shapes`: the flat meshes (ribbons, spring zig-zag).
 
 The command-line part (``pinmm view``, ``pinmm animate``) is :mod:`pinmm.cli.view`.
@@ -23,6 +22,9 @@ Two ways to look at a run:
   embedded, no network) with the animation, its time slider and play controls, and a legend.
   It needs no server.
 
+A run saved with :meth:`pinmm.SimulationResult.to_json` is read back with
+:meth:`pinmm.SimulationResult.from_json` (``pinmm view --result FILE``).
+
 Example (not run as a doctest)::
 
     from pinmm.simulate import simulate
@@ -35,11 +37,10 @@ from __future__ import annotations
 
 from ..errors import ViewerError
 from .export import export_html, scene_html
-from .load import load_result
 from .scene import COLORS, GROUND_OFFSET, ROBOT_NODE, ROOT_NODE, WHEEL_AXLES
 from .server import Viewer
 
 __all__ = [
-    "Viewer", "export_html", "scene_html", "load_result", "ViewerError",
+    "Viewer", "export_html", "scene_html", "ViewerError",
     "GROUND_OFFSET", "COLORS", "ROBOT_NODE", "ROOT_NODE", "WHEEL_AXLES",
 ]

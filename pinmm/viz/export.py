@@ -234,7 +234,7 @@ def export_html(result, path, *, model=None, road=None, follow: bool = True,
 
     Args:
         result: a :class:`pinmm.SimulationResult` (from :func:`pinmm.simulate` or
-            :func:`load_result`).
+            :meth:`pinmm.SimulationResult.from_json`).
         path: the HTML file to write (str or os.PathLike), in an existing folder: pinmm
             creates no folders.
         model: the :class:`pinmm.MobileManipulator` to draw (default: built from

@@ -109,7 +109,7 @@ def check_result(result):
     for name in ("t", "q", "ee", "desired", "params"):
         if not hasattr(result, name):
             raise InputError(f"result must be a pinmm SimulationResult (from pinmm.simulate or "
-                             f"load_result); got {type(result).__name__} without {name!r}")
+                             f"SimulationResult.from_json); got {type(result).__name__} without {name!r}")
     t = np.asarray(result.t, dtype=float)
     q = np.asarray(result.q, dtype=float)
     if t.ndim != 1 or t.size < 1 or q.shape != (t.size, 5):

@@ -1,4 +1,4 @@
-"""load_result: a result saved by SimulationResult.to_json read back, every field validated."""
+"""SimulationResult.from_json / from_csv: a saved result read back, every field validated."""
 
 from __future__ import annotations
 
@@ -8,44 +8,74 @@ import re
 import numpy as np
 import pytest
 
-from pinmm import viz
+from pinmm.results import SimulationResult
 from pinmm.errors import InputError
 from pinmm.simulate import simulate
 from pinmm.tasks import example_task
 
-from test_viz_common import result  # noqa: F401
 
 
-def test_load_result_round_trip(result, tmp_path):  # noqa: F811
+@pytest.fixture(scope="module")
+def result():
+    return simulate(example_task(1), t_end=2.0)
+
+
+def test_from_json_round_trip(result, tmp_path):  # noqa: F811
     path = result.to_json(tmp_path / "r.json")
-    back = viz.load_result(path)
+    back = SimulationResult.from_json(path)
     assert np.array_equal(back.t, result.t) and np.array_equal(back.q, result.q)
     assert np.array_equal(back.ee, result.ee)
     assert np.allclose(back.desired, result.desired, atol=1e-12)
     assert back.params == result.params and back.elbow == result.elbow
     assert back.task.alpha == result.task.alpha and back.task.beta == result.task.beta
     assert np.array_equal(back.wheel_loads, result.wheel_loads)
+    # every array of the registry comes back exactly, none as NaN
+    for name in ("tau1", "traction", "fx", "work", "energy", "servo_margin", "ddtheta2"):
+        assert np.array_equal(back.signal(name), result.signal(name)), name
+    assert (back.rtol, back.atol, back.work_atol, back.impasse_tol, back.integrator) == \
+        (result.rtol, result.atol, result.work_atol, result.impasse_tol, result.integrator)
 
 
-def test_load_result_errors(tmp_path):
+def test_csv_round_trip(result, tmp_path):
+    back = SimulationResult.from_csv(result.to_csv(tmp_path / "r.csv"), task=result.task)
+    for name in ("t", "y", "psi", "tau2", "N1", "work", "energy", "servo_margin", "desired_Y"):
+        assert np.array_equal(back.signal(name), result.signal(name)), name
+
+
+def test_csv_errors_name_the_column_and_row(result, tmp_path):
+    path = result.to_csv(tmp_path / "r.csv")
+    lines = path.read_text().splitlines()
+    cells = lines[3].split(",")
+    cells[2] = "abc"
+    lines[3] = ",".join(cells)
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.raises(InputError, match=r"column 'y', row 4: 'abc' is not a number"):
+        SimulationResult.from_csv(path)
+    header = lines[0].split(",")
+    path.write_text(",".join(h for h in header if not h.startswith("energy")) + "\n")
+    with pytest.raises(InputError, match=r"lack \['energy'\]"):
+        SimulationResult.from_csv(path)
+
+
+def test_from_json_errors(tmp_path):
     missing = tmp_path / "none.json"
     with pytest.raises(InputError, match=f"result file not found: {re.escape(repr(str(missing)))}"):
-        viz.load_result(missing)
+        SimulationResult.from_json(missing)
     with pytest.raises(InputError, match="is not a file"):
-        viz.load_result(tmp_path)
+        SimulationResult.from_json(tmp_path)
     bad = tmp_path / "bad.json"
     bad.write_text("{not json")
     with pytest.raises(InputError, match="JSON"):
-        viz.load_result(bad)
+        SimulationResult.from_json(bad)
     bad.write_text(json.dumps({"inputs": {}}))
     with pytest.raises(InputError, match="'arrays'"):
-        viz.load_result(bad)
+        SimulationResult.from_json(bad)
     bad.write_text(json.dumps({"inputs": {}, "arrays": {"t": [0.0]}}))
     with pytest.raises(InputError, match="lack"):
-        viz.load_result(bad)
+        SimulationResult.from_json(bad)
     bad.write_text(json.dumps([1, 2]))
     with pytest.raises(InputError, match="not a pinmm result"):
-        viz.load_result(bad)
+        SimulationResult.from_json(bad)
 
 
 def _corrupt(result, tmp_path, edit):  # noqa: F811
@@ -101,29 +131,29 @@ def _set_sample(name, i, value):
     (_set("inputs", "y0", value=[0.0, 0.0]), r"inputs\.y0 = \[0\.0, 0\.0\] is invalid: must be 4 finite numbers"),
     (_set("lift_off", value="soon"), r"lift_off = 'soon' is invalid"),
 ])
-def test_load_result_validates_the_fields(result, tmp_path, edit, match):  # noqa: F811
+def test_from_json_validates_the_fields(result, tmp_path, edit, match):  # noqa: F811
     path = _corrupt(result, tmp_path, edit)
     with pytest.raises(InputError, match=match) as info:
-        viz.load_result(path)
+        SimulationResult.from_json(path)
     assert repr(str(path)) in str(info.value)  # names the file too
 
 
-def test_load_result_keeps_valid_optional_fields(result, tmp_path):  # noqa: F811
+def test_from_json_keeps_valid_optional_fields(result, tmp_path):  # noqa: F811
     path = _corrupt(result, tmp_path, lambda d: [d["inputs"].pop(k) for k in
                                                  ("elbow", "interaction", "dt", "y0")])
-    back = viz.load_result(path)
+    back = SimulationResult.from_json(path)
     assert back.elbow == 1 and back.interaction is True and back.dt == pytest.approx(0.01)
     assert np.array_equal(back.y0, np.zeros(4))
     path = _corrupt(result, tmp_path, _set("inputs", "elbow", value=-1))
-    assert viz.load_result(path).elbow == -1
+    assert SimulationResult.from_json(path).elbow == -1
 
 
-def test_load_result_rejects_non_paths_and_huge_integers(tmp_path):
+def test_from_json_rejects_non_paths_and_huge_integers(tmp_path):
     with pytest.raises(InputError, match="must be a file path"):
-        viz.load_result(5)
+        SimulationResult.from_json(5)
     r = simulate(example_task(1), t_end=0.05)
     path = r.to_json(tmp_path / "r.json")
     text = path.read_text().replace('"psi": [0.0', '"psi": [' + "1" * 400, 1)
     path.write_text(text)
     with pytest.raises(InputError, match="arrays.psi"):
-        viz.load_result(path)
+        SimulationResult.from_json(path)
