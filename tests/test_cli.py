@@ -14,6 +14,7 @@ from pinmm.cli import main
 from pinmm.cli.modes import cli_modes
 from pinmm.cli.sweep import DEFAULT_MAX_SPEEDS, failed_speeds
 from pinmm.results import SweepResult
+from pinmm.simulate import MAX_SAMPLES
 
 
 def _one_clean_line(err: str) -> str:
@@ -209,7 +210,9 @@ def test_max_samples_is_passed_to_simulate(monkeypatch, capsys):
     assert main(["simulate", "--max-samples", "1234"]) == 2
     assert seen["max_samples"] == 1234
     assert main(["simulate"]) == 2
-    assert seen["max_samples"] == pinmm.cli.options.DEFAULT_MAX_SAMPLES
+    assert seen["max_samples"] == MAX_SAMPLES  # simulate's own default
+    assert seen["progress"] is True
+    assert main(["simulate", "--quiet"]) == 2 and seen["progress"] is False
     capsys.readouterr()
 
 

@@ -11,18 +11,14 @@ import math
 
 from .._checks import check_output_path
 from ..params import Params
+from ..simulate import MAX_SAMPLES as DEFAULT_MAX_SAMPLES
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine, example_task
 
 __all__ = ["add_param_options", "add_task_options", "add_model_options",
            "add_max_samples_option", "params_from_args", "task_from_args", "model_from_args",
            "check_output_option", "positive_float", "finite_float", "positive_int",
-           "joint_names", "DEFAULT_MAX_SAMPLES"]
-
-#: Default of ``--max-samples``: the largest number of output samples a simulation may hold
-#: (about 1e6 samples of ~60 float64 quantities, ~0.5 GB).
-DEFAULT_MAX_SAMPLES = 1_000_000
-
+           "joint_names"]
 
 # ------------------------------------------------------------------- argparse converters
 def finite_float(text: str) -> float:
@@ -105,7 +101,8 @@ def add_model_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_max_samples_option(parser: argparse.ArgumentParser) -> None:
-    """``--max-samples N``: refuse a simulation that would hold more output samples."""
+    """``--max-samples N``: refuse a simulation that would hold more output samples
+    (default :data:`pinmm.simulate.MAX_SAMPLES`, simulate's own)."""
     parser.add_argument("--max-samples", dest="max_samples", type=positive_int,
                         default=DEFAULT_MAX_SAMPLES, metavar="N",
                         help="refuse a run of more than N output samples (t_end / dt + 1), "

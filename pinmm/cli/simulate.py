@@ -37,6 +37,8 @@ def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
                    help="write the samples as CSV (the folder must exist)")
     g.add_argument("--json", default=None, metavar="FILE",
                    help="write the result as JSON (the folder must exist)")
+    g.add_argument("--quiet", action="store_true",
+                   help="no progress bar (shown on stderr for runs longer than a few seconds)")
 
 
 def cli_simulate(args) -> int:
@@ -48,7 +50,8 @@ def cli_simulate(args) -> int:
     task = task_from_args(args)
     model = model_from_args(args, p)
     r = simulate(task, p, t_end=args.t_end, interaction=args.interaction, elbow=args.elbow,
-                 method=args.method, dt=args.dt, model=model, max_samples=args.max_samples)
+                 method=args.method, dt=args.dt, model=model, max_samples=args.max_samples,
+                 progress=not args.quiet)
     print(r)
     print(f"  status: {r.status} ({r.message})")
     print(f"  wall time {r.wall_time:.3f} s, {r.nfev} RHS evaluations")
