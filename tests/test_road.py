@@ -13,7 +13,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 import pinmm
-from pinmm import FlatRoad, HarmonicRoad, HarmonicSumRoad, InputError, ParameterError
+from pinmm import InputError, ParameterError
+from pinmm.road import FlatRoad, HarmonicRoad, HarmonicSumRoad
 from pinmm.road import (ROAD_TYPES, Bump, ISO8608Road, MeasuredRoad, Ramp, Road, RoadSum,
                         check_road, road_from_dict, road_from_spec)
 

@@ -7,7 +7,8 @@ import pytest
 
 import pinmm
 from pinmm import (InputError, Params, ReachError, SingularityError, StraightLine,
-                   arm_inverse_kinematics, example_task)
+                   example_task)
+from pinmm.kinematics import arm_inverse_kinematics
 from pinmm.kinematics import SINGULARITY_TOL
 
 from conftest import random_params
