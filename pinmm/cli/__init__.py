@@ -43,7 +43,7 @@ class _Parser(argparse.ArgumentParser):
 
 def build_parser() -> argparse.ArgumentParser:
     """The argparse parser of the ``pinmm`` command."""
-    ap = _Parser(prog="pinmm", description=__doc__,
+    ap = _Parser(prog="pinmm", description=__doc__.replace("``", ""),
                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
     commands = [
