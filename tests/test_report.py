@@ -11,8 +11,10 @@ Table I vehicle).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import math
+import re
 import sys
 
 import matplotlib.image
@@ -20,13 +22,19 @@ import numpy as np
 import pytest
 from matplotlib.figure import Figure
 
+import pinmm
 import pinmm.signals
 from pinmm import plots, report, simulate
 from pinmm.cli import reproduce as cli_reproduce
 from pinmm.errors import InputError
 from pinmm.params import Params
+from pinmm.report import definitions as report_definitions
+from pinmm.report import figures as report_figures
 from pinmm.report import files as report_files
+from pinmm.report import markdown as report_markdown
+from pinmm.report import numbers as report_numbers
 from pinmm.report import runs as report_runs
+from pinmm.report import text as report_text
 from pinmm.results import SweepResult
 from pinmm.studies import amplitude
 from pinmm.tasks import example_task
@@ -328,7 +336,8 @@ def test_reproduce_rejects_bad_inputs(tmp_path):
 
 # --------------------------------------------------------------------------- reproduce
 def test_reproduce_writes_every_figure_as_a_valid_png(repro):
-    assert len(report.FIGURE_FILES) == 16
+    assert len(report.FIGURE_FILES) == 17
+    assert report_files.SERVO_MARGIN_FIGURE in report.FIGURE_FILES
     for name in report.FIGURE_FILES:
         path = repro.out_dir / name
         data = path.read_bytes()
@@ -338,7 +347,7 @@ def test_reproduce_writes_every_figure_as_a_valid_png(repro):
         assert img.std() > 0.01, name  # not a blank image
         assert repro.files[name] == path
     expected = {f"fig{n:02d}" for n in range(3, 17)}
-    assert {n[:5] for n in report.FIGURE_FILES if n.startswith("fig")} == expected
+    assert {n[:5] for n in report.FIGURE_FILES if re.match(r"fig\d\d_", n)} == expected
 
 
 def test_reproduce_writes_csv_and_json(repro):
@@ -596,6 +605,8 @@ def test_report_without_linear_sweeps_says_unavailable(repro, tmp_path):
     text = path.read_text()
     assert "Linear curves: unavailable" in text and "; linear" not in text
     assert list(_rows(text)) == CLAIM_IDS
+    # without the runs of Example 2 to its end: neither their numbers nor their section
+    assert "example2_to_end" not in numbers and report_markdown.END_SECTION not in text
 
 
 def test_cli_arguments_reach_reproduce(monkeypatch, repro, capsys):
@@ -632,6 +643,198 @@ def test_reproduce_records_its_stages_consistently(repro):
     assert nums["timings_s"] == repro.timings
     line = repro.report.read_text().split("## Timings")[1].strip().splitlines()[0]
     assert line == ", ".join(f"{k} {v:.2f} s" for k, v in repro.timings.items())
+
+
+# --------------------------------------------------------------------------- Example 2 to its end
+def _end_rows(text: str) -> dict:
+    """The table of "Example 2 run to its end": run label -> cells."""
+    section = text.split(f"## {report_markdown.END_SECTION}")[1].split("\n## ")[0]
+    rows = {}
+    for line in section.splitlines():
+        if line.startswith("| ") and not line.startswith("| run "):
+            cells = [c.strip() for c in line.strip().strip("|").split("|")]
+            rows[cells[0]] = cells
+    return rows
+
+
+def _label(r) -> str:
+    return f"elbow {r.elbow:+d}, {'with' if r.interaction else 'without'} interaction"
+
+
+def _reach_margin(r, i=-1):
+    """(d, margin) [m] of the target of sample i from the arm base, from MODEL.md: {0} at
+    the body point (c, e) of {B}; the reach is [|l1 - l2|, l1 + l2]."""
+    p = r.params
+    x, y, psi = r.q[i, :3]
+    bx = x + p.c * math.cos(psi) - p.e * math.sin(psi)
+    by = y + p.c * math.sin(psi) + p.e * math.cos(psi)
+    d = math.hypot(r.desired[i, 0] - bx, r.desired[i, 1] - by)
+    return d, min(p.l1 + p.l2 - d, d - abs(p.l1 - p.l2))
+
+
+def test_end_runs_are_example2_to_its_end_as_simulate_gives_them(repro):
+    """The four runs are Example 2 up to EX2_END_T with each elbow, with and without
+    interaction, equal to what pinmm.simulate gives for the same inputs."""
+    assert set(repro.end_runs) == set(report_runs.END_RUNS)
+    task = example_task(2)
+    for k, (elbow, inter) in report_runs.END_RUNS.items():
+        r = repro.end_runs[k]
+        assert (r.elbow, r.interaction, r.t_end, r.method) == (elbow, inter,
+                                                               report.EX2_END_T, "exact")
+        again = simulate(task, t_end=report.EX2_END_T, interaction=inter, elbow=elbow,
+                         progress=False)
+        assert (r.status, r.message, r.stop_time) == (again.status, again.message,
+                                                      again.stop_time), k
+        np.testing.assert_array_equal(r.t, again.t)
+        np.testing.assert_array_equal(r.q, again.q)
+        assert (r.servo_margin is None) == (not inter)
+    # the premise of the section and of its figure: a run stops at an impasse before t_end
+    assert any(r.status == "impasse" for r in repro.end_runs.values())
+
+
+def test_end_section_of_the_report_recomputed_from_the_runs(repro):
+    """Every cell of the table "Example 2 run to its end" (and its numbers.json entry)
+    against values recomputed here from the runs: the stop time (the located impasse, else
+    the last sample), status, one-sentence reason from the message, theta2 in the registry's
+    display unit and the reach margin of the target at the last sample (from the vehicle pose
+    by MODEL.md's geometry), and the smallest servo margin."""
+    rows = _end_rows(repro.report.read_text())
+    nums = json.loads((repro.out_dir / "numbers.json").read_text())["example2_to_end"]
+    assert nums["t_end_s"] == report.EX2_END_T
+    assert len(rows) == len(repro.end_runs) == len(nums["runs"])
+    theta2 = pinmm.signals.SIGNALS["theta2"]
+    for k, r in repro.end_runs.items():
+        cells = rows[_label(r)]
+        _, status, stop, reason, last, th2, reach, smin = cells
+        n = nums["runs"][k]
+        assert status == r.status == n["status"] and n["message"] == r.message
+        located = r.stop_time is not None
+        t_stop = r.stop_time if located else r.t[-1]
+        assert n["stop_s"] == t_stop and n["stop_located"] == located
+        assert n["stop_time_s"] == r.stop_time and n["t_last_s"] == r.t[-1]
+        assert _floats(stop)[0] == pytest.approx(t_stop, rel=1e-5)
+        assert ("last sample" in stop) == (not located)
+        if located:
+            assert r.t[-1] < r.stop_time  # no sample at (or after) a located stop
+        assert float(last) == pytest.approx(r.t[-1], rel=1e-5)
+        d, margin = _reach_margin(r)
+        assert n["reach_distance_last_m"] == pytest.approx(d, rel=1e-12)
+        assert n["reach_margin_last_m"] == pytest.approx(margin, rel=1e-9, abs=1e-15)
+        assert float(reach) == pytest.approx(margin, rel=1e-3)
+        # on the line the arm's own stretch, from theta2 by the law of cosines, is that distance
+        p = r.params
+        d_arm = math.sqrt(p.l1 ** 2 + p.l2 ** 2 + 2 * p.l1 * p.l2 * math.cos(r.theta2[-1]))
+        assert d_arm == pytest.approx(d, abs=1e-9)
+        assert n["theta2_last_rad"] == r.theta2[-1]
+        assert float(th2) == pytest.approx(theta2.display_scale * r.theta2[-1], rel=1e-3)
+        assert f"[{theta2.display_unit}]" in repro.report.read_text().split(
+            f"## {report_markdown.END_SECTION}")[1].split("| run |")[1].splitlines()[0]
+        if r.servo_margin is None:
+            assert smin == "-" and n["min_servo_margin"] is None
+        else:
+            assert n["min_servo_margin"] == r.servo_margin.min()
+            assert n["servo_margin_last"] == r.servo_margin[-1]
+            assert float(smin) == pytest.approx(r.servo_margin.min(), rel=1e-3)
+        # the reason: one sentence of the message, without the stop time it starts with
+        assert reason == n["reason"] == report_text.short_reason(r.message)
+        assert reason.endswith(".") and not re.search(r"\. [A-Z]", reason)
+        assert set(report.NUMBER_RE.findall(reason)) <= set(
+            report.NUMBER_RE.findall(r.message))
+        assert not re.match(r"^[A-Za-z ]*t = ", reason), reason
+
+
+def test_end_section_remarks_compare_with_the_run_without_interaction(repro):
+    section = repro.report.read_text().split(f"## {report_markdown.END_SECTION}")[1] \
+        .split("\n## ")[0]
+    remarks = [ln for ln in section.splitlines() if ln.startswith("- elbow")]
+    with_runs = [r for r in repro.end_runs.values() if r.interaction]
+    assert len(remarks) == len(with_runs)
+    for r in with_runs:
+        o = next(x for x in repro.end_runs.values() if not x.interaction and x.elbow == r.elbow)
+        t_w = r.stop_time if r.stop_time is not None else r.t[-1]
+        t_o = o.stop_time if o.stop_time is not None else o.t[-1]
+        line = next(ln for ln in remarks if ln.startswith(f"- {_label(r)}: {r.status} at"))
+        nums = _floats(line.split(":", 1)[1])
+        assert nums[0] == pytest.approx(t_w, rel=1e-5)
+        assert nums[1] == pytest.approx(abs(t_o - t_w), rel=1e-3)
+        assert ("before" if t_o > t_w else "after") in line
+        assert ("never falls below its initial value 1" in line) == (r.servo_margin.min() >= 1)
+
+
+def test_servo_margin_figure_draws_margins_threshold_and_stops(repro):
+    runs = {f"elbow {r.elbow:+d}": r for r in repro.end_runs.values() if r.interaction}
+    fig = report_figures.servo_margin_figure(runs)
+    (ax,) = fig.axes
+    assert ax.get_yscale() == "log"
+    assert ax.get_xlabel() == pinmm.signals.SIGNALS["t"].label
+    assert f"[{pinmm.signals.SIGNALS['servo_margin'].unit}]" in ax.get_ylabel()
+    lines = ax.get_lines()
+    for label, r in runs.items():
+        curve = next(ln for ln in lines if ln.get_label() == f"{label} ({r.status})")
+        np.testing.assert_array_equal(curve.get_xdata(), r.t)
+        np.testing.assert_array_equal(curve.get_ydata(), r.servo_margin)
+        mark = next(ln for ln in lines if ln.get_label().startswith(f"{label}: {r.status}"))
+        if r.status == "impasse":  # a located stop: where the margin reaches the threshold
+            assert mark.get_marker() == "X"
+            assert (mark.get_xdata()[0], mark.get_ydata()[0]) == (r.stop_time, r.impasse_tol)
+        else:  # any other stop: the last sample
+            assert mark.get_marker() == "o"
+            assert (mark.get_xdata()[0], mark.get_ydata()[0]) == (r.t[-1], r.servo_margin[-1])
+    threshold = [ln for ln in lines if ln.get_label().startswith("impasse threshold")]
+    tols = {r.impasse_tol for r in runs.values()}
+    assert sorted(ln.get_ydata()[0] for ln in threshold) == sorted(tols)
+    assert any(ln.get_label().startswith("end of the paper's") and
+               ln.get_xdata()[0] == report.T_END for ln in lines)
+    without = {k: r for k, r in repro.end_runs.items() if not r.interaction}
+    with pytest.raises(InputError, match="servo margin"):
+        report_figures.servo_margin_figure(without)
+    # written by reproduce as a PNG, from the same runs
+    path = repro.out_dir / report_files.SERVO_MARGIN_FIGURE
+    assert repro.files[report_files.SERVO_MARGIN_FIGURE] == path
+    assert path.read_bytes()[:8] == PNG_MAGIC
+
+
+def test_short_reason_keeps_one_sentence_of_the_message():
+    msg = ("impasse at t = 1.5 s: the margin fell to 0.01 (threshold 0.01) with theta2 = 0.2 "
+           "rad. The effective inertia vanishes there")
+    assert report_text.short_reason(msg) == ("The margin fell to 0.01 (threshold 0.01) with "
+                                             "theta2 = 0.2 rad.")
+    msg = "stopped near t = 2 s: target at distance 1.5 m, outside the reach [0, 1.4] m (|a|)"
+    assert report_text.short_reason(msg) == ("Target at distance 1.5 m, outside the reach "
+                                             "[0, 1.4] m.")
+    assert report_text.short_reason("reached t_end = 14 s") == "Reached t_end = 14 s."
+    assert report_text.short_reason("") == ""
+
+
+def test_reach_margin_positive_inside_zero_on_the_edge_negative_outside():
+    model = pinmm.MobileManipulator(Params())
+    p = model.params
+    q = np.array([0.3, 0.01, 0.02, 0.4, 0.5])
+    base = model.frame_positions(q)["joint1"]
+    for dist in (0.3, p.l1 + p.l2, 1.6):
+        target = base + dist * np.array([math.cos(0.7), math.sin(0.7)])
+        d, m = report.reach_margin(model, q, target)
+        assert d == pytest.approx(dist, rel=1e-12)
+        assert m == pytest.approx(min(p.l1 + p.l2 - dist, dist - abs(p.l1 - p.l2)), abs=1e-12)
+
+
+def test_report_units_and_labels_come_from_the_signal_registry(monkeypatch):
+    """The report keeps no table of units: display factors and units of its quantities, the
+    extremes' names and units are the registry's (only y's mm prefix is the report's)."""
+    S = pinmm.signals.SIGNALS
+    for k in report_definitions.NAMES:
+        prefix, factor = report_definitions.PREFIXES.get(k, ("", 1.0))
+        assert report_definitions.DISPLAY[k] == (S[k].display_scale * factor,
+                                                 prefix + S[k].display_unit)
+    assert report_definitions.DISPLAY["y"] == (1e3, "m" + S["y"].unit)
+    for key, (kind, name) in report_numbers.EXTREMES.items():
+        assert name in S and key == f"{kind}_{name}"
+        assert report_markdown.extreme_header(key).endswith(f"{name} [{S[name].unit}]")
+    # change a unit in the registry: the report's headers and symbols follow it
+    monkeypatch.setitem(S, "tau1", dataclasses.replace(S["tau1"], unit="kN m"))
+    assert report_markdown.extreme_header("max_abs_tau1") == "max abs tau1 [kN m]"
+    assert report_markdown.extreme_symbol("max_abs_tau1") == ("|tau1|", "kN m")
+    assert report_markdown.extreme_symbol("min_N1") == ("N1", S["N1"].unit)
 
 
 # --------------------------------------------------------------------------- compare_numbers

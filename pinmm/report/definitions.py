@@ -1,15 +1,21 @@
 """The report's definitions: run length, analysis windows, start-up samples, quantities and
 their display units. Every other module of :mod:`pinmm.report` reads them from here, and the
-markdown writer states them in ``report.md``."""
+markdown writer states them in ``report.md``.
+
+Units and labels are not kept here: each quantity's SI unit, display factor and display unit
+come from the signal registry (:data:`pinmm.signals.SIGNALS`). The report only chooses a
+decimal prefix where it shows a quantity in other units than the registry's display
+(:data:`PREFIXES`: y in mm)."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 
+from ..signals import SIGNALS
+
 __all__ = ["T_END", "EX1_WINDOW", "STEADY_WINDOW", "EX2_EARLY", "EX2_LATE", "START_STEPS",
-           "DEFAULT_SPEEDS", "LINEAR_SPEEDS", "NAMES", "DISPLAY", "display"]
+           "DEFAULT_SPEEDS", "LINEAR_SPEEDS", "EX2_END_T", "NAMES", "PREFIXES", "DISPLAY",
+           "display", "unit"]
 
 #: Duration of each example run [s] (the paper's figures span 10 s).
 T_END = 10.0
@@ -29,15 +35,36 @@ START_STEPS = 2
 DEFAULT_SPEEDS = np.linspace(0.05, 1.0, 20)
 #: Number of speeds of the linear sweep (same range as the time sweep).
 LINEAR_SPEEDS = 400
+#: Horizon [s] of the Example 2 runs "to their end" (past the paper's 10 s): every run of
+#: Example 2 stops before it (impasse, arm singular or target out of reach).
+EX2_END_T = 14.0
 
 #: The four generalized coordinates the paper plots and the report compares.
 NAMES = ("y", "psi", "theta1", "theta2")
-#: Display factor and unit of each: y in mm, angles in deg (numbers.json stays SI).
-DISPLAY = {"y": (1e3, "mm"), "psi": (180.0 / math.pi, "deg"),
-           "theta1": (180.0 / math.pi, "deg"), "theta2": (180.0 / math.pi, "deg")}
+#: Decimal prefixes the report puts on a registry display unit: name -> (prefix, factor).
+PREFIXES = {"y": ("m", 1e3)}
+
+
+def _display(name: str) -> tuple[float, str]:
+    sig = SIGNALS[name]
+    prefix, factor = PREFIXES.get(name, ("", 1.0))
+    return sig.display_scale * factor, prefix + sig.display_unit
+
+
+#: Display factor and unit of each of :data:`NAMES` in the report's tables and text, from the
+#: registry (:data:`pinmm.signals.SIGNALS`) and :data:`PREFIXES`: y in mm, angles in deg
+#: (numbers.json stays SI).
+DISPLAY = {name: _display(name) for name in NAMES}
 
 
 def display(name: str, x: float) -> tuple[float, str]:
-    """(value in display units, unit) of the SI value ``x`` [m or rad] of quantity ``name``."""
-    f, unit = DISPLAY[name]
-    return x * f, unit
+    """(value in display units, unit) of the SI value ``x`` (in the registry unit of signal
+    ``name``, e.g. [m] or [rad]): the registry's display factor and unit, with the report's
+    prefix of :data:`PREFIXES` (y in mm)."""
+    f, u = DISPLAY[name] if name in DISPLAY else _display(name)
+    return x * f, u
+
+
+def unit(name: str) -> str:
+    """The SI unit of signal ``name`` (registry), e.g. "N m" for "tau1"."""
+    return SIGNALS[name].unit

@@ -1,5 +1,5 @@
 """The files :func:`pinmm.report.reproduce` writes besides ``report.md``: the figures (PNG, by
-:mod:`pinmm.plots`), the HTML animations (by :mod:`pinmm.viz`), the four exact runs as CSV,
+:mod:`pinmm.plots` and :mod:`pinmm.report.figures`), the HTML animations (by :mod:`pinmm.viz`), the four exact runs as CSV,
 the sweeps as ``sweep.json`` and the numbers as ``numbers.json``; and the removal of HTML
 files of an earlier run that this run does not write again."""
 
@@ -12,7 +12,7 @@ import numpy as np
 
 from .definitions import NAMES
 
-__all__ = ["FIGURE_FILES", "HTML_FILES", "CSV_RUNS", "render", "render_jobs", "write_data",
+__all__ = ["FIGURE_FILES", "SERVO_MARGIN_FIGURE", "HTML_FILES", "CSV_RUNS", "render", "render_jobs", "write_data",
            "write_numbers", "json_default", "remove_stale_html"]
 
 #: Figure files written by :func:`pinmm.report.reproduce` (paper figure number in the name).
@@ -23,7 +23,10 @@ FIGURE_FILES = (
     + [f"fig{9 + i:02d}_{n}_ex2.png" for i, n in enumerate(NAMES)]
     + [f"fig{13 + i:02d}_amp_{n}.png" for i, n in enumerate(NAMES)]
     + ["forces_ex1.png", "forces_ex2.png"]
+    + ["fig_servo_margin_ex2.png"]
 )
+#: The figure of the servo margin of Example 2 run to its end (in :data:`FIGURE_FILES`).
+SERVO_MARGIN_FIGURE = "fig_servo_margin_ex2.png"
 #: HTML animations (Example 1 and 2 with interaction), written only with html=True.
 HTML_FILES = ("example1.html", "example2.html")
 #: The runs written as CSV, ``<key>.csv``.
@@ -31,9 +34,9 @@ CSV_RUNS = ("ex1_with", "ex1_without", "ex2_with", "ex2_without")
 
 
 def render(job):
-    """Render one file: a figure of :mod:`pinmm.plots` (PNG) or an HTML animation of
-    :mod:`pinmm.viz`; ``job`` = (function name, args, kwargs, path). Returns None, or the
-    error text of a failed HTML export (a failed figure raises)."""
+    """Render one file: a figure of :mod:`pinmm.report.figures` or :mod:`pinmm.plots` (PNG),
+    or an HTML animation of :mod:`pinmm.viz`; ``job`` = (function name, args, kwargs, path).
+    Returns None, or the error text of a failed HTML export (a failed figure raises)."""
     kind, args, kwargs, path = job
     if kind == "export_html":
         try:
@@ -43,14 +46,19 @@ def render(job):
             return f"{type(exc).__name__}: {exc}"
         return None
     from .. import plots  # matplotlib costs start-up time (the CLI imports this module)
-    plots.save_figure(getattr(plots, kind)(*args, **kwargs), path)
+    from . import figures  # the same
+    make = getattr(figures, kind) if kind in figures.__all__ else getattr(plots, kind)
+    plots.save_figure(make(*args, **kwargs), path)
     return None
 
 
-def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool) -> list:
+def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
+                end_runs: dict | None = None) -> list:
     """The :func:`render` jobs of every figure of :data:`FIGURE_FILES` into ``out`` and, with
     ``html``, of the :data:`HTML_FILES` (HTML first: they take longest). ``marks`` are the
-    speeds [m/s] marked on the amplitude figures."""
+    speeds [m/s] marked on the amplitude figures; ``end_runs`` the runs of Example 2 to its
+    end (keys of :data:`pinmm.report.runs.END_RUNS`), whose runs with interaction give
+    :data:`SERVO_MARGIN_FIGURE` (no such job without them)."""
     jobs = []
     if html:
         jobs += [("export_html", (results[f"ex{k}_with"],), {}, out / f"example{k}.html")
@@ -67,7 +75,15 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool) -> li
                                    sweeps.get("linear_with"), sweeps.get("linear_without")),
               {"marks": tuple(marks)}, out / f"fig{13 + i:02d}_amp_{n}.png")
              for i, n in enumerate(NAMES)]
+    with_margin = {_end_label(r): r for r in (end_runs or {}).values()
+                   if r.interaction and r.servo_margin is not None}
+    if with_margin:
+        jobs.append(("servo_margin_figure", (with_margin,), {}, out / SERVO_MARGIN_FIGURE))
     return jobs
+
+
+def _end_label(r) -> str:
+    return f"elbow {r.elbow:+d}"
 
 
 def remove_stale_html(out: Path) -> tuple[list[str], list[str]]:

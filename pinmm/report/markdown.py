@@ -2,33 +2,54 @@
 
 Sections: parameters and method, definitions (windows, amplitude, crossover, peak, start-up
 samples, verdict tolerances), the claims table, why the numbers differ, other results of every
-run (status, accuracy, extremes and what the start-up samples are), files, notes, timings."""
+run (status, accuracy, extremes and what the start-up samples are), Example 2 run to its end
+(how each run past 10 s stops), files, notes, timings. Names and units of quantities come from
+the signal registry (:data:`pinmm.signals.SIGNALS`)."""
 
 from __future__ import annotations
 
-import math
 from pathlib import Path
 
+from ..kinematics import SINGULARITY_TOL
 from ..params import Params
 from .claims import TOL_CROSS, TOL_FREQ, TOL_PERCENT
-from .definitions import (EX1_WINDOW, EX2_EARLY, EX2_LATE, LINEAR_SPEEDS, NAMES, START_STEPS,
-                          STEADY_WINDOW, T_END)
+from .definitions import (DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_LATE, LINEAR_SPEEDS, NAMES,
+                          START_STEPS, STEADY_WINDOW, T_END, display, unit)
+from .files import SERVO_MARGIN_FIGURE
 from .numbers import EXTREMES
 from .text import fmt, fmt_percent, markdown_table
 
-__all__ = ["write_report", "why_they_differ", "other_results", "startup_remarks"]
+__all__ = ["write_report", "why_they_differ", "other_results", "startup_remarks",
+           "end_of_example2", "END_SECTION", "extreme_symbol", "extreme_header",
+           "display_units"]
 
-#: Column headers of the extremes (keys of pinmm.report.numbers.EXTREMES), units included.
-_EXTREME_HEADERS = {
-    "max_abs_tau1": "max abs tau1 [N m]", "max_abs_tau2": "max abs tau2 [N m]",
-    "max_abs_traction": "max abs traction [N]", "min_N1": "min N1 [N]", "max_N1": "max N1 [N]",
-    "min_N2": "min N2 [N]", "max_N2": "max N2 [N]",
-}
-_SYMBOLS = {"max_abs_tau1": ("|tau1|", "N m"), "max_abs_tau2": ("|tau2|", "N m"),
-            "max_abs_traction": ("|traction|", "N"), "min_N1": ("N1", "N"),
-            "max_N1": ("N1", "N"), "min_N2": ("N2", "N"), "max_N2": ("N2", "N")}
+#: Title of the section on Example 2 run to its end.
+END_SECTION = "Example 2 run to its end"
+
 #: Extremes of quantities the paper's scheme computes from its finite-difference estimates.
 _FD_QUANTITIES = ("max_abs_tau1", "max_abs_tau2", "max_abs_traction")
+
+
+def extreme_symbol(key: str) -> tuple[str, str]:
+    """(symbol, SI unit) of the extreme ``key`` of :data:`pinmm.report.numbers.EXTREMES` in
+    the text, e.g. ("|tau1|", "N m"); name and unit from the signal registry."""
+    kind, name = EXTREMES[key]
+    return (f"|{name}|" if kind == "max_abs" else name), unit(name)
+
+
+def extreme_header(key: str) -> str:
+    """Column header of the extreme ``key``, unit included, e.g. "max abs tau1 [N m]"."""
+    kind, name = EXTREMES[key]
+    return f"{kind.replace('_', ' ')} {name} [{unit(name)}]"
+
+
+def display_units() -> str:
+    """The display units of :data:`NAMES` in words, from the registry: "y in mm, angles in
+    deg" (the quantities stored in rad are the angles)."""
+    angles = {DISPLAY[k][1] for k in NAMES if unit(k) == "rad"}
+    parts = [f"{k} in {DISPLAY[k][1]}" for k in NAMES if unit(k) != "rad"]
+    parts += [f"angles in {u}" for u in sorted(angles)]
+    return ", ".join(parts)
 
 
 def other_results(numbers: dict) -> list[str]:
@@ -41,7 +62,7 @@ def other_results(numbers: dict) -> list[str]:
         lo = "none" if rn["lift_off"] is None else f"{rn['lift_off']:.4g} s"
         rows.append((k, rn["method"], rn["status"], lo, fmt(rn["max_ee_error"], 3)))
     lines = [markdown_table(rows, ("run", "method", "status", "lift-off",
-                                   "max ee error [m]")), ""]
+                                   f"max ee error [{unit('ee_error')}]")), ""]
     lines.append(f"Extremes of every run: over the whole run; without the first {START_STEPS} "
                  f"samples (the start-up samples); over the steady-state window t = "
                  f"{STEADY_WINDOW[0]:g} to {STEADY_WINDOW[1]:g} s. A whole-run extreme that "
@@ -60,7 +81,7 @@ def other_results(numbers: dict) -> list[str]:
                      *(fmt(ex[key]["after_startup"]) for key in EXTREMES)))
         rows.append((k, f"steady, t = {STEADY_WINDOW[0]:g} to {STEADY_WINDOW[1]:g} s",
                      *(fmt(ex[key]["steady"]) for key in EXTREMES)))
-    lines.append(markdown_table(rows, ("run", "samples", *(_EXTREME_HEADERS[k]
+    lines.append(markdown_table(rows, ("run", "samples", *(extreme_header(k)
                                                            for k in EXTREMES))))
     remarks = startup_remarks(numbers)
     if remarks:
@@ -89,10 +110,10 @@ def startup_remarks(numbers: dict) -> list[str]:
     if paper:
         parts = []
         for k, key, e in paper:
-            sym, unit = _SYMBOLS[key]
-            parts.append(f"max {sym} {fmt(e['whole'])} {unit} of {k} at t = {e['t']:g} s "
+            sym, u = extreme_symbol(key)
+            parts.append(f"max {sym} {fmt(e['whole'])} {u} of {k} at t = {e['t']:g} s "
                          f"(without the first {START_STEPS} steps {fmt(e['after_startup'])} "
-                         f"{unit}, steady state {fmt(e['steady'])} {unit})")
+                         f"{u}, steady state {fmt(e['steady'])} {u})")
         out.append(
             "**First-step artefacts of the paper's scheme.** " + "; ".join(parts) + ". These "
             "lie in the scheme's first step and are finite-difference artefacts, not "
@@ -103,9 +124,9 @@ def startup_remarks(numbers: dict) -> list[str]:
     if transient:
         parts = []
         for key, items in transient.items():
-            sym, unit = _SYMBOLS[key]
+            sym, u = extreme_symbol(key)
             what = ("max " if key.startswith("max") else "min ") + sym
-            parts.append(f"{what} in " + ", ".join(f"{k} ({fmt(e['whole'])} {unit})"
+            parts.append(f"{what} in " + ", ".join(f"{k} ({fmt(e['whole'])} {u})"
                                                    for k, e in items))
         out.append(
             "**Start-up transient.** Every run starts at rest at y = psi = 0 (the static "
@@ -115,6 +136,78 @@ def startup_remarks(numbers: dict) -> list[str]:
             "nothing about the steady motion (read the steady-state rows): "
             + "; ".join(parts) + ".")
     return out
+
+
+def _run_label(rn: dict) -> str:
+    return f"elbow {rn['elbow']:+d}, {'with' if rn['interaction'] else 'without'} interaction"
+
+
+def end_of_example2(numbers: dict) -> list[str]:
+    """Lines of the section "Example 2 run to its end" from ``numbers["example2_to_end"]``
+    (:func:`pinmm.report.numbers.end_run_numbers` of each run): what the runs are, a table of
+    how each stops (stop time, status, reason, last sample, theta2 and the reach margin
+    there, the smallest servo margin) and one remark per run. Empty without that key."""
+    end = numbers.get("example2_to_end")
+    if not end:
+        return []
+    runs = end["runs"]
+    tols = sorted({rn["impasse_tol"] for rn in runs.values() if rn["interaction"]
+                   and rn["impasse_tol"] is not None})
+    th_unit = DISPLAY["theta2"][1] if "theta2" in DISPLAY else unit("theta2")
+    margin_unit = unit("servo_margin")
+    lines = [
+        f"Example 2 past the paper's {T_END:g} s, up to t = {end['t_end_s']:g} s or to where "
+        "each run stops (exact method), for both elbow branches, with and without dynamic "
+        "interaction. With interaction a run stops at an *impasse* where the servo margin "
+        "det S / det S(0) (the normalised determinant of the vehicle's effective inertia "
+        "under the servo-constrained arm) falls to impasse_tol = "
+        + (", ".join(f"{t:g}" for t in tols) if tols else "n/a") + "; the other stops are "
+        f"\"arm singular\" (the target within {SINGULARITY_TOL:g} m of the arm's full stretch "
+        "or fold) and "
+        "\"left workspace\" (the target out of reach). Stop time: the located time of an "
+        "impasse, otherwise the last sample before the stop (marked). The result keeps no sample at a located stop (its message gives "
+        "the values there), so theta2 and the reach margin are those of the last sample; the "
+        "reach margin is the end-effector target's distance from the arm base to the nearest "
+        "limit of the reach [|l1 - l2|, l1 + l2] (negative outside). The servo margin against "
+        f"time: `{SERVO_MARGIN_FIGURE}`.",
+        "",
+    ]
+    rows = []
+    for k, rn in runs.items():
+        stop = fmt(rn["stop_s"], 6) + ("" if rn["stop_located"] else " (last sample)")
+        th2, _ = display("theta2", rn["theta2_last_rad"])
+        rows.append((_run_label(rn), rn["status"], stop, rn["reason"], fmt(rn["t_last_s"], 6),
+                     fmt(th2), fmt(rn["reach_margin_last_m"]),
+                     "-" if rn["min_servo_margin"] is None else fmt(rn["min_servo_margin"])))
+    lines.append(markdown_table(rows, (
+        "run", "status", "stop time [s]", "reason (from the result's message)",
+        "last sample [s]", f"theta2 at the last sample [{th_unit}]",
+        "reach margin at the last sample [m]", f"min servo margin [{margin_unit}]")))
+    remarks = []
+    for k, rn in runs.items():
+        without = next((o for o in runs.values() if not o["interaction"]
+                        and o["elbow"] == rn["elbow"]), None)
+        if not rn["interaction"]:
+            continue
+        th2, _ = display("theta2", rn["theta2_last_rad"])
+        where = ("inside" if rn["reach_margin_last_m"] > 0 else "outside")
+        text = (f"{_run_label(rn)}: {rn['status']} at t = {fmt(rn['stop_s'], 6)} s"
+                + ("" if rn["stop_located"] else " (last sample)"))
+        if without is not None:
+            dt = without["stop_s"] - rn["stop_s"]
+            text += (f", {fmt(abs(dt))} s {'before' if dt > 0 else 'after'} the run without "
+                     f"interaction stops ({without['status']} at t = "
+                     f"{fmt(without['stop_s'], 6)} s)")
+        text += (f"; at the last sample theta2 = {fmt(th2)} {th_unit} and the target is "
+                 f"{fmt(abs(rn['reach_margin_last_m']))} m {where} the reach")
+        if rn["min_servo_margin"] is not None:
+            text += (f"; the servo margin's smallest sample is {fmt(rn['min_servo_margin'])}"
+                     + (" (it never falls below its initial value 1)"
+                        if rn["min_servo_margin"] >= 1.0 else ""))
+        remarks.append(text + ".")
+    if remarks:
+        lines += [""] + [f"- {s}" for s in remarks]
+    return lines
 
 
 def why_they_differ(numbers: dict, claims: list, lin_note: str | None) -> list[str]:
@@ -139,17 +232,19 @@ def why_they_differ(numbers: dict, claims: list, lin_note: str | None) -> list[s
             "cause lies in the authors' program or in how they read amplitudes off their "
             "figures, which the text does not show. We report the model as defined in MODEL.md "
             "and did not tune any parameter.")
+    sag, sag_unit = display("y", numbers["static_sag_m"])
     if by["E1-shift"].verdict == "yes":
         out.append(
             f"**Downward shift (E1-shift)** agrees, and its size is explained: y is measured "
             "from the static equilibrium of the vehicle alone, and the links' weight sags the "
-            f"springs by (m1 + m2) g / (k1 + k2) = {fmt(numbers['static_sag_m'] * 1e3)} mm.")
+            f"springs by (m1 + m2) g / (k1 + k2) = {fmt(sag)} {sag_unit}.")
     bad_e2 = [k for k in NAMES if not by[f"E2-{k}"].verdict.startswith("yes")]
     raw = numbers["example2"]["raw"]
     growth = "; ".join(
-        f"{k}: {fmt(raw['with'][k][0] * 180 / math.pi)} to {fmt(raw['with'][k][1] * 180 / math.pi)}"
-        f" deg with interaction, {fmt(raw['without'][k][0] * 180 / math.pi)} to "
-        f"{fmt(raw['without'][k][1] * 180 / math.pi)} deg without" for k in ("theta1", "theta2"))
+        f"{k}: {fmt(display(k, raw['with'][k][0])[0])} to {fmt(display(k, raw['with'][k][1])[0])}"
+        f" {DISPLAY[k][1]} with interaction, {fmt(display(k, raw['without'][k][0])[0])} to "
+        f"{fmt(display(k, raw['without'][k][1])[0])} {DISPLAY[k][1]} without"
+        for k in ("theta1", "theta2"))
     out.append(
         "**Example 2 (E2-*).** The raw half peak-to-peak of theta1 and theta2 grows mainly "
         "because the arm's configuration drifts as the end effector climbs the sloped line, "
@@ -232,7 +327,7 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
         f"percentage within {TOL_PERCENT * 100:g} % of the paper's value; a crossover within "
         f"{TOL_CROSS:g} m/s.",
         "",
-        "Units in the table: y in mm, angles in deg, speeds in m/s.",
+        f"Units in the table: {display_units()}, speeds in m/s.",
         "",
         "## Claims of the paper and what this model gives",
         "",
@@ -256,6 +351,9 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
               "steps); their Example 1 changes due to interaction are "
               + ", ".join(f"{k} {fmt_percent(numbers['example1']['paper']['change_percent'][k])}"
                           for k in NAMES) + ".", ""]
+    end = end_of_example2(numbers)
+    if end:
+        lines += [f"## {END_SECTION}", ""] + end + [""]
     lines += ["## Files", ""]
     lines += [f"- `{name}`" for name in sorted(files)]
     lines += ["", "## Notes", ""]

@@ -1,7 +1,7 @@
 """Measures the report takes of signals and curves: natural frequencies of the vehicle alone,
 windowed amplitudes, the oscillatory part of a drifting signal, crossover speeds, interior
-peaks, relative changes and windowed extremes. Public: the tests and users recompute the
-report's numbers with them."""
+peaks, relative changes, windowed extremes and the reach margin of the end-effector target.
+Public: the tests and users recompute the report's numbers with them."""
 
 from __future__ import annotations
 
@@ -10,11 +10,12 @@ import math
 import numpy as np
 
 from ..errors import InputError
+from ..kinematics import reach_limits
 from ..params import Params
 from ..studies import amplitude
 
 __all__ = ["vehicle_natural_frequencies", "window_amplitude", "oscillation", "crossovers",
-           "local_peaks", "largest_sample", "change_percent", "extreme"]
+           "local_peaks", "largest_sample", "change_percent", "extreme", "reach_margin"]
 
 
 def vehicle_natural_frequencies(params: Params) -> np.ndarray:
@@ -138,3 +139,17 @@ def extreme(signal, t, kind: str, start: float = -math.inf,
     idx = np.flatnonzero(m)
     i = idx[int(np.argmin(s[idx]) if kind == "min" else np.argmax(s[idx]))]
     return float(s[i]), float(t[i])
+
+
+def reach_margin(model, q, target) -> tuple[float, float]:
+    """(d, margin) [m] of a target (X, Y) [m] in {S} for the configuration ``q`` (5,) of
+    ``model`` (a :class:`pinmm.MobileManipulator`): d is the target's distance from the arm
+    base {0} (joint 1, :meth:`MobileManipulator.frame_positions`), margin its distance to the
+    nearest limit of the reach [|l1 - l2|, l1 + l2] (:func:`pinmm.kinematics.reach_limits`),
+    min(l1 + l2 - d, d - |l1 - l2|): positive inside the reach, 0 on its edge (the arm
+    stretched or folded), negative outside."""
+    base = model.frame_positions(q)["joint1"]
+    X, Y = (float(v) for v in target)
+    d = math.hypot(X - float(base[0]), Y - float(base[1]))
+    inner, outer = reach_limits(model.params.l1, model.params.l2)
+    return d, min(outer - d, d - inner)

@@ -39,6 +39,9 @@ class ReproduceResult:
         notes: remarks written into the report (unavailable parts, warnings, removed files).
         removed: names of stale files of an earlier run that were removed from out_dir.
         timings: wall time of each stage [s]; wall_time: total [s].
+        end_runs: Example 2 run to its end (up to ``EX2_END_T`` = 14 s or its stop), keys
+            "elbow+1_with", "elbow-1_with", "elbow+1_without", "elbow-1_without"
+            (:data:`pinmm.report.runs.END_RUNS`).
     """
 
     out_dir: Path
@@ -52,6 +55,7 @@ class ReproduceResult:
     removed: list = field(default_factory=list)
     timings: dict = field(default_factory=dict)
     wall_time: float = 0.0
+    end_runs: dict = field(default_factory=dict)
 
     def __repr__(self) -> str:
         return (f"ReproduceResult(out_dir={str(self.out_dir)!r}, files={len(self.files)}, "
@@ -63,7 +67,9 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
     """Reproduce the paper's Section VI into ``out_dir``.
 
     Runs Examples 1 and 2 with and without interaction (10 s, exact method; Example 1 also with
-    the paper's Section V scheme, as a diagnostic), the time-domain speed sweep of Figs. 13-16
+    the paper's Section V scheme, as a diagnostic), Example 2 to its end (both elbow branches,
+    with and without interaction, up to 14 s or where each run stops), the time-domain speed
+    sweep of Figs. 13-16
     (v_f = v) with and without interaction, and the linear sweep of :mod:`pinmm.linear`.
     Writes the figures (:data:`pinmm.report.FIGURE_FILES`), ``ex{1,2}_{with,without}.csv``,
     ``sweep.json``, ``numbers.json``, ``report.md`` and, with ``html``, ``example1.html`` /
@@ -110,7 +116,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> Reprod
 
     # 1. simulations: the example runs are queued first, then the two sweeps on the same pool
     t0 = time.perf_counter()
-    results, sweeps, notes = run_simulations(params, speeds, pool, progress)
+    results, end_runs, sweeps, notes = run_simulations(params, speeds, pool, progress)
     timings["simulations"] = time.perf_counter() - t0
 
     # 2. linear analysis
@@ -123,7 +129,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> Reprod
     timings["linear"] = time.perf_counter() - t0
 
     # 3. numbers and claims
-    numbers = compute_numbers(params, results, sweeps)
+    numbers = compute_numbers(params, results, sweeps, end_runs)
     numbers["linear_modes"] = lin_modes
     numbers["coupled_modes"] = cm
     lf = lv = None
@@ -136,7 +142,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> Reprod
     removed, kept = remove_stale_html(out)
     if not html:
         notes.append("HTML animations not requested (html=False)")
-    jobs = render_jobs(out, results, sweeps, numbers["critical_speeds_m_s"], html)
+    jobs = render_jobs(out, results, sweeps, numbers["critical_speeds_m_s"], html, end_runs)
     log(progress, f"{len(jobs)} figures{' and animations' if html else ''} into {out}")
     futs = [pool.submit(render, j) for j in jobs] if pool else None
     files.update(write_data(out, results, sweeps, numbers))
@@ -173,4 +179,5 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> Reprod
     log(progress, f"done in {wall:.1f} s: {out / 'report.md'}")
     return ReproduceResult(out_dir=out, report=out / "report.md", files=files, results=results,
                            sweeps=sweeps, numbers=numbers, claims=claims, notes=notes,
-                           removed=removed, timings=timings, wall_time=wall)
+                           removed=removed, timings=timings, wall_time=wall,
+                           end_runs=end_runs)

@@ -1,6 +1,8 @@
 """The runs the report needs and their orchestration: Examples 1 and 2 with and without
-dynamic interaction (and Example 1 with the paper's Section V scheme), the time-domain speed
-sweeps, and the linear sweeps and modes of :mod:`pinmm.linear`, on one executor."""
+dynamic interaction (and Example 1 with the paper's Section V scheme), Example 2 run past the
+paper's 10 s to where each run stops (both elbow branches, with and without interaction), the
+time-domain speed sweeps, and the linear sweeps and modes of :mod:`pinmm.linear`, on one
+executor."""
 
 from __future__ import annotations
 
@@ -15,16 +17,21 @@ from ..params import Params
 from .. import simulate  # the public function (its module is being restructured)
 from ..studies import sweep
 from ..tasks import example_task
-from .definitions import DEFAULT_SPEEDS, LINEAR_SPEEDS, T_END
+from .definitions import DEFAULT_SPEEDS, EX2_END_T, LINEAR_SPEEDS, T_END
 
-__all__ = ["RUNS", "check_speeds", "log", "run_example", "run_simulations", "linear_sweeps",
-           "linear_modes", "coupled_modes"]
+__all__ = ["RUNS", "END_RUNS", "check_speeds", "log", "run_example", "run_to_end",
+           "run_simulations", "linear_sweeps", "linear_modes", "coupled_modes"]
 
 #: The example runs, key: (example, interaction, method).
 RUNS = {
     "ex1_with": (1, True, "exact"), "ex1_without": (1, False, "exact"),
     "ex2_with": (2, True, "exact"), "ex2_without": (2, False, "exact"),
     "ex1_with_paper": (1, True, "paper"), "ex1_without_paper": (1, False, "paper"),
+}
+#: Example 2 run to its end (``EX2_END_T`` s, exact method), key: (elbow, interaction).
+END_RUNS = {
+    "elbow+1_with": (1, True), "elbow-1_with": (-1, True),
+    "elbow+1_without": (1, False), "elbow-1_without": (-1, False),
 }
 
 
@@ -58,16 +65,31 @@ def run_example(job):
     return simulate(task, params, t_end=T_END, interaction=interaction, elbow=1, method=method)
 
 
+def run_to_end(job):
+    """One run of :data:`END_RUNS`: ``job`` = (task, params, interaction, elbow); a
+    :class:`SimulationResult` of Example 2 up to ``EX2_END_T`` s or to where it stops
+    (exact method, default ``impasse_tol``)."""
+    task, params, interaction, elbow = job
+    return simulate(task, params, t_end=EX2_END_T, interaction=interaction, elbow=elbow,
+                    progress=False)
+
+
 def run_simulations(params: Params, speeds, pool: Executor | None,
-                    progress: bool) -> tuple[dict, dict, list]:
-    """(results, sweeps, notes): every run of :data:`RUNS` and the time-domain sweeps
-    "time_with", "time_without" of Example 1 (v_f = v) over ``speeds`` [m/s]. The example runs
-    are queued on ``pool`` first, then the sweeps on the same pool (in this process without
-    one). ``notes`` names every run or sweep speed that did not finish."""
+                    progress: bool) -> tuple[dict, dict, dict, list]:
+    """(results, end_runs, sweeps, notes): every run of :data:`RUNS`, every run of
+    :data:`END_RUNS` (Example 2 to its end) and the time-domain sweeps "time_with",
+    "time_without" of Example 1 (v_f = v) over ``speeds`` [m/s]. The example runs are queued
+    on ``pool`` first, then the sweeps on the same pool (in this process without one).
+    ``notes`` names every run of :data:`RUNS` or sweep speed that did not finish (the runs of
+    :data:`END_RUNS` stop by design)."""
     run_jobs = {k: (example_task(ex), params, inter, method)
                 for k, (ex, inter, method) in RUNS.items()}
-    log(progress, "examples 1 and 2 with and without interaction (10 s each), then the sweeps")
+    end_jobs = {k: (example_task(2), params, inter, elbow)
+                for k, (elbow, inter) in END_RUNS.items()}
+    log(progress, "examples 1 and 2 with and without interaction (10 s each), example 2 to "
+        f"its end (up to {EX2_END_T:g} s, both elbows), then the sweeps")
     futures = {k: pool.submit(run_example, j) for k, j in run_jobs.items()} if pool else {}
+    end_futures = {k: pool.submit(run_to_end, j) for k, j in end_jobs.items()} if pool else {}
     task1 = example_task(1)
     sweeps: dict = {}
     for key, inter in (("time_with", True), ("time_without", False)):
@@ -75,6 +97,8 @@ def run_simulations(params: Params, speeds, pool: Executor | None,
                             max_workers=1 if pool is None else None, progress=progress)
     results = ({k: f.result() for k, f in futures.items()} if pool else
                {k: run_example(j) for k, j in run_jobs.items()})
+    end_runs = ({k: f.result() for k, f in end_futures.items()} if pool else
+                {k: run_to_end(j) for k, j in end_jobs.items()})
     notes = []
     for k, r in results.items():
         if not r.finished:
@@ -86,7 +110,7 @@ def run_simulations(params: Params, speeds, pool: Executor | None,
         if bad:
             notes.append(f"sweep {key}: simulations that did not finish (amplitude NaN): "
                          + "; ".join(bad))
-    return results, sweeps, notes
+    return results, end_runs, sweeps, notes
 
 
 def linear_sweeps(speeds, params: Params) -> tuple[dict, str | None]:

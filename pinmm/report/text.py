@@ -1,11 +1,12 @@
-"""Number formatting and markdown tables shared by the claims and the report writer."""
+"""Number formatting, markdown tables and short stop reasons shared by the claims and the
+report writer."""
 
 from __future__ import annotations
 
 import math
 import re
 
-__all__ = ["NUMBER_RE", "fmt", "fmt_percent", "markdown_table"]
+__all__ = ["NUMBER_RE", "fmt", "fmt_percent", "markdown_table", "short_reason"]
 
 #: Numbers in a table cell: what the tests parse (no digits appear in the cells' words).
 NUMBER_RE = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
@@ -32,3 +33,23 @@ def markdown_table(rows, header) -> str:
     for r in rows:
         out.append("| " + " | ".join(str(c).replace("|", "/") for c in r) + " |")
     return "\n".join(out)
+
+
+#: A leading "impasse at t = 10.9 s: " / "stopped near t = 11.46 s: " of a result's message
+#: (the table gives the time in its own column).
+_WHEN = re.compile(r"^[A-Za-z ]*\bt = [-+0-9.e]+ s:\s*")
+#: The end of a message's first sentence: a full stop followed by a capital letter.
+_SENTENCE_END = re.compile(r"\.\s+(?=[A-Z])")
+#: A parenthetical aside at the end of a sentence, e.g. "(|l1 - l2|, l1 + l2)".
+_TRAILING_ASIDE = re.compile(r"\s*\([^()]*\)\s*$")
+
+
+def short_reason(message: str) -> str:
+    """The reason of a :class:`pinmm.SimulationResult`'s ``message`` in one sentence: its first
+    sentence, without a leading "... t = T s: " (the stop time) and a trailing parenthetical
+    aside, capitalised and ending with a full stop ("" for an empty message)."""
+    text = _SENTENCE_END.split(str(message).strip(), maxsplit=1)[0].strip().rstrip(".")
+    short = _TRAILING_ASIDE.sub("", _WHEN.sub("", text)).strip()
+    if not short:
+        short = text
+    return (short[:1].upper() + short[1:] + ".") if short else ""
