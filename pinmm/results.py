@@ -9,7 +9,7 @@ import csv
 import json
 import math
 import os
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -48,6 +48,12 @@ class SimulationResult:
     kinetic + link gravity energy [J]; ``servo_margin`` (N,) det S / det S(0) of the
     servo-constrained system [-] (None without interaction). Every array is also a signal of
     :data:`pinmm.signals.SIGNALS` (``result.signal("N1")``).
+
+    Contact (MODEL.md, "Wheel contact"): ``contact`` ("unilateral" or "bilateral"),
+    ``in_contact`` (N, 2) bool, ``wheel_heights`` (N, 2) Z [m] in {S} (the road height in
+    contact), ``contact_events`` [(t [s], "rear" | "front", "lift-off" | "touchdown")],
+    ``airborne_time`` (2,) [s] per wheel; the signal ``load_margin`` 2 min(N1, N2) / (N1 + N2)
+    [-] and :meth:`min_load_margin`.
 
     Scalars: ``lift_off`` (first time [s] a wheel load is <= 0, or None), ``status``
     ("finished", "impasse", "left workspace", ...), ``message``, ``stop_time`` (the located
@@ -100,6 +106,11 @@ class SimulationResult:
     impasse_tol: float | None = None
     nonconverged_steps: int | None = None
     forces: tuple = ()
+    contact: str = "bilateral"
+    in_contact: np.ndarray | None = None
+    wheel_heights: np.ndarray | None = None
+    contact_events: list = field(default_factory=list)
+    airborne_time: np.ndarray | None = None
 
     # named views -------------------------------------------------------------------------
     @property
@@ -131,6 +142,12 @@ class SimulationResult:
     def finished(self) -> bool:
         """True when the run reached t_end."""
         return self.status == "finished"
+
+    def min_load_margin(self) -> tuple[float, float]:
+        """(smallest wheel-load margin 2 min(N1, N2) / (N1 + N2) [-], its time [s])."""
+        m = self.signal("load_margin")
+        i = int(np.argmin(m))
+        return float(m[i]), float(self.t[i])
 
     def signal(self, name: str) -> np.ndarray:
         """The samples (N,) of the registry signal ``name`` in its SI unit."""
@@ -181,6 +198,9 @@ class SimulationResult:
                        "forces": list(self.forces)},
             "status": self.status, "message": self.message, "lift_off": self.lift_off,
             "stop_time": self.stop_time, "nonconverged_steps": self.nonconverged_steps,
+            "contact": self.contact, "contact_events": [list(e) for e in self.contact_events],
+            "airborne_time": (None if self.airborne_time is None
+                              else [float(v) for v in self.airborne_time]),
             "nfev": self.nfev, "wall_time": self.wall_time,
             "units": {name: SIGNALS[name].unit for name in cols},
             "arrays": {k: np.asarray(v).tolist() for k, v in cols.items()},
@@ -444,7 +464,12 @@ def _from_saved(d, where: str) -> SimulationResult:
         integrator=str(inputs.get("integrator", "")), epsilon=epsilon, work_atol=work_atol,
         servo_margin=loaded.get("servo_margin"), stop_time=d.get("stop_time"),
         impasse_tol=impasse_tol, nonconverged_steps=d.get("nonconverged_steps"),
-        forces=tuple(inputs.get("forces", ())))
+        forces=tuple(inputs.get("forces", ())), contact=str(d.get("contact", "bilateral")),
+        in_contact=(cols("contact1", "contact2") > 0.5 if "contact1" in loaded else None),
+        wheel_heights=cols("Z1", "Z2") if "Z1" in loaded else None,
+        contact_events=[tuple(e) for e in d.get("contact_events", [])],
+        airborne_time=(None if d.get("airborne_time") is None
+                       else np.asarray(d["airborne_time"], dtype=float)))
 
 
 @dataclass

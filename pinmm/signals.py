@@ -26,7 +26,7 @@ import numpy as np
 from .errors import InputError
 
 __all__ = ["Signal", "SIGNALS", "signal", "signals_with_unit", "CSV_SIGNALS", "SWEEP_SIGNALS",
-           "COORDINATE_NAMES"]
+           "COORDINATE_NAMES", "load_margin"]
 
 #: The generalized coordinates, in order (MODEL.md).
 COORDINATE_NAMES = ("x", "y", "psi", "theta1", "theta2")
@@ -103,6 +103,34 @@ def _opt(attr: str):
     return lambda r: getattr(r, attr, None)
 
 
+def _opt_col(attr: str, j: int):
+    def get(r):
+        a = getattr(r, attr, None)
+        return None if a is None else np.asarray(a, dtype=float)[:, j]
+    return get
+
+
+def load_margin(loads) -> np.ndarray:
+    """2 min(N1, N2) / (N1 + N2) [-] of wheel loads (N, 2) [N] (MODEL.md, "Stability
+    measures"); 0 where the loads sum to <= 0 (nothing carries the vehicle)."""
+    loads = np.asarray(loads, dtype=float)
+    total = loads.sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        m = 2.0 * loads.min(axis=1) / total
+    return np.where(total > 0.0, np.maximum(m, 0.0), 0.0)
+
+
+def _load_margin(r):
+    return load_margin(r.wheel_loads)
+
+
+def _cop(r):
+    loads = np.asarray(r.wheel_loads, dtype=float)
+    total = loads.sum(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(total > 0.0, r.params.a * loads[:, 1] / total, np.nan)
+
+
 def _build() -> dict[str, Signal]:
     s: list[Signal] = [Signal("t", "s", "time", lambda r: r.t)]
     for prefix, suffix, what, attr in (("", "", "", "q"), ("d", "/s", "rate of ", "qd"),
@@ -151,6 +179,20 @@ def _build() -> dict[str, Signal]:
         Signal("servo_margin", "1", "det S / det S(0) of the servo-constrained system "
                "(0 at an impasse; with interaction only)", _opt("servo_margin"),
                symbol="servo margin", optional=True),
+        Signal("load_margin", "1", "wheel-load margin 2 min(N1, N2) / (N1 + N2): 1 for equal "
+               "loads, 0 when a wheel carries nothing", _load_margin, symbol="load margin",
+               sweep=True),
+        Signal("cop", "m", "centre of pressure from the rear axle along the wheelbase, "
+               "a N2 / (N1 + N2) (NaN while both wheels are off the road)", _cop,
+               symbol="centre of pressure", optional=True),
+        Signal("Z1", "m", "rear wheel height in {S} (the road height while in contact)",
+               _opt_col("wheel_heights", 0), symbol="rear wheel height Z1", optional=True),
+        Signal("Z2", "m", "front wheel height in {S} (the road height while in contact)",
+               _opt_col("wheel_heights", 1), symbol="front wheel height Z2", optional=True),
+        Signal("contact1", "1", "rear wheel on the road (1) or airborne (0)",
+               _opt_col("in_contact", 0), symbol="rear wheel in contact", optional=True),
+        Signal("contact2", "1", "front wheel on the road (1) or airborne (0)",
+               _opt_col("in_contact", 1), symbol="front wheel in contact", optional=True),
     ]
     return {x.name: x for x in s}
 

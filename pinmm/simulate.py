@@ -21,6 +21,7 @@ from .integrate import IMPASSE_TOL, INTEGRATORS, integrate_servo, stop_reason
 from .paper_scheme import run_paper
 from .params import Params
 from .results import SimulationResult
+from .system.contact import check_contact
 from .system.model import MobileManipulator
 from .tasks import StraightLine
 
@@ -87,7 +88,8 @@ def _check_resolvable(model: MobileManipulator, task, dt: float, t_end: float) -
 def simulate(task, params: Params | None = None, t_end: float = 10.0, interaction: bool = True,
              elbow: int = 1, method: str = "exact", dt: float = 0.01, y0=None,
              rtol: float = 1e-9, atol: float = 1e-12, *, model: MobileManipulator | None = None,
-             road=None, deflection: str = "small_angle", forces=None, epsilon: float = 0.01,
+             road=None, deflection: str = "small_angle", forces=None, contact: str | None = None,
+             epsilon: float = 0.01,
              max_iterations: int = 100, integrator: str = "LSODA",
              work_atol: float | None = None, impasse_tol: float = IMPASSE_TOL,
              max_samples: int = MAX_SAMPLES, progress: bool = True) -> SimulationResult:
@@ -114,6 +116,10 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         deflection: "small_angle" (default) or "exact" spring deflections.
         forces: the user's force elements (see :mod:`pinmm.system.forces`), added to the
             suspension, the weight compensation and the traction.
+        contact: "unilateral" (the default of the exact method: a wheel leaves the road when
+            its load falls to 0 and lands again, located events; :mod:`pinmm.system.contact`)
+            or "bilateral" (the paper's wheels glued to the road, the only model of the paper's
+            method; a run whose loads go negative ends with status "contact_violated").
         epsilon: convergence threshold of the "paper" iteration (the paper's 0.01).
         max_iterations: cap on the "paper" iterations per step.
         integrator: the scipy integrator of the exact method ("LSODA" default, "DOP853",
@@ -153,6 +159,13 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         raise InputError(f"impasse_tol = {impasse_tol} is invalid: must lie in (0, 1), a "
                          "fraction of the servo margin's initial value 1 (at 0 the "
                          "accelerations are infinite: no integrator can reach it)")
+    if contact is None:
+        contact = "unilateral" if method == "exact" else "bilateral"
+    contact = check_contact(contact)
+    if method == "paper" and contact == "unilateral":
+        raise InputError("contact = 'unilateral' is not available with method = 'paper': the "
+                         "paper's Section V scheme assumes bilateral contact (use method = "
+                         "'exact' for wheels that may leave the road)")
     if not isinstance(integrator, str) or integrator not in INTEGRATORS:
         raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
                          f"{list(INTEGRATORS)}")
@@ -178,7 +191,7 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     elif model.params != params:
         raise InputError("model.params differ from params: pass one or the other")
     _check_resolvable(model, task, dt, t_end)
-    prob = ServoProblem(model, task, interaction, elbow)
+    prob = ServoProblem(model, task, interaction, elbow, contact=contact)
     # the initial arm pose must exist
     try:
         prob.arm_pose(0.0, y0[0], y0[1])
@@ -195,12 +208,14 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
             s0 = np.concatenate([y0, np.zeros(3)])
             atols = np.array([atol] * 4 + [work_atol] * 3)
             traj = integrate_servo(prob, s0, t_grid, integrator, rtol, atols, impasse_tol, bar)
-            samples = (traj.t, traj.S)
+            samples = (traj.t, traj.S, traj.airborne)
             status, message, stop_time, arms, nonconv = (traj.status, traj.message,
                                                          traj.stop_time, None, None)
+            events = traj.events
         else:
             run = run_paper(prob, y0, t_grid, epsilon, max_iterations, impasse_tol)
-            samples = (run.t, run.S)
+            samples = (run.t, run.S, np.zeros((run.t.size, 2), dtype=bool))
+            events = []
             status, message, stop_time, arms, nonconv = (run.status, run.message,
                                                          run.stop_time, run.arms,
                                                          run.nonconverged)
@@ -211,7 +226,8 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     return _assemble(prob, samples, status, message, method, dt, t_end, rtol, atol, y0, wall,
                      arms=arms, nonconverged=nonconv, stop_time=stop_time, work_atol=work_atol,
                      integrator=integrator if method == "exact" else "",
-                     epsilon=epsilon if method == "paper" else None, impasse_tol=impasse_tol)
+                     epsilon=epsilon if method == "paper" else None, impasse_tol=impasse_tol,
+                     events=events)
 
 
 def _progress_bar(total: int, enabled: bool, method: str):
@@ -224,18 +240,24 @@ def _progress_bar(total: int, enabled: bool, method: str):
 
 def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, rtol, atol, y0,
               wall, *, arms, nonconverged, stop_time, work_atol, integrator, epsilon,
-              impasse_tol):
-    t, S = samples
+              impasse_tol, events):
+    t, S, modes = samples
     p, mm = prob.p, prob.mm
     N = t.size
     q = np.zeros((N, 5)); qd = np.zeros((N, 5)); qdd = np.zeros((N, 5))
     tau = np.zeros((N, 2)); f = np.zeros(N); Fs = np.zeros((N, 2)); wrench = np.zeros((N, 3))
     ee = np.zeros((N, 2)); des = np.zeros((N, 2)); work = np.zeros(N); energy = np.zeros(N)
     det = np.full(N, math.nan)
+    heights = np.zeros((N, 2))
     if method == "exact":
         rows = []
         evaluate = prob.evaluate
-        for ti, si in zip(t.tolist(), S.tolist()):
+        contact = prob.contact
+        for ti, si, mi in zip(t.tolist(), S.tolist(), modes.tolist()):
+            if contact.airborne != mi:
+                contact.airborne = list(mi)
+            if contact.any_airborne:
+                si = si[:7] + [si[7 + i] for i in contact.state_wheels()]
             try:
                 rows.append(evaluate(ti, si, True, True)[1])
             except (ReachError, Singular) as exc:  # an interpolated sample past the edge
@@ -246,11 +268,13 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
             q, qd, qdd, tau = R[:, L["q"]], R[:, L["qd"]], R[:, L["qdd"]], R[:, L["tau"]]
             f, Fs, det = R[:, L["f"]], R[:, L["F"]], R[:, L["det"]]
             wrench, ee, energy = R[:, L["wrench"]], R[:, L["ee"]], R[:, L["energy"]]
+            heights = R[:, L["Z"]]
             work = S[:len(rows), 4] + S[:len(rows), 5] + S[:len(rows), 6]
             des = _desired(prob.task, t[:len(rows)])
         N = len(rows)
     if method == "paper":  # the paper's arm estimates; forces from the model's public API
         for i in range(N):
+            heights[i] = [e.road_input(p.v * t[i], p.v)[0] for e in mm.forces.suspension]
             th, thd, thdd = arms[i]
             q[i] = [p.v * t[i], S[i, 0], S[i, 1], th[0], th[1]]
             qd[i] = [p.v, S[i, 2], S[i, 3], thd[0], thd[1]]
@@ -272,6 +296,7 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
         t, S = t[:N], S[:N]
         q, qd, qdd, tau, f, Fs, wrench = q[:N], qd[:N], qdd[:N], tau[:N], f[:N], Fs[:N], wrench[:N]
         ee, des, work, energy, det = ee[:N], des[:N], work[:N], energy[:N], det[:N]
+        heights, modes = heights[:N], modes[:N]
     if method == "paper":
         # power integrated by the trapezoidal rule (the paper's scheme has no work integral)
         Pw = np.array([float(mm.external_generalized_forces(q[i], qd[i], t[i]) @ qd[i])
@@ -279,7 +304,15 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
                        + tau[i] @ qd[i, 3:] for i in range(N)])
         work = np.concatenate([[0.0], np.cumsum(0.5 * dt * (Pw[1:] + Pw[:-1]))])
     loads = Fs + np.array([s.preload for s in mm.forces.suspension])
-    lift = _first_crossing(t, np.min(loads, axis=1)) if N else None
+    loads[modes] = 0.0  # exactly: an airborne wheel carries nothing
+    events = [e for e in events if not N or e[0] <= t[-1] + dt]
+    if prob.contact.unilateral:
+        lifts = [e[0] for e in events if e[2] == "lift-off"]
+        lift = 0.0 if N and modes[0].any() else (min(lifts) if lifts else None)
+    else:
+        lift = _first_crossing(t, np.min(loads, axis=1)) if N else None
+    airborne_time = _airborne_time(modes[0] if N else (False, False), events,
+                                   float(t[-1]) if N else 0.0)
     err = np.linalg.norm(ee - des, axis=1)
     if status == "finished" and N:
         if t[-1] < t_end - 1e-9 * max(1.0, t_end):
@@ -290,6 +323,13 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
                 status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
         else:
             message = f"reached t_end = {t_end:g} s" + (f"; {message}" if message else "")
+    if status == "finished" and not prob.contact.unilateral and N and np.min(loads) < 0.0:
+        i, w = np.unravel_index(int(np.argmin(loads)), loads.shape)
+        status = "contact_violated"
+        message = (f"{message}; the wheel loads went negative (bilateral contact: the spring "
+                   f"pulled the vehicle down), first at t = {lift:.6g} s, down to "
+                   f"{loads[i, w]:.4g} N ({_WHEEL[w]} wheel) at t = {t[i]:.6g} s: with "
+                   "contact = 'unilateral' the wheel would leave the road")
     if method == "paper" and nonconverged:
         message += (f"; the Section V iteration did not reach epsilon within the iteration "
                     f"cap in {nonconverged} of {N - 1} steps")
@@ -303,7 +343,29 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
         lift_off=lift, nfev=prob.nfev, wall_time=wall, road=mm.road, deflection=mm.deflection,
         integrator=integrator, epsilon=epsilon, work_atol=work_atol, servo_margin=margin,
         stop_time=stop_time, impasse_tol=impasse_tol, nonconverged_steps=nonconverged,
-        forces=tuple(repr(e) for e in mm.forces.user))
+        forces=tuple(repr(e) for e in mm.forces.user), contact=prob.contact.model,
+        in_contact=~modes, wheel_heights=heights,
+        contact_events=[(float(te), _WHEEL[w], kind) for te, w, kind in events],
+        airborne_time=airborne_time)
+
+
+_WHEEL = ("rear", "front")
+
+
+def _airborne_time(start_mode, events, t_end: float) -> np.ndarray:
+    """Time [s] each wheel spent off the road over [0, t_end], from the located events."""
+    total = np.zeros(2)
+    since = [0.0 if start_mode[i] else None for i in (0, 1)]
+    for te, w, kind in events:
+        if kind == "lift-off":
+            since[w] = te
+        elif since[w] is not None:
+            total[w] += te - since[w]
+            since[w] = None
+    for i in (0, 1):
+        if since[i] is not None:
+            total[i] += max(0.0, t_end - since[i])
+    return total
 
 
 def _det_at(prob: ServoProblem, t: float, s4) -> float:

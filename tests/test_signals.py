@@ -45,7 +45,7 @@ def test_csv_header_is_the_registry(run, tmp_path):
 
 def test_sweep_signals_are_the_sweepable_ones():
     assert set(SWEEP_SIGNALS) == {"y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2",
-                                  "ee_error"}
+                                  "ee_error", "load_margin"}
 
 
 def test_unknown_signal_names_the_valid_ones():

@@ -36,6 +36,7 @@ import pinocchio as pin
 
 from ..errors import InputError
 from ..kinematics import inverse_kinematics, reach_limits
+from ..system.contact import WheelContact
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 
@@ -84,10 +85,11 @@ class ServoState:
     row: tuple
 
     #: Layout of ``row``: q (5), qd (5), qdd (5), tau (2), f, F (2), power (3), rcond,
-    #: wrench (3), ee (2), energy, det: 31 floats.
+    #: wrench (3), ee (2), energy, det, wheel heights Z (2), airborne flags (2): 35 floats.
     ROW = {"q": slice(0, 5), "qd": slice(5, 10), "qdd": slice(10, 15), "tau": slice(15, 17),
            "f": 17, "F": slice(18, 20), "power": slice(20, 23), "rcond": 23,
-           "wrench": slice(24, 27), "ee": slice(27, 29), "energy": 29, "det": 30}
+           "wrench": slice(24, 27), "ee": slice(27, 29), "energy": 29, "det": 30,
+           "Z": slice(31, 33), "airborne": slice(33, 35)}
 
     @classmethod
     def from_row(cls, row: tuple) -> "ServoState":
@@ -122,6 +124,8 @@ class ServoProblem:
         elbow: +1 (theta2 > 0) or -1.
         forces: a :class:`pinmm.system.forces.ForceSet` to use instead of ``model.forces``
             (e.g. the same forces on another road).
+        contact: "unilateral" (wheels may leave the road; :mod:`pinmm.system.contact`) or
+            "bilateral" (the paper's; the default here, as for the linearisation).
 
     Attributes:
         nfev: right-hand-side evaluations by the integrator.
@@ -130,7 +134,7 @@ class ServoProblem:
     """
 
     def __init__(self, model: MobileManipulator, task, interaction: bool = True, elbow: int = 1,
-                 forces=None):
+                 forces=None, contact: str = "bilateral"):
         if not isinstance(model, MobileManipulator):
             raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
         self.mm = model
@@ -156,6 +160,9 @@ class ServoProblem:
         self._pf = forces.vehicle_point_forces(include_weight=self.interaction)
         self._pf_work = tuple(not getattr(e, "cancels_vehicle_weight", False) for e in self._pf)
         self._gf = forces.general_forces()
+        self.contact = WheelContact(forces.suspension, contact)
+        self.min_load = [math.inf, math.inf]
+        self.min_gap = [math.inf, math.inf]
         self._geom = (p.c, p.e, p.l1, p.l2)
         self._target = (task.target if type(task) is StraightLine and task.v_f is not None
                         else None)
@@ -235,8 +242,20 @@ class ServoProblem:
         # moment Mv about the CoM, power P_ext), the others as generalized forces
         Fv = Mv = P_ext = 0.0
         Fp = []
-        for el, counts in zip(self._pf, self._pf_work):
-            F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
+        contact = self.contact
+        dZ = ()
+        if contact.any_airborne:
+            wheels = self._airborne_wheels(t, s, x, y, psi, v, dy, dpsi, full)
+            dZ = wheels[2]
+        for k, (el, counts) in enumerate(zip(self._pf, self._pf_work)):
+            if k < 2 and contact.airborne[k]:
+                F = wheels[0][k]
+            else:
+                F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
+                if k < 2 and contact.unilateral and not full:  # the lift-off monitor
+                    load = el.preload + F
+                    if load < self.min_load[k]:
+                        self.min_load[k] = load
             Fp.append(F)
             Fv += F
             Mv += el.x_body * F
@@ -308,7 +327,7 @@ class ServoProblem:
         # powers [W]: external forces, traction, actuators
         P_f = f * (v + self._b * sp * dpsi)
         P_a = tau1 * thd1 + tau2 * thd2
-        ds = np.array([dy, dpsi, ydd, psidd, P_ext, P_f, P_a])
+        ds = np.array([dy, dpsi, ydd, psidd, P_ext, P_f, P_a, *dZ])
         if not full:
             return ds
         qdd = np.array([0.0, ydd, psidd, th1dd, th2dd])
@@ -331,10 +350,58 @@ class ServoProblem:
         # kinetic and link-gravity potential energy (the vehicle's weight excluded)
         energy = (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
                   - self._weight * y)
+        if contact.any_airborne:
+            heights = wheels[1]
+        else:
+            heights = (self._pf[0].road_input(x, v)[0], self._pf[1].road_input(x, v)[0])
         row = (x, y, psi, th1, th2, v, dy, dpsi, thd1, thd2, 0.0, ydd, psidd, th1dd, th2dd,
                tau1, tau2, f, F1, F2, P_ext, P_f, P_a, rcond,
-               c1 * f0 - s1 * f1, s1 * f0 + c1 * f1, n2, X_ee, Y_ee, energy, detS)
+               c1 * f0 - s1 * f1, s1 * f0 + c1 * f1, n2, X_ee, Y_ee, energy, detS,
+               heights[0], heights[1], float(contact.airborne[0]), float(contact.airborne[1]))
         return (ds, row) if _row else (ds, ServoState.from_row(row))
+
+    def _airborne_wheels(self, t, s, x, y, psi, v, dy, dpsi, full):
+        """(forces on the body (2,), wheel heights Z (2,), dZ of the state wheels) with the
+        airborne wheels of the current contact mode (MODEL.md, "Wheel contact")."""
+        contact = self.contact
+        F, Z, dZ = [0.0, 0.0], [0.0, 0.0], []
+        j = 7
+        for i in (0, 1):
+            el = self._pf[i]
+            if not contact.airborne[i]:
+                F[i] = el.vertical_force(t, x, y, psi, v, dy, dpsi)
+                Z[i] = el.road_input(x, v)[0]
+                continue
+            F[i] = contact.airborne_force(i)
+            Ya, dYa = contact.axle_heave(i, y, psi, dy, dpsi)
+            if el.c > 0.0:
+                Z[i] = float(s[j])
+                j += 1
+                dZ.append(contact.airborne_rate(i, Z[i], Ya, dYa))
+            else:
+                Z[i] = contact.hanging_height(i, Ya)
+            if not full:  # the touchdown monitor
+                gap = Z[i] - el.road_input(x, v)[0]
+                if gap < self.min_gap[i]:
+                    self.min_gap[i] = gap
+        return F, Z, dZ
+
+    def wheel_state(self, t: float, s):
+        """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact))
+        at (t, s) in the current contact mode."""
+        x, v = self.p.v * t, self.p.v
+        y, psi, dy, dpsi = float(s[0]), float(s[1]), float(s[2]), float(s[3])
+        F, Z, _ = self._airborne_wheels(t, s, x, y, psi, v, dy, dpsi, True)
+        loads = [0.0 if self.contact.airborne[i] else self._pf[i].preload + F[i] for i in (0, 1)]
+        gaps = [Z[i] - self._pf[i].road_input(x, v)[0] if self.contact.airborne[i] else 0.0
+                for i in (0, 1)]
+        return loads, gaps
+
+    def reset_monitors(self) -> None:
+        """Forget the smallest margin, loads and gaps seen by the right-hand side."""
+        self.min_margin = math.inf
+        self.min_load = [math.inf, math.inf]
+        self.min_gap = [math.inf, math.inf]
 
     def rhs(self, t: float, s):
         """ds/dt for scipy (s = y, psi, dy, dpsi and three work integrals)."""
