@@ -1,0 +1,602 @@
+"""The forward-dynamics formulation: the arm driven by a controller's torques (MODEL.md, "The
+arm under a controller").
+
+State s = (y, psi, theta1, theta2, dy, dpsi, dtheta1, dtheta2, W_ext, W_trac, W_act) [m, rad,
+rad, rad, m/s, rad/s, rad/s, rad/s, J, J, J]: the free coordinates, their rates and the work
+of the external force elements, the traction and the actuators since t = 0. x is prescribed,
+x = v t (xdd = 0), and the traction f [N] is the unknown of the x row.
+
+At each evaluation (with dynamic interaction):
+
+1. the desired joint motion at the MEASURED vehicle pose: theta_d by the inverse kinematics
+   (:mod:`pinmm.kinematics`, the run's elbow branch), dtheta_d from J(q_d) qd_d = v_des with
+   q_d = [x, y, psi, theta_d], qd_d = [v, dy, dpsi, dtheta_d], and ddtheta_d as an affine
+   function of (ydd, psidd) (from dJ/dt qd_d, Pinocchio's classical acceleration);
+2. the force elements' generalized force Q (suspension and the user's elements,
+   :mod:`pinmm.system.forces`; the vertical point forces on the vehicle summed as scalars);
+3. the controller's torques tau = controller(t, state) (:mod:`pinmm.control`), clipped to
+   the torque limits;
+4. the accelerations from **Pinocchio's ABA plus one column of M^-1**: the equations of
+   motion M qdd + h = Q + f e_f + S^T tau (e_f = [1, 0, b sin psi, 0, 0]) make qdd affine in
+   f, qdd = ABA(q, qd, Q + S^T tau + m_B g e_y) + f M^-1 e_f, with M^-1 e_f from
+   ``pin.computeMinverse`` (its upper triangle), and f = -qdd_0[0] / (M^-1 e_f)[0] keeps
+   xdd = 0. The m_B g e_y term is the weight compensation of the vehicle (its spring preload,
+   MODEL.md "Bodies"), as in ``MobileManipulator.forward_dynamics``. Tested against a direct
+   solve of the 5x5 system [M[:, 1:], -e_f] [ydd, psidd, theta_dd, f] = Q + S^T tau - h.
+
+Without interaction the vehicle moves as it would alone (m_B ydd = Q_y, I_G psidd = Q_psi of
+the force elements, no weight compensation), and the arm's theta rows are integrated on that
+prescribed base motion: M_aa theta_dd = Q_a + tau - (theta rows of RNEA(q, qd, [0, ydd,
+psidd, 0, 0])). The traction then does no work in the work integral (the vehicle is not
+driven by the arm), so the energy balance holds with interaction only; the sampled traction
+is what the x row would need.
+
+Torque limits clip each torque to [-tau_max,i, tau_max,i]: the right-hand side stays
+continuous but its derivative jumps where a limit switches on or off. No event is placed
+there: the error-controlled integrators (LSODA by default) shorten their steps across the
+kink, which the work-energy balance under saturation checks (the tests, 1e-6 relative).
+
+The entry point :func:`run_forward` integrates from the servo run's initial state (the arm on
+the line at t = 0, rates consistent with the line velocity) and samples every output.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import pinocchio as pin
+from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau, ode
+
+from .._checks import as_scalar, as_vector
+from ..control import (ControlState, check_controller, check_torque_limits,
+                       describe_controller)
+from ..errors import InputError, ReachError, SingularityError
+from ..kinematics import inverse_kinematics
+from ..system.model import MobileManipulator
+from ..tasks import StraightLine
+
+__all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "run_forward",
+           "FORWARD_INTEGRATORS", "STATE_NAMES"]
+
+#: scipy integrators accepted by :func:`run_forward`.
+FORWARD_INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau,
+                       "BDF": BDF}
+#: Names of the state entries, in order.
+STATE_NAMES = ("y", "psi", "theta1", "theta2", "dy", "dpsi", "dtheta1", "dtheta2", "W_ext",
+               "W_trac", "W_act")
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class ControllerFault(Exception):
+    """The controller failed or returned something other than two finite torques at time t
+    (internal signal of the integration loop; :func:`run_forward` turns it into the status
+    ``controller_error``)."""
+
+    def __init__(self, t: float, what: str):
+        super().__init__(f"the controller failed at t = {t:.9g} s: {what}")
+        self.t, self.what = t, what
+
+
+def _torques(t: float, value) -> tuple[float, float]:
+    """(tau1, tau2) floats from a controller's return value, or ControllerFault."""
+    if type(value) is np.ndarray and value.shape == (2,) and value.dtype == np.float64:
+        t1, t2 = value.tolist()
+        if t1 - t1 == 0.0 and t2 - t2 == 0.0:
+            return t1, t2
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ControllerFault(t, f"it returned {value!r}, not two torques (tau1, tau2) "
+                                 "[N m]") from None
+    if arr.shape != (2,):
+        raise ControllerFault(t, f"it returned {value!r} (shape {arr.shape}), not two torques "
+                                 "(tau1, tau2) [N m]")
+    t1, t2 = arr.tolist()
+    if not (math.isfinite(t1) and math.isfinite(t2)):
+        raise ControllerFault(t, f"it returned non-finite torques ({t1!r}, {t2!r}) [N m]")
+    return t1, t2
+
+
+class ForwardProblem:
+    """The right-hand side of the arm under a controller, for one model, task, controller and
+    option set.
+
+    Args:
+        model: a :class:`pinmm.MobileManipulator` (its force elements push on the system).
+        task: the end-effector task (``desired(t)`` -> position [m], velocity [m/s],
+            acceleration [m/s^2] in {S}); a :class:`StraightLine` must have v_f resolved.
+        controller: a callable ``controller(t, state) -> (tau1, tau2)`` [N m]
+            (:mod:`pinmm.control`).
+        interaction: couple the arm's reactions into the vehicle (True) or not.
+        elbow: +1 (theta2 > 0) or -1, the branch of theta_d.
+        torque_limits: (tau1_max, tau2_max) [N m] (> 0) or None.
+        forces: a :class:`pinmm.system.forces.ForceSet` instead of ``model.forces``.
+
+    Attributes:
+        nfev: right-hand-side evaluations by the integrator (not the output sampling).
+    """
+
+    def __init__(self, model: MobileManipulator, task, controller, interaction: bool = True,
+                 elbow: int = 1, torque_limits=None, forces=None):
+        if not isinstance(model, MobileManipulator):
+            raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
+        if not hasattr(task, "desired"):
+            raise InputError(f"task must have a desired(t) method (e.g. pinmm.StraightLine), "
+                             f"got {task!r}")
+        if not isinstance(interaction, (bool, np.bool_)):
+            raise InputError(f"interaction = {interaction!r} is invalid: must be True or False")
+        if elbow not in (1, -1) or isinstance(elbow, bool):
+            raise InputError(f"elbow = {elbow!r} is invalid: must be +1 (theta2 > 0) or -1")
+        if isinstance(task, StraightLine):
+            task = task.resolved(model.params)
+        self.mm = model
+        self.p = p = model.params
+        self.task = task
+        self.controller = check_controller(controller)
+        self.interaction = bool(interaction)
+        self.elbow = int(elbow)
+        self.torque_limits = check_torque_limits(torque_limits)
+        self._lim = None if self.torque_limits is None else tuple(self.torque_limits.tolist())
+        self.nfev = 0
+        m = model.model
+        self._m, self._d = m, model.model.createData()
+        self._fee = model.frame_id("end_effector")
+        self._j1 = model.joint_id("theta1")
+        self._zero5 = np.zeros(5)
+        forces = model.forces if forces is None else forces
+        self.forces = forces
+        self._weight = forces.weight.weight
+        self._b = forces.traction.b
+        self._pf = forces.vehicle_point_forces(include_weight=False)
+        self._gf = forces.general_forces()
+        self._preload = tuple(s.preload for s in forces.suspension)
+        self._geom = (p.c, p.e, p.l1, p.l2)
+        self._target = task.target if type(task) is StraightLine else None
+
+    # -- kinematics ---------------------------------------------------------------------
+    def line_target(self, t: float):
+        """(X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] of the task in {S} at t [s]."""
+        if self._target is not None:
+            return self._target(t)
+        pos, vel, acc = self.task.desired(t)
+        return (float(pos[0]), float(pos[1]), float(vel[0]), float(vel[1]), float(acc[0]),
+                float(acc[1]))
+
+    def desired_joints(self, t: float, y: float, psi: float, dy: float, dpsi: float):
+        """The desired joint motion at the measured vehicle state (y [m], psi [rad], dy [m/s],
+        dpsi [rad/s]) at time t [s]: (theta_d [rad], dtheta_d [rad/s], ddtheta_d0 [rad/s^2],
+        ddtheta_d_jacobian (2, 2)), each as numpy arrays (see
+        :class:`pinmm.control.ControlState`). Raises ReachError / SingularityError when the
+        target is out of the arm's reach from that pose."""
+        k = self._desired(float(t), float(y), float(psi), float(dy), float(dpsi),
+                          self.line_target(float(t)))
+        return (np.array(k[0:2]), np.array(k[2:4]), np.array(k[4:6]),
+                np.array(k[6:10]).reshape(2, 2))
+
+    def _desired(self, t, y, psi, dy, dpsi, target) -> tuple:
+        """The float kernel of :meth:`desired_joints`: (theta_d1, theta_d2, dtheta_d1,
+        dtheta_d2, dd0_1, dd0_2, D00, D01, D10, D11)."""
+        m, d = self._m, self._d
+        v = self.p.v
+        x = v * t
+        X, Y, vX, vY, aX, aY = target
+        c0, e0, l1, l2 = self._geom
+        th1, th2 = inverse_kinematics(c0, e0, l1, l2, x, y, psi, X, Y, self.elbow, t)
+        qdes = np.array([x, y, psi, th1, th2])
+        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
+            pin.computeFrameJacobian(m, d, qdes, self._fee, _LWA)[:2].tolist()
+        det = J03 * J14 - J04 * J13
+        g00, g01, g10, g11 = J14 / det, -J04 / det, -J13 / det, J03 / det  # J_arm^-1
+        r0 = vX - (J00 * v + J01 * dy + J02 * dpsi)
+        r1 = vY - (J10 * v + J11 * dy + J12 * dpsi)
+        thd1 = g00 * r0 + g01 * r1
+        thd2 = g10 * r0 + g11 * r1
+        pin.forwardKinematics(m, d, qdes, np.array([v, dy, dpsi, thd1, thd2]), self._zero5)
+        aee = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear
+        e0_, e1_ = aX - aee[0], aY - aee[1]
+        return (th1, th2, thd1, thd2, g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_,
+                -(g00 * J01 + g01 * J11), -(g00 * J02 + g01 * J12),
+                -(g10 * J01 + g11 * J11), -(g10 * J02 + g11 * J12))
+
+    def initial_state(self, y0=None) -> np.ndarray:
+        """s0 (11,) from the vehicle's (y, psi, dy, dpsi) [m, rad, m/s, rad/s] (zeros by
+        default): the arm on the line at t = 0 with rates consistent with the line velocity
+        (J qd = v_des), the work integrals zero."""
+        y0 = np.zeros(4) if y0 is None else as_vector(y0, "y0", 4)
+        try:
+            th, thd, _, _ = self.desired_joints(0.0, *y0.tolist())
+        except ReachError as exc:
+            raise type(exc)(f"the task is unreachable at the start: {exc}") from None
+        return np.array([y0[0], y0[1], th[0], th[1], y0[2], y0[3], thd[0], thd[1], 0.0, 0.0,
+                         0.0])
+
+    # -- dynamics -----------------------------------------------------------------------
+    def external_forces(self, t: float, q, qd):
+        """(Q (5,) [N, N, N m, N m, N m], point-force values (list) [N], power [W]): the
+        force elements' generalized force at (t, q, qd), weight compensation excluded."""
+        x, y, psi = float(q[0]), float(q[1]), float(q[2])
+        dx, dy, dpsi = float(qd[0]), float(qd[1]), float(qd[2])
+        cp = math.cos(psi)
+        Fv = Mv = P = 0.0
+        Fp = []
+        for el in self._pf:
+            F = el.vertical_force(t, x, y, psi, dx, dy, dpsi)
+            Fp.append(F)
+            Fv += F
+            Mv += el.x_body * F
+            P += F * (dy + el.x_body * cp * dpsi)
+        Q = np.array([0.0, Fv, Mv * cp, 0.0, 0.0])
+        for el in self._gf:
+            Qg = el.generalized_force(t, q, qd)
+            Q += Qg
+            P += float(np.dot(Qg, qd))
+        return Q, Fp, P
+
+    def coupled_accelerations(self, q, qd, Q, tau):
+        """(qdd (5,), f [N]) of M qdd + h = Q + f e_f + S^T tau with xdd = 0, by ABA and the
+        column M^-1 e_f of ``pin.computeMinverse`` (see the module docstring). ``Q`` the force
+        elements' generalized force (weight compensation excluded), ``tau`` (tau1, tau2)
+        [N m]."""
+        m, d = self._m, self._d
+        bs = self._b * math.sin(float(q[2]))
+        tau0 = np.array([Q[0], Q[1] + self._weight, Q[2], Q[3] + tau[0], Q[4] + tau[1]])
+        a0 = pin.aba(m, d, q, qd, tau0).tolist()
+        Mi = pin.computeMinverse(m, d, q)  # upper triangle valid
+        (i00, i01, i02, i03, i04), (_, _, i12, _, _), (_, _, i22, i23, i24) = \
+            Mi[:3].tolist()
+        col = (i00 + bs * i02, i01 + bs * i12, i02 + bs * i22, i03 + bs * i23, i04 + bs * i24)
+        f = -a0[0] / col[0]
+        qdd = np.array([0.0, a0[1] + f * col[1], a0[2] + f * col[2], a0[3] + f * col[3],
+                        a0[4] + f * col[4]])
+        return qdd, f
+
+    def direct_accelerations(self, t: float, q, qd, tau):
+        """(qdd (5,), f [N]) by a direct solve of the 5x5 system [M[:, 1:], -e_f]
+        [ydd, psidd, theta1dd, theta2dd, f] = Q + S^T tau - h, built from the model's public
+        methods (the independent check of :meth:`coupled_accelerations`)."""
+        mm = self.mm
+        q, qd = as_vector(q, "q", 5), as_vector(qd, "qd", 5)
+        M = mm.mass_matrix(q)
+        h = mm.bias_forces(q, qd)
+        Q = self.forces.generalized_force(t, q, qd, include_weight=False)
+        A = np.zeros((5, 5))
+        A[:, :4] = M[:, 1:]
+        A[:, 4] = -self.forces.traction.direction(float(q[2]))
+        r = Q - h
+        r[3:] += np.asarray(tau, dtype=float)
+        z = np.linalg.solve(A, r)
+        return np.concatenate([[0.0], z[:4]]), float(z[4])
+
+    def _clip(self, t1: float, t2: float):
+        lim = self._lim
+        if lim is None:
+            return t1, t2, False, False
+        L1, L2 = lim
+        s1, s2 = abs(t1) > L1, abs(t2) > L2
+        if s1:
+            t1 = math.copysign(L1, t1)
+        if s2:
+            t2 = math.copysign(L2, t2)
+        return t1, t2, s1, s2
+
+    def evaluate(self, t: float, s, full: bool = False):
+        """ds/dt (11,) at (t, s); with ``full`` also a dict of every output at that instant.
+        Raises ReachError / SingularityError (theta_d out of reach from the measured pose) or
+        :class:`ControllerFault`."""
+        if not full:
+            self.nfev += 1
+        p = self.p
+        y, psi, th1, th2, dy, dpsi, dth1, dth2 = s.tolist()[:8] if type(s) is np.ndarray \
+            else (float(v) for v in s[:8])
+        v = p.v
+        t = float(t)
+        x = v * t
+        target = self.line_target(t)
+        kin = self._desired(t, y, psi, dy, dpsi, target)
+        # the measured state, the desired motion and the line target in one buffer (views)
+        buf = np.array((x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2) + kin + target)
+        q, qd = buf[0:5], buf[5:10]
+        Q, Fp, P_ext = self.external_forces(t, q, qd)
+        bs = self._b * math.sin(psi)
+        e_f = np.array([1.0, 0.0, bs, 0.0, 0.0])
+        base_acc = None if self.interaction else np.array([Q[1] / p.m_B, Q[2] / p.I_G])
+        state = ControlState(t, q, qd, (buf[20:22], buf[22:24], buf[24:26]), buf[10:12],
+                             buf[12:14], buf[14:16], buf[16:20].reshape(2, 2), Q, e_f,
+                             self.interaction, base_acc, self.mm)
+        try:
+            out = self.controller(t, state)
+        except (ControllerFault, KeyboardInterrupt):
+            raise
+        except Exception as exc:  # noqa: BLE001 - a user's controller failing stops the run
+            raise ControllerFault(t, f"it raised {type(exc).__name__}: {exc}") from exc
+        c1, c2 = _torques(t, out)
+        tau1, tau2, sat1, sat2 = self._clip(c1, c2)
+        m, d = self._m, self._d
+        if self.interaction:
+            qdd, f = self.coupled_accelerations(q, qd, Q, (tau1, tau2))
+            P_f = f * (v + bs * dpsi)
+        else:
+            ydd, psidd = float(base_acc[0]), float(base_acc[1])
+            Mu = pin.crba(m, d, q)
+            M33, M34, M44 = float(Mu[3, 3]), float(Mu[3, 4]), float(Mu[4, 4])
+            r = pin.rnea(m, d, q, qd, np.array([0.0, ydd, psidd, 0.0, 0.0]))
+            b3, b4 = Q[3] + tau1 - r[3], Q[4] + tau2 - r[4]
+            det = M33 * M44 - M34 * M34
+            qdd = np.array([0.0, ydd, psidd, (M44 * b3 - M34 * b4) / det,
+                            (-M34 * b3 + M33 * b4) / det])
+            f = math.nan
+            P_f = 0.0
+        P_a = tau1 * dth1 + tau2 * dth2
+        _, a1, a2, a3, a4 = qdd.tolist()
+        ds = np.array([dy, dpsi, dth1, dth2, a1, a2, a3, a4, P_ext, P_f, P_a])
+        if not full:
+            return ds
+        gen = pin.rnea(m, d, q, qd, qdd).tolist()
+        if not self.interaction:  # what the x row would need
+            f = gen[0] - Q[0]
+        fl0, fl1, _, _, _, _ = d.f[self._j1].vector.tolist()
+        cth, sth = math.cos(th1), math.sin(th1)
+        ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].copy()
+        energy = (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
+                  - self._weight * y)
+        row = {"q": q, "qd": qd, "qdd": qdd, "tau": (tau1, tau2), "tau_commanded": (c1, c2),
+               "saturated": (sat1, sat2), "f": f, "F": (Fp[0], Fp[1]),
+               "wrench": (cth * fl0 - sth * fl1, sth * fl0 + cth * fl1),
+               "ee": ee, "desired": target[:2], "theta_d": kin[0:2], "dtheta_d": kin[2:4],
+               "energy": energy, "power": (P_ext, P_f, P_a)}
+        return ds, row
+
+    def rhs(self, t: float, s):
+        """ds/dt for scipy."""
+        return self.evaluate(t, s)
+
+
+@dataclass
+class ForwardRun:
+    """The sampled outputs of one run under a controller (N samples).
+
+    Attributes:
+        t: (N,) [s]. q, qd, qdd: (N, 5) [m, rad and rates] (x prescribed: qdd[:, 0] = 0).
+        tau: (N, 2) applied torques (after the limits) [N m]; tau_commanded: (N, 2) the
+        controller's [N m]; saturated: (N, 2) bool, True where a limit clipped the torque.
+        traction: (N,) rear-axle traction f [N]. suspension_forces: (N, 2) F1, F2 [N] (preload
+        excluded); wheel_loads: (N, 2) N1, N2 [N] (preload included). fx, fy: (N,) the force of
+        the base on link 1 at {0}, in {0} [N] (the interaction torque is tau1). ee, desired:
+        (N, 2) end effector and its target in {S} [m]; theta_d: (N, 2) desired joint angles
+        [rad]; error_line: (N, 2) ee - desired along and across the line (across = +90 deg from
+        the direction of travel) [m]; ee_error: (N,) its norm [m]. work: (N,) work of the
+        external forces + traction + actuators since t = 0 [J]; work_parts: (N, 3) those three
+        [J]; energy: (N,) kinetic + link gravity energy (vehicle weight excluded) [J].
+        status: "finished", "controller_error", "left workspace", "arm singular",
+        "integrator failed" or "incomplete"; message; stop_time: the time [s] of a fault (or
+        None); nfev: RHS evaluations; wall_time [s]; controller: its description;
+        controller_dict: its ``to_dict()`` (None for a plain callable); torque_limits:
+        (tau1_max, tau2_max) [N m] or None; interaction, elbow, integrator, rtol, atol, y0.
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    qd: np.ndarray
+    qdd: np.ndarray
+    tau: np.ndarray
+    tau_commanded: np.ndarray
+    saturated: np.ndarray
+    traction: np.ndarray
+    suspension_forces: np.ndarray
+    wheel_loads: np.ndarray
+    fx: np.ndarray
+    fy: np.ndarray
+    ee: np.ndarray
+    desired: np.ndarray
+    theta_d: np.ndarray
+    error_line: np.ndarray
+    ee_error: np.ndarray
+    work: np.ndarray
+    work_parts: np.ndarray
+    energy: np.ndarray
+    status: str
+    message: str
+    stop_time: float | None = None
+    nfev: int = 0
+    wall_time: float = 0.0
+    controller: str = ""
+    controller_dict: dict | None = None
+    torque_limits: tuple | None = None
+    interaction: bool = True
+    elbow: int = 1
+    integrator: str = "LSODA"
+    rtol: float = 1e-9
+    atol: float = 1e-12
+    y0: np.ndarray = field(default_factory=lambda: np.zeros(4))
+
+
+def _line_axes(task, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Unit vectors (N, 2) along the target's direction of travel and across it (+90 deg)."""
+    if type(task) is StraightLine:
+        c, s = task.direction
+        u = np.tile([c, s], (t.size, 1))
+    else:
+        u = np.array([task.desired(float(ti))[1] for ti in t], dtype=float).reshape(-1, 2)
+        n = np.linalg.norm(u, axis=1)
+        still = n == 0.0
+        u[still] = (1.0, 0.0)  # a target at rest: the world axes
+        u /= np.where(still, 1.0, n)[:, None]
+    return u, np.column_stack([-u[:, 1], u[:, 0]])
+
+
+def _stop(exc: Exception, t: float) -> tuple[str, str, float]:
+    if isinstance(exc, ControllerFault):
+        return "controller_error", str(exc), exc.t
+    if isinstance(exc, SingularityError):
+        return "arm singular", f"stopped near t = {t:.6g} s: {exc}", t
+    if isinstance(exc, ReachError):
+        return "left workspace", f"stopped near t = {t:.6g} s: {exc}", t
+    raise exc
+
+
+def _check_grid(t_grid) -> np.ndarray:
+    try:
+        g = np.asarray(t_grid, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"t_grid must be an increasing array of times [s] from 0, got "
+                         f"{t_grid!r}") from None
+    if g.ndim != 1 or g.size < 2 or not np.all(np.isfinite(g)) or g[0] != 0.0 \
+            or not np.all(np.diff(g) > 0):
+        raise InputError(f"t_grid must be a finite, strictly increasing array of at least two "
+                         f"times [s] starting at 0, got {t_grid!r}")
+    return g
+
+
+def _integrate(prob: ForwardProblem, s0, grid, integrator, rtol, atol):
+    """(times, states, status, message, stop_time)."""
+    ts, ss = [float(grid[0])], [s0.copy()]
+    if integrator == "LSODA":
+        solver = ode(prob.rhs).set_integrator("lsoda", rtol=rtol, atol=atol, nsteps=1_000_000)
+        solver.set_initial_value(s0, 0.0)
+        for k in range(1, grid.size):
+            try:
+                state = solver.integrate(grid[k])
+            except (ControllerFault, ReachError) as exc:
+                return (ts, ss, *_stop(exc, float(grid[k - 1])))
+            if not solver.successful():
+                return (ts, ss, "integrator failed",
+                        f"LSODA failed at t = {solver.t:.6g} s (return code "
+                        f"{solver.get_return_code()})", float(solver.t))
+            ts.append(float(grid[k]))
+            ss.append(np.array(state, dtype=float))
+        return ts, ss, "finished", "", None
+    stepper = FORWARD_INTEGRATORS[integrator]
+    solver = stepper(prob.rhs, 0.0, s0, float(grid[-1]), rtol=rtol, atol=atol)
+    k = 1
+    while k < grid.size:
+        try:
+            err = solver.step()
+        except (ControllerFault, ReachError) as exc:
+            return (ts, ss, *_stop(exc, float(solver.t)))
+        if solver.status == "failed":
+            return (ts, ss, "integrator failed",
+                    f"{integrator} failed at t = {solver.t:.6g} s: {err}", float(solver.t))
+        t_hi = solver.t
+        j = k
+        while j < grid.size and grid[j] <= t_hi + 1e-12:
+            j += 1
+        if j > k:
+            dense = solver.dense_output()
+            for ti in grid[k:j]:
+                ts.append(float(ti))
+                ss.append(dense(min(float(ti), t_hi)))
+            k = j
+        if solver.status == "finished":
+            break
+    return ts, ss, "finished", "", None
+
+
+def run_forward(model: MobileManipulator, task, controller, *, t_grid, interaction: bool = True,
+                elbow: int = 1, torque_limits=None, rtol: float = 1e-9, atol: float = 1e-12,
+                work_atol: float | None = None, integrator: str = "LSODA",
+                y0=None) -> ForwardRun:
+    """Integrate the arm under ``controller`` and sample every output at ``t_grid``.
+
+    Args:
+        model: the :class:`pinmm.MobileManipulator` (road, deflection, force elements).
+        task: the end-effector task (a :class:`StraightLine`, v_f None means params.v_f).
+        controller: ``controller(t, state) -> (tau1, tau2)`` [N m] (:mod:`pinmm.control`).
+        t_grid: sampling times [s], strictly increasing from 0.
+        interaction: with (True) or without (False) the arm's reaction on the vehicle.
+        elbow: +1 (theta2 > 0) or -1: the branch of the desired joint angles and of the
+            initial arm pose.
+        torque_limits: (tau1_max, tau2_max) [N m], each finite and > 0, or None.
+        rtol, atol: integrator tolerances; ``atol`` absolute on the 8 mechanical states [m,
+            rad, m/s, rad/s]. work_atol: absolute tolerance on the work integrals [J]
+            (default ``atol``).
+        integrator: "LSODA" (default, scipy.integrate.ode's, interpolating at the samples),
+            "DOP853", "RK45", "Radau" or "BDF" (solve_ivp's steppers with dense output).
+        y0: the vehicle's initial (y [m], psi [rad], dy [m/s], dpsi [rad/s]); zeros by
+            default. The arm starts on the line with rates consistent with the line velocity.
+
+    Returns:
+        A :class:`ForwardRun`. A controller that fails, returns other than two torques or a
+        non-finite torque after t = 0 stops the run with status ``controller_error`` (the
+        message names the time and what it returned); a target out of reach from the measured
+        pose stops it with ``left workspace`` / ``arm singular``; the samples before the stop
+        are kept.
+
+    Raises:
+        InputError: invalid options; a controller that is not callable, or that fails at
+            t = 0 (nothing to keep: the message says what it returned).
+        ReachError: the task is unreachable at the start.
+    """
+    grid = _check_grid(t_grid)
+    rtol, atol = as_scalar(rtol, "rtol"), as_scalar(atol, "atol")
+    if not 0 < rtol < 1:
+        raise InputError(f"rtol = {rtol} is invalid: must lie in (0, 1)")
+    if not atol > 0:
+        raise InputError(f"atol = {atol} is invalid: must be > 0")
+    work_atol = atol if work_atol is None else as_scalar(work_atol, "work_atol")
+    if not work_atol > 0:
+        raise InputError(f"work_atol = {work_atol} [J] is invalid: must be > 0")
+    if not isinstance(integrator, str) or integrator not in FORWARD_INTEGRATORS:
+        raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
+                         f"{list(FORWARD_INTEGRATORS)}")
+    prob = ForwardProblem(model, task, controller, interaction, elbow, torque_limits)
+    y0 = np.zeros(4) if y0 is None else as_vector(y0, "y0", 4)
+    s0 = prob.initial_state(y0)
+    try:
+        prob.evaluate(0.0, s0, full=True)
+    except ControllerFault as exc:
+        raise InputError(f"{exc} (the controller must return two finite torques (tau1, tau2) "
+                         "[N m])") from None
+    atols = np.array([atol] * 8 + [work_atol] * 3)
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        ts, ss, status, message, stop_time = _integrate(prob, s0, grid, integrator, rtol, atols)
+    if caught:
+        said = "; ".join(sorted({str(w.message).strip() for w in caught}))
+        message = (message + "; " if message else "") + f"scipy warned: {said}"
+    wall = time.perf_counter() - start
+    rows = []
+    for ti, si in zip(ts, ss):
+        try:
+            rows.append(prob.evaluate(ti, si, full=True)[1])
+        except (ControllerFault, ReachError) as exc:
+            status, message, stop_time = _stop(exc, ti)
+            break
+    N = len(rows)
+    t = np.array(ts[:N])
+    S = np.array(ss[:N]).reshape(N, 11)
+
+    def col(key, width=None, dtype=float):
+        if width is None:
+            return np.array([r[key] for r in rows], dtype=dtype).reshape(N)
+        return np.array([r[key] for r in rows], dtype=dtype).reshape(N, width)
+
+    ee, des = col("ee", 2), col("desired", 2)
+    u, n = _line_axes(prob.task, t)
+    diff = ee - des
+    err_line = np.column_stack([np.sum(diff * u, axis=1), np.sum(diff * n, axis=1)])
+    Fs = col("F", 2)
+    wr = col("wrench", 2)
+    work_parts = S[:, 8:11]
+    if status == "finished" and N and grid[-1] - t[-1] > 1e-9 * max(1.0, grid[-1]):
+        status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
+    elif status == "finished":
+        message = f"reached t_end = {grid[-1]:g} s" + (f"; {message}" if message else "")
+    to_dict = getattr(controller, "to_dict", None)
+    return ForwardRun(
+        t=t, q=col("q", 5), qd=col("qd", 5), qdd=col("qdd", 5), tau=col("tau", 2),
+        tau_commanded=col("tau_commanded", 2), saturated=col("saturated", 2, bool),
+        traction=col("f"), suspension_forces=Fs, wheel_loads=Fs + np.array(prob._preload),
+        fx=wr[:, 0], fy=wr[:, 1], ee=ee, desired=des, theta_d=col("theta_d", 2),
+        error_line=err_line, ee_error=np.linalg.norm(diff, axis=1),
+        work=work_parts.sum(axis=1), work_parts=work_parts, energy=col("energy"),
+        status=status, message=message, stop_time=stop_time, nfev=prob.nfev, wall_time=wall,
+        controller=describe_controller(controller),
+        controller_dict=to_dict() if callable(to_dict) else None,
+        torque_limits=None if prob.torque_limits is None else tuple(prob.torque_limits.tolist()),
+        interaction=prob.interaction, elbow=prob.elbow, integrator=integrator, rtol=rtol,
+        atol=atol, y0=y0)
