@@ -176,10 +176,10 @@ def _build() -> dict[str, Signal]:
                lambda r: r.work, symbol="work"),
         Signal("energy", "J", "kinetic + link gravity energy (vehicle weight excluded)",
                lambda r: r.energy, symbol="energy"),
-        Signal("servo_margin", "1", "det S / det S(0) of the servo-constrained system "
+        Signal("servo_margin", "-", "det S / det S(0) of the servo-constrained system "
                "(0 at an impasse; with interaction only)", _opt("servo_margin"),
                symbol="servo margin", optional=True),
-        Signal("load_margin", "1", "wheel-load margin 2 min(N1, N2) / (N1 + N2): 1 for equal "
+        Signal("load_margin", "-", "wheel-load margin 2 min(N1, N2) / (N1 + N2): 1 for equal "
                "loads, 0 when a wheel carries nothing", _load_margin, symbol="load margin",
                sweep=True),
         Signal("cop", "m", "centre of pressure from the rear axle along the wheelbase, "
@@ -189,9 +189,9 @@ def _build() -> dict[str, Signal]:
                _opt_col("wheel_heights", 0), symbol="rear wheel height Z1", optional=True),
         Signal("Z2", "m", "front wheel height in {S} (the road height while in contact)",
                _opt_col("wheel_heights", 1), symbol="front wheel height Z2", optional=True),
-        Signal("contact1", "1", "rear wheel on the road (1) or airborne (0)",
+        Signal("contact1", "-", "rear wheel on the road (1) or airborne (0)",
                _opt_col("in_contact", 0), symbol="rear wheel in contact", optional=True),
-        Signal("contact2", "1", "front wheel on the road (1) or airborne (0)",
+        Signal("contact2", "-", "front wheel on the road (1) or airborne (0)",
                _opt_col("in_contact", 1), symbol="front wheel in contact", optional=True),
     ]
     return {x.name: x for x in s}
