@@ -1,6 +1,7 @@
 """The pinmm command line."""
 
 import json
+import math
 import subprocess
 import sys
 
@@ -352,3 +353,36 @@ def test_simulate_with_a_renamed_urdf(tmp_path, capsys):
     # the default names do not exist in the renamed file: a clean ModelError
     assert main(["simulate", "--t-end", "0.5", "--urdf", str(path)]) == 2
     assert "theta1" in _one_clean_line(capsys.readouterr().err)
+
+
+def test_simulate_road_and_contact_options(tmp_path, capsys):
+    path = tmp_path / "profile.csv"
+    X = np.linspace(-0.5, 2.0, 101)
+    path.write_text("X,U\n" + "".join(f"{x!r},{0.01 * math.sin(3 * x)!r}\n" for x in X.tolist()))
+    assert main(["simulate", "--t-end", "2", "--road", f"csv:{path}", "--quiet",
+                 "--json", str(tmp_path / "r.json")]) == 0
+    out = capsys.readouterr().out
+    assert "measured road profile" in out and "contact: unilateral" in out
+    r = pinmm.SimulationResult.from_json(tmp_path / "r.json")
+    ref = pinmm.simulate(pinmm.example_task(1), t_end=2.0,
+                         road=pinmm.road.MeasuredRoad.from_csv(path))
+    np.testing.assert_array_equal(r.y, ref.y)
+    assert main(["simulate", "--t-end", "2", "--road", "iso8608:B:seed=3", "--quiet"]) == 0
+    assert "ISO 8608 class B" in capsys.readouterr().out
+    # a profile too short for the run: one line naming the distances
+    assert main(["simulate", "--t-end", "5", "--road", f"csv:{path}"]) == 2
+    err = capsys.readouterr().err
+    assert "needs the road over X = [-0.4, 2.1] m" in err and len(err.strip().splitlines()) == 1
+
+
+def test_contact_violation_is_said_first_and_exits_0(capsys):
+    code = main(["simulate", "--t-end", "2", "--set", "U0=0.2", "--contact", "bilateral",
+                 "--quiet"])
+    out = capsys.readouterr().out
+    assert code == 0
+    assert out.splitlines()[0].startswith("WARNING: the wheel loads went negative")
+    assert "--contact unilateral" in out.splitlines()[0]
+    assert "status: contact_violated" in out
+    code = main(["simulate", "--t-end", "2", "--set", "U0=0.2", "--quiet"])
+    out = capsys.readouterr().out
+    assert code == 0 and "contact events" in out and "WARNING" not in out

@@ -6,7 +6,9 @@ import argparse
 
 import numpy as np
 
+from ..road import ROAD_SPEC_HELP, road_from_spec
 from ..simulate import simulate
+from ..system.contact import CONTACT_MODELS
 from .options import (add_max_samples_option, add_model_options, add_task_options,
                       check_output_option, model_from_args, params_from_args, positive_float,
                       task_from_args)
@@ -32,6 +34,13 @@ def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
                    help="exact: error-controlled integration of the servo-constrained "
                         "equations; paper: the paper's Section V fixed-step iteration "
                         "[default exact]")
+    g.add_argument("--road", default=None, metavar="SPEC",
+                   help="the road profile (default: the harmonic road of U0 and wavelength). "
+                        + ROAD_SPEC_HELP)
+    g.add_argument("--contact", choices=CONTACT_MODELS, default=None,
+                   help="unilateral: a wheel leaves the road when its load falls to 0 (default "
+                        "of --method exact); bilateral: the paper's wheels glued to the road "
+                        "(the only model of --method paper)")
     add_max_samples_option(g)
     g.add_argument("--csv", default=None, metavar="FILE",
                    help="write the samples as CSV (the folder must exist)")
@@ -49,14 +58,28 @@ def cli_simulate(args) -> int:
     p = params_from_args(args)
     task = task_from_args(args)
     model = model_from_args(args, p)
+    road = road_from_spec(args.road) if args.road is not None else None
+    if model is not None and road is not None:
+        model = model.with_road(road)
     r = simulate(task, p, t_end=args.t_end, interaction=args.interaction, elbow=args.elbow,
-                 method=args.method, dt=args.dt, model=model, max_samples=args.max_samples,
-                 progress=not args.quiet)
+                 method=args.method, dt=args.dt, model=model, road=road, contact=args.contact,
+                 max_samples=args.max_samples, progress=not args.quiet)
+    if r.status == "contact_violated":
+        print("WARNING: the wheel loads went negative: with bilateral contact the spring pulled "
+              "the vehicle down; rerun with --contact unilateral to let the wheel leave the road")
     print(r)
     print(f"  status: {r.status} ({r.message})")
     print(f"  wall time {r.wall_time:.3f} s, {r.nfev} RHS evaluations")
+    road_text = r.road.describe() if hasattr(r.road, "describe") else repr(r.road)
+    print(f"  road: {road_text}; contact: {r.contact}")
     if r.lift_off is not None:
         print(f"  a wheel lifts off at t = {r.lift_off:.4g} s")
+    if r.contact_events:
+        air = r.airborne_time
+        print(f"  {len(r.contact_events)} contact events; airborne {air[0]:.4g} s (rear), "
+              f"{air[1]:.4g} s (front)")
+    margin, when = r.min_load_margin()
+    print(f"  smallest wheel-load margin {margin:.4g} at t = {when:.4g} s")
     for name in SUMMARY:
         a = np.asarray(getattr(r, name))
         if a.size:
@@ -65,4 +88,4 @@ def cli_simulate(args) -> int:
         print(f"wrote {r.to_csv(csv)}")
     if js is not None:
         print(f"wrote {r.to_json(js)}")
-    return 0 if r.finished else 3
+    return 0 if r.finished or r.status == "contact_violated" else 3
