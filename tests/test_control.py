@@ -1,0 +1,441 @@
+"""The arm under a controller: forward dynamics (formulations/forward.py) and the controllers
+(control.py), against MODEL.md's definitions and the servo formulation."""
+
+from __future__ import annotations
+
+import math
+import pickle
+import re
+
+import numpy as np
+import pytest
+
+import pinmm
+from pinmm.control import (ComputedTorque, ControlState, PDGravity, check_torque_limits,
+                           controller_from_dict)
+from pinmm.errors import InputError, PinmmError, ReachError
+from pinmm.formulations.forward import ForwardProblem, run_forward
+from pinmm.system.forces import ForceElement
+
+from conftest import random_params, random_state
+
+T10 = np.arange(1001) * 0.01
+
+
+class Drag(ForceElement):
+    """A user's element with components on every coordinate (to exercise the general path)."""
+
+    name = "drag"
+
+    def generalized_force(self, t, q, qd):
+        return np.array([-2.0 * qd[0], -3.0 * qd[1] + 0.5 * math.sin(t), -0.4 * qd[2],
+                         -0.3 * qd[3], -0.2 * qd[4] + 0.1])
+
+
+def zero(t, state):
+    return (0.0, 0.0)
+
+
+def _states(rng, n=20):
+    for _ in range(n):
+        p = random_params(rng)
+        q, qd, _ = random_state(rng)
+        yield p, q, qd, rng.normal(0, 20, 2), rng.uniform(0, 10)
+
+
+# -- the ABA path --------------------------------------------------------------------------
+@pytest.mark.parametrize("user", [False, True])
+def test_aba_path_equals_direct_solve(rng, user):
+    """qdd = ABA(q, qd, tau_0) + f M^-1 e_f with f keeping xdd = 0, against a direct solve
+    of the 5x5 system [M[:, 1:], -e_f] [ydd, psidd, theta_dd, f] = Q + S^T tau - h."""
+    task = pinmm.example_task(1)
+    for p, q, qd, tau, t in _states(rng):
+        mm = pinmm.MobileManipulator(p, forces=[Drag()] if user else None)
+        prob = ForwardProblem(mm, task, zero)
+        Q = mm.forces.generalized_force(t, q, qd, include_weight=False)
+        qdd, f = prob.coupled_accelerations(q, qd, Q, tuple(tau))
+        qdd_ref, f_ref = prob.direct_accelerations(t, q, qd, tau)
+        assert qdd[0] == 0.0
+        scale = max(1.0, np.max(np.abs(qdd_ref)))
+        assert np.max(np.abs(qdd - qdd_ref)) <= 1e-12 * scale
+        assert abs(f - f_ref) <= 1e-12 * max(1.0, abs(f_ref))
+
+
+def test_forward_then_inverse_dynamics(rng):
+    """The accelerations and traction of the ABA path put back into RNEA give the forces:
+    M qdd + h - Q - f e_f = [0, 0, 0, tau1, tau2] to 1e-10."""
+    task = pinmm.example_task(1)
+    for p, q, qd, tau, t in _states(rng):
+        mm = pinmm.MobileManipulator(p, forces=[Drag()])
+        prob = ForwardProblem(mm, task, zero)
+        Q = mm.external_generalized_forces(q, qd, t)
+        qdd, f = prob.coupled_accelerations(q, qd, Q, tuple(tau))
+        gen = mm.inverse_dynamics(q, qd, qdd) - Q - mm.traction_generalized_force(q, f)
+        scale = max(1.0, np.max(np.abs(tau)), abs(f))
+        assert np.max(np.abs(gen - np.array([0.0, 0.0, 0.0, *tau]))) <= 1e-10 * scale
+
+
+def test_rhs_accelerations_are_the_equations_of_motion(table_model):
+    """evaluate(): the accelerations of the state derivative solve M qdd + h = Q + f e_f +
+    S^T tau with the controller's (clipped) torques."""
+    task = pinmm.example_task(2)
+
+    def ctrl(t, s):
+        return (3.0 + t, -2.0)
+
+    prob = ForwardProblem(table_model, task, ctrl, torque_limits=(100.0, 1.0))
+    s = prob.initial_state(np.array([0.01, -0.02, 0.1, 0.05]))
+    s[2:4] += (0.01, -0.02)
+    s[6:8] += (0.3, -0.1)
+    ds, row = prob.evaluate(0.7, s, full=True)
+    q, qd = row["q"], row["qd"]
+    assert row["tau"] == (3.7, -1.0) and row["saturated"] == (False, True)
+    qdd_ref, f_ref = prob.direct_accelerations(0.7, q, qd, (3.7, -1.0))
+    assert np.max(np.abs(ds[4:8] - qdd_ref[1:])) <= 1e-12 * max(1.0, np.abs(qdd_ref).max())
+    assert abs(row["f"] - f_ref) <= 1e-12 * max(1.0, abs(f_ref))
+    np.testing.assert_array_equal(ds[:4], s[4:8])
+
+
+# -- the controllers' laws ----------------------------------------------------------------
+def _state_at(prob, t, s):
+    """The ControlState the controller sees at (t, s)."""
+    seen = []
+    ctrl = prob.controller
+
+    def spy(tt, st):
+        seen.append(st)
+        return ctrl(tt, st)
+
+    prob.controller = spy
+    try:
+        prob.evaluate(t, s)
+    finally:
+        prob.controller = ctrl
+    return seen[0]
+
+
+def _perturbed(prob, y0=(0.01, 0.02, -0.1, 0.2)):
+    s = prob.initial_state(np.array(y0))
+    s[2:4] += (0.02, -0.03)
+    s[6:8] += (0.2, 0.1)
+    return s
+
+
+def test_desired_joint_motion_definition(table_model):
+    """theta_d is the IK at the measured pose; dtheta_d keeps J qd_d = v_des for the measured
+    vehicle velocity; ddtheta_d(ydd, psidd) makes the end-effector acceleration the line's."""
+    mm = table_model
+    prob = ForwardProblem(mm, pinmm.example_task(2), zero)
+    st = _state_at(prob, 1.3, _perturbed(prob))
+    pos, vel, acc = st.target
+    qdes = np.concatenate([st.q[:3], st.theta_d])
+    np.testing.assert_allclose(mm.end_effector(qdes), pos, rtol=0, atol=1e-12)
+    qd_d = np.concatenate([st.qd[:3], st.dtheta_d])
+    np.testing.assert_allclose(mm.end_effector_velocity(qdes, qd_d), vel, rtol=0, atol=1e-12)
+    for ab in ((0.0, 0.0), (0.7, -1.1)):
+        qdd_d = np.array([0.0, *ab, *st.ddtheta_d(*ab)])
+        np.testing.assert_allclose(mm.end_effector_acceleration(qdes, qd_d, qdd_d), acc,
+                                   rtol=0, atol=1e-11)
+
+
+def test_pd_gravity_law(table_model):
+    mm = table_model
+    ctrl = PDGravity((300.0, 200.0), (30.0, 10.0))
+    prob = ForwardProblem(mm, pinmm.example_task(1), ctrl)
+    st = _state_at(prob, 0.4, _perturbed(prob))
+    g = mm.inverse_dynamics(st.q, np.zeros(5), np.zeros(5))[3:]
+    expect = (ctrl.kp * (st.theta_d - st.theta) + ctrl.kd * (st.dtheta_d - st.dtheta) + g)
+    np.testing.assert_allclose(ctrl(0.4, st), expect, rtol=1e-13, atol=1e-12)
+
+
+def test_kinematic_computed_torque_law(table_model):
+    mm = table_model
+    ctrl = ComputedTorque((100.0, 400.0), (20.0, 40.0), base="kinematic")
+    prob = ForwardProblem(mm, pinmm.example_task(1), ctrl)
+    st = _state_at(prob, 0.4, _perturbed(prob))
+    a = (st.ddtheta_d(0.0, 0.0) + ctrl.kd * (st.dtheta_d - st.dtheta)
+         + ctrl.kp * (st.theta_d - st.theta))
+    expect = mm.inverse_dynamics(st.q, st.qd, np.array([0.0, 0.0, 0.0, *a]))[3:]
+    np.testing.assert_allclose(ctrl(0.4, st), expect, rtol=1e-13, atol=1e-11)
+
+
+@pytest.mark.parametrize("interaction", [True, False])
+def test_coupled_computed_torque_realises_its_reference(table_model, interaction):
+    """Off the line, the coupled computed torque gives theta_dd = ddtheta* with ddtheta_d
+    from the actual vehicle accelerations of the run."""
+    ctrl = ComputedTorque(150.0, (25.0, 12.0))
+    prob = ForwardProblem(pinmm.MobileManipulator(forces=[Drag()]), pinmm.example_task(2),
+                          ctrl, interaction=interaction)
+    s = _perturbed(prob)
+    st = _state_at(prob, 0.9, s)
+    ds = prob.evaluate(0.9, s)
+    ydd, psidd = ds[4], ds[5]
+    ref = ctrl.reference_acceleration(st, ydd, psidd)
+    np.testing.assert_allclose(ds[6:8], ref, rtol=0, atol=1e-10 * max(1, np.abs(ref).max()))
+
+
+# -- coupled computed torque = the servo run -----------------------------------------------
+@pytest.mark.parametrize("example", [1, 2])
+@pytest.mark.parametrize("gains", [(100.0, 20.0), ((400.0, 900.0), (10.0, 60.0))])
+def test_coupled_computed_torque_reproduces_the_servo_run(table_model, example, gains):
+    task = pinmm.example_task(example)
+    servo = pinmm.simulate(task, t_end=10.0, rtol=1e-10, progress=False)
+    run = run_forward(table_model, task, ComputedTorque(*gains), t_grid=servo.t, rtol=1e-10)
+    assert run.status == servo.status == "finished"
+    np.testing.assert_array_equal(run.t, servo.t)
+    assert np.max(np.abs(run.q - servo.q)) < 1e-7
+    assert np.max(np.abs(run.qd - servo.qd)) < 1e-7
+    assert np.max(np.abs(run.tau - np.column_stack([servo.tau1, servo.tau2]))) < 1e-7
+    assert np.max(np.abs(run.traction - servo.traction)) < 1e-7
+    assert np.max(run.ee_error) < 1e-8
+    assert not run.saturated.any()
+    np.testing.assert_array_equal(run.tau, run.tau_commanded)
+
+
+def test_without_interaction_the_vehicle_moves_alone(table_model):
+    """Without interaction the vehicle's motion is the vehicle-alone one (the servo run
+    without interaction), whatever the controller does."""
+    task = pinmm.example_task(1)
+    servo = pinmm.simulate(task, t_end=5.0, interaction=False, rtol=1e-10, progress=False)
+    for ctrl in (ComputedTorque(100.0, 20.0), PDGravity(200.0, 20.0)):
+        run = run_forward(table_model, task, ctrl, t_grid=servo.t, interaction=False,
+                          rtol=1e-10)
+        assert run.status == "finished"
+        assert np.max(np.abs(run.q[:, 1:3] - servo.q[:, 1:3])) < 1e-8
+    run = run_forward(table_model, task, ComputedTorque(100.0, 20.0), t_grid=servo.t,
+                      interaction=False, rtol=1e-10)
+    # the coupled law on the vehicle-alone base motion is the servo run without interaction
+    assert np.max(np.abs(run.q - servo.q)) < 1e-7
+    assert np.max(np.abs(run.tau - np.column_stack([servo.tau1, servo.tau2]))) < 1e-7
+    assert np.max(run.ee_error) < 1e-8
+
+
+# -- kinematic computed torque --------------------------------------------------------------
+def test_kinematic_computed_torque_error_falls_with_the_gain(table_model):
+    """The vehicle's motion is a disturbance: the steady-state error (last 4 s of 10 s)
+    falls as kp grows, at least 8x from kp = 100 to 1600 with kd = 2 sqrt(kp)."""
+    task = pinmm.example_task(1)
+    errs = []
+    for kp in (100.0, 400.0, 1600.0):
+        run = run_forward(table_model, task, ComputedTorque(kp, 2 * math.sqrt(kp), "kinematic"),
+                          t_grid=T10)
+        assert run.status == "finished"
+        errs.append(np.max(run.ee_error[run.t >= 6.0]))
+    assert errs[0] > errs[1] > errs[2] > 0.0
+    assert errs[0] / errs[2] >= 8.0
+
+
+def test_kinematic_computed_torque_tracks_a_still_vehicle():
+    """U0 = 0, no interaction: the vehicle stays still, the kinematic law is exact."""
+    mm = pinmm.MobileManipulator(pinmm.Params(U0=0.0))
+    run = run_forward(mm, pinmm.example_task(1), ComputedTorque(100.0, 20.0, "kinematic"),
+                      t_grid=T10, interaction=False)
+    assert run.status == "finished"
+    assert np.max(np.abs(run.q[:, 1:3])) == 0.0
+    assert np.max(run.ee_error) < 1e-8
+    assert np.max(np.abs(run.error_line)) < 1e-8
+
+
+# -- energy ---------------------------------------------------------------------------------
+@pytest.mark.parametrize("ctrl,limits", [
+    (ComputedTorque(100.0, 20.0), None),
+    (ComputedTorque(400.0, 40.0, "kinematic"), None),
+    (PDGravity(500.0, 50.0), None),
+    (ComputedTorque(100.0, 20.0), (9.5, 8.3)),
+    (PDGravity(500.0, 50.0), (9.5, 8.3)),
+])
+def test_work_energy_balance(ctrl, limits):
+    """Energy (kinetic + link gravity) - energy(0) = work of the external forces, traction
+    and actuators, to 1e-6 relative, with the exact deflection and a user's element; with
+    the torque limits the run saturates part of the time."""
+    mm = pinmm.MobileManipulator(deflection="exact", forces=[Drag()])
+    run = run_forward(mm, pinmm.example_task(1), ctrl, t_grid=T10[:601], torque_limits=limits)
+    assert run.status == "finished"
+    dE = run.energy - run.energy[0]
+    scale = max(np.max(np.abs(run.work)), np.max(np.abs(dE)))
+    assert np.max(np.abs(dE - run.work)) / scale < 1e-6
+    if limits is not None:
+        for j in (0, 1):
+            assert run.saturated[:, j].any() and not run.saturated[:, j].all()
+        lim = np.array(limits)
+        np.testing.assert_array_equal(run.tau, np.clip(run.tau_commanded, -lim, lim))
+        np.testing.assert_array_equal(run.saturated, np.abs(run.tau_commanded) > lim)
+    else:
+        assert not run.saturated.any()
+
+
+def test_integrators_agree(table_model):
+    task = pinmm.example_task(1)
+    ctrl = PDGravity(500.0, 50.0)
+    ref = run_forward(table_model, task, ctrl, t_grid=T10[:301], rtol=1e-10)
+    for name in ("DOP853", "Radau"):
+        run = run_forward(table_model, task, ctrl, t_grid=T10[:301], integrator=name,
+                          rtol=1e-10)
+        assert run.status == "finished" and run.integrator == name
+        assert np.max(np.abs(run.q - ref.q)) < 1e-7
+
+
+def test_outputs_are_consistent(table_model):
+    """The sampled outputs against the model's public methods at the sampled states."""
+    mm = table_model
+    task = pinmm.example_task(2)
+    run = run_forward(mm, task, PDGravity(300.0, 30.0), t_grid=T10[:201])
+    assert run.status == "finished"
+    d = task.direction
+    n = np.array([-d[1], d[0]])
+    for i in (0, 57, 200):
+        q, qd, qdd = run.q[i], run.qd[i], run.qdd[i]
+        np.testing.assert_allclose(run.ee[i], mm.end_effector(q), atol=1e-14)
+        np.testing.assert_allclose(run.desired[i], task.with_speed(0.3).desired(run.t[i])[0],
+                                   atol=1e-14)
+        w = mm.interaction_wrench(q, qd, qdd)
+        np.testing.assert_allclose([run.fx[i], run.fy[i]], w[:2], atol=1e-10)
+        assert abs(w[2] - run.tau[i, 0]) < 1e-9
+        np.testing.assert_allclose(run.suspension_forces[i], mm.suspension_forces(q, qd),
+                                   atol=1e-12)
+        np.testing.assert_allclose(run.wheel_loads[i], mm.wheel_loads(q, qd), atol=1e-12)
+        E = mm.kinetic_energy(q, qd) + mm.gravity_potential_energy(q)
+        assert abs(run.energy[i] - E) < 1e-12 * max(1.0, abs(E))
+        e = run.ee[i] - run.desired[i]
+        np.testing.assert_allclose(run.error_line[i], [e @ d, e @ n], atol=1e-15)
+        assert abs(run.ee_error[i] - np.hypot(*e)) < 1e-15
+    assert np.all(run.qdd[:, 0] == 0.0) and np.allclose(run.q[:, 0], 0.3 * run.t, atol=1e-15)
+    assert run.controller.startswith("PD + gravity") and run.controller_dict["kind"] == \
+        "pd_gravity"
+
+
+def test_leaving_the_workspace_stops_cleanly(table_model):
+    task = pinmm.StraightLine(0.0, 1.2, v_f=0.6)  # runs ahead of the vehicle
+    run = run_forward(table_model, task, PDGravity(300.0, 30.0), t_grid=T10)
+    assert run.status in ("left workspace", "arm singular")
+    assert 0 < run.t.size < T10.size and run.stop_time is not None
+    assert "reach" in run.message or "singular" in run.message
+
+
+# -- controller descriptions ------------------------------------------------------------------
+def test_describe_and_to_dict():
+    for c in (ComputedTorque(100, 20), ComputedTorque((1, 2), 3, "kinematic"),
+              PDGravity(500, (50, 5))):
+        assert controller_from_dict(c.to_dict()) == c
+        assert pickle.loads(pickle.dumps(c)) == c
+    assert ComputedTorque(100, 20).describe() == \
+        "computed torque (coupled base), kp = 100 1/s^2, kd = 20 1/s"
+    assert "kp = (1, 2) 1/s^2" in ComputedTorque((1, 2), 3, "kinematic").describe()
+    assert PDGravity(500, (50, 5)).describe() == \
+        "PD + gravity, kp = 500 N m/rad, kd = (50, 5) N m s/rad"
+    assert isinstance(ComputedTorque(1, 1).kp, np.ndarray)
+
+
+def test_plain_callable_controller(table_model):
+    """Any callable works; its repr is the description."""
+    run = run_forward(table_model, pinmm.example_task(1),
+                      lambda t, s: np.array([0.0, 0.0]), t_grid=T10[:11])
+    assert run.status == "finished" and run.controller_dict is None
+    assert np.all(run.tau == 0.0)
+
+
+# -- bad input ------------------------------------------------------------------------------
+@pytest.mark.parametrize("make,match", [
+    (lambda: ComputedTorque(-1.0, 2.0), r"kp = \[-1.0, -1.0\] \[1/s\^2\]"),
+    (lambda: ComputedTorque(1.0, math.nan), r"kd = \[nan, nan\] \[1/s\]"),
+    (lambda: ComputedTorque((1.0, math.inf), 1.0), r"kp = \[1.0, inf\]"),
+    (lambda: ComputedTorque((1.0, 2.0, 3.0), 1.0), r"kp = \(1.0, 2.0, 3.0\).*shape \(3,\)"),
+    (lambda: ComputedTorque("a", 1.0), r"kp = 'a'"),
+    (lambda: ComputedTorque(1.0, 1.0, base="dynamic"), r"base = 'dynamic'.*coupled"),
+    (lambda: ComputedTorque(1.0, 1.0, base=None), r"base = None"),
+    (lambda: PDGravity(1.0, -2.0), r"kd = \[-2.0, -2.0\] \[N m s/rad\]"),
+    (lambda: PDGravity(math.inf, 1.0), r"kp = \[inf, inf\] \[N m/rad\]"),
+    (lambda: check_torque_limits((1.0, -1.0)), r"torque_limits = \[1.0, -1.0\] \[N m\]"),
+    (lambda: check_torque_limits((0.0, 1.0)), r"torque_limits = \[0.0, 1.0\]"),
+    (lambda: check_torque_limits((math.inf, 1.0)), r"torque_limits = \[inf, 1.0\]"),
+    (lambda: check_torque_limits(5.0), r"torque_limits = 5.0 .*shape \(\)"),
+    (lambda: check_torque_limits("big"), r"torque_limits = 'big'"),
+    (lambda: controller_from_dict({"kind": "lqr"}), r"kind 'lqr'"),
+])
+def test_bad_controller_arguments(make, match):
+    with pytest.raises(InputError, match=match) as info:
+        make()
+    assert isinstance(info.value, (PinmmError, ValueError))
+
+
+def test_bad_run_arguments(table_model):
+    task = pinmm.example_task(1)
+    ctrl = PDGravity(1.0, 1.0)
+    with pytest.raises(InputError, match=r"controller must be a callable.*got 3"):
+        run_forward(table_model, task, 3, t_grid=T10)
+    with pytest.raises(InputError, match=r"torque_limits = \[-1.0, 1.0\]"):
+        run_forward(table_model, task, ctrl, t_grid=T10, torque_limits=(-1.0, 1.0))
+    with pytest.raises(InputError, match="integrator = 'Euler'"):
+        run_forward(table_model, task, ctrl, t_grid=T10, integrator="Euler")
+    with pytest.raises(InputError, match="t_grid"):
+        run_forward(table_model, task, ctrl, t_grid=[0.0, 2.0, 1.0])
+    with pytest.raises(InputError, match="t_grid"):
+        run_forward(table_model, task, ctrl, t_grid=[1.0, 2.0])
+    with pytest.raises(InputError, match="rtol = 2.0"):
+        run_forward(table_model, task, ctrl, t_grid=T10, rtol=2.0)
+    with pytest.raises(InputError, match="atol = 0.0"):
+        run_forward(table_model, task, ctrl, t_grid=T10, atol=0.0)
+    with pytest.raises(InputError, match="elbow = 0"):
+        run_forward(table_model, task, ctrl, t_grid=T10, elbow=0)
+    with pytest.raises(InputError, match="interaction = 'yes'"):
+        run_forward(table_model, task, ctrl, t_grid=T10, interaction="yes")
+    with pytest.raises(InputError, match="model must be a pinmm.MobileManipulator"):
+        run_forward(None, task, ctrl, t_grid=T10)
+    with pytest.raises(InputError, match=r"y0 must have shape \(4,\)"):
+        run_forward(table_model, task, ctrl, t_grid=T10, y0=[0.0, 0.0])
+    with pytest.raises(ReachError, match="unreachable at the start"):
+        run_forward(table_model, pinmm.StraightLine(0.0, 5.0), ctrl, t_grid=T10)
+
+
+@pytest.mark.parametrize("value,match", [
+    ((1.0, 2.0, 3.0), r"returned \(1.0, 2.0, 3.0\) \(shape \(3,\)\)"),
+    (None, r"returned None"),
+    ("ab", r"returned 'ab'"),
+    ((1.0, math.nan), r"non-finite torques \(1.0, nan\)"),
+    (np.array([math.inf, 0.0]), r"non-finite torques \(inf, 0.0\)"),
+])
+def test_bad_controller_output_at_start(table_model, value, match):
+    with pytest.raises(InputError, match=r"at t = 0 s: .*" + match):
+        run_forward(table_model, pinmm.example_task(1), lambda t, s: value, t_grid=T10)
+
+
+@pytest.mark.parametrize("late,match", [
+    ((math.nan, 0.0), r"it returned non-finite torques \(nan, 0.0\) \[N m\]"),
+    ((0.0, -math.inf), r"it returned non-finite torques \(0.0, -inf\) \[N m\]"),
+    ([1.0], r"it returned \[1.0\] \(shape \(1,\)\), not two torques"),
+    (ZeroDivisionError("boom"), r"it raised ZeroDivisionError: boom"),
+])
+def test_controller_error_mid_run_keeps_the_samples(table_model, late, match):
+    pd = PDGravity(300.0, 30.0)
+
+    def ctrl(t, s):
+        if t > 0.5:
+            if isinstance(late, Exception):
+                raise late
+            return late
+        return pd(t, s)
+
+    run = run_forward(table_model, pinmm.example_task(1), ctrl, t_grid=T10)
+    assert run.status == "controller_error"
+    assert re.search(r"the controller failed at t = 0\.5\d* s: " + match, run.message)
+    assert 0.5 <= run.stop_time < 0.52
+    assert run.t[-1] <= 0.5 and run.t.size >= 50
+    ref = run_forward(table_model, pinmm.example_task(1), pd, t_grid=T10[:run.t.size])
+    np.testing.assert_allclose(run.q, ref.q, rtol=0, atol=1e-9)
+
+
+def test_control_state_views(table_model):
+    prob = ForwardProblem(table_model, pinmm.example_task(1), zero)
+    st = _state_at(prob, 0.2, _perturbed(prob))
+    assert isinstance(st, ControlState)
+    np.testing.assert_array_equal(st.theta, st.q[3:])
+    np.testing.assert_array_equal(st.dtheta, st.qd[3:])
+    assert st.model is table_model and st.interaction and st.base_acceleration is None
+    np.testing.assert_allclose(st.Q, table_model.external_generalized_forces(st.q, st.qd, 0.2),
+                               atol=1e-12)
+    np.testing.assert_array_equal(st.traction_direction,
+                                  table_model.forces.traction.direction(st.q[2]))
+    assert "theta_d" in repr(st)
+
+
+
