@@ -54,8 +54,10 @@ from ._common import (FREQUENCY_RESPONSE_OUTPUTS, INPUT_NAMES, INPUT_UNITS, OUTP
 from .modal import Modes
 from .model import LinearModel, linearize, vehicle_alone_matrices
 from .modes import modes
+from .random import RandomResponse, random_response
 from .response import frequency_response
 
 __all__ = ["LinearModel", "Modes", "linearize", "modes", "frequency_response",
+           "random_response", "RandomResponse",
            "vehicle_alone_matrices", "STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES",
            "STATE_UNITS", "INPUT_UNITS", "OUTPUT_UNITS", "FREQUENCY_RESPONSE_OUTPUTS"]
