@@ -33,6 +33,8 @@ __all__ = ["ControlState", "Controller", "ComputedTorque", "PDGravity", "BASES",
            "check_controller", "check_torque_limits", "controller_from_dict",
            "describe_controller"]
 
+_ZERO5 = np.zeros(5)
+_ZERO5.flags.writeable = False
 #: The ``base`` options of :class:`ComputedTorque`.
 BASES = ("coupled", "kinematic")
 
@@ -118,6 +120,7 @@ def _gains(value, name: str, unit: str) -> np.ndarray:
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):
         raise InputError(f"{name} = {arr.tolist()} [{unit}] is invalid: each gain must be "
                          "finite and >= 0")
+    arr.flags.writeable = False  # the controllers keep float copies for their hot path
     return arr
 
 
@@ -193,6 +196,7 @@ class ComputedTorque(Controller):
     def __init__(self, kp, kd, base: str = "coupled"):
         self.kp = _gains(kp, "kp", "1/s^2")
         self.kd = _gains(kd, "kd", "1/s")
+        self._kp, self._kd = tuple(self.kp.tolist()), tuple(self.kd.tolist())
         if not isinstance(base, str) or base not in BASES:
             raise InputError(f"base = {base!r} is invalid: must be one of {BASES}")
         self.base = base
@@ -201,19 +205,31 @@ class ComputedTorque(Controller):
     def reference_acceleration(self, state: ControlState, ydd: float = 0.0,
                                psidd: float = 0.0) -> np.ndarray:
         """ddtheta* (2,) [rad/s^2] for the vehicle accelerations (ydd, psidd)."""
-        q, qd = state.q, state.qd
-        return (state.ddtheta_d(ydd, psidd) + self.kd * (state.dtheta_d - qd[3:])
-                + self.kp * (state.theta_d - q[3:]))
+        return np.array(self._reference(state, ydd, psidd))
+
+    def _reference(self, state: ControlState, ydd: float = 0.0, psidd: float = 0.0):
+        """ddtheta* as two floats (the hot path of :meth:`__call__`)."""
+        _, _, _, th1, th2 = state.q.tolist()
+        _, _, _, w1, w2 = state.qd.tolist()
+        d1, d2 = state.theta_d.tolist()
+        v1, v2 = state.dtheta_d.tolist()
+        a1, a2 = state.ddtheta_d0.tolist()
+        if ydd != 0.0 or psidd != 0.0:
+            (D00, D01), (D10, D11) = state.ddtheta_d_jacobian.tolist()
+            a1 += D00 * ydd + D01 * psidd
+            a2 += D10 * ydd + D11 * psidd
+        kp1, kp2 = self._kp
+        kd1, kd2 = self._kd
+        return (a1 + kd1 * (v1 - w1) + kp1 * (d1 - th1), a2 + kd2 * (v2 - w2) + kp2 * (d2 - th2))
 
     def __call__(self, t: float, state: ControlState):
         mdl = state.model
         m, d = mdl.model, self._pin.data(mdl)
         q, qd = state.q, state.qd
+        c0, c1 = self._reference(state)
         if self.base == "kinematic":
-            a = self.reference_acceleration(state)
-            return pin.rnea(m, d, q, qd, np.array([0.0, 0.0, 0.0, a[0], a[1]]))[3:].copy()
+            return pin.rnea(m, d, q, qd, np.array([0.0, 0.0, 0.0, c0, c1]))[3:].copy()
         # coupled: theta_dd = c + D a_b, with c the ddtheta* for a_b = 0
-        c0, c1 = self.reference_acceleration(state).tolist()
         (D00, D01), (D10, D11) = state.ddtheta_d_jacobian.tolist()
         Q0, Q1, Q2, Q3, Q4 = state.Q.tolist()
         if not state.interaction:
@@ -223,7 +239,7 @@ class ComputedTorque(Controller):
             return np.array([r[3] - Q3, r[4] - Q4])
         (M00, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24), \
             (_, _, _, M33, M34), (_, _, _, _, M44) = pin.crba(m, d, q).tolist()  # upper
-        h0, h1, h2, h3, h4 = pin.rnea(m, d, q, qd, np.zeros(5)).tolist()
+        h0, h1, h2, h3, h4 = pin.rnea(m, d, q, qd, _ZERO5).tolist()
         h1 -= mdl.forces.weight.weight  # the vehicle's weight is compensated (MODEL.md)
         bs = float(state.traction_direction[2])
         # rows x, y, psi of M qdd + h = Q + f e_f with qdd = [0, yd, pd, c + D (yd, pd)]:
@@ -267,14 +283,22 @@ class PDGravity(Controller):
     def __init__(self, kp, kd):
         self.kp = _gains(kp, "kp", "N m/rad")
         self.kd = _gains(kd, "kd", "N m s/rad")
+        self._kp, self._kd = tuple(self.kp.tolist()), tuple(self.kd.tolist())
         self._pin = _Pin()
 
     def __call__(self, t: float, state: ControlState):
         mdl = state.model
         q, qd = state.q, state.qd
-        g = pin.computeGeneralizedGravity(mdl.model, self._pin.data(mdl), q)
-        return (self.kp * (state.theta_d - q[3:]) + self.kd * (state.dtheta_d - qd[3:])
-                + g[3:])
+        _, _, _, g1, g2 = pin.computeGeneralizedGravity(mdl.model, self._pin.data(mdl),
+                                                        q).tolist()
+        _, _, _, th1, th2 = q.tolist()
+        _, _, _, w1, w2 = qd.tolist()
+        d1, d2 = state.theta_d.tolist()
+        v1, v2 = state.dtheta_d.tolist()
+        kp1, kp2 = self._kp
+        kd1, kd2 = self._kd
+        return np.array([kp1 * (d1 - th1) + kd1 * (v1 - w1) + g1,
+                         kp2 * (d2 - th2) + kd2 * (v2 - w2) + g2])
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "kp": self.kp.tolist(), "kd": self.kd.tolist()}

@@ -239,20 +239,25 @@ class ForwardProblem:
     def coupled_accelerations(self, q, qd, Q, tau):
         """(qdd (5,), f [N]) of M qdd + h = Q + f e_f + S^T tau with xdd = 0, by ABA and the
         column M^-1 e_f of ``pin.computeMinverse`` (see the module docstring). ``Q`` the force
-        elements' generalized force (weight compensation excluded), ``tau`` (tau1, tau2)
+        elements' generalized force (5,) (weight compensation excluded), ``tau`` (tau1, tau2)
         [N m]."""
+        q, qd = as_vector(q, "q", 5), as_vector(qd, "qd", 5)
+        a1, a2, a3, a4, f = self._coupled(q, qd, as_vector(Q, "Q", 5).tolist(), float(tau[0]),
+                                          float(tau[1]), self._b * math.sin(float(q[2])))
+        return np.array([0.0, a1, a2, a3, a4]), f
+
+    def _coupled(self, q, qd, Q, tau1, tau2, bs):
+        """The float kernel of :meth:`coupled_accelerations`: (ydd, psidd, theta1dd,
+        theta2dd, f); ``Q`` a list, ``bs`` = b sin(psi)."""
         m, d = self._m, self._d
-        bs = self._b * math.sin(float(q[2]))
-        tau0 = np.array([Q[0], Q[1] + self._weight, Q[2], Q[3] + tau[0], Q[4] + tau[1]])
-        a0 = pin.aba(m, d, q, qd, tau0).tolist()
+        tau0 = np.array([Q[0], Q[1] + self._weight, Q[2], Q[3] + tau1, Q[4] + tau2])
+        a0, a1, a2, a3, a4 = pin.aba(m, d, q, qd, tau0).tolist()
         Mi = pin.computeMinverse(m, d, q)  # upper triangle valid
         (i00, i01, i02, i03, i04), (_, _, i12, _, _), (_, _, i22, i23, i24) = \
             Mi[:3].tolist()
-        col = (i00 + bs * i02, i01 + bs * i12, i02 + bs * i22, i03 + bs * i23, i04 + bs * i24)
-        f = -a0[0] / col[0]
-        qdd = np.array([0.0, a0[1] + f * col[1], a0[2] + f * col[2], a0[3] + f * col[3],
-                        a0[4] + f * col[4]])
-        return qdd, f
+        f = -a0 / (i00 + bs * i02)
+        return (a1 + f * (i01 + bs * i12), a2 + f * (i02 + bs * i22),
+                a3 + f * (i03 + bs * i23), a4 + f * (i04 + bs * i24), f)
 
     def direct_accelerations(self, t: float, q, qd, tau):
         """(qdd (5,), f [N]) by a direct solve of the 5x5 system [M[:, 1:], -e_f]
@@ -297,15 +302,28 @@ class ForwardProblem:
         x = v * t
         target = self.line_target(t)
         kin = self._desired(t, y, psi, dy, dpsi, target)
-        # the measured state, the desired motion and the line target in one buffer (views)
-        buf = np.array((x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2) + kin + target)
-        q, qd = buf[0:5], buf[5:10]
-        Q, Fp, P_ext = self.external_forces(t, q, qd)
-        bs = self._b * math.sin(psi)
-        e_f = np.array([1.0, 0.0, bs, 0.0, 0.0])
+        # vertical point forces on the vehicle (suspension, the user's), summed as scalars
+        cp, sp = math.cos(psi), math.sin(psi)
+        Fv = Mv = P_ext = 0.0
+        Fp = []
+        for el in self._pf:
+            F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
+            Fp.append(F)
+            Fv += F
+            Mv += el.x_body * F
+            P_ext += F * (dy + el.x_body * cp * dpsi)
+        bs = self._b * sp
+        # the measured state, the desired motion, the line target, Q and e_f in one buffer
+        buf = np.array((x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2) + kin + target
+                       + (0.0, Fv, Mv * cp, 0.0, 0.0, 1.0, 0.0, bs, 0.0, 0.0))
+        q, qd, Q = buf[0:5], buf[5:10], buf[26:31]
+        for el in self._gf:  # the user's general elements
+            Qg = el.generalized_force(t, q, qd)
+            Q += Qg
+            P_ext += float(np.dot(Qg, qd))
         base_acc = None if self.interaction else np.array([Q[1] / p.m_B, Q[2] / p.I_G])
         state = ControlState(t, q, qd, (buf[20:22], buf[22:24], buf[24:26]), buf[10:12],
-                             buf[12:14], buf[14:16], buf[16:20].reshape(2, 2), Q, e_f,
+                             buf[12:14], buf[14:16], buf[16:20].reshape(2, 2), Q, buf[31:36],
                              self.interaction, base_acc, self.mm)
         try:
             out = self.controller(t, state)
@@ -317,7 +335,7 @@ class ForwardProblem:
         tau1, tau2, sat1, sat2 = self._clip(c1, c2)
         m, d = self._m, self._d
         if self.interaction:
-            qdd, f = self.coupled_accelerations(q, qd, Q, (tau1, tau2))
+            a1, a2, a3, a4, f = self._coupled(q, qd, Q.tolist(), tau1, tau2, bs)
             P_f = f * (v + bs * dpsi)
         else:
             ydd, psidd = float(base_acc[0]), float(base_acc[1])
@@ -326,15 +344,15 @@ class ForwardProblem:
             r = pin.rnea(m, d, q, qd, np.array([0.0, ydd, psidd, 0.0, 0.0]))
             b3, b4 = Q[3] + tau1 - r[3], Q[4] + tau2 - r[4]
             det = M33 * M44 - M34 * M34
-            qdd = np.array([0.0, ydd, psidd, (M44 * b3 - M34 * b4) / det,
-                            (-M34 * b3 + M33 * b4) / det])
+            a1, a2, a3, a4 = ydd, psidd, (M44 * b3 - M34 * b4) / det, (-M34 * b3 + M33 * b4) / det
             f = math.nan
             P_f = 0.0
         P_a = tau1 * dth1 + tau2 * dth2
-        _, a1, a2, a3, a4 = qdd.tolist()
         ds = np.array([dy, dpsi, dth1, dth2, a1, a2, a3, a4, P_ext, P_f, P_a])
         if not full:
             return ds
+        q, qd, Q = q.copy(), qd.copy(), Q.copy()
+        qdd = np.array([0.0, a1, a2, a3, a4])
         gen = pin.rnea(m, d, q, qd, qdd).tolist()
         if not self.interaction:  # what the x row would need
             f = gen[0] - Q[0]
