@@ -89,7 +89,7 @@ def test_rhs_accelerations_are_the_equations_of_motion(table_model):
     s[6:8] += (0.3, -0.1)
     ds, row = prob.evaluate(0.7, s, full=True)
     q, qd = row["q"], row["qd"]
-    assert row["tau"] == (3.7, -1.0) and row["saturated"] == (False, True)
+    assert row["tau"].tolist() == [3.7, -1.0] and row["saturated"].tolist() == [0.0, 1.0]
     qdd_ref, f_ref = prob.direct_accelerations(0.7, q, qd, (3.7, -1.0))
     assert np.max(np.abs(ds[4:8] - qdd_ref[1:])) <= 1e-12 * max(1.0, np.abs(qdd_ref).max())
     assert abs(row["f"] - f_ref) <= 1e-12 * max(1.0, abs(f_ref))

@@ -60,7 +60,7 @@ from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 
 __all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "run_forward",
-           "FORWARD_INTEGRATORS", "STATE_NAMES"]
+           "FORWARD_INTEGRATORS", "STATE_NAMES", "ROW"]
 
 #: scipy integrators accepted by :func:`run_forward`.
 FORWARD_INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau,
@@ -68,6 +68,15 @@ FORWARD_INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": 
 #: Names of the state entries, in order.
 STATE_NAMES = ("y", "psi", "theta1", "theta2", "dy", "dpsi", "dtheta1", "dtheta2", "W_ext",
                "W_trac", "W_act")
+#: Layout of the flat sample row of :meth:`ForwardProblem.evaluate` (38 floats): q, qd, qdd
+#: (5 each), tau (applied), tau_commanded, saturated (1.0 / 0.0), traction f, suspension
+#: forces F (F1, F2), wrench (fx, fy of the base on link 1 at {0}, in {0}), ee, desired,
+#: theta_d, dtheta_d (2 each), energy, power (external forces, traction, actuators) [W].
+ROW = {"q": slice(0, 5), "qd": slice(5, 10), "qdd": slice(10, 15), "tau": slice(15, 17),
+       "tau_commanded": slice(17, 19), "saturated": slice(19, 21), "f": 21,
+       "F": slice(22, 24), "wrench": slice(24, 26), "ee": slice(26, 28),
+       "desired": slice(28, 30), "theta_d": slice(30, 32), "dtheta_d": slice(32, 34),
+       "energy": 34, "power": slice(35, 38)}
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
@@ -289,9 +298,10 @@ class ForwardProblem:
         return t1, t2, s1, s2
 
     def evaluate(self, t: float, s, full: bool = False):
-        """ds/dt (11,) at (t, s); with ``full`` also a dict of every output at that instant.
-        Raises ReachError / SingularityError (theta_d out of reach from the measured pose) or
-        :class:`ControllerFault`."""
+        """ds/dt (11,) at (t, s); with ``full`` also a dict of every output at that instant
+        (keys and layout: :data:`ROW`, arrays for the vector entries; ``full="row"`` gives
+        the flat tuple instead). Raises ReachError / SingularityError (theta_d out of reach
+        from the measured pose) or :class:`ControllerFault`."""
         if not full:
             self.nfev += 1
         p = self.p
@@ -351,22 +361,23 @@ class ForwardProblem:
         ds = np.array([dy, dpsi, dth1, dth2, a1, a2, a3, a4, P_ext, P_f, P_a])
         if not full:
             return ds
-        q, qd, Q = q.copy(), qd.copy(), Q.copy()
         qdd = np.array([0.0, a1, a2, a3, a4])
-        gen = pin.rnea(m, d, q, qd, qdd).tolist()
+        gen0 = pin.rnea(m, d, q, qd, qdd)[0]
         if not self.interaction:  # what the x row would need
-            f = gen[0] - Q[0]
+            f = float(gen0) - float(Q[0])
         fl0, fl1, _, _, _, _ = d.f[self._j1].vector.tolist()
         cth, sth = math.cos(th1), math.sin(th1)
-        ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].copy()
+        X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()
         energy = (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
                   - self._weight * y)
-        row = {"q": q, "qd": qd, "qdd": qdd, "tau": (tau1, tau2), "tau_commanded": (c1, c2),
-               "saturated": (sat1, sat2), "f": f, "F": (Fp[0], Fp[1]),
-               "wrench": (cth * fl0 - sth * fl1, sth * fl0 + cth * fl1),
-               "ee": ee, "desired": target[:2], "theta_d": kin[0:2], "dtheta_d": kin[2:4],
-               "energy": energy, "power": (P_ext, P_f, P_a)}
-        return ds, row
+        row = (x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2, 0.0, a1, a2, a3, a4, tau1, tau2,
+               c1, c2, float(sat1), float(sat2), f, Fp[0], Fp[1], cth * fl0 - sth * fl1,
+               sth * fl0 + cth * fl1, X_ee, Y_ee, target[0], target[1]) + kin[0:4] + \
+            (energy, P_ext, P_f, P_a)
+        if full == "row":
+            return ds, row
+        return ds, {k: (row[sl] if type(sl) is int else np.array(row[sl]))
+                    for k, sl in ROW.items()}
 
     def rhs(self, t: float, s):
         """ds/dt for scipy."""
@@ -580,25 +591,20 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
     rows = []
     for ti, si in zip(ts, ss):
         try:
-            rows.append(prob.evaluate(ti, si, full=True)[1])
+            rows.append(prob.evaluate(ti, si, full="row")[1])
         except (ControllerFault, ReachError) as exc:
             status, message, stop_time = _stop(exc, ti)
             break
     N = len(rows)
     t = np.array(ts[:N])
     S = np.array(ss[:N]).reshape(N, 11)
-
-    def col(key, width=None, dtype=float):
-        if width is None:
-            return np.array([r[key] for r in rows], dtype=dtype).reshape(N)
-        return np.array([r[key] for r in rows], dtype=dtype).reshape(N, width)
-
-    ee, des = col("ee", 2), col("desired", 2)
+    R = np.array(rows, dtype=float).reshape(N, 38)
+    L = ROW
+    ee, des = R[:, L["ee"]], R[:, L["desired"]]
     u, n = _line_axes(prob.task, t)
     diff = ee - des
     err_line = np.column_stack([np.sum(diff * u, axis=1), np.sum(diff * n, axis=1)])
-    Fs = col("F", 2)
-    wr = col("wrench", 2)
+    Fs = R[:, L["F"]]
     work_parts = S[:, 8:11]
     if status == "finished" and N and grid[-1] - t[-1] > 1e-9 * max(1.0, grid[-1]):
         status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
@@ -606,12 +612,13 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
         message = f"reached t_end = {grid[-1]:g} s" + (f"; {message}" if message else "")
     to_dict = getattr(controller, "to_dict", None)
     return ForwardRun(
-        t=t, q=col("q", 5), qd=col("qd", 5), qdd=col("qdd", 5), tau=col("tau", 2),
-        tau_commanded=col("tau_commanded", 2), saturated=col("saturated", 2, bool),
-        traction=col("f"), suspension_forces=Fs, wheel_loads=Fs + np.array(prob._preload),
-        fx=wr[:, 0], fy=wr[:, 1], ee=ee, desired=des, theta_d=col("theta_d", 2),
-        error_line=err_line, ee_error=np.linalg.norm(diff, axis=1),
-        work=work_parts.sum(axis=1), work_parts=work_parts, energy=col("energy"),
+        t=t, q=R[:, L["q"]], qd=R[:, L["qd"]], qdd=R[:, L["qdd"]], tau=R[:, L["tau"]],
+        tau_commanded=R[:, L["tau_commanded"]], saturated=R[:, L["saturated"]] != 0.0,
+        traction=R[:, L["f"]], suspension_forces=Fs,
+        wheel_loads=Fs + np.array(prob._preload), fx=R[:, 24], fy=R[:, 25], ee=ee,
+        desired=des, theta_d=R[:, L["theta_d"]], error_line=err_line,
+        ee_error=np.linalg.norm(diff, axis=1), work=work_parts.sum(axis=1),
+        work_parts=work_parts, energy=R[:, L["energy"]],
         status=status, message=message, stop_time=stop_time, nfev=prob.nfev, wall_time=wall,
         controller=describe_controller(controller),
         controller_dict=to_dict() if callable(to_dict) else None,
