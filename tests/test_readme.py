@@ -16,6 +16,28 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert (tmp_path / "ex1.csv").stat().st_size > 1000
     assert (tmp_path / "ex1.html").stat().st_size > 100_000
     assert ns["r"].finished and ns["s"].speeds.size == 1000
+    # what the comments say is true
+    assert 0.003 < ns["s"].amplitudes["y"].max() < 0.1          # metres, not millimetres
+    assert ns["s"].status == ["finished"] * 1000
+    r2 = ns["r2"]
+    assert r2.status == "impasse" and round(r2.stop_time, 4) == 10.9085
+    assert round(float(r2.servo_margin[-1]), 3) == 0.045
+    assert ns["rough"].contact_events and 2.0 < ns["rough"].airborne_time[0] < 2.5
+    assert ns["rr"].rms["y"].shape == (50,) and ns["rr"].lift_off_probability.max() < 1e-3
+    assert [round(f, 3) for f in ns["pinmm"].modes().natural_frequencies] == [1.592, 2.466]
+    assert [round(f, 3) for f in ns["pinmm"].modes(ns["pinmm"].example_task(1))
+            .natural_frequencies] == [1.44, 2.301]
+
+
+def test_readme_says_the_viewer_serves_until_ctrl_c_and_the_cli_help_agrees(capsys):
+    from pinmm.cli import main
+    text = (ROOT / "README.md").read_text()
+    assert "until Ctrl-C" in text
+    try:
+        code = main(["view", "--help"])
+    except SystemExit as exc:
+        code = exc.code
+    assert code == 0 and "until Ctrl-C" in capsys.readouterr().out
 
 
 def test_readme_names_exactly_two_fresh_machine_commands_and_ci_runs_the_test_one():
