@@ -15,7 +15,7 @@ import math
 
 import numpy as np
 
-from .. import MobileManipulator  # the public class (its module is being restructured)
+from ..system.model import MobileManipulator
 from ..params import Params
 from ..signals import SIGNALS
 from ..studies import amplitude

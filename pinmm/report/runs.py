@@ -14,7 +14,7 @@ import numpy as np
 from ..errors import InputError
 from ..linear import modes
 from ..params import Params
-from .. import simulate  # the public function (its module is being restructured)
+from ..simulate import simulate
 from ..studies import sweep
 from ..tasks import example_task
 from .definitions import DEFAULT_SPEEDS, EX2_END_T, LINEAR_SPEEDS, T_END
