@@ -439,3 +439,85 @@ def test_control_state_views(table_model):
 
 
 
+
+
+# -- the closed loop linearised ---------------------------------------------------------------
+class JointLoad(ForceElement):
+    """A constant torque on joint 2 [N m] (time-invariant: the equilibrium exists)."""
+
+    name = "joint load"
+
+    def generalized_force(self, t, q, qd):
+        return np.array([0.0, 0.0, 0.0, 0.0, 0.5])
+
+
+def test_closed_loop_modes_of_coupled_computed_torque():
+    """Under coupled computed torque e'' + kd e' + kp e = 0 exactly: the closed-loop modes
+    are the servo-constrained vehicle's (pinmm.linearize, analytical derivatives) and the
+    roots of s^2 + kd_i s + kp_i."""
+    from pinmm.linear.closed_loop import linearize_closed_loop
+
+    kp, kd = (100.0, 400.0), (25.0, 10.0)
+    for interaction in (True, False):
+        L = linearize_closed_loop(ComputedTorque(kp, kd), interaction=interaction)
+        servo = pinmm.linearize(interaction=interaction)
+        ref = np.concatenate([servo.eigenvalues, *(np.roots([1.0, d, k]) for k, d in
+                                                   zip(kp, kd))])
+        lam = L.eigenvalues
+        for r in ref:
+            assert np.min(np.abs(lam - r)) < 1e-6 * abs(r)
+        assert L.stable and L.operating_point["residual"] < 1e-12
+        np.testing.assert_allclose(L.operating_point["q"], servo.operating_point["q"],
+                                   rtol=0, atol=1e-12)
+        np.testing.assert_allclose(L.operating_point["tau"], servo.operating_point["tau"],
+                                   rtol=0, atol=1e-9)
+        assert np.max(np.abs(L.operating_point["joint_error"])) < 1e-12
+
+
+def test_closed_loop_matrix_against_finite_differences_and_the_nonlinear_run():
+    """A against plain central differences of the RHS (another step), and the linear
+    response exp(A t) dx0 against the nonlinear run from a small perturbation."""
+    from scipy.linalg import expm
+
+    from pinmm.linear.closed_loop import _jacobian, linearize_closed_loop
+    ctrl = PDGravity(500.0, 50.0)
+    L = linearize_closed_loop(ctrl)
+    x0 = L.operating_point["state"]
+    mm = pinmm.MobileManipulator(road=pinmm.FlatRoad())
+    prob = ForwardProblem(mm, pinmm.example_task(1), ctrl)
+    J = _jacobian(prob, x0, h=1e-6, richardson=False)
+    assert np.max(np.abs(L.A - J)) < 1e-6 * np.max(np.abs(L.A))
+    d = 1e-4
+    run = run_forward(mm, pinmm.example_task(1), ctrl, t_grid=T10[:151], rtol=1e-11,
+                      atol=1e-14, y0=np.array([x0[0] + d, x0[1], 0.0, 0.0]))
+    X = np.column_stack([run.q[:, 1:5], run.qd[:, 1:5]]) - x0
+    lin = np.array([expm(L.A * t) @ X[0] for t in run.t])
+    assert np.max(np.abs(X[0])) >= d
+    assert np.max(np.abs(X - lin)) < 1e-3 * np.max(np.abs(X))
+
+
+def test_closed_loop_steady_state_error_of_pd():
+    """A constant load on joint 2: PD + gravity settles off the line (a joint error found by
+    Newton), computed torque (which cancels the known load) on it."""
+    from pinmm.linear.closed_loop import linearize_closed_loop
+
+    pd = linearize_closed_loop(PDGravity(500.0, 50.0), forces=[JointLoad()])
+    ct = linearize_closed_loop(ComputedTorque(100.0, 25.0), forces=[JointLoad()])
+    for L in (pd, ct):
+        assert L.operating_point["residual"] < 1e-12 and L.stable
+    assert pd.operating_point["newton_iterations"] >= 1
+    assert np.max(np.abs(pd.operating_point["joint_error"])) > 1e-4
+    assert np.max(np.abs(ct.operating_point["joint_error"])) < 1e-12
+    modes = pd.modes()
+    assert all(m["frequency_hz"] > 0 and 0 < m["damping_ratio"] <= 1 for m in modes)
+
+
+def test_closed_loop_bad_input():
+    from pinmm.linear.closed_loop import linearize_closed_loop
+
+    with pytest.raises(InputError, match="alpha"):
+        linearize_closed_loop(PDGravity(1.0, 1.0), task=pinmm.example_task(2))
+    with pytest.raises(InputError, match="controller must be a callable"):
+        linearize_closed_loop("pd")
+    with pytest.raises(InputError, match=r"saturated"):
+        linearize_closed_loop(PDGravity(500.0, 50.0), torque_limits=(1.0, 1.0))

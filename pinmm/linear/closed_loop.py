@@ -1,0 +1,174 @@
+"""Linearisation of the arm under a controller (the closed loop) about its tracking equilibrium.
+
+On a level line (alpha = 0) travelled at the vehicle's speed (v_f = v) on a flat road, the
+forward-dynamics formulation (:mod:`pinmm.formulations.forward`) under a time-invariant
+controller has a static equilibrium: the vehicle deflected to (y*, psi*) by the links' weight,
+the arm at theta* with zero rates. For the built-in controllers (:mod:`pinmm.control`) it is
+the servo run's operating point (:func:`pinmm.linear.linearize`), where the joint error is
+zero; a controller with a steady-state error (e.g. PD + gravity with a user's element acting on
+the joints) moves it, so it is found by Newton's method on the closed loop's own right-hand
+side, starting from the servo's.
+
+The linear model: state x = (y, psi, theta1, theta2, dy, dpsi, dtheta1, dtheta2) - x* [m, rad,
+rad, rad, m/s, rad/s, rad/s, rad/s], dx/dt = A x, A (8, 8) the Jacobian of the closed loop's
+right-hand side (the very function the simulation integrates, controller and torque clipping
+included) by central differences with Richardson extrapolation (O(h^4) truncation, steps
+h = 1e-4 and 5e-5 in the state's units; about 1e-9 absolute accuracy). Its eigenvalues are the
+closed-loop modes [1/s].
+
+Check (tests/test_control.py): under coupled computed torque the joint error obeys
+e'' + kd e' + kp e = 0 exactly, so the closed-loop modes are the servo-constrained vehicle's
+modes (``pinmm.linearize(...).eigenvalues``, from Pinocchio's analytical derivatives) together
+with the roots of s^2 + kd_i s + kp_i of each joint.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control import describe_controller
+from ..errors import InputError, SimulationError
+from ..formulations.forward import ForwardProblem
+from ..params import Params
+from ..road import FlatRoad
+from ..system.model import MobileManipulator
+from ..tasks import example_task
+from .model import linearize
+
+__all__ = ["ClosedLoopModel", "linearize_closed_loop", "CLOSED_LOOP_STATES",
+           "CLOSED_LOOP_UNITS"]
+
+#: The closed loop's state, in order, and its units.
+CLOSED_LOOP_STATES = ("y", "psi", "theta1", "theta2", "dy", "dpsi", "dtheta1", "dtheta2")
+CLOSED_LOOP_UNITS = ("m", "rad", "rad", "rad", "m/s", "rad/s", "rad/s", "rad/s")
+_STEP = 1e-4
+_NEWTON_TOL = 1e-12
+_NEWTON_MAXITER = 20
+
+
+@dataclass
+class ClosedLoopModel:
+    """The linearised closed loop dx/dt = A x (see the module docstring).
+
+    Attributes:
+        A: (8, 8) [1/s and 1/s^2 blocks], state ``state_names`` (units ``state_units``),
+            deviations from the equilibrium.
+        operating_point: dict with ``state`` (8,) the equilibrium x*, ``q`` (5,) [x = 0, y*,
+            psi*, theta1*, theta2*] [m, rad], ``tau`` (tau1*, tau2*) [N m] applied there,
+            ``traction`` f* [N], ``residual`` max |dx/dt| at x* [m/s, rad/s, m/s^2,
+            rad/s^2], ``newton_iterations``, ``joint_error`` theta* - theta_d(y*, psi*) [rad].
+        controller: the controller's description; params, task, interaction, elbow,
+            deflection: the inputs.
+    """
+
+    A: np.ndarray
+    operating_point: dict
+    controller: str
+    params: Params
+    task: object
+    interaction: bool
+    elbow: int
+    deflection: str
+    state_names: tuple = CLOSED_LOOP_STATES
+    state_units: tuple = CLOSED_LOOP_UNITS
+
+    @property
+    def eigenvalues(self) -> np.ndarray:
+        """The closed-loop modes (8,) [1/s], sorted by imaginary part, then real part."""
+        return np.sort_complex(np.linalg.eigvals(self.A))
+
+    @property
+    def stable(self) -> bool:
+        """True when every mode decays (real part < 0)."""
+        return bool(np.all(self.eigenvalues.real < 0.0))
+
+    def modes(self) -> list[dict]:
+        """One dict per mode with Im >= 0: ``eigenvalue`` [1/s], ``frequency_hz`` (undamped
+        natural frequency |lambda| / 2 pi [Hz]) and ``damping_ratio`` -Re / |lambda| [-]."""
+        out = []
+        for lam in self.eigenvalues:
+            if lam.imag < 0:
+                continue
+            mag = abs(lam)
+            out.append({"eigenvalue": complex(lam), "frequency_hz": mag / (2 * np.pi),
+                        "damping_ratio": float(-lam.real / mag) if mag > 0 else 1.0})
+        return out
+
+
+def _rhs8(prob: ForwardProblem, x: np.ndarray) -> np.ndarray:
+    return prob.evaluate(0.0, np.concatenate([x, np.zeros(3)]), full=False)[:8]
+
+
+def _jacobian(prob: ForwardProblem, x: np.ndarray, h: float = _STEP,
+              richardson: bool = True) -> np.ndarray:
+    """d(rhs)/dx (8, 8) by central differences (Richardson-extrapolated)."""
+    def central(step):
+        J = np.zeros((8, 8))
+        for i in range(8):
+            e = np.zeros(8)
+            e[i] = step
+            J[:, i] = (_rhs8(prob, x + e) - _rhs8(prob, x - e)) / (2 * step)
+        return J
+    if not richardson:
+        return central(h)
+    return (4.0 * central(h / 2) - central(h)) / 3.0
+
+
+def linearize_closed_loop(controller, task=None, params: Params | None = None,
+                          interaction: bool = True, elbow: int = 1,
+                          deflection: str = "small_angle", forces=None,
+                          torque_limits=None) -> ClosedLoopModel:
+    """Linearise the arm under ``controller`` about its tracking equilibrium on a flat road.
+
+    Args:
+        controller: ``controller(t, state) -> (tau1, tau2)`` [N m], time-invariant on a level
+            line (the built-ins of :mod:`pinmm.control` are).
+        task: a level :class:`pinmm.StraightLine` (alpha = 0) with v_f = v [m/s]; default
+            Example 1 (Y = 1.2 m in {S}).
+        params: parameters (Table I by default); the road fields are unused (flat road).
+        interaction, elbow, deflection, forces: as for :func:`pinmm.simulate`.
+        torque_limits: (tau1_max, tau2_max) [N m] or None; the equilibrium torques must lie
+            strictly inside them (a saturated equilibrium has no linearisation).
+
+    Returns:
+        A :class:`ClosedLoopModel` (A, operating point, eigenvalues).
+
+    Raises:
+        InputError: a non-stationary task or invalid option (as :func:`pinmm.linearize`), a
+            saturated equilibrium.
+        SimulationError: Newton's method did not converge.
+    """
+    params = params if params is not None else Params()
+    task = example_task(1) if task is None else task
+    servo = linearize(task, params, interaction=interaction, elbow=elbow,
+                      deflection=deflection, forces=forces)
+    task = servo.task
+    mm = MobileManipulator(params, deflection=deflection, road=FlatRoad(), forces=forces)
+    prob = ForwardProblem(mm, task, controller, interaction, elbow, torque_limits,
+                          forces=mm.forces.with_road(FlatRoad()))
+    q0 = servo.operating_point["q"]
+    x = np.array([q0[1], q0[2], q0[3], q0[4], 0.0, 0.0, 0.0, 0.0])
+    it = 0
+    r = _rhs8(prob, x)
+    while np.max(np.abs(r)) > _NEWTON_TOL:
+        it += 1
+        if it > _NEWTON_MAXITER:
+            raise SimulationError(f"Newton's method on the closed loop's equilibrium did not "
+                                  f"converge in {_NEWTON_MAXITER} iterations (residual "
+                                  f"{np.max(np.abs(r)):.3g})")
+        x = x - np.linalg.solve(_jacobian(prob, x, richardson=False), r)
+        r = _rhs8(prob, x)
+    _, row = prob.evaluate(0.0, np.concatenate([x, np.zeros(3)]), full=True)
+    if row["saturated"].any():
+        raise InputError(f"torque_limits = {prob.torque_limits.tolist()} [N m]: the "
+                         f"equilibrium torques {row['tau_commanded'].tolist()} N m are "
+                         "saturated, so the closed loop has no linearisation there")
+    A = _jacobian(prob, x)
+    op = {"state": x, "q": row["q"], "tau": row["tau"], "traction": float(row["f"]),
+          "residual": float(np.max(np.abs(r))), "newton_iterations": it,
+          "joint_error": x[2:4] - row["theta_d"]}
+    return ClosedLoopModel(A, op, describe_controller(controller), params, task,
+                           bool(interaction), int(elbow), deflection)
+
