@@ -7,6 +7,11 @@ state, the line target, the desired joint motion and the model). The torques it 
 clipped to the torque limits, if any, and applied to theta1, theta2 (tau1 reacts on the
 vehicle).
 
+A controller must be a function of (t, state) only: it is called at the integrator's trial
+stages (including rejected steps and finite-difference Jacobians), not once per time step,
+and again when the outputs are sampled. A controller with internal dynamics (an integral
+term, a filter) belongs in the state and is not supported by this protocol.
+
 Built-ins, exactly as MODEL.md defines them (gains per joint, or one value for both):
 
 * :class:`ComputedTorque` ``base="coupled"``: ddtheta* = ddtheta_d + kd (dtheta_d - dtheta)

@@ -224,27 +224,6 @@ class ForwardProblem:
                          0.0])
 
     # -- dynamics -----------------------------------------------------------------------
-    def external_forces(self, t: float, q, qd):
-        """(Q (5,) [N, N, N m, N m, N m], point-force values (list) [N], power [W]): the
-        force elements' generalized force at (t, q, qd), weight compensation excluded."""
-        x, y, psi = float(q[0]), float(q[1]), float(q[2])
-        dx, dy, dpsi = float(qd[0]), float(qd[1]), float(qd[2])
-        cp = math.cos(psi)
-        Fv = Mv = P = 0.0
-        Fp = []
-        for el in self._pf:
-            F = el.vertical_force(t, x, y, psi, dx, dy, dpsi)
-            Fp.append(F)
-            Fv += F
-            Mv += el.x_body * F
-            P += F * (dy + el.x_body * cp * dpsi)
-        Q = np.array([0.0, Fv, Mv * cp, 0.0, 0.0])
-        for el in self._gf:
-            Qg = el.generalized_force(t, q, qd)
-            Q += Qg
-            P += float(np.dot(Qg, qd))
-        return Q, Fp, P
-
     def coupled_accelerations(self, q, qd, Q, tau):
         """(qdd (5,), f [N]) of M qdd + h = Q + f e_f + S^T tau with xdd = 0, by ABA and the
         column M^-1 e_f of ``pin.computeMinverse`` (see the module docstring). ``Q`` the force
