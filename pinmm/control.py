@@ -209,7 +209,8 @@ class ComputedTorque(Controller):
 
     def reference_acceleration(self, state: ControlState, ydd: float = 0.0,
                                psidd: float = 0.0) -> np.ndarray:
-        """ddtheta* (2,) [rad/s^2] for the vehicle accelerations (ydd, psidd)."""
+        """ddtheta* (2,) [rad/s^2] at the :class:`ControlState` ``state`` for the vehicle
+        accelerations ydd [m/s^2], psidd [rad/s^2]."""
         return np.array(self._reference(state, ydd, psidd))
 
     def _reference(self, state: ControlState, ydd: float = 0.0, psidd: float = 0.0):

@@ -82,8 +82,8 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 class ControllerFault(Exception):
     """The controller failed or returned something other than two finite torques at time t
-    (internal signal of the integration loop; :func:`run_forward` turns it into the status
-    ``controller_error``)."""
+    [s]; ``what`` says how (internal signal of the integration loop; :func:`run_forward`
+    turns it into the status ``controller_error``)."""
 
     def __init__(self, t: float, what: str):
         super().__init__(f"the controller failed at t = {t:.9g} s: {what}")
@@ -212,7 +212,7 @@ class ForwardProblem:
                 -(g10 * J01 + g11 * J11), -(g10 * J02 + g11 * J12))
 
     def initial_state(self, y0=None) -> np.ndarray:
-        """s0 (11,) from the vehicle's (y, psi, dy, dpsi) [m, rad, m/s, rad/s] (zeros by
+        """s0 (11,) from the vehicle's y0 = (y, psi, dy, dpsi) [m, rad, m/s, rad/s] (zeros by
         default): the arm on the line at t = 0 with rates consistent with the line velocity
         (J qd = v_des), the work integrals zero."""
         y0 = np.zeros(4) if y0 is None else as_vector(y0, "y0", 4)
@@ -226,8 +226,9 @@ class ForwardProblem:
     # -- dynamics -----------------------------------------------------------------------
     def coupled_accelerations(self, q, qd, Q, tau):
         """(qdd (5,), f [N]) of M qdd + h = Q + f e_f + S^T tau with xdd = 0, by ABA and the
-        column M^-1 e_f of ``pin.computeMinverse`` (see the module docstring). ``Q`` the force
-        elements' generalized force (5,) (weight compensation excluded), ``tau`` (tau1, tau2)
+        column M^-1 e_f of ``pin.computeMinverse`` (see the module docstring), at the state
+        q (5,) [m, rad], qd (5,) [m/s, rad/s]; ``Q`` the force elements' generalized force
+        (5,) [N, N, N m, N m, N m] (weight compensation excluded), ``tau`` (tau1, tau2)
         [N m]."""
         q, qd = as_vector(q, "q", 5), as_vector(qd, "qd", 5)
         a1, a2, a3, a4, f = self._coupled(q, qd, as_vector(Q, "Q", 5).tolist(), float(tau[0]),
@@ -249,8 +250,9 @@ class ForwardProblem:
 
     def direct_accelerations(self, t: float, q, qd, tau):
         """(qdd (5,), f [N]) by a direct solve of the 5x5 system [M[:, 1:], -e_f]
-        [ydd, psidd, theta1dd, theta2dd, f] = Q + S^T tau - h, built from the model's public
-        methods (the independent check of :meth:`coupled_accelerations`)."""
+        [ydd, psidd, theta1dd, theta2dd, f] = Q + S^T tau - h at time t [s] and state q (5,)
+        [m, rad], qd (5,) [m/s, rad/s] with the torques tau (tau1, tau2) [N m], built from the
+        model's public methods (the independent check of :meth:`coupled_accelerations`)."""
         mm = self.mm
         q, qd = as_vector(q, "q", 5), as_vector(qd, "qd", 5)
         M = mm.mass_matrix(q)
@@ -359,7 +361,7 @@ class ForwardProblem:
                     for k, sl in ROW.items()}
 
     def rhs(self, t: float, s):
-        """ds/dt for scipy."""
+        """ds/dt (11,) at time t [s] and state s (11,) for scipy (see :meth:`evaluate`)."""
         return self.evaluate(t, s)
 
 
