@@ -6,10 +6,13 @@ Two estimates:
 * ``method="linear"``: the linear model's wheel loads oscillate about the operating point's
   N_i* with amplitude U0 |G_i(v)| (:func:`pinmm.frequency_response`, proportional to U0), so
   wheel i first reaches zero load at U0 = N_i* / |G_i(v)|; the map is the smaller of the two.
-* ``method="time"``: for each speed, bisection on U0 of the nonlinear time-domain run with
+* ``method="time"``: for each speed, root-finding on U0 of the nonlinear time-domain runs with
   bilateral contact (the wheel glued to the road, so the load may go negative and its minimum
   is a continuous function of U0): the smallest U0 whose minimum wheel load over the steady
-  window (as :func:`pinmm.sweep`) reaches zero. The bracket starts from the linear estimate.
+  window (as :func:`pinmm.sweep`) reaches zero, bracketed to a relative width ``rel_tol``.
+  The bracket starts at 0.9 and 1.1 times the linear estimate; then two runs rel_tol apart
+  around the secant's root close it (a bisection step when the secant misses), about six
+  runs per speed.
 """
 
 from __future__ import annotations
@@ -154,9 +157,12 @@ def lift_off_map(speeds, task=None, params: Params | None = None, interaction: b
         return LiftOffMap(sp, U_lin, wheel, bool(interaction), "linear", params, task,
                           wall_time=time.perf_counter() - start,
                           status=["finished"] * sp.size)
-    lo, hi = 0.5 * U_lin, 2.0 * U_lin          # brackets from the linear estimate
-    lo_ok = np.zeros(sp.size, dtype=bool)      # lo known to keep the wheels down
-    hi_ok = np.zeros(sp.size, dtype=bool)      # hi known to lift a wheel
+    # The smallest steady load is nearly linear in U0 (the suspension is linear): bracket the
+    # root around the linear estimate, then place two runs a bracket width rel_tol apart
+    # around the secant's root; a bisection step whenever the secant misses.
+    lo, hi = 0.9 * U_lin, 1.1 * U_lin
+    m_lo = np.full(sp.size, np.nan)            # smallest steady load at lo (> 0 once known)
+    m_hi = np.full(sp.size, np.nan)            # at hi (<= 0 once known)
     status = ["finished"] * sp.size
     wheel_t = list(wheel)
     runs = 0
@@ -177,44 +183,56 @@ def lift_off_map(speeds, task=None, params: Params | None = None, interaction: b
             return [_min_load(j) for j in jobs]
         return list(executor.map(_min_load, jobs))
 
+    def fail(j, u, st):
+        status[j] = (f"no lift-off amplitude: at U0 = {u:.4g} m the run stopped before a "
+                     f"wheel left the ground ({st})")
+
+    def alive():
+        return np.array([st == "finished" for st in status])
+
     try:
-        for _ in range(8):  # widen the brackets until they hold (rarely needed)
-            need = ~(lo_ok & hi_ok)
+        for _ in range(12):  # the bracket: widen until lo keeps the wheels down, hi lifts one
+            need = alive() & (np.isnan(m_lo) | np.isnan(m_hi) | ~(m_lo > 0) | (m_hi > 0))
             if not need.any():
                 break
             idx = np.flatnonzero(need)
-            test = np.where(~lo_ok[idx], lo[idx], hi[idx])
-            for j, u, (m, w, st) in zip(idx, test, evaluate(idx, test)):
-                if st != "finished":
-                    status[j] = (f"no lift-off amplitude: at U0 = {u:.4g} m the run stopped "
-                                 f"before a wheel left the ground ({st})")
-                    lo_ok[j] = hi_ok[j] = True
-                    continue
-                if not lo_ok[j]:
-                    if m > 0:
-                        lo_ok[j] = True
-                    else:
-                        hi[j], hi_ok[j], lo[j] = lo[j], True, 0.5 * lo[j]
+            test = np.where(np.isnan(m_lo[idx]) | ~(m_lo[idx] > 0), lo[idx], hi[idx])
+            for j, u, res in zip(idx, test, evaluate(idx, test)):
+                m = res[0]
+                if res[2] != "finished":
+                    fail(j, u, res[2])
+                elif u == lo[j] and not (m > 0):       # lo lifts a wheel: move down
+                    hi[j], m_hi[j], wheel_t[j] = u, m, res[1]
+                    lo[j], m_lo[j] = 0.8 * u, np.nan
+                elif u == lo[j]:
+                    m_lo[j] = m
+                elif m > 0:                             # hi keeps the wheels down: move up
+                    lo[j], m_lo[j] = u, m
+                    hi[j], m_hi[j] = 1.25 * u, np.nan
                 else:
-                    if m <= 0:
-                        hi_ok[j] = True
-                        wheel_t[j] = w
-                    else:
-                        lo[j], hi[j] = hi[j], 2.0 * hi[j]
-        while True:
-            idx = np.flatnonzero(((hi - lo) > rel_tol * hi) &
-                                 np.array([s == "finished" for s in status]))
+                    m_hi[j], wheel_t[j] = m, res[1]
+        for _ in range(30):
+            idx = np.flatnonzero(alive() & ((hi - lo) > rel_tol * hi))
             if not idx.size:
                 break
+            root = lo[idx] + m_lo[idx] * (hi[idx] - lo[idx]) / (m_lo[idx] - m_hi[idx])
+            half = 0.5 * rel_tol * root
+            a, b = root - 0.9 * half, root + 0.9 * half
+            ok = (a > lo[idx]) & (b < hi[idx])
             mid = 0.5 * (lo[idx] + hi[idx])
-            for j, u, (m, w, st) in zip(idx, mid, evaluate(idx, mid)):
+            a, b = np.where(ok, a, mid), np.where(ok, b, mid)
+            pts_idx = np.concatenate([idx, idx[ok]])
+            pts = np.concatenate([a, b[ok]])
+            for j, u, res in zip(pts_idx, pts, evaluate(pts_idx, pts)):
+                if status[j] != "finished":
+                    continue
+                m, w, st = res
                 if st != "finished":
-                    status[j] = (f"no lift-off amplitude: at U0 = {u:.4g} m the run stopped "
-                                 f"before a wheel left the ground ({st})")
-                elif m <= 0:
-                    hi[j], wheel_t[j] = u, w
-                else:
-                    lo[j] = u
+                    fail(j, u, st)
+                elif m > 0 and u > lo[j]:
+                    lo[j], m_lo[j] = u, m
+                elif not (m > 0) and u < hi[j]:
+                    hi[j], m_hi[j], wheel_t[j] = u, m, w
     finally:
         if own and executor is not None:
             executor.shutdown()
