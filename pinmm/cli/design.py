@@ -1,0 +1,64 @@
+"""``pinmm design``: the live design page (viser) on http://127.0.0.1:PORT/ until Ctrl-C.
+
+viser is an optional extra (``pip install "pinmm[design]"``); without it the command says so
+in one line (exit status 2) and nothing else of pinmm needs it."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+
+from ..errors import InputError
+
+__all__ = ["add_design_arguments", "cli_design", "INSTALL_HINT", "DESIGN_COMMAND"]
+
+#: The one line printed when viser is missing.
+INSTALL_HINT = ('pinmm design needs viser, an optional extra: pip install "pinmm[design]" '
+                '(or pip install viser)')
+
+
+def add_design_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``pinmm design``: ``--example`` (1 or 2), ``--port`` (0..65535, 0 any free
+    port; default 8080)."""
+    parser.add_argument("--example", type=int, choices=(1, 2), default=1,
+                        help="the paper's example line to start from (1: Y = 1.2 m, level, "
+                             "with the linear panels; 2: Y = 0.35 X + 0.4 m, 3D run only) "
+                             "[default 1]")
+    parser.add_argument("--port", type=int, default=8080,
+                        help="port on 127.0.0.1 (0: any free port) [default 8080]")
+    parser.add_argument("--timeout", type=float, default=None, help=argparse.SUPPRESS)
+
+
+def cli_design(args, out=None, poll: float = 0.25) -> int:
+    """Serve the design page, print its URL, serve until Ctrl-C (or the hidden ``--timeout``
+    seconds, for tests), then stop every thread and socket. Returns the exit status."""
+    out = out if out is not None else sys.stdout
+    port = getattr(args, "port", 8080)
+    if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
+        raise InputError(f"--port = {port!r} is invalid: must be an integer in [0, 65535]")
+    try:  # the optional extra
+        from ..design.page import DesignServer
+    except ImportError as exc:
+        if "viser" not in str(exc):
+            raise
+        print(f"pinmm design: error: {INSTALL_HINT}", file=sys.stderr)
+        return 2
+    timeout = getattr(args, "timeout", None)
+    server = DesignServer(port=port, example=getattr(args, "example", 1))
+    try:
+        print(f"pinmm design: {server.url}  (listening on 127.0.0.1 only; each browser tab is "
+              "its own session; Ctrl-C to stop)", file=out, flush=True)
+        deadline = None if timeout is None else time.monotonic() + float(timeout)
+        try:
+            while deadline is None or time.monotonic() < deadline:
+                time.sleep(poll)
+        except KeyboardInterrupt:
+            print("stopping the design page", file=out, flush=True)
+    finally:
+        server.stop()
+    return 0
+
+
+DESIGN_COMMAND = ("design", "the live design page (viser) on localhost until Ctrl-C",
+                  add_design_arguments, cli_design)
