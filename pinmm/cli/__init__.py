@@ -63,6 +63,8 @@ def build_parser() -> argparse.ArgumentParser:
          cli_view),
         ("animate", "export the animation as a static HTML file", add_animate_arguments,
          cli_animate)]
+    from .design import DESIGN_COMMAND  # viser (optional) is imported only when it runs
+    commands.append(DESIGN_COMMAND)
     for name, help_, add, func in commands:
         p = sub.add_parser(name, help=help_, description=help_)
         add(p)
