@@ -12,7 +12,6 @@ step's linear interpolant of the state and the run stops there (status ``impasse
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -140,7 +139,7 @@ def run_paper(prob: ServoProblem, y0, t_grid: np.ndarray, eps: float, max_iter: 
         return z[:2]
 
     stop = {}
-    after = None
+    after_step = None
     if prob.interaction:
         s_full0 = np.concatenate([np.asarray(y0, dtype=float), np.zeros(3)])
         prob.set_reference(0.0, s_full0)
@@ -151,7 +150,7 @@ def run_paper(prob: ServoProblem, y0, t_grid: np.ndarray, eps: float, max_iter: 
             except Singular as exc:
                 return exc.margin
 
-        def after(t0, s0, t1, s1):
+        def after_step(t0, s0, t1, s1):
             g1 = margin(t1, s1) - impasse_tol
             if g1 > 0.0:
                 return None
@@ -168,7 +167,7 @@ def run_paper(prob: ServoProblem, y0, t_grid: np.ndarray, eps: float, max_iter: 
                                               g(t_stop) + impasse_tol, impasse_tol)
 
     states, arms, nonconv, status, message = section_v_steps(
-        t_grid, y0, vehicle_acc, prob.arm_pose, eps, max_iter, after)
+        t_grid, y0, vehicle_acc, prob.arm_pose, eps, max_iter, after_step)
     n = len(states)
     if status not in ("finished", "impasse"):
         ratio = step_ratio(prob, float(t_grid[1] - t_grid[0]))

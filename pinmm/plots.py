@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from ._checks import output_path
 from .errors import InputError
 from .signals import signal
 
@@ -179,9 +180,9 @@ def forces_figure(result) -> Figure:
 
 
 def save_figure(fig: Figure, path, dpi: int = 110) -> Path:
-    """Write ``fig`` to ``path`` (format from the suffix, e.g. PNG), creating the folder;
-    returns the path. The figure is not kept anywhere by matplotlib afterwards."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    return path
+    """Write ``fig`` to ``path`` (format from the suffix, e.g. PNG) at ``dpi`` dots per inch;
+    the folder must exist (:class:`pinmm.OutputError` otherwise, naming it); returns the path.
+    The figure is not kept anywhere by matplotlib afterwards."""
+    with output_path(path, "figure") as p:
+        fig.savefig(p, dpi=dpi)
+    return p

@@ -216,9 +216,12 @@ def test_result_plot_uses_the_labels(runs):
     plt.close(axes[0].figure)
 
 
-def test_save_figure_writes_a_png(runs, tmp_path):
-    path = plots.save_figure(plots.forces_figure(runs[0]), tmp_path / "sub" / "f.png")
+def test_save_figure_writes_a_png_and_creates_no_folder(runs, tmp_path):
+    path = plots.save_figure(plots.forces_figure(runs[0]), tmp_path / "f.png")
     assert path.read_bytes()[:8] == PNG_MAGIC
+    with pytest.raises(pinmm.errors.OutputError, match="does not exist"):
+        plots.save_figure(plots.forces_figure(runs[0]), tmp_path / "sub" / "f.png")
+    assert not (tmp_path / "sub").exists()
 
 
 # --------------------------------------------------------------------------- report helpers

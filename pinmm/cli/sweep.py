@@ -11,7 +11,7 @@ from .._checks import output_path
 from ..errors import InputError
 from ..results import SWEEP_QUANTITIES
 from ..studies import sweep
-from .options import (add_task_options, check_output_option, params_from_args,
+from .options import (add_max_samples_option, add_task_options, check_output_option, params_from_args,
                       positive_float, positive_int, task_from_args)
 
 __all__ = ["add_sweep_arguments", "cli_sweep", "DEFAULT_MAX_SPEEDS", "failed_speeds"]
@@ -42,6 +42,7 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
                    help="highest speed [m/s] [default 1]")
     g.add_argument("--json", default=None, metavar="FILE",
                    help="write the sweep as JSON (the folder must exist)")
+    add_max_samples_option(g)
     g.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -75,7 +76,7 @@ def cli_sweep(args) -> int:
     task = task_from_args(args)
     speeds = np.linspace(args.v_min, args.v_max, args.speeds)
     r = sweep(speeds, task, p, interaction=args.interaction, elbow=args.elbow,
-              method=args.method, progress=not args.quiet)
+              method=args.method, progress=not args.quiet, max_samples=args.max_samples)
     keys = [k for k in COLUMNS if k in r.amplitudes]
     print(f"# {r!r}; wall time {r.wall_time:.4f} s")
     print("# v [m/s]  " + "  ".join(f"{k} [{_unit(k)}]" for k in keys))

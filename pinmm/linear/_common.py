@@ -131,7 +131,7 @@ def _road_input(omega: np.ndarray, U0: float, p: Params) -> np.ndarray:
                                 1j * omega[:, None] * e[None, :]], axis=1)
 
 
-def _road_phasors(lm: LinearModel, omega: np.ndarray, U0: float, p: Params) -> np.ndarray:
+def _road_phasors(lm, omega: np.ndarray, U0: float, p: Params) -> np.ndarray:
     """Output phasors Y (K, 10) of ``lm`` for the harmonic road of amplitude U0 [m] at the
     angular frequencies ``omega`` [rad/s], wheelbase phasing from ``p`` (private)."""
     u = _road_input(omega, U0, p)
@@ -140,7 +140,7 @@ def _road_phasors(lm: LinearModel, omega: np.ndarray, U0: float, p: Params) -> n
     return X @ lm.C.T + u @ lm.D.T                            # (K, 10) output phasors
 
 
-def _output_amplitudes(lm: LinearModel, Y: np.ndarray, outputs) -> dict:
+def _output_amplitudes(lm, Y: np.ndarray, outputs) -> dict:
     amps = {}
     for k in outputs:
         if k == "ee_error":

@@ -10,7 +10,8 @@ from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..errors import InputError
+from .._checks import output_path
+from ..errors import InputError, OutputError
 from ..params import Params
 from .claims import build_claims
 from .files import remove_stale_html, render, render_jobs, write_data, write_numbers
@@ -97,7 +98,14 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
     speeds = check_speeds(speeds)
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    if not out.is_dir():  # reproduce makes its own folder, one level: the parent must exist
+        with output_path(out, "output folder"):
+            pass
+        try:
+            out.mkdir()
+        except OSError as exc:
+            raise OutputError(f"cannot create the output folder {str(out)!r}: "
+                              f"{exc.strerror or exc}") from None
     own = executor is None
     pool = executor
     if own:

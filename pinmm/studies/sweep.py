@@ -4,18 +4,18 @@ from __future__ import annotations
 
 import math
 import os
-import sys
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor
 
 import numpy as np
+from tqdm import tqdm
 
 from .._checks import as_scalar
 from ..errors import InputError
 from ..params import Params
 from ..results import SweepResult
 from ..signals import SIGNALS, SWEEP_SIGNALS
-from ..simulate import simulate
+from ..simulate import MAX_SAMPLES, simulate
 from ..tasks import StraightLine
 from .amplitude import amplitude
 
@@ -32,32 +32,16 @@ def steady_window(v: float, wavelength: float, periods: float = 2.0, minimum: fl
 
 
 def _one_speed(args):
-    task, params, interaction, elbow, t_settle, dt, rtol, atol, outputs = args
+    task, params, interaction, elbow, t_settle, dt, rtol, atol, outputs, max_samples = args
     window = steady_window(params.v, params.wavelength)
     # one sample interval more than settle + window, so that the record covers the window
     r = simulate(task, params, t_end=window + t_settle + dt, interaction=interaction,
-                 elbow=elbow, dt=dt, rtol=rtol, atol=atol)
+                 elbow=elbow, dt=dt, rtol=rtol, atol=atol, max_samples=max_samples,
+                 progress=False)
     if not r.finished:
         return {k: math.nan for k in outputs}, r.status + ": " + r.message, window
     return ({k: amplitude(SIGNALS[k].values(r), r.t, window) for k in outputs}, r.status,
             window)
-
-
-class _Progress:
-    def __init__(self, total: int, enabled: bool, label: str):
-        self.total, self.done, self.enabled, self.label = total, 0, enabled, label
-        self.start = time.perf_counter()
-
-    def step(self) -> None:
-        self.done += 1
-        if self.enabled:
-            frac = self.done / self.total
-            bar = "#" * int(30 * frac)
-            sys.stderr.write(f"\r{self.label} [{bar:<30}] {self.done}/{self.total} "
-                             f"{time.perf_counter() - self.start:5.1f} s")
-            if self.done == self.total:
-                sys.stderr.write("\n")
-            sys.stderr.flush()
 
 
 def sweep(speeds, task: StraightLine, params: Params | None = None, interaction: bool = True,
@@ -65,7 +49,7 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
           rtol: float = 1e-8, atol: float = 1e-10, outputs=("y", "psi", "theta1", "theta2",
                                                             "tau1", "tau2"),
           executor: Executor | None = None, max_workers: int | None = None,
-          progress: bool = True) -> SweepResult:
+          progress: bool = True, max_samples: int = MAX_SAMPLES) -> SweepResult:
     """Steady-state amplitudes against travel speed, with v_f = v (the paper's Figs. 13-16).
 
     Args:
@@ -84,7 +68,8 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
         executor: any ``concurrent.futures.Executor`` (e.g. Dask's or Ray's) to run the
             simulations on; default a process pool over this machine's cores.
         max_workers: size of the default process pool.
-        progress: draw a progress bar on stderr.
+        progress: draw a progress bar on stderr (tqdm, with the estimated time left).
+        max_samples: the sample budget of each simulation (see :func:`pinmm.simulate`).
 
     Returns:
         A :class:`SweepResult` (amplitudes in m, rad, N m; ``window`` the longest window used).
@@ -127,9 +112,10 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
         raise InputError(f"elbow = {elbow!r} is invalid: must be +1 or -1")
     start = time.perf_counter()
     jobs = [(task.with_speed(float(v)), params.replace(v=float(v), v_f=float(v)), bool(interaction),
-             int(elbow), float(t_settle), dt, rtol, atol, tuple(outputs)) for v in sp]
-    bar = _Progress(len(jobs), progress, f"sweep ({'with' if interaction else 'without'} "
-                    "interaction)")
+             int(elbow), float(t_settle), dt, rtol, atol, tuple(outputs), max_samples)
+            for v in sp]
+    bar = tqdm(total=len(jobs), disable=not progress, unit="speed",
+               desc=f"sweep ({'with' if interaction else 'without'} interaction)")
     results = [None] * len(jobs)
     own = executor is None
     if own:
@@ -139,14 +125,15 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
         if executor is None:
             for i, job in enumerate(jobs):
                 results[i] = _one_speed(job)
-                bar.step()
+                bar.update(1)
         else:
             futures = {executor.submit(_one_speed, job): i for i, job in enumerate(jobs)}
             from concurrent.futures import as_completed
             for fut in as_completed(futures):
                 results[futures[fut]] = fut.result()
-                bar.step()
+                bar.update(1)
     finally:
+        bar.close()
         if own and executor is not None:
             executor.shutdown()
     amps = {k: np.array([r[0][k] for r in results]) for k in outputs}
