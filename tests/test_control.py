@@ -521,3 +521,18 @@ def test_closed_loop_bad_input():
         linearize_closed_loop("pd")
     with pytest.raises(InputError, match=r"saturated"):
         linearize_closed_loop(PDGravity(500.0, 50.0), torque_limits=(1.0, 1.0))
+
+
+def test_result_fields_build_a_simulation_result(table_model):
+    """The run's arrays under SimulationResult's names: a result built from them has the
+    same signals (what simulate(controller=...) will return)."""
+    from pinmm.formulations.forward import result_fields
+
+    task = pinmm.example_task(1).resolved(table_model.params)
+    run = run_forward(table_model, task, PDGravity(300.0, 30.0), t_grid=T10[:101])
+    res = pinmm.SimulationResult(**result_fields(run), params=table_model.params, task=task,
+                                 method="exact", dt=0.01, t_end=1.0)
+    np.testing.assert_array_equal(res.signal("tau2"), run.tau[:, 1])
+    np.testing.assert_array_equal(res.theta1, run.q[:, 3])
+    np.testing.assert_array_equal(res.ee_error, run.ee_error)
+    assert res.status == "finished"

@@ -60,7 +60,7 @@ from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 
 __all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "run_forward",
-           "FORWARD_INTEGRATORS", "STATE_NAMES", "ROW"]
+           "FORWARD_INTEGRATORS", "STATE_NAMES", "ROW", "result_fields"]
 
 #: scipy integrators accepted by :func:`run_forward`.
 FORWARD_INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau,
@@ -606,3 +606,21 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
         torque_limits=None if prob.torque_limits is None else tuple(prob.torque_limits.tolist()),
         interaction=prob.interaction, elbow=prob.elbow, integrator=integrator, rtol=rtol,
         atol=atol, y0=y0)
+
+
+def result_fields(run: ForwardRun) -> dict:
+    """The keyword arguments of :class:`pinmm.SimulationResult` that ``run`` provides, under
+    the result's field names (t, q, qd, qdd, tau1, tau2, traction, fx, fy,
+    suspension_forces, wheel_loads, ee, desired, ee_error, work, energy, status, message,
+    stop_time, nfev, wall_time, interaction, elbow, integrator, rtol, atol, y0). The caller
+    adds the inputs it owns (params, task, method, dt, t_end, road, deflection, ...) and
+    the controller's fields (``run.controller``, ``run.tau_commanded``, ``run.saturated``,
+    ``run.error_line``, ``run.theta_d``, ``run.torque_limits``)."""
+    return {"t": run.t, "q": run.q, "qd": run.qd, "qdd": run.qdd, "tau1": run.tau[:, 0],
+            "tau2": run.tau[:, 1], "traction": run.traction, "fx": run.fx, "fy": run.fy,
+            "suspension_forces": run.suspension_forces, "wheel_loads": run.wheel_loads,
+            "ee": run.ee, "desired": run.desired, "ee_error": run.ee_error, "work": run.work,
+            "energy": run.energy, "status": run.status, "message": run.message,
+            "stop_time": run.stop_time, "nfev": run.nfev, "wall_time": run.wall_time,
+            "interaction": run.interaction, "elbow": run.elbow, "integrator": run.integrator,
+            "rtol": run.rtol, "atol": run.atol, "y0": run.y0}
