@@ -29,6 +29,7 @@ from .info import add_info_arguments, add_urdf_arguments, cli_info, cli_urdf
 from .modes import add_modes_arguments, cli_modes
 from .options import add_task_options, params_from_args, task_from_args
 from .simulate import add_simulate_arguments, cli_simulate
+from .study import STUDY_HELP, add_study_arguments, cli_study
 from .sweep import add_sweep_arguments, cli_sweep
 
 __all__ = ["main", "build_parser", "add_task_options", "task_from_args", "params_from_args"]
@@ -53,7 +54,8 @@ def build_parser() -> argparse.ArgumentParser:
         ("sweep", "steady-state amplitudes against speed (v_f = v)", add_sweep_arguments,
          cli_sweep),
         ("modes", "natural frequencies, damping, critical speeds", add_modes_arguments,
-         cli_modes)]
+         cli_modes),
+        ("study", STUDY_HELP, add_study_arguments, cli_study)]
     from .reproduce import add_reproduce_arguments, cli_reproduce
     from .view import add_animate_arguments, add_view_arguments, cli_animate, cli_view
     commands += [

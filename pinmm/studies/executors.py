@@ -1,0 +1,178 @@
+"""Where the runs of a study execute: serially, on a local process pool, or on Dask.
+
+:func:`executor_for` turns the ``executor`` argument of :meth:`pinmm.Study.run` into a
+``concurrent.futures.Executor`` (or None: serial, in this process):
+
+- ``None`` or ``"process"`` (default): a ``ProcessPoolExecutor`` over this machine's cores
+  (serial when there is one core or one run);
+- ``"serial"``: every run in this process, one after the other;
+- any ``concurrent.futures.Executor`` (yours: not shut down by the study);
+- a ``dask.distributed.Client`` (its ``get_executor(pure=False)``);
+- a scheduler address ``"tcp://HOST:PORT"``: a Client connected to that running cluster
+  (:func:`connect`, closed at the end).
+
+Dask (``pip install pinmm[dask]``) is optional: it is imported only when asked for. The workers
+of a remote cluster must have the same pinmm installed. :func:`local_cluster` starts a local
+Dask cluster (the command line's ``--workers N``).
+"""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import os
+import socket
+from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
+from importlib.util import find_spec
+from urllib.parse import urlsplit
+
+from ..errors import InputError
+
+__all__ = ["executor_for", "connect", "local_cluster", "SCHEDULER_TIMEOUT", "HAVE_DASK"]
+
+#: Seconds to wait for a Dask scheduler before giving up (the TCP check and the handshake each).
+SCHEDULER_TIMEOUT = 4.0
+#: True when dask.distributed is installed.
+HAVE_DASK = find_spec("distributed") is not None
+
+_NO_DASK = ("Dask is not installed: pip install 'pinmm[dask]' (or 'dask[distributed]') to run "
+            "studies on a Dask cluster")
+
+
+def _require_dask():
+    if not HAVE_DASK:
+        raise InputError(_NO_DASK)
+    import distributed  # noqa: PLC0415 (an optional dependency, imported when asked for)
+    import distributed.core  # noqa: PLC0415
+    return distributed
+
+
+def _is_client(obj) -> bool:
+    return type(obj).__module__.split(".")[0] == "distributed" and \
+        callable(getattr(obj, "get_executor", None))
+
+
+def connect(address: str, timeout: float = SCHEDULER_TIMEOUT):
+    """A ``dask.distributed.Client`` connected to the scheduler at ``address``
+    (``tcp://HOST:PORT``).
+
+    Raises:
+        InputError: the address is malformed, nothing answers there within ``timeout`` s, or
+            what answers is not a Dask scheduler (each message names the address); also when
+            Dask is not installed.
+    """
+    distributed = _require_dask()
+    if not isinstance(address, str) or "://" not in address:
+        raise InputError(f"scheduler address {address!r} is invalid: give tcp://HOST:PORT")
+    parts = urlsplit(address)
+    try:
+        host, port = parts.hostname, parts.port
+    except ValueError:
+        host, port = None, None
+    if parts.scheme not in ("tcp", "tls") or not host or port is None:
+        raise InputError(f"scheduler address {address!r} is invalid: give tcp://HOST:PORT "
+                         "(e.g. tcp://127.0.0.1:8786)")
+    try:  # a fast, clear answer for a closed port or an unknown host
+        with socket.create_connection((host, port), timeout=timeout):
+            pass
+    except OSError as exc:
+        raise InputError(f"cannot reach the Dask scheduler at {address}: "
+                         f"{exc.strerror or exc} (is a scheduler running there? start one "
+                         "with `dask scheduler`, or use --workers N for a local cluster)") \
+            from None
+    # what answers must speak Dask's protocol and say it is a scheduler (a Client would
+    # otherwise hang or fail obscurely on another service)
+    with ThreadPoolExecutor(1) as pool:  # asyncio.run needs a thread without a running loop
+        try:
+            info = pool.submit(asyncio.run, _identity(distributed, address, timeout)).result()
+        except Exception as exc:  # noqa: BLE001 (any failure means: not a usable scheduler)
+            info = f"{type(exc).__name__}: {exc}"
+    kind = info.get("type") if isinstance(info, dict) else None
+    if kind != "Scheduler":
+        raise InputError(f"cannot connect to the Dask scheduler at {address}: what answers "
+                         f"there is not a Dask scheduler ({str(info)[:200]})")
+    try:
+        return distributed.Client(address, timeout=f"{timeout}s", set_as_default=False)
+    except Exception as exc:  # noqa: BLE001
+        raise InputError(f"cannot connect to the Dask scheduler at {address} within "
+                         f"{timeout:g} s: {type(exc).__name__}: {exc}") from None
+
+
+async def _identity(distributed, address: str, timeout: float):
+    """The scheduler's identity() reply (a dict with "type": "Scheduler"), within timeout."""
+    r = distributed.core.rpc(address, timeout=timeout)
+    try:
+        return await asyncio.wait_for(r.identity(), timeout)
+    finally:
+        await r.close_rpc()
+
+
+@contextlib.contextmanager
+def local_cluster(n_workers: int, threads_per_worker: int = 1):
+    """Context manager: a Dask ``LocalCluster`` of ``n_workers`` processes and a Client to it
+    (yielded); both are closed on exit."""
+    distributed = _require_dask()
+    if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
+        raise InputError(f"n_workers = {n_workers!r} is invalid: must be an integer >= 1")
+    cluster = distributed.LocalCluster(n_workers=n_workers,
+                                       threads_per_worker=threads_per_worker,
+                                       processes=True, dashboard_address=None)
+    try:
+        client = distributed.Client(cluster, set_as_default=False)
+        try:
+            yield client
+        finally:
+            client.close()
+    finally:
+        cluster.close()
+
+
+@contextlib.contextmanager
+def executor_for(executor, n_jobs: int, max_workers: int | None = None):
+    """Context manager yielding the ``concurrent.futures.Executor`` for ``executor`` (see the
+    module docstring), or None for serial execution; what it created, it shuts down."""
+    if max_workers is not None and (isinstance(max_workers, bool) or
+                                    not isinstance(max_workers, int) or max_workers < 1):
+        raise InputError(f"max_workers = {max_workers!r} is invalid: must be an integer >= 1")
+    if executor is None or executor == "process":
+        workers = min(max_workers or os.cpu_count() or 1, max(n_jobs, 1))
+        if workers <= 1:
+            yield None
+            return
+        pool = ProcessPoolExecutor(max_workers=workers)
+        try:
+            yield pool
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+        return
+    if executor == "serial":
+        yield None
+        return
+    if isinstance(executor, str):
+        if "://" not in executor:
+            raise InputError(f"executor = {executor!r} is invalid: give 'serial', 'process', "
+                             "a scheduler address tcp://HOST:PORT, a dask.distributed.Client "
+                             "or a concurrent.futures.Executor")
+        client = connect(executor)
+        try:
+            ex = client.get_executor(pure=False)
+            try:
+                yield ex
+            finally:
+                ex.shutdown(wait=False)
+        finally:
+            client.close()
+        return
+    if _is_client(executor):
+        ex = executor.get_executor(pure=False)
+        try:
+            yield ex
+        finally:
+            ex.shutdown(wait=False)
+        return
+    if isinstance(executor, Executor) or callable(getattr(executor, "submit", None)):
+        yield executor
+        return
+    raise InputError(f"executor = {executor!r} is invalid: give 'serial', 'process', a "
+                     "scheduler address tcp://HOST:PORT, a dask.distributed.Client or a "
+                     "concurrent.futures.Executor")

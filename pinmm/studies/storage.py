@@ -1,0 +1,321 @@
+"""The results file of a parameter study: a CSV journal, appended run by run, and a Parquet copy.
+
+Layout of the CSV file (UTF-8, one physical line per row):
+
+- line 1: ``# pinmm study {"hash": ..., "spec": {...}}``, the canonical spec as JSON and its
+  hash (:func:`pinmm.studies.spec.spec_hash`): a file is only resumed by the same spec;
+- line 2: the header: ``run``, the grid keys, the outputs, ``status``, ``message``;
+- then one line per finished run, in the order the runs finished, appended (and flushed) as
+  soon as each run ends: a crash loses at most the runs in flight. Floats are written with
+  ``repr`` (they read back bit for bit); an empty cell is a value that could not be computed.
+
+A resumed study reads the complete lines, drops an incomplete last line (a line without its
+newline: the write in flight at a crash) and truncates the file there, and runs only the
+missing runs. Read a table with :func:`read_study` (or ``pandas.read_csv(path, skiprows=1)``).
+
+The Parquet copy (``path`` with the suffix ``.parquet``, when pyarrow is installed) holds the
+same table with its column types; it is rewritten atomically (at most every
+``PARQUET_INTERVAL`` seconds while the study runs, and at its end).
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import os
+import time
+from dataclasses import dataclass
+from importlib.util import find_spec
+from pathlib import Path
+
+import pandas as pd
+
+from .._checks import check_output_path
+from ..errors import InputError, OutputError
+from .outputs import parse_outputs
+from .spec import spec_diff
+
+__all__ = ["Column", "StudyFile", "read_study", "to_frame", "table_columns", "HEADER_PREFIX",
+           "PARQUET_INTERVAL", "HAVE_PYARROW"]
+
+#: The start of a study file's first line.
+HEADER_PREFIX = "# pinmm study "
+#: Minimum interval [s] between two rewrites of the Parquet copy while a study runs.
+PARQUET_INTERVAL = 2.0
+#: True when pyarrow (and so the Parquet copy) is available.
+HAVE_PYARROW = find_spec("pyarrow") is not None
+
+_DTYPES = {"float": "float64", "int": "int64", "bool": "bool", "nfloat": "Float64",
+           "nint": "Int64", "str": "string"}
+
+
+@dataclass(frozen=True)
+class Column:
+    """A column of the table: ``name`` and ``kind``: "float", "int", "bool" (grid keys, never
+    empty), "nfloat", "nint" (outputs, possibly empty) or "str"."""
+
+    name: str
+    kind: str
+
+    def format(self, value) -> str:
+        if value is None:
+            return ""
+        if self.kind in ("float", "nfloat"):
+            return repr(float(value))
+        if self.kind == "str":
+            return " ".join(str(value).splitlines())
+        return str(value)
+
+    def parse(self, text: str):
+        if text == "" and self.kind in ("nfloat", "nint"):
+            return None
+        if self.kind in ("float", "nfloat"):
+            return float(text)
+        if self.kind in ("int", "nint"):
+            return int(text)
+        if self.kind == "bool":
+            if text not in ("True", "False"):
+                raise ValueError(f"{text!r} is not True or False")
+            return text == "True"
+        return text
+
+
+def table_columns(grid_keys, outputs) -> list[Column]:
+    """The columns of a study table: ``run``, the grid keys (``seed``, ``elbow`` integers,
+    ``interaction`` booleans, the rest floats in SI units), the outputs (floats, counts as
+    integers, possibly empty), ``status`` and ``message``."""
+    kinds = {"seed": "int", "elbow": "int", "interaction": "bool"}
+    return ([Column("run", "int")] + [Column(k, kinds.get(k, "float")) for k in grid_keys]
+            + [Column(o.name, "nint" if o.integer else "nfloat") for o in outputs]
+            + [Column("status", "str"), Column("message", "str")])
+
+
+def to_frame(rows, columns) -> pd.DataFrame:
+    """The table of ``rows`` (dicts {column: value}, sorted by run) with the column types of
+    ``columns`` (empty output cells are pandas NA), indexed by ``run``."""
+    data = {c.name: pd.array([r[c.name] for r in rows], dtype=_DTYPES[c.kind])
+            for c in columns}
+    return pd.DataFrame(data, columns=[c.name for c in columns]).set_index("run")
+
+
+def _first_line(spec_hash: str, canonical: dict) -> str:
+    return HEADER_PREFIX + json.dumps({"hash": spec_hash, "spec": canonical},
+                                      separators=(",", ":"), allow_nan=False)
+
+
+def _csv_line(cells) -> str:
+    buf = io.StringIO()
+    csv.writer(buf, lineterminator="\n").writerow(cells)
+    return buf.getvalue()
+
+
+class StudyFile:
+    """The results file of one study (see the module docstring).
+
+    Args:
+        path: the CSV file (its folder must exist); the Parquet copy goes beside it.
+        spec_hash, canonical: the study's hash and canonical spec.
+        columns: the table's :class:`Column` list (``run`` first).
+        runs: the study's :class:`pinmm.studies.spec.Run` list (to check resumed rows).
+        parquet: write the Parquet copy (when pyarrow is installed).
+    """
+
+    def __init__(self, path, spec_hash: str, canonical: dict, columns, runs,
+                 parquet: bool = True):
+        raw = os.fspath(path) if isinstance(path, (str, os.PathLike)) else path
+        if isinstance(raw, str) and raw.endswith(".parquet"):
+            raise InputError(f"path = {raw!r}: give the CSV file (e.g. study.csv); the Parquet "
+                             "copy is written beside it")
+        self.path = check_output_path(path, "study table")
+        self.parquet_path = self.path.with_suffix(".parquet") if parquet and HAVE_PYARROW \
+            else None
+        self.hash, self.canonical, self.columns, self.runs = spec_hash, canonical, columns, runs
+        self.dropped_partial = False
+        self._fh = None
+        self._last_parquet = -float("inf")
+
+    # ----------------------------------------------------------------------- resume
+    def load(self) -> dict[int, dict]:
+        """Open the file (creating it with its two header lines when it is missing or empty)
+        and return the rows already there, {run index: row}.
+
+        Raises:
+            InputError: the file is not a pinmm study table, was written by a different spec
+                (the message names the differing keys) or has a damaged line (its number).
+        """
+        p = self.path
+        names = [c.name for c in self.columns]
+        try:
+            data = p.read_bytes() if p.exists() else b""
+        except OSError as exc:
+            raise OutputError(f"cannot read the study table {str(p)!r}: {exc}") from exc
+        if not data.strip():
+            self._write_new()
+            return {}
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError:
+            raise InputError(f"{str(p)!r} exists and is not a pinmm study table (not UTF-8 "
+                             "text): remove it or choose another path") from None
+        lines = text.split("\n")
+        first = lines[0]
+        if not first.startswith(HEADER_PREFIX):
+            raise InputError(f"{str(p)!r} exists and is not a pinmm study table (its first line "
+                             f"does not start with {HEADER_PREFIX.strip()!r}): remove it or "
+                             "choose another path")
+        if len(lines) == 1:  # the first line itself is incomplete
+            raise InputError(f"{str(p)!r}: its first line (the spec) is incomplete: remove the "
+                             "file to start the study again")
+        try:
+            meta = json.loads(first[len(HEADER_PREFIX):])
+            old_hash, old_spec = meta["hash"], meta["spec"]
+        except (ValueError, KeyError, TypeError):
+            raise InputError(f"{str(p)!r}: its first line is not a valid study spec (damaged "
+                             "file): remove it to start the study again") from None
+        if old_hash != self.hash:
+            keys = spec_diff(old_spec, self.canonical) if isinstance(old_spec, dict) else []
+            raise InputError(
+                f"refusing to resume {str(p)!r}: it holds the results of a different study "
+                f"spec (hash {old_hash}, this spec {self.hash}); they differ in "
+                f"{', '.join(keys) or 'the spec hash'}: use another path, or remove the file "
+                "to start again")
+        complete, partial = lines[1:-1], lines[-1]
+        keep = len(data) - len(partial.encode("utf-8"))
+        if partial:
+            self.dropped_partial = True
+        if not complete:  # the header line never made it
+            self._truncate(len(first.encode("utf-8")) + 1)
+            self._append_text(_csv_line(names))
+            return {}
+        header = next(csv.reader([complete[0]]))
+        if header != names:
+            raise InputError(f"{str(p)!r}: its columns {header} are not this study's {names} "
+                             "(a file of another pinmm version?): use another path")
+        rows: dict[int, dict] = {}
+        for lineno, line in enumerate(complete[1:], start=3):
+            rows_line = next(csv.reader([line]), [])
+            row = self._parse(lineno, rows_line)
+            i = row["run"]
+            if i in rows:
+                raise InputError(f"{str(p)!r} line {lineno}: run {i} appears twice (a damaged "
+                                 "file): remove the duplicate line")
+            rows[i] = row
+        if partial:
+            self._truncate(keep)
+        self._fh = None
+        return rows
+
+    def _parse(self, lineno: int, cells: list[str]) -> dict:
+        where = f"{str(self.path)!r} line {lineno}"
+        if len(cells) != len(self.columns):
+            raise InputError(f"{where} has {len(cells)} cells, expected {len(self.columns)}: "
+                             "the file is damaged (remove that line to recompute its run)")
+        row = {}
+        for c, cell in zip(self.columns, cells):
+            try:
+                row[c.name] = c.parse(cell)
+            except ValueError:
+                raise InputError(f"{where}: column {c.name!r} holds {cell!r}, not a "
+                                 f"{c.kind} value: the file is damaged") from None
+        i = row["run"]
+        if not 0 <= i < len(self.runs):
+            raise InputError(f"{where}: run {i} is not a run of this study (0 .. "
+                             f"{len(self.runs) - 1})")
+        for key, value in self.runs[i].point.items():
+            if row[key] != value:
+                raise InputError(f"{where}: run {i} has {key} = {row[key]!r} but this study's "
+                                 f"run {i} has {key} = {value!r}: the file is damaged")
+        return row
+
+    def _write_new(self) -> None:
+        names = [c.name for c in self.columns]
+        try:
+            with self.path.open("w", encoding="utf-8", newline="") as fh:
+                fh.write(_first_line(self.hash, self.canonical) + "\n")
+                fh.write(_csv_line(names))
+        except OSError as exc:
+            raise OutputError(f"cannot write the study table {str(self.path)!r}: {exc}") \
+                from exc
+
+    def _truncate(self, size: int) -> None:
+        try:
+            with self.path.open("r+b") as fh:
+                fh.truncate(size)
+        except OSError as exc:
+            raise OutputError(f"cannot truncate the study table {str(self.path)!r}: {exc}") \
+                from exc
+
+    def _append_text(self, text: str) -> None:
+        try:
+            if self._fh is None:
+                self._fh = self.path.open("a", encoding="utf-8", newline="")
+            self._fh.write(text)
+            self._fh.flush()
+        except OSError as exc:
+            raise OutputError(f"cannot append to the study table {str(self.path)!r}: {exc}") \
+                from exc
+
+    # ----------------------------------------------------------------------- append
+    def append(self, row: dict) -> None:
+        """Append one finished run's row (flushed at once)."""
+        self._append_text(_csv_line([c.format(row[c.name]) for c in self.columns]))
+
+    def write_parquet(self, rows_sorted, force: bool = False) -> Path | None:
+        """Rewrite the Parquet copy (atomically) with ``rows_sorted``; skipped when the last
+        rewrite is less than PARQUET_INTERVAL s old, unless ``force``."""
+        if self.parquet_path is None:
+            return None
+        now = time.monotonic()
+        if not force and now - self._last_parquet < PARQUET_INTERVAL:
+            return None
+        self._last_parquet = now
+        df = to_frame(rows_sorted, self.columns)
+        tmp = self.parquet_path.with_name(self.parquet_path.name + ".tmp")
+        try:
+            df.to_parquet(tmp)
+            os.replace(tmp, self.parquet_path)
+        except OSError as exc:
+            raise OutputError(f"cannot write the Parquet copy {str(self.parquet_path)!r}: "
+                              f"{exc}") from exc
+        return self.parquet_path
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+
+def read_study(path) -> tuple[pd.DataFrame, dict]:
+    """Read a study table written by :meth:`pinmm.Study.run`: (the table as a DataFrame
+    indexed by ``run``, with empty cells as pandas NA; the canonical spec it was run with).
+    Column types follow the spec (grid keys and outputs numeric, status and message text);
+    an incomplete last line is ignored."""
+    p = Path(os.fspath(path))
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise InputError(f"cannot read the study table {str(p)!r}: {exc}") from exc
+    first, _, rest = text.partition("\n")
+    if not first.startswith(HEADER_PREFIX):
+        raise InputError(f"{str(p)!r} is not a pinmm study table")
+    try:
+        spec = json.loads(first[len(HEADER_PREFIX):])["spec"]
+    except (ValueError, KeyError, TypeError):
+        raise InputError(f"{str(p)!r}: its first line is not a valid study spec") from None
+    try:
+        columns = table_columns([k for k, _ in spec["grid"]], parse_outputs(spec["outputs"]))
+    except (KeyError, TypeError, ValueError):
+        raise InputError(f"{str(p)!r}: its first line is not a valid study spec") from None
+    lines = rest.split("\n")[:-1]  # the last element is "" or an incomplete line
+    if not lines:
+        raise InputError(f"{str(p)!r} has no header line")
+    rows = []
+    for lineno, line in enumerate(lines[1:], start=3):
+        cells = next(csv.reader([line]), [])
+        if len(cells) != len(columns):
+            raise InputError(f"{str(p)!r} line {lineno} has {len(cells)} cells, expected "
+                             f"{len(columns)}")
+        rows.append({c.name: c.parse(x) for c, x in zip(columns, cells)})
+    rows.sort(key=lambda r: r["run"])
+    return to_frame(rows, columns), spec

@@ -1,0 +1,315 @@
+"""Parameter studies: a grid of runs, executed anywhere, tabulated in a pandas DataFrame.
+
+>>> import numpy as np, pinmm
+>>> study = pinmm.studies.Study(pinmm.example_task(1), grid={"v": [0.2, 0.3]}, t_end=4.0,
+...                             window=1.0, outputs=["amplitude:y", "min:load_margin"])
+>>> study.n_runs, list(study.columns)
+(2, ['run', 'v', 'amplitude:y', 'min:load_margin', 'status', 'message'])
+
+A study is defined by a task, a grid of swept inputs (fields of :class:`pinmm.Params`, ``v``
+(v and v_f together), ``seed`` (the road's), ``elbow``, ``interaction``), a base ``params``, a
+``road``, ``t_end``, the ``outputs`` (:mod:`pinmm.studies.outputs`: ``statistic:signal`` over
+the steady-state window, or run-level quantities), the ``window`` and any other keyword of
+:func:`pinmm.simulate`; :mod:`pinmm.studies.spec` checks it all before anything runs.
+:meth:`Study.run` executes the missing runs (serially, on a process pool, or on Dask:
+:mod:`pinmm.studies.executors`), appends each finished run to the results file at once
+(:mod:`pinmm.studies.storage`) and returns the table, one row per run. Every run's inputs,
+its road seed included, come from the spec: a resumed, distributed or batched study gives the
+same numbers as a serial one.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+import time
+import tomllib
+from concurrent.futures import as_completed
+from dataclasses import dataclass
+from importlib.util import find_spec
+from pathlib import Path
+
+import pandas as pd
+from tqdm import tqdm
+
+from ..errors import InputError, ParameterError, PinmmError
+from ..params import Params
+from ..simulate import simulate
+from .executors import executor_for
+from .outputs import ALWAYS
+from .runner import run_one
+from .spec import MAX_RUNS, SIMULATE_KEYWORDS, Run, StudySpec, spec_from_mapping, spec_hash
+from .storage import StudyFile, table_columns, to_frame
+
+__all__ = ["Study", "StudySummary", "DEFAULT_OUTPUTS", "BATCH_MODULE"]
+
+#: Outputs of a study when none are given: the sweep's amplitudes.
+DEFAULT_OUTPUTS = ("amplitude:y", "amplitude:psi", "amplitude:theta1", "amplitude:theta2",
+                   "amplitude:tau1", "amplitude:tau2")
+#: The module of batched simulation (``run(batch=True)``): ``run_batch(runs)`` returns one
+#: dict of outputs, "status" and "message" per :class:`pinmm.studies.spec.Run`.
+BATCH_MODULE = "pinmm.studies.batch"
+
+
+@dataclass(frozen=True)
+class StudySummary:
+    """What the last :meth:`Study.run` did: ``resumed`` runs read from the file, ``computed``
+    runs, ``wall_time`` [s], ``path`` and ``parquet`` (the files written, or None),
+    ``dropped_partial`` (an incomplete last line of the file was dropped), ``statuses``
+    {status: count} over all rows."""
+
+    resumed: int
+    computed: int
+    wall_time: float
+    path: Path | None
+    parquet: Path | None
+    dropped_partial: bool
+    statuses: dict
+
+
+class Study:
+    """A parameter study (see the module docstring).
+
+    Args:
+        task: the :class:`pinmm.StraightLine` to track (its v_f follows a swept ``v``).
+        grid: {key: values}; values a list or a range {"start", "stop", "num"[, "log"]}.
+        params: the base :class:`pinmm.Params` (Table I by default).
+        road: the road (default: simulate's harmonic road of each run's params); with a
+            ``seed`` grid key, a road with a seed (:class:`pinmm.road.ISO8608Road`).
+        t_end: duration of every run [s].
+        outputs: output names (``"amplitude:y"``, ``"min:load_margin"``, ``"airborne_time"``,
+            ...; :mod:`pinmm.studies.outputs`).
+        window: the steady-state window [s], the last ``window`` seconds of each run (default:
+            :func:`pinmm.studies.spec.default_window`: two road periods and at least 3 s on a
+            harmonic road, max(3 s, t_end / 3) on any other road).
+        max_runs: refuse a grid of more runs (None: no limit).
+        **simulate_kwargs: passed to :func:`pinmm.simulate` (contact, interaction, elbow, dt,
+            rtol, atol, method, deflection, integrator, ...).
+
+    Raises:
+        InputError, ParameterError: naming the offending key, before anything runs.
+    """
+
+    def __init__(self, task, grid, *, params: Params | None = None, road=None,
+                 t_end: float = 10.0, outputs=DEFAULT_OUTPUTS, window: float | None = None,
+                 max_runs: int | None = MAX_RUNS, **simulate_kwargs):
+        self.spec = StudySpec(task, grid, params=params, road=road, t_end=t_end,
+                              outputs=outputs, window=window, max_runs=max_runs,
+                              simulate_kwargs=simulate_kwargs)
+        self.canonical = self.spec.canonical()
+        self.spec_hash = spec_hash(self.canonical)
+        self.columns = {c.name: c for c in table_columns(self.spec.grid, self.spec.outputs)}
+        self.plots: list = []
+        self.last_run: StudySummary | None = None
+        self._checked = False
+
+    # ----------------------------------------------------------------------- construction
+    @classmethod
+    def from_dict(cls, d: dict, max_runs: int | None = MAX_RUNS) -> "Study":
+        """The study of a TOML-like mapping (:func:`pinmm.studies.spec.spec_from_mapping`);
+        its ``[[plot]]`` tables are kept in ``plots``."""
+        kw, plots = spec_from_mapping(d)
+        sim = kw.pop("simulate_kwargs")
+        for key in sim:
+            if key not in SIMULATE_KEYWORDS:
+                raise InputError(f"simulate.{key}: {key!r} is not a keyword a study passes to "
+                                 f"pinmm.simulate; valid: {', '.join(SIMULATE_KEYWORDS)}")
+        study = cls(max_runs=max_runs, **kw, **sim)
+        study.plots = plots
+        return study
+
+    @classmethod
+    def from_toml(cls, path, max_runs: int | None = MAX_RUNS) -> "Study":
+        """The study of a TOML file (see :func:`pinmm.studies.spec.spec_from_mapping`)."""
+        p = Path(path)
+        try:
+            with p.open("rb") as fh:
+                d = tomllib.load(fh)
+        except FileNotFoundError:
+            raise InputError(f"the study spec {str(p)!r} does not exist") from None
+        except OSError as exc:
+            raise InputError(f"cannot read the study spec {str(p)!r}: {exc}") from None
+        except tomllib.TOMLDecodeError as exc:
+            raise InputError(f"the study spec {str(p)!r} is not valid TOML: {exc}") from None
+        try:
+            return cls.from_dict(d, max_runs=max_runs)
+        except ParameterError as exc:
+            raise ParameterError(f"{p.name}: {exc}") from None
+        except InputError as exc:
+            raise InputError(f"{p.name}: {exc}") from None
+
+    # ----------------------------------------------------------------------- views
+    @property
+    def runs(self) -> list[Run]:
+        """The runs, in grid order (the first grid key varies slowest)."""
+        return self.spec.runs
+
+    @property
+    def n_runs(self) -> int:
+        """Number of runs (the product of the grid's sizes)."""
+        return self.spec.n_runs
+
+    @property
+    def grid(self) -> dict[str, tuple]:
+        """The checked grid {key: values}."""
+        return dict(self.spec.grid)
+
+    @property
+    def outputs(self) -> tuple[str, ...]:
+        """The output columns."""
+        return tuple(o.name for o in self.spec.outputs)
+
+    @property
+    def units(self) -> dict[str, str]:
+        """SI unit of each grid key and output ("" for text and flags, "-" for counts)."""
+        pu = Params.units()
+        out = {k: pu.get(k, "") for k in self.spec.grid}
+        out.update({o.name: o.unit for o in self.spec.outputs})
+        return out
+
+    def to_dict(self) -> dict:
+        """The canonical spec (JSON-safe), whose hash is ``spec_hash``."""
+        return dict(self.canonical)
+
+    def __repr__(self) -> str:
+        sizes = " x ".join(f"{k}: {len(v)}" for k, v in self.spec.grid.items())
+        return (f"Study({self.n_runs} runs ({sizes}), t_end={self.spec.t_end:g} s, "
+                f"outputs={list(self.outputs)}, hash={self.spec_hash})")
+
+    # ----------------------------------------------------------------------- checks
+    def check(self) -> None:
+        """Check the simulate keywords by a short run of the first grid point (a few samples;
+        once per study). A keyword simulate refuses raises here, before the study runs; a
+        grid point that cannot run (e.g. unreachable) is not an error of the spec: its row
+        says so."""
+        if self._checked:
+            return
+        run = self.runs[0]
+        dt = run.simulate.get("dt", 0.01)
+        try:
+            simulate(run.task, run.params, t_end=min(run.t_end, 2 * float(dt)), road=run.road,
+                     progress=False, **run.simulate)
+        except (InputError, ParameterError) as exc:
+            raise type(exc)(f"simulate: {exc}") from None
+        except TypeError as exc:  # a keyword's value of the wrong type that simulate missed
+            raise InputError(f"simulate: {exc}") from None
+        except PinmmError:
+            pass
+        self._checked = True
+
+    # ----------------------------------------------------------------------- run
+    def run(self, executor=None, path=None, batch: bool = False, *,
+            max_workers: int | None = None, progress: bool = True,
+            parquet: bool = True) -> pd.DataFrame:
+        """Run the study (only the runs missing from ``path``) and return its table.
+
+        Args:
+            executor: None or "process" (a local process pool, the default), "serial", a
+                ``concurrent.futures.Executor``, a ``dask.distributed.Client`` or a scheduler
+                address "tcp://HOST:PORT" (:mod:`pinmm.studies.executors`).
+            path: the results CSV file (its folder must exist). Each finished run is appended
+                at once; an existing file of the same spec is resumed (only the missing runs
+                run); a file of a different spec is refused, naming the differing keys. With
+                pyarrow, a Parquet copy is written beside it (``parquet=False``: none).
+            batch: run the missing runs through batched simulation
+                (``pinmm.studies.batch.run_batch``) instead of one simulate per run.
+            max_workers: size of the default process pool.
+            progress: a progress bar (tqdm) on stderr with the estimated time left.
+
+        Returns:
+            A DataFrame indexed by ``run`` (the grid order), a column per grid key and per
+            output, then ``status`` and ``message``. Outputs that could not be computed are
+            pandas NA, and ``message`` says why. ``last_run`` summarises what was done.
+        """
+        start = time.perf_counter()
+        run_batch = _batch_function() if batch else None
+        self.check()
+        cols = list(self.columns.values())
+        store = StudyFile(path, self.spec_hash, self.canonical, cols, self.runs,
+                          parquet=parquet) if path is not None else None
+        done = store.load() if store is not None else {}
+        resumed = len(done)
+        todo = [r for r in self.runs if r.index not in done]
+        bar = tqdm(total=self.n_runs, initial=resumed, desc="study", unit="run",
+                   disable=not progress, file=sys.stderr, mininterval=0.5, smoothing=0.05,
+                   dynamic_ncols=True)
+
+        def record(row: dict) -> None:
+            done[row["run"]] = row
+            if store is not None:
+                store.append(row)
+                store.write_parquet(_sorted(done))
+            bar.update(1)
+
+        try:
+            if run_batch is not None:
+                for row in _checked_batch(run_batch, todo, self.outputs):
+                    record(row)
+            else:
+                with executor_for(executor, len(todo), max_workers) as ex:
+                    if ex is None:
+                        for r in todo:
+                            record(run_one(r))
+                    else:
+                        futures = [ex.submit(run_one, r) for r in todo]
+                        try:
+                            for fut in as_completed(futures):
+                                record(fut.result())
+                        except BaseException:
+                            for fut in futures:
+                                fut.cancel()
+                            raise
+        finally:
+            bar.close()
+            parquet_path = None
+            if store is not None:
+                store.close()
+                if done:
+                    parquet_path = store.write_parquet(_sorted(done), force=True)
+        rows = _sorted(done)
+        df = to_frame(rows, cols)
+        statuses: dict[str, int] = {}
+        for row in rows:
+            statuses[row["status"]] = statuses.get(row["status"], 0) + 1
+        self.last_run = StudySummary(resumed, len(rows) - resumed,
+                                     time.perf_counter() - start,
+                                     store.path if store is not None else None, parquet_path,
+                                     store.dropped_partial if store is not None else False,
+                                     statuses)
+        return df
+
+
+def _sorted(done: dict) -> list[dict]:
+    return [done[i] for i in sorted(done)]
+
+
+def _batch_function():
+    if find_spec(BATCH_MODULE) is None:
+        raise InputError(f"batched simulation is not available: this pinmm has no "
+                         f"{BATCH_MODULE} module (run with batch=False)")
+    # an optional module that may be absent: imported only when batch=True asks for it
+    fn = getattr(importlib.import_module(BATCH_MODULE), "run_batch", None)
+    if not callable(fn):
+        raise InputError(f"batched simulation is not available: {BATCH_MODULE} has no "
+                         "run_batch(runs)")
+    return fn
+
+
+def _checked_batch(run_batch, todo: list[Run], outputs) -> list[dict]:
+    """The rows of ``todo`` from ``run_batch(todo)`` (one dict of outputs, status and message
+    per run, in order), each with its run index and grid point."""
+    if not todo:
+        return []
+    results = list(run_batch(todo))
+    if len(results) != len(todo):
+        raise PinmmError(f"{BATCH_MODULE}.run_batch returned {len(results)} results for "
+                         f"{len(todo)} runs")
+    rows = []
+    for run, out in zip(todo, results):
+        missing = [k for k in (*outputs, *ALWAYS) if k not in out]
+        if missing:
+            raise PinmmError(f"{BATCH_MODULE}.run_batch: the result of run {run.index} lacks "
+                             f"{missing}")
+        rows.append({"run": run.index, **run.point, **{k: out[k] for k in outputs},
+                     "status": out["status"], "message": out["message"]})
+    return rows
