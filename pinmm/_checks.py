@@ -13,12 +13,14 @@ from __future__ import annotations
 
 import contextlib
 import math
+import numbers
 import os
 from pathlib import Path
 
 import numpy as np
 
 from .errors import InputError, OutputError, PinmmError
+from .params import Params
 
 _F64 = np.dtype(np.float64)
 _ND = np.ndarray
@@ -165,3 +167,48 @@ def output_path(path, what: str = "output file"):
         raise
     except OSError as exc:
         raise OutputError(f"cannot write the {what} {str(p)!r}: {exc.strerror or exc}") from exc
+
+
+def _short_repr(value, limit: int = 80) -> str:
+    text = repr(value)
+    return text if len(text) <= limit else text[:limit] + "..."
+
+
+def positive_values(values, name: str, unit: str) -> np.ndarray:
+    """``values`` (e.g. speeds [m/s]) flattened to a float array of finite numbers > 0 in
+    ``unit`` (else InputError naming ``name``, the offending entries and the limit)."""
+    try:
+        raw = np.asarray(values)
+    except (TypeError, ValueError):  # ragged nesting
+        raise InputError(f"{name} = {_short_repr(values)} is invalid: must be an array of numbers "
+                         f"[{unit}] (finite and > 0 {unit})") from None
+    if raw.dtype.kind not in "iufO":
+        raise InputError(f"{name} = {_short_repr(values)} is invalid: must be numbers [{unit}] "
+                         f"(finite and > 0 {unit}), got dtype {raw.dtype}")
+    try:
+        if raw.dtype.kind == "O" and not all(
+                isinstance(x, (numbers.Real, np.integer, np.floating))
+                and not isinstance(x, (bool, np.bool_)) for x in raw.ravel()):
+            raise TypeError
+        arr = np.asarray(raw, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"{name} = {_short_repr(values)} is invalid: must be numbers [{unit}] "
+                         f"(finite and > 0 {unit})") from None
+    if arr.size == 0:
+        raise InputError(f"{name} is empty: give at least one value > 0 {unit}")
+    bad = np.flatnonzero(~(np.isfinite(arr) & (arr > 0)))
+    if bad.size:
+        shown = ", ".join(f"{name}[{i}] = {float(arr[i])!r}" for i in bad[:5])
+        more = f" (and {bad.size - 5} more)" if bad.size > 5 else ""
+        raise InputError(f"{shown}{more} is invalid: every entry of {name} must be finite and "
+                         f"> 0 {unit}")
+    return arr
+
+
+def params_or_default(params):
+    """``params`` if it is a :class:`pinmm.Params`, Table I when None; else InputError."""
+    if params is None:
+        return Params()
+    if not isinstance(params, Params):
+        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    return params

@@ -106,7 +106,7 @@ def test_sweep_argument_errors(kw, match):
 
 
 def test_sweep_speed_and_params_errors():
-    with pytest.raises(InputError, match="speeds must be numbers"):
+    with pytest.raises(InputError, match=r"speeds = \[.a.\] is invalid: must be numbers \[m/s\]"):
         sweep(["a"], example_task(1), progress=False)
     with pytest.raises(InputError, match="params must be a pinmm.Params"):
         sweep([0.3], example_task(1), params="x", progress=False)

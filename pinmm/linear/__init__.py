@@ -1,12 +1,11 @@
-"""Linearisation about the steady tracking configuration, modes and frequency response.
+"""Linear analysis of the tracking system: linearisation about the steady tracking
+configuration, modes, frequency response and random response.
 
-Operating point (MODEL.md). On a level line (alpha = 0) travelled at the vehicle's speed
-(v_f = v) the end effector keeps a fixed horizontal offset from the vehicle, so on a flat road
-the servo-constrained system has a static equilibrium: the vehicle deflected by the links'
-weight to (y*, psi*), the arm at the inverse-kinematics pose theta*(y*, psi*) with zero joint
-rates, and the actuators holding the arm (tau*). It is found by Newton's method on the exact
-right-hand side :meth:`pinmm.simulate.TrackingProblem.evaluate` (flat road), to a residual
-near machine precision.
+Modules: :mod:`~pinmm.linear.model` (:func:`linearize`, :class:`LinearModel`: the
+operating point and how the Jacobians are obtained), :mod:`~pinmm.linear.modal`
+(:class:`Modes`), :mod:`~pinmm.linear.modes` (:func:`modes`),
+:mod:`~pinmm.linear.response` (:func:`frequency_response`), :mod:`~pinmm.linear.random`
+(:func:`random_response`, ISO 8608 roads).
 
 Linear model. State x = (y, psi, dy, dpsi) - (y*, psi*, 0, 0) [m, rad, m/s, rad/s]; inputs
 u = (U1, U2, dU1, dU2): road height under the rear and front wheel [m] and their rates [m/s];
@@ -26,22 +25,6 @@ The end-effector error is identically zero in the exact servo formulation (the a
 inverse kinematics of the vehicle pose), so its C and D rows vanish; they are computed, not
 set, as J_vehicle + J_arm K (K = d theta / d(y, psi)), and are zero to machine precision
 (``LinearModel.ee_residual`` holds their largest entry).
-
-How the Jacobians are obtained:
-
-* rigid-body part: Pinocchio's analytical derivatives -- ``pin.computeRNEADerivatives`` for
-  d(M qdd + h)/dq, d/dqd and M, and ``pin.computeForwardKinematicsDerivatives`` +
-  ``pin.getPointClassicAccelerationDerivatives`` for the end-effector (classical) acceleration
-  of the tracking rows; the frame Jacobian ``pin.computeFrameJacobian`` gives J. The vehicle's
-  weight enters as the constant generalized force [0, m_B g, 0, 0, 0] of the upward force at
-  the CoM, so it has no derivative;
-* suspension (world-vertical F1, F2 at the axle points, generalized force
-  [0, F1 + F2, cos psi (-b F1 + (a - b) F2), 0, 0]), traction (f [1, 0, b sin psi, 0, 0]) and
-  the servo constraint (theta(y, psi) with dtheta/d(y, psi) = K = -J_arm^-1 J_vehicle, and
-  dtheta/dt = K (dy, dpsi) since J_x v = v_des on a level line) in closed form;
-* the seven unknowns z = [ydd, psidd, theta1dd, theta2dd, tau1, tau2, f] solve G(z, w) = 0
-  (five equations of motion, two tracking rows); by the implicit-function theorem
-  dz/dw = -(dG/dz)^-1 dG/dw with dG/dz the 7x7 matrix of MODEL.md and w = (x, u).
 
 Independence of the speed: with v_f = v the rows y, psi, theta of the equations of motion are
 Galilean invariant (the forward speed only adds a uniform translation), so A, B, C, D do not

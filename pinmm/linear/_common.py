@@ -4,10 +4,10 @@ linear model's states, inputs and outputs, option checks, and the harmonic road'
 from __future__ import annotations
 
 import math
-import numbers
 
 import numpy as np
 
+from .._checks import positive_values as _check_positive  # noqa: F401 (used by the linear modules)
 from ..errors import InputError
 from ..params import Params
 from ..tasks import StraightLine
@@ -68,37 +68,6 @@ def _ellipse_major(ex: np.ndarray, ey: np.ndarray) -> np.ndarray:
     s = np.abs(ex) ** 2 + np.abs(ey) ** 2
     r = np.abs(ex * ex + ey * ey)
     return np.sqrt(0.5 * (s + r))
-
-
-def _check_positive(values, name: str, unit: str) -> np.ndarray:
-    """``values`` flattened to a float array of finite numbers > 0 (else InputError naming
-    ``name``, the offending entries and the limit)."""
-    try:
-        raw = np.asarray(values)
-    except (TypeError, ValueError):  # ragged nesting
-        raise InputError(f"{name} = {_short(values)} is invalid: must be an array of numbers "
-                         f"[{unit}] (finite and > 0 {unit})") from None
-    if raw.dtype.kind not in "iufO":
-        raise InputError(f"{name} = {_short(values)} is invalid: must be numbers [{unit}] "
-                         f"(finite and > 0 {unit}), got dtype {raw.dtype}")
-    try:
-        if raw.dtype.kind == "O" and not all(
-                isinstance(x, (numbers.Real, np.integer, np.floating))
-                and not isinstance(x, (bool, np.bool_)) for x in raw.ravel()):
-            raise TypeError
-        arr = np.asarray(raw, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise InputError(f"{name} = {_short(values)} is invalid: must be numbers [{unit}] "
-                         f"(finite and > 0 {unit})") from None
-    if arr.size == 0:
-        raise InputError(f"{name} is empty: give at least one value > 0 {unit}")
-    bad = np.flatnonzero(~(np.isfinite(arr) & (arr > 0)))
-    if bad.size:
-        shown = ", ".join(f"{name}[{i}] = {float(arr[i])!r}" for i in bad[:5])
-        more = f" (and {bad.size - 5} more)" if bad.size > 5 else ""
-        raise InputError(f"{shown}{more} is invalid: every entry of {name} must be finite and "
-                         f"> 0 {unit}")
-    return arr
 
 
 def _short(values, limit: int = 80) -> str:

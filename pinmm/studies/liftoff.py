@@ -24,7 +24,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .._checks import as_scalar
+from .._checks import as_scalar, params_or_default, positive_values
 from ..errors import InputError
 from ..linear import frequency_response
 from ..params import Params
@@ -81,19 +81,11 @@ class LiftOffMap:
 
 
 def _check(speeds, task, params):
-    params = params if params is not None else Params()
-    if not isinstance(params, Params):
-        raise InputError(f"params must be a pinmm.Params, got {params!r}")
+    params = params_or_default(params)
     task = example_task(1) if task is None else task
     if not isinstance(task, StraightLine):
         raise InputError(f"task must be a pinmm.StraightLine, got {task!r}")
-    try:
-        sp = np.asarray(speeds, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise InputError(f"speeds must be numbers [m/s], got {speeds!r}") from None
-    if sp.size == 0 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
-        raise InputError(f"speeds must be finite and > 0 m/s, got {sp.tolist()}")
-    return sp, task, params
+    return positive_values(speeds, "speeds", "m/s"), task, params
 
 
 def _linear(sp, task, params, interaction, elbow):

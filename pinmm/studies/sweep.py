@@ -10,7 +10,7 @@ from concurrent.futures import Executor, ProcessPoolExecutor
 import numpy as np
 from tqdm import tqdm
 
-from .._checks import as_scalar
+from .._checks import as_scalar, params_or_default, positive_values
 from ..errors import InputError
 from ..params import Params
 from ..results import SweepResult
@@ -76,16 +76,8 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
         A speed whose simulation stopped early (e.g. the target left the workspace) has NaN
         amplitudes, and its entry of ``status`` says why; all other entries are "finished".
     """
-    params = params if params is not None else Params()
-    if not isinstance(params, Params):
-        raise InputError(f"params must be a pinmm.Params, got {params!r}")
-    try:
-        sp = np.asarray(speeds, dtype=float).ravel()
-    except (TypeError, ValueError):
-        raise InputError(f"speeds must be numbers [m/s], got {speeds!r}") from None
-    if sp.size == 0 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
-        raise InputError(f"speeds must be a non-empty array of finite speeds > 0 m/s, got "
-                         f"{np.asarray(speeds).tolist()}")
+    params = params_or_default(params)
+    sp = positive_values(speeds, "speeds", "m/s")
     if not isinstance(task, StraightLine):
         raise InputError(f"task must be a pinmm.StraightLine, got {task!r}")
     t_settle = as_scalar(t_settle, "t_settle")
