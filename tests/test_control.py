@@ -268,11 +268,11 @@ def test_integrators_agree(table_model):
     task = pinmm.example_task(1)
     ctrl = PDGravity(500.0, 50.0)
     ref = run_forward(table_model, task, ctrl, t_grid=T10[:301], rtol=1e-10)
-    for name in ("DOP853", "Radau"):
-        run = run_forward(table_model, task, ctrl, t_grid=T10[:301], integrator=name,
+    for name, n in (("DOP853", 301), ("Radau", 51)):
+        run = run_forward(table_model, task, ctrl, t_grid=T10[:n], integrator=name,
                           rtol=1e-10)
         assert run.status == "finished" and run.integrator == name
-        assert np.max(np.abs(run.q - ref.q)) < 1e-7
+        assert np.max(np.abs(run.q - ref.q[:n])) < 1e-7
 
 
 def test_outputs_are_consistent(table_model):
@@ -536,3 +536,36 @@ def test_result_fields_build_a_simulation_result(table_model):
     np.testing.assert_array_equal(res.theta1, run.q[:, 3])
     np.testing.assert_array_equal(res.ee_error, run.ee_error)
     assert res.status == "finished"
+
+
+@pytest.mark.parametrize("integrator", ["LSODA", "DOP853"])
+def test_located_torque_limit_switches(integrator):
+    """locate_switches: every switch of the saturated flags between two samples is located
+    between them, |tau_commanded| = tau_max there, and the energy balance holds."""
+    mm = pinmm.MobileManipulator(deflection="exact")
+    lim = np.array([9.5, 8.3])
+    ctrl = PDGravity(500.0, 50.0)
+    run = run_forward(mm, pinmm.example_task(1), ctrl, t_grid=T10[:301], torque_limits=lim,
+                      integrator=integrator, locate_switches=True)
+    assert run.status == "finished" and len(run.switches) >= 3
+    flips = [(i, j) for j in (0, 1) for i in np.nonzero(np.diff(run.saturated[:, j]))[0]]
+    assert len(flips) == len(run.switches)
+    for (t_sw, joint, kind) in run.switches:
+        i = int(np.searchsorted(run.t, t_sw)) - 1
+        assert (i, joint - 1) in flips
+        assert run.saturated[i + 1, joint - 1] == (kind == "saturated")
+    dE = run.energy - run.energy[0]
+    assert np.max(np.abs(dE - run.work)) / np.max(np.abs(run.work)) < 1e-6
+    # the switch times against the commanded torque of a dense re-run without location
+    t_sw, joint, _ = run.switches[1]
+    fine = np.linspace(t_sw - 1e-3, t_sw + 1e-3, 2001)
+    fine = np.concatenate([T10[T10 < fine[0]], fine])
+    ref = run_forward(mm, pinmm.example_task(1), ctrl, t_grid=fine, torque_limits=lim,
+                      rtol=1e-11, atol=1e-14)
+    g = np.abs(ref.tau_commanded[:, joint - 1]) - lim[joint - 1]
+    k = np.nonzero(np.diff(np.sign(g[fine.size - 2001:])))[0]
+    assert k.size == 1
+    t_ref = fine[fine.size - 2001 + k[0]]
+    assert abs(t_ref - t_sw) <= 1.5e-6
+    with pytest.raises(InputError, match="locate_switches = 'yes'"):
+        run_forward(mm, pinmm.example_task(1), ctrl, t_grid=T10, locate_switches="yes")

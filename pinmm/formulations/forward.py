@@ -32,9 +32,16 @@ driven by the arm), so the energy balance holds with interaction only; the sampl
 is what the x row would need.
 
 Torque limits clip each torque to [-tau_max,i, tau_max,i]: the right-hand side stays
-continuous but its derivative jumps where a limit switches on or off. No event is placed
-there: the error-controlled integrators (LSODA by default) shorten their steps across the
-kink, which the work-energy balance under saturation checks (the tests, 1e-6 relative).
+continuous but its derivative jumps where a limit switches on or off. By default the kinks
+are left to the error control (the integrators shorten their steps across them; the
+work-energy balance under saturation holds to 1e-6 relative, tests). With
+``run_forward(..., locate_switches=True)`` each switch is located (the event
+|tau_commanded,i| = tau_max,i, Brent's method on the step's interpolant) and the integrator
+restarted there, so no step straddles a kink (two switches within one step may be missed;
+steps shorter than 1e-10 s are not split, a guard against chattering). On Example 1 with
+saturating limits this did not measurably change the accuracy against a tight reference (the
+saturated closed loop amplifies every local error ~1000x over 6 s, whichever way the kinks are
+handled) and costs one extra controller evaluation per step, hence opt-in.
 
 The entry point :func:`run_forward` integrates from the servo run's initial state (the arm on
 the line at t = 0, rates consistent with the line velocity) and samples every output.
@@ -50,6 +57,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau, ode
+from scipy.optimize import brentq
 
 from .._checks import as_scalar, as_vector
 from ..control import (ControlState, check_controller, check_torque_limits,
@@ -78,6 +86,8 @@ ROW = {"q": slice(0, 5), "qd": slice(5, 10), "qdd": slice(10, 15), "tau": slice(
        "desired": slice(28, 30), "theta_d": slice(30, 32), "dtheta_d": slice(32, 34),
        "energy": 34, "power": slice(35, 38)}
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+#: A step shorter than this [s] is not split at a torque-limit switch (chattering guard).
+_MIN_SWITCH_STEP = 1e-10
 
 
 class ControllerFault(Exception):
@@ -360,6 +370,15 @@ class ForwardProblem:
         return ds, {k: (row[sl] if type(sl) is int else np.array(row[sl]))
                     for k, sl in ROW.items()}
 
+    def saturation_margin(self, t: float, s) -> np.ndarray:
+        """|tau_commanded| - tau_max (2,) [N m] at time t [s] and state s (11,): positive where
+        the limit clips the controller's torque (the event function of the switch location);
+        -inf without limits."""
+        if self._lim is None:
+            return np.full(2, -np.inf)
+        row = self.evaluate(t, s, full="row")[1]
+        return np.abs(np.array(row[17:19])) - self.torque_limits
+
     def rhs(self, t: float, s):
         """ds/dt (11,) at time t [s] and state s (11,) for scipy (see :meth:`evaluate`)."""
         return self.evaluate(t, s)
@@ -385,7 +404,9 @@ class ForwardRun:
         "integrator failed" or "incomplete"; message; stop_time: the time [s] of a fault (or
         None); nfev: RHS evaluations; wall_time [s]; controller: its description;
         controller_dict: its ``to_dict()`` (None for a plain callable); torque_limits:
-        (tau1_max, tau2_max) [N m] or None; interaction, elbow, integrator, rtol, atol, y0.
+        (tau1_max, tau2_max) [N m] or None; interaction, elbow, integrator, rtol, atol, y0;
+        switches: the located torque-limit switches, each (t [s], joint 1 or 2,
+        "saturated" | "released") (empty unless ``locate_switches``).
     """
 
     t: np.ndarray
@@ -422,6 +443,7 @@ class ForwardRun:
     rtol: float = 1e-9
     atol: float = 1e-12
     y0: np.ndarray = field(default_factory=lambda: np.zeros(4))
+    switches: tuple = ()
 
 
 def _line_axes(task, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -461,54 +483,84 @@ def _check_grid(t_grid) -> np.ndarray:
     return g
 
 
-def _integrate(prob: ForwardProblem, s0, grid, integrator, rtol, atol):
-    """(times, states, status, message, stop_time)."""
+def _integrate(prob: ForwardProblem, s0, grid, integrator, rtol, atol, locate: bool):
+    """(times, states, status, message, stop_time, switches)."""
     ts, ss = [float(grid[0])], [s0.copy()]
-    if integrator == "LSODA":
+    switches: list = []
+    if integrator == "LSODA" and not locate:
         solver = ode(prob.rhs).set_integrator("lsoda", rtol=rtol, atol=atol, nsteps=1_000_000)
         solver.set_initial_value(s0, 0.0)
         for k in range(1, grid.size):
             try:
                 state = solver.integrate(grid[k])
             except (ControllerFault, ReachError) as exc:
-                return (ts, ss, *_stop(exc, float(grid[k - 1])))
+                return (ts, ss, *_stop(exc, float(grid[k - 1])), switches)
             if not solver.successful():
                 return (ts, ss, "integrator failed",
                         f"LSODA failed at t = {solver.t:.6g} s (return code "
-                        f"{solver.get_return_code()})", float(solver.t))
+                        f"{solver.get_return_code()})", float(solver.t), switches)
             ts.append(float(grid[k]))
             ss.append(np.array(state, dtype=float))
-        return ts, ss, "finished", "", None
+        return ts, ss, "finished", "", None, switches
     stepper = FORWARD_INTEGRATORS[integrator]
-    solver = stepper(prob.rhs, 0.0, s0, float(grid[-1]), rtol=rtol, atol=atol)
+    t_end = float(grid[-1])
+    solver = stepper(prob.rhs, 0.0, s0, t_end, rtol=rtol, atol=atol)
+    sat = prob.saturation_margin(0.0, s0) > 0.0 if locate else None
     k = 1
     while k < grid.size:
+        t_lo = solver.t
         try:
             err = solver.step()
         except (ControllerFault, ReachError) as exc:
-            return (ts, ss, *_stop(exc, float(solver.t)))
+            return (ts, ss, *_stop(exc, float(solver.t)), switches)
         if solver.status == "failed":
             return (ts, ss, "integrator failed",
-                    f"{integrator} failed at t = {solver.t:.6g} s: {err}", float(solver.t))
+                    f"{integrator} failed at t = {solver.t:.6g} s: {err}", float(solver.t),
+                    switches)
         t_hi = solver.t
+        dense = solver.dense_output()
+        restart = None
+        if locate:
+            try:
+                now = prob.saturation_margin(t_hi, solver.y) > 0.0
+                changed = [j for j in (0, 1) if now[j] != sat[j]]
+                if changed and t_hi - t_lo > _MIN_SWITCH_STEP:
+                    found = []
+                    for j in changed:
+                        def g(tt, j=j):
+                            return prob.saturation_margin(tt, dense(tt))[j]
+                        found.append((brentq(g, t_lo, t_hi, xtol=1e-13,
+                                             rtol=4 * np.finfo(float).eps), j))
+                    restart = min(found)
+                elif changed:
+                    sat = now
+            except (ControllerFault, ReachError) as exc:
+                return (ts, ss, *_stop(exc, float(t_hi)), switches)
+        t_cut = t_hi if restart is None else restart[0]
         j = k
-        while j < grid.size and grid[j] <= t_hi + 1e-12:
+        while j < grid.size and grid[j] <= t_cut + 1e-12:
             j += 1
-        if j > k:
-            dense = solver.dense_output()
-            for ti in grid[k:j]:
-                ts.append(float(ti))
-                ss.append(dense(min(float(ti), t_hi)))
-            k = j
+        for ti in grid[k:j]:
+            ts.append(float(ti))
+            ss.append(dense(min(float(ti), t_cut)))
+        k = j
+        if restart is not None:  # a limit switches on or off at t_sw: restart there
+            t_sw, jj = restart
+            sat = sat.copy()
+            sat[jj] = not sat[jj]
+            switches.append((t_sw, jj + 1, "saturated" if sat[jj] else "released"))
+            if t_end - t_sw > 1e-12 * max(1.0, t_end):
+                solver = stepper(prob.rhs, t_sw, dense(t_sw), t_end, rtol=rtol, atol=atol)
+                continue
         if solver.status == "finished":
             break
-    return ts, ss, "finished", "", None
+    return ts, ss, "finished", "", None, switches
 
 
 def run_forward(model: MobileManipulator, task, controller, *, t_grid, interaction: bool = True,
                 elbow: int = 1, torque_limits=None, rtol: float = 1e-9, atol: float = 1e-12,
                 work_atol: float | None = None, integrator: str = "LSODA",
-                y0=None) -> ForwardRun:
+                y0=None, locate_switches: bool = False) -> ForwardRun:
     """Integrate the arm under ``controller`` and sample every output at ``t_grid``.
 
     Args:
@@ -527,6 +579,10 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
             "DOP853", "RK45", "Radau" or "BDF" (solve_ivp's steppers with dense output).
         y0: the vehicle's initial (y [m], psi [rad], dy [m/s], dpsi [rad/s]); zeros by
             default. The arm starts on the line with rates consistent with the line velocity.
+        locate_switches: with ``torque_limits``, locate the times where a limit switches on
+            or off (Brent's method on the step's interpolant) and restart the integrator
+            there, so that no step straddles the kink (``ForwardRun.switches`` lists them).
+            It runs the integrator as a stepper (LSODA: scipy's ``solve_ivp`` LSODA class).
 
     Returns:
         A :class:`ForwardRun`. A controller that fails, returns other than two torques or a
@@ -553,6 +609,10 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
         raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
                          f"{list(FORWARD_INTEGRATORS)}")
     prob = ForwardProblem(model, task, controller, interaction, elbow, torque_limits)
+    if not isinstance(locate_switches, (bool, np.bool_)):
+        raise InputError(f"locate_switches = {locate_switches!r} is invalid: must be True or "
+                         "False")
+    locate = bool(locate_switches) and prob.torque_limits is not None
     y0 = np.zeros(4) if y0 is None else as_vector(y0, "y0", 4)
     s0 = prob.initial_state(y0)
     try:
@@ -564,7 +624,8 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        ts, ss, status, message, stop_time = _integrate(prob, s0, grid, integrator, rtol, atols)
+        ts, ss, status, message, stop_time, switches = _integrate(prob, s0, grid, integrator,
+                                                                  rtol, atols, locate)
     if caught:
         said = "; ".join(sorted({str(w.message).strip() for w in caught}))
         message = (message + "; " if message else "") + f"scipy warned: {said}"
@@ -605,7 +666,8 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
         controller_dict=to_dict() if callable(to_dict) else None,
         torque_limits=None if prob.torque_limits is None else tuple(prob.torque_limits.tolist()),
         interaction=prob.interaction, elbow=prob.elbow, integrator=integrator, rtol=rtol,
-        atol=atol, y0=y0)
+        atol=atol, y0=y0, switches=tuple(sw for sw in switches if sw[0] <= t[-1] + 1e-12)
+        if N else ())
 
 
 def result_fields(run: ForwardRun) -> dict:
