@@ -41,9 +41,15 @@ CONTROLLERS = {
 }
 
 
-def per_call(fn, number=5000, repeat=5) -> float:
-    """Best time of one call of ``fn`` [us]."""
-    return min(timeit.repeat(fn, number=number, repeat=repeat)) / number * 1e6
+def per_call(fns: dict, number=2000, rounds=7) -> dict:
+    """Best time of one call of each function [us], the functions timed in turn in each of
+    ``rounds`` rounds (so that machine load hits them alike)."""
+    best = {k: np.inf for k in fns}
+    for _ in range(rounds):
+        for k, fn in fns.items():
+            n = number * 10 if k.startswith("pin.") else number
+            best[k] = min(best[k], timeit.timeit(fn, number=n) / n * 1e6)
+    return best
 
 
 def main(argv=None) -> dict:
@@ -71,21 +77,22 @@ def main(argv=None) -> dict:
     s_servo = np.array([0.004, 0.01, 0.02, -0.03, 0.0, 0.0, 0.0])
     sp = ServoProblem(mm, task)
     sp.set_reference(0.0, np.zeros(7))
-    calls = {"servo RHS": per_call(lambda: sp.rhs(1.0, s_servo))}
+    fns = {"servo RHS": lambda: sp.rhs(1.0, s_servo)}
     for name, ctrl in CONTROLLERS.items():
         fp = ForwardProblem(mm, task, ctrl)
         s = fp.initial_state(s_servo[:4])
-        calls[f"forward RHS, {name}"] = per_call(lambda fp=fp, s=s: fp.rhs(1.0, s))
+        fns[f"forward RHS, {name}"] = lambda fp=fp, s=s: fp.rhs(1.0, s)
     fp0 = ForwardProblem(mm, task, lambda t, st: (0.0, 0.0))
-    s = fp0.initial_state(s_servo[:4])
-    calls["forward RHS, zero torques (no controller cost)"] = per_call(lambda: fp0.rhs(1.0, s))
+    s0 = fp0.initial_state(s_servo[:4])
+    fns["forward RHS, zero torques (no controller cost)"] = lambda: fp0.rhs(1.0, s0)
     m, d = mm.model, mm.model.createData()
     q = np.array([0.3, 0.004, 0.01, 0.4, 1.2])
     v = np.array([0.3, 0.02, -0.03, 0.1, 0.2])
     tau = np.array([1.0, 2.0, 3.0, 4.0, 5.0])
-    calls["pin.aba"] = per_call(lambda: pin.aba(m, d, q, v, tau), number=50000)
-    calls["pin.rnea"] = per_call(lambda: pin.rnea(m, d, q, v, tau), number=50000)
-    calls["pin.computeMinverse"] = per_call(lambda: pin.computeMinverse(m, d, q), number=50000)
+    fns["pin.aba"] = lambda: pin.aba(m, d, q, v, tau)
+    fns["pin.rnea"] = lambda: pin.rnea(m, d, q, v, tau)
+    fns["pin.computeMinverse"] = lambda: pin.computeMinverse(m, d, q)
+    calls = per_call(fns)
 
     print(f"10 s Example 1 run with interaction, best of {args.repeats} (LSODA, rtol 1e-9, "
           "atol 1e-12, 1001 samples)")
