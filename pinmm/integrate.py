@@ -75,7 +75,11 @@ class Trajectory:
 
 
 def impasse_message(prob: ServoProblem, t: float, s, margin: float, tol: float) -> str:
-    """The message of an impasse stop at time t [s] in state s."""
+    """The message of an impasse stop at time t [s] in state s.
+
+    prob: the ServoProblem; t: the stop time [s]; s: the state there; margin: the servo margin
+    there [-]; tol: the impasse threshold impasse_tol [-].
+    """
     th1, th2 = prob.arm_pose(t, float(s[0]), float(s[1]))
     d, reach_margin, inner, outer = prob.reach(t, float(s[0]), float(s[1]))
     return (f"impasse at t = {t:.6g} s: the servo margin det S / det S(0) fell to {margin:.3g} "
@@ -87,7 +91,11 @@ def impasse_message(prob: ServoProblem, t: float, s, margin: float, tol: float) 
 
 
 def stop_reason(exc: Exception, t: float, prob: ServoProblem | None = None) -> tuple[str, str]:
-    """(status, message) for an exception that ended a run near time t [s]."""
+    """(status, message) for an exception that ended a run near time t [s].
+
+    exc: the exception (Singular, SingularityError or ReachError); t: the time [s]; prob: the
+    ServoProblem (for the reach in the message), or None.
+    """
     if isinstance(exc, Singular):
         msg = (f"the coupled equations became singular at t = {exc.t:.6g} s (reciprocal "
                f"condition {exc.rcond:.3g} <= {SINGULAR_RCOND:g} of the 7x7 system's reduced "

@@ -108,7 +108,10 @@ class PaperRun:
 
 def step_ratio(prob: ServoProblem, h: float) -> float:
     """h |lambda|_max [-]: the fixed step h [s] times the largest eigenvalue modulus [1/s] of
-    the vehicle alone at rest (the explicit parts of Section V need it well below 1)."""
+    the vehicle alone at rest (the explicit parts of Section V need it well below 1).
+
+    prob: the ServoProblem (its force elements give the vehicle-alone eigenvalues).
+    """
     q = np.array([0.0, 0.0, 0.0, 0.0, 0.0])
     qd = np.array([prob.p.v, 0.0, 0.0, 0.0, 0.0])
     A = vehicle_alone_state_matrices(prob.forces, 0.0, q, qd)[0]
@@ -117,7 +120,13 @@ def step_ratio(prob: ServoProblem, h: float) -> float:
 
 def run_paper(prob: ServoProblem, y0, t_grid: np.ndarray, eps: float, max_iter: int,
               impasse_tol: float) -> PaperRun:
-    """Section V on the servo problem's model and task (see the module docstring)."""
+    """Section V on the servo problem's model and task (see the module docstring).
+
+    Args: prob: the ServoProblem (model, task, interaction, elbow); y0: initial vehicle state (y
+    [m], psi [rad], dy [m/s], dpsi [rad/s]); t_grid: the step times [s]; eps: step 7's
+    threshold; max_iter: the iteration cap per step; impasse_tol: the servo-margin threshold [-]
+    of the impasse stop.
+    """
     p, mm, forces = prob.p, prob.mm, prob.forces
 
     def vehicle_acc(t, s, arm):
@@ -139,7 +148,7 @@ def run_paper(prob: ServoProblem, y0, t_grid: np.ndarray, eps: float, max_iter: 
         return z[:2]
 
     stop = {}
-    after_step = None
+    impasse_check = None
     if prob.interaction:
         s_full0 = np.concatenate([np.asarray(y0, dtype=float), np.zeros(3)])
         prob.set_reference(0.0, s_full0)
@@ -150,7 +159,7 @@ def run_paper(prob: ServoProblem, y0, t_grid: np.ndarray, eps: float, max_iter: 
             except Singular as exc:
                 return exc.margin
 
-        def after_step(t0, s0, t1, s1):
+        def impasse_check(t0, s0, t1, s1):
             g1 = margin(t1, s1) - impasse_tol
             if g1 > 0.0:
                 return None
@@ -167,7 +176,7 @@ def run_paper(prob: ServoProblem, y0, t_grid: np.ndarray, eps: float, max_iter: 
                                               g(t_stop) + impasse_tol, impasse_tol)
 
     states, arms, nonconv, status, message = section_v_steps(
-        t_grid, y0, vehicle_acc, prob.arm_pose, eps, max_iter, after_step)
+        t_grid, y0, vehicle_acc, prob.arm_pose, eps, max_iter, impasse_check)
     n = len(states)
     if status not in ("finished", "impasse"):
         ratio = step_ratio(prob, float(t_grid[1] - t_grid[0]))

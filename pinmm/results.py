@@ -172,7 +172,10 @@ class SimulationResult:
 
     def to_csv(self, path) -> Path:
         """Write the sampled arrays as CSV, one column per signal of the registry; the header
-        gives each column's unit, e.g. ``psi [rad]``."""
+        gives each column's unit, e.g. ``psi [rad]``.
+
+        path: the file to write (its folder must exist).
+        """
         cols = self._columns()
         with output_path(path, "CSV file") as path, path.open("w", newline="") as fh:
             w = csv.writer(fh)
@@ -207,7 +210,10 @@ class SimulationResult:
         }
 
     def to_json(self, path) -> Path:
-        """Write :meth:`to_dict` as JSON; :meth:`from_json` reads it back."""
+        """Write :meth:`to_dict` as JSON; :meth:`from_json` reads it back.
+
+        path: the file to write (its folder must exist).
+        """
         with output_path(path, "JSON file") as path:
             path.write_text(json.dumps(self.to_dict()))
         return path
@@ -238,6 +244,10 @@ class SimulationResult:
         Raises:
             InputError: the file is missing, a column is missing, a value is not a finite
                 number, or ``t`` is not increasing (the message names the column and row).
+
+        path: the CSV file; params: the Params of the run (Table I by default); task: its task
+        (Example 1 by default); interaction, elbow, method: the run's options; road: its road
+        object (kept as given).
         """
         from .tasks import example_task
         p, where = _existing_file(path)
@@ -275,7 +285,11 @@ class SimulationResult:
     def plot(self, axes=None, quantities=("y", "psi", "theta1", "theta2"), **style):
         """Plot the chosen signals against time (one axis each); returns the axes.
 
-        Angles are drawn in degrees, lengths in metres (the registry's display units)."""
+        Angles are drawn in degrees, lengths in metres (the registry's display units).
+
+        Args: axes: matplotlib Axes, one per quantity (default a new figure); quantities: signal
+        names of pinmm.signals.SIGNALS; style: matplotlib line options (label= sets the legend).
+        """
         import matplotlib.pyplot as plt
 
         if axes is None:
@@ -532,13 +546,19 @@ class SweepResult:
                 "amplitudes": {k: np.asarray(v).tolist() for k, v in self.amplitudes.items()}}
 
     def to_json(self, path) -> Path:
-        """Write :meth:`to_dict` as JSON."""
+        """Write :meth:`to_dict` as JSON.
+
+        path: the file to write (its folder must exist).
+        """
         with output_path(path, "JSON file") as path:
             path.write_text(json.dumps(self.to_dict()))
         return path
 
     def to_csv(self, path) -> Path:
-        """Write one row per speed: ``v [m/s]``, each amplitude with its unit, ``status``."""
+        """Write one row per speed: ``v [m/s]``, each amplitude with its unit, ``status``.
+
+        path: the file to write (its folder must exist).
+        """
         names = list(self.amplitudes)
         with output_path(path, "CSV file") as path, path.open("w", newline="") as fh:
             w = csv.writer(fh)
@@ -550,7 +570,11 @@ class SweepResult:
 
     def plot(self, axes=None, quantities=("y", "psi", "theta1", "theta2"), **style):
         """Amplitude of each quantity against speed (one axis each); returns the axes.
-        Angles are drawn in degrees."""
+        Angles are drawn in degrees.
+
+        Args: axes: matplotlib Axes, one per quantity (default a new figure); quantities:
+        amplitude names; style: matplotlib line options.
+        """
         import matplotlib.pyplot as plt
 
         if axes is None:

@@ -51,10 +51,14 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 class Singular(Exception):
-    """The coupled system is numerically singular at (t, y, psi) (internal signal)."""
+    """The coupled system is numerically singular at time t [s] and vehicle state (y [m],
+    psi [rad]) (internal signal): ``rcond`` is the Schur complement's reciprocal condition,
+    ``margin`` the servo margin det S / det S(0) there."""
 
     def __init__(self, t: float, rcond: float, y: float = 0.0, psi: float = 0.0,
                  margin: float = math.nan):
+        """t: time [s]; rcond: the Schur complement's reciprocal condition; y [m], psi [rad]: the
+        vehicle state; margin: the servo margin det S / det S(0) there."""
         super().__init__(t, rcond)
         self.t, self.rcond, self.y, self.psi, self.margin = t, rcond, y, psi, margin
 
@@ -93,6 +97,7 @@ class ServoState:
 
     @classmethod
     def from_row(cls, row: tuple) -> "ServoState":
+        """row: the flat tuple of ``ROW``'s layout."""
         r = np.array(row)
         L = cls.ROW
         return cls(r[L["q"]], r[L["qd"]], r[L["qdd"]], r[L["tau"]], row[17], tuple(row[18:20]),
@@ -404,7 +409,11 @@ class ServoProblem:
         self.min_gap = [math.inf, math.inf]
 
     def rhs(self, t: float, s):
-        """ds/dt for scipy (s = y, psi, dy, dpsi and three work integrals)."""
+        """ds/dt for scipy (s = y, psi, dy, dpsi and three work integrals).
+
+        t: time [s]; s: the state (y [m], psi [rad], dy [m/s], dpsi [rad/s], three work
+        integrals [J], airborne wheel heights [m]).
+        """
         return self.evaluate(t, s)
 
     def servo_system(self, t: float, s):

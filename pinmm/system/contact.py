@@ -72,19 +72,30 @@ class WheelContact:
         return [i for i in (0, 1) if self.airborne[i] and self.suspension[i].c > 0.0]
 
     def axle_heave(self, i: int, y: float, psi: float, dy: float, dpsi: float):
-        """(Ya_i [m], dYa_i [m/s]): heave of axle point i in the spring's deflection geometry."""
+        """(Ya_i [m], dYa_i [m/s]): heave of axle point i in the spring's deflection geometry.
+
+        i: the wheel (0 rear, 1 front); y [m], psi [rad], dy [m/s], dpsi [rad/s]: the vehicle's
+        heave, pitch and their rates.
+        """
         e = self.suspension[i]
         if e.deflection == "small_angle":
             return y + e.x_body * psi, dy + e.x_body * dpsi
         return y + e.x_body * math.sin(psi), dy + e.x_body * math.cos(psi) * dpsi
 
     def hanging_height(self, i: int, Ya: float) -> float:
-        """Z_i [m] of an airborne wheel without damping: the unloaded spring length."""
+        """Z_i [m] of an airborne wheel without damping: the unloaded spring length.
+
+        i: the wheel (0 rear, 1 front); Ya [m]: the axle point's heave.
+        """
         e = self.suspension[i]
         return Ya - e.preload / e.k
 
     def airborne_rate(self, i: int, Z: float, Ya: float, dYa: float) -> float:
-        """dZ_i/dt [m/s] of the airborne wheel i at height Z [m] (c_i > 0)."""
+        """dZ_i/dt [m/s] of the airborne wheel i at height Z [m] (c_i > 0).
+
+        i: the wheel (0 rear, 1 front); Z [m]: its height in {S}; Ya [m], dYa [m/s]: the axle
+        point's heave and its rate.
+        """
         e = self.suspension[i]
         return dYa - (e.preload + e.k * (Z - Ya)) / e.c
 

@@ -62,11 +62,19 @@ class ForceElement:
         raise NotImplementedError
 
     def jacobians(self, t: float, q, qd):
-        """(dQ/dq, dQ/dqd), each (5, 5), or None for numerical differentiation."""
+        """(dQ/dq, dQ/dqd), each (5, 5), or None for numerical differentiation.
+
+        t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates [m/s,
+        rad/s].
+        """
         return None
 
     def power(self, t: float, q, qd) -> float:
-        """Power Q . qd [W] that the element delivers to the system."""
+        """Power Q . qd [W] that the element delivers to the system.
+
+        t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates [m/s,
+        rad/s].
+        """
         return float(np.dot(self.generalized_force(t, q, qd), qd))
 
 
@@ -80,7 +88,11 @@ class VehiclePointForce(ForceElement):
 
     def vertical_force(self, t: float, x: float, y: float, psi: float, dx: float, dy: float,
                        dpsi: float) -> float:  # pragma: no cover - abstract
-        """F [N] at time t [s] for the vehicle pose (x [m], y [m], psi [rad]) and its rates."""
+        """F [N] at time t [s] for the vehicle pose (x [m], y [m], psi [rad]) and its rates.
+
+        t: time [s]; x, y [m], psi [rad]: the vehicle pose in {S}; dx, dy [m/s], dpsi [rad/s]:
+        its rates.
+        """
         raise NotImplementedError
 
     def generalized_force(self, t: float, q, qd) -> np.ndarray:
@@ -88,7 +100,10 @@ class VehiclePointForce(ForceElement):
         return np.array([0.0, F, self.x_body * F * math.cos(q[2]), 0.0, 0.0])
 
     def point_velocity(self, psi: float, dy: float, dpsi: float) -> float:
-        """Vertical velocity [m/s] of the body point (x_body, 0) in {S}."""
+        """Vertical velocity [m/s] of the body point (x_body, 0) in {S}.
+
+        psi [rad], dy [m/s], dpsi [rad/s]: the vehicle's pitch, heave rate and pitch rate.
+        """
         return dy + self.x_body * math.cos(psi) * dpsi
 
 
@@ -159,6 +174,8 @@ class SpringDamper(VehiclePointForce):
         return float(self.road.height(Xa)[0]), float(self.road.slope(Xa)[0]) * dx
 
     def vertical_force(self, t, x, y, psi, dx, dy, dpsi) -> float:
+        """F [N] (see the class docstring). t: time [s]; x, y [m], psi [rad]: the vehicle pose in
+        {S}; dx, dy [m/s], dpsi [rad/s]: its rates."""
         U, dU = self.road_input(x, dx)
         xb = self.x_body
         if self._small_angle:
@@ -168,7 +185,11 @@ class SpringDamper(VehiclePointForce):
         return self.k * (U - y - s) + self.c * (dU - dy - ds)
 
     def load(self, t: float, q, qd) -> float:
-        """Normal load [N] of the wheel under this spring: preload + F."""
+        """Normal load [N] of the wheel under this spring: preload + F.
+
+        t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates [m/s,
+        rad/s].
+        """
         return self.preload + self.vertical_force(t, q[0], q[1], q[2], qd[0], qd[1], qd[2])
 
     def deflection_slope(self, psi: float) -> float:
@@ -188,6 +209,8 @@ class SpringDamper(VehiclePointForce):
         return np.array([self.k, self.c])
 
     def jacobians(self, t, q, qd):
+        """(dQ/dq, dQ/dqd) (5x5 each), analytical. t: time [s]; q, qd: the configuration (5,) [m,
+        m, rad, rad, rad] and its rates [m/s, rad/s]."""
         psi, dpsi = float(q[2]), float(qd[2])
         F = self.vertical_force(t, q[0], q[1], psi, qd[0], qd[1], dpsi)
         dF = self.state_jacobian(psi, dpsi)
@@ -242,9 +265,13 @@ class WeightCompensation(VehiclePointForce):
         self.x_body = 0.0
 
     def vertical_force(self, t, x, y, psi, dx, dy, dpsi) -> float:
+        """m_B g [N], whatever the state. t: time [s]; x, y [m], psi [rad]: the vehicle pose in
+        {S}; dx, dy [m/s], dpsi [rad/s]: its rates."""
         return self.weight
 
     def jacobians(self, t, q, qd):
+        """Zero: the force is constant. t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad,
+        rad] and its rates [m/s, rad/s]."""
         return np.zeros((5, 5)), np.zeros((5, 5))
 
     def __repr__(self) -> str:
@@ -266,7 +293,11 @@ class Traction:
         return np.array([1.0, 0.0, self.b * math.sin(psi), 0.0, 0.0])
 
     def generalized_force(self, q, f: float) -> np.ndarray:
-        """f [1, 0, b sin psi, 0, 0] [N, N, N m, N m, N m] for the traction f [N]."""
+        """f [1, 0, b sin psi, 0, 0] [N, N, N m, N m, N m] for the traction f [N].
+
+        q: the configuration (5,) [m, m, rad, rad, rad] (its pitch q[2] is used); f: the
+        traction [N].
+        """
         return as_scalar(f, "f") * self.direction(float(q[2]))
 
     def power(self, psi: float, dx: float, dpsi: float, f: float) -> float:
@@ -305,7 +336,11 @@ _FD_STEP = float(np.finfo(float).eps ** (1.0 / 3.0))
 def numerical_jacobians(element, t: float, q, qd):
     """(dQ/dq, dQ/dqd) (5x5 each) of ``element`` by central differences, with the step
     h_i = eps^(1/3) max(1, |z_i|) per coordinate (about 1e-10 relative accuracy for smooth
-    elements)."""
+    elements).
+
+    element: the force element; t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad]
+    and its rates [m/s, rad/s].
+    """
     q = as_vector(q, "q", 5)
     qd = as_vector(qd, "qd", 5)
     out = []
@@ -329,6 +364,12 @@ def numerical_jacobians(element, t: float, q, qd):
 class ForceSet:
     """The force elements acting on one system.
 
+    Args:
+        params: the parameters (k1, c1, k2, c2 [N/m, N s/m], a, b [m], m_B [kg], g [m/s^2]).
+        road: the road under the wheels (``height(X)`` [m], ``slope(X)`` [m/m]).
+        deflection: "small_angle" or "exact" spring deflections.
+        user: the user's force elements.
+
     Attributes:
         suspension: (rear, front) :class:`SpringDamper` (k1, c1 at -b; k2, c2 at a - b).
         weight: the :class:`WeightCompensation`.
@@ -337,6 +378,8 @@ class ForceSet:
     """
 
     def __init__(self, params: Params, road, deflection: str = "small_angle", user=()):
+        """Args: params: the parameters (k1, c1, k2, c2, a, b, m_B, g); road: the road under the
+        wheels; deflection: 'small_angle' or 'exact'; user: the user's force elements."""
         p = params
         self.params = p
         self.deflection = deflection
@@ -361,7 +404,10 @@ class ForceSet:
 
     def vehicle_point_forces(self, include_weight: bool = True) -> tuple:
         """The elements that are vertical point forces on the vehicle (summed as scalars),
-        in the order rear, front, weight, user's."""
+        in the order rear, front, weight, user's.
+
+        include_weight: include the weight compensation.
+        """
         els = (*self.suspension, self.weight) if include_weight else self.suspension
         return els + tuple(e for e in self.user if isinstance(e, VehiclePointForce))
 
@@ -371,7 +417,12 @@ class ForceSet:
 
     def generalized_force(self, t: float, q, qd, include_weight: bool = True) -> np.ndarray:
         """Sum of the elements' generalized forces (5,) [N, N, N m, N m, N m] (the traction
-        excluded: it is an unknown)."""
+        excluded: it is an unknown).
+
+        t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates [m/s,
+        rad/s]. include_weight: add the weight compensation m_B g (the raw Pinocchio equations
+        need it; the vehicle-alone ones and MobileManipulator's public dynamics do not).
+        """
         q = as_vector(q, "q", 5)
         qd = as_vector(qd, "qd", 5)
         Q = np.zeros(5)
@@ -383,7 +434,11 @@ class ForceSet:
 
     def jacobians(self, t: float, q, qd, include_weight: bool = True):
         """(dQ/dq, dQ/dqd) (5x5 each) of the sum: analytical where an element gives them,
-        else by :func:`numerical_jacobians`."""
+        else by :func:`numerical_jacobians`.
+
+        t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates [m/s,
+        rad/s]. include_weight: as for generalized_force (its Jacobian is zero).
+        """
         q = as_vector(q, "q", 5)
         qd = as_vector(qd, "qd", 5)
         Jq, Jv = np.zeros((5, 5)), np.zeros((5, 5))
@@ -398,7 +453,11 @@ class ForceSet:
         return Jq, Jv
 
     def suspension_forces(self, t: float, q, qd) -> tuple[float, float]:
-        """(F1 rear, F2 front) [N], vertical in {S}, excluding the preload."""
+        """(F1 rear, F2 front) [N], vertical in {S}, excluding the preload.
+
+        t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates [m/s,
+        rad/s].
+        """
         r, f = self.suspension
         args = (t, q[0], q[1], q[2], qd[0], qd[1], qd[2])
         return float(r.vertical_force(*args)), float(f.vertical_force(*args))

@@ -161,7 +161,10 @@ class MobileManipulator:
 
     # ------------------------------------------------------------------ kinematics
     def end_effector(self, q) -> np.ndarray:
-        """Position (X, Y) of the end effector in {S} [m] (Eqs. 19-21)."""
+        """Position (X, Y) of the end effector in {S} [m] (Eqs. 19-21).
+
+        q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
+        """
         q = self._q(q)
         pin.forwardKinematics(self.model, self.data, q)
         return pin.updateFramePlacement(self.model, self.data,
@@ -170,7 +173,10 @@ class MobileManipulator:
     def frame_positions(self, q) -> dict[str, np.ndarray]:
         """Named points in {S} [m], each an array (X, Y): ``com`` (vehicle CoM), ``rear_axle``,
         ``front_axle``, ``joint1`` (origin of {0}), ``link1_com``, ``joint2``, ``link2_com``,
-        ``end_effector``."""
+        ``end_effector``.
+
+        q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
+        """
         q = self._q(q)
         pin.forwardKinematics(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
@@ -195,6 +201,8 @@ class MobileManipulator:
         ``"S_B"`` (Eq. 4, vehicle in world), ``"B_0"`` (Eq. 3, arm base in vehicle),
         ``"0_1"`` (Eq. 2), ``"1_2"`` (Eq. 1), ``"2_3"`` (end effector in link 2, translation
         l2), and ``"S_3"`` (their product, Eq. 19: the end effector in {S}). Lengths in [m].
+
+        q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
         """
         q = self._q(q)
         pin.forwardKinematics(self.model, self.data, q)
@@ -212,13 +220,19 @@ class MobileManipulator:
         return {k: np.array(v) for k, v in T.items()}
 
     def end_effector_jacobian(self, q) -> np.ndarray:
-        """J (2, 5): d(end-effector position in {S})/dq [m/m, m/rad]."""
+        """J (2, 5): d(end-effector position in {S})/dq [m/m, m/rad].
+
+        q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
+        """
         q = self._q(q)
         J = pin.computeFrameJacobian(self.model, self.data, q, self._fid["end_effector"], _LWA)
         return J[:2].copy()
 
     def end_effector_velocity(self, q, qd) -> np.ndarray:
-        """Velocity of the end effector in {S} [m/s] (= J qd)."""
+        """Velocity of the end effector in {S} [m/s] (= J qd).
+
+        q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates (5,) [m/s, rad/s].
+        """
         q, qd = self._q(q), self._q(qd, "qd")
         pin.forwardKinematics(self.model, self.data, q, qd)
         return pin.getFrameVelocity(self.model, self.data, self._fid["end_effector"],
@@ -226,7 +240,11 @@ class MobileManipulator:
 
     def end_effector_acceleration(self, q, qd, qdd) -> np.ndarray:
         """Acceleration of the end effector in {S} [m/s^2] (= J qdd + dJ/dt qd, the classical
-        acceleration of the point)."""
+        acceleration of the point).
+
+        q, qd, qdd: the configuration (5,) [m, m, rad, rad, rad], its rates [m/s, rad/s] and
+        accelerations [m/s^2, rad/s^2].
+        """
         q, qd, qdd = self._q(q), self._q(qd, "qd"), self._q(qdd, "qdd")
         pin.forwardKinematics(self.model, self.data, q, qd, qdd)
         return pin.getFrameClassicalAcceleration(self.model, self.data,
@@ -246,7 +264,10 @@ class MobileManipulator:
     # same as a Pinocchio external wrench, and the tests check that the two agree.
     def weight_compensation_fext(self, q) -> pin.StdVec_Force:
         """The upward force m_B g at the vehicle CoM as Pinocchio external forces (one per joint,
-        in each joint's LOCAL frame; only the root's is non-zero)."""
+        in each joint's LOCAL frame; only the root's is non-zero).
+
+        q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
+        """
         q = self._q(q)
         fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
@@ -287,18 +308,27 @@ class MobileManipulator:
     def suspension_forces(self, q, qd) -> tuple[float, float]:
         """Spring-damper forces (F1 rear, F2 front) [N], vertical in {S}, positive upward on the
         vehicle, excluding the static preload; the road is read under the nominal wheel
-        positions X1 = x - b, X2 = x + a - b with dU/dt = U'(X) xd."""
+        positions X1 = x - b, X2 = x + a - b with dU/dt = U'(X) xd.
+
+        q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates (5,) [m/s, rad/s].
+        """
         return self.forces.suspension_forces(0.0, self._q(q), self._q(qd, "qd"))
 
     def wheel_loads(self, q, qd) -> tuple[float, float]:
         """Normal wheel loads (N1 rear, N2 front) [N], including the static preload of the
-        vehicle's weight (lever rule); a wheel lifts off when its load is <= 0."""
+        vehicle's weight (lever rule); a wheel lifts off when its load is <= 0.
+
+        q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates (5,) [m/s, rad/s].
+        """
         q, qd = self._q(q), self._q(qd, "qd")
         return tuple(float(s.load(0.0, q, qd)) for s in self.forces.suspension)
 
     def suspension_generalized_forces(self, q, qd) -> np.ndarray:
         """Generalized force (5,) [N, N, N m, 0, 0] of the suspension, computed by Pinocchio from
-        the forces F1, F2 applied as external wrenches at the axle points (= J_axle^T F)."""
+        the forces F1, F2 applied as external wrenches at the axle points (= J_axle^T F).
+
+        q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates (5,) [m/s, rad/s].
+        """
         q, qd = self._q(q), self._q(qd, "qd")
         F1, F2 = self.forces.suspension_forces(0.0, q, qd)
         self._fext[1] = self._fext_root(q[2], F1, F2, 0.0)
@@ -307,19 +337,31 @@ class MobileManipulator:
     def external_generalized_forces(self, q, qd, t: float = 0.0) -> np.ndarray:
         """Generalized force (5,) [N, N, N m, N m, N m] of the force elements at time t [s]:
         the suspension and the user's elements (the weight compensation is already part of
-        :meth:`inverse_dynamics`, and the traction is an unknown)."""
+        :meth:`inverse_dynamics`, and the traction is an unknown).
+
+        q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates (5,) [m/s, rad/s]. t:
+        time [s] (the road and the user's elements may depend on it).
+        """
         return self.forces.generalized_force(t, self._q(q), self._q(qd, "qd"),
                                              include_weight=False)
 
     def traction_generalized_force(self, q, f) -> np.ndarray:
         """Generalized force (5,) of a horizontal traction ``f`` [N] in {S} at the rear axle:
-        f [1, 0, b sin psi, 0, 0]."""
+        f [1, 0, b sin psi, 0, 0].
+
+        q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad]. f: the
+        traction [N].
+        """
         return self.forces.traction.generalized_force(self._q(q), f)
 
     def interaction_wrench(self, q, qd, qdd) -> np.ndarray:
         """(fx [N], fy [N], tau1 [N m]): the force and torque the vehicle exerts on link 1 at the
         arm base {0}, expressed in {0} (the paper's Eqs. 8-12), from Pinocchio's RNEA joint
-        forces; the vehicle feels the opposite."""
+        forces; the vehicle feels the opposite.
+
+        q, qd, qdd: the configuration (5,) [m, m, rad, rad, rad], its rates [m/s, rad/s] and
+        accelerations [m/s^2, rad/s^2].
+        """
         q, qd, qdd = self._q(q), self._q(qd, "qd"), self._q(qdd, "qdd")
         pin.rnea(self.model, self.data, q, qd, qdd)
         f = self.data.f[self._jid["theta1"]]  # in joint-1 frame, rotated theta1 from {0}
@@ -346,13 +388,19 @@ class MobileManipulator:
 
     # ------------------------------------------------------------------ energy
     def kinetic_energy(self, q, qd) -> float:
-        """Kinetic energy of vehicle and links [J]."""
+        """Kinetic energy of vehicle and links [J].
+
+        q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates (5,) [m/s, rad/s].
+        """
         q, qd = self._q(q), self._q(qd, "qd")
         return float(pin.computeKineticEnergy(self.model, self.data, q, qd))
 
     def gravity_potential_energy(self, q) -> float:
         """Potential energy of the links' weight, m1 g Y_c1 + m2 g Y_c2 [J] (the vehicle's weight
-        is carried by the preload and excluded, MODEL.md)."""
+        is carried by the preload and excluded, MODEL.md).
+
+        q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
+        """
         q = self._q(q)
         pe = pin.computePotentialEnergy(self.model, self.data, q)
         return float(pe - self.params.m_B * self.params.g * q[1])
@@ -360,7 +408,10 @@ class MobileManipulator:
     def spring_potential_energy(self, q) -> float:
         """Potential of the springs for the ``"exact"`` deflection on the current road
         [J]: 1/2 k1 (U1 - Y1)^2 + 1/2 k2 (U2 - Y2)^2 with Y_i = y -/+ l_i sin psi. Only the exact
-        deflection has a potential; for ``"small_angle"`` this raises InputError."""
+        deflection has a potential; for ``"small_angle"`` this raises InputError.
+
+        q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
+        """
         if self.deflection != "exact":
             raise InputError("spring_potential_energy is defined for deflection='exact' only: the "
                              "small-angle deflection with exact moment arms is not a potential force")
