@@ -42,7 +42,15 @@ def quantity(result, name: str) -> np.ndarray:
 def sweep_values(sweep, name: str) -> np.ndarray:
     """Amplitudes of ``name`` from a :class:`pinmm.results.SweepResult` in display units:
     angles (stored in rad) converted to [deg], others as stored ("y" [m], torques [N m],
-    loads [N])."""
+    loads [N]).
+
+    Args:
+        sweep: the :class:`pinmm.results.SweepResult` whose ``amplitudes`` are read.
+        name: the amplitude's signal name (a key of ``sweep.amplitudes``, e.g. "psi").
+
+    Raises:
+        InputError: the sweep has no amplitude ``name``.
+    """
     if name not in sweep.amplitudes:
         raise InputError(f"the sweep has no amplitude {name!r}; it has {sorted(sweep.amplitudes)}")
     return signal(name).display_scale * np.array(sweep.amplitudes[name], dtype=float)
@@ -91,7 +99,14 @@ def trajectory_figure(with_result, without_result) -> Figure:
 
 def time_history_figure(with_result, without_result, name: str) -> Figure:
     """Figs. 4-7 and 9-12: quantity ``name`` (see :func:`quantity`) against time [s], solid
-    with dynamic interaction and dashed without, as in the paper."""
+    with dynamic interaction and dashed without, as in the paper.
+
+    Args:
+        with_result: the :class:`SimulationResult` with dynamic interaction (solid line).
+        without_result: the :class:`SimulationResult` of the same task without dynamic
+            interaction (dashed line).
+        name: the signal drawn (:data:`pinmm.signals.SIGNALS`, e.g. "psi"), in display units.
+    """
     sig = signal(name)
     fig = Figure(figsize=(7.0, 3.4), layout="constrained")
     ax = fig.subplots()
@@ -151,7 +166,11 @@ def amplitude_figure(sweep_with, sweep_without, name: str, linear_with=None,
 def forces_figure(result) -> Figure:
     """Actuator torques tau1, tau2 [N m], the rear-axle traction [N] and the wheel loads N1, N2
     [N] (with a zero line: a wheel lifts off where its load reaches it) against time [s]; the
-    first lift-off, if any, is marked by a vertical line."""
+    first lift-off, if any, is marked by a vertical line.
+
+    Args:
+        result: the :class:`SimulationResult` drawn.
+    """
     fig = Figure(figsize=(7.0, 7.0), layout="constrained")
     ax_tau, ax_f, ax_n = fig.subplots(3, 1, sharex=True)
     ax_tau.plot(result.t, quantity(result, "tau1"), "-", color="tab:blue", lw=1.1,
@@ -168,6 +187,13 @@ def forces_figure(result) -> Figure:
               label="N2 (front)")
     ax_n.axhline(0.0, color="k", lw=0.8, label="zero (lift-off)")
     ax_n.set_ylabel("wheel load [N]")
+    margin = signal("load_margin")
+    ax_m = ax_n.twinx()
+    ax_m.plot(result.t, margin.display(result), ":", color="tab:gray", lw=1.1,
+              label="load margin (right axis)")
+    ax_m.set_ylabel(margin.label)
+    ax_m.set_ylim(0.0, 1.05)
+    ax_m.legend(loc="lower right", fontsize=8)
     ax_n.set_xlabel("t [s]")
     for ax in (ax_tau, ax_f, ax_n):
         if result.lift_off is not None:
