@@ -41,6 +41,10 @@ from pinmm.tasks import example_task
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 SPEEDS = np.array([0.2, 0.45, 0.7, 0.95])
+#: Time-domain lift-off speeds and real-road table speeds of the fixture (few, to stay fast):
+#: 0.05 m/s, where the arm leaves its workspace before a wheel lifts, and two table speeds.
+ROAD_SPEEDS = [0.05]
+TABLE_SPEEDS = [0.7, 1.5]
 CLAIM_IDS = ["N-freq", "N-speed", "E1-y", "E1-psi", "E1-theta1", "E1-theta2", "E1-shift",
              "E2-y", "E2-psi", "E2-theta1", "E2-theta2", "S-y", "S-psi", "S-theta1",
              "S-theta2"]
@@ -81,7 +85,8 @@ def repro(tmp_path_factory):
         (out / name).write_text("<html>an earlier run</html>")
     for name, text in KEEP.items():
         (out / name).write_text(text)
-    return report.reproduce(out, speeds=SPEEDS, progress=False, html=False)
+    return report.reproduce(out, speeds=SPEEDS, progress=False, html=False,
+                            lift_off_speeds=ROAD_SPEEDS, table_speeds=TABLE_SPEEDS)
 
 
 def _rows(text: str) -> dict:
@@ -192,7 +197,9 @@ def test_amplitude_figure_time_and_linear_curves(sweeps):
 def test_forces_figure_has_torques_traction_and_loads_with_zero_line(runs):
     rw, _ = runs
     fig = plots.forces_figure(rw)
-    ax_tau, ax_f, ax_n = fig.axes
+    ax_tau, ax_f, ax_n, ax_m = fig.axes
+    np.testing.assert_allclose(ax_m.get_lines()[0].get_ydata(), rw.signal("load_margin"))
+    assert ax_m.get_ylabel() == "load margin [-]"
     np.testing.assert_allclose(ax_tau.get_lines()[0].get_ydata(), rw.tau1)
     np.testing.assert_allclose(ax_tau.get_lines()[1].get_ydata(), rw.tau2)
     assert "[N m]" in ax_tau.get_ylabel()
@@ -339,7 +346,9 @@ def test_reproduce_rejects_bad_inputs(tmp_path):
 
 # --------------------------------------------------------------------------- reproduce
 def test_reproduce_writes_every_figure_as_a_valid_png(repro):
-    assert len(report.FIGURE_FILES) == 17
+    assert len(report.FIGURE_FILES) == 19
+    assert {report_files.LIFT_OFF_FIGURE, report_files.ISO8608_FIGURE} <= set(
+        report.FIGURE_FILES)
     assert report_files.SERVO_MARGIN_FIGURE in report.FIGURE_FILES
     for name in report.FIGURE_FILES:
         path = repro.out_dir / name
@@ -639,7 +648,7 @@ def test_cli_arguments_reach_reproduce(monkeypatch, repro, capsys):
 def test_reproduce_records_its_stages_consistently(repro):
     """Stages and totals agree between the result, numbers.json and report.md (the stages
     run one after another inside the total)."""
-    stages = ("simulations", "linear", "files")
+    stages = ("simulations", "linear", "real_roads", "files")
     assert list(repro.timings) == [*stages, "total"]
     assert sum(repro.timings[s] for s in stages) <= repro.timings["total"] <= repro.wall_time
     nums = json.loads((repro.out_dir / "numbers.json").read_text())
@@ -875,3 +884,313 @@ def test_compare_numbers_flags_every_changed_or_missing_value(tmp_path):
     noise["a"]["l"][0] = 0.5 + 3e-15
     assert _compare(tmp_path, old, noise, "--rtol", "0")[0] == 1
     assert _compare(tmp_path, old, noise, "--rtol", "0", "--atol", "1e-14")[0] == 0
+
+
+# --------------------------------------------------------------------------- real roads
+def _real_section(text: str) -> str:
+    return text.split(f"## {report_markdown.REAL_SECTION}")[1].split("\n## ")[0]
+
+
+def _tables(section: str) -> list:
+    """Every markdown table of a section: [(header cells, [row cells, ...]), ...]."""
+    tables, cur = [], None
+    for line in section.splitlines():
+        if not line.startswith("|"):
+            cur = None
+            continue
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if cur is None:
+            cur = (cells, [])
+            tables.append(cur)
+        elif not line.startswith("|---"):
+            cur[1].append(cells)
+    return tables
+
+
+def _at(speeds, v):
+    i = np.flatnonzero(np.isclose(speeds, v, rtol=1e-12, atol=0.0))
+    assert i.size == 1, (v, speeds)
+    return int(i[0])
+
+
+def _close(cell: str, value, what):
+    if value is None or not np.isfinite(value):
+        assert not _floats(cell), (what, cell)
+        return
+    (x,) = _floats(cell)
+    assert x == pytest.approx(value, rel=1e-3, abs=1e-300), (what, cell, value)
+
+
+def test_real_roads_are_the_studies_they_say(repro):
+    """The four lift-off maps and the ISO 8608 responses of the report are what
+    pinmm.studies.liftoff and pinmm.linear.random_response give for the same inputs."""
+    from pinmm.linear import random_response
+    from pinmm.road import ISO8608Road
+    from pinmm.studies.liftoff import lift_off_map
+    real = repro.real
+    table = np.array(TABLE_SPEEDS)
+    np.testing.assert_array_equal(real["table_speeds"], table)
+    lo = real["lift_off"]
+    assert set(lo) == {"linear_with", "linear_without", "time_with", "time_without"}
+    t_speeds = np.union1d(ROAD_SPEEDS, TABLE_SPEEDS)
+    task = example_task(1)
+    for key, m in lo.items():
+        assert m.method == key.split("_")[0] and m.interaction == key.endswith("_with")
+        assert m.params == Params() and m.task == task
+    for key in ("time_with", "time_without"):
+        np.testing.assert_array_equal(lo[key].speeds, t_speeds)
+        assert lo[key].rel_tol == report_definitions.LIFT_OFF_REL_TOL
+    for key in ("linear_with", "linear_without"):
+        m = lo[key]
+        assert m.speeds.size >= report_definitions.LIFT_OFF_LINEAR_SPEEDS
+        assert m.speeds.min() == pytest.approx(0.05) and m.speeds.max() == pytest.approx(1.5)
+        assert all(_at(m.speeds, v) is not None for v in t_speeds)
+        again = lift_off_map(m.speeds, task, Params(), interaction=m.interaction)
+        np.testing.assert_allclose(m.U0, again.U0, rtol=1e-12)
+    # one time-domain speed recomputed (the speeds are independent of each other)
+    again = lift_off_map([1.5], task, Params(), interaction=False, method="time",
+                         rel_tol=report_definitions.LIFT_OFF_REL_TOL, max_workers=1)
+    i = _at(lo["time_without"].speeds, 1.5)
+    assert lo["time_without"].U0[i] == pytest.approx(again.U0[0], rel=1e-12)
+    assert lo["time_without"].status[i] == again.status[0] == "finished"
+    iso = real["iso8608"]
+    assert list(iso) == list(report_definitions.ISO_CLASSES + report_definitions.ISO_EXTRA_CLASSES)
+    for c, rr in iso.items():
+        assert rr.interaction and rr.road.road_class == c
+        assert tuple(rr.band) == report_definitions.ISO_BAND
+        assert rr.speeds.size >= report_definitions.ISO_SPEEDS
+    rr = iso["C"]
+    again = random_response(table, task, ISO8608Road("C", n_min=0.05, n_max=10.0), Params())
+    for k in ("y", "psi", "tau1", "tau2"):
+        np.testing.assert_allclose([rr.rms[k][_at(rr.speeds, v)] for v in table],
+                                   again.rms[k], rtol=1e-9)
+
+
+def test_lift_off_table_recomputed_from_the_maps(repro):
+    lo = repro.real["lift_off"]
+    section = _real_section(repro.report.read_text())
+    (header, rows), *_ = _tables(section)
+    assert header[0] == "v [m/s]" and all("[m]" in h for h in header[1:5])
+    assert [float(r[0]) for r in rows] == TABLE_SPEEDS
+
+    def u(key, v):
+        m = lo[key]
+        return m.U0[_at(m.speeds, v)]
+
+    for r in rows:
+        v = float(r[0])
+        vals = [u("linear_with", v), u("linear_without", v), u("time_with", v),
+                u("time_without", v)]
+        ratios = [vals[0] / vals[1], vals[2] / vals[3], vals[2] / vals[0], vals[3] / vals[1]]
+        for cell, x, what in zip(r[1:9], vals + ratios, header[1:9]):
+            _close(cell, x, f"{what} at {v}")
+        wheels = [lo[k].wheel[_at(lo[k].speeds, v)] for k in ("time_with", "time_without")]
+        assert r[9] == "/".join(wheels)
+    # the bisection's result brackets a zero of the smallest load: time and linear agree
+    # as the numbers say, and numbers.json holds the same values
+    nums = json.loads((repro.out_dir / "numbers.json").read_text())["real_roads"]
+    assert nums == json.loads(json.dumps(repro.numbers["real_roads"]))
+    for row, v in zip(nums["lift_off"]["table"], TABLE_SPEEDS):
+        assert row["speed_m_s"] == v
+        assert row["time_with_m"] == pytest.approx(u("time_with", v), rel=1e-15)
+        assert row["with_over_without_time"] == pytest.approx(
+            u("time_with", v) / u("time_without", v), rel=1e-12)
+
+
+def test_speeds_where_the_arm_stops_first_are_said_and_have_no_amplitude(repro):
+    """At 0.05 m/s the road that would lift a wheel moves the vehicle by metres: the runs
+    stop (the arm leaves its workspace or is singular) and the map says so, with no U0."""
+    lo = repro.real["lift_off"]
+    section = _real_section(repro.report.read_text())
+    nums = repro.numbers["real_roads"]["lift_off"]
+    for key in ("time_with", "time_without"):
+        m = lo[key]
+        stopped = [float(v) for v, st in zip(m.speeds, m.status) if st != "finished"]
+        assert 0.05 in stopped  # the linear estimate there is metres of road amplitude
+        assert lo["linear_with" if m.interaction else "linear_without"].U0[0] > 1.0
+        for v, u, st in zip(m.speeds, m.U0, m.status):
+            assert np.isfinite(u) == (st == "finished"), (v, st)
+        assert nums[key]["stopped_speeds_m_s"] == stopped
+        assert [x is None for x in nums[key]["U0_m"]] == [st != "finished" for st in m.status]
+        line = next(x for x in section.splitlines() if x.startswith(
+            f"- {'With' if m.interaction else 'Without'} interaction, at "))
+        assert "no wheel lifts before the run stops" in line
+        kinds = {report_markdown.stop_kind(st) for st in m.status if st != "finished"}
+        assert all(k in line for k in kinds)
+        assert all(k in ("left workspace", "arm singular", "singular", "impasse")
+                   for k in kinds), kinds
+
+
+def test_iso8608_table_recomputed_from_the_responses(repro):
+    iso = repro.real["iso8608"]
+    S = pinmm.signals.SIGNALS
+    section = _real_section(repro.report.read_text())
+    tables = _tables(section)
+    header, rows = next(t for t in tables if t[0][:2] == ["class", "G_d(n0) [m^3]"])
+    assert [r[0] for r in rows] == [c for c in report_definitions.ISO_CLASSES
+                                    for _ in TABLE_SPEEDS]
+    scale = {k: report_definitions.display(k, 1.0)[0] for k in ("y", "psi", "tau1", "tau2")}
+    assert scale["psi"] == S["psi"].display_scale and scale["tau1"] == S["tau1"].display_scale
+    assert header[4:8] == [f"RMS {k} [{report_definitions.display(k, 1.0)[1]}]"
+                           for k in ("y", "psi", "tau1", "tau2")]
+    for r in rows:
+        rr, v = iso[r[0]], float(r[3])
+        i = _at(rr.speeds, v)
+        _close(r[1], rr.road.Gd_n0, "Gd_n0")
+        _close(r[2], rr.road.rms * scale["y"], "road rms")
+        for cell, k in zip(r[4:8], ("y", "psi", "tau1", "tau2")):
+            _close(cell, rr.rms[k][i] * scale[k], f"{k} class {r[0]} at {v}")
+        p = rr.lift_off_probability[i]
+        if p == 0.0:
+            assert float(r[8]) == 0.0
+        else:
+            assert float(r[8]) == pytest.approx(p, rel=5e-3)
+    # the rougher classes' probabilities and the first class where lift-off is likely
+    header, rows = next(t for t in tables if t[0][:2] == ["class", "road RMS [mm]"])
+    assert [r[0] for r in rows] == list(report_definitions.ISO_EXTRA_CLASSES)
+    nums = repro.numbers["real_roads"]["iso8608"]
+    order = report_definitions.ISO_CLASSES + report_definitions.ISO_EXTRA_CLASSES
+    for k, v in enumerate(TABLE_SPEEDS):
+        ps = {c: iso[c].lift_off_probability[_at(iso[c].speeds, v)] for c in order}
+        first = next((c for c in order if ps[c] >= report_definitions.LIKELY_P), None)
+        assert nums["likely_from_class"][k] == first
+        for r in rows:
+            if ps[r[0]] > 0:
+                assert float(r[1 + 1 + k]) == pytest.approx(ps[r[0]], rel=5e-3)
+    # the long-wave share of the variance, from the closed form of G_d ~ n^-2
+    n0, n1 = report_definitions.ISO_BAND
+    a = Params().a
+    share = (1 / n0 - a) / (1 / n0 - 1 / n1)
+    for c in order:
+        assert nums["classes"][c]["long_wave_fraction"] == pytest.approx(share, rel=1e-8)
+
+
+def test_real_roads_conclusions_follow_from_the_numbers(repro):
+    lo = repro.real["lift_off"]
+    iso = repro.real["iso8608"]
+    section = _real_section(repro.report.read_text())
+    bullet = next(x for x in section.splitlines()
+                  if x.startswith("- **The arm's interaction and lift-off.**"))
+    nums = _floats(bullet)
+    expected = []
+    for v in TABLE_SPEEDS:
+        tw, to = lo["time_with"], lo["time_without"]
+        expected += [tw.U0[_at(tw.speeds, v)] / to.U0[_at(to.speeds, v)], v]
+    for p, e in zip(nums, expected):
+        assert p == pytest.approx(e, rel=1e-3)
+    # the crossover of the linear curves: where with - without changes sign
+    lw, lwo = lo["linear_with"], lo["linear_without"]
+    d = lw.U0 - lwo.U0
+    k = np.flatnonzero(np.sign(d[:-1]) != np.sign(d[1:]))
+    cross = [lw.speeds[i] - d[i] * (lw.speeds[i + 1] - lw.speeds[i]) / (d[i + 1] - d[i])
+             for i in k]
+    assert cross, "the curves cross in 0.05-1.5 m/s"
+    assert nums[len(expected)] == pytest.approx(cross[0], rel=1e-3)
+    below = "smaller" if d[k[0]] < 0 else "larger"
+    assert f"the arm makes the amplitude that lifts a wheel {below}" in bullet
+    bullet = next(x for x in section.splitlines() if x.startswith("- **ISO 8608.**"))
+    worst = max(report_definitions.ISO_CLASSES,
+                key=lambda c: iso[c].lift_off_probability.max())
+    pmax = iso[worst].lift_off_probability.max()
+    stays = _floats(bullet.split("stays below", 1)[1])[0]
+    assert f"(class {worst}" in bullet and stays == pytest.approx(pmax, rel=1e-3)
+    assert ("not likely" in bullet) == (pmax < report_definitions.LIKELY_P)
+    assert "Where the linear picture stops holding" in section
+
+
+def test_real_roads_figures_draw_the_maps_and_responses(repro):
+    lo, iso = repro.real["lift_off"], repro.real["iso8608"]
+    fig = report_figures.lift_off_figure(lo)
+    ax = fig.axes[0]
+    assert ax.get_yscale() == "log" and "[m]" in ax.get_ylabel() and "[m/s]" in ax.get_xlabel()
+    curves = {ln.get_label(): ln for ln in ax.get_lines()}
+    for key, m in lo.items():
+        inter = "with" if m.interaction else "without"
+        label = next(k for k in curves if k.startswith("linear" if m.method == "linear"
+                                                       else "time") and f", {inter} " in k)
+        ok = np.isfinite(m.U0)
+        np.testing.assert_array_equal(curves[label].get_xdata(), m.speeds[ok])
+        np.testing.assert_array_equal(curves[label].get_ydata(), m.U0[ok])
+    crosses = curves["linear estimate not reached (the run stops first)"]
+    assert 0.05 in crosses.get_xdata()
+    hatched = [p for p in ax.patches if p.get_hatch()]
+    assert hatched, "the speeds where the arm stops first are hatched"
+    fig = report_figures.iso8608_figure(iso)
+    axes = fig.axes
+    S = pinmm.signals.SIGNALS
+    for ax, k in zip(axes, ("y", "psi", "tau1", "tau2")):
+        assert ax.get_ylabel() == f"RMS {S[k].symbol} [{S[k].display_unit}]"
+        lines = [ln for ln in ax.get_lines()]
+        assert len(lines) == len(report_definitions.ISO_CLASSES)
+        for ln, c in zip(lines, report_definitions.ISO_CLASSES):
+            np.testing.assert_allclose(ln.get_ydata(), iso[c].rms[k] * S[k].display_scale)
+    axp = axes[4]
+    assert axp.get_yscale() == "log"
+    for ln, c in zip(axp.get_lines(), report_definitions.ISO_CLASSES):
+        np.testing.assert_allclose(ln.get_ydata(), np.maximum(iso[c].lift_off_probability,
+                                                              report_figures.P_FLOOR))
+    legend = axes[5].get_legend()
+    assert "band 0.05-10 cycles/m" in legend.get_title().get_text()
+    with pytest.raises(InputError, match="none of"):
+        report_figures.iso8608_figure({"F": iso["F"]})
+    with pytest.raises(InputError, match="none of"):
+        report_figures.lift_off_figure({})
+    doc = json.loads((repro.out_dir / report_files.REAL_ROADS_JSON).read_text())
+    assert doc["lift_off"]["time_with"]["U0_m"] == [
+        None if not np.isfinite(u) else u for u in lo["time_with"].U0.tolist()]
+    np.testing.assert_allclose(doc["iso8608"]["E"]["rms"]["tau2"], iso["E"].rms["tau2"])
+
+
+def test_stopped_spans_cover_runs_of_stopped_speeds():
+    v = [0.1, 0.2, 0.4, 0.6, 0.8]
+    assert report_figures.stopped_spans(v, [True, True, False, True, False]) == [
+        (0.1, pytest.approx(0.3)), (pytest.approx(0.5), pytest.approx(0.7))]
+    assert report_figures.stopped_spans(v, [False] * 5) == []
+    assert report_figures.stopped_spans(v, [False, False, False, False, True]) == [
+        (pytest.approx(0.7), 0.8)]
+
+
+def test_stop_kind_is_the_simulation_status_inside_the_reason():
+    st = ("no lift-off amplitude: at U0 = 2.848 m the run stopped before a wheel left the "
+          "ground (left workspace: stopped near t = 0.08 s: target out of reach)")
+    assert report_markdown.stop_kind(st) == "left workspace"
+    assert report_markdown.stop_kind("something else") == "something else"
+
+
+def test_real_road_failures_give_notes_and_an_unavailable_section(monkeypatch):
+    def broken(*args, **kwargs):
+        raise RuntimeError("broken on purpose")
+
+    monkeypatch.setattr(report_runs, "lift_off_map", broken)
+    monkeypatch.setattr(report_runs, "random_response", broken)
+    real, notes = report_runs.real_road_runs(Params(), None, [0.5], [1.0])
+    assert real["lift_off"] == {} and real["iso8608"] == {}
+    n_parts = 4 + len(report_definitions.ISO_CLASSES + report_definitions.ISO_EXTRA_CLASSES)
+    assert len(notes) == n_parts and all("broken on purpose" in x for x in notes)
+    numbers = {"real_roads": report_numbers.real_road_numbers(real)}
+    text = "\n".join(report_markdown.real_roads_section(numbers, Params()))
+    assert "lift-off maps are unavailable" in text and "responses are unavailable" in text
+    assert report_files.render_jobs.__name__  # the jobs of the figures need their data:
+    jobs = [j for j in _real_jobs(real)]
+    assert jobs == []
+
+
+def _real_jobs(real):
+    from pathlib import Path
+    names = {report_files.LIFT_OFF_FIGURE, report_files.ISO8608_FIGURE}
+    fake = {k: None for k in ("ex1_with", "ex1_without", "ex2_with", "ex2_without")}
+
+    class _R:  # the example figures' jobs only carry their results: any object will do
+        pass
+    results = {k: _R() for k in fake}
+    jobs = report_files.render_jobs(Path("."), results, {"time_with": None,
+                                                        "time_without": None}, (), False,
+                                    None, real)
+    return [j for j in jobs if j[3].name in names]
+
+
+def test_reproduce_rejects_bad_road_speeds(tmp_path):
+    with pytest.raises(InputError, match="lift_off_speeds"):
+        report.reproduce(tmp_path, speeds=SPEEDS, progress=False, lift_off_speeds=[-0.1])
+    with pytest.raises(InputError, match="table_speeds"):
+        report.reproduce(tmp_path, speeds=SPEEDS, progress=False, table_speeds=[])
