@@ -1,0 +1,197 @@
+"""A vectorised fixed-step Adams-Bashforth-Moulton integrator (PECE) for many runs at once.
+
+Order ``k`` (default 10): the predictor is the k-step Adams-Bashforth formula (order k), the
+corrector the Adams-Moulton formula on the same k past derivatives and the predicted one (order
+k + 1), each followed by an evaluation (PECE: two right-hand-side evaluations per step). The
+step h = dt / m divides the sampling interval, so every m-th step lands on a sample: no
+interpolation, and the evaluation after the corrector is the sample's full output. The first
+k - 1 steps come from the batched DOP853 (:mod:`pinmm.studies._batch_dop853`) at tight
+tolerances.
+
+Error guard: the predictor-corrector difference |y_C - y_P| estimates the local error of each
+step. A run whose difference exceeds ``guard`` times its state's running amplitude (plus a
+floor) leaves the batch (flagged), so that no run keeps an estimate beyond the stated bound;
+an instability (a mode outside the stability region) shows there first.
+"""
+
+from __future__ import annotations
+
+from fractions import Fraction
+from functools import lru_cache
+
+import numpy as np
+
+from ._batch_dop853 import integrate_batch
+
+__all__ = ["adams_coefficients", "integrate_abm", "ORDER", "stable_step"]
+
+#: Default order of the Adams-Bashforth predictor.
+ORDER = 10
+#: Tolerances of the DOP853 start-up steps.
+_START_RTOL, _START_ATOL = 1e-12, 1e-15
+
+
+def adams_coefficients(nodes) -> np.ndarray:
+    """Weights b_j with integral_0^1 p(s) ds = sum_j b_j p(s_j) for every polynomial p of
+    degree < len(nodes) (the nodes s_j in units of the step, t_n at 0), computed exactly in
+    rationals."""
+    s = [Fraction(n) for n in nodes]
+    K = len(s)
+    M = [[sj ** p for sj in s] + [Fraction(1, p + 1)] for p in range(K)]
+    for c in range(K):
+        piv = next(r for r in range(c, K) if M[r][c] != 0)
+        M[c], M[piv] = M[piv], M[c]
+        for r in range(K):
+            if r != c and M[r][c] != 0:
+                f = M[r][c] / M[c][c]
+                M[r] = [a - f * b for a, b in zip(M[r], M[c])]
+    return np.array([float(M[i][K] / M[i][i]) for i in range(K)])
+
+
+@lru_cache(maxsize=None)
+def _weights(order: int) -> tuple[np.ndarray, np.ndarray]:
+    """(predictor, corrector) weights of the PECE pair of this order."""
+    return (adams_coefficients([-j for j in range(order)]),
+            adams_coefficients([1] + [-j for j in range(order)]))
+
+
+def _amplification(z: complex, order: int) -> float:
+    """Spectral radius of one PECE step on y' = lambda y at z = h lambda."""
+    k = order
+    bP, bC = _weights(k)
+    n = k + 1
+    E = np.eye(n, dtype=complex)  # state (y_n, f_n, ..., f_{n-k+1})
+    yP = E[0] + sum(b * E[1 + j] for j, b in enumerate(bP))
+    yC = E[0] + bC[0] * z * yP + sum(b * E[1 + j] for j, b in enumerate(bC[1:]))
+    A = np.zeros((n, n), dtype=complex)
+    A[0], A[1] = yC, z * yC
+    A[2:] = E[1:k]
+    return float(np.max(np.abs(np.linalg.eigvals(A))))
+
+
+def stable_step(lams, order: int = ORDER, h_max: float = 1.0) -> float:
+    """The largest h <= h_max [s] (to 0.1 %) with h lambda in the method's stability region
+    for every eigenvalue ``lams`` [1/s] (bisection on the PECE step's spectral radius)."""
+    lams = [complex(x) for x in lams if abs(x) > 0]
+    if not lams:
+        return h_max
+
+    def ok(h):
+        return all(_amplification(h * x, order) <= 1.0 + 1e-12 for x in lams)
+
+    lo, hi = 0.0, h_max
+    if ok(hi):
+        return hi
+    while hi - lo > 1e-3 * hi:
+        mid = 0.5 * (lo + hi)
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return lo
+
+
+def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: int = ORDER,
+                  guard: float = 1e-5, amp_floor: float = 1e-4, guarded: int = 4):
+    """Integrate R runs from y0 (R, n) at t = 0 on the sampling grid (G,) (uniform spacing
+    dt, grid[0] = 0) with the step dt / m.
+
+    Args:
+        fun: ``fun(t, y, ids) -> (dy, bad)`` (see :func:`integrate_batch`).
+        full: ``full(t, y, ids) -> (dy, bad, extra)``, extra a dict of (len(ids), ...) arrays
+            (the outputs at a sample).
+        m: steps per sampling interval (>= 1); order: the predictor's order k.
+        guard, amp_floor: a run leaves when |y_C - y_P| > guard * (running max |y| +
+            amp_floor) on one of the first ``guarded`` state components.
+
+    Returns:
+        (Y (R, G, n), extras {name: (R, G, ...)} (views of sample-major arrays; the values
+        of a run that left are undefined), left (R,) bool, nfev (R,), est (R,) the
+        largest predictor-corrector difference relative to the guard's bound).
+    """
+    y0 = np.asarray(y0, dtype=float)
+    R, n = y0.shape
+    G = grid.size
+    dt = float(grid[1] - grid[0])
+    h = dt / m
+    nfine = (G - 1) * m
+    k = order
+    bP, bC = _weights(k)
+    # sample-major storage (one contiguous row of runs per sample)
+    Yg = np.full((G, R, n), np.nan)
+    extras: dict = {}
+    left = np.zeros(R, dtype=bool)
+    nfev = np.zeros(R, dtype=np.int64)
+    est = np.zeros(R)
+
+    def store(j_fine, y, ids, ds_extra):
+        _, bad, extra = ds_extra
+        g = j_fine // m
+        Yg[g, ids] = y
+        for name, val in extra.items():
+            if name not in extras:
+                extras[name] = np.empty((G, R) + val.shape[1:])
+            extras[name][g, ids] = val
+        return bad
+
+    # start-up: the first k - 1 steps by DOP853 on the fine grid
+    nstart = min(k, nfine + 1)
+    fine_start = np.arange(nstart) * h
+    if nstart > 1:
+        start = integrate_batch(fun, y0, fine_start, _START_RTOL, _START_ATOL, h)
+        left |= start.left
+        nfev += start.nfev
+        Ys = start.Y
+    else:
+        Ys = y0[:, None, :]
+    ids = np.nonzero(~left)[0]
+    hist = []
+    for j in range(nstart):
+        t = np.full(ids.size, j * h)
+        y = Ys[ids, j]
+        if j % m == 0:
+            r = full(t, y, ids)
+            bad = store(j, y, ids, r)
+            f = r[0]
+        else:
+            f, bad = fun(t, y, ids)
+        nfev[ids] += 1
+        left[ids[bad]] = True
+        hist.insert(0, f)
+    keep = ~left[ids]
+    ids = ids[keep]
+    hist = [f[keep] for f in hist]
+    y = Ys[ids, nstart - 1].copy()
+    amp = np.max(np.abs(Ys[ids, :nstart, :guarded]), axis=1)
+    if nstart < k:  # fewer steps than the order: the grid ended in the start-up
+        return _by_run(Yg, extras, left, nfev, est)
+    for j in range(k - 1, nfine):
+        if not ids.size:
+            break
+        t1 = np.full(ids.size, (j + 1) * h)
+        yP = y + h * np.tensordot(bP, np.asarray(hist), 1)
+        fP, bad = fun(t1, yP, ids)
+        yC = y + h * (bC[0] * fP + np.tensordot(bC[1:], np.asarray(hist), 1))
+        if (j + 1) % m == 0:
+            r = full(t1, yC, ids)
+            bad |= store(j + 1, yC, ids, r)
+            fC = r[0]
+        else:
+            fC, b = fun(t1, yC, ids)
+            bad |= b
+        nfev[ids] += 2
+        amp = np.maximum(amp, np.abs(yC[:, :guarded]))
+        ratio = np.max(np.abs(yC - yP)[:, :guarded] / (guard * (amp + amp_floor)), axis=1)
+        est[ids] = np.maximum(est[ids], ratio)
+        bad |= ~(ratio <= 1.0)
+        y = yC
+        hist = [fC] + hist[:-1]
+        if bad.any():
+            left[ids[bad]] = True
+            keep = ~bad
+            ids, y, amp = ids[keep], y[keep], amp[keep]
+            hist = [f[keep] for f in hist]
+    return _by_run(Yg, extras, left, nfev, est)
+
+
+def _by_run(Yg, extras, left, nfev, est):
+    """Run-major views (R, G, ...) of the sample-major arrays."""
+    Y = np.swapaxes(Yg, 0, 1)
+    return Y, {k: np.swapaxes(v, 0, 1) for k, v in extras.items()}, left, nfev, est

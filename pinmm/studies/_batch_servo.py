@@ -1,0 +1,420 @@
+"""The servo formulation vectorised over runs (the batched twin of
+:class:`pinmm.formulations.servo.ServoProblem`, same equations, same state layout).
+
+Per evaluation, for the m runs given:
+
+* inverse kinematics of the line target (the formula of :mod:`pinmm.kinematics`, in numpy);
+* the end-effector position, Jacobian J (2, 5) in {S} and dJ/dt qd from the planar chain whose
+  joint placements (arm base (c, e) in {B}, joint 2, end-effector frame) and link centres of
+  mass are read from the Pinocchio model built from the URDF (:class:`ChainGeometry`; tested
+  against ``pin.computeFrameJacobian`` and ``pin.getFrameClassicalAcceleration``);
+* the dynamics from Pinocchio's batched RNEA (``pin.rneaInParallel`` on a ``pin.ModelPool``):
+  with dynamic interaction three RNEA products per run, r0 = RNEA(q, qd, a0) with the arm
+  accelerations a0 = [0, 0, 0, G e] that keep the end effector on the line when the vehicle
+  does not accelerate, and M u1, M u2 (RNEA on the zero-gravity twin with qd = 0) for the
+  directions u1, u2 along which the arm must follow a vehicle acceleration ydd, psidd. The
+  2x2 Schur complement of the servo system is then S = [rows y and psi - b sin(psi) x of
+  (M u1, M u2)], and M qdd + h = r0 + ydd M u1 + psidd M u2 gives tau1, tau2 and the traction
+  (rows theta1, theta2, x) with no further call;
+* the suspension (harmonic road or ISO 8608 road per run, small-angle or exact deflection).
+
+A run is flagged (it must leave the batch) when its target leaves the reach, a wheel load falls
+to <= 0, the servo margin det S / det S(0) falls to the impasse threshold, the Schur complement
+becomes numerically singular, or anything is not finite.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pinocchio as pin
+
+from ..formulations.servo import SINGULAR_RCOND
+from ..kinematics import SINGULARITY_TOL, reach_limits
+from ..road import HarmonicRoad, ISO8608Road
+from ..system.model import MobileManipulator
+
+__all__ = ["ChainGeometry", "BatchServo", "Unsupported", "road_kind"]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+class Unsupported(Exception):
+    """The batch cannot take this model or option (the job goes through pinmm.simulate)."""
+
+
+def road_kind(road) -> str | None:
+    """"harmonic", "iso8608" or None (a road the batch does not vectorise)."""
+    if type(road) is HarmonicRoad:
+        return "harmonic"
+    if type(road) is ISO8608Road:
+        return "iso8608"
+    return None
+
+
+class ChainGeometry:
+    """The planar arm chain of a Pinocchio model: joint 1 at ``base`` (c, e) [m] in {B}, joint 2
+    at ``l1`` [m] along link 1, the end effector at ``l2`` [m] along link 2, the link centres of
+    mass at ``com1``, ``com2`` [m] along their links, masses ``m1``, ``m2``, ``m_B`` [kg],
+    central inertias about Z ``I_G``, ``I1``, ``I2`` [kg m^2] and the gravity ``g`` [m/s^2]
+    (along -Y), all read from ``mm.model`` (the URDF's geometry and inertias).
+
+    Raises :class:`Unsupported` when the chain is not the planar one pinmm generates (joint
+    placements with rotations or off-axis offsets)."""
+
+    def __init__(self, mm: MobileManipulator):
+        m = mm.model
+        j1, j2 = mm.joint_id("theta1"), mm.joint_id("theta2")
+        root = mm.joint_id("root")
+        fee = mm.frame_id("end_effector")
+        if m.nq != 5 or m.nv != 5 or m.parents[j1] != root or m.parents[j2] != j1 \
+                or m.frames[fee].parentJoint != j2:
+            raise Unsupported("the batch needs the chain root -> theta1 -> theta2 -> end effector")
+        P1, P2, Pe = m.jointPlacements[j1], m.jointPlacements[j2], m.frames[fee].placement
+        for name, pl in (("joint 1", P1), ("joint 2", P2), ("end effector", Pe)):
+            if not np.allclose(pl.rotation, np.eye(3), rtol=0, atol=1e-15):
+                raise Unsupported(f"the {name} placement is rotated")
+        if abs(P2.translation[1]) > 1e-15 or abs(Pe.translation[1]) > 1e-15 \
+                or np.any(np.abs([P1.translation[2], P2.translation[2], Pe.translation[2]]) > 0):
+            raise Unsupported("the arm links are not along their x axes in the plane")
+        I0, I1, I2 = m.inertias[root], m.inertias[j1], m.inertias[j2]
+        if np.any(np.abs(I0.lever) > 0) or abs(I1.lever[1]) > 0 or abs(I2.lever[1]) > 0:
+            raise Unsupported("centres of mass off the link axes")
+        gv = np.asarray(m.gravity.linear)
+        if gv[0] != 0.0 or gv[2] != 0.0:
+            raise Unsupported("gravity not along -Y")
+        self.base = (float(P1.translation[0]), float(P1.translation[1]))
+        self.l1 = float(P2.translation[0])
+        self.l2 = float(Pe.translation[0])
+        self.com1, self.com2 = float(I1.lever[0]), float(I2.lever[0])
+        self.m_B, self.m1, self.m2 = float(I0.mass), float(I1.mass), float(I2.mass)
+        self.I_G = float(I0.inertia[2, 2])
+        self.I1, self.I2 = float(I1.inertia[2, 2]), float(I2.inertia[2, 2])
+        self.g = float(-gv[1])
+
+    def points(self, x, y, psi, th1, th2):
+        """Joint 1 (p0), joint 2 (p2) and end effector (ee) in {S} [m], each (X, Y) arrays,
+        and the absolute angles (psi + theta1, psi + theta1 + theta2) [rad]."""
+        c, e = self.base
+        cp, sp = np.cos(psi), np.sin(psi)
+        p0 = (x + cp * c - sp * e, y + sp * c + cp * e)
+        a1 = psi + th1
+        a2 = a1 + th2
+        c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
+        p2 = (p0[0] + self.l1 * c1, p0[1] + self.l1 * s1)
+        ee = (p2[0] + self.l2 * c2, p2[1] + self.l2 * s2)
+        return p0, p2, ee, (c1, s1, c2, s2)
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """J (m, 2, 5) of the end effector in {S} for configurations q (m, 5) [m/m, m/rad]."""
+        x, y, psi, th1, th2 = q.T
+        p0, p2, ee, _ = self.points(x, y, psi, th1, th2)
+        J = np.zeros((q.shape[0], 2, 5))
+        J[:, 0, 0] = 1.0
+        J[:, 1, 1] = 1.0
+        for col, (ox, oy) in zip((2, 3, 4), ((x, y), p0, p2)):
+            J[:, 0, col] = -(ee[1] - oy)
+            J[:, 1, col] = ee[0] - ox
+        return J
+
+    def bias_acceleration(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """dJ/dt qd (m, 2) [m/s^2] in {S}: the end effector's classical acceleration for qdd =
+        0 (q, qd (m, 5))."""
+        x, y, psi, th1, th2 = q.T
+        p0, p2, ee, _ = self.points(x, y, psi, th1, th2)
+        w0 = qd[:, 2]
+        w1 = w0 + qd[:, 3]
+        w2 = w1 + qd[:, 4]
+        ax = -(w0 * w0 * (p0[0] - x) + w1 * w1 * (p2[0] - p0[0]) + w2 * w2 * (ee[0] - p2[0]))
+        ay = -(w0 * w0 * (p0[1] - y) + w1 * w1 * (p2[1] - p0[1]) + w2 * w2 * (ee[1] - p2[1]))
+        return np.column_stack([ax, ay])
+
+
+def _rnea(pool, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
+    """Pinocchio's RNEA for the columns of q, v, a (5, m) on one thread: (5, m)."""
+    return np.reshape(pin.rneaInParallel(1, pool, q, v, a), (5, q.shape[1]))
+
+
+class _IsoRoads:
+    """ISO 8608 roads of the runs (same band and harmonic count, each its own phases),
+    height and slope evaluated for all runs at once: sum_k A_k cos(2 pi n_k X_r + phi_rk) by
+    the factorisation exp(i 2 pi n_k X) = exp(i 2 pi (n_0 + dn B a) X) exp(i 2 pi dn b X),
+    k = a B + b (as :mod:`pinmm.road.iso8608` does per road)."""
+
+    def __init__(self, roads):
+        r0 = roads[0]
+        for r in roads:
+            if (r.n_min, r.n_max, r.n_harmonics) != (r0.n_min, r0.n_max, r0.n_harmonics):
+                raise Unsupported("ISO 8608 roads of one batch must share band and harmonics")
+        n = np.asarray(r0.frequencies, dtype=float)
+        N = n.size
+        B = math.isqrt(N - 1) + 1
+        Na = -(-N // B)
+        w = 2.0 * np.pi * n
+        C = np.array([np.asarray(r.amplitudes) * np.exp(1j * np.asarray(r.phases))
+                      for r in roads])  # (R, N)
+        def blocks(coef):  # (R, N) -> (R, B, Na): k = a B + b at [b, a]
+            pad = np.zeros((len(roads), Na * B), dtype=complex)
+            pad[:, :N] = coef
+            return pad.reshape(-1, Na, B).transpose(0, 2, 1)
+
+        Ch, Cs = blocks(C), blocks(1j * w * C)
+        self.mats = np.ascontiguousarray(np.concatenate([Ch, Cs], axis=2))  # (R, B, 2 Na)
+        self.B, self.Na = B, Na
+        self.iw = 1j * np.concatenate([2.0 * np.pi * r0.dn * np.arange(B),
+                                       2.0 * np.pi * (r0.dn * B * np.arange(Na) + n[0])])
+
+    def height_slope(self, ids: np.ndarray, X: np.ndarray):
+        """(U, dU/dX) (m, 2) at the positions X (m, 2) [m] of the runs ``ids``."""
+        e = np.exp(X[:, :, None] * self.iw)  # (m, 2, B + Na)
+        zb, za = e[:, :, :self.B], e[:, :, self.B:]
+        P = np.matmul(zb, self.mats[ids])  # (m, 2, 2 Na)
+        U = np.einsum("mwa,mwa->mw", P[:, :, :self.Na], za).real
+        S = np.einsum("mwa,mwa->mw", P[:, :, self.Na:], za).real
+        return U, S
+
+
+class _Sub:
+    """Per-run parameter arrays of a subset of the runs."""
+
+
+class BatchServo:
+    """The servo right-hand side for R runs that share the Pinocchio model ``mm`` (the URDF and
+    its rigid-body parameters).
+
+    Args:
+        mm: the :class:`pinmm.MobileManipulator` of the runs' rigid bodies.
+        runs: per run a dict with ``params`` (:class:`pinmm.Params`), ``task`` (a resolved
+            :class:`pinmm.StraightLine`), ``elbow`` (+1 / -1), ``road`` (harmonic or ISO 8608).
+        interaction: with or without the arm's reaction on the vehicle.
+        deflection: "small_angle" or "exact".
+        impasse_tol: the servo-margin threshold at which a run leaves the batch.
+    """
+
+    def __init__(self, mm: MobileManipulator, runs: list, interaction: bool, deflection: str,
+                 impasse_tol: float):
+        self.geo = geo = ChainGeometry(mm)
+        self.interaction = bool(interaction)
+        self.small_angle = deflection == "small_angle"
+        self.impasse_tol = float(impasse_tol)
+        self.pool = pin.ModelPool(mm.model, 1)
+        m0 = mm.model.copy()
+        m0.gravity = pin.Motion.Zero()
+        self.pool0 = pin.ModelPool(m0, 1)
+        R = len(runs)
+        self.R = R
+        get = lambda f: np.array([f(r) for r in runs], dtype=float)  # noqa: E731
+        self.v = get(lambda r: r["params"].v)
+        cphi = get(lambda r: r["task"].direction[0])
+        sphi = get(lambda r: r["task"].direction[1])
+        vf = get(lambda r: r["task"].v_f)
+        self.vfc, self.vfs = vf * cphi, vf * sphi
+        self.alpha = get(lambda r: r["task"].alpha)
+        self.beta = get(lambda r: r["task"].beta)
+        self.elbow = get(lambda r: r["elbow"])
+        self.k1, self.c1 = get(lambda r: r["params"].k1), get(lambda r: r["params"].c1)
+        self.k2, self.c2 = get(lambda r: r["params"].k2), get(lambda r: r["params"].c2)
+        self.xb1 = get(lambda r: -r["params"].b)
+        self.xb2 = get(lambda r: r["params"].a - r["params"].b)
+        self.bt = get(lambda r: r["params"].b)  # traction at the rear axle
+        self.pre1 = get(lambda r: r["params"].static_preload[0])
+        self.pre2 = get(lambda r: r["params"].static_preload[1])
+        self.weight = get(lambda r: r["params"].m_B * r["params"].g)
+        self.m_B = get(lambda r: r["params"].m_B)
+        self.I_G = get(lambda r: r["params"].I_G)
+        kinds = {road_kind(r["road"]) for r in runs}
+        if len(kinds) != 1 or None in kinds:
+            raise Unsupported("one batch takes one road kind (harmonic or ISO 8608)")
+        self.road_kind = kinds.pop()
+        if self.road_kind == "harmonic":
+            self.kw = get(lambda r: r["road"].wavenumber)
+            self.U0 = get(lambda r: r["road"].U0)
+            self.ph = get(lambda r: r["road"].phase)
+        else:
+            self.iso = _IsoRoads([r["road"] for r in runs])
+        inner, outer = reach_limits(geo.l1, geo.l2)
+        self.lo2 = (inner + SINGULARITY_TOL) ** 2
+        self.hi2 = (outer - SINGULARITY_TOL) ** 2
+        self.det0 = np.ones(R)
+        self._names = ("v", "vfc", "vfs", "alpha", "beta", "elbow", "k1", "c1", "k2", "c2",
+                       "xb1", "xb2", "bt", "pre1", "pre2", "weight", "m_B", "I_G", "det0") + \
+            (("kw", "U0", "ph") if self.road_kind == "harmonic" else ())
+        self._cache = (None, None)
+
+    def _sub(self, ids: np.ndarray) -> _Sub:
+        key, sub = self._cache
+        if key is not None and key.shape == ids.shape and np.array_equal(key, ids):
+            return sub
+        sub = _Sub()
+        for name in self._names:
+            setattr(sub, name, getattr(self, name)[ids])
+        self._cache = (ids.copy(), sub)
+        return sub
+
+    def set_reference(self, s0: np.ndarray) -> np.ndarray:
+        """Evaluate at t = 0 and keep each run's Schur determinant as its margin reference;
+        returns the runs flagged at the start."""
+        ids = np.arange(self.R)
+        self.det0 = np.ones(self.R)
+        self._cache = (None, None)
+        _, bad, extra = self.evaluate(np.zeros(self.R), s0, ids, full=True, check_margin=False)
+        if self.interaction:
+            self.det0 = np.where(np.isfinite(extra["det"]), extra["det"], 1.0)
+        self._cache = (None, None)
+        return bad
+
+    def road(self, P: _Sub, ids: np.ndarray, x: np.ndarray, v: np.ndarray):
+        """(U1, U2, dU1, dU2) [m, m/s] under the rear and front axles."""
+        if self.road_kind == "harmonic":
+            a1 = P.kw * (x + P.xb1) + P.ph
+            a2 = P.kw * (x + P.xb2) + P.ph
+            kv = P.U0 * P.kw * v
+            return P.U0 * np.sin(a1), P.U0 * np.sin(a2), kv * np.cos(a1), kv * np.cos(a2)
+        U, S = self.iso.height_slope(ids, np.column_stack([x + P.xb1, x + P.xb2]))
+        return U[:, 0], U[:, 1], S[:, 0] * v, S[:, 1] * v
+
+    def __call__(self, t, s, ids):
+        ds, bad, _ = self.evaluate(t, s, ids)
+        return ds, bad
+
+    def full(self, t, s, ids):
+        """(ds, bad, extra): :meth:`evaluate` with the outputs of a sample."""
+        return self.evaluate(t, s, ids, full=True)
+
+    def evaluate(self, t: np.ndarray, s: np.ndarray, ids: np.ndarray, full: bool = False,
+                 check_margin: bool = True):
+        """(ds (m, 7), bad (m,), extra) at the times t (m,) [s] and states s (m, 7) of the
+        runs ``ids``; ``extra`` (with ``full``) holds q, qd, qdd (m, 5), tau (m, 2), f, F
+        (m, 2), det, ee (m, 2), wrench (m, 3), energy, heights (m, 2)."""
+        P = self._sub(ids)
+        geo = self.geo
+        with np.errstate(all="ignore"):
+            return self._evaluate(P, geo, t, s, ids, full, check_margin)
+
+    def _evaluate(self, P, geo, t, s, ids, full, check_margin):
+        y, psi, dy, dpsi = s[:, 0], s[:, 1], s[:, 2], s[:, 3]
+        v = P.v
+        x = v * t
+        X = P.vfc * t
+        Y = P.alpha * X + P.beta
+        vX, vY = P.vfc, P.vfs
+        # inverse kinematics (pinmm.kinematics.inverse_kinematics, vectorised)
+        c0, e0 = geo.base
+        l1, l2 = geo.l1, geo.l2
+        cp, sp = np.cos(psi), np.sin(psi)
+        dxr = X - (x + cp * c0 - sp * e0)
+        dyr = Y - (y + sp * c0 + cp * e0)
+        rx, ry = cp * dxr + sp * dyr, -sp * dxr + cp * dyr
+        dd = rx * rx + ry * ry
+        bad = ~((self.lo2 < dd) & (dd < self.hi2))
+        c2 = np.clip((dd - l1 * l1 - l2 * l2) / (2.0 * l1 * l2), -1.0, 1.0)
+        th2 = np.copysign(np.arccos(c2), P.elbow)
+        th1 = np.arctan2(ry, rx) - np.arctan2(l2 * np.sin(th2), l1 + l2 * c2)
+        p0, p2, ee, (ca1, sa1, ca2, sa2) = geo.points(x, y, psi, th1, th2)
+        # Jacobian columns (J00 = J11 = 1, J01 = J10 = 0)
+        J02, J12 = -(ee[1] - y), ee[0] - x
+        J03, J13 = -(ee[1] - p0[1]), ee[0] - p0[0]
+        J04, J14 = -(ee[1] - p2[1]), ee[0] - p2[0]
+        det = J03 * J14 - J04 * J13
+        r0 = vX - (v + J02 * dpsi)
+        r1 = vY - (dy + J12 * dpsi)
+        g00, g01, g10, g11 = J14 / det, -J04 / det, -J13 / det, J03 / det
+        thd1 = g00 * r0 + g01 * r1
+        thd2 = g10 * r0 + g11 * r1
+        w1 = dpsi + thd1
+        w2 = w1 + thd2
+        aex = -(dpsi * dpsi * (p0[0] - x) + w1 * w1 * (p2[0] - p0[0]) + w2 * w2 * (ee[0] - p2[0]))
+        aey = -(dpsi * dpsi * (p0[1] - y) + w1 * w1 * (p2[1] - p0[1]) + w2 * w2 * (ee[1] - p2[1]))
+        e0_, e1_ = -aex, -aey  # the line's acceleration is zero
+        # suspension
+        U1, U2, dU1, dU2 = self.road(P, ids, x, v)
+        if self.small_angle:
+            s1, ds1, s2, ds2 = P.xb1 * psi, P.xb1 * dpsi, P.xb2 * psi, P.xb2 * dpsi
+        else:
+            s1, ds1 = P.xb1 * sp, P.xb1 * cp * dpsi
+            s2, ds2 = P.xb2 * sp, P.xb2 * cp * dpsi
+        F1 = P.k1 * (U1 - y - s1) + P.c1 * (dU1 - dy - ds1)
+        F2 = P.k2 * (U2 - y - s2) + P.c2 * (dU2 - dy - ds2)
+        bad |= ~((P.pre1 + F1 > 0.0) & (P.pre2 + F2 > 0.0))
+        Mv = P.xb1 * F1 + P.xb2 * F2
+        P_ext = F1 * (dy + P.xb1 * cp * dpsi) + F2 * (dy + P.xb2 * cp * dpsi)
+        m = t.size
+        q = np.empty((5, m))
+        q[0], q[1], q[2], q[3], q[4] = x, y, psi, th1, th2
+        qd = np.empty((5, m))
+        qd[0], qd[1], qd[2], qd[3], qd[4] = v, dy, dpsi, thd1, thd2
+        detS = None
+        if self.interaction:
+            Fv = F1 + F2 + P.weight
+            Ge0, Ge1 = g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_
+            H00, H01 = g01, g00 * J02 + g01 * J12
+            H10, H11 = g11, g10 * J02 + g11 * J12
+            a0 = np.zeros((5, m))
+            a0[3], a0[4] = Ge0, Ge1
+            u = np.zeros((5, 2 * m))
+            u[1, :m] = 1.0
+            u[2, m:] = 1.0
+            u[3, :m], u[4, :m], u[3, m:], u[4, m:] = -H00, -H10, -H01, -H11
+            rh = _rnea(self.pool, q, qd, a0)
+            qq = np.concatenate([q, q], axis=1)
+            Mu = _rnea(self.pool0, qq, np.zeros((5, 2 * m)), u)
+            c1, c2 = Mu[:, :m], Mu[:, m:]
+            bs = P.bt * sp
+            S00, S01 = c1[1], c2[1]
+            S10, S11 = c1[2] - bs * c1[0], c2[2] - bs * c2[0]
+            R0 = -(rh[1] - Fv)
+            R1 = -(rh[2] - Mv * cp - bs * rh[0])
+            detS = S00 * S11 - S01 * S10
+            rcond = 2.0 * np.abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
+            bad |= ~(rcond > SINGULAR_RCOND)
+            if check_margin:
+                bad |= ~(detS / P.det0 > self.impasse_tol)
+            ydd = (S11 * R0 - S01 * R1) / detS
+            psidd = (-S10 * R0 + S00 * R1) / detS
+            th1dd = Ge0 - H00 * ydd - H01 * psidd
+            th2dd = Ge1 - H10 * ydd - H11 * psidd
+            gen = rh + ydd * c1 + psidd * c2  # M qdd + h (the vehicle's weight included)
+            f, tau1, tau2 = gen[0], gen[3], gen[4]
+        else:
+            ydd = (F1 + F2) / P.m_B
+            psidd = Mv * cp / P.I_G
+            cc0 = e0_ - J02 * psidd
+            cc1 = e1_ - ydd - J12 * psidd
+            th1dd = g00 * cc0 + g01 * cc1
+            th2dd = g10 * cc0 + g11 * cc1
+            f = tau1 = tau2 = np.zeros(m)
+        P_f = f * (v + P.bt * sp * dpsi)
+        P_a = tau1 * thd1 + tau2 * thd2
+        ds = np.column_stack([dy, dpsi, ydd, psidd, P_ext, P_f, P_a])
+        bad |= ~np.isfinite(ds).all(axis=1)
+        if not full:
+            return ds, bad, None
+        qdd = np.empty((5, m))
+        qdd[0], qdd[1], qdd[2], qdd[3], qdd[4] = 0.0, ydd, psidd, th1dd, th2dd
+        if not self.interaction:  # what the actuators and the traction would need
+            gen = _rnea(self.pool, q, qd, qdd)
+            f, tau1, tau2 = gen[0], gen[3], gen[4]
+        # the force of the base on link 1 (the joint-1 force of RNEA): the whole system's
+        # x, y force rows minus the vehicle's m_B (xdd, ydd + g), rotated into {0}
+        Fx = gen[0]
+        Fy = gen[1] - geo.m_B * (ydd + geo.g)
+        # kinetic energy of the rigid bodies (masses, centres of mass and inertias of the
+        # Pinocchio model): 1/2 m |v_c|^2 + 1/2 I_c w^2 each
+        v0x, v0y = v - dpsi * (p0[1] - y), dy + dpsi * (p0[0] - x)
+        v2x, v2y = v0x - w1 * (p2[1] - p0[1]), v0y + w1 * (p2[0] - p0[0])
+        vc1x, vc1y = v0x - w1 * geo.com1 * sa1, v0y + w1 * geo.com1 * ca1
+        vc2x, vc2y = v2x - w2 * geo.com2 * sa2, v2y + w2 * geo.com2 * ca2
+        kinetic = 0.5 * (geo.m_B * (v * v + dy * dy) + geo.I_G * dpsi * dpsi
+                         + geo.m1 * (vc1x * vc1x + vc1y * vc1y) + geo.I1 * w1 * w1
+                         + geo.m2 * (vc2x * vc2x + vc2y * vc2y) + geo.I2 * w2 * w2)
+        Yc1 = p0[1] + geo.com1 * sa1
+        Yc2 = p2[1] + geo.com2 * sa2
+        energy = kinetic + geo.g * (geo.m1 * Yc1 + geo.m2 * Yc2)
+        extra = {"q": q.T, "qd": qd.T, "qdd": qdd.T, "tau": np.column_stack([tau1, tau2]),
+                 "f": f, "F": np.column_stack([F1, F2]),
+                 "det": detS if detS is not None else np.full(m, np.nan),
+                 "ee": np.column_stack(ee),
+                 "wrench": np.column_stack([cp * Fx + sp * Fy, -sp * Fx + cp * Fy, tau1]),
+                 "energy": energy, "heights": np.column_stack([U1, U2])}
+        return ds, bad, extra
