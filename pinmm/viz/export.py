@@ -12,6 +12,7 @@ from pathlib import Path
 
 from .._checks import check_output_path, output_path
 from ..errors import InputError, ViewerError
+from ..signals import SIGNALS
 from ..system.model import MobileManipulator
 from ._meshcat import import_meshcat
 from .scene import COLORS, GROUND_OFFSET, ROOT_NODE, build_scene, check_result
@@ -31,6 +32,11 @@ class Recorder:
         self.messages: list[bytes] = []
 
     def send(self, command) -> None:
+        """Keep ``command`` (msgpack bytes appended to ``messages``) instead of sending it.
+
+        Args:
+            command: a meshcat command object (from ``meshcat.commands``), with ``lower()``.
+        """
         import umsgpack
         self.messages.append(umsgpack.packb(command.lower()))
 
@@ -45,6 +51,10 @@ def _main_js() -> str:
         return path.read_text(encoding="utf-8")
     except OSError as exc:
         raise ViewerError(f"cannot read meshcat's viewer script {path}: {exc}") from exc
+
+
+#: Short names of the coordinates in the legend (units from the signal registry).
+_SHORT = {"y": "heave", "psi": "pitch", "theta1": "angle", "theta2": "angle"}
 
 
 def _legend_html(result, info, title) -> str:
@@ -63,18 +73,24 @@ def _legend_html(result, info, title) -> str:
     if title is None:
         name = getattr(task, "name", "") or "Mobile manipulator"
         title = f"{name}: {mode} dynamic interaction"
-    sub = (f"v = {p.v:g} m/s, road U0 = {p.U0:g} m, wavelength = {p.wavelength:g} m; "
+    road = getattr(result, "road", None)
+    road_text = (road.describe() if callable(getattr(road, "describe", None))
+                 else f"road U0 = {p.U0:g} m, wavelength = {p.wavelength:g} m")
+    sub = (f"v = {p.v:g} m/s, {road_text}; "
            f"t = 0 to {info['duration']:.3g} s, {info['samples']} samples "
            f"(dt = {info['dt']:.3g} s), elbow {getattr(result, 'elbow', 1):+d}")
+
+    def named(*names):  # "heave y [m], pitch psi [rad]": units from the signal registry
+        return ", ".join(f"{_SHORT[n]} {n} [{SIGNALS[n].unit}]" for n in names)
     wheels = ("wheels (weightless, on the road; airborne heights from the result)"
               if getattr(result, "wheel_heights", None) is not None
               else "wheels (weightless, on the road)")
     rows = "".join([
-        sw("vehicle", "vehicle body (heave y, pitch psi)"),
+        sw("vehicle", f"vehicle body ({named('y', 'psi')})"),
         sw("arm_base", "arm base column, from the body up to joint 1 at (c, e) in {B}"),
         sw("wheel", wheels),
-        sw("link1", "link 1 (theta1)"),
-        sw("link2", "link 2 (theta2)"),
+        sw("link1", f"link 1 ({named('theta1')})"),
+        sw("link2", f"link 2 ({named('theta2')})"),
         sw("end_effector", "end effector"),
         sw("trace", "end-effector path so far", "line"),
         sw("desired", f"desired line {line}", "dash"),
@@ -153,7 +169,14 @@ var viewer = new MeshCat.Viewer(document.getElementById("meshcat-pane"));
 
 def page_html(messages, result, info, title=None) -> str:
     """The page replaying the meshcat command ``messages`` (msgpack bytes), with the legend
-    of ``result`` and the scene description ``info`` (from :func:`build_scene`)."""
+    of ``result`` and the scene description ``info`` (from :func:`build_scene`).
+
+    Args:
+        messages: the recorded meshcat commands (msgpack bytes each), replayed in order.
+        result: the :class:`pinmm.SimulationResult` the legend describes.
+        info: the scene description dict returned by :func:`build_scene`.
+        title: the page's title (default None: "pinmm: " and the task's name).
+    """
     panel = _legend_html(result, info, title)
     commands = ",\n".join('"' + base64.b64encode(m).decode("ascii") + '"' for m in messages)
     root_path = json.dumps([s for s in ROOT_NODE.split("/") if s])
@@ -196,7 +219,21 @@ def _check_model(model, result):
 
 def record_scene(result, *, model=None, road=None, follow: bool = True):
     """(meshcat commands as msgpack bytes, scene description) of :func:`build_scene` for
-    ``result``, recorded without any server."""
+    ``result``, recorded without any server.
+
+    Args:
+        result: a :class:`pinmm.SimulationResult` (checked by :func:`check_result`).
+        model: the :class:`pinmm.MobileManipulator` to draw (default: built from
+            ``result.params``; a model with other parameters is replaced by one with the
+            result's).
+        road: the road, with ``height(X)`` [m] of X [m] in {S} (default: the result's road if
+            it has one, else the model's).
+        follow: the camera follows the vehicle (True, the default) or stays framed on the
+            first sample.
+
+    Raises:
+        InputError: ``result``, ``model`` or ``road`` is invalid.
+    """
     meshcat = import_meshcat()
     check_result(result)
     model = _check_model(model, result)
@@ -208,7 +245,18 @@ def record_scene(result, *, model=None, road=None, follow: bool = True):
 
 def scene_html(result, *, model=None, road=None, follow: bool = True,
                title: str | None = None) -> str:
-    """The self-contained HTML page of :func:`export_html`, as a string (no server needed)."""
+    """The self-contained HTML page of :func:`export_html`, as a string (no server needed).
+
+    Args:
+        result: a :class:`pinmm.SimulationResult`.
+        model: the :class:`pinmm.MobileManipulator` to draw (default: built from
+            ``result.params``).
+        road: the road, with ``height(X)`` [m] of X [m] in {S} (default: the result's road if
+            it has one, else the model's).
+        follow: the camera follows the vehicle (True, the default) or stays framed on the
+            first sample.
+        title: the page's title (default None: from the task).
+    """
     messages, info = record_scene(result, model=model, road=road, follow=follow)
     return page_html(messages, result, info, title)
 
