@@ -15,7 +15,9 @@ from ..signals import SIGNALS
 
 __all__ = ["T_END", "EX1_WINDOW", "STEADY_WINDOW", "EX2_EARLY", "EX2_LATE", "START_STEPS",
            "DEFAULT_SPEEDS", "LINEAR_SPEEDS", "EX2_END_T", "NAMES", "PREFIXES", "DISPLAY",
-           "display", "unit"]
+           "display", "unit", "ROAD_SPEED_RANGE", "ROAD_TABLE_SPEEDS", "LIFT_OFF_SPEEDS",
+           "LIFT_OFF_LINEAR_SPEEDS", "LIFT_OFF_REL_TOL", "LIFT_OFF_T_SETTLE", "LIFT_OFF_DT", "ISO_SPEEDS", "ISO_CLASSES",
+           "ISO_EXTRA_CLASSES", "ISO_BAND", "LIKELY_P", "speed_grid"]
 
 #: Duration of each example run [s] (the paper's figures span 10 s).
 T_END = 10.0
@@ -38,6 +40,48 @@ LINEAR_SPEEDS = 400
 #: Horizon [s] of the Example 2 runs "to their end" (past the paper's 10 s): every run of
 #: Example 2 stops before it (impasse, arm singular or target out of reach).
 EX2_END_T = 14.0
+
+#: Speed range [m/s] of the real-road sections (lift-off map and ISO 8608 classes).
+ROAD_SPEED_RANGE = (0.05, 1.5)
+#: Speeds [m/s] of the real-road tables; every grid of that section contains them exactly.
+ROAD_TABLE_SPEEDS = (0.3, 0.7, 1.0, 1.5)
+#: Speeds [m/s] of the time-domain lift-off map (root-finding on U0 of bilateral runs):
+#: 0.05 m/s and 0.1 to 1.5 m/s in steps of 0.1 m/s (16 speeds, the table speeds among them).
+LIFT_OFF_SPEEDS = np.concatenate([[0.05], np.round(np.arange(1, 16) * 0.1, 12)])
+#: Number of speeds of the linear lift-off map (cheap: one frequency response).
+LIFT_OFF_LINEAR_SPEEDS = 300
+#: Relative width of the time-domain lift-off bracket on U0.
+LIFT_OFF_REL_TOL = 5e-3
+#: Settling time [s] and sampling interval [s] of the time-domain lift-off runs (then the
+#: smallest wheel load is taken over the sweep's steady window, two road periods, >= 3 s).
+LIFT_OFF_T_SETTLE, LIFT_OFF_DT = 5.0, 0.01
+#: Number of speeds of the ISO 8608 random response.
+ISO_SPEEDS = 200
+#: The ISO 8608 classes of the figure and the table.
+ISO_CLASSES = ("A", "B", "C", "D", "E")
+#: Rougher classes, computed only to say from which class on lift-off becomes likely.
+ISO_EXTRA_CLASSES = ("F", "G", "H")
+#: Band (n_min, n_max) [cycles/m] of the ISO 8608 roads (the ISO8608Road default).
+ISO_BAND = (0.05, 10.0)
+#: A lift-off probability P(N1 < 0 or N2 < 0) [-] at or above which lift-off is "likely".
+LIKELY_P = 0.01
+
+
+def speed_grid(n: int, marks=ROAD_TABLE_SPEEDS, lo: float = ROAD_SPEED_RANGE[0],
+               hi: float = ROAD_SPEED_RANGE[1]) -> np.ndarray:
+    """``n`` equally spaced speeds [m/s] from ``lo`` to ``hi`` with each of ``marks`` in it
+    exactly: a grid point within 1e-9 m/s of a mark becomes the mark, any other mark is
+    added (sorted, without duplicates)."""
+    g = np.linspace(lo, hi, int(n))
+    extra = []
+    for m in marks:
+        i = int(np.argmin(np.abs(g - m)))
+        if abs(g[i] - m) <= 1e-9:
+            g[i] = m
+        else:
+            extra.append(float(m))
+    return np.unique(np.concatenate([g, extra]))
+
 
 #: The four generalized coordinates the paper plots and the report compares.
 NAMES = ("y", "psi", "theta1", "theta2")

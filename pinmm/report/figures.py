@@ -1,5 +1,5 @@
 """Figures of the report that :mod:`pinmm.plots` does not draw: the servo margin of Example 2
-run to its end. Each function returns a :class:`matplotlib.figure.Figure` built without
+run to its end, the lift-off map and the RMS response to ISO 8608 roads. Each function returns a :class:`matplotlib.figure.Figure` built without
 pyplot (rendered with Agg by ``fig.savefig``); labels and units come from the signal registry
 (:data:`pinmm.signals.SIGNALS`)."""
 
@@ -12,9 +12,13 @@ from matplotlib.figure import Figure
 
 from ..errors import InputError
 from ..signals import SIGNALS
-from .definitions import T_END
+from .definitions import ISO_CLASSES, LIKELY_P, T_END
 
-__all__ = ["servo_margin_figure", "stop_point"]
+__all__ = ["servo_margin_figure", "stop_point", "lift_off_figure", "iso8608_figure",
+           "stopped_spans", "P_FLOOR"]
+
+#: Lift-off probabilities below this [-] are drawn at it (a log axis cannot show 0).
+P_FLOOR = 1e-30
 
 _COLORS = ("tab:blue", "tab:green", "tab:purple", "tab:orange")
 
@@ -74,4 +78,150 @@ def servo_margin_figure(runs: dict, title: str = "Example 2 run to its end") -> 
     ax.set_title(f"{title}: servo margin with dynamic interaction", fontsize=10)
     ax.grid(True, which="both", alpha=0.3)
     ax.legend(loc="best", fontsize=7)
+    return fig
+
+
+def stopped_spans(speeds, stopped) -> list[tuple[float, float]]:
+    """Speed intervals [m/s] covering each run of consecutive ``stopped`` speeds (sorted
+    ``speeds``, bool mask), from the midpoint to the neighbouring speed below to the midpoint
+    to the one above (the end speed itself at either end of the range)."""
+    v = np.asarray(speeds, dtype=float)
+    st = np.asarray(stopped, dtype=bool)
+    spans, i = [], 0
+    while i < v.size:
+        if not st[i]:
+            i += 1
+            continue
+        j = i
+        while j + 1 < v.size and st[j + 1]:
+            j += 1
+        lo = v[i] if i == 0 else 0.5 * (v[i - 1] + v[i])
+        hi = v[j] if j == v.size - 1 else 0.5 * (v[j] + v[j + 1])
+        spans.append((float(lo), float(hi)))
+        i = j + 1
+    return spans
+
+
+def lift_off_figure(maps: dict, title: str = "Example 1, v_f = v") -> Figure:
+    """The lift-off map: the smallest road amplitude U0 [m] (log axis) at which a wheel leaves
+    the ground against the travel speed v [m/s], one curve per map of ``maps`` (keys
+    "linear_with", "linear_without", "time_with", "time_without" of
+    :func:`pinmm.report.runs.real_road_runs`, values
+    :class:`pinmm.studies.liftoff.LiftOffMap`): linear estimates as lines, time-domain values
+    as markers on lines; with interaction solid, without dashed. Speeds where a time-domain
+    run stops (the arm leaves its workspace or is singular) before a wheel lifts are hatched
+    and marked with a cross at the linear estimate, which is then not reachable.
+
+    Raises:
+        InputError: ``maps`` holds none of those keys.
+    """
+    styles = {"linear_with": ("tab:blue", "-", None), "linear_without": ("tab:blue", "--", None),
+              "time_with": ("tab:red", "-", "o"), "time_without": ("tab:red", "--", "s")}
+    chosen = {k: m for k, m in maps.items() if k in styles}
+    if not chosen:
+        raise InputError(f"maps {sorted(maps)} hold none of {sorted(styles)}")
+    fig = Figure(figsize=(7.5, 4.5), layout="constrained")
+    ax = fig.subplots()
+    for key, m in chosen.items():
+        color, ls, marker = styles[key]
+        ok = np.isfinite(m.U0)
+        inter = "with" if m.interaction else "without"
+        label = (f"{m.method}, {inter} interaction" if m.method == "linear" else
+                 f"time domain (bilateral runs), {inter} interaction")
+        ax.plot(m.speeds[ok], m.U0[ok], ls=ls, color=color, marker=marker, ms=5,
+                mfc="none" if key == "time_without" else color, lw=1.4 if marker else 1.2,
+                label=label)
+    # speeds where a time-domain run stopped before a wheel lifted
+    hatched, crossed, spans = False, False, set()
+    for key in ("time_with", "time_without"):
+        m = chosen.get(key)
+        if m is None:
+            continue
+        stopped = np.array([st != "finished" for st in m.status])
+        if not stopped.any():
+            continue
+        for lo, hi in stopped_spans(m.speeds, stopped):
+            if (lo, hi) in spans:
+                continue
+            spans.add((lo, hi))
+            ax.axvspan(lo, hi, facecolor="none", edgecolor="0.6", hatch="//", lw=0.0,
+                       label=None if hatched else "a time-domain run stops first (arm "
+                       "leaves its workspace or is singular): no lift-off")
+            hatched = True
+        lin = chosen.get("linear_with" if m.interaction else "linear_without")
+        if lin is not None:
+            u = np.interp(m.speeds[stopped], lin.speeds, lin.U0)
+            ax.plot(m.speeds[stopped], u, "x", color="k", ms=8,
+                    label=None if crossed else "linear estimate not reached (the run stops "
+                    "first)")
+            crossed = True
+    ax.set_yscale("log")
+    ax.set_xlabel("travel speed v [m/s] (v_f = v)")
+    ax.set_ylabel("lift-off road amplitude U0 [m]")
+    ax.set_title(f"Lift-off map, {title}: smallest road amplitude that lifts a wheel",
+                 fontsize=10)
+    ax.grid(True, which="both", alpha=0.3)
+    ax.legend(loc="best", fontsize=7)
+    return fig
+
+
+def iso8608_figure(responses: dict, classes=ISO_CLASSES,
+                   outputs=("y", "psi", "tau1", "tau2")) -> Figure:
+    """RMS of ``outputs`` (display units of the signal registry: y [m], psi [deg],
+    tau1, tau2 [N m]) and the probability that a wheel is unloaded, P(N1 < 0 or N2 < 0) [-]
+    (log axis, values below :data:`P_FLOOR` drawn at it; the level :data:`LIKELY_P` dotted),
+    against the travel speed v [m/s]
+    for the ISO 8608 ``classes`` of ``responses`` (class -> :class:`pinmm.linear.RandomResponse`).
+
+    Raises:
+        InputError: ``responses`` holds none of ``classes``, or an output is unknown.
+    """
+    chosen = [c for c in classes if c in responses]
+    if not chosen:
+        raise InputError(f"responses hold none of the classes {list(classes)} (have "
+                         f"{sorted(responses)})")
+    fig = Figure(figsize=(9.0, 7.5), layout="constrained")
+    outputs = tuple(outputs)
+    unknown = [o for o in outputs if o not in SIGNALS or o not in responses[chosen[0]].rms]
+    if unknown:
+        raise InputError(f"outputs {unknown} are not random-response outputs with a signal; "
+                         f"valid: {[k for k in responses[chosen[0]].rms if k in SIGNALS]}")
+    axes = fig.subplots(-(-(len(outputs) + 2) // 2), 2).ravel()
+    colors = dict(zip(chosen, ("tab:green", "tab:blue", "tab:orange", "tab:red", "tab:purple",
+                               "tab:brown", "tab:pink", "tab:gray")))
+    bands = set()
+    for c in chosen:
+        rr = responses[c]
+        bands.add(tuple(float(b) for b in rr.band))
+        v = rr.speeds
+        for ax, name in zip(axes, outputs):
+            sig = SIGNALS[name]
+            ax.plot(v, rr.rms[name] * sig.display_scale, color=colors[c], lw=1.4,
+                    label=f"class {c}")
+        axes[len(outputs)].semilogy(v, np.maximum(rr.lift_off_probability, P_FLOOR),
+                                    color=colors[c], lw=1.4, label=f"class {c}")
+    for ax, name in zip(axes, outputs):
+        sig = SIGNALS[name]
+        ax.set_ylabel(f"RMS {sig.symbol} [{sig.display_unit}]")
+        ax.grid(True, alpha=0.3)
+    axp = axes[len(outputs)]
+    likely = axp.axhline(LIKELY_P, color="k", ls=":", lw=1.0, label=f"P = {LIKELY_P:g} (likely)")
+    axp.legend(handles=[likely], loc="lower right", fontsize=7)
+    axp.set_ylabel("P(N1 < 0 or N2 < 0) [-]")
+    axp.set_ylim(bottom=P_FLOOR / 3)
+    axp.grid(True, which="both", alpha=0.3)
+    for ax in axes[:len(outputs) + 1]:
+        ax.set_xlabel("travel speed v [m/s] (v_f = v)")
+    leg = axes[len(outputs) + 1]
+    for ax in axes[len(outputs) + 2:]:
+        ax.axis("off")
+    handles, labels = axes[0].get_legend_handles_labels()
+    leg.axis("off")
+    band = ", ".join(f"{lo:g}-{hi:g}" for lo, hi in sorted(bands))
+    leg.legend(handles, labels, loc="center", title=f"ISO 8608, band {band} cycles/m",
+               fontsize=8)
+    leg.text(0.5, 0.02, f"P below {P_FLOOR:g} drawn at {P_FLOOR:g}", ha="center",
+             transform=leg.transAxes, fontsize=7)
+    fig.suptitle("Random response (linear, stationary) to ISO 8608 roads, Example 1 with "
+                 "interaction, v_f = v", fontsize=10)
     return fig

@@ -10,10 +10,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .definitions import NAMES
+from .definitions import ISO_CLASSES, NAMES
 
-__all__ = ["FIGURE_FILES", "SERVO_MARGIN_FIGURE", "HTML_FILES", "CSV_RUNS", "render", "render_jobs", "write_data",
-           "write_numbers", "json_default", "remove_stale_html"]
+__all__ = ["FIGURE_FILES", "SERVO_MARGIN_FIGURE", "LIFT_OFF_FIGURE", "ISO8608_FIGURE",
+           "HTML_FILES", "CSV_RUNS", "REAL_ROADS_JSON", "real_roads_doc", "render", "render_jobs", "write_data", "write_numbers",
+           "json_default", "remove_stale_html"]
 
 #: Figure files written by :func:`pinmm.report.reproduce` (paper figure number in the name).
 FIGURE_FILES = (
@@ -23,10 +24,14 @@ FIGURE_FILES = (
     + [f"fig{9 + i:02d}_{n}_ex2.png" for i, n in enumerate(NAMES)]
     + [f"fig{13 + i:02d}_amp_{n}.png" for i, n in enumerate(NAMES)]
     + ["forces_ex1.png", "forces_ex2.png"]
-    + ["fig_servo_margin_ex2.png"]
+    + ["fig_servo_margin_ex2.png", "fig_lift_off_map.png", "fig_iso8608_rms.png"]
 )
 #: The figure of the servo margin of Example 2 run to its end (in :data:`FIGURE_FILES`).
 SERVO_MARGIN_FIGURE = "fig_servo_margin_ex2.png"
+#: The lift-off map (in :data:`FIGURE_FILES`).
+LIFT_OFF_FIGURE = "fig_lift_off_map.png"
+#: The RMS response and lift-off probability on ISO 8608 roads (in :data:`FIGURE_FILES`).
+ISO8608_FIGURE = "fig_iso8608_rms.png"
 #: HTML animations (Example 1 and 2 with interaction), written only with html=True.
 HTML_FILES = ("example1.html", "example2.html")
 #: The runs written as CSV, ``<key>.csv``.
@@ -53,12 +58,14 @@ def render(job):
 
 
 def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
-                end_runs: dict | None = None) -> list:
+                end_runs: dict | None = None, real: dict | None = None) -> list:
     """The :func:`render` jobs of every figure of :data:`FIGURE_FILES` into ``out`` and, with
     ``html``, of the :data:`HTML_FILES` (HTML first: they take longest). ``marks`` are the
     speeds [m/s] marked on the amplitude figures; ``end_runs`` the runs of Example 2 to its
     end (keys of :data:`pinmm.report.runs.END_RUNS`), whose runs with interaction give
-    :data:`SERVO_MARGIN_FIGURE` (no such job without them)."""
+    :data:`SERVO_MARGIN_FIGURE` (no such job without them); ``real`` the real-road analyses
+    of :func:`pinmm.report.runs.real_road_runs`, which give :data:`LIFT_OFF_FIGURE` and
+    :data:`ISO8608_FIGURE` (each only when its analyses are there)."""
     jobs = []
     if html:
         jobs += [("export_html", (results[f"ex{k}_with"],), {}, out / f"example{k}.html")
@@ -79,6 +86,13 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
                    if r.interaction and r.servo_margin is not None}
     if with_margin:
         jobs.append(("servo_margin_figure", (with_margin,), {}, out / SERVO_MARGIN_FIGURE))
+    real = real or {}
+    if real.get("lift_off"):
+        jobs.append(("lift_off_figure", (real["lift_off"],), {}, out / LIFT_OFF_FIGURE))
+    if any(c in real.get("iso8608", {}) for c in ISO_CLASSES):
+        jobs.append(("iso8608_figure", ({c: real["iso8608"][c] for c in ISO_CLASSES
+                                         if c in real["iso8608"]},), {},
+                     out / ISO8608_FIGURE))
     return jobs
 
 
@@ -110,9 +124,36 @@ def json_default(o):
     raise TypeError(f"not JSON serialisable: {type(o).__name__}")
 
 
-def write_data(out: Path, results: dict, sweeps: dict, numbers: dict) -> dict:
-    """The runs of :data:`CSV_RUNS` as CSV and the sweeps (with their crossovers and peaks)
-    as ``sweep.json`` in ``out``; returns name -> path."""
+#: The curves of the real-road sections (lift-off maps, ISO 8608 RMS) as JSON.
+REAL_ROADS_JSON = "real_roads.json"
+
+
+def real_roads_doc(real: dict) -> dict:
+    """The curves of :func:`pinmm.report.runs.real_road_runs`'s ``real`` as a JSON-ready dict
+    (SI): per lift-off map its speeds [m/s], U0 [m] (null where the run stops first), wheel
+    and status; per ISO 8608 class the speeds [m/s], band [cycles/m], the RMS of every output
+    (units given) and the lift-off probability [-]."""
+    doc: dict = {"lift_off": {}, "iso8608": {}}
+    for k, m in real.get("lift_off", {}).items():
+        doc["lift_off"][k] = {"method": m.method, "interaction": m.interaction,
+                              "speeds_m_s": m.speeds.tolist(),
+                              "U0_m": [float(u) if np.isfinite(u) else None for u in m.U0],
+                              "wheel": list(m.wheel), "status": list(m.status)}
+    for c, rr in real.get("iso8608", {}).items():
+        doc["iso8608"][c] = {"speeds_m_s": rr.speeds.tolist(),
+                             "band_cycles_per_m": list(rr.band),
+                             "interaction": rr.interaction,
+                             "units": dict(rr.units),
+                             "rms": {k: v.tolist() for k, v in rr.rms.items()},
+                             "lift_off_probability": rr.lift_off_probability.tolist()}
+    return doc
+
+
+def write_data(out: Path, results: dict, sweeps: dict, numbers: dict,
+               real: dict | None = None) -> dict:
+    """The runs of :data:`CSV_RUNS` as CSV, the sweeps (with their crossovers and peaks)
+    as ``sweep.json`` and, with ``real``, the real-road curves as :data:`REAL_ROADS_JSON`
+    (:func:`real_roads_doc`) in ``out``; returns name -> path."""
     files = {}
     for k in CSV_RUNS:
         files[f"{k}.csv"] = results[k].to_csv(out / f"{k}.csv")
@@ -121,6 +162,10 @@ def write_data(out: Path, results: dict, sweeps: dict, numbers: dict) -> dict:
     doc["peaks"] = numbers["sweep"]["peaks"]
     (out / "sweep.json").write_text(json.dumps(doc, indent=1, default=json_default))
     files["sweep.json"] = out / "sweep.json"
+    if real:
+        path = out / REAL_ROADS_JSON
+        path.write_text(json.dumps(real_roads_doc(real), indent=1, default=json_default))
+        files[REAL_ROADS_JSON] = path
     return files
 
 

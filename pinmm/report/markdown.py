@@ -4,7 +4,9 @@ Sections: parameters and method, definitions (windows, amplitude, crossover, pea
 samples, verdict tolerances), the claims table, why the numbers differ, other results of every
 run (status, accuracy, extremes and what the start-up samples are), Example 2 run to its end
 (how each run past 10 s stops), files, notes, timings. Names and units of quantities come from
-the signal registry (:data:`pinmm.signals.SIGNALS`)."""
+the signal registry (:data:`pinmm.signals.SIGNALS`). The section "Real roads: lift-off and
+ISO 8608" (:func:`real_roads_section`) gives the lift-off map and the random response to
+ISO 8608 roads."""
 
 from __future__ import annotations
 
@@ -13,18 +15,21 @@ from pathlib import Path
 from ..kinematics import SINGULARITY_TOL
 from ..params import Params
 from .claims import TOL_CROSS, TOL_FREQ, TOL_PERCENT
-from .definitions import (DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_LATE, LINEAR_SPEEDS, NAMES,
-                          START_STEPS, STEADY_WINDOW, T_END, display, unit)
-from .files import SERVO_MARGIN_FIGURE
-from .numbers import EXTREMES
+from .definitions import (DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_LATE, ISO_CLASSES,
+                          ISO_EXTRA_CLASSES, LIFT_OFF_DT, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS,
+                          NAMES, START_STEPS, STEADY_WINDOW, T_END, display, unit)
+from .files import ISO8608_FIGURE, LIFT_OFF_FIGURE, REAL_ROADS_JSON, SERVO_MARGIN_FIGURE
+from .numbers import EXTREMES, ISO_QUANTITIES, LINEAR_AGREEMENT
 from .text import fmt, fmt_percent, markdown_table
 
 __all__ = ["write_report", "why_they_differ", "other_results", "startup_remarks",
            "end_of_example2", "END_SECTION", "extreme_symbol", "extreme_header",
-           "display_units"]
+           "display_units", "REAL_SECTION", "real_roads_section", "stop_kind"]
 
 #: Title of the section on Example 2 run to its end.
 END_SECTION = "Example 2 run to its end"
+#: Title of the section on the lift-off map and ISO 8608 roads.
+REAL_SECTION = "Real roads: lift-off and ISO 8608"
 
 #: Extremes of quantities the paper's scheme computes from its finite-difference estimates.
 _FD_QUANTITIES = ("max_abs_tau1", "max_abs_tau2", "max_abs_traction")
@@ -210,6 +215,233 @@ def end_of_example2(numbers: dict) -> list[str]:
     return lines
 
 
+def stop_kind(status: str) -> str:
+    """Why a time-domain lift-off run stopped, from a :class:`LiftOffMap` status: the
+    simulation status inside its parentheses ("left workspace", "arm singular",
+    "singular", ...), or the whole status when it has none."""
+    inner = status.split("(", 1)[1] if "(" in status else ""
+    kind = inner.split(":", 1)[0].strip() if ":" in inner else ""
+    return kind or status
+
+
+def _speeds(vs) -> str:
+    return ", ".join(fmt(v) for v in vs) + " m/s"
+
+
+def _lift_off_lines(lo: dict, params: Params) -> list[str]:
+    tw, to = lo.get("time_with"), lo.get("time_without")
+    lw, lwo = lo.get("linear_with"), lo.get("linear_without")
+    t_any = tw or to
+    lines = [
+        f"**Lift-off map** (`{LIFT_OFF_FIGURE}`). Example 1 with v_f = v on the harmonic road "
+        f"of wavelength lambda = {fmt(params.wavelength)} m: the smallest road amplitude U0 "
+        "[m] at which a wheel load reaches zero. Linear estimate: U0 = N_i* / |G_i(v)|, the "
+        "static wheel load over the linear model's load amplitude per metre of road "
+        "(`pinmm.studies.liftoff.lift_off_map`, method \"linear\""
+        + (f", {lw['speeds_count']} speeds" if lw else "") + "). Time domain: runs with "
+        "bilateral contact (the wheel glued to the road, so that the load may go negative "
+        "and its minimum is continuous in U0), root-finding on U0 of the smallest wheel load "
+        f"over the sweep's steady window after {LIFT_OFF_T_SETTLE:g} s of settling (samples "
+        f"every {LIFT_OFF_DT:g} s), to a relative bracket of "
+        + (f"{fmt(t_any['rel_tol'])}, at {t_any['speeds_count']} speeds ("
+           + ", ".join(f"{m['runs']} runs {'with' if m['interaction'] else 'without'} "
+                       "interaction" for m in (tw, to) if m) + ")" if t_any else "n/a") + ".",
+        ""]
+    if not (lw or lwo or tw or to):
+        return lines + ["The lift-off maps are unavailable (see Notes).", ""]
+    rows = []
+    for r in lo["table"]:
+        def cell(key, tag=None):
+            if r[key] is None and tag and r[f"status_time_{tag}"] not in (None, "finished"):
+                return "none: the run stops first"
+            return fmt(r[key])
+        wheels = "/".join(r[f"wheel_time_{t}"] or "n/a" for t in ("with", "without"))
+        rows.append((fmt(r["speed_m_s"]), cell("linear_with_m"), cell("linear_without_m"),
+                     cell("time_with_m", "with"), cell("time_without_m", "without"),
+                     fmt(r["with_over_without_linear"]), fmt(r["with_over_without_time"]),
+                     fmt(r["time_over_linear_with"]), fmt(r["time_over_linear_without"]),
+                     wheels))
+    lines.append(markdown_table(rows, (
+        "v [m/s]", "U0 linear, with [m]", "U0 linear, without [m]", "U0 time, with [m]",
+        "U0 time, without [m]", "with / without, linear [-]", "with / without, time [-]",
+        "time / linear, with [-]", "time / linear, without [-]",
+        "first wheel (time: with/without)")))
+    lines.append("")
+    for key, m in (("time_with", tw), ("time_without", to)):
+        if not m or not m["stopped_speeds_m_s"]:
+            continue
+        kinds = sorted({stop_kind(st) for st in m["status"] if st != "finished"})
+        lin = [u for v, u, st in zip(m["speeds_m_s"], m.get("linear_U0_m", []), m["status"])
+               if st != "finished" and u is not None]
+        lines.append(
+            f"- {'With' if m['interaction'] else 'Without'} interaction, at "
+            f"{_speeds(m['stopped_speeds_m_s'])} no wheel lifts before the run stops ("
+            + ", ".join(kinds) + "): the road amplitude that would lift a wheel moves the "
+            "vehicle so far that the end-effector target reaches the edge of the arm's reach "
+            "first"
+            + (f"; the linear estimates there, {fmt(min(lin))} to {fmt(max(lin))} m, are "
+               "not reached" if lin else "") + " (hatched in the figure).")
+    return lines + [""]
+
+
+def _iso_lines(iso: dict, table) -> list[str]:
+    cls = iso["classes"]
+    band = iso["band_cycles_per_m"]
+    lines = [
+        f"**ISO 8608 roads** (`{ISO8608_FIGURE}`). Example 1 with interaction, v_f = v: the "
+        "stationary random response of the linear model (`pinmm.linear.random_response`, the "
+        "road's continuous spectrum) to ISO 8608 roads of classes "
+        f"{ISO_CLASSES[0]}-{ISO_CLASSES[-1]} (G_d(n) = G_d(n0) (n / n0)^-2, n0 = 0.1 cycles/m), "
+        f"band {band[0]:g}-{band[1]:g} cycles/m (wavelengths {fmt(1 / band[1])} to "
+        f"{fmt(1 / band[0])} m). RMS = standard deviation about the operating point; P = "
+        "probability that a wheel is unloaded at a random instant, P(N1 < 0 or N2 < 0), "
+        "exact for the bivariate Gaussian wheel loads. The velocity-dependent outputs "
+        "(tau1, tau2) grow with the band's upper end.",
+        ""]
+    main = [c for c in ISO_CLASSES if c in cls]
+    if not main:
+        return lines + ["The ISO 8608 responses are unavailable (see Notes).", ""]
+    f_y, u_y = display("y", 1.0)
+    header = ("class", f"G_d(n0) [{unit('y')}^3]", f"road RMS [{u_y}]", "v [m/s]")
+    header += tuple(f"RMS {k} [{display(k, 1.0)[1]}]" for k in ISO_QUANTITIES)
+    header += ("P(N1 < 0 or N2 < 0) [-]",)
+    rows = []
+    for c in main:
+        d = cls[c]
+        for k, v in enumerate(table):
+            at = d["at_table_speeds"]
+            rows.append((c, fmt(d["Gd_n0_m3"]), fmt(d["road_rms_m"] * f_y), fmt(v),
+                         *(fmt(display(q, at[q][k])[0]) if at[q][k] is not None else "n/a"
+                           for q in ISO_QUANTITIES),
+                         fmt(at["lift_off_probability"][k], 3)))
+    lines += [markdown_table(rows, header), ""]
+    extra = [c for c in ISO_EXTRA_CLASSES if c in cls]
+    if extra:
+        lines.append(f"Rougher classes, for the onset of lift-off only (same band, with "
+                     "interaction): P(N1 < 0 or N2 < 0) [-]")
+        lines.append("")
+        rows = [(c, fmt(cls[c]["road_rms_m"] * f_y),
+                 *(fmt(p, 3) for p in cls[c]["at_table_speeds"]["lift_off_probability"]))
+                for c in extra]
+        lines += [markdown_table(rows, ("class", f"road RMS [{u_y}]",
+                                        *(f"v = {fmt(v)} m/s" for v in table))), ""]
+    return lines
+
+
+def _real_conclusions(rr: dict) -> list[str]:
+    """The conclusions and the limits of the linear picture, each from the numbers."""
+    lo, iso = rr["lift_off"], rr["iso8608"]
+    out = []
+    rows = [r for r in lo.get("table", []) if r["with_over_without_time"] is not None]
+    cross = lo.get("linear_crossovers", [])
+    if rows:
+        parts = ", ".join(f"{fmt(r['with_over_without_time'])} at {fmt(r['speed_m_s'])} m/s"
+                          for r in rows)
+        text = (f"**The arm's interaction and lift-off.** The time-domain lift-off amplitude "
+                f"with interaction is {parts} times that without")
+        if cross:
+            c = cross[0]
+            below, above = (("smaller", "larger") if c[1] == "lower below" else
+                            ("larger", "smaller"))
+            text += (f"; the linear curves cross at " + ", ".join(fmt(x[0]) for x in cross)
+                     + f" m/s: below {fmt(c[0])} m/s the arm makes the amplitude that lifts a "
+                     f"wheel {below} (lift-off comes earlier), above it {above}")
+        firsts = {r[f"wheel_time_{t}"] for r in rows for t in ("with", "without")}
+        if len(firsts) == 1:
+            text += f". The {firsts.pop()} wheel lifts first at every speed of the table"
+        out.append(text + ".")
+    small = [(k, lo[k]["smallest"]) for k in ("linear_with", "linear_without") if k in lo]
+    if small:
+        out.append("**Smallest lift-off amplitude in the range** (linear): " + "; ".join(
+            f"{'with' if k.endswith('with') else 'without'} interaction {fmt(s['U0_m'])} m at "
+            f"{fmt(s['speed_m_s'])} m/s ({s['wheel']} wheel)" for k, s in small) + ".")
+    cls = iso.get("classes", {})
+    main = [c for c in ISO_CLASSES if c in cls]
+    if main:
+        worst = max(main, key=lambda c: cls[c]["max_lift_off_probability"])
+        w = cls[worst]
+        text = (f"**ISO 8608.** On classes {main[0]}-{main[-1]} the probability that a wheel "
+                f"is unloaded stays below {fmt(w['max_lift_off_probability'])} (class "
+                f"{worst}" + (f" at {fmt(w['max_lift_off_probability_speed_m_s'])} m/s"
+                               if w["max_lift_off_probability_speed_m_s"] is not None else "")
+                + f"): lift-off is not likely on them between {fmt(w['speed_range_m_s'][0])}"
+                f" and {fmt(w['speed_range_m_s'][1])} m/s")
+        top = next((r for r in reversed(lo.get("table", [])) if r["linear_with_m"]), None)
+        if top is not None:
+            text += (f", although the RMS of class {worst}, {fmt(w['road_rms_m'])} m, is "
+                     f"{fmt(w['road_rms_m'] / top['linear_with_m'], 2)} times the amplitude of "
+                     f"the harmonic road that lifts a wheel at {fmt(top['speed_m_s'])} m/s "
+                     f"({fmt(top['linear_with_m'])} m, linear, with interaction)")
+        text += (f": {fmt(100 * w['long_wave_fraction'], 3)} % of the road's variance lies at "
+                 "wavelengths longer than the wheelbase, which the vehicle follows almost "
+                 f"rigidly (RMS y is {fmt(min(w['y_over_road_rms']), 3)} to "
+                 f"{fmt(max(w['y_over_road_rms']), 3)} times the road's RMS at the table "
+                 "speeds)")
+        likely = iso.get("likely_from_class", [])
+        p = iso["likely_probability"]
+        if likely:
+            parts = [f"{fmt(v)} m/s: " + (f"class {c}" if c else "none of A-H")
+                     for v, c in zip(rr["table_speeds_m_s"], likely)]
+            text += (f". Lift-off becomes likely (P >= {fmt(p)}) from the first class, at each "
+                     "table speed, " + "; ".join(parts))
+        out.append(text + ".")
+    # where the linear picture stops holding
+    lim = []
+    for key in ("time_with", "time_without"):
+        m = lo.get(key)
+        if not m or "largest_deviation" not in m:
+            continue
+        dev = m["largest_deviation"]
+        inter = "with" if m["interaction"] else "without"
+        txt = (f"{inter.capitalize() if not lim else inter} interaction the time-domain and linear lift-off amplitudes agree "
+               f"within {fmt(100 * dev['relative'], 2)} % where a wheel lifts"
+               if dev else f"{inter} interaction no time-domain amplitude is available")
+        if dev and m["deviating_speeds_m_s"]:
+            txt += (f" (more than {fmt(100 * LINEAR_AGREEMENT)} % apart at "
+                    f"{_speeds(m['deviating_speeds_m_s'])})")
+        elif dev:
+            txt += f" (the bracket's relative width is {fmt(m['rel_tol'])})"
+        if m["stopped_speeds_m_s"]:
+            txt += (f", but at {_speeds(m['stopped_speeds_m_s'])} the arm leaves its "
+                    "workspace (or the servo system becomes singular) before a wheel lifts, "
+                    "which no linear model sees")
+        lim.append(txt)
+    if lim:
+        out.append("**Where the linear picture stops holding.** " + "; ".join(lim) + ". "
+                   "Above the lift-off amplitude the wheel leaves the road and the contact is "
+                   "unilateral, while the linear model (and the bilateral runs) keep the wheel "
+                   "on the road: the map is where the linear, two-wheel-contact model ends. "
+                   "For the random roads the probabilities are Gaussian tails of that bilateral "
+                   "linear model: they say reliably that lift-off is negligible, and once P "
+                   f"reaches {fmt(100 * iso['likely_probability'])} % ("
+                   + (", ".join(f"class {c} from {fmt(cls[c]['likely_from_speed_m_s'])} m/s"
+                                for c in cls if cls[c]["likely_from_speed_m_s"] is not None)
+                      or "on no class in the range")
+                   + ") the real response is neither Gaussian nor linear (the wheel leaves "
+                   "the road) and P only indicates that lift-off occurs "
+                   "(`pinmm.linear.random`).")
+    return out
+
+
+def real_roads_section(numbers: dict, params: Params) -> list[str]:
+    """Lines of the section :data:`REAL_SECTION` from ``numbers["real_roads"]``
+    (:func:`pinmm.report.numbers.real_road_numbers`): the lift-off map (method, a table at the
+    table speeds of the four U0 [m] and their ratios, the speeds where the arm leaves its
+    workspace first), the ISO 8608 classes (RMS of y, psi, tau1, tau2 and the lift-off
+    probability at the table speeds; the rougher classes' probabilities) and the conclusions
+    with the limits of the linear picture, each computed from the numbers. Empty without
+    that key."""
+    rr = numbers.get("real_roads")
+    if not rr:
+        return []
+    lines = _lift_off_lines(rr["lift_off"], params)
+    lines += _iso_lines(rr["iso8608"], rr["table_speeds_m_s"])
+    lines += [f"- {s}" for s in _real_conclusions(rr)]
+    lines += ["", f"The curves of both figures: `{REAL_ROADS_JSON}`; the numbers: "
+              "`numbers.json`, key `real_roads`."]
+    return lines
+
+
 def why_they_differ(numbers: dict, claims: list, lin_note: str | None) -> list[str]:
     """The bullets of "Why they differ": one per group of claims that disagree (or agree for
     an explained reason), with the numbers that explain it."""
@@ -354,6 +586,9 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
     end = end_of_example2(numbers)
     if end:
         lines += [f"## {END_SECTION}", ""] + end + [""]
+    real = real_roads_section(numbers, params)
+    if real:
+        lines += [f"## {REAL_SECTION}", ""] + real + [""]
     lines += ["## Files", ""]
     lines += [f"- `{name}`" for name in sorted(files)]
     lines += ["", "## Notes", ""]

@@ -7,25 +7,38 @@ Example 2 early/late amplitudes (raw and oscillatory part), the sweeps' crossove
 peaks and largest samples, and per run its status, accuracy and extremes: whole run (flat keys
 ``max_abs_tau1``, ..., ``min_N1``, ``min_N2``) and, under ``extremes``, each extreme's time,
 its value without the start-up samples and over the steady-state window; under
-``example2_to_end`` how each run of Example 2 past 10 s stops (:func:`end_run_numbers`)."""
+``example2_to_end`` how each run of Example 2 past 10 s stops (:func:`end_run_numbers`);
+under ``real_roads`` the lift-off map and the ISO 8608 random response
+(:func:`real_road_numbers`)."""
 
 from __future__ import annotations
 
 import math
 
 import numpy as np
+from scipy.integrate import quad
 
 from ..system.model import MobileManipulator
 from ..params import Params
 from ..signals import SIGNALS
 from ..studies import amplitude
-from .definitions import (EX1_WINDOW, EX2_EARLY, EX2_END_T, EX2_LATE, NAMES, START_STEPS,
-                          STEADY_WINDOW, T_END)
+from .definitions import (EX1_WINDOW, EX2_EARLY, EX2_END_T, EX2_LATE, ISO_BAND, ISO_CLASSES,
+                          ISO_EXTRA_CLASSES, LIKELY_P, NAMES, START_STEPS, STEADY_WINDOW,
+                          T_END)
 from .measures import (change_percent, crossovers, extreme, largest_sample, local_peaks,
                        oscillation, reach_margin, vehicle_natural_frequencies, window_amplitude)
 from .text import short_reason
 
-__all__ = ["compute_numbers", "run_numbers", "run_extremes", "end_run_numbers", "EXTREMES"]
+__all__ = ["compute_numbers", "run_numbers", "run_extremes", "end_run_numbers", "EXTREMES",
+           "real_road_numbers", "ISO_QUANTITIES", "LINEAR_AGREEMENT", "speed_index",
+           "long_wave_fraction"]
+
+#: The random-response outputs of the ISO 8608 table and figure (names of
+#: ``RandomResponse.rms``, units from the signal registry).
+ISO_QUANTITIES = ("y", "psi", "tau1", "tau2")
+#: Relative difference of the time-domain from the linear lift-off amplitude above which the
+#: report says the linear estimate stops holding [-].
+LINEAR_AGREEMENT = 0.01
 
 #: The extremes reported per run: key -> (kind, signal name of :data:`pinmm.signals.SIGNALS`,
 #: which gives the samples, their unit and their name).
@@ -112,13 +125,151 @@ def _mean_window(r, name):
     return float(np.mean(getattr(r, name)[r.t >= T_END - EX1_WINDOW - 1e-9]))
 
 
+def speed_index(speeds, v: float) -> int | None:
+    """Index of the speed ``v`` [m/s] in ``speeds`` (within 1e-12 relative), or None."""
+    sp = np.asarray(speeds, dtype=float)
+    hit = np.flatnonzero(np.abs(sp - v) <= 1e-12 * max(1.0, abs(v)))
+    return int(hit[0]) if hit.size else None
+
+
+def _value(x) -> float | None:
+    """A finite float, or None (written as null: not a number of the model)."""
+    return float(x) if x is not None and math.isfinite(float(x)) else None
+
+
+def _at(m, v, what="U0"):
+    """The value of lift-off map ``m`` at speed ``v`` (None when absent or not finite)."""
+    if m is None:
+        return None
+    i = speed_index(m.speeds, v)
+    return None if i is None else _value(getattr(m, what)[i])
+
+
+def _ratio(a, b):
+    return a / b if a is not None and b is not None and b != 0 else None
+
+
+def _lift_off_numbers(maps: dict, table) -> dict:
+    lw, lo = maps.get("linear_with"), maps.get("linear_without")
+    tw, to = maps.get("time_with"), maps.get("time_without")
+    out: dict = {}
+    for key, m in maps.items():
+        d = {"method": m.method, "interaction": m.interaction, "speeds_count": int(m.speeds.size),
+             "wall_time": m.wall_time}
+        if m.method == "time":
+            d.update(speeds_m_s=m.speeds.tolist(), U0_m=[_value(u) for u in m.U0],
+                     wheel=list(m.wheel), status=list(m.status), runs=int(m.runs),
+                     rel_tol=m.rel_tol,
+                     stopped_speeds_m_s=[float(v) for v, st in zip(m.speeds, m.status)
+                                         if st != "finished"])
+            lin = lw if m.interaction else lo
+            if lin is not None:
+                lu = [_at(lin, v) for v in m.speeds]
+                d["linear_U0_m"] = lu
+                d["time_over_linear"] = [_ratio(_value(u), l) for u, l in zip(m.U0, lu)]
+                devs = [(abs(r - 1.0), float(v)) for r, v in zip(d["time_over_linear"],
+                                                                 m.speeds) if r is not None]
+                big = max(devs) if devs else None
+                d["largest_deviation"] = (None if big is None else
+                                          {"relative": big[0], "speed_m_s": big[1]})
+                d["deviating_speeds_m_s"] = [v for dv, v in devs if dv > LINEAR_AGREEMENT]
+        else:
+            i = int(np.argmin(m.U0))
+            d["smallest"] = {"U0_m": float(m.U0[i]), "speed_m_s": float(m.speeds[i]),
+                             "wheel": m.wheel[i]}
+        out[key] = d
+    if lw is not None and lo is not None and np.array_equal(lw.speeds, lo.speeds):
+        out["linear_crossovers"] = [list(c) for c in crossovers(lw.speeds, lw.U0, lo.U0)]
+    rows = []
+    for v in table:
+        r = {"speed_m_s": float(v), "linear_with_m": _at(lw, v),
+             "linear_without_m": _at(lo, v), "time_with_m": _at(tw, v),
+             "time_without_m": _at(to, v)}
+        r["with_over_without_linear"] = _ratio(r["linear_with_m"], r["linear_without_m"])
+        r["with_over_without_time"] = _ratio(r["time_with_m"], r["time_without_m"])
+        r["time_over_linear_with"] = _ratio(r["time_with_m"], r["linear_with_m"])
+        r["time_over_linear_without"] = _ratio(r["time_without_m"], r["linear_without_m"])
+        for tag, m in (("with", tw), ("without", to)):
+            i = None if m is None else speed_index(m.speeds, v)
+            r[f"wheel_time_{tag}"] = None if i is None else m.wheel[i]
+            r[f"status_time_{tag}"] = None if i is None else m.status[i]
+        rows.append(r)
+    out["table"] = rows
+    return out
+
+
+def long_wave_fraction(road, wheelbase: float) -> float:
+    """Fraction [-] of the variance of ``road`` (``.psd(n)`` [m^3], ``.band`` [cycles/m]) at
+    wavelengths longer than ``wheelbase`` [m], n < 1 / wheelbase (1 if the whole band is)."""
+    lo, hi = road.band
+    cut = min(max(1.0 / wheelbase, lo), hi)
+    total = quad(road.psd, lo, hi, limit=200)[0]
+    return quad(road.psd, lo, cut, limit=200)[0] / total if cut > lo else 0.0
+
+
+def _iso_numbers(responses: dict, table) -> dict:
+    out: dict = {"band_cycles_per_m": list(ISO_BAND), "interaction": True,
+                 "likely_probability": LIKELY_P, "classes": {}}
+    for cls, rr in responses.items():
+        idx = [speed_index(rr.speeds, v) for v in table]
+        at = {k: [None if i is None else float(rr.rms[k][i]) for i in idx]
+              for k in ISO_QUANTITIES}
+        at["lift_off_probability"] = [None if i is None else float(rr.lift_off_probability[i])
+                                      for i in idx]
+        j = int(np.argmax(rr.lift_off_probability))
+        likely = rr.speeds[rr.lift_off_probability >= LIKELY_P]
+        out["classes"][cls] = {
+            "Gd_n0_m3": float(rr.road.Gd_n0), "road_rms_m": float(rr.road.rms),
+            "band_cycles_per_m": [float(b) for b in rr.band], "speeds_count": int(rr.speeds.size),
+            "speed_range_m_s": [float(rr.speeds.min()), float(rr.speeds.max())],
+            "speeds_m_s": [float(v) for v in table], "at_table_speeds": at,
+            "max_lift_off_probability": float(rr.lift_off_probability[j]),
+            "max_lift_off_probability_speed_m_s": (float(rr.speeds[j]) if
+                                                   rr.lift_off_probability[j] > 0 else None),
+            "likely_from_speed_m_s": float(likely.min()) if likely.size else None,
+            "long_wave_fraction": long_wave_fraction(rr.road, rr.params.a),
+            "y_over_road_rms": [None if i is None else float(rr.rms["y"][i] / rr.road.rms)
+                                for i in idx],
+            "wall_time": rr.wall_time}
+    order = [c for c in ISO_CLASSES + ISO_EXTRA_CLASSES if c in out["classes"]]
+    out["likely_from_class"] = []
+    for k, v in enumerate(table):
+        first = next((c for c in order if (p := out["classes"][c]["at_table_speeds"]
+                                           ["lift_off_probability"][k]) is not None
+                      and p >= LIKELY_P), None)
+        out["likely_from_class"].append(first)
+    return out
+
+
+def real_road_numbers(real: dict) -> dict:
+    """The numbers of the section "Real roads" (``numbers["real_roads"]``, SI) from
+    :func:`pinmm.report.runs.real_road_runs`'s ``real``: ``table_speeds_m_s``;
+    ``lift_off``: per map its inputs, for the time-domain maps U0 [m] per speed (null where
+    the run stops first, with ``status``), the linear estimate at the same speeds and
+    time / linear, for the linear maps their smallest U0 and where; ``linear_crossovers``
+    (speeds where the linear U0 with minus without changes sign, as
+    :func:`pinmm.report.measures.crossovers`); ``table``: at each table speed the four U0 and
+    their ratios; ``iso8608``: per class G_d(n0) [m^3], the road's RMS [m], the RMS of
+    :data:`ISO_QUANTITIES` and the lift-off probability at the table speeds, the largest
+    probability and the smallest speed where it reaches :data:`LIKELY_P`, the fraction of
+    the road's variance at wavelengths longer than the wheelbase
+    (:func:`long_wave_fraction`), RMS y / road RMS at the table speeds, and per table
+    speed the first class (of A-H) whose probability reaches it (null if none)."""
+    table = [float(v) for v in real["table_speeds"]]
+    return {"table_speeds_m_s": table,
+            "lift_off": _lift_off_numbers(real.get("lift_off", {}), table),
+            "iso8608": _iso_numbers(real.get("iso8608", {}), table)}
+
+
 def compute_numbers(params: Params, results: dict, sweeps: dict,
-                    end_runs: dict | None = None) -> dict:
+                    end_runs: dict | None = None, real: dict | None = None) -> dict:
     """The numbers of ``numbers.json`` from the example runs (keys of
     :data:`pinmm.report.runs.RUNS`), the sweeps ("time_with", "time_without" and, if
     present, "linear_with", "linear_without") and, if given, the runs of Example 2 to its
     end (keys of :data:`pinmm.report.runs.END_RUNS`: "example2_to_end", with the horizon
-    ``t_end_s`` and :func:`end_run_numbers` of each). The linear and coupled modes and the
+    ``t_end_s`` and :func:`end_run_numbers` of each) and, if given, the real-road analyses
+    (:func:`pinmm.report.runs.real_road_runs`: "real_roads", :func:`real_road_numbers`).
+    The linear and coupled modes and the
     timings are added by :func:`pinmm.report.reproduce`."""
     n: dict = {}
     fn = vehicle_natural_frequencies(params)
@@ -170,4 +321,6 @@ def compute_numbers(params: Params, results: dict, sweeps: dict,
         n["example2_to_end"] = {"t_end_s": EX2_END_T, "runs": {
             k: end_run_numbers(r, model if r.params == params else None)
             for k, r in end_runs.items()}}
+    if real:
+        n["real_roads"] = real_road_numbers(real)
     return n

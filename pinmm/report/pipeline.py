@@ -17,7 +17,9 @@ from .claims import build_claims
 from .files import remove_stale_html, render, render_jobs, write_data, write_numbers
 from .markdown import write_report
 from .numbers import compute_numbers
-from .runs import check_speeds, coupled_modes, linear_modes, linear_sweeps, log, run_simulations
+from .definitions import LIFT_OFF_SPEEDS, ROAD_TABLE_SPEEDS
+from .runs import (check_road_speeds, check_speeds, coupled_modes, linear_modes, linear_sweeps,
+                   log, real_road_runs, run_simulations)
 
 __all__ = ["reproduce", "ReproduceResult"]
 
@@ -43,6 +45,10 @@ class ReproduceResult:
         end_runs: Example 2 run to its end (up to ``EX2_END_T`` = 14 s or its stop), keys
             "elbow+1_with", "elbow-1_with", "elbow+1_without", "elbow-1_without"
             (:data:`pinmm.report.runs.END_RUNS`).
+        real: the real-road analyses (:func:`pinmm.report.runs.real_road_runs`):
+            "table_speeds" [m/s], "lift_off" (the four
+            :class:`pinmm.studies.liftoff.LiftOffMap`) and "iso8608" (class ->
+            :class:`pinmm.linear.RandomResponse`).
     """
 
     out_dir: Path
@@ -57,6 +63,7 @@ class ReproduceResult:
     timings: dict = field(default_factory=dict)
     wall_time: float = 0.0
     end_runs: dict = field(default_factory=dict)
+    real: dict = field(default_factory=dict)
 
     def __repr__(self) -> str:
         return (f"ReproduceResult(out_dir={str(self.out_dir)!r}, files={len(self.files)}, "
@@ -64,16 +71,20 @@ class ReproduceResult:
 
 
 def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Executor | None = None,
-              progress: bool = True, html: bool = True) -> ReproduceResult:
+              progress: bool = True, html: bool = True, *, lift_off_speeds=None,
+              table_speeds=None) -> ReproduceResult:
     """Reproduce the paper's Section VI into ``out_dir``.
 
     Runs Examples 1 and 2 with and without interaction (10 s, exact method; Example 1 also with
     the paper's Section V scheme, as a diagnostic), Example 2 to its end (both elbow branches,
     with and without interaction, up to 14 s or where each run stops), the time-domain speed
     sweep of Figs. 13-16
-    (v_f = v) with and without interaction, and the linear sweep of :mod:`pinmm.linear`.
+    (v_f = v) with and without interaction, the linear sweep of :mod:`pinmm.linear`, and the
+    real roads: the lift-off map of Example 1 (v_f = v, 0.05-1.5 m/s; linear and time domain,
+    with and without interaction) and the random response to ISO 8608 classes A-E (and F-H
+    for the onset of lift-off) with interaction.
     Writes the figures (:data:`pinmm.report.FIGURE_FILES`), ``ex{1,2}_{with,without}.csv``,
-    ``sweep.json``, ``numbers.json``, ``report.md`` and, with ``html``, ``example1.html`` /
+    ``sweep.json``, ``real_roads.json``, ``numbers.json``, ``report.md`` and, with ``html``, ``example1.html`` /
     ``example2.html``. HTML files of those two names that an earlier run left in ``out_dir``
     are removed first, so that the folder never holds an animation of other runs; the report's
     notes say so when this run does not write them again. Nothing else in ``out_dir`` is
@@ -88,6 +99,11 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
             pool over this machine's cores, shut down at the end).
         progress: progress messages and bars on stderr.
         html: export the HTML animations (:mod:`pinmm.viz`).
+        lift_off_speeds: speeds [m/s] of the time-domain lift-off map (default
+            :data:`pinmm.report.definitions.LIFT_OFF_SPEEDS`, 16 speeds from 0.05 to
+            1.5 m/s); the table speeds are always added.
+        table_speeds: speeds [m/s] of the real-road tables (default
+            :data:`pinmm.report.definitions.ROAD_TABLE_SPEEDS`: 0.3, 0.7, 1, 1.5 m/s).
 
     Returns:
         A :class:`ReproduceResult`.
@@ -97,6 +113,8 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
     if not isinstance(params, Params):
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
     speeds = check_speeds(speeds)
+    lift_off_speeds = check_road_speeds(lift_off_speeds, "lift_off_speeds", LIFT_OFF_SPEEDS)
+    table_speeds = check_road_speeds(table_speeds, "table_speeds", ROAD_TABLE_SPEEDS)
     out = Path(out_dir)
     if not out.is_dir():  # reproduce makes its own folder, one level: the parent must exist
         with output_path(out, "output folder"):
@@ -112,13 +130,15 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         workers = os.cpu_count() or 1
         pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
     try:
-        return _reproduce(out, params, speeds, pool, progress, html, start)
+        return _reproduce(out, params, speeds, pool, progress, html, start,
+                          (lift_off_speeds, table_speeds))
     finally:
         if own and pool is not None:
             pool.shutdown()
 
 
-def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> ReproduceResult:
+def _reproduce(out: Path, params, speeds, pool, progress, html, start,
+               road_speeds) -> ReproduceResult:
     timings: dict = {}
     files: dict = {}
 
@@ -136,8 +156,14 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> Reprod
     notes += [n for n in (lin_note, modes_note, cm_note) if n]
     timings["linear"] = time.perf_counter() - t0
 
-    # 3. numbers and claims
-    numbers = compute_numbers(params, results, sweeps, end_runs)
+    # 3. real roads: the lift-off map (its time-domain runs on the pool) and ISO 8608 roads
+    t0 = time.perf_counter()
+    real, real_notes = real_road_runs(params, pool, *road_speeds, progress=progress)
+    notes += real_notes
+    timings["real_roads"] = time.perf_counter() - t0
+
+    # 4. numbers and claims
+    numbers = compute_numbers(params, results, sweeps, end_runs, real)
     numbers["linear_modes"] = lin_modes
     numbers["coupled_modes"] = cm
     lf = lv = None
@@ -145,15 +171,16 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> Reprod
         lf, lv = lin_modes["natural_frequencies_hz"], lin_modes["critical_speeds_m_s"]
     claims = build_claims(params, numbers, (lf, lv))
 
-    # 4. figures and HTML animations, one pool job per file; data files meanwhile
+    # 5. figures and HTML animations, one pool job per file; data files meanwhile
     t0 = time.perf_counter()
     removed, kept = remove_stale_html(out)
     if not html:
         notes.append("HTML animations not requested (html=False)")
-    jobs = render_jobs(out, results, sweeps, numbers["critical_speeds_m_s"], html, end_runs)
+    jobs = render_jobs(out, results, sweeps, numbers["critical_speeds_m_s"], html, end_runs,
+                       real)
     log(progress, f"{len(jobs)} figures{' and animations' if html else ''} into {out}")
     futs = [pool.submit(render, j) for j in jobs] if pool else None
-    files.update(write_data(out, results, sweeps, numbers))
+    files.update(write_data(out, results, sweeps, numbers, real))
     outcomes = [f.result() for f in futs] if pool else [render(j) for j in jobs]
     for (kind, _, _, path), err in zip(jobs, outcomes):
         if err is None:
@@ -175,7 +202,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> Reprod
                      + " not a file and was left alone: not an animation of this run")
     timings["files"] = time.perf_counter() - t0
 
-    # 5. numbers.json and report.md
+    # 6. numbers.json and report.md
     files["numbers.json"] = out / "numbers.json"
     files["report.md"] = out / "report.md"
     timings["total"] = time.perf_counter() - start
@@ -188,4 +215,4 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start) -> Reprod
     return ReproduceResult(out_dir=out, report=out / "report.md", files=files, results=results,
                            sweeps=sweeps, numbers=numbers, claims=claims, notes=notes,
                            removed=removed, timings=timings, wall_time=wall,
-                           end_runs=end_runs)
+                           end_runs=end_runs, real=real)

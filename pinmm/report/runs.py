@@ -1,26 +1,33 @@
 """The runs the report needs and their orchestration: Examples 1 and 2 with and without
 dynamic interaction (and Example 1 with the paper's Section V scheme), Example 2 run past the
 paper's 10 s to where each run stops (both elbow branches, with and without interaction), the
-time-domain speed sweeps, and the linear sweeps and modes of :mod:`pinmm.linear`, on one
-executor."""
+time-domain speed sweeps, the linear sweeps and modes of :mod:`pinmm.linear`, and the real
+roads (the lift-off map of :mod:`pinmm.studies.liftoff`, linear and time domain, and the
+ISO 8608 random response of :mod:`pinmm.linear.random`), on one executor."""
 
 from __future__ import annotations
 
 import sys
-from concurrent.futures import Executor
+from concurrent.futures import Executor, ThreadPoolExecutor
 
 import numpy as np
 
 from ..errors import InputError
-from ..linear import modes
+from ..linear import modes, random_response
 from ..params import Params
+from ..road import ISO8608Road
 from ..simulate import simulate
 from ..studies import sweep
+from ..studies.liftoff import lift_off_map
 from ..tasks import example_task
-from .definitions import DEFAULT_SPEEDS, EX2_END_T, LINEAR_SPEEDS, T_END
+from .definitions import (DEFAULT_SPEEDS, EX2_END_T, ISO_BAND, ISO_CLASSES, ISO_EXTRA_CLASSES,
+                          ISO_SPEEDS, LIFT_OFF_DT, LIFT_OFF_LINEAR_SPEEDS,
+                          LIFT_OFF_REL_TOL, LIFT_OFF_SPEEDS, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS, ROAD_TABLE_SPEEDS, T_END,
+                          speed_grid)
 
 __all__ = ["RUNS", "END_RUNS", "check_speeds", "log", "run_example", "run_to_end",
-           "run_simulations", "linear_sweeps", "linear_modes", "coupled_modes"]
+           "run_simulations", "linear_sweeps", "linear_modes", "coupled_modes",
+           "check_road_speeds", "real_road_runs"]
 
 #: The example runs, key: (example, interaction, method).
 RUNS = {
@@ -152,3 +159,87 @@ def coupled_modes(params: Params) -> tuple[dict | None, str | None]:
                 "dominant": list(md.dominant)}, None
     except Exception as exc:  # another engineer's module: report it, do not crash
         return None, f"the coupled modes failed ({type(exc).__name__}: {exc})"
+
+
+def check_road_speeds(speeds, name: str, default) -> np.ndarray:
+    """Speeds [m/s] of the real-road sections: ``default`` for None, else at least one
+    finite speed > 0 (sorted, without duplicates; InputError otherwise, naming ``name``)."""
+    if speeds is None:
+        return np.array(default, dtype=float)
+    try:
+        sp = np.asarray(speeds, dtype=float).ravel()
+    except (TypeError, ValueError):
+        raise InputError(f"{name} must be speeds [m/s], got {speeds!r}") from None
+    if sp.size < 1 or not np.all(np.isfinite(sp)) or np.any(sp <= 0):
+        raise InputError(f"{name} must hold at least 1 finite speed > 0 m/s, got "
+                         f"{sp.tolist()}")
+    return np.unique(sp)
+
+
+def real_road_runs(params: Params, pool: Executor | None, lift_off_speeds=None,
+                   table_speeds=None, progress: bool = False) -> tuple[dict, list]:
+    """(real, notes): the report's real-road analyses of Example 1 with v_f = v.
+
+    ``real["table_speeds"]``: the table's speeds [m/s] (``table_speeds``, default
+    :data:`ROAD_TABLE_SPEEDS`). ``real["lift_off"]``: :class:`pinmm.studies.liftoff.LiftOffMap`
+    "time_with", "time_without" (root-finding of bilateral time-domain runs on ``pool`` at
+    ``lift_off_speeds``, default :data:`LIFT_OFF_SPEEDS`, and at the table speeds; relative
+    width :data:`LIFT_OFF_REL_TOL`, settling :data:`LIFT_OFF_T_SETTLE`, sampling
+    :data:`LIFT_OFF_DT`; the two maps run at once, their runs share the pool) and
+    "linear_with", "linear_without" (:data:`LIFT_OFF_LINEAR_SPEEDS` speeds over the range,
+    the time-domain speeds among them). ``real["iso8608"]``: class -> the
+    :class:`pinmm.linear.RandomResponse` with interaction on the ISO 8608 road of that class
+    (band :data:`ISO_BAND` [cycles/m]) at :data:`ISO_SPEEDS` speeds (the table speeds among
+    them), for :data:`ISO_CLASSES` and :data:`ISO_EXTRA_CLASSES`. A part that fails is left
+    out and named in ``notes`` (the report then says it is unavailable)."""
+    table = check_road_speeds(table_speeds, "table_speeds", ROAD_TABLE_SPEEDS)
+    time_sp = np.union1d(check_road_speeds(lift_off_speeds, "lift_off_speeds",
+                                           LIFT_OFF_SPEEDS), table)
+    lo, hi = float(min(time_sp.min(), 0.05)), float(max(time_sp.max(), 1.5))
+    task = example_task(1)
+    real: dict = {"table_speeds": table, "lift_off": {}, "iso8608": {}}
+    notes: list = []
+    log(progress, f"lift-off map: {time_sp.size} speeds in the time domain (bilateral runs, "
+        f"with and without interaction), {LIFT_OFF_LINEAR_SPEEDS} linear; ISO 8608 classes "
+        f"{ISO_CLASSES[0]}-{ISO_EXTRA_CLASSES[-1]} at {ISO_SPEEDS} speeds")
+
+    def time_map(inter):
+        return lift_off_map(time_sp, task, params, interaction=inter, method="time",
+                            rel_tol=LIFT_OFF_REL_TOL, t_settle=LIFT_OFF_T_SETTLE,
+                            dt=LIFT_OFF_DT, executor=pool,
+                            max_workers=1 if pool is None else None)
+
+    futures = {}
+    threads = ThreadPoolExecutor(max_workers=2) if pool is not None else None
+    try:
+        if threads is not None:  # both maps at once: their runs share the process pool
+            futures = {k: threads.submit(time_map, inter)
+                       for k, inter in (("time_with", True), ("time_without", False))}
+        lin_sp = speed_grid(LIFT_OFF_LINEAR_SPEEDS, time_sp, lo, hi)
+        for key, inter in (("linear_with", True), ("linear_without", False)):
+            try:
+                real["lift_off"][key] = lift_off_map(lin_sp, task, params, interaction=inter,
+                                                     method="linear")
+            except Exception as exc:  # another engineer's module: report it, do not crash
+                notes.append(f"the linear lift-off map {key} failed ({type(exc).__name__}: "
+                             f"{exc}): unavailable")
+        iso_sp = speed_grid(ISO_SPEEDS, table, lo, hi)
+        for cls in ISO_CLASSES + ISO_EXTRA_CLASSES:
+            road = ISO8608Road(cls, n_min=ISO_BAND[0], n_max=ISO_BAND[1])
+            try:
+                real["iso8608"][cls] = random_response(iso_sp, task, road, params,
+                                                       interaction=True)
+            except Exception as exc:  # another engineer's module: report it, do not crash
+                notes.append(f"the random response to ISO 8608 class {cls} failed "
+                             f"({type(exc).__name__}: {exc}): unavailable")
+        for key, inter in (("time_with", True), ("time_without", False)):
+            try:
+                real["lift_off"][key] = (futures[key].result() if key in futures
+                                         else time_map(inter))
+            except Exception as exc:  # another engineer's module: report it, do not crash
+                notes.append(f"the time-domain lift-off map {key} failed "
+                             f"({type(exc).__name__}: {exc}): unavailable")
+    finally:
+        if threads is not None:
+            threads.shutdown()
+    return real, notes
