@@ -148,7 +148,17 @@ class Params:
 
     @classmethod
     def from_assignments(cls, assignments, base: "Params | None" = None) -> "Params":
-        """Parse ``["k1=1500", "c1=100"]`` (command-line ``--set``) onto ``base`` (Table I)."""
+        """Parse ``["k1=1500", "c1=100"]`` (command-line ``--set``) onto ``base`` (Table I).
+
+        Args:
+            assignments: iterable of ``"NAME=VALUE"`` strings, NAME a field of Params and VALUE
+                a number in that field's SI unit (e.g. k1 [N/m]).
+            base: the parameters the changes are applied to (default None: Table I).
+
+        Raises:
+            ParameterError: an item without ``=``, a VALUE that is not a number, or an unknown
+                NAME / invalid value (from :meth:`replace`).
+        """
         base = base if base is not None else cls()
         changes: dict[str, float] = {}
         for item in assignments:

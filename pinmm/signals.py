@@ -83,12 +83,23 @@ class Signal:
         return f"{self.name} [{self.unit}]"
 
     def values(self, result) -> np.ndarray | None:
-        """The samples (N,) in ``unit`` as a float array (None for a missing optional one)."""
+        """The samples (N,) in ``unit`` as a float array (None for a missing optional one).
+
+        Args:
+            result: the :class:`pinmm.SimulationResult` the samples are read from.
+        """
         v = self.get(result)
         return None if v is None else np.asarray(v, dtype=float)
 
     def display(self, result) -> np.ndarray:
-        """The samples in the display unit (a new array)."""
+        """The samples (N,) in the display unit ``display_unit`` (a new float array).
+
+        Args:
+            result: the :class:`pinmm.SimulationResult` the samples are read from.
+
+        Raises:
+            InputError: the result lacks this (optional) signal.
+        """
         v = self.values(result)
         if v is None:
             raise InputError(f"this result has no {self.name!r} ({self.description})")

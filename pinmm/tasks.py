@@ -92,7 +92,14 @@ class StraightLine:
 
 def example_task(number: int) -> StraightLine:
     """The paper's Example 1 (alpha = 0, beta = 1.2 m) or Example 2 (alpha = 0.35,
-    beta = 0.40 m); v_f from the parameters."""
+    beta = 0.40 m); v_f from the parameters.
+
+    Args:
+        number: 1 or 2, the example of the paper's Section VI.
+
+    Raises:
+        InputError: ``number`` is neither 1 nor 2.
+    """
     if number == 1:
         return StraightLine(0.0, 1.2, name="Example 1")
     if number == 2:

@@ -86,6 +86,9 @@ def main(argv=None) -> int:
     stderr; 3 a run or sweep that stopped early (said on stdout); 1 an unexpected error (one
     line, "internal error; please report"); 130 interrupted. ``PINMM_DEBUG=1`` in the
     environment adds the traceback to the error line.
+
+    Args:
+        argv: the command line without the program name (default None: sys.argv[1:]).
     """
     where = "pinmm"
     try:

@@ -14,14 +14,24 @@ __all__ = ["add_info_arguments", "cli_info", "add_urdf_arguments", "cli_urdf"]
 
 
 def add_info_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``pinmm info``: ``--set NAME=VALUE`` and the model options."""
+    """Options of ``pinmm info``: ``--set NAME=VALUE`` and the model options.
+
+    Args:
+        parser: the argparse (sub)parser the options are added to.
+    """
     add_param_options(parser)
     add_model_options(parser)
 
 
 def cli_info(args) -> int:
     """Print the model (URDF source, joints, masses [kg], gravity [m/s^2] in {S}, static wheel
-    loads [N]) and the vehicle-alone natural frequencies [Hz] and critical speeds [m/s]."""
+    loads [N]) and the vehicle-alone natural frequencies [Hz] and critical speeds [m/s].
+
+    Args:
+        args: the parsed arguments (argparse.Namespace) of ``pinmm info``.
+
+    Returns the exit status (0).
+    """
     p = params_from_args(args)
     mm = model_from_args(args, p, always=True)
     m = mm.model
@@ -42,14 +52,25 @@ def cli_info(args) -> int:
 
 
 def add_urdf_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``pinmm urdf``: ``--out FILE`` and ``--set NAME=VALUE``."""
+    """Options of ``pinmm urdf``: ``--out FILE`` and ``--set NAME=VALUE``.
+
+    Args:
+        parser: the argparse (sub)parser the options are added to.
+    """
     parser.add_argument("--out", default=None, metavar="FILE",
                         help="output file, in an existing folder (stdout when omitted)")
     add_param_options(parser)
 
 
 def cli_urdf(args) -> int:
-    """Write (``--out``) or print the URDF generated from the parameters."""
+    """Write (``--out``) or print the URDF generated from the parameters.
+
+    Args:
+        args: the parsed arguments (argparse.Namespace) of ``pinmm urdf``; ``args.out`` is the
+            file to write (None: the URDF goes to stdout).
+
+    Returns the exit status (0).
+    """
     p = params_from_args(args)
     if args.out is not None:
         print(f"wrote {write_urdf(args.out, p)}")

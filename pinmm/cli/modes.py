@@ -16,7 +16,11 @@ __all__ = ["add_modes_arguments", "cli_modes"]
 
 def add_modes_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``pinmm modes``: ``--example``, ``--elbow``, ``--set NAME=VALUE`` (SI units,
-    e.g. k1 [N/m]) and ``--json FILE``."""
+    e.g. k1 [N/m]) and ``--json FILE``.
+
+    Args:
+        parser: the argparse (sub)parser the options are added to.
+    """
     parser.add_argument("--example", type=int, choices=(1, 2), default=1,
                         help="the paper's example task (1: Y = 1.2 m; 2 is not level and "
                              "cannot be linearised) [default 1]")
@@ -30,7 +34,11 @@ def add_modes_arguments(parser: argparse.ArgumentParser) -> None:
 def cli_modes(args) -> int:
     """Print the modes of the vehicle alone and of the coupled system. The tracking speed is
     set to the travel speed (v_f = v; the modes do not depend on v). Returns 0; pinmm errors
-    (e.g. Example 2, which is not level) propagate as :class:`pinmm.InputError`."""
+    (e.g. Example 2, which is not level) propagate as :class:`pinmm.InputError`.
+
+    Args:
+        args: the parsed arguments (argparse.Namespace) of ``pinmm modes``.
+    """
     js = check_output_option(getattr(args, "json_path", None), "--json", "JSON file")
     params = params_from_args(args)
     task = example_task(args.example).with_speed(params.v)

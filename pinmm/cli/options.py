@@ -22,7 +22,14 @@ __all__ = ["add_param_options", "add_task_options", "add_model_options",
 
 # ------------------------------------------------------------------- argparse converters
 def finite_float(text: str) -> float:
-    """A finite number (argparse ``type=``)."""
+    """A finite number (argparse ``type=``).
+
+    Args:
+        text: the option's value as typed on the command line.
+
+    Raises ``argparse.ArgumentTypeError`` (a one-line usage error, exit status 2) when ``text``
+    is not a number or not finite.
+    """
     try:
         x = float(text)
     except ValueError:
@@ -33,7 +40,14 @@ def finite_float(text: str) -> float:
 
 
 def positive_float(text: str) -> float:
-    """A finite number > 0 (argparse ``type=``)."""
+    """A finite number > 0 (argparse ``type=``).
+
+    Args:
+        text: the option's value as typed on the command line.
+
+    Raises ``argparse.ArgumentTypeError`` (exit status 2) unless ``text`` is a finite number
+    > 0.
+    """
     x = finite_float(text)
     if not x > 0:
         raise argparse.ArgumentTypeError(f"{text!r} is invalid: must be > 0")
@@ -41,7 +55,13 @@ def positive_float(text: str) -> float:
 
 
 def positive_int(text: str) -> int:
-    """An integer >= 1 (argparse ``type=``)."""
+    """An integer >= 1 (argparse ``type=``).
+
+    Args:
+        text: the option's value as typed on the command line.
+
+    Raises ``argparse.ArgumentTypeError`` (exit status 2) unless ``text`` is an integer >= 1.
+    """
     try:
         n = int(text)
     except ValueError:
@@ -52,7 +72,15 @@ def positive_int(text: str) -> int:
 
 
 def joint_names(text: str) -> tuple[str, str]:
-    """``NAME1,NAME2``: the URDF names of the shoulder (theta1) and elbow (theta2) joints."""
+    """``NAME1,NAME2``: the URDF names of the shoulder (theta1) and elbow (theta2) joints
+    (argparse ``type=``).
+
+    Args:
+        text: the option's value as typed, two non-empty names separated by a comma.
+
+    Raises ``argparse.ArgumentTypeError`` (exit status 2) unless ``text`` holds exactly two
+    non-empty names.
+    """
     names = tuple(s.strip() for s in text.split(","))
     if len(names) != 2 or not all(names):
         raise argparse.ArgumentTypeError(f"{text!r} is invalid: give two joint names "
@@ -62,7 +90,12 @@ def joint_names(text: str) -> tuple[str, str]:
 
 # ------------------------------------------------------------------- option groups
 def add_param_options(parser: argparse.ArgumentParser) -> None:
-    """``--set NAME=VALUE`` (repeatable): override a field of :class:`pinmm.Params` [SI]."""
+    """``--set NAME=VALUE`` (repeatable): override a field of :class:`pinmm.Params` [SI].
+
+    Args:
+        parser: the argparse (sub)parser or argument group the option is added to (its
+            values go to ``args.assignments``, default ``[]``).
+    """
     parser.add_argument("--set", dest="assignments", action="append", default=[],
                         metavar="NAME=VALUE",
                         help="override a parameter of Table I [SI units] (repeatable), "
@@ -70,8 +103,13 @@ def add_param_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_task_options(parser: argparse.ArgumentParser) -> None:
-    """Options shared by the commands that simulate: task (--example, --alpha, --beta),
-    parameters (--set), --elbow, --no-interaction."""
+    """Options shared by the commands that simulate: task (--example, --alpha [-], --beta [m]
+    in {S}), parameters (--set), --elbow, --no-interaction.
+
+    Args:
+        parser: the argparse (sub)parser the options are added to (as the group "task and
+            parameters").
+    """
     g = parser.add_argument_group("task and parameters")
     g.add_argument("--example", type=int, choices=(1, 2), default=1,
                    help="the paper's Example 1 (Y = 1.2 m) or 2 (Y = 0.35 X + 0.4 m)")
@@ -87,7 +125,11 @@ def add_task_options(parser: argparse.ArgumentParser) -> None:
 
 def add_model_options(parser: argparse.ArgumentParser) -> None:
     """``--urdf PATH``, ``--joints NAME1,NAME2``, ``--end-effector NAME``: the rigid bodies from
-    a user's URDF whose names may differ from pinmm's (theta1, theta2, end_effector)."""
+    a user's URDF whose names may differ from pinmm's (theta1, theta2, end_effector).
+
+    Args:
+        parser: the argparse (sub)parser the options are added to (as the group "model").
+    """
     g = parser.add_argument_group("model")
     g.add_argument("--urdf", default=None, metavar="PATH",
                    help="URDF file of the rigid bodies (default: generated from the "
@@ -102,7 +144,11 @@ def add_model_options(parser: argparse.ArgumentParser) -> None:
 
 def add_max_samples_option(parser: argparse.ArgumentParser) -> None:
     """``--max-samples N``: refuse a simulation that would hold more output samples
-    (default :data:`pinmm.simulate.MAX_SAMPLES`, simulate's own)."""
+    (default :data:`pinmm.simulate.MAX_SAMPLES`, simulate's own).
+
+    Args:
+        parser: the argparse (sub)parser or argument group the option is added to.
+    """
     parser.add_argument("--max-samples", dest="max_samples", type=positive_int,
                         default=DEFAULT_MAX_SAMPLES, metavar="N",
                         help="refuse a run of more than N output samples (t_end / dt + 1), "
@@ -111,12 +157,22 @@ def add_max_samples_option(parser: argparse.ArgumentParser) -> None:
 
 # ------------------------------------------------------------------- conversions
 def params_from_args(args) -> Params:
-    """Params with the ``--set`` overrides applied (Table I otherwise)."""
+    """Params with the ``--set`` overrides applied (Table I otherwise).
+
+    Args:
+        args: the parsed arguments (argparse.Namespace); ``args.assignments`` (the ``--set``
+            values) may be missing or empty.
+    """
     return Params.from_assignments(getattr(args, "assignments", []) or [])
 
 
 def task_from_args(args) -> StraightLine:
-    """The StraightLine chosen by --example / --alpha / --beta."""
+    """The StraightLine chosen by --example / --alpha / --beta.
+
+    Args:
+        args: the parsed arguments (argparse.Namespace) with ``example`` (1 or 2), ``alpha``
+            [-] and ``beta`` [m] in {S} (None: the example's own).
+    """
     task = example_task(args.example)
     if args.alpha is not None or args.beta is not None:
         task = StraightLine(task.alpha if args.alpha is None else args.alpha,
@@ -126,7 +182,15 @@ def task_from_args(args) -> StraightLine:
 
 def model_from_args(args, params: Params, always: bool = False) -> MobileManipulator | None:
     """The MobileManipulator of ``--urdf`` / ``--joints`` / ``--end-effector`` for ``params``;
-    None when none of them is given (the caller's default model), unless ``always``."""
+    None when none of them is given (the caller's default model), unless ``always``.
+
+    Args:
+        args: the parsed arguments (argparse.Namespace); ``urdf``, ``joints`` and
+            ``end_effector`` may be missing or None.
+        params: the parameters (Table I, SI units) the model is built from.
+        always: build the model (pinmm's generated URDF) even when none of the three options
+            is given (default False: return None then).
+    """
     given = {name: getattr(args, name, None) for name in ("urdf", "joints", "end_effector")}
     given = {name: value for name, value in given.items() if value is not None}
     if not given and not always:
@@ -137,7 +201,15 @@ def model_from_args(args, params: Params, always: bool = False) -> MobileManipul
 def check_output_option(path, option: str, what: str):
     """Check the output file given to ``option`` before any computation (None when not
     given); an empty path is an InputError, a missing folder an OutputError (nothing is
-    created)."""
+    created).
+
+    Args:
+        path: the file given to the option (str or path-like), or None when not given.
+        option: the option's name as the user typed it, e.g. ``"--json"`` (for the message).
+        what: what the file is, e.g. ``"JSON file"`` (for the message).
+
+    Returns the checked path (pathlib.Path), or None when ``path`` is None.
+    """
     if path is None:
         return None
     return check_output_path(path, f"{what} ({option})")

@@ -13,7 +13,11 @@ __all__ = ["add_reproduce_arguments", "cli_reproduce"]
 
 def add_reproduce_arguments(parser) -> None:
     """Options of ``pinmm reproduce``: --out DIR, --speeds N, --no-html, --set NAME=VALUE,
-    --quiet."""
+    --quiet.
+
+    Args:
+        parser: the argparse (sub)parser the options are added to.
+    """
     parser.add_argument("--out", default="reproduce", help="output folder (default: reproduce)")
     parser.add_argument("--speeds", type=int, default=20,
                         help="number of sweep speeds from 0.05 to 1 m/s (default 20)")
@@ -27,7 +31,11 @@ def add_reproduce_arguments(parser) -> None:
 
 def cli_reproduce(args) -> int:
     """Run :func:`pinmm.report.reproduce` from parsed arguments; print the claims table;
-    return 0, or 3 if an example run stopped early."""
+    return 0, or 3 if an example run stopped early.
+
+    Args:
+        args: the parsed arguments (argparse.Namespace) of ``pinmm reproduce``.
+    """
     params = Params.from_assignments(getattr(args, "assignments", []) or [])
     res = reproduce(args.out, params=params, speeds=int(args.speeds),
                     html=getattr(args, "html", True), progress=not args.quiet)

@@ -20,7 +20,12 @@ SUMMARY = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "traction")
 
 
 def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``pinmm simulate``."""
+    """Options of ``pinmm simulate``: the task, model and run options (--t-end [s], --dt [s],
+    --method, --road, --contact, --max-samples, --csv, --json, --quiet).
+
+    Args:
+        parser: the argparse (sub)parser the options are added to.
+    """
     add_task_options(parser)
     add_model_options(parser)
     g = parser.add_argument_group("run")
@@ -52,7 +57,11 @@ def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
 
 def cli_simulate(args) -> int:
     """Run one simulation and print its status and the range of the main quantities; exit
-    status 0 when it finished, 3 when it stopped early (the message says why)."""
+    status 0 when it finished, 3 when it stopped early (the message says why).
+
+    Args:
+        args: the parsed arguments (argparse.Namespace) of ``pinmm simulate``.
+    """
     csv = check_output_option(args.csv, "--csv", "CSV file")
     js = check_output_option(args.json, "--json", "JSON file")
     p = params_from_args(args)

@@ -25,7 +25,12 @@ _ANGLES = ("psi", "theta1", "theta2")
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``pinmm sweep``."""
+    """Options of ``pinmm sweep``: the task options and --method, --speeds, --max-speeds,
+    --v-min [m/s], --v-max [m/s], --json, --max-samples, --quiet.
+
+    Args:
+        parser: the argparse (sub)parser the options are added to.
+    """
     add_task_options(parser)
     g = parser.add_argument_group("sweep")
     g.add_argument("--method", choices=("time", "linear"), default="time",
@@ -48,7 +53,12 @@ def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
 
 def failed_speeds(result) -> list[tuple[float, str]]:
     """(speed [m/s], why) of each speed without a finite amplitude. A speed fails when one of
-    its amplitudes is not finite; the reason is its status when that is not "finished"."""
+    its amplitudes is not finite; the reason is its status when that is not "finished".
+
+    Args:
+        result: the sweep (:class:`pinmm.SweepResult`): its ``speeds`` [m/s], ``amplitudes``
+            and per-speed ``status``.
+    """
     failed = []
     for i, v in enumerate(result.speeds):
         bad = [k for k, a in result.amplitudes.items() if not np.isfinite(a[i])]
@@ -65,7 +75,11 @@ def _unit(key: str) -> str:
 
 def cli_sweep(args) -> int:
     """Print the amplitudes (y [m], psi, theta1, theta2 [deg], tau1, tau2 [N m]) per speed;
-    exit status 0, or 3 when a speed has no amplitude (each such speed is listed, with why)."""
+    exit status 0, or 3 when a speed has no amplitude (each such speed is listed, with why).
+
+    Args:
+        args: the parsed arguments (argparse.Namespace) of ``pinmm sweep``.
+    """
     if args.speeds > args.max_speeds:
         raise InputError(f"--speeds {args.speeds} is more than the limit of {args.max_speeds} "
                          "speeds; raise the limit with --max-speeds N if you mean it")

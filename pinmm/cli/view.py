@@ -56,7 +56,11 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def add_view_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Options of ``pinmm view`` (live viewer in the browser, served until Ctrl-C)."""
+    """Options of ``pinmm view`` (live viewer in the browser, served until Ctrl-C).
+
+    Args:
+        parser: the argparse (sub)parser the options are added to; it is returned.
+    """
     _common_arguments(parser)
     parser.epilog = ("Prints the viewer's URL (http://127.0.0.1:PORT/static/) and serves until "
                      "Ctrl-C; a browser opened at that URL at any time gets the animation. "
@@ -76,7 +80,11 @@ def add_view_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPars
 
 
 def add_animate_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentParser:
-    """Options of ``pinmm animate`` (writes a self-contained HTML animation, no server)."""
+    """Options of ``pinmm animate`` (writes a self-contained HTML animation, no server).
+
+    Args:
+        parser: the argparse (sub)parser the options are added to; it is returned.
+    """
     _common_arguments(parser)
     parser.add_argument("--html", metavar="FILE", default=DEFAULT_HTML,
                         help=f"the HTML file to write, in an existing folder (default "
@@ -167,7 +175,12 @@ def cli_animate(args, out=None) -> int:
     Starts no server. Returns the exit status (0).
 
     The HTML path (``--html``: a file in an existing, writable folder) is checked before
-    simulating; a bad one raises InputError / OutputError at once."""
+    simulating; a bad one raises InputError / OutputError at once.
+
+    Args:
+        args: the parsed arguments (argparse.Namespace) of ``pinmm animate``.
+        out: the stream the summary goes to (default sys.stdout).
+    """
     out = out if out is not None else sys.stdout
     _check_cli_args(args, "animate")
     result = _result_from_args(args)
@@ -190,7 +203,14 @@ def cli_view(args, out=None, poll: float = 0.25) -> int:
     ``--timeout SECONDS`` (optional, > 0): stop with a ViewerError (after stopping the server)
     if no browser has connected within SECONDS; without it there is no time limit.
     ``--port`` (1..65535, or 0 for any free port), ``--timeout`` and ``--html`` are checked
-    before simulating. ``poll`` [s] is how often the server is checked."""
+    before simulating.
+
+    Args:
+        args: the parsed arguments (argparse.Namespace) of ``pinmm view``.
+        out: the stream the summary and the URL go to (default sys.stdout).
+        poll: how often the server and the browser connections are checked [s] (default
+            0.25).
+    """
     out = out if out is not None else sys.stdout
     _check_cli_args(args, "view")
     result = _result_from_args(args)

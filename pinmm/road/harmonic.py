@@ -157,15 +157,15 @@ class FlatRoad(Road):
     kind = "flat"
 
     def height(self, X):
-        """0 [m]."""
+        """0 [m] at every horizontal position X [m] in {S} (scalar or array)."""
         return np.zeros_like(positions(X))
 
     def slope(self, X):
-        """0 [m/m]."""
+        """dU/dX = 0 [m/m] at every X [m] in {S} (scalar or array)."""
         return np.zeros_like(positions(X))
 
     def curvature(self, X):
-        """0 [1/m]."""
+        """d^2U/dX^2 = 0 [1/m] at every X [m] in {S} (scalar or array)."""
         return np.zeros_like(positions(X))
 
     def describe(self) -> str:

@@ -130,7 +130,14 @@ class MeasuredRoad(Road):
 
     def to_csv(self, path) -> None:
         """Write the samples as ``X [m],U [m]`` header plus one ``X,U`` line per sample
-        (repr precision: :meth:`from_csv` reads back an equal road)."""
+        (repr precision: :meth:`from_csv` reads back an equal road).
+
+        Args:
+            path: the CSV file to write (str or os.PathLike).
+
+        Raises:
+            OutputError: the file cannot be written.
+        """
         lines = ["X [m],U [m]"] + [f"{x!r},{u!r}" for x, u in zip(self.X, self.U)]
         try:
             Path(os.fspath(path)).write_text("\n".join(lines) + "\n", encoding="utf-8")

@@ -180,6 +180,11 @@ _BUILD = {"flat": FlatRoad, "harmonic": HarmonicRoad, "iso8608": ISO8608Road, "b
 def road_from_dict(d) -> Road:
     """The road that ``road.to_dict()`` describes (``road_from_dict(r.to_dict()) == r``).
 
+    Args:
+        d: the dict, with ``"type"`` (one of :data:`ROAD_TYPES`) and the road's own fields in
+            SI units (e.g. ``{"type": "harmonic", "U0": 0.03, "wavelength": 0.3, "phase": 0}``,
+            U0 and wavelength [m], phase [rad]).
+
     Raises:
         InputError: not a dict, an unknown ``"type"`` (the message lists the known ones) or
             arguments the road refuses.

@@ -124,7 +124,11 @@ def _box(*size: float) -> yourdfpy.Box:
 def arm_base_column(params: Params) -> tuple[float, float] | None:
     """The vertical span (y_from, y_to) [m] in {B} of the ``arm_base`` column at x = c: from
     the top of the body box (BODY_HEIGHT / 2) up to the arm base at y = e, or from the body's
-    bottom (-BODY_HEIGHT / 2) down to e when e is below it; None when e is within the body."""
+    bottom (-BODY_HEIGHT / 2) down to e when e is below it; None when e is within the body.
+
+    Args:
+        params: the physical parameters; c [m] and e [m] (the arm base in {B}) are used.
+    """
     top = BODY_HEIGHT / 2
     if params.e > top:
         return top, params.e
@@ -221,7 +225,16 @@ def generate_urdf(params: Params | None = None) -> str:
 
 
 def write_urdf(path, params: Params | None = None) -> Path:
-    """Write :func:`generate_urdf` to ``path``; returns the path."""
+    """Write :func:`generate_urdf` to ``path``; returns the path.
+
+    Args:
+        path: the URDF file to write (str or path-like), in an existing folder (pinmm creates
+            no folders).
+        params: the physical parameters [SI] (default None: Table I).
+
+    Returns:
+        The written file (pathlib.Path).
+    """
     text = generate_urdf(params)
     with output_path(path, "URDF file") as path:
         path.write_text(text)

@@ -105,7 +105,17 @@ def root_transform(center_xy) -> np.ndarray:
 
 
 def check_result(result):
-    """(t [s], q) of a SimulationResult-like object, checked: InputError otherwise."""
+    """(t [s], q) of a SimulationResult-like object, checked: InputError otherwise.
+
+    Args:
+        result: a :class:`pinmm.SimulationResult` (or an object with its ``t``, ``q``, ``ee``,
+            ``desired`` and ``params``); ``t`` (N,) [s] strictly increasing and finite, ``q``
+            (N, 5) [m, m, rad, rad, rad] finite.
+
+    Raises:
+        InputError: an attribute is missing, the shapes disagree, a value is not finite, or
+            ``t`` is not strictly increasing.
+    """
     for name in ("t", "q", "ee", "desired", "params"):
         if not hasattr(result, name):
             raise InputError(f"result must be a pinmm SimulationResult (from pinmm.simulate or "
@@ -131,7 +141,19 @@ def _wheel_positions(params, x) -> np.ndarray:
 def wheel_heights(result, road, params, q) -> np.ndarray:
     """Heights Z (N, 2) [m] in {S} of the rear and front wheels' contact points, one row per
     sample of ``q`` (N, 5): ``result.wheel_heights`` when the result has it (not None), else
-    the road under the nominal wheel positions, U(x - b) and U(x + a - b)."""
+    the road under the nominal wheel positions, U(x - b) and U(x + a - b).
+
+    Args:
+        result: the :class:`pinmm.SimulationResult` (or None); its ``wheel_heights`` (N, 2)
+            [m] are used when present.
+        road: the road profile (its ``height(X)`` [m] at X [m] in {S}), used otherwise.
+        params: the physical parameters; a [m] and b [m] place the wheels.
+        q: the configurations (N, 5) [m, m, rad, rad, rad]; x = q[:, 0] [m] in {S}.
+
+    Raises:
+        InputError: ``result.wheel_heights`` is not a finite (N, 2) array, or the road gives
+            non-finite heights.
+    """
     n = len(q)
     given = getattr(result, "wheel_heights", None) if result is not None else None
     if given is not None:

@@ -50,7 +50,15 @@ class _Tee:
 
 class ServerWindow:
     """A ZMQ client of a meshcat server whose every request has a timeout (meshcat's own
-    ViewerWindow blocks forever when the server does not answer)."""
+    ViewerWindow blocks forever when the server does not answer).
+
+    Args:
+        zmq_url: the ZMQ URL of the meshcat server, ``tcp://127.0.0.1:PORT``.
+        timeout: how long to wait for each answer of the server [s].
+
+    Raises:
+        ViewerError: the connection to ``zmq_url`` cannot be made.
+    """
 
     def __init__(self, zmq_url: str, timeout: float):
         import zmq
@@ -80,7 +88,16 @@ class ServerWindow:
         self._connect()
 
     def request(self, frames: list[bytes], what: str) -> bytes:
-        """Send ``frames`` and return the reply; ViewerError after ``timeout`` seconds."""
+        """Send ``frames`` and return the reply; ViewerError after ``timeout`` seconds.
+
+        Args:
+            frames: the message's ZMQ frames (bytes each).
+            what: what is asked, for the error message (e.g. "a set_object command").
+
+        Raises:
+            ViewerError: no answer within ``timeout`` [s] (the socket is then reconnected),
+                or the ZMQ connection failed.
+        """
         zmq = self._zmq
         try:
             self.zmq_socket.send_multipart(frames)
@@ -94,6 +111,14 @@ class ServerWindow:
                               f"{exc}") from None
 
     def send(self, command) -> None:
+        """Send one meshcat command and check the server's "ok" (meshcat ViewerWindow API).
+
+        Args:
+            command: a meshcat command object (from ``meshcat.commands``), with ``lower()``.
+
+        Raises:
+            ViewerError: the server did not answer in time or refused the command.
+        """
         import umsgpack
         data = command.lower()
         reply = self.request([data["type"].encode(), data["path"].encode(),
@@ -529,7 +554,17 @@ class Viewer:
         build_scene(vis, result, self._model_for(result), road=road, follow=follow, play=play)
 
     def show(self, q, *, road=None) -> None:
-        """Show the model at one configuration q = [x, y, psi, theta1, theta2] [m, rad]."""
+        """Show the model at one configuration (no animation).
+
+        Args:
+            q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
+            road: the road drawn, with ``height(X)`` [m] of X [m] in {S} (default: the
+                model's).
+
+        Raises:
+            InputError: ``q`` is not 5 finite numbers, or ``road`` is invalid. ViewerError:
+                the server is gone.
+        """
         q = as_vector(q, "q", 5)
         vis = self._visualizer()
         vis["pinmm"].delete()
@@ -542,8 +577,17 @@ class Viewer:
 
         Frames and units as in :meth:`animate`: the XY plane of {S} (X forward, Y up) in m,
         q in [m, rad], animation time t - t[0] in s (real time). ``path`` is the HTML file
-        in an existing folder (pinmm creates no folders: a missing one is an OutputError);
-        ``road`` has ``height(X)`` [m]; ``title`` is the page title."""
+        in an existing folder (pinmm creates no folders: a missing one is an OutputError).
+
+        Args:
+            result: a :class:`pinmm.SimulationResult` (``t`` [s] strictly increasing, ``q``).
+            path: the HTML file to write (str or os.PathLike), in an existing folder.
+            road: the road, with ``height(X)`` [m] of X [m] in {S} (default: the result's
+                ``road`` if it has one, else the model's).
+            follow: the camera travels with the vehicle (True, the default) or stays on the
+                first frame.
+            title: the page title (default None: from the task).
+        """
         check_html_path(path)
         vis = self._visualizer()
         vis["pinmm"].delete()

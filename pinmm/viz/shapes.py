@@ -34,7 +34,12 @@ def polyline_ribbon(points: np.ndarray, width: float, z: float):
 
 
 def merge(parts):
-    """One mesh (V, F) of several."""
+    """One mesh (V, F) of several.
+
+    Args:
+        parts: iterable of meshes (V (n, 3) [m], F (m, 3) vertex indices); empty ones are
+            skipped.
+    """
     Vs, Fs, n = [], [], 0
     for V, F in parts:
         if len(V):
@@ -47,7 +52,18 @@ def merge(parts):
 
 
 def dashed_ribbon(points: np.ndarray, width: float, z: float, dash: float, gap: float):
-    """A dashed strip along a polyline: dashes of ``dash`` [m] separated by ``gap`` [m]."""
+    """A dashed strip along a polyline: dashes of ``dash`` [m] separated by ``gap`` [m].
+
+    Args:
+        points: the polyline (k, 2) [m] in the XY plane of {S}.
+        width: the strip's width [m].
+        z: the strip's constant depth [m] (Z of {S}).
+        dash: the length of each dash along the polyline [m].
+        gap: the length of each gap between dashes [m].
+
+    Returns:
+        The mesh (V (n, 3) [m], F (m, 3)) of all the dashes, as :func:`merge` gives it.
+    """
     P = np.asarray(points, dtype=float)
     s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
     parts = []
@@ -64,7 +80,15 @@ def dashed_ribbon(points: np.ndarray, width: float, z: float, dash: float, gap: 
 
 def mesh(V, F, rgb, opacity: float = 1.0, lambert: bool = False):
     """meshcat (geometry, material) of the mesh (V, F) in colour ``rgb`` (components in [0, 1]),
-    visible from both sides."""
+    visible from both sides.
+
+    Args:
+        V: the vertices (n, 3) [m].
+        F: the faces (m, 3), indices into ``V``.
+        rgb: the colour, three components in [0, 1].
+        opacity: in [0, 1] (default 1.0: opaque; below 1 the material is transparent).
+        lambert: a shaded Lambert material instead of an unlit basic one (default False).
+    """
     import meshcat.geometry as mg
     geom = mg.TriangularMeshGeometry(np.asarray(V, dtype=np.float32), F)
     kw = dict(color=hex_color(rgb), side=2)  # THREE.DoubleSide
@@ -76,7 +100,18 @@ def mesh(V, F, rgb, opacity: float = 1.0, lambert: bool = False):
 
 def spring_polyline(n_coils: int = 6, amp: float = 0.045, lead: float = 0.12) -> np.ndarray:
     """Unit zig-zag along +Y from (0, 0) to (0, 1), ``amp`` [m] to each side (scaled along Y to
-    the spring's length in each frame)."""
+    the spring's length in each frame).
+
+    Args:
+        n_coils: the number of coils (each a zig and a zag; default 6).
+        amp: the zig-zag's half width, X to each side of the axis [m] (not scaled; default
+            0.045).
+        lead: the straight end at each side, as a fraction of the unit length [-] (default
+            0.12); the zig-zag spans Y in [lead, 1 - lead].
+
+    Returns:
+        The polyline (2 n_coils + 3, 2).
+    """
     ys = np.linspace(lead, 1.0 - lead, 2 * n_coils + 1)
     xs = np.zeros_like(ys)
     xs[1:-1] = amp * np.where(np.arange(1, len(ys) - 1) % 2 == 1, 1.0, -1.0)
