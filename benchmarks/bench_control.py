@@ -4,7 +4,8 @@ In one run, side by side (best of --repeats, interleaved so that machine load hi
 1. a 10 s Example 1 run with interaction: the servo formulation (``pinmm.simulate``) and the
    forward-dynamics formulation under each built-in controller (``run_forward``, LSODA,
    rtol 1e-9, atol 1e-12, the same as the servo run's defaults): wall time, RHS evaluations,
-   ratio to the servo run (target: within 2x), and the end-effector error;
+   ratio to the servo run (best against best, and the median of the back-to-back ratios of
+   the rounds; target: within 2x), and the end-effector error;
 2. the cost of one right-hand-side call (servo, forward under each controller) against raw
    ``pin.aba`` and ``pin.rnea`` calls on the same model.
 Prints a table and writes JSON.
@@ -65,13 +66,19 @@ def main(argv=None) -> dict:
     for name, ctrl in CONTROLLERS.items():
         runs[name] = (lambda c: lambda: run_forward(mm, task, c, t_grid=grid))(ctrl)
     best = {k: np.inf for k in runs}
+    rounds = {k: [] for k in runs}
     last = {}
     for _ in range(args.repeats):  # interleaved
         for k, fn in runs.items():
             t0 = time.perf_counter()
             last[k] = fn()
-            best[k] = min(best[k], time.perf_counter() - t0)
+            rounds[k].append(time.perf_counter() - t0)
+            best[k] = min(best[k], rounds[k][-1])
     servo = last["servo"]
+    # the ratio in each round (servo and controller timed back to back), then the median:
+    # robust to load that changes between rounds
+    median_ratio = {k: float(np.median(np.array(rounds[k]) / np.array(rounds["servo"])))
+                    for k in runs}
 
     # one RHS call
     s_servo = np.array([0.004, 0.01, 0.02, -0.03, 0.0, 0.0, 0.0])
@@ -95,17 +102,20 @@ def main(argv=None) -> dict:
     calls = per_call(fns)
 
     print(f"10 s Example 1 run with interaction, best of {args.repeats} (LSODA, rtol 1e-9, "
-          "atol 1e-12, 1001 samples)")
-    print(f"{'formulation':46s} {'wall [s]':>9s} {'ratio':>6s} {'RHS calls':>9s} "
-          f"{'max |e| [m]':>12s}")
+          "atol 1e-12, 1001 samples); ratio = best / best of the servo run, median = median "
+          "over the rounds of the back-to-back ratio")
+    print(f"{'formulation':46s} {'wall [s]':>9s} {'ratio':>6s} {'median':>6s} "
+          f"{'RHS calls':>9s} {'max |e| [m]':>12s}")
     rows = []
     for k in runs:
         r = last[k]
         err = float(np.max(r.ee_error))
         ratio = best[k] / best["servo"]
         rows.append({"formulation": k, "wall_s": best[k], "ratio_to_servo": ratio,
-                     "nfev": int(r.nfev), "max_ee_error_m": err, "status": r.status})
-        print(f"{k:46s} {best[k]:9.4f} {ratio:6.2f} {r.nfev:9d} {err:12.3g}")
+                     "median_round_ratio": median_ratio[k], "nfev": int(r.nfev),
+                     "max_ee_error_m": err, "status": r.status})
+        print(f"{k:46s} {best[k]:9.4f} {ratio:6.2f} {median_ratio[k]:6.2f} {r.nfev:9d} "
+              f"{err:12.3g}")
     print("\none right-hand-side call [us]")
     for k, us in calls.items():
         print(f"{k:62s} {us:8.2f}  ({us / calls['pin.aba']:5.1f} x pin.aba)")
@@ -113,7 +123,8 @@ def main(argv=None) -> dict:
            "pinocchio": pin.__version__, "machine": platform.machine(),
            "repeats": args.repeats, "runs": rows, "per_call_us": calls,
            "servo_status": servo.status, "target_ratio": 2.0,
-           "max_ratio": max(r["ratio_to_servo"] for r in rows)}
+           "max_ratio": max(r["ratio_to_servo"] for r in rows),
+           "max_median_ratio": max(r["median_round_ratio"] for r in rows)}
     write_json(out, args.json)
     return out
 
