@@ -32,8 +32,12 @@ import dataclasses
 import html
 import io
 import math
+import multiprocessing
+import os
+import signal
 import sys
 import threading
+from concurrent.futures import ProcessPoolExecutor
 import time
 
 import numpy as np
@@ -53,13 +57,18 @@ from .panels import (CURVE_OUTPUTS, CURVE_UNITS, FIELD_GROUPS, FIELD_RANGES, Des
                      check_field, panels, speed_grid)
 
 __all__ = ["DesignServer", "DesignSession", "HostGuard", "RUN_SECONDS", "RUN_DT",
-           "params_toml", "run_scene"]
+           "params_toml", "run_scene", "compute_run"]
 
 #: Duration [s] and sampling interval [s] of the background time-domain run.
 RUN_SECONDS = 10.0
 RUN_DT = 0.02
 #: Frames per second of the 3D animation (samples are picked by the wall clock).
-FPS = 20.0
+FPS = 12.0
+#: Seconds without a change before the background run starts (a dragged slider settles).
+_RUN_DEBOUNCE = 0.15
+#: Chunks of the end-effector trace (each appears once the end effector has passed it).
+_TRACE_CHUNKS = 40
+_NO_SHADOW = {"cast_shadow": False, "receive_shadow": False}
 #: Camera: vertical field of view [deg], (position, look-at) in {S} [m] (the scene moves so
 #: that the vehicle's CoM stays at X = 0).
 _FOV_DEG = 40.0
@@ -264,6 +273,21 @@ def _bottom(kind: str, size) -> float:
     return WHEEL_RADIUS
 
 
+def compute_run(params: Params, task: StraightLine, elbow: int, interaction: bool,
+                contact: str, road) -> dict:
+    """The 3D view's run: :func:`pinmm.simulate` for ``RUN_SECONDS`` sampled at ``RUN_DT``
+    and its :func:`run_scene` (a module-level function, so that a worker process can run
+    it)."""
+    result = simulate(task, params, t_end=RUN_SECONDS, dt=RUN_DT, interaction=interaction,
+                      elbow=elbow, road=road, contact=contact, progress=False)
+    return run_scene(result, MobileManipulator(params), road)
+
+
+def _worker_init() -> None:
+    """Worker processes ignore Ctrl-C: the server process stops them."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def run_scene(result, mm: MobileManipulator, road) -> dict:
     """Everything the 3D view animates for a run, per sample (arrays in {S} [m]):
     ``t`` (N,) [s]; ``x`` (N,) vehicle position; ``geoms`` {name: (positions (N, 3),
@@ -387,8 +411,12 @@ class DesignSession:
     time-domain run in the background."""
 
     def __init__(self, gui, scene, *, example: int = 1, camera=None, downloader=None,
-                 animate: bool = True, background: bool = True):
+                 atomic=None, animate: bool = True, background: bool = True,
+                 fps: float = FPS, executor=None):
         self.gui, self.scene, self.camera = gui, scene, camera
+        self._atomic = atomic if atomic is not None else contextlib.nullcontext
+        self.fps = float(fps)
+        self.executor = executor
         self.downloader = downloader
         self.example = int(example)
         self.params = Params()
@@ -643,6 +671,7 @@ class DesignSession:
     # -- 3D --------------------------------------------------------------------------------
     def _build_scene_static(self) -> None:
         self.scene.set_up_direction("+y")
+        self.scene.configure_default_lights(True, cast_shadow=False)
         self.root = self.scene.add_frame("/pinmm", show_axes=False)
         self._nodes: dict = {}
         self._static_nodes: list = []
@@ -661,18 +690,20 @@ class DesignSession:
             node = f"/pinmm/robot/{name}"
             col = _rgb255(rgb)
             if kind == "box":
-                h = sc.add_box(node, color=col, dimensions=size)
+                h = sc.add_box(node, color=col, dimensions=size, **_NO_SHADOW)
             elif kind == "cylinder":
-                h = sc.add_cylinder(node, radius=size[0], height=size[1], color=col)
+                h = sc.add_cylinder(node, radius=size[0], height=size[1], color=col,
+                                    **_NO_SHADOW)
             elif kind == "sphere":
-                h = sc.add_icosphere(node, radius=size, color=col)
+                h = sc.add_icosphere(node, radius=size, color=col, **_NO_SHADOW)
             else:
-                h = sc.add_mesh_simple(node, vertices=size[0], faces=size[1], color=col)
+                h = sc.add_mesh_simple(node, vertices=size[0], faces=size[1], color=col,
+                                       **_NO_SHADOW)
             self._nodes[name] = h
         road = sd["road"]
         V, F = polyline_ribbon(road, 0.012, 0.0)
         sc.add_mesh_simple("/pinmm/road/surface", vertices=V, faces=F,
-                           color=_rgb255(COLORS["road"]), side="double")
+                           color=_rgb255(COLORS["road"]), side="double", **_NO_SHADOW)
         bottom = road[:, 1].min() - 1.5
         Vg = np.empty((2 * len(road), 3))
         Vg[0::2, :2], Vg[1::2, 0], Vg[1::2, 1], Vg[:, 2] = road, road[:, 0], bottom, -0.004
@@ -680,18 +711,29 @@ class DesignSession:
         Fg = np.concatenate([np.column_stack([i, i + 1, i + 2]),
                              np.column_stack([i + 1, i + 3, i + 2])]).astype(np.uint32)
         sc.add_mesh_simple("/pinmm/road/ground", vertices=Vg, faces=Fg,
-                           color=_rgb255(COLORS["ground"]), side="double")
+                           color=_rgb255(COLORS["ground"]), side="double", **_NO_SHADOW)
         Vd, Fd = dashed_ribbon(sd["desired"], 0.010, -0.055, 0.05, 0.035)
         sc.add_mesh_simple("/pinmm/desired", vertices=Vd, faces=Fd,
-                           color=_rgb255(COLORS["desired"]), side="double")
+                           color=_rgb255(COLORS["desired"]), side="double",
+                           **_NO_SHADOW)
         self._springs = {}
         for key in ("rear", "front"):
             self._springs[key] = sc.add_line_segments(
                 f"/pinmm/springs/{key}", points=self._segments(sd["springs"][key][0], 0.17),
                 colors=_rgb255(COLORS["spring"]), thickness=0.012)
-        self._trace = sc.add_line_segments(
-            "/pinmm/trace", points=self._segments(sd["ee"][:2], -0.06),
-            colors=_rgb255(COLORS["trace"]), thickness=0.02)
+        # the end-effector trace in chunks, each shown once the end effector has passed it
+        ee = sd["ee"]
+        bounds = np.unique(np.linspace(0, len(ee) - 1, _TRACE_CHUNKS + 1).astype(int))
+        for h in getattr(self, "_trace", []):
+            h.remove()
+        self._trace = []
+        self._trace_ends = bounds[1:]
+        for c in range(len(bounds) - 1):
+            a, b = bounds[c], bounds[c + 1]
+            self._trace.append(sc.add_line_segments(
+                f"/pinmm/trace/{c:03d}", points=self._segments(ee[a:b + 1], -0.06),
+                colors=_rgb255(COLORS["trace"]), thickness=0.02, visible=False))
+        self._trace_shown = 0
 
     @staticmethod
     def _segments(P: np.ndarray, z: float) -> np.ndarray:
@@ -711,7 +753,12 @@ class DesignSession:
             h.wxyz = wxyz[i]
         for key, h in self._springs.items():
             h.points = self._segments(sd["springs"][key][i], 0.17)
-        self._trace.points = self._segments(sd["ee"][:i + 1], -0.06)
+        shown = int(np.searchsorted(self._trace_ends, i, side="right"))
+        if shown != self._trace_shown:
+            lo, hi = sorted((shown, self._trace_shown))
+            for h in self._trace[lo:hi]:
+                h.visible = shown > self._trace_shown
+            self._trace_shown = shown
 
     def request_run(self) -> None:
         """Ask for a new time-domain run at the current inputs (in the background)."""
@@ -720,25 +767,27 @@ class DesignSession:
             self.run_now()
 
     def run_now(self) -> dict | None:
-        """Compute the time-domain run and its scene for the current inputs and hand it to
-        the animation (returns the scene data, or None when the run cannot start)."""
+        """Compute the time-domain run and its scene for the current inputs (in the
+        session's executor, a worker process, when it has one) and hand it to the animation;
+        returns the scene data, or None when the run cannot start (the reason is shown)."""
         with self._lock:
-            p, task, elbow = self.params, self.task, self.elbow
-            inter, contact, road = self.interaction, self.contact, self.road()
+            args = (self.params, self.task, self.elbow, self.interaction, self.contact,
+                    self.road())
         with self._run_lock:
             start = time.perf_counter()
             try:
-                result = simulate(task, p, t_end=RUN_SECONDS, dt=RUN_DT, interaction=inter,
-                                  elbow=elbow, road=road, contact=contact, progress=False)
-                sd = run_scene(result, MobileManipulator(p), road)
+                if self.executor is not None:
+                    sd = self.executor.submit(compute_run, *args).result()
+                else:
+                    sd = compute_run(*args)
             except PinmmError as exc:
                 self.run_text = f"time-domain run: {exc}"
                 self._show(self.last)
                 return None
             wall = time.perf_counter() - start
             sd["wall"] = wall
-            self.run_text = (f"3D: time-domain run {result.status} ({result.message}); "
-                             f"{result.t.size} samples computed in {wall:.2f} s")
+            self.run_text = (f"3D: time-domain run {sd['status']} ({sd['message']}); "
+                             f"{sd['t'].size} samples computed in {wall:.2f} s")
             with self._lock:
                 self._scene_data = sd
                 self._scene_epoch += 1
@@ -749,10 +798,15 @@ class DesignSession:
         while not self._closed.is_set():
             if not self._run_wanted.wait(0.2):
                 continue
-            self._run_wanted.clear()
+            # let a dragged slider settle: one run for the value it stops at
+            while self._run_wanted.is_set() and not self._closed.is_set():
+                self._run_wanted.clear()
+                self._closed.wait(_RUN_DEBOUNCE)
+            if self._closed.is_set():
+                return
             try:
                 self.run_now()
-            except Exception as exc:  # a dropped client: stop quietly
+            except Exception as exc:  # a dropped client or a stopped executor
                 if self._closed.is_set():
                     return
                 self.run_text = f"time-domain run failed: {type(exc).__name__}: {exc}"
@@ -774,11 +828,12 @@ class DesignSession:
                 t = sd["t"]
                 elapsed = (time.perf_counter() - t0) % max(t[-1] - t[0] + 1.0, 1e-3)
                 i = int(min(np.searchsorted(t - t[0], elapsed), t.size - 1))
-                self._pose(sd, i)
+                with self._atomic():
+                    self._pose(sd, i)
             except Exception:  # the client went away
                 if self._closed.is_set():
                     return
-            self._closed.wait(1.0 / FPS)
+            self._closed.wait(1.0 / self.fps)
 
     def close(self) -> None:
         """Stop the session's background threads."""
@@ -792,7 +847,8 @@ class DesignServer:
     ``host`` (127.0.0.1), ``port`` (0: any free port). Each connected page is its own
     :class:`DesignSession`. Use as a context manager or call :meth:`stop`."""
 
-    def __init__(self, port: int = 8080, example: int = 1, host: str = "127.0.0.1"):
+    def __init__(self, port: int = 8080, example: int = 1, host: str = "127.0.0.1",
+                 fps: float = FPS):
         if host not in ("127.0.0.1", "localhost"):
             raise InputError(f"host = {host!r} is invalid: the design page listens on the "
                              "loopback address 127.0.0.1 only")
@@ -801,6 +857,9 @@ class DesignServer:
         if example not in (1, 2):
             raise InputError(f"example = {example!r} is invalid: must be 1 or 2")
         self.example = example
+        self.fps = float(fps)
+        if not 0.0 < self.fps <= 60.0:
+            raise InputError(f"fps = {fps!r} is invalid: must lie in (0, 60] frames/s")
         self.sessions: dict[int, DesignSession] = {}
         self._lock = threading.Lock()
         with contextlib.redirect_stdout(io.StringIO()):  # viser's banner names its own port
@@ -818,12 +877,23 @@ class DesignServer:
             with contextlib.redirect_stdout(io.StringIO()):
                 self.viser.stop()
             raise
+        # the time-domain runs in a worker process: they would hold the GIL against the
+        # page's updates (spawned, not forked: the server has threads)
+        self.executor = ProcessPoolExecutor(max_workers=1, initializer=_worker_init,
+                                            mp_context=multiprocessing.get_context("spawn"))
+        self._worker = self.executor.submit(os.getpid)  # start it now: the first run is fast
         self.viser.on_client_connect(self._connect)
         self.viser.on_client_disconnect(self._disconnect)
 
     @property
     def port(self) -> int:
+        """The page's port on 127.0.0.1 (the guard's)."""
         return self.guard.port
+
+    @property
+    def worker_pid(self) -> int:
+        """Process id of the worker process that computes the time-domain runs."""
+        return self._worker.result()
 
     @property
     def url(self) -> str:
@@ -831,7 +901,8 @@ class DesignServer:
 
     def _connect(self, client) -> None:
         session = DesignSession(client.gui, client.scene, example=self.example,
-                                camera=client.camera,
+                                camera=client.camera, atomic=client.atomic, fps=self.fps,
+                                executor=self.executor,
                                 downloader=lambda name, data: client.send_file_download(
                                     name, data, save_immediately=True))
         with self._lock:
@@ -850,6 +921,7 @@ class DesignServer:
             self.sessions.clear()
         for s in sessions:
             s.close()
+        self.executor.shutdown(wait=True, cancel_futures=True)
         self.guard.stop()
         with contextlib.redirect_stdout(io.StringIO()):
             self.viser.stop()

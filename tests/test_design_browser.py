@@ -1,0 +1,161 @@
+"""The design page in headless Chromium: it loads with no request leaving 127.0.0.1, moving
+the k1 control changes the plotted heave curve and the modes table, the 3D canvas draws the
+vehicle and the arm, an out-of-range typed value shows an error while the server keeps
+serving, and two pages open at once each see their own changes."""
+
+from __future__ import annotations
+
+import pytest
+
+pytest.importorskip("viser")
+
+from pinmm.design.page import DesignServer  # noqa: E402
+from pinmm.viz.scene import COLORS  # noqa: E402
+
+from test_viz_common import browser, hsv_mask, screenshot  # noqa: E402,F401
+
+pytestmark = pytest.mark.browser
+VIEW = {"width": 1600, "height": 900}
+
+
+@pytest.fixture(scope="module")
+def server():
+    s = DesignServer(port=0)
+    try:
+        yield s
+    finally:
+        s.stop()
+
+
+def open_page(browser, server):  # noqa: F811
+    """A page of the design server with every request to another address blocked; the page
+    gets ``requests`` (every URL asked for, websockets included) and ``errors``."""
+    page = browser.new_page(viewport=VIEW)
+    page.set_default_timeout(60_000)  # two cores shared with SwiftShader's WebGL
+    local = (f"http://127.0.0.1:{server.port}/", f"ws://127.0.0.1:{server.port}",
+             f"blob:http://127.0.0.1:{server.port}/", "data:")
+    requests, errors = [], []
+    page.on("pageerror", lambda e: errors.append(str(e)))
+    page.on("websocket", lambda ws: requests.append(ws.url))
+
+    def route(r):
+        requests.append(r.request.url)
+        if r.request.url.startswith(local):
+            r.continue_()
+        else:
+            r.abort()
+
+    page.route("**/*", route)
+    page.goto(server.url)
+    page.wait_for_selector("#pinmm-modes")
+    page.requests, page.errors, page.local = requests, errors, local
+    return page
+
+
+def _modes_text(page) -> str:
+    return page.inner_text("#pinmm-modes")
+
+
+def _row(page, label: str):
+    return page.get_by_text(label, exact=True).first.locator(
+        "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]")
+
+
+def _plot(page, title_start: str):
+    return page.locator(".uplot", has=page.locator(".u-title", has_text=title_start)).first
+
+
+def test_page_loads_offline_with_the_panels(browser, server):  # noqa: F811
+    page = open_page(browser, server)
+    try:
+        assert page.errors == []
+        assert page.requests and all(u.startswith(page.local) for u in page.requests), \
+            page.requests
+        assert any(u.startswith("ws://127.0.0.1") for u in page.requests)
+        text = _modes_text(page)
+        assert "vehicle alone 1 (heave)" in text and "1.592" in text and "coupled 1" in text
+        page.wait_for_selector("text=time-domain run finished")
+    finally:
+        page.close()
+
+
+@pytest.mark.slow
+def test_moving_k1_changes_the_heave_curve_and_the_modes(browser, server):  # noqa: F811
+    page = open_page(browser, server)
+    try:
+        heave = _plot(page, "heave y").locator("canvas").first
+        heave.scroll_into_view_if_needed()
+        before_img = heave.evaluate("c => c.toDataURL()")
+        before = _modes_text(page)
+        track = _row(page, "k1 [N/m]").locator(".mantine-Slider-track")
+        box = track.bounding_box()
+        page.mouse.click(box["x"] + 0.6 * box["width"], box["y"] + box["height"] / 2)
+        page.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
+                               arg=before)
+        # the heave plot is redrawn with the new curve (its pixels change)
+        page.wait_for_function("([c, u]) => c.toDataURL() !== u",
+                               arg=[heave.element_handle(), before_img])
+        value = float(_row(page, "k1 [N/m]").locator("input.mantine-NumberInput-input")
+                      .input_value())
+        assert value > 5000
+    finally:
+        page.close()
+
+
+@pytest.mark.slow
+def test_3d_canvas_draws_the_vehicle_and_the_arm(browser, server, tmp_path):  # noqa: F811
+    page = open_page(browser, server)
+    try:
+        page.wait_for_selector("text=time-domain run finished")
+        page.wait_for_timeout(1500)
+        img = screenshot(page, tmp_path / "page.png")
+        W = img.shape[1]
+        # the scene between the control panel (left) and the linear-model panel (right)
+        view = img[:, int(0.27 * W):int(0.70 * W)]
+        for part in ("vehicle", "link1", "link2", "end_effector"):
+            n = int(hsv_mask(view, COLORS[part], hue_tol=14.0, s_min=0.3).sum())
+            assert n > 150, (part, n)
+    finally:
+        page.close()
+
+
+@pytest.mark.slow
+def test_out_of_range_value_is_an_error_and_the_server_keeps_serving(browser, server):  # noqa: F811
+    page = open_page(browser, server)
+    try:
+        box = _row(page, "k1 [N/m]").locator("input.mantine-NumberInput-input")
+        box.fill("50000")
+        page.wait_for_selector("text=outside the design range")
+        status = page.inner_text("#pinmm-status")
+        assert "k1 = 50000 N/m is outside the design range [50, 20000] N/m" in status
+        # the server keeps serving: the page to a new request, and this page's session
+        import http.client
+        conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=30)
+        conn.request("GET", "/", headers={"Host": f"127.0.0.1:{server.port}"})
+        assert conn.getresponse().status == 200
+        conn.close()
+        before = _modes_text(page)
+        box.fill("2500")
+        page.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
+                               arg=before)
+        assert "outside the design range" not in page.inner_text("#pinmm-status")
+    finally:
+        page.close()
+
+
+@pytest.mark.slow
+def test_two_pages_each_see_their_own_changes(browser, server):  # noqa: F811
+    a, b = open_page(browser, server), open_page(browser, server)
+    try:
+        ta, tb = _modes_text(a), _modes_text(b)
+        assert ta == tb
+        _row(a, "k1 [N/m]").locator("input.mantine-NumberInput-input").fill("4000")
+        a.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
+                            arg=ta)
+        b.wait_for_timeout(1000)
+        assert _modes_text(b) == tb
+        assert _row(b, "k1 [N/m]").locator("input.mantine-NumberInput-input") \
+            .input_value() == "1200"
+    finally:
+        a.close()
+        b.close()

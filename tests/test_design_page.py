@@ -1,0 +1,231 @@
+"""The design page's server without a browser: it listens on 127.0.0.1 only, refuses a foreign
+Host or Origin header, a control's event redraws the curves from pinmm.design.panels, an
+invalid value is an error in the panel, the 3D run poses the URDF's visuals where Pinocchio
+puts them, and ``pinmm design`` says how to install viser when it is missing and stops
+cleanly on Ctrl-C."""
+
+from __future__ import annotations
+
+import http.client
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import numpy as np
+import pytest
+
+pytest.importorskip("viser")
+
+import pinmm  # noqa: E402
+from pinmm.cli import main  # noqa: E402
+from pinmm.design import panels  # noqa: E402
+from pinmm.design.page import (RUN_DT, RUN_SECONDS, DesignServer, DesignSession,  # noqa: E402
+                               run_scene)
+from pinmm.design.panels import speed_grid  # noqa: E402
+from pinmm.viz.scene import GROUND_OFFSET  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def server():
+    s = DesignServer(port=0)
+    try:
+        yield s
+    finally:
+        s.stop()
+
+
+@pytest.fixture(scope="module")
+def session(server):
+    """A session drawn through the server's shared GUI and scene, without its background
+    threads (the run is computed on request)."""
+    s = DesignSession(server.viser.gui, server.viser.scene, animate=False, background=False)
+    yield s
+    s.close()
+
+
+def _get(port: int, host: str, origin: str | None = None, path: str = "/"):
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+    headers = {"Host": host}
+    if origin is not None:
+        headers["Origin"] = origin
+    conn.request("GET", path, headers=headers)
+    r = conn.getresponse()
+    body = r.read()
+    conn.close()
+    return r.status, body
+
+
+def _listening(port: int) -> list[str]:
+    """Local addresses (hex, as in /proc/net/tcp*) of the sockets listening on ``port``."""
+    out = []
+    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
+        try:
+            lines = open(table).read().splitlines()[1:]
+        except OSError:
+            continue
+        for line in lines:
+            cols = line.split()
+            addr, p = cols[1].split(":")
+            if int(p, 16) == port and cols[3] == "0A":
+                out.append(addr)
+    return out
+
+
+def test_page_is_served_to_its_own_host_only(server):
+    status, body = _get(server.port, f"127.0.0.1:{server.port}")
+    assert status == 200 and b"<html" in body.lower()
+    status, _ = _get(server.port, f"localhost:{server.port}")
+    assert status == 200
+    before = server.guard.refused
+    for host in ("evil.example:%d" % server.port, "127.0.0.1", f"127.0.0.1:{server.port + 1}"):
+        status, body = _get(server.port, host)
+        assert status == 403 and b"Host" in body
+    status, body = _get(server.port, f"127.0.0.1:{server.port}", origin="http://evil.example")
+    assert status == 403 and b"Origin" in body
+    status, _ = _get(server.port, f"127.0.0.1:{server.port}",
+                     origin=f"http://127.0.0.1:{server.port}")
+    assert status == 200
+    assert server.guard.refused == before + 4
+
+
+def test_server_listens_on_loopback_only(server):
+    for port in (server.port, server.viser.get_port()):
+        addrs = _listening(port)
+        assert addrs and all(a == "0100007F" for a in addrs), (port, addrs)
+
+
+def test_control_event_redraws_the_curves_from_panels(session):
+    session.reset()
+    before = session.plots["y"].data[1].copy()
+    session.set_value("k1", 3000.0)
+    assert session.params.k1 == 3000.0 and session.error is None
+    p = pinmm.Params(k1=3000.0)
+    d = panels(p, speeds=np.union1d(speed_grid(p), [p.v]))
+    x, w, wo, mark = session.plots["y"].data
+    np.testing.assert_array_equal(x, d.speeds)
+    np.testing.assert_array_equal(w, d.amplitudes["with"]["y"] * 1e3)      # [mm]
+    np.testing.assert_array_equal(wo, d.amplitudes["without"]["y"] * 1e3)
+    assert mark[np.argmin(np.abs(x - p.v))] == 1.0 and mark.sum() == 1.0
+    assert not np.array_equal(before, w)
+    assert f"{d.modes.natural_frequencies[0]:.4g}" in session.modes_html.content
+
+
+def test_invalid_value_is_an_error_in_the_panel_and_keeps_the_parameters(session):
+    session.reset()
+    session.set_value("k1", 50000.0)
+    assert "outside the design range" in session.error
+    assert "outside the design range" in session.status.content
+    assert session.params == pinmm.Params()
+    session.set_value("b", 2.0)  # in the page's range but beyond the wheelbase a = 1 m
+    assert "must lie in [0, a]" in session.error and session.params.b == 0.4
+    session.set_value("k2", 900.0)
+    assert session.error is None and session.params.k2 == 900.0
+
+
+@pytest.mark.slow
+def test_options_change_what_is_computed(session):
+    session.reset()
+    session.set_value("example", "Example 2: Y = 0.35 X + 0.4 m")
+    assert "not-level" in dict(session.last.banners)
+    assert "not-level" in session.banner.content
+    session.set_value("example", "Example 1: Y = 1.2 m")
+    session.set_value("road", "ISO 8608 class D")
+    assert session.last.random is not None and "class D" in session.random_html.content
+    session.set_value("road", "harmonic (U0, wavelength)")
+    session.set_value("interaction", False)
+    assert session.last.interaction is False
+    session.set_value("interaction", True)
+
+
+def test_exports(session):
+    session.reset()
+    import tomllib
+    assert pinmm.Params(**tomllib.loads(session.toml())["params"]) == pinmm.Params()
+    assert session.csv().splitlines()[0].startswith("v [m/s],y with interaction [m]")
+
+
+def test_run_poses_the_visuals_where_pinocchio_puts_them(session):
+    session.reset()
+    sd = session.run_now()
+    assert sd is not None and sd["status"] == "finished"
+    t = sd["t"]
+    assert t[-1] == pytest.approx(RUN_SECONDS) and t.size == round(RUN_SECONDS / RUN_DT) + 1
+    r = pinmm.simulate(pinmm.example_task(1), t_end=RUN_SECONDS, dt=RUN_DT, progress=False)
+    mm = pinmm.MobileManipulator(r.params)
+    ee = sd["geoms"]["end_effector_0"][0]
+    for i in (0, 123, t.size - 1):
+        np.testing.assert_allclose(ee[i, :2], mm.end_effector(r.q[i]), atol=1e-9)
+    # the wheels sit on the drawn road: their bottoms at U(X_i) - GROUND_OFFSET
+    road = pinmm.HarmonicRoad(r.params.U0, r.params.wavelength)
+    wheels = [n for n, kind, size, rgb, w in sd["info"] if w is not None]
+    assert len(wheels) == 2
+    for name, kind, size, rgb, w in sd["info"]:
+        if w is None:
+            continue
+        pos = sd["geoms"][name][0]
+        X = r.q[:, 0] + (-r.params.b if w == 0 else r.params.a - r.params.b)
+        np.testing.assert_allclose(pos[:, 0], X, atol=1e-12)
+        np.testing.assert_allclose(pos[:, 1] - size[0], road.height(X) - GROUND_OFFSET,
+                                   atol=1e-9)
+    # springs run from each wheel centre to its axle point
+    for key in ("rear", "front"):
+        pts = sd["springs"][key]
+        axle = np.array([mm.frame_positions(q)[f"{key}_axle"] for q in r.q[::100]])
+        np.testing.assert_allclose(pts[::100, -1], axle, atol=1e-9)
+
+
+def test_run_scene_of_a_stopped_run_keeps_its_status():
+    r = pinmm.simulate(pinmm.example_task(2), t_end=14.0, elbow=-1, progress=False)
+    sd = run_scene(r, pinmm.MobileManipulator(r.params), r.road)
+    assert sd["status"] == r.status != "finished" and sd["t"].size == r.t.size
+
+
+def test_design_without_viser_says_how_to_install_it_in_one_line(monkeypatch, capsys):
+    monkeypatch.setitem(sys.modules, "viser", None)
+    monkeypatch.delitem(sys.modules, "pinmm.design.page")
+    assert main(["design", "--port", "0"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and 'pip install "pinmm[design]"' in err
+
+
+def test_design_rejects_a_bad_port(capsys):
+    assert main(["design", "--port", "70000"]) == 2
+    assert "--port = 70000" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_design_command_prints_its_url_and_stops_on_ctrl_c():
+    env = dict(os.environ, PYTHONUNBUFFERED="1")
+    proc = subprocess.Popen([sys.executable, "-m", "pinmm", "design", "--port", "0"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    try:
+        line = proc.stdout.readline()
+        assert line.startswith("pinmm design: http://127.0.0.1:"), line
+        port = int(line.split("http://127.0.0.1:", 1)[1].split("/", 1)[0])
+        status, _ = _get(port, f"127.0.0.1:{port}")
+        assert status == 200
+        children = f"/proc/{proc.pid}/task/{proc.pid}/children"
+        deadline = time.monotonic() + 30
+        workers = []
+        while not workers and time.monotonic() < deadline:  # the run's worker process
+            workers = open(children).read().split()
+            time.sleep(0.1)
+        assert workers
+        proc.send_signal(signal.SIGINT)
+        out, err = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+    assert proc.returncode == 0, err
+    assert "stopping the design page" in out
+    time.sleep(0.2)
+    assert _listening(port) == []
+    # no process left: the worker at once, multiprocessing's resource tracker once it sees
+    # its pipe closed
+    deadline = time.monotonic() + 10
+    while any(os.path.exists(f"/proc/{w}") for w in workers) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(os.path.exists(f"/proc/{w}") for w in workers)
