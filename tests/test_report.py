@@ -1170,23 +1170,27 @@ def test_real_road_failures_give_notes_and_an_unavailable_section(monkeypatch):
     numbers = {"real_roads": report_numbers.real_road_numbers(real)}
     text = "\n".join(report_markdown.real_roads_section(numbers, Params()))
     assert "lift-off maps are unavailable" in text and "responses are unavailable" in text
-    assert report_files.render_jobs.__name__  # the jobs of the figures need their data:
-    jobs = [j for j in _real_jobs(real)]
-    assert jobs == []
+    # without their data the two figures have no render jobs (the rest are unaffected)
+    assert _real_jobs(real) == []
 
 
 def _real_jobs(real):
+    """The render jobs of the real-road figures for ``real`` (the other jobs only carry
+    their runs and sweeps, so placeholders do)."""
     from pathlib import Path
     names = {report_files.LIFT_OFF_FIGURE, report_files.ISO8608_FIGURE}
-    fake = {k: None for k in ("ex1_with", "ex1_without", "ex2_with", "ex2_without")}
-
-    class _R:  # the example figures' jobs only carry their results: any object will do
-        pass
-    results = {k: _R() for k in fake}
+    results = {k: object() for k in ("ex1_with", "ex1_without", "ex2_with", "ex2_without")}
     jobs = report_files.render_jobs(Path("."), results, {"time_with": None,
                                                         "time_without": None}, (), False,
                                     None, real)
     return [j for j in jobs if j[3].name in names]
+
+
+def test_real_road_figures_have_render_jobs_with_their_data(repro):
+    jobs = _real_jobs(repro.real)
+    assert [j[0] for j in jobs] == ["lift_off_figure", "iso8608_figure"]
+    assert jobs[0][1][0] is repro.real["lift_off"]
+    assert list(jobs[1][1][0]) == list(report_definitions.ISO_CLASSES)
 
 
 def test_reproduce_rejects_bad_road_speeds(tmp_path):

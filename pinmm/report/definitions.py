@@ -16,7 +16,8 @@ from ..signals import SIGNALS
 __all__ = ["T_END", "EX1_WINDOW", "STEADY_WINDOW", "EX2_EARLY", "EX2_LATE", "START_STEPS",
            "DEFAULT_SPEEDS", "LINEAR_SPEEDS", "EX2_END_T", "NAMES", "PREFIXES", "DISPLAY",
            "display", "unit", "ROAD_SPEED_RANGE", "ROAD_TABLE_SPEEDS", "LIFT_OFF_SPEEDS",
-           "LIFT_OFF_LINEAR_SPEEDS", "LIFT_OFF_REL_TOL", "LIFT_OFF_T_SETTLE", "LIFT_OFF_DT", "ISO_SPEEDS", "ISO_CLASSES",
+           "LIFT_OFF_LINEAR_SPEEDS", "LIFT_OFF_REL_TOL", "LIFT_OFF_T_SETTLE", "LIFT_OFF_DT",
+           "ISO_SPEEDS", "ISO_CLASSES",
            "ISO_EXTRA_CLASSES", "ISO_BAND", "LIKELY_P", "speed_grid"]
 
 #: Duration of each example run [s] (the paper's figures span 10 s).

@@ -1,5 +1,6 @@
 """Figures of the report that :mod:`pinmm.plots` does not draw: the servo margin of Example 2
-run to its end, the lift-off map and the RMS response to ISO 8608 roads. Each function returns a :class:`matplotlib.figure.Figure` built without
+run to its end, the lift-off map and the RMS response to ISO 8608 roads. Each function
+returns a :class:`matplotlib.figure.Figure` built without
 pyplot (rendered with Agg by ``fig.savefig``); labels and units come from the signal registry
 (:data:`pinmm.signals.SIGNALS`)."""
 
@@ -37,7 +38,8 @@ def stop_point(result) -> tuple[float, float, bool]:
 
 def servo_margin_figure(runs: dict, title: str = "Example 2 run to its end") -> Figure:
     """The servo margin det S / det S(0) [1] against t [s] (log scale) of the runs with
-    dynamic interaction in ``runs`` (label -> :class:`pinmm.SimulationResult`), with the
+    dynamic interaction in ``runs`` (label -> :class:`pinmm.SimulationResult`; ``title``
+    begins the axes' title), with the
     impasse threshold ``impasse_tol`` drawn (dashed), each stop marked (a cross at a located
     impasse, where the margin reaches the threshold; a circle at the last sample of any other
     stop, with its status) and the end of the paper's ``T_END`` = 10 s (dotted grey).
@@ -110,7 +112,8 @@ def lift_off_figure(maps: dict, title: str = "Example 1, v_f = v") -> Figure:
     :class:`pinmm.studies.liftoff.LiftOffMap`): linear estimates as lines, time-domain values
     as markers on lines; with interaction solid, without dashed. Speeds where a time-domain
     run stops (the arm leaves its workspace or is singular) before a wheel lifts are hatched
-    and marked with a cross at the linear estimate, which is then not reachable.
+    and marked with a cross at the linear estimate, which is then not reachable. ``title``
+    names the case in the axes' title.
 
     Raises:
         InputError: ``maps`` holds none of those keys.

@@ -13,7 +13,8 @@ import numpy as np
 from .definitions import ISO_CLASSES, NAMES
 
 __all__ = ["FIGURE_FILES", "SERVO_MARGIN_FIGURE", "LIFT_OFF_FIGURE", "ISO8608_FIGURE",
-           "HTML_FILES", "CSV_RUNS", "REAL_ROADS_JSON", "real_roads_doc", "render", "render_jobs", "write_data", "write_numbers",
+           "HTML_FILES", "CSV_RUNS", "REAL_ROADS_JSON", "real_roads_doc", "render",
+           "render_jobs", "write_data", "write_numbers",
            "json_default", "remove_stale_html"]
 
 #: Figure files written by :func:`pinmm.report.reproduce` (paper figure number in the name).
@@ -59,7 +60,9 @@ def render(job):
 
 def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
                 end_runs: dict | None = None, real: dict | None = None) -> list:
-    """The :func:`render` jobs of every figure of :data:`FIGURE_FILES` into ``out`` and, with
+    """The :func:`render` jobs of every figure of :data:`FIGURE_FILES` into ``out`` (from the
+    example runs ``results``, keys of :data:`pinmm.report.runs.RUNS`, and the ``sweeps``
+    "time_with", "time_without", "linear_with", "linear_without") and, with
     ``html``, of the :data:`HTML_FILES` (HTML first: they take longest). ``marks`` are the
     speeds [m/s] marked on the amplitude figures; ``end_runs`` the runs of Example 2 to its
     end (keys of :data:`pinmm.report.runs.END_RUNS`), whose runs with interaction give
@@ -116,7 +119,7 @@ def remove_stale_html(out: Path) -> tuple[list[str], list[str]]:
 
 
 def json_default(o):
-    """JSON encoding of numpy scalars and arrays (TypeError for anything else)."""
+    """JSON encoding of the numpy scalar or array ``o`` (TypeError for anything else)."""
     if isinstance(o, (np.floating, np.integer)):
         return o.item()
     if isinstance(o, np.ndarray):
@@ -151,8 +154,9 @@ def real_roads_doc(real: dict) -> dict:
 
 def write_data(out: Path, results: dict, sweeps: dict, numbers: dict,
                real: dict | None = None) -> dict:
-    """The runs of :data:`CSV_RUNS` as CSV, the sweeps (with their crossovers and peaks)
-    as ``sweep.json`` and, with ``real``, the real-road curves as :data:`REAL_ROADS_JSON`
+    """The runs of :data:`CSV_RUNS` (of ``results``) as CSV, the ``sweeps`` (with their
+    crossovers and peaks from ``numbers``) as ``sweep.json`` and, with ``real``, the
+    real-road curves as :data:`REAL_ROADS_JSON`
     (:func:`real_roads_doc`) in ``out``; returns name -> path."""
     files = {}
     for k in CSV_RUNS:

@@ -58,7 +58,8 @@ def display_units() -> str:
 
 
 def other_results(numbers: dict) -> list[str]:
-    """Lines of "Other results": per run its status, lift-off and accuracy; a table of its
+    """Lines of "Other results" from ``numbers`` (:func:`pinmm.report.compute_numbers`):
+    per run its status, lift-off and accuracy; a table of its
     extremes over the whole run (a value in the start-up samples marked "start-up"), without
     the start-up samples, and over the steady-state window; and :func:`startup_remarks`."""
     runs = numbers["runs"]
@@ -95,7 +96,8 @@ def other_results(numbers: dict) -> list[str]:
 
 
 def startup_remarks(numbers: dict) -> list[str]:
-    """What the whole-run extremes that lie in the start-up samples are. The paper's Section V
+    """What the whole-run extremes that lie in the start-up samples are (from ``numbers``,
+    :func:`pinmm.report.compute_numbers`). The paper's Section V
     scheme takes the arm rates and accelerations as zero in its step 1, so its torques and
     traction at the first step (t = dt) are a finite-difference artefact: each is given with
     its value without the start-up samples beside it. Every other start-up extreme (any at
@@ -317,7 +319,7 @@ def _iso_lines(iso: dict, table) -> list[str]:
     lines += [markdown_table(rows, header), ""]
     extra = [c for c in ISO_EXTRA_CLASSES if c in cls]
     if extra:
-        lines.append(f"Rougher classes, for the onset of lift-off only (same band, with "
+        lines.append("Rougher classes, for the onset of lift-off only (same band, with "
                      "interaction): P(N1 < 0 or N2 < 0) [-]")
         lines.append("")
         rows = [(c, fmt(cls[c]["road_rms_m"] * f_y),
@@ -343,7 +345,7 @@ def _real_conclusions(rr: dict) -> list[str]:
             c = cross[0]
             below, above = (("smaller", "larger") if c[1] == "lower below" else
                             ("larger", "smaller"))
-            text += (f"; the linear curves cross at " + ", ".join(fmt(x[0]) for x in cross)
+            text += ("; the linear curves cross at " + ", ".join(fmt(x[0]) for x in cross)
                      + f" m/s: below {fmt(c[0])} m/s the arm makes the amplitude that lifts a "
                      f"wheel {below} (lift-off comes earlier), above it {above}")
         firsts = {r[f"wheel_time_{t}"] for r in rows for t in ("with", "without")}
@@ -393,7 +395,8 @@ def _real_conclusions(rr: dict) -> list[str]:
             continue
         dev = m["largest_deviation"]
         inter = "with" if m["interaction"] else "without"
-        txt = (f"{inter.capitalize() if not lim else inter} interaction the time-domain and linear lift-off amplitudes agree "
+        txt = (f"{inter.capitalize() if not lim else inter} interaction the time-domain "
+               "and linear lift-off amplitudes agree "
                f"within {fmt(100 * dev['relative'], 2)} % where a wheel lifts"
                if dev else f"{inter} interaction no time-domain amplitude is available")
         if dev and m["deviating_speeds_m_s"]:
@@ -429,8 +432,8 @@ def real_roads_section(numbers: dict, params: Params) -> list[str]:
     table speeds of the four U0 [m] and their ratios, the speeds where the arm leaves its
     workspace first), the ISO 8608 classes (RMS of y, psi, tau1, tau2 and the lift-off
     probability at the table speeds; the rougher classes' probabilities) and the conclusions
-    with the limits of the linear picture, each computed from the numbers. Empty without
-    that key."""
+    with the limits of the linear picture, each computed from the numbers. ``params`` gives
+    the road's wavelength [m]. Empty without that key."""
     rr = numbers.get("real_roads")
     if not rr:
         return []
@@ -443,8 +446,9 @@ def real_roads_section(numbers: dict, params: Params) -> list[str]:
 
 
 def why_they_differ(numbers: dict, claims: list, lin_note: str | None) -> list[str]:
-    """The bullets of "Why they differ": one per group of claims that disagree (or agree for
-    an explained reason), with the numbers that explain it."""
+    """The bullets of "Why they differ": one per group of ``claims`` that disagree (or agree
+    for an explained reason), with the ``numbers`` that explain it; ``lin_note`` is None
+    when the linear curves are present (else why they are not)."""
     by = {c.id: c for c in claims}
     out = []
     e1, e1p = numbers["example1"]["exact"], numbers["example1"]["paper"]

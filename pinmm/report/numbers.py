@@ -54,7 +54,8 @@ EXTREMES = {
 
 
 def run_extremes(r) -> dict:
-    """Extremes of one run [N m, N]: for each key of :data:`EXTREMES` the whole-run value
+    """Extremes of one run ``r`` (a :class:`pinmm.SimulationResult`) [N m, N]: for each
+    key of :data:`EXTREMES` the whole-run value
     ("whole") and its time ("t") [s], whether that time lies in the start-up samples
     ("at_startup": t < START_STEPS dt), the value without them ("after_startup") and over the
     steady-state window ("steady", NaN when the run stopped before its end)."""
@@ -72,7 +73,7 @@ def run_extremes(r) -> dict:
 
 
 def run_numbers(r) -> dict:
-    """Status, tolerances, accuracy and whole-run extremes of one run, and its
+    """Status, tolerances, accuracy and whole-run extremes of one run ``r``, and its
     :func:`run_extremes` under "extremes"."""
     return {
         "status": r.status, "message": r.message, "t_last": float(r.t[-1]),

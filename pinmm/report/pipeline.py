@@ -84,7 +84,8 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
     with and without interaction) and the random response to ISO 8608 classes A-E (and F-H
     for the onset of lift-off) with interaction.
     Writes the figures (:data:`pinmm.report.FIGURE_FILES`), ``ex{1,2}_{with,without}.csv``,
-    ``sweep.json``, ``real_roads.json``, ``numbers.json``, ``report.md`` and, with ``html``, ``example1.html`` /
+    ``sweep.json``, ``real_roads.json``, ``numbers.json``, ``report.md`` and, with
+    ``html``, ``example1.html`` /
     ``example2.html``. HTML files of those two names that an earlier run left in ``out_dir``
     are removed first, so that the folder never holds an animation of other runs; the report's
     notes say so when this run does not write them again. Nothing else in ``out_dir`` is

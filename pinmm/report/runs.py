@@ -21,9 +21,9 @@ from ..studies import sweep
 from ..studies.liftoff import lift_off_map
 from ..tasks import example_task
 from .definitions import (DEFAULT_SPEEDS, EX2_END_T, ISO_BAND, ISO_CLASSES, ISO_EXTRA_CLASSES,
-                          ISO_SPEEDS, LIFT_OFF_DT, LIFT_OFF_LINEAR_SPEEDS,
-                          LIFT_OFF_REL_TOL, LIFT_OFF_SPEEDS, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS, ROAD_TABLE_SPEEDS, T_END,
-                          speed_grid)
+                          ISO_SPEEDS, LIFT_OFF_DT, LIFT_OFF_LINEAR_SPEEDS, LIFT_OFF_REL_TOL,
+                          LIFT_OFF_SPEEDS, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS, ROAD_TABLE_SPEEDS,
+                          T_END, speed_grid)
 
 __all__ = ["RUNS", "END_RUNS", "check_speeds", "log", "run_example", "run_to_end",
            "run_simulations", "linear_sweeps", "linear_modes", "coupled_modes",
@@ -83,7 +83,8 @@ def run_to_end(job):
 
 def run_simulations(params: Params, speeds, pool: Executor | None,
                     progress: bool) -> tuple[dict, dict, dict, list]:
-    """(results, end_runs, sweeps, notes): every run of :data:`RUNS`, every run of
+    """(results, end_runs, sweeps, notes) for ``params`` (``progress``: messages and bars on
+    stderr): every run of :data:`RUNS`, every run of
     :data:`END_RUNS` (Example 2 to its end) and the time-domain sweeps "time_with",
     "time_without" of Example 1 (v_f = v) over ``speeds`` [m/s]. The example runs are queued
     on ``pool`` first, then the sweeps on the same pool (in this process without one).
@@ -122,7 +123,8 @@ def run_simulations(params: Params, speeds, pool: Executor | None,
 
 def linear_sweeps(speeds, params: Params) -> tuple[dict, str | None]:
     """({"linear_with": ..., "linear_without": ...}, None): the :mod:`pinmm.linear` frequency
-    response of Example 1 at :data:`LINEAR_SPEEDS` speeds over the range of ``speeds`` [m/s];
+    response of Example 1 for ``params`` at :data:`LINEAR_SPEEDS` speeds over the range of
+    ``speeds`` [m/s];
     or ({}, note) when that sweep fails (the report then says the linear curves are
     unavailable)."""
     lin = np.linspace(np.min(speeds), np.max(speeds), LINEAR_SPEEDS)
@@ -137,8 +139,8 @@ def linear_sweeps(speeds, params: Params) -> tuple[dict, str | None]:
 
 
 def linear_modes(params: Params) -> tuple[dict | None, str | None]:
-    """({"natural_frequencies_hz", "critical_speeds_m_s"}, None) of the vehicle alone by
-    :func:`pinmm.linear.modes`, or (None, note) when it fails."""
+    """({"natural_frequencies_hz", "critical_speeds_m_s"}, None) of the vehicle alone with
+    ``params`` by :func:`pinmm.linear.modes`, or (None, note) when it fails."""
     try:
         md = modes(None, params)
         return {"natural_frequencies_hz": [float(f) for f in md.natural_frequencies],
@@ -148,9 +150,9 @@ def linear_modes(params: Params) -> tuple[dict | None, str | None]:
 
 
 def coupled_modes(params: Params) -> tuple[dict | None, str | None]:
-    """(modes, None) of the coupled system linearised on Example 1 with interaction
-    (frequencies [Hz], critical speeds [m/s], damping ratios, dominant motion), or
-    (None, note) when :func:`pinmm.linear.modes` fails."""
+    """(modes, None) of the coupled system with ``params`` linearised on Example 1 with
+    interaction (frequencies [Hz], critical speeds [m/s], damping ratios, dominant motion),
+    or (None, note) when :func:`pinmm.linear.modes` fails."""
     try:
         md = modes(example_task(1), params, interaction=True)
         return {"natural_frequencies_hz": [float(f) for f in md.natural_frequencies],
@@ -162,8 +164,8 @@ def coupled_modes(params: Params) -> tuple[dict | None, str | None]:
 
 
 def check_road_speeds(speeds, name: str, default) -> np.ndarray:
-    """Speeds [m/s] of the real-road sections: ``default`` for None, else at least one
-    finite speed > 0 (sorted, without duplicates; InputError otherwise, naming ``name``)."""
+    """Speeds [m/s] of the real-road sections: ``default`` for ``speeds`` None, else at least
+    one finite speed > 0 (sorted, without duplicates; InputError otherwise, naming ``name``)."""
     if speeds is None:
         return np.array(default, dtype=float)
     try:
@@ -178,7 +180,8 @@ def check_road_speeds(speeds, name: str, default) -> np.ndarray:
 
 def real_road_runs(params: Params, pool: Executor | None, lift_off_speeds=None,
                    table_speeds=None, progress: bool = False) -> tuple[dict, list]:
-    """(real, notes): the report's real-road analyses of Example 1 with v_f = v.
+    """(real, notes): the report's real-road analyses of Example 1 with v_f = v, for
+    ``params``; ``progress`` writes a message on stderr.
 
     ``real["table_speeds"]``: the table's speeds [m/s] (``table_speeds``, default
     :data:`ROAD_TABLE_SPEEDS`). ``real["lift_off"]``: :class:`pinmm.studies.liftoff.LiftOffMap`

@@ -20,7 +20,7 @@ def fmt(x, sig: int = 4) -> str:
 
 
 def fmt_percent(x) -> str:
-    """A signed percentage, '+8.711 %'; 'n/a' for None or NaN."""
+    """``x`` as a signed percentage, '+8.711 %'; 'n/a' for None or NaN."""
     if x is None or not math.isfinite(float(x)):
         return "n/a"
     return f"{float(x):+.4g} %"
