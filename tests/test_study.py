@@ -6,6 +6,7 @@ import math
 import sys
 import types
 from concurrent.futures import ThreadPoolExecutor
+from importlib.util import find_spec
 
 import numpy as np
 import pandas as pd
@@ -220,11 +221,26 @@ def test_progress_bar_shows_the_time_left(capsys):
     assert "study" in err and "1/1" in err and "<" in err  # elapsed<remaining
 
 
-def test_bad_executor():
-    with pytest.raises(InputError, match="executor"):
-        small_study().run(executor="threads", progress=False)
-    with pytest.raises(InputError, match="executor"):
-        small_study().run(executor=42, progress=False)
+def test_bad_executor_fails_before_any_file(tmp_path):
+    for bad in ("threads", 42):
+        with pytest.raises(InputError, match="executor"):
+            small_study().run(executor=bad, path=tmp_path / "s.csv", progress=False)
+    with pytest.raises(InputError, match="max_workers"):
+        small_study().run(max_workers=0, path=tmp_path / "s.csv", progress=False)
+    assert not (tmp_path / "s.csv").exists()
+
+
+@pytest.mark.skipif(find_spec("pinmm.studies.batch") is None,
+                    reason="no batched simulation module (pinmm.studies.batch)")
+def test_real_batch_module_fills_the_table(serial_table):
+    """The batched path's numbers come from its own integrator (its accuracy is
+    tests/test_batch.py's): here, the table it gives has every run, the same statuses, and
+    every output filled."""
+    df = small_study().run(batch=True, progress=False)
+    assert list(df.columns) == list(serial_table.columns)
+    pd.testing.assert_frame_equal(df[["v", "seed"]], serial_table[["v", "seed"]])
+    assert (df["status"] == serial_table["status"]).all()
+    assert df[OUTPUTS].notna().all().all()
 
 
 # ------------------------------------------------------------------------ batch hook
@@ -236,20 +252,33 @@ def test_batch_without_the_module_is_a_clear_error(monkeypatch, tmp_path):
 
 
 def test_batch_hook_rows_go_into_the_table(monkeypatch, serial_table):
+    """run_batch(jobs) gets one dict of simulate keywords per missing run and returns one
+    SimulationResult per job; here a stand-in that calls simulate gives the serial table."""
     fake = types.ModuleType("pinmm_test_fake_batch")
     calls = []
 
-    def run_batch(runs):
-        calls.append(len(runs))
-        return [{k: v for k, v in run_one(r).items() if k != "run"} for r in runs]
+    def run_batch(jobs):
+        calls.append([sorted(j) for j in jobs])
+        return [pinmm.simulate(progress=False, **job) for job in jobs]
 
     fake.run_batch = run_batch
-    monkeypatch.setitem(sys.modules, "pinmm_test_fake_batch", fake)
     fake.__spec__ = types.SimpleNamespace(name="pinmm_test_fake_batch")
+    monkeypatch.setitem(sys.modules, "pinmm_test_fake_batch", fake)
     monkeypatch.setattr(study_module, "BATCH_MODULE", "pinmm_test_fake_batch")
     df = small_study().run(batch=True, progress=False)
-    assert calls == [4]
+    assert len(calls) == 1 and calls[0] == [["params", "road", "t_end", "task"]] * 4
     pd.testing.assert_frame_equal(df, serial_table)
+
+
+def test_batch_hook_accepts_rows(monkeypatch, serial_table):
+    fake = types.ModuleType("pinmm_test_fake_batch_rows")
+    runs = small_study().runs
+    fake.run_batch = lambda jobs: [{k: v for k, v in run_one(r).items() if k != "run"}
+                                   for r in runs]
+    fake.__spec__ = types.SimpleNamespace(name="pinmm_test_fake_batch_rows")
+    monkeypatch.setitem(sys.modules, "pinmm_test_fake_batch_rows", fake)
+    monkeypatch.setattr(study_module, "BATCH_MODULE", "pinmm_test_fake_batch_rows")
+    pd.testing.assert_frame_equal(small_study().run(batch=True, progress=False), serial_table)
 
 
 # ------------------------------------------------------------------------ bad input

@@ -28,7 +28,7 @@ from urllib.parse import urlsplit
 
 from ..errors import InputError
 
-__all__ = ["executor_for", "connect", "local_cluster", "SCHEDULER_TIMEOUT", "HAVE_DASK"]
+__all__ = ["executor_for", "connected", "connect", "local_cluster", "SCHEDULER_TIMEOUT", "HAVE_DASK"]
 
 #: Seconds to wait for a Dask scheduler before giving up (the TCP check and the handshake each).
 SCHEDULER_TIMEOUT = 4.0
@@ -127,6 +127,33 @@ def local_cluster(n_workers: int, threads_per_worker: int = 1):
         cluster.close()
 
 
+_BAD_EXECUTOR = ("is invalid: give 'serial', 'process', a scheduler address tcp://HOST:PORT, a "
+                 "dask.distributed.Client or a concurrent.futures.Executor")
+
+
+@contextlib.contextmanager
+def connected(executor):
+    """Context manager: check the ``executor`` argument before anything runs; a scheduler
+    address is connected to here (the Client is yielded, and closed on exit), anything else is
+    yielded unchanged."""
+    if executor is None or executor in ("serial", "process"):
+        yield executor
+        return
+    if isinstance(executor, str):
+        if "://" not in executor:
+            raise InputError(f"executor = {executor!r} {_BAD_EXECUTOR}")
+        client = connect(executor)
+        try:
+            yield client
+        finally:
+            client.close()
+        return
+    if not (_is_client(executor) or isinstance(executor, Executor)
+            or callable(getattr(executor, "submit", None))):
+        raise InputError(f"executor = {executor!r} {_BAD_EXECUTOR}")
+    yield executor
+
+
 @contextlib.contextmanager
 def executor_for(executor, n_jobs: int, max_workers: int | None = None):
     """Context manager yielding the ``concurrent.futures.Executor`` for ``executor`` (see the
@@ -150,9 +177,7 @@ def executor_for(executor, n_jobs: int, max_workers: int | None = None):
         return
     if isinstance(executor, str):
         if "://" not in executor:
-            raise InputError(f"executor = {executor!r} is invalid: give 'serial', 'process', "
-                             "a scheduler address tcp://HOST:PORT, a dask.distributed.Client "
-                             "or a concurrent.futures.Executor")
+            raise InputError(f"executor = {executor!r} {_BAD_EXECUTOR}")
         client = connect(executor)
         try:
             ex = client.get_executor(pure=False)
@@ -173,6 +198,4 @@ def executor_for(executor, n_jobs: int, max_workers: int | None = None):
     if isinstance(executor, Executor) or callable(getattr(executor, "submit", None)):
         yield executor
         return
-    raise InputError(f"executor = {executor!r} is invalid: give 'serial', 'process', a "
-                     "scheduler address tcp://HOST:PORT, a dask.distributed.Client or a "
-                     "concurrent.futures.Executor")
+    raise InputError(f"executor = {executor!r} {_BAD_EXECUTOR}")

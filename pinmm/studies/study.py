@@ -20,6 +20,7 @@ same numbers as a serial one.
 
 from __future__ import annotations
 
+import contextlib
 import importlib
 import sys
 import time
@@ -35,9 +36,9 @@ from tqdm import tqdm
 from ..errors import InputError, ParameterError, PinmmError
 from ..params import Params
 from ..simulate import simulate
-from .executors import executor_for
+from .executors import connected, executor_for
 from .outputs import ALWAYS
-from .runner import run_one
+from .runner import row_of, run_one
 from .spec import MAX_RUNS, SIMULATE_KEYWORDS, Run, StudySpec, spec_from_mapping, spec_hash
 from .storage import StudyFile, table_columns, to_frame
 
@@ -46,8 +47,8 @@ __all__ = ["Study", "StudySummary", "DEFAULT_OUTPUTS", "BATCH_MODULE"]
 #: Outputs of a study when none are given: the sweep's amplitudes.
 DEFAULT_OUTPUTS = ("amplitude:y", "amplitude:psi", "amplitude:theta1", "amplitude:theta2",
                    "amplitude:tau1", "amplitude:tau2")
-#: The module of batched simulation (``run(batch=True)``): ``run_batch(runs)`` returns one
-#: dict of outputs, "status" and "message" per :class:`pinmm.studies.spec.Run`.
+#: The module of batched simulation (``run(batch=True)``): ``run_batch(jobs)`` takes one dict
+#: of pinmm.simulate keywords per run and returns one SimulationResult per job.
 BATCH_MODULE = "pinmm.studies.batch"
 
 
@@ -223,14 +224,39 @@ class Study:
         """
         start = time.perf_counter()
         run_batch = _batch_function() if batch else None
+        if max_workers is not None and (isinstance(max_workers, bool) or
+                                        not isinstance(max_workers, int) or max_workers < 1):
+            raise InputError(f"max_workers = {max_workers!r} is invalid: must be an integer "
+                             ">= 1")
         self.check()
         cols = list(self.columns.values())
-        store = StudyFile(path, self.spec_hash, self.canonical, cols, self.runs,
-                          parquet=parquet) if path is not None else None
-        done = store.load() if store is not None else {}
-        resumed = len(done)
+        with contextlib.ExitStack() as stack:
+            if run_batch is None:  # a scheduler address is connected to before any file
+                executor = stack.enter_context(connected(executor))
+            store = StudyFile(path, self.spec_hash, self.canonical, cols, self.runs,
+                              parquet=parquet) if path is not None else None
+            done = store.load() if store is not None else {}
+            resumed = len(done)
+            parquet_path = self._execute(run_batch, executor, max_workers, store, done,
+                                         progress)
+        rows = _sorted(done)
+        df = to_frame(rows, cols)
+        statuses: dict[str, int] = {}
+        for row in rows:
+            statuses[row["status"]] = statuses.get(row["status"], 0) + 1
+        self.last_run = StudySummary(resumed, len(rows) - resumed,
+                                     time.perf_counter() - start,
+                                     store.path if store is not None else None, parquet_path,
+                                     store.dropped_partial if store is not None else False,
+                                     statuses)
+        return df
+
+    def _execute(self, run_batch, executor, max_workers, store, done: dict,
+                 progress: bool):
+        """Run the runs missing from ``done`` (adding their rows to it and to ``store``);
+        return the Parquet copy's path (or None)."""
         todo = [r for r in self.runs if r.index not in done]
-        bar = tqdm(total=self.n_runs, initial=resumed, desc="study", unit="run",
+        bar = tqdm(total=self.n_runs, initial=len(done), desc="study", unit="run",
                    disable=not progress, file=sys.stderr, mininterval=0.5, smoothing=0.05,
                    dynamic_ncols=True)
 
@@ -241,6 +267,7 @@ class Study:
                 store.write_parquet(_sorted(done))
             bar.update(1)
 
+        parquet_path = None
         try:
             if run_batch is not None:
                 for row in _checked_batch(run_batch, todo, self.outputs):
@@ -261,22 +288,11 @@ class Study:
                             raise
         finally:
             bar.close()
-            parquet_path = None
             if store is not None:
                 store.close()
                 if done:
                     parquet_path = store.write_parquet(_sorted(done), force=True)
-        rows = _sorted(done)
-        df = to_frame(rows, cols)
-        statuses: dict[str, int] = {}
-        for row in rows:
-            statuses[row["status"]] = statuses.get(row["status"], 0) + 1
-        self.last_run = StudySummary(resumed, len(rows) - resumed,
-                                     time.perf_counter() - start,
-                                     store.path if store is not None else None, parquet_path,
-                                     store.dropped_partial if store is not None else False,
-                                     statuses)
-        return df
+        return parquet_path
 
 
 def _sorted(done: dict) -> list[dict]:
@@ -296,16 +312,24 @@ def _batch_function():
 
 
 def _checked_batch(run_batch, todo: list[Run], outputs) -> list[dict]:
-    """The rows of ``todo`` from ``run_batch(todo)`` (one dict of outputs, status and message
-    per run, in order), each with its run index and grid point."""
+    """The rows of ``todo`` from ``run_batch(jobs)``: ``jobs`` holds one dict of
+    :func:`pinmm.simulate` keywords per run (task, params, t_end, road and the study's simulate
+    keywords), and ``run_batch`` returns one :class:`pinmm.SimulationResult` per job, in order
+    (reduced to a row here, as a single run's), or one dict of the outputs, "status" and
+    "message"."""
     if not todo:
         return []
-    results = list(run_batch(todo))
+    jobs = [{"task": r.task, "params": r.params, "t_end": r.t_end, "road": r.road,
+             **r.simulate} for r in todo]
+    results = list(run_batch(jobs))
     if len(results) != len(todo):
         raise PinmmError(f"{BATCH_MODULE}.run_batch returned {len(results)} results for "
                          f"{len(todo)} runs")
     rows = []
     for run, out in zip(todo, results):
+        if not isinstance(out, dict):
+            rows.append(row_of(run, out))
+            continue
         missing = [k for k in (*outputs, *ALWAYS) if k not in out]
         if missing:
             raise PinmmError(f"{BATCH_MODULE}.run_batch: the result of run {run.index} lacks "

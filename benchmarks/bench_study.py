@@ -1,0 +1,157 @@
+"""Parameter study throughput: serial, local process pool, Dask LocalCluster (and batched).
+
+The study: Example 1 (Y = 1.2 m), with interaction, unilateral contact, on an ISO 8608 class C
+road (band 0.05-10 cycles/m, 2000 harmonics), t_end = 15 s, 20 speeds v = v_f from 0.05 to
+1 m/s times ``runs / 20`` road seeds (1000 runs by default), outputs amplitude:y, rms:psi,
+max_abs:tau1, min:load_margin, airborne_time, max:ee_error over the default window (the last
+max(3 s, t_end / 3) = 5 s).
+
+* Single-run path: ``pinmm.simulate`` called directly on ``--single`` grid points (wall time
+  per run, the reference cost).
+* Serial: ``Study.run("serial")``: runs per second and cost per run against the single-run
+  path (the study's own overhead: outputs, table, file).
+* Process pool: ``Study.run(None, max_workers=2)``.
+* Dask: a two-worker ``LocalCluster`` (processes, one thread each; its start-up time is
+  excluded and reported separately). Target: within ``DASK_TARGET`` = 1.3 x the process
+  pool's wall time (printed PASS / FAIL, recorded in the JSON, exit status 1 when missed).
+* Batched (``Study.run(batch=True)``), when ``pinmm.studies.batch`` exists (its numbers come
+  from another integrator: the largest difference from the serial table per output, relative
+  to the output's largest value, is reported).
+The process pool's and Dask's tables must equal the serial one exactly (checked; exit status 1
+otherwise).
+
+Usage: python benchmarks/bench_study.py [--runs N] [--single N] [--skip-serial] [--out FILE]
+
+The machine's load matters (other jobs share the cores): the CPU count and the load average
+are recorded with the numbers.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import platform
+import sys
+import time
+from importlib.util import find_spec
+from pathlib import Path
+
+import numpy as np
+
+try:
+    import pinmm  # noqa: F401
+except ImportError:  # run from a source checkout without installing
+    sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+import pandas as pd
+
+import pinmm
+from pinmm.road import ISO8608Road
+from pinmm.studies import Study
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import write_json  # noqa: E402
+
+DASK_TARGET = 1.3
+OUTPUTS = ["amplitude:y", "rms:psi", "max_abs:tau1", "min:load_margin", "airborne_time",
+           "max:ee_error"]
+
+
+def make_study(runs: int) -> Study:
+    n_v = min(20, runs)
+    n_seeds = max(1, runs // n_v)
+    return Study(pinmm.example_task(1), grid={"v": np.linspace(0.05, 1.0, n_v),
+                                              "seed": list(range(n_seeds))},
+                 road=ISO8608Road("C"), t_end=15.0, outputs=OUTPUTS, max_runs=None)
+
+
+def timed(fn):
+    start = time.perf_counter()
+    out = fn()
+    return out, time.perf_counter() - start
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--single", type=int, default=5, help="direct simulate calls timed")
+    ap.add_argument("--skip-serial", action="store_true",
+                    help="no serial study (its cost is estimated from the single-run path)")
+    ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "bench_study.json"))
+    args = ap.parse_args(argv)
+    study = make_study(args.runs)
+    n = study.n_runs
+    print(f"{study!r}")
+    out = {"runs": n, "t_end_s": 15.0, "cpus": os.cpu_count(), "load_avg": os.getloadavg(),
+           "python": platform.python_version(), "dask_target": DASK_TARGET}
+
+    # the single-run path
+    picks = [study.runs[i] for i in np.linspace(0, n - 1, min(args.single, n)).astype(int)]
+    walls = []
+    for r in picks:
+        _, w = timed(lambda r=r: pinmm.simulate(r.task, r.params, t_end=r.t_end, road=r.road,
+                                                progress=False))
+        walls.append(w)
+    single = float(np.mean(walls))
+    out["single_run_s"] = single
+    print(f"single-run path: {single:.3f} s per run ({len(walls)} runs: "
+          f"{', '.join(f'{w:.2f}' for w in walls)})")
+    rows = []
+    reference = None
+    if not args.skip_serial:
+        reference, w = timed(lambda: study.run("serial", progress=False))
+        rows.append(("serial", w))
+    pool_df, w_pool = timed(lambda: study.run(None, max_workers=2, progress=False))
+    rows.append(("process pool (2)", w_pool))
+    reference = pool_df if reference is None else reference
+    ok = True
+    if not pool_df.equals(reference):
+        print("FAIL: the process pool's table differs from the serial one")
+        ok = False
+    if find_spec("distributed") is not None:
+        from pinmm.studies.executors import local_cluster
+        start = time.perf_counter()
+        with local_cluster(2) as client:
+            out["dask_startup_s"] = time.perf_counter() - start
+            dask_df, w_dask = timed(lambda: study.run(client, progress=False))
+        rows.append(("dask LocalCluster (2)", w_dask))
+        try:
+            pd.testing.assert_frame_equal(dask_df, reference)
+        except AssertionError as exc:
+            print(f"FAIL: the Dask table differs from the serial one: {exc}")
+            ok = False
+        ratio = w_dask / w_pool
+        out["dask_over_pool"] = ratio
+        passed = ratio <= DASK_TARGET
+        out["dask_target_met"] = passed
+        print(f"Dask / process pool wall time: {ratio:.3f} (target <= {DASK_TARGET}): "
+              f"{'PASS' if passed else 'FAIL'}")
+        ok = ok and passed
+    else:
+        print("dask.distributed is not installed: no Dask timing")
+    if find_spec("pinmm.studies.batch") is not None:
+        batch_df, w_batch = timed(lambda: study.run(batch=True, progress=False))
+        rows.append(("batched", w_batch))
+        num = [c for c in OUTPUTS if c in batch_df]
+        a = batch_df[num].to_numpy(dtype=float, na_value=np.nan)
+        b = reference[num].to_numpy(dtype=float, na_value=np.nan)
+        scale = np.nanmax(np.abs(b), axis=0)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            rel = np.nanmax(np.abs(a - b) / np.where(scale > 0, scale, 1.0), axis=0)
+        out["batch_max_diff_over_column_max"] = dict(zip(num, map(float, rel)))
+        out["batch_same_status"] = bool((batch_df["status"] == reference["status"]).all())
+        print("batched vs serial, max |difference| / column max: " +
+              ", ".join(f"{k} {v:.2g}" for k, v in zip(num, rel)))
+    print(f"{'executor':<24}{'wall [s]':>10}{'runs/s':>10}{'cost/run [s]':>14}"
+          f"{'x single':>10}")
+    out["executors"] = {}
+    for name, w in rows:
+        per = w / n
+        print(f"{name:<24}{w:>10.2f}{n / w:>10.3f}{per:>14.4f}{per / single:>10.3f}")
+        out["executors"][name] = {"wall_s": w, "runs_per_s": n / w, "cost_per_run_s": per,
+                                  "cost_over_single_run": per / single}
+    write_json(out, args.out)
+    return 0 if ok else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())

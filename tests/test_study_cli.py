@@ -1,0 +1,98 @@
+"""``pinmm study SPEC.toml --out DIR``: table, resume, refusal, limits, plots, exit status."""
+
+from __future__ import annotations
+
+import socket
+
+import pandas as pd
+import pytest
+
+from pinmm.cli import main
+from pinmm.studies import Study
+from pinmm.studies.storage import read_study
+
+SPEC = """
+t_end = 2.0
+window = 1.0
+outputs = ["amplitude:y", "rms:psi", "min:load_margin", "airborne_time"]
+road = "iso8608:C"
+[task]
+example = 1
+[grid]
+v = {start = 0.2, stop = 0.5, num = 2}
+seed = [0, 3]
+[[plot]]
+output = "amplitude:y"
+x = "v"
+y = "seed"
+"""
+
+
+@pytest.fixture
+def spec(tmp_path):
+    f = tmp_path / "spec.toml"
+    f.write_text(SPEC)
+    return f
+
+
+def test_study_writes_the_table_and_plots_then_resumes(spec, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["study", str(spec), "--out", str(out), "--serial", "--quiet",
+                 "--plot", "rms:psi,v"]) == 0
+    text = capsys.readouterr().out
+    assert "0 runs resumed" in text and "4 computed" in text and "finished 4" in text
+    df, _ = read_study(out / "study.csv")
+    expected = Study.from_toml(spec).run("serial", progress=False)
+    pd.testing.assert_frame_equal(df, expected)
+    assert (out / "plot_0_amplitude_y_v_seed.png").stat().st_size > 0
+    assert (out / "plot_1_rms_psi_v.png").stat().st_size > 0
+    assert main(["study", str(spec), "--out", str(out), "--quiet"]) == 0
+    assert "4 runs resumed" in capsys.readouterr().out
+
+
+def test_a_different_spec_in_the_same_folder_is_refused(spec, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["study", str(spec), "--out", str(out), "--serial", "--quiet"]) == 0
+    spec.write_text(SPEC.replace("t_end = 2.0", "t_end = 2.5"))
+    assert main(["study", str(spec), "--out", str(out), "--serial", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "refusing to resume" in err and "t_end" in err
+
+
+def test_too_many_runs_need_yes(spec, tmp_path, capsys):
+    out = tmp_path / "out"
+    assert main(["study", str(spec), "--out", str(out), "--max-runs", "3"]) == 2
+    err = capsys.readouterr().err
+    assert "4 runs" in err and "--yes" in err
+    assert not out.exists()
+
+
+def test_bad_spec_names_the_key(spec, tmp_path, capsys):
+    spec.write_text(SPEC.replace("seed = [0, 3]", "seed = [0, 3]\nzz = [1]"))
+    assert main(["study", str(spec), "--out", str(tmp_path / "out")]) == 2
+    assert "grid.zz" in capsys.readouterr().err
+    spec.write_text(SPEC.replace('y = "seed"', 'y = "k1"'))
+    assert main(["study", str(spec), "--out", str(tmp_path / "out")]) == 2
+    assert "plot[0]" in capsys.readouterr().err
+    assert not (tmp_path / "out").exists()
+
+
+def test_unreachable_scheduler_names_the_address(spec, tmp_path, capsys):
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = sock.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    assert main(["study", str(spec), "--out", str(tmp_path / "out"), "--scheduler",
+                 address]) == 2
+    assert address in capsys.readouterr().err
+
+
+def test_runs_that_stop_early_exit_3(tmp_path, capsys):
+    f = tmp_path / "spec.toml"
+    f.write_text(SPEC.replace('road = "iso8608:C"', "").replace(
+        "seed = [0, 3]", "").replace("v = {start = 0.2, stop = 0.5, num = 2}",
+                                     "v_f = [0.3, 3.0]").replace('y = "seed"', ""))
+    f.write_text(f.read_text().replace('x = "v"', 'x = "v_f"'))
+    assert main(["study", str(f), "--out", str(tmp_path / "out"), "--serial", "--quiet"]) == 3
+    text = capsys.readouterr().out
+    assert "run 1 (v_f = 3.0)" in text and "before t_end" in text
