@@ -176,6 +176,8 @@ class LinearModel:
         ee_residual: largest |entry| of the end-effector error rows of C and D [m per unit]
             (zero in exact arithmetic).
         params, task, interaction, elbow, deflection: the inputs (``task`` with v_f resolved).
+        state_names, input_names, output_names: the names of the states, inputs and outputs;
+        state_units, input_units, output_units: their units (see the module docstring).
     """
 
     A: np.ndarray
