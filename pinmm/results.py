@@ -55,6 +55,14 @@ class SimulationResult:
     ``airborne_time`` (2,) [s] per wheel; the signal ``load_margin`` 2 min(N1, N2) / (N1 + N2)
     [-] and :meth:`min_load_margin`.
 
+    Under a controller (``simulate(..., controller=...)``): ``controller`` (its description),
+    ``controller_dict`` (``pinmm.control.controller_from_dict`` rebuilds a built-in),
+    ``torque_limits`` [N m], ``tau_commanded`` (N, 2) before the limits [N m], ``saturated``
+    (N, 2) bool, ``ee_error_line`` (N, 2) the end-effector error along and across the line
+    (across = +90 deg from the direction of travel) [m], ``theta_d`` (N, 2) the desired joint
+    angles [rad], ``switches`` [(t [s], joint, "on" | "off")] of located limit switches; and
+    :meth:`tracking_error` (RMS and maximum over a steady window).
+
     Scalars: ``lift_off`` (first time [s] a wheel load is <= 0, or None), ``status``
     ("finished", "impasse", "left workspace", ...), ``message``, ``stop_time`` (the located
     time [s] of a stopping event, or None), ``nfev`` (RHS evaluations), ``wall_time`` [s],
@@ -111,6 +119,14 @@ class SimulationResult:
     wheel_heights: np.ndarray | None = None
     contact_events: list = field(default_factory=list)
     airborne_time: np.ndarray | None = None
+    controller: str | None = None
+    controller_dict: dict | None = None
+    torque_limits: tuple | None = None
+    tau_commanded: np.ndarray | None = None
+    saturated: np.ndarray | None = None
+    ee_error_line: np.ndarray | None = None
+    theta_d: np.ndarray | None = None
+    switches: tuple = ()
 
     # named views -------------------------------------------------------------------------
     @property
@@ -142,6 +158,25 @@ class SimulationResult:
     def finished(self) -> bool:
         """True when the run reached t_end."""
         return self.status == "finished"
+
+    def tracking_error(self, window: float | None = None) -> dict:
+        """RMS and maximum of the end-effector error [m] over the last ``window`` seconds
+        (default: the last 4 s, or the whole run if shorter): keys "rms", "max" (of the norm),
+        "rms_along", "rms_across" (of the components along and across the line; the servo
+        run's error is ~0 in both)."""
+        t = self.t
+        window = min(4.0, float(t[-1] - t[0])) if window is None else float(window)
+        if not 0.0 < window <= float(t[-1] - t[0]) + 1e-12:
+            raise InputError(f"window = {window} s is invalid: must lie in (0, "
+                             f"{float(t[-1] - t[0]):g}] s (the length of the record)")
+        sel = t >= t[-1] - window - 1e-12
+        e = self.ee_error[sel]
+        out = {"window": window, "rms": float(np.sqrt(np.mean(e * e))), "max": float(np.max(e))}
+        if self.ee_error_line is not None:
+            el = self.ee_error_line[sel]
+            out["rms_along"] = float(np.sqrt(np.mean(el[:, 0] ** 2)))
+            out["rms_across"] = float(np.sqrt(np.mean(el[:, 1] ** 2)))
+        return out
 
     def min_load_margin(self) -> tuple[float, float]:
         """(smallest wheel-load margin 2 min(N1, N2) / (N1 + N2) [-], its time [s])."""
@@ -202,6 +237,9 @@ class SimulationResult:
             "status": self.status, "message": self.message, "lift_off": self.lift_off,
             "stop_time": self.stop_time, "nonconverged_steps": self.nonconverged_steps,
             "contact": self.contact, "contact_events": [list(e) for e in self.contact_events],
+            "controller": self.controller, "controller_dict": self.controller_dict,
+            "torque_limits": None if self.torque_limits is None else list(self.torque_limits),
+            "switches": [list(sw) for sw in self.switches],
             "airborne_time": (None if self.airborne_time is None
                               else [float(v) for v in self.airborne_time]),
             "nfev": self.nfev, "wall_time": self.wall_time,
@@ -482,6 +520,14 @@ def _from_saved(d, where: str) -> SimulationResult:
         in_contact=(cols("contact1", "contact2") > 0.5 if "contact1" in loaded else None),
         wheel_heights=cols("Z1", "Z2") if "Z1" in loaded else None,
         contact_events=[tuple(e) for e in d.get("contact_events", [])],
+        controller=d.get("controller"), controller_dict=d.get("controller_dict"),
+        torque_limits=(None if d.get("torque_limits") is None else tuple(d["torque_limits"])),
+        tau_commanded=cols("tau1_cmd", "tau2_cmd") if "tau1_cmd" in loaded else None,
+        saturated=(cols("saturated1", "saturated2") > 0.5 if "saturated1" in loaded else None),
+        ee_error_line=(cols("ee_error_along", "ee_error_across") if "ee_error_along" in loaded
+                       else None),
+        theta_d=cols("theta1_d", "theta2_d") if "theta1_d" in loaded else None,
+        switches=tuple(tuple(sw) for sw in d.get("switches", [])),
         airborne_time=(None if d.get("airborne_time") is None
                        else np.asarray(d["airborne_time"], dtype=float)))
 

@@ -204,6 +204,27 @@ def _build() -> dict[str, Signal]:
                _opt_col("in_contact", 0), symbol="rear wheel in contact", optional=True),
         Signal("contact2", "-", "front wheel on the road (1) or airborne (0)",
                _opt_col("in_contact", 1), symbol="front wheel in contact", optional=True),
+        Signal("tau1_cmd", "N m", "torque on theta1 commanded by the controller (before the "
+               "limits)", _opt_col("tau_commanded", 0), symbol=r"commanded $\tau_1$",
+               optional=True),
+        Signal("tau2_cmd", "N m", "torque on theta2 commanded by the controller (before the "
+               "limits)", _opt_col("tau_commanded", 1), symbol=r"commanded $\tau_2$",
+               optional=True),
+        Signal("saturated1", "-", "the theta1 torque limit clips (1) or not (0)",
+               _opt_col("saturated", 0), symbol=r"$\tau_1$ saturated", optional=True),
+        Signal("saturated2", "-", "the theta2 torque limit clips (1) or not (0)",
+               _opt_col("saturated", 1), symbol=r"$\tau_2$ saturated", optional=True),
+        Signal("ee_error_along", "m", "end-effector error along the line (direction of travel)",
+               _opt_col("ee_error_line", 0), symbol="error along the line", optional=True),
+        Signal("ee_error_across", "m", "end-effector error across the line (+90 deg from the "
+               "direction of travel)", _opt_col("ee_error_line", 1),
+               symbol="error across the line", optional=True),
+        Signal("theta1_d", "rad", "desired theta1 (inverse kinematics at the measured vehicle "
+               "pose)", _opt_col("theta_d", 0), symbol=r"$\theta_{1,d}$",
+               display_scale=_DEG, display_unit="deg", optional=True),
+        Signal("theta2_d", "rad", "desired theta2 (inverse kinematics at the measured vehicle "
+               "pose)", _opt_col("theta_d", 1), symbol=r"$\theta_{2,d}$",
+               display_scale=_DEG, display_unit="deg", optional=True),
     ]
     return {x.name: x for x in s}
 

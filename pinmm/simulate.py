@@ -16,6 +16,7 @@ import numpy as np
 
 from ._checks import as_scalar, as_vector
 from .errors import InputError, ReachError
+from .formulations.forward import result_fields, run_forward
 from .formulations.servo import ServoProblem, ServoState, Singular
 from .integrate import IMPASSE_TOL, INTEGRATORS, integrate_servo, stop_reason
 from .paper_scheme import run_paper
@@ -92,7 +93,8 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
              epsilon: float = 0.01,
              max_iterations: int = 100, integrator: str = "LSODA",
              work_atol: float | None = None, impasse_tol: float = IMPASSE_TOL,
-             max_samples: int = MAX_SAMPLES, progress: bool = True) -> SimulationResult:
+             max_samples: int = MAX_SAMPLES, progress: bool = True, controller=None,
+             torque_limits=None, locate_switches: bool = False) -> SimulationResult:
     """Simulate the vehicle crossing the road while the end effector tracks ``task``.
 
     Args:
@@ -129,6 +131,16 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         max_samples: refuse a run of more output samples than this (the message gives the
             estimated size); raise it for longer runs.
         progress: show a progress bar on stderr for runs that take more than 3 s.
+        controller: None keeps the servo constraint (perfect tracking, the paper's model);
+            a callable ``controller(t, state) -> (tau1, tau2)`` [N m] (:mod:`pinmm.control`:
+            ``ComputedTorque``, ``PDGravity``, or the user's) drives the arm by torques
+            through Pinocchio's ABA (:mod:`pinmm.formulations.forward`); the end-effector
+            error is then an output. Controller runs use bilateral contact (a run whose wheel
+            loads go negative ends "contact_violated").
+        torque_limits: (tau1_max, tau2_max) [N m] clipping the controller's torques (with a
+            controller only).
+        locate_switches: locate where a torque limit switches on or off and restart the
+            integrator there (with torque_limits).
 
     Returns:
         A :class:`SimulationResult`. If the target leaves the workspace, the arm becomes
@@ -159,6 +171,18 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         raise InputError(f"impasse_tol = {impasse_tol} is invalid: must lie in (0, 1), a "
                          "fraction of the servo margin's initial value 1 (at 0 the "
                          "accelerations are infinite: no integrator can reach it)")
+    if controller is None and torque_limits is not None:
+        raise InputError("torque_limits need a controller: with the servo constraint the "
+                         "torques are whatever keeps the end effector on the line")
+    if controller is not None:
+        if method != "exact":
+            raise InputError(f"method = {method!r} is invalid with a controller: the paper's "
+                             "Section V scheme is the servo constraint only (use 'exact')")
+        if contact == "unilateral":
+            raise InputError("contact = 'unilateral' is not available with a controller yet: "
+                             "controller runs use bilateral contact and end with status "
+                             "'contact_violated' where a wheel load goes negative")
+        contact = "bilateral"
     if contact is None:
         contact = "unilateral" if method == "exact" else "bilateral"
     contact = check_contact(contact)
@@ -191,16 +215,20 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     elif model.params != params:
         raise InputError("model.params differ from params: pass one or the other")
     _check_resolvable(model, task, dt, t_end)
+    if controller is not None:
+        return _simulate_forward(model, task, controller, params, t_end, dt, interaction, elbow,
+                                 torque_limits, rtol, atol, work_atol, integrator, y0,
+                                 locate_switches, impasse_tol)
     prob = ServoProblem(model, task, interaction, elbow, contact=contact)
     # the initial arm pose must exist
     try:
         prob.arm_pose(0.0, y0[0], y0[1])
     except ReachError as exc:
         raise ReachError(f"the task is unreachable at the start: {exc}") from None
-    n = int(math.floor(n_steps + 1e-9))
-    t_grid = np.arange(n + 1) * dt
-    if method == "exact" and t_end - t_grid[-1] > 1e-9 * max(1.0, t_end):
-        t_grid = np.append(t_grid, t_end)  # end on t_end exactly
+    if method == "exact":
+        t_grid = _grid(t_end, dt)  # ends on t_end exactly
+    else:  # the paper's fixed steps end on the last whole step
+        t_grid = np.arange(int(math.floor(n_steps + 1e-9)) + 1) * dt
     bar = _progress_bar(t_grid.size - 1, progress, method)
     start = time.perf_counter()
     try:
@@ -228,6 +256,48 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
                      integrator=integrator if method == "exact" else "",
                      epsilon=epsilon if method == "paper" else None, impasse_tol=impasse_tol,
                      events=events)
+
+
+def _grid(t_end: float, dt: float) -> np.ndarray:
+    """Sampling times [s]: every dt, and t_end itself when dt does not divide it."""
+    n = int(math.floor(t_end / dt + 1e-9))
+    t_grid = np.arange(n + 1) * dt
+    if t_end - t_grid[-1] > 1e-9 * max(1.0, t_end):
+        t_grid = np.append(t_grid, t_end)
+    return t_grid
+
+
+def _simulate_forward(model, task, controller, params, t_end, dt, interaction, elbow,
+                      torque_limits, rtol, atol, work_atol, integrator, y0, locate_switches,
+                      impasse_tol):
+    """A run under a controller (:func:`pinmm.formulations.forward.run_forward`)."""
+    run = run_forward(model, task, controller, t_grid=_grid(t_end, dt),
+                      interaction=interaction, elbow=elbow, torque_limits=torque_limits,
+                      rtol=rtol, atol=atol, work_atol=work_atol, integrator=integrator, y0=y0,
+                      locate_switches=locate_switches)
+    fields = result_fields(run)
+    status, message = fields.pop("status"), fields.pop("message")
+    loads = fields["wheel_loads"]
+    lift = _first_crossing(run.t, np.min(loads, axis=1)) if run.t.size else None
+    if status == "finished" and run.t.size and np.min(loads) < 0.0:
+        i, w = np.unravel_index(int(np.argmin(loads)), loads.shape)
+        status = "contact_violated"
+        message = (f"{message}; the wheel loads went negative (bilateral contact), first at "
+                   f"t = {lift:.6g} s, down to {loads[i, w]:.4g} N ({_WHEEL[w]} wheel) at "
+                   f"t = {run.t[i]:.6g} s")
+    return SimulationResult(
+        **fields, params=params, task=task, method="exact", dt=dt, t_end=t_end,
+        status=status, message=message, lift_off=lift, road=model.road,
+        deflection=model.deflection, epsilon=None, work_atol=work_atol, servo_margin=None,
+        impasse_tol=None, forces=tuple(repr(e) for e in model.forces.user),
+        contact="bilateral", in_contact=np.ones((run.t.size, 2), dtype=bool),
+        wheel_heights=np.array([[e.road_input(params.v * ti, params.v)[0]
+                                 for e in model.forces.suspension] for ti in run.t]
+                               ).reshape(-1, 2),
+        contact_events=[], airborne_time=np.zeros(2), controller=run.controller,
+        controller_dict=run.controller_dict, torque_limits=run.torque_limits,
+        tau_commanded=run.tau_commanded, saturated=run.saturated,
+        ee_error_line=run.error_line, theta_d=run.theta_d, switches=run.switches)
 
 
 def _progress_bar(total: int, enabled: bool, method: str):

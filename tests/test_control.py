@@ -569,3 +569,54 @@ def test_located_torque_limit_switches(integrator):
     assert abs(t_ref - t_sw) <= 1.5e-6
     with pytest.raises(InputError, match="locate_switches = 'yes'"):
         run_forward(mm, pinmm.example_task(1), ctrl, t_grid=T10, locate_switches="yes")
+
+
+# ----------------------------------------------------------------- through pinmm.simulate
+def test_simulate_with_a_controller_is_the_forward_run():
+    from pinmm.formulations.forward import run_forward
+    c = pinmm.control.PDGravity(500.0, 50.0)
+    r = pinmm.simulate(pinmm.example_task(1), controller=c, torque_limits=(12.0, 9.0),
+                       t_end=3.0)
+    run = run_forward(pinmm.MobileManipulator(), pinmm.example_task(1), c,
+                      t_grid=np.arange(301) * 0.01, torque_limits=(12.0, 9.0))
+    for name in ("q", "qd", "ee_error", "work", "traction"):
+        np.testing.assert_array_equal(getattr(r, name), getattr(run, name))
+    np.testing.assert_array_equal(r.tau1, run.tau[:, 0])
+    np.testing.assert_array_equal(r.saturated, run.saturated)
+    assert r.controller == c.describe() and r.torque_limits == (12.0, 9.0)
+    assert r.servo_margin is None and r.contact == "bilateral"
+    assert set(r.tracking_error()) == {"window", "rms", "max", "rms_along", "rms_across"}
+    np.testing.assert_array_equal(r.signal("ee_error_across"), run.error_line[:, 1])
+
+
+def test_coupled_computed_torque_through_simulate_equals_the_servo_run():
+    servo = pinmm.simulate(pinmm.example_task(2), t_end=5.0)
+    ct = pinmm.simulate(pinmm.example_task(2), t_end=5.0,
+                        controller=pinmm.control.ComputedTorque(900.0, 60.0))
+    np.testing.assert_allclose(ct.q, servo.q, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(ct.tau1, servo.tau1, rtol=0, atol=1e-7)
+    assert ct.tracking_error(5.0)["max"] < 1e-8
+
+
+def test_controller_results_survive_json(tmp_path):
+    r = pinmm.simulate(pinmm.example_task(1), t_end=1.0, torque_limits=(12.0, 9.0),
+                       controller=pinmm.control.ComputedTorque(400.0, 40.0, base="kinematic"))
+    back = pinmm.SimulationResult.from_json(r.to_json(tmp_path / "r.json"))
+    assert back.controller == r.controller and back.torque_limits == (12.0, 9.0)
+    assert pinmm.control.controller_from_dict(back.controller_dict).describe() == r.controller
+    for name in ("tau_commanded", "saturated", "ee_error_line", "theta_d"):
+        np.testing.assert_array_equal(getattr(back, name), getattr(r, name))
+
+
+def test_simulate_controller_option_errors():
+    task = pinmm.example_task(1)
+    with pytest.raises(pinmm.InputError, match="torque_limits need a controller"):
+        pinmm.simulate(task, t_end=1.0, torque_limits=(10.0, 10.0))
+    with pytest.raises(pinmm.InputError, match="method = 'paper' is invalid with a controller"):
+        pinmm.simulate(task, t_end=1.0, method="paper",
+                       controller=pinmm.control.PDGravity(100.0, 10.0))
+    with pytest.raises(pinmm.InputError, match="'unilateral' is not available with a controller"):
+        pinmm.simulate(task, t_end=1.0, contact="unilateral",
+                       controller=pinmm.control.PDGravity(100.0, 10.0))
+    with pytest.raises(pinmm.InputError, match="callable"):
+        pinmm.simulate(task, t_end=1.0, controller=3)
