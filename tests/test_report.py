@@ -1092,7 +1092,7 @@ def test_real_roads_conclusions_follow_from_the_numbers(repro):
     worst = max(report_definitions.ISO_CLASSES,
                 key=lambda c: iso[c].lift_off_probability.max())
     pmax = iso[worst].lift_off_probability.max()
-    stays = _floats(bullet.split("stays below", 1)[1])[0]
+    stays = _floats(bullet.split("is at most", 1)[1])[0]
     assert f"(class {worst}" in bullet and stays == pytest.approx(pmax, rel=1e-3)
     assert ("not likely" in bullet) == (pmax < report_definitions.LIKELY_P)
     assert "Where the linear picture stops holding" in section

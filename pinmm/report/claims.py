@@ -132,7 +132,8 @@ def build_claims(params: Params, numbers: dict, lin_modes) -> list[Claim]:
         rows.append(Claim(
             f"E2-{k}", f"Example 2: with interaction the amplitude of {k} {want} "
             "with time (early vs late window)", want,
-            f"oscillatory part, with: {fmt(ow[0] * f)} to {fmt(ow[1] * f)} {unit} ({fmt_percent(pct)}); "
+            f"oscillatory part, with: {fmt(ow[0] * f)} to {fmt(ow[1] * f)} {unit} "
+            f"({fmt_percent(pct)}); "
             f"without: {fmt(oo[0] * f)} to {fmt(oo[1] * f)} {unit}; raw, with: "
             f"{fmt(raw[0] * f)} to {fmt(raw[1] * f)} {unit}",
             [ow[0] * f, ow[1] * f, pct, oo[0] * f, oo[1] * f, raw[0] * f, raw[1] * f],

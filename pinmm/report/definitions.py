@@ -46,9 +46,10 @@ EX2_END_T = 14.0
 ROAD_SPEED_RANGE = (0.05, 1.5)
 #: Speeds [m/s] of the real-road tables; every grid of that section contains them exactly.
 ROAD_TABLE_SPEEDS = (0.3, 0.7, 1.0, 1.5)
-#: Speeds [m/s] of the time-domain lift-off map (root-finding on U0 of bilateral runs):
-#: 0.05 m/s and 0.1 to 1.5 m/s in steps of 0.1 m/s (16 speeds, the table speeds among them).
-LIFT_OFF_SPEEDS = np.concatenate([[0.05], np.round(np.arange(1, 16) * 0.1, 12)])
+#: Speeds [m/s] of the time-domain lift-off map (root-finding on U0 of bilateral runs, about
+#: four runs per speed where a wheel lifts): 12 speeds from 0.05 to 1.5 m/s, the table speeds
+#: among them, denser at low speeds where U0 changes fastest and the arm's workspace ends.
+LIFT_OFF_SPEEDS = np.array([0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.85, 1.0, 1.25, 1.5])
 #: Number of speeds of the linear lift-off map (cheap: one frequency response).
 LIFT_OFF_LINEAR_SPEEDS = 300
 #: Relative width of the time-domain lift-off bracket on U0.

@@ -1,6 +1,7 @@
 """The files :func:`pinmm.report.reproduce` writes besides ``report.md``: the figures (PNG, by
-:mod:`pinmm.plots` and :mod:`pinmm.report.figures`), the HTML animations (by :mod:`pinmm.viz`), the four exact runs as CSV,
-the sweeps as ``sweep.json`` and the numbers as ``numbers.json``; and the removal of HTML
+:mod:`pinmm.plots` and :mod:`pinmm.report.figures`), the HTML animations (by
+:mod:`pinmm.viz`), the four exact runs as CSV, the sweeps as ``sweep.json``, the real-road
+curves as ``real_roads.json`` and the numbers as ``numbers.json``; and the removal of HTML
 files of an earlier run that this run does not write again."""
 
 from __future__ import annotations

@@ -101,7 +101,7 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         progress: progress messages and bars on stderr.
         html: export the HTML animations (:mod:`pinmm.viz`).
         lift_off_speeds: speeds [m/s] of the time-domain lift-off map (default
-            :data:`pinmm.report.definitions.LIFT_OFF_SPEEDS`, 16 speeds from 0.05 to
+            :data:`pinmm.report.definitions.LIFT_OFF_SPEEDS`, 12 speeds from 0.05 to
             1.5 m/s); the table speeds are always added.
         table_speeds: speeds [m/s] of the real-road tables (default
             :data:`pinmm.report.definitions.ROAD_TABLE_SPEEDS`: 0.3, 0.7, 1, 1.5 m/s).
