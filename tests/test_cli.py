@@ -386,3 +386,33 @@ def test_contact_violation_is_said_first_and_exits_0(capsys):
     code = main(["simulate", "--t-end", "2", "--set", "U0=0.2", "--quiet"])
     out = capsys.readouterr().out
     assert code == 0 and "contact events" in out and "WARNING" not in out
+
+
+def test_simulate_with_a_controller_from_the_command_line(capsys):
+    assert main(["simulate", "--t-end", "3", "--controller", "computed-torque:kinematic",
+                 "--kp", "400", "--kd", "40", "--torque-limit", "12,9", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    assert "controller: computed torque (kinematic base), kp = 400 1/s^2" in out
+    assert "torque limits (12.0, 9.0) N m" in out and "end-effector error" in out
+    ref = pinmm.simulate(pinmm.example_task(1), t_end=3.0, torque_limits=(12.0, 9.0),
+                         controller=pinmm.control.ComputedTorque(400, 40, base="kinematic"))
+    err = ref.tracking_error()
+    assert f"RMS {err['rms']:.4g} m" in out
+    assert main(["simulate", "--t-end", "1", "--controller", "pd-gravity", "--kp", "500,400",
+                 "--kd", "50", "--quiet"]) == 0
+    assert "kp = (500, 400) N m/rad, kd = 50 N m s/rad" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv, match", [
+    (["--controller", "pd-gravity", "--kp", "500"], "needs --kp and --kd"),
+    (["--kp", "5"], "--kp and --kd need --controller"),
+    (["--controller", "pd-gravity", "--kp", "a", "--kd", "1"], "--kp 'a' is invalid"),
+    (["--controller", "pd-gravity", "--kp", "1", "--kd", "1", "--torque-limit", "3"],
+     "--torque-limit '3' is invalid: give two values"),
+    (["--controller", "pd-gravity", "--kp", "-1", "--kd", "1"], "kp"),
+    (["--controller", "unknown"], "invalid choice"),
+])
+def test_controller_options_errors_are_one_line(argv, match, capsys):
+    assert main(["simulate", "--t-end", "1"] + argv) == 2
+    err = capsys.readouterr().err
+    assert match in err and len(err.strip().splitlines()) == 1

@@ -6,6 +6,8 @@ import argparse
 
 import numpy as np
 
+from ..control import ComputedTorque, PDGravity
+from ..errors import InputError
 from ..road import ROAD_SPEC_HELP, road_from_spec
 from ..simulate import simulate
 from ..system.contact import CONTACT_MODELS
@@ -13,7 +15,42 @@ from .options import (add_max_samples_option, add_model_options, add_task_option
                       check_output_option, model_from_args, params_from_args, positive_float,
                       task_from_args)
 
-__all__ = ["add_simulate_arguments", "cli_simulate"]
+__all__ = ["add_simulate_arguments", "cli_simulate", "controller_from_args", "CONTROLLERS"]
+
+#: The --controller choices.
+CONTROLLERS = ("computed-torque:coupled", "computed-torque:kinematic", "pd-gravity")
+
+
+def _values(text, option: str, count: int | None = None) -> list[float]:
+    try:
+        vals = [float(v) for v in str(text).split(",")]
+    except ValueError:
+        raise InputError(f"{option} {text!r} is invalid: give numbers separated by commas") \
+            from None
+    if count is not None and len(vals) != count or not 1 <= len(vals) <= 2:
+        raise InputError(f"{option} {text!r} is invalid: give "
+                         f"{'two values' if count == 2 else 'one value or two'} separated by a "
+                         "comma")
+    return vals
+
+
+def controller_from_args(args):
+    """(controller or None, torque limits or None) from ``--controller``, ``--kp``, ``--kd``
+    and ``--torque-limit``. Args: args: the parsed arguments (argparse.Namespace)."""
+    limits = (None if args.torque_limit is None
+              else tuple(_values(args.torque_limit, "--torque-limit", 2)))
+    if args.controller is None:
+        if args.kp is not None or args.kd is not None:
+            raise InputError("--kp and --kd need --controller")
+        return None, limits
+    if args.kp is None or args.kd is None:
+        raise InputError(f"--controller {args.controller} needs --kp and --kd")
+    kp, kd = _values(args.kp, "--kp"), _values(args.kd, "--kd")
+    kp = kp[0] if len(kp) == 1 else kp
+    kd = kd[0] if len(kd) == 1 else kd
+    if args.controller == "pd-gravity":
+        return PDGravity(kp, kd), limits
+    return ComputedTorque(kp, kd, base=args.controller.split(":")[1]), limits
 
 #: The quantities summarised (min and max) after a run.
 SUMMARY = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "traction")
@@ -46,6 +83,20 @@ def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
                    help="unilateral: a wheel leaves the road when its load falls to 0 (default "
                         "of --method exact); bilateral: the paper's wheels glued to the road "
                         "(the only model of --method paper)")
+    c = parser.add_argument_group("controller (the arm driven by torques instead of the servo "
+                                  "constraint)")
+    c.add_argument("--controller", default=None, choices=CONTROLLERS,
+                   help="computed-torque:coupled (the full model), computed-torque:kinematic "
+                        "(the vehicle's acceleration unknown to it), pd-gravity (PD with "
+                        "gravity compensation) [default: none, perfect tracking]")
+    c.add_argument("--kp", default=None, metavar="KP[,KP2]",
+                   help="proportional gain, one value or one per joint: [1/s^2] for computed "
+                        "torque, [N m/rad] for pd-gravity")
+    c.add_argument("--kd", default=None, metavar="KD[,KD2]",
+                   help="derivative gain, one value or one per joint: [1/s] for computed "
+                        "torque, [N m s/rad] for pd-gravity")
+    c.add_argument("--torque-limit", dest="torque_limit", default=None, metavar="T1,T2",
+                   help="clip tau1, tau2 to [-T1, T1], [-T2, T2] [N m] after the controller")
     add_max_samples_option(g)
     g.add_argument("--csv", default=None, metavar="FILE",
                    help="write the samples as CSV (the folder must exist)")
@@ -70,9 +121,11 @@ def cli_simulate(args) -> int:
     road = road_from_spec(args.road) if args.road is not None else None
     if model is not None and road is not None:
         model = model.with_road(road)
+    controller, limits = controller_from_args(args)
     r = simulate(task, p, t_end=args.t_end, interaction=args.interaction, elbow=args.elbow,
                  method=args.method, dt=args.dt, model=model, road=road, contact=args.contact,
-                 max_samples=args.max_samples, progress=not args.quiet)
+                 max_samples=args.max_samples, progress=not args.quiet, controller=controller,
+                 torque_limits=limits)
     if r.status == "contact_violated":
         print("WARNING: the wheel loads went negative: with bilateral contact the spring pulled "
               "the vehicle down; rerun with --contact unilateral to let the wheel leave the road")
@@ -87,6 +140,16 @@ def cli_simulate(args) -> int:
         air = r.airborne_time
         print(f"  {len(r.contact_events)} contact events; airborne {air[0]:.4g} s (rear), "
               f"{air[1]:.4g} s (front)")
+    if r.controller is not None:
+        err = r.tracking_error()
+        print(f"  controller: {r.controller}"
+              + (f"; torque limits {r.torque_limits} N m" if r.torque_limits else ""))
+        print(f"  end-effector error over the last {err['window']:g} s: RMS {err['rms']:.4g} m,"
+              f" max {err['max']:.4g} m (along {err['rms_along']:.3g} m, across "
+              f"{err['rms_across']:.3g} m RMS)")
+        if r.saturated is not None and r.saturated.any():
+            frac = 100 * r.saturated.mean(axis=0)
+            print(f"  saturated {frac[0]:.1f} % (tau1), {frac[1]:.1f} % (tau2) of the samples")
     margin, when = r.min_load_margin()
     print(f"  smallest wheel-load margin {margin:.4g} at t = {when:.4g} s")
     for name in SUMMARY:
