@@ -3,7 +3,8 @@
 :func:`run_batch` takes a list of jobs, each a dict of :func:`pinmm.simulate` keyword arguments,
 and returns one :class:`pinmm.SimulationResult` per job, in the job order. Jobs the batch can
 take are grouped by what they share (the URDF's rigid-body parameters, so one Pinocchio model per
-group; interaction; deflection; t_end and dt; the road kind) and integrated together:
+group; interaction; deflection; t_end and dt; the road kind; the integrator's step) and
+integrated together:
 
 * the state and kinematics vectorised in numpy over the runs, the dynamics from Pinocchio's
   batched RNEA (``pin.rneaInParallel`` on a ``pin.ModelPool``), the 2x2 Schur solve vectorised
@@ -35,6 +36,7 @@ from __future__ import annotations
 
 import math
 import time
+from functools import lru_cache
 
 import numpy as np
 
@@ -179,7 +181,9 @@ def run_batch(jobs, guard: float = GUARD,
     for i, job in enumerate(jobs):
         spec = _spec(job)
         if spec is not None:
-            groups.setdefault(spec[0], []).append((i, spec[1]))
+            key, spec = spec
+            spec["substeps"] = m = _substeps(spec, spec["dt"])
+            groups.setdefault(key + (m,), []).append((i, spec))
     for members in groups.values():
         for j in range(0, len(members), batch_size):
             chunk = members[j:j + batch_size]
@@ -208,23 +212,21 @@ def _vehicle_modes(p: Params) -> np.ndarray:
     return np.linalg.eigvals(A)
 
 
-def _substeps(specs: list, dt: float) -> int:
-    """Steps per sampling interval m (h = dt / m): omega h <= STEP_OMEGA_H for the fastest road
-    excitation omega = 2 pi v / (shortest wavelength), and h lambda inside the integrator's
-    stability region, with the margin STABILITY_MARGIN, for the vehicle's heave and pitch
-    eigenvalues lambda of every run."""
-    omega = 0.0
-    h_stab = dt
-    seen = set()
-    for s in specs:
-        p, road = s["params"], s["road"]
-        shortest = road.wavelength if road_kind(road) == "harmonic" else 1.0 / road.n_max
-        omega = max(omega, 2.0 * math.pi * p.v / shortest)
-        key = (p.k1, p.k2, p.c1, p.c2, p.m_B, p.I_G, p.a, p.b)
-        if key not in seen:
-            seen.add(key)
-            h_stab = min(h_stab, STABILITY_MARGIN * stable_step(_vehicle_modes(p), ORDER,
-                                                                dt / STABILITY_MARGIN))
+@lru_cache(maxsize=4096)
+def _stable_h(modes: tuple, h_max: float) -> float:
+    """STABILITY_MARGIN times the stable step [s] for the vehicle eigenvalues ``modes``."""
+    return STABILITY_MARGIN * stable_step(modes, ORDER, h_max / STABILITY_MARGIN)
+
+
+def _substeps(spec: dict, dt: float) -> int:
+    """Steps per sampling interval m (h = dt / m) of one run: omega h <= STEP_OMEGA_H for the
+    fastest road excitation omega = 2 pi v / (shortest wavelength), and h lambda inside the
+    integrator's stability region, with the margin STABILITY_MARGIN, for the vehicle's heave
+    and pitch eigenvalues lambda."""
+    p, road = spec["params"], spec["road"]
+    shortest = road.wavelength if road_kind(road) == "harmonic" else 1.0 / road.n_max
+    omega = 2.0 * math.pi * p.v / shortest
+    h_stab = _stable_h(tuple(complex(x) for x in _vehicle_modes(p)), dt)
     return max(1, math.ceil(dt * omega / STEP_OMEGA_H - 1e-12), math.ceil(dt / h_stab - 1e-12))
 
 
@@ -248,7 +250,7 @@ def _run_group(specs: list, guard: float) -> list:
         rhs = BatchServo(mm, [specs[i] for i in keep], first["interaction"],
                          first["deflection"], first["impasse_tol"])
         rhs.set_reference(s0[keep])
-    m = _substeps(specs, first["dt"])
+    m = first["substeps"]
     Y, extras, left, nfev, _ = integrate_abm(rhs, rhs.full, s0[keep], grid, m, ORDER, guard,
                                           AMPLITUDE_FLOOR)
     wall = (time.perf_counter() - start) / len(specs)
