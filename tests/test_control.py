@@ -620,3 +620,21 @@ def test_simulate_controller_option_errors():
                        controller=pinmm.control.PDGravity(100.0, 10.0))
     with pytest.raises(pinmm.InputError, match="callable"):
         pinmm.simulate(task, t_end=1.0, controller=3)
+
+
+def test_modes_and_linearize_with_a_controller():
+    """Under coupled computed torque the closed-loop modes are the servo-constrained ones
+    plus the roots of s^2 + kd s + kp of each joint (here a double root at -10 1/s)."""
+    ct = pinmm.control.ComputedTorque(100.0, 20.0)
+    cl = pinmm.linearize(pinmm.example_task(1), controller=ct)
+    assert isinstance(cl, pinmm.linear.ClosedLoopModel) and cl.A.shape == (8, 8)
+    servo = pinmm.modes(pinmm.example_task(1))
+    closed = pinmm.modes(pinmm.example_task(1), controller=ct)
+    assert closed.natural_frequencies.size == 4
+    for f in servo.natural_frequencies:
+        assert np.min(np.abs(closed.natural_frequencies - f)) < 1e-6 * f
+    joints = [f for f, d in zip(closed.natural_frequencies, closed.dominant)
+              if d.startswith("theta")]
+    np.testing.assert_allclose(joints, 10.0 / (2 * np.pi), rtol=1e-4)
+    with pytest.raises(pinmm.InputError, match="torque_limits need a controller"):
+        pinmm.linearize(pinmm.example_task(1), torque_limits=(10.0, 10.0))

@@ -527,9 +527,9 @@ def test_transfer_and_from_matrix_argument_errors(lin):
     with pytest.raises(InputError, match="finite angular frequencies"):
         lin.transfer([np.nan])
     from pinmm.linear import Modes
-    with pytest.raises(InputError, match="finite 4x4 state matrix"):
+    with pytest.raises(InputError, match=r"finite \(2m, 2m\) state matrix"):
         Modes.from_matrix(np.eye(3), 0.3)
-    with pytest.raises(InputError, match="finite 4x4 state matrix"):
+    with pytest.raises(InputError, match=r"finite \(2m, 2m\) state matrix"):
         Modes.from_matrix(np.full((4, 4), np.nan), 0.3)
 
 

@@ -35,12 +35,14 @@ speed (tests/test_linear.py checks the claim).
 from ._common import (FREQUENCY_RESPONSE_OUTPUTS, INPUT_NAMES, INPUT_UNITS, OUTPUT_NAMES,
                       OUTPUT_UNITS, STATE_NAMES, STATE_UNITS)
 from .modal import Modes
-from .model import LinearModel, linearize, vehicle_alone_matrices
+from .closed_loop import ClosedLoopModel, linearize_closed_loop
+from .linearize import linearize
+from .model import LinearModel, vehicle_alone_matrices
 from .modes import modes
 from .random import RandomResponse, random_response
 from .response import frequency_response
 
-__all__ = ["LinearModel", "Modes", "linearize", "modes", "frequency_response",
-           "random_response", "RandomResponse",
+__all__ = ["LinearModel", "ClosedLoopModel", "linearize_closed_loop", "Modes", "linearize",
+           "modes", "frequency_response", "random_response", "RandomResponse",
            "vehicle_alone_matrices", "STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES",
            "STATE_UNITS", "INPUT_UNITS", "OUTPUT_UNITS", "FREQUENCY_RESPONSE_OUTPUTS"]

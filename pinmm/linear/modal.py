@@ -76,17 +76,30 @@ class Modes:
 
     @classmethod
     def from_matrix(cls, A, wavelength: float, label: str = "",
-                    inertia=(1.0, 1.0)) -> "Modes":
-        """Modes of the 4x4 state matrix A (state y, psi, dy, dpsi [m, rad, m/s, rad/s]);
-        ``wavelength`` [m] is the road wavelength for the critical speeds [m/s]; ``inertia`` =
-        (m_B [kg], I_G [kg m^2]) weighs the shape entries for the ``dominant`` label."""
+                    inertia=(1.0, 1.0), names=("heave", "pitch")) -> "Modes":
+        """Modes of the state matrix A of a mechanical system with coordinates and their rates:
+        4x4 (state y, psi, dy, dpsi [m, rad, m/s, rad/s]) or 8x8 (y, psi, theta1, theta2 and
+        their rates: the arm under a controller).
+
+        Args:
+            A: the (2m, 2m) state matrix [1/s, 1/s^2 blocks].
+            wavelength: the road wavelength [m] for the critical speeds [m/s].
+            label: what was analysed.
+            inertia: m weights of the coordinates' shares of the kinetic energy (e.g. m_B
+                [kg], I_G [kg m^2], or the mass matrix's diagonal) for the ``dominant`` label.
+            names: the m labels of the coordinates ("heave", "pitch", ...)."""
         try:
             A = np.asarray(A, dtype=float)
         except (TypeError, ValueError):
-            raise InputError(f"A must be a 4x4 real matrix, got {A!r}") from None
-        if A.shape != (4, 4) or not np.all(np.isfinite(A)):
-            raise InputError(f"A must be a finite 4x4 state matrix (y, psi, dy, dpsi), got shape "
-                             f"{A.shape}")
+            raise InputError(f"A must be a square real matrix, got {A!r}") from None
+        m = A.shape[0] // 2 if A.ndim == 2 else 0
+        if A.ndim != 2 or A.shape[0] != A.shape[1] or m < 2 or A.shape[0] != 2 * m \
+                or not np.all(np.isfinite(A)):
+            raise InputError(f"A must be a finite (2m, 2m) state matrix (coordinates, then "
+                             f"rates; 4x4: y, psi, dy, dpsi), got shape {A.shape}")
+        if len(inertia) != m or len(names) != m:
+            raise InputError(f"inertia and names need {m} entries (one per coordinate), got "
+                             f"{len(inertia)} and {len(names)}")
         lam, vec = np.linalg.eig(A)
         scale = max(1.0, float(np.max(np.abs(lam))))
         used = np.zeros(lam.size, dtype=bool)
@@ -113,17 +126,21 @@ class Modes:
                 wn = math.sqrt(prod) if prod > 0 else math.nan
                 wd = 0.0
                 z = -(l1 + l2).real / (2 * wn) if wn > 0 else math.nan
+            full = vec[:m, i].copy()
+            full = full / np.linalg.norm(full)
+            k = int(np.argmax(np.abs(full)))
+            full = full * np.exp(-1j * np.angle(full[k]))
+            energy = np.asarray(inertia, dtype=float) * np.abs(full) ** 2
             s = vec[:2, i].copy()
             s = s / np.linalg.norm(s)
             k = int(np.argmax(np.abs(s)))
             s = s * np.exp(-1j * np.angle(s[k]))
-            energy = np.asarray(inertia, dtype=float) * np.abs(s) ** 2
             nat.append(wn / (2 * math.pi))
             damped.append(wd / (2 * math.pi))
             zeta.append(z)
             eig.append([l1, l2])
             shp.append(s)
-            dom.append("heave" if energy[0] >= energy[1] else "pitch")
+            dom.append(names[int(np.argmax(energy))])
         order = np.argsort(nat)
         nat = np.array(nat)[order]
         return cls(eigenvalues=np.array(eig, dtype=complex)[order],

@@ -3,16 +3,20 @@ the coupled, servo-constrained system linearised by :func:`pinmm.linear.lineariz
 
 from __future__ import annotations
 
+import numpy as np
+
 from ..errors import InputError
 from ..params import Params
+from ..system.model import MobileManipulator
 from .modal import Modes
-from .model import linearize, vehicle_alone_matrices
+from .linearize import linearize
+from .model import vehicle_alone_matrices
 
 __all__ = ["modes"]
 
 
 def modes(task=None, params: Params | None = None, interaction: bool = True,
-          elbow: int = 1, forces=None) -> Modes:
+          elbow: int = 1, forces=None, controller=None, torque_limits=None) -> Modes:
     """Natural frequencies [Hz], damping ratios [-], mode shapes (y [m], psi [rad]) and
     critical speeds [m/s] (natural frequency times ``params.wavelength`` [m]).
 
@@ -23,6 +27,12 @@ def modes(task=None, params: Params | None = None, interaction: bool = True,
         interaction: False analyses the vehicle alone as well (the arm does not act on it).
         elbow: +1 or -1 (coupled system).
         forces: the user's force elements (see :func:`linearize`).
+        controller: None for the servo-constrained arm; a controller (:mod:`pinmm.control`)
+            gives the closed-loop modes of the arm under it (8 states: y, psi, theta1,
+            theta2 and their rates; :func:`pinmm.linear.closed_loop.linearize_closed_loop`),
+            labelled by the coordinate with the largest share of the kinetic energy (the mass
+            matrix's diagonal at the operating point).
+        torque_limits: (tau1_max, tau2_max) [N m] with a controller.
 
     With Table I the vehicle alone has uncoupled heave and pitch modes at 1.592 Hz and
     2.466 Hz (critical speeds 0.477 and 0.740 m/s for the 0.3 m road wavelength):
@@ -36,6 +46,15 @@ def modes(task=None, params: Params | None = None, interaction: bool = True,
     params = params if params is not None else Params()
     if not isinstance(params, Params):
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    if controller is not None:
+        cl = linearize(task, params, interaction=interaction, elbow=elbow, forces=forces,
+                       controller=controller, torque_limits=torque_limits)
+        M = MobileManipulator(params, forces=forces).mass_matrix(cl.operating_point["q"])
+        return Modes.from_matrix(cl.A, params.wavelength, f"closed loop, {cl.controller}",
+                                 inertia=np.diag(M)[1:], names=("heave", "pitch", "theta1",
+                                                                "theta2"))
+    if torque_limits is not None:
+        raise InputError("torque_limits need a controller")
     if task is None or not interaction:
         A, _ = vehicle_alone_matrices(params, forces=forces)
         return Modes.from_matrix(A, params.wavelength, "vehicle alone",

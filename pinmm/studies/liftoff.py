@@ -26,7 +26,7 @@ import numpy as np
 
 from .._checks import as_scalar, params_or_default, positive_values
 from ..errors import InputError
-from ..linear import frequency_response
+from ..linear import frequency_response, linearize
 from ..params import Params
 from ..simulate import simulate
 from ..tasks import StraightLine, example_task
@@ -92,7 +92,6 @@ def _linear(sp, task, params, interaction, elbow):
     unit = params.replace(U0=1.0)
     fr = frequency_response(sp, task, unit, interaction=interaction, elbow=elbow,
                             outputs=("N1", "N2"))
-    from ..linear import linearize
     lm = linearize(task.with_speed(params.v), params.replace(v_f=params.v), interaction,
                    elbow)
     N0 = lm.operating_point["wheel_loads"]
