@@ -100,7 +100,7 @@ def main() -> int:
     # the page's update path, on a running server (shared GUI), background runs on
     with DesignServer(port=0) as server:
         session = DesignSession(server.viser.gui, server.viser.scene, animate=False,
-                                executor=server.executor)
+                                worker=server.worker)
         try:
             t_update = []
             for name, value in todo:

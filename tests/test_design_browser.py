@@ -16,6 +16,9 @@ from test_viz_common import browser, hsv_mask, screenshot  # noqa: E402,F401
 
 pytestmark = pytest.mark.browser
 VIEW = {"width": 1600, "height": 900}
+#: A smaller page for the tests that only use the controls and panels: SwiftShader renders
+#: the 3D view on the CPU, and two cores are shared.
+SMALL = {"width": 1100, "height": 720}
 
 
 @pytest.fixture(scope="module")
@@ -27,10 +30,10 @@ def server():
         s.stop()
 
 
-def open_page(browser, server):  # noqa: F811
+def open_page(browser, server, viewport=VIEW):  # noqa: F811
     """A page of the design server with every request to another address blocked; the page
     gets ``requests`` (every URL asked for, websockets included) and ``errors``."""
-    page = browser.new_page(viewport=VIEW)
+    page = browser.new_page(viewport=viewport)
     page.set_default_timeout(60_000)  # two cores shared with SwiftShader's WebGL
     local = (f"http://127.0.0.1:{server.port}/", f"ws://127.0.0.1:{server.port}",
              f"blob:http://127.0.0.1:{server.port}/", "data:")
@@ -81,7 +84,7 @@ def test_page_loads_offline_with_the_panels(browser, server):  # noqa: F811
 
 @pytest.mark.slow
 def test_moving_k1_changes_the_heave_curve_and_the_modes(browser, server):  # noqa: F811
-    page = open_page(browser, server)
+    page = open_page(browser, server, SMALL)
     try:
         heave = _plot(page, "heave y").locator("canvas").first
         heave.scroll_into_view_if_needed()
@@ -121,7 +124,7 @@ def test_3d_canvas_draws_the_vehicle_and_the_arm(browser, server, tmp_path):  # 
 
 @pytest.mark.slow
 def test_out_of_range_value_is_an_error_and_the_server_keeps_serving(browser, server):  # noqa: F811
-    page = open_page(browser, server)
+    page = open_page(browser, server, SMALL)
     try:
         box = _row(page, "k1 [N/m]").locator("input.mantine-NumberInput-input")
         box.fill("50000")
@@ -145,7 +148,7 @@ def test_out_of_range_value_is_an_error_and_the_server_keeps_serving(browser, se
 
 @pytest.mark.slow
 def test_two_pages_each_see_their_own_changes(browser, server):  # noqa: F811
-    a, b = open_page(browser, server), open_page(browser, server)
+    a, b = open_page(browser, server, SMALL), open_page(browser, server, SMALL)
     try:
         ta, tb = _modes_text(a), _modes_text(b)
         assert ta == tb

@@ -32,12 +32,8 @@ import dataclasses
 import html
 import io
 import math
-import multiprocessing
-import os
-import signal
 import sys
 import threading
-from concurrent.futures import ProcessPoolExecutor
 import time
 
 import numpy as np
@@ -53,8 +49,9 @@ from ..system.urdf import WHEEL_RADIUS
 from ..tasks import StraightLine, example_task
 from ..viz.scene import COLORS, GROUND_OFFSET, WHEEL_AXLES, wheel_heights
 from ..viz.shapes import dashed_ribbon, polyline_ribbon, spring_polyline
-from .panels import (CURVE_OUTPUTS, CURVE_UNITS, FIELD_GROUPS, FIELD_RANGES, DesignPanels,
-                     check_field, panels, speed_grid)
+from .panels import (CURVE_OUTPUTS, FIELD_GROUPS, FIELD_RANGES, DesignPanels, check_field,
+                     panels, speed_grid)
+from .worker import RunWorker
 
 __all__ = ["DesignServer", "DesignSession", "HostGuard", "RUN_SECONDS", "RUN_DT",
            "params_toml", "run_scene", "compute_run"]
@@ -283,11 +280,6 @@ def compute_run(params: Params, task: StraightLine, elbow: int, interaction: boo
     return run_scene(result, MobileManipulator(params), road)
 
 
-def _worker_init() -> None:
-    """Worker processes ignore Ctrl-C: the server process stops them."""
-    signal.signal(signal.SIGINT, signal.SIG_IGN)
-
-
 def run_scene(result, mm: MobileManipulator, road) -> dict:
     """Everything the 3D view animates for a run, per sample (arrays in {S} [m]):
     ``t`` (N,) [s]; ``x`` (N,) vehicle position; ``geoms`` {name: (positions (N, 3),
@@ -412,11 +404,11 @@ class DesignSession:
 
     def __init__(self, gui, scene, *, example: int = 1, camera=None, downloader=None,
                  atomic=None, animate: bool = True, background: bool = True,
-                 fps: float = FPS, executor=None):
+                 fps: float = FPS, worker=None):
         self.gui, self.scene, self.camera = gui, scene, camera
         self._atomic = atomic if atomic is not None else contextlib.nullcontext
         self.fps = float(fps)
-        self.executor = executor
+        self.worker = worker
         self.downloader = downloader
         self.example = int(example)
         self.params = Params()
@@ -674,7 +666,6 @@ class DesignSession:
         self.scene.configure_default_lights(True, cast_shadow=False)
         self.root = self.scene.add_frame("/pinmm", show_axes=False)
         self._nodes: dict = {}
-        self._static_nodes: list = []
         if self.camera is not None:
             try:
                 self.camera.up_direction = (0.0, 1.0, 0.0)
@@ -768,7 +759,7 @@ class DesignSession:
 
     def run_now(self) -> dict | None:
         """Compute the time-domain run and its scene for the current inputs (in the
-        session's executor, a worker process, when it has one) and hand it to the animation;
+        session's worker process, when it has one: :class:`pinmm.design.worker.RunWorker`) and hand it to the animation;
         returns the scene data, or None when the run cannot start (the reason is shown)."""
         with self._lock:
             args = (self.params, self.task, self.elbow, self.interaction, self.contact,
@@ -776,8 +767,8 @@ class DesignSession:
         with self._run_lock:
             start = time.perf_counter()
             try:
-                if self.executor is not None:
-                    sd = self.executor.submit(compute_run, *args).result()
+                if self.worker is not None:
+                    sd = self.worker.call("compute_run", *args)
                 else:
                     sd = compute_run(*args)
             except PinmmError as exc:
@@ -806,25 +797,24 @@ class DesignSession:
                 return
             try:
                 self.run_now()
-            except Exception as exc:  # a dropped client or a stopped executor
+            except Exception as exc:  # a dropped client or a stopped worker
                 if self._closed.is_set():
                     return
                 self.run_text = f"time-domain run failed: {type(exc).__name__}: {exc}"
 
     def _animate(self) -> None:
-        epoch, t0, drawn = -1, time.perf_counter(), None
+        epoch, t0 = -1, time.perf_counter()
         while not self._closed.is_set():
-            sd = self._scene_data
+            with self._lock:
+                sd, latest = self._scene_data, self._scene_epoch
             if sd is None:
-                time.sleep(0.05)
+                self._closed.wait(0.05)
                 continue
             try:
-                if self._scene_epoch != epoch:
-                    epoch = self._scene_epoch
-                    if drawn is None or [i[:3] for i in sd["info"]] != \
-                            [i[:3] for i in drawn["info"]] or True:
-                        self._draw_scene(sd)
-                    drawn, t0 = sd, time.perf_counter()
+                if latest != epoch:
+                    epoch = latest
+                    self._draw_scene(sd)  # the road and the line may have changed
+                    t0 = time.perf_counter()
                 t = sd["t"]
                 elapsed = (time.perf_counter() - t0) % max(t[-1] - t[0] + 1.0, 1e-3)
                 i = int(min(np.searchsorted(t - t[0], elapsed), t.size - 1))
@@ -878,10 +868,8 @@ class DesignServer:
                 self.viser.stop()
             raise
         # the time-domain runs in a worker process: they would hold the GIL against the
-        # page's updates (spawned, not forked: the server has threads)
-        self.executor = ProcessPoolExecutor(max_workers=1, initializer=_worker_init,
-                                            mp_context=multiprocessing.get_context("spawn"))
-        self._worker = self.executor.submit(os.getpid)  # start it now: the first run is fast
+        # page's updates
+        self.worker = RunWorker()
         self.viser.on_client_connect(self._connect)
         self.viser.on_client_disconnect(self._disconnect)
 
@@ -893,7 +881,7 @@ class DesignServer:
     @property
     def worker_pid(self) -> int:
         """Process id of the worker process that computes the time-domain runs."""
-        return self._worker.result()
+        return self.worker.pid
 
     @property
     def url(self) -> str:
@@ -902,7 +890,7 @@ class DesignServer:
     def _connect(self, client) -> None:
         session = DesignSession(client.gui, client.scene, example=self.example,
                                 camera=client.camera, atomic=client.atomic, fps=self.fps,
-                                executor=self.executor,
+                                worker=self.worker,
                                 downloader=lambda name, data: client.send_file_download(
                                     name, data, save_immediately=True))
         with self._lock:
@@ -921,7 +909,7 @@ class DesignServer:
             self.sessions.clear()
         for s in sessions:
             s.close()
-        self.executor.shutdown(wait=True, cancel_futures=True)
+        self.worker.close()
         self.guard.stop()
         with contextlib.redirect_stdout(io.StringIO()):
             self.viser.stop()

@@ -1,0 +1,139 @@
+"""The design page's worker process: it computes the time-domain runs behind the 3D view, so
+that they do not hold the server process's GIL against the page's updates.
+
+:class:`RunWorker` starts ``python -m pinmm.design.worker`` (a subprocess the page owns; no
+multiprocessing, so a user's script needs no ``if __name__ == "__main__"`` guard) and talks to
+it through its standard input and output: length-prefixed pickles of a request
+``(function name, args)`` and of the answer ``("ok", value)`` or ``("error", exception)``.
+The worker ignores Ctrl-C (the page stops it) and exits when its input closes, so it never
+outlives the page. The functions it runs are named in :data:`FUNCTIONS`.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+import pickle
+import signal
+import struct
+import subprocess
+import sys
+import threading
+
+from ..errors import SimulationError
+
+__all__ = ["RunWorker", "FUNCTIONS", "main"]
+
+#: Functions the worker may run: name -> "module:function".
+FUNCTIONS = {"compute_run": "pinmm.design.page:compute_run", "pid": "os:getpid"}
+_HEAD = struct.Struct("!Q")
+
+
+def _send(stream, obj) -> None:
+    data = pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL)
+    stream.write(_HEAD.pack(len(data)) + data)
+    stream.flush()
+
+
+def _receive(stream):
+    head = stream.read(_HEAD.size)
+    if len(head) < _HEAD.size:
+        raise EOFError("the stream closed")
+    (n,) = _HEAD.unpack(head)
+    data = stream.read(n)
+    if len(data) < n:
+        raise EOFError("the stream closed mid-message")
+    return pickle.loads(data)
+
+
+class RunWorker:
+    """A worker process that runs :data:`FUNCTIONS` on request, one call at a time.
+
+    :meth:`call` blocks until the answer comes back and re-raises the worker's exception;
+    a worker that died is restarted on the next call (the call that found it dead raises
+    SimulationError). :meth:`close` ends the process (and waits for it)."""
+
+    def __init__(self):
+        self._lock = threading.Lock()
+        self._proc: subprocess.Popen | None = None
+        self._closed = False
+        self._start()
+
+    def _start(self) -> None:
+        self._proc = subprocess.Popen([sys.executable, "-m", "pinmm.design.worker"],
+                                      stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                      close_fds=True)
+
+    @property
+    def pid(self) -> int:
+        """The worker's process id."""
+        return self._proc.pid
+
+    def call(self, name: str, *args):
+        """Run ``FUNCTIONS[name](*args)`` in the worker and return its value."""
+        with self._lock:
+            if self._closed:
+                raise SimulationError("the design page's worker process was stopped")
+            if self._proc.poll() is not None:
+                self._start()
+            try:
+                _send(self._proc.stdin, (name, args))
+                status, value = _receive(self._proc.stdout)
+            except (BrokenPipeError, EOFError, OSError) as exc:
+                code = self._proc.poll()
+                raise SimulationError(f"the design page's worker process (pid {self.pid}) "
+                                      f"ended unexpectedly (exit status {code}): {exc}") \
+                    from None
+        if status == "error":
+            raise value
+        return value
+
+    def close(self) -> None:
+        """End the worker process: close its input (it exits) and wait; kill it after 5 s."""
+        with self._lock:
+            self._closed = True
+            proc = self._proc
+            if proc is None or proc.poll() is not None:
+                return
+            try:
+                proc.stdin.close()
+            except OSError:  # pragma: no cover - already gone
+                pass
+            try:
+                proc.wait(5.0)
+            except subprocess.TimeoutExpired:  # pragma: no cover - a run still going
+                proc.kill()
+                proc.wait()
+            proc.stdout.close()
+
+
+def main() -> int:
+    """The worker's loop (``python -m pinmm.design.worker``)."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    out = os.fdopen(os.dup(1), "wb")
+    os.dup2(2, 1)  # anything printed goes to stderr, not into the protocol
+    inp = sys.stdin.buffer
+    for target in FUNCTIONS.values():  # import now, while the page loads: the first run is fast
+        importlib.import_module(target.partition(":")[0])
+    funcs = {}
+    while True:
+        try:
+            name, args = _receive(inp)
+        except EOFError:
+            return 0
+        try:
+            if name not in funcs:
+                module, _, attr = FUNCTIONS[name].partition(":")
+                funcs[name] = getattr(importlib.import_module(module), attr)
+            answer = ("ok", funcs[name](*args))
+        except Exception as exc:  # sent back and re-raised by RunWorker.call
+            try:
+                pickle.dumps(exc)
+            except Exception:
+                exc = SimulationError(f"{type(exc).__name__}: {exc}")
+            answer = ("error", exc)
+        _send(out, answer)
+
+
+if __name__ == "__main__":  # pragma: no cover - the subprocess
+    sys.exit(main())
