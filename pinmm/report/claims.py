@@ -38,8 +38,10 @@ CLAIM_IDS = ("N-freq", "N-speed", "E1-y", "E1-psi", "E1-theta1", "E1-theta2", "E
 
 @dataclass
 class Claim:
-    """One row of the claims table: ``values`` are the numbers shown in ``ours`` (display
-    units: mm, deg, Hz, m/s, %), in the order they appear, time-domain values first."""
+    """One row of the claims table: ``id`` (one of :data:`CLAIM_IDS`), the ``claim`` in
+    words, the ``paper``'s statement, ``ours`` (this model's numbers in words), ``values``
+    (the numbers shown in ``ours``, display units: mm, deg, Hz, m/s, %, in the order they
+    appear, time-domain values first), the ``verdict`` and the ``figure`` file(s)."""
 
     id: str
     claim: str
@@ -66,8 +68,9 @@ def _peaks(ps, largest, f, unit) -> str:
 
 
 def build_claims(params: Params, numbers: dict, lin_modes) -> list[Claim]:
-    """The rows of the claims table, from :func:`pinmm.report.numbers.compute_numbers`'s
-    ``numbers`` and ``lin_modes`` = (natural frequencies [Hz], critical speeds [m/s]) of
+    """The rows of the claims table for ``params``, from
+    :func:`pinmm.report.numbers.compute_numbers`'s ``numbers`` and ``lin_modes`` = (natural
+    frequencies [Hz], critical speeds [m/s]) of
     :mod:`pinmm.linear` for the vehicle alone (None, None when unavailable): one row per
     claim of :data:`CLAIM_IDS`, with the verdict of :data:`TOLERANCES`."""
     rows: list[Claim] = []

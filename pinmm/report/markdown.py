@@ -523,7 +523,8 @@ def why_they_differ(numbers: dict, claims: list, lin_note: str | None) -> list[s
 
 def write_report(path: Path, params: Params, numbers: dict, claims: list, notes: list,
                  timings: dict, speeds, files, lin_note: str | None) -> Path:
-    """Write ``report.md`` to ``path``: parameters, definitions, the claims table, why the
+    """Write ``report.md`` to ``path``: parameters (``params``, differences from Table I
+    named), definitions, the claims table, why the
     numbers differ, the other results of every run (status, accuracy, extremes over the whole
     run, without the start-up samples and over the steady-state window, and what the start-up
     samples are), the files written (names of ``files``), ``notes`` and ``timings`` [s].

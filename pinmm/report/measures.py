@@ -19,7 +19,8 @@ __all__ = ["vehicle_natural_frequencies", "window_amplitude", "oscillation", "cr
 
 
 def vehicle_natural_frequencies(params: Params) -> np.ndarray:
-    """Undamped natural frequencies [Hz] of the vehicle alone (heave and pitch, small angles):
+    """Undamped natural frequencies [Hz] of the vehicle alone with ``params`` (heave and
+    pitch, small angles):
     the square roots of the eigenvalues of M^-1 K with M = diag(m_B, I_G) and
     K = [[k1 + k2, -k1 b + k2 (a - b)], [., k1 b^2 + k2 (a - b)^2]], over 2 pi; ascending."""
     p = params
@@ -42,7 +43,8 @@ def window_amplitude(signal, t, start: float, end: float) -> float:
 
 
 def oscillation(signal, t, period: float) -> np.ndarray:
-    """``signal`` minus its centred moving mean over one ``period`` [s] (trapezoidal weights
+    """``signal`` (sampled at times ``t`` [s]) minus its centred moving mean over one
+    ``period`` [s] (trapezoidal weights
     over an even number of samples, uniform sampling assumed): the oscillatory part, with a
     slow drift removed. NaN within half a period of either end of the record."""
     s, t = np.asarray(signal, dtype=float), np.asarray(t, dtype=float)
@@ -61,7 +63,8 @@ def oscillation(signal, t, period: float) -> np.ndarray:
 
 
 def crossovers(speeds, with_amp, without_amp) -> list[tuple[float, str]]:
-    """Speeds [m/s] where the with- and without-interaction amplitude curves cross, by linear
+    """``speeds`` [m/s] where the with- and without-interaction amplitude curves ``with_amp``
+    and ``without_amp`` (one value per speed) cross, by linear
     interpolation of their difference d = with - without between neighbouring speeds (NaN
     samples are skipped). Each entry is (speed, "higher below") when d goes from + to - with
     increasing speed, or (speed, "lower below") when it goes from - to +."""
@@ -79,7 +82,8 @@ def crossovers(speeds, with_amp, without_amp) -> list[tuple[float, str]]:
 
 
 def local_peaks(speeds, amp) -> list[tuple[float, float]]:
-    """Interior local maxima of an amplitude curve as (speed [m/s], amplitude), highest first.
+    """Interior local maxima of an amplitude curve ``amp`` over ``speeds`` as (speed [m/s],
+    amplitude), highest first.
 
     A peak is a sample larger than its lower-speed neighbour and not smaller than its
     higher-speed one, so it needs a neighbour on both sides: an end of the speed range is never
@@ -107,8 +111,9 @@ def local_peaks(speeds, amp) -> list[tuple[float, float]]:
 
 
 def largest_sample(speeds, amp) -> tuple[float, float] | None:
-    """(speed [m/s], amplitude) of the largest finite sample of a curve, or None if there is
-    none: what a curve without an interior peak reaches in the swept range."""
+    """(speed [m/s], amplitude) of the largest finite sample of a curve ``amp`` over
+    ``speeds``, or None if there is none: what a curve without an interior peak reaches in
+    the swept range."""
     v, a = np.asarray(speeds, dtype=float), np.asarray(amp, dtype=float)
     ok = np.isfinite(a)
     if not ok.any():

@@ -264,11 +264,11 @@ def real_road_numbers(real: dict) -> dict:
 
 def compute_numbers(params: Params, results: dict, sweeps: dict,
                     end_runs: dict | None = None, real: dict | None = None) -> dict:
-    """The numbers of ``numbers.json`` from the example runs (keys of
-    :data:`pinmm.report.runs.RUNS`), the sweeps ("time_with", "time_without" and, if
+    """The numbers of ``numbers.json`` for ``params`` from the example runs ``results`` (keys
+    of :data:`pinmm.report.runs.RUNS`), the ``sweeps`` ("time_with", "time_without" and, if
     present, "linear_with", "linear_without") and, if given, the runs of Example 2 to its
-    end (keys of :data:`pinmm.report.runs.END_RUNS`: "example2_to_end", with the horizon
-    ``t_end_s`` and :func:`end_run_numbers` of each) and, if given, the real-road analyses
+    end ``end_runs`` (keys of :data:`pinmm.report.runs.END_RUNS`: "example2_to_end", with the
+    horizon ``t_end_s`` and :func:`end_run_numbers` of each) and, if given, the real-road analyses
     (:func:`pinmm.report.runs.real_road_runs`: "real_roads", :func:`real_road_numbers`).
     The linear and coupled modes and the
     timings are added by :func:`pinmm.report.reproduce`."""
