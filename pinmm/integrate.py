@@ -130,7 +130,13 @@ def _integrator_failure(prob: ServoProblem, t: float, s, err: str, name: str) ->
 _WHEELS = ("rear", "front")
 
 
-def _initial(prob: ServoProblem, s0: np.ndarray) -> np.ndarray:
+def _reason(prob, exc: Exception, t: float) -> tuple[str, str]:
+    """The formulation's own stop reason (``prob.stop_reason``) or the servo one."""
+    own = getattr(prob, "stop_reason", None)
+    return own(exc, t) if callable(own) else stop_reason(exc, t, prob)
+
+
+def _initial(prob, s0: np.ndarray) -> np.ndarray:
     """Set the initial contact mode (a wheel whose load is <= 0 at t = 0 starts airborne at the
     road height) and the margin's reference; return the full initial state."""
     if prob.contact.unilateral:
@@ -139,7 +145,8 @@ def _initial(prob: ServoProblem, s0: np.ndarray) -> np.ndarray:
             if loads[i] <= 0.0:
                 s0 = _switch(prob, i, "lift-off", 0.0, s0)
     try:
-        prob.set_reference(0.0, s0)
+        if prob.has_impasse:
+            prob.set_reference(0.0, s0)
     except Singular as exc:
         raise SimulationError(f"the coupled equations are singular at the initial state "
                               f"(reciprocal condition {exc.rcond:.3g} <= {SINGULAR_RCOND:g})") \
@@ -154,17 +161,18 @@ def _switch(prob: ServoProblem, wheel: int, kind: str, t: float, s: np.ndarray) 
     before = contact.state_wheels()
     contact.airborne[wheel] = kind == "lift-off"
     after = contact.state_wheels()
-    Z = dict(zip(before, s[7:]))
+    n = prob.n_base
+    Z = dict(zip(before, s[n:]))
     if kind == "lift-off":
         Z[wheel] = prob.forces.suspension[wheel].road_input(prob.p.v * t, prob.p.v)[0]
-    return np.concatenate([s[:7], [Z[i] for i in after]])
+    return np.concatenate([s[:n], [Z[i] for i in after]])
 
 
 def _event_values(prob: ServoProblem, t: float, s, tol: float) -> list:
     """[(kind, wheel, value)] of the armed event functions at (t, s): each fires where its
     value falls from > 0 to <= 0."""
     out = []
-    if prob.interaction:
+    if prob.has_impasse:
         try:
             out.append(("impasse", None, prob.margin(t, s) - tol))
         except Singular as exc:
@@ -185,7 +193,7 @@ def _locate(prob: ServoProblem, t0: float, s0: np.ndarray, t1: float, tol: float
     crossing. Returns (kind, wheel, t_event, s_event, value + tol for the impasse, grid times
     in (t0, t_event), their states) or None when there is none (or the re-integration cannot
     get there)."""
-    if not t1 > t0 or not (prob.interaction or prob.contact.unilateral):
+    if not t1 > t0 or not (prob.has_impasse or prob.contact.unilateral):
         return None
     samples_t, samples_s = [], []
     try:
@@ -221,7 +229,7 @@ def _locate(prob: ServoProblem, t0: float, s0: np.ndarray, t1: float, tol: float
                 samples_t.append(float(ti))
                 samples_s.append(dense(ti))
             t_prev, g_prev = t_new, g_new
-    except (ReachError, Singular, ValueError):
+    except (ReachError, Singular, ValueError, prob.Fault):
         return None
     return None
 
@@ -235,15 +243,16 @@ class _Run:
         self.out_t: list[float] = []
         self.out_s: list[np.ndarray] = []
         self.out_mode: list[tuple] = []
-        self.base: tuple[float, np.ndarray] = (0.0, np.zeros(7))
+        self.base: tuple[float, np.ndarray] = (0.0, np.zeros(prob.n_base))
         self.events: list = []
 
     def add(self, t: float, s, count: bool = True) -> None:
         s = np.asarray(s, dtype=float)
-        padded = np.full(9, math.nan)
-        padded[:7] = s[:7]
-        for i, z in zip(self.prob.contact.state_wheels(), s[7:]):
-            padded[7 + i] = z
+        n = self.prob.n_base
+        padded = np.full(n + 2, math.nan)
+        padded[:n] = s[:n]
+        for i, z in zip(self.prob.contact.state_wheels(), s[n:]):
+            padded[n + i] = z
         self.out_t.append(float(t))
         self.out_s.append(padded)
         self.out_mode.append(tuple(self.prob.contact.airborne))
@@ -263,7 +272,8 @@ class _Run:
         return kind, wheel, te, se, value
 
     def trajectory(self, status, message, t_stop=None, margin=None) -> Trajectory:
-        return Trajectory(np.array(self.out_t), np.array(self.out_s).reshape(-1, 9),
+        return Trajectory(np.array(self.out_t),
+                          np.array(self.out_s).reshape(-1, self.prob.n_base + 2),
                           np.array(self.out_mode, dtype=bool).reshape(-1, 2), status, message,
                           t_stop, margin, list(self.events))
 
@@ -284,7 +294,7 @@ def integrate_servo(prob: ServoProblem, s0, t_grid: np.ndarray, integrator: str 
         progress: an object with ``update(n)`` (e.g. a tqdm bar), or None.
     """
     s = _initial(prob, np.asarray(s0, dtype=float))
-    atol7 = np.broadcast_to(np.asarray(atol, dtype=float), (7,)).copy()
+    atol7 = np.broadcast_to(np.asarray(atol, dtype=float), (prob.n_base,)).copy()
     run = _Run(prob, t_grid, impasse_tol, progress)
     run.add(0.0, s, count=False)
     bounded = np.all(np.isfinite(getattr(prob.forces.road, "extent", (-np.inf, np.inf))))
@@ -294,7 +304,7 @@ def integrate_servo(prob: ServoProblem, s0, t_grid: np.ndarray, integrator: str 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         while True:
-            atols = np.concatenate([atol7, np.full(s.size - 7, atol7[0])])
+            atols = np.concatenate([atol7, np.full(s.size - prob.n_base, atol7[0])])
             if use_ode:
                 end = _lsoda(prob, run, t, s, k, rtol, atols)
             else:
@@ -344,7 +354,7 @@ def _lsoda(prob: ServoProblem, run: _Run, t0: float, s0, k: int, rtol, atol):
             state = solver.integrate(grid[k])
             if not solver.successful():
                 failure = f"LSODA return code {solver.get_return_code()}"
-        except (ReachError, Singular) as exc:
+        except (ReachError, Singular, prob.Fault) as exc:
             failure = exc
         if failure is not None or _watch_fired(prob, tol):
             # a failure may come from a stage past an event: look up to t_end
@@ -352,7 +362,7 @@ def _lsoda(prob: ServoProblem, run: _Run, t0: float, s0, k: int, rtol, atol):
             if hit is not None:
                 return _event_end(run, hit)
             if isinstance(failure, Exception):
-                return ("stop", *stop_reason(failure, grid[k - 1], prob))
+                return ("stop", *_reason(prob, failure, grid[k - 1]))
             if failure is not None:
                 return ("stop", *_integrator_failure(prob, solver.t, solver.y, failure, "LSODA"))
             prob.reset_monitors()  # a stage crossed, the trajectory did not
@@ -371,7 +381,7 @@ def _stepper(prob: ServoProblem, run: _Run, t0: float, s0, k: int, stepper, rtol
             err = solver.step()
             if solver.status == "failed":
                 failure = err
-        except (ReachError, Singular) as exc:
+        except (ReachError, Singular, prob.Fault) as exc:
             failure = exc
         if failure is not None or _watch_fired(prob, tol):
             horizon = grid[-1] if failure is not None else min(grid[-1], max(solver.t, grid[k]))
@@ -379,7 +389,7 @@ def _stepper(prob: ServoProblem, run: _Run, t0: float, s0, k: int, stepper, rtol
             if hit is not None:
                 return _event_end(run, hit)
             if isinstance(failure, Exception):
-                return ("stop", *stop_reason(failure, solver.t, prob))
+                return ("stop", *_reason(prob, failure, solver.t))
             if failure is not None:
                 return ("stop", *_integrator_failure(prob, solver.t, solver.y, failure, name))
             prob.reset_monitors()

@@ -18,7 +18,8 @@ from ._checks import as_scalar
 from .errors import InputError, ReachError, SingularityError
 from .params import Params
 
-__all__ = ["arm_inverse_kinematics", "inverse_kinematics", "reach_limits", "SINGULARITY_TOL"]
+__all__ = ["arm_inverse_kinematics", "inverse_kinematics", "reach_limits", "target_reach",
+           "SINGULARITY_TOL"]
 
 #: A target closer than this [m] to full stretch (l1 + l2) or full fold (|l1 - l2|) is singular.
 SINGULARITY_TOL = 1e-6
@@ -27,6 +28,20 @@ SINGULARITY_TOL = 1e-6
 def reach_limits(l1: float, l2: float) -> tuple[float, float]:
     """(inner, outer) reach [m] of the arm: |l1 - l2| and l1 + l2."""
     return abs(l1 - l2), l1 + l2
+
+
+def target_reach(c: float, e: float, l1: float, l2: float, x: float, y: float, psi: float,
+                 X: float, Y: float) -> tuple[float, float, float, float]:
+    """(d, margin, inner, outer) [m]: the distance of the target (X, Y) in {S} from the arm
+    base {0} (at (c, e) in {B}, the vehicle CoM at (x, y) with pitch psi [rad]), its margin to
+    the nearest reach limit (negative outside), and the limits |l1 - l2|, l1 + l2.
+
+    Args: c, e, l1, l2 [m]: the arm base and the link lengths; x, y [m], psi [rad]: the
+    vehicle pose; X, Y [m]: the target in {S}."""
+    cp, sp = math.cos(psi), math.sin(psi)
+    d = math.hypot(X - (x + cp * c - sp * e), Y - (y + sp * c + cp * e))
+    inner, outer = reach_limits(l1, l2)
+    return d, min(outer - d, d - inner), inner, outer
 
 
 def _unreachable(c, e, l1, l2, x, y, psi, X, Y, t):

@@ -16,7 +16,8 @@ import numpy as np
 
 from ._checks import as_scalar, as_vector
 from .errors import InputError, ReachError
-from .formulations.forward import result_fields, run_forward
+from .formulations.forward import (ControllerFault, ForwardProblem, assemble_run, result_fields,
+                                   run_forward)
 from .formulations.servo import ServoProblem, ServoState, Singular
 from .integrate import IMPASSE_TOL, INTEGRATORS, integrate_servo, stop_reason
 from .paper_scheme import run_paper
@@ -135,8 +136,8 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
             a callable ``controller(t, state) -> (tau1, tau2)`` [N m] (:mod:`pinmm.control`:
             ``ComputedTorque``, ``PDGravity``, or the user's) drives the arm by torques
             through Pinocchio's ABA (:mod:`pinmm.formulations.forward`); the end-effector
-            error is then an output. Controller runs use bilateral contact (a run whose wheel
-            loads go negative ends "contact_violated").
+            error is then an output. Either contact model works under a controller
+            (unilateral, the default, locates lift-offs and touchdowns).
         torque_limits: (tau1_max, tau2_max) [N m] clipping the controller's torques (with a
             controller only).
         locate_switches: locate where a torque limit switches on or off and restart the
@@ -178,13 +179,11 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         if method != "exact":
             raise InputError(f"method = {method!r} is invalid with a controller: the paper's "
                              "Section V scheme is the servo constraint only (use 'exact')")
-        if contact == "unilateral":
-            raise InputError("contact = 'unilateral' is not available with a controller yet: "
-                             "controller runs use bilateral contact and end with status "
-                             "'contact_violated' where a wheel load goes negative")
-        contact = "bilateral"
     if contact is None:
         contact = "unilateral" if method == "exact" else "bilateral"
+    if controller is not None and contact == "unilateral" and locate_switches:
+        raise InputError("locate_switches is available with contact = 'bilateral' only "
+                         "(the unilateral contact's events are located instead)")
     contact = check_contact(contact)
     if method == "paper" and contact == "unilateral":
         raise InputError("contact = 'unilateral' is not available with method = 'paper': the "
@@ -218,7 +217,7 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     if controller is not None:
         return _simulate_forward(model, task, controller, params, t_end, dt, interaction, elbow,
                                  torque_limits, rtol, atol, work_atol, integrator, y0,
-                                 locate_switches, impasse_tol)
+                                 locate_switches, contact, progress)
     prob = ServoProblem(model, task, interaction, elbow, contact=contact)
     # the initial arm pose must exist
     try:
@@ -269,17 +268,48 @@ def _grid(t_end: float, dt: float) -> np.ndarray:
 
 def _simulate_forward(model, task, controller, params, t_end, dt, interaction, elbow,
                       torque_limits, rtol, atol, work_atol, integrator, y0, locate_switches,
-                      impasse_tol):
-    """A run under a controller (:func:`pinmm.formulations.forward.run_forward`)."""
-    run = run_forward(model, task, controller, t_grid=_grid(t_end, dt),
-                      interaction=interaction, elbow=elbow, torque_limits=torque_limits,
-                      rtol=rtol, atol=atol, work_atol=work_atol, integrator=integrator, y0=y0,
-                      locate_switches=locate_switches)
+                      contact, progress):
+    """A run under a controller: :func:`pinmm.formulations.forward.run_forward` with bilateral
+    contact; with unilateral contact the forward problem goes through
+    :func:`pinmm.integrate.integrate_servo`, which locates the lift-offs and touchdowns."""
+    grid = _grid(t_end, dt)
+    events = []
+    if contact == "bilateral":
+        run = run_forward(model, task, controller, t_grid=grid, interaction=interaction,
+                          elbow=elbow, torque_limits=torque_limits, rtol=rtol, atol=atol,
+                          work_atol=work_atol, integrator=integrator, y0=y0,
+                          locate_switches=locate_switches)
+    else:
+        prob = ForwardProblem(model, task, controller, interaction, elbow, torque_limits,
+                              contact="unilateral")
+        s0 = prob.initial_state(y0)
+        try:
+            prob.evaluate(0.0, s0, full=True)
+        except ControllerFault as exc:
+            raise InputError(f"{exc} (the controller must return two finite torques (tau1, "
+                             "tau2) [N m])") from None
+        atols = np.array([atol] * 8 + [work_atol] * 3)
+        bar = _progress_bar(grid.size - 1, progress, "exact")
+        start = time.perf_counter()
+        try:
+            traj = integrate_servo(prob, s0, grid, integrator, rtol, atols, IMPASSE_TOL, bar)
+        finally:
+            if bar is not None:
+                bar.close()
+        run = assemble_run(prob, grid, traj.t, traj.S, traj.airborne, traj.status,
+                           traj.message, traj.stop_time, (), time.perf_counter() - start,
+                           integrator, rtol, atol, y0)
+        events = [e for e in traj.events if not run.t.size or e[0] <= run.t[-1] + dt]
     fields = result_fields(run)
     status, message = fields.pop("status"), fields.pop("message")
     loads = fields["wheel_loads"]
-    lift = _first_crossing(run.t, np.min(loads, axis=1)) if run.t.size else None
-    if status == "finished" and run.t.size and np.min(loads) < 0.0:
+    modes = ~run.in_contact
+    if contact == "unilateral":
+        lifts = [e[0] for e in events if e[2] == "lift-off"]
+        lift = 0.0 if run.t.size and modes[0].any() else (min(lifts) if lifts else None)
+    else:
+        lift = _first_crossing(run.t, np.min(loads, axis=1)) if run.t.size else None
+    if status == "finished" and contact == "bilateral" and run.t.size and np.min(loads) < 0.0:
         i, w = np.unravel_index(int(np.argmin(loads)), loads.shape)
         status = "contact_violated"
         message = (f"{message}; the wheel loads went negative (bilateral contact), first at "
@@ -290,11 +320,11 @@ def _simulate_forward(model, task, controller, params, t_end, dt, interaction, e
         status=status, message=message, lift_off=lift, road=model.road,
         deflection=model.deflection, epsilon=None, work_atol=work_atol, servo_margin=None,
         impasse_tol=None, forces=tuple(repr(e) for e in model.forces.user),
-        contact="bilateral", in_contact=np.ones((run.t.size, 2), dtype=bool),
-        wheel_heights=np.array([[e.road_input(params.v * ti, params.v)[0]
-                                 for e in model.forces.suspension] for ti in run.t]
-                               ).reshape(-1, 2),
-        contact_events=[], airborne_time=np.zeros(2), controller=run.controller,
+        contact=contact, in_contact=run.in_contact, wheel_heights=run.wheel_heights,
+        contact_events=[(float(te), _WHEEL[w], kind) for te, w, kind in events],
+        airborne_time=_airborne_time(modes[0] if run.t.size else (False, False), events,
+                                     float(run.t[-1]) if run.t.size else 0.0),
+        controller=run.controller,
         controller_dict=run.controller_dict, torque_limits=run.torque_limits,
         tau_commanded=run.tau_commanded, saturated=run.saturated,
         ee_error_line=run.error_line, theta_d=run.theta_d, switches=run.switches)

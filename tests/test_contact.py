@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 import pinmm
+import pinmm.control
 from pinmm.signals import load_margin
 
 LIFT = pinmm.Params(v=0.7, v_f=0.7, U0=0.07)   # the rear wheel airborne ~30 % of the time
@@ -126,3 +127,30 @@ def test_bad_contact_options():
         pinmm.simulate(pinmm.example_task(1), t_end=1.0, method="paper", contact="unilateral")
     r = pinmm.simulate(pinmm.example_task(1), t_end=0.5, method="paper")
     assert r.contact == "bilateral"
+
+
+def test_coupled_computed_torque_equals_the_servo_run_through_lift_offs(lifting):
+    """The forward formulation under unilateral contact: coupled computed torque keeps the
+    arm on the line, so it is the servo run, flights included."""
+    ct = pinmm.simulate(pinmm.example_task(1), LIFT, t_end=8.0,
+                        controller=pinmm.control.ComputedTorque(400.0, 40.0))
+    assert ct.finished and ct.contact == "unilateral" and np.min(ct.wheel_loads) >= 0.0
+    assert [e[1:] for e in ct.contact_events] == [e[1:] for e in lifting.contact_events]
+    assert max(abs(a[0] - b[0]) for a, b in zip(ct.contact_events, lifting.contact_events)) \
+        < 1e-8
+    np.testing.assert_allclose(ct.q, lifting.q, rtol=0, atol=1e-7)
+    np.testing.assert_allclose(ct.airborne_time, lifting.airborne_time, rtol=0, atol=1e-8)
+
+
+@pytest.mark.parametrize("controller", [pinmm.control.PDGravity(500.0, 50.0),
+                                        pinmm.control.ComputedTorque(400.0, 40.0,
+                                                                     base="kinematic")])
+def test_controllers_with_lift_offs_keep_the_energy_balance(controller):
+    r = pinmm.simulate(pinmm.example_task(1), LIFT, t_end=6.0, controller=controller,
+                       torque_limits=(20.0, 15.0))
+    assert r.finished and r.contact_events and np.min(r.wheel_loads) >= 0.0
+    gap = r.energy - r.energy[0] - r.work
+    assert np.max(np.abs(gap)) < 1e-6 * np.max(np.abs(r.work))
+    b = pinmm.simulate(pinmm.example_task(1), LIFT, t_end=6.0, controller=controller,
+                       torque_limits=(20.0, 15.0), contact="bilateral")
+    assert b.status == "contact_violated"

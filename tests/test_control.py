@@ -584,7 +584,7 @@ def test_simulate_with_a_controller_is_the_forward_run():
     np.testing.assert_array_equal(r.tau1, run.tau[:, 0])
     np.testing.assert_array_equal(r.saturated, run.saturated)
     assert r.controller == c.describe() and r.torque_limits == (12.0, 9.0)
-    assert r.servo_margin is None and r.contact == "bilateral"
+    assert r.servo_margin is None and r.contact == "unilateral" and not r.contact_events
     assert set(r.tracking_error()) == {"window", "rms", "max", "rms_along", "rms_across"}
     np.testing.assert_array_equal(r.signal("ee_error_across"), run.error_line[:, 1])
 
@@ -615,8 +615,9 @@ def test_simulate_controller_option_errors():
     with pytest.raises(pinmm.InputError, match="method = 'paper' is invalid with a controller"):
         pinmm.simulate(task, t_end=1.0, method="paper",
                        controller=pinmm.control.PDGravity(100.0, 10.0))
-    with pytest.raises(pinmm.InputError, match="'unilateral' is not available with a controller"):
-        pinmm.simulate(task, t_end=1.0, contact="unilateral",
+    with pytest.raises(pinmm.InputError, match="locate_switches is available with contact = "
+                                               "'bilateral' only"):
+        pinmm.simulate(task, t_end=1.0, locate_switches=True, torque_limits=(9.0, 9.0),
                        controller=pinmm.control.PDGravity(100.0, 10.0))
     with pytest.raises(pinmm.InputError, match="callable"):
         pinmm.simulate(task, t_end=1.0, controller=3)

@@ -63,7 +63,8 @@ from .._checks import as_scalar, as_vector
 from ..control import (ControlState, check_controller, check_torque_limits,
                        describe_controller)
 from ..errors import InputError, ReachError, SingularityError
-from ..kinematics import inverse_kinematics
+from ..kinematics import inverse_kinematics, target_reach
+from ..system.contact import WheelContact
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 
@@ -76,15 +77,16 @@ FORWARD_INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": 
 #: Names of the state entries, in order.
 STATE_NAMES = ("y", "psi", "theta1", "theta2", "dy", "dpsi", "dtheta1", "dtheta2", "W_ext",
                "W_trac", "W_act")
-#: Layout of the flat sample row of :meth:`ForwardProblem.evaluate` (38 floats): q, qd, qdd
+#: Layout of the flat sample row of :meth:`ForwardProblem.evaluate` (42 floats): q, qd, qdd
 #: (5 each), tau (applied), tau_commanded, saturated (1.0 / 0.0), traction f, suspension
 #: forces F (F1, F2), wrench (fx, fy of the base on link 1 at {0}, in {0}), ee, desired,
-#: theta_d, dtheta_d (2 each), energy, power (external forces, traction, actuators) [W].
+#: theta_d, dtheta_d (2 each), energy, power (external forces, traction, actuators) [W],
+#: wheel heights Z (2) [m], airborne flags (2).
 ROW = {"q": slice(0, 5), "qd": slice(5, 10), "qdd": slice(10, 15), "tau": slice(15, 17),
        "tau_commanded": slice(17, 19), "saturated": slice(19, 21), "f": 21,
        "F": slice(22, 24), "wrench": slice(24, 26), "ee": slice(26, 28),
        "desired": slice(28, 30), "theta_d": slice(30, 32), "dtheta_d": slice(32, 34),
-       "energy": 34, "power": slice(35, 38)}
+       "energy": 34, "power": slice(35, 38), "Z": slice(38, 40), "airborne": slice(40, 42)}
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: A step shorter than this [s] is not split at a torque-limit switch (chattering guard).
 _MIN_SWITCH_STEP = 1e-10
@@ -134,13 +136,22 @@ class ForwardProblem:
         elbow: +1 (theta2 > 0) or -1, the branch of theta_d.
         torque_limits: (tau1_max, tau2_max) [N m] (> 0) or None.
         forces: a :class:`pinmm.system.forces.ForceSet` instead of ``model.forces``.
+        contact: "bilateral" (default) or "unilateral" (:mod:`pinmm.system.contact`: the
+            wheels may leave the road; :mod:`pinmm.integrate` locates the switches).
 
     Attributes:
         nfev: right-hand-side evaluations by the integrator (not the output sampling).
     """
 
+    #: Size of the state without the airborne wheels' heights (8 mechanical, 3 works).
+    n_base = 11
+    #: The formulation's own exception that stops a run.
+    Fault = ControllerFault
+    #: No impasse: the arm is not constrained to the line.
+    has_impasse = False
+
     def __init__(self, model: MobileManipulator, task, controller, interaction: bool = True,
-                 elbow: int = 1, torque_limits=None, forces=None):
+                 elbow: int = 1, torque_limits=None, forces=None, contact: str = "bilateral"):
         if not isinstance(model, MobileManipulator):
             raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
         if not hasattr(task, "desired"):
@@ -173,6 +184,10 @@ class ForwardProblem:
         self._pf = forces.vehicle_point_forces(include_weight=False)
         self._gf = forces.general_forces()
         self._preload = tuple(s.preload for s in forces.suspension)
+        self.contact = WheelContact(forces.suspension, contact)
+        self.min_margin = math.inf
+        self.min_load = [math.inf, math.inf]
+        self.min_gap = [math.inf, math.inf]
         self._geom = (p.c, p.e, p.l1, p.l2)
         self._target = task.target if type(task) is StraightLine else None
 
@@ -307,8 +322,21 @@ class ForwardProblem:
         cp, sp = math.cos(psi), math.sin(psi)
         Fv = Mv = P_ext = 0.0
         Fp = []
-        for el in self._pf:
-            F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
+        contact = self.contact
+        dZ = ()
+        if contact.any_airborne:
+            wheels = contact.wheels(t, s, self.n_base, x, y, psi, v, dy, dpsi,
+                                    None if full else self.min_gap)
+            dZ = wheels[2]
+        for k, el in enumerate(self._pf):
+            if k < 2 and contact.airborne[k]:
+                F = wheels[0][k]
+            else:
+                F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
+                if k < 2 and contact.unilateral and not full:  # the lift-off monitor
+                    load = el.preload + F
+                    if load < self.min_load[k]:
+                        self.min_load[k] = load
             Fp.append(F)
             Fv += F
             Mv += el.x_body * F
@@ -349,7 +377,7 @@ class ForwardProblem:
             f = math.nan
             P_f = 0.0
         P_a = tau1 * dth1 + tau2 * dth2
-        ds = np.array([dy, dpsi, dth1, dth2, a1, a2, a3, a4, P_ext, P_f, P_a])
+        ds = np.array([dy, dpsi, dth1, dth2, a1, a2, a3, a4, P_ext, P_f, P_a, *dZ])
         if not full:
             return ds
         qdd = np.array([0.0, a1, a2, a3, a4])
@@ -365,10 +393,38 @@ class ForwardProblem:
                c1, c2, float(sat1), float(sat2), f, Fp[0], Fp[1], cth * fl0 - sth * fl1,
                sth * fl0 + cth * fl1, X_ee, Y_ee, target[0], target[1]) + kin[0:4] + \
             (energy, P_ext, P_f, P_a)
+        heights = wheels[1] if contact.any_airborne else \
+            (self._pf[0].road_input(x, v)[0], self._pf[1].road_input(x, v)[0])
+        row = row + (heights[0], heights[1], float(contact.airborne[0]),
+                     float(contact.airborne[1]))
         if full == "row":
             return ds, row
         return ds, {k: (row[sl] if type(sl) is int else np.array(row[sl]))
                     for k, sl in ROW.items()}
+
+    def wheel_state(self, t: float, s):
+        """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact))
+        at time t [s] and state s in the current contact mode."""
+        return self.contact.state(t, s, self.n_base, self.p.v * t, float(s[0]), float(s[1]),
+                                  self.p.v, float(s[4]), float(s[5]))
+
+    def reset_monitors(self) -> None:
+        """Forget the smallest loads and gaps seen by the right-hand side."""
+        self.min_load = [math.inf, math.inf]
+        self.min_gap = [math.inf, math.inf]
+
+    def stop_reason(self, exc: Exception, t: float) -> tuple[str, str]:
+        """(status, message) of an exception that stopped a run near t [s]. Args: exc: a
+        ControllerFault, SingularityError or ReachError; t: the time [s]."""
+        status, message, _ = _stop(exc, t)
+        return status, message
+
+    def reach(self, t: float, y: float, psi: float):
+        """(d, margin, inner, outer) [m] of the line target from the arm base at time t [s]
+        for the vehicle state (y [m], psi [rad]) (:func:`pinmm.kinematics.target_reach`)."""
+        X, Y = self.line_target(t)[:2]
+        c, e, l1, l2 = self._geom
+        return target_reach(c, e, l1, l2, self.p.v * t, y, psi, X, Y)
 
     def saturation_margin(self, t: float, s) -> np.ndarray:
         """|tau_commanded| - tau_max (2,) [N m] at time t [s] and state s (11,): positive where
@@ -444,6 +500,8 @@ class ForwardRun:
     atol: float = 1e-12
     y0: np.ndarray = field(default_factory=lambda: np.zeros(4))
     switches: tuple = ()
+    wheel_heights: np.ndarray | None = None
+    in_contact: np.ndarray | None = None
 
 
 def _line_axes(task, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -630,8 +688,31 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
         said = "; ".join(sorted({str(w.message).strip() for w in caught}))
         message = (message + "; " if message else "") + f"scipy warned: {said}"
     wall = time.perf_counter() - start
+    return assemble_run(prob, grid, ts, ss, None, status, message, stop_time, switches, wall,
+                        integrator, rtol, atol, y0)
+
+
+def assemble_run(prob: ForwardProblem, grid, ts, ss, modes, status: str, message: str,
+                 stop_time, switches, wall: float, integrator: str, rtol: float, atol: float,
+                 y0) -> ForwardRun:
+    """The :class:`ForwardRun` of integrated samples: every output evaluated at each sample.
+
+    Args:
+        prob: the ForwardProblem; grid: the sampling times [s] asked for; ts, ss: the sample
+            times [s] and states (11 entries, then the airborne wheels' heights Z1, Z2 [m] or
+            nan); modes: (N, 2) airborne flags per sample (None: all in contact); status,
+            message, stop_time: how the integration ended; switches: located torque-limit
+            switches; wall: the integration's wall time [s]; integrator, rtol, atol, y0: the
+            options, recorded.
+    """
+    controller = prob.controller
+    contact = prob.contact
     rows = []
-    for ti, si in zip(ts, ss):
+    for i, (ti, si) in enumerate(zip(ts, ss)):
+        if modes is not None:
+            contact.airborne = [bool(m) for m in modes[i]]
+            si = np.concatenate([si[:prob.n_base],
+                                 [si[prob.n_base + w] for w in contact.state_wheels()]])
         try:
             rows.append(prob.evaluate(ti, si, full="row")[1])
         except (ControllerFault, ReachError) as exc:
@@ -639,14 +720,17 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
             break
     N = len(rows)
     t = np.array(ts[:N])
-    S = np.array(ss[:N]).reshape(N, 11)
-    R = np.array(rows, dtype=float).reshape(N, 38)
+    S = np.array([np.asarray(si)[:prob.n_base] for si in ss[:N]]).reshape(N, 11)
+    R = np.array(rows, dtype=float).reshape(N, 42)
     L = ROW
     ee, des = R[:, L["ee"]], R[:, L["desired"]]
     u, n = _line_axes(prob.task, t)
     diff = ee - des
     err_line = np.column_stack([np.sum(diff * u, axis=1), np.sum(diff * n, axis=1)])
     Fs = R[:, L["F"]]
+    airborne = R[:, L["airborne"]] != 0.0
+    loads = Fs + np.array(prob._preload)
+    loads[airborne] = 0.0  # exactly: an airborne wheel carries nothing
     work_parts = S[:, 8:11]
     if status == "finished" and N and grid[-1] - t[-1] > 1e-9 * max(1.0, grid[-1]):
         status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
@@ -657,7 +741,7 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
         t=t, q=R[:, L["q"]], qd=R[:, L["qd"]], qdd=R[:, L["qdd"]], tau=R[:, L["tau"]],
         tau_commanded=R[:, L["tau_commanded"]], saturated=R[:, L["saturated"]] != 0.0,
         traction=R[:, L["f"]], suspension_forces=Fs,
-        wheel_loads=Fs + np.array(prob._preload), fx=R[:, 24], fy=R[:, 25], ee=ee,
+        wheel_loads=loads, fx=R[:, 24], fy=R[:, 25], ee=ee,
         desired=des, theta_d=R[:, L["theta_d"]], error_line=err_line,
         ee_error=np.linalg.norm(diff, axis=1), work=work_parts.sum(axis=1),
         work_parts=work_parts, energy=R[:, L["energy"]],
@@ -667,7 +751,7 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
         torque_limits=None if prob.torque_limits is None else tuple(prob.torque_limits.tolist()),
         interaction=prob.interaction, elbow=prob.elbow, integrator=integrator, rtol=rtol,
         atol=atol, y0=y0, switches=tuple(sw for sw in switches if sw[0] <= t[-1] + 1e-12)
-        if N else ())
+        if N else (), wheel_heights=R[:, L["Z"]], in_contact=~airborne)
 
 
 def result_fields(run: ForwardRun) -> dict:

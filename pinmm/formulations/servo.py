@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError
-from ..kinematics import inverse_kinematics, reach_limits
+from ..kinematics import inverse_kinematics, target_reach
 from ..system.contact import WheelContact
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine
@@ -190,14 +190,11 @@ class ServoProblem:
 
     def reach(self, t: float, y: float, psi: float) -> tuple[float, float, float, float]:
         """(d, margin, inner, outer) [m]: the distance of the line target from the arm base at
-        time t [s] for the vehicle state (y, psi), its margin to the nearest reach limit, and
-        the limits |l1 - l2|, l1 + l2."""
-        p = self.p
+        time t [s] for the vehicle state (y [m], psi [rad]), its margin to the nearest reach
+        limit, and the limits |l1 - l2|, l1 + l2 (:func:`pinmm.kinematics.target_reach`)."""
         X, Y = self.line_target(t)[:2]
-        cp, sp = math.cos(psi), math.sin(psi)
-        d = math.hypot(X - (p.v * t + cp * p.c - sp * p.e), Y - (y + sp * p.c + cp * p.e))
-        inner, outer = reach_limits(p.l1, p.l2)
-        return d, min(outer - d, d - inner), inner, outer
+        c, e, l1, l2 = self._geom
+        return target_reach(c, e, l1, l2, self.p.v * t, y, psi, X, Y)
 
     # -- the right-hand side -------------------------------------------------------------
     def set_reference(self, t: float, s) -> float:
@@ -250,7 +247,8 @@ class ServoProblem:
         contact = self.contact
         dZ = ()
         if contact.any_airborne:
-            wheels = self._airborne_wheels(t, s, x, y, psi, v, dy, dpsi, full)
+            wheels = contact.wheels(t, s, self.n_base, x, y, psi, v, dy, dpsi,
+                                    None if full else self.min_gap)
             dZ = wheels[2]
         for k, (el, counts) in enumerate(zip(self._pf, self._pf_work)):
             if k < 2 and contact.airborne[k]:
@@ -365,48 +363,27 @@ class ServoProblem:
                heights[0], heights[1], float(contact.airborne[0]), float(contact.airborne[1]))
         return (ds, row) if _row else (ds, ServoState.from_row(row))
 
-    def _airborne_wheels(self, t, s, x, y, psi, v, dy, dpsi, full):
-        """(forces on the body (2,), wheel heights Z (2,), dZ of the state wheels) with the
-        airborne wheels of the current contact mode (MODEL.md, "Wheel contact")."""
-        contact = self.contact
-        F, Z, dZ = [0.0, 0.0], [0.0, 0.0], []
-        j = 7
-        for i in (0, 1):
-            el = self._pf[i]
-            if not contact.airborne[i]:
-                F[i] = el.vertical_force(t, x, y, psi, v, dy, dpsi)
-                Z[i] = el.road_input(x, v)[0]
-                continue
-            F[i] = contact.airborne_force(i)
-            Ya, dYa = contact.axle_heave(i, y, psi, dy, dpsi)
-            if el.c > 0.0:
-                Z[i] = float(s[j])
-                j += 1
-                dZ.append(contact.airborne_rate(i, Z[i], Ya, dYa))
-            else:
-                Z[i] = contact.hanging_height(i, Ya)
-            if not full:  # the touchdown monitor
-                gap = Z[i] - el.road_input(x, v)[0]
-                if gap < self.min_gap[i]:
-                    self.min_gap[i] = gap
-        return F, Z, dZ
-
     def wheel_state(self, t: float, s):
         """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact))
-        at (t, s) in the current contact mode."""
-        x, v = self.p.v * t, self.p.v
-        y, psi, dy, dpsi = float(s[0]), float(s[1]), float(s[2]), float(s[3])
-        F, Z, _ = self._airborne_wheels(t, s, x, y, psi, v, dy, dpsi, True)
-        loads = [0.0 if self.contact.airborne[i] else self._pf[i].preload + F[i] for i in (0, 1)]
-        gaps = [Z[i] - self._pf[i].road_input(x, v)[0] if self.contact.airborne[i] else 0.0
-                for i in (0, 1)]
-        return loads, gaps
+        at time t [s] and state s in the current contact mode."""
+        return self.contact.state(t, s, self.n_base, self.p.v * t, float(s[0]), float(s[1]),
+                                  self.p.v, float(s[2]), float(s[3]))
 
     def reset_monitors(self) -> None:
         """Forget the smallest margin, loads and gaps seen by the right-hand side."""
         self.min_margin = math.inf
         self.min_load = [math.inf, math.inf]
         self.min_gap = [math.inf, math.inf]
+
+    #: Size of the state without the airborne wheels' heights (y, psi, dy, dpsi, 3 works).
+    n_base = 7
+    #: The exceptions of the formulation that stop a run (besides the arm's reach).
+    Fault = Singular
+
+    @property
+    def has_impasse(self) -> bool:
+        """Whether the run watches the servo margin (with dynamic interaction)."""
+        return self.interaction
 
     def rhs(self, t: float, s):
         """ds/dt for scipy (s = y, psi, dy, dpsi and three work integrals).

@@ -103,5 +103,52 @@ class WheelContact:
         """The force [N] on the body of airborne wheel i's spring-damper: -N_s,i."""
         return -self.suspension[i].preload
 
+    def wheels(self, t: float, s, first: int, x: float, y: float, psi: float, v: float,
+               dy: float, dpsi: float, min_gap=None):
+        """(forces on the body (2,) [N], wheel heights Z (2,) [m], dZ/dt of the state wheels
+        [m/s]) in the current mode: a wheel in contact feels its spring-damper with the wheel
+        on the road (Z = U), an airborne one -N_s,i with its height from the state (damped)
+        or the unloaded spring length (undamped).
+
+        Args:
+            t: time [s]; s: the state, whose entries from index ``first`` on are the heights
+                [m] of the airborne wheels with damping (in ``state_wheels`` order).
+            x, y [m], psi [rad]: the vehicle pose in {S}; v, dy [m/s], dpsi [rad/s]: rates.
+            min_gap: a list [rear, front] updated with the smallest gap Z - U [m] seen (the
+                touchdown monitor of :mod:`pinmm.integrate`), or None.
+        """
+        F, Z, dZ = [0.0, 0.0], [0.0, 0.0], []
+        j = first
+        for i in (0, 1):
+            el = self.suspension[i]
+            if not self.airborne[i]:
+                F[i] = el.vertical_force(t, x, y, psi, v, dy, dpsi)
+                Z[i] = el.road_input(x, v)[0]
+                continue
+            F[i] = self.airborne_force(i)
+            Ya, dYa = self.axle_heave(i, y, psi, dy, dpsi)
+            if el.c > 0.0:
+                Z[i] = float(s[j])
+                j += 1
+                dZ.append(self.airborne_rate(i, Z[i], Ya, dYa))
+            else:
+                Z[i] = self.hanging_height(i, Ya)
+            if min_gap is not None:
+                gap = Z[i] - el.road_input(x, v)[0]
+                if gap < min_gap[i]:
+                    min_gap[i] = gap
+        return F, Z, dZ
+
+    def state(self, t: float, s, first: int, x: float, y: float, psi: float, v: float,
+              dy: float, dpsi: float):
+        """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact)):
+        the values of the lift-off and touchdown event functions. Args: as for
+        :meth:`wheels`."""
+        F, Z, _ = self.wheels(t, s, first, x, y, psi, v, dy, dpsi)
+        loads = [0.0 if self.airborne[i] else self.suspension[i].preload + F[i] for i in (0, 1)]
+        gaps = [Z[i] - self.suspension[i].road_input(x, v)[0] if self.airborne[i] else 0.0
+                for i in (0, 1)]
+        return loads, gaps
+
     def __repr__(self) -> str:
         return f"WheelContact({self.model!r}, airborne={self.airborne})"
