@@ -24,6 +24,7 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert round(float(r2.servo_margin[-1]), 3) == 0.045
     assert ns["rough"].contact_events and 2.0 < ns["rough"].airborne_time[0] < 2.5
     assert ns["rr"].rms["y"].shape == (50,) and ns["rr"].lift_off_probability.max() < 1e-3
+    assert 1e-4 < ns["ct"].tracking_error()["rms"] < 1e-2 and ns["ct"].controller
     assert [round(f, 3) for f in ns["pinmm"].modes().natural_frequencies] == [1.592, 2.466]
     assert [round(f, 3) for f in ns["pinmm"].modes(ns["pinmm"].example_task(1))
             .natural_frequencies] == [1.44, 2.301]
