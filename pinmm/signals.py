@@ -12,7 +12,7 @@ gives the factor and unit used on plots (angles in degrees).
 >>> SIGNALS["psi"].unit, SIGNALS["psi"].display_unit
 ('rad', 'deg')
 >>> [s.name for s in signals_with_unit("N m")]
-['tau1', 'tau2']
+['tau1', 'tau2', 'tau1_cmd', 'tau2_cmd']
 """
 
 from __future__ import annotations

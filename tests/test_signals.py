@@ -40,7 +40,9 @@ def test_getters_read_the_result_arrays(run):
 def test_csv_header_is_the_registry(run, tmp_path):
     path = run.to_csv(tmp_path / "r.csv")
     header = path.read_text().splitlines()[0].split(",")
-    assert header == [SIGNALS[n].header for n in CSV_SIGNALS]
+    present = [n for n in CSV_SIGNALS if SIGNALS[n].values(run) is not None]
+    assert header == [SIGNALS[n].header for n in present]
+    assert "tau1_cmd" not in present and "servo_margin" in present  # no controller here
 
 
 def test_sweep_signals_are_the_sweepable_ones():
