@@ -229,3 +229,30 @@ def test_design_command_prints_its_url_and_stops_on_ctrl_c():
     while any(os.path.exists(f"/proc/{w}") for w in workers) and time.monotonic() < deadline:
         time.sleep(0.1)
     assert not any(os.path.exists(f"/proc/{w}") for w in workers)
+
+
+@pytest.mark.slow
+def test_run_worker_runs_reraises_restarts_and_stops():
+    """The worker process runs a run, re-raises the run's error, is restarted when it died
+    and ends with close()."""
+    from pinmm.design.worker import RunWorker
+    w = RunWorker()
+    try:
+        pid = w.call("pid")
+        assert pid == w.pid != os.getpid()
+        p = pinmm.Params()
+        sd = w.call("compute_run", p, pinmm.example_task(1), 1, True, "unilateral",
+                    pinmm.HarmonicRoad(p.U0, p.wavelength))
+        assert sd["status"] == "finished" and sd["t"].size == round(RUN_SECONDS / RUN_DT) + 1
+        with pytest.raises(pinmm.ReachError):  # the worker's error, re-raised here
+            w.call("compute_run", p.replace(l1=0.3, l2=0.3), pinmm.example_task(1), 1, True,
+                   "unilateral", pinmm.HarmonicRoad(p.U0, p.wavelength))
+        os.kill(pid, signal.SIGKILL)
+        time.sleep(0.2)
+        new = w.call("pid")  # a worker found dead is restarted
+        assert new == w.pid != pid
+    finally:
+        w.close()
+    assert not os.path.exists(f"/proc/{new}")  # ended and reaped
+    with pytest.raises(pinmm.SimulationError, match="stopped"):
+        w.call("pid")

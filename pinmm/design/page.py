@@ -66,6 +66,8 @@ _RUN_DEBOUNCE = 0.15
 #: Chunks of the end-effector trace (each appears once the end effector has passed it).
 _TRACE_CHUNKS = 40
 _NO_SHADOW = {"cast_shadow": False, "receive_shadow": False}
+#: Smallest lift-off probability drawn on the logarithmic axis [-].
+_P_FLOOR = 1e-9
 #: Camera: vertical field of view [deg], (position, look-at) in {S} [m] (the scene moves so
 #: that the vehicle's CoM stays at X = 0).
 _FOV_DEG = 40.0
@@ -567,6 +569,20 @@ class DesignSession:
                           for n in CURVE_OUTPUTS}
             self._shown_series = (True, True)
             self.random_html = gui.add_html("")
+            x = np.linspace(0.0, 1.0, 3)
+            self.random_plot = gui.add_uplot(
+                (x, np.zeros(3), np.zeros(3)),
+                ({"label": "v [m/s]"}, {"label": "RMS heave y [mm]", "stroke": "#1f5fbf",
+                                        "width": 2},
+                 {"label": "log10 P(a wheel unloaded)", "stroke": "#d62728", "width": 2,
+                  "scale": "P"}),
+                title="ISO 8608 road: RMS heave y [mm] (blue, left), log10 P(a wheel "
+                      "unloaded) (red, right, floor -9)",
+                height=150, scales={"x": {"time": False},
+                                    "P": {"auto": False, "range": [-9.5, 0.5]}},
+                axes=({"label": "travel speed v [m/s]"}, {},
+                      {"scale": "P", "side": 1, "grid": {"show": False}}),
+                legend={"show": False}, visible=False)
         self.panel.dock_right()
         self.panel.set_width(430)
         self.gui.main_panel.dock_left()
@@ -645,9 +661,12 @@ class DesignSession:
             lines.append(f"{key} interaction: margin {_fmt(d.margin_at_speed[key], 3)} at "
                          f"v = {d.speed:g} m/s; lift-off speeds (U0 = {d.params.U0:g} m): "
                          f"{where}")
-        self.margin_text.content = ("<div id='pinmm-margin' style='font-size:0.8em'>"
-                                    "Minimum wheel-load margin 2 min(N_i* - |N_i|)/(N1* + N2*),"
-                                    " linear estimate.<br>" + "<br>".join(lines) + "</div>")
+        self.margin_text.content = (
+            "<div id='pinmm-margin' style='font-size:0.8em'>Curves: steady-state amplitudes on "
+            f"the harmonic road U0 sin(2 pi X / lambda), U0 = {d.params.U0:g} m, lambda = "
+            f"{d.params.wavelength:g} m, v_f = v. Minimum wheel-load margin "
+            "2 min(N_i* - |N_i|)/(N1* + N2*), linear estimate.<br>" + "<br>".join(lines)
+            + "</div>")
         if d.random is not None:
             r = d.random
             a = r["at_speed"]
@@ -656,9 +675,14 @@ class DesignSession:
                 f"<br>at v = {d.speed:g} m/s: RMS y {1e3 * a['rms']['y']:.3g} mm, psi "
                 f"{math.degrees(a['rms']['psi']):.3g} deg, N1 {a['rms']['N1']:.3g} N, N2 "
                 f"{a['rms']['N2']:.3g} N; P(a wheel unloaded) "
-                f"{a['lift_off_probability']:.3g}</div>")
+                f"{a['lift_off_probability']:.3g} (Gaussian linear estimate, band "
+                f"{r['band'][0]:g}-{r['band'][1]:g} cycles/m)</div>")
+            self.random_plot.data = (r["speeds"], 1e3 * r["rms"]["y"],
+                                     np.log10(np.maximum(r["lift_off_probability"], _P_FLOOR)))
+            self.random_plot.visible = True
         else:
             self.random_html.content = ""
+            self.random_plot.visible = False
 
     # -- 3D --------------------------------------------------------------------------------
     def _build_scene_static(self) -> None:

@@ -50,8 +50,8 @@ class RunWorker:
     """A worker process that runs :data:`FUNCTIONS` on request, one call at a time.
 
     :meth:`call` blocks until the answer comes back and re-raises the worker's exception;
-    a worker that died is restarted on the next call (the call that found it dead raises
-    SimulationError). :meth:`close` ends the process (and waits for it)."""
+    a worker found dead before a call is restarted, one that dies during a call makes that
+    call raise SimulationError. :meth:`close` ends the process (and waits for it)."""
 
     def __init__(self):
         self._lock = threading.Lock()
