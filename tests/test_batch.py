@@ -310,5 +310,8 @@ def test_spec_groups_rigid_bodies():
     k2 = batch._spec(dict(task=ex1, params=Params(v=0.9, c2=50.0)))[0]
     k3 = batch._spec(dict(task=ex1, params=Params(m2=3.5)))[0]
     assert k1 == k2 != k3
-    assert batch._spec(dict(task=ex1, forces=[])) is None
+    assert batch._spec(dict(task=ex1, forces=[object()])) is None
+    assert batch._spec(dict(task=ex1, forces=[], max_samples=2000)) is not None
+    assert batch._spec(dict(task=ex1, t_end=30.0, max_samples=2000)) is None
+    assert batch._spec(dict(task=ex1, epsilon=-1.0)) is None
     assert _spec(task=ex1)["contact"] == "unilateral"

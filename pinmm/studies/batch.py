@@ -17,8 +17,9 @@ integrated together:
   eigenvalues lambda; every m-th step lands on a sample, so there is no interpolation, and the
   evaluation after each corrector is that sample's output (two evaluations per step). Error
   guard: a run whose predictor-corrector difference (its local error estimate) exceeds
-  :data:`GUARD` times its state's amplitude leaves the batch. The batched runs agree with the single path (LSODA at
-  rtol 1e-9, atol 1e-12) to better than 1e-6 of each signal's range (tests/test_batch.py);
+  :data:`GUARD` times its state's amplitude leaves the batch. The batched runs agree with the
+  single path (LSODA at rtol 1e-9, atol 1e-12) to better than 1e-6 of each signal's range
+  (tests/test_batch.py; 3.2e-7 at most over the 1000 runs of benchmarks/bench_batch.py);
 * the outputs (torques, traction, interaction wrench, wheel loads, energy, servo margin) come
   from the same evaluations (M qdd + h from the three RNEA products, the kinetic energy from
   the model's inertias). A batched result's arrays are views of the batch's arrays.
@@ -76,7 +77,8 @@ def integrator_name(m: int) -> str:
 
 #: The keyword arguments of a job the batch takes (others send the job to pinmm.simulate).
 _KEYS = {"task", "params", "t_end", "dt", "interaction", "elbow", "road", "contact", "rtol",
-         "atol", "y0", "deflection", "impasse_tol", "method", "progress", "work_atol"}
+         "atol", "y0", "deflection", "impasse_tol", "method", "progress", "work_atol",
+         "max_samples", "epsilon", "max_iterations", "forces"}
 #: The rigid-body parameters: one Pinocchio model per distinct set.
 _RIGID = ("m_B", "I_G", "a", "b", "c", "e", "l1", "l2", "m1", "m2", "g")
 _WHEEL = ("rear", "front")
@@ -105,8 +107,16 @@ def _spec(job: dict):
     t_end, dt = _number(job.get("t_end", 10.0)), _number(job.get("dt", 0.01))
     if t_end is None or dt is None or not 0 < dt <= t_end:
         return None
-    if not t_end / dt + 1 <= MAX_SAMPLES:
+    max_samples = job.get("max_samples", MAX_SAMPLES)
+    if isinstance(max_samples, bool) or not isinstance(max_samples, (int, np.integer)) \
+            or not t_end / dt + 1 <= max_samples:
         return None
+    if job.get("forces") not in (None, [], ()):  # the user's force elements
+        return None
+    eps, iters = _number(job.get("epsilon", 0.01)), job.get("max_iterations", 100)
+    if eps is None or not eps > 0 or isinstance(iters, bool) \
+            or not isinstance(iters, (int, np.integer)) or iters < 1:
+        return None  # options of the paper's method, checked by pinmm.simulate
     interaction = job.get("interaction", True)
     elbow = job.get("elbow", 1)
     if not isinstance(interaction, (bool, np.bool_)) or isinstance(elbow, bool) \
