@@ -183,8 +183,10 @@ def test_run_scene_of_a_stopped_run_keeps_its_status():
 
 
 def test_design_without_viser_says_how_to_install_it_in_one_line(monkeypatch, capsys):
-    monkeypatch.setitem(sys.modules, "viser", None)
-    monkeypatch.delitem(sys.modules, "pinmm.design.page")
+    import pinmm.design.page as page
+    monkeypatch.setattr(page, "viser", None)  # as if the optional extra were not installed
+    with pytest.raises(pinmm.ViewerError, match=r'pip install "pinmm\[design\]"'):
+        DesignServer(port=0)
     assert main(["design", "--port", "0"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and 'pip install "pinmm[design]"' in err

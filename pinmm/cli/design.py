@@ -1,7 +1,8 @@
 """``pinmm design``: the live design page (viser) on http://127.0.0.1:PORT/ until Ctrl-C.
 
 viser is an optional extra (``pip install "pinmm[design]"``); without it the command says so
-in one line (exit status 2) and nothing else of pinmm needs it."""
+in one line (exit status 2: :class:`pinmm.errors.ViewerError` from
+:class:`pinmm.design.page.DesignServer`) and nothing else of pinmm needs it."""
 
 from __future__ import annotations
 
@@ -11,11 +12,7 @@ import time
 
 from ..errors import InputError
 
-__all__ = ["add_design_arguments", "cli_design", "INSTALL_HINT", "DESIGN_COMMAND"]
-
-#: The one line printed when viser is missing.
-INSTALL_HINT = ('pinmm design needs viser, an optional extra: pip install "pinmm[design]" '
-                '(or pip install viser)')
+__all__ = ["add_design_arguments", "cli_design", "DESIGN_COMMAND"]
 
 
 def add_design_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,13 +34,7 @@ def cli_design(args, out=None, poll: float = 0.25) -> int:
     port = getattr(args, "port", 8080)
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
         raise InputError(f"--port = {port!r} is invalid: must be an integer in [0, 65535]")
-    try:  # the optional extra
-        from ..design.page import DesignServer
-    except ImportError as exc:
-        if "viser" not in str(exc):
-            raise
-        print(f"pinmm design: error: {INSTALL_HINT}", file=sys.stderr)
-        return 2
+    from ..design.page import DesignServer  # here: pinocchio and viser cost start-up time
     timeout = getattr(args, "timeout", None)
     server = DesignServer(port=port, example=getattr(args, "example", 1))
     try:

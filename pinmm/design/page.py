@@ -38,7 +38,11 @@ import time
 
 import numpy as np
 import pinocchio as pin
-import viser
+
+try:  # the optional extra: without it DesignServer says how to install it
+    import viser
+except ImportError:  # pragma: no cover - exercised by monkeypatching in the tests
+    viser = None
 
 from ..errors import InputError, PinmmError, ViewerError
 from ..params import Params
@@ -53,8 +57,12 @@ from .panels import (CURVE_OUTPUTS, FIELD_GROUPS, FIELD_RANGES, DesignPanels, ch
                      panels, speed_grid)
 from .worker import RunWorker
 
-__all__ = ["DesignServer", "DesignSession", "HostGuard", "RUN_SECONDS", "RUN_DT",
-           "params_toml", "run_scene", "compute_run"]
+__all__ = ["DesignServer", "DesignSession", "HostGuard", "INSTALL_HINT", "RUN_SECONDS",
+           "RUN_DT", "params_toml", "run_scene", "compute_run"]
+
+#: What to do when viser is missing (one line).
+INSTALL_HINT = ('the design page needs viser, an optional extra: pip install "pinmm[design]" '
+                '(or pip install viser)')
 
 #: Duration [s] and sampling interval [s] of the background time-domain run.
 RUN_SECONDS = 10.0
@@ -502,10 +510,9 @@ class DesignSession:
         return self.last.csv() if self.last is not None else ""
 
     def reset(self) -> None:
-        """Back to Table I and the session's example line (controls moved to match)."""
+        """Every parameter back to Table I (the sliders moved to match; the options stay)."""
         with self._lock:
             self.params = Params()
-            self.task = example_task(self.example)
             self._syncing = True
             try:
                 for name, value in self.params.to_dict().items():
@@ -526,6 +533,8 @@ class DesignSession:
                     self.params = dataclasses.replace(self.params,
                                                       **{name: check_field(name, value)})
                 elif name == "example":
+                    if not str(value).startswith(("Example 1", "Example 2")):
+                        raise InputError(f"line = {value!r} is invalid: Example 1 or 2")
                     self.task = example_task(1 if str(value).startswith("Example 1") else 2)
                 elif name == "road":
                     if value not in _ROADS:
@@ -533,10 +542,13 @@ class DesignSession:
                     self.road_name = value
                 elif name == "contact":
                     if value not in ("unilateral", "bilateral"):
-                        raise InputError(f"contact = {value!r} is invalid")
+                        raise InputError(f"contact = {value!r} is invalid: must be "
+                                         "'unilateral' or 'bilateral'")
                     self.contact = value
                 elif name == "elbow":
-                    self.elbow = 1 if str(value).strip() in ("+1", "1") else -1
+                    if str(value).strip() not in ("+1", "1", "-1"):
+                        raise InputError(f"elbow = {value!r} is invalid: must be +1 or -1")
+                    self.elbow = -1 if str(value).strip() == "-1" else 1
                 elif name == "interaction":
                     self.interaction = bool(value)
                 else:
@@ -783,8 +795,9 @@ class DesignSession:
 
     def run_now(self) -> dict | None:
         """Compute the time-domain run and its scene for the current inputs (in the
-        session's worker process, when it has one: :class:`pinmm.design.worker.RunWorker`) and hand it to the animation;
-        returns the scene data, or None when the run cannot start (the reason is shown)."""
+        session's worker process, :class:`pinmm.design.worker.RunWorker`, when it has one)
+        and hand it to the animation; returns the scene data, or None when the run cannot
+        start (the reason is shown)."""
         with self._lock:
             args = (self.params, self.task, self.elbow, self.interaction, self.contact,
                     self.road())
@@ -863,6 +876,8 @@ class DesignServer:
 
     def __init__(self, port: int = 8080, example: int = 1, host: str = "127.0.0.1",
                  fps: float = FPS):
+        if viser is None:
+            raise ViewerError(INSTALL_HINT)
         if host not in ("127.0.0.1", "localhost"):
             raise InputError(f"host = {host!r} is invalid: the design page listens on the "
                              "loopback address 127.0.0.1 only")
