@@ -16,8 +16,8 @@ import numpy as np
 
 from ._checks import as_scalar, as_vector
 from .errors import InputError, ReachError
-from .formulations.forward import (ControllerFault, ForwardProblem, assemble_run, result_fields,
-                                   run_forward)
+from .formulations.forward import assemble_run, result_fields, run_forward
+from .formulations.forward import start as start_forward
 from .formulations.servo import ServoProblem, ServoState, Singular
 from .integrate import IMPASSE_TOL, INTEGRATORS, integrate_servo, stop_reason
 from .paper_scheme import run_paper
@@ -280,14 +280,8 @@ def _simulate_forward(model, task, controller, params, t_end, dt, interaction, e
                           work_atol=work_atol, integrator=integrator, y0=y0,
                           locate_switches=locate_switches)
     else:
-        prob = ForwardProblem(model, task, controller, interaction, elbow, torque_limits,
-                              contact="unilateral")
-        s0 = prob.initial_state(y0)
-        try:
-            prob.evaluate(0.0, s0, full=True)
-        except ControllerFault as exc:
-            raise InputError(f"{exc} (the controller must return two finite torques (tau1, "
-                             "tau2) [N m])") from None
+        prob, s0, y0 = start_forward(model, task, controller, interaction, elbow,
+                                     torque_limits, y0, contact="unilateral")
         atols = np.array([atol] * 8 + [work_atol] * 3)
         bar = _progress_bar(grid.size - 1, progress, "exact")
         start = time.perf_counter()

@@ -68,7 +68,8 @@ from ..system.contact import WheelContact
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 
-__all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "run_forward",
+__all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "run_forward", "start",
+           "assemble_run",
            "FORWARD_INTEGRATORS", "STATE_NAMES", "ROW", "result_fields"]
 
 #: scipy integrators accepted by :func:`run_forward`.
@@ -182,6 +183,7 @@ class ForwardProblem:
         self._weight = forces.weight.weight
         self._b = forces.traction.b
         self._pf = forces.vehicle_point_forces(include_weight=False)
+        self._counts = (True,) * len(self._pf)  # every one's power is external work
         self._gf = forces.general_forces()
         self._preload = tuple(s.preload for s in forces.suspension)
         self.contact = WheelContact(forces.suspension, contact)
@@ -320,27 +322,10 @@ class ForwardProblem:
         kin = self._desired(t, y, psi, dy, dpsi, target)
         # vertical point forces on the vehicle (suspension, the user's), summed as scalars
         cp, sp = math.cos(psi), math.sin(psi)
-        Fv = Mv = P_ext = 0.0
-        Fp = []
         contact = self.contact
-        dZ = ()
-        if contact.any_airborne:
-            wheels = contact.wheels(t, s, self.n_base, x, y, psi, v, dy, dpsi,
-                                    None if full else self.min_gap)
-            dZ = wheels[2]
-        for k, el in enumerate(self._pf):
-            if k < 2 and contact.airborne[k]:
-                F = wheels[0][k]
-            else:
-                F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
-                if k < 2 and contact.unilateral and not full:  # the lift-off monitor
-                    load = el.preload + F
-                    if load < self.min_load[k]:
-                        self.min_load[k] = load
-            Fp.append(F)
-            Fv += F
-            Mv += el.x_body * F
-            P_ext += F * (dy + el.x_body * cp * dpsi)
+        Fv, Mv, P_ext, Fp, dZ = contact.sum_point_forces(
+            self._pf, self._counts, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp,
+            None if full else self.min_load, None if full else self.min_gap)
         bs = self._b * sp
         # the measured state, the desired motion, the line target, Q and e_f in one buffer
         buf = np.array((x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2) + kin + target
@@ -393,8 +378,7 @@ class ForwardProblem:
                c1, c2, float(sat1), float(sat2), f, Fp[0], Fp[1], cth * fl0 - sth * fl1,
                sth * fl0 + cth * fl1, X_ee, Y_ee, target[0], target[1]) + kin[0:4] + \
             (energy, P_ext, P_f, P_a)
-        heights = wheels[1] if contact.any_airborne else \
-            (self._pf[0].road_input(x, v)[0], self._pf[1].road_input(x, v)[0])
+        heights = contact.heights(t, s, self.n_base, x, y, psi, v, dy, dpsi)
         row = row + (heights[0], heights[1], float(contact.airborne[0]),
                      float(contact.airborne[1]))
         if full == "row":
@@ -666,18 +650,11 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
     if not isinstance(integrator, str) or integrator not in FORWARD_INTEGRATORS:
         raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
                          f"{list(FORWARD_INTEGRATORS)}")
-    prob = ForwardProblem(model, task, controller, interaction, elbow, torque_limits)
     if not isinstance(locate_switches, (bool, np.bool_)):
         raise InputError(f"locate_switches = {locate_switches!r} is invalid: must be True or "
                          "False")
+    prob, s0, y0 = start(model, task, controller, interaction, elbow, torque_limits, y0)
     locate = bool(locate_switches) and prob.torque_limits is not None
-    y0 = np.zeros(4) if y0 is None else as_vector(y0, "y0", 4)
-    s0 = prob.initial_state(y0)
-    try:
-        prob.evaluate(0.0, s0, full=True)
-    except ControllerFault as exc:
-        raise InputError(f"{exc} (the controller must return two finite torques (tau1, tau2) "
-                         "[N m])") from None
     atols = np.array([atol] * 8 + [work_atol] * 3)
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
@@ -690,6 +667,30 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
     wall = time.perf_counter() - start
     return assemble_run(prob, grid, ts, ss, None, status, message, stop_time, switches, wall,
                         integrator, rtol, atol, y0)
+
+
+def start(model: MobileManipulator, task, controller, interaction: bool = True,
+          elbow: int = 1, torque_limits=None, y0=None, contact: str = "bilateral"):
+    """(problem, initial state (11,), y0 (4,)) of a run under ``controller``: the arm on the
+    line at t = 0 with consistent rates, the controller's first answer checked.
+
+    Args: model, task, controller, interaction, elbow, torque_limits: as for
+    :class:`ForwardProblem`; y0: the vehicle's initial (y [m], psi [rad], dy [m/s], dpsi
+    [rad/s]) (zeros by default); contact: "bilateral" or "unilateral".
+
+    Raises:
+        InputError: a controller that fails or returns other than two finite torques at t = 0.
+    """
+    prob = ForwardProblem(model, task, controller, interaction, elbow, torque_limits,
+                          contact=contact)
+    y0 = np.zeros(4) if y0 is None else as_vector(y0, "y0", 4)
+    s0 = prob.initial_state(y0)
+    try:
+        prob.evaluate(0.0, s0, full=True)
+    except ControllerFault as exc:
+        raise InputError(f"{exc} (the controller must return two finite torques (tau1, tau2) "
+                         "[N m])") from None
+    return prob, s0, y0
 
 
 def assemble_run(prob: ForwardProblem, grid, ts, ss, modes, status: str, message: str,

@@ -242,28 +242,10 @@ class ServoProblem:
         e0_, e1_ = aX - aee[0], aY - aee[1]
         # force elements: vertical point forces on the vehicle summed as scalars (force Fv,
         # moment Mv about the CoM, power P_ext), the others as generalized forces
-        Fv = Mv = P_ext = 0.0
-        Fp = []
         contact = self.contact
-        dZ = ()
-        if contact.any_airborne:
-            wheels = contact.wheels(t, s, self.n_base, x, y, psi, v, dy, dpsi,
-                                    None if full else self.min_gap)
-            dZ = wheels[2]
-        for k, (el, counts) in enumerate(zip(self._pf, self._pf_work)):
-            if k < 2 and contact.airborne[k]:
-                F = wheels[0][k]
-            else:
-                F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
-                if k < 2 and contact.unilateral and not full:  # the lift-off monitor
-                    load = el.preload + F
-                    if load < self.min_load[k]:
-                        self.min_load[k] = load
-            Fp.append(F)
-            Fv += F
-            Mv += el.x_body * F
-            if counts:
-                P_ext += F * (dy + el.x_body * cp * dpsi)
+        Fv, Mv, P_ext, Fp, dZ = contact.sum_point_forces(
+            self._pf, self._pf_work, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp,
+            None if full else self.min_load, None if full else self.min_gap)
         F1, F2 = Fp[0], Fp[1]
         Qg = None
         if self._gf:
@@ -353,10 +335,7 @@ class ServoProblem:
         # kinetic and link-gravity potential energy (the vehicle's weight excluded)
         energy = (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
                   - self._weight * y)
-        if contact.any_airborne:
-            heights = wheels[1]
-        else:
-            heights = (self._pf[0].road_input(x, v)[0], self._pf[1].road_input(x, v)[0])
+        heights = contact.heights(t, s, self.n_base, x, y, psi, v, dy, dpsi)
         row = (x, y, psi, th1, th2, v, dy, dpsi, thd1, thd2, 0.0, ydd, psidd, th1dd, th2dd,
                tau1, tau2, f, F1, F2, P_ext, P_f, P_a, rcond,
                c1 * f0 - s1 * f1, s1 * f0 + c1 * f1, n2, X_ee, Y_ee, energy, detS,

@@ -150,5 +150,55 @@ class WheelContact:
                 for i in (0, 1)]
         return loads, gaps
 
+    def sum_point_forces(self, point_forces, counts, t: float, s, first: int, x: float,
+                         y: float, psi: float, v: float, dy: float, dpsi: float, cp: float,
+                         min_load=None, min_gap=None):
+        """The vertical point forces on the vehicle summed as scalars, with the wheels' contact
+        (the right-hand sides' fast path, :mod:`pinmm.formulations`).
+
+        Args:
+            point_forces: the VehiclePointForce elements, the (rear, front) suspension first.
+            counts: per element, whether its power is counted in the external work.
+            t, s, first, x, y, psi, v, dy, dpsi: as for :meth:`wheels`; cp: cos(psi).
+            min_load, min_gap: lists [rear, front] updated with the smallest load [N] of a
+                wheel in contact and gap [m] of an airborne one (the event monitors), or None.
+
+        Returns:
+            (Fv [N], Mv [N m], P_ext [W], forces [N] per element, dZ [m/s] of the state
+            wheels): the sum of the forces, their moment about the CoM before the cos(psi)
+            factor, the power of the counted ones.
+        """
+        Fv = Mv = P_ext = 0.0
+        Fp = []
+        dZ = ()
+        airborne = self.airborne
+        if airborne[0] or airborne[1]:
+            wheels = self.wheels(t, s, first, x, y, psi, v, dy, dpsi, min_gap)
+            dZ = wheels[2]
+        monitor = self.unilateral and min_load is not None
+        for k, (el, count) in enumerate(zip(point_forces, counts)):
+            if k < 2 and airborne[k]:
+                F = wheels[0][k]
+            else:
+                F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
+                if k < 2 and monitor:  # the lift-off monitor
+                    load = el.preload + F
+                    if load < min_load[k]:
+                        min_load[k] = load
+            Fp.append(F)
+            Fv += F
+            Mv += el.x_body * F
+            if count:
+                P_ext += F * (dy + el.x_body * cp * dpsi)
+        return Fv, Mv, P_ext, Fp, dZ
+
+    def heights(self, t: float, s, first: int, x: float, y: float, psi: float, v: float,
+                dy: float, dpsi: float):
+        """(Z1, Z2) [m]: the wheels' heights in {S} (the road's in contact). Args: as for
+        :meth:`wheels`."""
+        if self.airborne[0] or self.airborne[1]:
+            return tuple(self.wheels(t, s, first, x, y, psi, v, dy, dpsi)[1])
+        return tuple(e.road_input(x, v)[0] for e in self.suspension)
+
     def __repr__(self) -> str:
         return f"WheelContact({self.model!r}, airborne={self.airborne})"
