@@ -162,3 +162,29 @@ def test_two_pages_each_see_their_own_changes(browser, server):  # noqa: F811
     finally:
         a.close()
         b.close()
+
+
+@pytest.mark.slow
+def test_exports_download_the_parameters_and_the_curves(browser, server, tmp_path):  # noqa: F811
+    import tomllib
+    page = open_page(browser, server, SMALL)
+    try:
+        box = _row(page, "k2 [N/m]").locator("input.mantine-NumberInput-input")
+        before = _modes_text(page)
+        box.fill("950")
+        page.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
+                               arg=before)
+        with page.expect_download() as info:
+            page.get_by_role("button", name="export parameters (TOML)").click()
+        path = tmp_path / "p.toml"
+        info.value.save_as(path)
+        data = tomllib.loads(path.read_text())
+        assert data["params"]["k2"] == 950.0 and data["params"]["k1"] == 1200.0
+        with page.expect_download() as info:
+            page.get_by_role("button", name="export curves (CSV)").click()
+        path = tmp_path / "c.csv"
+        info.value.save_as(path)
+        lines = path.read_text().splitlines()
+        assert lines[0].startswith("v [m/s],y with interaction [m]") and len(lines) > 300
+    finally:
+        page.close()
