@@ -16,8 +16,7 @@ import numpy as np
 
 from ._checks import as_scalar, as_vector
 from .errors import InputError, ReachError
-from .formulations.forward import assemble_run, result_fields, run_forward
-from .formulations.forward import start as start_forward
+from .formulations.forward import assemble_run, result_fields, run_forward, start_run
 from .formulations.servo import ServoProblem, ServoState, Singular
 from .integrate import IMPASSE_TOL, INTEGRATORS, integrate_servo, stop_reason
 from .paper_scheme import run_paper
@@ -280,8 +279,8 @@ def _simulate_forward(model, task, controller, params, t_end, dt, interaction, e
                           work_atol=work_atol, integrator=integrator, y0=y0,
                           locate_switches=locate_switches)
     else:
-        prob, s0, y0 = start_forward(model, task, controller, interaction, elbow,
-                                     torque_limits, y0, contact="unilateral")
+        prob, s0, y0 = start_run(model, task, controller, interaction, elbow, torque_limits,
+                                 y0, contact="unilateral")
         atols = np.array([atol] * 8 + [work_atol] * 3)
         bar = _progress_bar(grid.size - 1, progress, "exact")
         start = time.perf_counter()

@@ -68,7 +68,7 @@ from ..system.contact import WheelContact
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 
-__all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "run_forward", "start",
+__all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "run_forward", "start_run",
            "assemble_run",
            "FORWARD_INTEGRATORS", "STATE_NAMES", "ROW", "result_fields"]
 
@@ -653,7 +653,7 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
     if not isinstance(locate_switches, (bool, np.bool_)):
         raise InputError(f"locate_switches = {locate_switches!r} is invalid: must be True or "
                          "False")
-    prob, s0, y0 = start(model, task, controller, interaction, elbow, torque_limits, y0)
+    prob, s0, y0 = start_run(model, task, controller, interaction, elbow, torque_limits, y0)
     locate = bool(locate_switches) and prob.torque_limits is not None
     atols = np.array([atol] * 8 + [work_atol] * 3)
     start = time.perf_counter()
@@ -669,7 +669,7 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
                         integrator, rtol, atol, y0)
 
 
-def start(model: MobileManipulator, task, controller, interaction: bool = True,
+def start_run(model: MobileManipulator, task, controller, interaction: bool = True,
           elbow: int = 1, torque_limits=None, y0=None, contact: str = "bilateral"):
     """(problem, initial state (11,), y0 (4,)) of a run under ``controller``: the arm on the
     line at t = 0 with consistent rates, the controller's first answer checked.
