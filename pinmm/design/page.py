@@ -555,7 +555,7 @@ class DesignSession:
                     raise InputError(f"unknown control {name!r}")
             except PinmmError as exc:
                 self.error = str(exc)
-                self._show(self.last)
+                self._show_status()
                 return
             self.error = None
         self.refresh()
@@ -630,11 +630,17 @@ class DesignSession:
                            road=road if isinstance(road, ISO8608Road) else None)
             except PinmmError as exc:
                 self.error = str(exc)
-                self._show(self.last)
+                self._show_status()
                 return None
             self.last = d
             self._show(d)
             return d
+
+    def _show_status(self) -> None:
+        """Send the error line and the banners (not the curves)."""
+        with self._lock:
+            self.status.content = _banner_html(None, self.error, "")
+            self.banner.content = _banner_html(self.last, self.error, self.run_text)
 
     def _show(self, d: DesignPanels | None) -> None:
         self.status.content = _banner_html(None, self.error, "")
@@ -810,7 +816,7 @@ class DesignSession:
                     sd = compute_run(*args)
             except PinmmError as exc:
                 self.run_text = f"time-domain run: {exc}"
-                self._show(self.last)
+                self._show_status()
                 return None
             wall = time.perf_counter() - start
             sd["wall"] = wall
@@ -819,7 +825,7 @@ class DesignSession:
             with self._lock:
                 self._scene_data = sd
                 self._scene_epoch += 1
-            self._show(self.last)
+            self._show_status()
             return sd
 
     def _run_worker(self) -> None:
