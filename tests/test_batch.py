@@ -226,6 +226,8 @@ def test_batch_agrees_with_single_path_sample():
                      elbow=-1, deflection="exact"))
     jobs.append(dict(task=ex1, params=Params(v=0.6, v_f=0.6), t_end=3.0,
                      road=ISO8608Road("B", seed=3, n_harmonics=400)))
+    jobs.append(dict(task=ex1, params=Params(v=0.4, v_f=0.4, m2=3.5, l2=0.75, k2=900.0),
+                     t_end=3.0, y0=[0.002, -0.01, 0.0, 0.05]))  # another model, y0 != 0
     results = _check_against_single(jobs)
     assert results[0].servo_margin[0] == pytest.approx(1.0, rel=1e-14)
     assert results[3].servo_margin is None
@@ -254,6 +256,7 @@ def test_events_and_unsupported_jobs_go_through_simulate():
             dict(task=ex1, params=Params(v=0.3, v_f=0.5), t_end=7.0),         # leaves reach
             dict(task=ex1, params=Params(), t_end=1.0, method="paper"),       # unsupported
             dict(task=ex1, params=Params(), t_end=1.0, integrator="DOP853"),  # unsupported
+            dict(task=ex1, params=Params(), t_end=1.005),                     # uneven grid
             dict(task=ex1, params=Params(v=0.3, v_f=0.3), t_end=1.0)]         # batched
     results = batch.run_batch(jobs)
     statuses = []
