@@ -446,7 +446,8 @@ class ForwardRun:
         controller_dict: its ``to_dict()`` (None for a plain callable); torque_limits:
         (tau1_max, tau2_max) [N m] or None; interaction, elbow, integrator, rtol, atol, y0;
         switches: the located torque-limit switches, each (t [s], joint 1 or 2,
-        "saturated" | "released") (empty unless ``locate_switches``).
+        "saturated" | "released") (empty unless ``locate_switches``); wheel_heights: (N, 2)
+        Z1, Z2 [m] in {S} (the road's while in contact); in_contact: (N, 2) bool.
     """
 
     t: np.ndarray

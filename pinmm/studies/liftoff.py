@@ -65,7 +65,11 @@ class LiftOffMap:
     status: list = field(default_factory=list)
 
     def plot(self, ax=None, **style):
-        """U0 [m] against v [m/s] on a log axis; returns the Axes."""
+        """U0 [m] against v [m/s] on a log axis; returns the Axes.
+
+        ax: a matplotlib Axes to draw on (default a new figure); style: line options (label=
+        sets the legend).
+        """
         if ax is None:
             import matplotlib.pyplot as plt
             _, ax = plt.subplots(figsize=(7, 3.6))

@@ -142,8 +142,9 @@ class WheelContact:
     def state(self, t: float, s, first: int, x: float, y: float, psi: float, v: float,
               dy: float, dpsi: float):
         """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact)):
-        the values of the lift-off and touchdown event functions. Args: as for
-        :meth:`wheels`."""
+        the values of the lift-off and touchdown event functions. Args (as for
+        :meth:`wheels`): t [s], s (the state), first (index of the first wheel height in s),
+        x, y [m], psi [rad], v, dy [m/s], dpsi [rad/s]."""
         F, Z, _ = self.wheels(t, s, first, x, y, psi, v, dy, dpsi)
         loads = [0.0 if self.airborne[i] else self.suspension[i].preload + F[i] for i in (0, 1)]
         gaps = [Z[i] - self.suspension[i].road_input(x, v)[0] if self.airborne[i] else 0.0
@@ -194,8 +195,9 @@ class WheelContact:
 
     def heights(self, t: float, s, first: int, x: float, y: float, psi: float, v: float,
                 dy: float, dpsi: float):
-        """(Z1, Z2) [m]: the wheels' heights in {S} (the road's in contact). Args: as for
-        :meth:`wheels`."""
+        """(Z1, Z2) [m]: the wheels' heights in {S} (the road's in contact). Args (as for
+        :meth:`wheels`): t [s], s (the state), first (index of the first wheel height in s),
+        x, y [m], psi [rad], v, dy [m/s], dpsi [rad/s]."""
         if self.airborne[0] or self.airborne[1]:
             return tuple(self.wheels(t, s, first, x, y, psi, v, dy, dpsi)[1])
         return tuple(e.road_input(x, v)[0] for e in self.suspension)
