@@ -16,8 +16,8 @@ __all__ = ["add_design_arguments", "cli_design", "DESIGN_COMMAND"]
 
 
 def add_design_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``pinmm design``: ``--example`` (1 or 2), ``--port`` (0..65535, 0 any free
-    port; default 8080)."""
+    """Add the options of ``pinmm design`` to ``parser`` (an argparse parser): ``--example``
+    (1 or 2), ``--port`` (0..65535, 0 any free port; default 8080)."""
     parser.add_argument("--example", type=int, choices=(1, 2), default=1,
                         help="the paper's example line to start from (1: Y = 1.2 m, level, "
                              "with the linear panels; 2: Y = 0.35 X + 0.4 m, 3D run only) "
@@ -29,7 +29,14 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
 
 def cli_design(args, out=None, poll: float = 0.25) -> int:
     """Serve the design page, print its URL, serve until Ctrl-C (or the hidden ``--timeout``
-    seconds, for tests), then stop every thread and socket. Returns the exit status."""
+    seconds, for tests), then stop every thread, socket and the worker process.
+
+    Args:
+        args: the parsed options (``example``, ``port``, ``timeout``).
+        out: where the URL line goes (default stdout).
+        poll: how often [s] the loop wakes up to check the timeout.
+
+    Returns the exit status (0 after Ctrl-C)."""
     out = out if out is not None else sys.stdout
     port = getattr(args, "port", 8080)
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:

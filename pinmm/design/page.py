@@ -7,9 +7,10 @@ port is a small guard in front of it (:class:`HostGuard`, also on 127.0.0.1): it
 connection's request head and answers HTTP 403 unless the Host header is
 ``127.0.0.1:PORT`` or ``localhost:PORT`` and any Origin header is ``http://`` one of these
 (a DNS-rebinding page sends its own host name; another site's page sends its own origin);
-otherwise it forwards the connection, bytes both ways, to viser. viser serves its client
-from the installed package (one self-contained ``index.html``): nothing is loaded from the
-internet.
+otherwise it forwards the connection, bytes both ways, to viser. (viser's own port stays
+open on 127.0.0.1 without that check: it is an ephemeral port the page never shows, and
+viser offers no hook to check requests.) viser serves its client from the installed package
+(one self-contained ``index.html``): nothing is loaded from the internet.
 
 Sessions. Every browser tab is its own session: its own controls, panels and 3D scene (viser's
 per-client GUI and scene), so two pages open at once each see their own changes.
@@ -20,8 +21,10 @@ geometry placed by Pinocchio (``pinocchio.updateGeometryPlacements``) at every s
 run, the wheels on the road (``pinmm.viz.scene.wheel_heights``), the road drawn
 ``GROUND_OFFSET`` below its height, the springs (zig-zags from the wheel centres to the axle
 points), the dashed desired line and the end-effector trace, which grows as the animation
-plays. The run (:func:`pinmm.simulate`, 10 s sampled at 0.02 s) is computed in a background
-thread on each change; the old animation keeps playing until the new one is ready.
+plays. The run (:func:`pinmm.simulate`, 10 s sampled at 0.02 s, and the poses of every
+visual) is computed on each change (once a dragged slider has rested 0.15 s) in the page's
+worker process (:mod:`pinmm.design.worker`), so that it does not hold this process's GIL
+against the page's updates; the old animation keeps playing until the new one is ready.
 """
 
 from __future__ import annotations
@@ -107,7 +110,8 @@ class HostGuard:
     has a Host header other than ``127.0.0.1:PORT`` / ``localhost:PORT`` (PORT the guard's
     port), or an Origin header other than ``http://`` one of these, gets ``HTTP/1.1 403`` and
     is closed; the backend never sees it. (viser's HTTP server answers one request per
-    connection, so the first head is the only one.)"""
+    connection, so the first head is the only one.) ``log`` is called with a line for each
+    refused request (default: print it on stderr)."""
 
     def __init__(self, backend_port: int, host: str = "127.0.0.1", port: int = 0,
                  log=None):
@@ -282,16 +286,19 @@ def _bottom(kind: str, size) -> float:
 
 def compute_run(params: Params, task: StraightLine, elbow: int, interaction: bool,
                 contact: str, road) -> dict:
-    """The 3D view's run: :func:`pinmm.simulate` for ``RUN_SECONDS`` sampled at ``RUN_DT``
-    and its :func:`run_scene` (a module-level function, so that a worker process can run
-    it)."""
+    """The 3D view's run: :func:`pinmm.simulate` of ``task`` (a StraightLine in {S}) with
+    ``params``, ``elbow`` (+1 / -1), ``interaction`` (bool), ``contact`` ("unilateral" /
+    "bilateral") and ``road`` (a road profile) for ``RUN_SECONDS`` [s] sampled at ``RUN_DT``
+    [s], and its :func:`run_scene` (a module-level function, so that the worker process can
+    run it)."""
     result = simulate(task, params, t_end=RUN_SECONDS, dt=RUN_DT, interaction=interaction,
                       elbow=elbow, road=road, contact=contact, progress=False)
     return run_scene(result, MobileManipulator(params), road)
 
 
 def run_scene(result, mm: MobileManipulator, road) -> dict:
-    """Everything the 3D view animates for a run, per sample (arrays in {S} [m]):
+    """Everything the 3D view animates for the SimulationResult ``result`` of the
+    MobileManipulator ``mm`` on ``road``, per sample (arrays in {S} [m]):
     ``t`` (N,) [s]; ``x`` (N,) vehicle position; ``geoms`` {name: (positions (N, 3),
     wxyz (N, 4))} of each URDF visual (wheels on the road); ``springs`` {"rear"/"front":
     (N, k, 2) zig-zag points}; ``ee`` (N, 2) end-effector path; ``desired`` (2, 2) ends of
@@ -349,8 +356,10 @@ def run_scene(result, mm: MobileManipulator, road) -> dict:
 
 def params_toml(params: Params, task: StraightLine, *, elbow: int, interaction: bool,
                 contact: str, road: str) -> str:
-    """The page's current inputs as TOML: ``[params]`` (every Params field, SI units, with
-    its unit in a comment), ``[task]`` (alpha [-], beta [m]) and ``[options]``."""
+    """The page's current inputs as TOML: ``[params]`` (every field of ``params``, SI units,
+    with its unit in a comment), ``[task]`` (alpha [-], beta [m] of ``task``) and
+    ``[options]`` (``elbow`` +1 / -1, ``interaction``, ``contact``, ``road`` as shown on the
+    page)."""
     lines = ["# pinmm design: current parameters (SI units)", "[params]"]
     units = Params.units()
     for name, value in params.to_dict().items():
@@ -410,7 +419,21 @@ class DesignSession:
 
     :meth:`set_value` is what a control's event calls: it validates the value, recomputes
     :func:`panels` and sends the new curves, tables and banners, then asks for a new
-    time-domain run in the background."""
+    time-domain run in the background.
+
+    Args:
+        gui, scene: viser's GUI and scene APIs to draw through.
+        example: the paper's example line to start from (1 or 2).
+        camera: the client's camera handle (set to look at the vehicle), or None.
+        downloader: ``downloader(filename, bytes)`` sends an export to the browser, or None.
+        atomic: a context-manager factory grouping each animation frame's messages (the
+            client's ``atomic``), or None.
+        animate: run the animation thread (12 frames/s by default).
+        background: run the time-domain runs in a background thread (else on request, in
+            :meth:`run_now`).
+        fps: animation frames per second.
+        worker: a :class:`pinmm.design.worker.RunWorker` for the runs (None: in-process).
+    """
 
     def __init__(self, gui, scene, *, example: int = 1, camera=None, downloader=None,
                  atomic=None, animate: bool = True, background: bool = True,
@@ -878,7 +901,9 @@ class DesignSession:
 class DesignServer:
     """The design page: viser on an ephemeral loopback port behind a :class:`HostGuard` on
     ``host`` (127.0.0.1), ``port`` (0: any free port). Each connected page is its own
-    :class:`DesignSession`. Use as a context manager or call :meth:`stop`."""
+    :class:`DesignSession`, starting from the paper's ``example`` line (1 or 2) and animating
+    at ``fps`` frames/s; the time-domain runs go to one worker process. Use as a context
+    manager or call :meth:`stop`. Raises ViewerError when viser is not installed."""
 
     def __init__(self, port: int = 8080, example: int = 1, host: str = "127.0.0.1",
                  fps: float = FPS):

@@ -123,7 +123,9 @@ def margin(amplitudes: dict, static_loads) -> np.ndarray:
 
 def lift_off_ranges(speeds, amplitudes: dict, static_loads) -> list[tuple[float, float]]:
     """Speed intervals (v_low, v_high) [m/s] where the linear model predicts a wheel to leave
-    the ground (|N_i| >= N_i* for a wheel i); the ends are linear interpolations of the zero
+    the ground (|N_i| >= N_i* for a wheel i), over the sorted ``speeds`` [m/s], with
+    ``amplitudes["N1"]``, ``["N2"]`` the load amplitudes |N_i| [N] per speed and
+    ``static_loads`` = (N1*, N2*) [N]; the ends are linear interpolations of the zero
     crossings of min_i (N_i* - |N_i|) between grid speeds, or the grid's ends."""
     v = np.asarray(speeds, dtype=float)
     s = np.minimum(static_loads[0] - np.asarray(amplitudes["N1"]),
