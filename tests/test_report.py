@@ -45,6 +45,8 @@ SPEEDS = np.array([0.2, 0.45, 0.7, 0.95])
 #: 0.05 m/s, where the arm leaves its workspace before a wheel lifts, and two table speeds.
 ROAD_SPEEDS = [0.05]
 TABLE_SPEEDS = [0.7, 1.5]
+#: Duration [s] of the fixture's controller-comparison runs (short, to stay fast).
+CONTROL_T_END = 2.0
 CLAIM_IDS = ["N-freq", "N-speed", "E1-y", "E1-psi", "E1-theta1", "E1-theta2", "E1-shift",
              "E2-y", "E2-psi", "E2-theta1", "E2-theta2", "S-y", "S-psi", "S-theta1",
              "S-theta2"]
@@ -86,7 +88,8 @@ def repro(tmp_path_factory):
     for name, text in KEEP.items():
         (out / name).write_text(text)
     return report.reproduce(out, speeds=SPEEDS, progress=False, html=False,
-                            lift_off_speeds=ROAD_SPEEDS, table_speeds=TABLE_SPEEDS)
+                            lift_off_speeds=ROAD_SPEEDS, table_speeds=TABLE_SPEEDS,
+                            control_t_end=CONTROL_T_END)
 
 
 def _rows(text: str) -> dict:
@@ -346,9 +349,9 @@ def test_reproduce_rejects_bad_inputs(tmp_path):
 
 # --------------------------------------------------------------------------- reproduce
 def test_reproduce_writes_every_figure_as_a_valid_png(repro):
-    assert len(report.FIGURE_FILES) == 19
-    assert {report_files.LIFT_OFF_FIGURE, report_files.ISO8608_FIGURE} <= set(
-        report.FIGURE_FILES)
+    assert len(report.FIGURE_FILES) == 20
+    assert {report_files.LIFT_OFF_FIGURE, report_files.ISO8608_FIGURE,
+            report_files.CONTROL_FIGURE} <= set(report.FIGURE_FILES)
     assert report_files.SERVO_MARGIN_FIGURE in report.FIGURE_FILES
     for name in report.FIGURE_FILES:
         path = repro.out_dir / name
@@ -648,7 +651,7 @@ def test_cli_arguments_reach_reproduce(monkeypatch, repro, capsys):
 def test_reproduce_records_its_stages_consistently(repro):
     """Stages and totals agree between the result, numbers.json and report.md (the stages
     run one after another inside the total)."""
-    stages = ("simulations", "linear", "real_roads", "files")
+    stages = ("simulations", "control_queue", "linear", "real_roads", "control", "files")
     assert list(repro.timings) == [*stages, "total"]
     assert sum(repro.timings[s] for s in stages) <= repro.timings["total"] <= repro.wall_time
     nums = json.loads((repro.out_dir / "numbers.json").read_text())
@@ -1198,3 +1201,238 @@ def test_reproduce_rejects_bad_road_speeds(tmp_path):
         report.reproduce(tmp_path, speeds=SPEEDS, progress=False, lift_off_speeds=[-0.1])
     with pytest.raises(InputError, match="table_speeds"):
         report.reproduce(tmp_path, speeds=SPEEDS, progress=False, table_speeds=[])
+
+
+# --------------------------------------------------------------------------- controller comparison
+def _ee(r):
+    """The end effector (N, 2) [m] in {S} of every sample of ``r``, from MODEL.md: {0} at the
+    body point (c, e) of {B}, theta1 from the vehicle's x-axis, theta2 relative to link 1."""
+    p = r.params
+    x, y, psi, th1, th2 = (r.q[:, i] for i in range(5))
+    bx = x + p.c * np.cos(psi) - p.e * np.sin(psi)
+    by = y + p.c * np.sin(psi) + p.e * np.cos(psi)
+    a1, a2 = psi + th1, psi + th1 + th2
+    return np.column_stack([bx + p.l1 * np.cos(a1) + p.l2 * np.cos(a2),
+                            by + p.l1 * np.sin(a1) + p.l2 * np.sin(a2)])
+
+
+def _control_rows(text: str) -> list[list[str]]:
+    section = text.split(f"## {report_markdown.CONTROL_SECTION}")[1].split("\n## ")[0]
+    table = section.split("| example |")[1].split("\n\n")[0]
+    return [[c.strip() for c in line.strip().strip("|").split("|")]
+            for line in table.splitlines()[2:] if line.startswith("| ")]
+
+
+def _control_section(repro) -> str:
+    return repro.report.read_text().split(f"## {report_markdown.CONTROL_SECTION}")[1] \
+        .split("\n## ")[0]
+
+
+def test_closed_form_end_effector_is_the_servo_runs(repro):
+    """The test's own end effector (MODEL.md geometry) lies on the servo runs' targets: the
+    check the recomputations below stand on."""
+    for k in ("ex1_with", "ex2_without"):
+        r = repro.results[k]
+        assert np.max(np.linalg.norm(_ee(r) - r.desired, axis=1)) < 1e-8, k
+
+
+def test_control_runs_are_each_example_controller_interaction_and_limits(repro):
+    """24 runs: Examples 1 and 2, three controllers, with and without interaction, without
+    limits and with 80 % of the servo run's peak |tau_i| (same example and interaction), each
+    as pinmm.simulate gives it for the same inputs."""
+    names = report_definitions.CONTROLLER_NAMES
+    assert len(repro.control) == 2 * 3 * 2 * 2
+    for cr in repro.control.values():
+        r = cr.result
+        assert r.t[-1] == pytest.approx(CONTROL_T_END)
+        servo = repro.results[f"ex{cr.example}_{'with' if cr.interaction else 'without'}"]
+        peaks = [np.max(np.abs(servo.tau1)), np.max(np.abs(servo.tau2))]
+        if cr.limited:
+            np.testing.assert_allclose(cr.torque_limits, [0.8 * p for p in peaks],
+                                       rtol=1e-15)
+            np.testing.assert_allclose(r.torque_limits, cr.torque_limits, rtol=1e-15)
+            assert np.all(np.abs(r.tau1) <= cr.torque_limits[0] * (1 + 1e-12))
+        else:
+            assert cr.torque_limits is None and r.torque_limits is None
+        d = r.controller_dict
+        assert d["kind"] == ("pd_gravity" if cr.controller == "pd_gravity"
+                             else "computed_torque"), cr.key
+        if cr.controller != "pd_gravity":
+            assert d["base"] == {"ct_coupled": "coupled", "ct_kinematic": "kinematic"}[
+                cr.controller]
+        assert cr.controller in names and r.interaction == cr.interaction
+    for key in ("ex1_with_pd_gravity_limited", "ex2_without_ct_kinematic"):
+        cr = repro.control[key]
+        again = simulate(example_task(cr.example), t_end=CONTROL_T_END,
+                         interaction=cr.interaction,
+                         controller=pinmm.control.controller_from_dict(
+                             cr.result.controller_dict),
+                         torque_limits=cr.torque_limits, progress=False)
+        np.testing.assert_array_equal(cr.result.q, again.q)
+        np.testing.assert_array_equal(cr.result.tau1, again.tau1)
+
+
+def test_control_gains_have_the_same_bandwidth_and_the_modes_say_so(repro):
+    """kp = w_n^2, kd = 2 w_n (computed torque) and w_n^2 M_ii, 2 w_n M_ii (PD + gravity, M_ii
+    of the mass matrix at the servo run's initial q), w_n = 2 pi 3 Hz; coupled computed
+    torque's closed loop has two arm modes at exactly f_n with damping 1, and the modes in
+    numbers.json and the report are those pinmm.modes gives."""
+    w = 2 * math.pi * report_definitions.CONTROL_BANDWIDTH_HZ
+    cc = repro.numbers["controller_comparison"]
+    mm = pinmm.MobileManipulator()
+    for cr in repro.control.values():
+        d = cr.result.controller_dict
+        m_ii = np.diag(mm.mass_matrix(repro.results[f"ex{cr.example}_with"].q[0]))[3:]
+        scale = m_ii if cr.controller == "pd_gravity" else np.ones(2)
+        np.testing.assert_allclose(d["kp"], w * w * scale, rtol=1e-12)
+        np.testing.assert_allclose(d["kd"], 2 * w * scale, rtol=1e-12)
+        np.testing.assert_allclose(cc["gains"][f"ex{cr.example}"]["M_ii_kg_m2"], m_ii,
+                                   rtol=1e-12)
+    ct = pinmm.control.ComputedTorque(w * w, 2 * w, base="coupled")
+    md = pinmm.modes(example_task(1), controller=ct)
+    arm = np.argsort(md.natural_frequencies)[-2:]
+    np.testing.assert_allclose(md.natural_frequencies[arm], 3.0, rtol=1e-6)
+    np.testing.assert_allclose(md.damping_ratios[arm], 1.0, atol=1e-4)
+    modes = cc["closed_loop_modes_ex1"]
+    np.testing.assert_allclose(modes["ct_coupled"]["natural_frequencies_hz"],
+                               md.natural_frequencies, rtol=1e-12)
+    section = _control_section(repro)
+    for ck, m in modes.items():
+        line = next(ln for ln in section.splitlines()
+                    if ln.startswith(f"| {report_definitions.CONTROLLER_NAMES[ck]} |"))
+        cells = [c.strip() for c in line.strip("|").split("|")]
+        _assert_numbers(_floats(cells[1]), m["natural_frequencies_hz"], ck)
+        _assert_numbers(_floats(cells[2]), m["damping_ratios"], ck)
+        assert cells[3] == ", ".join(m["dominant"])
+        _assert_numbers(_floats(cells[4]), sorted(m["natural_frequencies_hz"])[-2:], ck)
+
+
+def test_control_table_recomputed_from_the_runs(repro):
+    """Every row of the report's table and numbers.json: RMS and max error over the last
+    min(4 s, run) and RMS along / across the line from the run's q (MODEL.md geometry), peak
+    torques, saturated fraction, the time the line is lost and the status."""
+    nums = json.loads((repro.out_dir / "numbers.json").read_text())["controller_comparison"]
+    rows = _control_rows(repro.report.read_text())
+    assert len(rows) == len(repro.control)
+    names = report_definitions.CONTROLLER_NAMES
+    for cr in repro.control.values():
+        r = cr.result
+        diff = _ee(r) - r.desired
+        e = np.linalg.norm(diff, axis=1)
+        phi = math.atan(example_task(cr.example).alpha)
+        along = diff @ [math.cos(phi), math.sin(phi)]
+        across = diff @ [-math.sin(phi), math.cos(phi)]
+        sel = r.t >= r.t[-1] - min(4.0, r.t[-1]) - 1e-12
+        sat = np.zeros((r.t.size, 2), bool) if r.saturated is None else r.saturated
+        lost = np.flatnonzero(e > 0.01)
+        want = {"rms_m": np.sqrt(np.mean(e[sel] ** 2)), "max_m": np.max(e[sel]),
+                "rms_along_m": np.sqrt(np.mean(along[sel] ** 2)),
+                "rms_across_m": np.sqrt(np.mean(across[sel] ** 2)),
+                "max_abs_tau1_Nm": np.max(np.abs(r.tau1)),
+                "max_abs_tau2_Nm": np.max(np.abs(r.tau2)),
+                "saturated_fraction": np.mean(sat.any(axis=1))}
+        rn = nums["runs"][cr.key]
+        for k, v in want.items():
+            assert rn[k] == pytest.approx(v, rel=1e-9, abs=1e-13), (cr.key, k)
+        assert rn["t_lost_s"] == (None if not lost.size else pytest.approx(r.t[lost[0]]))
+        assert rn["status"] == r.status
+        inter = "with" if cr.interaction else "without"
+        row = next(rw for rw in rows if rw[:3] == [f"Example {cr.example}", inter,
+                                                   names[cr.controller]]
+                   and (rw[3] == "none") == (not cr.limited))
+        if cr.limited:
+            _assert_numbers(_floats(row[3]), cr.torque_limits, cr.key)
+        _assert_numbers([float(x) for x in row[4:11]], list(want.values()), cr.key)
+        assert row[11] == ("never" if not lost.size else row[11])
+        if lost.size:
+            assert float(row[11]) == pytest.approx(r.t[lost[0]], rel=1e-3)
+        assert row[12] == r.status
+
+
+def test_coupled_computed_torque_reproduces_the_servo_run(repro):
+    """Without limits coupled computed torque stays on the line (error < 1e-8 m) and on the
+    servo run's coordinates; numbers.json and the report say the same."""
+    cc = repro.numbers["controller_comparison"]
+    text = _control_section(repro)
+    worst = 0.0
+    for ex in (1, 2):
+        for inter in ("with", "without"):
+            cr = repro.control[f"ex{ex}_{inter}_ct_coupled"]
+            servo = repro.results[f"ex{ex}_{inter}"]
+            n = cr.result.t.size
+            e = np.linalg.norm(_ee(cr.result) - cr.result.desired, axis=1)
+            dq = np.max(np.abs(cr.result.q - servo.q[:n]), axis=0)
+            assert np.max(e) < 1e-8 and np.all(dq < 1e-8), (ex, inter, np.max(e), dq)
+            ch = cc["servo_check"][f"ex{ex}_{inter}"]
+            assert ch["max_error_m"] == pytest.approx(np.max(e), rel=1e-6, abs=1e-15)
+            np.testing.assert_allclose(list(ch["max_dq"].values()), dq[1:], rtol=1e-9,
+                                       atol=1e-15)
+            worst = max(worst, np.max(e))
+    sentence = text.split("**Coupled computed torque reproduces the servo run**")[1]
+    assert _floats(sentence.split(" and its coordinates")[0])[-1] == pytest.approx(
+        worst, rel=1e-2)
+
+
+def test_control_conclusions_follow_from_the_numbers(repro):
+    """The errors the conclusions quote are those of the table's runs (mm), their ratios
+    are recomputed, and the verdict on the limits matches whether every limited run loses
+    the line."""
+    cc = repro.numbers["controller_comparison"]
+    text = _control_section(repro)
+    for inter in ("With", "Without"):
+        para = text.split(f"**{inter} interaction, at the same bandwidth.**")[1] \
+            .split("\n")[0]
+        for ex in (1, 2):
+            part = para.split(f"Example {ex}: ")[1].split("; Example")[0]
+            rn = {ck: cc["runs"][f"ex{ex}_{inter.lower()}_{ck}"]
+                  for ck in report_definitions.CONTROLLER_NAMES}
+            fmt = report_text.fmt
+            c, k, p = (rn[ck]["rms_m"] for ck in ("ct_coupled", "ct_kinematic", "pd_gravity"))
+            assert (f"RMS error {fmt(c, 3)} m" in part) == (c < report_markdown.EXACT_ERROR)
+            assert f"the kinematic base leaves {fmt(1e3 * k, 3)} mm" in part
+            assert f"PD + gravity {fmt(1e3 * p, 3)} mm ({fmt(p / k, 3)} times" in part
+    limited = [cr for cr in repro.control.values() if cr.limited]
+    all_lost = all(np.max(np.linalg.norm(_ee(cr.result) - cr.result.desired, axis=1)) > 0.01
+                   for cr in limited)
+    assert ("Every controller loses the line" in text) == all_lost
+
+
+def test_stored_error_remark_names_the_runs_that_differ(repro):
+    """The report remarks on the runs whose own ee_error differs from the error recomputed
+    from q (and on no others)."""
+    differ = [cr.key for cr in repro.control.values()
+              if np.max(np.abs(cr.result.ee_error - np.linalg.norm(
+                  _ee(cr.result) - cr.result.desired, axis=1))) > 1e-9]
+    text = _control_section(repro)
+    if differ:
+        assert f"differs from the error recomputed from q in {len(differ)} runs" in text
+    else:
+        assert "differs from the error recomputed" not in text
+
+
+def test_control_figure_draws_every_controller_with_and_without_limits(repro):
+    """Two panels (Examples 1 and 2, with interaction), each with the three controllers
+    solid (no limits) and dashed (limits), the errors drawn above the floor."""
+    panels = report_files.control_panels(repro.control)
+    assert list(panels) == ["Example 1", "Example 2"]
+    fig = report_figures.control_error_figure(panels)
+    axes = [ax for ax in fig.axes if ax.lines]
+    assert len(axes) == 2
+    for ax, (name, rows) in zip(axes, panels.items()):
+        assert ax.get_yscale() == "log" and ax.get_title() == name
+        assert len(ax.lines) == 6
+        for line, (ck, limited, t, err) in zip(ax.lines, rows):
+            assert line.get_linestyle() == ("--" if limited else "-")
+            np.testing.assert_array_equal(line.get_ydata(),
+                                          np.maximum(err, report_figures.ERROR_FLOOR))
+            assert line.get_label().startswith(report_definitions.CONTROLLER_NAMES[ck])
+    with pytest.raises(InputError, match="empty"):
+        report_figures.control_error_figure({})
+    with pytest.raises(InputError, match="unknown controller"):
+        report_figures.control_error_figure({"x": [("lqr", False, [0.0], [1.0])]})
+
+
+def test_reproduce_rejects_a_bad_control_t_end(tmp_path):
+    for bad in (0.0, -1.0, math.inf, "ten"):
+        with pytest.raises(InputError, match="control_t_end"):
+            report.reproduce(tmp_path, speeds=SPEEDS, progress=False, control_t_end=bad)

@@ -4,7 +4,9 @@
 the paper's 10 s to where each run stops (``EX2_END_T`` = 14 s at most; both elbow branches,
 with and without interaction: impasse, arm singular or target out of reach), the speed sweep of
 Figs. 13-16 in the time domain and as a linear frequency response (:mod:`pinmm.linear`),
-writes every figure as PNG, the runs as CSV, the sweeps as JSON and a ``report.md`` that sets
+compares the built-in controllers of :mod:`pinmm.control` on Examples 1 and 2 at gains of the
+same closed-loop bandwidth (3 Hz, critically damped; with and without interaction, without
+torque limits and with 80 % of the servo run's peak torques), writes every figure as PNG, the runs as CSV, the sweeps as JSON and a ``report.md`` that sets
 each claim of the paper beside the number this model gives. Nothing is tuned to the paper: the
 model's numbers are reported as they come out.
 
@@ -32,6 +34,8 @@ Modules (one concept each; data flows down the list):
 * :mod:`.definitions` run length, windows, start-up samples, quantities and their display
   (from the signal registry);
 * :mod:`.measures` amplitudes, oscillatory part, crossovers, peaks, extremes, reach margin;
+* :mod:`.controllers` the compared controllers, their gains of one bandwidth and the
+  end-effector error of a run under one;
 * :mod:`.runs` the simulations, sweeps and linear analyses the report needs, on one executor;
 * :mod:`.numbers` the numbers computed from them (``numbers.json``);
 * :mod:`.claims` the paper's claims and how each is judged;

@@ -18,7 +18,9 @@ __all__ = ["T_END", "EX1_WINDOW", "STEADY_WINDOW", "EX2_EARLY", "EX2_LATE", "STA
            "display", "unit", "ROAD_SPEED_RANGE", "ROAD_TABLE_SPEEDS", "LIFT_OFF_SPEEDS",
            "LIFT_OFF_LINEAR_SPEEDS", "LIFT_OFF_REL_TOL", "LIFT_OFF_T_SETTLE", "LIFT_OFF_DT",
            "ISO_SPEEDS", "ISO_CLASSES",
-           "ISO_EXTRA_CLASSES", "ISO_BAND", "LIKELY_P", "speed_grid"]
+           "ISO_EXTRA_CLASSES", "ISO_BAND", "LIKELY_P", "speed_grid", "CONTROL_BANDWIDTH_HZ",
+           "CONTROL_DAMPING", "LIMIT_FRACTION", "CONTROL_WINDOW", "CONTROL_EXAMPLES",
+           "CONTROLLER_NAMES", "LOST_ERROR"]
 
 #: Duration of each example run [s] (the paper's figures span 10 s).
 T_END = 10.0
@@ -67,6 +69,25 @@ ISO_EXTRA_CLASSES = ("F", "G", "H")
 ISO_BAND = (0.05, 10.0)
 #: A lift-off probability P(N1 < 0 or N2 < 0) [-] at or above which lift-off is "likely".
 LIKELY_P = 0.01
+
+#: The controller comparison (MODEL.md "The arm under a controller"): the closed-loop natural
+#: frequency [Hz] of every joint loop (above the vehicle's 1.6 and 2.5 Hz modes) ...
+CONTROL_BANDWIDTH_HZ = 3.0
+#: ... and its damping ratio [-] (critical).
+CONTROL_DAMPING = 1.0
+#: Torque limits of the limited runs: this fraction [-] of the servo run's peak |tau_i| (per
+#: joint, whole run, servo run of the same example and interaction).
+LIMIT_FRACTION = 0.8
+#: The comparison's error window: the last 4 s of each run [s] (the whole run if shorter).
+CONTROL_WINDOW = 4.0
+#: The examples of the controller comparison.
+CONTROL_EXAMPLES = (1, 2)
+#: The compared controllers: key -> name in the report.
+CONTROLLER_NAMES = {"ct_coupled": "computed torque, coupled base",
+                    "ct_kinematic": "computed torque, kinematic base",
+                    "pd_gravity": "PD + gravity"}
+#: An end-effector error [m] above which a run has lost the line (its first time is reported).
+LOST_ERROR = 0.01
 
 
 def speed_grid(n: int, marks=ROAD_TABLE_SPEEDS, lo: float = ROAD_SPEED_RANGE[0],

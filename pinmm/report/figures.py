@@ -1,5 +1,6 @@
 """Figures of the report that :mod:`pinmm.plots` does not draw: the servo margin of Example 2
-run to its end, the lift-off map and the RMS response to ISO 8608 roads. Each function
+run to its end, the lift-off map, the RMS response to ISO 8608 roads and the end-effector
+error under the compared controllers. Each function
 returns a :class:`matplotlib.figure.Figure` built without
 pyplot (rendered with Agg by ``fig.savefig``); labels and units come from the signal registry
 (:data:`pinmm.signals.SIGNALS`)."""
@@ -13,13 +14,16 @@ from matplotlib.figure import Figure
 
 from ..errors import InputError
 from ..signals import SIGNALS
-from .definitions import ISO_CLASSES, LIKELY_P, T_END
+from .definitions import CONTROLLER_NAMES, ISO_CLASSES, LIKELY_P, T_END
 
 __all__ = ["servo_margin_figure", "stop_point", "lift_off_figure", "iso8608_figure",
-           "stopped_spans", "P_FLOOR"]
+           "stopped_spans", "P_FLOOR", "control_error_figure", "ERROR_FLOOR"]
 
 #: Lift-off probabilities below this [-] are drawn at it (a log axis cannot show 0).
 P_FLOOR = 1e-30
+
+#: End-effector errors below this [m] are drawn at it (a log axis cannot show 0).
+ERROR_FLOOR = 1e-16
 
 _COLORS = ("tab:blue", "tab:green", "tab:purple", "tab:orange")
 
@@ -227,4 +231,41 @@ def iso8608_figure(responses: dict, classes=ISO_CLASSES,
              transform=leg.transAxes, fontsize=7)
     fig.suptitle("Random response (linear, stationary) to ISO 8608 roads, Example 1 with "
                  "interaction, v_f = v", fontsize=10)
+    return fig
+
+
+_CONTROL_COLORS = dict(zip(CONTROLLER_NAMES, ("tab:blue", "tab:orange", "tab:green")))
+
+
+def control_error_figure(panels: dict, title: str = "with dynamic interaction") -> Figure:
+    """The end-effector error norm [m] (log axis, values below :data:`ERROR_FLOOR` drawn at
+    it) against t [s], one panel per entry of ``panels`` (panel title -> list of
+    (controller key of :data:`pinmm.report.definitions.CONTROLLER_NAMES`, limited, t (N,)
+    [s], error (N,) [m])): one colour per controller, solid without torque limits, dashed
+    with. ``title`` ends the figure's title.
+
+    Raises:
+        InputError: ``panels`` is empty, or a controller key is unknown.
+    """
+    if not panels:
+        raise InputError("panels is empty: the figure needs at least one panel of runs")
+    bad = sorted({c for rows in panels.values() for c, *_ in rows
+                  if c not in CONTROLLER_NAMES})
+    if bad:
+        raise InputError(f"unknown controller keys {bad}: valid {list(CONTROLLER_NAMES)}")
+    fig = Figure(figsize=(7.5, 3.2 * len(panels)), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True))
+    for ax, (name, rows) in zip(axes, panels.items()):
+        for ck, limited, t, err in rows:
+            ax.semilogy(t, np.maximum(np.asarray(err, dtype=float), ERROR_FLOOR),
+                        color=_CONTROL_COLORS[ck], ls="--" if limited else "-", lw=1.2,
+                        label=CONTROLLER_NAMES[ck] + (", torque limits" if limited else ""))
+        ax.set_title(name, fontsize=10)
+        ax.set_ylabel("end-effector error |e| [m]")
+        ax.set_ylim(bottom=ERROR_FLOOR / 3)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(loc="center right", fontsize=7, framealpha=0.9, ncols=2,
+                  title=f"errors below {ERROR_FLOOR:g} m drawn at it", title_fontsize=7)
+    axes[-1].set_xlabel(SIGNALS["t"].label)
+    fig.suptitle(f"End-effector error under the compared controllers, {title}", fontsize=10)
     return fig

@@ -13,7 +13,8 @@ import numpy as np
 
 from .definitions import ISO_CLASSES, NAMES
 
-__all__ = ["FIGURE_FILES", "SERVO_MARGIN_FIGURE", "LIFT_OFF_FIGURE", "ISO8608_FIGURE",
+__all__ = ["FIGURE_FILES", "CONTROL_FIGURE", "control_panels", "SERVO_MARGIN_FIGURE",
+           "LIFT_OFF_FIGURE", "ISO8608_FIGURE",
            "HTML_FILES", "CSV_RUNS", "REAL_ROADS_JSON", "real_roads_doc", "render",
            "render_jobs", "write_data", "write_numbers",
            "json_default", "remove_stale_html"]
@@ -27,7 +28,10 @@ FIGURE_FILES = (
     + [f"fig{13 + i:02d}_amp_{n}.png" for i, n in enumerate(NAMES)]
     + ["forces_ex1.png", "forces_ex2.png"]
     + ["fig_servo_margin_ex2.png", "fig_lift_off_map.png", "fig_iso8608_rms.png"]
+    + ["fig_control_error.png"]
 )
+#: The end-effector error under the compared controllers (in :data:`FIGURE_FILES`).
+CONTROL_FIGURE = "fig_control_error.png"
 #: The figure of the servo margin of Example 2 run to its end (in :data:`FIGURE_FILES`).
 SERVO_MARGIN_FIGURE = "fig_servo_margin_ex2.png"
 #: The lift-off map (in :data:`FIGURE_FILES`).
@@ -59,8 +63,22 @@ def render(job):
     return None
 
 
+def control_panels(control: dict) -> dict:
+    """The panels of :data:`CONTROL_FIGURE` from the comparison runs ``control`` (key ->
+    :class:`pinmm.report.controllers.ControlRun`): per example ("Example 1", "Example 2") its
+    runs with interaction as (controller key, limited, t [s], error [m]), without limits
+    first."""
+    panels: dict = {}
+    for cr in sorted(control.values(), key=lambda c: (c.example, c.limited)):
+        if cr.interaction:
+            panels.setdefault(f"Example {cr.example}", []).append(
+                (cr.controller, cr.limited, cr.result.t, cr.error))
+    return panels
+
+
 def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
-                end_runs: dict | None = None, real: dict | None = None) -> list:
+                end_runs: dict | None = None, real: dict | None = None,
+                control: dict | None = None) -> list:
     """The :func:`render` jobs of every figure of :data:`FIGURE_FILES` into ``out`` (from the
     example runs ``results``, keys of :data:`pinmm.report.runs.RUNS`, and the ``sweeps``
     "time_with", "time_without", "linear_with", "linear_without") and, with
@@ -69,7 +87,10 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
     end (keys of :data:`pinmm.report.runs.END_RUNS`), whose runs with interaction give
     :data:`SERVO_MARGIN_FIGURE` (no such job without them); ``real`` the real-road analyses
     of :func:`pinmm.report.runs.real_road_runs`, which give :data:`LIFT_OFF_FIGURE` and
-    :data:`ISO8608_FIGURE` (each only when its analyses are there)."""
+    :data:`ISO8608_FIGURE` (each only when its analyses are there); ``control`` the runs of
+    the controller comparison (:func:`pinmm.report.runs.finish_control_runs`), whose runs
+    with interaction give :data:`CONTROL_FIGURE` (:func:`control_panels`; none without
+    them)."""
     jobs = []
     if html:
         jobs += [("export_html", (results[f"ex{k}_with"],), {}, out / f"example{k}.html")
@@ -97,6 +118,9 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
         jobs.append(("iso8608_figure", ({c: real["iso8608"][c] for c in ISO_CLASSES
                                          if c in real["iso8608"]},), {},
                      out / ISO8608_FIGURE))
+    panels = control_panels(control or {})
+    if panels:
+        jobs.append(("control_error_figure", (panels,), {}, out / CONTROL_FIGURE))
     return jobs
 
 

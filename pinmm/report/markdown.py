@@ -6,30 +6,46 @@ run (status, accuracy, extremes and what the start-up samples are), Example 2 ru
 (how each run past 10 s stops), files, notes, timings. Names and units of quantities come from
 the signal registry (:data:`pinmm.signals.SIGNALS`). The section "Real roads: lift-off and
 ISO 8608" (:func:`real_roads_section`) gives the lift-off map and the random response to
-ISO 8608 roads."""
+ISO 8608 roads; "The arm under a controller: comparison" (:func:`control_section`) the
+comparison of the built-in controllers."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 from ..kinematics import SINGULARITY_TOL
 from ..params import Params
 from .claims import TOL_CROSS, TOL_FREQ, TOL_PERCENT
-from .definitions import (DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_LATE, ISO_CLASSES,
+from .controllers import control_key
+from .definitions import (CONTROLLER_NAMES, DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_LATE,
+                          ISO_CLASSES,
                           ISO_EXTRA_CLASSES, LIFT_OFF_DT, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS,
                           NAMES, START_STEPS, STEADY_WINDOW, T_END, display, unit)
-from .files import ISO8608_FIGURE, LIFT_OFF_FIGURE, REAL_ROADS_JSON, SERVO_MARGIN_FIGURE
+from .files import (CONTROL_FIGURE, ISO8608_FIGURE, LIFT_OFF_FIGURE, REAL_ROADS_JSON,
+                    SERVO_MARGIN_FIGURE)
 from .numbers import EXTREMES, ISO_QUANTITIES, LINEAR_AGREEMENT
 from .text import fmt, fmt_percent, markdown_table
 
 __all__ = ["write_report", "why_they_differ", "other_results", "startup_remarks",
            "end_of_example2", "END_SECTION", "extreme_symbol", "extreme_header",
-           "display_units", "REAL_SECTION", "real_roads_section", "stop_kind"]
+           "display_units", "REAL_SECTION", "real_roads_section", "stop_kind",
+           "CONTROL_SECTION", "control_section", "control_conclusions", "STORED_ERROR_TOL",
+           "EXACT_ERROR"]
 
 #: Title of the section on Example 2 run to its end.
 END_SECTION = "Example 2 run to its end"
 #: Title of the section on the lift-off map and ISO 8608 roads.
 REAL_SECTION = "Real roads: lift-off and ISO 8608"
+
+#: Title of the section on the controller comparison.
+CONTROL_SECTION = "The arm under a controller: comparison"
+#: A result's own end-effector error that differs from the recomputed one by more than this
+#: [m] is remarked on.
+STORED_ERROR_TOL = 1e-9
+
+#: A coupled computed-torque RMS error below this [m] is "at the integrator's accuracy".
+EXACT_ERROR = 1e-8
 
 #: Extremes of quantities the paper's scheme computes from its finite-difference estimates.
 _FD_QUANTITIES = ("max_abs_tau1", "max_abs_tau2", "max_abs_traction")
@@ -607,6 +623,9 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
     real = real_roads_section(numbers, params)
     if real:
         lines += [f"## {REAL_SECTION}", ""] + real + [""]
+    control = control_section(numbers)
+    if control:
+        lines += [f"## {CONTROL_SECTION}", ""] + control + [""]
     lines += ["## Files", ""]
     lines += [f"- `{name}`" for name in sorted(files)]
     lines += ["", "## Notes", ""]
@@ -615,3 +634,196 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
               ", ".join(f"{k} {v:.2f} s" for k, v in timings.items()), ""]
     path.write_text("\n".join(lines))
     return path
+
+
+def _ratio_text(a: float, b: float) -> str:
+    """'N times' b / a in words (a the smaller error), or 'n/a'."""
+    return f"{fmt(b / a, 3)} times" if a > 0 and math.isfinite(b / a) else "n/a"
+
+
+def _by(cc: dict, ex: int, inter: bool, ck: str, limited: bool) -> dict | None:
+    return cc["runs"].get(control_key(ex, inter, ck, limited))
+
+
+def _gains_text(cc: dict) -> str:
+    parts = []
+    for ex, g in cc["gains"].items():
+        pd, m = g["pd_gravity"], g["M_ii_kg_m2"]
+        parts.append(f"{ex.replace('ex', 'Example ')}: M_11 = {fmt(m[0])}, M_22 = {fmt(m[1])} "
+                     f"kg m^2, so kp = ({fmt(pd['kp'][0])}, {fmt(pd['kp'][1])}) N m/rad, "
+                     f"kd = ({fmt(pd['kd'][0])}, {fmt(pd['kd'][1])}) N m s/rad")
+    return "; ".join(parts)
+
+
+def _modes_lines(cc: dict) -> list[str]:
+    md = cc.get("closed_loop_modes_ex1")
+    if not md:
+        return ["The closed-loop modes are unavailable (see Notes).", ""]
+    rows = []
+    for ck, m in md.items():
+        f, z = m["natural_frequencies_hz"], m["damping_ratios"]
+        arm = sorted(range(len(f)), key=lambda i: f[i])[-2:]
+        rows.append((CONTROLLER_NAMES[ck], ", ".join(fmt(x) for x in f),
+                     ", ".join(fmt(x) for x in z), ", ".join(m["dominant"]),
+                     ", ".join(fmt(f[i]) for i in arm)))
+    return [markdown_table(rows, (
+        "controller", "closed-loop modes, Example 1 with interaction [Hz]",
+        "damping ratios [-]", "dominant coordinate (kinetic energy)",
+        "arm modes: the two highest [Hz]")), ""]
+
+
+def control_conclusions(cc: dict) -> list[str]:
+    """The conclusions of the controller comparison, each computed from
+    ``numbers["controller_comparison"]`` (:func:`pinmm.report.numbers.control_numbers`):
+    what coupled computed torque (which knows the vehicle's acceleration) buys over the
+    kinematic base and over PD + gravity, whether it reproduces the servo run, and what the
+    torque limits cost."""
+    out = []
+    exs = sorted({rn["example"] for rn in cc["runs"].values()})
+    for inter in (True, False):
+        parts = []
+        for ex in exs:
+            c, k, p = (_by(cc, ex, inter, ck, False) for ck in CONTROLLER_NAMES)
+            if not (c and k and p):
+                continue
+            coupled = (f"coupled computed torque tracks to the integrator's accuracy (RMS "
+                       f"error {fmt(c['rms_m'], 3)} m)" if c["rms_m"] < EXACT_ERROR else
+                       f"coupled computed torque leaves an RMS error of {fmt(c['rms_m'], 3)} m"
+                       f" ({_ratio_text(c['rms_m'], k['rms_m'])} smaller than the kinematic "
+                       "base's)")
+            parts.append(
+                f"Example {ex}: {coupled}; the kinematic base leaves {fmt(1e3 * k['rms_m'], 3)}"
+                f" mm and PD + gravity {fmt(1e3 * p['rms_m'], 3)} mm "
+                f"({_ratio_text(k['rms_m'], p['rms_m'])} the kinematic base's)")
+        if parts:
+            out.append(f"**{'With' if inter else 'Without'} interaction, at the same "
+                       "bandwidth.** " + "; ".join(parts) + ". "
+                       + ("Coupled computed torque knows the vehicle's acceleration, which "
+                          "the arm's own reaction changes; the kinematic base treats it as a "
+                          "disturbance and PD + gravity also lacks the arm's inertia and "
+                          "velocity terms." if inter else
+                          "Without interaction the vehicle moves as it would alone: the "
+                          "coupled base uses its acceleration, the other two feel it as a "
+                          "disturbance."))
+    checks = cc.get("servo_check", {})
+    if checks:
+        worst = max(ch["max_error_m"] for ch in checks.values())
+        dq = [v for ch in checks.values() if ch["max_dq"] for v in ch["max_dq"].values()]
+        out.append("**Coupled computed torque reproduces the servo run** (MODEL.md: on the "
+                   "line it is the servo solution): its largest end-effector error over "
+                   f"every run without limits is {fmt(worst, 3)} m"
+                   + (f" and its coordinates differ from the servo run's by at most "
+                      f"{fmt(max(dq), 3)} (m or rad)" if dq else "")
+                   + " (" + "; ".join(f"{k}: {fmt(ch['max_error_m'], 3)} m"
+                                      for k, ch in checks.items()) + ").")
+    lim = [rn for rn in cc["runs"].values() if rn["limited"]]
+    if lim:
+        lost = [rn for rn in lim if rn["t_lost_s"] is not None]
+        peaks = cc["servo_peaks"]
+        below = [f"{tag} joint {i + 1}: limit {fmt(p['limits_Nm'][i])} N m, steady-state "
+                 f"servo peak {fmt(p['steady_Nm'][i])} N m"
+                 for tag, p in peaks.items() if p["limits_Nm"]
+                 for i in range(2) if p["limits_Nm"][i] < p["steady_Nm"][i]]
+        text = (f"**Torque limits of {fmt(100 * cc['limit_fraction'])} % of the servo "
+                "peak.** ")
+        if len(lost) == len(lim):
+            text += (f"Every controller loses the line (error above "
+                     f"{fmt(1e3 * cc['lost_error_m'])} mm from t = "
+                     f"{fmt(min(rn['t_lost_s'] for rn in lim))} to "
+                     f"{fmt(max(rn['t_lost_s'] for rn in lim))} s) and ends "
+                     f"{fmt(min(rn['rms_m'] for rn in lim), 3)} to "
+                     f"{fmt(max(rn['rms_m'] for rn in lim), 3)} m (RMS) from it, the limits "
+                     f"clipping {fmt(100 * min(rn['saturated_fraction'] for rn in lim), 3)} to "
+                     f"{fmt(100 * max(rn['saturated_fraction'] for rn in lim), 3)} % of the "
+                     "samples: no controller buys back torque the actuators do not have")
+        else:
+            kept = [rn for rn in lim if rn["t_lost_s"] is None]
+            text += ("The line is kept (error below "
+                     f"{fmt(1e3 * cc['lost_error_m'])} mm) by "
+                     + ", ".join(f"{rn['name']} in Example {rn['example']} "
+                                 f"{'with' if rn['interaction'] else 'without'} interaction"
+                                 for rn in kept)
+                     + "; lost by the other " + str(len(lost)) + " limited runs")
+        if below:
+            text += ("; the limits lie below what even the steady servo motion needs ("
+                     + "; ".join(below) + ")")
+        text += ("; the servo runs' peaks lie at t = " + ", ".join(
+            f"{fmt(p['t_whole_s'][0])} / {fmt(p['t_whole_s'][1])} s ({tag})"
+            for tag, p in peaks.items()) + " (tau1 / tau2)")
+        out.append(text + ".")
+    return out
+
+
+def control_section(numbers: dict) -> list[str]:
+    """Lines of the section :data:`CONTROL_SECTION` from ``numbers["controller_comparison"]``
+    (:func:`pinmm.report.numbers.control_numbers`): the gains and the bandwidth, the
+    closed-loop modes of Example 1, the table of every run (per example, interaction,
+    controller and limits: RMS and max error over the window, RMS along / across the line
+    [m], peak |tau1|, |tau2| [N m], the saturated fraction, when the line is lost, status),
+    the conclusions (:func:`control_conclusions`) and a remark when a result's own
+    end-effector error differs from the one recomputed from q. Empty without that key."""
+    cc = numbers.get("controller_comparison")
+    if not cc or not cc["runs"]:
+        return []
+    any_run = next(iter(cc["runs"].values()))
+    g = next(iter(cc["gains"].values()))
+    ct = g["computed_torque"]
+    win = any_run["window_s"]
+    exs = sorted({r["example"] for r in cc["runs"].values()})
+    lines = [
+        f"Examples {' and '.join(str(e) for e in exs)} ({fmt(any_run['t_last_s'])} s, elbow +1) "
+        "with the arm driven by the built-in "
+        "controllers of `pinmm.control` instead of the servo constraint (MODEL.md \"The arm "
+        "under a controller\"), with and without dynamic interaction, without torque limits "
+        f"and with limits of {fmt(100 * cc['limit_fraction'])} % of the servo run's peak "
+        "|tau_i| (per joint, over the whole servo run of the same example and interaction).",
+        "",
+        f"**Same closed-loop bandwidth**: natural frequency f_n = {fmt(cc['bandwidth_hz'])} Hz "
+        f"(w_n = {fmt(g['omega_n_rad_s'])} rad/s), damping ratio {fmt(cc['damping_ratio'])}. "
+        f"Computed torque (both bases): kp = w_n^2 = {fmt(ct['kp'])} 1/s^2, kd = 2 zeta w_n = "
+        f"{fmt(ct['kd'])} 1/s, so each joint error obeys e'' + kd e' + kp e = 0. PD + gravity: "
+        "kp_i = w_n^2 M_ii, kd_i = 2 zeta w_n M_ii, with M_ii the joint-space inertia of joint "
+        "i at the servo run's initial q (the mass matrix's diagonal), so that each joint loop "
+        f"alone has the same w_n and zeta: {_gains_text(cc)}. The joints' inertia coupling and "
+        "the vehicle move the closed-loop modes from there (`pinmm.linear.modes(task, "
+        "controller=...)`):",
+        "",
+    ]
+    lines += _modes_lines(cc)
+    lines += [
+        f"Errors (`{CONTROL_FIGURE}`): the end effector of each sample's q "
+        "(`MobileManipulator.frame_positions`) minus the line target; RMS and max of its norm "
+        f"over the last {fmt(win[1] - win[0])} s (t = {fmt(win[0])} to {fmt(win[1])} s), "
+        "RMS of its components along and across the line (across = +90 deg from its "
+        "direction); peak torques (applied, after the limits), the fraction of samples where "
+        "a limit clips either torque, and the first time the error exceeds "
+        f"{fmt(1e3 * cc['lost_error_m'])} mm, over the whole run.",
+        ""]
+    rows = []
+    for rn in cc["runs"].values():
+        lim = ("none" if rn["torque_limits_Nm"] is None else
+               "/".join(fmt(x) for x in rn["torque_limits_Nm"]))
+        rows.append((f"Example {rn['example']}", "with" if rn["interaction"] else "without",
+                     rn["name"], lim, fmt(rn["rms_m"]), fmt(rn["max_m"]),
+                     fmt(rn["rms_along_m"]), fmt(rn["rms_across_m"]),
+                     fmt(rn["max_abs_tau1_Nm"]), fmt(rn["max_abs_tau2_Nm"]),
+                     fmt(rn["saturated_fraction"]),
+                     "never" if rn["t_lost_s"] is None else fmt(rn["t_lost_s"]), rn["status"]))
+    lines += [markdown_table(rows, (
+        "example", "interaction", "controller", "torque limits tau1/tau2 [N m]",
+        "RMS error [m]", "max error [m]", "RMS along [m]", "RMS across [m]",
+        "peak abs tau1 [N m]", "peak abs tau2 [N m]", "saturated [-]", "line lost at [s]",
+        "status")), ""]
+    lines += [f"- {s}" for s in control_conclusions(cc)]
+    dev = {k: rn["stored_error_deviation_m"] for k, rn in cc["runs"].items()
+           if rn["stored_error_deviation_m"] > STORED_ERROR_TOL}
+    if dev:
+        worst = max(dev, key=dev.get)
+        lines.append(
+            f"- The results' own `ee_error` differs from the error recomputed from q in "
+            f"{len(dev)} runs (" + ", ".join(sorted({'with' if cc['runs'][k]['interaction'] else
+                                                   'without' for k in dev}))
+            + f" interaction; up to {fmt(dev[worst], 3)} m, {worst}): the table uses the "
+            "recomputed error.")
+    lines += ["", "The numbers: `numbers.json`, key `controller_comparison`."]
+    return lines

@@ -9,7 +9,8 @@ peaks and largest samples, and per run its status, accuracy and extremes: whole 
 its value without the start-up samples and over the steady-state window; under
 ``example2_to_end`` how each run of Example 2 past 10 s stops (:func:`end_run_numbers`);
 under ``real_roads`` the lift-off map and the ISO 8608 random response
-(:func:`real_road_numbers`)."""
+(:func:`real_road_numbers`); under ``controller_comparison`` the comparison of the
+built-in controllers (:func:`control_numbers`)."""
 
 from __future__ import annotations
 
@@ -22,16 +23,17 @@ from ..system.model import MobileManipulator
 from ..params import Params
 from ..signals import SIGNALS
 from ..studies import amplitude
-from .definitions import (EX1_WINDOW, EX2_EARLY, EX2_END_T, EX2_LATE, ISO_BAND, ISO_CLASSES,
-                          ISO_EXTRA_CLASSES, LIKELY_P, NAMES, START_STEPS, STEADY_WINDOW,
-                          T_END)
+from .definitions import (CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING, CONTROL_WINDOW,
+                          CONTROLLER_NAMES, EX1_WINDOW, EX2_EARLY, EX2_END_T, EX2_LATE,
+                          ISO_BAND, ISO_CLASSES, ISO_EXTRA_CLASSES, LIKELY_P, LIMIT_FRACTION,
+                          LOST_ERROR, NAMES, START_STEPS, STEADY_WINDOW, T_END)
 from .measures import (change_percent, crossovers, extreme, largest_sample, local_peaks,
                        oscillation, reach_margin, vehicle_natural_frequencies, window_amplitude)
 from .text import short_reason
 
 __all__ = ["compute_numbers", "run_numbers", "run_extremes", "end_run_numbers", "EXTREMES",
            "real_road_numbers", "ISO_QUANTITIES", "LINEAR_AGREEMENT", "speed_index",
-           "long_wave_fraction"]
+           "long_wave_fraction", "control_run_numbers", "control_numbers"]
 
 #: The random-response outputs of the ISO 8608 table and figure (names of
 #: ``RandomResponse.rms``, units from the signal registry).
@@ -325,3 +327,90 @@ def compute_numbers(params: Params, results: dict, sweeps: dict,
     if real:
         n["real_roads"] = real_road_numbers(real)
     return n
+
+
+def control_run_numbers(cr) -> dict:
+    """The numbers of one comparison run ``cr`` (:class:`pinmm.report.controllers.ControlRun`,
+    SI: m, N m, s): over the window of the last :data:`CONTROL_WINDOW` s (the whole run if
+    shorter; ``window_s``) the RMS and maximum of the end-effector error norm and the RMS of
+    its components along and across the line (recomputed from q); over the whole run the
+    largest error, the peak |tau1|, |tau2| (applied), the fraction of samples where a limit
+    clips either torque (``saturated_fraction``) and each (``saturated_fraction_joints``),
+    the first time the error exceeds :data:`LOST_ERROR` (``t_lost_s``, None if never), the
+    status, and ``stored_error_deviation_m``, the largest difference between the result's
+    own ``ee_error`` and the recomputed error."""
+    r = cr.result
+    t = np.asarray(r.t, dtype=float)
+    window = min(CONTROL_WINDOW, float(t[-1] - t[0]))
+    sel = t >= t[-1] - window - 1e-12
+    e, el = cr.error[sel], cr.error_line[sel]
+    sat = (np.zeros((t.size, 2), dtype=bool) if r.saturated is None
+           else np.asarray(r.saturated, dtype=bool))
+    lost = np.flatnonzero(cr.error > LOST_ERROR)
+    return {
+        "example": int(cr.example), "interaction": bool(cr.interaction),
+        "controller": cr.controller, "name": CONTROLLER_NAMES[cr.controller],
+        "description": r.controller, "limited": bool(cr.limited),
+        "torque_limits_Nm": None if cr.torque_limits is None else [float(x) for x in
+                                                                  cr.torque_limits],
+        "status": r.status, "message": r.message, "t_last_s": float(t[-1]),
+        "window_s": [float(t[-1] - window), float(t[-1])],
+        "rms_m": float(np.sqrt(np.mean(e * e))), "max_m": float(np.max(e)),
+        "rms_along_m": float(np.sqrt(np.mean(el[:, 0] ** 2))),
+        "rms_across_m": float(np.sqrt(np.mean(el[:, 1] ** 2))),
+        "max_error_whole_m": float(np.max(cr.error)),
+        "max_abs_tau1_Nm": float(np.max(np.abs(r.tau1))),
+        "max_abs_tau2_Nm": float(np.max(np.abs(r.tau2))),
+        "saturated_fraction": float(np.mean(sat.any(axis=1))),
+        "saturated_fraction_joints": [float(x) for x in sat.mean(axis=0)],
+        "t_lost_s": float(t[lost[0]]) if lost.size else None,
+        "stored_error_deviation_m": float(np.max(np.abs(np.asarray(r.ee_error) - cr.error))),
+    }
+
+
+def _servo_check(cr, servo) -> dict:
+    """How far coupled computed torque ``cr`` is from the servo run ``servo`` (SI)."""
+    r = cr.result
+    n = min(r.t.size, servo.t.size)
+    same = bool(np.allclose(r.t[:n], servo.t[:n], rtol=0.0, atol=1e-9))
+    dq = np.abs(r.q[:n, 1:] - servo.q[:n, 1:]) if same else None
+    return {"max_error_m": float(np.max(cr.error)),
+            "max_dq": None if dq is None else {k: float(np.max(dq[:, i])) for i, k in
+                                               enumerate(NAMES)},
+            "max_dtau_Nm": None if not same else float(np.max(np.abs(
+                np.column_stack([r.tau1[:n] - servo.tau1[:n], r.tau2[:n] - servo.tau2[:n]])))),
+            "samples": int(n)}
+
+
+def control_numbers(runs: dict, gains: dict, results: dict, modes: dict | None = None) -> dict:
+    """``numbers["controller_comparison"]`` (SI) from the comparison ``runs`` (key ->
+    :class:`pinmm.report.controllers.ControlRun`), their ``gains`` (per example,
+    :func:`pinmm.report.controllers.bandwidth_gains`), the servo runs ``results`` (keys of
+    :data:`pinmm.report.runs.RUNS`) and the closed-loop ``modes`` of Example 1
+    (:func:`pinmm.report.runs.control_modes`, or None): the bandwidth [Hz], damping ratio,
+    limit fraction and window [s]; the gains; per servo run its peak |tau_i| over the whole
+    run (and its time [s]) and over the steady-state window and the limits [N m];
+    :func:`control_run_numbers` of every run under ``runs``; under ``servo_check`` per
+    example and interaction how far coupled computed torque without limits is from the servo
+    run (largest error [m], largest coordinate and torque differences)."""
+    out: dict = {"bandwidth_hz": CONTROL_BANDWIDTH_HZ, "damping_ratio": CONTROL_DAMPING,
+                 "limit_fraction": LIMIT_FRACTION, "window_s": CONTROL_WINDOW,
+                 "lost_error_m": LOST_ERROR, "gains": gains, "closed_loop_modes_ex1": modes,
+                 "servo_peaks": {}, "runs": {}, "servo_check": {}}
+    for cr in runs.values():
+        tag = f"ex{cr.example}_{'with' if cr.interaction else 'without'}"
+        if tag not in out["servo_peaks"]:
+            s = results[tag]
+            out["servo_peaks"][tag] = {
+                "whole_Nm": [float(np.max(np.abs(s.tau1))), float(np.max(np.abs(s.tau2)))],
+                "t_whole_s": [extreme(s.tau1, s.t, "max_abs")[1],
+                              extreme(s.tau2, s.t, "max_abs")[1]],
+                "steady_Nm": [extreme(s.tau1, s.t, "max_abs", *STEADY_WINDOW)[0],
+                              extreme(s.tau2, s.t, "max_abs", *STEADY_WINDOW)[0]],
+                "limits_Nm": None}
+        if cr.torque_limits is not None:
+            out["servo_peaks"][tag]["limits_Nm"] = [float(x) for x in cr.torque_limits]
+        out["runs"][cr.key] = control_run_numbers(cr)
+        if cr.controller == "ct_coupled" and not cr.limited:
+            out["servo_check"][tag] = _servo_check(cr, results[tag])
+    return out

@@ -4,6 +4,7 @@ analysis, numbers and claims, figures and data files, numbers.json and report.md
 
 from __future__ import annotations
 
+import math
 import os
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -17,9 +18,11 @@ from .claims import build_claims
 from .files import remove_stale_html, render, render_jobs, write_data, write_numbers
 from .markdown import write_report
 from .numbers import compute_numbers
-from .definitions import LIFT_OFF_SPEEDS, ROAD_TABLE_SPEEDS
-from .runs import (check_road_speeds, check_speeds, coupled_modes, linear_modes, linear_sweeps,
-                   log, real_road_runs, run_simulations)
+from .definitions import LIFT_OFF_SPEEDS, ROAD_TABLE_SPEEDS, T_END
+from .numbers import control_numbers
+from .runs import (check_road_speeds, check_speeds, control_modes, coupled_modes,
+                   finish_control_runs, linear_modes, linear_sweeps, log, real_road_runs,
+                   run_simulations, start_control_runs)
 
 __all__ = ["reproduce", "ReproduceResult"]
 
@@ -49,6 +52,9 @@ class ReproduceResult:
             "table_speeds" [m/s], "lift_off" (the four
             :class:`pinmm.studies.liftoff.LiftOffMap`) and "iso8608" (class ->
             :class:`pinmm.linear.RandomResponse`).
+        control: the runs of the controller comparison (key ->
+            :class:`pinmm.report.controllers.ControlRun`, keys of
+            :func:`pinmm.report.controllers.control_key`), empty when not run.
     """
 
     out_dir: Path
@@ -64,6 +70,7 @@ class ReproduceResult:
     wall_time: float = 0.0
     end_runs: dict = field(default_factory=dict)
     real: dict = field(default_factory=dict)
+    control: dict = field(default_factory=dict)
 
     def __repr__(self) -> str:
         return (f"ReproduceResult(out_dir={str(self.out_dir)!r}, files={len(self.files)}, "
@@ -72,7 +79,7 @@ class ReproduceResult:
 
 def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Executor | None = None,
               progress: bool = True, html: bool = True, *, lift_off_speeds=None,
-              table_speeds=None) -> ReproduceResult:
+              table_speeds=None, control_t_end: float | None = T_END) -> ReproduceResult:
     """Reproduce the paper's Section VI into ``out_dir``.
 
     Runs Examples 1 and 2 with and without interaction (10 s, exact method; Example 1 also with
@@ -82,7 +89,10 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
     (v_f = v) with and without interaction, the linear sweep of :mod:`pinmm.linear`, and the
     real roads: the lift-off map of Example 1 (v_f = v, 0.05-1.5 m/s; linear and time domain,
     with and without interaction) and the random response to ISO 8608 classes A-E (and F-H
-    for the onset of lift-off) with interaction.
+    for the onset of lift-off) with interaction, and the controller comparison: Examples 1
+    and 2 under the three built-in controllers (:mod:`pinmm.control`) at gains of the same
+    closed-loop bandwidth, with and without interaction and torque limits
+    (:mod:`pinmm.report.controllers`, ``fig_control_error.png``).
     Writes the figures (:data:`pinmm.report.FIGURE_FILES`), ``ex{1,2}_{with,without}.csv``,
     ``sweep.json``, ``real_roads.json``, ``numbers.json``, ``report.md`` and, with
     ``html``, ``example1.html`` /
@@ -105,6 +115,8 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
             1.5 m/s); the table speeds are always added.
         table_speeds: speeds [m/s] of the real-road tables (default
             :data:`pinmm.report.definitions.ROAD_TABLE_SPEEDS`: 0.3, 0.7, 1, 1.5 m/s).
+        control_t_end: duration [s] of the controller comparison's runs (default ``T_END``
+            = 10 s; a shorter one for a quick check), or None to leave the comparison out.
 
     Returns:
         A :class:`ReproduceResult`.
@@ -116,6 +128,15 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
     speeds = check_speeds(speeds)
     lift_off_speeds = check_road_speeds(lift_off_speeds, "lift_off_speeds", LIFT_OFF_SPEEDS)
     table_speeds = check_road_speeds(table_speeds, "table_speeds", ROAD_TABLE_SPEEDS)
+    if control_t_end is not None:
+        try:
+            control_t_end = float(control_t_end)
+        except (TypeError, ValueError):
+            raise InputError(f"control_t_end = {control_t_end!r} [s] is invalid: must be a "
+                             "duration > 0 s or None") from None
+        if not (control_t_end > 0 and math.isfinite(control_t_end)):
+            raise InputError(f"control_t_end = {control_t_end!r} s is invalid: must be finite "
+                             "and > 0 s (or None)")
     out = Path(out_dir)
     if not out.is_dir():  # reproduce makes its own folder, one level: the parent must exist
         with output_path(out, "output folder"):
@@ -132,14 +153,14 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
     try:
         return _reproduce(out, params, speeds, pool, progress, html, start,
-                          (lift_off_speeds, table_speeds))
+                          (lift_off_speeds, table_speeds), control_t_end)
     finally:
         if own and pool is not None:
             pool.shutdown()
 
 
 def _reproduce(out: Path, params, speeds, pool, progress, html, start,
-               road_speeds) -> ReproduceResult:
+               road_speeds, control_t_end) -> ReproduceResult:
     timings: dict = {}
     files: dict = {}
 
@@ -147,6 +168,13 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     t0 = time.perf_counter()
     results, end_runs, sweeps, notes = run_simulations(params, speeds, pool, progress)
     timings["simulations"] = time.perf_counter() - t0
+
+    # the controller comparison needs the servo runs' peaks: queued now, collected after the
+    # real roads (its runs go first on the pool)
+    t0 = time.perf_counter()
+    pending = (start_control_runs(params, results, pool, control_t_end, progress)
+               if control_t_end is not None else None)
+    timings["control_queue"] = time.perf_counter() - t0
 
     # 2. linear analysis
     t0 = time.perf_counter()
@@ -163,10 +191,24 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     notes += real_notes
     timings["real_roads"] = time.perf_counter() - t0
 
+    # 3b. the controller comparison: its runs and the closed-loop modes of Example 1
+    t0 = time.perf_counter()
+    control: dict = {}
+    if pending is not None:
+        control, control_notes = finish_control_runs(pending)
+        notes += control_notes
+        cmodes, cmodes_note = control_modes(params, pending["gains"]["ex1"])
+        if cmodes_note:
+            notes.append(cmodes_note)
+    timings["control"] = time.perf_counter() - t0
+
     # 4. numbers and claims
     numbers = compute_numbers(params, results, sweeps, end_runs, real)
     numbers["linear_modes"] = lin_modes
     numbers["coupled_modes"] = cm
+    if pending is not None:
+        numbers["controller_comparison"] = control_numbers(control, pending["gains"], results,
+                                                           cmodes)
     lf = lv = None
     if lin_modes is not None:
         lf, lv = lin_modes["natural_frequencies_hz"], lin_modes["critical_speeds_m_s"]
@@ -178,7 +220,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     if not html:
         notes.append("HTML animations not requested (html=False)")
     jobs = render_jobs(out, results, sweeps, numbers["critical_speeds_m_s"], html, end_runs,
-                       real)
+                       real, control)
     log(progress, f"{len(jobs)} figures{' and animations' if html else ''} into {out}")
     futs = [pool.submit(render, j) for j in jobs] if pool else None
     files.update(write_data(out, results, sweeps, numbers, real))
@@ -216,4 +258,4 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     return ReproduceResult(out_dir=out, report=out / "report.md", files=files, results=results,
                            sweeps=sweeps, numbers=numbers, claims=claims, notes=notes,
                            removed=removed, timings=timings, wall_time=wall,
-                           end_runs=end_runs, real=real)
+                           end_runs=end_runs, real=real, control=control)

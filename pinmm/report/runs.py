@@ -17,17 +17,21 @@ from ..linear import modes, random_response
 from ..params import Params
 from ..road import ISO8608Road
 from ..simulate import simulate
+from ..system.model import MobileManipulator
 from ..studies import sweep
 from ..studies.liftoff import lift_off_map
 from ..tasks import example_task
-from .definitions import (DEFAULT_SPEEDS, EX2_END_T, ISO_BAND, ISO_CLASSES, ISO_EXTRA_CLASSES,
-                          ISO_SPEEDS, LIFT_OFF_DT, LIFT_OFF_LINEAR_SPEEDS, LIFT_OFF_REL_TOL,
-                          LIFT_OFF_SPEEDS, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS, ROAD_TABLE_SPEEDS,
-                          T_END, speed_grid)
+from .controllers import (ControlRun, bandwidth_gains, comparison_controllers, control_key,
+                          end_effector_error)
+from .definitions import (CONTROL_EXAMPLES, DEFAULT_SPEEDS, EX2_END_T, ISO_BAND, ISO_CLASSES,
+                          ISO_EXTRA_CLASSES, ISO_SPEEDS, LIFT_OFF_DT, LIFT_OFF_LINEAR_SPEEDS,
+                          LIFT_OFF_REL_TOL, LIFT_OFF_SPEEDS, LIFT_OFF_T_SETTLE, LIMIT_FRACTION,
+                          LINEAR_SPEEDS, ROAD_TABLE_SPEEDS, T_END, speed_grid)
 
 __all__ = ["RUNS", "END_RUNS", "check_speeds", "log", "run_example", "run_to_end",
            "run_simulations", "linear_sweeps", "linear_modes", "coupled_modes",
-           "check_road_speeds", "real_road_runs"]
+           "check_road_speeds", "real_road_runs", "servo_peaks", "control_jobs", "run_control",
+           "start_control_runs", "finish_control_runs", "control_modes"]
 
 #: The example runs, key: (example, interaction, method).
 RUNS = {
@@ -246,3 +250,95 @@ def real_road_runs(params: Params, pool: Executor | None, lift_off_speeds=None,
         if threads is not None:
             threads.shutdown()
     return real, notes
+
+
+def servo_peaks(result) -> list[float]:
+    """[max |tau1|, max |tau2|] [N m] of a run over all its samples."""
+    return [float(np.max(np.abs(result.tau1))), float(np.max(np.abs(result.tau2)))]
+
+
+def control_jobs(params: Params, results: dict, t_end: float = T_END) -> tuple[dict, dict]:
+    """(gains, jobs) of the controller comparison for ``params``: per example of
+    :data:`CONTROL_EXAMPLES` ("ex1", "ex2") the gains of
+    :func:`pinmm.report.controllers.bandwidth_gains` at the initial q of its servo run
+    ``results["ex{k}_with"]``, and one :func:`run_control` job per (example, interaction,
+    controller, limits): ``t_end`` [s], with the torque limits
+    :data:`LIMIT_FRACTION` times :func:`servo_peaks` of the servo run of the same example and
+    interaction (``results["ex{k}_with"]`` / ``["ex{k}_without"]``), or none. Job keys:
+    :func:`pinmm.report.controllers.control_key`."""
+    model = MobileManipulator(params)
+    gains, jobs = {}, {}
+    for ex in CONTROL_EXAMPLES:
+        g = bandwidth_gains(model, results[f"ex{ex}_with"].q[0])
+        gains[f"ex{ex}"] = g
+        controllers = comparison_controllers(g)
+        for inter in (True, False):
+            peaks = servo_peaks(results[f"ex{ex}_{'with' if inter else 'without'}"])
+            limits = tuple(LIMIT_FRACTION * p for p in peaks)
+            for ck, c in controllers.items():
+                for limited in (False, True):
+                    key = control_key(ex, inter, ck, limited)
+                    jobs[key] = (key, ex, inter, ck, c, limits if limited else None, params,
+                                 float(t_end))
+    return gains, jobs
+
+
+def run_control(job) -> ControlRun:
+    """One run of :func:`control_jobs`: ``job`` = (key, example, interaction, controller key,
+    controller, torque limits [N m] or None, params, t_end [s]); elbow branch +1, the
+    end-effector error recomputed from the run's q
+    (:func:`pinmm.report.controllers.end_effector_error`)."""
+    key, ex, inter, ck, controller, limits, params, t_end = job
+    task = example_task(ex)
+    r = simulate(task, params, t_end=t_end, interaction=inter, elbow=1, controller=controller,
+                 torque_limits=limits, progress=False)
+    ee, err, line = end_effector_error(MobileManipulator(params), task, r)
+    return ControlRun(key=key, example=ex, interaction=inter, controller=ck,
+                      limited=limits is not None, torque_limits=limits, result=r, ee=ee,
+                      error=err, error_line=line)
+
+
+def start_control_runs(params: Params, results: dict, pool: Executor | None,
+                       t_end: float = T_END, progress: bool = False) -> dict:
+    """Queue the comparison runs of :func:`control_jobs` on ``pool`` (``progress``: a message
+    on stderr); returns the pending work for :func:`finish_control_runs` ("gains", "jobs",
+    "futures": key -> future, empty without a pool)."""
+    gains, jobs = control_jobs(params, results, t_end)
+    log(progress, f"controller comparison: {len(jobs)} runs of {t_end:g} s")
+    futures = {k: pool.submit(run_control, j) for k, j in jobs.items()} if pool else {}
+    return {"gains": gains, "jobs": jobs, "futures": futures}
+
+
+def finish_control_runs(pending: dict) -> tuple[dict, list]:
+    """(runs, notes): key -> :class:`pinmm.report.controllers.ControlRun` of the pending work
+    of :func:`start_control_runs` (run here where no pool took them), and a note per run
+    that did not finish or failed (a failed run is left out)."""
+    runs, notes = {}, []
+    for k, job in pending["jobs"].items():
+        try:
+            fut = pending["futures"].get(k)
+            runs[k] = fut.result() if fut is not None else run_control(job)
+        except Exception as exc:  # another engineer's module: report it, do not crash
+            notes.append(f"the controller run {k} failed ({type(exc).__name__}: {exc})")
+            continue
+        r = runs[k].result
+        if not r.finished:
+            notes.append(f"controller run {k} stopped at t = {r.t[-1]:.4g} s ({r.status}: "
+                         f"{r.message})")
+    return runs, notes
+
+
+def control_modes(params: Params, gains: dict) -> tuple[dict | None, str | None]:
+    """(modes, None): per controller key the closed-loop modes of Example 1 with interaction
+    under it at ``gains`` (:func:`pinmm.linear.modes` with ``controller``): natural
+    frequencies [Hz], damping ratios [-], dominant coordinate; or (None, note) on failure."""
+    out = {}
+    try:
+        for ck, c in comparison_controllers(gains).items():
+            md = modes(example_task(1), params, interaction=True, controller=c)
+            out[ck] = {"natural_frequencies_hz": [float(f) for f in md.natural_frequencies],
+                       "damping_ratios": [float(z) for z in md.damping_ratios],
+                       "dominant": list(md.dominant), "label": md.label}
+    except Exception as exc:  # another engineer's module: report it, do not crash
+        return None, f"the closed-loop modes failed ({type(exc).__name__}: {exc})"
+    return out, None

@@ -1,0 +1,98 @@
+"""The controllers of the report's comparison (MODEL.md, "The arm under a controller") at
+gains of the same closed-loop bandwidth, and the end-effector error of a run under one.
+
+Gains: natural frequency w_n = 2 pi :data:`CONTROL_BANDWIDTH_HZ` [rad/s], damping ratio
+zeta = :data:`CONTROL_DAMPING`. Computed torque (both bases) makes each joint's error obey
+e'' + kd e' + kp e = 0, so kp = w_n^2 [1/s^2], kd = 2 zeta w_n [1/s]. PD + gravity acts on
+the arm's inertia: kp_i = w_n^2 M_ii [N m/rad], kd_i = 2 zeta w_n M_ii [N m s/rad] with M_ii
+the joint-space inertia [kg m^2] of joint i at the operating point (the diagonal of
+:meth:`pinmm.MobileManipulator.mass_matrix` at the servo run's initial q), so that each joint
+loop alone (the other joint and the vehicle held) has the same w_n and zeta. The coupling of
+the joints and the vehicle moves the closed-loop modes from there; :func:`pinmm.linear.modes`
+gives them (:func:`pinmm.report.runs.control_modes`)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..control import ComputedTorque, PDGravity
+from ..system.model import MobileManipulator
+from .definitions import CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING
+
+__all__ = ["bandwidth_gains", "comparison_controllers", "ControlRun", "end_effector_error",
+           "control_key"]
+
+
+def bandwidth_gains(model: MobileManipulator, q0, f_n: float = CONTROL_BANDWIDTH_HZ,
+                    zeta: float = CONTROL_DAMPING) -> dict:
+    """The gains of the comparison for the configuration ``q0`` (5,) [m, m, rad, rad, rad] of
+    ``model``: ``f_n_hz`` [Hz], ``omega_n_rad_s`` [rad/s], ``damping_ratio`` [-], ``q0``,
+    ``M_ii_kg_m2`` (the joint-space inertias of theta1, theta2 at q0 [kg m^2]),
+    ``computed_torque`` {"kp" [1/s^2], "kd" [1/s]} and ``pd_gravity`` {"kp" [N m/rad] and
+    "kd" [N m s/rad], one per joint}."""
+    w = 2.0 * math.pi * float(f_n)
+    m_ii = np.diag(model.mass_matrix(np.asarray(q0, dtype=float)))[3:5]
+    return {"f_n_hz": float(f_n), "omega_n_rad_s": w, "damping_ratio": float(zeta),
+            "q0": [float(x) for x in q0], "M_ii_kg_m2": [float(m) for m in m_ii],
+            "computed_torque": {"kp": w * w, "kd": 2.0 * zeta * w},
+            "pd_gravity": {"kp": [w * w * float(m) for m in m_ii],
+                           "kd": [2.0 * zeta * w * float(m) for m in m_ii]}}
+
+
+def comparison_controllers(gains: dict) -> dict:
+    """The controllers of :data:`pinmm.report.definitions.CONTROLLER_NAMES` (key ->
+    controller of :mod:`pinmm.control`) at ``gains`` (:func:`bandwidth_gains`)."""
+    ct, pd = gains["computed_torque"], gains["pd_gravity"]
+    return {"ct_coupled": ComputedTorque(ct["kp"], ct["kd"], base="coupled"),
+            "ct_kinematic": ComputedTorque(ct["kp"], ct["kd"], base="kinematic"),
+            "pd_gravity": PDGravity(pd["kp"], pd["kd"])}
+
+
+def control_key(example: int, interaction: bool, controller: str, limited: bool) -> str:
+    """The key of one comparison run, e.g. "ex1_with_ct_coupled_limited"."""
+    return (f"ex{example}_{'with' if interaction else 'without'}_{controller}"
+            + ("_limited" if limited else ""))
+
+
+def end_effector_error(model: MobileManipulator, task, result) -> tuple:
+    """(ee (N, 2), error (N,), error_line (N, 2)) [m] of ``result`` recomputed from its
+    coordinates: the end effector of each sample's q by
+    :meth:`MobileManipulator.frame_positions` in {S}, its distance from ``result.desired``,
+    and ee - desired along and across the line ``task`` (a :class:`pinmm.StraightLine`;
+    across = +90 deg from its direction)."""
+    ee = np.array([model.frame_positions(q)["end_effector"] for q in result.q],
+                  dtype=float).reshape(-1, 2)
+    diff = ee - np.asarray(result.desired, dtype=float)
+    c, s = task.direction
+    line = np.column_stack([diff[:, 0] * c + diff[:, 1] * s, -diff[:, 0] * s + diff[:, 1] * c])
+    return ee, np.linalg.norm(diff, axis=1), line
+
+
+@dataclass
+class ControlRun:
+    """One run of the comparison.
+
+    Attributes:
+        key: :func:`control_key`; example: 1 or 2; interaction: with (True) or without the
+            arm's reaction on the vehicle; controller: a key of
+            :data:`pinmm.report.definitions.CONTROLLER_NAMES`; limited: with torque limits.
+        torque_limits: (tau1_max, tau2_max) [N m] or None.
+        result: the :class:`pinmm.SimulationResult`.
+        ee, error, error_line: the end effector in {S} (N, 2), its error norm (N,) and the
+            error along / across the line (N, 2) [m], recomputed from ``result.q``
+            (:func:`end_effector_error`).
+    """
+
+    key: str
+    example: int
+    interaction: bool
+    controller: str
+    limited: bool
+    torque_limits: tuple | None
+    result: object
+    ee: np.ndarray
+    error: np.ndarray
+    error_line: np.ndarray
