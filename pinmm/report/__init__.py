@@ -6,9 +6,10 @@ with and without interaction: impasse, arm singular or target out of reach), the
 Figs. 13-16 in the time domain and as a linear frequency response (:mod:`pinmm.linear`),
 compares the built-in controllers of :mod:`pinmm.control` on Examples 1 and 2 at gains of the
 same closed-loop bandwidth (3 Hz, critically damped; with and without interaction, without
-torque limits and with 80 % of the servo run's peak torques), writes every figure as PNG, the runs as CSV, the sweeps as JSON and a ``report.md`` that sets
-each claim of the paper beside the number this model gives. Nothing is tuned to the paper: the
-model's numbers are reported as they come out.
+torque limits and with 80 % of the servo run's peak torques), writes every figure as PNG,
+the runs as CSV, the sweeps as JSON and a ``report.md`` that sets each claim of the paper
+beside the number this model gives. Nothing is tuned to the paper: the model's numbers are
+reported as they come out.
 
 Definitions used throughout (also written into the report):
 

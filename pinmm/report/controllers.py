@@ -29,7 +29,8 @@ __all__ = ["bandwidth_gains", "comparison_controllers", "ControlRun", "end_effec
 def bandwidth_gains(model: MobileManipulator, q0, f_n: float = CONTROL_BANDWIDTH_HZ,
                     zeta: float = CONTROL_DAMPING) -> dict:
     """The gains of the comparison for the configuration ``q0`` (5,) [m, m, rad, rad, rad] of
-    ``model``: ``f_n_hz`` [Hz], ``omega_n_rad_s`` [rad/s], ``damping_ratio`` [-], ``q0``,
+    ``model`` at the natural frequency ``f_n`` [Hz] and damping ratio ``zeta`` [-]:
+    ``f_n_hz`` [Hz], ``omega_n_rad_s`` [rad/s], ``damping_ratio`` [-], ``q0``,
     ``M_ii_kg_m2`` (the joint-space inertias of theta1, theta2 at q0 [kg m^2]),
     ``computed_torque`` {"kp" [1/s^2], "kd" [1/s]} and ``pd_gravity`` {"kp" [N m/rad] and
     "kd" [N m s/rad], one per joint}."""
@@ -52,7 +53,10 @@ def comparison_controllers(gains: dict) -> dict:
 
 
 def control_key(example: int, interaction: bool, controller: str, limited: bool) -> str:
-    """The key of one comparison run, e.g. "ex1_with_ct_coupled_limited"."""
+    """The key of one comparison run of ``example`` (1 or 2), with or without
+    ``interaction``, under ``controller`` (a key of
+    :data:`pinmm.report.definitions.CONTROLLER_NAMES`), ``limited`` by torque limits or not,
+    e.g. "ex1_with_ct_coupled_limited"."""
     return (f"ex{example}_{'with' if interaction else 'without'}_{controller}"
             + ("_limited" if limited else ""))
 
@@ -60,9 +64,9 @@ def control_key(example: int, interaction: bool, controller: str, limited: bool)
 def end_effector_error(model: MobileManipulator, task, result) -> tuple:
     """(ee (N, 2), error (N,), error_line (N, 2)) [m] of ``result`` recomputed from its
     coordinates: the end effector of each sample's q by
-    :meth:`MobileManipulator.frame_positions` in {S}, its distance from ``result.desired``,
-    and ee - desired along and across the line ``task`` (a :class:`pinmm.StraightLine`;
-    across = +90 deg from its direction)."""
+    :meth:`MobileManipulator.frame_positions` of ``model`` in {S}, its distance from
+    ``result.desired``, and ee - desired along and across the line ``task`` (a
+    :class:`pinmm.StraightLine`; across = +90 deg from its direction)."""
     ee = np.array([model.frame_positions(q)["end_effector"] for q in result.q],
                   dtype=float).reshape(-1, 2)
     diff = ee - np.asarray(result.desired, dtype=float)

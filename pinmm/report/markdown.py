@@ -673,8 +673,8 @@ def _modes_lines(cc: dict) -> list[str]:
 
 
 def control_conclusions(cc: dict) -> list[str]:
-    """The conclusions of the controller comparison, each computed from
-    ``numbers["controller_comparison"]`` (:func:`pinmm.report.numbers.control_numbers`):
+    """The conclusions of the controller comparison, each computed from its numbers ``cc``
+    (``numbers["controller_comparison"]``, :func:`pinmm.report.numbers.control_numbers`):
     what coupled computed torque (which knows the vehicle's acceleration) buys over the
     kinematic base and over PD + gravity, whether it reproduces the servo run, and what the
     torque limits cost."""

@@ -253,7 +253,7 @@ def real_road_runs(params: Params, pool: Executor | None, lift_off_speeds=None,
 
 
 def servo_peaks(result) -> list[float]:
-    """[max |tau1|, max |tau2|] [N m] of a run over all its samples."""
+    """[max |tau1|, max |tau2|] [N m] of the run ``result`` over all its samples."""
     return [float(np.max(np.abs(result.tau1))), float(np.max(np.abs(result.tau2)))]
 
 
@@ -300,8 +300,9 @@ def run_control(job) -> ControlRun:
 
 def start_control_runs(params: Params, results: dict, pool: Executor | None,
                        t_end: float = T_END, progress: bool = False) -> dict:
-    """Queue the comparison runs of :func:`control_jobs` on ``pool`` (``progress``: a message
-    on stderr); returns the pending work for :func:`finish_control_runs` ("gains", "jobs",
+    """Queue the comparison runs of :func:`control_jobs` (for ``params``, the servo runs
+    ``results`` and the duration ``t_end`` [s]) on ``pool`` (``progress``: a message on
+    stderr); returns the pending work for :func:`finish_control_runs` ("gains", "jobs",
     "futures": key -> future, empty without a pool)."""
     gains, jobs = control_jobs(params, results, t_end)
     log(progress, f"controller comparison: {len(jobs)} runs of {t_end:g} s")
@@ -330,7 +331,7 @@ def finish_control_runs(pending: dict) -> tuple[dict, list]:
 
 def control_modes(params: Params, gains: dict) -> tuple[dict | None, str | None]:
     """(modes, None): per controller key the closed-loop modes of Example 1 with interaction
-    under it at ``gains`` (:func:`pinmm.linear.modes` with ``controller``): natural
+    for ``params`` under it at ``gains`` (:func:`pinmm.linear.modes` with ``controller``): natural
     frequencies [Hz], damping ratios [-], dominant coordinate; or (None, note) on failure."""
     out = {}
     try:
