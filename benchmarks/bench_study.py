@@ -20,7 +20,12 @@ max(3 s, t_end / 3) = 5 s).
 The process pool's and Dask's tables must equal the serial one exactly (checked; exit status 1
 otherwise).
 
-Usage: python benchmarks/bench_study.py [--runs N] [--single N] [--skip-serial] [--out FILE]
+Usage: python benchmarks/bench_study.py [--runs N] [--repeat R] [--single N] [--skip-serial]
+[--out FILE]
+
+``--repeat R`` alternates the pool and the Dask study R times and keeps each one's best wall
+time (the workers' CPU time, from getrusage of the finished children, is recorded too: it
+does not grow when other jobs take the cores, the wall time does).
 
 The machine's load matters (other jobs share the cores): the CPU count and the load average
 are recorded with the numbers.
@@ -31,6 +36,7 @@ from __future__ import annotations
 import argparse
 import os
 import platform
+import resource
 import sys
 import time
 from importlib.util import find_spec
@@ -64,6 +70,13 @@ def make_study(runs: int) -> Study:
                  road=ISO8608Road("C"), t_end=15.0, outputs=OUTPUTS, max_runs=None)
 
 
+def children_cpu() -> float:
+    """CPU time [s] (user + system) of this process's finished child processes (the pool's
+    and the LocalCluster's workers, once they have exited)."""
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
 def timed(fn):
     start = time.perf_counter()
     out = fn()
@@ -74,6 +87,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=1000)
     ap.add_argument("--single", type=int, default=5, help="direct simulate calls timed")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="alternate pool and Dask this many times; the best wall time counts")
     ap.add_argument("--skip-serial", action="store_true",
                     help="no serial study (its cost is estimated from the single-run path)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "bench_study.json"))
@@ -100,20 +115,37 @@ def main(argv=None) -> int:
     if not args.skip_serial:
         reference, w = timed(lambda: study.run("serial", progress=False))
         rows.append(("serial", w))
-    pool_df, w_pool = timed(lambda: study.run(None, max_workers=2, progress=False))
-    rows.append(("process pool (2)", w_pool))
-    reference = pool_df if reference is None else reference
+    have_dask = find_spec("distributed") is not None
+    if have_dask:
+        from pinmm.studies.executors import local_cluster
     ok = True
+    pool_walls, dask_walls, pool_cpu, dask_cpu, startups = [], [], [], [], []
+    pool_df = dask_df = None
+    for _ in range(args.repeat):  # alternated, so that a change of load hits both
+        c0 = children_cpu()
+        pool_df, w = timed(lambda: study.run(None, max_workers=2, progress=False))
+        pool_walls.append(w)
+        pool_cpu.append(children_cpu() - c0)
+        if have_dask:
+            c0 = children_cpu()
+            start = time.perf_counter()
+            with local_cluster(2) as client:
+                startups.append(time.perf_counter() - start)
+                dask_df, w = timed(lambda: study.run(client, progress=False))
+            dask_walls.append(w)
+            dask_cpu.append(children_cpu() - c0)
+    reference = pool_df if reference is None else reference
+    w_pool = min(pool_walls)
+    rows.append(("process pool (2)", w_pool))
+    out["pool_walls_s"], out["pool_worker_cpu_s"] = pool_walls, pool_cpu
     if not pool_df.equals(reference):
         print("FAIL: the process pool's table differs from the serial one")
         ok = False
-    if find_spec("distributed") is not None:
-        from pinmm.studies.executors import local_cluster
-        start = time.perf_counter()
-        with local_cluster(2) as client:
-            out["dask_startup_s"] = time.perf_counter() - start
-            dask_df, w_dask = timed(lambda: study.run(client, progress=False))
+    if have_dask:
+        w_dask = min(dask_walls)
         rows.append(("dask LocalCluster (2)", w_dask))
+        out["dask_walls_s"], out["dask_worker_cpu_s"] = dask_walls, dask_cpu
+        out["dask_startup_s"] = startups
         try:
             pd.testing.assert_frame_equal(dask_df, reference)
         except AssertionError as exc:
@@ -121,10 +153,16 @@ def main(argv=None) -> int:
             ok = False
         ratio = w_dask / w_pool
         out["dask_over_pool"] = ratio
+        out["dask_over_pool_cpu"] = min(dask_cpu) / min(pool_cpu)
         passed = ratio <= DASK_TARGET
         out["dask_target_met"] = passed
-        print(f"Dask / process pool wall time: {ratio:.3f} (target <= {DASK_TARGET}): "
-              f"{'PASS' if passed else 'FAIL'}")
+        print(f"walls [s]: pool {', '.join(f'{w:.1f}' for w in pool_walls)}; Dask "
+              f"{', '.join(f'{w:.1f}' for w in dask_walls)} (cluster start-up "
+              f"{', '.join(f'{w:.1f}' for w in startups)} s, not counted)")
+        print(f"worker CPU [s]: pool {', '.join(f'{w:.1f}' for w in pool_cpu)}; Dask "
+              f"{', '.join(f'{w:.1f}' for w in dask_cpu)} (start-up included)")
+        print(f"Dask / process pool wall time (best of {args.repeat}): {ratio:.3f} (target <= "
+              f"{DASK_TARGET}): {'PASS' if passed else 'FAIL'}")
         ok = ok and passed
     else:
         print("dask.distributed is not installed: no Dask timing")

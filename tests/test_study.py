@@ -453,3 +453,26 @@ def test_heat_map_leaves_empty_cells_blank():
 def test_bad_plot_requests(serial_table, args, kw, match):
     with pytest.raises(InputError, match=match):
         plot_study(serial_table, *args, **kw)
+
+
+def test_resume_after_a_cut_anywhere_gives_the_same_table(tmp_path):
+    """Cut the file at byte offsets spread over it (inside the spec line, the header, any
+    row): resuming always gives the uncut table, bit for bit."""
+    def cheap():
+        return Study(pinmm.example_task(1), grid={"v": [0.2, 0.3, 0.4]}, t_end=2.0,
+                     window=1.0, outputs=["amplitude:y", "rms:psi"])
+
+    path = tmp_path / "study.csv"
+    full = cheap().run("serial", path=path, progress=False, parquet=False)
+    data = path.read_bytes()
+    first = data.index(b"\n")
+    cuts = sorted({0, 5, first // 2, first, first + 1, first + 6, *range(first + 10, len(data),
+                                                                         max(1, (len(data) - first) // 9)),
+                   len(data) - 1})
+    for cut in cuts:
+        path.write_bytes(data[:cut])
+        s = cheap()
+        pd.testing.assert_frame_equal(s.run("serial", path=path, progress=False,
+                                            parquet=False), full)
+        pd.testing.assert_frame_equal(read_study(path)[0], full)
+        assert s.last_run.resumed + s.last_run.computed == 3

@@ -160,13 +160,16 @@ class StudyFile:
                              "text): remove it or choose another path") from None
         lines = text.split("\n")
         first = lines[0]
+        if len(lines) == 1 and (first.startswith(HEADER_PREFIX) or
+                                HEADER_PREFIX.startswith(first)):
+            # a crash while the first line was written: there are no rows to keep
+            self.dropped_partial = True
+            self._write_new()
+            return {}
         if not first.startswith(HEADER_PREFIX):
             raise InputError(f"{str(p)!r} exists and is not a pinmm study table (its first line "
                              f"does not start with {HEADER_PREFIX.strip()!r}): remove it or "
                              "choose another path")
-        if len(lines) == 1:  # the first line itself is incomplete
-            raise InputError(f"{str(p)!r}: its first line (the spec) is incomplete: remove the "
-                             "file to start the study again")
         try:
             meta = json.loads(first[len(HEADER_PREFIX):])
             old_hash, old_spec = meta["hash"], meta["spec"]
