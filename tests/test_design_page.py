@@ -170,10 +170,12 @@ def test_run_poses_the_visuals_where_pinocchio_puts_them(session):
         np.testing.assert_allclose(pos[:, 1] - size[0], road.height(X) - GROUND_OFFSET,
                                    atol=1e-9)
     # springs run from each wheel centre to its axle point
-    for key in ("rear", "front"):
-        pts = sd["springs"][key]
+    for w, key in enumerate(("rear", "front")):
+        start, end = sd["springs"][key]
         axle = np.array([mm.frame_positions(q)[f"{key}_axle"] for q in r.q[::100]])
-        np.testing.assert_allclose(pts[::100, -1], axle, atol=1e-9)
+        np.testing.assert_allclose(end[::100], axle, atol=1e-9)
+        X = r.q[::100, 0] + (-r.params.b if w == 0 else r.params.a - r.params.b)
+        np.testing.assert_allclose(start[::100, 0], X, atol=1e-12)
 
 
 def test_run_scene_of_a_stopped_run_keeps_its_status():

@@ -77,6 +77,8 @@ _RUN_DEBOUNCE = 0.15
 #: Chunks of the end-effector trace (each appears once the end effector has passed it).
 _TRACE_CHUNKS = 40
 _NO_SHADOW = {"cast_shadow": False, "receive_shadow": False}
+#: Depth (Z of {S}, towards the camera) of the springs [m], as in pinmm.viz.scene.
+_Z_SPRING = 0.17
 #: Smallest lift-off probability drawn on the logarithmic axis [-].
 _P_FLOOR = 1e-9
 #: Camera: vertical field of view [deg], (position, look-at) in {S} [m] (the scene moves so
@@ -301,7 +303,8 @@ def run_scene(result, mm: MobileManipulator, road) -> dict:
     MobileManipulator ``mm`` on ``road``, per sample (arrays in {S} [m]):
     ``t`` (N,) [s]; ``x`` (N,) vehicle position; ``geoms`` {name: (positions (N, 3),
     wxyz (N, 4))} of each URDF visual (wheels on the road); ``springs`` {"rear"/"front":
-    (N, k, 2) zig-zag points}; ``ee`` (N, 2) end-effector path; ``desired`` (2, 2) ends of
+    (start (N, 2), end (N, 2))}, each spring from its wheel's centre to its axle point;
+    ``ee`` (N, 2) end-effector path; ``desired`` (2, 2) ends of
     the desired line; ``road`` (M, 2) the drawn road polyline (height - GROUND_OFFSET);
     ``status`` and ``message`` of the run."""
     gmodel, info = _geometry_info(mm)
@@ -315,8 +318,7 @@ def run_scene(result, mm: MobileManipulator, road) -> dict:
     Xw = np.column_stack([q[:, 0] - p.b, q[:, 0] + p.a - p.b])
     index = {g.name: k for k, g in enumerate(gmodel.geometryObjects)}
     geoms = {name: (np.zeros((n, 3)), np.zeros((n, 4))) for name, *_ in info}
-    zig = spring_polyline()
-    springs = {"rear": np.zeros((n, len(zig), 2)), "front": np.zeros((n, len(zig), 2))}
+    springs = {key: (np.zeros((n, 2)), np.zeros((n, 2))) for key in ("rear", "front")}
     hub = [WHEEL_RADIUS, WHEEL_RADIUS]
     for name, kind, size, _, wheel in info:
         if wheel is not None:
@@ -336,13 +338,8 @@ def run_scene(result, mm: MobileManipulator, road) -> dict:
             geoms[name][0][i] = pos
             geoms[name][1][i] = (qu.w, qu.x, qu.y, qu.z)
         for w, key in enumerate(("rear", "front")):
-            start = np.array([Xw[i, w], Z[i, w] - GROUND_OFFSET + hub[w]])
-            end = np.array(data.oMf[axle[w]].translation[:2])
-            d = end - start
-            length = max(float(np.hypot(*d)), 1e-3)
-            ux = d / length
-            nx = np.array([ux[1], -ux[0]])
-            springs[key][i] = start + np.outer(zig[:, 1] * length, ux) + np.outer(zig[:, 0], nx)
+            springs[key][0][i] = (Xw[i, w], Z[i, w] - GROUND_OFFSET + hub[w])
+            springs[key][1][i] = data.oMf[axle[w]].translation[:2]
     x0, x1 = float(q[0, 0]), float(q[-1, 0])
     X = np.arange(x0 - 3.0, x1 + 3.0, min(0.02, getattr(road, "wavelength", 1.0) / 48.0))
     top = np.asarray(road.height(X), dtype=float) - GROUND_OFFSET
@@ -352,6 +349,16 @@ def run_scene(result, mm: MobileManipulator, road) -> dict:
             "ee": np.asarray(result.ee, dtype=float), "road": np.column_stack([X, top]),
             "desired": np.column_stack([Xd, task.alpha * Xd + task.beta]),
             "status": result.status, "message": result.message}
+
+
+def _spring_pose(start, end):
+    """(position, wxyz, scale) that map the unit zig-zag from (0, 0) to (0, 1) along +Y onto
+    the segment start-end (points of {S} [m]), at depth ``_Z_SPRING``."""
+    d = np.asarray(end, dtype=float) - np.asarray(start, dtype=float)
+    length = max(float(np.hypot(d[0], d[1])), 1e-3)
+    phi = math.atan2(-d[0], d[1])  # the rotation about Z that takes +Y to d
+    return ((float(start[0]), float(start[1]), _Z_SPRING),
+            (math.cos(phi / 2), 0.0, 0.0, math.sin(phi / 2)), (1.0, length, 1.0))
 
 
 def params_toml(params: Params, task: StraightLine, *, elbow: int, interaction: bool,
@@ -772,11 +779,13 @@ class DesignSession:
         sc.add_mesh_simple("/pinmm/desired", vertices=Vd, faces=Fd,
                            color=_rgb255(COLORS["desired"]), side="double",
                            **_NO_SHADOW)
+        # the springs: the unit zig-zag along +Y (pinmm.viz.shapes), posed and stretched
         self._springs = {}
+        Vs, Fs = polyline_ribbon(spring_polyline(), 0.016, 0.0)
         for key in ("rear", "front"):
-            self._springs[key] = sc.add_line_segments(
-                f"/pinmm/springs/{key}", points=self._segments(sd["springs"][key][0], 0.17),
-                colors=_rgb255(COLORS["spring"]), thickness=0.012)
+            self._springs[key] = sc.add_mesh_simple(
+                f"/pinmm/springs/{key}", vertices=Vs, faces=Fs,
+                color=_rgb255(COLORS["spring"]), side="double", **_NO_SHADOW)
         # the end-effector trace in chunks, each shown once the end effector has passed it
         ee = sd["ee"]
         bounds = np.unique(np.linspace(0, len(ee) - 1, _TRACE_CHUNKS + 1).astype(int))
@@ -808,7 +817,8 @@ class DesignSession:
             h.position = pos[i]
             h.wxyz = wxyz[i]
         for key, h in self._springs.items():
-            h.points = self._segments(sd["springs"][key][i], 0.17)
+            pos, wxyz, scale = _spring_pose(sd["springs"][key][0][i], sd["springs"][key][1][i])
+            h.position, h.wxyz, h.scale = pos, wxyz, scale
         shown = int(np.searchsorted(self._trace_ends, i, side="right"))
         if shown != self._trace_shown:
             lo, hi = sorted((shown, self._trace_shown))
