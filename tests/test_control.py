@@ -639,3 +639,15 @@ def test_modes_and_linearize_with_a_controller():
     np.testing.assert_allclose(joints, 10.0 / (2 * np.pi), rtol=1e-4)
     with pytest.raises(pinmm.InputError, match="torque_limits need a controller"):
         pinmm.linearize(pinmm.example_task(1), torque_limits=(10.0, 10.0))
+
+
+@pytest.mark.parametrize("interaction", [True, False])
+def test_the_sampled_end_effector_is_at_the_measured_joint_angles(interaction):
+    """Without interaction the desired pose used to be left in Pinocchio's data, so ee (and
+    the error) was that of theta_d; the sample must be the measured pose's."""
+    r = pinmm.simulate(pinmm.example_task(1), t_end=2.0, interaction=interaction,
+                       controller=pinmm.control.PDGravity(10.0, 2.0))
+    mm = pinmm.MobileManipulator()
+    ee = np.array([mm.end_effector(q) for q in r.q[::20]])
+    np.testing.assert_allclose(r.ee[::20], ee, rtol=0, atol=1e-12)
+    assert r.tracking_error()["rms"] > 1e-3     # a soft PD is far from the line

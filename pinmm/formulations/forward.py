@@ -371,6 +371,7 @@ class ForwardProblem:
             f = float(gen0) - float(Q[0])
         fl0, fl1, _, _, _, _ = d.f[self._j1].vector.tolist()
         cth, sth = math.cos(th1), math.sin(th1)
+        pin.forwardKinematics(m, d, q)  # the measured pose (the desired one may be in d)
         X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()
         energy = (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
                   - self._weight * y)
