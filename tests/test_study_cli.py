@@ -96,3 +96,18 @@ def test_runs_that_stop_early_exit_3(tmp_path, capsys):
     assert main(["study", str(f), "--out", str(tmp_path / "out"), "--serial", "--quiet"]) == 3
     text = capsys.readouterr().out
     assert "run 1 (v_f = 3.0)" in text and "before t_end" in text
+
+
+def test_the_documented_spec_is_valid(tmp_path):
+    """The spec shown by ``pinmm study --help`` parses into the study it describes."""
+    from pinmm.cli import study as cli_study_module
+    doc = cli_study_module.__doc__
+    block = doc.split("::\n\n", 1)[1].split("\n\n", 1)[0]
+    text = "\n".join(line[4:] for line in block.splitlines())
+    f = tmp_path / "spec.toml"
+    f.write_text(text)
+    s = Study.from_toml(f)
+    assert s.n_runs == 20 * 3 * 3
+    assert s.grid["k1"] == (900.0, 1200.0, 1500.0) and len(s.grid["v"]) == 20
+    assert s.runs[0].window == 5.0  # max(3 s, t_end / 3) on the random road
+    assert s.plots == [{"output": "amplitude:y", "x": "v", "y": "k1"}]

@@ -59,7 +59,10 @@ def _plot_option(text: str) -> dict:
 
 
 def add_study_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``pinmm study``."""
+    """Add the options of ``pinmm study`` to the argparse ``parser`` (its --help shows the
+    spec format)."""
+    parser.description = __doc__.replace("``", "")
+    parser.formatter_class = argparse.RawDescriptionHelpFormatter
     parser.add_argument("spec", metavar="SPEC.toml", help="the study spec (TOML)")
     parser.add_argument("--out", required=True, metavar="DIR",
                         help="output folder (created if missing; its parent must exist)")

@@ -109,8 +109,9 @@ async def _identity(distributed, address: str, timeout: float):
 
 @contextlib.contextmanager
 def local_cluster(n_workers: int, threads_per_worker: int = 1):
-    """Context manager: a Dask ``LocalCluster`` of ``n_workers`` processes and a Client to it
-    (yielded); both are closed on exit."""
+    """Context manager: a Dask ``LocalCluster`` of ``n_workers`` processes of
+    ``threads_per_worker`` threads each and a Client to it (yielded); both are closed on
+    exit."""
     distributed = _require_dask()
     if isinstance(n_workers, bool) or not isinstance(n_workers, int) or n_workers < 1:
         raise InputError(f"n_workers = {n_workers!r} is invalid: must be an integer >= 1")
@@ -157,7 +158,9 @@ def connected(executor):
 @contextlib.contextmanager
 def executor_for(executor, n_jobs: int, max_workers: int | None = None):
     """Context manager yielding the ``concurrent.futures.Executor`` for ``executor`` (see the
-    module docstring), or None for serial execution; what it created, it shuts down."""
+    module docstring), or None for serial execution, for ``n_jobs`` runs (a default process
+    pool has min(n_jobs, max_workers or the number of cores) workers); what it created, it
+    shuts down."""
     if max_workers is not None and (isinstance(max_workers, bool) or
                                     not isinstance(max_workers, int) or max_workers < 1):
         raise InputError(f"max_workers = {max_workers!r} is invalid: must be an integer >= 1")

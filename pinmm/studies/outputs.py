@@ -85,8 +85,8 @@ def parse_output(text, where: str = "outputs") -> Output:
 
 
 def parse_outputs(outputs, where: str = "outputs") -> tuple[Output, ...]:
-    """The outputs of a list of names (at least one, no repeats; "status" is dropped: it is
-    always a column)."""
+    """The outputs of a list of names ``outputs`` (at least one, no repeats; "status" is
+    dropped: it is always a column); errors name ``where`` (e.g. "outputs")."""
     if isinstance(outputs, str) or not hasattr(outputs, "__iter__"):
         raise InputError(f"{where} must be a list of output names, got {outputs!r}")
     names = list(outputs)
@@ -103,8 +103,8 @@ def parse_outputs(outputs, where: str = "outputs") -> tuple[Output, ...]:
 
 
 def covers(result, t_end: float) -> bool:
-    """True when the record reaches t_end [s] (within one sample interval: the paper's
-    fixed-step method ends on its last whole step)."""
+    """True when the record of ``result`` reaches ``t_end`` [s] (within one sample interval:
+    the paper's fixed-step method ends on its last whole step)."""
     t = result.t
     return t.size >= 1 and float(t[-1]) >= t_end - result.dt * (1.0 + 1e-9)
 
@@ -142,8 +142,8 @@ def _run_level(name: str, result):
 
 
 def evaluate(result, outputs: tuple[Output, ...], window: float, t_end: float):
-    """The outputs of one :class:`pinmm.SimulationResult` over the last ``window`` [s] of a
-    run of ``t_end`` [s].
+    """The ``outputs`` of one :class:`pinmm.SimulationResult` ``result`` over the last
+    ``window`` [s] of a run of ``t_end`` [s].
 
     Returns:
         (values, notes): ``values`` maps each output name to a float (int for counts) or None;

@@ -33,8 +33,10 @@ def _unit(key: str) -> str:
 def check_plot(grid_keys, outputs, output: str, x: str, y: str | None = None,
                kind: str | None = None, where: dict | None = None,
                aggregate: str = "mean") -> str:
-    """Check a plot request against a study's grid keys and output names; returns the kind
-    ("heatmap" by default with y, else "lines"). InputError names the bad argument."""
+    """Check a plot request (``output`` over ``x`` and ``y``, ``kind``, ``where``,
+    ``aggregate``: see :func:`plot_study`) against a study's ``grid_keys`` and ``outputs``;
+    returns the kind ("heatmap" by default with y, else "lines"). InputError names the bad
+    argument."""
     grid_keys, outputs = list(grid_keys), list(outputs)
     if output not in outputs or output == "status":
         raise InputError(f"plot output {output!r} is not a numeric output of this study; its "

@@ -93,7 +93,8 @@ class Run:
 
 
 def default_window(road, params: Params, t_end: float) -> float:
-    """The default steady-state window [s] (see the module docstring)."""
+    """The default steady-state window [s] of a run on ``road`` (None: the harmonic road of
+    ``params``) with ``params`` and duration ``t_end`` [s] (see the module docstring)."""
     wavelength = params.wavelength if road is None else getattr(road, "wavelength", None)
     if wavelength is not None and params.v > 0:
         return steady_window(params.v, float(wavelength))
@@ -209,6 +210,10 @@ def _task_dict(task: StraightLine) -> dict:
 
 class StudySpec:
     """A checked study definition (see the module docstring); :class:`pinmm.Study` wraps it.
+
+    Args:
+        task, grid, params, road, t_end, outputs, window, max_runs: as :class:`pinmm.Study`.
+        simulate_kwargs: the keywords passed to :func:`pinmm.simulate` (a dict).
 
     Raises:
         InputError / ParameterError naming the offending key (``grid.k1``, ``outputs[2]``,
@@ -352,8 +357,8 @@ def spec_hash(canonical: dict) -> str:
 
 
 def spec_diff(old: dict, new: dict) -> list[str]:
-    """The keys (dotted: ``grid.k1``, ``params.c1``, ``t_end``) where two canonical specs
-    differ."""
+    """The keys (dotted: ``grid.k1``, ``params.c1``, ``t_end``) where the canonical specs
+    ``old`` and ``new`` differ."""
     out = []
     for key in sorted(set(old) | set(new)):
         a, b = old.get(key), new.get(key)
@@ -402,7 +407,7 @@ def _task_from(where: str, d) -> StraightLine:
 
 
 def spec_from_mapping(d: dict) -> tuple[dict, list]:
-    """The keyword arguments of :class:`pinmm.Study` for a TOML-like mapping (task, params,
+    """The keyword arguments of :class:`pinmm.Study` for a TOML-like mapping ``d`` (task, params,
     grid, road, t_end, outputs, window, simulate) and its list of ``plot`` tables.
 
     ``road`` is a road string (``"iso8608:C"``, :func:`pinmm.road.road_from_spec`) or a table

@@ -59,6 +59,7 @@ class Column:
     kind: str
 
     def format(self, value) -> str:
+        """The CSV cell of ``value`` (empty for None; floats by repr)."""
         if value is None:
             return ""
         if self.kind in ("float", "nfloat"):
@@ -68,6 +69,7 @@ class Column:
         return str(value)
 
     def parse(self, text: str):
+        """The value of the CSV cell ``text`` (None for an empty output cell)."""
         if text == "" and self.kind in ("nfloat", "nint"):
             return None
         if self.kind in ("float", "nfloat"):
@@ -82,7 +84,7 @@ class Column:
 
 
 def table_columns(grid_keys, outputs) -> list[Column]:
-    """The columns of a study table: ``run``, the grid keys (``seed``, ``elbow`` integers,
+    """The columns of a study table: ``run``, the ``grid_keys`` (``seed``, ``elbow`` integers,
     ``interaction`` booleans, the rest floats in SI units), the outputs (floats, counts as
     integers, possibly empty), ``status`` and ``message``."""
     kinds = {"seed": "int", "elbow": "int", "interaction": "bool"}
@@ -290,7 +292,7 @@ class StudyFile:
 
 
 def read_study(path) -> tuple[pd.DataFrame, dict]:
-    """Read a study table written by :meth:`pinmm.Study.run`: (the table as a DataFrame
+    """Read the study table at ``path`` written by :meth:`pinmm.Study.run`: (the table as a DataFrame
     indexed by ``run``, with empty cells as pandas NA; the canonical spec it was run with).
     Column types follow the spec (grid keys and outputs numeric, status and message text);
     an incomplete last line is ignored."""

@@ -107,8 +107,8 @@ class Study:
     # ----------------------------------------------------------------------- construction
     @classmethod
     def from_dict(cls, d: dict, max_runs: int | None = MAX_RUNS) -> "Study":
-        """The study of a TOML-like mapping (:func:`pinmm.studies.spec.spec_from_mapping`);
-        its ``[[plot]]`` tables are kept in ``plots``."""
+        """The study of a TOML-like mapping ``d`` (:func:`pinmm.studies.spec.spec_from_mapping`),
+        refused beyond ``max_runs`` runs; its ``[[plot]]`` tables are kept in ``plots``."""
         kw, plots = spec_from_mapping(d)
         sim = kw.pop("simulate_kwargs")
         for key in sim:
@@ -121,7 +121,8 @@ class Study:
 
     @classmethod
     def from_toml(cls, path, max_runs: int | None = MAX_RUNS) -> "Study":
-        """The study of a TOML file (see :func:`pinmm.studies.spec.spec_from_mapping`)."""
+        """The study of the TOML file at ``path`` (see
+        :func:`pinmm.studies.spec.spec_from_mapping`), refused beyond ``max_runs`` runs."""
         p = Path(path)
         try:
             with p.open("rb") as fh:
