@@ -38,9 +38,7 @@ import re
 from pathlib import Path
 
 from ..errors import InputError, OutputError
-from ..plots import save_figure
 from ..studies.executors import connect, local_cluster
-from ..studies.plots import check_plot, plot_study
 from ..studies.spec import MAX_RUNS
 from ..studies.study import Study
 from .options import positive_int
@@ -111,6 +109,9 @@ def _slug(text: str) -> str:
 def cli_study(args) -> int:
     """Run the study of ``args.spec`` into ``args.out``; print a summary. Exit status 0, or 3
     when some run did not finish (their count by status and the first few reasons)."""
+    # matplotlib is loaded here, not when the parser is built (start-up cost)
+    from ..plots import save_figure  # noqa: PLC0415
+    from ..studies.plots import check_plot, plot_study  # noqa: PLC0415
     study = Study.from_toml(args.spec, max_runs=None if args.yes else args.max_runs)
     plots = []
     for i, p in enumerate(list(study.plots) + list(args.plot)):
