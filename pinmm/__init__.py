@@ -18,7 +18,7 @@ from .params import Params
 from .results import SimulationResult, SweepResult
 from .road import FlatRoad, HarmonicRoad  # noqa: F401
 from .simulate import simulate
-from .studies import amplitude, sweep
+from .studies import Study, amplitude, sweep
 from .system.model import MobileManipulator
 from .system.urdf import generate_urdf, write_urdf  # noqa: F401
 from .tasks import StraightLine, example_task
@@ -37,6 +37,6 @@ def __getattr__(name):  # the meshcat viewer is imported on first use (meshcat c
 
 __all__ = [
     "PinmmError", "Params", "MobileManipulator", "StraightLine", "example_task", "HarmonicRoad",
-    "simulate", "SimulationResult", "sweep", "SweepResult", "amplitude",
+    "simulate", "SimulationResult", "sweep", "SweepResult", "amplitude", "Study",
     "linearize", "modes", "frequency_response", "Viewer", "export_html",
 ]

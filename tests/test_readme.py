@@ -25,6 +25,8 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert ns["rough"].contact_events and 2.0 < ns["rough"].airborne_time[0] < 2.5
     assert ns["rr"].rms["y"].shape == (50,) and ns["rr"].lift_off_probability.max() < 1e-3
     assert 1e-4 < ns["ct"].tracking_error()["rms"] < 1e-2 and ns["ct"].controller
+    assert len(ns["df"]) == 4 and set(ns["df"]["status"]) == {"finished"}
+    assert (tmp_path / "study.csv").stat().st_size > 100
     assert [round(f, 3) for f in ns["pinmm"].modes().natural_frequencies] == [1.592, 2.466]
     assert [round(f, 3) for f in ns["pinmm"].modes(ns["pinmm"].example_task(1))
             .natural_frequencies] == [1.44, 2.301]

@@ -7,6 +7,8 @@
     pinmm modes                     natural frequencies of the vehicle alone and coupled system
     pinmm reproduce --out DIR       every result of the paper's Section VI, with report.md
     pinmm view / pinmm animate      the meshcat browser view
+    pinmm study SPEC.toml --out DIR a parameter study (grid of runs, table, plots; Dask too)
+    pinmm design                    the live design page (viser, an optional extra)
 
 Parameters are overridden with ``--set NAME=VALUE`` (SI units), e.g. ``--set k1=1500``.
 Output files (--csv, --json, --out, --html) must go into an existing folder: pinmm creates
