@@ -29,6 +29,7 @@ from pinmm.cli import reproduce as cli_reproduce
 from pinmm.errors import InputError
 from pinmm.params import Params
 from pinmm.report import definitions as report_definitions
+from pinmm.report import design as report_design
 from pinmm.report import figures as report_figures
 from pinmm.report import files as report_files
 from pinmm.report import markdown as report_markdown
@@ -37,6 +38,7 @@ from pinmm.report import runs as report_runs
 from pinmm.report import text as report_text
 from pinmm.results import SweepResult
 from pinmm.studies import amplitude
+from pinmm.studies.batch import run_batch
 from pinmm.tasks import example_task
 
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -47,6 +49,8 @@ ROAD_SPEEDS = [0.05]
 TABLE_SPEEDS = [0.7, 1.5]
 #: Duration [s] of the fixture's controller-comparison runs (short, to stay fast).
 CONTROL_T_END = 2.0
+#: The fixture's design-study grid (small, to stay fast: 2 x 2 x 2 x 2 = 16 batched runs).
+DESIGN_GRID = {"scales": (0.5, 2.0), "zetas": (0.1, 1.0), "speeds": (0.3, 0.65)}
 CLAIM_IDS = ["N-freq", "N-speed", "E1-y", "E1-psi", "E1-theta1", "E1-theta2", "E1-shift",
              "E2-y", "E2-psi", "E2-theta1", "E2-theta2", "S-y", "S-psi", "S-theta1",
              "S-theta2"]
@@ -89,7 +93,7 @@ def repro(tmp_path_factory):
         (out / name).write_text(text)
     return report.reproduce(out, speeds=SPEEDS, progress=False, html=False,
                             lift_off_speeds=ROAD_SPEEDS, table_speeds=TABLE_SPEEDS,
-                            control_t_end=CONTROL_T_END)
+                            control_t_end=CONTROL_T_END, design=DESIGN_GRID)
 
 
 def _rows(text: str) -> dict:
@@ -349,9 +353,9 @@ def test_reproduce_rejects_bad_inputs(tmp_path):
 
 # --------------------------------------------------------------------------- reproduce
 def test_reproduce_writes_every_figure_as_a_valid_png(repro):
-    assert len(report.FIGURE_FILES) == 20
+    assert len(report.FIGURE_FILES) == 21
     assert {report_files.LIFT_OFF_FIGURE, report_files.ISO8608_FIGURE,
-            report_files.CONTROL_FIGURE} <= set(report.FIGURE_FILES)
+            report_files.CONTROL_FIGURE, report_files.DESIGN_FIGURE} <= set(report.FIGURE_FILES)
     assert report_files.SERVO_MARGIN_FIGURE in report.FIGURE_FILES
     for name in report.FIGURE_FILES:
         path = repro.out_dir / name
@@ -651,7 +655,8 @@ def test_cli_arguments_reach_reproduce(monkeypatch, repro, capsys):
 def test_reproduce_records_its_stages_consistently(repro):
     """Stages and totals agree between the result, numbers.json and report.md (the stages
     run one after another inside the total)."""
-    stages = ("simulations", "control_queue", "linear", "real_roads", "control", "files")
+    stages = ("simulations", "control_queue", "linear", "real_roads", "control", "design",
+              "files")
     assert list(repro.timings) == [*stages, "total"]
     assert sum(repro.timings[s] for s in stages) <= repro.timings["total"] <= repro.wall_time
     nums = json.loads((repro.out_dir / "numbers.json").read_text())
@@ -1436,3 +1441,162 @@ def test_reproduce_rejects_a_bad_control_t_end(tmp_path):
     for bad in (0.0, -1.0, math.inf, "ten"):
         with pytest.raises(InputError, match="control_t_end"):
             report.reproduce(tmp_path, speeds=SPEEDS, progress=False, control_t_end=bad)
+
+
+# --------------------------------------------------------------------------- design study
+
+def _design(repro) -> dict:
+    return json.loads((repro.out_dir / "numbers.json").read_text())["design_study"]
+
+
+@pytest.mark.parametrize("scale", [0.5, 1.0, 2.0])
+@pytest.mark.parametrize("zeta", [0.1, 0.5, 1.0])
+def test_design_params_give_the_heave_mode_its_damping_ratio(scale, zeta):
+    """k1, k2 scaled together, c1 b = c2 (a - b) kept, and pinmm.modes finds the heave mode
+    of the vehicle alone with the damping ratio zeta (and the pitch mode uncoupled)."""
+    base = Params()
+    p = report_design.design_params(base, scale, zeta, 0.65)
+    assert p.k1 == scale * base.k1 and p.k2 == scale * base.k2
+    assert p.v == p.v_f == 0.65
+    assert math.isclose(p.c1 * p.b, p.c2 * (p.a - p.b), rel_tol=1e-12)
+    md = pinmm.modes(None, p)
+    heave = list(md.dominant).index("heave")
+    assert md.damping_ratios[heave] == pytest.approx(zeta, rel=1e-9)
+    # the undamped heave frequency sqrt((k1 + k2) / m_B) [rad/s]
+    assert md.natural_frequencies[heave] * 2 * math.pi == pytest.approx(
+        math.sqrt((p.k1 + p.k2) / p.m_B), rel=1e-9)
+
+
+def test_design_study_numbers_are_recomputed_from_its_runs(repro):
+    """Every cell of numbers.json's design_study: peak |tau1|, |tau2| and the minimum load
+    margin over t >= 6 s of its run, recomputed from the run's arrays."""
+    ds, study = _design(repro), repro.design
+    assert ds["scales"] == list(DESIGN_GRID["scales"])
+    assert ds["damping_ratios"] == list(DESIGN_GRID["zetas"])
+    assert ds["speeds_m_s"] == list(DESIGN_GRID["speeds"])
+    assert ds["runs"] == len(study.results) == 16
+    assert ds["window_s"] == [report.T_END - report.EX1_WINDOW, report.T_END]
+    for (i, j, k, inter), r in study.results.items():
+        tag = "with" if inter else "without"
+        assert r.interaction == inter and r.road.road_class == "C" and r.road.seed == 0
+        assert r.params == report_design.design_params(
+            Params(), ds["scales"][i], ds["damping_ratios"][j], ds["speeds_m_s"][k])
+        assert r.t[-1] == pytest.approx(report.T_END)
+        w = r.t >= ds["window_s"][0] - 1e-9
+        n1, n2 = r.signal("N1")[w], r.signal("N2")[w]
+        assert ds[tag]["status"][i][j][k] == r.status == "finished"
+        assert ds[tag]["tau1_peak_n_m"][i][j][k] == np.max(np.abs(r.tau1[w]))
+        assert ds[tag]["tau2_peak_n_m"][i][j][k] == np.max(np.abs(r.tau2[w]))
+        assert ds[tag]["min_load_margin"][i][j][k] == pytest.approx(
+            np.min(2 * np.minimum(n1, n2) / (n1 + n2)), rel=1e-12)
+
+
+def test_design_study_runs_in_one_batch(repro):
+    """All runs batched (none met an event), and the count in numbers.json says so."""
+    ds = _design(repro)
+    assert ds["batched"] == repro.design.batched == sum(
+        "batched" in r.integrator for r in repro.design.results.values())
+    assert ds["batched"] == ds["runs"] and ds["not_finished"] == []
+
+
+def test_design_study_extremes_are_the_grid_extremes(repro):
+    ds = _design(repro)
+    for tag in ("with", "without"):
+        m = np.array(ds[tag]["min_load_margin"])
+        t1 = np.array(ds[tag]["tau1_peak_n_m"])
+        for k, row in enumerate(ds["extremes"][tag]):
+            assert row["speed_m_s"] == ds["speeds_m_s"][k]
+            for name, arr, want in (("best_margin", m, np.max), ("worst_margin", m, np.min),
+                                    ("lowest_tau1", t1, np.min), ("highest_tau1", t1, np.max)):
+                pt = row[name]
+                i = ds["scales"].index(pt["scale"])
+                j = ds["damping_ratios"].index(pt["damping_ratio"])
+                assert arr[i, j, k] == want(arr[:, :, k])
+                assert pt["min_load_margin"] == m[i, j, k]
+                assert pt["tau1_peak_n_m"] == t1[i, j, k]
+
+
+def test_design_study_heave_damping_check_in_numbers(repro):
+    ds = _design(repro)
+    for row in ds["heave_damping"]:
+        np.testing.assert_allclose(row, ds["damping_ratios"], rtol=1e-9)
+
+
+def test_design_study_section_of_the_report(repro):
+    """The section: the grid, the table (one row per speed and interaction, its numbers those
+    of numbers.json) and the conclusions recomputed from the arrays."""
+    ds = _design(repro)
+    text = repro.report.read_text()
+    section = text.split(f"## {report_markdown.DESIGN_SECTION}\n")[1].split("\n## ")[0]
+    assert "c1 + c2 = 2 zeta sqrt((k1 + k2) m_B)" in section
+    assert f"{ds['runs']} runs in one `pinmm.studies.batch.run_batch` call" in section
+    rows = [ln for ln in section.splitlines() if ln.startswith("| ") and "[m/s]" not in ln]
+    assert len(rows) == 2 * len(ds["speeds_m_s"])
+    for ln in rows:
+        cells = [c.strip() for c in ln.strip().strip("|").split("|")]
+        v, tag = float(cells[0]), cells[1]
+        row = ds["extremes"][tag][ds["speeds_m_s"].index(v)]
+        assert cells[2] == report_markdown._design_cell(row["best_margin"])
+        assert cells[3] == report_markdown._design_cell(row["worst_margin"])
+        nums = [float(x) for x in report_text.NUMBER_RE.findall(cells[2])]
+        assert nums[:3] == pytest.approx([row["best_margin"]["scale"],
+                                          row["best_margin"]["damping_ratio"],
+                                          row["best_margin"]["min_load_margin"]], rel=1e-3)
+    mw, mo = np.array(ds["with"]["min_load_margin"]), np.array(ds["without"]["min_load_margin"])
+    shift = np.mean(mw - mo)
+    assert f"shifts the minimum load margin by {shift:+.3f}" in section
+    best = np.mean(mw, axis=0)  # (zeta, speed)
+    for k, v in enumerate(ds["speeds_m_s"]):
+        z = ds["damping_ratios"][int(np.argmax(best[:, k]))]
+        assert f"{report_text.fmt(z)} at {report_text.fmt(v)} m/s" in section
+    assert report_files.DESIGN_FIGURE in section
+    assert report_markdown.design_section({}) == []
+
+
+def test_design_figure_is_written_and_shows_the_figure_speed(repro):
+    path = repro.files[report_files.DESIGN_FIGURE]
+    assert path.read_bytes()[:8] == PNG_MAGIC
+    args = report_files.design_figure_args(repro.design)
+    scales, zetas, stiffness, t1, mg, speed = args
+    assert speed == 0.65  # the grid speed nearest DESIGN_FIGURE_SPEED
+    k = list(repro.design.speeds).index(speed)
+    assert stiffness == [s * (Params().k1 + Params().k2) for s in scales]
+    fig = report_figures.design_study_figure(*args)
+    images = [ax.images[0] for ax in fig.axes if ax.images]
+    assert len(images) == 4
+    for n, im in enumerate(images):
+        want = (repro.design.tau1_peak if n % 2 == 0 else repro.design.min_load_margin)
+        np.testing.assert_array_equal(np.asarray(im.get_array()), want[n // 2, :, :, k])
+    labelled = [ax for ax in fig.axes if ax.images]
+    assert all("[-]" in ax.get_xlabel() and "[N/m]" in ax.get_ylabel() for ax in labelled)
+    with pytest.raises(InputError, match="shape"):
+        report_figures.design_study_figure(scales, zetas, stiffness, t1[0], mg, speed)
+
+
+def test_design_study_matches_the_single_path():
+    """One design run through run_batch agrees with pinmm.simulate (the batch's accuracy:
+    1e-6 of each signal's range, tests/test_batch.py)."""
+    keys, jobs = report_design.design_jobs(Params(), (2.0,), (0.1,), (0.65,))
+    job = jobs[keys.index((0, 0, 0, True))]
+    job = {**job, "t_end": 3.0}
+    batched = run_batch([job])[0]
+    single = simulate(**job, progress=False)
+    assert "batched" in batched.integrator
+    for name in ("tau1", "tau2", "load_margin"):
+        a, b = batched.signal(name), single.signal(name)
+        assert np.max(np.abs(a - b)) <= 1e-6 * (np.ptp(b) + 1e-12), name
+
+
+@pytest.mark.parametrize("bad", [{"zetas": [-0.1]}, {"scales": []}, {"speeds": [math.nan]},
+                                 {"stiffness": [1.0]}, "all", {"zetas": ["x"]}])
+def test_reproduce_rejects_a_bad_design_grid(tmp_path, bad):
+    with pytest.raises(InputError, match="design"):
+        report.reproduce(tmp_path, speeds=SPEEDS, progress=False, design=bad)
+
+
+def test_design_grid_defaults_and_none():
+    assert report_design.check_design_grid(None) is None
+    d = report_definitions
+    assert report_design.check_design_grid(True) == (d.DESIGN_SCALES, d.DESIGN_ZETAS,
+                                                     d.DESIGN_SPEEDS)
+    assert report_design.check_design_grid({"speeds": [1.0, 0.3, 1.0]})[2] == (0.3, 1.0)

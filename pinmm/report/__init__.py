@@ -6,7 +6,9 @@ with and without interaction: impasse, arm singular or target out of reach), the
 Figs. 13-16 in the time domain and as a linear frequency response (:mod:`pinmm.linear`),
 compares the built-in controllers of :mod:`pinmm.control` on Examples 1 and 2 at gains of the
 same closed-loop bandwidth (3 Hz, critically damped; with and without interaction, without
-torque limits and with 80 % of the servo run's peak torques), writes every figure as PNG,
+torque limits and with 80 % of the servo run's peak torques), runs the suspension design study
+(stiffness scale x heave damping ratio x speed on ISO 8608 class C, with and without
+interaction, in one batched call: :mod:`.design`), writes every figure as PNG,
 the runs as CSV, the sweeps as JSON and a ``report.md`` that sets each claim of the paper
 beside the number this model gives. Nothing is tuned to the paper: the model's numbers are
 reported as they come out.
@@ -38,6 +40,7 @@ Modules (one concept each; data flows down the list):
 * :mod:`.controllers` the compared controllers, their gains of one bandwidth and the
   end-effector error of a run under one;
 * :mod:`.runs` the simulations, sweeps and linear analyses the report needs, on one executor;
+* :mod:`.design` the suspension design study's grid, its batched runs and their outputs;
 * :mod:`.numbers` the numbers computed from them (``numbers.json``);
 * :mod:`.claims` the paper's claims and how each is judged;
 * :mod:`.text` number formatting, markdown tables and short stop reasons;

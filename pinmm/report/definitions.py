@@ -20,7 +20,8 @@ __all__ = ["T_END", "EX1_WINDOW", "STEADY_WINDOW", "EX2_EARLY", "EX2_LATE", "STA
            "ISO_SPEEDS", "ISO_CLASSES",
            "ISO_EXTRA_CLASSES", "ISO_BAND", "LIKELY_P", "speed_grid", "CONTROL_BANDWIDTH_HZ",
            "CONTROL_DAMPING", "LIMIT_FRACTION", "CONTROL_WINDOW", "CONTROL_EXAMPLES",
-           "CONTROLLER_NAMES", "LOST_ERROR"]
+           "CONTROLLER_NAMES", "LOST_ERROR", "DESIGN_SCALES", "DESIGN_ZETAS", "DESIGN_SPEEDS",
+           "DESIGN_FIGURE_SPEED", "DESIGN_ROAD_CLASS", "DESIGN_SEED", "DESIGN_DT"]
 
 #: Duration of each example run [s] (the paper's figures span 10 s).
 T_END = 10.0
@@ -88,6 +89,21 @@ CONTROLLER_NAMES = {"ct_coupled": "computed torque, coupled base",
                     "pd_gravity": "PD + gravity"}
 #: An end-effector error [m] above which a run has lost the line (its first time is reported).
 LOST_ERROR = 0.01
+
+
+#: The suspension design study (:mod:`pinmm.report.design`): stiffness scales s [-] (k1, k2
+#: = s times the parameters' k1, k2).
+DESIGN_SCALES = (0.5, 0.75, 1.0, 1.5, 2.0)
+#: Damping ratios zeta [-] of the vehicle-alone heave mode.
+DESIGN_ZETAS = (0.1, 0.25, 0.5, 0.75, 1.0)
+#: Speeds v = v_f [m/s].
+DESIGN_SPEEDS = (0.3, 0.65, 1.0)
+#: The speed [m/s] of the figure's heat maps (the nearest grid speed is drawn).
+DESIGN_FIGURE_SPEED = 0.65
+#: The road: ISO 8608 class and phase seed (default band 0.05-10 cycles/m).
+DESIGN_ROAD_CLASS, DESIGN_SEED = "C", 0
+#: Sampling interval [s] of the runs (T_END = 10 s each; window the last EX1_WINDOW = 4 s).
+DESIGN_DT = 0.01
 
 
 def speed_grid(n: int, marks=ROAD_TABLE_SPEEDS, lo: float = ROAD_SPEED_RANGE[0],

@@ -1,6 +1,7 @@
 """Figures of the report that :mod:`pinmm.plots` does not draw: the servo margin of Example 2
 run to its end, the lift-off map, the RMS response to ISO 8608 roads and the end-effector
-error under the compared controllers. Each function
+error under the compared controllers and the suspension design study's heat maps. Each
+function
 returns a :class:`matplotlib.figure.Figure` built without
 pyplot (rendered with Agg by ``fig.savefig``); labels and units come from the signal registry
 (:data:`pinmm.signals.SIGNALS`)."""
@@ -14,10 +15,11 @@ from matplotlib.figure import Figure
 
 from ..errors import InputError
 from ..signals import SIGNALS
-from .definitions import CONTROLLER_NAMES, ISO_CLASSES, LIKELY_P, T_END
+from .definitions import CONTROLLER_NAMES, EX1_WINDOW, ISO_CLASSES, LIKELY_P, T_END
 
 __all__ = ["servo_margin_figure", "stop_point", "lift_off_figure", "iso8608_figure",
-           "stopped_spans", "P_FLOOR", "control_error_figure", "ERROR_FLOOR"]
+           "stopped_spans", "P_FLOOR", "control_error_figure", "ERROR_FLOOR",
+           "design_study_figure"]
 
 #: Lift-off probabilities below this [-] are drawn at it (a log axis cannot show 0).
 P_FLOOR = 1e-30
@@ -268,4 +270,48 @@ def control_error_figure(panels: dict, title: str = "with dynamic interaction") 
                   title=f"errors below {ERROR_FLOOR:g} m drawn at it", title_fontsize=7)
     axes[-1].set_xlabel(SIGNALS["t"].label)
     fig.suptitle(f"End-effector error under the compared controllers, {title}", fontsize=10)
+    return fig
+
+
+def design_study_figure(scales, zetas, stiffness, tau1_peak, margin, speed: float) -> Figure:
+    """Heat maps of the suspension design study at one speed: rows with and without dynamic
+    interaction, columns the peak |tau1| [N m] and the minimum wheel-load margin [-] over the
+    steady window; x the heave damping ratio zeta [-] (``zetas``), y the stiffness scale s
+    [-] (``scales``) with k1 + k2 [N/m] (``stiffness``, one per scale). ``tau1_peak`` and
+    ``margin`` are arrays (2, n_scales, n_zetas), index 0 with interaction; NaN cells (runs
+    that did not finish) are left blank. ``speed`` [m/s] goes into the title.
+
+    Raises:
+        InputError: the arrays do not have the shape (2, len(scales), len(zetas)).
+    """
+    shape = (2, len(scales), len(zetas))
+    t1, mg = np.asarray(tau1_peak, dtype=float), np.asarray(margin, dtype=float)
+    if t1.shape != shape or mg.shape != shape or len(stiffness) != len(scales):
+        raise InputError(f"tau1_peak {t1.shape} and margin {mg.shape} must have the shape "
+                         f"{shape} and stiffness one value per scale ({len(scales)})")
+    fig = Figure(figsize=(9.0, 6.4), layout="constrained")
+    axes = fig.subplots(2, 2)
+    ylabels = [f"{s:g} ({k:.0f})" for s, k in zip(scales, stiffness)]
+    for r, tag in enumerate(("with interaction", "without interaction")):
+        for c, (arr, label, cmap, fmt_) in enumerate((
+                (t1[r], f"peak |tau1| [{SIGNALS['tau1'].unit}]", "viridis", "{:.2f}"),
+                (mg[r], "min load margin [-]", "magma", "{:.3f}"))):
+            ax = axes[r, c]
+            im = ax.imshow(np.ma.masked_invalid(arr), origin="lower", aspect="auto", cmap=cmap)
+            fig.colorbar(im, ax=ax, label=label)
+            finite = arr[np.isfinite(arr)]
+            mid = 0.5 * (finite.min() + finite.max()) if finite.size else 0.0
+            for i in range(arr.shape[0]):
+                for j in range(arr.shape[1]):
+                    if np.isfinite(arr[i, j]):
+                        ax.text(j, i, fmt_.format(arr[i, j]), ha="center", va="center",
+                                fontsize=6.5, color="white" if arr[i, j] < mid else "black")
+            ax.set_xticks(range(len(zetas)), [f"{z:g}" for z in zetas])
+            ax.set_yticks(range(len(scales)), ylabels)
+            ax.set_xlabel("heave damping ratio zeta [-]")
+            ax.set_ylabel("stiffness scale s [-] (k1 + k2 [N/m])")
+            ax.set_title(f"{label.split(' [')[0]}, {tag}", fontsize=9)
+    fig.suptitle(f"Suspension design study, Example 1 on ISO 8608 class C, v = v_f = "
+                 f"{speed:g} m/s, window t = {T_END - EX1_WINDOW:g}-{T_END:g} s; load "
+                 "margin = 2 min(N1, N2) / (N1 + N2)", fontsize=9)
     return fig

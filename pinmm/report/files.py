@@ -11,9 +11,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .definitions import ISO_CLASSES, NAMES
+from .definitions import DESIGN_FIGURE_SPEED, ISO_CLASSES, NAMES
 
-__all__ = ["FIGURE_FILES", "CONTROL_FIGURE", "control_panels", "SERVO_MARGIN_FIGURE",
+__all__ = ["FIGURE_FILES", "CONTROL_FIGURE", "DESIGN_FIGURE", "design_figure_args",
+           "control_panels", "SERVO_MARGIN_FIGURE",
            "LIFT_OFF_FIGURE", "ISO8608_FIGURE",
            "HTML_FILES", "CSV_RUNS", "REAL_ROADS_JSON", "real_roads_doc", "render",
            "render_jobs", "write_data", "write_numbers",
@@ -28,8 +29,10 @@ FIGURE_FILES = (
     + [f"fig{13 + i:02d}_amp_{n}.png" for i, n in enumerate(NAMES)]
     + ["forces_ex1.png", "forces_ex2.png"]
     + ["fig_servo_margin_ex2.png", "fig_lift_off_map.png", "fig_iso8608_rms.png"]
-    + ["fig_control_error.png"]
+    + ["fig_control_error.png", "fig_design_study.png"]
 )
+#: The heat maps of the suspension design study (in :data:`FIGURE_FILES`).
+DESIGN_FIGURE = "fig_design_study.png"
 #: The end-effector error under the compared controllers (in :data:`FIGURE_FILES`).
 CONTROL_FIGURE = "fig_control_error.png"
 #: The figure of the servo margin of Example 2 run to its end (in :data:`FIGURE_FILES`).
@@ -78,7 +81,7 @@ def control_panels(control: dict) -> dict:
 
 def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
                 end_runs: dict | None = None, real: dict | None = None,
-                control: dict | None = None) -> list:
+                control: dict | None = None, design=None) -> list:
     """The :func:`render` jobs of every figure of :data:`FIGURE_FILES` into ``out`` (from the
     example runs ``results``, keys of :data:`pinmm.report.runs.RUNS`, and the ``sweeps``
     "time_with", "time_without", "linear_with", "linear_without") and, with
@@ -90,7 +93,8 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
     :data:`ISO8608_FIGURE` (each only when its analyses are there); ``control`` the runs of
     the controller comparison (:func:`pinmm.report.runs.finish_control_runs`), whose runs
     with interaction give :data:`CONTROL_FIGURE` (:func:`control_panels`; none without
-    them)."""
+    them); ``design`` the :class:`pinmm.report.design.DesignStudy`, which gives
+    :data:`DESIGN_FIGURE` (:func:`design_figure_args`; none without it)."""
     jobs = []
     if html:
         jobs += [("export_html", (results[f"ex{k}_with"],), {}, out / f"example{k}.html")
@@ -121,7 +125,22 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
     panels = control_panels(control or {})
     if panels:
         jobs.append(("control_error_figure", (panels,), {}, out / CONTROL_FIGURE))
+    if design is not None:
+        jobs.append(("design_study_figure", design_figure_args(design), {},
+                     out / DESIGN_FIGURE))
     return jobs
+
+
+def design_figure_args(design) -> tuple:
+    """The arguments of :func:`pinmm.report.figures.design_study_figure` from the
+    :class:`pinmm.report.design.DesignStudy` ``design``, at the grid speed nearest
+    :data:`DESIGN_FIGURE_SPEED` [m/s]: (scales, zetas, k1 + k2 [N/m] per scale, peak |tau1|
+    [N m] and minimum load margin [-] as (2, n_scales, n_zetas), speed [m/s])."""
+    k = int(np.argmin(np.abs(np.asarray(design.speeds) - DESIGN_FIGURE_SPEED)))
+    stiffness = [float(design.stiffness[i]) for i in range(len(design.scales))]
+    return (tuple(design.scales), tuple(design.zetas), stiffness,
+            design.tau1_peak[:, :, :, k], design.min_load_margin[:, :, :, k],
+            float(design.speeds[k]))
 
 
 def _end_label(r) -> str:

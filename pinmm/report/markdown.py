@@ -7,12 +7,16 @@ run (status, accuracy, extremes and what the start-up samples are), Example 2 ru
 the signal registry (:data:`pinmm.signals.SIGNALS`). The section "Real roads: lift-off and
 ISO 8608" (:func:`real_roads_section`) gives the lift-off map and the random response to
 ISO 8608 roads; "The arm under a controller: comparison" (:func:`control_section`) the
-comparison of the built-in controllers."""
+comparison of the built-in controllers; "Suspension design study" (:func:`design_section`) the
+peak arm torques and the minimum wheel-load margin over a grid of suspensions on ISO 8608
+class C."""
 
 from __future__ import annotations
 
 import math
 from pathlib import Path
+
+import numpy as np
 
 from ..kinematics import SINGULARITY_TOL
 from ..params import Params
@@ -22,7 +26,8 @@ from .definitions import (CONTROLLER_NAMES, DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_
                           ISO_CLASSES,
                           ISO_EXTRA_CLASSES, LIFT_OFF_DT, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS,
                           NAMES, START_STEPS, STEADY_WINDOW, T_END, display, unit)
-from .files import (CONTROL_FIGURE, ISO8608_FIGURE, LIFT_OFF_FIGURE, REAL_ROADS_JSON,
+from .files import (CONTROL_FIGURE, DESIGN_FIGURE, ISO8608_FIGURE, LIFT_OFF_FIGURE,
+                    REAL_ROADS_JSON,
                     SERVO_MARGIN_FIGURE)
 from .numbers import EXTREMES, ISO_QUANTITIES, LINEAR_AGREEMENT
 from .text import fmt, fmt_percent, markdown_table
@@ -31,7 +36,7 @@ __all__ = ["write_report", "why_they_differ", "other_results", "startup_remarks"
            "end_of_example2", "END_SECTION", "extreme_symbol", "extreme_header",
            "display_units", "REAL_SECTION", "real_roads_section", "stop_kind",
            "CONTROL_SECTION", "control_section", "control_conclusions", "STORED_ERROR_TOL",
-           "EXACT_ERROR"]
+           "EXACT_ERROR", "DESIGN_SECTION", "design_section", "design_conclusions"]
 
 #: Title of the section on Example 2 run to its end.
 END_SECTION = "Example 2 run to its end"
@@ -40,6 +45,8 @@ REAL_SECTION = "Real roads: lift-off and ISO 8608"
 
 #: Title of the section on the controller comparison.
 CONTROL_SECTION = "The arm under a controller: comparison"
+#: Title of the section on the suspension design study.
+DESIGN_SECTION = "Suspension design study"
 #: A result's own end-effector error that differs from the recomputed one by more than this
 #: [m] is remarked on.
 STORED_ERROR_TOL = 1e-9
@@ -626,6 +633,9 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
     control = control_section(numbers)
     if control:
         lines += [f"## {CONTROL_SECTION}", ""] + control + [""]
+    design = design_section(numbers, params)
+    if design:
+        lines += [f"## {DESIGN_SECTION}", ""] + design + [""]
     lines += ["## Files", ""]
     lines += [f"- `{name}`" for name in sorted(files)]
     lines += ["", "## Notes", ""]
@@ -826,4 +836,122 @@ def control_section(numbers: dict) -> list[str]:
             + f" interaction; up to {fmt(dev[worst], 3)} m, {worst}): the table uses the "
             "recomputed error.")
     lines += ["", "The numbers: `numbers.json`, key `controller_comparison`."]
+    return lines
+
+
+def _design_cell(pt: dict | None) -> str:
+    """'s = 0.5, zeta = 0.1: margin 0.955, |tau1| 7.49 N m' of one design, or 'n/a'."""
+    if pt is None:
+        return "n/a"
+    return (f"s = {fmt(pt['scale'])}, zeta = {fmt(pt['damping_ratio'])}: margin "
+            f"{fmt(pt['min_load_margin'], 3)}, peak abs tau1 {fmt(pt['tau1_peak_n_m'])} "
+            f"{unit('tau1')}")
+
+
+def _grid_array(ds: dict, tag: str, key: str):
+    return np.array([[[math.nan if x is None else x for x in row] for row in plane]
+                     for plane in ds[tag][key]], dtype=float)
+
+
+def design_conclusions(ds: dict, params: Params | None = None) -> list[str]:
+    """Sentences of conclusion from the ``design_study`` numbers ``ds``: per interaction the
+    damping ratio of the largest minimum load margin (averaged over the stiffness scales) at
+    each speed, the arm's shift of the margin and change of the peak |tau1| (means over the
+    grid, with minus without) set against the spread of the margin over the designs (with
+    ``params``, the static margin of the vehicle alone 2 min(b, a - b) / a beside it), and
+    the stiffness scale of the lowest peak |tau1|."""
+    speeds, zetas, scales = ds["speeds_m_s"], ds["damping_ratios"], ds["scales"]
+    mw, mo = _grid_array(ds, "with", "min_load_margin"), _grid_array(ds, "without",
+                                                                      "min_load_margin")
+    tw, to = _grid_array(ds, "with", "tau1_peak_n_m"), _grid_array(ds, "without",
+                                                                    "tau1_peak_n_m")
+    out = []
+    best = {}
+    for tag, m in (("with", mw), ("without", mo)):
+        mean = np.nanmean(m, axis=0) if np.any(np.isfinite(m)) else None  # (zeta, speed)
+        best[tag] = ("n/a" if mean is None else ", ".join(
+            f"{fmt(zetas[int(np.nanargmax(mean[:, k]))])} at {fmt(v)} m/s"
+            for k, v in enumerate(speeds) if np.any(np.isfinite(mean[:, k]))))
+    out.append("Averaged over the stiffness scales, the minimum load margin is largest at the "
+               f"heave damping ratio zeta = {best['with']} with interaction ("
+               f"{best['without']} without).")
+    both = np.isfinite(mw) & np.isfinite(mo)
+    if np.any(both):
+        shift = float(np.mean(mw[both] - mo[both]))
+        change = float(np.mean((tw[both] - to[both]) / to[both])) * 100.0
+        spread = max(float(np.nanmax(m) - np.nanmin(m)) for m in (mw, mo))
+        out.append(f"The arm's dynamic interaction shifts the minimum load margin by "
+                   f"{shift:+.3f} on average over the grid (with minus without) and changes "
+                   f"the peak |tau1| by {fmt_percent(change)}; the margin's spread over all "
+                   f"designs and speeds is at most {spread:.3f} per interaction, so the arm "
+                   + ("moves the margin more than the suspension does" if abs(shift) > spread
+                      else "moves the margin less than the suspension does")
+                   + ("." if params is None else
+                      f" (without interaction the vehicle carries only its own weight, whose "
+                      f"static margin is 2 min(b, a - b) / a = "
+                      f"{2 * min(params.b, params.a - params.b) / params.a:.3f}; the arm's "
+                      "weight evens the loads)."))
+    if np.any(np.isfinite(tw)):
+        per_scale = np.nanmean(tw.reshape(len(scales), -1), axis=1)
+        i_lo, i_hi = int(np.nanargmin(per_scale)), int(np.nanargmax(per_scale))
+        out.append(f"With interaction the peak |tau1| is lowest with the stiffness scale s = "
+                   f"{fmt(scales[i_lo])} ({fmt(per_scale[i_lo])} {unit('tau1')} on average over "
+                   f"damping ratios and speeds) and highest with s = {fmt(scales[i_hi])} "
+                   f"({fmt(per_scale[i_hi])} {unit('tau1')}).")
+    return out
+
+
+def design_section(numbers: dict, params: Params | None = None) -> list[str]:
+    """The lines of the "Suspension design study" section from ``numbers["design_study"]``
+    (:func:`pinmm.report.numbers.design_numbers`), [] when the study was not run: how the
+    grid is built, the table of the best and worst designs per speed and interaction, the
+    conclusions (:func:`design_conclusions`, with ``params``) and the figure."""
+    ds = numbers.get("design_study")
+    if not ds:
+        return []
+    hd = ds.get("heave_damping")
+    check = ""
+    if hd is not None:
+        dev = [abs(h - z) for row in hd for h, z in zip(row, ds["damping_ratios"])
+               if h is not None]
+        if dev:
+            check = (f" `pinmm.linear.modes` gives the heave mode these damping ratios to "
+                     f"{max(dev):.1g}.")
+    lines = [
+        f"Example 1 (v_f = v) on the ISO 8608 class {ds['road']['iso8608_class']} road "
+        f"(seed {ds['road']['seed']}, band {fmt(ds['road']['band_cycles_per_m'][0])}-"
+        f"{fmt(ds['road']['band_cycles_per_m'][1])} cycles/m), {fmt(ds['t_end_s'])} s runs "
+        f"sampled every {fmt(ds['dt_s'])} s, outputs over the window t = "
+        f"{fmt(ds['window_s'][0])}-{fmt(ds['window_s'][1])} s: the peak |tau1|, |tau2| "
+        f"[{unit('tau1')}] and the minimum wheel-load margin 2 min(N1, N2) / (N1 + N2) [-]. "
+        f"Grid: stiffness scale s = {', '.join(fmt(x) for x in ds['scales'])} on k1 and k2 "
+        "together; heave damping ratio zeta = "
+        f"{', '.join(fmt(x) for x in ds['damping_ratios'])} of the vehicle alone; speeds "
+        f"{', '.join(fmt(x) for x in ds['speeds_m_s'])} m/s; with and without interaction. "
+        "With Table I's k1 b = k2 (a - b) heave and pitch of the vehicle alone are uncoupled, "
+        "m_B y'' = -(k1 + k2) y - (c1 + c2) y', so c1 + c2 = 2 zeta sqrt((k1 + k2) m_B), split "
+        "as c1 / c2 = (a - b) / b (Table I's c1 b = c2 (a - b))." + check,
+        "",
+        f"{ds['runs']} runs in one `pinmm.studies.batch.run_batch` call, {ds['batched']} "
+        f"batched, {ds['runs'] - ds['batched']} through `pinmm.simulate`; "
+        f"{len(ds['not_finished'])} did not finish"
+        + ("" if not ds["not_finished"] else " (" + "; ".join(
+            f"s = {fmt(r['scale'])}, zeta = {fmt(r['damping_ratio'])}, {fmt(r['speed_m_s'])} "
+            f"m/s, {'with' if r['interaction'] else 'without'}: {r['status']}"
+            for r in ds["not_finished"]) + ")") + ".",
+        "",
+    ]
+    rows = []
+    for tag in ("with", "without"):
+        for row in ds["extremes"][tag]:
+            rows.append((fmt(row["speed_m_s"]), tag, _design_cell(row["best_margin"]),
+                         _design_cell(row["worst_margin"]), _design_cell(row["lowest_tau1"]),
+                         _design_cell(row["highest_tau1"])))
+    lines.append(markdown_table(rows, ("v [m/s]", "interaction", "largest margin",
+                                       "smallest margin", "lowest peak abs tau1",
+                                       "highest peak abs tau1")))
+    lines += [""] + design_conclusions(ds, params)
+    lines += ["", f"Figure `{DESIGN_FIGURE}`: heat maps of the peak |tau1| and the minimum "
+              "load margin over stiffness scale and damping ratio at one speed, with and "
+              "without interaction."]
     return lines

@@ -24,7 +24,8 @@ from ..params import Params
 from ..signals import SIGNALS
 from ..studies import amplitude
 from .definitions import (CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING, CONTROL_WINDOW,
-                          CONTROLLER_NAMES, EX1_WINDOW, EX2_EARLY, EX2_END_T, EX2_LATE,
+                          CONTROLLER_NAMES, DESIGN_DT, DESIGN_ROAD_CLASS, DESIGN_SEED,
+                          EX1_WINDOW, EX2_EARLY, EX2_END_T, EX2_LATE,
                           ISO_BAND, ISO_CLASSES, ISO_EXTRA_CLASSES, LIKELY_P, LIMIT_FRACTION,
                           LOST_ERROR, NAMES, START_STEPS, STEADY_WINDOW, T_END)
 from .measures import (change_percent, crossovers, extreme, largest_sample, local_peaks,
@@ -33,7 +34,7 @@ from .text import short_reason
 
 __all__ = ["compute_numbers", "run_numbers", "run_extremes", "end_run_numbers", "EXTREMES",
            "real_road_numbers", "ISO_QUANTITIES", "LINEAR_AGREEMENT", "speed_index",
-           "long_wave_fraction", "control_run_numbers", "control_numbers"]
+           "long_wave_fraction", "control_run_numbers", "control_numbers", "design_numbers"]
 
 #: The random-response outputs of the ISO 8608 table and figure (names of
 #: ``RandomResponse.rms``, units from the signal registry).
@@ -414,3 +415,67 @@ def control_numbers(runs: dict, gains: dict, results: dict, modes: dict | None =
         if cr.controller == "ct_coupled" and not cr.limited:
             out["servo_check"][tag] = _servo_check(cr, results[tag])
     return out
+
+
+def _nested(a: np.ndarray) -> list:
+    """Nested lists of an array, NaN as None (JSON null)."""
+    if a.ndim == 0:
+        return _value(a)
+    return [_nested(x) for x in a]
+
+
+def _design_point(study, ii: int, i: int, j: int, k: int) -> dict:
+    return {"scale": study.scales[i], "damping_ratio": study.zetas[j],
+            "min_load_margin": _value(study.min_load_margin[ii, i, j, k]),
+            "tau1_peak_n_m": _value(study.tau1_peak[ii, i, j, k]),
+            "tau2_peak_n_m": _value(study.tau2_peak[ii, i, j, k])}
+
+
+def design_numbers(study, heave_damping=None) -> dict:
+    """The ``design_study`` numbers of the :class:`pinmm.report.design.DesignStudy`
+    ``study``: the grid (stiffness scales [-], heave damping ratios [-], speeds [m/s]), the
+    road, run length and window [s], per interaction ("with", "without") the arrays
+    [scale][damping ratio][speed] of the peak |tau1|, |tau2| [N m] over the window, the
+    minimum load margin [-] (null for a run that did not finish) and the status; per speed
+    and interaction the designs of the largest and smallest minimum load margin and of the
+    lowest and highest peak |tau1| (``extremes``); the count of runs, of batched runs and the
+    runs that did not finish; and ``heave_damping`` ([scale][damping ratio] of the heave
+    mode's damping ratio by :func:`pinmm.linear.modes`, when given)."""
+    d: dict = {"road": {"iso8608_class": DESIGN_ROAD_CLASS, "seed": DESIGN_SEED,
+                        "band_cycles_per_m": list(ISO_BAND)},
+               "t_end_s": T_END, "dt_s": DESIGN_DT, "window_s": [T_END - EX1_WINDOW, T_END],
+               "scales": list(study.scales), "damping_ratios": list(study.zetas),
+               "speeds_m_s": list(study.speeds), "runs": int(study.status.size),
+               "batched": int(study.batched)}
+    not_finished = []
+    ex: dict = {}
+    for ii, tag in enumerate(("with", "without")):
+        d[tag] = {"tau1_peak_n_m": _nested(study.tau1_peak[ii]),
+                  "tau2_peak_n_m": _nested(study.tau2_peak[ii]),
+                  "min_load_margin": _nested(study.min_load_margin[ii]),
+                  "status": study.status[ii].tolist()}
+        for idx in zip(*np.nonzero(study.status[ii] != "finished")):
+            i, j, k = (int(x) for x in idx)
+            not_finished.append({"interaction": tag == "with", "scale": study.scales[i],
+                                 "damping_ratio": study.zetas[j],
+                                 "speed_m_s": study.speeds[k],
+                                 "status": str(study.status[ii][i, j, k])})
+        ex[tag] = []
+        for k, v in enumerate(study.speeds):
+            row: dict = {"speed_m_s": v}
+            for name, arr, pick in (("best_margin", study.min_load_margin, np.nanargmax),
+                                    ("worst_margin", study.min_load_margin, np.nanargmin),
+                                    ("lowest_tau1", study.tau1_peak, np.nanargmin),
+                                    ("highest_tau1", study.tau1_peak, np.nanargmax)):
+                a = arr[ii, :, :, k]
+                if np.all(np.isnan(a)):
+                    row[name] = None
+                    continue
+                i, j = np.unravel_index(int(pick(a)), a.shape)
+                row[name] = _design_point(study, ii, int(i), int(j), k)
+            ex[tag].append(row)
+    d["extremes"] = ex
+    d["not_finished"] = not_finished
+    if heave_damping is not None:
+        d["heave_damping"] = _nested(np.asarray(heave_damping, dtype=float))
+    return d

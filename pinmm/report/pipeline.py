@@ -11,15 +11,18 @@ from concurrent.futures import Executor, ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
+
 from .._checks import output_path
 from ..errors import InputError, OutputError
 from ..params import Params
 from .claims import build_claims
+from .design import check_design_grid, heave_damping_ratios, run_design_study
 from .files import remove_stale_html, render, render_jobs, write_data, write_numbers
 from .markdown import write_report
 from .numbers import compute_numbers
 from .definitions import LIFT_OFF_SPEEDS, ROAD_TABLE_SPEEDS, T_END
-from .numbers import control_numbers
+from .numbers import control_numbers, design_numbers
 from .runs import (check_road_speeds, check_speeds, control_modes, coupled_modes,
                    finish_control_runs, linear_modes, linear_sweeps, log, real_road_runs,
                    run_simulations, start_control_runs)
@@ -55,6 +58,8 @@ class ReproduceResult:
         control: the runs of the controller comparison (key ->
             :class:`pinmm.report.controllers.ControlRun`, keys of
             :func:`pinmm.report.controllers.control_key`), empty when not run.
+        design: the suspension design study (:class:`pinmm.report.design.DesignStudy`), or
+            None when not run.
     """
 
     out_dir: Path
@@ -71,6 +76,7 @@ class ReproduceResult:
     end_runs: dict = field(default_factory=dict)
     real: dict = field(default_factory=dict)
     control: dict = field(default_factory=dict)
+    design: object = None
 
     def __repr__(self) -> str:
         return (f"ReproduceResult(out_dir={str(self.out_dir)!r}, files={len(self.files)}, "
@@ -79,7 +85,8 @@ class ReproduceResult:
 
 def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Executor | None = None,
               progress: bool = True, html: bool = True, *, lift_off_speeds=None,
-              table_speeds=None, control_t_end: float | None = T_END) -> ReproduceResult:
+              table_speeds=None, control_t_end: float | None = T_END,
+              design=True) -> ReproduceResult:
     """Reproduce the paper's Section VI into ``out_dir``.
 
     Runs Examples 1 and 2 with and without interaction (10 s, exact method; Example 1 also with
@@ -92,7 +99,11 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
     for the onset of lift-off) with interaction, and the controller comparison: Examples 1
     and 2 under the three built-in controllers (:mod:`pinmm.control`) at gains of the same
     closed-loop bandwidth, with and without interaction and torque limits
-    (:mod:`pinmm.report.controllers`, ``fig_control_error.png``).
+    (:mod:`pinmm.report.controllers`, ``fig_control_error.png``), and the suspension design
+    study (:mod:`pinmm.report.design`: Example 1, v_f = v, on ISO 8608 class C, stiffness
+    scale x heave damping ratio x speed, with and without interaction, one batched call of
+    :func:`pinmm.studies.batch.run_batch`; ``fig_design_study.png``, ``design_study`` in
+    ``numbers.json``).
     Writes the figures (:data:`pinmm.report.FIGURE_FILES`), ``ex{1,2}_{with,without}.csv``,
     ``sweep.json``, ``real_roads.json``, ``numbers.json``, ``report.md`` and, with
     ``html``, ``example1.html`` /
@@ -117,6 +128,10 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
             :data:`pinmm.report.definitions.ROAD_TABLE_SPEEDS`: 0.3, 0.7, 1, 1.5 m/s).
         control_t_end: duration [s] of the controller comparison's runs (default ``T_END``
             = 10 s; a shorter one for a quick check), or None to leave the comparison out.
+        design: the design study's grid: True for the default
+            (:data:`pinmm.report.definitions.DESIGN_SCALES` [-], ``DESIGN_ZETAS`` [-],
+            ``DESIGN_SPEEDS`` [m/s]), a dict with any of "scales", "zetas", "speeds" (a
+            smaller grid for a quick check), or None to leave the study out.
 
     Returns:
         A :class:`ReproduceResult`.
@@ -137,6 +152,7 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         if not (control_t_end > 0 and math.isfinite(control_t_end)):
             raise InputError(f"control_t_end = {control_t_end!r} s is invalid: must be finite "
                              "and > 0 s (or None)")
+    design = check_design_grid(design)
     out = Path(out_dir)
     if not out.is_dir():  # reproduce makes its own folder, one level: the parent must exist
         with output_path(out, "output folder"):
@@ -153,16 +169,24 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
     try:
         return _reproduce(out, params, speeds, pool, progress, html, start,
-                          (lift_off_speeds, table_speeds), control_t_end)
+                          (lift_off_speeds, table_speeds), control_t_end, design)
     finally:
         if own and pool is not None:
             pool.shutdown()
 
 
 def _reproduce(out: Path, params, speeds, pool, progress, html, start,
-               road_speeds, control_t_end) -> ReproduceResult:
+               road_speeds, control_t_end, design) -> ReproduceResult:
     timings: dict = {}
     files: dict = {}
+
+    # 0. the design study: one batched call, queued first so that it overlaps the rest
+    design_future = None
+    if design is not None:
+        log(progress, f"design study: {2 * math.prod(len(g) for g in design)} runs of "
+            f"{T_END:g} s in one batch")
+        if pool is not None:
+            design_future = pool.submit(run_design_study, params, *design)
 
     # 1. simulations: the example runs are queued first, then the two sweeps on the same pool
     t0 = time.perf_counter()
@@ -202,8 +226,33 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
             notes.append(cmodes_note)
     timings["control"] = time.perf_counter() - t0
 
+    # 3c. the design study's runs and the check of its damping ratios
+    t0 = time.perf_counter()
+    study = None
+    if design is not None:
+        try:
+            study = (design_future.result() if design_future is not None
+                     else run_design_study(params, *design))
+            hd = heave_damping_ratios(params, design[0], design[1])
+        except Exception as exc:  # another engineer's module: report it, do not crash
+            notes.append(f"the design study failed ({type(exc).__name__}: {exc}): "
+                         "unavailable")
+            study = None
+        if study is not None:
+            bad = study.status.size - int(np.sum(study.status == "finished"))
+            if bad:
+                notes.append(f"design study: {bad} of {study.status.size} runs did not finish "
+                             "(their cells are n/a)")
+            if study.batched < study.status.size:
+                notes.append(f"design study: {study.status.size - study.batched} of "
+                             f"{study.status.size} runs left the batch and went through "
+                             "pinmm.simulate")
+    timings["design"] = time.perf_counter() - t0
+
     # 4. numbers and claims
     numbers = compute_numbers(params, results, sweeps, end_runs, real)
+    if study is not None:
+        numbers["design_study"] = design_numbers(study, hd)
     numbers["linear_modes"] = lin_modes
     numbers["coupled_modes"] = cm
     if pending is not None:
@@ -220,7 +269,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     if not html:
         notes.append("HTML animations not requested (html=False)")
     jobs = render_jobs(out, results, sweeps, numbers["critical_speeds_m_s"], html, end_runs,
-                       real, control)
+                       real, control, study)
     log(progress, f"{len(jobs)} figures{' and animations' if html else ''} into {out}")
     futs = [pool.submit(render, j) for j in jobs] if pool else None
     files.update(write_data(out, results, sweeps, numbers, real))
@@ -258,4 +307,4 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     return ReproduceResult(out_dir=out, report=out / "report.md", files=files, results=results,
                            sweeps=sweeps, numbers=numbers, claims=claims, notes=notes,
                            removed=removed, timings=timings, wall_time=wall,
-                           end_runs=end_runs, real=real, control=control)
+                           end_runs=end_runs, real=real, control=control, design=study)
