@@ -69,7 +69,9 @@ def design_params(params: Params, scale: float, zeta: float, speed: float) -> Pa
 
 def design_jobs(params: Params, scales, zetas, speeds) -> tuple[list, list]:
     """(keys, jobs): one :func:`pinmm.studies.batch.run_batch` job per (scale, zeta, speed,
-    interaction), key = (i_scale, i_zeta, i_speed, interaction); Example 1, T_END [s],
+    interaction) of ``scales`` [-], ``zetas`` [-] and ``speeds`` [m/s], with
+    :func:`design_params` of ``params``; key = (i_scale, i_zeta, i_speed, interaction);
+    Example 1, T_END [s],
     :data:`DESIGN_DT` [s], the ISO 8608 road of :data:`DESIGN_ROAD_CLASS`, seed
     :data:`DESIGN_SEED`."""
     road = ISO8608Road(DESIGN_ROAD_CLASS, seed=DESIGN_SEED)
@@ -87,7 +89,7 @@ def design_jobs(params: Params, scales, zetas, speeds) -> tuple[list, list]:
 
 
 def design_outputs(result) -> dict:
-    """Outputs of one run over its steady window (the last EX1_WINDOW [s] of T_END, or
+    """Outputs of the run ``result`` over its steady window (the last EX1_WINDOW [s] of T_END, or
     nothing of a run that stopped before it): "tau1_peak", "tau2_peak" max |tau_i| [N m],
     "min_load_margin" min 2 min(N1, N2) / (N1 + N2) [-] (NaN where the window is empty),
     "status"."""
@@ -131,7 +133,8 @@ class DesignStudy:
 
 def run_design_study(params: Params, scales=DESIGN_SCALES, zetas=DESIGN_ZETAS,
                      speeds=DESIGN_SPEEDS) -> DesignStudy:
-    """Run the grid of :func:`design_jobs` for ``params`` in one
+    """Run the grid of :func:`design_jobs` for ``params``, ``scales`` [-], ``zetas`` [-] and
+    ``speeds`` [m/s] in one
     :func:`pinmm.studies.batch.run_batch` call and collect :func:`design_outputs`."""
     keys, jobs = design_jobs(params, scales, zetas, speeds)
     runs = run_batch(jobs)
@@ -154,7 +157,8 @@ def run_design_study(params: Params, scales=DESIGN_SCALES, zetas=DESIGN_ZETAS,
 
 def heave_damping_ratios(params: Params, scales, zetas) -> np.ndarray:
     """(n_scales, n_zetas) damping ratios [-] of the vehicle-alone heave mode by
-    :func:`pinmm.linear.modes` for :func:`design_params` of ``params`` (the check that the
+    :func:`pinmm.linear.modes` for :func:`design_params` of ``params`` at each of ``scales``
+    [-] and ``zetas`` [-] (the check that the
     grid's c1, c2 give the intended zeta); NaN where no mode is dominated by heave."""
     out = np.full((len(scales), len(zetas)), math.nan)
     for i, s in enumerate(scales):
