@@ -2,10 +2,17 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
 import pinmm
+
+#: A tag every process started by this test process inherits (meshcat servers, CLI
+#: subprocesses and their children), so that leak checks count only this worker's processes
+#: when the tests run in parallel (pytest-xdist).
+os.environ["PINMM_TEST_TAG"] = str(os.getpid())
 
 
 def random_params(rng: np.random.Generator) -> pinmm.Params:

@@ -146,7 +146,10 @@ def hsv_mask(img: np.ndarray, rgb, hue_tol=12.0, s_min=0.35, v_min=0.2) -> np.nd
 
 # ----------------------------------------------------------------------------- processes
 def pinmm_servers() -> set[int]:
-    """pids of running pinmm meshcat servers (children of this process or not)."""
+    """pids of running pinmm meshcat servers started by this test process, directly or not
+    (children, orphans of its subprocesses): those whose environment carries this process's
+    PINMM_TEST_TAG (set in conftest.py; other pytest-xdist workers have their own)."""
+    tag = ("PINMM_TEST_TAG=" + os.environ.get("PINMM_TEST_TAG", "")).encode()
     out = set()
     for d in Path("/proc").iterdir():
         if not d.name.isdigit():
@@ -154,9 +157,10 @@ def pinmm_servers() -> set[int]:
         try:
             cmd = (d / "cmdline").read_bytes()
             state = (d / "stat").read_text().split(")")[-1].split()[0]
+            env = (d / "environ").read_bytes().split(b"\0")
         except OSError:
             continue
-        if b"pinmm_clients" in cmd and state != "Z":
+        if b"pinmm_clients" in cmd and state != "Z" and tag in env:
             out.add(int(d.name))
     return out
 
