@@ -54,7 +54,7 @@ from ..simulate import simulate
 from ..system.model import MobileManipulator
 from ..system.urdf import WHEEL_RADIUS
 from ..tasks import StraightLine, example_task
-from ..viz.scene import COLORS, GROUND_OFFSET, WHEEL_AXLES, wheel_heights
+from ..viz.scene import COLORS, GROUND_OFFSET, WHEEL_AXLES, wheel_heights, wheel_of_frame
 from ..viz.shapes import dashed_ribbon, polyline_ribbon, spring_polyline
 from .panels import (CURVE_OUTPUTS, FIELD_GROUPS, FIELD_RANGES, DesignPanels, check_field,
                      panels, speed_grid)
@@ -258,22 +258,8 @@ def _geometry_info(mm: MobileManipulator):
             except Exception:  # a mesh we cannot read is left out of the view
                 continue
         rgb = tuple(float(c) for c in np.asarray(g.meshColor)[:3])
-        out.append((g.name, kind, size, rgb, _wheel_of_frame(mm.model, g.parentFrame, axles)))
+        out.append((g.name, kind, size, rgb, wheel_of_frame(mm.model, g.parentFrame, axles)))
     return gmodel, out
-
-
-def _wheel_of_frame(model, frame_id: int, axles: dict):
-    """0 / 1 when the frame is the rear / front axle link's or hangs below one through fixed
-    joints, else None."""
-    for _ in range(64):
-        frame = model.frames[frame_id]
-        if frame.type == pin.FrameType.BODY and frame.name in axles:
-            return axles[frame.name]
-        if frame.type not in (pin.FrameType.BODY, pin.FrameType.FIXED_JOINT) or frame_id == 0 \
-                or frame.parentFrame == frame_id:
-            return None
-        frame_id = frame.parentFrame
-    return None
 
 
 def _bottom(kind: str, size) -> float:

@@ -44,7 +44,7 @@ from ..system.urdf import BODY_HEIGHT, WHEEL_RADIUS
 from ._meshcat import import_meshcat
 from .shapes import dashed_ribbon, mesh, polyline_ribbon, spring_polyline
 
-__all__ = ["COLORS", "ROOT_NODE", "ROBOT_NODE", "GROUND_OFFSET", "WHEEL_AXLES",
+__all__ = ["wheel_of_frame", "COLORS", "ROOT_NODE", "ROBOT_NODE", "GROUND_OFFSET", "WHEEL_AXLES",
            "build_scene", "check_result", "wheel_heights", "root_transform"]
 
 #: Colours [r, g, b] in [0, 1] of the legend and of what pinmm draws besides the URDF (whose
@@ -234,9 +234,10 @@ def _axle_links(mm) -> dict[str, int]:
     return {names.get(role, role): w for role, w in WHEEL_AXLES.items()}
 
 
-def _wheel_of(model, frame_id: int, axles: dict[str, int]):
+def wheel_of_frame(model, frame_id: int, axles: dict[str, int]):
     """0 (rear) / 1 (front) if the frame is an axle link's, or hangs below one through fixed
-    joints; else None."""
+    joints; else None. Args: model: the pin.Model; frame_id: the frame; axles: {axle link
+    name: 0 or 1}."""
     import pinocchio as pin
     for _ in range(64):
         frame = model.frames[frame_id]
@@ -346,7 +347,7 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
     objs = list(gmodel.geometryObjects)
     names = [g.name for g in objs]
     axles = _axle_links(mm)
-    wheel = {k: _wheel_of(mm.model, g.parentFrame, axles) for k, g in enumerate(objs)}
+    wheel = {k: wheel_of_frame(mm.model, g.parentFrame, axles) for k, g in enumerate(objs)}
     wheel = {k: w for k, w in wheel.items() if w is not None}
     bottom = {k: _bottom_offset(objs[k].geometry) for k in wheel}
 
