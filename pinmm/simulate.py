@@ -26,7 +26,7 @@ from .system.contact import check_contact
 from .system.model import MobileManipulator
 from .tasks import StraightLine
 
-__all__ = ["simulate", "METHODS", "MAX_SAMPLES", "BYTES_PER_SAMPLE"]
+__all__ = ["simulate", "sampling_grid", "METHODS", "MAX_SAMPLES", "BYTES_PER_SAMPLE"]
 
 METHODS = ("exact", "paper")
 #: Default cap on the number of output samples of one run (``max_samples``).
@@ -224,7 +224,7 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     except ReachError as exc:
         raise ReachError(f"the task is unreachable at the start: {exc}") from None
     if method == "exact":
-        t_grid = _grid(t_end, dt)  # ends on t_end exactly
+        t_grid = sampling_grid(t_end, dt)  # ends on t_end exactly
     else:  # the paper's fixed steps end on the last whole step
         t_grid = np.arange(int(math.floor(n_steps + 1e-9)) + 1) * dt
     bar = _progress_bar(t_grid.size - 1, progress, method)
@@ -256,8 +256,9 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
                      events=events)
 
 
-def _grid(t_end: float, dt: float) -> np.ndarray:
-    """Sampling times [s]: every dt, and t_end itself when dt does not divide it."""
+def sampling_grid(t_end: float, dt: float) -> np.ndarray:
+    """Sampling times [s] of the exact method: every dt [s], and t_end [s] itself when dt
+    does not divide it."""
     n = int(math.floor(t_end / dt + 1e-9))
     t_grid = np.arange(n + 1) * dt
     if t_end - t_grid[-1] > 1e-9 * max(1.0, t_end):
@@ -271,7 +272,7 @@ def _simulate_forward(model, task, controller, params, t_end, dt, interaction, e
     """A run under a controller: :func:`pinmm.formulations.forward.run_forward` with bilateral
     contact; with unilateral contact the forward problem goes through
     :func:`pinmm.integrate.integrate_servo`, which locates the lift-offs and touchdowns."""
-    grid = _grid(t_end, dt)
+    grid = sampling_grid(t_end, dt)
     events = []
     if contact == "bilateral":
         run = run_forward(model, task, controller, t_grid=grid, interaction=interaction,

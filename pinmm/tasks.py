@@ -16,7 +16,7 @@ from ._checks import as_scalar
 from .errors import InputError
 from .params import Params
 
-__all__ = ["StraightLine", "example_task"]
+__all__ = ["StraightLine", "example_task", "target_function"]
 
 
 @dataclass(frozen=True)
@@ -105,3 +105,17 @@ def example_task(number: int) -> StraightLine:
     if number == 2:
         return StraightLine(0.35, 0.40, name="Example 2")
     raise InputError(f"example number must be 1 or 2, got {number!r}")
+
+
+def target_function(task):
+    """``f(t) -> (X, Y, dX, dY, ddX, ddY)`` [m, m/s, m/s^2] in {S}: the task's target at time
+    t [s] as floats (the formulations' fast path: :meth:`StraightLine.target` for a line with
+    v_f resolved, else from ``task.desired``). Args: task: an object with ``desired(t)``."""
+    if type(task) is StraightLine and task.v_f is not None:
+        return task.target
+
+    def target(t: float):
+        pos, vel, acc = task.desired(t)
+        return (float(pos[0]), float(pos[1]), float(vel[0]), float(vel[1]), float(acc[0]),
+                float(acc[1]))
+    return target

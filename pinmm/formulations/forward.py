@@ -66,7 +66,7 @@ from ..errors import InputError, ReachError, SingularityError
 from ..kinematics import inverse_kinematics, target_reach
 from ..system.contact import WheelContact
 from ..system.model import MobileManipulator
-from ..tasks import StraightLine
+from ..tasks import StraightLine, target_function
 
 __all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "run_forward", "start_run",
            "assemble_run",
@@ -191,17 +191,10 @@ class ForwardProblem:
         self.min_load = [math.inf, math.inf]
         self.min_gap = [math.inf, math.inf]
         self._geom = (p.c, p.e, p.l1, p.l2)
-        self._target = task.target if type(task) is StraightLine else None
+        #: (X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] of the task in {S} at t [s].
+        self.line_target = target_function(task)
 
     # -- kinematics ---------------------------------------------------------------------
-    def line_target(self, t: float):
-        """(X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] of the task in {S} at t [s]."""
-        if self._target is not None:
-            return self._target(t)
-        pos, vel, acc = self.task.desired(t)
-        return (float(pos[0]), float(pos[1]), float(vel[0]), float(vel[1]), float(acc[0]),
-                float(acc[1]))
-
     def desired_joints(self, t: float, y: float, psi: float, dy: float, dpsi: float):
         """The desired joint motion at the measured vehicle state (y [m], psi [rad], dy [m/s],
         dpsi [rad/s]) at time t [s]: (theta_d [rad], dtheta_d [rad/s], ddtheta_d0 [rad/s^2],

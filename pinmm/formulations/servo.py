@@ -38,7 +38,7 @@ from ..errors import InputError
 from ..kinematics import inverse_kinematics, target_reach
 from ..system.contact import WheelContact
 from ..system.model import MobileManipulator
-from ..tasks import StraightLine
+from ..tasks import target_function
 
 __all__ = ["ServoProblem", "TrackingProblem", "ServoState", "servo_matrix", "SINGULAR_RCOND",
            "Singular"]
@@ -169,18 +169,10 @@ class ServoProblem:
         self.min_load = [math.inf, math.inf]
         self.min_gap = [math.inf, math.inf]
         self._geom = (p.c, p.e, p.l1, p.l2)
-        self._target = (task.target if type(task) is StraightLine and task.v_f is not None
-                        else None)
+        #: (X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] of the task in {S} at t [s].
+        self.line_target = target_function(task)
 
     # -- kinematics ---------------------------------------------------------------------
-    def line_target(self, t: float):
-        """(X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] of the task in {S} at t [s]."""
-        if self._target is not None:
-            return self._target(t)
-        pos, vel, acc = self.task.desired(t)
-        return (float(pos[0]), float(pos[1]), float(vel[0]), float(vel[1]), float(acc[0]),
-                float(acc[1]))
-
     def arm_pose(self, t: float, y: float, psi: float):
         """(theta1, theta2) [rad] on the line at time t [s] for vehicle heave y [m] and pitch
         psi [rad] (raises ReachError / SingularityError off the workspace)."""

@@ -47,7 +47,7 @@ from ..integrate import IMPASSE_TOL
 from ..params import Params
 from ..results import SimulationResult
 from ..road import HarmonicRoad
-from ..simulate import MAX_SAMPLES, simulate
+from ..simulate import MAX_SAMPLES, sampling_grid, simulate
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 from ._batch_abm import ORDER, integrate_abm, stable_step
@@ -151,15 +151,6 @@ def _spec(job: dict):
                  "impasse_tol": impasse_tol}
 
 
-def _grid(t_end: float, dt: float) -> np.ndarray:
-    """The sampling grid of pinmm.simulate's exact method (a last sample at t_end)."""
-    n = int(math.floor(t_end / dt + 1e-9))
-    grid = np.arange(n + 1) * dt
-    if t_end - grid[-1] > 1e-9 * max(1.0, t_end):
-        grid = np.append(grid, t_end)
-    return grid
-
-
 def run_batch(jobs, guard: float = GUARD,
               batch_size: int = BATCH_SIZE) -> list[SimulationResult]:
     """Simulate every job, batching those that can be integrated together.
@@ -244,7 +235,7 @@ def _run_group(specs: list, guard: float) -> list:
     """Integrate runs that share the model, options and grid; None for those that left."""
     start = time.perf_counter()
     first = specs[0]
-    grid = _grid(first["t_end"], first["dt"])
+    grid = sampling_grid(first["t_end"], first["dt"])
     if grid.size < 2 or not np.allclose(np.diff(grid), first["dt"], rtol=1e-9, atol=0):
         raise Unsupported("the batch needs t_end to be a whole number of sampling intervals")
     mm = MobileManipulator(first["params"], deflection=first["deflection"])
