@@ -178,18 +178,9 @@ def executor_for(executor, n_jobs: int, max_workers: int | None = None):
     if executor == "serial":
         yield None
         return
-    if isinstance(executor, str):
-        if "://" not in executor:
-            raise InputError(f"executor = {executor!r} {_BAD_EXECUTOR}")
-        client = connect(executor)
-        try:
-            ex = client.get_executor(pure=False)
-            try:
-                yield ex
-            finally:
-                ex.shutdown(wait=False)
-        finally:
-            client.close()
+    if isinstance(executor, str):  # a scheduler address: its Client, closed on exit
+        with connected(executor) as client, executor_for(client, n_jobs, max_workers) as ex:
+            yield ex
         return
     if _is_client(executor):
         ex = executor.get_executor(pure=False)
