@@ -20,6 +20,8 @@ same table with its column types; it is rewritten atomically (at most every
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import csv
 import io
 import json
@@ -29,12 +31,14 @@ from dataclasses import dataclass
 from importlib.util import find_spec
 from pathlib import Path
 
-import pandas as pd
 
 from .._checks import check_output_path
 from ..errors import InputError, OutputError
 from .outputs import parse_outputs
 from .spec import spec_diff
+
+if TYPE_CHECKING:  # pandas itself is imported on first use (start-up cost)
+    import pandas
 
 __all__ = ["Column", "StudyFile", "read_study", "to_frame", "table_columns", "HEADER_PREFIX",
            "PARQUET_INTERVAL", "HAVE_PYARROW"]
@@ -93,9 +97,10 @@ def table_columns(grid_keys, outputs) -> list[Column]:
             + [Column("status", "str"), Column("message", "str")])
 
 
-def to_frame(rows, columns) -> pd.DataFrame:
+def to_frame(rows, columns) -> "pandas.DataFrame":
     """The table of ``rows`` (dicts {column: value}, sorted by run) with the column types of
     ``columns`` (empty output cells are pandas NA), indexed by ``run``."""
+    import pandas as pd  # imported on first use: pandas costs ~0.25 s of pinmm's start-up
     data = {c.name: pd.array([r[c.name] for r in rows], dtype=_DTYPES[c.kind])
             for c in columns}
     return pd.DataFrame(data, columns=[c.name for c in columns]).set_index("run")
@@ -291,7 +296,7 @@ class StudyFile:
             self._fh = None
 
 
-def read_study(path) -> tuple[pd.DataFrame, dict]:
+def read_study(path) -> "tuple[pandas.DataFrame, dict]":
     """Read the study table at ``path`` written by :meth:`pinmm.Study.run`: (the table as a DataFrame
     indexed by ``run``, with empty cells as pandas NA; the canonical spec it was run with).
     Column types follow the spec (grid keys and outputs numeric, status and message text);

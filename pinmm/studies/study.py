@@ -20,6 +20,8 @@ same numbers as a serial one.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import contextlib
 import importlib
 import sys
@@ -30,7 +32,6 @@ from dataclasses import dataclass
 from importlib.util import find_spec
 from pathlib import Path
 
-import pandas as pd
 from tqdm import tqdm
 
 from ..errors import InputError, ParameterError, PinmmError
@@ -41,6 +42,9 @@ from .outputs import ALWAYS
 from .runner import row_of, run_one
 from .spec import MAX_RUNS, SIMULATE_KEYWORDS, Run, StudySpec, spec_from_mapping, spec_hash
 from .storage import StudyFile, table_columns, to_frame
+
+if TYPE_CHECKING:  # pandas itself is imported on first use (start-up cost)
+    import pandas
 
 __all__ = ["Study", "StudySummary", "DEFAULT_OUTPUTS", "BATCH_MODULE"]
 
@@ -202,7 +206,7 @@ class Study:
     # ----------------------------------------------------------------------- run
     def run(self, executor=None, path=None, batch: bool = False, *,
             max_workers: int | None = None, progress: bool = True,
-            parquet: bool = True) -> pd.DataFrame:
+            parquet: bool = True) -> "pandas.DataFrame":
         """Run the study (only the runs missing from ``path``) and return its table.
 
         Args:
