@@ -68,6 +68,26 @@ def _plot(page, title_start: str):
     return page.locator(".uplot", has=page.locator(".u-title", has_text=title_start)).first
 
 
+def _wait_for_status(page, server, text: str) -> None:
+    """Wait until the control panel's status line (#pinmm-status) shows ``text``; on a
+    timeout fail with what the page and the server held (the box's value, the status line,
+    the websockets the page opened, each session's k1 and error)."""
+    from playwright.sync_api import TimeoutError as PlaywrightTimeout
+    try:
+        page.wait_for_function(
+            "(t) => { const e = document.querySelector('#pinmm-status');"
+            " return e !== null && e.innerText.includes(t); }", arg=text)
+    except PlaywrightTimeout:
+        box = _row(page, "k1 [N/m]").locator("input.mantine-NumberInput-input")
+        sessions = [(s.params.k1, s._controls["k1"].value, s.error)
+                    for s in list(server.sessions.values())]
+        raise AssertionError(
+            f"{text!r} not shown: box = {box.input_value()!r}, status = "
+            f"{page.inner_text('#pinmm-status')!r}, websockets = "
+            f"{[u for u in page.requests if u.startswith('ws')]}, sessions (k1, control, "
+            f"error) = {sessions}") from None
+
+
 def test_page_loads_offline_with_the_panels(browser, server):  # noqa: F811
     page = open_page(browser, server)
     try:
@@ -128,9 +148,11 @@ def test_out_of_range_value_is_an_error_and_the_server_keeps_serving(browser, se
     try:
         box = _row(page, "k1 [N/m]").locator("input.mantine-NumberInput-input")
         box.fill("50000")
-        page.wait_for_selector("text=outside the design range")
-        status = page.inner_text("#pinmm-status")
-        assert "k1 = 50000 N/m is outside the design range [50, 20000] N/m" in status
+        message = "k1 = 50000 N/m is outside the design range [50, 20000] N/m"
+        _wait_for_status(page, server, message)
+        # the same error in the linear model's banner (a separate element, its own id)
+        assert message in page.inner_text("#pinmm-linear-status")
+        assert page.evaluate("document.querySelectorAll('#pinmm-status').length") == 1
         # the server keeps serving: the page to a new request, and this page's session
         import http.client
         conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=30)

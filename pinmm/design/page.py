@@ -385,7 +385,10 @@ def _modes_html(d: DesignPanels) -> str:
             + rows(d.modes, "coupled") + rows(d.modes_alone, "vehicle alone") + "</table>")
 
 
-def _banner_html(d: DesignPanels | None, error: str | None, run_text: str) -> str:
+def _banner_html(d: DesignPanels | None, error: str | None, run_text: str,
+                 element_id: str) -> str:
+    """The error line, the linear model's banners (when ``d`` is given) and the time-domain
+    run's line, in a div of id ``element_id`` (each id once on the page)."""
     parts = []
     if error:
         parts.append(f"<div class='pinmm-error' style='background:#fde2e1;color:#8a1c14;"
@@ -403,7 +406,7 @@ def _banner_html(d: DesignPanels | None, error: str | None, run_text: str) -> st
     if run_text:
         parts.append(f"<div id='pinmm-run' style='font-size:0.8em;color:#444'>"
                      f"{html.escape(run_text)}</div>")
-    return "<div id='pinmm-status'>" + "".join(parts) + "</div>"
+    return f"<div id='{element_id}'>" + "".join(parts) + "</div>"
 
 
 class DesignSession:
@@ -471,7 +474,7 @@ class DesignSession:
     # -- controls --------------------------------------------------------------------------
     def _build_controls(self) -> None:
         gui = self.gui
-        self.status = gui.add_html(_banner_html(None, None, self.run_text))
+        self.status = gui.add_html(_banner_html(None, None, self.run_text, "pinmm-status"))
         units = Params.units()
         docs = {f.name: f.metadata["doc"] for f in dataclasses.fields(Params)}
         defaults = Params().to_dict()
@@ -655,12 +658,14 @@ class DesignSession:
     def _show_status(self) -> None:
         """Send the error line and the banners (not the curves)."""
         with self._lock:
-            self.status.content = _banner_html(None, self.error, "")
-            self.banner.content = _banner_html(self.last, self.error, self.run_text)
+            self._send_banners(self.last)
+
+    def _send_banners(self, d: DesignPanels | None) -> None:
+        self.status.content = _banner_html(None, self.error, "", "pinmm-status")
+        self.banner.content = _banner_html(d, self.error, self.run_text, "pinmm-linear-status")
 
     def _show(self, d: DesignPanels | None) -> None:
-        self.status.content = _banner_html(None, self.error, "")
-        self.banner.content = _banner_html(d, self.error, self.run_text)
+        self._send_banners(d)
         if d is None:
             return
         self.modes_html.content = _modes_html(d)
