@@ -23,7 +23,9 @@ SMALL = {"width": 1100, "height": 720}
 
 @pytest.fixture(scope="module")
 def server():
-    s = DesignServer(port=0)
+    # 4 frames/s instead of 12: SwiftShader draws every frame on the CPU, and these tests
+    # look at the controls, the panels and one still of the scene
+    s = DesignServer(port=0, fps=4.0)
     try:
         yield s
     finally:
