@@ -1,10 +1,14 @@
 """Parameter study throughput: serial, local process pool, Dask LocalCluster (and batched).
 
-The study: Example 1 (Y = 1.2 m), with interaction, unilateral contact, on an ISO 8608 class C
-road (band 0.05-10 cycles/m, 2000 harmonics), t_end = 15 s, 20 speeds v = v_f from 0.05 to
-1 m/s times ``runs / 20`` road seeds (1000 runs by default), outputs amplitude:y, rms:psi,
-max_abs:tau1, min:load_margin, airborne_time, max:ee_error over the default window (the last
-max(3 s, t_end / 3) = 5 s).
+The study (``--road``): Example 1 (Y = 1.2 m), with interaction, unilateral contact, t_end =
+15 s, ``runs`` runs (1000 by default), outputs amplitude:y, rms:psi, max_abs:tau1,
+min:load_margin, airborne_time, max:ee_error over the default window (the last
+max(3 s, t_end / 3) = 5 s), on
+
+* ``harmonic`` (the default, the issue's case): the paper's road U0 sin(2 pi X / lambda),
+  ``runs`` speeds v = v_f from 0.05 to 1 m/s;
+* ``iso8608``: an ISO 8608 class C road (band 0.05-10 cycles/m, 2000 harmonics), 20 speeds
+  from 0.05 to 1 m/s times ``runs / 20`` road seeds.
 
 * Single-run path: ``pinmm.simulate`` called directly on ``--single`` grid points (wall time
   per run, the reference cost).
@@ -16,12 +20,13 @@ max(3 s, t_end / 3) = 5 s).
   pool's wall time (printed PASS / FAIL, recorded in the JSON, exit status 1 when missed).
 * Batched (``Study.run(batch=True)``), when ``pinmm.studies.batch`` exists (its numbers come
   from another integrator: the largest difference from the serial table per output, relative
-  to the output's largest value, is reported).
+  to the output's largest value, is reported). Target: at least ``BATCH_TARGET`` = 10 x the
+  serial study's speed (PASS / FAIL, exit status 1 when missed; needs the serial study).
 The process pool's and Dask's tables must equal the serial one exactly (checked; exit status 1
 otherwise).
 
-Usage: python benchmarks/bench_study.py [--runs N] [--repeat R] [--single N] [--skip-serial]
-[--out FILE]
+Usage: python benchmarks/bench_study.py [--runs N] [--road harmonic|iso8608] [--repeat R]
+[--single N] [--skip-serial] [--out FILE]
 
 ``--repeat R`` alternates the pool and the Dask study R times and keeps each one's best wall
 time (the workers' CPU time, from getrusage of the finished children, is recorded too: it
@@ -58,11 +63,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import write_json  # noqa: E402
 
 DASK_TARGET = 1.3
+BATCH_TARGET = 10.0
 OUTPUTS = ["amplitude:y", "rms:psi", "max_abs:tau1", "min:load_margin", "airborne_time",
            "max:ee_error"]
 
 
-def make_study(runs: int) -> Study:
+def make_study(runs: int, road: str = "harmonic") -> Study:
+    """The benchmark's study of ``runs`` runs on the ``road`` ("harmonic" or "iso8608")."""
+    if road == "harmonic":
+        return Study(pinmm.example_task(1), grid={"v": np.linspace(0.05, 1.0, runs)},
+                     t_end=15.0, outputs=OUTPUTS, max_runs=None)
     n_v = min(20, runs)
     n_seeds = max(1, runs // n_v)
     return Study(pinmm.example_task(1), grid={"v": np.linspace(0.05, 1.0, n_v),
@@ -86,6 +96,7 @@ def timed(fn):
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--runs", type=int, default=1000)
+    ap.add_argument("--road", choices=("harmonic", "iso8608"), default="harmonic")
     ap.add_argument("--single", type=int, default=5, help="direct simulate calls timed")
     ap.add_argument("--repeat", type=int, default=1,
                     help="alternate pool and Dask this many times; the best wall time counts")
@@ -93,10 +104,10 @@ def main(argv=None) -> int:
                     help="no serial study (its cost is estimated from the single-run path)")
     ap.add_argument("--out", default=str(Path(__file__).parent / "results" / "bench_study.json"))
     args = ap.parse_args(argv)
-    study = make_study(args.runs)
+    study = make_study(args.runs, args.road)
     n = study.n_runs
     print(f"{study!r}")
-    out = {"runs": n, "t_end_s": 15.0, "cpus": os.cpu_count(), "load_avg": os.getloadavg(),
+    out = {"runs": n, "road": args.road, "t_end_s": 15.0, "cpus": os.cpu_count(), "load_avg": os.getloadavg(),
            "python": platform.python_version(), "dask_target": DASK_TARGET}
 
     # the single-run path
@@ -176,9 +187,20 @@ def main(argv=None) -> int:
         with np.errstate(invalid="ignore", divide="ignore"):
             rel = np.nanmax(np.abs(a - b) / np.where(scale > 0, scale, 1.0), axis=0)
         out["batch_max_diff_over_column_max"] = dict(zip(num, map(float, rel)))
+        # absolute too: max:ee_error is rounding noise (~1e-15 m) under the servo constraint
+        out["batch_max_abs_diff"] = dict(zip(num, map(float, np.nanmax(np.abs(a - b), axis=0))))
         out["batch_same_status"] = bool((batch_df["status"] == reference["status"]).all())
         print("batched vs serial, max |difference| / column max: " +
               ", ".join(f"{k} {v:.2g}" for k, v in zip(num, rel)))
+        serial = dict(rows).get("serial")
+        if serial is not None:
+            speedup = serial / w_batch
+            out["batch_speedup_over_serial"] = speedup
+            out["batch_target"] = BATCH_TARGET
+            out["batch_target_met"] = speedup >= BATCH_TARGET
+            print(f"batched / serial speed: {speedup:.1f} x (target >= {BATCH_TARGET:g}): "
+                  f"{'PASS' if speedup >= BATCH_TARGET else 'FAIL'}")
+            ok = ok and speedup >= BATCH_TARGET
     print(f"{'executor':<24}{'wall [s]':>10}{'runs/s':>10}{'cost/run [s]':>14}"
           f"{'x single':>10}")
     out["executors"] = {}

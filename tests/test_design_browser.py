@@ -70,6 +70,18 @@ def _plot(page, title_start: str):
     return page.locator(".uplot", has=page.locator(".u-title", has_text=title_start)).first
 
 
+def _delivered(server, name: str, value: float, timeout: float = 20.0) -> bool:
+    """Whether a session's ``name`` control (viser's handle, set before pinmm's callback
+    runs) holds ``value`` within ``timeout`` seconds."""
+    import time
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if any(s._controls[name].value == value for s in list(server.sessions.values())):
+            return True
+        time.sleep(0.05)
+    return False
+
+
 def _wait_for_status(page, server, text: str) -> None:
     """Wait until the control panel's status line (#pinmm-status) shows ``text``; on a
     timeout fail with what the page and the server held (the box's value, the status line,
@@ -150,6 +162,12 @@ def test_out_of_range_value_is_an_error_and_the_server_keeps_serving(browser, se
     try:
         box = _row(page, "k1 [N/m]").locator("input.mantine-NumberInput-input")
         box.fill("50000")
+        if not _delivered(server, "k1", 50000.0):
+            # viser's client sends a control's value through one throttled slot shared by
+            # all controls (and drops it while its socket reconnects): type it once more
+            # when the server never saw it; what pinmm does with it is checked below
+            box.fill("")
+            box.fill("50000")
         message = "k1 = 50000 N/m is outside the design range [50, 20000] N/m"
         _wait_for_status(page, server, message)
         # the same error in the linear model's banner (a separate element, its own id)
