@@ -82,6 +82,17 @@ def _delivered(server, name: str, value: float, timeout: float = 20.0) -> bool:
     return False
 
 
+def _type(server, box, name: str, text: str) -> None:
+    """Type ``text`` into the ``name`` control's number box. viser's client sends a control's
+    value through one throttled slot that all controls share, and sends nothing while its
+    socket reconnects: when no session's control holds the value after 20 s, it is typed
+    once more (what pinmm then does with the value is what the tests check)."""
+    box.fill(text)
+    if not _delivered(server, name, float(text)):
+        box.fill("")
+        box.fill(text)
+
+
 def _wait_for_status(page, server, text: str) -> None:
     """Wait until the control panel's status line (#pinmm-status) shows ``text``; on a
     timeout fail with what the page and the server held (the box's value, the status line,
@@ -161,13 +172,7 @@ def test_out_of_range_value_is_an_error_and_the_server_keeps_serving(browser, se
     page = open_page(browser, server, SMALL)
     try:
         box = _row(page, "k1 [N/m]").locator("input.mantine-NumberInput-input")
-        box.fill("50000")
-        if not _delivered(server, "k1", 50000.0):
-            # viser's client sends a control's value through one throttled slot shared by
-            # all controls (and drops it while its socket reconnects): type it once more
-            # when the server never saw it; what pinmm does with it is checked below
-            box.fill("")
-            box.fill("50000")
+        _type(server, box, "k1", "50000")
         message = "k1 = 50000 N/m is outside the design range [50, 20000] N/m"
         _wait_for_status(page, server, message)
         # the same error in the linear model's banner (a separate element, its own id)
@@ -180,7 +185,7 @@ def test_out_of_range_value_is_an_error_and_the_server_keeps_serving(browser, se
         assert conn.getresponse().status == 200
         conn.close()
         before = _modes_text(page)
-        box.fill("2500")
+        _type(server, box, "k1", "2500")
         page.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
                                arg=before)
         assert "outside the design range" not in page.inner_text("#pinmm-status")
@@ -194,7 +199,8 @@ def test_two_pages_each_see_their_own_changes(browser, server):  # noqa: F811
     try:
         ta, tb = _modes_text(a), _modes_text(b)
         assert ta == tb
-        _row(a, "k1 [N/m]").locator("input.mantine-NumberInput-input").fill("4000")
+        _type(server, _row(a, "k1 [N/m]").locator("input.mantine-NumberInput-input"), "k1",
+              "4000")
         a.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
                             arg=ta)
         b.wait_for_timeout(1000)
@@ -213,7 +219,7 @@ def test_exports_download_the_parameters_and_the_curves(browser, server, tmp_pat
     try:
         box = _row(page, "k2 [N/m]").locator("input.mantine-NumberInput-input")
         before = _modes_text(page)
-        box.fill("950")
+        _type(server, box, "k2", "950")
         page.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
                                arg=before)
         with page.expect_download() as info:
