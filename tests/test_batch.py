@@ -16,7 +16,7 @@ from pinmm.formulations.servo import ServoProblem
 from pinmm.road import HarmonicRoad, ISO8608Road
 from pinmm.studies import batch
 from pinmm.studies._batch_abm import adams_coefficients, integrate_abm, stable_step
-from pinmm.studies._batch_dop853 import integrate_batch
+from pinmm.studies._batch_dop853 import integrate_batch, tableau
 from pinmm.studies._batch_servo import BatchServo, ChainGeometry
 from tests.conftest import random_params
 
@@ -144,6 +144,25 @@ def test_dop853_is_scipys_per_run():
             scale = np.abs(sol.y[comp]).max()
             np.testing.assert_allclose(out.Y[r, :, comp], sol.y[comp], rtol=0,
                                        atol=1e-12 * scale)
+
+
+def test_dop853_tableau_from_the_public_class():
+    """The tableau assembled from scipy.integrate.DOP853's attributes is consistent (row sums
+    of A are C, the weights B sum to 1, stage 12 is the step's last evaluation) and, where
+    scipy still has its private coefficient module, equal to it bit for bit."""
+    A, B, C, E3, E5, D = tableau()
+    assert A.shape == (16, 16) and C.shape == (16,) and D.shape[1] == 16
+    np.testing.assert_allclose(A.sum(axis=1), C, rtol=0, atol=1e-14)
+    assert abs(B.sum() - 1.0) < 1e-14
+    np.testing.assert_array_equal(A[12, :12], B)
+    assert abs(E5.sum()) < 1e-14 and abs(E3.sum()) < 1e-14  # error weights: differences
+    try:
+        from scipy.integrate._ivp import dop853_coefficients as private
+    except ImportError:  # pragma: no cover - a scipy without the module
+        return
+    for ours, theirs in ((A, private.A), (B, private.B), (C, private.C), (E3, private.E3),
+                         (E5, private.E5), (D, private.D)):
+        np.testing.assert_array_equal(ours, theirs)
 
 
 def test_adams_coefficients_are_exact():

@@ -12,18 +12,34 @@ when its step size collapses.
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate._ivp import dop853_coefficients as _dop
+from scipy.integrate import DOP853 as _SCIPY_DOP853
 
-__all__ = ["BatchTrajectory", "integrate_batch"]
+__all__ = ["BatchTrajectory", "integrate_batch", "tableau"]
 
-_A = _dop.A
-_B = _dop.B
-_C = _dop.C
-_E3 = _dop.E3
-_E5 = _dop.E5
-_D = _dop.D
-_NS = _dop.N_STAGES  # 12
-_NX = _dop.N_STAGES_EXTENDED  # 16
+
+def tableau() -> tuple:
+    """(A (16, 16), B (12,), C (16,), E3 (13,), E5 (13,), D (4, 16)): the Dormand-Prince
+    8(5,3) tableau with the three extra stages of its dense output, assembled from the
+    attributes of scipy's public ``scipy.integrate.DOP853`` class (stages 0-11, the step's
+    last evaluation f(t + h, y_new) as stage 12, then the extra stages 13-15), so that
+    pinmm does not import scipy's private coefficient module."""
+    d = _SCIPY_DOP853
+    ns = d.n_stages  # 12
+    nx = ns + 1 + d.A_EXTRA.shape[0]  # 16
+    A = np.zeros((nx, nx))
+    A[:ns, :ns] = d.A
+    A[ns, :ns] = d.B
+    A[ns + 1:] = d.A_EXTRA
+    C = np.zeros(nx)
+    C[:ns] = d.C
+    C[ns] = 1.0
+    C[ns + 1:] = d.C_EXTRA
+    return A, np.array(d.B), C, np.array(d.E3), np.array(d.E5), np.array(d.D)
+
+
+_A, _B, _C, _E3, _E5, _D = tableau()
+_NS = _SCIPY_DOP853.n_stages  # 12
+_NX = _A.shape[0]  # 16
 _SAFETY, _MIN_FACTOR, _MAX_FACTOR = 0.9, 0.2, 10.0
 _EXPONENT = -1.0 / 8.0  # error estimator of order 7
 
