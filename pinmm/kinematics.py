@@ -19,10 +19,46 @@ from .errors import InputError, ReachError, SingularityError
 from .params import Params
 
 __all__ = ["arm_inverse_kinematics", "inverse_kinematics", "reach_limits", "target_reach",
-           "SINGULARITY_TOL"]
+           "arm_base", "target_in_arm_frame", "elbow_angles", "ARRAYS", "SINGULARITY_TOL"]
 
 #: A target closer than this [m] to full stretch (l1 + l2) or full fold (|l1 - l2|) is singular.
 SINGULARITY_TOL = 1e-6
+
+
+class ARRAYS:
+    """The ``xp`` namespace that runs the kernels below on numpy arrays (elementwise, e.g. the
+    batched formulation's runs); ``math`` (the default) runs them on floats. The names are
+    math's: cos, sin, acos, atan2, copysign."""
+
+    cos, sin, acos, atan2, copysign = np.cos, np.sin, np.arccos, np.arctan2, np.copysign
+
+
+def arm_base(c, e, x, y, psi, xp=math):
+    """(x0, y0) [m]: the arm base {0}, at the body point (c, e) [m] of {B}, in {S}, for the
+    vehicle CoM at (x, y) [m] and pitch psi [rad] (floats, or arrays with ``xp=ARRAYS``)."""
+    cp, sp = xp.cos(psi), xp.sin(psi)
+    return x + cp * c - sp * e, y + sp * c + cp * e
+
+
+def target_in_arm_frame(c, e, x, y, psi, X, Y, xp=math):
+    """(r_x, r_y) [m]: the target (X, Y) [m] in {S} expressed in the arm base frame {0} (axes
+    of {B}), for the arm base (c, e) [m] in {B} and the vehicle CoM at (x, y) [m], pitch psi
+    [rad] (floats, or arrays with ``xp=ARRAYS``)."""
+    cp, sp = xp.cos(psi), xp.sin(psi)
+    dx = X - (x + cp * c - sp * e)
+    dy = Y - (y + sp * c + cp * e)
+    return cp * dx + sp * dy, -sp * dx + cp * dy
+
+
+def elbow_angles(rx, ry, dd, l1, l2, elbow, xp=math):
+    """(theta1, theta2) [rad] reaching the point (rx, ry) [m] of {0}, dd = rx^2 + ry^2 [m^2]
+    (which must lie strictly inside the reach, unchecked here), with the link lengths
+    l1, l2 [m] on the elbow branch +1 (theta2 > 0) or -1 (floats, or arrays with
+    ``xp=ARRAYS``)."""
+    c2 = (dd - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+    th2 = xp.copysign(xp.acos(c2), elbow)
+    th1 = xp.atan2(ry, rx) - xp.atan2(l2 * xp.sin(th2), l1 + l2 * c2)
+    return th1, th2
 
 
 def reach_limits(l1: float, l2: float) -> tuple[float, float]:
@@ -38,18 +74,15 @@ def target_reach(c: float, e: float, l1: float, l2: float, x: float, y: float, p
 
     Args: c, e, l1, l2 [m]: the arm base and the link lengths; x, y [m], psi [rad]: the
     vehicle pose; X, Y [m]: the target in {S}."""
-    cp, sp = math.cos(psi), math.sin(psi)
-    d = math.hypot(X - (x + cp * c - sp * e), Y - (y + sp * c + cp * e))
+    x0, y0 = arm_base(c, e, x, y, psi)
+    d = math.hypot(X - x0, Y - y0)
     inner, outer = reach_limits(l1, l2)
     return d, min(outer - d, d - inner), inner, outer
 
 
 def _unreachable(c, e, l1, l2, x, y, psi, X, Y, t):
     """Raise the ReachError / SingularityError that describes the target (X, Y)."""
-    cp, sp = math.cos(psi), math.sin(psi)
-    dx = X - (x + cp * c - sp * e)
-    dy = Y - (y + sp * c + cp * e)
-    d = math.hypot(dx, dy)
+    d = target_reach(c, e, l1, l2, x, y, psi, X, Y)[0]
     inner, outer = reach_limits(l1, l2)
     when = f" at t = {t:.6g} s" if t is not None else ""
     if not (inner <= d <= outer):
@@ -77,19 +110,13 @@ def inverse_kinematics(c: float, e: float, l1: float, l2: float, x: float, y: fl
     Raises:
         ReachError: out of reach; SingularityError: within SINGULARITY_TOL of a limit.
     """
-    cp, sp = math.cos(psi), math.sin(psi)
-    dx = X - (x + cp * c - sp * e)
-    dy = Y - (y + sp * c + cp * e)
-    rx, ry = cp * dx + sp * dy, -sp * dx + cp * dy
+    rx, ry = target_in_arm_frame(c, e, x, y, psi, X, Y)
     dd = rx * rx + ry * ry
     inner, outer = reach_limits(l1, l2)
     lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
     if not lo * lo < dd < hi * hi:
         _unreachable(c, e, l1, l2, x, y, psi, X, Y, t)
-    c2 = (dd - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
-    th2 = math.copysign(math.acos(c2), elbow)
-    th1 = math.atan2(ry, rx) - math.atan2(l2 * math.sin(th2), l1 + l2 * c2)
-    return th1, th2
+    return elbow_angles(rx, ry, dd, l1, l2, elbow)
 
 
 def arm_inverse_kinematics(params: Params, x: float, y: float, psi: float, target,

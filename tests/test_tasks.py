@@ -51,6 +51,31 @@ def test_inverse_kinematics_round_trip(elbow):
         assert math.isclose(t2, th[1], rel_tol=1e-9)
 
 
+def test_array_kernels_equal_the_float_ones_to_rounding():
+    """The inverse-kinematics kernels on numpy arrays (kinematics.ARRAYS, the batched
+    formulation's path) give the floats of the scalar path to a few ulps (numpy's vectorised
+    cos/sin/atan2 may round differently from libm's by one ulp), on both branches."""
+    from pinmm.kinematics import (ARRAYS, arm_base, elbow_angles, inverse_kinematics,
+                                  target_in_arm_frame)
+    rng = np.random.default_rng(5)
+    p = Params()
+    n = 200
+    x, y, psi = rng.uniform(-1, 1, n), rng.uniform(-0.1, 0.1, n), rng.uniform(-0.4, 0.4, n)
+    r = rng.uniform(abs(p.l1 - p.l2) + 0.01, p.l1 + p.l2 - 0.01, n)
+    a = rng.uniform(-np.pi, np.pi, n)
+    x0, y0 = arm_base(p.c, p.e, x, y, psi, ARRAYS)
+    X, Y = x0 + r * np.cos(a), y0 + r * np.sin(a)
+    elbow = np.where(rng.uniform(size=n) < 0.5, -1, 1)
+    rx, ry = target_in_arm_frame(p.c, p.e, x, y, psi, X, Y, ARRAYS)
+    th1, th2 = elbow_angles(rx, ry, rx * rx + ry * ry, p.l1, p.l2, elbow, ARRAYS)
+    one = np.array([inverse_kinematics(p.c, p.e, p.l1, p.l2, float(x[i]), float(y[i]),
+                                       float(psi[i]), float(X[i]), float(Y[i]), int(elbow[i]))
+                    for i in range(n)])
+    assert np.all(np.sign(one[:, 1]) == elbow)
+    np.testing.assert_allclose(np.column_stack([th1, th2]), one, rtol=0,
+                               atol=8 * np.finfo(float).eps)
+
+
 def test_unreachable_targets_name_time_distance_and_reach():
     p = Params()
     base = np.array([p.c, p.e])

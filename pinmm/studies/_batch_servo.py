@@ -31,7 +31,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..formulations.servo import SINGULAR_RCOND
-from ..kinematics import SINGULARITY_TOL, reach_limits
+from ..kinematics import (ARRAYS, SINGULARITY_TOL, elbow_angles, reach_limits,
+                          target_in_arm_frame)
 from ..road import HarmonicRoad, ISO8608Road
 from ..system.model import MobileManipulator
 
@@ -299,18 +300,16 @@ class BatchServo:
         X = P.vfc * t
         Y = P.alpha * X + P.beta
         vX, vY = P.vfc, P.vfs
-        # inverse kinematics (pinmm.kinematics.inverse_kinematics, vectorised)
+        # inverse kinematics: pinmm.kinematics' kernels on the arrays; the runs out of reach
+        # (bad) leave the batch, their angles (from a clipped distance) are not used
         c0, e0 = geo.base
         l1, l2 = geo.l1, geo.l2
         cp, sp = np.cos(psi), np.sin(psi)
-        dxr = X - (x + cp * c0 - sp * e0)
-        dyr = Y - (y + sp * c0 + cp * e0)
-        rx, ry = cp * dxr + sp * dyr, -sp * dxr + cp * dyr
+        rx, ry = target_in_arm_frame(c0, e0, x, y, psi, X, Y, ARRAYS)
         dd = rx * rx + ry * ry
         bad = ~((self.lo2 < dd) & (dd < self.hi2))
-        c2 = np.clip((dd - l1 * l1 - l2 * l2) / (2.0 * l1 * l2), -1.0, 1.0)
-        th2 = np.copysign(np.arccos(c2), P.elbow)
-        th1 = np.arctan2(ry, rx) - np.arctan2(l2 * np.sin(th2), l1 + l2 * c2)
+        th1, th2 = elbow_angles(rx, ry, np.clip(dd, self.lo2, self.hi2), l1, l2, P.elbow,
+                                ARRAYS)
         p0, p2, ee, (ca1, sa1, ca2, sa2) = geo.points(x, y, psi, th1, th2)
         # Jacobian columns (J00 = J11 = 1, J01 = J10 = 0)
         J02, J12 = -(ee[1] - y), ee[0] - x
