@@ -113,6 +113,7 @@ def _wait_for_status(page, server, text: str) -> None:
             f"error) = {sessions}") from None
 
 
+@pytest.mark.slow
 def test_page_loads_offline_with_the_panels(browser, server):  # noqa: F811
     page = open_page(browser, server)
     try:
