@@ -36,7 +36,11 @@ class ARRAYS:
 def arm_base(c, e, x, y, psi, xp=math):
     """(x0, y0) [m]: the arm base {0}, at the body point (c, e) [m] of {B}, in {S}, for the
     vehicle CoM at (x, y) [m] and pitch psi [rad] (floats, or arrays with ``xp=ARRAYS``)."""
-    cp, sp = xp.cos(psi), xp.sin(psi)
+    return _base(xp.cos(psi), xp.sin(psi), c, e, x, y)
+
+
+def _base(cp, sp, c, e, x, y):
+    """The arm base in {S} from cos psi, sin psi (the formula of :func:`arm_base`)."""
     return x + cp * c - sp * e, y + sp * c + cp * e
 
 
@@ -45,8 +49,8 @@ def target_in_arm_frame(c, e, x, y, psi, X, Y, xp=math):
     of {B}), for the arm base (c, e) [m] in {B} and the vehicle CoM at (x, y) [m], pitch psi
     [rad] (floats, or arrays with ``xp=ARRAYS``)."""
     cp, sp = xp.cos(psi), xp.sin(psi)
-    dx = X - (x + cp * c - sp * e)
-    dy = Y - (y + sp * c + cp * e)
+    x0, y0 = _base(cp, sp, c, e, x, y)
+    dx, dy = X - x0, Y - y0
     return cp * dx + sp * dy, -sp * dx + cp * dy
 
 
