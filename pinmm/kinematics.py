@@ -26,30 +26,25 @@ SINGULARITY_TOL = 1e-6
 
 
 class ARRAYS:
-    """The ``xp`` namespace that runs the kernels below on numpy arrays (elementwise, e.g. the
-    batched formulation's runs); ``math`` (the default) runs them on floats. The names are
-    math's: cos, sin, acos, atan2, copysign."""
+    """The ``xp`` namespace that runs :func:`elbow_angles` on numpy arrays (elementwise, e.g.
+    the batched formulation's runs); ``math`` (the default) runs it on floats. The names are
+    math's: sin, acos, atan2, copysign."""
 
-    cos, sin, acos, atan2, copysign = np.cos, np.sin, np.arccos, np.arctan2, np.copysign
+    sin, acos, atan2, copysign = np.sin, np.arccos, np.arctan2, np.copysign
 
 
-def arm_base(c, e, x, y, psi, xp=math):
+def arm_base(cp, sp, c, e, x, y):
     """(x0, y0) [m]: the arm base {0}, at the body point (c, e) [m] of {B}, in {S}, for the
-    vehicle CoM at (x, y) [m] and pitch psi [rad] (floats, or arrays with ``xp=ARRAYS``)."""
-    return _base(xp.cos(psi), xp.sin(psi), c, e, x, y)
-
-
-def _base(cp, sp, c, e, x, y):
-    """The arm base in {S} from cos psi, sin psi (the formula of :func:`arm_base`)."""
+    vehicle CoM at (x, y) [m] with pitch psi given as cp = cos psi, sp = sin psi (floats or
+    numpy arrays)."""
     return x + cp * c - sp * e, y + sp * c + cp * e
 
 
-def target_in_arm_frame(c, e, x, y, psi, X, Y, xp=math):
-    """(r_x, r_y) [m]: the target (X, Y) [m] in {S} expressed in the arm base frame {0} (axes
-    of {B}), for the arm base (c, e) [m] in {B} and the vehicle CoM at (x, y) [m], pitch psi
-    [rad] (floats, or arrays with ``xp=ARRAYS``)."""
-    cp, sp = xp.cos(psi), xp.sin(psi)
-    x0, y0 = _base(cp, sp, c, e, x, y)
+def target_in_arm_frame(cp, sp, c, e, x, y, X, Y):
+    """(rx, ry) [m]: the target (X, Y) [m] in {S} expressed in the arm base frame {0} (axes of
+    {B}), for the arm base (c, e) [m] in {B} and the vehicle CoM at (x, y) [m] with pitch psi
+    given as cp = cos psi, sp = sin psi (floats or numpy arrays)."""
+    x0, y0 = arm_base(cp, sp, c, e, x, y)
     dx, dy = X - x0, Y - y0
     return cp * dx + sp * dy, -sp * dx + cp * dy
 
@@ -78,7 +73,7 @@ def target_reach(c: float, e: float, l1: float, l2: float, x: float, y: float, p
 
     Args: c, e, l1, l2 [m]: the arm base and the link lengths; x, y [m], psi [rad]: the
     vehicle pose; X, Y [m]: the target in {S}."""
-    x0, y0 = arm_base(c, e, x, y, psi)
+    x0, y0 = arm_base(math.cos(psi), math.sin(psi), c, e, x, y)
     d = math.hypot(X - x0, Y - y0)
     inner, outer = reach_limits(l1, l2)
     return d, min(outer - d, d - inner), inner, outer
@@ -114,7 +109,7 @@ def inverse_kinematics(c: float, e: float, l1: float, l2: float, x: float, y: fl
     Raises:
         ReachError: out of reach; SingularityError: within SINGULARITY_TOL of a limit.
     """
-    rx, ry = target_in_arm_frame(c, e, x, y, psi, X, Y)
+    rx, ry = target_in_arm_frame(math.cos(psi), math.sin(psi), c, e, x, y, X, Y)
     dd = rx * rx + ry * ry
     inner, outer = reach_limits(l1, l2)
     lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL

@@ -63,10 +63,11 @@ def test_array_kernels_equal_the_float_ones_to_rounding():
     x, y, psi = rng.uniform(-1, 1, n), rng.uniform(-0.1, 0.1, n), rng.uniform(-0.4, 0.4, n)
     r = rng.uniform(abs(p.l1 - p.l2) + 0.01, p.l1 + p.l2 - 0.01, n)
     a = rng.uniform(-np.pi, np.pi, n)
-    x0, y0 = arm_base(p.c, p.e, x, y, psi, ARRAYS)
+    cp, sp = np.cos(psi), np.sin(psi)
+    x0, y0 = arm_base(cp, sp, p.c, p.e, x, y)
     X, Y = x0 + r * np.cos(a), y0 + r * np.sin(a)
     elbow = np.where(rng.uniform(size=n) < 0.5, -1, 1)
-    rx, ry = target_in_arm_frame(p.c, p.e, x, y, psi, X, Y, ARRAYS)
+    rx, ry = target_in_arm_frame(cp, sp, p.c, p.e, x, y, X, Y)
     th1, th2 = elbow_angles(rx, ry, rx * rx + ry * ry, p.l1, p.l2, elbow, ARRAYS)
     one = np.array([inverse_kinematics(p.c, p.e, p.l1, p.l2, float(x[i]), float(y[i]),
                                        float(psi[i]), float(X[i]), float(Y[i]), int(elbow[i]))

@@ -31,7 +31,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..formulations.servo import SINGULAR_RCOND
-from ..kinematics import (ARRAYS, SINGULARITY_TOL, elbow_angles, reach_limits,
+from ..kinematics import (ARRAYS, SINGULARITY_TOL, arm_base, elbow_angles, reach_limits,
                           target_in_arm_frame)
 from ..road import HarmonicRoad, ISO8608Road
 from ..system.model import MobileManipulator
@@ -98,8 +98,7 @@ class ChainGeometry:
         """Joint 1 (p0), joint 2 (p2) and end effector (ee) in {S} [m], each (X, Y) arrays,
         and the absolute angles (psi + theta1, psi + theta1 + theta2) [rad]."""
         c, e = self.base
-        cp, sp = np.cos(psi), np.sin(psi)
-        p0 = (x + cp * c - sp * e, y + sp * c + cp * e)
+        p0 = arm_base(np.cos(psi), np.sin(psi), c, e, x, y)
         a1 = psi + th1
         a2 = a1 + th2
         c1, s1, c2, s2 = np.cos(a1), np.sin(a1), np.cos(a2), np.sin(a2)
@@ -305,7 +304,7 @@ class BatchServo:
         c0, e0 = geo.base
         l1, l2 = geo.l1, geo.l2
         cp, sp = np.cos(psi), np.sin(psi)
-        rx, ry = target_in_arm_frame(c0, e0, x, y, psi, X, Y, ARRAYS)
+        rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
         dd = rx * rx + ry * ry
         bad = ~((self.lo2 < dd) & (dd < self.hi2))
         th1, th2 = elbow_angles(rx, ry, np.clip(dd, self.lo2, self.hi2), l1, l2, P.elbow,
