@@ -9,16 +9,18 @@ import pytest
 
 pytest.importorskip("viser")
 
+from pinmm import Params  # noqa: E402
 from pinmm.design.page import DesignServer  # noqa: E402
 from pinmm.viz.scene import COLORS  # noqa: E402
 
-from test_viz_common import browser, hsv_mask, screenshot  # noqa: E402,F401
+from test_viz_common import browser, hsv_mask, http_get, screenshot  # noqa: E402,F401
 
 pytestmark = pytest.mark.browser
 VIEW = {"width": 1600, "height": 900}
 #: A smaller page for the tests that only use the controls and panels: SwiftShader renders
 #: the 3D view on the CPU, and two cores are shared.
 SMALL = {"width": 1100, "height": 720}
+_UNITS = Params.units()
 
 
 @pytest.fixture(scope="module")
@@ -66,6 +68,17 @@ def _row(page, label: str):
         "xpath=ancestor::div[contains(@class, 'mantine-Flex-root')][1]")
 
 
+def _box(page, name: str):
+    """The number box of the slider of the Params field ``name`` (labelled "name [unit]")."""
+    return _row(page, f"{name} [{_UNITS[name]}]").locator("input.mantine-NumberInput-input")
+
+
+def _wait_for_new_modes(page, before: str) -> None:
+    """Wait until the modes table's text differs from ``before``."""
+    page.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
+                           arg=before)
+
+
 def _plot(page, title_start: str):
     return page.locator(".uplot", has=page.locator(".u-title", has_text=title_start)).first
 
@@ -82,34 +95,36 @@ def _delivered(server, name: str, value: float, timeout: float = 20.0) -> bool:
     return False
 
 
-def _type(server, box, name: str, text: str) -> None:
-    """Type ``text`` into the ``name`` control's number box. viser's client sends a control's
-    value through one throttled slot that all controls share, and sends nothing while its
-    socket reconnects: when no session's control holds the value after 20 s, it is typed
-    once more (what pinmm then does with the value is what the tests check)."""
+def _type(page, server, name: str, text: str) -> None:
+    """Type ``text`` into the number box of the ``name`` control of ``page``. viser's client
+    sends a control's value through one throttled slot that all controls share, and sends
+    nothing while its socket reconnects: when no session's control holds the value after
+    20 s, it is typed once more (what pinmm then does with the value is what the tests
+    check)."""
+    box = _box(page, name)
     box.fill(text)
     if not _delivered(server, name, float(text)):
         box.fill("")
         box.fill(text)
 
 
-def _wait_for_status(page, server, text: str) -> None:
-    """Wait until the control panel's status line (#pinmm-status) shows ``text``; on a
-    timeout fail with what the page and the server held (the box's value, the status line,
-    the websockets the page opened, each session's k1 and error)."""
+def _wait_for_status(page, server, text: str, name: str) -> None:
+    """Wait until the control panel's status line (#pinmm-status) shows ``text`` (about the
+    control ``name``); on a timeout fail with what the page and the server held (the box's
+    value, the status line, the websockets the page opened, each session's parameter, viser
+    control value and error)."""
     from playwright.sync_api import TimeoutError as PlaywrightTimeout
     try:
         page.wait_for_function(
             "(t) => { const e = document.querySelector('#pinmm-status');"
             " return e !== null && e.innerText.includes(t); }", arg=text)
     except PlaywrightTimeout:
-        box = _row(page, "k1 [N/m]").locator("input.mantine-NumberInput-input")
-        sessions = [(s.params.k1, s._controls["k1"].value, s.error)
+        sessions = [(getattr(s.params, name), s._controls[name].value, s.error)
                     for s in list(server.sessions.values())]
         raise AssertionError(
-            f"{text!r} not shown: box = {box.input_value()!r}, status = "
+            f"{text!r} not shown: box = {_box(page, name).input_value()!r}, status = "
             f"{page.inner_text('#pinmm-status')!r}, websockets = "
-            f"{[u for u in page.requests if u.startswith('ws')]}, sessions (k1, control, "
+            f"{[u for u in page.requests if u.startswith('ws')]}, sessions ({name}, control, "
             f"error) = {sessions}") from None
 
 
@@ -139,13 +154,11 @@ def test_moving_k1_changes_the_heave_curve_and_the_modes(browser, server):  # no
         track = _row(page, "k1 [N/m]").locator(".mantine-Slider-track")
         box = track.bounding_box()
         page.mouse.click(box["x"] + 0.6 * box["width"], box["y"] + box["height"] / 2)
-        page.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
-                               arg=before)
+        _wait_for_new_modes(page, before)
         # the heave plot is redrawn with the new curve (its pixels change)
         page.wait_for_function("([c, u]) => c.toDataURL() !== u",
                                arg=[heave.element_handle(), before_img])
-        value = float(_row(page, "k1 [N/m]").locator("input.mantine-NumberInput-input")
-                      .input_value())
+        value = float(_box(page, "k1").input_value())
         assert value > 5000
     finally:
         page.close()
@@ -172,23 +185,17 @@ def test_3d_canvas_draws_the_vehicle_and_the_arm(browser, server, tmp_path):  # 
 def test_out_of_range_value_is_an_error_and_the_server_keeps_serving(browser, server):  # noqa: F811
     page = open_page(browser, server, SMALL)
     try:
-        box = _row(page, "k1 [N/m]").locator("input.mantine-NumberInput-input")
-        _type(server, box, "k1", "50000")
+        _type(page, server, "k1", "50000")
         message = "k1 = 50000 N/m is outside the design range [50, 20000] N/m"
-        _wait_for_status(page, server, message)
+        _wait_for_status(page, server, message, "k1")
         # the same error in the linear model's banner (a separate element, its own id)
         assert message in page.inner_text("#pinmm-linear-status")
         assert page.evaluate("document.querySelectorAll('#pinmm-status').length") == 1
         # the server keeps serving: the page to a new request, and this page's session
-        import http.client
-        conn = http.client.HTTPConnection("127.0.0.1", server.port, timeout=30)
-        conn.request("GET", "/", headers={"Host": f"127.0.0.1:{server.port}"})
-        assert conn.getresponse().status == 200
-        conn.close()
+        assert http_get(server.port, f"127.0.0.1:{server.port}", timeout=30)[0] == 200
         before = _modes_text(page)
-        _type(server, box, "k1", "2500")
-        page.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
-                               arg=before)
+        _type(page, server, "k1", "2500")
+        _wait_for_new_modes(page, before)
         assert "outside the design range" not in page.inner_text("#pinmm-status")
     finally:
         page.close()
@@ -200,14 +207,11 @@ def test_two_pages_each_see_their_own_changes(browser, server):  # noqa: F811
     try:
         ta, tb = _modes_text(a), _modes_text(b)
         assert ta == tb
-        _type(server, _row(a, "k1 [N/m]").locator("input.mantine-NumberInput-input"), "k1",
-              "4000")
-        a.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
-                            arg=ta)
+        _type(a, server, "k1", "4000")
+        _wait_for_new_modes(a, ta)
         b.wait_for_timeout(1000)
         assert _modes_text(b) == tb
-        assert _row(b, "k1 [N/m]").locator("input.mantine-NumberInput-input") \
-            .input_value() == "1200"
+        assert _box(b, "k1").input_value() == "1200"
     finally:
         a.close()
         b.close()
@@ -218,11 +222,9 @@ def test_exports_download_the_parameters_and_the_curves(browser, server, tmp_pat
     import tomllib
     page = open_page(browser, server, SMALL)
     try:
-        box = _row(page, "k2 [N/m]").locator("input.mantine-NumberInput-input")
         before = _modes_text(page)
-        _type(server, box, "k2", "950")
-        page.wait_for_function("(t) => document.querySelector('#pinmm-modes').innerText !== t",
-                               arg=before)
+        _type(page, server, "k2", "950")
+        _wait_for_new_modes(page, before)
         with page.expect_download() as info:
             page.get_by_role("button", name="export parameters (TOML)").click()
         path = tmp_path / "p.toml"

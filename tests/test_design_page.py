@@ -6,7 +6,6 @@ cleanly on Ctrl-C."""
 
 from __future__ import annotations
 
-import http.client
 import os
 import signal
 import subprocess
@@ -25,6 +24,8 @@ from pinmm.design.page import (RUN_DT, RUN_SECONDS, DesignServer, DesignSession,
                                run_scene)
 from pinmm.design.panels import speed_grid  # noqa: E402
 from pinmm.viz.scene import GROUND_OFFSET  # noqa: E402
+
+from test_viz_common import http_get, listening  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -45,46 +46,18 @@ def session(server):
     s.close()
 
 
-def _get(port: int, host: str, origin: str | None = None, path: str = "/"):
-    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
-    headers = {"Host": host}
-    if origin is not None:
-        headers["Origin"] = origin
-    conn.request("GET", path, headers=headers)
-    r = conn.getresponse()
-    body = r.read()
-    conn.close()
-    return r.status, body
-
-
-def _listening(port: int) -> list[str]:
-    """Local addresses (hex, as in /proc/net/tcp*) of the sockets listening on ``port``."""
-    out = []
-    for table in ("/proc/net/tcp", "/proc/net/tcp6"):
-        try:
-            lines = open(table).read().splitlines()[1:]
-        except OSError:
-            continue
-        for line in lines:
-            cols = line.split()
-            addr, p = cols[1].split(":")
-            if int(p, 16) == port and cols[3] == "0A":
-                out.append(addr)
-    return out
-
-
 def test_page_is_served_to_its_own_host_only(server):
-    status, body = _get(server.port, f"127.0.0.1:{server.port}")
+    status, body = http_get(server.port, f"127.0.0.1:{server.port}")
     assert status == 200 and b"<html" in body.lower()
-    status, _ = _get(server.port, f"localhost:{server.port}")
+    status, _ = http_get(server.port, f"localhost:{server.port}")
     assert status == 200
     before = server.guard.refused
     for host in ("evil.example:%d" % server.port, "127.0.0.1", f"127.0.0.1:{server.port + 1}"):
-        status, body = _get(server.port, host)
+        status, body = http_get(server.port, host)
         assert status == 403 and b"Host" in body
-    status, body = _get(server.port, f"127.0.0.1:{server.port}", origin="http://evil.example")
+    status, body = http_get(server.port, f"127.0.0.1:{server.port}", origin="http://evil.example")
     assert status == 403 and b"Origin" in body
-    status, _ = _get(server.port, f"127.0.0.1:{server.port}",
+    status, _ = http_get(server.port, f"127.0.0.1:{server.port}",
                      origin=f"http://127.0.0.1:{server.port}")
     assert status == 200
     assert server.guard.refused == before + 4
@@ -92,7 +65,7 @@ def test_page_is_served_to_its_own_host_only(server):
 
 def test_server_listens_on_loopback_only(server):
     for port in (server.port, server.viser.get_port()):
-        addrs = _listening(port)
+        addrs = listening(port)
         assert addrs and all(a == "0100007F" for a in addrs), (port, addrs)
 
 
@@ -208,7 +181,7 @@ def test_design_command_prints_its_url_and_stops_on_ctrl_c():
         line = proc.stdout.readline()
         assert line.startswith("pinmm design: http://127.0.0.1:"), line
         port = int(line.split("http://127.0.0.1:", 1)[1].split("/", 1)[0])
-        status, _ = _get(port, f"127.0.0.1:{port}")
+        status, _ = http_get(port, f"127.0.0.1:{port}")
         assert status == 200
         children = f"/proc/{proc.pid}/task/{proc.pid}/children"
         deadline = time.monotonic() + 30
@@ -226,7 +199,7 @@ def test_design_command_prints_its_url_and_stops_on_ctrl_c():
     assert proc.returncode == 0, err
     assert "stopping the design page" in out
     time.sleep(0.2)
-    assert _listening(port) == []
+    assert listening(port) == []
     # no process left: the worker at once, multiprocessing's resource tracker once it sees
     # its pipe closed
     deadline = time.monotonic() + 10

@@ -7,6 +7,7 @@ through SwiftShader, offline. They skip (with the reason) only when chromium is 
 from __future__ import annotations
 
 import colorsys
+import http.client
 import os
 import re
 from pathlib import Path
@@ -163,6 +164,21 @@ def pinmm_servers() -> set[int]:
         if b"pinmm_clients" in cmd and state != "Z" and tag in env:
             out.add(int(d.name))
     return out
+
+
+def http_get(port: int, host: str, origin: str | None = None, path: str = "/",
+             timeout: float = 10.0):
+    """(status, body) of a GET of ``path`` from 127.0.0.1:``port`` with the Host header
+    ``host`` (and an Origin header when given), ``timeout`` [s] a hang guard."""
+    conn = http.client.HTTPConnection("127.0.0.1", port, timeout=timeout)
+    headers = {"Host": host}
+    if origin is not None:
+        headers["Origin"] = origin
+    conn.request("GET", path, headers=headers)
+    r = conn.getresponse()
+    body = r.read()
+    conn.close()
+    return r.status, body
 
 
 def listening(port: int) -> list[str]:
