@@ -1149,6 +1149,15 @@ def test_real_roads_figures_draw_the_maps_and_responses(repro):
     np.testing.assert_allclose(doc["iso8608"]["E"]["rms"]["tau2"], iso["E"].rms["tau2"])
 
 
+def test_speed_runs_are_the_runs_of_true_entries():
+    from pinmm.studies.sweep import speed_runs
+    assert speed_runs([]) == []
+    assert speed_runs([False, False]) == []
+    assert speed_runs([True]) == [(0, 0)]
+    assert speed_runs(np.array([True, True, False, True, False, True, True])) == \
+        [(0, 1), (3, 3), (5, 6)]
+
+
 def test_stopped_spans_cover_runs_of_stopped_speeds():
     v = [0.1, 0.2, 0.4, 0.6, 0.8]
     assert report_figures.stopped_spans(v, [True, True, False, True, False]) == [

@@ -43,6 +43,7 @@ from ..errors import InputError, ParameterError, ReachError, SimulationError, Si
 from ..linear import Modes, frequency_response, linearize, modes, random_response
 from ..params import Params
 from ..road import ISO8608Road
+from ..studies.sweep import speed_runs
 from ..tasks import StraightLine, example_task
 
 __all__ = ["panels", "DesignPanels", "FIELD_GROUPS", "FIELD_RANGES", "CURVE_OUTPUTS",
@@ -130,22 +131,13 @@ def lift_off_ranges(speeds, amplitudes: dict, static_loads) -> list[tuple[float,
     v = np.asarray(speeds, dtype=float)
     s = np.minimum(static_loads[0] - np.asarray(amplitudes["N1"]),
                    static_loads[1] - np.asarray(amplitudes["N2"]))
-    off = s <= 0.0
     out = []
-    i = 0
-    while i < v.size:
-        if not off[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < v.size and off[j + 1]:
-            j += 1
+    for i, j in speed_runs(s <= 0.0):
         lo = v[i] if i == 0 else float(v[i - 1] + (v[i] - v[i - 1]) * s[i - 1]
                                        / (s[i - 1] - s[i]))
         hi = v[j] if j == v.size - 1 else float(v[j] + (v[j + 1] - v[j]) * s[j]
                                                 / (s[j] - s[j + 1]))
         out.append((float(lo), float(hi)))
-        i = j + 1
     return out
 
 

@@ -15,6 +15,7 @@ from matplotlib.figure import Figure
 
 from ..errors import InputError
 from ..signals import SIGNALS
+from ..studies.sweep import speed_runs
 from .definitions import CONTROLLER_NAMES, EX1_WINDOW, ISO_CLASSES, LIKELY_P, T_END
 
 __all__ = ["servo_margin_figure", "stop_point", "lift_off_figure", "iso8608_figure",
@@ -94,19 +95,11 @@ def stopped_spans(speeds, stopped) -> list[tuple[float, float]]:
     ``speeds``, bool mask), from the midpoint to the neighbouring speed below to the midpoint
     to the one above (the end speed itself at either end of the range)."""
     v = np.asarray(speeds, dtype=float)
-    st = np.asarray(stopped, dtype=bool)
-    spans, i = [], 0
-    while i < v.size:
-        if not st[i]:
-            i += 1
-            continue
-        j = i
-        while j + 1 < v.size and st[j + 1]:
-            j += 1
+    spans = []
+    for i, j in speed_runs(stopped):
         lo = v[i] if i == 0 else 0.5 * (v[i - 1] + v[i])
         hi = v[j] if j == v.size - 1 else 0.5 * (v[j] + v[j + 1])
         spans.append((float(lo), float(hi)))
-        i = j + 1
     return spans
 
 

@@ -19,7 +19,7 @@ from ..simulate import MAX_SAMPLES, simulate
 from ..tasks import StraightLine
 from .amplitude import amplitude
 
-__all__ = ["steady_window", "sweep", "SWEEP_OUTPUTS"]
+__all__ = ["steady_window", "sweep", "speed_runs", "SWEEP_OUTPUTS"]
 
 #: Outputs of a time-domain sweep: the registry's sweep signals (pinmm.signals).
 SWEEP_OUTPUTS = SWEEP_SIGNALS
@@ -134,3 +134,12 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
                        window=float(max(r[2] for r in results)),
                        status=[r[1] for r in results], wall_time=time.perf_counter() - start,
                        windows=np.array([r[2] for r in results]), t_settle=t_settle)
+
+
+def speed_runs(mask) -> list[tuple[int, int]]:
+    """(first, last) indices of each run of consecutive True entries of ``mask`` (one bool
+    per speed of a sorted speed grid), in order: the speed intervals where a condition holds
+    (a wheel unloaded, a run stopped), before each caller places the interval's ends."""
+    m = np.concatenate([[False], np.asarray(mask, dtype=bool), [False]])
+    edges = np.flatnonzero(m[1:] != m[:-1])
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
