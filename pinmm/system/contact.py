@@ -173,19 +173,19 @@ class WheelContact:
         Fp = []
         dZ = ()
         airborne = self.airborne
-        if airborne[0] or airborne[1]:
-            wheels = self.wheels(t, s, first, x, y, psi, v, dy, dpsi, min_gap)
-            dZ = wheels[2]
+        wheel_forces = None
+        if airborne[0] or airborne[1]:  # both wheels' forces, in the current mode
+            wheel_forces, _, dZ = self.wheels(t, s, first, x, y, psi, v, dy, dpsi, min_gap)
         monitor = self.unilateral and min_load is not None
         for k, (el, count) in enumerate(zip(point_forces, counts)):
-            if k < 2 and airborne[k]:
-                F = wheels[0][k]
+            if k < 2 and wheel_forces is not None:
+                F = wheel_forces[k]
             else:
                 F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
-                if k < 2 and monitor:  # the lift-off monitor
-                    load = el.preload + F
-                    if load < min_load[k]:
-                        min_load[k] = load
+            if k < 2 and monitor and not airborne[k]:  # the lift-off monitor
+                load = el.preload + F
+                if load < min_load[k]:
+                    min_load[k] = load
             Fp.append(F)
             Fv += F
             Mv += el.x_body * F
