@@ -126,10 +126,6 @@ def _integrator_failure(prob: ServoProblem, t: float, s, err: str, name: str) ->
     return "integrator failed", f"{name} failed at t = {t:.6g} s: {err}"
 
 
-
-_WHEELS = ("rear", "front")
-
-
 def _reason(prob, exc: Exception, t: float) -> tuple[str, str]:
     """The formulation's own stop reason (``prob.stop_reason``) or the servo one."""
     own = getattr(prob, "stop_reason", None)
