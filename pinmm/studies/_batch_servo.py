@@ -106,6 +106,22 @@ class ChainGeometry:
         ee = (p2[0] + self.l2 * c2, p2[1] + self.l2 * s2)
         return p0, p2, ee, (c1, s1, c2, s2)
 
+    @staticmethod
+    def jacobian_columns(x, y, p0, p2, ee) -> tuple:
+        """(J02, J12, J03, J13, J04, J14): the psi, theta1 and theta2 columns of the end
+        effector's Jacobian in {S} [m/rad] from the CoM (x, y) and the points p0, p2, ee of
+        :meth:`points` (the x and y columns are the unit vectors)."""
+        return (-(ee[1] - y), ee[0] - x, -(ee[1] - p0[1]), ee[0] - p0[0],
+                -(ee[1] - p2[1]), ee[0] - p2[0])
+
+    @staticmethod
+    def bias_from_points(x, y, p0, p2, ee, w0, w1, w2) -> tuple:
+        """(ax, ay) [m/s^2]: dJ/dt qd in {S} from the points of :meth:`points` and the
+        absolute angular rates w0 = dpsi, w1 = w0 + dtheta1, w2 = w1 + dtheta2 [rad/s]."""
+        ax = -(w0 * w0 * (p0[0] - x) + w1 * w1 * (p2[0] - p0[0]) + w2 * w2 * (ee[0] - p2[0]))
+        ay = -(w0 * w0 * (p0[1] - y) + w1 * w1 * (p2[1] - p0[1]) + w2 * w2 * (ee[1] - p2[1]))
+        return ax, ay
+
     def jacobian(self, q: np.ndarray) -> np.ndarray:
         """J (m, 2, 5) of the end effector in {S} for configurations q (m, 5) [m/m, m/rad]."""
         x, y, psi, th1, th2 = q.T
@@ -113,9 +129,8 @@ class ChainGeometry:
         J = np.zeros((q.shape[0], 2, 5))
         J[:, 0, 0] = 1.0
         J[:, 1, 1] = 1.0
-        for col, (ox, oy) in zip((2, 3, 4), ((x, y), p0, p2)):
-            J[:, 0, col] = -(ee[1] - oy)
-            J[:, 1, col] = ee[0] - ox
+        J[:, 0, 2], J[:, 1, 2], J[:, 0, 3], J[:, 1, 3], J[:, 0, 4], J[:, 1, 4] = \
+            self.jacobian_columns(x, y, p0, p2, ee)
         return J
 
     def bias_acceleration(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
@@ -125,10 +140,7 @@ class ChainGeometry:
         p0, p2, ee, _ = self.points(x, y, psi, th1, th2)
         w0 = qd[:, 2]
         w1 = w0 + qd[:, 3]
-        w2 = w1 + qd[:, 4]
-        ax = -(w0 * w0 * (p0[0] - x) + w1 * w1 * (p2[0] - p0[0]) + w2 * w2 * (ee[0] - p2[0]))
-        ay = -(w0 * w0 * (p0[1] - y) + w1 * w1 * (p2[1] - p0[1]) + w2 * w2 * (ee[1] - p2[1]))
-        return np.column_stack([ax, ay])
+        return np.column_stack(self.bias_from_points(x, y, p0, p2, ee, w0, w1, w1 + qd[:, 4]))
 
 
 def _rnea(pool, q: np.ndarray, v: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -311,9 +323,7 @@ class BatchServo:
                                 ARRAYS)
         p0, p2, ee, (ca1, sa1, ca2, sa2) = geo.points(x, y, psi, th1, th2)
         # Jacobian columns (J00 = J11 = 1, J01 = J10 = 0)
-        J02, J12 = -(ee[1] - y), ee[0] - x
-        J03, J13 = -(ee[1] - p0[1]), ee[0] - p0[0]
-        J04, J14 = -(ee[1] - p2[1]), ee[0] - p2[0]
+        J02, J12, J03, J13, J04, J14 = geo.jacobian_columns(x, y, p0, p2, ee)
         det = J03 * J14 - J04 * J13
         r0 = vX - (v + J02 * dpsi)
         r1 = vY - (dy + J12 * dpsi)
@@ -322,8 +332,7 @@ class BatchServo:
         thd2 = g10 * r0 + g11 * r1
         w1 = dpsi + thd1
         w2 = w1 + thd2
-        aex = -(dpsi * dpsi * (p0[0] - x) + w1 * w1 * (p2[0] - p0[0]) + w2 * w2 * (ee[0] - p2[0]))
-        aey = -(dpsi * dpsi * (p0[1] - y) + w1 * w1 * (p2[1] - p0[1]) + w2 * w2 * (ee[1] - p2[1]))
+        aex, aey = geo.bias_from_points(x, y, p0, p2, ee, dpsi, w1, w2)
         e0_, e1_ = -aex, -aey  # the line's acceleration is zero
         # suspension
         U1, U2, dU1, dU2 = self.road(P, ids, x, v)
