@@ -22,6 +22,7 @@ from ..errors import InputError, OutputError, ViewerError
 from ..results import SimulationResult
 from ..viz import Viewer, export_html
 from ..viz.server import positive_timeout
+from .options import add_task_options, params_from_args, positive_float, task_from_args
 
 __all__ = ["add_view_arguments", "add_animate_arguments", "cli_view", "cli_animate"]
 
@@ -30,22 +31,10 @@ DEFAULT_HTML = "pinmm_animation.html"
 
 
 def _common_arguments(parser: argparse.ArgumentParser) -> None:
+    add_task_options(parser)  # --example, --alpha, --beta, --set, --elbow, --no-interaction
     src = parser.add_argument_group("what to show")
-    src.add_argument("--example", type=int, choices=(1, 2), default=1,
-                     help="the paper's Example 1 (Y = 1.2 m) or 2 (Y = 0.35 X + 0.4 m); "
-                          "default 1")
-    src.add_argument("--t-end", type=float, default=10.0, metavar="SECONDS",
+    src.add_argument("--t-end", type=positive_float, default=10.0, metavar="SECONDS",
                      help="simulated duration [s] (default 10)")
-    src.add_argument("--no-interaction", action="store_true",
-                     help="simulate without the arm's dynamic reaction on the vehicle")
-    src.add_argument("--elbow", type=int, choices=(1, -1), default=1,
-                     help="inverse-kinematics branch: +1 (theta2 > 0, default) or -1")
-    src.add_argument("--set", action="append", default=[], metavar="NAME=VALUE",
-                     help="change a parameter (SI units), e.g. --set k1=1500; repeatable")
-    src.add_argument("--alpha", type=float, default=None,
-                     help="slope of the line (overrides --example)")
-    src.add_argument("--beta", type=float, default=None,
-                     help="intercept of the line [m] (overrides --example)")
     src.add_argument("--method", choices=("exact", "paper"), default="exact",
                      help="the exact servo-constraint method (default) or the paper's Section V")
     src.add_argument("--result", metavar="FILE",
@@ -145,23 +134,14 @@ def _check_cli_args(args, command: str) -> None:
 
 def _result_from_args(args):
     """Load ``args.result`` or simulate the chosen example with the options."""
-    if getattr(args, "result", None):
-        if getattr(args, "set", None):
+    if args.result:
+        if args.assignments:
             raise InputError("--set cannot change a saved --result (its parameters are stored "
                              "in the file); drop one of the two")
         return SimulationResult.from_json(args.result)
-    from ..params import Params
     from ..simulate import simulate
-    from ..tasks import StraightLine, example_task
-    params = Params.from_assignments(getattr(args, "set", []) or [])
-    task = example_task(getattr(args, "example", 1))
-    alpha, beta = getattr(args, "alpha", None), getattr(args, "beta", None)
-    if alpha is not None or beta is not None:
-        task = StraightLine(task.alpha if alpha is None else alpha,
-                            task.beta if beta is None else beta, name="custom")
-    return simulate(task, params, t_end=getattr(args, "t_end", 10.0),
-                    interaction=not getattr(args, "no_interaction", False),
-                    elbow=getattr(args, "elbow", 1), method=getattr(args, "method", "exact"))
+    return simulate(task_from_args(args), params_from_args(args), t_end=args.t_end,
+                    interaction=args.interaction, elbow=args.elbow, method=args.method)
 
 
 def _report(result, out) -> None:
