@@ -5,8 +5,8 @@
 
 from __future__ import annotations
 
-from ..params import Params
 from ..report import markdown_table, reproduce
+from .options import add_param_options, params_from_args
 
 __all__ = ["add_reproduce_arguments", "cli_reproduce"]
 
@@ -24,8 +24,7 @@ def add_reproduce_arguments(parser) -> None:
     parser.add_argument("--no-html", dest="html", action="store_false",
                         help="do not export the HTML animations (and remove example1.html, "
                         "example2.html of an earlier run from the folder)")
-    parser.add_argument("--set", dest="assignments", action="append", default=[],
-                        metavar="NAME=VALUE", help="override a parameter [SI], e.g. k1=1500")
+    add_param_options(parser)
     parser.add_argument("--quiet", action="store_true", help="no progress output")
 
 
@@ -36,7 +35,7 @@ def cli_reproduce(args) -> int:
     Args:
         args: the parsed arguments (argparse.Namespace) of ``pinmm reproduce``.
     """
-    params = Params.from_assignments(getattr(args, "assignments", []) or [])
+    params = params_from_args(args)
     res = reproduce(args.out, params=params, speeds=int(args.speeds),
                     html=getattr(args, "html", True), progress=not args.quiet)
     print(markdown_table([(c.id, c.paper, c.ours, c.verdict) for c in res.claims],
