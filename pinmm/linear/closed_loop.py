@@ -31,6 +31,7 @@ import numpy as np
 from ..control import describe_controller
 from ..errors import InputError, SimulationError
 from ..formulations.forward import ForwardProblem
+from .._checks import params_or_default
 from ..params import Params
 from ..road import FlatRoad
 from ..system.model import MobileManipulator
@@ -140,7 +141,7 @@ def linearize_closed_loop(controller, task=None, params: Params | None = None,
             saturated equilibrium.
         SimulationError: Newton's method did not converge.
     """
-    params = params if params is not None else Params()
+    params = params_or_default(params)
     task = example_task(1) if task is None else task
     servo = linearize(task, params, interaction=interaction, elbow=elbow,
                       deflection=deflection, forces=forces)

@@ -37,7 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pinocchio as pin
 
-from .._checks import as_vector
+from .._checks import as_vector, params_or_default
 from ..errors import InputError, SimulationError, SingularityError
 from ..formulations.servo import ServoProblem, servo_matrix
 from ..formulations.vehicle import vehicle_alone_state_matrices
@@ -119,7 +119,7 @@ def vehicle_alone_matrices(params: Params | None = None, psi: float = 0.0, force
     road height under the rear / front wheel and its rate. Entries are in the units of
     d(state)/dt per state or input unit, e.g. A[2, 0] = -(k1 + k2) / m_B [(m/s^2)/m].
     ``params`` defaults to Table I."""
-    p = params if params is not None else Params()
+    p = params_or_default(params)
     fs = ForceSet(p, FlatRoad(), "small_angle", forces).with_road(FlatRoad())
     q = np.array([0.0, 0.0, psi, 0.0, 0.0])
     qd = np.array([p.v, 0.0, 0.0, 0.0, 0.0])
@@ -461,9 +461,7 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
         ReachError: the line is out of reach at the operating point.
         SimulationError: Newton's method on the static equations did not converge.
     """
-    params = params if params is not None else Params()
-    if not isinstance(params, Params):
-        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    params = params_or_default(params)
     task = example_task(1) if task is None else task
     task = _check_stationary(task, params)
     elbow = _check_elbow(elbow)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
+from .._checks import params_or_default
 from ..params import Params
 from ..system.model import MobileManipulator
 from .modal import Modes
@@ -43,9 +44,7 @@ def modes(task=None, params: Params | None = None, interaction: bool = True,
     >>> [round(float(v), 3) for v in m.critical_speeds]
     [0.477, 0.74]
     """
-    params = params if params is not None else Params()
-    if not isinstance(params, Params):
-        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    params = params_or_default(params)
     if controller is not None:
         cl = linearize(task, params, interaction=interaction, elbow=elbow, forces=forces,
                        controller=controller, torque_limits=torque_limits)

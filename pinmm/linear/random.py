@@ -81,6 +81,7 @@ import numpy as np
 from scipy.special import ndtr, owens_t
 
 from ..errors import InputError, ParameterError, SimulationError
+from .._checks import params_or_default
 from ..params import Params
 from ..road import ISO8608Road
 from ..system.model import MobileManipulator
@@ -454,9 +455,7 @@ def random_response(speeds, task=None, road=None, params: Params | None = None,
         ReachError, SingularityError: from :func:`linearize` (line out of reach, impasse).
     """
     start = time.perf_counter()
-    params = params if params is not None else Params()
-    if not isinstance(params, Params):
-        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    params = params_or_default(params)
     sp = _check_positive(speeds, "speeds", "m/s")
     spectrum = _check_spectrum(spectrum)
     n_points = _check_n_points(n_points)

@@ -9,6 +9,7 @@ import time
 import numpy as np
 
 from ..errors import InputError
+from .._checks import params_or_default
 from ..params import Params
 from ..results import SweepResult
 from ..tasks import StraightLine, example_task
@@ -93,9 +94,7 @@ def frequency_response(speeds, task=None, params: Params | None = None,
             ``linear_model`` does not match the other inputs.
     """
     start = time.perf_counter()
-    params = params if params is not None else Params()
-    if not isinstance(params, Params):
-        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    params = params_or_default(params)
     sp = _check_positive(speeds, "speeds", "m/s")
     outputs = FREQUENCY_RESPONSE_OUTPUTS if outputs is None else _check_outputs(outputs)
     task = example_task(1) if task is None else task

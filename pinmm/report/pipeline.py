@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .._checks import output_path
+from .._checks import output_path, params_or_default
 from ..errors import InputError, OutputError
 from ..params import Params
 from .claims import build_claims
@@ -137,9 +137,7 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         A :class:`ReproduceResult`.
     """
     start = time.perf_counter()
-    params = params if params is not None else Params()
-    if not isinstance(params, Params):
-        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
+    params = params_or_default(params)
     speeds = check_speeds(speeds)
     lift_off_speeds = check_road_speeds(lift_off_speeds, "lift_off_speeds", LIFT_OFF_SPEEDS)
     table_speeds = check_road_speeds(table_speeds, "table_speeds", ROAD_TABLE_SPEEDS)
