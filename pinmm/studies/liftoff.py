@@ -93,11 +93,10 @@ def _check(speeds, task, params):
 
 
 def _linear(sp, task, params, interaction, elbow):
-    unit = params.replace(U0=1.0)
+    unit = params.replace(U0=1.0)  # the linear model itself does not depend on U0
+    lm = linearize(task.with_speed(params.v), unit.replace(v_f=params.v), interaction, elbow)
     fr = frequency_response(sp, task, unit, interaction=interaction, elbow=elbow,
-                            outputs=("N1", "N2"))
-    lm = linearize(task.with_speed(params.v), params.replace(v_f=params.v), interaction,
-                   elbow)
+                            outputs=("N1", "N2"), linear_model=lm)
     N0 = lm.operating_point["wheel_loads"]
     ratios = np.column_stack([N0[0] / fr.amplitudes["N1"], N0[1] / fr.amplitudes["N2"]])
     first = np.argmin(ratios, axis=1)
