@@ -185,7 +185,7 @@ def _check_grid(grid) -> dict[str, tuple]:
     return {key: _values(key, grid[key]) for key in grid}
 
 
-def _canon_value(where: str, value):
+def _canon_value(value):
     """A JSON-safe canonical form of a keyword's value (for the spec hash)."""
     if value is None or isinstance(value, (bool, str)):
         return value
@@ -196,11 +196,11 @@ def _canon_value(where: str, value):
     if isinstance(value, numbers.Real):
         return float(value)
     if isinstance(value, (list, tuple, np.ndarray)):
-        return [_canon_value(where, v) for v in list(value)]
+        return [_canon_value(v) for v in list(value)]
     if isinstance(value, dict):
-        return {str(k): _canon_value(where, v) for k, v in value.items()}
+        return {str(k): _canon_value(v) for k, v in value.items()}
     if callable(getattr(value, "to_dict", None)):
-        return {"type": type(value).__name__, "value": _canon_value(where, value.to_dict())}
+        return {"type": type(value).__name__, "value": _canon_value(value.to_dict())}
     return {"type": type(value).__name__, "repr": repr(value)}
 
 
@@ -337,11 +337,11 @@ class StudySpec:
             "task": _task_dict(self.task),
             "params": self.params.to_dict(),
             "grid": [[k, list(v)] for k, v in self.grid.items()],
-            "road": None if self.road is None else _canon_value("road", self.road.to_dict()),
+            "road": None if self.road is None else _canon_value(self.road.to_dict()),
             "t_end": self.t_end,
             "outputs": [o.name for o in self.outputs],
             "window": self.window,
-            "simulate": {k: _canon_value(f"simulate.{k}", v)
+            "simulate": {k: _canon_value(v)
                          for k, v in sorted(self.simulate_kwargs.items())},
         }
 

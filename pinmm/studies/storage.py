@@ -272,7 +272,8 @@ class StudyFile:
         self._append_text(_csv_line([c.format(row[c.name]) for c in self.columns]))
 
     def write_parquet(self, rows_sorted, force: bool = False) -> Path | None:
-        """Rewrite the Parquet copy (atomically) with ``rows_sorted``; skipped when the last
+        """Rewrite the Parquet copy (atomically) with the rows that ``rows_sorted()`` returns
+        (sorted by run; called only when the copy is rewritten); skipped when the last
         rewrite is less than PARQUET_INTERVAL s old, unless ``force``."""
         if self.parquet_path is None:
             return None
@@ -280,7 +281,7 @@ class StudyFile:
         if not force and now - self._last_parquet < PARQUET_INTERVAL:
             return None
         self._last_parquet = now
-        df = to_frame(rows_sorted, self.columns)
+        df = to_frame(rows_sorted(), self.columns)
         tmp = self.parquet_path.with_name(self.parquet_path.name + ".tmp")
         try:
             df.to_parquet(tmp)

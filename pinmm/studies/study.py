@@ -269,7 +269,7 @@ class Study:
             done[row["run"]] = row
             if store is not None:
                 store.append(row)
-                store.write_parquet(_sorted(done))
+                store.write_parquet(lambda: _sorted(done))
             bar.update(1)
 
         parquet_path = None
@@ -296,7 +296,7 @@ class Study:
             if store is not None:
                 store.close()
                 if done:
-                    parquet_path = store.write_parquet(_sorted(done), force=True)
+                    parquet_path = store.write_parquet(lambda: _sorted(done), force=True)
         return parquet_path
 
 
