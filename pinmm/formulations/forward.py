@@ -67,6 +67,7 @@ from ..kinematics import inverse_kinematics, target_reach
 from ..system.contact import WheelContact
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine, target_function
+from .vehicle import vehicle_alone_accelerations
 
 __all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "run_forward", "start_run",
            "assemble_run",
@@ -328,7 +329,7 @@ class ForwardProblem:
             Qg = el.generalized_force(t, q, qd)
             Q += Qg
             P_ext += float(np.dot(Qg, qd))
-        base_acc = None if self.interaction else np.array([Q[1] / p.m_B, Q[2] / p.I_G])
+        base_acc = None if self.interaction else np.array(vehicle_alone_accelerations(p, Q))
         state = ControlState(t, q, qd, (buf[20:22], buf[22:24], buf[24:26]), buf[10:12],
                              buf[12:14], buf[14:16], buf[16:20].reshape(2, 2), Q, buf[31:36],
                              self.interaction, base_acc, self.mm)

@@ -39,6 +39,7 @@ from ..kinematics import inverse_kinematics, target_reach
 from ..system.contact import WheelContact
 from ..system.model import MobileManipulator
 from ..tasks import target_function
+from .vehicle import vehicle_alone_accelerations
 
 __all__ = ["ServoProblem", "TrackingProblem", "ServoState", "servo_matrix", "SINGULAR_RCOND",
            "Singular"]
@@ -291,12 +292,8 @@ class ServoProblem:
             tau2 = M14 * ydd + M24 * psidd + M34 * th1dd + M44 * th2dd + b4
         else:
             detS = rcond = math.nan
-            if Qg is None:
-                ydd = Fv / p.m_B
-                psidd = Mv * cp / p.I_G
-            else:
-                ydd = (Fv + Qg[1]) / p.m_B
-                psidd = (Mv * cp + Qg[2]) / p.I_G
+            Qv = (0.0, Fv, Mv * cp) if Qg is None else (0.0, Fv + Qg[1], Mv * cp + Qg[2])
+            ydd, psidd = vehicle_alone_accelerations(p, Qv)
             c0_, c1_ = e0_ - J01 * ydd - J02 * psidd, e1_ - J11 * ydd - J12 * psidd
             th1dd = g00 * c0_ + g01 * c1_
             th2dd = g10 * c0_ + g11 * c1_
