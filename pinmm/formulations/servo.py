@@ -200,12 +200,13 @@ class ServoProblem:
     def margin(self, t: float, s) -> float:
         """The servo margin det S(t, s) / det S(t0, s0) [-] (1 at the start; 0 at an
         impasse; nan without interaction). Not counted in ``nfev``."""
-        self.evaluate(t, s, full=True)
+        self.evaluate(t, s, full="margin")
         return self.last_det / self.det0
 
     def evaluate(self, t: float, s, full: bool = False, _row: bool = False):
         """Derivative of s = (y, psi, dy, dpsi, W_ext, W_trac, W_act) at t; with ``full``
-        also the :class:`ServoState` (or its row with ``_row``). Raises ReachError /
+        also the :class:`ServoState` (or its row with ``_row``; ``full="margin"`` stops once
+        the Schur determinant is known, for :meth:`margin`). Raises ReachError /
         SingularityError (the arm) or :class:`Singular`. ``nfev`` counts the integrator's
         calls (not the ``full`` ones used to sample the output)."""
         if not full:
@@ -282,6 +283,8 @@ class ServoProblem:
             rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
             if not rcond > SINGULAR_RCOND:
                 raise Singular(t, rcond, y, psi, detS / self.det0)
+            if full == "margin":  # :meth:`margin` needs no more
+                return detS
             ydd = (S11 * R0 - S01 * R1) / detS
             psidd = (-S10 * R0 + S00 * R1) / detS
             th1dd = Ge0 - H00 * ydd - H01 * psidd
