@@ -35,17 +35,19 @@ import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau, ode
+from scipy.integrate import DOP853, ode
 from scipy.optimize import brentq
 
 from .errors import ReachError, SimulationError, SingularityError
+from .formulations.forward import FORWARD_INTEGRATORS
 from .formulations.servo import SINGULAR_RCOND, ServoProblem, Singular
 
 __all__ = ["INTEGRATORS", "Trajectory", "integrate_servo", "stop_reason", "IMPASSE_TOL",
            "impasse_message"]
 
-#: scipy integrators accepted by ``simulate(..., integrator=...)``.
-INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF}
+#: scipy integrators accepted by ``simulate(..., integrator=...)`` (the forward
+#: formulation's, one table for both).
+INTEGRATORS = FORWARD_INTEGRATORS
 #: Default threshold of the servo margin det S / det S(0) at which a run stops (impasse).
 IMPASSE_TOL = 1e-2
 #: Tolerances of the re-integration that locates an event.
