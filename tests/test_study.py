@@ -392,6 +392,10 @@ def test_toml_spec_is_the_python_spec(tmp_path):
     (('contact = "unilateral"', 'contakt = "unilateral"'), r"simulate\.contakt"),
     (("example = 1", "example = 3"), r"task\.example"),
     (("t_end = 3.0", "t_end = 3.0\nwindow = ["), "not valid TOML"),
+    (('contact = "unilateral"', 'contact = "unilateral"\n[[plot]]\noutput = "rms:psi"\n'
+                                'x = "k2"'), r"plot\[0\]: plot x = 'k2' is not a grid key"),
+    (('contact = "unilateral"', 'contact = "unilateral"\n[[plot]]\noutput = "rms:psi"\n'
+                                'x = "v"\ncolour = "red"'), r"plot\[0\]: .*unknown \['colour'\]"),
 ])
 def test_toml_errors_name_the_key(tmp_path, change, match):
     text = SPEC.replace("seed = [0, 3]", "seed = [0, 3]\nk1 = [900, 1200]") \

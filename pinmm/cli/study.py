@@ -37,9 +37,9 @@ import contextlib
 import re
 from pathlib import Path
 
-from ..errors import InputError, OutputError
+from ..errors import OutputError
 from ..studies.executors import connect, local_cluster
-from ..studies.spec import MAX_RUNS
+from ..studies.spec import MAX_RUNS, check_plot_table
 from ..studies.study import Study
 from .options import positive_int
 
@@ -111,20 +111,11 @@ def cli_study(args) -> int:
     when some run did not finish (their count by status and the first few reasons)."""
     # matplotlib is loaded here, not when the parser is built (start-up cost)
     from ..plots import save_figure  # noqa: PLC0415
-    from ..studies.plots import check_plot, plot_study  # noqa: PLC0415
+    from ..studies.plots import plot_study  # noqa: PLC0415
     study = Study.from_toml(args.spec, max_runs=None if args.yes else args.max_runs)
-    plots = []
-    for i, p in enumerate(list(study.plots) + list(args.plot)):
-        unknown = sorted(set(p) - {"output", "x", "y", "kind", "where", "aggregate"})
-        if unknown or "output" not in p or "x" not in p:
-            raise InputError(f"plot[{i}]: a plot has output and x (and y, kind, where, "
-                             f"aggregate)" + (f"; unknown {unknown}" if unknown else ""))
-        try:
-            check_plot(study.grid, study.outputs, p["output"], p["x"], p.get("y"),
-                       p.get("kind"), p.get("where"), p.get("aggregate", "mean"))
-        except InputError as exc:
-            raise InputError(f"plot[{i}]: {exc}") from None
-        plots.append(p)
+    # the spec's [[plot]] tables are checked by Study.from_toml; the --plot options here
+    plots = list(study.plots) + [check_plot_table(study.grid, study.outputs, p, i)
+                                 for i, p in enumerate(args.plot, start=len(study.plots))]
     out = _out_dir(args.out)
     path = out / "study.csv"
     with contextlib.ExitStack() as stack:

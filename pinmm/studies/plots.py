@@ -16,53 +16,16 @@ from matplotlib.figure import Figure
 from ..errors import InputError
 from ..params import Params
 from .outputs import parse_output
+from .spec import AGGREGATES, PLOT_KINDS, check_plot
 from .storage import read_study
 
 __all__ = ["plot_study", "check_plot", "PLOT_KINDS", "AGGREGATES"]
-
-PLOT_KINDS = ("heatmap", "lines")
-AGGREGATES = ("mean", "min", "max", "median")
 _NOT_GRID = ("status", "message")
 
 
 def _unit(key: str) -> str:
     u = Params.units().get(key, "")
     return f" [{u}]" if u else ""
-
-
-def check_plot(grid_keys, outputs, output: str, x: str, y: str | None = None,
-               kind: str | None = None, where: dict | None = None,
-               aggregate: str = "mean") -> str:
-    """Check a plot request (``output`` over ``x`` and ``y``, ``kind``, ``where``,
-    ``aggregate``: see :func:`plot_study`) against a study's ``grid_keys`` and ``outputs``;
-    returns the kind ("heatmap" by default with y, else "lines"). InputError names the bad
-    argument."""
-    grid_keys, outputs = list(grid_keys), list(outputs)
-    if output not in outputs or output == "status":
-        raise InputError(f"plot output {output!r} is not a numeric output of this study; its "
-                         f"outputs are {[o for o in outputs if o != 'status']}")
-    for name, key in (("x", x), ("y", y)):
-        if key is None and name == "y":
-            continue
-        if key not in grid_keys:
-            raise InputError(f"plot {name} = {key!r} is not a grid key of this study; its grid "
-                             f"keys are {grid_keys}")
-    if y is not None and x == y:
-        raise InputError(f"plot x and y are both {x!r}: give two different grid keys")
-    kind = kind or ("heatmap" if y is not None else "lines")
-    if kind not in PLOT_KINDS:
-        raise InputError(f"plot kind = {kind!r} is invalid: must be one of {PLOT_KINDS}")
-    if kind == "heatmap" and y is None:
-        raise InputError("a heat map needs two grid keys: give y")
-    if aggregate not in AGGREGATES:
-        raise InputError(f"plot aggregate = {aggregate!r} is invalid: must be one of "
-                         f"{AGGREGATES}")
-    if where is not None and not isinstance(where, dict):
-        raise InputError(f"plot where = {where!r} is invalid: a table {{grid key: value}}")
-    for key in (where or {}):
-        if key not in grid_keys or key in (x, y):
-            raise InputError(f"plot where: {key!r} is not another grid key of this study")
-    return kind
 
 
 def _reduce(series: pd.Series, how: str):

@@ -47,7 +47,8 @@ from .outputs import Output, parse_outputs
 from .sweep import steady_window
 
 __all__ = ["Run", "StudySpec", "GRID_KEYS", "MAX_RUNS", "SIMULATE_KEYWORDS", "spec_hash",
-           "spec_diff", "spec_from_mapping", "default_window", "PINMM_VERSION"]
+           "spec_diff", "spec_from_mapping", "default_window", "PINMM_VERSION", "check_plot",
+           "check_plot_table", "PLOT_KINDS", "AGGREGATES"]
 
 #: Default limit on the number of runs of one study (``max_runs``; ``--yes`` on the command
 #: line): a larger grid must be asked for explicitly.
@@ -404,6 +405,64 @@ def _task_from(where: str, d) -> StraightLine:
         return StraightLine(d["alpha"], d["beta"], d.get("v_f"), d.get("name", "custom"))
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
+
+
+#: Plot kinds of :func:`pinmm.studies.plots.plot_study`.
+PLOT_KINDS = ("heatmap", "lines")
+#: How :func:`pinmm.studies.plots.plot_study` reduces the runs that share a cell.
+AGGREGATES = ("mean", "min", "max", "median")
+
+
+def check_plot(grid_keys, outputs, output: str, x: str, y: str | None = None,
+               kind: str | None = None, where: dict | None = None,
+               aggregate: str = "mean") -> str:
+    """Check a plot request (``output`` over ``x`` and ``y``, ``kind``, ``where``,
+    ``aggregate``: see :func:`plot_study`) against a study's ``grid_keys`` and ``outputs``;
+    returns the kind ("heatmap" by default with y, else "lines"). InputError names the bad
+    argument."""
+    grid_keys, outputs = list(grid_keys), list(outputs)
+    if output not in outputs or output == "status":
+        raise InputError(f"plot output {output!r} is not a numeric output of this study; its "
+                         f"outputs are {[o for o in outputs if o != 'status']}")
+    for name, key in (("x", x), ("y", y)):
+        if key is None and name == "y":
+            continue
+        if key not in grid_keys:
+            raise InputError(f"plot {name} = {key!r} is not a grid key of this study; its grid "
+                             f"keys are {grid_keys}")
+    if y is not None and x == y:
+        raise InputError(f"plot x and y are both {x!r}: give two different grid keys")
+    kind = kind or ("heatmap" if y is not None else "lines")
+    if kind not in PLOT_KINDS:
+        raise InputError(f"plot kind = {kind!r} is invalid: must be one of {PLOT_KINDS}")
+    if kind == "heatmap" and y is None:
+        raise InputError("a heat map needs two grid keys: give y")
+    if aggregate not in AGGREGATES:
+        raise InputError(f"plot aggregate = {aggregate!r} is invalid: must be one of "
+                         f"{AGGREGATES}")
+    if where is not None and not isinstance(where, dict):
+        raise InputError(f"plot where = {where!r} is invalid: a table {{grid key: value}}")
+    for key in (where or {}):
+        if key not in grid_keys or key in (x, y):
+            raise InputError(f"plot where: {key!r} is not another grid key of this study")
+    return kind
+
+
+def check_plot_table(grid_keys, outputs, plot: dict, i: int) -> dict:
+    """``plot`` (the i-th ``[[plot]]`` table of a spec, or a ``--plot`` option) checked:
+    the keys output and x (required), y, kind, where, aggregate, and their values against the
+    study's ``grid_keys`` and ``outputs`` (:func:`check_plot`); returns it. InputError names
+    the table as plot[i] and the bad key."""
+    unknown = sorted(set(plot) - {"output", "x", "y", "kind", "where", "aggregate"})
+    if unknown or "output" not in plot or "x" not in plot:
+        raise InputError(f"plot[{i}]: a plot has output and x (and y, kind, where, "
+                         f"aggregate)" + (f"; unknown {unknown}" if unknown else ""))
+    try:
+        check_plot(grid_keys, outputs, plot["output"], plot["x"], plot.get("y"),
+                   plot.get("kind"), plot.get("where"), plot.get("aggregate", "mean"))
+    except InputError as exc:
+        raise InputError(f"plot[{i}]: {exc}") from None
+    return plot
 
 
 def spec_from_mapping(d: dict) -> tuple[dict, list]:

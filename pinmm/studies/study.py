@@ -40,7 +40,8 @@ from ..simulate import simulate
 from .executors import connected, executor_for
 from .outputs import ALWAYS
 from .runner import row_of, run_one
-from .spec import MAX_RUNS, SIMULATE_KEYWORDS, Run, StudySpec, spec_from_mapping, spec_hash
+from .spec import (MAX_RUNS, SIMULATE_KEYWORDS, Run, StudySpec, check_plot_table,
+                   spec_from_mapping, spec_hash)
 from .storage import StudyFile, table_columns, to_frame
 
 if TYPE_CHECKING:  # pandas itself is imported on first use (start-up cost)
@@ -120,7 +121,8 @@ class Study:
                 raise InputError(f"simulate.{key}: {key!r} is not a keyword a study passes to "
                                  f"pinmm.simulate; valid: {', '.join(SIMULATE_KEYWORDS)}")
         study = cls(max_runs=max_runs, **kw, **sim)
-        study.plots = plots
+        study.plots = [check_plot_table(study.grid, study.outputs, p, i)
+                       for i, p in enumerate(plots)]
         return study
 
     @classmethod
