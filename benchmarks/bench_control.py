@@ -31,7 +31,8 @@ sys.path.insert(0, str(ROOT))
 import pinmm  # noqa: E402
 from _common import write_json  # noqa: E402
 from pinmm.control import ComputedTorque, PDGravity  # noqa: E402
-from pinmm.formulations.forward import ForwardProblem, run_forward  # noqa: E402
+from pinmm.formulations.forward import ForwardProblem  # noqa: E402
+from pinmm.simulate import run_forward  # noqa: E402
 from pinmm.formulations.servo import ServoProblem  # noqa: E402
 
 CONTROLLERS = {

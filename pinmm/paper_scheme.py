@@ -18,9 +18,9 @@ import numpy as np
 from scipy.optimize import brentq
 
 from .errors import ReachError
-from .formulations.servo import ServoProblem, Singular
+from .formulations.servo import ServoProblem
 from .formulations.vehicle import vehicle_alone_accelerations, vehicle_alone_state_matrices
-from .integrate import impasse_message, stop_reason
+from .formulations.base import arm_stop_reason
 
 __all__ = ["section_v_steps", "run_paper", "PaperRun", "step_ratio"]
 
@@ -80,7 +80,7 @@ def section_v_steps(t_grid, s0, vehicle_acc, arm_pose, eps: float = 0.01, max_it
                     status, message = stop
                     break
         except ReachError as exc:
-            status, message = stop_reason(exc, t1)
+            status, message = arm_stop_reason(exc, t1)
             break
         except np.linalg.LinAlgError:
             status, message = "singular", f"the vehicle equations became singular at t = {t1:.6g} s"
@@ -154,10 +154,7 @@ def run_paper(prob: ServoProblem, y0, t_grid: np.ndarray, eps: float, max_iter: 
         prob.set_reference(0.0, s_full0)
 
         def margin(t, s):
-            try:
-                return prob.margin(t, np.concatenate([s, np.zeros(3)]))
-            except Singular as exc:
-                return exc.margin
+            return prob.margin(t, np.concatenate([s, np.zeros(3)]))
 
         def impasse_check(t0, s0, t1, s1):
             g1 = margin(t1, s1) - impasse_tol
@@ -172,8 +169,8 @@ def run_paper(prob: ServoProblem, y0, t_grid: np.ndarray, eps: float, max_iter: 
             w = (t_stop - t0) / (t1 - t0)
             s_stop = (1.0 - w) * s0 + w * s1
             stop["t"] = t_stop
-            return "impasse", impasse_message(prob, t_stop, np.concatenate([s_stop, np.zeros(3)]),
-                                              g(t_stop) + impasse_tol, impasse_tol)
+            return "impasse", prob.impasse_message(t_stop, np.concatenate([s_stop, np.zeros(3)]),
+                                                   g(t_stop) + impasse_tol)
 
     states, arms, nonconv, status, message = section_v_steps(
         t_grid, y0, vehicle_acc, prob.arm_pose, eps, max_iter, impasse_check)

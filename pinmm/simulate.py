@@ -16,17 +16,19 @@ import numpy as np
 
 from ._checks import as_scalar, as_vector
 from .errors import InputError, ReachError
-from .formulations.forward import assemble_run, result_fields, run_forward, start_run
+from .formulations.forward import ForwardRun, assemble_run, result_fields, start_run
 from .formulations.servo import ServoProblem, ServoState, Singular
-from .integrate import IMPASSE_TOL, INTEGRATORS, integrate_servo, stop_reason
+from .integrate import IMPASSE_TOL, INTEGRATORS, integrate
 from .paper_scheme import run_paper
 from .params import Params
 from .results import SimulationResult
 from .system.contact import check_contact
+from .system.events import Mode
 from .system.model import MobileManipulator
 from .tasks import StraightLine
 
-__all__ = ["simulate", "sampling_grid", "METHODS", "MAX_SAMPLES", "BYTES_PER_SAMPLE"]
+__all__ = ["simulate", "run_forward", "sampling_grid", "METHODS", "MAX_SAMPLES",
+           "BYTES_PER_SAMPLE"]
 
 METHODS = ("exact", "paper")
 #: Default cap on the number of output samples of one run (``max_samples``).
@@ -180,9 +182,6 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
                              "Section V scheme is the servo constraint only (use 'exact')")
     if contact is None:
         contact = "unilateral" if method == "exact" else "bilateral"
-    if controller is not None and contact == "unilateral" and locate_switches:
-        raise InputError("locate_switches is available with contact = 'bilateral' only "
-                         "(the unilateral contact's events are located instead)")
     contact = check_contact(contact)
     if method == "paper" and contact == "unilateral":
         raise InputError("contact = 'unilateral' is not available with method = 'paper': the "
@@ -217,7 +216,8 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         return _simulate_forward(model, task, controller, params, t_end, dt, interaction, elbow,
                                  torque_limits, rtol, atol, work_atol, integrator, y0,
                                  locate_switches, contact, progress)
-    prob = ServoProblem(model, task, interaction, elbow, contact=contact)
+    prob = ServoProblem(model, task, interaction, elbow, contact=contact,
+                        impasse_tol=impasse_tol)
     # the initial arm pose must exist
     try:
         prob.arm_pose(0.0, y0[0], y0[1])
@@ -233,7 +233,7 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         if method == "exact":
             s0 = np.concatenate([y0, np.zeros(3)])
             atols = np.array([atol] * 4 + [work_atol] * 3)
-            traj = integrate_servo(prob, s0, t_grid, integrator, rtol, atols, impasse_tol, bar)
+            traj = integrate(prob, s0, t_grid, integrator, rtol, atols, bar)
             samples = (traj.t, traj.S, traj.airborne)
             status, message, stop_time, arms, nonconv = (traj.status, traj.message,
                                                          traj.stop_time, None, None)
@@ -266,49 +266,101 @@ def sampling_grid(t_end: float, dt: float) -> np.ndarray:
     return t_grid
 
 
+def _check_grid(t_grid) -> np.ndarray:
+    try:
+        g = np.asarray(t_grid, dtype=float)
+    except (TypeError, ValueError):
+        raise InputError(f"t_grid must be an increasing array of times [s] from 0, got "
+                         f"{t_grid!r}") from None
+    if g.ndim != 1 or g.size < 2 or not np.all(np.isfinite(g)) or g[0] != 0.0 \
+            or not np.all(np.diff(g) > 0):
+        raise InputError(f"t_grid must be a finite, strictly increasing array of at least two "
+                         f"times [s] starting at 0, got {t_grid!r}")
+    return g
+
+
+def run_forward(model: MobileManipulator, task, controller, *, t_grid, interaction: bool = True,
+                elbow: int = 1, torque_limits=None, rtol: float = 1e-9, atol: float = 1e-12,
+                work_atol: float | None = None, integrator: str = "LSODA",
+                y0=None, locate_switches: bool = False, contact: str = "unilateral",
+                progress=None) -> ForwardRun:
+    """Integrate the arm under ``controller`` and sample every output at ``t_grid``.
+
+    Args:
+        model: the :class:`pinmm.MobileManipulator` (road, deflection, force elements).
+        task: the end-effector task (a :class:`StraightLine`, v_f None means params.v_f).
+        controller: ``controller(t, state) -> (tau1, tau2)`` [N m] (:mod:`pinmm.control`).
+        t_grid: sampling times [s], strictly increasing from 0.
+        interaction: with (True) or without (False) the arm's reaction on the vehicle.
+        elbow: +1 (theta2 > 0) or -1: the branch of the desired joint angles and of the
+            initial arm pose.
+        torque_limits: (tau1_max, tau2_max) [N m], each finite and > 0, or None.
+        rtol, atol: integrator tolerances; ``atol`` absolute on the 8 mechanical states [m,
+            rad, m/s, rad/s]. work_atol: absolute tolerance on the work integrals [J]
+            (default ``atol``).
+        integrator: a key of :data:`pinmm.integrate.INTEGRATORS` (scipy's steppers).
+        y0: the vehicle's initial (y [m], psi [rad], dy [m/s], dpsi [rad/s]); zeros by
+            default. The arm starts on the line with rates consistent with the line velocity.
+        locate_switches: with ``torque_limits``, locate the times where a limit switches on
+            or off (events of :mod:`pinmm.integrate`) and restart the integrator there, so
+            that no step straddles the kink (``ForwardRun.switches`` lists them).
+        contact: "unilateral" (default: located lift-offs and touchdowns) or "bilateral".
+        progress: an object with ``update(n)`` (a tqdm bar), or None.
+
+    Returns:
+        A :class:`ForwardRun`. A controller that fails, returns other than two torques or a
+        non-finite torque after t = 0 stops the run with status ``controller_error`` (the
+        message names the time and what it returned); a target out of reach from the measured
+        pose stops it with ``left workspace`` / ``arm singular``; the samples before the stop
+        are kept.
+
+    Raises:
+        InputError: invalid options; a controller that is not callable, or that fails at
+            t = 0 (nothing to keep: the message says what it returned).
+        ReachError: the task is unreachable at the start.
+    """
+    grid = _check_grid(t_grid)
+    rtol, atol = as_scalar(rtol, "rtol"), as_scalar(atol, "atol")
+    if not 0 < rtol < 1:
+        raise InputError(f"rtol = {rtol} is invalid: must lie in (0, 1)")
+    if not atol > 0:
+        raise InputError(f"atol = {atol} is invalid: must be > 0")
+    work_atol = atol if work_atol is None else as_scalar(work_atol, "work_atol")
+    if not work_atol > 0:
+        raise InputError(f"work_atol = {work_atol} [J] is invalid: must be > 0")
+    if not isinstance(integrator, str) or integrator not in INTEGRATORS:
+        raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
+                         f"{list(INTEGRATORS)}")
+    prob, s0, y0 = start_run(model, task, controller, interaction, elbow, torque_limits, y0,
+                             contact=check_contact(contact), locate_switches=locate_switches)
+    atols = np.array([atol] * 8 + [work_atol] * 3)
+    start = time.perf_counter()
+    traj = integrate(prob, s0, grid, integrator, rtol, atols, progress)
+    return assemble_run(prob, grid, traj, time.perf_counter() - start, integrator, rtol, atol,
+                        y0)
+
+
 def _simulate_forward(model, task, controller, params, t_end, dt, interaction, elbow,
                       torque_limits, rtol, atol, work_atol, integrator, y0, locate_switches,
                       contact, progress):
-    """A run under a controller: :func:`pinmm.formulations.forward.run_forward` with bilateral
-    contact; with unilateral contact the forward problem goes through
-    :func:`pinmm.integrate.integrate_servo`, which locates the lift-offs and touchdowns."""
+    """A run under a controller: :func:`run_forward` (the driver of :mod:`pinmm.integrate`,
+    which locates the lift-offs, touchdowns and, if asked, the torque-limit switches)."""
     grid = sampling_grid(t_end, dt)
-    events = []
-    if contact == "bilateral":
-        run = run_forward(model, task, controller, t_grid=grid, interaction=interaction,
-                          elbow=elbow, torque_limits=torque_limits, rtol=rtol, atol=atol,
-                          work_atol=work_atol, integrator=integrator, y0=y0,
-                          locate_switches=locate_switches)
-    else:
-        prob, s0, y0 = start_run(model, task, controller, interaction, elbow, torque_limits,
-                                 y0, contact="unilateral")
-        atols = np.array([atol] * 8 + [work_atol] * 3)
-        bar = _progress_bar(grid.size - 1, progress, "exact")
-        start = time.perf_counter()
-        try:
-            traj = integrate_servo(prob, s0, grid, integrator, rtol, atols, IMPASSE_TOL, bar)
-        finally:
-            if bar is not None:
-                bar.close()
-        run = assemble_run(prob, grid, traj.t, traj.S, traj.airborne, traj.status,
-                           traj.message, traj.stop_time, (), time.perf_counter() - start,
-                           integrator, rtol, atol, y0)
-        events = [e for e in traj.events if not run.t.size or e[0] <= run.t[-1] + dt]
+    bar = _progress_bar(grid.size - 1, progress, "exact")
+    try:
+        run = run_forward(model, task, controller, t_grid=grid,
+                          interaction=interaction, elbow=elbow, torque_limits=torque_limits,
+                          rtol=rtol, atol=atol, work_atol=work_atol, integrator=integrator,
+                          y0=y0, locate_switches=locate_switches, contact=contact,
+                          progress=bar)
+    finally:
+        if bar is not None:
+            bar.close()
+    events = [e for e in run.contact_events if not run.t.size or e[0] <= run.t[-1] + dt]
     fields = result_fields(run)
     status, message = fields.pop("status"), fields.pop("message")
     loads = fields["wheel_loads"]
-    modes = ~run.in_contact
-    if contact == "unilateral":
-        lifts = [e[0] for e in events if e[2] == "lift-off"]
-        lift = 0.0 if run.t.size and modes[0].any() else (min(lifts) if lifts else None)
-    else:
-        lift = _first_crossing(run.t, np.min(loads, axis=1)) if run.t.size else None
-    if status == "finished" and contact == "bilateral" and run.t.size and np.min(loads) < 0.0:
-        i, w = np.unravel_index(int(np.argmin(loads)), loads.shape)
-        status = "contact_violated"
-        message = (f"{message}; the wheel loads went negative (bilateral contact), first at "
-                   f"t = {lift:.6g} s, down to {loads[i, w]:.4g} N ({_WHEEL[w]} wheel) at "
-                   f"t = {run.t[i]:.6g} s")
+    lift, status, message = _lift_off(contact, events, run.t, loads, status, message)
     return SimulationResult(
         **fields, params=params, task=task, method="exact", dt=dt, t_end=t_end,
         status=status, message=message, lift_off=lift, road=model.road,
@@ -316,12 +368,30 @@ def _simulate_forward(model, task, controller, params, t_end, dt, interaction, e
         impasse_tol=None, forces=tuple(repr(e) for e in model.forces.user),
         contact=contact, in_contact=run.in_contact, wheel_heights=run.wheel_heights,
         contact_events=[(float(te), _WHEEL[w], kind) for te, w, kind in events],
-        airborne_time=_airborne_time(modes[0] if run.t.size else (False, False), events,
-                                     float(run.t[-1]) if run.t.size else 0.0),
+        airborne_time=_airborne_time(events, float(run.t[-1]) if run.t.size else 0.0),
         controller=run.controller,
         controller_dict=run.controller_dict, torque_limits=run.torque_limits,
         tau_commanded=run.tau_commanded, saturated=run.saturated,
         ee_error_line=run.error_line, theta_d=run.theta_d, switches=run.switches)
+
+
+def _lift_off(contact: str, events, t, loads, status: str, message: str):
+    """(lift_off [s] or None, status, message): the first lift-off (unilateral: the first
+    located one, t = 0 for a wheel airborne at the start; bilateral: the first sample where a
+    load is <= 0, and the status "contact_violated" for a finished run whose loads went
+    negative)."""
+    if contact == "unilateral":
+        lifts = [e[0] for e in events if e[2] == "lift-off"]
+        return (min(lifts) if lifts else None), status, message
+    lift = _first_crossing(t, np.min(loads, axis=1)) if t.size else None
+    if status == "finished" and t.size and np.min(loads) < 0.0:
+        i, w = np.unravel_index(int(np.argmin(loads)), loads.shape)
+        status = "contact_violated"
+        message = (f"{message}; the wheel loads went negative (bilateral contact: the spring "
+                   f"pulled the vehicle down), first at t = {lift:.6g} s, down to "
+                   f"{loads[i, w]:.4g} N ({_WHEEL[w]} wheel) at t = {t[i]:.6g} s: with "
+                   "contact = 'unilateral' the wheel would leave the road")
+    return lift, status, message
 
 
 def _progress_bar(total: int, enabled: bool, method: str):
@@ -348,14 +418,13 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
         evaluate = prob.evaluate
         contact = prob.contact
         for ti, si, mi in zip(t.tolist(), S.tolist(), modes.tolist()):
-            if contact.airborne != mi:
-                contact.airborne = list(mi)
-            if contact.any_airborne:
-                si = si[:7] + [si[7 + i] for i in contact.state_wheels()]
+            mode = Mode(tuple(mi))
+            if mi[0] or mi[1]:
+                si = si[:7] + [si[7 + i] for i in contact.state_wheels(mi)]
             try:
-                rows.append(evaluate(ti, si, True, True)[1])
+                rows.append(evaluate(ti, si, True, True, mode)[1])
             except (ReachError, Singular) as exc:  # an interpolated sample past the edge
-                status, message = stop_reason(exc, ti, prob)
+                status, message, _ = prob.stop_reason(exc, ti)
                 break
         if rows:
             R, L = np.array(rows), ServoState.ROW
@@ -397,16 +466,9 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
                        + mm.forces.traction.power(q[i, 2], qd[i, 0], qd[i, 2], f[i])
                        + tau[i] @ qd[i, 3:] for i in range(N)])
         work = np.concatenate([[0.0], np.cumsum(0.5 * dt * (Pw[1:] + Pw[:-1]))])
-    loads = Fs + np.array([s.preload for s in mm.forces.suspension])
-    loads[modes] = 0.0  # exactly: an airborne wheel carries nothing
+    loads = np.column_stack(prob.contact.loads(modes.T, Fs.T)) if N else np.zeros((0, 2))
     events = [e for e in events if not N or e[0] <= t[-1] + dt]
-    if prob.contact.unilateral:
-        lifts = [e[0] for e in events if e[2] == "lift-off"]
-        lift = 0.0 if N and modes[0].any() else (min(lifts) if lifts else None)
-    else:
-        lift = _first_crossing(t, np.min(loads, axis=1)) if N else None
-    airborne_time = _airborne_time(modes[0] if N else (False, False), events,
-                                   float(t[-1]) if N else 0.0)
+    airborne_time = _airborne_time(events, float(t[-1]) if N else 0.0)
     err = np.linalg.norm(ee - des, axis=1)
     if status == "finished" and N:
         if t[-1] < t_end - 1e-9 * max(1.0, t_end):
@@ -417,13 +479,7 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
                 status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
         else:
             message = f"reached t_end = {t_end:g} s" + (f"; {message}" if message else "")
-    if status == "finished" and not prob.contact.unilateral and N and np.min(loads) < 0.0:
-        i, w = np.unravel_index(int(np.argmin(loads)), loads.shape)
-        status = "contact_violated"
-        message = (f"{message}; the wheel loads went negative (bilateral contact: the spring "
-                   f"pulled the vehicle down), first at t = {lift:.6g} s, down to "
-                   f"{loads[i, w]:.4g} N ({_WHEEL[w]} wheel) at t = {t[i]:.6g} s: with "
-                   "contact = 'unilateral' the wheel would leave the road")
+    lift, status, message = _lift_off(prob.contact.model, events, t, loads, status, message)
     if method == "paper" and nonconverged:
         message += (f"; the Section V iteration did not reach epsilon within the iteration "
                     f"cap in {nonconverged} of {N - 1} steps")
@@ -446,10 +502,11 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
 _WHEEL = ("rear", "front")
 
 
-def _airborne_time(start_mode, events, t_end: float) -> np.ndarray:
-    """Time [s] each wheel spent off the road over [0, t_end], from the located events."""
+def _airborne_time(events, t_end: float) -> np.ndarray:
+    """Time [s] each wheel spent off the road over [0, t_end] [s], from the located events (a
+    wheel airborne at the start has its lift-off at t = 0)."""
     total = np.zeros(2)
-    since = [0.0 if start_mode[i] else None for i in (0, 1)]
+    since = [None, None]
     for te, w, kind in events:
         if kind == "lift-off":
             since[w] = te

@@ -294,7 +294,7 @@ def test_events_and_unsupported_jobs_go_through_simulate():
     assert results[0].contact_events  # a located lift-off
     assert statuses[1] == "contact_violated"
     assert statuses[2] == "impasse"
-    assert statuses[3] in ("left workspace", "arm singular", "singular")
+    assert statuses[3] in ("impasse", "left workspace", "arm singular", "singular")
     assert results[-1].integrator.startswith("ABM10")
 
 

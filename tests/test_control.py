@@ -14,7 +14,8 @@ import pinmm
 from pinmm.control import (ComputedTorque, ControlState, PDGravity, check_torque_limits,
                            controller_from_dict)
 from pinmm.errors import InputError, PinmmError, ReachError
-from pinmm.formulations.forward import ForwardProblem, run_forward
+from pinmm.formulations.forward import ForwardProblem
+from pinmm.simulate import run_forward
 from pinmm.system.forces import ForceElement
 
 from conftest import random_params, random_state
@@ -573,7 +574,7 @@ def test_located_torque_limit_switches(integrator):
 
 # ----------------------------------------------------------------- through pinmm.simulate
 def test_simulate_with_a_controller_is_the_forward_run():
-    from pinmm.formulations.forward import run_forward
+    from pinmm.simulate import run_forward
     c = pinmm.control.PDGravity(500.0, 50.0)
     r = pinmm.simulate(pinmm.example_task(1), controller=c, torque_limits=(12.0, 9.0),
                        t_end=3.0)
@@ -614,10 +615,6 @@ def test_simulate_controller_option_errors():
         pinmm.simulate(task, t_end=1.0, torque_limits=(10.0, 10.0))
     with pytest.raises(pinmm.InputError, match="method = 'paper' is invalid with a controller"):
         pinmm.simulate(task, t_end=1.0, method="paper",
-                       controller=pinmm.control.PDGravity(100.0, 10.0))
-    with pytest.raises(pinmm.InputError, match="locate_switches is available with contact = "
-                                               "'bilateral' only"):
-        pinmm.simulate(task, t_end=1.0, locate_switches=True, torque_limits=(9.0, 9.0),
                        controller=pinmm.control.PDGravity(100.0, 10.0))
     with pytest.raises(pinmm.InputError, match="callable"):
         pinmm.simulate(task, t_end=1.0, controller=3)

@@ -1,7 +1,7 @@
 """pinmm.linear: linearisation, modes and frequency response.
 
 * A, B, C, D against central finite differences (step 1e-6) of the exact nonlinear model
-  (:meth:`TrackingProblem.evaluate` with the road inputs imposed by a stub road), to 1e-6
+  (:meth:`ServoProblem.evaluate` with the road inputs imposed by a stub road), to 1e-6
   normwise relative -- with and without interaction, both elbows.
 * The static equilibrium solves the exact equations to ~1e-13 and balances the links' weight.
 * The linear model does not depend on the travel speed when v_f = v.

@@ -8,7 +8,7 @@ import pytest
 import pinmm
 from pinmm import InputError, Params, PinmmError, StraightLine, example_task, simulate
 from pinmm.studies import amplitude
-from pinmm.formulations.servo import TrackingProblem
+from pinmm.formulations.servo import ServoProblem
 
 
 @pytest.fixture(scope="module")
@@ -83,7 +83,7 @@ def test_elbow_down_branch():
 def test_rhs_solves_the_7x7_system(rng):
     """The Schur-complement solve equals the full 7x7 servo-constraint system."""
     mm = pinmm.MobileManipulator()
-    prob = TrackingProblem(mm, example_task(1).resolved(mm.params))
+    prob = ServoProblem(mm, example_task(1).resolved(mm.params))
     for _ in range(20):
         t = rng.uniform(0, 10)
         s = np.concatenate([rng.normal(0, 0.02, 2), rng.normal(0, 0.2, 2), np.zeros(3)])
@@ -212,8 +212,11 @@ def test_leaving_the_workspace_stops_cleanly():
     task = StraightLine(0.0, 1.2, v_f=0.6)  # the end effector outruns the vehicle (v = 0.3)
     r = simulate(task, t_end=10.0)
     assert not r.finished
-    # the arm nears full stretch (1.4 m): the servo system degenerates or the target leaves
-    assert r.status in ("left workspace", "arm singular", "singular")
+    # the arm nears full stretch (1.4 m): the servo margin falls to impasse_tol 3 mm before it
+    # (located on the integrator's steps), or the target leaves the workspace
+    assert r.status in ("impasse", "left workspace", "arm singular", "singular")
+    if r.status == "impasse":
+        assert r.servo_margin[-1] > r.impasse_tol and r.stop_time >= r.t[-1]
     assert "t =" in r.message and "reach" in r.message
     assert 3.0 < r.t[-1] < 4.5 and r.t.size == r.q.shape[0]
     assert np.all(np.isfinite(r.q)) and np.max(r.ee_error) < 1e-6
@@ -225,7 +228,7 @@ def test_singular_system_stops_cleanly(monkeypatch):
     import importlib
     sim = importlib.import_module("pinmm.formulations.servo")
     ok = simulate(example_task(1), t_end=3.0)
-    prob = TrackingProblem(pinmm.MobileManipulator(), example_task(1).resolved(Params()))
+    prob = ServoProblem(pinmm.MobileManipulator(), example_task(1).resolved(Params()))
     rc = np.array([prob.evaluate(t, np.concatenate([ok.q[i, 1:3], ok.qd[i, 1:3], np.zeros(3)]),
                                  full=True)[1].rcond for i, t in enumerate(ok.t)])
     assert np.all(rc > 1e-3)  # the real Example 1 is far from singular

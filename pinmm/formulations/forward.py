@@ -50,32 +50,25 @@ the line at t = 0, rates consistent with the line velocity) and samples every ou
 from __future__ import annotations
 
 import math
-import time
-import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
-from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau, ode
-from scipy.optimize import brentq
 
-from .._checks import as_scalar, as_vector
+from .._checks import as_vector
 from ..control import (ControlState, check_controller, check_torque_limits,
                        describe_controller)
-from ..errors import InputError, ReachError, SingularityError
-from ..kinematics import inverse_kinematics, target_reach
-from ..system.contact import WheelContact
+from ..errors import InputError, ReachError
+from ..kinematics import inverse_kinematics
+from ..system.events import Event, EventFunction, Mode
 from ..system.model import MobileManipulator
-from ..tasks import StraightLine, target_function
+from ..tasks import StraightLine
+from .base import IN_CONTACT, Formulation
 from .vehicle import vehicle_alone_accelerations
 
-__all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "run_forward", "start_run",
-           "assemble_run",
-           "FORWARD_INTEGRATORS", "STATE_NAMES", "ROW", "result_fields"]
+__all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "start_run", "assemble_run",
+           "STATE_NAMES", "ROW", "result_fields"]
 
-#: scipy integrators accepted by :func:`run_forward`.
-FORWARD_INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau,
-                       "BDF": BDF}
 #: Names of the state entries, in order.
 STATE_NAMES = ("y", "psi", "theta1", "theta2", "dy", "dpsi", "dtheta1", "dtheta2", "W_ext",
                "W_trac", "W_act")
@@ -90,8 +83,6 @@ ROW = {"q": slice(0, 5), "qd": slice(5, 10), "qdd": slice(10, 15), "tau": slice(
        "desired": slice(28, 30), "theta_d": slice(30, 32), "dtheta_d": slice(32, 34),
        "energy": 34, "power": slice(35, 38), "Z": slice(38, 40), "airborne": slice(40, 42)}
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-#: A step shorter than this [s] is not split at a torque-limit switch (chattering guard).
-_MIN_SWITCH_STEP = 1e-10
 
 
 class ControllerFault(Exception):
@@ -124,22 +115,25 @@ def _torques(t: float, value) -> tuple[float, float]:
     return t1, t2
 
 
-class ForwardProblem:
+class ForwardProblem(Formulation):
     """The right-hand side of the arm under a controller, for one model, task, controller and
     option set.
 
     Args:
         model: a :class:`pinmm.MobileManipulator` (its force elements push on the system).
         task: the end-effector task (``desired(t)`` -> position [m], velocity [m/s],
-            acceleration [m/s^2] in {S}); a :class:`StraightLine` must have v_f resolved.
+            acceleration [m/s^2] in {S}); a :class:`StraightLine` (v_f None means
+            params.v_f).
         controller: a callable ``controller(t, state) -> (tau1, tau2)`` [N m]
             (:mod:`pinmm.control`).
         interaction: couple the arm's reactions into the vehicle (True) or not.
         elbow: +1 (theta2 > 0) or -1, the branch of theta_d.
         torque_limits: (tau1_max, tau2_max) [N m] (> 0) or None.
         forces: a :class:`pinmm.system.forces.ForceSet` instead of ``model.forces``.
-        contact: "bilateral" (default) or "unilateral" (:mod:`pinmm.system.contact`: the
-            wheels may leave the road; :mod:`pinmm.integrate` locates the switches).
+        contact: "unilateral" (the default, as in ``simulate``: the wheels may leave the road,
+            :mod:`pinmm.system.contact`) or "bilateral".
+        locate_switches: with torque limits, watch |tau_commanded,i| = tau_max,i as events
+            (the driver locates each switch and restarts there).
 
     Attributes:
         nfev: right-hand-side evaluations by the integrator (not the output sampling).
@@ -148,52 +142,26 @@ class ForwardProblem:
     #: Size of the state without the airborne wheels' heights (8 mechanical, 3 works).
     n_base = 11
     #: The formulation's own exception that stops a run.
-    Fault = ControllerFault
-    #: No impasse: the arm is not constrained to the line.
-    has_impasse = False
+    faults = (ControllerFault,)
+    _vehicle_slots = (0, 1, 4, 5)
 
     def __init__(self, model: MobileManipulator, task, controller, interaction: bool = True,
-                 elbow: int = 1, torque_limits=None, forces=None, contact: str = "bilateral"):
-        if not isinstance(model, MobileManipulator):
-            raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
-        if not hasattr(task, "desired"):
-            raise InputError(f"task must have a desired(t) method (e.g. pinmm.StraightLine), "
-                             f"got {task!r}")
-        if not isinstance(interaction, (bool, np.bool_)):
-            raise InputError(f"interaction = {interaction!r} is invalid: must be True or False")
-        if elbow not in (1, -1) or isinstance(elbow, bool):
-            raise InputError(f"elbow = {elbow!r} is invalid: must be +1 (theta2 > 0) or -1")
-        if isinstance(task, StraightLine):
+                 elbow: int = 1, torque_limits=None, forces=None, contact: str = "unilateral",
+                 locate_switches: bool = False):
+        if isinstance(task, StraightLine) and isinstance(model, MobileManipulator):
             task = task.resolved(model.params)
-        self.mm = model
-        self.p = p = model.params
-        self.task = task
+        super().__init__(model, task, interaction, elbow, forces, contact,
+                         data=model.model.createData() if isinstance(model, MobileManipulator)
+                         else None)
+        if not isinstance(locate_switches, (bool, np.bool_)):
+            raise InputError(f"locate_switches = {locate_switches!r} is invalid: must be True "
+                             "or False")
         self.controller = check_controller(controller)
-        self.interaction = bool(interaction)
-        self.elbow = int(elbow)
         self.torque_limits = check_torque_limits(torque_limits)
         self._lim = None if self.torque_limits is None else tuple(self.torque_limits.tolist())
-        self.nfev = 0
-        m = model.model
-        self._m, self._d = m, model.model.createData()
-        self._fee = model.frame_id("end_effector")
-        self._j1 = model.joint_id("theta1")
-        self._zero5 = np.zeros(5)
-        forces = model.forces if forces is None else forces
-        self.forces = forces
-        self._weight = forces.weight.weight
-        self._b = forces.traction.b
-        self._pf = forces.vehicle_point_forces(include_weight=False)
+        self.locate_switches = bool(locate_switches) and self._lim is not None
+        self._pf = self.forces.vehicle_point_forces(include_weight=False)
         self._counts = (True,) * len(self._pf)  # every one's power is external work
-        self._gf = forces.general_forces()
-        self._preload = tuple(s.preload for s in forces.suspension)
-        self.contact = WheelContact(forces.suspension, contact)
-        self.min_margin = math.inf
-        self.min_load = [math.inf, math.inf]
-        self.min_gap = [math.inf, math.inf]
-        self._geom = (p.c, p.e, p.l1, p.l2)
-        #: (X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] of the task in {S} at t [s].
-        self.line_target = target_function(task)
 
     # -- kinematics ---------------------------------------------------------------------
     def desired_joints(self, t: float, y: float, psi: float, dy: float, dpsi: float):
@@ -299,8 +267,8 @@ class ForwardProblem:
             t2 = math.copysign(L2, t2)
         return t1, t2, s1, s2
 
-    def evaluate(self, t: float, s, full: bool = False):
-        """ds/dt (11,) at (t, s); with ``full`` also a dict of every output at that instant
+    def evaluate(self, t: float, s, full: bool = False, mode: Mode = IN_CONTACT):
+        """ds/dt (11,) at (t [s], s) in ``mode``; with ``full`` also a dict of every output at that instant
         (keys and layout: :data:`ROW`, arrays for the vector entries; ``full="row"`` gives
         the flat tuple instead). Raises ReachError / SingularityError (theta_d out of reach
         from the measured pose) or :class:`ControllerFault`."""
@@ -317,9 +285,9 @@ class ForwardProblem:
         # vertical point forces on the vehicle (suspension, the user's), summed as scalars
         cp, sp = math.cos(psi), math.sin(psi)
         contact = self.contact
+        airborne = mode.airborne
         Fv, Mv, P_ext, Fp, dZ = contact.sum_point_forces(
-            self._pf, self._counts, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp,
-            None if full else self.min_load, None if full else self.min_gap)
+            airborne, self._pf, self._counts, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp)
         bs = self._b * sp
         # the measured state, the desired motion, the line target, Q and e_f in one buffer
         buf = np.array((x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2) + kin + target
@@ -373,50 +341,63 @@ class ForwardProblem:
                c1, c2, float(sat1), float(sat2), f, Fp[0], Fp[1], cth * fl0 - sth * fl1,
                sth * fl0 + cth * fl1, X_ee, Y_ee, target[0], target[1]) + kin[0:4] + \
             (energy, P_ext, P_f, P_a)
-        heights = contact.heights(t, s, self.n_base, x, y, psi, v, dy, dpsi)
-        row = row + (heights[0], heights[1], float(contact.airborne[0]),
-                     float(contact.airborne[1]))
+        heights = contact.heights(airborne, t, s, self.n_base, x, y, psi, v, dy, dpsi)
+        row = row + (heights[0], heights[1], float(airborne[0]), float(airborne[1]))
         if full == "row":
             return ds, row
         return ds, {k: (row[sl] if type(sl) is int else np.array(row[sl]))
                     for k, sl in ROW.items()}
 
-    def wheel_state(self, t: float, s):
-        """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact))
-        at time t [s] and state s in the current contact mode."""
-        return self.contact.state(t, s, self.n_base, self.p.v * t, float(s[0]), float(s[1]),
-                                  self.p.v, float(s[4]), float(s[5]))
+    def stop_reason(self, exc: Exception, t: float) -> tuple:
+        """(status, message, stop time [s]) of an exception that stopped a run near t [s]: a
+        ControllerFault is "controller_error" at the fault's own time; the arm's as in the
+        base class, at t. Args: exc: the exception; t: the time [s]."""
+        if isinstance(exc, ControllerFault):
+            return "controller_error", str(exc), exc.t
+        return super().stop_reason(exc, t)
 
-    def reset_monitors(self) -> None:
-        """Forget the smallest loads and gaps seen by the right-hand side."""
-        self.min_load = [math.inf, math.inf]
-        self.min_gap = [math.inf, math.inf]
+    def _fault_time(self, exc: Exception, t: float):
+        """The ``stop_time`` recorded for a stop near t [s] (exc: the exception or None): t."""
+        return t
 
-    def stop_reason(self, exc: Exception, t: float) -> tuple[str, str]:
-        """(status, message) of an exception that stopped a run near t [s]. Args: exc: a
-        ControllerFault, SingularityError or ReachError; t: the time [s]."""
-        status, message, _ = _stop(exc, t)
-        return status, message
+    # -- torque-limit switches (the driver's protocol) -----------------------------------
+    def initial_mode(self, s0) -> Mode:
+        """The contact mode at t = 0 of the state s0 and, when the switches are located, which
+        torques the limits clip there."""
+        mode = super().initial_mode(s0)
+        if not self.locate_switches:
+            return mode
+        sat = self.saturation_margin(0.0, s0, mode) > 0.0
+        return Mode(mode.airborne, tuple(bool(b) for b in sat))
 
-    def reach(self, t: float, y: float, psi: float):
-        """(d, margin, inner, outer) [m] of the line target from the arm base at time t [s]
-        for the vehicle state (y [m], psi [rad]) (:func:`pinmm.kinematics.target_reach`)."""
-        X, Y = self.line_target(t)[:2]
-        c, e, l1, l2 = self._geom
-        return target_reach(c, e, l1, l2, self.p.v * t, y, psi, X, Y)
+    def events(self, mode: Mode) -> list:
+        """The event functions watched in ``mode``: the contact's, and with
+        ``locate_switches`` per joint the torque limit switching on (tau_max - |tau_commanded|
+        falls to 0) or off (the reverse)."""
+        out = super().events(mode)
+        if self.locate_switches:
+            for j, on in enumerate(mode.saturated):
+                sign = 1.0 if on else -1.0
 
-    def saturation_margin(self, t: float, s) -> np.ndarray:
-        """|tau_commanded| - tau_max (2,) [N m] at time t [s] and state s (11,): positive where
-        the limit clips the controller's torque (the event function of the switch location);
-        -inf without limits."""
+                def g(t, s, j=j, sign=sign):
+                    return sign * self.saturation_margin(t, s, mode)[j:j + 1]
+                out.append(EventFunction((Event("released" if on else "saturated", j + 1),), g))
+        return out
+
+    def switch(self, mode: Mode, event, t: float, s):
+        """(mode, state) after the switching ``event`` at time t [s] in state s."""
+        if event.kind in ("saturated", "released"):
+            return mode.with_saturated(event.index - 1, event.kind == "saturated"), s
+        return super().switch(mode, event, t, s)
+
+    def saturation_margin(self, t: float, s, mode: Mode = IN_CONTACT) -> np.ndarray:
+        """|tau_commanded| - tau_max (2,) [N m] at time t [s] and state s in ``mode``: positive
+        where the limit clips the controller's torque (the event function of the switch
+        location); -inf without limits."""
         if self._lim is None:
             return np.full(2, -np.inf)
-        row = self.evaluate(t, s, full="row")[1]
+        row = self.evaluate(t, s, full="row", mode=mode)[1]
         return np.abs(np.array(row[17:19])) - self.torque_limits
-
-    def rhs(self, t: float, s):
-        """ds/dt (11,) at time t [s] and state s (11,) for scipy (see :meth:`evaluate`)."""
-        return self.evaluate(t, s)
 
 
 @dataclass
@@ -442,7 +423,9 @@ class ForwardRun:
         (tau1_max, tau2_max) [N m] or None; interaction, elbow, integrator, rtol, atol, y0;
         switches: the located torque-limit switches, each (t [s], joint 1 or 2,
         "saturated" | "released") (empty unless ``locate_switches``); wheel_heights: (N, 2)
-        Z1, Z2 [m] in {S} (the road's while in contact); in_contact: (N, 2) bool.
+        Z1, Z2 [m] in {S} (the road's while in contact); in_contact: (N, 2) bool;
+        contact_events: the located lift-offs and touchdowns, each (t [s], wheel (0 rear,
+        1 front), "lift-off" | "touchdown"), a wheel airborne at t = 0 as a lift-off at 0.
     """
 
     t: np.ndarray
@@ -482,6 +465,7 @@ class ForwardRun:
     switches: tuple = ()
     wheel_heights: np.ndarray | None = None
     in_contact: np.ndarray | None = None
+    contact_events: tuple = ()
 
 
 def _line_axes(task, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -498,187 +482,21 @@ def _line_axes(task, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return u, np.column_stack([-u[:, 1], u[:, 0]])
 
 
-def _stop(exc: Exception, t: float) -> tuple[str, str, float]:
-    if isinstance(exc, ControllerFault):
-        return "controller_error", str(exc), exc.t
-    if isinstance(exc, SingularityError):
-        return "arm singular", f"stopped near t = {t:.6g} s: {exc}", t
-    if isinstance(exc, ReachError):
-        return "left workspace", f"stopped near t = {t:.6g} s: {exc}", t
-    raise exc
-
-
-def _check_grid(t_grid) -> np.ndarray:
-    try:
-        g = np.asarray(t_grid, dtype=float)
-    except (TypeError, ValueError):
-        raise InputError(f"t_grid must be an increasing array of times [s] from 0, got "
-                         f"{t_grid!r}") from None
-    if g.ndim != 1 or g.size < 2 or not np.all(np.isfinite(g)) or g[0] != 0.0 \
-            or not np.all(np.diff(g) > 0):
-        raise InputError(f"t_grid must be a finite, strictly increasing array of at least two "
-                         f"times [s] starting at 0, got {t_grid!r}")
-    return g
-
-
-def _integrate(prob: ForwardProblem, s0, grid, integrator, rtol, atol, locate: bool):
-    """(times, states, status, message, stop_time, switches)."""
-    ts, ss = [float(grid[0])], [s0.copy()]
-    switches: list = []
-    if integrator == "LSODA" and not locate:
-        solver = ode(prob.rhs).set_integrator("lsoda", rtol=rtol, atol=atol, nsteps=1_000_000)
-        solver.set_initial_value(s0, 0.0)
-        for k in range(1, grid.size):
-            try:
-                state = solver.integrate(grid[k])
-            except (ControllerFault, ReachError) as exc:
-                return (ts, ss, *_stop(exc, float(grid[k - 1])), switches)
-            if not solver.successful():
-                return (ts, ss, "integrator failed",
-                        f"LSODA failed at t = {solver.t:.6g} s (return code "
-                        f"{solver.get_return_code()})", float(solver.t), switches)
-            ts.append(float(grid[k]))
-            ss.append(np.array(state, dtype=float))
-        return ts, ss, "finished", "", None, switches
-    stepper = FORWARD_INTEGRATORS[integrator]
-    t_end = float(grid[-1])
-    solver = stepper(prob.rhs, 0.0, s0, t_end, rtol=rtol, atol=atol)
-    sat = prob.saturation_margin(0.0, s0) > 0.0 if locate else None
-    k = 1
-    while k < grid.size:
-        t_lo = solver.t
-        try:
-            err = solver.step()
-        except (ControllerFault, ReachError) as exc:
-            return (ts, ss, *_stop(exc, float(solver.t)), switches)
-        if solver.status == "failed":
-            return (ts, ss, "integrator failed",
-                    f"{integrator} failed at t = {solver.t:.6g} s: {err}", float(solver.t),
-                    switches)
-        t_hi = solver.t
-        dense = solver.dense_output()
-        restart = None
-        if locate:
-            try:
-                now = prob.saturation_margin(t_hi, solver.y) > 0.0
-                changed = [j for j in (0, 1) if now[j] != sat[j]]
-                if changed and t_hi - t_lo > _MIN_SWITCH_STEP:
-                    found = []
-                    for j in changed:
-                        def g(tt, j=j):
-                            return prob.saturation_margin(tt, dense(tt))[j]
-                        found.append((brentq(g, t_lo, t_hi, xtol=1e-13,
-                                             rtol=4 * np.finfo(float).eps), j))
-                    restart = min(found)
-                elif changed:
-                    sat = now
-            except (ControllerFault, ReachError) as exc:
-                return (ts, ss, *_stop(exc, float(t_hi)), switches)
-        t_cut = t_hi if restart is None else restart[0]
-        j = k
-        while j < grid.size and grid[j] <= t_cut + 1e-12:
-            j += 1
-        for ti in grid[k:j]:
-            ts.append(float(ti))
-            ss.append(dense(min(float(ti), t_cut)))
-        k = j
-        if restart is not None:  # a limit switches on or off at t_sw: restart there
-            t_sw, jj = restart
-            sat = sat.copy()
-            sat[jj] = not sat[jj]
-            switches.append((t_sw, jj + 1, "saturated" if sat[jj] else "released"))
-            if t_end - t_sw > 1e-12 * max(1.0, t_end):
-                solver = stepper(prob.rhs, t_sw, dense(t_sw), t_end, rtol=rtol, atol=atol)
-                continue
-        if solver.status == "finished":
-            break
-    return ts, ss, "finished", "", None, switches
-
-
-def run_forward(model: MobileManipulator, task, controller, *, t_grid, interaction: bool = True,
-                elbow: int = 1, torque_limits=None, rtol: float = 1e-9, atol: float = 1e-12,
-                work_atol: float | None = None, integrator: str = "LSODA",
-                y0=None, locate_switches: bool = False) -> ForwardRun:
-    """Integrate the arm under ``controller`` and sample every output at ``t_grid``.
-
-    Args:
-        model: the :class:`pinmm.MobileManipulator` (road, deflection, force elements).
-        task: the end-effector task (a :class:`StraightLine`, v_f None means params.v_f).
-        controller: ``controller(t, state) -> (tau1, tau2)`` [N m] (:mod:`pinmm.control`).
-        t_grid: sampling times [s], strictly increasing from 0.
-        interaction: with (True) or without (False) the arm's reaction on the vehicle.
-        elbow: +1 (theta2 > 0) or -1: the branch of the desired joint angles and of the
-            initial arm pose.
-        torque_limits: (tau1_max, tau2_max) [N m], each finite and > 0, or None.
-        rtol, atol: integrator tolerances; ``atol`` absolute on the 8 mechanical states [m,
-            rad, m/s, rad/s]. work_atol: absolute tolerance on the work integrals [J]
-            (default ``atol``).
-        integrator: "LSODA" (default, scipy.integrate.ode's, interpolating at the samples),
-            "DOP853", "RK45", "Radau" or "BDF" (solve_ivp's steppers with dense output).
-        y0: the vehicle's initial (y [m], psi [rad], dy [m/s], dpsi [rad/s]); zeros by
-            default. The arm starts on the line with rates consistent with the line velocity.
-        locate_switches: with ``torque_limits``, locate the times where a limit switches on
-            or off (Brent's method on the step's interpolant) and restart the integrator
-            there, so that no step straddles the kink (``ForwardRun.switches`` lists them).
-            It runs the integrator as a stepper (LSODA: scipy's ``solve_ivp`` LSODA class).
-
-    Returns:
-        A :class:`ForwardRun`. A controller that fails, returns other than two torques or a
-        non-finite torque after t = 0 stops the run with status ``controller_error`` (the
-        message names the time and what it returned); a target out of reach from the measured
-        pose stops it with ``left workspace`` / ``arm singular``; the samples before the stop
-        are kept.
-
-    Raises:
-        InputError: invalid options; a controller that is not callable, or that fails at
-            t = 0 (nothing to keep: the message says what it returned).
-        ReachError: the task is unreachable at the start.
-    """
-    grid = _check_grid(t_grid)
-    rtol, atol = as_scalar(rtol, "rtol"), as_scalar(atol, "atol")
-    if not 0 < rtol < 1:
-        raise InputError(f"rtol = {rtol} is invalid: must lie in (0, 1)")
-    if not atol > 0:
-        raise InputError(f"atol = {atol} is invalid: must be > 0")
-    work_atol = atol if work_atol is None else as_scalar(work_atol, "work_atol")
-    if not work_atol > 0:
-        raise InputError(f"work_atol = {work_atol} [J] is invalid: must be > 0")
-    if not isinstance(integrator, str) or integrator not in FORWARD_INTEGRATORS:
-        raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
-                         f"{list(FORWARD_INTEGRATORS)}")
-    if not isinstance(locate_switches, (bool, np.bool_)):
-        raise InputError(f"locate_switches = {locate_switches!r} is invalid: must be True or "
-                         "False")
-    prob, s0, y0 = start_run(model, task, controller, interaction, elbow, torque_limits, y0)
-    locate = bool(locate_switches) and prob.torque_limits is not None
-    atols = np.array([atol] * 8 + [work_atol] * 3)
-    start = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        ts, ss, status, message, stop_time, switches = _integrate(prob, s0, grid, integrator,
-                                                                  rtol, atols, locate)
-    if caught:
-        said = "; ".join(sorted({str(w.message).strip() for w in caught}))
-        message = (message + "; " if message else "") + f"scipy warned: {said}"
-    wall = time.perf_counter() - start
-    return assemble_run(prob, grid, ts, ss, None, status, message, stop_time, switches, wall,
-                        integrator, rtol, atol, y0)
-
-
 def start_run(model: MobileManipulator, task, controller, interaction: bool = True,
-          elbow: int = 1, torque_limits=None, y0=None, contact: str = "bilateral"):
+              elbow: int = 1, torque_limits=None, y0=None, contact: str = "unilateral",
+              locate_switches: bool = False):
     """(problem, initial state (11,), y0 (4,)) of a run under ``controller``: the arm on the
     line at t = 0 with consistent rates, the controller's first answer checked.
 
-    Args: model, task, controller, interaction, elbow, torque_limits: as for
-    :class:`ForwardProblem`; y0: the vehicle's initial (y [m], psi [rad], dy [m/s], dpsi
-    [rad/s]) (zeros by default); contact: "bilateral" or "unilateral".
+    Args: model, task, controller, interaction, elbow, torque_limits, contact,
+    locate_switches: as for :class:`ForwardProblem`; y0: the vehicle's initial (y [m],
+    psi [rad], dy [m/s], dpsi [rad/s]) (zeros by default).
 
     Raises:
         InputError: a controller that fails or returns other than two finite torques at t = 0.
     """
     prob = ForwardProblem(model, task, controller, interaction, elbow, torque_limits,
-                          contact=contact)
+                          contact=contact, locate_switches=locate_switches)
     y0 = np.zeros(4) if y0 is None else as_vector(y0, "y0", 4)
     s0 = prob.initial_state(y0)
     try:
@@ -689,35 +507,35 @@ def start_run(model: MobileManipulator, task, controller, interaction: bool = Tr
     return prob, s0, y0
 
 
-def assemble_run(prob: ForwardProblem, grid, ts, ss, modes, status: str, message: str,
-                 stop_time, switches, wall: float, integrator: str, rtol: float, atol: float,
-                 y0) -> ForwardRun:
-    """The :class:`ForwardRun` of integrated samples: every output evaluated at each sample.
+def assemble_run(prob: ForwardProblem, grid, traj, wall: float, integrator: str,
+                 rtol: float, atol: float, y0) -> ForwardRun:
+    """The :class:`ForwardRun` of an integrated trajectory: every output evaluated at each
+    sample.
 
     Args:
-        prob: the ForwardProblem; grid: the sampling times [s] asked for; ts, ss: the sample
-            times [s] and states (11 entries, then the airborne wheels' heights Z1, Z2 [m] or
-            nan); modes: (N, 2) airborne flags per sample (None: all in contact); status,
-            message, stop_time: how the integration ended; switches: located torque-limit
-            switches; wall: the integration's wall time [s]; integrator, rtol, atol, y0: the
-            options, recorded.
+        prob: the ForwardProblem; grid: the sampling times [s] asked for; traj: the
+            :class:`pinmm.integrate.Trajectory` (sample times [s], states (11 entries, then the
+            airborne wheels' heights Z1, Z2 [m] or nan), airborne flags, how it ended, the
+            located switches); wall: the integration's wall time [s]; integrator, rtol, atol,
+            y0: the options, recorded.
     """
     controller = prob.controller
     contact = prob.contact
+    status, message, stop_time = traj.status, traj.message, traj.stop_time
+    ts, ss = traj.t.tolist(), traj.S
     rows = []
-    for i, (ti, si) in enumerate(zip(ts, ss)):
-        if modes is not None:
-            contact.airborne = [bool(m) for m in modes[i]]
-            si = np.concatenate([si[:prob.n_base],
-                                 [si[prob.n_base + w] for w in contact.state_wheels()]])
+    n = prob.n_base
+    for ti, si, air in zip(ts, ss, traj.airborne.tolist()):
+        mode = Mode(tuple(air))
+        si = np.concatenate([si[:n], [si[n + w] for w in contact.state_wheels(air)]])
         try:
-            rows.append(prob.evaluate(ti, si, full="row")[1])
+            rows.append(prob.evaluate(ti, si, full="row", mode=mode)[1])
         except (ControllerFault, ReachError) as exc:
-            status, message, stop_time = _stop(exc, ti)
+            status, message, stop_time = prob.stop_reason(exc, ti)
             break
     N = len(rows)
     t = np.array(ts[:N])
-    S = np.array([np.asarray(si)[:prob.n_base] for si in ss[:N]]).reshape(N, 11)
+    S = ss[:N, :n].reshape(N, 11)
     R = np.array(rows, dtype=float).reshape(N, 42)
     L = ROW
     ee, des = R[:, L["ee"]], R[:, L["desired"]]
@@ -726,8 +544,7 @@ def assemble_run(prob: ForwardProblem, grid, ts, ss, modes, status: str, message
     err_line = np.column_stack([np.sum(diff * u, axis=1), np.sum(diff * n, axis=1)])
     Fs = R[:, L["F"]]
     airborne = R[:, L["airborne"]] != 0.0
-    loads = Fs + np.array(prob._preload)
-    loads[airborne] = 0.0  # exactly: an airborne wheel carries nothing
+    loads = np.column_stack(contact.loads(airborne.T, Fs.T))
     work_parts = S[:, 8:11]
     if status == "finished" and N and grid[-1] - t[-1] > 1e-9 * max(1.0, grid[-1]):
         status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
@@ -747,8 +564,9 @@ def assemble_run(prob: ForwardProblem, grid, ts, ss, modes, status: str, message
         controller_dict=to_dict() if callable(to_dict) else None,
         torque_limits=None if prob.torque_limits is None else tuple(prob.torque_limits.tolist()),
         interaction=prob.interaction, elbow=prob.elbow, integrator=integrator, rtol=rtol,
-        atol=atol, y0=y0, switches=tuple(sw for sw in switches if sw[0] <= t[-1] + 1e-12)
-        if N else (), wheel_heights=R[:, L["Z"]], in_contact=~airborne)
+        atol=atol, y0=y0, switches=tuple(sw for sw in traj.switches if sw[0] <= t[-1] + 1e-12)
+        if N else (), wheel_heights=R[:, L["Z"]], in_contact=~airborne,
+        contact_events=tuple(traj.events))
 
 
 def result_fields(run: ForwardRun) -> dict:

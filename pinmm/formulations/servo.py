@@ -34,15 +34,19 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InputError
-from ..kinematics import inverse_kinematics, target_reach
-from ..system.contact import WheelContact
+from ..errors import InputError, SimulationError
+from ..kinematics import inverse_kinematics
+from ..system.events import Event, EventFunction, Mode
 from ..system.model import MobileManipulator
-from ..tasks import target_function
+from .base import IN_CONTACT, Formulation
 from .vehicle import vehicle_alone_accelerations
 
-__all__ = ["ServoProblem", "TrackingProblem", "ServoState", "servo_matrix", "SINGULAR_RCOND",
-           "Singular"]
+__all__ = ["ServoProblem", "ServoState", "servo_matrix", "SINGULAR_RCOND", "Singular",
+           "IMPASSE_TOL"]
+
+#: Default threshold of the servo margin det S / det S(0) at which a run stops (impasse).
+IMPASSE_TOL = 1e-2
+_IMPASSE = Event("impasse", None, "stop")
 
 #: Reciprocal condition (2 |det| / ||S||_F^2) of the Schur complement below which the coupled
 #: system counts as numerically singular (a guard against dividing by zero; the impasse event
@@ -118,20 +122,17 @@ def servo_matrix(M: np.ndarray, J: np.ndarray, e_f: np.ndarray) -> np.ndarray:
     return A
 
 
-class ServoProblem:
+class ServoProblem(Formulation):
     """The right-hand side of the servo-constrained tracking problem for one model, task and
     option set.
 
     Args:
-        model: a :class:`pinmm.MobileManipulator` (its force elements push on the system).
-        task: the end-effector task (``desired(t)`` -> position [m], velocity [m/s],
-            acceleration [m/s^2] in {S}); a :class:`StraightLine` must have v_f resolved.
-        interaction: couple the arm's reactions into the vehicle (True) or not.
-        elbow: +1 (theta2 > 0) or -1.
-        forces: a :class:`pinmm.system.forces.ForceSet` to use instead of ``model.forces``
-            (e.g. the same forces on another road).
-        contact: "unilateral" (wheels may leave the road; :mod:`pinmm.system.contact`) or
-            "bilateral" (the paper's; the default here, as for the linearisation).
+        model, task, interaction, elbow, forces, contact: as for
+            :class:`pinmm.formulations.base.Formulation` (the model with its force elements,
+            the end-effector task, the arm's reaction on the vehicle or not, the elbow branch
+            +1 or -1, another force set, "unilateral" or "bilateral" contact).
+        impasse_tol: the servo margin det S / det S(0) [-] at which the impasse event stops a
+            run (0 < impasse_tol < 1).
 
     Attributes:
         nfev: right-hand-side evaluations by the integrator.
@@ -139,39 +140,21 @@ class ServoProblem:
             normalisation of :meth:`margin`.
     """
 
+    #: Size of the state without the airborne wheels' heights (y, psi, dy, dpsi, 3 works).
+    n_base = 7
+    #: The formulation's own exception that stops a run (besides the arm's reach).
+    faults = (Singular,)
+
     def __init__(self, model: MobileManipulator, task, interaction: bool = True, elbow: int = 1,
-                 forces=None, contact: str = "bilateral"):
-        if not isinstance(model, MobileManipulator):
-            raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
-        self.mm = model
-        self.p = p = model.params
-        self.task = task
-        self.interaction = bool(interaction)
-        self.elbow = int(elbow)
-        self.nfev = 0
+                 forces=None, contact: str = "unilateral", impasse_tol: float = IMPASSE_TOL):
+        super().__init__(model, task, interaction, elbow, forces, contact)
+        self.impasse_tol = float(impasse_tol)
         self.det0 = math.nan
         self.inv_det0 = math.nan
         self.last_det = math.nan
-        self.min_margin = math.inf
-        m = model.model
-        self._m, self._d = m, model.data
-        self._fee = model.frame_id("end_effector")
-        self._j1 = model.joint_id("theta1")
-        self._zero5 = np.zeros(5)
-        forces = model.forces if forces is None else forces
-        self.forces = forces
-        self._weight = forces.weight.weight
-        self._b = forces.traction.b
-        # vertical point forces on the vehicle (rear, front, [weight], user's) and the rest
-        self._pf = forces.vehicle_point_forces(include_weight=self.interaction)
+        # vertical point forces on the vehicle (rear, front, [weight], user's)
+        self._pf = self.forces.vehicle_point_forces(include_weight=self.interaction)
         self._pf_work = tuple(not getattr(e, "cancels_vehicle_weight", False) for e in self._pf)
-        self._gf = forces.general_forces()
-        self.contact = WheelContact(forces.suspension, contact)
-        self.min_load = [math.inf, math.inf]
-        self.min_gap = [math.inf, math.inf]
-        self._geom = (p.c, p.e, p.l1, p.l2)
-        #: (X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] of the task in {S} at t [s].
-        self.line_target = target_function(task)
 
     # -- kinematics ---------------------------------------------------------------------
     def arm_pose(self, t: float, y: float, psi: float):
@@ -181,32 +164,49 @@ class ServoProblem:
         c, e, l1, l2 = self._geom
         return inverse_kinematics(c, e, l1, l2, self.p.v * t, y, psi, X, Y, self.elbow, t)
 
-    def reach(self, t: float, y: float, psi: float) -> tuple[float, float, float, float]:
-        """(d, margin, inner, outer) [m]: the distance of the line target from the arm base at
-        time t [s] for the vehicle state (y [m], psi [rad]), its margin to the nearest reach
-        limit, and the limits |l1 - l2|, l1 + l2 (:func:`pinmm.kinematics.target_reach`)."""
-        X, Y = self.line_target(t)[:2]
-        c, e, l1, l2 = self._geom
-        return target_reach(c, e, l1, l2, self.p.v * t, y, psi, X, Y)
-
     # -- the right-hand side -------------------------------------------------------------
-    def set_reference(self, t: float, s) -> float:
-        """Evaluate at (t, s) and keep its Schur determinant as the margin's reference."""
-        self.evaluate(t, s, full=True)
+    def set_reference(self, t: float, s, mode: Mode = IN_CONTACT) -> float:
+        """Evaluate at (t [s], s) in ``mode`` and keep its Schur determinant as the margin's
+        reference."""
+        self.evaluate(t, s, full=True, mode=mode)
         self.det0 = self.last_det
         self.inv_det0 = 1.0 / self.det0 if self.interaction else math.nan
         return self.det0
 
-    def margin(self, t: float, s) -> float:
+    def margin(self, t: float, s, mode: Mode = IN_CONTACT) -> float:
         """The servo margin det S(t, s) / det S(t0, s0) [-] (1 at the start; 0 at an
-        impasse; nan without interaction). Not counted in ``nfev``."""
-        self.evaluate(t, s, full="margin")
-        return self.last_det / self.det0
+        impasse; nan without interaction) at time t [s], state s, in ``mode``. Not counted in
+        ``nfev``."""
+        return self.evaluate(t, s, full="margin", mode=mode) / self.det0
 
-    def evaluate(self, t: float, s, full: bool = False, _row: bool = False):
-        """Derivative of s = (y, psi, dy, dpsi, W_ext, W_trac, W_act) at t; with ``full``
-        also the :class:`ServoState` (or its row with ``_row``; ``full="margin"`` stops once
-        the Schur determinant is known, for :meth:`margin`). Raises ReachError /
+    def _schur(self, q, sp, g00, g01, g10, g11, J01, J02, J11, J12):
+        """The 2x2 Schur complement S on (ydd, psidd) at the configuration q (5,) with
+        sp = sin psi, G = J_arm^-1 (g00..g11) and the vehicle columns of the end-effector
+        Jacobian (J01, J02, J11, J12): (the mass matrix's rows (upper triangle), b sin psi,
+        T03, T04, T13, T14, H00, H01, H10, H11, S00, S01, S10, S11)."""
+        Mu = pin.crba(self._m, self._d, q).tolist()  # upper triangle valid
+        (_, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24) = Mu[:3]
+        bs = self._b * sp
+        # rows y and (psi - b sin(psi) x): the traction f eliminated
+        T01, T02, T03, T04 = M11, M12, M13, M14
+        T11, T12 = M12 - bs * M01, M22 - bs * M02
+        T13, T14 = M23 - bs * M03, M24 - bs * M04
+        # arm accelerations a_a = G e - (G J_b) a_b
+        H00, H01 = g00 * J01 + g01 * J11, g00 * J02 + g01 * J12
+        H10, H11 = g10 * J01 + g11 * J11, g10 * J02 + g11 * J12
+        # Schur complement S a_b = rhs
+        S00 = T01 - (T03 * H00 + T04 * H10)
+        S01 = T02 - (T03 * H01 + T04 * H11)
+        S10 = T11 - (T13 * H00 + T14 * H10)
+        S11 = T12 - (T13 * H01 + T14 * H11)
+        return Mu, bs, T03, T04, T13, T14, H00, H01, H10, H11, S00, S01, S10, S11
+
+    def evaluate(self, t: float, s, full: bool = False, _row: bool = False,
+                 mode: Mode = IN_CONTACT):
+        """Derivative of s = (y, psi, dy, dpsi, W_ext, W_trac, W_act, airborne wheel heights)
+        at t [s] in ``mode``; with ``full`` also the :class:`ServoState` (or its row with
+        ``_row``; ``full="margin"`` stops once the Schur determinant is known, for
+        :meth:`margin`). Raises ReachError /
         SingularityError (the arm) or :class:`Singular`. ``nfev`` counts the integrator's
         calls (not the ``full`` ones used to sample the output)."""
         if not full:
@@ -230,6 +230,16 @@ class ServoProblem:
         thd1 = g00 * r0 + g01 * r1
         thd2 = g10 * r0 + g11 * r1
         qd = np.array([v, dy, dpsi, thd1, thd2])
+        if self.interaction:  # the Schur complement needs q only
+            Mu, bs, T03, T04, T13, T14, H00, H01, H10, H11, S00, S01, S10, S11 = self._schur(
+                q, sp, g00, g01, g10, g11, J01, J02, J11, J12)
+            detS = S00 * S11 - S01 * S10
+            self.last_det = detS
+            rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
+            if full == "margin":  # :meth:`margin` needs no more
+                return detS
+            if not rcond > SINGULAR_RCOND:
+                raise Singular(t, rcond, y, psi, detS / self.det0)
         # dJ/dt qd: classical acceleration of the end effector with qdd = 0
         pin.forwardKinematics(m, d, q, qd, self._zero5)
         aee = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear
@@ -237,9 +247,9 @@ class ServoProblem:
         # force elements: vertical point forces on the vehicle summed as scalars (force Fv,
         # moment Mv about the CoM, power P_ext), the others as generalized forces
         contact = self.contact
+        airborne = mode.airborne
         Fv, Mv, P_ext, Fp, dZ = contact.sum_point_forces(
-            self._pf, self._pf_work, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp,
-            None if full else self.min_load, None if full else self.min_gap)
+            airborne, self._pf, self._pf_work, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp)
         F1, F2 = Fp[0], Fp[1]
         Qg = None
         if self._gf:
@@ -254,37 +264,13 @@ class ServoProblem:
             b2 -= Mv * cp
             if Qg is not None:
                 b0, b1, b2, b3, b4 = b0 - Qg[0], b1 - Qg[1], b2 - Qg[2], b3 - Qg[3], b4 - Qg[4]
-            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
             (M00, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24), \
                 (_, _, _, M33, M34), (_, _, _, _, M44) = Mu
-            bs = self._b * sp
-            # rows y and (psi - b sin(psi) x): the traction f eliminated
-            T01, T02, T03, T04 = M11, M12, M13, M14
-            T11, T12 = M12 - bs * M01, M22 - bs * M02
-            T13, T14 = M23 - bs * M03, M24 - bs * M04
             t0, t1 = b1, b2 - bs * b0
             # arm accelerations a_a = G e - (G J_b) a_b
             Ge0, Ge1 = g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_
-            H00, H01 = g00 * J01 + g01 * J11, g00 * J02 + g01 * J12
-            H10, H11 = g10 * J01 + g11 * J11, g10 * J02 + g11 * J12
-            # Schur complement S a_b = rhs
-            S00 = T01 - (T03 * H00 + T04 * H10)
-            S01 = T02 - (T03 * H01 + T04 * H11)
-            S10 = T11 - (T13 * H00 + T14 * H10)
-            S11 = T12 - (T13 * H01 + T14 * H11)
             R0 = -(t0 + T03 * Ge0 + T04 * Ge1)
             R1 = -(t1 + T13 * Ge0 + T14 * Ge1)
-            detS = S00 * S11 - S01 * S10
-            self.last_det = detS
-            if not full:  # the impasse monitor of pinmm.integrate
-                mg = detS * self.inv_det0
-                if mg < self.min_margin:
-                    self.min_margin = mg
-            rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
-            if not rcond > SINGULAR_RCOND:
-                raise Singular(t, rcond, y, psi, detS / self.det0)
-            if full == "margin":  # :meth:`margin` needs no more
-                return detS
             ydd = (S11 * R0 - S01 * R1) / detS
             psidd = (-S10 * R0 + S00 * R1) / detS
             th1dd = Ge0 - H00 * ydd - H01 * psidd
@@ -327,42 +313,71 @@ class ServoProblem:
         # kinetic and link-gravity potential energy (the vehicle's weight excluded)
         energy = (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
                   - self._weight * y)
-        heights = contact.heights(t, s, self.n_base, x, y, psi, v, dy, dpsi)
+        heights = contact.heights(airborne, t, s, self.n_base, x, y, psi, v, dy, dpsi)
         row = (x, y, psi, th1, th2, v, dy, dpsi, thd1, thd2, 0.0, ydd, psidd, th1dd, th2dd,
                tau1, tau2, f, F1, F2, P_ext, P_f, P_a, rcond,
                c1 * f0 - s1 * f1, s1 * f0 + c1 * f1, n2, X_ee, Y_ee, energy, detS,
-               heights[0], heights[1], float(contact.airborne[0]), float(contact.airborne[1]))
+               heights[0], heights[1], float(airborne[0]), float(airborne[1]))
         return (ds, row) if _row else (ds, ServoState.from_row(row))
 
-    def wheel_state(self, t: float, s):
-        """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact))
-        at time t [s] and state s in the current contact mode."""
-        return self.contact.state(t, s, self.n_base, self.p.v * t, float(s[0]), float(s[1]),
-                                  self.p.v, float(s[2]), float(s[3]))
+    # -- the driver's protocol ----------------------------------------------------------
+    def start(self, s0):
+        """(mode, state, initial events) at t = 0 from the initial state s0
+        (:meth:`Formulation.start`), with the margin's reference det S(0) set."""
+        mode, s, events = super().start(s0)
+        try:
+            if self.interaction:
+                self.set_reference(0.0, s, mode)
+        except Singular as exc:
+            raise SimulationError(f"the coupled equations are singular at the initial state "
+                                  f"(reciprocal condition {exc.rcond:.3g} <= {SINGULAR_RCOND:g})"
+                                  ) from None
+        return mode, s, events
 
-    def reset_monitors(self) -> None:
-        """Forget the smallest margin, loads and gaps seen by the right-hand side."""
-        self.min_margin = math.inf
-        self.min_load = [math.inf, math.inf]
-        self.min_gap = [math.inf, math.inf]
+    def events(self, mode: Mode) -> list:
+        """The event functions watched in ``mode``: the contact's, and with interaction the
+        impasse: the servo margin minus ``impasse_tol`` (checked at the ends of each step: it
+        costs a model evaluation)."""
+        out = super().events(mode)
+        if self.interaction:
+            tol = self.impasse_tol
 
-    #: Size of the state without the airborne wheels' heights (y, psi, dy, dpsi, 3 works).
-    n_base = 7
-    #: The exceptions of the formulation that stop a run (besides the arm's reach).
-    Fault = Singular
+            def impasse(t, s):
+                return np.array([self.margin(t, s, mode) - tol])
+            out.append(EventFunction((_IMPASSE,), impasse))
+        return out
 
-    @property
-    def has_impasse(self) -> bool:
-        """Whether the run watches the servo margin (with dynamic interaction)."""
-        return self.interaction
+    def stop_event(self, mode: Mode, event, t: float, s):
+        """(status "impasse", message, stop time t [s], the margin there) of the impasse event
+        at t in state s in ``mode``."""
+        margin = self.margin(t, s, mode)
+        return "impasse", self.impasse_message(t, s, margin), t, margin
 
-    def rhs(self, t: float, s):
-        """ds/dt for scipy (s = y, psi, dy, dpsi and three work integrals).
+    def impasse_message(self, t: float, s, margin: float) -> str:
+        """The message of an impasse stop at time t [s] in state s with the servo margin
+        ``margin`` [-] there."""
+        th1, th2 = self.arm_pose(t, float(s[0]), float(s[1]))
+        d, reach_margin, inner, outer = self.reach(t, float(s[0]), float(s[1]))
+        return (f"impasse at t = {t:.6g} s: the servo margin det S / det S(0) fell to "
+                f"{margin:.3g} (threshold impasse_tol = {self.impasse_tol:g}) with theta2 = "
+                f"{th2:.4g} rad and the target {d:.6g} m from the arm base, "
+                f"{reach_margin:.3g} m inside the reach [{inner:.6g}, {outer:.6g}] m. The "
+                "vehicle's effective inertia under the servo-constrained arm vanishes there: no "
+                "finite joint torques keep the end effector on the line, and no solution "
+                "continues past this point")
 
-        t: time [s]; s: the state (y [m], psi [rad], dy [m/s], dpsi [rad/s], three work
-        integrals [J], airborne wheel heights [m]).
-        """
-        return self.evaluate(t, s)
+    def stop_reason(self, exc: Exception, t: float) -> tuple:
+        """(status, message, None) of an exception that stopped a run near t [s]:
+        ``Singular`` ("singular", with the reach in the message), or the arm's (base class).
+        Args: exc: the exception; t: the time [s]."""
+        if isinstance(exc, Singular):
+            d, margin, inner, outer = self.reach(exc.t, exc.y, exc.psi)
+            return "singular", (
+                f"the coupled equations became singular at t = {exc.t:.6g} s (reciprocal "
+                f"condition {exc.rcond:.3g} <= {SINGULAR_RCOND:g} of the 7x7 system's reduced "
+                f"form); the end-effector target is {d:.6g} m from the arm base, {margin:.3g} m "
+                f"inside the edge of the reach [{inner:.6g}, {outer:.6g}] m"), None
+        return super().stop_reason(exc, t)
 
     def servo_system(self, t: float, s):
         """The 7x7 system (A, r) at (t, s): A z = r with z = [ydd, psidd, theta1dd, theta2dd,
@@ -383,6 +398,3 @@ class ServoProblem:
         r = np.concatenate([Q - h, acc - dJqd])
         return A, r
 
-
-#: The name used before the formulations were split out (same class).
-TrackingProblem = ServoProblem

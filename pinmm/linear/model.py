@@ -5,7 +5,7 @@ Operating point (MODEL.md). On a level line (alpha = 0) travelled at the vehicle
 the servo-constrained system has a static equilibrium: the vehicle deflected by the links'
 weight to (y*, psi*), the arm at the inverse-kinematics pose theta*(y*, psi*) with zero joint
 rates, and the actuators holding the arm (tau*). It is found by Newton's method on the exact
-right-hand side :meth:`pinmm.simulate.TrackingProblem.evaluate` (flat road), to a residual
+right-hand side :meth:`pinmm.formulations.servo.ServoProblem.evaluate` (flat road), to a residual
 near machine precision.
 
 The state, inputs and outputs are those of :mod:`pinmm.linear`.
@@ -239,7 +239,7 @@ class LinearModel:
             t: time [s] at which the road inputs are imposed (through a stub road object).
 
         Returns (xdot (4,), outputs (10,)) with xdot = d(y, psi, dy, dpsi)/dt [m/s, rad/s,
-        m/s^2, rad/s^2] from :meth:`TrackingProblem.evaluate` and the outputs as deviations
+        m/s^2, rad/s^2] from :meth:`ServoProblem.evaluate` and the outputs as deviations
         from the operating point in ``output_units`` (end-effector error in {S}) -- the
         functions that A, B, C, D linearise (for finite-difference checks)."""
         dx = np.zeros(4) if dx is None else as_vector(dx, "dx", 4)

@@ -16,22 +16,27 @@ resumes with Z_i = U_i (the load may jump; no impulse: the wheel is weightless).
 the airborne wheel hangs at the unloaded spring length, Z_i = Ya_i - N_s,i / k_i (no state).
 A wheel whose load is <= 0 at t = 0 starts airborne with Z_i = U_i.
 
-:class:`WheelContact` holds the mode (which wheels are airborne), the law above, and the event
-functions (load N_i for a wheel in contact, gap Z_i - U_i for an airborne one) that
-:mod:`pinmm.integrate` locates by root-finding.
+One class per contact model: :class:`BilateralContact` (the wheels never leave the road, no
+events) and :class:`UnilateralContact` (the lift-off and touchdown event functions: the load
+N_i of a wheel on the road, the gap Z_i - U_i of an airborne one). Which wheels are airborne is
+the run's :class:`pinmm.system.events.Mode`, handed to every method: a contact object holds the
+law, never the mode.
 """
 
 from __future__ import annotations
 
-import math
+import numpy as np
 
 from ..errors import InputError
+from .events import Event, EventFunction
 from .forces import SpringDamper
 
-__all__ = ["WheelContact", "CONTACT_MODELS", "check_contact"]
+__all__ = ["BilateralContact", "UnilateralContact", "make_contact", "CONTACT_MODELS",
+           "check_contact", "VehicleIndex"]
 
 #: The contact models: "unilateral" (default) and "bilateral" (the paper's assumption).
 CONTACT_MODELS = ("unilateral", "bilateral")
+_NONE = (False, False)
 
 
 def check_contact(contact) -> str:
@@ -43,46 +48,51 @@ def check_contact(contact) -> str:
     return contact
 
 
-class WheelContact:
-    """The contact state and law of the two wheels.
+class VehicleIndex:
+    """Where a formulation keeps the vehicle's state in its state vector s: the indices of
+    y [m], psi [rad], dy [m/s], dpsi [rad/s], the index ``first`` of the first airborne wheel
+    height, and the forward speed v [m/s] (x = v t [m]).
+
+    Args: y, psi, dy, dpsi: the indices; first: the number of entries before the wheel
+    heights; v: the forward speed [m/s].
+    """
+
+    def __init__(self, y: int, psi: int, dy: int, dpsi: int, first: int, v: float):
+        self.y, self.psi, self.dy, self.dpsi, self.first, self.v = y, psi, dy, dpsi, first, v
+
+
+class BilateralContact:
+    """The paper's contact: both wheels stay on the road (the spring may pull); no events.
 
     Args:
         suspension: the (rear, front) :class:`SpringDamper` elements (k_i, c_i, preload N_s,i).
-        model: "unilateral" or "bilateral".
-
-    Attributes:
-        airborne: [rear, front] flags of the current mode (always False when bilateral).
     """
 
-    def __init__(self, suspension: tuple[SpringDamper, SpringDamper], model: str = "unilateral"):
+    model = "bilateral"
+    unilateral = False
+
+    def __init__(self, suspension: tuple[SpringDamper, SpringDamper]):
         self.suspension = tuple(suspension)
-        self.model = check_contact(model)
-        self.airborne = [False, False]
+        self.preloads = tuple(e.preload for e in self.suspension)
 
-    @property
-    def unilateral(self) -> bool:
-        return self.model == "unilateral"
+    # -- the law in a mode ---------------------------------------------------------------
+    def state_wheels(self, airborne) -> list[int]:
+        """The airborne wheels whose height is a state (c_i > 0), in state order.
 
-    @property
-    def any_airborne(self) -> bool:
-        return self.airborne[0] or self.airborne[1]
+        airborne: (rear, front) flags of the mode.
+        """
+        return [i for i in (0, 1) if airborne[i] and self.suspension[i].c > 0.0]
 
-    def state_wheels(self) -> list[int]:
-        """The airborne wheels whose height is a state (c_i > 0), in state order."""
-        return [i for i in (0, 1) if self.airborne[i] and self.suspension[i].c > 0.0]
-
-    def axle_heave(self, i: int, y: float, psi: float, dy: float, dpsi: float):
+    def axle_heave(self, i: int, y, psi, dy, dpsi):
         """(Ya_i [m], dYa_i [m/s]): heave of axle point i in the spring's deflection geometry.
 
         i: the wheel (0 rear, 1 front); y [m], psi [rad], dy [m/s], dpsi [rad/s]: the vehicle's
-        heave, pitch and their rates.
+        heave, pitch and their rates (floats or numpy arrays).
         """
-        e = self.suspension[i]
-        if e.deflection == "small_angle":
-            return y + e.x_body * psi, dy + e.x_body * dpsi
-        return y + e.x_body * math.sin(psi), dy + e.x_body * math.cos(psi) * dpsi
+        s, ds = self.suspension[i].deflection_of(psi, dpsi)
+        return y + s, dy + ds
 
-    def hanging_height(self, i: int, Ya: float) -> float:
+    def hanging_height(self, i: int, Ya):
         """Z_i [m] of an airborne wheel without damping: the unloaded spring length.
 
         i: the wheel (0 rear, 1 front); Ya [m]: the axle point's heave.
@@ -90,7 +100,7 @@ class WheelContact:
         e = self.suspension[i]
         return Ya - e.preload / e.k
 
-    def airborne_rate(self, i: int, Z: float, Ya: float, dYa: float) -> float:
+    def airborne_rate(self, i: int, Z, Ya, dYa):
         """dZ_i/dt [m/s] of the airborne wheel i at height Z [m] (c_i > 0).
 
         i: the wheel (0 rear, 1 front); Z [m]: its height in {S}; Ya [m], dYa [m/s]: the axle
@@ -103,66 +113,58 @@ class WheelContact:
         """The force [N] on the body of airborne wheel i's spring-damper: -N_s,i."""
         return -self.suspension[i].preload
 
-    def wheels(self, t: float, s, first: int, x: float, y: float, psi: float, v: float,
-               dy: float, dpsi: float, min_gap=None):
+    def wheels(self, airborne, t, s, first: int, x, y, psi, v, dy, dpsi):
         """(forces on the body (2,) [N], wheel heights Z (2,) [m], dZ/dt of the state wheels
-        [m/s]) in the current mode: a wheel in contact feels its spring-damper with the wheel
-        on the road (Z = U), an airborne one -N_s,i with its height from the state (damped)
-        or the unloaded spring length (undamped).
+        [m/s]) in the mode ``airborne``: a wheel in contact feels its spring-damper with the
+        wheel on the road (Z = U), an airborne one -N_s,i with its height from the state
+        (damped) or the unloaded spring length (undamped).
 
         Args:
+            airborne: (rear, front) flags of the mode.
             t: time [s]; s: the state, whose entries from index ``first`` on are the heights
                 [m] of the airborne wheels with damping (in ``state_wheels`` order).
-            x, y [m], psi [rad]: the vehicle pose in {S}; v, dy [m/s], dpsi [rad/s]: rates.
-            min_gap: a list [rear, front] updated with the smallest gap Z - U [m] seen (the
-                touchdown monitor of :mod:`pinmm.integrate`), or None.
+            x, y [m], psi [rad]: the vehicle pose in {S}; v, dy [m/s], dpsi [rad/s]: rates
+                (floats, or arrays of one shape with s of shape (n, m)).
         """
         F, Z, dZ = [0.0, 0.0], [0.0, 0.0], []
         j = first
         for i in (0, 1):
             el = self.suspension[i]
-            if not self.airborne[i]:
+            if not airborne[i]:
                 F[i] = el.vertical_force(t, x, y, psi, v, dy, dpsi)
                 Z[i] = el.road_input(x, v)[0]
                 continue
             F[i] = self.airborne_force(i)
             Ya, dYa = self.axle_heave(i, y, psi, dy, dpsi)
             if el.c > 0.0:
-                Z[i] = float(s[j])
+                Z[i] = s[j]
                 j += 1
                 dZ.append(self.airborne_rate(i, Z[i], Ya, dYa))
             else:
                 Z[i] = self.hanging_height(i, Ya)
-            if min_gap is not None:
-                gap = Z[i] - el.road_input(x, v)[0]
-                if gap < min_gap[i]:
-                    min_gap[i] = gap
         return F, Z, dZ
 
-    def state(self, t: float, s, first: int, x: float, y: float, psi: float, v: float,
-              dy: float, dpsi: float):
-        """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact)):
-        the values of the lift-off and touchdown event functions. Args (as for
-        :meth:`wheels`): t [s], s (the state), first (index of the first wheel height in s),
-        x, y [m], psi [rad], v, dy [m/s], dpsi [rad/s]."""
-        F, Z, _ = self.wheels(t, s, first, x, y, psi, v, dy, dpsi)
-        loads = [0.0 if self.airborne[i] else self.suspension[i].preload + F[i] for i in (0, 1)]
-        gaps = [Z[i] - self.suspension[i].road_input(x, v)[0] if self.airborne[i] else 0.0
-                for i in (0, 1)]
-        return loads, gaps
+    def loads(self, airborne, F):
+        """(N1, N2) [N]: the wheel loads N_i = N_s,i + F_i of the wheels on the road, exactly 0
+        for an airborne one. airborne: (rear, front) flags; F: the spring-damper forces
+        (F1, F2) [N] (floats or arrays)."""
+        out = []
+        for i in (0, 1):
+            N = self.preloads[i] + F[i]
+            out.append(np.where(airborne[i], 0.0, N) if isinstance(N, np.ndarray)
+                       else (0.0 if airborne[i] else N))
+        return tuple(out)
 
-    def sum_point_forces(self, point_forces, counts, t: float, s, first: int, x: float,
-                         y: float, psi: float, v: float, dy: float, dpsi: float, cp: float,
-                         min_load=None, min_gap=None):
+    def sum_point_forces(self, airborne, point_forces, counts, t, s, first: int, x, y, psi, v,
+                         dy, dpsi, cp):
         """The vertical point forces on the vehicle summed as scalars, with the wheels' contact
         (the right-hand sides' fast path, :mod:`pinmm.formulations`).
 
         Args:
+            airborne: (rear, front) flags of the mode.
             point_forces: the VehiclePointForce elements, the (rear, front) suspension first.
             counts: per element, whether its power is counted in the external work.
             t, s, first, x, y, psi, v, dy, dpsi: as for :meth:`wheels`; cp: cos(psi).
-            min_load, min_gap: lists [rear, front] updated with the smallest load [N] of a
-                wheel in contact and gap [m] of an airborne one (the event monitors), or None.
 
         Returns:
             (Fv [N], Mv [N m], P_ext [W], forces [N] per element, dZ [m/s] of the state
@@ -172,20 +174,14 @@ class WheelContact:
         Fv = Mv = P_ext = 0.0
         Fp = []
         dZ = ()
-        airborne = self.airborne
         wheel_forces = None
         if airborne[0] or airborne[1]:  # both wheels' forces, in the current mode
-            wheel_forces, _, dZ = self.wheels(t, s, first, x, y, psi, v, dy, dpsi, min_gap)
-        monitor = self.unilateral and min_load is not None
+            wheel_forces, _, dZ = self.wheels(airborne, t, s, first, x, y, psi, v, dy, dpsi)
         for k, (el, count) in enumerate(zip(point_forces, counts)):
             if k < 2 and wheel_forces is not None:
                 F = wheel_forces[k]
             else:
                 F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
-            if k < 2 and monitor and not airborne[k]:  # the lift-off monitor
-                load = el.preload + F
-                if load < min_load[k]:
-                    min_load[k] = load
             Fp.append(F)
             Fv += F
             Mv += el.x_body * F
@@ -193,14 +189,107 @@ class WheelContact:
                 P_ext += F * (dy + el.x_body * cp * dpsi)
         return Fv, Mv, P_ext, Fp, dZ
 
-    def heights(self, t: float, s, first: int, x: float, y: float, psi: float, v: float,
-                dy: float, dpsi: float):
+    def heights(self, airborne, t, s, first: int, x, y, psi, v, dy, dpsi):
         """(Z1, Z2) [m]: the wheels' heights in {S} (the road's in contact). Args (as for
-        :meth:`wheels`): t [s], s (the state), first (index of the first wheel height in s),
-        x, y [m], psi [rad], v, dy [m/s], dpsi [rad/s]."""
-        if self.airborne[0] or self.airborne[1]:
-            return tuple(self.wheels(t, s, first, x, y, psi, v, dy, dpsi)[1])
-        return tuple(e.road_input(x, v)[0] for e in self.suspension)
+        :meth:`wheels`): airborne, t [s], s (the state), first (index of the first wheel
+        height in s), x, y [m], psi [rad], v, dy [m/s], dpsi [rad/s]."""
+        return tuple(self.wheels(airborne, t, s, first, x, y, psi, v, dy, dpsi)[1])
 
-    def __repr__(self) -> str:
-        return f"WheelContact({self.model!r}, airborne={self.airborne})"
+    def state(self, airborne, t, s, idx: VehicleIndex):
+        """(loads (N1, N2) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact))
+        at time t [s] and state s of a formulation whose layout is ``idx``
+        (:class:`VehicleIndex`), in the mode ``airborne``; t and s may be arrays (m,) and
+        (n, m)."""
+        x = idx.v * t
+        y, psi, dy, dpsi = s[idx.y], s[idx.psi], s[idx.dy], s[idx.dpsi]
+        F, Z, _ = self.wheels(airborne, t, s, idx.first, x, y, psi, idx.v, dy, dpsi)
+        loads = self.loads(airborne, F)
+        gaps = tuple(Z[i] - self.suspension[i].road_input(x, idx.v)[0] if airborne[i]
+                     else 0.0 * F[i] for i in (0, 1))
+        return loads, gaps
+
+    # -- events ----------------------------------------------------------------------------
+    def initial_mode(self, t: float, s, idx: VehicleIndex) -> tuple:
+        """The airborne flags at the start (t [s], state s in the layout ``idx``): none."""
+        return _NONE
+
+    def events(self, airborne, idx: VehicleIndex) -> list:
+        """The event functions of the mode ``airborne`` in the layout ``idx``: none."""
+        return []
+
+    def switch(self, airborne, wheel: int, kind: str, t: float, s, idx: VehicleIndex):
+        """Not reached: the bilateral contact has no events (airborne, wheel, kind, t, s, idx
+        as for :meth:`UnilateralContact.switch`)."""
+        raise AssertionError("bilateral contact has no switches")
+
+
+class UnilateralContact(BilateralContact):
+    """The road pushes, never pulls (MODEL.md, "Wheel contact"): a wheel lifts off when its
+    load falls to 0 and touches down when it comes back down to the road.
+
+    Args:
+        suspension: the (rear, front) :class:`SpringDamper` elements.
+    """
+
+    model = "unilateral"
+    unilateral = True
+
+    def initial_mode(self, t: float, s, idx: VehicleIndex) -> tuple:
+        """The airborne flags at the start: a wheel whose load is <= 0 there starts airborne.
+        t [s]; s the state in the layout ``idx``."""
+        loads, _ = self.state(_NONE, t, s, idx)
+        return tuple(bool(loads[i] <= 0.0) for i in (0, 1))
+
+    def event_values(self, airborne, t, s, idx: VehicleIndex) -> np.ndarray:
+        """(2,) or (2, m): per wheel the value of its event function in the mode
+        ``airborne``: the load N_i [N] of a wheel on the road (lift-off where it falls to 0),
+        the gap Z_i - U_i [m] of an airborne one (touchdown). t [s] and s (the state in the
+        layout ``idx``) are a float and an (n,) vector, or arrays (m,) and (n, m)."""
+        v = idx.v
+        x = v * t
+        y, psi, dy, dpsi = s[idx.y], s[idx.psi], s[idx.dy], s[idx.dpsi]
+        out = []
+        j = idx.first
+        for i in (0, 1):
+            el = self.suspension[i]
+            if not airborne[i]:
+                out.append(el.preload + el.vertical_force(t, x, y, psi, v, dy, dpsi))
+                continue
+            if el.c > 0.0:
+                Z = s[j]
+                j += 1
+            else:
+                Z = self.hanging_height(i, self.axle_heave(i, y, psi, dy, dpsi)[0])
+            out.append(Z - el.road_input(x, v)[0])
+        return np.array(out)
+
+    def events(self, airborne, idx: VehicleIndex) -> list:
+        """[one group: per wheel, lift-off (the load N_i [N]) while on the road, touchdown (the
+        gap Z_i - U_i [m]) while airborne] in the mode ``airborne`` (rear, front flags) and the
+        state layout ``idx`` (:meth:`event_values`)."""
+        kinds = tuple(Event("touchdown" if airborne[i] else "lift-off", i) for i in (0, 1))
+
+        def g(t, s):
+            return self.event_values(airborne, t, s, idx)
+        return [EventFunction(kinds, g, g)]
+
+    def switch(self, airborne, wheel: int, kind: str, t: float, s, idx: VehicleIndex):
+        """(new airborne flags, new state) after ``kind`` ("lift-off" | "touchdown") of
+        ``wheel`` (0 rear, 1 front) at time t [s] in state s: a lifting wheel with damping
+        starts at the road height, a landing one leaves the state. airborne: the flags before;
+        idx: the state layout."""
+        after = list(airborne)
+        after[wheel] = kind == "lift-off"
+        after = tuple(after)
+        n = idx.first
+        Z = dict(zip(self.state_wheels(airborne), s[n:]))
+        if kind == "lift-off":
+            Z[wheel] = self.suspension[wheel].road_input(idx.v * t, idx.v)[0]
+        return after, np.concatenate([s[:n], [Z[i] for i in self.state_wheels(after)]])
+
+
+def make_contact(suspension, model: str = "unilateral") -> BilateralContact:
+    """The contact object of ``model`` ("unilateral" or "bilateral") for the (rear, front)
+    ``suspension`` spring-dampers."""
+    cls = UnilateralContact if check_contact(model) == "unilateral" else BilateralContact
+    return cls(suspension)

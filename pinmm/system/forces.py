@@ -158,30 +158,44 @@ class SpringDamper(VehiclePointForce):
         hs = getattr(road, "height_slope", None)  # one evaluation for both (pinmm.road.Road)
         self._height_slope = hs if callable(hs) else None
 
-    def road_input(self, x: float, dx: float) -> tuple[float, float]:
+    def road_input(self, x, dx) -> tuple:
         """(U [m], dU/dt [m/s]) of the road under the point, at vehicle position x [m] and
-        forward speed dx [m/s]."""
+        forward speed dx [m/s] (floats, or x a numpy array: the arrays (U, dU))."""
         X = x + self.x_body
+        array = type(X) is np.ndarray
         h = self._harmonic
         if h is not None:
             k, U0, ph = h
             a = k * X + ph
+            if array:
+                return U0 * np.sin(a), U0 * k * np.cos(a) * dx
             return U0 * math.sin(a), U0 * k * math.cos(a) * dx
-        Xa = np.array([X])
+        Xa = X if array else np.array([X])
         if self._height_slope is not None:
             U, S = self._height_slope(Xa)
-            return float(U[0]), float(S[0]) * dx
-        return float(self.road.height(Xa)[0]), float(self.road.slope(Xa)[0]) * dx
+        else:
+            U, S = self.road.height(Xa), self.road.slope(Xa)
+        if array:
+            return np.asarray(U, dtype=float), np.asarray(S, dtype=float) * dx
+        return float(U[0]), float(S[0]) * dx
 
-    def vertical_force(self, t, x, y, psi, dx, dy, dpsi) -> float:
-        """F [N] (see the class docstring). t: time [s]; x, y [m], psi [rad]: the vehicle pose in
-        {S}; dx, dy [m/s], dpsi [rad/s]: its rates."""
-        U, dU = self.road_input(x, dx)
+    def deflection_of(self, psi, dpsi) -> tuple:
+        """(s [m], ds/dt [m/s]): the spring's deflection at the pitch psi [rad] and its rate
+        dpsi [rad/s] (floats or numpy arrays), x_body psi ("small_angle") or
+        x_body sin psi ("exact")."""
         xb = self.x_body
         if self._small_angle:
-            s, ds = xb * psi, xb * dpsi
-        else:
-            s, ds = xb * math.sin(psi), xb * math.cos(psi) * dpsi
+            return xb * psi, xb * dpsi
+        if type(psi) is np.ndarray:
+            return xb * np.sin(psi), xb * np.cos(psi) * dpsi
+        return xb * math.sin(psi), xb * math.cos(psi) * dpsi
+
+    def vertical_force(self, t, x, y, psi, dx, dy, dpsi):
+        """F [N] (see the class docstring). t: time [s]; x, y [m], psi [rad]: the vehicle pose in
+        {S}; dx, dy [m/s], dpsi [rad/s]: its rates (floats, or numpy arrays of one shape for
+        x, y, psi, dy, dpsi: then F is an array)."""
+        U, dU = self.road_input(x, dx)
+        s, ds = self.deflection_of(psi, dpsi)
         return self.k * (U - y - s) + self.c * (dU - dy - ds)
 
     def load(self, t: float, q, qd) -> float:

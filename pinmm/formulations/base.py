@@ -1,0 +1,179 @@
+"""What the servo and forward formulations share: the set-up, the arm's reach, the wheel
+contact, and the protocol of the integration driver (:mod:`pinmm.integrate`).
+
+The driver's protocol:
+
+* ``n_base``: the state size without the airborne wheels' heights;
+* ``rhs(t, s, mode)``: ds/dt in the mode (:class:`pinmm.system.events.Mode`);
+* ``start(s0)``: (mode, state, initial events): a wheel whose load is <= 0 at t = 0 starts
+  airborne, listed as a lift-off at t = 0;
+* ``events(mode)``: the event functions watched in the mode;
+* ``switch(mode, event, t, s)``: (the new mode, the new state) after a switching event;
+* ``stop_event(event, t, s)``: (status, message, stop time, margin) of a stopping event;
+* ``faults``, ``stop_reason(exc, t)``, ``failure_reason(t, s, err, name)``: the exceptions of
+  the right-hand side that stop a run, and the status and message of a stop.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import InputError, ReachError, SingularityError
+from ..kinematics import target_reach
+from ..system.contact import VehicleIndex, make_contact
+from ..system.events import Mode
+from ..system.model import MobileManipulator
+from ..tasks import target_function
+
+__all__ = ["Formulation", "IN_CONTACT", "arm_stop_reason"]
+
+#: The mode of a run with both wheels on the road and no torque limit active.
+IN_CONTACT = Mode()
+
+
+class Formulation:
+    """The set-up and driver protocol shared by :class:`ServoProblem` and
+    :class:`ForwardProblem`.
+
+    Args:
+        model: a :class:`pinmm.MobileManipulator` (its force elements push on the system).
+        task: the end-effector task (``desired(t)`` -> position [m], velocity [m/s],
+            acceleration [m/s^2] in {S}); a :class:`StraightLine` must have v_f resolved.
+        interaction: couple the arm's reactions into the vehicle (True) or not.
+        elbow: +1 (theta2 > 0) or -1.
+        forces: a :class:`pinmm.system.forces.ForceSet` instead of ``model.forces``.
+        contact: "unilateral" (the default, as in ``simulate``: the wheels may leave the
+            road) or "bilateral" (the paper's).
+        data: the Pinocchio data to use (default: the model's).
+
+    Attributes:
+        nfev: right-hand-side evaluations by the integrator.
+    """
+
+    #: Size of the state without the airborne wheels' heights.
+    n_base = 0
+    #: The formulation's own exceptions that stop a run (besides the arm's reach).
+    faults = ()
+    #: Index of (y, psi, dy, dpsi) in the state.
+    _vehicle_slots = (0, 1, 2, 3)
+
+    def __init__(self, model: MobileManipulator, task, interaction: bool = True,
+                 elbow: int = 1, forces=None, contact: str = "unilateral", data=None):
+        if not isinstance(model, MobileManipulator):
+            raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
+        if not hasattr(task, "desired"):
+            raise InputError(f"task must have a desired(t) method (e.g. pinmm.StraightLine), "
+                             f"got {task!r}")
+        if not isinstance(interaction, (bool, np.bool_)):
+            raise InputError(f"interaction = {interaction!r} is invalid: must be True or False")
+        if elbow not in (1, -1) or isinstance(elbow, bool):
+            raise InputError(f"elbow = {elbow!r} is invalid: must be +1 (theta2 > 0) or -1")
+        self.mm = model
+        self.p = p = model.params
+        self.task = task
+        self.interaction = bool(interaction)
+        self.elbow = int(elbow)
+        self.nfev = 0
+        self._m = model.model
+        self._d = model.data if data is None else data
+        self._fee = model.frame_id("end_effector")
+        self._j1 = model.joint_id("theta1")
+        self._zero5 = np.zeros(5)
+        forces = model.forces if forces is None else forces
+        self.forces = forces
+        self._weight = forces.weight.weight
+        self._b = forces.traction.b
+        self._gf = forces.general_forces()
+        self.contact = make_contact(forces.suspension, contact)
+        self.index = VehicleIndex(*self._vehicle_slots, self.n_base, p.v)
+        self._geom = (p.c, p.e, p.l1, p.l2)
+        #: (X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] of the task in {S} at t [s].
+        self.line_target = target_function(task)
+
+    # -- kinematics ---------------------------------------------------------------------
+    def reach(self, t: float, y: float, psi: float) -> tuple[float, float, float, float]:
+        """(d, margin, inner, outer) [m]: the distance of the line target from the arm base at
+        time t [s] for the vehicle state (y [m], psi [rad]), its margin to the nearest reach
+        limit, and the limits |l1 - l2|, l1 + l2 (:func:`pinmm.kinematics.target_reach`)."""
+        X, Y = self.line_target(t)[:2]
+        c, e, l1, l2 = self._geom
+        return target_reach(c, e, l1, l2, self.p.v * t, y, psi, X, Y)
+
+    def wheel_state(self, t: float, s, mode: Mode = IN_CONTACT):
+        """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact))
+        at time t [s] and state s in ``mode``."""
+        return self.contact.state(mode.airborne, t, s, self.index)
+
+    # -- the driver's protocol ----------------------------------------------------------
+    def rhs(self, t: float, s, mode: Mode = IN_CONTACT):
+        """ds/dt at time t [s], state s, in ``mode`` (for scipy)."""
+        return self.evaluate(t, s, mode=mode)
+
+    def initial_mode(self, s0) -> Mode:
+        """The mode at t = 0 of the state s0 (no torque limit saturated)."""
+        return Mode(self.contact.initial_mode(0.0, s0, self.index))
+
+    def start(self, s0):
+        """(mode, state, initial events) at t = 0 from s0: a wheel whose load is <= 0 starts
+        airborne at the road height, and its lift-off at t = 0 is the first event."""
+        mode = self.initial_mode(s0)
+        s, events = np.asarray(s0, dtype=float), []
+        base = Mode((False, False), mode.saturated)
+        for i in (0, 1):
+            if mode.airborne[i]:
+                air, s = self.contact.switch(base.airborne, i, "lift-off", 0.0, s, self.index)
+                base = Mode(air, base.saturated)
+                events.append((0.0, i, "lift-off"))
+        return base, s, events
+
+    def events(self, mode: Mode) -> list:
+        """The event functions watched in ``mode``: the contact's."""
+        return self.contact.events(mode.airborne, self.index)
+
+    def switch(self, mode: Mode, event, t: float, s):
+        """(mode, state) after the switching ``event`` at time t [s] in state s."""
+        air, s = self.contact.switch(mode.airborne, event.index, event.kind, t, s, self.index)
+        return Mode(air, mode.saturated), s
+
+    def stop_event(self, mode: Mode, event, t: float, s):
+        """(status, message, stop time [s], margin) of the stopping ``event`` at t [s] in state
+        s and ``mode``."""
+        raise AssertionError(f"{type(self).__name__} has no stopping event {event.kind!r}")
+
+    def stop_reason(self, exc: Exception, t: float) -> tuple:
+        """(status, message, stop time [s] or None) of an exception that stopped a run near
+        t [s]. Args: exc: the exception (one of ``faults``, SingularityError or ReachError);
+        t: the time [s]."""
+        return (*arm_stop_reason(exc, t), self._fault_time(exc, t))
+
+    def _fault_time(self, exc: Exception, t: float):
+        """The ``stop_time`` recorded for a stop by the exception ``exc`` near t [s]: None (a
+        servo run records only located events)."""
+        return None
+
+    def failure_reason(self, t: float, s, err: str, name: str) -> tuple:
+        """(status, message, stop time [s] or None) of an integrator failure at t [s] in state s (no event before
+        it): near the edge of the arm's workspace the accelerations grow without bound
+        (like (reach - d)^-3/2), which is what stops the stepper. err: the integrator's
+        message; name: the integrator."""
+        iy, ipsi = self._vehicle_slots[:2]
+        d, margin, inner, outer = self.reach(t, float(s[iy]), float(s[ipsi]))
+        if margin < 1e-2 * outer:
+            return ("left workspace",
+                    f"stopped at t = {t:.6g} s: the end-effector target is {d:.6g} m from the "
+                    f"arm base, {margin:.3g} m from the edge of the reach [{inner:.6g}, "
+                    f"{outer:.6g}] m; the arm accelerations needed to stay on the line grow "
+                    f"without bound there ({name}: {err})", self._fault_time(None, t))
+        return ("integrator failed", f"{name} failed at t = {t:.6g} s: {err}",
+                self._fault_time(None, t))
+
+
+def arm_stop_reason(exc: Exception, t: float) -> tuple[str, str]:
+    """(status, message) of the arm's exceptions near t [s]: SingularityError is "arm
+    singular", ReachError "left workspace"; any other exception is raised again. Args: exc:
+    the exception; t: the time [s]."""
+    if isinstance(exc, SingularityError):
+        return "arm singular", f"stopped near t = {t:.6g} s: {exc}"
+    if isinstance(exc, ReachError):
+        return "left workspace", f"stopped near t = {t:.6g} s: {exc}"
+    raise exc

@@ -1,0 +1,374 @@
+"""The one event-driven driver of every formulation (servo, forward under any controller,
+either contact model).
+
+A formulation (:class:`pinmm.formulations.base.Formulation`) gives ``rhs(t, s, mode)``, its
+event functions for a mode (:class:`pinmm.system.events.EventFunction`), ``start`` (the
+initial mode, with a wheel airborne at t = 0 as an initial event) and ``switch`` (the new mode
+and state after an event). The mode is an immutable value handed to the right-hand side; the
+driver keeps it, the formulation never does.
+
+Each segment (one mode) runs one of scipy's steppers (``scipy.integrate.LSODA``, ``DOP853``,
+``RK45``, ``Radau``, ``BDF``) step by step up to t_end. After every accepted step each event
+function is evaluated at the step's end, and the cheap ones (the wheel loads and gaps) also on
+``SCAN_POINTS`` interior points of the step's interpolant, with a parabola through the lowest
+sample and its neighbours (refined by a bounded minimisation where it dips to <= 0): a function
+that dips below zero and comes back inside one step is found. The first crossing is located by
+Brent's method on the interpolant; the run switches mode and restarts there, or stops. Output
+samples come from the dense output, so ``dt`` changes what is written, never what happens.
+
+When a step fails, or the right-hand side raises (the arm out of reach, a controller fault, the
+coupled system singular), the interval from the last accepted step is integrated again with
+DOP853 at rtol 1e-10 with the same event checks: an event before the failure is located and
+handled; otherwise the run stops with the formulation's reason.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau
+from scipy.optimize import brentq
+
+from ..errors import ReachError, SingularityError
+
+__all__ = ["INTEGRATORS", "Trajectory", "integrate", "SCAN_POINTS"]
+
+#: The scipy steppers accepted by ``simulate(..., integrator=...)``.
+INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF}
+#: Interior points of each accepted step at which the cheap event functions are scanned.
+SCAN_POINTS = 6
+#: Tolerances of the re-integration after a failed step.
+_RETRY_RTOL, _RETRY_ATOL = 1e-10, 1e-12
+_NODES = np.arange(1, SCAN_POINTS + 1) / (SCAN_POINTS + 1)
+_EPS = np.finfo(float).eps
+#: The backward difference on a step's interpolant that gives an event function's slope at
+#: the step's end, as a fraction of the step.
+_SLOPE_STEP = 1e-3
+#: Points of the fine scan about a possible dip.
+_FINE = 24
+#: Absolute tolerance [s] of an event's time.
+_XTOL = 1e-13
+
+
+@dataclass
+class Trajectory:
+    """Sampled states of one integration.
+
+    Attributes:
+        t: sample times (N,) [s]. S: states (N, n_base + 2): the formulation's n_base entries,
+        then the heights Z1, Z2 [m] of airborne wheels with damping (nan otherwise).
+        airborne: (N, 2) bool, the contact mode of each sample. status, message: why it
+        ended. stop_time: the located time [s] of a stopping event (None if it ran to the
+        end). margin_at_stop: the servo margin there. events: the located contact events
+        [(t [s], wheel (0 rear, 1 front), "lift-off" | "touchdown")], a wheel airborne at
+        t = 0 as a lift-off at 0. switches: the located torque-limit switches [(t [s], joint
+        (1-based), "saturated" | "released")]. steps: accepted integrator steps.
+    """
+
+    t: np.ndarray
+    S: np.ndarray
+    airborne: np.ndarray
+    status: str
+    message: str
+    stop_time: float | None = None
+    margin_at_stop: float | None = None
+    events: list = field(default_factory=list)
+    switches: list = field(default_factory=list)
+    steps: int = 0
+
+
+class _Samples:
+    """The output samples of one run, written from the dense output of each step."""
+
+    def __init__(self, prob, grid: np.ndarray, progress):
+        self.prob, self.grid, self.progress = prob, grid, progress
+        self.t: list = []
+        self.S: list = []
+        self.modes: list = []
+
+    def add(self, ts: np.ndarray, S: np.ndarray, mode, count: bool = True) -> None:
+        """Samples at the times ts (m,) [s] with states S (n, m) in ``mode``."""
+        n = self.prob.n_base
+        out = np.full((ts.size, n + 2), np.nan)
+        out[:, :n] = S[:n].T
+        for j, i in enumerate(self.prob.contact.state_wheels(mode.airborne)):
+            out[:, n + i] = S[n + j]
+        self.t.extend(ts.tolist())
+        self.S.append(out)
+        self.modes.extend([mode.airborne] * ts.size)
+        if count and self.progress is not None:
+            self.progress.update(ts.size)
+
+    def upto(self, k: int, t_cut: float, dense, mode) -> int:
+        """Write the grid samples from index k to the last one <= t_cut [s]; the next index."""
+        grid = self.grid
+        j = int(np.searchsorted(grid, t_cut * (1 + 4 * _EPS) + 1e-300, side="right"))
+        if j > k:
+            ts = grid[k:j]
+            self.add(ts, np.atleast_2d(dense(np.minimum(ts, t_cut))).reshape(-1, ts.size), mode)
+        return max(j, k)
+
+    def trajectory(self, status, message, stop_time=None, margin=None, events=(),
+                   switches=(), steps=0) -> Trajectory:
+        n = self.prob.n_base
+        S = np.concatenate(self.S) if self.S else np.zeros((0, n + 2))
+        return Trajectory(np.array(self.t), S, np.array(self.modes, dtype=bool).reshape(-1, 2),
+                          status, message, stop_time, margin, list(events), list(switches),
+                          steps)
+
+
+def _root(g, lo: float, hi: float, glo: float, ghi: float) -> float:
+    """The crossing [s] of g in [lo, hi] by Brent's method, with the bracket's values glo > 0
+    >= ghi as the scan saw them (the interpolant at a step's start may differ from the
+    accepted state in the last bits)."""
+    def f(tau):
+        return glo if tau == lo else ghi if tau == hi else g(tau)
+    te = brentq(f, lo, hi, xtol=_XTOL, rtol=4 * _EPS)
+    # the new mode starts past the crossing (g <= 0): a wheel lifts off with its load <= 0,
+    # so that its gap grows from 0 instead of dipping by the root's tolerance
+    while te < hi and f(te) > 0.0:
+        te = min(hi, te + _XTOL)
+    return te
+
+
+def _brackets(ts, G):
+    """Per row of G (k, M), sampled at the times ts (M,) [s]: (lo, hi, g(lo), g(hi)) of the
+    first fall from > 0 to <= 0, or, where every sample after the first is > 0 and the parabola
+    through the lowest interior sample and its neighbours reaches <= 0, the string "dip";
+    None where neither. A function that starts at 0 (the gap of a wheel that has just lifted
+    off) fires only once it has been > 0."""
+    pos = G > 0.0
+    fall = pos[:, :-1] & ~pos[:, 1:]
+    out = [None] * G.shape[0]
+    for r in np.nonzero(fall.any(axis=1))[0]:
+        i = int(np.argmax(fall[r]))
+        out[r] = (ts[i], ts[i + 1], G[r, i], G[r, i + 1])
+    if G.shape[1] > 2:
+        inner = G[:, 1:-1]
+        i = np.argmin(inner, axis=1) + 1
+        rows = np.arange(G.shape[0])
+        g0, g1, g2 = G[rows, i - 1], G[rows, i], G[rows, i + 1]
+        curv = g0 - 2.0 * g1 + g2
+        with np.errstate(divide="ignore", invalid="ignore"):
+            vertex = g1 - (g2 - g0) ** 2 / (8.0 * curv)
+        dip = pos[:, 1:].all(axis=1) & (g0 > 0.0) & (curv > 0.0) & (vertex <= 0.0)
+        for r in np.nonzero(dip)[0]:
+            out[r] = ("dip", int(i[r]))
+    return out
+
+
+def _dip(gv, ts, i: int, g_lo: float):
+    """(lo, hi, g(lo), g(hi)) bracketing a dip of g to <= 0 about the interior sample i of
+    the times ts [s] (its neighbours' interval sampled finely, twice, each time about the
+    lowest sample; ``gv``: g on arrays of times), or None. g_lo: g at ts[i - 1]."""
+    lo, hi = ts[i - 1], ts[i + 1]
+    for _ in range(2):
+        tf = np.linspace(lo, hi, _FINE)
+        gf = gv(tf)
+        low = np.nonzero(gf <= 0.0)[0]
+        if low.size:
+            k = int(low[0])
+            return tf[k - 1], tf[k], gf[k - 1], gf[k]
+        k = int(np.argmin(gf))
+        lo, hi = tf[max(k - 1, 0)], tf[min(k + 1, _FINE - 1)]
+    return None
+
+
+def _hermite_min(g0: float, g1: float, d0: float, d1: float, h: float) -> float:
+    """The minimum over [0, h] of the cubic with values g0, g1 and slopes d0, d1 at its ends
+    (the step's Hermite estimate of an event function)."""
+    # p(u) = g0 + u (h d0) + u^2 (3 (g1 - g0) - h (2 d0 + d1)) + u^3 (2 (g0 - g1) + h (d0 + d1))
+    b1, b2, b3 = h * d0, 3.0 * (g1 - g0) - h * (2.0 * d0 + d1), 2.0 * (g0 - g1) + h * (d0 + d1)
+    best = min(g0, g1)
+    # p'(u) = b1 + 2 b2 u + 3 b3 u^2 = 0
+    A, B, C = 3.0 * b3, 2.0 * b2, b1
+    roots = []
+    if abs(A) > 1e-300:
+        disc = B * B - 4.0 * A * C
+        if disc >= 0.0:
+            r = math.sqrt(disc)
+            roots = [(-B - r) / (2.0 * A), (-B + r) / (2.0 * A)]
+    elif abs(B) > 1e-300:
+        roots = [-C / B]
+    for u in roots:
+        if 0.0 < u < 1.0:
+            best = min(best, g0 + u * (b1 + u * (b2 + u * b3)))
+    return best
+
+
+def _needs_scan(a, b, da, db, h: float) -> bool:
+    """Whether the scan of a step is needed: a component whose values at the step's ends
+    (a, b) are both > 0 and whose Hermite cubic (slopes da, db, step h [s]) dips below half
+    of the lower end value; always when the slopes at the start are unknown (da None)."""
+    if da is None:
+        return True
+    for g0, g1, d0, d1 in zip(a.tolist(), b.tolist(), da.tolist(), db.tolist()):
+        if g0 > 0.0 and g1 > 0.0 and _hermite_min(g0, g1, d0, d1, h) < 0.5 * min(g0, g1):
+            return True
+    return False
+
+
+def _first_event(groups, g0, d0, t0: float, t1: float, y1, dense):
+    """The first event crossing in the step [t0, t1] [s] as (Event, t_event [s]), or None;
+    and the groups' values and slopes at t1 (the next step's start).
+
+    groups: the EventFunction groups; g0, d0: their values and slopes [1/s] at t0 (a slope
+    None where unknown); y1: the state at t1; dense: the step's interpolant. Each group is
+    evaluated at t1; a scannable group also just before t1 (its slope there, by a backward
+    difference on the interpolant) and, where a crossing is bracketed or its Hermite cubic
+    over the step dips (``_needs_scan``), on ``SCAN_POINTS`` interior points of the step."""
+    g1, d1, best = [], [], None
+    h = t1 - t0
+    for gr, a, da in zip(groups, g0, d0):
+        b = np.asarray(gr.value(t1, y1), dtype=float)
+        g1.append(b)
+        if gr.values is None:
+            d1.append(None)
+            ts, G = np.array([t0, t1]), np.column_stack([a, b])
+        else:
+            delta = _SLOPE_STEP * h
+            db = (b - np.asarray(gr.value(t1 - delta, dense(t1 - delta)), dtype=float)) / delta
+            d1.append(db)
+            if not (np.any((a > 0.0) & (b <= 0.0)) or _needs_scan(a, b, da, db, h)):
+                continue
+            tin = t0 + h * _NODES
+            V = np.asarray(gr.values(tin, np.array(dense(tin), dtype=float).reshape(-1, tin.size)),
+                           dtype=float)
+            ts, G = np.concatenate([[t0], tin, [t1]]), np.column_stack([a, V, b])
+        for j, bracket in enumerate(_brackets(ts, G)):
+            if bracket is None:
+                continue
+
+            def g(tau, gr=gr, j=j):
+                return float(gr.value(tau, dense(tau))[j])
+            if bracket[0] == "dip":
+                def gv(tf, gr=gr, j=j):
+                    return np.asarray(gr.values(tf, dense(tf)), dtype=float)[j]
+                bracket = _dip(gv, ts, bracket[1], G[j, bracket[1] - 1])
+                if bracket is None:
+                    continue
+            if best is not None and bracket[0] >= best[1]:
+                continue
+            te = _root(g, *bracket)
+            if best is None or te < best[1]:
+                best = (gr.events[j], te)
+    return best, g1, d1
+
+
+def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, atol,
+             retry: bool):
+    """Integrate one mode from (t0, s0) sampling from grid index k. Returns
+    ("finished", steps), ("event", event, t, s, steps), ("stop", status, message, t, steps)
+    or ("retry", t, s, k, failure, steps)."""
+    grid = run.grid
+    t_end = float(grid[-1])
+    evs = prob.events(mode)
+    g0 = [np.asarray(gr.value(t0, s0), dtype=float) for gr in evs]
+    d0 = [None] * len(evs)
+
+    def fun(t, s):
+        return prob.rhs(t, s, mode)
+    atols = np.concatenate([atol, np.full(s0.size - atol.size, atol[0])])
+    name = stepper.__name__
+    t_prev, s_prev = t0, np.array(s0, dtype=float)
+    steps = 0
+    faults = (ReachError, SingularityError) + tuple(prob.faults)
+    try:
+        solver = stepper(fun, t0, s0, t_end, rtol=rtol, atol=atols)
+    except faults as exc:  # the right-hand side fails at the segment's start
+        return ("stop", *prob.stop_reason(exc, t0), steps)
+    while True:
+        failure = None
+        try:
+            msg = solver.step()
+            if solver.status == "failed":
+                failure = msg
+        except faults as exc:
+            failure = exc
+        if failure is not None:
+            if not retry:
+                return ("retry", t_prev, s_prev, k, failure, steps)
+            if isinstance(failure, Exception):
+                return ("stop", *prob.stop_reason(failure, t_prev), steps)
+            return ("stop", *prob.failure_reason(solver.t, solver.y, failure, name), steps)
+        steps += 1
+        t1 = solver.t
+        dense = solver.dense_output()
+        try:
+            hit, g1, d1 = _first_event(evs, g0, d0, t_prev, t1, solver.y, dense)
+        except faults as exc:  # an event function off the workspace: the step went too far
+            if not retry:
+                return ("retry", t_prev, s_prev, k, exc, steps)
+            return ("stop", *prob.stop_reason(exc, t_prev), steps)
+        if hit is not None:
+            ev, te = hit
+            k = run.upto(k, te, dense, mode)
+            return ("event", ev, te, np.asarray(dense(te), dtype=float), k, steps)
+        k = run.upto(k, t1, dense, mode)
+        g0, d0 = g1, d1
+        t_prev, s_prev = t1, solver.y.copy()
+        if solver.status == "finished" or k >= grid.size:
+            return ("finished", steps)
+
+
+def integrate(prob, s0, grid: np.ndarray, integrator: str = "LSODA", rtol: float = 1e-9,
+              atol=1e-12, progress=None) -> Trajectory:
+    """Integrate the formulation ``prob`` from s0 at grid[0] = 0, sampling at ``grid`` [s].
+
+    Args:
+        prob: a :class:`pinmm.formulations.base.Formulation` (servo or forward).
+        s0: initial state (n_base,) in the formulation's layout.
+        grid: sampling times [s], increasing, from 0; the run ends at grid[-1].
+        integrator: a key of ``INTEGRATORS``.
+        rtol, atol: tolerances (atol a scalar or an (n_base,) vector; an airborne wheel's
+            height gets atol[0] [m]).
+        progress: an object with ``update(n)`` (e.g. a tqdm bar), or None.
+
+    Returns:
+        A :class:`Trajectory`.
+    """
+    mode, s, events = prob.start(np.asarray(s0, dtype=float))
+    atol = np.broadcast_to(np.asarray(atol, dtype=float), (prob.n_base,)).copy()
+    run = _Samples(prob, grid, progress)
+    run.add(np.array([0.0]), s[:, None], mode, count=False)
+    switches: list = []
+    stepper = INTEGRATORS[integrator]
+    t, k, retry, steps = 0.0, 1, False, 0
+    status = message = stop_time = margin = None
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        while k < grid.size:
+            end = _segment(prob, run, DOP853 if retry else stepper, t, s, mode, k,
+                           _RETRY_RTOL if retry else rtol,
+                           np.minimum(atol, _RETRY_ATOL) if retry else atol, retry)
+            steps += end[-1]
+            if end[0] == "finished":
+                if retry:  # past the failure without an event: back to the user's stepper
+                    retry = False
+                    continue
+                break
+            if end[0] == "retry":
+                _, t, s, k, _, _ = end
+                retry = True
+                continue
+            if end[0] == "stop":
+                _, status, message, stop_time, _ = end
+                break
+            _, ev, te, se, k, _ = end
+            if ev.action == "stop":
+                status, message, stop_time, margin = prob.stop_event(mode, ev, te, se)
+                break
+            (switches if ev.kind in ("saturated", "released") else events).append(
+                (float(te), ev.index, ev.kind))
+            mode, s = prob.switch(mode, ev, te, se)
+            t, retry = float(te), False
+    if status is None:
+        status, message = "finished", ""
+    traj = run.trajectory(status, message, stop_time, margin, events, switches, steps)
+    if caught:  # never a third-party warning as the only explanation: it goes in the message
+        said = "; ".join(sorted({str(w.message).strip() for w in caught}))
+        traj.message = (traj.message + "; " if traj.message else "") + f"scipy warned: {said}"
+    return traj

@@ -1,0 +1,78 @@
+"""Event functions: what :mod:`pinmm.integrate` watches on every accepted integrator step.
+
+An event function g(t, s) fires where it falls from > 0 to <= 0 (a function that starts a
+segment at 0 fires only once it has been > 0: the gap of a wheel that has just lifted off,
+the load of an undamped wheel that has just landed). Functions come in groups evaluated
+together (the two wheels); each component names its :class:`Event`: the kind, the wheel or
+joint it concerns and what the driver does when it fires:
+
+* ``"switch"``: the mode changes there (a lift-off, a touchdown, a torque limit saturating or
+  releasing) and the integrator restarts from the located state in the new mode;
+* ``"stop"``: the run ends there (the impasse).
+
+``values(t, S)`` evaluates the group on arrays (t (m,) [s], S (n, m) states, as a step's dense output
+gives them): the driver scans a step's interpolant with it, so that a function that dips below
+zero and comes back inside one step is found. An event without ``values`` (``scan=False``:
+one that costs a model evaluation, such as the servo margin) is checked at the step ends.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+__all__ = ["Event", "EventFunction", "Mode"]
+
+
+@dataclass(frozen=True)
+class Mode:
+    """The discrete state of a run, handed to the right-hand side (never kept on a problem).
+
+    Attributes:
+        airborne: per wheel (rear, front), True while it is off the road.
+        saturated: per arm joint, True while its torque limit clips the controller's torque
+            (tracked only when the switches are located).
+    """
+
+    airborne: tuple = (False, False)
+    saturated: tuple = ()
+
+    def with_airborne(self, wheel: int, value: bool) -> "Mode":
+        """This mode with wheel ``wheel`` (0 rear, 1 front) airborne (``value`` True) or on the
+        road (False)."""
+        a = list(self.airborne)
+        a[wheel] = bool(value)
+        return Mode(tuple(a), self.saturated)
+
+    def with_saturated(self, joint: int, value: bool) -> "Mode":
+        """This mode with joint index ``joint`` (0-based) saturated (``value`` True) or not."""
+        s = list(self.saturated)
+        s[joint] = bool(value)
+        return Mode(self.airborne, tuple(s))
+
+
+@dataclass(frozen=True)
+class Event:
+    """One event that fired: its ``kind`` ("lift-off", "touchdown", "saturated", "released",
+    "impasse"), the wheel (0 rear, 1 front) or joint (1-based) ``index`` it concerns (None for
+    the impasse), and its ``action`` ("switch" or "stop")."""
+
+    kind: str
+    index: int | None
+    action: str = "switch"
+
+
+@dataclass(frozen=True)
+class EventFunction:
+    """A group of k watched functions g_j(t, s), each firing from > 0 to <= 0.
+
+    Attributes:
+        events: the k :class:`Event` s the components stand for.
+        value: ``(t [s], s) -> (k,)`` array.
+        values: ``(t (m,) [s], S (n, m)) -> (k, m)`` on arrays, or None (checked at step ends
+            only, e.g. the servo margin, which costs a model evaluation).
+    """
+
+    events: tuple
+    value: Callable = field(repr=False)
+    values: Callable | None = field(default=None, repr=False)
