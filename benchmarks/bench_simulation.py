@@ -8,10 +8,28 @@ In one run:
    evaluations, error;
 3. the paper's Section V method (0.01 s steps, epsilon = 0.01, and a tight epsilon): error
    against the reference and cost;
-4. the whole ``pinmm reproduce`` in a subprocess (skipped with --no-reproduce).
-Prints a table and writes JSON. Targets: Example 1 with interaction < 0.1 s; reproduce < 60 s.
+4. the whole ``pinmm reproduce`` in a subprocess (skipped with --no-reproduce);
+5. side by side against a lean loop written here (issue 16): a minimal Python right-hand side
+   on the same Pinocchio model (``pinmm.MobileManipulator(params).model``: computeFrameJacobian,
+   forwardKinematics + getFrameClassicalAcceleration, crba, rnea; numpy floats; no pinmm layers)
+   for Example 1 with interaction under the servo constraint, integrated by
+   ``solve_ivp(method="LSODA")`` at pinmm's default tolerances (rtol 1e-9, atol 1e-12) on the
+   output grid dt = 0.01 s (t_eval), its state (y, psi, dy, dpsi) only (pinmm also carries three
+   work integrals); and the same lean RHS through ``scipy.integrate.ode``'s lsoda interpolating
+   at each sample (pinmm's own LSODA interface, whose Python stepping costs less than
+   solve_ivp's: this is the leaner of the two and the one the target is measured against; the
+   issue's 2.37x is of this kind). Interleaved rounds (median of --rounds, 15):
+   ``pinmm.simulate(example 1)``, both lean loops, and the controller runs
+   ``ComputedTorque(400, 40, base="kinematic")`` and ``PDGravity(400, 40)``. Ratios of the
+   medians: pinmm / the faster lean loop (target <= 1.5; the ratio to each is reported) and
+   each controller run / the servo run (target <= 1.5); each lean trajectory must equal
+   pinmm's to 1e-7 (y [m], psi, theta1, theta2 [rad]) so that the comparison is fair.
+Prints a table and writes JSON. Targets: Example 1 with interaction < 0.1 s; reproduce < 60 s;
+the ratios above. Exit status 1 when a ratio target or the lean loop's agreement is missed
+(``--no-fail``: report only).
 
-    python benchmarks/bench_simulation.py [--json FILE] [--no-reproduce]
+    python benchmarks/bench_simulation.py [--json FILE] [--no-reproduce] [--ratios-only]
+                                          [--rounds N] [--no-fail]
 """
 
 from __future__ import annotations
@@ -24,7 +42,11 @@ import tempfile
 import time
 from pathlib import Path
 
+import math
+
 import numpy as np
+import pinocchio as pin
+from scipy.integrate import ode, solve_ivp
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
@@ -53,11 +75,192 @@ def timed(fn, repeats=3, runs=None):
     return best, out
 
 
+#: ratio targets of issue 16: pinmm's run / the lean loop, a controller run / the servo run
+LEAN_TARGET = 1.5
+CONTROLLER_TARGET = 1.5
+#: the lean loop's trajectory must equal pinmm's to this [m, rad]
+LEAN_AGREEMENT = 1e-7
+
+
+def lean_servo_rhs(params: "pinmm.Params", alpha: float = 0.0, beta: float = 1.2,
+                   elbow: int = 1):
+    """A minimal right-hand side f(t, s) of the servo-constrained Example 1 with interaction,
+    s = (y [m], psi [rad], dy [m/s], dpsi [rad/s]) -> ds/dt, on pinmm's Pinocchio model with
+    nothing of pinmm but the model: the 2R inverse kinematics of the line target, the arm rates
+    from the end-effector Jacobian, crba / rnea (the vehicle's weight removed from the y row),
+    the small-angle suspension on the harmonic road, xdd = 0 (the traction eliminated from the
+    x row), the end-effector acceleration zero; the arm rows are eliminated through the 2x2
+    arm Jacobian and the (ydd, psidd) Schur system is solved by hand."""
+    p = params
+    model = pinmm.MobileManipulator(p).model
+    data = model.createData()
+    fid = model.getFrameId("end_effector")
+    LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    zeros = np.zeros(5)
+    v, m_g = p.v, p.m_B * p.g
+    b, ab, l1, l2, c, e = p.b, p.a - p.b, p.l1, p.l2, p.c, p.e
+    k1, k2, c1, c2, U0 = p.k1, p.k2, p.c1, p.c2, p.U0
+    kw = 2.0 * math.pi / p.wavelength
+    phi = math.atan(alpha)
+    vX, vY = p.v_f * math.cos(phi), p.v_f * math.sin(phi)
+
+    def rhs(t, s):
+        y, psi, dy, dpsi = s
+        x = v * t
+        cp, sp = math.cos(psi), math.sin(psi)
+        X = vX * t
+        dX, dY = X - (x + cp * c - sp * e), alpha * X + beta - (y + sp * c + cp * e)
+        rx, ry = cp * dX + sp * dY, -sp * dX + cp * dY
+        cc = (rx * rx + ry * ry - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
+        th2 = math.copysign(math.acos(cc), elbow)
+        th1 = math.atan2(ry, rx) - math.atan2(l2 * math.sin(th2), l1 + l2 * cc)
+        q = np.array([x, y, psi, th1, th2])
+        J = pin.computeFrameJacobian(model, data, q, fid, LWA)
+        (jx0, jx1, jx2, jx3, jx4), (jy0, jy1, jy2, jy3, jy4) = J[0].tolist(), J[1].tolist()
+        det = jx3 * jy4 - jx4 * jy3
+        g00, g01, g10, g11 = jy4 / det, -jx4 / det, -jy3 / det, jx3 / det
+        ux, uy = vX - jx0 * v - jx1 * dy - jx2 * dpsi, vY - jy0 * v - jy1 * dy - jy2 * dpsi
+        w1, w2 = g00 * ux + g01 * uy, g10 * ux + g11 * uy
+        qd = np.array([v, dy, dpsi, w1, w2])
+        pin.forwardKinematics(model, data, q, qd, zeros)
+        ax, ay = pin.getFrameClassicalAcceleration(model, data, fid, LWA).linear[:2].tolist()
+        M = pin.crba(model, data, q).tolist()  # upper triangle
+        h0, h1, h2, h3, h4 = pin.rnea(model, data, q, qd, zeros).tolist()
+        h1 -= m_g
+        X1, X2 = kw * (x - b), kw * (x + ab)
+        F1 = k1 * (U0 * math.sin(X1) - y + b * psi) + c1 * (U0 * kw * v * math.cos(X1) - dy
+                                                          + b * dpsi)
+        F2 = k2 * (U0 * math.sin(X2) - y - ab * psi) + c2 * (U0 * kw * v * math.cos(X2) - dy
+                                                           - ab * dpsi)
+        # arm accelerations a = G (-(ax, ay) - Jb (ydd, psidd)) = a0 + A_y ydd + A_p psidd
+        a10, a20 = -(g00 * ax + g01 * ay), -(g10 * ax + g11 * ay)
+        a1y, a2y = -(g00 * jx1 + g01 * jy1), -(g10 * jx1 + g11 * jy1)
+        a1p, a2p = -(g00 * jx2 + g01 * jy2), -(g10 * jx2 + g11 * jy2)
+        bs = b * sp
+        # y row, and the psi row minus b sin(psi) times the x row (the traction eliminated)
+        r1 = (M[1][1], M[1][2], M[1][3], M[1][4])
+        r2 = (M[1][2] - bs * M[0][1], M[2][2] - bs * M[0][2], M[2][3] - bs * M[0][3],
+              M[2][4] - bs * M[0][4])
+        R1 = F1 + F2 - h1
+        R2 = (-b * F1 + ab * F2) * cp - h2 + bs * h0
+        S00 = r1[0] + r1[2] * a1y + r1[3] * a2y
+        S01 = r1[1] + r1[2] * a1p + r1[3] * a2p
+        S10 = r2[0] + r2[2] * a1y + r2[3] * a2y
+        S11 = r2[1] + r2[2] * a1p + r2[3] * a2p
+        R1 -= r1[2] * a10 + r1[3] * a20
+        R2 -= r2[2] * a10 + r2[3] * a20
+        dS = S00 * S11 - S01 * S10
+        return [dy, dpsi, (S11 * R1 - S01 * R2) / dS, (-S10 * R1 + S00 * R2) / dS]
+
+    return rhs
+
+
+def lean_run(rhs, t_end: float = 10.0, dt: float = 0.01, rtol: float = 1e-9,
+             atol: float = 1e-12, interface: str = "solve_ivp"):
+    """(t [s], states (4, n)) of the lean loop from rest on the grid 0, dt, .., t_end, by
+    ``solve_ivp(method="LSODA", t_eval=grid)`` or (interface "ode") by
+    ``scipy.integrate.ode``'s lsoda interpolating at each sample (pinmm's own interface)."""
+    grid = np.arange(0.0, t_end + 0.5 * dt, dt)
+    if interface == "solve_ivp":
+        sol = solve_ivp(rhs, (0.0, t_end), [0.0, 0.0, 0.0, 0.0], method="LSODA", t_eval=grid,
+                        rtol=rtol, atol=atol)
+        return sol.t, sol.y
+    solver = ode(rhs).set_integrator("lsoda", rtol=rtol, atol=atol, nsteps=1_000_000)
+    solver.set_initial_value([0.0, 0.0, 0.0, 0.0], 0.0)
+    out = np.empty((4, grid.size))
+    out[:, 0] = 0.0
+    for k in range(1, grid.size):
+        out[:, k] = solver.integrate(grid[k])
+    return grid, out
+
+
+def ratios(rounds: int = 15) -> dict:
+    """The issue-16 ratios measured in interleaved rounds (module docstring, item 5)."""
+    task = pinmm.example_task(1)
+    params = pinmm.Params()
+    rhs = lean_servo_rhs(params)
+    controllers = {
+        "computed torque, kinematic (400, 40)":
+            pinmm.control.ComputedTorque(400.0, 40.0, base="kinematic"),
+        "PD + gravity (400, 40)": pinmm.control.PDGravity(400.0, 40.0)}
+    runs = {"pinmm servo": lambda: pinmm.simulate(task, params, progress=False),
+            "lean (solve_ivp LSODA)": lambda: lean_run(rhs),
+            "lean (ode lsoda)": lambda: lean_run(rhs, interface="ode")}
+    for name, ctrl in controllers.items():
+        runs[f"pinmm {name}"] = (lambda ctrl=ctrl: pinmm.simulate(task, params, progress=False,
+                                                                 controller=ctrl))
+    # fairness: the lean trajectories equal pinmm's (theta by the IK at the lean vehicle pose)
+    r = runs["pinmm servo"]()
+    agreement = {}
+    p = params
+    for name in ("lean (solve_ivp LSODA)", "lean (ode lsoda)"):
+        t, st = runs[name]()
+        th = np.array([pinmm.kinematics.inverse_kinematics(
+            p.c, p.e, p.l1, p.l2, p.v * tk, yk, pk, p.v_f * tk, 1.2, 1)
+            for tk, yk, pk in zip(t, st[0], st[1])])
+        agreement[name] = float(max(np.max(np.abs(st[0] - r.y)), np.max(np.abs(st[1] - r.psi)),
+                                    np.max(np.abs(th[:, 0] - r.theta1)),
+                                    np.max(np.abs(th[:, 1] - r.theta2))))
+    times = {k: [] for k in runs}
+    for _ in range(rounds):
+        for name, fn in runs.items():
+            t0 = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - t0)
+    med = {k: float(np.median(v)) for k, v in times.items()}
+    servo, lean_ode = times["pinmm servo"], times["lean (ode lsoda)"]
+    out = {"rounds": rounds, "median_s": med, "runs_s": times,
+           "lean_agreement": agreement, "lean_agreement_target": LEAN_AGREEMENT,
+           "servo_over_lean": med["pinmm servo"] / min(med["lean (solve_ivp LSODA)"],
+                                                       med["lean (ode lsoda)"]),
+           "servo_over_lean_solve_ivp": med["pinmm servo"] / med["lean (solve_ivp LSODA)"],
+           "servo_over_lean_ode": med["pinmm servo"] / med["lean (ode lsoda)"],
+           "servo_over_lean_ode_round_median": float(np.median(np.array(servo)
+                                                               / np.array(lean_ode))),
+           "lean_target": LEAN_TARGET, "controller_target": CONTROLLER_TARGET,
+           "controller_over_servo": {}, "nfev": {"pinmm servo": r.nfev}}
+    for name, ctrl in controllers.items():
+        out["controller_over_servo"][name] = med[f"pinmm {name}"] / med["pinmm servo"]
+        out["nfev"][f"pinmm {name}"] = runs[f"pinmm {name}"]().nfev
+    out["lean_agreement_met"] = all(v <= LEAN_AGREEMENT for v in agreement.values())
+    out["lean_target_met"] = out["servo_over_lean"] <= LEAN_TARGET
+    out["controller_target_met"] = all(v <= CONTROLLER_TARGET
+                                       for v in out["controller_over_servo"].values())
+    return out
+
+
+def print_ratios(rt: dict) -> None:
+    """The ratio table of :func:`ratios`."""
+    print(f"{'run (median of ' + str(rt['rounds']) + ' interleaved rounds)':48s} {'wall [s]':>9s}")
+    for k, v in rt["median_s"].items():
+        print(f"{k:48s} {v:9.4f}")
+    for k, v in rt["lean_agreement"].items():
+        print(f"max |{k} - pinmm| in y, psi, theta1, theta2: {v:.2e} (must be <= {LEAN_AGREEMENT:g})")
+    print(f"pinmm servo / the faster lean loop: {rt['servo_over_lean']:.2f} (target <= "
+          f"{LEAN_TARGET}) {'met' if rt['lean_target_met'] else 'NOT met'}; against ode's lsoda "
+          f"{rt['servo_over_lean_ode']:.2f} (median of round ratios "
+          f"{rt['servo_over_lean_ode_round_median']:.2f}), against solve_ivp's LSODA "
+          f"{rt['servo_over_lean_solve_ivp']:.2f}")
+    for k, v in rt["controller_over_servo"].items():
+        print(f"controller {k} / servo run: {v:.2f} (target <= {CONTROLLER_TARGET}) "
+              f"{'met' if v <= CONTROLLER_TARGET else 'NOT met'}")
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "bench_simulation.json"))
     ap.add_argument("--no-reproduce", action="store_true")
+    ap.add_argument("--ratios-only", action="store_true",
+                    help="only item 5 (the lean loop and controller ratios)")
+    ap.add_argument("--rounds", type=int, default=15, help="interleaved rounds of item 5")
+    ap.add_argument("--no-fail", action="store_true", help="report only: exit 0 on a miss")
     args = ap.parse_args(argv)
+    if args.ratios_only:
+        out = {"ratios": ratios(args.rounds), "cpus": os.cpu_count(),
+               "load_average_1min": os.getloadavg()[0]}
+        print_ratios(out["ratios"])
+        write_json(out, args.json)
+        return _verdict(out, args.no_fail)
     task = pinmm.example_task(1)
     ref = pinmm.simulate(task, rtol=1e-12, atol=1e-14, integrator="DOP853")
     out = {"reference": {"integrator": "DOP853", "rtol": 1e-12, "atol": 1e-14,
@@ -114,6 +317,7 @@ def main(argv=None) -> dict:
                             "over_example1": wall / best}
         if proc.returncode:
             out["reproduce"]["stderr_tail"] = proc.stderr[-2000:]
+    out["ratios"] = ratios(args.rounds)
     out["cpus"] = os.cpu_count()
     out["load_average_1min"] = os.getloadavg()[0]
     print(f"{'run':44s} {'wall [s]':>9s} {'nfev':>6s} {'max err':>9s}")
@@ -127,9 +331,21 @@ def main(argv=None) -> dict:
     print(f"Example 1 target (< 0.1 s): {'met' if out['example1_target_met'] else 'NOT met'} "
           f"(best of 9 {best:.4f} s, median {out['example1_median_wall_s']:.4f} s); load "
           f"average {out['load_average_1min']:.2f}")
+    print_ratios(out["ratios"])
     write_json(out, args.json)
+    return _verdict(out, args.no_fail)
+
+
+def _verdict(out: dict, no_fail: bool) -> dict:
+    """Set out["exit_status"]: 1 when a ratio target or the lean loop's agreement is missed
+    (0 with ``no_fail``)."""
+    rt = out["ratios"]
+    ok = rt["lean_agreement_met"] and rt["lean_target_met"] and rt["controller_target_met"]
+    out["exit_status"] = 0 if ok or no_fail else 1
+    if not ok:
+        print("ratio targets " + ("missed (--no-fail: reported only)" if no_fail else "missed"))
     return out
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main()["exit_status"])
