@@ -35,14 +35,14 @@ the ratios above. Exit status 1 when a ratio target or the lean loop's agreement
 from __future__ import annotations
 
 import argparse
+import json
+import math
 import os
 import subprocess
 import sys
 import tempfile
 import time
 from pathlib import Path
-
-import math
 
 import numpy as np
 import pinocchio as pin
@@ -251,13 +251,17 @@ def main(argv=None) -> dict:
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "bench_simulation.json"))
     ap.add_argument("--no-reproduce", action="store_true")
     ap.add_argument("--ratios-only", action="store_true",
-                    help="only item 5 (the lean loop and controller ratios)")
+                    help="only item 5 (the lean loop and controller ratios), written into the "
+                         "'ratios' entry of the JSON file (its other entries kept)")
     ap.add_argument("--rounds", type=int, default=15, help="interleaved rounds of item 5")
     ap.add_argument("--no-fail", action="store_true", help="report only: exit 0 on a miss")
     args = ap.parse_args(argv)
-    if args.ratios_only:
-        out = {"ratios": ratios(args.rounds), "cpus": os.cpu_count(),
-               "load_average_1min": os.getloadavg()[0]}
+    if args.ratios_only:  # update the "ratios" entry of the JSON file, keep the rest
+        path = Path(args.json)
+        out = json.loads(path.read_text()) if path.exists() else {}
+        out["ratios"] = ratios(args.rounds)
+        out["ratios"]["cpus"] = os.cpu_count()
+        out["ratios"]["load_average_1min"] = os.getloadavg()[0]
         print_ratios(out["ratios"])
         write_json(out, args.json)
         return _verdict(out, args.no_fail)
