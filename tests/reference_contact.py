@@ -10,10 +10,10 @@ small maximum step (2e-4 s by default), every lift-off / touchdown function chec
 step (at the step's end and at interior points of its dense output) and located by Brent's
 method on the dense output. The functions are thus sampled every <= 5e-5 s (a quarter of the
 maximum step): a load that dips below 0 and recovers within less than that would go unseen,
-which a rerun with a smaller ``max_step`` would show (both steppers run at the maximum
-step here, so they share their step points; RK45 and DOP853 give the same events to 1e-14 s). A flight starts at
-gap = 0 exactly: touchdown is armed once the gap has been > 0. Only :class:`pinmm.Params`
-(a parameter record) is read from pinmm.
+which a rerun with a smaller ``max_step`` would show (both steppers run at the maximum step
+here, so they share their step points; RK45 and DOP853 give the same events to 1e-14 s). A
+flight starts at gap = 0 exactly: touchdown is armed once the gap has been > 0. Only
+:class:`pinmm.Params` (a parameter record) is read from pinmm.
 
 Model (SI units):
 
