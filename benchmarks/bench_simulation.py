@@ -235,7 +235,8 @@ def print_ratios(rt: dict) -> None:
     for k, v in rt["median_s"].items():
         print(f"{k:48s} {v:9.4f}")
     for k, v in rt["lean_agreement"].items():
-        print(f"max |{k} - pinmm| in y, psi, theta1, theta2: {v:.2e} (must be <= {LEAN_AGREEMENT:g})")
+        print(f"max |{k} - pinmm| in y, psi, theta1, theta2: {v:.2e} "
+              f"(must be <= {LEAN_AGREEMENT:g})")
     print(f"pinmm servo / the faster lean loop: {rt['servo_over_lean']:.2f} (target <= "
           f"{LEAN_TARGET}) {'met' if rt['lean_target_met'] else 'NOT met'}; against ode's lsoda "
           f"{rt['servo_over_lean_ode']:.2f} (median of round ratios "
