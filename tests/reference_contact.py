@@ -7,11 +7,11 @@ link midpoints; gravity on the links only, the vehicle's weight being carried by
 preload), the inverse kinematics is the 2R closed form, and the integration and event location
 are scipy's explicit Runge-Kutta steppers (RK45 by default, DOP853 optional) driven one step at
 a time with a small maximum step (2e-4 s by default), every lift-off / touchdown function
-checked at every step (at the step's end and at interior points of its dense output) and
-located by Brent's method on the dense output. The functions are thus sampled every <= 5e-5 s (a quarter of the
-maximum step): a load that dips below 0 and recovers within less than that would go unseen,
-which a rerun with a smaller ``max_step`` would show (both steppers run at the maximum step
-here, so they share their step points; RK45 and DOP853 give the same events to 1e-14 s). A
+checked at every step (at the step's end and at interior points of its dense output) and located
+by Brent's method on the dense output. The functions are thus sampled every <= 5e-5 s (a quarter
+of the maximum step): a load that dips below 0 and recovers within less than that would go
+unseen, which a rerun with a smaller ``max_step`` would show (both steppers run at the maximum
+step here, so they share their step points; RK45 and DOP853 give the same events to 1e-14 s). A
 flight starts at gap = 0 exactly: touchdown is armed once the gap has been > 0. Only
 :class:`pinmm.Params` (a parameter record) is read from pinmm.
 
