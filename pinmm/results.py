@@ -1,6 +1,18 @@
 """Result objects: named arrays with their inputs, export to and import from CSV/JSON, plots.
 
-Column names, units and plot labels come from the signal registry (:mod:`pinmm.signals`).
+Every result object (:class:`SimulationResult`, :class:`SweepResult`,
+:class:`pinmm.linear.RandomResponse`, :class:`pinmm.linear.LinearModel`,
+:class:`pinmm.linear.ClosedLoopModel`, :class:`pinmm.studies.liftoff.LiftOffMap`) has the
+same verbs, given once by :class:`ResultIO` and driven by the signal registry
+(:mod:`pinmm.signals`: every column's name, unit and plot label):
+
+- ``table()``: the named arrays (one column per name, the index first) and ``column_units()``;
+- ``to_pandas()``: that table as a pandas DataFrame (``df.attrs["units"]``);
+- ``to_json(path)`` / ``from_json(path)``: everything, arrays and inputs (``to_dict`` /
+  ``from_dict``; roads, force elements and controllers through their own ``to_dict``);
+- ``to_csv(path)`` / ``from_csv(path, **inputs)``: the table, one ``name [unit]`` header row
+  (a CSV holds no inputs: pass them);
+- ``plot(outputs=None, axes=None)``: the chosen columns against the index, one axis each.
 """
 
 from __future__ import annotations
@@ -9,18 +21,24 @@ import csv
 import json
 import math
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
 from ._checks import output_path
+from .control import controller_from_dict
 from .errors import InputError, ParameterError
 from .params import Params
-from .signals import CSV_SIGNALS, SIGNALS, SWEEP_SIGNALS, signal
+from .road import road_from_dict
+from .signals import CSV_SIGNALS, SIGNALS, SWEEP_SIGNALS, TEXT_QUANTITIES, quantity, signal
+from .system.forces import force_from_dict
 from .tasks import StraightLine
 
-__all__ = ["SimulationResult", "SweepResult"]
+__all__ = ["ResultIO", "SimulationResult", "SweepResult", "make_axes", "check_outputs",
+           "read_csv_columns",
+           "read_json", "read_params_task", "inputs_to_dict", "inputs_from_dict"]
 
 _METHODS = ("exact", "paper")
 #: Signals every saved result must hold (the optional ones may be absent).
@@ -34,8 +52,283 @@ def _task_dict(task) -> dict | str:
     return repr(task)
 
 
+# ------------------------------------------------------------------------- inputs as dicts
+def _object_dict(obj):
+    """``obj.to_dict()`` if it has one, else its description (a string: it cannot be
+    rebuilt)."""
+    to_dict = getattr(obj, "to_dict", None)
+    if callable(to_dict):
+        try:
+            return to_dict()
+        except InputError:  # e.g. a spring-damper on a user's road
+            pass
+    return obj if isinstance(obj, str) else repr(obj)
+
+
+def inputs_to_dict(road=None, forces=(), controller=None) -> dict:
+    """The JSON-safe form of a result's input objects: ``road`` (its ``to_dict()``),
+    ``forces`` (each element's ``to_dict()``) and ``controller`` (its ``to_dict()``); an object
+    without ``to_dict()`` is kept as its description (a string) and cannot be rebuilt.
+
+    road: the road object or None; forces: the user's force elements; controller: the
+    controller's ``to_dict()`` (or None).
+    """
+    return {"road": None if road is None else _object_dict(road),
+            "forces": [_object_dict(e) for e in forces],
+            "controller": None if controller is None else _object_dict(controller)}
+
+
+def inputs_from_dict(d: dict, where: str) -> dict:
+    """The input objects of :func:`inputs_to_dict`'s output ``d``: road, forces (tuple),
+    controller (a built-in of :mod:`pinmm.control`, or None); descriptions (strings) come back
+    as they are, an old file's ``repr`` of a road as None.
+
+    d: the dict; where: the file or field named in error messages.
+    """
+    def rebuild(value, build, what):
+        if not isinstance(value, dict):
+            return value
+        try:
+            return build(value)
+        except (InputError, ParameterError) as exc:
+            raise InputError(f"{where}: {what} is invalid: {exc}") from None
+
+    road = d.get("road")
+    road = rebuild(road, road_from_dict, "road") if isinstance(road, dict) else None
+    forces = d.get("forces") or []
+    if not isinstance(forces, list):
+        raise InputError(f"{where}: forces = {_short(forces)} is invalid: must be a list")
+    forces = tuple(rebuild(e, force_from_dict, f"forces[{i}]") for i, e in enumerate(forces))
+    ctrl = rebuild(d.get("controller"), controller_from_dict, "controller")
+    return {"road": road, "forces": forces, "controller": ctrl}
+
+
+# ------------------------------------------------------------------------- shared verbs
+def make_axes(axes, n: int):
+    """``n`` matplotlib Axes: new ones (a figure of n rows) or the given ones (one per
+    output; InputError otherwise).
+
+    axes: None or n matplotlib Axes; n: how many are needed.
+    """
+    if axes is None:
+        import matplotlib.pyplot as plt
+        _, ax = plt.subplots(n, 1, sharex=True, figsize=(7, 2.2 * n + 0.8), squeeze=False)
+        return ax[:, 0]
+    arr = np.atleast_1d(np.asarray(axes, dtype=object)).ravel()
+    if arr.size != n or not all(hasattr(a, "plot") for a in arr):
+        raise InputError(f"axes must be {n} matplotlib Axes (one per output), got "
+                         f"{_short(axes)}")
+    return arr
+
+
+def read_json(path) -> tuple[dict, str]:
+    """(the JSON object in the file ``path``, the quoted path for messages); InputError when
+    the file is missing, not a file or not JSON."""
+    p, where = _existing_file(path)
+    try:
+        d = json.loads(p.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise InputError(f"cannot read the result file {where} as JSON: {exc}") from None
+    return d, where
+
+
+def read_csv_columns(path) -> tuple[dict, str]:
+    """(columns, the quoted path) of a CSV written by :meth:`ResultIO.to_csv`: name -> list of
+    floats (text for the quantities of :data:`pinmm.signals.TEXT_QUANTITIES`); the header
+    cells are ``name [unit]``.
+
+    path: the CSV file.
+
+    Raises:
+        InputError: the file is missing or empty, a row has the wrong number of cells, or a
+            value is not a number (the message names the column and the row).
+    """
+    p, where = _existing_file(path)
+    try:
+        with p.open(newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError) as exc:
+        raise InputError(f"cannot read the CSV file {where}: {exc}") from None
+    if not rows:
+        raise InputError(f"{where} is empty: expected a header row of 'name [unit]' cells")
+    names = [cell.split(" [", 1)[0].strip() for cell in rows[0]]
+    cols: dict[str, list] = {n: [] for n in names}
+    for i, row in enumerate(rows[1:], start=2):
+        if len(row) != len(names):
+            raise InputError(f"{where}: row {i} has {len(row)} cells, the header "
+                             f"{len(names)}")
+        for n, cell in zip(names, row):
+            if n in TEXT_QUANTITIES:
+                cols[n].append(cell)
+                continue
+            try:
+                cols[n].append(float(cell))
+            except ValueError:
+                raise InputError(f"{where}: column {n!r}, row {i}: {cell!r} is not a "
+                                 "number") from None
+    return cols, where
+
+
+def check_outputs(outputs, valid) -> tuple:
+    """``outputs`` (a name or names) as a tuple, each one of ``valid``; InputError listing the
+    valid names otherwise.
+
+    outputs: the names asked for; valid: the names there are.
+    """
+    outputs = (outputs,) if isinstance(outputs, str) else tuple(outputs)
+    unknown = [o for o in outputs if o not in valid]
+    if unknown or not outputs:
+        raise InputError(f"unknown outputs {unknown or list(outputs)}; valid: {list(valid)}")
+    return outputs
+
+
+class ResultIO:
+    """The verbs every result object shares (see the module docstring), from the signal
+    registry: a subclass gives :meth:`table`, ``to_dict`` / ``from_dict`` and
+    ``_from_columns``, and sets ``kind``, ``index`` and ``plot_outputs``."""
+
+    #: The ``"kind"`` of ``to_dict()``.
+    kind = "result"
+    #: The index column of :meth:`table` (the x-axis of :meth:`plot`).
+    index = "t"
+    #: The default outputs of :meth:`plot`.
+    plot_outputs: tuple = ()
+    #: Words put before each plotted quantity's symbol (e.g. "amplitude of ").
+    plot_prefix = ""
+    #: Outputs drawn on a logarithmic axis.
+    plot_log: tuple = ()
+
+    def table(self) -> dict:  # pragma: no cover - abstract
+        """The named arrays: name -> (K,) array (SI units of :meth:`column_units`), index first."""
+        raise NotImplementedError
+
+    def column_units(self) -> dict:
+        """name -> SI unit of each column of :meth:`table` (from :mod:`pinmm.signals`)."""
+        return {n: quantity(n).unit for n in self.table()}
+
+    def to_pandas(self):
+        """The :meth:`table` as a pandas DataFrame, one column per name (SI units; the units in
+        ``df.attrs["units"]``)."""
+        import pandas as pd
+
+        df = pd.DataFrame({k: np.asarray(v) if k not in TEXT_QUANTITIES else list(v)
+                           for k, v in self.table().items()})
+        df.attrs["units"] = self.column_units()
+        return df
+
+    def to_csv(self, path) -> Path:
+        """Write :meth:`table` as CSV, one column per name; the header gives each column's unit,
+        e.g. ``psi [rad]`` (numbers by repr, so they read back exactly).
+
+        path: the file to write (its folder must exist).
+        """
+        cols, units = self.table(), self.column_units()
+        text = [n in TEXT_QUANTITIES for n in cols]
+        with output_path(path, "CSV file") as path, path.open("w", newline="") as fh:
+            w = csv.writer(fh)
+            w.writerow([f"{n} [{units[n]}]" if units[n] else n for n in cols])
+            for row in zip(*cols.values()):
+                w.writerow([str(v) if is_text else repr(float(v))
+                            for v, is_text in zip(row, text)])
+        return path
+
+    def to_dict(self) -> dict:  # pragma: no cover - abstract
+        """A JSON-serialisable dict of the inputs and arrays."""
+        raise NotImplementedError
+
+    def to_json(self, path) -> Path:
+        """Write ``to_dict()`` as JSON; ``from_json`` reads it back.
+
+        path: the file to write (its folder must exist).
+        """
+        with output_path(path, "JSON file") as path:
+            path.write_text(json.dumps(self.to_dict()))
+        return path
+
+    @classmethod
+    def from_dict(cls, d, where: str = "the dict"):  # pragma: no cover - abstract
+        """The result that ``to_dict()`` gave ``d`` (``where`` names it in errors)."""
+        raise NotImplementedError
+
+    @classmethod
+    def from_json(cls, path):
+        """Read a result written by ``to_json``, validating its fields.
+
+        path: the JSON file.
+
+        Raises:
+            InputError: the file is missing or not a file, is not JSON, or a field is missing
+                or invalid (the message names the path and the field).
+        """
+        d, where = read_json(path)
+        return cls.from_dict(d, where)
+
+    @classmethod
+    def from_csv(cls, path, **inputs):
+        """Read the table written by ``to_csv``; a CSV holds no inputs: pass them as keywords
+        (see the class's ``_from_columns``; the defaults are Table I and Example 1).
+
+        path: the CSV file; inputs: the result's inputs (params, task, ...).
+        """
+        cols, where = read_csv_columns(path)
+        return cls._from_columns(cols, where, **inputs)
+
+    def plot(self, outputs=None, axes=None, **style):
+        """Plot the chosen columns of :meth:`table` against its index, one axis each, in the
+        registry's display units (angles in degrees); returns the axes. Drawing needs no
+        display (Agg); nothing is shown.
+
+        Args:
+            outputs: names of :meth:`table`'s columns (default ``plot_outputs``).
+            axes: matplotlib Axes, one per output (default a new figure).
+            style: matplotlib line options (``label=`` sets the legend).
+        """
+        outputs, axes = self._plot_series(outputs, axes, 0, style)
+        return axes
+
+    @classmethod
+    def _check_kind(cls, d, where: str) -> dict:
+        """``d`` if it is a dict of this class's ``kind``; else InputError (private)."""
+        if not isinstance(d, dict) or d.get("kind") != cls.kind:
+            raise InputError(f"{where} is not a pinmm {cls.__name__} (a dict of kind "
+                             f"{cls.kind!r} written by {cls.__name__}.to_json)")
+        return d
+
+    def _default_label(self) -> str:
+        return ""
+
+    def _plot_series(self, outputs, axes, extra: int, style: dict):
+        """Draw ``outputs`` on the first axes of ``len(outputs) + extra`` (private)."""
+        if "quantities" in style:
+            warnings.warn("plot(quantities=...) is now plot(outputs=...)", DeprecationWarning,
+                          stacklevel=3)
+            outputs = style.pop("quantities")
+        cols = self.table()
+        outputs = check_outputs(self.plot_outputs if outputs is None else outputs,
+                                [k for k in cols if k != self.index])
+        axes = make_axes(axes, len(outputs) + extra)
+        label = style.pop("label", self._default_label())
+        x = np.asarray(cols[self.index], dtype=float)
+        for ax, name in zip(axes, outputs):
+            sig = quantity(name)
+            y = sig.display_scale * np.asarray(cols[name], dtype=float)
+            draw = ax.semilogy if name in self.plot_log else ax.plot
+            if name in self.plot_log:
+                ok = np.isfinite(y)
+                x_, y = x[ok], y[ok]
+            else:
+                x_ = x
+            draw(x_, y, label=label or None, **style)
+            ax.set_ylabel(f"{self.plot_prefix}{sig.symbol} [{sig.display_unit}]")
+            ax.grid(True, which="both" if name in self.plot_log else "major", alpha=0.3)
+        axes[len(outputs) - 1].set_xlabel(quantity(self.index).label)
+        if label:
+            axes[0].legend(loc="best")
+        return outputs, axes
+
+
 @dataclass
-class SimulationResult:
+class SimulationResult(ResultIO):
     """A simulated run, sampled every ``dt``.
 
     Arrays (N samples): ``t`` [s]; ``q``, ``qd``, ``qdd`` (N, 5) in the minimal coordinates
@@ -70,7 +363,10 @@ class SimulationResult:
     (``params``, ``task``, ``interaction``, ``elbow``, ``method``, ``dt``, ``rtol``, ``atol``,
     ``work_atol``, ``y0``, ``t_end``, ``road`` (the profile object), ``deflection``,
     ``integrator`` (exact method), ``epsilon`` (paper method), ``impasse_tol``, ``forces``
-    (descriptions of the user's force elements)).
+    (the user's force elements; a description string for one read from a file that could not
+    be rebuilt)); :attr:`inputs` gathers them. The verbs of :class:`ResultIO`: ``table()``
+    (the signals), ``to_pandas()``, ``to_json`` / ``from_json`` (the road, the force elements
+    and a built-in controller come back equal), ``to_csv`` / ``from_csv``, ``plot``.
     """
 
     t: np.ndarray
@@ -197,7 +493,13 @@ class SimulationResult:
                 f"status={self.status!r}, max ee_error={np.max(self.ee_error):.3g} m)")
 
     # export ------------------------------------------------------------------------------
-    def _columns(self) -> dict[str, np.ndarray]:
+    kind = "simulation"
+    index = "t"
+    plot_outputs = ("y", "psi", "theta1", "theta2")
+
+    def table(self) -> dict[str, np.ndarray]:
+        """The sampled arrays, one per signal of the registry this run has (``t`` first), in
+        the registry's SI units; the columns of :meth:`to_csv`."""
         cols = {}
         for name in CSV_SIGNALS:
             v = SIGNALS[name].values(self)
@@ -205,35 +507,42 @@ class SimulationResult:
                 cols[name] = v
         return cols
 
-    def to_csv(self, path) -> Path:
-        """Write the sampled arrays as CSV, one column per signal of the registry; the header
-        gives each column's unit, e.g. ``psi [rad]``.
-
-        path: the file to write (its folder must exist).
-        """
-        cols = self._columns()
-        with output_path(path, "CSV file") as path, path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow([SIGNALS[name].header for name in cols])
-            data = np.column_stack(list(cols.values()))
-            for row in data:
-                w.writerow([repr(float(v)) for v in row])
-        return path
+    @property
+    def inputs(self) -> dict:
+        """The run's inputs as they went in: ``params``, ``task``, ``road`` (the profile
+        object), ``forces`` (the user's force elements), ``controller`` (the built-in
+        controller rebuilt from ``controller_dict``, else its description, or None),
+        ``torque_limits`` [N m], and the options (``interaction``, ``elbow``, ``method``,
+        ``contact``, ``deflection``, ``integrator``, ``dt``, ``t_end`` [s], ``rtol``,
+        ``atol``, ``work_atol`` [J], ``epsilon``, ``impasse_tol``, ``y0``)."""
+        ctrl = (controller_from_dict(self.controller_dict) if self.controller_dict
+                else self.controller)
+        return {"params": self.params, "task": self.task, "road": self.road,
+                "forces": tuple(self.forces), "controller": ctrl,
+                "torque_limits": (None if self.torque_limits is None
+                                  else tuple(float(v) for v in self.torque_limits)),
+                "interaction": self.interaction, "elbow": self.elbow, "method": self.method,
+                "contact": self.contact, "deflection": self.deflection,
+                "integrator": self.integrator, "dt": self.dt, "t_end": self.t_end,
+                "rtol": self.rtol, "atol": self.atol, "work_atol": self.work_atol,
+                "epsilon": self.epsilon, "impasse_tol": self.impasse_tol,
+                "y0": tuple(float(v) for v in self.y0)}
 
     def to_dict(self) -> dict:
-        """A JSON-serialisable dict of the inputs, status and arrays (lists)."""
-        road = self.road
-        road_d = road.to_dict() if callable(getattr(road, "to_dict", None)) else repr(road)
-        cols = self._columns()
+        """A JSON-serialisable dict of the inputs (the road, the user's force elements and the
+        controller by their ``to_dict()``), status and arrays (lists)."""
+        cols = self.table()
+        objs = inputs_to_dict(self.road, self.forces)
         return {
+            "kind": self.kind,
             "inputs": {"params": self.params.to_dict(), "task": _task_dict(self.task),
                        "interaction": self.interaction, "elbow": self.elbow,
                        "method": self.method, "dt": self.dt, "t_end": self.t_end,
                        "rtol": self.rtol, "atol": self.atol, "work_atol": self.work_atol,
-                       "y0": list(map(float, self.y0)), "road": road_d,
+                       "y0": list(map(float, self.y0)), "road": objs["road"],
                        "deflection": self.deflection, "integrator": self.integrator,
                        "epsilon": self.epsilon, "impasse_tol": self.impasse_tol,
-                       "forces": list(self.forces)},
+                       "forces": objs["forces"]},
             "status": self.status, "message": self.message, "lift_off": self.lift_off,
             "stop_time": self.stop_time, "nonconverged_steps": self.nonconverged_steps,
             "contact": self.contact, "contact_events": [list(e) for e in self.contact_events],
@@ -247,29 +556,17 @@ class SimulationResult:
             "arrays": {k: np.asarray(v).tolist() for k, v in cols.items()},
         }
 
-    def to_json(self, path) -> Path:
-        """Write :meth:`to_dict` as JSON; :meth:`from_json` reads it back.
-
-        path: the file to write (its folder must exist).
-        """
-        with output_path(path, "JSON file") as path:
-            path.write_text(json.dumps(self.to_dict()))
-        return path
-
     @classmethod
-    def from_json(cls, path) -> "SimulationResult":
-        """Read a result written by :meth:`to_json`, validating every field first.
+    def from_dict(cls, d, where: str = "the dict") -> "SimulationResult":
+        """The result that :meth:`to_dict` gave ``d``, every field validated (the road, force
+        elements and built-in controller rebuilt from their dicts).
+
+        d: the dict; where: what to name in error messages (the file).
 
         Raises:
-            InputError: the file is missing or not a file, is not JSON, or a field is missing
-                or invalid (the message names the path and the field, e.g. ``arrays.psi`` or
-                ``inputs.elbow``, with the offending value and the rule).
+            InputError: a field is missing or invalid (the message names ``where`` and the
+                field, e.g. ``arrays.psi`` or ``inputs.elbow``, with the value and the rule).
         """
-        p, where = _existing_file(path)
-        try:
-            d = json.loads(p.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-            raise InputError(f"cannot read the result file {where} as JSON: {exc}") from None
         return _from_saved(d, where)
 
     @classmethod
@@ -288,26 +585,7 @@ class SimulationResult:
         object (kept as given).
         """
         from .tasks import example_task
-        p, where = _existing_file(path)
-        try:
-            with p.open(newline="", encoding="utf-8") as fh:
-                rows = list(csv.reader(fh))
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"cannot read the CSV file {where}: {exc}") from None
-        if not rows:
-            raise InputError(f"{where} is empty: expected a header row of 'name [unit]' cells")
-        names = [cell.split(" [", 1)[0].strip() for cell in rows[0]]
-        arrays: dict[str, list] = {n: [] for n in names}
-        for i, row in enumerate(rows[1:], start=2):
-            if len(row) != len(names):
-                raise InputError(f"{where}: row {i} has {len(row)} cells, the header "
-                                 f"{len(names)}")
-            for n, cell in zip(names, row):
-                try:
-                    arrays[n].append(float(cell))
-                except ValueError:
-                    raise InputError(f"{where}: column {n!r}, row {i}: {cell!r} is not a "
-                                     "number") from None
+        arrays, where = read_csv_columns(path)
         params = params if params is not None else Params()
         task = task if task is not None else example_task(1)
         d = {"inputs": {"params": params.to_dict(), "task": _task_dict(task.resolved(params)
@@ -320,29 +598,21 @@ class SimulationResult:
         r.road = road
         return r
 
-    def plot(self, axes=None, quantities=("y", "psi", "theta1", "theta2"), **style):
+    def _default_label(self) -> str:
+        return "with interaction" if self.interaction else "without"
+
+    def plot(self, outputs=None, axes=None, **style):
         """Plot the chosen signals against time (one axis each); returns the axes.
 
         Angles are drawn in degrees, lengths in metres (the registry's display units).
 
-        Args: axes: matplotlib Axes, one per quantity (default a new figure); quantities: signal
-        names of pinmm.signals.SIGNALS; style: matplotlib line options (label= sets the legend).
+        Args:
+            outputs: signal names of :data:`pinmm.signals.SIGNALS` (default y, psi, theta1,
+                theta2).
+            axes: matplotlib Axes, one per output (default a new figure).
+            style: matplotlib line options (``label=`` sets the legend).
         """
-        import matplotlib.pyplot as plt
-
-        if axes is None:
-            _, axes = plt.subplots(len(quantities), 1, sharex=True,
-                                   figsize=(7, 2.2 * len(quantities)), squeeze=False)
-            axes = axes[:, 0]
-        label = style.pop("label", "with interaction" if self.interaction else "without")
-        for ax, name in zip(axes, quantities):
-            sig = signal(name)
-            ax.plot(self.t, sig.display(self), label=label, **style)
-            ax.set_ylabel(sig.label)
-            ax.grid(True, alpha=0.3)
-        axes[-1].set_xlabel("t [s]")
-        axes[0].legend(loc="best")
-        return axes
+        return super().plot(outputs, axes, **style)
 
 
 def _existing_file(path) -> tuple[Path, str]:
@@ -500,6 +770,9 @@ def _from_saved(d, where: str) -> SimulationResult:
     def cols(*names):
         return np.column_stack([loaded[n] for n in names])
 
+    objs = inputs_from_dict({"road": inputs.get("road"), "forces": inputs.get("forces"),
+                             "controller": d.get("controller_dict")}, where)
+
     coords = ("x", "y", "psi", "theta1", "theta2")
     return SimulationResult(
         t=t, q=cols(*coords), qd=cols(*("d" + n for n in coords)),
@@ -516,7 +789,7 @@ def _from_saved(d, where: str) -> SimulationResult:
         integrator=str(inputs.get("integrator", "")), epsilon=epsilon, work_atol=work_atol,
         servo_margin=loaded.get("servo_margin"), stop_time=d.get("stop_time"),
         impasse_tol=impasse_tol, nonconverged_steps=d.get("nonconverged_steps"),
-        forces=tuple(inputs.get("forces", ())), contact=str(d.get("contact", "bilateral")),
+        forces=objs["forces"], road=objs["road"], contact=str(d.get("contact", "bilateral")),
         in_contact=(cols("contact1", "contact2") > 0.5 if "contact1" in loaded else None),
         wheel_heights=cols("Z1", "Z2") if "Z1" in loaded else None,
         contact_events=[tuple(e) for e in d.get("contact_events", [])],
@@ -532,8 +805,58 @@ def _from_saved(d, where: str) -> SimulationResult:
                        else np.asarray(d["airborne_time"], dtype=float)))
 
 
+def _float_list(d: dict, key: str, where: str, n: int | None = None) -> np.ndarray:
+    """d[key] as a float array of finite numbers (length n if given); InputError naming the
+    field otherwise (private)."""
+    raw = d.get(key)
+    try:
+        a = np.asarray(raw, dtype=float)
+    except (TypeError, ValueError):
+        a = None
+    if a is None or a.ndim != 1 or (n is not None and a.size != n):
+        raise InputError(f"{where}: {key} = {_short(raw)} is invalid: must be a list of "
+                         f"{'' if n is None else f'{n} '}numbers")
+    return a
+
+
+def read_params_task(d: dict, where: str):
+    """(Params, StraightLine or None) of a saved result's ``d["params"]`` (a dict of Params
+    fields) and ``d["task"]`` (a straight line's dict, or None); InputError naming ``where``
+    and the field otherwise.
+
+    d: the saved result's dict; where: the file or field named in error messages.
+    """
+    try:
+        params = Params(**d["params"])
+    except (KeyError, TypeError, ParameterError) as exc:
+        raise InputError(f"{where}: params is invalid or missing: {exc}") from None
+    task = d.get("task")
+    if isinstance(task, dict):
+        try:
+            task = StraightLine(task["alpha"], task["beta"], task.get("v_f"),
+                                task.get("name", ""))
+        except (KeyError, TypeError, ValueError) as exc:
+            raise InputError(f"{where}: task = {_short(task)} is invalid: {exc}") from None
+    elif task is not None:
+        raise InputError(f"{where}: task = {_short(task)} is invalid: expected a straight "
+                         "line {'alpha', 'beta', 'v_f', 'name'} (other tasks cannot be loaded)")
+    return params, task
+
+
+def _complex_dict(d: dict) -> dict:
+    return {k: {"re": np.real(v).tolist(), "im": np.imag(v).tolist()} for k, v in d.items()}
+
+
+def _complex_from(d: dict, where: str) -> dict:
+    try:
+        return {k: np.asarray(v["re"], dtype=float) + 1j * np.asarray(v["im"], dtype=float)
+                for k, v in d.items()}
+    except (KeyError, TypeError, ValueError) as exc:
+        raise InputError(f"{where}: phasors are invalid: {exc}") from None
+
+
 @dataclass
-class SweepResult:
+class SweepResult(ResultIO):
     """Steady-state amplitudes against travel speed (the paper's Figs. 13-16; v_f = v).
 
     Attributes:
@@ -550,6 +873,9 @@ class SweepResult:
         params, task, elbow: the inputs.
         phasors: complex steady-state phasors per output (linear method; None otherwise).
         wall_time: [s].
+
+    The table (:meth:`table`, :meth:`to_csv`, :meth:`to_pandas`): ``v`` [m/s], one column per
+    amplitude, ``status``.
     """
 
     speeds: np.ndarray
@@ -566,6 +892,11 @@ class SweepResult:
     t_settle: float | None = None
     phasors: dict | None = None
 
+    kind = "sweep"
+    index = "v"
+    plot_outputs = ("y", "psi", "theta1", "theta2")
+    plot_prefix = "amplitude of "
+
     def __post_init__(self) -> None:
         if self.status is None:
             self.status = ["finished"] * len(self.speeds)
@@ -580,64 +911,88 @@ class SweepResult:
         """SI unit of the amplitude ``name`` (from the signal registry)."""
         return signal("ee_error" if name.startswith("ee_error") else name).unit
 
+    def table(self) -> dict:
+        """``v`` [m/s], the amplitudes (SI units of the registry), ``status``."""
+        return {"v": np.asarray(self.speeds, dtype=float),
+                **{k: np.asarray(v, dtype=float) for k, v in self.amplitudes.items()},
+                "status": list(self.status)}
+
+    def column_units(self) -> dict:
+        """name -> SI unit of each column of :meth:`table`."""
+        return {"v": "m/s", **{k: self.unit(k) for k in self.amplitudes}, "status": ""}
+
     def to_dict(self) -> dict:
-        """JSON-serialisable dict (amplitudes in SI units, ``units`` naming each)."""
-        return {"speeds": self.speeds.tolist(), "interaction": self.interaction,
+        """JSON-serialisable dict (amplitudes in SI units, ``units`` naming each; phasors of the
+        linear method as real and imaginary parts)."""
+        return {"kind": self.kind, "speeds": self.speeds.tolist(),
+                "interaction": self.interaction,
                 "method": self.method, "window": self.window, "elbow": self.elbow,
                 "windows": None if self.windows is None else np.asarray(self.windows).tolist(),
                 "t_settle": self.t_settle,
                 "status": list(self.status), "wall_time": self.wall_time,
                 "params": self.params.to_dict(), "task": _task_dict(self.task),
                 "units": {k: self.unit(k) for k in self.amplitudes},
-                "amplitudes": {k: np.asarray(v).tolist() for k, v in self.amplitudes.items()}}
+                "amplitudes": {k: np.asarray(v).tolist() for k, v in self.amplitudes.items()},
+                "phasors": None if self.phasors is None else _complex_dict(self.phasors)}
 
-    def to_json(self, path) -> Path:
-        """Write :meth:`to_dict` as JSON.
+    @classmethod
+    def from_dict(cls, d, where: str = "the dict") -> "SweepResult":
+        """The sweep that :meth:`to_dict` gave ``d``.
 
-        path: the file to write (its folder must exist).
+        d: the dict; where: what to name in error messages (the file).
+
+        Raises:
+            InputError: a field is missing or invalid (named in the message).
         """
-        with output_path(path, "JSON file") as path:
-            path.write_text(json.dumps(self.to_dict()))
-        return path
+        if not isinstance(d, dict) or not isinstance(d.get("amplitudes"), dict):
+            raise InputError(f"{where} is not a pinmm sweep: expected the keys 'speeds' and "
+                             "'amplitudes' written by SweepResult.to_json")
+        sp = _float_list(d, "speeds", where)
+        amps = {k: _float_list(d["amplitudes"], k, f"{where}: amplitudes", sp.size)
+                for k in d["amplitudes"]}
+        params, task = read_params_task(d, where)
+        status = d.get("status")
+        if status is not None and (not isinstance(status, list) or len(status) != sp.size):
+            raise InputError(f"{where}: status = {_short(status)} is invalid: must be a list "
+                             f"of {sp.size} strings")
+        return cls(speeds=sp, amplitudes=amps, interaction=bool(d.get("interaction", True)),
+                   method=str(d.get("method", "linear")), params=params, task=task,
+                   elbow=int(d.get("elbow", 1)), window=d.get("window"), status=status,
+                   wall_time=float(d.get("wall_time", 0.0)),
+                   windows=(None if d.get("windows") is None
+                            else _float_list(d, "windows", where, sp.size)),
+                   t_settle=d.get("t_settle"),
+                   phasors=(None if d.get("phasors") is None
+                            else _complex_from(d["phasors"], where)))
 
-    def to_csv(self, path) -> Path:
-        """Write one row per speed: ``v [m/s]``, each amplitude with its unit, ``status``.
+    @classmethod
+    def _from_columns(cls, cols: dict, where: str, *, params: Params | None = None,
+                      task=None, interaction: bool = True, method: str = "linear",
+                      elbow: int = 1) -> "SweepResult":
+        """The sweep of the CSV columns ``cols`` (``v``, amplitudes, ``status``), the inputs
+        given (Table I, no task, with interaction, linear method, elbow +1 by default)."""
+        if "v" not in cols:
+            raise InputError(f"{where}: lacks the column 'v' (the travel speeds [m/s])")
+        return cls(speeds=np.asarray(cols["v"], dtype=float),
+                   amplitudes={k: np.asarray(v, dtype=float) for k, v in cols.items()
+                               if k not in ("v", "status")},
+                   interaction=bool(interaction), method=method,
+                   params=Params() if params is None else params, task=task, elbow=elbow,
+                   status=cols.get("status"))
 
-        path: the file to write (its folder must exist).
+    def _default_label(self) -> str:
+        return f"{self.method}, {'with' if self.interaction else 'without'} interaction"
+
+    def plot(self, outputs=None, axes=None, **style):
+        """Amplitude of each output against speed (one axis each); returns the axes. Angles
+        are drawn in degrees.
+
+        Args:
+            outputs: amplitude names (default y, psi, theta1, theta2).
+            axes: matplotlib Axes, one per output (default a new figure).
+            style: matplotlib line options (``label=`` sets the legend).
         """
-        names = list(self.amplitudes)
-        with output_path(path, "CSV file") as path, path.open("w", newline="") as fh:
-            w = csv.writer(fh)
-            w.writerow(["v [m/s]"] + [f"{n} [{self.unit(n)}]" for n in names] + ["status"])
-            for i, v in enumerate(self.speeds.tolist()):
-                w.writerow([repr(v)] + [repr(float(self.amplitudes[n][i])) for n in names]
-                           + [self.status[i]])
-        return path
-
-    def plot(self, axes=None, quantities=("y", "psi", "theta1", "theta2"), **style):
-        """Amplitude of each quantity against speed (one axis each); returns the axes.
-        Angles are drawn in degrees.
-
-        Args: axes: matplotlib Axes, one per quantity (default a new figure); quantities:
-        amplitude names; style: matplotlib line options.
-        """
-        import matplotlib.pyplot as plt
-
-        if axes is None:
-            _, axes = plt.subplots(len(quantities), 1, sharex=True,
-                                   figsize=(7, 2.2 * len(quantities)), squeeze=False)
-            axes = axes[:, 0]
-        label = style.pop("label", f"{self.method}, "
-                          f"{'with' if self.interaction else 'without'} interaction")
-        for ax, name in zip(axes, quantities):
-            sig = signal(name)
-            a = sig.display_scale * np.asarray(self.amplitudes[name])
-            ax.plot(self.speeds, a, label=label, **style)
-            ax.set_ylabel(sig.amplitude_label)
-            ax.grid(True, alpha=0.3)
-        axes[-1].set_xlabel("v [m/s]")
-        axes[0].legend(loc="best")
-        return axes
+        return super().plot(outputs, axes, **style)
 
 
 #: Signals a time-domain sweep can give (re-exported for the studies).

@@ -26,7 +26,8 @@ import numpy as np
 from .errors import InputError
 
 __all__ = ["Signal", "SIGNALS", "signal", "signals_with_unit", "CSV_SIGNALS", "SWEEP_SIGNALS",
-           "COORDINATE_NAMES", "load_margin"]
+           "COORDINATE_NAMES", "load_margin", "QUANTITIES", "TEXT_QUANTITIES", "quantity",
+           "unit", "units"]
 
 #: The generalized coordinates, in order (MODEL.md).
 COORDINATE_NAMES = ("x", "y", "psi", "theta1", "theta2")
@@ -183,10 +184,12 @@ def _build() -> dict[str, Signal]:
                symbol="target X"),
         Signal("desired_Y", "m", "end-effector target Y in {S}", _col("desired", 1),
                symbol="target Y"),
-        Signal("work", "J", "work of the external forces, traction and actuators since t = 0",
-               lambda r: r.work, symbol="work"),
-        Signal("energy", "J", "kinetic + link gravity energy (vehicle weight excluded)",
-               lambda r: r.energy, symbol="energy"),
+        Signal("work", "J", "work of the external forces, traction and actuators since t = 0 "
+               "(equals energy - energy[0] only with interaction: without it the arm's "
+               "reaction on the vehicle is not applied)", lambda r: r.work, symbol="work"),
+        Signal("energy", "J", "kinetic + link gravity energy (vehicle weight excluded; its "
+               "change equals the work only with interaction)", lambda r: r.energy,
+               symbol="energy"),
         Signal("servo_margin", "-", "det S / det S(0) of the servo-constrained system "
                "(0 at an impasse; with interaction only)", _opt("servo_margin"),
                symbol="servo margin", optional=True),
@@ -235,6 +238,93 @@ SIGNALS: dict[str, Signal] = _build()
 CSV_SIGNALS: tuple[str, ...] = tuple(SIGNALS)
 #: The signals whose steady-state amplitude a time-domain sweep can compute.
 SWEEP_SIGNALS: tuple[str, ...] = tuple(n for n, s in SIGNALS.items() if s.sweep)
+
+
+def _absent(r):
+    return None
+
+
+def _quantity(name, unit, description, symbol=""):
+    return Signal(name, unit, description, _absent, symbol=symbol, optional=True)
+
+
+def _build_quantities() -> dict[str, Signal]:
+    q = [
+        _quantity("v", "m/s", "travel speed of the vehicle (v_f = v in sweeps)", "v"),
+        _quantity("frequency", "Hz", "road excitation frequency f = v / wavelength",
+                  "f"),
+        _quantity("U0", "m", "road amplitude at which a wheel first leaves the ground",
+                  "lift-off road amplitude U0"),
+        _quantity("window", "s", "steady-state window of a time-domain sweep speed",
+                  "window"),
+        _quantity("ee_error_X", "m", "end-effector error X in {S} (ee - desired)",
+                  "end-effector error X"),
+        _quantity("ee_error_Y", "m", "end-effector error Y in {S} (ee - desired)",
+                  "end-effector error Y"),
+        _quantity("U1", "m", "road height under the rear wheel", "U1"),
+        _quantity("U2", "m", "road height under the front wheel", "U2"),
+        _quantity("dU1", "m/s", "time rate of the road height under the rear wheel", "dU1"),
+        _quantity("dU2", "m/s", "time rate of the road height under the front wheel", "dU2"),
+        _quantity("lift_off_probability", "-", "probability that a wheel is unloaded "
+                  "(N1 < 0 or N2 < 0) at a random instant", "P(N1 < 0 or N2 < 0)"),
+        _quantity("lift_off_probability_rear", "-", "probability that N1 < 0", "P(N1 < 0)"),
+        _quantity("lift_off_probability_front", "-", "probability that N2 < 0",
+                  "P(N2 < 0)"),
+        _quantity("lift_off_rate_rear", "1/s", "mean rate of rear-wheel lift-offs (Rice)",
+                  "rear lift-off rate"),
+        _quantity("lift_off_rate_front", "1/s", "mean rate of front-wheel lift-offs (Rice)",
+                  "front lift-off rate"),
+        _quantity("wheel_load_correlation", "-", "correlation coefficient of N1 and N2",
+                  "N1-N2 correlation"),
+        _quantity("status", "", "why a run or speed stopped ('finished' when it did not)",
+                  "status"),
+        _quantity("wheel", "", "which wheel leaves the ground first ('rear' or 'front')",
+                  "wheel"),
+        _quantity("row", "", "row of a linear model's system matrix [A B; C D]: a state's "
+                  "rate d(name)/dt or an output", "row"),
+    ]
+    return {x.name: x for x in q}
+
+
+#: Quantities of the other result objects (sweeps, linear models, random responses, the
+#: lift-off map) that are not per-sample signals of a simulation: index axes (``v``),
+#: the linear model's inputs and end-effector error components, probabilities and rates.
+#: Their ``get`` reads nothing (``values`` gives None).
+QUANTITIES: dict[str, Signal] = _build_quantities()
+#: Text quantities (a CSV writes them as they are, not as numbers).
+TEXT_QUANTITIES = ("status", "wheel", "row")
+
+
+def quantity(name: str) -> Signal:
+    """The :class:`Signal` or quantity called ``name`` (:data:`SIGNALS`, then
+    :data:`QUANTITIES`); a ``"statistic:signal"`` name (e.g. ``"rms:y"``) is its signal's
+    quantity (same unit and display unit). An unknown name raises InputError listing the
+    valid ones.
+
+    name: the quantity's name, e.g. "traction", "v", "ee_error_X" or "amplitude:psi".
+    """
+    if isinstance(name, str) and ":" in name:
+        name = name.partition(":")[2]
+    if isinstance(name, str) and name in SIGNALS:
+        return SIGNALS[name]
+    if isinstance(name, str) and name in QUANTITIES:
+        return QUANTITIES[name]
+    raise InputError(f"unknown quantity {name!r}; valid names: {list(SIGNALS)} and "
+                     f"{list(QUANTITIES)}")
+
+
+def unit(name: str) -> str:
+    """The SI unit of the signal or quantity ``name`` (see :func:`quantity`), e.g. "N m" for
+    "tau1", "m/s" for "v", "rad" for "rms:psi".
+
+    name: the quantity's name.
+    """
+    return quantity(name).unit
+
+
+def units(names) -> tuple[str, ...]:
+    """The SI units of ``names`` (an iterable of names, see :func:`unit`), in order."""
+    return tuple(unit(n) for n in names)
 
 
 def signal(name: str) -> Signal:

@@ -313,7 +313,7 @@ def _simulate_forward(model, task, controller, params, t_end, dt, interaction, e
         **fields, params=params, task=task, method="exact", dt=dt, t_end=t_end,
         status=status, message=message, lift_off=lift, road=model.road,
         deflection=model.deflection, epsilon=None, work_atol=work_atol, servo_margin=None,
-        impasse_tol=None, forces=tuple(repr(e) for e in model.forces.user),
+        impasse_tol=None, forces=tuple(model.forces.user),
         contact=contact, in_contact=run.in_contact, wheel_heights=run.wheel_heights,
         contact_events=[(float(te), _WHEEL[w], kind) for te, w, kind in events],
         airborne_time=_airborne_time(modes[0] if run.t.size else (False, False), events,
@@ -437,7 +437,7 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
         lift_off=lift, nfev=prob.nfev, wall_time=wall, road=mm.road, deflection=mm.deflection,
         integrator=integrator, epsilon=epsilon, work_atol=work_atol, servo_margin=margin,
         stop_time=stop_time, impasse_tol=impasse_tol, nonconverged_steps=nonconverged,
-        forces=tuple(repr(e) for e in mm.forces.user), contact=prob.contact.model,
+        forces=tuple(mm.forces.user), contact=prob.contact.model,
         in_contact=~modes, wheel_heights=heights,
         contact_events=[(float(te), _WHEEL[w], kind) for te, w, kind in events],
         airborne_time=airborne_time)

@@ -627,8 +627,11 @@ def test_modes_and_linearize_with_a_controller():
     """Under coupled computed torque the closed-loop modes are the servo-constrained ones
     plus the roots of s^2 + kd s + kp of each joint (here a double root at -10 1/s)."""
     ct = pinmm.control.ComputedTorque(100.0, 20.0)
-    cl = pinmm.linearize(pinmm.example_task(1), controller=ct)
+    cl = pinmm.linear.linearize_closed_loop(ct, pinmm.example_task(1))
     assert isinstance(cl, pinmm.linear.ClosedLoopModel) and cl.A.shape == (8, 8)
+    # linearize is the servo linearisation only; the old call says where the closed loop went
+    with pytest.raises(pinmm.InputError, match=r"now pinmm\.linear\.linearize_closed_loop"):
+        pinmm.linearize(pinmm.example_task(1), controller=ct)
     servo = pinmm.modes(pinmm.example_task(1))
     closed = pinmm.modes(pinmm.example_task(1), controller=ct)
     assert closed.natural_frequencies.size == 4
@@ -637,7 +640,7 @@ def test_modes_and_linearize_with_a_controller():
     joints = [f for f, d in zip(closed.natural_frequencies, closed.dominant)
               if d.startswith("theta")]
     np.testing.assert_allclose(joints, 10.0 / (2 * np.pi), rtol=1e-4)
-    with pytest.raises(pinmm.InputError, match="torque_limits need a controller"):
+    with pytest.raises(pinmm.InputError, match="linearize_closed_loop"):
         pinmm.linearize(pinmm.example_task(1), torque_limits=(10.0, 10.0))
 
 

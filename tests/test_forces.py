@@ -144,7 +144,7 @@ def test_extra_rear_spring_equals_raising_k1_c1_trajectories(example, interactio
     if interaction:  # the extra element's work is in the external work: the balance holds
         gap = with_el.energy - with_el.energy[0] - with_el.work
         assert np.max(np.abs(gap)) < 1e-6 * np.max(np.abs(with_el.work))
-    assert with_el.forces == (repr(_extra_rear_spring()),)
+    assert with_el.forces == (_extra_rear_spring(),)  # the elements, as they went in
 
 
 def test_extra_rear_spring_equals_raising_k1_c1_modes():

@@ -103,7 +103,7 @@ N_MIN = 0.475      # [cycles/m] n_min / dn + 1/2 = 10, an integer
 N_HARMONICS = 200  # n_max = 10.475 cycles/m (wavelengths 2.1 m to 0.095 m)
 SETTLE = 6.0       # [s]
 DT = 0.005         # [s] (8000 or 4000 samples per window; exact for the band-limited sums)
-COMPARED = ("y", "psi", "theta1", "tau1", "N1", "f")
+COMPARED = ("y", "psi", "theta1", "tau1", "N1", "traction")
 
 
 @pytest.mark.slow
@@ -124,7 +124,7 @@ def test_time_domain(road_class, seed, v, interaction):
     assert run.lift_off is None and run.wheel_loads.min() > 0   # linear regime: no lift-off
     signals = {"y": run.q[keep, 1], "psi": run.q[keep, 2], "theta1": run.q[keep, 3],
                "tau1": run.tau1[keep], "N1": run.wheel_loads[keep, 0],
-               "f": run.traction[keep]}
+               "traction": run.traction[keep]}
     ensemble = random_response([v], road=road, params=p, interaction=interaction)
     lines = random_response([v], road=road, params=p, interaction=interaction,
                             spectrum="harmonics")
@@ -148,7 +148,7 @@ def test_quadrature_converged(band):
     speeds = np.linspace(0.05, 1.0, 40)
     base = random_response(speeds, road=road)
     finer = random_response(speeds, road=road, n_points=2 * base.n_points)
-    for name in LINEAR_OUTPUTS + ("f",):
+    for name in LINEAR_OUTPUTS + ("traction",):
         rel = np.max(np.abs(finer.rms[name] / base.rms[name] - 1))
         assert rel < 1e-4, (name, rel, base.n_points)
 
@@ -226,7 +226,7 @@ def test_bivariate_edge_cases_are_bounded():
 def test_linear_in_road_roughness_and_vectorised_over_speeds():
     a = random_response(SPEEDS, road=ISO8608Road("A"))
     b = random_response(SPEEDS, road=ISO8608Road("B"))
-    for name in LINEAR_OUTPUTS + ("f",):
+    for name in LINEAR_OUTPUTS + ("traction",):
         np.testing.assert_allclose(b.rms[name], 2.0 * a.rms[name], rtol=1e-12)  # 64 = 4 x 16
     for k, v in enumerate(SPEEDS):
         one = random_response([v], road=ISO8608Road("A"))
@@ -240,9 +240,9 @@ def test_result_fields_and_end_effector_demand():
     assert isinstance(rr, RandomResponse)
     assert rr.road is road and rr.band == road.band
     np.testing.assert_array_equal(rr.speeds, SPEEDS)
-    for name in LINEAR_OUTPUTS + ("f", "ee_error"):
+    for name in LINEAR_OUTPUTS + ("traction", "ee_error"):
         assert rr.rms[name].shape == SPEEDS.shape and np.all(np.isfinite(rr.rms[name]))
-    assert rr.units["f"] == "N" and rr.units["tau1"] == "N m" and rr.units["y"] == "m"
+    assert rr.units["traction"] == "N" and rr.units["tau1"] == "N m" and rr.units["y"] == "m"
     # the servo formulation tracks exactly: the end-effector error is rounding only
     assert np.all(rr.rms["ee_error"] < 1e-12 * rr.rms["y"])
     # the covariance is symmetric positive semi-definite and its diagonal is rms^2

@@ -275,7 +275,7 @@ def panels(params: Params | None = None, task: StraightLine | None = None, *,
         key = _key(inter)
         try:
             lm = linearize(lin_task, lin_params, interaction=inter, elbow=elbow,
-                           impasse_tol=impasse_tol)
+                           min_inertia_ratio=impasse_tol)
         except SingularityError as exc:
             if inter == interaction:
                 out.banners.append(("impasse", f"{'with' if inter else 'without'} interaction: "

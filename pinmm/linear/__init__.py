@@ -2,7 +2,9 @@
 configuration, modes, frequency response and random response.
 
 Modules: :mod:`~pinmm.linear.model` (:func:`linearize`, :class:`LinearModel`: the
-operating point and how the Jacobians are obtained), :mod:`~pinmm.linear.modal`
+operating point and how the Jacobians are obtained), :mod:`~pinmm.linear.closed_loop`
+(:func:`linearize_closed_loop`, :class:`ClosedLoopModel`: the arm under a controller),
+:mod:`~pinmm.linear.modal`
 (:class:`Modes`), :mod:`~pinmm.linear.modes` (:func:`modes`),
 :mod:`~pinmm.linear.response` (:func:`frequency_response`), :mod:`~pinmm.linear.random`
 (:func:`random_response`, ISO 8608 roads).
@@ -36,8 +38,7 @@ from ._common import (FREQUENCY_RESPONSE_OUTPUTS, INPUT_NAMES, INPUT_UNITS, OUTP
                       OUTPUT_UNITS, STATE_NAMES, STATE_UNITS)
 from .modal import Modes
 from .closed_loop import ClosedLoopModel, linearize_closed_loop
-from .linearize import linearize
-from .model import LinearModel, vehicle_alone_matrices
+from .model import MIN_INERTIA_RATIO, LinearModel, linearize, vehicle_alone_matrices
 from .modes import modes
 from .random import RandomResponse, random_response
 from .response import frequency_response
@@ -45,4 +46,5 @@ from .response import frequency_response
 __all__ = ["LinearModel", "ClosedLoopModel", "linearize_closed_loop", "Modes", "linearize",
            "modes", "frequency_response", "random_response", "RandomResponse",
            "vehicle_alone_matrices", "STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES",
-           "STATE_UNITS", "INPUT_UNITS", "OUTPUT_UNITS", "FREQUENCY_RESPONSE_OUTPUTS"]
+           "STATE_UNITS", "INPUT_UNITS", "OUTPUT_UNITS", "FREQUENCY_RESPONSE_OUTPUTS",
+           "MIN_INERTIA_RATIO"]

@@ -10,27 +10,27 @@ import numpy as np
 from .._checks import positive_values as _check_positive  # noqa: F401 (used by the linear modules)
 from ..errors import InputError
 from ..params import Params
+from ..results import check_outputs, inputs_from_dict, read_params_task
+from ..signals import units
 from ..tasks import StraightLine
 
 #: State of the linear model (deviations from the operating point): heave y of the CoM and
 #: pitch psi of the vehicle in {S} and their rates.
 STATE_NAMES = ("y", "psi", "dy", "dpsi")
-#: Units of ``STATE_NAMES``.
-STATE_UNITS = ("m", "rad", "m/s", "rad/s")
+#: Units of ``STATE_NAMES`` (from the signal registry, :mod:`pinmm.signals`).
+STATE_UNITS = units(STATE_NAMES)
 #: Inputs: road height under the rear (1) and front (2) wheel [m] and its time rate [m/s].
 INPUT_NAMES = ("U1", "U2", "dU1", "dU2")
 #: Units of ``INPUT_NAMES``.
-INPUT_UNITS = ("m", "m", "m/s", "m/s")
+INPUT_UNITS = units(INPUT_NAMES)
 #: Outputs (deviations from the operating point); the end-effector error is in {S}.
 OUTPUT_NAMES = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2", "ee_error_X",
                 "ee_error_Y")
 #: Units of ``OUTPUT_NAMES``.
-OUTPUT_UNITS = ("m", "rad", "rad", "rad", "N m", "N m", "N", "N", "m", "m")
+OUTPUT_UNITS = units(OUTPUT_NAMES)
 #: Keys of ``frequency_response(...).amplitudes`` (units: m, rad, rad, rad, N m, N m, N, N, m).
 FREQUENCY_RESPONSE_OUTPUTS = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2",
                               "ee_error")
-_FR_UNITS = dict(zip(FREQUENCY_RESPONSE_OUTPUTS,
-                     ("m", "rad", "rad", "rad", "N m", "N m", "N", "N", "m")))
 
 #: Newton's method on the static equations: stop when the acceleration residual is below this
 #: [m/s^2, rad/s^2] (a few ulps of the terms that cancel).
@@ -76,12 +76,7 @@ def _short(values, limit: int = 80) -> str:
 
 
 def _check_outputs(outputs) -> tuple:
-    outputs = (outputs,) if isinstance(outputs, str) else tuple(outputs)
-    unknown = [k for k in outputs if k not in FREQUENCY_RESPONSE_OUTPUTS]
-    if unknown or not outputs:
-        raise InputError(f"unknown outputs {unknown or list(outputs)}; valid: "
-                         f"{list(FREQUENCY_RESPONSE_OUTPUTS)}")
-    return outputs
+    return check_outputs(outputs, FREQUENCY_RESPONSE_OUTPUTS)
 
 
 def _road_phases(p: Params) -> np.ndarray:
@@ -120,16 +115,34 @@ def _output_amplitudes(lm, Y: np.ndarray, outputs) -> dict:
     return amps
 
 
-def _make_axes(axes, n: int):
-    """``n`` matplotlib Axes: new ones (a figure of n rows) or the given ones (private)."""
-    if axes is None:
-        import matplotlib.pyplot as plt
-        _, ax = plt.subplots(n, 1, sharex=True, figsize=(7, 2.2 * n + 0.8), squeeze=False)
-        return ax[:, 0]
-    arr = np.atleast_1d(np.asarray(axes, dtype=object)).ravel()
-    if arr.size != n or not all(hasattr(a, "plot") for a in arr):
-        raise InputError(f"axes must be {n} matplotlib Axes (one per output), got "
-                         f"{_short(axes)}")
-    return arr
+def _system_table(names_rows, names_cols, blocks) -> dict:
+    """The rows ``names_rows`` of the matrix ``blocks`` as a table: ``row`` (text) and one
+    column per name of ``names_cols`` (private; the verbs of :class:`ResultIO`)."""
+    M = np.asarray(blocks, dtype=float)
+    return {"row": list(names_rows), **{c: M[:, j] for j, c in enumerate(names_cols)}}
 
 
+def _array_dict(d: dict) -> dict:
+    return {k: (np.asarray(v).tolist() if isinstance(v, np.ndarray) else v)
+            for k, v in d.items()}
+
+
+def _matrix(d: dict, key: str, shape, where: str) -> np.ndarray:
+    try:
+        M = np.asarray(d[key], dtype=float)
+    except (KeyError, TypeError, ValueError):
+        M = None
+    if M is None or M.shape != tuple(shape) or not np.all(np.isfinite(M)):
+        raise InputError(f"{where}: {key} = {str(d.get(key))[:60]} is invalid: must be a "
+                         f"finite {shape[0]}x{shape[1]} matrix")
+    return M
+
+
+def _saved_inputs(d: dict, where: str) -> dict:
+    """params, task, interaction, elbow, deflection, forces of a saved linear model
+    (private)."""
+    params, task = read_params_task(d, where)
+    objs = inputs_from_dict({"forces": d.get("forces")}, where)
+    return {"params": params, "task": task, "interaction": bool(d.get("interaction", True)),
+            "elbow": _check_elbow(d.get("elbow", 1)),
+            "deflection": str(d.get("deflection", "small_angle")), "forces": objs["forces"]}

@@ -34,8 +34,11 @@ from ..formulations.forward import ForwardProblem
 from .._checks import params_or_default
 from ..params import Params
 from ..road import FlatRoad
+from ..signals import units
 from ..system.model import MobileManipulator
 from ..tasks import example_task
+from ..results import ResultIO, inputs_from_dict, inputs_to_dict, make_axes
+from ._common import _array_dict, _matrix, _saved_inputs, _system_table
 from .model import linearize
 
 __all__ = ["ClosedLoopModel", "linearize_closed_loop", "CLOSED_LOOP_STATES",
@@ -43,14 +46,14 @@ __all__ = ["ClosedLoopModel", "linearize_closed_loop", "CLOSED_LOOP_STATES",
 
 #: The closed loop's state, in order, and its units.
 CLOSED_LOOP_STATES = ("y", "psi", "theta1", "theta2", "dy", "dpsi", "dtheta1", "dtheta2")
-CLOSED_LOOP_UNITS = ("m", "rad", "rad", "rad", "m/s", "rad/s", "rad/s", "rad/s")
+CLOSED_LOOP_UNITS = units(CLOSED_LOOP_STATES)
 _STEP = 1e-4
 _NEWTON_TOL = 1e-12
 _NEWTON_MAXITER = 20
 
 
 @dataclass
-class ClosedLoopModel:
+class ClosedLoopModel(ResultIO):
     """The linearised closed loop dx/dt = A x (see the module docstring).
 
     Attributes:
@@ -61,7 +64,11 @@ class ClosedLoopModel:
             ``traction`` f* [N], ``residual`` max |dx/dt| at x* [m/s, rad/s, m/s^2,
             rad/s^2], ``newton_iterations``, ``joint_error`` theta* - theta_d(y*, psi*) [rad].
         controller: the controller's description; params, task, interaction, elbow,
-            deflection: the inputs.
+            deflection: the inputs; controller_dict: the controller's ``to_dict()`` (None for
+            a plain callable); forces: the user's force elements; torque_limits [N m].
+
+    The table (:meth:`table`, :meth:`to_csv`, :meth:`to_pandas`) is A by rows: ``row``
+    ``d(y)/dt``, ... and one column per state.
     """
 
     A: np.ndarray
@@ -74,6 +81,93 @@ class ClosedLoopModel:
     deflection: str
     state_names: tuple = CLOSED_LOOP_STATES
     state_units: tuple = CLOSED_LOOP_UNITS
+    controller_dict: dict | None = None
+    forces: tuple = ()
+    torque_limits: tuple | None = None
+
+    kind = "closed_loop_model"
+    index = "row"
+
+    def table(self) -> dict:
+        """A by rows (see the class docstring)."""
+        return _system_table([f"d({n})/dt" for n in self.state_names], self.state_names,
+                             self.A)
+
+    def column_units(self) -> dict:
+        """name -> SI unit of each column of :meth:`table`."""
+        return {"row": "", **dict(zip(self.state_names, self.state_units))}
+
+    def to_dict(self) -> dict:
+        """A JSON-serialisable dict: A, the operating point, the controller (its
+        ``to_dict()``), the inputs."""
+        return {"kind": self.kind, "A": self.A.tolist(),
+                "operating_point": _array_dict(self.operating_point),
+                "controller": self.controller, "controller_dict": self.controller_dict,
+                "torque_limits": (None if self.torque_limits is None
+                                  else [float(v) for v in self.torque_limits]),
+                "params": self.params.to_dict(),
+                "task": {"alpha": self.task.alpha, "beta": self.task.beta,
+                         "v_f": self.task.v_f, "name": self.task.name},
+                "interaction": self.interaction, "elbow": self.elbow,
+                "deflection": self.deflection,
+                "forces": inputs_to_dict(forces=self.forces)["forces"],
+                "units": {"state": list(self.state_units)}}
+
+    @classmethod
+    def from_dict(cls, d, where: str = "the dict") -> "ClosedLoopModel":
+        """The closed-loop model that :meth:`to_dict` gave ``d``.
+
+        d: the dict; where: what to name in error messages (the file).
+
+        Raises:
+            InputError: a field is missing or invalid (named in the message).
+        """
+        cls._check_kind(d, where)
+        op = {k: (np.asarray(v, dtype=float) if isinstance(v, list) else v)
+              for k, v in (d.get("operating_point") or {}).items()}
+        limits = d.get("torque_limits")
+        inputs_from_dict({"controller": d.get("controller_dict")}, where)  # validated
+        return cls(A=_matrix(d, "A", (8, 8), where), operating_point=op,
+                   controller=str(d.get("controller", "")),
+                   controller_dict=d.get("controller_dict"),
+                   torque_limits=None if limits is None else tuple(limits),
+                   **_saved_inputs(d, where))
+
+    @classmethod
+    def _from_columns(cls, cols: dict, where: str, *, controller: str = "",
+                      params: Params | None = None, task=None, interaction: bool = True,
+                      elbow: int = 1) -> "ClosedLoopModel":
+        """A of the CSV columns ``cols``; the inputs given (a CSV holds no operating point)."""
+        params = params_or_default(params)
+        task = (example_task(1) if task is None else task).resolved(params)
+        missing = [n for n in CLOSED_LOOP_STATES if n not in cols]
+        if missing or len(cols[CLOSED_LOOP_STATES[0]]) != 8:
+            raise InputError(f"{where}: expected the 8 rows of A and the columns "
+                             f"{list(CLOSED_LOOP_STATES)}; lacking {missing}")
+        A = np.column_stack([np.asarray(cols[n], dtype=float) for n in CLOSED_LOOP_STATES])
+        return cls(A, {}, str(controller), params, task, bool(interaction), int(elbow),
+                   "small_angle")
+
+    def plot(self, outputs=None, axes=None, **style):
+        """The closed-loop poles in the complex plane (Re, Im [1/s]); returns the axes (one).
+
+        Args:
+            outputs: must be None (a closed-loop model has no outputs: its poles are drawn).
+            axes: one matplotlib Axes (default a new figure).
+            style: matplotlib marker options.
+        """
+        if outputs is not None:
+            raise InputError(f"outputs = {outputs!r} is invalid for a closed-loop model: it "
+                             "has no outputs (its poles are drawn); pass None")
+        ax = make_axes(axes, 1)
+        lam = self.eigenvalues
+        ax[0].plot(lam.real, lam.imag, "x", label=style.pop("label", self.controller), **style)
+        ax[0].axvline(0.0, color="0.5", linewidth=0.8)
+        ax[0].set_xlabel("Re lambda [1/s]")
+        ax[0].set_ylabel("Im lambda [1/s]")
+        ax[0].grid(True, alpha=0.3)
+        ax[0].legend(loc="best")
+        return ax
 
     @property
     def eigenvalues(self) -> np.ndarray:
@@ -170,6 +264,11 @@ def linearize_closed_loop(controller, task=None, params: Params | None = None,
     op = {"state": x, "q": row["q"], "tau": row["tau"], "traction": float(row["f"]),
           "residual": float(np.max(np.abs(r))), "newton_iterations": it,
           "joint_error": x[2:4] - row["theta_d"]}
+    to_dict = getattr(controller, "to_dict", None)
     return ClosedLoopModel(A, op, describe_controller(controller), params, task,
-                           bool(interaction), int(elbow), deflection)
+                           bool(interaction), int(elbow), deflection,
+                           controller_dict=to_dict() if callable(to_dict) else None,
+                           forces=tuple(mm.forces.user),
+                           torque_limits=(None if prob.torque_limits is None
+                                          else tuple(prob.torque_limits.tolist())))
 

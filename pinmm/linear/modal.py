@@ -9,7 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ._common import _make_axes
+from ..results import make_axes
 
 __all__ = ["Modes"]
 
@@ -56,8 +56,13 @@ class Modes:
             (of the first eigenvalue of the pair: Im > 0, or the smaller |lambda| of a real
             pair), scaled to unit 2-norm with its largest
             entry real and positive.
-        dominant: per mode "heave" or "pitch": the coordinate with the larger share of the
-            vehicle's kinetic energy in the mode, m_B |y|^2 against I_G |psi|^2.
+        dominant: per mode the coordinate (``coordinates``: "heave", "pitch", ...) with the
+            largest share of the mode's kinetic energy (``energy_shares``).
+        energy_shares: (n_modes, m) [-]: each coordinate's share of the mode's kinetic
+            energy, Re(conj(v_j) (M v)_j) / (v^H M v) for the velocity part v of the
+            eigenvector and the full mass matrix M of the coordinates (cross terms split
+            evenly between the two coordinates; each row sums to 1, a share may be < 0).
+        coordinates: the m coordinate labels of ``energy_shares``.
         critical_speeds: natural frequency times the road wavelength [m/s]: the travel speed
             at which the road excites the mode (v = f lambda).
         wavelength: the road wavelength used [m].
@@ -73,10 +78,12 @@ class Modes:
     critical_speeds: np.ndarray
     wavelength: float
     label: str = ""
+    energy_shares: np.ndarray | None = None
+    coordinates: tuple = ("heave", "pitch")
 
     @classmethod
     def from_matrix(cls, A, wavelength: float, label: str = "",
-                    inertia=(1.0, 1.0), names=("heave", "pitch")) -> "Modes":
+                    mass=(1.0, 1.0), names=("heave", "pitch")) -> "Modes":
         """Modes of the state matrix A of a mechanical system with coordinates and their rates:
         4x4 (state y, psi, dy, dpsi [m, rad, m/s, rad/s]) or 8x8 (y, psi, theta1, theta2 and
         their rates: the arm under a controller).
@@ -85,8 +92,9 @@ class Modes:
             A: the (2m, 2m) state matrix [1/s, 1/s^2 blocks].
             wavelength: the road wavelength [m] for the critical speeds [m/s].
             label: what was analysed.
-            inertia: m weights of the coordinates' shares of the kinetic energy (e.g. m_B
-                [kg], I_G [kg m^2], or the mass matrix's diagonal) for the ``dominant`` label.
+            mass: the (m, m) mass matrix of the coordinates [kg, kg m, kg m^2] (the kinetic
+                energy is 0.5 qd^T M qd), or its m diagonal entries (e.g. m_B [kg], I_G
+                [kg m^2] of the vehicle alone), for ``energy_shares`` and ``dominant``.
             names: the m labels of the coordinates ("heave", "pitch", ...)."""
         try:
             A = np.asarray(A, dtype=float)
@@ -97,9 +105,12 @@ class Modes:
                 or not np.all(np.isfinite(A)):
             raise InputError(f"A must be a finite (2m, 2m) state matrix (coordinates, then "
                              f"rates; 4x4: y, psi, dy, dpsi), got shape {A.shape}")
-        if len(inertia) != m or len(names) != m:
-            raise InputError(f"inertia and names need {m} entries (one per coordinate), got "
-                             f"{len(inertia)} and {len(names)}")
+        M = np.asarray(mass, dtype=float)
+        M = np.diag(M) if M.ndim == 1 else M
+        if M.shape != (m, m) or len(names) != m or not np.all(np.isfinite(M)):
+            raise InputError(f"mass must be a finite ({m}, {m}) mass matrix or its {m} "
+                             f"diagonal entries, and names {m} labels (one per coordinate); "
+                             f"got shape {np.shape(mass)} and {len(names)} names")
         lam, vec = np.linalg.eig(A)
         scale = max(1.0, float(np.max(np.abs(lam))))
         used = np.zeros(lam.size, dtype=bool)
@@ -114,7 +125,7 @@ class Modes:
             pairs.append((i, j))
         real = [int(i) for i in np.argsort(np.abs(lam)) if not used[i]]
         pairs += _pair_real(real, vec)
-        nat, damped, zeta, eig, shp, dom = [], [], [], [], [], []
+        nat, damped, zeta, eig, shp, shares = [], [], [], [], [], []
         for i, j in pairs:
             l1, l2 = lam[i], lam[j]
             if abs(l1.imag) > 1e-12 * scale:
@@ -126,11 +137,9 @@ class Modes:
                 wn = math.sqrt(prod) if prod > 0 else math.nan
                 wd = 0.0
                 z = -(l1 + l2).real / (2 * wn) if wn > 0 else math.nan
-            full = vec[:m, i].copy()
-            full = full / np.linalg.norm(full)
-            k = int(np.argmax(np.abs(full)))
-            full = full * np.exp(-1j * np.angle(full[k]))
-            energy = np.asarray(inertia, dtype=float) * np.abs(full) ** 2
+            vel = vec[m:, i]                       # the rates' part of the eigenvector
+            Mv = M @ vel
+            shares.append(np.real(np.conj(vel) * Mv) / np.real(np.vdot(vel, Mv)))
             s = vec[:2, i].copy()
             s = s / np.linalg.norm(s)
             k = int(np.argmax(np.abs(s)))
@@ -140,16 +149,17 @@ class Modes:
             zeta.append(z)
             eig.append([l1, l2])
             shp.append(s)
-            dom.append(names[int(np.argmax(energy))])
         order = np.argsort(nat)
+        shares = np.array(shares, dtype=float).reshape(len(pairs), m)[order]
         nat = np.array(nat)[order]
         return cls(eigenvalues=np.array(eig, dtype=complex)[order],
                    natural_frequencies=nat,
                    damped_frequencies=np.array(damped)[order],
                    damping_ratios=np.array(zeta)[order],
                    shapes=np.array(shp, dtype=complex)[order].T,
-                   dominant=tuple(dom[i] for i in order),
-                   critical_speeds=nat * wavelength, wavelength=float(wavelength), label=label)
+                   dominant=tuple(names[int(np.argmax(sh))] for sh in shares),
+                   critical_speeds=nat * wavelength, wavelength=float(wavelength), label=label,
+                   energy_shares=shares, coordinates=tuple(names))
 
     def table(self) -> str:
         """A text table: one row per mode (f_n, f_d [Hz], zeta [-], v_crit [m/s], shape
@@ -178,7 +188,9 @@ class Modes:
                 "damped_frequencies_Hz": self.damped_frequencies.tolist(),
                 "damping_ratios": self.damping_ratios.tolist(),
                 "critical_speeds_m_per_s": self.critical_speeds.tolist(),
-                "dominant": list(self.dominant),
+                "dominant": list(self.dominant), "coordinates": list(self.coordinates),
+                "energy_shares": (None if self.energy_shares is None
+                                  else self.energy_shares.tolist()),
                 "eigenvalues": [[c(z) for z in pair] for pair in self.eigenvalues],
                 "shapes": [[c(z) for z in self.shapes[:, k]]
                            for k in range(self.shapes.shape[1])]}
@@ -194,7 +206,7 @@ class Modes:
         Returns:
             The Axes. Drawing needs no display (works with the Agg backend).
         """
-        ax = _make_axes(axes, 1)[0]
+        ax = make_axes(axes, 1)[0]
         n = self.natural_frequencies.size
         k = np.arange(n)
         w = 0.38

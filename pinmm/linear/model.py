@@ -5,7 +5,7 @@ Operating point (MODEL.md). On a level line (alpha = 0) travelled at the vehicle
 the servo-constrained system has a static equilibrium: the vehicle deflected by the links'
 weight to (y*, psi*), the arm at the inverse-kinematics pose theta*(y*, psi*) with zero joint
 rates, and the actuators holding the arm (tau*). It is found by Newton's method on the exact
-right-hand side :meth:`pinmm.simulate.TrackingProblem.evaluate` (flat road), to a residual
+right-hand side :meth:`pinmm.formulations.servo.ServoProblem.evaluate` (flat road), to a residual
 near machine precision.
 
 The state, inputs and outputs are those of :mod:`pinmm.linear`.
@@ -46,13 +46,17 @@ from ..road import FlatRoad
 from ..system.forces import ForceSet, SpringDamper
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine, example_task
-from ._common import (_FR_UNITS, _NEWTON_MAXITER, _NEWTON_TOL, INPUT_NAMES, INPUT_UNITS,
-                      OUTPUT_NAMES, OUTPUT_UNITS, STATE_NAMES, STATE_UNITS, _check_elbow,
-                      _check_outputs, _check_positive, _check_stationary, _make_axes,
+from ..results import ResultIO, inputs_to_dict, make_axes
+from ..signals import quantity
+from ._common import (_NEWTON_MAXITER, _NEWTON_TOL, INPUT_NAMES, INPUT_UNITS,
+                      OUTPUT_NAMES, OUTPUT_UNITS, STATE_NAMES, STATE_UNITS, _array_dict,
+                      _check_elbow, _matrix, _saved_inputs, _system_table,
+                      _check_outputs, _check_positive, _check_stationary,
                       _output_amplitudes, _road_phasors)
 from .modal import Modes
 
-__all__ = ["LinearModel", "linearize", "vehicle_alone_matrices"]
+__all__ = ["LinearModel", "linearize", "vehicle_alone_matrices", "MIN_INERTIA_RATIO",
+           "check_renamed_impasse_tol"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -157,7 +161,7 @@ def _input_jacobian(forces: ForceSet, p: Params, psi: float) -> np.ndarray:
 
 # ---------------------------------------------------------------------------------- model
 @dataclass
-class LinearModel:
+class LinearModel(ResultIO):
     """The linearised tracking system dx/dt = A x + B u, y_out = C x + D u.
 
     Attributes:
@@ -175,9 +179,14 @@ class LinearModel:
         K: (2, 2) d(theta1, theta2)/d(y, psi) of the inverse kinematics [rad/m, rad/rad].
         ee_residual: largest |entry| of the end-effector error rows of C and D [m per unit]
             (zero in exact arithmetic).
-        params, task, interaction, elbow, deflection: the inputs (``task`` with v_f resolved).
+        params, task, interaction, elbow, deflection, forces: the inputs (``task`` with v_f
+            resolved; ``forces`` the user's force elements).
         state_names, input_names, output_names: the names of the states, inputs and outputs;
         state_units, input_units, output_units: their units (see the module docstring).
+
+    The table (:meth:`table`, :meth:`to_csv`, :meth:`to_pandas`) is the system matrix
+    [A B; C D]: one ``row`` per state derivative (``d(y)/dt``, ...) and output, one column per
+    state and input (an entry is in the row's unit per the column's unit).
     """
 
     A: np.ndarray
@@ -198,7 +207,78 @@ class LinearModel:
     state_units: tuple = STATE_UNITS
     input_units: tuple = INPUT_UNITS
     output_units: tuple = OUTPUT_UNITS
+    forces: tuple = ()
     _problem: ServoProblem | None = field(default=None, repr=False, compare=False)
+
+    kind = "linear_model"
+    index = "row"
+
+    def table(self) -> dict:
+        """The system matrix [A B; C D] by rows (see the class docstring)."""
+        rows = [f"d({n})/dt" for n in self.state_names] + list(self.output_names)
+        return _system_table(rows, self.state_names + self.input_names,
+                             np.block([[self.A, self.B], [self.C, self.D]]))
+
+    def column_units(self) -> dict:
+        """name -> SI unit of each column of :meth:`table` (the row's unit is that of its
+        state's rate or output)."""
+        return {"row": "", **dict(zip(self.state_names + self.input_names,
+                                      self.state_units + self.input_units))}
+
+    def to_dict(self) -> dict:
+        """A JSON-serialisable dict: the matrices, the operating point, K, the inputs (the
+        user's force elements by their ``to_dict()``)."""
+        return {"kind": self.kind, "A": self.A.tolist(), "B": self.B.tolist(),
+                "C": self.C.tolist(), "D": self.D.tolist(),
+                "operating_point": _array_dict(self.operating_point), "K": self.K.tolist(),
+                "ee_residual": self.ee_residual, "params": self.params.to_dict(),
+                "task": {"alpha": self.task.alpha, "beta": self.task.beta,
+                         "v_f": self.task.v_f, "name": self.task.name},
+                "interaction": self.interaction, "elbow": self.elbow,
+                "deflection": self.deflection,
+                "forces": inputs_to_dict(forces=self.forces)["forces"],
+                "units": {"state": list(self.state_units), "input": list(self.input_units),
+                          "output": list(self.output_units)}}
+
+    @classmethod
+    def from_dict(cls, d, where: str = "the dict") -> "LinearModel":
+        """The linear model that :meth:`to_dict` gave ``d`` (:meth:`nonlinear` linearises
+        again on first use).
+
+        d: the dict; where: what to name in error messages (the file).
+
+        Raises:
+            InputError: a field is missing or invalid (named in the message).
+        """
+        cls._check_kind(d, where)
+        op = d.get("operating_point")
+        if not isinstance(op, dict):
+            raise InputError(f"{where}: operating_point is missing")
+        op = {k: (np.asarray(v, dtype=float) if isinstance(v, list) else v)
+              for k, v in op.items()}
+        return cls(A=_matrix(d, "A", (4, 4), where), B=_matrix(d, "B", (4, 4), where),
+                   C=_matrix(d, "C", (10, 4), where), D=_matrix(d, "D", (10, 4), where),
+                   operating_point=op, K=_matrix(d, "K", (2, 2), where),
+                   ee_residual=float(d.get("ee_residual", 0.0)), **_saved_inputs(d, where))
+
+    @classmethod
+    def _from_columns(cls, cols: dict, where: str, *, params: Params | None = None,
+                      task=None, interaction: bool = True, elbow: int = 1,
+                      deflection: str = "small_angle") -> "LinearModel":
+        """The matrices of the CSV columns ``cols``; the inputs given (Table I, Example 1 by
+        default). A CSV holds no operating point: it is empty and K is NaN."""
+        params = Params() if params is None else params
+        task = (example_task(1) if task is None else task).resolved(params)
+        names = STATE_NAMES + INPUT_NAMES
+        missing = [n for n in names if n not in cols]
+        if missing or len(cols[names[0]]) != 14:
+            raise InputError(f"{where}: expected the 14 rows of [A B; C D] and the columns "
+                             f"{list(names)}; lacking {missing}")
+        M = np.column_stack([np.asarray(cols[n], dtype=float) for n in names])
+        return cls(A=M[:4, :4], B=M[:4, 4:], C=M[4:, :4], D=M[4:, 4:], operating_point={},
+                   K=np.full((2, 2), np.nan), ee_residual=float(np.max(np.abs(M[12:, :]))),
+                   params=params, task=task, interaction=bool(interaction),
+                   elbow=_check_elbow(elbow), deflection=deflection)
 
     def output_index(self, name: str) -> int:
         """Row of output ``name`` (one of ``output_names``; units ``output_units``) in C and D."""
@@ -239,11 +319,14 @@ class LinearModel:
             t: time [s] at which the road inputs are imposed (through a stub road object).
 
         Returns (xdot (4,), outputs (10,)) with xdot = d(y, psi, dy, dpsi)/dt [m/s, rad/s,
-        m/s^2, rad/s^2] from :meth:`TrackingProblem.evaluate` and the outputs as deviations
+        m/s^2, rad/s^2] from :meth:`ServoProblem.evaluate` and the outputs as deviations
         from the operating point in ``output_units`` (end-effector error in {S}) -- the
         functions that A, B, C, D linearise (for finite-difference checks)."""
         dx = np.zeros(4) if dx is None else as_vector(dx, "dx", 4)
         du = np.zeros(4) if du is None else as_vector(du, "du", 4)
+        if self._problem is None:  # read from a file: linearise its inputs again
+            self._problem = linearize(self.task, self.params, self.interaction, self.elbow,
+                                      self.deflection, list(self.forces) or None)._problem
         base = self._problem
         p, mm = self.params, base.mm
         x = p.v * t
@@ -276,7 +359,7 @@ class LinearModel:
                  "  eigenvalues: " + ", ".join(f"{z:.6g}" for z in self.eigenvalues)]
         return "\n".join(lines)
 
-    def plot(self, frequencies=None, outputs=("y", "psi", "theta1", "theta2"), axes=None):
+    def plot(self, outputs=None, axes=None, frequencies=None):
         """Magnitude of the road response per unit road amplitude, against frequency.
 
         The x-axis is the road's excitation frequency f = v / lambda [Hz] (``lambda`` =
@@ -290,16 +373,18 @@ class LinearModel:
         vertical lines.
 
         Args:
+            outputs: names among ``FREQUENCY_RESPONSE_OUTPUTS``, one axis each (default y,
+                psi, theta1, theta2).
+            axes: matplotlib Axes to draw on (one per output); default a new figure.
             frequencies: excitation frequencies f [Hz], finite and > 0 (default 500 points
                 from 0.01 Hz to 2.5 times the highest natural frequency).
-            outputs: names among ``FREQUENCY_RESPONSE_OUTPUTS``, one axis each.
-            axes: matplotlib Axes to draw on (one per output); default a new figure.
 
         Returns:
             The axes (array of matplotlib Axes). Drawing needs no display (works with the Agg
             backend); nothing is shown.
         """
-        outputs = _check_outputs(outputs)
+        outputs = _check_outputs(("y", "psi", "theta1", "theta2") if outputs is None
+                                 else outputs)
         nat = Modes.from_matrix(self.A, self.params.wavelength).natural_frequencies
         if frequencies is None:
             top = 2.5 * float(np.nanmax(nat)) if nat.size and np.any(np.isfinite(nat)) else 5.0
@@ -309,13 +394,11 @@ class LinearModel:
         omega = 2.0 * math.pi * f
         Y = _road_phasors(self, omega, 1.0, self.params)
         amps = _output_amplitudes(self, Y, outputs)
-        axes = _make_axes(axes, len(outputs))
+        axes = make_axes(axes, len(outputs))
         lam = self.params.wavelength
         for ax, name in zip(axes, outputs):
-            unit = _FR_UNITS[name]
-            a = amps[name]
-            if unit == "rad":
-                a, unit = np.degrees(a), "deg"
+            sig = quantity(name)
+            a, unit = sig.display_scale * amps[name], sig.display_unit
             ax.plot(f, a, label=f"{'with' if self.interaction else 'without'} interaction, "
                                 f"elbow {self.elbow:+d}")
             for fn in nat[np.isfinite(nat)]:
@@ -407,22 +490,41 @@ def _derivatives(prob: ServoProblem, twin, y: float, psi: float, interaction: bo
 
 
 def _check_impasse(mm: MobileManipulator, st, tol: float) -> None:
-    """SingularityError when the operating point is within ``tol`` of an impasse."""
+    """SingularityError when det S / det M_vv at the operating point is <= ``tol``."""
     M = mm.mass_matrix(st.q)
     ref = M[1, 1] * M[2, 2] - M[1, 2] * M[2, 1]
     ratio = st.det / ref
     if not ratio > tol:
         raise SingularityError(
             f"the operating point is at an impasse of the servo-constrained system: det S / "
-            f"det M_vv = {ratio:.3g} <= impasse_tol = {tol:g} (theta2 = {st.q[4]:.4g} rad). The "
+            f"det M_vv = {ratio:.3g} <= min_inertia_ratio = {tol:g} (theta2 = {st.q[4]:.4g} "
+            "rad). The "
             "vehicle's effective inertia under the servo-constrained arm (nearly) vanishes, so "
             "no finite torques keep the end effector on the line and the linearisation is "
             "meaningless there")
 
 
+#: Default of ``linearize(..., min_inertia_ratio=)``: det S / det M_vv [-].
+MIN_INERTIA_RATIO = 1e-2
+
+
+def check_renamed_impasse_tol(impasse_tol) -> None:
+    """InputError when the removed keyword ``impasse_tol`` of the linearisation is given.
+
+    impasse_tol: the value passed (None when it was not).
+    """
+    if impasse_tol is not None:
+        raise InputError(
+            f"impasse_tol = {impasse_tol!r} is no longer a keyword of the linearisation: it "
+            "meant det S / det M_vv there but det S / det S(0) in pinmm.simulate. Pass "
+            f"min_inertia_ratio (det S / det M_vv, in (0, 1), default {MIN_INERTIA_RATIO:g}) "
+            "instead")
+
+
 def linearize(task=None, params: Params | None = None, interaction: bool = True,
               elbow: int = 1, deflection: str = "small_angle", forces=None,
-              impasse_tol: float = 1e-2) -> LinearModel:
+              min_inertia_ratio: float = MIN_INERTIA_RATIO, *, impasse_tol=None,
+              controller=None, torque_limits=None) -> LinearModel:
     """Linearise the tracking system about its steady configuration on a flat road.
 
     Frames and units: positions in the world frame {S} (X forward, Y up) [m], angles [rad]
@@ -447,9 +549,15 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
             are analytical where they give them, else by central differences. Road-driven
             :class:`~pinmm.system.forces.SpringDamper` elements must sit under a wheel and
             are put on the flat road of the operating point.
-        impasse_tol: refuse an operating point whose servo system is this close to an
-            impasse: det S below ``impasse_tol`` times det M_vv, the determinant of the
-            (y, psi) block of the mass matrix (the vehicle's inertia with the arm locked).
+        min_inertia_ratio: refuse an operating point whose servo system is this close to an
+            impasse: det S / det M_vv [-] at or below it, det M_vv the determinant of the
+            (y, psi) block of the mass matrix (the vehicle's inertia with the arm locked). Not
+            the ``impasse_tol`` of :func:`pinmm.simulate` (det S / det S(0)).
+        impasse_tol: removed (it meant ``min_inertia_ratio`` here): passing it raises
+            InputError naming ``min_inertia_ratio``.
+        controller, torque_limits: removed (the arm under a controller, with its torque
+            limits [N m], is linearised by :func:`pinmm.linear.linearize_closed_loop`):
+            passing either raises InputError saying so.
 
     Returns:
         A :class:`LinearModel`: A, B, C, D in the units of the states, inputs and outputs
@@ -461,6 +569,12 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
         ReachError: the line is out of reach at the operating point.
         SimulationError: Newton's method on the static equations did not converge.
     """
+    check_renamed_impasse_tol(impasse_tol)
+    if controller is not None or torque_limits is not None:
+        raise InputError(f"linearize(controller={controller!r}, torque_limits="
+                         f"{torque_limits!r}) is now pinmm.linear.linearize_closed_loop("
+                         "controller, task, params, ..., torque_limits=...): linearize is the "
+                         "servo-constrained arm's linearisation only")
     params = params_or_default(params)
     task = example_task(1) if task is None else task
     task = _check_stationary(task, params)
@@ -475,9 +589,13 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
     twin = (tw, tw.createData())
     # Newton on (ydd, psidd)(y, psi) = 0 with the analytical Jacobian
     yp = np.zeros(2)
-    impasse_tol = float(impasse_tol)
-    if not 0.0 < impasse_tol < 1.0:
-        raise InputError(f"impasse_tol = {impasse_tol} is invalid: must lie in (0, 1)")
+    try:
+        min_inertia_ratio = float(min_inertia_ratio)
+    except (TypeError, ValueError):
+        min_inertia_ratio = math.nan
+    if not 0.0 < min_inertia_ratio < 1.0:
+        raise InputError(f"min_inertia_ratio = {min_inertia_ratio} [-] is invalid: must lie in "
+                         "(0, 1) (det S / det M_vv)")
     for it in range(1, _NEWTON_MAXITER + 1):
         lin = _derivatives(prob, twin, yp[0], yp[1], interaction)
         res = lin["ds"][2:4]
@@ -491,7 +609,7 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
             f"{_NEWTON_MAXITER} iterations (residual {np.max(np.abs(res)):.3g} m/s^2)")
     dz, K, J, Pq, dF, st = lin["dz"], lin["K"], lin["J"], lin["Pq"], lin["dF"], lin["state"]
     if interaction:
-        _check_impasse(mm, st, impasse_tol)
+        _check_impasse(mm, st, min_inertia_ratio)
     A = np.zeros((4, 4))
     A[0, 2] = A[1, 3] = 1.0
     A[2:] = dz[0:2, :4]
@@ -512,6 +630,6 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
           "newton_iterations": it}
     return LinearModel(A=A, B=B, C=C, D=D, operating_point=op, K=K, ee_residual=ee_res,
                        params=params, task=task, interaction=interaction, elbow=elbow,
-                       deflection=deflection, _problem=prob)
+                       deflection=deflection, forces=tuple(mm.forces.user), _problem=prob)
 
 

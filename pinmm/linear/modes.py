@@ -10,10 +10,10 @@ from .._checks import params_or_default
 from ..params import Params
 from ..system.model import MobileManipulator
 from .modal import Modes
-from .linearize import linearize
-from .model import vehicle_alone_matrices
+from .closed_loop import linearize_closed_loop
+from .model import linearize, vehicle_alone_matrices
 
-__all__ = ["modes"]
+__all__ = ["modes", "servo_mass_matrix"]
 
 
 def modes(task=None, params: Params | None = None, interaction: bool = True,
@@ -46,12 +46,12 @@ def modes(task=None, params: Params | None = None, interaction: bool = True,
     """
     params = params_or_default(params)
     if controller is not None:
-        cl = linearize(task, params, interaction=interaction, elbow=elbow, forces=forces,
-                       controller=controller, torque_limits=torque_limits)
+        cl = linearize_closed_loop(controller, task, params, interaction=interaction,
+                                   elbow=elbow, forces=forces, torque_limits=torque_limits)
         M = MobileManipulator(params, forces=forces).mass_matrix(cl.operating_point["q"])
         return Modes.from_matrix(cl.A, params.wavelength, f"closed loop, {cl.controller}",
-                                 inertia=np.diag(M)[1:], names=("heave", "pitch", "theta1",
-                                                                "theta2"))
+                                 mass=M[1:, 1:], names=("heave", "pitch", "theta1",
+                                                        "theta2"))
     if torque_limits is not None:
         raise InputError("torque_limits need a controller")
     if task is None or not interaction:
@@ -61,6 +61,20 @@ def modes(task=None, params: Params | None = None, interaction: bool = True,
     lm = linearize(task, params, interaction=True, elbow=elbow, forces=forces)
     return Modes.from_matrix(lm.A, params.wavelength,
                              f"with interaction, elbow {lm.elbow:+d}, {lm.task.describe()}",
-                             (params.m_B, params.I_G))
+                             servo_mass_matrix(lm))
+
+
+def servo_mass_matrix(lm) -> np.ndarray:
+    """The (2, 2) mass matrix [kg, kg m, kg m^2] of the servo-constrained system's
+    coordinates (y, psi) at the operating point of the :class:`LinearModel` ``lm``:
+    P^T M P with M the (y, psi, theta1, theta2) block of the mass matrix and P = [I; K] (the
+    arm's rates are K (dy, dpsi)); with interaction its kinetic energy is 0.5 v^T (P^T M P) v.
+
+    lm: the linear model (its ``operating_point["q"]``, ``K``, ``params``, ``forces``).
+    """
+    M = MobileManipulator(lm.params, forces=list(lm.forces) or None).mass_matrix(
+        lm.operating_point["q"])[1:, 1:]
+    P = np.vstack([np.eye(2), lm.K])
+    return P.T @ M @ P
 
 

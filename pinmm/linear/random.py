@@ -29,7 +29,8 @@ smaller of 1/2 and the smallest damping ratio of the modes (a resonance of relat
 converged: doubling the number of nodes changes every RMS by less than 1e-4 relative
 (tests/test_random_response.py; in practice ~1e-12).
 
-Traction f [N]. The linear model's outputs have no traction row, so it is formed here from the
+Traction f [N] (the output "traction"). The linear model's outputs have no traction row, so it
+is formed here from the
 x row of the equations of motion: at the operating point (qdd* = 0, rates zero apart from
 xd = v, on which the bias terms do not depend) the linearised traction is
 f = M_x,(y,psi) [ydd, psidd] + M_x,(theta) K [ydd, psidd], with M the mass matrix
@@ -86,7 +87,10 @@ from ..params import Params
 from ..road import ISO8608Road
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine, example_task
-from ._common import _check_positive, _make_axes, _short
+from ..results import (ResultIO, check_outputs, inputs_from_dict, inputs_to_dict,
+                       read_params_task)
+from ..signals import units as _units
+from ._common import _check_positive, _check_elbow, _short
 from .model import LinearModel, linearize
 
 __all__ = ["RandomResponse", "random_response", "RANDOM_SPECTRA"]
@@ -290,7 +294,7 @@ def _bivariate_lower(h, k, rho):
 
 # ------------------------------------------------------------------------------- result
 @dataclass(eq=False)
-class RandomResponse:
+class RandomResponse(ResultIO):
     """Stationary random response of the linear model to a random road, per travel speed.
 
     Attributes:
@@ -301,8 +305,8 @@ class RandomResponse:
         spectrum: "continuous" (the road's PSD: ensemble statistics) or "harmonics" (the
             realisation's harmonic lines: its long-run mean square).
         names: output names in the order of ``covariance``: the linear model's outputs (y,
-            psi, theta1, theta2, tau1, tau2, N1, N2, ee_error_X, ee_error_Y) and "f" (the
-            traction at the rear axle, horizontal in {S}).
+            psi, theta1, theta2, tau1, tau2, N1, N2, ee_error_X, ee_error_Y) and "traction"
+            (f at the rear axle, horizontal in {S}; the signal of that name).
         units: unit of each name (and of "ee_error").
         rms: dict name -> (K,) standard deviation about the mean, SI units (``units``), for
             every name and "ee_error" (RMS of the end-effector error vector's norm in {S},
@@ -320,6 +324,10 @@ class RandomResponse:
         interaction, elbow, task, params: the inputs (``task`` and ``params`` at the
             linearisation speed).
         wall_time: computing time [s].
+
+    The table (:meth:`table`, :meth:`to_csv`, :meth:`to_pandas`): ``v`` [m/s], the RMS of
+    every output (``rms``, SI units), ``lift_off_probability``, ``lift_off_probability_rear``
+    / ``_front``, ``lift_off_rate_rear`` / ``_front`` [1/s], ``wheel_load_correlation``.
     """
 
     speeds: np.ndarray
@@ -344,6 +352,100 @@ class RandomResponse:
     wall_time: float = 0.0
     _kernel: _Kernel | None = field(default=None, repr=False, compare=False)
     _nodes: tuple | None = field(default=None, repr=False, compare=False)
+
+    kind = "random_response"
+    index = "v"
+    plot_outputs = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2", "traction")
+    plot_prefix = "RMS of "
+
+    def table(self) -> dict:
+        """The RMS and lift-off columns per speed (see the class docstring)."""
+        P, rate = self.lift_off_probability_wheel, self.lift_off_rate
+        return {"v": np.asarray(self.speeds, dtype=float), **self.rms,
+                "lift_off_probability": self.lift_off_probability,
+                "lift_off_probability_rear": P[:, 0], "lift_off_probability_front": P[:, 1],
+                "lift_off_rate_rear": rate[:, 0], "lift_off_rate_front": rate[:, 1],
+                "wheel_load_correlation": self.wheel_load_correlation}
+
+    def to_dict(self) -> dict:
+        """A JSON-serialisable dict: the inputs (the road by its ``to_dict()``), every array,
+        the covariance and the quadrature nodes (so :meth:`psd` works after loading)."""
+        n, G = self._nodes
+        return {"kind": self.kind, "road": inputs_to_dict(self.road)["road"],
+                "params": self.params.to_dict(),
+                "task": {"alpha": self.task.alpha, "beta": self.task.beta,
+                         "v_f": self.task.v_f, "name": self.task.name},
+                "interaction": self.interaction, "elbow": self.elbow,
+                "spectrum": self.spectrum, "band": list(self.band), "names": list(self.names),
+                "units": dict(self.units), "n_points": self.n_points,
+                "wall_time": self.wall_time,
+                "arrays": {k: np.asarray(v).tolist() for k, v in self.table().items()},
+                "covariance": self.covariance.tolist(),
+                "mean_wheel_loads": self.mean_wheel_loads.tolist(),
+                "nodes": n.tolist(), "psd": G.tolist()}
+
+    @classmethod
+    def from_dict(cls, d, where: str = "the dict") -> "RandomResponse":
+        """The random response that :meth:`to_dict` gave ``d`` (the linear model linearised
+        again from the inputs; the arrays as saved).
+
+        d: the dict; where: what to name in error messages (the file).
+
+        Raises:
+            InputError: a field is missing or invalid (named in the message).
+        """
+        if not isinstance(cls._check_kind(d, where).get("arrays"), dict):
+            raise InputError(f"{where}: arrays are missing")
+        params, task = read_params_task(d, where)
+        road = inputs_from_dict({"road": d.get("road")}, where)["road"]
+        arr = {k: np.asarray(v, dtype=float) for k, v in d["arrays"].items()}
+        names = tuple(d.get("names", ()))
+        missing = [k for k in ("v", "lift_off_probability") + names if k not in arr]
+        if missing:
+            raise InputError(f"{where}: arrays lack {missing}")
+        interaction, elbow = bool(d.get("interaction", True)), _check_elbow(d.get("elbow", 1))
+        lp = params.replace(v=params.v, v_f=params.v)
+        lm = linearize(task, lp, interaction=interaction, elbow=elbow)
+        kern = _Kernel(lm.A, lm.B, *_with_traction(lm, lp)[1:3], params.a, params.b)
+        return cls(
+            speeds=arr["v"], road=road, band=tuple(d["band"]), spectrum=str(d["spectrum"]),
+            names=names, units=dict(d.get("units", {})),
+            rms={k: arr[k] for k in names + ("ee_error",)},
+            covariance=np.asarray(d["covariance"], dtype=float),
+            mean_wheel_loads=np.asarray(d["mean_wheel_loads"], dtype=float),
+            **_lift_off_fields(arr),
+            linear_model=lm, n_points=int(d.get("n_points", 0)), interaction=interaction,
+            elbow=elbow, task=task, params=params, wall_time=float(d.get("wall_time", 0.0)),
+            _kernel=kern, _nodes=(np.asarray(d["nodes"], dtype=float),
+                                  np.asarray(d["psd"], dtype=float)))
+
+    @classmethod
+    def _from_columns(cls, cols: dict, where: str, *, road=None, params: Params | None = None,
+                      task=None, interaction: bool = True, elbow: int = 1,
+                      spectrum: str = "continuous") -> "RandomResponse":
+        """The response of the CSV columns ``cols`` (RMS and lift-off columns), the inputs
+        given (a CSV holds no covariance: it is NaN; :meth:`psd` needs a JSON file)."""
+        params = params_or_default(params)
+        task = (example_task(1) if task is None else task).with_speed(params.v)
+        lp = params.replace(v=params.v, v_f=params.v)
+        lm = linearize(task, lp, interaction=interaction, elbow=elbow)
+        names = _with_traction(lm, lp)[0]
+        arr = {k: np.asarray(v, dtype=float) for k, v in cols.items()}
+        missing = [k for k in ("v", "lift_off_probability", "ee_error") + names
+                   if k not in arr]
+        if missing:
+            raise InputError(f"{where}: lacks the columns {missing}")
+        K = arr["v"].size
+        return cls(
+            speeds=arr["v"], road=road, band=tuple(getattr(road, "band", (math.nan,) * 2)),
+            spectrum=spectrum, names=names, units=dict(zip(names + ("ee_error",),
+                                                           _units(names + ("ee_error",)))),
+            rms={k: arr[k] for k in names + ("ee_error",)},
+            covariance=np.full((K, len(names), len(names)), np.nan),
+            mean_wheel_loads=np.asarray(lm.operating_point["wheel_loads"], dtype=float),
+            **_lift_off_fields(arr),
+            linear_model=lm, n_points=0, interaction=bool(interaction), elbow=int(elbow),
+            task=lm.task, params=params)
 
     def psd(self, name: str, speed: float):
         """One-sided PSD of output ``name`` at ``speed`` (one of ``speeds``) [m/s].
@@ -372,24 +474,29 @@ class RandomResponse:
         S = np.sum(np.abs(Y[:, rows]) ** 2, axis=1) * G / v
         return v * n, S
 
-    def plot(self, outputs=("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2", "f"),
-             axes=None, lift_off: bool = True):
-        """RMS of ``outputs`` against the travel speed v [m/s], one axis each (SI units: m,
-        rad, N m, N), and (``lift_off``) the probability that a wheel is unloaded on a
-        logarithmic axis. Returns the axes; draws without a display (Agg), shows nothing."""
-        outputs = (outputs,) if isinstance(outputs, str) else tuple(outputs)
-        unknown = [o for o in outputs if o not in self.rms]
-        if unknown or not outputs:
-            raise InputError(f"unknown outputs {unknown or list(outputs)}; valid: "
-                             f"{list(self.rms)}")
-        axes = _make_axes(axes, len(outputs) + bool(lift_off))
-        order = np.argsort(self.speeds)
-        v = self.speeds[order]
-        for ax, name in zip(axes, outputs):
-            ax.plot(v, self.rms[name][order], lw=1.5)
-            ax.set_ylabel(f"RMS {name} [{self.units[name]}]")
-            ax.grid(True, alpha=0.3)
+    def _default_label(self) -> str:
+        return ""
+
+    def plot(self, outputs=None, axes=None, lift_off: bool = True, **style):
+        """RMS of ``outputs`` against the travel speed v [m/s], one axis each (display units
+        of the registry: angles in degrees), and (``lift_off``) the probability that a wheel
+        is unloaded on a logarithmic axis. Returns the axes; draws without a display (Agg),
+        shows nothing.
+
+        Args:
+            outputs: names of :attr:`rms` (default y, psi, theta1, theta2, tau1, tau2, N1, N2,
+                traction).
+            axes: matplotlib Axes, one per output and one more with ``lift_off`` (default a
+                new figure).
+            lift_off: add the axis of the lift-off probabilities.
+            style: matplotlib line options.
+        """
+        if outputs is not None:
+            outputs = check_outputs(outputs, list(self.rms))
+        outputs, axes = self._plot_series(outputs, axes, int(bool(lift_off)), style)
         if lift_off:
+            order = np.argsort(self.speeds)
+            v = self.speeds[order]
             ax = axes[len(outputs)]
             P = self.lift_off_probability_wheel[order]
             floor = np.finfo(float).tiny
@@ -407,6 +514,27 @@ class RandomResponse:
         return axes
 
 
+def _lift_off_fields(arr: dict) -> dict:
+    """The lift-off fields of a :class:`RandomResponse` from its table's columns (private)."""
+    return {"wheel_load_correlation": arr["wheel_load_correlation"],
+            "lift_off_probability_wheel": np.column_stack([arr["lift_off_probability_rear"],
+                                                           arr["lift_off_probability_front"]]),
+            "lift_off_probability": arr["lift_off_probability"],
+            "lift_off_rate": np.column_stack([arr["lift_off_rate_rear"],
+                                              arr["lift_off_rate_front"]])}
+
+
+def _with_traction(lm: LinearModel, lp: Params):
+    """(names, C, D, units) of ``lm``'s outputs extended by the traction row "traction" [N]
+    (private)."""
+    names = tuple(lm.output_names)
+    Cf, Df = _traction_row(lm, MobileManipulator(lp))
+    names = names + ("traction",)
+    units = dict(zip(names, _units(names)))
+    units["ee_error"] = "m"
+    return names, np.vstack([lm.C, Cf]), np.vstack([lm.D, Df]), units
+
+
 # ------------------------------------------------------------------------------- function
 def random_response(speeds, task=None, road=None, params: Params | None = None,
                     interaction: bool = True, elbow: int = 1, n_points: int | None = None,
@@ -422,7 +550,7 @@ def random_response(speeds, task=None, road=None, params: Params | None = None,
 
     Frames and units: y, psi (vehicle heave and pitch) and the end-effector error in the world
     frame {S} (X forward, Y up); theta1, theta2 [rad]; tau1, tau2 [N m]; N1, N2 (wheel loads,
-    rear / front) and f (traction) [N]; every RMS is a standard deviation in SI units.
+    rear / front) and traction (f) [N]; every RMS is a standard deviation in SI units.
 
     Args:
         speeds: travel speeds v [m/s] (finite, > 0), any shape (flattened); v_f = v.
@@ -478,15 +606,7 @@ def random_response(speeds, task=None, road=None, params: Params | None = None,
             "point: a wheel carries no load before any road excitation, so the linear "
             "(two-wheel contact) model does not apply")
     # the traction row appended to the linear model's outputs
-    names = tuple(lm.output_names)
-    C, D = lm.C, lm.D
-    units = dict(zip(lm.output_names, lm.output_units))
-    if "f" not in names:
-        Cf, Df = _traction_row(lm, MobileManipulator(lp))
-        C, D = np.vstack([C, Cf]), np.vstack([D, Df])
-        names = names + ("f",)
-        units["f"] = "N"
-    units["ee_error"] = "m"
+    names, C, D, units = _with_traction(lm, lp)
     kern = _Kernel(lm.A, lm.B, C, D, params.a, params.b)
     if spectrum == "continuous":
         zeta = -lam.real / np.abs(lam)

@@ -28,6 +28,7 @@ from .._checks import as_scalar, params_or_default, positive_values
 from ..errors import InputError
 from ..linear import frequency_response, linearize
 from ..params import Params
+from ..results import ResultIO, read_params_task
 from ..simulate import simulate
 from ..tasks import StraightLine, example_task
 from .sweep import steady_window
@@ -36,7 +37,7 @@ __all__ = ["LiftOffMap", "lift_off_map"]
 
 
 @dataclass
-class LiftOffMap:
+class LiftOffMap(ResultIO):
     """The smallest road amplitude U0 [m] at which a wheel leaves the ground, per speed.
 
     Attributes:
@@ -50,6 +51,9 @@ class LiftOffMap:
         runs: number of time-domain runs (time method).
         wall_time: [s].
         status: per speed, "finished" or why there is no lift-off amplitude.
+
+    The table (:meth:`table`, :meth:`to_csv`, :meth:`to_pandas`): ``v`` [m/s], ``U0`` [m],
+    ``wheel``, ``status``.
     """
 
     speeds: np.ndarray
@@ -64,24 +68,74 @@ class LiftOffMap:
     wall_time: float = 0.0
     status: list = field(default_factory=list)
 
-    def plot(self, ax=None, **style):
-        """U0 [m] against v [m/s] on a log axis; returns the Axes.
+    kind = "lift_off_map"
+    index = "v"
+    plot_outputs = ("U0",)
+    plot_log = ("U0",)
 
-        ax: a matplotlib Axes to draw on (default a new figure); style: line options (label=
-        sets the legend).
+    def table(self) -> dict:
+        """``v`` [m/s], ``U0`` [m] (NaN where there is none), ``wheel``, ``status``."""
+        return {"v": np.asarray(self.speeds, dtype=float),
+                "U0": np.asarray(self.U0, dtype=float), "wheel": list(self.wheel),
+                "status": list(self.status)}
+
+    def to_dict(self) -> dict:
+        """A JSON-serialisable dict of the inputs and the table (NaN amplitudes as null)."""
+        return {"kind": self.kind, "speeds": self.speeds.tolist(),
+                "U0": [None if not math.isfinite(u) else float(u) for u in self.U0],
+                "wheel": list(self.wheel), "status": list(self.status),
+                "interaction": self.interaction, "method": self.method,
+                "params": self.params.to_dict(),
+                "task": {"alpha": self.task.alpha, "beta": self.task.beta,
+                         "v_f": self.task.v_f, "name": self.task.name},
+                "rel_tol": self.rel_tol, "runs": self.runs, "wall_time": self.wall_time,
+                "units": self.column_units()}
+
+    @classmethod
+    def from_dict(cls, d, where: str = "the dict") -> "LiftOffMap":
+        """The map that :meth:`to_dict` gave ``d``.
+
+        d: the dict; where: what to name in error messages (the file).
+
+        Raises:
+            InputError: a field is missing or invalid (named in the message).
         """
-        if ax is None:
-            import matplotlib.pyplot as plt
-            _, ax = plt.subplots(figsize=(7, 3.6))
-        label = style.pop("label", f"{self.method}, "
-                          f"{'with' if self.interaction else 'without'} interaction")
-        ok = np.isfinite(self.U0)
-        ax.semilogy(self.speeds[ok], self.U0[ok], label=label, **style)
-        ax.set_xlabel("travel speed v [m/s] (v_f = v)")
-        ax.set_ylabel("lift-off road amplitude U0 [m]")
-        ax.grid(True, which="both", alpha=0.3)
-        ax.legend(loc="best")
-        return ax
+        cls._check_kind(d, where)
+        params, task = read_params_task(d, where)
+        sp = np.asarray(d.get("speeds"), dtype=float)
+        U0 = np.array([math.nan if u is None else u for u in d.get("U0", [])], dtype=float)
+        if sp.ndim != 1 or U0.shape != sp.shape:
+            raise InputError(f"{where}: speeds and U0 must be lists of the same length")
+        return cls(sp, U0, list(d.get("wheel", [])), bool(d.get("interaction", True)),
+                   str(d.get("method", "linear")), params, task, rel_tol=d.get("rel_tol"),
+                   runs=int(d.get("runs", 0)), wall_time=float(d.get("wall_time", 0.0)),
+                   status=list(d.get("status", [])))
+
+    @classmethod
+    def _from_columns(cls, cols: dict, where: str, *, params: Params | None = None,
+                      task=None, interaction: bool = True,
+                      method: str = "linear") -> "LiftOffMap":
+        """The map of the CSV columns ``cols`` (v, U0, wheel, status), the inputs given."""
+        missing = [k for k in ("v", "U0", "wheel", "status") if k not in cols]
+        if missing:
+            raise InputError(f"{where}: lacks the columns {missing}")
+        return cls(np.asarray(cols["v"], dtype=float), np.asarray(cols["U0"], dtype=float),
+                   list(cols["wheel"]), bool(interaction), method, params_or_default(params),
+                   example_task(1) if task is None else task, status=list(cols["status"]))
+
+    def _default_label(self) -> str:
+        return f"{self.method}, {'with' if self.interaction else 'without'} interaction"
+
+    def plot(self, outputs=None, axes=None, **style):
+        """U0 [m] against v [m/s] on a log axis (speeds without a lift-off amplitude left
+        out); returns the axes.
+
+        Args:
+            outputs: ("U0",) (the default; the map's only quantity).
+            axes: one matplotlib Axes (default a new figure).
+            style: matplotlib line options (``label=`` sets the legend).
+        """
+        return super().plot(outputs, axes, **style)
 
 
 def _check(speeds, task, params):

@@ -187,7 +187,10 @@ def _check_grid(grid) -> dict[str, tuple]:
 
 
 def _canon_value(value):
-    """A JSON-safe canonical form of a keyword's value (for the spec hash)."""
+    """A JSON-safe canonical form of a keyword's value (for the spec hash): what defines it,
+    never its ``repr`` (which may hold a memory address, so that two identical specs would
+    hash differently and never resume). An object is hashed by its ``to_dict()``; one without
+    (a function controller, a user's force element) is refused with InputError."""
     if value is None or isinstance(value, (bool, str)):
         return value
     if isinstance(value, np.bool_):
@@ -202,7 +205,12 @@ def _canon_value(value):
         return {str(k): _canon_value(v) for k, v in value.items()}
     if callable(getattr(value, "to_dict", None)):
         return {"type": type(value).__name__, "value": _canon_value(value.to_dict())}
-    return {"type": type(value).__name__, "repr": repr(value)}
+    raise InputError(
+        f"{value!r} (a {type(value).__name__}) cannot be part of a study: the study's hash, "
+        "which lets a results file resume, needs what defines it and it has no to_dict(). Give "
+        "a built-in (pinmm.control.ComputedTorque or PDGravity, "
+        "pinmm.system.forces.SpringDamper) or give the object a to_dict() method returning "
+        "the JSON-safe values that define it")
 
 
 def _task_dict(task: StraightLine) -> dict:

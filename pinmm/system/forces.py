@@ -37,11 +37,11 @@ import numpy as np
 from .._checks import as_scalar, as_vector
 from ..errors import InputError, ParameterError
 from ..params import Params
-from ..road import HarmonicRoad, check_road
+from ..road import HarmonicRoad, check_road, road_from_dict
 
 __all__ = ["ForceElement", "VehiclePointForce", "SpringDamper", "WeightCompensation",
            "Traction", "ForceSet", "numerical_jacobians", "check_force_element",
-           "DEFLECTIONS"]
+           "force_from_dict", "DEFLECTIONS"]
 
 #: The spring deflection options: "small_angle" (y + x_body psi, the paper's) or "exact"
 #: (y + x_body sin psi, a potential force).
@@ -139,6 +139,9 @@ class SpringDamper(VehiclePointForce):
         name: a label.
     """
 
+    #: The ``"type"`` of :meth:`to_dict`.
+    kind = "spring_damper"
+
     def __init__(self, k: float, c: float, x_body: float, road, deflection: str = "small_angle",
                  preload: float = 0.0, name: str = "spring-damper"):
         self.k = _number(k, "k", "N/m", ">= 0")
@@ -214,7 +217,6 @@ class SpringDamper(VehiclePointForce):
         psi, dpsi = float(q[2]), float(qd[2])
         F = self.vertical_force(t, q[0], q[1], psi, qd[0], qd[1], dpsi)
         dF = self.state_jacobian(psi, dpsi)
-        U, dU = self.road_input(float(q[0]), float(qd[0]))
         # d(U, dU)/dx and d(dU)/d(dx): the road moves under the point as x advances
         X = np.array([float(q[0]) + self.x_body])
         slope = float(self.road.slope(X)[0])
@@ -238,6 +240,40 @@ class SpringDamper(VehiclePointForce):
         """The same spring-damper on another road."""
         return SpringDamper(self.k, self.c, self.x_body, road, self.deflection, self.preload,
                             self.name)
+
+    def _key(self) -> tuple:
+        return (self.k, self.c, self.x_body, self.road, self.deflection, self.preload,
+                self.name)
+
+    def __eq__(self, other) -> bool:
+        return type(other) is type(self) and other._key() == self._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
+
+    def to_dict(self) -> dict:
+        """A JSON-safe dict that :func:`force_from_dict` turns back into an equal element:
+        ``{"type": "spring_damper", "k" [N/m], "c" [N s/m], "x_body" [m], "road" (the road's
+        ``to_dict()``), "deflection", "preload" [N], "name"}``.
+
+        Raises:
+            InputError: the road has no ``to_dict()`` (a user's road object).
+        """
+        road_d = getattr(self.road, "to_dict", None)
+        if not callable(road_d):
+            raise InputError(f"{self!r} cannot be described by a dict: its road "
+                             f"{self.road!r} has no to_dict() (use a pinmm.road profile)")
+        return {"type": self.kind, "k": self.k, "c": self.c, "x_body": self.x_body,
+                "road": road_d(), "deflection": self.deflection, "preload": self.preload,
+                "name": self.name}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "SpringDamper":
+        """The element that :meth:`to_dict` describes (see :func:`force_from_dict`).
+
+        d: the dict of :meth:`to_dict` (SI units).
+        """
+        return force_from_dict(d)
 
     def __repr__(self) -> str:
         return (f"SpringDamper(k={self.k:g} N/m, c={self.c:g} N s/m, x_body={self.x_body:g} m, "
@@ -306,6 +342,35 @@ class Traction:
 
     def __repr__(self) -> str:
         return f"Traction(b={self.b:g} m)"
+
+
+#: Force elements :func:`force_from_dict` can rebuild, by their ``to_dict()["type"]``.
+FORCE_TYPES = {"spring_damper": SpringDamper}
+
+
+def force_from_dict(d) -> ForceElement:
+    """The force element that ``element.to_dict()`` describes
+    (``force_from_dict(e.to_dict()) == e`` for the built-ins of :data:`FORCE_TYPES`).
+
+    Args:
+        d: the dict, with ``"type"`` (a key of :data:`FORCE_TYPES`) and the element's
+            constructor arguments in SI units (a road as its ``to_dict()``).
+
+    Raises:
+        InputError: not a dict, an unknown ``"type"`` (the message lists the known ones), or
+            arguments the element refuses (ParameterError for an invalid number).
+    """
+    if not isinstance(d, dict) or d.get("type") not in FORCE_TYPES:
+        raise InputError(f"a force element dict needs a 'type' among {list(FORCE_TYPES)}, "
+                         f"got {d!r} (a user's element without a to_dict() cannot be rebuilt)")
+    args = {k: v for k, v in d.items() if k != "type"}
+    if isinstance(args.get("road"), dict):
+        args["road"] = road_from_dict(args["road"])
+    try:
+        return FORCE_TYPES[d["type"]](**args)
+    except TypeError as exc:
+        raise InputError(f"force element dict {d!r} has the wrong keys for type "
+                         f"{d['type']!r}: {exc}") from None
 
 
 def check_force_element(element):

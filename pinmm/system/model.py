@@ -296,7 +296,8 @@ class MobileManipulator:
 
     def forward_dynamics(self, q, qd, tau) -> np.ndarray:
         """qdd (5,) with M(q) qdd + h(q, qd) = tau (Pinocchio ABA); ``tau`` are generalized forces
-        [N, N, N m, N m, N m] (add :meth:`suspension_generalized_forces` to include springs)."""
+        [N, N, N m, N m, N m] (add :meth:`external_generalized_forces` to include the force
+        elements: the suspension and the user's)."""
         q, qd, tau = vectors5(q, qd, tau, ("q", "qd", "tau"))
         tau = tau.copy()
         tau[1] += self._weight
