@@ -24,7 +24,8 @@ It simulates Example 1 with an independent harness built only on the closed-form
       solve_ivp (DOP853, rtol 1e-10, atol 1e-12);
   (b) the paper's Section V scheme (0.01 s steps, arm rates and accelerations by finite
       differences of the inverse kinematics, iterated until the changes fall below
-      epsilon = 0.01), written like ``pinmm.simulate._run_paper`` but on the paper's equations.
+      epsilon = 0.01), written like ``pinmm.paper_scheme.run_paper`` but on the paper's
+      equations.
 
 Verification first: with the corrected equations, (a) must reproduce
 ``pinmm.simulate(..., method="exact")`` and (b) ``pinmm.simulate(..., method="paper")``

@@ -342,6 +342,13 @@ class SimulationResult(ResultIO):
     servo-constrained system [-] (None without interaction). Every array is also a signal of
     :data:`pinmm.signals.SIGNALS` (``result.signal("N1")``).
 
+    The work-energy balance energy - energy[0] = work holds (to the integration tolerance)
+    only with interaction. Without interaction the vehicle moves as it would alone: the arm's
+    reaction on it is not applied, so the work and energy are not those of one mechanical
+    system and they differ by construction (Examples 1 and 2 over 10 s: by 0.49 and 0.93 of
+    the energy change's range, 3.6 and 73 times the work's range, against below 1e-8 of the
+    work's range with interaction; the same holds under a controller without interaction).
+
     Contact (MODEL.md, "Wheel contact"): ``contact`` ("unilateral" or "bilateral"),
     ``in_contact`` (N, 2) bool, ``wheel_heights`` (N, 2) Z [m] in {S} (the road height in
     contact), ``contact_events`` [(t [s], "rear" | "front", "lift-off" | "touchdown")],
@@ -353,8 +360,8 @@ class SimulationResult(ResultIO):
     ``torque_limits`` [N m], ``tau_commanded`` (N, 2) before the limits [N m], ``saturated``
     (N, 2) bool, ``ee_error_line`` (N, 2) the end-effector error along and across the line
     (across = +90 deg from the direction of travel) [m], ``theta_d`` (N, 2) the desired joint
-    angles [rad], ``switches`` [(t [s], joint, "on" | "off")] of located limit switches; and
-    :meth:`tracking_error` (RMS and maximum over a steady window).
+    angles [rad], ``switches`` [(t [s], joint (1 or 2), "saturated" | "released")] of located
+    limit switches; and :meth:`tracking_error` (RMS and maximum over a steady window).
 
     Scalars: ``lift_off`` (first time [s] a wheel load is <= 0, or None), ``status``
     ("finished", "impasse", "left workspace", ...), ``message``, ``stop_time`` (the located

@@ -1,8 +1,8 @@
 """pinmm.linear: linearisation, modes and frequency response.
 
 * A, B, C, D against central finite differences (step 1e-6) of the exact nonlinear model
-  (:meth:`TrackingProblem.evaluate` with the road inputs imposed by a stub road), to 1e-6
-  normwise relative -- with and without interaction, both elbows.
+  (:meth:`pinmm.formulations.servo.ServoProblem.evaluate` with the road inputs imposed by a
+  stub road), to 1e-6 normwise relative -- with and without interaction, both elbows.
 * The static equilibrium solves the exact equations to ~1e-13 and balances the links' weight.
 * The linear model does not depend on the travel speed when v_f = v.
 * Vehicle alone: 1.592 Hz / 2.466 Hz and 0.477 / 0.740 m/s (the paper's values, Table I).
