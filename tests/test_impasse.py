@@ -128,5 +128,5 @@ def test_linearize_near_an_impasse_is_a_singularity_error():
     assert pinmm.modes(task).natural_frequencies.size == 2
     with pytest.raises(pinmm.SingularityError,
                        match=r"impasse of the servo-constrained system: det S / det M_vv = "
-                             r"0\.10\d <= impasse_tol = 0\.2 \(theta2 = 0\.30"):
-        pinmm.linearize(task, impasse_tol=0.2)
+                             r"0\.10\d <= min_inertia_ratio = 0\.2 \(theta2 = 0\.30"):
+        pinmm.linearize(task, min_inertia_ratio=0.2)

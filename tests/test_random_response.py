@@ -260,16 +260,22 @@ def test_result_fields_and_end_effector_demand():
     np.testing.assert_array_equal(other.rms["y"], rr.rms["y"])
 
 
-def test_plot_has_si_units():
+def test_plot_has_the_registry_labels_and_display_units():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+    from pinmm.signals import SIGNALS
     rr = random_response(np.linspace(0.1, 1.0, 12), road=ISO8608Road("D"))
     axes = rr.plot()
     labels = [ax.get_ylabel() for ax in axes]
-    assert labels[:3] == ["RMS y [m]", "RMS psi [rad]", "RMS theta1 [rad]"]
-    assert "RMS tau1 [N m]" in labels and "RMS N1 [N]" in labels and "RMS f [N]" in labels
+    sym = {n: SIGNALS[n].symbol for n in ("y", "psi", "theta1", "tau1", "traction")}
+    assert labels[:3] == [f"RMS of {sym['y']} [m]", f"RMS of {sym['psi']} [deg]",
+                          f"RMS of {sym['theta1']} [deg]"]
+    assert f"RMS of {sym['tau1']} [N m]" in labels and "RMS of traction f [N]" in labels
     assert axes[-1].get_xlabel().endswith("[m/s]")
     np.testing.assert_allclose(axes[0].lines[0].get_ydata(), rr.rms["y"])
+    np.testing.assert_allclose(axes[1].lines[0].get_ydata(),
+                               np.degrees(rr.rms["psi"]), rtol=1e-14)
+    assert SIGNALS["psi"].display_unit == "deg"
     plt.close("all")
 
 
