@@ -212,3 +212,91 @@ def params_or_default(params):
     if not isinstance(params, Params):
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
     return params
+
+
+# ------------------------------------------------------------------- sizes and sampling
+def _count_text(count: float) -> str:
+    """An integer count as digits below 1e6, else in %.4g form ('1e+09')."""
+    if math.isfinite(count) and abs(count) < 1e6 and float(count).is_integer():
+        return str(int(count))
+    return f"{count:.4g}"
+
+
+def _bytes_text(nbytes: float) -> str:
+    """A memory size with a decimal prefix: '14 GB', '320 MB', '12 kB'."""
+    for scale, unit in ((1e12, "TB"), (1e9, "GB"), (1e6, "MB"), (1e3, "kB")):
+        if nbytes >= scale:
+            return f"{nbytes / scale:.3g} {unit}"
+    return f"{nbytes:.3g} bytes"
+
+
+def check_size(count, limit, what: str, *, limit_name: str, cli: str | None = None,
+               subject: str = "this input", detail: str = "", bytes_each: float | None = None,
+               alternative: str = "") -> None:
+    """The one rule for every size a user can set (harmonics, samples, profile rows and bytes,
+    grid points, speeds, runs): refuse ``count`` items beyond ``limit`` BEFORE anything of that
+    size is allocated, with the estimate and the option that raises the limit.
+
+    Args:
+        count: the estimated number of items (a number, possibly huge or inf) [-].
+        limit: the largest number allowed [-] (an integer >= 1, or None: no limit).
+        what: what is counted, plural (e.g. ``"harmonics"``, ``"samples"``).
+        limit_name: the API keyword that raises the limit (e.g. ``"max_harmonics"``).
+        cli: how the command line raises it (e.g. ``"--max-samples N"``), or None.
+        subject: what would hold the items (e.g. ``"the ISO 8608 road"``).
+        detail: how the count was estimated (e.g. ``"t_end / dt = 10 / 1e-07 s"``), or "".
+        bytes_each: the estimated memory per item [bytes] (the message then gives the total),
+            or None.
+        alternative: another way out, appended to the advice (e.g. ``" or dt"``).
+
+    Raises:
+        InputError: ``count > limit``, or ``limit`` is not an integer >= 1 (naming
+            ``limit_name``).
+
+    >>> check_size(1e9, 100_000, "harmonics", limit_name="max_harmonics", bytes_each=200)
+    Traceback (most recent call last):
+    ...
+    pinmm.errors.InputError: this input would hold 1e+09 harmonics, about 200 GB, more than \
+the limit max_harmonics = 100000: raise max_harmonics if you mean it
+    """
+    if limit is None:
+        return
+    if isinstance(limit, bool) or not isinstance(limit, numbers.Integral) or limit < 1:
+        raise InputError(f"{limit_name} = {limit!r} is invalid: must be an integer >= 1")
+    try:
+        n = float(count)
+    except OverflowError:  # an int beyond floating point
+        n = math.inf
+    if n <= limit:
+        return
+    mem = f", about {_bytes_text(n * bytes_each)}" if bytes_each and math.isfinite(n) else ""
+    how = limit_name + (f" (command line: {cli})" if cli else "")
+    raise InputError(f"{subject} would hold {_count_text(n)} {what}"
+                     f"{f' ({detail})' if detail else ''}{mem}, more than the limit "
+                     f"{limit_name} = {limit}: raise {how}{alternative} if you mean it")
+
+
+def check_resolved(frequency: float, dt: float, what: str, fix: str) -> None:
+    """The one sampling rule: a motion at ``frequency`` [Hz] must lie at or below the
+    sampling's Nyquist frequency 1 / (2 dt) [Hz], else its response cannot be represented
+    (and an integrator would grind through it).
+
+    Args:
+        frequency: the highest frequency [Hz] the input excites, with how it was computed in
+            ``what``.
+        dt: the output sampling interval [s] (> 0).
+        what: how ``frequency`` arises, e.g. ``"the road excites the vehicle at f = v /
+            wavelength = 0.3 / 1e-09"`` (the message appends ``= <f> Hz``).
+        fix: the advice, e.g. ``"a longer wavelength"`` (appended after ``use dt <= ... s
+            or``).
+
+    Raises:
+        InputError: ``frequency > 1 / (2 dt)``, the message giving both and the largest dt.
+    """
+    nyquist = 0.5 / dt
+    if not frequency > nyquist:
+        return
+    dt_max = 0.5 / frequency
+    raise InputError(f"{what} = {frequency:.4g} Hz, above the sampling's Nyquist frequency "
+                     f"1 / (2 dt) = {nyquist:.4g} Hz: the response cannot be represented; use "
+                     f"dt <= {dt_max:.3g} s or {fix}")

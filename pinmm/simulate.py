@@ -14,7 +14,7 @@ import time
 
 import numpy as np
 
-from ._checks import as_scalar, as_vector
+from ._checks import as_scalar, as_vector, check_size
 from .errors import InputError, ReachError
 from .formulations.forward import assemble_run, result_fields, run_forward, start_run
 from .formulations.servo import ServoProblem, ServoState, Singular
@@ -22,6 +22,7 @@ from .integrate import IMPASSE_TOL, INTEGRATORS, integrate_servo, stop_reason
 from .paper_scheme import run_paper
 from .params import Params
 from .results import SimulationResult
+from .road import check_run
 from .system.contact import check_contact
 from .system.model import MobileManipulator
 from .tasks import StraightLine
@@ -66,24 +67,9 @@ def _check_count(value, name: str, minimum: int = 1) -> int:
 
 
 def _check_resolvable(model: MobileManipulator, task, dt: float, t_end: float) -> None:
-    """Refuse a road that excites the vehicle faster than the sampling can represent (its
-    response would be aliased, and the integrator would grind through it), and a profile that
-    does not cover the wheels' travel."""
-    p, road = model.params, model.road
-    wavelength = getattr(road, "wavelength", None)
-    if wavelength is not None and getattr(road, "U0", 1.0) != 0.0 and p.v > 0.0:
-        f_road = p.v / wavelength
-        nyquist = 0.5 / dt
-        if f_road > nyquist:
-            raise InputError(
-                f"the road excites the vehicle at f = v / wavelength = {p.v:g} / {wavelength:g} "
-                f"= {f_road:.4g} Hz, above the sampling's Nyquist frequency 1 / (2 dt) = "
-                f"{nyquist:.4g} Hz: the response cannot be represented (and the integrator would "
-                f"need > {2 * f_road * t_end:.3g} steps); use dt <= {0.5 / f_road:.3g} s or a "
-                "longer wavelength")
-    require = getattr(road, "require", None)
-    if callable(require):
-        require(-p.b, p.v * t_end + p.a - p.b)
+    """Refuse a road that excites the vehicle faster than the sampling can represent, and a
+    profile that does not cover the wheels' travel (:func:`pinmm.road.check_run`)."""
+    check_run(model.road, model.params, dt, t_end)
 
 
 def simulate(task, params: Params | None = None, t_end: float = 10.0, interaction: bool = True,
@@ -203,11 +189,10 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         raise InputError(f"t_end / dt = {t_end:g} / {dt:g} s overflows: the run would have "
                          f"more samples than floating point can count (max_samples = "
                          f"{max_samples})")
-    if not n_steps + 1 <= max_samples:
-        raise InputError(
-            f"the run would have {n_steps + 1:.4g} samples (t_end / dt = {t_end:g} / {dt:g} s), "
-            f"about {(n_steps + 1) * BYTES_PER_SAMPLE / 1e9:.3g} GB, more than max_samples = "
-            f"{max_samples}: raise max_samples (command line: --max-samples) or dt")
+    check_size(n_steps + 1, max_samples, "samples", limit_name="max_samples",
+               cli="--max-samples N", subject="the run",
+               detail=f"t_end / dt = {t_end:g} / {dt:g} s", bytes_each=BYTES_PER_SAMPLE,
+               alternative=" or dt")
     if model is None:
         model = MobileManipulator(params, deflection=deflection, road=road, forces=forces)
     elif model.params != params:

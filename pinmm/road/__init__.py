@@ -12,7 +12,7 @@ returning [m] and [m/m]). pinmm's own profiles derive from :class:`Road` (curvat
 - :func:`road_from_spec`: roads from the CLI's text form (e.g. ``"iso8608:C:seed=3"``).
 """
 
-from .base import Road, RoadSum, check_road
+from .base import Road, RoadSum, check_road, check_run
 from .harmonic import FlatRoad, HarmonicRoad, HarmonicSumRoad
 from .iso8608 import ISO8608_CLASSES, ISO8608_N0, ISO8608Road
 from .measured import MeasuredRoad
@@ -21,4 +21,4 @@ from .spec import ROAD_SPEC_HELP, ROAD_TYPES, road_from_dict, road_from_spec
 
 __all__ = ["Road", "RoadSum", "HarmonicRoad", "HarmonicSumRoad", "FlatRoad", "ISO8608Road",
            "ISO8608_CLASSES", "ISO8608_N0", "MeasuredRoad", "Bump", "Ramp", "road_from_spec",
-           "road_from_dict", "ROAD_SPEC_HELP", "ROAD_TYPES", "check_road"]
+           "road_from_dict", "ROAD_SPEC_HELP", "ROAD_TYPES", "check_road", "check_run"]

@@ -11,7 +11,13 @@ gives a 0-d value). :class:`Road` adds what pinmm's own profiles share:
   :func:`pinmm.road.road_from_dict` turns back into an equal road;
 - ``extent`` -> (X_min, X_max) [m] where the profile is defined ((-inf, inf) for unbounded
   profiles) and ``require(X_lo, X_hi)``, which raises :class:`pinmm.InputError` when the
-  profile does not cover [X_lo, X_hi] (a no-op for unbounded profiles).
+  profile does not cover [X_lo, X_hi] (a no-op for unbounded profiles);
+- ``excitation(v)`` -> the highest frequency [Hz] the profile excites at speed v [m/s], with
+  how it is computed and how to lower it (None for profiles without a shortest wavelength).
+
+:func:`check_run` is the road's side of a run's checks, before anything is computed: its
+highest frequency against the sampling (the one Nyquist rule, :func:`pinmm._checks.check_resolved`)
+and the wheels' travel against a bounded profile's extent.
 """
 
 from __future__ import annotations
@@ -21,10 +27,11 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._checks import check_resolved
 from ..errors import InputError, ParameterError
 from ._validate import fmt, positions
 
-__all__ = ["Road", "RoadSum", "check_road"]
+__all__ = ["Road", "RoadSum", "check_road", "check_run"]
 
 
 #: Relative slack [-] at the ends of a bounded profile: positions within EXTENT_SLACK
@@ -78,6 +85,17 @@ class Road:
                 f"the run needs the road over X = [{fmt(lo)}, {fmt(hi)}] m (a distance of "
                 f"{fmt(hi - lo)} m) but {self.describe()} covers X = [{fmt(a)}, {fmt(b)}] m "
                 f"(a distance of {fmt(b - a)} m)")
+
+    def excitation(self, v: float):
+        """The highest frequency [Hz] the profile excites at the speed ``v`` [m/s], as
+        (f [Hz], how it is computed, how to lower it), e.g. (1000.0, "v / wavelength = 0.3 /
+        0.0003", "a longer wavelength"); None for a profile without a shortest wavelength
+        (flat, measured, bumps and ramps).
+
+        Args:
+            v: the forward speed [m/s] (>= 0).
+        """
+        return None
 
     # -- description ---------------------------------------------------------------------
     def describe(self) -> str:
@@ -211,6 +229,16 @@ class RoadSum(Road):
         for p in self.parts:
             p.require(X_lo, X_hi)
 
+    def excitation(self, v: float):
+        """The highest of the parts' :meth:`Road.excitation` at the speed ``v`` [m/s] (None
+        when no part has one).
+
+        Args:
+            v: the forward speed [m/s] (>= 0).
+        """
+        found = [e for e in (p.excitation(v) for p in self.parts) if e is not None]
+        return max(found, key=lambda e: e[0]) if found else None
+
     def describe(self) -> str:
         """The parts' descriptions joined by ' + '."""
         return " + ".join(f"({p.describe()})" for p in self.parts)
@@ -247,3 +275,56 @@ def check_road(road):
         raise ParameterError(f"road {road!r} must return one finite height and slope per X, got "
                              f"{vals.tolist()} for X = {X.tolist()} m")
     return road
+
+
+def check_run(road, params, dt: float, t_end: float) -> None:
+    """Refuse, before anything is computed, a run that ``road`` cannot carry: a profile that
+    excites the vehicle above the sampling's Nyquist frequency (its response would be aliased,
+    and the integrator would grind through it), or a bounded profile that does not cover the
+    wheels' travel (the rear wheel starts at X = -b, the front wheel ends at X = v t_end +
+    a - b).
+
+    Args:
+        road: the run's road (a :class:`Road`, or any object with ``height``/``slope``; one
+            with a ``wavelength`` [m] and ``U0`` [m] is taken as harmonic).
+        params: the run's :class:`pinmm.Params` (v [m/s], a, b [m]).
+        dt: the output sampling interval [s].
+        t_end: the duration [s].
+
+    Raises:
+        InputError: the frequency, the Nyquist frequency and the largest dt; or which wheel
+            leaves the profile, where and when.
+    """
+    v = params.v
+    if isinstance(road, Road):
+        exc = road.excitation(v) if v > 0 else None
+    else:  # a user's road: harmonic when it says so
+        wavelength = getattr(road, "wavelength", None)
+        exc = None if wavelength is None or getattr(road, "U0", 1.0) == 0.0 or not v > 0 \
+            else (v / wavelength, f"v / wavelength = {v:g} / {wavelength:g}",
+                  "a longer wavelength")
+    if exc is not None:
+        f, how, fix = exc
+        check_resolved(f, dt, f"the road excites the vehicle at f = {how}", fix)
+    lo, hi = -params.b, v * t_end + params.a - params.b
+    if not isinstance(road, Road):
+        require = getattr(road, "require", None)
+        if callable(require):
+            require(lo, hi)
+        return
+    a, b = road.extent
+    slack = EXTENT_SLACK * max(1.0, abs(a) if math.isfinite(a) else 0.0,
+                               abs(b) if math.isfinite(b) else 0.0)
+    if lo < a - slack:
+        raise InputError(
+            f"the rear wheel starts at X = -b = {fmt(lo)} m (the vehicle's CoM starts at X = 0 "
+            f"and the rear axle is b = {fmt(params.b)} m behind it), before the start of "
+            f"{road.describe()} at X = {fmt(a)} m: begin the profile at X <= {fmt(lo)} m (e.g. "
+            f"shift its positions by {fmt(lo - a)} m)")
+    if hi > b + slack:
+        t_max = (b - params.a + params.b) / v if v > 0 else math.nan
+        raise InputError(
+            f"the front wheel reaches X = v t_end + a - b = {fmt(hi)} m at t_end = "
+            f"{fmt(t_end)} s, beyond the end of {road.describe()} at X = {fmt(b)} m: "
+            + (f"shorten t_end to <= {fmt(t_max)} s or " if t_max > 0 else "")
+            + "lengthen the profile")

@@ -66,6 +66,17 @@ class HarmonicRoad(Road):
         k = self.wavenumber
         return -self.U0 * k * k * np.sin(k * positions(X) + self.phase)
 
+    def excitation(self, v: float):
+        """(v / wavelength [Hz], how, advice) at the speed ``v`` [m/s]; None when U0 = 0 m.
+
+        Args:
+            v: the forward speed [m/s] (>= 0).
+        """
+        if self.U0 == 0.0:
+            return None
+        return (v / self.wavelength, f"v / wavelength = {v:g} / {self.wavelength:g}",
+                "a longer wavelength")
+
     def describe(self) -> str:
         """E.g. 'harmonic road U0 = 0.03 m, wavelength = 0.3 m, phase = 0 rad'."""
         return (f"harmonic road U0 = {fmt(self.U0)} m, wavelength = {fmt(self.wavelength)} m, "
@@ -134,6 +145,20 @@ class HarmonicSumRoad(Road):
         """d^2U/dX^2 [1/m] at X [m]."""
         A, k, arg = self._terms(X)
         return -np.sum(A * k * k * np.sin(arg), axis=-1)
+
+    def excitation(self, v: float):
+        """(v / L_min [Hz], how, advice) at the speed ``v`` [m/s], L_min the shortest
+        wavelength [m] of a harmonic with a non-zero amplitude; None when there is none.
+
+        Args:
+            v: the forward speed [m/s] (>= 0).
+        """
+        waves = [L for A, L in zip(self.amplitudes, self.wavelengths) if A != 0.0]
+        if not waves:
+            return None
+        L = min(waves)
+        return (v / L, f"v / (shortest wavelength) = {v:g} / {L:g}",
+                "longer wavelengths")
 
     def describe(self) -> str:
         """E.g. 'sum of 3 harmonics, wavelengths 0.3-2 m, |amplitudes| <= 0.02 m'."""

@@ -34,15 +34,16 @@ integer): keep runs shorter than 1/dn or raise ``n_harmonics``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
+from .._checks import check_size
 from ..errors import InputError, ParameterError
 from ._validate import fmt, integer, positions, positive
 from .base import Road
 
-__all__ = ["ISO8608Road", "ISO8608_CLASSES", "ISO8608_N0"]
+__all__ = ["ISO8608Road", "ISO8608_CLASSES", "ISO8608_N0", "MAX_HARMONICS"]
 
 #: Reference spatial frequency n0 [cycles/m] of ISO 8608.
 ISO8608_N0 = 0.1
@@ -53,6 +54,11 @@ ISO8608_CLASSES = {c: v * 1e-6 for c, v in zip("ABCDEFGH", (16.0, 64.0, 256.0, 1
 
 #: Default number of harmonics: dn = 0.005 cycles/m over the default band.
 DEFAULT_N_HARMONICS = 2000
+#: Default limit on ``n_harmonics`` (``max_harmonics``): more must be asked for explicitly.
+MAX_HARMONICS = 100_000
+#: Peak memory per harmonic while a road is built (its arrays and the factorised
+#: coefficients, measured with tracemalloc) [bytes].
+BYTES_PER_HARMONIC = 180
 
 # complex exponentials per chunk of a vectorised evaluation (~32 MB of work arrays)
 _CHUNK_ELEMENTS = 2_000_000
@@ -122,6 +128,9 @@ class ISO8608Road(Road):
         n_harmonics: number N of harmonics (int >= 1), default 2000.
         Gd0: G_d(n0) [m^3] (> 0, finite) for a roughness between classes; then
             ``road_class`` is stored as None.
+        max_harmonics: refuse more than this many harmonics before any is allocated (default
+            :data:`MAX_HARMONICS`; the message gives the memory estimate). Not part of the
+            road's identity (equality, hash); ``to_dict`` keeps it when it is not the default.
 
     Attributes (besides the arguments): ``Gd_n0`` [m^3], ``band`` (n_min, n_max)
     [cycles/m], ``dn`` [cycles/m], ``frequencies`` n_k [cycles/m], ``amplitudes``
@@ -139,6 +148,7 @@ class ISO8608Road(Road):
     n_max: float = 10.0
     n_harmonics: int = DEFAULT_N_HARMONICS
     Gd0: float | None = None
+    max_harmonics: int = field(default=MAX_HARMONICS, compare=False, repr=False)
 
     kind = "iso8608"
 
@@ -164,6 +174,10 @@ class ISO8608Road(Road):
         if not n_min < n_max:
             raise ParameterError(f"n_min = {n_min!r} must be < n_max = {n_max!r} [cycles/m]")
         N = integer("n_harmonics", self.n_harmonics, 1)
+        check_size(N, integer("max_harmonics", self.max_harmonics, 1), "harmonics",
+                   limit_name="max_harmonics", cli="iso8608:...:max_harmonics=N",
+                   subject="the ISO 8608 road", detail=f"n_harmonics = {N}",
+                   bytes_each=BYTES_PER_HARMONIC)
         gd0_field = None if self.Gd0 is None else gd0
         for name, val in (("road_class", cls), ("seed", seed), ("n_min", n_min),
                           ("n_max", n_max), ("n_harmonics", N), ("Gd0", gd0_field)):
@@ -181,7 +195,7 @@ class ISO8608Road(Road):
     def __reduce__(self):
         # pickle the arguments only; the arrays are rebuilt (same seed, same numbers)
         return (type(self), (self.road_class, self.seed, self.n_min, self.n_max,
-                             self.n_harmonics, self.Gd0))
+                             self.n_harmonics, self.Gd0, self.max_harmonics))
 
     # -- spectrum ------------------------------------------------------------------------
     @property
@@ -287,6 +301,15 @@ class ISO8608Road(Road):
         h, s = self._eval(X, ("h", "s"))
         return h, s
 
+    def excitation(self, v: float):
+        """(v n_max [Hz], how, advice) at the speed ``v`` [m/s]: the band's upper edge.
+
+        Args:
+            v: the forward speed [m/s] (>= 0).
+        """
+        return (v * self.n_max, f"v n_max = {v:g} m/s x {self.n_max:g} cycles/m",
+                "a lower n_max (iso8608:...:n_max=<cycles/m>)")
+
     def describe(self) -> str:
         """E.g. 'ISO 8608 class C road (G_d(0.1 cycles/m) = 0.000256 m^3, w = 2), band
         0.05-10 cycles/m, 2000 harmonics, seed 0, rms 0.00714 m'."""
@@ -296,7 +319,11 @@ class ISO8608Road(Road):
                 f"{self.n_harmonics} harmonics, seed {self.seed}, rms {fmt(self.rms)} m")
 
     def to_dict(self) -> dict:
-        """{"type": "iso8608", "road_class", "seed", "n_min", "n_max", "n_harmonics", "Gd0"}."""
-        return {"type": self.kind, "road_class": self.road_class, "seed": self.seed,
-                "n_min": self.n_min, "n_max": self.n_max, "n_harmonics": self.n_harmonics,
-                "Gd0": self.Gd0}
+        """{"type": "iso8608", "road_class", "seed", "n_min", "n_max", "n_harmonics", "Gd0"}
+        (and "max_harmonics" when it is not the default)."""
+        d = {"type": self.kind, "road_class": self.road_class, "seed": self.seed,
+             "n_min": self.n_min, "n_max": self.n_max, "n_harmonics": self.n_harmonics,
+             "Gd0": self.Gd0}
+        if self.max_harmonics != MAX_HARMONICS:
+            d["max_harmonics"] = self.max_harmonics
+        return d

@@ -8,27 +8,40 @@ spline would force U'' = 0 at both ends, biasing the ends of a real profile). Po
 CSV format (:meth:`MeasuredRoad.from_csv`): one sample per line, two numbers ``X,U`` in metres
 (X horizontal in {S}, U the ground height), separated by a comma (spaces or tabs also work);
 an optional first header line that is not two numbers (e.g. ``X [m],U [m]``), blank lines and
-lines starting with ``#`` are skipped. X must be strictly increasing.
+lines starting with ``#`` are skipped. X must be strictly increasing. A file larger than
+``max_bytes`` (default :data:`MAX_PROFILE_BYTES`) or of more than ``max_samples`` samples
+(default :data:`MAX_PROFILE_SAMPLES`) is refused before it is read or parsed further (on the
+command line: ``csv:<path>:max_bytes=N:max_samples=N``).
 """
 
 from __future__ import annotations
 
+import io
 import os
 import re
+import stat
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from .._checks import check_size
 from ..errors import InputError, OutputError, ParameterError
 from ._validate import fmt, positions
 from .base import EXTENT_SLACK, Road
 
-__all__ = ["MeasuredRoad", "MIN_SAMPLES"]
+__all__ = ["MeasuredRoad", "MIN_SAMPLES", "MAX_PROFILE_BYTES", "MAX_PROFILE_SAMPLES"]
 
 #: Fewest samples a measured profile may have (a not-a-knot cubic spline needs 4).
 MIN_SAMPLES = 4
+#: Default limit on the size of a profile file (``max_bytes`` of :meth:`MeasuredRoad.from_csv`)
+#: [bytes].
+MAX_PROFILE_BYTES = 100_000_000
+#: Default limit on the samples of a profile file (``max_samples``).
+MAX_PROFILE_SAMPLES = 1_000_000
+#: Peak memory per sample while a profile is parsed and its spline built [bytes].
+BYTES_PER_PROFILE_SAMPLE = 300
 
 _SEP = re.compile(r"[,;\s]+")
 
@@ -85,24 +98,33 @@ class MeasuredRoad(Road):
         return (type(self), (self.X, self.U))
 
     @classmethod
-    def from_csv(cls, path) -> "MeasuredRoad":
+    def from_csv(cls, path, max_bytes: int = MAX_PROFILE_BYTES,
+                 max_samples: int = MAX_PROFILE_SAMPLES) -> "MeasuredRoad":
         """Read a profile from a CSV file of ``X,U`` lines [m] (format in the module
-        docstring). Raises InputError for a missing/unreadable file or a malformed line
-        (naming the path and line number), ParameterError for bad samples."""
+        docstring).
+
+        Args:
+            path: the CSV file (str or os.PathLike).
+            max_bytes: refuse a file larger than this [bytes] before reading it (a device or
+                pipe is read up to this size, then refused).
+            max_samples: refuse a profile of more samples than this, as soon as the parsing
+                reaches it.
+
+        Raises:
+            InputError: a missing/unreadable file, a file over the limits (with its size and
+                the option that raises the limit), a malformed line (naming the path and
+                line number).
+            ParameterError: bad samples.
+        """
         try:
             p = Path(os.fspath(path))
         except TypeError:
             raise InputError(f"path = {path!r} is invalid: must be a str or os.PathLike") \
                 from None
-        try:
-            text = p.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise InputError(f"road profile file {str(p)!r} does not exist") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise InputError(f"cannot read the road profile file {str(p)!r}: {exc}") from None
+        text = _read_text(p, max_bytes)
         X, U = [], []
         first = True
-        for lineno, line in enumerate(text.splitlines(), start=1):
+        for lineno, line in enumerate(io.StringIO(text), start=1):
             s = line.strip()
             if not s or s.startswith("#"):
                 continue
@@ -120,6 +142,12 @@ class MeasuredRoad(Road):
             first = False
             X.append(x)
             U.append(u)
+            if len(X) > max_samples:
+                check_size(len(X), max_samples, "samples", limit_name="max_samples",
+                           cli="csv:<path>:max_samples=N",
+                           subject=f"the road profile file {str(p)!r}",
+                           detail=f"at least, by line {lineno}",
+                           bytes_each=BYTES_PER_PROFILE_SAMPLE)
         if not X:
             raise InputError(f"{str(p)!r} holds no samples: expected lines of two numbers "
                              f"'X,U' [m]")
@@ -194,6 +222,39 @@ class MeasuredRoad(Road):
     def to_dict(self) -> dict:
         """{"type": "measured", "X": [m], "U": [m]} (all the samples)."""
         return {"type": self.kind, "X": list(self.X), "U": list(self.U)}
+
+
+def _read_text(p: Path, max_bytes: int) -> str:
+    """The UTF-8 text of the file ``p``, refused before it is read when it is larger than
+    ``max_bytes`` (a device or pipe, whose size is unknown, is read up to the limit)."""
+    what = f"the road profile file {str(p)!r}"
+
+    def refuse(size: float, detail: str = "") -> None:
+        check_size(size, max_bytes, "bytes", limit_name="max_bytes",
+                   cli="csv:<path>:max_bytes=N", subject=what, detail=detail)
+
+    refuse(0)  # checks max_bytes itself
+    try:
+        with p.open("rb") as fh:
+            st = os.fstat(fh.fileno())
+            if stat.S_ISDIR(st.st_mode):
+                raise InputError(f"{what} is a folder, not a file")
+            if stat.S_ISREG(st.st_mode):
+                refuse(st.st_size)
+            data = fh.read(max_bytes + 1)
+    except FileNotFoundError:
+        raise InputError(f"road profile file {str(p)!r} does not exist") from None
+    except IsADirectoryError:
+        raise InputError(f"{what} is a folder, not a file") from None
+    except OSError as exc:
+        raise InputError(f"cannot read {what}: {exc.strerror or exc}") from None
+    if len(data) > max_bytes:
+        refuse(len(data), "at least: it is not a regular file, read up to the limit")
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(f"cannot read {what}: it is not UTF-8 text (byte {exc.start})") \
+            from None
 
 
 def _samples(name: str, values) -> np.ndarray:

@@ -6,15 +6,17 @@ by ``:``-separated ``key=value`` options::
     flat
     harmonic:U0=0.03:wavelength=0.3[:phase=0]            U0, wavelength [m], phase [rad]
     iso8608[:<class A-H>][:seed=0][:n_min=0.05][:n_max=10][:n_harmonics=2000]
+            [:max_harmonics=100000]                       (the limit on n_harmonics)
     iso8608:Gd0=1e-4[:seed=..][...]                       Gd0 [m^3] instead of a class
     bump:height=0.05:length=0.5[:at=0]                    half-cosine bump [m]
     ramp:height=0.05:length=0.5[:at=0]                    smooth step [m]
-    csv:<path>                                            measured profile (X,U lines [m])
+    csv:<path>[:max_bytes=N][:max_samples=N]              measured profile (X,U lines [m])
 
 e.g. ``"harmonic:U0=0.03:wavelength=0.3+bump:height=0.05:length=0.5:at=2"``. Whitespace around
 ``+`` is ignored. ``+`` separates parts only where the text after it starts with a kind name
 (so ``1e+3`` and most paths containing ``+`` are safe); everything after ``csv:`` up to such a
-``+`` is the path.
+``+`` is the path, less trailing ``:max_bytes=N`` / ``:max_samples=N`` options (the limits of
+:meth:`pinmm.road.MeasuredRoad.from_csv`).
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ _SPEC_KEYS = {
                  "phase": (_FLOAT, False, "rad")},
     "iso8608": {"seed": (_INT, False, ""), "n_min": (_FLOAT, False, "cycles/m"),
                 "n_max": (_FLOAT, False, "cycles/m"), "n_harmonics": (_INT, False, ""),
-                "Gd0": (_FLOAT, False, "m^3")},
+                "Gd0": (_FLOAT, False, "m^3"), "max_harmonics": (_INT, False, "")},
     "bump": {"height": (_FLOAT, True, "m"), "length": (_FLOAT, True, "m"),
              "at": (_FLOAT, False, "m")},
     "ramp": {"height": (_FLOAT, True, "m"), "length": (_FLOAT, True, "m"),
@@ -56,13 +58,15 @@ _KINDS = tuple(_SPEC_KEYS)
 ROAD_SPEC_HELP = (
     "road profile: 'flat', 'harmonic:U0=<m>:wavelength=<m>[:phase=<rad>]', "
     "'iso8608[:<class A-H>][:seed=<int>][:n_min=<cycles/m>][:n_max=<cycles/m>]"
-    "[:n_harmonics=<int>]' or 'iso8608:Gd0=<m^3>[:...]', "
+    "[:n_harmonics=<int>][:max_harmonics=<int>]' or 'iso8608:Gd0=<m^3>[:...]', "
     "'bump:height=<m>:length=<m>[:at=<m>]', 'ramp:height=<m>:length=<m>[:at=<m>]', "
-    "'csv:<path>' (lines 'X,U' in m); join parts with '+' to add them, e.g. "
+    "'csv:<path>[:max_bytes=<int>][:max_samples=<int>]' (lines 'X,U' in m); join parts with '+' to add them, e.g. "
     "'harmonic:U0=0.03:wavelength=0.3+bump:height=0.05:length=0.5:at=2'")
 
 # a '+' that separates parts: followed by a kind name (then ':', '+' or the end), by another
 # '+' or by the end (the last two make an empty part, which is refused)
+# a trailing limit of a csv part: ':max_bytes=N' or ':max_samples=N'
+_CSV_LIMIT = re.compile(r":\s*(max_bytes|max_samples)\s*=\s*(\d+)\s*$")
 _SPLIT = re.compile(r"\+(?=\s*(?:(?:" + "|".join(_KINDS) + r")\s*(?::|\+|$)|\+|$))")
 
 
@@ -72,7 +76,7 @@ def _allowed(kind: str) -> str:
         return ("an optional class (one of " + ", ".join(ISO8608_CLASSES) + ") and keys "
                 + ", ".join(_key_help(k, t, u) for k, (t, _, u) in keys.items()))
     if kind == "csv":
-        return "a path: csv:<path>"
+        return "a path: csv:<path>[:max_bytes=<int>][:max_samples=<int>]"
     if not keys:
         return "no options"
     return "keys " + ", ".join(_key_help(k, t, u) + ("" if req else " (optional)")
@@ -112,11 +116,17 @@ def _part(part: str, text: str) -> Road:
         raise InputError(f"{where}: unknown road kind {kind!r}; allowed kinds: "
                          f"{', '.join(_KINDS)} ({ROAD_SPEC_HELP})")
     if kind == "csv":
-        path = rest.strip()
+        path, limits = rest.strip(), {}
+        while (m := _CSV_LIMIT.search(path)) is not None:
+            key = m.group(1)
+            if key in limits:
+                raise InputError(f"{where}: key {key!r} given twice")
+            limits[key] = int(m.group(2))
+            path = path[:m.start()].rstrip()
         if not path:
             raise InputError(f"{where}: the csv road needs a path: csv:<path>")
         try:
-            return MeasuredRoad.from_csv(path)
+            return MeasuredRoad.from_csv(path, **limits)
         except PinmmError as exc:
             raise InputError(f"{where}: {exc}") from None
     keys = _SPEC_KEYS[kind]
