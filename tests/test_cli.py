@@ -149,7 +149,8 @@ def test_too_many_speeds_are_refused_before_allocating(capsys):
 
 def test_max_speeds_raises_the_limit(capsys):
     assert main(["sweep", "--method", "linear", "--speeds", "3", "--max-speeds", "2"]) == 2
-    assert "limit of 2 speeds" in _one_clean_line(capsys.readouterr().err)
+    assert "3 speeds (--speeds 3), more than the limit --max-speeds = 2" in \
+        _one_clean_line(capsys.readouterr().err)
     assert main(["sweep", "--method", "linear", "--speeds", "3", "--max-speeds", "3"]) == 0
 
 
@@ -372,7 +373,11 @@ def test_simulate_road_and_contact_options(tmp_path, capsys):
     # a profile too short for the run: one line naming the distances
     assert main(["simulate", "--t-end", "5", "--road", f"csv:{path}"]) == 2
     err = capsys.readouterr().err
-    assert "needs the road over X = [-0.4, 2.1] m" in err and len(err.strip().splitlines()) == 1
+    # the front wheel reaches v t_end + a - b = 0.3 x 5 + 1 - 0.4 = 2.1 m at t_end = 5 s;
+    # the profile ends at X = 2 m, reached at t = (2 - 0.6) / 0.3 = 4.667 s
+    assert "front wheel reaches X = v t_end + a - b = 2.1 m at t_end = 5 s" in err
+    assert "at X = 2 m: shorten t_end to <= 4.66667 s" in err
+    assert len(err.strip().splitlines()) == 1
 
 
 def test_contact_violation_is_said_first_and_exits_0(capsys):

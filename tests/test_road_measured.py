@@ -150,3 +150,18 @@ def test_random_profiles(U, x0, step):
     h = 1e-6 * step
     fd = (r.height(x + h) - r.height(x - h)) / (2 * h)
     assert np.max(np.abs(fd - r.slope(x))) <= 1e-6 * (np.max(np.abs(r.slope(x))) + 1e-3)
+
+
+def test_a_profile_starting_at_the_cog_names_the_rear_wheel():
+    """A profile measured from X = 0 is refused because the rear wheel starts at X = -b (it
+    used to be refused by comparing distances)."""
+    import pinmm
+    X = np.linspace(0.0, 5.0, 51)
+    road = MeasuredRoad(X, 0.01 * np.sin(X))
+    p = pinmm.Params()  # b = 0.4 m
+    with pytest.raises(InputError, match=r"rear wheel starts at X = -b = -0.4 m .* at X = 0 m: "
+                                         r"begin the profile at X <= -0.4 m"):
+        pinmm.simulate(pinmm.example_task(1), p, t_end=1.0, road=road, progress=False)
+    shifted = MeasuredRoad(X - p.b, 0.01 * np.sin(X))
+    r = pinmm.simulate(pinmm.example_task(1), p, t_end=1.0, road=shifted, progress=False)
+    assert r.finished and r.t[-1] == 1.0

@@ -480,3 +480,21 @@ def test_resume_after_a_cut_anywhere_gives_the_same_table(tmp_path):
                                             parquet=False), full)
         pd.testing.assert_frame_equal(read_study(path)[0], full)
         assert s.last_run.resumed + s.last_run.computed == 3
+
+
+def test_range_values_are_written_as_given():
+    """A range's values are the shortest decimals within 4 ulp of the evenly spaced ones:
+    np.linspace(0.1, 1.0, 10)[6] is 0.7000000000000001, the grid holds 0.7."""
+    s = pinmm.Study(pinmm.example_task(1), grid={"v": {"start": 0.1, "stop": 1.0, "num": 10},
+                                                 "k1": {"start": 1.0, "stop": 1e3, "num": 4,
+                                                        "log": True}}, t_end=4.0, window=1.0)
+    assert np.linspace(0.1, 1.0, 10)[6] == 0.7000000000000001
+    assert s.grid["v"] == tuple(round(0.1 * i, 1) for i in range(1, 11))
+    assert [repr(v) for v in s.grid["v"]][6] == "0.7"
+    assert s.grid["k1"] == (1.0, 10.0, 100.0, 1000.0)
+    # within 4 ulp of the spaced values; a value without a short form is kept
+    for a, b in zip(s.grid["v"], np.linspace(0.1, 1.0, 10)):
+        assert abs(a - b) <= 4 * math.ulp(b)
+    third = pinmm.Study(pinmm.example_task(1), grid={"c1": {"start": 0.0, "stop": 1.0,
+                                                            "num": 4}}, t_end=4.0, window=1.0)
+    assert third.grid["c1"][1] == 1 / 3

@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 
-from .._checks import output_path
+from .._checks import check_size, output_path
 from ..errors import InputError
 from ..results import SWEEP_QUANTITIES
 from ..studies import sweep
@@ -80,9 +80,8 @@ def cli_sweep(args) -> int:
     Args:
         args: the parsed arguments (argparse.Namespace) of ``pinmm sweep``.
     """
-    if args.speeds > args.max_speeds:
-        raise InputError(f"--speeds {args.speeds} is more than the limit of {args.max_speeds} "
-                         "speeds; raise the limit with --max-speeds N if you mean it")
+    check_size(args.speeds, args.max_speeds, "speeds", limit_name="--max-speeds",
+               subject="the sweep", detail=f"--speeds {args.speeds}")
     if args.v_min > args.v_max:
         raise InputError(f"--v-min {args.v_min:g} m/s is above --v-max {args.v_max:g} m/s")
     js = check_output_option(args.json, "--json", "JSON file")

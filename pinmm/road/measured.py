@@ -238,14 +238,14 @@ def _read_text(p: Path, max_bytes: int) -> str:
         with p.open("rb") as fh:
             st = os.fstat(fh.fileno())
             if stat.S_ISDIR(st.st_mode):
-                raise InputError(f"{what} is a folder, not a file")
+                raise InputError(f"cannot read {what}: it is a folder, not a file")
             if stat.S_ISREG(st.st_mode):
                 refuse(st.st_size)
             data = fh.read(max_bytes + 1)
     except FileNotFoundError:
         raise InputError(f"road profile file {str(p)!r} does not exist") from None
     except IsADirectoryError:
-        raise InputError(f"{what} is a folder, not a file") from None
+        raise InputError(f"cannot read {what}: it is a folder, not a file") from None
     except OSError as exc:
         raise InputError(f"cannot read {what}: {exc.strerror or exc}") from None
     if len(data) > max_bytes:

@@ -16,7 +16,9 @@ Grid keys:
 - ``elbow`` (+1, -1) and ``interaction`` (true, false): passed to :func:`pinmm.simulate`.
 
 Grid values: a list of values, or a range ``{"start": a, "stop": b, "num": n}`` (n evenly
-spaced values from a to b inclusive; ``"log": true`` for geometric spacing).
+spaced values from a to b inclusive; ``"log": true`` for geometric spacing). A range's values
+are the shortest decimals within 4 ulp of the evenly spaced ones (``0.7``, not
+``0.7000000000000001``), and ``num`` is refused beyond ``max_runs`` before any value is made.
 
 Window (the last ``window`` seconds of each run, over which the statistics are taken): by
 default, for the harmonic road (the default road, or any road with a ``wavelength``), the
@@ -38,10 +40,11 @@ from importlib import metadata
 
 import numpy as np
 
+from .._checks import check_size
 from ..errors import InputError, ParameterError, PinmmError
 from ..params import Params
 from ..road import road_from_dict, road_from_spec
-from ..simulate import MAX_SAMPLES, simulate
+from ..simulate import BYTES_PER_SAMPLE, MAX_SAMPLES, simulate
 from ..tasks import StraightLine, example_task
 from .outputs import Output, parse_outputs
 from .sweep import steady_window
@@ -53,6 +56,8 @@ __all__ = ["Run", "StudySpec", "GRID_KEYS", "MAX_RUNS", "SIMULATE_KEYWORDS", "sp
 #: Default limit on the number of runs of one study (``max_runs``; ``--yes`` on the command
 #: line): a larger grid must be asked for explicitly.
 MAX_RUNS = 10_000
+#: Memory per run of a grid before any runs (its Run and parameters, measured) [bytes].
+_BYTES_PER_RUN = 1000
 #: Grid keys besides the fields of Params.
 GRID_KEYS = ("v", "seed", "elbow", "interaction")
 #: The keywords of :func:`pinmm.simulate` a study may set (task, params, t_end, road are the
@@ -111,7 +116,18 @@ def _number(where: str, value) -> float:
     return x
 
 
-def _range(where: str, spec: dict) -> list:
+def _as_given(x: float) -> float:
+    """The shortest decimal within 4 ulp of ``x`` (``0.7`` for ``0.7000000000000001``, the
+    rounding of an evenly spaced grid), as a float; ``x`` itself when there is none."""
+    tol = 4.0 * math.ulp(x)
+    for digits in range(1, 18):
+        y = float(f"{x:.{digits}g}")
+        if abs(y - x) <= tol:
+            return y
+    return x
+
+
+def _range(where: str, spec: dict, max_runs: int | None) -> list:
     unknown = sorted(set(spec) - {"start", "stop", "num", "log"})
     if unknown or not {"start", "stop", "num"} <= set(spec):
         raise InputError(f"{where} = {spec!r} is invalid: a range has the keys start, stop, "
@@ -120,6 +136,8 @@ def _range(where: str, spec: dict) -> list:
     num = spec["num"]
     if isinstance(num, bool) or not isinstance(num, numbers.Integral) or num < 1:
         raise InputError(f"{where}.num = {num!r} is invalid: must be an integer >= 1")
+    check_size(num, max_runs, "runs", limit_name="max_runs", cli="--yes or --max-runs N",
+               subject="the grid", detail=f"{where}.num = {num}", bytes_each=_BYTES_PER_RUN)
     log = spec.get("log", False)
     if not isinstance(log, (bool, np.bool_)):
         raise InputError(f"{where}.log = {log!r} is invalid: must be true or false")
@@ -127,14 +145,14 @@ def _range(where: str, spec: dict) -> list:
         if not (a > 0 and b > 0):
             raise InputError(f"{where}: a log range needs start > 0 and stop > 0, got "
                              f"{a:g} and {b:g}")
-        return [float(x) for x in np.geomspace(a, b, int(num))]
-    return [float(x) for x in np.linspace(a, b, int(num))]
+        return [_as_given(float(x)) for x in np.geomspace(a, b, int(num))]
+    return [_as_given(float(x)) for x in np.linspace(a, b, int(num))]
 
 
-def _values(key: str, raw) -> tuple:
+def _values(key: str, raw, max_runs: int | None) -> tuple:
     where = f"grid.{key}"
     if isinstance(raw, dict):
-        vals = _range(where, raw)
+        vals = _range(where, raw, max_runs)
     elif isinstance(raw, (str, bytes)) or not hasattr(raw, "__iter__"):
         raise InputError(f"{where} = {raw!r} is invalid: give a list of values or a range "
                          "{start, stop, num} (a fixed value belongs in params)")
@@ -168,7 +186,7 @@ def _values(key: str, raw) -> tuple:
     return tuple(out)
 
 
-def _check_grid(grid) -> dict[str, tuple]:
+def _check_grid(grid, max_runs: int | None) -> dict[str, tuple]:
     if not isinstance(grid, dict):
         raise InputError(f"grid must be a dict {{key: values}}, got {grid!r}")
     if not grid:
@@ -183,7 +201,7 @@ def _check_grid(grid) -> dict[str, tuple]:
     if "v" in grid and "v_f" in grid:
         raise InputError("grid.v and grid.v_f are both given: v sets v and v_f together; "
                          "sweep v_f alone, or v")
-    return {key: _values(key, grid[key]) for key in grid}
+    return {key: _values(key, grid[key], max_runs) for key in grid}
 
 
 def _canon_value(value):
@@ -253,7 +271,11 @@ class StudySpec:
                 raise InputError(f"simulate.{key}: {key!r} is not a keyword a study passes to "
                                  f"pinmm.simulate{extra}; valid: {', '.join(SIMULATE_KEYWORDS)}")
         self.simulate_kwargs = kwargs
-        self.grid = _check_grid(grid)
+        if max_runs is not None and (isinstance(max_runs, bool) or
+                                     not isinstance(max_runs, numbers.Integral) or max_runs < 1):
+            raise InputError(f"max_runs = {max_runs!r} is invalid: must be an integer >= 1 "
+                             "or None")
+        self.grid = _check_grid(grid, max_runs)
         for key in ("elbow", "interaction"):
             if key in self.grid and key in kwargs:
                 raise InputError(f"grid.{key} and simulate.{key} are both given: give one")
@@ -263,25 +285,21 @@ class StudySpec:
                                  f"ISO8608Road), but the study's road is "
                                  f"{'the default harmonic road' if road is None else road!r}")
         self.n_runs = math.prod(len(v) for v in self.grid.values())
-        if max_runs is not None:
-            if isinstance(max_runs, bool) or not isinstance(max_runs, numbers.Integral) \
-                    or max_runs < 1:
-                raise InputError(f"max_runs = {max_runs!r} is invalid: must be an integer >= 1 "
-                                 "or None")
-            if self.n_runs > max_runs:
-                sizes = " x ".join(f"{k}: {len(v)}" for k, v in self.grid.items())
-                raise InputError(f"the grid has {self.n_runs} runs ({sizes}), more than the "
-                                 f"limit max_runs = {max_runs}: raise max_runs (command line: "
-                                 "--yes or --max-runs N) if you mean it")
+        sizes = " x ".join(f"{k}: {len(v)}" for k, v in self.grid.items())
+        check_size(self.n_runs, max_runs, "runs", limit_name="max_runs",
+                   cli="--yes or --max-runs N", subject="the grid", detail=sizes,
+                   bytes_each=_BYTES_PER_RUN)
         dt = kwargs.get("dt", inspect.signature(simulate).parameters["dt"].default)
         max_samples = kwargs.get("max_samples", MAX_SAMPLES)
         try:
-            if float(self.t_end) / float(dt) + 1 > float(max_samples):
-                raise InputError(f"t_end = {self.t_end:g} s with dt = {dt!r} s gives more than "
-                                 f"max_samples = {max_samples} samples per run")
+            n_samples = float(self.t_end) / float(dt) + 1
         except (TypeError, ValueError, ZeroDivisionError):
             raise InputError(f"simulate.dt = {dt!r} is invalid: must be a number > 0 [s]") \
                 from None
+        if isinstance(max_samples, numbers.Integral) and not isinstance(max_samples, bool):
+            check_size(n_samples, max_samples, "samples", limit_name="simulate.max_samples",
+                       subject="each run", detail=f"t_end / dt = {self.t_end:g} / {dt!r} s",
+                       bytes_each=BYTES_PER_SAMPLE, alternative=" or dt")
         self.runs = self._expand(float(dt))
 
     # ----------------------------------------------------------------------- the runs
