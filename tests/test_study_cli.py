@@ -111,3 +111,71 @@ def test_the_documented_spec_is_valid(tmp_path):
     assert s.grid["k1"] == (900.0, 1200.0, 1500.0) and len(s.grid["v"]) == 20
     assert s.runs[0].window == 5.0  # max(3 s, t_end / 3) on the random road
     assert s.plots == [{"output": "amplitude:y", "x": "v", "y": "k1"}]
+
+
+# ----------------------------------------------------------------------- no process left behind
+def _children(pid: int) -> list[int]:
+    """The live (not zombie) processes whose parent is ``pid`` (from /proc)."""
+    import os
+    out = []
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            with open(f"/proc/{entry}/stat") as fh:
+                fields = fh.read().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid and fields[0] != "Z":
+            out.append(int(entry))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as fh:
+            return fh.read().rsplit(")", 1)[1].split()[0] != "Z"
+    except OSError:
+        return False
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="reads /proc")
+def test_pool_workers_end_when_the_study_is_killed(tmp_path):
+    """`pinmm study` killed with SIGKILL used to leave its pool workers alive, re-parented to
+    PID 1, minutes later."""
+    import os
+    import signal
+    import subprocess
+    import sys
+    import time
+    from pathlib import Path
+    spec = tmp_path / "long.toml"
+    spec.write_text('t_end = 30.0\noutputs = ["amplitude:y"]\n[task]\nexample = 1\n[grid]\n'
+                    'k1 = {start = 900, stop = 1500, num = 400}\n')
+    root = Path(__file__).resolve().parent.parent
+    env = dict(os.environ, PYTHONPATH=str(root) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    proc = subprocess.Popen([sys.executable, "-m", "pinmm", "study", str(spec), "--out",
+                             str(tmp_path / "out"), "--processes", "2", "--quiet"], env=env,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers: list[int] = []
+    try:
+        for _ in range(200):  # the pool starts with the first run (at most 20 s)
+            workers = _children(proc.pid)
+            if len(workers) >= 2 or proc.poll() is not None:
+                break
+            time.sleep(0.1)
+        assert proc.poll() is None and len(workers) == 2, (proc.poll(), workers)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=10)
+        for _ in range(50):  # a few seconds at most
+            survivors = [w for w in workers if _alive(w)]
+            if not survivors:
+                break
+            time.sleep(0.1)
+        assert survivors == []
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        for w in workers:  # the test's own processes, should any have survived
+            if _alive(w):
+                os.kill(w, signal.SIGKILL)

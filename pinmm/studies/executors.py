@@ -11,6 +11,10 @@
 - a scheduler address ``"tcp://HOST:PORT"``: a Client connected to that running cluster
   (:func:`connect`, closed at the end).
 
+The workers of the local process pool end when the process that started them dies, however
+it dies (SIGKILL included): on Linux by a parent-death signal (``prctl(PR_SET_PDEATHSIG)``),
+everywhere by a thread in each worker that watches its parent (:func:`die_with_parent`).
+
 Dask (``pip install pinmm[dask]``) is optional: it is imported only when asked for. The workers
 of a remote cluster must have the same pinmm installed. :func:`local_cluster` starts a local
 Dask cluster (the command line's ``--workers N``).
@@ -20,20 +24,56 @@ from __future__ import annotations
 
 import asyncio
 import contextlib
+import ctypes
 import os
+import signal
 import socket
+import sys
+import threading
+import time
 from concurrent.futures import Executor, ProcessPoolExecutor, ThreadPoolExecutor
 from importlib.util import find_spec
 from urllib.parse import urlsplit
 
 from ..errors import InputError
 
-__all__ = ["executor_for", "connected", "connect", "local_cluster", "SCHEDULER_TIMEOUT", "HAVE_DASK"]
+__all__ = ["executor_for", "connected", "connect", "local_cluster", "die_with_parent",
+           "SCHEDULER_TIMEOUT", "HAVE_DASK", "PARENT_POLL"]
 
 #: Seconds to wait for a Dask scheduler before giving up (the TCP check and the handshake each).
 SCHEDULER_TIMEOUT = 4.0
 #: True when dask.distributed is installed.
 HAVE_DASK = find_spec("distributed") is not None
+
+#: Interval [s] at which a pool worker checks that its parent is alive.
+PARENT_POLL = 0.25
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def die_with_parent() -> None:
+    """Make this process (a pool worker) end when its parent process dies, however it dies:
+    on Linux the kernel sends it SIGKILL (``prctl(PR_SET_PDEATHSIG)``); everywhere a daemon
+    thread checks every :data:`PARENT_POLL` s that the parent is still the one it started
+    with (an orphan is re-parented) and ends the process otherwise. The initializer of the
+    study's process pool."""
+    parent = os.getppid()
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(_PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):  # no prctl: the watcher thread does it
+            pass
+    if parent == 1:  # the parent died before this worker started
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_POLL)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="pinmm-parent-watch", daemon=True).start()
+
 
 _NO_DASK = ("Dask is not installed: pip install 'pinmm[dask]' (or 'dask[distributed]') to run "
             "studies on a Dask cluster")
@@ -169,7 +209,7 @@ def executor_for(executor, n_jobs: int, max_workers: int | None = None):
         if workers <= 1:
             yield None
             return
-        pool = ProcessPoolExecutor(max_workers=workers)
+        pool = ProcessPoolExecutor(max_workers=workers, initializer=die_with_parent)
         try:
             yield pool
         finally:
