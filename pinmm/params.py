@@ -16,8 +16,9 @@ from .errors import ParameterError
 __all__ = ["Params"]
 
 
-def _p(default: float, unit: str, doc: str, rule: str):
-    return field(default=default, metadata={"unit": unit, "doc": doc, "rule": rule})
+def _p(default: float, unit: str, doc: str, rule: str, bound: float):
+    return field(default=default, metadata={"unit": unit, "doc": doc, "rule": rule,
+                                            "bound": bound})
 
 
 @dataclass(frozen=True)
@@ -26,7 +27,10 @@ class Params:
 
     Every field is validated on construction; an invalid value raises
     :class:`pinmm.ParameterError` naming the field, the value and the rule; an unknown field
-    name (``Params(zz=1)``) is a ParameterError naming it and listing the valid names.
+    name (``Params(zz=1)``) is a ParameterError naming it and listing the valid names. Each
+    field has a physical bound on its magnitude (:meth:`bounds`: e.g. k1 <= 1e9 N/m, a <= 1e3
+    m), far beyond any vehicle pinmm models but small enough that no derived quantity
+    overflows.
 
     Attributes:
         m_B: vehicle (sprung) mass [kg].
@@ -60,25 +64,25 @@ class Params:
         pinmm.errors.ParameterError: k1 = -1.0 [N/m] is invalid: must be > 0 (rear spring stiffness)
     """
 
-    m_B: float = _p(20.0, "kg", "vehicle mass", "positive")
-    I_G: float = _p(2.0, "kg m^2", "vehicle central inertia about Z", "positive")
-    a: float = _p(1.0, "m", "wheelbase", "positive")
-    b: float = _p(0.4, "m", "rear axle to CoM distance", "in [0, a]")
-    c: float = _p(0.2, "m", "arm base x in {B}", "finite")
-    e: float = _p(0.2, "m", "arm base y in {B}", "finite")
-    k1: float = _p(1200.0, "N/m", "rear spring stiffness", "positive")
-    k2: float = _p(800.0, "N/m", "front spring stiffness", "positive")
-    c1: float = _p(120.0, "N s/m", "rear damper coefficient", "nonnegative")
-    c2: float = _p(80.0, "N s/m", "front damper coefficient", "nonnegative")
-    l1: float = _p(0.7, "m", "length of link 1", "positive")
-    l2: float = _p(0.7, "m", "length of link 2", "positive")
-    m1: float = _p(4.0, "kg", "mass of link 1", "positive")
-    m2: float = _p(3.0, "kg", "mass of link 2", "positive")
-    U0: float = _p(0.03, "m", "road amplitude", "nonnegative")
-    wavelength: float = _p(0.3, "m", "road wavelength", "positive")
-    v: float = _p(0.3, "m/s", "vehicle forward speed", "nonnegative")
-    v_f: float = _p(0.3, "m/s", "end-effector tracking speed", "nonnegative")
-    g: float = _p(9.81, "m/s^2", "gravitational acceleration", "nonnegative")
+    m_B: float = _p(20.0, "kg", "vehicle mass", "positive", 1e6)
+    I_G: float = _p(2.0, "kg m^2", "vehicle central inertia about Z", "positive", 1e8)
+    a: float = _p(1.0, "m", "wheelbase", "positive", 1e3)
+    b: float = _p(0.4, "m", "rear axle to CoM distance", "in [0, a]", 1e3)
+    c: float = _p(0.2, "m", "arm base x in {B}", "finite", 1e3)
+    e: float = _p(0.2, "m", "arm base y in {B}", "finite", 1e3)
+    k1: float = _p(1200.0, "N/m", "rear spring stiffness", "positive", 1e9)
+    k2: float = _p(800.0, "N/m", "front spring stiffness", "positive", 1e9)
+    c1: float = _p(120.0, "N s/m", "rear damper coefficient", "nonnegative", 1e8)
+    c2: float = _p(80.0, "N s/m", "front damper coefficient", "nonnegative", 1e8)
+    l1: float = _p(0.7, "m", "length of link 1", "positive", 1e3)
+    l2: float = _p(0.7, "m", "length of link 2", "positive", 1e3)
+    m1: float = _p(4.0, "kg", "mass of link 1", "positive", 1e6)
+    m2: float = _p(3.0, "kg", "mass of link 2", "positive", 1e6)
+    U0: float = _p(0.03, "m", "road amplitude", "nonnegative", 1e2)
+    wavelength: float = _p(0.3, "m", "road wavelength", "positive", 1e6)
+    v: float = _p(0.3, "m/s", "vehicle forward speed", "nonnegative", 1e3)
+    v_f: float = _p(0.3, "m/s", "end-effector tracking speed", "nonnegative", 1e3)
+    g: float = _p(9.81, "m/s^2", "gravitational acceleration", "nonnegative", 1e3)
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -103,6 +107,10 @@ class Params:
                 raise bad("must be > 0")
             if rule == "nonnegative" and not val >= 0.0:
                 raise bad("must be >= 0")
+            bound = f.metadata["bound"]
+            if abs(val) > bound:
+                where = f"<= {bound:g}" if rule != "finite" else f"within +-{bound:g}"
+                raise bad(f"must be {where} {unit}, the physical bound of pinmm.Params")
         if not 0.0 <= self.b <= self.a:
             raise ParameterError(
                 f"b = {self.b!r} [m] is invalid: must lie in [0, a] = [0, {self.a!r}] "
@@ -136,6 +144,12 @@ class Params:
     def field_names(cls) -> tuple[str, ...]:
         """Names of the fields, in Table I order of this class."""
         return tuple(f.name for f in fields(cls))
+
+    @classmethod
+    def bounds(cls) -> dict[str, float]:
+        """The physical bound on each field's magnitude, in its unit (e.g. ``{'k1': 1e9,
+        ...}``): a value beyond it is refused."""
+        return {f.name: f.metadata["bound"] for f in fields(cls)}
 
     @classmethod
     def units(cls) -> dict[str, str]:

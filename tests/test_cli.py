@@ -421,3 +421,157 @@ def test_controller_options_errors_are_one_line(argv, match, capsys):
     assert main(["simulate", "--t-end", "1"] + argv) == 2
     err = capsys.readouterr().err
     assert match in err and len(err.strip().splitlines()) == 1
+
+
+# ----------------------------------------------------------------------- issue 20: messages
+@pytest.mark.parametrize("assignment, field", [("a=1e308", "a"), ("I_G=1e308", "I_G"),
+                                                ("c=1e308", "c"), ("c2=1e308", "c2"),
+                                                ("k1=1e308", "k1")])
+def test_huge_set_values_are_one_line_naming_the_field(assignment, field, capsys):
+    import warnings
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        assert main(["simulate", "--set", assignment, "--t-end", "1", "--quiet"]) == 2
+    line = _one_clean_line(capsys.readouterr().err)
+    assert line.startswith(f"pinmm simulate: error: {field} = 1e+308 [")
+    bound = pinmm.Params.bounds()[field]
+    assert f"{bound:g} {pinmm.Params.units()[field]}, the physical bound" in line
+    assert caught == []
+
+
+@pytest.mark.parametrize("controller, unit, freq", [
+    ("computed-torque:coupled", "1/s^2", math.sqrt(1e308) / (2 * math.pi)),
+    # the elbow link's inertia about its joint: m2 (l2 / 2)^2 = 3 x 0.35^2 kg m^2
+    ("pd-gravity", "N m/rad", math.sqrt(1e308) / math.sqrt(3 * 0.35 ** 2) / (2 * math.pi))])
+def test_a_gain_beyond_the_sampling_is_blamed_on_the_gain(controller, unit, freq, capsys):
+    """--kp 1e308 used to run 60 s and be blamed on 'window = 0.0 s'."""
+    assert main(["simulate", "--controller", controller, "--kp", "1e308", "--kd", "1",
+                 "--t-end", "1", "--quiet"]) == 2
+    line = _one_clean_line(capsys.readouterr().err)
+    assert f"--kp 1e+308 {unit} (joint 1)" in line and f"= {freq:.4g} Hz" in line
+    assert "Nyquist frequency 1 / (2 dt) = 50 Hz" in line and "a lower --kp" in line
+
+
+def test_a_run_stopped_at_its_first_sample_has_no_tracking_error(monkeypatch, tmp_path,
+                                                                 capsys):
+    """A controlled run that stops at t = 0 (an integrator failure) used to be blamed on
+    'window = 0.0 s'."""
+    real = pinmm.cli.simulate.simulate
+
+    def stopped(*args, **kwargs):  # the run cut to its first sample, as a failed one is
+        real(*args, **{**kwargs, "t_end": 0.02}).to_json(tmp_path / "r.json")
+        d = json.loads((tmp_path / "r.json").read_text())
+        d["arrays"] = {k: v[:1] for k, v in d["arrays"].items()}
+        d["status"], d["message"] = "integrator failed", "LSODA failed at t = 1e-08 s"
+        (tmp_path / "r.json").write_text(json.dumps(d))
+        return pinmm.SimulationResult.from_json(tmp_path / "r.json")
+
+    monkeypatch.setattr(pinmm.cli.simulate, "simulate", stopped)
+    assert main(["simulate", "--controller", "pd-gravity", "--kp", "10", "--kd", "1",
+                 "--quiet"]) == 3
+    captured = capsys.readouterr()
+    assert "no tracking error: the run stopped at t = 0 s" in captured.out
+    assert "status: integrator failed (LSODA failed" in captured.out
+    assert captured.err == ""
+
+
+def test_a_negative_torque_limit_is_read_then_refused(capsys):
+    """--torque-limit -1,5 used to be argparse's 'expected one argument'."""
+    argv = ["simulate", "--t-end", "1", "--controller", "pd-gravity", "--kp", "10", "--kd", "1",
+            "--quiet", "--torque-limit"]
+    assert main(argv + ["-1,5"]) == 2
+    line = _one_clean_line(capsys.readouterr().err)
+    assert "--torque-limit '-1,5' is invalid: T1 = -1 N m must be finite and > 0" in line
+    assert main(argv + ["5,-0.5"]) == 2
+    assert "T2 = -0.5 N m" in _one_clean_line(capsys.readouterr().err)
+    assert main(argv + ["5,4"]) == 0
+    assert "torque limits (5.0, 4.0) N m" in capsys.readouterr().out
+    # a negative gain goes through argparse the same way, then the controller names it
+    assert main(["simulate", "--t-end", "1", "--controller", "pd-gravity", "--kp", "-1,2",
+                 "--kd", "1", "--quiet"]) == 2
+    assert "kp" in _one_clean_line(capsys.readouterr().err)
+
+
+def test_the_same_output_path_twice_is_refused(tmp_path, capsys):
+    """--csv x --json x used to overwrite one output with the other."""
+    x = tmp_path / "x"
+    assert main(["simulate", "--t-end", "0.1", "--csv", str(x), "--json",
+                 str(tmp_path / "." / "x"), "--quiet"]) == 2
+    line = _one_clean_line(capsys.readouterr().err)
+    assert "--csv and --json name the same file" in line
+    assert not x.exists()
+    assert main(["simulate", "--t-end", "0.1", "--csv", str(x), "--json", str(tmp_path / "y"),
+                 "--quiet"]) == 0
+    assert x.read_text().startswith("t [s]") and json.loads((tmp_path / "y").read_text())
+
+
+class _ClosedPipe:
+    """A stdout whose reader has gone: every write raises BrokenPipeError."""
+
+    def write(self, text):
+        raise BrokenPipeError(32, "Broken pipe")
+
+    def flush(self):
+        raise BrokenPipeError(32, "Broken pipe")
+
+
+@pytest.mark.parametrize("argv", [["simulate", "--t-end", "0.2", "--quiet"],
+                                  ["sweep", "--method", "linear", "--speeds", "3", "--quiet"]])
+def test_a_closed_stdout_exits_141_quietly(argv, monkeypatch, capsys):
+    monkeypatch.setattr(sys, "stdout", _ClosedPipe())
+    assert main(argv) == pinmm.cli.EXIT_BROKEN_PIPE == 141
+    assert capsys.readouterr().err == ""
+
+
+def test_head_on_sweep_is_a_quiet_exit(tmp_path):
+    """`pinmm sweep | head -1` used to print 'error: [Errno 32] Broken pipe' and exit 2."""
+    root = str(__import__("pathlib").Path(__file__).resolve().parent.parent)
+    env = dict(__import__("os").environ, PYTHONPATH=root)
+    proc = subprocess.Popen([sys.executable, "-m", "pinmm", "sweep", "--method", "linear",
+                             "--speeds", "3000", "--quiet"], stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, env=env, cwd=tmp_path)
+    first = proc.stdout.readline()
+    proc.stdout.close()  # as head does after one line
+    err = proc.stderr.read()
+    proc.wait(timeout=60)
+    assert first.startswith(b"# sweep: method linear")
+    assert proc.returncode == 141 and err == b""
+
+
+def test_simulate_summary_prints_units_from_the_registry(capsys):
+    """The summary used to print no units, and psi in rad where sweep prints degrees."""
+    assert main(["simulate", "--t-end", "1", "--quiet"]) == 0
+    out = capsys.readouterr().out
+    r = pinmm.simulate(pinmm.example_task(1), t_end=1.0, progress=False)
+    for name in pinmm.cli.simulate.SUMMARY:
+        sig = pinmm.signals.SIGNALS[name]
+        (line,) = [ln for ln in out.splitlines() if ln.split()[:1] == [name]]
+        assert f"{name} [{sig.display_unit}]" in line
+        values = np.asarray(getattr(r, name))
+        scale = 180 / math.pi if sig.display_unit == "deg" else 1.0
+        assert f"min {scale * values.min(): .6g}" in line
+        assert f"max {scale * values.max(): .6g}" in line
+    assert "psi [deg]" in out and "smallest wheel-load margin" in out and "[-] at t" in out
+
+
+def test_sweep_header_lists_only_what_its_table_shows(capsys):
+    """The header used to list outputs (N1, N2, ee_error) its table does not show."""
+    assert main(["sweep", "--method", "linear", "--speeds", "2", "--quiet"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    shown = [c.split(" [")[0] for c in lines[1].lstrip("# ").split("  ")[1:]]
+    assert shown == list(pinmm.cli.sweep.COLUMNS)
+    assert "psi [deg]" in lines[1]  # the same unit as simulate's summary
+    for name in ("N1", "N2", "ee_error"):
+        assert name not in lines[0] and name not in lines[1]
+    assert "of y, psi, theta1, theta2, tau1, tau2;" in lines[0]
+
+
+def test_info_labels_the_wheel_loads_of_the_vehicle_alone(capsys):
+    assert main(["info"]) == 0
+    out = capsys.readouterr().out
+    p = pinmm.Params()
+    n1, n2 = p.m_B * p.g * (p.a - p.b) / p.a, p.m_B * p.g * p.b / p.a  # lever rule
+    assert f"total mass (vehicle and arm): {p.m_B + p.m1 + p.m2:g} kg" in out
+    (line,) = [ln for ln in out.splitlines() if "static wheel loads" in ln]
+    assert "of the vehicle alone" in line and f"m_B g = {p.m_B * p.g:.4g} N" in line
+    assert f"N1 = {n1:.4g} N, N2 = {n2:.4g} N" in line

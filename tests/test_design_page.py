@@ -233,3 +233,43 @@ def test_run_worker_runs_reraises_restarts_and_stops():
     assert not os.path.exists(f"/proc/{new}")  # ended and reaped
     with pytest.raises(pinmm.SimulationError, match="stopped"):
         w.call("pid")
+
+
+def _send_and_wait_for_close(port: int, frame) -> int:
+    """Open a websocket to the page as viser's client does, send ``frame``, read until the
+    server closes the connection; returns the close code."""
+    import viser
+    from websockets.exceptions import ConnectionClosed
+    from websockets.sync.client import connect
+    with connect(f"ws://127.0.0.1:{port}/", origin=f"http://127.0.0.1:{port}",
+                 subprotocols=[f"viser-v{viser.__version__}"], open_timeout=10) as ws:
+        ws.send(frame)
+        try:
+            while True:
+                ws.recv(timeout=10)
+        except ConnectionClosed as exc:
+            return exc.rcvd.code if exc.rcvd is not None else -1
+        except TimeoutError:
+            return 0
+
+
+def test_a_malformed_websocket_frame_is_one_line_and_the_server_keeps_serving(server,
+                                                                                caplog):
+    """Malformed frames used to print full tracebacks on the server's stderr."""
+    import logging
+    caplog.set_level(logging.ERROR, logger="websockets.server")
+    assert _send_and_wait_for_close(server.port, b"\x01\x02garbage") == 1011
+    assert _send_and_wait_for_close(server.port, "a text frame") == 1011
+    for _ in range(50):  # the server logs after it has closed the connection
+        records = [r for r in caplog.records if r.name == "websockets.server"]
+        if len(records) >= 2:
+            break
+        time.sleep(0.1)
+    assert len(records) == 2
+    for r in records:
+        assert r.exc_info is None and r.exc_text is None
+        assert "\n" not in r.getMessage() and "the server keeps serving" in r.getMessage()
+    assert "DecodeError: MessagePack data is malformed" in records[0].getMessage()
+    assert "not a binary frame" in records[1].getMessage()
+    status, body = http_get(server.port, f"127.0.0.1:{server.port}")
+    assert status == 200 and b"<html" in body.lower()

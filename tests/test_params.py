@@ -2,6 +2,7 @@
 
 import dataclasses
 import math
+import re
 
 import pytest
 
@@ -130,3 +131,36 @@ def test_checked_constructor_keeps_signature_and_pickles():
 
 TABLE_I_ORDER = ("m_B", "I_G", "a", "b", "c", "e", "k1", "k2", "c1", "c2", "l1", "l2", "m1",
                  "m2", "U0", "wavelength", "v", "v_f", "g")
+
+
+@pytest.mark.parametrize("name, bound, unit", [
+    ("a", 1e3, "m"), ("I_G", 1e8, "kg m^2"), ("c", 1e3, "m"), ("c2", 1e8, "N s/m"),
+    ("k1", 1e9, "N/m"), ("m_B", 1e6, "kg"), ("v", 1e3, "m/s"), ("wavelength", 1e6, "m")])
+def test_each_field_has_a_physical_bound_naming_the_field(name, bound, unit):
+    """Huge values used to be blamed on derived quantities (a=1e308: "izz of link 'vehicle'
+    is nan in the URDF") or leak numpy overflow warnings (c=1e308)."""
+    assert Params.bounds()[name] == bound
+    u, b = re.escape(unit), re.escape(f"{bound:g}")
+    with pytest.raises(ParameterError, match=rf"^{name} = 1e\+308 \[{u}\] is invalid: must "
+                                             rf"be (<= |within \+-){b} {u}, the physical bound "
+                                             r"of pinmm.Params"):
+        Params(**{name: 1e308})
+    just = {name: bound}
+    if name == "a":
+        just["b"] = 0.4
+    assert getattr(Params(**just), name) == bound  # the bound itself is allowed
+    with pytest.raises(ParameterError, match=f"^{name} = "):
+        Params(**{name: math.nextafter(bound, math.inf)})
+
+
+def test_a_signed_field_is_bounded_on_both_sides():
+    assert Params(c=-1e3).c == -1e3
+    with pytest.raises(ParameterError, match=r"c = -1001.0 \[m\] is invalid: must be within "
+                                             r"\+-1000 m"):
+        Params(c=-1001.0)
+
+
+def test_every_default_lies_within_its_bound():
+    p = Params()
+    for name, bound in Params.bounds().items():
+        assert abs(getattr(p, name)) < bound, name

@@ -82,9 +82,25 @@ def test_unreachable_scheduler_names_the_address(spec, tmp_path, capsys):
         sock.bind(("127.0.0.1", 0))
         port = sock.getsockname()[1]
     address = f"tcp://127.0.0.1:{port}"
+    pytest.importorskip("distributed")
     assert main(["study", str(spec), "--out", str(tmp_path / "out"), "--scheduler",
                  address]) == 2
-    assert address in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert address in err and len(err.strip().splitlines()) == 1
+    # the scheduler is checked before the output folder is created: nothing is left behind
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_spec_that_is_not_utf8_is_a_one_line_input_error(tmp_path, capsys):
+    """It used to exit 1 as an internal error (UnicodeDecodeError)."""
+    f = tmp_path / "latin1.toml"
+    f.write_bytes("t_end = 2.0\n# caf\u00e9\n".encode("latin-1"))
+    assert main(["study", str(f), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "internal error" not in err
+    # "t_end = 2.0\n# caf" is 17 bytes: byte 17 is the latin-1 e-acute 0xe9
+    assert "is not UTF-8 text (byte 17 is b'\\xe9')" in err
+    assert not (tmp_path / "out").exists()
 
 
 def test_runs_that_stop_early_exit_3(tmp_path, capsys):

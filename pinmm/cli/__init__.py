@@ -12,11 +12,13 @@
 
 Parameters are overridden with ``--set NAME=VALUE`` (SI units), e.g. ``--set k1=1500``.
 Output files (--csv, --json, --out, --html) must go into an existing folder: pinmm creates
-no folders, except the one given to ``pinmm reproduce --out``.
+no folders, except the one given to ``--out`` of ``pinmm reproduce`` and ``pinmm study``.
 
 Exit status: 0 done; 2 a usage error or an invalid input, parameter or output path (one line
 on stderr); 3 a run or sweep that stopped early (stdout says why); 1 an internal error (one
-line; set PINMM_DEBUG=1 for the traceback); 130 interrupted.
+line; set PINMM_DEBUG=1 for the traceback); 130 interrupted; 141 (128 + SIGPIPE, as a program
+ended by SIGPIPE) the reader of stdout went away, e.g. `pinmm sweep | head -1`: nothing more
+is printed, on stdout or stderr.
 """
 
 from __future__ import annotations
@@ -29,12 +31,17 @@ import traceback
 from ..errors import PinmmError
 from .info import add_info_arguments, add_urdf_arguments, cli_info, cli_urdf
 from .modes import add_modes_arguments, cli_modes
-from .options import add_task_options, params_from_args, task_from_args
+from .options import add_task_options, join_negative_values, params_from_args, task_from_args
 from .simulate import add_simulate_arguments, cli_simulate
 from .study import STUDY_HELP, add_study_arguments, cli_study
 from .sweep import add_sweep_arguments, cli_sweep
 
-__all__ = ["main", "build_parser", "add_task_options", "task_from_args", "params_from_args"]
+__all__ = ["main", "build_parser", "add_task_options", "task_from_args", "params_from_args",
+           "EXIT_BROKEN_PIPE"]
+
+#: Exit status when stdout's reader closes the pipe (128 + SIGPIPE, the shell's status of a
+#: program ended by SIGPIPE).
+EXIT_BROKEN_PIPE = 141
 
 
 class _Parser(argparse.ArgumentParser):
@@ -86,8 +93,10 @@ def main(argv=None) -> int:
     0 success; 2 a usage error or any :class:`pinmm.PinmmError` (bad parameter, input, file,
     unreachable task...) or an output file that cannot be written, printed as one line on
     stderr; 3 a run or sweep that stopped early (said on stdout); 1 an unexpected error (one
-    line, "internal error; please report"); 130 interrupted. ``PINMM_DEBUG=1`` in the
-    environment adds the traceback to the error line.
+    line, "internal error; please report"); 130 interrupted; :data:`EXIT_BROKEN_PIPE` (141)
+    quietly when stdout is a pipe whose reader has gone (``| head -1``): the rest of the
+    output goes to os.devnull, as the Python documentation advises (signal module, "Note on
+    SIGPIPE"). ``PINMM_DEBUG=1`` in the environment adds the traceback to the error line.
 
     Args:
         argv: the command line without the program name (default None: sys.argv[1:]).
@@ -96,11 +105,17 @@ def main(argv=None) -> int:
     try:
         ap = build_parser()
         try:
-            args = ap.parse_args(argv)
+            args = ap.parse_args(join_negative_values(sys.argv[1:] if argv is None
+                                                      else list(argv)))
         except SystemExit as exc:  # --help (0) or a usage error, already printed (2)
             return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
         where = f"pinmm {args.command}"
-        return int(args.func(args) or 0)
+        status = int(args.func(args) or 0)
+        sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
+        return status
+    except BrokenPipeError:
+        _silence_stdout()
+        return EXIT_BROKEN_PIPE
     except KeyboardInterrupt:
         print(f"{where}: interrupted", file=sys.stderr)
         return 130
@@ -117,6 +132,20 @@ def main(argv=None) -> int:
         print(f"{where}: error: {type(exc).__name__}: {_one_line(exc)} "
               "(internal error; please report)", file=sys.stderr)
         return 1
+
+
+def _silence_stdout() -> None:
+    """Send what is left of stdout to os.devnull, so that flushing it at exit raises nothing
+    (stdout's reader has closed the pipe)."""
+    try:
+        fd = sys.stdout.fileno()
+    except (AttributeError, OSError, ValueError):  # not a real file (e.g. captured)
+        return
+    devnull = os.open(os.devnull, os.O_WRONLY)
+    try:
+        os.dup2(devnull, fd)
+    finally:
+        os.close(devnull)
 
 
 def _debug() -> None:

@@ -39,11 +39,13 @@ def cli_info(args) -> int:
     print(f"  URDF: {mm.urdf_source}")
     print(f"  joints: {list(m.names)[1:]}  (nq = {m.nq}, nv = {m.nv}); "
           "q = [x, y, psi, theta1, theta2]")
-    print(f"  total mass: {sum(i.mass for i in m.inertias):g} kg "
+    print(f"  total mass (vehicle and arm): {sum(i.mass for i in m.inertias):g} kg "
           f"(m_B = {p.m_B:g}, m1 = {p.m1:g}, m2 = {p.m2:g})")
     print(f"  gravity: {m.gravity.linear.tolist()} m/s^2 (vehicle weight carried by the preload)")
-    print(f"  static wheel loads: N1 = {p.static_preload[0]:.4g} N, "
-          f"N2 = {p.static_preload[1]:.4g} N")
+    n1, n2 = p.static_preload
+    print(f"  static wheel loads of the vehicle alone (the preload, m_B g = {n1 + n2:.4g} N; "
+          f"the arm's weight m1 + m2 = {p.arm_mass:g} kg comes on top, by its pose): "
+          f"N1 = {n1:.4g} N, N2 = {n2:.4g} N")
     md = modes(None, p)
     fr = ", ".join(f"{f:.4g}" for f in md.natural_frequencies)
     cs = ", ".join(f"{v:.4g}" for v in md.critical_speeds)

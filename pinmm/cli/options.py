@@ -8,8 +8,10 @@ from __future__ import annotations
 
 import argparse
 import math
+import os
 
 from .._checks import check_output_path
+from ..errors import InputError
 from ..params import Params
 from ..simulate import MAX_SAMPLES as DEFAULT_MAX_SAMPLES
 from ..system.model import MobileManipulator
@@ -17,8 +19,12 @@ from ..tasks import StraightLine, example_task
 
 __all__ = ["add_param_options", "add_task_options", "add_model_options",
            "add_max_samples_option", "params_from_args", "task_from_args", "model_from_args",
-           "check_output_option", "positive_float", "finite_float", "positive_int",
-           "joint_names"]
+           "check_output_option", "check_distinct_outputs", "positive_float", "finite_float",
+           "positive_int", "joint_names", "NUMBER_LIST_OPTIONS", "join_negative_values"]
+
+#: Options whose value is a comma-separated list of numbers that may start with '-' (argparse
+#: would take ``-1,5`` for an option): :func:`join_negative_values` writes them ``--opt=-1,5``.
+NUMBER_LIST_OPTIONS = ("--torque-limit", "--kp", "--kd")
 
 # ------------------------------------------------------------------- argparse converters
 def finite_float(text: str) -> float:
@@ -196,6 +202,48 @@ def model_from_args(args, params: Params, always: bool = False) -> MobileManipul
     if not given and not always:
         return None
     return MobileManipulator(params, **given)
+
+
+def join_negative_values(argv: list[str]) -> list[str]:
+    """``argv`` with each ``OPTION VALUE`` of :data:`NUMBER_LIST_OPTIONS` whose VALUE starts
+    with '-' and a digit or '.' written ``OPTION=VALUE`` (argparse then accepts it and the
+    command checks the numbers, e.g. ``--torque-limit -1,5``).
+
+    Args:
+        argv: the command line without the program name.
+    """
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        nxt = argv[i + 1] if i + 1 < len(argv) else None
+        if tok in NUMBER_LIST_OPTIONS and nxt is not None and len(nxt) > 1 and \
+                nxt[0] == "-" and (nxt[1].isdigit() or nxt[1] == "."):
+            out.append(f"{tok}={nxt}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+def check_distinct_outputs(paths: dict) -> None:
+    """Refuse two output options naming the same file (one would overwrite the other).
+
+    Args:
+        paths: {option as typed, e.g. "--csv": its checked path (pathlib.Path) or None}.
+
+    Raises:
+        InputError: naming both options and the file.
+    """
+    seen: dict = {}
+    for option, path in paths.items():
+        if path is None:
+            continue
+        key = os.path.realpath(path)
+        if key in seen:
+            raise InputError(f"{seen[key]} and {option} name the same file {str(path)!r}: one "
+                             "would overwrite the other; give two paths")
+        seen[key] = option
 
 
 def check_output_option(path, option: str, what: str):

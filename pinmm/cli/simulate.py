@@ -3,17 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import math
 
 import numpy as np
 
+from .._checks import check_resolved
 from ..control import ComputedTorque, PDGravity
 from ..errors import InputError
 from ..road import ROAD_SPEC_HELP, road_from_spec
+from ..signals import SIGNALS
 from ..simulate import simulate
 from ..system.contact import CONTACT_MODELS
 from .options import (add_max_samples_option, add_model_options, add_task_options,
-                      check_output_option, model_from_args, params_from_args, positive_float,
-                      task_from_args)
+                      check_distinct_outputs, check_output_option, model_from_args,
+                      params_from_args, positive_float, task_from_args)
 
 __all__ = ["add_simulate_arguments", "cli_simulate", "controller_from_args", "CONTROLLERS"]
 
@@ -34,11 +37,45 @@ def _values(text, option: str, count: int | None = None) -> list[float]:
     return vals
 
 
+def _torque_limits(text) -> tuple[float, float] | None:
+    if text is None:
+        return None
+    limits = _values(text, "--torque-limit", 2)
+    for j, tmax in enumerate(limits, start=1):
+        if not (math.isfinite(tmax) and tmax > 0):
+            raise InputError(f"--torque-limit {text!r} is invalid: T{j} = {tmax:g} N m must be "
+                             "finite and > 0 (tau is clipped to [-T, T])")
+    return tuple(limits)
+
+
+def _check_gains(kind: str, kp: list[float], params, dt: float) -> None:
+    """The arm's closed loop must ring below the sampling's Nyquist frequency: sqrt(kp) / (2 pi)
+    for computed torque (kp [1/s^2]); for PD with gravity compensation (kp [N m/rad]) about
+    sqrt(kp / J) / (2 pi), J = m2 (l2 / 2)^2 the elbow link's inertia about its joint."""
+    for j, k in enumerate(kp, start=1):
+        if not (math.isfinite(k) and k >= 0):
+            continue  # the controller names it
+        if kind == "pd-gravity":
+            J = params.m2 * (params.l2 / 2) ** 2
+            what = (f"--kp {k:g} N m/rad (joint {j}) makes the arm ring at about sqrt(kp / "
+                    f"(m2 (l2 / 2)^2)) / (2 pi) = sqrt({k:g} / {J:.4g}) / (2 pi)")
+            f = math.sqrt(k) / math.sqrt(J) / (2 * math.pi)
+        else:
+            what = (f"--kp {k:g} 1/s^2 (joint {j}) makes the arm's closed loop ring at "
+                    f"sqrt(kp) / (2 pi)")
+            f = math.sqrt(k) / (2 * math.pi)
+        check_resolved(f, dt, what, "a lower --kp")
+
+
 def controller_from_args(args):
     """(controller or None, torque limits or None) from ``--controller``, ``--kp``, ``--kd``
-    and ``--torque-limit``. Args: args: the parsed arguments (argparse.Namespace)."""
-    limits = (None if args.torque_limit is None
-              else tuple(_values(args.torque_limit, "--torque-limit", 2)))
+    and ``--torque-limit``; gains whose closed loop rings above the sampling's Nyquist
+    frequency (``--dt``) are refused.
+
+    Args:
+        args: the parsed arguments (argparse.Namespace).
+    """
+    limits = _torque_limits(args.torque_limit)
     if args.controller is None:
         if args.kp is not None or args.kd is not None:
             raise InputError("--kp and --kd need --controller")
@@ -46,13 +83,15 @@ def controller_from_args(args):
     if args.kp is None or args.kd is None:
         raise InputError(f"--controller {args.controller} needs --kp and --kd")
     kp, kd = _values(args.kp, "--kp"), _values(args.kd, "--kd")
+    _check_gains(args.controller, kp, params_from_args(args), args.dt)
     kp = kp[0] if len(kp) == 1 else kp
     kd = kd[0] if len(kd) == 1 else kd
     if args.controller == "pd-gravity":
         return PDGravity(kp, kd), limits
     return ComputedTorque(kp, kd, base=args.controller.split(":")[1]), limits
 
-#: The quantities summarised (min and max) after a run.
+#: The quantities summarised (min and max, in the signal registry's display unit: angles in
+#: degrees, as ``pinmm sweep`` prints them) after a run.
 SUMMARY = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "traction")
 
 
@@ -115,6 +154,7 @@ def cli_simulate(args) -> int:
     """
     csv = check_output_option(args.csv, "--csv", "CSV file")
     js = check_output_option(args.json, "--json", "JSON file")
+    check_distinct_outputs({"--csv": csv, "--json": js})
     p = params_from_args(args)
     task = task_from_args(args)
     model = model_from_args(args, p)
@@ -140,7 +180,10 @@ def cli_simulate(args) -> int:
         air = r.airborne_time
         print(f"  {len(r.contact_events)} contact events; airborne {air[0]:.4g} s (rear), "
               f"{air[1]:.4g} s (front)")
-    if r.controller is not None:
+    if r.controller is not None and r.t[-1] <= r.t[0]:
+        print(f"  controller: {r.controller}; no tracking error: the run stopped at t = "
+              f"{r.t[-1]:.4g} s, before a second sample")
+    elif r.controller is not None:
         err = r.tracking_error()
         print(f"  controller: {r.controller}"
               + (f"; torque limits {r.torque_limits} N m" if r.torque_limits else ""))
@@ -151,11 +194,14 @@ def cli_simulate(args) -> int:
             frac = 100 * r.saturated.mean(axis=0)
             print(f"  saturated {frac[0]:.1f} % (tau1), {frac[1]:.1f} % (tau2) of the samples")
     margin, when = r.min_load_margin()
-    print(f"  smallest wheel-load margin {margin:.4g} at t = {when:.4g} s")
+    print(f"  smallest wheel-load margin {margin:.4g} [{SIGNALS['load_margin'].unit}] at "
+          f"t = {when:.4g} s")
     for name in SUMMARY:
-        a = np.asarray(getattr(r, name))
+        sig = SIGNALS[name]
+        a = sig.display(r)
         if a.size:
-            print(f"  {name:8s} min {a.min(): .6g}  max {a.max(): .6g}")
+            head = f"{name} [{sig.display_unit}]"
+            print(f"  {head:16s} min {a.min(): .6g}  max {a.max(): .6g}")
     if csv is not None:
         print(f"wrote {r.to_csv(csv)}")
     if js is not None:

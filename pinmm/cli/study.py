@@ -87,14 +87,22 @@ def add_study_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _out_dir(text: str) -> Path:
+def _check_out_dir(text: str) -> Path:
+    """The --out folder as a Path: an existing folder, or a missing one whose parent exists
+    (nothing is created here)."""
     d = Path(text)
     if d.exists() and not d.is_dir():
         raise OutputError(f"--out {text!r} is a file, not a folder")
+    if not d.exists() and not d.parent.is_dir():
+        raise OutputError(f"--out {text!r}: the folder {str(d.parent)!r} does not exist "
+                          "(pinmm creates the output folder only, not its parents)")
+    return d
+
+
+def _out_dir(text: str) -> Path:
+    """The --out folder, created when missing (its parent must exist)."""
+    d = _check_out_dir(text)
     if not d.exists():
-        if not d.parent.is_dir():
-            raise OutputError(f"--out {text!r}: the folder {str(d.parent)!r} does not exist "
-                              "(pinmm creates the output folder only, not its parents)")
         try:
             d.mkdir()
         except OSError as exc:
@@ -116,9 +124,10 @@ def cli_study(args) -> int:
     # the spec's [[plot]] tables are checked by Study.from_toml; the --plot options here
     plots = list(study.plots) + [check_plot_table(study.grid, study.outputs, p, i)
                                  for i, p in enumerate(args.plot, start=len(study.plots))]
-    out = _out_dir(args.out)
-    path = out / "study.csv"
+    _check_out_dir(args.out)
     with contextlib.ExitStack() as stack:
+        # the scheduler is reached (or the local cluster started) before the folder exists:
+        # a study that cannot run leaves nothing behind
         if args.scheduler is not None:
             client = connect(args.scheduler)
             stack.callback(client.close)
@@ -127,6 +136,8 @@ def cli_study(args) -> int:
             executor = stack.enter_context(local_cluster(args.workers))
         else:
             executor = "serial" if args.serial else None
+        out = _out_dir(args.out)
+        path = out / "study.csv"
         print(f"# {study!r}")
         df = study.run(executor, path=path, batch=args.batch, max_workers=args.processes,
                        progress=not args.quiet, parquet=args.parquet)

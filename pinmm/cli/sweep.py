@@ -9,7 +9,7 @@ import numpy as np
 
 from .._checks import check_size, output_path
 from ..errors import InputError
-from ..results import SWEEP_QUANTITIES
+from ..signals import SIGNALS
 from ..studies import sweep
 from .options import (add_max_samples_option, add_task_options, check_output_option, params_from_args,
                       positive_float, positive_int, task_from_args)
@@ -19,9 +19,9 @@ __all__ = ["add_sweep_arguments", "cli_sweep", "DEFAULT_MAX_SPEEDS", "failed_spe
 #: Default of ``--max-speeds``: more speeds must be asked for explicitly (the linear method
 #: holds a few hundred bytes per speed, the time method runs one simulation per speed).
 DEFAULT_MAX_SPEEDS = 100_000
-#: Amplitudes printed, in this order; angles are printed in degrees.
+#: Amplitudes printed, in this order, in the signal registry's display unit (angles in
+#: degrees, as ``pinmm simulate`` prints them).
 COLUMNS = ("y", "psi", "theta1", "theta2", "tau1", "tau2")
-_ANGLES = ("psi", "theta1", "theta2")
 
 
 def add_sweep_arguments(parser: argparse.ArgumentParser) -> None:
@@ -69,10 +69,6 @@ def failed_speeds(result) -> list[tuple[float, str]]:
     return failed
 
 
-def _unit(key: str) -> str:
-    return "deg" if key in _ANGLES else SWEEP_QUANTITIES.get(key, "")
-
-
 def cli_sweep(args) -> int:
     """Print the amplitudes (y [m], psi, theta1, theta2 [deg], tau1, tau2 [N m]) per speed;
     exit status 0, or 3 when a speed has no amplitude (each such speed is listed, with why).
@@ -91,11 +87,13 @@ def cli_sweep(args) -> int:
     r = sweep(speeds, task, p, interaction=args.interaction, elbow=args.elbow,
               method=args.method, progress=not args.quiet, max_samples=args.max_samples)
     keys = [k for k in COLUMNS if k in r.amplitudes]
-    print(f"# {r!r}; wall time {r.wall_time:.4f} s")
-    print("# v [m/s]  " + "  ".join(f"{k} [{_unit(k)}]" for k in keys))
+    sigs = [SIGNALS[k] for k in keys]
+    print(f"# sweep: method {r.method}, interaction {r.interaction}, {r.speeds.size} speeds "
+          f"in [{r.speeds.min():g}, {r.speeds.max():g}] m/s; amplitudes (half peak-to-peak) "
+          f"of {', '.join(keys)}; wall time {r.wall_time:.4f} s")
+    print("# v [m/s]  " + "  ".join(f"{s.name} [{s.display_unit}]" for s in sigs))
     for i, v in enumerate(r.speeds):
-        vals = [np.degrees(r.amplitudes[k][i]) if k in _ANGLES else r.amplitudes[k][i]
-                for k in keys]
+        vals = [s.display_scale * r.amplitudes[s.name][i] for s in sigs]
         print(f"{v:9.5f}  " + "  ".join(f"{x:.6g}" for x in vals))
     if js is not None:
         with output_path(js, "JSON file") as path:

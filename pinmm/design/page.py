@@ -34,6 +34,7 @@ import contextlib
 import dataclasses
 import html
 import io
+import logging
 import math
 import sys
 import threading
@@ -899,6 +900,35 @@ class DesignSession:
             th.join(2.0)
 
 
+#: The logger of the websocket server under viser (the ``websockets`` package).
+WEBSOCKET_LOGGER = "websockets.server"
+
+
+class OneLineErrors(logging.Filter):
+    """A filter for the websocket server's logger: a record that carries a traceback (e.g.
+    "connection handler failed" for a malformed frame) becomes one line naming the error; the
+    connection is closed by the server, which keeps serving."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        """Rewrite ``record`` in place when it carries an exception; always keep it.
+
+        Args:
+            record: the log record of the websocket server.
+        """
+        if record.exc_info and record.exc_info[1] is not None:
+            exc = record.exc_info[1]
+            why = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+            why = " ".join(why.split())
+            if isinstance(exc, AssertionError) and not str(exc):
+                why = "not a binary frame of viser's protocol"
+            record.msg = (f"pinmm design: {record.getMessage()} ({why}); that connection was "
+                          "closed, the server keeps serving")
+            record.args = ()
+            record.exc_info = None
+            record.exc_text = None
+        return True
+
+
 class DesignServer:
     """The design page: viser on an ephemeral loopback port behind a :class:`HostGuard` on
     ``host`` (127.0.0.1), ``port`` (0: any free port). Each connected page is its own
@@ -938,6 +968,9 @@ class DesignServer:
             with contextlib.redirect_stdout(io.StringIO()):
                 self.viser.stop()
             raise
+        # a malformed websocket frame: one line on stderr, not a traceback
+        self._ws_filter = OneLineErrors()
+        logging.getLogger(WEBSOCKET_LOGGER).addFilter(self._ws_filter)
         # the time-domain runs in a worker process: they would hold the GIL against the
         # page's updates
         self.worker = RunWorker()
@@ -984,6 +1017,7 @@ class DesignServer:
         self.guard.stop()
         with contextlib.redirect_stdout(io.StringIO()):
             self.viser.stop()
+        logging.getLogger(WEBSOCKET_LOGGER).removeFilter(self._ws_filter)
 
     def __enter__(self) -> "DesignServer":
         return self

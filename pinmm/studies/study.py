@@ -139,6 +139,10 @@ class Study:
             raise InputError(f"cannot read the study spec {str(p)!r}: {exc}") from None
         except tomllib.TOMLDecodeError as exc:
             raise InputError(f"the study spec {str(p)!r} is not valid TOML: {exc}") from None
+        except UnicodeDecodeError as exc:
+            raise InputError(f"the study spec {str(p)!r} is not UTF-8 text (byte "
+                             f"{exc.start} is {exc.object[exc.start:exc.start + 1]!r}): TOML "
+                             "files are UTF-8") from None
         try:
             return cls.from_dict(d, max_runs=max_runs)
         except ParameterError as exc:
