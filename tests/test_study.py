@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 import types
@@ -139,8 +140,13 @@ def test_file_round_trip_and_parquet(tmp_path, serial_table):
     assert spec["t_end"] == 3.0 and spec["outputs"] == OUTPUTS
     if HAVE_PYARROW:
         pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "study.parquet"), df)
-    plain = pd.read_csv(path, skiprows=1)
+    # a plain pandas.read_csv reads the table; the spec is beside it
+    plain = pd.read_csv(path)
+    assert plain.columns.tolist() == ["run", *df.columns]
+    assert plain["run"].tolist() == df.index.tolist()
     assert plain["amplitude:y"].tolist() == df["amplitude:y"].tolist()
+    meta = json.loads((tmp_path / "study.csv.json").read_text())
+    assert meta["spec"]["t_end"] == 3.0 and meta["hash"] == small_study().spec_hash
 
 
 @pytest.mark.parametrize("cut", ["mid_line", "line_end"])
@@ -149,11 +155,11 @@ def test_resume_after_truncation_recomputes_only_the_missing_runs(tmp_path, seri
     small_study().run("serial", path=path, progress=False)
     data = path.read_bytes()
     lines = data.split(b"\n")
-    # keep the two header lines and two rows; cut the third row in its middle (a crash
-    # during a write) or at its end
-    keep = b"\n".join(lines[:4]) + b"\n"
+    # keep the header line and two rows; cut the third row in its middle (a crash during a
+    # write) or at its end
+    keep = b"\n".join(lines[:3]) + b"\n"
     if cut == "mid_line":
-        keep += lines[4][: len(lines[4]) // 2]
+        keep += lines[3][: len(lines[3]) // 2]
     path.write_bytes(keep)
     s = small_study()
     df = s.run("serial", path=path, progress=False)
@@ -498,3 +504,46 @@ def test_range_values_are_written_as_given():
     third = pinmm.Study(pinmm.example_task(1), grid={"c1": {"start": 0.0, "stop": 1.0,
                                                             "num": 4}}, t_end=4.0, window=1.0)
     assert third.grid["c1"][1] == 1 / 3
+
+
+def test_rows_are_sorted_by_run_whatever_the_order_they_finish(tmp_path, serial_table):
+    """Rows used to come in completion order with pools and Dask: identical studies wrote
+    CSV files that differ."""
+    from concurrent.futures import Future
+
+    class Reversed:  # an Executor whose futures complete last-submitted first
+        def __init__(self):
+            self.jobs = []
+
+        def submit(self, fn, *args):
+            fut = Future()
+            self.jobs.append((fut, fn, args))
+            if len(self.jobs) == small_study().n_runs:
+                for f, g, a in reversed(self.jobs):
+                    f.set_result(g(*a))
+            return fut
+
+    serial_path, reversed_path = tmp_path / "a.csv", tmp_path / "b.csv"
+    small_study().run("serial", path=serial_path, progress=False, parquet=False)
+    df = small_study().run(Reversed(), path=reversed_path, progress=False, parquet=False)
+    pd.testing.assert_frame_equal(df, serial_table)
+    assert reversed_path.read_bytes() == serial_path.read_bytes()
+    runs = [int(line.split(",")[0]) for line in reversed_path.read_text().splitlines()[1:]]
+    assert runs == list(range(small_study().n_runs))
+    # and a resumed file stays readable and sorted
+    small_study().run("serial", path=reversed_path, progress=False, parquet=False)
+    assert reversed_path.read_bytes() == serial_path.read_bytes()
+
+
+def test_a_table_without_its_spec_file_is_refused(tmp_path):
+    path = tmp_path / "study.csv"
+    small_study(grid={"v": [0.2], "seed": [0]}).run("serial", path=path, progress=False,
+                                                    parquet=False)
+    (tmp_path / "study.csv.json").unlink()
+    before = path.read_bytes()
+    with pytest.raises(InputError, match=r"has no spec beside it \(.*study.csv.json' is "
+                                         r"missing\)"):
+        small_study(grid={"v": [0.2], "seed": [0]}).run("serial", path=path, progress=False)
+    with pytest.raises(InputError, match="has no spec beside it"):
+        read_study(path)
+    assert path.read_bytes() == before

@@ -23,9 +23,10 @@ The spec (all of it is checked before anything runs; an error names the offendin
     y = "k1"
 
 The default window is two road periods, at least 3 s, on the harmonic road, and the last
-max(3 s, t_end / 3) on other roads. Results go to DIR/study.csv (appended run by run; a
-second run of the same spec resumes it, a different spec is refused), DIR/study.parquet when
-pyarrow is installed, and DIR/plot_N_<output>.png. Runs execute on a local process pool
+max(3 s, t_end / 3) on other roads. Results go to DIR/study.csv (a plain CSV table, one
+row per run: pandas.read_csv reads it; appended run by run, sorted by run at the end; a
+second run of the same spec resumes it, a different spec is refused), its spec to
+DIR/study.csv.json, DIR/study.parquet when pyarrow is installed, and DIR/plot_N_<output>.png. Runs execute on a local process pool
 (default), ``--serial``, a Dask ``LocalCluster`` of ``--workers N``, or an existing Dask
 cluster (``--scheduler tcp://HOST:8786``). Exit status 3 when some run did not finish.
 """
@@ -40,6 +41,7 @@ from pathlib import Path
 from ..errors import OutputError
 from ..studies.executors import connect, local_cluster
 from ..studies.spec import MAX_RUNS, check_plot_table
+from ..studies.storage import spec_path
 from ..studies.study import Study
 from .options import positive_int
 
@@ -145,7 +147,8 @@ def cli_study(args) -> int:
     print(f"# {s.resumed} runs resumed from {path}, {s.computed} computed in "
           f"{s.wall_time:.1f} s" + ("; an incomplete last line was dropped"
                                     if s.dropped_partial else ""))
-    print(f"# wrote {path}" + (f" and {s.parquet}" if s.parquet else ""))
+    print(f"# wrote {path} (its spec: {spec_path(path)})"
+          + (f" and {s.parquet}" if s.parquet else ""))
     for i, p in enumerate(plots):
         fig = plot_study(df, p["output"], p["x"], p.get("y"), kind=p.get("kind"),
                          where=p.get("where"), aggregate=p.get("aggregate", "mean"))

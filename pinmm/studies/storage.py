@@ -1,17 +1,23 @@
-"""The results file of a parameter study: a CSV journal, appended run by run, and a Parquet copy.
+"""The results of a parameter study: a CSV table, its spec beside it, and a Parquet copy.
 
-Layout of the CSV file (UTF-8, one physical line per row):
+Files (``path`` the CSV table, e.g. ``study.csv``):
 
-- line 1: ``# pinmm study {"hash": ..., "spec": {...}}``, the canonical spec as JSON and its
-  hash (:func:`pinmm.studies.spec.spec_hash`): a file is only resumed by the same spec;
-- line 2: the header: ``run``, the grid keys, the outputs, ``status``, ``message``;
-- then one line per finished run, in the order the runs finished, appended (and flushed) as
-  soon as each run ends: a crash loses at most the runs in flight. Floats are written with
-  ``repr`` (they read back bit for bit); an empty cell is a value that could not be computed.
+- ``path``: a plain CSV table (UTF-8, one physical line per row) that ``pandas.read_csv(path)``
+  reads as it is: line 1 is the header (``run``, the grid keys, the outputs, ``status``,
+  ``message``), then one line per finished run. While the study runs each finished run is
+  appended (and flushed) as soon as it ends, in the order the runs finish: a crash loses at
+  most the runs in flight. When the study ends, the table is rewritten sorted by run (an
+  atomic replace), so identical studies write identical files whatever the executor. Floats
+  are written with ``repr`` (they read back bit for bit; grid ranges hold short decimals,
+  :mod:`pinmm.studies.spec`); an empty cell is a value that could not be computed.
+- ``path`` + ``.json`` (the spec file, e.g. ``study.csv.json``): ``{"hash": ..., "spec":
+  {...}}``, the canonical spec and its hash (:func:`pinmm.studies.spec.spec_hash`), written
+  (atomically) before the table: a table is only resumed by the same spec.
 
 A resumed study reads the complete lines, drops an incomplete last line (a line without its
 newline: the write in flight at a crash) and truncates the file there, and runs only the
-missing runs. Read a table with :func:`read_study` (or ``pandas.read_csv(path, skiprows=1)``).
+missing runs. Read a table with its column types with :func:`read_study` (or
+``pandas.read_csv(path)``).
 
 The Parquet copy (``path`` with the suffix ``.parquet``, when pyarrow is installed) holds the
 same table with its column types; it is rewritten atomically (at most every
@@ -40,11 +46,14 @@ from .spec import spec_diff
 if TYPE_CHECKING:  # pandas itself is imported on first use (start-up cost)
     import pandas
 
-__all__ = ["Column", "StudyFile", "read_study", "to_frame", "table_columns", "HEADER_PREFIX",
-           "PARQUET_INTERVAL", "HAVE_PYARROW"]
+__all__ = ["Column", "StudyFile", "read_study", "to_frame", "table_columns", "spec_path",
+           "HEADER_PREFIX", "SPEC_SUFFIX", "PARQUET_INTERVAL", "HAVE_PYARROW"]
 
-#: The start of a study file's first line.
+#: The first line of a study table written by pinmm before the spec moved beside it (such a
+#: table is refused for resuming; :func:`read_study` still reads it).
 HEADER_PREFIX = "# pinmm study "
+#: Appended to the table's file name for its spec file (``study.csv`` -> ``study.csv.json``).
+SPEC_SUFFIX = ".json"
 #: Minimum interval [s] between two rewrites of the Parquet copy while a study runs.
 PARQUET_INTERVAL = 2.0
 #: True when pyarrow (and so the Parquet copy) is available.
@@ -106,9 +115,43 @@ def to_frame(rows, columns) -> "pandas.DataFrame":
     return pd.DataFrame(data, columns=[c.name for c in columns]).set_index("run")
 
 
-def _first_line(spec_hash: str, canonical: dict) -> str:
-    return HEADER_PREFIX + json.dumps({"hash": spec_hash, "spec": canonical},
-                                      separators=(",", ":"), allow_nan=False)
+def spec_path(path) -> Path:
+    """The spec file beside the study table ``path``: its name + :data:`SPEC_SUFFIX`.
+
+    Args:
+        path: the study table (CSV) file.
+    """
+    p = Path(os.fspath(path))
+    return p.with_name(p.name + SPEC_SUFFIX)
+
+
+def _replace_atomically(path: Path, text: str, what: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and os.replace (a reader sees the
+    old file or the new one, never a part)."""
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        with tmp.open("w", encoding="utf-8", newline="") as fh:
+            fh.write(text)
+        os.replace(tmp, path)
+    except OSError as exc:
+        raise OutputError(f"cannot write the {what} {str(path)!r}: {exc}") from exc
+
+
+def _read_spec_file(path: Path, table: Path) -> dict:
+    """The {"hash", "spec"} of the spec file ``path`` beside ``table`` (InputError when it is
+    missing or damaged)."""
+    try:
+        meta = json.loads(path.read_text(encoding="utf-8"))
+        meta["hash"], meta["spec"]["grid"], meta["spec"]["outputs"]
+    except FileNotFoundError:
+        raise InputError(f"{str(table)!r} has no spec beside it ({str(path)!r} is missing): "
+                         "it is not a pinmm study table, or its spec file was removed; remove "
+                         "the table or choose another path") from None
+    except (OSError, ValueError, KeyError, TypeError):
+        raise InputError(f"{str(path)!r}, the spec of the study table {str(table)!r}, is not "
+                         "a valid study spec (damaged file): remove both to start the study "
+                         "again") from None
+    return meta
 
 
 def _csv_line(cells) -> str:
@@ -118,10 +161,11 @@ def _csv_line(cells) -> str:
 
 
 class StudyFile:
-    """The results file of one study (see the module docstring).
+    """The results table of one study and its spec file (see the module docstring).
 
     Args:
-        path: the CSV file (its folder must exist); the Parquet copy goes beside it.
+        path: the CSV file (its folder must exist); the spec file and the Parquet copy go
+            beside it.
         spec_hash, canonical: the study's hash and canonical spec.
         columns: the table's :class:`Column` list (``run`` first).
         runs: the study's :class:`pinmm.studies.spec.Run` list (to check resumed rows).
@@ -134,25 +178,32 @@ class StudyFile:
         if isinstance(raw, str) and raw.endswith(".parquet"):
             raise InputError(f"path = {raw!r}: give the CSV file (e.g. study.csv); the Parquet "
                              "copy is written beside it")
+        if isinstance(raw, str) and raw.endswith(SPEC_SUFFIX):
+            raise InputError(f"path = {raw!r}: give the CSV file (e.g. study.csv); its spec "
+                             f"is written beside it (study.csv{SPEC_SUFFIX})")
         self.path = check_output_path(path, "study table")
+        self.spec_path = spec_path(self.path)
         self.parquet_path = self.path.with_suffix(".parquet") if parquet and HAVE_PYARROW \
             else None
         self.hash, self.canonical, self.columns, self.runs = spec_hash, canonical, columns, runs
         self.dropped_partial = False
         self._fh = None
         self._last_parquet = -float("inf")
+        self._order: list[int] = []  # the run indices in the order of the file's lines
 
     # ----------------------------------------------------------------------- resume
     def load(self) -> dict[int, dict]:
-        """Open the file (creating it with its two header lines when it is missing or empty)
+        """Open the table (creating it, and its spec file first, when it is missing or empty)
         and return the rows already there, {run index: row}.
 
         Raises:
-            InputError: the file is not a pinmm study table, was written by a different spec
-                (the message names the differing keys) or has a damaged line (its number).
+            InputError: the file is not a pinmm study table, has no spec beside it, was
+                written by a different spec (the message names the differing keys) or has a
+                damaged line (its number).
         """
         p = self.path
         names = [c.name for c in self.columns]
+        header = _csv_line(names)
         try:
             data = p.read_bytes() if p.exists() else b""
         except OSError as exc:
@@ -165,52 +216,46 @@ class StudyFile:
         except UnicodeDecodeError:
             raise InputError(f"{str(p)!r} exists and is not a pinmm study table (not UTF-8 "
                              "text): remove it or choose another path") from None
+        if text.startswith(HEADER_PREFIX):
+            raise InputError(f"{str(p)!r} is a study table of an older pinmm (its spec on its "
+                             "first line): it cannot be resumed; read it with read_study, and "
+                             "move it away to run the study again")
         lines = text.split("\n")
-        first = lines[0]
-        if len(lines) == 1 and (first.startswith(HEADER_PREFIX) or
-                                HEADER_PREFIX.startswith(first)):
-            # a crash while the first line was written: there are no rows to keep
+        if len(lines) == 1 and header.startswith(text):
+            # a crash while the header line was written: there are no rows to keep
             self.dropped_partial = True
             self._write_new()
             return {}
-        if not first.startswith(HEADER_PREFIX):
-            raise InputError(f"{str(p)!r} exists and is not a pinmm study table (its first line "
-                             f"does not start with {HEADER_PREFIX.strip()!r}): remove it or "
-                             "choose another path")
-        try:
-            meta = json.loads(first[len(HEADER_PREFIX):])
-            old_hash, old_spec = meta["hash"], meta["spec"]
-        except (ValueError, KeyError, TypeError):
-            raise InputError(f"{str(p)!r}: its first line is not a valid study spec (damaged "
-                             "file): remove it to start the study again") from None
-        if old_hash != self.hash:
+        if lines[0] + "\n" != header:
+            if not self.spec_path.exists():
+                raise InputError(f"{str(p)!r} exists and is not a pinmm study table (no spec "
+                                 f"file {self.spec_path.name!r} beside it): remove it or choose "
+                                 "another path")
+            raise InputError(f"{str(p)!r}: its columns {next(csv.reader([lines[0]]))} are not "
+                             f"this study's {names} (a file of another pinmm version?): use "
+                             "another path")
+        meta = _read_spec_file(self.spec_path, p)
+        if meta["hash"] != self.hash:
+            old_spec = meta["spec"]
             keys = spec_diff(old_spec, self.canonical) if isinstance(old_spec, dict) else []
             raise InputError(
                 f"refusing to resume {str(p)!r}: it holds the results of a different study "
-                f"spec (hash {old_hash}, this spec {self.hash}); they differ in "
+                f"spec (hash {meta['hash']}, this spec {self.hash}); they differ in "
                 f"{', '.join(keys) or 'the spec hash'}: use another path, or remove the file "
                 "to start again")
         complete, partial = lines[1:-1], lines[-1]
         keep = len(data) - len(partial.encode("utf-8"))
         if partial:
             self.dropped_partial = True
-        if not complete:  # the header line never made it
-            self._truncate(len(first.encode("utf-8")) + 1)
-            self._append_text(_csv_line(names))
-            return {}
-        header = next(csv.reader([complete[0]]))
-        if header != names:
-            raise InputError(f"{str(p)!r}: its columns {header} are not this study's {names} "
-                             "(a file of another pinmm version?): use another path")
         rows: dict[int, dict] = {}
-        for lineno, line in enumerate(complete[1:], start=3):
-            rows_line = next(csv.reader([line]), [])
-            row = self._parse(lineno, rows_line)
+        for lineno, line in enumerate(complete, start=2):
+            row = self._parse(lineno, next(csv.reader([line]), []))
             i = row["run"]
             if i in rows:
                 raise InputError(f"{str(p)!r} line {lineno}: run {i} appears twice (a damaged "
                                  "file): remove the duplicate line")
             rows[i] = row
+            self._order.append(i)
         if partial:
             self._truncate(keep)
         self._fh = None
@@ -239,10 +284,13 @@ class StudyFile:
         return row
 
     def _write_new(self) -> None:
+        """The spec file (first), then the table's header line."""
+        spec = json.dumps({"hash": self.hash, "spec": self.canonical}, indent=1,
+                          allow_nan=False) + "\n"
+        _replace_atomically(self.spec_path, spec, "study spec")
         names = [c.name for c in self.columns]
         try:
             with self.path.open("w", encoding="utf-8", newline="") as fh:
-                fh.write(_first_line(self.hash, self.canonical) + "\n")
                 fh.write(_csv_line(names))
         except OSError as exc:
             raise OutputError(f"cannot write the study table {str(self.path)!r}: {exc}") \
@@ -270,6 +318,18 @@ class StudyFile:
     def append(self, row: dict) -> None:
         """Append one finished run's row (flushed at once)."""
         self._append_text(_csv_line([c.format(row[c.name]) for c in self.columns]))
+        self._order.append(row["run"])
+
+    def sort(self, rows_sorted) -> None:
+        """Rewrite the table sorted by run (atomically) when its lines are in another order
+        (the order the runs finished); ``rows_sorted()`` returns the rows sorted by run."""
+        self.close()
+        if self._order == sorted(self._order):
+            return
+        text = _csv_line([c.name for c in self.columns]) + "".join(
+            _csv_line([c.format(row[c.name]) for c in self.columns]) for row in rows_sorted())
+        _replace_atomically(self.path, text, "study table")
+        self._order.sort()
 
     def write_parquet(self, rows_sorted, force: bool = False) -> Path | None:
         """Rewrite the Parquet copy (atomically) with the rows that ``rows_sorted()`` returns
@@ -298,31 +358,39 @@ class StudyFile:
 
 
 def read_study(path) -> "tuple[pandas.DataFrame, dict]":
-    """Read the study table at ``path`` written by :meth:`pinmm.Study.run`: (the table as a DataFrame
-    indexed by ``run``, with empty cells as pandas NA; the canonical spec it was run with).
-    Column types follow the spec (grid keys and outputs numeric, status and message text);
-    an incomplete last line is ignored."""
+    """Read the study table at ``path`` written by :meth:`pinmm.Study.run`: (the table as a
+    DataFrame indexed by ``run``, with empty cells as pandas NA; the canonical spec it was run
+    with, from the spec file beside it). Column types follow the spec (grid keys and outputs
+    numeric, status and message text); an incomplete last line is ignored. A table of an
+    older pinmm (its spec on its first line) is read too.
+
+    Args:
+        path: the study table (CSV) file.
+    """
     p = Path(os.fspath(path))
     try:
         text = p.read_text(encoding="utf-8")
-    except OSError as exc:
+    except (OSError, UnicodeDecodeError) as exc:
         raise InputError(f"cannot read the study table {str(p)!r}: {exc}") from exc
-    first, _, rest = text.partition("\n")
-    if not first.startswith(HEADER_PREFIX):
-        raise InputError(f"{str(p)!r} is not a pinmm study table")
-    try:
-        spec = json.loads(first[len(HEADER_PREFIX):])["spec"]
-    except (ValueError, KeyError, TypeError):
-        raise InputError(f"{str(p)!r}: its first line is not a valid study spec") from None
+    if text.startswith(HEADER_PREFIX):  # an older pinmm's table: its spec on line 1
+        first, _, text = text.partition("\n")
+        try:
+            spec = json.loads(first[len(HEADER_PREFIX):])["spec"]
+        except (ValueError, KeyError, TypeError):
+            raise InputError(f"{str(p)!r}: its first line is not a valid study spec") from None
+        start = 2
+    else:
+        spec = _read_spec_file(spec_path(p), p)["spec"]
+        start = 1
     try:
         columns = table_columns([k for k, _ in spec["grid"]], parse_outputs(spec["outputs"]))
     except (KeyError, TypeError, ValueError):
-        raise InputError(f"{str(p)!r}: its first line is not a valid study spec") from None
-    lines = rest.split("\n")[:-1]  # the last element is "" or an incomplete line
+        raise InputError(f"{str(p)!r}: its spec is not a valid study spec") from None
+    lines = text.split("\n")[:-1]  # the last element is "" or an incomplete line
     if not lines:
         raise InputError(f"{str(p)!r} has no header line")
     rows = []
-    for lineno, line in enumerate(lines[1:], start=3):
+    for lineno, line in enumerate(lines[1:], start=start + 1):
         cells = next(csv.reader([line]), [])
         if len(cells) != len(columns):
             raise InputError(f"{str(p)!r} line {lineno} has {len(cells)} cells, expected "

@@ -219,8 +219,10 @@ class Study:
             executor: None or "process" (a local process pool, the default), "serial", a
                 ``concurrent.futures.Executor``, a ``dask.distributed.Client`` or a scheduler
                 address "tcp://HOST:PORT" (:mod:`pinmm.studies.executors`).
-            path: the results CSV file (its folder must exist). Each finished run is appended
-                at once; an existing file of the same spec is resumed (only the missing runs
+            path: the results CSV file (its folder must exist), a plain table that
+                ``pandas.read_csv`` reads; its spec goes beside it (``path`` + ``.json``).
+                Each finished run is appended at once, and the table is sorted by run at the
+                end; an existing file of the same spec is resumed (only the missing runs
                 run); a file of a different spec is refused, naming the differing keys. With
                 pyarrow, a Parquet copy is written beside it (``parquet=False``: none).
             batch: run the missing runs through batched simulation
@@ -300,7 +302,7 @@ class Study:
         finally:
             bar.close()
             if store is not None:
-                store.close()
+                store.sort(lambda: _sorted(done))
                 if done:
                     parquet_path = store.write_parquet(lambda: _sorted(done), force=True)
         return parquet_path
