@@ -52,7 +52,7 @@ def test_scheduler_address_gives_the_serial_table_and_resumes(client, serial, tm
                                   serial)
     assert s.last_run.computed == 4
     lines = path.read_text().split("\n")
-    path.write_text("\n".join(lines[:3]) + "\n")  # one row left
+    path.write_text("\n".join(lines[:2]) + "\n")  # the header and one row left
     pd.testing.assert_frame_equal(s.run(client, path=path, progress=False), serial)
     assert s.last_run.resumed == 1 and s.last_run.computed == 3
 

@@ -119,9 +119,6 @@ def _slug(text: str) -> str:
 def cli_study(args) -> int:
     """Run the study of ``args.spec`` into ``args.out``; print a summary. Exit status 0, or 3
     when some run did not finish (their count by status and the first few reasons)."""
-    # matplotlib is loaded here, not when the parser is built (start-up cost)
-    from ..plots import save_figure  # noqa: PLC0415
-    from ..studies.plots import plot_study  # noqa: PLC0415
     study = Study.from_toml(args.spec, max_runs=None if args.yes else args.max_runs)
     # the spec's [[plot]] tables are checked by Study.from_toml; the --plot options here
     plots = list(study.plots) + [check_plot_table(study.grid, study.outputs, p, i)
@@ -149,6 +146,9 @@ def cli_study(args) -> int:
                                     if s.dropped_partial else ""))
     print(f"# wrote {path} (its spec: {spec_path(path)})"
           + (f" and {s.parquet}" if s.parquet else ""))
+    if plots:  # matplotlib is loaded here, once the study has run (start-up cost)
+        from ..plots import save_figure  # noqa: PLC0415
+        from ..studies.plots import plot_study  # noqa: PLC0415
     for i, p in enumerate(plots):
         fig = plot_study(df, p["output"], p["x"], p.get("y"), kind=p.get("kind"),
                          where=p.get("where"), aggregate=p.get("aggregate", "mean"))
