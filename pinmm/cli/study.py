@@ -23,9 +23,10 @@ The spec (all of it is checked before anything runs; an error names the offendin
     y = "k1"
 
 The default window is two road periods, at least 3 s, on the harmonic road, and the last
-max(3 s, t_end / 3) on other roads. Results go to DIR/study.csv (appended run by run; a
-second run of the same spec resumes it, a different spec is refused), DIR/study.parquet when
-pyarrow is installed, and DIR/plot_N_<output>.png. Runs execute on a local process pool
+max(3 s, t_end / 3) on other roads. Results go to DIR/study.csv (a plain CSV table, one
+row per run: pandas.read_csv reads it; appended run by run, sorted by run at the end; a
+second run of the same spec resumes it, a different spec is refused), its spec to
+DIR/study.csv.json, DIR/study.parquet when pyarrow is installed, and DIR/plot_N_<output>.png. Runs execute on a local process pool
 (default), ``--serial``, a Dask ``LocalCluster`` of ``--workers N``, or an existing Dask
 cluster (``--scheduler tcp://HOST:8786``). Exit status 3 when some run did not finish.
 """
@@ -40,6 +41,7 @@ from pathlib import Path
 from ..errors import OutputError
 from ..studies.executors import connect, local_cluster
 from ..studies.spec import MAX_RUNS, check_plot_table
+from ..studies.storage import spec_path
 from ..studies.study import Study
 from .options import positive_int
 
@@ -87,14 +89,22 @@ def add_study_arguments(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _out_dir(text: str) -> Path:
+def _check_out_dir(text: str) -> Path:
+    """The --out folder as a Path: an existing folder, or a missing one whose parent exists
+    (nothing is created here)."""
     d = Path(text)
     if d.exists() and not d.is_dir():
         raise OutputError(f"--out {text!r} is a file, not a folder")
+    if not d.exists() and not d.parent.is_dir():
+        raise OutputError(f"--out {text!r}: the folder {str(d.parent)!r} does not exist "
+                          "(pinmm creates the output folder only, not its parents)")
+    return d
+
+
+def _out_dir(text: str) -> Path:
+    """The --out folder, created when missing (its parent must exist)."""
+    d = _check_out_dir(text)
     if not d.exists():
-        if not d.parent.is_dir():
-            raise OutputError(f"--out {text!r}: the folder {str(d.parent)!r} does not exist "
-                              "(pinmm creates the output folder only, not its parents)")
         try:
             d.mkdir()
         except OSError as exc:
@@ -109,16 +119,14 @@ def _slug(text: str) -> str:
 def cli_study(args) -> int:
     """Run the study of ``args.spec`` into ``args.out``; print a summary. Exit status 0, or 3
     when some run did not finish (their count by status and the first few reasons)."""
-    # matplotlib is loaded here, not when the parser is built (start-up cost)
-    from ..plots import save_figure  # noqa: PLC0415
-    from ..studies.plots import plot_study  # noqa: PLC0415
     study = Study.from_toml(args.spec, max_runs=None if args.yes else args.max_runs)
     # the spec's [[plot]] tables are checked by Study.from_toml; the --plot options here
     plots = list(study.plots) + [check_plot_table(study.grid, study.outputs, p, i)
                                  for i, p in enumerate(args.plot, start=len(study.plots))]
-    out = _out_dir(args.out)
-    path = out / "study.csv"
+    _check_out_dir(args.out)
     with contextlib.ExitStack() as stack:
+        # the scheduler is reached (or the local cluster started) before the folder exists:
+        # a study that cannot run leaves nothing behind
         if args.scheduler is not None:
             client = connect(args.scheduler)
             stack.callback(client.close)
@@ -127,6 +135,8 @@ def cli_study(args) -> int:
             executor = stack.enter_context(local_cluster(args.workers))
         else:
             executor = "serial" if args.serial else None
+        out = _out_dir(args.out)
+        path = out / "study.csv"
         print(f"# {study!r}")
         df = study.run(executor, path=path, batch=args.batch, max_workers=args.processes,
                        progress=not args.quiet, parquet=args.parquet)
@@ -134,7 +144,11 @@ def cli_study(args) -> int:
     print(f"# {s.resumed} runs resumed from {path}, {s.computed} computed in "
           f"{s.wall_time:.1f} s" + ("; an incomplete last line was dropped"
                                     if s.dropped_partial else ""))
-    print(f"# wrote {path}" + (f" and {s.parquet}" if s.parquet else ""))
+    print(f"# wrote {path} (its spec: {spec_path(path)})"
+          + (f" and {s.parquet}" if s.parquet else ""))
+    if plots:  # matplotlib is loaded here, once the study has run (start-up cost)
+        from ..plots import save_figure  # noqa: PLC0415
+        from ..studies.plots import plot_study  # noqa: PLC0415
     for i, p in enumerate(plots):
         fig = plot_study(df, p["output"], p["x"], p.get("y"), kind=p.get("kind"),
                          where=p.get("where"), aggregate=p.get("aggregate", "mean"))
