@@ -24,7 +24,6 @@ handled; otherwise the run stops with the formulation's reason.
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass, field
 
@@ -34,7 +33,7 @@ from scipy.optimize import brentq
 
 from ..errors import ReachError, SingularityError
 
-__all__ = ["INTEGRATORS", "Trajectory", "integrate", "SCAN_POINTS"]
+__all__ = ["INTEGRATORS", "Trajectory", "integrate", "SCAN_POINTS", "hermite_min"]
 
 #: The scipy steppers accepted by ``simulate(..., integrator=...)``.
 INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF}
@@ -177,25 +176,23 @@ def _dip(gv, ts, i: int, g_lo: float):
     return None
 
 
-def _hermite_min(g0: float, g1: float, d0: float, d1: float, h: float) -> float:
-    """The minimum over [0, h] of the cubic with values g0, g1 and slopes d0, d1 at its ends
-    (the step's Hermite estimate of an event function)."""
-    # p(u) = g0 + u (h d0) + u^2 (3 (g1 - g0) - h (2 d0 + d1)) + u^3 (2 (g0 - g1) + h (d0 + d1))
+def hermite_min(g0, g1, d0, d1, h):
+    """The minimum over a step of length h [s] of the cubic with the values g0, g1 and the
+    slopes d0, d1 [1/s] at its ends: the step's Hermite estimate of an event function's lowest
+    value (numpy arrays of one shape, elementwise; the driver's dip test and the batch's)."""
+    g0, g1, d0, d1 = (np.asarray(a, dtype=float) for a in (g0, g1, d0, d1))
+    # p(u) = g0 + b1 u + b2 u^2 + b3 u^3 on u in [0, 1]
     b1, b2, b3 = h * d0, 3.0 * (g1 - g0) - h * (2.0 * d0 + d1), 2.0 * (g0 - g1) + h * (d0 + d1)
-    best = min(g0, g1)
-    # p'(u) = b1 + 2 b2 u + 3 b3 u^2 = 0
+    best = np.minimum(g0, g1)
+    # p'(u) = b1 + 2 b2 u + 3 b3 u^2 = 0: a quadratic, or a line where b3 = 0
     A, B, C = 3.0 * b3, 2.0 * b2, b1
-    roots = []
-    if abs(A) > 1e-300:
-        disc = B * B - 4.0 * A * C
-        if disc >= 0.0:
-            r = math.sqrt(disc)
-            roots = [(-B - r) / (2.0 * A), (-B + r) / (2.0 * A)]
-    elif abs(B) > 1e-300:
-        roots = [-C / B]
-    for u in roots:
-        if 0.0 < u < 1.0:
-            best = min(best, g0 + u * (b1 + u * (b2 + u * b3)))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        r = np.sqrt(np.maximum(B * B - 4.0 * A * C, 0.0))
+        real = B * B - 4.0 * A * C >= 0.0
+        quad = np.abs(A) > 1e-300
+        for u in ((-B - r) / (2.0 * A), (-B + r) / (2.0 * A), -C / B):
+            ok = (0.0 < u) & (u < 1.0) & np.where(quad, real, np.isfinite(u))
+            best = np.where(ok, np.minimum(best, g0 + u * (b1 + u * (b2 + u * b3))), best)
     return best
 
 
@@ -205,10 +202,8 @@ def _needs_scan(a, b, da, db, h: float) -> bool:
     of the lower end value; always when the slopes at the start are unknown (da None)."""
     if da is None:
         return True
-    for g0, g1, d0, d1 in zip(a.tolist(), b.tolist(), da.tolist(), db.tolist()):
-        if g0 > 0.0 and g1 > 0.0 and _hermite_min(g0, g1, d0, d1, h) < 0.5 * min(g0, g1):
-            return True
-    return False
+    low = hermite_min(a, b, da, db, h) < 0.5 * np.minimum(a, b)
+    return bool(np.any((a > 0.0) & (b > 0.0) & low))
 
 
 def _first_event(groups, g0, d0, t0: float, t1: float, y1, dense):
