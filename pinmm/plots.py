@@ -20,12 +20,26 @@ from ._checks import output_path
 from .errors import InputError
 from .signals import signal
 
-__all__ = ["COLORS", "quantity",
+__all__ = ["COLORS", "quantity", "line_text", "task_text", "rounding_noise", "NOISE_REL",
            "sweep_values", "trajectory_figure", "time_history_figure", "amplitude_figure",
            "forces_figure", "save_figure"]
 
 #: Line colours: with interaction, without interaction, desired path.
 COLORS = {"with": "tab:blue", "without": "tab:red", "desired": "0.35"}
+
+#: A signal whose largest magnitude is at most this fraction [-] of its scale (e.g. an
+#: end-effector error against the size of the path) is rounding noise: about 5000 times
+#: the double precision (2.2e-16), well below any integrator tolerance the runs use.
+NOISE_REL = 1e-12
+
+
+def rounding_noise(values, scale: float, rel: float = NOISE_REL) -> bool:
+    """True when every finite sample of ``values`` (any unit) is at most ``rel`` [-] times
+    ``scale`` (same unit, > 0) in magnitude: the signal is identically zero to rounding and
+    a curve of it would draw noise as if it were a signal. False for an empty signal."""
+    v = np.asarray(values, dtype=float).ravel()
+    v = v[np.isfinite(v)]
+    return bool(v.size) and float(np.max(np.abs(v))) <= rel * abs(float(scale))
 
 
 def quantity(result, name: str) -> np.ndarray:
@@ -56,10 +70,46 @@ def sweep_values(sweep, name: str) -> np.ndarray:
     return signal(name).display_scale * np.array(sweep.amplitudes[name], dtype=float)
 
 
+def _number(x: float) -> str:
+    """``x`` with up to 4 significant digits, without a trailing zero or a negative zero."""
+    text = f"{float(x):.4g}"
+    return "0" if text in ("-0", "0") else text
+
+
+def line_text(alpha: float, beta: float, unit: str = "m") -> str:
+    """The line Y = alpha X + beta in words as one reads it: a zero slope or offset left
+    out, a slope of +-1 written as X, a negative offset subtracted, e.g. "Y = 1.2 m",
+    "Y = 0.35 X + 0.4 m", "Y = -X - 0.2 m", "Y = 0.5 X".
+
+    Args:
+        alpha: slope [-].
+        beta: offset [``unit``].
+        unit: unit of Y and beta (default "m").
+    """
+    a, b = float(alpha), float(beta)
+    if _number(a) == "0":
+        return f"Y = {_number(b)} {unit}"
+    slope = {"1": "X", "-1": "-X"}.get(_number(a), f"{_number(a)} X")
+    if _number(b) == "0":
+        return f"Y = {slope}"
+    sign = "-" if b < 0 else "+"
+    return f"Y = {slope} {sign} {_number(abs(b))} {unit}"
+
+
+def task_text(task) -> str:
+    """A task in words for a figure's title: a :class:`pinmm.StraightLine` (``alpha`` [-],
+    ``beta`` [m], ``v_f`` [m/s] or None) as :func:`line_text` and its speed, e.g.
+    "Y = 1.2 m at v_f = 0.3 m/s"; any other task by its ``describe()`` (or repr)."""
+    if all(hasattr(task, k) for k in ("alpha", "beta", "v_f")):
+        v = "params.v_f" if task.v_f is None else f"{task.v_f:g} m/s"
+        return f"{line_text(task.alpha, task.beta)} at v_f = {v}"
+    describe = getattr(task, "describe", None)
+    return describe() if callable(describe) else repr(task)
+
+
 def _title(result) -> str:
     name = getattr(result.task, "name", "") or ""
-    describe = getattr(result.task, "describe", None)
-    line = describe() if callable(describe) else repr(result.task)
+    line = task_text(result.task)
     return f"{name}: {line}" if name else line
 
 
@@ -86,13 +136,28 @@ def trajectory_figure(with_result, without_result) -> Figure:
     ax.set_title("End-effector trajectory — " + _title(with_result), fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(loc="best", fontsize=8)
-    ax_err.plot(with_result.t, with_result.ee_error, "-", color=COLORS["with"], lw=1.0,
-                label="with interaction")
-    ax_err.plot(without_result.t, without_result.ee_error, "--", color=COLORS["without"], lw=1.0,
-                label="without interaction")
+    scale = max(float(np.max(np.abs(r.desired))) for r in (with_result, without_result))
+    noise = [rounding_noise(r.ee_error, scale) for r in (with_result, without_result)]
+    for r, ls, key, quiet in ((with_result, "-", "with", noise[0]),
+                              (without_result, "--", "without", noise[1])):
+        if not quiet:
+            ax_err.plot(r.t, r.ee_error, ls, color=COLORS[key], lw=1.0,
+                        label=f"{key} interaction")
+    if any(noise):
+        which = ("both runs" if all(noise) else
+                 "with interaction" if noise[0] else "without interaction")
+        top = max(float(np.max(r.ee_error)) for r, q in zip((with_result, without_result),
+                                                            noise) if q)
+        ax_err.text(0.5, 0.5, f"tracking error ({which}) identically zero to rounding: "
+                    f"max {top:.2g} m, below {NOISE_REL:g} of the path's size {scale:.3g} m",
+                    ha="center", va="center", transform=ax_err.transAxes, fontsize=8)
+    if all(noise):
+        ax_err.set_yticks([])
+        ax_err.set_xlim(float(with_result.t[0]), float(with_result.t[-1]))
+    else:
+        ax_err.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
     ax_err.set_xlabel("t [s]")
     ax_err.set_ylabel(signal("ee_error").label)
-    ax_err.ticklabel_format(axis="y", style="sci", scilimits=(-3, 3))
     ax_err.grid(True, alpha=0.3)
     return fig
 
@@ -118,7 +183,9 @@ def time_history_figure(with_result, without_result, name: str) -> Figure:
     ax.set_ylabel(sig.label)
     ax.set_title(_title(with_result), fontsize=10)
     ax.grid(True, alpha=0.3)
-    ax.legend(loc="best", fontsize=8)
+    # outside the axes: inside, "best" still covers the curves somewhere (Figs. 4, 5)
+    fig.legend(*ax.get_legend_handles_labels(), loc="outside lower center", ncols=2,
+               fontsize=8, frameon=False)
     return fig
 
 

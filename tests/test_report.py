@@ -173,7 +173,84 @@ def test_trajectory_figure_draws_desired_and_both_paths(runs):
     assert (with_line.get_linestyle(), without_line.get_linestyle()) == ("-", "--")
     assert ax.get_xlabel().endswith("[m]") and ax.get_ylabel().endswith("[m]")
     assert ax_err.get_ylabel() == pinmm.signals.SIGNALS["ee_error"].label
-    np.testing.assert_allclose(ax_err.get_lines()[0].get_ydata(), rw.ee_error)
+    # the servo runs track to rounding: no curve of noise (test below)
+    assert not ax_err.get_lines()
+
+
+def test_trajectory_error_of_rounding_noise_is_said_not_drawn(runs):
+    """Figs. 3 and 8: the servo runs' error is ~1e-16 m, rounding of a path of metres
+    (double precision 2.2e-16): the panel says so in words and draws no curve of it; a real
+    error (PD + gravity, millimetres) is drawn as it is."""
+    rw, ro = runs
+    eps_scale = np.finfo(float).eps * np.max(np.abs(rw.desired))
+    assert np.max(rw.ee_error) < 10 * eps_scale  # the premise: rounding, not dynamics
+    fig = plots.trajectory_figure(rw, ro)
+    ax_err = fig.axes[1]
+    assert not ax_err.get_lines()
+    texts = " ".join(t.get_text() for t in ax_err.texts)
+    assert "identically zero to rounding" in texts
+    assert f"{max(np.max(rw.ee_error), np.max(ro.ee_error)):.2g} m" in texts
+    pd = simulate(example_task(1), t_end=1.0, controller=pinmm.control.PDGravity(
+        [859.0, 130.6], [91.1, 13.9]), progress=False)
+    assert np.max(pd.ee_error) > 1e-4
+    fig = plots.trajectory_figure(pd, ro)
+    (line,) = fig.axes[1].get_lines()
+    np.testing.assert_array_equal(line.get_ydata(), pd.ee_error)
+    assert "rounding" in " ".join(t.get_text() for t in fig.axes[1].texts)  # ro still is
+
+
+@pytest.mark.parametrize("alpha, beta, text", [
+    (0.0, 1.2, "Y = 1.2 m"), (0.35, 0.4, "Y = 0.35 X + 0.4 m"), (0.35, -0.4, "Y = 0.35 X - 0.4 m"),
+    (-0.2, 0.0, "Y = -0.2 X"), (1.0, 0.5, "Y = X + 0.5 m"), (-1.0, -0.5, "Y = -X - 0.5 m"),
+    (-0.0, -0.0, "Y = 0 m")])
+def test_line_text_reads_as_written(alpha, beta, text):
+    assert plots.line_text(alpha, beta) == text
+
+
+def test_figure_titles_give_the_examples_lines_as_written(runs):
+    """Example 1 is the level line Y = 1.2 m, Example 2 Y = 0.35 X + 0.4 m (MODEL.md):
+    no "0 X" in a title."""
+    rw, ro = runs
+    for fig in (plots.time_history_figure(rw, ro, "y"), plots.trajectory_figure(rw, ro),
+                plots.forces_figure(rw)):
+        title = fig.axes[0].get_title()
+        assert "Example 1: Y = 1.2 m at v_f = 0.3 m/s" in title and " 0 X" not in title
+    r2 = dataclasses.replace(rw, task=example_task(2).with_speed(0.3))
+    assert plots.time_history_figure(r2, ro, "y").axes[0].get_title() == \
+        "Example 2: Y = 0.35 X + 0.4 m at v_f = 0.3 m/s"
+
+
+def _drawn(fig):
+    fig.draw_without_rendering()
+    return fig
+
+
+def _data_under_legends(fig) -> list:
+    """(axes title, legend, label) of every line vertex drawn under a legend box."""
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    boxes = [lg.get_window_extent() for lg in legends]
+    hits = []
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            xy = ax.transData.transform(np.column_stack([line.get_xdata(),
+                                                         line.get_ydata()]))
+            for box in boxes:
+                inside = ((xy[:, 0] > box.x0) & (xy[:, 0] < box.x1) & (xy[:, 1] > box.y0)
+                          & (xy[:, 1] < box.y1))
+                if inside.any():
+                    hits.append((ax.get_title(), line.get_label(), int(inside.sum())))
+    return hits
+
+
+def test_time_history_legends_hide_no_data(repro):
+    """Figs. 4-7 and 9-12: no sample of a curve lies under the legend (Figs. 4 and 5 had
+    the with-interaction curve under it)."""
+    for ex in (1, 2):
+        rw, ro = repro.results[f"ex{ex}_with"], repro.results[f"ex{ex}_without"]
+        for name in ("y", "psi", "theta1", "theta2"):
+            fig = _drawn(plots.time_history_figure(rw, ro, name))
+            assert fig.legends or any(ax.get_legend() for ax in fig.axes)
+            assert _data_under_legends(fig) == [], (ex, name)
 
 
 def test_amplitude_figure_time_and_linear_curves(sweeps):
