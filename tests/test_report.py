@@ -1106,6 +1106,28 @@ def test_speeds_where_the_arm_stops_first_are_said_and_have_no_amplitude(repro):
                    for k in kinds), kinds
 
 
+def _probability_cell(cell: str, p: float, what: str) -> None:
+    """A lift-off probability of the report: below 1e-9 (exact zeros included) it reads
+    "< 1e-9" (a Gaussian tail that far out has no meaningful digits), else its value."""
+    if p < 1e-9:
+        assert cell == "< 1e-9", (what, cell, p)
+    else:
+        assert float(cell) == pytest.approx(p, rel=5e-3), (what, cell, p)
+
+
+def test_lift_off_probabilities_below_1e_9_are_not_printed_as_digits(repro):
+    """No probability in the real-roads section carries digits below 1e-9 (the fixture's
+    classes A-D have P of 1e-262 and exact zeros at the table speeds), and the section
+    says how they are printed."""
+    section = _real_section(repro.report.read_text())
+    iso = repro.real["iso8608"]
+    tiny = [c for c in iso if np.any(iso[c].lift_off_probability < 1e-9)]
+    assert tiny  # the premise
+    assert "< 1e-9" in section and 'printed as "< 1e-9"' in section
+    for x in _floats(section):
+        assert not (0.0 < abs(x) < 1e-9), x
+
+
 def test_iso8608_table_recomputed_from_the_responses(repro):
     iso = repro.real["iso8608"]
     S = pinmm.signals.SIGNALS
@@ -1125,11 +1147,7 @@ def test_iso8608_table_recomputed_from_the_responses(repro):
         _close(r[2], rr.road.rms * scale["y"], "road rms")
         for cell, k in zip(r[4:8], ("y", "psi", "tau1", "tau2")):
             _close(cell, rr.rms[k][i] * scale[k], f"{k} class {r[0]} at {v}")
-        p = rr.lift_off_probability[i]
-        if p == 0.0:
-            assert float(r[8]) == 0.0
-        else:
-            assert float(r[8]) == pytest.approx(p, rel=5e-3)
+        _probability_cell(r[8], rr.lift_off_probability[i], f"P class {r[0]} at {v}")
     # the rougher classes' probabilities and the first class where lift-off is likely
     header, rows = next(t for t in tables if t[0][:2] == ["class", "road RMS [mm]"])
     assert [r[0] for r in rows] == list(report_definitions.ISO_EXTRA_CLASSES)
@@ -1140,8 +1158,7 @@ def test_iso8608_table_recomputed_from_the_responses(repro):
         first = next((c for c in order if ps[c] >= report_definitions.LIKELY_P), None)
         assert nums["likely_from_class"][k] == first
         for r in rows:
-            if ps[r[0]] > 0:
-                assert float(r[1 + 1 + k]) == pytest.approx(ps[r[0]], rel=5e-3)
+            _probability_cell(r[1 + 1 + k], ps[r[0]], f"P class {r[0]} at {v}")
     # the long-wave share of the variance, from the closed form of G_d ~ n^-2
     n0, n1 = report_definitions.ISO_BAND
     a = Params().a
@@ -1177,8 +1194,12 @@ def test_real_roads_conclusions_follow_from_the_numbers(repro):
     worst = max(report_definitions.ISO_CLASSES,
                 key=lambda c: iso[c].lift_off_probability.max())
     pmax = iso[worst].lift_off_probability.max()
-    stays = _floats(bullet.split("is at most", 1)[1])[0]
-    assert f"(class {worst}" in bullet and stays == pytest.approx(pmax, rel=1e-3)
+    stays = bullet.split("is at most ", 1)[1].split(" (class")[0]
+    if pmax < 1e-9:
+        assert stays == "< 1e-9"
+    else:
+        assert float(stays) == pytest.approx(pmax, rel=1e-3)
+    assert f"(class {worst}" in bullet
     assert ("not likely" in bullet) == (pmax < report_definitions.LIKELY_P)
     assert "Where the linear picture stops holding" in section
 

@@ -18,7 +18,7 @@ __all__ = ["T_END", "EX1_WINDOW", "STEADY_WINDOW", "EX2_EARLY", "EX2_LATE", "STA
            "display", "unit", "ROAD_SPEED_RANGE", "ROAD_TABLE_SPEEDS", "LIFT_OFF_SPEEDS",
            "LIFT_OFF_LINEAR_SPEEDS", "LIFT_OFF_REL_TOL", "LIFT_OFF_T_SETTLE", "LIFT_OFF_DT",
            "ISO_SPEEDS", "ISO_CLASSES",
-           "ISO_EXTRA_CLASSES", "ISO_BAND", "LIKELY_P", "speed_grid", "CONTROL_BANDWIDTH_HZ",
+           "ISO_EXTRA_CLASSES", "ISO_BAND", "LIKELY_P", "P_PRINT_FLOOR", "speed_grid", "CONTROL_BANDWIDTH_HZ",
            "CONTROL_DAMPING", "LIMIT_FRACTION", "CONTROL_WINDOW", "CONTROL_EXAMPLES",
            "CONTROLLER_NAMES", "LOST_ERROR", "DESIGN_SCALES", "DESIGN_ZETAS", "DESIGN_SPEEDS",
            "DESIGN_FIGURE_SPEED", "DESIGN_ROAD_CLASS", "DESIGN_SEED", "DESIGN_DT"]
@@ -70,6 +70,10 @@ ISO_EXTRA_CLASSES = ("F", "G", "H")
 ISO_BAND = (0.05, 10.0)
 #: A lift-off probability P(N1 < 0 or N2 < 0) [-] at or above which lift-off is "likely".
 LIKELY_P = 0.01
+#: Lift-off probabilities [-] below this are printed as "< 1e-09": a Gaussian tail that far
+#: out only says that lift-off is negligible (its digits mean nothing; numbers.json keeps
+#: the value as computed).
+P_PRINT_FLOOR = 1e-9
 
 #: The controller comparison (MODEL.md "The arm under a controller"): the closed-loop natural
 #: frequency [Hz] of every joint loop (above the vehicle's 1.6 and 2.5 Hz modes) ...

@@ -25,12 +25,13 @@ from .controllers import control_key
 from .definitions import (CONTROLLER_NAMES, DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_LATE,
                           ISO_CLASSES,
                           ISO_EXTRA_CLASSES, LIFT_OFF_DT, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS,
-                          NAMES, START_STEPS, STEADY_WINDOW, T_END, display, unit)
+                          NAMES, P_PRINT_FLOOR, START_STEPS, STEADY_WINDOW, T_END, display,
+                          unit)
 from .files import (CONTROL_FIGURE, DESIGN_FIGURE, ISO8608_FIGURE, LIFT_OFF_FIGURE,
                     REAL_ROADS_JSON,
                     SERVO_MARGIN_FIGURE)
 from .numbers import EXTREMES, ISO_QUANTITIES, LINEAR_AGREEMENT
-from .text import fmt, fmt_percent, markdown_table
+from .text import fmt, fmt_floor, fmt_percent, fmt_probability, markdown_table
 
 __all__ = ["write_report", "why_they_differ", "other_results", "startup_remarks",
            "end_of_example2", "END_SECTION", "extreme_symbol", "extreme_header",
@@ -332,7 +333,10 @@ def _iso_lines(iso: dict, table) -> list[str]:
         f"band {band[0]:g}-{band[1]:g} cycles/m (wavelengths {fmt(1 / band[1])} to "
         f"{fmt(1 / band[0])} m). RMS = standard deviation about the operating point; P = "
         "probability that a wheel is unloaded at a random instant, P(N1 < 0 or N2 < 0), "
-        "exact for the bivariate Gaussian wheel loads. The velocity-dependent outputs "
+        "exact for the bivariate Gaussian wheel loads; a P below "
+        f"{fmt_floor(P_PRINT_FLOOR)} is printed as \"< {fmt_floor(P_PRINT_FLOOR)}\" (so far "
+        "out in the Gaussian tail the digits mean nothing: lift-off is negligible). The "
+        "velocity-dependent outputs "
         "(tau1, tau2) grow with the band's upper end.",
         ""]
     main = [c for c in ISO_CLASSES if c in cls]
@@ -350,7 +354,7 @@ def _iso_lines(iso: dict, table) -> list[str]:
             rows.append((c, fmt(d["Gd_n0_m3"]), fmt(d["road_rms_m"] * f_y), fmt(v),
                          *(fmt(display(q, at[q][k])[0]) if at[q][k] is not None else "n/a"
                            for q in ISO_QUANTITIES),
-                         fmt(at["lift_off_probability"][k], 3)))
+                         fmt_probability(at["lift_off_probability"][k], P_PRINT_FLOOR)))
     lines += [markdown_table(rows, header), ""]
     extra = [c for c in ISO_EXTRA_CLASSES if c in cls]
     if extra:
@@ -358,7 +362,8 @@ def _iso_lines(iso: dict, table) -> list[str]:
                      "interaction): P(N1 < 0 or N2 < 0) [-]")
         lines.append("")
         rows = [(c, fmt(cls[c]["road_rms_m"] * f_y),
-                 *(fmt(p, 3) for p in cls[c]["at_table_speeds"]["lift_off_probability"]))
+                 *(fmt_probability(p, P_PRINT_FLOOR)
+                   for p in cls[c]["at_table_speeds"]["lift_off_probability"]))
                 for c in extra]
         lines += [markdown_table(rows, ("class", f"road RMS [{u_y}]",
                                         *(f"v = {fmt(v)} m/s" for v in table))), ""]
@@ -398,7 +403,8 @@ def _real_conclusions(rr: dict) -> list[str]:
         worst = max(main, key=lambda c: cls[c]["max_lift_off_probability"])
         w = cls[worst]
         text = (f"**ISO 8608.** On classes {main[0]}-{main[-1]} the probability that a wheel "
-                f"is unloaded is at most {fmt(w['max_lift_off_probability'])} (class "
+                "is unloaded is at most "
+                f"{fmt_probability(w['max_lift_off_probability'], P_PRINT_FLOOR, 4)} (class "
                 f"{worst}" + (f" at {fmt(w['max_lift_off_probability_speed_m_s'])} m/s"
                                if w["max_lift_off_probability_speed_m_s"] is not None else "")
                 + f"): lift-off is not likely on them between {fmt(w['speed_range_m_s'][0])}"

@@ -6,7 +6,8 @@ from __future__ import annotations
 import math
 import re
 
-__all__ = ["NUMBER_RE", "fmt", "fmt_percent", "markdown_table", "short_reason"]
+__all__ = ["NUMBER_RE", "fmt", "fmt_percent", "fmt_probability", "fmt_floor", "markdown_table",
+           "short_reason"]
 
 #: Numbers in a table cell: what the tests parse (no digits appear in the cells' words).
 NUMBER_RE = re.compile(r"[-+]?\d+(?:\.\d+)?(?:e[-+]?\d+)?")
@@ -24,6 +25,21 @@ def fmt_percent(x) -> str:
     if x is None or not math.isfinite(float(x)):
         return "n/a"
     return f"{float(x):+.4g} %"
+
+
+def fmt_probability(p, floor: float, sig: int = 3) -> str:
+    """A probability ``p`` [-] with ``sig`` significant digits, or "< ``floor``" (e.g.
+    "< 1e-9") when it lies below ``floor`` [-], exact zeros included; 'n/a' for None or
+    NaN."""
+    if p is None or not math.isfinite(float(p)):
+        return "n/a"
+    return f"< {fmt_floor(floor)}" if float(p) < floor else fmt(p, sig)
+
+
+def fmt_floor(x: float) -> str:
+    """A threshold ``x`` (any unit) as one writes it: "1e-9", "1e-12", "0.01"."""
+    return re.sub(r"e([-+])0*(\d)", lambda m: "e" + m.group(1).replace("+", "") + m.group(2),
+                  f"{float(x):g}")
 
 
 def markdown_table(rows, header) -> str:
