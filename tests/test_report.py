@@ -478,6 +478,59 @@ def test_reproduce_without_html_removes_the_stale_animations_only(repro):
     assert not any(name in files for name in STALE)
 
 
+def _section(text: str, title: str) -> str:
+    return text.split(f"\n## {title}\n")[1].split("\n## ")[0]
+
+
+def test_report_gives_the_parameters_values_wheelbase_and_road(repro):
+    """"Parameters" lists every Table I value with its unit (MODEL.md, Table I: m_B = 20 kg,
+    k1 = 1200 N/m, ...), the wheelbase and the examples' road U0 and wavelength."""
+    text = repro.report.read_text()
+    section = _section(text, "Parameters")
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("| ") and len(cells) == 5 and cells[0] != "parameter":
+            rows[cells[0]] = cells
+    table_i = {"m_B": (20.0, "kg"), "I_G": (2.0, "kg m^2"), "a": (1.0, "m"), "b": (0.4, "m"),
+               "c": (0.2, "m"), "e": (0.2, "m"), "k1": (1200.0, "N/m"), "k2": (800.0, "N/m"),
+               "c1": (120.0, "N s/m"), "c2": (80.0, "N s/m"), "l1": (0.7, "m"),
+               "l2": (0.7, "m"), "m1": (4.0, "kg"), "m2": (3.0, "kg"), "U0": (0.03, "m"),
+               "wavelength": (0.3, "m"), "v": (0.3, "m/s"), "v_f": (0.3, "m/s"),
+               "g": (9.81, "m/s^2")}
+    assert set(rows) == set(Params.field_names())
+    for name, (value, unit) in table_i.items():
+        assert float(rows[name][1]) == value and rows[name][2] == unit, rows[name]
+        assert rows[name][4] == ""  # Table I itself: nothing differs
+    assert "Wheelbase a = 1 m" in section
+    assert "U0 = 0.03 m" in section and "wavelength lambda = 0.3 m" in section
+    assert "road period lambda / v = 1 s" in section
+    assert "Parameters: Table I (below)." in text
+
+
+def test_parameters_section_marks_what_differs_from_table_i():
+    lines = "\n".join(report_markdown.parameters_section(Params(k1=1500.0, U0=0.05))
+                      ).splitlines()
+    rows = {ln.split("|")[1].strip(): [c.strip() for c in ln.strip().strip("|").split("|")]
+            for ln in lines if ln.startswith("| ")}
+    assert rows["k1"][1:3] == ["1500", "N/m"] and rows["k1"][4] == "1200"
+    assert rows["U0"][4] == "0.03" and rows["k2"][4] == ""
+    assert "U0 = 0.05 m" in lines[-1]
+
+
+def test_report_has_no_empty_sections(repro, tmp_path):
+    """A section with nothing to say is left out: no "Notes" holding "- none"."""
+    text = repro.report.read_text()
+    titles = re.findall(r"^## (.+)$", text, flags=re.M)
+    for title in titles:
+        body = _section(text, title).strip()
+        assert body and body != "- none", title
+    path = tmp_path / "report.md"
+    report_markdown.write_report(path, Params(), repro.numbers, repro.claims, [], {"total": 1.0},
+                                 SPEEDS, repro.files, None)
+    assert "## Notes" not in path.read_text() and "- none" not in path.read_text()
+
+
 def test_report_has_a_row_with_numbers_for_every_claim(repro):
     text = repro.report.read_text()
     rows = _rows(text)
