@@ -592,8 +592,11 @@ def test_report_numbers_equal_those_recomputed_from_the_runs(repro):
         cross = [v0 - d0 * (v1 - v0) / (d1 - d0)
                  for v0, v1, d0, d1 in zip(SPEEDS, SPEEDS[1:], d, d[1:]) if d0 * d1 < 0]
         time_part = ours[f"S-{k}"].split("; linear")[0]
-        if cross:
-            _assert_numbers(_floats(time_part), cross, f"S-{k}")
+        if cross:  # to the grid's resolution (step 0.25 m/s: one decimal), with its bracket
+            brackets = [x for v0, v1, d0, d1 in zip(SPEEDS, SPEEDS[1:], d, d[1:])
+                        if d0 * d1 < 0 for x in (v0, v1)]
+            assert _floats(time_part) == [round(cross[0], 1)] + brackets[:2], time_part
+            assert f"{round(cross[0], 1):.1f} m/s" in time_part
         else:
             assert "none" in time_part
     for k in ("theta1", "theta2"):
@@ -608,6 +611,61 @@ def test_report_numbers_equal_those_recomputed_from_the_runs(repro):
                 i = int(np.argmax(a))
                 expect += [a[i] * scale[k], s.speeds[i]]
         _assert_numbers(_floats(ours[f"S-{k}"].split("; linear")[0]), expect, f"S-{k}")
+
+
+def test_linear_crossovers_are_root_found_on_the_linear_model(repro):
+    """The claims table gives the linear crossovers of S-y and S-psi root-found: the linear
+    amplitudes with and without interaction (pinmm.frequency_response, built afresh here)
+    change order within 1e-6 m/s of the printed speed, which lies between the linear grid's
+    speeds around it."""
+    rows = _rows(repro.report.read_text())
+    lin = repro.sweeps["linear_with"].speeds
+    task = example_task(1)
+
+    def diff(v, k):
+        w, o = (pinmm.frequency_response([v], task, interaction=i, outputs=(k,)).amplitudes[k][0]
+                for i in (True, False))
+        return w - o
+    for k in ("y", "psi"):
+        cell = rows[f"S-{k}"][3]
+        assert "; linear, root-found: " in cell
+        refined = repro.numbers["sweep"]["crossovers_refined"][k]["linear"]
+        shown = _floats(cell.split("root-found: ")[1])
+        assert len(shown) == len(refined) >= 1
+        for x, (v, direction) in zip(shown, refined):
+            assert x == pytest.approx(v, rel=1e-3)
+            assert diff(v - 1e-6, k) * diff(v + 1e-6, k) < 0, (k, v)
+            assert (diff(v - 1e-3, k) > 0) == (direction == "higher below")
+            i = np.searchsorted(lin, v)
+            assert lin[i - 1] < v < lin[i]
+
+
+@pytest.mark.parametrize("crossings, paper, verdict", [
+    ([(0.70, "higher below")], 0.69, "yes"),
+    ([(0.568, "higher below")], 0.69, "pattern yes"),     # 18 % below the paper's
+    ([(0.6852, "higher below")], 0.33, "no"),             # S-psi: a factor 2 is no pattern
+    ([(0.3, "lower below")], 0.33, "no"),
+    ([], 0.33, "no"),
+    ([(0.2, "higher below"), (0.4, "lower below")], 0.33, "no")])
+def test_crossover_verdict_follows_its_stated_criterion(crossings, paper, verdict):
+    got = report.claims.crossover_verdict(crossings, paper)
+    assert got.split(",")[0].split(":")[0] == verdict, got
+    if verdict == "no" and crossings and len(crossings) == 1 and crossings[0][1] == \
+            "higher below":
+        assert f"{crossings[0][0] / paper:.3g} times the paper's speed" in got
+
+
+def test_report_states_the_crossover_criterion(repro):
+    text = repro.report.read_text()
+    verdicts = next(ln for ln in text.splitlines() if ln.startswith("- **Verdicts**"))
+    assert "within 0.05 m/s of the paper's is \"yes\"" in verdicts
+    assert "within 25 % of the paper's speed is \"pattern yes\"" in verdicts
+    rows = _rows(text)
+    for k in ("y", "psi"):
+        c = repro.numbers["sweep"]["crossovers"][k]["time"]
+        paper = report.PAPER["crossover"][k]
+        if len(c) == 1 and c[0][1] == "higher below" and abs(c[0][0] - paper) > 0.25 * paper:
+            assert rows[f"S-{k}"][4].startswith("no"), rows[f"S-{k}"]
 
 
 def _synthetic_two_speed_sweeps():
@@ -739,7 +797,7 @@ def test_linear_curves_present(repro):
     lw = repro.sweeps["linear_with"]
     assert lw.method == "linear" and lw.speeds.size == report.LINEAR_SPEEDS
     assert repro.sweeps["linear_without"].interaction is False
-    assert "; linear:" in _rows(repro.report.read_text())["S-y"][3]
+    assert "; linear, root-found:" in _rows(repro.report.read_text())["S-y"][3]
     assert repro.numbers["linear_modes"]["natural_frequencies_hz"] == pytest.approx(
         repro.numbers["natural_frequencies_hz"], rel=1e-9)
 
@@ -1237,10 +1295,13 @@ def test_real_roads_conclusions_follow_from_the_numbers(repro):
     lw, lwo = lo["linear_with"], lo["linear_without"]
     d = lw.U0 - lwo.U0
     k = np.flatnonzero(np.sign(d[:-1]) != np.sign(d[1:]))
-    cross = [lw.speeds[i] - d[i] * (lw.speeds[i + 1] - lw.speeds[i]) / (d[i + 1] - d[i])
-             for i in k]
-    assert cross, "the curves cross in 0.05-1.5 m/s"
-    assert nums[len(expected)] == pytest.approx(cross[0], rel=1e-3)
+    assert k.size, "the curves cross in 0.05-1.5 m/s"
+    cross = nums[len(expected)]  # root-found: the linear maps change order right there
+    assert lw.speeds[k[0]] < cross < lw.speeds[k[0] + 1]
+    u = {i: [pinmm.studies.liftoff.lift_off_map([v], interaction=i).U0[0]
+             for v in (cross * (1 - 1e-3), cross * (1 + 1e-3))] for i in (True, False)}
+    assert (u[True][0] - u[False][0]) * (u[True][1] - u[False][1]) < 0
+    assert "root-found on the linear map" in bullet
     below = "smaller" if d[k[0]] < 0 else "larger"
     assert f"the arm makes the amplitude that lifts a wheel {below}" in bullet
     bullet = next(x for x in section.splitlines() if x.startswith("- **ISO 8608.**"))

@@ -14,8 +14,8 @@ from .definitions import DISPLAY, NAMES, display
 from .measures import change_percent
 from .text import fmt, fmt_percent
 
-__all__ = ["PAPER", "TOLERANCES", "TOL_FREQ", "TOL_PERCENT", "TOL_CROSS", "CLAIM_IDS", "Claim",
-           "build_claims"]
+__all__ = ["PAPER", "TOLERANCES", "TOL_FREQ", "TOL_PERCENT", "TOL_CROSS", "TOL_CROSS_PATTERN",
+           "CLAIM_IDS", "Claim", "build_claims", "crossover_verdict"]
 
 #: The paper's numbers (Section VI; MODEL.md "Analyses the paper reports").
 PAPER = {
@@ -28,7 +28,11 @@ PAPER = {
 #: Tolerances of the verdicts: relative for frequencies and speeds, relative to the paper's
 #: value for percentage changes, absolute [m/s] for crossover speeds (the default grid step).
 TOL_FREQ, TOL_PERCENT, TOL_CROSS = 0.005, 0.25, 0.05
-TOLERANCES = {"frequency": TOL_FREQ, "percent": TOL_PERCENT, "crossover_m_s": TOL_CROSS}
+#: A crossover of the paper's direction that misses the paper's speed by more than
+#: TOL_CROSS but by at most this fraction [-] of it is "pattern yes"; farther off it is "no".
+TOL_CROSS_PATTERN = 0.25
+TOLERANCES = {"frequency": TOL_FREQ, "percent": TOL_PERCENT, "crossover_m_s": TOL_CROSS,
+              "crossover_pattern": TOL_CROSS_PATTERN}
 
 #: The claims, in the order of the table.
 CLAIM_IDS = ("N-freq", "N-speed", "E1-y", "E1-psi", "E1-theta1", "E1-theta2", "E1-shift",
@@ -54,6 +58,38 @@ class Claim:
 
 def _crossings(cs) -> str:
     return ", ".join(f"{fmt(v)} m/s ({d})" for v, d in cs) if cs else "none in the swept range"
+
+
+def _grid_crossings(cs, brackets, decimals: int) -> str:
+    """Crossovers interpolated on a grid, rounded to its resolution (``decimals``) and given
+    with the grid speeds around them."""
+    if not cs:
+        return "none in the swept range"
+    return ", ".join(f"{v:.{decimals}f} m/s ({d}; between the grid speeds {fmt(b[0])} and "
+                     f"{fmt(b[1])} m/s)" for (v, d), b in zip(cs, brackets))
+
+
+def crossover_verdict(crossings, paper: float) -> str:
+    """The verdict on a claimed crossover at ``paper`` [m/s] (with interaction higher
+    below, lower above) for ``crossings`` [(speed [m/s], direction)]: "yes" for one crossing
+    of that direction within :data:`TOL_CROSS` m/s of the paper's; "pattern yes" for one
+    within :data:`TOL_CROSS_PATTERN` of the paper's speed (relative); else "no", saying
+    why (the speed's ratio to the paper's, the opposite direction, no crossing, several)."""
+    if not crossings:
+        return "no: the curves do not cross"
+    if len(crossings) > 1:
+        return f"no: {len(crossings)} crossing(s), pattern differs"
+    v, direction = crossings[0]
+    if direction != "higher below":
+        return "no: the opposite direction (lower below, higher above)"
+    miss = abs(v - paper)
+    if miss <= TOL_CROSS:
+        return "yes"
+    if miss <= TOL_CROSS_PATTERN * paper:
+        return (f"pattern yes, crossover speed differs ({fmt_percent(100 * (v - paper) / paper)}"
+                " of the paper's)")
+    return (f"no: the direction agrees, but the crossover lies at {fmt(v / paper, 3)} times "
+            f"the paper's speed (more than {fmt(100 * TOL_CROSS_PATTERN)} % off)")
 
 
 def _peaks(ps, largest, f, unit) -> str:
@@ -148,20 +184,18 @@ def build_claims(params: Params, numbers: dict, lin_modes) -> list[Claim]:
         c_time = sw["crossovers"][k].get("time", [])
         paper_v = PAPER["crossover"][k]
 
-        ours = "time: " + _crossings(c_time)
-        if "linear" in sw["crossovers"][k]:
-            ours += "; linear: " + _crossings(sw["crossovers"][k]["linear"])
-        if len(c_time) == 1 and c_time[0][1] == "higher below":
-            verdict = "yes" if abs(c_time[0][0] - paper_v) <= TOL_CROSS else \
-                "pattern yes, crossover speed differs"
-        elif not c_time:
-            verdict = "no: the curves do not cross"
-        else:
-            verdict = f"no: {len(c_time)} crossing(s), pattern differs"
+        brackets = sw["crossover_brackets"][k].get("time", [])
+        dec = sw["crossover_decimals"].get("time", 3)
+        ours = "time: " + _grid_crossings(c_time, brackets, dec)
+        vals = [x for (v, _), b in zip(c_time, brackets) for x in (round(v, dec), *b)]
+        refined = sw["crossovers_refined"][k].get("linear")
+        if refined is not None:
+            ours += "; linear, root-found: " + _crossings(refined)
+            vals += [c[0] for c in refined]
         rows.append(Claim(
             f"S-{k}", f"sweep: with interaction the amplitude of {k} is higher below "
             "the crossover speed and lower above", f"crossover {paper_v:g} m/s", ours,
-            [c[0] for c in c_time], verdict, fig))
+            vals, crossover_verdict(c_time, paper_v), fig))
     for k, fig in (("theta1", "fig15_amp_theta1.png"), ("theta2", "fig16_amp_theta2.png")):
         f, unit = DISPLAY[k]
         pw, po = sw["peaks"][k].get("time_with", []), sw["peaks"][k].get("time_without", [])

@@ -21,7 +21,7 @@ import numpy as np
 
 from ..kinematics import SINGULARITY_TOL
 from ..params import Params
-from .claims import TOL_CROSS, TOL_FREQ, TOL_PERCENT
+from .claims import TOL_CROSS, TOL_CROSS_PATTERN, TOL_FREQ, TOL_PERCENT
 from .controllers import control_key
 from .definitions import (CONTROLLER_NAMES, DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_LATE,
                           ISO_CLASSES,
@@ -376,7 +376,7 @@ def _real_conclusions(rr: dict) -> list[str]:
     lo, iso = rr["lift_off"], rr["iso8608"]
     out = []
     rows = [r for r in lo.get("table", []) if r["with_over_without_time"] is not None]
-    cross = lo.get("linear_crossovers", [])
+    cross = lo.get("linear_crossovers_refined", [])
     if rows:
         parts = ", ".join(f"{fmt(r['with_over_without_time'])} at {fmt(r['speed_m_s'])} m/s"
                           for r in rows)
@@ -387,7 +387,7 @@ def _real_conclusions(rr: dict) -> list[str]:
             below, above = (("smaller", "larger") if c[1] == "lower below" else
                             ("larger", "smaller"))
             text += ("; the linear curves cross at " + ", ".join(fmt(x[0]) for x in cross)
-                     + f" m/s: below {fmt(c[0])} m/s the arm makes the amplitude that lifts a "
+                     + f" m/s (root-found on the linear map): below {fmt(c[0])} m/s the arm makes the amplitude that lifts a "
                      f"wheel {below} (lift-off comes earlier), above it {above}")
         firsts = {r[f"wheel_time_{t}"] for r in rows for t in ("with", "without")}
         if len(firsts) == 1:
@@ -569,9 +569,9 @@ def why_they_differ(numbers: dict, claims: list, lin_note: str | None) -> list[s
         out.append(
             "**Sweep (S-*).** The crossover speeds and peak shifts follow from the same coupled "
             "equations that give the smaller Example 1 changes, so they differ from the paper "
-            "for the same (unresolved) reason; with a coarse speed grid the interpolated "
-            "crossover is only as accurate as the grid step"
-            + (", and the linear frequency response is the finer check." if lin_note is None
+            "for the same (unresolved) reason; a crossover interpolated on the time-domain "
+            "grid is only known to the grid step (so it is printed)"
+            + ("; the linear crossovers, root-found, are the finer check." if lin_note is None
                else "."))
     return out
 
@@ -627,7 +627,10 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
            f"{LINEAR_SPEEDS} speeds over the same range." if lin_note is None else
            "unavailable (see Notes)."),
         "- **Crossover**: where amplitude with minus amplitude without changes sign, by linear "
-        "interpolation between neighbouring sweep speeds. Peaks: interior local maxima of a "
+        "interpolation between neighbouring sweep speeds, printed to the grid's resolution "
+        "(the decimals of its step) with the two grid speeds around it; on the linear model, "
+        "which is cheap at any speed, each crossover is root-found (Brent's method, to 1e-9 "
+        "m/s) between the grid speeds around it. Peaks: interior local maxima of a "
         "curve (a sample above its lower-speed neighbour and not below its higher-speed one; "
         "an end of the speed range is never a peak), refined by a parabola through three "
         "samples, highest first.",
@@ -636,8 +639,12 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
         f"the steady-state window t = {STEADY_WINDOW[0]:g} to {STEADY_WINDOW[1]:g} s; a "
         "whole-run extreme that lies in the start-up samples is marked as such.",
         f"- **Verdicts**: frequencies and speeds agree within {TOL_FREQ * 100:g} %; a "
-        f"percentage within {TOL_PERCENT * 100:g} % of the paper's value; a crossover within "
-        f"{TOL_CROSS:g} m/s.",
+        f"percentage within {TOL_PERCENT * 100:g} % of the paper's value; a crossover "
+        f"(time domain) within {TOL_CROSS:g} m/s of the paper's is \"yes\"; one crossing of "
+        "the paper's direction (with interaction higher below, lower above) farther off but "
+        f"within {TOL_CROSS_PATTERN * 100:g} % of the paper's speed is \"pattern yes\"; "
+        "anything else is \"no\" (with the reason: the ratio to the paper's speed, the "
+        "opposite direction, no or several crossings).",
         "",
         f"Units in the table: {display_units()}, speeds in m/s.",
         "",

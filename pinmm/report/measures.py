@@ -8,6 +8,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ..errors import InputError
 from ..kinematics import reach_limits
@@ -15,6 +16,7 @@ from ..params import Params
 from ..studies import amplitude
 
 __all__ = ["vehicle_natural_frequencies", "window_amplitude", "oscillation", "crossovers",
+           "crossover_brackets", "refined_crossovers", "grid_decimals",
            "local_peaks", "largest_sample", "change_percent", "extreme", "reach_margin"]
 
 
@@ -62,6 +64,19 @@ def oscillation(signal, t, period: float) -> np.ndarray:
     return out
 
 
+def crossover_brackets(speeds, with_amp, without_amp) -> list[tuple[float, float, str]]:
+    """The grid intervals (v0, v1, direction) [m/s] of ``speeds`` over which the difference
+    d = ``with_amp`` - ``without_amp`` of two amplitude curves (one value per speed, NaN
+    samples skipped) changes sign between neighbouring speeds; direction "higher below" when
+    d goes from + to - with increasing speed, "lower below" when it goes from - to +."""
+    v = np.asarray(speeds, dtype=float)
+    d = np.asarray(with_amp, dtype=float) - np.asarray(without_amp, dtype=float)
+    ok = np.isfinite(d) & np.isfinite(v)
+    v, d = v[ok], d[ok]
+    return [(float(v[i]), float(v[i + 1]), "higher below" if d[i] > 0 else "lower below")
+            for i in range(v.size - 1) if d[i] * d[i + 1] < 0.0]
+
+
 def crossovers(speeds, with_amp, without_amp) -> list[tuple[float, str]]:
     """``speeds`` [m/s] where the with- and without-interaction amplitude curves ``with_amp``
     and ``without_amp`` (one value per speed) cross, by linear
@@ -79,6 +94,30 @@ def crossovers(speeds, with_amp, without_amp) -> list[tuple[float, str]]:
             vc = v[i] - d0 * (v[i + 1] - v[i]) / (d1 - d0)
             out.append((float(vc), "higher below" if d0 > 0 else "lower below"))
     return out
+
+
+def refined_crossovers(brackets, difference, xtol: float = 1e-9) -> list[tuple[float, str]]:
+    """The crossovers of :func:`crossover_brackets`'s ``brackets`` root-found: (speed [m/s],
+    direction) where ``difference(v)`` (with minus without at the speed v [m/s], any unit;
+    e.g. of the linear model, which is cheap to evaluate anywhere) is zero within the
+    bracket, by Brent's method to ``xtol`` [m/s]. InputError when ``difference`` does not
+    change sign over a bracket (it is not the function the brackets came from)."""
+    out = []
+    for v0, v1, direction in brackets:
+        d0, d1 = float(difference(v0)), float(difference(v1))
+        if not d0 * d1 < 0.0:
+            raise InputError(f"the difference does not change sign over [{v0:g}, {v1:g}] m/s "
+                             f"({d0:g}, {d1:g}): not the curves of the bracket")
+        out.append((float(brentq(difference, v0, v1, xtol=xtol)), direction))
+    return out
+
+
+def grid_decimals(speeds) -> int:
+    """Decimals [-] that a speed interpolated on the grid ``speeds`` [m/s] deserves: those of
+    its largest step (0.05 m/s -> 2), at least 0."""
+    v = np.sort(np.asarray(speeds, dtype=float).ravel())
+    step = float(np.max(np.diff(v))) if v.size > 1 else 0.0
+    return max(0, -math.floor(math.log10(step))) if step > 0 else 0
 
 
 def local_peaks(speeds, amp) -> list[tuple[float, float]]:

@@ -19,22 +19,27 @@ import math
 import numpy as np
 from scipy.integrate import quad
 
+from ..linear import frequency_response, linearize
 from ..system.model import MobileManipulator
 from ..params import Params
 from ..signals import SIGNALS
 from ..studies import amplitude
+from ..studies.liftoff import lift_off_map
+from ..tasks import example_task
 from .definitions import (CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING, CONTROL_WINDOW,
                           CONTROLLER_NAMES, DESIGN_DT, DESIGN_ROAD_CLASS, DESIGN_SEED,
                           EX1_WINDOW, EX2_EARLY, EX2_END_T, EX2_LATE,
                           ISO_BAND, ISO_CLASSES, ISO_EXTRA_CLASSES, LIKELY_P, LIMIT_FRACTION,
                           LOST_ERROR, NAMES, START_STEPS, STEADY_WINDOW, T_END)
-from .measures import (change_percent, crossovers, extreme, largest_sample, local_peaks,
-                       oscillation, reach_margin, vehicle_natural_frequencies, window_amplitude)
+from .measures import (change_percent, crossover_brackets, crossovers, extreme, grid_decimals,
+                       largest_sample, local_peaks, oscillation, reach_margin,
+                       refined_crossovers, vehicle_natural_frequencies, window_amplitude)
 from .text import short_reason
 
 __all__ = ["compute_numbers", "run_numbers", "run_extremes", "end_run_numbers", "EXTREMES",
            "real_road_numbers", "ISO_QUANTITIES", "LINEAR_AGREEMENT", "speed_index",
-           "long_wave_fraction", "control_run_numbers", "control_numbers", "design_numbers"]
+           "long_wave_fraction", "linear_difference", "control_run_numbers",
+           "control_numbers", "design_numbers"]
 
 #: The random-response outputs of the ISO 8608 table and figure (names of
 #: ``RandomResponse.rms``, units from the signal registry).
@@ -184,6 +189,13 @@ def _lift_off_numbers(maps: dict, table) -> dict:
         out[key] = d
     if lw is not None and lo is not None and np.array_equal(lw.speeds, lo.speeds):
         out["linear_crossovers"] = [list(c) for c in crossovers(lw.speeds, lw.U0, lo.U0)]
+
+        def difference(v):  # the linear map is cheap at any speed: root-find the crossing
+            return float(lift_off_map([v], lw.task, lw.params, interaction=True).U0[0]
+                         - lift_off_map([v], lo.task, lo.params, interaction=False).U0[0])
+        out["linear_crossovers_refined"] = [list(c) for c in refined_crossovers(
+            crossover_brackets(lw.speeds, lw.U0, lo.U0), difference)]
+        out["linear_crossover_decimals"] = grid_decimals(lw.speeds)
     rows = []
     for v in table:
         r = {"speed_m_s": float(v), "linear_with_m": _at(lw, v),
@@ -305,15 +317,26 @@ def compute_numbers(params: Params, results: dict, sweeps: dict,
                 d[k] = [window_amplitude(s, r.t, *EX2_EARLY), window_amplitude(s, r.t, *EX2_LATE)]
             e2[kind][mode] = d
     n["example2"] = e2
-    sw: dict = {"crossovers": {}, "peaks": {}, "largest": {}}
+    sw: dict = {"crossovers": {}, "crossover_brackets": {}, "crossovers_refined": {},
+                "crossover_decimals": {}, "peaks": {}, "largest": {}}
+    lin = sweeps.get("linear_with")
+    difference = (linear_difference(lin.params, lin.task) if lin is not None and
+                  sweeps.get("linear_without") is not None else None)
     for k in NAMES:
         sw["crossovers"][k], sw["peaks"][k], sw["largest"][k] = {}, {}, {}
+        sw["crossover_brackets"][k], sw["crossovers_refined"][k] = {}, {}
         for kind in ("time", "linear"):
             a, b = sweeps.get(f"{kind}_with"), sweeps.get(f"{kind}_without")
             if a is None or b is None:
                 continue
             sw["crossovers"][k][kind] = [list(c) for c in crossovers(
                 a.speeds, a.amplitudes[k], b.amplitudes[k])]
+            brackets = crossover_brackets(a.speeds, a.amplitudes[k], b.amplitudes[k])
+            sw["crossover_brackets"][k][kind] = [[v0, v1] for v0, v1, _ in brackets]
+            sw["crossover_decimals"][kind] = grid_decimals(a.speeds)
+            if kind == "linear" and difference is not None:
+                sw["crossovers_refined"][k][kind] = [list(c) for c in refined_crossovers(
+                    brackets, lambda v, name=k: difference(v, name))]
             for tag, s in ((f"{kind}_with", a), (f"{kind}_without", b)):
                 sw["peaks"][k][tag] = [list(p) for p in local_peaks(s.speeds, s.amplitudes[k])]
                 big = largest_sample(s.speeds, s.amplitudes[k])
@@ -328,6 +351,23 @@ def compute_numbers(params: Params, results: dict, sweeps: dict,
     if real:
         n["real_roads"] = real_road_numbers(real)
     return n
+
+
+def linear_difference(params: Params, task=None):
+    """``difference(v, name)``: the linear model's steady-state amplitude of output ``name``
+    (a :func:`pinmm.linear.frequency_response` output, e.g. "y" [m], "psi" [rad]) at the
+    speed v [m/s] (v_f = v) with interaction minus without, for ``params`` and the level
+    line ``task`` (default Example 1); the two linear models are built once. What
+    :func:`pinmm.report.measures.refined_crossovers` root-finds."""
+    task = example_task(1) if task is None else task
+    models = {inter: linearize(task, params, interaction=inter) for inter in (True, False)}
+
+    def difference(v: float, name: str) -> float:
+        amp = [frequency_response([v], task, params, interaction=inter, outputs=(name,),
+                                  linear_model=models[inter]).amplitudes[name][0]
+               for inter in (True, False)]
+        return float(amp[0] - amp[1])
+    return difference
 
 
 def control_run_numbers(cr) -> dict:
