@@ -430,9 +430,10 @@ def test_reproduce_rejects_bad_inputs(tmp_path):
 
 # --------------------------------------------------------------------------- reproduce
 def test_reproduce_writes_every_figure_as_a_valid_png(repro):
-    assert len(report.FIGURE_FILES) == 21
+    assert len(report.FIGURE_FILES) == 22
     assert {report_files.LIFT_OFF_FIGURE, report_files.ISO8608_FIGURE,
-            report_files.CONTROL_FIGURE, report_files.DESIGN_FIGURE} <= set(report.FIGURE_FILES)
+            report_files.CONTROL_FIGURE, report_files.CONTROL_LIMITS_FIGURE,
+            report_files.DESIGN_FIGURE} <= set(report.FIGURE_FILES)
     assert report_files.SERVO_MARGIN_FIGURE in report.FIGURE_FILES
     for name in report.FIGURE_FILES:
         path = repro.out_dir / name
@@ -1464,17 +1465,17 @@ def test_closed_form_end_effector_is_the_servo_runs(repro):
 
 def test_control_runs_are_each_example_controller_interaction_and_limits(repro):
     """24 runs: Examples 1 and 2, three controllers, with and without interaction, without
-    limits and with 80 % of the servo run's peak |tau_i| (same example and interaction), each
-    as pinmm.simulate gives it for the same inputs."""
+    limits and with 110 % of the demand, the servo run's peak |tau_i| over t = 1-10 s (same
+    example and interaction), each as pinmm.simulate gives it for the same inputs."""
     names = report_definitions.CONTROLLER_NAMES
     assert len(repro.control) == 2 * 3 * 2 * 2
     for cr in repro.control.values():
         r = cr.result
         assert r.t[-1] == pytest.approx(CONTROL_T_END)
         servo = repro.results[f"ex{cr.example}_{'with' if cr.interaction else 'without'}"]
-        peaks = [np.max(np.abs(servo.tau1)), np.max(np.abs(servo.tau2))]
+        peaks = _demand(servo)
         if cr.limited:
-            np.testing.assert_allclose(cr.torque_limits, [0.8 * p for p in peaks],
+            np.testing.assert_allclose(cr.torque_limits, [1.1 * p for p in peaks],
                                        rtol=1e-15)
             np.testing.assert_allclose(r.torque_limits, cr.torque_limits, rtol=1e-15)
             assert np.all(np.abs(r.tau1) <= cr.torque_limits[0] * (1 + 1e-12))
@@ -1496,6 +1497,93 @@ def test_control_runs_are_each_example_controller_interaction_and_limits(repro):
                          torque_limits=cr.torque_limits, progress=False)
         np.testing.assert_array_equal(cr.result.q, again.q)
         np.testing.assert_array_equal(cr.result.tau1, again.tau1)
+
+
+def _demand(servo):
+    """The servo run's peak |tau1|, |tau2| [N m] after the start-up transient, t >= 1 s."""
+    late = servo.t >= 1.0 - 1e-9
+    return [np.max(np.abs(servo.tau1[late])), np.max(np.abs(servo.tau2[late]))]
+
+
+def test_limits_come_from_the_demand_not_the_start_up_sample(repro):
+    """Example 1's whole-run peak |tau1| is its t = 0 start-up sample (the premise), 15 %
+    above what the arm needs later; the limits are set on the later demand, and the report
+    says which window and names the start-up peaks."""
+    s = repro.results["ex1_with"]
+    assert np.argmax(np.abs(s.tau1)) == 0 and np.max(np.abs(s.tau1)) > 1.1 * _demand(s)[0]
+    cc = repro.numbers["controller_comparison"]
+    assert cc["demand_window_s"] == [1.0, 10.0] and cc["limit_fraction"] == 1.1
+    for tag, p in cc["servo_peaks"].items():
+        np.testing.assert_allclose(p["demand_Nm"], _demand(repro.results[tag]), rtol=1e-15)
+        np.testing.assert_allclose(p["limits_Nm"], [1.1 * x for x in p["demand_Nm"]],
+                                   rtol=1e-15)
+    text = _control_section(repro)
+    assert "110 % of the *demand*: the servo run's peak |tau_i| over t = 1 to 10 s" in text
+    assert "ex1_with tau1 10.7 N m at t = 0 s" in text
+
+
+def test_limit_sweep_runs_numbers_report_and_figure(repro):
+    """The limit sweep: Examples 1 and 2 with interaction, each controller at 80-120 % of the
+    demand (the table's 110 % runs reused), each run as pinmm.simulate gives it; its curves
+    recomputed from the runs' errors (RMS over the window, 'tracks' = max error <= 10 mm)
+    and where tracking is lost; the report's table and the figure show those numbers."""
+    ls = repro.numbers["controller_comparison"]["limit_sweep"]
+    fractions = [0.8, 0.9, 1.0, 1.05, 1.1, 1.2]
+    assert ls["fractions"] == fractions
+    assert len(repro.limit_sweep) == 2 * 3 * (len(fractions) - 1)
+    every = {**repro.control, **repro.limit_sweep}
+    for ex in (1, 2):
+        servo = repro.results[f"ex{ex}_with"]
+        for ck in report_definitions.CONTROLLER_NAMES:
+            c = ls["curves"][f"ex{ex}"][ck]
+            assert c["fractions"] == fractions
+            rms, track = [], []
+            for f, key in zip(fractions, c["keys"]):
+                cr = every[key]
+                assert cr.interaction and cr.controller == ck and cr.example == ex
+                np.testing.assert_allclose(cr.torque_limits, [f * d for d in _demand(servo)],
+                                           rtol=1e-15)
+                e = np.linalg.norm(_ee(cr.result) - cr.result.desired, axis=1)
+                sel = cr.result.t >= cr.result.t[-1] - min(4.0, cr.result.t[-1]) - 1e-12
+                rms.append(np.sqrt(np.mean(e[sel] ** 2)))
+                track.append(bool(np.max(e[sel]) <= 0.01))
+            np.testing.assert_allclose(c["rms_m"], rms, rtol=1e-9, atol=1e-15)
+            assert c["tracks"] == track
+            lost = [f for f, t in zip(fractions, track) if not t]
+            assert c["lost_at"] == (max(lost) if lost else None)
+            kept = [f for f, t in zip(fractions, track) if t and (not lost or f > max(lost))]
+            assert c["tracks_from"] == (min(kept) if kept else None)
+    cr = repro.limit_sweep["ex1_with_pd_gravity_limit0.9"]
+    again = simulate(example_task(1), t_end=CONTROL_T_END, controller=pinmm.control
+                     .controller_from_dict(cr.result.controller_dict),
+                     torque_limits=cr.torque_limits, progress=False)
+    np.testing.assert_array_equal(cr.result.q, again.q)
+    # the report's table
+    text = _control_section(repro)
+    table = text.split("**Limit sweep**")[1].split("\n\n")[1]
+    rows = [[x.strip() for x in ln.strip().strip("|").split("|")] for ln in table.splitlines()
+            if ln.startswith("| Example")]
+    assert len(rows) == 6
+    for row in rows:
+        ex = int(row[0].split()[-1])
+        ck = next(k for k, n in report_definitions.CONTROLLER_NAMES.items() if n == row[1])
+        c = ls["curves"][f"ex{ex}"][ck]
+        for cell, r, t in zip(row[2:], c["rms_m"], c["tracks"]):
+            assert float(cell.split()[0]) == pytest.approx(r, rel=1e-2)
+            assert cell.endswith("(lost)") == (not t)
+    assert "**Where tracking is lost as the limit falls.**" in text
+    # the figure
+    fig = report_figures.control_limits_figure(ls["curves"], 1.1, 0.01)
+    for ax, ex in zip([a for a in fig.axes if a.lines], ("ex1", "ex2")):
+        for ck, c in ls["curves"][ex].items():
+            name = report_definitions.CONTROLLER_NAMES[ck]
+            ok = next(ln for ln in ax.lines if ln.get_label() == f"{name}: tracks")
+            lost = next(ln for ln in ax.lines if ln.get_label() == f"{name}: line lost")
+            want = np.array(c["rms_m"])
+            np.testing.assert_allclose(ok.get_ydata(), want[np.array(c["tracks"])])
+            np.testing.assert_allclose(lost.get_ydata(), want[~np.array(c["tracks"])])
+        assert ax.get_yscale() == "log"
+    assert report_files.CONTROL_LIMITS_FIGURE in repro.files
 
 
 def test_control_gains_have_the_same_bandwidth_and_the_modes_say_so(repro):
@@ -1656,6 +1744,33 @@ def test_control_figure_draws_every_controller_with_and_without_limits(repro):
         report_figures.control_error_figure({})
     with pytest.raises(InputError, match="unknown controller"):
         report_figures.control_error_figure({"x": [("lqr", False, [0.0], [1.0])]})
+
+
+def test_overlapping_control_curves_say_so_and_stay_visible(repro):
+    """Curves of one panel that coincide (within 5 % on 95 % of the samples, checked here
+    independently) are not drawn alike: the later one's legend names the earlier and the two
+    differ in marker or line width. (The limited runs of 80 % overlapped completely.)"""
+    fig = report_figures.control_error_figure(report_files.control_panels(repro.control))
+    found = 0
+    for ax in (a for a in fig.axes if a.lines):
+        lines = ax.lines
+        for j, b in enumerate(lines):
+            for a in lines[:j]:
+                ya, yb = np.asarray(a.get_ydata()), np.asarray(b.get_ydata())
+                if np.mean(np.abs(ya - yb) <= 0.05 * np.maximum(ya, yb)) < 0.95:
+                    continue
+                found += 1
+                assert "overlaps" in b.get_label() or "overlaps" in a.get_label()
+                assert (a.get_marker(), a.get_linewidth()) != (b.get_marker(),
+                                                               b.get_linewidth())
+    t = np.linspace(0.0, 1.0, 50)
+    same = [("pd_gravity", False, t, 1e-3 + t), ("pd_gravity", True, t, 1e-3 + t),
+            ("ct_coupled", False, t, 1e-11 + 0 * t)]
+    (ax,) = [a for a in report_figures.control_error_figure({"x": same}).axes if a.lines]
+    assert ax.lines[1].get_label() == "PD + gravity, torque limits (overlaps PD + gravity)"
+    assert ax.lines[1].get_marker() not in (None, "None", "")
+    assert "overlaps" not in ax.lines[2].get_label()
+    assert found >= 1  # the fixture's runs do overlap somewhere
 
 
 def test_reproduce_rejects_a_bad_control_t_end(tmp_path):

@@ -6,7 +6,8 @@ with and without interaction: impasse, arm singular or target out of reach), the
 Figs. 13-16 in the time domain and as a linear frequency response (:mod:`pinmm.linear`),
 compares the built-in controllers of :mod:`pinmm.control` on Examples 1 and 2 at gains of the
 same closed-loop bandwidth (3 Hz, critically damped; with and without interaction, without
-torque limits and with 80 % of the servo run's peak torques), runs the suspension design study
+torque limits and with 110 % of the servo run's torque demand after its start-up transient,
+t = 1-10 s, and a sweep of that limit from 80 to 120 %), runs the suspension design study
 (stiffness scale x heave damping ratio x speed on ISO 8608 class C, with and without
 interaction, in one batched call: :mod:`.design`), writes every figure as PNG,
 the runs as CSV, the sweeps as JSON and a ``report.md`` that sets each claim of the paper

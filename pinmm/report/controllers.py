@@ -52,13 +52,16 @@ def comparison_controllers(gains: dict) -> dict:
             "pd_gravity": PDGravity(pd["kp"], pd["kd"])}
 
 
-def control_key(example: int, interaction: bool, controller: str, limited: bool) -> str:
+def control_key(example: int, interaction: bool, controller: str, limited: bool,
+                fraction: float | None = None) -> str:
     """The key of one comparison run of ``example`` (1 or 2), with or without
     ``interaction``, under ``controller`` (a key of
     :data:`pinmm.report.definitions.CONTROLLER_NAMES`), ``limited`` by torque limits or not,
-    e.g. "ex1_with_ct_coupled_limited"."""
+    e.g. "ex1_with_ct_coupled_limited"; a run of the limit sweep at ``fraction`` [-] of the
+    demand is "ex1_with_ct_coupled_limit0.9"."""
     return (f"ex{example}_{'with' if interaction else 'without'}_{controller}"
-            + ("_limited" if limited else ""))
+            + (f"_limit{fraction:g}" if fraction is not None else
+               "_limited" if limited else ""))
 
 
 def end_effector_error(model: MobileManipulator, task, result) -> tuple:
@@ -84,6 +87,7 @@ class ControlRun:
             arm's reaction on the vehicle; controller: a key of
             :data:`pinmm.report.definitions.CONTROLLER_NAMES`; limited: with torque limits.
         torque_limits: (tau1_max, tau2_max) [N m] or None.
+        fraction: the limits as a fraction [-] of the servo run's torque demand, or None.
         result: the :class:`pinmm.SimulationResult`.
         ee, error, error_line: the end effector in {S} (N, 2), its error norm (N,) and the
             error along / across the line (N, 2) [m], recomputed from ``result.q``
@@ -100,3 +104,4 @@ class ControlRun:
     ee: np.ndarray
     error: np.ndarray
     error_line: np.ndarray
+    fraction: float | None = None

@@ -17,11 +17,12 @@ __all__ = ["T_END", "EX1_WINDOW", "STEADY_WINDOW", "EX2_EARLY", "EX2_LATE", "STA
            "DEFAULT_SPEEDS", "LINEAR_SPEEDS", "EX2_END_T", "NAMES", "PREFIXES", "DISPLAY",
            "display", "unit", "ROAD_SPEED_RANGE", "ROAD_TABLE_SPEEDS", "LIFT_OFF_SPEEDS",
            "LIFT_OFF_LINEAR_SPEEDS", "LIFT_OFF_REL_TOL", "LIFT_OFF_T_SETTLE", "LIFT_OFF_DT",
-           "ISO_SPEEDS", "ISO_CLASSES",
-           "ISO_EXTRA_CLASSES", "ISO_BAND", "LIKELY_P", "P_PRINT_FLOOR", "speed_grid", "CONTROL_BANDWIDTH_HZ",
-           "CONTROL_DAMPING", "LIMIT_FRACTION", "CONTROL_WINDOW", "CONTROL_EXAMPLES",
-           "CONTROLLER_NAMES", "LOST_ERROR", "DESIGN_SCALES", "DESIGN_ZETAS", "DESIGN_SPEEDS",
-           "DESIGN_FIGURE_SPEED", "DESIGN_ROAD_CLASS", "DESIGN_SEED", "DESIGN_DT"]
+           "ISO_SPEEDS", "ISO_CLASSES", "ISO_EXTRA_CLASSES", "ISO_BAND", "LIKELY_P",
+           "P_PRINT_FLOOR", "speed_grid", "CONTROL_BANDWIDTH_HZ", "CONTROL_DAMPING",
+           "DEMAND_WINDOW", "LIMIT_FRACTION", "LIMIT_SWEEP", "CONTROL_WINDOW",
+           "CONTROL_EXAMPLES", "CONTROLLER_NAMES", "LOST_ERROR", "DESIGN_SCALES", "DESIGN_ZETAS",
+           "DESIGN_SPEEDS", "DESIGN_FIGURE_SPEED", "DESIGN_ROAD_CLASS", "DESIGN_SEED",
+           "DESIGN_DT"]
 
 #: Duration of each example run [s] (the paper's figures span 10 s).
 T_END = 10.0
@@ -80,9 +81,18 @@ P_PRINT_FLOOR = 1e-9
 CONTROL_BANDWIDTH_HZ = 3.0
 #: ... and its damping ratio [-] (critical).
 CONTROL_DAMPING = 1.0
-#: Torque limits of the limited runs: this fraction [-] of the servo run's peak |tau_i| (per
-#: joint, whole run, servo run of the same example and interaction).
-LIMIT_FRACTION = 0.8
+#: The torque demand of a servo run: its peak |tau_i| per joint over this window [s], after
+#: the start-up transient (the whole-run peak of Example 1 is the t = 0 start-up sample; the
+#: slowest coupled mode's envelope has fallen to a few per cent by t = 1 s). Example 2's
+#: demand is not stationary (the arm climbs its line), so no later window would do.
+DEMAND_WINDOW = (1.0, T_END)
+#: Torque limits of the limited runs: this fraction [-] of the demand (per joint, of the
+#: servo run of the same example and interaction): 10 % of headroom over the demand.
+LIMIT_FRACTION = 1.1
+#: The limit sweep: the limited runs (Examples 1 and 2 with interaction, every controller)
+#: again at these fractions [-] of the demand, to show where tracking is lost as the limit
+#: falls (LIMIT_FRACTION among them: those runs are the table's).
+LIMIT_SWEEP = (0.8, 0.9, 1.0, 1.05, 1.1, 1.2)
 #: The comparison's error window: the last 4 s of each run [s] (the whole run if shorter).
 CONTROL_WINDOW = 4.0
 #: The examples of the controller comparison.

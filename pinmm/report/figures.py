@@ -20,7 +20,8 @@ from .definitions import CONTROLLER_NAMES, EX1_WINDOW, ISO_CLASSES, LIKELY_P, T_
 
 __all__ = ["servo_margin_figure", "stop_point", "lift_off_figure", "iso8608_figure",
            "stopped_spans", "P_FLOOR", "control_error_figure", "ERROR_FLOOR",
-           "design_study_figure"]
+           "design_study_figure", "control_limits_figure", "overlapping", "OVERLAP_REL",
+           "OVERLAP_SHARE"]
 
 #: Lift-off probabilities below this [-] are drawn at it (a log axis cannot show 0).
 P_FLOOR = 1e-30
@@ -230,6 +231,24 @@ def iso8608_figure(responses: dict, classes=ISO_CLASSES,
 
 
 _CONTROL_COLORS = dict(zip(CONTROLLER_NAMES, ("tab:blue", "tab:orange", "tab:green")))
+_CONTROL_MARKERS = dict(zip(CONTROLLER_NAMES, ("o", "s", "^")))
+_OVERLAP_MARKERS = ("o", "s", "^", "v", "D")
+
+#: Two error curves overlap when they agree within this relative difference [-] ...
+OVERLAP_REL = 0.05
+#: ... on at least this share [-] of their samples.
+OVERLAP_SHARE = 0.95
+
+
+def overlapping(a, b, rel: float = OVERLAP_REL, share: float = OVERLAP_SHARE) -> bool:
+    """True when the curves ``a`` and ``b`` (same samples, same unit, > 0 as drawn on a log
+    axis) agree within the relative difference ``rel`` [-] on at least ``share`` [-] of their
+    samples: drawn alike, one would hide the other."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape or a.size == 0:
+        return False
+    close = np.abs(a - b) <= rel * np.maximum(np.abs(a), np.abs(b))
+    return bool(np.mean(close) >= share)
 
 
 def control_error_figure(panels: dict, title: str = "with dynamic interaction") -> Figure:
@@ -248,21 +267,89 @@ def control_error_figure(panels: dict, title: str = "with dynamic interaction") 
                   if c not in CONTROLLER_NAMES})
     if bad:
         raise InputError(f"unknown controller keys {bad}: valid {list(CONTROLLER_NAMES)}")
-    fig = Figure(figsize=(7.5, 3.2 * len(panels)), layout="constrained")
+    fig = Figure(figsize=(11.0, 3.2 * len(panels)), layout="constrained")
     axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True))
     for ax, (name, rows) in zip(axes, panels.items()):
-        for ck, limited, t, err in rows:
-            ax.semilogy(t, np.maximum(np.asarray(err, dtype=float), ERROR_FLOOR),
-                        color=_CONTROL_COLORS[ck], ls="--" if limited else "-", lw=1.2,
-                        label=CONTROLLER_NAMES[ck] + (", torque limits" if limited else ""))
+        labels = [CONTROLLER_NAMES[ck] + (", torque limits" if limited else "")
+                  for ck, limited, _, _ in rows]
+        drawn = [np.maximum(np.asarray(err, dtype=float), ERROR_FLOOR) for *_, err in rows]
+        # a curve that lies on an earlier one says so, and gets markers to stay visible
+        under = {}
+        for j in range(len(rows)):
+            i = next((i for i in range(j) if i not in under and overlapping(drawn[i], drawn[j])),
+                     None)
+            if i is not None:
+                under[j] = i
+        for j, ((ck, limited, t, _), y) in enumerate(zip(rows, drawn)):
+            style = {"lw": 1.2}
+            if j in under:
+                style = {"lw": 0.9, "marker": _OVERLAP_MARKERS[len([k for k in under if k < j])
+                                                               % len(_OVERLAP_MARKERS)],
+                         "ms": 4, "markevery": max(1, len(y) // 25), "mfc": "none"}
+            elif j in under.values():
+                style = {"lw": 3.0, "alpha": 0.45}
+            label = labels[j] + (f" (overlaps {labels[under[j]]})" if j in under else "")
+            ax.semilogy(t, y, color=_CONTROL_COLORS[ck], ls="--" if limited else "-",
+                        label=label, **style)
         ax.set_title(name, fontsize=10)
         ax.set_ylabel("end-effector error |e| [m]")
         ax.set_ylim(bottom=ERROR_FLOOR / 3)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(loc="center right", fontsize=7, framealpha=0.9, ncols=2,
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False,
                   title=f"errors below {ERROR_FLOOR:g} m drawn at it", title_fontsize=7)
     axes[-1].set_xlabel(SIGNALS["t"].label)
     fig.suptitle(f"End-effector error under the compared controllers, {title}", fontsize=10)
+    return fig
+
+
+def control_limits_figure(curves: dict, limit_fraction: float | None = None,
+                          criterion: float | None = None) -> Figure:
+    """The limit sweep: the RMS end-effector error [m] over the comparison's window (log
+    axis) against the torque limit as a percentage of the demand, one panel per example of
+    ``curves`` (``numbers["controller_comparison"]["limit_sweep"]["curves"]``: example ->
+    controller key -> {"fractions" [-], "rms_m" [m], "tracks" [bool]}), one colour and
+    marker per controller, a run that loses the line drawn as a cross; the demand (100 %)
+    dotted, ``limit_fraction`` [-] (the table's limits) dashed, ``criterion`` [m] (the
+    tracking criterion on the window's largest error) as a grey line.
+
+    Raises:
+        InputError: ``curves`` is empty, or a controller key is unknown.
+    """
+    if not curves:
+        raise InputError("curves is empty: the figure needs at least one example")
+    bad = sorted({ck for c in curves.values() for ck in c if ck not in CONTROLLER_NAMES})
+    if bad:
+        raise InputError(f"unknown controller keys {bad}: valid {list(CONTROLLER_NAMES)}")
+    fig = Figure(figsize=(7.5, 3.0 * len(curves)), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(len(curves), 1, sharex=True))
+    for ax, (ex, by) in zip(axes, curves.items()):
+        for n, (ck, c) in enumerate(by.items()):
+            x = 100.0 * np.asarray(c["fractions"], dtype=float)
+            y = np.asarray(c["rms_m"], dtype=float)
+            ok = np.asarray(c["tracks"], dtype=bool)
+            color = _CONTROL_COLORS[ck]
+            ax.semilogy(x, y, "-", color=color, lw=1.0)
+            ax.semilogy(x[ok], y[ok], ls="none", color=color, marker=_CONTROL_MARKERS[ck],
+                        ms=6, mfc="none", label=f"{CONTROLLER_NAMES[ck]}: tracks")
+            # lost runs end about equally far off: crosses of decreasing size stay visible
+            ax.semilogy(x[~ok], y[~ok], ls="none", color=color, marker="x", ms=11 - 3 * n,
+                        mew=1.6, label=f"{CONTROLLER_NAMES[ck]}: line lost")
+        ax.axvline(100.0, color="0.3", ls=":", lw=1.0, label="limit = demand")
+        if limit_fraction is not None:
+            ax.axvline(100.0 * limit_fraction, color="0.3", ls="--", lw=1.0,
+                       label=f"the table's limits ({100 * limit_fraction:g} %)")
+        if criterion is not None:
+            ax.axhline(criterion, color="0.6", lw=1.0,
+                       label=f"{1e3 * criterion:g} mm (tracking: max error below it)")
+        ax.set_title(ex.replace("ex", "Example ") + ", with dynamic interaction", fontsize=10)
+        ax.set_ylabel("RMS end-effector error [m]")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[-1].set_xlabel("torque limit [% of the demand, per joint]")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=7,
+               frameon=False)
+    fig.suptitle("Where tracking is lost as the torque limit falls (RMS error over the "
+                 "window)", fontsize=10)
     return fig
 
 

@@ -11,9 +11,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .definitions import DESIGN_FIGURE_SPEED, ISO_CLASSES, NAMES
+from .definitions import DESIGN_FIGURE_SPEED, ISO_CLASSES, LIMIT_FRACTION, NAMES
 
-__all__ = ["FIGURE_FILES", "CONTROL_FIGURE", "DESIGN_FIGURE", "design_figure_args",
+__all__ = ["FIGURE_FILES", "CONTROL_FIGURE", "CONTROL_LIMITS_FIGURE", "DESIGN_FIGURE", "design_figure_args",
            "control_panels", "SERVO_MARGIN_FIGURE",
            "LIFT_OFF_FIGURE", "ISO8608_FIGURE",
            "HTML_FILES", "CSV_RUNS", "REAL_ROADS_JSON", "real_roads_doc", "render",
@@ -29,12 +29,14 @@ FIGURE_FILES = (
     + [f"fig{13 + i:02d}_amp_{n}.png" for i, n in enumerate(NAMES)]
     + ["forces_ex1.png", "forces_ex2.png"]
     + ["fig_servo_margin_ex2.png", "fig_lift_off_map.png", "fig_iso8608_rms.png"]
-    + ["fig_control_error.png", "fig_design_study.png"]
+    + ["fig_control_error.png", "fig_control_limits.png", "fig_design_study.png"]
 )
 #: The heat maps of the suspension design study (in :data:`FIGURE_FILES`).
 DESIGN_FIGURE = "fig_design_study.png"
 #: The end-effector error under the compared controllers (in :data:`FIGURE_FILES`).
 CONTROL_FIGURE = "fig_control_error.png"
+#: The RMS error against the torque limit, the limit sweep (in :data:`FIGURE_FILES`).
+CONTROL_LIMITS_FIGURE = "fig_control_limits.png"
 #: The figure of the servo margin of Example 2 run to its end (in :data:`FIGURE_FILES`).
 SERVO_MARGIN_FIGURE = "fig_servo_margin_ex2.png"
 #: The lift-off map (in :data:`FIGURE_FILES`).
@@ -81,7 +83,8 @@ def control_panels(control: dict) -> dict:
 
 def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
                 end_runs: dict | None = None, real: dict | None = None,
-                control: dict | None = None, design=None) -> list:
+                control: dict | None = None, design=None, limit_sweep: dict | None = None
+                ) -> list:
     """The :func:`render` jobs of every figure of :data:`FIGURE_FILES` into ``out`` (from the
     example runs ``results``, keys of :data:`pinmm.report.runs.RUNS`, and the ``sweeps``
     "time_with", "time_without", "linear_with", "linear_without") and, with
@@ -94,7 +97,9 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
     the controller comparison (:func:`pinmm.report.runs.finish_control_runs`), whose runs
     with interaction give :data:`CONTROL_FIGURE` (:func:`control_panels`; none without
     them); ``design`` the :class:`pinmm.report.design.DesignStudy`, which gives
-    :data:`DESIGN_FIGURE` (:func:`design_figure_args`; none without it)."""
+    :data:`DESIGN_FIGURE` (:func:`design_figure_args`; none without it); ``limit_sweep``
+    the numbers of the limit sweep (``numbers["controller_comparison"]["limit_sweep"]``),
+    which give :data:`CONTROL_LIMITS_FIGURE` (none without them)."""
     jobs = []
     if html:
         jobs += [("export_html", (results[f"ex{k}_with"],), {}, out / f"example{k}.html")
@@ -125,6 +130,11 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
     panels = control_panels(control or {})
     if panels:
         jobs.append(("control_error_figure", (panels,), {}, out / CONTROL_FIGURE))
+    if limit_sweep and limit_sweep.get("curves"):
+        jobs.append(("control_limits_figure", (limit_sweep["curves"],),
+                     {"limit_fraction": LIMIT_FRACTION,
+                      "criterion": limit_sweep["criterion_max_error_m"]},
+                     out / CONTROL_LIMITS_FIGURE))
     if design is not None:
         jobs.append(("design_study_figure", design_figure_args(design), {},
                      out / DESIGN_FIGURE))

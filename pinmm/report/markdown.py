@@ -28,17 +28,17 @@ from .definitions import (CONTROLLER_NAMES, DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_
                           ISO_EXTRA_CLASSES, LIFT_OFF_DT, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS,
                           NAMES, P_PRINT_FLOOR, START_STEPS, STEADY_WINDOW, T_END, display,
                           unit)
-from .files import (CONTROL_FIGURE, DESIGN_FIGURE, ISO8608_FIGURE, LIFT_OFF_FIGURE,
-                    REAL_ROADS_JSON,
-                    SERVO_MARGIN_FIGURE)
+from .files import (CONTROL_FIGURE, CONTROL_LIMITS_FIGURE, DESIGN_FIGURE, ISO8608_FIGURE,
+                    LIFT_OFF_FIGURE, REAL_ROADS_JSON, SERVO_MARGIN_FIGURE)
 from .numbers import EXTREMES, ISO_QUANTITIES, LINEAR_AGREEMENT
 from .text import fmt, fmt_floor, fmt_percent, fmt_probability, markdown_table
 
-__all__ = ["write_report", "parameters_section", "why_they_differ", "other_results", "startup_remarks",
-           "end_of_example2", "END_SECTION", "extreme_symbol", "extreme_header",
-           "display_units", "REAL_SECTION", "real_roads_section", "stop_kind",
-           "CONTROL_SECTION", "control_section", "control_conclusions", "STORED_ERROR_TOL",
-           "EXACT_ERROR", "DESIGN_SECTION", "design_section", "design_conclusions"]
+__all__ = ["write_report", "parameters_section", "why_they_differ", "other_results",
+           "startup_remarks", "end_of_example2", "END_SECTION", "extreme_symbol",
+           "extreme_header", "display_units", "REAL_SECTION", "real_roads_section",
+           "stop_kind", "CONTROL_SECTION", "control_section", "control_conclusions",
+           "limit_sweep_lines", "STORED_ERROR_TOL", "EXACT_ERROR", "DESIGN_SECTION",
+           "design_section", "design_conclusions"]
 
 #: Title of the section on Example 2 run to its end.
 END_SECTION = "Example 2 run to its end"
@@ -387,8 +387,9 @@ def _real_conclusions(rr: dict) -> list[str]:
             below, above = (("smaller", "larger") if c[1] == "lower below" else
                             ("larger", "smaller"))
             text += ("; the linear curves cross at " + ", ".join(fmt(x[0]) for x in cross)
-                     + f" m/s (root-found on the linear map): below {fmt(c[0])} m/s the arm makes the amplitude that lifts a "
-                     f"wheel {below} (lift-off comes earlier), above it {above}")
+                     + f" m/s (root-found on the linear map): below {fmt(c[0])} m/s the arm "
+                     f"makes the amplitude that lifts a wheel {below} (lift-off comes "
+                     f"earlier), above it {above}")
         firsts = {r[f"wheel_time_{t}"] for r in rows for t in ("with", "without")}
         if len(firsts) == 1:
             text += f". The {firsts.pop()} wheel lifts first at every speed of the table"
@@ -776,22 +777,21 @@ def control_conclusions(cc: dict) -> list[str]:
     if lim:
         lost = [rn for rn in lim if rn["t_lost_s"] is not None]
         peaks = cc["servo_peaks"]
-        below = [f"{tag} joint {i + 1}: limit {fmt(p['limits_Nm'][i])} N m, steady-state "
-                 f"servo peak {fmt(p['steady_Nm'][i])} N m"
+        below = [f"{tag} joint {i + 1}: limit {fmt(p['limits_Nm'][i])} N m, demand "
+                 f"{fmt(p['demand_Nm'][i])} N m"
                  for tag, p in peaks.items() if p["limits_Nm"]
-                 for i in range(2) if p["limits_Nm"][i] < p["steady_Nm"][i]]
-        text = (f"**Torque limits of {fmt(100 * cc['limit_fraction'])} % of the servo "
-                "peak.** ")
+                 for i in range(2) if p["limits_Nm"][i] < p["demand_Nm"][i]]
+        text = (f"**Torque limits of {fmt(100 * cc['limit_fraction'])} % of the demand.** ")
         if len(lost) == len(lim):
             text += (f"Every controller loses the line (error above "
                      f"{fmt(1e3 * cc['lost_error_m'])} mm from t = "
                      f"{fmt(min(rn['t_lost_s'] for rn in lim))} to "
                      f"{fmt(max(rn['t_lost_s'] for rn in lim))} s) and ends "
                      f"{fmt(min(rn['rms_m'] for rn in lim), 3)} to "
-                     f"{fmt(max(rn['rms_m'] for rn in lim), 3)} m (RMS) from it, the limits "
-                     f"clipping {fmt(100 * min(rn['saturated_fraction'] for rn in lim), 3)} to "
-                     f"{fmt(100 * max(rn['saturated_fraction'] for rn in lim), 3)} % of the "
-                     "samples: no controller buys back torque the actuators do not have")
+                     f"{fmt(max(rn['rms_m'] for rn in lim), 3)} m (RMS) from it")
+        elif not lost:
+            text += ("Every limited run keeps the line (error below "
+                     f"{fmt(1e3 * cc['lost_error_m'])} mm throughout)")
         else:
             kept = [rn for rn in lim if rn["t_lost_s"] is None]
             text += ("The line is kept (error below "
@@ -800,14 +800,75 @@ def control_conclusions(cc: dict) -> list[str]:
                                  f"{'with' if rn['interaction'] else 'without'} interaction"
                                  for rn in kept)
                      + "; lost by the other " + str(len(lost)) + " limited runs")
+        text += (f", the limits clipping {fmt(100 * min(r['saturated_fraction'] for r in lim), 3)}"
+                 f" to {fmt(100 * max(r['saturated_fraction'] for r in lim), 3)} % of the "
+                 "samples")
         if below:
-            text += ("; the limits lie below what even the steady servo motion needs ("
+            text += ("; the limits lie below what the servo motion needs ("
                      + "; ".join(below) + ")")
-        text += ("; the servo runs' peaks lie at t = " + ", ".join(
-            f"{fmt(p['t_whole_s'][0])} / {fmt(p['t_whole_s'][1])} s ({tag})"
-            for tag, p in peaks.items()) + " (tau1 / tau2)")
+        start = cc["demand_window_s"][0]
+        early = [f"{tag} tau{i + 1} {fmt(p['whole_Nm'][i])} N m at t = {fmt(p['t_whole_s'][i])}"
+                 f" s ({fmt_percent(100 * (p['whole_Nm'][i] / p['demand_Nm'][i] - 1))} over "
+                 "the demand)" for tag, p in peaks.items() for i in range(2)
+                 if p["t_whole_s"][i] < start - 1e-9]
+        if early:
+            text += (f"; the servo runs' whole-run peaks before t = {fmt(start)} s lie in the "
+                     "start-up transient, which is why the limits are not set on them: "
+                     + "; ".join(early))
         out.append(text + ".")
     return out
+
+
+def limit_sweep_lines(cc: dict) -> list[str]:
+    """Lines of the limit sweep from ``cc`` (``numbers["controller_comparison"]``, its
+    ``limit_sweep``: :func:`pinmm.report.numbers.limit_sweep_numbers`): what it is, a table
+    of the RMS error over the window [m] per example, controller and limit fraction (runs
+    that do not track marked), and where tracking is lost as the limit falls. Empty without
+    the sweep."""
+    ls = cc.get("limit_sweep")
+    if not ls or not ls["curves"]:
+        return []
+    fr = ls["fractions"]
+    crit = fmt(1e3 * ls["criterion_max_error_m"])
+    lines = [
+        f"**Limit sweep** (`{CONTROL_LIMITS_FIGURE}`): the limited runs with interaction again "
+        "with limits of " + ", ".join(fmt(100 * f) for f in fr) + " % of the demand (per "
+        f"joint). A run *tracks* when its error stays below {crit} mm over the window. RMS "
+        "error over the window [m]:", ""]
+    rows = []
+    for ex, curves in ls["curves"].items():
+        for ck, c in curves.items():
+            cells = {f: fmt(r, 3) + (" (lost)" if not ok else "" if tl is None else
+                                     f" (off the line at t = {fmt(tl)} s, then back)")
+                     for f, r, ok, tl in zip(c["fractions"], c["rms_m"], c["tracks"],
+                                             c["t_lost_s"])}
+            rows.append((ex.replace("ex", "Example "), CONTROLLER_NAMES[ck],
+                         *(cells.get(f, "n/a") for f in fr)))
+    lines += [markdown_table(rows, ("example", "controller",
+                                    *(f"{fmt(100 * f)} % [m]" for f in fr))), ""]
+    parts = []
+    for ex, curves in ls["curves"].items():
+        groups: dict = {}
+        for ck, c in curves.items():
+            groups.setdefault((c["lost_at"], c["tracks_from"]), []).append(
+                CONTROLLER_NAMES[ck])
+        for (lost_at, tracks_from), who in groups.items():
+            names = ("every controller" if len(who) == len(curves) > 1 else ", ".join(who))
+            where = ex.replace("ex", "Example ")
+            if lost_at is None:
+                parts.append(f"{where}, {names}: tracks at every limit down to "
+                             f"{fmt(100 * min(fr))} %")
+            elif tracks_from is None:
+                parts.append(f"{where}, {names}: loses the line even at {fmt(100 * max(fr))} %")
+            else:
+                parts.append(f"{where}, {names}: the line is lost at {fmt(100 * lost_at)} % "
+                             f"and below, kept from {fmt(100 * tracks_from)} % up")
+    lost = [r for cs in ls["curves"].values() for c in cs.values()
+            for r, ok in zip(c["rms_m"], c["tracks"]) if not ok]
+    lines.append("- **Where tracking is lost as the limit falls.** " + "; ".join(parts) + "."
+                 + (f" The runs that lose it end {fmt(min(lost), 3)} to {fmt(max(lost), 3)} m "
+                    "(RMS over the window) from it: they do not come back." if lost else ""))
+    return lines
 
 
 def control_section(numbers: dict) -> list[str]:
@@ -831,8 +892,13 @@ def control_section(numbers: dict) -> list[str]:
         "with the arm driven by the built-in "
         "controllers of `pinmm.control` instead of the servo constraint (MODEL.md \"The arm "
         "under a controller\"), with and without dynamic interaction, without torque limits "
-        f"and with limits of {fmt(100 * cc['limit_fraction'])} % of the servo run's peak "
-        "|tau_i| (per joint, over the whole servo run of the same example and interaction).",
+        f"and with limits of {fmt(100 * cc['limit_fraction'])} % of the *demand*: the servo "
+        f"run's peak |tau_i| over t = {fmt(cc['demand_window_s'][0])} to "
+        f"{fmt(cc['demand_window_s'][1])} s (per joint, servo run of the same example and "
+        "interaction), after the start-up transient" + _settle_text(numbers) + ". The "
+        "demand: " + "; ".join(f"{tag} {fmt(p['demand_Nm'][0])} / {fmt(p['demand_Nm'][1])} "
+                               "N m" for tag, p in cc["servo_peaks"].items())
+        + " (tau1 / tau2).",
         "",
         f"**Same closed-loop bandwidth**: natural frequency f_n = {fmt(cc['bandwidth_hz'])} Hz "
         f"(w_n = {fmt(g['omega_n_rad_s'])} rad/s), damping ratio {fmt(cc['damping_ratio'])}. "
@@ -871,6 +937,9 @@ def control_section(numbers: dict) -> list[str]:
         "peak abs tau1 [N m]", "peak abs tau2 [N m]", "saturated [-]", "line lost at [s]",
         "status")), ""]
     lines += [f"- {s}" for s in control_conclusions(cc)]
+    sweep = limit_sweep_lines(cc)
+    if sweep:
+        lines += [""] + sweep
     dev = {k: rn["stored_error_deviation_m"] for k, rn in cc["runs"].items()
            if rn["stored_error_deviation_m"] > STORED_ERROR_TOL}
     if dev:
@@ -883,6 +952,22 @@ def control_section(numbers: dict) -> list[str]:
             "recomputed error.")
     lines += ["", "The numbers: `numbers.json`, key `controller_comparison`."]
     return lines
+
+
+def _settle_text(numbers: dict) -> str:
+    """How far the start-up transient has decayed at the start of the demand window: the
+    slowest coupled mode's envelope e^(-zeta omega t) there, from ``numbers`` (its
+    "coupled_modes" and the comparison's window); "" without the coupled modes."""
+    cm, cc = numbers.get("coupled_modes"), numbers["controller_comparison"]
+    if not cm:
+        return ""
+    rates = [2 * math.pi * f * z for f, z in zip(cm["natural_frequencies_hz"],
+                                                 cm["damping_ratios"]) if f > 0 and z > 0]
+    if not rates:
+        return ""
+    t0 = cc["demand_window_s"][0]
+    return (f" (the slowest coupled mode's envelope e^(-zeta omega t) is "
+            f"{fmt(100 * math.exp(-min(rates) * t0), 2)} % of its start at t = {fmt(t0)} s)")
 
 
 def _design_cell(pt: dict | None) -> str:

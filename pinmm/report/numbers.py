@@ -26,8 +26,10 @@ from ..signals import SIGNALS
 from ..studies import amplitude
 from ..studies.liftoff import lift_off_map
 from ..tasks import example_task
+from .controllers import control_key
 from .definitions import (CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING, CONTROL_WINDOW,
-                          CONTROLLER_NAMES, DESIGN_DT, DESIGN_ROAD_CLASS, DESIGN_SEED,
+                          CONTROLLER_NAMES, DEMAND_WINDOW, DESIGN_DT, DESIGN_ROAD_CLASS,
+                          DESIGN_SEED, LIMIT_SWEEP,
                           EX1_WINDOW, EX2_EARLY, EX2_END_T, EX2_LATE,
                           ISO_BAND, ISO_CLASSES, ISO_EXTRA_CLASSES, LIKELY_P, LIMIT_FRACTION,
                           LOST_ERROR, NAMES, START_STEPS, STEADY_WINDOW, T_END)
@@ -39,6 +41,7 @@ from .text import short_reason
 __all__ = ["compute_numbers", "run_numbers", "run_extremes", "end_run_numbers", "EXTREMES",
            "real_road_numbers", "ISO_QUANTITIES", "LINEAR_AGREEMENT", "speed_index",
            "long_wave_fraction", "linear_difference", "control_run_numbers",
+           "limit_sweep_numbers",
            "control_numbers", "design_numbers"]
 
 #: The random-response outputs of the ISO 8608 table and figure (names of
@@ -423,19 +426,60 @@ def _servo_check(cr, servo) -> dict:
             "samples": int(n)}
 
 
-def control_numbers(runs: dict, gains: dict, results: dict, modes: dict | None = None) -> dict:
+def limit_sweep_numbers(runs: dict, sweep: dict) -> dict:
+    """``numbers["controller_comparison"]["limit_sweep"]`` (SI): the limited runs with
+    interaction at each fraction [-] of :data:`LIMIT_SWEEP` of the demand, from the
+    comparison ``runs`` (those at :data:`LIMIT_FRACTION`) and the ``sweep`` runs (key ->
+    :class:`pinmm.report.controllers.ControlRun`): :func:`control_run_numbers` of the sweep's
+    own runs under ``runs``, and per example ("ex1", "ex2") and controller the curves
+    against the fraction: ``keys``, ``rms_m`` and ``max_m`` (error over the window [m]),
+    ``t_lost_s``, ``saturated_fraction``; ``tracks`` (the window's largest error at most
+    :data:`LOST_ERROR`), ``lost_at`` the largest fraction where it does not track (None if it
+    always does) and ``tracks_from`` the smallest fraction from which it tracks at every
+    larger one (None if it does not at the largest). Curves lack the fractions whose run
+    failed (their keys are missing)."""
+    every = {**runs, **sweep}
+    out: dict = {"fractions": list(LIMIT_SWEEP), "interaction": True,
+                 "criterion_max_error_m": LOST_ERROR,
+                 "runs": {k: control_run_numbers(cr) for k, cr in sweep.items()}, "curves": {}}
+    for ex in sorted({cr.example for cr in every.values()}):
+        curves = out["curves"].setdefault(f"ex{ex}", {})
+        for ck in CONTROLLER_NAMES:
+            keys = [control_key(ex, True, ck, True, None if f == LIMIT_FRACTION else f)
+                    for f in LIMIT_SWEEP]
+            pts = [(f, k, control_run_numbers(every[k])) for f, k in zip(LIMIT_SWEEP, keys)
+                   if k in every]
+            c = {"fractions": [f for f, _, _ in pts], "keys": [k for _, k, _ in pts]}
+            for name in ("rms_m", "max_m", "t_lost_s", "saturated_fraction"):
+                c[name] = [rn[name] for _, _, rn in pts]
+            c["tracks"] = [rn["max_m"] <= LOST_ERROR for _, _, rn in pts]
+            lost = [f for f, ok in zip(c["fractions"], c["tracks"]) if not ok]
+            c["lost_at"] = max(lost) if lost else None
+            above = [f for f, ok in zip(c["fractions"], c["tracks"])
+                     if ok and (not lost or f > max(lost))]
+            c["tracks_from"] = min(above) if above else None
+            curves[ck] = c
+    return out
+
+
+def control_numbers(runs: dict, gains: dict, results: dict, modes: dict | None = None,
+                    sweep: dict | None = None) -> dict:
     """``numbers["controller_comparison"]`` (SI) from the comparison ``runs`` (key ->
     :class:`pinmm.report.controllers.ControlRun`), their ``gains`` (per example,
     :func:`pinmm.report.controllers.bandwidth_gains`), the servo runs ``results`` (keys of
-    :data:`pinmm.report.runs.RUNS`) and the closed-loop ``modes`` of Example 1
-    (:func:`pinmm.report.runs.control_modes`, or None): the bandwidth [Hz], damping ratio,
-    limit fraction and window [s]; the gains; per servo run its peak |tau_i| over the whole
-    run (and its time [s]) and over the steady-state window and the limits [N m];
-    :func:`control_run_numbers` of every run under ``runs``; under ``servo_check`` per
-    example and interaction how far coupled computed torque without limits is from the servo
-    run (largest error [m], largest coordinate and torque differences)."""
+    :data:`pinmm.report.runs.RUNS`), the closed-loop ``modes`` of Example 1
+    (:func:`pinmm.report.runs.control_modes`, or None) and the runs of the limit ``sweep``
+    (key -> ControlRun, or None): the bandwidth [Hz], damping ratio, limit fraction [-],
+    demand window and error window [s]; the gains; per servo run its peak |tau_i| over the
+    whole run (and its time [s]), over the demand window (the demand the limits are set on)
+    and over the steady-state window, and the limits [N m]; :func:`control_run_numbers` of
+    every run under ``runs``; under ``servo_check`` per example and interaction how far
+    coupled computed torque without limits is from the servo run (largest error [m],
+    largest coordinate and torque differences); under ``limit_sweep``
+    :func:`limit_sweep_numbers` (with ``sweep``)."""
     out: dict = {"bandwidth_hz": CONTROL_BANDWIDTH_HZ, "damping_ratio": CONTROL_DAMPING,
-                 "limit_fraction": LIMIT_FRACTION, "window_s": CONTROL_WINDOW,
+                 "limit_fraction": LIMIT_FRACTION, "demand_window_s": list(DEMAND_WINDOW),
+                 "window_s": CONTROL_WINDOW,
                  "lost_error_m": LOST_ERROR, "gains": gains, "closed_loop_modes_ex1": modes,
                  "servo_peaks": {}, "runs": {}, "servo_check": {}}
     for cr in runs.values():
@@ -448,12 +492,16 @@ def control_numbers(runs: dict, gains: dict, results: dict, modes: dict | None =
                               extreme(s.tau2, s.t, "max_abs")[1]],
                 "steady_Nm": [extreme(s.tau1, s.t, "max_abs", *STEADY_WINDOW)[0],
                               extreme(s.tau2, s.t, "max_abs", *STEADY_WINDOW)[0]],
+                "demand_Nm": [extreme(s.tau1, s.t, "max_abs", *DEMAND_WINDOW)[0],
+                              extreme(s.tau2, s.t, "max_abs", *DEMAND_WINDOW)[0]],
                 "limits_Nm": None}
         if cr.torque_limits is not None:
             out["servo_peaks"][tag]["limits_Nm"] = [float(x) for x in cr.torque_limits]
         out["runs"][cr.key] = control_run_numbers(cr)
         if cr.controller == "ct_coupled" and not cr.limited:
             out["servo_check"][tag] = _servo_check(cr, results[tag])
+    if sweep is not None:
+        out["limit_sweep"] = limit_sweep_numbers(runs, sweep)
     return out
 
 

@@ -58,6 +58,8 @@ class ReproduceResult:
         control: the runs of the controller comparison (key ->
             :class:`pinmm.report.controllers.ControlRun`, keys of
             :func:`pinmm.report.controllers.control_key`), empty when not run.
+        limit_sweep: the limit sweep's own runs (the same, keys with "_limit<fraction>";
+            its runs at ``LIMIT_FRACTION`` are those of ``control``), empty when not run.
         design: the suspension design study (:class:`pinmm.report.design.DesignStudy`), or
             None when not run.
     """
@@ -76,6 +78,7 @@ class ReproduceResult:
     end_runs: dict = field(default_factory=dict)
     real: dict = field(default_factory=dict)
     control: dict = field(default_factory=dict)
+    limit_sweep: dict = field(default_factory=dict)
     design: object = None
 
     def __repr__(self) -> str:
@@ -216,9 +219,11 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     # 3b. the controller comparison: its runs and the closed-loop modes of Example 1
     t0 = time.perf_counter()
     control: dict = {}
+    limit_sweep: dict = {}
     if pending is not None:
         control, control_notes = finish_control_runs(pending)
-        notes += control_notes
+        limit_sweep, sweep_notes = finish_control_runs(pending, "sweep_jobs")
+        notes += control_notes + sweep_notes
         cmodes, cmodes_note = control_modes(params, pending["gains"]["ex1"])
         if cmodes_note:
             notes.append(cmodes_note)
@@ -255,7 +260,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     numbers["coupled_modes"] = cm
     if pending is not None:
         numbers["controller_comparison"] = control_numbers(control, pending["gains"], results,
-                                                           cmodes)
+                                                           cmodes, limit_sweep)
     lf = lv = None
     if lin_modes is not None:
         lf, lv = lin_modes["natural_frequencies_hz"], lin_modes["critical_speeds_m_s"]
@@ -267,7 +272,8 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     if not html:
         notes.append("HTML animations not requested (html=False)")
     jobs = render_jobs(out, results, sweeps, numbers["critical_speeds_m_s"], html, end_runs,
-                       real, control, study)
+                       real, control, study,
+                       numbers.get("controller_comparison", {}).get("limit_sweep"))
     log(progress, f"{len(jobs)} figures{' and animations' if html else ''} into {out}")
     futs = [pool.submit(render, j) for j in jobs] if pool else None
     files.update(write_data(out, results, sweeps, numbers, real))
@@ -305,4 +311,5 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     return ReproduceResult(out_dir=out, report=out / "report.md", files=files, results=results,
                            sweeps=sweeps, numbers=numbers, claims=claims, notes=notes,
                            removed=removed, timings=timings, wall_time=wall,
-                           end_runs=end_runs, real=real, control=control, design=study)
+                           end_runs=end_runs, real=real, control=control,
+                           limit_sweep=limit_sweep, design=study)

@@ -26,11 +26,13 @@ from .controllers import (ControlRun, bandwidth_gains, comparison_controllers, c
 from .definitions import (CONTROL_EXAMPLES, DEFAULT_SPEEDS, EX2_END_T, ISO_BAND, ISO_CLASSES,
                           ISO_EXTRA_CLASSES, ISO_SPEEDS, LIFT_OFF_DT, LIFT_OFF_LINEAR_SPEEDS,
                           LIFT_OFF_REL_TOL, LIFT_OFF_SPEEDS, LIFT_OFF_T_SETTLE, LIMIT_FRACTION,
-                          LINEAR_SPEEDS, ROAD_TABLE_SPEEDS, T_END, speed_grid)
+                          LIMIT_SWEEP, DEMAND_WINDOW, LINEAR_SPEEDS, ROAD_TABLE_SPEEDS, T_END,
+                          speed_grid)
+from .measures import extreme
 
 __all__ = ["RUNS", "END_RUNS", "check_speeds", "log", "run_example", "run_to_end",
            "run_simulations", "linear_sweeps", "linear_modes", "coupled_modes",
-           "check_road_speeds", "real_road_runs", "servo_peaks", "control_jobs", "run_control",
+           "check_road_speeds", "real_road_runs", "torque_demand", "control_jobs", "run_control",
            "start_control_runs", "finish_control_runs", "control_modes"]
 
 #: The example runs, key: (example, interaction, method).
@@ -252,70 +254,86 @@ def real_road_runs(params: Params, pool: Executor | None, lift_off_speeds=None,
     return real, notes
 
 
-def servo_peaks(result) -> list[float]:
-    """[max |tau1|, max |tau2|] [N m] of the run ``result`` over all its samples."""
-    return [float(np.max(np.abs(result.tau1))), float(np.max(np.abs(result.tau2)))]
+def torque_demand(result) -> list[float]:
+    """[max |tau1|, max |tau2|] [N m] of the servo run ``result`` over
+    :data:`DEMAND_WINDOW` (after the start-up transient): the torques the arm needs to
+    follow its line, on which the comparison's limits are set."""
+    return [extreme(s, result.t, "max_abs", *DEMAND_WINDOW)[0]
+            for s in (result.tau1, result.tau2)]
 
 
-def control_jobs(params: Params, results: dict, t_end: float = T_END) -> tuple[dict, dict]:
-    """(gains, jobs) of the controller comparison for ``params``: per example of
+def control_jobs(params: Params, results: dict,
+                 t_end: float = T_END) -> tuple[dict, dict, dict]:
+    """(gains, jobs, sweep_jobs) of the controller comparison for ``params``: per example of
     :data:`CONTROL_EXAMPLES` ("ex1", "ex2") the gains of
     :func:`pinmm.report.controllers.bandwidth_gains` at the initial q of its servo run
-    ``results["ex{k}_with"]``, and one :func:`run_control` job per (example, interaction,
+    ``results["ex{k}_with"]``; one :func:`run_control` job per (example, interaction,
     controller, limits): ``t_end`` [s], with the torque limits
-    :data:`LIMIT_FRACTION` times :func:`servo_peaks` of the servo run of the same example and
-    interaction (``results["ex{k}_with"]`` / ``["ex{k}_without"]``), or none. Job keys:
-    :func:`pinmm.report.controllers.control_key`."""
+    :data:`LIMIT_FRACTION` times :func:`torque_demand` of the servo run of the same example
+    and interaction (``results["ex{k}_with"]`` / ``["ex{k}_without"]``), or none; and the
+    limit sweep, one job per example with interaction, controller and fraction of
+    :data:`LIMIT_SWEEP` other than :data:`LIMIT_FRACTION` (whose runs are in ``jobs``).
+    Job keys: :func:`pinmm.report.controllers.control_key`."""
     model = MobileManipulator(params)
-    gains, jobs = {}, {}
+    gains, jobs, sweep_jobs = {}, {}, {}
     for ex in CONTROL_EXAMPLES:
         g = bandwidth_gains(model, results[f"ex{ex}_with"].q[0])
         gains[f"ex{ex}"] = g
         controllers = comparison_controllers(g)
         for inter in (True, False):
-            peaks = servo_peaks(results[f"ex{ex}_{'with' if inter else 'without'}"])
-            limits = tuple(LIMIT_FRACTION * p for p in peaks)
+            demand = torque_demand(results[f"ex{ex}_{'with' if inter else 'without'}"])
             for ck, c in controllers.items():
                 for limited in (False, True):
                     key = control_key(ex, inter, ck, limited)
-                    jobs[key] = (key, ex, inter, ck, c, limits if limited else None, params,
-                                 float(t_end))
-    return gains, jobs
+                    jobs[key] = (key, ex, inter, ck, c, params, float(t_end),
+                                 LIMIT_FRACTION if limited else None, demand)
+                for f in (LIMIT_SWEEP if inter else ()):
+                    if f != LIMIT_FRACTION:
+                        key = control_key(ex, inter, ck, True, f)
+                        sweep_jobs[key] = (key, ex, inter, ck, c, params, float(t_end), f,
+                                           demand)
+    return gains, jobs, sweep_jobs
 
 
 def run_control(job) -> ControlRun:
     """One run of :func:`control_jobs`: ``job`` = (key, example, interaction, controller key,
-    controller, torque limits [N m] or None, params, t_end [s]); elbow branch +1, the
+    controller, params, t_end [s], fraction [-] or None, demand [N m] per joint); the torque
+    limits are fraction times demand (none without a fraction); elbow branch +1, the
     end-effector error recomputed from the run's q
     (:func:`pinmm.report.controllers.end_effector_error`)."""
-    key, ex, inter, ck, controller, limits, params, t_end = job
+    key, ex, inter, ck, controller, params, t_end, fraction, demand = job
+    limits = None if fraction is None else tuple(fraction * d for d in demand)
     task = example_task(ex)
     r = simulate(task, params, t_end=t_end, interaction=inter, elbow=1, controller=controller,
                  torque_limits=limits, progress=False)
     ee, err, line = end_effector_error(MobileManipulator(params), task, r)
     return ControlRun(key=key, example=ex, interaction=inter, controller=ck,
                       limited=limits is not None, torque_limits=limits, result=r, ee=ee,
-                      error=err, error_line=line)
+                      error=err, error_line=line, fraction=fraction)
 
 
 def start_control_runs(params: Params, results: dict, pool: Executor | None,
                        t_end: float = T_END, progress: bool = False) -> dict:
-    """Queue the comparison runs of :func:`control_jobs` (for ``params``, the servo runs
-    ``results`` and the duration ``t_end`` [s]) on ``pool`` (``progress``: a message on
-    stderr); returns the pending work for :func:`finish_control_runs` ("gains", "jobs",
-    "futures": key -> future, empty without a pool)."""
-    gains, jobs = control_jobs(params, results, t_end)
-    log(progress, f"controller comparison: {len(jobs)} runs of {t_end:g} s")
-    futures = {k: pool.submit(run_control, j) for k, j in jobs.items()} if pool else {}
-    return {"gains": gains, "jobs": jobs, "futures": futures}
+    """Queue the comparison runs and the limit sweep of :func:`control_jobs` (for
+    ``params``, the servo runs ``results`` and the duration ``t_end`` [s]) on ``pool``
+    (``progress``: a message on stderr); returns the pending work for
+    :func:`finish_control_runs` ("gains", "jobs", "sweep_jobs", "futures": key -> future,
+    empty without a pool)."""
+    gains, jobs, sweep_jobs = control_jobs(params, results, t_end)
+    log(progress, f"controller comparison: {len(jobs)} runs of {t_end:g} s, and "
+        f"{len(sweep_jobs)} more for the limit sweep")
+    futures = ({k: pool.submit(run_control, j) for k, j in {**jobs, **sweep_jobs}.items()}
+               if pool else {})
+    return {"gains": gains, "jobs": jobs, "sweep_jobs": sweep_jobs, "futures": futures}
 
 
-def finish_control_runs(pending: dict) -> tuple[dict, list]:
+def finish_control_runs(pending: dict, part: str = "jobs") -> tuple[dict, list]:
     """(runs, notes): key -> :class:`pinmm.report.controllers.ControlRun` of the pending work
-    of :func:`start_control_runs` (run here where no pool took them), and a note per run
-    that did not finish or failed (a failed run is left out)."""
+    of :func:`start_control_runs`, its comparison (``part`` "jobs") or its limit sweep
+    ("sweep_jobs"), run here where no pool took them; and a note per run that did not
+    finish or failed (a failed run is left out)."""
     runs, notes = {}, []
-    for k, job in pending["jobs"].items():
+    for k, job in pending[part].items():
         try:
             fut = pending["futures"].get(k)
             runs[k] = fut.result() if fut is not None else run_control(job)
