@@ -1880,13 +1880,41 @@ def test_design_study_section_of_the_report(repro):
                                           row["best_margin"]["min_load_margin"]], rel=1e-3)
     mw, mo = np.array(ds["with"]["min_load_margin"]), np.array(ds["without"]["min_load_margin"])
     shift = np.mean(mw - mo)
-    assert f"shifts the minimum load margin by {shift:+.3f}" in section
+    assert f"changes the minimum load margin by {shift:+.3f} on average" in section
     best = np.mean(mw, axis=0)  # (zeta, speed)
     for k, v in enumerate(ds["speeds_m_s"]):
         z = ds["damping_ratios"][int(np.argmax(best[:, k]))]
         assert f"{report_text.fmt(z)} at {report_text.fmt(v)} m/s" in section
     assert report_files.DESIGN_FIGURE in section
     assert report_markdown.design_section({}) == []
+
+
+def test_design_margin_shift_separates_the_arms_weight_from_its_motion(repro):
+    """The arm's effect on the minimum load margin is split into its static part (its weight
+    evens the wheel loads: the static margins recomputed here from runs on a flat road,
+    U0 = 0, settled 10 s, and for the vehicle alone from the lever rule 2 min(b, a - b) / a)
+    and the dynamic rest; the two add up to the mean shift, and the report gives all three."""
+    ds = _design(repro)
+    p = Params()
+    for i, s_ in enumerate(ds["scales"]):
+        flat = report_design.design_params(p, s_, 1.0, 0.3).replace(U0=0.0)
+        r = simulate(example_task(1), flat, t_end=10.0, progress=False)
+        n1, n2 = r.wheel_loads[-1]
+        assert ds["static_margin"]["with"][i] == pytest.approx(2 * min(n1, n2) / (n1 + n2),
+                                                               rel=1e-6)
+        assert ds["static_margin"]["without"][i] == pytest.approx(
+            2 * min(p.b, p.a - p.b) / p.a, rel=1e-12)
+    mw, mo = np.array(ds["with"]["min_load_margin"]), np.array(ds["without"]["min_load_margin"])
+    static = np.array(ds["static_margin"]["with"]) - np.array(ds["static_margin"]["without"])
+    ms = ds["margin_shift"]
+    assert ms["total"] == pytest.approx(np.mean(mw - mo), rel=1e-12)
+    assert ms["static"] == pytest.approx(np.mean(static), rel=1e-12)
+    assert ms["static"] + ms["dynamic"] == pytest.approx(ms["total"], rel=1e-12)
+    assert ms["static"] > 0.1  # the arm's weight evens the loads: most of the shift
+    section = repro.report.read_text().split(f"## {report_markdown.DESIGN_SECTION}\n")[1]
+    assert f"Of that, {ms['static']:+.3f} is static" in section
+    assert f"{ms['dynamic']:+.3f} is dynamic" in section
+    assert "dynamic interaction shifts" not in section
 
 
 def test_design_figure_is_written_and_shows_the_figure_speed(repro):

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..linear import modes
+from ..linear import linearize, modes
 from ..params import Params
 from ..road import ISO8608Road
 from ..studies.batch import run_batch
@@ -27,7 +27,7 @@ from .definitions import (DESIGN_DT, DESIGN_ROAD_CLASS, DESIGN_SCALES, DESIGN_SE
                           DESIGN_SPEEDS, DESIGN_ZETAS, EX1_WINDOW, T_END)
 
 __all__ = ["DesignStudy", "design_params", "design_jobs", "run_design_study",
-           "check_design_grid", "design_outputs", "heave_damping_ratios"]
+           "check_design_grid", "design_outputs", "heave_damping_ratios", "static_margins"]
 
 
 def check_design_grid(design) -> tuple[tuple, tuple, tuple] | None:
@@ -153,6 +153,26 @@ def run_design_study(params: Params, scales=DESIGN_SCALES, zetas=DESIGN_ZETAS,
     return DesignStudy(scales=tuple(scales), zetas=tuple(zetas), speeds=tuple(speeds),
                        results=results, status=status, batched=batched,
                        stiffness=tuple(s * (params.k1 + params.k2) for s in scales), **arrs)
+
+
+def static_margins(params: Params, scales) -> np.ndarray:
+    """(2, n_scales) static wheel-load margins 2 min(N1*, N2*) / (N1* + N2*) [-] of
+    :func:`design_params` of ``params`` at each of ``scales`` [-], index 0 with interaction
+    (the arm's weight on the suspension, at its operating point on Example 1's line), 1
+    without (the vehicle's weight alone): the wheel loads N_i* [N] of the operating point of
+    :func:`pinmm.linear.linearize` (which depends neither on the damping nor on the speed,
+    v_f = v). The part of the design study's margin that the arm changes by its weight, not
+    by its motion."""
+    out = np.full((2, len(scales)), math.nan)
+    task = example_task(1)
+    for i, s in enumerate(scales):
+        p = design_params(params, s, DESIGN_ZETAS[0], params.v)
+        for ii, inter in enumerate((True, False)):
+            loads = linearize(task.with_speed(p.v), p, interaction=inter
+                              ).operating_point["wheel_loads"]
+            n1, n2 = (float(x) for x in loads)
+            out[ii, i] = 2.0 * min(n1, n2) / (n1 + n2)
+    return out
 
 
 def heave_damping_ratios(params: Params, scales, zetas) -> np.ndarray:

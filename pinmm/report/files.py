@@ -13,8 +13,8 @@ import numpy as np
 
 from .definitions import DESIGN_FIGURE_SPEED, ISO_CLASSES, LIMIT_FRACTION, NAMES
 
-__all__ = ["FIGURE_FILES", "CONTROL_FIGURE", "CONTROL_LIMITS_FIGURE", "DESIGN_FIGURE", "design_figure_args",
-           "control_panels", "SERVO_MARGIN_FIGURE",
+__all__ = ["FIGURE_FILES", "CONTROL_FIGURE", "CONTROL_LIMITS_FIGURE", "DESIGN_FIGURE",
+           "design_figure_args", "control_panels", "SERVO_MARGIN_FIGURE",
            "LIFT_OFF_FIGURE", "ISO8608_FIGURE",
            "HTML_FILES", "CSV_RUNS", "REAL_ROADS_JSON", "real_roads_doc", "render",
            "render_jobs", "write_data", "write_numbers",

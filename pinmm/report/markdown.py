@@ -970,6 +970,17 @@ def _settle_text(numbers: dict) -> str:
             f"{fmt(100 * math.exp(-min(rates) * t0), 2)} % of its start at t = {fmt(t0)} s)")
 
 
+def _span(x) -> str:
+    """'0.97 to 0.976' of the finite values of ``x`` [-] (three decimals), one value if they
+    agree to those, 'n/a' if there is none."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if not x.size:
+        return "n/a"
+    lo, hi = f"{x.min():.3f}", f"{x.max():.3f}"
+    return lo if lo == hi else f"{lo} to {hi}"
+
+
 def _design_cell(pt: dict | None) -> str:
     """'s = 0.5, zeta = 0.1: margin 0.955, |tau1| 7.49 N m' of one design, or 'n/a'."""
     if pt is None:
@@ -987,10 +998,12 @@ def _grid_array(ds: dict, tag: str, key: str):
 def design_conclusions(ds: dict, params: Params | None = None) -> list[str]:
     """Sentences of conclusion from the ``design_study`` numbers ``ds``: per interaction the
     damping ratio of the largest minimum load margin (averaged over the stiffness scales) at
-    each speed, the arm's shift of the margin and change of the peak |tau1| (means over the
-    grid, with minus without) set against the spread of the margin over the designs (with
-    ``params``, the static margin of the vehicle alone 2 min(b, a - b) / a beside it), and
-    the stiffness scale of the lowest peak |tau1|."""
+    each speed; the arm's shift of the margin (mean over the grid, with minus without) split
+    into its static part (the arm's weight evening the static wheel loads) and its dynamic
+    part (``ds["margin_shift"]``, with the static margins; with ``params``, the vehicle
+    alone's 2 min(b, a - b) / a beside them), the change of the peak |tau1|, the dynamic part
+    set against the spread of the margin over the designs; and the stiffness scale of the
+    lowest peak |tau1|."""
     speeds, zetas, scales = ds["speeds_m_s"], ds["damping_ratios"], ds["scales"]
     mw, mo = _grid_array(ds, "with", "min_load_margin"), _grid_array(ds, "without",
                                                                       "min_load_margin")
@@ -1007,21 +1020,27 @@ def design_conclusions(ds: dict, params: Params | None = None) -> list[str]:
                f"heave damping ratio zeta = {best['with']} with interaction ("
                f"{best['without']} without).")
     both = np.isfinite(mw) & np.isfinite(mo)
-    if np.any(both):
-        shift = float(np.mean(mw[both] - mo[both]))
+    ms = ds.get("margin_shift")
+    if np.any(both) and ms is not None:
         change = float(np.mean((tw[both] - to[both]) / to[both])) * 100.0
         spread = max(float(np.nanmax(m) - np.nanmin(m)) for m in (mw, mo))
-        out.append(f"The arm's dynamic interaction shifts the minimum load margin by "
-                   f"{shift:+.3f} on average over the grid (with minus without) and changes "
-                   f"the peak |tau1| by {fmt_percent(change)}; the margin's spread over all "
-                   f"designs and speeds is at most {spread:.3f} per interaction, so the arm "
-                   + ("moves the margin more than the suspension does" if abs(shift) > spread
-                      else "moves the margin less than the suspension does")
-                   + ("." if params is None else
-                      f" (without interaction the vehicle carries only its own weight, whose "
-                      f"static margin is 2 min(b, a - b) / a = "
-                      f"{2 * min(params.b, params.a - params.b) / params.a:.3f}; the arm's "
-                      "weight evens the loads)."))
+        sw, so = (np.array([math.nan if x is None else x for x in ds["static_margin"][t]])
+                  for t in ("with", "without"))
+        alone = ("" if params is None else ", 2 min(b, a - b) / a = "
+                 f"{2 * min(params.b, params.a - params.b) / params.a:.3f}")
+        out.append(
+            f"Interaction changes the minimum load margin by {ms['total']:+.3f} on average "
+            f"over the grid (with minus without). Of that, {ms['static']:+.3f} is static: "
+            "with interaction the arm's weight rests on the suspension and evens the wheel "
+            f"loads (static margin {_span(sw)} over the stiffness scales), while without it "
+            f"the vehicle carries only its own weight (static margin {_span(so)}{alone}). "
+            + ("Only " if abs(ms["dynamic"]) < abs(ms["static"]) else "The other ")
+            + f"{ms['dynamic']:+.3f} is dynamic, the arm's motion changing how far the "
+            "margin dips below its static value; the peak |tau1| changes by "
+            f"{fmt_percent(change)}. The margin's spread over all designs and speeds is at "
+            f"most {spread:.3f} per interaction, so the arm's motion "
+            + ("moves the margin more than the suspension does." if abs(ms["dynamic"]) > spread
+               else "moves the margin less than the suspension does."))
     if np.any(np.isfinite(tw)):
         per_scale = np.nanmean(tw.reshape(len(scales), -1), axis=1)
         i_lo, i_hi = int(np.nanargmin(per_scale)), int(np.nanargmax(per_scale))

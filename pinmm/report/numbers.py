@@ -519,7 +519,7 @@ def _design_point(study, ii: int, i: int, j: int, k: int) -> dict:
             "tau2_peak_n_m": _value(study.tau2_peak[ii, i, j, k])}
 
 
-def design_numbers(study, heave_damping=None) -> dict:
+def design_numbers(study, heave_damping=None, static_margin=None) -> dict:
     """The ``design_study`` numbers of the :class:`pinmm.report.design.DesignStudy`
     ``study``: the grid (stiffness scales [-], heave damping ratios [-], speeds [m/s]), the
     road, run length and window [s], per interaction ("with", "without") the arrays
@@ -528,7 +528,13 @@ def design_numbers(study, heave_damping=None) -> dict:
     and interaction the designs of the largest and smallest minimum load margin and of the
     lowest and highest peak |tau1| (``extremes``); the count of runs, of batched runs and the
     runs that did not finish; and ``heave_damping`` ([scale][damping ratio] of the heave
-    mode's damping ratio by :func:`pinmm.linear.modes`, when given)."""
+    mode's damping ratio by :func:`pinmm.linear.modes`, when given); with
+    ``static_margin`` ((2, n_scales) static margins [-], with and without interaction, of
+    :func:`pinmm.report.design.static_margins`) ``static_margin`` {"with", "without"} per
+    scale and ``margin_shift``: the mean over the grid's finished pairs of the minimum load
+    margin with minus without interaction ("total") split into "static" (the static margin
+    with minus without: the arm's weight evening the wheel loads) and "dynamic" (the rest:
+    how much less or more the margin dips below its static value, the arm's motion)."""
     d: dict = {"road": {"iso8608_class": DESIGN_ROAD_CLASS, "seed": DESIGN_SEED,
                         "band_cycles_per_m": list(ISO_BAND)},
                "t_end_s": T_END, "dt_s": DESIGN_DT, "window_s": [T_END - EX1_WINDOW, T_END],
@@ -566,4 +572,14 @@ def design_numbers(study, heave_damping=None) -> dict:
     d["not_finished"] = not_finished
     if heave_damping is not None:
         d["heave_damping"] = _nested(np.asarray(heave_damping, dtype=float))
+    if static_margin is not None:
+        sm = np.asarray(static_margin, dtype=float)
+        d["static_margin"] = {"with": _nested(sm[0]), "without": _nested(sm[1])}
+        mw, mo = study.min_load_margin[0], study.min_load_margin[1]
+        both = np.isfinite(mw) & np.isfinite(mo)
+        if np.any(both):
+            static = np.broadcast_to((sm[0] - sm[1])[:, None, None], mw.shape)
+            total = float(np.mean(mw[both] - mo[both]))
+            d["margin_shift"] = {"total": total, "static": float(np.mean(static[both])),
+                                 "dynamic": total - float(np.mean(static[both]))}
     return d

@@ -17,7 +17,7 @@ from .._checks import output_path, params_or_default
 from ..errors import InputError, OutputError
 from ..params import Params
 from .claims import build_claims
-from .design import check_design_grid, heave_damping_ratios, run_design_study
+from .design import check_design_grid, heave_damping_ratios, run_design_study, static_margins
 from .files import remove_stale_html, render, render_jobs, write_data, write_numbers
 from .markdown import write_report
 from .numbers import compute_numbers
@@ -237,6 +237,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
             study = (design_future.result() if design_future is not None
                      else run_design_study(params, *design))
             hd = heave_damping_ratios(params, design[0], design[1])
+            sm = static_margins(params, design[0])
         except Exception as exc:  # another engineer's module: report it, do not crash
             notes.append(f"the design study failed ({type(exc).__name__}: {exc}): "
                          "unavailable")
@@ -255,7 +256,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     # 4. numbers and claims
     numbers = compute_numbers(params, results, sweeps, end_runs, real)
     if study is not None:
-        numbers["design_study"] = design_numbers(study, hd)
+        numbers["design_study"] = design_numbers(study, hd, sm)
     numbers["linear_modes"] = lin_modes
     numbers["coupled_modes"] = cm
     if pending is not None:
