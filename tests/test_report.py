@@ -1347,9 +1347,13 @@ def test_real_roads_figures_draw_the_maps_and_responses(repro):
             np.testing.assert_allclose(ln.get_ydata(), iso[c].rms[k] * S[k].display_scale)
     axp = axes[4]
     assert axp.get_yscale() == "log"
-    for ln, c in zip(axp.get_lines(), report_definitions.ISO_CLASSES):
-        np.testing.assert_allclose(ln.get_ydata(), np.maximum(iso[c].lift_off_probability,
-                                                              report_figures.P_FLOOR))
+    drawn = [c for c in report_definitions.ISO_CLASSES
+             if np.any(iso[c].lift_off_probability >= 1e-9)]
+    lines = [ln for ln in axp.get_lines() if ln.get_label().startswith("class ")]
+    assert [ln.get_label() for ln in lines] == [f"class {c}" for c in drawn]
+    for ln, c in zip(lines, drawn):
+        p_ = iso[c].lift_off_probability
+        np.testing.assert_allclose(ln.get_ydata(), np.where(p_ >= 1e-9, p_, np.nan))
     legend = axes[5].get_legend()
     assert "band 0.05-10 cycles/m" in legend.get_title().get_text()
     with pytest.raises(InputError, match="none of"):
@@ -1420,7 +1424,44 @@ def test_real_road_figures_have_render_jobs_with_their_data(repro):
     jobs = _real_jobs(repro.real)
     assert [j[0] for j in jobs] == ["lift_off_figure", "iso8608_figure"]
     assert jobs[0][1][0] is repro.real["lift_off"]
-    assert list(jobs[1][1][0]) == list(report_definitions.ISO_CLASSES)
+    assert list(jobs[1][1][0]) == list(report_definitions.ISO_CLASSES
+                                       + report_definitions.ISO_EXTRA_CLASSES)
+    assert jobs[1][2] == {"extra": report_definitions.ISO_EXTRA_CLASSES}
+
+
+def _luminance(rgba) -> float:
+    """Relative luminance (ITU-R BT.709 weights on linearised sRGB) of a colour."""
+    lin = [c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in rgba[:3]]
+    return 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2]
+
+
+def test_iso8608_figure_colours_classes_in_order_and_draws_no_floor(repro):
+    """Classes A-E (and the rougher F-H of the probability panel) darken in class order;
+    the probability axis starts at 1e-9, nothing is drawn below it (A-D stood on a 1e-30
+    floor) and the figure names the classes that never reach it."""
+    import matplotlib.colors as mcolors
+    iso = repro.real["iso8608"]
+    extra = report_definitions.ISO_EXTRA_CLASSES
+    fig = _drawn(report_figures.iso8608_figure(iso, extra=extra))
+    axes = fig.axes
+    colours = [mcolors.to_rgba(ln.get_color()) for ln in axes[0].get_lines()]
+    lum = [_luminance(c) for c in colours]
+    assert all(a > b for a, b in zip(lum, lum[1:])), lum
+    axp = axes[4]
+    lines = {ln.get_label(): ln for ln in axp.get_lines() if ln.get_label().startswith("class")}
+    order = report_definitions.ISO_CLASSES + extra
+    seen = [c for c in order if f"class {c}" in lines]
+    lum_p = [_luminance(mcolors.to_rgba(lines[f"class {c}"].get_color())) for c in seen]
+    assert all(a > b for a, b in zip(lum_p, lum_p[1:])), lum_p
+    assert axp.get_ylim()[0] >= 1e-9
+    for ln in lines.values():
+        y = np.asarray(ln.get_ydata(), dtype=float)
+        assert np.all(y[np.isfinite(y)] >= 1e-9)
+    never = [c for c in order if np.all(iso[c].lift_off_probability < 1e-9)]
+    assert never  # the premise: the smooth classes
+    text = " ".join(t.get_text() for ax in axes for t in ax.texts)
+    assert "P < 1e-9 (negligible) at every speed, not drawn" in text
+    assert all(f"class {c}" not in lines for c in never)
 
 
 def test_reproduce_rejects_bad_road_speeds(tmp_path):

@@ -16,15 +16,14 @@ from matplotlib.figure import Figure
 from ..errors import InputError
 from ..signals import SIGNALS
 from ..studies.sweep import speed_runs
-from .definitions import CONTROLLER_NAMES, EX1_WINDOW, ISO_CLASSES, LIKELY_P, T_END
+from .text import fmt_floor
+from .definitions import (CONTROLLER_NAMES, EX1_WINDOW, ISO_CLASSES, LIKELY_P, P_PRINT_FLOOR,
+                          T_END)
 
 __all__ = ["servo_margin_figure", "stop_point", "lift_off_figure", "iso8608_figure",
-           "stopped_spans", "P_FLOOR", "control_error_figure", "ERROR_FLOOR",
+           "stopped_spans", "class_colors", "control_error_figure", "ERROR_FLOOR",
            "design_study_figure", "control_limits_figure", "overlapping", "OVERLAP_REL",
            "OVERLAP_SHARE"]
-
-#: Lift-off probabilities below this [-] are drawn at it (a log axis cannot show 0).
-P_FLOOR = 1e-30
 
 #: End-effector errors below this [m] are drawn at it (a log axis cannot show 0).
 ERROR_FLOOR = 1e-16
@@ -168,13 +167,27 @@ def lift_off_figure(maps: dict, title: str = "Example 1, v_f = v") -> Figure:
     return fig
 
 
+def class_colors(classes) -> dict:
+    """A colour per ISO 8608 class of ``classes`` (letters, any order), in the order of the
+    classes A-H: a sequential colour map from light (smooth, A) to dark (rough, H), so that
+    the roughness reads off the colour."""
+    from matplotlib import colormaps  # the registry only; no pyplot
+    order = "ABCDEFGH"
+    cmap = colormaps["viridis_r"]
+    return {c: cmap(0.2 + 0.75 * order.index(c) / (len(order) - 1)) for c in classes}
+
+
 def iso8608_figure(responses: dict, classes=ISO_CLASSES,
-                   outputs=("y", "psi", "tau1", "tau2")) -> Figure:
+                   outputs=("y", "psi", "tau1", "tau2"), extra=()) -> Figure:
     """RMS of ``outputs`` (display units of the signal registry: y [m], psi [deg],
-    tau1, tau2 [N m]) and the probability that a wheel is unloaded, P(N1 < 0 or N2 < 0) [-]
-    (log axis, values below :data:`P_FLOOR` drawn at it; the level :data:`LIKELY_P` dotted),
-    against the travel speed v [m/s]
-    for the ISO 8608 ``classes`` of ``responses`` (class -> :class:`pinmm.linear.RandomResponse`).
+    tau1, tau2 [N m]) and the probability that a wheel is unloaded, P(N1 < 0 or N2 < 0) [-],
+    against the travel speed v [m/s] for the ISO 8608 ``classes`` of ``responses`` (class ->
+    :class:`pinmm.linear.RandomResponse`), coloured in class order (:func:`class_colors`);
+    the rougher classes ``extra`` present in ``responses`` only in the probability panel
+    (dashed), for the onset of lift-off. The probability axis is logarithmic from
+    :data:`pinmm.report.definitions.P_PRINT_FLOOR` (1e-9) to 1: smaller values are not drawn
+    (a Gaussian tail that far out only says "negligible"), and the panel names the classes
+    that stay below it at every speed; the level :data:`LIKELY_P` is dotted.
 
     Raises:
         InputError: ``responses`` holds none of ``classes``, or an output is unknown.
@@ -183,6 +196,7 @@ def iso8608_figure(responses: dict, classes=ISO_CLASSES,
     if not chosen:
         raise InputError(f"responses hold none of the classes {list(classes)} (have "
                          f"{sorted(responses)})")
+    rough = [c for c in extra if c in responses and c not in chosen]
     fig = Figure(figsize=(9.0, 7.5), layout="constrained")
     outputs = tuple(outputs)
     unknown = [o for o in outputs if o not in SIGNALS or o not in responses[chosen[0]].rms]
@@ -190,28 +204,35 @@ def iso8608_figure(responses: dict, classes=ISO_CLASSES,
         raise InputError(f"outputs {unknown} are not random-response outputs with a signal; "
                          f"valid: {[k for k in responses[chosen[0]].rms if k in SIGNALS]}")
     axes = fig.subplots(-(-(len(outputs) + 2) // 2), 2).ravel()
-    colors = dict(zip(chosen, ("tab:green", "tab:blue", "tab:orange", "tab:red", "tab:purple",
-                               "tab:brown", "tab:pink", "tab:gray")))
-    bands = set()
-    for c in chosen:
+    colors = class_colors(chosen + rough)
+    axp = axes[len(outputs)]
+    bands, below = set(), []
+    for c in chosen + rough:
         rr = responses[c]
         bands.add(tuple(float(b) for b in rr.band))
         v = rr.speeds
-        for ax, name in zip(axes, outputs):
-            sig = SIGNALS[name]
-            ax.plot(v, rr.rms[name] * sig.display_scale, color=colors[c], lw=1.4,
-                    label=f"class {c}")
-        axes[len(outputs)].semilogy(v, np.maximum(rr.lift_off_probability, P_FLOOR),
-                                    color=colors[c], lw=1.4, label=f"class {c}")
+        if c in chosen:
+            for ax, name in zip(axes, outputs):
+                sig = SIGNALS[name]
+                ax.plot(v, rr.rms[name] * sig.display_scale, color=colors[c], lw=1.4,
+                        label=f"class {c}")
+        p = np.asarray(rr.lift_off_probability, dtype=float)
+        shown = p >= P_PRINT_FLOOR
+        if not shown.any():
+            below.append(c)
+            continue
+        axp.semilogy(v, np.where(shown, p, np.nan), color=colors[c], lw=1.4,
+                     ls="-" if c in chosen else "--", label=f"class {c}")
     for ax, name in zip(axes, outputs):
         sig = SIGNALS[name]
         ax.set_ylabel(f"RMS {sig.symbol} [{sig.display_unit}]")
         ax.grid(True, alpha=0.3)
-    axp = axes[len(outputs)]
     likely = axp.axhline(LIKELY_P, color="k", ls=":", lw=1.0, label=f"P = {LIKELY_P:g} (likely)")
-    axp.legend(handles=[likely], loc="lower right", fontsize=7)
+    axp.legend(handles=[likely] + [ln for ln in axp.get_lines() if ln is not likely
+                                   and ln.get_label() in {f"class {c}" for c in rough}],
+               loc="lower right", fontsize=7)
     axp.set_ylabel("P(N1 < 0 or N2 < 0) [-]")
-    axp.set_ylim(bottom=P_FLOOR / 3)
+    axp.set_ylim(P_PRINT_FLOOR, 1.0)
     axp.grid(True, which="both", alpha=0.3)
     for ax in axes[:len(outputs) + 1]:
         ax.set_xlabel("travel speed v [m/s] (v_f = v)")
@@ -223,11 +244,28 @@ def iso8608_figure(responses: dict, classes=ISO_CLASSES,
     band = ", ".join(f"{lo:g}-{hi:g}" for lo, hi in sorted(bands))
     leg.legend(handles, labels, loc="center", title=f"ISO 8608, band {band} cycles/m",
                fontsize=8)
-    leg.text(0.5, 0.02, f"P below {P_FLOOR:g} drawn at {P_FLOOR:g}", ha="center",
-             transform=leg.transAxes, fontsize=7)
+    notes = []
+    if rough:
+        notes.append(f"dashed: rougher class{'es' if len(rough) > 1 else ''} "
+                     f"{_letters(rough)}, probability only")
+    if below:
+        notes.append(f"P < {fmt_floor(P_PRINT_FLOOR)} (negligible) at every speed, not drawn: "
+                     f"class{'es' if len(below) > 1 else ''} {_letters(below)}")
+    if notes:
+        leg.text(0.5, 0.02, "\n".join(notes), ha="center", va="bottom",
+                 transform=leg.transAxes, fontsize=7)
     fig.suptitle("Random response (linear, stationary) to ISO 8608 roads, Example 1 with "
                  "interaction, v_f = v", fontsize=10)
     return fig
+
+
+def _letters(classes) -> str:
+    """'A-D' for consecutive class letters, else 'A, C'."""
+    order = "ABCDEFGH"
+    idx = sorted(order.index(c) for c in classes)
+    if len(idx) > 2 and idx == list(range(idx[0], idx[-1] + 1)):
+        return f"{order[idx[0]]}-{order[idx[-1]]}"
+    return ", ".join(order[i] for i in idx)
 
 
 _CONTROL_COLORS = dict(zip(CONTROLLER_NAMES, ("tab:blue", "tab:orange", "tab:green")))

@@ -11,7 +11,8 @@ from pathlib import Path
 
 import numpy as np
 
-from .definitions import DESIGN_FIGURE_SPEED, ISO_CLASSES, LIMIT_FRACTION, NAMES
+from .definitions import (DESIGN_FIGURE_SPEED, ISO_CLASSES, ISO_EXTRA_CLASSES, LIMIT_FRACTION,
+                          NAMES)
 
 __all__ = ["FIGURE_FILES", "CONTROL_FIGURE", "CONTROL_LIMITS_FIGURE", "DESIGN_FIGURE",
            "design_figure_args", "control_panels", "SERVO_MARGIN_FIGURE",
@@ -124,9 +125,8 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
     if real.get("lift_off"):
         jobs.append(("lift_off_figure", (real["lift_off"],), {}, out / LIFT_OFF_FIGURE))
     if any(c in real.get("iso8608", {}) for c in ISO_CLASSES):
-        jobs.append(("iso8608_figure", ({c: real["iso8608"][c] for c in ISO_CLASSES
-                                         if c in real["iso8608"]},), {},
-                     out / ISO8608_FIGURE))
+        jobs.append(("iso8608_figure", (dict(real["iso8608"]),),
+                     {"extra": ISO_EXTRA_CLASSES}, out / ISO8608_FIGURE))
     panels = control_panels(control or {})
     if panels:
         jobs.append(("control_error_figure", (panels,), {}, out / CONTROL_FIGURE))
