@@ -613,7 +613,7 @@ class DesignSession:
                                     "P": {"auto": False, "range": [-9.5, 0.5]}},
                 axes=({"label": "travel speed v [m/s]"}, {},
                       {"scale": "P", "side": 1, "grid": {"show": False}}),
-                legend={"show": False}, visible=False)
+                legend={"show": True, "live": False}, visible=False)
         self.panel.dock_right()
         self.panel.set_width(430)
         self.gui.main_panel.dock_left()
@@ -624,7 +624,8 @@ class DesignSession:
         return self.gui.add_uplot(
             (x, y, y, y), self._series(True, True), title=title, height=150,
             scales={"x": {"time": False}, "mark": {"auto": False, "range": [0.0, 1.0]}},
-            axes=({"label": "travel speed v [m/s]"}, {}), legend={"show": False})
+            axes=({"label": "travel speed v [m/s]"}, {}),
+            legend={"show": True, "live": False})  # which line is with interaction
 
     @staticmethod
     def _series(with_ok: bool, without_ok: bool) -> tuple:
