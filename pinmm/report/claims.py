@@ -86,8 +86,8 @@ def crossover_verdict(crossings, paper: float) -> str:
     if miss <= TOL_CROSS:
         return "yes"
     if miss <= TOL_CROSS_PATTERN * paper:
-        return (f"pattern yes, crossover speed differs ({fmt_percent(100 * (v - paper) / paper)}"
-                " of the paper's)")
+        return (f"pattern yes, crossover speed differs ({fmt(100 * abs(v - paper) / paper)} % "
+                f"{'below' if v < paper else 'above'} the paper's)")
     return (f"no: the direction agrees, but the crossover lies at {fmt(v / paper, 3)} times "
             f"the paper's speed (more than {fmt(100 * TOL_CROSS_PATTERN)} % off)")
 
