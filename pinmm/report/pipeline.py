@@ -237,12 +237,12 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
             study = (design_future.result() if design_future is not None
                      else run_design_study(params, *design))
             hd = heave_damping_ratios(params, design[0], design[1])
-            sm = static_margins(params, design[0])
         except Exception as exc:  # another engineer's module: report it, do not crash
             notes.append(f"the design study failed ({type(exc).__name__}: {exc}): "
                          "unavailable")
             study = None
         if study is not None:
+            sm = static_margins(params, design[0])
             bad = study.status.size - int(np.sum(study.status == "finished"))
             if bad:
                 notes.append(f"design study: {bad} of {study.status.size} runs did not finish "
