@@ -173,7 +173,84 @@ def test_trajectory_figure_draws_desired_and_both_paths(runs):
     assert (with_line.get_linestyle(), without_line.get_linestyle()) == ("-", "--")
     assert ax.get_xlabel().endswith("[m]") and ax.get_ylabel().endswith("[m]")
     assert ax_err.get_ylabel() == pinmm.signals.SIGNALS["ee_error"].label
-    np.testing.assert_allclose(ax_err.get_lines()[0].get_ydata(), rw.ee_error)
+    # the servo runs track to rounding: no curve of noise (test below)
+    assert not ax_err.get_lines()
+
+
+def test_trajectory_error_of_rounding_noise_is_said_not_drawn(runs):
+    """Figs. 3 and 8: the servo runs' error is ~1e-16 m, rounding of a path of metres
+    (double precision 2.2e-16): the panel says so in words and draws no curve of it; a real
+    error (PD + gravity, millimetres) is drawn as it is."""
+    rw, ro = runs
+    eps_scale = np.finfo(float).eps * np.max(np.abs(rw.desired))
+    assert np.max(rw.ee_error) < 10 * eps_scale  # the premise: rounding, not dynamics
+    fig = plots.trajectory_figure(rw, ro)
+    ax_err = fig.axes[1]
+    assert not ax_err.get_lines()
+    texts = " ".join(t.get_text() for t in ax_err.texts)
+    assert "identically zero to rounding" in texts
+    assert f"{max(np.max(rw.ee_error), np.max(ro.ee_error)):.2g} m" in texts
+    pd = simulate(example_task(1), t_end=1.0, controller=pinmm.control.PDGravity(
+        [859.0, 130.6], [91.1, 13.9]), progress=False)
+    assert np.max(pd.ee_error) > 1e-4
+    fig = plots.trajectory_figure(pd, ro)
+    (line,) = fig.axes[1].get_lines()
+    np.testing.assert_array_equal(line.get_ydata(), pd.ee_error)
+    assert "rounding" in " ".join(t.get_text() for t in fig.axes[1].texts)  # ro still is
+
+
+@pytest.mark.parametrize("alpha, beta, text", [
+    (0.0, 1.2, "Y = 1.2 m"), (0.35, 0.4, "Y = 0.35 X + 0.4 m"), (0.35, -0.4, "Y = 0.35 X - 0.4 m"),
+    (-0.2, 0.0, "Y = -0.2 X"), (1.0, 0.5, "Y = X + 0.5 m"), (-1.0, -0.5, "Y = -X - 0.5 m"),
+    (-0.0, -0.0, "Y = 0 m")])
+def test_line_text_reads_as_written(alpha, beta, text):
+    assert plots.line_text(alpha, beta) == text
+
+
+def test_figure_titles_give_the_examples_lines_as_written(runs):
+    """Example 1 is the level line Y = 1.2 m, Example 2 Y = 0.35 X + 0.4 m (MODEL.md):
+    no "0 X" in a title."""
+    rw, ro = runs
+    for fig in (plots.time_history_figure(rw, ro, "y"), plots.trajectory_figure(rw, ro),
+                plots.forces_figure(rw)):
+        title = fig.axes[0].get_title()
+        assert "Example 1: Y = 1.2 m at v_f = 0.3 m/s" in title and " 0 X" not in title
+    r2 = dataclasses.replace(rw, task=example_task(2).with_speed(0.3))
+    assert plots.time_history_figure(r2, ro, "y").axes[0].get_title() == \
+        "Example 2: Y = 0.35 X + 0.4 m at v_f = 0.3 m/s"
+
+
+def _drawn(fig):
+    fig.draw_without_rendering()
+    return fig
+
+
+def _data_under_legends(fig) -> list:
+    """(axes title, legend, label) of every line vertex drawn under a legend box."""
+    legends = list(fig.legends) + [ax.get_legend() for ax in fig.axes if ax.get_legend()]
+    boxes = [lg.get_window_extent() for lg in legends]
+    hits = []
+    for ax in fig.axes:
+        for line in ax.get_lines():
+            xy = ax.transData.transform(np.column_stack([line.get_xdata(),
+                                                         line.get_ydata()]))
+            for box in boxes:
+                inside = ((xy[:, 0] > box.x0) & (xy[:, 0] < box.x1) & (xy[:, 1] > box.y0)
+                          & (xy[:, 1] < box.y1))
+                if inside.any():
+                    hits.append((ax.get_title(), line.get_label(), int(inside.sum())))
+    return hits
+
+
+def test_time_history_legends_hide_no_data(repro):
+    """Figs. 4-7 and 9-12: no sample of a curve lies under the legend (Figs. 4 and 5 had
+    the with-interaction curve under it)."""
+    for ex in (1, 2):
+        rw, ro = repro.results[f"ex{ex}_with"], repro.results[f"ex{ex}_without"]
+        for name in ("y", "psi", "theta1", "theta2"):
+            fig = _drawn(plots.time_history_figure(rw, ro, name))
+            assert fig.legends or any(ax.get_legend() for ax in fig.axes)
+            assert _data_under_legends(fig) == [], (ex, name)
 
 
 def test_amplitude_figure_time_and_linear_curves(sweeps):
@@ -353,9 +430,10 @@ def test_reproduce_rejects_bad_inputs(tmp_path):
 
 # --------------------------------------------------------------------------- reproduce
 def test_reproduce_writes_every_figure_as_a_valid_png(repro):
-    assert len(report.FIGURE_FILES) == 21
+    assert len(report.FIGURE_FILES) == 22
     assert {report_files.LIFT_OFF_FIGURE, report_files.ISO8608_FIGURE,
-            report_files.CONTROL_FIGURE, report_files.DESIGN_FIGURE} <= set(report.FIGURE_FILES)
+            report_files.CONTROL_FIGURE, report_files.CONTROL_LIMITS_FIGURE,
+            report_files.DESIGN_FIGURE} <= set(report.FIGURE_FILES)
     assert report_files.SERVO_MARGIN_FIGURE in report.FIGURE_FILES
     for name in report.FIGURE_FILES:
         path = repro.out_dir / name
@@ -399,6 +477,59 @@ def test_reproduce_without_html_removes_the_stale_animations_only(repro):
     assert note in notes
     files = repro.report.read_text().split("## Files")[1].split("## Notes")[0]
     assert not any(name in files for name in STALE)
+
+
+def _section(text: str, title: str) -> str:
+    return text.split(f"\n## {title}\n")[1].split("\n## ")[0]
+
+
+def test_report_gives_the_parameters_values_wheelbase_and_road(repro):
+    """"Parameters" lists every Table I value with its unit (MODEL.md, Table I: m_B = 20 kg,
+    k1 = 1200 N/m, ...), the wheelbase and the examples' road U0 and wavelength."""
+    text = repro.report.read_text()
+    section = _section(text, "Parameters")
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if line.startswith("| ") and len(cells) == 5 and cells[0] != "parameter":
+            rows[cells[0]] = cells
+    table_i = {"m_B": (20.0, "kg"), "I_G": (2.0, "kg m^2"), "a": (1.0, "m"), "b": (0.4, "m"),
+               "c": (0.2, "m"), "e": (0.2, "m"), "k1": (1200.0, "N/m"), "k2": (800.0, "N/m"),
+               "c1": (120.0, "N s/m"), "c2": (80.0, "N s/m"), "l1": (0.7, "m"),
+               "l2": (0.7, "m"), "m1": (4.0, "kg"), "m2": (3.0, "kg"), "U0": (0.03, "m"),
+               "wavelength": (0.3, "m"), "v": (0.3, "m/s"), "v_f": (0.3, "m/s"),
+               "g": (9.81, "m/s^2")}
+    assert set(rows) == set(Params.field_names())
+    for name, (value, unit) in table_i.items():
+        assert float(rows[name][1]) == value and rows[name][2] == unit, rows[name]
+        assert rows[name][4] == ""  # Table I itself: nothing differs
+    assert "Wheelbase a = 1 m" in section
+    assert "U0 = 0.03 m" in section and "wavelength lambda = 0.3 m" in section
+    assert "road period lambda / v = 1 s" in section
+    assert "Parameters: Table I (below)." in text
+
+
+def test_parameters_section_marks_what_differs_from_table_i():
+    lines = "\n".join(report_markdown.parameters_section(Params(k1=1500.0, U0=0.05))
+                      ).splitlines()
+    rows = {ln.split("|")[1].strip(): [c.strip() for c in ln.strip().strip("|").split("|")]
+            for ln in lines if ln.startswith("| ")}
+    assert rows["k1"][1:3] == ["1500", "N/m"] and rows["k1"][4] == "1200"
+    assert rows["U0"][4] == "0.03" and rows["k2"][4] == ""
+    assert "U0 = 0.05 m" in lines[-1]
+
+
+def test_report_has_no_empty_sections(repro, tmp_path):
+    """A section with nothing to say is left out: no "Notes" holding "- none"."""
+    text = repro.report.read_text()
+    titles = re.findall(r"^## (.+)$", text, flags=re.M)
+    for title in titles:
+        body = _section(text, title).strip()
+        assert body and body != "- none", title
+    path = tmp_path / "report.md"
+    report_markdown.write_report(path, Params(), repro.numbers, repro.claims, [], {"total": 1.0},
+                                 SPEEDS, repro.files, None)
+    assert "## Notes" not in path.read_text() and "- none" not in path.read_text()
 
 
 def test_report_has_a_row_with_numbers_for_every_claim(repro):
@@ -462,8 +593,11 @@ def test_report_numbers_equal_those_recomputed_from_the_runs(repro):
         cross = [v0 - d0 * (v1 - v0) / (d1 - d0)
                  for v0, v1, d0, d1 in zip(SPEEDS, SPEEDS[1:], d, d[1:]) if d0 * d1 < 0]
         time_part = ours[f"S-{k}"].split("; linear")[0]
-        if cross:
-            _assert_numbers(_floats(time_part), cross, f"S-{k}")
+        if cross:  # to the grid's resolution (step 0.25 m/s: one decimal), with its bracket
+            brackets = [x for v0, v1, d0, d1 in zip(SPEEDS, SPEEDS[1:], d, d[1:])
+                        if d0 * d1 < 0 for x in (v0, v1)]
+            assert _floats(time_part) == [round(cross[0], 1)] + brackets[:2], time_part
+            assert f"{round(cross[0], 1):.1f} m/s" in time_part
         else:
             assert "none" in time_part
     for k in ("theta1", "theta2"):
@@ -478,6 +612,61 @@ def test_report_numbers_equal_those_recomputed_from_the_runs(repro):
                 i = int(np.argmax(a))
                 expect += [a[i] * scale[k], s.speeds[i]]
         _assert_numbers(_floats(ours[f"S-{k}"].split("; linear")[0]), expect, f"S-{k}")
+
+
+def test_linear_crossovers_are_root_found_on_the_linear_model(repro):
+    """The claims table gives the linear crossovers of S-y and S-psi root-found: the linear
+    amplitudes with and without interaction (pinmm.frequency_response, built afresh here)
+    change order within 1e-6 m/s of the printed speed, which lies between the linear grid's
+    speeds around it."""
+    rows = _rows(repro.report.read_text())
+    lin = repro.sweeps["linear_with"].speeds
+    task = example_task(1)
+
+    def diff(v, k):
+        w, o = (pinmm.frequency_response([v], task, interaction=i, outputs=(k,)).amplitudes[k][0]
+                for i in (True, False))
+        return w - o
+    for k in ("y", "psi"):
+        cell = rows[f"S-{k}"][3]
+        assert "; linear, root-found: " in cell
+        refined = repro.numbers["sweep"]["crossovers_refined"][k]["linear"]
+        shown = _floats(cell.split("root-found: ")[1])
+        assert len(shown) == len(refined) >= 1
+        for x, (v, direction) in zip(shown, refined):
+            assert x == pytest.approx(v, rel=1e-3)
+            assert diff(v - 1e-6, k) * diff(v + 1e-6, k) < 0, (k, v)
+            assert (diff(v - 1e-3, k) > 0) == (direction == "higher below")
+            i = np.searchsorted(lin, v)
+            assert lin[i - 1] < v < lin[i]
+
+
+@pytest.mark.parametrize("crossings, paper, verdict", [
+    ([(0.70, "higher below")], 0.69, "yes"),
+    ([(0.568, "higher below")], 0.69, "pattern yes"),     # 18 % below the paper's
+    ([(0.6852, "higher below")], 0.33, "no"),             # S-psi: a factor 2 is no pattern
+    ([(0.3, "lower below")], 0.33, "no"),
+    ([], 0.33, "no"),
+    ([(0.2, "higher below"), (0.4, "lower below")], 0.33, "no")])
+def test_crossover_verdict_follows_its_stated_criterion(crossings, paper, verdict):
+    got = report.claims.crossover_verdict(crossings, paper)
+    assert got.split(",")[0].split(":")[0] == verdict, got
+    if verdict == "no" and crossings and len(crossings) == 1 and crossings[0][1] == \
+            "higher below":
+        assert f"{crossings[0][0] / paper:.3g} times the paper's speed" in got
+
+
+def test_report_states_the_crossover_criterion(repro):
+    text = repro.report.read_text()
+    verdicts = next(ln for ln in text.splitlines() if ln.startswith("- **Verdicts**"))
+    assert "within 0.05 m/s of the paper's is \"yes\"" in verdicts
+    assert "within 25 % of the paper's speed is \"pattern yes\"" in verdicts
+    rows = _rows(text)
+    for k in ("y", "psi"):
+        c = repro.numbers["sweep"]["crossovers"][k]["time"]
+        paper = report.PAPER["crossover"][k]
+        if len(c) == 1 and c[0][1] == "higher below" and abs(c[0][0] - paper) > 0.25 * paper:
+            assert rows[f"S-{k}"][4].startswith("no"), rows[f"S-{k}"]
 
 
 def _synthetic_two_speed_sweeps():
@@ -609,7 +798,7 @@ def test_linear_curves_present(repro):
     lw = repro.sweeps["linear_with"]
     assert lw.method == "linear" and lw.speeds.size == report.LINEAR_SPEEDS
     assert repro.sweeps["linear_without"].interaction is False
-    assert "; linear:" in _rows(repro.report.read_text())["S-y"][3]
+    assert "; linear, root-found:" in _rows(repro.report.read_text())["S-y"][3]
     assert repro.numbers["linear_modes"]["natural_frequencies_hz"] == pytest.approx(
         repro.numbers["natural_frequencies_hz"], rel=1e-9)
 
@@ -1029,6 +1218,28 @@ def test_speeds_where_the_arm_stops_first_are_said_and_have_no_amplitude(repro):
                    for k in kinds), kinds
 
 
+def _probability_cell(cell: str, p: float, what: str) -> None:
+    """A lift-off probability of the report: below 1e-9 (exact zeros included) it reads
+    "< 1e-9" (a Gaussian tail that far out has no meaningful digits), else its value."""
+    if p < 1e-9:
+        assert cell == "< 1e-9", (what, cell, p)
+    else:
+        assert float(cell) == pytest.approx(p, rel=5e-3), (what, cell, p)
+
+
+def test_lift_off_probabilities_below_1e_9_are_not_printed_as_digits(repro):
+    """No probability in the real-roads section carries digits below 1e-9 (the fixture's
+    classes A-D have P of 1e-262 and exact zeros at the table speeds), and the section
+    says how they are printed."""
+    section = _real_section(repro.report.read_text())
+    iso = repro.real["iso8608"]
+    tiny = [c for c in iso if np.any(iso[c].lift_off_probability < 1e-9)]
+    assert tiny  # the premise
+    assert "< 1e-9" in section and 'printed as "< 1e-9"' in section
+    for x in _floats(section):
+        assert not (0.0 < abs(x) < 1e-9), x
+
+
 def test_iso8608_table_recomputed_from_the_responses(repro):
     iso = repro.real["iso8608"]
     S = pinmm.signals.SIGNALS
@@ -1048,11 +1259,7 @@ def test_iso8608_table_recomputed_from_the_responses(repro):
         _close(r[2], rr.road.rms * scale["y"], "road rms")
         for cell, k in zip(r[4:8], ("y", "psi", "tau1", "tau2")):
             _close(cell, rr.rms[k][i] * scale[k], f"{k} class {r[0]} at {v}")
-        p = rr.lift_off_probability[i]
-        if p == 0.0:
-            assert float(r[8]) == 0.0
-        else:
-            assert float(r[8]) == pytest.approx(p, rel=5e-3)
+        _probability_cell(r[8], rr.lift_off_probability[i], f"P class {r[0]} at {v}")
     # the rougher classes' probabilities and the first class where lift-off is likely
     header, rows = next(t for t in tables if t[0][:2] == ["class", "road RMS [mm]"])
     assert [r[0] for r in rows] == list(report_definitions.ISO_EXTRA_CLASSES)
@@ -1063,8 +1270,7 @@ def test_iso8608_table_recomputed_from_the_responses(repro):
         first = next((c for c in order if ps[c] >= report_definitions.LIKELY_P), None)
         assert nums["likely_from_class"][k] == first
         for r in rows:
-            if ps[r[0]] > 0:
-                assert float(r[1 + 1 + k]) == pytest.approx(ps[r[0]], rel=5e-3)
+            _probability_cell(r[1 + 1 + k], ps[r[0]], f"P class {r[0]} at {v}")
     # the long-wave share of the variance, from the closed form of G_d ~ n^-2
     n0, n1 = report_definitions.ISO_BAND
     a = Params().a
@@ -1090,18 +1296,25 @@ def test_real_roads_conclusions_follow_from_the_numbers(repro):
     lw, lwo = lo["linear_with"], lo["linear_without"]
     d = lw.U0 - lwo.U0
     k = np.flatnonzero(np.sign(d[:-1]) != np.sign(d[1:]))
-    cross = [lw.speeds[i] - d[i] * (lw.speeds[i + 1] - lw.speeds[i]) / (d[i + 1] - d[i])
-             for i in k]
-    assert cross, "the curves cross in 0.05-1.5 m/s"
-    assert nums[len(expected)] == pytest.approx(cross[0], rel=1e-3)
+    assert k.size, "the curves cross in 0.05-1.5 m/s"
+    cross = nums[len(expected)]  # root-found: the linear maps change order right there
+    assert lw.speeds[k[0]] < cross < lw.speeds[k[0] + 1]
+    u = {i: [pinmm.studies.liftoff.lift_off_map([v], interaction=i).U0[0]
+             for v in (cross * (1 - 1e-3), cross * (1 + 1e-3))] for i in (True, False)}
+    assert (u[True][0] - u[False][0]) * (u[True][1] - u[False][1]) < 0
+    assert "root-found on the linear map" in bullet
     below = "smaller" if d[k[0]] < 0 else "larger"
     assert f"the arm makes the amplitude that lifts a wheel {below}" in bullet
     bullet = next(x for x in section.splitlines() if x.startswith("- **ISO 8608.**"))
     worst = max(report_definitions.ISO_CLASSES,
                 key=lambda c: iso[c].lift_off_probability.max())
     pmax = iso[worst].lift_off_probability.max()
-    stays = _floats(bullet.split("is at most", 1)[1])[0]
-    assert f"(class {worst}" in bullet and stays == pytest.approx(pmax, rel=1e-3)
+    stays = bullet.split("is at most ", 1)[1].split(" (class")[0]
+    if pmax < 1e-9:
+        assert stays == "< 1e-9"
+    else:
+        assert float(stays) == pytest.approx(pmax, rel=1e-3)
+    assert f"(class {worst}" in bullet
     assert ("not likely" in bullet) == (pmax < report_definitions.LIKELY_P)
     assert "Where the linear picture stops holding" in section
 
@@ -1134,9 +1347,13 @@ def test_real_roads_figures_draw_the_maps_and_responses(repro):
             np.testing.assert_allclose(ln.get_ydata(), iso[c].rms[k] * S[k].display_scale)
     axp = axes[4]
     assert axp.get_yscale() == "log"
-    for ln, c in zip(axp.get_lines(), report_definitions.ISO_CLASSES):
-        np.testing.assert_allclose(ln.get_ydata(), np.maximum(iso[c].lift_off_probability,
-                                                              report_figures.P_FLOOR))
+    drawn = [c for c in report_definitions.ISO_CLASSES
+             if np.any(iso[c].lift_off_probability >= 1e-9)]
+    lines = [ln for ln in axp.get_lines() if ln.get_label().startswith("class ")]
+    assert [ln.get_label() for ln in lines] == [f"class {c}" for c in drawn]
+    for ln, c in zip(lines, drawn):
+        p_ = iso[c].lift_off_probability
+        np.testing.assert_allclose(ln.get_ydata(), np.where(p_ >= 1e-9, p_, np.nan))
     legend = axes[5].get_legend()
     assert "band 0.05-10 cycles/m" in legend.get_title().get_text()
     with pytest.raises(InputError, match="none of"):
@@ -1207,7 +1424,44 @@ def test_real_road_figures_have_render_jobs_with_their_data(repro):
     jobs = _real_jobs(repro.real)
     assert [j[0] for j in jobs] == ["lift_off_figure", "iso8608_figure"]
     assert jobs[0][1][0] is repro.real["lift_off"]
-    assert list(jobs[1][1][0]) == list(report_definitions.ISO_CLASSES)
+    assert list(jobs[1][1][0]) == list(report_definitions.ISO_CLASSES
+                                       + report_definitions.ISO_EXTRA_CLASSES)
+    assert jobs[1][2] == {"extra": report_definitions.ISO_EXTRA_CLASSES}
+
+
+def _luminance(rgba) -> float:
+    """Relative luminance (ITU-R BT.709 weights on linearised sRGB) of a colour."""
+    lin = [c / 12.92 if c <= 0.04045 else ((c + 0.055) / 1.055) ** 2.4 for c in rgba[:3]]
+    return 0.2126 * lin[0] + 0.7152 * lin[1] + 0.0722 * lin[2]
+
+
+def test_iso8608_figure_colours_classes_in_order_and_draws_no_floor(repro):
+    """Classes A-E (and the rougher F-H of the probability panel) darken in class order;
+    the probability axis starts at 1e-9, nothing is drawn below it (A-D stood on a 1e-30
+    floor) and the figure names the classes that never reach it."""
+    import matplotlib.colors as mcolors
+    iso = repro.real["iso8608"]
+    extra = report_definitions.ISO_EXTRA_CLASSES
+    fig = _drawn(report_figures.iso8608_figure(iso, extra=extra))
+    axes = fig.axes
+    colours = [mcolors.to_rgba(ln.get_color()) for ln in axes[0].get_lines()]
+    lum = [_luminance(c) for c in colours]
+    assert all(a > b for a, b in zip(lum, lum[1:])), lum
+    axp = axes[4]
+    lines = {ln.get_label(): ln for ln in axp.get_lines() if ln.get_label().startswith("class")}
+    order = report_definitions.ISO_CLASSES + extra
+    seen = [c for c in order if f"class {c}" in lines]
+    lum_p = [_luminance(mcolors.to_rgba(lines[f"class {c}"].get_color())) for c in seen]
+    assert all(a > b for a, b in zip(lum_p, lum_p[1:])), lum_p
+    assert axp.get_ylim()[0] >= 1e-9
+    for ln in lines.values():
+        y = np.asarray(ln.get_ydata(), dtype=float)
+        assert np.all(y[np.isfinite(y)] >= 1e-9)
+    never = [c for c in order if np.all(iso[c].lift_off_probability < 1e-9)]
+    assert never  # the premise: the smooth classes
+    text = " ".join(t.get_text() for ax in axes for t in ax.texts)
+    assert "P < 1e-9 (negligible) at every speed, not drawn" in text
+    assert all(f"class {c}" not in lines for c in never)
 
 
 def test_reproduce_rejects_bad_road_speeds(tmp_path):
@@ -1252,17 +1506,17 @@ def test_closed_form_end_effector_is_the_servo_runs(repro):
 
 def test_control_runs_are_each_example_controller_interaction_and_limits(repro):
     """24 runs: Examples 1 and 2, three controllers, with and without interaction, without
-    limits and with 80 % of the servo run's peak |tau_i| (same example and interaction), each
-    as pinmm.simulate gives it for the same inputs."""
+    limits and with 110 % of the demand, the servo run's peak |tau_i| over t = 1-10 s (same
+    example and interaction), each as pinmm.simulate gives it for the same inputs."""
     names = report_definitions.CONTROLLER_NAMES
     assert len(repro.control) == 2 * 3 * 2 * 2
     for cr in repro.control.values():
         r = cr.result
         assert r.t[-1] == pytest.approx(CONTROL_T_END)
         servo = repro.results[f"ex{cr.example}_{'with' if cr.interaction else 'without'}"]
-        peaks = [np.max(np.abs(servo.tau1)), np.max(np.abs(servo.tau2))]
+        peaks = _demand(servo)
         if cr.limited:
-            np.testing.assert_allclose(cr.torque_limits, [0.8 * p for p in peaks],
+            np.testing.assert_allclose(cr.torque_limits, [1.1 * p for p in peaks],
                                        rtol=1e-15)
             np.testing.assert_allclose(r.torque_limits, cr.torque_limits, rtol=1e-15)
             assert np.all(np.abs(r.tau1) <= cr.torque_limits[0] * (1 + 1e-12))
@@ -1284,6 +1538,93 @@ def test_control_runs_are_each_example_controller_interaction_and_limits(repro):
                          torque_limits=cr.torque_limits, progress=False)
         np.testing.assert_array_equal(cr.result.q, again.q)
         np.testing.assert_array_equal(cr.result.tau1, again.tau1)
+
+
+def _demand(servo):
+    """The servo run's peak |tau1|, |tau2| [N m] after the start-up transient, t >= 1 s."""
+    late = servo.t >= 1.0 - 1e-9
+    return [np.max(np.abs(servo.tau1[late])), np.max(np.abs(servo.tau2[late]))]
+
+
+def test_limits_come_from_the_demand_not_the_start_up_sample(repro):
+    """Example 1's whole-run peak |tau1| is its t = 0 start-up sample (the premise), 15 %
+    above what the arm needs later; the limits are set on the later demand, and the report
+    says which window and names the start-up peaks."""
+    s = repro.results["ex1_with"]
+    assert np.argmax(np.abs(s.tau1)) == 0 and np.max(np.abs(s.tau1)) > 1.1 * _demand(s)[0]
+    cc = repro.numbers["controller_comparison"]
+    assert cc["demand_window_s"] == [1.0, 10.0] and cc["limit_fraction"] == 1.1
+    for tag, p in cc["servo_peaks"].items():
+        np.testing.assert_allclose(p["demand_Nm"], _demand(repro.results[tag]), rtol=1e-15)
+        np.testing.assert_allclose(p["limits_Nm"], [1.1 * x for x in p["demand_Nm"]],
+                                   rtol=1e-15)
+    text = _control_section(repro)
+    assert "110 % of the *demand*: the servo run's peak |tau_i| over t = 1 to 10 s" in text
+    assert "ex1_with tau1 10.7 N m at t = 0 s" in text
+
+
+def test_limit_sweep_runs_numbers_report_and_figure(repro):
+    """The limit sweep: Examples 1 and 2 with interaction, each controller at 80-120 % of the
+    demand (the table's 110 % runs reused), each run as pinmm.simulate gives it; its curves
+    recomputed from the runs' errors (RMS over the window, 'tracks' = max error <= 10 mm)
+    and where tracking is lost; the report's table and the figure show those numbers."""
+    ls = repro.numbers["controller_comparison"]["limit_sweep"]
+    fractions = [0.8, 0.9, 1.0, 1.05, 1.1, 1.2]
+    assert ls["fractions"] == fractions
+    assert len(repro.limit_sweep) == 2 * 3 * (len(fractions) - 1)
+    every = {**repro.control, **repro.limit_sweep}
+    for ex in (1, 2):
+        servo = repro.results[f"ex{ex}_with"]
+        for ck in report_definitions.CONTROLLER_NAMES:
+            c = ls["curves"][f"ex{ex}"][ck]
+            assert c["fractions"] == fractions
+            rms, track = [], []
+            for f, key in zip(fractions, c["keys"]):
+                cr = every[key]
+                assert cr.interaction and cr.controller == ck and cr.example == ex
+                np.testing.assert_allclose(cr.torque_limits, [f * d for d in _demand(servo)],
+                                           rtol=1e-15)
+                e = np.linalg.norm(_ee(cr.result) - cr.result.desired, axis=1)
+                sel = cr.result.t >= cr.result.t[-1] - min(4.0, cr.result.t[-1]) - 1e-12
+                rms.append(np.sqrt(np.mean(e[sel] ** 2)))
+                track.append(bool(np.max(e[sel]) <= 0.01))
+            np.testing.assert_allclose(c["rms_m"], rms, rtol=1e-9, atol=1e-15)
+            assert c["tracks"] == track
+            lost = [f for f, t in zip(fractions, track) if not t]
+            assert c["lost_at"] == (max(lost) if lost else None)
+            kept = [f for f, t in zip(fractions, track) if t and (not lost or f > max(lost))]
+            assert c["tracks_from"] == (min(kept) if kept else None)
+    cr = repro.limit_sweep["ex1_with_pd_gravity_limit0.9"]
+    again = simulate(example_task(1), t_end=CONTROL_T_END, controller=pinmm.control
+                     .controller_from_dict(cr.result.controller_dict),
+                     torque_limits=cr.torque_limits, progress=False)
+    np.testing.assert_array_equal(cr.result.q, again.q)
+    # the report's table
+    text = _control_section(repro)
+    table = text.split("**Limit sweep**")[1].split("\n\n")[1]
+    rows = [[x.strip() for x in ln.strip().strip("|").split("|")] for ln in table.splitlines()
+            if ln.startswith("| Example")]
+    assert len(rows) == 6
+    for row in rows:
+        ex = int(row[0].split()[-1])
+        ck = next(k for k, n in report_definitions.CONTROLLER_NAMES.items() if n == row[1])
+        c = ls["curves"][f"ex{ex}"][ck]
+        for cell, r, t in zip(row[2:], c["rms_m"], c["tracks"]):
+            assert float(cell.split()[0]) == pytest.approx(r, rel=1e-2)
+            assert cell.endswith("(lost)") == (not t)
+    assert "**Where tracking is lost as the limit falls.**" in text
+    # the figure
+    fig = report_figures.control_limits_figure(ls["curves"], 1.1, 0.01)
+    for ax, ex in zip([a for a in fig.axes if a.lines], ("ex1", "ex2")):
+        for ck, c in ls["curves"][ex].items():
+            name = report_definitions.CONTROLLER_NAMES[ck]
+            ok = next(ln for ln in ax.lines if ln.get_label() == f"{name}: tracks")
+            lost = next(ln for ln in ax.lines if ln.get_label() == f"{name}: line lost")
+            want = np.array(c["rms_m"])
+            np.testing.assert_allclose(ok.get_ydata(), want[np.array(c["tracks"])])
+            np.testing.assert_allclose(lost.get_ydata(), want[~np.array(c["tracks"])])
+        assert ax.get_yscale() == "log"
+    assert report_files.CONTROL_LIMITS_FIGURE in repro.files
 
 
 def test_control_gains_have_the_same_bandwidth_and_the_modes_say_so(repro):
@@ -1446,6 +1787,33 @@ def test_control_figure_draws_every_controller_with_and_without_limits(repro):
         report_figures.control_error_figure({"x": [("lqr", False, [0.0], [1.0])]})
 
 
+def test_overlapping_control_curves_say_so_and_stay_visible(repro):
+    """Curves of one panel that coincide (within 5 % on 95 % of the samples, checked here
+    independently) are not drawn alike: the later one's legend names the earlier and the two
+    differ in marker or line width. (The limited runs of 80 % overlapped completely.)"""
+    fig = report_figures.control_error_figure(report_files.control_panels(repro.control))
+    found = 0
+    for ax in (a for a in fig.axes if a.lines):
+        lines = ax.lines
+        for j, b in enumerate(lines):
+            for a in lines[:j]:
+                ya, yb = np.asarray(a.get_ydata()), np.asarray(b.get_ydata())
+                if np.mean(np.abs(ya - yb) <= 0.05 * np.maximum(ya, yb)) < 0.95:
+                    continue
+                found += 1
+                assert "overlaps" in b.get_label() or "overlaps" in a.get_label()
+                assert (a.get_marker(), a.get_linewidth()) != (b.get_marker(),
+                                                               b.get_linewidth())
+    t = np.linspace(0.0, 1.0, 50)
+    same = [("pd_gravity", False, t, 1e-3 + t), ("pd_gravity", True, t, 1e-3 + t),
+            ("ct_coupled", False, t, 1e-11 + 0 * t)]
+    (ax,) = [a for a in report_figures.control_error_figure({"x": same}).axes if a.lines]
+    assert ax.lines[1].get_label() == "PD + gravity, torque limits (overlaps PD + gravity)"
+    assert ax.lines[1].get_marker() not in (None, "None", "")
+    assert "overlaps" not in ax.lines[2].get_label()
+    assert found >= 1  # the fixture's runs do overlap somewhere
+
+
 def test_reproduce_rejects_a_bad_control_t_end(tmp_path):
     for bad in (0.0, -1.0, math.inf, "ten"):
         with pytest.raises(InputError, match="control_t_end"):
@@ -1553,13 +1921,41 @@ def test_design_study_section_of_the_report(repro):
                                           row["best_margin"]["min_load_margin"]], rel=1e-3)
     mw, mo = np.array(ds["with"]["min_load_margin"]), np.array(ds["without"]["min_load_margin"])
     shift = np.mean(mw - mo)
-    assert f"shifts the minimum load margin by {shift:+.3f}" in section
+    assert f"changes the minimum load margin by {shift:+.3f} on average" in section
     best = np.mean(mw, axis=0)  # (zeta, speed)
     for k, v in enumerate(ds["speeds_m_s"]):
         z = ds["damping_ratios"][int(np.argmax(best[:, k]))]
         assert f"{report_text.fmt(z)} at {report_text.fmt(v)} m/s" in section
     assert report_files.DESIGN_FIGURE in section
     assert report_markdown.design_section({}) == []
+
+
+def test_design_margin_shift_separates_the_arms_weight_from_its_motion(repro):
+    """The arm's effect on the minimum load margin is split into its static part (its weight
+    evens the wheel loads: the static margins recomputed here from runs on a flat road,
+    U0 = 0, settled 10 s, and for the vehicle alone from the lever rule 2 min(b, a - b) / a)
+    and the dynamic rest; the two add up to the mean shift, and the report gives all three."""
+    ds = _design(repro)
+    p = Params()
+    for i, s_ in enumerate(ds["scales"]):
+        flat = report_design.design_params(p, s_, 1.0, 0.3).replace(U0=0.0)
+        r = simulate(example_task(1), flat, t_end=10.0, progress=False)
+        n1, n2 = r.wheel_loads[-1]
+        assert ds["static_margin"]["with"][i] == pytest.approx(2 * min(n1, n2) / (n1 + n2),
+                                                               rel=1e-6)
+        assert ds["static_margin"]["without"][i] == pytest.approx(
+            2 * min(p.b, p.a - p.b) / p.a, rel=1e-12)
+    mw, mo = np.array(ds["with"]["min_load_margin"]), np.array(ds["without"]["min_load_margin"])
+    static = np.array(ds["static_margin"]["with"]) - np.array(ds["static_margin"]["without"])
+    ms = ds["margin_shift"]
+    assert ms["total"] == pytest.approx(np.mean(mw - mo), rel=1e-12)
+    assert ms["static"] == pytest.approx(np.mean(static), rel=1e-12)
+    assert ms["static"] + ms["dynamic"] == pytest.approx(ms["total"], rel=1e-12)
+    assert ms["static"] > 0.1  # the arm's weight evens the loads: most of the shift
+    section = repro.report.read_text().split(f"## {report_markdown.DESIGN_SECTION}\n")[1]
+    assert f"Of that, {ms['static']:+.3f} is static" in section
+    assert f"{ms['dynamic']:+.3f} is dynamic" in section
+    assert "dynamic interaction shifts" not in section
 
 
 def test_design_figure_is_written_and_shows_the_figure_speed(repro):

@@ -16,14 +16,14 @@ from matplotlib.figure import Figure
 from ..errors import InputError
 from ..signals import SIGNALS
 from ..studies.sweep import speed_runs
-from .definitions import CONTROLLER_NAMES, EX1_WINDOW, ISO_CLASSES, LIKELY_P, T_END
+from .text import fmt_floor
+from .definitions import (CONTROLLER_NAMES, EX1_WINDOW, ISO_CLASSES, LIKELY_P, P_PRINT_FLOOR,
+                          T_END)
 
 __all__ = ["servo_margin_figure", "stop_point", "lift_off_figure", "iso8608_figure",
-           "stopped_spans", "P_FLOOR", "control_error_figure", "ERROR_FLOOR",
-           "design_study_figure"]
-
-#: Lift-off probabilities below this [-] are drawn at it (a log axis cannot show 0).
-P_FLOOR = 1e-30
+           "stopped_spans", "class_colors", "control_error_figure", "ERROR_FLOOR",
+           "design_study_figure", "control_limits_figure", "overlapping", "OVERLAP_REL",
+           "OVERLAP_SHARE"]
 
 #: End-effector errors below this [m] are drawn at it (a log axis cannot show 0).
 ERROR_FLOOR = 1e-16
@@ -167,13 +167,27 @@ def lift_off_figure(maps: dict, title: str = "Example 1, v_f = v") -> Figure:
     return fig
 
 
+def class_colors(classes) -> dict:
+    """A colour per ISO 8608 class of ``classes`` (letters, any order), in the order of the
+    classes A-H: a sequential colour map from light (smooth, A) to dark (rough, H), so that
+    the roughness reads off the colour."""
+    from matplotlib import colormaps  # the registry only; no pyplot
+    order = "ABCDEFGH"
+    cmap = colormaps["viridis_r"]
+    return {c: cmap(0.2 + 0.75 * order.index(c) / (len(order) - 1)) for c in classes}
+
+
 def iso8608_figure(responses: dict, classes=ISO_CLASSES,
-                   outputs=("y", "psi", "tau1", "tau2")) -> Figure:
+                   outputs=("y", "psi", "tau1", "tau2"), extra=()) -> Figure:
     """RMS of ``outputs`` (display units of the signal registry: y [m], psi [deg],
-    tau1, tau2 [N m]) and the probability that a wheel is unloaded, P(N1 < 0 or N2 < 0) [-]
-    (log axis, values below :data:`P_FLOOR` drawn at it; the level :data:`LIKELY_P` dotted),
-    against the travel speed v [m/s]
-    for the ISO 8608 ``classes`` of ``responses`` (class -> :class:`pinmm.linear.RandomResponse`).
+    tau1, tau2 [N m]) and the probability that a wheel is unloaded, P(N1 < 0 or N2 < 0) [-],
+    against the travel speed v [m/s] for the ISO 8608 ``classes`` of ``responses`` (class ->
+    :class:`pinmm.linear.RandomResponse`), coloured in class order (:func:`class_colors`);
+    the rougher classes ``extra`` present in ``responses`` only in the probability panel
+    (dashed), for the onset of lift-off. The probability axis is logarithmic from
+    :data:`pinmm.report.definitions.P_PRINT_FLOOR` (1e-9) to 1: smaller values are not drawn
+    (a Gaussian tail that far out only says "negligible"), and the panel names the classes
+    that stay below it at every speed; the level :data:`LIKELY_P` is dotted.
 
     Raises:
         InputError: ``responses`` holds none of ``classes``, or an output is unknown.
@@ -182,6 +196,7 @@ def iso8608_figure(responses: dict, classes=ISO_CLASSES,
     if not chosen:
         raise InputError(f"responses hold none of the classes {list(classes)} (have "
                          f"{sorted(responses)})")
+    rough = [c for c in extra if c in responses and c not in chosen]
     fig = Figure(figsize=(9.0, 7.5), layout="constrained")
     outputs = tuple(outputs)
     unknown = [o for o in outputs if o not in SIGNALS or o not in responses[chosen[0]].rms]
@@ -189,28 +204,35 @@ def iso8608_figure(responses: dict, classes=ISO_CLASSES,
         raise InputError(f"outputs {unknown} are not random-response outputs with a signal; "
                          f"valid: {[k for k in responses[chosen[0]].rms if k in SIGNALS]}")
     axes = fig.subplots(-(-(len(outputs) + 2) // 2), 2).ravel()
-    colors = dict(zip(chosen, ("tab:green", "tab:blue", "tab:orange", "tab:red", "tab:purple",
-                               "tab:brown", "tab:pink", "tab:gray")))
-    bands = set()
-    for c in chosen:
+    colors = class_colors(chosen + rough)
+    axp = axes[len(outputs)]
+    bands, below = set(), []
+    for c in chosen + rough:
         rr = responses[c]
         bands.add(tuple(float(b) for b in rr.band))
         v = rr.speeds
-        for ax, name in zip(axes, outputs):
-            sig = SIGNALS[name]
-            ax.plot(v, rr.rms[name] * sig.display_scale, color=colors[c], lw=1.4,
-                    label=f"class {c}")
-        axes[len(outputs)].semilogy(v, np.maximum(rr.lift_off_probability, P_FLOOR),
-                                    color=colors[c], lw=1.4, label=f"class {c}")
+        if c in chosen:
+            for ax, name in zip(axes, outputs):
+                sig = SIGNALS[name]
+                ax.plot(v, rr.rms[name] * sig.display_scale, color=colors[c], lw=1.4,
+                        label=f"class {c}")
+        p = np.asarray(rr.lift_off_probability, dtype=float)
+        shown = p >= P_PRINT_FLOOR
+        if not shown.any():
+            below.append(c)
+            continue
+        axp.semilogy(v, np.where(shown, p, np.nan), color=colors[c], lw=1.4,
+                     ls="-" if c in chosen else "--", label=f"class {c}")
     for ax, name in zip(axes, outputs):
         sig = SIGNALS[name]
         ax.set_ylabel(f"RMS {sig.symbol} [{sig.display_unit}]")
         ax.grid(True, alpha=0.3)
-    axp = axes[len(outputs)]
     likely = axp.axhline(LIKELY_P, color="k", ls=":", lw=1.0, label=f"P = {LIKELY_P:g} (likely)")
-    axp.legend(handles=[likely], loc="lower right", fontsize=7)
+    axp.legend(handles=[likely] + [ln for ln in axp.get_lines() if ln is not likely
+                                   and ln.get_label() in {f"class {c}" for c in rough}],
+               loc="lower right", fontsize=7)
     axp.set_ylabel("P(N1 < 0 or N2 < 0) [-]")
-    axp.set_ylim(bottom=P_FLOOR / 3)
+    axp.set_ylim(P_PRINT_FLOOR, 1.0)
     axp.grid(True, which="both", alpha=0.3)
     for ax in axes[:len(outputs) + 1]:
         ax.set_xlabel("travel speed v [m/s] (v_f = v)")
@@ -222,14 +244,49 @@ def iso8608_figure(responses: dict, classes=ISO_CLASSES,
     band = ", ".join(f"{lo:g}-{hi:g}" for lo, hi in sorted(bands))
     leg.legend(handles, labels, loc="center", title=f"ISO 8608, band {band} cycles/m",
                fontsize=8)
-    leg.text(0.5, 0.02, f"P below {P_FLOOR:g} drawn at {P_FLOOR:g}", ha="center",
-             transform=leg.transAxes, fontsize=7)
+    notes = []
+    if rough:
+        notes.append(f"dashed: rougher class{'es' if len(rough) > 1 else ''} "
+                     f"{_letters(rough)}, probability only")
+    if below:
+        notes.append(f"P < {fmt_floor(P_PRINT_FLOOR)} (negligible) at every speed, not drawn: "
+                     f"class{'es' if len(below) > 1 else ''} {_letters(below)}")
+    if notes:
+        leg.text(0.5, 0.02, "\n".join(notes), ha="center", va="bottom",
+                 transform=leg.transAxes, fontsize=7)
     fig.suptitle("Random response (linear, stationary) to ISO 8608 roads, Example 1 with "
                  "interaction, v_f = v", fontsize=10)
     return fig
 
 
+def _letters(classes) -> str:
+    """'A-D' for consecutive class letters, else 'A, C'."""
+    order = "ABCDEFGH"
+    idx = sorted(order.index(c) for c in classes)
+    if len(idx) > 2 and idx == list(range(idx[0], idx[-1] + 1)):
+        return f"{order[idx[0]]}-{order[idx[-1]]}"
+    return ", ".join(order[i] for i in idx)
+
+
 _CONTROL_COLORS = dict(zip(CONTROLLER_NAMES, ("tab:blue", "tab:orange", "tab:green")))
+_CONTROL_MARKERS = dict(zip(CONTROLLER_NAMES, ("o", "s", "^")))
+_OVERLAP_MARKERS = ("o", "s", "^", "v", "D")
+
+#: Two error curves overlap when they agree within this relative difference [-] ...
+OVERLAP_REL = 0.05
+#: ... on at least this share [-] of their samples.
+OVERLAP_SHARE = 0.95
+
+
+def overlapping(a, b, rel: float = OVERLAP_REL, share: float = OVERLAP_SHARE) -> bool:
+    """True when the curves ``a`` and ``b`` (same samples, same unit, > 0 as drawn on a log
+    axis) agree within the relative difference ``rel`` [-] on at least ``share`` [-] of their
+    samples: drawn alike, one would hide the other."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape or a.size == 0:
+        return False
+    close = np.abs(a - b) <= rel * np.maximum(np.abs(a), np.abs(b))
+    return bool(np.mean(close) >= share)
 
 
 def control_error_figure(panels: dict, title: str = "with dynamic interaction") -> Figure:
@@ -248,21 +305,89 @@ def control_error_figure(panels: dict, title: str = "with dynamic interaction") 
                   if c not in CONTROLLER_NAMES})
     if bad:
         raise InputError(f"unknown controller keys {bad}: valid {list(CONTROLLER_NAMES)}")
-    fig = Figure(figsize=(7.5, 3.2 * len(panels)), layout="constrained")
+    fig = Figure(figsize=(11.0, 3.2 * len(panels)), layout="constrained")
     axes = np.atleast_1d(fig.subplots(len(panels), 1, sharex=True))
     for ax, (name, rows) in zip(axes, panels.items()):
-        for ck, limited, t, err in rows:
-            ax.semilogy(t, np.maximum(np.asarray(err, dtype=float), ERROR_FLOOR),
-                        color=_CONTROL_COLORS[ck], ls="--" if limited else "-", lw=1.2,
-                        label=CONTROLLER_NAMES[ck] + (", torque limits" if limited else ""))
+        labels = [CONTROLLER_NAMES[ck] + (", torque limits" if limited else "")
+                  for ck, limited, _, _ in rows]
+        drawn = [np.maximum(np.asarray(err, dtype=float), ERROR_FLOOR) for *_, err in rows]
+        # a curve that lies on an earlier one says so, and gets markers to stay visible
+        under = {}
+        for j in range(len(rows)):
+            i = next((i for i in range(j) if i not in under and overlapping(drawn[i], drawn[j])),
+                     None)
+            if i is not None:
+                under[j] = i
+        for j, ((ck, limited, t, _), y) in enumerate(zip(rows, drawn)):
+            style = {"lw": 1.2}
+            if j in under:
+                style = {"lw": 0.9, "marker": _OVERLAP_MARKERS[len([k for k in under if k < j])
+                                                               % len(_OVERLAP_MARKERS)],
+                         "ms": 4, "markevery": max(1, len(y) // 25), "mfc": "none"}
+            elif j in under.values():
+                style = {"lw": 3.0, "alpha": 0.45}
+            label = labels[j] + (f" (overlaps {labels[under[j]]})" if j in under else "")
+            ax.semilogy(t, y, color=_CONTROL_COLORS[ck], ls="--" if limited else "-",
+                        label=label, **style)
         ax.set_title(name, fontsize=10)
         ax.set_ylabel("end-effector error |e| [m]")
         ax.set_ylim(bottom=ERROR_FLOOR / 3)
         ax.grid(True, which="both", alpha=0.3)
-        ax.legend(loc="center right", fontsize=7, framealpha=0.9, ncols=2,
+        ax.legend(loc="upper left", bbox_to_anchor=(1.01, 1.0), fontsize=7, frameon=False,
                   title=f"errors below {ERROR_FLOOR:g} m drawn at it", title_fontsize=7)
     axes[-1].set_xlabel(SIGNALS["t"].label)
     fig.suptitle(f"End-effector error under the compared controllers, {title}", fontsize=10)
+    return fig
+
+
+def control_limits_figure(curves: dict, limit_fraction: float | None = None,
+                          criterion: float | None = None) -> Figure:
+    """The limit sweep: the RMS end-effector error [m] over the comparison's window (log
+    axis) against the torque limit as a percentage of the demand, one panel per example of
+    ``curves`` (``numbers["controller_comparison"]["limit_sweep"]["curves"]``: example ->
+    controller key -> {"fractions" [-], "rms_m" [m], "tracks" [bool]}), one colour and
+    marker per controller, a run that loses the line drawn as a cross; the demand (100 %)
+    dotted, ``limit_fraction`` [-] (the table's limits) dashed, ``criterion`` [m] (the
+    tracking criterion on the window's largest error) as a grey line.
+
+    Raises:
+        InputError: ``curves`` is empty, or a controller key is unknown.
+    """
+    if not curves:
+        raise InputError("curves is empty: the figure needs at least one example")
+    bad = sorted({ck for c in curves.values() for ck in c if ck not in CONTROLLER_NAMES})
+    if bad:
+        raise InputError(f"unknown controller keys {bad}: valid {list(CONTROLLER_NAMES)}")
+    fig = Figure(figsize=(7.5, 3.0 * len(curves)), layout="constrained")
+    axes = np.atleast_1d(fig.subplots(len(curves), 1, sharex=True))
+    for ax, (ex, by) in zip(axes, curves.items()):
+        for n, (ck, c) in enumerate(by.items()):
+            x = 100.0 * np.asarray(c["fractions"], dtype=float)
+            y = np.asarray(c["rms_m"], dtype=float)
+            ok = np.asarray(c["tracks"], dtype=bool)
+            color = _CONTROL_COLORS[ck]
+            ax.semilogy(x, y, "-", color=color, lw=1.0)
+            ax.semilogy(x[ok], y[ok], ls="none", color=color, marker=_CONTROL_MARKERS[ck],
+                        ms=6, mfc="none", label=f"{CONTROLLER_NAMES[ck]}: tracks")
+            # lost runs end about equally far off: crosses of decreasing size stay visible
+            ax.semilogy(x[~ok], y[~ok], ls="none", color=color, marker="x", ms=11 - 3 * n,
+                        mew=1.6, label=f"{CONTROLLER_NAMES[ck]}: line lost")
+        ax.axvline(100.0, color="0.3", ls=":", lw=1.0, label="limit = demand")
+        if limit_fraction is not None:
+            ax.axvline(100.0 * limit_fraction, color="0.3", ls="--", lw=1.0,
+                       label=f"the table's limits ({100 * limit_fraction:g} %)")
+        if criterion is not None:
+            ax.axhline(criterion, color="0.6", lw=1.0,
+                       label=f"{1e3 * criterion:g} mm (tracking: max error below it)")
+        ax.set_title(ex.replace("ex", "Example ") + ", with dynamic interaction", fontsize=10)
+        ax.set_ylabel("RMS end-effector error [m]")
+        ax.grid(True, which="both", alpha=0.3)
+    axes[-1].set_xlabel("torque limit [% of the demand, per joint]")
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="outside lower center", ncols=3, fontsize=7,
+               frameon=False)
+    fig.suptitle("Where tracking is lost as the torque limit falls (RMS error over the "
+                 "window)", fontsize=10)
     return fig
 
 

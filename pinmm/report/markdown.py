@@ -13,6 +13,7 @@ class C."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -20,23 +21,24 @@ import numpy as np
 
 from ..kinematics import SINGULARITY_TOL
 from ..params import Params
-from .claims import TOL_CROSS, TOL_FREQ, TOL_PERCENT
+from .claims import TOL_CROSS, TOL_CROSS_PATTERN, TOL_FREQ, TOL_PERCENT
 from .controllers import control_key
 from .definitions import (CONTROLLER_NAMES, DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_LATE,
                           ISO_CLASSES,
                           ISO_EXTRA_CLASSES, LIFT_OFF_DT, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS,
-                          NAMES, START_STEPS, STEADY_WINDOW, T_END, display, unit)
-from .files import (CONTROL_FIGURE, DESIGN_FIGURE, ISO8608_FIGURE, LIFT_OFF_FIGURE,
-                    REAL_ROADS_JSON,
-                    SERVO_MARGIN_FIGURE)
+                          NAMES, P_PRINT_FLOOR, START_STEPS, STEADY_WINDOW, T_END, display,
+                          unit)
+from .files import (CONTROL_FIGURE, CONTROL_LIMITS_FIGURE, DESIGN_FIGURE, ISO8608_FIGURE,
+                    LIFT_OFF_FIGURE, REAL_ROADS_JSON, SERVO_MARGIN_FIGURE)
 from .numbers import EXTREMES, ISO_QUANTITIES, LINEAR_AGREEMENT
-from .text import fmt, fmt_percent, markdown_table
+from .text import fmt, fmt_floor, fmt_percent, fmt_probability, markdown_table
 
-__all__ = ["write_report", "why_they_differ", "other_results", "startup_remarks",
-           "end_of_example2", "END_SECTION", "extreme_symbol", "extreme_header",
-           "display_units", "REAL_SECTION", "real_roads_section", "stop_kind",
-           "CONTROL_SECTION", "control_section", "control_conclusions", "STORED_ERROR_TOL",
-           "EXACT_ERROR", "DESIGN_SECTION", "design_section", "design_conclusions"]
+__all__ = ["write_report", "parameters_section", "why_they_differ", "other_results",
+           "startup_remarks", "end_of_example2", "END_SECTION", "extreme_symbol",
+           "extreme_header", "display_units", "REAL_SECTION", "real_roads_section",
+           "stop_kind", "CONTROL_SECTION", "control_section", "control_conclusions",
+           "limit_sweep_lines", "STORED_ERROR_TOL", "EXACT_ERROR", "DESIGN_SECTION",
+           "design_section", "design_conclusions"]
 
 #: Title of the section on Example 2 run to its end.
 END_SECTION = "Example 2 run to its end"
@@ -332,7 +334,10 @@ def _iso_lines(iso: dict, table) -> list[str]:
         f"band {band[0]:g}-{band[1]:g} cycles/m (wavelengths {fmt(1 / band[1])} to "
         f"{fmt(1 / band[0])} m). RMS = standard deviation about the operating point; P = "
         "probability that a wheel is unloaded at a random instant, P(N1 < 0 or N2 < 0), "
-        "exact for the bivariate Gaussian wheel loads. The velocity-dependent outputs "
+        "exact for the bivariate Gaussian wheel loads; a P below "
+        f"{fmt_floor(P_PRINT_FLOOR)} is printed as \"< {fmt_floor(P_PRINT_FLOOR)}\" (so far "
+        "out in the Gaussian tail the digits mean nothing: lift-off is negligible). The "
+        "velocity-dependent outputs "
         "(tau1, tau2) grow with the band's upper end.",
         ""]
     main = [c for c in ISO_CLASSES if c in cls]
@@ -350,7 +355,7 @@ def _iso_lines(iso: dict, table) -> list[str]:
             rows.append((c, fmt(d["Gd_n0_m3"]), fmt(d["road_rms_m"] * f_y), fmt(v),
                          *(fmt(display(q, at[q][k])[0]) if at[q][k] is not None else "n/a"
                            for q in ISO_QUANTITIES),
-                         fmt(at["lift_off_probability"][k], 3)))
+                         fmt_probability(at["lift_off_probability"][k], P_PRINT_FLOOR)))
     lines += [markdown_table(rows, header), ""]
     extra = [c for c in ISO_EXTRA_CLASSES if c in cls]
     if extra:
@@ -358,7 +363,8 @@ def _iso_lines(iso: dict, table) -> list[str]:
                      "interaction): P(N1 < 0 or N2 < 0) [-]")
         lines.append("")
         rows = [(c, fmt(cls[c]["road_rms_m"] * f_y),
-                 *(fmt(p, 3) for p in cls[c]["at_table_speeds"]["lift_off_probability"]))
+                 *(fmt_probability(p, P_PRINT_FLOOR)
+                   for p in cls[c]["at_table_speeds"]["lift_off_probability"]))
                 for c in extra]
         lines += [markdown_table(rows, ("class", f"road RMS [{u_y}]",
                                         *(f"v = {fmt(v)} m/s" for v in table))), ""]
@@ -370,7 +376,7 @@ def _real_conclusions(rr: dict) -> list[str]:
     lo, iso = rr["lift_off"], rr["iso8608"]
     out = []
     rows = [r for r in lo.get("table", []) if r["with_over_without_time"] is not None]
-    cross = lo.get("linear_crossovers", [])
+    cross = lo.get("linear_crossovers_refined", [])
     if rows:
         parts = ", ".join(f"{fmt(r['with_over_without_time'])} at {fmt(r['speed_m_s'])} m/s"
                           for r in rows)
@@ -381,8 +387,9 @@ def _real_conclusions(rr: dict) -> list[str]:
             below, above = (("smaller", "larger") if c[1] == "lower below" else
                             ("larger", "smaller"))
             text += ("; the linear curves cross at " + ", ".join(fmt(x[0]) for x in cross)
-                     + f" m/s: below {fmt(c[0])} m/s the arm makes the amplitude that lifts a "
-                     f"wheel {below} (lift-off comes earlier), above it {above}")
+                     + f" m/s (root-found on the linear map): below {fmt(c[0])} m/s the arm "
+                     f"makes the amplitude that lifts a wheel {below} (lift-off comes "
+                     f"earlier), above it {above}")
         firsts = {r[f"wheel_time_{t}"] for r in rows for t in ("with", "without")}
         if len(firsts) == 1:
             text += f". The {firsts.pop()} wheel lifts first at every speed of the table"
@@ -398,7 +405,8 @@ def _real_conclusions(rr: dict) -> list[str]:
         worst = max(main, key=lambda c: cls[c]["max_lift_off_probability"])
         w = cls[worst]
         text = (f"**ISO 8608.** On classes {main[0]}-{main[-1]} the probability that a wheel "
-                f"is unloaded is at most {fmt(w['max_lift_off_probability'])} (class "
+                "is unloaded is at most "
+                f"{fmt_probability(w['max_lift_off_probability'], P_PRINT_FLOOR, 4)} (class "
                 f"{worst}" + (f" at {fmt(w['max_lift_off_probability_speed_m_s'])} m/s"
                                if w["max_lift_off_probability_speed_m_s"] is not None else "")
                 + f"): lift-off is not likely on them between {fmt(w['speed_range_m_s'][0])}"
@@ -480,6 +488,31 @@ def real_roads_section(numbers: dict, params: Params) -> list[str]:
     return lines
 
 
+def parameters_section(params: Params) -> list[str]:
+    """Lines of the section "Parameters": every field of ``params`` with its value, SI unit
+    and meaning (from :class:`pinmm.Params`), the fields that differ from Table I marked
+    with Table I's value; then the geometry and the road in words: the wheelbase a and the
+    CoM's place b on it, and the examples' road U0 sin(2 pi X / lambda) with its period
+    lambda / v [s] at the speed v."""
+    base = Params()
+    rows = []
+    for f in dataclasses.fields(Params):
+        v, v0 = getattr(params, f.name), getattr(base, f.name)
+        rows.append((f.name, f"{v:g}", f.metadata["unit"], f.metadata["doc"],
+                     "" if v == v0 else f"{v0:g}"))
+    p = params
+    period = (f", a road period lambda / v = {fmt(p.wavelength / p.v)} s at v = {p.v:g} m/s"
+              if p.v > 0 else "")
+    return [markdown_table(rows, ("parameter", "value", "unit", "meaning",
+                                  "Table I value (where it differs)")), "",
+            f"Wheelbase a = {p.a:g} m (rear to front axle), the vehicle's CoM b = {p.b:g} m "
+            f"ahead of the rear axle; the arm base at (c, e) = ({p.c:g}, {p.e:g}) m in the "
+            f"vehicle frame; links l1 = {p.l1:g} m, l2 = {p.l2:g} m. Road of Examples 1 and 2 "
+            f"and of the sweep: U(X) = U0 sin(2 pi X / lambda) in {{S}} under each wheel, U0 = "
+            f"{p.U0:g} m, wavelength lambda = {p.wavelength:g} m{period}; the end effector "
+            f"moves along its line at v_f = {p.v_f:g} m/s."]
+
+
 def why_they_differ(numbers: dict, claims: list, lin_note: str | None) -> list[str]:
     """The bullets of "Why they differ": one per group of ``claims`` that disagree (or agree
     for an explained reason), with the ``numbers`` that explain it; ``lin_note`` is None
@@ -537,9 +570,9 @@ def why_they_differ(numbers: dict, claims: list, lin_note: str | None) -> list[s
         out.append(
             "**Sweep (S-*).** The crossover speeds and peak shifts follow from the same coupled "
             "equations that give the smaller Example 1 changes, so they differ from the paper "
-            "for the same (unresolved) reason; with a coarse speed grid the interpolated "
-            "crossover is only as accurate as the grid step"
-            + (", and the linear frequency response is the finer check." if lin_note is None
+            "for the same (unresolved) reason; a crossover interpolated on the time-domain "
+            "grid is only known to the grid step (so it is printed)"
+            + ("; the linear crossovers, root-found, are the finer check." if lin_note is None
                else "."))
     return out
 
@@ -560,14 +593,21 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
         "# Reproduction of Naderi, Meghdari & Durali (2001), Section VI",
         "",
         "Generated by `pinmm.report.reproduce`. Parameters: "
-        + ("Table I." if not changed else
-           "Table I with " + ", ".join(f"{k} = {v:g}" for k, v in changed.items()) + "."),
+        + ("Table I (below)." if not changed else
+           "Table I with " + ", ".join(f"{k} = {v:g}" for k, v in changed.items())
+           + " (below)."),
         f"Runs: {T_END:g} s, exact method (servo-constrained equations; "
         f"{numbers['runs']['ex1_with']['integrator'] or 'the default'} "
         f"integrator, rtol {numbers['runs']['ex1_with']['rtol']:g}, atol "
         f"{numbers['runs']['ex1_with']['atol']:g}), elbow branch +1 (theta2 > 0), initial "
         "state y = psi = 0 at rest; v = v_f from the parameters. Nothing was tuned to the "
         "paper.",
+        "",
+        "## Parameters",
+        "",
+    ]
+    lines += parameters_section(params)
+    lines += [
         "",
         "## Definitions",
         "",
@@ -588,7 +628,10 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
            f"{LINEAR_SPEEDS} speeds over the same range." if lin_note is None else
            "unavailable (see Notes)."),
         "- **Crossover**: where amplitude with minus amplitude without changes sign, by linear "
-        "interpolation between neighbouring sweep speeds. Peaks: interior local maxima of a "
+        "interpolation between neighbouring sweep speeds, printed to the grid's resolution "
+        "(the decimals of its step) with the two grid speeds around it; on the linear model, "
+        "which is cheap at any speed, each crossover is root-found (Brent's method, to 1e-9 "
+        "m/s) between the grid speeds around it. Peaks: interior local maxima of a "
         "curve (a sample above its lower-speed neighbour and not below its higher-speed one; "
         "an end of the speed range is never a peak), refined by a parabola through three "
         "samples, highest first.",
@@ -597,8 +640,12 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
         f"the steady-state window t = {STEADY_WINDOW[0]:g} to {STEADY_WINDOW[1]:g} s; a "
         "whole-run extreme that lies in the start-up samples is marked as such.",
         f"- **Verdicts**: frequencies and speeds agree within {TOL_FREQ * 100:g} %; a "
-        f"percentage within {TOL_PERCENT * 100:g} % of the paper's value; a crossover within "
-        f"{TOL_CROSS:g} m/s.",
+        f"percentage within {TOL_PERCENT * 100:g} % of the paper's value; a crossover "
+        f"(time domain) within {TOL_CROSS:g} m/s of the paper's is \"yes\"; one crossing of "
+        "the paper's direction (with interaction higher below, lower above) farther off but "
+        f"within {TOL_CROSS_PATTERN * 100:g} % of the paper's speed is \"pattern yes\"; "
+        "anything else is \"no\" (with the reason: the ratio to the paper's speed, the "
+        "opposite direction, no or several crossings).",
         "",
         f"Units in the table: {display_units()}, speeds in m/s.",
         "",
@@ -638,8 +685,8 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
         lines += [f"## {DESIGN_SECTION}", ""] + design + [""]
     lines += ["## Files", ""]
     lines += [f"- `{name}`" for name in sorted(files)]
-    lines += ["", "## Notes", ""]
-    lines += [f"- {n}" for n in notes] if notes else ["- none"]
+    if notes:  # an empty section says nothing
+        lines += ["", "## Notes", ""] + [f"- {n}" for n in notes]
     lines += ["", "## Timings", "",
               ", ".join(f"{k} {v:.2f} s" for k, v in timings.items()), ""]
     path.write_text("\n".join(lines))
@@ -730,22 +777,21 @@ def control_conclusions(cc: dict) -> list[str]:
     if lim:
         lost = [rn for rn in lim if rn["t_lost_s"] is not None]
         peaks = cc["servo_peaks"]
-        below = [f"{tag} joint {i + 1}: limit {fmt(p['limits_Nm'][i])} N m, steady-state "
-                 f"servo peak {fmt(p['steady_Nm'][i])} N m"
+        below = [f"{tag} joint {i + 1}: limit {fmt(p['limits_Nm'][i])} N m, demand "
+                 f"{fmt(p['demand_Nm'][i])} N m"
                  for tag, p in peaks.items() if p["limits_Nm"]
-                 for i in range(2) if p["limits_Nm"][i] < p["steady_Nm"][i]]
-        text = (f"**Torque limits of {fmt(100 * cc['limit_fraction'])} % of the servo "
-                "peak.** ")
+                 for i in range(2) if p["limits_Nm"][i] < p["demand_Nm"][i]]
+        text = (f"**Torque limits of {fmt(100 * cc['limit_fraction'])} % of the demand.** ")
         if len(lost) == len(lim):
             text += (f"Every controller loses the line (error above "
                      f"{fmt(1e3 * cc['lost_error_m'])} mm from t = "
                      f"{fmt(min(rn['t_lost_s'] for rn in lim))} to "
                      f"{fmt(max(rn['t_lost_s'] for rn in lim))} s) and ends "
                      f"{fmt(min(rn['rms_m'] for rn in lim), 3)} to "
-                     f"{fmt(max(rn['rms_m'] for rn in lim), 3)} m (RMS) from it, the limits "
-                     f"clipping {fmt(100 * min(rn['saturated_fraction'] for rn in lim), 3)} to "
-                     f"{fmt(100 * max(rn['saturated_fraction'] for rn in lim), 3)} % of the "
-                     "samples: no controller buys back torque the actuators do not have")
+                     f"{fmt(max(rn['rms_m'] for rn in lim), 3)} m (RMS) from it")
+        elif not lost:
+            text += ("Every limited run keeps the line (error below "
+                     f"{fmt(1e3 * cc['lost_error_m'])} mm throughout)")
         else:
             kept = [rn for rn in lim if rn["t_lost_s"] is None]
             text += ("The line is kept (error below "
@@ -754,14 +800,75 @@ def control_conclusions(cc: dict) -> list[str]:
                                  f"{'with' if rn['interaction'] else 'without'} interaction"
                                  for rn in kept)
                      + "; lost by the other " + str(len(lost)) + " limited runs")
+        text += (f", the limits clipping {fmt(100 * min(r['saturated_fraction'] for r in lim), 3)}"
+                 f" to {fmt(100 * max(r['saturated_fraction'] for r in lim), 3)} % of the "
+                 "samples")
         if below:
-            text += ("; the limits lie below what even the steady servo motion needs ("
+            text += ("; the limits lie below what the servo motion needs ("
                      + "; ".join(below) + ")")
-        text += ("; the servo runs' peaks lie at t = " + ", ".join(
-            f"{fmt(p['t_whole_s'][0])} / {fmt(p['t_whole_s'][1])} s ({tag})"
-            for tag, p in peaks.items()) + " (tau1 / tau2)")
+        start = cc["demand_window_s"][0]
+        early = [f"{tag} tau{i + 1} {fmt(p['whole_Nm'][i])} N m at t = {fmt(p['t_whole_s'][i])}"
+                 f" s ({fmt_percent(100 * (p['whole_Nm'][i] / p['demand_Nm'][i] - 1))} over "
+                 "the demand)" for tag, p in peaks.items() for i in range(2)
+                 if p["t_whole_s"][i] < start - 1e-9]
+        if early:
+            text += (f"; the servo runs' whole-run peaks before t = {fmt(start)} s lie in the "
+                     "start-up transient, which is why the limits are not set on them: "
+                     + "; ".join(early))
         out.append(text + ".")
     return out
+
+
+def limit_sweep_lines(cc: dict) -> list[str]:
+    """Lines of the limit sweep from ``cc`` (``numbers["controller_comparison"]``, its
+    ``limit_sweep``: :func:`pinmm.report.numbers.limit_sweep_numbers`): what it is, a table
+    of the RMS error over the window [m] per example, controller and limit fraction (runs
+    that do not track marked), and where tracking is lost as the limit falls. Empty without
+    the sweep."""
+    ls = cc.get("limit_sweep")
+    if not ls or not ls["curves"]:
+        return []
+    fr = ls["fractions"]
+    crit = fmt(1e3 * ls["criterion_max_error_m"])
+    lines = [
+        f"**Limit sweep** (`{CONTROL_LIMITS_FIGURE}`): the limited runs with interaction again "
+        "with limits of " + ", ".join(fmt(100 * f) for f in fr) + " % of the demand (per "
+        f"joint). A run *tracks* when its error stays below {crit} mm over the window. RMS "
+        "error over the window [m]:", ""]
+    rows = []
+    for ex, curves in ls["curves"].items():
+        for ck, c in curves.items():
+            cells = {f: fmt(r, 3) + (" (lost)" if not ok else "" if tl is None else
+                                     f" (off the line at t = {fmt(tl)} s, then back)")
+                     for f, r, ok, tl in zip(c["fractions"], c["rms_m"], c["tracks"],
+                                             c["t_lost_s"])}
+            rows.append((ex.replace("ex", "Example "), CONTROLLER_NAMES[ck],
+                         *(cells.get(f, "n/a") for f in fr)))
+    lines += [markdown_table(rows, ("example", "controller",
+                                    *(f"{fmt(100 * f)} % [m]" for f in fr))), ""]
+    parts = []
+    for ex, curves in ls["curves"].items():
+        groups: dict = {}
+        for ck, c in curves.items():
+            groups.setdefault((c["lost_at"], c["tracks_from"]), []).append(
+                CONTROLLER_NAMES[ck])
+        for (lost_at, tracks_from), who in groups.items():
+            names = ("every controller" if len(who) == len(curves) > 1 else ", ".join(who))
+            where = ex.replace("ex", "Example ")
+            if lost_at is None:
+                parts.append(f"{where}, {names}: tracks at every limit down to "
+                             f"{fmt(100 * min(fr))} %")
+            elif tracks_from is None:
+                parts.append(f"{where}, {names}: loses the line even at {fmt(100 * max(fr))} %")
+            else:
+                parts.append(f"{where}, {names}: the line is lost at {fmt(100 * lost_at)} % "
+                             f"and below, kept from {fmt(100 * tracks_from)} % up")
+    lost = [r for cs in ls["curves"].values() for c in cs.values()
+            for r, ok in zip(c["rms_m"], c["tracks"]) if not ok]
+    lines.append("- **Where tracking is lost as the limit falls.** " + "; ".join(parts) + "."
+                 + (f" The runs that lose it end {fmt(min(lost), 3)} to {fmt(max(lost), 3)} m "
+                    "(RMS over the window) from it: they do not come back." if lost else ""))
+    return lines
 
 
 def control_section(numbers: dict) -> list[str]:
@@ -785,8 +892,13 @@ def control_section(numbers: dict) -> list[str]:
         "with the arm driven by the built-in "
         "controllers of `pinmm.control` instead of the servo constraint (MODEL.md \"The arm "
         "under a controller\"), with and without dynamic interaction, without torque limits "
-        f"and with limits of {fmt(100 * cc['limit_fraction'])} % of the servo run's peak "
-        "|tau_i| (per joint, over the whole servo run of the same example and interaction).",
+        f"and with limits of {fmt(100 * cc['limit_fraction'])} % of the *demand*: the servo "
+        f"run's peak |tau_i| over t = {fmt(cc['demand_window_s'][0])} to "
+        f"{fmt(cc['demand_window_s'][1])} s (per joint, servo run of the same example and "
+        "interaction), after the start-up transient" + _settle_text(numbers) + ". The "
+        "demand: " + "; ".join(f"{tag} {fmt(p['demand_Nm'][0])} / {fmt(p['demand_Nm'][1])} "
+                               "N m" for tag, p in cc["servo_peaks"].items())
+        + " (tau1 / tau2).",
         "",
         f"**Same closed-loop bandwidth**: natural frequency f_n = {fmt(cc['bandwidth_hz'])} Hz "
         f"(w_n = {fmt(g['omega_n_rad_s'])} rad/s), damping ratio {fmt(cc['damping_ratio'])}. "
@@ -825,6 +937,9 @@ def control_section(numbers: dict) -> list[str]:
         "peak abs tau1 [N m]", "peak abs tau2 [N m]", "saturated [-]", "line lost at [s]",
         "status")), ""]
     lines += [f"- {s}" for s in control_conclusions(cc)]
+    sweep = limit_sweep_lines(cc)
+    if sweep:
+        lines += [""] + sweep
     dev = {k: rn["stored_error_deviation_m"] for k, rn in cc["runs"].items()
            if rn["stored_error_deviation_m"] > STORED_ERROR_TOL}
     if dev:
@@ -837,6 +952,33 @@ def control_section(numbers: dict) -> list[str]:
             "recomputed error.")
     lines += ["", "The numbers: `numbers.json`, key `controller_comparison`."]
     return lines
+
+
+def _settle_text(numbers: dict) -> str:
+    """How far the start-up transient has decayed at the start of the demand window: the
+    slowest coupled mode's envelope e^(-zeta omega t) there, from ``numbers`` (its
+    "coupled_modes" and the comparison's window); "" without the coupled modes."""
+    cm, cc = numbers.get("coupled_modes"), numbers["controller_comparison"]
+    if not cm:
+        return ""
+    rates = [2 * math.pi * f * z for f, z in zip(cm["natural_frequencies_hz"],
+                                                 cm["damping_ratios"]) if f > 0 and z > 0]
+    if not rates:
+        return ""
+    t0 = cc["demand_window_s"][0]
+    return (f" (the slowest coupled mode's envelope e^(-zeta omega t) is "
+            f"{fmt(100 * math.exp(-min(rates) * t0), 2)} % of its start at t = {fmt(t0)} s)")
+
+
+def _span(x) -> str:
+    """'0.97 to 0.976' of the finite values of ``x`` [-] (three decimals), one value if they
+    agree to those, 'n/a' if there is none."""
+    x = np.asarray(x, dtype=float)
+    x = x[np.isfinite(x)]
+    if not x.size:
+        return "n/a"
+    lo, hi = f"{x.min():.3f}", f"{x.max():.3f}"
+    return lo if lo == hi else f"{lo} to {hi}"
 
 
 def _design_cell(pt: dict | None) -> str:
@@ -856,10 +998,12 @@ def _grid_array(ds: dict, tag: str, key: str):
 def design_conclusions(ds: dict, params: Params | None = None) -> list[str]:
     """Sentences of conclusion from the ``design_study`` numbers ``ds``: per interaction the
     damping ratio of the largest minimum load margin (averaged over the stiffness scales) at
-    each speed, the arm's shift of the margin and change of the peak |tau1| (means over the
-    grid, with minus without) set against the spread of the margin over the designs (with
-    ``params``, the static margin of the vehicle alone 2 min(b, a - b) / a beside it), and
-    the stiffness scale of the lowest peak |tau1|."""
+    each speed; the arm's shift of the margin (mean over the grid, with minus without) split
+    into its static part (the arm's weight evening the static wheel loads) and its dynamic
+    part (``ds["margin_shift"]``, with the static margins; with ``params``, the vehicle
+    alone's 2 min(b, a - b) / a beside them), the change of the peak |tau1|, the dynamic part
+    set against the spread of the margin over the designs; and the stiffness scale of the
+    lowest peak |tau1|."""
     speeds, zetas, scales = ds["speeds_m_s"], ds["damping_ratios"], ds["scales"]
     mw, mo = _grid_array(ds, "with", "min_load_margin"), _grid_array(ds, "without",
                                                                       "min_load_margin")
@@ -876,21 +1020,27 @@ def design_conclusions(ds: dict, params: Params | None = None) -> list[str]:
                f"heave damping ratio zeta = {best['with']} with interaction ("
                f"{best['without']} without).")
     both = np.isfinite(mw) & np.isfinite(mo)
-    if np.any(both):
-        shift = float(np.mean(mw[both] - mo[both]))
+    ms = ds.get("margin_shift")
+    if np.any(both) and ms is not None:
         change = float(np.mean((tw[both] - to[both]) / to[both])) * 100.0
         spread = max(float(np.nanmax(m) - np.nanmin(m)) for m in (mw, mo))
-        out.append(f"The arm's dynamic interaction shifts the minimum load margin by "
-                   f"{shift:+.3f} on average over the grid (with minus without) and changes "
-                   f"the peak |tau1| by {fmt_percent(change)}; the margin's spread over all "
-                   f"designs and speeds is at most {spread:.3f} per interaction, so the arm "
-                   + ("moves the margin more than the suspension does" if abs(shift) > spread
-                      else "moves the margin less than the suspension does")
-                   + ("." if params is None else
-                      f" (without interaction the vehicle carries only its own weight, whose "
-                      f"static margin is 2 min(b, a - b) / a = "
-                      f"{2 * min(params.b, params.a - params.b) / params.a:.3f}; the arm's "
-                      "weight evens the loads)."))
+        sw, so = (np.array([math.nan if x is None else x for x in ds["static_margin"][t]])
+                  for t in ("with", "without"))
+        alone = ("" if params is None else ", 2 min(b, a - b) / a = "
+                 f"{2 * min(params.b, params.a - params.b) / params.a:.3f}")
+        out.append(
+            f"Interaction changes the minimum load margin by {ms['total']:+.3f} on average "
+            f"over the grid (with minus without). Of that, {ms['static']:+.3f} is static: "
+            "with interaction the arm's weight rests on the suspension and evens the wheel "
+            f"loads (static margin {_span(sw)} over the stiffness scales), while without it "
+            f"the vehicle carries only its own weight (static margin {_span(so)}{alone}). "
+            + ("Only " if abs(ms["dynamic"]) < abs(ms["static"]) else "The other ")
+            + f"{ms['dynamic']:+.3f} is dynamic, the arm's motion changing how far the "
+            "margin dips below its static value; the peak |tau1| changes by "
+            f"{fmt_percent(change)}. The margin's spread over all designs and speeds is at "
+            f"most {spread:.3f} per interaction, so the arm's motion "
+            + ("moves the margin more than the suspension does." if abs(ms["dynamic"]) > spread
+               else "moves the margin less than the suspension does."))
     if np.any(np.isfinite(tw)):
         per_scale = np.nanmean(tw.reshape(len(scales), -1), axis=1)
         i_lo, i_hi = int(np.nanargmin(per_scale)), int(np.nanargmax(per_scale))

@@ -19,22 +19,30 @@ import math
 import numpy as np
 from scipy.integrate import quad
 
+from ..linear import frequency_response, linearize
 from ..system.model import MobileManipulator
 from ..params import Params
 from ..signals import SIGNALS
 from ..studies import amplitude
+from ..studies.liftoff import lift_off_map
+from ..tasks import example_task
+from .controllers import control_key
 from .definitions import (CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING, CONTROL_WINDOW,
-                          CONTROLLER_NAMES, DESIGN_DT, DESIGN_ROAD_CLASS, DESIGN_SEED,
+                          CONTROLLER_NAMES, DEMAND_WINDOW, DESIGN_DT, DESIGN_ROAD_CLASS,
+                          DESIGN_SEED, LIMIT_SWEEP,
                           EX1_WINDOW, EX2_EARLY, EX2_END_T, EX2_LATE,
                           ISO_BAND, ISO_CLASSES, ISO_EXTRA_CLASSES, LIKELY_P, LIMIT_FRACTION,
                           LOST_ERROR, NAMES, START_STEPS, STEADY_WINDOW, T_END)
-from .measures import (change_percent, crossovers, extreme, largest_sample, local_peaks,
-                       oscillation, reach_margin, vehicle_natural_frequencies, window_amplitude)
+from .measures import (change_percent, crossover_brackets, crossovers, extreme, grid_decimals,
+                       largest_sample, local_peaks, oscillation, reach_margin,
+                       refined_crossovers, vehicle_natural_frequencies, window_amplitude)
 from .text import short_reason
 
 __all__ = ["compute_numbers", "run_numbers", "run_extremes", "end_run_numbers", "EXTREMES",
            "real_road_numbers", "ISO_QUANTITIES", "LINEAR_AGREEMENT", "speed_index",
-           "long_wave_fraction", "control_run_numbers", "control_numbers", "design_numbers"]
+           "long_wave_fraction", "linear_difference", "control_run_numbers",
+           "limit_sweep_numbers",
+           "control_numbers", "design_numbers"]
 
 #: The random-response outputs of the ISO 8608 table and figure (names of
 #: ``RandomResponse.rms``, units from the signal registry).
@@ -184,6 +192,13 @@ def _lift_off_numbers(maps: dict, table) -> dict:
         out[key] = d
     if lw is not None and lo is not None and np.array_equal(lw.speeds, lo.speeds):
         out["linear_crossovers"] = [list(c) for c in crossovers(lw.speeds, lw.U0, lo.U0)]
+
+        def difference(v):  # the linear map is cheap at any speed: root-find the crossing
+            return float(lift_off_map([v], lw.task, lw.params, interaction=True).U0[0]
+                         - lift_off_map([v], lo.task, lo.params, interaction=False).U0[0])
+        out["linear_crossovers_refined"] = [list(c) for c in refined_crossovers(
+            crossover_brackets(lw.speeds, lw.U0, lo.U0), difference)]
+        out["linear_crossover_decimals"] = grid_decimals(lw.speeds)
     rows = []
     for v in table:
         r = {"speed_m_s": float(v), "linear_with_m": _at(lw, v),
@@ -305,15 +320,26 @@ def compute_numbers(params: Params, results: dict, sweeps: dict,
                 d[k] = [window_amplitude(s, r.t, *EX2_EARLY), window_amplitude(s, r.t, *EX2_LATE)]
             e2[kind][mode] = d
     n["example2"] = e2
-    sw: dict = {"crossovers": {}, "peaks": {}, "largest": {}}
+    sw: dict = {"crossovers": {}, "crossover_brackets": {}, "crossovers_refined": {},
+                "crossover_decimals": {}, "peaks": {}, "largest": {}}
+    lin = sweeps.get("linear_with")
+    difference = (linear_difference(lin.params, lin.task) if lin is not None and
+                  sweeps.get("linear_without") is not None else None)
     for k in NAMES:
         sw["crossovers"][k], sw["peaks"][k], sw["largest"][k] = {}, {}, {}
+        sw["crossover_brackets"][k], sw["crossovers_refined"][k] = {}, {}
         for kind in ("time", "linear"):
             a, b = sweeps.get(f"{kind}_with"), sweeps.get(f"{kind}_without")
             if a is None or b is None:
                 continue
             sw["crossovers"][k][kind] = [list(c) for c in crossovers(
                 a.speeds, a.amplitudes[k], b.amplitudes[k])]
+            brackets = crossover_brackets(a.speeds, a.amplitudes[k], b.amplitudes[k])
+            sw["crossover_brackets"][k][kind] = [[v0, v1] for v0, v1, _ in brackets]
+            sw["crossover_decimals"][kind] = grid_decimals(a.speeds)
+            if kind == "linear" and difference is not None:
+                sw["crossovers_refined"][k][kind] = [list(c) for c in refined_crossovers(
+                    brackets, lambda v, name=k: difference(v, name))]
             for tag, s in ((f"{kind}_with", a), (f"{kind}_without", b)):
                 sw["peaks"][k][tag] = [list(p) for p in local_peaks(s.speeds, s.amplitudes[k])]
                 big = largest_sample(s.speeds, s.amplitudes[k])
@@ -328,6 +354,23 @@ def compute_numbers(params: Params, results: dict, sweeps: dict,
     if real:
         n["real_roads"] = real_road_numbers(real)
     return n
+
+
+def linear_difference(params: Params, task=None):
+    """``difference(v, name)``: the linear model's steady-state amplitude of output ``name``
+    (a :func:`pinmm.linear.frequency_response` output, e.g. "y" [m], "psi" [rad]) at the
+    speed v [m/s] (v_f = v) with interaction minus without, for ``params`` and the level
+    line ``task`` (default Example 1); the two linear models are built once. What
+    :func:`pinmm.report.measures.refined_crossovers` root-finds."""
+    task = example_task(1) if task is None else task
+    models = {inter: linearize(task, params, interaction=inter) for inter in (True, False)}
+
+    def difference(v: float, name: str) -> float:
+        amp = [frequency_response([v], task, params, interaction=inter, outputs=(name,),
+                                  linear_model=models[inter]).amplitudes[name][0]
+               for inter in (True, False)]
+        return float(amp[0] - amp[1])
+    return difference
 
 
 def control_run_numbers(cr) -> dict:
@@ -383,19 +426,60 @@ def _servo_check(cr, servo) -> dict:
             "samples": int(n)}
 
 
-def control_numbers(runs: dict, gains: dict, results: dict, modes: dict | None = None) -> dict:
+def limit_sweep_numbers(runs: dict, sweep: dict) -> dict:
+    """``numbers["controller_comparison"]["limit_sweep"]`` (SI): the limited runs with
+    interaction at each fraction [-] of :data:`LIMIT_SWEEP` of the demand, from the
+    comparison ``runs`` (those at :data:`LIMIT_FRACTION`) and the ``sweep`` runs (key ->
+    :class:`pinmm.report.controllers.ControlRun`): :func:`control_run_numbers` of the sweep's
+    own runs under ``runs``, and per example ("ex1", "ex2") and controller the curves
+    against the fraction: ``keys``, ``rms_m`` and ``max_m`` (error over the window [m]),
+    ``t_lost_s``, ``saturated_fraction``; ``tracks`` (the window's largest error at most
+    :data:`LOST_ERROR`), ``lost_at`` the largest fraction where it does not track (None if it
+    always does) and ``tracks_from`` the smallest fraction from which it tracks at every
+    larger one (None if it does not at the largest). Curves lack the fractions whose run
+    failed (their keys are missing)."""
+    every = {**runs, **sweep}
+    out: dict = {"fractions": list(LIMIT_SWEEP), "interaction": True,
+                 "criterion_max_error_m": LOST_ERROR,
+                 "runs": {k: control_run_numbers(cr) for k, cr in sweep.items()}, "curves": {}}
+    for ex in sorted({cr.example for cr in every.values()}):
+        curves = out["curves"].setdefault(f"ex{ex}", {})
+        for ck in CONTROLLER_NAMES:
+            keys = [control_key(ex, True, ck, True, None if f == LIMIT_FRACTION else f)
+                    for f in LIMIT_SWEEP]
+            pts = [(f, k, control_run_numbers(every[k])) for f, k in zip(LIMIT_SWEEP, keys)
+                   if k in every]
+            c = {"fractions": [f for f, _, _ in pts], "keys": [k for _, k, _ in pts]}
+            for name in ("rms_m", "max_m", "t_lost_s", "saturated_fraction"):
+                c[name] = [rn[name] for _, _, rn in pts]
+            c["tracks"] = [rn["max_m"] <= LOST_ERROR for _, _, rn in pts]
+            lost = [f for f, ok in zip(c["fractions"], c["tracks"]) if not ok]
+            c["lost_at"] = max(lost) if lost else None
+            above = [f for f, ok in zip(c["fractions"], c["tracks"])
+                     if ok and (not lost or f > max(lost))]
+            c["tracks_from"] = min(above) if above else None
+            curves[ck] = c
+    return out
+
+
+def control_numbers(runs: dict, gains: dict, results: dict, modes: dict | None = None,
+                    sweep: dict | None = None) -> dict:
     """``numbers["controller_comparison"]`` (SI) from the comparison ``runs`` (key ->
     :class:`pinmm.report.controllers.ControlRun`), their ``gains`` (per example,
     :func:`pinmm.report.controllers.bandwidth_gains`), the servo runs ``results`` (keys of
-    :data:`pinmm.report.runs.RUNS`) and the closed-loop ``modes`` of Example 1
-    (:func:`pinmm.report.runs.control_modes`, or None): the bandwidth [Hz], damping ratio,
-    limit fraction and window [s]; the gains; per servo run its peak |tau_i| over the whole
-    run (and its time [s]) and over the steady-state window and the limits [N m];
-    :func:`control_run_numbers` of every run under ``runs``; under ``servo_check`` per
-    example and interaction how far coupled computed torque without limits is from the servo
-    run (largest error [m], largest coordinate and torque differences)."""
+    :data:`pinmm.report.runs.RUNS`), the closed-loop ``modes`` of Example 1
+    (:func:`pinmm.report.runs.control_modes`, or None) and the runs of the limit ``sweep``
+    (key -> ControlRun, or None): the bandwidth [Hz], damping ratio, limit fraction [-],
+    demand window and error window [s]; the gains; per servo run its peak |tau_i| over the
+    whole run (and its time [s]), over the demand window (the demand the limits are set on)
+    and over the steady-state window, and the limits [N m]; :func:`control_run_numbers` of
+    every run under ``runs``; under ``servo_check`` per example and interaction how far
+    coupled computed torque without limits is from the servo run (largest error [m],
+    largest coordinate and torque differences); under ``limit_sweep``
+    :func:`limit_sweep_numbers` (with ``sweep``)."""
     out: dict = {"bandwidth_hz": CONTROL_BANDWIDTH_HZ, "damping_ratio": CONTROL_DAMPING,
-                 "limit_fraction": LIMIT_FRACTION, "window_s": CONTROL_WINDOW,
+                 "limit_fraction": LIMIT_FRACTION, "demand_window_s": list(DEMAND_WINDOW),
+                 "window_s": CONTROL_WINDOW,
                  "lost_error_m": LOST_ERROR, "gains": gains, "closed_loop_modes_ex1": modes,
                  "servo_peaks": {}, "runs": {}, "servo_check": {}}
     for cr in runs.values():
@@ -408,12 +492,16 @@ def control_numbers(runs: dict, gains: dict, results: dict, modes: dict | None =
                               extreme(s.tau2, s.t, "max_abs")[1]],
                 "steady_Nm": [extreme(s.tau1, s.t, "max_abs", *STEADY_WINDOW)[0],
                               extreme(s.tau2, s.t, "max_abs", *STEADY_WINDOW)[0]],
+                "demand_Nm": [extreme(s.tau1, s.t, "max_abs", *DEMAND_WINDOW)[0],
+                              extreme(s.tau2, s.t, "max_abs", *DEMAND_WINDOW)[0]],
                 "limits_Nm": None}
         if cr.torque_limits is not None:
             out["servo_peaks"][tag]["limits_Nm"] = [float(x) for x in cr.torque_limits]
         out["runs"][cr.key] = control_run_numbers(cr)
         if cr.controller == "ct_coupled" and not cr.limited:
             out["servo_check"][tag] = _servo_check(cr, results[tag])
+    if sweep is not None:
+        out["limit_sweep"] = limit_sweep_numbers(runs, sweep)
     return out
 
 
@@ -431,7 +519,7 @@ def _design_point(study, ii: int, i: int, j: int, k: int) -> dict:
             "tau2_peak_n_m": _value(study.tau2_peak[ii, i, j, k])}
 
 
-def design_numbers(study, heave_damping=None) -> dict:
+def design_numbers(study, heave_damping=None, static_margin=None) -> dict:
     """The ``design_study`` numbers of the :class:`pinmm.report.design.DesignStudy`
     ``study``: the grid (stiffness scales [-], heave damping ratios [-], speeds [m/s]), the
     road, run length and window [s], per interaction ("with", "without") the arrays
@@ -440,7 +528,13 @@ def design_numbers(study, heave_damping=None) -> dict:
     and interaction the designs of the largest and smallest minimum load margin and of the
     lowest and highest peak |tau1| (``extremes``); the count of runs, of batched runs and the
     runs that did not finish; and ``heave_damping`` ([scale][damping ratio] of the heave
-    mode's damping ratio by :func:`pinmm.linear.modes`, when given)."""
+    mode's damping ratio by :func:`pinmm.linear.modes`, when given); with
+    ``static_margin`` ((2, n_scales) static margins [-], with and without interaction, of
+    :func:`pinmm.report.design.static_margins`) ``static_margin`` {"with", "without"} per
+    scale and ``margin_shift``: the mean over the grid's finished pairs of the minimum load
+    margin with minus without interaction ("total") split into "static" (the static margin
+    with minus without: the arm's weight evening the wheel loads) and "dynamic" (the rest:
+    how much less or more the margin dips below its static value, the arm's motion)."""
     d: dict = {"road": {"iso8608_class": DESIGN_ROAD_CLASS, "seed": DESIGN_SEED,
                         "band_cycles_per_m": list(ISO_BAND)},
                "t_end_s": T_END, "dt_s": DESIGN_DT, "window_s": [T_END - EX1_WINDOW, T_END],
@@ -478,4 +572,14 @@ def design_numbers(study, heave_damping=None) -> dict:
     d["not_finished"] = not_finished
     if heave_damping is not None:
         d["heave_damping"] = _nested(np.asarray(heave_damping, dtype=float))
+    if static_margin is not None:
+        sm = np.asarray(static_margin, dtype=float)
+        d["static_margin"] = {"with": _nested(sm[0]), "without": _nested(sm[1])}
+        mw, mo = study.min_load_margin[0], study.min_load_margin[1]
+        both = np.isfinite(mw) & np.isfinite(mo)
+        if np.any(both):
+            static = np.broadcast_to((sm[0] - sm[1])[:, None, None], mw.shape)
+            total = float(np.mean(mw[both] - mo[both]))
+            d["margin_shift"] = {"total": total, "static": float(np.mean(static[both])),
+                                 "dynamic": total - float(np.mean(static[both]))}
     return d
