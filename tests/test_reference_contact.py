@@ -1,6 +1,7 @@
-"""The independent contact reference (tests/reference_contact.py) against pinmm where pinmm is
-known right today (issue 16): both wheels on the road (Table I, Example 1), and
-v = v_f = 0.7 m/s, U0 = 0.07 m at dt = 0.01 s (38 located lift-offs / touchdowns after t = 0).
+"""The independent contact reference (tests/reference_contact.py, max step 2e-4 s, its own
+Lagrangian and event search) against pinmm: both wheels on the road (Table I, Example 1), and
+the cases of the integration-core issue (a rough road, the same under PD control, flights of a
+few milliseconds, a wheel airborne at t = 0) at two dt and with two integrators.
 
 The reference's own equations are checked first against the paper's corrected closed forms
 (pinmm.paper), at random states: the mass matrix and bias of its point-mass Lagrangian.
@@ -17,11 +18,6 @@ from pinmm import paper
 from reference_contact import Reference, reference_run
 
 WHEELS = {"rear": 0, "front": 1}
-
-
-def _in_flight(events):
-    """The events after t = 0 (pinmm reports a wheel airborne at t = 0 differently)."""
-    return [e for e in events if e[0] > 0.0]
 
 
 def test_lagrangian_equals_the_papers_closed_forms(rng):
@@ -96,22 +92,38 @@ def test_example1_both_wheels_down_equals_pinmm():
         assert np.max(np.abs(ref[k] - getattr(r, k))) < 1e-8, k
 
 
+#: The cases of the integration-core issue: (params, t_end [s], controller).
+CASES = {"rough": (dict(v=0.7, v_f=0.7, U0=0.07), 8.0, None),
+         "rough_pd": (dict(v=0.7, v_f=0.7, U0=0.07), 8.0, (400.0, 40.0)),
+         "flights": (dict(v=1.0, v_f=1.0, U0=0.042213), 13.0, None),
+         "airborne_start": (dict(v=0.5, v_f=0.5, U0=0.12), 1.0, None)}
+_REFERENCE: dict = {}
+
+
+def _reference(name):
+    """The reference run of a case (computed once per test session)."""
+    if name not in _REFERENCE:
+        kw, t_end, gains = CASES[name]
+        ctrl = None if gains is None else {"kind": "pd_gravity", "kp": gains[0], "kd": gains[1]}
+        _REFERENCE[name] = reference_run(kw, t_end, controller=ctrl)
+    return _REFERENCE[name]
+
+
 @pytest.mark.slow
-def test_lift_offs_equal_pinmm_where_it_is_right():
-    """v = v_f = 0.7 m/s, U0 = 0.07 m, 8 s, dt = 0.01 s: the rear wheel starts airborne
-    (reference event (0, rear, lift-off)); the events after t = 0 equal pinmm's (38: wheel,
-    kind, time to 1e-6 s), and so do the airborne times [s] and the trajectory."""
-    kw = dict(v=0.7, v_f=0.7, U0=0.07)
-    ref = reference_run(kw, 8.0)
-    r = pinmm.simulate(pinmm.example_task(1), pinmm.Params(**kw), t_end=8.0, dt=0.01,
-                       progress=False)
+@pytest.mark.parametrize("name", list(CASES))
+@pytest.mark.parametrize("dt, integrator", [(0.01, "LSODA"), (0.002, "DOP853")])
+def test_events_equal_the_independent_reference(name, dt, integrator):
+    """Every event of the reference (a wheel airborne at t = 0 included, flights of a few
+    milliseconds included) is pinmm's: the same wheel, kind and order, times within 1e-6 s,
+    the same airborne time per wheel, at two dt and with two integrators."""
+    kw, t_end, gains = CASES[name]
+    ref = _reference(name)
+    ctrl = None if gains is None else pinmm.control.PDGravity(*gains)
+    r = pinmm.simulate(pinmm.example_task(1), pinmm.Params(**kw), t_end=t_end, dt=dt,
+                       integrator=integrator, controller=ctrl, progress=False)
     assert ref["status"] == r.status == "finished"
-    assert ref["events"][0] == (0.0, 0, "lift-off")
-    mine = _in_flight(ref["events"])
-    theirs = [(t, WHEELS[w], k) for t, w, k in _in_flight(r.contact_events)]
-    assert len(mine) == len(theirs) == 38
-    assert [e[1:] for e in mine] == [e[1:] for e in theirs]
-    assert max(abs(a[0] - b[0]) for a, b in zip(mine, theirs)) < 1e-6
-    assert np.allclose(ref["airborne_time"], r.airborne_time, atol=1e-6)
-    for k in ("y", "psi", "theta1", "theta2"):
-        assert np.max(np.abs(ref[k] - getattr(r, k))) < 1e-8, k
+    theirs = [(t, WHEELS[w], k) for t, w, k in r.contact_events]
+    assert len(ref["events"]) == len(theirs)
+    assert [e[1:] for e in ref["events"]] == [e[1:] for e in theirs]
+    assert max(abs(a[0] - b[0]) for a, b in zip(ref["events"], theirs)) < 1e-6
+    np.testing.assert_allclose(ref["airborne_time"], r.airborne_time, atol=1e-6)

@@ -109,22 +109,21 @@ class Formulation:
         """ds/dt at time t [s], state s, in ``mode`` (for scipy)."""
         return self.evaluate(t, s, mode=mode)
 
-    def initial_mode(self, s0) -> Mode:
-        """The mode at t = 0 of the state s0 (no torque limit saturated)."""
-        return Mode(self.contact.initial_mode(0.0, s0, self.index))
+    def initial_mode(self, mode: Mode, s) -> Mode:
+        """The mode at t = 0 given its contact part ``mode`` and the state s there (in that
+        mode): no torque limit is tracked here."""
+        return mode
 
     def start(self, s0):
         """(mode, state, initial events) at t = 0 from s0: a wheel whose load is <= 0 starts
         airborne at the road height, and its lift-off at t = 0 is the first event."""
-        mode = self.initial_mode(s0)
-        s, events = np.asarray(s0, dtype=float), []
-        base = Mode((False, False), mode.saturated)
+        lifted = self.contact.initial_mode(0.0, s0, self.index)
+        s, events, air = np.asarray(s0, dtype=float), [], (False, False)
         for i in (0, 1):
-            if mode.airborne[i]:
-                air, s = self.contact.switch(base.airborne, i, "lift-off", 0.0, s, self.index)
-                base = Mode(air, base.saturated)
+            if lifted[i]:
+                air, s = self.contact.switch(air, i, "lift-off", 0.0, s, self.index)
                 events.append((0.0, i, "lift-off"))
-        return base, s, events
+        return self.initial_mode(Mode(air), s), s, events
 
     def events(self, mode: Mode) -> list:
         """The event functions watched in ``mode``: the contact's."""

@@ -361,13 +361,12 @@ class ForwardProblem(Formulation):
         return t
 
     # -- torque-limit switches (the driver's protocol) -----------------------------------
-    def initial_mode(self, s0) -> Mode:
-        """The contact mode at t = 0 of the state s0 and, when the switches are located, which
-        torques the limits clip there."""
-        mode = super().initial_mode(s0)
+    def initial_mode(self, mode: Mode, s) -> Mode:
+        """The mode at t = 0 from its contact part ``mode`` and the state s there: when the
+        switches are located, also which torques the limits clip."""
         if not self.locate_switches:
             return mode
-        sat = self.saturation_margin(0.0, s0, mode) > 0.0
+        sat = self.saturation_margin(0.0, s, mode) > 0.0
         return Mode(mode.airborne, tuple(bool(b) for b in sat))
 
     def events(self, mode: Mode) -> list:

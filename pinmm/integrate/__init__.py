@@ -6,6 +6,6 @@ Stop reasons (``status``): "finished", "impasse", "left workspace", "arm singula
 """
 
 from ..formulations.servo import IMPASSE_TOL
-from .driver import INTEGRATORS, SCAN_POINTS, Trajectory, integrate
+from .driver import INTEGRATORS, SCAN_POINTS, Trajectory, hermite_min, integrate
 
-__all__ = ["INTEGRATORS", "IMPASSE_TOL", "SCAN_POINTS", "Trajectory", "integrate"]
+__all__ = ["INTEGRATORS", "IMPASSE_TOL", "SCAN_POINTS", "Trajectory", "integrate", "hermite_min"]

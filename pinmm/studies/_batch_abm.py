@@ -21,6 +21,7 @@ from functools import lru_cache
 
 import numpy as np
 
+from ..integrate import hermite_min
 from ._batch_dop853 import integrate_batch
 
 __all__ = ["adams_coefficients", "integrate_abm", "ORDER", "stable_step"]
@@ -94,7 +95,11 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: in
     dt, grid[0] = 0) with the step dt / m.
 
     Args:
-        fun: ``fun(t, y, ids) -> (dy, bad)`` (see :func:`integrate_batch`).
+        fun: ``fun(t, y, ids) -> (dy, bad)`` (see :func:`integrate_batch`), or ``(dy, bad,
+            watched)`` with watched (len(ids), 2 k): k event functions (the wheel loads [N])
+            and their rates [1/s]; a run whose function's Hermite cubic over a step
+            (:func:`pinmm.integrate.hermite_min`) dips to <= 0, or to below half its lower end
+            value (a dip the step may not resolve), leaves the batch.
         full: ``full(t, y, ids) -> (dy, bad, extra)``, extra a dict of (len(ids), ...) arrays
             (the outputs at a sample).
         m: steps per sampling interval (>= 1); order: the predictor's order k.
@@ -126,6 +131,8 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: in
         g = j_fine // m
         Yg[g, ids] = y
         for name, val in extra.items():
+            if name == "watched":
+                continue
             if name not in extras:
                 extras[name] = np.empty((G, R) + val.shape[1:])
             extras[name][g, ids] = val
@@ -135,7 +142,8 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: in
     nstart = min(k, nfine + 1)
     fine_start = np.arange(nstart) * h
     if nstart > 1:
-        start = integrate_batch(fun, y0, fine_start, _START_RTOL, _START_ATOL, h)
+        start = integrate_batch(lambda t, y, ids: fun(t, y, ids)[:2], y0, fine_start,
+                                _START_RTOL, _START_ATOL, h)
         left |= start.left
         nfev += start.nfev
         Ys = start.Y
@@ -143,21 +151,27 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: in
         Ys = y0[:, None, :]
     ids = np.nonzero(~left)[0]
     hist = []
+    w_prev = None
     for j in range(nstart):
         t = np.full(ids.size, j * h)
         y = Ys[ids, j]
         if j % m == 0:
             r = full(t, y, ids)
             bad = store(j, y, ids, r)
-            f = r[0]
+            f, w = r[0], r[2].get("watched")
         else:
-            f, bad = fun(t, y, ids)
+            out = fun(t, y, ids)
+            f, bad, w = out[0], out[1], _watched(out)
+        if w_prev is not None:
+            bad = bad | _dips(w_prev, w, h)
+        w_prev = w
         nfev[ids] += 1
         left[ids[bad]] = True
         hist.insert(0, f)
     keep = ~left[ids]
     ids = ids[keep]
     hist = [f[keep] for f in hist]
+    w_prev = None if w_prev is None else w_prev[keep]
     y = Ys[ids, nstart - 1].copy()
     amp = np.max(np.abs(Ys[ids, :nstart, :guarded]), axis=1)
     if nstart < k:  # fewer steps than the order: the grid ended in the start-up
@@ -167,15 +181,19 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: in
             break
         t1 = np.full(ids.size, (j + 1) * h)
         yP = y + h * np.tensordot(bP, np.asarray(hist), 1)
-        fP, bad = fun(t1, yP, ids)
+        fP, bad = fun(t1, yP, ids)[:2]
         yC = y + h * (bC[0] * fP + np.tensordot(bC[1:], np.asarray(hist), 1))
         if (j + 1) % m == 0:
             r = full(t1, yC, ids)
             bad |= store(j + 1, yC, ids, r)
-            fC = r[0]
+            fC, wC = r[0], r[2].get("watched")
         else:
-            fC, b = fun(t1, yC, ids)
-            bad |= b
+            out = fun(t1, yC, ids)
+            fC, wC = out[0], _watched(out)
+            bad |= out[1]
+        if w_prev is not None:
+            bad |= _dips(w_prev, wC, h)
+        w_prev = wC
         nfev[ids] += 2
         amp = np.maximum(amp, np.abs(yC[:, :guarded]))
         ratio = np.max(np.abs(yC - yP)[:, :guarded] / (guard * (amp + amp_floor)), axis=1)
@@ -188,7 +206,24 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: in
             keep = ~bad
             ids, y, amp = ids[keep], y[keep], amp[keep]
             hist = [f[keep] for f in hist]
+            w_prev = None if w_prev is None else w_prev[keep]
     return _by_run(Yg, extras, left, nfev, est)
+
+
+def _watched(out):
+    """The watched event functions and rates of a right-hand side's answer, or None."""
+    return out[2] if len(out) > 2 else None
+
+
+def _dips(wa, wb, h: float) -> np.ndarray:
+    """(m,) bool: the runs whose watched functions (values and rates wa, wb (m, 2 k) at the
+    ends of a step of h [s]) dip inside it to <= 0 or below half their lower end value."""
+    if wa is None or wb is None:
+        return np.zeros(0 if wb is None else wb.shape[0], dtype=bool)
+    k = wa.shape[1] // 2
+    a, b = wa[:, :k], wb[:, :k]
+    low = hermite_min(a, b, wa[:, k:], wb[:, k:], h)
+    return np.any((low <= 0.0) | (low < 0.5 * np.minimum(a, b)), axis=1)
 
 
 def _by_run(Yg, extras, left, nfev, est):

@@ -171,20 +171,23 @@ class _IsoRoads:
             pad[:, :N] = coef
             return pad.reshape(-1, Na, B).transpose(0, 2, 1)
 
-        Ch, Cs = blocks(C), blocks(1j * w * C)
-        self.mats = np.ascontiguousarray(np.concatenate([Ch, Cs], axis=2))  # (R, B, 2 Na)
+        Ch, Cs, Cc = blocks(C), blocks(1j * w * C), blocks(-(w * w) * C)
+        self.mats = np.ascontiguousarray(np.concatenate([Ch, Cs, Cc], axis=2))  # (R, B, 3 Na)
         self.B, self.Na = B, Na
         self.iw = 1j * np.concatenate([2.0 * np.pi * r0.dn * np.arange(B),
                                        2.0 * np.pi * (r0.dn * B * np.arange(Na) + n[0])])
 
     def height_slope(self, ids: np.ndarray, X: np.ndarray):
-        """(U, dU/dX) (m, 2) at the positions X (m, 2) [m] of the runs ``ids``."""
+        """(U, dU/dX, d^2U/dX^2) (m, 2) [m, m/m, 1/m] at the positions X (m, 2) [m] of the
+        runs ``ids``."""
         e = np.exp(X[:, :, None] * self.iw)  # (m, 2, B + Na)
         zb, za = e[:, :, :self.B], e[:, :, self.B:]
-        P = np.matmul(zb, self.mats[ids])  # (m, 2, 2 Na)
-        U = np.einsum("mwa,mwa->mw", P[:, :, :self.Na], za).real
-        S = np.einsum("mwa,mwa->mw", P[:, :, self.Na:], za).real
-        return U, S
+        P = np.matmul(zb, self.mats[ids])  # (m, 2, 3 Na)
+        Na = self.Na
+        U = np.einsum("mwa,mwa->mw", P[:, :, :Na], za).real
+        S = np.einsum("mwa,mwa->mw", P[:, :, Na:2 * Na], za).real
+        K = np.einsum("mwa,mwa->mw", P[:, :, 2 * Na:], za).real
+        return U, S, K
 
 
 class _Sub:
@@ -277,21 +280,25 @@ class BatchServo:
         return bad
 
     def road(self, P: _Sub, ids: np.ndarray, x: np.ndarray, v: np.ndarray):
-        """(U1, U2, dU1, dU2) [m, m/s] under the rear and front axles."""
+        """(U (2, m) [m], dU/dt (2, m) [m/s], d^2U/dt^2 (2, m) [m/s^2]) under the rear and
+        front axles."""
         if self.road_kind == "harmonic":
-            a1 = P.kw * (x + P.xb1) + P.ph
-            a2 = P.kw * (x + P.xb2) + P.ph
-            kv = P.U0 * P.kw * v
-            return P.U0 * np.sin(a1), P.U0 * np.sin(a2), kv * np.cos(a1), kv * np.cos(a2)
-        U, S = self.iso.height_slope(ids, np.column_stack([x + P.xb1, x + P.xb2]))
-        return U[:, 0], U[:, 1], S[:, 0] * v, S[:, 1] * v
+            a = P.kw * (x + np.stack([P.xb1, P.xb2])) + P.ph
+            U = P.U0 * np.sin(a)
+            return U, (P.U0 * P.kw * v) * np.cos(a), -(P.kw * v) ** 2 * U
+        U, S, K = self.iso.height_slope(ids, np.column_stack([x + P.xb1, x + P.xb2]))
+        return U.T, S.T * v, K.T * (v * v)
 
     def __call__(self, t, s, ids):
-        ds, bad, _ = self.evaluate(t, s, ids)
-        return ds, bad
+        """(ds (m, 7), bad (m,), watched (m, 4)) at the times t (m,) [s] and states s (m, 7) of
+        the runs ``ids``: :meth:`evaluate`'s derivative and flags, and the wheel loads N1, N2
+        [N] with their rates [N/s] (the integrator's dip test between steps)."""
+        ds, bad, extra = self.evaluate(t, s, ids)
+        return ds, bad, extra["watched"]
 
     def full(self, t, s, ids):
-        """(ds, bad, extra): :meth:`evaluate` with the outputs of a sample."""
+        """(ds, bad, extra): :meth:`evaluate` with the outputs of a sample (t (m,) [s], s
+        (m, 7), ids: the runs)."""
         return self.evaluate(t, s, ids, full=True)
 
     def evaluate(self, t: np.ndarray, s: np.ndarray, ids: np.ndarray, full: bool = False,
@@ -335,7 +342,7 @@ class BatchServo:
         aex, aey = geo.bias_from_points(x, y, p0, p2, ee, dpsi, w1, w2)
         e0_, e1_ = -aex, -aey  # the line's acceleration is zero
         # suspension
-        U1, U2, dU1, dU2 = self.road(P, ids, x, v)
+        (U1, U2), (dU1, dU2), ddU = self.road(P, ids, x, v)
         if self.small_angle:
             s1, ds1, s2, ds2 = P.xb1 * psi, P.xb1 * dpsi, P.xb2 * psi, P.xb2 * dpsi
         else:
@@ -395,8 +402,19 @@ class BatchServo:
         P_a = tau1 * thd1 + tau2 * thd2
         ds = np.column_stack([dy, dpsi, ydd, psidd, P_ext, P_f, P_a])
         bad |= ~np.isfinite(ds).all(axis=1)
+        # the loads' rates dN_i/dt = k_i (dU_i - dYa_i) + c_i (ddU_i - ddYa_i), Ya_i the axle
+        # point's heave
+        if self.small_angle:
+            dd1, dd2 = P.xb1 * psidd, P.xb2 * psidd
+        else:
+            rot = cp * psidd - sp * dpsi * dpsi
+            dd1, dd2 = P.xb1 * rot, P.xb2 * rot
+        watched = np.column_stack([
+            P.pre1 + F1, P.pre2 + F2,
+            P.k1 * (dU1 - dy - ds1) + P.c1 * (ddU[0] - ydd - dd1),
+            P.k2 * (dU2 - dy - ds2) + P.c2 * (ddU[1] - ydd - dd2)])
         if not full:
-            return ds, bad, None
+            return ds, bad, {"watched": watched}
         qdd = np.empty((5, m))
         qdd[0], qdd[1], qdd[2], qdd[3], qdd[4] = 0.0, ydd, psidd, th1dd, th2dd
         if not self.interaction:  # what the actuators and the traction would need
@@ -423,5 +441,5 @@ class BatchServo:
                  "det": detS if detS is not None else np.full(m, np.nan),
                  "ee": np.column_stack(ee),
                  "wrench": np.column_stack([cp * Fx + sp * Fy, -sp * Fx + cp * Fy, tau1]),
-                 "energy": energy, "heights": np.column_stack([U1, U2])}
+                 "energy": energy, "heights": np.column_stack([U1, U2]), "watched": watched}
         return ds, bad, extra

@@ -1,0 +1,189 @@
+"""The integration driver's events (pinmm.integrate): found on the integrator's own steps, so
+that neither the output interval dt nor the integrator changes what happens.
+
+* The driver on a problem with an analytic answer: an event function that dips below zero for
+  2 ms inside one LSODA step of about 1 s is found, at its analytic time.
+* The edges of the model at two values of dt and with two integrators (the cases of the
+  integration-core issue): lift-offs and touchdowns of Example 1 on a rough road (v = 0.7 m/s,
+  U0 = 0.07 m), the same under a controller, flights of a few milliseconds (v = 1 m/s,
+  U0 = 0.042213 m), a wheel airborne at t = 0, the impasse of Example 2, torque-limit switches
+  with lift-offs. The event lists agree to 1e-6 s between dt = 0.01 and 0.002 s and between
+  LSODA and DOP853. The independent reference (tests/reference_contact.py, max step 2e-4 s) is
+  compared in the slow tests of tests/test_reference_contact.py.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import pinmm
+from pinmm.integrate import integrate
+from pinmm.studies import batch
+from pinmm.system.events import Event, EventFunction, Mode
+
+ROUGH = dict(v=0.7, v_f=0.7, U0=0.07)
+FLIGHTS = dict(v=1.0, v_f=1.0, U0=0.042213)
+SETTINGS = [(0.01, "LSODA"), (0.002, "DOP853")]
+
+
+class _Dip:
+    """s' = 1 from s = 0 (so s = t) with the event g = (s - 0.5)^2 - (1e-3)^2: below zero
+    exactly on (0.499, 0.501) s, inside one step of the integrator."""
+
+    n_base = 1
+    faults = ()
+    contact = pinmm.system.contact.BilateralContact(pinmm.MobileManipulator().forces.suspension)
+
+    def __init__(self):
+        self.calls = []
+
+    def rhs(self, t, s, mode):
+        self.calls.append(t)
+        return np.ones(1)
+
+    def start(self, s0):
+        return Mode(), s0, []
+
+    def events(self, mode):
+        def g(t, s):
+            value = (np.asarray(s)[0] - 0.5) ** 2 - 1e-6  # a float, or (m,) on arrays
+            return np.reshape(value, (1, -1)) if np.ndim(value) else np.array([value])
+        return [EventFunction((Event("touchdown", 0, "stop"),), g, g)]
+
+    def stop_event(self, mode, event, t, s):
+        return "dip", "", t, None
+
+
+@pytest.mark.parametrize("integrator", ["LSODA", "DOP853"])
+def test_a_dip_inside_one_step_is_found_at_its_analytic_time(integrator):
+    prob = _Dip()
+    traj = integrate(prob, np.zeros(1), np.array([0.0, 1.0]), integrator, 1e-9, 1e-12)
+    calls = np.array(prob.calls)
+    # the right-hand-side evaluations nearest to the dip are more than 20 dip widths apart:
+    # it lies inside one step, unseen by the integrator (LSODA evaluates at the step ends;
+    # DOP853's stages fall inside its steps)
+    below, above = np.max(calls[calls < 0.499]), np.min(calls[calls > 0.501])
+    assert above - below > (0.04 if integrator == "LSODA" else 0.02)
+    assert traj.status == "dip"
+    assert abs(traj.stop_time - 0.499) < 1e-9
+
+
+def _events(**kw):
+    r = pinmm.simulate(pinmm.example_task(1), progress=False, **kw)
+    return r, np.array([e[0] for e in r.contact_events]), [e[1:] for e in r.contact_events]
+
+
+def _agree(runs):
+    """Every run finished with the same events (wheel, kind) at times within 1e-6 s."""
+    (r0, t0, k0), rest = runs[0], runs[1:]
+    for r, t, k in rest:
+        assert r.status == r0.status
+        assert k == k0
+        assert t.size == 0 or np.max(np.abs(t - t0)) < 1e-6
+        np.testing.assert_allclose(r.airborne_time, r0.airborne_time, atol=1e-6)
+
+
+def test_rough_road_events_do_not_depend_on_dt_or_the_integrator():
+    runs = [_events(params=pinmm.Params(**ROUGH), t_end=8.0, dt=dt, integrator=name)
+            for dt, name in SETTINGS]
+    _agree(runs)
+    r, t, kinds = runs[0]
+    assert r.status == "finished"
+    # the rear wheel starts airborne (an initial event), then 19 flights of the rear wheel
+    assert kinds[0] == ("rear", "lift-off") and t[0] == 0.0 and r.lift_off == 0.0
+    assert len(kinds) == 39 and sum(k[1] == "lift-off" for k in kinds) == 20
+    assert all(a[1] != b[1] for a, b in zip(kinds, kinds[1:]))  # lift-off, touchdown, ...
+    # the loads are never negative, airborne exactly 0, and a wheel on the road carries > 0
+    assert np.all(r.wheel_loads >= 0.0)
+    assert np.all(r.wheel_loads[~r.in_contact] == 0.0)
+
+
+def test_the_same_dt_gives_the_same_events_to_the_last_bit():
+    """The output grid never stops the integrator: dt changes what is written only."""
+    a = _events(params=pinmm.Params(**ROUGH), t_end=3.0, dt=0.01)[1]
+    b = _events(params=pinmm.Params(**ROUGH), t_end=3.0, dt=0.0005)[1]
+    np.testing.assert_array_equal(a, b)
+
+
+def test_flights_of_a_few_milliseconds_are_all_found():
+    runs = [_events(params=pinmm.Params(**FLIGHTS), t_end=13.0, dt=dt, integrator=name)
+            for dt, name in SETTINGS]
+    _agree(runs)
+    r, t, kinds = runs[0]
+    assert r.status == "finished" and len(kinds) == 80
+    lifts = t[[k[1] == "lift-off" for k in kinds]]
+    lands = t[[k[1] == "touchdown" for k in kinds]]
+    flights = lands - lifts
+    assert flights.size == 40 and np.all(flights > 0.0)
+    assert np.min(flights) < 0.008  # shorter than the integrator's steps (about 9 ms here)
+    assert abs(r.airborne_time[0] - np.sum(flights)) < 1e-12
+
+
+def test_a_wheel_airborne_at_the_start_is_the_first_event():
+    for dt, name in SETTINGS:
+        r, t, kinds = _events(params=pinmm.Params(v=0.5, v_f=0.5, U0=0.12), t_end=1.0, dt=dt,
+                              integrator=name)
+        assert r.status == "finished"
+        assert (t[0], kinds[0]) == (0.0, ("rear", "lift-off")) and r.lift_off == 0.0
+        assert not r.in_contact[0, 0] and r.wheel_loads[0, 0] == 0.0
+        assert len(kinds) == 5 and sum(k[1] == "lift-off" for k in kinds) == 3
+
+
+@pytest.mark.parametrize("contact", ["unilateral", "bilateral"])
+def test_events_under_a_controller(contact):
+    runs = [_events(params=pinmm.Params(**ROUGH), t_end=3.0, dt=dt, integrator=name,
+                    contact=contact, controller=pinmm.control.PDGravity(400.0, 40.0))
+            for dt, name in SETTINGS]
+    _agree(runs)
+    r, t, kinds = runs[0]
+    if contact == "unilateral":
+        assert r.status == "finished" and kinds[0] == ("rear", "lift-off") and len(kinds) > 5
+    else:
+        assert r.status == "contact_violated" and not kinds
+
+
+def test_torque_limit_switches_with_lift_offs_at_two_dt_and_two_integrators():
+    out = []
+    for dt, name in SETTINGS:
+        r = pinmm.simulate(pinmm.example_task(1), pinmm.Params(**ROUGH), t_end=2.0, dt=dt,
+                           integrator=name, progress=False, torque_limits=(9.0, 8.0),
+                           locate_switches=True,
+                           controller=pinmm.control.PDGravity(400.0, 40.0))
+        assert r.status == "finished" and r.contact_events and r.switches
+        out.append(r)
+    a, b = out
+    assert [s[1:] for s in a.switches] == [s[1:] for s in b.switches]
+    assert max(abs(x[0] - y[0]) for x, y in zip(a.switches, b.switches)) < 1e-6
+    assert [e[1:] for e in a.contact_events] == [e[1:] for e in b.contact_events]
+    # every flip of the sampled saturation flags lies in a sample interval with a located
+    # switch of that joint
+    for j in (0, 1):
+        times = [sw[0] for sw in a.switches if sw[1] == j + 1]
+        for i in np.nonzero(np.diff(a.saturated[:, j]))[0]:
+            assert any(a.t[i] <= ts <= a.t[i + 1] for ts in times)
+
+
+def test_the_impasse_at_two_dt_and_two_integrators():
+    stops = []
+    for dt, name in SETTINGS:
+        r = pinmm.simulate(pinmm.example_task(2), t_end=14.0, dt=dt, integrator=name,
+                           progress=False)
+        assert r.status == "impasse"
+        assert abs(r.servo_margin[-1] - r.impasse_tol) < 0.05 and r.t[-1] <= r.stop_time
+        stops.append(r.stop_time)
+    assert abs(stops[0] - stops[1]) < 1e-6 and abs(stops[0] - 10.9085) < 1e-4
+
+
+def test_the_batch_keeps_brief_flights():
+    """From a state of the steady response on the flights' road, 6 s: the batch hands the run
+    to the single path (every flight kept), which finds one flight per road period."""
+    p = pinmm.Params(**FLIGHTS)
+    lead = pinmm.simulate(pinmm.example_task(1), p, t_end=6.9, progress=False)
+    y0 = np.array([lead.y[-1], lead.psi[-1], lead.qd[-1, 1], lead.qd[-1, 2]])
+    job = dict(task=pinmm.example_task(1), params=p, t_end=6.0, y0=y0)
+    single = pinmm.simulate(progress=False, **job)
+    res = batch.run_batch([job])[0]
+    lifts = [e for e in single.contact_events if e[2] == "lift-off"]
+    assert len(lifts) == 20  # 6 s / (wavelength 0.3 m / 1 m/s)
+    assert res.contact_events == single.contact_events
