@@ -222,24 +222,24 @@ class ServoProblem(Formulation):
         q = np.array([x, y, psi, th1, th2])
         (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
             pin.computeFrameJacobian(m, d, q, self._fee, _LWA)[:2].tolist()
-        # arm rates from J qd = v_des
         det = J03 * J14 - J04 * J13
-        r0 = vX - (J00 * v + J01 * dy + J02 * dpsi)
-        r1 = vY - (J10 * v + J11 * dy + J12 * dpsi)
         g00, g01, g10, g11 = J14 / det, -J04 / det, -J13 / det, J03 / det  # G = J_arm^-1
-        thd1 = g00 * r0 + g01 * r1
-        thd2 = g10 * r0 + g11 * r1
-        qd = np.array([v, dy, dpsi, thd1, thd2])
         if self.interaction:  # the Schur complement needs q only
             Mu, bs, T03, T04, T13, T14, H00, H01, H10, H11, S00, S01, S10, S11 = self._schur(
                 q, sp, g00, g01, g10, g11, J01, J02, J11, J12)
             detS = S00 * S11 - S01 * S10
             self.last_det = detS
-            rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
             if full == "margin":  # :meth:`margin` needs no more
                 return detS
+            rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
             if not rcond > SINGULAR_RCOND:
                 raise Singular(t, rcond, y, psi, detS / self.det0)
+        # arm rates from J qd = v_des
+        r0 = vX - (J00 * v + J01 * dy + J02 * dpsi)
+        r1 = vY - (J10 * v + J11 * dy + J12 * dpsi)
+        thd1 = g00 * r0 + g01 * r1
+        thd2 = g10 * r0 + g11 * r1
+        qd = np.array([v, dy, dpsi, thd1, thd2])
         # dJ/dt qd: classical acceleration of the end effector with qdd = 0
         pin.forwardKinematics(m, d, q, qd, self._zero5)
         aee = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear

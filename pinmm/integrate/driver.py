@@ -24,6 +24,7 @@ handled; otherwise the run stops with the formulation's reason.
 
 from __future__ import annotations
 
+import math
 import warnings
 from dataclasses import dataclass, field
 
@@ -84,6 +85,7 @@ class _Samples:
 
     def __init__(self, prob, grid: np.ndarray, progress):
         self.prob, self.grid, self.progress = prob, grid, progress
+        self._times = grid.tolist()
         self.t: list = []
         self.S: list = []
         self.modes: list = []
@@ -104,6 +106,8 @@ class _Samples:
     def upto(self, k: int, t_cut: float, dense, mode) -> int:
         """Write the grid samples from index k to the last one <= t_cut [s]; the next index."""
         grid = self.grid
+        if k >= grid.size or self._times[k] > t_cut * (1 + 4 * _EPS) + 1e-300:
+            return k  # no sample in this step
         j = int(np.searchsorted(grid, t_cut * (1 + 4 * _EPS) + 1e-300, side="right"))
         if j > k:
             ts = grid[k:j]
@@ -176,23 +180,56 @@ def _dip(gv, ts, i: int, g_lo: float):
     return None
 
 
-def hermite_min(g0, g1, d0, d1, h):
+class FLOATS:
+    """The ``xp`` namespace of :func:`hermite_min` on floats (the driver's few functions)."""
+
+    sqrt, copysign = math.sqrt, math.copysign
+    minimum, maximum = min, max
+
+    @staticmethod
+    def ratio(a, b):
+        """a / b, 0 where b = 0."""
+        return a / b if b != 0.0 else 0.0
+
+    @staticmethod
+    def unit(u):
+        """u clipped to [0, 1]."""
+        return min(1.0, max(0.0, u))
+
+
+class ARRAYS:
+    """The ``xp`` namespace of :func:`hermite_min` on numpy arrays (the batch's runs)."""
+
+    sqrt, copysign, minimum, maximum = np.sqrt, np.copysign, np.minimum, np.maximum
+
+    @staticmethod
+    def ratio(a, b):
+        """a / b, 0 where b = 0."""
+        return np.divide(a, b, out=np.zeros(np.broadcast(a, b).shape), where=b != 0.0)
+
+    @staticmethod
+    def unit(u):
+        """u clipped to [0, 1]."""
+        return np.clip(u, 0.0, 1.0)
+
+
+def hermite_min(g0, g1, d0, d1, h, xp=ARRAYS):
     """The minimum over a step of length h [s] of the cubic with the values g0, g1 and the
     slopes d0, d1 [1/s] at its ends: the step's Hermite estimate of an event function's lowest
-    value (numpy arrays of one shape, elementwise; the driver's dip test and the batch's)."""
-    g0, g1, d0, d1 = (np.asarray(a, dtype=float) for a in (g0, g1, d0, d1))
-    # p(u) = g0 + b1 u + b2 u^2 + b3 u^3 on u in [0, 1]
-    b1, b2, b3 = h * d0, 3.0 * (g1 - g0) - h * (2.0 * d0 + d1), 2.0 * (g0 - g1) + h * (d0 + d1)
-    best = np.minimum(g0, g1)
-    # p'(u) = b1 + 2 b2 u + 3 b3 u^2 = 0: a quadratic, or a line where b3 = 0
+    value (floats with ``xp=FLOATS``, or numpy arrays of one shape, elementwise).
+
+    The cubic p(u) = g0 + b1 u + b2 u^2 + b3 u^3 on u in [0, 1] takes its minimum at an end or
+    at a root of p'(u) = b1 + 2 b2 u + 3 b3 u^2 (both roots by the stable quadratic formula;
+    with no real root p is monotone and the points evaluated instead lie inside [0, 1])."""
+    b1 = h * d0
+    b2 = 3.0 * (g1 - g0) - h * (2.0 * d0 + d1)
+    b3 = 2.0 * (g0 - g1) + h * (d0 + d1)
     A, B, C = 3.0 * b3, 2.0 * b2, b1
-    with np.errstate(divide="ignore", invalid="ignore"):
-        r = np.sqrt(np.maximum(B * B - 4.0 * A * C, 0.0))
-        real = B * B - 4.0 * A * C >= 0.0
-        quad = np.abs(A) > 1e-300
-        for u in ((-B - r) / (2.0 * A), (-B + r) / (2.0 * A), -C / B):
-            ok = (0.0 < u) & (u < 1.0) & np.where(quad, real, np.isfinite(u))
-            best = np.where(ok, np.minimum(best, g0 + u * (b1 + u * (b2 + u * b3))), best)
+    q = -0.5 * (B + xp.copysign(xp.sqrt(xp.maximum(B * B - 4.0 * A * C, 0.0)), B))
+    best = xp.minimum(g0, g1)
+    for u in (xp.ratio(q, A), xp.ratio(C, q)):
+        u = xp.unit(u)
+        best = xp.minimum(best, g0 + u * (b1 + u * (b2 + u * b3)))
     return best
 
 
@@ -202,8 +239,11 @@ def _needs_scan(a, b, da, db, h: float) -> bool:
     of the lower end value; always when the slopes at the start are unknown (da None)."""
     if da is None:
         return True
-    low = hermite_min(a, b, da, db, h) < 0.5 * np.minimum(a, b)
-    return bool(np.any((a > 0.0) & (b > 0.0) & low))
+    for g0, g1, d0, d1 in zip(a.tolist(), b.tolist(), da.tolist(), db.tolist()):
+        if g0 > 0.0 and g1 > 0.0 and \
+                hermite_min(g0, g1, d0, d1, h, FLOATS) < 0.5 * min(g0, g1):
+            return True
+    return False
 
 
 def _first_event(groups, g0, d0, t0: float, t1: float, y1, dense):
