@@ -405,7 +405,8 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
         for ti, si, mi in zip(t.tolist(), S.tolist(), modes.tolist()):
             mode = Mode(tuple(mi))
             if mi[0] or mi[1]:
-                si = si[:7] + [si[7 + i] for i in contact.state_wheels(mi)]
+                n = prob.n_base
+                si = si[:n] + [si[n + i] for i in contact.state_wheels(mi)]
             try:
                 rows.append(evaluate(ti, si, True, True, mode)[1])
             except (ReachError, Singular) as exc:  # an interpolated sample past the edge

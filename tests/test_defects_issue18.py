@@ -208,3 +208,72 @@ def test_computed_torque_error_modes_are_the_joints():
     for k in joints:
         assert m.energy_shares[k][:2] == pytest.approx([0.0, 0.0], abs=1e-9)
         assert m.dominant[k] in ("theta1", "theta2")
+
+
+# ------------------------------------------------------------- 2, 9, 10, 11: the fast paths
+class _Three(pinmm.system.forces.ForceElement):
+    """A user element that returns three numbers instead of five."""
+
+    def generalized_force(self, t, q, qd):
+        return np.zeros(3)
+
+
+class _Raises(pinmm.system.forces.ForceElement):
+    """A user element that fails after 0.5 s."""
+
+    def generalized_force(self, t, q, qd):
+        return np.zeros(5) if t < 0.5 else np.zeros(5) / 0.0 * (1 // 0)
+
+
+@pytest.mark.parametrize("controller", [None, PDGravity(400.0, 40.0)])
+@pytest.mark.parametrize("element, what", [(_Three(), r"5 numbers"),
+                                           (_Raises(), r"failed at t = .*ZeroDivisionError|"
+                                                       r"failed at t = .*division")])
+def test_a_user_element_that_fails_is_named_in_an_input_error(element, what, controller):
+    with pytest.raises(InputError, match="force element|generalized_force of") as info:
+        pinmm.simulate(pinmm.example_task(1), t_end=1.0, forces=[element],
+                       controller=controller, progress=False)
+    assert type(element).__name__ in str(info.value)
+    assert re.search(what, str(info.value))
+
+
+def test_the_assembly_reads_the_state_layout_of_the_formulation():
+    """A wheel airborne with damping adds its height to the servo state after the n_base = 7
+    entries: the sampled heights are the state's (the road's while in contact)."""
+    r = pinmm.simulate(pinmm.example_task(1), pinmm.Params(v=0.5, v_f=0.5, U0=0.12),
+                       t_end=0.1, progress=False)
+    air = ~r.in_contact[:, 0]
+    assert air.any() and (~air).any()
+    road = pinmm.HarmonicRoad(0.12, 0.3)
+    U = road.height(r.q[:, 0] - P.b)
+    np.testing.assert_array_equal(r.wheel_heights[~air, 0], U[~air])
+    assert np.all(r.wheel_heights[air, 0] >= U[air])  # above the road while airborne
+
+
+def test_one_default_contact_model():
+    import inspect
+    from pinmm.formulations.forward import ForwardProblem, start_run
+    from pinmm.formulations.servo import ServoProblem
+    from pinmm.simulate import run_forward
+    from pinmm.studies.batch import run_batch  # noqa: F401 (its jobs default to unilateral)
+    for f in (ServoProblem.__init__, ForwardProblem.__init__, start_run, run_forward):
+        assert inspect.signature(f).parameters["contact"].default == "unilateral", f
+    assert pinmm.simulate(pinmm.example_task(1), t_end=0.1, progress=False).contact == \
+        "unilateral"
+
+
+class _Count:
+    def __init__(self):
+        self.n = 0
+
+    def update(self, n):
+        self.n += n
+
+
+@pytest.mark.parametrize("contact", ["unilateral", "bilateral"])
+def test_the_forward_path_reports_progress_with_either_contact(contact):
+    from pinmm.simulate import run_forward
+    bar = _Count()
+    run = run_forward(pinmm.MobileManipulator(), pinmm.example_task(1), PDGravity(400.0, 40.0),
+                      t_grid=np.linspace(0.0, 1.0, 101), contact=contact, progress=bar)
+    assert run.status == "finished" and bar.n == 100  # every sample after t = 0

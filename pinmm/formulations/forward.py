@@ -61,6 +61,7 @@ from ..control import (ControlState, check_controller, check_torque_limits,
 from ..errors import InputError, ReachError
 from ..kinematics import inverse_kinematics
 from ..system.events import Event, EventFunction, Mode
+from ..system.forces import call_force
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 from .base import IN_CONTACT, Formulation
@@ -294,7 +295,7 @@ class ForwardProblem(Formulation):
                        + (0.0, Fv, Mv * cp, 0.0, 0.0, 1.0, 0.0, bs, 0.0, 0.0))
         q, qd, Q = buf[0:5], buf[5:10], buf[26:31]
         for el in self._gf:  # the user's general elements
-            Qg = el.generalized_force(t, q, qd)
+            Qg = call_force(el, t, q, qd)
             Q += Qg
             P_ext += float(np.dot(Qg, qd))
         base_acc = None if self.interaction else np.array(vehicle_alone_accelerations(p, Q))

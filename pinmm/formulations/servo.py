@@ -37,6 +37,7 @@ import pinocchio as pin
 from ..errors import InputError, SimulationError
 from ..kinematics import inverse_kinematics
 from ..system.events import Event, EventFunction, Mode
+from ..system.forces import call_force
 from ..system.model import MobileManipulator
 from .base import IN_CONTACT, Formulation
 from .vehicle import vehicle_alone_accelerations
@@ -255,7 +256,7 @@ class ServoProblem(Formulation):
         if self._gf:
             Qg = np.zeros(5)
             for el in self._gf:
-                Qg += el.generalized_force(t, q, qd)
+                Qg += call_force(el, t, q, qd)
             P_ext += float(Qg @ qd)
         if self.interaction:
             # b = h - Q: RNEA minus the generalized forces of the elements

@@ -41,7 +41,7 @@ from ..road import HarmonicRoad, check_road, road_from_dict
 
 __all__ = ["ForceElement", "VehiclePointForce", "SpringDamper", "WeightCompensation",
            "Traction", "ForceSet", "numerical_jacobians", "check_force_element",
-           "force_from_dict", "DEFLECTIONS"]
+           "force_from_dict", "call_force", "DEFLECTIONS"]
 
 #: The spring deflection options: "small_angle" (y + x_body psi, the paper's) or "exact"
 #: (y + x_body sin psi, a potential force).
@@ -395,7 +395,10 @@ def check_force_element(element):
     return element
 
 
-def _call_force(element, t, q, qd) -> np.ndarray:
+def call_force(element, t, q, qd) -> np.ndarray:
+    """The generalized force (5,) [N, N, N m, N m, N m] of ``element`` at time t [s] and
+    state q (5,), qd (5,), checked: an element that fails or returns other than five numbers
+    raises an InputError naming it and the time."""
     try:
         Q = element.generalized_force(t, q, qd)
     except Exception as exc:  # noqa: BLE001 - a user's element failing is reported with its name
@@ -432,9 +435,9 @@ def numerical_jacobians(element, t: float, q, qd):
             zp[i] += h
             zm[i] -= h
             if which == 0:
-                Qp, Qm = _call_force(element, t, zp, qd), _call_force(element, t, zm, qd)
+                Qp, Qm = call_force(element, t, zp, qd), call_force(element, t, zm, qd)
             else:
-                Qp, Qm = _call_force(element, t, q, zp), _call_force(element, t, q, zm)
+                Qp, Qm = call_force(element, t, q, zp), call_force(element, t, q, zm)
             J[:, i] = (Qp - Qm) / (zp[i] - zm[i])
         out.append(J)
     return out[0], out[1]
@@ -508,7 +511,7 @@ class ForceSet:
         for e in self.elements:
             if e is self.weight and not include_weight:
                 continue
-            Q += _call_force(e, t, q, qd)
+            Q += call_force(e, t, q, qd)
         return Q
 
     def jacobians(self, t: float, q, qd, include_weight: bool = True):
