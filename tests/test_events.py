@@ -187,3 +187,18 @@ def test_the_batch_keeps_brief_flights():
     lifts = [e for e in single.contact_events if e[2] == "lift-off"]
     assert len(lifts) == 20  # 6 s / (wavelength 0.3 m / 1 m/s)
     assert res.contact_events == single.contact_events
+
+
+def test_the_summary_agrees_with_the_event_list(capsys):
+    """A run that starts airborne: the command line's summary says the wheel lifts off at
+    t = 0 s and counts the initial event with the others, as contact_events lists them."""
+    from pinmm.cli import main
+    args = ["simulate", "--set", "v=0.5", "--set", "v_f=0.5", "--set", "U0=0.12",
+            "--t-end", "1"]
+    assert main(args) == 0
+    out = capsys.readouterr().out
+    r = pinmm.simulate(pinmm.example_task(1), pinmm.Params(v=0.5, v_f=0.5, U0=0.12),
+                       t_end=1.0, progress=False)
+    assert r.contact_events[0][0] == 0.0 and r.contact_events[0][2] == "lift-off"
+    assert "a wheel lifts off at t = 0 s" in out
+    assert f"{len(r.contact_events)} contact events" in out
