@@ -91,15 +91,11 @@ class _Samples:
         self.modes: list = []
 
     def add(self, ts: np.ndarray, S: np.ndarray, mode, count: bool = True) -> None:
-        """Samples at the times ts (m,) [s] with states S (n, m) in ``mode``."""
-        n = self.prob.n_base
-        out = np.full((ts.size, n + 2), np.nan)
-        out[:, :n] = S[:n].T
-        for j, i in enumerate(self.prob.contact.state_wheels(mode.airborne)):
-            out[:, n + i] = S[n + j]
-        self.t.extend(ts.tolist())
-        self.S.append(out)
-        self.modes.extend([mode.airborne] * ts.size)
+        """Samples at the times ts (m,) [s] with states S (n, m) in ``mode`` (kept as they
+        come; :meth:`trajectory` lays them out)."""
+        self.t.append(ts)
+        self.S.append(S)
+        self.modes.append(mode.airborne)
         if count and self.progress is not None:
             self.progress.update(ts.size)
 
@@ -111,16 +107,28 @@ class _Samples:
         j = int(np.searchsorted(grid, t_cut * (1 + 4 * _EPS) + 1e-300, side="right"))
         if j > k:
             ts = grid[k:j]
-            self.add(ts, np.atleast_2d(dense(np.minimum(ts, t_cut))).reshape(-1, ts.size), mode)
+            self.add(ts, np.asarray(dense(np.minimum(ts, t_cut))).reshape(-1, ts.size), mode)
         return max(j, k)
 
     def trajectory(self, status, message, stop_time=None, margin=None, events=(),
                    switches=(), steps=0) -> Trajectory:
+        """The :class:`Trajectory` of the samples (the airborne wheels' heights in their
+        columns), ended with ``status``, ``message``, ``stop_time`` [s], ``margin``, the
+        ``events``, ``switches`` and the number of accepted ``steps``."""
         n = self.prob.n_base
-        S = np.concatenate(self.S) if self.S else np.zeros((0, n + 2))
-        return Trajectory(np.array(self.t), S, np.array(self.modes, dtype=bool).reshape(-1, 2),
-                          status, message, stop_time, margin, list(events), list(switches),
-                          steps)
+        t = np.concatenate(self.t) if self.t else np.zeros(0)
+        S = np.full((t.size, n + 2), np.nan)
+        modes = np.zeros((t.size, 2), dtype=bool)
+        i = 0
+        for ts, X, air in zip(self.t, self.S, self.modes):
+            m = ts.size
+            S[i:i + m, :n] = X[:n].T
+            for j, w in enumerate(self.prob.contact.state_wheels(air)):
+                S[i:i + m, n + w] = X[n + j]
+            modes[i:i + m] = air
+            i += m
+        return Trajectory(t, S, modes, status, message, stop_time, margin, list(events),
+                          list(switches), steps)
 
 
 def _root(g, lo: float, hi: float, glo: float, ghi: float) -> float:
@@ -262,12 +270,15 @@ def _first_event(groups, g0, d0, t0: float, t1: float, y1, dense):
         g1.append(b)
         if gr.values is None:
             d1.append(None)
+            if not any(x > 0.0 and y <= 0.0 for x, y in zip(a.tolist(), b.tolist())):
+                continue  # checked at the step's ends only: no crossing
             ts, G = np.array([t0, t1]), np.column_stack([a, b])
         else:
             delta = _SLOPE_STEP * h
             db = (b - np.asarray(gr.value(t1 - delta, dense(t1 - delta)), dtype=float)) / delta
             d1.append(db)
-            if not (np.any((a > 0.0) & (b <= 0.0)) or _needs_scan(a, b, da, db, h)):
+            if not (any(x > 0.0 and y <= 0.0 for x, y in zip(a.tolist(), b.tolist()))
+                    or _needs_scan(a, b, da, db, h)):
                 continue
             tin = t0 + h * _NODES
             V = np.asarray(gr.values(tin, np.array(dense(tin), dtype=float).reshape(-1, tin.size)),
