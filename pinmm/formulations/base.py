@@ -16,7 +16,10 @@ The driver's protocol:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pinocchio as pin
 
 from ..errors import InputError, ReachError, SingularityError
 from ..kinematics import target_reach
@@ -83,6 +86,7 @@ class Formulation:
         self.forces = forces
         self._weight = forces.weight.weight
         self._b = forces.traction.b
+        self._traction = forces.traction
         self._gf = forces.general_forces()
         self.contact = make_contact(forces.suspension, contact)
         self.index = VehicleIndex(*self._vehicle_slots, self.n_base, p.v)
@@ -103,6 +107,39 @@ class Formulation:
         """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact))
         at time t [s] and state s in ``mode``."""
         return self.contact.state(mode.airborne, t, s, self.index)
+
+    # -- kernels shared by the formulations (floats) ------------------------------------
+    @staticmethod
+    def arm_inverse(J03: float, J04: float, J13: float, J14: float) -> tuple:
+        """G = J_arm^-1 as (g00, g01, g10, g11) [1/m] from the arm columns J03, J04 (row X)
+        and J13, J14 (row Y) [m/rad] of the end-effector Jacobian in {S}."""
+        det = J03 * J14 - J04 * J13
+        return J14 / det, -J04 / det, -J13 / det, J03 / det
+
+    @staticmethod
+    def arm_rates(g, J0, J1, v: float, dy: float, dpsi: float, vX: float, vY: float) -> tuple:
+        """(dtheta1, dtheta2) [rad/s] from J qd = v_des: G (v_des - J_b qd_b), with
+        g = (g00, g01, g10, g11) from :meth:`arm_inverse`, J0, J1 the Jacobian's rows X, Y
+        (5 each), the vehicle rates v, dy [m/s], dpsi [rad/s] and the target's velocity
+        vX, vY [m/s] in {S}."""
+        r0 = vX - (J0[0] * v + J0[1] * dy + J0[2] * dpsi)
+        r1 = vY - (J1[0] * v + J1[1] * dy + J1[2] * dpsi)
+        return g[0] * r0 + g[1] * r1, g[2] * r0 + g[3] * r1
+
+    def energy(self, q, qd) -> float:
+        """Kinetic + link-gravity potential energy [J] at q (5,), qd (5,) (the vehicle's
+        weight excluded: it is carried by the spring preload)."""
+        m, d = self._m, self._d
+        return (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
+                - self._weight * float(q[1]))
+
+    def base_wrench(self, theta1: float) -> tuple:
+        """(fx [N], fy [N], n [N m]): the force and moment of the base on link 1 at {0},
+        in {0}, from the last RNEA's joint-1 force (in the link-1 frame, rotated theta1 [rad]
+        from {0})."""
+        f0, f1, _, _, _, n2 = self._d.f[self._j1].vector.tolist()
+        c1, s1 = math.cos(theta1), math.sin(theta1)
+        return c1 * f0 - s1 * f1, s1 * f0 + c1 * f1, n2
 
     # -- the driver's protocol ----------------------------------------------------------
     def rhs(self, t: float, s, mode: Mode = IN_CONTACT):

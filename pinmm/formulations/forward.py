@@ -188,12 +188,8 @@ class ForwardProblem(Formulation):
         qdes = np.array([x, y, psi, th1, th2])
         (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
             pin.computeFrameJacobian(m, d, qdes, self._fee, _LWA)[:2].tolist()
-        det = J03 * J14 - J04 * J13
-        g00, g01, g10, g11 = J14 / det, -J04 / det, -J13 / det, J03 / det  # J_arm^-1
-        r0 = vX - (J00 * v + J01 * dy + J02 * dpsi)
-        r1 = vY - (J10 * v + J11 * dy + J12 * dpsi)
-        thd1 = g00 * r0 + g01 * r1
-        thd2 = g10 * r0 + g11 * r1
+        g00, g01, g10, g11 = G = self.arm_inverse(J03, J04, J13, J14)
+        thd1, thd2 = self.arm_rates(G, (J00, J01, J02), (J10, J11, J12), v, dy, dpsi, vX, vY)
         pin.forwardKinematics(m, d, qdes, np.array([v, dy, dpsi, thd1, thd2]), self._zero5)
         aee = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear
         e0_, e1_ = aX - aee[0], aY - aee[1]
@@ -313,7 +309,7 @@ class ForwardProblem(Formulation):
         m, d = self._m, self._d
         if self.interaction:
             a1, a2, a3, a4, f = self._coupled(q, qd, Q.tolist(), tau1, tau2, bs)
-            P_f = f * (v + bs * dpsi)
+            P_f = self._traction.power(psi, v, dpsi, f)
         else:
             ydd, psidd = float(base_acc[0]), float(base_acc[1])
             Mu = pin.crba(m, d, q)
@@ -332,15 +328,12 @@ class ForwardProblem(Formulation):
         gen0 = pin.rnea(m, d, q, qd, qdd)[0]
         if not self.interaction:  # what the x row would need
             f = float(gen0) - float(Q[0])
-        fl0, fl1, _, _, _, _ = d.f[self._j1].vector.tolist()
-        cth, sth = math.cos(th1), math.sin(th1)
+        fx, fy, _ = self.base_wrench(th1)
         pin.forwardKinematics(m, d, q)  # the measured pose (the desired one may be in d)
         X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()
-        energy = (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
-                  - self._weight * y)
+        energy = self.energy(q, qd)
         row = (x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2, 0.0, a1, a2, a3, a4, tau1, tau2,
-               c1, c2, float(sat1), float(sat2), f, Fp[0], Fp[1], cth * fl0 - sth * fl1,
-               sth * fl0 + cth * fl1, X_ee, Y_ee, target[0], target[1]) + kin[0:4] + \
+               c1, c2, float(sat1), float(sat2), f, Fp[0], Fp[1], fx, fy, X_ee, Y_ee, target[0], target[1]) + kin[0:4] + \
             (energy, P_ext, P_f, P_a)
         heights = contact.heights(airborne, t, s, self.n_base, x, y, psi, v, dy, dpsi)
         row = row + (heights[0], heights[1], float(airborne[0]), float(airborne[1]))

@@ -223,8 +223,7 @@ class ServoProblem(Formulation):
         q = np.array([x, y, psi, th1, th2])
         (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
             pin.computeFrameJacobian(m, d, q, self._fee, _LWA)[:2].tolist()
-        det = J03 * J14 - J04 * J13
-        g00, g01, g10, g11 = J14 / det, -J04 / det, -J13 / det, J03 / det  # G = J_arm^-1
+        g00, g01, g10, g11 = G = self.arm_inverse(J03, J04, J13, J14)
         if self.interaction:  # the Schur complement needs q only
             Mu, bs, T03, T04, T13, T14, H00, H01, H10, H11, S00, S01, S10, S11 = self._schur(
                 q, sp, g00, g01, g10, g11, J01, J02, J11, J12)
@@ -236,10 +235,7 @@ class ServoProblem(Formulation):
             if not rcond > SINGULAR_RCOND:
                 raise Singular(t, rcond, y, psi, detS / self.det0)
         # arm rates from J qd = v_des
-        r0 = vX - (J00 * v + J01 * dy + J02 * dpsi)
-        r1 = vY - (J10 * v + J11 * dy + J12 * dpsi)
-        thd1 = g00 * r0 + g01 * r1
-        thd2 = g10 * r0 + g11 * r1
+        thd1, thd2 = self.arm_rates(G, (J00, J01, J02), (J10, J11, J12), v, dy, dpsi, vX, vY)
         qd = np.array([v, dy, dpsi, thd1, thd2])
         # dJ/dt qd: classical acceleration of the end effector with qdd = 0
         pin.forwardKinematics(m, d, q, qd, self._zero5)
@@ -289,7 +285,7 @@ class ServoProblem(Formulation):
             th2dd = g10 * c0_ + g11 * c1_
             f = tau1 = tau2 = 0.0  # the arm does not act back on the vehicle
         # powers [W]: external forces, traction, actuators
-        P_f = f * (v + self._b * sp * dpsi)
+        P_f = self._traction.power(psi, v, dpsi, f)
         P_a = tau1 * thd1 + tau2 * thd2
         ds = np.array([dy, dpsi, ydd, psidd, P_ext, P_f, P_a, *dZ])
         if not full:
@@ -306,18 +302,15 @@ class ServoProblem(Formulation):
                 f, tau1, tau2 = gen[0], gen[3], gen[4]
             else:
                 f, tau1, tau2 = gen[0] - Qg[0], gen[3] - Qg[3], gen[4] - Qg[4]
-            P_f = f * (v + self._b * sp * dpsi)
+            P_f = self._traction.power(psi, v, dpsi, f)
             P_a = tau1 * thd1 + tau2 * thd2
-        f0, f1, _, _, _, n2 = d.f[self._j1].vector.tolist()
-        c1, s1 = math.cos(th1), math.sin(th1)
+        fx, fy, n2 = self.base_wrench(th1)
         X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()
-        # kinetic and link-gravity potential energy (the vehicle's weight excluded)
-        energy = (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
-                  - self._weight * y)
+        energy = self.energy(q, qd)
         heights = contact.heights(airborne, t, s, self.n_base, x, y, psi, v, dy, dpsi)
         row = (x, y, psi, th1, th2, v, dy, dpsi, thd1, thd2, 0.0, ydd, psidd, th1dd, th2dd,
                tau1, tau2, f, F1, F2, P_ext, P_f, P_a, rcond,
-               c1 * f0 - s1 * f1, s1 * f0 + c1 * f1, n2, X_ee, Y_ee, energy, detS,
+               fx, fy, n2, X_ee, Y_ee, energy, detS,
                heights[0], heights[1], float(airborne[0]), float(airborne[1]))
         return (ds, row) if _row else (ds, ServoState.from_row(row))
 
