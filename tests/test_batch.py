@@ -18,7 +18,7 @@ from pinmm.studies import batch
 from pinmm.studies._batch_abm import adams_coefficients, integrate_abm, stable_step
 from pinmm.studies._batch_dop853 import integrate_batch, tableau
 from pinmm.studies._batch_servo import BatchServo, ChainGeometry
-from tests.conftest import random_params
+from conftest import random_params
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 #: The signals compared with the single path (relative to each signal's range).
