@@ -34,6 +34,7 @@ from ..formulations.servo import SINGULAR_RCOND
 from ..kinematics import (ARRAYS, SINGULARITY_TOL, arm_base, elbow_angles, reach_limits,
                           target_in_arm_frame)
 from ..road import HarmonicRoad, ISO8608Road
+from ..system.forces import spring_force
 from ..system.model import MobileManipulator
 
 __all__ = ["ChainGeometry", "BatchServo", "Unsupported", "road_kind"]
@@ -348,8 +349,8 @@ class BatchServo:
         else:
             s1, ds1 = P.xb1 * sp, P.xb1 * cp * dpsi
             s2, ds2 = P.xb2 * sp, P.xb2 * cp * dpsi
-        F1 = P.k1 * (U1 - y - s1) + P.c1 * (dU1 - dy - ds1)
-        F2 = P.k2 * (U2 - y - s2) + P.c2 * (dU2 - dy - ds2)
+        F1 = spring_force(P.k1, P.c1, U1, dU1, y, s1, dy, ds1)
+        F2 = spring_force(P.k2, P.c2, U2, dU2, y, s2, dy, ds2)
         bad |= ~((P.pre1 + F1 > 0.0) & (P.pre2 + F2 > 0.0))
         Mv = P.xb1 * F1 + P.xb2 * F2
         P_ext = F1 * (dy + P.xb1 * cp * dpsi) + F2 * (dy + P.xb2 * cp * dpsi)
@@ -402,8 +403,7 @@ class BatchServo:
         P_a = tau1 * thd1 + tau2 * thd2
         ds = np.column_stack([dy, dpsi, ydd, psidd, P_ext, P_f, P_a])
         bad |= ~np.isfinite(ds).all(axis=1)
-        # the loads' rates dN_i/dt = k_i (dU_i - dYa_i) + c_i (ddU_i - ddYa_i), Ya_i the axle
-        # point's heave
+        # the loads' rates dN_i/dt: the suspension law on the time derivatives
         if self.small_angle:
             dd1, dd2 = P.xb1 * psidd, P.xb2 * psidd
         else:
@@ -411,8 +411,8 @@ class BatchServo:
             dd1, dd2 = P.xb1 * rot, P.xb2 * rot
         watched = np.column_stack([
             P.pre1 + F1, P.pre2 + F2,
-            P.k1 * (dU1 - dy - ds1) + P.c1 * (ddU[0] - ydd - dd1),
-            P.k2 * (dU2 - dy - ds2) + P.c2 * (ddU[1] - ydd - dd2)])
+            spring_force(P.k1, P.c1, dU1, ddU[0], dy, ds1, ydd, dd1),
+            spring_force(P.k2, P.c2, dU2, ddU[1], dy, ds2, ydd, dd2)])
         if not full:
             return ds, bad, {"watched": watched}
         qdd = np.empty((5, m))

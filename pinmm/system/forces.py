@@ -41,7 +41,7 @@ from ..road import HarmonicRoad, check_road, road_from_dict
 
 __all__ = ["ForceElement", "VehiclePointForce", "SpringDamper", "WeightCompensation",
            "Traction", "ForceSet", "numerical_jacobians", "check_force_element",
-           "force_from_dict", "call_force", "DEFLECTIONS"]
+           "force_from_dict", "call_force", "spring_force", "DEFLECTIONS"]
 
 #: The spring deflection options: "small_angle" (y + x_body psi, the paper's) or "exact"
 #: (y + x_body sin psi, a potential force).
@@ -105,6 +105,14 @@ class VehiclePointForce(ForceElement):
         psi [rad], dy [m/s], dpsi [rad/s]: the vehicle's pitch, heave rate and pitch rate.
         """
         return dy + self.x_body * math.cos(psi) * dpsi
+
+
+def spring_force(k, c, U, dU, y, s, dy, ds):
+    """The suspension law F = k (U - y - s) + c (dU - dy - ds) [N]: stiffness k [N/m] and
+    damping c [N s/m] between the road height U [m] (rate dU [m/s]) and the body point at
+    heave y + s [m] (rate dy + ds [m/s]), floats or numpy arrays. With every argument replaced
+    by its time derivative it gives dF/dt [N/s] (the batch's lift-off watch)."""
+    return k * (U - y - s) + c * (dU - dy - ds)
 
 
 def _number(value, name: str, unit: str, rule: str = "finite") -> float:
@@ -199,7 +207,7 @@ class SpringDamper(VehiclePointForce):
         x, y, psi, dy, dpsi: then F is an array)."""
         U, dU = self.road_input(x, dx)
         s, ds = self.deflection_of(psi, dpsi)
-        return self.k * (U - y - s) + self.c * (dU - dy - ds)
+        return spring_force(self.k, self.c, U, dU, y, s, dy, ds)
 
     def load(self, t: float, q, qd) -> float:
         """Normal load [N] of the wheel under this spring: preload + F.
