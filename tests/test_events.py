@@ -69,6 +69,33 @@ def test_a_dip_inside_one_step_is_found_at_its_analytic_time(integrator):
     assert abs(traj.stop_time - 0.499) < 1e-9
 
 
+class _Chatter(_Dip):
+    """s = (t, t_last): an event 1e-13 s after each switch, for ever (the mode never settles)."""
+
+    n_base = 2
+
+    def rhs(self, t, s, mode):
+        return np.array([1.0, 0.0])
+
+    def events(self, mode):
+        def g(t, s):
+            s = np.asarray(s)
+            value = s[1] + 1e-13 - s[0]
+            return np.reshape(value, (1, -1)) if np.ndim(value) else np.array([value])
+        return [EventFunction((Event("lift-off", 0),), g, g)]
+
+    def switch(self, mode, event, t, s):
+        return mode, np.array([s[0], t])
+
+
+def test_chattering_switches_stop_the_run_with_a_message():
+    traj = integrate(_Chatter(), np.array([0.0, 0.3]), np.linspace(0.0, 1.0, 11), "DOP853")
+    assert traj.status == "integrator failed" and "chatter" in traj.message
+    # the first switch and 19 more within 1e-12 s are kept; the 20th in a row stops the run
+    assert 0.3 <= traj.stop_time < 0.3 + 1e-10 and len(traj.events) == 20
+    assert traj.t.size == 4 and traj.t[-1] == pytest.approx(0.3)  # the samples before it
+
+
 def _events(**kw):
     r = pinmm.simulate(pinmm.example_task(1), progress=False, **kw)
     return r, np.array([e[0] for e in r.contact_events]), [e[1:] for e in r.contact_events]

@@ -47,6 +47,11 @@ _EPS = np.finfo(float).eps
 #: The backward difference on a step's interpolant that gives an event function's slope at
 #: the step's end, as a fraction of the step.
 _SLOPE_STEP = 1e-3
+#: Switches in a row, each less than _STALL [s] (relative) after the last, that stop a run as
+#: chattering (the mode cannot settle).
+MAX_STALLED_EVENTS = 20
+_STALL = 1e-12
+_WHAT = {"lift-off": "wheel", "touchdown": "wheel", "saturated": "joint", "released": "joint"}
 #: Points of the fine scan about a possible dip.
 _FINE = 24
 #: Absolute tolerance [s] of an event's time.
@@ -382,7 +387,7 @@ def integrate(prob, s0, grid: np.ndarray, integrator: str = "LSODA", rtol: float
     run.add(np.array([0.0]), s[:, None], mode, count=False)
     switches: list = []
     stepper = INTEGRATORS[integrator]
-    t, k, retry, steps = 0.0, 1, False, 0
+    t, k, retry, steps, stalled = 0.0, 1, False, 0, 0
     status = message = stop_time = margin = None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -406,6 +411,13 @@ def integrate(prob, s0, grid: np.ndarray, integrator: str = "LSODA", rtol: float
             _, ev, te, se, k, _ = end
             if ev.action == "stop":
                 status, message, stop_time, margin = prob.stop_event(mode, ev, te, se)
+                break
+            stalled = stalled + 1 if te - t <= _STALL * max(1.0, abs(te)) else 0
+            if stalled >= MAX_STALLED_EVENTS:  # switches that make no progress: chattering
+                status, stop_time = "integrator failed", float(te)
+                message = (f"the events chatter at t = {te:.9g} s: {stalled} switches in a row "
+                           f"(the last a {ev.kind} of {_WHAT[ev.kind]} {ev.index}) less than "
+                           f"{_STALL:g} s apart; the mode cannot settle there")
                 break
             (switches if ev.kind in ("saturated", "released") else events).append(
                 (float(te), ev.index, ev.kind))
