@@ -18,8 +18,9 @@ samples come from the dense output, so ``dt`` changes what is written, never wha
 
 When a step fails, or the right-hand side raises (the arm out of reach, a controller fault, the
 coupled system singular), the interval from the last accepted step is integrated again with
-DOP853 at rtol 1e-10 with the same event checks: an event before the failure is located and
-handled; otherwise the run stops with the formulation's reason.
+DOP853 at rtol 1e-10 with the same event checks, over ten of the last accepted steps: an event
+before the failure is located and handled; a second failure stops the run with the
+formulation's reason; past that interval the user's integrator takes over again.
 """
 
 from __future__ import annotations
@@ -310,27 +311,29 @@ def _first_event(groups, g0, d0, t0: float, t1: float, y1, dense):
 
 
 def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, atol,
-             retry: bool):
-    """Integrate one mode from (t0, s0) sampling from grid index k. Returns
-    ("finished", steps), ("event", event, t, s, steps), ("stop", status, message, t, steps)
-    or ("retry", t, s, k, failure, steps)."""
+             retry: float | None):
+    """Integrate one mode from (t0, s0) sampling from grid index k, up to the end of the run
+    or, when ``retry`` is a time [s] (the re-integration after a failed step), up to it.
+    Returns ("finished", k, t, s, steps), ("event", event, t, s, k, steps),
+    ("stop", status, message, stop time, steps) or ("retry", t, s, k, horizon, steps)."""
     grid = run.grid
-    t_end = float(grid[-1])
+    t_end = float(grid[-1]) if retry is None else min(float(grid[-1]), retry)
     evs = prob.events(mode)
-    g0 = [np.asarray(gr.value(t0, s0), dtype=float) for gr in evs]
-    d0 = [None] * len(evs)
+    faults = (ReachError, SingularityError) + tuple(prob.faults)
+    steps = 0
 
     def fun(t, s):
         return prob.rhs(t, s, mode)
     atols = np.concatenate([atol, np.full(s0.size - atol.size, atol[0])])
     name = stepper.__name__
     t_prev, s_prev = t0, np.array(s0, dtype=float)
-    steps = 0
-    faults = (ReachError, SingularityError) + tuple(prob.faults)
     try:
+        g0 = [np.asarray(gr.value(t0, s0), dtype=float) for gr in evs]
         solver = stepper(fun, t0, s0, t_end, rtol=rtol, atol=atols)
     except faults as exc:  # the right-hand side fails at the segment's start
         return ("stop", *prob.stop_reason(exc, t0), steps)
+    d0 = [None] * len(evs)
+    h_last = 0.0
     while True:
         failure = None
         try:
@@ -340,8 +343,8 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
         except faults as exc:
             failure = exc
         if failure is not None:
-            if not retry:
-                return ("retry", t_prev, s_prev, k, failure, steps)
+            if retry is None:
+                return ("retry", t_prev, s_prev, k, _horizon(t_prev, h_last, grid), steps)
             if isinstance(failure, Exception):
                 return ("stop", *prob.stop_reason(failure, t_prev), steps)
             return ("stop", *prob.failure_reason(solver.t, solver.y, failure, name), steps)
@@ -351,8 +354,8 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
         try:
             hit, g1, d1 = _first_event(evs, g0, d0, t_prev, t1, solver.y, dense)
         except faults as exc:  # an event function off the workspace: the step went too far
-            if not retry:
-                return ("retry", t_prev, s_prev, k, exc, steps)
+            if retry is None:
+                return ("retry", t_prev, s_prev, k, _horizon(t_prev, h_last, grid), steps)
             return ("stop", *prob.stop_reason(exc, t_prev), steps)
         if hit is not None:
             ev, te = hit
@@ -360,9 +363,16 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
             return ("event", ev, te, np.asarray(dense(te), dtype=float), k, steps)
         k = run.upto(k, t1, dense, mode)
         g0, d0 = g1, d1
+        h_last = t1 - t_prev
         t_prev, s_prev = t1, solver.y.copy()
         if solver.status == "finished" or k >= grid.size:
-            return ("finished", steps)
+            return ("finished", k, t_prev, s_prev, steps)
+
+
+def _horizon(t: float, h_last: float, grid) -> float:
+    """The end [s] of the re-integration after a step failed from t [s]: ten of the last
+    accepted steps h_last [s] (one sampling interval where no step was accepted yet)."""
+    return t + 10.0 * (h_last if h_last > 0.0 else float(grid[1] - grid[0]))
 
 
 def integrate(prob, s0, grid: np.ndarray, integrator: str = "LSODA", rtol: float = 1e-9,
@@ -387,23 +397,24 @@ def integrate(prob, s0, grid: np.ndarray, integrator: str = "LSODA", rtol: float
     run.add(np.array([0.0]), s[:, None], mode, count=False)
     switches: list = []
     stepper = INTEGRATORS[integrator]
-    t, k, retry, steps, stalled = 0.0, 1, False, 0, 0
+    t, k, retry, steps, stalled = 0.0, 1, None, 0, 0
     status = message = stop_time = margin = None
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         while k < grid.size:
-            end = _segment(prob, run, DOP853 if retry else stepper, t, s, mode, k,
-                           _RETRY_RTOL if retry else rtol,
-                           np.minimum(atol, _RETRY_ATOL) if retry else atol, retry)
+            tight = retry is not None
+            end = _segment(prob, run, DOP853 if tight else stepper, t, s, mode, k,
+                           _RETRY_RTOL if tight else rtol,
+                           np.minimum(atol, _RETRY_ATOL) if tight else atol, retry)
             steps += end[-1]
             if end[0] == "finished":
-                if retry:  # past the failure without an event: back to the user's stepper
-                    retry = False
+                _, k, t, s, _ = end
+                if tight:  # past the failure without an event: back to the user's stepper
+                    retry = None
                     continue
                 break
             if end[0] == "retry":
-                _, t, s, k, _, _ = end
-                retry = True
+                _, t, s, k, retry, _ = end
                 continue
             if end[0] == "stop":
                 _, status, message, stop_time, _ = end
@@ -422,7 +433,7 @@ def integrate(prob, s0, grid: np.ndarray, integrator: str = "LSODA", rtol: float
             (switches if ev.kind in ("saturated", "released") else events).append(
                 (float(te), ev.index, ev.kind))
             mode, s = prob.switch(mode, ev, te, se)
-            t, retry = float(te), False
+            t, retry = float(te), None
     if status is None:
         status, message = "finished", ""
     traj = run.trajectory(status, message, stop_time, margin, events, switches, steps)
