@@ -341,7 +341,8 @@ def _simulate_forward(model, task, controller, params, t_end, dt, interaction, e
     finally:
         if bar is not None:
             bar.close()
-    events = [e for e in run.contact_events if not run.t.size or e[0] <= run.t[-1] + dt]
+    end = _run_end(run.t, run.stop_time)
+    events = [e for e in run.contact_events if e[0] <= end]
     fields = result_fields(run)
     status, message = fields.pop("status"), fields.pop("message")
     loads = fields["wheel_loads"]
@@ -353,7 +354,7 @@ def _simulate_forward(model, task, controller, params, t_end, dt, interaction, e
         impasse_tol=None, forces=tuple(model.forces.user),
         contact=contact, in_contact=run.in_contact, wheel_heights=run.wheel_heights,
         contact_events=[(float(te), _WHEEL[w], kind) for te, w, kind in events],
-        airborne_time=_airborne_time(events, float(run.t[-1]) if run.t.size else 0.0),
+        airborne_time=_airborne_time(events, end),
         controller=run.controller,
         controller_dict=run.controller_dict, torque_limits=run.torque_limits,
         tau_commanded=run.tau_commanded, saturated=run.saturated,
@@ -453,8 +454,9 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
                        + tau[i] @ qd[i, 3:] for i in range(N)])
         work = np.concatenate([[0.0], np.cumsum(0.5 * dt * (Pw[1:] + Pw[:-1]))])
     loads = np.column_stack(prob.contact.loads(modes.T, Fs.T)) if N else np.zeros((0, 2))
-    events = [e for e in events if not N or e[0] <= t[-1] + dt]
-    airborne_time = _airborne_time(events, float(t[-1]) if N else 0.0)
+    end = _run_end(t, stop_time)
+    events = [e for e in events if e[0] <= end]
+    airborne_time = _airborne_time(events, end)
     err = np.linalg.norm(ee - des, axis=1)
     if status == "finished" and N:
         if t[-1] < t_end - 1e-9 * max(1.0, t_end):
@@ -486,6 +488,13 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
 
 
 _WHEEL = ("rear", "front")
+
+
+def _run_end(t: np.ndarray, stop_time) -> float:
+    """The end [s] of a run sampled at t [s]: its located stop (past the last sample) or its
+    last sample; the events and the airborne time count up to it."""
+    last = float(t[-1]) if t.size else 0.0
+    return last if stop_time is None else max(last, float(stop_time))
 
 
 def _airborne_time(events, t_end: float) -> np.ndarray:

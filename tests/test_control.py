@@ -549,16 +549,21 @@ def test_located_torque_limit_switches(integrator):
     run = run_forward(mm, pinmm.example_task(1), ctrl, t_grid=T10[:301], torque_limits=lim,
                       integrator=integrator, locate_switches=True)
     assert run.status == "finished" and len(run.switches) >= 3
+    # a limit that clips at t = 0 is a switch at t = 0 (as a wheel airborne at the start is)
+    initial = [sw for sw in run.switches if sw[0] == 0.0]
+    assert sorted(sw[1] for sw in initial) == [j + 1 for j in (0, 1) if run.saturated[0, j]]
+    assert all(sw[2] == "saturated" for sw in initial)
     flips = [(i, j) for j in (0, 1) for i in np.nonzero(np.diff(run.saturated[:, j]))[0]]
-    assert len(flips) == len(run.switches)
-    for (t_sw, joint, kind) in run.switches:
+    later = [sw for sw in run.switches if sw[0] > 0.0]
+    assert len(flips) == len(later)
+    for (t_sw, joint, kind) in later:
         i = int(np.searchsorted(run.t, t_sw)) - 1
         assert (i, joint - 1) in flips
         assert run.saturated[i + 1, joint - 1] == (kind == "saturated")
     dE = run.energy - run.energy[0]
     assert np.max(np.abs(dE - run.work)) / np.max(np.abs(run.work)) < 1e-6
     # the switch times against the commanded torque of a dense re-run without location
-    t_sw, joint, _ = run.switches[1]
+    t_sw, joint, _ = later[1]
     fine = np.linspace(t_sw - 1e-3, t_sw + 1e-3, 2001)
     fine = np.concatenate([T10[T10 < fine[0]], fine])
     ref = run_forward(mm, pinmm.example_task(1), ctrl, t_grid=fine, torque_limits=lim,

@@ -25,6 +25,7 @@ from pinmm.system.events import Event, EventFunction, Mode
 ROUGH = dict(v=0.7, v_f=0.7, U0=0.07)
 FLIGHTS = dict(v=1.0, v_f=1.0, U0=0.042213)
 SETTINGS = [(0.01, "LSODA"), (0.002, "DOP853")]
+P_B = pinmm.Params().b  # the rear axle behind the CoM [m]
 
 
 class _Dip:
@@ -92,7 +93,8 @@ def test_chattering_switches_stop_the_run_with_a_message():
     traj = integrate(_Chatter(), np.array([0.0, 0.3]), np.linspace(0.0, 1.0, 11), "DOP853")
     assert traj.status == "integrator failed" and "chatter" in traj.message
     # the first switch and 19 more within 1e-12 s are kept; the 20th in a row stops the run
-    assert 0.3 <= traj.stop_time < 0.3 + 1e-10 and len(traj.events) == 20
+    assert traj.stop_time is None and len(traj.events) == 20
+    assert 0.3 <= traj.events[0][0] and traj.events[-1][0] < 0.3 + 1e-10
     assert traj.t.size == 4 and traj.t[-1] == pytest.approx(0.3)  # the samples before it
 
 
@@ -229,3 +231,24 @@ def test_the_summary_agrees_with_the_event_list(capsys):
     assert r.contact_events[0][0] == 0.0 and r.contact_events[0][2] == "lift-off"
     assert "a wheel lifts off at t = 0 s" in out
     assert f"{len(r.contact_events)} contact events" in out
+
+
+@pytest.mark.parametrize("integrator", ["LSODA", "BDF"])
+def test_no_false_touchdown_on_the_rounding_noise_of_a_new_flight(integrator):
+    """Both wheels in flight in turn under PD control (v = 1.3 m/s, U0 = 0.09 m): a wheel that
+    has just lifted off starts at gap 0, and the interpolant's rounding noise about 0 must not
+    land it again (it did, 1e-9 s later, and the wheel then pulled the vehicle with -30 N).
+    Every wheel on the road carries > 0, every airborne one is above the road, and the front
+    wheel's flight is the one the independent reference gives (0.99519 to 1.07777 s)."""
+    r = pinmm.simulate(pinmm.example_task(1), pinmm.Params(v=1.3, v_f=1.3, U0=0.09),
+                       t_end=1.2, integrator=integrator, progress=False,
+                       controller=pinmm.control.PDGravity(400.0, 40.0))
+    assert r.status == "finished"
+    assert np.min(r.wheel_loads[r.in_contact]) > 0.0
+    road = pinmm.HarmonicRoad(0.09, 0.3)
+    X = r.q[:, 0][:, None] + np.array([-P_B, 1.0 - P_B])
+    gaps = r.wheel_heights - road.height(X.ravel()).reshape(X.shape)
+    assert np.min(gaps[~r.in_contact]) >= -1e-9
+    front = [e[0] for e in r.contact_events if e[1] == "front"]
+    i = int(np.argmin(np.abs(np.array(front) - 0.995)))
+    assert front[i:i + 2] == pytest.approx([0.9951895735, 1.0777683230], abs=1e-6)

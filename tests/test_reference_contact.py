@@ -96,7 +96,8 @@ def test_example1_both_wheels_down_equals_pinmm():
 CASES = {"rough": (dict(v=0.7, v_f=0.7, U0=0.07), 8.0, None),
          "rough_pd": (dict(v=0.7, v_f=0.7, U0=0.07), 8.0, (400.0, 40.0)),
          "flights": (dict(v=1.0, v_f=1.0, U0=0.042213), 13.0, None),
-         "airborne_start": (dict(v=0.5, v_f=0.5, U0=0.12), 1.0, None)}
+         "airborne_start": (dict(v=0.5, v_f=0.5, U0=0.12), 1.0, None),
+         "both_fly_pd": (dict(v=1.3, v_f=1.3, U0=0.09), 1.2, (400.0, 40.0))}
 _REFERENCE: dict = {}
 
 
@@ -122,6 +123,7 @@ def test_events_equal_the_independent_reference(name, dt, integrator):
     r = pinmm.simulate(pinmm.example_task(1), pinmm.Params(**kw), t_end=t_end, dt=dt,
                        integrator=integrator, controller=ctrl, progress=False)
     assert ref["status"] == r.status == "finished"
+    assert np.min(r.wheel_loads[r.in_contact]) > 0.0  # the road never pulls
     theirs = [(t, WHEELS[w], k) for t, w, k in r.contact_events]
     assert len(ref["events"]) == len(theirs)
     assert [e[1:] for e in ref["events"]] == [e[1:] for e in theirs]

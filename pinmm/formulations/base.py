@@ -9,7 +9,7 @@ The driver's protocol:
   airborne, listed as a lift-off at t = 0;
 * ``events(mode)``: the event functions watched in the mode;
 * ``switch(mode, event, t, s)``: (the new mode, the new state) after a switching event;
-* ``stop_event(event, t, s)``: (status, message, stop time, margin) of a stopping event;
+* ``stop_event(mode, event, t, s)``: (status, message, stop time, margin) of a stopping event;
 * ``faults``, ``stop_reason(exc, t)``, ``failure_reason(t, s, err, name)``: the exceptions of
   the right-hand side that stop a run, and the status and message of a stop.
 """
@@ -153,14 +153,17 @@ class Formulation:
 
     def start(self, s0):
         """(mode, state, initial events) at t = 0 from s0: a wheel whose load is <= 0 starts
-        airborne at the road height, and its lift-off at t = 0 is the first event."""
+        airborne at the road height, and its lift-off at t = 0 is the first event (a torque
+        limit clipping at t = 0, when the switches are located, a "saturated" at 0)."""
         lifted = self.contact.initial_mode(0.0, s0, self.index)
         s, events, air = np.asarray(s0, dtype=float), [], (False, False)
         for i in (0, 1):
             if lifted[i]:
                 air, s = self.contact.switch(air, i, "lift-off", 0.0, s, self.index)
                 events.append((0.0, i, "lift-off"))
-        return self.initial_mode(Mode(air), s), s, events
+        mode = self.initial_mode(Mode(air), s)
+        events += [(0.0, j + 1, "saturated") for j, on in enumerate(mode.saturated) if on]
+        return mode, s, events
 
     def events(self, mode: Mode) -> list:
         """The event functions watched in ``mode``: the contact's."""

@@ -35,10 +35,13 @@ Torque limits clip each torque to [-tau_max,i, tau_max,i]: the right-hand side s
 continuous but its derivative jumps where a limit switches on or off. By default the kinks
 are left to the error control (the integrators shorten their steps across them; the
 work-energy balance under saturation holds to 1e-6 relative, tests). With
-``run_forward(..., locate_switches=True)`` each switch is located (the event
-|tau_commanded,i| = tau_max,i, Brent's method on the step's interpolant) and the integrator
-restarted there, so no step straddles a kink (two switches within one step may be missed;
-steps shorter than 1e-10 s are not split, a guard against chattering). On Example 1 with
+``run_forward(..., locate_switches=True)`` each switch is an event of :mod:`pinmm.integrate`
+(|tau_commanded,i| = tau_max,i, Brent's method on the step's interpolant) and the integrator
+restarts there, so no step straddles a kink. The switch functions cost a controller
+evaluation each, so they are checked at the ends of each step only (a limit that switches on
+and off again inside one step is not seen); a limit active at t = 0 is recorded as a switch
+at t = 0. The mode's saturation flags only arm these events: the torques are clipped by value.
+Switches that make no progress stop the run (the driver's chattering guard). On Example 1 with
 saturating limits this did not measurably change the accuracy against a tight reference (the
 saturated closed loop amplifies every local error ~1000x over 6 s, whichever way the kinks are
 handled) and costs one extra controller evaluation per step, hence opt-in.

@@ -9,12 +9,17 @@ driver keeps it, the formulation never does.
 
 Each segment (one mode) runs one of scipy's steppers (``scipy.integrate.LSODA``, ``DOP853``,
 ``RK45``, ``Radau``, ``BDF``) step by step up to t_end. After every accepted step each event
-function is evaluated at the step's end, and the cheap ones (the wheel loads and gaps) also on
-``SCAN_POINTS`` interior points of the step's interpolant, with a parabola through the lowest
-sample and its neighbours (refined by a bounded minimisation where it dips to <= 0): a function
-that dips below zero and comes back inside one step is found. The first crossing is located by
-Brent's method on the interpolant; the run switches mode and restarts there, or stops. Output
-samples come from the dense output, so ``dt`` changes what is written, never what happens.
+function is evaluated at the step's end. The cheap ones (the wheel loads and gaps) also get
+their slope there (a backward difference on the step's interpolant), and where a crossing may
+lie in the step or the Hermite cubic through the values and slopes at both ends dips (below
+half the lower end value), they are scanned on ``SCAN_POINTS`` interior points of the
+interpolant, with a parabola through the lowest sample and its neighbours and two finer scans
+about it: a function that dips below zero and comes back inside one step is found. The first
+crossing is located by Brent's method on the interpolant; the run switches mode and restarts
+there, or stops. A function that starts a segment at 0 (a new flight's gap) is armed only once
+it has been above its noise floor. Switches that make no progress (chattering) stop the run.
+Output samples come from the dense output, so ``dt`` changes what is written, never what
+happens.
 
 When a step fails, or the right-hand side raises (the arm out of reach, a controller fault, the
 coupled system singular), the interval from the last accepted step is integrated again with
@@ -52,7 +57,8 @@ _SLOPE_STEP = 1e-3
 #: chattering (the mode cannot settle).
 MAX_STALLED_EVENTS = 20
 _STALL = 1e-12
-_WHAT = {"lift-off": "wheel", "touchdown": "wheel", "saturated": "joint", "released": "joint"}
+
+_SWITCHES = ("saturated", "released")
 #: Points of the fine scan about a possible dip.
 _FINE = 24
 #: Absolute tolerance [s] of an event's time.
@@ -137,10 +143,20 @@ class _Samples:
                           list(switches), steps)
 
 
+def _what(ev) -> str:
+    """What an event concerns, in words: "the rear wheel", "joint 2", ..."""
+    if ev.kind in ("lift-off", "touchdown"):
+        return f"the {('rear', 'front')[ev.index]} wheel"
+    return f"joint {ev.index}"
+
+
 def _root(g, lo: float, hi: float, glo: float, ghi: float) -> float:
     """The crossing [s] of g in [lo, hi] by Brent's method, with the bracket's values glo > 0
     >= ghi as the scan saw them (the interpolant at a step's start may differ from the
-    accepted state in the last bits)."""
+    accepted state in the last bits); lo itself where lo = hi (an event at a step's start)."""
+    if lo == hi:
+        return lo
+
     def f(tau):
         return glo if tau == lo else ghi if tau == hi else g(tau)
     te = brentq(f, lo, hi, xtol=_XTOL, rtol=4 * _EPS)
@@ -151,30 +167,51 @@ def _root(g, lo: float, hi: float, glo: float, ghi: float) -> float:
     return te
 
 
-def _brackets(ts, G):
+def _brackets(ts, G, armed, floors):
     """Per row of G (k, M), sampled at the times ts (M,) [s]: (lo, hi, g(lo), g(hi)) of the
     first fall from > 0 to <= 0, or, where every sample after the first is > 0 and the parabola
-    through the lowest interior sample and its neighbours reaches <= 0, the string "dip";
-    None where neither. A function that starts at 0 (the gap of a wheel that has just lifted
-    off) fires only once it has been > 0."""
+    through the lowest interior sample and its neighbours reaches <= 0, ("dip", i); None where
+    neither. Also the rows' armed flags after the step.
+
+    A row is armed once it has been above its floor (k,) [its unit] (``armed``: before ts[0]):
+    a function that starts a segment at 0 (the gap of a wheel that has just lifted off, the load
+    of an undamped wheel that has just landed) does not fire on its rounding noise about 0. One
+    that goes below minus its floor before it was ever armed fires at its last sample > 0 (or at
+    ts[0]): it left 0 downwards."""
+    k, M = G.shape
+    above = G > floors[:, None]
+    armed_at = np.where(armed, 0, np.where(above.any(axis=1), np.argmax(above, axis=1), M))
     pos = G > 0.0
-    fall = pos[:, :-1] & ~pos[:, 1:]
-    out = [None] * G.shape[0]
-    for r in np.nonzero(fall.any(axis=1))[0]:
-        i = int(np.argmax(fall[r]))
-        out[r] = (ts[i], ts[i + 1], G[r, i], G[r, i + 1])
-    if G.shape[1] > 2:
+    fall = pos[:, :-1] & ~pos[:, 1:] & (np.arange(M - 1)[None, :] >= armed_at[:, None])
+    below = G < -floors[:, None]
+    first_below = np.where(below.any(axis=1), np.argmax(below, axis=1), M)
+    out = [None] * k
+    for r in range(k):
+        if fall[r].any():
+            i = int(np.argmax(fall[r]))
+            out[r] = (ts[i], ts[i + 1], G[r, i], G[r, i + 1])
+        elif first_below[r] < armed_at[r]:  # from about 0 downwards, never armed
+            j = int(first_below[r])
+            up = np.nonzero(pos[r, :j])[0]
+            if up.size:
+                i = int(up[-1])
+                out[r] = (ts[i], ts[i + 1], G[r, i], G[r, i + 1])
+            else:
+                out[r] = (ts[0], ts[0], G[r, 0], G[r, 0])
+    if M > 2:
         inner = G[:, 1:-1]
         i = np.argmin(inner, axis=1) + 1
-        rows = np.arange(G.shape[0])
+        rows = np.arange(k)
         g0, g1, g2 = G[rows, i - 1], G[rows, i], G[rows, i + 1]
         curv = g0 - 2.0 * g1 + g2
         with np.errstate(divide="ignore", invalid="ignore"):
             vertex = g1 - (g2 - g0) ** 2 / (8.0 * curv)
-        dip = pos[:, 1:].all(axis=1) & (g0 > 0.0) & (curv > 0.0) & (vertex <= 0.0)
+        dip = (armed_at == 0) & pos[:, 1:].all(axis=1) & (g0 > 0.0) & (curv > 0.0) & \
+            (vertex <= 0.0)
         for r in np.nonzero(dip)[0]:
-            out[r] = ("dip", int(i[r]))
-    return out
+            if out[r] is None:
+                out[r] = ("dip", int(i[r]))
+    return out, armed | above.any(axis=1)
 
 
 def _dip(gv, ts, i: int, g_lo: float):
@@ -194,7 +231,7 @@ def _dip(gv, ts, i: int, g_lo: float):
     return None
 
 
-class FLOATS:
+class HERMITE_FLOATS:
     """The ``xp`` namespace of :func:`hermite_min` on floats (the driver's few functions)."""
 
     sqrt, copysign = math.sqrt, math.copysign
@@ -211,7 +248,7 @@ class FLOATS:
         return min(1.0, max(0.0, u))
 
 
-class ARRAYS:
+class HERMITE_ARRAYS:
     """The ``xp`` namespace of :func:`hermite_min` on numpy arrays (the batch's runs)."""
 
     sqrt, copysign, minimum, maximum = np.sqrt, np.copysign, np.minimum, np.maximum
@@ -227,10 +264,10 @@ class ARRAYS:
         return np.clip(u, 0.0, 1.0)
 
 
-def hermite_min(g0, g1, d0, d1, h, xp=ARRAYS):
+def hermite_min(g0, g1, d0, d1, h, xp=HERMITE_ARRAYS):
     """The minimum over a step of length h [s] of the cubic with the values g0, g1 and the
     slopes d0, d1 [1/s] at its ends: the step's Hermite estimate of an event function's lowest
-    value (floats with ``xp=FLOATS``, or numpy arrays of one shape, elementwise).
+    value (floats with ``xp=HERMITE_FLOATS``, or numpy arrays of one shape, elementwise).
 
     The cubic p(u) = g0 + b1 u + b2 u^2 + b3 u^3 on u in [0, 1] takes its minimum at an end or
     at a root of p'(u) = b1 + 2 b2 u + 3 b3 u^2 (both roots by the stable quadratic formula;
@@ -255,42 +292,48 @@ def _needs_scan(a, b, da, db, h: float) -> bool:
         return True
     for g0, g1, d0, d1 in zip(a.tolist(), b.tolist(), da.tolist(), db.tolist()):
         if g0 > 0.0 and g1 > 0.0 and \
-                hermite_min(g0, g1, d0, d1, h, FLOATS) < 0.5 * min(g0, g1):
+                hermite_min(g0, g1, d0, d1, h, HERMITE_FLOATS) < 0.5 * min(g0, g1):
             return True
     return False
 
 
-def _first_event(groups, g0, d0, t0: float, t1: float, y1, dense):
+def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense):
     """The first event crossing in the step [t0, t1] [s] as (Event, t_event [s]), or None;
-    and the groups' values and slopes at t1 (the next step's start).
+    and the groups' values, slopes and armed flags at t1 (the next step's start).
 
-    groups: the EventFunction groups; g0, d0: their values and slopes [1/s] at t0 (a slope
-    None where unknown); y1: the state at t1; dense: the step's interpolant. Each group is
-    evaluated at t1; a scannable group also just before t1 (its slope there, by a backward
-    difference on the interpolant) and, where a crossing is bracketed or its Hermite cubic
-    over the step dips (``_needs_scan``), on ``SCAN_POINTS`` interior points of the step."""
-    g1, d1, best = [], [], None
+    groups: the EventFunction groups; g0, d0, armed: their values, slopes [1/s] (None where
+    unknown) and armed flags (see :func:`_brackets`) at t0; y1: the state at t1; dense: the
+    step's interpolant. Each group is evaluated at t1; a scannable group also just before t1
+    (its slope there, by a backward difference on the interpolant) and, where a crossing may
+    be bracketed or its Hermite cubic over the step dips (``_needs_scan``), on
+    ``SCAN_POINTS`` interior points of the step."""
+    g1, d1, armed1, best = [], [], [], None
     h = t1 - t0
-    for gr, a, da in zip(groups, g0, d0):
+    for gr, a, da, on in zip(groups, g0, d0, armed):
         b = np.asarray(gr.value(t1, y1), dtype=float)
         g1.append(b)
+        floors = gr.floor_values()
+        maybe = bool(np.any((on & (a > 0.0) & (b <= 0.0)) | (~on & (b < -floors))))
         if gr.values is None:
             d1.append(None)
-            if not any(x > 0.0 and y <= 0.0 for x, y in zip(a.tolist(), b.tolist())):
-                continue  # checked at the step's ends only: no crossing
+            if not maybe:  # checked at the step's ends only: no crossing
+                armed1.append(on | (b > floors))
+                continue
             ts, G = np.array([t0, t1]), np.column_stack([a, b])
         else:
             delta = _SLOPE_STEP * h
             db = (b - np.asarray(gr.value(t1 - delta, dense(t1 - delta)), dtype=float)) / delta
             d1.append(db)
-            if not (any(x > 0.0 and y <= 0.0 for x, y in zip(a.tolist(), b.tolist()))
-                    or _needs_scan(a, b, da, db, h)):
+            if not (maybe or _needs_scan(a, b, da, db, h)):
+                armed1.append(on | (b > floors))
                 continue
             tin = t0 + h * _NODES
             V = np.asarray(gr.values(tin, np.array(dense(tin), dtype=float).reshape(-1, tin.size)),
                            dtype=float)
             ts, G = np.concatenate([[t0], tin, [t1]]), np.column_stack([a, V, b])
-        for j, bracket in enumerate(_brackets(ts, G)):
+        brackets, now = _brackets(ts, G, on, floors)
+        armed1.append(now)
+        for j, bracket in enumerate(brackets):
             if bracket is None:
                 continue
 
@@ -307,7 +350,7 @@ def _first_event(groups, g0, d0, t0: float, t1: float, y1, dense):
             te = _root(g, *bracket)
             if best is None or te < best[1]:
                 best = (gr.events[j], te)
-    return best, g1, d1
+    return best, g1, d1, armed1
 
 
 def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, atol,
@@ -329,6 +372,7 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
     t_prev, s_prev = t0, np.array(s0, dtype=float)
     try:
         g0 = [np.asarray(gr.value(t0, s0), dtype=float) for gr in evs]
+        armed = [g > gr.floor_values() for g, gr in zip(g0, evs)]
         solver = stepper(fun, t0, s0, t_end, rtol=rtol, atol=atols)
     except faults as exc:  # the right-hand side fails at the segment's start
         return ("stop", *prob.stop_reason(exc, t0), steps)
@@ -352,7 +396,7 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
         t1 = solver.t
         dense = solver.dense_output()
         try:
-            hit, g1, d1 = _first_event(evs, g0, d0, t_prev, t1, solver.y, dense)
+            hit, g1, d1, armed = _first_event(evs, g0, d0, armed, t_prev, t1, solver.y, dense)
         except faults as exc:  # an event function off the workspace: the step went too far
             if retry is None:
                 return ("retry", t_prev, s_prev, k, _horizon(t_prev, h_last, grid), steps)
@@ -391,11 +435,12 @@ def integrate(prob, s0, grid: np.ndarray, integrator: str = "LSODA", rtol: float
     Returns:
         A :class:`Trajectory`.
     """
-    mode, s, events = prob.start(np.asarray(s0, dtype=float))
+    mode, s, initial = prob.start(np.asarray(s0, dtype=float))
+    events = [e for e in initial if e[2] not in _SWITCHES]
+    switches = [e for e in initial if e[2] in _SWITCHES]
     atol = np.broadcast_to(np.asarray(atol, dtype=float), (prob.n_base,)).copy()
     run = _Samples(prob, grid, progress)
     run.add(np.array([0.0]), s[:, None], mode, count=False)
-    switches: list = []
     stepper = INTEGRATORS[integrator]
     t, k, retry, steps, stalled = 0.0, 1, None, 0, 0
     status = message = stop_time = margin = None
@@ -425,12 +470,12 @@ def integrate(prob, s0, grid: np.ndarray, integrator: str = "LSODA", rtol: float
                 break
             stalled = stalled + 1 if te - t <= _STALL * max(1.0, abs(te)) else 0
             if stalled >= MAX_STALLED_EVENTS:  # switches that make no progress: chattering
-                status, stop_time = "integrator failed", float(te)
+                status = "integrator failed"
                 message = (f"the events chatter at t = {te:.9g} s: {stalled} switches in a row "
-                           f"(the last a {ev.kind} of {_WHAT[ev.kind]} {ev.index}) less than "
-                           f"{_STALL:g} s apart; the mode cannot settle there")
+                           f"(the last a {ev.kind} of {_what(ev)}) less than {_STALL:g} s "
+                           "apart; the mode cannot settle there")
                 break
-            (switches if ev.kind in ("saturated", "released") else events).append(
+            (switches if ev.kind in _SWITCHES else events).append(
                 (float(te), ev.index, ev.kind))
             mode, s = prob.switch(mode, ev, te, se)
             t, retry = float(te), None

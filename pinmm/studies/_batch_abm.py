@@ -219,7 +219,7 @@ def _dips(wa, wb, h: float) -> np.ndarray:
     """(m,) bool: the runs whose watched functions (values and rates wa, wb (m, 2 k) at the
     ends of a step of h [s]) dip inside it to <= 0 or below half their lower end value."""
     if wa is None or wb is None:
-        return np.zeros(0 if wb is None else wb.shape[0], dtype=bool)
+        return np.zeros((wa if wb is None else wb).shape[0], dtype=bool)
     k = wa.shape[1] // 2
     a, b = wa[:, :k], wb[:, :k]
     low = hermite_min(a, b, wa[:, k:], wb[:, k:], h)

@@ -34,6 +34,11 @@ from .forces import SpringDamper
 __all__ = ["BilateralContact", "UnilateralContact", "make_contact", "CONTACT_MODELS",
            "check_contact", "VehicleIndex"]
 
+#: Noise floors of the event functions: a wheel that has just lifted off (gap 0) is armed for
+#: touchdown once its gap exceeds GAP_FLOOR [m]; one that has just landed without damping (load
+#: 0) for lift-off once its load exceeds LOAD_FLOOR times its static preload.
+GAP_FLOOR = 1e-10
+LOAD_FLOOR = 1e-9
 #: The contact models: "unilateral" (default) and "bilateral" (the paper's assumption).
 CONTACT_MODELS = ("unilateral", "bilateral")
 _NONE = (False, False)
@@ -271,7 +276,9 @@ class UnilateralContact(BilateralContact):
 
         def g(t, s):
             return self.event_values(airborne, t, s, idx)
-        return [EventFunction(kinds, g, g)]
+        floors = tuple(GAP_FLOOR if airborne[i] else LOAD_FLOOR * self.preloads[i]
+                       for i in (0, 1))
+        return [EventFunction(kinds, g, g, floors)]
 
     def switch(self, airborne, wheel: int, kind: str, t: float, s, idx: VehicleIndex):
         """(new airborne flags, new state) after ``kind`` ("lift-off" | "touchdown") of

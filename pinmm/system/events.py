@@ -21,6 +21,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Callable
 
+import numpy as np
+
 __all__ = ["Event", "EventFunction", "Mode"]
 
 
@@ -71,8 +73,18 @@ class EventFunction:
         value: ``(t [s], s) -> (k,)`` array.
         values: ``(t (m,) [s], S (n, m)) -> (k, m)`` on arrays, or None (checked at step ends
             only, e.g. the servo margin, which costs a model evaluation).
+        floors: (k,) noise floors in the components' units (None: 0), see
+            :meth:`floor_values`.
     """
 
     events: tuple
     value: Callable = field(repr=False)
     values: Callable | None = field(default=None, repr=False)
+    floors: tuple | None = None
+
+    def floor_values(self) -> np.ndarray:
+        """(k,) the components' noise floors (0 where none is given): a component that starts
+        a segment within its floor of 0 is armed only once it has been above it."""
+        if self.floors is None:
+            return np.zeros(len(self.events))
+        return np.asarray(self.floors, dtype=float)
