@@ -1,9 +1,9 @@
-"""The design page's latency: pinmm.design.panels and the page's update path per parameter
+"""The design page's latency: pinmm.apps.design.panels and the page's update path per parameter
 change, and the background time-domain run behind the 3D animation.
 
 * ``panels``: 100 random parameter changes (one Params field at a time, drawn from the
   page's controls: the value uniform in [0.7, 1.3] times Table I's, clipped to the field's
-  design range), each through :func:`pinmm.design.panels` with the page's speed grid
+  design range), each through :func:`pinmm.apps.design.panels` with the page's speed grid
   (300 speeds + the current one), with and without interaction: modes, frequency response,
   margins and banners. Target: median < 20 ms, 95th percentile < 50 ms.
 * ``update path``: the same 100 changes through :meth:`DesignSession.set_value` -- what a
@@ -42,9 +42,9 @@ except ImportError:  # run from a source checkout without installing
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import write_json  # noqa: E402
 
-from pinmm.design import panels  # noqa: E402
-from pinmm.design.page import DesignServer, DesignSession  # noqa: E402
-from pinmm.design.panels import FIELD_RANGES, speed_grid  # noqa: E402
+from pinmm.apps.design import panels  # noqa: E402
+from pinmm.apps.design.page import DesignServer, DesignSession  # noqa: E402
+from pinmm.apps.design.panels import FIELD_RANGES, speed_grid  # noqa: E402
 from pinmm.errors import PinmmError  # noqa: E402
 from pinmm.params import Params  # noqa: E402
 

@@ -21,8 +21,9 @@ LAYERS = {
     "integrate": 5, "paper_scheme": 5,
     "simulate": 6,
     "linear": 7, "studies": 7,
-    "plots": 8, "viz": 8, "report": 8, "design": 8,
-    "cli": 9, "__main__": 9, "__init__": 10,
+    "plots": 8, "viz": 8,
+    "apps": 9,
+    "cli": 10, "__main__": 10, "__init__": 11,
     "paper": 1,
 }
 

@@ -1,4 +1,4 @@
-"""pinmm.design.panels: what the design page shows equals pinmm.modes and
+"""pinmm.apps.design.panels: what the design page shows equals pinmm.modes and
 pinmm.frequency_response exactly, the linear wheel-load margin and lift-off ranges follow their
 definition, and every case where the linear picture does not hold has a banner saying why."""
 
@@ -12,8 +12,8 @@ import numpy as np
 import pytest
 
 import pinmm
-from pinmm.design import panels
-from pinmm.design.panels import (CURVE_OUTPUTS, FIELD_GROUPS, FIELD_RANGES, check_field,
+from pinmm.apps.design import panels
+from pinmm.apps.design.panels import (CURVE_OUTPUTS, FIELD_GROUPS, FIELD_RANGES, check_field,
                                  lift_off_ranges, margin, speed_grid)
 from pinmm.linear import frequency_response, linearize, modes
 from pinmm.road import ISO8608Road
@@ -190,7 +190,7 @@ def test_bad_inputs_are_errors():
 
 def test_toml_export_reads_back():
     pytest.importorskip("viser")
-    from pinmm.design.page import params_toml
+    from pinmm.apps.design.page import params_toml
     p = pinmm.Params(k1=1500.0, U0=0.02)
     text = params_toml(p, pinmm.example_task(1), elbow=-1, interaction=False,
                        contact="bilateral", road="harmonic")

@@ -1,5 +1,5 @@
 """The design page's server without a browser: it listens on 127.0.0.1 only, refuses a foreign
-Host or Origin header, a control's event redraws the curves from pinmm.design.panels, an
+Host or Origin header, a control's event redraws the curves from pinmm.apps.design.panels, an
 invalid value is an error in the panel, the 3D run poses the URDF's visuals where Pinocchio
 puts them, and ``pinmm design`` says how to install viser when it is missing and stops
 cleanly on Ctrl-C."""
@@ -19,10 +19,10 @@ pytest.importorskip("viser")
 
 import pinmm  # noqa: E402
 from pinmm.cli import main  # noqa: E402
-from pinmm.design import panels  # noqa: E402
-from pinmm.design.page import (RUN_DT, RUN_SECONDS, DesignServer, DesignSession,  # noqa: E402
+from pinmm.apps.design import panels  # noqa: E402
+from pinmm.apps.design.page import (RUN_DT, RUN_SECONDS, DesignServer, DesignSession,  # noqa: E402
                                run_scene)
-from pinmm.design.panels import speed_grid  # noqa: E402
+from pinmm.apps.design.panels import speed_grid  # noqa: E402
 from pinmm.viz.scene import GROUND_OFFSET  # noqa: E402
 
 from test_viz_common import http_get, listening  # noqa: E402
@@ -158,7 +158,7 @@ def test_run_scene_of_a_stopped_run_keeps_its_status():
 
 
 def test_design_without_viser_says_how_to_install_it_in_one_line(monkeypatch, capsys):
-    import pinmm.design.page as page
+    import pinmm.apps.design.page as page
     monkeypatch.setattr(page, "viser", None)  # as if the optional extra were not installed
     with pytest.raises(pinmm.ViewerError, match=r'pip install "pinmm\[design\]"'):
         DesignServer(port=0)
@@ -212,7 +212,7 @@ def test_design_command_prints_its_url_and_stops_on_ctrl_c():
 def test_run_worker_runs_reraises_restarts_and_stops():
     """The worker process runs a run, re-raises the run's error, is restarted when it died
     and ends with close()."""
-    from pinmm.design.worker import RunWorker
+    from pinmm.apps.design.worker import RunWorker
     w = RunWorker()
     try:
         pid = w.call("pid")

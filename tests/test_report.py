@@ -1,4 +1,4 @@
-"""pinmm.plots (figures, units) and pinmm.report (the Section VI reproduction).
+"""pinmm.plots (figures, units) and pinmm.apps.report (the Section VI reproduction).
 
 The reproduction runs once per module with a 4-speed sweep and no HTML, into a folder that
 holds the HTML animations of an "earlier run" and unrelated files; its report.md is
@@ -24,18 +24,19 @@ from matplotlib.figure import Figure
 
 import pinmm
 import pinmm.signals
-from pinmm import plots, report, simulate
+from pinmm import plots, simulate
+from pinmm.apps import report
 from pinmm.cli import reproduce as cli_reproduce
 from pinmm.errors import InputError
 from pinmm.params import Params
-from pinmm.report import definitions as report_definitions
-from pinmm.report import design as report_design
-from pinmm.report import figures as report_figures
-from pinmm.report import files as report_files
-from pinmm.report import markdown as report_markdown
-from pinmm.report import numbers as report_numbers
-from pinmm.report import runs as report_runs
-from pinmm.report import text as report_text
+from pinmm.apps.report import definitions as report_definitions
+from pinmm.apps.report import design as report_design
+from pinmm.apps.report import figures as report_figures
+from pinmm.apps.report import files as report_files
+from pinmm.apps.report import markdown as report_markdown
+from pinmm.apps.report import numbers as report_numbers
+from pinmm.apps.report import runs as report_runs
+from pinmm.apps.report import text as report_text
 from pinmm.results import SweepResult
 from pinmm.studies import amplitude
 from pinmm.studies.batch import run_batch

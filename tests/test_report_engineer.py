@@ -12,9 +12,9 @@ import pytest
 pytest.importorskip("viser")
 
 import pinmm  # noqa: E402
-from pinmm.design import panels  # noqa: E402
-from pinmm.design.page import DesignServer, DesignSession  # noqa: E402
-from pinmm.design.panels import speed_grid  # noqa: E402
+from pinmm.apps.design import panels  # noqa: E402
+from pinmm.apps.design.page import DesignServer, DesignSession  # noqa: E402
+from pinmm.apps.design.panels import speed_grid  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -31,7 +31,7 @@ def session():
 def test_design_page_plots_have_a_legend_naming_with_and_without_interaction(session):
     """Every curve plot and the margin plot show a legend; its entries name the with- and
     the without-interaction line, drawn differently, and the entry named "with interaction"
-    is the series that holds the with-interaction amplitudes of pinmm.design.panels (y in
+    is the series that holds the with-interaction amplitudes of pinmm.apps.design.panels (y in
     mm)."""
     session.reset()
     handles = dict(session.plots, margin=session.margin_plot)

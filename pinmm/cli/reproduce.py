@@ -1,11 +1,11 @@
-"""``pinmm reproduce``: the paper's Section VI into a folder (:func:`pinmm.report.reproduce`).
+"""``pinmm reproduce``: the paper's Section VI into a folder (:func:`pinmm.apps.report.reproduce`).
 
     pinmm reproduce --out DIR [--speeds N] [--no-html] [--set NAME=VALUE] [--quiet]
 """
 
 from __future__ import annotations
 
-from ..report import markdown_table, reproduce
+from ..apps.report import markdown_table, reproduce
 from .options import add_param_options, params_from_args
 
 __all__ = ["add_reproduce_arguments", "cli_reproduce"]
@@ -29,7 +29,7 @@ def add_reproduce_arguments(parser) -> None:
 
 
 def cli_reproduce(args) -> int:
-    """Run :func:`pinmm.report.reproduce` from parsed arguments; print the claims table;
+    """Run :func:`pinmm.apps.report.reproduce` from parsed arguments; print the claims table;
     return 0, or 3 if an example run stopped early.
 
     Args:

@@ -1,5 +1,5 @@
 """The report's definitions: run length, analysis windows, start-up samples, quantities and
-their display units. Every other module of :mod:`pinmm.report` reads them from here, and the
+their display units. Every other module of :mod:`pinmm.apps.report` reads them from here, and the
 markdown writer states them in ``report.md``.
 
 Units and labels are not kept here: each quantity's SI unit, display factor and display unit
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..signals import SIGNALS
+from ...signals import SIGNALS
 
 __all__ = ["T_END", "EX1_WINDOW", "STEADY_WINDOW", "EX2_EARLY", "EX2_LATE", "START_STEPS",
            "DEFAULT_SPEEDS", "LINEAR_SPEEDS", "EX2_END_T", "NAMES", "PREFIXES", "DISPLAY",
@@ -105,7 +105,7 @@ CONTROLLER_NAMES = {"ct_coupled": "computed torque, coupled base",
 LOST_ERROR = 0.01
 
 
-#: The suspension design study (:mod:`pinmm.report.design`): stiffness scales s [-] (k1, k2
+#: The suspension design study (:mod:`pinmm.apps.report.design`): stiffness scales s [-] (k1, k2
 #: = s times the parameters' k1, k2).
 DESIGN_SCALES = (0.5, 0.75, 1.0, 1.5, 2.0)
 #: Damping ratios zeta [-] of the vehicle-alone heave mode.

@@ -9,7 +9,7 @@ the joint-space inertia [kg m^2] of joint i at the operating point (the diagonal
 :meth:`pinmm.MobileManipulator.mass_matrix` at the servo run's initial q), so that each joint
 loop alone (the other joint and the vehicle held) has the same w_n and zeta. The coupling of
 the joints and the vehicle moves the closed-loop modes from there; :func:`pinmm.linear.modes`
-gives them (:func:`pinmm.report.runs.control_modes`)."""
+gives them (:func:`pinmm.apps.report.runs.control_modes`)."""
 
 from __future__ import annotations
 
@@ -18,8 +18,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..control import ComputedTorque, PDGravity
-from ..system.model import MobileManipulator
+from ...control import ComputedTorque, PDGravity
+from ...system.model import MobileManipulator
 from .definitions import CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING
 
 __all__ = ["bandwidth_gains", "comparison_controllers", "ControlRun", "end_effector_error",
@@ -44,7 +44,7 @@ def bandwidth_gains(model: MobileManipulator, q0, f_n: float = CONTROL_BANDWIDTH
 
 
 def comparison_controllers(gains: dict) -> dict:
-    """The controllers of :data:`pinmm.report.definitions.CONTROLLER_NAMES` (key ->
+    """The controllers of :data:`pinmm.apps.report.definitions.CONTROLLER_NAMES` (key ->
     controller of :mod:`pinmm.control`) at ``gains`` (:func:`bandwidth_gains`)."""
     ct, pd = gains["computed_torque"], gains["pd_gravity"]
     return {"ct_coupled": ComputedTorque(ct["kp"], ct["kd"], base="coupled"),
@@ -56,7 +56,7 @@ def control_key(example: int, interaction: bool, controller: str, limited: bool,
                 fraction: float | None = None) -> str:
     """The key of one comparison run of ``example`` (1 or 2), with or without
     ``interaction``, under ``controller`` (a key of
-    :data:`pinmm.report.definitions.CONTROLLER_NAMES`), ``limited`` by torque limits or not,
+    :data:`pinmm.apps.report.definitions.CONTROLLER_NAMES`), ``limited`` by torque limits or not,
     e.g. "ex1_with_ct_coupled_limited"; a run of the limit sweep at ``fraction`` [-] of the
     demand is "ex1_with_ct_coupled_limit0.9"."""
     return (f"ex{example}_{'with' if interaction else 'without'}_{controller}"
@@ -85,7 +85,7 @@ class ControlRun:
     Attributes:
         key: :func:`control_key`; example: 1 or 2; interaction: with (True) or without the
             arm's reaction on the vehicle; controller: a key of
-            :data:`pinmm.report.definitions.CONTROLLER_NAMES`; limited: with torque limits.
+            :data:`pinmm.apps.report.definitions.CONTROLLER_NAMES`; limited: with torque limits.
         torque_limits: (tau1_max, tau2_max) [N m] or None.
         fraction: the limits as a fraction [-] of the servo run's torque demand, or None.
         result: the :class:`pinmm.SimulationResult`.

@@ -1,7 +1,7 @@
 """The design page's worker process: it computes the time-domain runs behind the 3D view, so
 that they do not hold the server process's GIL against the page's updates.
 
-:class:`RunWorker` starts ``python -m pinmm.design.worker`` (a subprocess the page owns; no
+:class:`RunWorker` starts ``python -m pinmm.apps.design.worker`` (a subprocess the page owns; no
 multiprocessing, so a user's script needs no ``if __name__ == "__main__"`` guard) and talks to
 it through its standard input and output: length-prefixed pickles of a request
 ``(function name, args)`` and of the answer ``("ok", value)`` or ``("error", exception)``.
@@ -20,12 +20,12 @@ import subprocess
 import sys
 import threading
 
-from ..errors import SimulationError
+from ...errors import SimulationError
 
 __all__ = ["RunWorker", "FUNCTIONS", "main"]
 
 #: Functions the worker may run: name -> "module:function".
-FUNCTIONS = {"compute_run": "pinmm.design.page:compute_run", "pid": "os:getpid"}
+FUNCTIONS = {"compute_run": "pinmm.apps.design.page:compute_run", "pid": "os:getpid"}
 _HEAD = struct.Struct("!Q")
 
 
@@ -60,7 +60,7 @@ class RunWorker:
         self._start()
 
     def _start(self) -> None:
-        self._proc = subprocess.Popen([sys.executable, "-m", "pinmm.design.worker"],
+        self._proc = subprocess.Popen([sys.executable, "-m", "pinmm.apps.design.worker"],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE,
                                       close_fds=True)
 
@@ -108,7 +108,7 @@ class RunWorker:
 
 
 def main() -> int:
-    """The worker's loop (``python -m pinmm.design.worker``)."""
+    """The worker's loop (``python -m pinmm.apps.design.worker``)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     out = os.fdopen(os.dup(1), "wb")
     os.dup2(2, 1)  # anything printed goes to stderr, not into the protocol

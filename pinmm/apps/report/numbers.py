@@ -19,13 +19,13 @@ import math
 import numpy as np
 from scipy.integrate import quad
 
-from ..linear import frequency_response, linearize
-from ..system.model import MobileManipulator
-from ..params import Params
-from ..signals import SIGNALS
-from ..studies import amplitude
-from ..studies.liftoff import lift_off_map
-from ..tasks import example_task
+from ...linear import frequency_response, linearize
+from ...system.model import MobileManipulator
+from ...params import Params
+from ...signals import SIGNALS
+from ...studies import amplitude
+from ...studies.liftoff import lift_off_map
+from ...tasks import example_task
 from .controllers import control_key
 from .definitions import (CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING, CONTROL_WINDOW,
                           CONTROLLER_NAMES, DEMAND_WINDOW, DESIGN_DT, DESIGN_ROAD_CLASS,
@@ -100,12 +100,12 @@ def run_numbers(r) -> dict:
 
 def end_run_numbers(r, model=None) -> dict:
     """How one run of Example 2 to its end stops (SI: s, rad, m; the servo margin [1]):
-    ``status``, ``message`` and ``reason`` (:func:`pinmm.report.text.short_reason`);
+    ``status``, ``message`` and ``reason`` (:func:`pinmm.apps.report.text.short_reason`);
     ``stop_time_s`` the located time of a stopping event (an impasse) or None;
     ``stop_s`` that time, or the last sample's when none was located (``stop_located``);
     ``t_last_s`` the last sample; ``theta2_last_rad``, and ``reach_distance_last_m``,
     ``reach_margin_last_m`` of the end-effector target at the last sample
-    (:func:`pinmm.report.measures.reach_margin`); ``min_servo_margin``,
+    (:func:`pinmm.apps.report.measures.reach_margin`); ``min_servo_margin``,
     ``servo_margin_last`` over the samples (None without interaction); ``impasse_tol``.
     ``model``: a :class:`MobileManipulator` of ``r.params`` (built when None)."""
     model = model if model is not None else MobileManipulator(r.params)
@@ -262,12 +262,12 @@ def _iso_numbers(responses: dict, table) -> dict:
 
 def real_road_numbers(real: dict) -> dict:
     """The numbers of the section "Real roads" (``numbers["real_roads"]``, SI) from
-    :func:`pinmm.report.runs.real_road_runs`'s ``real``: ``table_speeds_m_s``;
+    :func:`pinmm.apps.report.runs.real_road_runs`'s ``real``: ``table_speeds_m_s``;
     ``lift_off``: per map its inputs, for the time-domain maps U0 [m] per speed (null where
     the run stops first, with ``status``), the linear estimate at the same speeds and
     time / linear, for the linear maps their smallest U0 and where; ``linear_crossovers``
     (speeds where the linear U0 with minus without changes sign, as
-    :func:`pinmm.report.measures.crossovers`); ``table``: at each table speed the four U0 and
+    :func:`pinmm.apps.report.measures.crossovers`); ``table``: at each table speed the four U0 and
     their ratios; ``iso8608``: per class G_d(n0) [m^3], the road's RMS [m], the RMS of
     :data:`ISO_QUANTITIES` and the lift-off probability at the table speeds, the largest
     probability and the smallest speed where it reaches :data:`LIKELY_P`, the fraction of
@@ -283,13 +283,13 @@ def real_road_numbers(real: dict) -> dict:
 def compute_numbers(params: Params, results: dict, sweeps: dict,
                     end_runs: dict | None = None, real: dict | None = None) -> dict:
     """The numbers of ``numbers.json`` for ``params`` from the example runs ``results`` (keys
-    of :data:`pinmm.report.runs.RUNS`), the ``sweeps`` ("time_with", "time_without" and, if
+    of :data:`pinmm.apps.report.runs.RUNS`), the ``sweeps`` ("time_with", "time_without" and, if
     present, "linear_with", "linear_without") and, if given, the runs of Example 2 to its
-    end ``end_runs`` (keys of :data:`pinmm.report.runs.END_RUNS`: "example2_to_end", with the
+    end ``end_runs`` (keys of :data:`pinmm.apps.report.runs.END_RUNS`: "example2_to_end", with the
     horizon ``t_end_s`` and :func:`end_run_numbers` of each) and, if given, the real-road analyses
-    (:func:`pinmm.report.runs.real_road_runs`: "real_roads", :func:`real_road_numbers`).
+    (:func:`pinmm.apps.report.runs.real_road_runs`: "real_roads", :func:`real_road_numbers`).
     The linear and coupled modes and the
-    timings are added by :func:`pinmm.report.reproduce`."""
+    timings are added by :func:`pinmm.apps.report.reproduce`."""
     n: dict = {}
     fn = vehicle_natural_frequencies(params)
     n["natural_frequencies_hz"] = fn.tolist()
@@ -361,7 +361,7 @@ def linear_difference(params: Params, task=None):
     (a :func:`pinmm.linear.frequency_response` output, e.g. "y" [m], "psi" [rad]) at the
     speed v [m/s] (v_f = v) with interaction minus without, for ``params`` and the level
     line ``task`` (default Example 1); the two linear models are built once. What
-    :func:`pinmm.report.measures.refined_crossovers` root-finds."""
+    :func:`pinmm.apps.report.measures.refined_crossovers` root-finds."""
     task = example_task(1) if task is None else task
     models = {inter: linearize(task, params, interaction=inter) for inter in (True, False)}
 
@@ -374,7 +374,7 @@ def linear_difference(params: Params, task=None):
 
 
 def control_run_numbers(cr) -> dict:
-    """The numbers of one comparison run ``cr`` (:class:`pinmm.report.controllers.ControlRun`,
+    """The numbers of one comparison run ``cr`` (:class:`pinmm.apps.report.controllers.ControlRun`,
     SI: m, N m, s): over the window of the last :data:`CONTROL_WINDOW` s (the whole run if
     shorter; ``window_s``) the RMS and maximum of the end-effector error norm and the RMS of
     its components along and across the line (recomputed from q); over the whole run the
@@ -430,7 +430,7 @@ def limit_sweep_numbers(runs: dict, sweep: dict) -> dict:
     """``numbers["controller_comparison"]["limit_sweep"]`` (SI): the limited runs with
     interaction at each fraction [-] of :data:`LIMIT_SWEEP` of the demand, from the
     comparison ``runs`` (those at :data:`LIMIT_FRACTION`) and the ``sweep`` runs (key ->
-    :class:`pinmm.report.controllers.ControlRun`): :func:`control_run_numbers` of the sweep's
+    :class:`pinmm.apps.report.controllers.ControlRun`): :func:`control_run_numbers` of the sweep's
     own runs under ``runs``, and per example ("ex1", "ex2") and controller the curves
     against the fraction: ``keys``, ``rms_m`` and ``max_m`` (error over the window [m]),
     ``t_lost_s``, ``saturated_fraction``; ``tracks`` (the window's largest error at most
@@ -465,10 +465,10 @@ def limit_sweep_numbers(runs: dict, sweep: dict) -> dict:
 def control_numbers(runs: dict, gains: dict, results: dict, modes: dict | None = None,
                     sweep: dict | None = None) -> dict:
     """``numbers["controller_comparison"]`` (SI) from the comparison ``runs`` (key ->
-    :class:`pinmm.report.controllers.ControlRun`), their ``gains`` (per example,
-    :func:`pinmm.report.controllers.bandwidth_gains`), the servo runs ``results`` (keys of
-    :data:`pinmm.report.runs.RUNS`), the closed-loop ``modes`` of Example 1
-    (:func:`pinmm.report.runs.control_modes`, or None) and the runs of the limit ``sweep``
+    :class:`pinmm.apps.report.controllers.ControlRun`), their ``gains`` (per example,
+    :func:`pinmm.apps.report.controllers.bandwidth_gains`), the servo runs ``results`` (keys of
+    :data:`pinmm.apps.report.runs.RUNS`), the closed-loop ``modes`` of Example 1
+    (:func:`pinmm.apps.report.runs.control_modes`, or None) and the runs of the limit ``sweep``
     (key -> ControlRun, or None): the bandwidth [Hz], damping ratio, limit fraction [-],
     demand window and error window [s]; the gains; per servo run its peak |tau_i| over the
     whole run (and its time [s]), over the demand window (the demand the limits are set on)
@@ -520,7 +520,7 @@ def _design_point(study, ii: int, i: int, j: int, k: int) -> dict:
 
 
 def design_numbers(study, heave_damping=None, static_margin=None) -> dict:
-    """The ``design_study`` numbers of the :class:`pinmm.report.design.DesignStudy`
+    """The ``design_study`` numbers of the :class:`pinmm.apps.report.design.DesignStudy`
     ``study``: the grid (stiffness scales [-], heave damping ratios [-], speeds [m/s]), the
     road, run length and window [s], per interaction ("with", "without") the arrays
     [scale][damping ratio][speed] of the peak |tau1|, |tau2| [N m] over the window, the
@@ -530,7 +530,7 @@ def design_numbers(study, heave_damping=None, static_margin=None) -> dict:
     runs that did not finish; and ``heave_damping`` ([scale][damping ratio] of the heave
     mode's damping ratio by :func:`pinmm.linear.modes`, when given); with
     ``static_margin`` ((2, n_scales) static margins [-], with and without interaction, of
-    :func:`pinmm.report.design.static_margins`) ``static_margin`` {"with", "without"} per
+    :func:`pinmm.apps.report.design.static_margins`) ``static_margin`` {"with", "without"} per
     scale and ``margin_shift``: the mean over the grid's finished pairs of the minimum load
     margin with minus without interaction ("total") split into "static" (the static margin
     with minus without: the arm's weight evening the wheel loads) and "dynamic" (the rest:

@@ -1,5 +1,5 @@
-"""The files :func:`pinmm.report.reproduce` writes besides ``report.md``: the figures (PNG, by
-:mod:`pinmm.plots` and :mod:`pinmm.report.figures`), the HTML animations (by
+"""The files :func:`pinmm.apps.report.reproduce` writes besides ``report.md``: the figures (PNG, by
+:mod:`pinmm.plots` and :mod:`pinmm.apps.report.figures`), the HTML animations (by
 :mod:`pinmm.viz`), the four exact runs as CSV, the sweeps as ``sweep.json``, the real-road
 curves as ``real_roads.json`` and the numbers as ``numbers.json``; and the removal of HTML
 files of an earlier run that this run does not write again."""
@@ -21,7 +21,7 @@ __all__ = ["FIGURE_FILES", "CONTROL_FIGURE", "CONTROL_LIMITS_FIGURE", "DESIGN_FI
            "render_jobs", "write_data", "write_numbers",
            "json_default", "remove_stale_html"]
 
-#: Figure files written by :func:`pinmm.report.reproduce` (paper figure number in the name).
+#: Figure files written by :func:`pinmm.apps.report.reproduce` (paper figure number in the name).
 FIGURE_FILES = (
     ["fig03_trajectory_ex1.png"]
     + [f"fig{4 + i:02d}_{n}_ex1.png" for i, n in enumerate(NAMES)]
@@ -51,18 +51,18 @@ CSV_RUNS = ("ex1_with", "ex1_without", "ex2_with", "ex2_without")
 
 
 def render(job):
-    """Render one file: a figure of :mod:`pinmm.report.figures` or :mod:`pinmm.plots` (PNG),
+    """Render one file: a figure of :mod:`pinmm.apps.report.figures` or :mod:`pinmm.plots` (PNG),
     or an HTML animation of :mod:`pinmm.viz`; ``job`` = (function name, args, kwargs, path).
     Returns None, or the error text of a failed HTML export (a failed figure raises)."""
     kind, args, kwargs, path = job
     if kind == "export_html":
         try:
-            from ..viz import export_html  # meshcat costs start-up time: imported on use
+            from ...viz import export_html  # meshcat costs start-up time: imported on use
             export_html(*args, path, **kwargs)
         except Exception as exc:  # another engineer's module: report it, do not crash
             return f"{type(exc).__name__}: {exc}"
         return None
-    from .. import plots  # matplotlib costs start-up time (the CLI imports this module)
+    from ... import plots  # matplotlib costs start-up time (the CLI imports this module)
     from . import figures  # the same
     make = getattr(figures, kind) if kind in figures.__all__ else getattr(plots, kind)
     plots.save_figure(make(*args, **kwargs), path)
@@ -71,7 +71,7 @@ def render(job):
 
 def control_panels(control: dict) -> dict:
     """The panels of :data:`CONTROL_FIGURE` from the comparison runs ``control`` (key ->
-    :class:`pinmm.report.controllers.ControlRun`): per example ("Example 1", "Example 2") its
+    :class:`pinmm.apps.report.controllers.ControlRun`): per example ("Example 1", "Example 2") its
     runs with interaction as (controller key, limited, t [s], error [m]), without limits
     first."""
     panels: dict = {}
@@ -87,17 +87,17 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
                 control: dict | None = None, design=None, limit_sweep: dict | None = None
                 ) -> list:
     """The :func:`render` jobs of every figure of :data:`FIGURE_FILES` into ``out`` (from the
-    example runs ``results``, keys of :data:`pinmm.report.runs.RUNS`, and the ``sweeps``
+    example runs ``results``, keys of :data:`pinmm.apps.report.runs.RUNS`, and the ``sweeps``
     "time_with", "time_without", "linear_with", "linear_without") and, with
     ``html``, of the :data:`HTML_FILES` (HTML first: they take longest). ``marks`` are the
     speeds [m/s] marked on the amplitude figures; ``end_runs`` the runs of Example 2 to its
-    end (keys of :data:`pinmm.report.runs.END_RUNS`), whose runs with interaction give
+    end (keys of :data:`pinmm.apps.report.runs.END_RUNS`), whose runs with interaction give
     :data:`SERVO_MARGIN_FIGURE` (no such job without them); ``real`` the real-road analyses
-    of :func:`pinmm.report.runs.real_road_runs`, which give :data:`LIFT_OFF_FIGURE` and
+    of :func:`pinmm.apps.report.runs.real_road_runs`, which give :data:`LIFT_OFF_FIGURE` and
     :data:`ISO8608_FIGURE` (each only when its analyses are there); ``control`` the runs of
-    the controller comparison (:func:`pinmm.report.runs.finish_control_runs`), whose runs
+    the controller comparison (:func:`pinmm.apps.report.runs.finish_control_runs`), whose runs
     with interaction give :data:`CONTROL_FIGURE` (:func:`control_panels`; none without
-    them); ``design`` the :class:`pinmm.report.design.DesignStudy`, which gives
+    them); ``design`` the :class:`pinmm.apps.report.design.DesignStudy`, which gives
     :data:`DESIGN_FIGURE` (:func:`design_figure_args`; none without it); ``limit_sweep``
     the numbers of the limit sweep (``numbers["controller_comparison"]["limit_sweep"]``),
     which give :data:`CONTROL_LIMITS_FIGURE` (none without them)."""
@@ -142,8 +142,8 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
 
 
 def design_figure_args(design) -> tuple:
-    """The arguments of :func:`pinmm.report.figures.design_study_figure` from the
-    :class:`pinmm.report.design.DesignStudy` ``design``, at the grid speed nearest
+    """The arguments of :func:`pinmm.apps.report.figures.design_study_figure` from the
+    :class:`pinmm.apps.report.design.DesignStudy` ``design``, at the grid speed nearest
     :data:`DESIGN_FIGURE_SPEED` [m/s]: (scales, zetas, k1 + k2 [N/m] per scale, peak |tau1|
     [N m] and minimum load margin [-] as (2, n_scales, n_zetas), speed [m/s])."""
     k = int(np.argmin(np.abs(np.asarray(design.speeds) - DESIGN_FIGURE_SPEED)))
@@ -186,7 +186,7 @@ REAL_ROADS_JSON = "real_roads.json"
 
 
 def real_roads_doc(real: dict) -> dict:
-    """The curves of :func:`pinmm.report.runs.real_road_runs`'s ``real`` as a JSON-ready dict
+    """The curves of :func:`pinmm.apps.report.runs.real_road_runs`'s ``real`` as a JSON-ready dict
     (SI): per lift-off map its speeds [m/s], U0 [m] (null where the run stops first), wheel
     and status; per ISO 8608 class the speeds [m/s], band [cycles/m], the RMS of every output
     (units given) and the lift-off probability [-]."""

@@ -1,5 +1,5 @@
 """The design page: a viser server on 127.0.0.1 whose every control redraws the panels of
-:func:`pinmm.design.panels` and replaces the 3D animation by a new time-domain run.
+:func:`pinmm.apps.design.panels` and replaces the 3D animation by a new time-domain run.
 
 Network. viser's own server (an HTTP + websocket server from the ``websockets`` package)
 binds 127.0.0.1 on an ephemeral port and knows nothing of Host headers. The page's public
@@ -23,7 +23,7 @@ run, the wheels on the road (``pinmm.viz.scene.wheel_heights``), the road drawn
 points), the dashed desired line and the end-effector trace, which grows as the animation
 plays. The run (:func:`pinmm.simulate`, 10 s sampled at 0.02 s, and the poses of every
 visual) is computed on each change (once a dragged slider has rested 0.15 s) in the page's
-worker process (:mod:`pinmm.design.worker`), so that it does not hold this process's GIL
+worker process (:mod:`pinmm.apps.design.worker`), so that it does not hold this process's GIL
 against the page's updates; the old animation keeps playing until the new one is ready.
 """
 
@@ -48,15 +48,15 @@ try:  # the optional extra: without it DesignServer says how to install it
 except ImportError:  # pragma: no cover - exercised by monkeypatching in the tests
     viser = None
 
-from ..errors import InputError, PinmmError, ViewerError
-from ..params import Params
-from ..road import HarmonicRoad, ISO8608_CLASSES, ISO8608Road
-from ..simulate import simulate
-from ..system.model import MobileManipulator
-from ..system.urdf import WHEEL_RADIUS
-from ..tasks import StraightLine, example_task
-from ..viz.scene import COLORS, GROUND_OFFSET, WHEEL_AXLES, wheel_heights, wheel_of_frame
-from ..viz.shapes import dashed_ribbon, polyline_ribbon, spring_polyline
+from ...errors import InputError, PinmmError, ViewerError
+from ...params import Params
+from ...road import HarmonicRoad, ISO8608_CLASSES, ISO8608Road
+from ...simulate import simulate
+from ...system.model import MobileManipulator
+from ...system.urdf import WHEEL_RADIUS
+from ...tasks import StraightLine, example_task
+from ...viz.scene import COLORS, GROUND_OFFSET, WHEEL_AXLES, wheel_heights, wheel_of_frame
+from ...viz.shapes import dashed_ribbon, polyline_ribbon, spring_polyline
 from .panels import (CURVE_OUTPUTS, FIELD_GROUPS, FIELD_RANGES, DesignPanels, check_field,
                      panels, speed_grid)
 from .worker import RunWorker
@@ -429,7 +429,7 @@ class DesignSession:
         background: run the time-domain runs in a background thread (else on request, in
             :meth:`run_now`).
         fps: animation frames per second.
-        worker: a :class:`pinmm.design.worker.RunWorker` for the runs (None: in-process).
+        worker: a :class:`pinmm.apps.design.worker.RunWorker` for the runs (None: in-process).
     """
 
     def __init__(self, gui, scene, *, example: int = 1, camera=None, downloader=None,
@@ -827,7 +827,7 @@ class DesignSession:
 
     def run_now(self) -> dict | None:
         """Compute the time-domain run and its scene for the current inputs (in the
-        session's worker process, :class:`pinmm.design.worker.RunWorker`, when it has one)
+        session's worker process, :class:`pinmm.apps.design.worker.RunWorker`, when it has one)
         and hand it to the animation; returns the scene data, or None when the run cannot
         start (the reason is shown)."""
         with self._lock:

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import numpy as np
 
-from .._checks import output_path, params_or_default
-from ..errors import InputError, OutputError
-from ..params import Params
+from ..._checks import output_path, params_or_default
+from ...errors import InputError, OutputError
+from ...params import Params
 from .claims import build_claims
 from .design import check_design_grid, heave_damping_ratios, run_design_study, static_margins
 from .files import remove_stale_html, render, render_jobs, write_data, write_numbers
@@ -50,17 +50,17 @@ class ReproduceResult:
         timings: wall time of each stage [s]; wall_time: total [s].
         end_runs: Example 2 run to its end (up to ``EX2_END_T`` = 14 s or its stop), keys
             "elbow+1_with", "elbow-1_with", "elbow+1_without", "elbow-1_without"
-            (:data:`pinmm.report.runs.END_RUNS`).
-        real: the real-road analyses (:func:`pinmm.report.runs.real_road_runs`):
+            (:data:`pinmm.apps.report.runs.END_RUNS`).
+        real: the real-road analyses (:func:`pinmm.apps.report.runs.real_road_runs`):
             "table_speeds" [m/s], "lift_off" (the four
             :class:`pinmm.studies.liftoff.LiftOffMap`) and "iso8608" (class ->
             :class:`pinmm.linear.RandomResponse`).
         control: the runs of the controller comparison (key ->
-            :class:`pinmm.report.controllers.ControlRun`, keys of
-            :func:`pinmm.report.controllers.control_key`), empty when not run.
+            :class:`pinmm.apps.report.controllers.ControlRun`, keys of
+            :func:`pinmm.apps.report.controllers.control_key`), empty when not run.
         limit_sweep: the limit sweep's own runs (the same, keys with "_limit<fraction>";
             its runs at ``LIMIT_FRACTION`` are those of ``control``), empty when not run.
-        design: the suspension design study (:class:`pinmm.report.design.DesignStudy`), or
+        design: the suspension design study (:class:`pinmm.apps.report.design.DesignStudy`), or
             None when not run.
     """
 
@@ -102,12 +102,12 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
     for the onset of lift-off) with interaction, and the controller comparison: Examples 1
     and 2 under the three built-in controllers (:mod:`pinmm.control`) at gains of the same
     closed-loop bandwidth, with and without interaction and torque limits
-    (:mod:`pinmm.report.controllers`, ``fig_control_error.png``), and the suspension design
-    study (:mod:`pinmm.report.design`: Example 1, v_f = v, on ISO 8608 class C, stiffness
+    (:mod:`pinmm.apps.report.controllers`, ``fig_control_error.png``), and the suspension design
+    study (:mod:`pinmm.apps.report.design`: Example 1, v_f = v, on ISO 8608 class C, stiffness
     scale x heave damping ratio x speed, with and without interaction, one batched call of
     :func:`pinmm.studies.batch.run_batch`; ``fig_design_study.png``, ``design_study`` in
     ``numbers.json``).
-    Writes the figures (:data:`pinmm.report.FIGURE_FILES`), ``ex{1,2}_{with,without}.csv``,
+    Writes the figures (:data:`pinmm.apps.report.FIGURE_FILES`), ``ex{1,2}_{with,without}.csv``,
     ``sweep.json``, ``real_roads.json``, ``numbers.json``, ``report.md`` and, with
     ``html``, ``example1.html`` /
     ``example2.html``. HTML files of those two names that an earlier run left in ``out_dir``
@@ -125,14 +125,14 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         progress: progress messages and bars on stderr.
         html: export the HTML animations (:mod:`pinmm.viz`).
         lift_off_speeds: speeds [m/s] of the time-domain lift-off map (default
-            :data:`pinmm.report.definitions.LIFT_OFF_SPEEDS`, 12 speeds from 0.05 to
+            :data:`pinmm.apps.report.definitions.LIFT_OFF_SPEEDS`, 12 speeds from 0.05 to
             1.5 m/s); the table speeds are always added.
         table_speeds: speeds [m/s] of the real-road tables (default
-            :data:`pinmm.report.definitions.ROAD_TABLE_SPEEDS`: 0.3, 0.7, 1, 1.5 m/s).
+            :data:`pinmm.apps.report.definitions.ROAD_TABLE_SPEEDS`: 0.3, 0.7, 1, 1.5 m/s).
         control_t_end: duration [s] of the controller comparison's runs (default ``T_END``
             = 10 s; a shorter one for a quick check), or None to leave the comparison out.
         design: the design study's grid: True for the default
-            (:data:`pinmm.report.definitions.DESIGN_SCALES` [-], ``DESIGN_ZETAS`` [-],
+            (:data:`pinmm.apps.report.definitions.DESIGN_SCALES` [-], ``DESIGN_ZETAS`` [-],
             ``DESIGN_SPEEDS`` [m/s]), a dict with any of "scales", "zetas", "speeds" (a
             smaller grid for a quick check), or None to leave the study out.
 

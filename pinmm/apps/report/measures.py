@@ -10,10 +10,10 @@ import math
 import numpy as np
 from scipy.optimize import brentq
 
-from ..errors import InputError
-from ..kinematics import reach_limits
-from ..params import Params
-from ..studies import amplitude
+from ...errors import InputError
+from ...kinematics import reach_limits
+from ...params import Params
+from ...studies import amplitude
 
 __all__ = ["vehicle_natural_frequencies", "window_amplitude", "oscillation", "crossovers",
            "crossover_brackets", "refined_crossovers", "grid_decimals",

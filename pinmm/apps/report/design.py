@@ -17,12 +17,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import InputError
-from ..linear import linearize, modes
-from ..params import Params
-from ..road import ISO8608Road
-from ..studies.batch import run_batch
-from ..tasks import example_task
+from ...errors import InputError
+from ...linear import linearize, modes
+from ...params import Params
+from ...road import ISO8608Road
+from ...studies.batch import run_batch
+from ...tasks import example_task
 from .definitions import (DESIGN_DT, DESIGN_ROAD_CLASS, DESIGN_SCALES, DESIGN_SEED,
                           DESIGN_SPEEDS, DESIGN_ZETAS, EX1_WINDOW, T_END)
 
@@ -31,7 +31,7 @@ __all__ = ["DesignStudy", "design_params", "design_jobs", "run_design_study",
 
 
 def check_design_grid(design) -> tuple[tuple, tuple, tuple] | None:
-    """(scales, zetas, speeds) of the ``design`` option of :func:`pinmm.report.reproduce`:
+    """(scales, zetas, speeds) of the ``design`` option of :func:`pinmm.apps.report.reproduce`:
     None leaves the study out, True (or "default") is the default grid, else a dict with any of
     "scales" [-], "zetas" [-], "speeds" [m/s] (the others default); each a non-empty list of
     finite values > 0 (sorted, without duplicates). InputError otherwise."""

@@ -12,15 +12,15 @@ from concurrent.futures import Executor, ThreadPoolExecutor
 
 import numpy as np
 
-from ..errors import InputError
-from ..linear import modes, random_response
-from ..params import Params
-from ..road import ISO8608Road
-from ..simulate import simulate
-from ..system.model import MobileManipulator
-from ..studies import sweep
-from ..studies.liftoff import lift_off_map
-from ..tasks import example_task
+from ...errors import InputError
+from ...linear import modes, random_response
+from ...params import Params
+from ...road import ISO8608Road
+from ...simulate import simulate
+from ...system.model import MobileManipulator
+from ...studies import sweep
+from ...studies.liftoff import lift_off_map
+from ...tasks import example_task
 from .controllers import (ControlRun, bandwidth_gains, comparison_controllers, control_key,
                           end_effector_error)
 from .definitions import (CONTROL_EXAMPLES, DEFAULT_SPEEDS, EX2_END_T, ISO_BAND, ISO_CLASSES,
@@ -266,14 +266,14 @@ def control_jobs(params: Params, results: dict,
                  t_end: float = T_END) -> tuple[dict, dict, dict]:
     """(gains, jobs, sweep_jobs) of the controller comparison for ``params``: per example of
     :data:`CONTROL_EXAMPLES` ("ex1", "ex2") the gains of
-    :func:`pinmm.report.controllers.bandwidth_gains` at the initial q of its servo run
+    :func:`pinmm.apps.report.controllers.bandwidth_gains` at the initial q of its servo run
     ``results["ex{k}_with"]``; one :func:`run_control` job per (example, interaction,
     controller, limits): ``t_end`` [s], with the torque limits
     :data:`LIMIT_FRACTION` times :func:`torque_demand` of the servo run of the same example
     and interaction (``results["ex{k}_with"]`` / ``["ex{k}_without"]``), or none; and the
     limit sweep, one job per example with interaction, controller and fraction of
     :data:`LIMIT_SWEEP` other than :data:`LIMIT_FRACTION` (whose runs are in ``jobs``).
-    Job keys: :func:`pinmm.report.controllers.control_key`."""
+    Job keys: :func:`pinmm.apps.report.controllers.control_key`."""
     model = MobileManipulator(params)
     gains, jobs, sweep_jobs = {}, {}, {}
     for ex in CONTROL_EXAMPLES:
@@ -300,7 +300,7 @@ def run_control(job) -> ControlRun:
     controller, params, t_end [s], fraction [-] or None, demand [N m] per joint); the torque
     limits are fraction times demand (none without a fraction); elbow branch +1, the
     end-effector error recomputed from the run's q
-    (:func:`pinmm.report.controllers.end_effector_error`)."""
+    (:func:`pinmm.apps.report.controllers.end_effector_error`)."""
     key, ex, inter, ck, controller, params, t_end, fraction, demand = job
     limits = None if fraction is None else tuple(fraction * d for d in demand)
     task = example_task(ex)
@@ -328,7 +328,7 @@ def start_control_runs(params: Params, results: dict, pool: Executor | None,
 
 
 def finish_control_runs(pending: dict, part: str = "jobs") -> tuple[dict, list]:
-    """(runs, notes): key -> :class:`pinmm.report.controllers.ControlRun` of the pending work
+    """(runs, notes): key -> :class:`pinmm.apps.report.controllers.ControlRun` of the pending work
     of :func:`start_control_runs`, its comparison (``part`` "jobs") or its limit sweep
     ("sweep_jobs"), run here where no pool took them; and a note per run that did not
     finish or failed (a failed run is left out)."""

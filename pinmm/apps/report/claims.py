@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..params import Params
+from ...params import Params
 from .definitions import DISPLAY, NAMES, display
 from .measures import change_percent
 from .text import fmt, fmt_percent
@@ -105,7 +105,7 @@ def _peaks(ps, largest, f, unit) -> str:
 
 def build_claims(params: Params, numbers: dict, lin_modes) -> list[Claim]:
     """The rows of the claims table for ``params``, from
-    :func:`pinmm.report.numbers.compute_numbers`'s ``numbers`` and ``lin_modes`` = (natural
+    :func:`pinmm.apps.report.numbers.compute_numbers`'s ``numbers`` and ``lin_modes`` = (natural
     frequencies [Hz], critical speeds [m/s]) of
     :mod:`pinmm.linear` for the vehicle alone (None, None when unavailable): one row per
     claim of :data:`CLAIM_IDS`, with the verdict of :data:`TOLERANCES`."""

@@ -13,9 +13,9 @@ import math
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..errors import InputError
-from ..signals import SIGNALS
-from ..studies.sweep import speed_runs
+from ...errors import InputError
+from ...signals import SIGNALS
+from ...studies.sweep import speed_runs
 from .text import fmt_floor
 from .definitions import (CONTROLLER_NAMES, EX1_WINDOW, ISO_CLASSES, LIKELY_P, P_PRINT_FLOOR,
                           T_END)
@@ -107,7 +107,7 @@ def lift_off_figure(maps: dict, title: str = "Example 1, v_f = v") -> Figure:
     """The lift-off map: the smallest road amplitude U0 [m] (log axis) at which a wheel leaves
     the ground against the travel speed v [m/s], one curve per map of ``maps`` (keys
     "linear_with", "linear_without", "time_with", "time_without" of
-    :func:`pinmm.report.runs.real_road_runs`, values
+    :func:`pinmm.apps.report.runs.real_road_runs`, values
     :class:`pinmm.studies.liftoff.LiftOffMap`): linear estimates as lines, time-domain values
     as markers on lines; with interaction solid, without dashed. Speeds where a time-domain
     run stops (the arm leaves its workspace or is singular) before a wheel lifts are hatched
@@ -185,7 +185,7 @@ def iso8608_figure(responses: dict, classes=ISO_CLASSES,
     :class:`pinmm.linear.RandomResponse`), coloured in class order (:func:`class_colors`);
     the rougher classes ``extra`` present in ``responses`` only in the probability panel
     (dashed), for the onset of lift-off. The probability axis is logarithmic from
-    :data:`pinmm.report.definitions.P_PRINT_FLOOR` (1e-9) to 1: smaller values are not drawn
+    :data:`pinmm.apps.report.definitions.P_PRINT_FLOOR` (1e-9) to 1: smaller values are not drawn
     (a Gaussian tail that far out only says "negligible"), and the panel names the classes
     that stay below it at every speed; the level :data:`LIKELY_P` is dotted.
 
@@ -292,7 +292,7 @@ def overlapping(a, b, rel: float = OVERLAP_REL, share: float = OVERLAP_SHARE) ->
 def control_error_figure(panels: dict, title: str = "with dynamic interaction") -> Figure:
     """The end-effector error norm [m] (log axis, values below :data:`ERROR_FLOOR` drawn at
     it) against t [s], one panel per entry of ``panels`` (panel title -> list of
-    (controller key of :data:`pinmm.report.definitions.CONTROLLER_NAMES`, limited, t (N,)
+    (controller key of :data:`pinmm.apps.report.definitions.CONTROLLER_NAMES`, limited, t (N,)
     [s], error (N,) [m])): one colour per controller, solid without torque limits, dashed
     with. ``title`` ends the figure's title.
 
