@@ -43,7 +43,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import write_json  # noqa: E402
 
 from pinmm.apps.design import panels  # noqa: E402
-from pinmm.apps.design.page import DesignServer, DesignSession  # noqa: E402
+from pinmm.apps.design.server import DesignServer  # noqa: E402
+from pinmm.apps.design.session import DesignSession  # noqa: E402
 from pinmm.apps.design.panels import FIELD_RANGES, speed_grid  # noqa: E402
 from pinmm.errors import PinmmError  # noqa: E402
 from pinmm.params import Params  # noqa: E402
@@ -116,7 +117,7 @@ def main() -> int:
                 start = time.perf_counter()
                 sd = session.run_now()
                 t_run.append(time.perf_counter() - start)
-            samples = int(sd["t"].size)
+            samples = int(sd.t.size)
         finally:
             session.close()
 

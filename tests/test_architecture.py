@@ -14,7 +14,7 @@ PKG = Path(__file__).resolve().parent.parent / "pinmm"
 #: Layer of each top-level module or subpackage (README, "Architecture"); a module may import
 #: only from its own layer or lower ones.
 LAYERS = {
-    "errors": 1, "params": 1, "_checks": 1, "signals": 1,
+    "errors": 1, "params": 1, "_checks": 1, "signals": 1, "paths": 1,
     "road": 2, "system": 2,
     "tasks": 3, "kinematics": 3,
     "results": 4, "formulations": 4, "control": 4,
@@ -74,8 +74,15 @@ def test_imports_go_down_the_layers(path):
     assert unit in LAYERS, f"{unit} has no layer in the README's architecture table"
     for dep in _imports(path) - {unit}:
         assert dep in LAYERS, (path, dep)
-        assert LAYERS[dep] <= LAYERS[unit] or unit == "__init__", \
+        # the applications may use the top level's names (the public API); the top level
+        # never imports them (test_the_top_level_does_not_import_the_applications)
+        assert LAYERS[dep] <= LAYERS[unit] or unit == "__init__" or \
+            (unit == "apps" and dep == "__init__"), \
             f"{path.relative_to(PKG)} (layer {LAYERS[unit]}) imports {dep} (layer {LAYERS[dep]})"
+
+
+def test_the_top_level_does_not_import_the_applications():
+    assert _imports(PKG / "__init__.py").isdisjoint({"apps", "cli", "__main__"})
 
 
 def test_the_paper_is_an_independent_check():
@@ -93,3 +100,94 @@ def test_no_module_reads_another_modules_privates():
     for path in MODULES:
         for i, line in enumerate(path.read_text().splitlines(), 1):
             assert not pattern.search(line), f"{path.relative_to(PKG)}:{i}: {line.strip()}"
+
+
+# ------------------------------------------------------------- the applications' surface
+APPS = PKG / "apps"
+
+
+def public_surface() -> dict[str, frozenset]:
+    """The public API: module name -> the names it offers. ``pinmm`` offers its ``__all__``
+    and its public units (a top-level module or subpackage whose name has no leading
+    underscore); each public unit ``pinmm.X`` offers its ``__all__``. Nothing deeper
+    (``pinmm.X.Y``) and nothing private is on the surface."""
+    import importlib
+    import pinmm
+    units = sorted({p.relative_to(PKG).parts[0].removesuffix(".py")
+                    for p in PKG.iterdir() if p.suffix == ".py" or (p / "__init__.py").exists()}
+                   - {"__init__", "__main__", "apps", "cli"})
+    units = [u for u in units if not u.startswith("_")]
+    surface = {"pinmm": frozenset(pinmm.__all__) | frozenset(units)}
+    for u in units:
+        mod = importlib.import_module(f"pinmm.{u}")
+        surface[f"pinmm.{u}"] = frozenset(getattr(mod, "__all__", ()))
+    return surface
+
+
+def off_surface_imports(source: str, package: str, surface: dict) -> list[str]:
+    """The imports of ``source`` (the text of a module of the package ``package``, e.g.
+    "pinmm.apps.report") that leave the public surface: a private name (leading
+    underscore) imported from anywhere, or a pinmm module or name outside ``surface``.
+    Imports between the applications' own modules (pinmm.apps...) are theirs."""
+    bad = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            targets = [(a.name, None) for a in node.names]
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                up = package.split(".")[:len(package.split(".")) - (node.level - 1)]
+                base = ".".join(up + ([base] if base else []))
+            targets = [(base, a.name) for a in node.names]
+        else:
+            continue
+        for mod, name in targets:
+            if any(part.startswith("_") for part in mod.split(".")[1:]) or \
+                    (name or "").startswith("_"):
+                bad.append(f"{mod}:{name} (private)")
+            elif mod == "pinmm.apps" or mod.startswith("pinmm.apps."):
+                continue
+            elif mod == "pinmm" or mod.startswith("pinmm."):
+                if name is None:
+                    ok = mod in surface
+                else:
+                    ok = mod in surface and name in surface[mod]
+                if not ok:
+                    bad.append(f"{mod}:{name} (not on the public surface)")
+    return bad
+
+
+def _package(path: Path) -> str:
+    """The package a module file sits in (dotted), e.g. pinmm/apps/report/runs.py ->
+    pinmm.apps.report (an ``__init__.py`` is in its own package)."""
+    return ".".join(path.parent.relative_to(PKG.parent).parts)
+
+
+APP_MODULES = sorted(APPS.rglob("*.py"))
+
+
+@pytest.mark.parametrize("path", APP_MODULES, ids=lambda p: str(p.relative_to(PKG)))
+def test_the_applications_use_the_public_api_only(path):
+    bad = off_surface_imports(path.read_text(), _package(path), public_surface())
+    assert not bad, f"{path.relative_to(PKG)} imports {bad}"
+
+
+def test_the_surface_check_finds_private_and_deep_imports():
+    surface = public_surface()
+    assert "simulate" in surface["pinmm"] and "SIGNALS" in surface["pinmm.signals"]
+    assert "pinmm._checks" not in surface and "pinmm.system.model" not in surface
+    mod = "pinmm.apps.report"
+    assert off_surface_imports("from ...simulate import simulate\n"
+                               "from ... import MobileManipulator\n"
+                               "from .text import fmt\nimport numpy\n", mod, surface) == []
+    found = off_surface_imports(
+        "from ..._checks import output_path\n"            # a private module
+        "from ...signals import _COORD_UNITS\n"           # a private name
+        "from ...system.model import MobileManipulator\n"  # deeper than a unit
+        "from ...studies import run_forever\n"             # not in studies.__all__
+        "import pinmm.integrate.driver\n", mod, surface)
+    assert found == ["pinmm._checks:output_path (private)",
+                     "pinmm.signals:_COORD_UNITS (private)",
+                     "pinmm.system.model:MobileManipulator (not on the public surface)",
+                     "pinmm.studies:run_forever (not on the public surface)",
+                     "pinmm.integrate.driver:None (not on the public surface)"]

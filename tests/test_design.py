@@ -190,7 +190,7 @@ def test_bad_inputs_are_errors():
 
 def test_toml_export_reads_back():
     pytest.importorskip("viser")
-    from pinmm.apps.design.page import params_toml
+    from pinmm.apps.design.export import params_toml
     p = pinmm.Params(k1=1500.0, U0=0.02)
     text = params_toml(p, pinmm.example_task(1), elbow=-1, interaction=False,
                        contact="bilateral", road="harmonic")

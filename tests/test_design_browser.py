@@ -10,8 +10,8 @@ import pytest
 pytest.importorskip("viser")
 
 from pinmm import Params  # noqa: E402
-from pinmm.apps.design.page import DesignServer  # noqa: E402
-from pinmm.viz.scene import COLORS  # noqa: E402
+from pinmm.apps.design.server import DesignServer  # noqa: E402
+from pinmm.viz import COLORS  # noqa: E402
 
 from test_viz_common import browser, hsv_mask, http_get, screenshot  # noqa: E402,F401
 

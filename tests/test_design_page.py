@@ -6,6 +6,7 @@ cleanly on Ctrl-C."""
 
 from __future__ import annotations
 
+import math
 import os
 import signal
 import subprocess
@@ -20,10 +21,11 @@ pytest.importorskip("viser")
 import pinmm  # noqa: E402
 from pinmm.cli import main  # noqa: E402
 from pinmm.apps.design import panels  # noqa: E402
-from pinmm.apps.design.page import (RUN_DT, RUN_SECONDS, DesignServer, DesignSession,  # noqa: E402
-                               run_scene)
 from pinmm.apps.design.panels import speed_grid  # noqa: E402
-from pinmm.viz.scene import GROUND_OFFSET  # noqa: E402
+from pinmm.apps.design.run import RUN_DT, RUN_SECONDS, run_scene  # noqa: E402
+from pinmm.apps.design.server import DesignServer  # noqa: E402
+from pinmm.apps.design.session import DesignSession  # noqa: E402
+from pinmm.viz import GROUND_OFFSET  # noqa: E402
 
 from test_viz_common import http_get, listening  # noqa: E402
 
@@ -121,45 +123,70 @@ def test_exports(session):
 
 def test_run_poses_the_visuals_where_pinocchio_puts_them(session):
     session.reset()
-    sd = session.run_now()
-    assert sd is not None and sd["status"] == "finished"
-    t = sd["t"]
+    track = session.run_now()
+    assert track is not None and track.status == "finished"
+    t = track.t
     assert t[-1] == pytest.approx(RUN_SECONDS) and t.size == round(RUN_SECONDS / RUN_DT) + 1
     r = pinmm.simulate(pinmm.example_task(1), t_end=RUN_SECONDS, dt=RUN_DT, progress=False)
     mm = pinmm.MobileManipulator(r.params)
-    ee = sd["geoms"]["end_effector_0"][0]
+    k_ee = [v.name for v in track.visuals].index("end_effector_0")
     for i in (0, 123, t.size - 1):
-        np.testing.assert_allclose(ee[i, :2], mm.end_effector(r.q[i]), atol=1e-9)
+        np.testing.assert_allclose(track.positions[i, k_ee, :2], mm.end_effector(r.q[i]),
+                                   atol=1e-9)
     # the wheels sit on the drawn road: their bottoms at U(X_i) - GROUND_OFFSET
     road = pinmm.HarmonicRoad(r.params.U0, r.params.wavelength)
-    wheels = [n for n, kind, size, rgb, w in sd["info"] if w is not None]
+    wheels = [k for k, v in enumerate(track.visuals) if v.wheel is not None]
     assert len(wheels) == 2
-    for name, kind, size, rgb, w in sd["info"]:
-        if w is None:
-            continue
-        pos = sd["geoms"][name][0]
-        X = r.q[:, 0] + (-r.params.b if w == 0 else r.params.a - r.params.b)
+    for k in wheels:
+        v = track.visuals[k]
+        pos = track.positions[:, k]
+        X = r.q[:, 0] + (-r.params.b if v.wheel == 0 else r.params.a - r.params.b)
         np.testing.assert_allclose(pos[:, 0], X, atol=1e-12)
-        np.testing.assert_allclose(pos[:, 1] - size[0], road.height(X) - GROUND_OFFSET,
+        np.testing.assert_allclose(pos[:, 1] - v.size[0], road.height(X) - GROUND_OFFSET,
                                    atol=1e-9)
     # springs run from each wheel centre to its axle point
     for w, key in enumerate(("rear", "front")):
-        start, end = sd["springs"][key]
+        start, end = track.spring_start[:, w], track.spring_end[:, w]
         axle = np.array([mm.frame_positions(q)[f"{key}_axle"] for q in r.q[::100]])
         np.testing.assert_allclose(end[::100], axle, atol=1e-9)
         X = r.q[::100, 0] + (-r.params.b if w == 0 else r.params.a - r.params.b)
         np.testing.assert_allclose(start[::100, 0], X, atol=1e-12)
 
 
+def test_the_view_poses_the_viser_nodes_from_the_track(session):
+    """What the viser view sends for a sample is the track's pose of that sample: the nodes
+    of the URDF visuals, the springs (unit zig-zag along +Y rotated onto the spring and
+    stretched to its length) and the root, which keeps the CoM at X = 0."""
+    session.reset()
+    track = session.run_now()
+    view = session.view
+    view.draw(track)
+    i = 217
+    view.pose(i)
+    assert tuple(view.root.position) == pytest.approx((-track.q[i, 0], 0.0, 0.0), abs=1e-6)
+    for k, v in enumerate(track.visuals):
+        np.testing.assert_allclose(view._nodes[v.name].position, track.positions[i, k],
+                                   atol=1e-6)
+        np.testing.assert_allclose(view._nodes[v.name].wxyz, track.wxyz[i, k], atol=1e-6)
+    for w, key in enumerate(("rear", "front")):
+        h = view._springs[key]
+        d = track.spring_end[i, w] - track.spring_start[i, w]
+        phi = 2 * math.atan2(h.wxyz[3], h.wxyz[0])  # rotation about Z
+        top = np.asarray(h.position)[:2] + h.scale[1] * np.array([-math.sin(phi),
+                                                                  math.cos(phi)])
+        np.testing.assert_allclose(top, track.spring_end[i, w], atol=1e-6)
+        assert h.scale[1] == pytest.approx(np.hypot(*d), abs=1e-6)
+
+
 def test_run_scene_of_a_stopped_run_keeps_its_status():
     r = pinmm.simulate(pinmm.example_task(2), t_end=14.0, elbow=-1, progress=False)
-    sd = run_scene(r, pinmm.MobileManipulator(r.params), r.road)
-    assert sd["status"] == r.status != "finished" and sd["t"].size == r.t.size
+    track = run_scene(r, pinmm.MobileManipulator(r.params), r.road)
+    assert track.status == r.status != "finished" and track.t.size == r.t.size
 
 
 def test_design_without_viser_says_how_to_install_it_in_one_line(monkeypatch, capsys):
-    import pinmm.apps.design.page as page
-    monkeypatch.setattr(page, "viser", None)  # as if the optional extra were not installed
+    import pinmm.apps.design.server as server
+    monkeypatch.setattr(server, "viser", None)  # as if the optional extra were not installed
     with pytest.raises(pinmm.ViewerError, match=r'pip install "pinmm\[design\]"'):
         DesignServer(port=0)
     assert main(["design", "--port", "0"]) == 2
@@ -218,9 +245,9 @@ def test_run_worker_runs_reraises_restarts_and_stops():
         pid = w.call("pid")
         assert pid == w.pid != os.getpid()
         p = pinmm.Params()
-        sd = w.call("compute_run", p, pinmm.example_task(1), 1, True, "unilateral",
-                    pinmm.HarmonicRoad(p.U0, p.wavelength))
-        assert sd["status"] == "finished" and sd["t"].size == round(RUN_SECONDS / RUN_DT) + 1
+        track = w.call("compute_run", p, pinmm.example_task(1), 1, True, "unilateral",
+                       pinmm.HarmonicRoad(p.U0, p.wavelength))
+        assert track.status == "finished" and track.t.size == round(RUN_SECONDS / RUN_DT) + 1
         with pytest.raises(pinmm.ReachError):  # the worker's error, re-raised here
             w.call("compute_run", p.replace(l1=0.3, l2=0.3), pinmm.example_task(1), 1, True,
                    "unilateral", pinmm.HarmonicRoad(p.U0, p.wavelength))

@@ -13,7 +13,8 @@ pytest.importorskip("viser")
 
 import pinmm  # noqa: E402
 from pinmm.apps.design import panels  # noqa: E402
-from pinmm.apps.design.page import DesignServer, DesignSession  # noqa: E402
+from pinmm.apps.design.server import DesignServer  # noqa: E402
+from pinmm.apps.design.session import DesignSession  # noqa: E402
 from pinmm.apps.design.panels import speed_grid  # noqa: E402
 
 

@@ -6,10 +6,12 @@ through SwiftShader, offline. They skip (with the reason) only when chromium is 
 
 from __future__ import annotations
 
+import base64
 import colorsys
 import http.client
 import os
 import re
+import socket
 from pathlib import Path
 
 import numpy as np
@@ -161,7 +163,7 @@ def pinmm_servers() -> set[int]:
             env = (d / "environ").read_bytes().split(b"\0")
         except OSError:
             continue
-        if b"pinmm_clients" in cmd and state != "Z" and tag in env:
+        if b"pinmm.viz.meshcat_server" in cmd and state != "Z" and tag in env:
             out.add(int(d.name))
     return out
 
@@ -217,3 +219,25 @@ def animation_tracks(messages) -> dict[str, dict[str, list]]:
         out[a["path"]] = {tr["name"]: [k["value"] for k in tr["keys"]]
                           for tr in a["clip"]["tracks"]}
     return out
+
+
+def raw_http(port: int, host: str | None, path: str = "/static/", extra: str = "",
+          version: str = "1.1") -> str:
+    """The status line of a raw HTTP GET to 127.0.0.1:port with the given Host header."""
+    head = f"GET {path} HTTP/{version}\r\n" + (f"Host: {host}\r\n" if host is not None else "")
+    with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
+        s.sendall((head + extra + "Connection: close\r\n\r\n").encode())
+        data = b""
+        while b"\r\n" not in data:
+            chunk = s.recv(4096)
+            if not chunk:
+                break
+            data += chunk
+    return data.split(b"\r\n", 1)[0].decode("latin-1")
+
+
+def ws_upgrade(origin: str) -> str:
+    """The headers of a websocket upgrade request from ``origin`` (for :func:`raw_http`)."""
+    key = base64.b64encode(os.urandom(16)).decode()
+    return (f"Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
+            f"Sec-WebSocket-Version: 13\r\nOrigin: {origin}\r\n")

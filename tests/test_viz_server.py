@@ -3,8 +3,6 @@ life cycle and its errors, and a browser connected to it."""
 
 from __future__ import annotations
 
-import base64
-import os
 import socket
 from pathlib import Path
 
@@ -17,34 +15,13 @@ from pinmm.system.model import MobileManipulator
 from pinmm.viz.server import ServerWindow
 
 from test_viz_common import (EE_NODE, VIEWPORT, browser, listening, node_in_s,  # noqa: F401
-                             pinmm_servers, port_of, result, seek)
+                             pinmm_servers, port_of, raw_http, result, seek, ws_upgrade)
 
 
 @pytest.fixture(scope="module")
 def viewer():
     with viz.Viewer(port=0) as v:
         yield v
-
-
-def _http(port: int, host: str | None, path: str = "/static/", extra: str = "",
-          version: str = "1.1") -> str:
-    """The status line of a raw HTTP GET to 127.0.0.1:port with the given Host header."""
-    head = f"GET {path} HTTP/{version}\r\n" + (f"Host: {host}\r\n" if host is not None else "")
-    with socket.create_connection(("127.0.0.1", port), timeout=10) as s:
-        s.sendall((head + extra + "Connection: close\r\n\r\n").encode())
-        data = b""
-        while b"\r\n" not in data:
-            chunk = s.recv(4096)
-            if not chunk:
-                break
-            data += chunk
-    return data.split(b"\r\n", 1)[0].decode("latin-1")
-
-
-def _upgrade(origin: str) -> str:
-    key = base64.b64encode(os.urandom(16)).decode()
-    return (f"Upgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Key: {key}\r\n"
-            f"Sec-WebSocket-Version: 13\r\nOrigin: {origin}\r\n")
 
 
 # ----------------------------------------------------------------------------- Host header
@@ -54,14 +31,14 @@ def test_a_foreign_host_header_gets_403_for_the_page(viewer, host):
     """DNS rebinding: a page of evil.example whose name now resolves to 127.0.0.1 sends
     Host: evil.example:PORT. The server must refuse it (before the fix it served the page)."""
     port = port_of(viewer.url)
-    status = _http(port, host.format(port=port, other=port + 1))
+    status = raw_http(port, host.format(port=port, other=port + 1))
     assert status.startswith("HTTP/1.1 403"), status
 
 
 def test_a_foreign_host_header_gets_403_for_the_websocket(viewer):
     port = port_of(viewer.url)
     host = f"evil.example:{port}"
-    status = _http(port, host, "/", _upgrade(f"http://{host}"))
+    status = raw_http(port, host, "/", ws_upgrade(f"http://{host}"))
     assert status.startswith("HTTP/1.1 403"), status
     assert viewer.browser_count() == 0
 
@@ -69,16 +46,16 @@ def test_a_foreign_host_header_gets_403_for_the_websocket(viewer):
 def test_a_request_without_host_is_refused(viewer):
     """HTTP/1.0 may leave out Host: refused too (HTTP/1.1 without Host is a 400 already)."""
     port = port_of(viewer.url)
-    assert _http(port, None, version="1.0").split()[1] == "403"
-    assert _http(port, None).startswith("HTTP/1.1 400")
+    assert raw_http(port, None, version="1.0").split()[1] == "403"
+    assert raw_http(port, None).startswith("HTTP/1.1 400")
 
 
 @pytest.mark.parametrize("name", ["127.0.0.1", "localhost", "LOCALHOST", "[::1]"])
 def test_the_loopback_names_are_served(viewer, name):
     port = port_of(viewer.url)
     host = f"{name}:{port}"
-    assert _http(port, host).startswith("HTTP/1.1 200"), host
-    status = _http(port, host, "/", _upgrade(f"http://{host}"))
+    assert raw_http(port, host).startswith("HTTP/1.1 200"), host
+    status = raw_http(port, host, "/", ws_upgrade(f"http://{host}"))
     assert status.startswith("HTTP/1.1 101"), (host, status)
 
 

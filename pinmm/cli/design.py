@@ -2,7 +2,7 @@
 
 viser is an optional extra (``pip install "pinmm[design]"``); without it the command says so
 in one line (exit status 2: :class:`pinmm.errors.ViewerError` from
-:class:`pinmm.apps.design.page.DesignServer`) and nothing else of pinmm needs it."""
+:class:`pinmm.apps.design.server.DesignServer`) and nothing else of pinmm needs it."""
 
 from __future__ import annotations
 
@@ -41,7 +41,7 @@ def cli_design(args, out=None, poll: float = 0.25) -> int:
     port = getattr(args, "port", 8080)
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
         raise InputError(f"--port = {port!r} is invalid: must be an integer in [0, 65535]")
-    from ..apps.design.page import DesignServer  # here: pinocchio and viser cost start-up time
+    from ..apps.design.server import DesignServer  # here: pinocchio and viser cost start-up time
     timeout = getattr(args, "timeout", None)
     server = DesignServer(port=port, example=getattr(args, "example", 1))
     try:

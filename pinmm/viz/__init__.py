@@ -2,13 +2,17 @@
 
 Modules (one concept each):
 
-- :mod:`pinmm.viz.scene`: what is drawn and how it is animated (URDF visuals placed by
-  Pinocchio, wheels on the road, road, springs, desired line, end-effector path, camera
-  framing; the display frame {S} -> meshcat);
+- :mod:`pinmm.viz.track`: the one backend-neutral scene of a run (:class:`SceneTrack`: URDF
+  visuals placed by Pinocchio, wheels on the road, road, springs, target line, end-effector
+  path, per-sample poses as arrays), drawn by meshcat here and by viser on the design page;
+- :mod:`pinmm.viz.scene`: that track in meshcat, animated (camera framing; the display
+  frame {S} -> meshcat);
 - :mod:`pinmm.viz.export`: the self-contained offline HTML page (:func:`export_html`,
   :func:`scene_html`) with its legend column;
-- :mod:`pinmm.viz.server`: meshcat's server in a subprocess pinmm owns (loopback only, Host
-  header checked) and :class:`Viewer`;
+- :mod:`pinmm.viz.server`: :class:`Viewer`, with meshcat's server in a subprocess pinmm owns
+  (:mod:`pinmm.viz.meshcat_server`, run with ``python -m``; loopback only);
+- :mod:`pinmm.viz.guard`: the one Host/Origin check of both local servers (meshcat's and the
+  design page's) and :class:`HostGuard`, the TCP front that applies it for viser;
 - :mod:`pinmm.viz.shapes`: the flat meshes (ribbons, spring zig-zag).
 
 The command-line part (``pinmm view``, ``pinmm animate``) is :mod:`pinmm.cli.view`.
@@ -37,10 +41,15 @@ from __future__ import annotations
 
 from ..errors import ViewerError
 from .export import export_html, scene_html
-from .scene import COLORS, GROUND_OFFSET, ROBOT_NODE, ROOT_NODE, WHEEL_AXLES
+from .guard import HostGuard, refusal
+from .scene import ROBOT_NODE, ROOT_NODE
 from .server import Viewer
+from .shapes import dashed_ribbon, ground_fill, polyline_ribbon, spring_polyline
+from .track import COLORS, GROUND_OFFSET, WHEEL_AXLES, Z_SPRING, SceneTrack, Visual
 
 __all__ = [
     "Viewer", "export_html", "scene_html", "ViewerError",
-    "GROUND_OFFSET", "COLORS", "ROBOT_NODE", "ROOT_NODE", "WHEEL_AXLES",
+    "SceneTrack", "Visual", "HostGuard", "refusal",
+    "GROUND_OFFSET", "COLORS", "ROBOT_NODE", "ROOT_NODE", "WHEEL_AXLES", "Z_SPRING",
+    "polyline_ribbon", "dashed_ribbon", "ground_fill", "spring_polyline",
 ]

@@ -15,7 +15,8 @@ from ..errors import InputError, ViewerError
 from ..signals import SIGNALS
 from ..system.model import MobileManipulator
 from ._meshcat import import_meshcat
-from .scene import COLORS, GROUND_OFFSET, ROOT_NODE, build_scene, check_result
+from .scene import ROOT_NODE, build_scene
+from .track import COLORS, GROUND_OFFSET, check_result
 
 __all__ = ["Recorder", "scene_html", "export_html", "page_html", "record_scene", "write_html",
            "check_html_path", "LEGEND_WIDTH_PX"]

@@ -1,10 +1,12 @@
 """The live viewer: meshcat's server in a subprocess pinmm owns, its ZMQ client window, and
 :class:`Viewer`, which plays a run in any browser opened at :attr:`Viewer.url`.
 
-The server listens on a loopback address only, and answers only requests whose ``Host``
-header names the server itself (``127.0.0.1:PORT``, ``localhost:PORT`` or ``[::1]:PORT``):
-any other Host gets HTTP 403, for the page and for the websocket alike, so that a web page
-of another site cannot reach the viewer through DNS rebinding.
+The server (:mod:`pinmm.viz.meshcat_server`, run with ``python -m``) listens on a loopback
+address only, and answers only requests that pass :func:`pinmm.viz.guard.refusal`, the same
+check as the design page's: a ``Host`` header that names the server itself (``localhost``,
+``127.x.y.z`` or ``[::1]`` with its port) and an ``Origin``, when sent, that is ``http://``
+one of these. Anything else gets HTTP 403, for the page and for the websocket alike, so that
+a web page of another site cannot reach the viewer (DNS rebinding, a foreign websocket).
 """
 
 from __future__ import annotations
@@ -30,7 +32,7 @@ from ._meshcat import import_meshcat
 from .export import Recorder, check_html_path, page_html, write_html
 from .scene import build_scene
 
-__all__ = ["Viewer", "ServerWindow", "SERVER_SCRIPT", "check_host", "check_port",
+__all__ = ["Viewer", "ServerWindow", "SERVER_MODULE", "check_host", "check_port",
            "check_zmq_url", "positive_timeout", "LOOPBACK"]
 
 #: The loopback host names the viewer may listen on (and 127.x.y.z addresses).
@@ -135,100 +137,8 @@ class ServerWindow:
 
 
 # --------------------------------------------------------------------------- server
-#: The meshcat server run by pinmm (``python -c``): meshcat's ZMQWebSocketBridge, but its web
-#: server bound to the given loopback host only (meshcat's own ``app.listen(port)`` listens on
-#: all interfaces) and its ZMQ socket on a free port of the same host. It prints one line
-#: "PINMM_SERVER <json>" (or "PINMM_SERVER_ERROR <json>" and exits 2), answers the extra ZMQ
-#: request "pinmm_clients" with the number of connected browsers, and exits when its parent dies.
-#: Its web server answers only requests whose Host header is 127.0.0.1:PORT, localhost:PORT,
-#: [::1]:PORT (or the bound host with its port): anything else gets 403 (DNS rebinding).
-SERVER_SCRIPT = r'''
-import errno, json, os, sys
-host, port, parent = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
-def fail(kind, message):
-    print("PINMM_SERVER_ERROR " + json.dumps({"kind": kind, "message": message}), flush=True)
-    sys.exit(2)
-try:
-    import tornado.httpserver, tornado.ioloop, tornado.netutil, tornado.web, zmq
-    from meshcat.servers.zmqserver import (VIEWER_HTML, VIEWER_ROOT, StaticFileHandlerNoCache,
-                                           WebSocketHandler, ZMQWebSocketBridge)
-    from meshcat.servers.tree import SceneTree
-except Exception as exc:
-    fail("import", "%s: %s" % (type(exc).__name__, exc))
-
-class HostCheckedApplication(tornado.web.Application):
-    """Serves only requests whose Host header is one of ``allowed_hosts`` (the server's own
-    loopback names with its port); anything else, websocket upgrades included, gets 403
-    before any handler runs (a DNS-rebinding page sends its own host name)."""
-    allowed_hosts = frozenset()
-
-    def find_handler(self, request, **kwargs):
-        host = (request.headers.get("Host") or "").strip().lower()
-        if host not in self.allowed_hosts:
-            sys.stderr.write("pinmm viewer: refused a request with Host %r\n" % host)
-            return self.get_handler_delegate(request, tornado.web.ErrorHandler,
-                                             {"status_code": 403})
-        return tornado.web.Application.find_handler(self, request, **kwargs)
-
-class Bridge(ZMQWebSocketBridge):
-    def make_app(self):
-        return HostCheckedApplication([
-            (r"/static/(.*)", StaticFileHandlerNoCache,
-             {"path": VIEWER_ROOT, "default_filename": VIEWER_HTML}),
-            (r"/", WebSocketHandler, {"bridge": self})])
-
-    def __init__(self, host, port):
-        self.host = host
-        self.websocket_pool = set()
-        self.app = self.make_app()
-        self.ioloop = tornado.ioloop.IOLoop.current()
-        ports = [port] if port > 0 else (list(range(7000, 7100)) if port < 0 else [0])
-        sockets, last = None, None
-        for p in ports:
-            try:
-                sockets = tornado.netutil.bind_sockets(p, address=host)
-                break
-            except OSError as exc:
-                last = exc
-        if sockets is None:
-            if last is not None and last.errno == errno.EADDRINUSE:
-                fail("port_in_use", "port %s on %s is already in use" % (
-                    port if port > 0 else "7000-7099", host))
-            fail("bind", "cannot listen on %s port %s: %s" % (host, port, last))
-        server = tornado.httpserver.HTTPServer(self.app)
-        server.add_sockets(sockets)
-        self.fileserver_port = sockets[0].getsockname()[1]
-        zhost = "[%s]" % host if ":" in host else host
-        names = {"127.0.0.1", "localhost", "[::1]", zhost.lower()}
-        self.app.allowed_hosts = frozenset("%s:%d" % (n, self.fileserver_port) for n in names)
-        try:
-            self.zmq_socket, self.zmq_stream, _ = self.setup_zmq("tcp://%s:*" % zhost)
-        except zmq.error.ZMQError as exc:
-            fail("bind", "cannot bind the ZMQ socket on %s: %s" % (host, exc))
-        self.zmq_url = self.zmq_socket.getsockopt(zmq.LAST_ENDPOINT).decode()
-        self.web_url = "http://%s:%d/static/" % (zhost, self.fileserver_port)
-        self.tree = SceneTree()
-
-    def handle_zmq(self, frames):
-        if frames and frames[0] == b"pinmm_clients":
-            self.zmq_socket.send(str(len(self.websocket_pool)).encode())
-            return
-        ZMQWebSocketBridge.handle_zmq(self, frames)
-
-bridge = Bridge(host, port)
-print("PINMM_SERVER " + json.dumps({"zmq_url": bridge.zmq_url, "web_url": bridge.web_url,
-                                    "port": bridge.fileserver_port, "pid": os.getpid()}),
-      flush=True)
-sys.stdout = sys.stderr
-def watch_parent():
-    if os.getppid() != parent:
-        bridge.ioloop.stop()
-tornado.ioloop.PeriodicCallback(watch_parent, 500).start()
-try:
-    bridge.run()
-except KeyboardInterrupt:
-    pass
-'''
+#: The module run as the meshcat server (``python -m``), see :mod:`pinmm.viz.meshcat_server`.
+SERVER_MODULE = "pinmm.viz.meshcat_server"
 
 
 def check_host(host: str) -> str:
@@ -353,11 +263,14 @@ class Viewer:
         self._stderr = tempfile.TemporaryFile()
         env = dict(os.environ)
         meshcat = import_meshcat()
-        site = str(Path(meshcat.__file__).resolve().parent.parent)
-        env["PYTHONPATH"] = site + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH")
-                                    else "")
+        # this pinmm (not another one installed) and meshcat's site folder come first
+        paths = [str(Path(__file__).resolve().parents[2]),
+                 str(Path(meshcat.__file__).resolve().parent.parent)]
+        if env.get("PYTHONPATH"):
+            paths.append(env["PYTHONPATH"])
+        env["PYTHONPATH"] = os.pathsep.join(paths)
         self.server_proc = subprocess.Popen(
-            [sys.executable, "-u", "-c", SERVER_SCRIPT, self.host, str(port), str(os.getpid())],
+            [sys.executable, "-u", "-m", SERVER_MODULE, self.host, str(port), str(os.getpid())],
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=self._stderr, env=env,
             start_new_session=True)
         line = self._read_handshake()

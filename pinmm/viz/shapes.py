@@ -10,7 +10,8 @@ import numpy as np
 
 from ._meshcat import hex_color
 
-__all__ = ["polyline_ribbon", "merge", "dashed_ribbon", "mesh", "spring_polyline"]
+__all__ = ["polyline_ribbon", "merge", "dashed_ribbon", "ground_fill", "mesh",
+           "spring_polyline"]
 
 
 def polyline_ribbon(points: np.ndarray, width: float, z: float):
@@ -31,6 +32,18 @@ def polyline_ribbon(points: np.ndarray, width: float, z: float):
     i = np.arange(len(P) - 1) * 2
     F = np.concatenate([np.column_stack([i, i + 1, i + 2]), np.column_stack([i + 1, i + 3, i + 2])])
     return V, F.astype(np.uint32)
+
+
+def ground_fill(line: np.ndarray, bottom: float, z: float):
+    """Vertices (2k, 3) and faces of the band between a polyline ``line`` (k, 2) [m] (the
+    drawn road) and the level Y = ``bottom`` [m] below it, at depth ``z`` [m]."""
+    line = np.asarray(line, dtype=float)
+    V = np.empty((2 * len(line), 3))
+    V[0::2, :2], V[1::2, 0], V[1::2, 1], V[:, 2] = line, line[:, 0], bottom, z
+    i = np.arange(len(line) - 1) * 2
+    F = np.concatenate([np.column_stack([i, i + 1, i + 2]),
+                        np.column_stack([i + 1, i + 3, i + 2])]).astype(np.uint32)
+    return V, F
 
 
 def merge(parts):

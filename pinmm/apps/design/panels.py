@@ -1,6 +1,6 @@
 """Everything the design page shows, as plain arrays and numbers: :func:`panels`.
 
-The design page (:mod:`pinmm.apps.design.page`) is a thin view over this function: on every change
+The design page (:mod:`pinmm.apps.design.session`) is a thin view over this function: on every change
 of a control it calls :func:`panels` and draws what it returns. Nothing here imports viser.
 
 What is computed (all from :mod:`pinmm.linear`, SI units, frames as in MODEL.md: heave y and
@@ -43,7 +43,7 @@ from ...errors import InputError, ParameterError, ReachError, SimulationError, S
 from ...linear import Modes, frequency_response, linearize, modes, random_response
 from ...params import Params
 from ...road import ISO8608Road
-from ...studies.sweep import speed_runs
+from ...studies import speed_runs
 from ...tasks import StraightLine, example_task
 
 __all__ = ["panels", "DesignPanels", "FIELD_GROUPS", "FIELD_RANGES", "CURVE_OUTPUTS",

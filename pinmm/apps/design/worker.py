@@ -25,7 +25,7 @@ from ...errors import SimulationError
 __all__ = ["RunWorker", "FUNCTIONS", "main"]
 
 #: Functions the worker may run: name -> "module:function".
-FUNCTIONS = {"compute_run": "pinmm.apps.design.page:compute_run", "pid": "os:getpid"}
+FUNCTIONS = {"compute_run": "pinmm.apps.design.run:compute_run", "pid": "os:getpid"}
 _HEAD = struct.Struct("!Q")
 
 

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ...control import ComputedTorque, PDGravity
-from ...system.model import MobileManipulator
+from ... import MobileManipulator
 from .definitions import CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING
 
 __all__ = ["bandwidth_gains", "comparison_controllers", "ControlRun", "end_effector_error",

@@ -21,7 +21,7 @@ from ...errors import InputError
 from ...linear import linearize, modes
 from ...params import Params
 from ...road import ISO8608Road
-from ...studies.batch import run_batch
+from ...studies import run_batch
 from ...tasks import example_task
 from .definitions import (DESIGN_DT, DESIGN_ROAD_CLASS, DESIGN_SCALES, DESIGN_SEED,
                           DESIGN_SPEEDS, DESIGN_ZETAS, EX1_WINDOW, T_END)

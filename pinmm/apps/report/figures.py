@@ -15,7 +15,7 @@ from matplotlib.figure import Figure
 
 from ...errors import InputError
 from ...signals import SIGNALS
-from ...studies.sweep import speed_runs
+from ...studies import speed_runs
 from .text import fmt_floor
 from .definitions import (CONTROLLER_NAMES, EX1_WINDOW, ISO_CLASSES, LIKELY_P, P_PRINT_FLOOR,
                           T_END)

@@ -20,11 +20,10 @@ import numpy as np
 from scipy.integrate import quad
 
 from ...linear import frequency_response, linearize
-from ...system.model import MobileManipulator
+from ... import MobileManipulator
 from ...params import Params
 from ...signals import SIGNALS
-from ...studies import amplitude
-from ...studies.liftoff import lift_off_map
+from ...studies import amplitude, lift_off_map
 from ...tasks import example_task
 from .controllers import control_key
 from .definitions import (CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING, CONTROL_WINDOW,

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..._checks import output_path, params_or_default
+from ...paths import output_path
 from ...errors import InputError, OutputError
 from ...params import Params
 from .claims import build_claims
@@ -140,7 +140,10 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         A :class:`ReproduceResult`.
     """
     start = time.perf_counter()
-    params = params_or_default(params)
+    if params is None:
+        params = Params()
+    elif not isinstance(params, Params):
+        raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
     speeds = check_speeds(speeds)
     lift_off_speeds = check_road_speeds(lift_off_speeds, "lift_off_speeds", LIFT_OFF_SPEEDS)
     table_speeds = check_road_speeds(table_speeds, "table_speeds", ROAD_TABLE_SPEEDS)

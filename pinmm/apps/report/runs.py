@@ -17,9 +17,8 @@ from ...linear import modes, random_response
 from ...params import Params
 from ...road import ISO8608Road
 from ...simulate import simulate
-from ...system.model import MobileManipulator
-from ...studies import sweep
-from ...studies.liftoff import lift_off_map
+from ... import MobileManipulator
+from ...studies import lift_off_map, sweep
 from ...tasks import example_task
 from .controllers import (ControlRun, bandwidth_gains, comparison_controllers, control_key,
                           end_effector_error)
