@@ -128,7 +128,10 @@ class ViserScene:
         pos, wxyz, scale = self._spring_poses
         for w, key in enumerate(("rear", "front")):
             h = self._springs[key]
-            h.position, h.wxyz, h.scale = pos[i, w], wxyz[i, w], scale[i, w]
+            # tuples of floats: viser sends a numpy scale as a typed array the client cannot
+            # assign to its nodes' scale
+            h.position, h.wxyz = tuple(map(float, pos[i, w])), tuple(map(float, wxyz[i, w]))
+            h.scale = tuple(map(float, scale[i, w]))
         shown = int(np.searchsorted(self._trace_ends, i, side="right"))
         if shown != self._trace_shown:
             lo, hi = sorted((shown, self._trace_shown))
