@@ -278,6 +278,17 @@ def _build_quantities() -> dict[str, Signal]:
                   "N1-N2 correlation"),
         _quantity("status", "", "why a run or speed stopped ('finished' when it did not)",
                   "status"),
+        _quantity("airborne_time", "s", "time off the road over a run, both wheels summed",
+                  "airborne time"),
+        _quantity("airborne_time_rear", "s", "time the rear wheel is off the road over a run",
+                  "rear airborne time"),
+        _quantity("airborne_time_front", "s", "time the front wheel is off the road over a "
+                  "run", "front airborne time"),
+        _quantity("lift_offs", "-", "number of lift-off events of a run (both wheels)",
+                  "lift-offs"),
+        _quantity("nfev", "-", "right-hand-side evaluations of a run", "nfev"),
+        _quantity("wall_time", "s", "wall-clock time of a run (differs from one machine, or "
+                  "one repetition, to the next)", "wall time"),
         _quantity("wheel", "", "which wheel leaves the ground first ('rear' or 'front')",
                   "wheel"),
         _quantity("row", "", "row of a linear model's system matrix [A B; C D]: a state's "

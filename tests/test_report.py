@@ -392,22 +392,89 @@ def test_vehicle_natural_frequencies_closed_form_when_decoupled():
     np.testing.assert_allclose(f, sorted([heave, pitch]), rtol=1e-12)
 
 
-def test_linear_failures_and_missing_viz_give_notes_not_errors(monkeypatch, tmp_path, runs):
+def test_linear_failures_and_missing_meshcat_give_notes_not_errors(monkeypatch, tmp_path, runs):
+    """A linearisation that cannot be had at these parameters (a SimulationError, a
+    ReachError) is a note; so is the HTML export without meshcat (an optional part)."""
     def broken(*args, **kwargs):
-        raise RuntimeError("broken on purpose")
+        raise pinmm.errors.SimulationError("broken on purpose")
 
     monkeypatch.setattr(report_runs, "sweep", broken)
     monkeypatch.setattr(report_runs, "modes", broken)
     lin, note = report_runs.linear_sweeps(SPEEDS, Params())
-    assert lin == {} and "RuntimeError: broken on purpose" in note and "unavailable" in note
+    assert lin == {} and "SimulationError: broken on purpose" in note and "unavailable" in note
     md, note = report_runs.linear_modes(Params())
-    assert md is None and "RuntimeError: broken on purpose" in note
+    assert md is None and "SimulationError: broken on purpose" in note
+
+    def out_of_reach(*args, **kwargs):
+        raise pinmm.errors.ReachError("target out of reach on purpose")
+
+    monkeypatch.setattr(report_runs, "modes", out_of_reach)
     cm, note = report_runs.coupled_modes(Params())
-    assert cm is None and "RuntimeError: broken on purpose" in note
-    monkeypatch.setitem(sys.modules, "pinmm.viz", None)  # import now raises ImportError
+    assert cm is None and "ReachError: target out of reach on purpose" in note
+    monkeypatch.setitem(sys.modules, "meshcat", None)  # import meshcat now raises ImportError
     err = report_files.render(("export_html", (runs[0],), {}, tmp_path / "a.html"))
-    assert err.startswith(("ImportError", "ModuleNotFoundError")) and "pinmm.viz" in err
+    assert err.startswith(("ImportError", "ModuleNotFoundError")) and "meshcat" in err
     assert not (tmp_path / "a.html").exists()
+
+
+@pytest.mark.parametrize("error", [RuntimeError("a bug on purpose"),
+                                   pinmm.errors.InputError("a bad call on purpose"),
+                                   ZeroDivisionError("a bug on purpose")])
+def test_other_errors_of_pinmm_propagate_out_of_the_report(monkeypatch, tmp_path, runs, error):
+    """Anything but the errors the report turns into a note (UNAVAILABLE) is a bug: it
+    propagates, so that a regression cannot read as a sentence of the report."""
+    def broken(*args, **kwargs):
+        raise error
+
+    for name in ("sweep", "modes", "lift_off_map", "random_response"):
+        monkeypatch.setattr(report_runs, name, broken)
+    with pytest.raises(type(error), match="on purpose"):
+        report_runs.linear_sweeps(SPEEDS, Params())
+    with pytest.raises(type(error), match="on purpose"):
+        report_runs.linear_modes(Params())
+    with pytest.raises(type(error), match="on purpose"):
+        report_runs.coupled_modes(Params())
+    with pytest.raises(type(error), match="on purpose"):
+        report_runs.real_road_runs(Params(), None, [0.5], [1.0])
+    import pinmm.viz
+    monkeypatch.setattr(pinmm.viz, "export_html", broken)
+    with pytest.raises(type(error), match="on purpose"):
+        report_files.render(("export_html", (runs[0],), {}, tmp_path / "a.html"))
+
+
+@pytest.mark.parametrize("error, noted", [(pinmm.errors.SimulationError("on purpose"), True),
+                                          (RuntimeError("on purpose"), False)])
+def test_a_failed_controller_run_is_a_note_only_when_unavailable(monkeypatch, error, noted):
+    def broken(*args, **kwargs):
+        raise error
+
+    monkeypatch.setattr(report_runs, "run_control", broken)
+    monkeypatch.setattr(report_runs, "modes", broken)
+    pending = {"jobs": {"ex1_with_ct": None}, "futures": {}}
+    if noted:
+        runs, notes = report_runs.finish_control_runs(pending)
+        assert runs == {} and notes == ["the controller run ex1_with_ct failed "
+                                        "(SimulationError: on purpose)"]
+        gains = {"computed_torque": {"kp": 100.0, "kd": 20.0},
+                 "pd_gravity": {"kp": [100.0, 100.0], "kd": [10.0, 10.0]}}
+        md, note = report_runs.control_modes(Params(), gains)
+        assert md is None and "SimulationError: on purpose" in note
+    else:
+        with pytest.raises(RuntimeError, match="on purpose"):
+            report_runs.finish_control_runs(pending)
+
+
+def test_the_report_turns_only_named_errors_into_notes():
+    """The report's modules catch no broad Exception: only UNAVAILABLE, and ImportError of
+    the HTML export's named dependencies."""
+    from pathlib import Path
+    root = Path(report.__file__).parent
+    for path in root.glob("*.py"):
+        text = path.read_text()
+        assert not re.search(r"except\s+(Exception|BaseException)\b|except\s*:", text), path
+    assert report_definitions.UNAVAILABLE == (pinmm.errors.ReachError,
+                                              pinmm.errors.SimulationError)
+    assert report_files.HTML_DEPENDENCIES == ("meshcat", "umsgpack")
 
 
 def test_remove_stale_html_removes_only_its_own_files(tmp_path):
@@ -1394,7 +1461,7 @@ def test_stop_kind_is_the_simulation_status_inside_the_reason():
 
 def test_real_road_failures_give_notes_and_an_unavailable_section(monkeypatch):
     def broken(*args, **kwargs):
-        raise RuntimeError("broken on purpose")
+        raise pinmm.errors.SimulationError("broken on purpose")
 
     monkeypatch.setattr(report_runs, "lift_off_map", broken)
     monkeypatch.setattr(report_runs, "random_response", broken)

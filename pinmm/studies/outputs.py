@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..signals import SIGNALS
+from ..signals import SIGNALS, unit
 from .amplitude import amplitude
 
 __all__ = ["Output", "STATISTICS", "RUN_OUTPUTS", "ALWAYS", "parse_output", "parse_outputs",
@@ -42,9 +42,10 @@ __all__ = ["Output", "STATISTICS", "RUN_OUTPUTS", "ALWAYS", "parse_output", "par
 
 #: Statistics of a signal over the window.
 STATISTICS = ("amplitude", "rms", "max", "min", "max_abs", "mean")
-#: Run-level outputs and their units ("status" is text).
-RUN_OUTPUTS = {"airborne_time": "s", "airborne_time_rear": "s", "airborne_time_front": "s",
-               "lift_offs": "-", "nfev": "-", "wall_time": "s", "status": ""}
+#: Run-level outputs and their units, from the registry's quantities ("status" is text).
+RUN_OUTPUTS = {n: unit(n) for n in ("airborne_time", "airborne_time_rear",
+                                    "airborne_time_front", "lift_offs", "nfev", "wall_time",
+                                    "status")}
 #: Columns every table has, whether listed or not.
 ALWAYS = ("status", "message")
 _INTEGER = ("lift_offs", "nfev")

@@ -43,6 +43,7 @@ from ...errors import InputError, ParameterError, ReachError, SimulationError, S
 from ...linear import Modes, frequency_response, linearize, modes, random_response
 from ...params import Params
 from ...road import ISO8608Road
+from ...signals import units
 from ...studies import speed_runs
 from ...tasks import StraightLine, example_task
 
@@ -74,9 +75,8 @@ FIELD_RANGES = {
 
 #: Outputs drawn against speed (keys of ``DesignPanels.amplitudes[...]``).
 CURVE_OUTPUTS = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2")
-#: Their units.
-CURVE_UNITS = {"y": "m", "psi": "rad", "theta1": "rad", "theta2": "rad", "tau1": "N m",
-               "tau2": "N m", "N1": "N", "N2": "N"}
+#: Their SI units, from the signal registry.
+CURVE_UNITS = dict(zip(CURVE_OUTPUTS, units(CURVE_OUTPUTS)))
 
 #: Number of speeds of the default grid (:func:`speed_grid`), and of the coarser grid of the
 #: random response (its quadrature costs ~0.25 ms per speed).

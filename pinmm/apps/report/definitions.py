@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ...errors import ReachError, SimulationError
 from ...signals import SIGNALS
 
 __all__ = ["T_END", "EX1_WINDOW", "STEADY_WINDOW", "EX2_EARLY", "EX2_LATE", "START_STEPS",
@@ -165,3 +166,11 @@ def display(name: str, x: float) -> tuple[float, str]:
 def unit(name: str) -> str:
     """The SI unit of signal ``name`` (registry), e.g. "N m" for "tau1"."""
     return SIGNALS[name].unit
+
+
+#: The errors the report turns into a note ("... unavailable") instead of stopping: at the
+#: parameters given, a target out of the arm's reach at the operating point (ReachError, a
+#: SingularityError included) or a run or linearisation that cannot be carried out
+#: (SimulationError). Any other error, an InputError from the report's own call included, is
+#: a bug and propagates.
+UNAVAILABLE = (ReachError, SimulationError)

@@ -50,16 +50,24 @@ HTML_FILES = ("example1.html", "example2.html")
 CSV_RUNS = ("ex1_with", "ex1_without", "ex2_with", "ex2_without")
 
 
+#: The modules the HTML animations need beyond pinmm's own (meshcat's viewer and its
+#: message packing): one of them missing leaves the HTML out, with a note.
+HTML_DEPENDENCIES = ("meshcat", "umsgpack")
+
+
 def render(job):
     """Render one file: a figure of :mod:`pinmm.apps.report.figures` or :mod:`pinmm.plots` (PNG),
     or an HTML animation of :mod:`pinmm.viz`; ``job`` = (function name, args, kwargs, path).
-    Returns None, or the error text of a failed HTML export (a failed figure raises)."""
+    Returns None, or the error text of an HTML export whose dependency
+    (:data:`HTML_DEPENDENCIES`) is missing; any other failure raises."""
     kind, args, kwargs, path = job
     if kind == "export_html":
+        from ...viz import export_html  # meshcat costs start-up time: imported on use
         try:
-            from ...viz import export_html  # meshcat costs start-up time: imported on use
             export_html(*args, path, **kwargs)
-        except Exception as exc:  # another engineer's module: report it, do not crash
+        except ImportError as exc:  # meshcat (its viewer) missing: the HTML is left out
+            if (exc.name or "").split(".")[0] not in HTML_DEPENDENCIES:
+                raise
             return f"{type(exc).__name__}: {exc}"
         return None
     from ... import plots  # matplotlib costs start-up time (the CLI imports this module)

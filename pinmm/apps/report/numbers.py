@@ -50,17 +50,12 @@ ISO_QUANTITIES = ("y", "psi", "tau1", "tau2")
 #: report says the linear estimate stops holding [-].
 LINEAR_AGREEMENT = 0.01
 
-#: The extremes reported per run: key -> (kind, signal name of :data:`pinmm.signals.SIGNALS`,
-#: which gives the samples, their unit and their name).
-EXTREMES = {
-    "max_abs_tau1": ("max_abs", "tau1"),
-    "max_abs_tau2": ("max_abs", "tau2"),
-    "max_abs_traction": ("max_abs", "traction"),
-    "min_N1": ("min", "N1"),
-    "max_N1": ("max", "N1"),
-    "min_N2": ("min", "N2"),
-    "max_N2": ("max", "N2"),
-}
+#: The extremes reported per run: key "<kind>_<signal>" (e.g. "max_abs_traction", the
+#: numbers.json key) -> (kind, signal name of :data:`pinmm.signals.SIGNALS`, which gives the
+#: samples, their unit and their name).
+EXTREMES = {f"{kind}_{name}": (kind, name) for kind, name in (
+    ("max_abs", "tau1"), ("max_abs", "tau2"), ("max_abs", "traction"), ("min", "N1"),
+    ("max", "N1"), ("min", "N2"), ("max", "N2"))}
 
 
 def run_extremes(r) -> dict:

@@ -21,7 +21,7 @@ from .design import check_design_grid, heave_damping_ratios, run_design_study, s
 from .files import remove_stale_html, render, render_jobs, write_data, write_numbers
 from .markdown import write_report
 from .numbers import compute_numbers
-from .definitions import LIFT_OFF_SPEEDS, ROAD_TABLE_SPEEDS, T_END
+from .definitions import LIFT_OFF_SPEEDS, ROAD_TABLE_SPEEDS, T_END, UNAVAILABLE
 from .numbers import control_numbers, design_numbers
 from .runs import (check_road_speeds, check_speeds, control_modes, coupled_modes,
                    finish_control_runs, linear_modes, linear_sweeps, log, real_road_runs,
@@ -240,7 +240,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
             study = (design_future.result() if design_future is not None
                      else run_design_study(params, *design))
             hd = heave_damping_ratios(params, design[0], design[1])
-        except Exception as exc:  # another engineer's module: report it, do not crash
+        except UNAVAILABLE as exc:  # not to be had at these parameters: a note
             notes.append(f"the design study failed ({type(exc).__name__}: {exc}): "
                          "unavailable")
             study = None

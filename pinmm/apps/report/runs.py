@@ -26,7 +26,7 @@ from .definitions import (CONTROL_EXAMPLES, DEFAULT_SPEEDS, EX2_END_T, ISO_BAND,
                           ISO_EXTRA_CLASSES, ISO_SPEEDS, LIFT_OFF_DT, LIFT_OFF_LINEAR_SPEEDS,
                           LIFT_OFF_REL_TOL, LIFT_OFF_SPEEDS, LIFT_OFF_T_SETTLE, LIMIT_FRACTION,
                           LIMIT_SWEEP, DEMAND_WINDOW, LINEAR_SPEEDS, ROAD_TABLE_SPEEDS, T_END,
-                          speed_grid)
+                          UNAVAILABLE, speed_grid)
 from .measures import extreme
 
 __all__ = ["RUNS", "END_RUNS", "check_speeds", "log", "run_example", "run_to_end",
@@ -137,7 +137,7 @@ def linear_sweeps(speeds, params: Params) -> tuple[dict, str | None]:
     try:
         lw = sweep(lin, task, params, interaction=True, method="linear", progress=False)
         lo = sweep(lin, task, params, interaction=False, method="linear", progress=False)
-    except Exception as exc:  # another engineer's module: report it, do not crash
+    except UNAVAILABLE as exc:  # not to be had at these parameters: a note
         return {}, (f"the linear sweep failed ({type(exc).__name__}: {exc}): the linear "
                     "curves are unavailable")
     return {"linear_with": lw, "linear_without": lo}, None
@@ -150,7 +150,7 @@ def linear_modes(params: Params) -> tuple[dict | None, str | None]:
         md = modes(None, params)
         return {"natural_frequencies_hz": [float(f) for f in md.natural_frequencies],
                 "critical_speeds_m_s": [float(v) for v in md.critical_speeds]}, None
-    except Exception as exc:  # another engineer's module: report it, do not crash
+    except UNAVAILABLE as exc:  # not to be had at these parameters: a note
         return None, f"pinmm.linear.modes failed ({type(exc).__name__}: {exc})"
 
 
@@ -164,7 +164,7 @@ def coupled_modes(params: Params) -> tuple[dict | None, str | None]:
                 "critical_speeds_m_s": [float(v) for v in md.critical_speeds],
                 "damping_ratios": [float(z) for z in md.damping_ratios],
                 "dominant": list(md.dominant)}, None
-    except Exception as exc:  # another engineer's module: report it, do not crash
+    except UNAVAILABLE as exc:  # not to be had at these parameters: a note
         return None, f"the coupled modes failed ({type(exc).__name__}: {exc})"
 
 
@@ -228,7 +228,7 @@ def real_road_runs(params: Params, pool: Executor | None, lift_off_speeds=None,
             try:
                 real["lift_off"][key] = lift_off_map(lin_sp, task, params, interaction=inter,
                                                      method="linear")
-            except Exception as exc:  # another engineer's module: report it, do not crash
+            except UNAVAILABLE as exc:  # not to be had at these parameters: a note
                 notes.append(f"the linear lift-off map {key} failed ({type(exc).__name__}: "
                              f"{exc}): unavailable")
         iso_sp = speed_grid(ISO_SPEEDS, table, lo, hi)
@@ -237,14 +237,14 @@ def real_road_runs(params: Params, pool: Executor | None, lift_off_speeds=None,
             try:
                 real["iso8608"][cls] = random_response(iso_sp, task, road, params,
                                                        interaction=True)
-            except Exception as exc:  # another engineer's module: report it, do not crash
+            except UNAVAILABLE as exc:  # not to be had at these parameters: a note
                 notes.append(f"the random response to ISO 8608 class {cls} failed "
                              f"({type(exc).__name__}: {exc}): unavailable")
         for key, inter in (("time_with", True), ("time_without", False)):
             try:
                 real["lift_off"][key] = (futures[key].result() if key in futures
                                          else time_map(inter))
-            except Exception as exc:  # another engineer's module: report it, do not crash
+            except UNAVAILABLE as exc:  # not to be had at these parameters: a note
                 notes.append(f"the time-domain lift-off map {key} failed "
                              f"({type(exc).__name__}: {exc}): unavailable")
     finally:
@@ -336,7 +336,7 @@ def finish_control_runs(pending: dict, part: str = "jobs") -> tuple[dict, list]:
         try:
             fut = pending["futures"].get(k)
             runs[k] = fut.result() if fut is not None else run_control(job)
-        except Exception as exc:  # another engineer's module: report it, do not crash
+        except UNAVAILABLE as exc:  # not to be had at these parameters: a note
             notes.append(f"the controller run {k} failed ({type(exc).__name__}: {exc})")
             continue
         r = runs[k].result
@@ -357,6 +357,6 @@ def control_modes(params: Params, gains: dict) -> tuple[dict | None, str | None]
             out[ck] = {"natural_frequencies_hz": [float(f) for f in md.natural_frequencies],
                        "damping_ratios": [float(z) for z in md.damping_ratios],
                        "dominant": list(md.dominant), "label": md.label}
-    except Exception as exc:  # another engineer's module: report it, do not crash
+    except UNAVAILABLE as exc:  # not to be had at these parameters: a note
         return None, f"the closed-loop modes failed ({type(exc).__name__}: {exc})"
     return out, None
