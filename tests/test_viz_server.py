@@ -208,3 +208,14 @@ def test_a_browser_connecting_after_animate_gets_the_animation(browser, result):
             assert v.browser_count() == 1
         finally:
             page.close()
+
+
+def test_the_server_runs_this_pinmm_whatever_the_current_folder(tmp_path, monkeypatch):
+    """``python -m`` puts the current folder first on sys.path: another pinmm there (a
+    checkout without the server module) must not be the one the server runs."""
+    (tmp_path / "pinmm").mkdir()
+    (tmp_path / "pinmm" / "__init__.py").write_text("raise ImportError('the wrong pinmm')\n")
+    monkeypatch.chdir(tmp_path)
+    with viz.Viewer(port=0) as v:
+        assert v.browser_count() == 0 and raw_http(port_of(v.url), f"127.0.0.1:"
+                                                   f"{port_of(v.url)}").split()[1] == "200"

@@ -263,8 +263,10 @@ class Viewer:
         self._stderr = tempfile.TemporaryFile()
         env = dict(os.environ)
         meshcat = import_meshcat()
-        # this pinmm (not another one installed) and meshcat's site folder come first
-        paths = [str(Path(__file__).resolve().parents[2]),
+        # this pinmm (not another one installed, nor one in the current folder: the server
+        # runs in this pinmm's folder) and meshcat's site folder come first
+        root = str(Path(__file__).resolve().parents[2])
+        paths = [root,
                  str(Path(meshcat.__file__).resolve().parent.parent)]
         if env.get("PYTHONPATH"):
             paths.append(env["PYTHONPATH"])
@@ -272,7 +274,7 @@ class Viewer:
         self.server_proc = subprocess.Popen(
             [sys.executable, "-u", "-m", SERVER_MODULE, self.host, str(port), str(os.getpid())],
             stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=self._stderr, env=env,
-            start_new_session=True)
+            cwd=root, start_new_session=True)
         line = self._read_handshake()
         tag, _, payload = line.partition(" ")
         try:

@@ -19,12 +19,15 @@ import struct
 import subprocess
 import sys
 import threading
+from pathlib import Path
 
 from ...errors import SimulationError
 
 __all__ = ["RunWorker", "FUNCTIONS", "main"]
 
 #: Functions the worker may run: name -> "module:function".
+#: The folder that holds this pinmm package.
+_ROOT = str(Path(__file__).resolve().parents[3])
 FUNCTIONS = {"compute_run": "pinmm.apps.design.run:compute_run", "pid": "os:getpid"}
 _HEAD = struct.Struct("!Q")
 
@@ -60,9 +63,11 @@ class RunWorker:
         self._start()
 
     def _start(self) -> None:
+        # run in this pinmm's folder: ``-m`` puts the current folder first on sys.path, and
+        # another pinmm there (a checkout) would be run instead
         self._proc = subprocess.Popen([sys.executable, "-m", "pinmm.apps.design.worker"],
                                       stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                      close_fds=True)
+                                      close_fds=True, cwd=_ROOT)
 
     @property
     def pid(self) -> int:
