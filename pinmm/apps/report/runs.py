@@ -12,22 +12,21 @@ from concurrent.futures import Executor, ThreadPoolExecutor
 
 import numpy as np
 
-from ..errors import InputError
-from ..linear import modes, random_response
-from ..params import Params
-from ..road import ISO8608Road
-from ..simulate import simulate
-from ..system.model import MobileManipulator
-from ..studies import sweep
-from ..studies.liftoff import lift_off_map
-from ..tasks import example_task
+from ...errors import InputError
+from ...linear import modes, random_response
+from ...params import Params
+from ...road import ISO8608Road
+from ...simulate import simulate
+from ... import MobileManipulator
+from ...studies import lift_off_map, sweep
+from ...tasks import example_task
 from .controllers import (ControlRun, bandwidth_gains, comparison_controllers, control_key,
                           end_effector_error)
 from .definitions import (CONTROL_EXAMPLES, DEFAULT_SPEEDS, EX2_END_T, ISO_BAND, ISO_CLASSES,
                           ISO_EXTRA_CLASSES, ISO_SPEEDS, LIFT_OFF_DT, LIFT_OFF_LINEAR_SPEEDS,
                           LIFT_OFF_REL_TOL, LIFT_OFF_SPEEDS, LIFT_OFF_T_SETTLE, LIMIT_FRACTION,
                           LIMIT_SWEEP, DEMAND_WINDOW, LINEAR_SPEEDS, ROAD_TABLE_SPEEDS, T_END,
-                          speed_grid)
+                          UNAVAILABLE, speed_grid)
 from .measures import extreme
 
 __all__ = ["RUNS", "END_RUNS", "check_speeds", "log", "run_example", "run_to_end",
@@ -138,7 +137,7 @@ def linear_sweeps(speeds, params: Params) -> tuple[dict, str | None]:
     try:
         lw = sweep(lin, task, params, interaction=True, method="linear", progress=False)
         lo = sweep(lin, task, params, interaction=False, method="linear", progress=False)
-    except Exception as exc:  # another engineer's module: report it, do not crash
+    except UNAVAILABLE as exc:  # not to be had at these parameters: a note
         return {}, (f"the linear sweep failed ({type(exc).__name__}: {exc}): the linear "
                     "curves are unavailable")
     return {"linear_with": lw, "linear_without": lo}, None
@@ -151,7 +150,7 @@ def linear_modes(params: Params) -> tuple[dict | None, str | None]:
         md = modes(None, params)
         return {"natural_frequencies_hz": [float(f) for f in md.natural_frequencies],
                 "critical_speeds_m_s": [float(v) for v in md.critical_speeds]}, None
-    except Exception as exc:  # another engineer's module: report it, do not crash
+    except UNAVAILABLE as exc:  # not to be had at these parameters: a note
         return None, f"pinmm.linear.modes failed ({type(exc).__name__}: {exc})"
 
 
@@ -165,7 +164,7 @@ def coupled_modes(params: Params) -> tuple[dict | None, str | None]:
                 "critical_speeds_m_s": [float(v) for v in md.critical_speeds],
                 "damping_ratios": [float(z) for z in md.damping_ratios],
                 "dominant": list(md.dominant)}, None
-    except Exception as exc:  # another engineer's module: report it, do not crash
+    except UNAVAILABLE as exc:  # not to be had at these parameters: a note
         return None, f"the coupled modes failed ({type(exc).__name__}: {exc})"
 
 
@@ -229,7 +228,7 @@ def real_road_runs(params: Params, pool: Executor | None, lift_off_speeds=None,
             try:
                 real["lift_off"][key] = lift_off_map(lin_sp, task, params, interaction=inter,
                                                      method="linear")
-            except Exception as exc:  # another engineer's module: report it, do not crash
+            except UNAVAILABLE as exc:  # not to be had at these parameters: a note
                 notes.append(f"the linear lift-off map {key} failed ({type(exc).__name__}: "
                              f"{exc}): unavailable")
         iso_sp = speed_grid(ISO_SPEEDS, table, lo, hi)
@@ -238,14 +237,14 @@ def real_road_runs(params: Params, pool: Executor | None, lift_off_speeds=None,
             try:
                 real["iso8608"][cls] = random_response(iso_sp, task, road, params,
                                                        interaction=True)
-            except Exception as exc:  # another engineer's module: report it, do not crash
+            except UNAVAILABLE as exc:  # not to be had at these parameters: a note
                 notes.append(f"the random response to ISO 8608 class {cls} failed "
                              f"({type(exc).__name__}: {exc}): unavailable")
         for key, inter in (("time_with", True), ("time_without", False)):
             try:
                 real["lift_off"][key] = (futures[key].result() if key in futures
                                          else time_map(inter))
-            except Exception as exc:  # another engineer's module: report it, do not crash
+            except UNAVAILABLE as exc:  # not to be had at these parameters: a note
                 notes.append(f"the time-domain lift-off map {key} failed "
                              f"({type(exc).__name__}: {exc}): unavailable")
     finally:
@@ -266,14 +265,14 @@ def control_jobs(params: Params, results: dict,
                  t_end: float = T_END) -> tuple[dict, dict, dict]:
     """(gains, jobs, sweep_jobs) of the controller comparison for ``params``: per example of
     :data:`CONTROL_EXAMPLES` ("ex1", "ex2") the gains of
-    :func:`pinmm.report.controllers.bandwidth_gains` at the initial q of its servo run
+    :func:`pinmm.apps.report.controllers.bandwidth_gains` at the initial q of its servo run
     ``results["ex{k}_with"]``; one :func:`run_control` job per (example, interaction,
     controller, limits): ``t_end`` [s], with the torque limits
     :data:`LIMIT_FRACTION` times :func:`torque_demand` of the servo run of the same example
     and interaction (``results["ex{k}_with"]`` / ``["ex{k}_without"]``), or none; and the
     limit sweep, one job per example with interaction, controller and fraction of
     :data:`LIMIT_SWEEP` other than :data:`LIMIT_FRACTION` (whose runs are in ``jobs``).
-    Job keys: :func:`pinmm.report.controllers.control_key`."""
+    Job keys: :func:`pinmm.apps.report.controllers.control_key`."""
     model = MobileManipulator(params)
     gains, jobs, sweep_jobs = {}, {}, {}
     for ex in CONTROL_EXAMPLES:
@@ -300,7 +299,7 @@ def run_control(job) -> ControlRun:
     controller, params, t_end [s], fraction [-] or None, demand [N m] per joint); the torque
     limits are fraction times demand (none without a fraction); elbow branch +1, the
     end-effector error recomputed from the run's q
-    (:func:`pinmm.report.controllers.end_effector_error`)."""
+    (:func:`pinmm.apps.report.controllers.end_effector_error`)."""
     key, ex, inter, ck, controller, params, t_end, fraction, demand = job
     limits = None if fraction is None else tuple(fraction * d for d in demand)
     task = example_task(ex)
@@ -328,7 +327,7 @@ def start_control_runs(params: Params, results: dict, pool: Executor | None,
 
 
 def finish_control_runs(pending: dict, part: str = "jobs") -> tuple[dict, list]:
-    """(runs, notes): key -> :class:`pinmm.report.controllers.ControlRun` of the pending work
+    """(runs, notes): key -> :class:`pinmm.apps.report.controllers.ControlRun` of the pending work
     of :func:`start_control_runs`, its comparison (``part`` "jobs") or its limit sweep
     ("sweep_jobs"), run here where no pool took them; and a note per run that did not
     finish or failed (a failed run is left out)."""
@@ -337,7 +336,7 @@ def finish_control_runs(pending: dict, part: str = "jobs") -> tuple[dict, list]:
         try:
             fut = pending["futures"].get(k)
             runs[k] = fut.result() if fut is not None else run_control(job)
-        except Exception as exc:  # another engineer's module: report it, do not crash
+        except UNAVAILABLE as exc:  # not to be had at these parameters: a note
             notes.append(f"the controller run {k} failed ({type(exc).__name__}: {exc})")
             continue
         r = runs[k].result
@@ -358,6 +357,6 @@ def control_modes(params: Params, gains: dict) -> tuple[dict | None, str | None]
             out[ck] = {"natural_frequencies_hz": [float(f) for f in md.natural_frequencies],
                        "damping_ratios": [float(z) for z in md.damping_ratios],
                        "dominant": list(md.dominant), "label": md.label}
-    except Exception as exc:  # another engineer's module: report it, do not crash
+    except UNAVAILABLE as exc:  # not to be had at these parameters: a note
         return None, f"the closed-loop modes failed ({type(exc).__name__}: {exc})"
     return out, None
