@@ -135,6 +135,7 @@ def test_the_same_dt_gives_the_same_events_to_the_last_bit():
     np.testing.assert_array_equal(a, b)
 
 
+@pytest.mark.slow
 def test_flights_of_a_few_milliseconds_are_all_found():
     runs = [_events(params=pinmm.Params(**FLIGHTS), t_end=13.0, dt=dt, integrator=name)
             for dt, name in SETTINGS]
@@ -204,6 +205,7 @@ def test_the_impasse_at_two_dt_and_two_integrators():
     assert abs(stops[0] - stops[1]) < 1e-6 and abs(stops[0] - 10.9085) < 1e-4
 
 
+@pytest.mark.slow
 def test_the_batch_keeps_brief_flights():
     """From a state of the steady response on the flights' road, 6 s: the batch hands the run
     to the single path (every flight kept), which finds one flight per road period."""
