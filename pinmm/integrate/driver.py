@@ -297,13 +297,13 @@ def _needs_scan(a, b, da, db, h: float) -> bool:
     return False
 
 
-def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense):
+def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, noise: float = 1.0):
     """The first event crossing in the step [t0, t1] [s] as (Event, t_event [s]), or None;
     and the groups' values, slopes and armed flags at t1 (the next step's start).
 
     groups: the EventFunction groups; g0, d0, armed: their values, slopes [1/s] (None where
     unknown) and armed flags (see :func:`_brackets`) at t0; y1: the state at t1; dense: the
-    step's interpolant. Each group is evaluated at t1; a scannable group also just before t1
+    step's interpolant; noise: the factor of the groups' noise floors (:func:`_noise`). Each group is evaluated at t1; a scannable group also just before t1
     (its slope there, by a backward difference on the interpolant) and, where a crossing may
     be bracketed or its Hermite cubic over the step dips (``_needs_scan``), on
     ``SCAN_POINTS`` interior points of the step."""
@@ -312,7 +312,7 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense):
     for gr, a, da, on in zip(groups, g0, d0, armed):
         b = np.asarray(gr.value(t1, y1), dtype=float)
         g1.append(b)
-        floors = gr.floor_values()
+        floors = noise * gr.floor_values()
         maybe = bool(np.any((on & (a > 0.0) & (b <= 0.0)) | (~on & (b < -floors))))
         if gr.values is None:
             d1.append(None)
@@ -372,7 +372,8 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
     t_prev, s_prev = t0, np.array(s0, dtype=float)
     try:
         g0 = [np.asarray(gr.value(t0, s0), dtype=float) for gr in evs]
-        armed = [g > gr.floor_values() for g, gr in zip(g0, evs)]
+        noise = _noise(rtol, atol)
+        armed = [g > noise * gr.floor_values() for g, gr in zip(g0, evs)]
         solver = stepper(fun, t0, s0, t_end, rtol=rtol, atol=atols)
     except faults as exc:  # the right-hand side fails at the segment's start
         return ("stop", *prob.stop_reason(exc, t0), steps)
@@ -396,7 +397,8 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
         t1 = solver.t
         dense = solver.dense_output()
         try:
-            hit, g1, d1, armed = _first_event(evs, g0, d0, armed, t_prev, t1, solver.y, dense)
+            hit, g1, d1, armed = _first_event(evs, g0, d0, armed, t_prev, t1, solver.y, dense,
+                                              noise)
         except faults as exc:  # an event function off the workspace: the step went too far
             if retry is None:
                 return ("retry", t_prev, s_prev, k, _horizon(t_prev, h_last, grid), steps)
@@ -411,6 +413,13 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
         t_prev, s_prev = t1, solver.y.copy()
         if solver.status == "finished" or k >= grid.size:
             return ("finished", k, t_prev, s_prev, steps)
+
+
+def _noise(rtol: float, atol) -> float:
+    """The factor of the event functions' noise floors (set for rtol 1e-9 and atol 1e-12,
+    pinmm's defaults): the interpolant's error, and with it the noise of an event function
+    about 0, grows with the tolerances."""
+    return max(1.0, rtol / 1e-9, float(np.max(atol)) / 1e-12)
 
 
 def _horizon(t: float, h_last: float, grid) -> float:

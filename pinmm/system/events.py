@@ -73,8 +73,8 @@ class EventFunction:
         value: ``(t [s], s) -> (k,)`` array.
         values: ``(t (m,) [s], S (n, m)) -> (k, m)`` on arrays, or None (checked at step ends
             only, e.g. the servo margin, which costs a model evaluation).
-        floors: (k,) noise floors in the components' units (None: 0), see
-            :meth:`floor_values`.
+        floors: (k,) noise floors in the components' units at rtol 1e-9, atol 1e-12 (None: 0;
+            the driver scales them with looser tolerances), see :meth:`floor_values`.
     """
 
     events: tuple
