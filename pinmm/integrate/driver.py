@@ -297,27 +297,30 @@ def _needs_scan(a, b, da, db, h: float) -> bool:
     return False
 
 
-def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, noise: float = 1.0):
+def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_of):
     """The first event crossing in the step [t0, t1] [s] as (Event, t_event [s]), or None;
     and the groups' values, slopes and armed flags at t1 (the next step's start).
 
     groups: the EventFunction groups; g0, d0, armed: their values, slopes [1/s] (None where
     unknown) and armed flags (see :func:`_brackets`) at t0; y1: the state at t1; dense: the
-    step's interpolant; noise: the factor of the groups' noise floors (:func:`_noise`). Each group is evaluated at t1; a scannable group also just before t1
-    (its slope there, by a backward difference on the interpolant) and, where a crossing may
-    be bracketed or its Hermite cubic over the step dips (``_needs_scan``), on
-    ``SCAN_POINTS`` interior points of the step."""
+    step's interpolant; floors_of: per group its noise floors, scaled (:func:`_noise`). Each
+    group is evaluated at t1; a scannable group also just before t1 (its slope there, by a
+    backward difference on the interpolant) and, where a crossing may be bracketed or its
+    Hermite cubic over the step dips (``_needs_scan``), on ``SCAN_POINTS`` interior points of
+    the step."""
     g1, d1, armed1, best = [], [], [], None
     h = t1 - t0
-    for gr, a, da, on in zip(groups, g0, d0, armed):
+    for gr, a, da, on, floors in zip(groups, g0, d0, armed, floors_of):
         b = np.asarray(gr.value(t1, y1), dtype=float)
         g1.append(b)
-        floors = noise * gr.floor_values()
-        maybe = bool(np.any((on & (a > 0.0) & (b <= 0.0)) | (~on & (b < -floors))))
+        fl = floors.tolist()
+        bl, al, onl = b.tolist(), a.tolist(), on.tolist()
+        maybe = any((x and p > 0.0 and q <= 0.0) or (not x and q < -f)
+                    for x, p, q, f in zip(onl, al, bl, fl))
         if gr.values is None:
             d1.append(None)
             if not maybe:  # checked at the step's ends only: no crossing
-                armed1.append(on | (b > floors))
+                armed1.append(on if all(onl) else on | (b > floors))
                 continue
             ts, G = np.array([t0, t1]), np.column_stack([a, b])
         else:
@@ -325,7 +328,7 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, noise: 
             db = (b - np.asarray(gr.value(t1 - delta, dense(t1 - delta)), dtype=float)) / delta
             d1.append(db)
             if not (maybe or _needs_scan(a, b, da, db, h)):
-                armed1.append(on | (b > floors))
+                armed1.append(on if all(onl) else on | (b > floors))
                 continue
             tin = t0 + h * _NODES
             V = np.asarray(gr.values(tin, np.array(dense(tin), dtype=float).reshape(-1, tin.size)),
@@ -372,8 +375,8 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
     t_prev, s_prev = t0, np.array(s0, dtype=float)
     try:
         g0 = [np.asarray(gr.value(t0, s0), dtype=float) for gr in evs]
-        noise = _noise(rtol, atol)
-        armed = [g > noise * gr.floor_values() for g, gr in zip(g0, evs)]
+        floors_of = [_noise(rtol, atol) * gr.floor_values() for gr in evs]
+        armed = [g > f for g, f in zip(g0, floors_of)]
         solver = stepper(fun, t0, s0, t_end, rtol=rtol, atol=atols)
     except faults as exc:  # the right-hand side fails at the segment's start
         return ("stop", *prob.stop_reason(exc, t0), steps)
@@ -398,7 +401,7 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
         dense = solver.dense_output()
         try:
             hit, g1, d1, armed = _first_event(evs, g0, d0, armed, t_prev, t1, solver.y, dense,
-                                              noise)
+                                              floors_of)
         except faults as exc:  # an event function off the workspace: the step went too far
             if retry is None:
                 return ("retry", t_prev, s_prev, k, _horizon(t_prev, h_last, grid), steps)
