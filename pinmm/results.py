@@ -38,14 +38,16 @@ from .tasks import StraightLine
 
 __all__ = ["ResultIO", "SimulationResult", "SweepResult", "make_axes", "check_outputs",
            "read_csv_columns",
-           "read_json", "read_params_task", "inputs_to_dict", "inputs_from_dict"]
+           "read_json", "read_params_task", "task_dict", "inputs_to_dict", "inputs_from_dict"]
 
 _METHODS = ("exact", "paper")
 #: Signals every saved result must hold (the optional ones may be absent).
 _REQUIRED = tuple(n for n in CSV_SIGNALS if not SIGNALS[n].optional)
 
 
-def _task_dict(task) -> dict | str:
+def task_dict(task) -> dict | str:
+    """The task as saved in a result file: a straight line's alpha [-], beta [m], v_f [m/s] and
+    name (:func:`read_params_task` reads it back), or the description of another task."""
     if hasattr(task, "alpha"):
         return {"alpha": task.alpha, "beta": task.beta, "v_f": task.v_f,
                 "name": getattr(task, "name", "")}
@@ -542,7 +544,7 @@ class SimulationResult(ResultIO):
         objs = inputs_to_dict(self.road, self.forces)
         return {
             "kind": self.kind,
-            "inputs": {"params": self.params.to_dict(), "task": _task_dict(self.task),
+            "inputs": {"params": self.params.to_dict(), "task": task_dict(self.task),
                        "interaction": self.interaction, "elbow": self.elbow,
                        "method": self.method, "dt": self.dt, "t_end": self.t_end,
                        "rtol": self.rtol, "atol": self.atol, "work_atol": self.work_atol,
@@ -595,7 +597,7 @@ class SimulationResult(ResultIO):
         arrays, where = read_csv_columns(path)
         params = params if params is not None else Params()
         task = task if task is not None else example_task(1)
-        d = {"inputs": {"params": params.to_dict(), "task": _task_dict(task.resolved(params)
+        d = {"inputs": {"params": params.to_dict(), "task": task_dict(task.resolved(params)
                                                                        if isinstance(
                                                                            task, StraightLine)
                                                                        else task),
@@ -937,7 +939,7 @@ class SweepResult(ResultIO):
                 "windows": None if self.windows is None else np.asarray(self.windows).tolist(),
                 "t_settle": self.t_settle,
                 "status": list(self.status), "wall_time": self.wall_time,
-                "params": self.params.to_dict(), "task": _task_dict(self.task),
+                "params": self.params.to_dict(), "task": task_dict(self.task),
                 "units": {k: self.unit(k) for k in self.amplitudes},
                 "amplitudes": {k: np.asarray(v).tolist() for k, v in self.amplitudes.items()},
                 "phasors": None if self.phasors is None else _complex_dict(self.phasors)}

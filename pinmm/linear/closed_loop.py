@@ -37,7 +37,7 @@ from ..road import FlatRoad
 from ..signals import units
 from ..system.model import MobileManipulator
 from ..tasks import example_task
-from ..results import ResultIO, inputs_from_dict, inputs_to_dict, make_axes
+from ..results import ResultIO, inputs_from_dict, inputs_to_dict, make_axes, task_dict
 from ._common import _array_dict, _matrix, _saved_inputs, _system_table
 from .model import linearize
 
@@ -106,8 +106,7 @@ class ClosedLoopModel(ResultIO):
                 "torque_limits": (None if self.torque_limits is None
                                   else [float(v) for v in self.torque_limits]),
                 "params": self.params.to_dict(),
-                "task": {"alpha": self.task.alpha, "beta": self.task.beta,
-                         "v_f": self.task.v_f, "name": self.task.name},
+                "task": task_dict(self.task),
                 "interaction": self.interaction, "elbow": self.elbow,
                 "deflection": self.deflection,
                 "forces": inputs_to_dict(forces=self.forces)["forces"],

@@ -46,7 +46,7 @@ from ..road import FlatRoad
 from ..system.forces import ForceSet, SpringDamper
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine, example_task
-from ..results import ResultIO, inputs_to_dict, make_axes
+from ..results import ResultIO, inputs_to_dict, make_axes, task_dict
 from ..signals import quantity
 from ._common import (_NEWTON_MAXITER, _NEWTON_TOL, INPUT_NAMES, INPUT_UNITS,
                       OUTPUT_NAMES, OUTPUT_UNITS, STATE_NAMES, STATE_UNITS, _array_dict,
@@ -232,8 +232,7 @@ class LinearModel(ResultIO):
                 "C": self.C.tolist(), "D": self.D.tolist(),
                 "operating_point": _array_dict(self.operating_point), "K": self.K.tolist(),
                 "ee_residual": self.ee_residual, "params": self.params.to_dict(),
-                "task": {"alpha": self.task.alpha, "beta": self.task.beta,
-                         "v_f": self.task.v_f, "name": self.task.name},
+                "task": task_dict(self.task),
                 "interaction": self.interaction, "elbow": self.elbow,
                 "deflection": self.deflection,
                 "forces": inputs_to_dict(forces=self.forces)["forces"],

@@ -88,7 +88,7 @@ from ..road import ISO8608Road
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine, example_task
 from ..results import (ResultIO, check_outputs, inputs_from_dict, inputs_to_dict,
-                       read_params_task)
+                       read_params_task, task_dict)
 from ..signals import units as _units
 from ._common import _check_positive, _check_elbow, _short
 from .model import LinearModel, linearize
@@ -373,8 +373,7 @@ class RandomResponse(ResultIO):
         n, G = self._nodes
         return {"kind": self.kind, "road": inputs_to_dict(self.road)["road"],
                 "params": self.params.to_dict(),
-                "task": {"alpha": self.task.alpha, "beta": self.task.beta,
-                         "v_f": self.task.v_f, "name": self.task.name},
+                "task": task_dict(self.task),
                 "interaction": self.interaction, "elbow": self.elbow,
                 "spectrum": self.spectrum, "band": list(self.band), "names": list(self.names),
                 "units": dict(self.units), "n_points": self.n_points,

@@ -28,7 +28,7 @@ from .._checks import as_scalar, params_or_default, positive_values
 from ..errors import InputError
 from ..linear import frequency_response, linearize
 from ..params import Params
-from ..results import ResultIO, read_params_task
+from ..results import ResultIO, read_params_task, task_dict
 from ..simulate import simulate
 from ..tasks import StraightLine, example_task
 from .sweep import steady_window
@@ -86,8 +86,7 @@ class LiftOffMap(ResultIO):
                 "wheel": list(self.wheel), "status": list(self.status),
                 "interaction": self.interaction, "method": self.method,
                 "params": self.params.to_dict(),
-                "task": {"alpha": self.task.alpha, "beta": self.task.beta,
-                         "v_f": self.task.v_f, "name": self.task.name},
+                "task": task_dict(self.task),
                 "rel_tol": self.rel_tol, "runs": self.runs, "wall_time": self.wall_time,
                 "units": self.column_units()}
 
