@@ -103,11 +103,6 @@ class Formulation:
         c, e, l1, l2 = self._geom
         return target_reach(c, e, l1, l2, self.p.v * t, y, psi, X, Y)
 
-    def wheel_state(self, t: float, s, mode: Mode = IN_CONTACT):
-        """(loads N (2,) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact))
-        at time t [s] and state s in ``mode``."""
-        return self.contact.state(mode.airborne, t, s, self.index)
-
     # -- kernels shared by the formulations (floats) ------------------------------------
     @staticmethod
     def arm_inverse(J03: float, J04: float, J13: float, J14: float) -> tuple:

@@ -151,7 +151,6 @@ class ServoProblem(Formulation):
         super().__init__(model, task, interaction, elbow, forces, contact)
         self.impasse_tol = float(impasse_tol)
         self.det0 = math.nan
-        self.inv_det0 = math.nan
         self.last_det = math.nan
         # vertical point forces on the vehicle (rear, front, [weight], user's)
         self._pf = self.forces.vehicle_point_forces(include_weight=self.interaction)
@@ -171,7 +170,6 @@ class ServoProblem(Formulation):
         reference."""
         self.evaluate(t, s, full=True, mode=mode)
         self.det0 = self.last_det
-        self.inv_det0 = 1.0 / self.det0 if self.interaction else math.nan
         return self.det0
 
     def margin(self, t: float, s, mode: Mode = IN_CONTACT) -> float:

@@ -150,15 +150,10 @@ class BilateralContact:
         return F, Z, dZ
 
     def loads(self, airborne, F):
-        """(N1, N2) [N]: the wheel loads N_i = N_s,i + F_i of the wheels on the road, exactly 0
-        for an airborne one. airborne: (rear, front) flags; F: the spring-damper forces
-        (F1, F2) [N] (floats or arrays)."""
-        out = []
-        for i in (0, 1):
-            N = self.preloads[i] + F[i]
-            out.append(np.where(airborne[i], 0.0, N) if isinstance(N, np.ndarray)
-                       else (0.0 if airborne[i] else N))
-        return tuple(out)
+        """(N1, N2) [N] per sample: the wheel loads N_i = N_s,i + F_i of the wheels on the road,
+        exactly 0 for an airborne one. airborne: the (rear, front) flags, each an (N,) bool
+        array; F: the spring-damper forces (F1, F2) [N], each (N,)."""
+        return tuple(np.where(airborne[i], 0.0, self.preloads[i] + F[i]) for i in (0, 1))
 
     def sum_point_forces(self, airborne, point_forces, counts, t, s, first: int, x, y, psi, v,
                          dy, dpsi, cp):
@@ -200,19 +195,6 @@ class BilateralContact:
         height in s), x, y [m], psi [rad], v, dy [m/s], dpsi [rad/s]."""
         return tuple(self.wheels(airborne, t, s, first, x, y, psi, v, dy, dpsi)[1])
 
-    def state(self, airborne, t, s, idx: VehicleIndex):
-        """(loads (N1, N2) [N] (0 for an airborne wheel), gaps Z - U (2,) [m] (0 in contact))
-        at time t [s] and state s of a formulation whose layout is ``idx``
-        (:class:`VehicleIndex`), in the mode ``airborne``; t and s may be arrays (m,) and
-        (n, m)."""
-        x = idx.v * t
-        y, psi, dy, dpsi = s[idx.y], s[idx.psi], s[idx.dy], s[idx.dpsi]
-        F, Z, _ = self.wheels(airborne, t, s, idx.first, x, y, psi, idx.v, dy, dpsi)
-        loads = self.loads(airborne, F)
-        gaps = tuple(Z[i] - self.suspension[i].road_input(x, idx.v)[0] if airborne[i]
-                     else 0.0 * F[i] for i in (0, 1))
-        return loads, gaps
-
     # -- events ----------------------------------------------------------------------------
     def initial_mode(self, t: float, s, idx: VehicleIndex) -> tuple:
         """The airborne flags at the start (t [s], state s in the layout ``idx``): none."""
@@ -242,7 +224,7 @@ class UnilateralContact(BilateralContact):
     def initial_mode(self, t: float, s, idx: VehicleIndex) -> tuple:
         """The airborne flags at the start: a wheel whose load is <= 0 there starts airborne.
         t [s]; s the state in the layout ``idx``."""
-        loads, _ = self.state(_NONE, t, s, idx)
+        loads = self.event_values(_NONE, t, s, idx)
         return tuple(bool(loads[i] <= 0.0) for i in (0, 1))
 
     def event_values(self, airborne, t, s, idx: VehicleIndex) -> np.ndarray:

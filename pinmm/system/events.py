@@ -39,13 +39,6 @@ class Mode:
     airborne: tuple = (False, False)
     saturated: tuple = ()
 
-    def with_airborne(self, wheel: int, value: bool) -> "Mode":
-        """This mode with wheel ``wheel`` (0 rear, 1 front) airborne (``value`` True) or on the
-        road (False)."""
-        a = list(self.airborne)
-        a[wheel] = bool(value)
-        return Mode(tuple(a), self.saturated)
-
     def with_saturated(self, joint: int, value: bool) -> "Mode":
         """This mode with joint index ``joint`` (0-based) saturated (``value`` True) or not."""
         s = list(self.saturated)

@@ -671,18 +671,12 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
               "steps); their Example 1 changes due to interaction are "
               + ", ".join(f"{k} {fmt_percent(numbers['example1']['paper']['change_percent'][k])}"
                           for k in NAMES) + ".", ""]
-    end = end_of_example2(numbers)
-    if end:
-        lines += [f"## {END_SECTION}", ""] + end + [""]
-    real = real_roads_section(numbers, params)
-    if real:
-        lines += [f"## {REAL_SECTION}", ""] + real + [""]
-    control = control_section(numbers)
-    if control:
-        lines += [f"## {CONTROL_SECTION}", ""] + control + [""]
-    design = design_section(numbers, params)
-    if design:
-        lines += [f"## {DESIGN_SECTION}", ""] + design + [""]
+    for title, section in ((END_SECTION, end_of_example2(numbers)),
+                           (REAL_SECTION, real_roads_section(numbers, params)),
+                           (CONTROL_SECTION, control_section(numbers)),
+                           (DESIGN_SECTION, design_section(numbers, params))):
+        if section:  # a section with nothing to say is left out
+            lines += [f"## {title}", ""] + section + [""]
     lines += ["## Files", ""]
     lines += [f"- `{name}`" for name in sorted(files)]
     if notes:  # an empty section says nothing
