@@ -17,7 +17,7 @@ from pinmm.road import HarmonicRoad, ISO8608Road
 from pinmm.studies import batch
 from pinmm.studies._batch_abm import adams_coefficients, integrate_abm, stable_step
 from pinmm.studies._batch_dop853 import integrate_batch, tableau
-from pinmm.studies._batch_servo import BatchServo, ChainGeometry
+from pinmm.studies._batch_servo import BatchServo, ChainGeometry, _IsoRoads
 from conftest import random_params
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -116,6 +116,43 @@ def test_rhs_matches_servo_problem(rng, interaction, deflection, roadkind):
         if interaction:
             assert extra["det"][r] / rhs.det0[r] == pytest.approx(
                 state.det / prob.det0, rel=1e-10)
+
+
+def _road_sums(road, X):
+    """U, dU/dX, d^2U/dX^2 of an ISO 8608 road at X [m] from its definition, term by term:
+    sum_k A_k cos(2 pi n_k X + phi_k) and its derivatives."""
+    w = 2.0 * np.pi * np.asarray(road.frequencies)
+    A, phi = np.asarray(road.amplitudes), np.asarray(road.phases)
+    arg = np.multiply.outer(X, w) + phi
+    return ((A * np.cos(arg)).sum(-1), -(A * w * np.sin(arg)).sum(-1),
+            -(A * w * w * np.cos(arg)).sum(-1))
+
+
+def test_iso_roads_evaluate_each_distinct_road_and_position_once(rng):
+    """The batch's ISO 8608 roads: runs on one road (the same object, or another with equal
+    harmonics) share its matrices, and each (road, position) row of a call is evaluated once;
+    every run still gets its own road's values at its own positions (the definition summed
+    term by term), a call at the rows of the last one gives the same values, other rows
+    new ones."""
+    a = ISO8608Road("C", seed=1, n_harmonics=300)
+    b = ISO8608Road("E", seed=2, n_harmonics=300)
+    roads = [a, b, a, ISO8608Road("C", seed=1, n_harmonics=300), b]
+    iso = _IsoRoads(roads)
+    assert iso.mats.shape[0] == 2 and iso.road_of.tolist() == [0, 1, 0, 0, 1]
+    ids = np.array([0, 1, 2, 3, 4, 0, 3, 4])
+    for _ in range(3):
+        X = rng.uniform(0.0, 40.0, (ids.size, 2))
+        X[2:4] = X[0]      # runs 0, 2, 3: one road, one position
+        X[7, 1] = X[4, 1]  # the front axles of two runs of road b
+        got = iso.height_slope(ids, X)
+        for r, run in enumerate(ids):
+            ref = _road_sums(roads[run], X[r])
+            for g, e in zip(got, ref):
+                scale = np.abs(np.asarray(roads[run].amplitudes)).sum() * (
+                    1 + 2 * np.pi * roads[run].n_max) ** 2
+                np.testing.assert_allclose(g[r], e, rtol=0, atol=1e-13 * scale)
+        again = iso.height_slope(ids, X.copy())
+        assert all(np.array_equal(g, h) for g, h in zip(got, again))
 
 
 # -- the integrators ------------------------------------------------------------------------

@@ -450,7 +450,8 @@ def test_a_failed_controller_run_is_a_note_only_when_unavailable(monkeypatch, er
 
     monkeypatch.setattr(report_runs, "run_control", broken)
     monkeypatch.setattr(report_runs, "modes", broken)
-    pending = {"jobs": {"ex1_with_ct": None}, "futures": {}}
+    job = ("ex1_with_ct", 1, True, "ct", None, Params(), 1.0, None, None)  # control_jobs'
+    pending = {"jobs": {"ex1_with_ct": job}, "futures": {}}
     if noted:
         runs, notes = report_runs.finish_control_runs(pending)
         assert runs == {} and notes == ["the controller run ex1_with_ct failed "
@@ -1880,6 +1881,92 @@ def test_overlapping_control_curves_say_so_and_stay_visible(repro):
     assert ax.lines[1].get_marker() not in (None, "None", "")
     assert "overlaps" not in ax.lines[2].get_label()
     assert found >= 1  # the fixture's runs do overlap somewhere
+
+
+def _differing_fields(a, b) -> list:
+    """Names of the fields of two SimulationResults that are not equal (arrays bit for bit,
+    NaN equal to NaN)."""
+    out = []
+    for f in dataclasses.fields(a):
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
+            same = (isinstance(x, np.ndarray) and isinstance(y, np.ndarray)
+                    and x.shape == y.shape and np.array_equal(x, y, equal_nan=x.dtype.kind == "f"))
+        else:
+            same = x == y
+        if not same:
+            out.append(f.name)
+    return out
+
+
+def test_peak_recorder_passes_every_call_on_and_keeps_the_largest_torques():
+    """PeakRecorder returns the controller's value unchanged, keeps max |tau_i| over the calls
+    (inf after a value that is not two finite numbers), and describes itself as the
+    controller; a run under it is the run under the controller itself."""
+    from pinmm.apps.report.controllers import PeakRecorder
+    values = iter([(3.0, -5.0), np.array([-4.0, 2.0]), (1.0, math.nan), (9.0, 1.0)])
+    rec = PeakRecorder(lambda t, state: next(values))
+    seen = [rec(0.0, None) for _ in range(2)]
+    assert seen[0] == (3.0, -5.0) and seen[1].tolist() == [-4.0, 2.0]
+    assert rec.peak == [4.0, 5.0]
+    rec(0.0, None)
+    assert rec.peak == [4.0, math.inf]
+    rec(0.0, None)
+    assert rec.peak == [9.0, math.inf]
+    c = pinmm.control.ComputedTorque(355.0, 37.7, base="coupled")
+    rec = PeakRecorder(c)
+    assert rec.describe() == c.describe() and rec.to_dict() == c.to_dict()
+    task = example_task(1)
+    a = simulate(task, t_end=0.5, controller=rec, progress=False)
+    b = simulate(task, t_end=0.5, controller=c, progress=False)
+    assert _differing_fields(a, b) == ["wall_time"]
+    assert max(rec.peak) < math.inf
+    assert np.all(np.max(np.abs(b.tau_commanded), axis=0) <= rec.peak)
+
+
+def test_a_limited_run_whose_limits_clip_nothing_is_its_unlimited_twin():
+    """A limited job whose unlimited twin never commanded more than the limits is the twin's
+    run with the limits recorded: the same as integrating the limited run (every field but
+    the wall time); limits below the twin's peak are integrated (and clip)."""
+    c = pinmm.control.PDGravity([850.0, 130.0], [90.0, 14.0])
+    params = Params()
+    job = ("ex1_with_pd_gravity", 1, True, "pd_gravity", c, params, 1.0, None, None)
+    twin = report_runs.run_control(job)
+    assert twin.peak_commanded is not None and max(twin.peak_commanded) < math.inf
+    for fraction in (1.0, 1.2, 0.99):
+        key = f"ex1_with_pd_gravity_limit{fraction:g}"
+        limited = (key, 1, True, "pd_gravity", c, params, 1.0, fraction, twin.peak_commanded)
+        reused = report_runs.run_control(limited, twin)
+        run = report_runs.run_control(limited)
+        assert _differing_fields(reused.result, run.result) == ["wall_time"]
+        assert (reused.key, reused.limited, reused.fraction) == (key, True, fraction)
+        assert reused.torque_limits == run.torque_limits == run.result.torque_limits
+        for name in ("ee", "error", "error_line"):
+            np.testing.assert_array_equal(getattr(reused, name), getattr(run, name))
+        if fraction < 1.0:  # it clips: integrated, not the twin
+            assert reused.result is not twin.result and run.result.saturated.any()
+            assert _differing_fields(reused.result, twin.result) != ["wall_time",
+                                                                     "torque_limits"]
+        else:
+            assert reused.result.wall_time == twin.result.wall_time
+            assert _differing_fields(reused.result, twin.result) == ["torque_limits"]
+
+
+def test_limited_runs_get_the_error_when_they_cannot_be_queued():
+    """The dispatch of the limited runs: a pool that takes no more work (shut down) makes
+    each limited run's future raise its error instead of leaving the collector waiting."""
+    from concurrent.futures import Future, ThreadPoolExecutor
+    pool = ThreadPoolExecutor(max_workers=1)
+    pool.shutdown()
+    twin = Future()
+    twin.set_exception(pinmm.errors.SimulationError("the twin failed"))
+    job = ("ex1_with_ct_limited", 1, True, "ct", None, Params(), 1.0, 1.1, (1.0, 1.0))
+    futures = {"ex1_with_ct_limited": Future()}
+    with pytest.raises(RuntimeError, match="shutdown"):  # the dispatch thread's own end
+        report_runs._dispatch(pool, {"ex1_with_ct": twin}, {"ex1_with_ct_limited": job},
+                              futures)
+    with pytest.raises(RuntimeError, match="shutdown"):
+        futures["ex1_with_ct_limited"].result(timeout=5)
 
 
 def test_reproduce_rejects_a_bad_control_t_end(tmp_path):

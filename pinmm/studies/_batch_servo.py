@@ -167,23 +167,52 @@ class _IsoRoads:
         w = 2.0 * np.pi * n
         C = np.array([np.asarray(r.amplitudes) * np.exp(1j * np.asarray(r.phases))
                       for r in roads])  # (R, N)
+
         def blocks(coef):  # (R, N) -> (R, B, Na): k = a B + b at [b, a]
-            pad = np.zeros((len(roads), Na * B), dtype=complex)
+            pad = np.zeros((coef.shape[0], Na * B), dtype=complex)
             pad[:, :N] = coef
             return pad.reshape(-1, Na, B).transpose(0, 2, 1)
 
+        # runs on the same road (equal harmonics) share one set of matrices: road_of[r]
+        first: dict = {}
+        self.road_of = np.array([first.setdefault(c.tobytes(), len(first)) for c in C])
+        C = C[np.unique(self.road_of, return_index=True)[1]]
         Ch, Cs, Cc = blocks(C), blocks(1j * w * C), blocks(-(w * w) * C)
-        self.mats = np.ascontiguousarray(np.concatenate([Ch, Cs, Cc], axis=2))  # (R, B, 3 Na)
+        self.mats = np.ascontiguousarray(np.concatenate([Ch, Cs, Cc], axis=2))  # (D, B, 3 Na)
         self.B, self.Na = B, Na
+        self._last = (None, None)
         self.iw = 1j * np.concatenate([2.0 * np.pi * r0.dn * np.arange(B),
                                        2.0 * np.pi * (r0.dn * B * np.arange(Na) + n[0])])
 
     def height_slope(self, ids: np.ndarray, X: np.ndarray):
         """(U, dU/dX, d^2U/dX^2) (m, 2) [m, m/m, 1/m] at the positions X (m, 2) [m] of the
-        runs ``ids``."""
+        runs ``ids``.
+
+        The road depends only on the position: each distinct (road, X) row is evaluated once
+        (runs of one speed on one road share it), and a call with the rows of the last one
+        (the corrector's evaluation at the predictor's time) reuses its values."""
+        road = self.road_of[ids]
+        last, values = self._last
+        if last is not None and last[0].shape == road.shape and np.array_equal(last[0], road) \
+                and np.array_equal(last[1], X):
+            return values
+        order = np.lexsort((X[:, 1], X[:, 0], road))
+        rs, Xs = road[order], X[order]
+        new = np.ones(road.size, dtype=bool)  # the first of each distinct (road, X) row
+        new[1:] = (rs[1:] != rs[:-1]) | (Xs[1:, 0] != Xs[:-1, 0]) | (Xs[1:, 1] != Xs[:-1, 1])
+        inverse = np.empty(road.size, dtype=np.intp)
+        inverse[order] = np.cumsum(new) - 1
+        first = order[new]
+        values = tuple(a[inverse] for a in self._sums(road[first], X[first]))
+        self._last = ((road, X.copy()), values)
+        return values
+
+    def _sums(self, roads: np.ndarray, X: np.ndarray):
+        """(U, dU/dX, d^2U/dX^2) (m, 2) at the positions X (m, 2) [m] on the roads
+        ``roads`` (indices into the distinct roads)."""
         e = np.exp(X[:, :, None] * self.iw)  # (m, 2, B + Na)
         zb, za = e[:, :, :self.B], e[:, :, self.B:]
-        P = np.matmul(zb, self.mats[ids])  # (m, 2, 3 Na)
+        P = np.matmul(zb, self.mats[roads])  # (m, 2, 3 Na)
         Na = self.Na
         U = np.einsum("mwa,mwa->mw", P[:, :, :Na], za).real
         S = np.einsum("mwa,mwa->mw", P[:, :, Na:2 * Na], za).real

@@ -13,17 +13,18 @@ gives them (:func:`pinmm.apps.report.runs.control_modes`)."""
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
 import numpy as np
 
-from ...control import ComputedTorque, PDGravity
+from ...control import ComputedTorque, PDGravity, describe_controller
 from ... import MobileManipulator
 from .definitions import CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING
 
 __all__ = ["bandwidth_gains", "comparison_controllers", "ControlRun", "end_effector_error",
-           "control_key"]
+           "control_key", "PeakRecorder", "limited_twin"]
 
 
 def bandwidth_gains(model: MobileManipulator, q0, f_n: float = CONTROL_BANDWIDTH_HZ,
@@ -92,6 +93,10 @@ class ControlRun:
         ee, error, error_line: the end effector in {S} (N, 2), its error norm (N,) and the
             error along / across the line (N, 2) [m], recomputed from ``result.q``
             (:func:`end_effector_error`).
+        peak_commanded: (|tau1|, |tau2|) [N m], the largest torques the controller commanded
+            in any evaluation of the run (integrator steps, Jacobians, samples; inf when a
+            value was not two finite numbers), or None when not recorded
+            (:class:`PeakRecorder`).
     """
 
     key: str
@@ -105,3 +110,52 @@ class ControlRun:
     error: np.ndarray
     error_line: np.ndarray
     fraction: float | None = None
+    peak_commanded: tuple | None = None
+
+
+class PeakRecorder:
+    """A controller that passes every call on to ``controller`` unchanged and records the
+    largest |tau1|, |tau2| [N m] it returned (``peak``; inf once a value is not two finite
+    numbers): what decides whether torque limits would ever have clipped the run
+    (:func:`limited_twin`). Its ``describe()`` and ``to_dict`` are those of ``controller``,
+    so a run under it records the same controller."""
+
+    def __init__(self, controller):
+        self.controller = controller
+        self.peak = [0.0, 0.0]
+        self.to_dict = getattr(controller, "to_dict", None)
+
+    def describe(self) -> str:
+        return describe_controller(self.controller)
+
+    def __call__(self, t, state):
+        out = self.controller(t, state)
+        try:
+            a, b = (abs(float(x)) for x in out)
+        except (TypeError, ValueError):
+            a = b = math.inf
+        peak = self.peak
+        # not (a <= peak) also catches NaN: it takes the place of the peak, and inf follows
+        if not a <= peak[0]:
+            peak[0] = a if a == a else math.inf
+        if not b <= peak[1]:
+            peak[1] = b if b == b else math.inf
+        return out
+
+
+def limited_twin(twin: ControlRun, key: str, limits: tuple, fraction: float):
+    """The run under the torque ``limits`` (tau1_max, tau2_max) [N m] (``fraction`` [-] of the
+    demand, key ``key``) taken from its unlimited twin ``twin`` (the same example,
+    interaction and controller) when no evaluation of the twin commanded more than the
+    limits (``twin.peak_commanded`` <= ``limits`` per joint); None otherwise.
+
+    Then the limits clip nothing: every right-hand side the limited run's integrator asks for
+    is the twin's, so it takes the twin's steps and samples, and only the result's
+    ``torque_limits`` differ (the wall time aside)."""
+    peak = twin.peak_commanded
+    if peak is None or not all(p <= lim for p, lim in zip(peak, limits)):
+        return None
+    lim = tuple(float(x) for x in limits)
+    return dataclasses.replace(twin, key=key, limited=True, torque_limits=lim,
+                               result=dataclasses.replace(twin.result, torque_limits=lim),
+                               fraction=fraction)

@@ -48,6 +48,8 @@ class ReproduceResult:
         notes: remarks written into the report (unavailable parts, warnings, removed files).
         removed: names of stale files of an earlier run that were removed from out_dir.
         timings: wall time of each stage [s]; wall_time: total [s].
+        cpu_times: CPU time [s] of this process in each stage (the same keys; the work of
+            pool workers is not in it, so with ``executor="serial"`` it is each stage's cost).
         end_runs: Example 2 run to its end (up to ``EX2_END_T`` = 14 s or its stop), keys
             "elbow+1_with", "elbow-1_with", "elbow+1_without", "elbow-1_without"
             (:data:`pinmm.apps.report.runs.END_RUNS`).
@@ -75,6 +77,7 @@ class ReproduceResult:
     removed: list = field(default_factory=list)
     timings: dict = field(default_factory=dict)
     wall_time: float = 0.0
+    cpu_times: dict = field(default_factory=dict)
     end_runs: dict = field(default_factory=dict)
     real: dict = field(default_factory=dict)
     control: dict = field(default_factory=dict)
@@ -86,7 +89,8 @@ class ReproduceResult:
                 f"claims={len(self.claims)}, wall_time={self.wall_time:.1f} s)")
 
 
-def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Executor | None = None,
+def reproduce(out_dir, params: Params | None = None, speeds=None,
+              executor: Executor | str | None = None,
               progress: bool = True, html: bool = True, *, lift_off_speeds=None,
               table_speeds=None, control_t_end: float | None = T_END,
               design=True) -> ReproduceResult:
@@ -121,7 +125,8 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         speeds: sweep speeds [m/s] (array), or an int N for N speeds from 0.05 to 1 m/s;
             default 20 speeds.
         executor: a ``concurrent.futures.Executor`` for the simulations (default: a process
-            pool over this machine's cores, shut down at the end).
+            pool over this machine's cores, shut down at the end), or "serial" (everything
+            in this process, one run after the other).
         progress: progress messages and bars on stderr.
         html: export the HTML animations (:mod:`pinmm.viz`).
         lift_off_speeds: speeds [m/s] of the time-domain lift-off map (default
@@ -166,8 +171,13 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
         except OSError as exc:
             raise OutputError(f"cannot create the output folder {str(out)!r}: "
                               f"{exc.strerror or exc}") from None
+    if executor == "serial":
+        executor = False
+    elif executor is not None and not isinstance(executor, Executor):
+        raise InputError(f"executor = {executor!r} is invalid: must be a "
+                         "concurrent.futures.Executor, 'serial' or None")
     own = executor is None
-    pool = executor
+    pool = executor or None
     if own:
         workers = os.cpu_count() or 1
         pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
@@ -181,7 +191,8 @@ def reproduce(out_dir, params: Params | None = None, speeds=None, executor: Exec
 
 def _reproduce(out: Path, params, speeds, pool, progress, html, start,
                road_speeds, control_t_end, design) -> ReproduceResult:
-    timings: dict = {}
+    clock = _Clock()
+    timings = clock.wall
     files: dict = {}
 
     # 0. the design study: one batched call, queued first so that it overlaps the rest
@@ -193,34 +204,34 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
             design_future = pool.submit(run_design_study, params, *design)
 
     # 1. simulations: the example runs are queued first, then the two sweeps on the same pool
-    t0 = time.perf_counter()
+    clock.start()
     results, end_runs, sweeps, notes = run_simulations(params, speeds, pool, progress)
-    timings["simulations"] = time.perf_counter() - t0
+    clock.stop("simulations")
 
     # the controller comparison needs the servo runs' peaks: queued now, collected after the
     # real roads (its runs go first on the pool)
-    t0 = time.perf_counter()
+    clock.start()
     pending = (start_control_runs(params, results, pool, control_t_end, progress)
                if control_t_end is not None else None)
-    timings["control_queue"] = time.perf_counter() - t0
+    clock.stop("control_queue")
 
     # 2. linear analysis
-    t0 = time.perf_counter()
+    clock.start()
     lin, lin_note = linear_sweeps(speeds, params)
     sweeps.update(lin)
     lin_modes, modes_note = linear_modes(params)
     cm, cm_note = coupled_modes(params)
     notes += [n for n in (lin_note, modes_note, cm_note) if n]
-    timings["linear"] = time.perf_counter() - t0
+    clock.stop("linear")
 
     # 3. real roads: the lift-off map (its time-domain runs on the pool) and ISO 8608 roads
-    t0 = time.perf_counter()
+    clock.start()
     real, real_notes = real_road_runs(params, pool, *road_speeds, progress=progress)
     notes += real_notes
-    timings["real_roads"] = time.perf_counter() - t0
+    clock.stop("real_roads")
 
     # 3b. the controller comparison: its runs and the closed-loop modes of Example 1
-    t0 = time.perf_counter()
+    clock.start()
     control: dict = {}
     limit_sweep: dict = {}
     if pending is not None:
@@ -230,10 +241,10 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
         cmodes, cmodes_note = control_modes(params, pending["gains"]["ex1"])
         if cmodes_note:
             notes.append(cmodes_note)
-    timings["control"] = time.perf_counter() - t0
+    clock.stop("control")
 
     # 3c. the design study's runs and the check of its damping ratios
-    t0 = time.perf_counter()
+    clock.start()
     study = None
     if design is not None:
         try:
@@ -254,7 +265,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
                 notes.append(f"design study: {study.status.size - study.batched} of "
                              f"{study.status.size} runs left the batch and went through "
                              "pinmm.simulate")
-    timings["design"] = time.perf_counter() - t0
+    clock.stop("design")
 
     # 4. numbers and claims
     numbers = compute_numbers(params, results, sweeps, end_runs, real)
@@ -271,7 +282,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     claims = build_claims(params, numbers, (lf, lv))
 
     # 5. figures and HTML animations, one pool job per file; data files meanwhile
-    t0 = time.perf_counter()
+    clock.start()
     removed, kept = remove_stale_html(out)
     if not html:
         notes.append("HTML animations not requested (html=False)")
@@ -300,12 +311,13 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     if kept:
         notes.append(", ".join(kept) + " in the folder " + ("is" if len(kept) == 1 else "are")
                      + " not a file and was left alone: not an animation of this run")
-    timings["files"] = time.perf_counter() - t0
+    clock.stop("files")
 
     # 6. numbers.json and report.md
     files["numbers.json"] = out / "numbers.json"
     files["report.md"] = out / "report.md"
     timings["total"] = time.perf_counter() - start
+    clock.cpu["total"] = time.process_time() - clock.cpu0
     numbers["timings_s"] = dict(timings)
     write_numbers(out / "numbers.json", numbers)
     write_report(out / "report.md", params, numbers, claims, notes, timings, speeds, files,
@@ -316,4 +328,22 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
                            sweeps=sweeps, numbers=numbers, claims=claims, notes=notes,
                            removed=removed, timings=timings, wall_time=wall,
                            end_runs=end_runs, real=real, control=control,
-                           limit_sweep=limit_sweep, design=study)
+                           limit_sweep=limit_sweep, design=study, cpu_times=clock.cpu)
+
+
+class _Clock:
+    """Wall [s] and process CPU [s] of each stage of :func:`_reproduce`, between
+    :meth:`start` and :meth:`stop`."""
+
+    def __init__(self):
+        self.wall: dict = {}
+        self.cpu: dict = {}
+        self.start()
+        self.cpu0 = self._c0
+
+    def start(self) -> None:
+        self._t0, self._c0 = time.perf_counter(), time.process_time()
+
+    def stop(self, name: str) -> None:
+        self.wall[name] = time.perf_counter() - self._t0
+        self.cpu[name] = time.process_time() - self._c0

@@ -8,7 +8,7 @@ ISO 8608 random response of :mod:`pinmm.linear.random`), on one executor."""
 from __future__ import annotations
 
 import sys
-from concurrent.futures import Executor, ThreadPoolExecutor
+from concurrent.futures import Executor, Future, ThreadPoolExecutor, as_completed
 
 import numpy as np
 
@@ -20,8 +20,8 @@ from ...simulate import simulate
 from ... import MobileManipulator
 from ...studies import lift_off_map, sweep
 from ...tasks import example_task
-from .controllers import (ControlRun, bandwidth_gains, comparison_controllers, control_key,
-                          end_effector_error)
+from .controllers import (ControlRun, PeakRecorder, bandwidth_gains, comparison_controllers,
+                          control_key, end_effector_error, limited_twin)
 from .definitions import (CONTROL_EXAMPLES, DEFAULT_SPEEDS, EX2_END_T, ISO_BAND, ISO_CLASSES,
                           ISO_EXTRA_CLASSES, ISO_SPEEDS, LIFT_OFF_DT, LIFT_OFF_LINEAR_SPEEDS,
                           LIFT_OFF_REL_TOL, LIFT_OFF_SPEEDS, LIFT_OFF_T_SETTLE, LIMIT_FRACTION,
@@ -31,7 +31,8 @@ from .measures import extreme
 
 __all__ = ["RUNS", "END_RUNS", "check_speeds", "log", "run_example", "run_to_end",
            "run_simulations", "linear_sweeps", "linear_modes", "coupled_modes",
-           "check_road_speeds", "real_road_runs", "torque_demand", "control_jobs", "run_control",
+           "check_road_speeds", "real_road_runs", "torque_demand", "control_jobs", "twin_key",
+           "job_limits", "run_control",
            "start_control_runs", "finish_control_runs", "control_modes"]
 
 #: The example runs, key: (example, interaction, method).
@@ -294,21 +295,44 @@ def control_jobs(params: Params, results: dict,
     return gains, jobs, sweep_jobs
 
 
-def run_control(job) -> ControlRun:
+def twin_key(job) -> str | None:
+    """The key of the unlimited run of the same example, interaction and controller as the
+    :func:`control_jobs` job ``job``, or None for an unlimited job."""
+    _, ex, inter, ck, _, _, _, fraction, _ = job
+    return None if fraction is None else control_key(ex, inter, ck, False)
+
+
+def job_limits(job) -> tuple | None:
+    """The torque limits (tau1_max, tau2_max) [N m] of the :func:`control_jobs` job ``job``:
+    its fraction [-] times its demand [N m] per joint, or None without a fraction."""
+    fraction, demand = job[7], job[8]
+    return None if fraction is None else tuple(fraction * d for d in demand)
+
+
+def run_control(job, twin: ControlRun | None = None) -> ControlRun:
     """One run of :func:`control_jobs`: ``job`` = (key, example, interaction, controller key,
     controller, params, t_end [s], fraction [-] or None, demand [N m] per joint); the torque
     limits are fraction times demand (none without a fraction); elbow branch +1, the
     end-effector error recomputed from the run's q
-    (:func:`pinmm.apps.report.controllers.end_effector_error`)."""
-    key, ex, inter, ck, controller, params, t_end, fraction, demand = job
-    limits = None if fraction is None else tuple(fraction * d for d in demand)
+    (:func:`pinmm.apps.report.controllers.end_effector_error`), the largest commanded torques
+    recorded (:class:`pinmm.apps.report.controllers.PeakRecorder`). A limited job whose
+    unlimited ``twin`` (:func:`twin_key`) never commanded more than the limits is that run
+    (:func:`pinmm.apps.report.controllers.limited_twin`): it is not integrated again."""
+    key, ex, inter, ck, controller, params, t_end, fraction, _ = job
+    limits = job_limits(job)
+    if limits is not None and twin is not None:
+        same = limited_twin(twin, key, limits, fraction)
+        if same is not None:
+            return same
     task = example_task(ex)
-    r = simulate(task, params, t_end=t_end, interaction=inter, elbow=1, controller=controller,
+    recorder = PeakRecorder(controller)
+    r = simulate(task, params, t_end=t_end, interaction=inter, elbow=1, controller=recorder,
                  torque_limits=limits, progress=False)
     ee, err, line = end_effector_error(MobileManipulator(params), task, r)
     return ControlRun(key=key, example=ex, interaction=inter, controller=ck,
                       limited=limits is not None, torque_limits=limits, result=r, ee=ee,
-                      error=err, error_line=line, fraction=fraction)
+                      error=err, error_line=line, fraction=fraction,
+                      peak_commanded=tuple(recorder.peak))
 
 
 def start_control_runs(params: Params, results: dict, pool: Executor | None,
@@ -317,25 +341,81 @@ def start_control_runs(params: Params, results: dict, pool: Executor | None,
     ``params``, the servo runs ``results`` and the duration ``t_end`` [s]) on ``pool``
     (``progress``: a message on stderr); returns the pending work for
     :func:`finish_control_runs` ("gains", "jobs", "sweep_jobs", "futures": key -> future,
-    empty without a pool)."""
+    empty without a pool). The unlimited runs go first; each limited run is queued when its
+    unlimited twin has finished, unless the twin shows that the limits clip nothing
+    (:func:`run_control`), by a thread of this process ("dispatch")."""
     gains, jobs, sweep_jobs = control_jobs(params, results, t_end)
     log(progress, f"controller comparison: {len(jobs)} runs of {t_end:g} s, and "
         f"{len(sweep_jobs)} more for the limit sweep")
-    futures = ({k: pool.submit(run_control, j) for k, j in {**jobs, **sweep_jobs}.items()}
-               if pool else {})
-    return {"gains": gains, "jobs": jobs, "sweep_jobs": sweep_jobs, "futures": futures}
+    pending = {"gains": gains, "jobs": jobs, "sweep_jobs": sweep_jobs, "futures": {}}
+    if pool is None:
+        return pending
+    every = {**jobs, **sweep_jobs}
+    twins = {k: pool.submit(run_control, j) for k, j in every.items() if twin_key(j) is None}
+    limited = {k: j for k, j in every.items() if twin_key(j) is not None}
+    futures = {k: Future() for k in limited}
+    dispatch = ThreadPoolExecutor(max_workers=1)
+    dispatch.submit(_dispatch, pool, twins, limited, futures)
+    dispatch.shutdown(wait=False)
+    pending["futures"] = {**twins, **futures}
+    return pending
+
+
+def _dispatch(pool: Executor, twins: dict, limited: dict, futures: dict) -> None:
+    """Resolve the future ``futures[k]`` of each limited job ``limited[k]`` once its twin
+    (the future ``twins[twin_key(job)]``) is done: the twin itself when the limits clip
+    nothing, else the run queued on ``pool``. An error on the way (a pool shut down or
+    broken) is the outcome of every future not yet resolved, so that no collector waits for
+    ever."""
+    handled = set()
+    try:
+        keys = {f: k for k, f in twins.items()}
+        for fut in as_completed(keys):
+            twin = fut.result() if fut.exception() is None else None
+            for k, job in limited.items():
+                if twin_key(job) != keys[fut]:
+                    continue
+                same = (limited_twin(twin, k, job_limits(job), job[7]) if twin is not None
+                        else None)
+                if same is not None:
+                    futures[k].set_result(same)
+                else:
+                    _chain(pool.submit(run_control, job), futures[k])
+                handled.add(k)
+    finally:
+        error = sys.exc_info()[1]  # the error leaving this function, if any
+        for k, f in futures.items():
+            if k not in handled:
+                f.set_exception(error or RuntimeError(
+                    f"the controller run {k} was never queued: its unlimited twin "
+                    f"{twin_key(limited[k])} is not among the runs"))
+
+
+def _chain(source, target) -> None:
+    """Hand the outcome of the future ``source`` to the future ``target`` when it is done."""
+    def done(f):
+        exc = f.exception()
+        if exc is None:
+            target.set_result(f.result())
+        else:
+            target.set_exception(exc)
+    source.add_done_callback(done)
 
 
 def finish_control_runs(pending: dict, part: str = "jobs") -> tuple[dict, list]:
     """(runs, notes): key -> :class:`pinmm.apps.report.controllers.ControlRun` of the pending work
     of :func:`start_control_runs`, its comparison (``part`` "jobs") or its limit sweep
-    ("sweep_jobs"), run here where no pool took them; and a note per run that did not
-    finish or failed (a failed run is left out)."""
+    ("sweep_jobs"), run here where no pool took them (a limited run after its unlimited
+    twin, which it may be: :func:`run_control`; ``pending["done"]`` keeps the runs of every
+    part collected so far); and a note per run that did not finish or failed (a failed run
+    is left out)."""
     runs, notes = {}, []
+    done = pending.setdefault("done", {})
     for k, job in pending[part].items():
         try:
             fut = pending["futures"].get(k)
-            runs[k] = fut.result() if fut is not None else run_control(job)
+            runs[k] = done[k] = (fut.result() if fut is not None
+                                 else run_control(job, done.get(twin_key(job))))
         except UNAVAILABLE as exc:  # not to be had at these parameters: a note
             notes.append(f"the controller run {k} failed ({type(exc).__name__}: {exc})")
             continue
