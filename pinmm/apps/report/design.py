@@ -26,7 +26,7 @@ from ...tasks import example_task
 from .definitions import (DESIGN_DT, DESIGN_ROAD_CLASS, DESIGN_SCALES, DESIGN_SEED,
                           DESIGN_SPEEDS, DESIGN_ZETAS, EX1_WINDOW, T_END)
 
-__all__ = ["DesignStudy", "design_params", "design_jobs", "run_design_study",
+__all__ = ["DesignStudy", "design_params", "design_jobs", "design_runs", "run_design_study",
            "check_design_grid", "design_outputs", "heave_damping_ratios", "static_margins"]
 
 
@@ -67,9 +67,10 @@ def design_params(params: Params, scale: float, zeta: float, speed: float) -> Pa
                           c2=c * params.b / params.a, v=speed, v_f=speed)
 
 
-def design_jobs(params: Params, scales, zetas, speeds) -> tuple[list, list]:
+def design_jobs(params: Params, scales, zetas, speeds,
+                interactions=(True, False)) -> tuple[list, list]:
     """(keys, jobs): one :func:`pinmm.studies.batch.run_batch` job per (scale, zeta, speed,
-    interaction) of ``scales`` [-], ``zetas`` [-] and ``speeds`` [m/s], with
+    interaction) of ``scales`` [-], ``zetas`` [-], ``speeds`` [m/s] and ``interactions``, with
     :func:`design_params` of ``params``; key = (i_scale, i_zeta, i_speed, interaction);
     Example 1, T_END [s],
     :data:`DESIGN_DT` [s], the ISO 8608 road of :data:`DESIGN_ROAD_CLASS`, seed
@@ -81,7 +82,7 @@ def design_jobs(params: Params, scales, zetas, speeds) -> tuple[list, list]:
         for j, z in enumerate(zetas):
             for k, v in enumerate(speeds):
                 p = design_params(params, s, z, v)
-                for inter in (True, False):
+                for inter in interactions:
                     keys.append((i, j, k, inter))
                     jobs.append({"task": task, "params": p, "t_end": T_END, "dt": DESIGN_DT,
                                  "interaction": inter, "road": road})
@@ -131,25 +132,39 @@ class DesignStudy:
     stiffness: tuple = ()
 
 
+def design_runs(params: Params, scales, zetas, speeds, interaction: bool) -> dict:
+    """key -> :class:`SimulationResult` of the runs of :func:`design_jobs` with or without
+    ``interaction`` (for ``params``, ``scales`` [-], ``zetas`` [-], ``speeds`` [m/s]) from one
+    :func:`pinmm.studies.batch.run_batch` call: one half of the study. The batch integrates
+    runs with and without interaction in separate groups, so the two halves are the runs of
+    the whole grid in one call (a pool can run them at once)."""
+    keys, jobs = design_jobs(params, scales, zetas, speeds, (bool(interaction),))
+    return dict(zip(keys, run_batch(jobs)))
+
+
 def run_design_study(params: Params, scales=DESIGN_SCALES, zetas=DESIGN_ZETAS,
-                     speeds=DESIGN_SPEEDS) -> DesignStudy:
-    """Run the grid of :func:`design_jobs` for ``params``, ``scales`` [-], ``zetas`` [-] and
-    ``speeds`` [m/s] in one
-    :func:`pinmm.studies.batch.run_batch` call and collect :func:`design_outputs`."""
-    keys, jobs = design_jobs(params, scales, zetas, speeds)
-    runs = run_batch(jobs)
+                     speeds=DESIGN_SPEEDS, runs: dict | None = None) -> DesignStudy:
+    """The study of the grid of :func:`design_jobs` for ``params``, ``scales`` [-], ``zetas``
+    [-] and ``speeds`` [m/s]: its runs (``runs``, key -> result, e.g. the two halves of
+    :func:`design_runs`; by default both halves run here) and their
+    :func:`design_outputs`."""
+    if runs is None:
+        runs = {**design_runs(params, scales, zetas, speeds, True),
+                **design_runs(params, scales, zetas, speeds, False)}
+    keys, _ = design_jobs(params, scales, zetas, speeds)
     shape = (2, len(scales), len(zetas), len(speeds))
     arrs = {n: np.full(shape, math.nan) for n in ("tau1_peak", "tau2_peak", "min_load_margin")}
     status = np.empty(shape, dtype=object)
     results = {}
-    for (i, j, k, inter), r in zip(keys, runs):
-        results[(i, j, k, inter)] = r
+    for key in keys:
+        i, j, k, inter = key
+        results[key] = r = runs[key]
         o = design_outputs(r)
         idx = (0 if inter else 1, i, j, k)
         for n in arrs:
             arrs[n][idx] = o[n]
         status[idx] = o["status"]
-    batched = sum(1 for r in runs if "batched" in (r.integrator or ""))
+    batched = sum(1 for r in results.values() if "batched" in (r.integrator or ""))
     return DesignStudy(scales=tuple(scales), zetas=tuple(zetas), speeds=tuple(speeds),
                        results=results, status=status, batched=batched,
                        stiffness=tuple(s * (params.k1 + params.k2) for s in scales), **arrs)

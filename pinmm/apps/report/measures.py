@@ -15,7 +15,7 @@ from ...kinematics import reach_limits
 from ...params import Params
 from ...studies import amplitude
 
-__all__ = ["vehicle_natural_frequencies", "window_amplitude", "oscillation", "crossovers",
+__all__ = ["vehicle_natural_frequencies", "critical_speeds", "window_amplitude", "oscillation", "crossovers",
            "crossover_brackets", "refined_crossovers", "grid_decimals",
            "local_peaks", "largest_sample", "change_percent", "extreme", "reach_margin"]
 
@@ -31,6 +31,12 @@ def vehicle_natural_frequencies(params: Params) -> np.ndarray:
     K = np.array([[p.k1 + p.k2, kc], [kc, p.k1 * p.b ** 2 + p.k2 * (p.a - p.b) ** 2]])
     lam = np.linalg.eigvals(np.linalg.solve(M, K)).real
     return np.sort(np.sqrt(np.abs(lam))) / (2.0 * math.pi)
+
+
+def critical_speeds(params: Params) -> list[float]:
+    """The speeds v = f lambda [m/s] at which the road (wavelength lambda) excites the vehicle
+    alone at its natural frequencies f [Hz] (:func:`vehicle_natural_frequencies`)."""
+    return (vehicle_natural_frequencies(params) * params.wavelength).tolist()
 
 
 def window_amplitude(signal, t, start: float, end: float) -> float:

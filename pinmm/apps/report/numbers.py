@@ -34,7 +34,8 @@ from .definitions import (CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING, CONTROL_WINDOW,
                           LOST_ERROR, NAMES, START_STEPS, STEADY_WINDOW, T_END)
 from .measures import (change_percent, crossover_brackets, crossovers, extreme, grid_decimals,
                        largest_sample, local_peaks, oscillation, reach_margin,
-                       refined_crossovers, vehicle_natural_frequencies, window_amplitude)
+                       refined_crossovers, vehicle_natural_frequencies, window_amplitude,
+                       critical_speeds)
 from .text import short_reason
 
 __all__ = ["compute_numbers", "run_numbers", "run_extremes", "end_run_numbers", "EXTREMES",
@@ -287,7 +288,7 @@ def compute_numbers(params: Params, results: dict, sweeps: dict,
     n: dict = {}
     fn = vehicle_natural_frequencies(params)
     n["natural_frequencies_hz"] = fn.tolist()
-    n["critical_speeds_m_s"] = (fn * params.wavelength).tolist()
+    n["critical_speeds_m_s"] = critical_speeds(params)
     n["static_sag_m"] = params.arm_mass * params.g / (params.k1 + params.k2)
     e1: dict = {"window_s": [T_END - EX1_WINDOW, T_END]}
     for tag, (rw, ro) in {"exact": (results["ex1_with"], results["ex1_without"]),

@@ -17,9 +17,11 @@ from ...paths import output_path
 from ...errors import InputError, OutputError
 from ...params import Params
 from .claims import build_claims
-from .design import check_design_grid, heave_damping_ratios, run_design_study, static_margins
+from .design import (check_design_grid, design_runs, heave_damping_ratios, run_design_study,
+                     static_margins)
 from .files import remove_stale_html, render, render_jobs, write_data, write_numbers
 from .markdown import write_report
+from .measures import critical_speeds
 from .numbers import compute_numbers
 from .definitions import LIFT_OFF_SPEEDS, ROAD_TABLE_SPEEDS, T_END, UNAVAILABLE
 from .numbers import control_numbers, design_numbers
@@ -195,13 +197,15 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     timings = clock.wall
     files: dict = {}
 
-    # 0. the design study: one batched call, queued first so that it overlaps the rest
-    design_future = None
+    # 0. the design study: two batched calls (with and without interaction), queued first
+    # so that they overlap the rest
+    design_futures = None
     if design is not None:
         log(progress, f"design study: {2 * math.prod(len(g) for g in design)} runs of "
-            f"{T_END:g} s in one batch")
+            f"{T_END:g} s in two batches")
         if pool is not None:
-            design_future = pool.submit(run_design_study, params, *design)
+            design_futures = [pool.submit(design_runs, params, *design, inter)
+                              for inter in (True, False)]
 
     # 1. simulations: the example runs are queued first, then the two sweeps on the same pool
     clock.start()
@@ -230,6 +234,14 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     notes += real_notes
     clock.stop("real_roads")
 
+    # the figures and animations whose runs are done go on the pool now, behind the
+    # controller runs, so that they are drawn while the comparison and the design study
+    # finish (the stale animations are removed first, once)
+    removed, kept = remove_stale_html(out)
+    early = ({j[3]: pool.submit(render, j)
+              for j in render_jobs(out, results, sweeps, critical_speeds(params), html,
+                                   end_runs, real)} if pool is not None else {})
+
     # 3b. the controller comparison: its runs and the closed-loop modes of Example 1
     clock.start()
     control: dict = {}
@@ -248,8 +260,9 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     study = None
     if design is not None:
         try:
-            study = (design_future.result() if design_future is not None
-                     else run_design_study(params, *design))
+            study = run_design_study(params, *design, runs=None if design_futures is None
+                                     else {k: r for f in design_futures
+                                           for k, r in f.result().items()})
             hd = heave_damping_ratios(params, design[0], design[1])
         except UNAVAILABLE as exc:  # not to be had at these parameters: a note
             notes.append(f"the design study failed ({type(exc).__name__}: {exc}): "
@@ -281,16 +294,16 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
         lf, lv = lin_modes["natural_frequencies_hz"], lin_modes["critical_speeds_m_s"]
     claims = build_claims(params, numbers, (lf, lv))
 
-    # 5. figures and HTML animations, one pool job per file; data files meanwhile
+    # 5. figures and HTML animations, one pool job per file (those not queued early); data
+    # files meanwhile
     clock.start()
-    removed, kept = remove_stale_html(out)
     if not html:
         notes.append("HTML animations not requested (html=False)")
     jobs = render_jobs(out, results, sweeps, numbers["critical_speeds_m_s"], html, end_runs,
                        real, control, study,
                        numbers.get("controller_comparison", {}).get("limit_sweep"))
     log(progress, f"{len(jobs)} figures{' and animations' if html else ''} into {out}")
-    futs = [pool.submit(render, j) for j in jobs] if pool else None
+    futs = [early.get(j[3]) or pool.submit(render, j) for j in jobs] if pool else None
     files.update(write_data(out, results, sweeps, numbers, real))
     outcomes = [f.result() for f in futs] if pool else [render(j) for j in jobs]
     for (kind, _, _, path), err in zip(jobs, outcomes):

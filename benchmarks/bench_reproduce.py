@@ -1,0 +1,172 @@
+"""The README's main job, ``pinmm reproduce --out DIR`` (what ``bash tools/reproduce.sh`` runs
+after installing), timed as a whole and section by section.
+
+* Whole run: ``python -m pinmm reproduce --out DIR --quiet`` in a subprocess, as a user runs
+  it (its own process pool over this machine's cores, HTML animations included): wall time
+  and CPU time (user + system of the process and of its pool workers, from the
+  children's resource usage), and its stage wall times (``numbers.json``, ``timings_s``).
+* Sections: the same report with ``executor="serial"`` (every run in one process, one after
+  the other), so that each stage's CPU time is that section's whole cost:
+  ``simulations`` (Examples 1 and 2, Example 2 to its end, the two time-domain sweeps),
+  ``control_queue``, ``linear`` (linear sweeps and modes), ``real_roads`` (the lift-off map
+  and the ISO 8608 random response), ``control`` (the controller comparison and its limit
+  sweep), ``design`` (the suspension design study's batch), ``files`` (figures, HTML
+  animations, CSV and JSON); ``total`` includes the numbers, claims and report.md.
+  ``--no-sections`` skips this part.
+* Targets (2 cores): the whole run within ``TARGET_CPU_S`` = 30 CPU-s and ``TARGET_WALL_S``
+  = 15 s wall. The machine may be shared: CPU time is the steadier measure of the work
+  done; the load average at the start and the end is recorded.
+* Same numbers: with ``--reference OLD/numbers.json`` the whole run's numbers.json is
+  compared with it by ``tools/compare_numbers.py --rtol 1e-9`` (a difference is a miss).
+
+Prints a table with PASS / FAIL per target, writes benchmarks/results/bench_reproduce.json
+(or ``--out FILE``) and exits 1 when a target is missed (the test suite asserts no timing).
+
+Usage: python benchmarks/bench_reproduce.py [--reference FILE] [--no-sections] [--keep DIR]
+       [--out FILE]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import write_json  # noqa: E402
+
+TARGET_CPU_S = 30.0
+TARGET_WALL_S = 15.0
+#: Relative tolerance of the numbers check against ``--reference``.
+NUMBERS_RTOL = 1e-9
+#: The report's stages (:class:`pinmm.apps.report.ReproduceResult` ``timings``).
+SECTIONS = ("simulations", "control_queue", "linear", "real_roads", "control", "design",
+            "files", "total")
+
+_SERIAL = """
+import json, sys
+from pinmm.apps.report import reproduce
+r = reproduce(sys.argv[1], progress=False, executor="serial")
+print(json.dumps({"cpu": r.cpu_times, "wall": r.timings}))
+"""
+
+
+def _env() -> dict:
+    """The environment of the subprocesses: this checkout first on the path, Agg figures."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + [p for p in
+                                                       env.get("PYTHONPATH", "").split(
+                                                           os.pathsep) if p])
+    env.setdefault("MPLBACKEND", "Agg")
+    return env
+
+
+def _children_cpu() -> float:
+    ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return ru.ru_utime + ru.ru_stime
+
+
+def _timed(cmd: list) -> tuple[float, float, str]:
+    """(wall [s], CPU [s] of the process and its children, stdout) of ``cmd``."""
+    c0, w0 = _children_cpu(), time.perf_counter()
+    done = subprocess.run(cmd, env=_env(), cwd=ROOT, capture_output=True, text=True)
+    wall, cpu = time.perf_counter() - w0, _children_cpu() - c0
+    if done.returncode not in (0, 3):  # 3: an example run stopped early (still a report)
+        sys.stderr.write(done.stdout + done.stderr)
+        raise SystemExit(f"{' '.join(cmd[:4])} ... failed with exit code {done.returncode}")
+    return wall, cpu, done.stdout
+
+
+def _compare(reference: Path, new: Path) -> dict:
+    """tools/compare_numbers.py at NUMBERS_RTOL: {"same": bool, "summary": its last line}."""
+    done = subprocess.run([sys.executable, str(ROOT / "tools" / "compare_numbers.py"),
+                           str(reference), str(new), "--rtol", f"{NUMBERS_RTOL:g}"],
+                          capture_output=True, text=True)
+    lines = (done.stdout + done.stderr).strip().splitlines()
+    return {"same": done.returncode == 0, "summary": lines[-1] if lines else "",
+            "differences": lines[:-1][:20]}
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--reference", type=Path, default=None,
+                    help="numbers.json of an earlier run: the new one must agree to 1e-9")
+    ap.add_argument("--no-sections", dest="sections", action="store_false",
+                    help="time the whole run only (no serial run per section)")
+    ap.add_argument("--keep", type=Path, default=None,
+                    help="write the whole run's report into this folder (kept)")
+    ap.add_argument("--out", default=str(ROOT / "benchmarks" / "results"
+                                         / "bench_reproduce.json"))
+    args = ap.parse_args(argv)
+    load_start = os.getloadavg()[0]
+    print(f"pinmm reproduce (Table I, 20 sweep speeds, HTML on); {os.cpu_count()} CPUs, load "
+          f"average {load_start:.2f} at the start")
+    with tempfile.TemporaryDirectory(prefix="bench_reproduce_") as tmp:
+        out_dir = args.keep or Path(tmp) / "reproduce"
+        wall, cpu, _ = _timed([sys.executable, "-m", "pinmm", "reproduce", "--out",
+                               str(out_dir), "--quiet"])
+        numbers = json.loads((Path(out_dir) / "numbers.json").read_text())
+        stage_wall = numbers.get("timings_s", {})
+        check = _compare(args.reference, Path(out_dir) / "numbers.json") \
+            if args.reference else None
+        sections = None
+        if args.sections:
+            _, serial_cpu, text = _timed([sys.executable, "-c", _SERIAL,
+                                          str(Path(tmp) / "serial")])
+            sections = json.loads(text.strip().splitlines()[-1])
+            sections["process_cpu_s"] = serial_cpu
+    load_end = os.getloadavg()[0]
+
+    ok_cpu, ok_wall = cpu <= TARGET_CPU_S, wall <= TARGET_WALL_S
+    ok_numbers = check is None or check["same"]
+    print(f"\n{'whole run (process pool)':<34} {'wall [s]':>9} {'cpu [s]':>9} {'target':>18}")
+    print(f"{'pinmm reproduce --out DIR':<34} {wall:9.2f} {cpu:9.2f} "
+          f"{f'<= {TARGET_CPU_S:g} CPU-s':>18} {'PASS' if ok_cpu else 'FAIL'}")
+    print(f"{'':<34} {'':9} {'':9} {f'<= {TARGET_WALL_S:g} s wall':>18} "
+          f"{'PASS' if ok_wall else 'FAIL'}")
+    print("stage wall times of the whole run [s]: "
+          + ", ".join(f"{k} {v:.2f}" for k, v in stage_wall.items()))
+    if sections is not None:
+        print(f"\n{'section (serial run)':<34} {'wall [s]':>9} {'cpu [s]':>9}")
+        for k in SECTIONS:
+            print(f"{k:<34} {sections['wall'].get(k, float('nan')):9.2f} "
+                  f"{sections['cpu'].get(k, float('nan')):9.2f}")
+        print(f"{'(process, with start-up)':<34} {'':9} {sections['process_cpu_s']:9.2f}")
+    if check is not None:
+        print(f"\nnumbers.json against {args.reference} (rtol {NUMBERS_RTOL:g}): "
+              f"{check['summary']} {'PASS' if ok_numbers else 'FAIL'}")
+    print(f"load average at the end {load_end:.2f}")
+
+    import numpy as np
+    import pinocchio as pin
+    result = {
+        "benchmark": "bench_reproduce",
+        "case": "python -m pinmm reproduce --out DIR --quiet: Table I, 20 sweep speeds, HTML "
+                "animations; its own process pool",
+        "wall_s": wall, "cpu_s": cpu, "stage_wall_s": stage_wall,
+        "target_cpu_s": TARGET_CPU_S, "target_wall_s": TARGET_WALL_S,
+        "target_cpu_met": bool(ok_cpu), "target_wall_met": bool(ok_wall),
+        "sections_serial": None if sections is None else {
+            k: {"wall_s": sections["wall"].get(k), "cpu_s": sections["cpu"].get(k)}
+            for k in SECTIONS},
+        "serial_process_cpu_s": None if sections is None else sections["process_cpu_s"],
+        "numbers_check": None if check is None else {
+            "reference": str(args.reference), "rtol": NUMBERS_RTOL, **check},
+        "load_average_start_end": [load_start, load_end],
+        "machine": {"cpus": os.cpu_count(), "python": platform.python_version(),
+                    "numpy": np.__version__, "pinocchio": pin.__version__},
+    }
+    write_json(result, args.out)
+    return 0 if ok_cpu and ok_wall and ok_numbers else 1
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
