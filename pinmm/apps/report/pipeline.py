@@ -5,6 +5,7 @@ analysis, numbers and claims, figures and data files, numbers.json and report.md
 from __future__ import annotations
 
 import math
+import multiprocessing
 import os
 import time
 from concurrent.futures import Executor, ProcessPoolExecutor
@@ -183,6 +184,11 @@ def reproduce(out_dir, params: Params | None = None, speeds=None,
     if own:
         workers = os.cpu_count() or 1
         pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
+        if pool is not None and multiprocessing.get_start_method() == "fork":
+            # forked workers inherit what this process imported: the figure and animation
+            # modules are imported once here rather than once in every worker
+            from ... import plots, viz  # noqa: F401
+            from . import figures  # noqa: F401
     try:
         return _reproduce(out, params, speeds, pool, progress, html, start,
                           (lift_off_speeds, table_speeds), control_t_end, design)
