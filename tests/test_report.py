@@ -495,6 +495,8 @@ def test_reproduce_rejects_bad_inputs(tmp_path):
         report.reproduce(tmp_path, speeds=[0.5, -1.0], progress=False)
     with pytest.raises(InputError, match="Params"):
         report.reproduce(tmp_path, params={"k1": 1.0}, speeds=SPEEDS, progress=False)
+    with pytest.raises(InputError, match="executor = 'threads'"):
+        report.reproduce(tmp_path, speeds=SPEEDS, progress=False, executor="threads")
 
 
 # --------------------------------------------------------------------------- reproduce
@@ -917,6 +919,9 @@ def test_reproduce_records_its_stages_consistently(repro):
               "files")
     assert list(repro.timings) == [*stages, "total"]
     assert sum(repro.timings[s] for s in stages) <= repro.timings["total"] <= repro.wall_time
+    assert list(repro.cpu_times) == [*stages, "total"]  # this process's CPU, stage by stage
+    assert min(repro.cpu_times.values()) >= 0.0
+    assert sum(repro.cpu_times[s] for s in stages) <= repro.cpu_times["total"]
     nums = json.loads((repro.out_dir / "numbers.json").read_text())
     assert nums["timings_s"] == repro.timings
     line = repro.report.read_text().split("## Timings")[1].strip().splitlines()[0]

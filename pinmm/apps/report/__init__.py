@@ -9,7 +9,7 @@ same closed-loop bandwidth (3 Hz, critically damped; with and without interactio
 torque limits and with 110 % of the servo run's torque demand after its start-up transient,
 t = 1-10 s, and a sweep of that limit from 80 to 120 %), runs the suspension design study
 (stiffness scale x heave damping ratio x speed on ISO 8608 class C, with and without
-interaction, in one batched call: :mod:`.design`), writes every figure as PNG,
+interaction, in two batched calls: :mod:`.design`), writes every figure as PNG,
 the runs as CSV, the sweeps as JSON and a ``report.md`` that sets each claim of the paper
 beside the number this model gives. Nothing is tuned to the paper: the model's numbers are
 reported as they come out.

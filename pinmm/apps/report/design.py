@@ -6,9 +6,9 @@ The grid: a stiffness scale s applied to both springs (k_i = s k_i of the parame
 damping ratio zeta of the vehicle-alone heave mode. With Table I's k1 b = k2 (a - b) the heave
 and pitch of the vehicle alone are uncoupled (m_B y'' = -(k1 + k2) y - (c1 + c2) y'), so
 c1 + c2 = 2 zeta sqrt((k1 + k2) m_B) gives the heave mode the ratio zeta; the split keeps
-Table I's c1 b = c2 (a - b), i.e. c1 = (c1 + c2) (a - b) / a, c2 = (c1 + c2) b / a. All runs go
-through one :func:`pinmm.studies.batch.run_batch` call (runs the batch refuses go through
-:func:`pinmm.simulate` there)."""
+Table I's c1 b = c2 (a - b), i.e. c1 = (c1 + c2) (a - b) / a, c2 = (c1 + c2) b / a. The runs with
+interaction go through one :func:`pinmm.studies.batch.run_batch` call, those without through
+another (:func:`design_runs`; runs the batch refuses go through :func:`pinmm.simulate` there)."""
 
 from __future__ import annotations
 

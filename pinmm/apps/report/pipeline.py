@@ -112,7 +112,7 @@ def reproduce(out_dir, params: Params | None = None, speeds=None,
     (:mod:`pinmm.apps.report.controllers`, ``fig_control_error.png``), and the suspension design
     study (:mod:`pinmm.apps.report.design`: Example 1, v_f = v, on ISO 8608 class C, stiffness
     scale x heave damping ratio x speed, with and without interaction, one batched call of
-    :func:`pinmm.studies.batch.run_batch`; ``fig_design_study.png``, ``design_study`` in
+    :func:`pinmm.studies.batch.run_batch` each; ``fig_design_study.png``, ``design_study`` in
     ``numbers.json``).
     Writes the figures (:data:`pinmm.apps.report.FIGURE_FILES`), ``ex{1,2}_{with,without}.csv``,
     ``sweep.json``, ``real_roads.json``, ``numbers.json``, ``report.md`` and, with
