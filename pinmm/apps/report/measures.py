@@ -34,8 +34,9 @@ def vehicle_natural_frequencies(params: Params) -> np.ndarray:
 
 
 def critical_speeds(params: Params) -> list[float]:
-    """The speeds v = f lambda [m/s] at which the road (wavelength lambda) excites the vehicle
-    alone at its natural frequencies f [Hz] (:func:`vehicle_natural_frequencies`)."""
+    """The speeds v = f lambda [m/s] at which the road (wavelength lambda of ``params``)
+    excites the vehicle alone with ``params`` at its natural frequencies f [Hz]
+    (:func:`vehicle_natural_frequencies`)."""
     return (vehicle_natural_frequencies(params) * params.wavelength).tolist()
 
 
