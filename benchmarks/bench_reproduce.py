@@ -13,17 +13,23 @@ after installing), timed as a whole and section by section.
   sweep), ``design`` (the suspension design study's batch), ``files`` (figures, HTML
   animations, CSV and JSON); ``total`` includes the numbers, claims and report.md.
   ``--no-sections`` skips this part.
+* ``--repeat N``: N whole runs (in turn with the baseline's); the smallest wall and CPU
+  times count (the least disturbed by other work on a shared machine), all are recorded.
 * Targets (2 cores): the whole run within ``TARGET_CPU_S`` = 30 CPU-s and ``TARGET_WALL_S``
   = 15 s wall. The machine may be shared: CPU time is the steadier measure of the work
   done; the load average at the start and the end is recorded.
 * Same numbers: with ``--reference OLD/numbers.json`` the whole run's numbers.json is
   compared with it by ``tools/compare_numbers.py --rtol 1e-9`` (a difference is a miss).
+* A baseline on a shared machine: with ``--baseline CHECKOUT`` (another source tree of
+  pinmm, e.g. the main branch) the same whole run of that tree is timed just before this
+  one, so that the two stand under the same load; its numbers.json is the reference when
+  ``--reference`` is not given.
 
 Prints a table with PASS / FAIL per target, writes benchmarks/results/bench_reproduce.json
 (or ``--out FILE``) and exits 1 when a target is missed (the test suite asserts no timing).
 
-Usage: python benchmarks/bench_reproduce.py [--reference FILE] [--no-sections] [--keep DIR]
-       [--out FILE]
+Usage: python benchmarks/bench_reproduce.py [--reference FILE] [--baseline CHECKOUT]
+       [--repeat N] [--no-sections] [--keep DIR] [--out FILE]
 """
 
 from __future__ import annotations
@@ -59,10 +65,11 @@ print(json.dumps({"cpu": r.cpu_times, "wall": r.timings}))
 """
 
 
-def _env() -> dict:
-    """The environment of the subprocesses: this checkout first on the path, Agg figures."""
+def _env(root: Path = ROOT) -> dict:
+    """The environment of the subprocesses: the checkout ``root`` first on the path, Agg
+    figures."""
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(ROOT)] + [p for p in
+    env["PYTHONPATH"] = os.pathsep.join([str(root)] + [p for p in
                                                        env.get("PYTHONPATH", "").split(
                                                            os.pathsep) if p])
     env.setdefault("MPLBACKEND", "Agg")
@@ -74,10 +81,11 @@ def _children_cpu() -> float:
     return ru.ru_utime + ru.ru_stime
 
 
-def _timed(cmd: list) -> tuple[float, float, str]:
-    """(wall [s], CPU [s] of the process and its children, stdout) of ``cmd``."""
+def _timed(cmd: list, root: Path = ROOT) -> tuple[float, float, str]:
+    """(wall [s], CPU [s] of the process and its children, stdout) of ``cmd`` with the
+    checkout ``root`` first on the path."""
     c0, w0 = _children_cpu(), time.perf_counter()
-    done = subprocess.run(cmd, env=_env(), cwd=ROOT, capture_output=True, text=True)
+    done = subprocess.run(cmd, env=_env(root), cwd=ROOT, capture_output=True, text=True)
     wall, cpu = time.perf_counter() - w0, _children_cpu() - c0
     if done.returncode not in (0, 3):  # 3: an example run stopped early (still a report)
         sys.stderr.write(done.stdout + done.stderr)
@@ -99,6 +107,11 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--reference", type=Path, default=None,
                     help="numbers.json of an earlier run: the new one must agree to 1e-9")
+    ap.add_argument("--baseline", type=Path, default=None,
+                    help="another pinmm checkout: its whole run is timed first, under the "
+                    "same load")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="whole runs of each tree (the smallest wall and CPU time count)")
     ap.add_argument("--no-sections", dest="sections", action="store_false",
                     help="time the whole run only (no serial run per section)")
     ap.add_argument("--keep", type=Path, default=None,
@@ -111,8 +124,22 @@ def main(argv=None) -> int:
           f"average {load_start:.2f} at the start")
     with tempfile.TemporaryDirectory(prefix="bench_reproduce_") as tmp:
         out_dir = args.keep or Path(tmp) / "reproduce"
-        wall, cpu, _ = _timed([sys.executable, "-m", "pinmm", "reproduce", "--out",
-                               str(out_dir), "--quiet"])
+        base = None
+        runs, base_runs = [], []
+        for _ in range(max(1, args.repeat)):  # the baseline first, then this tree, in turn
+            if args.baseline is not None:
+                base_runs.append(_timed([sys.executable, "-m", "pinmm", "reproduce", "--out",
+                                         str(Path(tmp) / "baseline"), "--quiet"],
+                                        args.baseline.resolve())[:2])
+            runs.append(_timed([sys.executable, "-m", "pinmm", "reproduce", "--out",
+                                str(out_dir), "--quiet"])[:2])
+        wall, cpu = min(w for w, _ in runs), min(c for _, c in runs)
+        if base_runs:
+            base = {"checkout": str(args.baseline), "wall_s": min(w for w, _ in base_runs),
+                    "cpu_s": min(c for _, c in base_runs), "runs": base_runs,
+                    "reference_of_numbers": args.reference is None}
+            if args.reference is None:
+                args.reference = Path(tmp) / "baseline" / "numbers.json"
         numbers = json.loads((Path(out_dir) / "numbers.json").read_text())
         stage_wall = numbers.get("timings_s", {})
         check = _compare(args.reference, Path(out_dir) / "numbers.json") \
@@ -132,6 +159,11 @@ def main(argv=None) -> int:
           f"{f'<= {TARGET_CPU_S:g} CPU-s':>18} {'PASS' if ok_cpu else 'FAIL'}")
     print(f"{'':<34} {'':9} {'':9} {f'<= {TARGET_WALL_S:g} s wall':>18} "
           f"{'PASS' if ok_wall else 'FAIL'}")
+    if base is not None:
+        print(f"{'baseline ' + str(args.baseline):<34} {base['wall_s']:9.2f} "
+              f"{base['cpu_s']:9.2f} {'(same load)':>18}")
+        print(f"{'this run / baseline':<34} {wall / base['wall_s']:9.2f} "
+              f"{cpu / base['cpu_s']:9.2f}")
     print("stage wall times of the whole run [s]: "
           + ", ".join(f"{k} {v:.2f}" for k, v in stage_wall.items()))
     if sections is not None:
@@ -151,13 +183,15 @@ def main(argv=None) -> int:
         "benchmark": "bench_reproduce",
         "case": "python -m pinmm reproduce --out DIR --quiet: Table I, 20 sweep speeds, HTML "
                 "animations; its own process pool",
-        "wall_s": wall, "cpu_s": cpu, "stage_wall_s": stage_wall,
+        "wall_s": wall, "cpu_s": cpu, "runs": runs, "stage_wall_s": stage_wall,
         "target_cpu_s": TARGET_CPU_S, "target_wall_s": TARGET_WALL_S,
         "target_cpu_met": bool(ok_cpu), "target_wall_met": bool(ok_wall),
         "sections_serial": None if sections is None else {
             k: {"wall_s": sections["wall"].get(k), "cpu_s": sections["cpu"].get(k)}
             for k in SECTIONS},
         "serial_process_cpu_s": None if sections is None else sections["process_cpu_s"],
+        "baseline": None if base is None else {
+            **base, "wall_ratio": wall / base["wall_s"], "cpu_ratio": cpu / base["cpu_s"]},
         "numbers_check": None if check is None else {
             "reference": str(args.reference), "rtol": NUMBERS_RTOL, **check},
         "load_average_start_end": [load_start, load_end],

@@ -174,13 +174,12 @@ def reproduce(out_dir, params: Params | None = None, speeds=None,
         except OSError as exc:
             raise OutputError(f"cannot create the output folder {str(out)!r}: "
                               f"{exc.strerror or exc}") from None
-    if executor == "serial":
-        executor = False
-    elif executor is not None and not isinstance(executor, Executor):
+    serial = isinstance(executor, str) and executor == "serial"
+    if not (serial or executor is None or isinstance(executor, Executor)):
         raise InputError(f"executor = {executor!r} is invalid: must be a "
                          "concurrent.futures.Executor, 'serial' or None")
     own = executor is None
-    pool = executor or None
+    pool = None if serial else executor
     if own:
         workers = os.cpu_count() or 1
         pool = ProcessPoolExecutor(max_workers=workers) if workers > 1 else None
