@@ -10,9 +10,9 @@ The top level holds the everyday names (``__all__``); the rest lives in its modu
 :mod:`pinmm.signals` (output quantities), :mod:`pinmm.linear`, :mod:`pinmm.viz`, ...
 """
 
-from .errors import (InputError, ModelError, ModelFileNotFoundError, OutputError,  # noqa: F401
-                     ParameterError, PinmmError, ReachError, SimulationError, SingularityError,
-                     ViewerError)
+from .errors import (InputError, MissingDependencyError, ModelError,  # noqa: F401
+                     ModelFileNotFoundError, OutputError, ParameterError, PinmmError, ReachError,
+                     SimulationError, SingularityError, ViewerError)
 from .linear import frequency_response, linearize, modes
 from .params import Params
 from .results import SimulationResult, SweepResult

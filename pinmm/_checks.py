@@ -12,6 +12,7 @@
 from __future__ import annotations
 
 import contextlib
+import importlib
 import math
 import numbers
 import os
@@ -19,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import InputError, OutputError, PinmmError
+from .errors import InputError, MissingDependencyError, OutputError, PinmmError
 from .params import Params
 
 _F64 = np.dtype(np.float64)
@@ -300,3 +301,23 @@ def check_resolved(frequency: float, dt: float, what: str, fix: str) -> None:
     raise InputError(f"{what} = {frequency:.4g} Hz, above the sampling's Nyquist frequency "
                      f"1 / (2 dt) = {nyquist:.4g} Hz: the response cannot be represented; use "
                      f"dt <= {dt_max:.3g} s or {fix}")
+
+
+def optional_import(module: str, extra: str, purpose: str):
+    """Import the optional package ``module`` on first use.
+
+    Args:
+        module: the package to import, e.g. ``"mujoco"``.
+        extra: pinmm's optional extra that installs it, e.g. ``"mujoco"`` (``pinmm[mujoco]``).
+        purpose: what needs it, for the message, e.g. ``"loading the MJCF in MuJoCo"``.
+
+    Raises:
+        MissingDependencyError: (an ImportError) the package is not installed or fails to
+            import; the message names it, the purpose and the extra to install.
+    """
+    try:
+        return importlib.import_module(module)
+    except ImportError as exc:
+        raise MissingDependencyError(
+            f"{purpose} needs the optional package {module!r}, which is not importable "
+            f"({exc}): pip install \"pinmm[{extra}]\"") from exc

@@ -19,6 +19,7 @@ __all__ = [
     "SimulationError",
     "ViewerError",
     "OutputError",
+    "MissingDependencyError",
 ]
 
 
@@ -63,3 +64,8 @@ class ViewerError(PinmmError, RuntimeError):
 
 class OutputError(PinmmError, OSError):
     """An output file or folder cannot be written (the message names the path)."""
+
+
+class MissingDependencyError(PinmmError, ImportError):
+    """An optional package that a pinmm feature needs is not installed; the message names the
+    package and the extra to install (``pip install "pinmm[EXTRA]"``)."""
