@@ -2,6 +2,7 @@
 
     pinmm info                      model summary and vehicle-alone natural frequencies
     pinmm urdf --out FILE           write the URDF generated from the parameters
+    pinmm export mujoco --out FILE  the model as MuJoCo's MJCF (qpos = pinmm's q)
     pinmm simulate --example 1      one run; --csv / --json output
     pinmm sweep --method time       amplitudes against speed (Figs. 13-16)
     pinmm modes                     natural frequencies of the vehicle alone and coupled system
@@ -29,6 +30,7 @@ import sys
 import traceback
 
 from ..errors import PinmmError
+from .export import add_export_arguments, cli_export
 from .info import add_info_arguments, add_urdf_arguments, cli_info, cli_urdf
 from .modes import add_modes_arguments, cli_modes
 from .options import add_task_options, join_negative_values, params_from_args, task_from_args
@@ -59,6 +61,8 @@ def build_parser() -> argparse.ArgumentParser:
     commands = [
         ("info", "model summary and natural frequencies", add_info_arguments, cli_info),
         ("urdf", "write the URDF generated from the parameters", add_urdf_arguments, cli_urdf),
+        ("export", "write the model in another tool's format (mujoco: MJCF)",
+         add_export_arguments, cli_export),
         ("simulate", "simulate one run", add_simulate_arguments, cli_simulate),
         ("sweep", "steady-state amplitudes against speed (v_f = v)", add_sweep_arguments,
          cli_sweep),

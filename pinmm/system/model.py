@@ -425,6 +425,24 @@ class MobileManipulator:
         d2 = U[1] - (q[1] + (p.a - p.b) * s)
         return float(0.5 * p.k1 * d1 * d1 + 0.5 * p.k2 * d2 * d2)
 
+    # ------------------------------------------------------------------ export
+    def to_mjcf(self, path=None, **options) -> str:
+        """The system as a MuJoCo model (MJCF text), from this Pinocchio model: MuJoCo's
+        qpos / qvel are q / qd, its ``mj_fullM`` is :meth:`mass_matrix` and its ``qfrc_bias``
+        is :meth:`bias_forces` plus the vehicle's weight m_B g e_y [N]. The suspension is
+        exact for the ``"exact"`` deflection, the x slide a velocity servo (what is exact and
+        what is not: :mod:`pinmm.system.mjcf`).
+
+        Args:
+            path: also write the text to this file (an existing folder), when given.
+            options: ``kv`` [N s/m] (the x velocity actuator's gain), ``timestep`` [s].
+        """
+        from .mjcf import to_mjcf, write_mjcf  # noqa: PLC0415 (the exporter, on first use)
+        text = to_mjcf(self, **options)
+        if path is not None:
+            write_mjcf(self, path, text=text)
+        return text
+
     # ------------------------------------------------------------------ summary
     def __repr__(self) -> str:
         return (f"MobileManipulator(nq={self.model.nq}, mass={self.params.total_mass} kg, "
