@@ -40,6 +40,7 @@ from ..tasks import example_task
 from ..results import ResultIO, inputs_from_dict, inputs_to_dict, make_axes, task_dict
 from ._common import _array_dict, _matrix, _saved_inputs, _system_table
 from .model import linearize
+from .statespace import to_statespace
 
 __all__ = ["ClosedLoopModel", "linearize_closed_loop", "CLOSED_LOOP_STATES",
            "CLOSED_LOOP_UNITS"]
@@ -172,6 +173,19 @@ class ClosedLoopModel(ResultIO):
     def eigenvalues(self) -> np.ndarray:
         """The closed-loop modes (8,) [1/s], sorted by imaginary part, then real part."""
         return np.sort_complex(np.linalg.eigvals(self.A))
+
+    def to_control(self):
+        """This closed loop as a python-control ``control.StateSpace`` (continuous time; needs
+        the optional extra ``pinmm[control]``): dx/dt = A x with the states ``state_names``
+        (units ``state_units``), no inputs, and the states as its outputs (C = I, same
+        names). Its poles are :attr:`eigenvalues`.
+
+        Raises:
+            MissingDependencyError: python-control is not installed.
+        """
+        n = self.A.shape[0]
+        return to_statespace(self.A, np.zeros((n, 0)), np.eye(n), np.zeros((n, 0)),
+                             self.state_names, (), self.state_names, "pinmm_closed_loop")
 
     @property
     def stable(self) -> bool:

@@ -54,6 +54,7 @@ from ._common import (_NEWTON_MAXITER, _NEWTON_TOL, INPUT_NAMES, INPUT_UNITS,
                       _check_outputs, _check_positive, _check_stationary,
                       _output_amplitudes, _road_phasors)
 from .modal import Modes
+from .statespace import to_statespace
 
 __all__ = ["LinearModel", "linearize", "vehicle_alone_matrices", "MIN_INERTIA_RATIO",
            "check_renamed_impasse_tol"]
@@ -308,6 +309,20 @@ class LinearModel(ResultIO):
         Z = 1j * w[:, None, None] * np.eye(4) - self.A
         X = np.linalg.solve(Z, np.broadcast_to(self.B.astype(complex), (w.size, 4, 4)))
         return self.C @ X + self.D
+
+    def to_control(self):
+        """This model as a python-control ``control.StateSpace`` (continuous time; needs the
+        optional extra ``pinmm[control]``): the same A, B, C, D, with the states
+        ``state_names`` (y, psi, dy, dpsi [m, rad, m/s, rad/s]), inputs ``input_names`` (U1,
+        U2, dU1, dU2 [m, m, m/s, m/s]) and outputs ``output_names`` (units
+        ``output_units``). Its poles are :attr:`eigenvalues` and its frequency response is
+        :meth:`transfer`.
+
+        Raises:
+            MissingDependencyError: python-control is not installed.
+        """
+        return to_statespace(self.A, self.B, self.C, self.D, self.state_names,
+                             self.input_names, self.output_names, "pinmm_linear_model")
 
     def nonlinear(self, dx=None, du=None, t: float = 0.0):
         """The exact nonlinear model at the state x* + dx and inputs du (u* = 0).
