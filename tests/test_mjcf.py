@@ -289,6 +289,50 @@ def test_any_arm_model_a_reduced_3r_arm_with_3d_inertias():
         assert np.max(np.abs(d.site("tool0").xpos - data.oMf[tool].translation)) < 1e-12
 
 
+def _published_urdf(tail: str) -> str:
+    """The path of a URDF of Pinocchio's robot collection (example-robot-data, pinmm[robots]),
+    or a skip naming the extra."""
+    import importlib.metadata as md
+    try:
+        files = md.files("example-robot-data") or []
+    except md.PackageNotFoundError:
+        pytest.skip("example-robot-data (pinmm[robots]) is not installed")
+    found = [f for f in files if str(f).endswith(tail)]
+    if not found:
+        pytest.skip(f"example-robot-data has no {tail}")
+    return str(found[0].locate())
+
+
+@pytest.mark.slow
+def test_the_published_ur5_mounted_on_the_vehicle():
+    """The UR5 of example-robot-data as Pinocchio reads it, shoulder_pan, wrist_2 and wrist_3
+    locked (reduced model), appended at (c, e) of the vehicle with roll = -pi/2: MuJoCo's M
+    and bias forces of the exported MJCF equal Pinocchio's at 20 random states to 1e-9."""
+    params = pinmm.Params(m_B=60.0, I_G=8.0, a=1.0, b=0.5, c=0.1, e=0.25)
+    ur5 = pin.buildModelFromUrdf(_published_urdf("ur_description/urdf/ur5_robot.urdf"))
+    lock = [ur5.getJointId(n) for n in ("shoulder_pan_joint", "wrist_2_joint",
+                                        "wrist_3_joint")]
+    arm = pin.buildReducedModel(ur5, lock, pin.neutral(ur5))
+    vehicle = pin.Model()
+    r = vehicle.addJoint(0, root_joint(), pin.SE3.Identity(), "root")
+    vehicle.appendBodyToJoint(r, pin.Inertia(params.m_B, np.zeros(3), params.I_G * np.eye(3)),
+                              pin.SE3.Identity())
+    mount = pin.SE3(pin.rpy.rpyToMatrix(-math.pi / 2, 0.0, 0.0),
+                    np.array([params.c, params.e, 0.0]))
+    fid = vehicle.addFrame(pin.Frame("mount", r, 0, mount, pin.FrameType.OP_FRAME))
+    model = pin.appendModel(vehicle, arm, fid, pin.SE3.Identity())
+    model.gravity = pin.Motion(np.array([0.0, -params.g, 0, 0, 0, 0]))
+    assert list(model.names)[2:] == ["shoulder_lift_joint", "elbow_joint", "wrist_1_joint"]
+    m = mujoco.MjModel.from_xml_string(mjcf.to_mjcf(_stand_in(model, params)))
+    d = mujoco.MjData(m)
+    data = model.createData()
+    for q, qd in _states(6, np.random.default_rng(8)):
+        _forward(m, d, q, qd)
+        M = pin.crba(model, data, q)
+        assert np.max(np.abs(_full_m(m, d) - (np.triu(M) + np.triu(M, 1).T))) < TOL
+        assert np.max(np.abs(d.qfrc_bias - pin.rnea(model, data, q, qd, np.zeros(6)))) < TOL
+
+
 def test_a_joint_without_an_mjcf_counterpart_is_refused():
     params = pinmm.Params()
     model = pinmm.MobileManipulator().model.copy()
