@@ -10,15 +10,16 @@ The top level holds the everyday names (``__all__``); the rest lives in its modu
 :mod:`pinmm.signals` (output quantities), :mod:`pinmm.linear`, :mod:`pinmm.viz`, ...
 """
 
-from .errors import (InputError, ModelError, ModelFileNotFoundError, OutputError,  # noqa: F401
-                     ParameterError, PinmmError, ReachError, SimulationError, SingularityError,
-                     ViewerError)
+from .errors import (InputError, ModelError, ModelFileNotFoundError,  # noqa: F401
+                     NotSupportedError, OutputError, ParameterError, PinmmError, ReachError,
+                     SimulationError, SingularityError, ViewerError)
 from .linear import frequency_response, linearize, modes
 from .params import Params
 from .results import SimulationResult, SweepResult
 from .road import FlatRoad, HarmonicRoad  # noqa: F401
 from .simulate import simulate
 from .studies import Study, amplitude, sweep
+from .system.arm import Arm
 from .system.model import MobileManipulator
 from .system.urdf import generate_urdf, write_urdf  # noqa: F401
 from .tasks import StraightLine, example_task
@@ -36,7 +37,7 @@ def __getattr__(name):  # the meshcat viewer is imported on first use (meshcat c
 
 
 __all__ = [
-    "PinmmError", "Params", "MobileManipulator", "StraightLine", "example_task", "HarmonicRoad",
-    "simulate", "SimulationResult", "sweep", "SweepResult", "amplitude", "Study",
+    "PinmmError", "Params", "MobileManipulator", "Arm", "StraightLine", "example_task",
+    "HarmonicRoad", "simulate", "SimulationResult", "sweep", "SweepResult", "amplitude", "Study",
     "linearize", "modes", "frequency_response", "Viewer", "export_html",
 ]

@@ -1,8 +1,9 @@
 """Input validation shared by the public functions (private).
 
-* :func:`as_vector`, :func:`vectors5`, :func:`as_scalar`: numbers in, finite float arrays out,
+* :func:`as_vector`, :func:`vectors`, :func:`as_scalar`: numbers in, finite float arrays out,
   or an :class:`InputError` naming the argument, what was given and what was expected
-  (with units for the generalized coordinates q = [x, y, psi, theta1, theta2] and friends).
+  (with units for the generalized coordinates q = [x, y, psi, theta1, theta2] and friends, and
+  for the 3 + n coordinates [x, y, psi, theta1 .. theta_n] of an arm with n = 3 joints).
 * :func:`check_output_path`, :func:`output_path`: the one rule for every file pinmm writes.
   pinmm never creates folders: a missing folder is an :class:`OutputError` naming the first
   missing one, an empty or non-path value an :class:`InputError`, and any failure while
@@ -33,6 +34,10 @@ VECTOR_UNITS = {
     ("qd", 5): "m/s, m/s, rad/s, rad/s, rad/s",
     ("qdd", 5): "m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2",
     ("tau", 5): "N, N, N m, N m, N m",
+    ("q", 6): "m, m, rad, rad, rad, rad",
+    ("qd", 6): "m/s, m/s, rad/s, rad/s, rad/s, rad/s",
+    ("qdd", 6): "m/s^2, m/s^2, rad/s^2, rad/s^2, rad/s^2, rad/s^2",
+    ("tau", 6): "N, N, N m, N m, N m, N m",
     ("y0", 4): "m, rad, m/s, rad/s",
     ("dx", 4): "m, rad, m/s, rad/s",
     ("du", 4): "m, m, m/s, m/s",
@@ -50,18 +55,21 @@ def _given(value) -> str:
     return text if len(text) <= 120 else text[:117] + "..."
 
 
-def vectors5(a, b, c, names: tuple[str, str, str]):
-    """Validate three 5-vectors at once (the hot path of the dynamics calls).
+def vectors(a, b, c, names: tuple[str, str, str], size: int = 5):
+    """Validate three vectors of ``size`` numbers at once (the hot path of the dynamics calls;
+    size 3 + n for the coordinates of an arm with n joints, 5 for the paper's).
 
-    Fast path: float64 arrays of shape (5,) whose sum is finite (a NaN or inf anywhere makes
-    the sum non-finite; a finite sum that overflows falls back to the full check)."""
+    Fast path: float64 arrays of shape (size,) whose sum is finite (a NaN or inf anywhere
+    makes the sum non-finite; a finite sum that overflows falls back to the full check)."""
+    shape = (size,)
     if (type(a) is _ND and type(b) is _ND and type(c) is _ND and a.dtype is _F64
-            and b.dtype is _F64 and c.dtype is _F64 and a.shape == (5,) and b.shape == (5,)
-            and c.shape == (5,)):
+            and b.dtype is _F64 and c.dtype is _F64 and a.shape == shape and b.shape == shape
+            and c.shape == shape):
         s = sum(a.tolist()) + sum(b.tolist()) + sum(c.tolist())
         if s - s == 0.0:
             return a, b, c
-    return as_vector(a, names[0], 5), as_vector(b, names[1], 5), as_vector(c, names[2], 5)
+    return (as_vector(a, names[0], size), as_vector(b, names[1], size),
+            as_vector(c, names[2], size))
 
 
 def as_vector(value, name: str, size: int, units: str | None = None) -> np.ndarray:

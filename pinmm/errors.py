@@ -17,6 +17,7 @@ __all__ = [
     "ReachError",
     "SingularityError",
     "SimulationError",
+    "NotSupportedError",
     "ViewerError",
     "OutputError",
 ]
@@ -55,6 +56,11 @@ class SingularityError(ReachError):
 
 class SimulationError(PinmmError, RuntimeError):
     """A simulation could not be carried out (e.g. the integrator failed)."""
+
+
+class NotSupportedError(PinmmError, NotImplementedError):
+    """A valid request that pinmm does not support yet (e.g. simulating a URDF arm); the
+    message names what is missing and the issue that will add it."""
 
 
 class ViewerError(PinmmError, RuntimeError):

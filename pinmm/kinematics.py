@@ -6,6 +6,15 @@ theta2 = +/- acos((d^2 - l1^2 - l2^2) / (2 l1 l2)) (the elbow branch) and
 theta1 = atan2(r_y, r_x) - atan2(l2 sin theta2, l1 + l2 cos theta2), with (r_x, r_y) the target
 in {0} and d its distance from the base. Targets farther than l1 + l2 or closer than |l1 - l2|
 are out of reach; within ``SINGULARITY_TOL`` of those limits the arm is singular.
+
+A URDF arm (:class:`pinmm.Arm`) has the planar chain of :class:`pinmm.system.arm.PlanarChain`:
+link vectors r_i of length l_i at the angle offsets delta_i, axis signs s_i, joint 1 at r_0
+from the arm base. :func:`chain_inverse_kinematics` solves it in closed form (MODEL.md): for
+n = 3 the wrist point (joint 3) is the target minus the tool offset r_3 rotated by the tool
+angle phi_d; joints 1 and 2 then follow from the 2R solution above with the offsets (the elbow
+branch the sign of the angle from r_1 to r_2), and joint 3 closes the angle. For the paper's
+arm (r_0 = 0, r_1 = (l1, 0), r_2 = (l2, 0), s = +1) it is :func:`inverse_kinematics`, to the
+last bit.
 """
 
 from __future__ import annotations
@@ -15,11 +24,12 @@ import math
 import numpy as np
 
 from ._checks import as_scalar
-from .errors import InputError, ReachError, SingularityError
+from .errors import InputError, ModelError, ReachError, SingularityError
 from .params import Params
 
-__all__ = ["arm_inverse_kinematics", "inverse_kinematics", "reach_limits", "target_reach",
-           "arm_base", "target_in_arm_frame", "elbow_angles", "ARRAYS", "SINGULARITY_TOL"]
+__all__ = ["arm_inverse_kinematics", "inverse_kinematics", "chain_inverse_kinematics",
+           "planar_inverse_kinematics", "reach_limits", "target_reach", "arm_base",
+           "target_in_arm_frame", "elbow_angles", "ARRAYS", "SINGULARITY_TOL"]
 
 #: A target closer than this [m] to full stretch (l1 + l2) or full fold (|l1 - l2|) is singular.
 SINGULARITY_TOL = 1e-6
@@ -82,15 +92,22 @@ def target_reach(c: float, e: float, l1: float, l2: float, x: float, y: float, p
 def _unreachable(c, e, l1, l2, x, y, psi, X, Y, t):
     """Raise the ReachError / SingularityError that describes the target (X, Y)."""
     d = target_reach(c, e, l1, l2, x, y, psi, X, Y)[0]
+    _reach_error(d, l1, l2, f"end-effector target ({X:.6g}, {Y:.6g}) m", "end-effector target",
+                 "the arm base", t)
+
+
+def _reach_error(d, l1, l2, point, short, origin, t):
+    """Raise the ReachError (outside the reach) or SingularityError (within SINGULARITY_TOL
+    of a limit) for the ``point`` at distance d [m] from ``origin``."""
     inner, outer = reach_limits(l1, l2)
     when = f" at t = {t:.6g} s" if t is not None else ""
     if not (inner <= d <= outer):
         raise ReachError(
-            f"end-effector target ({X:.6g}, {Y:.6g}) m{when} is at distance {d:.6g} m from the "
-            f"arm base, outside the reach [{inner:.6g}, {outer:.6g}] m (|l1 - l2|, l1 + l2)")
+            f"{point}{when} is at distance {d:.6g} m from {origin}, outside the reach "
+            f"[{inner:.6g}, {outer:.6g}] m (|l1 - l2|, l1 + l2)")
     stretch = d > outer - SINGULARITY_TOL
     raise SingularityError(
-        f"end-effector target{when} is at distance {d:.9g} m from the arm base, within "
+        f"{short}{when} is at distance {d:.9g} m from {origin}, within "
         f"{SINGULARITY_TOL:g} m of the {'full stretch' if stretch else 'fold'} limit "
         f"{outer if stretch else inner:.9g} m: the arm is singular")
 
@@ -140,8 +157,14 @@ def arm_inverse_kinematics(params: Params, x: float, y: float, psi: float, targe
     p = params
     if not isinstance(p, Params):
         raise InputError(f"params must be a pinmm.Params, got {p!r}")
+    elbow, x, y, psi, tx, ty = _checked(elbow, "+1 (theta2 > 0) or -1", x, y, psi, target)
+    return inverse_kinematics(p.c, p.e, p.l1, p.l2, x, y, psi, tx, ty, elbow, t)
+
+
+def _checked(elbow, rule: str, x, y, psi, target) -> tuple:
+    """(elbow, x, y, psi, X, Y) as int and floats, or InputError naming the argument."""
     if isinstance(elbow, bool) or not isinstance(elbow, (int, np.integer)) or elbow not in (1, -1):
-        raise InputError(f"elbow = {elbow!r} is invalid: must be +1 (theta2 > 0) or -1")
+        raise InputError(f"elbow = {elbow!r} is invalid: must be {rule}")
     try:
         tx, ty = (float(v) for v in target)
     except (TypeError, ValueError):
@@ -149,4 +172,107 @@ def arm_inverse_kinematics(params: Params, x: float, y: float, psi: float, targe
     x, y, psi = as_scalar(x, "x"), as_scalar(y, "y"), as_scalar(psi, "psi")
     if not (math.isfinite(tx) and math.isfinite(ty)):
         raise InputError(f"target must be finite, got ({tx}, {ty})")
-    return inverse_kinematics(p.c, p.e, p.l1, p.l2, x, y, psi, tx, ty, int(elbow), t)
+    return int(elbow), x, y, psi, tx, ty
+
+
+def chain_inverse_kinematics(chain, c: float, e: float, x: float, y: float, psi: float,
+                             X: float, Y: float, elbow: int, tool_angle: float | None = None,
+                             t: float | None = None, near=None) -> tuple:
+    """The joint angles (theta_1 .. theta_n) [rad] of a planar chain putting the end effector
+    at (X, Y) [m] in {S} (and, for n = 3, its tool angle at ``tool_angle``): the unchecked
+    kernel (floats in).
+
+    Args:
+        chain: the :class:`pinmm.system.arm.PlanarChain` (``MobileManipulator.chain``).
+        c, e: the arm base in {B} [m]; x, y: the vehicle CoM in {S} [m]; psi: its pitch [rad].
+        X, Y: the target in {S} [m].
+        elbow: +1 or -1, the sign of the angle from link vector r_1 to r_2 (theta2's sign for
+            the paper's arm).
+        tool_angle: phi_d [rad], the end-effector frame's x-axis in {S}: needed for n = 3, not
+            allowed for n = 2.
+        t: time [s] for the messages.
+        near: None, or n angles [rad]: each result is then moved by a multiple of 2 pi to
+            within pi of it (continuity along a path); None keeps the closed form's values.
+
+    Raises:
+        InputError: ``tool_angle`` missing for n = 3 or given for n = 2.
+        ModelError: a zero-length link r_1 or r_2, or (n = 3) an end-effector frame without a
+            tool angle.
+        ReachError: the target (the wrist point for n = 3) is outside the reach
+            [|l1 - l2|, l1 + l2] of joint 1; SingularityError: within SINGULARITY_TOL of it.
+    """
+    n = chain.n
+    rx, ry = target_in_arm_frame(math.cos(psi), math.sin(psi), c, e, x, y, X, Y)
+    bx, by = chain.base
+    px, py = rx - bx, ry - by
+    point = f"end-effector target ({X:.6g}, {Y:.6g}) m"
+    if n == 3:
+        if tool_angle is None:
+            raise InputError("an arm with 3 joints needs the tool angle tool_angle [rad] (the "
+                             "end-effector frame's x-axis in {S})")
+        Phi = tool_angle - psi - chain.require_tool_angle()
+        ux, uy = chain.links[2]
+        cP, sP = math.cos(Phi), math.sin(Phi)
+        px, py = px - (cP * ux - sP * uy), py - (sP * ux + cP * uy)
+        point = (f"the wrist point (joint 3 {chain.joints[2]!r}) for the {point} with tool "
+                 f"angle {tool_angle:.6g} rad")
+    elif tool_angle is not None:
+        raise InputError(f"an arm with {n} joints cannot hold a tool angle: give "
+                         f"tool_angle=None, got {tool_angle!r}")
+    (l1, l2), (d1, d2) = chain.lengths[:2], chain.offsets[:2]
+    if not (l1 > 0.0 and l2 > 0.0):
+        raise ModelError(f"the chain's links r_1, r_2 have lengths ({l1:.6g}, {l2:.6g}) m: the "
+                         "closed-form inverse kinematics needs both > 0")
+    dd = px * px + py * py
+    inner, outer = reach_limits(l1, l2)
+    lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
+    if not lo * lo < dd < hi * hi:
+        _reach_error(math.sqrt(dd), l1, l2, point,
+                     "the wrist point" if n == 3 else "end-effector target",
+                     f"joint 1 {chain.joints[0]!r}", t)
+    a1, beta = elbow_angles(px, py, dd, l1, l2, elbow)
+    phi1 = a1 - d1
+    rel2 = beta - d2 + d1
+    s = chain.signs
+    theta = [s[0] * phi1, s[1] * rel2]
+    if n == 3:
+        theta.append(s[2] * (Phi - phi1 - rel2))
+    if near is not None:
+        theta = [th - 2.0 * math.pi * round((th - ref) / (2.0 * math.pi))
+                 for th, ref in zip(theta, near)]
+    return tuple(theta)
+
+
+def planar_inverse_kinematics(model, x: float, y: float, psi: float, target, elbow: int = 1,
+                              tool_angle: float | None = None, t: float | None = None,
+                              near=None) -> tuple:
+    """Joint angles (theta_1 .. theta_n) [rad] of the arm of ``model`` (the paper's or a URDF
+    arm of n = 2 or 3 joints) that put the end effector at ``target`` (X, Y) [m] in {S}, and
+    for n = 3 the end-effector frame's x-axis at ``tool_angle`` [rad] in {S}, with the
+    vehicle CoM at (x, y) [m] and pitch psi [rad] (:func:`chain_inverse_kinematics`).
+
+    Args:
+        model: a :class:`pinmm.MobileManipulator` (its ``chain`` and params c, e are used).
+        x, y, psi: the vehicle pose [m, m, rad]; target: (X, Y) [m] in {S}.
+        elbow: +1 (default) or -1, the sign of the angle from link vector r_1 to r_2.
+        tool_angle: phi_d [rad] in {S} (n = 3 only); t: time [s] for the messages.
+        near: None or n reference angles [rad] (see :func:`chain_inverse_kinematics`).
+
+    Raises:
+        InputError: a malformed argument; ModelError, ReachError, SingularityError: as
+        :func:`chain_inverse_kinematics`.
+    """
+    chain = getattr(model, "chain", None)
+    if chain is None or not isinstance(getattr(model, "params", None), Params):
+        raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
+    elbow, x, y, psi, tx, ty = _checked(elbow, "+1 or -1 (the sign of the angle from r_1 to r_2)",
+                                        x, y, psi, target)
+    if tool_angle is not None:
+        tool_angle = as_scalar(tool_angle, "tool_angle")
+    if near is not None:
+        near = [as_scalar(v, "near") for v in near]
+        if len(near) != chain.n:
+            raise InputError(f"near must be {chain.n} angles [rad], got {len(near)}")
+    p = model.params
+    return chain_inverse_kinematics(chain, p.c, p.e, x, y, psi, tx, ty, elbow, tool_angle, t,
+                                    near)

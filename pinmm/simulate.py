@@ -101,7 +101,8 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         work_atol: absolute tolerance [J] on the three work integrals carried along for the
             energy balance (default: ``atol``).
         model: a prebuilt :class:`MobileManipulator` (must use ``params``); overrides ``road``,
-            ``deflection`` and ``forces``.
+            ``deflection`` and ``forces``. A model carrying a URDF arm (``arm=``) is not
+            simulated yet: :class:`pinmm.NotSupportedError` (issue 19).
         road: road profile (default HarmonicRoad(U0, wavelength)).
         deflection: "small_angle" (default) or "exact" spring deflections.
         forces: the user's force elements (see :mod:`pinmm.system.forces`), added to the
@@ -138,6 +139,8 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     """
     if model is not None and not isinstance(model, MobileManipulator):
         raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
+    if model is not None:
+        model.require_paper_arm("simulate")  # before a long validation of the task
     if params is None:
         params = model.params if model is not None else Params()
     if not isinstance(params, Params):

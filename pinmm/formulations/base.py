@@ -64,6 +64,7 @@ class Formulation:
                  elbow: int = 1, forces=None, contact: str = "unilateral", data=None):
         if not isinstance(model, MobileManipulator):
             raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
+        model.require_paper_arm("the simulation formulations")
         if not hasattr(task, "desired"):
             raise InputError(f"task must have a desired(t) method (e.g. pinmm.StraightLine), "
                              f"got {task!r}")

@@ -9,6 +9,10 @@ and may give its derivatives for the linearisation::
 
     jacobians(t, q, qd) -> (dQ/dq, dQ/dqd)   (5x5 each) [N/m, N/rad, ... ; N s/m, ...]
 
+On a vehicle carrying a URDF arm with n joints (:class:`pinmm.Arm`) the coordinates are
+q = [x, y, psi, theta1 .. theta_n] and every 5 above is 3 + n (``ForceSet(..., nv=3 + n)``);
+the built-in elements take their size from q.
+
 An element that gives none (``jacobians`` returns None) is differentiated numerically by
 :func:`numerical_jacobians` (central differences). Any object with a ``generalized_force``
 method is a force element; subclass :class:`ForceElement` to inherit the defaults.
@@ -96,8 +100,12 @@ class VehiclePointForce(ForceElement):
         raise NotImplementedError
 
     def generalized_force(self, t: float, q, qd) -> np.ndarray:
+        """[0, F, x_body cos(psi) F, 0 ..] (the size of q) [N, N, N m, N m ..] at time t [s],
+        state q, qd."""
         F = self.vertical_force(t, q[0], q[1], q[2], qd[0], qd[1], qd[2])
-        return np.array([0.0, F, self.x_body * F * math.cos(q[2]), 0.0, 0.0])
+        Q = np.zeros(len(q))
+        Q[1], Q[2] = F, self.x_body * F * math.cos(q[2])
+        return Q
 
     def point_velocity(self, psi: float, dy: float, dpsi: float) -> float:
         """Vertical velocity [m/s] of the body point (x_body, 0) in {S}.
@@ -113,6 +121,15 @@ def spring_force(k, c, U, dU, y, s, dy, ds):
     heave y + s [m] (rate dy + ds [m/s]), floats or numpy arrays. With every argument replaced
     by its time derivative it gives dF/dt [N/s] (the batch's lift-off watch)."""
     return k * (U - y - s) + c * (dU - dy - ds)
+
+
+def _size(nv) -> int:
+    """``nv`` (the number of generalized coordinates, 3 + n for n = 1 .. 3 arm joints) or
+    InputError."""
+    if isinstance(nv, bool) or not isinstance(nv, (int, np.integer)) or not 4 <= nv <= 6:
+        raise InputError(f"nv = {nv!r} is invalid: the number of generalized coordinates must "
+                         "be 3 + n, an integer with n = 1 .. 3 arm joints")
+    return int(nv)
 
 
 def _number(value, name: str, unit: str, rule: str = "finite") -> float:
@@ -234,8 +251,9 @@ class SpringDamper(VehiclePointForce):
         return np.array([self.k, self.c])
 
     def jacobians(self, t, q, qd):
-        """(dQ/dq, dQ/dqd) (5x5 each), analytical. t: time [s]; q, qd: the configuration (5,) [m,
-        m, rad, rad, rad] and its rates [m/s, rad/s]."""
+        """(dQ/dq, dQ/dqd) (5x5 each, or (3 + n) x (3 + n) for the size of q), analytical.
+        t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates [m/s,
+        rad/s]."""
         psi, dpsi = float(q[2]), float(qd[2])
         F = self.vertical_force(t, q[0], q[1], psi, qd[0], qd[1], dpsi)
         dF = self.state_jacobian(psi, dpsi)
@@ -247,10 +265,12 @@ class SpringDamper(VehiclePointForce):
         dF_dx = self.k * slope + self.c * curv * float(qd[0])
         dF_ddx = self.c * slope
         cp, sp = math.cos(psi), math.sin(psi)
-        dQ_dq = np.zeros((5, 5))
-        dQ_dqd = np.zeros((5, 5))
-        row_F_q = np.array([dF_dx, dF[0], dF[1], 0.0, 0.0])
-        row_F_qd = np.array([dF_ddx, dF[2], dF[3], 0.0, 0.0])
+        n = len(q)
+        dQ_dq = np.zeros((n, n))
+        dQ_dqd = np.zeros((n, n))
+        row_F_q, row_F_qd = np.zeros(n), np.zeros(n)
+        row_F_q[:3] = dF_dx, dF[0], dF[1]
+        row_F_qd[:3] = dF_ddx, dF[2], dF[3]
         dQ_dq[1] = row_F_q
         dQ_dq[2] = self.x_body * cp * row_F_q
         dQ_dq[2, 2] -= self.x_body * sp * F
@@ -328,9 +348,10 @@ class WeightCompensation(VehiclePointForce):
         return self.weight
 
     def jacobians(self, t, q, qd):
-        """Zero: the force is constant. t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad,
-        rad] and its rates [m/s, rad/s]."""
-        return np.zeros((5, 5)), np.zeros((5, 5))
+        """Zero (the size of q): the force is constant. t: time [s]; q, qd: the configuration
+        (5,) [m, m, rad, rad, rad] and its rates [m/s, rad/s]."""
+        n = len(q)
+        return np.zeros((n, n)), np.zeros((n, n))
 
     def __repr__(self) -> str:
         return f"WeightCompensation(weight={self.weight:g} N)"
@@ -339,19 +360,23 @@ class WeightCompensation(VehiclePointForce):
 class Traction:
     """The horizontal traction f [N] in {S} at the rear axle point (world position
     (x - b cos psi, y - b sin psi)): the unknown of the x row that keeps xdd = 0. Its
-    generalized force is f [1, 0, b sin psi, 0, 0] (MODEL.md, "Forces")."""
+    generalized force is f [1, 0, b sin psi, 0, 0] (MODEL.md, "Forces"); ``nv`` is the number
+    of generalized coordinates (5; 3 + n for an arm with n joints)."""
 
     name = "traction"
 
-    def __init__(self, b: float):
+    def __init__(self, b: float, nv: int = 5):
         self.b = _number(b, "b", "m")
+        self.nv = _size(nv)
+        self._tail = (0.0,) * (self.nv - 3)
 
     def direction(self, psi: float) -> np.ndarray:
-        """d(generalized force)/df (5,) [1, 0, b sin psi, 0, 0] [-, -, m, -, -]."""
-        return np.array([1.0, 0.0, self.b * math.sin(psi), 0.0, 0.0])
+        """d(generalized force)/df (nv,) [1, 0, b sin psi, 0 ..] [-, -, m, - ..] at the pitch
+        psi [rad]."""
+        return np.array((1.0, 0.0, self.b * math.sin(psi)) + self._tail)
 
     def generalized_force(self, q, f: float) -> np.ndarray:
-        """f [1, 0, b sin psi, 0, 0] [N, N, N m, N m, N m] for the traction f [N].
+        """f [1, 0, b sin psi, 0 ..] (nv,) [N, N, N m, N m ..] for the traction f [N].
 
         q: the configuration (5,) [m, m, rad, rad, rad] (its pitch q[2] is used); f: the
         traction [N].
@@ -395,24 +420,27 @@ def force_from_dict(d) -> ForceElement:
                          f"{d['type']!r}: {exc}") from None
 
 
-def check_force_element(element):
-    """Return ``element`` if it has a callable ``generalized_force``; else raise InputError."""
+def check_force_element(element, nv: int = 5):
+    """Return ``element`` if it has a callable ``generalized_force``; else raise InputError
+    (``nv``: the number of generalized forces it must return, for the message)."""
     if not callable(getattr(element, "generalized_force", None)):
         raise InputError(f"a force element needs a generalized_force(t, q, qd) method "
-                         f"returning 5 generalized forces [N, N, N m, N m, N m]; got {element!r}")
+                         f"returning {nv} generalized forces [N, N, N m{', N m' * (nv - 3)}]; "
+                         f"got {element!r}")
     return element
 
 
 def call_force(element, t, q, qd) -> np.ndarray:
     """The generalized force (5,) [N, N, N m, N m, N m] of ``element`` at time t [s] and
     state q (5,), qd (5,), checked: an element that fails or returns other than five numbers
-    raises an InputError naming it and the time."""
+    (len(q) numbers: 3 + n for an arm with n joints) raises an InputError naming it and the
+    time."""
     try:
         Q = element.generalized_force(t, q, qd)
     except Exception as exc:  # noqa: BLE001 - a user's element failing is reported with its name
         raise InputError(f"force element {element!r} failed at t = {t:.6g} s: {exc}") from exc
     try:
-        return as_vector(Q, f"generalized_force of {element!r}", 5)
+        return as_vector(Q, f"generalized_force of {element!r}", len(q))
     except InputError as exc:
         raise InputError(f"{exc} (at t = {t:.6g} s)") from None
 
@@ -423,21 +451,22 @@ def call_force(element, t, q, qd) -> np.ndarray:
 _FD_STEP = float(np.finfo(float).eps ** (1.0 / 3.0))
 
 
-def numerical_jacobians(element, t: float, q, qd):
+def numerical_jacobians(element, t: float, q, qd, size: int = 5):
     """(dQ/dq, dQ/dqd) (5x5 each) of ``element`` by central differences, with the step
     h_i = eps^(1/3) max(1, |z_i|) per coordinate (about 1e-10 relative accuracy for smooth
     elements).
 
     element: the force element; t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad]
-    and its rates [m/s, rad/s].
+    and its rates [m/s, rad/s] (``size`` numbers each: 3 + n for an arm with n joints).
+    size: the number of generalized coordinates.
     """
-    q = as_vector(q, "q", 5)
-    qd = as_vector(qd, "qd", 5)
+    q = as_vector(q, "q", size)
+    qd = as_vector(qd, "qd", size)
     out = []
     for which in (0, 1):
-        J = np.zeros((5, 5))
+        J = np.zeros((size, size))
         base = (q, qd)[which]
-        for i in range(5):
+        for i in range(size):
             h = _FD_STEP * max(1.0, abs(base[i]))
             zp, zm = base.copy(), base.copy()
             zp[i] += h
@@ -459,6 +488,8 @@ class ForceSet:
         road: the road under the wheels (``height(X)`` [m], ``slope(X)`` [m/m]).
         deflection: "small_angle" or "exact" spring deflections.
         user: the user's force elements.
+        nv: the number of generalized coordinates (5; 3 + n for an arm with n joints): the
+            size of every generalized force.
 
     Attributes:
         suspension: (rear, front) :class:`SpringDamper` (k1, c1 at -b; k2, c2 at a - b).
@@ -467,12 +498,15 @@ class ForceSet:
         user: the user's elements (any objects with ``generalized_force``).
     """
 
-    def __init__(self, params: Params, road, deflection: str = "small_angle", user=()):
+    def __init__(self, params: Params, road, deflection: str = "small_angle", user=(),
+                 nv: int = 5):
         """Args: params: the parameters (k1, c1, k2, c2, a, b, m_B, g); road: the road under the
-        wheels; deflection: 'small_angle' or 'exact'; user: the user's force elements."""
+        wheels; deflection: 'small_angle' or 'exact'; user: the user's force elements; nv: the
+        number of generalized coordinates."""
         p = params
         self.params = p
         self.deflection = deflection
+        self.nv = _size(nv)
         self.road = check_road(road)
         pre = p.static_preload
         self.suspension = (
@@ -480,12 +514,12 @@ class ForceSet:
             SpringDamper(p.k2, p.c2, p.a - p.b, road, deflection, pre[1],
                          "front suspension (k2, c2)"))
         self.weight = WeightCompensation(p.m_B * p.g)
-        self.traction = Traction(p.b)
+        self.traction = Traction(p.b, self.nv)
         if user is None:
             user = ()
         if not isinstance(user, (list, tuple)):
             raise InputError(f"forces must be a list of force elements, got {user!r}")
-        self.user = tuple(check_force_element(e) for e in user)
+        self.user = tuple(check_force_element(e, self.nv) for e in user)
 
     @property
     def elements(self) -> tuple:
@@ -513,9 +547,9 @@ class ForceSet:
         rad/s]. include_weight: add the weight compensation m_B g (the raw Pinocchio equations
         need it; the vehicle-alone ones and MobileManipulator's public dynamics do not).
         """
-        q = as_vector(q, "q", 5)
-        qd = as_vector(qd, "qd", 5)
-        Q = np.zeros(5)
+        q = as_vector(q, "q", self.nv)
+        qd = as_vector(qd, "qd", self.nv)
+        Q = np.zeros(self.nv)
         for e in self.elements:
             if e is self.weight and not include_weight:
                 continue
@@ -529,15 +563,15 @@ class ForceSet:
         t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates [m/s,
         rad/s]. include_weight: as for generalized_force (its Jacobian is zero).
         """
-        q = as_vector(q, "q", 5)
-        qd = as_vector(qd, "qd", 5)
-        Jq, Jv = np.zeros((5, 5)), np.zeros((5, 5))
+        q = as_vector(q, "q", self.nv)
+        qd = as_vector(qd, "qd", self.nv)
+        Jq, Jv = np.zeros((self.nv, self.nv)), np.zeros((self.nv, self.nv))
         for e in self.elements:
             if e is self.weight and not include_weight:
                 continue
             jac = e.jacobians(t, q, qd) if callable(getattr(e, "jacobians", None)) else None
             if jac is None:
-                jac = numerical_jacobians(e, t, q, qd)
+                jac = numerical_jacobians(e, t, q, qd, self.nv)
             Jq += np.asarray(jac[0], dtype=float)
             Jv += np.asarray(jac[1], dtype=float)
         return Jq, Jv
@@ -557,7 +591,7 @@ class ForceSet:
         ``with_road(road)`` method (e.g. a :class:`SpringDamper`); the others are shared."""
         user = [e.with_road(road) if callable(getattr(e, "with_road", None)) else e
                 for e in self.user]
-        return ForceSet(self.params, road, self.deflection, user)
+        return ForceSet(self.params, road, self.deflection, user, self.nv)
 
     def __repr__(self) -> str:
         return (f"ForceSet(suspension={list(self.suspension)}, weight={self.weight!r}, "

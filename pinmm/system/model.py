@@ -3,7 +3,9 @@
 Coordinates (MODEL.md): q = [x, y, psi, theta1, theta2] with x, y the vehicle CoM in {S} [m],
 psi its pitch [rad] (CCW about Z), theta1 link 1 from the vehicle x-axis [rad], theta2 link 2
 relative to link 1 [rad]; qd = dq/dt, qdd = d^2q/dt^2. Generalized forces are conjugate to q:
-[N, N, N m, N m, N m].
+[N, N, N m, N m, N m]. With a URDF arm (``arm=``, :class:`pinmm.Arm`) of n = 2 or 3 joints,
+q = [x, y, psi, theta_1 .. theta_n] (3 + n numbers), theta_i the URDF's own joint angles, and
+every "(5,)" below is "(3 + n,)".
 
 Implementation: the URDF's root link (the vehicle) is attached to the world by a composite
 PX-PY-RZ joint, so Pinocchio's q and v are exactly the minimal q and qd (no cos/sin storage, no
@@ -21,10 +23,11 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from .._checks import as_vector, vectors5
-from ..errors import InputError
+from .._checks import as_vector, vectors
+from ..errors import InputError, NotSupportedError
 from ..params import Params
 from ..road import HarmonicRoad
+from .arm import Arm, mount_arm, read_chain
 from .build import build_model
 from .forces import DEFLECTIONS, ForceSet
 
@@ -32,9 +35,16 @@ __all__ = ["MobileManipulator", "COORDINATES", "FRAME_POINTS"]
 
 #: Names of the generalized coordinates, in order.
 COORDINATES = ("x", "y", "psi", "theta1", "theta2")
-#: Names of the points returned by :meth:`MobileManipulator.frame_positions`.
+#: Names of the points returned by :meth:`MobileManipulator.frame_positions` (the paper's
+#: arm; a URDF arm's are in ``MobileManipulator.frame_points``).
 FRAME_POINTS = ("com", "rear_axle", "front_axle", "joint1", "link1_com", "joint2",
                 "link2_com", "end_effector")
+
+
+def _arm_frame_points(n: int) -> tuple:
+    """The points of :meth:`MobileManipulator.frame_positions` for a URDF arm of n joints."""
+    joints = sum(((f"joint{i}", f"link{i}_com") for i in range(1, n + 1)), ())
+    return ("com", "rear_axle", "front_axle", "arm_base", *joints, "end_effector")
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -69,10 +79,23 @@ class MobileManipulator:
         joints: the URDF's names of joint 1 (theta1) and joint 2 (theta2), for a user's URDF
             whose names differ; end_effector: its end-effector link; axles: its (rear, front)
             axle links (see :func:`pinmm.system.build.build_model`).
+        arm: a real arm (:class:`pinmm.Arm`, from its URDF) instead of the paper's: it is
+            mounted at the arm base (c, e) of {B} (:func:`pinmm.system.arm.mount_arm`) and
+            the fields l1, l2, m1, m2 of ``params`` are ignored (the vehicle, road and task
+            fields are used); ``urdf``, ``joints``, ``end_effector`` and ``axles`` must then be
+            left at their defaults.
 
     Attributes:
-        model, data: the Pinocchio model and its data (5 DoF, gravity -g Y).
+        model, data: the Pinocchio model and its data (3 + n DoF: 5 for the paper's arm,
+            gravity -g Y).
         params: the :class:`Params`.
+        arm: the :class:`pinmm.Arm`, or None for the paper's arm.
+        coordinates: the names of q, ("x", "y", "psi", "theta1", .., "theta<n>").
+        nv: the number of coordinates, 3 + n.
+        chain: the arm's :class:`pinmm.system.arm.PlanarChain` read from the model (link
+            vectors, axis signs, tool angle offset; for the paper's arm r_1 = (l1, 0),
+            r_2 = (l2, 0)).
+        frame_points: the names of :meth:`frame_positions`' points.
         road: the road profile.
         deflection: the spring deflection option.
         forces: the :class:`pinmm.system.forces.ForceSet` (suspension, weight compensation,
@@ -90,7 +113,8 @@ class MobileManipulator:
 
     def __init__(self, params: Params | None = None, urdf=None, deflection: str = "small_angle",
                  road=None, forces=None, *, joints=("theta1", "theta2"),
-                 end_effector: str = "end_effector", axles=("rear_axle", "front_axle")):
+                 end_effector: str = "end_effector", axles=("rear_axle", "front_axle"),
+                 arm: Arm | None = None):
         if params is None:
             params = Params()
         if not isinstance(params, Params):
@@ -99,11 +123,18 @@ class MobileManipulator:
             raise InputError(f"deflection must be one of {DEFLECTIONS}, got {deflection!r}")
         self.params = params
         self.deflection = deflection
-        built = build_model(params, urdf, joints=joints, end_effector=end_effector, axles=axles)
+        if arm is None:
+            built = build_model(params, urdf, joints=joints, end_effector=end_effector,
+                                axles=axles)
+        else:
+            _check_arm_arguments(arm, urdf, joints, end_effector, axles)
+            built = mount_arm(params, arm)
+        self.arm = arm
         self._urdf_args = (urdf, joints, end_effector, axles)
         #: The URDF's names of the parts pinmm needs ("vehicle", "joint1", "joint2", "link1",
         #: "link2", "end_effector", "rear_axle", "front_axle").
         self.urdf_names = dict(built.names)
+        n = built.model.nv - 3
         self.urdf_text, self.urdf_source = built.text, built.source
         self.model = built.model
         self.data = self.model.createData()
@@ -111,15 +142,28 @@ class MobileManipulator:
         self._model0 = self.model.copy()
         self._model0.gravity = pin.Motion.Zero()
         self._data0 = self._model0.createData()
+        self.nv = self.model.nv
+        self.coordinates = COORDINATES if arm is None else \
+            ("x", "y", "psi", *(f"theta{i}" for i in range(1, n + 1)))
+        self.frame_points = FRAME_POINTS if arm is None else _arm_frame_points(n)
         self.forces = ForceSet(params, road if road is not None
-                               else HarmonicRoad(params.U0, params.wavelength), deflection, forces)
+                               else HarmonicRoad(params.U0, params.wavelength), deflection, forces,
+                               self.nv)
         self._fid = dict(built.frame_ids)
-        self._jid = {"root": built.joint_ids["root"], "theta1": built.joint_ids["joint1"],
-                     "theta2": built.joint_ids["joint2"]}
+        self._jid = {"root": built.joint_ids["root"],
+                     **{f"theta{i}": built.joint_ids[f"joint{i}"] for i in range(1, n + 1)}}
+        self._arm_joints = [self._jid[f"theta{i}"] for i in range(1, n + 1)]
+        self.chain = read_chain(self.model, self._arm_joints, self._fid["end_effector"],
+                                origin=(params.c, params.e, 0.0), source=built.source)
+        # the links' CoM in their joint frames: the paper's point masses at l/2 (exactly), or
+        # the CoM of each body of a URDF arm (its links fixed to it and the locked ones)
+        self._coms = ([np.array([params.l1 / 2, 0, 0]), np.array([params.l2 / 2, 0, 0])]
+                      if arm is None else
+                      [self.model.inertias[j].lever.copy() for j in self._arm_joints])
         self._fext = pin.StdVec_Force()
         for _ in range(self.model.njoints):
             self._fext.append(pin.Force.Zero())
-        self._zero5 = np.zeros(5)
+        self._zero5 = np.zeros(self.nv)
         self._weight = self.forces.weight.weight
 
     @property
@@ -127,26 +171,41 @@ class MobileManipulator:
         """The road profile under the wheels (``height(X)`` [m], ``slope(X)`` [m/m])."""
         return self.forces.road
 
+    @property
+    def total_mass(self) -> float:
+        """The mass of the whole system [kg]: m_B + m1 + m2, or m_B + the URDF arm's mass."""
+        return self.params.total_mass if self.arm is None else self.params.m_B + self.arm.mass
+
     def frame_id(self, name: str) -> int:
         """Pinocchio frame id of ``name``: "vehicle", "rear_axle", "front_axle", "link1",
-        "link2" or "end_effector" (pinmm's names for the parts, whatever the URDF calls
-        them)."""
+        "link2" (.. "link<n>" for a URDF arm) or "end_effector" (pinmm's names for the parts,
+        whatever the URDF calls them)."""
         return self._fid[name]
 
     def joint_id(self, name: str) -> int:
-        """Pinocchio joint id of ``name``: "root", "theta1" or "theta2"."""
+        """Pinocchio joint id of ``name``: "root", "theta1" or "theta2" (.. "theta<n>")."""
         return self._jid[name]
 
     def with_road(self, road) -> "MobileManipulator":
-        """The same system (URDF, deflection, the user's forces) on another road."""
+        """The same system (URDF or arm, deflection, the user's forces) on another road."""
         urdf, joints, end_effector, axles = self._urdf_args
         return MobileManipulator(self.params, urdf, self.deflection, road, list(self.forces.user),
-                                 joints=joints, end_effector=end_effector, axles=axles)
+                                 joints=joints, end_effector=end_effector, axles=axles,
+                                 arm=self.arm)
+
+    def require_paper_arm(self, what: str) -> None:
+        """Raise :class:`pinmm.errors.NotSupportedError` naming ``what`` (e.g. "simulate")
+        when this system carries a URDF arm, which ``what`` does not support yet (issue 19)."""
+        if self.arm is not None:
+            raise NotSupportedError(
+                f"{what} does not support a URDF arm yet ({self.arm!r}): the model-level "
+                "methods of MobileManipulator do (mass_matrix, bias_forces, inverse_dynamics, "
+                "forward_dynamics, end_effector, tool_angle, ...); the simulations follow in "
+                "issue 19")
 
     # ------------------------------------------------------------------ helpers
-    @staticmethod
-    def _q(q, name: str = "q") -> np.ndarray:
-        return as_vector(q, name, 5)
+    def _q(self, q, name: str = "q") -> np.ndarray:
+        return as_vector(q, name, self.nv)
 
     def _fext_root(self, psi: float, F1: float, F2: float, lift: float) -> pin.Force:
         """Root-local spatial force of: the world-vertical forces F1 at the rear axle, F2 at
@@ -173,7 +232,10 @@ class MobileManipulator:
     def frame_positions(self, q) -> dict[str, np.ndarray]:
         """Named points in {S} [m], each an array (X, Y): ``com`` (vehicle CoM), ``rear_axle``,
         ``front_axle``, ``joint1`` (origin of {0}), ``link1_com``, ``joint2``, ``link2_com``,
-        ``end_effector``.
+        ``end_effector`` (:data:`FRAME_POINTS`). For a URDF arm (:attr:`frame_points`):
+        ``arm_base`` (the mount (c, e) of {B}), then ``joint<i>`` (the origin of active joint
+        i) and ``link<i>_com`` (the CoM of the body it moves, with the links fixed or locked
+        to it) for i = 1 .. n, and ``end_effector``.
 
         q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
         """
@@ -185,14 +247,30 @@ class MobileManipulator:
             "com": d.oMf[f["vehicle"]].translation[:2].copy(),
             "rear_axle": d.oMf[f["rear_axle"]].translation[:2].copy(),
             "front_axle": d.oMf[f["front_axle"]].translation[:2].copy(),
-            "joint1": d.oMi[self._jid["theta1"]].translation[:2].copy(),
-            "joint2": d.oMi[self._jid["theta2"]].translation[:2].copy(),
             "end_effector": d.oMf[f["end_effector"]].translation[:2].copy(),
         }
-        p = self.params
-        out["link1_com"] = d.oMi[self._jid["theta1"]].act(np.array([p.l1 / 2, 0, 0]))[:2]
-        out["link2_com"] = d.oMi[self._jid["theta2"]].act(np.array([p.l2 / 2, 0, 0]))[:2]
-        return {k: out[k] for k in FRAME_POINTS}
+        for i, (j, com) in enumerate(zip(self._arm_joints, self._coms), start=1):
+            out[f"joint{i}"] = d.oMi[j].translation[:2].copy()
+            out[f"link{i}_com"] = d.oMi[j].act(com)[:2]
+        if self.arm is not None:
+            p = self.params
+            out["arm_base"] = d.oMi[self._jid["root"]].act(np.array([p.c, p.e, 0.0]))[:2]
+        return {k: out[k] for k in self.frame_points}
+
+    def tool_angle(self, q) -> float:
+        """phi [rad] in (-pi, pi]: the angle in the X-Y plane of {S} of the end-effector
+        frame's x-axis (MODEL.md; for the paper's arm psi + theta1 + theta2, wrapped).
+
+        q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
+
+        Raises:
+            ModelError: the end-effector frame's x-axis is along Z (no angle in the plane).
+        """
+        q = self._q(q)
+        self.chain.require_tool_angle()
+        pin.forwardKinematics(self.model, self.data, q)
+        R = pin.updateFramePlacement(self.model, self.data, self._fid["end_effector"]).rotation
+        return math.atan2(R[1, 0], R[0, 0])
 
     def homogeneous_transforms(self, q) -> dict[str, np.ndarray]:
         """The paper's 4x4 homogeneous transforms, from Pinocchio's placements.
@@ -201,22 +279,26 @@ class MobileManipulator:
         ``"S_B"`` (Eq. 4, vehicle in world), ``"B_0"`` (Eq. 3, arm base in vehicle),
         ``"0_1"`` (Eq. 2), ``"1_2"`` (Eq. 1), ``"2_3"`` (end effector in link 2, translation
         l2), and ``"S_3"`` (their product, Eq. 19: the end effector in {S}). Lengths in [m].
+        For a URDF arm of n joints: ``"B_0"`` is the mount ((c, e) rotated by mount_rpy),
+        ``"0_1"`` joint 1 in it, ``"<i-1>_<i>"`` joint i in joint i - 1, ``"<n>_<n+1>"`` the
+        end effector in joint n, and ``"S_<n+1>"`` the end effector in {S}.
 
         q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
         """
         q = self._q(q)
         pin.forwardKinematics(self.model, self.data, q)
         pin.updateFramePlacements(self.model, self.data)
-        d, j = self.data, self._jid
-        B_0 = self.model.jointPlacements[j["theta1"]]
-        T = {
-            "S_B": d.oMi[j["root"]].homogeneous,
-            "B_0": B_0.homogeneous,
-            "0_1": (B_0.inverse() * d.liMi[j["theta1"]]).homogeneous,
-            "1_2": d.liMi[j["theta2"]].homogeneous,
-            "2_3": (d.oMi[j["theta2"]].inverse() * d.oMf[self._fid["end_effector"]]).homogeneous,
-            "S_3": d.oMf[self._fid["end_effector"]].homogeneous,
-        }
+        d, j, js = self.data, self._jid, self._arm_joints
+        n = len(js)
+        B_0 = (self.model.jointPlacements[js[0]] if self.arm is None else
+               pin.SE3(self.arm.mount_rotation, np.array([self.params.c, self.params.e, 0.0])))
+        ee = d.oMf[self._fid["end_effector"]]
+        T = {"S_B": d.oMi[j["root"]].homogeneous, "B_0": B_0.homogeneous,
+             "0_1": (B_0.inverse() * d.liMi[js[0]]).homogeneous}
+        for i in range(2, n + 1):
+            T[f"{i - 1}_{i}"] = d.liMi[js[i - 1]].homogeneous
+        T[f"{n}_{n + 1}"] = (d.oMi[js[-1]].inverse() * ee).homogeneous
+        T[f"S_{n + 1}"] = ee.homogeneous
         return {k: np.array(v) for k, v in T.items()}
 
     def end_effector_jacobian(self, q) -> np.ndarray:
@@ -279,7 +361,7 @@ class MobileManipulator:
     def bias_forces(self, q, qd) -> np.ndarray:
         """h(q, qd) = C(q, qd) qd + g(q) (5,) [N, N, N m, N m, N m]: Coriolis, centrifugal and the
         links' gravity; the vehicle's weight m_B g is excluded (MODEL.md)."""
-        q, qd, _ = vectors5(q, qd, self._zero5, ("q", "qd", "qdd"))
+        q, qd, _ = vectors(q, qd, self._zero5, ("q", "qd", "qdd"), self.nv)
         h = pin.rnea(self.model, self.data, q, qd, self._zero5)
         h[1] -= self._weight
         return h
@@ -287,7 +369,7 @@ class MobileManipulator:
     def inverse_dynamics(self, q, qd, qdd) -> np.ndarray:
         """Generalized forces M(q) qdd + h(q, qd) (5,) [N, N, N m, N m, N m] (Pinocchio RNEA),
         without the suspension and traction; entries 3, 4 are the joint torques tau1, tau2."""
-        q, qd, qdd = vectors5(q, qd, qdd, ("q", "qd", "qdd"))
+        q, qd, qdd = vectors(q, qd, qdd, ("q", "qd", "qdd"), self.nv)
         tau = pin.rnea(self.model, self.data, q, qd, qdd)  # a fresh array
         tau[1] -= self._weight
         if not _finite_sum(tau):
@@ -298,7 +380,7 @@ class MobileManipulator:
         """qdd (5,) with M(q) qdd + h(q, qd) = tau (Pinocchio ABA); ``tau`` are generalized forces
         [N, N, N m, N m, N m] (add :meth:`external_generalized_forces` to include the force
         elements: the suspension and the user's)."""
-        q, qd, tau = vectors5(q, qd, tau, ("q", "qd", "tau"))
+        q, qd, tau = vectors(q, qd, tau, ("q", "qd", "tau"), self.nv)
         tau = tau.copy()
         tau[1] += self._weight
         qdd = pin.aba(self.model, self.data, q, qd, tau)  # a fresh array
@@ -358,26 +440,36 @@ class MobileManipulator:
     def interaction_wrench(self, q, qd, qdd) -> np.ndarray:
         """(fx [N], fy [N], tau1 [N m]): the force and torque the vehicle exerts on link 1 at the
         arm base {0}, expressed in {0} (the paper's Eqs. 8-12), from Pinocchio's RNEA joint
-        forces; the vehicle feels the opposite.
+        forces; the vehicle feels the opposite. For a URDF arm: the force (fx, fy) that the
+        vehicle (with the arm's links fixed to it) exerts through joint 1 on the rest of the
+        arm, in {B}'s axes, and the moment about +Z of {B} at joint 1's origin (s_1 tau_1,
+        with s_1 the sign of joint 1's axis in :attr:`chain`).
 
         q, qd, qdd: the configuration (5,) [m, m, rad, rad, rad], its rates [m/s, rad/s] and
         accelerations [m/s^2, rad/s^2].
         """
         q, qd, qdd = self._q(q), self._q(qd, "qd"), self._q(qdd, "qdd")
         pin.rnea(self.model, self.data, q, qd, qdd)
-        f = self.data.f[self._jid["theta1"]]  # in joint-1 frame, rotated theta1 from {0}
-        c, s = math.cos(q[3]), math.sin(q[3])
-        fl = f.linear
-        return np.array([c * fl[0] - s * fl[1], s * fl[0] + c * fl[1], f.angular[2]])
+        f = self.data.f[self._jid["theta1"]]  # in the joint-1 frame
+        if self.arm is None:  # the joint-1 frame is {0} rotated by theta1
+            c, s = math.cos(q[3]), math.sin(q[3])
+            fl = f.linear
+            return np.array([c * fl[0] - s * fl[1], s * fl[0] + c * fl[1], f.angular[2]])
+        R = self.data.liMi[self._jid["theta1"]].rotation  # joint-1 frame in {B}
+        return np.array([*(R @ f.linear)[:2], (R @ f.angular)[2]])
 
     def actuation(self, q, qd, qdd) -> np.ndarray:
         """(tau1 [N m], tau2 [N m], f [N]): actuator torques and rear-axle traction that realise
         the motion (q, qd, qdd) in the generalized-force balance
         M qdd + h = Q_suspension + f [1, 0, b sin psi, 0, 0] + [0, 0, 0, tau1, tau2]
-        (rows x, theta1, theta2; f keeps xdd as given, normally 0). The y, psi rows are the
-        vehicle's equations of motion; :meth:`vehicle_residual` returns them."""
+        (rows x, theta1, theta2; f keeps xdd as given, normally 0); (tau_1 .. tau_n, f) for a
+        URDF arm of n joints. The y, psi rows are the vehicle's equations of motion;
+        :meth:`vehicle_residual` returns them.
+
+        q, qd, qdd: the configuration (5,) [m, m, rad, rad, rad], its rates [m/s, rad/s] and
+        accelerations [m/s^2, rad/s^2]."""
         tau = self.inverse_dynamics(q, qd, qdd)
-        return np.array([tau[3], tau[4], tau[0]])
+        return np.array([*tau[3:], tau[0]])
 
     def vehicle_residual(self, q, qd, qdd) -> np.ndarray:
         """Residual (2,) [N, N m] of the y and psi equations of motion for the motion
@@ -427,5 +519,20 @@ class MobileManipulator:
 
     # ------------------------------------------------------------------ summary
     def __repr__(self) -> str:
-        return (f"MobileManipulator(nq={self.model.nq}, mass={self.params.total_mass} kg, "
-                f"deflection={self.deflection!r}, road={self.road!r})")
+        arm = "" if self.arm is None else f", arm={self.arm!r}"
+        return (f"MobileManipulator(nq={self.model.nq}, mass={self.total_mass} kg, "
+                f"deflection={self.deflection!r}, road={self.road!r}{arm})")
+
+
+def _check_arm_arguments(arm, urdf, joints, end_effector, axles) -> None:
+    """With ``arm=``, the arguments that describe the paper's arm's URDF must stay unset."""
+    if not isinstance(arm, Arm):
+        raise InputError(f"arm must be a pinmm.Arm (pinmm.Arm.from_urdf(...)), got {arm!r}")
+    given = [name for name, value, default in (
+        ("urdf", urdf, None), ("joints", joints, ("theta1", "theta2")),
+        ("end_effector", end_effector, "end_effector"),
+        ("axles", axles, ("rear_axle", "front_axle"))) if value != default]
+    if given:
+        raise InputError(f"arm= builds the vehicle from params and mounts the arm: {given} "
+                         "describe a whole-robot URDF and cannot be combined with it (the "
+                         "arm's joints and end effector are arguments of Arm.from_urdf)")
