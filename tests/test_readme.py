@@ -3,6 +3,9 @@
 import re
 from pathlib import Path
 
+import numpy as np
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -30,6 +33,26 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert [round(f, 3) for f in ns["pinmm"].modes().natural_frequencies] == [1.592, 2.466]
     assert [round(f, 3) for f in ns["pinmm"].modes(ns["pinmm"].example_task(1))
             .natural_frequencies] == [1.44, 2.301]
+
+
+@pytest.mark.slow
+def test_readme_real_arm_example_runs():
+    """The second Python block: a UR5 from example-robot-data (the robots extra)."""
+    from importlib import metadata
+    try:
+        metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed (pip install 'pinmm[robots]')")
+    code = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)[1]
+    ns: dict = {}
+    exec(compile(code, "README.md (real arm)", "exec"), ns)
+    ur5, mm, q, tau = ns["ur5"], ns["mm"], ns["q"], ns["tau"]
+    # what the comments say is true
+    assert ur5.effort_limits == (150.0, 150.0, 28.0) and round(ur5.mass, 2) == 20.99
+    assert np.allclose(mm.end_effector(q), (0.6, 0.75), rtol=0, atol=1e-12)
+    assert abs(mm.tool_angle(q)) < 1e-12 and round(float(tau[0]), 1) == -46.1
+    with pytest.raises(ns["pinmm"].NotSupportedError, match="issue 19"):
+        ns["pinmm"].simulate(ns["pinmm"].example_task(1), params=mm.params, model=mm)
 
 
 def test_readme_says_the_viewer_serves_until_ctrl_c_and_the_cli_help_agrees(capsys):
