@@ -2,7 +2,9 @@
 
 Built on Pinocchio. Frames and coordinates follow MODEL.md: q = [x, y, psi, theta1, theta2]
 with x, y the vehicle CoM in the world frame {S} (X forward, Y up) [m], psi the pitch [rad],
-theta1 link 1 from the vehicle x-axis and theta2 link 2 relative to link 1 [rad].
+theta1 link 1 from the vehicle x-axis and theta2 link 2 relative to link 1 [rad]. A real arm
+from its URDF (:class:`Arm`, ``MobileManipulator(params, arm=arm)``) has n = 2 or 3 joints and
+q = [x, y, psi, theta_1 .. theta_n].
 
 The top level holds the everyday names (``__all__``); the rest lives in its module:
 :mod:`pinmm.errors` (the exception tree, whose classes are also reachable here),

@@ -460,6 +460,11 @@ def test_active_joints_must_be_revolute(tmp_path, kind, why):
                         locked={"base_yaw": 0.0, "elbow": 0.1, "wrist_roll": 0.0},
                         mount_rpy=(-math.pi / 2, 0.0, 0.0))
     assert arm.joints == ("shoulder", "wrist")
+    if kind == "continuous":  # locked through (cos, sin): the revolute joint locked alike
+        ref = Arm.from_urdf(ARM3R, joints=("shoulder", "wrist"), end_effector="tool",
+                            locked={"base_yaw": 0.0, "elbow": 0.1, "wrist_roll": 0.0},
+                            mount_rpy=(-math.pi / 2, 0.0, 0.0))
+        assert rel(np.array(arm.chain.links), np.array(ref.chain.links)) < 1e-15
 
 
 def test_the_end_effector_frame(tmp_path):
