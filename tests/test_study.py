@@ -28,8 +28,13 @@ OUTPUTS = ["amplitude:y", "rms:psi", "max_abs:tau1", "min:load_margin", "airborn
            "max:ee_error", "mean:y", "max:y", "min:y", "lift_offs"]
 
 
+#: Duration [s] of the small study's runs (short: the table's mechanics do not depend on it;
+#: the window of 1 s still starts after the first half second).
+T_END = 1.5
+
+
 def small_study(**kw):
-    args = dict(grid={"v": [0.2, 0.5], "seed": [0, 3]}, road=ISO8608Road("C"), t_end=3.0,
+    args = dict(grid={"v": [0.2, 0.5], "seed": [0, 3]}, road=ISO8608Road("C"), t_end=T_END,
                 window=1.0, outputs=OUTPUTS)
     args.update(kw)
     return Study(pinmm.example_task(1), **args)
@@ -56,7 +61,7 @@ def test_outputs_equal_the_statistics_of_a_direct_simulation(serial_table):
     """Run 3 is v = 0.5 (v_f too) on the class C road of seed 3: recompute its outputs from
     one simulate call and the window's samples."""
     p = pinmm.Params().replace(v=0.5, v_f=0.5)
-    r = pinmm.simulate(pinmm.example_task(1), p, t_end=3.0, road=ISO8608Road("C", seed=3),
+    r = pinmm.simulate(pinmm.example_task(1), p, t_end=T_END, road=ISO8608Road("C", seed=3),
                        progress=False)
     row = serial_table.loc[3]
     i0 = int(np.searchsorted(r.t, r.t[-1] - 1.0 - 1e-12))
@@ -137,7 +142,7 @@ def test_file_round_trip_and_parquet(tmp_path, serial_table):
     pd.testing.assert_frame_equal(df, serial_table)
     back, spec = read_study(path)
     pd.testing.assert_frame_equal(back, df)
-    assert spec["t_end"] == 3.0 and spec["outputs"] == OUTPUTS
+    assert spec["t_end"] == T_END and spec["outputs"] == OUTPUTS
     if HAVE_PYARROW:
         pd.testing.assert_frame_equal(pd.read_parquet(tmp_path / "study.parquet"), df)
     # a plain pandas.read_csv reads the table; the spec is beside it
@@ -146,7 +151,7 @@ def test_file_round_trip_and_parquet(tmp_path, serial_table):
     assert plain["run"].tolist() == df.index.tolist()
     assert plain["amplitude:y"].tolist() == df["amplitude:y"].tolist()
     meta = json.loads((tmp_path / "study.csv.json").read_text())
-    assert meta["spec"]["t_end"] == 3.0 and meta["hash"] == small_study().spec_hash
+    assert meta["spec"]["t_end"] == T_END and meta["hash"] == small_study().spec_hash
 
 
 @pytest.mark.parametrize("cut", ["mid_line", "line_end"])
