@@ -16,28 +16,21 @@ from .errors import (InputError, MissingDependencyError, ModelError,  # noqa: F4
                      ModelFileNotFoundError, NotSupportedError, OutputError, ParameterError,
                      PinmmError, ReachError,
                      SimulationError, SingularityError, ViewerError)
-from .linear import frequency_response, linearize, modes
-from .params import Params
-from .results import SimulationResult, SweepResult
-from .road import FlatRoad, HarmonicRoad  # noqa: F401
-from .simulate import simulate
-from .studies import Study, amplitude, sweep
-from .system.arm import Arm
-from .system.model import MobileManipulator
-from .system.urdf import generate_urdf, write_urdf  # noqa: F401
-from .tasks import StraightLine, example_task
+from ._lazy import lazy_package
 
 __version__ = "0.2.0"
 
-_LAZY = {"Viewer": "viz", "export_html": "viz"}
-
-
-def __getattr__(name):  # the meshcat viewer is imported on first use (meshcat costs ~0.3 s)
-    if name in _LAZY:
-        import importlib
-        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-    raise AttributeError(f"module 'pinmm' has no attribute {name!r}")
-
+# The everyday names, imported on first use (see pinmm._lazy): ``import pinmm`` alone loads
+# the exception tree only.
+lazy_package(__name__, {
+    "frequency_response": ".linear", "linearize": ".linear", "modes": ".linear",
+    "Params": ".params", "SimulationResult": ".results", "SweepResult": ".results",
+    "FlatRoad": ".road", "HarmonicRoad": ".road", "simulate": ".simulate", "Study": ".studies",
+    "amplitude": ".studies", "sweep": ".studies", "Arm": ".system.arm",
+    "MobileManipulator": ".system.model", "generate_urdf": ".system.urdf",
+    "write_urdf": ".system.urdf", "StraightLine": ".tasks", "example_task": ".tasks",
+    "Viewer": ".viz", "export_html": ".viz",
+})
 
 __all__ = [
     "PinmmError", "Params", "MobileManipulator", "Arm", "StraightLine", "example_task",

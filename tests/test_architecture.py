@@ -4,7 +4,10 @@ closed forms stay an independent check, no module reaches into another's private
 from __future__ import annotations
 
 import ast
+import os
 import re
+import subprocess
+import sys
 from pathlib import Path
 
 import pytest
@@ -14,7 +17,7 @@ PKG = Path(__file__).resolve().parent.parent / "pinmm"
 #: Layer of each top-level module or subpackage (README, "Architecture"); a module may import
 #: only from its own layer or lower ones.
 LAYERS = {
-    "errors": 1, "params": 1, "_checks": 1, "signals": 1, "paths": 1,
+    "errors": 1, "params": 1, "_checks": 1, "_lazy": 1, "signals": 1, "paths": 1,
     "road": 2, "system": 2,
     "tasks": 3, "kinematics": 3,
     "results": 4, "formulations": 4, "control": 4,
@@ -191,3 +194,38 @@ def test_the_surface_check_finds_private_and_deep_imports():
                      "pinmm.system.model:MobileManipulator (not on the public surface)",
                      "pinmm.studies:run_forever (not on the public surface)",
                      "pinmm.integrate.driver:None (not on the public surface)"]
+
+
+def _fresh_python(code: str) -> str:
+    repo = PKG.parent
+    env = dict(os.environ, PYTHONPATH=str(repo) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=120, env=env, cwd=repo, check=False)
+    assert out.returncode == 0, out.stderr
+    return out.stdout.strip()
+
+
+def test_import_pinmm_loads_the_exception_tree_only():
+    """``import pinmm`` and ``import pinmm.viz.guard`` (what meshcat's server subprocess runs)
+    load neither Pinocchio, scipy nor yourdfpy: the public names come on first use."""
+    heavy = "('pinocchio', 'scipy', 'yourdfpy', 'matplotlib', 'pandas', 'numpy')"
+    for module in ("pinmm", "pinmm.viz.guard"):
+        loaded = _fresh_python(f"import sys, {module}; "
+                               f"print([m for m in {heavy} if m in sys.modules])")
+        assert loaded == "[]", (module, loaded)
+
+
+def test_the_public_names_resolve_whatever_is_imported_first():
+    """``pinmm.simulate`` stays the function when the module of the same name is imported
+    first (the import system binds a submodule on its package), and every name of __all__
+    and every subpackage resolves."""
+    out = _fresh_python(
+        "from pinmm.simulate import run_forward\n"
+        "import pinmm, pinmm.simulate as s, types\n"
+        "assert callable(pinmm.simulate) and not isinstance(pinmm.simulate, types.ModuleType)\n"
+        "assert pinmm.simulate is s and pinmm.simulate.__module__ == 'pinmm.simulate'\n"
+        "assert all(getattr(pinmm, n) is not None for n in pinmm.__all__)\n"
+        "assert isinstance(pinmm.road, types.ModuleType) and pinmm.road.ISO8608Road\n"
+        "assert sorted(set(pinmm.__all__) - set(dir(pinmm))) == []\n"
+        "try:\n    pinmm.no_such_name\nexcept AttributeError as e:\n    print(e)\n")
+    assert out == "module 'pinmm' has no attribute 'no_such_name'"

@@ -39,13 +39,18 @@ Example (not run as a doctest)::
 
 from __future__ import annotations
 
+from .._lazy import lazy_package
 from ..errors import ViewerError
-from .export import export_html, scene_html
-from .guard import HostGuard, refusal
-from .scene import ROBOT_NODE, ROOT_NODE
-from .server import Viewer
-from .shapes import dashed_ribbon, ground_fill, polyline_ribbon, spring_polyline
-from .track import COLORS, GROUND_OFFSET, WHEEL_AXLES, Z_SPRING, SceneTrack, Visual
+
+# imported on first use (pinmm._lazy): the meshcat server subprocess imports pinmm.viz.guard
+# only
+lazy_package(__name__, {
+    "export_html": ".export", "scene_html": ".export", "HostGuard": ".guard",
+    "refusal": ".guard", "ROBOT_NODE": ".scene", "ROOT_NODE": ".scene", "Viewer": ".server",
+    "dashed_ribbon": ".shapes", "ground_fill": ".shapes", "polyline_ribbon": ".shapes",
+    "spring_polyline": ".shapes", "COLORS": ".track", "GROUND_OFFSET": ".track",
+    "WHEEL_AXLES": ".track", "Z_SPRING": ".track", "SceneTrack": ".track", "Visual": ".track",
+})
 
 __all__ = [
     "Viewer", "export_html", "scene_html", "ViewerError",
