@@ -27,14 +27,14 @@ from pathlib import Path
 
 import numpy as np
 
-from ._checks import output_path
-from .control import controller_from_dict
-from .errors import InputError, ParameterError
-from .params import Params
-from .road import road_from_dict
-from .signals import CSV_SIGNALS, SIGNALS, SWEEP_SIGNALS, TEXT_QUANTITIES, quantity, signal
-from .system.forces import force_from_dict
-from .tasks import StraightLine
+from .._checks import output_path
+from ..control import controller_from_dict
+from ..errors import InputError, ParameterError
+from ..params import Params
+from ..road import road_from_dict
+from ..signals import CSV_SIGNALS, SIGNALS, SWEEP_SIGNALS, TEXT_QUANTITIES, quantity, signal
+from ..system.forces import force_from_dict
+from ..tasks import StraightLine
 
 __all__ = ["ResultIO", "SimulationResult", "SweepResult", "make_axes", "check_outputs",
            "read_csv_columns",
@@ -593,7 +593,7 @@ class SimulationResult(ResultIO):
         (Example 1 by default); interaction, elbow, method: the run's options; road: its road
         object (kept as given).
         """
-        from .tasks import example_task
+        from ..tasks import example_task
         arrays, where = read_csv_columns(path)
         params = params if params is not None else Params()
         task = task if task is not None else example_task(1)
