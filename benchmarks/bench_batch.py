@@ -45,13 +45,20 @@ from pinmm.studies.batch import run_batch
 
 TARGET_SPEEDUP = 10.0
 SIGNALS = ("q", "qd", "qdd", "tau1", "tau2", "traction", "fx", "fy", "suspension_forces",
-           "wheel_loads", "energy", "work", "servo_margin")
+           "wheel_loads", "energy", "work", "servo.margin")
+
+
+def _get(result, name):
+    """The array ``name`` of ``result`` ("record.field": None without the record)."""
+    record, _, field = name.rpartition(".")
+    owner = getattr(result, record) if record else result
+    return None if owner is None else getattr(owner, field)
 
 
 def _agreement(a, b) -> float:
     worst = 0.0
     for name in SIGNALS:
-        x, y = getattr(a, name), getattr(b, name)
+        x, y = _get(a, name), _get(b, name)
         if y is None:
             continue
         rng = np.ptp(y, axis=0)

@@ -49,8 +49,8 @@ def contact_cost(repeats: int) -> dict:
         "best_s": best, "median_s": {k: float(np.median(v)) for k, v in times.items()},
         "ratio_best": best["unilateral"] / best["bilateral"],
         "nfev": {"unilateral": u.nfev, "bilateral": b.nfev},
-        "contact_events": len(u.contact_events),
-        "airborne_fraction_rear": float(u.airborne_time[0] / u.t[-1]),
+        "contact_events": len(u.contact.events),
+        "airborne_fraction_rear": float(u.contact.airborne_time[0] / u.t[-1]),
         "bilateral_min_load_N": float(np.min(b.wheel_loads)),
         "target_ratio": 3.0,
     }

@@ -99,8 +99,8 @@ def run_pinmm(kw, t_end, ctrl, dt, integrator) -> dict:
                 "wall_s": time.perf_counter() - t0}
     return {"status": r.status, "stop_time": float(r.stop_time) if r.stop_time is not None
             else float(r.t[-1]),
-            "events": [(float(t), WHEELS[w], k) for t, w, k in r.contact_events],
-            "airborne_time": [float(v) for v in r.airborne_time],
+            "events": [(float(t), WHEELS[w], k) for t, w, k in r.contact.events],
+            "airborne_time": [float(v) for v in r.contact.airborne_time],
             "wall_s": time.perf_counter() - t0}
 
 

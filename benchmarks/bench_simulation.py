@@ -301,7 +301,7 @@ def main(argv=None) -> dict:
         out["paper"][f"epsilon={eps:g}"] = {"dt": 0.01, "wall_s": wall,
                                             "max_error": max_error(r, ref),
                                             "max_ee_error_m": float(np.max(r.ee_error)),
-                                            "nonconverged_steps": r.extra["nonconverged_steps"]}
+                                            "nonconverged_steps": r.paper.nonconverged_steps}
     best = min(v["wall_s"] for k, v in out["exact"].items() if not k.startswith("default"))
     out["target_example1_s"] = 0.1
     out["example1_best_wall_s"] = best

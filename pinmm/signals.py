@@ -7,7 +7,10 @@ list of names and units.
 
 A signal's ``get(result)`` reads the samples (N,) from any object with the
 :class:`SimulationResult` attributes (``q``, ``qd``, ``tau1``, ...), in SI units; ``display``
-gives the factor and unit used on plots (angles in degrees).
+gives the factor and unit used on plots (angles in degrees). The signals of a result's optional
+parts live in its sub-records (``result.contact``, ``result.controller``, ``result.servo``):
+their ``part`` says where (e.g. ``("contact", "in_contact", 0)`` for ``contact1``), and ``get``
+gives None when the result has no such record.
 
 >>> SIGNALS["psi"].unit, SIGNALS["psi"].display_unit
 ('rad', 'deg')
@@ -50,6 +53,9 @@ class Signal:
             ``display_unit`` (angles in degrees).
         sweep: True if a time-domain sweep can give its steady-state amplitude.
         optional: True if a result may lack it (``get`` returns None then).
+        part: where a signal of a sub-record lives: (record, field, column), e.g.
+            ``("contact", "in_contact", 0)`` for ``result.contact.in_contact[:, 0]`` (column
+            None for a field of shape (N,)); () for the result's own arrays.
     """
 
     name: str
@@ -61,6 +67,7 @@ class Signal:
     display_unit: str = ""
     sweep: bool = False
     optional: bool = False
+    part: tuple = ()
 
     def __post_init__(self) -> None:
         if not self.display_unit:
@@ -103,23 +110,31 @@ class Signal:
         """
         v = self.values(result)
         if v is None:
-            raise InputError(f"this result has no {self.name!r} ({self.description})")
+            raise self.absent()
         return self.display_scale * v
+
+    def absent(self) -> InputError:
+        """The error for a result that lacks this (optional) signal: it names the signal,
+        what it is and, for a signal of a sub-record, the record that is None."""
+        why = f": result.{self.part[0]} is None" if self.part else ""
+        return InputError(f"this result has no {self.name!r} ({self.description}){why}")
 
 
 def _col(attr: str, j: int):
     return lambda r: getattr(r, attr)[:, j]
 
 
-def _opt(attr: str):
-    return lambda r: getattr(r, attr, None)
-
-
-def _opt_col(attr: str, j: int):
+def _in_record(name: str, unit: str, description: str, record: str, attr: str,
+               j: int | None = None, **kw) -> Signal:
+    """The signal ``name`` held by ``result.<record>.<attr>`` (its column j, or the whole
+    (N,) field for j None); None for a result without that record."""
     def get(r):
-        a = getattr(r, attr, None)
-        return None if a is None else np.asarray(a, dtype=float)[:, j]
-    return get
+        rec = getattr(r, record, None)
+        if rec is None:
+            return None
+        a = np.asarray(getattr(rec, attr), dtype=float)
+        return a if j is None else a[:, j]
+    return Signal(name, unit, description, get, optional=True, part=(record, attr, j), **kw)
 
 
 def load_margin(loads) -> np.ndarray:
@@ -190,44 +205,44 @@ def _build() -> dict[str, Signal]:
         Signal("energy", "J", "kinetic + link gravity energy (vehicle weight excluded; its "
                "change equals the work only with interaction)", lambda r: r.energy,
                symbol="energy"),
-        Signal("servo_margin", "-", "det S / det S(0) of the servo-constrained system "
-               "(0 at an impasse; with interaction only)", _opt("servo_margin"),
-               symbol="servo margin", optional=True),
+        _in_record("servo_margin", "-", "det S / det S(0) of the servo-constrained system "
+                   "(0 at an impasse; with interaction only)", "servo", "margin",
+                   symbol="servo margin"),
         Signal("load_margin", "-", "wheel-load margin 2 min(N1, N2) / (N1 + N2): 1 for equal "
                "loads, 0 when a wheel carries nothing", _load_margin, symbol="load margin",
                sweep=True),
         Signal("cop", "m", "centre of pressure from the rear axle along the wheelbase, "
                "a N2 / (N1 + N2) (NaN while both wheels are off the road)", _cop,
                symbol="centre of pressure", optional=True),
-        Signal("Z1", "m", "rear wheel height in {S} (the road height while in contact)",
-               _opt_col("wheel_heights", 0), symbol="rear wheel height Z1", optional=True),
-        Signal("Z2", "m", "front wheel height in {S} (the road height while in contact)",
-               _opt_col("wheel_heights", 1), symbol="front wheel height Z2", optional=True),
-        Signal("contact1", "-", "rear wheel on the road (1) or airborne (0)",
-               _opt_col("in_contact", 0), symbol="rear wheel in contact", optional=True),
-        Signal("contact2", "-", "front wheel on the road (1) or airborne (0)",
-               _opt_col("in_contact", 1), symbol="front wheel in contact", optional=True),
-        Signal("tau1_cmd", "N m", "torque on theta1 commanded by the controller (before the "
-               "limits)", _opt_col("tau_commanded", 0), symbol=r"commanded $\tau_1$",
-               optional=True),
-        Signal("tau2_cmd", "N m", "torque on theta2 commanded by the controller (before the "
-               "limits)", _opt_col("tau_commanded", 1), symbol=r"commanded $\tau_2$",
-               optional=True),
-        Signal("saturated1", "-", "the theta1 torque limit clips (1) or not (0)",
-               _opt_col("saturated", 0), symbol=r"$\tau_1$ saturated", optional=True),
-        Signal("saturated2", "-", "the theta2 torque limit clips (1) or not (0)",
-               _opt_col("saturated", 1), symbol=r"$\tau_2$ saturated", optional=True),
-        Signal("ee_error_along", "m", "end-effector error along the line (direction of travel)",
-               _opt_col("ee_error_line", 0), symbol="error along the line", optional=True),
-        Signal("ee_error_across", "m", "end-effector error across the line (+90 deg from the "
-               "direction of travel)", _opt_col("ee_error_line", 1),
-               symbol="error across the line", optional=True),
-        Signal("theta1_d", "rad", "desired theta1 (inverse kinematics at the measured vehicle "
-               "pose)", _opt_col("theta_d", 0), symbol=r"$\theta_{1,d}$",
-               display_scale=_DEG, display_unit="deg", optional=True),
-        Signal("theta2_d", "rad", "desired theta2 (inverse kinematics at the measured vehicle "
-               "pose)", _opt_col("theta_d", 1), symbol=r"$\theta_{2,d}$",
-               display_scale=_DEG, display_unit="deg", optional=True),
+        _in_record("Z1", "m", "rear wheel height in {S} (the road height while in contact)",
+                   "contact", "wheel_heights", 0, symbol="rear wheel height Z1"),
+        _in_record("Z2", "m", "front wheel height in {S} (the road height while in contact)",
+                   "contact", "wheel_heights", 1, symbol="front wheel height Z2"),
+        _in_record("contact1", "-", "rear wheel on the road (1) or airborne (0)",
+                   "contact", "in_contact", 0, symbol="rear wheel in contact"),
+        _in_record("contact2", "-", "front wheel on the road (1) or airborne (0)",
+                   "contact", "in_contact", 1, symbol="front wheel in contact"),
+        _in_record("tau1_cmd", "N m", "torque on theta1 commanded by the controller (before "
+                   "the limits)", "controller", "tau_commanded", 0,
+                   symbol=r"commanded $\tau_1$"),
+        _in_record("tau2_cmd", "N m", "torque on theta2 commanded by the controller (before "
+                   "the limits)", "controller", "tau_commanded", 1,
+                   symbol=r"commanded $\tau_2$"),
+        _in_record("saturated1", "-", "the theta1 torque limit clips (1) or not (0)",
+                   "controller", "saturated", 0, symbol=r"$\tau_1$ saturated"),
+        _in_record("saturated2", "-", "the theta2 torque limit clips (1) or not (0)",
+                   "controller", "saturated", 1, symbol=r"$\tau_2$ saturated"),
+        _in_record("ee_error_along", "m", "end-effector error along the line (direction of "
+                   "travel)", "controller", "ee_error_line", 0, symbol="error along the line"),
+        _in_record("ee_error_across", "m", "end-effector error across the line (+90 deg from "
+                   "the direction of travel)", "controller", "ee_error_line", 1,
+                   symbol="error across the line"),
+        _in_record("theta1_d", "rad", "desired theta1 (inverse kinematics at the measured "
+                   "vehicle pose)", "controller", "theta_d", 0, symbol=r"$\theta_{1,d}$",
+                   display_scale=_DEG, display_unit="deg"),
+        _in_record("theta2_d", "rad", "desired theta2 (inverse kinematics at the measured "
+                   "vehicle pose)", "controller", "theta_d", 1, symbol=r"$\theta_{2,d}$",
+                   display_scale=_DEG, display_unit="deg"),
     ]
     return {x.name: x for x in s}
 

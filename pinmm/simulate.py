@@ -22,6 +22,7 @@ from .integrate import IMPASSE_TOL, INTEGRATORS, integrate
 from .paper_scheme import run_paper
 from .params import Params
 from .results import SimulationResult
+from .results.records import WHEELS, ContactRecord, ControllerRecord, PaperRecord, ServoRecord
 from .road import check_run
 from .system.contact import check_contact
 from .system.events import Mode
@@ -131,7 +132,10 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
             integrator there (with torque_limits).
 
     Returns:
-        A :class:`SimulationResult`. If the target leaves the workspace, the arm becomes
+        A :class:`SimulationResult`, its optional parts in records (None where a part does
+        not apply): ``contact`` under unilateral contact, ``controller`` under a controller,
+        ``servo`` (the servo margin) under the servo constraint with interaction, ``paper``
+        for the paper's method. If the target leaves the workspace, the arm becomes
         singular, the servo-constrained system reaches an impasse or the integrator fails,
         the run stops cleanly: the result keeps the samples before the stop, none after it,
         and ``status`` / ``message`` say why.
@@ -200,7 +204,7 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
     if controller is not None:
         return _simulate_forward(model, task, controller, params, t_end, dt, interaction, elbow,
                                  torque_limits, rtol, atol, work_atol, integrator, y0,
-                                 locate_switches, contact, progress)
+                                 locate_switches, contact, progress, impasse_tol)
     prob = ServoProblem(model, task, interaction, elbow, contact=contact,
                         impasse_tol=impasse_tol)
     # the initial arm pose must exist
@@ -327,7 +331,7 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
 
 def _simulate_forward(model, task, controller, params, t_end, dt, interaction, elbow,
                       torque_limits, rtol, atol, work_atol, integrator, y0, locate_switches,
-                      contact, progress):
+                      contact, progress, impasse_tol):
     """A run under a controller: :func:`run_forward` (the driver of :mod:`pinmm.integrate`,
     which locates the lift-offs, touchdowns and, if asked, the torque-limit switches)."""
     grid = sampling_grid(t_end, dt)
@@ -350,15 +354,13 @@ def _simulate_forward(model, task, controller, params, t_end, dt, interaction, e
     return SimulationResult(
         **fields, params=params, task=task, method="exact", dt=dt, t_end=t_end,
         status=status, message=message, lift_off=lift, road=model.road,
-        deflection=model.deflection, epsilon=None, work_atol=work_atol, servo_margin=None,
-        impasse_tol=None, forces=tuple(model.forces.user),
-        contact=contact, in_contact=run.in_contact, wheel_heights=run.wheel_heights,
-        contact_events=[(float(te), _WHEEL[w], kind) for te, w, kind in events],
-        airborne_time=_airborne_time(events, end),
-        controller=run.controller,
-        controller_dict=run.controller_dict, torque_limits=run.torque_limits,
-        tau_commanded=run.tau_commanded, saturated=run.saturated,
-        ee_error_line=run.error_line, theta_d=run.theta_d, switches=run.switches)
+        deflection=model.deflection, work_atol=work_atol, impasse_tol=impasse_tol,
+        forces=tuple(model.forces.user),
+        contact=(ContactRecord.from_events(run.in_contact, run.wheel_heights, events, end)
+                 if contact == "unilateral" else None),
+        controller=ControllerRecord(
+            run.controller, run.controller_dict or {}, run.torque_limits, run.tau_commanded,
+            run.saturated, run.theta_d, run.error_line, run.switches))
 
 
 def _lift_off(contact: str, events, t, loads, status: str, message: str):
@@ -375,7 +377,7 @@ def _lift_off(contact: str, events, t, loads, status: str, message: str):
         status = "contact_violated"
         message = (f"{message}; the wheel loads went negative (bilateral contact: the spring "
                    f"pulled the vehicle down), first at t = {lift:.6g} s, down to "
-                   f"{loads[i, w]:.4g} N ({_WHEEL[w]} wheel) at t = {t[i]:.6g} s: with "
+                   f"{loads[i, w]:.4g} N ({WHEELS[w]} wheel) at t = {t[i]:.6g} s: with "
                    "contact = 'unilateral' the wheel would leave the road")
     return lift, status, message
 
@@ -456,7 +458,6 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
     loads = np.column_stack(prob.contact.loads(modes.T, Fs.T)) if N else np.zeros((0, 2))
     end = _run_end(t, stop_time)
     events = [e for e in events if e[0] <= end]
-    airborne_time = _airborne_time(events, end)
     err = np.linalg.norm(ee - des, axis=1)
     if status == "finished" and N:
         if t[-1] < t_end - 1e-9 * max(1.0, t_end):
@@ -471,7 +472,6 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
     if method == "paper" and nonconverged:
         message += (f"; the Section V iteration did not reach epsilon within the iteration "
                     f"cap in {nonconverged} of {N - 1} steps")
-    margin = det / prob.det0 if prob.interaction else None
     return SimulationResult(
         t=t, q=q, qd=qd, qdd=qdd, tau1=tau[:, 0], tau2=tau[:, 1], traction=f,
         fx=wrench[:, 0], fy=wrench[:, 1], suspension_forces=Fs, wheel_loads=loads, ee=ee,
@@ -479,15 +479,12 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
         interaction=prob.interaction, elbow=prob.elbow, method=method, dt=dt, t_end=t_end,
         rtol=rtol, atol=atol, y0=np.asarray(y0, dtype=float), status=status, message=message,
         lift_off=lift, nfev=prob.nfev, wall_time=wall, road=mm.road, deflection=mm.deflection,
-        integrator=integrator, epsilon=epsilon, work_atol=work_atol, servo_margin=margin,
-        stop_time=stop_time, impasse_tol=impasse_tol, nonconverged_steps=nonconverged,
-        forces=tuple(mm.forces.user), contact=prob.contact.model,
-        in_contact=~modes, wheel_heights=heights,
-        contact_events=[(float(te), _WHEEL[w], kind) for te, w, kind in events],
-        airborne_time=airborne_time)
-
-
-_WHEEL = ("rear", "front")
+        integrator=integrator, work_atol=work_atol, stop_time=stop_time,
+        impasse_tol=impasse_tol, forces=tuple(mm.forces.user),
+        contact=(ContactRecord.from_events(~modes, heights, events, end)
+                 if prob.contact.model == "unilateral" else None),
+        servo=ServoRecord(det / prob.det0) if prob.interaction else None,
+        paper=None if epsilon is None else PaperRecord(epsilon, nonconverged))
 
 
 def _run_end(t: np.ndarray, stop_time) -> float:
@@ -495,23 +492,6 @@ def _run_end(t: np.ndarray, stop_time) -> float:
     last sample; the events and the airborne time count up to it."""
     last = float(t[-1]) if t.size else 0.0
     return last if stop_time is None else max(last, float(stop_time))
-
-
-def _airborne_time(events, t_end: float) -> np.ndarray:
-    """Time [s] each wheel spent off the road over [0, t_end] [s], from the located events (a
-    wheel airborne at the start has its lift-off at t = 0)."""
-    total = np.zeros(2)
-    since = [None, None]
-    for te, w, kind in events:
-        if kind == "lift-off":
-            since[w] = te
-        elif since[w] is not None:
-            total[w] += te - since[w]
-            since[w] = None
-    for i in (0, 1):
-        if since[i] is not None:
-            total[i] += max(0.0, t_end - since[i])
-    return total
 
 
 def _det_at(prob: ServoProblem, t: float, s4) -> float:

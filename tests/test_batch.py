@@ -21,9 +21,17 @@ from pinmm.studies._batch_servo import BatchServo, ChainGeometry
 from conftest import random_params
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
-#: The signals compared with the single path (relative to each signal's range).
+#: The signals compared with the single path (relative to each signal's range): the result's
+#: arrays and those of its records ("record.field").
 SIGNALS = ("q", "qd", "qdd", "tau1", "tau2", "traction", "fx", "fy", "suspension_forces",
-           "wheel_loads", "energy", "work", "servo_margin", "wheel_heights", "ee")
+           "wheel_loads", "energy", "work", "servo.margin", "contact.wheel_heights", "ee")
+
+
+def _get(result, name):
+    """The array ``name`` of ``result`` ("record.field": None without the record)."""
+    record, _, field = name.rpartition(".")
+    owner = getattr(result, record) if record else result
+    return None if owner is None else getattr(owner, field)
 
 
 def _agreement(batched, single) -> dict:
@@ -31,7 +39,7 @@ def _agreement(batched, single) -> dict:
     signal counted as 1 in its unit)."""
     out = {}
     for name in SIGNALS:
-        a, b = getattr(batched, name), getattr(single, name)
+        a, b = _get(batched, name), _get(single, name)
         if b is None:
             assert a is None, name
             continue
@@ -227,12 +235,16 @@ def _check_against_single(jobs, bound=1e-6):
         worst = _agreement(res, single)
         assert max(worst.values()) < bound, worst
         np.testing.assert_array_equal(res.t, single.t)
-        np.testing.assert_array_equal(res.in_contact, single.in_contact)
         np.testing.assert_array_equal(res.desired, single.desired)
-        assert res.contact_events == single.contact_events == []
-        np.testing.assert_array_equal(res.airborne_time, single.airborne_time)
+        assert (res.contact is None) == (single.contact is None)
+        if single.contact is not None:  # unilateral: no event, like the single path
+            np.testing.assert_array_equal(res.contact.in_contact, single.contact.in_contact)
+            assert res.contact.events == single.contact.events == ()
+            np.testing.assert_array_equal(res.contact.airborne_time,
+                                          single.contact.airborne_time)
         assert res.lift_off == single.lift_off
-        assert res.contact == single.contact and res.elbow == single.elbow
+        assert res.contact_model == single.contact_model and res.elbow == single.elbow
+        assert (res.servo is None) == (single.servo is None) and res.controller is None
         assert res.interaction == single.interaction and res.task == single.task
     return results
 
@@ -248,8 +260,9 @@ def test_batch_agrees_with_single_path_sample():
     jobs.append(dict(task=ex1, params=Params(v=0.4, v_f=0.4, m2=3.5, l2=0.75, k2=900.0),
                      t_end=3.0, y0=[0.002, -0.01, 0.0, 0.05]))  # another model, y0 != 0
     results = _check_against_single(jobs)
-    assert results[0].servo_margin[0] == pytest.approx(1.0, rel=1e-14)
-    assert results[3].servo_margin is None
+    assert results[0].servo.margin[0] == pytest.approx(1.0, rel=1e-14)
+    assert results[3].servo is None       # without interaction
+    assert results[4].contact is None     # bilateral contact
 
 
 @pytest.mark.slow
@@ -283,15 +296,15 @@ def test_events_and_unsupported_jobs_go_through_simulate():
         single = pinmm.simulate(progress=False, **job)
         assert res.integrator == single.integrator
         assert (res.status, res.message) == (single.status, single.message)
-        assert res.contact_events == single.contact_events
+        assert res.contact == single.contact
         for name in SIGNALS:
-            a, b = getattr(res, name), getattr(single, name)
+            a, b = _get(res, name), _get(single, name)
             if b is None:
                 assert a is None
             else:
                 np.testing.assert_array_equal(a, b, err_msg=name)
         statuses.append(res.status)
-    assert results[0].contact_events  # a located lift-off
+    assert results[0].contact.events  # a located lift-off
     assert statuses[1] == "contact_violated"
     assert statuses[2] == "impasse"
     assert statuses[3] in ("impasse", "left workspace", "arm singular", "singular")

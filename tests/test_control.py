@@ -588,9 +588,11 @@ def test_simulate_with_a_controller_is_the_forward_run():
     for name in ("q", "qd", "ee_error", "work", "traction"):
         np.testing.assert_array_equal(getattr(r, name), getattr(run, name))
     np.testing.assert_array_equal(r.tau1, run.tau[:, 0])
-    np.testing.assert_array_equal(r.saturated, run.saturated)
-    assert r.controller == c.describe() and r.torque_limits == (12.0, 9.0)
-    assert r.servo_margin is None and r.contact == "unilateral" and not r.contact_events
+    np.testing.assert_array_equal(r.controller.saturated, run.saturated)
+    assert r.controller.description == c.describe() and r.controller.torque_limits == (12.0, 9.0)
+    assert r.controller.spec == c.to_dict() and r.controller.limited
+    assert r.servo is None and r.paper is None and r.contact_model == "unilateral"
+    assert r.contact.events == ()
     assert set(r.tracking_error()) == {"window", "rms", "max", "rms_along", "rms_across"}
     np.testing.assert_array_equal(r.signal("ee_error_across"), run.error_line[:, 1])
 
@@ -608,10 +610,12 @@ def test_controller_results_survive_json(tmp_path):
     r = pinmm.simulate(pinmm.example_task(1), t_end=1.0, torque_limits=(12.0, 9.0),
                        controller=pinmm.control.ComputedTorque(400.0, 40.0, base="kinematic"))
     back = pinmm.SimulationResult.from_json(r.to_json(tmp_path / "r.json"))
-    assert back.controller == r.controller and back.torque_limits == (12.0, 9.0)
-    assert pinmm.control.controller_from_dict(back.controller_dict).describe() == r.controller
+    assert back.controller == r.controller and back.controller.torque_limits == (12.0, 9.0)
+    assert pinmm.control.controller_from_dict(back.controller.spec).describe() == \
+        r.controller.description
     for name in ("tau_commanded", "saturated", "ee_error_line", "theta_d"):
-        np.testing.assert_array_equal(getattr(back, name), getattr(r, name))
+        np.testing.assert_array_equal(getattr(back.controller, name),
+                                      getattr(r.controller, name))
 
 
 def test_simulate_controller_option_errors():

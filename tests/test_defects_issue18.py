@@ -54,8 +54,9 @@ def test_the_docstring_names_the_switch_kinds_the_run_records():
     run = pinmm.simulate(pinmm.example_task(1), t_end=4.0, torque_limits=(6.0, 6.0),
                          controller=PDGravity(500.0, 50.0), locate_switches=True,
                          contact="bilateral", progress=False)
-    kinds = {k for _, _, k in run.switches}
-    assert kinds == {"saturated", "released"} and {j for _, j, _ in run.switches} <= {1, 2}
+    switches = run.controller.switches
+    kinds = {k for _, _, k in switches}
+    assert kinds == {"saturated", "released"} and {j for _, j, _ in switches} <= {1, 2}
     doc = " ".join(SimulationResult.__doc__.split())
     named = re.search(r"``switches`` \[\(t \[s\], joint \(1 or 2\), (.*?)\)\]", doc).group(1)
     assert set(re.findall(r'"(\w+)"', named)) == kinds
@@ -242,12 +243,12 @@ def test_the_assembly_reads_the_state_layout_of_the_formulation():
     entries: the sampled heights are the state's (the road's while in contact)."""
     r = pinmm.simulate(pinmm.example_task(1), pinmm.Params(v=0.5, v_f=0.5, U0=0.12),
                        t_end=0.1, progress=False)
-    air = ~r.in_contact[:, 0]
+    air = ~r.contact.in_contact[:, 0]
     assert air.any() and (~air).any()
     road = pinmm.HarmonicRoad(0.12, 0.3)
     U = road.height(r.q[:, 0] - P.b)
-    np.testing.assert_array_equal(r.wheel_heights[~air, 0], U[~air])
-    assert np.all(r.wheel_heights[air, 0] >= U[air])  # above the road while airborne
+    np.testing.assert_array_equal(r.contact.wheel_heights[~air, 0], U[~air])
+    assert np.all(r.contact.wheel_heights[air, 0] >= U[air])  # above the road while airborne
 
 
 def test_one_default_contact_model():
@@ -258,8 +259,8 @@ def test_one_default_contact_model():
     from pinmm.studies.batch import run_batch  # noqa: F401 (its jobs default to unilateral)
     for f in (ServoProblem.__init__, ForwardProblem.__init__, start_run, run_forward):
         assert inspect.signature(f).parameters["contact"].default == "unilateral", f
-    assert pinmm.simulate(pinmm.example_task(1), t_end=0.1, progress=False).contact == \
-        "unilateral"
+    assert pinmm.simulate(pinmm.example_task(1), t_end=0.1,
+                          progress=False).contact_model == "unilateral"
 
 
 class _Count:

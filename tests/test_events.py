@@ -100,7 +100,8 @@ def test_chattering_switches_stop_the_run_with_a_message():
 
 def _events(**kw):
     r = pinmm.simulate(pinmm.example_task(1), progress=False, **kw)
-    return r, np.array([e[0] for e in r.contact_events]), [e[1:] for e in r.contact_events]
+    events = () if r.contact is None else r.contact.events  # bilateral: no contact record
+    return r, np.array([e[0] for e in events]), [e[1:] for e in events]
 
 
 def _agree(runs):
@@ -110,7 +111,10 @@ def _agree(runs):
         assert r.status == r0.status
         assert k == k0
         assert t.size == 0 or np.max(np.abs(t - t0)) < 1e-6
-        np.testing.assert_allclose(r.airborne_time, r0.airborne_time, atol=1e-6)
+        assert (r.contact is None) == (r0.contact is None)
+        if r.contact is not None:
+            np.testing.assert_allclose(r.contact.airborne_time, r0.contact.airborne_time,
+                                       atol=1e-6)
 
 
 def test_rough_road_events_do_not_depend_on_dt_or_the_integrator():
@@ -125,7 +129,7 @@ def test_rough_road_events_do_not_depend_on_dt_or_the_integrator():
     assert all(a[1] != b[1] for a, b in zip(kinds, kinds[1:]))  # lift-off, touchdown, ...
     # the loads are never negative, airborne exactly 0, and a wheel on the road carries > 0
     assert np.all(r.wheel_loads >= 0.0)
-    assert np.all(r.wheel_loads[~r.in_contact] == 0.0)
+    assert np.all(r.wheel_loads[~r.contact.in_contact] == 0.0)
 
 
 def test_the_same_dt_gives_the_same_events_to_the_last_bit():
@@ -147,7 +151,7 @@ def test_flights_of_a_few_milliseconds_are_all_found():
     flights = lands - lifts
     assert flights.size == 40 and np.all(flights > 0.0)
     assert np.min(flights) < 0.008  # shorter than the integrator's steps (about 9 ms here)
-    assert abs(r.airborne_time[0] - np.sum(flights)) < 1e-12
+    assert abs(r.contact.airborne_time[0] - np.sum(flights)) < 1e-12
 
 
 def test_a_wheel_airborne_at_the_start_is_the_first_event():
@@ -156,7 +160,7 @@ def test_a_wheel_airborne_at_the_start_is_the_first_event():
                               integrator=name)
         assert r.status == "finished"
         assert (t[0], kinds[0]) == (0.0, ("rear", "lift-off")) and r.lift_off == 0.0
-        assert not r.in_contact[0, 0] and r.wheel_loads[0, 0] == 0.0
+        assert not r.contact.in_contact[0, 0] and r.wheel_loads[0, 0] == 0.0
         assert len(kinds) == 5 and sum(k[1] == "lift-off" for k in kinds) == 3
 
 
@@ -170,7 +174,7 @@ def test_events_under_a_controller(contact):
     if contact == "unilateral":
         assert r.status == "finished" and kinds[0] == ("rear", "lift-off") and len(kinds) > 5
     else:
-        assert r.status == "contact_violated" and not kinds
+        assert r.status == "contact_violated" and not kinds and r.contact is None
 
 
 def test_torque_limit_switches_with_lift_offs_at_two_dt_and_two_integrators():
@@ -180,17 +184,18 @@ def test_torque_limit_switches_with_lift_offs_at_two_dt_and_two_integrators():
                            integrator=name, progress=False, torque_limits=(9.0, 8.0),
                            locate_switches=True,
                            controller=pinmm.control.PDGravity(400.0, 40.0))
-        assert r.status == "finished" and r.contact_events and r.switches
+        assert r.status == "finished" and r.contact.events and r.controller.switches
         out.append(r)
     a, b = out
-    assert [s[1:] for s in a.switches] == [s[1:] for s in b.switches]
-    assert max(abs(x[0] - y[0]) for x, y in zip(a.switches, b.switches)) < 1e-6
-    assert [e[1:] for e in a.contact_events] == [e[1:] for e in b.contact_events]
+    assert [s[1:] for s in a.controller.switches] == [s[1:] for s in b.controller.switches]
+    assert max(abs(x[0] - y[0])
+               for x, y in zip(a.controller.switches, b.controller.switches)) < 1e-6
+    assert [e[1:] for e in a.contact.events] == [e[1:] for e in b.contact.events]
     # every flip of the sampled saturation flags lies in a sample interval with a located
     # switch of that joint
     for j in (0, 1):
-        times = [sw[0] for sw in a.switches if sw[1] == j + 1]
-        for i in np.nonzero(np.diff(a.saturated[:, j]))[0]:
+        times = [sw[0] for sw in a.controller.switches if sw[1] == j + 1]
+        for i in np.nonzero(np.diff(a.controller.saturated[:, j]))[0]:
             assert any(a.t[i] <= ts <= a.t[i + 1] for ts in times)
 
 
@@ -200,7 +205,7 @@ def test_the_impasse_at_two_dt_and_two_integrators():
         r = pinmm.simulate(pinmm.example_task(2), t_end=14.0, dt=dt, integrator=name,
                            progress=False)
         assert r.status == "impasse"
-        assert abs(r.servo_margin[-1] - r.impasse_tol) < 0.05 and r.t[-1] <= r.stop_time
+        assert abs(r.servo.margin[-1] - r.impasse_tol) < 0.05 and r.t[-1] <= r.stop_time
         stops.append(r.stop_time)
     assert abs(stops[0] - stops[1]) < 1e-6 and abs(stops[0] - 10.9085) < 1e-4
 
@@ -215,9 +220,9 @@ def test_the_batch_keeps_brief_flights():
     job = dict(task=pinmm.example_task(1), params=p, t_end=6.0, y0=y0)
     single = pinmm.simulate(progress=False, **job)
     res = batch.run_batch([job])[0]
-    lifts = [e for e in single.contact_events if e[2] == "lift-off"]
+    lifts = [e for e in single.contact.events if e[2] == "lift-off"]
     assert len(lifts) == 20  # 6 s / (wavelength 0.3 m / 1 m/s)
-    assert res.contact_events == single.contact_events
+    assert res.contact.events == single.contact.events
 
 
 def test_the_summary_agrees_with_the_event_list(capsys):
@@ -230,9 +235,9 @@ def test_the_summary_agrees_with_the_event_list(capsys):
     out = capsys.readouterr().out
     r = pinmm.simulate(pinmm.example_task(1), pinmm.Params(v=0.5, v_f=0.5, U0=0.12),
                        t_end=1.0, progress=False)
-    assert r.contact_events[0][0] == 0.0 and r.contact_events[0][2] == "lift-off"
+    assert r.contact.events[0][0] == 0.0 and r.contact.events[0][2] == "lift-off"
     assert "a wheel lifts off at t = 0 s" in out
-    assert f"{len(r.contact_events)} contact events" in out
+    assert f"{len(r.contact.events)} contact events" in out
 
 
 @pytest.mark.parametrize("integrator", ["LSODA", "BDF"])
@@ -246,11 +251,11 @@ def test_no_false_touchdown_on_the_rounding_noise_of_a_new_flight(integrator):
                        t_end=1.2, integrator=integrator, progress=False,
                        controller=pinmm.control.PDGravity(400.0, 40.0))
     assert r.status == "finished"
-    assert np.min(r.wheel_loads[r.in_contact]) > 0.0
+    assert np.min(r.wheel_loads[r.contact.in_contact]) > 0.0
     road = pinmm.HarmonicRoad(0.09, 0.3)
     X = r.q[:, 0][:, None] + np.array([-P_B, 1.0 - P_B])
-    gaps = r.wheel_heights - road.height(X.ravel()).reshape(X.shape)
-    assert np.min(gaps[~r.in_contact]) >= -1e-9
-    front = [e[0] for e in r.contact_events if e[1] == "front"]
+    gaps = r.contact.wheel_heights - road.height(X.ravel()).reshape(X.shape)
+    assert np.min(gaps[~r.contact.in_contact]) >= -1e-9
+    front = [e[0] for e in r.contact.events if e[1] == "front"]
     i = int(np.argmin(np.abs(np.array(front) - 0.995)))
     assert front[i:i + 2] == pytest.approx([0.9951895735, 1.0777683230], abs=1e-6)

@@ -38,8 +38,8 @@ def test_example2_stops_at_the_impasse(ex2):
     assert 10.8 < r.stop_time < 11.0          # well before the arm's full stretch at 11.03 s
     assert r.t[-1] < r.stop_time              # no sample after the stop
     assert r.t[-1] > r.stop_time - r.dt       # every grid sample before it kept
-    assert np.all(r.servo_margin > IMPASSE_TOL) and r.servo_margin[0] == 1.0
-    assert np.all(np.diff(r.servo_margin[-50:]) < 0)   # falling towards the impasse
+    assert np.all(r.servo.margin > IMPASSE_TOL) and r.servo.margin[0] == 1.0
+    assert np.all(np.diff(r.servo.margin[-50:]) < 0)   # falling towards the impasse
     # the arm is still bent and inside its reach: not the kinematic singularity
     assert r.theta2[-1] > 0.15
     for word in ("impasse at t = 10.9", "fell to 0.01", "theta2 = ", "inside the reach",
@@ -95,7 +95,7 @@ def test_paper_method_stops_at_the_impasse_too(ex2):
     r = pinmm.simulate(pinmm.example_task(2), **EX2, method="paper")
     assert r.status == "impasse" and r.t[-1] < r.stop_time
     assert abs(r.stop_time - ex2.stop_time) < 0.01   # first-order scheme, 0.01 s steps
-    assert r.servo_margin is not None and np.all(r.servo_margin > IMPASSE_TOL)
+    assert r.servo is not None and np.all(r.servo.margin > IMPASSE_TOL)
 
 
 def test_impasse_tol_moves_the_stop(ex2):
@@ -110,12 +110,12 @@ def test_impasse_tol_moves_the_stop(ex2):
 @pytest.mark.parametrize("elbow", [1, -1])
 def test_without_interaction_there_is_no_servo_system(elbow):
     r = pinmm.simulate(pinmm.example_task(2), t_end=14.0, interaction=False, elbow=elbow)
-    assert r.servo_margin is None and r.status == "left workspace" and r.stop_time is None
+    assert r.servo is None and r.status == "left workspace" and r.stop_time is None
 
 
 def test_elbow_down_reaches_the_arm_singularity_without_impasse():
     r = pinmm.simulate(pinmm.example_task(2), t_end=14.0, interaction=True, elbow=-1)
-    assert r.status == "arm singular" and np.min(r.servo_margin) >= 1.0 - 1e-12
+    assert r.status == "arm singular" and np.min(r.servo.margin) >= 1.0 - 1e-12
 
 
 def test_linearize_near_an_impasse_is_a_singularity_error():

@@ -21,10 +21,10 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert ns["s"].status == ["finished"] * 1000
     r2 = ns["r2"]
     assert r2.status == "impasse" and round(r2.stop_time, 4) == 10.9085
-    assert round(float(r2.servo_margin[-1]), 3) == 0.045
-    assert ns["rough"].contact_events and 2.0 < ns["rough"].airborne_time[0] < 2.5
+    assert round(float(r2.servo.margin[-1]), 3) == 0.045
+    assert ns["rough"].contact.events and 2.0 < ns["rough"].contact.airborne_time[0] < 2.5
     assert ns["rr"].rms["y"].shape == (50,) and ns["rr"].lift_off_probability.max() < 1e-3
-    assert 1e-4 < ns["ct"].tracking_error()["rms"] < 1e-2 and ns["ct"].controller
+    assert 1e-4 < ns["ct"].tracking_error()["rms"] < 1e-2 and ns["ct"].controller.limited
     assert len(ns["df"]) == 4 and set(ns["df"]["status"]) == {"finished"}
     assert (tmp_path / "study.csv").stat().st_size > 100
     assert [round(f, 3) for f in ns["pinmm"].modes().natural_frequencies] == [1.592, 2.466]

@@ -74,7 +74,7 @@ def test_short_run_equals_pinmm():
     ref = reference_run({}, 1.0)
     r = pinmm.simulate(pinmm.example_task(1), t_end=1.0, progress=False)
     assert ref["status"] == r.status == "finished"
-    assert ref["events"] == [] and r.contact_events == []
+    assert ref["events"] == [] and r.contact.events == ()
     assert np.array_equal(ref["t"], r.t) or np.allclose(ref["t"], r.t, atol=1e-12)
     for k in ("y", "psi", "theta1", "theta2"):
         assert np.max(np.abs(ref[k] - getattr(r, k))) < 1e-8, k
@@ -86,7 +86,7 @@ def test_example1_both_wheels_down_equals_pinmm():
     ref = reference_run({}, 10.0)
     r = pinmm.simulate(pinmm.example_task(1), progress=False)
     assert ref["status"] == r.status == "finished"
-    assert ref["events"] == [] and r.contact_events == []
+    assert ref["events"] == [] and r.contact.events == ()
     assert np.allclose(ref["airborne_time"], 0.0)
     for k in ("y", "psi", "theta1", "theta2"):
         assert np.max(np.abs(ref[k] - getattr(r, k))) < 1e-8, k
@@ -123,9 +123,9 @@ def test_events_equal_the_independent_reference(name, dt, integrator):
     r = pinmm.simulate(pinmm.example_task(1), pinmm.Params(**kw), t_end=t_end, dt=dt,
                        integrator=integrator, controller=ctrl, progress=False)
     assert ref["status"] == r.status == "finished"
-    assert np.min(r.wheel_loads[r.in_contact]) > 0.0  # the road never pulls
-    theirs = [(t, WHEELS[w], k) for t, w, k in r.contact_events]
+    assert np.min(r.wheel_loads[r.contact.in_contact]) > 0.0  # the road never pulls
+    theirs = [(t, WHEELS[w], k) for t, w, k in r.contact.events]
     assert len(ref["events"]) == len(theirs)
     assert [e[1:] for e in ref["events"]] == [e[1:] for e in theirs]
     assert max(abs(a[0] - b[0]) for a, b in zip(ref["events"], theirs)) < 1e-6
-    np.testing.assert_allclose(ref["airborne_time"], r.airborne_time, atol=1e-6)
+    np.testing.assert_allclose(ref["airborne_time"], r.contact.airborne_time, atol=1e-6)

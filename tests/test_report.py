@@ -964,7 +964,7 @@ def test_end_runs_are_example2_to_its_end_as_simulate_gives_them(repro):
                                                       again.stop_time), k
         np.testing.assert_array_equal(r.t, again.t)
         np.testing.assert_array_equal(r.q, again.q)
-        assert (r.servo_margin is None) == (not inter)
+        assert (r.servo is None) == (not inter)
     # the premise of the section and of its figure: a run stops at an impasse before t_end
     assert any(r.status == "impasse" for r in repro.end_runs.values())
 
@@ -1006,12 +1006,12 @@ def test_end_section_of_the_report_recomputed_from_the_runs(repro):
         assert float(th2) == pytest.approx(theta2.display_scale * r.theta2[-1], rel=1e-3)
         assert f"[{theta2.display_unit}]" in repro.report.read_text().split(
             f"## {report_markdown.END_SECTION}")[1].split("| run |")[1].splitlines()[0]
-        if r.servo_margin is None:
+        if r.servo is None:
             assert smin == "-" and n["min_servo_margin"] is None
         else:
-            assert n["min_servo_margin"] == r.servo_margin.min()
-            assert n["servo_margin_last"] == r.servo_margin[-1]
-            assert float(smin) == pytest.approx(r.servo_margin.min(), rel=1e-3)
+            assert n["min_servo_margin"] == r.servo.margin.min()
+            assert n["servo_margin_last"] == r.servo.margin[-1]
+            assert float(smin) == pytest.approx(r.servo.margin.min(), rel=1e-3)
         # the reason: one sentence of the message, without the stop time it starts with
         assert reason == n["reason"] == report_text.short_reason(r.message)
         assert reason.endswith(".") and not re.search(r"\. [A-Z]", reason)
@@ -1035,7 +1035,7 @@ def test_end_section_remarks_compare_with_the_run_without_interaction(repro):
         assert nums[0] == pytest.approx(t_w, rel=1e-5)
         assert nums[1] == pytest.approx(abs(t_o - t_w), rel=1e-3)
         assert ("before" if t_o > t_w else "after") in line
-        assert ("never falls below its initial value 1" in line) == (r.servo_margin.min() >= 1)
+        assert ("never falls below its initial value 1" in line) == (r.servo.margin.min() >= 1)
 
 
 def test_servo_margin_figure_draws_margins_threshold_and_stops(repro):
@@ -1049,14 +1049,14 @@ def test_servo_margin_figure_draws_margins_threshold_and_stops(repro):
     for label, r in runs.items():
         curve = next(ln for ln in lines if ln.get_label() == f"{label} ({r.status})")
         np.testing.assert_array_equal(curve.get_xdata(), r.t)
-        np.testing.assert_array_equal(curve.get_ydata(), r.servo_margin)
+        np.testing.assert_array_equal(curve.get_ydata(), r.servo.margin)
         mark = next(ln for ln in lines if ln.get_label().startswith(f"{label}: {r.status}"))
         if r.status == "impasse":  # a located stop: where the margin reaches the threshold
             assert mark.get_marker() == "X"
             assert (mark.get_xdata()[0], mark.get_ydata()[0]) == (r.stop_time, r.impasse_tol)
         else:  # any other stop: the last sample
             assert mark.get_marker() == "o"
-            assert (mark.get_xdata()[0], mark.get_ydata()[0]) == (r.t[-1], r.servo_margin[-1])
+            assert (mark.get_xdata()[0], mark.get_ydata()[0]) == (r.t[-1], r.servo.margin[-1])
     threshold = [ln for ln in lines if ln.get_label().startswith("impasse threshold")]
     tols = {r.impasse_tol for r in runs.values()}
     assert sorted(ln.get_ydata()[0] for ln in threshold) == sorted(tols)
@@ -1586,11 +1586,11 @@ def test_control_runs_are_each_example_controller_interaction_and_limits(repro):
         if cr.limited:
             np.testing.assert_allclose(cr.torque_limits, [1.1 * p for p in peaks],
                                        rtol=1e-15)
-            np.testing.assert_allclose(r.torque_limits, cr.torque_limits, rtol=1e-15)
+            np.testing.assert_allclose(r.controller.torque_limits, cr.torque_limits, rtol=1e-15)
             assert np.all(np.abs(r.tau1) <= cr.torque_limits[0] * (1 + 1e-12))
         else:
-            assert cr.torque_limits is None and r.torque_limits is None
-        d = r.controller_dict
+            assert cr.torque_limits is None and not r.controller.limited
+        d = r.controller.spec
         assert d["kind"] == ("pd_gravity" if cr.controller == "pd_gravity"
                              else "computed_torque"), cr.key
         if cr.controller != "pd_gravity":
@@ -1602,7 +1602,7 @@ def test_control_runs_are_each_example_controller_interaction_and_limits(repro):
         again = simulate(example_task(cr.example), t_end=CONTROL_T_END,
                          interaction=cr.interaction,
                          controller=pinmm.control.controller_from_dict(
-                             cr.result.controller_dict),
+                             cr.result.controller.spec),
                          torque_limits=cr.torque_limits, progress=False)
         np.testing.assert_array_equal(cr.result.q, again.q)
         np.testing.assert_array_equal(cr.result.tau1, again.tau1)
@@ -1664,7 +1664,7 @@ def test_limit_sweep_runs_numbers_report_and_figure(repro):
             assert c["tracks_from"] == (min(kept) if kept else None)
     cr = repro.limit_sweep["ex1_with_pd_gravity_limit0.9"]
     again = simulate(example_task(1), t_end=CONTROL_T_END, controller=pinmm.control
-                     .controller_from_dict(cr.result.controller_dict),
+                     .controller_from_dict(cr.result.controller.spec),
                      torque_limits=cr.torque_limits, progress=False)
     np.testing.assert_array_equal(cr.result.q, again.q)
     # the report's table
@@ -1704,7 +1704,7 @@ def test_control_gains_have_the_same_bandwidth_and_the_modes_say_so(repro):
     cc = repro.numbers["controller_comparison"]
     mm = pinmm.MobileManipulator()
     for cr in repro.control.values():
-        d = cr.result.controller_dict
+        d = cr.result.controller.spec
         m_ii = np.diag(mm.mass_matrix(repro.results[f"ex{cr.example}_with"].q[0]))[3:]
         scale = m_ii if cr.controller == "pd_gravity" else np.ones(2)
         np.testing.assert_allclose(d["kp"], w * w * scale, rtol=1e-12)
@@ -1746,7 +1746,7 @@ def test_control_table_recomputed_from_the_runs(repro):
         along = diff @ [math.cos(phi), math.sin(phi)]
         across = diff @ [-math.sin(phi), math.cos(phi)]
         sel = r.t >= r.t[-1] - min(4.0, r.t[-1]) - 1e-12
-        sat = np.zeros((r.t.size, 2), bool) if r.saturated is None else r.saturated
+        sat = r.controller.saturated
         lost = np.flatnonzero(e > 0.01)
         want = {"rms_m": np.sqrt(np.mean(e[sel] ** 2)), "max_m": np.max(e[sel]),
                 "rms_along_m": np.sqrt(np.mean(along[sel] ** 2)),

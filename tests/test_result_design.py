@@ -62,12 +62,17 @@ def test_iso_run_from_json_keeps_its_road_and_force_elements(iso_run, tmp_path):
     np.testing.assert_array_equal(back.road.height(back.x), ISO.height(iso_run.x))
     assert back.forces == (_extra(),) and back.forces[0].road == ISO
     assert back.inputs == iso_run.inputs
+    assert back.contact == iso_run.contact and back.servo == iso_run.servo
     _same_arrays(back, iso_run)
 
 
 def test_controller_run_round_trip_equal_inputs_and_arrays(ctrl_run, tmp_path):
     back = SimulationResult.from_json(ctrl_run.to_json(tmp_path / "c.json"))
     assert back.inputs == ctrl_run.inputs
+    # the optional parts are records, equal after the round trip
+    assert back.controller == ctrl_run.controller and back.contact == ctrl_run.contact
+    assert back.servo is None is ctrl_run.servo and back.paper is None
+    assert back.controller.spec == ComputedTorque(400.0, 40.0, base="kinematic").to_dict()
     assert back.inputs["controller"] == ComputedTorque(400.0, 40.0, base="kinematic")
     assert back.inputs["torque_limits"] == (12.0, 9.0)
     _same_arrays(back, ctrl_run)
@@ -134,7 +139,8 @@ def test_json_round_trip_equal_arrays_and_inputs(results, key, tmp_path):
     back = CLASSES[key].from_json(r.to_json(tmp_path / f"{key}.json"))
     _same_arrays(back, r)
     for attr in ("params", "task", "interaction", "elbow", "road", "forces", "controller",
-                 "controller_dict", "torque_limits", "method", "spectrum", "band"):
+                 "controller_dict", "torque_limits", "method", "spectrum", "band", "contact",
+                 "servo", "paper"):
         if hasattr(r, attr):
             assert getattr(back, attr) == getattr(r, attr), (key, attr)
 

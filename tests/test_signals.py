@@ -33,7 +33,7 @@ def test_getters_read_the_result_arrays(run):
     assert np.array_equal(signal("dtheta2").values(run), run.qd[:, 4])
     assert np.array_equal(signal("N2").values(run), run.wheel_loads[:, 1])
     assert np.array_equal(signal("desired_Y").values(run), run.desired[:, 1])
-    assert np.array_equal(run.signal("servo_margin"), run.servo_margin)
+    assert np.array_equal(run.signal("servo_margin"), run.servo.margin)
     np.testing.assert_allclose(signal("psi").display(run), np.degrees(run.psi), rtol=1e-15)
 
 
@@ -57,6 +57,6 @@ def test_unknown_signal_names_the_valid_ones():
 
 def test_missing_optional_signal_is_an_error_not_nan():
     r = pinmm.simulate(pinmm.example_task(1), t_end=0.2, interaction=False)
-    assert r.servo_margin is None
+    assert r.servo is None
     with pytest.raises(InputError, match="no 'servo_margin'"):
         r.signal("servo_margin")

@@ -143,7 +143,7 @@ def test_paper_method_converges_towards_exact():
     errors = []
     for dt in (0.01, 0.005, 0.0025):
         r = simulate(task, t_end=3.0, dt=dt, method="paper", epsilon=1e-9)
-        assert r.finished and r.nonconverged_steps == 0
+        assert r.finished and r.paper.nonconverged_steps == 0
         k = int(round(dt / 0.0025))
         errors.append(np.max(np.abs(r.y - exact.y[::k][: r.y.size])))
     assert 1.7 < errors[0] / errors[1] < 2.3
@@ -167,7 +167,7 @@ def test_paper_method_iterates_to_epsilon(ex1):
 
 def test_paper_method_reports_non_convergence():
     r = simulate(example_task(1), t_end=0.5, method="paper", epsilon=1e-300, max_iterations=1)
-    assert r.nonconverged_steps > 0 and "did not reach epsilon" in r.message
+    assert r.paper.nonconverged_steps > 0 and "did not reach epsilon" in r.message
 
 
 def _vehicle_frf(p: Params, omega: float):
@@ -216,7 +216,7 @@ def test_leaving_the_workspace_stops_cleanly():
     # (located on the integrator's steps), or the target leaves the workspace
     assert r.status in ("impasse", "left workspace", "arm singular", "singular")
     if r.status == "impasse":
-        assert r.servo_margin[-1] > r.impasse_tol and r.stop_time >= r.t[-1]
+        assert r.servo.margin[-1] > r.impasse_tol and r.stop_time >= r.t[-1]
     assert "t =" in r.message and "reach" in r.message
     assert 3.0 < r.t[-1] < 4.5 and r.t.size == r.q.shape[0]
     assert np.all(np.isfinite(r.q)) and np.max(r.ee_error) < 1e-6
@@ -327,11 +327,12 @@ def test_result_files_that_cannot_be_written(ex1, tmp_path):
 def test_result_records_its_options(ex1):
     r = simulate(example_task(1), t_end=0.5, method="paper", epsilon=1e-3,
                  deflection="exact")
-    assert (r.integrator, r.epsilon, r.deflection) == ("", 1e-3, "exact")
-    assert ex1.integrator == "LSODA" and ex1.epsilon is None
+    assert (r.integrator, r.paper.epsilon, r.deflection) == ("", 1e-3, "exact")
+    assert ex1.integrator == "LSODA" and ex1.paper is None and ex1.inputs["epsilon"] is None
     assert isinstance(ex1.road, pinmm.HarmonicRoad)
-    d = r.to_dict()["inputs"]
-    assert d["deflection"] == "exact" and d["epsilon"] == 1e-3 and d["road"]["type"] == "harmonic"
+    d = r.to_dict()
+    assert d["inputs"]["deflection"] == "exact" and d["inputs"]["road"]["type"] == "harmonic"
+    assert d["paper"]["epsilon"] == 1e-3 and r.inputs["epsilon"] == 1e-3
 
 
 def test_every_integrator_gives_the_same_run():

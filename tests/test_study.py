@@ -72,8 +72,8 @@ def test_outputs_equal_the_statistics_of_a_direct_simulation(serial_table):
     assert row["max_abs:tau1"] == np.max(np.abs(r.tau1[i0:]))
     assert row["min:load_margin"] == np.min(r.signal("load_margin")[i0:])
     assert row["max:ee_error"] == np.max(r.ee_error[i0:])
-    assert row["airborne_time"] == float(np.sum(r.airborne_time))
-    assert row["lift_offs"] == sum(1 for e in r.contact_events if e[2] == "lift-off")
+    assert row["airborne_time"] == float(np.sum(r.contact.airborne_time))
+    assert row["lift_offs"] == sum(1 for e in r.contact.events if e[2] == "lift-off")
 
 
 def test_seed_and_v_reach_the_run():

@@ -3,11 +3,12 @@ sends (no browser: see test_viz_browser.py for what a browser shows).
 
 The wheels: the model's wheels are weightless and follow the road (MODEL.md), so in every
 frame each wheel's bottom must be on the drawn road, U(X_i) - GROUND_OFFSET at its nominal
-position X_i, or at the result's own ``wheel_heights`` when it has them.
+position X_i, or at the wheel heights of the result's contact record when it has one.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import re
@@ -19,6 +20,7 @@ import pytest
 
 from pinmm import viz
 from pinmm.errors import InputError, OutputError
+from pinmm.results import ContactRecord
 from pinmm.system.model import MobileManipulator
 from pinmm.system.urdf import BODY_HEIGHT, WHEEL_RADIUS, generate_urdf
 from pinmm.viz.export import record_scene
@@ -47,14 +49,12 @@ def _nominal_wheel_x(params, q):
     return np.column_stack([q[:, 0] - params.b, q[:, 0] + params.a - params.b])
 
 
-class _WithWheelHeights:
-    """A result that also carries wheel heights Z (N, 2) [m] (as an airborne-wheel run will)."""
-
-    def __init__(self, result, Z):  # noqa: F811
-        self.inner, self.wheel_heights = result, Z
-
-    def __getattr__(self, name):
-        return getattr(self.inner, name)
+def _with_wheel_heights(result, Z):  # noqa: F811
+    """``result`` with a contact record of wheel heights Z (N, 2) [m] (as an airborne-wheel run
+    under unilateral contact has)."""
+    n = result.t.size
+    return dataclasses.replace(result, contact=ContactRecord(np.ones((n, 2), bool), Z, (),
+                                                             np.zeros(2)))
 
 
 # ----------------------------------------------------------------------------- HTML file
@@ -129,12 +129,13 @@ def test_wheels_sit_on_the_road_in_every_frame(result, recorded):  # noqa: F811
 
 
 def test_wheels_follow_the_results_wheel_heights(result):  # noqa: F811
-    """A result with ``wheel_heights`` (N, 2) [m] (airborne wheels) puts the wheels there."""
+    """A result with ``contact.wheel_heights`` (N, 2) [m] (airborne wheels) puts the wheels
+    there."""
     p = result.params
     X = _nominal_wheel_x(p, result.q)
     Z = _road(p, X)
     Z[:, 0] += 0.04 * np.clip(np.sin(2 * np.pi * result.t), 0.0, None)  # rear wheel hops
-    messages, info = record_scene(_WithWheelHeights(result, Z))
+    messages, info = record_scene(_with_wheel_heights(result, Z))
     tracks = animation_tracks(messages)
     for name, w in WHEELS.items():
         pos = np.array(tracks[f"{viz.ROOT_NODE}/{viz.ROBOT_NODE}/{name}"][".position"])
@@ -145,11 +146,11 @@ def test_wheels_follow_the_results_wheel_heights(result):  # noqa: F811
 
 def test_wheel_heights_are_checked(result):  # noqa: F811
     with pytest.raises(InputError, match=r"wheel_heights has shape \(3, 2\), expected \(201, 2\)"):
-        record_scene(_WithWheelHeights(result, np.zeros((3, 2))))
+        record_scene(_with_wheel_heights(result, np.zeros((3, 2))))
     Z = np.zeros((result.t.size, 2))
     Z[5, 1] = np.nan
     with pytest.raises(InputError, match="wheel_heights contains non-finite"):
-        record_scene(_WithWheelHeights(result, Z))
+        record_scene(_with_wheel_heights(result, Z))
 
 
 def _rotate_z(quat, v):

@@ -173,25 +173,26 @@ def cli_simulate(args) -> int:
     print(f"  status: {r.status} ({r.message})")
     print(f"  wall time {r.wall_time:.3f} s, {r.nfev} RHS evaluations")
     road_text = r.road.describe() if hasattr(r.road, "describe") else repr(r.road)
-    print(f"  road: {road_text}; contact: {r.contact}")
+    print(f"  road: {road_text}; contact: {r.contact_model}")
     if r.lift_off is not None:
         print(f"  a wheel lifts off at t = {r.lift_off:.4g} s")
-    if r.contact_events:
-        air = r.airborne_time
-        print(f"  {len(r.contact_events)} contact events; airborne {air[0]:.4g} s (rear), "
+    if r.contact is not None and r.contact.events:
+        air = r.contact.airborne_time
+        print(f"  {len(r.contact.events)} contact events; airborne {air[0]:.4g} s (rear), "
               f"{air[1]:.4g} s (front)")
-    if r.controller is not None and r.t[-1] <= r.t[0]:
-        print(f"  controller: {r.controller}; no tracking error: the run stopped at t = "
+    ctrl = r.controller
+    if ctrl is not None and r.t[-1] <= r.t[0]:
+        print(f"  controller: {ctrl.description}; no tracking error: the run stopped at t = "
               f"{r.t[-1]:.4g} s, before a second sample")
-    elif r.controller is not None:
+    elif ctrl is not None:
         err = r.tracking_error()
-        print(f"  controller: {r.controller}"
-              + (f"; torque limits {r.torque_limits} N m" if r.torque_limits else ""))
+        print(f"  controller: {ctrl.description}"
+              + (f"; torque limits {ctrl.torque_limits} N m" if ctrl.limited else ""))
         print(f"  end-effector error over the last {err['window']:g} s: RMS {err['rms']:.4g} m,"
               f" max {err['max']:.4g} m (along {err['rms_along']:.3g} m, across "
               f"{err['rms_across']:.3g} m RMS)")
-        if r.saturated is not None and r.saturated.any():
-            frac = 100 * r.saturated.mean(axis=0)
+        if ctrl.saturated.any():
+            frac = 100 * ctrl.saturated.mean(axis=0)
             print(f"  saturated {frac[0]:.1f} % (tau1), {frac[1]:.1f} % (tau2) of the samples")
     margin, when = r.min_load_margin()
     print(f"  smallest wheel-load margin {margin:.4g} [{SIGNALS['load_margin'].unit}] at "

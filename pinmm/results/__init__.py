@@ -13,6 +13,11 @@ same verbs, given once by :class:`ResultIO` and driven by the signal registry
 - ``to_csv(path)`` / ``from_csv(path, **inputs)``: the table, one ``name [unit]`` header row
   (a CSV holds no inputs: pass them);
 - ``plot(outputs=None, axes=None)``: the chosen columns against the index, one axis each.
+
+A simulation's optional parts are records (:mod:`pinmm.results.records`: ``contact``,
+``controller``, ``servo``, ``paper``), None when the part does not apply; their arrays are
+signals like the result's own. :meth:`SimulationResult.to_json` writes format :data:`FORMAT`
+(2); files of format 1 (before the records) still load, a newer format is refused naming it.
 """
 
 from __future__ import annotations
@@ -22,25 +27,32 @@ import json
 import math
 import os
 import warnings
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
 from .._checks import output_path
-from ..control import controller_from_dict
+from ..control import check_torque_limits, controller_from_dict, describe_controller
 from ..errors import InputError, ParameterError
+from ..formulations.servo import IMPASSE_TOL
 from ..params import Params
 from ..road import road_from_dict
 from ..signals import CSV_SIGNALS, SIGNALS, SWEEP_SIGNALS, TEXT_QUANTITIES, quantity, signal
 from ..system.forces import force_from_dict
 from ..tasks import StraightLine
+from .records import (RECORDS, ContactRecord, ControllerRecord, PaperRecord,  # noqa: F401
+                      ServoRecord)
 
 __all__ = ["ResultIO", "SimulationResult", "SweepResult", "make_axes", "check_outputs",
+           "ContactRecord", "ControllerRecord", "ServoRecord", "PaperRecord", "FORMAT",
            "read_csv_columns",
            "read_json", "read_params_task", "task_dict", "inputs_to_dict", "inputs_from_dict"]
 
 _METHODS = ("exact", "paper")
+#: The format of :meth:`SimulationResult.to_dict` (``"format"``): 2 since the records
+#: (``contact``, ``controller``, ``servo``, ``paper``); 1 before (no ``"format"`` key).
+FORMAT = 2
 #: Signals every saved result must hold (the optional ones may be absent).
 _REQUIRED = tuple(n for n in CSV_SIGNALS if not SIGNALS[n].optional)
 
@@ -340,9 +352,10 @@ class SimulationResult(ResultIO):
     F1, F2 [N]; ``wheel_loads`` (N, 2) N1, N2 [N] including the preload; ``ee`` (N, 2) end
     effector in {S} [m]; ``desired`` (N, 2) [m]; ``ee_error`` |ee - desired| [m]; ``work``
     (N,) work of the external forces + traction + actuators since t = 0 [J]; ``energy`` (N,)
-    kinetic + link gravity energy [J]; ``servo_margin`` (N,) det S / det S(0) of the
-    servo-constrained system [-] (None without interaction). Every array is also a signal of
-    :data:`pinmm.signals.SIGNALS` (``result.signal("N1")``).
+    kinetic + link gravity energy [J]. Every array is also a signal of
+    :data:`pinmm.signals.SIGNALS` (``result.signal("N1")``), and so is every array of the
+    sub-records below (``result.signal("contact1")``, ``result.signal("tau1_cmd")``); the
+    signal ``load_margin`` 2 min(N1, N2) / (N1 + N2) [-] and :meth:`min_load_margin` too.
 
     The work-energy balance energy - energy[0] = work holds (to the integration tolerance)
     only with interaction. Without interaction the vehicle moves as it would alone: the arm's
@@ -351,31 +364,43 @@ class SimulationResult(ResultIO):
     the energy change's range, 3.6 and 73 times the work's range, against below 1e-8 of the
     work's range with interaction; the same holds under a controller without interaction).
 
-    Contact (MODEL.md, "Wheel contact"): ``contact`` ("unilateral" or "bilateral"),
-    ``in_contact`` (N, 2) bool, ``wheel_heights`` (N, 2) Z [m] in {S} (the road height in
-    contact), ``contact_events`` [(t [s], "rear" | "front", "lift-off" | "touchdown")],
-    ``airborne_time`` (2,) [s] per wheel; the signal ``load_margin`` 2 min(N1, N2) / (N1 + N2)
-    [-] and :meth:`min_load_margin`.
+    The optional parts of a run are sub-records (:mod:`pinmm.results.records`), None when the
+    part does not apply and every field filled when it does:
 
-    Under a controller (``simulate(..., controller=...)``): ``controller`` (its description),
-    ``controller_dict`` (``pinmm.control.controller_from_dict`` rebuilds a built-in),
-    ``torque_limits`` [N m], ``tau_commanded`` (N, 2) before the limits [N m], ``saturated``
-    (N, 2) bool, ``ee_error_line`` (N, 2) the end-effector error along and across the line
-    (across = +90 deg from the direction of travel) [m], ``theta_d`` (N, 2) the desired joint
-    angles [rad], ``switches`` [(t [s], joint (1 or 2), "saturated" | "released")] of located
-    limit switches; and :meth:`tracking_error` (RMS and maximum over a steady window).
+    - ``contact``: a :class:`~pinmm.results.records.ContactRecord` under unilateral contact
+      (MODEL.md, "Wheel contact"; the default of the exact method): ``in_contact`` (N, 2)
+      bool, ``wheel_heights`` (N, 2) Z [m] in {S} (the road height in contact), ``events``
+      [(t [s], "rear" | "front", "lift-off" | "touchdown")], ``airborne_time`` (2,) [s] per
+      wheel. None under bilateral contact (the paper's method; :attr:`contact_model`).
+    - ``controller``: a :class:`~pinmm.results.records.ControllerRecord` under a controller
+      (``simulate(..., controller=...)``): ``description``, ``spec`` (its ``to_dict()``;
+      ``pinmm.control.controller_from_dict`` rebuilds a built-in), ``torque_limits``
+      [N m] (inf: none), ``tau_commanded`` (N, 2) before the limits [N m], ``saturated``
+      (N, 2) bool, ``ee_error_line`` (N, 2) the end-effector error along and across the line
+      (across = +90 deg from the direction of travel) [m], ``theta_d`` (N, 2) the desired
+      joint angles [rad], ``switches`` [(t [s], joint (1 or 2), "saturated" | "released")] of
+      located limit switches; and :meth:`tracking_error` gives the along/across RMS. None under
+      the servo constraint.
+    - ``servo``: a :class:`~pinmm.results.records.ServoRecord` under the servo constraint
+      with interaction: ``margin`` (N,) det S / det S(0) of the servo-constrained system [-]
+      (signal ``servo_margin``; the run stops with status "impasse" where it falls to
+      ``impasse_tol``). None under a controller and without interaction.
+    - ``paper``: a :class:`~pinmm.results.records.PaperRecord` for ``method="paper"``:
+      ``epsilon`` [-], ``nonconverged_steps`` (steps whose iteration hit the cap).
 
-    Scalars: ``lift_off`` (first time [s] a wheel load is <= 0, or None), ``status``
-    ("finished", "impasse", "left workspace", ...), ``message``, ``stop_time`` (the located
-    time [s] of a stopping event, or None), ``nfev`` (RHS evaluations), ``wall_time`` [s],
-    ``nonconverged_steps`` (paper method: steps whose iteration hit the cap), and the inputs
-    (``params``, ``task``, ``interaction``, ``elbow``, ``method``, ``dt``, ``rtol``, ``atol``,
-    ``work_atol``, ``y0``, ``t_end``, ``road`` (the profile object), ``deflection``,
-    ``integrator`` (exact method), ``epsilon`` (paper method), ``impasse_tol``, ``forces``
-    (the user's force elements; a description string for one read from a file that could not
-    be rebuilt)); :attr:`inputs` gathers them. The verbs of :class:`ResultIO`: ``table()``
-    (the signals), ``to_pandas()``, ``to_json`` / ``from_json`` (the road, the force elements
-    and a built-in controller come back equal), ``to_csv`` / ``from_csv``, ``plot``.
+    Scalars: ``lift_off`` (first time [s] a wheel load is <= 0: the first located lift-off
+    under unilateral contact; None when no wheel lost its load), ``status`` ("finished",
+    "impasse", "left workspace", ...), ``message``, ``stop_time`` (the located time [s] of a
+    stopping event; None when none stopped the run), ``nfev`` (RHS evaluations),
+    ``wall_time`` [s], and the inputs (``params``, ``task``, ``interaction``, ``elbow``,
+    ``method``, ``dt``, ``rtol``, ``atol``, ``work_atol`` [J], ``impasse_tol`` [-], ``y0``,
+    ``t_end``, ``road`` (the profile object), ``deflection``, ``integrator`` (exact method;
+    "" for the paper's), ``forces`` (the user's force elements; a description string for one
+    read from a file that could not be rebuilt)); :attr:`inputs` gathers them. The verbs of
+    :class:`ResultIO`: ``table()`` (the signals), ``to_pandas()``, ``to_json`` /
+    ``from_json`` (the road, the force elements, a built-in controller and every record come
+    back equal; format :data:`FORMAT`, files of format 1 (pinmm before the records) still
+    load), ``to_csv`` / ``from_csv``, ``plot``.
     """
 
     t: np.ndarray
@@ -412,26 +437,24 @@ class SimulationResult(ResultIO):
     road: object = None
     deflection: str = "small_angle"
     integrator: str = ""
-    epsilon: float | None = None
     work_atol: float | None = None
-    servo_margin: np.ndarray | None = None
     stop_time: float | None = None
-    impasse_tol: float | None = None
-    nonconverged_steps: int | None = None
+    impasse_tol: float = IMPASSE_TOL
     forces: tuple = ()
-    contact: str = "bilateral"
-    in_contact: np.ndarray | None = None
-    wheel_heights: np.ndarray | None = None
-    contact_events: list = field(default_factory=list)
-    airborne_time: np.ndarray | None = None
-    controller: str | None = None
-    controller_dict: dict | None = None
-    torque_limits: tuple | None = None
-    tau_commanded: np.ndarray | None = None
-    saturated: np.ndarray | None = None
-    ee_error_line: np.ndarray | None = None
-    theta_d: np.ndarray | None = None
-    switches: tuple = ()
+    contact: ContactRecord | None = None
+    controller: ControllerRecord | None = None
+    servo: ServoRecord | None = None
+    paper: PaperRecord | None = None
+
+    def __post_init__(self) -> None:
+        if self.work_atol is None:  # not given: the tolerance of the state
+            self.work_atol = self.atol
+        for name, cls in RECORDS.items():
+            value = getattr(self, name)
+            if value is not None and not isinstance(value, cls):
+                raise InputError(f"{name} = {_short(value)} is invalid: must be a "
+                                 f"pinmm.results.{cls.__name__} or None (the run's "
+                                 f"{name} part, None when it does not apply)")
 
     # named views -------------------------------------------------------------------------
     @property
@@ -464,11 +487,19 @@ class SimulationResult(ResultIO):
         """True when the run reached t_end."""
         return self.status == "finished"
 
+    @property
+    def contact_model(self) -> str:
+        """"unilateral" (the run has a :attr:`contact` record) or "bilateral"."""
+        return "bilateral" if self.contact is None else "unilateral"
+
     def tracking_error(self, window: float | None = None) -> dict:
         """RMS and maximum of the end-effector error [m] over the last ``window`` seconds
         (default: the last 4 s, or the whole run if shorter): keys "rms", "max" (of the norm),
-        "rms_along", "rms_across" (of the components along and across the line; the servo
-        run's error is ~0 in both)."""
+        and under a controller "rms_along", "rms_across" (of the components along and across
+        the line).
+
+        window: the length [s] of the window, in (0, the record's length].
+        """
         t = self.t
         window = min(4.0, float(t[-1] - t[0])) if window is None else float(window)
         if not 0.0 < window <= float(t[-1] - t[0]) + 1e-12:
@@ -477,8 +508,8 @@ class SimulationResult(ResultIO):
         sel = t >= t[-1] - window - 1e-12
         e = self.ee_error[sel]
         out = {"window": window, "rms": float(np.sqrt(np.mean(e * e))), "max": float(np.max(e))}
-        if self.ee_error_line is not None:
-            el = self.ee_error_line[sel]
+        if self.controller is not None:
+            el = self.controller.ee_error_line[sel]
             out["rms_along"] = float(np.sqrt(np.mean(el[:, 0] ** 2)))
             out["rms_across"] = float(np.sqrt(np.mean(el[:, 1] ** 2)))
         return out
@@ -490,10 +521,16 @@ class SimulationResult(ResultIO):
         return float(m[i]), float(self.t[i])
 
     def signal(self, name: str) -> np.ndarray:
-        """The samples (N,) of the registry signal ``name`` in its SI unit."""
-        v = signal(name).values(self)
+        """The samples (N,) of the registry signal ``name`` in its SI unit, also of a signal
+        held by a sub-record (e.g. "contact1" of ``contact``, "tau1_cmd" of ``controller``;
+        InputError naming the record when the result has none).
+
+        name: a key of :data:`pinmm.signals.SIGNALS`.
+        """
+        sig = signal(name)
+        v = sig.values(self)
         if v is None:
-            raise InputError(f"this result has no {name!r} ({SIGNALS[name].description})")
+            raise sig.absent()
         return v
 
     def __repr__(self) -> str:
@@ -520,47 +557,45 @@ class SimulationResult(ResultIO):
     def inputs(self) -> dict:
         """The run's inputs as they went in: ``params``, ``task``, ``road`` (the profile
         object), ``forces`` (the user's force elements), ``controller`` (the built-in
-        controller rebuilt from ``controller_dict``, else its description, or None),
-        ``torque_limits`` [N m], and the options (``interaction``, ``elbow``, ``method``,
-        ``contact``, ``deflection``, ``integrator``, ``dt``, ``t_end`` [s], ``rtol``,
-        ``atol``, ``work_atol`` [J], ``epsilon``, ``impasse_tol``, ``y0``)."""
-        ctrl = (controller_from_dict(self.controller_dict) if self.controller_dict
-                else self.controller)
+        controller rebuilt from its record's ``spec``, else its description, or None),
+        ``torque_limits`` [N m] (or None), ``contact`` ("unilateral" or "bilateral"),
+        ``epsilon`` (the paper's method; None otherwise), and the options (``interaction``,
+        ``elbow``, ``method``, ``deflection``, ``integrator``, ``dt``, ``t_end`` [s],
+        ``rtol``, ``atol``, ``work_atol`` [J], ``impasse_tol``, ``y0``)."""
+        c = self.controller
+        ctrl = None if c is None else (controller_from_dict(c.spec) if c.spec
+                                       else c.description)
         return {"params": self.params, "task": self.task, "road": self.road,
                 "forces": tuple(self.forces), "controller": ctrl,
-                "torque_limits": (None if self.torque_limits is None
-                                  else tuple(float(v) for v in self.torque_limits)),
+                "torque_limits": (None if c is None or not c.limited
+                                  else tuple(c.torque_limits)),
                 "interaction": self.interaction, "elbow": self.elbow, "method": self.method,
-                "contact": self.contact, "deflection": self.deflection,
+                "contact": self.contact_model, "deflection": self.deflection,
                 "integrator": self.integrator, "dt": self.dt, "t_end": self.t_end,
                 "rtol": self.rtol, "atol": self.atol, "work_atol": self.work_atol,
-                "epsilon": self.epsilon, "impasse_tol": self.impasse_tol,
-                "y0": tuple(float(v) for v in self.y0)}
+                "epsilon": None if self.paper is None else self.paper.epsilon,
+                "impasse_tol": self.impasse_tol, "y0": tuple(float(v) for v in self.y0)}
 
     def to_dict(self) -> dict:
-        """A JSON-serialisable dict of the inputs (the road, the user's force elements and the
-        controller by their ``to_dict()``), status and arrays (lists)."""
+        """A JSON-serialisable dict (format :data:`FORMAT`): the inputs (the road and the
+        user's force elements by their ``to_dict()``), status, each record's ``to_dict()``
+        (null for an absent one; the controller's ``spec`` is its ``to_dict()``) and the
+        arrays (lists, the records' too)."""
         cols = self.table()
         objs = inputs_to_dict(self.road, self.forces)
         return {
-            "kind": self.kind,
+            "kind": self.kind, "format": FORMAT,
             "inputs": {"params": self.params.to_dict(), "task": task_dict(self.task),
                        "interaction": self.interaction, "elbow": self.elbow,
                        "method": self.method, "dt": self.dt, "t_end": self.t_end,
                        "rtol": self.rtol, "atol": self.atol, "work_atol": self.work_atol,
-                       "y0": list(map(float, self.y0)), "road": objs["road"],
-                       "deflection": self.deflection, "integrator": self.integrator,
-                       "epsilon": self.epsilon, "impasse_tol": self.impasse_tol,
-                       "forces": objs["forces"]},
+                       "impasse_tol": self.impasse_tol, "y0": list(map(float, self.y0)),
+                       "road": objs["road"], "deflection": self.deflection,
+                       "integrator": self.integrator, "forces": objs["forces"]},
             "status": self.status, "message": self.message, "lift_off": self.lift_off,
-            "stop_time": self.stop_time, "nonconverged_steps": self.nonconverged_steps,
-            "contact": self.contact, "contact_events": [list(e) for e in self.contact_events],
-            "controller": self.controller, "controller_dict": self.controller_dict,
-            "torque_limits": None if self.torque_limits is None else list(self.torque_limits),
-            "switches": [list(sw) for sw in self.switches],
-            "airborne_time": (None if self.airborne_time is None
-                              else [float(v) for v in self.airborne_time]),
-            "nfev": self.nfev, "wall_time": self.wall_time,
+            "stop_time": self.stop_time, "nfev": self.nfev, "wall_time": self.wall_time,
+            **{name: None if getattr(self, name) is None else getattr(self, name).to_dict()
+               for name in RECORDS},
             "units": {name: SIGNALS[name].unit for name in cols},
             "arrays": {k: np.asarray(v).tolist() for k, v in cols.items()},
         }
@@ -568,42 +603,72 @@ class SimulationResult(ResultIO):
     @classmethod
     def from_dict(cls, d, where: str = "the dict") -> "SimulationResult":
         """The result that :meth:`to_dict` gave ``d``, every field validated (the road, force
-        elements and built-in controller rebuilt from their dicts).
+        elements, built-in controller and records rebuilt from their dicts). A dict of format
+        1 (pinmm before the records: ``contact`` the model's name, ``contact_events``,
+        ``controller_dict``, ``torque_limits``, ``nonconverged_steps`` at the top) is read
+        too; a newer format is refused naming it.
 
         d: the dict; where: what to name in error messages (the file).
 
         Raises:
             InputError: a field is missing or invalid (the message names ``where`` and the
-                field, e.g. ``arrays.psi`` or ``inputs.elbow``, with the value and the rule).
+                field, e.g. ``arrays.psi``, ``inputs.elbow`` or ``contact.events[0]``, with the
+                value and the rule), or the format is newer than :data:`FORMAT`.
         """
         return _from_saved(d, where)
 
     @classmethod
     def from_csv(cls, path, *, params: Params | None = None, task=None,
                  interaction: bool = True, elbow: int = 1, method: str = "exact",
-                 road=None) -> "SimulationResult":
+                 road=None, controller=None, torque_limits=None,
+                 impasse_tol: float = IMPASSE_TOL) -> "SimulationResult":
         """Read the arrays written by :meth:`to_csv` (a CSV holds no inputs: pass them; the
         defaults are Table I, Example 1, with interaction, elbow +1, the exact method).
 
+        The records come from the columns: ``contact`` when the CSV has the contact columns
+        (``contact1``, ..., ``Z2``; its events are the samples where a wheel's state changes,
+        so located to the sampling interval), ``controller`` with the controller's columns
+        (its switches likewise from the samples), ``servo`` with ``servo_margin``; no
+        ``paper`` record (the scheme's iteration counts are not in the table). ``lift_off``,
+        ``stop_time``, ``status`` and ``message`` are not in a CSV either.
+
         Raises:
             InputError: the file is missing, a column is missing, a value is not a finite
-                number, or ``t`` is not increasing (the message names the column and row).
+                number, ``t`` is not increasing (the message names the column and row), or a
+                controller is given for a CSV without the controller's columns.
 
         path: the CSV file; params: the Params of the run (Table I by default); task: its task
         (Example 1 by default); interaction, elbow, method: the run's options; road: its road
-        object (kept as given).
+        object (kept as given); controller: the controller of a run under one (its
+        description and ``to_dict()`` go in the record); torque_limits: that run's
+        (tau1_max, tau2_max) [N m] or None; impasse_tol: the run's impasse threshold [-].
         """
         from ..tasks import example_task
         arrays, where = read_csv_columns(path)
         params = params if params is not None else Params()
         task = task if task is not None else example_task(1)
-        d = {"inputs": {"params": params.to_dict(), "task": task_dict(task.resolved(params)
-                                                                       if isinstance(
-                                                                           task, StraightLine)
-                                                                       else task),
-                        "interaction": interaction, "elbow": elbow, "method": method},
-             "arrays": arrays}
-        r = _from_saved(d, where)
+        has = {name: any(n in arrays for names in rec.columns().values() for n in names)
+               for name, rec in RECORDS.items()}
+        if not has["controller"] and (controller is not None or torque_limits is not None):
+            raise InputError(f"{where} has no controller columns (tau1_cmd, ...): controller "
+                             "and torque_limits are for the CSV of a run under a controller")
+        limits = check_torque_limits(torque_limits)
+        ctrl = None
+        if has["controller"]:
+            spec = _object_dict(controller) if controller is not None else {}
+            ctrl = {"description": (describe_controller(controller) if controller is not None
+                                    else f"unknown (read from {where}: pass controller=)"),
+                    "spec": spec if isinstance(spec, dict) else {},
+                    "torque_limits": None if limits is None else limits.tolist()}
+        d = {"format": FORMAT,
+             "inputs": {"params": params.to_dict(),
+                        "task": task_dict(task.resolved(params) if isinstance(task, StraightLine)
+                                          else task),
+                        "interaction": interaction, "elbow": elbow, "method": method,
+                        "impasse_tol": impasse_tol},
+             "arrays": arrays, "contact": {} if has["contact"] else None,
+             "controller": ctrl, "servo": {} if has["servo"] else None, "paper": None}
+        r = _from_saved(d, where, sampled=True)
         r.road = road
         return r
 
@@ -655,8 +720,38 @@ def _short(value, limit: int = 60) -> str:
     return text if len(text) <= limit else text[:limit] + "..."
 
 
-def _from_saved(d, where: str) -> SimulationResult:
-    """A SimulationResult from the dict of :meth:`SimulationResult.to_dict` (validated)."""
+def _upgrade_v1(d: dict, where: str) -> dict:
+    """The format-2 dict of a format-1 one (pinmm before the records: the contact model's name,
+    ``contact_events``, ``airborne_time``, the controller's description, ``controller_dict``,
+    ``torque_limits``, ``switches`` and ``nonconverged_steps`` at the top level, ``epsilon``
+    among the inputs; a bilateral run's contact columns are dropped) (private)."""
+    inputs = dict(d["inputs"])
+    epsilon = inputs.pop("epsilon", None)
+    model = d.get("contact", "bilateral")
+    if model not in ("unilateral", "bilateral"):
+        raise InputError(f"{where}: contact = {_short(model)} is invalid: must be "
+                         "'unilateral' or 'bilateral'")
+    new = {k: v for k, v in d.items() if k in ("kind", "status", "message", "lift_off",
+                                               "stop_time", "nfev", "wall_time", "arrays")}
+    ctrl = d.get("controller")
+    new.update({
+        "format": FORMAT, "inputs": inputs,
+        "contact": ({"events": d.get("contact_events") or [],
+                     "airborne_time": d.get("airborne_time")} if model == "unilateral"
+                    else None),
+        "controller": None if ctrl is None else {
+            "description": ctrl, "spec": d.get("controller_dict") or {},
+            "torque_limits": d.get("torque_limits"), "switches": d.get("switches") or []},
+        "servo": {} if "servo_margin" in d["arrays"] else None,
+        "paper": ({"epsilon": epsilon, "nonconverged_steps": d.get("nonconverged_steps") or 0}
+                  if inputs.get("method") == "paper" else None)})
+    return new
+
+
+def _from_saved(d, where: str, sampled: bool = False) -> SimulationResult:
+    """A SimulationResult from the dict of :meth:`SimulationResult.to_dict` (validated; a
+    format-1 dict upgraded first). ``sampled``: the dict of a CSV's columns, whose contact
+    events and limit switches come from the samples (private)."""
 
     def bad(field_name: str, why: str) -> InputError:
         return InputError(f"{where}: {field_name} {why}")
@@ -665,6 +760,16 @@ def _from_saved(d, where: str) -> SimulationResult:
             not isinstance(d.get("arrays"), dict):
         raise InputError(f"{where} is not a pinmm result: expected the keys 'inputs' and "
                          "'arrays' (objects) written by SimulationResult.to_json")
+    fmt = d.get("format", 1)
+    if not isinstance(fmt, int) or isinstance(fmt, bool) or fmt < 1:
+        raise bad("format", f"= {_short(fmt)} is invalid: must be an integer >= 1 (this "
+                            f"pinmm reads formats 1 to {FORMAT})")
+    if fmt > FORMAT:
+        raise InputError(f"{where} has the result format {fmt}, newer than this pinmm reads "
+                         f"(formats 1 to {FORMAT}): read it with the pinmm that wrote it")
+    if fmt == 1:
+        where = f"{where} (format 1)"
+        d = _upgrade_v1(d, where)
     inputs, arrays = d["inputs"], d["arrays"]
     # ------------------------------------------------------------------ arrays
     missing = [k for k in _REQUIRED if k not in arrays]
@@ -737,9 +842,11 @@ def _from_saved(d, where: str) -> SimulationResult:
         raise bad("inputs.method", f"= {method!r} is invalid: must be one of {list(_METHODS)}")
 
     def scalar(key, default, rule, unit):
-        v = inputs.get(key, default)
-        if v is None and rule == "optional":
-            return None
+        v = inputs.get(key)
+        if v is None:  # absent, or null: the default
+            if rule == "optional":
+                return None
+            v = default
         ok = _is_number(v) and math.isfinite(v) and (
             rule in ("finite", "optional") or (rule == "> 0" and v > 0)
             or (rule == ">= 0" and v >= 0))
@@ -754,8 +861,7 @@ def _from_saved(d, where: str) -> SimulationResult:
     rtol = scalar("rtol", 1e-9, "> 0", "-")
     atol = scalar("atol", 1e-12, "> 0", "-")
     work_atol = scalar("work_atol", None, "optional", "J")
-    impasse_tol = scalar("impasse_tol", None, "optional", "-")
-    epsilon = scalar("epsilon", None, "optional", "-")
+    impasse_tol = scalar("impasse_tol", IMPASSE_TOL, "> 0", "-")
     y0 = inputs.get("y0", [0.0] * 4)
     if not isinstance(y0, list) or len(y0) != 4 or not all(
             _is_number(x) and math.isfinite(x) for x in y0):
@@ -768,10 +874,9 @@ def _from_saved(d, where: str) -> SimulationResult:
         v = d.get(key)
         if v is not None and (not _is_number(v) or not math.isfinite(v)):
             raise bad(key, f"= {v!r} is invalid: must be null or a time [s]")
-    for key in ("nfev", "nonconverged_steps"):
-        v = d.get(key, 0) or 0
-        if not isinstance(v, int) or isinstance(v, bool) or v < 0:
-            raise bad(key, f"= {v!r} is invalid: must be an integer >= 0")
+    nfev = d.get("nfev", 0) or 0
+    if not isinstance(nfev, int) or isinstance(nfev, bool) or nfev < 0:
+        raise bad("nfev", f"= {nfev!r} is invalid: must be an integer >= 0")
     wall = d.get("wall_time", 0.0) or 0.0
     if not _is_number(wall) or not math.isfinite(wall) or wall < 0:
         raise bad("wall_time", f"= {wall!r} is invalid: must be a finite time >= 0 s")
@@ -779,8 +884,32 @@ def _from_saved(d, where: str) -> SimulationResult:
     def cols(*names):
         return np.column_stack([loaded[n] for n in names])
 
-    objs = inputs_from_dict({"road": inputs.get("road"), "forces": inputs.get("forces"),
-                             "controller": d.get("controller_dict")}, where)
+    objs = inputs_from_dict({"road": inputs.get("road"), "forces": inputs.get("forces")}, where)
+    stop_time = d.get("stop_time")
+    end = float(t[-1]) if stop_time is None else max(float(t[-1]), float(stop_time))
+    records = {}
+    for name, rec in RECORDS.items():
+        saved = d.get(name)
+        if saved is None:
+            records[name] = None  # a format-1 bilateral run's contact columns are ignored
+            continue
+        fields_ = rec.columns()
+        missing = [n for names in fields_.values() for n in names if n not in loaded]
+        if missing:
+            raise bad("arrays", f"lack {missing} (the signals of the {name} record)")
+        parts = {f: loaded[names[0]] if SIGNALS[names[0]].part[2] is None else cols(*names)
+                 for f, names in fields_.items()}
+        if name == "contact":
+            records[name] = (ContactRecord.from_samples(t, parts["in_contact"] != 0.0,
+                                                        parts["wheel_heights"]) if sampled
+                             else ContactRecord.from_dict(saved, parts, where, end))
+            continue
+        if name == "controller" and sampled:
+            saved = {**saved, "switches": [list(sw) for sw in ControllerRecord.
+                                           switches_from_samples(t, parts["saturated"] != 0.0)]}
+        records[name] = rec.from_dict(saved, parts, where)
+    if records["controller"] is not None and records["controller"].spec:
+        inputs_from_dict({"controller": records["controller"].spec}, where)  # a built-in
 
     coords = ("x", "y", "psi", "theta1", "theta2")
     return SimulationResult(
@@ -793,25 +922,11 @@ def _from_saved(d, where: str) -> SimulationResult:
         params=params, task=task, interaction=interaction, elbow=int(elbow), method=method,
         dt=dt, t_end=t_end, rtol=rtol, atol=atol, y0=np.asarray(y0, dtype=float),
         status=str(d.get("status", "finished")), message=str(d.get("message", "")),
-        lift_off=d.get("lift_off"), nfev=d.get("nfev", 0) or 0, wall_time=float(wall),
+        lift_off=d.get("lift_off"), nfev=nfev, wall_time=float(wall),
         deflection=str(inputs.get("deflection", "small_angle")),
-        integrator=str(inputs.get("integrator", "")), epsilon=epsilon, work_atol=work_atol,
-        servo_margin=loaded.get("servo_margin"), stop_time=d.get("stop_time"),
-        impasse_tol=impasse_tol, nonconverged_steps=d.get("nonconverged_steps"),
-        forces=objs["forces"], road=objs["road"], contact=str(d.get("contact", "bilateral")),
-        in_contact=(cols("contact1", "contact2") > 0.5 if "contact1" in loaded else None),
-        wheel_heights=cols("Z1", "Z2") if "Z1" in loaded else None,
-        contact_events=[tuple(e) for e in d.get("contact_events", [])],
-        controller=d.get("controller"), controller_dict=d.get("controller_dict"),
-        torque_limits=(None if d.get("torque_limits") is None else tuple(d["torque_limits"])),
-        tau_commanded=cols("tau1_cmd", "tau2_cmd") if "tau1_cmd" in loaded else None,
-        saturated=(cols("saturated1", "saturated2") > 0.5 if "saturated1" in loaded else None),
-        ee_error_line=(cols("ee_error_along", "ee_error_across") if "ee_error_along" in loaded
-                       else None),
-        theta_d=cols("theta1_d", "theta2_d") if "theta1_d" in loaded else None,
-        switches=tuple(tuple(sw) for sw in d.get("switches", [])),
-        airborne_time=(None if d.get("airborne_time") is None
-                       else np.asarray(d["airborne_time"], dtype=float)))
+        integrator=str(inputs.get("integrator", "")), work_atol=work_atol,
+        stop_time=stop_time, impasse_tol=impasse_tol, forces=objs["forces"],
+        road=objs["road"], **records)
 
 
 def _float_list(d: dict, key: str, where: str, n: int | None = None) -> np.ndarray:

@@ -46,6 +46,7 @@ from ..errors import InputError
 from ..integrate import IMPASSE_TOL
 from ..params import Params
 from ..results import SimulationResult
+from ..results.records import ContactRecord, ServoRecord
 from ..road import HarmonicRoad
 from ..simulate import MAX_SAMPLES, sampling_grid, simulate
 from ..system.model import MobileManipulator
@@ -276,7 +277,6 @@ def _result(spec: dict, rhs: BatchServo, r: int, grid: np.ndarray, S: np.ndarray
     des = np.column_stack([Xd, task.alpha * Xd + task.beta])
     ee = F["ee"]
     work = S[:, 4] + S[:, 5] + S[:, 6]
-    margin = F["det"] / rhs.det0[r] if spec["interaction"] else None
     return SimulationResult(
         t=t, q=F["q"], qd=F["qd"], qdd=F["qdd"], tau1=F["tau"][:, 0], tau2=F["tau"][:, 1],
         traction=F["f"], fx=F["wrench"][:, 0], fy=F["wrench"][:, 1], suspension_forces=Fs,
@@ -286,8 +286,9 @@ def _result(spec: dict, rhs: BatchServo, r: int, grid: np.ndarray, S: np.ndarray
         atol=guard * AMPLITUDE_FLOOR, y0=np.asarray(spec["y0"], dtype=float), status="finished",
         message=f"reached t_end = {spec['t_end']:g} s", lift_off=None, nfev=nfev,
         wall_time=wall, road=spec["road"], deflection=spec["deflection"],
-        integrator=integrator_name(m), epsilon=None, work_atol=guard * AMPLITUDE_FLOOR,
-        servo_margin=margin,
-        stop_time=None, impasse_tol=spec["impasse_tol"], nonconverged_steps=None, forces=(),
-        contact=spec["contact"], in_contact=np.ones((t.size, 2), dtype=bool),
-        wheel_heights=F["heights"], contact_events=[], airborne_time=np.zeros(2))
+        integrator=integrator_name(m), work_atol=guard * AMPLITUDE_FLOOR,
+        stop_time=None, impasse_tol=spec["impasse_tol"], forces=(),
+        contact=(ContactRecord.from_events(np.ones((t.size, 2), dtype=bool), F["heights"], (),
+                                           float(t[-1]))
+                 if spec["contact"] == "unilateral" else None),
+        servo=ServoRecord(F["det"] / rhs.det0[r]) if spec["interaction"] else None)

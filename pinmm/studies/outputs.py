@@ -129,14 +129,17 @@ def _statistic(stat: str, s: np.ndarray, t: np.ndarray, window: float) -> float:
 
 
 def _run_level(name: str, result):
+    contact = result.contact  # None under bilateral contact: the wheels never leave the road
+    air = np.zeros(2) if contact is None else contact.airborne_time
     if name == "airborne_time":
-        return float(np.sum(result.airborne_time))
+        return float(np.sum(air))
     if name == "airborne_time_rear":
-        return float(result.airborne_time[0])
+        return float(air[0])
     if name == "airborne_time_front":
-        return float(result.airborne_time[1])
+        return float(air[1])
     if name == "lift_offs":
-        return int(sum(1 for e in result.contact_events if e[2] == "lift-off"))
+        return 0 if contact is None else int(sum(1 for e in contact.events
+                                                 if e[2] == "lift-off"))
     if name == "nfev":
         return int(result.nfev)
     return float(result.wall_time)  # wall_time

@@ -84,7 +84,7 @@ def _legend_html(result, info, title) -> str:
     def named(*names):  # "heave y [m], pitch psi [rad]": units from the signal registry
         return ", ".join(f"{_SHORT[n]} {n} [{SIGNALS[n].unit}]" for n in names)
     wheels = ("wheels (weightless, on the road; airborne heights from the result)"
-              if getattr(result, "wheel_heights", None) is not None
+              if getattr(result, "contact", None) is not None
               else "wheels (weightless, on the road)")
     rows = "".join([
         sw("vehicle", f"vehicle body ({named('y', 'psi')})"),
@@ -277,7 +277,7 @@ def export_html(result, path, *, model=None, road=None, follow: bool = True,
     transform maps {S} to meshcat's Z-up world (positions relative to that node are positions
     in {S}). The robot is placed from ``result.q`` = [x, y, psi, theta1, theta2] [m, m, rad,
     rad, rad] by Pinocchio's kinematics, the wheels on the road (or at
-    ``result.wheel_heights`` [m] when the result has them), the road at U(X) -
+    ``result.contact.wheel_heights`` [m] when it has them), the road at U(X) -
     ``GROUND_OFFSET`` [m], the end-effector path from ``result.ee`` [m] and the desired line
     Y = alpha X + beta [m].
 

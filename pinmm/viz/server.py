@@ -450,7 +450,7 @@ class Viewer:
         (/meshcat/pinmm) whose transform maps {S} to meshcat's Z-up world (see the module
         docstring); the robot is placed from the result's q = [x, y, psi, theta1, theta2]
         [m, m, rad, rad, rad] by Pinocchio, the wheels on the road (or at the result's
-        ``wheel_heights`` [m]), the road drawn ``GROUND_OFFSET`` [m] below U(X), the
+        ``contact.wheel_heights`` [m]), the road drawn ``GROUND_OFFSET`` [m] below U(X), the
         end-effector path from ``result.ee`` [m, in {S}] (see :mod:`pinmm.viz.scene`).
 
         Args:

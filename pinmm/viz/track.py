@@ -11,8 +11,8 @@ towards the camera), lengths in m:
   the rear or front axle link, or on a link fixed below it): the model's wheels are
   weightless and follow the road (MODEL.md), so each is drawn at its nominal position
   X1 = x - b, X2 = x + (a - b) with its bottom on the drawn road. The wheel heights Z_i [m]
-  are ``result.wheel_heights`` when the result has them (airborne wheels under unilateral
-  contact), else the road's, Z_i = U(X_i);
+  are ``result.contact.wheel_heights`` when the result has a contact record (airborne wheels
+  under unilateral contact), else the road's, Z_i = U(X_i);
 - the road, drawn ``GROUND_OFFSET`` below its true height (the static length of the
   spring-damper plus the wheel diameter in the generated URDF), so that the body sits at a
   plausible height above it (``y`` is measured from the static equilibrium);
@@ -103,33 +103,35 @@ def wheel_positions(params, x) -> np.ndarray:
 
 def wheel_heights(result, road, params, q) -> np.ndarray:
     """Heights Z (N, 2) [m] in {S} of the rear and front wheels' contact points, one row per
-    sample of ``q`` (N, 5): ``result.wheel_heights`` when the result has it (not None), else
-    the road under the nominal wheel positions, U(x - b) and U(x + a - b).
+    sample of ``q`` (N, 5): ``result.contact.wheel_heights`` when the result has a contact
+    record (unilateral contact), else the road under the nominal wheel positions, U(x - b)
+    and U(x + a - b) (bilateral contact: the wheels on the road).
 
     Args:
-        result: the :class:`pinmm.SimulationResult` (or None); its ``wheel_heights`` (N, 2)
-            [m] are used when present.
+        result: the :class:`pinmm.SimulationResult` (or None); the ``wheel_heights`` (N, 2)
+            [m] of its ``contact`` record are used when it has one.
         road: the road profile (its ``height(X)`` [m] at X [m] in {S}), used otherwise.
         params: the physical parameters; a [m] and b [m] place the wheels.
         q: the configurations (N, 5) [m, m, rad, rad, rad]; x = q[:, 0] [m] in {S}.
 
     Raises:
-        InputError: ``result.wheel_heights`` is not a finite (N, 2) array, or the road gives
-            non-finite heights.
+        InputError: ``result.contact.wheel_heights`` is not a finite (N, 2) array, or the road
+            gives non-finite heights.
     """
     n = len(q)
-    given = getattr(result, "wheel_heights", None) if result is not None else None
+    contact = getattr(result, "contact", None) if result is not None else None
+    given = None if contact is None else contact.wheel_heights
     if given is not None:
         try:
             Z = np.asarray(given, dtype=float)
         except (TypeError, ValueError):
-            raise InputError(f"result.wheel_heights must be an (N, 2) array of wheel heights "
+            raise InputError(f"result.contact.wheel_heights must be an (N, 2) array of heights "
                              f"[m], got {type(given).__name__}") from None
         if Z.shape != (n, 2):
-            raise InputError(f"result.wheel_heights has shape {Z.shape}, expected ({n}, 2) "
-                             "(rear, front wheel height [m] per sample)")
+            raise InputError(f"result.contact.wheel_heights has shape {Z.shape}, expected "
+                             f"({n}, 2) (rear, front wheel height [m] per sample)")
         if not np.all(np.isfinite(Z)):
-            raise InputError("result.wheel_heights contains non-finite values")
+            raise InputError("result.contact.wheel_heights contains non-finite values")
         return Z
     X = wheel_positions(params, q[:, 0])
     Z = np.asarray(road.height(X.ravel()), dtype=float).reshape(X.shape)
@@ -250,8 +252,8 @@ class SceneTrack:
         """The track of the SimulationResult ``result``.
 
         Args:
-            result: a :class:`pinmm.SimulationResult` (``t`` [s], ``q``, and its
-                ``wheel_heights`` [m], ``task``, ``desired`` [m] when it has them).
+            result: a :class:`pinmm.SimulationResult` (``t`` [s], ``q``, and the
+                ``contact.wheel_heights`` [m], ``task``, ``desired`` [m] when it has them).
             mm: the :class:`pinmm.MobileManipulator` whose URDF visuals are drawn.
             road: ``height(X)`` [m] of X [m] in {S}; default the result's ``road`` if it has
                 one, else the model's.

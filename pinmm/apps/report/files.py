@@ -126,7 +126,7 @@ def render_jobs(out: Path, results: dict, sweeps: dict, marks, html: bool,
               {"marks": tuple(marks)}, out / f"fig{13 + i:02d}_amp_{n}.png")
              for i, n in enumerate(NAMES)]
     with_margin = {_end_label(r): r for r in (end_runs or {}).values()
-                   if r.interaction and r.servo_margin is not None}
+                   if r.servo is not None}
     if with_margin:
         jobs.append(("servo_margin_figure", (with_margin,), {}, out / SERVO_MARGIN_FIGURE))
     real = real or {}

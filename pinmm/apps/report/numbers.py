@@ -382,13 +382,12 @@ def control_run_numbers(cr) -> dict:
     window = min(CONTROL_WINDOW, float(t[-1] - t[0]))
     sel = t >= t[-1] - window - 1e-12
     e, el = cr.error[sel], cr.error_line[sel]
-    sat = (np.zeros((t.size, 2), dtype=bool) if r.saturated is None
-           else np.asarray(r.saturated, dtype=bool))
+    sat = r.controller.saturated
     lost = np.flatnonzero(cr.error > LOST_ERROR)
     return {
         "example": int(cr.example), "interaction": bool(cr.interaction),
         "controller": cr.controller, "name": CONTROLLER_NAMES[cr.controller],
-        "description": r.controller, "limited": bool(cr.limited),
+        "description": r.controller.description, "limited": bool(cr.limited),
         "torque_limits_Nm": None if cr.torque_limits is None else [float(x) for x in
                                                                   cr.torque_limits],
         "status": r.status, "message": r.message, "t_last_s": float(t[-1]),
