@@ -191,3 +191,13 @@ def test_the_surface_check_finds_private_and_deep_imports():
                      "pinmm.system.model:MobileManipulator (not on the public surface)",
                      "pinmm.studies:run_forever (not on the public surface)",
                      "pinmm.integrate.driver:None (not on the public surface)"]
+
+
+def test_the_records_are_named_by_pinmm_results_not_the_top_level():
+    """A run's optional parts (SimulationResult.contact, .controller, .servo, .paper) are
+    reached as attributes; their classes are named in pinmm.results, not re-exported at the
+    top (users do not need to name them)."""
+    surface = public_surface()
+    records = {"ContactRecord", "ControllerRecord", "ServoRecord", "PaperRecord"}
+    assert records <= surface["pinmm.results"]
+    assert not records & surface["pinmm"]
