@@ -229,3 +229,13 @@ def test_the_public_names_resolve_whatever_is_imported_first():
         "assert sorted(set(pinmm.__all__) - set(dir(pinmm))) == []\n"
         "try:\n    pinmm.no_such_name\nexcept AttributeError as e:\n    print(e)\n")
     assert out == "module 'pinmm' has no attribute 'no_such_name'"
+
+
+def test_the_records_are_named_by_pinmm_results_not_the_top_level():
+    """A run's optional parts (SimulationResult.contact, .controller, .servo, .paper) are
+    reached as attributes; their classes are named in pinmm.results, not re-exported at the
+    top (users do not need to name them)."""
+    surface = public_surface()
+    records = {"ContactRecord", "ControllerRecord", "ServoRecord", "PaperRecord"}
+    assert records <= surface["pinmm.results"]
+    assert not records & surface["pinmm"]
