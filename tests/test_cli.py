@@ -126,7 +126,7 @@ def test_a_speed_fails_only_without_a_finite_amplitude():
     (["simulate", "--dt", "0"], ["--dt", "> 0"]),
     (["simulate", "--dt", "nan"], ["--dt", "finite"]),
     (["simulate", "--max-samples", "0"], ["--max-samples", ">= 1"]),
-    (["simulate", "--joints", "shoulder"], ["--joints", "two joint names"]),
+    (["simulate", "--joints", "shoulder"], ["--joints", "two or three joint names"]),
     (["simulate", "--method", "euler"], ["--method", "invalid choice"]),
     (["info", "--set", "zz=1"], ["unknown parameter(s) ['zz']", "valid names are", "'k1'"]),
     (["info", "--set", "k1"], ["NAME=VALUE"]),

@@ -38,13 +38,14 @@ def cli_info(args) -> int:
     print("pinmm mobile manipulator")
     print(f"  URDF: {mm.urdf_source}")
     print(f"  joints: {list(m.names)[1:]}  (nq = {m.nq}, nv = {m.nv}); "
-          "q = [x, y, psi, theta1, theta2]")
-    print(f"  total mass (vehicle and arm): {sum(i.mass for i in m.inertias):g} kg "
-          f"(m_B = {p.m_B:g}, m1 = {p.m1:g}, m2 = {p.m2:g})")
+          f"q = [{', '.join(mm.coordinates)}]")
+    arm = (f"m1 = {p.m1:g}, m2 = {p.m2:g}" if mm.arm is None else
+           f"arm {mm.arm.mass:g} kg from {mm.arm.source}; l1, l2, m1, m2 ignored")
+    print(f"  total mass (vehicle and arm): {mm.total_mass:g} kg (m_B = {p.m_B:g}, {arm})")
     print(f"  gravity: {m.gravity.linear.tolist()} m/s^2 (vehicle weight carried by the preload)")
     n1, n2 = p.static_preload
     print(f"  static wheel loads of the vehicle alone (the preload, m_B g = {n1 + n2:.4g} N; "
-          f"the arm's weight m1 + m2 = {p.arm_mass:g} kg comes on top, by its pose): "
+          f"the arm's weight {mm.total_mass - p.m_B:g} kg comes on top, by its pose): "
           f"N1 = {n1:.4g} N, N2 = {n2:.4g} N")
     md = modes(None, p)
     fr = ", ".join(f"{f:.4g}" for f in md.natural_frequencies)

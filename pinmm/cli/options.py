@@ -14,17 +14,19 @@ from .._checks import check_output_path
 from ..errors import InputError
 from ..params import Params
 from ..simulate import MAX_SAMPLES as DEFAULT_MAX_SAMPLES
+from ..system.arm import Arm
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine, example_task
 
 __all__ = ["add_param_options", "add_task_options", "add_model_options",
            "add_max_samples_option", "params_from_args", "task_from_args", "model_from_args",
            "check_output_option", "check_distinct_outputs", "positive_float", "finite_float",
-           "positive_int", "joint_names", "NUMBER_LIST_OPTIONS", "join_negative_values"]
+           "positive_int", "joint_names", "locked_joints", "three_floats", "NUMBER_LIST_OPTIONS",
+           "join_negative_values"]
 
 #: Options whose value is a comma-separated list of numbers that may start with '-' (argparse
 #: would take ``-1,5`` for an option): :func:`join_negative_values` writes them ``--opt=-1,5``.
-NUMBER_LIST_OPTIONS = ("--torque-limit", "--kp", "--kd")
+NUMBER_LIST_OPTIONS = ("--torque-limit", "--kp", "--kd", "--mount-rpy")
 
 # ------------------------------------------------------------------- argparse converters
 def finite_float(text: str) -> float:
@@ -77,21 +79,68 @@ def positive_int(text: str) -> int:
     return n
 
 
-def joint_names(text: str) -> tuple[str, str]:
-    """``NAME1,NAME2``: the URDF names of the shoulder (theta1) and elbow (theta2) joints
-    (argparse ``type=``).
+def joint_names(text: str) -> tuple[str, ...]:
+    """``NAME1,NAME2[,NAME3]``: the URDF names of the arm's joints, shoulder first (argparse
+    ``type=``): two for pinmm's own layout (theta1, theta2), two or three for ``--arm``.
 
     Args:
-        text: the option's value as typed, two non-empty names separated by a comma.
+        text: the option's value as typed, two or three non-empty names separated by commas.
 
-    Raises ``argparse.ArgumentTypeError`` (exit status 2) unless ``text`` holds exactly two
+    Raises ``argparse.ArgumentTypeError`` (exit status 2) unless ``text`` holds two or three
     non-empty names.
     """
     names = tuple(s.strip() for s in text.split(","))
-    if len(names) != 2 or not all(names):
-        raise argparse.ArgumentTypeError(f"{text!r} is invalid: give two joint names "
-                                         "separated by a comma, e.g. shoulder,elbow")
+    if len(names) not in (2, 3) or not all(names):
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: give two or three joint names "
+                                         "separated by commas, e.g. shoulder,elbow")
     return names
+
+
+def locked_joints(text: str) -> dict[str, float]:
+    """``NAME=ANGLE,...``: joints of an ``--arm`` URDF locked at an angle [rad] (argparse
+    ``type=``).
+
+    Args:
+        text: the option's value as typed, e.g. ``shoulder_pan_joint=0,wrist_2_joint=0``.
+
+    Raises ``argparse.ArgumentTypeError`` (exit status 2) for an item that is not NAME=NUMBER
+    with a finite number, or a name given twice.
+    """
+    out: dict[str, float] = {}
+    for item in text.split(","):
+        name, eq, value = item.partition("=")
+        name = name.strip()
+        try:
+            angle = float(value)
+        except ValueError:
+            angle = math.nan
+        if not eq or not name or not math.isfinite(angle):
+            raise argparse.ArgumentTypeError(
+                f"{item!r} is invalid: give NAME=ANGLE items [rad] separated by commas, e.g. "
+                "shoulder_pan_joint=0,wrist_2_joint=0")
+        if name in out:
+            raise argparse.ArgumentTypeError(f"joint {name!r} is locked twice in {text!r}")
+        out[name] = angle
+    return out
+
+
+def three_floats(text: str) -> tuple[float, float, float]:
+    """``R,P,Y``: three finite numbers (argparse ``type=``), e.g. ``--mount-rpy -1.5708,0,0``.
+
+    Args:
+        text: the option's value as typed.
+
+    Raises ``argparse.ArgumentTypeError`` (exit status 2) unless ``text`` holds three finite
+    numbers separated by commas.
+    """
+    try:
+        values = tuple(float(v) for v in text.split(","))
+    except ValueError:
+        values = ()
+    if len(values) != 3 or not all(math.isfinite(v) for v in values):
+        raise argparse.ArgumentTypeError(f"{text!r} is invalid: give three finite numbers "
+                                         "separated by commas, e.g. -1.5707963,0,0")
+    return values
 
 
 # ------------------------------------------------------------------- option groups
@@ -130,8 +179,10 @@ def add_task_options(parser: argparse.ArgumentParser) -> None:
 
 
 def add_model_options(parser: argparse.ArgumentParser) -> None:
-    """``--urdf PATH``, ``--joints NAME1,NAME2``, ``--end-effector NAME``: the rigid bodies from
-    a user's URDF whose names may differ from pinmm's (theta1, theta2, end_effector).
+    """The model group: ``--urdf PATH``, ``--joints NAMES``, ``--end-effector NAME`` (the rigid
+    bodies from a user's URDF laid out like pinmm's, names that may differ from theta1, theta2,
+    end_effector), or a real arm's URDF mounted on the vehicle (``--arm PATH --joints NAMES
+    --lock NAME=ANGLE,... --end-effector NAME --mount-rpy R,P,Y``, :meth:`pinmm.Arm.from_urdf`).
 
     Args:
         parser: the argparse (sub)parser the options are added to (as the group "model").
@@ -140,12 +191,22 @@ def add_model_options(parser: argparse.ArgumentParser) -> None:
     g.add_argument("--urdf", default=None, metavar="PATH",
                    help="URDF file of the rigid bodies (default: generated from the "
                         "parameters); its masses and lengths must match the parameters")
-    g.add_argument("--joints", type=joint_names, default=None, metavar="NAME1,NAME2",
-                   help="names in the URDF of the joints theta1 (shoulder) and theta2 (elbow) "
-                        "[default theta1,theta2]")
+    g.add_argument("--arm", default=None, metavar="PATH",
+                   help="URDF file of a real arm (e.g. a UR5), mounted at the arm base (c, e) "
+                        "of the vehicle: its active joints are --joints, every other movable "
+                        "joint is --lock'ed; the parameters' l1, l2, m1, m2 are ignored")
+    g.add_argument("--joints", type=joint_names, default=None, metavar="NAME1,NAME2[,NAME3]",
+                   help="names in the URDF of the arm's joints, shoulder first [default "
+                        "theta1,theta2; with --arm: required, 2 or 3 joints]")
+    g.add_argument("--lock", type=locked_joints, default=None, metavar="NAME=ANGLE,...",
+                   help="with --arm: the other movable joints and their angles [rad]")
+    g.add_argument("--mount-rpy", dest="mount_rpy", type=three_floats, default=None,
+                   metavar="R,P,Y",
+                   help="with --arm: roll, pitch, yaw [rad] of the arm's root link in the "
+                        "vehicle frame {B}, so that the active axes are along Z [default 0,0,0]")
     g.add_argument("--end-effector", dest="end_effector", default=None, metavar="NAME",
                    help="name in the URDF of the end-effector link or frame "
-                        "[default end_effector]")
+                        "[default end_effector; with --arm: tool0]")
 
 
 def add_max_samples_option(parser: argparse.ArgumentParser) -> None:
@@ -187,21 +248,42 @@ def task_from_args(args) -> StraightLine:
 
 
 def model_from_args(args, params: Params, always: bool = False) -> MobileManipulator | None:
-    """The MobileManipulator of ``--urdf`` / ``--joints`` / ``--end-effector`` for ``params``;
-    None when none of them is given (the caller's default model), unless ``always``.
+    """The MobileManipulator of the model options for ``params``: a real arm with ``--arm``
+    (:meth:`pinmm.Arm.from_urdf`), else ``--urdf`` / ``--joints`` / ``--end-effector``; None
+    when none of them is given (the caller's default model), unless ``always``.
 
     Args:
-        args: the parsed arguments (argparse.Namespace); ``urdf``, ``joints`` and
-            ``end_effector`` may be missing or None.
+        args: the parsed arguments (argparse.Namespace); the options of
+            :func:`add_model_options` may be missing or None.
         params: the parameters (Table I, SI units) the model is built from.
-        always: build the model (pinmm's generated URDF) even when none of the three options
-            is given (default False: return None then).
+        always: build the model (pinmm's generated URDF) even when no model option is given
+            (default False: return None then).
+
+    Raises:
+        InputError: ``--arm`` together with ``--urdf``, or without ``--joints``; ``--lock`` or
+            ``--mount-rpy`` without ``--arm``.
     """
-    given = {name: getattr(args, name, None) for name in ("urdf", "joints", "end_effector")}
+    names = ("urdf", "arm", "joints", "lock", "mount_rpy", "end_effector")
+    given = {name: getattr(args, name, None) for name in names}
     given = {name: value for name, value in given.items() if value is not None}
-    if not given and not always:
-        return None
-    return MobileManipulator(params, **given)
+    if "arm" not in given:
+        stray = [f"--{name.replace('_', '-')}" for name in ("lock", "mount_rpy") if name in given]
+        if stray:
+            raise InputError(f"{' and '.join(stray)} apply to a real arm's URDF: give it with "
+                             "--arm PATH")
+        if not given and not always:
+            return None
+        return MobileManipulator(params, **given)
+    if "urdf" in given:
+        raise InputError("--arm and --urdf exclude each other: --urdf is a whole model laid out "
+                         "like pinmm's, --arm a real arm mounted on the vehicle")
+    if "joints" not in given:
+        raise InputError("--arm needs --joints NAME1,NAME2[,NAME3]: the arm's active joints, "
+                         "shoulder first (lock the others with --lock NAME=ANGLE,...)")
+    arm = Arm.from_urdf(given["arm"], joints=given["joints"],
+                        end_effector=given.get("end_effector", "tool0"),
+                        locked=given.get("lock"), mount_rpy=given.get("mount_rpy", (0, 0, 0)))
+    return MobileManipulator(params, arm=arm)
 
 
 def join_negative_values(argv: list[str]) -> list[str]:
