@@ -24,7 +24,6 @@ from .params import Params
 from .results import SimulationResult
 from .road import check_run
 from .system.contact import check_contact
-from .system.events import Mode
 from .system.model import MobileManipulator
 from .tasks import StraightLine
 
@@ -400,21 +399,12 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
     det = np.full(N, math.nan)
     heights = np.zeros((N, 2))
     if method == "exact":
-        rows = []
-        evaluate = prob.evaluate
-        contact = prob.contact
-        for ti, si, mi in zip(t.tolist(), S.tolist(), modes.tolist()):
-            mode = Mode(tuple(mi))
-            if mi[0] or mi[1]:
-                n = prob.n_base
-                si = si[:n] + [si[n + i] for i in contact.state_wheels(mi)]
-            try:
-                rows.append(evaluate(ti, si, True, True, mode)[1])
-            except (ReachError, Singular) as exc:  # an interpolated sample past the edge
-                status, message, _ = prob.stop_reason(exc, ti)
-                break
-        if rows:
-            R, L = np.array(rows), ServoState.ROW
+        R, fault = prob.sample(t, S, modes)
+        rows = R
+        if fault is not None:  # an interpolated sample past the edge
+            status, message, _ = prob.stop_reason(fault, float(t[len(R)]))
+        if len(rows):
+            L = ServoState.ROW
             q, qd, qdd, tau = R[:, L["q"]], R[:, L["qd"]], R[:, L["qdd"]], R[:, L["tau"]]
             f, Fs, det = R[:, L["f"]], R[:, L["F"]], R[:, L["det"]]
             wrench, ee, energy = R[:, L["wrench"]], R[:, L["ee"]], R[:, L["energy"]]

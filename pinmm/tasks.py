@@ -16,7 +16,7 @@ from ._checks import as_scalar
 from .errors import InputError
 from .params import Params
 
-__all__ = ["StraightLine", "example_task", "target_function"]
+__all__ = ["StraightLine", "example_task", "target_function", "target_arrays"]
 
 
 @dataclass(frozen=True)
@@ -105,6 +105,18 @@ def example_task(number: int) -> StraightLine:
     if number == 2:
         return StraightLine(0.35, 0.40, name="Example 2")
     raise InputError(f"example number must be 1 or 2, got {number!r}")
+
+
+def target_arrays(task, t: np.ndarray) -> tuple:
+    """(X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] in {S}: the task's target at the times t (N,)
+    [s], each an (N,) array (:func:`target_function` for many samples at once). Args: task:
+    an object with ``desired(t)``; t: the times."""
+    if type(task) is StraightLine and task.v_f is not None:
+        return tuple(np.broadcast_to(np.asarray(v, dtype=float), t.shape)
+                     for v in task.target(t))
+    f = target_function(task)
+    rows = np.array([f(ti) for ti in t.tolist()], dtype=float).reshape(-1, 6)
+    return tuple(rows.T)
 
 
 def target_function(task):

@@ -374,3 +374,37 @@ def test_no_third_party_warning_leaks(recwarn):
     r = simulate(example_task(1), t_end=2.0, rtol=1e-4, atol=1e-6)
     assert r.finished
     assert not [w for w in recwarn if "scipy" in str(w.filename) or "lsoda" in str(w.message)]
+
+
+@pytest.mark.parametrize("interaction", [True, False])
+def test_the_samples_at_once_equal_the_evaluation_sample_by_sample(interaction, rng):
+    """ServoProblem.sample (the outputs of all samples on arrays) gives the rows of
+    evaluate(full=True) sample by sample, in every contact mode, and stops at the first sample
+    out of reach with the scalar path's error."""
+    from pinmm.system.events import Mode
+    mm = pinmm.MobileManipulator(Params(U0=0.05))
+    prob = ServoProblem(mm, example_task(1).resolved(mm.params), interaction)
+    prob.set_reference(0.0, np.zeros(7))
+    N = 40
+    t = np.sort(rng.uniform(0.0, 8.0, N))
+    S = np.full((N, 9), np.nan)
+    S[:, :2] = rng.normal(0.0, 0.02, (N, 2))
+    S[:, 2:4] = rng.normal(0.0, 0.2, (N, 2))
+    S[:, 4:7] = rng.normal(0.0, 5.0, (N, 3))
+    airborne = np.array([(False, False), (True, False), (False, True), (True, True)])[
+        rng.integers(0, 4, N)]
+    S[:, 7:9] = np.where(airborne, rng.normal(0.0, 0.05, (N, 2)), np.nan)
+    rows, fault = prob.sample(t, S, airborne)
+    assert fault is None and rows.shape == (N, 35)
+    for i in range(N):
+        air = tuple(airborne[i].tolist())
+        si = np.concatenate([S[i, :7], S[i, [7 + w for w in prob.contact.state_wheels(air)]]])
+        ref = np.array(prob.evaluate(t[i], si, True, True, Mode(air))[1])
+        err = np.abs(rows[i] - ref) / np.maximum(1.0, np.abs(ref))
+        assert np.array_equal(np.isnan(rows[i]), np.isnan(ref)) and np.nanmax(err) < 1e-12, i
+    # a sample out of reach: the rows before it, and the error of the scalar path
+    S[25, 0] = 5.0  # the vehicle 5 m up: the line target out of the arm's reach
+    rows, fault = prob.sample(t, S, airborne)
+    assert rows.shape == (25, 35) and isinstance(fault, pinmm.ReachError)
+    with pytest.raises(pinmm.ReachError, match=str(fault).split(" is ")[0].split("(")[0]):
+        prob.evaluate(t[25], S[25, :7], True, True, Mode())

@@ -80,8 +80,13 @@ class Formulation:
         self._m = model.model
         self._d = model.data if data is None else data
         self._fee = model.frame_id("end_effector")
-        self._j1 = model.joint_id("theta1")
+        root = self._m.inertias[model.joint_id("root")]
+        gravity = self._m.gravity.linear
+        #: the vehicle body: m_B [kg], its CoM lever in {B} [m], the gravity (X, Y) [m/s^2]
+        self._body = (float(root.mass), float(root.lever[0]), float(root.lever[1]),
+                      float(gravity[0]), float(gravity[1]))
         self._zero5 = np.zeros(5)
+        self._pool = None  # the ModelPool of :meth:`rnea_samples`, made on first use
         forces = model.forces if forces is None else forces
         self.forces = forces
         self._weight = forces.weight.weight
@@ -124,17 +129,49 @@ class Formulation:
     def energy(self, q, qd) -> float:
         """Kinetic + link-gravity potential energy [J] at q (5,), qd (5,) (the vehicle's
         weight excluded: it is carried by the spring preload)."""
-        m, d = self._m, self._d
-        return (pin.computeKineticEnergy(m, d, q, qd) + pin.computePotentialEnergy(m, d, q)
-                - self._weight * float(q[1]))
+        pin.forwardKinematics(self._m, self._d, q, qd)
+        return self.energy_of_kinematics(float(q[1]))
 
-    def base_wrench(self, theta1: float) -> tuple:
-        """(fx [N], fy [N], n [N m]): the force and moment of the base on link 1 at {0},
-        in {0}, from the last RNEA's joint-1 force (in the link-1 frame, rotated theta1 [rad]
-        from {0})."""
-        f0, f1, _, _, _, n2 = self._d.f[self._j1].vector.tolist()
-        c1, s1 = math.cos(theta1), math.sin(theta1)
-        return c1 * f0 - s1 * f1, s1 * f0 + c1 * f1, n2
+    def energy_of_kinematics(self, y: float) -> float:
+        """:meth:`energy` [J] from the kinematics last computed in the Pinocchio data (a
+        ``forwardKinematics`` with velocities) at the vehicle heave y [m]."""
+        m, d = self._m, self._d
+        return self.energy_of(pin.computeKineticEnergy(m, d), pin.computePotentialEnergy(m, d),
+                              y)
+
+    def energy_of(self, kinetic, potential, y):
+        """The energy [J] of :meth:`energy` from Pinocchio's kinetic and potential energies
+        [J] and the vehicle heave y [m] (floats or arrays): the vehicle's weight m_B g y,
+        carried by the spring preload, taken out."""
+        return kinetic + potential - self._weight * y
+
+    def rnea_samples(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
+        """Pinocchio's RNEA M qdd + h (5, N) [N, N, N m, N m, N m] for the rows of q, qd,
+        qdd (N, 5) at once (``pin.rneaInParallel`` on one thread)."""
+        if self._pool is None:
+            self._pool = pin.ModelPool(self._m, 1)
+        return np.reshape(pin.rneaInParallel(1, self._pool, q.T, qd.T, qdd.T), (5, q.shape[0]))
+
+    def base_wrench(self, gen, ydd, psidd, psi, dpsi) -> tuple:
+        """(fx [N], fy [N], n [N m]): the force and moment of the base on link 1 at {0}, in
+        {0}, by Newton's law for the arm: the x, y rows of gen = M qdd + h (every body's
+        inertial force and weight, the root's coordinates being world translations) minus
+        the vehicle body's own m_B (a_B - g), rotated by -psi into {0}; the moment about the
+        joint-1 axis is gen's theta1 row.
+
+        Args: gen: M qdd + h (5) [N, N, N m, N m, N m] (RNEA at the actual accelerations,
+        without the force elements); ydd [m/s^2], psidd [rad/s^2]: the vehicle's
+        accelerations (xdd = 0); psi [rad], dpsi [rad/s]: its pitch and rate (floats, or
+        numpy arrays of one shape with gen's rows). The vehicle CoM's acceleration is
+        (0, ydd) + psidd k x r - dpsi^2 r, r its lever from the root in {S}."""
+        m_B, cx, cy, gx, gy = self._body
+        xp = np if type(psi) is np.ndarray else math
+        cp, sp = xp.cos(psi), xp.sin(psi)
+        rx, ry = cp * cx - sp * cy, sp * cx + cp * cy
+        w2 = dpsi * dpsi
+        Fx = gen[0] - m_B * (-psidd * ry - w2 * rx - gx)
+        Fy = gen[1] - m_B * (ydd + psidd * rx - w2 * ry - gy)
+        return cp * Fx + sp * Fy, -sp * Fx + cp * Fy, gen[3]
 
     # -- the driver's protocol ----------------------------------------------------------
     def rhs(self, t: float, s, mode: Mode = IN_CONTACT):

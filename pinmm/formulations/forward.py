@@ -328,10 +328,10 @@ class ForwardProblem(Formulation):
         if not full:
             return ds
         qdd = np.array([0.0, a1, a2, a3, a4])
-        gen0 = pin.rnea(m, d, q, qd, qdd)[0]
+        gen = pin.rnea(m, d, q, qd, qdd).tolist()
         if not self.interaction:  # what the x row would need
-            f = float(gen0) - float(Q[0])
-        fx, fy, _ = self.base_wrench(th1)
+            f = gen[0] - float(Q[0])
+        fx, fy, _ = self.base_wrench(gen, a1, a2, psi, dpsi)
         pin.forwardKinematics(m, d, q)  # the measured pose (the desired one may be in d)
         X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()
         energy = self.energy(q, qd)

@@ -34,16 +34,18 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InputError, SimulationError
-from ..kinematics import inverse_kinematics
+from ..errors import InputError, ReachError, SimulationError
+from ..kinematics import (ARRAYS, SINGULARITY_TOL, elbow_angles, inverse_kinematics,
+                          reach_limits, target_in_arm_frame)
 from ..system.events import Event, EventFunction, Mode
-from ..system.forces import call_force
+from ..system.forces import SpringDamper, WeightCompensation, call_force
 from ..system.model import MobileManipulator
 from .base import IN_CONTACT, Formulation
+from ..tasks import target_arrays
 from .vehicle import vehicle_alone_accelerations
 
 __all__ = ["ServoProblem", "ServoState", "servo_matrix", "SINGULAR_RCOND", "Singular",
-           "IMPASSE_TOL"]
+           "IMPASSE_TOL", "schur_complement", "servo_solve", "arm_accelerations"]
 
 #: Default threshold of the servo margin det S / det S(0) at which a run stops (impasse).
 IMPASSE_TOL = 1e-2
@@ -123,6 +125,64 @@ def servo_matrix(M: np.ndarray, J: np.ndarray, e_f: np.ndarray) -> np.ndarray:
     return A
 
 
+def schur_complement(Mu, bs, G, J01, J02, J11, J12):
+    """The 2x2 Schur complement S on (ydd, psidd) of the servo system, with the traction f
+    eliminated (rows y and psi - b sin(psi) x) and the arm accelerations
+    a_a = G e - H a_b, H = G J_b, substituted: ((T13, T14), (H00, H01, H10, H11),
+    (S00, S01, S10, S11)), T13, T14 the arm entries of the psi - b sin(psi) x row.
+
+    Mu: the mass matrix's rows (upper triangle valid; at least the first three) [kg, kg m,
+    kg m^2]; bs = b sin psi [m]; G = J_arm^-1 (g00, g01, g10, g11) [1/m]; J01, J02, J11, J12
+    the vehicle columns of the end-effector Jacobian in {S} [-, m]. Floats, or numpy arrays
+    of one shape (the sampled outputs)."""
+    (_, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24) = Mu[:3]
+    g00, g01, g10, g11 = G
+    T11, T12 = M12 - bs * M01, M22 - bs * M02
+    T13, T14 = M23 - bs * M03, M24 - bs * M04
+    H00, H01 = g00 * J01 + g01 * J11, g00 * J02 + g01 * J12
+    H10, H11 = g10 * J01 + g11 * J11, g10 * J02 + g11 * J12
+    S00 = M11 - (M13 * H00 + M14 * H10)
+    S01 = M12 - (M13 * H01 + M14 * H11)
+    S10 = T11 - (T13 * H00 + T14 * H10)
+    S11 = T12 - (T13 * H01 + T14 * H11)
+    return (T13, T14), (H00, H01, H10, H11), (S00, S01, S10, S11)
+
+
+def servo_solve(Mu, bs, schur, detS, Ge0, Ge1, b):
+    """(ydd, psidd, theta1dd, theta2dd, f, tau1, tau2) of the servo system by the Schur
+    complement: Mu the mass matrix's rows (upper triangle valid), bs = b sin psi [m],
+    ``schur`` the output of :func:`schur_complement`, detS its determinant, (Ge0, Ge1) = G e
+    the arm accelerations [rad/s^2] that keep the end effector on the line when the vehicle
+    does not accelerate, b = h - Q (5) [N, N, N m, N m, N m] (RNEA minus the force elements'
+    generalized force). Floats or numpy arrays of one shape."""
+    (_, M01, M02, M03, M04), (_, _, _, M13, M14), (_, _, _, M23, M24), \
+        (_, _, _, M33, M34), (_, _, _, _, M44) = Mu
+    (T13, T14), (H00, H01, H10, H11), (S00, S01, S10, S11) = schur
+    b0, b1, b2, b3, b4 = b
+    t0, t1 = b1, b2 - bs * b0
+    R0 = -(t0 + M13 * Ge0 + M14 * Ge1)
+    R1 = -(t1 + T13 * Ge0 + T14 * Ge1)
+    ydd = (S11 * R0 - S01 * R1) / detS
+    psidd = (-S10 * R0 + S00 * R1) / detS
+    th1dd = Ge0 - H00 * ydd - H01 * psidd
+    th2dd = Ge1 - H10 * ydd - H11 * psidd
+    # generalized forces S^T tau + f e_f = M qdd + b (rows x, theta1, theta2)
+    f = M01 * ydd + M02 * psidd + M03 * th1dd + M04 * th2dd + b0
+    tau1 = M13 * ydd + M23 * psidd + M33 * th1dd + M34 * th2dd + b3
+    tau2 = M14 * ydd + M24 * psidd + M34 * th1dd + M44 * th2dd + b4
+    return ydd, psidd, th1dd, th2dd, f, tau1, tau2
+
+
+def arm_accelerations(G, e0, e1, J01, J02, J11, J12, ydd, psidd):
+    """(theta1dd, theta2dd) [rad/s^2] that keep the end effector on the line for the vehicle
+    accelerations ydd [m/s^2], psidd [rad/s^2]: G (e - J_b a_b), with G = J_arm^-1
+    (g00, g01, g10, g11) [1/m], (e0, e1) = a_des - dJ/dt qd [m/s^2] in {S} and the vehicle
+    columns J01, J02, J11, J12 of the end-effector Jacobian [-, m] (floats or arrays)."""
+    g00, g01, g10, g11 = G
+    c0, c1 = e0 - J01 * ydd - J02 * psidd, e1 - J11 * ydd - J12 * psidd
+    return g00 * c0 + g01 * c1, g10 * c0 + g11 * c1
+
+
 class ServoProblem(Formulation):
     """The right-hand side of the servo-constrained tracking problem for one model, task and
     option set.
@@ -155,6 +215,10 @@ class ServoProblem(Formulation):
         # vertical point forces on the vehicle (rear, front, [weight], user's)
         self._pf = self.forces.vehicle_point_forces(include_weight=self.interaction)
         self._pf_work = tuple(not getattr(e, "cancels_vehicle_weight", False) for e in self._pf)
+        # the sampled outputs on arrays: pinmm's point forces only (a user's force element
+        # may not take arrays: those runs are sampled one sample at a time)
+        self._vector_samples = not self._gf and all(
+            type(e) in (SpringDamper, WeightCompensation) for e in self._pf)
 
     # -- kinematics ---------------------------------------------------------------------
     def arm_pose(self, t: float, y: float, psi: float):
@@ -178,28 +242,6 @@ class ServoProblem(Formulation):
         ``nfev``."""
         return self.evaluate(t, s, full="margin", mode=mode) / self.det0
 
-    def _schur(self, q, sp, g00, g01, g10, g11, J01, J02, J11, J12):
-        """The 2x2 Schur complement S on (ydd, psidd) at the configuration q (5,) with
-        sp = sin psi, G = J_arm^-1 (g00..g11) and the vehicle columns of the end-effector
-        Jacobian (J01, J02, J11, J12): (the mass matrix's rows (upper triangle), b sin psi,
-        T03, T04, T13, T14, H00, H01, H10, H11, S00, S01, S10, S11)."""
-        Mu = pin.crba(self._m, self._d, q).tolist()  # upper triangle valid
-        (_, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24) = Mu[:3]
-        bs = self._b * sp
-        # rows y and (psi - b sin(psi) x): the traction f eliminated
-        T01, T02, T03, T04 = M11, M12, M13, M14
-        T11, T12 = M12 - bs * M01, M22 - bs * M02
-        T13, T14 = M23 - bs * M03, M24 - bs * M04
-        # arm accelerations a_a = G e - (G J_b) a_b
-        H00, H01 = g00 * J01 + g01 * J11, g00 * J02 + g01 * J12
-        H10, H11 = g10 * J01 + g11 * J11, g10 * J02 + g11 * J12
-        # Schur complement S a_b = rhs
-        S00 = T01 - (T03 * H00 + T04 * H10)
-        S01 = T02 - (T03 * H01 + T04 * H11)
-        S10 = T11 - (T13 * H00 + T14 * H10)
-        S11 = T12 - (T13 * H01 + T14 * H11)
-        return Mu, bs, T03, T04, T13, T14, H00, H01, H10, H11, S00, S01, S10, S11
-
     def evaluate(self, t: float, s, full: bool = False, _row: bool = False,
                  mode: Mode = IN_CONTACT):
         """Derivative of s = (y, psi, dy, dpsi, W_ext, W_trac, W_act, airborne wheel heights)
@@ -210,9 +252,10 @@ class ServoProblem(Formulation):
         calls (not the ``full`` ones used to sample the output)."""
         if not full:
             self.nfev += 1
-        p, m, d = self.p, self._m, self._d
-        y, psi, dy, dpsi = float(s[0]), float(s[1]), float(s[2]), float(s[3])
-        v = p.v
+        m, d = self._m, self._d
+        y, psi, dy, dpsi = s.tolist()[:4] if type(s) is np.ndarray else \
+            (float(s[0]), float(s[1]), float(s[2]), float(s[3]))
+        v = self.p.v
         x = v * t
         X, Y, vX, vY, aX, aY = self.line_target(t)
         c0, e0, l1, l2 = self._geom
@@ -221,10 +264,11 @@ class ServoProblem(Formulation):
         q = np.array([x, y, psi, th1, th2])
         (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
             pin.computeFrameJacobian(m, d, q, self._fee, _LWA)[:2].tolist()
-        g00, g01, g10, g11 = G = self.arm_inverse(J03, J04, J13, J14)
+        G = self.arm_inverse(J03, J04, J13, J14)
         if self.interaction:  # the Schur complement needs q only
-            Mu, bs, T03, T04, T13, T14, H00, H01, H10, H11, S00, S01, S10, S11 = self._schur(
-                q, sp, g00, g01, g10, g11, J01, J02, J11, J12)
+            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+            bs = self._b * sp
+            T1, H, (S00, S01, S10, S11) = S = schur_complement(Mu, bs, G, J01, J02, J11, J12)
             detS = S00 * S11 - S01 * S10
             self.last_det = detS
             if full == "margin":  # :meth:`margin` needs no more
@@ -245,7 +289,6 @@ class ServoProblem(Formulation):
         airborne = mode.airborne
         Fv, Mv, P_ext, Fp, dZ = contact.sum_point_forces(
             airborne, self._pf, self._pf_work, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp)
-        F1, F2 = Fp[0], Fp[1]
         Qg = None
         if self._gf:
             Qg = np.zeros(5)
@@ -254,33 +297,19 @@ class ServoProblem(Formulation):
             P_ext += float(Qg @ qd)
         if self.interaction:
             # b = h - Q: RNEA minus the generalized forces of the elements
-            b0, b1, b2, b3, b4 = pin.rnea(m, d, q, qd, self._zero5).tolist()
-            b1 -= Fv
-            b2 -= Mv * cp
+            b = pin.rnea(m, d, q, qd, self._zero5).tolist()
+            b[1] -= Fv
+            b[2] -= Mv * cp
             if Qg is not None:
-                b0, b1, b2, b3, b4 = b0 - Qg[0], b1 - Qg[1], b2 - Qg[2], b3 - Qg[3], b4 - Qg[4]
-            (M00, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24), \
-                (_, _, _, M33, M34), (_, _, _, _, M44) = Mu
-            t0, t1 = b1, b2 - bs * b0
-            # arm accelerations a_a = G e - (G J_b) a_b
-            Ge0, Ge1 = g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_
-            R0 = -(t0 + T03 * Ge0 + T04 * Ge1)
-            R1 = -(t1 + T13 * Ge0 + T14 * Ge1)
-            ydd = (S11 * R0 - S01 * R1) / detS
-            psidd = (-S10 * R0 + S00 * R1) / detS
-            th1dd = Ge0 - H00 * ydd - H01 * psidd
-            th2dd = Ge1 - H10 * ydd - H11 * psidd
-            # generalized forces S^T tau + f e_f = M qdd + b (rows x, theta1, theta2)
-            f = M01 * ydd + M02 * psidd + M03 * th1dd + M04 * th2dd + b0
-            tau1 = M13 * ydd + M23 * psidd + M33 * th1dd + M34 * th2dd + b3
-            tau2 = M14 * ydd + M24 * psidd + M34 * th1dd + M44 * th2dd + b4
+                b = [bi - Qi for bi, Qi in zip(b, Qg.tolist())]
+            g00, g01, g10, g11 = G
+            ydd, psidd, th1dd, th2dd, f, tau1, tau2 = servo_solve(
+                Mu, bs, S, detS, g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_, b)
         else:
             detS = rcond = math.nan
             Qv = (0.0, Fv, Mv * cp) if Qg is None else (0.0, Fv + Qg[1], Mv * cp + Qg[2])
-            ydd, psidd = vehicle_alone_accelerations(p, Qv)
-            c0_, c1_ = e0_ - J01 * ydd - J02 * psidd, e1_ - J11 * ydd - J12 * psidd
-            th1dd = g00 * c0_ + g01 * c1_
-            th2dd = g10 * c0_ + g11 * c1_
+            ydd, psidd = vehicle_alone_accelerations(self.p, Qv)
+            th1dd, th2dd = arm_accelerations(G, e0_, e1_, J01, J02, J11, J12, ydd, psidd)
             f = tau1 = tau2 = 0.0  # the arm does not act back on the vehicle
         # powers [W]: external forces, traction, actuators
         P_f = self._traction.power(psi, v, dpsi, f)
@@ -289,8 +318,7 @@ class ServoProblem(Formulation):
         if not full:
             return ds
         qdd = np.array([0.0, ydd, psidd, th1dd, th2dd])
-        # one more RNEA with the actual accelerations: its joint-1 force is the interaction
-        # wrench (in the link-1 frame, rotated theta1 from {0})
+        # one more RNEA with the actual accelerations: the generalized forces M qdd + h
         gen = pin.rnea(m, d, q, qd, qdd).tolist()
         if not self.interaction:
             # what the actuators and the traction would need (rows theta1, theta2, x of
@@ -302,15 +330,146 @@ class ServoProblem(Formulation):
                 f, tau1, tau2 = gen[0] - Qg[0], gen[3] - Qg[3], gen[4] - Qg[4]
             P_f = self._traction.power(psi, v, dpsi, f)
             P_a = tau1 * thd1 + tau2 * thd2
-        fx, fy, n2 = self.base_wrench(th1)
+        fx, fy, n2 = self.base_wrench(gen, ydd, psidd, psi, dpsi)
         X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()
         energy = self.energy(q, qd)
         heights = contact.heights(airborne, t, s, self.n_base, x, y, psi, v, dy, dpsi)
         row = (x, y, psi, th1, th2, v, dy, dpsi, thd1, thd2, 0.0, ydd, psidd, th1dd, th2dd,
-               tau1, tau2, f, F1, F2, P_ext, P_f, P_a, rcond,
+               tau1, tau2, f, Fp[0], Fp[1], P_ext, P_f, P_a, rcond,
                fx, fy, n2, X_ee, Y_ee, energy, detS,
                heights[0], heights[1], float(airborne[0]), float(airborne[1]))
         return (ds, row) if _row else (ds, ServoState.from_row(row))
+
+    # -- the sampled outputs -------------------------------------------------------------
+    def sample(self, t: np.ndarray, S: np.ndarray, airborne: np.ndarray):
+        """Every output at the samples of a run, evaluated for all of them at once.
+
+        Args:
+            t: sample times (N,) [s].
+            S: states (N, n_base + 2): (y, psi, dy, dpsi, 3 works), then the heights Z1, Z2
+                [m] of the airborne wheels with damping (nan otherwise).
+            airborne: (N, 2) bool, the contact mode of each sample.
+
+        Returns:
+            (rows, fault): rows (K, 35) in :attr:`ServoState.ROW`'s layout (the same values
+            as ``evaluate(..., full=True)`` sample by sample) for the first K samples, and
+            the exception (ReachError, SingularityError or :class:`Singular`) of sample K,
+            where the model fails (an interpolated sample past the edge), or None (K = N).
+        """
+        N = t.size
+        rows = np.zeros((0, 35))
+        if N and self._vector_samples:
+            rows = self._sample_arrays(t, S, airborne)
+        K = rows.shape[0]
+        tail = []
+        for i in range(K, N):  # sample by sample from the first that the arrays refused
+            air = airborne[i].tolist()
+            si = S[i]
+            si = np.concatenate([si[:self.n_base],
+                                 si[[self.n_base + w for w in self.contact.state_wheels(air)]]])
+            try:
+                tail.append(self.evaluate(float(t[i]), si, True, True, Mode(tuple(air)))[1])
+            except (ReachError, Singular) as exc:
+                return (np.vstack([rows, np.array(tail).reshape(-1, 35)]), exc)
+        if tail:
+            rows = np.vstack([rows, np.array(tail)])
+        return rows, None
+
+    def _sample_arrays(self, t, S, airborne):
+        """The rows of :meth:`sample` for the samples before the first one out of reach or
+        singular (each quantity on arrays over the samples; Pinocchio's Jacobian, mass
+        matrix and kinematics sample by sample, its RNEA batched)."""
+        m, d, fee = self._m, self._d, self._fee
+        v, n_base = self.p.v, self.n_base
+        c0, e0, l1, l2 = self._geom
+        X, Y, vX, vY, aX, aY = target_arrays(self.task, t)
+        y, psi = S[:, 0], S[:, 1]
+        cp, sp = np.cos(psi), np.sin(psi)
+        x = v * t
+        # the arm pose: the inverse kinematics on arrays; the samples from the first one out
+        # of reach go to the scalar path (its message)
+        rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
+        dd = rx * rx + ry * ry
+        inner, outer = reach_limits(l1, l2)
+        lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
+        inside = (lo * lo < dd) & (dd < hi * hi)
+        n = t.size if inside.all() else int(np.argmin(inside))
+        th1, th2 = elbow_angles(rx[:n], ry[:n], dd[:n], l1, l2, self.elbow, ARRAYS)
+        q = np.column_stack([x[:n], y[:n], psi[:n], th1, th2])
+        Js = np.empty((n, 2, 5))
+        Ms = np.empty((n, 5, 5)) if self.interaction else None
+        for i in range(n):  # the calls of :meth:`evaluate` (the same values to the bit)
+            qi = q[i]
+            Js[i] = pin.computeFrameJacobian(m, d, qi, fee, _LWA)[:2]
+            if Ms is not None:
+                Ms[i] = pin.crba(m, d, qi)
+        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
+            Js[:, 0].T, Js[:, 1].T
+        G = self.arm_inverse(J03, J04, J13, J14)
+        if self.interaction:
+            Mu = tuple(tuple(Ms[:, i, j] for j in range(5)) for i in range(5))
+            bs = self._b * sp[:n]
+            schur = schur_complement(Mu, bs, G, J01, J02, J11, J12)
+            S00, S01, S10, S11 = schur[2]
+            detS = S00 * S11 - S01 * S10
+            rcond = 2.0 * np.abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
+            ok = rcond > SINGULAR_RCOND
+            if not ok.all():  # the samples from the first singular one: the scalar path
+                k = int(np.argmin(ok))
+                return self._sample_arrays(t[:k], S[:k], airborne[:k])
+        else:
+            detS = rcond = np.full(n, math.nan)
+        t, S, airborne = t[:n], S[:n], airborne[:n]
+        x, y, psi, cp, sp = x[:n], y, psi[:n], cp[:n], sp[:n]
+        y, dy, dpsi = S[:, 0], S[:, 2], S[:, 3]
+        thd1, thd2 = self.arm_rates(G, (J00, J01, J02), (J10, J11, J12), v, dy, dpsi,
+                                    vX[:n], vY[:n])
+        qd = np.column_stack([np.full(n, v), dy, dpsi, thd1, thd2])
+        # dJ/dt qd, the end effector and the energies from Pinocchio's kinematics
+        aee = np.empty((n, 2))
+        ee = np.empty((n, 2))
+        KP = np.empty((n, 2))
+        zero = self._zero5
+        for i in range(n):
+            pin.forwardKinematics(m, d, q[i], qd[i], zero)
+            aee[i] = pin.getFrameClassicalAcceleration(m, d, fee, _LWA).linear[:2]
+            ee[i] = pin.updateFramePlacement(m, d, fee).translation[:2]
+            KP[i] = pin.computeKineticEnergy(m, d), pin.computePotentialEnergy(m, d)
+        e0_, e1_ = aX[:n] - aee[:, 0], aY[:n] - aee[:, 1]
+        # the vertical point forces and the wheel heights, per contact mode
+        Fv, Mv, P_ext = np.empty(n), np.empty(n), np.empty(n)
+        F12, Z = np.empty((n, 2)), np.empty((n, 2))
+        contact = self.contact
+        for air in {tuple(a) for a in airborne.tolist()}:
+            sel = np.nonzero((airborne == air).all(axis=1))[0]
+            wheels = [n_base + w for w in contact.state_wheels(air)]
+            sm = np.concatenate([S[sel, :n_base], S[sel][:, wheels]], axis=1).T
+            args = (t[sel], sm, n_base, x[sel], y[sel], psi[sel], v, dy[sel], dpsi[sel])
+            Fv[sel], Mv[sel], P_ext[sel], Fp, _ = contact.sum_point_forces(
+                air, self._pf, self._pf_work, *args, cp[sel])
+            Z1, Z2 = contact.heights(air, *args)
+            F12[sel, 0], F12[sel, 1], Z[sel, 0], Z[sel, 1] = Fp[0], Fp[1], Z1, Z2
+        g00, g01, g10, g11 = G
+        if self.interaction:
+            b = self.rnea_samples(q, qd, np.zeros((n, 5)))
+            b[1] -= Fv
+            b[2] -= Mv * cp
+            ydd, psidd, th1dd, th2dd, f, tau1, tau2 = servo_solve(
+                Mu, bs, schur, detS, g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_, b)
+        else:
+            ydd, psidd = vehicle_alone_accelerations(self.p, (0.0, Fv, Mv * cp))
+            th1dd, th2dd = arm_accelerations(G, e0_, e1_, J01, J02, J11, J12, ydd, psidd)
+        qdd = np.column_stack([np.zeros(n), ydd, psidd, th1dd, th2dd])
+        gen = self.rnea_samples(q, qd, qdd)
+        if not self.interaction:  # what the actuators and the traction would need
+            f, tau1, tau2 = gen[0], gen[3], gen[4]
+        P_f = self._traction.power(psi, v, dpsi, f)
+        P_a = tau1 * thd1 + tau2 * thd2
+        fx, fy, n2 = self.base_wrench(gen, ydd, psidd, psi, dpsi)
+        energy = self.energy_of(KP[:, 0], KP[:, 1], y)
+        return np.column_stack([
+            q, qd, qdd, tau1, tau2, f, F12, P_ext, P_f, P_a, rcond, fx, fy, n2, ee, energy,
+            detS, Z, airborne.astype(float)])
 
     # -- the driver's protocol ----------------------------------------------------------
     def start(self, s0):
@@ -335,7 +494,7 @@ class ServoProblem(Formulation):
             tol = self.impasse_tol
 
             def impasse(t, s):
-                return np.array([self.margin(t, s, mode) - tol])
+                return [self.margin(t, s, mode) - tol]
             out.append(EventFunction((_IMPASSE,), impasse))
         return out
 

@@ -14,11 +14,11 @@ __all__ = ["vehicle_alone_accelerations", "vehicle_alone_state_matrices"]
 
 def vehicle_alone_accelerations(params: Params, Q) -> tuple[float, float]:
     """(ydd [m/s^2], psidd [rad/s^2]) of the vehicle alone under the generalized force Q (5,)
-    [N, N, N m, ...] (its y and psi entries).
+    [N, N, N m, ...] (its y and psi entries: floats, or numpy arrays for many samples).
 
     params: the parameters (m_B [kg], I_G [kg m^2]).
     """
-    return float(Q[1]) / params.m_B, float(Q[2]) / params.I_G
+    return Q[1] / params.m_B, Q[2] / params.I_G
 
 
 def vehicle_alone_state_matrices(forces: ForceSet, t: float, q, qd):

@@ -30,20 +30,20 @@ formulation's reason; past that interval the user's integrator takes over again.
 
 from __future__ import annotations
 
+import functools
 import math
 import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.integrate import BDF, DOP853, LSODA, RK45, Radau
+from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
 from ..errors import ReachError, SingularityError
+from .steppers import INTEGRATORS, Nordsieck
 
 __all__ = ["INTEGRATORS", "Trajectory", "integrate", "SCAN_POINTS", "hermite_min"]
 
-#: The scipy steppers accepted by ``simulate(..., integrator=...)``.
-INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF}
 #: Interior points of each accepted step at which the cheap event functions are scanned.
 SCAN_POINTS = 6
 #: Tolerances of the re-integration after a failed step.
@@ -101,10 +101,14 @@ class _Samples:
         self.t: list = []
         self.S: list = []
         self.modes: list = []
+        #: samples still to be read from their step's interpolant: (dense, k, j, t_cut,
+        #: airborne) for the grid indices k..j-1 (evaluated together by :meth:`_read`)
+        self._pending: list = []
 
     def add(self, ts: np.ndarray, S: np.ndarray, mode, count: bool = True) -> None:
         """Samples at the times ts (m,) [s] with states S (n, m) in ``mode`` (kept as they
         come; :meth:`trajectory` lays them out)."""
+        self._read()
         self.t.append(ts)
         self.S.append(S)
         self.modes.append(mode.airborne)
@@ -112,21 +116,49 @@ class _Samples:
             self.progress.update(ts.size)
 
     def upto(self, k: int, t_cut: float, dense, mode) -> int:
-        """Write the grid samples from index k to the last one <= t_cut [s]; the next index."""
-        grid = self.grid
-        if k >= grid.size or self._times[k] > t_cut * (1 + 4 * _EPS) + 1e-300:
-            return k  # no sample in this step
-        j = int(np.searchsorted(grid, t_cut * (1 + 4 * _EPS) + 1e-300, side="right"))
+        """Take the grid samples from index k to the last one <= t_cut [s] from the step's
+        interpolant ``dense`` (read later, all at once); the next index."""
+        times = self._times
+        cut = t_cut * (1 + 4 * _EPS) + 1e-300
+        j, n = k, len(times)
+        while j < n and times[j] <= cut:
+            j += 1
         if j > k:
-            ts = grid[k:j]
-            self.add(ts, np.asarray(dense(np.minimum(ts, t_cut))).reshape(-1, ts.size), mode)
-        return max(j, k)
+            self._pending.append((dense, k, j, t_cut, mode.airborne))
+            if self.progress is not None:
+                self.progress.update(j - k)
+        return j
+
+    def _read(self) -> None:
+        """Evaluate the pending samples on their steps' interpolants (LSODA's Nordsieck
+        interpolants together, :meth:`Nordsieck.evaluate_many`) and keep them in order."""
+        pending, grid = self._pending, self.grid
+        if not pending:
+            return
+        out = [None] * len(pending)
+        many: dict = {}
+        for i, (dense, k, j, t_cut, air) in enumerate(pending):
+            ts = np.minimum(grid[k:j], t_cut)
+            if type(dense) is Nordsieck:
+                many.setdefault(dense.yh.shape[0], []).append((i, dense, ts))
+            else:
+                out[i] = np.asarray(dense(ts)).reshape(-1, j - k)
+        for items in many.values():
+            for (i, _, _), X in zip(items, Nordsieck.evaluate_many(
+                    [(dense, ts) for _, dense, ts in items])):
+                out[i] = X
+        for (_, k, j, _, air), X in zip(pending, out):
+            self.t.append(grid[k:j])
+            self.S.append(X)
+            self.modes.append(air)
+        self._pending = []
 
     def trajectory(self, status, message, stop_time=None, margin=None, events=(),
                    switches=(), steps=0) -> Trajectory:
         """The :class:`Trajectory` of the samples (the airborne wheels' heights in their
         columns), ended with ``status``, ``message``, ``stop_time`` [s], ``margin``, the
         ``events``, ``switches`` and the number of accepted ``steps``."""
+        self._read()
         n = self.prob.n_base
         t = np.concatenate(self.t) if self.t else np.zeros(0)
         S = np.full((t.size, n + 2), np.nan)
@@ -284,17 +316,35 @@ def hermite_min(g0, g1, d0, d1, h, xp=HERMITE_ARRAYS):
     return best
 
 
+#: The largest |H10| = |H11| of the cubic Hermite basis on [0, 1] (at u = 1/3 and 2/3).
+_H_MAX = 4.0 / 27.0
+
+
 def _needs_scan(a, b, da, db, h: float) -> bool:
     """Whether the scan of a step is needed: a component whose values at the step's ends
-    (a, b) are both > 0 and whose Hermite cubic (slopes da, db, step h [s]) dips below half
-    of the lower end value; always when the slopes at the start are unknown (da None)."""
+    (a, b, lists of floats) are both > 0 and whose Hermite cubic (slopes da, db, step h [s]) dips below half
+    of the lower end value; always when the slopes at the start are unknown (da None).
+
+    The cubic g0 H00 + g1 H01 + h d0 H10 + h d1 H11 is at least
+    min(g0, g1) - 4/27 h (max(-d0, 0) + max(d1, 0)) (H00 + H01 = 1, both >= 0;
+    0 <= H10 = u (1 - u)^2 <= 4/27; -4/27 <= H11 = -u^2 (1 - u) <= 0): where that bound stays
+    above half the lower end value the minimum is not computed."""
     if da is None:
         return True
-    for g0, g1, d0, d1 in zip(a.tolist(), b.tolist(), da.tolist(), db.tolist()):
-        if g0 > 0.0 and g1 > 0.0 and \
-                hermite_min(g0, g1, d0, d1, h, HERMITE_FLOATS) < 0.5 * min(g0, g1):
-            return True
+    for g0, g1, d0, d1 in zip(a, b, da, db):
+        if g0 > 0.0 and g1 > 0.0:
+            low = g0 if g0 < g1 else g1
+            if low - _H_MAX * h * ((-d0 if d0 < 0.0 else 0.0) + (d1 if d1 > 0.0 else 0.0)) \
+                    >= 0.5 * low:
+                continue
+            if hermite_min(g0, g1, d0, d1, h, HERMITE_FLOATS) < 0.5 * low:
+                return True
     return False
+
+
+def _floats(values) -> list:
+    """An event group's values as a list of floats."""
+    return values.tolist() if type(values) is np.ndarray else [float(v) for v in values]
 
 
 def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_of):
@@ -302,40 +352,43 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
     and the groups' values, slopes and armed flags at t1 (the next step's start).
 
     groups: the EventFunction groups; g0, d0, armed: their values, slopes [1/s] (None where
-    unknown) and armed flags (see :func:`_brackets`) at t0; y1: the state at t1; dense: the
-    step's interpolant; floors_of: per group its noise floors, scaled (:func:`_noise`). Each
-    group is evaluated at t1; a scannable group also just before t1 (its slope there, by a
-    backward difference on the interpolant) and, where a crossing may be bracketed or its
-    Hermite cubic over the step dips (``_needs_scan``), on ``SCAN_POINTS`` interior points of
-    the step."""
+    unknown) and armed flags (see :func:`_brackets`) at t0, per group a list; y1: the state
+    at t1; dense: the step's interpolant; floors_of: per group its noise floors, scaled
+    (:func:`_noise`), a list. Each group is evaluated at t1; a scannable group also just
+    before t1 (its slope there, by a backward difference on the interpolant) and, where a
+    crossing may be bracketed or its Hermite cubic over the step dips (``_needs_scan``), on
+    ``SCAN_POINTS`` interior points of the step. The step's test runs on Python floats (a
+    few components); the scans on arrays."""
     g1, d1, armed1, best = [], [], [], None
     h = t1 - t0
-    for gr, a, da, on, floors in zip(groups, g0, d0, armed, floors_of):
-        b = np.asarray(gr.value(t1, y1), dtype=float)
+    for gr, a, da, on, fl in zip(groups, g0, d0, armed, floors_of):
+        b = _floats(gr.value(t1, y1))
         g1.append(b)
-        fl = floors.tolist()
-        bl, al, onl = b.tolist(), a.tolist(), on.tolist()
-        maybe = any((x and p > 0.0 and q <= 0.0) or (not x and q < -f)
-                    for x, p, q, f in zip(onl, al, bl, fl))
+        maybe = False
+        for x, p, q, f in zip(on, a, b, fl):
+            if (x and p > 0.0 and q <= 0.0) or (not x and q < -f):
+                maybe = True
+                break
         if gr.values is None:
             d1.append(None)
             if not maybe:  # checked at the step's ends only: no crossing
-                armed1.append(on if all(onl) else on | (b > floors))
+                armed1.append(on if all(on) else [x or q > f for x, q, f in zip(on, b, fl)])
                 continue
-            ts, G = np.array([t0, t1]), np.column_stack([a, b])
+            ts, G = np.array([t0, t1]), np.array([a, b]).T
         else:
             delta = _SLOPE_STEP * h
-            db = (b - np.asarray(gr.value(t1 - delta, dense(t1 - delta)), dtype=float)) / delta
+            db = [(q - r) / delta for q, r in zip(b, _floats(gr.value(t1 - delta,
+                                                                      dense(t1 - delta))))]
             d1.append(db)
             if not (maybe or _needs_scan(a, b, da, db, h)):
-                armed1.append(on if all(onl) else on | (b > floors))
+                armed1.append(on if all(on) else [x or q > f for x, q, f in zip(on, b, fl)])
                 continue
             tin = t0 + h * _NODES
             V = np.asarray(gr.values(tin, np.array(dense(tin), dtype=float).reshape(-1, tin.size)),
                            dtype=float)
             ts, G = np.concatenate([[t0], tin, [t1]]), np.column_stack([a, V, b])
-        brackets, now = _brackets(ts, G, on, floors)
-        armed1.append(now)
+        brackets, now = _brackets(ts, G, np.array(on), np.array(fl))
+        armed1.append(now.tolist())
         for j, bracket in enumerate(brackets):
             if bracket is None:
                 continue
@@ -368,15 +421,14 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
     faults = (ReachError, SingularityError) + tuple(prob.faults)
     steps = 0
 
-    def fun(t, s):
-        return prob.rhs(t, s, mode)
+    fun = functools.partial(prob.rhs, mode=mode)
     atols = np.concatenate([atol, np.full(s0.size - atol.size, atol[0])])
     name = stepper.__name__
     t_prev, s_prev = t0, np.array(s0, dtype=float)
     try:
-        g0 = [np.asarray(gr.value(t0, s0), dtype=float) for gr in evs]
-        floors_of = [_noise(rtol, atol) * gr.floor_values() for gr in evs]
-        armed = [g > f for g, f in zip(g0, floors_of)]
+        g0 = [_floats(gr.value(t0, s0)) for gr in evs]
+        floors_of = [(_noise(rtol, atol) * gr.floor_values()).tolist() for gr in evs]
+        armed = [[x > f for x, f in zip(g, fl)] for g, fl in zip(g0, floors_of)]
         solver = stepper(fun, t0, s0, t_end, rtol=rtol, atol=atols)
     except faults as exc:  # the right-hand side fails at the segment's start
         return ("stop", *prob.stop_reason(exc, t0), steps)

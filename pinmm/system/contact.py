@@ -171,22 +171,19 @@ class BilateralContact:
             wheels): the sum of the forces, their moment about the CoM before the cos(psi)
             factor, the power of the counted ones.
         """
-        Fv = Mv = P_ext = 0.0
-        Fp = []
-        dZ = ()
-        wheel_forces = None
         if airborne[0] or airborne[1]:  # both wheels' forces, in the current mode
-            wheel_forces, _, dZ = self.wheels(airborne, t, s, first, x, y, psi, v, dy, dpsi)
-        for k, (el, count) in enumerate(zip(point_forces, counts)):
-            if k < 2 and wheel_forces is not None:
-                F = wheel_forces[k]
-            else:
-                F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
-            Fp.append(F)
+            Fp, _, dZ = self.wheels(airborne, t, s, first, x, y, psi, v, dy, dpsi)
+            Fp += [el.vertical_force(t, x, y, psi, v, dy, dpsi) for el in point_forces[2:]]
+        else:
+            Fp = [el.vertical_force(t, x, y, psi, v, dy, dpsi) for el in point_forces]
+            dZ = ()
+        Fv = Mv = P_ext = 0.0
+        for el, count, F in zip(point_forces, counts, Fp):
             Fv += F
-            Mv += el.x_body * F
+            xb = el.x_body
+            Mv += xb * F
             if count:
-                P_ext += F * (dy + el.x_body * cp * dpsi)
+                P_ext += F * (dy + xb * cp * dpsi)
         return Fv, Mv, P_ext, Fp, dZ
 
     def heights(self, airborne, t, s, first: int, x, y, psi, v, dy, dpsi):
@@ -228,10 +225,11 @@ class UnilateralContact(BilateralContact):
         return tuple(bool(loads[i] <= 0.0) for i in (0, 1))
 
     def event_values(self, airborne, t, s, idx: VehicleIndex) -> np.ndarray:
-        """(2,) or (2, m): per wheel the value of its event function in the mode
-        ``airborne``: the load N_i [N] of a wheel on the road (lift-off where it falls to 0),
-        the gap Z_i - U_i [m] of an airborne one (touchdown). t [s] and s (the state in the
-        layout ``idx``) are a float and an (n,) vector, or arrays (m,) and (n, m)."""
+        """[N1 or gap1, N2 or gap2] (two floats) or a (2, m) array: per wheel the value of its
+        event function in the mode ``airborne``: the load N_i [N] of a wheel on the road
+        (lift-off where it falls to 0), the gap Z_i - U_i [m] of an airborne one
+        (touchdown). t [s] and s (the state in the layout ``idx``) are a float and an (n,)
+        vector (the list of floats), or arrays (m,) and (n, m) (the array)."""
         v = idx.v
         x = v * t
         y, psi, dy, dpsi = s[idx.y], s[idx.psi], s[idx.dy], s[idx.dpsi]
@@ -248,7 +246,7 @@ class UnilateralContact(BilateralContact):
             else:
                 Z = self.hanging_height(i, self.axle_heave(i, y, psi, dy, dpsi)[0])
             out.append(Z - el.road_input(x, v)[0])
-        return np.array(out)
+        return np.array(out) if type(x) is np.ndarray else out
 
     def events(self, airborne, idx: VehicleIndex) -> list:
         """[one group: per wheel, lift-off (the load N_i [N]) while on the road, touchdown (the

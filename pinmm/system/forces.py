@@ -358,9 +358,11 @@ class Traction:
         """
         return as_scalar(f, "f") * self.direction(float(q[2]))
 
-    def power(self, psi: float, dx: float, dpsi: float, f: float) -> float:
-        """f (dx + b sin(psi) dpsi) [W]."""
-        return f * (dx + self.b * math.sin(psi) * dpsi)
+    def power(self, psi, dx, dpsi, f):
+        """f (dx + b sin(psi) dpsi) [W] at the pitch psi [rad], forward speed dx [m/s], pitch
+        rate dpsi [rad/s] and traction f [N] (floats, or numpy arrays of one shape)."""
+        sp = np.sin(psi) if type(psi) is np.ndarray else math.sin(psi)
+        return f * (dx + self.b * sp * dpsi)
 
     def __repr__(self) -> str:
         return f"Traction(b={self.b:g} m)"

@@ -1,0 +1,94 @@
+"""The scipy steppers of the driver (:mod:`pinmm.integrate.driver`), and a lighter LSODA.
+
+:class:`LSODA` is scipy's ``scipy.integrate.LSODA`` with two costs of its Python layer taken
+out, the arithmetic unchanged (same steps, same interpolant, bit for bit):
+
+* the right-hand side is handed to the ODEPACK wrapper as it is (scipy wraps it in two more
+  Python functions that count the calls and convert the result: the formulations return float
+  arrays and count their own calls);
+* the dense output of a step is a small :class:`Nordsieck` object (scipy's builds a
+  ``DenseOutput`` with a checked ``__call__``, about 10 us a step, as much as the step).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import BDF, DOP853, LSODA as _SCIPY_LSODA, RK45, Radau
+
+__all__ = ["INTEGRATORS", "LSODA", "Nordsieck"]
+
+_POWERS = [np.arange(k + 1) for k in range(13)]  # LSODA's orders are <= 12
+
+
+class Nordsieck:
+    """LSODA's interpolant over its last step: y(t) = yh @ ((t - t1) / h)^(0..order), with yh
+    (n, order + 1) the Nordsieck history scaled with the step h [s] at the step's end t1 [s]
+    (the same arithmetic as scipy's ``LsodaDenseOutput``). Called with a time [s] (float) it
+    gives the state (n,); with an array of times (m,), the states (n, m)."""
+
+    __slots__ = ("t", "h", "yh", "p")
+
+    def __init__(self, t: float, h: float, yh: np.ndarray, order: int):
+        self.t, self.h, self.yh, self.p = t, h, yh, _POWERS[order]
+
+    def __call__(self, t):
+        if type(t) is np.ndarray and t.ndim:
+            x = ((t - self.t) / self.h) ** self.p[:, None]
+        else:
+            x = ((t - self.t) / self.h) ** self.p
+        return np.dot(self.yh, x)
+
+    @staticmethod
+    def evaluate_many(items) -> list:
+        """[states (n, m_i)] of the interpolants at their times: ``items`` a list of
+        (Nordsieck, times (m_i,) [s]), all with one state size n; evaluated together (the
+        histories of one order stacked), the arithmetic of :meth:`__call__` (the sums may
+        differ in the last bit)."""
+        out = [None] * len(items)
+        by_order: dict = {}
+        for i, (dense, ts) in enumerate(items):
+            by_order.setdefault(dense.p.size, []).append(i)
+        for k, idx in by_order.items():
+            sizes = [items[i][1].size for i in idx]
+            which = np.repeat(np.arange(len(idx)), sizes)
+            t1 = np.array([items[i][0].t for i in idx])[which]
+            h = np.array([items[i][0].h for i in idx])[which]
+            ts = np.concatenate([items[i][1] for i in idx])
+            x = ((ts - t1) / h)[:, None] ** _POWERS[k - 1]
+            yh = np.stack([items[i][0].yh for i in idx])[which]  # (m, n, k)
+            Y = np.matmul(yh, x[:, :, None])[:, :, 0]
+            ends = np.cumsum(sizes)
+            for i, a, b in zip(idx, ends - sizes, ends):
+                out[i] = Y[a:b].T
+        return out
+
+
+class LSODA(_SCIPY_LSODA):
+    """scipy's LSODA stepper calling ``fun(t, y)`` (which must return a float array) directly,
+    with a :class:`Nordsieck` dense output (the module docstring).
+
+    Args (scipy's): fun: the right-hand side; t0 [s], y0: the initial time and state;
+    t_bound [s]: the end; options: rtol, atol, ... as for ``scipy.integrate.LSODA``.
+    """
+
+    def __init__(self, fun, t0, y0, t_bound, **options):
+        super().__init__(fun, t0, y0, t_bound, **options)
+        self._lsoda_solver.f = fun
+        integrator = self._lsoda_solver._integrator
+        self._iwork, self._rwork = integrator.iwork, integrator.rwork
+
+    def dense_output(self):
+        """The interpolant of the last step (a :class:`Nordsieck`; scipy's
+        ``_dense_output_impl``: the history up to the order of the last step, its last
+        column rescaled when the order is to drop)."""
+        iwork, rwork, n = self._iwork, self._rwork, self.n
+        order = int(iwork[13])
+        h = float(rwork[11])
+        yh = rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T.copy()
+        if iwork[14] < order:
+            yh[:, -1] *= (h / rwork[10]) ** order
+        return Nordsieck(self.t, h, yh, order)
+
+
+#: The steppers accepted by ``simulate(..., integrator=...)``.
+INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF}
