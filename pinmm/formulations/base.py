@@ -145,6 +145,16 @@ class Formulation:
         carried by the spring preload, taken out."""
         return kinetic + potential - self._weight * y
 
+    def mode_groups(self, S: np.ndarray, airborne: np.ndarray):
+        """Per contact mode among the samples: (airborne flags, indices of its samples, their
+        states (n, m) in the mode's layout), from the states S (N, n_base + 2) (the airborne
+        wheels' heights in the last two columns, nan otherwise) and the flags (N, 2)."""
+        n = self.n_base
+        for air in sorted({tuple(a) for a in airborne.tolist()}):
+            sel = np.nonzero((airborne == air).all(axis=1))[0]
+            cols = list(range(n)) + [n + w for w in self.contact.state_wheels(air)]
+            yield air, sel, S[np.ix_(sel, cols)].T
+
     def rnea_samples(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
         """Pinocchio's RNEA M qdd + h (5, N) [N, N, N m, N m, N m] for the rows of q, qd,
         qdd (N, 5) at once (``pin.rneaInParallel`` on one thread)."""

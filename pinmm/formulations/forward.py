@@ -327,23 +327,78 @@ class ForwardProblem(Formulation):
         ds = np.array([dy, dpsi, dth1, dth2, a1, a2, a3, a4, P_ext, P_f, P_a, *dZ])
         if not full:
             return ds
-        qdd = np.array([0.0, a1, a2, a3, a4])
-        gen = pin.rnea(m, d, q, qd, qdd).tolist()
-        if not self.interaction:  # what the x row would need
-            f = gen[0] - float(Q[0])
-        fx, fy, _ = self.base_wrench(gen, a1, a2, psi, dpsi)
-        pin.forwardKinematics(m, d, q)  # the measured pose (the desired one may be in d)
-        X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()
-        energy = self.energy(q, qd)
-        row = (x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2, 0.0, a1, a2, a3, a4, tau1, tau2,
-               c1, c2, float(sat1), float(sat2), f, Fp[0], Fp[1], fx, fy, X_ee, Y_ee, target[0], target[1]) + kin[0:4] + \
-            (energy, P_ext, P_f, P_a)
-        heights = contact.heights(airborne, t, s, self.n_base, x, y, psi, v, dy, dpsi)
-        row = row + (heights[0], heights[1], float(airborne[0]), float(airborne[1]))
+        core = (x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2, 0.0, a1, a2, a3, a4, tau1, tau2,
+                c1, c2, float(sat1), float(sat2), f, Fp[0], Fp[1], target[0], target[1]) + \
+            kin[0:4] + (P_ext, P_f, P_a, float(Q[0]))
+        if full == "core":  # the sampling (:meth:`sample`) completes the rows on arrays
+            return ds, core
+        Z = contact.heights(airborne, t, s, self.n_base, x, y, psi, v, dy, dpsi)
+        row = tuple(self._rows(np.array([core]), np.array([Z]),
+                               np.array([airborne], dtype=float))[0].tolist())
         if full == "row":
             return ds, row
         return ds, {k: (row[sl] if type(sl) is int else np.array(row[sl]))
                     for k, sl in ROW.items()}
+
+    def sample(self, t: np.ndarray, S: np.ndarray, airborne: np.ndarray):
+        """Every output at the samples of a run: the right-hand side's quantities sample by
+        sample (the controller is called on each), the rest on arrays.
+
+        Args:
+            t: sample times (N,) [s].
+            S: states (N, 13): the 11 entries of the layout, then the heights Z1, Z2 [m] of
+                the airborne wheels with damping (nan otherwise).
+            airborne: (N, 2) bool, the contact mode of each sample.
+
+        Returns:
+            (rows, fault): rows (K, 42) in :data:`ROW`'s layout for the first K samples, and
+            the exception (ControllerFault or ReachError) of sample K, or None (K = N).
+        """
+        n, cores, fault = self.n_base, [], None
+        for ti, si, air in zip(t.tolist(), S, airborne.tolist()):
+            si = np.concatenate([si[:n], si[[n + w for w in self.contact.state_wheels(air)]]])
+            try:
+                cores.append(self.evaluate(ti, si, "core", Mode(tuple(air)))[1])
+            except (ControllerFault, ReachError) as exc:
+                fault = exc
+                break
+        K = len(cores)
+        C = np.array(cores, dtype=float).reshape(K, 34)
+        Z = np.empty((K, 2))
+        for air, sel, sm in self.mode_groups(S[:K], airborne[:K]):
+            Z1, Z2 = self.contact.heights(air, t[sel], sm, n, C[sel, 0], C[sel, 1], C[sel, 2],
+                                          self.p.v, C[sel, 6], C[sel, 7])
+            Z[sel, 0], Z[sel, 1] = Z1, Z2
+        return self._rows(C, Z, airborne[:K].astype(float)), fault
+
+    def _rows(self, C: np.ndarray, Z: np.ndarray, airborne: np.ndarray) -> np.ndarray:
+        """The rows (K, 42) of :data:`ROW` from the right-hand side's quantities C (K, 34)
+        (``evaluate(..., "core")``: q, qd, qdd, tau, tau_commanded, saturated, f, F, the
+        target, theta_d, dtheta_d, the powers, Q_x), the wheel heights Z (K, 2) [m] and the
+        airborne flags (K, 2) (1.0 / 0.0): the generalized forces M qdd + h by a batched
+        RNEA (the traction without interaction, the interaction wrench), the end effector and
+        the energy from Pinocchio's kinematics."""
+        K = C.shape[0]
+        m, d = self._m, self._d
+        q, qd, qdd = C[:, 0:5], C[:, 5:10], C[:, 10:15]
+        gen = self.rnea_samples(q, qd, qdd)
+        R = np.empty((K, 42))
+        R[:, 0:24] = C[:, 0:24]
+        if not self.interaction:  # what the x row would need
+            R[:, 21] = gen[0] - C[:, 33]
+        R[:, 24], R[:, 25], _ = self.base_wrench(gen, qdd[:, 1], qdd[:, 2], q[:, 2], qd[:, 2])
+        KP = np.empty((K, 2))
+        for i in range(K):  # the measured pose
+            pin.forwardKinematics(m, d, q[i], qd[i])
+            R[i, 26:28] = pin.updateFramePlacement(m, d, self._fee).translation[:2]
+            KP[i] = pin.computeKineticEnergy(m, d), pin.computePotentialEnergy(m, d)
+        R[:, 28:30] = C[:, 24:26]
+        R[:, 30:34] = C[:, 26:30]
+        R[:, 34] = self.energy_of(KP[:, 0], KP[:, 1], q[:, 1])
+        R[:, 35:38] = C[:, 30:33]
+        R[:, 38:40] = Z
+        R[:, 40:42] = airborne
+        return R
 
     def stop_reason(self, exc: Exception, t: float) -> tuple:
         """(status, message, stop time [s]) of an exception that stopped a run near t [s]: a
@@ -392,8 +447,8 @@ class ForwardProblem(Formulation):
         location); -inf without limits."""
         if self._lim is None:
             return np.full(2, -np.inf)
-        row = self.evaluate(t, s, full="row", mode=mode)[1]
-        return np.abs(np.array(row[17:19])) - self.torque_limits
+        core = self.evaluate(t, s, full="core", mode=mode)[1]
+        return np.abs(np.array(core[17:19])) - self.torque_limits
 
 
 @dataclass
@@ -518,21 +573,12 @@ def assemble_run(prob: ForwardProblem, grid, traj, wall: float, integrator: str,
     controller = prob.controller
     contact = prob.contact
     status, message, stop_time = traj.status, traj.message, traj.stop_time
-    ts, ss = traj.t.tolist(), traj.S
-    rows = []
-    n = prob.n_base
-    for ti, si, air in zip(ts, ss, traj.airborne.tolist()):
-        mode = Mode(tuple(air))
-        si = np.concatenate([si[:n], [si[n + w] for w in contact.state_wheels(air)]])
-        try:
-            rows.append(prob.evaluate(ti, si, full="row", mode=mode)[1])
-        except (ControllerFault, ReachError) as exc:
-            status, message, stop_time = prob.stop_reason(exc, ti)
-            break
-    N = len(rows)
-    t = np.array(ts[:N])
-    S = ss[:N, :n].reshape(N, 11)
-    R = np.array(rows, dtype=float).reshape(N, 42)
+    R, fault = prob.sample(traj.t, traj.S, traj.airborne)
+    N = R.shape[0]
+    if fault is not None:
+        status, message, stop_time = prob.stop_reason(fault, float(traj.t[N]))
+    t = traj.t[:N]
+    S = traj.S[:N, :prob.n_base]
     L = ROW
     ee, des = R[:, L["ee"]], R[:, L["desired"]]
     u, n = _line_axes(prob.task, t)

@@ -440,10 +440,7 @@ class ServoProblem(Formulation):
         Fv, Mv, P_ext = np.empty(n), np.empty(n), np.empty(n)
         F12, Z = np.empty((n, 2)), np.empty((n, 2))
         contact = self.contact
-        for air in {tuple(a) for a in airborne.tolist()}:
-            sel = np.nonzero((airborne == air).all(axis=1))[0]
-            wheels = [n_base + w for w in contact.state_wheels(air)]
-            sm = np.concatenate([S[sel, :n_base], S[sel][:, wheels]], axis=1).T
+        for air, sel, sm in self.mode_groups(S, airborne):
             args = (t[sel], sm, n_base, x[sel], y[sel], psi[sel], v, dy[sel], dpsi[sel])
             Fv[sel], Mv[sel], P_ext[sel], Fp, _ = contact.sum_point_forces(
                 air, self._pf, self._pf_work, *args, cp[sel])

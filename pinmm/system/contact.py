@@ -232,6 +232,9 @@ class UnilateralContact(BilateralContact):
         vector (the list of floats), or arrays (m,) and (n, m) (the array)."""
         v = idx.v
         x = v * t
+        arrays = type(s) is np.ndarray and s.ndim == 2
+        if not arrays:  # one state: on Python floats
+            s = s.tolist() if type(s) is np.ndarray else s
         y, psi, dy, dpsi = s[idx.y], s[idx.psi], s[idx.dy], s[idx.dpsi]
         out = []
         j = idx.first
@@ -246,7 +249,7 @@ class UnilateralContact(BilateralContact):
             else:
                 Z = self.hanging_height(i, self.axle_heave(i, y, psi, dy, dpsi)[0])
             out.append(Z - el.road_input(x, v)[0])
-        return np.array(out) if type(x) is np.ndarray else out
+        return np.array(out) if arrays else out
 
     def events(self, airborne, idx: VehicleIndex) -> list:
         """[one group: per wheel, lift-off (the load N_i [N]) while on the road, touchdown (the
