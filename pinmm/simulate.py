@@ -112,7 +112,9 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         epsilon: convergence threshold of the "paper" iteration (the paper's 0.01).
         max_iterations: cap on the "paper" iterations per step.
         integrator: the scipy integrator of the exact method ("LSODA" default, "DOP853",
-            "RK45", "Radau", "BDF").
+            "RK45", "Radau", "BDF", or "Adams": VODE's non-stiff method, about half the
+            right-hand-side evaluations of LSODA for a computed-torque controller, whose
+            closed loop LSODA takes for stiff).
         impasse_tol: the run stops (status "impasse") where the servo margin
             det S / det S(0) falls to this value, 0 < impasse_tol < 1 (with interaction).
         max_samples: refuse a run of more output samples than this (the message gives the

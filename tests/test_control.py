@@ -656,3 +656,21 @@ def test_the_sampled_end_effector_is_at_the_measured_joint_angles(interaction):
     ee = np.array([mm.end_effector(q) for q in r.q[::20]])
     np.testing.assert_allclose(r.ee[::20], ee, rtol=0, atol=1e-12)
     assert r.tracking_error()["rms"] > 1e-3     # a soft PD is far from the line
+
+
+def test_adams_integrates_a_computed_torque_run_with_fewer_evaluations():
+    """A computed-torque closed loop is not stiff (its poles are those of the gains, -20 1/s
+    here), but LSODA's stiffness test sends it to BDF: VODE's Adams method (integrator
+    "Adams") needs about half the right-hand-side evaluations at the same accuracy against a
+    tight DOP853 reference."""
+    task, ctrl = pinmm.example_task(1), ComputedTorque(400.0, 40.0, base="kinematic")
+    ref = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator="DOP853", rtol=1e-12,
+                         atol=1e-14, progress=False)
+    err, nfev = {}, {}
+    for name in ("LSODA", "Adams"):
+        r = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator=name, progress=False)
+        assert r.status == "finished" and r.integrator == name
+        err[name] = max(np.max(np.abs(getattr(r, k) - getattr(ref, k)))
+                        for k in ("y", "psi", "theta1", "theta2"))
+        nfev[name] = r.nfev
+    assert nfev["Adams"] < 0.7 * nfev["LSODA"] and err["Adams"] < max(2 * err["LSODA"], 1e-9)

@@ -56,16 +56,16 @@ class _Dip:
         return "dip", "", t, None
 
 
-@pytest.mark.parametrize("integrator", ["LSODA", "DOP853"])
+@pytest.mark.parametrize("integrator", ["LSODA", "DOP853", "Adams"])
 def test_a_dip_inside_one_step_is_found_at_its_analytic_time(integrator):
     prob = _Dip()
     traj = integrate(prob, np.zeros(1), np.array([0.0, 1.0]), integrator, 1e-9, 1e-12)
     calls = np.array(prob.calls)
     # the right-hand-side evaluations nearest to the dip are more than 20 dip widths apart:
-    # it lies inside one step, unseen by the integrator (LSODA evaluates at the step ends;
-    # DOP853's stages fall inside its steps)
+    # it lies inside one step, unseen by the integrator (LSODA and Adams evaluate at the step
+    # ends; DOP853's stages fall inside its steps)
     below, above = np.max(calls[calls < 0.499]), np.min(calls[calls > 0.501])
-    assert above - below > (0.04 if integrator == "LSODA" else 0.02)
+    assert above - below > (0.02 if integrator == "DOP853" else 0.04)
     assert traj.status == "dip"
     assert abs(traj.stop_time - 0.499) < 1e-9
 
@@ -254,3 +254,32 @@ def test_no_false_touchdown_on_the_rounding_noise_of_a_new_flight(integrator):
     front = [e[0] for e in r.contact_events if e[1] == "front"]
     i = int(np.argmin(np.abs(np.array(front) - 0.995)))
     assert front[i:i + 2] == pytest.approx([0.9951895735, 1.0777683230], abs=1e-6)
+
+
+def test_the_steppers_interpolants_are_scipys_and_join_the_steps():
+    """pinmm's LSODA gives scipy's steps and interpolant bit for bit (without scipy's Python
+    wrappers); Adams's interpolant (VODE's Nordsieck history) passes through the step's start
+    and end states, and both solve y'' = -y to their tolerance."""
+    from scipy.integrate import LSODA as ScipyLSODA
+
+    from pinmm.integrate.steppers import INTEGRATORS
+
+    def f(t, y):
+        return np.array([y[1], -y[0]])
+    ours = INTEGRATORS["LSODA"](f, 0.0, np.array([1.0, 0.0]), 20.0, rtol=1e-9, atol=1e-12)
+    theirs = ScipyLSODA(f, 0.0, np.array([1.0, 0.0]), 20.0, rtol=1e-9, atol=1e-12)
+    while theirs.status == "running":
+        ours.step()
+        theirs.step()
+        assert ours.t == theirs.t and np.array_equal(ours.y, theirs.y)
+        ts = np.linspace(theirs.t_old, theirs.t, 7)
+        assert np.array_equal(ours.dense_output()(ts), theirs.dense_output()(ts))
+    adams = INTEGRATORS["Adams"](f, 0.0, np.array([1.0, 0.0]), 20.0, rtol=1e-9, atol=1e-12)
+    while adams.status == "running":
+        t0, y0 = adams.t, adams.y.copy()
+        adams.step()
+        dense = adams.dense_output()
+        assert np.max(np.abs(dense(t0) - y0)) < 1e-13 and np.array_equal(dense(adams.t), adams.y)
+        tm = 0.5 * (t0 + adams.t)
+        assert np.max(np.abs(dense(tm) - [np.cos(tm), -np.sin(tm)])) < 1e-7
+    assert adams.t == 20.0 and np.max(np.abs(adams.y - [np.cos(20.0), -np.sin(20.0)])) < 1e-7

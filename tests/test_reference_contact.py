@@ -112,7 +112,8 @@ def _reference(name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", list(CASES))
-@pytest.mark.parametrize("dt, integrator", [(0.01, "LSODA"), (0.002, "DOP853")])
+@pytest.mark.parametrize("dt, integrator", [(0.01, "LSODA"), (0.002, "DOP853"),
+                                            (0.005, "Adams")])
 def test_events_equal_the_independent_reference(name, dt, integrator):
     """Every event of the reference (a wheel airborne at t = 0 included, flights of a few
     milliseconds included) is pinmm's: the same wheel, kind and order, times within 1e-6 s,

@@ -338,7 +338,7 @@ def test_every_integrator_gives_the_same_run():
     """LSODA (through scipy.integrate.ode, the default) and the solve_ivp steppers agree to
     their tolerances."""
     base = simulate(example_task(1), t_end=2.0, rtol=1e-11, atol=1e-13)
-    for integ in ("DOP853", "RK45", "Radau"):
+    for integ in ("DOP853", "RK45", "Radau", "Adams"):
         r = simulate(example_task(1), t_end=2.0, rtol=1e-10, atol=1e-12, integrator=integ)
         assert r.integrator == integ and r.finished
         assert np.max(np.abs(r.y - base.y)) < 1e-8 and np.max(np.abs(r.theta2 - base.theta2)) < 1e-8

@@ -7,8 +7,9 @@ initial mode, with a wheel airborne at t = 0 as an initial event) and ``switch``
 and state after an event). The mode is an immutable value handed to the right-hand side; the
 driver keeps it, the formulation never does.
 
-Each segment (one mode) runs one of scipy's steppers (``scipy.integrate.LSODA``, ``DOP853``,
-``RK45``, ``Radau``, ``BDF``) step by step up to t_end. After every accepted step each event
+Each segment (one mode) runs one of the steppers of :mod:`pinmm.integrate.steppers` (scipy's
+``LSODA``, ``DOP853``, ``RK45``, ``Radau``, ``BDF``, and VODE's ``Adams``) step by step up to
+t_end. After every accepted step each event
 function is evaluated at the step's end. The cheap ones (the wheel loads and gaps) also get
 their slope there (a backward difference on the step's interpolant), and where a crossing may
 lie in the step or the Hermite cubic through the values and slopes at both ends dips (below

@@ -13,7 +13,7 @@ out, the arithmetic unchanged (same steps, same interpolant, bit for bit):
 from __future__ import annotations
 
 import numpy as np
-from scipy.integrate import BDF, DOP853, LSODA as _SCIPY_LSODA, RK45, Radau
+from scipy.integrate import BDF, DOP853, LSODA as _SCIPY_LSODA, OdeSolver, RK45, Radau, ode
 
 __all__ = ["INTEGRATORS", "LSODA", "Nordsieck"]
 
@@ -90,5 +90,48 @@ class LSODA(_SCIPY_LSODA):
         return Nordsieck(self.t, h, yh, order)
 
 
+class Adams(OdeSolver):
+    """VODE's variable-order (1 to 12) Adams-Moulton method with functional iteration (no
+    Jacobian), from scipy's ``ode("vode", method="adams")``, one step at a time (never past
+    t_bound) with a :class:`Nordsieck` dense output: the non-stiff method for right-hand
+    sides that LSODA's stiffness test sends to its BDF method needlessly.
+
+    Args: fun: the right-hand side ``fun(t, y)`` (a float array); t0 [s], y0: the initial
+    time and state; t_bound [s]: the end; rtol, atol: the tolerances (atol a scalar or per
+    component); extraneous: other scipy options, ignored.
+    """
+
+    def __init__(self, fun, t0, y0, t_bound, rtol=1e-3, atol=1e-6, **extraneous):
+        super().__init__(fun, t0, y0, t_bound, vectorized=False)
+        solver = ode(fun)
+        solver.set_integrator("vode", method="adams", rtol=rtol, atol=atol,
+                              nsteps=2 ** 31 - 1)
+        solver.set_initial_value(self.y, t0)
+        integrator = solver._integrator
+        integrator.rwork[0] = self.t_bound  # itask 5: one step, never past t_bound
+        integrator.call_args[2] = 5
+        self._solver, self._integrator = solver, integrator
+
+    def _step_impl(self):
+        solver = self._solver
+        solver._y, solver.t = self._integrator.run(solver.f, lambda: None, solver._y, solver.t,
+                                                   self.t_bound, solver.f_params,
+                                                   solver.jac_params)
+        if not solver.successful():
+            return False, "VODE (Adams) failed"
+        self.t = solver.t
+        self.y = solver._y.copy()
+        return True, None
+
+    def dense_output(self):
+        """The interpolant of the last step: VODE's Nordsieck history of the order last used,
+        scaled with the step last used."""
+        iwork, rwork, n = self._integrator.iwork, self._integrator.rwork, self.n
+        order = int(iwork[13])
+        yh = rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T.copy()
+        return Nordsieck(self.t, float(rwork[10]), yh, order)
+
+
 #: The steppers accepted by ``simulate(..., integrator=...)``.
-INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF}
+INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF,
+               "Adams": Adams}
