@@ -194,8 +194,8 @@ class ForwardProblem(Formulation):
         g00, g01, g10, g11 = G = self.arm_inverse(J03, J04, J13, J14)
         thd1, thd2 = self.arm_rates(G, (J00, J01, J02), (J10, J11, J12), v, dy, dpsi, vX, vY)
         pin.forwardKinematics(m, d, qdes, np.array([v, dy, dpsi, thd1, thd2]), self._zero5)
-        aee = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear
-        e0_, e1_ = aX - aee[0], aY - aee[1]
+        ax, ay = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear[:2].tolist()
+        e0_, e1_ = aX - ax, aY - ay
         return (th1, th2, thd1, thd2, g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_,
                 -(g00 * J01 + g01 * J11), -(g00 * J02 + g01 * J12),
                 -(g10 * J01 + g11 * J11), -(g10 * J02 + g11 * J12))

@@ -281,8 +281,8 @@ class ServoProblem(Formulation):
         qd = np.array([v, dy, dpsi, thd1, thd2])
         # dJ/dt qd: classical acceleration of the end effector with qdd = 0
         pin.forwardKinematics(m, d, q, qd, self._zero5)
-        aee = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear
-        e0_, e1_ = aX - aee[0], aY - aee[1]
+        ax, ay = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear[:2].tolist()
+        e0_, e1_ = aX - ax, aY - ay
         # force elements: vertical point forces on the vehicle summed as scalars (force Fv,
         # moment Mv about the CoM, power P_ext), the others as generalized forces
         contact = self.contact

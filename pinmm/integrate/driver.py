@@ -94,27 +94,19 @@ class Trajectory:
 
 
 class _Samples:
-    """The output samples of one run, written from the dense output of each step."""
+    """The output samples of one run: the grid samples from index 0 up to the last one
+    reached, each read from the interpolant of the step it falls in (all at once, when the
+    trajectory is laid out)."""
 
-    def __init__(self, prob, grid: np.ndarray, progress):
+    def __init__(self, prob, grid: np.ndarray, s0: np.ndarray, mode, progress):
+        """prob: the formulation; grid: the sampling times [s]; s0, mode: the state and mode
+        at grid[0] = 0; progress: an object with ``update(n)`` or None."""
         self.prob, self.grid, self.progress = prob, grid, progress
         self._times = grid.tolist()
-        self.t: list = []
-        self.S: list = []
-        self.modes: list = []
-        #: samples still to be read from their step's interpolant: (dense, k, j, t_cut,
-        #: airborne) for the grid indices k..j-1 (evaluated together by :meth:`_read`)
-        self._pending: list = []
-
-    def add(self, ts: np.ndarray, S: np.ndarray, mode, count: bool = True) -> None:
-        """Samples at the times ts (m,) [s] with states S (n, m) in ``mode`` (kept as they
-        come; :meth:`trajectory` lays them out)."""
-        self._read()
-        self.t.append(ts)
-        self.S.append(S)
-        self.modes.append(mode.airborne)
-        if count and self.progress is not None:
-            self.progress.update(ts.size)
+        #: the steps' samples: (interpolant, k, j, t_cut, airborne) for the grid indices
+        #: k..j-1, at min(t, t_cut)
+        self._pending: list = [(lambda t, s0=np.asarray(s0, dtype=float): s0[:, None], 0, 1,
+                                0.0, mode.airborne)]
 
     def upto(self, k: int, t_cut: float, dense, mode) -> int:
         """Take the grid samples from index k to the last one <= t_cut [s] from the step's
@@ -130,50 +122,38 @@ class _Samples:
                 self.progress.update(j - k)
         return j
 
-    def _read(self) -> None:
-        """Evaluate the pending samples on their steps' interpolants (LSODA's Nordsieck
-        interpolants together, :meth:`Nordsieck.evaluate_many`) and keep them in order."""
-        pending, grid = self._pending, self.grid
-        if not pending:
-            return
-        out = [None] * len(pending)
-        many: dict = {}
-        for i, (dense, k, j, t_cut, air) in enumerate(pending):
-            ts = np.minimum(grid[k:j], t_cut)
-            if type(dense) is Nordsieck:
-                many.setdefault(dense.yh.shape[0], []).append((i, dense, ts))
-            else:
-                out[i] = np.asarray(dense(ts)).reshape(-1, j - k)
-        for items in many.values():
-            for (i, _, _), X in zip(items, Nordsieck.evaluate_many(
-                    [(dense, ts) for _, dense, ts in items])):
-                out[i] = X
-        for (_, k, j, _, air), X in zip(pending, out):
-            self.t.append(grid[k:j])
-            self.S.append(X)
-            self.modes.append(air)
-        self._pending = []
-
     def trajectory(self, status, message, stop_time=None, margin=None, events=(),
                    switches=(), steps=0) -> Trajectory:
         """The :class:`Trajectory` of the samples (the airborne wheels' heights in their
         columns), ended with ``status``, ``message``, ``stop_time`` [s], ``margin``, the
-        ``events``, ``switches`` and the number of accepted ``steps``."""
-        self._read()
-        n = self.prob.n_base
-        t = np.concatenate(self.t) if self.t else np.zeros(0)
-        S = np.full((t.size, n + 2), np.nan)
-        modes = np.zeros((t.size, 2), dtype=bool)
-        i = 0
-        for ts, X, air in zip(self.t, self.S, self.modes):
-            m = ts.size
-            S[i:i + m, :n] = X[:n].T
-            for j, w in enumerate(self.prob.contact.state_wheels(air)):
-                S[i:i + m, n + w] = X[n + j]
-            modes[i:i + m] = air
-            i += m
-        return Trajectory(t, S, modes, status, message, stop_time, margin, list(events),
-                          list(switches), steps)
+        ``events``, ``switches`` and the number of accepted ``steps``. LSODA's and Adams's
+        Nordsieck interpolants of one mode and order are evaluated together
+        (:meth:`Nordsieck.evaluate_many`), any other one step by step."""
+        n, grid, pending = self.prob.n_base, self.grid, self._pending
+        K = pending[-1][2]
+        S = np.full((K, n + 2), np.nan)
+        modes = np.zeros((K, 2), dtype=bool)
+        wheels: dict = {}
+
+        def put(rows, X, air):  # X (rows, n + airborne state wheels)
+            if air not in wheels:
+                wheels[air] = [n + w for w in self.prob.contact.state_wheels(air)]
+            S[rows, :n] = X[:, :n]
+            for j, col in enumerate(wheels[air]):
+                S[rows, col] = X[:, n + j]
+            modes[rows] = air
+        many: dict = {}
+        for dense, k, j, t_cut, air in pending:
+            if type(dense) is Nordsieck:
+                many.setdefault((air, dense.p.size), []).append((dense, k, j, t_cut))
+            else:
+                X = np.asarray(dense(np.minimum(grid[k:j], t_cut)), dtype=float)
+                put(slice(k, j), X.reshape(-1, j - k).T, air)
+        for (air, _), items in many.items():
+            rows, X = Nordsieck.evaluate_many(items, grid)
+            put(rows, X, air)
+        return Trajectory(grid[:K].copy(), S, modes, status, message, stop_time, margin,
+                          list(events), list(switches), steps)
 
 
 def _what(ev) -> str:
@@ -344,7 +324,9 @@ def _needs_scan(a, b, da, db, h: float) -> bool:
 
 
 def _floats(values) -> list:
-    """An event group's values as a list of floats."""
+    """An event group's values as a list of floats (a list is taken as it is)."""
+    if type(values) is list:
+        return values
     return values.tolist() if type(values) is np.ndarray else [float(v) for v in values]
 
 
@@ -367,7 +349,7 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
         g1.append(b)
         maybe = False
         for x, p, q, f in zip(on, a, b, fl):
-            if (x and p > 0.0 and q <= 0.0) or (not x and q < -f):
+            if q <= 0.0 and ((x and p > 0.0) or (not x and q < -f)):
                 maybe = True
                 break
         if gr.values is None:
@@ -378,10 +360,10 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
             ts, G = np.array([t0, t1]), np.array([a, b]).T
         else:
             delta = _SLOPE_STEP * h
-            db = [(q - r) / delta for q, r in zip(b, _floats(gr.value(t1 - delta,
-                                                                      dense(t1 - delta))))]
+            before = _floats(gr.value(t1 - delta, dense(t1 - delta)))
+            db = [(q - r) / delta for q, r in zip(b, before)]
             d1.append(db)
-            if not (maybe or _needs_scan(a, b, da, db, h)):
+            if not maybe and (da is not None and not _needs_scan(a, b, da, db, h)):
                 armed1.append(on if all(on) else [x or q > f for x, q, f in zip(on, b, fl)])
                 continue
             tin = t0 + h * _NODES
@@ -504,8 +486,7 @@ def integrate(prob, s0, grid: np.ndarray, integrator: str = "LSODA", rtol: float
     events = [e for e in initial if e[2] not in _SWITCHES]
     switches = [e for e in initial if e[2] in _SWITCHES]
     atol = np.broadcast_to(np.asarray(atol, dtype=float), (prob.n_base,)).copy()
-    run = _Samples(prob, grid, progress)
-    run.add(np.array([0.0]), s[:, None], mode, count=False)
+    run = _Samples(prob, grid, s, mode, progress)
     stepper = INTEGRATORS[integrator]
     t, k, retry, steps, stalled = 0.0, 1, None, 0, 0
     status = message = stop_time = margin = None

@@ -39,28 +39,23 @@ class Nordsieck:
         return np.dot(self.yh, x)
 
     @staticmethod
-    def evaluate_many(items) -> list:
-        """[states (n, m_i)] of the interpolants at their times: ``items`` a list of
-        (Nordsieck, times (m_i,) [s]), all with one state size n; evaluated together (the
-        histories of one order stacked), the arithmetic of :meth:`__call__` (the sums may
-        differ in the last bit)."""
-        out = [None] * len(items)
-        by_order: dict = {}
-        for i, (dense, ts) in enumerate(items):
-            by_order.setdefault(dense.p.size, []).append(i)
-        for k, idx in by_order.items():
-            sizes = [items[i][1].size for i in idx]
-            which = np.repeat(np.arange(len(idx)), sizes)
-            t1 = np.array([items[i][0].t for i in idx])[which]
-            h = np.array([items[i][0].h for i in idx])[which]
-            ts = np.concatenate([items[i][1] for i in idx])
-            x = ((ts - t1) / h)[:, None] ** _POWERS[k - 1]
-            yh = np.stack([items[i][0].yh for i in idx])[which]  # (m, n, k)
-            Y = np.matmul(yh, x[:, :, None])[:, :, 0]
-            ends = np.cumsum(sizes)
-            for i, a, b in zip(idx, ends - sizes, ends):
-                out[i] = Y[a:b].T
-        return out
+    def evaluate_many(items, grid: np.ndarray):
+        """(rows, states): the interpolants of one order and state size n at grid samples,
+        evaluated together: ``items`` a list of (Nordsieck, k, j, t_cut), each for the grid
+        indices k..j-1 at the times min(grid[i], t_cut) [s]; rows (m,) the grid indices,
+        states (m, n) (the arithmetic of :meth:`__call__`, the sums possibly in another
+        order)."""
+        first = np.array([k for _, k, _, _ in items])
+        sizes = np.array([j - k for _, k, j, _ in items])
+        which = np.repeat(np.arange(len(items)), sizes)
+        rows = np.arange(sizes.sum()) + np.repeat(first - np.cumsum(sizes) + sizes, sizes)
+        t1 = np.array([dense.t for dense, _, _, _ in items])[which]
+        h = np.array([dense.h for dense, _, _, _ in items])[which]
+        ts = np.minimum(grid[rows], np.array([cut for _, _, _, cut in items])[which])
+        dense = items[0][0]
+        x = ((ts - t1) / h)[:, None] ** dense.p  # (m, order + 1)
+        yh = np.stack([dense.yh for dense, _, _, _ in items])[which]  # (m, n, order + 1)
+        return rows, np.matmul(yh, x[:, :, None])[:, :, 0]
 
 
 class LSODA(_SCIPY_LSODA):
