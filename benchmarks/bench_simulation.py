@@ -16,14 +16,17 @@ In one run:
    ``solve_ivp(method="LSODA")`` at pinmm's default tolerances (rtol 1e-9, atol 1e-12) on the
    output grid dt = 0.01 s (t_eval), its state (y, psi, dy, dpsi) only (pinmm also carries three
    work integrals); and the same lean RHS through ``scipy.integrate.ode``'s lsoda interpolating
-   at each sample (pinmm's own LSODA interface, whose Python stepping costs less than
+   at each sample (scipy's lowest Python layer over ODEPACK, whose stepping costs less than
    solve_ivp's: this is the leaner of the two and the one the target is measured against; the
    issue's 2.37x is of this kind). Interleaved rounds (median of --rounds, 15):
-   ``pinmm.simulate(example 1)``, both lean loops, and the controller runs
-   ``ComputedTorque(400, 40, base="kinematic")`` and ``PDGravity(400, 40)``. Ratios of the
-   medians: pinmm / the faster lean loop (target <= 1.5; the ratio to each is reported) and
-   each controller run / the servo run (target <= 1.5); each lean trajectory must equal
-   pinmm's to 1e-7 (y [m], psi, theta1, theta2 [rad]) so that the comparison is fair.
+   ``pinmm.simulate(example 1)`` (and once more with the model built beforehand,
+   ``model=``: the run without the model's construction), both lean loops, and the controller
+   runs ``ComputedTorque(400, 40, base="kinematic")`` and ``PDGravity(400, 40)`` (and the
+   computed-torque run with ``integrator="Adams"``, for comparison). Ratios of the medians:
+   pinmm / the faster lean loop (target <= 1.5; the ratio to each is reported) and each
+   controller run with the default integrator / the servo run (target <= 1.5); each lean
+   trajectory must equal pinmm's to 1e-7 (y [m], psi, theta1, theta2 [rad]) so that the
+   comparison is fair.
 Prints a table and writes JSON. Targets: Example 1 with interaction < 0.1 s; reproduce < 60 s;
 the ratios above. Exit status 1 when a ratio target or the lean loop's agreement is missed
 (``--no-fail``: report only).
@@ -80,6 +83,10 @@ LEAN_TARGET = 1.5
 CONTROLLER_TARGET = 1.5
 #: the lean loop's trajectory must equal pinmm's to this [m, rad]
 LEAN_AGREEMENT = 1e-7
+#: the computed-torque run again with integrator="Adams" (reported, not a target: the targets
+#: are of the default integrator)
+CT = "computed torque, kinematic (400, 40)"
+ADAMS = f"{CT}, integrator Adams"
 
 
 def lean_servo_rhs(params: "pinmm.Params", alpha: float = 0.0, beta: float = 1.2,
@@ -180,15 +187,21 @@ def ratios(rounds: int = 15) -> dict:
     params = pinmm.Params()
     rhs = lean_servo_rhs(params)
     controllers = {
-        "computed torque, kinematic (400, 40)":
-            pinmm.control.ComputedTorque(400.0, 40.0, base="kinematic"),
+        CT: pinmm.control.ComputedTorque(400.0, 40.0, base="kinematic"),
         "PD + gravity (400, 40)": pinmm.control.PDGravity(400.0, 40.0)}
+    model = pinmm.MobileManipulator(params)
     runs = {"pinmm servo": lambda: pinmm.simulate(task, params, progress=False),
+            "pinmm servo, model built once": lambda: pinmm.simulate(task, params,
+                                                                    progress=False,
+                                                                    model=model),
             "lean (solve_ivp LSODA)": lambda: lean_run(rhs),
             "lean (ode lsoda)": lambda: lean_run(rhs, interface="ode")}
     for name, ctrl in controllers.items():
         runs[f"pinmm {name}"] = (lambda ctrl=ctrl: pinmm.simulate(task, params, progress=False,
                                                                  controller=ctrl))
+    runs[f"pinmm {ADAMS}"] = lambda: pinmm.simulate(task, params, progress=False,
+                                                    controller=controllers[CT],
+                                                    integrator="Adams")
     # fairness: the lean trajectories equal pinmm's (theta by the IK at the lean vehicle pose)
     r = runs["pinmm servo"]()
     agreement = {}
@@ -217,15 +230,17 @@ def ratios(rounds: int = 15) -> dict:
            "servo_over_lean_ode": med["pinmm servo"] / med["lean (ode lsoda)"],
            "servo_over_lean_ode_round_median": float(np.median(np.array(servo)
                                                                / np.array(lean_ode))),
+           "servo_model_built_once_over_lean": med["pinmm servo, model built once"] / min(
+               med["lean (solve_ivp LSODA)"], med["lean (ode lsoda)"]),
            "lean_target": LEAN_TARGET, "controller_target": CONTROLLER_TARGET,
            "controller_over_servo": {}, "nfev": {"pinmm servo": r.nfev}}
-    for name, ctrl in controllers.items():
+    for name in list(controllers) + [ADAMS]:
         out["controller_over_servo"][name] = med[f"pinmm {name}"] / med["pinmm servo"]
         out["nfev"][f"pinmm {name}"] = runs[f"pinmm {name}"]().nfev
     out["lean_agreement_met"] = all(v <= LEAN_AGREEMENT for v in agreement.values())
     out["lean_target_met"] = out["servo_over_lean"] <= LEAN_TARGET
-    out["controller_target_met"] = all(v <= CONTROLLER_TARGET
-                                       for v in out["controller_over_servo"].values())
+    out["controller_target_met"] = all(v <= CONTROLLER_TARGET for k, v in
+                                       out["controller_over_servo"].items() if k != ADAMS)
     return out
 
 
@@ -242,7 +257,12 @@ def print_ratios(rt: dict) -> None:
           f"{rt['servo_over_lean_ode']:.2f} (median of round ratios "
           f"{rt['servo_over_lean_ode_round_median']:.2f}), against solve_ivp's LSODA "
           f"{rt['servo_over_lean_solve_ivp']:.2f}")
+    print(f"pinmm servo with the model built once / the faster lean loop: "
+          f"{rt['servo_model_built_once_over_lean']:.2f}")
     for k, v in rt["controller_over_servo"].items():
+        if k == ADAMS:
+            print(f"controller {k} / servo run: {v:.2f} (for comparison)")
+            continue
         print(f"controller {k} / servo run: {v:.2f} (target <= {CONTROLLER_TARGET}) "
               f"{'met' if v <= CONTROLLER_TARGET else 'NOT met'}")
 

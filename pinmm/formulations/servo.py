@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, ReachError, SimulationError
-from ..kinematics import (ARRAYS, SINGULARITY_TOL, elbow_angles, inverse_kinematics,
+from ..kinematics import (MATH_ARRAYS, SINGULARITY_TOL, elbow_angles, inverse_kinematics,
                           reach_limits, target_in_arm_frame)
 from ..system.events import Event, EventFunction, Mode
 from ..system.forces import SpringDamper, WeightCompensation, call_force
@@ -394,7 +394,7 @@ class ServoProblem(Formulation):
         lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
         inside = (lo * lo < dd) & (dd < hi * hi)
         n = t.size if inside.all() else int(np.argmin(inside))
-        th1, th2 = elbow_angles(rx[:n], ry[:n], dd[:n], l1, l2, self.elbow, ARRAYS)
+        th1, th2 = elbow_angles(rx[:n], ry[:n], dd[:n], l1, l2, self.elbow, MATH_ARRAYS)
         q = np.column_stack([x[:n], y[:n], psi[:n], th1, th2])
         Js = np.empty((n, 2, 5))
         Ms = np.empty((n, 5, 5)) if self.interaction else None

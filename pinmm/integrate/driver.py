@@ -41,7 +41,7 @@ from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
 from ..errors import ReachError, SingularityError
-from .steppers import INTEGRATORS, Nordsieck
+from .steppers import INTEGRATORS
 
 __all__ = ["INTEGRATORS", "Trajectory", "integrate", "SCAN_POINTS", "hermite_min"]
 
@@ -126,32 +126,22 @@ class _Samples:
                    switches=(), steps=0) -> Trajectory:
         """The :class:`Trajectory` of the samples (the airborne wheels' heights in their
         columns), ended with ``status``, ``message``, ``stop_time`` [s], ``margin``, the
-        ``events``, ``switches`` and the number of accepted ``steps``. LSODA's and Adams's
-        Nordsieck interpolants of one mode and order are evaluated together
-        (:meth:`Nordsieck.evaluate_many`), any other one step by step."""
+        ``events``, ``switches`` and the number of accepted ``steps``. Each step's samples
+        are read from its interpolant in one call (the products of the interpolant, and so
+        the samples' last bits, do not depend on how the samples are gathered)."""
         n, grid, pending = self.prob.n_base, self.grid, self._pending
         K = pending[-1][2]
         S = np.full((K, n + 2), np.nan)
         modes = np.zeros((K, 2), dtype=bool)
         wheels: dict = {}
-
-        def put(rows, X, air):  # X (rows, n + airborne state wheels)
+        for dense, k, j, t_cut, air in pending:
+            X = np.asarray(dense(np.minimum(grid[k:j], t_cut)), dtype=float).reshape(-1, j - k)
             if air not in wheels:
                 wheels[air] = [n + w for w in self.prob.contact.state_wheels(air)]
-            S[rows, :n] = X[:, :n]
-            for j, col in enumerate(wheels[air]):
-                S[rows, col] = X[:, n + j]
-            modes[rows] = air
-        many: dict = {}
-        for dense, k, j, t_cut, air in pending:
-            if type(dense) is Nordsieck:
-                many.setdefault((air, dense.p.size), []).append((dense, k, j, t_cut))
-            else:
-                X = np.asarray(dense(np.minimum(grid[k:j], t_cut)), dtype=float)
-                put(slice(k, j), X.reshape(-1, j - k).T, air)
-        for (air, _), items in many.items():
-            rows, X = Nordsieck.evaluate_many(items, grid)
-            put(rows, X, air)
+            S[k:j, :n] = X[:n].T
+            for i, col in enumerate(wheels[air]):
+                S[k:j, col] = X[n + i]
+            modes[k:j] = air
         return Trajectory(grid[:K].copy(), S, modes, status, message, stop_time, margin,
                           list(events), list(switches), steps)
 

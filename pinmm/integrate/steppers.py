@@ -38,25 +38,6 @@ class Nordsieck:
             x = ((t - self.t) / self.h) ** self.p
         return np.dot(self.yh, x)
 
-    @staticmethod
-    def evaluate_many(items, grid: np.ndarray):
-        """(rows, states): the interpolants of one order and state size n at grid samples,
-        evaluated together: ``items`` a list of (Nordsieck, k, j, t_cut), each for the grid
-        indices k..j-1 at the times min(grid[i], t_cut) [s]; rows (m,) the grid indices,
-        states (m, n) (the arithmetic of :meth:`__call__`, the sums possibly in another
-        order)."""
-        first = np.array([k for _, k, _, _ in items])
-        sizes = np.array([j - k for _, k, j, _ in items])
-        which = np.repeat(np.arange(len(items)), sizes)
-        rows = np.arange(sizes.sum()) + np.repeat(first - np.cumsum(sizes) + sizes, sizes)
-        t1 = np.array([dense.t for dense, _, _, _ in items])[which]
-        h = np.array([dense.h for dense, _, _, _ in items])[which]
-        ts = np.minimum(grid[rows], np.array([cut for _, _, _, cut in items])[which])
-        dense = items[0][0]
-        x = ((ts - t1) / h)[:, None] ** dense.p  # (m, order + 1)
-        yh = np.stack([dense.yh for dense, _, _, _ in items])[which]  # (m, n, order + 1)
-        return rows, np.matmul(yh, x[:, :, None])[:, :, 0]
-
 
 class LSODA(_SCIPY_LSODA):
     """scipy's LSODA stepper calling ``fun(t, y)`` (which must return a float array) directly,
