@@ -2,7 +2,9 @@
 
 Built on Pinocchio. Frames and coordinates follow MODEL.md: q = [x, y, psi, theta1, theta2]
 with x, y the vehicle CoM in the world frame {S} (X forward, Y up) [m], psi the pitch [rad],
-theta1 link 1 from the vehicle x-axis and theta2 link 2 relative to link 1 [rad].
+theta1 link 1 from the vehicle x-axis and theta2 link 2 relative to link 1 [rad]. A real arm
+from its URDF (:class:`Arm`, ``MobileManipulator(params, arm=arm)``) has n = 2 or 3 joints and
+q = [x, y, psi, theta_1 .. theta_n].
 
 The top level holds the everyday names (``__all__``); the rest lives in its module:
 :mod:`pinmm.errors` (the exception tree, whose classes are also reachable here),
@@ -10,33 +12,28 @@ The top level holds the everyday names (``__all__``); the rest lives in its modu
 :mod:`pinmm.signals` (output quantities), :mod:`pinmm.linear`, :mod:`pinmm.viz`, ...
 """
 
-from .errors import (InputError, ModelError, ModelFileNotFoundError, OutputError,  # noqa: F401
-                     ParameterError, PinmmError, ReachError, SimulationError, SingularityError,
-                     ViewerError)
-from .linear import frequency_response, linearize, modes
-from .params import Params
-from .results import SimulationResult, SweepResult
-from .road import FlatRoad, HarmonicRoad  # noqa: F401
-from .simulate import simulate
-from .studies import Study, amplitude, sweep
-from .system.model import MobileManipulator
-from .system.urdf import generate_urdf, write_urdf  # noqa: F401
-from .tasks import StraightLine, example_task
+from .errors import (InputError, MissingDependencyError, ModelError,  # noqa: F401
+                     ModelFileNotFoundError, NotSupportedError, OutputError, ParameterError,
+                     PinmmError, ReachError,
+                     SimulationError, SingularityError, ViewerError)
+from ._lazy import lazy_package
 
 __version__ = "0.2.0"
 
-_LAZY = {"Viewer": "viz", "export_html": "viz"}
-
-
-def __getattr__(name):  # the meshcat viewer is imported on first use (meshcat costs ~0.3 s)
-    if name in _LAZY:
-        import importlib
-        return getattr(importlib.import_module(f".{_LAZY[name]}", __name__), name)
-    raise AttributeError(f"module 'pinmm' has no attribute {name!r}")
-
+# The everyday names, imported on first use (see pinmm._lazy): ``import pinmm`` alone loads
+# the exception tree only.
+lazy_package(__name__, {
+    "frequency_response": ".linear", "linearize": ".linear", "modes": ".linear",
+    "Params": ".params", "SimulationResult": ".results", "SweepResult": ".results",
+    "FlatRoad": ".road", "HarmonicRoad": ".road", "simulate": ".simulate", "Study": ".studies",
+    "amplitude": ".studies", "sweep": ".studies", "Arm": ".system.arm",
+    "MobileManipulator": ".system.model", "generate_urdf": ".system.urdf",
+    "write_urdf": ".system.urdf", "StraightLine": ".tasks", "example_task": ".tasks",
+    "Viewer": ".viz", "export_html": ".viz",
+})
 
 __all__ = [
-    "PinmmError", "Params", "MobileManipulator", "StraightLine", "example_task", "HarmonicRoad",
-    "simulate", "SimulationResult", "sweep", "SweepResult", "amplitude", "Study",
+    "PinmmError", "Params", "MobileManipulator", "Arm", "StraightLine", "example_task",
+    "HarmonicRoad", "simulate", "SimulationResult", "sweep", "SweepResult", "amplitude", "Study",
     "linearize", "modes", "frequency_response", "Viewer", "export_html",
 ]

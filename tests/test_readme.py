@@ -3,6 +3,9 @@
 import re
 from pathlib import Path
 
+import numpy as np
+import pytest
+
 ROOT = Path(__file__).resolve().parent.parent
 
 
@@ -21,15 +24,35 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert ns["s"].status == ["finished"] * 1000
     r2 = ns["r2"]
     assert r2.status == "impasse" and round(r2.stop_time, 4) == 10.9085
-    assert round(float(r2.servo_margin[-1]), 3) == 0.045
-    assert ns["rough"].contact_events and 2.0 < ns["rough"].airborne_time[0] < 2.5
+    assert round(float(r2.servo.margin[-1]), 3) == 0.045
+    assert ns["rough"].contact.events and 2.0 < ns["rough"].contact.airborne_time[0] < 2.5
     assert ns["rr"].rms["y"].shape == (50,) and ns["rr"].lift_off_probability.max() < 1e-3
-    assert 1e-4 < ns["ct"].tracking_error()["rms"] < 1e-2 and ns["ct"].controller
+    assert 1e-4 < ns["ct"].tracking_error()["rms"] < 1e-2 and ns["ct"].controller.limited
     assert len(ns["df"]) == 4 and set(ns["df"]["status"]) == {"finished"}
     assert (tmp_path / "study.csv").stat().st_size > 100
     assert [round(f, 3) for f in ns["pinmm"].modes().natural_frequencies] == [1.592, 2.466]
     assert [round(f, 3) for f in ns["pinmm"].modes(ns["pinmm"].example_task(1))
             .natural_frequencies] == [1.44, 2.301]
+
+
+@pytest.mark.slow
+def test_readme_real_arm_example_runs():
+    """The second Python block: a UR5 from example-robot-data (the robots extra)."""
+    from importlib import metadata
+    try:
+        metadata.distribution("example-robot-data")
+    except metadata.PackageNotFoundError:
+        pytest.skip("example-robot-data is not installed (pip install 'pinmm[robots]')")
+    code = re.findall(r"```python\n(.*?)```", (ROOT / "README.md").read_text(), re.S)[1]
+    ns: dict = {}
+    exec(compile(code, "README.md (real arm)", "exec"), ns)
+    ur5, mm, q, tau = ns["ur5"], ns["mm"], ns["q"], ns["tau"]
+    # what the comments say is true
+    assert ur5.effort_limits == (150.0, 150.0, 28.0) and round(ur5.mass, 2) == 20.99
+    assert np.allclose(mm.end_effector(q), (0.6, 0.75), rtol=0, atol=1e-12)
+    assert abs(mm.tool_angle(q)) < 1e-12 and round(float(tau[0]), 1) == -46.1
+    with pytest.raises(ns["pinmm"].NotSupportedError, match="issue 19"):
+        ns["pinmm"].simulate(ns["pinmm"].example_task(1), params=mm.params, model=mm)
 
 
 def test_readme_says_the_viewer_serves_until_ctrl_c_and_the_cli_help_agrees(capsys):
