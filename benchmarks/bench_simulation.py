@@ -22,8 +22,10 @@ In one run:
    ``pinmm.simulate(example 1)`` (and once more with the model built beforehand,
    ``model=``: the run without the model's construction), both lean loops, and the controller
    runs ``ComputedTorque(400, 40, base="kinematic")`` and ``PDGravity(400, 40)`` (and the
-   computed-torque run with ``integrator="Adams"``, for comparison). Ratios of the medians:
-   pinmm / the faster lean loop (target <= 1.5; the ratio to each is reported) and each
+   computed-torque run with ``integrator="Adams"``, for comparison), each timed by the
+   process's CPU time (``--clock wall``: the wall time; on a machine shared with other work
+   the wall time counts the waits for a core). Ratios of the medians: pinmm / the faster lean
+   loop (target <= 1.5; the ratio to each is reported) and each
    controller run with the default integrator / the servo run (target <= 1.5); each lean
    trajectory must equal pinmm's to 1e-7 (y [m], psi, theta1, theta2 [rad]) so that the
    comparison is fair.
@@ -32,7 +34,7 @@ the ratios above. Exit status 1 when a ratio target or the lean loop's agreement
 (``--no-fail``: report only).
 
     python benchmarks/bench_simulation.py [--json FILE] [--no-reproduce] [--ratios-only]
-                                          [--rounds N] [--no-fail]
+                                          [--rounds N] [--clock cpu|wall] [--no-fail]
 """
 
 from __future__ import annotations
@@ -181,8 +183,16 @@ def lean_run(rhs, t_end: float = 10.0, dt: float = 0.01, rtol: float = 1e-9,
     return grid, out
 
 
-def ratios(rounds: int = 15) -> dict:
-    """The issue-16 ratios measured in interleaved rounds (module docstring, item 5)."""
+#: The clocks of the ratio rounds: the process's CPU time (the default: on a machine shared
+#: with other work it counts this run's own cost, not the time it waited for a core) or the
+#: wall time.
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
+
+
+def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
+    """The issue-16 ratios measured in interleaved rounds (module docstring, item 5) on the
+    ``clock`` of :data:`CLOCKS`."""
+    now = CLOCKS[clock]
     task = pinmm.example_task(1)
     params = pinmm.Params()
     rhs = lean_servo_rhs(params)
@@ -199,9 +209,11 @@ def ratios(rounds: int = 15) -> dict:
     for name, ctrl in controllers.items():
         runs[f"pinmm {name}"] = (lambda ctrl=ctrl: pinmm.simulate(task, params, progress=False,
                                                                  controller=ctrl))
-    runs[f"pinmm {ADAMS}"] = lambda: pinmm.simulate(task, params, progress=False,
-                                                    controller=controllers[CT],
-                                                    integrator="Adams")
+    adams = "Adams" in pinmm.integrate.INTEGRATORS  # (not in pinmm before issue 16)
+    if adams:
+        runs[f"pinmm {ADAMS}"] = lambda: pinmm.simulate(task, params, progress=False,
+                                                        controller=controllers[CT],
+                                                        integrator="Adams")
     # fairness: the lean trajectories equal pinmm's (theta by the IK at the lean vehicle pose)
     r = runs["pinmm servo"]()
     agreement = {}
@@ -217,12 +229,12 @@ def ratios(rounds: int = 15) -> dict:
     times = {k: [] for k in runs}
     for _ in range(rounds):
         for name, fn in runs.items():
-            t0 = time.perf_counter()
+            t0 = now()
             fn()
-            times[name].append(time.perf_counter() - t0)
+            times[name].append(now() - t0)
     med = {k: float(np.median(v)) for k, v in times.items()}
     servo, lean_ode = times["pinmm servo"], times["lean (ode lsoda)"]
-    out = {"rounds": rounds, "median_s": med, "runs_s": times,
+    out = {"rounds": rounds, "clock": clock, "median_s": med, "runs_s": times,
            "lean_agreement": agreement, "lean_agreement_target": LEAN_AGREEMENT,
            "servo_over_lean": med["pinmm servo"] / min(med["lean (solve_ivp LSODA)"],
                                                        med["lean (ode lsoda)"]),
@@ -234,7 +246,7 @@ def ratios(rounds: int = 15) -> dict:
                med["lean (solve_ivp LSODA)"], med["lean (ode lsoda)"]),
            "lean_target": LEAN_TARGET, "controller_target": CONTROLLER_TARGET,
            "controller_over_servo": {}, "nfev": {"pinmm servo": r.nfev}}
-    for name in list(controllers) + [ADAMS]:
+    for name in list(controllers) + ([ADAMS] if adams else []):
         out["controller_over_servo"][name] = med[f"pinmm {name}"] / med["pinmm servo"]
         out["nfev"][f"pinmm {name}"] = runs[f"pinmm {name}"]().nfev
     out["lean_agreement_met"] = all(v <= LEAN_AGREEMENT for v in agreement.values())
@@ -246,7 +258,8 @@ def ratios(rounds: int = 15) -> dict:
 
 def print_ratios(rt: dict) -> None:
     """The ratio table of :func:`ratios`."""
-    print(f"{'run (median of ' + str(rt['rounds']) + ' interleaved rounds)':48s} {'wall [s]':>9s}")
+    unit = "CPU [s]" if rt.get("clock", "wall") == "cpu" else "wall [s]"
+    print(f"{'run (median of ' + str(rt['rounds']) + ' interleaved rounds)':48s} {unit:>9s}")
     for k, v in rt["median_s"].items():
         print(f"{k:48s} {v:9.4f}")
     for k, v in rt["lean_agreement"].items():
@@ -275,12 +288,15 @@ def main(argv=None) -> dict:
                     help="only item 5 (the lean loop and controller ratios), written into the "
                          "'ratios' entry of the JSON file (its other entries kept)")
     ap.add_argument("--rounds", type=int, default=15, help="interleaved rounds of item 5")
+    ap.add_argument("--clock", choices=list(CLOCKS), default="cpu",
+                    help="the clock of item 5's rounds: the process's CPU time (default) or "
+                         "the wall time")
     ap.add_argument("--no-fail", action="store_true", help="report only: exit 0 on a miss")
     args = ap.parse_args(argv)
     if args.ratios_only:  # update the "ratios" entry of the JSON file, keep the rest
         path = Path(args.json)
         out = json.loads(path.read_text()) if path.exists() else {}
-        out["ratios"] = ratios(args.rounds)
+        out["ratios"] = ratios(args.rounds, args.clock)
         out["ratios"]["cpus"] = os.cpu_count()
         out["ratios"]["load_average_1min"] = os.getloadavg()[0]
         print_ratios(out["ratios"])
@@ -342,7 +358,7 @@ def main(argv=None) -> dict:
                             "over_example1": wall / best}
         if proc.returncode:
             out["reproduce"]["stderr_tail"] = proc.stderr[-2000:]
-    out["ratios"] = ratios(args.rounds)
+    out["ratios"] = ratios(args.rounds, args.clock)
     out["cpus"] = os.cpu_count()
     out["load_average_1min"] = os.getloadavg()[0]
     print(f"{'run':44s} {'wall [s]':>9s} {'nfev':>6s} {'max err':>9s}")

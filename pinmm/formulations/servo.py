@@ -40,8 +40,8 @@ from ..kinematics import (MATH_ARRAYS, SINGULARITY_TOL, elbow_angles, inverse_ki
 from ..system.events import Event, EventFunction, Mode
 from ..system.forces import SpringDamper, WeightCompensation, call_force
 from ..system.model import MobileManipulator
-from .base import IN_CONTACT, Formulation
 from ..tasks import target_arrays
+from .base import IN_CONTACT, Formulation
 from .vehicle import vehicle_alone_accelerations
 
 __all__ = ["ServoProblem", "ServoState", "servo_matrix", "SINGULAR_RCOND", "Singular",
@@ -56,6 +56,7 @@ _IMPASSE = Event("impasse", None, "stop")
 #: of :mod:`pinmm.integrate` stops a run long before).
 SINGULAR_RCOND = 1e-9
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_WORLD = pin.Convention.WORLD
 
 
 class Singular(Exception):
@@ -262,16 +263,24 @@ class ServoProblem(Formulation):
         th1, th2 = inverse_kinematics(c0, e0, l1, l2, x, y, psi, X, Y, self.elbow, t)
         cp, sp = math.cos(psi), math.sin(psi)
         q = np.array([x, y, psi, th1, th2])
-        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
-            pin.computeFrameJacobian(m, d, q, self._fee, _LWA)[:2].tolist()
+        margin = full == "margin" and self.interaction
+        if margin:  # the margin alone (the impasse event, not the integration): CRBA in the
+            # WORLD convention leaves the frame Jacobians in the data (one pass; M to an ulp)
+            Mu = pin.crba(m, d, q, _WORLD).tolist()  # upper triangle valid
+            J = pin.getFrameJacobian(m, d, self._fee, _LWA)
+        else:
+            J = pin.computeFrameJacobian(m, d, q, self._fee, _LWA)
+        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = J[:2].tolist()
         G = self.arm_inverse(J03, J04, J13, J14)
         if self.interaction:  # the Schur complement needs q only
-            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+            if not margin:
+                Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
             bs = self._b * sp
-            T1, H, (S00, S01, S10, S11) = S = schur_complement(Mu, bs, G, J01, J02, J11, J12)
+            S = schur_complement(Mu, bs, G, J01, J02, J11, J12)
+            S00, S01, S10, S11 = S[2]
             detS = S00 * S11 - S01 * S10
             self.last_det = detS
-            if full == "margin":  # :meth:`margin` needs no more
+            if margin:  # :meth:`margin` needs no more
                 return detS
             rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
             if not rcond > SINGULAR_RCOND:
@@ -394,13 +403,19 @@ class ServoProblem(Formulation):
         lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
         inside = (lo * lo < dd) & (dd < hi * hi)
         n = t.size if inside.all() else int(np.argmin(inside))
+        if n == 0:
+            return np.zeros((0, 35))
         th1, th2 = elbow_angles(rx[:n], ry[:n], dd[:n], l1, l2, self.elbow, MATH_ARRAYS)
         q = np.column_stack([x[:n], y[:n], psi[:n], th1, th2])
         Js = np.empty((n, 2, 5))
         Ms = np.empty((n, 5, 5)) if self.interaction else None
+        EP = np.empty((n, 3))  # the end effector (X, Y) [m], the potential energy [J]
         for i in range(n):  # the calls of :meth:`evaluate` (the same values to the bit)
             qi = q[i]
             Js[i] = pin.computeFrameJacobian(m, d, qi, fee, _LWA)[:2]
+            # the Jacobian's kinematics leave the placements in the data (CRBA keeps them)
+            EP[i] = (*pin.updateFramePlacement(m, d, fee).translation[:2].tolist(),
+                     pin.computePotentialEnergy(m, d))
             if Ms is not None:
                 Ms[i] = pin.crba(m, d, qi)
         (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
@@ -420,22 +435,19 @@ class ServoProblem(Formulation):
         else:
             detS = rcond = np.full(n, math.nan)
         t, S, airborne = t[:n], S[:n], airborne[:n]
-        x, y, psi, cp, sp = x[:n], y, psi[:n], cp[:n], sp[:n]
+        x, psi, cp, sp = x[:n], psi[:n], cp[:n], sp[:n]
         y, dy, dpsi = S[:, 0], S[:, 2], S[:, 3]
         thd1, thd2 = self.arm_rates(G, (J00, J01, J02), (J10, J11, J12), v, dy, dpsi,
                                     vX[:n], vY[:n])
         qd = np.column_stack([np.full(n, v), dy, dpsi, thd1, thd2])
-        # dJ/dt qd, the end effector and the energies from Pinocchio's kinematics
-        aee = np.empty((n, 2))
-        ee = np.empty((n, 2))
-        KP = np.empty((n, 2))
+        # dJ/dt qd and the kinetic energy from Pinocchio's kinematics
+        AK = np.empty((n, 3))
         zero = self._zero5
         for i in range(n):
             pin.forwardKinematics(m, d, q[i], qd[i], zero)
-            aee[i] = pin.getFrameClassicalAcceleration(m, d, fee, _LWA).linear[:2]
-            ee[i] = pin.updateFramePlacement(m, d, fee).translation[:2]
-            KP[i] = pin.computeKineticEnergy(m, d), pin.computePotentialEnergy(m, d)
-        e0_, e1_ = aX[:n] - aee[:, 0], aY[:n] - aee[:, 1]
+            AK[i] = (*pin.getFrameClassicalAcceleration(m, d, fee, _LWA).linear[:2].tolist(),
+                     pin.computeKineticEnergy(m, d))
+        e0_, e1_ = aX[:n] - AK[:, 0], aY[:n] - AK[:, 1]
         # the vertical point forces and the wheel heights, per contact mode
         Fv, Mv, P_ext = np.empty(n), np.empty(n), np.empty(n)
         F12, Z = np.empty((n, 2)), np.empty((n, 2))
@@ -463,9 +475,9 @@ class ServoProblem(Formulation):
         P_f = self._traction.power(psi, v, dpsi, f)
         P_a = tau1 * thd1 + tau2 * thd2
         fx, fy, n2 = self.base_wrench(gen, ydd, psidd, psi, dpsi)
-        energy = self.energy_of(KP[:, 0], KP[:, 1], y)
+        energy = self.energy_of(AK[:, 2], EP[:, 2], y)
         return np.column_stack([
-            q, qd, qdd, tau1, tau2, f, F12, P_ext, P_f, P_a, rcond, fx, fy, n2, ee, energy,
+            q, qd, qdd, tau1, tau2, f, F12, P_ext, P_f, P_a, rcond, fx, fy, n2, EP[:, :2], energy,
             detS, Z, airborne.astype(float)])
 
     # -- the driver's protocol ----------------------------------------------------------

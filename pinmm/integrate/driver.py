@@ -293,8 +293,9 @@ _H_MAX = 4.0 / 27.0
 
 def _needs_scan(a, b, da, db, h: float) -> bool:
     """Whether the scan of a step is needed: a component whose values at the step's ends
-    (a, b, lists of floats) are both > 0 and whose Hermite cubic (slopes da, db, step h [s]) dips below half
-    of the lower end value; always when the slopes at the start are unknown (da None).
+    (a, b, lists of floats) are both > 0 and whose Hermite cubic (slopes da, db, step h [s])
+    dips below half of the lower end value; always when the slopes at the start are unknown
+    (da None).
 
     The cubic g0 H00 + g1 H01 + h d0 H10 + h d1 H11 is at least
     min(g0, g1) - 4/27 h (max(-d0, 0) + max(d1, 0)) (H00 + H01 = 1, both >= 0;
@@ -353,7 +354,7 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
             before = _floats(gr.value(t1 - delta, dense(t1 - delta)))
             db = [(q - r) / delta for q, r in zip(b, before)]
             d1.append(db)
-            if not maybe and (da is not None and not _needs_scan(a, b, da, db, h)):
+            if not (maybe or _needs_scan(a, b, da, db, h)):
                 armed1.append(on if all(on) else [x or q > f for x, q, f in zip(on, b, fl)])
                 continue
             tin = t0 + h * _NODES

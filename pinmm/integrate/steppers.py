@@ -1,4 +1,5 @@
-"""The scipy steppers of the driver (:mod:`pinmm.integrate.driver`), and a lighter LSODA.
+"""The steppers of the driver (:mod:`pinmm.integrate.driver`): scipy's, a lighter LSODA, and
+VODE's Adams method.
 
 :class:`LSODA` is scipy's ``scipy.integrate.LSODA`` with two costs of its Python layer taken
 out, the arithmetic unchanged (same steps, same interpolant, bit for bit):
@@ -8,6 +9,10 @@ out, the arithmetic unchanged (same steps, same interpolant, bit for bit):
   arrays and count their own calls);
 * the dense output of a step is a small :class:`Nordsieck` object (scipy's builds a
   ``DenseOutput`` with a checked ``__call__``, about 10 us a step, as much as the step).
+
+:class:`Adams` steps VODE's non-stiff method the same way (``integrator="Adams"``). Both read
+ODEPACK's and VODE's work arrays as scipy's own LSODA class does (the Nordsieck history from
+``rwork[20:]``, the order and step sizes from ``iwork[13:15]`` and ``rwork[10:12]``).
 """
 
 from __future__ import annotations
@@ -15,16 +20,17 @@ from __future__ import annotations
 import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA as _SCIPY_LSODA, OdeSolver, RK45, Radau, ode
 
-__all__ = ["INTEGRATORS", "LSODA", "Nordsieck"]
+__all__ = ["INTEGRATORS", "LSODA", "Adams", "Nordsieck"]
 
-_POWERS = [np.arange(k + 1) for k in range(13)]  # LSODA's orders are <= 12
+_POWERS = [np.arange(k + 1) for k in range(13)]  # LSODA's and VODE's orders are <= 12
 
 
 class Nordsieck:
-    """LSODA's interpolant over its last step: y(t) = yh @ ((t - t1) / h)^(0..order), with yh
-    (n, order + 1) the Nordsieck history scaled with the step h [s] at the step's end t1 [s]
-    (the same arithmetic as scipy's ``LsodaDenseOutput``). Called with a time [s] (float) it
-    gives the state (n,); with an array of times (m,), the states (n, m)."""
+    """LSODA's (or VODE's) interpolant over its last step:
+    y(t) = yh @ ((t - t1) / h)^(0..order), with yh (n, order + 1) the Nordsieck history scaled
+    with the step h [s] at the step's end t1 [s] (the same arithmetic as scipy's
+    ``LsodaDenseOutput``). Called with a time [s] (float) it gives the state (n,); with an
+    array of times (m,), the states (n, m)."""
 
     __slots__ = ("t", "h", "yh", "p")
 
