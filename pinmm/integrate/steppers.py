@@ -76,7 +76,9 @@ class Adams(OdeSolver):
     """VODE's variable-order (1 to 12) Adams-Moulton method with functional iteration (no
     Jacobian), from scipy's ``ode("vode", method="adams")``, one step at a time (never past
     t_bound) with a :class:`Nordsieck` dense output: the non-stiff method for right-hand
-    sides that LSODA's stiffness test sends to its BDF method needlessly.
+    sides that LSODA's stiffness test sends to its BDF method needlessly. (scipy's VODE is
+    re-entrant since it was translated to C; with an older scipy, whose VODE is Fortran with
+    global state, run one Adams integration at a time per process.)
 
     Args: fun: the right-hand side ``fun(t, y)`` (a float array); t0 [s], y0: the initial
     time and state; t_bound [s]: the end; rtol, atol: the tolerances (atol a scalar or per
