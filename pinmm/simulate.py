@@ -25,7 +25,6 @@ from .results import SimulationResult
 from .results.records import WHEELS, ContactRecord, ControllerRecord, PaperRecord, ServoRecord
 from .road import check_run
 from .system.contact import check_contact
-from .system.events import Mode
 from .system.model import MobileManipulator
 from .tasks import StraightLine
 
@@ -115,7 +114,9 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         epsilon: convergence threshold of the "paper" iteration (the paper's 0.01).
         max_iterations: cap on the "paper" iterations per step.
         integrator: the scipy integrator of the exact method ("LSODA" default, "DOP853",
-            "RK45", "Radau", "BDF").
+            "RK45", "Radau", "BDF", or "Adams": VODE's non-stiff method, about half the
+            right-hand-side evaluations of LSODA for a computed-torque controller, whose
+            closed loop LSODA takes for stiff).
         impasse_tol: the run stops (status "impasse") where the servo margin
             det S / det S(0) falls to this value, 0 < impasse_tol < 1 (with interaction).
         max_samples: refuse a run of more output samples than this (the message gives the
@@ -405,21 +406,12 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
     det = np.full(N, math.nan)
     heights = np.zeros((N, 2))
     if method == "exact":
-        rows = []
-        evaluate = prob.evaluate
-        contact = prob.contact
-        for ti, si, mi in zip(t.tolist(), S.tolist(), modes.tolist()):
-            mode = Mode(tuple(mi))
-            if mi[0] or mi[1]:
-                n = prob.n_base
-                si = si[:n] + [si[n + i] for i in contact.state_wheels(mi)]
-            try:
-                rows.append(evaluate(ti, si, True, True, mode)[1])
-            except (ReachError, Singular) as exc:  # an interpolated sample past the edge
-                status, message, _ = prob.stop_reason(exc, ti)
-                break
-        if rows:
-            R, L = np.array(rows), ServoState.ROW
+        R, fault = prob.sample(t, S, modes)
+        rows = R
+        if fault is not None:  # an interpolated sample past the edge
+            status, message, _ = prob.stop_reason(fault, float(t[len(R)]))
+        if len(rows):
+            L = ServoState.ROW
             q, qd, qdd, tau = R[:, L["q"]], R[:, L["qd"]], R[:, L["qdd"]], R[:, L["tau"]]
             f, Fs, det = R[:, L["f"]], R[:, L["F"]], R[:, L["det"]]
             wrench, ee, energy = R[:, L["wrench"]], R[:, L["ee"]], R[:, L["energy"]]
