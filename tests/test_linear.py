@@ -379,6 +379,7 @@ NONLINEARITY_FACTOR = 10.0
 PAPER_ROAD_OUTPUTS = ("y", "psi", "theta1")
 
 
+@pytest.mark.slow
 def test_linear_vs_time_domain_on_the_paper_road():
     """The paper's road (U0 = 0.03 m) is mildly nonlinear: the linear amplitudes of y, psi and
     theta1 stay within 2e-3 of the time-domain ones, and the difference is more than 10x the

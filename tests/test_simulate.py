@@ -135,6 +135,7 @@ def test_interaction_shifts_y_and_psi_down_to_the_static_equilibrium(ex1, ex1_wi
     assert abs(mean(ex1_without.y)) < 1e-9 and abs(mean(ex1_without.psi)) < 1e-9
 
 
+@pytest.mark.slow
 def test_paper_method_converges_towards_exact():
     """Section V's scheme is first order in its step (backward-difference arm accelerations):
     halving the step halves the error against the exact solution."""
@@ -150,6 +151,7 @@ def test_paper_method_converges_towards_exact():
     assert 1.7 < errors[1] / errors[2] < 2.3
 
 
+@pytest.mark.slow
 def test_paper_method_iterates_to_epsilon(ex1):
     """Step 7's iteration really runs: a tighter epsilon changes the result and brings it
     closer to the exact solution; what is left is the scheme's first-order step error."""
