@@ -19,13 +19,16 @@ import pinocchio as pin
 
 from ..errors import InputError, ModelError
 from ..params import Params
-from .urdf import (DEFAULT_AXLES, DEFAULT_END_EFFECTOR, DEFAULT_JOINTS, check_names,
-                   generate_urdf, read_urdf, validate_urdf)
+from .urdf import (DEFAULT_AXLES, DEFAULT_END_EFFECTOR, DEFAULT_JOINTS, DEFAULT_NAMES,
+                   check_names, generate_urdf, read_urdf, validate_urdf)
 
-__all__ = ["BuiltModel", "build_model", "root_joint", "ROOT_JOINT", "FRAME_ROLES", "JOINT_ROLES"]
+__all__ = ["BuiltModel", "build_model", "build_from_text", "root_joint", "ROOT_JOINT",
+           "GENERATED", "FRAME_ROLES", "JOINT_ROLES"]
 
 #: Name of the PX-PY-RZ joint pinmm adds between the world and the vehicle.
 ROOT_JOINT = "root"
+#: :attr:`BuiltModel.source` of the URDF generated from Params.
+GENERATED = "<generated from Params>"
 #: Keys of :attr:`BuiltModel.frame_ids` (Pinocchio BODY frames of these links).
 FRAME_ROLES = ("vehicle", "link1", "link2", "end_effector", "rear_axle", "front_axle")
 #: Keys of :attr:`BuiltModel.joint_ids`.
@@ -91,12 +94,31 @@ def build_model(params: Params, urdf=None, *, joints=DEFAULT_JOINTS,
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
     joints, end_effector, axles = check_names(joints, end_effector, axles)
     if urdf is None:
-        text, source = generate_urdf(params), "<generated from Params>"
+        text, source = generate_urdf(params), GENERATED
     else:
         text = read_urdf(urdf)
         source = str(urdf)
-    summary = validate_urdf(text, source, joints=joints, end_effector=end_effector, axles=axles)
-    names = summary["names"]
+    return build_from_text(params, text, source, joints=joints, end_effector=end_effector,
+                           axles=axles)
+
+
+def build_from_text(params: Params, text: str, source: str, *, joints=DEFAULT_JOINTS,
+                    end_effector: str = DEFAULT_END_EFFECTOR, axles=DEFAULT_AXLES,
+                    validate: bool = True) -> BuiltModel:
+    """:func:`build_model` from a URDF's text; raises ModelError as :func:`build_model`.
+
+    Args:
+        params: the physical parameters [SI].
+        text: the URDF text.
+        source: where it came from (a path, or :data:`GENERATED`), named in messages.
+        joints, end_effector, axles: the URDF's names, already checked
+            (:func:`pinmm.system.urdf.check_names`).
+        validate: False skips :func:`pinmm.system.urdf.validate_urdf`, for pinmm's own
+            generated URDF with its names (:data:`pinmm.system.urdf.DEFAULT_NAMES`); the
+            Pinocchio model is still checked against ``params``.
+    """
+    names = (validate_urdf(text, source, joints=joints, end_effector=end_effector,
+                           axles=axles)["names"] if validate else DEFAULT_NAMES)
     try:
         model = pin.buildModelFromXML(text, root_joint(), ROOT_JOINT)
     except (RuntimeError, ValueError) as exc:

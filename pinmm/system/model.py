@@ -25,7 +25,7 @@ from .._checks import as_vector, vectors5
 from ..errors import InputError
 from ..params import Params
 from ..road import HarmonicRoad
-from .build import build_model
+from .cache import cached_model
 from .forces import DEFLECTIONS, ForceSet
 
 __all__ = ["MobileManipulator", "COORDINATES", "FRAME_POINTS"]
@@ -99,7 +99,7 @@ class MobileManipulator:
             raise InputError(f"deflection must be one of {DEFLECTIONS}, got {deflection!r}")
         self.params = params
         self.deflection = deflection
-        built = build_model(params, urdf, joints=joints, end_effector=end_effector, axles=axles)
+        built = cached_model(params, urdf, joints=joints, end_effector=end_effector, axles=axles)
         self._urdf_args = (urdf, joints, end_effector, axles)
         #: The URDF's names of the parts pinmm needs ("vehicle", "joint1", "joint2", "link1",
         #: "link2", "end_effector", "rear_axle", "front_axle").
