@@ -162,11 +162,11 @@ def test_errors_are_those_of_build_model_and_nothing_bad_is_cached(cache, tmp_pa
 def test_least_recently_used_goes_first():
     c = ModelCache(maxsize=2)
     p1, p2, p3 = Params(m1=1.0), Params(m1=2.0), Params(m1=3.0)
-    c.get(p1), c.get(p2), c.get(p1), c.get(p3)  # p2 is the least recently used
+    c.model(p1), c.model(p2), c.model(p1), c.model(p3)  # p2 is the least recently used
     assert (c.hits, c.misses, len(c)) == (1, 3, 2)
-    c.get(p1)
+    c.model(p1)
     assert c.hits == 2
-    c.get(p2)
+    c.model(p2)
     assert c.misses == 4
     with pytest.raises(ValueError, match="maxsize"):
         ModelCache(0)

@@ -30,7 +30,7 @@ from .build import GENERATED, BuiltModel, build_from_text, build_model
 from .urdf import (DEFAULT_AXLES, DEFAULT_END_EFFECTOR, DEFAULT_JOINTS, check_names,
                    generate_urdf, read_urdf)
 
-__all__ = ["RIGID_FIELDS", "MAX_MODELS", "ModelCache", "MODEL_CACHE", "cached_model",
+__all__ = ["RIGID_FIELDS", "MAX_MODELS", "LRU", "ModelCache", "MODEL_CACHE", "cached_model",
            "rigid_key"]
 
 #: The fields of Params that enter the URDF (the rigid bodies); of the others (springs, dampers,
@@ -45,18 +45,17 @@ def rigid_key(params: Params) -> tuple[str, ...]:
     return tuple(float(getattr(params, f)).hex() for f in RIGID_FIELDS)
 
 
-class ModelCache:
-    """An LRU cache of :class:`BuiltModel` for :func:`pinmm.system.build.build_model`'s
-    arguments; :meth:`get` returns a private copy (see the module docstring).
+class LRU:
+    """A thread-safe least-recently-used map of at most ``maxsize`` entries.
 
     Args:
-        maxsize: models kept (an int >= 1).
+        maxsize: entries kept (an int >= 1); putting one more drops the least recently used.
 
     Attributes:
-        hits, misses: calls served from the cache / built.
+        hits, misses: :meth:`get` calls that found their key / did not.
     """
 
-    def __init__(self, maxsize: int = MAX_MODELS):
+    def __init__(self, maxsize: int):
         if isinstance(maxsize, bool) or not isinstance(maxsize, int) or maxsize < 1:
             raise InputError(f"maxsize = {maxsize!r} is invalid: must be an integer >= 1")
         self.maxsize = maxsize
@@ -68,13 +67,53 @@ class ModelCache:
         return len(self._entries)
 
     def clear(self) -> None:
-        """Forget every model (and the hit and miss counts)."""
+        """Forget every entry (and the hit and miss counts)."""
         with self._lock:
             self._entries.clear()
             self.hits = self.misses = 0
 
-    def get(self, params: Params, urdf=None, *, joints=DEFAULT_JOINTS,
-            end_effector: str = DEFAULT_END_EFFECTOR, axles=DEFAULT_AXLES) -> BuiltModel:
+    def get(self, key, default=None):
+        """The value of ``key`` (now the most recently used), or ``default``.
+
+        Args:
+            key: a hashable key.
+            default: what to return when ``key`` is not held.
+        """
+        with self._lock:
+            if key in self._entries:
+                self._entries.move_to_end(key)
+                self.hits += 1
+                return self._entries[key]
+            self.misses += 1
+            return default
+
+    def put(self, key, value) -> None:
+        """Hold ``value`` under ``key`` (the most recently used).
+
+        Args:
+            key: a hashable key.
+            value: the value.
+        """
+        with self._lock:
+            self._entries[key] = value
+            self._entries.move_to_end(key)
+            while len(self._entries) > self.maxsize:
+                self._entries.popitem(last=False)
+
+
+class ModelCache(LRU):
+    """An LRU cache of :class:`BuiltModel` for :func:`pinmm.system.build.build_model`'s
+    arguments; :meth:`model` returns a private copy (see the module docstring).
+
+    Args:
+        maxsize: models kept (an int >= 1).
+    """
+
+    def __init__(self, maxsize: int = MAX_MODELS):
+        super().__init__(maxsize)
+
+    def model(self, params: Params, urdf=None, *, joints=DEFAULT_JOINTS,
+              end_effector: str = DEFAULT_END_EFFECTOR, axles=DEFAULT_AXLES) -> BuiltModel:
         """What :func:`pinmm.system.build.build_model` returns for these arguments (same
         arguments, same errors), from the cache when it holds them: a BuiltModel whose
         ``model`` is a copy (gravity -params.g along Y [m/s^2]) and whose dicts are new.
@@ -91,11 +130,7 @@ class ModelCache:
         if urdf is not None:
             text, source = read_urdf(urdf), str(urdf)
         key = (rigid_key(params), float(params.g).hex(), source, text, names)
-        with self._lock:
-            entry = self._entries.get(key)
-            if entry is not None:
-                self._entries.move_to_end(key)
-                self.hits += 1
+        entry = self.get(key)
         if entry is None:
             generated = urdf is None
             if generated:
@@ -104,12 +139,7 @@ class ModelCache:
             entry = build_from_text(params, text, source, joints=names[0],
                                     end_effector=names[1], axles=names[2],
                                     validate=not (generated and default))
-            with self._lock:
-                self.misses += 1
-                self._entries[key] = entry
-                self._entries.move_to_end(key)
-                while len(self._entries) > self.maxsize:
-                    self._entries.popitem(last=False)
+            self.put(key, entry)
         return BuiltModel(entry.model.copy(), entry.text, entry.source, dict(entry.names),
                           dict(entry.frame_ids), dict(entry.joint_ids))
 
@@ -121,12 +151,12 @@ MODEL_CACHE = ModelCache()
 def cached_model(params: Params, urdf=None, *, joints=DEFAULT_JOINTS,
                  end_effector: str = DEFAULT_END_EFFECTOR, axles=DEFAULT_AXLES) -> BuiltModel:
     """:func:`pinmm.system.build.build_model` through :data:`MODEL_CACHE` (a private copy of
-    the model; see :meth:`ModelCache.get`).
+    the model; see :meth:`ModelCache.model`).
 
     Args:
         params: the physical parameters [SI].
         urdf: path of a URDF file, or None for the URDF generated from ``params``.
         joints, end_effector, axles: the URDF's names (see ``build_model``).
     """
-    return MODEL_CACHE.get(params, urdf, joints=joints, end_effector=end_effector, axles=axles)
+    return MODEL_CACHE.model(params, urdf, joints=joints, end_effector=end_effector, axles=axles)
 
