@@ -1,29 +1,49 @@
 """The design page's time-domain run: :func:`pinmm.simulate` at the page's inputs and its
 backend-neutral scene (:class:`pinmm.viz.SceneTrack`, the same scene the meshcat viewer
-draws), computed in the page's worker process (:mod:`pinmm.apps.design.worker`)."""
+draws), computed in the page's worker process (:mod:`pinmm.apps.design.worker`).
+
+The page streams the run (:func:`run_stages`): its first ``FIRST_SECONDS`` come back first, so
+that the 3D view moves after a fraction of the whole run's time, then the whole run replaces
+it (the animation goes on where it was)."""
 
 from __future__ import annotations
 
 from ... import MobileManipulator, Params, StraightLine, simulate
 from ...viz import SceneTrack
 
-__all__ = ["RUN_SECONDS", "RUN_DT", "compute_run", "run_scene"]
+__all__ = ["RUN_SECONDS", "RUN_DT", "FIRST_SECONDS", "compute_run", "run_stages", "run_scene"]
 
 #: Duration [s] and sampling interval [s] of the background time-domain run.
 RUN_SECONDS = 10.0
 RUN_DT = 0.02
+#: Duration [s] of the run's first part (:func:`run_stages`).
+FIRST_SECONDS = 1.0
 
 
 def compute_run(params: Params, task: StraightLine, elbow: int, interaction: bool,
-                contact: str, road) -> SceneTrack:
+                contact: str, road, t_end: float = RUN_SECONDS) -> SceneTrack:
     """The 3D view's run: :func:`pinmm.simulate` of ``task`` (a StraightLine in {S}) with
     ``params``, ``elbow`` (+1 / -1), ``interaction`` (bool), ``contact`` ("unilateral" /
-    "bilateral") and ``road`` (a road profile) for ``RUN_SECONDS`` [s] sampled at ``RUN_DT``
-    [s], and its :func:`run_scene` (a module-level function, so that the worker process can
-    run it)."""
-    result = simulate(task, params, t_end=RUN_SECONDS, dt=RUN_DT, interaction=interaction,
+    "bilateral") and ``road`` (a road profile) for ``t_end`` [s] (default ``RUN_SECONDS``)
+    sampled at ``RUN_DT`` [s], and its :func:`run_scene` (a module-level function, so that the
+    worker process can run it)."""
+    result = simulate(task, params, t_end=t_end, dt=RUN_DT, interaction=interaction,
                       elbow=elbow, road=road, contact=contact, progress=False)
     return run_scene(result, MobileManipulator(params), road)
+
+
+def run_stages(params: Params, task: StraightLine, elbow: int, interaction: bool,
+               contact: str, road):
+    """The run of :func:`compute_run` streamed, a generator (the worker sends what it
+    yields at once): it yields the first ``FIRST_SECONDS`` [s] and returns the whole
+    ``RUN_SECONDS`` [s] (a run whose first part already stopped, at an impasse or out of
+    reach, is returned as it is). ``params``, ``task``, ``elbow``, ``interaction``,
+    ``contact`` and ``road`` as for :func:`compute_run`."""
+    first = compute_run(params, task, elbow, interaction, contact, road, FIRST_SECONDS)
+    if first.status != "finished":
+        return first
+    yield first
+    return compute_run(params, task, elbow, interaction, contact, road)
 
 
 def run_scene(result, mm: MobileManipulator, road) -> SceneTrack:

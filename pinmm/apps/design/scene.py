@@ -15,9 +15,9 @@ import math
 import numpy as np
 
 from ...viz import COLORS, dashed_ribbon, ground_fill, polyline_ribbon, spring_polyline
-from .visuals import NO_SHADOW, add_visuals, rgb255
+from .visuals import MATERIAL, add_visuals, rgb255
 
-__all__ = ["ViserScene", "FOV_DEG", "CAMERA", "TRACE_CHUNKS"]
+__all__ = ["ViserScene", "FOV_DEG", "CAMERA", "TRACE_CHUNKS", "AMBIENT", "light_scene"]
 
 #: Chunks of the end-effector trace (each appears once the end effector has passed it).
 TRACE_CHUNKS = 40
@@ -29,17 +29,48 @@ CAMERA = ((0.25, 0.4, 6.0), (0.25, 0.4, 0.0))
 _ROAD_MARGIN = 3.0
 _Z_GROUND = -0.004
 _Z_LINES = -0.06
+#: Width [m] of the end-effector trace (a flat ribbon, drawn like the other meshes).
+_TRACE_WIDTH = 0.02
+#: Intensity of the ambient light that replaces viser's environment map (the colours then
+#: come out as given; the default directional lights stay).
+AMBIENT = 2.0
 
 
-def _segments(P: np.ndarray, z: float) -> np.ndarray:
-    """Line segments (k - 1, 2, 3) joining the points P (k, 2) [m] at depth z [m]."""
-    P = np.asarray(P, dtype=float)
-    if len(P) < 2:
-        P = np.vstack([P, P])
-    S = np.zeros((len(P) - 1, 2, 3), dtype=np.float32)
-    S[:, 0, :2], S[:, 1, :2] = P[:-1], P[1:]
-    S[:, :, 2] = z
-    return S
+def light_scene(scene) -> None:
+    """Set viser's scene API ``scene`` up for the view: +Y up, the default lights without
+    shadows, no environment map (decoding its HDR image and filtering it for the materials
+    is the slowest step of the first frame on a software-rendered page) and an ambient light
+    of intensity :data:`AMBIENT` in its place.
+
+    Args:
+        scene: viser's scene API (a client's or the server's).
+    """
+    scene.set_up_direction("+y")
+    scene.configure_default_lights(True, cast_shadow=False)
+    scene.configure_environment_map(None)
+    scene.add_light_ambient("/lights/ambient", intensity=AMBIENT)
+
+
+def _ribbon(P: np.ndarray, width: float, z: float):
+    """(vertices, faces) of the flat ribbon along the points P (k, 2) [m] at depth z [m]
+    (:func:`pinmm.viz.polyline_ribbon`); one degenerate triangle at P[0] where the points do
+    not move (nothing is drawn, the node exists)."""
+    V, F = polyline_ribbon(P, width, z)
+    if len(F) == 0:
+        V = np.tile([P[0][0], P[0][1], z], (3, 1))
+        F = np.array([[0, 1, 2]], dtype=np.uint32)
+    return V, F
+
+
+def _ground(road: np.ndarray, depth: float, z: float):
+    """(vertices, faces) of the ground under the drawn road (k, 2) [m] down to ``depth`` [m]
+    below its lowest point, at depth z [m]: the band from the road down to its lowest point
+    (one sliver per road point) and one rectangle below it (thousands of slivers down to the
+    bottom cost a software-rendered page most of its frame)."""
+    top = float(road[:, 1].min())
+    V1, F1 = ground_fill(road, top, z)
+    V2, F2 = ground_fill(np.array([[road[0, 0], top], [road[-1, 0], top]]), top - depth, z)
+    return np.vstack([V1, V2]), np.vstack([F1, F2 + len(V1)]).astype(np.uint32)
 
 
 class ViserScene:
@@ -52,8 +83,7 @@ class ViserScene:
 
     def __init__(self, scene, camera=None):
         self.scene = scene
-        scene.set_up_direction("+y")
-        scene.configure_default_lights(True, cast_shadow=False)
+        light_scene(scene)
         self.root = scene.add_frame("/pinmm", show_axes=False)
         self.track = None
         self._nodes: dict = {}
@@ -84,20 +114,20 @@ class ViserScene:
         road = track.road_polyline(float(x[0]) - _ROAD_MARGIN, float(x[-1]) + _ROAD_MARGIN)
         V, F = polyline_ribbon(road, 0.012, 0.0)
         sc.add_mesh_simple("/pinmm/road/surface", vertices=V, faces=F,
-                           color=rgb255(COLORS["road"]), side="double", **NO_SHADOW)
-        Vg, Fg = ground_fill(road, road[:, 1].min() - 1.5, _Z_GROUND)
+                           color=rgb255(COLORS["road"]), **MATERIAL)
+        Vg, Fg = _ground(road, 1.5, _Z_GROUND)
         sc.add_mesh_simple("/pinmm/road/ground", vertices=Vg, faces=Fg,
-                           color=rgb255(COLORS["ground"]), side="double", **NO_SHADOW)
+                           color=rgb255(COLORS["ground"]), **MATERIAL)
         line = track.target_line(road[0, 0], road[-1, 0])
         if line is not None and len(line) > 1:
             Vd, Fd = dashed_ribbon(line, 0.010, _Z_LINES + 0.005, 0.05, 0.035)
             sc.add_mesh_simple("/pinmm/desired", vertices=Vd, faces=Fd,
-                               color=rgb255(COLORS["desired"]), side="double", **NO_SHADOW)
+                               color=rgb255(COLORS["desired"]), **MATERIAL)
         Vs, Fs = polyline_ribbon(spring_polyline(), 0.016, 0.0)
         for key in ("rear", "front"):
             self._springs[key] = sc.add_mesh_simple(
                 f"/pinmm/springs/{key}", vertices=Vs, faces=Fs,
-                color=rgb255(COLORS["spring"]), side="double", **NO_SHADOW)
+                color=rgb255(COLORS["spring"]), **MATERIAL)
         self._spring_poses = track.spring_poses()
         ee = track.ee
         bounds = track.trace_bounds(TRACE_CHUNKS)
@@ -107,9 +137,10 @@ class ViserScene:
         self._trace_ends = bounds[1:]
         for c in range(len(bounds) - 1):
             a, b = bounds[c], bounds[c + 1]
-            self._trace.append(sc.add_line_segments(
-                f"/pinmm/trace/{c:03d}", points=_segments(ee[a:b + 1], _Z_LINES),
-                colors=rgb255(COLORS["trace"]), thickness=0.02, visible=False))
+            Vt, Ft = _ribbon(ee[a:b + 1], _TRACE_WIDTH, _Z_LINES)
+            self._trace.append(sc.add_mesh_simple(
+                f"/pinmm/trace/{c:03d}", vertices=Vt, faces=Ft, color=rgb255(COLORS["trace"]),
+                visible=False, **MATERIAL))
         self._trace_shown = 0
 
     def pose(self, i: int) -> None:

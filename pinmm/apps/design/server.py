@@ -27,7 +27,8 @@ except ImportError:  # pragma: no cover - exercised by monkeypatching in the tes
 
 from ...errors import InputError, ViewerError
 from ...viz import HostGuard
-from .scene import CAMERA, FOV_DEG
+from .inputs import warm_up
+from .scene import CAMERA, FOV_DEG, light_scene
 from .session import FPS, DesignSession
 from .worker import RunWorker
 
@@ -71,8 +72,10 @@ class DesignServer:
     """The design page: viser on an ephemeral loopback port behind a :class:`HostGuard` on
     ``host`` (127.0.0.1), ``port`` (0: any free port). Each connected page is its own
     :class:`DesignSession`, starting from the paper's ``example`` line (1 or 2) and animating
-    at ``fps`` frames/s; the time-domain runs go to one worker process. Use as a context
-    manager or call :meth:`stop`. Raises ViewerError when viser is not installed."""
+    at ``fps`` frames/s; the time-domain runs go to one worker process. From its start the
+    server computes what a new page shows first (:func:`pinmm.apps.design.inputs.warm_up`),
+    so that the first page gets it at once. Use as a context manager or call :meth:`stop`.
+    Raises ViewerError when viser is not installed."""
 
     def __init__(self, port: int = 8080, example: int = 1, host: str = "127.0.0.1",
                  fps: float = FPS):
@@ -100,7 +103,7 @@ class DesignServer:
             cam = self.viser.initial_camera
             cam.fov = math.radians(FOV_DEG)
             cam.position, cam.look_at = CAMERA
-            self.viser.scene.set_up_direction("+y")
+            light_scene(self.viser.scene)  # before any page connects: no environment map
             self.guard = HostGuard(self.viser.get_port(), host="127.0.0.1", port=port,
                                    name="pinmm design").start()
         except BaseException:
@@ -113,8 +116,29 @@ class DesignServer:
         # the time-domain runs in a worker process: they would hold the GIL against the
         # page's updates
         self.worker = RunWorker()
+        # what a new page shows first, computed before it asks (while its browser loads the
+        # client): the examples' panels, the first example's run
+        self._warm = threading.Thread(target=self._warm_up, daemon=True,
+                                      name="pinmm-design-warm-up")
+        self._warm.start()
         self.viser.on_client_connect(self._connect)
         self.viser.on_client_disconnect(self._disconnect)
+
+    def _warm_up(self) -> None:
+        try:
+            warm_up(self.worker, (self.example, 3 - self.example))
+        except Exception:  # a stopped worker; a page computes what it needs itself
+            pass
+
+    def wait_ready(self, timeout: float | None = None) -> bool:
+        """Wait until the server has computed what a new page shows first; returns whether
+        it has (False after ``timeout`` seconds).
+
+        Args:
+            timeout: the longest wait [s], or None (no limit).
+        """
+        self._warm.join(timeout)
+        return not self._warm.is_alive()
 
     @property
     def port(self) -> int:
@@ -153,6 +177,7 @@ class DesignServer:
         for s in sessions:
             s.close()
         self.worker.close()
+        self._warm.join(10.0)
         self.guard.stop()
         with contextlib.redirect_stdout(io.StringIO()):
             self.viser.stop()

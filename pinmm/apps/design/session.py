@@ -2,10 +2,15 @@
 ``gui`` and ``scene`` APIs (a client's own, or the server's shared ones).
 
 Every browser tab is its own session, so two pages open at once each see their own changes.
-A control's event validates the value, recomputes :func:`pinmm.apps.design.panels` and sends
-the new curves, tables and banners, then asks for a new time-domain run
-(:func:`pinmm.apps.design.run.compute_run`, in the page's worker process once a dragged slider
-has rested 0.15 s); the old animation keeps playing until the new one is ready.
+A new page is sent at once what it shows first: the controls, the panels with their curves
+(each plot created with its data) and, when the process holds it, the run of its inputs in the
+3D view (:mod:`pinmm.apps.design.inputs`: the server computes the example's before the first
+page asks); else its run starts at once. A control's event validates the value, recomputes
+:func:`pinmm.apps.design.panels` and sends the new curves, tables and banners, then asks for a
+new time-domain run (:func:`pinmm.apps.design.run.run_stages`, in the page's worker process
+once a dragged slider has rested 0.15 s). The run is streamed: its first second is animated as
+soon as it is there, and the whole run takes over where the animation is; until then the old
+animation keeps playing.
 """
 
 from __future__ import annotations
@@ -21,14 +26,14 @@ import numpy as np
 
 from ... import Params, PinmmError, example_task
 from ...errors import InputError
-from ...road import HarmonicRoad, ISO8608_CLASSES, ISO8608Road
 from ...signals import SIGNALS
 from .banners import banner_html, fmt, modes_html
 from .export import params_toml
-from .panels import (CURVE_OUTPUTS, FIELD_GROUPS, FIELD_RANGES, DesignPanels, check_field,
-                     panels, speed_grid)
-from .run import compute_run
+from .inputs import ROADS, PageInputs, store_run, stored_run
+from .panels import CURVE_OUTPUTS, FIELD_GROUPS, FIELD_RANGES, DesignPanels, check_field
+from .run import RUN_SECONDS, run_stages
 from .scene import ViserScene
+from .worker import drain
 
 __all__ = ["DesignSession", "FPS", "ROADS"]
 
@@ -36,10 +41,10 @@ __all__ = ["DesignSession", "FPS", "ROADS"]
 FPS = 12.0
 #: Seconds without a change before the background run starts (a dragged slider settles).
 _RUN_DEBOUNCE = 0.15
+#: Seconds from a page's first messages to its animation's first frame.
+_ANIMATION_DELAY = 1.5
 #: Smallest lift-off probability drawn on the logarithmic axis [-].
 _P_FLOOR = 1e-9
-#: The road choices.
-ROADS = ("harmonic (U0, wavelength)",) + tuple(f"ISO 8608 class {c}" for c in ISO8608_CLASSES)
 #: Each curve's (factor, unit) on the page: the registry's display unit (angles in deg),
 #: but lengths in mm.
 _PLOT_SCALE = {n: (1e3, "mm") if SIGNALS[n].unit == "m"
@@ -54,8 +59,8 @@ class DesignSession:
     APIs (a client's own, or the server's shared ones).
 
     :meth:`set_value` is what a control's event calls: it validates the value, recomputes
-    :func:`panels` and sends the new curves, tables and banners, then asks for a new
-    time-domain run in the background.
+    :func:`panels` (:meth:`PageInputs.panels`) and sends the new curves, tables and banners,
+    then asks for a new time-domain run in the background.
 
     Args:
         gui, scene: viser's GUI and scene APIs to draw through.
@@ -89,21 +94,35 @@ class DesignSession:
         self.contact, self.road_name = "unilateral", ROADS[0]
         self.error: str | None = None
         self.last: DesignPanels | None = None
-        self.run_text = "computing the time-domain run..."
+        self.run_text = "3D: computing the time-domain run..."
         self.run_wall: float | None = None  # wall time [s] of the latest run
+        self.run_first_wall: float | None = None  # ... until its first part was shown [s]
         self._lock = threading.RLock()
         self._closed = threading.Event()
         self._run_wanted = threading.Event()
         self._run_lock = threading.Lock()
         self._track = None  # the latest run's SceneTrack
         self._scene_epoch = 0
+        self._extends = False  # the latest track continues the one drawn (a streamed run)
+        self._drawn = -1  # the epoch drawn before the animation started
+        self._run_settle = True
         self._background = background
         self._controls: dict = {}
         self._syncing = False
-        self._build_controls()
-        self._build_panels()
-        self.view = ViserScene(scene, camera)
-        self.refresh()
+        # everything the page shows first, sent as one group: the browser lays it out and
+        # draws it once (each frame costs a software-rendered page a lot)
+        with self._atomic():
+            self._build_controls()
+            first = self._compute()
+            self.last = first
+            self._build_panels(first)
+            self.view = ViserScene(scene, camera)
+            track = stored_run(self.inputs())
+            if track is not None:  # the first frame goes with the page's first messages
+                self._take_track(track, f"{self._run_line(track)} (computed before)")
+                self.view.draw(track)
+                self.view.pose(0)
+                self._drawn = self._scene_epoch
         self._threads = []
         if background:
             self._threads.append(threading.Thread(target=self._run_worker, daemon=True,
@@ -113,7 +132,8 @@ class DesignSession:
                                                   name="pinmm-design-animate"))
         for th in self._threads:
             th.start()
-        self.request_run()
+        if track is None:
+            self.request_run(settle=False)
 
     # -- controls --------------------------------------------------------------------------
     def _build_controls(self) -> None:
@@ -224,29 +244,41 @@ class DesignSession:
         self.refresh()
         self.request_run()
 
+    def inputs(self) -> PageInputs:
+        """The current inputs (what the panels and the run depend on)."""
+        with self._lock:
+            return PageInputs(self.params, self.task, self.elbow, self.interaction,
+                              self.contact, self.road_name)
+
     def road(self):
         """The road of the current inputs: the harmonic road of ``params`` or an ISO 8608
         road of the chosen class (seed 0)."""
-        if self.road_name.startswith("ISO"):
-            return ISO8608Road(self.road_name.rsplit(" ", 1)[1], seed=0)
-        return HarmonicRoad(self.params.U0, self.params.wavelength)
+        return self.inputs().road()
 
     # -- panels ----------------------------------------------------------------------------
-    def _build_panels(self) -> None:
+    def _build_panels(self, d: DesignPanels | None) -> None:
+        """The linear model's tab, each element created with what it shows for ``d`` (the
+        first panels, or None when they could not be computed: empty plots)."""
         gui = self.gui
+        c = _content(d) if d is not None else None
+        present = c["present"] if c is not None else (True, True)
+        self._shown_series = present
         self.panel = gui.add_panel()
         with self.panel.add_tab("Linear model"):
-            self.banner = gui.add_html("")
-            self.modes_html = gui.add_html("")
-            self.margin_text = gui.add_html("")
-            self.margin_plot = self._plot("margin", "wheel-load margin [-] (linear estimate)")
-            self.plots = {n: self._plot(n, f"{_LABEL[n]} [{_PLOT_SCALE[n][1]}]")
+            self.banner = gui.add_html(banner_html(d, self.error, self.run_text,
+                                                   "pinmm-linear-status"))
+            self.modes_html = gui.add_html(c["modes"] if c is not None else "")
+            self.margin_text = gui.add_html(c["margin_text"] if c is not None else "")
+            self.margin_plot = self._plot(_MARGIN_TITLE, c and c["margin"], present)
+            self.plots = {n: self._plot(*(c["plots"][n] if c is not None
+                                          else (f"{_LABEL[n]} [{_PLOT_SCALE[n][1]}]", None)),
+                                        present)
                           for n in CURVE_OUTPUTS}
-            self._shown_series = (True, True)
-            self.random_html = gui.add_html("")
+            self.random_html = gui.add_html(c["random_html"] if c is not None else "")
+            random = c and c["random"]
             x = np.linspace(0.0, 1.0, 3)
             self.random_plot = gui.add_uplot(
-                (x, np.zeros(3), np.zeros(3)),
+                random if random is not None else (x, np.zeros(3), np.zeros(3)),
                 ({"label": "v [m/s]"}, {"label": "RMS heave y [mm]", "stroke": "#1f5fbf",
                                         "width": 2},
                  {"label": "log10 P(a wheel unloaded)", "stroke": "#d62728", "width": 2,
@@ -257,16 +289,19 @@ class DesignSession:
                                     "P": {"auto": False, "range": [-9.5, 0.5]}},
                 axes=({"label": "travel speed v [m/s]"}, {},
                       {"scale": "P", "side": 1, "grid": {"show": False}}),
-                legend={"show": True, "live": False}, visible=False)
+                legend={"show": True, "live": False}, visible=random is not None)
         self.panel.dock_right()
         self.panel.set_width(430)
         self.gui.main_panel.dock_left()
 
-    def _plot(self, name: str, title: str):
-        x = np.linspace(0.0, 1.0, 3)
-        y = np.zeros(3)
+    def _plot(self, title: str, data, present: tuple):
+        """A curve plot titled ``title`` with ``data`` (speeds, with, without, mark) or,
+        when None, three placeholder points; ``present`` says which settings have curves."""
+        if data is None:
+            x, y = np.linspace(0.0, 1.0, 3), np.zeros(3)
+            data = (x, y, y, y)
         return self.gui.add_uplot(
-            (x, y, y, y), self._series(True, True), title=title, height=150,
+            data, self._series(*present), title=title, height=150,
             scales={"x": {"time": False}, "mark": {"auto": False, "range": [0.0, 1.0]}},
             axes=({"label": "travel speed v [m/s]"}, {}),
             legend={"show": True, "live": False})  # which line is with interaction
@@ -283,17 +318,20 @@ class DesignSession:
                 {"label": "current v", "stroke": "#d62728", "width": 1, "scale": "mark",
                  "points": {"show": False}})
 
+    def _compute(self) -> DesignPanels | None:
+        """The panels of the current inputs (:meth:`PageInputs.panels`), or None with the
+        error kept in :attr:`error`."""
+        try:
+            return self.inputs().panels()
+        except PinmmError as exc:
+            self.error = str(exc)
+            return None
+
     def refresh(self) -> DesignPanels | None:
         """Recompute :func:`panels` for the current inputs and send everything it shows."""
         with self._lock:
-            road = self.road()
-            try:
-                grid = np.union1d(speed_grid(self.params), [self.params.v])
-                d = panels(self.params, self.task, elbow=self.elbow,
-                           interaction=self.interaction, speeds=grid,
-                           road=road if isinstance(road, ISO8608Road) else None)
-            except PinmmError as exc:
-                self.error = str(exc)
+            d = self._compute()
+            if d is None:
                 self._show_status()
                 return None
             self.last = d
@@ -313,94 +351,86 @@ class DesignSession:
         self._send_banners(d)
         if d is None:
             return
-        self.modes_html.content = modes_html(d)
-        v = d.speeds
-        here = int(np.argmin(np.abs(v - d.speed)))
-        mark = np.zeros(v.size)
-        mark[here] = 1.0
-        zero = np.zeros(v.size)
-        present = ("with" in d.amplitudes, "without" in d.amplitudes)
-        if present != self._shown_series:
+        c = _content(d)
+        self.modes_html.content = c["modes"]
+        if c["present"] != self._shown_series:
             for h in list(self.plots.values()) + [self.margin_plot]:
-                h.series = self._series(*present)
-            self._shown_series = present
+                h.series = self._series(*c["present"])
+            self._shown_series = c["present"]
         for name in CURVE_OUTPUTS:
-            k, unit = _PLOT_SCALE[name]
-            w = d.amplitudes["with"][name] * k if present[0] else zero
-            wo = d.amplitudes["without"][name] * k if present[1] else zero
-            vals = " / ".join(f"{fmt(d.at_speed[key][name] * k, 3)} {key}"
-                              for key in ("with", "without") if key in d.at_speed)
-            self.plots[name].title = (f"{_LABEL[name]} [{unit}]: {vals or 'no operating point'}"
-                                      f" at v = {d.speed:g} m/s")
-            self.plots[name].data = (v, w, wo, mark)
-        mw = d.margins["with"] if present[0] else zero
-        mwo = d.margins["without"] if present[1] else zero
-        self.margin_plot.data = (v, mw, mwo, mark)
-        lines = []
-        for key in ("with", "without"):
-            if key not in d.margins:
-                continue
-            ranges = d.lift_off[key]
-            where = ", ".join(f"{lo:.3g}-{hi:.3g} m/s" for lo, hi in ranges) or "none"
-            lines.append(f"{key} interaction: margin {fmt(d.margin_at_speed[key], 3)} at "
-                         f"v = {d.speed:g} m/s; lift-off speeds (U0 = {d.params.U0:g} m): "
-                         f"{where}")
-        self.margin_text.content = (
-            "<div id='pinmm-margin' style='font-size:0.8em'>Curves: steady-state amplitudes on "
-            f"the harmonic road U0 sin(2 pi X / lambda), U0 = {d.params.U0:g} m, lambda = "
-            f"{d.params.wavelength:g} m, v_f = v. Minimum wheel-load margin "
-            "2 min(N_i* - |N_i|)/(N1* + N2*), linear estimate.<br>" + "<br>".join(lines)
-            + "</div>")
-        if d.random is not None:
-            r = d.random
-            a = r["at_speed"]
-            self.random_html.content = (
-                f"<div id='pinmm-random' style='font-size:0.8em'>{html.escape(r['road'])}"
-                f"<br>at v = {d.speed:g} m/s: RMS y {1e3 * a['rms']['y']:.3g} mm, psi "
-                f"{math.degrees(a['rms']['psi']):.3g} deg, N1 {a['rms']['N1']:.3g} N, N2 "
-                f"{a['rms']['N2']:.3g} N; P(a wheel unloaded) "
-                f"{a['lift_off_probability']:.3g} (Gaussian linear estimate, band "
-                f"{r['band'][0]:g}-{r['band'][1]:g} cycles/m)</div>")
-            self.random_plot.data = (r["speeds"], 1e3 * r["rms"]["y"],
-                                     np.log10(np.maximum(r["lift_off_probability"], _P_FLOOR)))
+            self.plots[name].title, self.plots[name].data = c["plots"][name]
+        self.margin_plot.data = c["margin"]
+        self.margin_text.content = c["margin_text"]
+        self.random_html.content = c["random_html"]
+        if c["random"] is not None:
+            self.random_plot.data = c["random"]
             self.random_plot.visible = True
         else:
-            self.random_html.content = ""
             self.random_plot.visible = False
 
-    def request_run(self) -> None:
-        """Ask for a new time-domain run at the current inputs (in the background)."""
+    # -- the time-domain run ---------------------------------------------------------------
+    def request_run(self, settle: bool = True) -> None:
+        """Ask for a new time-domain run at the current inputs (in the background).
+
+        Args:
+            settle: wait until the controls have rested 0.15 s (a dragged slider), else
+                start at once (a new page).
+        """
+        self._run_settle = settle
         self._run_wanted.set()
         if not self._background:
             self.run_now()
 
+    @staticmethod
+    def _run_line(track) -> str:
+        return f"3D: time-domain run {track.status} ({track.message})"
+
+    def _take_track(self, track, text: str, extends: bool = False) -> None:
+        """Hand ``track`` to the animation (``extends``: it continues the one shown, whose
+        clock goes on) and show ``text`` as the run's line."""
+        with self._lock:
+            self._track = track
+            self._extends = extends
+            self._scene_epoch += 1
+            self.run_text = text
+        self._show_status()
+
     def run_now(self):
         """Compute the time-domain run and its scene track for the current inputs (in the
         session's worker process, :class:`pinmm.apps.design.worker.RunWorker`, when it has
-        one) and hand it to the animation; returns the :class:`pinmm.viz.SceneTrack`, or None
-        when the run cannot start (the reason is shown)."""
-        with self._lock:
-            args = (self.params, self.task, self.elbow, self.interaction, self.contact,
-                    self.road())
+        one) and hand it to the animation, its first part as soon as it is there
+        (:func:`pinmm.apps.design.run.run_stages`); returns the whole run's
+        :class:`pinmm.viz.SceneTrack`, or None when the run cannot start (the reason is
+        shown). A run the process computed before for these inputs is not computed again."""
+        inputs = self.inputs()
         with self._run_lock:
+            track = stored_run(inputs)
+            if track is not None:
+                self._take_track(track, f"{self._run_line(track)} (computed before)")
+                return track
             start = time.perf_counter()
+            parts = []
+
+            def part(track) -> None:
+                parts.append(track)
+                self.run_first_wall = time.perf_counter() - start
+                self._take_track(track, f"3D: the first {track.t[-1]:g} s of the time-domain "
+                                        f"run (computing {RUN_SECONDS:g} s)...")
+
             try:
                 if self.worker is not None:
-                    track = self.worker.call("compute_run", *args)
+                    track = self.worker.call("run_stages", *inputs.run_args(), on_part=part)
                 else:
-                    track = compute_run(*args)
+                    track = drain(run_stages(*inputs.run_args()), part)
             except PinmmError as exc:
                 self.run_text = f"time-domain run: {exc}"
                 self._show_status()
                 return None
             wall = time.perf_counter() - start
             self.run_wall = wall
-            self.run_text = (f"3D: time-domain run {track.status} ({track.message}); "
-                             f"{track.t.size} samples computed in {wall:.2f} s")
-            with self._lock:
-                self._track = track
-                self._scene_epoch += 1
-            self._show_status()
+            store_run(inputs, track)
+            self._take_track(track, f"{self._run_line(track)}; {track.t.size} samples "
+                                    f"computed in {wall:.2f} s", extends=bool(parts))
             return track
 
     def _run_worker(self) -> None:
@@ -410,7 +440,8 @@ class DesignSession:
             # let a dragged slider settle: one run for the value it stops at
             while self._run_wanted.is_set() and not self._closed.is_set():
                 self._run_wanted.clear()
-                self._closed.wait(_RUN_DEBOUNCE)
+                if self._run_settle:
+                    self._closed.wait(_RUN_DEBOUNCE)
             if self._closed.is_set():
                 return
             try:
@@ -421,10 +452,14 @@ class DesignSession:
                 self.run_text = f"time-domain run failed: {type(exc).__name__}: {exc}"
 
     def _animate(self) -> None:
-        epoch, t0 = -1, time.perf_counter()
+        # the page's first frame is posed; its browser lays out and draws the page before
+        # the animation asks it for frames
+        if self._closed.wait(_ANIMATION_DELAY):
+            return
+        epoch, t0 = self._drawn, time.perf_counter()
         while not self._closed.is_set():
             with self._lock:
-                track, latest = self._track, self._scene_epoch
+                track, latest, extends = self._track, self._scene_epoch, self._extends
             if track is None:
                 self._closed.wait(0.05)
                 continue
@@ -432,7 +467,8 @@ class DesignSession:
                 if latest != epoch:
                     epoch = latest
                     self.view.draw(track)  # the road and the line may have changed
-                    t0 = time.perf_counter()
+                    if not extends:  # a new run starts from its beginning
+                        t0 = time.perf_counter()
                 t = track.t
                 elapsed = (time.perf_counter() - t0) % max(t[-1] - t[0] + 1.0, 1e-3)
                 i = int(min(np.searchsorted(t - t[0], elapsed), t.size - 1))
@@ -449,3 +485,60 @@ class DesignSession:
         for th in self._threads:
             th.join(2.0)
 
+
+_MARGIN_TITLE = "wheel-load margin [-] (linear estimate)"
+
+
+def _content(d: DesignPanels) -> dict:
+    """What the linear model's tab shows for ``d``: the HTML of "modes", "margin_text" and
+    "random_html"; "plots": {curve: (title, (speeds, with, without, mark))} in the page's
+    units; "margin": (speeds, with, without, mark); "random": (speeds, RMS heave [mm],
+    log10 P) or None; "present": which of (with, without) interaction has curves."""
+    v = d.speeds
+    here = int(np.argmin(np.abs(v - d.speed)))
+    mark = np.zeros(v.size)
+    mark[here] = 1.0
+    zero = np.zeros(v.size)
+    present = ("with" in d.amplitudes, "without" in d.amplitudes)
+    plots = {}
+    for name in CURVE_OUTPUTS:
+        k, unit = _PLOT_SCALE[name]
+        w = d.amplitudes["with"][name] * k if present[0] else zero
+        wo = d.amplitudes["without"][name] * k if present[1] else zero
+        vals = " / ".join(f"{fmt(d.at_speed[key][name] * k, 3)} {key}"
+                          for key in ("with", "without") if key in d.at_speed)
+        plots[name] = (f"{_LABEL[name]} [{unit}]: {vals or 'no operating point'}"
+                       f" at v = {d.speed:g} m/s", (v, w, wo, mark))
+    mw = d.margins["with"] if present[0] else zero
+    mwo = d.margins["without"] if present[1] else zero
+    lines = []
+    for key in ("with", "without"):
+        if key not in d.margins:
+            continue
+        ranges = d.lift_off[key]
+        where = ", ".join(f"{lo:.3g}-{hi:.3g} m/s" for lo, hi in ranges) or "none"
+        lines.append(f"{key} interaction: margin {fmt(d.margin_at_speed[key], 3)} at "
+                     f"v = {d.speed:g} m/s; lift-off speeds (U0 = {d.params.U0:g} m): "
+                     f"{where}")
+    margin_text = (
+        "<div id='pinmm-margin' style='font-size:0.8em'>Curves: steady-state amplitudes on "
+        f"the harmonic road U0 sin(2 pi X / lambda), U0 = {d.params.U0:g} m, lambda = "
+        f"{d.params.wavelength:g} m, v_f = v. Minimum wheel-load margin "
+        "2 min(N_i* - |N_i|)/(N1* + N2*), linear estimate.<br>" + "<br>".join(lines)
+        + "</div>")
+    random_html, random = "", None
+    if d.random is not None:
+        r = d.random
+        a = r["at_speed"]
+        random_html = (
+            f"<div id='pinmm-random' style='font-size:0.8em'>{html.escape(r['road'])}"
+            f"<br>at v = {d.speed:g} m/s: RMS y {1e3 * a['rms']['y']:.3g} mm, psi "
+            f"{math.degrees(a['rms']['psi']):.3g} deg, N1 {a['rms']['N1']:.3g} N, N2 "
+            f"{a['rms']['N2']:.3g} N; P(a wheel unloaded) "
+            f"{a['lift_off_probability']:.3g} (Gaussian linear estimate, band "
+            f"{r['band'][0]:g}-{r['band'][1]:g} cycles/m)</div>")
+        random = (r["speeds"], 1e3 * r["rms"]["y"],
+                  np.log10(np.maximum(r["lift_off_probability"], _P_FLOOR)))
+    return {"modes": modes_html(d), "plots": plots, "margin": (v, mw, mwo, mark),
+            "margin_text": margin_text, "random_html": random_html, "random": random,
+            "present": present}

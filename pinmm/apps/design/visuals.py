@@ -6,10 +6,14 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["NO_SHADOW", "rgb255", "mesh_arrays", "add_visuals"]
+__all__ = ["MATERIAL", "rgb255", "mesh_arrays", "add_visuals"]
 
-#: viser keyword arguments of a node that neither casts nor receives shadows.
-NO_SHADOW = {"cast_shadow": False, "receive_shadow": False}
+#: viser keyword arguments of every mesh of the view: one material kind (standard, smooth,
+#: double-sided), so that the browser compiles one shader program for all of them (a
+#: software-rendered page compiles each kind for a long time before its first frame), and no
+#: shadows.
+MATERIAL = {"material": "standard", "flat_shading": False, "side": "double",
+            "cast_shadow": False, "receive_shadow": False}
 
 
 def rgb255(rgb) -> tuple[int, int, int]:
@@ -52,17 +56,17 @@ def add_visuals(scene, track) -> dict:
         node = f"/pinmm/robot/{v.name}"
         col = rgb255(v.rgb)
         if v.kind == "box":
-            h = scene.add_box(node, color=col, dimensions=v.size, **NO_SHADOW)
+            h = scene.add_box(node, color=col, dimensions=v.size, **MATERIAL)
         elif v.kind == "cylinder":
             h = scene.add_cylinder(node, radius=v.size[0], height=v.size[1], color=col,
-                                   **NO_SHADOW)
+                                   **MATERIAL)
         elif v.kind == "sphere":
-            h = scene.add_icosphere(node, radius=v.size, color=col, **NO_SHADOW)
+            h = scene.add_icosphere(node, radius=v.size, color=col, **MATERIAL)
         else:
             arrays = mesh_arrays(v.size)
             if arrays is None:
                 continue
             h = scene.add_mesh_simple(node, vertices=arrays[0], faces=arrays[1], color=col,
-                                      **NO_SHADOW)
+                                      **MATERIAL)
         nodes[v.name] = h
     return nodes

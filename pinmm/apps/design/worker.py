@@ -5,6 +5,9 @@ that they do not hold the server process's GIL against the page's updates.
 multiprocessing, so a user's script needs no ``if __name__ == "__main__"`` guard) and talks to
 it through its standard input and output: length-prefixed pickles of a request
 ``(function name, args)`` and of the answer ``("ok", value)`` or ``("error", exception)``.
+A function that is a generator streams: each value it yields goes back at once as
+``("part", value)`` (the caller's ``on_part`` gets it while the function goes on), and its
+return value is the answer.
 The worker ignores Ctrl-C (the page stops it) and exits when its input closes, so it never
 outlives the page. The functions it runs are named in :data:`FUNCTIONS`.
 """
@@ -12,6 +15,7 @@ outlives the page. The functions it runs are named in :data:`FUNCTIONS`.
 from __future__ import annotations
 
 import importlib
+import inspect
 import os
 import pickle
 import signal
@@ -23,12 +27,13 @@ from pathlib import Path
 
 from ...errors import SimulationError
 
-__all__ = ["RunWorker", "FUNCTIONS", "main"]
+__all__ = ["RunWorker", "FUNCTIONS", "drain", "main"]
 
-#: Functions the worker may run: name -> "module:function".
 #: The folder that holds this pinmm package.
 _ROOT = str(Path(__file__).resolve().parents[3])
-FUNCTIONS = {"compute_run": "pinmm.apps.design.run:compute_run", "pid": "os:getpid"}
+#: Functions the worker may run: name -> "module:function".
+FUNCTIONS = {"compute_run": "pinmm.apps.design.run:compute_run",
+             "run_stages": "pinmm.apps.design.run:run_stages", "pid": "os:getpid"}
 _HEAD = struct.Struct("!Q")
 
 
@@ -49,12 +54,28 @@ def _receive(stream):
     return pickle.loads(data)
 
 
+def drain(stream, on_part):
+    """Run the generator ``stream`` to its end: each value it yields goes to ``on_part`` at
+    once (a part of the answer); returns the generator's return value (the answer).
+
+    Args:
+        stream: a generator.
+        on_part: ``on_part(value)`` for each yielded value.
+    """
+    while True:
+        try:
+            on_part(next(stream))
+        except StopIteration as stop:
+            return stop.value
+
+
 class RunWorker:
     """A worker process that runs :data:`FUNCTIONS` on request, one call at a time.
 
-    :meth:`call` blocks until the answer comes back and re-raises the worker's exception;
-    a worker found dead before a call is restarted, one that dies during a call makes that
-    call raise SimulationError. :meth:`close` ends the process (and waits for it)."""
+    :meth:`call` blocks until the answer comes back (handing a streaming function's parts to
+    ``on_part`` as they come) and re-raises the worker's exception; a worker found dead
+    before a call is restarted, one that dies during a call makes that call raise
+    SimulationError. :meth:`close` ends the process (and waits for it)."""
 
     def __init__(self):
         self._lock = threading.Lock()
@@ -74,8 +95,15 @@ class RunWorker:
         """The worker's process id."""
         return self._proc.pid
 
-    def call(self, name: str, *args):
-        """Run ``FUNCTIONS[name](*args)`` in the worker and return its value."""
+    def call(self, name: str, *args, on_part=None):
+        """Run ``FUNCTIONS[name](*args)`` in the worker and return its value.
+
+        Args:
+            name: a key of :data:`FUNCTIONS`.
+            args: its arguments (pickled).
+            on_part: ``on_part(value)`` for each part a streaming (generator) function sends
+                before its answer, called in this thread as the part arrives; None drops them.
+        """
         with self._lock:
             if self._closed:
                 raise SimulationError("the design page's worker process was stopped")
@@ -84,6 +112,10 @@ class RunWorker:
             try:
                 _send(self._proc.stdin, (name, args))
                 status, value = _receive(self._proc.stdout)
+                while status == "part":
+                    if on_part is not None:
+                        on_part(value)
+                    status, value = _receive(self._proc.stdout)
             except (BrokenPipeError, EOFError, OSError) as exc:
                 code = self._proc.poll()
                 raise SimulationError(f"the design page's worker process (pid {self.pid}) "
@@ -130,7 +162,10 @@ def main() -> int:
             if name not in funcs:
                 module, _, attr = FUNCTIONS[name].partition(":")
                 funcs[name] = getattr(importlib.import_module(module), attr)
-            answer = ("ok", funcs[name](*args))
+            value = funcs[name](*args)
+            if inspect.isgenerator(value):  # a stream: its parts at once, then its answer
+                value = drain(value, lambda part: _send(out, ("part", part)))
+            answer = ("ok", value)
         except Exception as exc:  # sent back and re-raised by RunWorker.call
             try:
                 pickle.dumps(exc)
