@@ -12,6 +12,7 @@ import signal
 import subprocess
 import sys
 import time
+import types
 
 import numpy as np
 import pytest
@@ -248,6 +249,12 @@ def test_run_worker_runs_reraises_restarts_and_stops():
         track = w.call("compute_run", p, pinmm.example_task(1), 1, True, "unilateral",
                        pinmm.HarmonicRoad(p.U0, p.wavelength))
         assert track.status == "finished" and track.t.size == round(RUN_SECONDS / RUN_DT) + 1
+        # a streaming function: its parts as they come, then its answer
+        parts = []
+        whole = w.call("run_stages", p, pinmm.example_task(1), 1, True, "unilateral",
+                       pinmm.HarmonicRoad(p.U0, p.wavelength), on_part=parts.append)
+        assert [part.t[-1] for part in parts] == [1.0]
+        np.testing.assert_array_equal(whole.positions, track.positions)
         with pytest.raises(pinmm.ReachError):  # the worker's error, re-raised here
             w.call("compute_run", p.replace(l1=0.3, l2=0.3), pinmm.example_task(1), 1, True,
                    "unilateral", pinmm.HarmonicRoad(p.U0, p.wavelength))
@@ -300,3 +307,166 @@ def test_a_malformed_websocket_frame_is_one_line_and_the_server_keeps_serving(se
     assert "not a binary frame" in records[1].getMessage()
     status, body = http_get(server.port, f"127.0.0.1:{server.port}")
     assert status == 200 and b"<html" in body.lower()
+
+
+# ------------------------------------------------------------------ the first page, streamed runs
+def test_a_new_page_starts_from_what_the_server_computed_before(server):
+    """The server computes the example's panels and run before a page asks; a new page is
+    built with them: its plots hold the panels' curves from their creation, its 3D view the
+    run, which is the run of the page's inputs (computed here again, in this process)."""
+    from pinmm.apps.design.inputs import PageInputs, stored_run
+    from pinmm.apps.design.run import compute_run
+    assert server.wait_ready(120.0)
+    inputs = PageInputs.example(1)
+    stored = stored_run(inputs)
+    assert stored is not None and stored.status == "finished"
+    s = DesignSession(server.viser.gui, server.viser.scene, animate=False, background=False)
+    try:
+        assert s._track is stored and s.view.track is stored
+        assert "time-domain run finished" in s.banner.content
+        p = pinmm.Params()
+        d = panels(p, speeds=np.union1d(speed_grid(p), [p.v]))
+        x, w, wo, mark = s.plots["N1"].data
+        np.testing.assert_array_equal(x, d.speeds)
+        np.testing.assert_array_equal(w, d.amplitudes["with"]["N1"])
+        np.testing.assert_array_equal(wo, d.amplitudes["without"]["N1"])
+        np.testing.assert_array_equal(s.margin_plot.data[1], d.margins["with"])
+        again = compute_run(*inputs.run_args())
+        np.testing.assert_array_equal(stored.positions, again.positions)
+        np.testing.assert_array_equal(stored.q, again.q)
+    finally:
+        s.close()
+
+
+def test_the_run_is_streamed_its_first_second_first():
+    """run_stages yields the first FIRST_SECONDS and returns the whole run, each equal to
+    pinmm.simulate over that time; a run that stops within its first part is returned as is."""
+    from pinmm.apps.design.run import FIRST_SECONDS, run_stages
+    from pinmm.apps.design.worker import drain
+    p = pinmm.Params()
+    road = pinmm.HarmonicRoad(p.U0, p.wavelength)
+    parts = []
+    whole = drain(run_stages(p, pinmm.example_task(1), 1, True, "unilateral", road),
+                  parts.append)
+    assert len(parts) == 1
+    for track, t_end in ((parts[0], FIRST_SECONDS), (whole, RUN_SECONDS)):
+        r = pinmm.simulate(pinmm.example_task(1), p, t_end=t_end, dt=RUN_DT, road=road,
+                           contact="unilateral", progress=False)
+        assert track.t[-1] == pytest.approx(t_end)
+        np.testing.assert_array_equal(track.q, r.q)
+    stops = pinmm.StraightLine(0.0, 1.55)  # near the reach: an impasse after 0.48 s
+    parts = []
+    track = drain(run_stages(p, stops, 1, True, "unilateral", road), parts.append)
+    r = pinmm.simulate(stops, p, t_end=FIRST_SECONDS, dt=RUN_DT, progress=False)
+    assert parts == [] and track.status == r.status == "impasse"
+    np.testing.assert_array_equal(track.q, r.q)
+
+
+def test_drain_hands_each_part_on_before_the_next_is_computed():
+    from pinmm.apps.design.worker import drain
+    log = []
+
+    def stream():
+        for k in range(3):
+            log.append(f"computed {k}")
+            yield k
+        return "answer"
+
+    assert drain(stream(), lambda k: log.append(f"part {k}")) == "answer"
+    assert log == ["computed 0", "part 0", "computed 1", "part 1", "computed 2", "part 2"]
+
+
+def test_a_session_shows_the_first_part_then_the_whole_run_it_continues(session):
+    """run_now hands the animation two tracks, the first second and then the whole run
+    (which continues it: the animation's clock goes on), and keeps the run: asked again for
+    the same inputs it is not computed again."""
+    from pinmm.apps.design.inputs import forget
+    from pinmm.apps.design.run import FIRST_SECONDS
+    session.reset()
+    forget()
+    epoch = session._scene_epoch
+    track = session.run_now()
+    assert session._scene_epoch == epoch + 2 and session._extends
+    assert track.t[-1] == pytest.approx(RUN_SECONDS)
+    assert 0 < session.run_first_wall <= session.run_wall
+    assert session._track is track and "samples computed in" in session.run_text
+    assert session.run_now() is track  # kept
+    assert session._extends is False and "computed before" in session.run_text
+    session.set_value("k1", 1500.0)
+    other = session.run_now()
+    assert other is not track and other.t[-1] == pytest.approx(RUN_SECONDS)
+    assert not np.array_equal(other.q, track.q)
+    assert FIRST_SECONDS < RUN_SECONDS
+
+
+def test_page_inputs_keep_their_panels_equal_to_panels():
+    from pinmm.apps.design.inputs import PageInputs, forget
+    forget()
+    inputs = PageInputs(pinmm.Params(k2=900.0), pinmm.example_task(1), interaction=False)
+    d = inputs.panels()
+    assert inputs.panels() is d
+    assert PageInputs(pinmm.Params(k2=900.0), pinmm.example_task(1), interaction=False,
+                      contact="bilateral").panels() is d  # the contact does not enter
+    p = pinmm.Params(k2=900.0)
+    ref = panels(p, interaction=False, speeds=np.union1d(speed_grid(p), [p.v]))
+    for key in ("with", "without"):
+        for name in ref.amplitudes[key]:
+            np.testing.assert_array_equal(d.amplitudes[key][name], ref.amplitudes[key][name])
+    assert d.banners == ref.banners and d.interaction is False
+    forget()
+    assert inputs.panels() is not d
+
+
+class _Recorder:
+    """A stand-in for viser's scene API: records each call (name, kwargs) and returns a
+    handle whose attributes can be set."""
+
+    def __init__(self):
+        self.calls = []
+
+    def __getattr__(self, name):
+        def call(*args, **kwargs):
+            self.calls.append((name, args, kwargs))
+            return types.SimpleNamespace(remove=lambda: None)
+        return call
+
+
+def test_the_view_has_one_material_kind_and_no_environment_map(session):
+    """Every mesh of the 3D view is of one material kind (one shader program for the
+    browser to compile), nothing is a line, no node casts or receives shadows, and the
+    environment map is replaced by an ambient light."""
+    from pinmm.apps.design.scene import AMBIENT, ViserScene
+    from pinmm.apps.design.visuals import MATERIAL
+    session.reset()
+    track = session.run_now()
+    rec = _Recorder()
+    ViserScene(rec).draw(track)
+    meshes = [c for c in rec.calls if c[0] in ("add_box", "add_cylinder", "add_icosphere",
+                                               "add_mesh_simple")]
+    assert len(meshes) >= len(track.visuals) + 5
+    for name, _, kwargs in meshes:
+        assert {k: kwargs[k] for k in MATERIAL} == MATERIAL, (name, kwargs)
+    assert not [c for c in rec.calls if c[0] == "add_line_segments"]
+    assert ("configure_environment_map", (None,), {}) in rec.calls
+    assert [c[2]["intensity"] for c in rec.calls if c[0] == "add_light_ambient"] == [AMBIENT]
+    assert ("configure_default_lights", (True,), {"cast_shadow": False}) in rec.calls
+
+
+def test_the_ground_fills_the_road_s_underside_with_few_triangles():
+    """The ground under the drawn road: the same area as the band from the road down to
+    the bottom (the trapezoid rule on the road's points), in one sliver per road point
+    down to the road's lowest point and one rectangle below it."""
+    from pinmm.apps.design.scene import _ground
+    X = np.linspace(-3.0, 6.0, 1351)
+    road = np.column_stack([X, 0.03 * np.sin(2 * np.pi * X / 0.3) - 0.15])
+    V, F = _ground(road, 1.5, -0.004)
+    bottom = road[:, 1].min() - 1.5
+    a, b = V[F[:, 1], :2] - V[F[:, 0], :2], V[F[:, 2], :2] - V[F[:, 0], :2]
+    area = 0.5 * np.abs(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).sum()
+    h = road[:, 1] - bottom
+    want = float(np.sum(0.5 * (h[1:] + h[:-1]) * np.diff(X)))
+    assert area == pytest.approx(want, rel=1e-12)
+    assert len(F) == 2 * (len(X) - 1) + 2 and np.all(V[:, 2] == -0.004)
+    assert V[:, 1].min() == pytest.approx(bottom, abs=1e-15)
+    tall = V[F, 1].max(axis=1) - V[F, 1].min(axis=1)
+    assert np.sum(tall > 0.1) == 2  # only the rectangle's two triangles span the depth
