@@ -33,6 +33,7 @@ the speed when v_f = v (see :mod:`pinmm.linear`), so the values equal those of
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 import time
 from dataclasses import dataclass, field
@@ -84,6 +85,13 @@ N_SPEEDS = 300
 N_RANDOM_SPEEDS = 60
 
 
+@functools.lru_cache(maxsize=4)
+def _modes_alone(params: Params) -> Modes:
+    """:func:`pinmm.modes` of the vehicle alone for ``params``, kept for the latest few
+    (:func:`speed_grid` and :func:`panels` of one change ask for the same)."""
+    return modes(None, params)
+
+
 def check_field(name: str, value) -> float:
     """``value`` as a float if it lies in the page's physical range of Params field ``name``
     (:data:`FIELD_RANGES`, in the field's unit), else ParameterError naming the value, the
@@ -108,7 +116,7 @@ def speed_grid(params: Params, n: int = N_SPEEDS) -> np.ndarray:
     """The default speeds [m/s] of the curves: ``n`` points from 0.02 m/s up to the largest of
     1 m/s, twice the current speed ``params.v`` and 1.5 times the vehicle alone's highest
     critical speed (so that its resonances are on the plot)."""
-    crit = modes(None, params).critical_speeds
+    crit = _modes_alone(params).critical_speeds
     top = max(1.0, 2.0 * params.v, 1.5 * float(np.nanmax(crit)) if crit.size else 0.0)
     return np.linspace(0.02, top, int(n))
 
@@ -265,7 +273,7 @@ def panels(params: Params | None = None, task: StraightLine | None = None, *,
     lin_task = task.with_speed(v)
     out = DesignPanels(params=params, task=task.resolved(params), elbow=int(elbow),
                        interaction=interaction, speeds=sp, speed=float(v), modes=None,
-                       modes_alone=modes(None, params))
+                       modes_alone=_modes_alone(params))
     if abs(task.resolved(params).v_f - v) > 1e-12 * max(1.0, v):
         out.banners.append(("speed", f"v_f = {task.resolved(params).v_f:g} m/s differs from "
                                      f"v = {v:g} m/s: the linear panels assume v_f = v (a level "
