@@ -22,14 +22,17 @@ request to a complete page in headless Chromium.
   emptied before each (a run not computed before). The time to its first part (the first
   second, streamed) is reported too. Target: median < 0.3 s.
 * ``page``: ``--pages`` times, a new :class:`DesignServer` (as ``pinmm design`` starts it:
-  12 frames/s, its worker process, nothing computed yet) and at once a new page in headless
+  12 frames/s, its worker process) and a new page in headless
   Debian Chromium (/usr/bin/chromium through Playwright, WebGL in SwiftShader, 1600 x 900,
   the browser already running): the time from the request to the page being complete --
   every control (19 sliders), the nine plots with their curves (the eight amplitude plots
-  titled with their value at the current speed, the margin plot and its text), and the 3D
-  view showing the vehicle (polled with screenshots of the view until the vehicle's colour
-  covers 500 pixels). Also when the controls, the plots and the 3D view each appeared.
-  Target: median <= 3 s (on an idle machine; the load average is recorded).
+  titled with their value at the current speed, the margin plot and its text; seen in the
+  page's DOM by a MutationObserver), and the 3D view showing the vehicle (once its node is in
+  the client's scene and a frame has been drawn, screenshots of the view until the vehicle's
+  colour covers 500 pixels). Also when the controls, the plots and the 3D view each
+  appeared. The server is started and ready (:meth:`DesignServer.wait_ready`: it has computed
+  the first page) before the request. Target: median <= 3 s (on an idle machine; the load
+  average is recorded).
 
 Prints a table, writes benchmarks/results/bench_design.json (or ``--out FILE``), exits 1 when
 a target is missed (the test suite asserts no wall-clock time).
@@ -87,18 +90,27 @@ VIEW = {"width": 1600, "height": 900}
 VIEW_X = (0.27, 0.70)
 #: Pixels of the vehicle's colour that make the 3D view "drawn".
 VEHICLE_PIXELS = 500
-#: The page's controls and plots, complete (a JavaScript predicate).
-_DOM_READY = """() => {
-  const titles = [...document.querySelectorAll('.u-title')].map(e => e.innerText);
-  return {
-    controls: document.querySelectorAll('.mantine-Slider-root').length >= 19,
-    plots: titles.filter(t => t.includes(' at v = ')).length >= 8
-           && titles.some(t => t.startsWith('wheel-load margin'))
-           && document.querySelector('#pinmm-margin') !== null,
+#: Installed in the page before it loads: records (performance.now(), ms from the request)
+#: when the DOM first holds every control (19 sliders) and the nine plots with their curves
+#: (the eight amplitude plots titled with their value at the current speed, the margin plot
+#: and its text).
+_DOM_TIMES = """(() => {
+  const times = window.__pinmmTimes = {};
+  const check = () => {
+    const now = performance.now();
+    if (!times.controls && document.querySelectorAll('.mantine-Slider-root').length >= 19)
+      times.controls = now;
+    if (!times.plots) {
+      const titles = [...document.querySelectorAll('.u-title')].map(e => e.textContent);
+      if (titles.filter(t => t.includes(' at v = ')).length >= 8
+          && titles.some(t => t.startsWith('wheel-load margin'))
+          && document.querySelector('#pinmm-margin') !== null)
+        times.plots = now;
+    }
   };
-}"""
-
-
+  new MutationObserver(check).observe(document, {subtree: true, childList: true,
+                                                 characterData: true});
+})();"""
 #: The vehicle's node is in the client's scene and a frame has been drawn since (a promise).
 _VEHICLE_NODE = """async () => {
   const tree = window.__viserSceneTree;
@@ -167,26 +179,27 @@ def page_times(browser, timeout: float = 60.0) -> dict:
         server.wait_ready(60.0)
         ready = time.perf_counter() - t0
         page = browser.new_page(viewport=VIEW)
+        page.add_init_script(_DOM_TIMES)
         cdp = page.context.new_cdp_session(page)
         try:
             start = time.perf_counter()
             page.goto(server.url, wait_until="commit")
             seen: dict = {}
-            while len(seen) < 3:
+            while True:
                 now = time.perf_counter() - start
+                dom = page.evaluate("() => window.__pinmmTimes || {}")
+                if "scene" in seen and len(dom) == 2:
+                    break
                 if now > timeout:
                     raise SystemExit(f"the page was not complete after {timeout:g} s: "
-                                     f"only {sorted(seen)}")
-                dom = page.evaluate(_DOM_READY)
-                for key in ("controls", "plots"):
-                    if dom[key] and key not in seen:
-                        seen[key] = now
+                                     f"only {sorted(seen) + sorted(dom)}")
                 # a screenshot costs the page a frame: look once the vehicle's node is there
                 # and a frame has been drawn since
                 if "scene" not in seen and page.evaluate(_VEHICLE_NODE):
                     if _vehicle_pixels(_screenshot(cdp, clip)) >= VEHICLE_PIXELS:
                         seen["scene"] = time.perf_counter() - start
                 page.wait_for_timeout(20)
+            seen.update({k: v / 1e3 for k, v in dom.items()})
             seen["complete"] = max(seen.values())
             seen["server_ready"] = ready
             return seen

@@ -112,16 +112,17 @@ class DesignSession:
         # everything the page shows first, sent as one group: the browser lays it out and
         # draws it once (each frame costs a software-rendered page a lot)
         with self._atomic():
+            self.view = ViserScene(scene, camera)
+            track = stored_run(self.inputs())
+            if track is not None:  # the first frame goes with the page's first messages
+                self.view.draw(track)
+                self.view.pose(0)
             self._build_controls()
             first = self._compute()
             self.last = first
             self._build_panels(first)
-            self.view = ViserScene(scene, camera)
-            track = stored_run(self.inputs())
-            if track is not None:  # the first frame goes with the page's first messages
+            if track is not None:
                 self._take_track(track, f"{self._run_line(track)} (computed before)")
-                self.view.draw(track)
-                self.view.pose(0)
                 self._drawn = self._scene_epoch
         self._threads = []
         if background:
