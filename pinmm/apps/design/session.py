@@ -117,13 +117,13 @@ class DesignSession:
             if track is not None:  # the first frame goes with the page's first messages
                 self.view.draw(track)
                 self.view.pose(0)
+                self._track, self._scene_epoch = track, 1
+                self._drawn = self._scene_epoch
+                self.run_text = f"{self._run_line(track)} (computed before)"
             self._build_controls()
             first = self._compute()
             self.last = first
             self._build_panels(first)
-            if track is not None:
-                self._take_track(track, f"{self._run_line(track)} (computed before)")
-                self._drawn = self._scene_epoch
         self._threads = []
         if background:
             self._threads.append(threading.Thread(target=self._run_worker, daemon=True,
