@@ -64,9 +64,10 @@ def drain(stream, on_part):
     """
     while True:
         try:
-            on_part(next(stream))
+            part = next(stream)
         except StopIteration as stop:
             return stop.value
+        on_part(part)
 
 
 class RunWorker:
