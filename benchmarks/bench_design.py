@@ -27,12 +27,12 @@ request to a complete page in headless Chromium.
   the browser already running): the time from the request to the page being complete --
   every control (19 sliders), the nine plots with their curves (the eight amplitude plots
   titled with their value at the current speed, the margin plot and its text; seen in the
-  page's DOM by a MutationObserver), and the 3D view showing the vehicle (once its node is in
-  the client's scene and a frame has been drawn, screenshots of the view until the vehicle's
-  colour covers 500 pixels). Also when the controls, the plots and the 3D view each
-  appeared. The server is started and ready (:meth:`DesignServer.wait_ready`: it has computed
-  the first page) before the request. Target: median <= 3 s (on an idle machine; the load
-  average is recorded).
+  page's DOM by a MutationObserver), and the 3D view showing the vehicle (its WebGL canvas
+  read back every 50 ms once the vehicle's node is in the client's scene, until the
+  vehicle's colour covers 500 pixels; a screenshot of the complete page must show it too).
+  Also when the controls, the plots and the 3D view each appeared. The server is started
+  and ready (:meth:`DesignServer.wait_ready`: it has computed the first page) before the
+  request. Target: median <= 3 s (on an idle machine; the load average is recorded).
 
 Prints a table, writes benchmarks/results/bench_design.json (or ``--out FILE``), exits 1 when
 a target is missed (the test suite asserts no wall-clock time).
@@ -90,11 +90,15 @@ VIEW = {"width": 1600, "height": 900}
 VIEW_X = (0.27, 0.70)
 #: Pixels of the vehicle's colour that make the 3D view "drawn".
 VEHICLE_PIXELS = 500
-#: Installed in the page before it loads: records (performance.now(), ms from the request)
-#: when the DOM first holds every control (19 sliders) and the nine plots with their curves
-#: (the eight amplitude plots titled with their value at the current speed, the margin plot
-#: and its text).
-_DOM_TIMES = """(() => {
+#: Installed in the page before it loads (with the vehicle's hue in degrees as HUE):
+#: records in ``window.__pinmmTimes`` the time (performance.now(), ms from the request) when
+#: the DOM first holds every control (19 sliders) and when it first holds the nine plots with
+#: their curves (the eight amplitude plots titled with their value at the current speed, the
+#: margin plot and its text), both seen by a MutationObserver; and when the 3D view's WebGL
+#: canvas first shows the vehicle: once the vehicle's node is in the client's scene, every
+#: 50 ms its drawing buffer (kept by viser: preserveDrawingBuffer) is read back and the pixels
+#: of the vehicle's colour (hue within 14 deg, saturation > 0.3, value > 0.2) are counted.
+_PAGE_TIMES = """((hue, needed) => {
   const times = window.__pinmmTimes = {};
   const check = () => {
     const now = performance.now();
@@ -110,15 +114,33 @@ _DOM_TIMES = """(() => {
   };
   new MutationObserver(check).observe(document, {subtree: true, childList: true,
                                                  characterData: true});
-})();"""
-#: The vehicle's node is in the client's scene and a frame has been drawn since (a promise).
-_VEHICLE_NODE = """async () => {
-  const tree = window.__viserSceneTree;
-  if (!tree || !Object.keys(tree.getState()).some(k => k.startsWith('/pinmm/robot/vehicle')))
-    return false;
-  await new Promise(r => requestAnimationFrame(() => requestAnimationFrame(r)));
-  return true;
-}"""
+  const vehicle = (gl) => {
+    const w = gl.drawingBufferWidth, h = gl.drawingBufferHeight;
+    const px = new Uint8Array(w * h * 4);
+    gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    let n = 0;
+    for (let i = 0; i < px.length; i += 4) {
+      const r = px[i] / 255, g = px[i + 1] / 255, b = px[i + 2] / 255;
+      const mx = Math.max(r, g, b), d = mx - Math.min(r, g, b);
+      if (mx <= 0.2 || d < 1e-6 || d / mx <= 0.3) continue;
+      let hh = mx === r ? ((g - b) / d) % 6 : mx === g ? (b - r) / d + 2 : (r - g) / d + 4;
+      hh = (hh * 60 + 360) % 360;
+      if (Math.abs(((hh - hue + 540) % 360) - 180) < 14) n++;
+    }
+    return n;
+  };
+  const look = () => {
+    const tree = window.__viserSceneTree;
+    if (tree && Object.keys(tree.getState()).some(k => k.startsWith('/pinmm/robot/vehicle'))) {
+      for (const c of document.querySelectorAll('canvas')) {
+        const gl = c.width > 0 && c.getContext('webgl2');
+        if (gl && vehicle(gl) >= needed) { times.scene = performance.now(); return; }
+      }
+    }
+    setTimeout(look, 50);
+  };
+  setTimeout(look, 50);
+})(HUE, NEEDED);"""
 
 
 def changes(n: int, seed: int):
@@ -171,38 +193,37 @@ def _screenshot(cdp, clip: dict) -> bytes:
 def page_times(browser, timeout: float = 60.0) -> dict:
     """A new DesignServer, once it is ready (:meth:`DesignServer.wait_ready`), and a new page
     of it in ``browser``: seconds from the request until the controls, the plots and the 3D
-    view appeared, until all three ("complete"), and the server's start until ready."""
+    view appeared (:data:`_PAGE_TIMES`), until all three ("complete"), and the server's start
+    until ready. Raises SystemExit when the page is not complete after ``timeout`` seconds or
+    a screenshot of the complete page does not show the vehicle."""
     clip = {"x": VIEW_X[0] * VIEW["width"], "y": 0.0,
             "width": (VIEW_X[1] - VIEW_X[0]) * VIEW["width"], "height": VIEW["height"]}
+    hue = colorsys.rgb_to_hsv(*COLORS["vehicle"])[0] * 360.0
     t0 = time.perf_counter()
     with DesignServer(port=0) as server:
         server.wait_ready(60.0)
         ready = time.perf_counter() - t0
         page = browser.new_page(viewport=VIEW)
-        page.add_init_script(_DOM_TIMES)
-        cdp = page.context.new_cdp_session(page)
+        page.add_init_script(_PAGE_TIMES.replace("HUE", f"{hue:.6f}")
+                             .replace("NEEDED", str(VEHICLE_PIXELS)))
         try:
             start = time.perf_counter()
             page.goto(server.url, wait_until="commit")
-            seen: dict = {}
             while True:
-                now = time.perf_counter() - start
-                dom = page.evaluate("() => window.__pinmmTimes || {}")
-                if "scene" in seen and len(dom) == 2:
+                times = page.evaluate("() => window.__pinmmTimes || {}")
+                if len(times) == 3:
                     break
-                if now > timeout:
+                if time.perf_counter() - start > timeout:
                     raise SystemExit(f"the page was not complete after {timeout:g} s: "
-                                     f"only {sorted(seen) + sorted(dom)}")
-                # a screenshot costs the page a frame: look once the vehicle's node is there
-                # and a frame has been drawn since
-                if "scene" not in seen and page.evaluate(_VEHICLE_NODE):
-                    if _vehicle_pixels(_screenshot(cdp, clip)) >= VEHICLE_PIXELS:
-                        seen["scene"] = time.perf_counter() - start
-                page.wait_for_timeout(20)
-            seen.update({k: v / 1e3 for k, v in dom.items()})
-            seen["complete"] = max(seen.values())
-            seen["server_ready"] = ready
-            return seen
+                                     f"only {sorted(times)}")
+                page.wait_for_timeout(50)
+            shot = _screenshot(page.context.new_cdp_session(page), clip)
+            if _vehicle_pixels(shot) < VEHICLE_PIXELS:
+                raise SystemExit("the complete page's screenshot does not show the vehicle")
+            out = {k: v / 1e3 for k, v in times.items()}
+            out["complete"] = max(out.values())
+            out["server_ready"] = ready
+            return out
         finally:
             page.close()
 
