@@ -29,8 +29,9 @@ request to a complete page in headless Chromium.
   titled with their value at the current speed, the margin plot and its text; seen in the
   page's DOM by a MutationObserver), and the 3D view showing the vehicle (its WebGL canvas
   read back every 50 ms once the vehicle's node is in the client's scene, until the
-  vehicle's colour covers 500 pixels; a screenshot of the complete page must show it too).
-  Also when the controls, the plots and the 3D view each appeared. The server is started
+  vehicle's colour covers 500 pixels; a screenshot of the complete page must show it too,
+  and the time it returned is reported: the page as shown, at the latest). Also when the
+  controls, the plots and the 3D view each appeared. The server is started
   and ready (:meth:`DesignServer.wait_ready`: it has computed the first page) before the
   request. Target: median <= 3 s (on an idle machine; the load average is recorded).
 
@@ -222,6 +223,7 @@ def page_times(browser, timeout: float = 60.0) -> dict:
                 raise SystemExit("the complete page's screenshot does not show the vehicle")
             out = {k: v / 1e3 for k, v in times.items()}
             out["complete"] = max(out.values())
+            out["screenshot"] = time.perf_counter() - start  # the page as shown, at the latest
             out["server_ready"] = ready
             return out
         finally:
@@ -241,7 +243,7 @@ def measure_pages(n: int) -> dict:
         finally:
             browser.close()
     out = {"n": n}
-    for key in ("controls", "plots", "scene", "complete", "server_ready"):
+    for key in ("controls", "plots", "scene", "complete", "screenshot", "server_ready"):
         t = [r[key] for r in runs]
         out[key] = {"median_s": float(np.median(t)), "max_s": float(max(t)),
                     "all_s": [round(x, 3) for x in t]}
@@ -325,7 +327,7 @@ def main() -> int:
           f"first second shown after {r['first_part_median_s']:.3f} s): "
           f"{'PASS' if ok['background_run'] else 'FAIL'}")
     if page is not None:
-        for key in ("controls", "plots", "scene", "complete"):
+        for key in ("controls", "plots", "scene", "complete", "screenshot"):
             r = page[key]
             target = (f"median <= {TARGET_PAGE_S:g} s: {'PASS' if ok['page'] else 'FAIL'}"
                       if key == "complete" else "")
