@@ -6,8 +6,10 @@ One module per concept:
 - :mod:`~pinmm.apps.design.panels`: :func:`panels`, everything the page shows as plain arrays
   and numbers (no viser: tested on its own);
 - :mod:`~pinmm.apps.design.run`: the time-domain run behind the 3D view and its scene track
-  (:class:`pinmm.viz.SceneTrack`, the scene the meshcat viewer draws too), computed in the
+  (:class:`pinmm.viz.SceneTrack`, the scene the meshcat viewer draws too), streamed from the
   page's worker process (:mod:`~pinmm.apps.design.worker`);
+- :mod:`~pinmm.apps.design.inputs`: a page's inputs and the panels and runs computed for them
+  (kept for the next page; the server computes the first page's before it is asked);
 - :mod:`~pinmm.apps.design.visuals`: the URDF's visual geometry as viser nodes;
 - :mod:`~pinmm.apps.design.scene`: the 3D view, posed sample by sample from the track;
 - :mod:`~pinmm.apps.design.export`: the page's inputs as TOML;
