@@ -28,7 +28,7 @@ from ..errors import InputError, NotSupportedError
 from ..params import Params
 from ..road import HarmonicRoad
 from .arm import Arm, mount_arm, read_chain
-from .build import build_model
+from .cache import cached_model
 from .forces import DEFLECTIONS, ForceSet
 
 __all__ = ["MobileManipulator", "COORDINATES", "FRAME_POINTS"]
@@ -124,8 +124,8 @@ class MobileManipulator:
         self.params = params
         self.deflection = deflection
         if arm is None:
-            built = build_model(params, urdf, joints=joints, end_effector=end_effector,
-                                axles=axles)
+            built = cached_model(params, urdf, joints=joints, end_effector=end_effector,
+                                 axles=axles)
         else:
             _check_arm_arguments(arm, urdf, joints, end_effector, axles)
             built = mount_arm(params, arm)
