@@ -16,20 +16,25 @@ In one run:
    ``solve_ivp(method="LSODA")`` at pinmm's default tolerances (rtol 1e-9, atol 1e-12) on the
    output grid dt = 0.01 s (t_eval), its state (y, psi, dy, dpsi) only (pinmm also carries three
    work integrals); and the same lean RHS through ``scipy.integrate.ode``'s lsoda interpolating
-   at each sample (pinmm's own LSODA interface, whose Python stepping costs less than
+   at each sample (scipy's lowest Python layer over ODEPACK, whose stepping costs less than
    solve_ivp's: this is the leaner of the two and the one the target is measured against; the
    issue's 2.37x is of this kind). Interleaved rounds (median of --rounds, 15):
-   ``pinmm.simulate(example 1)``, both lean loops, and the controller runs
-   ``ComputedTorque(400, 40, base="kinematic")`` and ``PDGravity(400, 40)``. Ratios of the
-   medians: pinmm / the faster lean loop (target <= 1.5; the ratio to each is reported) and
-   each controller run / the servo run (target <= 1.5); each lean trajectory must equal
-   pinmm's to 1e-7 (y [m], psi, theta1, theta2 [rad]) so that the comparison is fair.
+   ``pinmm.simulate(example 1)`` (and once more with the model built beforehand,
+   ``model=``: the run without the model's construction), both lean loops, and the controller
+   runs ``ComputedTorque(400, 40, base="kinematic")`` and ``PDGravity(400, 40)`` (and the
+   computed-torque run with ``integrator="Adams"``, for comparison), each timed by the
+   process's CPU time (``--clock wall``: the wall time; on a machine shared with other work
+   the wall time counts the waits for a core). Ratios of the medians: pinmm / the faster lean
+   loop (target <= 1.5; the ratio to each is reported) and each
+   controller run with the default integrator / the servo run (target <= 1.5); each lean
+   trajectory must equal pinmm's to 1e-7 (y [m], psi, theta1, theta2 [rad]) so that the
+   comparison is fair.
 Prints a table and writes JSON. Targets: Example 1 with interaction < 0.1 s; reproduce < 60 s;
 the ratios above. Exit status 1 when a ratio target or the lean loop's agreement is missed
 (``--no-fail``: report only).
 
     python benchmarks/bench_simulation.py [--json FILE] [--no-reproduce] [--ratios-only]
-                                          [--rounds N] [--no-fail]
+                                          [--rounds N] [--clock cpu|wall] [--no-fail]
 """
 
 from __future__ import annotations
@@ -80,6 +85,10 @@ LEAN_TARGET = 1.5
 CONTROLLER_TARGET = 1.5
 #: the lean loop's trajectory must equal pinmm's to this [m, rad]
 LEAN_AGREEMENT = 1e-7
+#: the computed-torque run again with integrator="Adams" (reported, not a target: the targets
+#: are of the default integrator)
+CT = "computed torque, kinematic (400, 40)"
+ADAMS = f"{CT}, integrator Adams"
 
 
 def lean_servo_rhs(params: "pinmm.Params", alpha: float = 0.0, beta: float = 1.2,
@@ -174,21 +183,37 @@ def lean_run(rhs, t_end: float = 10.0, dt: float = 0.01, rtol: float = 1e-9,
     return grid, out
 
 
-def ratios(rounds: int = 15) -> dict:
-    """The issue-16 ratios measured in interleaved rounds (module docstring, item 5)."""
+#: The clocks of the ratio rounds: the process's CPU time (the default: on a machine shared
+#: with other work it counts this run's own cost, not the time it waited for a core) or the
+#: wall time.
+CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
+
+
+def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
+    """The issue-16 ratios measured in interleaved rounds (module docstring, item 5) on the
+    ``clock`` of :data:`CLOCKS`."""
+    now = CLOCKS[clock]
     task = pinmm.example_task(1)
     params = pinmm.Params()
     rhs = lean_servo_rhs(params)
     controllers = {
-        "computed torque, kinematic (400, 40)":
-            pinmm.control.ComputedTorque(400.0, 40.0, base="kinematic"),
+        CT: pinmm.control.ComputedTorque(400.0, 40.0, base="kinematic"),
         "PD + gravity (400, 40)": pinmm.control.PDGravity(400.0, 40.0)}
+    model = pinmm.MobileManipulator(params)
     runs = {"pinmm servo": lambda: pinmm.simulate(task, params, progress=False),
+            "pinmm servo, model built once": lambda: pinmm.simulate(task, params,
+                                                                    progress=False,
+                                                                    model=model),
             "lean (solve_ivp LSODA)": lambda: lean_run(rhs),
             "lean (ode lsoda)": lambda: lean_run(rhs, interface="ode")}
     for name, ctrl in controllers.items():
         runs[f"pinmm {name}"] = (lambda ctrl=ctrl: pinmm.simulate(task, params, progress=False,
                                                                  controller=ctrl))
+    adams = "Adams" in pinmm.integrate.INTEGRATORS  # (not in pinmm before issue 16)
+    if adams:
+        runs[f"pinmm {ADAMS}"] = lambda: pinmm.simulate(task, params, progress=False,
+                                                        controller=controllers[CT],
+                                                        integrator="Adams")
     # fairness: the lean trajectories equal pinmm's (theta by the IK at the lean vehicle pose)
     r = runs["pinmm servo"]()
     agreement = {}
@@ -204,12 +229,12 @@ def ratios(rounds: int = 15) -> dict:
     times = {k: [] for k in runs}
     for _ in range(rounds):
         for name, fn in runs.items():
-            t0 = time.perf_counter()
+            t0 = now()
             fn()
-            times[name].append(time.perf_counter() - t0)
+            times[name].append(now() - t0)
     med = {k: float(np.median(v)) for k, v in times.items()}
     servo, lean_ode = times["pinmm servo"], times["lean (ode lsoda)"]
-    out = {"rounds": rounds, "median_s": med, "runs_s": times,
+    out = {"rounds": rounds, "clock": clock, "median_s": med, "runs_s": times,
            "lean_agreement": agreement, "lean_agreement_target": LEAN_AGREEMENT,
            "servo_over_lean": med["pinmm servo"] / min(med["lean (solve_ivp LSODA)"],
                                                        med["lean (ode lsoda)"]),
@@ -217,21 +242,24 @@ def ratios(rounds: int = 15) -> dict:
            "servo_over_lean_ode": med["pinmm servo"] / med["lean (ode lsoda)"],
            "servo_over_lean_ode_round_median": float(np.median(np.array(servo)
                                                                / np.array(lean_ode))),
+           "servo_model_built_once_over_lean": med["pinmm servo, model built once"] / min(
+               med["lean (solve_ivp LSODA)"], med["lean (ode lsoda)"]),
            "lean_target": LEAN_TARGET, "controller_target": CONTROLLER_TARGET,
            "controller_over_servo": {}, "nfev": {"pinmm servo": r.nfev}}
-    for name, ctrl in controllers.items():
+    for name in list(controllers) + ([ADAMS] if adams else []):
         out["controller_over_servo"][name] = med[f"pinmm {name}"] / med["pinmm servo"]
         out["nfev"][f"pinmm {name}"] = runs[f"pinmm {name}"]().nfev
     out["lean_agreement_met"] = all(v <= LEAN_AGREEMENT for v in agreement.values())
     out["lean_target_met"] = out["servo_over_lean"] <= LEAN_TARGET
-    out["controller_target_met"] = all(v <= CONTROLLER_TARGET
-                                       for v in out["controller_over_servo"].values())
+    out["controller_target_met"] = all(v <= CONTROLLER_TARGET for k, v in
+                                       out["controller_over_servo"].items() if k != ADAMS)
     return out
 
 
 def print_ratios(rt: dict) -> None:
     """The ratio table of :func:`ratios`."""
-    print(f"{'run (median of ' + str(rt['rounds']) + ' interleaved rounds)':48s} {'wall [s]':>9s}")
+    unit = "CPU [s]" if rt.get("clock", "wall") == "cpu" else "wall [s]"
+    print(f"{'run (median of ' + str(rt['rounds']) + ' interleaved rounds)':48s} {unit:>9s}")
     for k, v in rt["median_s"].items():
         print(f"{k:48s} {v:9.4f}")
     for k, v in rt["lean_agreement"].items():
@@ -242,7 +270,12 @@ def print_ratios(rt: dict) -> None:
           f"{rt['servo_over_lean_ode']:.2f} (median of round ratios "
           f"{rt['servo_over_lean_ode_round_median']:.2f}), against solve_ivp's LSODA "
           f"{rt['servo_over_lean_solve_ivp']:.2f}")
+    print(f"pinmm servo with the model built once / the faster lean loop: "
+          f"{rt['servo_model_built_once_over_lean']:.2f}")
     for k, v in rt["controller_over_servo"].items():
+        if k == ADAMS:
+            print(f"controller {k} / servo run: {v:.2f} (for comparison)")
+            continue
         print(f"controller {k} / servo run: {v:.2f} (target <= {CONTROLLER_TARGET}) "
               f"{'met' if v <= CONTROLLER_TARGET else 'NOT met'}")
 
@@ -255,12 +288,15 @@ def main(argv=None) -> dict:
                     help="only item 5 (the lean loop and controller ratios), written into the "
                          "'ratios' entry of the JSON file (its other entries kept)")
     ap.add_argument("--rounds", type=int, default=15, help="interleaved rounds of item 5")
+    ap.add_argument("--clock", choices=list(CLOCKS), default="cpu",
+                    help="the clock of item 5's rounds: the process's CPU time (default) or "
+                         "the wall time")
     ap.add_argument("--no-fail", action="store_true", help="report only: exit 0 on a miss")
     args = ap.parse_args(argv)
     if args.ratios_only:  # update the "ratios" entry of the JSON file, keep the rest
         path = Path(args.json)
         out = json.loads(path.read_text()) if path.exists() else {}
-        out["ratios"] = ratios(args.rounds)
+        out["ratios"] = ratios(args.rounds, args.clock)
         out["ratios"]["cpus"] = os.cpu_count()
         out["ratios"]["load_average_1min"] = os.getloadavg()[0]
         print_ratios(out["ratios"])
@@ -301,7 +337,7 @@ def main(argv=None) -> dict:
         out["paper"][f"epsilon={eps:g}"] = {"dt": 0.01, "wall_s": wall,
                                             "max_error": max_error(r, ref),
                                             "max_ee_error_m": float(np.max(r.ee_error)),
-                                            "nonconverged_steps": r.extra["nonconverged_steps"]}
+                                            "nonconverged_steps": r.paper.nonconverged_steps}
     best = min(v["wall_s"] for k, v in out["exact"].items() if not k.startswith("default"))
     out["target_example1_s"] = 0.1
     out["example1_best_wall_s"] = best
@@ -322,7 +358,7 @@ def main(argv=None) -> dict:
                             "over_example1": wall / best}
         if proc.returncode:
             out["reproduce"]["stderr_tail"] = proc.stderr[-2000:]
-    out["ratios"] = ratios(args.rounds)
+    out["ratios"] = ratios(args.rounds, args.clock)
     out["cpus"] = os.cpu_count()
     out["load_average_1min"] = os.getloadavg()[0]
     print(f"{'run':44s} {'wall [s]':>9s} {'nfev':>6s} {'max err':>9s}")

@@ -17,8 +17,10 @@ __all__ = [
     "ReachError",
     "SingularityError",
     "SimulationError",
+    "NotSupportedError",
     "ViewerError",
     "OutputError",
+    "MissingDependencyError",
 ]
 
 
@@ -57,9 +59,19 @@ class SimulationError(PinmmError, RuntimeError):
     """A simulation could not be carried out (e.g. the integrator failed)."""
 
 
+class NotSupportedError(PinmmError, NotImplementedError):
+    """A valid request that pinmm does not support yet (e.g. simulating a URDF arm); the
+    message names what is missing and the issue that will add it."""
+
+
 class ViewerError(PinmmError, RuntimeError):
     """The meshcat viewer could not start, connect or export."""
 
 
 class OutputError(PinmmError, OSError):
     """An output file or folder cannot be written (the message names the path)."""
+
+
+class MissingDependencyError(PinmmError, ImportError):
+    """An optional package that a pinmm feature needs is not installed; the message names the
+    package and the extra to install (``pip install "pinmm[EXTRA]"``)."""

@@ -588,9 +588,11 @@ def test_simulate_with_a_controller_is_the_forward_run():
     for name in ("q", "qd", "ee_error", "work", "traction"):
         np.testing.assert_array_equal(getattr(r, name), getattr(run, name))
     np.testing.assert_array_equal(r.tau1, run.tau[:, 0])
-    np.testing.assert_array_equal(r.saturated, run.saturated)
-    assert r.controller == c.describe() and r.torque_limits == (12.0, 9.0)
-    assert r.servo_margin is None and r.contact == "unilateral" and not r.contact_events
+    np.testing.assert_array_equal(r.controller.saturated, run.saturated)
+    assert r.controller.description == c.describe() and r.controller.torque_limits == (12.0, 9.0)
+    assert r.controller.spec == c.to_dict() and r.controller.limited
+    assert r.servo is None and r.paper is None and r.contact_model == "unilateral"
+    assert r.contact.events == ()
     assert set(r.tracking_error()) == {"window", "rms", "max", "rms_along", "rms_across"}
     np.testing.assert_array_equal(r.signal("ee_error_across"), run.error_line[:, 1])
 
@@ -608,10 +610,12 @@ def test_controller_results_survive_json(tmp_path):
     r = pinmm.simulate(pinmm.example_task(1), t_end=1.0, torque_limits=(12.0, 9.0),
                        controller=pinmm.control.ComputedTorque(400.0, 40.0, base="kinematic"))
     back = pinmm.SimulationResult.from_json(r.to_json(tmp_path / "r.json"))
-    assert back.controller == r.controller and back.torque_limits == (12.0, 9.0)
-    assert pinmm.control.controller_from_dict(back.controller_dict).describe() == r.controller
+    assert back.controller == r.controller and back.controller.torque_limits == (12.0, 9.0)
+    assert pinmm.control.controller_from_dict(back.controller.spec).describe() == \
+        r.controller.description
     for name in ("tau_commanded", "saturated", "ee_error_line", "theta_d"):
-        np.testing.assert_array_equal(getattr(back, name), getattr(r, name))
+        np.testing.assert_array_equal(getattr(back.controller, name),
+                                      getattr(r.controller, name))
 
 
 def test_simulate_controller_option_errors():
@@ -656,3 +660,21 @@ def test_the_sampled_end_effector_is_at_the_measured_joint_angles(interaction):
     ee = np.array([mm.end_effector(q) for q in r.q[::20]])
     np.testing.assert_allclose(r.ee[::20], ee, rtol=0, atol=1e-12)
     assert r.tracking_error()["rms"] > 1e-3     # a soft PD is far from the line
+
+
+def test_adams_integrates_a_computed_torque_run_with_fewer_evaluations():
+    """A computed-torque closed loop is not stiff (its poles are those of the gains, -20 1/s
+    here), but LSODA's stiffness test sends it to BDF: VODE's Adams method (integrator
+    "Adams") needs about half the right-hand-side evaluations at the same accuracy against a
+    tight DOP853 reference."""
+    task, ctrl = pinmm.example_task(1), ComputedTorque(400.0, 40.0, base="kinematic")
+    ref = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator="DOP853", rtol=1e-12,
+                         atol=1e-14, progress=False)
+    err, nfev = {}, {}
+    for name in ("LSODA", "Adams"):
+        r = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator=name, progress=False)
+        assert r.status == "finished" and r.integrator == name
+        err[name] = max(np.max(np.abs(getattr(r, k) - getattr(ref, k)))
+                        for k in ("y", "psi", "theta1", "theta2"))
+        nfev[name] = r.nfev
+    assert nfev["Adams"] < 0.7 * nfev["LSODA"] and err["Adams"] < max(2 * err["LSODA"], 1e-9)

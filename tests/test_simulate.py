@@ -135,6 +135,7 @@ def test_interaction_shifts_y_and_psi_down_to_the_static_equilibrium(ex1, ex1_wi
     assert abs(mean(ex1_without.y)) < 1e-9 and abs(mean(ex1_without.psi)) < 1e-9
 
 
+@pytest.mark.slow
 def test_paper_method_converges_towards_exact():
     """Section V's scheme is first order in its step (backward-difference arm accelerations):
     halving the step halves the error against the exact solution."""
@@ -143,13 +144,14 @@ def test_paper_method_converges_towards_exact():
     errors = []
     for dt in (0.01, 0.005, 0.0025):
         r = simulate(task, t_end=3.0, dt=dt, method="paper", epsilon=1e-9)
-        assert r.finished and r.nonconverged_steps == 0
+        assert r.finished and r.paper.nonconverged_steps == 0
         k = int(round(dt / 0.0025))
         errors.append(np.max(np.abs(r.y - exact.y[::k][: r.y.size])))
     assert 1.7 < errors[0] / errors[1] < 2.3
     assert 1.7 < errors[1] / errors[2] < 2.3
 
 
+@pytest.mark.slow
 def test_paper_method_iterates_to_epsilon(ex1):
     """Step 7's iteration really runs: a tighter epsilon changes the result and brings it
     closer to the exact solution; what is left is the scheme's first-order step error."""
@@ -167,7 +169,7 @@ def test_paper_method_iterates_to_epsilon(ex1):
 
 def test_paper_method_reports_non_convergence():
     r = simulate(example_task(1), t_end=0.5, method="paper", epsilon=1e-300, max_iterations=1)
-    assert r.nonconverged_steps > 0 and "did not reach epsilon" in r.message
+    assert r.paper.nonconverged_steps > 0 and "did not reach epsilon" in r.message
 
 
 def _vehicle_frf(p: Params, omega: float):
@@ -216,7 +218,7 @@ def test_leaving_the_workspace_stops_cleanly():
     # (located on the integrator's steps), or the target leaves the workspace
     assert r.status in ("impasse", "left workspace", "arm singular", "singular")
     if r.status == "impasse":
-        assert r.servo_margin[-1] > r.impasse_tol and r.stop_time >= r.t[-1]
+        assert r.servo.margin[-1] > r.impasse_tol and r.stop_time >= r.t[-1]
     assert "t =" in r.message and "reach" in r.message
     assert 3.0 < r.t[-1] < 4.5 and r.t.size == r.q.shape[0]
     assert np.all(np.isfinite(r.q)) and np.max(r.ee_error) < 1e-6
@@ -327,18 +329,19 @@ def test_result_files_that_cannot_be_written(ex1, tmp_path):
 def test_result_records_its_options(ex1):
     r = simulate(example_task(1), t_end=0.5, method="paper", epsilon=1e-3,
                  deflection="exact")
-    assert (r.integrator, r.epsilon, r.deflection) == ("", 1e-3, "exact")
-    assert ex1.integrator == "LSODA" and ex1.epsilon is None
+    assert (r.integrator, r.paper.epsilon, r.deflection) == ("", 1e-3, "exact")
+    assert ex1.integrator == "LSODA" and ex1.paper is None and ex1.inputs["epsilon"] is None
     assert isinstance(ex1.road, pinmm.HarmonicRoad)
-    d = r.to_dict()["inputs"]
-    assert d["deflection"] == "exact" and d["epsilon"] == 1e-3 and d["road"]["type"] == "harmonic"
+    d = r.to_dict()
+    assert d["inputs"]["deflection"] == "exact" and d["inputs"]["road"]["type"] == "harmonic"
+    assert d["paper"]["epsilon"] == 1e-3 and r.inputs["epsilon"] == 1e-3
 
 
 def test_every_integrator_gives_the_same_run():
     """LSODA (through scipy.integrate.ode, the default) and the solve_ivp steppers agree to
     their tolerances."""
     base = simulate(example_task(1), t_end=2.0, rtol=1e-11, atol=1e-13)
-    for integ in ("DOP853", "RK45", "Radau"):
+    for integ in ("DOP853", "RK45", "Radau", "Adams"):
         r = simulate(example_task(1), t_end=2.0, rtol=1e-10, atol=1e-12, integrator=integ)
         assert r.integrator == integ and r.finished
         assert np.max(np.abs(r.y - base.y)) < 1e-8 and np.max(np.abs(r.theta2 - base.theta2)) < 1e-8
@@ -374,3 +377,37 @@ def test_no_third_party_warning_leaks(recwarn):
     r = simulate(example_task(1), t_end=2.0, rtol=1e-4, atol=1e-6)
     assert r.finished
     assert not [w for w in recwarn if "scipy" in str(w.filename) or "lsoda" in str(w.message)]
+
+
+@pytest.mark.parametrize("interaction", [True, False])
+def test_the_samples_at_once_equal_the_evaluation_sample_by_sample(interaction, rng):
+    """ServoProblem.sample (the outputs of all samples on arrays) gives the rows of
+    evaluate(full=True) sample by sample, in every contact mode, and stops at the first sample
+    out of reach with the scalar path's error."""
+    from pinmm.system.events import Mode
+    mm = pinmm.MobileManipulator(Params(U0=0.05))
+    prob = ServoProblem(mm, example_task(1).resolved(mm.params), interaction)
+    prob.set_reference(0.0, np.zeros(7))
+    N = 40
+    t = np.sort(rng.uniform(0.0, 8.0, N))
+    S = np.full((N, 9), np.nan)
+    S[:, :2] = rng.normal(0.0, 0.02, (N, 2))
+    S[:, 2:4] = rng.normal(0.0, 0.2, (N, 2))
+    S[:, 4:7] = rng.normal(0.0, 5.0, (N, 3))
+    airborne = np.array([(False, False), (True, False), (False, True), (True, True)])[
+        rng.integers(0, 4, N)]
+    S[:, 7:9] = np.where(airborne, rng.normal(0.0, 0.05, (N, 2)), np.nan)
+    rows, fault = prob.sample(t, S, airborne)
+    assert fault is None and rows.shape == (N, 35)
+    for i in range(N):
+        air = tuple(airborne[i].tolist())
+        si = np.concatenate([S[i, :7], S[i, [7 + w for w in prob.contact.state_wheels(air)]]])
+        ref = np.array(prob.evaluate(t[i], si, True, True, Mode(air))[1])
+        err = np.abs(rows[i] - ref) / np.maximum(1.0, np.abs(ref))
+        assert np.array_equal(np.isnan(rows[i]), np.isnan(ref)) and np.nanmax(err) < 1e-12, i
+    # a sample out of reach: the rows before it, and the error of the scalar path
+    S[25, 0] = 5.0  # the vehicle 5 m up: the line target out of the arm's reach
+    rows, fault = prob.sample(t, S, airborne)
+    assert rows.shape == (25, 35) and isinstance(fault, pinmm.ReachError)
+    with pytest.raises(pinmm.ReachError, match=str(fault).split(" is ")[0].split("(")[0]):
+        prob.evaluate(t[25], S[25, :7], True, True, Mode())

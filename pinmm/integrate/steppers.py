@@ -1,0 +1,121 @@
+"""The steppers of the driver (:mod:`pinmm.integrate.driver`): scipy's, a lighter LSODA, and
+VODE's Adams method.
+
+:class:`LSODA` is scipy's ``scipy.integrate.LSODA`` with two costs of its Python layer taken
+out, the arithmetic unchanged (same steps, same interpolant, bit for bit):
+
+* the right-hand side is handed to the ODEPACK wrapper as it is (scipy wraps it in two more
+  Python functions that count the calls and convert the result: the formulations return float
+  arrays and count their own calls);
+* the dense output of a step is a small :class:`Nordsieck` object (scipy's builds a
+  ``DenseOutput`` with a checked ``__call__``, about 10 us a step, as much as the step).
+
+:class:`Adams` steps VODE's non-stiff method the same way (``integrator="Adams"``). Both read
+ODEPACK's and VODE's work arrays as scipy's own LSODA class does (the Nordsieck history from
+``rwork[20:]``, the order and step sizes from ``iwork[13:15]`` and ``rwork[10:12]``).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.integrate import BDF, DOP853, LSODA as _SCIPY_LSODA, OdeSolver, RK45, Radau, ode
+
+__all__ = ["INTEGRATORS", "LSODA", "Adams", "Nordsieck"]
+
+_POWERS = [np.arange(k + 1) for k in range(13)]  # LSODA's and VODE's orders are <= 12
+
+
+class Nordsieck:
+    """LSODA's (or VODE's) interpolant over its last step:
+    y(t) = yh @ ((t - t1) / h)^(0..order), with yh (n, order + 1) the Nordsieck history scaled
+    with the step h [s] at the step's end t1 [s] (the same arithmetic as scipy's
+    ``LsodaDenseOutput``). Called with a time [s] (float) it gives the state (n,); with an
+    array of times (m,), the states (n, m)."""
+
+    __slots__ = ("t", "h", "yh", "p")
+
+    def __init__(self, t: float, h: float, yh: np.ndarray, order: int):
+        self.t, self.h, self.yh, self.p = t, h, yh, _POWERS[order]
+
+    def __call__(self, t):
+        if type(t) is np.ndarray and t.ndim:
+            x = ((t - self.t) / self.h) ** self.p[:, None]
+        else:
+            x = ((t - self.t) / self.h) ** self.p
+        return np.dot(self.yh, x)
+
+
+class LSODA(_SCIPY_LSODA):
+    """scipy's LSODA stepper calling ``fun(t, y)`` (which must return a float array) directly,
+    with a :class:`Nordsieck` dense output (the module docstring).
+
+    Args (scipy's): fun: the right-hand side; t0 [s], y0: the initial time and state;
+    t_bound [s]: the end; options: rtol, atol, ... as for ``scipy.integrate.LSODA``.
+    """
+
+    def __init__(self, fun, t0, y0, t_bound, **options):
+        super().__init__(fun, t0, y0, t_bound, **options)
+        self._lsoda_solver.f = fun
+        integrator = self._lsoda_solver._integrator
+        self._iwork, self._rwork = integrator.iwork, integrator.rwork
+
+    def dense_output(self):
+        """The interpolant of the last step (a :class:`Nordsieck`; scipy's
+        ``_dense_output_impl``: the history up to the order of the last step, its last
+        column rescaled when the order is to drop)."""
+        iwork, rwork, n = self._iwork, self._rwork, self.n
+        order = int(iwork[13])
+        h = float(rwork[11])
+        yh = rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T.copy()
+        if iwork[14] < order:
+            yh[:, -1] *= (h / rwork[10]) ** order
+        return Nordsieck(self.t, h, yh, order)
+
+
+class Adams(OdeSolver):
+    """VODE's variable-order (1 to 12) Adams-Moulton method with functional iteration (no
+    Jacobian), from scipy's ``ode("vode", method="adams")``, one step at a time (never past
+    t_bound) with a :class:`Nordsieck` dense output: the non-stiff method for right-hand
+    sides that LSODA's stiffness test sends to its BDF method needlessly. (scipy's VODE is
+    re-entrant since it was translated to C; with an older scipy, whose VODE is Fortran with
+    global state, run one Adams integration at a time per process.)
+
+    Args: fun: the right-hand side ``fun(t, y)`` (a float array); t0 [s], y0: the initial
+    time and state; t_bound [s]: the end; rtol, atol: the tolerances (atol a scalar or per
+    component); extraneous: other scipy options, ignored.
+    """
+
+    def __init__(self, fun, t0, y0, t_bound, rtol=1e-3, atol=1e-6, **extraneous):
+        super().__init__(fun, t0, y0, t_bound, vectorized=False)
+        solver = ode(fun)
+        solver.set_integrator("vode", method="adams", rtol=rtol, atol=atol,
+                              nsteps=2 ** 31 - 1)
+        solver.set_initial_value(self.y, t0)
+        integrator = solver._integrator
+        integrator.rwork[0] = self.t_bound  # itask 5: one step, never past t_bound
+        integrator.call_args[2] = 5
+        self._solver, self._integrator = solver, integrator
+
+    def _step_impl(self):
+        solver = self._solver
+        solver._y, solver.t = self._integrator.run(solver.f, lambda: None, solver._y, solver.t,
+                                                   self.t_bound, solver.f_params,
+                                                   solver.jac_params)
+        if not solver.successful():
+            return False, "VODE (Adams) failed"
+        self.t = solver.t
+        self.y = solver._y.copy()
+        return True, None
+
+    def dense_output(self):
+        """The interpolant of the last step: VODE's Nordsieck history of the order last used,
+        scaled with the step last used."""
+        iwork, rwork, n = self._integrator.iwork, self._integrator.rwork, self.n
+        order = int(iwork[13])
+        yh = rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T.copy()
+        return Nordsieck(self.t, float(rwork[10]), yh, order)
+
+
+#: The steppers accepted by ``simulate(..., integrator=...)``.
+INTEGRATORS = {"LSODA": LSODA, "DOP853": DOP853, "RK45": RK45, "Radau": Radau, "BDF": BDF,
+               "Adams": Adams}
