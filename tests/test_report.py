@@ -1888,19 +1888,22 @@ def test_overlapping_control_curves_say_so_and_stay_visible(repro):
     assert found >= 1  # the fixture's runs do overlap somewhere
 
 
-def _differing_fields(a, b) -> list:
+def _differing_fields(a, b, prefix: str = "") -> list:
     """Names of the fields of two SimulationResults that are not equal (arrays bit for bit,
-    NaN equal to NaN)."""
+    NaN equal to NaN; the sub-records field by field, as "record.field")."""
     out = []
     for f in dataclasses.fields(a):
         x, y = getattr(a, f.name), getattr(b, f.name)
+        if dataclasses.is_dataclass(x) and type(x) is type(y) and not isinstance(x, Params):
+            out += _differing_fields(x, y, f"{prefix}{f.name}.")
+            continue
         if isinstance(x, np.ndarray) or isinstance(y, np.ndarray):
             same = (isinstance(x, np.ndarray) and isinstance(y, np.ndarray)
                     and x.shape == y.shape and np.array_equal(x, y, equal_nan=x.dtype.kind == "f"))
         else:
             same = x == y
         if not same:
-            out.append(f.name)
+            out.append(prefix + f.name)
     return out
 
 
@@ -1926,7 +1929,7 @@ def test_peak_recorder_passes_every_call_on_and_keeps_the_largest_torques():
     b = simulate(task, t_end=0.5, controller=c, progress=False)
     assert _differing_fields(a, b) == ["wall_time"]
     assert max(rec.peak) < math.inf
-    assert np.all(np.max(np.abs(b.tau_commanded), axis=0) <= rec.peak)
+    assert np.all(np.max(np.abs(b.controller.tau_commanded), axis=0) <= rec.peak)
 
 
 def test_a_limited_run_whose_limits_clip_nothing_is_its_unlimited_twin():
@@ -1945,16 +1948,16 @@ def test_a_limited_run_whose_limits_clip_nothing_is_its_unlimited_twin():
         run = report_runs.run_control(limited)
         assert _differing_fields(reused.result, run.result) == ["wall_time"]
         assert (reused.key, reused.limited, reused.fraction) == (key, True, fraction)
-        assert reused.torque_limits == run.torque_limits == run.result.torque_limits
+        assert reused.torque_limits == run.torque_limits == run.result.controller.torque_limits
         for name in ("ee", "error", "error_line"):
             np.testing.assert_array_equal(getattr(reused, name), getattr(run, name))
         if fraction < 1.0:  # it clips: integrated, not the twin
-            assert reused.result is not twin.result and run.result.saturated.any()
-            assert _differing_fields(reused.result, twin.result) != ["wall_time",
-                                                                     "torque_limits"]
+            assert reused.result is not twin.result and run.result.controller.saturated.any()
+            assert _differing_fields(reused.result, twin.result) != [
+                "wall_time", "controller.torque_limits"]
         else:
             assert reused.result.wall_time == twin.result.wall_time
-            assert _differing_fields(reused.result, twin.result) == ["torque_limits"]
+            assert _differing_fields(reused.result, twin.result) == ["controller.torque_limits"]
 
 
 def test_limited_runs_get_the_error_when_they_cannot_be_queued():

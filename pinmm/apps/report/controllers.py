@@ -151,11 +151,12 @@ def limited_twin(twin: ControlRun, key: str, limits: tuple, fraction: float):
 
     Then the limits clip nothing: every right-hand side the limited run's integrator asks for
     is the twin's, so it takes the twin's steps and samples, and only the result's
-    ``torque_limits`` differ (the wall time aside)."""
+    ``controller.torque_limits`` differ (the wall time aside)."""
     peak = twin.peak_commanded
     if peak is None or not all(p <= lim for p, lim in zip(peak, limits)):
         return None
     lim = tuple(float(x) for x in limits)
+    record = dataclasses.replace(twin.result.controller, torque_limits=lim)
     return dataclasses.replace(twin, key=key, limited=True, torque_limits=lim,
-                               result=dataclasses.replace(twin.result, torque_limits=lim),
+                               result=dataclasses.replace(twin.result, controller=record),
                                fraction=fraction)
