@@ -45,7 +45,8 @@ from .base import IN_CONTACT, Formulation
 from .vehicle import vehicle_alone_accelerations
 
 __all__ = ["ServoProblem", "ServoState", "servo_matrix", "SINGULAR_RCOND", "Singular",
-           "IMPASSE_TOL", "schur_complement", "servo_solve", "arm_accelerations"]
+           "IMPASSE_TOL", "schur_complement", "schur_determinant", "servo_solve",
+           "arm_accelerations"]
 
 #: Default threshold of the servo margin det S / det S(0) at which a run stops (impasse).
 IMPASSE_TOL = 1e-2
@@ -147,6 +148,14 @@ def schur_complement(Mu, bs, G, J01, J02, J11, J12):
     S10 = T11 - (T13 * H00 + T14 * H10)
     S11 = T12 - (T13 * H01 + T14 * H11)
     return (T13, T14), (H00, H01, H10, H11), (S00, S01, S10, S11)
+
+
+def schur_determinant(S):
+    """(det S [kg^2 m^2], its reciprocal condition 2 |det S| / ||S||_F^2 [-]) of the Schur
+    complement S = (S00, S01, S10, S11) of :func:`schur_complement` (floats or arrays)."""
+    S00, S01, S10, S11 = S
+    det = S00 * S11 - S01 * S10
+    return det, 2.0 * abs(det) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
 
 
 def servo_solve(Mu, bs, schur, detS, Ge0, Ge1, b):
@@ -277,12 +286,10 @@ class ServoProblem(Formulation):
                 Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
             bs = self._b * sp
             S = schur_complement(Mu, bs, G, J01, J02, J11, J12)
-            S00, S01, S10, S11 = S[2]
-            detS = S00 * S11 - S01 * S10
+            detS, rcond = schur_determinant(S[2])
             self.last_det = detS
             if margin:  # :meth:`margin` needs no more
                 return detS
-            rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
             if not rcond > SINGULAR_RCOND:
                 raise Singular(t, rcond, y, psi, detS / self.det0)
         # arm rates from J qd = v_des
@@ -425,9 +432,7 @@ class ServoProblem(Formulation):
             Mu = tuple(tuple(Ms[:, i, j] for j in range(5)) for i in range(5))
             bs = self._b * sp[:n]
             schur = schur_complement(Mu, bs, G, J01, J02, J11, J12)
-            S00, S01, S10, S11 = schur[2]
-            detS = S00 * S11 - S01 * S10
-            rcond = 2.0 * np.abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
+            detS, rcond = schur_determinant(schur[2])
             ok = rcond > SINGULAR_RCOND
             if not ok.all():  # the samples from the first singular one: the scalar path
                 k = int(np.argmin(ok))

@@ -30,7 +30,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
-from ..formulations.servo import SINGULAR_RCOND
+from ..formulations.servo import SINGULAR_RCOND, schur_determinant
 from ..kinematics import (ARRAYS, SINGULARITY_TOL, arm_base, elbow_angles, reach_limits,
                           target_in_arm_frame)
 from ..road import HarmonicRoad, ISO8608Road
@@ -409,8 +409,7 @@ class BatchServo:
             S10, S11 = c1[2] - bs * c1[0], c2[2] - bs * c2[0]
             R0 = -(rh[1] - Fv)
             R1 = -(rh[2] - Mv * cp - bs * rh[0])
-            detS = S00 * S11 - S01 * S10
-            rcond = 2.0 * np.abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
+            detS, rcond = schur_determinant((S00, S01, S10, S11))
             bad |= ~(rcond > SINGULAR_RCOND)
             if check_margin:
                 bad |= ~(detS / P.det0 > self.impasse_tol)
