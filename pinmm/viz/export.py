@@ -13,10 +13,9 @@ from pathlib import Path
 from .._checks import check_output_path, output_path
 from ..errors import InputError, ViewerError
 from ..signals import SIGNALS
-from ..system.model import MobileManipulator
 from ._meshcat import import_meshcat
 from .scene import ROOT_NODE, build_scene
-from .track import COLORS, GROUND_OFFSET, check_result
+from .track import COLORS, GROUND_OFFSET, check_result, drawn_model
 
 __all__ = ["Recorder", "scene_html", "export_html", "page_html", "record_scene", "write_html",
            "check_html_path", "LEGEND_WIDTH_PX"]
@@ -210,14 +209,6 @@ def write_html(path, text: str) -> Path:
     return p
 
 
-def _check_model(model, result):
-    if model is not None and not isinstance(model, MobileManipulator):
-        raise InputError(f"model must be a pinmm.MobileManipulator, got {type(model).__name__}")
-    if model is None or model.params != result.params:
-        model = MobileManipulator(result.params)
-    return model
-
-
 def record_scene(result, *, model=None, road=None, follow: bool = True):
     """(meshcat commands as msgpack bytes, scene description) of :func:`build_scene` for
     ``result``, recorded without any server.
@@ -237,7 +228,7 @@ def record_scene(result, *, model=None, road=None, follow: bool = True):
     """
     meshcat = import_meshcat()
     check_result(result)
-    model = _check_model(model, result)
+    model = drawn_model(result, model)
     rec = Recorder()
     vis = meshcat.Visualizer(window=rec)
     info = build_scene(vis, result, model, road=road, follow=follow, play=True)

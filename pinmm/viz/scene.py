@@ -23,6 +23,7 @@ import numpy as np
 
 from ..system.urdf import BODY_HEIGHT, WHEEL_RADIUS
 from ._meshcat import import_meshcat
+from .arm_visuals import ArmVisualWarning
 from .shapes import dashed_ribbon, ground_fill, mesh, polyline_ribbon, spring_polyline
 from .track import COLORS, GROUND_OFFSET, SceneTrack
 
@@ -65,8 +66,8 @@ def _frame_points(track: SceneTrack, i: int) -> np.ndarray:
     p = track.params
     q = track.q[i]
     half = 0.5 * (p.a + 2 * WHEEL_RADIUS)
-    out = [track.points[k][i] for k in ("joint1", "joint2", "end_effector", "rear_axle",
-                                        "front_axle")]
+    out = [track.points[k][i] for k in ("joint1", "joint2", "joint3", "end_effector",
+                                        "rear_axle", "front_axle") if k in track.points]
     x, y, psi = q[:3]
     R = np.array([[math.cos(psi), -math.sin(psi)], [math.sin(psi), math.cos(psi)]])
     cx = 0.5 * p.a - p.b
@@ -128,17 +129,20 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
             else the model's.
         follow: the camera follows the vehicle (True) or stays framed on the first sample.
         play: start the animation at once.
-        q_static: q = [x, y, psi, theta1, theta2] [m, m, rad, rad, rad] when ``result`` is None.
+        q_static: q = [x, y, psi, theta1, theta2] [m, m, rad, rad, rad] when ``result`` is None
+            (3 + n entries for a URDF arm of n joints).
 
     Returns:
         A dict describing the scene: ``center`` (dx, Y) and ``distance`` of the camera [m],
         ``follow``, ``geometries`` (Pinocchio geometry names = node names under ROBOT_NODE),
         ``visual_names`` (geometry -> URDF visual name), ``wheels`` (geometry -> 0 rear /
-        1 front), ``wheel_bottom_offsets`` (geometry -> [m]), ``ground_offset`` [m] and, with a
-        result, ``duration`` [s], ``samples``, ``dt`` [s], ``trace_chunks``.
+        1 front), ``wheel_bottom_offsets`` (geometry -> [m]), ``ground_offset`` [m],
+        ``notes`` (a URDF arm's visuals drawn as simple shapes, one message each, also issued
+        as :class:`pinmm.viz.arm_visuals.ArmVisualWarning`), ``fallbacks`` (their geometry
+        names) and, with a result, ``duration`` [s], ``samples``, ``dt`` [s],
+        ``trace_chunks``.
     """
     import_meshcat()
-    import pinocchio as pin
     from meshcat.animation import Animation
     from pinocchio.visualize import MeshcatVisualizer
 
@@ -169,7 +173,9 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
     root.set_transform(root_transform(view_center(0)))
 
     # -- robot from the URDF visuals (meshcat loads them), posed by the track ----------------
-    gmodel = pin.buildGeomFromUrdfString(mm.model, mm.urdf_text, pin.VISUAL)
+    for note in track.notes:
+        warnings.warn(note, ArmVisualWarning, stacklevel=2)
+    gmodel = track.geometry.gmodel
     mv = MeshcatVisualizer(mm.model, None, gmodel, data=mm.model.createData(),
                            visual_data=gmodel.createData())
     with warnings.catch_warnings():
@@ -177,7 +183,18 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
         mv.initViewer(viewer=root)
     mv.loadViewerModel(rootNodeName="robot")
     names = [v.name for v in track.visuals]
-    for k, T in enumerate(track.homogeneous(0)):
+    # a mesh's scale goes into its node's transform, as Pinocchio's own display does
+    scale = [np.asarray(v.size[1], dtype=float) if v.kind == "mesh" else None
+             for v in track.visuals]
+
+    def poses(i):
+        T = track.homogeneous(i)
+        for k, s in enumerate(scale):
+            if s is not None and not np.all(s == 1.0):
+                T[k, :3, :3] = T[k, :3, :3] * s
+        return T
+
+    for k, T in enumerate(poses(0)):
         root[f"{ROBOT_NODE}/{names[k]}"].set_transform(T)
 
     # -- road -------------------------------------------------------------------------------
@@ -214,14 +231,15 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
         node.set_property("quaternion", quat)
         node.set_property("scale", scale)
 
-    visual_names = _visual_names(mm.urdf_text)
+    visual_names = _visual_names(track.geometry.urdf_text)
     wheels = {v.name: v.wheel for v in track.visuals if v.wheel is not None}
     info = {"center": [float(c) for c in center], "distance": float(dist), "follow": follow,
             "geometries": names, "visual_names": {n: visual_names.get(n, "") for n in names},
             "wheels": wheels,
             "wheel_bottom_offsets": {v.name: v.bottom for v in track.visuals
                                      if v.wheel is not None},
-            "ground_offset": GROUND_OFFSET}
+            "ground_offset": GROUND_OFFSET, "notes": list(track.notes),
+            "fallbacks": list(track.geometry.fallbacks)}
     if result is None:
         return info
 
@@ -245,7 +263,7 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
     for i in range(len(t)):
         frame_no = (t[i] - t[0]) * fps
         with anim.at_frame(root, frame_no) as fr:
-            for k, T in enumerate(track.homogeneous(i)):
+            for k, T in enumerate(poses(i)):
                 fr[f"{ROBOT_NODE}/{names[k]}"].set_transform(T)
             for name, pos, quat, scale in spring_poses(i):
                 fr[f"springs/{name}"].set_property("position", "vector3", pos)

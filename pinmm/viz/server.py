@@ -31,6 +31,7 @@ from ..system.model import MobileManipulator
 from ._meshcat import import_meshcat
 from .export import Recorder, check_html_path, page_html, write_html
 from .scene import build_scene
+from .track import drawn_model
 
 __all__ = ["Viewer", "ServerWindow", "SERVER_MODULE", "check_host", "check_port",
            "check_zmq_url", "positive_timeout", "LOOPBACK"]
@@ -480,7 +481,7 @@ class Viewer:
             InputError: ``q`` is not 5 finite numbers, or ``road`` is invalid. ViewerError:
                 the server is gone.
         """
-        q = as_vector(q, "q", 5)
+        q = as_vector(q, "q", self.model.model.nq)
         vis = self._visualizer()
         vis["pinmm"].delete()
         build_scene(vis, None, self.model, road=road, follow=False, play=False, q_static=q)
@@ -516,9 +517,8 @@ class Viewer:
         return win.request([b"get_scene"], "the request for its scene").decode("utf-8")
 
     def _model_for(self, result):
-        params = getattr(result, "params", None)
-        if params is None or params == self.model.params:
+        if getattr(result, "params", None) is None:
             return self.model
-        return MobileManipulator(params)
+        return drawn_model(result, self.model)
 
 

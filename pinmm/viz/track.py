@@ -6,8 +6,10 @@ page, :mod:`pinmm.apps.design`) draw the same :class:`SceneTrack`: neither poses
 its own way. Everything is in the XY plane of {S} (X forward, Y up, Z out of the plane
 towards the camera), lengths in m:
 
-- the URDF's visual geometry (:class:`Visual`), each placed by Pinocchio's kinematics
-  (``pinocchio.updateGeometryPlacements``) at every sample, EXCEPT the wheels (the visuals on
+- the URDF's visual geometry (:class:`Visual`; for a real arm from a URDF, simple shapes
+  where its visuals do not load, with a message each: :mod:`pinmm.viz.arm_visuals`), each
+  placed by Pinocchio's kinematics (``pinocchio.updateGeometryPlacements``) at every sample,
+  EXCEPT the wheels (the visuals on
   the rear or front axle link, or on a link fixed below it): the model's wheels are
   weightless and follow the road (MODEL.md), so each is drawn at its nominal position
   X1 = x - b, X2 = x + (a - b) with its bottom on the drawn road. The wheel heights Z_i [m]
@@ -29,9 +31,10 @@ import numpy as np
 
 from ..errors import InputError
 from ..system.urdf import BODY_HEIGHT, WHEEL_RADIUS
+from .arm_visuals import visual_geometry
 
 __all__ = ["SceneTrack", "Visual", "COLORS", "GROUND_OFFSET", "WHEEL_AXLES", "Z_SPRING",
-           "check_result", "wheel_heights", "wheel_of_frame"]
+           "check_result", "drawn_model", "wheel_heights", "wheel_of_frame"]
 
 #: Colours [r, g, b] in [0, 1] of the legend and of what pinmm draws besides the URDF (whose
 #: materials give the vehicle 0.25 0.45 0.75, the arm-base column 0.35 0.35 0.40, link 1
@@ -58,7 +61,8 @@ WHEEL_AXLES = {"rear_axle": 0, "front_axle": 1}
 GROUND_OFFSET = BODY_HEIGHT / 2.0 + 2.0 * WHEEL_RADIUS
 #: Depth (Z of {S}, towards the camera) of the springs [m].
 Z_SPRING = 0.17
-#: The points of the arm and the body each sample records (``SceneTrack.points``).
+#: The points of the arm and the body each sample records (``SceneTrack.points``; a URDF arm
+#: of three joints adds "joint3").
 POINTS = ("joint1", "joint2", "end_effector", "rear_axle", "front_axle")
 
 
@@ -68,7 +72,8 @@ def check_result(result):
     Args:
         result: a :class:`pinmm.SimulationResult` (or an object with its ``t``, ``q``, ``ee``,
             ``desired`` and ``params``); ``t`` (N,) [s] strictly increasing and finite, ``q``
-            (N, 5) [m, m, rad, rad, rad] finite.
+            (N, 3 + n) [m, m, rad, rad ...] finite: n = 2 arm joints (the paper's arm), or 2
+            or 3 for a URDF arm.
 
     Raises:
         InputError: an attribute is missing, the shapes disagree, a value is not finite, or
@@ -80,14 +85,48 @@ def check_result(result):
                              f"SimulationResult.from_json); got {type(result).__name__} without {name!r}")
     t = np.asarray(result.t, dtype=float)
     q = np.asarray(result.q, dtype=float)
-    if t.ndim != 1 or t.size < 1 or q.shape != (t.size, 5):
+    if t.ndim != 1 or t.size < 1 or q.ndim != 2 or q.shape[0] != t.size \
+            or q.shape[1] not in (5, 6):
         raise InputError(f"result arrays have inconsistent shapes: t {t.shape}, q {q.shape} "
-                         "(expected (N,) and (N, 5))")
+                         "(expected (N,) and (N, 5), or (N, 3 + n) for a URDF arm of n = 2 or "
+                         "3 joints)")
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(q))):
         raise InputError("result.t or result.q contains non-finite values: nothing to animate")
     if t.size > 1 and not np.all(np.diff(t) > 0):
         raise InputError("result.t must be strictly increasing")
     return t, q
+
+
+def drawn_model(result, model=None):
+    """The :class:`pinmm.MobileManipulator` that draws ``result``: ``model`` when its
+    parameters are the result's, else one built from ``result.params`` (with ``model``'s
+    URDF arm when it has one; pinmm's own model when ``model`` is None and q has 5 columns).
+
+    Args:
+        result: a :class:`pinmm.SimulationResult` (``params``; ``q`` (N, 3 + n)).
+        model: the model to draw, or None.
+
+    Raises:
+        InputError: ``model`` is not a MobileManipulator; q has 3 + n > 5 columns (a URDF
+            arm's run) and no ``model`` is given; ``model``'s 3 + n coordinates are not q's.
+    """
+    from ..system.model import MobileManipulator
+    if model is not None and not isinstance(model, MobileManipulator):
+        raise InputError(f"model must be a pinmm.MobileManipulator, got {type(model).__name__}")
+    nq = np.shape(result.q)[1]
+    if model is None and nq != 5:
+        raise InputError(f"result.q has {nq} columns: a run of a URDF arm of {nq - 3} joints; "
+                         "pass its model (model=MobileManipulator(params, arm=Arm.from_urdf("
+                         "...))) to draw it")
+    arm = getattr(model, "arm", None)
+    if model is None or model.params != result.params:
+        model = (MobileManipulator(result.params) if arm is None else
+                 MobileManipulator(result.params, arm=arm))
+    if model.model.nq != nq:
+        raise InputError(f"result.q has {nq} columns (3 + n coordinates) but the model has "
+                         f"{model.model.nq} ({model!r}): draw the run with the model it was "
+                         "simulated with")
+    return model
 
 
 def wheel_positions(params, x) -> np.ndarray:
@@ -225,6 +264,10 @@ class SceneTrack:
         line: (alpha [-], beta [m]) of the target line Y = alpha X + beta, or None.
         desired: the desired end-effector positions (N, 2) [m], or None.
         status, message: the run's status and message ("" without a result).
+        geometry: the :class:`pinmm.viz.arm_visuals.ArmGeometry` the visuals come from (its
+            Pinocchio geometry model, the URDF text it was built from, the notes).
+        notes: one message per visual that does not load and is drawn as a simple shape
+            instead (a URDF arm's; empty otherwise).
     """
 
     params: object
@@ -245,6 +288,8 @@ class SceneTrack:
     desired: np.ndarray | None
     status: str = ""
     message: str = ""
+    geometry: object = None
+    notes: tuple = ()
 
     # -- construction ------------------------------------------------------------------------
     @classmethod
@@ -288,7 +333,8 @@ class SceneTrack:
         Args:
             mm: the :class:`pinmm.MobileManipulator` whose URDF visuals are drawn.
             t: the times (N,) [s].
-            q: the configurations (N, 5) [m, m, rad, rad, rad].
+            q: the configurations (N, 3 + n) [m, m, rad, rad ...] (n = 2, or the URDF arm's
+                2 or 3 joints).
             road: ``height(X)`` [m] of X [m] in {S} (default: the model's).
             wheel_z: the wheels' contact heights (N, 2) [m] (default: the road's).
             line: (alpha [-], beta [m]) of the target line, or None.
@@ -300,11 +346,15 @@ class SceneTrack:
         road = cls._road(road, mm)
         t = np.asarray(t, dtype=float)
         q = np.atleast_2d(np.asarray(q, dtype=float))
+        if q.ndim != 2 or q.shape[1] != mm.model.nq:
+            raise InputError(f"q must have {mm.model.nq} columns (the model's 3 + n "
+                             f"coordinates, {mm!r}), got shape {q.shape}")
         p = mm.params
         n = len(q)
         Z = wheel_heights(None, road, p, q) if wheel_z is None else np.asarray(wheel_z, float)
         Xw = wheel_positions(p, q[:, 0])
-        gmodel = pin.buildGeomFromUrdfString(mm.model, mm.urdf_text, pin.VISUAL)
+        geometry = visual_geometry(mm)
+        gmodel = geometry.gmodel
         gdata = gmodel.createData()
         data = mm.model.createData()
         names = getattr(mm, "urdf_names", None) or {}
@@ -320,8 +370,8 @@ class SceneTrack:
                 hubs[v.wheel] = v.bottom
         frames = {"end_effector": mm.frame_id("end_effector"),
                   "rear_axle": mm.frame_id("rear_axle"), "front_axle": mm.frame_id("front_axle")}
-        joints = {"joint1": mm.joint_id("theta1"), "joint2": mm.joint_id("theta2")}
-        points = {k: np.zeros((n, 2)) for k in POINTS}
+        joints = {f"joint{i}": mm.joint_id(f"theta{i}") for i in range(1, mm.model.nq - 2)}
+        points = {k: np.zeros((n, 2)) for k in (*POINTS, *joints)}
         for i in range(n):
             pin.forwardKinematics(mm.model, data, q[i])
             pin.updateFramePlacements(mm.model, data)
@@ -346,7 +396,8 @@ class SceneTrack:
                    wheel_x=Xw, wheel_z=Z, hubs=hubs, spring_start=start, spring_end=end,
                    points=points, road=road, line=line,
                    desired=None if desired is None else np.asarray(desired, dtype=float),
-                   status=status, message=message)
+                   status=status, message=message, geometry=geometry,
+                   notes=geometry.notes)
 
     # -- what the viewers read ---------------------------------------------------------------
     @property
