@@ -85,13 +85,27 @@ def _legend_html(result, info, title) -> str:
     wheels = ("wheels (weightless, on the road; airborne heights from the result)"
               if getattr(result, "contact", None) is not None
               else "wheels (weightless, on the road)")
+    arm = info.get("arm")
+    if arm is None:
+        arm_rows = [
+            sw("arm_base", "arm base column, from the body up to joint 1 at (c, e) in {B}"),
+            sw("wheel", wheels),
+            sw("link1", f"link 1 ({named('theta1')})"),
+            sw("link2", f"link 2 ({named('theta2')})"),
+            sw("end_effector", "end effector")]
+    else:
+        locked = ", ".join(f"{k} = {v:g} rad" for k, v in arm["locked"].items()) or "none"
+        arm_rows = [
+            sw("wheel", wheels),
+            f'<div class="pinmm-row">arm {_html.escape(arm["file"])} at (c, e) in {{B}}, in '
+            f'its URDF colours: joints {_html.escape(", ".join(arm["joints"]))} (theta1 .. '
+            f'theta{len(arm["joints"])} [rad]); locked: {_html.escape(locked)}; end effector '
+            f'{_html.escape(arm["end_effector"])}</div>']
+    notes = "".join(f'<div class="pinmm-warn">{_html.escape(n)}</div>'
+                    for n in info.get("notes", ()))
     rows = "".join([
         sw("vehicle", f"vehicle body ({named('y', 'psi')})"),
-        sw("arm_base", "arm base column, from the body up to joint 1 at (c, e) in {B}"),
-        sw("wheel", wheels),
-        sw("link1", f"link 1 ({named('theta1')})"),
-        sw("link2", f"link 2 ({named('theta2')})"),
-        sw("end_effector", "end effector"),
+        *arm_rows,
         sw("trace", "end-effector path so far", "line"),
         sw("desired", f"desired line {line}", "dash"),
         sw("spring", "suspension spring-dampers (wheel to axle point)", "line"),
@@ -105,7 +119,7 @@ def _legend_html(result, info, title) -> str:
 <div id="pinmm-panel">
   <div id="pinmm-title">{_html.escape(title)}</div>
   <div id="pinmm-sub">{_html.escape(sub)}</div>
-  <div id="pinmm-legend">{rows}</div>
+  <div id="pinmm-legend">{rows}</div>{notes}
   <div id="pinmm-note">{note}</div>
   <div id="pinmm-time">t = 0.00 s</div>
 </div>"""
@@ -131,6 +145,7 @@ _PAGE = """<!DOCTYPE html>
   .pinmm-sw {{ display: inline-block; flex: 0 0 20px; width: 20px; height: 10px;
     margin: 2px 6px 0 0; border-radius: 2px; border: 1px solid rgba(0,0,0,0.15); }}
   #pinmm-note {{ color: #555; margin-top: 6px; }}
+  .pinmm-warn {{ color: #8a4b00; margin-top: 4px; }}
   #pinmm-time {{ font-size: 13px; font-weight: bold; margin-top: 8px;
     font-variant-numeric: tabular-nums; }}
 </style>

@@ -16,6 +16,7 @@ travels with it; with ``follow=False`` the view is framed on the first sample.
 from __future__ import annotations
 
 import math
+import os
 import warnings
 import xml.etree.ElementTree as ET
 
@@ -140,7 +141,8 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
         ``notes`` (a URDF arm's visuals drawn as simple shapes, one message each, also issued
         as :class:`pinmm.viz.arm_visuals.ArmVisualWarning`), ``fallbacks`` (their geometry
         names) and, with a result, ``duration`` [s], ``samples``, ``dt`` [s],
-        ``trace_chunks``.
+        ``trace_chunks``; for a URDF arm, ``arm`` (its URDF's file name, ``joints``,
+        ``locked`` {name: [rad]}, ``end_effector``).
     """
     import_meshcat()
     from meshcat.animation import Animation
@@ -240,6 +242,9 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
                                      if v.wheel is not None},
             "ground_offset": GROUND_OFFSET, "notes": list(track.notes),
             "fallbacks": list(track.geometry.fallbacks)}
+    if getattr(mm, "arm", None) is not None:
+        info["arm"] = {"file": os.path.basename(mm.arm.source), "joints": list(mm.arm.joints),
+                       "locked": dict(mm.arm.locked), "end_effector": mm.arm.end_effector}
     if result is None:
         return info
 
