@@ -28,9 +28,10 @@ from pinmm.system.arm import example_robot_urdf
 from pinmm.viz import ROBOT_NODE, ROOT_NODE, SceneTrack
 from pinmm.viz.arm_visuals import (FALLBACK_RADIUS, FALLBACK_SUFFIX, ArmVisualWarning,
                                    visual_geometry)
-from pinmm.viz.export import record_scene, scene_html
+from pinmm.viz.export import export_html, record_scene, scene_html
 
-from test_viz_common import animation_tracks, decode, pinmm_servers
+from test_viz_common import (ROBOT, animation_tracks, browser, decode,  # noqa: F401
+                             node_in_s, open_offline, pinmm_servers, seek)
 
 DATA = Path(__file__).parent / "data"
 ARM3R = DATA / "arm3r.urdf"
@@ -349,3 +350,96 @@ def test_the_ur5s_meshes_load_and_are_placed_like_yourdfpys():
         assert obj["object"]["type"] == "_meshfile_object"
         assert obj["object"]["format"] == "dae"
         assert obj["object"]["data"] == Path(meshes[name].meshPath).read_text(encoding="utf-8")
+
+
+# ------------------------------------------------------------------ the command line
+def test_pinmm_animate_draws_the_arm_of_the_model_options(tmp_path, monkeypatch, capsys):
+    """``pinmm animate --arm ...`` builds the arm from its options, runs with it (simulate
+    replaced here by a trajectory of the model it is given) and draws it; each visual drawn
+    as a simple shape is a ``note:`` line."""
+    import argparse
+    import sys as _sys
+    import pinmm.cli.view as view
+    import pinmm.simulate  # noqa: F401  (the attribute pinmm.simulate is the function)
+    seen = {}
+
+    def fake_simulate(task, params, **kw):
+        seen.update(kw, params=params)
+        return trajectory(kw["model"], N=7)
+    monkeypatch.setattr(_sys.modules["pinmm.simulate"], "simulate", fake_simulate)
+    out = tmp_path / "arm.html"
+    argv = ["--arm", str(broken_arm(tmp_path)), "--joints", "shoulder,elbow,wrist",
+            "--lock", "base_yaw=0,wrist_roll=0.7", "--mount-rpy=-1.5707963267948966,0,0",
+            "--end-effector", "tool", "--set", "m_B=60", "--t-end", "1", "--html", str(out)]
+    args = view.add_animate_arguments(argparse.ArgumentParser()).parse_args(argv)
+    assert view.cli_animate(args) == 0
+    mm = seen["model"]
+    assert mm.arm.joints == ("shoulder", "elbow", "wrist") and mm.arm.locked == LOCKED3
+    assert seen["params"].m_B == 60 and mm.params.m_B == 60
+    printed = capsys.readouterr().out
+    notes = [line for line in printed.splitlines() if line.startswith("note: arm link")]
+    assert notes == [f"note: {n}" for n in visual_geometry(mm).notes] and len(notes) == 5
+    page = out.read_text(encoding="utf-8")
+    assert "upper_arm_fallback" in page and "broken.urdf" in page
+
+
+# ------------------------------------------------------------------ in a browser
+def _triangles(page, path):
+    """The number of vertices of the meshes three.js holds under a scene node."""
+    return page.evaluate("""(path) => {
+        let n = 0;
+        viewer.scene_tree.find(path).object.traverse(o => {
+            if (o.isMesh && o.geometry && o.geometry.attributes.position)
+                n += o.geometry.attributes.position.count;
+        });
+        return n;
+    }""", path)
+
+
+@pytest.mark.browser
+def test_the_arms_page_in_a_browser(browser, tmp_path):  # noqa: F811
+    """The exported page of the arm with visuals that do not load: it loads offline without
+    errors, the simple shapes are meshes in three.js, every arm node sits where the track
+    (hence yourdfpy, above) puts it, and the panel shows the messages."""
+    mm = MobileManipulator(FIELD, arm=Arm.from_urdf(broken_arm(tmp_path), **ARM3R_ARGS))
+    run = trajectory(mm, N=21)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ArmVisualWarning)
+        path = export_html(run, tmp_path / "arm.html", model=mm)
+    page = open_offline(browser, path)
+    try:
+        assert page.errors == []
+        panel = page.inner_text("#pinmm-panel")
+        for note in visual_geometry(mm).notes:
+            assert note in panel
+        track = SceneTrack.from_configurations(mm, run.t, run.q)
+        names = [v.name for v in track.visuals]
+        arm = [n for n in names if n in arm_visual_names(mm) or n.endswith(FALLBACK_SUFFIX)]
+        assert len(arm) == 4  # every arm visual is lost: the four bodies are simple shapes
+        for name in arm:
+            assert _triangles(page, ROBOT + [name]) > 0, name
+        for i in (0, 10, 20):
+            seek(page, float(run.t[i]))
+            for name in arm:
+                pos = np.array(node_in_s(page, ROBOT + [name]))
+                np.testing.assert_allclose(pos, track.positions[i, names.index(name)], rtol=0,
+                                           atol=2e-6, err_msg=name)
+    finally:
+        page.close()
+
+
+@pytest.mark.slow
+@pytest.mark.browser
+def test_the_ur5s_meshes_load_in_a_browser(browser, tmp_path):  # noqa: F811
+    """The UR5's .dae meshes, embedded in the page, are parsed by three.js: each of the seven
+    arm nodes holds triangles, and the page logs no error."""
+    path = _robot("ur_description/urdf/ur5_robot.urdf")
+    mm = MobileManipulator(FIELD, arm=Arm.from_urdf(path, **UR5))
+    page = open_offline(browser, export_html(trajectory(mm, N=5), tmp_path / "ur5.html",
+                                             model=mm))
+    try:
+        assert page.errors == []
+        for name in sorted(arm_visual_names(mm)):
+            assert _triangles(page, ROBOT + [name]) > 100, name
+    finally:
+        page.close()

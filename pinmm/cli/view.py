@@ -4,6 +4,11 @@
                                     Ctrl-C (no time limit unless --timeout is given)
     pinmm animate --html run.html   write a self-contained offline HTML animation (no server)
 
+Both take the model options (``--arm PATH --joints ... --lock ... --mount-rpy ...
+--end-effector ...``, or ``--urdf``): the run is simulated with, or a saved ``--result`` drawn
+with, that model (a URDF arm's visuals: its meshes where they load, simple shapes with a
+message where they do not).
+
 Every option that is used only after the simulation (``--port``, ``--timeout``, ``--html``) is
 checked before simulating, so that a mistake fails at once (InputError / OutputError naming the
 option, the value and the rule).
@@ -12,8 +17,10 @@ option, the value and the rule).
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 import time
+import warnings
 
 import numpy as np
 
@@ -22,7 +29,8 @@ from ..errors import InputError, OutputError, ViewerError
 from ..results import SimulationResult
 from ..viz import Viewer, export_html
 from ..viz.server import positive_timeout
-from .options import add_task_options, params_from_args, positive_float, task_from_args
+from .options import (add_model_options, add_task_options, model_from_args, params_from_args,
+                      positive_float, task_from_args)
 
 __all__ = ["add_view_arguments", "add_animate_arguments", "cli_view", "cli_animate"]
 
@@ -32,6 +40,7 @@ DEFAULT_HTML = "pinmm_animation.html"
 
 def _common_arguments(parser: argparse.ArgumentParser) -> None:
     add_task_options(parser)  # --example, --alpha, --beta, --set, --elbow, --no-interaction
+    add_model_options(parser)  # --urdf, --arm, --joints, --lock, --mount-rpy, --end-effector
     src = parser.add_argument_group("what to show")
     src.add_argument("--t-end", type=positive_float, default=10.0, metavar="SECONDS",
                      help="simulated duration [s] (default 10)")
@@ -133,15 +142,36 @@ def _check_cli_args(args, command: str) -> None:
 
 
 def _result_from_args(args):
-    """Load ``args.result`` or simulate the chosen example with the options."""
+    """(the run, the model of the model options or None): ``args.result`` loaded (the model
+    built for its parameters), or the chosen example simulated with the options."""
     if args.result:
         if args.assignments:
             raise InputError("--set cannot change a saved --result (its parameters are stored "
                              "in the file); drop one of the two")
-        return SimulationResult.from_json(args.result)
+        result = SimulationResult.from_json(args.result)
+        return result, model_from_args(args, result.params)
     from ..simulate import simulate
-    return simulate(task_from_args(args), params_from_args(args), t_end=args.t_end,
-                    interaction=args.interaction, elbow=args.elbow, method=args.method)
+    params = params_from_args(args)
+    model = model_from_args(args, params)
+    extra = {} if model is None else {"model": model}
+    return simulate(task_from_args(args), params, t_end=args.t_end,
+                    interaction=args.interaction, elbow=args.elbow, method=args.method,
+                    **extra), model
+
+
+@contextlib.contextmanager
+def _notes(out):
+    """Print each :class:`pinmm.viz.arm_visuals.ArmVisualWarning` of the block (a URDF arm's
+    visual drawn as a simple shape, and why) as a ``note:`` line on ``out``."""
+    from ..viz.arm_visuals import ArmVisualWarning
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ArmVisualWarning)
+        yield
+    for w in caught:
+        if issubclass(w.category, ArmVisualWarning):
+            print(f"note: {w.message}", file=out)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
 
 
 def _report(result, out) -> None:
@@ -163,12 +193,14 @@ def cli_animate(args, out=None) -> int:
     """
     out = out if out is not None else sys.stdout
     _check_cli_args(args, "animate")
-    result = _result_from_args(args)
+    result, model = _result_from_args(args)
     _report(result, out)
     start = time.perf_counter()
     follow = not getattr(args, "static_camera", False)
     html = getattr(args, "html", None)
-    path = export_html(result, DEFAULT_HTML if html is None else html, follow=follow)
+    with _notes(out):
+        path = export_html(result, DEFAULT_HTML if html is None else html, model=model,
+                           follow=follow)
     print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB, {time.perf_counter() - start:.2f}"
           " s); open it in a web browser (works offline)", file=out)
     return 0
@@ -193,17 +225,18 @@ def cli_view(args, out=None, poll: float = 0.25) -> int:
     """
     out = out if out is not None else sys.stdout
     _check_cli_args(args, "view")
-    result = _result_from_args(args)
+    result, model = _result_from_args(args)
     _report(result, out)
     timeout = getattr(args, "timeout", None)
     follow = not getattr(args, "static_camera", False)
-    with Viewer(params=result.params, port=getattr(args, "port", None),
+    with Viewer(model=model, params=result.params, port=getattr(args, "port", None),
                 open=getattr(args, "open", False)) as v:
-        if getattr(args, "html", None):
-            path = v.export_html(result, args.html, follow=follow)
-            print(f"wrote {path}", file=out)
-        else:
-            v.animate(result, follow=follow)
+        with _notes(out):
+            if getattr(args, "html", None):
+                path = v.export_html(result, args.html, follow=follow)
+                print(f"wrote {path}", file=out)
+            else:
+                v.animate(result, follow=follow)
         limit = ("" if timeout is None else
                  f"; stops if no browser connects within {timeout:g} s")
         print(f"meshcat viewer: {v.url}  (listening on 127.0.0.1 only; serving until Ctrl-C"
