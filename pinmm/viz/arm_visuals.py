@@ -25,6 +25,7 @@ from __future__ import annotations
 import functools
 import os
 import warnings
+import weakref
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 
@@ -113,8 +114,13 @@ def mesh_problem(filename: str, folder: str | None = None) -> str | None:
     return _read_problem(os.path.abspath(filename), st.st_mtime, st.st_size)
 
 
+#: visual_geometry's answer per model object (a UR5's meshes take Pinocchio ~0.4 s to load).
+_KEPT: "weakref.WeakKeyDictionary" = weakref.WeakKeyDictionary()
+
+
 def visual_geometry(mm, warn: bool = False) -> ArmGeometry:
-    """The visual geometry of the :class:`pinmm.MobileManipulator` ``mm`` (see the module).
+    """The visual geometry of the :class:`pinmm.MobileManipulator` ``mm`` (see the module),
+    computed once per model object (do not change the returned geometry model).
 
     Args:
         mm: the model; with ``mm.arm`` None, Pinocchio's geometry of ``mm.urdf_text`` as it is.
@@ -123,6 +129,16 @@ def visual_geometry(mm, warn: bool = False) -> ArmGeometry:
     Raises:
         ViewerError: Pinocchio cannot build the geometry of the kept visuals.
     """
+    kept = _KEPT.get(mm)
+    if kept is None:
+        kept = _KEPT[mm] = _build(mm)
+    if warn:
+        for note in kept.notes:
+            warnings.warn(note, ArmVisualWarning, stacklevel=2)
+    return kept
+
+
+def _build(mm) -> ArmGeometry:
     import pinocchio as pin
     arm = getattr(mm, "arm", None)
     if arm is None:
@@ -169,9 +185,6 @@ def visual_geometry(mm, warn: bool = False) -> ArmGeometry:
         gmodel.addGeometryObject(_fallback(mm.model, name, links[0], points,
                                            _FALLBACK_RGB[min(k, len(_FALLBACK_RGB) - 1)]))
         fallbacks.append(name)
-    if warn:
-        for note in notes:
-            warnings.warn(note, ArmVisualWarning, stacklevel=2)
     return ArmGeometry(gmodel, text, tuple(notes), tuple(fallbacks))
 
 

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..system.urdf import BODY_HEIGHT, WHEEL_RADIUS
 from ._meshcat import import_meshcat
-from .arm_visuals import ArmVisualWarning
+from .arm_visuals import ArmVisualWarning, visual_geometry
 from .shapes import dashed_ribbon, ground_fill, mesh, polyline_ribbon, spring_polyline
 from .track import COLORS, GROUND_OFFSET, SceneTrack
 
@@ -177,7 +177,8 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
     # -- robot from the URDF visuals (meshcat loads them), posed by the track ----------------
     for note in track.notes:
         warnings.warn(note, ArmVisualWarning, stacklevel=2)
-    gmodel = track.geometry.gmodel
+    geometry = visual_geometry(mm)  # the track's (kept per model)
+    gmodel = geometry.gmodel
     mv = MeshcatVisualizer(mm.model, None, gmodel, data=mm.model.createData(),
                            visual_data=gmodel.createData())
     with warnings.catch_warnings():
@@ -233,7 +234,7 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
         node.set_property("quaternion", quat)
         node.set_property("scale", scale)
 
-    visual_names = _visual_names(track.geometry.urdf_text)
+    visual_names = _visual_names(geometry.urdf_text)
     wheels = {v.name: v.wheel for v in track.visuals if v.wheel is not None}
     info = {"center": [float(c) for c in center], "distance": float(dist), "follow": follow,
             "geometries": names, "visual_names": {n: visual_names.get(n, "") for n in names},
@@ -241,7 +242,7 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
             "wheel_bottom_offsets": {v.name: v.bottom for v in track.visuals
                                      if v.wheel is not None},
             "ground_offset": GROUND_OFFSET, "notes": list(track.notes),
-            "fallbacks": list(track.geometry.fallbacks)}
+            "fallbacks": list(geometry.fallbacks)}
     if getattr(mm, "arm", None) is not None:
         info["arm"] = {"file": os.path.basename(mm.arm.source), "joints": list(mm.arm.joints),
                        "locked": dict(mm.arm.locked), "end_effector": mm.arm.end_effector}

@@ -264,10 +264,11 @@ class SceneTrack:
         line: (alpha [-], beta [m]) of the target line Y = alpha X + beta, or None.
         desired: the desired end-effector positions (N, 2) [m], or None.
         status, message: the run's status and message ("" without a result).
-        geometry: the :class:`pinmm.viz.arm_visuals.ArmGeometry` the visuals come from (its
-            Pinocchio geometry model, the URDF text it was built from, the notes).
         notes: one message per visual that does not load and is drawn as a simple shape
-            instead (a URDF arm's; empty otherwise).
+            instead (a URDF arm's; empty otherwise): the ``notes`` of
+            :func:`pinmm.viz.arm_visuals.visual_geometry`, whose geometry model the visuals
+            are (not kept here: a track is small enough to pickle to and from the design
+            page's worker).
     """
 
     params: object
@@ -288,7 +289,6 @@ class SceneTrack:
     desired: np.ndarray | None
     status: str = ""
     message: str = ""
-    geometry: object = None
     notes: tuple = ()
 
     # -- construction ------------------------------------------------------------------------
@@ -396,8 +396,7 @@ class SceneTrack:
                    wheel_x=Xw, wheel_z=Z, hubs=hubs, spring_start=start, spring_end=end,
                    points=points, road=road, line=line,
                    desired=None if desired is None else np.asarray(desired, dtype=float),
-                   status=status, message=message, geometry=geometry,
-                   notes=geometry.notes)
+                   status=status, message=message, notes=geometry.notes)
 
     # -- what the viewers read ---------------------------------------------------------------
     @property
