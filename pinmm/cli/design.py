@@ -11,13 +11,17 @@ import sys
 import time
 
 from ..errors import InputError
+from ..params import Params
+from .options import add_model_options, model_from_args
 
 __all__ = ["add_design_arguments", "cli_design", "DESIGN_COMMAND"]
 
 
 def add_design_arguments(parser: argparse.ArgumentParser) -> None:
     """Add the options of ``pinmm design`` to ``parser`` (an argparse parser): ``--example``
-    (1 or 2), ``--port`` (0..65535, 0 any free port; default 8080)."""
+    (1 or 2), ``--port`` (0..65535, 0 any free port; default 8080), and a real arm on the
+    vehicle (``--arm PATH --joints ... --lock ... --mount-rpy ... --end-effector ...``,
+    :func:`pinmm.cli.options.add_model_options`; ``--urdf`` is refused)."""
     parser.add_argument("--example", type=int, choices=(1, 2), default=1,
                         help="the paper's example line to start from (1: Y = 1.2 m, level, "
                              "with the linear panels; 2: Y = 0.35 X + 0.4 m, 3D run only) "
@@ -25,6 +29,7 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--port", type=int, default=8080,
                         help="port on 127.0.0.1 (0: any free port) [default 8080]")
     parser.add_argument("--timeout", type=float, default=None, help=argparse.SUPPRESS)
+    add_model_options(parser)
 
 
 def cli_design(args, out=None, poll: float = 0.25) -> int:
@@ -41,9 +46,15 @@ def cli_design(args, out=None, poll: float = 0.25) -> int:
     port = getattr(args, "port", 8080)
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
         raise InputError(f"--port = {port!r} is invalid: must be an integer in [0, 65535]")
+    if getattr(args, "arm", None) is None and any(
+            getattr(args, name, None) is not None for name in ("urdf", "joints", "end_effector")):
+        raise InputError("pinmm design takes a real arm (--arm PATH --joints ...), not a whole "
+                         "model (--urdf, or --joints / --end-effector without --arm)")
+    mm = model_from_args(args, Params())
     from ..apps.design.server import DesignServer  # here: pinocchio and viser cost start-up time
     timeout = getattr(args, "timeout", None)
-    server = DesignServer(port=port, example=getattr(args, "example", 1))
+    server = DesignServer(port=port, example=getattr(args, "example", 1),
+                          arm=None if mm is None else mm.arm)
     try:
         print(f"pinmm design: {server.url}  (listening on 127.0.0.1 only; each browser tab is "
               "its own session; Ctrl-C to stop)", file=out, flush=True)

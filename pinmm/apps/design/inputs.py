@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import Params, StraightLine, example_task
+from ...errors import NotSupportedError
 from ...road import ISO8608_CLASSES, HarmonicRoad, ISO8608Road
 from .panels import DesignPanels, panels, speed_grid
 
@@ -41,6 +42,8 @@ class PageInputs:
         interaction: the arm acts on the vehicle (True) or not.
         contact: "unilateral" or "bilateral".
         road_name: one of :data:`ROADS`.
+        arm: a real arm from a URDF (:class:`pinmm.Arm`) on the vehicle, or None (the
+            paper's arm).
     """
 
     params: Params
@@ -49,15 +52,17 @@ class PageInputs:
     interaction: bool = True
     contact: str = "unilateral"
     road_name: str = ROADS[0]
+    arm: object = None
 
     @classmethod
-    def example(cls, example: int = 1) -> "PageInputs":
+    def example(cls, example: int = 1, arm=None) -> "PageInputs":
         """A new page's inputs: Table I and the paper's ``example`` line (1 or 2).
 
         Args:
             example: the paper's example line.
+            arm: the :class:`pinmm.Arm` on the vehicle, or None.
         """
-        return cls(Params(), example_task(example))
+        return cls(Params(), example_task(example), arm=arm)
 
     def road(self):
         """The road: the harmonic road U0 sin(2 pi X / wavelength) of ``params`` [m] or an
@@ -69,12 +74,18 @@ class PageInputs:
     def run_args(self) -> tuple:
         """The arguments of :func:`pinmm.apps.design.run.run_stages` (and ``compute_run``)."""
         return (self.params, self.task, self.elbow, self.interaction, self.contact,
-                self.road())
+                self.road(), self.arm)
 
     def panels(self) -> DesignPanels:
         """:func:`pinmm.apps.design.panels` on the page's speed grid (:func:`speed_grid`
         and the current speed), kept for the latest :data:`MAX_PANELS` inputs (the contact
-        model does not enter). Raises as ``panels`` (nothing is kept then)."""
+        model does not enter). Raises as ``panels`` (nothing is kept then), and
+        NotSupportedError with a URDF arm (the linear panels are the paper's arm's)."""
+        if self.arm is not None:
+            raise NotSupportedError(
+                f"the linear panels (modes, responses, wheel-load margins) are the paper's "
+                f"arm's: they do not support a URDF arm yet ({self.arm!r}; issue 19); the 3D "
+                "view shows it")
         iso = self.road_name.startswith("ISO")
         return _panels(self.params, self.task, self.elbow, self.interaction,
                        self.road_name if iso else None)
@@ -122,7 +133,7 @@ def forget() -> None:
     _run_slot.cache_clear()
 
 
-def warm_up(worker=None, examples=(1, 2)) -> None:
+def warm_up(worker=None, examples=(1, 2), arm=None) -> None:
     """Compute what a new page shows first, before it asks: the panels of each of the
     paper's ``examples`` and the run of the first (in ``worker``, a
     :class:`pinmm.apps.design.worker.RunWorker`, when given; kept: :func:`store_run`).
@@ -130,10 +141,12 @@ def warm_up(worker=None, examples=(1, 2)) -> None:
     Args:
         worker: the page's worker process, or None (no run).
         examples: the example lines (1, 2) whose panels are computed.
+        arm: the :class:`pinmm.Arm` on the vehicle (no panels then), or None.
     """
-    for example in examples:
-        PageInputs.example(example).panels()
+    if arm is None:
+        for example in examples:
+            PageInputs.example(example).panels()
     if worker is not None:
-        first = PageInputs.example(examples[0])
+        first = PageInputs.example(examples[0], arm)
         if stored_run(first) is None:
             store_run(first, worker.call("run_stages", *first.run_args()))

@@ -25,6 +25,7 @@ try:  # the optional extra: without it DesignServer says how to install it
 except ImportError:  # pragma: no cover - exercised by monkeypatching in the tests
     viser = None
 
+from ... import Arm
 from ...errors import InputError, ViewerError
 from ...viz import HostGuard
 from .inputs import warm_up
@@ -74,11 +75,13 @@ class DesignServer:
     :class:`DesignSession`, starting from the paper's ``example`` line (1 or 2) and animating
     at ``fps`` frames/s; the time-domain runs go to one worker process. From its start the
     server computes what a new page shows first (:func:`pinmm.apps.design.inputs.warm_up`),
-    so that the first page gets it at once. Use as a context manager or call :meth:`stop`.
+    so that the first page gets it at once. With ``arm`` (a :class:`pinmm.Arm`) the vehicle
+    carries that real arm (the 3D view; the linear panels are the paper arm's and say so).
+    Use as a context manager or call :meth:`stop`.
     Raises ViewerError when viser is not installed."""
 
     def __init__(self, port: int = 8080, example: int = 1, host: str = "127.0.0.1",
-                 fps: float = FPS):
+                 fps: float = FPS, arm=None):
         if viser is None:
             raise ViewerError(INSTALL_HINT)
         if host not in ("127.0.0.1", "localhost"):
@@ -89,6 +92,9 @@ class DesignServer:
         if example not in (1, 2):
             raise InputError(f"example = {example!r} is invalid: must be 1 or 2")
         self.example = example
+        if arm is not None and not isinstance(arm, Arm):
+            raise InputError(f"arm must be a pinmm.Arm (Arm.from_urdf), got {arm!r}")
+        self.arm = arm
         self.fps = float(fps)
         if not 0.0 < self.fps <= 60.0:
             raise InputError(f"fps = {fps!r} is invalid: must lie in (0, 60] frames/s")
@@ -126,7 +132,7 @@ class DesignServer:
 
     def _warm_up(self) -> None:
         try:
-            warm_up(self.worker, (self.example, 3 - self.example))
+            warm_up(self.worker, (self.example, 3 - self.example), self.arm)
         except Exception:  # a stopped worker; a page computes what it needs itself
             pass
 
@@ -155,7 +161,7 @@ class DesignServer:
         return f"http://127.0.0.1:{self.port}/"
 
     def _connect(self, client) -> None:
-        session = DesignSession(client.gui, client.scene, example=self.example,
+        session = DesignSession(client.gui, client.scene, example=self.example, arm=self.arm,
                                 camera=client.camera, atomic=client.atomic, fps=self.fps,
                                 worker=self.worker,
                                 downloader=lambda name, data: client.send_file_download(

@@ -37,6 +37,8 @@ from .worker import drain
 
 __all__ = ["DesignSession", "FPS", "ROADS"]
 
+#: The Params fields of the paper's arm (left out with a URDF arm).
+_PAPER_ARM_FIELDS = ("l1", "l2", "m1", "m2")
 #: Frames per second of the 3D animation (samples are picked by the wall clock).
 FPS = 12.0
 #: Seconds without a change before the background run starts (a dragged slider settles).
@@ -74,6 +76,9 @@ class DesignSession:
             :meth:`run_now`).
         fps: animation frames per second.
         worker: a :class:`pinmm.apps.design.worker.RunWorker` for the runs (None: in-process).
+        arm: a real arm from a URDF (:class:`pinmm.Arm`) on the vehicle, or None (the paper's
+            arm): its l1, l2, m1, m2 sliders are left out (the URDF gives the arm), and its
+            visuals drawn as simple shapes are named in the status line.
 
     The latest run's :class:`pinmm.viz.SceneTrack` is drawn by :attr:`view`
     (:class:`pinmm.apps.design.scene.ViserScene`).
@@ -81,13 +86,14 @@ class DesignSession:
 
     def __init__(self, gui, scene, *, example: int = 1, camera=None, downloader=None,
                  atomic=None, animate: bool = True, background: bool = True,
-                 fps: float = FPS, worker=None):
+                 fps: float = FPS, worker=None, arm=None):
         self.gui, self.scene, self.camera = gui, scene, camera
         self._atomic = atomic if atomic is not None else contextlib.nullcontext
         self.fps = float(fps)
         self.worker = worker
         self.downloader = downloader
         self.example = int(example)
+        self.arm = arm
         self.params = Params()
         self.task = example_task(self.example)
         self.elbow, self.interaction = 1, True
@@ -160,6 +166,8 @@ class DesignSession:
         for group, names in FIELD_GROUPS:
             with gui.add_folder(group):
                 for name in names:
+                    if self.arm is not None and name in _PAPER_ARM_FIELDS:
+                        continue
                     lo, hi, step = FIELD_RANGES[name]
                     h = gui.add_slider(f"{name} [{units[name]}]", lo, hi, step, defaults[name],
                                        hint=f"{docs[name]}, {lo:g} to {hi:g} {units[name]} "
@@ -200,7 +208,8 @@ class DesignSession:
             self._syncing = True
             try:
                 for name, value in self.params.to_dict().items():
-                    self._controls[name].value = value
+                    if name in self._controls:
+                        self._controls[name].value = value
             finally:
                 self._syncing = False
             self.error = None
@@ -249,7 +258,7 @@ class DesignSession:
         """The current inputs (what the panels and the run depend on)."""
         with self._lock:
             return PageInputs(self.params, self.task, self.elbow, self.interaction,
-                              self.contact, self.road_name)
+                              self.contact, self.road_name, self.arm)
 
     def road(self):
         """The road of the current inputs: the harmonic road of ``params`` or an ISO 8608
@@ -384,7 +393,8 @@ class DesignSession:
 
     @staticmethod
     def _run_line(track) -> str:
-        return f"3D: time-domain run {track.status} ({track.message})"
+        notes = "".join(f"; {n}" for n in track.notes)
+        return f"3D: time-domain run {track.status} ({track.message}){notes}"
 
     def _take_track(self, track, text: str, extends: bool = False) -> None:
         """Hand ``track`` to the animation (``extends``: it continues the one shown, whose
