@@ -443,3 +443,30 @@ def test_the_ur5s_meshes_load_in_a_browser(browser, tmp_path):  # noqa: F811
             assert _triangles(page, ROBOT + [name]) > 100, name
     finally:
         page.close()
+
+
+# ------------------------------------------------------------------ the live viewer
+def test_the_live_viewer_shows_and_animates_an_arm(arm3r, tmp_path):
+    """Viewer(model=...) of a URDF arm: show(q) takes its 3 + n coordinates (5 are refused),
+    animate sends every arm visual, export_html writes the same scene; the server it started
+    is gone afterwards."""
+    from pinmm import viz
+    before = pinmm_servers()
+    run = trajectory(arm3r, N=9)
+    with viz.Viewer(model=arm3r, port=0) as v:
+        with pytest.raises(InputError, match="q"):
+            v.show(np.zeros(5))
+        v.show(run.q[3])
+        shown = {c["path"] for c in decode(v._recorder.messages) if c["type"] == "set_object"}
+        for name in arm_visual_names(arm3r):
+            assert f"{ROOT_NODE}/{ROBOT_NODE}/{name}" in shown
+        v.animate(run)
+        tracks = animation_tracks(v._recorder.messages)
+        urdf = yourdfpy_model(arm3r)
+        expected = visual_poses(urdf, arm3r, run.q[5])
+        for name in arm_visual_names(arm3r):
+            pos = tracks[f"{ROOT_NODE}/{ROBOT_NODE}/{name}"][".position"][5]
+            np.testing.assert_allclose(pos, expected[name][:3, 3], rtol=0, atol=1e-12)
+        path = v.export_html(run, tmp_path / "live.html")
+        assert "shoulder, elbow, wrist" in path.read_text(encoding="utf-8")
+    assert pinmm_servers() == before

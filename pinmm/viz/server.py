@@ -196,8 +196,10 @@ class Viewer:
 
     Args:
         model: a :class:`pinmm.MobileManipulator` whose URDF visuals are drawn (built from
-            ``params`` when None). :meth:`animate` uses a model built from the result's own
-            parameters when they differ from this model's.
+            ``params`` when None); a URDF arm's (``MobileManipulator(params, arm=...)``) for
+            its runs, q (N, 3 + n). :meth:`animate` uses a model built from the result's own
+            parameters (with this model's arm) when they differ from this model's
+            (:func:`pinmm.viz.track.drawn_model`).
         params: parameters for the default model (Table I when None).
         zmq_url: connect to an already running meshcat server at this ZMQ URL,
             ``tcp://127.0.0.1:PORT``, instead of starting one (pinmm then does not own it and
@@ -473,12 +475,13 @@ class Viewer:
         """Show the model at one configuration (no animation).
 
         Args:
-            q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad].
+            q: the configuration (5,) [x, y, psi, theta1, theta2] [m, m, rad, rad, rad];
+                (3 + n,) for a URDF arm of n joints.
             road: the road drawn, with ``height(X)`` [m] of X [m] in {S} (default: the
                 model's).
 
         Raises:
-            InputError: ``q`` is not 5 finite numbers, or ``road`` is invalid. ViewerError:
+            InputError: ``q`` is not 3 + n finite numbers, or ``road`` is invalid. ViewerError:
                 the server is gone.
         """
         q = as_vector(q, "q", self.model.model.nq)
