@@ -470,3 +470,35 @@ def test_the_live_viewer_shows_and_animates_an_arm(arm3r, tmp_path):
         path = v.export_html(run, tmp_path / "live.html")
         assert "shoulder, elbow, wrist" in path.read_text(encoding="utf-8")
     assert pinmm_servers() == before
+
+
+def test_a_mesh_loads_and_its_scale_reaches_meshcat(tmp_path):
+    """A link whose visual is an STL file beside the URDF with <mesh scale="2 3 4">: it loads
+    (no message), is a mesh visual at yourdfpy's placement, and meshcat scales it by (2, 3, 4)
+    (the animation's scale keys), as Pinocchio's own display does."""
+    import pinocchio as pin
+    import trimesh
+    trimesh.creation.box(extents=(0.05, 0.05, 0.3)).export(tmp_path / "arm.stl")
+    root = ET.parse(ARM3R).getroot()
+    link = next(el for el in root.findall("link") if el.get("name") == "upper_arm")
+    geometry = link.find("visual/geometry")
+    for child in list(geometry):
+        geometry.remove(child)
+    ET.SubElement(geometry, "mesh", filename="arm.stl", scale="2 3 4")
+    ET.ElementTree(root).write(tmp_path / "scaled.urdf")
+    mm = MobileManipulator(FIELD, arm=Arm.from_urdf(tmp_path / "scaled.urdf", **ARM3R_ARGS))
+    assert visual_geometry(mm).notes == ()
+    run = trajectory(mm, N=5)
+    track = SceneTrack.from_configurations(mm, run.t, run.q)
+    k = [v.name for v in track.visuals].index("upper_arm_0")
+    v = track.visuals[k]
+    assert v.kind == "mesh" and v.size == (str(tmp_path / "arm.stl"), (2.0, 3.0, 4.0))
+    urdf = yourdfpy_model(mm)
+    assert_poses(track, {"upper_arm_0": visual_poses(urdf, mm, run.q[2])["upper_arm_0"]}, 2)
+    messages, _ = record_scene(run, model=mm)
+    keys = animation_tracks(messages)[f"{ROOT_NODE}/{ROBOT_NODE}/upper_arm_0"]
+    np.testing.assert_allclose(keys[".scale"], np.tile([2.0, 3.0, 4.0], (5, 1)), rtol=0, atol=0)
+    q = np.array(keys[".quaternion"][2])  # x, y, z, w: the rotation alone, not the scale
+    R = pin.Quaternion(q[3], *q[:3]).matrix()
+    np.testing.assert_allclose(R, track.rotations[2, k], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(keys[".position"][2], track.positions[2, k], rtol=0, atol=1e-12)

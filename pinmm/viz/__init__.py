@@ -5,6 +5,9 @@ Modules (one concept each):
 - :mod:`pinmm.viz.track`: the one backend-neutral scene of a run (:class:`SceneTrack`: URDF
   visuals placed by Pinocchio, wheels on the road, road, springs, target line, end-effector
   path, per-sample poses as arrays), drawn by meshcat here and by viser on the design page;
+- :mod:`pinmm.viz.arm_visuals`: the visual geometry both draw (a URDF arm's meshes where they
+  load, simple shapes between its joints where they do not, with an
+  :class:`ArmVisualWarning` naming the link and the reason);
 - :mod:`pinmm.viz.scene`: that track in meshcat, animated (camera framing; the display
   frame {S} -> meshcat);
 - :mod:`pinmm.viz.export`: the self-contained offline HTML page (:func:`export_html`,
@@ -50,11 +53,12 @@ lazy_package(__name__, {
     "dashed_ribbon": ".shapes", "ground_fill": ".shapes", "polyline_ribbon": ".shapes",
     "spring_polyline": ".shapes", "COLORS": ".track", "GROUND_OFFSET": ".track",
     "WHEEL_AXLES": ".track", "Z_SPRING": ".track", "SceneTrack": ".track", "Visual": ".track",
+    "ArmVisualWarning": ".arm_visuals", "visual_geometry": ".arm_visuals",
 })
 
 __all__ = [
     "Viewer", "export_html", "scene_html", "ViewerError",
-    "SceneTrack", "Visual", "HostGuard", "refusal",
+    "SceneTrack", "Visual", "HostGuard", "refusal", "ArmVisualWarning", "visual_geometry",
     "GROUND_OFFSET", "COLORS", "ROBOT_NODE", "ROOT_NODE", "WHEEL_AXLES", "Z_SPRING",
     "polyline_ribbon", "dashed_ribbon", "ground_fill", "spring_polyline",
 ]

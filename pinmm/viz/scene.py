@@ -186,18 +186,14 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
         mv.initViewer(viewer=root)
     mv.loadViewerModel(rootNodeName="robot")
     names = [v.name for v in track.visuals]
-    # a mesh's scale goes into its node's transform, as Pinocchio's own display does
-    scale = [np.asarray(v.size[1], dtype=float) if v.kind == "mesh" else None
-             for v in track.visuals]
-
-    def poses(i):
-        T = track.homogeneous(i)
-        for k, s in enumerate(scale):
-            if s is not None and not np.all(s == 1.0):
-                T[k, :3, :3] = T[k, :3, :3] * s
-        return T
-
-    for k, T in enumerate(poses(0)):
+    # a mesh's scale goes into its node's transform, as Pinocchio's own display does (and,
+    # since meshcat's animation keys hold a position and a quaternion only, into a scale key)
+    scaled = {k: [float(c) for c in v.size[1]] for k, v in enumerate(track.visuals)
+              if v.kind == "mesh" and not all(c == 1.0 for c in v.size[1])}
+    T0 = track.homogeneous(0)
+    for k, s in scaled.items():
+        T0[k, :3, :3] = T0[k, :3, :3] * np.asarray(s)
+    for k, T in enumerate(T0):
         root[f"{ROBOT_NODE}/{names[k]}"].set_transform(T)
 
     # -- road -------------------------------------------------------------------------------
@@ -269,8 +265,10 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
     for i in range(len(t)):
         frame_no = (t[i] - t[0]) * fps
         with anim.at_frame(root, frame_no) as fr:
-            for k, T in enumerate(poses(i)):
+            for k, T in enumerate(track.homogeneous(i)):
                 fr[f"{ROBOT_NODE}/{names[k]}"].set_transform(T)
+            for k, s in scaled.items():
+                fr[f"{ROBOT_NODE}/{names[k]}"].set_property("scale", "vector3", s)
             for name, pos, quat, scale in spring_poses(i):
                 fr[f"springs/{name}"].set_property("position", "vector3", pos)
                 fr[f"springs/{name}"].set_property("quaternion", "quaternion", quat)
