@@ -247,7 +247,8 @@ class SceneTrack:
     Attributes:
         params: the model's :class:`pinmm.Params`.
         t: sample times (N,) [s].
-        q: configurations (N, 5) [m, m, rad, rad, rad].
+        q: configurations (N, 3 + n) [m, m, rad, rad ...]: n = 2 for the paper's arm, 2 or 3
+            for a URDF arm.
         visuals: the URDF's visual geometry (G :class:`Visual`).
         positions: each visual's origin (N, G, 3) [m], the wheels on the drawn road.
         rotations: each visual's orientation (N, G, 3, 3) [-].
@@ -258,7 +259,8 @@ class SceneTrack:
         hubs: each wheel's distance from its bottom up to its centre (2,) [m].
         spring_start: each spring's lower end, its wheel's drawn centre (N, 2, 2) [m].
         spring_end: each spring's upper end, its axle point (N, 2, 2) [m].
-        points: {name: (N, 2) [m]} of "joint1", "joint2", "end_effector", "rear_axle",
+        points: {name: (N, 2) [m]} of "joint1", "joint2" (and "joint3" for a URDF arm of
+            three joints: the active joints' origins), "end_effector", "rear_axle",
             "front_axle" (Pinocchio's placements).
         road: the road (``height(X)`` [m] of X [m]).
         line: (alpha [-], beta [m]) of the target line Y = alpha X + beta, or None.
