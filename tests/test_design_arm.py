@@ -23,6 +23,7 @@ from pinmm.road import HarmonicRoad  # noqa: E402
 from pinmm.viz.arm_visuals import FALLBACK_SUFFIX, ArmVisualWarning  # noqa: E402
 
 from test_viz_arm import ARM3R, ARM3R_ARGS, broken_arm  # noqa: E402
+from test_viz_common import browser  # noqa: E402,F401
 
 
 @pytest.fixture(scope="module")
@@ -106,3 +107,34 @@ def test_pinmm_design_refuses_a_whole_model():
     args = parser.parse_args(["--urdf", str(ARM3R), "--port", "0"])
     with pytest.raises(InputError, match="pinmm design takes a real arm"):
         cli_design(args)
+
+
+@pytest.mark.slow
+@pytest.mark.browser
+def test_the_arm_page_in_a_browser(browser, arm, tmp_path):  # noqa: F811
+    """The design page with the arm whose visuals do not load, in headless Chromium: the
+    status line names the simple shapes, the page logs no error, and the 3D view shows the
+    simple shapes of joint 1 and joint 2 in their colours (orange, green)."""
+    from pinmm.viz.arm_visuals import _FALLBACK_RGB
+    from test_viz_common import hsv_mask, screenshot
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ArmVisualWarning)
+        server = DesignServer(port=0, fps=4.0, arm=arm)
+    try:
+        page = browser.new_page(viewport={"width": 1600, "height": 900})
+        page.set_default_timeout(60_000)
+        errors = []
+        page.on("pageerror", lambda e: errors.append(str(e)))
+        page.goto(server.url)
+        page.wait_for_selector("text=not simulated")
+        assert page.get_by_text("drawn as a simple cylinder", exact=False).count() > 0
+        page.wait_for_timeout(1500)
+        img = screenshot(page, tmp_path / "arm.png")
+        view = img[:, int(0.27 * img.shape[1]):int(0.70 * img.shape[1])]
+        for rgb in _FALLBACK_RGB[1:3]:
+            n = int(hsv_mask(view, rgb, hue_tol=14.0, s_min=0.3).sum())
+            assert n > 150, (rgb, n)
+        assert errors == []
+        page.close()
+    finally:
+        server.stop()
