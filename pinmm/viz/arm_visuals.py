@@ -74,7 +74,9 @@ class ArmGeometry:
 def _read_problem(path: str, mtime: float, size: int) -> str | None:
     try:
         import trimesh
-    except ImportError:  # pragma: no cover - trimesh comes with yourdfpy, a dependency
+        if path.lower().endswith(".dae"):
+            import collada  # noqa: F401  (pycollada: trimesh's COLLADA reader)
+    except ImportError:  # pragma: no cover - without a reader, the browser's is the check
         return None
     try:
         with warnings.catch_warnings():
