@@ -64,6 +64,8 @@ _SWITCHES = ("saturated", "released")
 _FINE = 24
 #: Absolute tolerance [s] of an event's time.
 _XTOL = 1e-13
+#: The most accepted steps taken before their event functions are evaluated (together).
+BATCH = 32
 
 
 @dataclass
@@ -383,12 +385,116 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
     return best, g1, d1, armed1
 
 
+def _batch_values(groups, t0: float, taken):
+    """The event groups' values G (k, K) at the ends of a batch of K steps (``taken``: their
+    (t1 [s], state, interpolant)) and, for a scannable group, their slopes D (k, K) [1/s]
+    there by the same backward difference on each step's interpolant as
+    :func:`_first_event` (None for a group without ``values``): per group lists. Each group
+    is evaluated on arrays over the batch (``ends`` or ``values``); one without either step
+    by step."""
+    T1 = np.array([t for t, _, _ in taken])
+    Y1 = np.column_stack([y for _, y, _ in taken])
+    G1, D1 = [], []
+    delta = None
+    for gr in groups:
+        k = len(gr.events)
+        if gr.ends is not None:
+            G = np.asarray(gr.ends(T1, Y1), dtype=float).reshape(k, -1)
+        elif gr.values is not None:
+            G = np.asarray(gr.values(T1, Y1), dtype=float).reshape(k, -1)
+        else:
+            G = np.array([_floats(gr.value(t, y)) for t, y, _ in taken], dtype=float).T
+        G1.append(G)
+        if gr.values is None:
+            D1.append(None)
+            continue
+        if delta is None:
+            H = np.diff(np.concatenate([[t0], T1]))
+            delta = _SLOPE_STEP * H
+            TB = T1 - delta
+            YB = np.column_stack([dense(tb) for (_, _, dense), tb in zip(taken, TB.tolist())])
+        GB = np.asarray(gr.values(TB, YB), dtype=float).reshape(k, -1)
+        D1.append((G - GB) / delta)
+    return T1, G1, D1
+
+
+def _quiet_steps(g0, d0, armed, t0: float, T1, G1, D1, floors):
+    """The number of steps of a batch (the first starts at t0 [s]) before the first one that
+    :func:`_first_event` must look at (a crossing may be bracketed at its ends, or a scannable
+    group's Hermite cubic dips: its tests, on arrays over the steps), and per group the armed
+    flags (k, K) after each step (valid for those quiet steps).
+
+    g0, d0, armed: per group the values, slopes (None where unknown) and armed flags at t0
+    (lists); T1 (K,): the steps' ends [s]; G1, D1: per group the values (k, K) and the slopes
+    (k, K) (None for a group without ``values``) there (:func:`_batch_values`); floors: per
+    group the noise floors (k,)."""
+    K = T1.size
+    busy = np.zeros(K, dtype=bool)
+    armed_after = []
+    H = None
+    for a, da, on, fl, G, D in zip(g0, d0, armed, floors, G1, D1):
+        G0 = np.column_stack([a, G[:, :-1]])
+        f = np.asarray(fl)[:, None]
+        on = np.array(on, dtype=bool)[:, None]
+        after = np.logical_or.accumulate(G > f, axis=1) | on
+        before = np.column_stack([on, after[:, :-1]])
+        busy |= ((G <= 0.0) & ((before & (G0 > 0.0)) | (~before & (G < -f)))).any(axis=0)
+        armed_after.append(after)
+        if D is None:
+            continue
+        if da is None:  # no slope at the segment's start: the first step is scanned
+            busy[0] = True
+            da = D[:, 0]
+        D0 = np.column_stack([da, D[:, :-1]])
+        if H is None:
+            H = np.diff(np.concatenate([[t0], T1]))
+        low = np.minimum(G0, G)
+        bound = low - _H_MAX * H * (np.maximum(-D0, 0.0) + np.maximum(D, 0.0))
+        maybe = (G0 > 0.0) & (G > 0.0) & ~(bound >= 0.5 * low)
+        if maybe.any():
+            Hb = np.broadcast_to(H, G.shape)
+            dips = np.zeros_like(maybe)
+            dips[maybe] = hermite_min(G0[maybe], G[maybe], D0[maybe], D[maybe],
+                                      Hb[maybe]) < 0.5 * low[maybe]
+            busy |= dips.any(axis=0)
+    return (int(np.argmax(busy)) if busy.any() else K), armed_after
+
+
+def _batch_size(size: int, T1, G1, D1, h: float) -> int:
+    """The number of steps of the next batch: twice this one's ``size`` at most, and at most
+    half the steps (of the last one, h [s]) in which a component would reach 0 at its present
+    rate (its slope, or the change over the batch's last two steps); at least 1, at most
+    ``BATCH``. The batch only changes the cost: the steps past an event are discarded."""
+    n = min(2 * size, BATCH)
+    if h <= 0.0:
+        return 1
+    for G, D in zip(G1, D1):
+        g = G[:, -1]
+        if D is not None:
+            rate = D[:, -1]
+        elif G.shape[1] > 1:
+            rate = (G[:, -1] - G[:, -2]) / (T1[-1] - T1[-2])
+        else:
+            continue
+        with np.errstate(divide="ignore", invalid="ignore"):
+            steps = np.where((g > 0.0) & (rate < 0.0), g / (-rate * h), np.inf)
+        n = min(n, int(max(1.0, 0.5 * float(np.min(steps)))) if np.isfinite(
+            np.min(steps)) else n)
+    return max(1, n)
+
+
 def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, atol,
              retry: float | None):
     """Integrate one mode from (t0, s0) sampling from grid index k, up to the end of the run
     or, when ``retry`` is a time [s] (the re-integration after a failed step), up to it.
     Returns ("finished", k, t, s, steps), ("event", event, t, s, k, steps),
-    ("stop", status, message, stop time, steps) or ("retry", t, s, k, horizon, steps)."""
+    ("stop", status, message, stop time, steps) or ("retry", t, s, k, horizon, steps).
+
+    The steps are taken in batches (:func:`_batch_size`) whose event functions are evaluated
+    together, on arrays (:func:`_batch_values`); the steps where no crossing can lie
+    (:func:`_quiet_steps`) need no more, and each other one is looked at by
+    :func:`_first_event` in turn. The steps of a batch past an event are discarded: the run
+    restarts from the located point (the results are those of a check after every step)."""
     grid = run.grid
     t_end = float(grid[-1]) if retry is None else min(float(grid[-1]), retry)
     evs = prob.events(mode)
@@ -407,41 +513,72 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
     except faults as exc:  # the right-hand side fails at the segment's start
         return ("stop", *prob.stop_reason(exc, t0), steps)
     d0 = [None] * len(evs)
-    h_last = 0.0
+    h_last, size = 0.0, 1
     while True:
-        failure = None
-        try:
-            msg = solver.step()
-            if solver.status == "failed":
-                failure = msg
-        except faults as exc:
-            failure = exc
+        failure, taken = None, []
+        while len(taken) < size:
+            try:
+                msg = solver.step()
+                if solver.status == "failed":
+                    failure = msg
+            except faults as exc:
+                failure = exc
+            if failure is not None:
+                break
+            taken.append((solver.t, solver.y, solver.dense_output()))
+            if solver.status == "finished":
+                break
+        T1 = G1 = D1 = None
+        if evs and taken:
+            try:
+                T1, G1, D1 = _batch_values(evs, t_prev, taken)
+            except faults:  # an event function off the workspace: step by step below
+                T1 = None
+        quiet, j0 = 0, 0  # steps from j0 on are quiet up to quiet
+        if T1 is not None:
+            quiet, armed_after = _quiet_steps(g0, d0, armed, t_prev, T1, G1, D1, floors_of)
+        for j, (t1, y1, dense) in enumerate(taken):
+            steps += 1
+            if j < quiet:  # no crossing in the step: its ends' values suffice
+                i = j - j0
+                g0 = [G[:, j].tolist() for G in G1]
+                d0 = [None if D is None else D[:, j].tolist() for D in D1]
+                armed = [A[:, i].tolist() for A in armed_after]
+            else:
+                try:
+                    hit, g0, d0, armed = _first_event(evs, g0, d0, armed, t_prev, t1, y1,
+                                                      dense, floors_of)
+                except faults as exc:  # an event function off the workspace: too far
+                    if retry is None:
+                        return ("retry", t_prev, s_prev.copy(), k,
+                                _horizon(t_prev, h_last, grid), steps)
+                    return ("stop", *prob.stop_reason(exc, t_prev), steps)
+                if hit is not None:
+                    ev, te = hit
+                    k = run.upto(k, te, dense, mode)
+                    return ("event", ev, te, np.asarray(dense(te), dtype=float), k, steps)
+                if T1 is not None and j + 1 < len(taken):  # the rest from this step's end
+                    j0 = j + 1
+                    n, armed_after = _quiet_steps(g0, d0, armed, t1, T1[j0:],
+                                                  [G[:, j0:] for G in G1],
+                                                  [None if D is None else D[:, j0:]
+                                                   for D in D1], floors_of)
+                    quiet = j0 + n
+            k = run.upto(k, t1, dense, mode)
+            h_last = t1 - t_prev
+            t_prev, s_prev = t1, y1
+            if k >= grid.size:
+                return ("finished", k, t_prev, s_prev.copy(), steps)
         if failure is not None:
             if retry is None:
-                return ("retry", t_prev, s_prev, k, _horizon(t_prev, h_last, grid), steps)
+                return ("retry", t_prev, s_prev.copy(), k, _horizon(t_prev, h_last, grid),
+                        steps)
             if isinstance(failure, Exception):
                 return ("stop", *prob.stop_reason(failure, t_prev), steps)
             return ("stop", *prob.failure_reason(solver.t, solver.y, failure, name), steps)
-        steps += 1
-        t1 = solver.t
-        dense = solver.dense_output()
-        try:
-            hit, g1, d1, armed = _first_event(evs, g0, d0, armed, t_prev, t1, solver.y, dense,
-                                              floors_of)
-        except faults as exc:  # an event function off the workspace: the step went too far
-            if retry is None:
-                return ("retry", t_prev, s_prev, k, _horizon(t_prev, h_last, grid), steps)
-            return ("stop", *prob.stop_reason(exc, t_prev), steps)
-        if hit is not None:
-            ev, te = hit
-            k = run.upto(k, te, dense, mode)
-            return ("event", ev, te, np.asarray(dense(te), dtype=float), k, steps)
-        k = run.upto(k, t1, dense, mode)
-        g0, d0 = g1, d1
-        h_last = t1 - t_prev
-        t_prev, s_prev = t1, solver.y.copy()
-        if solver.status == "finished" or k >= grid.size:
-            return ("finished", k, t_prev, s_prev, steps)
+        if solver.status == "finished":
+            return ("finished", k, t_prev, s_prev.copy(), steps)
+        size = 1 if T1 is None else _batch_size(size, T1, G1, D1, h_last)
 
 
 def _noise(rtol: float, atol) -> float:
