@@ -41,7 +41,7 @@ from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
 from ..errors import ReachError, SingularityError
-from .steppers import INTEGRATORS
+from .steppers import INTEGRATORS, Nordsieck
 
 __all__ = ["INTEGRATORS", "Trajectory", "integrate", "SCAN_POINTS", "hermite_min"]
 
@@ -385,22 +385,34 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
     return best, g1, d1, armed1
 
 
+def _states_at(denses, ts):
+    """The states (n, K) at the times ts (K,) [s], each from its step's interpolant in
+    ``denses``: the :class:`Nordsieck` ones stacked in one product (their histories padded
+    with zeros to the highest order), others one by one."""
+    if all(type(dn) is Nordsieck for dn in denses):
+        p = max(dn.p.size for dn in denses)
+        YH = np.zeros((len(denses), denses[0].yh.shape[0], p))
+        for i, dn in enumerate(denses):
+            YH[i, :, :dn.p.size] = dn.yh
+        u = (ts - np.array([dn.t for dn in denses])) / np.array([dn.h for dn in denses])
+        return np.einsum("knp,kp->nk", YH, u[:, None] ** np.arange(p))
+    return np.column_stack([dn(t) for dn, t in zip(denses, ts.tolist())])
+
+
 def _batch_values(groups, t0: float, taken):
     """The event groups' values G (k, K) at the ends of a batch of K steps (``taken``: their
     (t1 [s], state, interpolant)) and, for a scannable group, their slopes D (k, K) [1/s]
     there by the same backward difference on each step's interpolant as
     :func:`_first_event` (None for a group without ``values``): per group lists. Each group
-    is evaluated on arrays over the batch (``ends`` or ``values``); one without either step
-    by step."""
+    is evaluated on arrays over the batch (``values``); one without them (the servo margin)
+    step by step."""
     T1 = np.array([t for t, _, _ in taken])
     Y1 = np.column_stack([y for _, y, _ in taken])
     G1, D1 = [], []
     delta = None
     for gr in groups:
         k = len(gr.events)
-        if gr.ends is not None:
-            G = np.asarray(gr.ends(T1, Y1), dtype=float).reshape(k, -1)
-        elif gr.values is not None:
+        if gr.values is not None:
             G = np.asarray(gr.values(T1, Y1), dtype=float).reshape(k, -1)
         else:
             G = np.array([_floats(gr.value(t, y)) for t, y, _ in taken], dtype=float).T
@@ -412,7 +424,7 @@ def _batch_values(groups, t0: float, taken):
             H = np.diff(np.concatenate([[t0], T1]))
             delta = _SLOPE_STEP * H
             TB = T1 - delta
-            YB = np.column_stack([dense(tb) for (_, _, dense), tb in zip(taken, TB.tolist())])
+            YB = _states_at([dense for _, _, dense in taken], TB)
         GB = np.asarray(gr.values(TB, YB), dtype=float).reshape(k, -1)
         D1.append((G - GB) / delta)
     return T1, G1, D1
@@ -469,17 +481,17 @@ def _batch_size(size: int, T1, G1, D1, h: float) -> int:
     if h <= 0.0:
         return 1
     for G, D in zip(G1, D1):
-        g = G[:, -1]
+        g = G[:, -1].tolist()
         if D is not None:
-            rate = D[:, -1]
+            rate = D[:, -1].tolist()
         elif G.shape[1] > 1:
-            rate = (G[:, -1] - G[:, -2]) / (T1[-1] - T1[-2])
+            dt = float(T1[-1] - T1[-2])
+            rate = [(a - b) / dt for a, b in zip(g, G[:, -2].tolist())]
         else:
             continue
-        with np.errstate(divide="ignore", invalid="ignore"):
-            steps = np.where((g > 0.0) & (rate < 0.0), g / (-rate * h), np.inf)
-        n = min(n, int(max(1.0, 0.5 * float(np.min(steps)))) if np.isfinite(
-            np.min(steps)) else n)
+        for gi, ri in zip(g, rate):
+            if gi > 0.0 and ri < 0.0:
+                n = min(n, int(0.5 * gi / (-ri * h)))
     return max(1, n)
 
 

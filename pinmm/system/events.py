@@ -13,8 +13,7 @@ joint it concerns and what the driver does when it fires:
 ``values(t, S)`` evaluates the group on arrays (t (m,) [s], S (n, m) states, as a step's dense output
 gives them): the driver scans a step's interpolant with it, so that a function that dips below
 zero and comes back inside one step is found. An event without ``values`` (``scan=False``:
-one that costs a model evaluation, such as the servo margin) is checked at the step ends;
-``ends(t, S)``, where given, evaluates such a group on arrays at the ends of a batch of steps.
+one that costs a model evaluation, such as the servo margin) is checked at the step ends.
 """
 
 from __future__ import annotations
@@ -69,16 +68,12 @@ class EventFunction:
             only, e.g. the servo margin, which costs a model evaluation).
         floors: (k,) noise floors in the components' units at rtol 1e-9, atol 1e-12 (None: 0;
             the driver scales them with looser tolerances), see :meth:`floor_values`.
-        ends: ``(t (m,) [s], S (n, m)) -> (k, m)``: the values at the ends of a batch of
-            accepted steps on arrays, for a group without ``values`` (None: ``values``, or
-            ``value`` step by step); it does not make the group scanned.
     """
 
     events: tuple
     value: Callable = field(repr=False)
     values: Callable | None = field(default=None, repr=False)
     floors: tuple | None = None
-    ends: Callable | None = field(default=None, repr=False)
 
     def floor_values(self) -> np.ndarray:
         """(k,) the components' noise floors (0 where none is given): a component that starts
