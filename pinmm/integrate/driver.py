@@ -95,6 +95,23 @@ class Trajectory:
     steps: int = 0
 
 
+def _nordsieck_samples(entries, grid):
+    """The samples of the steps ``entries`` ((interpolant, k, j, t_cut, airborne), their
+    :class:`Nordsieck` interpolants of one order and state size, as many samples j - k each)
+    in one stacked product: (the grid indices (B m,), the states (B m, n)). numpy's stacked
+    matmul multiplies each step's matrices as ``np.dot`` does, and the powers are taken
+    elementwise as in :meth:`Nordsieck.__call__`: the same bits as step by step."""
+    YH = np.stack([e[0].yh for e in entries])
+    k = np.array([e[1] for e in entries])
+    m = entries[0][2] - entries[0][1]
+    idx = k[:, None] + np.arange(m)
+    T = np.minimum(grid[idx], np.array([e[3] for e in entries])[:, None])
+    U = (T - np.array([e[0].t for e in entries])[:, None]) / \
+        np.array([e[0].h for e in entries])[:, None]
+    X = np.matmul(YH, U[:, None, :] ** entries[0][0].p[None, :, None])
+    return idx.ravel(), X.transpose(0, 2, 1).reshape(idx.size, -1)
+
+
 class _Samples:
     """The output samples of one run: the grid samples from index 0 up to the last one
     reached, each read from the interpolant of the step it falls in (all at once, when the
@@ -136,14 +153,26 @@ class _Samples:
         S = np.full((K, n + 2), np.nan)
         modes = np.zeros((K, 2), dtype=bool)
         wheels: dict = {}
-        for dense, k, j, t_cut, air in pending:
-            X = np.asarray(dense(np.minimum(grid[k:j], t_cut)), dtype=float).reshape(-1, j - k)
+        groups: dict = {}
+        for entry in pending:
+            dense, k, j, _, air = entry
             if air not in wheels:
                 wheels[air] = [n + w for w in self.prob.contact.state_wheels(air)]
+            modes[k:j] = air
+            if type(dense) is Nordsieck:  # gathered: same order, state size, count, mode
+                groups.setdefault((dense.p.size, dense.yh.shape[0], j - k, air),
+                                  []).append(entry)
+                continue
+            X = np.asarray(dense(np.minimum(grid[k:j], entry[3])),
+                           dtype=float).reshape(-1, j - k)
             S[k:j, :n] = X[:n].T
             for i, col in enumerate(wheels[air]):
                 S[k:j, col] = X[n + i]
-            modes[k:j] = air
+        for (p, m, _, air), entries in groups.items():
+            rows, X = _nordsieck_samples(entries, grid)
+            S[rows, :n] = X[:, :n]
+            for i, col in enumerate(wheels[air]):
+                S[rows, col] = X[:, n + i]
         return Trajectory(grid[:K].copy(), S, modes, status, message, stop_time, margin,
                           list(events), list(switches), steps)
 
