@@ -55,7 +55,9 @@ from scipy.integrate import ode, solve_ivp
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-sys.path.insert(0, str(ROOT))
+# a timing worker of --baseline imports the pinmm of the checkout it is given
+sys.path.insert(0, sys.argv[sys.argv.index("--worker") + 1] if "--worker" in sys.argv[:-1]
+                else str(ROOT))
 import pinmm  # noqa: E402
 from _common import write_json  # noqa: E402
 
@@ -89,6 +91,7 @@ LEAN_AGREEMENT = 1e-7
 #: are of the default integrator)
 CT = "computed torque, kinematic (400, 40)"
 ADAMS = f"{CT}, integrator Adams"
+ADAMS_NAME = f"pinmm {ADAMS}"
 
 
 def lean_servo_rhs(params: "pinmm.Params", alpha: float = 0.0, beta: float = 1.2,
@@ -189,10 +192,9 @@ def lean_run(rhs, t_end: float = 10.0, dt: float = 0.01, rtol: float = 1e-9,
 CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
 
 
-def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
-    """The issue-16 ratios measured in interleaved rounds (module docstring, item 5) on the
-    ``clock`` of :data:`CLOCKS`."""
-    now = CLOCKS[clock]
+def make_runs() -> tuple:
+    """(runs, controller names, with Adams): the timed runs of the ratio rounds, name ->
+    callable (module docstring, item 5)."""
     task = pinmm.example_task(1)
     params = pinmm.Params()
     rhs = lean_servo_rhs(params)
@@ -214,10 +216,15 @@ def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
         runs[f"pinmm {ADAMS}"] = lambda: pinmm.simulate(task, params, progress=False,
                                                         controller=controllers[CT],
                                                         integrator="Adams")
-    # fairness: the lean trajectories equal pinmm's (theta by the IK at the lean vehicle pose)
+    return runs, list(controllers), adams
+
+
+def fairness(runs: dict) -> tuple:
+    """(max |lean - pinmm| per lean loop [m, rad], RHS evaluations per pinmm run): the lean
+    trajectories against pinmm's servo run (theta by the IK at the lean vehicle pose)."""
     r = runs["pinmm servo"]()
     agreement = {}
-    p = params
+    p = pinmm.Params()
     for name in ("lean (solve_ivp LSODA)", "lean (ode lsoda)"):
         t, st = runs[name]()
         th = np.array([pinmm.kinematics.inverse_kinematics(
@@ -226,12 +233,14 @@ def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
         agreement[name] = float(max(np.max(np.abs(st[0] - r.y)), np.max(np.abs(st[1] - r.psi)),
                                     np.max(np.abs(th[:, 0] - r.theta1)),
                                     np.max(np.abs(th[:, 1] - r.theta2))))
-    times = {k: [] for k in runs}
-    for _ in range(rounds):
-        for name, fn in runs.items():
-            t0 = now()
-            fn()
-            times[name].append(now() - t0)
+    nfev = {name: runs[name]().nfev for name in runs if name.startswith("pinmm ")
+            and "built once" not in name}
+    return agreement, nfev
+
+
+def summarize(times: dict, agreement: dict, nfev: dict, controllers: list, adams: bool,
+              rounds: int, clock: str) -> dict:
+    """The ratio record of the per-round ``times`` [s] of :func:`make_runs`'s runs."""
     med = {k: float(np.median(v)) for k, v in times.items()}
     servo, lean_ode = times["pinmm servo"], times["lean (ode lsoda)"]
     out = {"rounds": rounds, "clock": clock, "median_s": med, "runs_s": times,
@@ -245,14 +254,86 @@ def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
            "servo_model_built_once_over_lean": med["pinmm servo, model built once"] / min(
                med["lean (solve_ivp LSODA)"], med["lean (ode lsoda)"]),
            "lean_target": LEAN_TARGET, "controller_target": CONTROLLER_TARGET,
-           "controller_over_servo": {}, "nfev": {"pinmm servo": r.nfev}}
-    for name in list(controllers) + ([ADAMS] if adams else []):
+           "controller_over_servo": {}, "nfev": nfev}
+    for name in controllers + ([ADAMS] if adams else []):
         out["controller_over_servo"][name] = med[f"pinmm {name}"] / med["pinmm servo"]
-        out["nfev"][f"pinmm {name}"] = runs[f"pinmm {name}"]().nfev
     out["lean_agreement_met"] = all(v <= LEAN_AGREEMENT for v in agreement.values())
     out["lean_target_met"] = out["servo_over_lean"] <= LEAN_TARGET
     out["controller_target_met"] = all(v <= CONTROLLER_TARGET for k, v in
                                        out["controller_over_servo"].items() if k != ADAMS)
+    return out
+
+
+def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
+    """The issue-16 ratios measured in interleaved rounds (module docstring, item 5) on the
+    ``clock`` of :data:`CLOCKS`."""
+    now = CLOCKS[clock]
+    runs, controllers, adams = make_runs()
+    agreement, nfev = fairness(runs)
+    times = {k: [] for k in runs}
+    for _ in range(rounds):
+        for name, fn in runs.items():
+            t0 = now()
+            fn()
+            times[name].append(now() - t0)
+    return summarize(times, agreement, nfev, controllers, adams, rounds, clock)
+
+
+def worker(clock: str) -> None:
+    """The timing worker of :func:`side_by_side` (``--worker ROOT``: pinmm imported from
+    ROOT): one JSON request a line on stdin ({"cmd": "setup"} or {"cmd": "time", "name"}),
+    one JSON reply a line on stdout (the run's time on ``clock`` [s])."""
+    now = CLOCKS[clock]
+    runs, controllers, adams = make_runs()
+    for line in sys.stdin:
+        req = json.loads(line)
+        if req["cmd"] == "setup":
+            agreement, nfev = fairness(runs)
+            reply = {"names": list(runs), "controllers": controllers, "adams": adams,
+                     "agreement": agreement, "nfev": nfev, "pinmm": str(Path(pinmm.__file__))}
+        else:
+            t0 = now()
+            runs[req["name"]]()
+            reply = {"s": now() - t0}
+        sys.stdout.write(json.dumps(reply) + "\n")
+        sys.stdout.flush()
+
+
+def side_by_side(baseline: str, rounds: int = 15, clock: str = "cpu") -> dict:
+    """The ratios of this checkout and of ``baseline`` (another checkout's root: its pinmm
+    package) measured together: two worker processes, each run timed in one then the other
+    (the order alternating by round), so that both see the same load. Returns
+    {"this": ratios, "baseline": ratios, "baseline_root": ...}."""
+    procs = {}
+    for key, root in (("this", ROOT), ("baseline", Path(baseline).resolve())):
+        procs[key] = subprocess.Popen(
+            [sys.executable, str(Path(__file__).resolve()), "--clock", clock, "--worker",
+             str(root)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
+            env={**os.environ, "PYTHONPATH": str(root)})
+
+    def ask(key, req):
+        procs[key].stdin.write(json.dumps(req) + "\n")
+        procs[key].stdin.flush()
+        return json.loads(procs[key].stdout.readline())
+    try:
+        setup = {key: ask(key, {"cmd": "setup"}) for key in procs}
+        names = [n for n in setup["this"]["names"] if n in setup["baseline"]["names"]]
+        times = {key: {n: [] for n in names} for key in procs}
+        for r in range(rounds):
+            order = ("this", "baseline") if r % 2 == 0 else ("baseline", "this")
+            for name in names:
+                for key in order:
+                    times[key][name].append(ask(key, {"cmd": "time", "name": name})["s"])
+    finally:
+        for p in procs.values():
+            p.stdin.close()
+            p.wait()
+    out = {key: summarize(times[key], setup[key]["agreement"], setup[key]["nfev"],
+                          setup[key]["controllers"], setup[key]["adams"] and ADAMS_NAME in
+                          names, rounds, clock) for key in procs}
+    for key in procs:
+        out[key]["pinmm"] = setup[key]["pinmm"]
+    out["baseline_root"] = str(Path(baseline).resolve())
     return out
 
 
@@ -280,6 +361,28 @@ def print_ratios(rt: dict) -> None:
               f"{'met' if v <= CONTROLLER_TARGET else 'NOT met'}")
 
 
+def print_side_by_side(this: dict, base: dict) -> None:
+    """The medians and ratios of this checkout and the baseline (:func:`side_by_side`)."""
+    unit = "CPU [s]" if this.get("clock", "wall") == "cpu" else "wall [s]"
+    print(f"{'run (median of ' + str(this['rounds']) + ' interleaved rounds)':52s} "
+          f"{'baseline ' + unit:>16s} {'this ' + unit:>13s}")
+    for k, v in this["median_s"].items():
+        print(f"{k:52s} {base['median_s'][k]:16.4f} {v:13.4f}")
+    rows = [("pinmm servo / the faster lean loop", "servo_over_lean"),
+            ("pinmm servo / ode's lsoda loop", "servo_over_lean_ode"),
+            ("pinmm servo / solve_ivp's LSODA loop", "servo_over_lean_solve_ivp"),
+            ("servo, model built once / the faster lean loop",
+             "servo_model_built_once_over_lean")]
+    for label, key in rows:
+        print(f"{label:52s} {base[key]:16.2f} {this[key]:13.2f}")
+    for k, v in this["controller_over_servo"].items():
+        print(f"{'controller ' + k + ' / servo':52s} "
+              f"{base['controller_over_servo'].get(k, math.nan):16.2f} {v:13.2f}")
+    print(f"targets: lean <= {LEAN_TARGET}, controller <= {CONTROLLER_TARGET} (this checkout: "
+          f"lean {'met' if this['lean_target_met'] else 'NOT met'}, controller "
+          f"{'met' if this['controller_target_met'] else 'NOT met'})")
+
+
 def main(argv=None) -> dict:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--json", default=str(ROOT / "benchmarks" / "results" / "bench_simulation.json"))
@@ -292,14 +395,30 @@ def main(argv=None) -> dict:
                     help="the clock of item 5's rounds: the process's CPU time (default) or "
                          "the wall time")
     ap.add_argument("--no-fail", action="store_true", help="report only: exit 0 on a miss")
+    ap.add_argument("--baseline", metavar="CHECKOUT",
+                    help="with --ratios-only: item 5 measured side by side with the pinmm "
+                         "package of CHECKOUT (a checkout's root), each run timed in both in "
+                         "turn (its ratios in the JSON's 'ratios_baseline')")
+    ap.add_argument("--worker", metavar="ROOT", help=argparse.SUPPRESS)
     args = ap.parse_args(argv)
+    if args.worker:
+        worker(args.clock)
+        return {"exit_status": 0}
     if args.ratios_only:  # update the "ratios" entry of the JSON file, keep the rest
         path = Path(args.json)
         out = json.loads(path.read_text()) if path.exists() else {}
-        out["ratios"] = ratios(args.rounds, args.clock)
+        if args.baseline:
+            both = side_by_side(args.baseline, args.rounds, args.clock)
+            out["ratios"], out["ratios_baseline"] = both["this"], both["baseline"]
+            out["ratios_baseline"]["root"] = both["baseline_root"]
+            out["ratios_baseline"]["load_average_1min"] = os.getloadavg()[0]
+            print_side_by_side(out["ratios"], out["ratios_baseline"])
+        else:
+            out["ratios"] = ratios(args.rounds, args.clock)
         out["ratios"]["cpus"] = os.cpu_count()
         out["ratios"]["load_average_1min"] = os.getloadavg()[0]
-        print_ratios(out["ratios"])
+        if not args.baseline:
+            print_ratios(out["ratios"])
         write_json(out, args.json)
         return _verdict(out, args.no_fail)
     task = pinmm.example_task(1)

@@ -65,7 +65,7 @@ _FINE = 24
 #: Absolute tolerance [s] of an event's time.
 _XTOL = 1e-13
 #: The most accepted steps taken before their event functions are evaluated (together).
-BATCH = 32
+BATCH = 64
 
 
 @dataclass
@@ -98,17 +98,12 @@ class Trajectory:
 def _nordsieck_samples(entries, grid):
     """The samples of the steps ``entries`` ((interpolant, k, j, t_cut, airborne), their
     :class:`Nordsieck` interpolants of one order and state size, as many samples j - k each)
-    in one stacked product: (the grid indices (B m,), the states (B m, n)). numpy's stacked
-    matmul multiplies each step's matrices as ``np.dot`` does, and the powers are taken
-    elementwise as in :meth:`Nordsieck.__call__`: the same bits as step by step."""
-    YH = np.stack([e[0].yh for e in entries])
+    in one stacked product (:func:`_nordsieck_at`, the bits of step by step): (the grid
+    indices (B m,), the states (B m, n))."""
     k = np.array([e[1] for e in entries])
-    m = entries[0][2] - entries[0][1]
-    idx = k[:, None] + np.arange(m)
+    idx = k[:, None] + np.arange(entries[0][2] - entries[0][1])
     T = np.minimum(grid[idx], np.array([e[3] for e in entries])[:, None])
-    U = (T - np.array([e[0].t for e in entries])[:, None]) / \
-        np.array([e[0].h for e in entries])[:, None]
-    X = np.matmul(YH, U[:, None, :] ** entries[0][0].p[None, :, None])
+    X = _nordsieck_at([e[0] for e in entries], T)
     return idx.ravel(), X.transpose(0, 2, 1).reshape(idx.size, -1)
 
 
@@ -416,16 +411,28 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
 
 def _states_at(denses, ts):
     """The states (n, K) at the times ts (K,) [s], each from its step's interpolant in
-    ``denses``: the :class:`Nordsieck` ones stacked in one product (their histories padded
-    with zeros to the highest order), others one by one."""
-    if all(type(dn) is Nordsieck for dn in denses):
-        p = max(dn.p.size for dn in denses)
-        YH = np.zeros((len(denses), denses[0].yh.shape[0], p))
-        for i, dn in enumerate(denses):
-            YH[i, :, :dn.p.size] = dn.yh
-        u = (ts - np.array([dn.t for dn in denses])) / np.array([dn.h for dn in denses])
-        return np.einsum("knp,kp->nk", YH, u[:, None] ** np.arange(p))
-    return np.column_stack([dn(t) for dn, t in zip(denses, ts.tolist())])
+    ``denses``: the :class:`Nordsieck` ones of one order in one stacked product
+    (:func:`_nordsieck_at`), others one by one."""
+    if not all(type(dn) is Nordsieck for dn in denses):
+        return np.column_stack([dn(t) for dn, t in zip(denses, ts.tolist())])
+    orders: dict = {}
+    for i, dn in enumerate(denses):
+        orders.setdefault(dn.p.size, []).append(i)
+    if len(orders) == 1:
+        return _nordsieck_at(denses, ts[:, None])[:, :, 0].T
+    out = np.empty((denses[0].yh.shape[0], len(denses)))
+    for idx in orders.values():
+        out[:, idx] = _nordsieck_at([denses[i] for i in idx], ts[idx, None])[:, :, 0].T
+    return out
+
+
+def _nordsieck_at(denses, T):
+    """The states (B, n, m) of B :class:`Nordsieck` interpolants of one order and state size
+    at their times T (B, m) [s], in one stacked product: numpy's stacked matmul multiplies
+    each step's matrices as ``np.dot`` does and the powers are taken elementwise as in
+    :meth:`Nordsieck.__call__`, so that each state has the bits of the step's own call."""
+    U = (T - np.array([dn.t for dn in denses])[:, None]) / np.array([dn.h for dn in denses])[:, None]
+    return np.matmul(np.stack([dn.yh for dn in denses]), U[:, None, :] ** denses[0].p[:, None])
 
 
 def _batch_values(groups, t0: float, taken):
@@ -503,25 +510,45 @@ def _quiet_steps(g0, d0, armed, t0: float, T1, G1, D1, floors):
 
 def _batch_size(size: int, T1, G1, D1, h: float) -> int:
     """The number of steps of the next batch: twice this one's ``size`` at most, and at most
-    half the steps (of the last one, h [s]) in which a component would reach 0 at its present
-    rate (its slope, or the change over the batch's last two steps); at least 1, at most
-    ``BATCH``. The batch only changes the cost: the steps past an event are discarded."""
+    half the steps (of the last one, h [s]) after which a component would reach 0 on the
+    parabola through its value, its slope and the change of its slope over the batch (a
+    group without slopes: the change of its value over the batch's last two steps); at least
+    1, at most ``BATCH``. The batch only changes the cost: the steps past an event are
+    discarded."""
     n = min(2 * size, BATCH)
     if h <= 0.0:
         return 1
+    span = float(T1[-1] - T1[0])
     for G, D in zip(G1, D1):
         g = G[:, -1].tolist()
         if D is not None:
             rate = D[:, -1].tolist()
+            curv = ((D[:, -1] - D[:, 0]) / span).tolist() if span > 0.0 else [0.0] * len(g)
         elif G.shape[1] > 1:
             dt = float(T1[-1] - T1[-2])
             rate = [(a - b) / dt for a, b in zip(g, G[:, -2].tolist())]
+            curv = [0.0] * len(g)
         else:
             continue
-        for gi, ri in zip(g, rate):
-            if gi > 0.0 and ri < 0.0:
-                n = min(n, int(0.5 * gi / (-ri * h)))
+        for gi, di, ai in zip(g, rate, curv):
+            tau = _time_to_zero(gi, di, ai) if gi > 0.0 else math.inf
+            if 0.5 * tau < n * h:
+                n = int(0.5 * tau / h)
     return max(1, n)
+
+
+def _time_to_zero(g: float, d: float, a: float) -> float:
+    """The first time tau > 0 [s] where g + d tau + a tau^2 / 2 reaches 0 (g > 0, slope d,
+    curvature a), or inf where it never does."""
+    never = math.inf
+    if a == 0.0:
+        return g / -d if d < 0.0 else never
+    disc = d * d - 2.0 * a * g
+    if not disc >= 0.0:
+        return never
+    r = math.sqrt(disc)
+    roots = [x for x in ((-d - r) / a, (-d + r) / a) if x > 0.0]
+    return min(roots) if roots else never
 
 
 def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, atol,
