@@ -411,19 +411,17 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
 
 def _states_at(denses, ts):
     """The states (n, K) at the times ts (K,) [s], each from its step's interpolant in
-    ``denses``: the :class:`Nordsieck` ones of one order in one stacked product
-    (:func:`_nordsieck_at`), others one by one."""
+    ``denses``: the :class:`Nordsieck` ones in one product (their histories padded with zeros
+    to the highest order; the sum in another order than the step's own call, so the last bits
+    may differ: for the slopes only), others one by one."""
     if not all(type(dn) is Nordsieck for dn in denses):
         return np.column_stack([dn(t) for dn, t in zip(denses, ts.tolist())])
-    orders: dict = {}
+    p = max(dn.p.size for dn in denses)
+    YH = np.zeros((len(denses), denses[0].yh.shape[0], p))
     for i, dn in enumerate(denses):
-        orders.setdefault(dn.p.size, []).append(i)
-    if len(orders) == 1:
-        return _nordsieck_at(denses, ts[:, None])[:, :, 0].T
-    out = np.empty((denses[0].yh.shape[0], len(denses)))
-    for idx in orders.values():
-        out[:, idx] = _nordsieck_at([denses[i] for i in idx], ts[idx, None])[:, :, 0].T
-    return out
+        YH[i, :, :dn.p.size] = dn.yh
+    u = (ts - np.array([dn.t for dn in denses])) / np.array([dn.h for dn in denses])
+    return np.einsum("knp,kp->nk", YH, u[:, None] ** np.arange(p))
 
 
 def _nordsieck_at(denses, T):
@@ -551,6 +549,14 @@ def _time_to_zero(g: float, d: float, a: float) -> float:
     return min(roots) if roots else never
 
 
+def _ends_of(j: int, j0: int, G1, D1, armed_after) -> tuple:
+    """(values, slopes, armed flags) per group, as lists, at the end of the quiet step j of a
+    batch (``armed_after`` counted from its step j0)."""
+    return ([G[:, j].tolist() for G in G1],
+            [None if D is None else D[:, j].tolist() for D in D1],
+            [A[:, j - j0].tolist() for A in armed_after])
+
+
 def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, atol,
              retry: float | None):
     """Integrate one mode from (t0, s0) sampling from grid index k, up to the end of the run
@@ -605,14 +611,15 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
         quiet, j0 = 0, 0  # steps from j0 on are quiet up to quiet
         if T1 is not None:
             quiet, armed_after = _quiet_steps(g0, d0, armed, t_prev, T1, G1, D1, floors_of)
+        last = None  # the last quiet step whose end values are not yet taken as the start's
         for j, (t1, y1, dense) in enumerate(taken):
             steps += 1
             if j < quiet:  # no crossing in the step: its ends' values suffice
-                i = j - j0
-                g0 = [G[:, j].tolist() for G in G1]
-                d0 = [None if D is None else D[:, j].tolist() for D in D1]
-                armed = [A[:, i].tolist() for A in armed_after]
+                last = j
             else:
+                if last is not None:
+                    g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
+                    last = None
                 try:
                     hit, g0, d0, armed = _first_event(evs, g0, d0, armed, t_prev, t1, y1,
                                                       dense, floors_of)
@@ -637,6 +644,8 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
             t_prev, s_prev = t1, y1
             if k >= grid.size:
                 return ("finished", k, t_prev, s_prev.copy(), steps)
+        if last is not None:
+            g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
         if failure is not None:
             if retry is None:
                 return ("retry", t_prev, s_prev.copy(), k, _horizon(t_prev, h_last, grid),
