@@ -31,6 +31,7 @@ formulation's reason; past that interval the user's integrator takes over again.
 
 from __future__ import annotations
 
+import bisect
 import functools
 import math
 import warnings
@@ -125,11 +126,7 @@ class _Samples:
     def upto(self, k: int, t_cut: float, dense, mode) -> int:
         """Take the grid samples from index k to the last one <= t_cut [s] from the step's
         interpolant ``dense`` (read later, all at once); the next index."""
-        times = self._times
-        cut = t_cut * (1 + 4 * _EPS) + 1e-300
-        j, n = k, len(times)
-        while j < n and times[j] <= cut:
-            j += 1
+        j = bisect.bisect_right(self._times, t_cut * (1 + 4 * _EPS) + 1e-300, k)
         if j > k:
             self._pending.append((dense, k, j, t_cut, mode.airborne))
             if self.progress is not None:
