@@ -33,8 +33,15 @@ Prints a table and writes JSON. Targets: Example 1 with interaction < 0.1 s; rep
 the ratios above. Exit status 1 when a ratio target or the lean loop's agreement is missed
 (``--no-fail``: report only).
 
+``--ratios-only --baseline CHECKOUT`` measures item 5 for this checkout and for the pinmm
+package of another checkout's root (e.g. an exported older commit) side by side: two worker
+processes (this file with ``--worker ROOT``, pinmm imported from ROOT) time each run in turn,
+the order alternating by round, so that both see the same load; the JSON gets "ratios" (this
+checkout) and "ratios_baseline".
+
     python benchmarks/bench_simulation.py [--json FILE] [--no-reproduce] [--ratios-only]
                                           [--rounds N] [--clock cpu|wall] [--no-fail]
+                                          [--baseline CHECKOUT]
 """
 
 from __future__ import annotations
