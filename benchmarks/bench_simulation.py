@@ -262,8 +262,11 @@ def summarize(times: dict, agreement: dict, nfev: dict, controllers: list, adams
                med["lean (solve_ivp LSODA)"], med["lean (ode lsoda)"]),
            "lean_target": LEAN_TARGET, "controller_target": CONTROLLER_TARGET,
            "controller_over_servo": {}, "nfev": nfev}
+    out["controller_over_servo_round_median"] = {}
     for name in controllers + ([ADAMS] if adams else []):
         out["controller_over_servo"][name] = med[f"pinmm {name}"] / med["pinmm servo"]
+        out["controller_over_servo_round_median"][name] = float(np.median(
+            np.array(times[f"pinmm {name}"]) / np.array(servo)))
     out["lean_agreement_met"] = all(v <= LEAN_AGREEMENT for v in agreement.values())
     out["lean_target_met"] = out["servo_over_lean"] <= LEAN_TARGET
     out["controller_target_met"] = all(v <= CONTROLLER_TARGET for k, v in
@@ -340,6 +343,11 @@ def side_by_side(baseline: str, rounds: int = 15, clock: str = "cpu") -> dict:
                           names, rounds, clock) for key in procs}
     for key in procs:
         out[key]["pinmm"] = setup[key]["pinmm"]
+    # each run's time here over the baseline's, the median of the rounds' ratios (the two
+    # timings of a round are next to each other, under about the same load)
+    out["this"]["over_baseline_round_median"] = {
+        n: float(np.median(np.array(times["this"][n]) / np.array(times["baseline"][n])))
+        for n in names}
     out["baseline_root"] = str(Path(baseline).resolve())
     return out
 
@@ -382,9 +390,14 @@ def print_side_by_side(this: dict, base: dict) -> None:
              "servo_model_built_once_over_lean")]
     for label, key in rows:
         print(f"{label:52s} {base[key]:16.2f} {this[key]:13.2f}")
+    print(f"{'pinmm servo / lean ode loop, median of round ratios':52s} "
+          f"{base['servo_over_lean_ode_round_median']:16.2f} "
+          f"{this['servo_over_lean_ode_round_median']:13.2f}")
     for k, v in this["controller_over_servo"].items():
         print(f"{'controller ' + k + ' / servo':52s} "
               f"{base['controller_over_servo'].get(k, math.nan):16.2f} {v:13.2f}")
+    for k, v in this.get("over_baseline_round_median", {}).items():
+        print(f"{'this / baseline (median of round ratios): ' + k:70s} {v:9.3f}")
     print(f"targets: lean <= {LEAN_TARGET}, controller <= {CONTROLLER_TARGET} (this checkout: "
           f"lean {'met' if this['lean_target_met'] else 'NOT met'}, controller "
           f"{'met' if this['controller_target_met'] else 'NOT met'})")
