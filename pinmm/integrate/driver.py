@@ -426,7 +426,8 @@ def _nordsieck_at(denses, T):
     at their times T (B, m) [s], in one stacked product: numpy's stacked matmul multiplies
     each step's matrices as ``np.dot`` does and the powers are taken elementwise as in
     :meth:`Nordsieck.__call__`, so that each state has the bits of the step's own call."""
-    U = (T - np.array([dn.t for dn in denses])[:, None]) / np.array([dn.h for dn in denses])[:, None]
+    t1 = np.array([dn.t for dn in denses])[:, None]
+    U = (T - t1) / np.array([dn.h for dn in denses])[:, None]
     return np.matmul(np.stack([dn.yh for dn in denses]), U[:, None, :] ** denses[0].p[:, None])
 
 
