@@ -9,8 +9,7 @@ driver keeps it, the formulation never does.
 
 Each segment (one mode) runs one of the steppers of :mod:`pinmm.integrate.steppers` (scipy's
 ``LSODA``, ``DOP853``, ``RK45``, ``Radau``, ``BDF``, and VODE's ``Adams``) step by step up to
-t_end. After every accepted step each event
-function is evaluated at the step's end. The cheap ones (the wheel loads and gaps) also get
+t_end. At every accepted step each event function is evaluated at the step's end. The cheap ones (the wheel loads and gaps) also get
 their slope there (a backward difference on the step's interpolant), and where a crossing may
 lie in the step or the Hermite cubic through the values and slopes at both ends dips (below
 half the lower end value), they are scanned on ``SCAN_POINTS`` interior points of the
@@ -21,6 +20,15 @@ there, or stops. A function that starts a segment at 0 (a new flight's gap) is a
 it has been above its noise floor. Switches that make no progress (chattering) stop the run.
 Output samples come from the dense output, so ``dt`` changes what is written, never what
 happens.
+
+The steps are taken in batches (up to ``BATCH``, fewer where a function may soon reach 0):
+the functions are evaluated at the ends of a batch's steps together, on arrays where a group
+has ``values``, and the tests above that need no more than the ends' values and slopes run on
+arrays over the batch; only a step that may hold a crossing or a dip goes through the scalar
+check (and its scans) in turn. The steps of a batch past an event are discarded, so the
+results are those of a check after every step (to the last bit: tests/test_driver_batches.py).
+The samples of the LSODA and Adams steps are read from their Nordsieck histories in stacked
+products (the same bits as step by step).
 
 When a step fails, or the right-hand side raises (the arm out of reach, a controller fault, the
 coupled system singular), the interval from the last accepted step is integrated again with
