@@ -1,10 +1,11 @@
-"""Controllers that drive the arm's two actuators (MODEL.md, "The arm under a controller").
+"""Controllers that drive the arm's actuators (MODEL.md, "The arm under a controller"): the
+paper's two, or the n = 2 or 3 joints of a URDF arm.
 
-The protocol: a controller is any callable ``controller(t, state) -> (tau1, tau2)`` [N m],
+The protocol: a controller is any callable ``controller(t, state) -> (tau1, .., tau_n)`` [N m],
 called by the forward-dynamics formulation (:mod:`pinmm.formulations.forward`) at every
 right-hand-side evaluation with the time t [s] and a :class:`ControlState` (the measured
 state, the line target, the desired joint motion and the model). The torques it returns are
-clipped to the torque limits, if any, and applied to theta1, theta2 (tau1 reacts on the
+clipped to the torque limits, if any, and applied to theta1 .. theta_n (tau1 reacts on the
 vehicle).
 
 A controller must be a function of (t, state) only: it is called at the integrator's trial
@@ -12,10 +13,11 @@ stages (including rejected steps and finite-difference Jacobians), not once per 
 and again when the outputs are sampled. A controller with internal dynamics (an integral
 term, a filter) belongs in the state and is not supported by this protocol.
 
-Built-ins, exactly as MODEL.md defines them (gains per joint, or one value for both):
+Built-ins, exactly as MODEL.md defines them (gains per joint, or one value for all; equal
+values for every joint count as one value, so a gain applies to any number of joints):
 
 * :class:`ComputedTorque` ``base="coupled"``: ddtheta* = ddtheta_d + kd (dtheta_d - dtheta)
-  + kp (theta_d - theta) with ddtheta_d from the actual vehicle accelerations; tau1, tau2,
+  + kp (theta_d - theta) with ddtheta_d from the actual vehicle accelerations; the torques,
   ydd, psidd and the traction f solve the coupled equations of motion with theta_dd =
   ddtheta*. On the line (theta = theta_d) this is the servo solution.
 * :class:`ComputedTorque` ``base="kinematic"``: ddtheta_d as if ydd = psidd = 0, and tau =
@@ -24,6 +26,7 @@ Built-ins, exactly as MODEL.md defines them (gains per joint, or one value for b
 * :class:`PDGravity`: tau = kp (theta_d - theta) + kd (dtheta_d - dtheta) + g_theta(q), with
   g_theta the theta rows of RNEA(q, 0, 0).
 
+Gravity, velocity and inertia terms come from Pinocchio's RNEA and CRBA, whatever the arm.
 Computed-torque gains: kp [1/s^2], kd [1/s]; PD gains: kp [N m/rad], kd [N m s/rad].
 """
 
@@ -33,13 +36,12 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InputError
+from .formulations.kernels import arm_forces
 
 __all__ = ["ControlState", "Controller", "ComputedTorque", "PDGravity", "BASES",
            "check_controller", "check_torque_limits", "controller_from_dict",
            "describe_controller"]
 
-_ZERO5 = np.zeros(5)
-_ZERO5.flags.writeable = False
 #: The ``base`` options of :class:`ComputedTorque`.
 BASES = ("coupled", "kinematic")
 
@@ -49,24 +51,26 @@ class ControlState:
 
     Attributes:
         t: time [s].
-        q, qd: the measured coordinates (5,) [m, m, rad, rad, rad] and rates [m/s, m/s,
-            rad/s, rad/s, rad/s] (q = [x, y, psi, theta1, theta2], MODEL.md).
+        q, qd: the measured coordinates (3 + n,) [m, m, rad, rad ..] and rates [m/s, m/s,
+            rad/s, rad/s ..] (q = [x, y, psi, theta1 .. theta_n], MODEL.md; n = 2 for the
+            paper's arm).
         target: the line target (position [m], velocity [m/s], acceleration [m/s^2]), each
             (2,) in {S}.
-        theta_d: desired joint angles (2,) [rad]: the inverse kinematics of the target at the
-            MEASURED vehicle pose (x, y, psi), on the run's elbow branch.
-        dtheta_d: desired joint rates (2,) [rad/s]: the end-effector velocity equals the
+        theta_d: desired joint angles (n,) [rad]: the inverse kinematics of the target at the
+            MEASURED vehicle pose (x, y, psi), on the run's elbow branch (and for n = 3 the
+            run's tool angle).
+        dtheta_d: desired joint rates (n,) [rad/s]: the end-effector velocity equals the
             target's for the measured vehicle velocity (J(q_d) [v, dy, dpsi, dtheta_d] =
             target velocity, q_d = [x, y, psi, theta_d]).
-        ddtheta_d0: the desired joint accelerations (2,) [rad/s^2] if the vehicle's
+        ddtheta_d0: the desired joint accelerations (n,) [rad/s^2] if the vehicle's
             accelerations ydd, psidd were zero.
-        ddtheta_d_jacobian: (2, 2) d(ddtheta_d)/d(ydd, psidd) [rad/m, -]: the desired joint
+        ddtheta_d_jacobian: (n, 2) d(ddtheta_d)/d(ydd, psidd) [rad/m, -]: the desired joint
             accelerations for vehicle accelerations (ydd, psidd) are
             ``ddtheta_d0 + ddtheta_d_jacobian @ (ydd, psidd)`` (see :meth:`ddtheta_d`).
-        Q: the generalized force (5,) [N, N, N m, N m, N m] of the force elements at (t, q,
+        Q: the generalized force (3 + n,) [N, N, N m, N m ..] of the force elements at (t, q,
             qd): suspension and the user's (the weight compensation and the traction
             excluded, as in ``MobileManipulator.external_generalized_forces``).
-        traction_direction: e_f (5,) = [1, 0, b sin psi, 0, 0]: the traction f [N] enters the
+        traction_direction: e_f (3 + n,) = [1, 0, b sin psi, 0 ..]: the traction f [N] enters the
             equations of motion as f e_f.
         interaction: True when the arm's reactions act on the vehicle; False when the vehicle
             moves as it would alone.
@@ -92,7 +96,7 @@ class ControlState:
 
     @property
     def theta(self) -> np.ndarray:
-        """Measured joint angles (theta1, theta2) [rad]."""
+        """Measured joint angles (theta1 .. theta_n) [rad]."""
         return self.q[3:]
 
     @property
@@ -101,7 +105,7 @@ class ControlState:
         return self.qd[3:]
 
     def ddtheta_d(self, ydd: float = 0.0, psidd: float = 0.0) -> np.ndarray:
-        """Desired joint accelerations (2,) [rad/s^2] for the vehicle accelerations ydd
+        """Desired joint accelerations (n,) [rad/s^2] for the vehicle accelerations ydd
         [m/s^2], psidd [rad/s^2] (the second time derivative of theta_d along the motion)."""
         return self.ddtheta_d0 + self.ddtheta_d_jacobian @ np.array([ydd, psidd])
 
@@ -111,22 +115,35 @@ class ControlState:
 
 
 def _gains(value, name: str, unit: str) -> np.ndarray:
-    """One value or one per joint, finite and >= 0, as a (2,) array."""
+    """One value or one per joint (2 or 3), finite and >= 0, as an array: one value as (2,)
+    (the paper's two joints; equal entries apply to any number of joints, :func:`_per_joint`)."""
+    rule = "must be a number or one number per joint (2 or 3)"
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise InputError(f"{name} = {value!r} [{unit}] is invalid: must be a number or two "
-                         "numbers (one per joint)") from None
+        raise InputError(f"{name} = {value!r} [{unit}] is invalid: {rule}") from None
     if arr.ndim == 0:
         arr = np.array([float(arr)] * 2)
-    if arr.shape != (2,):
-        raise InputError(f"{name} = {value!r} [{unit}] is invalid: must be a number or two "
-                         f"numbers (one per joint), got shape {arr.shape}")
+    if arr.shape not in ((2,), (3,)):
+        raise InputError(f"{name} = {value!r} [{unit}] is invalid: {rule}, got shape "
+                         f"{arr.shape}")
     if not np.all(np.isfinite(arr)) or np.any(arr < 0):
         raise InputError(f"{name} = {arr.tolist()} [{unit}] is invalid: each gain must be "
                          "finite and >= 0")
     arr.flags.writeable = False  # the controllers keep float copies for their hot path
     return arr
+
+
+def _per_joint(gain: np.ndarray, name: str, unit: str, n: int) -> tuple:
+    """The gain for each of the n joints (floats): its entries, or one value for all when
+    they are equal; else InputError naming the counts."""
+    g = gain.tolist()
+    if len(g) == n:
+        return tuple(g)
+    if all(v == g[0] for v in g):
+        return (g[0],) * n
+    raise InputError(f"{name} = {g} [{unit}] has {len(g)} values but the arm has {n} joints: "
+                     f"give one value or {n} values (one per joint)")
 
 
 class _Pin:
@@ -148,8 +165,29 @@ class Controller:
 
     kind = "controller"
 
+    #: (attribute, unit) of the per-joint gains
+    _gain_units = ()
+
     def __call__(self, t: float, state: ControlState):  # pragma: no cover - abstract
         raise NotImplementedError
+
+    def gains(self, n: int) -> dict:
+        """{name: the gain of each of n joints (tuple of floats)}; InputError when a gain has
+        another number of values (neither one value nor n)."""
+        return {name: _per_joint(getattr(self, name), name, unit, n)
+                for name, unit in self._gain_units}
+
+    def check_joints(self, n: int) -> None:
+        """InputError unless every gain fits an arm of n joints (one value or n values)."""
+        self.gains(n)
+
+    def _joint_gains(self, n: int) -> tuple:
+        """(kp, kd) per joint for n joints, cached per n (the hot path)."""
+        cache = self._gain_cache
+        if n not in cache:
+            g = self.gains(n)
+            cache[n] = (g["kp"], g["kd"])
+        return cache[n]
 
     def to_dict(self) -> dict:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -169,11 +207,13 @@ class Controller:
     def __getstate__(self):  # the Pinocchio data is rebuilt on first use
         d = dict(self.__dict__)
         d["_pin"] = _Pin()
+        d["_gain_cache"] = {}
         return d
 
 
 def _fmt(g: np.ndarray) -> str:
-    return f"{g[0]:g}" if g[0] == g[1] else f"({g[0]:g}, {g[1]:g})"
+    v = g.tolist()
+    return f"{v[0]:g}" if all(x == v[0] for x in v) else f"({', '.join(f'{x:g}' for x in v)})"
 
 
 class ComputedTorque(Controller):
@@ -197,72 +237,76 @@ class ComputedTorque(Controller):
     """
 
     kind = "computed_torque"
+    _gain_units = (("kp", "1/s^2"), ("kd", "1/s"))
 
     def __init__(self, kp, kd, base: str = "coupled"):
         self.kp = _gains(kp, "kp", "1/s^2")
         self.kd = _gains(kd, "kd", "1/s")
-        self._kp, self._kd = tuple(self.kp.tolist()), tuple(self.kd.tolist())
         if not isinstance(base, str) or base not in BASES:
             raise InputError(f"base = {base!r} is invalid: must be one of {BASES}")
         self.base = base
         self._pin = _Pin()
+        self._gain_cache = {}
 
     def reference_acceleration(self, state: ControlState, ydd: float = 0.0,
                                psidd: float = 0.0) -> np.ndarray:
-        """ddtheta* (2,) [rad/s^2] at the :class:`ControlState` ``state`` for the vehicle
+        """ddtheta* (n,) [rad/s^2] at the :class:`ControlState` ``state`` for the vehicle
         accelerations ydd [m/s^2], psidd [rad/s^2]."""
         return np.array(self._reference(state, ydd, psidd))
 
     def _reference(self, state: ControlState, ydd: float = 0.0, psidd: float = 0.0):
-        """ddtheta* as two floats (the hot path of :meth:`__call__`)."""
-        _, _, _, th1, th2 = state.q.tolist()
-        _, _, _, w1, w2 = state.qd.tolist()
-        d1, d2 = state.theta_d.tolist()
-        v1, v2 = state.dtheta_d.tolist()
-        a1, a2 = state.ddtheta_d0.tolist()
+        """ddtheta* as n floats (the hot path of :meth:`__call__`)."""
+        th = state.q.tolist()[3:]
+        w = state.qd.tolist()[3:]
+        a = state.ddtheta_d0.tolist()
         if ydd != 0.0 or psidd != 0.0:
-            (D00, D01), (D10, D11) = state.ddtheta_d_jacobian.tolist()
-            a1 += D00 * ydd + D01 * psidd
-            a2 += D10 * ydd + D11 * psidd
-        kp1, kp2 = self._kp
-        kd1, kd2 = self._kd
-        return (a1 + kd1 * (v1 - w1) + kp1 * (d1 - th1), a2 + kd2 * (v2 - w2) + kp2 * (d2 - th2))
+            a = [ai + D0 * ydd + D1 * psidd
+                 for ai, (D0, D1) in zip(a, state.ddtheta_d_jacobian.tolist())]
+        kp, kd = self._joint_gains(len(th))
+        return [ai + kdi * (vi - wi) + kpi * (di - thi) for ai, kdi, vi, wi, kpi, di, thi in
+                zip(a, kd, state.dtheta_d.tolist(), w, kp, state.theta_d.tolist(), th)]
 
     def __call__(self, t: float, state: ControlState):
         mdl = state.model
         m, d = mdl.model, self._pin.data(mdl)
         q, qd = state.q, state.qd
-        c0, c1 = self._reference(state)
+        c = self._reference(state)
+        n = len(c)
         if self.base == "kinematic":
-            return pin.rnea(m, d, q, qd, np.array([0.0, 0.0, 0.0, c0, c1]))[3:].copy()
+            return pin.rnea(m, d, q, qd, np.array([0.0, 0.0, 0.0, *c]))[3:].copy()
         # coupled: theta_dd = c + D a_b, with c the ddtheta* for a_b = 0
-        (D00, D01), (D10, D11) = state.ddtheta_d_jacobian.tolist()
-        Q0, Q1, Q2, Q3, Q4 = state.Q.tolist()
+        D = state.ddtheta_d_jacobian.tolist()
+        Q = state.Q.tolist()
         if not state.interaction:
             yd, pd = (float(a) for a in state.base_acceleration)
-            qdd = np.array([0.0, yd, pd, c0 + D00 * yd + D01 * pd, c1 + D10 * yd + D11 * pd])
-            r = pin.rnea(m, d, q, qd, qdd)
-            return np.array([r[3] - Q3, r[4] - Q4])
-        (M00, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24), \
-            (_, _, _, M33, M34), (_, _, _, _, M44) = pin.crba(m, d, q).tolist()  # upper
-        h0, h1, h2, h3, h4 = pin.rnea(m, d, q, qd, _ZERO5).tolist()
-        h1 -= mdl.forces.weight.weight  # the vehicle's weight is compensated (MODEL.md)
+            qdd = np.array([0.0, yd, pd, *(c[i] + D[i][0] * yd + D[i][1] * pd
+                                           for i in range(n))])
+            r = pin.rnea(m, d, q, qd, qdd).tolist()
+            return np.array([r[3 + i] - Q[3 + i] for i in range(n)])
+        Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+        h = pin.rnea(m, d, q, qd, np.zeros(q.shape[0])).tolist()
+        h[1] -= mdl.forces.weight.weight  # the vehicle's weight is compensated (MODEL.md)
         bs = float(state.traction_direction[2])
         # rows x, y, psi of M qdd + h = Q + f e_f with qdd = [0, yd, pd, c + D (yd, pd)]:
         # A_i0 yd + A_i1 pd - e_f,i f = r_i; f eliminated by row psi - b sin(psi) row x
-        A00, A01 = M01 + M03 * D00 + M04 * D10, M02 + M03 * D01 + M04 * D11
-        A10, A11 = M11 + M13 * D00 + M14 * D10, M12 + M13 * D01 + M14 * D11
-        A20, A21 = M12 + M23 * D00 + M24 * D10, M22 + M23 * D01 + M24 * D11
-        r0 = Q0 - h0 - M03 * c0 - M04 * c1
-        r1 = Q1 - h1 - M13 * c0 - M14 * c1
-        r2 = Q2 - h2 - M23 * c0 - M24 * c1
+        A, r = [], []
+        for i, (A0, A1) in enumerate(((Mu[0][1], Mu[0][2]), (Mu[1][1], Mu[1][2]),
+                                      (Mu[1][2], Mu[2][2]))):  # M_i1, M_i2 (upper)
+            row, ri = Mu[i], Q[i] - h[i]
+            for a in range(n):
+                A0, A1 = A0 + row[3 + a] * D[a][0], A1 + row[3 + a] * D[a][1]
+                ri = ri - row[3 + a] * c[a]
+            A.append((A0, A1))
+            r.append(ri)
+        (A00, A01), (A10, A11), (A20, A21) = A
+        r0, r1, r2 = r
         B00, B01, s1 = A20 - bs * A00, A21 - bs * A01, r2 - bs * r0
         det = A10 * B01 - A11 * B00
         yd = (r1 * B01 - A11 * s1) / det
         pd = (A10 * s1 - B00 * r1) / det
-        a1, a2 = c0 + D00 * yd + D01 * pd, c1 + D10 * yd + D11 * pd
-        return np.array([M13 * yd + M23 * pd + M33 * a1 + M34 * a2 + h3 - Q3,
-                         M14 * yd + M24 * pd + M34 * a1 + M44 * a2 + h4 - Q4])
+        acc = tuple(c[i] + D[i][0] * yd + D[i][1] * pd for i in range(n))
+        b = [hi - Qi for hi, Qi in zip(h, Q)]
+        return np.array(arm_forces(Mu, yd, pd, acc, b))
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "kp": self.kp.tolist(), "kd": self.kd.tolist(),
@@ -285,26 +329,22 @@ class PDGravity(Controller):
     """
 
     kind = "pd_gravity"
+    _gain_units = (("kp", "N m/rad"), ("kd", "N m s/rad"))
 
     def __init__(self, kp, kd):
         self.kp = _gains(kp, "kp", "N m/rad")
         self.kd = _gains(kd, "kd", "N m s/rad")
-        self._kp, self._kd = tuple(self.kp.tolist()), tuple(self.kd.tolist())
         self._pin = _Pin()
+        self._gain_cache = {}
 
     def __call__(self, t: float, state: ControlState):
         mdl = state.model
         q, qd = state.q, state.qd
-        _, _, _, g1, g2 = pin.computeGeneralizedGravity(mdl.model, self._pin.data(mdl),
-                                                        q).tolist()
-        _, _, _, th1, th2 = q.tolist()
-        _, _, _, w1, w2 = qd.tolist()
-        d1, d2 = state.theta_d.tolist()
-        v1, v2 = state.dtheta_d.tolist()
-        kp1, kp2 = self._kp
-        kd1, kd2 = self._kd
-        return np.array([kp1 * (d1 - th1) + kd1 * (v1 - w1) + g1,
-                         kp2 * (d2 - th2) + kd2 * (v2 - w2) + g2])
+        g = pin.computeGeneralizedGravity(mdl.model, self._pin.data(mdl), q).tolist()[3:]
+        kp, kd = self._joint_gains(len(g))
+        return np.array([kpi * (di - thi) + kdi * (vi - wi) + gi for kpi, di, thi, kdi, vi, wi, gi
+                         in zip(kp, state.theta_d.tolist(), q.tolist()[3:], kd,
+                                state.dtheta_d.tolist(), qd.tolist()[3:], g)])
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "kp": self.kp.tolist(), "kd": self.kd.tolist()}
@@ -330,25 +370,28 @@ def controller_from_dict(d: dict) -> Controller:
 def check_controller(controller):
     """Return ``controller`` if it is callable as ``controller(t, state)``; else InputError."""
     if not callable(controller):
-        raise InputError(f"controller must be a callable controller(t, state) -> (tau1, tau2) "
+        raise InputError(f"controller must be a callable controller(t, state) -> (tau1, .., "
+                         f"tau_n) "
                          f"[N m] (e.g. pinmm.control.ComputedTorque(kp, kd)), got "
                          f"{controller!r}")
     return controller
 
 
-def check_torque_limits(limits) -> np.ndarray | None:
-    """``torque_limits`` as a (2,) array (tau1_max, tau2_max) [N m], each finite and > 0, or
-    None (no limits); else InputError naming the value."""
+def check_torque_limits(limits, n: int = 2) -> np.ndarray | None:
+    """``torque_limits`` as an (n,) array (tau1_max .. tau<n>_max) [N m] for an arm of n
+    joints, each finite and > 0, or None (no limits); else InputError naming the value."""
     if limits is None:
         return None
+    names = ", ".join(f"tau{i}_max" for i in range(1, n + 1))
     try:
         arr = np.asarray(limits, dtype=float)
     except (TypeError, ValueError):
         raise InputError(f"torque_limits = {limits!r} [N m] is invalid: must be "
-                         "(tau1_max, tau2_max)") from None
-    if arr.shape != (2,):
-        raise InputError(f"torque_limits = {limits!r} [N m] is invalid: must be two numbers "
-                         f"(tau1_max, tau2_max), got shape {arr.shape}")
+                         f"({names})") from None
+    if arr.shape != (n,):
+        count = {2: "two", 3: "three"}.get(n, str(n))
+        raise InputError(f"torque_limits = {limits!r} [N m] is invalid: must be {count} "
+                         f"numbers ({names}), one per arm joint, got shape {arr.shape}")
     if not np.all(np.isfinite(arr)) or np.any(arr <= 0):
         raise InputError(f"torque_limits = {arr.tolist()} [N m] is invalid: each limit must "
                          "be finite and > 0 (pass None for no limit)")

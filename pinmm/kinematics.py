@@ -28,6 +28,7 @@ from .errors import InputError, ModelError, ReachError, SingularityError
 from .params import Params
 
 __all__ = ["arm_inverse_kinematics", "inverse_kinematics", "chain_inverse_kinematics",
+           "chain_reach",
            "planar_inverse_kinematics", "reach_limits", "target_reach", "arm_base",
            "target_in_arm_frame", "elbow_angles", "ARRAYS", "MATH_ARRAYS", "SINGULARITY_TOL"]
 
@@ -236,23 +237,7 @@ def chain_inverse_kinematics(chain, c: float, e: float, x: float, y: float, psi:
             [|l1 - l2|, l1 + l2] of joint 1; SingularityError: within SINGULARITY_TOL of it.
     """
     n = chain.n
-    rx, ry = target_in_arm_frame(math.cos(psi), math.sin(psi), c, e, x, y, X, Y)
-    bx, by = chain.base
-    px, py = rx - bx, ry - by
-    point = f"end-effector target ({X:.6g}, {Y:.6g}) m"
-    if n == 3:
-        if tool_angle is None:
-            raise InputError("an arm with 3 joints needs the tool angle tool_angle [rad] (the "
-                             "end-effector frame's x-axis in {S})")
-        Phi = tool_angle - psi - chain.require_tool_angle()
-        ux, uy = chain.links[2]
-        cP, sP = math.cos(Phi), math.sin(Phi)
-        px, py = px - (cP * ux - sP * uy), py - (sP * ux + cP * uy)
-        point = (f"the wrist point (joint 3 {chain.joints[2]!r}) for the {point} with tool "
-                 f"angle {tool_angle:.6g} rad")
-    elif tool_angle is not None:
-        raise InputError(f"an arm with {n} joints cannot hold a tool angle: give "
-                         f"tool_angle=None, got {tool_angle!r}")
+    px, py, Phi, point = _chain_point(chain, c, e, x, y, psi, X, Y, tool_angle)
     (l1, l2), (d1, d2) = chain.lengths[:2], chain.offsets[:2]
     if not (l1 > 0.0 and l2 > 0.0):
         raise ModelError(f"the chain's links r_1, r_2 have lengths ({l1:.6g}, {l2:.6g}) m: the "
@@ -275,6 +260,46 @@ def chain_inverse_kinematics(chain, c: float, e: float, x: float, y: float, psi:
         theta = [th - 2.0 * math.pi * round((th - ref) / (2.0 * math.pi))
                  for th, ref in zip(theta, near)]
     return tuple(theta)
+
+
+def _chain_point(chain, c, e, x, y, psi, X, Y, tool_angle):
+    """(px, py, Phi, point): the point that joints 1 and 2 must reach, from joint 1 in {B}'s
+    axes [m] (the target, or for n = 3 the wrist point: the target minus the tool offset r_3
+    rotated by Phi), Phi = phi_d - psi - phi_0 [rad] (None for n = 2) and the point's name for
+    the messages (see :func:`chain_inverse_kinematics`)."""
+    n = chain.n
+    rx, ry = target_in_arm_frame(math.cos(psi), math.sin(psi), c, e, x, y, X, Y)
+    bx, by = chain.base
+    px, py = rx - bx, ry - by
+    point = f"end-effector target ({X:.6g}, {Y:.6g}) m"
+    Phi = None
+    if n == 3:
+        if tool_angle is None:
+            raise InputError("an arm with 3 joints needs the tool angle tool_angle [rad] (the "
+                             "end-effector frame's x-axis in {S})")
+        Phi = tool_angle - psi - chain.require_tool_angle()
+        ux, uy = chain.links[2]
+        cP, sP = math.cos(Phi), math.sin(Phi)
+        px, py = px - (cP * ux - sP * uy), py - (sP * ux + cP * uy)
+        point = (f"the wrist point (joint 3 {chain.joints[2]!r}) for the {point} with tool "
+                 f"angle {tool_angle:.6g} rad")
+    elif tool_angle is not None:
+        raise InputError(f"an arm with {n} joints cannot hold a tool angle: give "
+                         f"tool_angle=None, got {tool_angle!r}")
+    return px, py, Phi, point
+
+
+def chain_reach(chain, c: float, e: float, x: float, y: float, psi: float, X: float, Y: float,
+                tool_angle: float | None = None) -> tuple[float, float, float, float]:
+    """(d, margin, inner, outer) [m] of a planar chain: the distance from joint 1 of the point
+    that joints 1, 2 must reach (the target (X, Y) in {S}, or for n = 3 the wrist point for
+    the tool angle ``tool_angle`` [rad]), its margin to the nearest reach limit (negative
+    outside) and the limits |l1 - l2|, l1 + l2 of the links r_1, r_2 (as :func:`target_reach`
+    for the paper's arm). Args: as :func:`chain_inverse_kinematics`."""
+    px, py = _chain_point(chain, c, e, x, y, psi, X, Y, tool_angle)[:2]
+    d = math.hypot(px, py)
+    inner, outer = reach_limits(*chain.lengths[:2])
+    return d, min(outer - d, d - inner), inner, outer
 
 
 def planar_inverse_kinematics(model, x: float, y: float, psi: float, target, elbow: int = 1,

@@ -22,13 +22,20 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, ReachError, SingularityError
-from ..kinematics import target_reach
+from ..kinematics import (chain_inverse_kinematics, chain_reach, inverse_kinematics,
+                          target_reach)
 from ..system.contact import VehicleIndex, make_contact
 from ..system.events import Mode
 from ..system.model import MobileManipulator
 from ..tasks import target_function
+from .kernels import kernels_for
 
-__all__ = ["Formulation", "IN_CONTACT", "arm_stop_reason"]
+__all__ = ["Formulation", "IN_CONTACT", "arm_stop_reason", "task_tool_angle"]
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+#: The task rows of the frame Jacobian (6 x nv, LOCAL_WORLD_ALIGNED) for n = 3: X, Y and the
+#: angular z (the tool angle phi).
+_ROWS3 = [0, 1, 5]
 
 #: The mode of a run with both wheels on the road and no torque limit active.
 IN_CONTACT = Mode()
@@ -43,7 +50,8 @@ class Formulation:
         task: the end-effector task (``desired(t)`` -> position [m], velocity [m/s],
             acceleration [m/s^2] in {S}); a :class:`StraightLine` must have v_f resolved.
         interaction: couple the arm's reactions into the vehicle (True) or not.
-        elbow: +1 (theta2 > 0) or -1.
+        elbow: +1 (theta2 > 0) or -1 (for a URDF arm: the sign of the angle from link
+            vector r_1 to r_2, :func:`pinmm.kinematics.chain_inverse_kinematics`).
         forces: a :class:`pinmm.system.forces.ForceSet` instead of ``model.forces``.
         contact: "unilateral" (the default, as in ``simulate``: the wheels may leave the
             road) or "bilateral" (the paper's).
@@ -51,6 +59,9 @@ class Formulation:
 
     Attributes:
         nfev: right-hand-side evaluations by the integrator.
+        n: the number of arm joints (2 for the paper's arm, 2 or 3 for a URDF arm).
+        tool_angle: phi_d [rad] in {S}, the tool angle held by an n = 3 task
+            (:func:`task_tool_angle`), None for n = 2.
     """
 
     #: Size of the state without the airborne wheels' heights.
@@ -64,7 +75,6 @@ class Formulation:
                  elbow: int = 1, forces=None, contact: str = "unilateral", data=None):
         if not isinstance(model, MobileManipulator):
             raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
-        model.require_paper_arm("the simulation formulations")
         if not hasattr(task, "desired"):
             raise InputError(f"task must have a desired(t) method (e.g. pinmm.StraightLine), "
                              f"got {task!r}")
@@ -73,6 +83,14 @@ class Formulation:
         if elbow not in (1, -1) or isinstance(elbow, bool):
             raise InputError(f"elbow = {elbow!r} is invalid: must be +1 (theta2 > 0) or -1")
         self.mm = model
+        self.n = n = model.nv - 3
+        self.chain = model.chain
+        #: the paper's arm (the built-in inverse kinematics, to the bit) or a URDF arm's chain
+        self.paper_arm = model.arm is None
+        self.tool_angle = task_tool_angle(task, model)
+        self._s1 = float(model.chain.signs[0])
+        #: the kernels compiled for the arm's n joints (:mod:`pinmm.formulations.kernels`)
+        self._k = kernels_for(n)
         self.p = p = model.params
         self.task = task
         self.interaction = bool(interaction)
@@ -86,7 +104,7 @@ class Formulation:
         #: the vehicle body: m_B [kg], its CoM lever in {B} [m], the gravity (X, Y) [m/s^2]
         self._body = (float(root.mass), float(root.lever[0]), float(root.lever[1]),
                       float(gravity[0]), float(gravity[1]))
-        self._zero5 = np.zeros(5)
+        self._zero5 = np.zeros(3 + n)
         self._pool = None  # the ModelPool of :meth:`rnea_samples`, made on first use
         forces = model.forces if forces is None else forces
         self.forces = forces
@@ -107,25 +125,68 @@ class Formulation:
         limit, and the limits |l1 - l2|, l1 + l2 (:func:`pinmm.kinematics.target_reach`)."""
         X, Y = self.line_target(t)[:2]
         c, e, l1, l2 = self._geom
-        return target_reach(c, e, l1, l2, self.p.v * t, y, psi, X, Y)
+        if self.paper_arm:
+            return target_reach(c, e, l1, l2, self.p.v * t, y, psi, X, Y)
+        return chain_reach(self.chain, c, e, self.p.v * t, y, psi, X, Y, self.tool_angle)
 
-    # -- kernels shared by the formulations (floats) ------------------------------------
-    @staticmethod
-    def arm_inverse(J03: float, J04: float, J13: float, J14: float) -> tuple:
-        """G = J_arm^-1 as (g00, g01, g10, g11) [1/m] from the arm columns J03, J04 (row X)
-        and J13, J14 (row Y) [m/rad] of the end-effector Jacobian in {S}."""
-        det = J03 * J14 - J04 * J13
-        return J14 / det, -J04 / det, -J13 / det, J03 / det
+    def arm_pose(self, t: float, y: float, psi: float, near=None) -> tuple:
+        """(theta_1 .. theta_n) [rad] on the task at time t [s] for vehicle heave y [m] and
+        pitch psi [rad] (raises ReachError / SingularityError off the workspace); ``near``:
+        None or n angles [rad] that each result is brought within pi of (a URDF arm)."""
+        X, Y = self.line_target(t)[:2]
+        return self._ik(self.p.v * t, y, psi, X, Y, t, near)
 
-    @staticmethod
-    def arm_rates(g, J0, J1, v: float, dy: float, dpsi: float, vX: float, vY: float) -> tuple:
-        """(dtheta1, dtheta2) [rad/s] from J qd = v_des: G (v_des - J_b qd_b), with
-        g = (g00, g01, g10, g11) from :meth:`arm_inverse`, J0, J1 the Jacobian's rows X, Y
-        (5 each), the vehicle rates v, dy [m/s], dpsi [rad/s] and the target's velocity
-        vX, vY [m/s] in {S}."""
-        r0 = vX - (J0[0] * v + J0[1] * dy + J0[2] * dpsi)
-        r1 = vY - (J1[0] * v + J1[1] * dy + J1[2] * dpsi)
-        return g[0] * r0 + g[1] * r1, g[2] * r0 + g[3] * r1
+    def _ik(self, x, y, psi, X, Y, t, near=None) -> tuple:
+        """The inverse kinematics (floats): the paper's closed form for its arm (to the bit),
+        :func:`pinmm.kinematics.chain_inverse_kinematics` for a URDF arm."""
+        c, e, l1, l2 = self._geom
+        if self.paper_arm:
+            return inverse_kinematics(c, e, l1, l2, x, y, psi, X, Y, self.elbow, t)
+        return chain_inverse_kinematics(self.chain, c, e, x, y, psi, X, Y, self.elbow,
+                                        self.tool_angle, t, near)
+
+    # -- kinematics shared by the formulations (floats) ---------------------------------
+    def task_rows(self, J) -> list:
+        """The task Jacobian's rows (lists of 3 + n floats) from Pinocchio's frame Jacobian
+        J (6, 3 + n) of the end effector in LOCAL_WORLD_ALIGNED: X, Y and, for n = 3, the
+        angular z (the tool angle phi)."""
+        return J[:2].tolist() if self.n == 2 else J[_ROWS3].tolist()
+
+    def arm_motion(self, t: float, y: float, psi: float, dy: float, dpsi: float, target,
+                   near=None) -> tuple:
+        """The desired arm motion at the vehicle state (y [m], psi [rad], dy [m/s], dpsi
+        [rad/s]) at time t [s] for the target (X, Y, dX, dY, ddX, ddY) in {S}: the inverse
+        kinematics, the arm rates from J qd = v_des and the task acceleration e = a_des -
+        dJ/dt qd (Pinocchio's classical acceleration with qdd = 0; phi's term is 0, its
+        Jacobian row being constant). Returns (theta (n), q (3 + n,), qd (3 + n,), dtheta (n),
+        G = J_a^-1, J (the task rows, :meth:`task_rows`), e (n)), floats and numpy arrays.
+        Raises ReachError / SingularityError off the workspace."""
+        m, d = self._m, self._d
+        v = self.p.v
+        x = v * t
+        X, Y, vX, vY, aX, aY = target
+        if self.paper_arm:  # the built-in closed form (to the bit)
+            c, e, l1, l2 = self._geom
+            theta = inverse_kinematics(c, e, l1, l2, x, y, psi, X, Y, self.elbow, t)
+        else:
+            theta = self._ik(x, y, psi, X, Y, t, near)
+        q = np.array([x, y, psi, *theta])
+        J = pin.computeFrameJacobian(m, d, q, self._fee, _LWA)
+        J = J[:2].tolist() if self.n == 2 else J[_ROWS3].tolist()
+        k = self._k
+        G = k.arm_inverse(J)
+        thd = k.arm_rates(G, J, (v, dy, dpsi), (vX, vY) if self.n == 2 else (vX, vY, 0.0))
+        qd = np.array([v, dy, dpsi, *thd])
+        pin.forwardKinematics(m, d, q, qd, self._zero5)
+        ax, ay = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear[:2].tolist()
+        e = (aX - ax, aY - ay) if self.n == 2 else (aX - ax, aY - ay, 0.0)
+        return theta, q, qd, thd, G, J, e
+
+    def tool_angle_of_kinematics(self) -> float:
+        """The tool angle phi [rad] in {S} (wrapped to (-pi, pi]) of the end-effector frame
+        placed in the Pinocchio data (after ``updateFramePlacement``)."""
+        R = self._d.oMf[self._fee].rotation
+        return math.atan2(R[1, 0], R[0, 0])
 
     def energy(self, q, qd) -> float:
         """Kinetic + link-gravity potential energy [J] at q (5,), qd (5,) (the vehicle's
@@ -157,11 +218,12 @@ class Formulation:
             yield air, sel, S[np.ix_(sel, cols)].T
 
     def rnea_samples(self, q: np.ndarray, qd: np.ndarray, qdd: np.ndarray) -> np.ndarray:
-        """Pinocchio's RNEA M qdd + h (5, N) [N, N, N m, N m, N m] for the rows of q, qd,
-        qdd (N, 5) at once (``pin.rneaInParallel`` on one thread)."""
+        """Pinocchio's RNEA M qdd + h (3 + n, N) [N, N, N m, N m, ...] for the rows of q, qd,
+        qdd (N, 3 + n) at once (``pin.rneaInParallel`` on one thread)."""
         if self._pool is None:
             self._pool = pin.ModelPool(self._m, 1)
-        return np.reshape(pin.rneaInParallel(1, self._pool, q.T, qd.T, qdd.T), (5, q.shape[0]))
+        return np.reshape(pin.rneaInParallel(1, self._pool, q.T, qd.T, qdd.T),
+                          (q.shape[1], q.shape[0]))
 
     def base_wrench(self, gen, ydd, psidd, psi, dpsi) -> tuple:
         """(fx [N], fy [N], n [N m]): the force and moment of the base on link 1 at {0}, in
@@ -170,7 +232,10 @@ class Formulation:
         the vehicle body's own m_B (a_B - g), rotated by -psi into {0}; the moment about the
         joint-1 axis is gen's theta1 row.
 
-        Args: gen: M qdd + h (5) [N, N, N m, N m, N m] (RNEA at the actual accelerations,
+        For a URDF arm the moment is about +Z of {B} (s_1 times gen's theta1 row, s_1 the sign
+        of joint 1's axis).
+
+        Args: gen: M qdd + h (3 + n) [N, N, N m, N m, ...] (RNEA at the actual accelerations,
         without the force elements); ydd [m/s^2], psidd [rad/s^2]: the vehicle's
         accelerations (xdd = 0); psi [rad], dpsi [rad/s]: its pitch and rate (floats, or
         numpy arrays of one shape with gen's rows). The vehicle CoM's acceleration is
@@ -182,7 +247,8 @@ class Formulation:
         w2 = dpsi * dpsi
         Fx = gen[0] - m_B * (-psidd * ry - w2 * rx - gx)
         Fy = gen[1] - m_B * (ydd + psidd * rx - w2 * ry - gy)
-        return cp * Fx + sp * Fy, -sp * Fx + cp * Fy, gen[3]
+        return cp * Fx + sp * Fy, -sp * Fx + cp * Fy, \
+            (gen[3] if self.paper_arm else self._s1 * gen[3])
 
     # -- the driver's protocol ----------------------------------------------------------
     def rhs(self, t: float, s, mode: Mode = IN_CONTACT):
@@ -248,6 +314,32 @@ class Formulation:
                     f"without bound there ({name}: {err})", self._fault_time(None, t))
         return ("integrator failed", f"{name} failed at t = {t:.6g} s: {err}",
                 self._fault_time(None, t))
+
+
+def task_tool_angle(task, model: MobileManipulator):
+    """phi_d [rad] in {S}: the tool angle that an n = 3 arm holds on ``task``, or None (n = 2).
+
+    ``task.tool_angle`` when given; None (the default) is the tool angle of the arm at its
+    zero joint angles with the vehicle level (psi = 0): phi_0 of the model's chain
+    (:class:`pinmm.system.arm.PlanarChain`), the angle of the end-effector frame's x-axis as
+    the URDF draws it. A tool angle is refused for n = 2 (the paper's arm or a 2-joint URDF
+    arm: two joints hold the point only).
+
+    Raises:
+        InputError: a tool angle for an arm of 2 joints.
+        ModelError: n = 3 with an end-effector frame whose x-axis is along Z.
+    """
+    phi = getattr(task, "tool_angle", None)
+    n = model.nv - 3
+    if n == 2:
+        if phi is not None:
+            which = "the paper's arm" if model.arm is None else "this URDF arm"
+            raise InputError(f"tool_angle = {phi!r} [rad] is invalid for {which}: it has 2 "
+                             "joints, which hold the end-effector point only (a tool angle "
+                             "needs 3 active joints); give tool_angle=None")
+        return None
+    phi0 = model.chain.require_tool_angle()
+    return phi0 if phi is None else float(phi)
 
 
 def arm_stop_reason(exc: Exception, t: float) -> tuple[str, str]:

@@ -59,34 +59,58 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_vector
-from ..control import (ControlState, check_controller, check_torque_limits,
+from ..control import (ControlState, Controller, check_controller, check_torque_limits,
                        describe_controller)
 from ..errors import InputError, ReachError
-from ..kinematics import inverse_kinematics
 from ..system.events import Event, EventFunction, Mode
 from ..system.forces import call_force
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 from .base import IN_CONTACT, Formulation
+from .kernels import solve
 from .vehicle import vehicle_alone_accelerations
 
 __all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "start_run", "assemble_run",
-           "STATE_NAMES", "ROW", "result_fields"]
+           "STATE_NAMES", "ROW", "result_fields", "state_names", "forward_row_layout"]
 
-#: Names of the state entries, in order.
-STATE_NAMES = ("y", "psi", "theta1", "theta2", "dy", "dpsi", "dtheta1", "dtheta2", "W_ext",
-               "W_trac", "W_act")
-#: Layout of the flat sample row of :meth:`ForwardProblem.evaluate` (42 floats): q, qd, qdd
-#: (5 each), tau (applied), tau_commanded, saturated (1.0 / 0.0), traction f, suspension
-#: forces F (F1, F2), wrench (fx, fy of the base on link 1 at {0}, in {0}), ee, desired,
-#: theta_d, dtheta_d (2 each), energy, power (external forces, traction, actuators) [W],
-#: wheel heights Z (2) [m], airborne flags (2).
-ROW = {"q": slice(0, 5), "qd": slice(5, 10), "qdd": slice(10, 15), "tau": slice(15, 17),
-       "tau_commanded": slice(17, 19), "saturated": slice(19, 21), "f": 21,
-       "F": slice(22, 24), "wrench": slice(24, 26), "ee": slice(26, 28),
-       "desired": slice(28, 30), "theta_d": slice(30, 32), "dtheta_d": slice(32, 34),
-       "energy": 34, "power": slice(35, 38), "Z": slice(38, 40), "airborne": slice(40, 42)}
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+_COUNT = {2: "two", 3: "three"}
+
+
+def state_names(n: int) -> tuple:
+    """Names of the state entries for n arm joints, in order: y, psi, theta1 .. theta<n>,
+    dy, dpsi, dtheta1 .. dtheta<n>, W_ext, W_trac, W_act."""
+    th = tuple(f"theta{i}" for i in range(1, n + 1))
+    return ("y", "psi", *th, "dy", "dpsi", *(f"d{a}" for a in th), "W_ext", "W_trac", "W_act")
+
+
+def forward_row_layout(n: int) -> dict:
+    """Layout of the flat sample row of :meth:`ForwardProblem.evaluate` for n arm joints
+    (42 floats for n = 2): q, qd, qdd (3 + n each), tau (applied), tau_commanded, saturated
+    (1.0 / 0.0) (n each), traction f, suspension forces F (F1, F2), wrench (fx, fy of the base
+    on link 1 at {0}, in {0}), ee, desired (2 each), theta_d, dtheta_d (n each), energy, power
+    (external forces, traction, actuators) [W], wheel heights Z (2) [m], airborne flags (2),
+    and for n = 3 the tool angle phi [rad] in {S} of the measured pose."""
+    k = 3 + n
+    o = 3 * k + 3 * n
+    L = {"q": slice(0, k), "qd": slice(k, 2 * k), "qdd": slice(2 * k, 3 * k),
+         "tau": slice(3 * k, 3 * k + n), "tau_commanded": slice(3 * k + n, 3 * k + 2 * n),
+         "saturated": slice(3 * k + 2 * n, o), "f": o, "F": slice(o + 1, o + 3),
+         "wrench": slice(o + 3, o + 5), "ee": slice(o + 5, o + 7),
+         "desired": slice(o + 7, o + 9), "theta_d": slice(o + 9, o + 9 + n),
+         "dtheta_d": slice(o + 9 + n, o + 9 + 2 * n)}
+    o += 9 + 2 * n
+    L.update({"energy": o, "power": slice(o + 1, o + 4), "Z": slice(o + 4, o + 6),
+              "airborne": slice(o + 6, o + 8)})
+    if n == 3:
+        L["phi"] = o + 8
+    L["size"] = o + 8 + (n == 3)
+    return L
+
+
+#: Names of the state entries of the paper's arm, in order.
+STATE_NAMES = state_names(2)
+#: Layout of the flat sample row of the paper's arm (42 floats, :func:`forward_row_layout`).
+ROW = {k: v for k, v in forward_row_layout(2).items() if k != "size"}
 
 
 class ControllerFault(Exception):
@@ -99,24 +123,26 @@ class ControllerFault(Exception):
         self.t, self.what = t, what
 
 
-def _torques(t: float, value) -> tuple[float, float]:
-    """(tau1, tau2) floats from a controller's return value, or ControllerFault."""
-    if type(value) is np.ndarray and value.shape == (2,) and value.dtype == np.float64:
-        t1, t2 = value.tolist()
-        if t1 - t1 == 0.0 and t2 - t2 == 0.0:
-            return t1, t2
+def _torques(t: float, value, n: int = 2) -> tuple:
+    """[tau_1 .. tau_n] floats from a controller's return value, or ControllerFault."""
+    if type(value) is np.ndarray and value.shape == (n,) and value.dtype == np.float64:
+        out = value.tolist()
+        total = sum(out)  # finite only when each is (an overflow goes the careful way)
+        if total - total == 0.0:
+            return out
+    what = (f"{_COUNT.get(n, n)} torques "
+            f"({', '.join(f'tau{i}' for i in range(1, n + 1))}) [N m]")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
-        raise ControllerFault(t, f"it returned {value!r}, not two torques (tau1, tau2) "
-                                 "[N m]") from None
-    if arr.shape != (2,):
-        raise ControllerFault(t, f"it returned {value!r} (shape {arr.shape}), not two torques "
-                                 "(tau1, tau2) [N m]")
-    t1, t2 = arr.tolist()
-    if not (math.isfinite(t1) and math.isfinite(t2)):
-        raise ControllerFault(t, f"it returned non-finite torques ({t1!r}, {t2!r}) [N m]")
-    return t1, t2
+        raise ControllerFault(t, f"it returned {value!r}, not {what}") from None
+    if arr.shape != (n,):
+        raise ControllerFault(t, f"it returned {value!r} (shape {arr.shape}), not {what}")
+    out = arr.tolist()
+    if not all(math.isfinite(ti) for ti in out):
+        raise ControllerFault(t, f"it returned non-finite torques "
+                                 f"({', '.join(repr(ti) for ti in out)}) [N m]")
+    return out
 
 
 class ForwardProblem(Formulation):
@@ -143,7 +169,8 @@ class ForwardProblem(Formulation):
         nfev: right-hand-side evaluations by the integrator (not the output sampling).
     """
 
-    #: Size of the state without the airborne wheels' heights (8 mechanical, 3 works).
+    #: Size of the state without the airborne wheels' heights for the paper's arm (8
+    #: mechanical, 3 works; 2 (2 + n) + 3 for n arm joints, set per problem).
     n_base = 11
     #: The formulation's own exception that stops a run.
     faults = (ControllerFault,)
@@ -154,134 +181,151 @@ class ForwardProblem(Formulation):
                  locate_switches: bool = False):
         if isinstance(task, StraightLine) and isinstance(model, MobileManipulator):
             task = task.resolved(model.params)
+        if isinstance(model, MobileManipulator):
+            n = model.nv - 3
+            self.n_base = 2 * (2 + n) + 3
+            self._vehicle_slots = (0, 1, 2 + n, 3 + n)
         super().__init__(model, task, interaction, elbow, forces, contact,
                          data=model.model.createData() if isinstance(model, MobileManipulator)
                          else None)
         if not isinstance(locate_switches, (bool, np.bool_)):
             raise InputError(f"locate_switches = {locate_switches!r} is invalid: must be True "
                              "or False")
+        n = self.n
         self.controller = check_controller(controller)
-        self.torque_limits = check_torque_limits(torque_limits)
+        check_joints = getattr(self.controller, "check_joints", None)
+        if isinstance(self.controller, Controller) and callable(check_joints):
+            check_joints(n)  # the built-ins' gains: one value or n
+        self.torque_limits = check_torque_limits(torque_limits, n)
         self._lim = None if self.torque_limits is None else tuple(self.torque_limits.tolist())
         self.locate_switches = bool(locate_switches) and self._lim is not None
         self._pf = self.forces.vehicle_point_forces(include_weight=False)
         self._counts = (True,) * len(self._pf)  # every one's power is external work
+        #: names of the state entries; the layout of the sample rows (:func:`forward_row_layout`)
+        self.state_names = state_names(n)
+        self.row_layout = forward_row_layout(n)
+        k = 3 + n
+        kin = 2 * k
+        tg = kin + 5 * n
+        #: slices of the evaluation buffer: q, qd, theta_d, dtheta_d, ddtheta_d0, its
+        #: Jacobian, the target, Q, e_f
+        self._buf = (slice(0, k), slice(k, 2 * k), slice(kin, kin + n),
+                     slice(kin + n, kin + 2 * n), slice(kin + 2 * n, kin + 3 * n),
+                     slice(kin + 3 * n, tg), tg, slice(tg + 6, tg + 6 + k),
+                     slice(tg + 6 + k, tg + 6 + 2 * k))
+        self._tail = (0.0,) * n + (1.0, 0.0)  # Q's arm entries, e_f's x, y entries
+        self._zeros_n = (0.0,) * n
 
     # -- kinematics ---------------------------------------------------------------------
-    def desired_joints(self, t: float, y: float, psi: float, dy: float, dpsi: float):
+    def desired_joints(self, t: float, y: float, psi: float, dy: float, dpsi: float,
+                       near=None):
         """The desired joint motion at the measured vehicle state (y [m], psi [rad], dy [m/s],
         dpsi [rad/s]) at time t [s]: (theta_d [rad], dtheta_d [rad/s], ddtheta_d0 [rad/s^2],
-        ddtheta_d_jacobian (2, 2)), each as numpy arrays (see
-        :class:`pinmm.control.ControlState`). Raises ReachError / SingularityError when the
-        target is out of the arm's reach from that pose."""
+        ddtheta_d_jacobian (n, 2)), each as numpy arrays (see
+        :class:`pinmm.control.ControlState`); ``near``: None or the measured joint angles
+        (n) [rad], which a URDF arm's theta_d is brought within pi of. Raises ReachError /
+        SingularityError when the target is out of reach from that pose."""
+        n = self.n
         k = self._desired(float(t), float(y), float(psi), float(dy), float(dpsi),
-                          self.line_target(float(t)))
-        return (np.array(k[0:2]), np.array(k[2:4]), np.array(k[4:6]),
-                np.array(k[6:10]).reshape(2, 2))
+                          self.line_target(float(t)), near)
+        return (np.array(k[0:n]), np.array(k[n:2 * n]), np.array(k[2 * n:3 * n]),
+                np.array(k[3 * n:]).reshape(n, 2))
 
-    def _desired(self, t, y, psi, dy, dpsi, target) -> tuple:
-        """The float kernel of :meth:`desired_joints`: (theta_d1, theta_d2, dtheta_d1,
-        dtheta_d2, dd0_1, dd0_2, D00, D01, D10, D11)."""
-        m, d = self._m, self._d
-        v = self.p.v
-        x = v * t
-        X, Y, vX, vY, aX, aY = target
-        c0, e0, l1, l2 = self._geom
-        th1, th2 = inverse_kinematics(c0, e0, l1, l2, x, y, psi, X, Y, self.elbow, t)
-        qdes = np.array([x, y, psi, th1, th2])
-        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
-            pin.computeFrameJacobian(m, d, qdes, self._fee, _LWA)[:2].tolist()
-        g00, g01, g10, g11 = G = self.arm_inverse(J03, J04, J13, J14)
-        thd1, thd2 = self.arm_rates(G, (J00, J01, J02), (J10, J11, J12), v, dy, dpsi, vX, vY)
-        pin.forwardKinematics(m, d, qdes, np.array([v, dy, dpsi, thd1, thd2]), self._zero5)
-        ax, ay = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear[:2].tolist()
-        e0_, e1_ = aX - ax, aY - ay
-        return (th1, th2, thd1, thd2, g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_,
-                -(g00 * J01 + g01 * J11), -(g00 * J02 + g01 * J12),
-                -(g10 * J01 + g11 * J11), -(g10 * J02 + g11 * J12))
+    def _desired(self, t, y, psi, dy, dpsi, target, near=None) -> tuple:
+        """The float kernel of :meth:`desired_joints`: theta_d (n), dtheta_d (n), ddtheta_d0
+        (n), then the rows of its Jacobian -H = -G J_v (2 each), one flat tuple."""
+        theta, _, _, thd, G, J, e = self.arm_motion(t, y, psi, dy, dpsi, target, near)
+        k = self._k
+        D = ()
+        for h0, h1 in k.vehicle_columns(G, J):
+            D += (-h0, -h1)
+        return (*theta, *thd, *k.mat_vec(G, e), *D)
 
     def initial_state(self, y0=None) -> np.ndarray:
-        """s0 (11,) from the vehicle's y0 = (y, psi, dy, dpsi) [m, rad, m/s, rad/s] (zeros by
-        default): the arm on the line at t = 0 with rates consistent with the line velocity
-        (J qd = v_des), the work integrals zero."""
+        """s0 (2 (2 + n) + 3,) from the vehicle's y0 = (y, psi, dy, dpsi) [m, rad, m/s, rad/s]
+        (zeros by default): the arm on the line at t = 0 with rates consistent with the line
+        velocity (J qd = v_des), the work integrals zero."""
         y0 = np.zeros(4) if y0 is None else as_vector(y0, "y0", 4)
         try:
             th, thd, _, _ = self.desired_joints(0.0, *y0.tolist())
         except ReachError as exc:
             raise type(exc)(f"the task is unreachable at the start: {exc}") from None
-        return np.array([y0[0], y0[1], th[0], th[1], y0[2], y0[3], thd[0], thd[1], 0.0, 0.0,
-                         0.0])
+        return np.array([y0[0], y0[1], *th, y0[2], y0[3], *thd, 0.0, 0.0, 0.0])
 
     # -- dynamics -----------------------------------------------------------------------
     def coupled_accelerations(self, q, qd, Q, tau):
-        """(qdd (5,), f [N]) of M qdd + h = Q + f e_f + S^T tau with xdd = 0, by ABA and the
-        column M^-1 e_f of ``pin.computeMinverse`` (see the module docstring), at the state
-        q (5,) [m, rad], qd (5,) [m/s, rad/s]; ``Q`` the force elements' generalized force
-        (5,) [N, N, N m, N m, N m] (weight compensation excluded), ``tau`` (tau1, tau2)
-        [N m]."""
-        q, qd = as_vector(q, "q", 5), as_vector(qd, "qd", 5)
-        a1, a2, a3, a4, f = self._coupled(q, qd, as_vector(Q, "Q", 5).tolist(), float(tau[0]),
-                                          float(tau[1]), self._b * math.sin(float(q[2])))
-        return np.array([0.0, a1, a2, a3, a4]), f
+        """(qdd (3 + n,), f [N]) of M qdd + h = Q + f e_f + S^T tau with xdd = 0, by ABA and
+        the column M^-1 e_f of ``pin.computeMinverse`` (see the module docstring), at the
+        state q (3 + n,) [m, rad], qd [m/s, rad/s]; ``Q`` the force elements' generalized
+        force (3 + n,) [N, N, N m, ...] (weight compensation excluded), ``tau`` (n) [N m]."""
+        k = 3 + self.n
+        q, qd = as_vector(q, "q", k), as_vector(qd, "qd", k)
+        *a, f = self._coupled(q, qd, as_vector(Q, "Q", k).tolist(),
+                              [float(x) for x in tau], self._b * math.sin(float(q[2])))
+        return np.array([0.0, *a]), f
 
-    def _coupled(self, q, qd, Q, tau1, tau2, bs):
-        """The float kernel of :meth:`coupled_accelerations`: (ydd, psidd, theta1dd,
-        theta2dd, f); ``Q`` a list, ``bs`` = b sin(psi)."""
+    def _coupled(self, q, qd, Q, tau, bs):
+        """The float kernel of :meth:`coupled_accelerations`: (ydd, psidd, theta_1dd ..
+        theta_ndd, f); ``Q`` a list, ``tau`` n floats, ``bs`` = b sin(psi)."""
         m, d = self._m, self._d
-        tau0 = np.array([Q[0], Q[1] + self._weight, Q[2], Q[3] + tau1, Q[4] + tau2])
-        a0, a1, a2, a3, a4 = pin.aba(m, d, q, qd, tau0).tolist()
-        Mi = pin.computeMinverse(m, d, q)  # upper triangle valid
-        (i00, i01, i02, i03, i04), (_, _, i12, _, _), (_, _, i22, i23, i24) = \
-            Mi[:3].tolist()
-        f = -a0 / (i00 + bs * i02)
-        return (a1 + f * (i01 + bs * i12), a2 + f * (i02 + bs * i22),
-                a3 + f * (i03 + bs * i23), a4 + f * (i04 + bs * i24), f)
+        tau0 = np.array([Q[0], Q[1] + self._weight, Q[2], *[Qi + ti for Qi, ti in
+                                                            zip(Q[3:], tau)]])
+        a = pin.aba(m, d, q, qd, tau0).tolist()
+        # M^-1 (upper triangle valid): the column M^-1 e_f keeps xdd = 0
+        return self._k.traction_elimination(a, pin.computeMinverse(m, d, q)[:3].tolist(), bs)
 
     def direct_accelerations(self, t: float, q, qd, tau):
-        """(qdd (5,), f [N]) by a direct solve of the 5x5 system [M[:, 1:], -e_f]
-        [ydd, psidd, theta1dd, theta2dd, f] = Q + S^T tau - h at time t [s] and state q (5,)
-        [m, rad], qd (5,) [m/s, rad/s] with the torques tau (tau1, tau2) [N m], built from the
-        model's public methods (the independent check of :meth:`coupled_accelerations`)."""
+        """(qdd (3 + n,), f [N]) by a direct solve of the square system [M[:, 1:], -e_f]
+        [ydd, psidd, theta_dd, f] = Q + S^T tau - h at time t [s] and state q (3 + n,)
+        [m, rad], qd [m/s, rad/s] with the torques tau (n) [N m], built from the model's
+        public methods (the independent check of :meth:`coupled_accelerations`)."""
         mm = self.mm
-        q, qd = as_vector(q, "q", 5), as_vector(qd, "qd", 5)
+        k = 3 + self.n
+        q, qd = as_vector(q, "q", k), as_vector(qd, "qd", k)
         M = mm.mass_matrix(q)
         h = mm.bias_forces(q, qd)
         Q = self.forces.generalized_force(t, q, qd, include_weight=False)
-        A = np.zeros((5, 5))
-        A[:, :4] = M[:, 1:]
-        A[:, 4] = -self.forces.traction.direction(float(q[2]))
+        A = np.zeros((k, k))
+        A[:, :k - 1] = M[:, 1:]
+        A[:, k - 1] = -self.forces.traction.direction(float(q[2]))
         r = Q - h
         r[3:] += np.asarray(tau, dtype=float)
         z = np.linalg.solve(A, r)
-        return np.concatenate([[0.0], z[:4]]), float(z[4])
+        return np.concatenate([[0.0], z[:k - 1]]), float(z[k - 1])
 
-    def _clip(self, t1: float, t2: float):
+    def _clip(self, c: tuple):
+        """(applied torques, saturated flags): the commanded torques c (n) clipped to the
+        limits."""
         lim = self._lim
         if lim is None:
-            return t1, t2, False, False
-        L1, L2 = lim
-        s1, s2 = abs(t1) > L1, abs(t2) > L2
-        if s1:
-            t1 = math.copysign(L1, t1)
-        if s2:
-            t2 = math.copysign(L2, t2)
-        return t1, t2, s1, s2
+            return c, (False,) * len(c)
+        tau, sat = [], []
+        for ci, L in zip(c, lim):
+            s = abs(ci) > L
+            tau.append(math.copysign(L, ci) if s else ci)
+            sat.append(s)
+        return tuple(tau), tuple(sat)
 
     def evaluate(self, t: float, s, full: bool = False, mode: Mode = IN_CONTACT):
-        """ds/dt (11,) at (t [s], s) in ``mode``; with ``full`` also a dict of every output at that instant
-        (keys and layout: :data:`ROW`, arrays for the vector entries; ``full="row"`` gives
-        the flat tuple instead). Raises ReachError / SingularityError (theta_d out of reach
-        from the measured pose) or :class:`ControllerFault`."""
+        """ds/dt at (t [s], s) in ``mode``; with ``full`` also a dict of every output at that
+        instant (keys and layout: :attr:`row_layout`, arrays for the vector entries;
+        ``full="row"`` gives the flat tuple instead). Raises ReachError / SingularityError
+        (theta_d out of reach from the measured pose) or :class:`ControllerFault`."""
         if not full:
             self.nfev += 1
         p = self.p
-        y, psi, th1, th2, dy, dpsi, dth1, dth2 = s.tolist()[:8] if type(s) is np.ndarray \
-            else (float(v) for v in s[:8])
+        n = self.n
+        vals = s.tolist()[:4 + 2 * n] if type(s) is np.ndarray else [float(v) for v in
+                                                                      s[:4 + 2 * n]]
+        y, psi = vals[0], vals[1]
+        th = vals[2:2 + n]
+        dy, dpsi = vals[2 + n], vals[3 + n]
+        dth = vals[4 + n:]
         v = p.v
         t = float(t)
         x = v * t
         target = self.line_target(t)
-        kin = self._desired(t, y, psi, dy, dpsi, target)
+        kin = self._desired(t, y, psi, dy, dpsi, target, None if self.paper_arm else th)
         # vertical point forces on the vehicle (suspension, the user's), summed as scalars
         cp, sp = math.cos(psi), math.sin(psi)
         contact = self.contact
@@ -290,16 +334,17 @@ class ForwardProblem(Formulation):
             airborne, self._pf, self._counts, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp)
         bs = self._b * sp
         # the measured state, the desired motion, the line target, Q and e_f in one buffer
-        buf = np.array((x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2) + kin + target
-                       + (0.0, Fv, Mv * cp, 0.0, 0.0, 1.0, 0.0, bs, 0.0, 0.0))
-        q, qd, Q = buf[0:5], buf[5:10], buf[26:31]
+        buf = np.array((x, y, psi, *th, v, dy, dpsi, *dth) + kin + target
+                       + (0.0, Fv, Mv * cp) + self._tail + (bs,) + self._zeros_n)
+        sq, sqd, sth, sthd, sdd0, sD, tg, sQ, sef = self._buf
+        q, qd, Q = buf[sq], buf[sqd], buf[sQ]
         for el in self._gf:  # the user's general elements
             Qg = call_force(el, t, q, qd)
             Q += Qg
             P_ext += float(np.dot(Qg, qd))
         base_acc = None if self.interaction else np.array(vehicle_alone_accelerations(p, Q))
-        state = ControlState(t, q, qd, (buf[20:22], buf[22:24], buf[24:26]), buf[10:12],
-                             buf[12:14], buf[14:16], buf[16:20].reshape(2, 2), Q, buf[31:36],
+        state = ControlState(t, q, qd, (buf[tg:tg + 2], buf[tg + 2:tg + 4], buf[tg + 4:tg + 6]),
+                             buf[sth], buf[sthd], buf[sdd0], buf[sD].reshape(n, 2), Q, buf[sef],
                              self.interaction, base_acc, self.mm)
         try:
             out = self.controller(t, state)
@@ -307,29 +352,28 @@ class ForwardProblem(Formulation):
             raise
         except Exception as exc:  # noqa: BLE001 - a user's controller failing stops the run
             raise ControllerFault(t, f"it raised {type(exc).__name__}: {exc}") from exc
-        c1, c2 = _torques(t, out)
-        tau1, tau2, sat1, sat2 = self._clip(c1, c2)
+        c = _torques(t, out, n)
+        tau, sat = self._clip(c)
         m, d = self._m, self._d
         if self.interaction:
-            a1, a2, a3, a4, f = self._coupled(q, qd, Q.tolist(), tau1, tau2, bs)
+            *a, f = self._coupled(q, qd, Q.tolist(), tau, bs)
             P_f = self._traction.power(psi, v, dpsi, f)
         else:
             ydd, psidd = float(base_acc[0]), float(base_acc[1])
-            Mu = pin.crba(m, d, q)
-            M33, M34, M44 = float(Mu[3, 3]), float(Mu[3, 4]), float(Mu[4, 4])
-            r = pin.rnea(m, d, q, qd, np.array([0.0, ydd, psidd, 0.0, 0.0]))
-            b3, b4 = Q[3] + tau1 - r[3], Q[4] + tau2 - r[4]
-            det = M33 * M44 - M34 * M34
-            a1, a2, a3, a4 = ydd, psidd, (M44 * b3 - M34 * b4) / det, (-M34 * b3 + M33 * b4) / det
+            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+            r = pin.rnea(m, d, q, qd, np.array([0.0, ydd, psidd, *self._zeros_n])).tolist()
+            Ql = Q.tolist()
+            rhs = tuple(Ql[3 + i] + tau[i] - r[3 + i] for i in range(n))
+            a = [ydd, psidd, *solve([row[3:] for row in Mu[3:]], rhs)]
             f = math.nan
             P_f = 0.0
-        P_a = tau1 * dth1 + tau2 * dth2
-        ds = np.array([dy, dpsi, dth1, dth2, a1, a2, a3, a4, P_ext, P_f, P_a, *dZ])
+        P_a = self._k.power(tau, dth)
+        ds = np.array([dy, dpsi, *dth, *a, P_ext, P_f, P_a, *dZ])
         if not full:
             return ds
-        core = (x, y, psi, th1, th2, v, dy, dpsi, dth1, dth2, 0.0, a1, a2, a3, a4, tau1, tau2,
-                c1, c2, float(sat1), float(sat2), f, Fp[0], Fp[1], target[0], target[1]) + \
-            kin[0:4] + (P_ext, P_f, P_a, float(Q[0]))
+        core = (x, y, psi, *th, v, dy, dpsi, *dth, 0.0, *a, *tau, *c,
+                *(float(si) for si in sat), f, Fp[0], Fp[1], target[0], target[1]) + \
+            kin[0:2 * n] + (P_ext, P_f, P_a, float(Q[0]))
         if full == "core":  # the sampling (:meth:`sample`) completes the rows on arrays
             return ds, core
         Z = contact.heights(airborne, t, s, self.n_base, x, y, psi, v, dy, dpsi)
@@ -338,7 +382,7 @@ class ForwardProblem(Formulation):
         if full == "row":
             return ds, row
         return ds, {k: (row[sl] if type(sl) is int else np.array(row[sl]))
-                    for k, sl in ROW.items()}
+                    for k, sl in self.row_layout.items() if k != "size"}
 
     def sample(self, t: np.ndarray, S: np.ndarray, airborne: np.ndarray):
         """Every output at the samples of a run: the right-hand side's quantities sample by
@@ -346,12 +390,12 @@ class ForwardProblem(Formulation):
 
         Args:
             t: sample times (N,) [s].
-            S: states (N, 13): the 11 entries of the layout, then the heights Z1, Z2 [m] of
-                the airborne wheels with damping (nan otherwise).
+            S: states (N, n_base + 2): the entries of the layout, then the heights Z1, Z2 [m]
+                of the airborne wheels with damping (nan otherwise).
             airborne: (N, 2) bool, the contact mode of each sample.
 
         Returns:
-            (rows, fault): rows (K, 42) in :data:`ROW`'s layout for the first K samples, and
+            (rows, fault): rows (K, size) in :attr:`row_layout` for the first K samples, and
             the exception (ControllerFault or ReachError) of sample K, or None (K = N).
         """
         n, cores, fault = self.n_base, [], None
@@ -363,41 +407,48 @@ class ForwardProblem(Formulation):
                 fault = exc
                 break
         K = len(cores)
-        C = np.array(cores, dtype=float).reshape(K, 34)
+        k = 3 + self.n
+        C = np.array(cores, dtype=float).reshape(K, 3 * k + 3 * self.n + 3 + 2 + 2 * self.n + 4)
         Z = np.empty((K, 2))
         for air, sel, sm in self.mode_groups(S[:K], airborne[:K]):
             Z1, Z2 = self.contact.heights(air, t[sel], sm, n, C[sel, 0], C[sel, 1], C[sel, 2],
-                                          self.p.v, C[sel, 6], C[sel, 7])
+                                          self.p.v, C[sel, k + 1], C[sel, k + 2])
             Z[sel, 0], Z[sel, 1] = Z1, Z2
         return self._rows(C, Z, airborne[:K].astype(float)), fault
 
     def _rows(self, C: np.ndarray, Z: np.ndarray, airborne: np.ndarray) -> np.ndarray:
-        """The rows (K, 42) of :data:`ROW` from the right-hand side's quantities C (K, 34)
+        """The rows (K, size) of :attr:`row_layout` from the right-hand side's quantities C
         (``evaluate(..., "core")``: q, qd, qdd, tau, tau_commanded, saturated, f, F, the
         target, theta_d, dtheta_d, the powers, Q_x), the wheel heights Z (K, 2) [m] and the
         airborne flags (K, 2) (1.0 / 0.0): the generalized forces M qdd + h by a batched
-        RNEA (the traction without interaction, the interaction wrench), the end effector and
-        the energy from Pinocchio's kinematics."""
+        RNEA (the traction without interaction, the interaction wrench), the end effector,
+        the tool angle (n = 3) and the energy from Pinocchio's kinematics."""
         K = C.shape[0]
         m, d = self._m, self._d
-        q, qd, qdd = C[:, 0:5], C[:, 5:10], C[:, 10:15]
+        n, k, L = self.n, 3 + self.n, self.row_layout
+        cF = L["F"].stop  # q .. F are the core's first entries
+        q, qd, qdd = C[:, 0:k], C[:, k:2 * k], C[:, 2 * k:3 * k]
         gen = self.rnea_samples(q, qd, qdd)
-        R = np.empty((K, 42))
-        R[:, 0:24] = C[:, 0:24]
+        R = np.empty((K, L["size"]))
+        R[:, 0:cF] = C[:, 0:cF]
         if not self.interaction:  # what the x row would need
-            R[:, 21] = gen[0] - C[:, 33]
-        R[:, 24], R[:, 25], _ = self.base_wrench(gen, qdd[:, 1], qdd[:, 2], q[:, 2], qd[:, 2])
+            R[:, L["f"]] = gen[0] - C[:, -1]
+        R[:, L["wrench"].start], R[:, L["wrench"].start + 1], _ = self.base_wrench(
+            gen, qdd[:, 1], qdd[:, 2], q[:, 2], qd[:, 2])
         KP = np.empty((K, 2))
+        ee = L["ee"]
         for i in range(K):  # the measured pose
             pin.forwardKinematics(m, d, q[i], qd[i])
-            R[i, 26:28] = pin.updateFramePlacement(m, d, self._fee).translation[:2]
+            R[i, ee] = pin.updateFramePlacement(m, d, self._fee).translation[:2]
             KP[i] = pin.computeKineticEnergy(m, d), pin.computePotentialEnergy(m, d)
-        R[:, 28:30] = C[:, 24:26]
-        R[:, 30:34] = C[:, 26:30]
-        R[:, 34] = self.energy_of(KP[:, 0], KP[:, 1], q[:, 1])
-        R[:, 35:38] = C[:, 30:33]
-        R[:, 38:40] = Z
-        R[:, 40:42] = airborne
+            if n == 3:
+                R[i, L["phi"]] = self.tool_angle_of_kinematics()
+        R[:, L["desired"]] = C[:, cF:cF + 2]
+        R[:, L["theta_d"].start:L["dtheta_d"].stop] = C[:, cF + 2:cF + 2 + 2 * n]
+        R[:, L["energy"]] = self.energy_of(KP[:, 0], KP[:, 1], q[:, 1])
+        R[:, L["power"]] = C[:, cF + 2 + 2 * n:cF + 5 + 2 * n]
+        R[:, L["Z"]] = Z
+        R[:, L["airborne"]] = airborne
         return R
 
     def stop_reason(self, exc: Exception, t: float) -> tuple:
@@ -442,13 +493,14 @@ class ForwardProblem(Formulation):
         return super().switch(mode, event, t, s)
 
     def saturation_margin(self, t: float, s, mode: Mode = IN_CONTACT) -> np.ndarray:
-        """|tau_commanded| - tau_max (2,) [N m] at time t [s] and state s in ``mode``: positive
+        """|tau_commanded| - tau_max (n,) [N m] at time t [s] and state s in ``mode``: positive
         where the limit clips the controller's torque (the event function of the switch
         location); -inf without limits."""
         if self._lim is None:
-            return np.full(2, -np.inf)
+            return np.full(self.n, -np.inf)
         core = self.evaluate(t, s, full="core", mode=mode)[1]
-        return np.abs(np.array(core[17:19])) - self.torque_limits
+        L = self.row_layout["tau_commanded"]
+        return np.abs(np.array(core[L])) - self.torque_limits
 
 
 @dataclass
@@ -477,6 +529,9 @@ class ForwardRun:
         Z1, Z2 [m] in {S} (the road's while in contact); in_contact: (N, 2) bool;
         contact_events: the located lift-offs and touchdowns, each (t [s], wheel (0 rear,
         1 front), "lift-off" | "touchdown"), a wheel airborne at t = 0 as a lift-off at 0.
+        tool_angle: (N,) the tool angle phi [rad] in {S} of the measured pose (an arm of 3
+        joints), else None. For n arm joints q, qd, qdd are (N, 3 + n) and tau,
+        tau_commanded, saturated, theta_d (N, n).
     """
 
     t: np.ndarray
@@ -517,6 +572,7 @@ class ForwardRun:
     wheel_heights: np.ndarray | None = None
     in_contact: np.ndarray | None = None
     contact_events: tuple = ()
+    tool_angle: np.ndarray | None = None
 
 
 def _line_axes(task, t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -553,8 +609,9 @@ def start_run(model: MobileManipulator, task, controller, interaction: bool = Tr
     try:
         prob.evaluate(0.0, s0, full=True)
     except ControllerFault as exc:
-        raise InputError(f"{exc} (the controller must return two finite torques (tau1, tau2) "
-                         "[N m])") from None
+        n = prob.n
+        raise InputError(f"{exc} (the controller must return {_COUNT.get(n, n)} finite torques "
+                         f"({', '.join(f'tau{i}' for i in range(1, n + 1))}) [N m])") from None
     return prob, s0, y0
 
 
@@ -579,7 +636,7 @@ def assemble_run(prob: ForwardProblem, grid, traj, wall: float, integrator: str,
         status, message, stop_time = prob.stop_reason(fault, float(traj.t[N]))
     t = traj.t[:N]
     S = traj.S[:N, :prob.n_base]
-    L = ROW
+    L = prob.row_layout
     ee, des = R[:, L["ee"]], R[:, L["desired"]]
     u, n = _line_axes(prob.task, t)
     diff = ee - des
@@ -587,7 +644,7 @@ def assemble_run(prob: ForwardProblem, grid, traj, wall: float, integrator: str,
     Fs = R[:, L["F"]]
     airborne = R[:, L["airborne"]] != 0.0
     loads = np.column_stack(contact.loads(airborne.T, Fs.T))
-    work_parts = S[:, 8:11]
+    work_parts = S[:, prob.n_base - 3:prob.n_base]
     if status == "finished" and N and grid[-1] - t[-1] > 1e-9 * max(1.0, grid[-1]):
         status, message = "incomplete", f"stopped at t = {t[-1]:.6g} s"
     elif status == "finished":
@@ -597,7 +654,7 @@ def assemble_run(prob: ForwardProblem, grid, traj, wall: float, integrator: str,
         t=t, q=R[:, L["q"]], qd=R[:, L["qd"]], qdd=R[:, L["qdd"]], tau=R[:, L["tau"]],
         tau_commanded=R[:, L["tau_commanded"]], saturated=R[:, L["saturated"]] != 0.0,
         traction=R[:, L["f"]], suspension_forces=Fs,
-        wheel_loads=loads, fx=R[:, 24], fy=R[:, 25], ee=ee,
+        wheel_loads=loads, fx=R[:, L["wrench"].start], fy=R[:, L["wrench"].start + 1], ee=ee,
         desired=des, theta_d=R[:, L["theta_d"]], error_line=err_line,
         ee_error=np.linalg.norm(diff, axis=1), work=work_parts.sum(axis=1),
         work_parts=work_parts, energy=R[:, L["energy"]],
@@ -608,7 +665,8 @@ def assemble_run(prob: ForwardProblem, grid, traj, wall: float, integrator: str,
         interaction=prob.interaction, elbow=prob.elbow, integrator=integrator, rtol=rtol,
         atol=atol, y0=y0, switches=tuple(sw for sw in traj.switches if sw[0] <= t[-1] + 1e-12)
         if N else (), wheel_heights=R[:, L["Z"]], in_contact=~airborne,
-        contact_events=tuple(traj.events))
+        contact_events=tuple(traj.events),
+        tool_angle=R[:, L["phi"]] if "phi" in L else None)
 
 
 def result_fields(run: ForwardRun) -> dict:

@@ -35,17 +35,19 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, ReachError, SimulationError
-from ..kinematics import (MATH_ARRAYS, SINGULARITY_TOL, elbow_angles, inverse_kinematics,
+from ..kinematics import (MATH_ARRAYS, SINGULARITY_TOL, elbow_angles,
                           reach_limits, target_in_arm_frame)
 from ..system.events import Event, EventFunction, Mode
 from ..system.forces import SpringDamper, WeightCompensation, call_force
 from ..system.model import MobileManipulator
 from ..tasks import target_arrays
 from .base import IN_CONTACT, Formulation
+from .kernels import (arm_accelerations, schur_complement, schur_determinant,
+                      servo_solve)
 from .vehicle import vehicle_alone_accelerations
 
-__all__ = ["ServoProblem", "ServoState", "servo_matrix", "SINGULAR_RCOND", "Singular",
-           "IMPASSE_TOL", "schur_complement", "schur_determinant", "servo_solve",
+__all__ = ["ServoProblem", "ServoState", "servo_matrix", "servo_row_layout", "SINGULAR_RCOND",
+           "Singular", "IMPASSE_TOL", "schur_complement", "schur_determinant", "servo_solve",
            "arm_accelerations"]
 
 #: Default threshold of the servo margin det S / det S(0) at which a run stops (impasse).
@@ -73,16 +75,35 @@ class Singular(Exception):
         self.t, self.rcond, self.y, self.psi, self.margin = t, rcond, y, psi, margin
 
 
+def servo_row_layout(n: int) -> dict:
+    """The layout of a servo sample row for n arm joints: q, qd, qdd (3 + n each), tau (n),
+    f, F (2), power (3), rcond, wrench (3), ee (2), energy, det, wheel heights Z (2),
+    airborne flags (2), and for n = 3 the tool angle phi [rad] in {S}: 35 floats for n = 2,
+    40 for n = 3."""
+    k = 3 + n
+    o = 3 * k + n
+    L = {"q": slice(0, k), "qd": slice(k, 2 * k), "qdd": slice(2 * k, 3 * k),
+         "tau": slice(3 * k, o), "f": o, "F": slice(o + 1, o + 3),
+         "power": slice(o + 3, o + 6), "rcond": o + 6, "wrench": slice(o + 7, o + 10),
+         "ee": slice(o + 10, o + 12), "energy": o + 12, "det": o + 13,
+         "Z": slice(o + 14, o + 16), "airborne": slice(o + 16, o + 18)}
+    if n == 3:
+        L["phi"] = o + 18
+    L["size"] = o + 18 + (n == 3)
+    return L
+
+
 @dataclass
 class ServoState:
-    """Everything known at one instant of a servo run.
+    """Everything known at one instant of a servo run (n arm joints).
 
-    Attributes: ``q``, ``qd``, ``qdd`` (5,) [m, rad and rates]; ``tau`` (tau1, tau2) [N m];
-    ``f`` traction [N]; ``F`` (F1, F2) suspension forces [N]; ``power`` (external forces,
-    traction, actuators) [W]; ``rcond`` of the Schur complement; ``det`` its determinant
-    [kg^2 m^2] (nan without interaction); ``wrench`` (fx [N], fy [N], tau1 [N m]) of the base
-    on link 1 at {0}, in {0}; ``ee`` end effector in {S} [m]; ``energy`` kinetic + link gravity
-    energy [J]; ``row`` all of it as one flat tuple (layout ``ROW``)."""
+    Attributes: ``q``, ``qd``, ``qdd`` (3 + n,) [m, rad and rates]; ``tau`` (tau_1 .. tau_n)
+    [N m]; ``f`` traction [N]; ``F`` (F1, F2) suspension forces [N]; ``power`` (external
+    forces, traction, actuators) [W]; ``rcond`` of the Schur complement; ``det`` its
+    determinant [kg^2 m^2] (nan without interaction); ``wrench`` (fx [N], fy [N], tau1 [N m])
+    of the base on link 1 at {0}, in {0}; ``ee`` end effector in {S} [m]; ``energy`` kinetic
+    + link gravity energy [J]; ``row`` all of it as one flat tuple (layout ``ROW`` for the
+    paper's arm, :func:`servo_row_layout` for n joints)."""
 
     q: np.ndarray
     qd: np.ndarray
@@ -98,99 +119,36 @@ class ServoState:
     energy: float
     row: tuple
 
-    #: Layout of ``row``: q (5), qd (5), qdd (5), tau (2), f, F (2), power (3), rcond,
-    #: wrench (3), ee (2), energy, det, wheel heights Z (2), airborne flags (2): 35 floats.
-    ROW = {"q": slice(0, 5), "qd": slice(5, 10), "qdd": slice(10, 15), "tau": slice(15, 17),
-           "f": 17, "F": slice(18, 20), "power": slice(20, 23), "rcond": 23,
-           "wrench": slice(24, 27), "ee": slice(27, 29), "energy": 29, "det": 30,
-           "Z": slice(31, 33), "airborne": slice(33, 35)}
+    #: Layout of ``row`` for the paper's arm (n = 2): q (5), qd (5), qdd (5), tau (2), f,
+    #: F (2), power (3), rcond, wrench (3), ee (2), energy, det, wheel heights Z (2), airborne
+    #: flags (2): 35 floats.
+    ROW = {k: v for k, v in servo_row_layout(2).items() if k != "size"}
 
     @classmethod
-    def from_row(cls, row: tuple) -> "ServoState":
-        """row: the flat tuple of ``ROW``'s layout."""
+    def from_row(cls, row: tuple, n: int = 2) -> "ServoState":
+        """row: the flat tuple of :func:`servo_row_layout` (n arm joints)."""
         r = np.array(row)
-        L = cls.ROW
-        return cls(r[L["q"]], r[L["qd"]], r[L["qdd"]], r[L["tau"]], row[17], tuple(row[18:20]),
-                   r[L["power"]], row[23], row[30], tuple(row[24:27]), r[L["ee"]], row[29], row)
+        L = servo_row_layout(n)
+        return cls(r[L["q"]], r[L["qd"]], r[L["qdd"]], r[L["tau"]], row[L["f"]],
+                   tuple(row[L["F"]]), r[L["power"]], row[L["rcond"]], row[L["det"]],
+                   tuple(row[L["wrench"]]), r[L["ee"]], row[L["energy"]], row)
 
 
 def servo_matrix(M: np.ndarray, J: np.ndarray, e_f: np.ndarray) -> np.ndarray:
-    """The 7x7 matrix of MODEL.md's servo system, unknowns z = [ydd, psidd, theta1dd,
-    theta2dd, tau1, tau2, f]: rows 0-4 M[:, 1:] qdd[1:] - S^T tau - e_f f (equations of
-    motion), rows 5-6 J[:, 1:] qdd[1:] (tracking). ``M`` (5, 5) mass matrix [kg, kg m,
-    kg m^2], ``J`` (2, 5) end-effector Jacobian in {S}, ``e_f`` (5,) traction direction."""
-    A = np.zeros((7, 7))
-    A[:5, :4] = M[:, 1:]
-    A[3, 4] = A[4, 5] = -1.0
-    A[:5, 6] = -np.asarray(e_f, dtype=float)
-    A[5:, :4] = J[:, 1:]
+    """The matrix of MODEL.md's servo system (7x7 for n = 2 arm joints, 3 + 2 n square),
+    unknowns z = [ydd, psidd, theta_1dd .. theta_ndd, tau_1 .. tau_n, f]: rows 0 .. 2 + n
+    M[:, 1:] qdd[1:] - S^T tau - e_f f (equations of motion), the last n rows J[:, 1:] qdd[1:]
+    (the task: X, Y and for n = 3 the tool angle). ``M`` (3 + n, 3 + n) mass matrix [kg, kg m,
+    kg m^2], ``J`` (n, 3 + n) task Jacobian in {S}, ``e_f`` (3 + n,) traction direction."""
+    k = M.shape[0]
+    n = k - 3
+    A = np.zeros((k + n, k + n))
+    A[:k, :k - 1] = M[:, 1:]
+    for i in range(n):
+        A[3 + i, k - 1 + i] = -1.0
+    A[:k, -1] = -np.asarray(e_f, dtype=float)
+    A[k:, :k - 1] = J[:, 1:]
     return A
-
-
-def schur_complement(Mu, bs, G, J01, J02, J11, J12):
-    """The 2x2 Schur complement S on (ydd, psidd) of the servo system, with the traction f
-    eliminated (rows y and psi - b sin(psi) x) and the arm accelerations
-    a_a = G e - H a_b, H = G J_b, substituted: ((T13, T14), (H00, H01, H10, H11),
-    (S00, S01, S10, S11)), T13, T14 the arm entries of the psi - b sin(psi) x row.
-
-    Mu: the mass matrix's rows (upper triangle valid; at least the first three) [kg, kg m,
-    kg m^2]; bs = b sin psi [m]; G = J_arm^-1 (g00, g01, g10, g11) [1/m]; J01, J02, J11, J12
-    the vehicle columns of the end-effector Jacobian in {S} [-, m]. Floats, or numpy arrays
-    of one shape (the sampled outputs)."""
-    (_, M01, M02, M03, M04), (_, M11, M12, M13, M14), (_, _, M22, M23, M24) = Mu[:3]
-    g00, g01, g10, g11 = G
-    T11, T12 = M12 - bs * M01, M22 - bs * M02
-    T13, T14 = M23 - bs * M03, M24 - bs * M04
-    H00, H01 = g00 * J01 + g01 * J11, g00 * J02 + g01 * J12
-    H10, H11 = g10 * J01 + g11 * J11, g10 * J02 + g11 * J12
-    S00 = M11 - (M13 * H00 + M14 * H10)
-    S01 = M12 - (M13 * H01 + M14 * H11)
-    S10 = T11 - (T13 * H00 + T14 * H10)
-    S11 = T12 - (T13 * H01 + T14 * H11)
-    return (T13, T14), (H00, H01, H10, H11), (S00, S01, S10, S11)
-
-
-def schur_determinant(S):
-    """(det S [kg^2 m^2], its reciprocal condition 2 |det S| / ||S||_F^2 [-]) of the Schur
-    complement S = (S00, S01, S10, S11) of :func:`schur_complement` (floats or arrays)."""
-    S00, S01, S10, S11 = S
-    det = S00 * S11 - S01 * S10
-    return det, 2.0 * abs(det) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
-
-
-def servo_solve(Mu, bs, schur, detS, Ge0, Ge1, b):
-    """(ydd, psidd, theta1dd, theta2dd, f, tau1, tau2) of the servo system by the Schur
-    complement: Mu the mass matrix's rows (upper triangle valid), bs = b sin psi [m],
-    ``schur`` the output of :func:`schur_complement`, detS its determinant, (Ge0, Ge1) = G e
-    the arm accelerations [rad/s^2] that keep the end effector on the line when the vehicle
-    does not accelerate, b = h - Q (5) [N, N, N m, N m, N m] (RNEA minus the force elements'
-    generalized force). Floats or numpy arrays of one shape."""
-    (_, M01, M02, M03, M04), (_, _, _, M13, M14), (_, _, _, M23, M24), \
-        (_, _, _, M33, M34), (_, _, _, _, M44) = Mu
-    (T13, T14), (H00, H01, H10, H11), (S00, S01, S10, S11) = schur
-    b0, b1, b2, b3, b4 = b
-    t0, t1 = b1, b2 - bs * b0
-    R0 = -(t0 + M13 * Ge0 + M14 * Ge1)
-    R1 = -(t1 + T13 * Ge0 + T14 * Ge1)
-    ydd = (S11 * R0 - S01 * R1) / detS
-    psidd = (-S10 * R0 + S00 * R1) / detS
-    th1dd = Ge0 - H00 * ydd - H01 * psidd
-    th2dd = Ge1 - H10 * ydd - H11 * psidd
-    # generalized forces S^T tau + f e_f = M qdd + b (rows x, theta1, theta2)
-    f = M01 * ydd + M02 * psidd + M03 * th1dd + M04 * th2dd + b0
-    tau1 = M13 * ydd + M23 * psidd + M33 * th1dd + M34 * th2dd + b3
-    tau2 = M14 * ydd + M24 * psidd + M34 * th1dd + M44 * th2dd + b4
-    return ydd, psidd, th1dd, th2dd, f, tau1, tau2
-
-
-def arm_accelerations(G, e0, e1, J01, J02, J11, J12, ydd, psidd):
-    """(theta1dd, theta2dd) [rad/s^2] that keep the end effector on the line for the vehicle
-    accelerations ydd [m/s^2], psidd [rad/s^2]: G (e - J_b a_b), with G = J_arm^-1
-    (g00, g01, g10, g11) [1/m], (e0, e1) = a_des - dJ/dt qd [m/s^2] in {S} and the vehicle
-    columns J01, J02, J11, J12 of the end-effector Jacobian [-, m] (floats or arrays)."""
-    g00, g01, g10, g11 = G
-    c0, c1 = e0 - J01 * ydd - J02 * psidd, e1 - J11 * ydd - J12 * psidd
-    return g00 * c0 + g01 * c1, g10 * c0 + g11 * c1
 
 
 class ServoProblem(Formulation):
@@ -209,6 +167,7 @@ class ServoProblem(Formulation):
         nfev: right-hand-side evaluations by the integrator.
         det0: the Schur determinant at the run's start (set by :meth:`set_reference`), the
             normalisation of :meth:`margin`.
+        row_layout: :func:`servo_row_layout` of the arm's n joints.
     """
 
     #: Size of the state without the airborne wheels' heights (y, psi, dy, dpsi, 3 works).
@@ -222,21 +181,15 @@ class ServoProblem(Formulation):
         self.impasse_tol = float(impasse_tol)
         self.det0 = math.nan
         self.last_det = math.nan
+        self.row_layout = servo_row_layout(self.n)
         # vertical point forces on the vehicle (rear, front, [weight], user's)
         self._pf = self.forces.vehicle_point_forces(include_weight=self.interaction)
         self._pf_work = tuple(not getattr(e, "cancels_vehicle_weight", False) for e in self._pf)
-        # the sampled outputs on arrays: pinmm's point forces only (a user's force element
-        # may not take arrays: those runs are sampled one sample at a time)
-        self._vector_samples = not self._gf and all(
+        # the sampled outputs on arrays: the paper's arm (its inverse kinematics on arrays)
+        # with pinmm's point forces only (a user's force element may not take arrays: those
+        # runs, and a URDF arm's, are sampled one sample at a time)
+        self._vector_samples = self.paper_arm and not self._gf and all(
             type(e) in (SpringDamper, WeightCompensation) for e in self._pf)
-
-    # -- kinematics ---------------------------------------------------------------------
-    def arm_pose(self, t: float, y: float, psi: float):
-        """(theta1, theta2) [rad] on the line at time t [s] for vehicle heave y [m] and pitch
-        psi [rad] (raises ReachError / SingularityError off the workspace)."""
-        X, Y = self.line_target(t)[:2]
-        c, e, l1, l2 = self._geom
-        return inverse_kinematics(c, e, l1, l2, self.p.v * t, y, psi, X, Y, self.elbow, t)
 
     # -- the right-hand side -------------------------------------------------------------
     def set_reference(self, t: float, s, mode: Mode = IN_CONTACT) -> float:
@@ -252,6 +205,22 @@ class ServoProblem(Formulation):
         ``nfev``."""
         return self.evaluate(t, s, full="margin", mode=mode) / self.det0
 
+    def _margin_det(self, t: float, y: float, psi: float) -> float:
+        """det S at (t [s], y [m], psi [rad]) alone (the impasse event, not the integration):
+        CRBA in the WORLD convention leaves the frame Jacobians in the data (one pass; M to an
+        ulp of the right-hand side's)."""
+        m, d = self._m, self._d
+        X, Y = self.line_target(t)[:2]
+        theta = self._ik(self.p.v * t, y, psi, X, Y, t)
+        q = np.array([self.p.v * t, y, psi, *theta])
+        Mu = pin.crba(m, d, q, _WORLD).tolist()  # upper triangle valid
+        J = self.task_rows(pin.getFrameJacobian(m, d, self._fee, _LWA))
+        k = self._k
+        H = k.vehicle_columns(k.arm_inverse(J), J)
+        detS = schur_determinant(k.schur_complement(Mu, self._b * math.sin(psi), H)[1])[0]
+        self.last_det = detS
+        return detS
+
     def evaluate(self, t: float, s, full: bool = False, _row: bool = False,
                  mode: Mode = IN_CONTACT):
         """Derivative of s = (y, psi, dy, dpsi, W_ext, W_trac, W_act, airborne wheel heights)
@@ -265,40 +234,23 @@ class ServoProblem(Formulation):
         m, d = self._m, self._d
         y, psi, dy, dpsi = s.tolist()[:4] if type(s) is np.ndarray else \
             (float(s[0]), float(s[1]), float(s[2]), float(s[3]))
+        if full == "margin" and self.interaction:
+            return self._margin_det(t, y, psi)
         v = self.p.v
         x = v * t
-        X, Y, vX, vY, aX, aY = self.line_target(t)
-        c0, e0, l1, l2 = self._geom
-        th1, th2 = inverse_kinematics(c0, e0, l1, l2, x, y, psi, X, Y, self.elbow, t)
+        target = self.line_target(t)
+        theta, q, qd, thd, G, J, e = self.arm_motion(t, y, psi, dy, dpsi, target)
         cp, sp = math.cos(psi), math.sin(psi)
-        q = np.array([x, y, psi, th1, th2])
-        margin = full == "margin" and self.interaction
-        if margin:  # the margin alone (the impasse event, not the integration): CRBA in the
-            # WORLD convention leaves the frame Jacobians in the data (one pass; M to an ulp)
-            Mu = pin.crba(m, d, q, _WORLD).tolist()  # upper triangle valid
-            J = pin.getFrameJacobian(m, d, self._fee, _LWA)
-        else:
-            J = pin.computeFrameJacobian(m, d, q, self._fee, _LWA)
-        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = J[:2].tolist()
-        G = self.arm_inverse(J03, J04, J13, J14)
+        k = self._k
         if self.interaction:  # the Schur complement needs q only
-            if not margin:
-                Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
             bs = self._b * sp
-            S = schur_complement(Mu, bs, G, J01, J02, J11, J12)
-            detS, rcond = schur_determinant(S[2])
+            H = k.vehicle_columns(G, J)
+            S = k.schur_complement(Mu, bs, H)
+            detS, rcond = schur_determinant(S[1])
             self.last_det = detS
-            if margin:  # :meth:`margin` needs no more
-                return detS
             if not rcond > SINGULAR_RCOND:
                 raise Singular(t, rcond, y, psi, detS / self.det0)
-        # arm rates from J qd = v_des
-        thd1, thd2 = self.arm_rates(G, (J00, J01, J02), (J10, J11, J12), v, dy, dpsi, vX, vY)
-        qd = np.array([v, dy, dpsi, thd1, thd2])
-        # dJ/dt qd: classical acceleration of the end effector with qdd = 0
-        pin.forwardKinematics(m, d, q, qd, self._zero5)
-        ax, ay = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear[:2].tolist()
-        e0_, e1_ = aX - ax, aY - ay
         # force elements: vertical point forces on the vehicle summed as scalars (force Fv,
         # moment Mv about the CoM, power P_ext), the others as generalized forces
         contact = self.contact
@@ -307,7 +259,7 @@ class ServoProblem(Formulation):
             airborne, self._pf, self._pf_work, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp)
         Qg = None
         if self._gf:
-            Qg = np.zeros(5)
+            Qg = np.zeros(3 + self.n)
             for el in self._gf:
                 Qg += call_force(el, t, q, qd)
             P_ext += float(Qg @ qd)
@@ -318,43 +270,43 @@ class ServoProblem(Formulation):
             b[2] -= Mv * cp
             if Qg is not None:
                 b = [bi - Qi for bi, Qi in zip(b, Qg.tolist())]
-            g00, g01, g10, g11 = G
-            ydd, psidd, th1dd, th2dd, f, tau1, tau2 = servo_solve(
-                Mu, bs, S, detS, g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_, b)
+            ydd, psidd, thdd, f, tau = k.servo_solve(Mu, bs, S, H, detS, k.mat_vec(G, e), b)
         else:
             detS = rcond = math.nan
             Qv = (0.0, Fv, Mv * cp) if Qg is None else (0.0, Fv + Qg[1], Mv * cp + Qg[2])
             ydd, psidd = vehicle_alone_accelerations(self.p, Qv)
-            th1dd, th2dd = arm_accelerations(G, e0_, e1_, J01, J02, J11, J12, ydd, psidd)
-            f = tau1 = tau2 = 0.0  # the arm does not act back on the vehicle
+            thdd = k.arm_accelerations(G, e, J, ydd, psidd)
+            f, tau = 0.0, (0.0,) * self.n  # the arm does not act back on the vehicle
         # powers [W]: external forces, traction, actuators
         P_f = self._traction.power(psi, v, dpsi, f)
-        P_a = tau1 * thd1 + tau2 * thd2
+        P_a = k.power(tau, thd)
         ds = np.array([dy, dpsi, ydd, psidd, P_ext, P_f, P_a, *dZ])
         if not full:
             return ds
-        qdd = np.array([0.0, ydd, psidd, th1dd, th2dd])
+        qdd = np.array([0.0, ydd, psidd, *thdd])
         # one more RNEA with the actual accelerations: the generalized forces M qdd + h
         gen = pin.rnea(m, d, q, qd, qdd).tolist()
         if not self.interaction:
-            # what the actuators and the traction would need (rows theta1, theta2, x of
+            # what the actuators and the traction would need (rows x and the arm's of
             # M qdd + h - Q; the suspension and the weight compensation have no such
             # components, the user's elements may)
             if Qg is None:
-                f, tau1, tau2 = gen[0], gen[3], gen[4]
+                f, tau = gen[0], tuple(gen[3:])
             else:
-                f, tau1, tau2 = gen[0] - Qg[0], gen[3] - Qg[3], gen[4] - Qg[4]
+                f, tau = gen[0] - Qg[0], tuple(gi - Qi for gi, Qi in zip(gen[3:],
+                                                                         Qg[3:].tolist()))
             P_f = self._traction.power(psi, v, dpsi, f)
-            P_a = tau1 * thd1 + tau2 * thd2
+            P_a = k.power(tau, thd)
         fx, fy, n2 = self.base_wrench(gen, ydd, psidd, psi, dpsi)
         X_ee, Y_ee = pin.updateFramePlacement(m, d, self._fee).translation[:2].tolist()
+        phi = (self.tool_angle_of_kinematics(),) if self.n == 3 else ()
         energy = self.energy(q, qd)
         heights = contact.heights(airborne, t, s, self.n_base, x, y, psi, v, dy, dpsi)
-        row = (x, y, psi, th1, th2, v, dy, dpsi, thd1, thd2, 0.0, ydd, psidd, th1dd, th2dd,
-               tau1, tau2, f, Fp[0], Fp[1], P_ext, P_f, P_a, rcond,
+        row = (x, y, psi, *theta, v, dy, dpsi, *thd, 0.0, ydd, psidd, *thdd,
+               *tau, f, Fp[0], Fp[1], P_ext, P_f, P_a, rcond,
                fx, fy, n2, X_ee, Y_ee, energy, detS,
-               heights[0], heights[1], float(airborne[0]), float(airborne[1]))
-        return (ds, row) if _row else (ds, ServoState.from_row(row))
+               heights[0], heights[1], float(airborne[0]), float(airborne[1]), *phi)
+        return (ds, row) if _row else (ds, ServoState.from_row(row, self.n))
 
     # -- the sampled outputs -------------------------------------------------------------
     def sample(self, t: np.ndarray, S: np.ndarray, airborne: np.ndarray):
@@ -367,13 +319,14 @@ class ServoProblem(Formulation):
             airborne: (N, 2) bool, the contact mode of each sample.
 
         Returns:
-            (rows, fault): rows (K, 35) in :attr:`ServoState.ROW`'s layout (the same values
-            as ``evaluate(..., full=True)`` sample by sample) for the first K samples, and
+            (rows, fault): rows (K, size) in :attr:`row_layout` (the same values as
+            ``evaluate(..., full=True)`` sample by sample) for the first K samples, and
             the exception (ReachError, SingularityError or :class:`Singular`) of sample K,
             where the model fails (an interpolated sample past the edge), or None (K = N).
         """
         N = t.size
-        rows = np.zeros((0, 35))
+        width = self.row_layout["size"]
+        rows = np.zeros((0, width))
         if N and self._vector_samples:
             rows = self._sample_arrays(t, S, airborne)
         K = rows.shape[0]
@@ -386,7 +339,7 @@ class ServoProblem(Formulation):
             try:
                 tail.append(self.evaluate(float(t[i]), si, True, True, Mode(tuple(air)))[1])
             except (ReachError, Singular) as exc:
-                return (np.vstack([rows, np.array(tail).reshape(-1, 35)]), exc)
+                return (np.vstack([rows, np.array(tail).reshape(-1, width)]), exc)
         if tail:
             rows = np.vstack([rows, np.array(tail)])
         return rows, None
@@ -394,7 +347,7 @@ class ServoProblem(Formulation):
     def _sample_arrays(self, t, S, airborne):
         """The rows of :meth:`sample` for the samples before the first one out of reach or
         singular (each quantity on arrays over the samples; Pinocchio's Jacobian, mass
-        matrix and kinematics sample by sample, its RNEA batched)."""
+        matrix and kinematics sample by sample, its RNEA batched). The paper's arm (n = 2)."""
         m, d, fee = self._m, self._d, self._fee
         v, n_base = self.p.v, self.n_base
         c0, e0, l1, l2 = self._geom
@@ -425,14 +378,15 @@ class ServoProblem(Formulation):
                      pin.computePotentialEnergy(m, d))
             if Ms is not None:
                 Ms[i] = pin.crba(m, d, qi)
-        (J00, J01, J02, J03, J04), (J10, J11, J12, J13, J14) = \
-            Js[:, 0].T, Js[:, 1].T
-        G = self.arm_inverse(J03, J04, J13, J14)
+        k = self._k
+        J = (tuple(Js[:, 0].T), tuple(Js[:, 1].T))
+        G = k.arm_inverse(J)
         if self.interaction:
             Mu = tuple(tuple(Ms[:, i, j] for j in range(5)) for i in range(5))
             bs = self._b * sp[:n]
-            schur = schur_complement(Mu, bs, G, J01, J02, J11, J12)
-            detS, rcond = schur_determinant(schur[2])
+            H = k.vehicle_columns(G, J)
+            schur = k.schur_complement(Mu, bs, H)
+            detS, rcond = schur_determinant(schur[1])
             ok = rcond > SINGULAR_RCOND
             if not ok.all():  # the samples from the first singular one: the scalar path
                 k = int(np.argmin(ok))
@@ -442,8 +396,7 @@ class ServoProblem(Formulation):
         t, S, airborne = t[:n], S[:n], airborne[:n]
         x, psi, cp, sp = x[:n], psi[:n], cp[:n], sp[:n]
         y, dy, dpsi = S[:, 0], S[:, 2], S[:, 3]
-        thd1, thd2 = self.arm_rates(G, (J00, J01, J02), (J10, J11, J12), v, dy, dpsi,
-                                    vX[:n], vY[:n])
+        thd1, thd2 = k.arm_rates(G, J, (v, dy, dpsi), (vX[:n], vY[:n]))
         qd = np.column_stack([np.full(n, v), dy, dpsi, thd1, thd2])
         # dJ/dt qd and the kinetic energy from Pinocchio's kinematics
         AK = np.empty((n, 3))
@@ -452,7 +405,7 @@ class ServoProblem(Formulation):
             pin.forwardKinematics(m, d, q[i], qd[i], zero)
             AK[i] = (*pin.getFrameClassicalAcceleration(m, d, fee, _LWA).linear[:2].tolist(),
                      pin.computeKineticEnergy(m, d))
-        e0_, e1_ = aX[:n] - AK[:, 0], aY[:n] - AK[:, 1]
+        e = (aX[:n] - AK[:, 0], aY[:n] - AK[:, 1])
         # the vertical point forces and the wheel heights, per contact mode
         Fv, Mv, P_ext = np.empty(n), np.empty(n), np.empty(n)
         F12, Z = np.empty((n, 2)), np.empty((n, 2))
@@ -463,22 +416,21 @@ class ServoProblem(Formulation):
                 air, self._pf, self._pf_work, *args, cp[sel])
             Z1, Z2 = contact.heights(air, *args)
             F12[sel, 0], F12[sel, 1], Z[sel, 0], Z[sel, 1] = Fp[0], Fp[1], Z1, Z2
-        g00, g01, g10, g11 = G
         if self.interaction:
             b = self.rnea_samples(q, qd, np.zeros((n, 5)))
             b[1] -= Fv
             b[2] -= Mv * cp
-            ydd, psidd, th1dd, th2dd, f, tau1, tau2 = servo_solve(
-                Mu, bs, schur, detS, g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_, b)
+            ydd, psidd, (th1dd, th2dd), f, (tau1, tau2) = k.servo_solve(
+                Mu, bs, schur, H, detS, k.mat_vec(G, e), b)
         else:
             ydd, psidd = vehicle_alone_accelerations(self.p, (0.0, Fv, Mv * cp))
-            th1dd, th2dd = arm_accelerations(G, e0_, e1_, J01, J02, J11, J12, ydd, psidd)
+            th1dd, th2dd = k.arm_accelerations(G, e, J, ydd, psidd)
         qdd = np.column_stack([np.zeros(n), ydd, psidd, th1dd, th2dd])
         gen = self.rnea_samples(q, qd, qdd)
         if not self.interaction:  # what the actuators and the traction would need
             f, tau1, tau2 = gen[0], gen[3], gen[4]
         P_f = self._traction.power(psi, v, dpsi, f)
-        P_a = tau1 * thd1 + tau2 * thd2
+        P_a = k.power((tau1, tau2), (thd1, thd2))
         fx, fy, n2 = self.base_wrench(gen, ydd, psidd, psi, dpsi)
         energy = self.energy_of(AK[:, 2], EP[:, 2], y)
         return np.column_stack([
@@ -521,7 +473,7 @@ class ServoProblem(Formulation):
     def impasse_message(self, t: float, s, margin: float) -> str:
         """The message of an impasse stop at time t [s] in state s with the servo margin
         ``margin`` [-] there."""
-        th1, th2 = self.arm_pose(t, float(s[0]), float(s[1]))
+        th2 = self.arm_pose(t, float(s[0]), float(s[1]))[1]
         d, reach_margin, inner, outer = self.reach(t, float(s[0]), float(s[1]))
         return (f"impasse at t = {t:.6g} s: the servo margin det S / det S(0) fell to "
                 f"{margin:.3g} (threshold impasse_tol = {self.impasse_tol:g}) with theta2 = "
@@ -545,21 +497,27 @@ class ServoProblem(Formulation):
         return super().stop_reason(exc, t)
 
     def servo_system(self, t: float, s):
-        """The 7x7 system (A, r) at (t, s): A z = r with z = [ydd, psidd, theta1dd, theta2dd,
-        tau1, tau2, f], built from the model's public methods (for tests and inspection)."""
+        """The servo system (A, r) at (t, s): A z = r with z = [ydd, psidd, theta_1dd ..
+        theta_ndd, tau_1 .. tau_n, f] (:func:`servo_matrix`), built from the model's public
+        methods (for tests and inspection); for n = 3 the tool angle's row is
+        [0, 0, 1, s_1, s_2, s_3] (the axis signs of the chain), with no dJ/dt qd term."""
         mm = self.mm
         y, psi, dy, dpsi = s[0], s[1], s[2], s[3]
-        th1, th2 = self.arm_pose(t, y, psi)
+        theta = self.arm_pose(t, y, psi)
         _, vel, acc = self.task.desired(t)
-        q = np.array([self.p.v * t, y, psi, th1, th2])
+        q = np.array([self.p.v * t, y, psi, *theta])
         J = mm.end_effector_jacobian(q)
+        if self.n == 3:
+            J = np.vstack([J, [0.0, 0.0, 1.0, *self.chain.signs]])
+            vel, acc = np.append(vel, 0.0), np.append(acc, 0.0)
         thd = np.linalg.solve(J[:, 3:], vel - J[:, :3] @ np.array([self.p.v, dy, dpsi]))
         qd = np.array([self.p.v, dy, dpsi, *thd])
         M = mm.mass_matrix(q)
         h = mm.bias_forces(q, qd)
         Q = self.forces.generalized_force(t, q, qd, include_weight=False)
-        dJqd = mm.end_effector_acceleration(q, qd, np.zeros(5))
+        dJqd = mm.end_effector_acceleration(q, qd, np.zeros(3 + self.n))
+        if self.n == 3:
+            dJqd = np.append(dJqd, 0.0)
         A = servo_matrix(M, J, self.forces.traction.direction(psi))
         r = np.concatenate([Q - h, acc - dJqd])
         return A, r
-

@@ -1,0 +1,337 @@
+"""The formulas the servo and forward formulations share, each written once, for n arm joints.
+
+Every kernel works on floats (the right-hand side) and on numpy arrays of one shape (the
+vectorised sampling: one entry per sample), like :class:`pinmm.kinematics.ARRAYS`: matrices are
+tuples (or lists) of rows, each row a sequence of entries (floats or (N,) arrays).
+
+Notation (MODEL.md, "Task"; q = [x, y, psi, theta_1 .. theta_n]):
+
+* the task rows: X, Y of the end effector in {S} and, for n = 3, the tool angle phi (the
+  end-effector frame's x-axis in the X-Y plane of {S}). J is the task Jacobian, n rows of
+  3 + n entries (x, y, psi, then the arm's); J_v its (y, psi) columns, J_a its arm columns
+  (n x n). phi's row is the frame Jacobian's angular-z row in LOCAL_WORLD_ALIGNED, the
+  constant [0, 0, 1, s_1 .. s_n] (planar rotations about parallel axes), so its dJ/dt qd term
+  is 0;
+* G = J_a^-1 (:func:`arm_inverse`); the arm rates G (v_des - J_b qd_b) (:func:`arm_rates`);
+  H = G J_v (:func:`vehicle_columns`): minus the arm accelerations that keep the task for
+  unit vehicle accelerations;
+* the 2 x 2 Schur complement S on (ydd, psidd) (:func:`schur_complement`), its determinant
+  and reciprocal condition (:func:`schur_determinant`), the servo solve (:func:`servo_solve`),
+  the arm rows of M qdd + b (:func:`arm_forces`: the torques) and the arm accelerations for
+  given vehicle accelerations (:func:`arm_accelerations`).
+
+Each formula is written once, as a generator of straight-line source over the joint count n
+(the ``_src_*`` functions below); :func:`kernels_for` compiles it for n = 2 and 3 (Python
+loops over the joints would cost the right-hand side several microseconds). The sums over
+the arm joints start from their first term in joint order, so for the paper's arm each result
+is the hand-unrolled two-joint formula to the last bit. :func:`kernel_source` shows the code.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+__all__ = ["kernels_for", "kernel_source", "arm_inverse", "solve", "mat_vec", "arm_rates",
+           "vehicle_columns", "schur_complement", "schur_determinant", "servo_solve",
+           "arm_forces", "arm_accelerations", "power", "traction_elimination", "JOINT_COUNTS"]
+
+#: The arm joint counts the kernels are compiled for.
+JOINT_COUNTS = (2, 3)
+
+
+# ----------------------------------------------------------------- the formulas, once
+def _sum(terms) -> str:
+    """``a + b + c``: evaluated left to right, ((a + b) + c), from the first term."""
+    return " + ".join(terms)
+
+
+def _tup(items) -> str:
+    return "(" + ", ".join(items) + ",)"
+
+
+def _unpack_rows(name: str, rows: int, cols: int, prefix: str, upper: bool = False,
+                 col0: int = 0) -> str:
+    """``(p00, p01, ..), (p10, ..) = name`` (``_`` below the diagonal with ``upper``)."""
+    out = []
+    for i in range(rows):
+        out.append("(" + ", ".join("_" if upper and j < i else f"{prefix}{i}{j}"
+                                   for j in range(col0, col0 + cols)) + ",)")
+    return ", ".join(out) + f" = {name}"
+
+
+def _src_arm_inverse(n: int) -> str:
+    head = f"def arm_inverse(J):\n    {_unpack_rows('J', n, 3 + n, 'J')}\n"
+    a = [[f"J{i}{3 + j}" for j in range(n)] for i in range(n)]
+    if n == 2:
+        return head + (f"    det = {a[0][0]} * {a[1][1]} - {a[0][1]} * {a[1][0]}\n"
+                       f"    return ({a[1][1]} / det, -{a[0][1]} / det), "
+                       f"(-{a[1][0]} / det, {a[0][0]} / det)\n")
+    (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
+    return head + (
+        f"    c00 = {a11} * {a22} - {a12} * {a21}\n"
+        f"    c01 = {a12} * {a20} - {a10} * {a22}\n"
+        f"    c02 = {a10} * {a21} - {a11} * {a20}\n"
+        f"    det = {a00} * c00 + {a01} * c01 + {a02} * c02\n"
+        f"    return ((c00 / det, ({a02} * {a21} - {a01} * {a22}) / det, "
+        f"({a01} * {a12} - {a02} * {a11}) / det),\n"
+        f"            (c01 / det, ({a00} * {a22} - {a02} * {a20}) / det, "
+        f"({a02} * {a10} - {a00} * {a12}) / det),\n"
+        f"            (c02 / det, ({a01} * {a20} - {a00} * {a21}) / det, "
+        f"({a00} * {a11} - {a01} * {a10}) / det))\n")
+
+
+def _gv(n: int, vec: str) -> str:
+    """The entries of G @ vec (vec0 .. vec<n-1>), G unpacked as g<i><j>."""
+    return _tup(_sum(f"g{i}{j} * {vec}{j}" for j in range(n)) for i in range(n))
+
+
+def _src_mat_vec(n: int) -> str:
+    return (f"def mat_vec(G, e):\n    {_unpack_rows('G', n, n, 'g')}\n"
+            f"    {', '.join(f'e{j}' for j in range(n))}, = e\n"
+            f"    return {_gv(n, 'e')}\n")
+
+
+def _src_arm_rates(n: int) -> str:
+    lines = [f"def arm_rates(G, J, vb, vdes):", f"    {_unpack_rows('G', n, n, 'g')}",
+             f"    {_unpack_rows('J', n, 3 + n, 'J')}", "    v, dy, dpsi = vb",
+             f"    {', '.join(f'w{i}' for i in range(n))}, = vdes"]
+    lines += [f"    r{i} = w{i} - (J{i}0 * v + J{i}1 * dy + J{i}2 * dpsi)" for i in range(n)]
+    return "\n".join(lines) + f"\n    return {_gv(n, 'r')}\n"
+
+
+def _src_vehicle_columns(n: int) -> str:
+    H = _tup("(" + ", ".join(_sum(f"g{a}{i} * J{i}{1 + k}" for i in range(n)) for k in (0, 1))
+             + ")" for a in range(n))
+    return (f"def vehicle_columns(G, J):\n    {_unpack_rows('G', n, n, 'g')}\n"
+            f"    {_unpack_rows('J', n, 3 + n, 'J')}\n    return {H}\n")
+
+
+def _src_arm_accelerations(n: int) -> str:
+    lines = ["def arm_accelerations(G, e, J, ydd, psidd):", f"    {_unpack_rows('G', n, n, 'g')}",
+             f"    {_unpack_rows('J', n, 3 + n, 'J')}",
+             f"    {', '.join(f'e{i}' for i in range(n))}, = e"]
+    lines += [f"    c{i} = e{i} - J{i}1 * ydd - J{i}2 * psidd" for i in range(n)]
+    return "\n".join(lines) + f"\n    return {_gv(n, 'c')}\n"
+
+
+def _src_schur_complement(n: int) -> str:
+    k = 3 + n
+    rows = "\n".join(f"    {', '.join(f'M{i}{j}' for j in range(k))} = Mu[{i}]" for i in range(3))
+    arm = range(3, k)
+    T = [f"M2{j} - bs * M0{j}" for j in arm]
+    h = ", ".join(f"(h{a}0, h{a}1)" for a in range(n))
+    S = [f"M11 - ({_sum(f'M1{3 + a} * h{a}0' for a in range(n))})",
+         f"M12 - ({_sum(f'M1{3 + a} * h{a}1' for a in range(n))})",
+         f"T11 - ({_sum(f'T{a} * h{a}0' for a in range(n))})",
+         f"T12 - ({_sum(f'T{a} * h{a}1' for a in range(n))})"]
+    return (f"def schur_complement(Mu, bs, H):\n{rows}\n    {h}, = H\n"
+            f"    T11, T12 = M12 - bs * M01, M22 - bs * M02\n"
+            f"    {', '.join(f'T{a}' for a in range(n))}, = {_tup(T)}\n"
+            f"    return {_tup(f'T{a}' for a in range(n))}, ({', '.join(S)})\n")
+
+
+def _tau_lines(n: int, th: str) -> list:
+    """tau<a> = (the arm rows of M qdd + b) for qdd = [0, ydd, psidd, th0 ..]: the lines of
+    the arm forces (the upper triangle of M: M<min><max>)."""
+    out = []
+    for a in range(n):
+        terms = [f"M1{3 + a} * ydd", f"M2{3 + a} * psidd"]
+        terms += [f"M{3 + min(c, a)}{3 + max(c, a)} * {th}{c}" for c in range(n)]
+        out.append(f"    tau{a} = {_sum(terms + [f'b{3 + a}'])}")
+    return out
+
+
+def _mass_rows(n: int) -> str:
+    k = 3 + n
+    return _unpack_rows("Mu", k, k, "M", upper=True)
+
+
+def _src_servo_solve(n: int) -> str:
+    k = 3 + n
+    lines = ["def servo_solve(Mu, bs, schur, H, detS, Ge, b):", f"    {_mass_rows(n)}",
+             f"    ({', '.join(f'T{a}' for a in range(n))},), (S00, S01, S10, S11) = schur",
+             f"    {', '.join(f'(h{a}0, h{a}1)' for a in range(n))}, = H",
+             f"    {', '.join(f'b{i}' for i in range(k))}, = b",
+             f"    {', '.join(f'G{a}' for a in range(n))}, = Ge",
+             "    t0, t1 = b1, b2 - bs * b0",
+             f"    R0 = -({_sum(['t0'] + [f'M1{3 + a} * G{a}' for a in range(n)])})",
+             f"    R1 = -({_sum(['t1'] + [f'T{a} * G{a}' for a in range(n)])})",
+             "    ydd = (S11 * R0 - S01 * R1) / detS",
+             "    psidd = (-S10 * R0 + S00 * R1) / detS"]
+    lines += [f"    th{a} = G{a} - h{a}0 * ydd - h{a}1 * psidd" for a in range(n)]
+    lines.append("    # generalized forces S^T tau + f e_f = M qdd + b (rows x and the arm's)")
+    lines.append(f"    f = {_sum(['M01 * ydd', 'M02 * psidd'] + [f'M0{3 + a} * th{a}' for a in range(n)] + ['b0'])}")
+    lines += _tau_lines(n, "th")
+    return "\n".join(lines) + (f"\n    return ydd, psidd, {_tup(f'th{a}' for a in range(n))}, f, "
+                               f"{_tup(f'tau{a}' for a in range(n))}\n")
+
+
+def _src_arm_forces(n: int) -> str:
+    k = 3 + n
+    lines = ["def arm_forces(Mu, ydd, psidd, thdd, b):", f"    {_mass_rows(n)}",
+             f"    {', '.join(f'a{c}' for c in range(n))}, = thdd",
+             f"    {', '.join(f'b{i}' for i in range(k))}, = b"]
+    lines += _tau_lines(n, "a")
+    return "\n".join(lines) + f"\n    return {_tup(f'tau{a}' for a in range(n))}\n"
+
+
+def _src_traction_elimination(n: int) -> str:
+    k = 3 + n
+    rows = (f"    {', '.join(f'i0{j}' for j in range(k))}, = Mi[0]\n"
+            f"    i12 = Mi[1][2]\n    {', '.join(f'i2{j}' for j in range(2, k))}, = Mi[2][2:]\n")
+    out = ["a1 + f * (i01 + bs * i12)", "a2 + f * (i02 + bs * i22)"]
+    out += [f"a{j} + f * (i0{j} + bs * i2{j})" for j in range(3, k)]
+    return (f"def traction_elimination(a, Mi, bs):\n"
+            f"    {', '.join(f'a{j}' for j in range(k))}, = a\n{rows}"
+            f"    f = -a0 / (i00 + bs * i02)\n    return {', '.join(out)}, f\n")
+
+
+def _src_power(n: int) -> str:
+    return (f"def power(tau, rates):\n    {', '.join(f't{i}' for i in range(n))}, = tau\n"
+            f"    {', '.join(f'w{i}' for i in range(n))}, = rates\n"
+            f"    return {_sum(f't{i} * w{i}' for i in range(n))}\n")
+
+
+_SOURCES = (_src_arm_inverse, _src_mat_vec, _src_arm_rates, _src_vehicle_columns,
+            _src_arm_accelerations, _src_schur_complement, _src_servo_solve, _src_arm_forces,
+            _src_traction_elimination, _src_power)
+_DOCS = {
+    "arm_inverse": "G = J_a^-1 (rows) from the task rows J (n rows of 3 + n entries; the arm "
+                   "columns are J[i][3:]), by the closed form (adjugate / determinant).",
+    "mat_vec": "G e (a tuple) for the rows G (n x n) and the vector e (n).",
+    "arm_rates": "The arm rates (n) [rad/s] from J qd = v_des: G (v_des - J_b qd_b); G = J_a^-1, "
+                 "J the task rows, vb = (v [m/s], dy [m/s], dpsi [rad/s]), vdes the task's "
+                 "desired rates (dX, dY [m/s], and dphi [rad/s] for n = 3).",
+    "vehicle_columns": "H = G J_v (n rows of 2): per arm joint, minus its acceleration per unit "
+                       "ydd [rad/m] and per unit psidd [-] that keeps the task.",
+    "arm_accelerations": "The arm accelerations (n) [rad/s^2] that keep the task for the "
+                         "vehicle accelerations ydd [m/s^2], psidd [rad/s^2]: G (e - J_v a_b), "
+                         "e = a_des - dJ/dt qd (n) in {S}.",
+    "schur_complement": "(T, S): the 2x2 Schur complement S = (S00, S01, S10, S11) on (ydd, "
+                        "psidd) of the servo system with the traction eliminated (rows y and "
+                        "psi - b sin(psi) x) and the arm accelerations G e - H a_b substituted; "
+                        "T the arm entries (n) of the psi - b sin(psi) x row. Mu: the mass "
+                        "matrix's rows (upper triangle valid, at least 3 rows) [kg, kg m, "
+                        "kg m^2]; bs = b sin psi [m]; H of vehicle_columns.",
+    "servo_solve": "(ydd, psidd, arm accelerations (n), f, tau (n)) of the servo system by the "
+                   "Schur complement: Mu the mass matrix's rows (upper triangle valid), bs = "
+                   "b sin psi [m], schur = (T, S) of schur_complement, H of vehicle_columns, "
+                   "detS = det S, Ge = G e [rad/s^2], b = h - Q (3 + n) [N, N, N m, ...].",
+    "arm_forces": "The arm rows (n) of M qdd + b [N m] for qdd = [0, ydd, psidd, thdd] (Mu the "
+                  "mass matrix's rows, upper triangle valid): the torques that realise the "
+                  "motion when b = h - Q.",
+    "traction_elimination": "(ydd, psidd, arm accelerations (n), f) with xdd = 0 from the "
+                            "accelerations a (3 + n) without traction (ABA) and the rows of "
+                            "M^-1 (upper triangle valid, at least 3 rows): qdd = a + f M^-1 e_f, "
+                            "e_f = [1, 0, b sin psi, 0 ..], bs = b sin psi [m], f = -a_x / "
+                            "(M^-1 e_f)_x [N].",
+    "power": "The actuators' power sum_i tau_i dtheta_i [W].",
+}
+
+
+def kernel_source(n: int) -> str:
+    """The source of the kernels compiled for n arm joints (straight-line code)."""
+    if n not in JOINT_COUNTS:
+        raise ValueError(f"the kernels are compiled for n in {JOINT_COUNTS} arm joints, not {n}")
+    return "\n\n".join(src(n) for src in _SOURCES)
+
+
+def _compile(n: int) -> SimpleNamespace:
+    scope: dict = {}
+    exec(compile(kernel_source(n), f"<pinmm kernels n={n}>", "exec"), scope)  # noqa: S102
+    out = {}
+    for name, doc in _DOCS.items():
+        fn = scope[name]
+        fn.__doc__ = f"{doc} (n = {n}; floats or arrays)"
+        out[name] = fn
+    return SimpleNamespace(n=n, **out)
+
+
+_KERNELS = {n: _compile(n) for n in JOINT_COUNTS}
+
+
+def kernels_for(n: int) -> SimpleNamespace:
+    """The kernels compiled for n arm joints (n = 2 or 3): a namespace with ``arm_inverse``,
+    ``mat_vec``, ``arm_rates``, ``vehicle_columns``, ``arm_accelerations``,
+    ``schur_complement``, ``servo_solve``, ``arm_forces``, ``traction_elimination``,
+    ``power`` (the module's functions
+    of the same names, without the dispatch on n)."""
+    try:
+        return _KERNELS[n]
+    except KeyError:
+        raise ValueError(f"the kernels are compiled for n in {JOINT_COUNTS} arm joints, "
+                         f"not {n}") from None
+
+
+# ----------------------------------------------------------------- the public entry points
+def arm_inverse(J) -> tuple:
+    """G = J_a^-1 from the task rows J (n = 2 or 3 rows of 3 + n entries, floats or arrays)."""
+    return _KERNELS[len(J)].arm_inverse(J)
+
+
+def mat_vec(G, e) -> tuple:
+    """G e for the n x n rows G and the vector e (n = 2 or 3)."""
+    return _KERNELS[len(e)].mat_vec(G, e)
+
+
+def arm_rates(G, J, vb, vdes) -> tuple:
+    """The arm rates G (v_des - J_b qd_b) [rad/s] (see :func:`kernels_for`)."""
+    return _KERNELS[len(J)].arm_rates(G, J, vb, vdes)
+
+
+def vehicle_columns(G, J) -> tuple:
+    """H = G J_v (n rows of 2) from G = J_a^-1 and the task rows J."""
+    return _KERNELS[len(J)].vehicle_columns(G, J)
+
+
+def arm_accelerations(G, e, J, ydd, psidd) -> tuple:
+    """G (e - J_v (ydd, psidd)) [rad/s^2]: the arm accelerations that keep the task."""
+    return _KERNELS[len(e)].arm_accelerations(G, e, J, ydd, psidd)
+
+
+def schur_complement(Mu, bs, H) -> tuple:
+    """(T, S) of the servo system's Schur complement on (ydd, psidd) (see the module)."""
+    return _KERNELS[len(H)].schur_complement(Mu, bs, H)
+
+
+def servo_solve(Mu, bs, schur, H, detS, Ge, b) -> tuple:
+    """(ydd, psidd, arm accelerations, f, tau) of the servo system (see the module)."""
+    return _KERNELS[len(Ge)].servo_solve(Mu, bs, schur, H, detS, Ge, b)
+
+
+def arm_forces(Mu, ydd, psidd, thdd, b) -> tuple:
+    """The arm rows of M qdd + b [N m] for qdd = [0, ydd, psidd, thdd] (see the module)."""
+    return _KERNELS[len(thdd)].arm_forces(Mu, ydd, psidd, thdd, b)
+
+
+def traction_elimination(a, Mi, bs) -> tuple:
+    """(ydd, psidd, arm accelerations, f) with xdd = 0 from ABA's accelerations a (3 + n)
+    without traction and M^-1's rows (see :func:`kernels_for`)."""
+    return _KERNELS[len(a) - 3].traction_elimination(a, Mi, bs)
+
+
+def power(tau, rates):
+    """sum_i tau_i dtheta_i [W] of the torques tau [N m] and the joint rates [rad/s]."""
+    return _KERNELS[len(tau)].power(tau, rates)
+
+
+def schur_determinant(S):
+    """(det S [kg^2 m^2], its reciprocal condition 2 |det S| / ||S||_F^2 [-]) of the Schur
+    complement S = (S00, S01, S10, S11) of :func:`schur_complement` (floats or arrays)."""
+    S00, S01, S10, S11 = S
+    det = S00 * S11 - S01 * S10
+    return det, 2.0 * abs(det) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
+
+
+def solve(A, b) -> tuple:
+    """x with A x = b for the symmetric n x n matrix A (n = 2 or 3) given by its upper
+    triangle (A[i][j] read for i <= j) and b (n entries), by the closed form."""
+    if len(b) == 2:
+        (a00, a01), (_, a11) = A
+        b0, b1 = b
+        det = a00 * a11 - a01 * a01
+        return (a11 * b0 - a01 * b1) / det, (-a01 * b0 + a00 * b1) / det
+    (a00, a01, a02), (_, a11, a12), (_, _, a22) = A
+    rows = ((0.0, 0.0, 0.0, a00, a01, a02), (0.0, 0.0, 0.0, a01, a11, a12),
+            (0.0, 0.0, 0.0, a02, a12, a22))
+    return mat_vec(arm_inverse(rows), b)
