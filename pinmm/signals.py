@@ -15,7 +15,12 @@ gives None when the result has no such record.
 >>> SIGNALS["psi"].unit, SIGNALS["psi"].display_unit
 ('rad', 'deg')
 >>> [s.name for s in signals_with_unit("N m")]
-['tau1', 'tau2', 'tau1_cmd', 'tau2_cmd']
+['tau1', 'tau2', 'tau3', 'tau1_cmd', 'tau2_cmd', 'tau3_cmd']
+
+A URDF arm of 3 joints (MODEL.md, "Real arms from a URDF") adds the optional signals of its
+third joint (``theta3``, ``dtheta3``, ``ddtheta3``: the columns of q, qd, qdd; ``tau3``,
+``tool_angle``, ``tool_angle_error`` of ``result.arm``; ``tau3_cmd``, ``saturated3``,
+``theta3_d`` of ``result.controller``): :data:`JOINT3_SIGNALS`, absent (None) otherwise.
 """
 
 from __future__ import annotations
@@ -30,7 +35,7 @@ from .errors import InputError
 
 __all__ = ["Signal", "SIGNALS", "signal", "signals_with_unit", "CSV_SIGNALS", "SWEEP_SIGNALS",
            "COORDINATE_NAMES", "load_margin", "QUANTITIES", "TEXT_QUANTITIES", "quantity",
-           "unit", "units"]
+           "unit", "units", "JOINT3_SIGNALS"]
 
 #: The generalized coordinates, in order (MODEL.md).
 COORDINATE_NAMES = ("x", "y", "psi", "theta1", "theta2")
@@ -110,18 +115,34 @@ class Signal:
         """
         v = self.values(result)
         if v is None:
-            raise self.absent()
+            raise self.absent(result)
         return self.display_scale * v
 
-    def absent(self) -> InputError:
+    def absent(self, result=None) -> InputError:
         """The error for a result that lacks this (optional) signal: it names the signal,
-        what it is and, for a signal of a sub-record, the record that is None."""
-        why = f": result.{self.part[0]} is None" if self.part else ""
+        what it is and, for a signal of a sub-record, the record that is None (or, for a
+        third joint's signal, that the run's arm has 2 joints).
+
+        result: the result asked (None: not named)."""
+        if self.part and result is not None and getattr(result, self.part[0], None) is not None:
+            why = ": the run's arm has 2 joints"
+        elif self.part:
+            why = f": result.{self.part[0]} is None"
+        else:
+            why = ": the run's arm has 2 joints" if self.name in JOINT3_SIGNALS else ""
         return InputError(f"this result has no {self.name!r} ({self.description}){why}")
 
 
 def _col(attr: str, j: int):
     return lambda r: getattr(r, attr)[:, j]
+
+
+def _col_if(attr: str, j: int):
+    """Column j of ``result.<attr>``, None when it has fewer columns (the third arm joint)."""
+    def get(r):
+        a = getattr(r, attr)
+        return a[:, j] if np.ndim(a) == 2 and np.shape(a)[1] > j else None
+    return get
 
 
 def _in_record(name: str, unit: str, description: str, record: str, attr: str,
@@ -133,7 +154,9 @@ def _in_record(name: str, unit: str, description: str, record: str, attr: str,
         if rec is None:
             return None
         a = np.asarray(getattr(rec, attr), dtype=float)
-        return a if j is None else a[:, j]
+        if j is None:
+            return a
+        return a[:, j] if a.ndim == 2 and a.shape[1] > j else None  # (the third joint's)
     return Signal(name, unit, description, get, optional=True, part=(record, attr, j), **kw)
 
 
@@ -172,11 +195,26 @@ def _build() -> dict[str, Signal]:
                             display_scale=_DEG if angle else 1.0,
                             display_unit=("deg" + suffix) if angle else unit + suffix,
                             sweep=(prefix == "" and name != "x")))
+    for prefix, suffix, what, attr in (("", "", "", "q"), ("d", "/s", "rate of ", "qd"),
+                                       ("dd", "/s^2", "acceleration of ", "qdd")):
+        dots = {"": "", "d": r"\dot ", "dd": r"\ddot "}[prefix]
+        s.append(Signal(prefix + "theta3", "rad" + suffix,
+                        f"{what}the third arm joint's angle theta3 (a URDF arm of 3 joints)",
+                        _col_if(attr, 5), symbol=f"${dots}{{\\theta_3}}$", display_scale=_DEG,
+                        display_unit="deg" + suffix, optional=True))
     s += [
         Signal("tau1", "N m", "actuator torque on theta1 (reacts on the vehicle)",
                lambda r: r.tau1, symbol=r"$\tau_1$", sweep=True),
         Signal("tau2", "N m", "actuator torque on theta2", lambda r: r.tau2,
                symbol=r"$\tau_2$", sweep=True),
+        _in_record("tau3", "N m", "actuator torque on theta3 (a URDF arm of 3 joints)", "arm",
+                   "tau3", symbol=r"$\tau_3$"),
+        _in_record("tool_angle", "rad", "tool angle phi: the end-effector frame's x-axis in the "
+                   "X-Y plane of {S} (a URDF arm of 3 joints)", "arm", "tool_angle",
+                   symbol=r"$\phi$", display_scale=_DEG, display_unit="deg"),
+        _in_record("tool_angle_error", "rad", "tool angle minus the task's phi_d, wrapped to "
+                   "(-pi, pi] (a URDF arm of 3 joints)", "arm", "tool_angle_error",
+                   symbol=r"$\phi - \phi_d$", display_scale=_DEG, display_unit="deg"),
         Signal("traction", "N", "horizontal traction f in {S} at the rear axle",
                lambda r: r.traction, symbol="traction f"),
         Signal("fx", "N", "force of the base on link 1 at {0}, x in {0}", lambda r: r.fx,
@@ -228,10 +266,15 @@ def _build() -> dict[str, Signal]:
         _in_record("tau2_cmd", "N m", "torque on theta2 commanded by the controller (before "
                    "the limits)", "controller", "tau_commanded", 1,
                    symbol=r"commanded $\tau_2$"),
+        _in_record("tau3_cmd", "N m", "torque on theta3 commanded by the controller (before "
+                   "the limits; an arm of 3 joints)", "controller", "tau_commanded", 2,
+                   symbol=r"commanded $\tau_3$"),
         _in_record("saturated1", "-", "the theta1 torque limit clips (1) or not (0)",
                    "controller", "saturated", 0, symbol=r"$\tau_1$ saturated"),
         _in_record("saturated2", "-", "the theta2 torque limit clips (1) or not (0)",
                    "controller", "saturated", 1, symbol=r"$\tau_2$ saturated"),
+        _in_record("saturated3", "-", "the theta3 torque limit clips (1) or not (0) (an arm "
+                   "of 3 joints)", "controller", "saturated", 2, symbol=r"$\tau_3$ saturated"),
         _in_record("ee_error_along", "m", "end-effector error along the line (direction of "
                    "travel)", "controller", "ee_error_line", 0, symbol="error along the line"),
         _in_record("ee_error_across", "m", "end-effector error across the line (+90 deg from "
@@ -243,9 +286,16 @@ def _build() -> dict[str, Signal]:
         _in_record("theta2_d", "rad", "desired theta2 (inverse kinematics at the measured "
                    "vehicle pose)", "controller", "theta_d", 1, symbol=r"$\theta_{2,d}$",
                    display_scale=_DEG, display_unit="deg"),
+        _in_record("theta3_d", "rad", "desired theta3 (inverse kinematics at the measured "
+                   "vehicle pose; an arm of 3 joints)", "controller", "theta_d", 2,
+                   symbol=r"$\theta_{3,d}$", display_scale=_DEG, display_unit="deg"),
     ]
     return {x.name: x for x in s}
 
+
+#: The signals of a third arm joint (a URDF arm of 3 joints), absent from other runs.
+JOINT3_SIGNALS = ("theta3", "dtheta3", "ddtheta3", "tau3", "tool_angle", "tool_angle_error",
+                  "tau3_cmd", "saturated3", "theta3_d")
 
 #: Every signal, by name.
 SIGNALS: dict[str, Signal] = _build()

@@ -15,14 +15,15 @@ import time
 import numpy as np
 
 from ._checks import as_scalar, as_vector, check_size
-from .errors import InputError, ReachError
+from .errors import InputError, NotSupportedError, ReachError
 from .formulations.forward import ForwardRun, assemble_run, result_fields, start_run
-from .formulations.servo import ServoProblem, ServoState, Singular
+from .formulations.servo import ServoProblem, Singular
 from .integrate import IMPASSE_TOL, INTEGRATORS, integrate
 from .paper_scheme import run_paper
 from .params import Params
 from .results import SimulationResult
-from .results.records import WHEELS, ContactRecord, ControllerRecord, PaperRecord, ServoRecord
+from .results.records import (WHEELS, ArmRecord, ContactRecord, ControllerRecord, PaperRecord,
+                              ServoRecord)
 from .road import check_run
 from .system.contact import check_contact
 from .system.model import MobileManipulator
@@ -101,8 +102,13 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         work_atol: absolute tolerance [J] on the three work integrals carried along for the
             energy balance (default: ``atol``).
         model: a prebuilt :class:`MobileManipulator` (must use ``params``); overrides ``road``,
-            ``deflection`` and ``forces``. A model carrying a URDF arm (``arm=``) is not
-            simulated yet: :class:`pinmm.NotSupportedError` (issue 19).
+            ``deflection`` and ``forces``. A model carrying a URDF arm (``arm=``, n = 2 or 3
+            joints, MODEL.md "Real arms from a URDF") runs under the servo constraint and
+            under a controller with either contact model; its inverse kinematics is
+            :func:`pinmm.kinematics.chain_inverse_kinematics` (``elbow`` the sign of the angle
+            from link vector r_1 to r_2), an arm of 3 joints also holds the task's tool angle
+            (``StraightLine(..., tool_angle=...)``). ``method="paper"`` refuses it
+            (:class:`pinmm.NotSupportedError`).
         road: road profile (default HarmonicRoad(U0, wavelength)).
         deflection: "small_angle" (default) or "exact" spring deflections.
         forces: the user's force elements (see :mod:`pinmm.system.forces`), added to the
@@ -123,13 +129,13 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
             estimated size); raise it for longer runs.
         progress: show a progress bar on stderr for runs that take more than 3 s.
         controller: None keeps the servo constraint (perfect tracking, the paper's model);
-            a callable ``controller(t, state) -> (tau1, tau2)`` [N m] (:mod:`pinmm.control`:
+            a callable ``controller(t, state) -> (tau1, .., tau_n)`` [N m] (:mod:`pinmm.control`:
             ``ComputedTorque``, ``PDGravity``, or the user's) drives the arm by torques
             through Pinocchio's ABA (:mod:`pinmm.formulations.forward`); the end-effector
             error is then an output. Either contact model works under a controller
             (unilateral, the default, locates lift-offs and touchdowns).
-        torque_limits: (tau1_max, tau2_max) [N m] clipping the controller's torques (with a
-            controller only).
+        torque_limits: (tau1_max, tau2_max) [N m] (one per arm joint) clipping the
+            controller's torques (with a controller only).
         locate_switches: locate where a torque limit switches on or off and restart the
             integrator there (with torque_limits).
 
@@ -137,15 +143,18 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         A :class:`SimulationResult`, its optional parts in records (None where a part does
         not apply): ``contact`` under unilateral contact, ``controller`` under a controller,
         ``servo`` (the servo margin) under the servo constraint with interaction, ``paper``
-        for the paper's method. If the target leaves the workspace, the arm becomes
+        for the paper's method, ``arm`` for a URDF arm of 3 joints (its third torque, tool
+        angle and tool-angle error; q, qd, qdd then have 6 columns). If the target leaves the workspace, the arm becomes
         singular, the servo-constrained system reaches an impasse or the integrator fails,
         the run stops cleanly: the result keeps the samples before the stop, none after it,
         and ``status`` / ``message`` say why.
     """
     if model is not None and not isinstance(model, MobileManipulator):
         raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
-    if model is not None:
-        model.require_paper_arm("simulate")  # before a long validation of the task
+    if model is not None and model.arm is not None and method == "paper":
+        raise NotSupportedError(
+            f"method = 'paper' does not support a URDF arm ({model.arm!r}): the paper's Section "
+            "V scheme is written for its two-link arm; use method = 'exact' (issue 19)")
     if params is None:
         params = model.params if model is not None else Params()
     if not isinstance(params, Params):
@@ -326,7 +335,7 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
                          f"{list(INTEGRATORS)}")
     prob, s0, y0 = start_run(model, task, controller, interaction, elbow, torque_limits, y0,
                              contact=check_contact(contact), locate_switches=locate_switches)
-    atols = np.array([atol] * 8 + [work_atol] * 3)
+    atols = np.array([atol] * (prob.n_base - 3) + [work_atol] * 3)
     start = time.perf_counter()
     traj = integrate(prob, s0, grid, integrator, rtol, atols, progress)
     return assemble_run(prob, grid, traj, time.perf_counter() - start, integrator, rtol, atol,
@@ -364,7 +373,18 @@ def _simulate_forward(model, task, controller, params, t_end, dt, interaction, e
                  if contact == "unilateral" else None),
         controller=ControllerRecord(
             run.controller, run.controller_dict or {}, run.torque_limits, run.tau_commanded,
-            run.saturated, run.theta_d, run.error_line, run.switches))
+            run.saturated, run.theta_d, run.error_line, run.switches),
+        arm=_arm_record(model, task, run.tau, run.tool_angle))
+
+
+def _arm_record(model: MobileManipulator, task, tau: np.ndarray, tool_angle):
+    """The :class:`ArmRecord` of a run of a URDF arm of 3 joints (None otherwise): the joint
+    names, phi_d, the torques on theta3 (column 2 of tau (N, 3)) and the tool angle (N,)."""
+    if tool_angle is None:
+        return None
+    from .formulations.base import task_tool_angle
+    return ArmRecord.from_run(model.arm.joints, task_tool_angle(task, model), tau[:, 2],
+                              tool_angle)
 
 
 def _lift_off(contact: str, events, t, loads, status: str, message: str):
@@ -399,9 +419,9 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
               impasse_tol, events):
     t, S, modes = samples
     p, mm = prob.p, prob.mm
-    N = t.size
-    q = np.zeros((N, 5)); qd = np.zeros((N, 5)); qdd = np.zeros((N, 5))
-    tau = np.zeros((N, 2)); f = np.zeros(N); Fs = np.zeros((N, 2)); wrench = np.zeros((N, 3))
+    N, k = t.size, 3 + prob.n
+    q = np.zeros((N, k)); qd = np.zeros((N, k)); qdd = np.zeros((N, k))
+    tau = np.zeros((N, prob.n)); f = np.zeros(N); phi = None; Fs = np.zeros((N, 2)); wrench = np.zeros((N, 3))
     ee = np.zeros((N, 2)); des = np.zeros((N, 2)); work = np.zeros(N); energy = np.zeros(N)
     det = np.full(N, math.nan)
     heights = np.zeros((N, 2))
@@ -411,7 +431,9 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
         if fault is not None:  # an interpolated sample past the edge
             status, message, _ = prob.stop_reason(fault, float(t[len(R)]))
         if len(rows):
-            L = ServoState.ROW
+            L = prob.row_layout
+            if "phi" in L:
+                phi = R[:, L["phi"]]
             q, qd, qdd, tau = R[:, L["q"]], R[:, L["qd"]], R[:, L["qdd"]], R[:, L["tau"]]
             f, Fs, det = R[:, L["f"]], R[:, L["F"]], R[:, L["det"]]
             wrench, ee, energy = R[:, L["wrench"]], R[:, L["ee"]], R[:, L["energy"]]
@@ -479,7 +501,8 @@ def _assemble(prob: ServoProblem, samples, status, message, method, dt, t_end, r
         contact=(ContactRecord.from_events(~modes, heights, events, end)
                  if prob.contact.model == "unilateral" else None),
         servo=ServoRecord(det / prob.det0) if prob.interaction else None,
-        paper=None if epsilon is None else PaperRecord(epsilon, nonconverged))
+        paper=None if epsilon is None else PaperRecord(epsilon, nonconverged),
+        arm=None if phi is None else _arm_record(mm, prob.task, tau, phi[:N]))
 
 
 def _run_end(t: np.ndarray, stop_time) -> float:

@@ -29,6 +29,12 @@ class StraightLine:
         v_f: speed along the line [m/s]; None means the parameters' ``v_f`` (resolved by
             :func:`pinmm.simulate`, or Table I's 0.3 m/s in :meth:`desired`).
         name: a label for plots and reports.
+        tool_angle: phi_d [rad], the tool angle held constant by an arm of 3 joints (URDF
+            arms, MODEL.md "Real arms from a URDF"): the angle in the X-Y plane of {S} of the
+            end-effector frame's x-axis. None (the default) means the tool angle of the arm
+            at its zero joint angles with the vehicle level (psi = 0), phi_0 of the model's
+            chain (:func:`pinmm.formulations.base.task_tool_angle`). Refused for an arm of 2
+            joints (the paper's, or a 2-joint URDF arm) when the run starts.
 
     >>> line = StraightLine(0.0, 1.2, v_f=0.3)
     >>> pos, vel, acc = line.desired(2.0)
@@ -40,8 +46,11 @@ class StraightLine:
     beta: float
     v_f: float | None = None
     name: str = ""
+    tool_angle: float | None = None
 
     def __post_init__(self) -> None:
+        if self.tool_angle is not None:
+            object.__setattr__(self, "tool_angle", as_scalar(self.tool_angle, "tool_angle"))
         object.__setattr__(self, "alpha", as_scalar(self.alpha, "alpha"))
         object.__setattr__(self, "beta", as_scalar(self.beta, "beta"))
         if self.v_f is not None:
@@ -54,7 +63,7 @@ class StraightLine:
 
     def with_speed(self, v_f: float) -> "StraightLine":
         """The same line travelled at ``v_f`` [m/s]."""
-        return StraightLine(self.alpha, self.beta, v_f, self.name)
+        return StraightLine(self.alpha, self.beta, v_f, self.name, self.tool_angle)
 
     def resolved(self, params: Params) -> "StraightLine":
         """This line with ``v_f`` filled from ``params`` if it was None."""
@@ -84,10 +93,15 @@ class StraightLine:
         X = self.v_f * t * c
         return X, self.alpha * X + self.beta, self.v_f * c, self.v_f * s, 0.0, 0.0
 
+    def with_tool_angle(self, tool_angle: float | None) -> "StraightLine":
+        """The same line with the tool angle phi_d = ``tool_angle`` [rad] in {S} (or None)."""
+        return StraightLine(self.alpha, self.beta, self.v_f, self.name, tool_angle)
+
     def describe(self) -> str:
-        """e.g. 'Y = 0.35 X + 0.4 m at v_f = 0.3 m/s'."""
+        """e.g. 'Y = 0.35 X + 0.4 m at v_f = 0.3 m/s' (', tool angle 0 rad' when held)."""
         v = "params.v_f" if self.v_f is None else f"{self.v_f:g} m/s"
-        return f"Y = {self.alpha:g} X + {self.beta:g} m at v_f = {v}"
+        tool = "" if self.tool_angle is None else f", tool angle {self.tool_angle:g} rad"
+        return f"Y = {self.alpha:g} X + {self.beta:g} m at v_f = {v}{tool}"
 
 
 def example_task(number: int) -> StraightLine:

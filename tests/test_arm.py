@@ -569,10 +569,13 @@ def test_a_tool_frame_along_z_has_no_tool_angle(tmp_path):
         planar_inverse_kinematics(mm, 0, 0, 0, (0.5, 0.8), 1, 0.0)
 
 
-def test_simulating_an_arm_is_not_supported_yet(mm3):
-    with pytest.raises(NotSupportedError, match="simulate does not support a URDF arm yet.*"
-                       "issue 19"):
-        pinmm.simulate(pinmm.example_task(1), params=FIELD, model=mm3, t_end=0.1)
+def test_the_papers_method_does_not_support_an_arm(mm3):
+    """simulate runs a URDF arm (tests/test_arm_simulate.py); the paper's Section V scheme,
+    written for its two-link arm, refuses one."""
+    with pytest.raises(NotSupportedError, match="method = 'paper' does not support a URDF "
+                       "arm.*issue 19"):
+        pinmm.simulate(pinmm.example_task(1), params=FIELD, model=mm3, t_end=0.1,
+                       method="paper")
     assert issubclass(NotSupportedError, NotImplementedError)
 
 

@@ -52,10 +52,30 @@ def test_info_names_the_arm_and_its_coordinates(capsys):
     assert M.shape == (6, 6) and np.all(np.linalg.eigvalsh(M) > 0)
 
 
-def test_simulate_with_a_real_arm_says_it_is_not_supported_yet(capsys):
-    assert main(["simulate", "--t-end", "0.1", *ARGV]) != 0
+def test_simulate_with_a_real_arm_holds_the_tool_angle(capsys, tmp_path):
+    """``pinmm simulate --arm ... --tool-angle 0`` runs the 3-joint arm of the API (the same
+    result as ``pinmm.simulate`` on the API's model) and prints its tool angle."""
+    out = tmp_path / "r.json"
+    assert main(["simulate", "--t-end", "0.2", "--beta", "1.0", "--tool-angle", "0", "--quiet",
+                 "--json", str(out), *ARGV]) == 0
+    text = capsys.readouterr().out
+    assert "arm joints shoulder, elbow, wrist; tool angle held at 0 rad" in text
+    assert "theta3 [deg]" in text and "tau3 [N m]" in text
+    import pinmm
+    back = pinmm.SimulationResult.from_json(out)
+    ref = pinmm.simulate(pinmm.StraightLine(0.0, 1.0, tool_angle=0.0), PARAMS, t_end=0.2,
+                         model=_api_model(), progress=False)
+    assert back.q.shape == ref.q.shape == (21, 6)
+    np.testing.assert_allclose(back.q, ref.q, rtol=0, atol=1e-12)
+    assert back.arm.joints == ("shoulder", "elbow", "wrist")
+    assert np.max(np.abs(back.arm.tool_angle_error)) < 1e-12
+
+
+def test_simulate_with_a_real_arm_refuses_a_wrong_number_of_limits(capsys):
+    assert main(["simulate", "--t-end", "0.1", "--beta", "1.0", "--controller", "pd-gravity",
+                 "--kp", "400", "--kd", "40", "--torque-limit", "10,10", *ARGV]) != 0
     err = capsys.readouterr().err.strip()
-    assert len(err.splitlines()) == 1 and "issue 19" in err and "arm" in err
+    assert len(err.splitlines()) == 1 and "three numbers" in err and "torque_limits" in err
 
 
 @pytest.mark.parametrize("extra, match", [

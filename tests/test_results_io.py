@@ -19,7 +19,7 @@ from pinmm.formulations.servo import IMPASSE_TOL
 from pinmm.params import Params
 from pinmm.results import FORMAT, PaperRecord, SimulationResult
 from pinmm.results.records import RECORDS
-from pinmm.signals import SIGNALS
+from pinmm.signals import JOINT3_SIGNALS, SIGNALS
 from pinmm.simulate import simulate
 from pinmm.studies.batch import run_batch
 from pinmm.tasks import example_task
@@ -232,6 +232,11 @@ def test_each_path_has_the_records_that_apply_and_fills_them(runs, key):
             assert sig.name not in r.table()
             continue
         field = np.asarray(getattr(rec, sig.part[1]), dtype=float)
+        if sig.part[2] is not None and field.shape[1] <= sig.part[2]:  # a third joint's
+            assert sig.name in JOINT3_SIGNALS and sig.name not in r.table()
+            with pytest.raises(InputError, match=f"no {sig.name!r}.*arm has 2 joints"):
+                r.signal(sig.name)
+            continue
         want = field if sig.part[2] is None else field[:, sig.part[2]]
         np.testing.assert_array_equal(r.signal(sig.name), want)
         np.testing.assert_array_equal(r.table()[sig.name], want)

@@ -30,17 +30,22 @@ def _values(text, option: str, count: int | None = None) -> list[float]:
     except ValueError:
         raise InputError(f"{option} {text!r} is invalid: give numbers separated by commas") \
             from None
-    if count is not None and len(vals) != count or not 1 <= len(vals) <= 2:
-        raise InputError(f"{option} {text!r} is invalid: give "
-                         f"{'two values' if count == 2 else 'one value or two'} separated by a "
-                         "comma")
+    if count is None:
+        ok = 1 <= len(vals) <= 3
+        rule = "one value or one per arm joint (two, or three for an arm of 3 joints)"
+    else:
+        ok = len(vals) in count
+        rule = " or ".join({2: "two values", 3: "three values"}[c] for c in count) + \
+            " (one per arm joint)"
+    if not ok:
+        raise InputError(f"{option} {text!r} is invalid: give {rule} separated by commas")
     return vals
 
 
-def _torque_limits(text) -> tuple[float, float] | None:
+def _torque_limits(text) -> tuple | None:
     if text is None:
         return None
-    limits = _values(text, "--torque-limit", 2)
+    limits = _values(text, "--torque-limit", (2, 3))
     for j, tmax in enumerate(limits, start=1):
         if not (math.isfinite(tmax) and tmax > 0):
             raise InputError(f"--torque-limit {text!r} is invalid: T{j} = {tmax:g} N m must be "
@@ -93,6 +98,8 @@ def controller_from_args(args):
 #: The quantities summarised (min and max, in the signal registry's display unit: angles in
 #: degrees, as ``pinmm sweep`` prints them) after a run.
 SUMMARY = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "traction")
+#: ... and those of a third arm joint (a URDF arm of 3 joints), when the run has them.
+SUMMARY_JOINT3 = ("theta3", "tau3", "tool_angle_error")
 
 
 def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
@@ -128,14 +135,18 @@ def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
                    help="computed-torque:coupled (the full model), computed-torque:kinematic "
                         "(the vehicle's acceleration unknown to it), pd-gravity (PD with "
                         "gravity compensation) [default: none, perfect tracking]")
-    c.add_argument("--kp", default=None, metavar="KP[,KP2]",
+    c.add_argument("--kp", default=None, metavar="KP[,KP2[,KP3]]",
                    help="proportional gain, one value or one per joint: [1/s^2] for computed "
                         "torque, [N m/rad] for pd-gravity")
-    c.add_argument("--kd", default=None, metavar="KD[,KD2]",
+    c.add_argument("--kd", default=None, metavar="KD[,KD2[,KD3]]",
                    help="derivative gain, one value or one per joint: [1/s] for computed "
                         "torque, [N m s/rad] for pd-gravity")
-    c.add_argument("--torque-limit", dest="torque_limit", default=None, metavar="T1,T2",
-                   help="clip tau1, tau2 to [-T1, T1], [-T2, T2] [N m] after the controller")
+    c.add_argument("--torque-limit", dest="torque_limit", default=None, metavar="T1,T2[,T3]",
+                   help="clip tau_i to [-T_i, T_i] [N m] after the controller (one per arm "
+                        "joint)")
+    g.add_argument("--tool-angle", dest="tool_angle", type=float, default=None, metavar="RAD",
+                   help="the tool angle phi_d [rad] in {S} that an --arm of 3 joints holds "
+                        "(default: its value at the arm's zero joint angles, vehicle level)")
     add_max_samples_option(g)
     g.add_argument("--csv", default=None, metavar="FILE",
                    help="write the samples as CSV (the folder must exist)")
@@ -157,6 +168,11 @@ def cli_simulate(args) -> int:
     check_distinct_outputs({"--csv": csv, "--json": js})
     p = params_from_args(args)
     task = task_from_args(args)
+    if getattr(args, "tool_angle", None) is not None:
+        if not math.isfinite(args.tool_angle):
+            raise InputError(f"--tool-angle {args.tool_angle!r} is invalid: must be a finite "
+                             "angle [rad]")
+        task = task.with_tool_angle(args.tool_angle)
     model = model_from_args(args, p)
     road = road_from_spec(args.road) if args.road is not None else None
     if model is not None and road is not None:
@@ -193,12 +209,20 @@ def cli_simulate(args) -> int:
               f"{err['rms_across']:.3g} m RMS)")
         if ctrl.saturated.any():
             frac = 100 * ctrl.saturated.mean(axis=0)
-            print(f"  saturated {frac[0]:.1f} % (tau1), {frac[1]:.1f} % (tau2) of the samples")
+            print("  saturated " + ", ".join(f"{v:.1f} % (tau{j})" for j, v in
+                                             enumerate(frac, start=1)) + " of the samples")
+    if r.arm is not None:
+        err = np.abs(r.arm.tool_angle_error)
+        print(f"  arm joints {', '.join(r.arm.joints)}; tool angle held at "
+              f"{r.arm.tool_angle_d:.6g} rad, max |error| {err.max() if err.size else 0.0:.3g} "
+              "rad")
     margin, when = r.min_load_margin()
     print(f"  smallest wheel-load margin {margin:.4g} [{SIGNALS['load_margin'].unit}] at "
           f"t = {when:.4g} s")
-    for name in SUMMARY:
+    for name in SUMMARY + SUMMARY_JOINT3:
         sig = SIGNALS[name]
+        if sig.values(r) is None:  # a third joint's quantity of a 2-joint run
+            continue
         a = sig.display(r)
         if a.size:
             head = f"{name} [{sig.display_unit}]"

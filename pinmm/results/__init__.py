@@ -38,14 +38,16 @@ from ..errors import InputError, ParameterError
 from ..formulations.servo import IMPASSE_TOL
 from ..params import Params
 from ..road import road_from_dict
-from ..signals import CSV_SIGNALS, SIGNALS, SWEEP_SIGNALS, TEXT_QUANTITIES, quantity, signal
+from ..signals import (CSV_SIGNALS, JOINT3_SIGNALS, SIGNALS, SWEEP_SIGNALS, TEXT_QUANTITIES,
+                       quantity, signal)
 from ..system.forces import force_from_dict
 from ..tasks import StraightLine
-from .records import (RECORDS, ContactRecord, ControllerRecord, PaperRecord,  # noqa: F401
-                      ServoRecord)
+from .records import (RECORDS, ArmRecord, ContactRecord, ControllerRecord,  # noqa: F401
+                      PaperRecord, ServoRecord)
 
 __all__ = ["ResultIO", "SimulationResult", "SweepResult", "make_axes", "check_outputs",
-           "ContactRecord", "ControllerRecord", "ServoRecord", "PaperRecord", "FORMAT",
+           "ContactRecord", "ControllerRecord", "ServoRecord", "PaperRecord", "ArmRecord",
+           "FORMAT",
            "read_csv_columns",
            "read_json", "read_params_task", "task_dict", "inputs_to_dict", "inputs_from_dict"]
 
@@ -61,8 +63,11 @@ def task_dict(task) -> dict | str:
     """The task as saved in a result file: a straight line's alpha [-], beta [m], v_f [m/s] and
     name (:func:`read_params_task` reads it back), or the description of another task."""
     if hasattr(task, "alpha"):
-        return {"alpha": task.alpha, "beta": task.beta, "v_f": task.v_f,
-                "name": getattr(task, "name", "")}
+        out = {"alpha": task.alpha, "beta": task.beta, "v_f": task.v_f,
+               "name": getattr(task, "name", "")}
+        if getattr(task, "tool_angle", None) is not None:  # an arm of 3 joints' phi_d [rad]
+            out["tool_angle"] = task.tool_angle
+        return out
     return repr(task)
 
 
@@ -387,6 +392,11 @@ class SimulationResult(ResultIO):
       ``impasse_tol``). None under a controller and without interaction.
     - ``paper``: a :class:`~pinmm.results.records.PaperRecord` for ``method="paper"``:
       ``epsilon`` [-], ``nonconverged_steps`` (steps whose iteration hit the cap).
+    - ``arm``: an :class:`~pinmm.results.records.ArmRecord` for a URDF arm of 3 joints
+      (MODEL.md, "Real arms from a URDF"; ``q``, ``qd``, ``qdd`` then have 6 columns,
+      theta3 the last): ``joints`` (the URDF's names), ``tool_angle_d`` [rad], ``tau3`` (N,)
+      [N m], ``tool_angle`` (N,) and ``tool_angle_error`` (N,) [rad]; the controller
+      record's arrays then have 3 columns. None for the paper's arm and a 2-joint arm.
 
     Scalars: ``lift_off`` (first time [s] a wheel load is <= 0: the first located lift-off
     under unilateral contact; None when no wheel lost its load), ``status`` ("finished",
@@ -445,6 +455,7 @@ class SimulationResult(ResultIO):
     controller: ControllerRecord | None = None
     servo: ServoRecord | None = None
     paper: PaperRecord | None = None
+    arm: ArmRecord | None = None
 
     def __post_init__(self) -> None:
         if self.work_atol is None:  # not given: the tolerance of the state
@@ -530,7 +541,7 @@ class SimulationResult(ResultIO):
         sig = signal(name)
         v = sig.values(self)
         if v is None:
-            raise sig.absent()
+            raise sig.absent(self)
         return v
 
     def __repr__(self) -> str:
@@ -830,7 +841,11 @@ def _from_saved(d, where: str, sampled: bool = False) -> SimulationResult:
     name = task_d.get("name", "")
     if not isinstance(name, str):
         raise bad("inputs.task.name", f"= {name!r} is invalid: must be a string")
-    task = StraightLine(task_d["alpha"], task_d["beta"], v_f, name)
+    phi = task_d.get("tool_angle")
+    if phi is not None and (not _is_number(phi) or not math.isfinite(phi)):
+        raise bad("inputs.task.tool_angle", f"= {phi!r} is invalid: must be null or a finite "
+                                            "angle [rad]")
+    task = StraightLine(task_d["alpha"], task_d["beta"], v_f, name, phi)
     elbow = inputs.get("elbow", 1)
     if not _is_number(elbow) or elbow not in (1, -1):
         raise bad("inputs.elbow", f"= {elbow!r} is invalid: must be +1 or -1")
@@ -893,7 +908,8 @@ def _from_saved(d, where: str, sampled: bool = False) -> SimulationResult:
         if saved is None:
             records[name] = None  # a format-1 bilateral run's contact columns are ignored
             continue
-        fields_ = rec.columns()
+        fields_ = {f: tuple(n for n in names if n in loaded or n not in JOINT3_SIGNALS)
+                   for f, names in rec.columns().items()}  # a third joint's columns if saved
         missing = [n for names in fields_.values() for n in names if n not in loaded]
         if missing:
             raise bad("arrays", f"lack {missing} (the signals of the {name} record)")
@@ -911,7 +927,7 @@ def _from_saved(d, where: str, sampled: bool = False) -> SimulationResult:
     if records["controller"] is not None and records["controller"].spec:
         inputs_from_dict({"controller": records["controller"].spec}, where)  # a built-in
 
-    coords = ("x", "y", "psi", "theta1", "theta2")
+    coords = ("x", "y", "psi", "theta1", "theta2") + (("theta3",) if "theta3" in loaded else ())
     return SimulationResult(
         t=t, q=cols(*coords), qd=cols(*("d" + n for n in coords)),
         qdd=cols(*("dd" + n for n in coords)), tau1=loaded["tau1"], tau2=loaded["tau2"],

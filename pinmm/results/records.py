@@ -12,6 +12,9 @@ A run has a part only when it applies, and then every field of the part is fille
   interaction, whose margin det S / det S(0) stops a run at an impasse. None under a
   controller and without interaction.
 - :class:`PaperRecord` (``result.paper``): the paper's Section V scheme (``method="paper"``).
+- :class:`ArmRecord` (``result.arm``): a URDF arm of 3 joints holding the tool angle
+  (MODEL.md, "Real arms from a URDF"): its joint names, the third torque, the tool angle and
+  its error. None for the paper's arm and for a 2-joint arm (whose q, qd, qdd keep 5 columns).
 
 The per-sample arrays of a record are signals of :data:`pinmm.signals.SIGNALS` (their
 ``part`` names the record, field and column), so ``result.signal("contact1")``, the table,
@@ -29,8 +32,8 @@ import numpy as np
 from ..errors import InputError
 from ..signals import SIGNALS
 
-__all__ = ["ContactRecord", "ControllerRecord", "ServoRecord", "PaperRecord", "RECORDS",
-           "WHEELS", "airborne_time"]
+__all__ = ["ContactRecord", "ControllerRecord", "ServoRecord", "PaperRecord", "ArmRecord",
+           "RECORDS", "WHEELS", "airborne_time"]
 
 #: The wheels, by index (0 rear, 1 front), as contact events name them.
 WHEELS = ("rear", "front")
@@ -230,13 +233,15 @@ class ControllerRecord(_Record):
         spec: its ``to_dict()`` (:func:`pinmm.control.controller_from_dict` rebuilds a
             built-in one); {} for a controller without one (a plain function: it cannot be
             rebuilt from a file).
-        torque_limits: (tau1_max, tau2_max) [N m] clipping the commanded torques; inf for no
-            limit (see :attr:`limited`; None given to the constructor means (inf, inf)).
-        tau_commanded: (N, 2) the controller's torques before the limits [N m] (signals
-            ``tau1_cmd``, ``tau2_cmd``).
-        saturated: (N, 2) bool, a limit clips the torque (``saturated1``, ``saturated2``).
-        theta_d: (N, 2) the desired joint angles [rad]: the inverse kinematics of the target
-            at the measured vehicle pose (``theta1_d``, ``theta2_d``).
+        torque_limits: (tau1_max, tau2_max) [N m] clipping the commanded torques (one per arm
+            joint: three for an arm of 3 joints); inf for no limit (see :attr:`limited`; None
+            given to the constructor means (inf, inf)).
+        tau_commanded: (N, n) the controller's torques before the limits [N m] (signals
+            ``tau1_cmd``, ``tau2_cmd`` (, ``tau3_cmd``)); n = 2 for the paper's arm.
+        saturated: (N, n) bool, a limit clips the torque (``saturated1``, ``saturated2``
+            (, ``saturated3``)).
+        theta_d: (N, n) the desired joint angles [rad]: the inverse kinematics of the target
+            at the measured vehicle pose (``theta1_d``, ``theta2_d`` (, ``theta3_d``)).
         ee_error_line: (N, 2) the end-effector error along and across the line (across =
             +90 deg from the direction of travel) [m] (``ee_error_along``,
             ``ee_error_across``).
@@ -259,7 +264,8 @@ class ControllerRecord(_Record):
         set_ = object.__setattr__
         set_(self, "description", str(self.description))
         set_(self, "spec", dict(self.spec))
-        limits = (math.inf, math.inf) if self.torque_limits is None else self.torque_limits
+        n = np.shape(self.tau_commanded)[1] if np.ndim(self.tau_commanded) == 2 else 2
+        limits = (math.inf,) * n if self.torque_limits is None else self.torque_limits
         set_(self, "torque_limits", tuple(float(v) for v in limits))
         for f in ("tau_commanded", "theta_d", "ee_error_line"):
             set_(self, f, np.asarray(getattr(self, f), dtype=float))
@@ -295,20 +301,22 @@ class ControllerRecord(_Record):
             raise InputError(f"{where}: controller.spec = {spec!r:.60} is invalid: must be an "
                              "object (the controller's to_dict())")
         limits = d.get("torque_limits")
-        if limits is not None and not (isinstance(limits, list) and len(limits) == 2
+        n = np.shape(arrays["tau_commanded"])[1] if np.ndim(arrays["tau_commanded"]) == 2 else 2
+        if limits is not None and not (isinstance(limits, list) and len(limits) == n
                   and all(_finite(v) and v > 0 for v in limits)):
             raise InputError(f"{where}: controller.torque_limits = {limits!r:.60} is invalid: "
-                             "must be null or 2 finite torques > 0 [N m]")
+                             f"must be null or {n} finite torques > 0 [N m] (one per joint)")
         switches = d.get("switches", [])
         if not isinstance(switches, list):
             raise InputError(f"{where}: controller.switches = {switches!r:.60} is invalid: "
                              "must be a list")
         for i, sw in enumerate(switches):
             if not (isinstance(sw, list) and len(sw) == 3 and _finite(sw[0])
-                    and sw[1] in (1, 2) and not isinstance(sw[1], bool)
+                    and sw[1] in range(1, n + 1) and not isinstance(sw[1], bool)
                     and sw[2] in _SWITCH_KINDS):
                 raise InputError(f"{where}: controller.switches[{i}] = {sw!r:.60} is invalid: "
-                                 f"must be [t [s], joint 1 or 2, one of {list(_SWITCH_KINDS)}]")
+                                 f"must be [t [s], joint 1 .. {n}, one of "
+                                 f"{list(_SWITCH_KINDS)}]")
         return cls(desc, spec, limits, arrays["tau_commanded"], arrays["saturated"],
                    arrays["theta_d"], arrays["ee_error_line"], [tuple(s) for s in switches])
 
@@ -397,5 +405,68 @@ class PaperRecord(_Record):
         return cls(eps, n)
 
 
+@dataclass(frozen=True, eq=False, repr=False)
+class ArmRecord(_Record):
+    """A URDF arm of 3 joints holding the tool angle over a run of N samples (MODEL.md, "Real
+    arms from a URDF"); its joint angles are q[:, 3:6] (signal ``theta3`` for the third).
+
+    Attributes:
+        joints: the URDF's names of the active joints theta1, theta2, theta3, root to tip.
+        tool_angle_d: phi_d [rad] in {S}, the tool angle the task holds.
+        tau3: (N,) the torque on theta3 [N m] (signal ``tau3``; ``tau1``, ``tau2`` are the
+            result's own).
+        tool_angle: (N,) the tool angle phi [rad] in {S} (wrapped to (-pi, pi]), the
+            end-effector frame's x-axis in the X-Y plane (signal ``tool_angle``).
+        tool_angle_error: (N,) phi - phi_d wrapped to (-pi, pi] [rad] (``tool_angle_error``).
+    """
+
+    joints: tuple
+    tool_angle_d: float
+    tau3: np.ndarray
+    tool_angle: np.ndarray
+    tool_angle_error: np.ndarray
+
+    name = "arm"
+
+    def __post_init__(self) -> None:
+        set_ = object.__setattr__
+        set_(self, "joints", tuple(str(j) for j in self.joints))
+        set_(self, "tool_angle_d", float(self.tool_angle_d))
+        for f in ("tau3", "tool_angle", "tool_angle_error"):
+            set_(self, f, np.asarray(getattr(self, f), dtype=float))
+
+    @staticmethod
+    def wrap(angle):
+        """angle [rad] wrapped to (-pi, pi] (floats or arrays)."""
+        return -np.remainder(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi) + np.pi
+
+    @classmethod
+    def from_run(cls, joints, tool_angle_d: float, tau3, tool_angle) -> "ArmRecord":
+        """The record of a run: the joint names, phi_d [rad], the torques on theta3 (N,)
+        [N m] and the tool angle (N,) [rad] (its error computed here)."""
+        return cls(joints, tool_angle_d, tau3, tool_angle,
+                   cls.wrap(np.asarray(tool_angle, dtype=float) - tool_angle_d))
+
+    def to_dict(self) -> dict:
+        """``joints`` and ``tool_angle_d`` [rad]."""
+        return {"joints": list(self.joints), "tool_angle_d": self.tool_angle_d}
+
+    @classmethod
+    def from_dict(cls, d, arrays: dict, where: str) -> "ArmRecord":
+        """The record of ``to_dict()``'s ``d`` and its arrays (``tau3``, ``tool_angle``,
+        ``tool_angle_error``), validated. where: named in errors."""
+        d = _check_dict(d, "arm", where)
+        joints, phi = d.get("joints"), d.get("tool_angle_d")
+        if not (isinstance(joints, list) and len(joints) == 3
+                and all(isinstance(j, str) for j in joints)):
+            raise InputError(f"{where}: arm.joints = {joints!r:.60} is invalid: must be the "
+                             "names of the 3 active joints")
+        if not _finite(phi):
+            raise InputError(f"{where}: arm.tool_angle_d = {phi!r:.60} is invalid: must be a "
+                             "finite angle [rad]")
+        return cls(joints, phi, arrays["tau3"], arrays["tool_angle"], arrays["tool_angle_error"])
+
+
 #: The records, by the attribute of SimulationResult that holds each.
-RECORDS = {c.name: c for c in (ContactRecord, ControllerRecord, ServoRecord, PaperRecord)}
+RECORDS = {c.name: c for c in (ContactRecord, ControllerRecord, ServoRecord, PaperRecord,
+                               ArmRecord)}
