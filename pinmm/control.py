@@ -36,7 +36,7 @@ import numpy as np
 import pinocchio as pin
 
 from .errors import InputError
-from .formulations.kernels import arm_forces
+from .formulations.kernels import arm_forces, kernels_for
 
 __all__ = ["ControlState", "Controller", "ComputedTorque", "PDGravity", "BASES",
            "check_controller", "check_torque_limits", "controller_from_dict",
@@ -182,11 +182,16 @@ class Controller:
         self.gains(n)
 
     def _joint_gains(self, n: int) -> tuple:
-        """(kp, kd) per joint for n joints, cached per n (the hot path)."""
+        """(kp, kd, the kernels of n joints) for an arm of n joints, cached (the hot path: the
+        last n asked first)."""
+        hot = self._hot
+        if hot is not None and hot[0] == n:
+            return hot[1]
         cache = self._gain_cache
         if n not in cache:
             g = self.gains(n)
-            cache[n] = (g["kp"], g["kd"])
+            cache[n] = (g["kp"], g["kd"], kernels_for(n))
+        self._hot = (n, cache[n])
         return cache[n]
 
     def to_dict(self) -> dict:  # pragma: no cover - abstract
@@ -207,7 +212,7 @@ class Controller:
     def __getstate__(self):  # the Pinocchio data is rebuilt on first use
         d = dict(self.__dict__)
         d["_pin"] = _Pin()
-        d["_gain_cache"] = {}
+        d["_gain_cache"], d["_hot"] = {}, None
         return d
 
 
@@ -246,7 +251,7 @@ class ComputedTorque(Controller):
             raise InputError(f"base = {base!r} is invalid: must be one of {BASES}")
         self.base = base
         self._pin = _Pin()
-        self._gain_cache = {}
+        self._gain_cache, self._hot = {}, None
 
     def reference_acceleration(self, state: ControlState, ydd: float = 0.0,
                                psidd: float = 0.0) -> np.ndarray:
@@ -256,15 +261,13 @@ class ComputedTorque(Controller):
 
     def _reference(self, state: ControlState, ydd: float = 0.0, psidd: float = 0.0):
         """ddtheta* as n floats (the hot path of :meth:`__call__`)."""
-        th = state.q.tolist()[3:]
-        w = state.qd.tolist()[3:]
         a = state.ddtheta_d0.tolist()
         if ydd != 0.0 or psidd != 0.0:
             a = [ai + D0 * ydd + D1 * psidd
                  for ai, (D0, D1) in zip(a, state.ddtheta_d_jacobian.tolist())]
-        kp, kd = self._joint_gains(len(th))
-        return [ai + kdi * (vi - wi) + kpi * (di - thi) for ai, kdi, vi, wi, kpi, di, thi in
-                zip(a, kd, state.dtheta_d.tolist(), w, kp, state.theta_d.tolist(), th)]
+        kp, kd, k = self._joint_gains(len(a))
+        return k.computed_torque_reference(a, kp, kd, state.theta_d.tolist(), state.q.tolist(),
+                                           state.dtheta_d.tolist(), state.qd.tolist())
 
     def __call__(self, t: float, state: ControlState):
         mdl = state.model
@@ -335,16 +338,15 @@ class PDGravity(Controller):
         self.kp = _gains(kp, "kp", "N m/rad")
         self.kd = _gains(kd, "kd", "N m s/rad")
         self._pin = _Pin()
-        self._gain_cache = {}
+        self._gain_cache, self._hot = {}, None
 
     def __call__(self, t: float, state: ControlState):
         mdl = state.model
         q, qd = state.q, state.qd
-        g = pin.computeGeneralizedGravity(mdl.model, self._pin.data(mdl), q).tolist()[3:]
-        kp, kd = self._joint_gains(len(g))
-        return np.array([kpi * (di - thi) + kdi * (vi - wi) + gi for kpi, di, thi, kdi, vi, wi, gi
-                         in zip(kp, state.theta_d.tolist(), q.tolist()[3:], kd,
-                                state.dtheta_d.tolist(), qd.tolist()[3:], g)])
+        g = pin.computeGeneralizedGravity(mdl.model, self._pin.data(mdl), q).tolist()
+        kp, kd, k = self._joint_gains(len(g) - 3)
+        return np.array(k.pd_gravity(g, kp, kd, state.theta_d.tolist(), q.tolist(),
+                                     state.dtheta_d.tolist(), qd.tolist()))
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "kp": self.kp.tolist(), "kd": self.kd.tolist()}

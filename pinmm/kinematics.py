@@ -295,7 +295,11 @@ def chain_reach(chain, c: float, e: float, x: float, y: float, psi: float, X: fl
     that joints 1, 2 must reach (the target (X, Y) in {S}, or for n = 3 the wrist point for
     the tool angle ``tool_angle`` [rad]), its margin to the nearest reach limit (negative
     outside) and the limits |l1 - l2|, l1 + l2 of the links r_1, r_2 (as :func:`target_reach`
-    for the paper's arm). Args: as :func:`chain_inverse_kinematics`."""
+    for the paper's arm).
+
+    Args: chain: the :class:`pinmm.system.arm.PlanarChain`; c, e: the arm base in {B} [m];
+    x, y: the vehicle CoM in {S} [m]; psi: its pitch [rad]; X, Y: the target in {S} [m];
+    tool_angle: phi_d [rad] (n = 3) or None (n = 2)."""
     px, py = _chain_point(chain, c, e, x, y, psi, X, Y, tool_angle)[:2]
     d = math.hypot(px, py)
     inner, outer = reach_limits(*chain.lengths[:2])

@@ -91,6 +91,10 @@ class Formulation:
         self._s1 = float(model.chain.signs[0])
         #: the kernels compiled for the arm's n joints (:mod:`pinmm.formulations.kernels`)
         self._k = kernels_for(n)
+        #: the task rows of the frame Jacobian; the tool angle's desired rate and its
+        #: acceleration term (0: phi_d is constant and phi's Jacobian row too), n = 3 only
+        self._task_rows = slice(0, 2) if n == 2 else _ROWS3
+        self._phi_task = () if n == 2 else (0.0,)
         self.p = p = model.params
         self.task = task
         self.interaction = bool(interaction)
@@ -150,7 +154,7 @@ class Formulation:
         """The task Jacobian's rows (lists of 3 + n floats) from Pinocchio's frame Jacobian
         J (6, 3 + n) of the end effector in LOCAL_WORLD_ALIGNED: X, Y and, for n = 3, the
         angular z (the tool angle phi)."""
-        return J[:2].tolist() if self.n == 2 else J[_ROWS3].tolist()
+        return J[self._task_rows].tolist()
 
     def arm_motion(self, t: float, y: float, psi: float, dy: float, dpsi: float, target,
                    near=None) -> tuple:
@@ -158,7 +162,8 @@ class Formulation:
         [rad/s]) at time t [s] for the target (X, Y, dX, dY, ddX, ddY) in {S}: the inverse
         kinematics, the arm rates from J qd = v_des and the task acceleration e = a_des -
         dJ/dt qd (Pinocchio's classical acceleration with qdd = 0; phi's term is 0, its
-        Jacobian row being constant). Returns (theta (n), q (3 + n,), qd (3 + n,), dtheta (n),
+        Jacobian row being constant); ``near``: None or n angles [rad] that a URDF arm's
+        angles are brought within pi of. Returns (theta (n), q (3 + n,), qd (3 + n,), dtheta (n),
         G = J_a^-1, J (the task rows, :meth:`task_rows`), e (n)), floats and numpy arrays.
         Raises ReachError / SingularityError off the workspace."""
         m, d = self._m, self._d
@@ -171,16 +176,14 @@ class Formulation:
         else:
             theta = self._ik(x, y, psi, X, Y, t, near)
         q = np.array([x, y, psi, *theta])
-        J = pin.computeFrameJacobian(m, d, q, self._fee, _LWA)
-        J = J[:2].tolist() if self.n == 2 else J[_ROWS3].tolist()
+        J = pin.computeFrameJacobian(m, d, q, self._fee, _LWA)[self._task_rows].tolist()
         k = self._k
         G = k.arm_inverse(J)
-        thd = k.arm_rates(G, J, (v, dy, dpsi), (vX, vY) if self.n == 2 else (vX, vY, 0.0))
+        thd = k.arm_rates(G, J, (v, dy, dpsi), (vX, vY) + self._phi_task)
         qd = np.array([v, dy, dpsi, *thd])
         pin.forwardKinematics(m, d, q, qd, self._zero5)
         ax, ay = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear[:2].tolist()
-        e = (aX - ax, aY - ay) if self.n == 2 else (aX - ax, aY - ay, 0.0)
-        return theta, q, qd, thd, G, J, e
+        return theta, q, qd, thd, G, J, (aX - ax, aY - ay) + self._phi_task
 
     def tool_angle_of_kinematics(self) -> float:
         """The tool angle phi [rad] in {S} (wrapped to (-pi, pi]) of the end-effector frame

@@ -215,6 +215,7 @@ class ForwardProblem(Formulation):
                      slice(tg + 6 + k, tg + 6 + 2 * k))
         self._tail = (0.0,) * n + (1.0, 0.0)  # Q's arm entries, e_f's x, y entries
         self._zeros_n = (0.0,) * n
+        self._unclipped = (False,) * n  # the saturation flags without limits
 
     # -- kinematics ---------------------------------------------------------------------
     def desired_joints(self, t: float, y: float, psi: float, dy: float, dpsi: float,
@@ -235,11 +236,7 @@ class ForwardProblem(Formulation):
         """The float kernel of :meth:`desired_joints`: theta_d (n), dtheta_d (n), ddtheta_d0
         (n), then the rows of its Jacobian -H = -G J_v (2 each), one flat tuple."""
         theta, _, _, thd, G, J, e = self.arm_motion(t, y, psi, dy, dpsi, target, near)
-        k = self._k
-        D = ()
-        for h0, h1 in k.vehicle_columns(G, J):
-            D += (-h0, -h1)
-        return (*theta, *thd, *k.mat_vec(G, e), *D)
+        return (*theta, *thd, *self._k.desired_motion(G, J, e))
 
     def initial_state(self, y0=None) -> np.ndarray:
         """s0 (2 (2 + n) + 3,) from the vehicle's y0 = (y, psi, dy, dpsi) [m, rad, m/s, rad/s]
@@ -268,11 +265,10 @@ class ForwardProblem(Formulation):
         """The float kernel of :meth:`coupled_accelerations`: (ydd, psidd, theta_1dd ..
         theta_ndd, f); ``Q`` a list, ``tau`` n floats, ``bs`` = b sin(psi)."""
         m, d = self._m, self._d
-        tau0 = np.array([Q[0], Q[1] + self._weight, Q[2], *[Qi + ti for Qi, ti in
-                                                            zip(Q[3:], tau)]])
-        a = pin.aba(m, d, q, qd, tau0).tolist()
+        k = self._k
+        a = pin.aba(m, d, q, qd, np.array(k.generalized_input(Q, self._weight, tau))).tolist()
         # M^-1 (upper triangle valid): the column M^-1 e_f keeps xdd = 0
-        return self._k.traction_elimination(a, pin.computeMinverse(m, d, q)[:3].tolist(), bs)
+        return k.traction_elimination(a, pin.computeMinverse(m, d, q)[:3].tolist(), bs)
 
     def direct_accelerations(self, t: float, q, qd, tau):
         """(qdd (3 + n,), f [N]) by a direct solve of the square system [M[:, 1:], -e_f]
@@ -298,7 +294,7 @@ class ForwardProblem(Formulation):
         limits."""
         lim = self._lim
         if lim is None:
-            return c, (False,) * len(c)
+            return c, self._unclipped
         tau, sat = [], []
         for ci, L in zip(c, lim):
             s = abs(ci) > L

@@ -15,7 +15,8 @@ Notation (MODEL.md, "Task"; q = [x, y, psi, theta_1 .. theta_n]):
 * G = J_a^-1 (:func:`arm_inverse`); the arm rates G (v_des - J_b qd_b) (:func:`arm_rates`);
   H = G J_v (:func:`vehicle_columns`): minus the arm accelerations that keep the task for
   unit vehicle accelerations;
-* the 2 x 2 Schur complement S on (ydd, psidd) (:func:`schur_complement`), its determinant
+* the 2 x 2 Schur complement S on (ydd, psidd) (:func:`schur_complement`, which gives H
+  too), its determinant
   and reciprocal condition (:func:`schur_determinant`), the servo solve (:func:`servo_solve`),
   the arm rows of M qdd + b (:func:`arm_forces`: the torques) and the arm accelerations for
   given vehicle accelerations (:func:`arm_accelerations`).
@@ -99,9 +100,13 @@ def _src_arm_rates(n: int) -> str:
     return "\n".join(lines) + f"\n    return {_gv(n, 'r')}\n"
 
 
+def _h(a: int, k: int, n: int) -> str:
+    """H[a][k] = (G J_v)[a][k]: row a of G times the column y (k = 0) or psi (k = 1) of J."""
+    return _sum(f"g{a}{i} * J{i}{1 + k}" for i in range(n))
+
+
 def _src_vehicle_columns(n: int) -> str:
-    H = _tup("(" + ", ".join(_sum(f"g{a}{i} * J{i}{1 + k}" for i in range(n)) for k in (0, 1))
-             + ")" for a in range(n))
+    H = _tup(f"({_h(a, 0, n)}, {_h(a, 1, n)})" for a in range(n))
     return (f"def vehicle_columns(G, J):\n    {_unpack_rows('G', n, n, 'g')}\n"
             f"    {_unpack_rows('J', n, 3 + n, 'J')}\n    return {H}\n")
 
@@ -119,15 +124,18 @@ def _src_schur_complement(n: int) -> str:
     rows = "\n".join(f"    {', '.join(f'M{i}{j}' for j in range(k))} = Mu[{i}]" for i in range(3))
     arm = range(3, k)
     T = [f"M2{j} - bs * M0{j}" for j in arm]
-    h = ", ".join(f"(h{a}0, h{a}1)" for a in range(n))
+    H = [f"    h{a}0, h{a}1 = {_h(a, 0, n)}, {_h(a, 1, n)}" for a in range(n)]
     S = [f"M11 - ({_sum(f'M1{3 + a} * h{a}0' for a in range(n))})",
          f"M12 - ({_sum(f'M1{3 + a} * h{a}1' for a in range(n))})",
          f"T11 - ({_sum(f'T{a} * h{a}0' for a in range(n))})",
          f"T12 - ({_sum(f'T{a} * h{a}1' for a in range(n))})"]
-    return (f"def schur_complement(Mu, bs, H):\n{rows}\n    {h}, = H\n"
+    return (f"def schur_complement(Mu, bs, G, J):\n{rows}\n"
+            f"    {_unpack_rows('G', n, n, 'g')}\n    {_unpack_rows('J', n, 3 + n, 'J')}\n"
+            + "\n".join(H) + "\n"
             f"    T11, T12 = M12 - bs * M01, M22 - bs * M02\n"
             f"    {', '.join(f'T{a}' for a in range(n))}, = {_tup(T)}\n"
-            f"    return {_tup(f'T{a}' for a in range(n))}, ({', '.join(S)})\n")
+            f"    return {_tup(f'T{a}' for a in range(n))}, "
+            f"{_tup(f'(h{a}0, h{a}1)' for a in range(n))}, ({', '.join(S)})\n")
 
 
 def _tau_lines(n: int, th: str) -> list:
@@ -148,11 +156,13 @@ def _mass_rows(n: int) -> str:
 
 def _src_servo_solve(n: int) -> str:
     k = 3 + n
-    lines = ["def servo_solve(Mu, bs, schur, H, detS, Ge, b):", f"    {_mass_rows(n)}",
-             f"    ({', '.join(f'T{a}' for a in range(n))},), (S00, S01, S10, S11) = schur",
-             f"    {', '.join(f'(h{a}0, h{a}1)' for a in range(n))}, = H",
+    lines = ["def servo_solve(Mu, bs, schur, detS, G, e, b):", f"    {_mass_rows(n)}",
+             f"    ({', '.join(f'T{a}' for a in range(n))},), "
+             f"({', '.join(f'(h{a}0, h{a}1)' for a in range(n))},), (S00, S01, S10, S11) = schur",
              f"    {', '.join(f'b{i}' for i in range(k))}, = b",
-             f"    {', '.join(f'G{a}' for a in range(n))}, = Ge",
+             f"    {_unpack_rows('G', n, n, 'g')}",
+             f"    {', '.join(f'e{j}' for j in range(n))}, = e",
+             f"    {', '.join(f'G{a}' for a in range(n))}, = {_gv(n, 'e')}",
              "    t0, t1 = b1, b2 - bs * b0",
              f"    R0 = -({_sum(['t0'] + [f'M1{3 + a} * G{a}' for a in range(n)])})",
              f"    R1 = -({_sum(['t1'] + [f'T{a} * G{a}' for a in range(n)])})",
@@ -186,6 +196,47 @@ def _src_traction_elimination(n: int) -> str:
             f"    f = -a0 / (i00 + bs * i02)\n    return {', '.join(out)}, f\n")
 
 
+def _src_desired_motion(n: int) -> str:
+    Ge = _gv(n, "e")[1:-2]  # the entries of G e
+    D = ", ".join(f"-({_h(a, k, n)})" for a in range(n) for k in (0, 1))
+    return (f"def desired_motion(G, J, e):\n    {_unpack_rows('G', n, n, 'g')}\n"
+            f"    {_unpack_rows('J', n, 3 + n, 'J')}\n"
+            f"    {', '.join(f'e{j}' for j in range(n))}, = e\n"
+            f"    return ({Ge}, {D})\n")
+
+
+def _src_generalized_input(n: int) -> str:
+    Q = ", ".join(f"Q{i}" for i in range(3 + n))
+    out = ["Q0", "Q1 + w", "Q2"] + [f"Q{3 + a} + t{a}" for a in range(n)]
+    return (f"def generalized_input(Q, w, tau):\n    {Q}, = Q\n"
+            f"    {', '.join(f't{a}' for a in range(n))}, = tau\n"
+            f"    return [{', '.join(out)}]\n")
+
+
+def _joint_law(name: str, n: int, first: int, term) -> str:
+    """A per-joint control law ``name(first, kp, kd, th_d, q, dth_d, qd)`` returning the list
+    of ``term(a)`` for the joints a: q, qd the full measured lists (3 + n), kp, kd, th_d,
+    dth_d n entries each, ``first`` a list of ``first`` entries (f0 ..)."""
+    def names(prefix, count, skip=0):
+        return ", ".join(["_"] * skip + [f"{prefix}{a}" for a in range(count)]) + ","
+    return (f"def {name}(first, kp, kd, th_d, q, dth_d, qd):\n"
+            f"    {names('th', n, 3)} = q\n    {names('w', n, 3)} = qd\n"
+            f"    {names('p', n)} = kp\n    {names('v', n)} = kd\n"
+            f"    {names('d', n)} = th_d\n    {names('u', n)} = dth_d\n"
+            f"    {names('f', first)} = first\n"
+            f"    return [{', '.join(term(a) for a in range(n))}]\n")
+
+
+def _src_computed_torque_reference(n: int) -> str:
+    return _joint_law("computed_torque_reference", n, n,
+                      lambda a: f"f{a} + v{a} * (u{a} - w{a}) + p{a} * (d{a} - th{a})")
+
+
+def _src_pd_gravity(n: int) -> str:
+    return _joint_law("pd_gravity", n, 3 + n,
+                      lambda a: f"p{a} * (d{a} - th{a}) + v{a} * (u{a} - w{a}) + f{3 + a}")
+
+
 def _src_power(n: int) -> str:
     return (f"def power(tau, rates):\n    {', '.join(f't{i}' for i in range(n))}, = tau\n"
             f"    {', '.join(f'w{i}' for i in range(n))}, = rates\n"
@@ -194,7 +245,8 @@ def _src_power(n: int) -> str:
 
 _SOURCES = (_src_arm_inverse, _src_mat_vec, _src_arm_rates, _src_vehicle_columns,
             _src_arm_accelerations, _src_schur_complement, _src_servo_solve, _src_arm_forces,
-            _src_traction_elimination, _src_power)
+            _src_traction_elimination, _src_desired_motion, _src_generalized_input,
+            _src_computed_torque_reference, _src_pd_gravity, _src_power)
 _DOCS = {
     "arm_inverse": "G = J_a^-1 (rows) from the task rows J (n rows of 3 + n entries; the arm "
                    "columns are J[i][3:]), by the closed form (adjugate / determinant).",
@@ -207,16 +259,18 @@ _DOCS = {
     "arm_accelerations": "The arm accelerations (n) [rad/s^2] that keep the task for the "
                          "vehicle accelerations ydd [m/s^2], psidd [rad/s^2]: G (e - J_v a_b), "
                          "e = a_des - dJ/dt qd (n) in {S}.",
-    "schur_complement": "(T, S): the 2x2 Schur complement S = (S00, S01, S10, S11) on (ydd, "
-                        "psidd) of the servo system with the traction eliminated (rows y and "
-                        "psi - b sin(psi) x) and the arm accelerations G e - H a_b substituted; "
-                        "T the arm entries (n) of the psi - b sin(psi) x row. Mu: the mass "
-                        "matrix's rows (upper triangle valid, at least 3 rows) [kg, kg m, "
-                        "kg m^2]; bs = b sin psi [m]; H of vehicle_columns.",
+    "schur_complement": "(T, H, S): the 2x2 Schur complement S = (S00, S01, S10, S11) on "
+                        "(ydd, psidd) of the servo system with the traction eliminated (rows y "
+                        "and psi - b sin(psi) x) and the arm accelerations G e - H a_b "
+                        "substituted; T the arm entries (n) of the psi - b sin(psi) x row, H = "
+                        "G J_v (vehicle_columns). Mu: the mass matrix's rows (upper triangle "
+                        "valid, at least 3 rows) [kg, kg m, kg m^2]; bs = b sin psi [m]; G = "
+                        "J_a^-1; J the task rows.",
     "servo_solve": "(ydd, psidd, arm accelerations (n), f, tau (n)) of the servo system by the "
                    "Schur complement: Mu the mass matrix's rows (upper triangle valid), bs = "
-                   "b sin psi [m], schur = (T, S) of schur_complement, H of vehicle_columns, "
-                   "detS = det S, Ge = G e [rad/s^2], b = h - Q (3 + n) [N, N, N m, ...].",
+                   "b sin psi [m], schur = (T, H, S) of schur_complement, detS = det S, G = "
+                   "J_a^-1, e = a_des - dJ/dt qd (n) (G e: the arm accelerations for a still "
+                   "vehicle), b = h - Q (3 + n) [N, N, N m, ...].",
     "arm_forces": "The arm rows (n) of M qdd + b [N m] for qdd = [0, ydd, psidd, thdd] (Mu the "
                   "mass matrix's rows, upper triangle valid): the torques that realise the "
                   "motion when b = h - Q.",
@@ -225,6 +279,19 @@ _DOCS = {
                             "M^-1 (upper triangle valid, at least 3 rows): qdd = a + f M^-1 e_f, "
                             "e_f = [1, 0, b sin psi, 0 ..], bs = b sin psi [m], f = -a_x / "
                             "(M^-1 e_f)_x [N].",
+    "desired_motion": "(G e (n), then -H row by row (2 n)) as one flat tuple: the desired "
+                      "joint accelerations for a still vehicle [rad/s^2] and their Jacobian "
+                      "d(ddtheta_d)/d(ydd, psidd) = -G J_v, from G, the task rows J and e.",
+    "generalized_input": "Q + [0, w, 0, tau] (a list of 3 + n): the generalized force of the "
+                         "force elements Q with the weight compensation w = m_B g [N] on y and "
+                         "the torques tau [N m] on the arm (the input of ABA).",
+    "computed_torque_reference": "ddtheta* (a list of n) = a + kd (dtheta_d - dtheta) + kp "
+                                 "(theta_d - theta) [rad/s^2]: first = a (n), the desired "
+                                 "accelerations; kp, kd per joint; q, qd the full measured "
+                                 "coordinates and rates (3 + n).",
+    "pd_gravity": "tau (a list of n) = kp (theta_d - theta) + kd (dtheta_d - dtheta) + g_theta "
+                  "[N m]: first = the generalized gravity (3 + n); kp, kd per joint; q, qd the "
+                  "full measured coordinates and rates (3 + n).",
     "power": "The actuators' power sum_i tau_i dtheta_i [W].",
 }
 
@@ -243,6 +310,10 @@ def _compile(n: int) -> SimpleNamespace:
     for name, doc in _DOCS.items():
         fn = scope[name]
         fn.__doc__ = f"{doc} (n = {n}; floats or arrays)"
+        # a module-level name, so that pickle finds the function (a problem sent to a pool)
+        fn.__module__, fn.__name__ = __name__, f"_{name}_{n}"
+        fn.__qualname__ = fn.__name__
+        globals()[fn.__name__] = fn
         out[name] = fn
     return SimpleNamespace(n=n, **out)
 
@@ -254,6 +325,7 @@ def kernels_for(n: int) -> SimpleNamespace:
     """The kernels compiled for n arm joints (n = 2 or 3): a namespace with ``arm_inverse``,
     ``mat_vec``, ``arm_rates``, ``vehicle_columns``, ``arm_accelerations``,
     ``schur_complement``, ``servo_solve``, ``arm_forces``, ``traction_elimination``,
+    ``desired_motion``, ``generalized_input``, ``computed_torque_reference``, ``pd_gravity``,
     ``power`` (the module's functions
     of the same names, without the dispatch on n)."""
     try:
@@ -275,7 +347,8 @@ def mat_vec(G, e) -> tuple:
 
 
 def arm_rates(G, J, vb, vdes) -> tuple:
-    """The arm rates G (v_des - J_b qd_b) [rad/s] (see :func:`kernels_for`)."""
+    """The arm rates G (v_des - J_b qd_b) [rad/s]: G = J_a^-1, J the task rows, vb the vehicle
+    rates (v [m/s], dy [m/s], dpsi [rad/s]), vdes the task's desired rates (n)."""
     return _KERNELS[len(J)].arm_rates(G, J, vb, vdes)
 
 
@@ -285,28 +358,37 @@ def vehicle_columns(G, J) -> tuple:
 
 
 def arm_accelerations(G, e, J, ydd, psidd) -> tuple:
-    """G (e - J_v (ydd, psidd)) [rad/s^2]: the arm accelerations that keep the task."""
+    """G (e - J_v (ydd, psidd)) [rad/s^2]: the arm accelerations that keep the task, from
+    G = J_a^-1, e = a_des - dJ/dt qd (n), the task rows J and the vehicle accelerations
+    ydd [m/s^2], psidd [rad/s^2]."""
     return _KERNELS[len(e)].arm_accelerations(G, e, J, ydd, psidd)
 
 
-def schur_complement(Mu, bs, H) -> tuple:
-    """(T, S) of the servo system's Schur complement on (ydd, psidd) (see the module)."""
-    return _KERNELS[len(H)].schur_complement(Mu, bs, H)
+def schur_complement(Mu, bs, G, J) -> tuple:
+    """(T, H, S) of the servo system's Schur complement on (ydd, psidd) (see the module):
+    Mu the mass matrix's rows (upper triangle valid), bs = b sin psi [m], G = J_a^-1, J the
+    task rows."""
+    return _KERNELS[len(J)].schur_complement(Mu, bs, G, J)
 
 
-def servo_solve(Mu, bs, schur, H, detS, Ge, b) -> tuple:
-    """(ydd, psidd, arm accelerations, f, tau) of the servo system (see the module)."""
-    return _KERNELS[len(Ge)].servo_solve(Mu, bs, schur, H, detS, Ge, b)
+def servo_solve(Mu, bs, schur, detS, G, e, b) -> tuple:
+    """(ydd, psidd, arm accelerations, f, tau) of the servo system: Mu the mass matrix's rows
+    (upper triangle valid), bs = b sin psi [m], schur of :func:`schur_complement`, detS its
+    determinant, G = J_a^-1, e = a_des - dJ/dt qd (n), b = h - Q (3 + n)."""
+    return _KERNELS[len(e)].servo_solve(Mu, bs, schur, detS, G, e, b)
 
 
 def arm_forces(Mu, ydd, psidd, thdd, b) -> tuple:
-    """The arm rows of M qdd + b [N m] for qdd = [0, ydd, psidd, thdd] (see the module)."""
+    """The arm rows of M qdd + b [N m] for qdd = [0, ydd, psidd, thdd]: Mu the mass matrix's
+    rows (upper triangle valid), ydd [m/s^2], psidd [rad/s^2], thdd the arm accelerations
+    [rad/s^2], b (3 + n) [N, N, N m, ...]."""
     return _KERNELS[len(thdd)].arm_forces(Mu, ydd, psidd, thdd, b)
 
 
 def traction_elimination(a, Mi, bs) -> tuple:
     """(ydd, psidd, arm accelerations, f) with xdd = 0 from ABA's accelerations a (3 + n)
-    without traction and M^-1's rows (see :func:`kernels_for`)."""
+    without traction, Mi the rows of M^-1 (upper triangle valid, at least 3) and bs = b sin
+    psi [m]."""
     return _KERNELS[len(a) - 3].traction_elimination(a, Mi, bs)
 
 

@@ -216,8 +216,8 @@ class ServoProblem(Formulation):
         Mu = pin.crba(m, d, q, _WORLD).tolist()  # upper triangle valid
         J = self.task_rows(pin.getFrameJacobian(m, d, self._fee, _LWA))
         k = self._k
-        H = k.vehicle_columns(k.arm_inverse(J), J)
-        detS = schur_determinant(k.schur_complement(Mu, self._b * math.sin(psi), H)[1])[0]
+        detS = schur_determinant(k.schur_complement(Mu, self._b * math.sin(psi),
+                                                    k.arm_inverse(J), J)[2])[0]
         self.last_det = detS
         return detS
 
@@ -245,9 +245,8 @@ class ServoProblem(Formulation):
         if self.interaction:  # the Schur complement needs q only
             Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
             bs = self._b * sp
-            H = k.vehicle_columns(G, J)
-            S = k.schur_complement(Mu, bs, H)
-            detS, rcond = schur_determinant(S[1])
+            S = k.schur_complement(Mu, bs, G, J)
+            detS, rcond = schur_determinant(S[2])
             self.last_det = detS
             if not rcond > SINGULAR_RCOND:
                 raise Singular(t, rcond, y, psi, detS / self.det0)
@@ -270,7 +269,7 @@ class ServoProblem(Formulation):
             b[2] -= Mv * cp
             if Qg is not None:
                 b = [bi - Qi for bi, Qi in zip(b, Qg.tolist())]
-            ydd, psidd, thdd, f, tau = k.servo_solve(Mu, bs, S, H, detS, k.mat_vec(G, e), b)
+            ydd, psidd, thdd, f, tau = k.servo_solve(Mu, bs, S, detS, G, e, b)
         else:
             detS = rcond = math.nan
             Qv = (0.0, Fv, Mv * cp) if Qg is None else (0.0, Fv + Qg[1], Mv * cp + Qg[2])
@@ -384,9 +383,8 @@ class ServoProblem(Formulation):
         if self.interaction:
             Mu = tuple(tuple(Ms[:, i, j] for j in range(5)) for i in range(5))
             bs = self._b * sp[:n]
-            H = k.vehicle_columns(G, J)
-            schur = k.schur_complement(Mu, bs, H)
-            detS, rcond = schur_determinant(schur[1])
+            schur = k.schur_complement(Mu, bs, G, J)
+            detS, rcond = schur_determinant(schur[2])
             ok = rcond > SINGULAR_RCOND
             if not ok.all():  # the samples from the first singular one: the scalar path
                 k = int(np.argmin(ok))
@@ -421,7 +419,7 @@ class ServoProblem(Formulation):
             b[1] -= Fv
             b[2] -= Mv * cp
             ydd, psidd, (th1dd, th2dd), f, (tau1, tau2) = k.servo_solve(
-                Mu, bs, schur, H, detS, k.mat_vec(G, e), b)
+                Mu, bs, schur, detS, G, e, b)
         else:
             ydd, psidd = vehicle_alone_accelerations(self.p, (0.0, Fv, Mv * cp))
             th1dd, th2dd = k.arm_accelerations(G, e, J, ydd, psidd)

@@ -442,8 +442,9 @@ class ArmRecord(_Record):
 
     @classmethod
     def from_run(cls, joints, tool_angle_d: float, tau3, tool_angle) -> "ArmRecord":
-        """The record of a run: the joint names, phi_d [rad], the torques on theta3 (N,)
-        [N m] and the tool angle (N,) [rad] (its error computed here)."""
+        """The record of a run: the joint names ``joints``, ``tool_angle_d`` = phi_d [rad],
+        ``tau3`` the torques on theta3 (N,) [N m] and ``tool_angle`` (N,) [rad] (its error
+        computed here)."""
         return cls(joints, tool_angle_d, tau3, tool_angle,
                    cls.wrap(np.asarray(tool_angle, dtype=float) - tool_angle_d))
 

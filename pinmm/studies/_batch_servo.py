@@ -30,6 +30,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from ..formulations.kernels import kernels_for
 from ..formulations.servo import SINGULAR_RCOND, schur_determinant
 from ..kinematics import (ARRAYS, SINGULARITY_TOL, arm_base, elbow_angles, reach_limits,
                           target_in_arm_frame)
@@ -240,6 +241,8 @@ class BatchServo:
     def __init__(self, mm: MobileManipulator, runs: list, interaction: bool, deflection: str,
                  impasse_tol: float):
         self.geo = geo = ChainGeometry(mm)
+        self._k = kernels_for(2)  # the paper's two joints
+        self._ones = (np.ones(0), np.zeros(0))
         self.interaction = bool(interaction)
         self.small_angle = deflection == "small_angle"
         self.impasse_tol = float(impasse_tol)
@@ -286,6 +289,13 @@ class BatchServo:
                        "xb1", "xb2", "bt", "pre1", "pre2", "weight", "m_B", "I_G", "det0") + \
             (("kw", "U0", "ph") if self.road_kind == "harmonic" else ())
         self._cache = (None, None)
+
+    def _unit(self, m: int):
+        """(ones (m,), zeros (m,)): the Jacobian's constant entries J00 = J11 = 1, J01 = J10 = 0
+        (kept between calls of one size)."""
+        if self._ones[0].size != m:
+            self._ones = (np.ones(m), np.zeros(m))
+        return self._ones
 
     def _sub(self, ids: np.ndarray) -> _Sub:
         key, sub = self._cache
@@ -359,18 +369,18 @@ class BatchServo:
         th1, th2 = elbow_angles(rx, ry, np.clip(dd, self.lo2, self.hi2), l1, l2, P.elbow,
                                 ARRAYS)
         p0, p2, ee, (ca1, sa1, ca2, sa2) = geo.points(x, y, psi, th1, th2)
-        # Jacobian columns (J00 = J11 = 1, J01 = J10 = 0)
+        # the task rows of the Jacobian (J00 = J11 = 1, J01 = J10 = 0) and the formulations'
+        # kernels (pinmm.formulations.kernels: G = J_a^-1, the arm rates, H = G J_v, ...)
         J02, J12, J03, J13, J04, J14 = geo.jacobian_columns(x, y, p0, p2, ee)
-        det = J03 * J14 - J04 * J13
-        r0 = vX - (v + J02 * dpsi)
-        r1 = vY - (dy + J12 * dpsi)
-        g00, g01, g10, g11 = J14 / det, -J04 / det, -J13 / det, J03 / det
-        thd1 = g00 * r0 + g01 * r1
-        thd2 = g10 * r0 + g11 * r1
+        one, zero = self._unit(t.size)
+        J = ((one, zero, J02, J03, J04), (zero, one, J12, J13, J14))
+        k = self._k
+        G = k.arm_inverse(J)
+        thd1, thd2 = k.arm_rates(G, J, (v, dy, dpsi), (vX, vY))
         w1 = dpsi + thd1
         w2 = w1 + thd2
         aex, aey = geo.bias_from_points(x, y, p0, p2, ee, dpsi, w1, w2)
-        e0_, e1_ = -aex, -aey  # the line's acceleration is zero
+        e = (-aex, -aey)  # the line's acceleration is zero
         # suspension
         (U1, U2), (dU1, dU2), ddU = self.road(P, ids, x, v)
         if self.small_angle:
@@ -391,9 +401,8 @@ class BatchServo:
         detS = None
         if self.interaction:
             Fv = F1 + F2 + P.weight
-            Ge0, Ge1 = g00 * e0_ + g01 * e1_, g10 * e0_ + g11 * e1_
-            H00, H01 = g01, g00 * J02 + g01 * J12
-            H10, H11 = g11, g10 * J02 + g11 * J12
+            Ge0, Ge1 = k.mat_vec(G, e)
+            (H00, H01), (H10, H11) = k.vehicle_columns(G, J)
             a0 = np.zeros((5, m))
             a0[3], a0[4] = Ge0, Ge1
             u = np.zeros((5, 2 * m))
@@ -422,13 +431,10 @@ class BatchServo:
         else:
             ydd = (F1 + F2) / P.m_B
             psidd = Mv * cp / P.I_G
-            cc0 = e0_ - J02 * psidd
-            cc1 = e1_ - ydd - J12 * psidd
-            th1dd = g00 * cc0 + g01 * cc1
-            th2dd = g10 * cc0 + g11 * cc1
+            th1dd, th2dd = k.arm_accelerations(G, e, J, ydd, psidd)
             f = tau1 = tau2 = np.zeros(m)
         P_f = f * (v + P.bt * sp * dpsi)
-        P_a = tau1 * thd1 + tau2 * thd2
+        P_a = k.power((tau1, tau2), (thd1, thd2))
         ds = np.column_stack([dy, dpsi, ydd, psidd, P_ext, P_f, P_a])
         bad |= ~np.isfinite(ds).all(axis=1)
         # the loads' rates dN_i/dt: the suspension law on the time derivatives
