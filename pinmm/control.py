@@ -280,36 +280,20 @@ class ComputedTorque(Controller):
         # coupled: theta_dd = c + D a_b, with c the ddtheta* for a_b = 0
         D = state.ddtheta_d_jacobian.tolist()
         Q = state.Q.tolist()
-        if not state.interaction:
+        if state.interaction:
+            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+            h = pin.rnea(m, d, q, qd, np.zeros(q.shape[0])).tolist()
+            h[1] -= mdl.forces.weight.weight  # the vehicle's weight is compensated (MODEL.md)
+            # rows x, y, psi of M qdd + h = Q + f e_f, qdd = [0, yd, pd, c + D (yd, pd)]
+            yd, pd = self._joint_gains(n)[2].coupled_base(Mu, D, c, Q, h,
+                                                          float(state.traction_direction[2]))
+        else:
             yd, pd = (float(a) for a in state.base_acceleration)
-            qdd = np.array([0.0, yd, pd, *(c[i] + D[i][0] * yd + D[i][1] * pd
-                                           for i in range(n))])
-            r = pin.rnea(m, d, q, qd, qdd).tolist()
-            return np.array([r[3 + i] - Q[3 + i] for i in range(n)])
-        Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
-        h = pin.rnea(m, d, q, qd, np.zeros(q.shape[0])).tolist()
-        h[1] -= mdl.forces.weight.weight  # the vehicle's weight is compensated (MODEL.md)
-        bs = float(state.traction_direction[2])
-        # rows x, y, psi of M qdd + h = Q + f e_f with qdd = [0, yd, pd, c + D (yd, pd)]:
-        # A_i0 yd + A_i1 pd - e_f,i f = r_i; f eliminated by row psi - b sin(psi) row x
-        A, r = [], []
-        for i, (A0, A1) in enumerate(((Mu[0][1], Mu[0][2]), (Mu[1][1], Mu[1][2]),
-                                      (Mu[1][2], Mu[2][2]))):  # M_i1, M_i2 (upper)
-            row, ri = Mu[i], Q[i] - h[i]
-            for a in range(n):
-                A0, A1 = A0 + row[3 + a] * D[a][0], A1 + row[3 + a] * D[a][1]
-                ri = ri - row[3 + a] * c[a]
-            A.append((A0, A1))
-            r.append(ri)
-        (A00, A01), (A10, A11), (A20, A21) = A
-        r0, r1, r2 = r
-        B00, B01, s1 = A20 - bs * A00, A21 - bs * A01, r2 - bs * r0
-        det = A10 * B01 - A11 * B00
-        yd = (r1 * B01 - A11 * s1) / det
-        pd = (A10 * s1 - B00 * r1) / det
-        acc = tuple(c[i] + D[i][0] * yd + D[i][1] * pd for i in range(n))
-        b = [hi - Qi for hi, Qi in zip(h, Q)]
-        return np.array(arm_forces(Mu, yd, pd, acc, b))
+        acc = [ci + D0 * yd + D1 * pd for ci, (D0, D1) in zip(c, D)]
+        if state.interaction:
+            return np.array(arm_forces(Mu, yd, pd, acc, [hi - Qi for hi, Qi in zip(h, Q)]))
+        r = pin.rnea(m, d, q, qd, np.array([0.0, yd, pd, *acc])).tolist()
+        return np.array([ri - Qi for ri, Qi in zip(r[3:], Q[3:])])
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "kp": self.kp.tolist(), "kd": self.kd.tolist(),

@@ -330,8 +330,8 @@ class ForwardProblem(Formulation):
             airborne, self._pf, self._counts, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp)
         bs = self._b * sp
         # the measured state, the desired motion, the line target, Q and e_f in one buffer
-        buf = np.array((x, y, psi, *th, v, dy, dpsi, *dth) + kin + target
-                       + (0.0, Fv, Mv * cp) + self._tail + (bs,) + self._zeros_n)
+        buf = np.array((x, y, psi, *th, v, dy, dpsi, *dth, *kin, *target, 0.0, Fv, Mv * cp,
+                        *self._tail, bs, *self._zeros_n))
         sq, sqd, sth, sthd, sdd0, sD, tg, sQ, sef = self._buf
         q, qd, Q = buf[sq], buf[sqd], buf[sQ]
         for el in self._gf:  # the user's general elements

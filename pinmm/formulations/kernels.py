@@ -237,6 +237,24 @@ def _src_pd_gravity(n: int) -> str:
                       lambda a: f"p{a} * (d{a} - th{a}) + v{a} * (u{a} - w{a}) + f{3 + a}")
 
 
+def _src_coupled_base(n: int) -> str:
+    k = 3 + n
+    base = (("M01", "M02"), ("M11", "M12"), ("M12", "M22"))  # M_i1, M_i2 (upper triangle)
+    lines = ["def coupled_base(Mu, D, c, Q, h, bs):", f"    {_mass_rows(n)}",
+             f"    {_unpack_rows('D', n, 2, 'D')}",
+             f"    {', '.join(f'c{a}' for a in range(n))}, = c",
+             f"    {', '.join(f'Q{i}' for i in range(k))}, = Q",
+             f"    {', '.join(f'h{i}' for i in range(k))}, = h"]
+    for i, (b0, b1) in enumerate(base):
+        for j, b in enumerate((b0, b1)):
+            lines.append(f"    A{i}{j} = {_sum([b] + [f'M{i}{3 + a} * D{a}{j}' for a in range(n)])}")
+        lines.append(f"    r{i} = {' - '.join([f'Q{i}', f'h{i}'] + [f'M{i}{3 + a} * c{a}' for a in range(n)])}")
+    lines += ["    B00, B01, s1 = A20 - bs * A00, A21 - bs * A01, r2 - bs * r0",
+              "    det = A10 * B01 - A11 * B00",
+              "    return (r1 * B01 - A11 * s1) / det, (A10 * s1 - B00 * r1) / det"]
+    return "\n".join(lines) + "\n"
+
+
 def _src_power(n: int) -> str:
     return (f"def power(tau, rates):\n    {', '.join(f't{i}' for i in range(n))}, = tau\n"
             f"    {', '.join(f'w{i}' for i in range(n))}, = rates\n"
@@ -246,7 +264,7 @@ def _src_power(n: int) -> str:
 _SOURCES = (_src_arm_inverse, _src_mat_vec, _src_arm_rates, _src_vehicle_columns,
             _src_arm_accelerations, _src_schur_complement, _src_servo_solve, _src_arm_forces,
             _src_traction_elimination, _src_desired_motion, _src_generalized_input,
-            _src_computed_torque_reference, _src_pd_gravity, _src_power)
+            _src_computed_torque_reference, _src_pd_gravity, _src_coupled_base, _src_power)
 _DOCS = {
     "arm_inverse": "G = J_a^-1 (rows) from the task rows J (n rows of 3 + n entries; the arm "
                    "columns are J[i][3:]), by the closed form (adjugate / determinant).",
@@ -292,6 +310,11 @@ _DOCS = {
     "pd_gravity": "tau (a list of n) = kp (theta_d - theta) + kd (dtheta_d - dtheta) + g_theta "
                   "[N m]: first = the generalized gravity (3 + n); kp, kd per joint; q, qd the "
                   "full measured coordinates and rates (3 + n).",
+    "coupled_base": "(ydd [m/s^2], psidd [rad/s^2]) of the coupled equations M qdd + h = Q + "
+                    "f e_f with xdd = 0 and the arm accelerations c + D (ydd, psidd): rows x, "
+                    "y, psi, the traction f eliminated by row psi - b sin(psi) row x. Mu the "
+                    "mass matrix's rows (upper triangle valid), D (n rows of 2), c (n), Q, h "
+                    "(3 + n), bs = b sin psi [m].",
     "power": "The actuators' power sum_i tau_i dtheta_i [W].",
 }
 
