@@ -182,6 +182,8 @@ def _held(mm, r, tol_m=1e-9, tol_rad=1e-9):
             assert abs(wrap(mm.tool_angle(r.q[i]) - r.arm.tool_angle_d)) < tol_rad
             assert abs(r.arm.tool_angle[i] - mm.tool_angle(r.q[i])) < 1e-12
     assert np.max(r.ee_error) < tol_m
+    # the joint angles are continuous (the closed form's 2 pi ambiguity resolved)
+    assert np.max(np.abs(np.diff(r.q[:, 3:], axis=0))) < 0.5
 
 
 def _balance(r) -> float:

@@ -182,6 +182,10 @@ class ServoProblem(Formulation):
         self.det0 = math.nan
         self.last_det = math.nan
         self.row_layout = servo_row_layout(self.n)
+        #: a URDF arm's joint angles at the start (set by :meth:`start`): each angle of the
+        #: closed-form inverse kinematics is brought within pi of it, so that the angles of a
+        #: run stay continuous (no 2 pi jumps); None for the paper's arm
+        self.near = None
         # vertical point forces on the vehicle (rear, front, [weight], user's)
         self._pf = self.forces.vehicle_point_forces(include_weight=self.interaction)
         self._pf_work = tuple(not getattr(e, "cancels_vehicle_weight", False) for e in self._pf)
@@ -211,7 +215,7 @@ class ServoProblem(Formulation):
         ulp of the right-hand side's)."""
         m, d = self._m, self._d
         X, Y = self.line_target(t)[:2]
-        theta = self._ik(self.p.v * t, y, psi, X, Y, t)
+        theta = self._ik(self.p.v * t, y, psi, X, Y, t, self.near)
         q = np.array([self.p.v * t, y, psi, *theta])
         Mu = pin.crba(m, d, q, _WORLD).tolist()  # upper triangle valid
         J = self.task_rows(pin.getFrameJacobian(m, d, self._fee, _LWA))
@@ -239,7 +243,7 @@ class ServoProblem(Formulation):
         v = self.p.v
         x = v * t
         target = self.line_target(t)
-        theta, q, qd, thd, G, J, e = self.arm_motion(t, y, psi, dy, dpsi, target)
+        theta, q, qd, thd, G, J, e = self.arm_motion(t, y, psi, dy, dpsi, target, self.near)
         cp, sp = math.cos(psi), math.sin(psi)
         k = self._k
         if self.interaction:  # the Schur complement needs q only
@@ -440,6 +444,9 @@ class ServoProblem(Formulation):
         """(mode, state, initial events) at t = 0 from the initial state s0
         (:meth:`Formulation.start`), with the margin's reference det S(0) set."""
         mode, s, events = super().start(s0)
+        if not self.paper_arm:
+            self.near = None
+            self.near = self.arm_pose(0.0, float(s[0]), float(s[1]))
         try:
             if self.interaction:
                 self.set_reference(0.0, s, mode)
