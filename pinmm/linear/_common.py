@@ -28,6 +28,19 @@ OUTPUT_NAMES = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2", "ee_
                 "ee_error_Y")
 #: Units of ``OUTPUT_NAMES``.
 OUTPUT_UNITS = units(OUTPUT_NAMES)
+
+
+def output_names(n: int = 2) -> tuple:
+    """The linear model's outputs for an arm of n joints (2 or 3): ``OUTPUT_NAMES`` for n = 2;
+    for n = 3 also theta3 [rad], tau3 [N m] and ``tool_angle_error`` (phi - phi_d [rad], zero
+    in the exact servo formulation like the end-effector error)."""
+    if n == 2:
+        return OUTPUT_NAMES
+    th = tuple(f"theta{i}" for i in range(1, n + 1))
+    tau = tuple(f"tau{i}" for i in range(1, n + 1))
+    return ("y", "psi", *th, *tau, "N1", "N2", "ee_error_X", "ee_error_Y", "tool_angle_error")
+
+
 #: Keys of ``frequency_response(...).amplitudes`` (units: m, rad, rad, rad, N m, N m, N, N, m).
 FREQUENCY_RESPONSE_OUTPUTS = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2",
                               "ee_error")

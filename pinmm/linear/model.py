@@ -38,7 +38,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_vector, params_or_default
-from ..errors import InputError, SimulationError, SingularityError
+from ..errors import InputError, NotSupportedError, SimulationError, SingularityError
 from ..formulations.servo import ServoProblem, servo_matrix
 from ..formulations.vehicle import vehicle_alone_state_matrices
 from ..params import Params
@@ -47,12 +47,12 @@ from ..system.forces import ForceSet, SpringDamper
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine, example_task
 from ..results import ResultIO, inputs_to_dict, make_axes, task_dict
-from ..signals import quantity
+from ..signals import quantity, units
 from ._common import (_NEWTON_MAXITER, _NEWTON_TOL, INPUT_NAMES, INPUT_UNITS,
                       OUTPUT_NAMES, OUTPUT_UNITS, STATE_NAMES, STATE_UNITS, _array_dict,
                       _check_elbow, _matrix, _saved_inputs, _system_table,
                       _check_outputs, _check_positive, _check_stationary,
-                      _output_amplitudes, _road_phasors)
+                      _output_amplitudes, _road_phasors, output_names)
 from .modal import Modes
 from .statespace import to_statespace
 
@@ -146,9 +146,10 @@ def _wheel_of(element, p: Params) -> int:
                      "model's inputs are the road under the two wheels only")
 
 
-def _input_jacobian(forces: ForceSet, p: Params, psi: float) -> np.ndarray:
-    """dQ/du (5 x 4), u = (U1, U2, dU1, dU2): the road-driven spring-dampers' inputs."""
-    dQu = np.zeros((5, 4))
+def _input_jacobian(forces: ForceSet, p: Params, psi: float, size: int = 5) -> np.ndarray:
+    """dQ/du (size x 4; size = 3 + n), u = (U1, U2, dU1, dU2): the road-driven
+    spring-dampers' inputs."""
+    dQu = np.zeros((size, 4))
     cp = np.cos(psi)
     for e in forces.elements:
         if isinstance(e, SpringDamper):
@@ -177,9 +178,13 @@ class LinearModel(ResultIO):
             f* [N], ``suspension_forces`` (F1*, F2*) [N], ``wheel_loads`` (N1*, N2*) [N],
             ``ee`` end-effector position [m] and ``residual`` (max |(ydd, psidd)| of the exact
             right-hand side there [m/s^2, rad/s^2]), ``newton_iterations``.
-        K: (2, 2) d(theta1, theta2)/d(y, psi) of the inverse kinematics [rad/m, rad/rad].
-        ee_residual: largest |entry| of the end-effector error rows of C and D [m per unit]
-            (zero in exact arithmetic).
+        K: (n, 2) d(theta_1 .. theta_n)/d(y, psi) of the inverse kinematics [rad/m, rad/rad]
+            (n = 2 for the paper's arm; 2 or 3 for a URDF arm).
+        ee_residual: largest |entry| of the end-effector (and, n = 3, tool-angle) error rows
+            of C and D [m or rad per unit] (zero in exact arithmetic).
+        arm: the :class:`pinmm.Arm` of a URDF arm (None for the paper's arm); for n = 3 the
+            operating point's ``q`` and ``tau`` have 6 and 3 entries and the outputs
+            (:func:`pinmm.linear.output_names`) 13 rows.
         params, task, interaction, elbow, deflection, forces: the inputs (``task`` with v_f
             resolved; ``forces`` the user's force elements).
         state_names, input_names, output_names: the names of the states, inputs and outputs;
@@ -209,6 +214,7 @@ class LinearModel(ResultIO):
     input_units: tuple = INPUT_UNITS
     output_units: tuple = OUTPUT_UNITS
     forces: tuple = ()
+    arm: object = field(default=None, repr=False, compare=False)
     _problem: ServoProblem | None = field(default=None, repr=False, compare=False)
 
     kind = "linear_model"
@@ -237,6 +243,8 @@ class LinearModel(ResultIO):
                 "interaction": self.interaction, "elbow": self.elbow,
                 "deflection": self.deflection,
                 "forces": inputs_to_dict(forces=self.forces)["forces"],
+                "outputs": list(self.output_names),
+                "arm": None if self.arm is None else repr(self.arm),
                 "units": {"state": list(self.state_units), "input": list(self.input_units),
                           "output": list(self.output_units)}}
 
@@ -256,10 +264,19 @@ class LinearModel(ResultIO):
             raise InputError(f"{where}: operating_point is missing")
         op = {k: (np.asarray(v, dtype=float) if isinstance(v, list) else v)
               for k, v in op.items()}
-        return cls(A=_matrix(d, "A", (4, 4), where), B=_matrix(d, "B", (4, 4), where),
-                   C=_matrix(d, "C", (10, 4), where), D=_matrix(d, "D", (10, 4), where),
-                   operating_point=op, K=_matrix(d, "K", (2, 2), where),
-                   ee_residual=float(d.get("ee_residual", 0.0)), **_saved_inputs(d, where))
+        names = tuple(d.get("outputs") or OUTPUT_NAMES)
+        if names not in (output_names(2), output_names(3)):
+            raise InputError(f"{where}: outputs = {list(names)} are invalid: must be "
+                             f"{list(output_names(2))} or {list(output_names(3))}")
+        n = 2 if names == OUTPUT_NAMES else 3
+        lm = cls(A=_matrix(d, "A", (4, 4), where), B=_matrix(d, "B", (4, 4), where),
+                 C=_matrix(d, "C", (len(names), 4), where),
+                 D=_matrix(d, "D", (len(names), 4), where),
+                 operating_point=op, K=_matrix(d, "K", (n, 2), where),
+                 ee_residual=float(d.get("ee_residual", 0.0)), output_names=names,
+                 output_units=units(names), **_saved_inputs(d, where))
+        lm._arm_text = d.get("arm")
+        return lm
 
     @classmethod
     def _from_columns(cls, cols: dict, where: str, *, params: Params | None = None,
@@ -332,13 +349,18 @@ class LinearModel(ResultIO):
             du: (4,) inputs (U1, U2, dU1, dU2) [m, m, m/s, m/s] (default 0).
             t: time [s] at which the road inputs are imposed (through a stub road object).
 
-        Returns (xdot (4,), outputs (10,)) with xdot = d(y, psi, dy, dpsi)/dt [m/s, rad/s,
+        Returns (xdot (4,), outputs (10,), 13 for a 3-joint arm) with xdot = d(y, psi, dy, dpsi)/dt [m/s, rad/s,
         m/s^2, rad/s^2] from :meth:`ServoProblem.evaluate` and the outputs as deviations
         from the operating point in ``output_units`` (end-effector error in {S}) -- the
         functions that A, B, C, D linearise (for finite-difference checks)."""
         dx = np.zeros(4) if dx is None else as_vector(dx, "dx", 4)
         du = np.zeros(4) if du is None else as_vector(du, "du", 4)
         if self._problem is None:  # read from a file: linearise its inputs again
+            if getattr(self, "_arm_text", None) or len(self.operating_point.get("q", ())) > 5:
+                raise NotSupportedError(
+                    "LinearModel.nonlinear() of a URDF arm's model read from a file: the file "
+                    "does not hold the arm (issue 19); linearise again with "
+                    "pinmm.linearize(..., model=MobileManipulator(params, arm=...))")
             self._problem = linearize(self.task, self.params, self.interaction, self.elbow,
                                       self.deflection, list(self.forces) or None)._problem
         base = self._problem
@@ -354,8 +376,11 @@ class LinearModel(ResultIO):
         s[2], s[3] = dx[2], dx[3]
         ds, st = prob.evaluate(t, s, full=True)
         ee = mm.end_effector(st.q) - self.task.desired(t)[0]
+        if base.n == 3:  # the tool-angle error phi - phi_d, wrapped to (-pi, pi]
+            dphi = mm.tool_angle(st.q) - base.tool_angle
+            ee = np.append(ee, math.remainder(dphi, 2.0 * math.pi))
         N = np.array(st.F) + np.array(p.static_preload)
-        out = np.concatenate([st.q[1:5] - op["q"][1:5], st.tau - op["tau"],
+        out = np.concatenate([st.q[1:] - op["q"][1:], st.tau - op["tau"],
                               N - op["wheel_loads"], ee])
         return ds[:4].copy(), out
 
@@ -366,8 +391,8 @@ class LinearModel(ResultIO):
         lines = [f"LinearModel({'with' if self.interaction else 'without'} interaction, "
                  f"elbow {self.elbow:+d}, task {self.task.describe()})",
                  f"  y* = {op['q'][1]:.6e} m, psi* = {op['q'][2]:.6e} rad, "
-                 f"theta* = ({op['q'][3]:.6f}, {op['q'][4]:.6f}) rad",
-                 f"  tau* = ({op['tau'][0]:.6f}, {op['tau'][1]:.6f}) N m, "
+                 f"theta* = ({', '.join(f'{v:.6f}' for v in op['q'][3:])}) rad",
+                 f"  tau* = ({', '.join(f'{v:.6f}' for v in op['tau'])}) N m, "
                  f"N* = ({op['wheel_loads'][0]:.4f}, {op['wheel_loads'][1]:.4f}) N, "
                  f"residual {op['residual']:.1e}",
                  "  eigenvalues: " + ", ".join(f"{z:.6g}" for z in self.eigenvalues)]
@@ -436,12 +461,16 @@ class LinearModel(ResultIO):
 def _derivatives(prob: ServoProblem, twin, y: float, psi: float, interaction: bool):
     """Linearisation at the static state (y, psi, 0, 0) with zero road inputs (private).
 
-    Returns dz/dw (7, 8) with z = [ydd, psidd, th1dd, th2dd, tau1, tau2, f] and
-    w = (y, psi, dy, dpsi, U1, U2, dU1, dU2), plus the pieces used for the outputs and the
-    operating point."""
+    Returns dz/dw (3 + 2 n, 8) with z = [ydd, psidd, theta_1dd .. theta_ndd, tau_1 .. tau_n,
+    f] and w = (y, psi, dy, dpsi, U1, U2, dU1, dU2), plus the pieces used for the outputs and
+    the operating point. The task rows are X, Y of the end effector and, for n = 3, the tool
+    angle (the frame Jacobian's angular-z row in LOCAL_WORLD_ALIGNED, constant for parallel
+    axes: its acceleration is that row times qdd, with no q or qd derivative)."""
     mm, p = prob.mm, prob.p
     m, d = mm.model, mm.data
     tw, td = twin
+    n = prob.n
+    k = 3 + n
     ds, st = prob.evaluate(0.0, np.array([y, psi, 0.0, 0.0, 0.0, 0.0, 0.0]), full=True)
     q, qd, qdd = st.q, st.qd, st.qdd
     if np.max(np.abs(qd[1:])) > 1e-9 * max(1.0, p.v):  # joint rates zero at a static state
@@ -451,14 +480,14 @@ def _derivatives(prob: ServoProblem, twin, y: float, psi: float, interaction: bo
     cp = math.cos(psi)
     fee = mm.frame_id("end_effector")
     # servo constraint: theta(y, psi) with K = -J_a^-1 J_b, rates K (dy, dpsi)
-    J = pin.computeFrameJacobian(m, d, q, fee, _LWA)[:2].copy()
-    K = -np.linalg.solve(J[:, 3:5], J[:, 1:3])
-    Pq = np.zeros((5, 8))
+    J = np.array(prob.task_rows(pin.computeFrameJacobian(m, d, q, fee, _LWA)))
+    K = -np.linalg.solve(J[:, 3:], J[:, 1:3])
+    Pq = np.zeros((k, 8))
     Pq[1, 0] = Pq[2, 1] = 1.0
-    Pq[3:5, 0:2] = K
-    Pv = np.zeros((5, 8))
+    Pq[3:, 0:2] = K
+    Pv = np.zeros((k, 8))
     Pv[1, 2] = Pv[2, 3] = 1.0
-    Pv[3:5, 2:4] = K
+    Pv[3:, 2:4] = K
     # rigid body: RNEA derivatives (the vehicle-weight compensation is a constant force)
     dtau_dq, dtau_dv, M = (np.array(a, copy=True) for a in
                            pin.computeRNEADerivatives(tw, td, q, qd, qdd))
@@ -471,35 +500,39 @@ def _derivatives(prob: ServoProblem, twin, y: float, psi: float, interaction: bo
                            pin.getPointClassicAccelerationDerivatives(
                                tw, td, frame.parentJoint + 2, frame.placement, _LWA))
     a_dq, a_dv, a_da = a_dq[:2], a_dv[:2], a_da[:2]
+    if n == 3:  # the tool angle: phi_dd = J_phi qdd
+        a_dq = np.vstack([a_dq, np.zeros(k)])
+        a_dv = np.vstack([a_dv, np.zeros(k)])
+        a_da = np.vstack([a_da, J[2]])
     # the force elements (suspension, user's): state and road-input Jacobians
     Jq, Jv = prob.forces.jacobians(0.0, q, qd, include_weight=False)
-    dQs = np.zeros((5, 8))
+    dQs = np.zeros((k, 8))
     dQs[:, :4] = Jq @ Pq[:, :4] + Jv @ Pv[:, :4]
-    dQs[:, 4:] = _input_jacobian(prob.forces, p, psi)
-    dF = np.array([np.concatenate([e.state_jacobian(psi), e.input_jacobian()[[0]] * (k == 0),
-                                   e.input_jacobian()[[0]] * (k == 1),
-                                   e.input_jacobian()[[1]] * (k == 0),
-                                   e.input_jacobian()[[1]] * (k == 1)])
-                   for k, e in enumerate(prob.forces.suspension)])
+    dQs[:, 4:] = _input_jacobian(prob.forces, p, psi, k)
+    dF = np.array([np.concatenate([e.state_jacobian(psi), e.input_jacobian()[[0]] * (w == 0),
+                                   e.input_jacobian()[[0]] * (w == 1),
+                                   e.input_jacobian()[[1]] * (w == 0),
+                                   e.input_jacobian()[[1]] * (w == 1)])
+                   for w, e in enumerate(prob.forces.suspension)])
     dID = dtau_dq @ Pq + dtau_dv @ Pv           # d(M qdd + h)/dw at fixed qdd
-    dacc = a_dq @ Pq + a_dv @ Pv                # d(a_ee)/dw at fixed qdd
-    dz = np.zeros((7, 8))
+    dacc = a_dq @ Pq + a_dv @ Pv                # d(task acceleration)/dw at fixed qdd
+    dz = np.zeros((k + n, 8))
     if interaction:
-        dG = np.zeros((7, 8))
-        dG[:5] = dID - dQs
+        dG = np.zeros((k + n, 8))
+        dG[:k] = dID - dQs
         dG[2, 1] -= f * p.b * cp                 # traction f b sin(psi)
-        dG[5:] = dacc
+        dG[k:] = dacc
         A7 = servo_matrix(M, a_da, prob.forces.traction.direction(psi))
         dz = -np.linalg.solve(A7, dG)
     else:
         # vehicle alone; the arm follows by kinematics, its torques by inverse dynamics
         dz[0] = dQs[1] / p.m_B
         dz[1] = dQs[2] / p.I_G
-        # a_ee linearised: dacc + a_da[:, 1:3] dzb + a_da[:, 3:5] dthdd = 0
-        dz[2:4] = -np.linalg.solve(a_da[:, 3:5], dacc + a_da[:, 1:3] @ dz[0:2])
-        dgen = dID + M[:, 1:5] @ dz[0:4] - dQs
-        dz[4:6] = dgen[3:5]
-        dz[6] = dgen[0]
+        # task acceleration linearised: dacc + a_da[:, 1:3] dzb + a_da[:, 3:] dthdd = 0
+        dz[2:k - 1] = -np.linalg.solve(a_da[:, 3:], dacc + a_da[:, 1:3] @ dz[0:2])
+        dgen = dID + M[:, 1:] @ dz[0:k - 1] - dQs
+        dz[k - 1:k - 1 + n] = dgen[3:]
+        dz[k + n - 1] = dgen[0]
     return {"dz": dz, "K": K, "J": J, "Pq": Pq, "dF": dF, "state": st, "ds": ds}
 
 
@@ -538,7 +571,8 @@ def check_renamed_impasse_tol(impasse_tol) -> None:
 def linearize(task=None, params: Params | None = None, interaction: bool = True,
               elbow: int = 1, deflection: str = "small_angle", forces=None,
               min_inertia_ratio: float = MIN_INERTIA_RATIO, *, impasse_tol=None,
-              controller=None, torque_limits=None) -> LinearModel:
+              controller=None, torque_limits=None,
+              model: MobileManipulator | None = None) -> LinearModel:
     """Linearise the tracking system about its steady configuration on a flat road.
 
     Frames and units: positions in the world frame {S} (X forward, Y up) [m], angles [rad]
@@ -572,6 +606,15 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
         controller, torque_limits: removed (the arm under a controller, with its torque
             limits [N m], is linearised by :func:`pinmm.linear.linearize_closed_loop`):
             passing either raises InputError saying so.
+        model: a prebuilt :class:`MobileManipulator` (must use ``params``; None builds the
+            paper's arm from ``params``, ``deflection`` and ``forces``). It overrides
+            ``deflection`` and ``forces`` (its own are used, on a flat road). A URDF arm
+            (``MobileManipulator(params, arm=pinmm.Arm.from_urdf(...))``, MODEL.md "Real arms
+            from a URDF") of n = 2 or 3 joints is linearised the same way: the unknowns are
+            [ydd, psidd, theta_1dd .. theta_ndd, tau_1 .. tau_n, f] (3 + 2 n), the task rows
+            X, Y and for n = 3 the tool angle (held at the task's phi_d), K = d theta /
+            d(y, psi) is n x 2 and the outputs are :func:`pinmm.linear.output_names` (n):
+            for n = 3 also theta3, tau3 and the tool-angle error.
 
     Returns:
         A :class:`LinearModel`: A, B, C, D in the units of the states, inputs and outputs
@@ -589,16 +632,19 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
                          f"{torque_limits!r}) is now pinmm.linear.linearize_closed_loop("
                          "controller, task, params, ..., torque_limits=...): linearize is the "
                          "servo-constrained arm's linearisation only")
-    params = params_or_default(params)
+    params = model.params if params is None and isinstance(model, MobileManipulator) else \
+        params_or_default(params)
     task = example_task(1) if task is None else task
     task = _check_stationary(task, params)
     elbow = _check_elbow(elbow)
     if not isinstance(interaction, (bool, np.bool_)):
         raise InputError(f"interaction = {interaction!r} is invalid: must be True or False")
     interaction = bool(interaction)
-    mm = MobileManipulator(params, deflection=deflection, road=FlatRoad(), forces=forces)
+    mm = _flat_model(params, model, deflection, forces)
+    deflection = mm.deflection
     # the user's road-driven elements on the flat road of the operating point too
     prob = ServoProblem(mm, task, interaction, elbow, forces=mm.forces.with_road(FlatRoad()))
+    n = prob.n
     tw = _serial_twin(mm.model)
     twin = (tw, tw.createData())
     # Newton on (ydd, psidd)(y, psi) = 0 with the analytical Jacobian
@@ -629,14 +675,16 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
     A[2:] = dz[0:2, :4]
     B = np.zeros((4, 4))
     B[2:] = dz[0:2, 4:]
-    rows = np.zeros((10, 8))
+    names = output_names(n)
+    rows = np.zeros((len(names), 8))
     rows[0, 0] = rows[1, 1] = 1.0
-    rows[2:4] = Pq[3:5]
-    rows[4:6] = dz[4:6]
-    rows[6:8] = dF
-    rows[8:10] = J @ Pq     # end-effector error: J_b + J_a K = 0 up to rounding
+    rows[2:2 + n] = Pq[3:]
+    rows[2 + n:2 + 2 * n] = dz[2 + n:2 + 2 * n]
+    rows[2 + 2 * n:4 + 2 * n] = dF
+    # end-effector error (and the tool angle's for n = 3): J_b + J_a K = 0 up to rounding
+    rows[4 + 2 * n:] = J @ Pq
     C, D = rows[:, :4].copy(), rows[:, 4:].copy()
-    ee_res = float(np.max(np.abs(rows[8:10])))
+    ee_res = float(np.max(np.abs(rows[4 + 2 * n:])))
     op = {"q": st.q.copy(), "qd": st.qd.copy(), "tau": st.tau.copy(), "traction": float(st.f),
           "suspension_forces": np.array(st.F), "wheel_loads":
               np.array(st.F) + np.array(params.static_preload),
@@ -644,6 +692,22 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
           "newton_iterations": it}
     return LinearModel(A=A, B=B, C=C, D=D, operating_point=op, K=K, ee_residual=ee_res,
                        params=params, task=task, interaction=interaction, elbow=elbow,
-                       deflection=deflection, forces=tuple(mm.forces.user), _problem=prob)
+                       deflection=deflection, forces=tuple(mm.forces.user),
+                       output_names=names, output_units=units(names), arm=mm.arm,
+                       _problem=prob)
+
+
+def _flat_model(params: Params, model, deflection: str, forces) -> MobileManipulator:
+    """The system on a flat road: ``model`` (checked to use ``params``) or the paper's arm
+    built from ``params``, ``deflection`` and ``forces`` (private)."""
+    if model is None:
+        return MobileManipulator(params, deflection=deflection, road=FlatRoad(), forces=forces)
+    if not isinstance(model, MobileManipulator):
+        raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
+    if model.params != params:
+        raise InputError("model.params differ from params: build the model with the params "
+                         "that are linearised (MobileManipulator(params, arm=...)), or pass "
+                         "params=model.params")
+    return model.with_road(FlatRoad())
 
 
