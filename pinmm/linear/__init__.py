@@ -28,6 +28,12 @@ inverse kinematics of the vehicle pose), so its C and D rows vanish; they are co
 set, as J_vehicle + J_arm K (K = d theta / d(y, psi)), and are zero to machine precision
 (``LinearModel.ee_residual`` holds their largest entry).
 
+A URDF arm (``model=MobileManipulator(params, arm=pinmm.Arm.from_urdf(...))``, n = 2 or 3
+joints): the outputs are :func:`output_names` (n): theta_1 .. theta_n, tau_1 .. tau_n, and for
+n = 3 also ``tool_angle_error`` (phi - phi_d [rad], zero like the end-effector error); the
+frequency response's are :func:`response_outputs` (n), the closed loop's states
+:func:`closed_loop_states` (n).
+
 Independence of the speed: with v_f = v the rows y, psi, theta of the equations of motion are
 Galilean invariant (the forward speed only adds a uniform translation), so A, B, C, D do not
 depend on v; ``frequency_response`` therefore linearises once and reuses the model at every
@@ -35,9 +41,9 @@ speed (tests/test_linear.py checks the claim).
 """
 
 from ._common import (FREQUENCY_RESPONSE_OUTPUTS, INPUT_NAMES, INPUT_UNITS, OUTPUT_NAMES,
-                      OUTPUT_UNITS, STATE_NAMES, STATE_UNITS)
+                      OUTPUT_UNITS, STATE_NAMES, STATE_UNITS, output_names, response_outputs)
 from .modal import Modes
-from .closed_loop import ClosedLoopModel, linearize_closed_loop
+from .closed_loop import ClosedLoopModel, closed_loop_states, linearize_closed_loop
 from .model import MIN_INERTIA_RATIO, LinearModel, linearize, vehicle_alone_matrices
 from .modes import modes
 from .random import RandomResponse, random_response
@@ -47,4 +53,4 @@ __all__ = ["LinearModel", "ClosedLoopModel", "linearize_closed_loop", "Modes", "
            "modes", "frequency_response", "random_response", "RandomResponse",
            "vehicle_alone_matrices", "STATE_NAMES", "INPUT_NAMES", "OUTPUT_NAMES",
            "STATE_UNITS", "INPUT_UNITS", "OUTPUT_UNITS", "FREQUENCY_RESPONSE_OUTPUTS",
-           "MIN_INERTIA_RATIO"]
+           "MIN_INERTIA_RATIO", "output_names", "response_outputs", "closed_loop_states"]

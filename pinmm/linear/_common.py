@@ -88,8 +88,17 @@ def _short(values, limit: int = 80) -> str:
     return text if len(text) <= limit else text[:limit] + "..."
 
 
-def _check_outputs(outputs) -> tuple:
-    return check_outputs(outputs, FREQUENCY_RESPONSE_OUTPUTS)
+def response_outputs(n: int = 2) -> tuple:
+    """The frequency response's outputs for an arm of n joints: ``FREQUENCY_RESPONSE_OUTPUTS``
+    for n = 2; for n = 3 also theta3 [rad], tau3 [N m] and tool_angle_error [rad]."""
+    if n == 2:
+        return FREQUENCY_RESPONSE_OUTPUTS
+    return ("y", "psi", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3", "N1", "N2",
+            "ee_error", "tool_angle_error")
+
+
+def _check_outputs(outputs, n: int = 2) -> tuple:
+    return check_outputs(outputs, response_outputs(n))
 
 
 def _road_phases(p: Params) -> np.ndarray:

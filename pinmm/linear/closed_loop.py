@@ -43,10 +43,19 @@ from .model import linearize
 from .statespace import to_statespace
 
 __all__ = ["ClosedLoopModel", "linearize_closed_loop", "CLOSED_LOOP_STATES",
-           "CLOSED_LOOP_UNITS"]
+           "CLOSED_LOOP_UNITS", "closed_loop_states"]
 
-#: The closed loop's state, in order, and its units.
-CLOSED_LOOP_STATES = ("y", "psi", "theta1", "theta2", "dy", "dpsi", "dtheta1", "dtheta2")
+
+
+def closed_loop_states(n: int = 2) -> tuple:
+    """The closed loop's state for an arm of n joints: (y, psi, theta_1 .. theta_n, dy, dpsi,
+    dtheta_1 .. dtheta_n) [m, rad, rad .., m/s, rad/s, rad/s ..]."""
+    th = tuple(f"theta{i}" for i in range(1, n + 1))
+    return ("y", "psi", *th, "dy", "dpsi", *(f"d{t}" for t in th))
+
+
+#: The closed loop's state, in order, and its units (the paper's arm, n = 2).
+CLOSED_LOOP_STATES = closed_loop_states(2)
 CLOSED_LOOP_UNITS = units(CLOSED_LOOP_STATES)
 _STEP = 1e-4
 _NEWTON_TOL = 1e-12
@@ -58,10 +67,10 @@ class ClosedLoopModel(ResultIO):
     """The linearised closed loop dx/dt = A x (see the module docstring).
 
     Attributes:
-        A: (8, 8) [1/s and 1/s^2 blocks], state ``state_names`` (units ``state_units``),
-            deviations from the equilibrium.
-        operating_point: dict with ``state`` (8,) the equilibrium x*, ``q`` (5,) [x = 0, y*,
-            psi*, theta1*, theta2*] [m, rad], ``tau`` (tau1*, tau2*) [N m] applied there,
+        A: (4 + 2 n, 4 + 2 n) [1/s and 1/s^2 blocks] (8 x 8 for n = 2 arm joints), state
+            ``state_names`` (units ``state_units``), deviations from the equilibrium.
+        operating_point: dict with ``state`` (4 + 2 n,) the equilibrium x*, ``q`` (3 + n,)
+            [x = 0, y*, psi*, theta_1* ..] [m, rad], ``tau`` (n,) [N m] applied there,
             ``traction`` f* [N], ``residual`` max |dx/dt| at x* [m/s, rad/s, m/s^2,
             rad/s^2], ``newton_iterations``, ``joint_error`` theta* - theta_d(y*, psi*) [rad].
         controller: the controller's description; params, task, interaction, elbow,
@@ -111,6 +120,7 @@ class ClosedLoopModel(ResultIO):
                 "interaction": self.interaction, "elbow": self.elbow,
                 "deflection": self.deflection,
                 "forces": inputs_to_dict(forces=self.forces)["forces"],
+                "states": list(self.state_names),
                 "units": {"state": list(self.state_units)}}
 
     @classmethod
@@ -127,7 +137,12 @@ class ClosedLoopModel(ResultIO):
               for k, v in (d.get("operating_point") or {}).items()}
         limits = d.get("torque_limits")
         inputs_from_dict({"controller": d.get("controller_dict")}, where)  # validated
-        return cls(A=_matrix(d, "A", (8, 8), where), operating_point=op,
+        names = tuple(d.get("states") or CLOSED_LOOP_STATES)
+        if names not in (closed_loop_states(2), closed_loop_states(3)):
+            raise InputError(f"{where}: states = {list(names)} are invalid: must be "
+                             f"{list(closed_loop_states(2))} or {list(closed_loop_states(3))}")
+        return cls(A=_matrix(d, "A", (len(names), len(names)), where), operating_point=op,
+                   state_names=names, state_units=units(names),
                    controller=str(d.get("controller", "")),
                    controller_dict=d.get("controller_dict"),
                    torque_limits=None if limits is None else tuple(limits),
@@ -206,16 +221,19 @@ class ClosedLoopModel(ResultIO):
 
 
 def _rhs8(prob: ForwardProblem, x: np.ndarray) -> np.ndarray:
-    return prob.evaluate(0.0, np.concatenate([x, np.zeros(3)]), full=False)[:8]
+    """d(y, psi, theta, dy, dpsi, dtheta)/dt (4 + 2 n) of the closed loop at x (private)."""
+    return prob.evaluate(0.0, np.concatenate([x, np.zeros(3)]), full=False)[:x.size]
 
 
 def _jacobian(prob: ForwardProblem, x: np.ndarray, h: float = _STEP,
               richardson: bool = True) -> np.ndarray:
-    """d(rhs)/dx (8, 8) by central differences (Richardson-extrapolated)."""
+    """d(rhs)/dx (4 + 2 n square) by central differences (Richardson-extrapolated)."""
+    size = x.size
+
     def central(step):
-        J = np.zeros((8, 8))
-        for i in range(8):
-            e = np.zeros(8)
+        J = np.zeros((size, size))
+        for i in range(size):
+            e = np.zeros(size)
             e[i] = step
             J[:, i] = (_rhs8(prob, x + e) - _rhs8(prob, x - e)) / (2 * step)
         return J
@@ -227,7 +245,7 @@ def _jacobian(prob: ForwardProblem, x: np.ndarray, h: float = _STEP,
 def linearize_closed_loop(controller, task=None, params: Params | None = None,
                           interaction: bool = True, elbow: int = 1,
                           deflection: str = "small_angle", forces=None,
-                          torque_limits=None) -> ClosedLoopModel:
+                          torque_limits=None, *, model=None) -> ClosedLoopModel:
     """Linearise the arm under ``controller`` about its tracking equilibrium on a flat road.
 
     Args:
@@ -239,6 +257,9 @@ def linearize_closed_loop(controller, task=None, params: Params | None = None,
         interaction, elbow, deflection, forces: as for :func:`pinmm.simulate`.
         torque_limits: (tau1_max, tau2_max) [N m] or None; the equilibrium torques must lie
             strictly inside them (a saturated equilibrium has no linearisation).
+        model: a prebuilt :class:`pinmm.MobileManipulator` (a URDF arm's of n = 2 or 3
+            joints; see :func:`pinmm.linearize`): the state is then (y, psi, theta_1 ..
+            theta_n and their rates), :func:`closed_loop_states` (n).
 
     Returns:
         A :class:`ClosedLoopModel` (A, operating point, eigenvalues).
@@ -248,16 +269,19 @@ def linearize_closed_loop(controller, task=None, params: Params | None = None,
             saturated equilibrium.
         SimulationError: Newton's method did not converge.
     """
-    params = params_or_default(params)
+    params = model.params if params is None and model is not None else \
+        params_or_default(params)
     task = example_task(1) if task is None else task
     servo = linearize(task, params, interaction=interaction, elbow=elbow,
-                      deflection=deflection, forces=forces)
+                      deflection=deflection, forces=forces, model=model)
     task = servo.task
-    mm = MobileManipulator(params, deflection=deflection, road=FlatRoad(), forces=forces)
+    mm = servo._problem.mm if model is not None else \
+        MobileManipulator(params, deflection=deflection, road=FlatRoad(), forces=forces)
+    deflection = mm.deflection
     prob = ForwardProblem(mm, task, controller, interaction, elbow, torque_limits,
                           forces=mm.forces.with_road(FlatRoad()))
     q0 = servo.operating_point["q"]
-    x = np.array([q0[1], q0[2], q0[3], q0[4], 0.0, 0.0, 0.0, 0.0])
+    x = np.concatenate([q0[1:], np.zeros(q0.size - 1)])
     it = 0
     r = _rhs8(prob, x)
     while np.max(np.abs(r)) > _NEWTON_TOL:
@@ -276,11 +300,12 @@ def linearize_closed_loop(controller, task=None, params: Params | None = None,
     A = _jacobian(prob, x)
     op = {"state": x, "q": row["q"], "tau": row["tau"], "traction": float(row["f"]),
           "residual": float(np.max(np.abs(r))), "newton_iterations": it,
-          "joint_error": x[2:4] - row["theta_d"]}
+          "joint_error": x[2:q0.size - 1] - row["theta_d"]}
     to_dict = getattr(controller, "to_dict", None)
+    names = closed_loop_states(q0.size - 3)
     return ClosedLoopModel(A, op, describe_controller(controller), params, task,
-                           bool(interaction), int(elbow), deflection,
-                           controller_dict=to_dict() if callable(to_dict) else None,
+                           bool(interaction), int(elbow), deflection, state_names=names,
+                           state_units=units(names), controller_dict=to_dict() if callable(to_dict) else None,
                            forces=tuple(mm.forces.user),
                            torque_limits=(None if prob.torque_limits is None
                                           else tuple(prob.torque_limits.tolist())))

@@ -14,16 +14,30 @@ from ..results import make_axes
 __all__ = ["Modes"]
 
 
+def _matchings(items: list) -> list:
+    """Every way of splitting ``items`` (even count) into pairs: the first with each of the
+    others in turn, then the rest recursively (for a, b, c, d: (a b)(c d), (a c)(b d),
+    (a d)(b c))."""
+    if not items:
+        return [[]]
+    first, rest = items[0], items[1:]
+    out = []
+    for k, other in enumerate(rest):
+        for tail in _matchings(rest[:k] + rest[k + 1:]):
+            out.append([(first, other)] + tail)
+    return out
+
+
 def _pair_real(real: list, vec: np.ndarray) -> list:
     """Pair real eigenvalues (indices sorted by |lambda|) so that the two members of each pair
-    have the most parallel (y, psi) eigenvector parts (private)."""
+    have the most parallel (y, psi) eigenvector parts (private; an even count: 2, 4 for the
+    paper's arm under a controller, up to 6 for a 3-joint arm's)."""
     if len(real) < 2:
         return []
     if len(real) == 2:
         return [(real[0], real[1])]
     shape = {i: vec[:2, i] / max(np.linalg.norm(vec[:2, i]), 1e-300) for i in real}
-    a, b, c, d = real[:4]
-    options = [((a, b), (c, d)), ((a, c), (b, d)), ((a, d), (b, c))]
+    options = _matchings(real[:len(real) - len(real) % 2])
     score = [sum(abs(np.vdot(shape[i], shape[j])) for i, j in opt) for opt in options]
     return list(options[int(np.argmax(score))])
 
@@ -85,8 +99,8 @@ class Modes:
     def from_matrix(cls, A, wavelength: float, label: str = "",
                     mass=(1.0, 1.0), names=("heave", "pitch")) -> "Modes":
         """Modes of the state matrix A of a mechanical system with coordinates and their rates:
-        4x4 (state y, psi, dy, dpsi [m, rad, m/s, rad/s]) or 8x8 (y, psi, theta1, theta2 and
-        their rates: the arm under a controller).
+        4x4 (state y, psi, dy, dpsi [m, rad, m/s, rad/s]) or (4 + 2 n) square (y, psi,
+        theta_1 .. theta_n and their rates: an arm of n joints under a controller).
 
         Args:
             A: the (2m, 2m) state matrix [1/s, 1/s^2 blocks].

@@ -57,7 +57,7 @@ from .modal import Modes
 from .statespace import to_statespace
 
 __all__ = ["LinearModel", "linearize", "vehicle_alone_matrices", "MIN_INERTIA_RATIO",
-           "check_renamed_impasse_tol"]
+           "model_with_params", "check_renamed_impasse_tol"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -306,6 +306,11 @@ class LinearModel(ResultIO):
                 from None
 
     @property
+    def joint_count(self) -> int:
+        """n, the arm's joints (2 for the paper's arm; 2 or 3 for a URDF arm)."""
+        return 3 if "theta3" in self.output_names else 2
+
+    @property
     def eigenvalues(self) -> np.ndarray:
         """Eigenvalues of A [1/s]."""
         return np.linalg.eigvals(self.A)
@@ -412,7 +417,8 @@ class LinearModel(ResultIO):
         vertical lines.
 
         Args:
-            outputs: names among ``FREQUENCY_RESPONSE_OUTPUTS``, one axis each (default y,
+            outputs: names among ``FREQUENCY_RESPONSE_OUTPUTS`` (and theta3, tau3,
+                tool_angle_error for a 3-joint arm), one axis each (default y,
                 psi, theta1, theta2).
             axes: matplotlib Axes to draw on (one per output); default a new figure.
             frequencies: excitation frequencies f [Hz], finite and > 0 (default 500 points
@@ -423,7 +429,7 @@ class LinearModel(ResultIO):
             backend); nothing is shown.
         """
         outputs = _check_outputs(("y", "psi", "theta1", "theta2") if outputs is None
-                                 else outputs)
+                                 else outputs, self.joint_count)
         nat = Modes.from_matrix(self.A, self.params.wavelength).natural_frequencies
         if frequencies is None:
             top = 2.5 * float(np.nanmax(nat)) if nat.size and np.any(np.isfinite(nat)) else 5.0
@@ -695,6 +701,19 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
                        deflection=deflection, forces=tuple(mm.forces.user),
                        output_names=names, output_units=units(names), arm=mm.arm,
                        _problem=prob)
+
+
+def model_with_params(model: MobileManipulator, params: Params) -> MobileManipulator:
+    """``model`` (its arm, URDF, deflection and the user's force elements) built again with
+    ``params`` (``model`` itself when they are its own), on a flat road."""
+    if not isinstance(model, MobileManipulator):
+        raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
+    if model.params == params:
+        return model
+    urdf, joints, end_effector, axles = model._urdf_args
+    return MobileManipulator(params, urdf, model.deflection, FlatRoad(),
+                             list(model.forces.user) or None, joints=joints,
+                             end_effector=end_effector, axles=axles, arm=model.arm)
 
 
 def _flat_model(params: Params, model, deflection: str, forces) -> MobileManipulator:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError
+from ..errors import InputError, NotSupportedError
 from .._checks import params_or_default
 from ..params import Params
 from ..system.model import MobileManipulator
@@ -17,7 +17,8 @@ __all__ = ["modes", "servo_mass_matrix"]
 
 
 def modes(task=None, params: Params | None = None, interaction: bool = True,
-          elbow: int = 1, forces=None, controller=None, torque_limits=None) -> Modes:
+          elbow: int = 1, forces=None, controller=None, torque_limits=None, *,
+          model: MobileManipulator | None = None) -> Modes:
     """Natural frequencies [Hz], damping ratios [-], mode shapes (y [m], psi [rad]) and
     critical speeds [m/s] (natural frequency times ``params.wavelength`` [m]).
 
@@ -34,6 +35,9 @@ def modes(task=None, params: Params | None = None, interaction: bool = True,
             labelled by the coordinate with the largest share of the kinetic energy (the mass
             matrix's diagonal at the operating point).
         torque_limits: (tau1_max, tau2_max) [N m] with a controller.
+        model: a prebuilt :class:`MobileManipulator`, e.g. a URDF arm's of n = 2 or 3 joints
+            (see :func:`linearize`; ``params`` default to its own). The vehicle-alone modes
+            do not depend on the arm; the closed loop has 4 + 2 n states.
 
     With Table I the vehicle alone has uncoupled heave and pitch modes at 1.592 Hz and
     2.466 Hz (critical speeds 0.477 and 0.740 m/s for the 0.3 m road wavelength):
@@ -44,21 +48,28 @@ def modes(task=None, params: Params | None = None, interaction: bool = True,
     >>> [round(float(v), 3) for v in m.critical_speeds]
     [0.477, 0.74]
     """
-    params = params_or_default(params)
+    params = model.params if params is None and model is not None else \
+        params_or_default(params)
+    if model is not None and forces is not None:
+        raise InputError("forces with a model: give the force elements to the model "
+                         "(MobileManipulator(..., forces=...))")
+    forces = forces if model is None else (list(model.forces.user) or None)
     if controller is not None:
         cl = linearize_closed_loop(controller, task, params, interaction=interaction,
-                                   elbow=elbow, forces=forces, torque_limits=torque_limits)
-        M = MobileManipulator(params, forces=forces).mass_matrix(cl.operating_point["q"])
+                                   elbow=elbow, forces=forces, torque_limits=torque_limits,
+                                   model=model)
+        M = (MobileManipulator(params, forces=forces) if model is None else model).mass_matrix(
+            cl.operating_point["q"])
+        joints = tuple(s for s in cl.state_names[2:len(cl.state_names) // 2])
         return Modes.from_matrix(cl.A, params.wavelength, f"closed loop, {cl.controller}",
-                                 mass=M[1:, 1:], names=("heave", "pitch", "theta1",
-                                                        "theta2"))
+                                 mass=M[1:, 1:], names=("heave", "pitch", *joints))
     if torque_limits is not None:
         raise InputError("torque_limits need a controller")
     if task is None or not interaction:
         A, _ = vehicle_alone_matrices(params, forces=forces)
         return Modes.from_matrix(A, params.wavelength, "vehicle alone",
                                  (params.m_B, params.I_G))
-    lm = linearize(task, params, interaction=True, elbow=elbow, forces=forces)
+    lm = linearize(task, params, interaction=True, elbow=elbow, forces=forces, model=model)
     return Modes.from_matrix(lm.A, params.wavelength,
                              f"with interaction, elbow {lm.elbow:+d}, {lm.task.describe()}",
                              servo_mass_matrix(lm))
@@ -67,13 +78,20 @@ def modes(task=None, params: Params | None = None, interaction: bool = True,
 def servo_mass_matrix(lm) -> np.ndarray:
     """The (2, 2) mass matrix [kg, kg m, kg m^2] of the servo-constrained system's
     coordinates (y, psi) at the operating point of the :class:`LinearModel` ``lm``:
-    P^T M P with M the (y, psi, theta1, theta2) block of the mass matrix and P = [I; K] (the
-    arm's rates are K (dy, dpsi)); with interaction its kinetic energy is 0.5 v^T (P^T M P) v.
+    P^T M P with M the (y, psi, theta_1 .. theta_n) block of the mass matrix and P = [I; K]
+    (the arm's rates are K (dy, dpsi)); with interaction its kinetic energy is
+    0.5 v^T (P^T M P) v.
 
-    lm: the linear model (its ``operating_point["q"]``, ``K``, ``params``, ``forces``).
+    lm: the linear model (its ``operating_point["q"]``, ``K``, ``params``, ``forces``; the
+    model it was linearised on when it has one, a URDF arm's).
     """
-    M = MobileManipulator(lm.params, forces=list(lm.forces) or None).mass_matrix(
-        lm.operating_point["q"])[1:, 1:]
+    mm = lm._problem.mm if lm._problem is not None else \
+        MobileManipulator(lm.params, forces=list(lm.forces) or None)
+    if lm.K.shape[0] != mm.nv - 3:
+        raise NotSupportedError(
+            "servo_mass_matrix of a URDF arm's linear model read from a file: the file does "
+            "not hold the arm (issue 19); linearise again with pinmm.linearize(..., model=)")
+    M = mm.mass_matrix(lm.operating_point["q"])[1:, 1:]
     P = np.vstack([np.eye(2), lm.K])
     return P.T @ M @ P
 

@@ -13,9 +13,9 @@ from .._checks import params_or_default
 from ..params import Params
 from ..results import SweepResult
 from ..tasks import StraightLine, example_task
-from ._common import (FREQUENCY_RESPONSE_OUTPUTS, _check_elbow, _check_outputs,
-                      _check_positive, _output_amplitudes, _road_phasors)
-from .model import LinearModel, linearize
+from ._common import (_check_elbow, _check_outputs, _check_positive, _output_amplitudes,
+                      _road_phasors, response_outputs)
+from .model import LinearModel, linearize, model_with_params
 
 __all__ = ["frequency_response"]
 
@@ -54,7 +54,8 @@ def _check_same_model(lm: LinearModel, task: StraightLine, params: Params,
 
 def frequency_response(speeds, task=None, params: Params | None = None,
                        interaction: bool = True, elbow: int = 1, outputs=None,
-                       linear_model: LinearModel | None = None) -> SweepResult:
+                       linear_model: LinearModel | None = None, *,
+                       model=None) -> SweepResult:
     """Steady-state amplitudes against travel speed from the linear model (v_f = v).
 
     The road U(X) = U0 sin(2 pi X / lambda) is met by the rear wheel at X1 = v t - b and by the
@@ -82,6 +83,9 @@ def frequency_response(speeds, task=None, params: Params | None = None,
             for the same inputs: ``linear_model.params`` equal to ``params`` apart from v and
             v_f (on which the model does not depend), the same line (alpha, beta),
             ``interaction`` and ``elbow`` -- else InputError.
+        model: a prebuilt :class:`pinmm.MobileManipulator`, e.g. a URDF arm's (see
+            :func:`linearize`); ``params`` default to its own (v and v_f are set to v).
+            For a 3-joint arm the outputs also include theta3, tau3 and tool_angle_error.
 
     Returns:
         :class:`pinmm.results.SweepResult` with ``method="linear"``, amplitudes in m, rad, N m,
@@ -94,18 +98,22 @@ def frequency_response(speeds, task=None, params: Params | None = None,
             ``linear_model`` does not match the other inputs.
     """
     start = time.perf_counter()
-    params = params_or_default(params)
+    params = model.params if params is None and model is not None else \
+        params_or_default(params)
     sp = _check_positive(speeds, "speeds", "m/s")
-    outputs = FREQUENCY_RESPONSE_OUTPUTS if outputs is None else _check_outputs(outputs)
     task = example_task(1) if task is None else task
     if not isinstance(task, StraightLine):
         raise InputError(f"task must be a pinmm.StraightLine, got {task!r}")
     if linear_model is None:
         v0 = params.v
-        linear_model = linearize(task.with_speed(v0), params.replace(v=v0, v_f=v0),
-                                 interaction=interaction, elbow=elbow)
+        p0 = params.replace(v=v0, v_f=v0)
+        linear_model = linearize(task.with_speed(v0), p0, interaction=interaction,
+                                 elbow=elbow, model=None if model is None else
+                                 model_with_params(model, p0))
     else:
         _check_same_model(linear_model, task, params, interaction, elbow)
+    n = linear_model.joint_count
+    outputs = response_outputs(n) if outputs is None else _check_outputs(outputs, n)
     lm = linear_model
     p = params
     with np.errstate(over="ignore", invalid="ignore"):
