@@ -29,8 +29,10 @@ unilateral contact, a negative load under bilateral contact; the servo margin re
 impasse threshold; the target leaving the reach; a collapsed step) leaves the batch and is run
 again through :func:`pinmm.simulate`, which locates the event and gives the run its own status.
 So do the jobs with options the batch does not take (the paper's method, another task than a
-:class:`pinmm.StraightLine`, the user's force elements, a prebuilt model, roads other than
-harmonic and ISO 8608, ...): their results are exactly the single path's.
+:class:`pinmm.StraightLine`, the user's force elements, a prebuilt model -- among them a URDF
+arm's (``model=``), which the batch, written for the paper's two joints, does not take (issue
+19) --, roads other than harmonic and ISO 8608, ...): their results are exactly the single
+path's.
 """
 
 from __future__ import annotations

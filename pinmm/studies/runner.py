@@ -8,11 +8,30 @@ run gives the same row serially, on a process pool or on a Dask cluster.
 from __future__ import annotations
 
 from ..errors import PinmmError
+from ..road import HarmonicRoad
 from ..simulate import simulate
+from ..system.model import MobileManipulator
 from .outputs import evaluate
 from .spec import Run
 
-__all__ = ["run_one", "row_of"]
+__all__ = ["run_one", "row_of", "simulate_keywords"]
+
+
+def simulate_keywords(run: Run, t_end: float | None = None) -> dict:
+    """The keywords of :func:`pinmm.simulate` for ``run`` (``t_end`` [s] instead of the run's
+    when given): task, params, t_end, road and the study's simulate keywords; for a URDF arm
+    (``run.arm``) the model ``MobileManipulator(params, arm=run.arm)`` on the run's road (the
+    harmonic road of its params by default) with the study's ``deflection`` and ``forces``,
+    which simulate takes from the model."""
+    kw = {"task": run.task, "params": run.params,
+          "t_end": run.t_end if t_end is None else t_end, **run.simulate}
+    if run.arm is None:
+        return {**kw, "road": run.road}
+    p = run.params
+    road = HarmonicRoad(p.U0, p.wavelength) if run.road is None else run.road
+    kw["model"] = MobileManipulator(p, deflection=kw.pop("deflection", "small_angle"),
+                                    road=road, forces=kw.pop("forces", None), arm=run.arm)
+    return kw
 
 
 def row_of(run: Run, result) -> dict:
@@ -31,8 +50,7 @@ def run_one(run: Run) -> dict:
     status "error", empty outputs and the error in ``message``; any other exception is a bug
     and propagates."""
     try:
-        result = simulate(run.task, run.params, t_end=run.t_end, road=run.road,
-                          progress=False, **run.simulate)
+        result = simulate(progress=False, **simulate_keywords(run))
     except PinmmError as exc:
         return {"run": run.index, **run.point, **{o.name: None for o in run.outputs},
                 "status": "error", "message": f"{type(exc).__name__}: {exc}"}

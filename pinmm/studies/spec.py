@@ -37,6 +37,7 @@ import math
 import numbers
 from dataclasses import dataclass, field
 from importlib import metadata
+from pathlib import Path
 
 import numpy as np
 
@@ -45,11 +46,12 @@ from ..errors import InputError, ParameterError, PinmmError
 from ..params import Params
 from ..road import road_from_dict, road_from_spec
 from ..simulate import BYTES_PER_SAMPLE, MAX_SAMPLES, simulate
+from ..system.arm import Arm
 from ..tasks import StraightLine, example_task
 from .outputs import Output, parse_outputs
 from .sweep import steady_window
 
-__all__ = ["Run", "StudySpec", "GRID_KEYS", "MAX_RUNS", "SIMULATE_KEYWORDS", "spec_hash",
+__all__ = ["Run", "StudySpec", "arm_dict", "ARM_IGNORED", "GRID_KEYS", "MAX_RUNS", "SIMULATE_KEYWORDS", "spec_hash",
            "spec_diff", "spec_from_mapping", "default_window", "PINMM_VERSION", "check_plot",
            "check_plot_table", "PLOT_KINDS", "AGGREGATES"]
 
@@ -85,7 +87,8 @@ class Run:
     """One run of a study: its ``index`` in the grid, its grid ``point`` {key: value}, and the
     inputs of :func:`pinmm.simulate` (``task``, ``params``, ``road`` (None: simulate's
     harmonic road of the run's params), ``t_end`` [s], ``simulate`` keywords), the ``outputs``
-    and the steady-state ``window`` [s] (the last ``window`` seconds of the run)."""
+    and the steady-state ``window`` [s] (the last ``window`` seconds of the run), and the
+    study's ``arm`` (a :class:`pinmm.Arm`, or None for the paper's arm)."""
 
     index: int
     point: dict
@@ -96,6 +99,8 @@ class Run:
     window: float
     outputs: tuple[Output, ...]
     simulate: dict = field(default_factory=dict)
+    #: the study's URDF arm (:class:`pinmm.Arm`), or None for the paper's arm
+    arm: object = None
 
 
 def default_window(road, params: Params, t_end: float) -> float:
@@ -232,7 +237,25 @@ def _canon_value(value):
 
 
 def _task_dict(task: StraightLine) -> dict:
-    return {"alpha": task.alpha, "beta": task.beta, "v_f": task.v_f, "name": task.name}
+    d = {"alpha": task.alpha, "beta": task.beta, "v_f": task.v_f, "name": task.name}
+    if getattr(task, "tool_angle", None) is not None:  # only then (the spec hashes kept)
+        d["tool_angle"] = task.tool_angle
+    return d
+
+
+#: The fields of :class:`pinmm.Params` that a URDF arm ignores (its links come from the URDF).
+ARM_IGNORED = ("l1", "l2", "m1", "m2")
+
+
+def arm_dict(arm) -> dict:
+    """The canonical description of a URDF arm (:class:`pinmm.Arm`): its URDF (file name and
+    the SHA-256 of its text: a moved file resumes its study), active and locked joints, end
+    effector, mount and tool offset."""
+    return {"urdf": Path(str(arm.source)).name, "sha256": hashlib.sha256(arm.text.encode()).hexdigest(),
+            "joints": list(arm.joints), "end_effector": arm.end_effector,
+            "locked": {k: float(v) for k, v in sorted(dict(arm.locked).items())},
+            "mount_rpy": [float(v) for v in arm.mount_rpy],
+            "tool_offset": [float(v) for v in arm.tool_offset]}
 
 
 class StudySpec:
@@ -241,6 +264,7 @@ class StudySpec:
     Args:
         task, grid, params, road, t_end, outputs, window, max_runs: as :class:`pinmm.Study`.
         simulate_kwargs: the keywords passed to :func:`pinmm.simulate` (a dict).
+        arm: a URDF arm (:class:`pinmm.Arm`) on the vehicle, or None (the paper's arm).
 
     Raises:
         InputError / ParameterError naming the offending key (``grid.k1``, ``outputs[2]``,
@@ -248,7 +272,12 @@ class StudySpec:
     """
 
     def __init__(self, task, grid, *, params=None, road=None, t_end=10.0, outputs=(),
-                 window=None, max_runs: int | None = MAX_RUNS, simulate_kwargs=None):
+                 window=None, max_runs: int | None = MAX_RUNS, simulate_kwargs=None,
+                 arm=None):
+        if arm is not None and not isinstance(arm, Arm):
+            raise InputError(f"arm must be a pinmm.Arm (pinmm.Arm.from_urdf(...)) or None, got "
+                             f"{arm!r}")
+        self.arm = arm
         if not isinstance(task, StraightLine):
             raise InputError(f"task must be a pinmm.StraightLine (e.g. pinmm.example_task(1)), "
                              f"got {task!r}")
@@ -284,6 +313,11 @@ class StudySpec:
             raise InputError(f"max_runs = {max_runs!r} is invalid: must be an integer >= 1 "
                              "or None")
         self.grid = _check_grid(grid, max_runs)
+        ignored = [k for k in self.grid if k in ARM_IGNORED] if arm is not None else []
+        if ignored:
+            raise InputError(f"grid.{ignored[0]}: a study of a URDF arm ({arm!r}) cannot sweep "
+                             f"{', '.join(ignored)}: the arm's links come from its URDF, and "
+                             f"params.{', params.'.join(ARM_IGNORED)} are ignored")
         for key in ("elbow", "interaction"):
             if key in self.grid and key in kwargs:
                 raise InputError(f"grid.{key} and simulate.{key} are both given: give one")
@@ -352,14 +386,14 @@ class StudySpec:
                 if key in point:
                     kw[key] = point[key]
             runs.append(Run(index, point, task, params, road, self.t_end, window,
-                            self.outputs, kw))
+                            self.outputs, kw, self.arm))
         return runs
 
     # ----------------------------------------------------------------------- canonical form
     def canonical(self) -> dict:
         """The JSON-safe canonical spec: task, params, grid (key order kept: it orders the
         runs), road, t_end, outputs, window, simulate keywords and the pinmm version."""
-        return {
+        out = {
             "pinmm": PINMM_VERSION,
             "task": _task_dict(self.task),
             "params": self.params.to_dict(),
@@ -371,6 +405,9 @@ class StudySpec:
             "simulate": {k: _canon_value(v)
                          for k, v in sorted(self.simulate_kwargs.items())},
         }
+        if self.arm is not None:  # only then: the paper's specs keep their hashes
+            out["arm"] = arm_dict(self.arm)
+        return out
 
 
 def _fmt_point(point: dict) -> str:

@@ -39,7 +39,7 @@ from ..params import Params
 from ..simulate import simulate
 from .executors import connected, executor_for
 from .outputs import ALWAYS
-from .runner import row_of, run_one
+from .runner import row_of, run_one, simulate_keywords
 from .spec import (MAX_RUNS, SIMULATE_KEYWORDS, Run, StudySpec, check_plot_table,
                    spec_from_mapping, spec_hash)
 from .storage import StudyFile, table_columns, to_frame
@@ -89,6 +89,13 @@ class Study:
             :func:`pinmm.studies.spec.default_window`: two road periods and at least 3 s on a
             harmonic road, max(3 s, t_end / 3) on any other road).
         max_runs: refuse a grid of more runs (None: no limit).
+        arm: a URDF arm (:class:`pinmm.Arm`, ``pinmm.Arm.from_urdf(...)``: n = 2 or 3 joints)
+            on the vehicle instead of the paper's; each run simulates
+            ``MobileManipulator(run_params, arm=arm)`` on its road, with the study's
+            ``deflection`` and ``forces``. The grid cannot sweep ``l1``, ``l2``, ``m1``, ``m2``
+            (the arm ignores them). ``run(batch=True)`` hands these runs to
+            :func:`pinmm.simulate` one by one (the batched integrator is for the paper's arm;
+            issue 19), with the same rows as ``batch=False``.
         **simulate_kwargs: passed to :func:`pinmm.simulate` (contact, interaction, elbow, dt,
             rtol, atol, method, deflection, integrator, ...).
 
@@ -98,10 +105,10 @@ class Study:
 
     def __init__(self, task, grid, *, params: Params | None = None, road=None,
                  t_end: float = 10.0, outputs=DEFAULT_OUTPUTS, window: float | None = None,
-                 max_runs: int | None = MAX_RUNS, **simulate_kwargs):
+                 max_runs: int | None = MAX_RUNS, arm=None, **simulate_kwargs):
         self.spec = StudySpec(task, grid, params=params, road=road, t_end=t_end,
                               outputs=outputs, window=window, max_runs=max_runs,
-                              simulate_kwargs=simulate_kwargs)
+                              simulate_kwargs=simulate_kwargs, arm=arm)
         self.canonical = self.spec.canonical()
         self.spec_hash = spec_hash(self.canonical)
         self.columns = {c.name: c for c in table_columns(self.spec.grid, self.spec.outputs)}
@@ -199,8 +206,8 @@ class Study:
         run = self.runs[0]
         dt = run.simulate.get("dt", 0.01)
         try:
-            simulate(run.task, run.params, t_end=min(run.t_end, 2 * float(dt)), road=run.road,
-                     progress=False, **run.simulate)
+            simulate(progress=False,
+                     **simulate_keywords(run, t_end=min(run.t_end, 2 * float(dt))))
         except (InputError, ParameterError) as exc:
             raise type(exc)(f"simulate: {exc}") from None
         except TypeError as exc:  # a keyword's value of the wrong type that simulate missed
@@ -332,8 +339,7 @@ def _checked_batch(run_batch, todo: list[Run], outputs) -> list[dict]:
     "message"."""
     if not todo:
         return []
-    jobs = [{"task": r.task, "params": r.params, "t_end": r.t_end, "road": r.road,
-             **r.simulate} for r in todo]
+    jobs = [simulate_keywords(r) for r in todo]
     results = list(run_batch(jobs))
     if len(results) != len(todo):
         raise PinmmError(f"{BATCH_MODULE}.run_batch returned {len(results)} results for "

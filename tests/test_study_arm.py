@@ -1,0 +1,76 @@
+"""Studies (``pinmm.studies.Study``) of a URDF arm (``arm=pinmm.Arm.from_urdf(...)``, n = 2
+or 3 joints): each row against a run of :func:`pinmm.simulate` made here with the model
+``MobileManipulator(params, arm=arm)`` on the run's road, reduced here (the amplitude by
+:func:`pinmm.studies.amplitude.amplitude`, the maximum over the window by hand); the batched
+path (which hands these runs to simulate) and a process pool against the serial rows; the
+messages."""
+
+from __future__ import annotations
+
+import pytest
+
+import pinmm
+from pinmm import Arm, InputError, MobileManipulator, StraightLine
+from pinmm.road import HarmonicRoad
+from pinmm.studies import Study
+from pinmm.studies.amplitude import amplitude
+
+from test_arm import ARM3R, ARM3R_ARGS, FIELD
+
+TRAY = StraightLine(0.0, 1.0, tool_angle=0.0)
+BASE = FIELD.replace(v=0.5, v_f=0.5)
+OUTPUTS = ["amplitude:y", "amplitude:theta3", "max:tau3", "amplitude:tool_angle_error"]
+
+
+@pytest.fixture(scope="module")
+def arm():
+    return Arm.from_urdf(ARM3R, **ARM3R_ARGS)
+
+
+@pytest.fixture(scope="module")
+def study(arm):
+    return Study(TRAY, {"v": [0.3, 0.5]}, params=BASE, t_end=2.0, window=1.0,
+                 outputs=OUTPUTS, arm=arm, deflection="exact")
+
+
+@pytest.fixture(scope="module")
+def table(study):
+    return study.run(executor="serial", progress=False)
+
+
+def test_each_row_is_its_own_simulate_run(arm, table):
+    for run, v in enumerate([0.3, 0.5]):
+        p = BASE.replace(v=v, v_f=v)
+        mm = MobileManipulator(p, deflection="exact", road=HarmonicRoad(p.U0, p.wavelength),
+                               arm=arm)
+        res = pinmm.simulate(TRAY.with_speed(v), t_end=2.0, model=mm, progress=False)
+        last = res.t >= res.t[-1] - 1.0 - 1e-9
+        row = table.loc[run]
+        assert row["status"] == res.status == "finished"
+        assert row["amplitude:y"] == pytest.approx(amplitude(res.q[:, 1], res.t, 1.0),
+                                                   rel=1e-12)
+        assert row["amplitude:theta3"] == pytest.approx(amplitude(res.q[:, 5], res.t, 1.0),
+                                                        rel=1e-12)
+        assert row["max:tau3"] == pytest.approx(res.arm.tau3[last].max(), rel=1e-12)
+        assert row["amplitude:tool_angle_error"] < 1e-9  # the tool angle held
+
+
+def test_batched_and_pooled_rows_equal_the_serial_ones(study, table):
+    assert study.run(batch=True, progress=False).equals(table)
+    assert study.run(executor="process", max_workers=2, progress=False).equals(table)
+
+
+def test_the_spec_names_the_arm_and_only_then(study):
+    arm = study.canonical["arm"]
+    assert arm["urdf"] == "arm3r.urdf" and arm["joints"] == ["shoulder", "elbow", "wrist"]
+    assert arm["locked"] == {"base_yaw": 0.0, "wrist_roll": 0.3}
+    assert study.canonical["task"]["tool_angle"] == 0.0
+    paper = Study(pinmm.example_task(1), {"v": [0.3]}, t_end=2.0, window=1.0)
+    assert "arm" not in paper.canonical and "tool_angle" not in paper.canonical["task"]
+
+
+def test_what_an_arm_study_refuses(arm):
+    with pytest.raises(InputError, match=r"grid.l1: a study of a URDF arm .* cannot sweep l1"):
+        Study(TRAY, {"l1": [0.5, 0.6]}, params=BASE, t_end=2.0, window=1.0, arm=arm)
+    with pytest.raises(InputError, match="arm must be a pinmm.Arm"):
+        Study(TRAY, {"v": [0.3]}, params=BASE, t_end=2.0, window=1.0, arm="arm3r.urdf")
