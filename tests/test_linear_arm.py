@@ -275,3 +275,30 @@ def test_ur5_linear_model_against_finite_differences():
                np.sort_complex(np.linalg.eig(lm.A)[0])) < 1e-13
     assert lm.ee_residual < 1e-13 and lm.output_names == output_names(3)
 
+
+
+def test_random_response_of_an_arm(mm3, lm3):
+    """The RMS of each output against the quadrature of |G(j omega) u|^2 G_d, assembled here
+    from the model's A, B, C, D with numpy on the road's own PSD (coherent wheel inputs a / v
+    apart)."""
+    road = pinmm.road.ISO8608Road("C", seed=0)
+    v = 0.5
+    rr = pinmm.linear.random_response([v], TRAY, road, model=mm3)
+    assert {"theta3", "tau3", "tool_angle_error", "traction"} <= set(rr.names)
+    n = np.geomspace(*road.band, 20001)           # [cycles/m]
+    f = v * n
+    w = 2 * np.pi * f
+    p = SPEED
+    # the road U(X) under the wheels at X = v t - b and v t + a - b: phases omega x / v
+    e = np.exp(1j * w * np.array([[-p.b], [p.a - p.b]]) / v).T       # (P, 2)
+    u = np.concatenate([e, 1j * w[:, None] * e], axis=1)            # (P, 4)
+    Y = np.array([lm3.C @ np.linalg.solve(1j * wi * np.eye(4) - lm3.A, lm3.B @ ui) +
+                  lm3.D @ ui for wi, ui in zip(w, u)])
+    G = road.psd(n)                               # [m^3]: per cycle/m
+    for name in ("y", "psi", "theta3", "tau1", "N1"):
+        i = lm3.output_index(name)
+        var = np.trapezoid(np.abs(Y[:, i]) ** 2 * G, n)
+        # measured 6e-8 at most: the trapezoid rule on 20001 nodes
+        assert rr.rms[name][0] == pytest.approx(math.sqrt(var), rel=1e-6), name
+    with pytest.raises(NotSupportedError, match="issue 19"):
+        pinmm.linear.RandomResponse.from_dict(rr.to_dict())

@@ -81,7 +81,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.special import ndtr, owens_t
 
-from ..errors import InputError, ParameterError, SimulationError
+from ..errors import InputError, NotSupportedError, ParameterError, SimulationError
 from .._checks import params_or_default
 from ..params import Params
 from ..road import ISO8608Road
@@ -91,7 +91,7 @@ from ..results import (ResultIO, check_outputs, inputs_from_dict, inputs_to_dict
                        read_params_task, task_dict)
 from ..signals import units as _units
 from ._common import _check_positive, _check_elbow, _short
-from .model import LinearModel, linearize
+from .model import LinearModel, linearize, model_with_params
 
 __all__ = ["RandomResponse", "random_response", "RANDOM_SPECTRA"]
 
@@ -264,7 +264,7 @@ class _Kernel:
 def _traction_row(lm: LinearModel, mm: MobileManipulator):
     """C, D rows (1, 4) of the traction f [N] (see the module docstring)."""
     M = mm.mass_matrix(lm.operating_point["q"])
-    row = M[0, 1:3] + M[0, 3:5] @ lm.K
+    row = M[0, 1:3] + M[0, 3:] @ lm.K
     return (row @ lm.A[2:])[None], (row @ lm.B[2:])[None]
 
 
@@ -381,7 +381,9 @@ class RandomResponse(ResultIO):
                 "arrays": {k: np.asarray(v).tolist() for k, v in self.table().items()},
                 "covariance": self.covariance.tolist(),
                 "mean_wheel_loads": self.mean_wheel_loads.tolist(),
-                "nodes": n.tolist(), "psd": G.tolist()}
+                "nodes": n.tolist(), "psd": G.tolist(),
+                **({} if self.linear_model.arm is None else
+                   {"arm": repr(self.linear_model.arm)})}
 
     @classmethod
     def from_dict(cls, d, where: str = "the dict") -> "RandomResponse":
@@ -395,6 +397,11 @@ class RandomResponse(ResultIO):
         """
         if not isinstance(cls._check_kind(d, where).get("arrays"), dict):
             raise InputError(f"{where}: arrays are missing")
+        if d.get("arm"):
+            raise NotSupportedError(
+                f"{where}: the random response of a URDF arm ({d['arm']}) cannot be read back: "
+                "the file does not hold the arm to linearise again (issue 19); compute it "
+                "again with pinmm.random_response(..., model=MobileManipulator(params, arm=...))")
         params, task = read_params_task(d, where)
         road = inputs_from_dict({"road": d.get("road")}, where)["road"]
         arr = {k: np.asarray(v, dtype=float) for k, v in d["arrays"].items()}
@@ -527,7 +534,9 @@ def _with_traction(lm: LinearModel, lp: Params):
     """(names, C, D, units) of ``lm``'s outputs extended by the traction row "traction" [N]
     (private)."""
     names = tuple(lm.output_names)
-    Cf, Df = _traction_row(lm, MobileManipulator(lp))
+    mm = lm._problem.mm if lm._problem is not None and lm.arm is not None else \
+        MobileManipulator(lp)
+    Cf, Df = _traction_row(lm, mm)
     names = names + ("traction",)
     units = dict(zip(names, _units(names)))
     units["ee_error"] = "m"
@@ -537,7 +546,7 @@ def _with_traction(lm: LinearModel, lp: Params):
 # ------------------------------------------------------------------------------- function
 def random_response(speeds, task=None, road=None, params: Params | None = None,
                     interaction: bool = True, elbow: int = 1, n_points: int | None = None,
-                    spectrum: str = "continuous") -> RandomResponse:
+                    spectrum: str = "continuous", *, model=None) -> RandomResponse:
     """RMS response, output PSDs and lift-off probability on a random road against speed.
 
     The physics, the quadrature and the limits of validity are in the module docstring of
@@ -569,6 +578,11 @@ def random_response(speeds, task=None, road=None, params: Params | None = None,
             mean square of this road's steady-state linear response (exactly the mean square
             over a whole number of ``road.repeat_length`` when n_min / dn + 1/2 is an
             integer); for a single harmonic it is frequency_response's amplitude^2 / 2.
+        model: a prebuilt :class:`pinmm.MobileManipulator`, e.g. a URDF arm's (see
+            :func:`linearize`; ``params`` default to its own): the outputs are then the
+            linear model's (``output_names`` (n): theta3, tau3, tool_angle_error for n = 3).
+            Such a response saved to a file is refused on reading (NotSupportedError: the
+            file does not hold the arm).
 
     Returns:
         A :class:`RandomResponse`.
@@ -582,7 +596,8 @@ def random_response(speeds, task=None, road=None, params: Params | None = None,
         ReachError, SingularityError: from :func:`linearize` (line out of reach, impasse).
     """
     start = time.perf_counter()
-    params = params_or_default(params)
+    params = model.params if params is None and model is not None else \
+        params_or_default(params)
     sp = _check_positive(speeds, "speeds", "m/s")
     spectrum = _check_spectrum(spectrum)
     n_points = _check_n_points(n_points)
@@ -592,7 +607,8 @@ def random_response(speeds, task=None, road=None, params: Params | None = None,
         raise InputError(f"task must be a pinmm.StraightLine, got {task!r}")
     v0 = params.v
     lp = params.replace(v=v0, v_f=v0)
-    lm = linearize(task.with_speed(v0), lp, interaction=interaction, elbow=elbow)
+    lm = linearize(task.with_speed(v0), lp, interaction=interaction, elbow=elbow,
+                   model=None if model is None else model_with_params(model, lp))
     lam = lm.eigenvalues
     if np.any(lam.real >= 0):
         raise SimulationError(
