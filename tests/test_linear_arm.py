@@ -302,3 +302,16 @@ def test_random_response_of_an_arm(mm3, lm3):
         assert rr.rms[name][0] == pytest.approx(math.sqrt(var), rel=1e-6), name
     with pytest.raises(NotSupportedError, match="issue 19"):
         pinmm.linear.RandomResponse.from_dict(rr.to_dict())
+
+
+def test_an_arm_models_files_round_trip(mm3, lm3, tmp_path):
+    """CSV (the matrices) and JSON (with the operating point) of the 3-joint linear model and
+    closed loop read back to the same numbers."""
+    back = pinmm.linear.LinearModel.from_csv(lm3.to_csv(tmp_path / "lm.csv"))
+    for name in "ABCD":
+        assert np.array_equal(getattr(back, name), getattr(lm3, name)), name
+    assert back.output_names == output_names(3) and back.K.shape == (3, 2)
+    cl = linearize_closed_loop(ComputedTorque(400, 40), TRAY, model=mm3)
+    for again in (pinmm.linear.ClosedLoopModel.from_csv(cl.to_csv(tmp_path / "cl.csv")),
+                  pinmm.linear.ClosedLoopModel.from_dict(cl.to_dict())):
+        assert np.array_equal(again.A, cl.A) and again.state_names == cl.state_names

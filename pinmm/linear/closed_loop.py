@@ -155,13 +155,14 @@ class ClosedLoopModel(ResultIO):
         """A of the CSV columns ``cols``; the inputs given (a CSV holds no operating point)."""
         params = params_or_default(params)
         task = (example_task(1) if task is None else task).resolved(params)
-        missing = [n for n in CLOSED_LOOP_STATES if n not in cols]
-        if missing or len(cols[CLOSED_LOOP_STATES[0]]) != 8:
-            raise InputError(f"{where}: expected the 8 rows of A and the columns "
-                             f"{list(CLOSED_LOOP_STATES)}; lacking {missing}")
-        A = np.column_stack([np.asarray(cols[n], dtype=float) for n in CLOSED_LOOP_STATES])
+        names = closed_loop_states(3 if "theta3" in cols else 2)
+        missing = [n for n in names if n not in cols]
+        if missing or len(cols[names[0]]) != len(names):
+            raise InputError(f"{where}: expected the {len(names)} rows of A and the columns "
+                             f"{list(names)}; lacking {missing}")
+        A = np.column_stack([np.asarray(cols[n], dtype=float) for n in names])
         return cls(A, {}, str(controller), params, task, bool(interaction), int(elbow),
-                   "small_angle")
+                   "small_angle", state_names=names, state_units=units(names))
 
     def plot(self, outputs=None, axes=None, **style):
         """The closed-loop poles in the complex plane (Re, Im [1/s]); returns the axes (one).

@@ -288,14 +288,19 @@ class LinearModel(ResultIO):
         task = (example_task(1) if task is None else task).resolved(params)
         names = STATE_NAMES + INPUT_NAMES
         missing = [n for n in names if n not in cols]
-        if missing or len(cols[names[0]]) != 14:
-            raise InputError(f"{where}: expected the 14 rows of [A B; C D] and the columns "
-                             f"{list(names)}; lacking {missing}")
-        M = np.column_stack([np.asarray(cols[n], dtype=float) for n in names])
+        rows = len(cols[names[0]]) if not missing else 0
+        if missing or rows not in (14, 17):
+            raise InputError(f"{where}: expected the 14 rows of [A B; C D] (17 for an arm of 3 "
+                             f"joints) and the columns {list(names)}; lacking {missing}")
+        n = 2 if rows == 14 else 3
+        out = output_names(n)
+        M = np.column_stack([np.asarray(cols[c], dtype=float) for c in names])
         return cls(A=M[:4, :4], B=M[:4, 4:], C=M[4:, :4], D=M[4:, 4:], operating_point={},
-                   K=np.full((2, 2), np.nan), ee_residual=float(np.max(np.abs(M[12:, :]))),
+                   K=np.full((n, 2), np.nan),
+                   ee_residual=float(np.max(np.abs(M[8 + 2 * n:, :]))),
                    params=params, task=task, interaction=bool(interaction),
-                   elbow=_check_elbow(elbow), deflection=deflection)
+                   elbow=_check_elbow(elbow), deflection=deflection, output_names=out,
+                   output_units=units(out))
 
     def output_index(self, name: str) -> int:
         """Row of output ``name`` (one of ``output_names``; units ``output_units``) in C and D."""
