@@ -29,6 +29,7 @@ from pinmm import Arm, InputError, MobileManipulator, NotSupportedError, Straigh
 from pinmm.control import ComputedTorque
 from pinmm.formulations.servo import ServoProblem
 from pinmm.linear import linearize_closed_loop, output_names, vehicle_alone_matrices
+from pinmm.linear.modes import servo_mass_matrix
 from pinmm.road import FlatRoad
 
 from test_arm import ARM2R_ARGS, ARM3R, ARM3R_ARGS, FIELD, UR5, _robot, paper_arm_urdf, wrap
@@ -206,6 +207,9 @@ def test_to_control_of_an_arm(lm3):
     w = np.array([0.5, 3.0, 20.0])
     G = np.array([lm3.C @ np.linalg.solve(1j * wi * np.eye(4) - lm3.A, lm3.B) + lm3.D
                   for wi in w])
+    cl = linearize_closed_loop(ComputedTorque(400, 40), TRAY,
+                               model=MobileManipulator(SPEED, arm=lm3.arm))
+    assert list(control.ss(cl.to_control()).state_labels) == list(cl.state_names)
     resp = ss.frequency_response(w)
     H = np.moveaxis(np.asarray(resp.complex), -1, 0)
     assert np.max(np.abs(H - G)) < 1e-10 * np.max(np.abs(G))
@@ -231,6 +235,8 @@ def test_a_saved_arm_model_round_trips_and_says_what_it_cannot_do(lm3):
     assert back.output_names == lm3.output_names and back.joint_count == 3
     with pytest.raises(NotSupportedError, match="issue 19"):
         back.nonlinear()
+    with pytest.raises(NotSupportedError, match=r"servo_mass_matrix .* \(issue 19\)"):
+        servo_mass_matrix(back)
 
 
 def test_a_model_with_other_params_is_refused(mm3):

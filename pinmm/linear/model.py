@@ -310,6 +310,30 @@ class LinearModel(ResultIO):
             raise InputError(f"unknown output {name!r}; valid: {list(self.output_names)}") \
                 from None
 
+    def problem(self, what: str) -> ServoProblem:
+        """The servo problem this model linearises (for ``what``, named in the error): its
+        own, or for a paper's-arm model read from a file, that of its inputs linearised again.
+
+        Raises:
+            NotSupportedError: a URDF arm's model read from a file (the file does not hold
+                the arm; issue 19).
+        """
+        if self._problem is None:  # read from a file: linearise its inputs again
+            if self.urdf_arm:
+                raise NotSupportedError(
+                    f"{what} of a URDF arm's linear model read from a file: the file does not "
+                    "hold the arm (issue 19); linearise again with "
+                    "pinmm.linearize(..., model=MobileManipulator(params, arm=...))")
+            self._problem = linearize(self.task, self.params, self.interaction, self.elbow,
+                                      self.deflection, list(self.forces) or None)._problem
+        return self._problem
+
+    @property
+    def urdf_arm(self) -> bool:
+        """True for a URDF arm's model (linearised here, or read from a file that names it)."""
+        return bool(self.arm is not None or getattr(self, "_arm_text", None)
+                    or self.joint_count != 2)
+
     @property
     def joint_count(self) -> int:
         """n, the arm's joints (2 for the paper's arm; 2 or 3 for a URDF arm)."""
@@ -359,21 +383,13 @@ class LinearModel(ResultIO):
             du: (4,) inputs (U1, U2, dU1, dU2) [m, m, m/s, m/s] (default 0).
             t: time [s] at which the road inputs are imposed (through a stub road object).
 
-        Returns (xdot (4,), outputs (10,), 13 for a 3-joint arm) with xdot = d(y, psi, dy, dpsi)/dt [m/s, rad/s,
-        m/s^2, rad/s^2] from :meth:`ServoProblem.evaluate` and the outputs as deviations
+        Returns (xdot (4,), outputs (10,; 13 for a 3-joint arm)) with xdot = d(y, psi, dy,
+        dpsi)/dt [m/s, rad/s, m/s^2, rad/s^2] from :meth:`ServoProblem.evaluate` and the outputs as deviations
         from the operating point in ``output_units`` (end-effector error in {S}) -- the
         functions that A, B, C, D linearise (for finite-difference checks)."""
         dx = np.zeros(4) if dx is None else as_vector(dx, "dx", 4)
         du = np.zeros(4) if du is None else as_vector(du, "du", 4)
-        if self._problem is None:  # read from a file: linearise its inputs again
-            if getattr(self, "_arm_text", None) or len(self.operating_point.get("q", ())) > 5:
-                raise NotSupportedError(
-                    "LinearModel.nonlinear() of a URDF arm's model read from a file: the file "
-                    "does not hold the arm (issue 19); linearise again with "
-                    "pinmm.linearize(..., model=MobileManipulator(params, arm=...))")
-            self._problem = linearize(self.task, self.params, self.interaction, self.elbow,
-                                      self.deflection, list(self.forces) or None)._problem
-        base = self._problem
+        base = self.problem("LinearModel.nonlinear()")
         p, mm = self.params, base.mm
         x = p.v * t
         road = _InputRoad(x - p.b, x + p.a - p.b, p.v, du)

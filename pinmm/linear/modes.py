@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import InputError, NotSupportedError
+from ..errors import InputError
 from .._checks import params_or_default
 from ..params import Params
 from ..system.model import MobileManipulator
@@ -85,12 +85,8 @@ def servo_mass_matrix(lm) -> np.ndarray:
     lm: the linear model (its ``operating_point["q"]``, ``K``, ``params``, ``forces``; the
     model it was linearised on when it has one, a URDF arm's).
     """
-    mm = lm._problem.mm if lm._problem is not None else \
+    mm = lm.problem("servo_mass_matrix").mm if lm.urdf_arm else \
         MobileManipulator(lm.params, forces=list(lm.forces) or None)
-    if lm.K.shape[0] != mm.nv - 3:
-        raise NotSupportedError(
-            "servo_mass_matrix of a URDF arm's linear model read from a file: the file does "
-            "not hold the arm (issue 19); linearise again with pinmm.linearize(..., model=)")
     M = mm.mass_matrix(lm.operating_point["q"])[1:, 1:]
     P = np.vstack([np.eye(2), lm.K])
     return P.T @ M @ P

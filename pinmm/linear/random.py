@@ -534,7 +534,7 @@ def _with_traction(lm: LinearModel, lp: Params):
     """(names, C, D, units) of ``lm``'s outputs extended by the traction row "traction" [N]
     (private)."""
     names = tuple(lm.output_names)
-    mm = lm._problem.mm if lm._problem is not None and lm.arm is not None else \
+    mm = lm.problem("the random response's traction").mm if lm.urdf_arm else \
         MobileManipulator(lp)
     Cf, Df = _traction_row(lm, mm)
     names = names + ("traction",)
