@@ -74,3 +74,27 @@ def test_what_an_arm_study_refuses(arm):
         Study(TRAY, {"l1": [0.5, 0.6]}, params=BASE, t_end=2.0, window=1.0, arm=arm)
     with pytest.raises(InputError, match="arm must be a pinmm.Arm"):
         Study(TRAY, {"v": [0.3]}, params=BASE, t_end=2.0, window=1.0, arm="arm3r.urdf")
+
+
+def test_a_speed_sweep_of_an_arm(arm):
+    """sweep(..., arm=): each speed's amplitude against its own simulate run; the linear
+    sweep against frequency_response of the arm's model."""
+    from pinmm.studies.sweep import steady_window, sweep
+    speeds = [0.4]
+    res = sweep(speeds, TRAY, BASE, arm=arm, t_settle=1.0, outputs=("y", "theta3", "tau3"),
+                progress=False, max_workers=1)
+    p = BASE.replace(v=0.4, v_f=0.4)
+    window = steady_window(0.4, p.wavelength)
+    run = pinmm.simulate(TRAY.with_speed(0.4), t_end=window + 1.0 + 0.01, progress=False,
+                         rtol=1e-8, atol=1e-10,  # the sweep's defaults
+                         model=MobileManipulator(p, road=HarmonicRoad(p.U0, p.wavelength),
+                                                 arm=arm))
+    assert res.amplitudes["theta3"][0] == pytest.approx(amplitude(run.q[:, 5], run.t, window),
+                                                        rel=1e-12)
+    assert res.amplitudes["tau3"][0] == pytest.approx(amplitude(run.arm.tau3, run.t, window),
+                                                      rel=1e-12)
+    lin = sweep(speeds, TRAY, BASE, arm=arm, method="linear", outputs=("theta3", "tau1"))
+    ref = pinmm.frequency_response(speeds, TRAY, BASE, model=MobileManipulator(BASE, arm=arm))
+    assert lin.amplitudes["theta3"][0] == pytest.approx(ref.amplitudes["theta3"][0], rel=1e-12)
+    with pytest.raises(InputError, match=r"unknown outputs \['theta4'\]"):
+        sweep(speeds, TRAY, BASE, arm=arm, outputs=("theta4",), progress=False)

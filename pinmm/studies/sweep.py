@@ -15,11 +15,14 @@ from ..errors import InputError
 from ..params import Params
 from ..results import SweepResult
 from ..signals import SIGNALS, SWEEP_SIGNALS
+from ..road import HarmonicRoad
 from ..simulate import MAX_SAMPLES, simulate
+from ..system.arm import Arm
+from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 from .amplitude import amplitude
 
-__all__ = ["steady_window", "sweep", "speed_runs", "SWEEP_OUTPUTS"]
+__all__ = ["steady_window", "sweep", "speed_runs", "SWEEP_OUTPUTS", "ARM3_OUTPUTS"]
 
 #: Outputs of a time-domain sweep: the registry's sweep signals (pinmm.signals).
 SWEEP_OUTPUTS = SWEEP_SIGNALS
@@ -31,13 +34,25 @@ def steady_window(v: float, wavelength: float, periods: float = 2.0, minimum: fl
     return max(minimum, periods * wavelength / v)
 
 
+#: The outputs a sweep of a 3-joint URDF arm adds (the third joint, the tool angle's error).
+ARM3_OUTPUTS = ("theta3", "tau3", "tool_angle_error")
+
+
+def _arm_model(params: Params, arm):
+    """None (the paper's arm), or ``MobileManipulator(params, arm=arm)`` on the harmonic road
+    of ``params`` (private)."""
+    if arm is None:
+        return None
+    return MobileManipulator(params, road=HarmonicRoad(params.U0, params.wavelength), arm=arm)
+
+
 def _one_speed(args):
-    task, params, interaction, elbow, t_settle, dt, rtol, atol, outputs, max_samples = args
+    task, params, interaction, elbow, t_settle, dt, rtol, atol, outputs, max_samples, arm = args
     window = steady_window(params.v, params.wavelength)
     # one sample interval more than settle + window, so that the record covers the window
     r = simulate(task, params, t_end=window + t_settle + dt, interaction=interaction,
                  elbow=elbow, dt=dt, rtol=rtol, atol=atol, max_samples=max_samples,
-                 progress=False)
+                 progress=False, model=_arm_model(params, arm))
     if not r.finished:
         return {k: math.nan for k in outputs}, r.status + ": " + r.message, window
     return ({k: amplitude(SIGNALS[k].values(r), r.t, window) for k in outputs}, r.status,
@@ -49,7 +64,7 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
           rtol: float = 1e-8, atol: float = 1e-10, outputs=("y", "psi", "theta1", "theta2",
                                                             "tau1", "tau2"),
           executor: Executor | None = None, max_workers: int | None = None,
-          progress: bool = True, max_samples: int = MAX_SAMPLES) -> SweepResult:
+          progress: bool = True, max_samples: int = MAX_SAMPLES, arm=None) -> SweepResult:
     """Steady-state amplitudes against travel speed, with v_f = v (the paper's Figs. 13-16).
 
     Args:
@@ -63,13 +78,17 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
             :func:`pinmm.linearize`, instantaneous).
         t_settle: settling time before the window [s] (time method).
         dt, rtol, atol: sampling and tolerances of each simulation.
-        outputs: which amplitudes to compute (keys of ``SWEEP_OUTPUTS``; for "linear" the keys
-            of ``pinmm.linear.FREQUENCY_RESPONSE_OUTPUTS``).
+        outputs: which amplitudes to compute (keys of ``SWEEP_OUTPUTS``, and
+            ``ARM3_OUTPUTS`` for a 3-joint arm; for "linear" the keys of
+            :func:`pinmm.linear.response_outputs` (n)).
         executor: any ``concurrent.futures.Executor`` (e.g. Dask's or Ray's) to run the
             simulations on; default a process pool over this machine's cores.
         max_workers: size of the default process pool.
         progress: draw a progress bar on stderr (tqdm, with the estimated time left).
         max_samples: the sample budget of each simulation (see :func:`pinmm.simulate`).
+        arm: a URDF arm (:class:`pinmm.Arm`, n = 2 or 3 joints) instead of the paper's: each
+            speed runs ``MobileManipulator(params at v, arm=arm)`` on the harmonic road of
+            ``params`` (time) or linearises it (linear).
 
     Returns:
         A :class:`SweepResult` (amplitudes in m, rad, N m; ``window`` the longest window used).
@@ -78,6 +97,10 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
     """
     params = params_or_default(params)
     sp = positive_values(speeds, "speeds", "m/s")
+    if arm is not None and not isinstance(arm, Arm):
+        raise InputError(f"arm must be a pinmm.Arm (pinmm.Arm.from_urdf(...)) or None, got "
+                         f"{arm!r}")
+    n = 2 if arm is None else arm.n
     if not isinstance(task, StraightLine):
         raise InputError(f"task must be a pinmm.StraightLine, got {task!r}")
     t_settle = as_scalar(t_settle, "t_settle")
@@ -87,24 +110,26 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
         raise InputError(f"executor must be a concurrent.futures.Executor (with submit()), got "
                          f"{executor!r}")
     if method == "linear":
-        from ..linear import FREQUENCY_RESPONSE_OUTPUTS, frequency_response
+        from ..linear import frequency_response, response_outputs
         default = ("y", "psi", "theta1", "theta2", "tau1", "tau2")
         wanted = None if tuple(outputs) == default else tuple(outputs)
-        unknown = [k for k in (wanted or ()) if k not in FREQUENCY_RESPONSE_OUTPUTS]
+        valid = response_outputs(n)
+        unknown = [k for k in (wanted or ()) if k not in valid]
         if unknown:
-            raise InputError(f"unknown outputs {unknown}; valid: {list(FREQUENCY_RESPONSE_OUTPUTS)}")
+            raise InputError(f"unknown outputs {unknown}; valid: {list(valid)}")
         return frequency_response(sp, task, params, interaction=interaction, elbow=elbow,
-                                  outputs=wanted)
+                                  outputs=wanted, model=_arm_model(params, arm))
     if method != "time":
         raise InputError(f"method = {method!r} is invalid: must be 'time' or 'linear'")
-    unknown = [k for k in outputs if k not in SWEEP_OUTPUTS]
+    valid = SWEEP_OUTPUTS + (ARM3_OUTPUTS if n == 3 else ())
+    unknown = [k for k in outputs if k not in valid]
     if unknown:
-        raise InputError(f"unknown outputs {unknown}; valid: {list(SWEEP_OUTPUTS)}")
+        raise InputError(f"unknown outputs {unknown}; valid: {list(valid)}")
     if elbow not in (1, -1):
         raise InputError(f"elbow = {elbow!r} is invalid: must be +1 or -1")
     start = time.perf_counter()
     jobs = [(task.with_speed(float(v)), params.replace(v=float(v), v_f=float(v)), bool(interaction),
-             int(elbow), float(t_settle), dt, rtol, atol, tuple(outputs), max_samples)
+             int(elbow), float(t_settle), dt, rtol, atol, tuple(outputs), max_samples, arm)
             for v in sp]
     bar = tqdm(total=len(jobs), disable=not progress, unit="speed",
                desc=f"sweep ({'with' if interaction else 'without'} interaction)")
