@@ -98,3 +98,38 @@ def test_a_speed_sweep_of_an_arm(arm):
     assert lin.amplitudes["theta3"][0] == pytest.approx(ref.amplitudes["theta3"][0], rel=1e-12)
     with pytest.raises(InputError, match=r"unknown outputs \['theta4'\]"):
         sweep(speeds, TRAY, BASE, arm=arm, outputs=("theta4",), progress=False)
+
+
+def test_a_toml_spec_with_an_arm_table(arm, study, tmp_path):
+    """The [arm] table (a urdf relative to the spec's folder) and the task's tool_angle give
+    the same study (spec hash) as the Python one."""
+    import shutil
+    shutil.copy(ARM3R, tmp_path / "arm3r.urdf")
+    params = "\n".join(f"{k} = {getattr(BASE, k)!r}" for k in
+                       ("m_B", "I_G", "a", "b", "c", "e", "k1", "k2", "c1", "c2", "v", "v_f"))
+    (tmp_path / "study.toml").write_text(f"""
+t_end = 2.0
+window = 1.0
+outputs = {OUTPUTS!r}
+task = {{alpha = 0.0, beta = 1.0, tool_angle = 0.0, name = ""}}
+[params]
+{params}
+[grid]
+v = [0.3, 0.5]
+[simulate]
+deflection = "exact"
+[arm]
+urdf = "arm3r.urdf"
+joints = ["shoulder", "elbow", "wrist"]
+end_effector = "tool"
+locked = {{base_yaw = 0.0, wrist_roll = 0.3}}
+mount_rpy = [-1.5707963267948966, 0.0, 0.0]
+""")
+    toml = Study.from_toml(tmp_path / "study.toml")
+    assert toml.canonical == study.canonical and toml.spec_hash == study.spec_hash
+    with pytest.raises(InputError, match=r"arm: unknown key\(s\) \['joint'\]"):
+        Study.from_dict({"task": 1, "grid": {"v": [0.3]}, "t_end": 2.0, "outputs": ["max:y"],
+                         "arm": {"urdf": "x.urdf", "joint": ["a"]}})
+    with pytest.raises(InputError, match="arm: give urdf .* or robot"):
+        Study.from_dict({"task": 1, "grid": {"v": [0.3]}, "t_end": 2.0, "outputs": ["max:y"],
+                         "arm": {"joints": ["a", "b"]}})

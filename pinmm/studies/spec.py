@@ -46,12 +46,12 @@ from ..errors import InputError, ParameterError, PinmmError
 from ..params import Params
 from ..road import road_from_dict, road_from_spec
 from ..simulate import BYTES_PER_SAMPLE, MAX_SAMPLES, simulate
-from ..system.arm import Arm
+from ..system.arm import Arm, example_robot_urdf
 from ..tasks import StraightLine, example_task
 from .outputs import Output, parse_outputs
 from .sweep import steady_window
 
-__all__ = ["Run", "StudySpec", "arm_dict", "ARM_IGNORED", "GRID_KEYS", "MAX_RUNS", "SIMULATE_KEYWORDS", "spec_hash",
+__all__ = ["Run", "StudySpec", "arm_dict", "ARM_IGNORED", "ARM_KEYS", "GRID_KEYS", "MAX_RUNS", "SIMULATE_KEYWORDS", "spec_hash",
            "spec_diff", "spec_from_mapping", "default_window", "PINMM_VERSION", "check_plot",
            "check_plot_table", "PLOT_KINDS", "AGGREGATES"]
 
@@ -442,7 +442,10 @@ def spec_diff(old: dict, new: dict) -> list[str]:
 # ----------------------------------------------------------------------- from TOML / dicts
 #: The top-level keys of a TOML (or dict) study spec.
 SPEC_KEYS = ("task", "params", "grid", "road", "t_end", "outputs", "window", "simulate",
-             "plot")
+             "plot", "arm")
+#: The keys of a spec's ``[arm]`` table (:meth:`pinmm.Arm.from_urdf`'s arguments; ``urdf`` a
+#: path, relative to the spec's folder, or ``robot`` a URDF of example-robot-data).
+ARM_KEYS = ("urdf", "robot", "joints", "end_effector", "locked", "mount_rpy", "tool_offset")
 
 
 def _task_from(where: str, d) -> StraightLine:
@@ -451,10 +454,10 @@ def _task_from(where: str, d) -> StraightLine:
     if not isinstance(d, dict):
         raise InputError(f"{where} = {d!r} is invalid: give {{example = 1}} or {{alpha = ..., "
                          "beta = ...}}")
-    unknown = sorted(set(d) - {"example", "alpha", "beta", "v_f", "name"})
+    unknown = sorted(set(d) - {"example", "alpha", "beta", "v_f", "name", "tool_angle"})
     if unknown:
         raise InputError(f"{where}: unknown key(s) {unknown}; valid: example, alpha, beta, "
-                         "v_f, name")
+                         "v_f, name, tool_angle")
     if "example" in d:
         if set(d) - {"example"}:
             raise InputError(f"{where}: give example or alpha/beta, not both")
@@ -465,9 +468,37 @@ def _task_from(where: str, d) -> StraightLine:
     if not {"alpha", "beta"} <= set(d):
         raise InputError(f"{where}: give example = 1 or 2, or both alpha [-] and beta [m]")
     try:
-        return StraightLine(d["alpha"], d["beta"], d.get("v_f"), d.get("name", "custom"))
+        return StraightLine(d["alpha"], d["beta"], d.get("v_f"), d.get("name", "custom"),
+                            **({"tool_angle": d["tool_angle"]} if "tool_angle" in d else {}))
     except InputError as exc:
         raise InputError(f"{where}: {exc}") from None
+
+
+def _arm_from(d, folder) -> Arm:
+    """The :class:`pinmm.Arm` of a spec's ``[arm]`` table (keys :data:`ARM_KEYS`); a relative
+    ``urdf`` path is read from ``folder`` (the spec's; None: the working directory)."""
+    if not isinstance(d, dict):
+        raise InputError(f"arm = {d!r} is invalid: give a table with urdf (or robot), joints, "
+                         "end_effector, locked, mount_rpy")
+    unknown = sorted(set(d) - set(ARM_KEYS))
+    if unknown:
+        raise InputError(f"arm: unknown key(s) {unknown}; valid: {', '.join(ARM_KEYS)}")
+    if ("urdf" in d) == ("robot" in d):
+        raise InputError("arm: give urdf (a URDF file) or robot (a URDF of example-robot-data, "
+                         "e.g. 'ur_description/urdf/ur5_robot.urdf'), one of them")
+    if "joints" not in d:
+        raise InputError("arm: joints is missing (the active joints, root to tip)")
+    if "urdf" in d:
+        path = Path(str(d["urdf"]))
+        if not path.is_absolute() and folder is not None:
+            path = Path(folder) / path
+    else:
+        path = example_robot_urdf(str(d["robot"]))
+    kw = {k: d[k] for k in ("end_effector", "locked", "mount_rpy", "tool_offset") if k in d}
+    try:
+        return Arm.from_urdf(path, d["joints"], **kw)
+    except PinmmError as exc:
+        raise type(exc)(f"arm: {exc}") from None
 
 
 #: Plot kinds of :func:`pinmm.studies.plots.plot_study`.
@@ -528,13 +559,17 @@ def check_plot_table(grid_keys, outputs, plot: dict, i: int) -> dict:
     return plot
 
 
-def spec_from_mapping(d: dict) -> tuple[dict, list]:
+def spec_from_mapping(d: dict, folder=None) -> tuple[dict, list]:
     """The keyword arguments of :class:`pinmm.Study` for a TOML-like mapping ``d`` (task, params,
-    grid, road, t_end, outputs, window, simulate) and its list of ``plot`` tables.
+    grid, road, t_end, outputs, window, simulate, arm) and its list of ``plot`` tables.
 
     ``road`` is a road string (``"iso8608:C"``, :func:`pinmm.road.road_from_spec`) or a table
-    (:func:`pinmm.road.road_from_dict`); ``task`` is ``{example = 1}`` or ``{alpha, beta}``;
-    ``params`` overrides Table I; ``simulate`` holds keywords of :func:`pinmm.simulate`.
+    (:func:`pinmm.road.road_from_dict`); ``task`` is ``{example = 1}`` or ``{alpha, beta}``
+    (and ``tool_angle`` [rad] for a 3-joint arm); ``params`` overrides Table I; ``simulate``
+    holds keywords of :func:`pinmm.simulate`; ``arm`` a URDF arm's table (:data:`ARM_KEYS`:
+    ``urdf`` or ``robot``, ``joints``, ``end_effector``, ``locked``, ``mount_rpy``,
+    ``tool_offset``, as :meth:`pinmm.Arm.from_urdf`), a relative ``urdf`` read from
+    ``folder`` (the spec file's folder; None: the working directory).
     """
     if not isinstance(d, dict):
         raise InputError(f"a study spec must be a table, got {d!r}")
@@ -571,6 +606,8 @@ def spec_from_mapping(d: dict) -> tuple[dict, list]:
     if not isinstance(sim, dict):
         raise InputError(f"simulate = {sim!r} is invalid: a table of pinmm.simulate keywords")
     kw["simulate_kwargs"] = sim
+    if "arm" in d:
+        kw["arm"] = _arm_from(d["arm"], folder)
     plots = d.get("plot", [])
     if isinstance(plots, dict):
         plots = [plots]

@@ -118,10 +118,12 @@ class Study:
 
     # ----------------------------------------------------------------------- construction
     @classmethod
-    def from_dict(cls, d: dict, max_runs: int | None = MAX_RUNS) -> "Study":
+    def from_dict(cls, d: dict, max_runs: int | None = MAX_RUNS, *, folder=None) -> "Study":
         """The study of a TOML-like mapping ``d`` (:func:`pinmm.studies.spec.spec_from_mapping`),
-        refused beyond ``max_runs`` runs; its ``[[plot]]`` tables are kept in ``plots``."""
-        kw, plots = spec_from_mapping(d)
+        refused beyond ``max_runs`` runs; its ``[[plot]]`` tables are kept in ``plots``.
+        ``folder``: where a relative ``arm.urdf`` path is read from (None: the working
+        directory)."""
+        kw, plots = spec_from_mapping(d, folder)
         sim = kw.pop("simulate_kwargs")
         for key in sim:
             if key not in SIMULATE_KEYWORDS:
@@ -151,7 +153,7 @@ class Study:
                              f"{exc.start} is {exc.object[exc.start:exc.start + 1]!r}): TOML "
                              "files are UTF-8") from None
         try:
-            return cls.from_dict(d, max_runs=max_runs)
+            return cls.from_dict(d, max_runs=max_runs, folder=p.parent)
         except ParameterError as exc:
             raise ParameterError(f"{p.name}: {exc}") from None
         except InputError as exc:
