@@ -191,7 +191,8 @@ def test_the_closed_loop_under_coupled_computed_torque(mm3, lm3):
     expected = np.concatenate([lm3.eigenvalues] + [np.roots([1.0, d, p]) for p, d in
                                                     zip(kp, kd)])
     got = np.sort_complex(cl.eigenvalues)
-    assert rel(got, np.sort_complex(expected)) < 1e-6
+    # measured 2.5e-11: the closed loop's A is a Richardson-extrapolated central difference
+    assert rel(got, np.sort_complex(expected)) < 1e-8
     m = pinmm.modes(TRAY, model=mm3, controller=ComputedTorque(kp, kd))
     assert rel(np.sort_complex(m.eigenvalues.ravel()), got) < 1e-13
     assert m.coordinates == ("heave", "pitch", "theta1", "theta2", "theta3")
@@ -264,7 +265,7 @@ def test_the_paper_arm_from_its_urdf_gives_the_built_in_linear_model(tmp_path):
     assert rel(ma.eigenvalues, mb.eigenvalues) < 1e-12
     ca = linearize_closed_loop(ComputedTorque(400, 40), model=mm)
     cb = linearize_closed_loop(ComputedTorque(400, 40))
-    assert rel(ca.A, cb.A) < 1e-9  # the finite-difference Jacobian of two equal models
+    assert rel(ca.A, cb.A) < 1e-12  # the finite-difference Jacobians of two equal models
 
 
 # ------------------------------------------------------------------ the UR5 (slow)
