@@ -28,6 +28,19 @@ OUTPUT_NAMES = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2", "ee_
                 "ee_error_Y")
 #: Units of ``OUTPUT_NAMES``.
 OUTPUT_UNITS = units(OUTPUT_NAMES)
+
+
+def output_names(n: int = 2) -> tuple:
+    """The linear model's outputs for an arm of n joints (2 or 3): ``OUTPUT_NAMES`` for n = 2;
+    for n = 3 also theta3 [rad], tau3 [N m] and ``tool_angle_error`` (phi - phi_d [rad], zero
+    in the exact servo formulation like the end-effector error)."""
+    if n == 2:
+        return OUTPUT_NAMES
+    th = tuple(f"theta{i}" for i in range(1, n + 1))
+    tau = tuple(f"tau{i}" for i in range(1, n + 1))
+    return ("y", "psi", *th, *tau, "N1", "N2", "ee_error_X", "ee_error_Y", "tool_angle_error")
+
+
 #: Keys of ``frequency_response(...).amplitudes`` (units: m, rad, rad, rad, N m, N m, N, N, m).
 FREQUENCY_RESPONSE_OUTPUTS = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2",
                               "ee_error")
@@ -75,8 +88,17 @@ def _short(values, limit: int = 80) -> str:
     return text if len(text) <= limit else text[:limit] + "..."
 
 
-def _check_outputs(outputs) -> tuple:
-    return check_outputs(outputs, FREQUENCY_RESPONSE_OUTPUTS)
+def response_outputs(n: int = 2) -> tuple:
+    """The frequency response's outputs for an arm of n joints: ``FREQUENCY_RESPONSE_OUTPUTS``
+    for n = 2; for n = 3 also theta3 [rad], tau3 [N m] and tool_angle_error [rad]."""
+    if n == 2:
+        return FREQUENCY_RESPONSE_OUTPUTS
+    return ("y", "psi", "theta1", "theta2", "theta3", "tau1", "tau2", "tau3", "N1", "N2",
+            "ee_error", "tool_angle_error")
+
+
+def _check_outputs(outputs, n: int = 2) -> tuple:
+    return check_outputs(outputs, response_outputs(n))
 
 
 def _road_phases(p: Params) -> np.ndarray:
