@@ -23,6 +23,7 @@ from ...kinematics import SINGULARITY_TOL
 from ...params import Params
 from .claims import TOL_CROSS, TOL_CROSS_PATTERN, TOL_FREQ, TOL_PERCENT
 from .controllers import control_key
+from .example3 import EXAMPLE3_SECTION, section as example3_section
 from .definitions import (CONTROLLER_NAMES, DISPLAY, EX1_WINDOW, EX2_EARLY, EX2_LATE,
                           ISO_CLASSES,
                           ISO_EXTRA_CLASSES, LIFT_OFF_DT, LIFT_OFF_T_SETTLE, LINEAR_SPEEDS,
@@ -674,7 +675,8 @@ def write_report(path: Path, params: Params, numbers: dict, claims: list, notes:
     for title, section in ((END_SECTION, end_of_example2(numbers)),
                            (REAL_SECTION, real_roads_section(numbers, params)),
                            (CONTROL_SECTION, control_section(numbers)),
-                           (DESIGN_SECTION, design_section(numbers, params))):
+                           (DESIGN_SECTION, design_section(numbers, params)),
+                           (EXAMPLE3_SECTION, example3_section(numbers))):
         if section:  # a section with nothing to say is left out
             lines += [f"## {title}", ""] + section + [""]
     lines += ["## Files", ""]

@@ -17,6 +17,7 @@ import numpy as np
 from ...paths import output_path
 from ...errors import InputError, OutputError
 from ...params import Params
+from . import example3
 from .claims import build_claims
 from .design import (check_design_grid, design_runs, heave_damping_ratios, run_design_study,
                      static_margins)
@@ -212,6 +213,7 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
             design_futures = [pool.submit(design_runs, params, *design, inter)
                               for inter in (True, False)]
 
+    ex3 = example3.start(pool, progress)  # Example 3 (UR5): its runs queued behind the study
     # 1. simulations: the example runs are queued first, then the two sweeps on the same pool
     clock.start()
     results, end_runs, sweeps, notes = run_simulations(params, speeds, pool, progress)
@@ -331,6 +333,8 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
                      + " not a file and was left alone: not an animation of this run")
     clock.stop("files")
 
+    numbers["example3"], ex3_files = example3.finish(ex3, out)  # its numbers and figures
+    files.update(ex3_files)
     # 6. numbers.json and report.md
     files["numbers.json"] = out / "numbers.json"
     files["report.md"] = out / "report.md"
