@@ -27,13 +27,15 @@ lazy_package(__name__, {
     "Params": ".params", "SimulationResult": ".results", "SweepResult": ".results",
     "FlatRoad": ".road", "HarmonicRoad": ".road", "simulate": ".simulate", "Study": ".studies",
     "amplitude": ".studies", "sweep": ".studies", "Arm": ".system.arm",
+    "example_robot_urdf": ".system.arm",
     "MobileManipulator": ".system.model", "generate_urdf": ".system.urdf",
     "write_urdf": ".system.urdf", "StraightLine": ".tasks", "example_task": ".tasks",
     "Viewer": ".viz", "export_html": ".viz",
 })
 
 __all__ = [
-    "PinmmError", "Params", "MobileManipulator", "Arm", "StraightLine", "example_task",
+    "PinmmError", "Params", "MobileManipulator", "Arm", "example_robot_urdf", "StraightLine",
+    "example_task",
     "HarmonicRoad", "simulate", "SimulationResult", "sweep", "SweepResult", "amplitude", "Study",
     "linearize", "modes", "frequency_response", "Viewer", "export_html",
 ]

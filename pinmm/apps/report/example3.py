@@ -39,8 +39,7 @@ from ...control import ComputedTorque
 from ...errors import ModelFileNotFoundError
 from ...params import Params
 from ...road import HarmonicRoad, ISO8608Road
-from ...system.arm import Arm, example_robot_urdf
-from ... import MobileManipulator
+from ... import Arm, MobileManipulator, example_robot_urdf
 from ...tasks import StraightLine
 from .definitions import ISO_BAND
 from .runs import log
@@ -124,7 +123,8 @@ def model(road_name: str, v: float = SPEED) -> MobileManipulator:
 
 
 def level_tool_angle(mm: MobileManipulator) -> float:
-    """phi_d [rad] in {S} at which tool0's y-axis points up (+Y of {S}): with wrist_2 locked
+    """phi_d [rad] in {S} at which tool0's y-axis points up (+Y of {S}) on the model ``mm``
+    (the UR5 of :func:`model`): with wrist_2 locked
     at 0, tool0's z-axis (the flange normal) is along -Z, so its x- and z-axes span a level
     plane, the tray's. Computed at the arm's zero joint angles on the level vehicle: the active
     axes are parallel to Z, so tool0's in-plane axes turn together and phi_d is that
@@ -179,8 +179,8 @@ class _Done:
 
 # ------------------------------------------------------------------------------ the pipeline
 def start(pool: Executor | None, progress: bool = False) -> dict:
-    """Queue Example 3's runs on ``pool`` (None: run them here, now). Returns the pending
-    state for :func:`finish`: {"phi", "limits", "futures": {key: future}}, or {"reason": why}
+    """Queue Example 3's runs on ``pool`` (None: run them here, now); ``progress``: a message
+    on stderr. Returns the pending state for :func:`finish`: {"phi", "limits", "futures": {key: future}}, or {"reason": why}
     when the UR5 is not to be had (example-robot-data missing)."""
     try:
         mm = model("harmonic")
@@ -199,8 +199,8 @@ def start(pool: Executor | None, progress: bool = False) -> dict:
 
 
 def finish(pending: dict, out: Path) -> tuple[dict, dict]:
-    """(numbers, files) of Example 3: the runs of :func:`start` collected (and the limits
-    bisected), ``numbers["example3"]``'s dict, and the figures written into ``out``
+    """(numbers, files) of Example 3: the runs of ``pending`` (:func:`start`) collected (and
+    the limits bisected), ``numbers["example3"]``'s dict, and the figures written into ``out``
     (name -> path; none when unavailable)."""
     if "reason" in pending:
         return {"available": False, "reason": pending["reason"]}, {}
@@ -309,8 +309,9 @@ def wrist_distal(q) -> dict:
 
 
 def example3_numbers(runs: dict, sweeps: dict, phi: float, limits) -> dict:
-    """``numbers["example3"]`` from the runs (key (kind, road, v)), the sweeps
-    (:func:`first_reached` per road), the tool angle phi_d [rad] and the effort limits [N m]."""
+    """``numbers["example3"]`` from the ``runs`` (key (kind, road, v)), the ``sweeps``
+    (:func:`first_reached` per road), the tool angle ``phi`` = phi_d [rad] and the effort
+    ``limits`` [N m]."""
     arm = ur5_arm()
     d = {"available": True,
          "vehicle": dict(FIELD_VEHICLE),
