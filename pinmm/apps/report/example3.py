@@ -194,7 +194,7 @@ def start(pool: Executor | None, progress: bool = False) -> dict:
         for v in SWEEP_SPEEDS[rn]:
             jobs.setdefault(("servo", rn, v), (rn, v, phi, False))
     log(progress, f"example 3 (UR5): {len(jobs)} runs of {T_END:g} s")
-    return {"phi": phi, "limits": tuple(mm.arm.effort_limits), "pool": pool,
+    return {"phi": phi, "limits": tuple(mm.arm.effort_limits),
             "futures": {k: _submit(pool, j) for k, j in jobs.items()}}
 
 
@@ -205,7 +205,7 @@ def finish(pending: dict, out: Path) -> tuple[dict, dict]:
     if "reason" in pending:
         return {"available": False, "reason": pending["reason"]}, {}
     runs = {k: f.result() for k, f in pending["futures"].items()}
-    phi, limits, pool = pending["phi"], pending["limits"], pending["pool"]
+    phi, limits = pending["phi"], pending["limits"]
 
     def peak_at(rn, v):
         return _peak_ratio(run_job((rn, v, phi, False)), limits)
