@@ -106,6 +106,16 @@ def test_the_limits_are_the_urdfs_effort_attributes(example):
               for j in root.iter("joint") if j.find("limit") is not None}
     assert nums["arm"]["effort_limits_n_m"] == [effort[n] for n in ex3.UR5_ARM["joints"]]
     assert nums["arm"]["joints"] == list(ex3.UR5_ARM["joints"])
+    # the section's "why the limits are far": tool0 from the shoulder_lift axis at t = 0 is
+    # the line's point (X = x = 0, Y = LINE_Y) minus the mount (c, e) and the URDF's shoulder
+    # height (shoulder_pan_joint's origin z, along {B}'s Y after the roll -pi/2), y = psi = 0
+    pan = next(j for j in root.iter("joint") if j.get("name") == "shoulder_pan_joint")
+    lift = next(j for j in root.iter("joint") if j.get("name") == "shoulder_lift_joint")
+    height = float(pan.find("origin").get("xyz").split()[2])
+    assert float(lift.find("origin").get("xyz").split()[2]) == 0.0
+    p = ex3.field_params()
+    assert np.allclose(nums["wrist_distal"]["shoulder_to_tool_m"],
+                       (-p.c, ex3.LINE_Y - p.e - height), rtol=0, atol=1e-12)
 
 
 @pytest.mark.slow

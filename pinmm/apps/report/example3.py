@@ -294,7 +294,8 @@ def _run_numbers(r, limits) -> dict:
 def wrist_distal(q) -> dict:
     """The bodies beyond wrist_1 (wrist_2 and wrist_3 locked: one rigid body) at the state q
     (nq,): {"mass_kg", "com_offset_m": (X, Y) [m] in {S} of their centre of mass from the
-    wrist_1 joint}."""
+    wrist_1 joint, "shoulder_to_tool_m": (X, Y) [m] in {S} of tool0 from the
+    shoulder_lift joint}."""
     import pinocchio as pin
 
     mm = model("harmonic")
@@ -305,7 +306,10 @@ def wrist_distal(q) -> dict:
     mass = sum(m.inertias[k].mass for k in bodies)
     com = sum(m.inertias[k].mass * data.oMi[k].act(m.inertias[k].lever) for k in bodies) / mass
     off = com - data.oMi[j].translation
-    return {"mass_kg": float(mass), "com_offset_m": [float(off[0]), float(off[1])]}
+    reach = (mm.end_effector(np.asarray(q, dtype=float))
+             - data.oMi[m.getJointId(UR5_ARM["joints"][0])].translation[:2])
+    return {"mass_kg": float(mass), "com_offset_m": [float(off[0]), float(off[1])],
+            "shoulder_to_tool_m": [float(reach[0]), float(reach[1])]}
 
 
 def example3_numbers(runs: dict, sweeps: dict, phi: float, limits) -> dict:
@@ -380,7 +384,8 @@ def section(numbers: dict) -> list[str]:
         + " rad locked; mounted at (c, e) of {B} with roll -pi/2; end effector "
         f"{arm['end_effector']}. Task: a level tray on Y = {fmt(ex['task']['beta_m'])} m at "
         f"v = v_f = {fmt(ex['task']['v_m_s'])} m/s, the tool angle held at phi_d = "
-        f"{fmt(ex['task']['tool_angle_rad'])} rad: tool0's y-axis up, so that its x-z plane "
+        f"{fmt(ex['task']['tool_angle_rad'])} rad (tool0's x-axis backward): tool0's y-axis "
+        "up, so that its x-z plane "
         "(the flange normal z is horizontal, along -Z, with wrist_2 at 0) is level. Roads: "
         f"ISO 8608 class {ex['roads']['iso8608']['class']} (seed "
         f"{ex['roads']['iso8608']['seed']}, band "
@@ -452,6 +457,14 @@ def section(numbers: dict) -> list[str]:
         + ("vertical (its horizontal offset zero to rounding)." if
            rounding_noise([wc["com_offset_m"][0]], 1.0) else
            f"vertical within {fmt(abs(wc['com_offset_m'][0]), 2)} m)."),
+        "- **Why the limits are far.** The UR5's effort limits are sized for its rated payload "
+        "at full reach; here tool0 carries no payload (the tray and its load are not "
+        "modelled) and the arm is folded: tool0 is "
+        f"{fmt(abs(wc['shoulder_to_tool_m'][0]))} m "
+        f"{'behind' if wc['shoulder_to_tool_m'][0] < 0 else 'ahead of'} and "
+        f"{fmt(wc['shoulder_to_tool_m'][1])} m above the shoulder_lift axis at t = 0, so the "
+        "shoulder and elbow carry little more than the arm's own weight and the vehicle's "
+        "heave and pitch add a few per cent.",
         f"- **Speed at which each limit is first reached** (servo runs, v = v_f; a bracketed "
         f"limit is bisected {BISECT_STEPS} times): " + "; ".join(parts) + ". Lift-offs: "
         + "; ".join(lifts) + ".",
