@@ -135,6 +135,7 @@ def test_the_torques_and_their_peaks_are_rnea_of_an_assembled_model(example, kin
         got = nums[kind][rn]
         assert np.allclose(got["peak_torque_n_m"], peak, rtol=0, atol=TIGHT * limits.max())
         assert np.allclose(got["peak_ratio"], peak / limits, rtol=0, atol=TIGHT)
+        assert np.allclose(got["torque_t0_n_m"], tau[0], rtol=0, atol=TIGHT * limits.max())
         assert all(0 < q < 1 for q in got["peak_ratio"][:2])  # within the limits
 
 

@@ -282,6 +282,7 @@ def _run_numbers(r, limits) -> dict:
          "peak_torque_n_m": [float(x) for x in np.max(np.abs(tau[w]), axis=0)],
          "peak_torque_whole_run_n_m": [float(x) for x in np.max(np.abs(tau), axis=0)],
          "peak_ratio": _peak_ratio(r, limits),
+         "torque_t0_n_m": [float(x) for x in tau[0]],
          "tool_angle_error_max_rad": float(np.max(np.abs(err))),
          "tool_angle_error_rms_rad": float(np.sqrt(np.mean(err[w] ** 2))),
          "ee_error_max_m": float(np.max(r.ee_error)),
@@ -463,8 +464,14 @@ def section(numbers: dict) -> list[str]:
         f"{fmt(abs(wc['shoulder_to_tool_m'][0]))} m "
         f"{'behind' if wc['shoulder_to_tool_m'][0] < 0 else 'ahead of'} and "
         f"{fmt(wc['shoulder_to_tool_m'][1])} m above the shoulder_lift axis at t = 0, so the "
-        "shoulder and elbow carry little more than the arm's own weight and the vehicle's "
-        "heave and pitch add a few per cent.",
+        "shoulder and elbow carry little more than the arm's own weight (at t = 0: "
+        + ", ".join(f"{n} {fmt(t)} N m" for n, t in
+                    zip(names[:2], ex["servo"][ROADS[0]]["torque_t0_n_m"][:2]))
+        + ") and the road's motion adds at most "
+        + fmt(max(abs(ex["servo"][rn]["peak_torque_n_m"][j])
+                  - abs(ex["servo"][rn]["torque_t0_n_m"][j])
+                  for rn in ROADS for j in range(2)))
+        + f" N m to a peak at {fmt(ex['task']['v_m_s'])} m/s.",
         f"- **Speed at which each limit is first reached** (servo runs, v = v_f; a bracketed "
         f"limit is bisected {BISECT_STEPS} times): " + "; ".join(parts) + ". Lift-offs: "
         + "; ".join(lifts) + ".",
