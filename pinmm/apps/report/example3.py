@@ -43,7 +43,6 @@ from ... import Arm, MobileManipulator, example_robot_urdf
 from ...tasks import StraightLine
 from .definitions import ISO_BAND
 from .runs import log
-from ...plots import rounding_noise
 from .text import fmt, markdown_table
 
 __all__ = ["EXAMPLE3_SECTION", "FIELD_VEHICLE", "UR5_URDF", "UR5_ARM", "LINE_Y", "SPEED",
@@ -344,17 +343,25 @@ def example3_numbers(runs: dict, sweeps: dict, phi: float, limits) -> dict:
 
 
 # ------------------------------------------------------------------------------ the report
+def _noise(values, scale: float) -> bool:
+    """:func:`pinmm.plots.rounding_noise`, imported when called: pinmm.plots imports
+    matplotlib, which ``import pinmm.cli`` (its parser imports the report) must not."""
+    from ...plots import rounding_noise as noise
+
+    return noise(values, scale)
+
+
 def _ms(x: float) -> str:
     """x [rad or m] in milli-units, or "0 (rounding)" at most 1e-12 (NOISE_REL) of 1."""
-    return "0 (rounding)" if rounding_noise([x], 1.0) else fmt(x * 1e3)
+    return "0 (rounding)" if _noise([x], 1.0) else fmt(x * 1e3)
 
 
 def _torque(t: float, limit: float) -> str:
-    return "0 (rounding)" if rounding_noise([t], limit) else fmt(t)
+    return "0 (rounding)" if _noise([t], limit) else fmt(t)
 
 
 def _pct(ratio: float) -> str:
-    return "0 %" if rounding_noise([ratio], 1.0) else f"{fmt(100 * ratio)} %"
+    return "0 %" if _noise([ratio], 1.0) else f"{fmt(100 * ratio)} %"
 
 
 def _lift_text(lo: dict) -> str:
@@ -405,7 +412,7 @@ def section(numbers: dict) -> list[str]:
             r = ex[kind][rn]
             lo = r["lift_off"]
             rows.append((ROAD_LABELS[rn], label)
-                        + tuple(_torque(t, lim[j]) if rounding_noise([q], 1.0) else
+                        + tuple(_torque(t, lim[j]) if _noise([q], 1.0) else
                                 f"{fmt(t)} ({_pct(q)})" for j, (t, q) in
                                 enumerate(zip(r["peak_torque_n_m"], r["peak_ratio"])))
                         + (_ms(r["tool_angle_error_max_rad"]), _ms(r["ee_error_max_m"]),
@@ -422,7 +429,7 @@ def section(numbers: dict) -> list[str]:
         grid = s["speeds_m_s"]
         for j, n in enumerate(names):
             if s["first_reached_m_s"][j] is None and all(
-                    rounding_noise([r[j]], 1.0) for r in s["peak_ratio"]):
+                    _noise([r[j]], 1.0) for r in s["peak_ratio"]):
                 parts.append(f"{ROAD_LABELS[rn]}, {n}: never (zero to rounding at every "
                              "speed)")
             elif s["first_reached_m_s"][j] is None:
@@ -456,7 +463,7 @@ def section(numbers: dict) -> list[str]:
         f"centre of mass is {fmt(abs(wc['com_offset_m'][1]) * 1e3)} mm "
         f"{'below' if wc['com_offset_m'][1] < 0 else 'above'} the wrist_1 axis, on its "
         + ("vertical (its horizontal offset zero to rounding)." if
-           rounding_noise([wc["com_offset_m"][0]], 1.0) else
+           _noise([wc["com_offset_m"][0]], 1.0) else
            f"vertical within {fmt(abs(wc['com_offset_m'][0]), 2)} m)."),
         "- **Why the limits are far.** The UR5's effort limits are sized for its rated payload "
         "at full reach; here tool0 carries no payload (the tray and its load are not "
