@@ -456,17 +456,18 @@ def section(numbers: dict) -> list[str]:
         + "; ".join(f"{ROAD_LABELS[rn]} " + ", ".join(
             f"{n} {_pct(q)}" for n, q in zip(names, ex["servo"][rn]["peak_ratio"]))
             for rn in ROADS)
-        + " of the URDF's effort limit. The wrist's torque is zero to rounding in the servo "
-        f"runs: the bodies beyond wrist_1 ({fmt(wc['mass_kg'])} kg, wrist_2 and wrist_3 "
-        "locked) are one rigid body that neither turns nor accelerates (its point and angle "
-        "are held, the speed is constant), so only its weight acts, and at this phi_d its "
-        f"centre of mass is {fmt(abs(wc['com_offset_m'][1]) * 1e3)} mm "
-        f"{'below' if wc['com_offset_m'][1] < 0 else 'above'} the wrist_1 axis, on its "
-        + ("vertical (its horizontal offset zero to rounding)." if
-           _noise([wc["com_offset_m"][0]], 1.0) else
-           f"vertical within {fmt(abs(wc['com_offset_m'][0]), 2)} m)."),
-        "- **Why the limits are far.** The UR5's effort limits are sized for its rated payload "
-        "at full reach; here tool0 carries no payload (the tray and its load are not "
+        + " of the URDF's effort limit."
+        + ("" if not all(_noise([ex["servo"][rn]["peak_ratio"][2]], 1.0) for rn in ROADS) else
+           " The wrist's torque is zero to rounding in the servo runs: the bodies beyond "
+           f"wrist_1 ({fmt(wc['mass_kg'])} kg, wrist_2 and wrist_3 locked) are one rigid "
+           "body that neither turns nor accelerates (its point and angle are held, the speed "
+           "is constant), so only its weight acts, and at this phi_d its centre of mass is "
+           f"{fmt(abs(wc['com_offset_m'][1]) * 1e3)} mm "
+           f"{'below' if wc['com_offset_m'][1] < 0 else 'above'} the wrist_1 axis, "
+           + ("on its vertical (the horizontal offset zero to rounding)." if
+              _noise([wc["com_offset_m"][0]], 1.0) else
+              f"{fmt(abs(wc['com_offset_m'][0]) * 1e3)} mm off its vertical.")),
+        "- **Why the limits are far.** tool0 carries no payload (the tray and its load are not "
         "modelled) and the arm is folded: tool0 is "
         f"{fmt(abs(wc['shoulder_to_tool_m'][0]))} m "
         f"{'behind' if wc['shoulder_to_tool_m'][0] < 0 else 'ahead of'} and "
