@@ -29,7 +29,7 @@ from .system.contact import check_contact
 from .system.model import MobileManipulator
 from .tasks import StraightLine
 
-__all__ = ["simulate", "run_forward", "sampling_grid", "METHODS", "MAX_SAMPLES",
+__all__ = ["simulate", "run_forward", "sampling_grid", "METHODS", "MAX_SAMPLES", "DEFAULT_INTEGRATORS",
            "BYTES_PER_SAMPLE"]
 
 METHODS = ("exact", "paper")
@@ -75,12 +75,16 @@ def _check_resolvable(model: MobileManipulator, task, dt: float, t_end: float) -
     check_run(model.road, model.params, dt, t_end)
 
 
+#: The integrator of ``simulate(..., integrator=None)``: per kind of run (see its docstring).
+DEFAULT_INTEGRATORS = {"servo": "LSODA", "controller": "Adams"}
+
+
 def simulate(task, params: Params | None = None, t_end: float = 10.0, interaction: bool = True,
              elbow: int = 1, method: str = "exact", dt: float = 0.01, y0=None,
              rtol: float = 1e-9, atol: float = 1e-12, *, model: MobileManipulator | None = None,
              road=None, deflection: str = "small_angle", forces=None, contact: str | None = None,
              epsilon: float = 0.01,
-             max_iterations: int = 100, integrator: str = "LSODA",
+             max_iterations: int = 100, integrator: str | None = None,
              work_atol: float | None = None, impasse_tol: float = IMPASSE_TOL,
              max_samples: int = MAX_SAMPLES, progress: bool = True, controller=None,
              torque_limits=None, locate_switches: bool = False) -> SimulationResult:
@@ -119,10 +123,15 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
             method; a run whose loads go negative ends with status "contact_violated").
         epsilon: convergence threshold of the "paper" iteration (the paper's 0.01).
         max_iterations: cap on the "paper" iterations per step.
-        integrator: the scipy integrator of the exact method ("LSODA" default, "DOP853",
-            "RK45", "Radau", "BDF", or "Adams": VODE's non-stiff method, about half the
-            right-hand-side evaluations of LSODA for a computed-torque controller, whose
-            closed loop LSODA takes for stiff).
+        integrator: the scipy integrator of the exact method: "LSODA", "DOP853", "RK45",
+            "Radau", "BDF" or "Adams" (VODE's non-stiff method). None (default): LSODA under
+            the servo constraint and Adams under a controller (:data:`DEFAULT_INTEGRATORS`):
+            LSODA takes the closed loop for stiff and spends most steps in its BDF method,
+            while the closed loops' eigenvalues are moderate (|lambda| <= 35 1/s under
+            computed torque, a real mode near -150 1/s under PD + gravity); Adams reaches the
+            same error (2.1e-10 against 2.6e-10 for LSODA, Example 1 under
+            ComputedTorque(400, 40), max over y, psi, theta1, theta2 against DOP853 at rtol
+            1e-12) with 2922 right-hand-side calls instead of 5139.
         impasse_tol: the run stops (status "impasse") where the servo margin
             det S / det S(0) falls to this value, 0 < impasse_tol < 1 (with interaction).
         max_samples: refuse a run of more output samples than this (the message gives the
@@ -190,9 +199,12 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         raise InputError("contact = 'unilateral' is not available with method = 'paper': the "
                          "paper's Section V scheme assumes bilateral contact (use method = "
                          "'exact' for wheels that may leave the road)")
+    if integrator is None:
+        integrator = DEFAULT_INTEGRATORS["servo" if controller is None else "controller"]
     if not isinstance(integrator, str) or integrator not in INTEGRATORS:
         raise InputError(f"integrator = {integrator!r} is invalid: must be one of "
-                         f"{list(INTEGRATORS)}")
+                         f"{list(INTEGRATORS)} or None (the default of the run's kind, "
+                         f"{DEFAULT_INTEGRATORS})")
     if not hasattr(task, "desired"):
         raise InputError(f"task must have a desired(t) method (e.g. pinmm.StraightLine), got "
                          f"{task!r}")
@@ -283,7 +295,7 @@ def _check_grid(t_grid) -> np.ndarray:
 
 def run_forward(model: MobileManipulator, task, controller, *, t_grid, interaction: bool = True,
                 elbow: int = 1, torque_limits=None, rtol: float = 1e-9, atol: float = 1e-12,
-                work_atol: float | None = None, integrator: str = "LSODA",
+                work_atol: float | None = None, integrator: str = "Adams",
                 y0=None, locate_switches: bool = False, contact: str = "unilateral",
                 progress=None) -> ForwardRun:
     """Integrate the arm under ``controller`` and sample every output at ``t_grid``.
@@ -300,7 +312,8 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
         rtol, atol: integrator tolerances; ``atol`` absolute on the 8 mechanical states [m,
             rad, m/s, rad/s]. work_atol: absolute tolerance on the work integrals [J]
             (default ``atol``).
-        integrator: a key of :data:`pinmm.integrate.INTEGRATORS` (scipy's steppers).
+        integrator: a key of :data:`pinmm.integrate.INTEGRATORS` (scipy's steppers; default
+            Adams: see :func:`simulate`).
         y0: the vehicle's initial (y [m], psi [rad], dy [m/s], dpsi [rad/s]); zeros by
             default. The arm starts on the line with rates consistent with the line velocity.
         locate_switches: with ``torque_limits``, locate the times where a limit switches on
