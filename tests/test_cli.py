@@ -80,6 +80,43 @@ def test_console_script_module():
     assert out.returncode == 0 and "simulate" in out.stdout
 
 
+def test_help_imports_no_command_module():
+    """``pinmm --help`` builds the command list without importing the commands' modules
+    (nor pinmm.simulate, Pinocchio, scipy or matplotlib): they are imported when their
+    command is parsed."""
+    code = ("import sys, contextlib, io, pinmm.cli\n"
+            "with contextlib.redirect_stdout(io.StringIO()) as out:\n"
+            "    assert pinmm.cli.main(['--help']) == 0\n"
+            "assert 'reproduce' in out.getvalue()\n"
+            "print(sorted(m for m in sys.modules if m.startswith(('pinmm.cli.', 'pinmm.simulate',"
+            " 'pinocchio', 'scipy', 'matplotlib')) and m != 'pinmm.cli.options'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=60)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"
+
+
+@pytest.mark.parametrize("command", [c[0] for c in pinmm.cli.COMMANDS])
+def test_every_command_help_is_that_of_the_whole_parser(command, capsys):
+    """``pinmm COMMAND --help`` (the parser built with that command's options only) prints
+    what the parser of every command's options prints for it."""
+    assert main([command, "--help"]) == 0
+    lazy = capsys.readouterr().out
+    whole = pinmm.cli.build_parser()
+    with pytest.raises(SystemExit) as exc:
+        whole.parse_args([command, "--help"])
+    assert exc.value.code == 0
+    assert lazy == capsys.readouterr().out
+    assert lazy.startswith(f"usage: pinmm {command} ") and "options:" in lazy
+
+
+def test_top_level_help_lists_every_command(capsys):
+    assert main(["--help"]) == 0
+    out = capsys.readouterr().out
+    for name, help_, *_ in pinmm.cli.COMMANDS:
+        assert f"    {name}" in out and help_.split(" (")[0][:30] in " ".join(out.split())
+
+
 def test_sweep_reports_speeds_without_an_amplitude(capsys):
     # Example 2 with v_f = v leaves the workspace before a steady window at these speeds
     code = main(["sweep", "--example", "2", "--speeds", "1", "--v-min", "0.9", "--v-max", "0.9",

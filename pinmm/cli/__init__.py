@@ -30,16 +30,10 @@ import sys
 import traceback
 
 from ..errors import PinmmError
-from .export import add_export_arguments, cli_export
-from .info import add_info_arguments, add_urdf_arguments, cli_info, cli_urdf
-from .modes import add_modes_arguments, cli_modes
 from .options import add_task_options, join_negative_values, params_from_args, task_from_args
-from .simulate import add_simulate_arguments, cli_simulate
-from .study import STUDY_HELP, add_study_arguments, cli_study
-from .sweep import add_sweep_arguments, cli_sweep
 
 __all__ = ["main", "build_parser", "add_task_options", "task_from_args", "params_from_args",
-           "EXIT_BROKEN_PIPE"]
+           "EXIT_BROKEN_PIPE", "COMMANDS"]
 
 #: Exit status when stdout's reader closes the pipe (128 + SIGPIPE, the shell's status of a
 #: program ended by SIGPIPE).
@@ -53,38 +47,74 @@ class _Parser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The argparse parser of the ``pinmm`` command."""
+#: The commands: (name, help, module of pinmm.cli, the function adding its options, the
+#: function running it). A command's module is imported only when that command is parsed or
+#: run (its options and its handler need the heavy parts of pinmm; ``pinmm --help`` needs
+#: none of them).
+COMMANDS = (
+    ("info", "model summary and natural frequencies", "info", "add_info_arguments",
+     "cli_info"),
+    ("urdf", "write the URDF generated from the parameters", "info", "add_urdf_arguments",
+     "cli_urdf"),
+    ("export", "write the model in another tool's format (mujoco: MJCF)", "export",
+     "add_export_arguments", "cli_export"),
+    ("simulate", "simulate one run", "simulate", "add_simulate_arguments", "cli_simulate"),
+    ("sweep", "steady-state amplitudes against speed (v_f = v)", "sweep",
+     "add_sweep_arguments", "cli_sweep"),
+    ("modes", "natural frequencies, damping, critical speeds", "modes", "add_modes_arguments",
+     "cli_modes"),
+    ("study", "a parameter study from a TOML spec (grid of runs, table, plots)", "study",
+     "add_study_arguments", "cli_study"),
+    ("reproduce", "reproduce the paper's Section VI into a folder", "reproduce",
+     "add_reproduce_arguments", "cli_reproduce"),
+    ("view", "serve the meshcat view on localhost until Ctrl-C", "view", "add_view_arguments",
+     "cli_view"),
+    ("animate", "export the animation as a static HTML file", "view", "add_animate_arguments",
+     "cli_animate"),
+    ("design", "the live design page (viser) on localhost until Ctrl-C", "design",
+     "add_design_arguments", "cli_design"))
+
+#: The command functions of :data:`COMMANDS` -> their module (imported on first use).
+_LAZY = {name: module for _, _, module, add, run in COMMANDS for name in (add, run)}
+
+
+def __getattr__(name: str):
+    """The command functions of :data:`COMMANDS` (e.g. ``pinmm.cli.cli_info``), imported
+    from their module on first use."""
+    module = _LAZY.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    import importlib
+    return getattr(importlib.import_module(f"{__name__}.{module}"), name)
+
+
+def __dir__():
+    return sorted(set(globals()) | set(_LAZY))
+
+
+def build_parser(command: str | None = None) -> argparse.ArgumentParser:
+    """The argparse parser of the ``pinmm`` command.
+
+    Args:
+        command: None (default) for every command's options; a command's name for its
+            options only (the other commands are listed, by name and help, but have no
+            options: only the named command's module is imported).
+    """
     ap = _Parser(prog="pinmm", description=__doc__.replace("``", ""),
                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    commands = [
-        ("info", "model summary and natural frequencies", add_info_arguments, cli_info),
-        ("urdf", "write the URDF generated from the parameters", add_urdf_arguments, cli_urdf),
-        ("export", "write the model in another tool's format (mujoco: MJCF)",
-         add_export_arguments, cli_export),
-        ("simulate", "simulate one run", add_simulate_arguments, cli_simulate),
-        ("sweep", "steady-state amplitudes against speed (v_f = v)", add_sweep_arguments,
-         cli_sweep),
-        ("modes", "natural frequencies, damping, critical speeds", add_modes_arguments,
-         cli_modes),
-        ("study", STUDY_HELP, add_study_arguments, cli_study)]
-    from .reproduce import add_reproduce_arguments, cli_reproduce
-    from .view import add_animate_arguments, add_view_arguments, cli_animate, cli_view
-    commands += [
-        ("reproduce", "reproduce the paper's Section VI into a folder", add_reproduce_arguments,
-         cli_reproduce),
-        ("view", "serve the meshcat view on localhost until Ctrl-C", add_view_arguments,
-         cli_view),
-        ("animate", "export the animation as a static HTML file", add_animate_arguments,
-         cli_animate)]
-    from .design import DESIGN_COMMAND  # viser (optional) is imported only when it runs
-    commands.append(DESIGN_COMMAND)
-    for name, help_, add, func in commands:
+    package = sys.modules[__name__]
+    for name, help_, _, add, _ in COMMANDS:
         p = sub.add_parser(name, help=help_, description=help_)
-        add(p)
-        p.set_defaults(func=func)
+        if command is None or name == command:
+            getattr(package, add)(p)
     return ap
+
+
+def _command(argv: list) -> str | None:
+    """The command named on a command line: its first word that is not an option (``pinmm``
+    itself has no option taking a value)."""
+    return next((a for a in argv if not a.startswith("-")), None)
 
 
 def _one_line(text) -> str:
@@ -107,14 +137,15 @@ def main(argv=None) -> int:
     """
     where = "pinmm"
     try:
-        ap = build_parser()
+        argv = list(sys.argv[1:] if argv is None else argv)
+        ap = build_parser(_command(argv) or "")
         try:
-            args = ap.parse_args(join_negative_values(sys.argv[1:] if argv is None
-                                                      else list(argv)))
+            args = ap.parse_args(join_negative_values(argv))
         except SystemExit as exc:  # --help (0) or a usage error, already printed (2)
             return exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 2)
         where = f"pinmm {args.command}"
-        status = int(args.func(args) or 0)
+        run = next(r for name, _, _, _, r in COMMANDS if name == args.command)
+        status = int(getattr(sys.modules[__name__], run)(args) or 0)
         sys.stdout.flush()  # a closed pipe shows here, not at the interpreter's exit
         return status
     except BrokenPipeError:

@@ -12,7 +12,7 @@ import time
 
 from ..errors import InputError
 
-__all__ = ["add_design_arguments", "cli_design", "DESIGN_COMMAND"]
+__all__ = ["add_design_arguments", "cli_design"]
 
 
 def add_design_arguments(parser: argparse.ArgumentParser) -> None:
@@ -57,6 +57,3 @@ def cli_design(args, out=None, poll: float = 0.25) -> int:
         server.stop()
     return 0
 
-
-DESIGN_COMMAND = ("design", "the live design page (viser) on localhost until Ctrl-C",
-                  add_design_arguments, cli_design)

@@ -13,10 +13,9 @@ import os
 from .._checks import check_output_path
 from ..errors import InputError
 from ..params import Params
-from ..simulate import MAX_SAMPLES as DEFAULT_MAX_SAMPLES
-from ..system.arm import Arm
-from ..system.model import MobileManipulator
-from ..tasks import StraightLine, example_task
+
+# pinmm.simulate, the model and the tasks are imported where they are used: building the
+# parser of ``pinmm --help`` or of a command that does not simulate needs none of them
 
 __all__ = ["add_param_options", "add_task_options", "add_model_options",
            "add_max_samples_option", "params_from_args", "task_from_args", "model_from_args",
@@ -216,10 +215,11 @@ def add_max_samples_option(parser: argparse.ArgumentParser) -> None:
     Args:
         parser: the argparse (sub)parser or argument group the option is added to.
     """
+    from ..simulate import MAX_SAMPLES
     parser.add_argument("--max-samples", dest="max_samples", type=positive_int,
-                        default=DEFAULT_MAX_SAMPLES, metavar="N",
+                        default=MAX_SAMPLES, metavar="N",
                         help="refuse a run of more than N output samples (t_end / dt + 1), "
-                             f"with the estimated memory [default {DEFAULT_MAX_SAMPLES}]")
+                             f"with the estimated memory [default {MAX_SAMPLES}]")
 
 
 # ------------------------------------------------------------------- conversions
@@ -240,6 +240,7 @@ def task_from_args(args) -> StraightLine:
         args: the parsed arguments (argparse.Namespace) with ``example`` (1 or 2), ``alpha``
             [-] and ``beta`` [m] in {S} (None: the example's own).
     """
+    from ..tasks import StraightLine, example_task
     task = example_task(args.example)
     if args.alpha is not None or args.beta is not None:
         task = StraightLine(task.alpha if args.alpha is None else args.alpha,
@@ -263,6 +264,8 @@ def model_from_args(args, params: Params, always: bool = False) -> MobileManipul
         InputError: ``--arm`` together with ``--urdf``, or without ``--joints``; ``--lock`` or
             ``--mount-rpy`` without ``--arm``.
     """
+    from ..system.arm import Arm
+    from ..system.model import MobileManipulator
     names = ("urdf", "arm", "joints", "lock", "mount_rpy", "end_effector")
     given = {name: getattr(args, name, None) for name in names}
     given = {name: value for name, value in given.items() if value is not None}

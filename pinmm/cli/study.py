@@ -45,9 +45,7 @@ from ..studies.storage import spec_path
 from ..studies.study import Study
 from .options import positive_int
 
-__all__ = ["add_study_arguments", "cli_study", "STUDY_HELP"]
-
-STUDY_HELP = "a parameter study from a TOML spec (grid of runs, table, plots)"
+__all__ = ["add_study_arguments", "cli_study"]
 
 
 def _plot_option(text: str) -> dict:
