@@ -16,4 +16,9 @@ PY=${PYTHON:-python3}
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
 .venv/bin/python -m pip install -q -e '.[test]'
+# Python may write its bytecode caches (__pycache__, ignored by git) even where the environment
+# says PYTHONDONTWRITEBYTECODE: without them every pytest worker compiles and assertion-rewrites
+# every module again on each run (about 6 CPU-s a worker) and so does every pinmm subprocess
+# that the tests start.
+unset PYTHONDONTWRITEBYTECODE
 exec .venv/bin/python -m pytest "$@"
