@@ -130,8 +130,9 @@ class PeakRecorder:
 
     def __call__(self, t, state):
         out = self.controller(t, state)
-        try:
-            a, b = (abs(float(x)) for x in out)
+        try:  # called at every right-hand side: no generator on the way
+            x, y = out
+            a, b = abs(float(x)), abs(float(y))
         except (TypeError, ValueError):
             a = b = math.inf
         peak = self.peak
