@@ -44,3 +44,23 @@ def rng():
 @pytest.fixture(scope="session")
 def table_model():
     return pinmm.MobileManipulator()
+
+
+#: The test files that cost the most (CPU seconds in the default run, the costliest first;
+#: measured with ``pytest -n 2`` and per-test CPU times). They are run first, so that the
+#: workers of pytest-xdist (``--dist loadfile``: a file is one worker's unit) end together
+#: rather than one running a costly file while the other has nothing left. Every other file
+#: keeps its place after them, in collection order; a stale list only orders less well.
+COSTLY_FIRST = ("test_report.py", "test_study.py", "test_control.py", "test_study_dask.py",
+                "test_batch.py", "test_bad_inputs.py", "test_cli.py", "test_study_cli.py",
+                "test_events.py", "test_design_page.py", "test_architecture.py",
+                "test_viz_browser.py", "test_contact.py", "test_viz.py", "test_simulate.py",
+                "test_impasse.py", "test_readme.py", "test_viz_server.py", "test_road_iso8608.py",
+                "test_viz_guard.py", "test_reference_contact.py")
+
+
+def pytest_collection_modifyitems(config, items):
+    """Order the tests file by file, :data:`COSTLY_FIRST` first (a stable sort: the tests of
+    a file stay together and in their order)."""
+    rank = {name: i for i, name in enumerate(COSTLY_FIRST)}
+    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
