@@ -13,10 +13,9 @@ from pathlib import Path
 from .._checks import check_output_path, output_path
 from ..errors import InputError, ViewerError
 from ..signals import SIGNALS
-from ..system.model import MobileManipulator
 from ._meshcat import import_meshcat
 from .scene import ROOT_NODE, build_scene
-from .track import COLORS, GROUND_OFFSET, check_result
+from .track import COLORS, GROUND_OFFSET, check_result, drawn_model
 
 __all__ = ["Recorder", "scene_html", "export_html", "page_html", "record_scene", "write_html",
            "check_html_path", "LEGEND_WIDTH_PX"]
@@ -86,13 +85,27 @@ def _legend_html(result, info, title) -> str:
     wheels = ("wheels (weightless, on the road; airborne heights from the result)"
               if getattr(result, "contact", None) is not None
               else "wheels (weightless, on the road)")
+    arm = info.get("arm")
+    if arm is None:
+        arm_rows = [
+            sw("arm_base", "arm base column, from the body up to joint 1 at (c, e) in {B}"),
+            sw("wheel", wheels),
+            sw("link1", f"link 1 ({named('theta1')})"),
+            sw("link2", f"link 2 ({named('theta2')})"),
+            sw("end_effector", "end effector")]
+    else:
+        locked = ", ".join(f"{k} = {v:g} rad" for k, v in arm["locked"].items()) or "none"
+        arm_rows = [
+            sw("wheel", wheels),
+            f'<div class="pinmm-row">arm {_html.escape(arm["file"])} at (c, e) in {{B}}, in '
+            f'its URDF colours: joints {_html.escape(", ".join(arm["joints"]))} (theta1 .. '
+            f'theta{len(arm["joints"])} [rad]); locked: {_html.escape(locked)}; end effector '
+            f'{_html.escape(arm["end_effector"])}</div>']
+    notes = "".join(f'<div class="pinmm-warn">{_html.escape(n)}</div>'
+                    for n in info.get("notes", ()))
     rows = "".join([
         sw("vehicle", f"vehicle body ({named('y', 'psi')})"),
-        sw("arm_base", "arm base column, from the body up to joint 1 at (c, e) in {B}"),
-        sw("wheel", wheels),
-        sw("link1", f"link 1 ({named('theta1')})"),
-        sw("link2", f"link 2 ({named('theta2')})"),
-        sw("end_effector", "end effector"),
+        *arm_rows,
         sw("trace", "end-effector path so far", "line"),
         sw("desired", f"desired line {line}", "dash"),
         sw("spring", "suspension spring-dampers (wheel to axle point)", "line"),
@@ -106,7 +119,7 @@ def _legend_html(result, info, title) -> str:
 <div id="pinmm-panel">
   <div id="pinmm-title">{_html.escape(title)}</div>
   <div id="pinmm-sub">{_html.escape(sub)}</div>
-  <div id="pinmm-legend">{rows}</div>
+  <div id="pinmm-legend">{rows}</div>{notes}
   <div id="pinmm-note">{note}</div>
   <div id="pinmm-time">t = 0.00 s</div>
 </div>"""
@@ -132,6 +145,7 @@ _PAGE = """<!DOCTYPE html>
   .pinmm-sw {{ display: inline-block; flex: 0 0 20px; width: 20px; height: 10px;
     margin: 2px 6px 0 0; border-radius: 2px; border: 1px solid rgba(0,0,0,0.15); }}
   #pinmm-note {{ color: #555; margin-top: 6px; }}
+  .pinmm-warn {{ color: #8a4b00; margin-top: 4px; }}
   #pinmm-time {{ font-size: 13px; font-weight: bold; margin-top: 8px;
     font-variant-numeric: tabular-nums; }}
 </style>
@@ -210,14 +224,6 @@ def write_html(path, text: str) -> Path:
     return p
 
 
-def _check_model(model, result):
-    if model is not None and not isinstance(model, MobileManipulator):
-        raise InputError(f"model must be a pinmm.MobileManipulator, got {type(model).__name__}")
-    if model is None or model.params != result.params:
-        model = MobileManipulator(result.params)
-    return model
-
-
 def record_scene(result, *, model=None, road=None, follow: bool = True):
     """(meshcat commands as msgpack bytes, scene description) of :func:`build_scene` for
     ``result``, recorded without any server.
@@ -237,7 +243,7 @@ def record_scene(result, *, model=None, road=None, follow: bool = True):
     """
     meshcat = import_meshcat()
     check_result(result)
-    model = _check_model(model, result)
+    model = drawn_model(result, model)
     rec = Recorder()
     vis = meshcat.Visualizer(window=rec)
     info = build_scene(vis, result, model, road=road, follow=follow, play=True)
