@@ -52,11 +52,12 @@ def table_model():
 #: rather than one running a costly file while the other has nothing left. Every other file
 #: keeps its place after them, in collection order; a stale list only orders less well.
 COSTLY_FIRST = ("test_report.py", "test_study.py", "test_control.py", "test_study_dask.py",
-                "test_batch.py", "test_bad_inputs.py", "test_cli.py", "test_study_cli.py",
-                "test_events.py", "test_design_page.py", "test_architecture.py",
-                "test_viz_browser.py", "test_contact.py", "test_viz.py", "test_simulate.py",
-                "test_impasse.py", "test_readme.py", "test_viz_server.py", "test_road_iso8608.py",
-                "test_viz_guard.py", "test_reference_contact.py")
+                "test_batch.py", "test_cli.py", "test_bad_inputs.py", "test_study_cli.py",
+                "test_design_page.py", "test_events.py", "test_architecture.py",
+                "test_simulate.py", "test_readme.py", "test_contact.py", "test_viz_browser.py",
+                "test_viz_arm.py", "test_viz.py", "test_reference_contact.py",
+                "test_impasse.py", "test_viz_server.py", "test_defects_issue18.py",
+                "test_report_engineer.py", "test_road_iso8608.py", "test_linear.py")
 
 
 def pytest_collection_modifyitems(config, items):
