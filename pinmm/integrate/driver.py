@@ -9,8 +9,7 @@ driver keeps it, the formulation never does.
 
 Each segment (one mode) runs one of the steppers of :mod:`pinmm.integrate.steppers` (scipy's
 ``LSODA``, ``DOP853``, ``RK45``, ``Radau``, ``BDF``, and VODE's ``Adams``) step by step up to
-t_end. After every accepted step each event
-function is evaluated at the step's end. The cheap ones (the wheel loads and gaps) also get
+t_end. At every accepted step each event function is evaluated at the step's end. The cheap ones (the wheel loads and gaps) also get
 their slope there (a backward difference on the step's interpolant), and where a crossing may
 lie in the step or the Hermite cubic through the values and slopes at both ends dips (below
 half the lower end value), they are scanned on ``SCAN_POINTS`` interior points of the
@@ -22,6 +21,15 @@ it has been above its noise floor. Switches that make no progress (chattering) s
 Output samples come from the dense output, so ``dt`` changes what is written, never what
 happens.
 
+The steps are taken in batches (up to ``BATCH``, fewer where a function may soon reach 0):
+the functions are evaluated at the ends of a batch's steps together, on arrays where a group
+has ``values``, and the tests above that need no more than the ends' values and slopes run on
+arrays over the batch; only a step that may hold a crossing or a dip goes through the scalar
+check (and its scans) in turn. The steps of a batch past an event are discarded, so the
+results are those of a check after every step (to the last bit: tests/test_driver_batches.py).
+The samples of the LSODA and Adams steps are read from their Nordsieck histories in stacked
+products (the same bits as step by step).
+
 When a step fails, or the right-hand side raises (the arm out of reach, a controller fault, the
 coupled system singular), the interval from the last accepted step is integrated again with
 DOP853 at rtol 1e-10 with the same event checks, over ten of the last accepted steps: an event
@@ -31,6 +39,7 @@ formulation's reason; past that interval the user's integrator takes over again.
 
 from __future__ import annotations
 
+import bisect
 import functools
 import math
 import warnings
@@ -41,7 +50,7 @@ from scipy.integrate import DOP853
 from scipy.optimize import brentq
 
 from ..errors import ReachError, SingularityError
-from .steppers import INTEGRATORS
+from .steppers import INTEGRATORS, Nordsieck
 
 __all__ = ["INTEGRATORS", "Trajectory", "integrate", "SCAN_POINTS", "hermite_min"]
 
@@ -64,6 +73,8 @@ _SWITCHES = ("saturated", "released")
 _FINE = 24
 #: Absolute tolerance [s] of an event's time.
 _XTOL = 1e-13
+#: The most accepted steps taken before their event functions are evaluated (together).
+BATCH = 64
 
 
 @dataclass
@@ -93,6 +104,18 @@ class Trajectory:
     steps: int = 0
 
 
+def _nordsieck_samples(entries, grid):
+    """The samples of the steps ``entries`` ((interpolant, k, j, t_cut, airborne), their
+    :class:`Nordsieck` interpolants of one order and state size, as many samples j - k each)
+    in one stacked product (:func:`_nordsieck_at`, the bits of step by step): (the grid
+    indices (B m,), the states (B m, n))."""
+    k = np.array([e[1] for e in entries])
+    idx = k[:, None] + np.arange(entries[0][2] - entries[0][1])
+    T = np.minimum(grid[idx], np.array([e[3] for e in entries])[:, None])
+    X = _nordsieck_at([e[0] for e in entries], T)
+    return idx.ravel(), X.transpose(0, 2, 1).reshape(idx.size, -1)
+
+
 class _Samples:
     """The output samples of one run: the grid samples from index 0 up to the last one
     reached, each read from the interpolant of the step it falls in (all at once, when the
@@ -111,11 +134,7 @@ class _Samples:
     def upto(self, k: int, t_cut: float, dense, mode) -> int:
         """Take the grid samples from index k to the last one <= t_cut [s] from the step's
         interpolant ``dense`` (read later, all at once); the next index."""
-        times = self._times
-        cut = t_cut * (1 + 4 * _EPS) + 1e-300
-        j, n = k, len(times)
-        while j < n and times[j] <= cut:
-            j += 1
+        j = bisect.bisect_right(self._times, t_cut * (1 + 4 * _EPS) + 1e-300, k)
         if j > k:
             self._pending.append((dense, k, j, t_cut, mode.airborne))
             if self.progress is not None:
@@ -134,14 +153,26 @@ class _Samples:
         S = np.full((K, n + 2), np.nan)
         modes = np.zeros((K, 2), dtype=bool)
         wheels: dict = {}
-        for dense, k, j, t_cut, air in pending:
-            X = np.asarray(dense(np.minimum(grid[k:j], t_cut)), dtype=float).reshape(-1, j - k)
+        groups: dict = {}
+        for entry in pending:
+            dense, k, j, _, air = entry
             if air not in wheels:
                 wheels[air] = [n + w for w in self.prob.contact.state_wheels(air)]
+            modes[k:j] = air
+            if type(dense) is Nordsieck:  # gathered: same order, state size, count, mode
+                groups.setdefault((dense.p.size, dense.yh.shape[0], j - k, air),
+                                  []).append(entry)
+                continue
+            X = np.asarray(dense(np.minimum(grid[k:j], entry[3])),
+                           dtype=float).reshape(-1, j - k)
             S[k:j, :n] = X[:n].T
             for i, col in enumerate(wheels[air]):
                 S[k:j, col] = X[n + i]
-            modes[k:j] = air
+        for (p, m, _, air), entries in groups.items():
+            rows, X = _nordsieck_samples(entries, grid)
+            S[rows, :n] = X[:, :n]
+            for i, col in enumerate(wheels[air]):
+                S[rows, col] = X[:, n + i]
         return Trajectory(grid[:K].copy(), S, modes, status, message, stop_time, margin,
                           list(events), list(switches), steps)
 
@@ -383,12 +414,167 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
     return best, g1, d1, armed1
 
 
+def _states_at(denses, ts):
+    """The states (n, K) at the times ts (K,) [s], each from its step's interpolant in
+    ``denses``: the :class:`Nordsieck` ones in one product (their histories padded with zeros
+    to the highest order; the sum in another order than the step's own call, so the last bits
+    may differ: for the slopes only), others one by one."""
+    if not all(type(dn) is Nordsieck for dn in denses):
+        return np.column_stack([dn(t) for dn, t in zip(denses, ts.tolist())])
+    p = max(dn.p.size for dn in denses)
+    YH = np.zeros((len(denses), denses[0].yh.shape[0], p))
+    for i, dn in enumerate(denses):
+        YH[i, :, :dn.p.size] = dn.yh
+    u = (ts - np.array([dn.t for dn in denses])) / np.array([dn.h for dn in denses])
+    return np.einsum("knp,kp->nk", YH, u[:, None] ** np.arange(p))
+
+
+def _nordsieck_at(denses, T):
+    """The states (B, n, m) of B :class:`Nordsieck` interpolants of one order and state size
+    at their times T (B, m) [s], in one stacked product: numpy's stacked matmul multiplies
+    each step's matrices as ``np.dot`` does and the powers are taken elementwise as in
+    :meth:`Nordsieck.__call__`, so that each state has the bits of the step's own call."""
+    t1 = np.array([dn.t for dn in denses])[:, None]
+    U = (T - t1) / np.array([dn.h for dn in denses])[:, None]
+    return np.matmul(np.stack([dn.yh for dn in denses]), U[:, None, :] ** denses[0].p[:, None])
+
+
+def _batch_values(groups, t0: float, taken):
+    """The event groups' values G (k, K) at the ends of a batch of K steps (``taken``: their
+    (t1 [s], state, interpolant)) and, for a scannable group, their slopes D (k, K) [1/s]
+    there by the same backward difference on each step's interpolant as
+    :func:`_first_event` (None for a group without ``values``): per group lists. Each group
+    is evaluated on arrays over the batch (``values``); one without them (the servo margin)
+    step by step."""
+    T1 = np.array([t for t, _, _ in taken])
+    Y1 = np.column_stack([y for _, y, _ in taken])
+    G1, D1 = [], []
+    delta = None
+    for gr in groups:
+        k = len(gr.events)
+        if gr.values is not None:
+            G = np.asarray(gr.values(T1, Y1), dtype=float).reshape(k, -1)
+        else:
+            G = np.array([_floats(gr.value(t, y)) for t, y, _ in taken], dtype=float).T
+        G1.append(G)
+        if gr.values is None:
+            D1.append(None)
+            continue
+        if delta is None:
+            H = np.diff(np.concatenate([[t0], T1]))
+            delta = _SLOPE_STEP * H
+            TB = T1 - delta
+            YB = _states_at([dense for _, _, dense in taken], TB)
+        GB = np.asarray(gr.values(TB, YB), dtype=float).reshape(k, -1)
+        D1.append((G - GB) / delta)
+    return T1, G1, D1
+
+
+def _quiet_steps(g0, d0, armed, t0: float, T1, G1, D1, floors):
+    """The number of steps of a batch (the first starts at t0 [s]) before the first one that
+    :func:`_first_event` must look at (a crossing may be bracketed at its ends, or a scannable
+    group's Hermite cubic dips: its tests, on arrays over the steps), and per group the armed
+    flags (k, K) after each step (valid for those quiet steps).
+
+    g0, d0, armed: per group the values, slopes (None where unknown) and armed flags at t0
+    (lists); T1 (K,): the steps' ends [s]; G1, D1: per group the values (k, K) and the slopes
+    (k, K) (None for a group without ``values``) there (:func:`_batch_values`); floors: per
+    group the noise floors (k,)."""
+    K = T1.size
+    busy = np.zeros(K, dtype=bool)
+    armed_after = []
+    H = None
+    for a, da, on, fl, G, D in zip(g0, d0, armed, floors, G1, D1):
+        G0 = np.column_stack([a, G[:, :-1]])
+        f = np.asarray(fl)[:, None]
+        on = np.array(on, dtype=bool)[:, None]
+        after = np.logical_or.accumulate(G > f, axis=1) | on
+        before = np.column_stack([on, after[:, :-1]])
+        busy |= ((G <= 0.0) & ((before & (G0 > 0.0)) | (~before & (G < -f)))).any(axis=0)
+        armed_after.append(after)
+        if D is None:
+            continue
+        if da is None:  # no slope at the segment's start: the first step is scanned
+            busy[0] = True
+            da = D[:, 0]
+        D0 = np.column_stack([da, D[:, :-1]])
+        if H is None:
+            H = np.diff(np.concatenate([[t0], T1]))
+        low = np.minimum(G0, G)
+        bound = low - _H_MAX * H * (np.maximum(-D0, 0.0) + np.maximum(D, 0.0))
+        maybe = (G0 > 0.0) & (G > 0.0) & ~(bound >= 0.5 * low)
+        if maybe.any():
+            Hb = np.broadcast_to(H, G.shape)
+            dips = np.zeros_like(maybe)
+            dips[maybe] = hermite_min(G0[maybe], G[maybe], D0[maybe], D[maybe],
+                                      Hb[maybe]) < 0.5 * low[maybe]
+            busy |= dips.any(axis=0)
+    return (int(np.argmax(busy)) if busy.any() else K), armed_after
+
+
+def _batch_size(size: int, T1, G1, D1, h: float) -> int:
+    """The number of steps of the next batch: twice this one's ``size`` at most, and at most
+    half the steps (of the last one, h [s]) after which a component would reach 0 on the
+    parabola through its value, its slope and the change of its slope over the batch (a
+    group without slopes: the change of its value over the batch's last two steps); at least
+    1, at most ``BATCH``. The batch only changes the cost: the steps past an event are
+    discarded."""
+    n = min(2 * size, BATCH)
+    if h <= 0.0:
+        return 1
+    span = float(T1[-1] - T1[0])
+    for G, D in zip(G1, D1):
+        g = G[:, -1].tolist()
+        if D is not None:
+            rate = D[:, -1].tolist()
+            curv = ((D[:, -1] - D[:, 0]) / span).tolist() if span > 0.0 else [0.0] * len(g)
+        elif G.shape[1] > 1:
+            dt = float(T1[-1] - T1[-2])
+            rate = [(a - b) / dt for a, b in zip(g, G[:, -2].tolist())]
+            curv = [0.0] * len(g)
+        else:
+            continue
+        for gi, di, ai in zip(g, rate, curv):
+            tau = _time_to_zero(gi, di, ai) if gi > 0.0 else math.inf
+            if 0.5 * tau < n * h:
+                n = int(0.5 * tau / h)
+    return max(1, n)
+
+
+def _time_to_zero(g: float, d: float, a: float) -> float:
+    """The first time tau > 0 [s] where g + d tau + a tau^2 / 2 reaches 0 (g > 0, slope d,
+    curvature a), or inf where it never does."""
+    never = math.inf
+    if a == 0.0:
+        return g / -d if d < 0.0 else never
+    disc = d * d - 2.0 * a * g
+    if not disc >= 0.0:
+        return never
+    r = math.sqrt(disc)
+    roots = [x for x in ((-d - r) / a, (-d + r) / a) if x > 0.0]
+    return min(roots) if roots else never
+
+
+def _ends_of(j: int, j0: int, G1, D1, armed_after) -> tuple:
+    """(values, slopes, armed flags) per group, as lists, at the end of the quiet step j of a
+    batch (``armed_after`` counted from its step j0)."""
+    return ([G[:, j].tolist() for G in G1],
+            [None if D is None else D[:, j].tolist() for D in D1],
+            [A[:, j - j0].tolist() for A in armed_after])
+
+
 def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, atol,
              retry: float | None):
     """Integrate one mode from (t0, s0) sampling from grid index k, up to the end of the run
     or, when ``retry`` is a time [s] (the re-integration after a failed step), up to it.
     Returns ("finished", k, t, s, steps), ("event", event, t, s, k, steps),
-    ("stop", status, message, stop time, steps) or ("retry", t, s, k, horizon, steps)."""
+    ("stop", status, message, stop time, steps) or ("retry", t, s, k, horizon, steps).
+
+    The steps are taken in batches (:func:`_batch_size`) whose event functions are evaluated
+    together, on arrays (:func:`_batch_values`); the steps where no crossing can lie
+    (:func:`_quiet_steps`) need no more, and each other one is looked at by
+    :func:`_first_event` in turn. The steps of a batch past an event are discarded: the run
+    restarts from the located point (the results are those of a check after every step)."""
     grid = run.grid
     t_end = float(grid[-1]) if retry is None else min(float(grid[-1]), retry)
     evs = prob.events(mode)
@@ -407,41 +593,75 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
     except faults as exc:  # the right-hand side fails at the segment's start
         return ("stop", *prob.stop_reason(exc, t0), steps)
     d0 = [None] * len(evs)
-    h_last = 0.0
+    h_last, size = 0.0, 1
     while True:
-        failure = None
-        try:
-            msg = solver.step()
-            if solver.status == "failed":
-                failure = msg
-        except faults as exc:
-            failure = exc
+        failure, taken = None, []
+        while len(taken) < size:
+            try:
+                msg = solver.step()
+                if solver.status == "failed":
+                    failure = msg
+            except faults as exc:
+                failure = exc
+            if failure is not None:
+                break
+            taken.append((solver.t, solver.y, solver.dense_output()))
+            if solver.status == "finished":
+                break
+        T1 = G1 = D1 = None
+        if evs and taken:
+            try:
+                T1, G1, D1 = _batch_values(evs, t_prev, taken)
+            except faults:  # an event function off the workspace: step by step below
+                T1 = None
+        quiet, j0 = 0, 0  # steps from j0 on are quiet up to quiet
+        if T1 is not None:
+            quiet, armed_after = _quiet_steps(g0, d0, armed, t_prev, T1, G1, D1, floors_of)
+        last = None  # the last quiet step whose end values are not yet taken as the start's
+        for j, (t1, y1, dense) in enumerate(taken):
+            steps += 1
+            if j < quiet:  # no crossing in the step: its ends' values suffice
+                last = j
+            else:
+                if last is not None:
+                    g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
+                    last = None
+                try:
+                    hit, g0, d0, armed = _first_event(evs, g0, d0, armed, t_prev, t1, y1,
+                                                      dense, floors_of)
+                except faults as exc:  # an event function off the workspace: too far
+                    if retry is None:
+                        return ("retry", t_prev, s_prev.copy(), k,
+                                _horizon(t_prev, h_last, grid), steps)
+                    return ("stop", *prob.stop_reason(exc, t_prev), steps)
+                if hit is not None:
+                    ev, te = hit
+                    k = run.upto(k, te, dense, mode)
+                    return ("event", ev, te, np.asarray(dense(te), dtype=float), k, steps)
+                if T1 is not None and j + 1 < len(taken):  # the rest from this step's end
+                    j0 = j + 1
+                    n, armed_after = _quiet_steps(g0, d0, armed, t1, T1[j0:],
+                                                  [G[:, j0:] for G in G1],
+                                                  [None if D is None else D[:, j0:]
+                                                   for D in D1], floors_of)
+                    quiet = j0 + n
+            k = run.upto(k, t1, dense, mode)
+            h_last = t1 - t_prev
+            t_prev, s_prev = t1, y1
+            if k >= grid.size:
+                return ("finished", k, t_prev, s_prev.copy(), steps)
+        if last is not None:
+            g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
         if failure is not None:
             if retry is None:
-                return ("retry", t_prev, s_prev, k, _horizon(t_prev, h_last, grid), steps)
+                return ("retry", t_prev, s_prev.copy(), k, _horizon(t_prev, h_last, grid),
+                        steps)
             if isinstance(failure, Exception):
                 return ("stop", *prob.stop_reason(failure, t_prev), steps)
             return ("stop", *prob.failure_reason(solver.t, solver.y, failure, name), steps)
-        steps += 1
-        t1 = solver.t
-        dense = solver.dense_output()
-        try:
-            hit, g1, d1, armed = _first_event(evs, g0, d0, armed, t_prev, t1, solver.y, dense,
-                                              floors_of)
-        except faults as exc:  # an event function off the workspace: the step went too far
-            if retry is None:
-                return ("retry", t_prev, s_prev, k, _horizon(t_prev, h_last, grid), steps)
-            return ("stop", *prob.stop_reason(exc, t_prev), steps)
-        if hit is not None:
-            ev, te = hit
-            k = run.upto(k, te, dense, mode)
-            return ("event", ev, te, np.asarray(dense(te), dtype=float), k, steps)
-        k = run.upto(k, t1, dense, mode)
-        g0, d0 = g1, d1
-        h_last = t1 - t_prev
-        t_prev, s_prev = t1, solver.y.copy()
-        if solver.status == "finished" or k >= grid.size:
-            return ("finished", k, t_prev, s_prev, steps)
+        if solver.status == "finished":
+            return ("finished", k, t_prev, s_prev.copy(), steps)
+        size = 1 if T1 is None else _batch_size(size, T1, G1, D1, h_last)
 
 
 def _noise(rtol: float, atol) -> float:
