@@ -14,7 +14,7 @@ from ..errors import InputError
 from ..params import Params
 from .options import add_model_options, model_from_args
 
-__all__ = ["add_design_arguments", "cli_design", "DESIGN_COMMAND"]
+__all__ = ["add_design_arguments", "cli_design"]
 
 
 def add_design_arguments(parser: argparse.ArgumentParser) -> None:
@@ -68,6 +68,3 @@ def cli_design(args, out=None, poll: float = 0.25) -> int:
         server.stop()
     return 0
 
-
-DESIGN_COMMAND = ("design", "the live design page (viser) on localhost until Ctrl-C",
-                  add_design_arguments, cli_design)
