@@ -309,6 +309,14 @@ def job_limits(job) -> tuple | None:
     return None if fraction is None else tuple(fraction * d for d in demand)
 
 
+#: The integrator of the controller comparison: LSODA, as in every report since the comparison
+#: was added, so that its numbers stay comparable across versions (``simulate``'s default under
+#: a controller is Adams since; the saturated closed loops amplify the integrators' local
+#: errors, so the two differ by up to 5e-7 relative in the limit sweep's RMS errors, and by
+#: about 1e-10 in the unsaturated runs).
+CONTROL_INTEGRATOR = "LSODA"
+
+
 def run_control(job, twin: ControlRun | None = None) -> ControlRun:
     """One run of :func:`control_jobs`: ``job`` = (key, example, interaction, controller key,
     controller, params, t_end [s], fraction [-] or None, demand [N m] per joint); the torque
@@ -317,7 +325,8 @@ def run_control(job, twin: ControlRun | None = None) -> ControlRun:
     (:func:`pinmm.apps.report.controllers.end_effector_error`), the largest commanded torques
     recorded (:class:`pinmm.apps.report.controllers.PeakRecorder`). A limited job whose
     unlimited ``twin`` (:func:`twin_key`) never commanded more than the limits is that run
-    (:func:`pinmm.apps.report.controllers.limited_twin`): it is not integrated again."""
+    (:func:`pinmm.apps.report.controllers.limited_twin`): it is not integrated again. The
+    integrator is :data:`CONTROL_INTEGRATOR`."""
     key, ex, inter, ck, controller, params, t_end, fraction, _ = job
     limits = job_limits(job)
     if limits is not None and twin is not None:
@@ -327,7 +336,7 @@ def run_control(job, twin: ControlRun | None = None) -> ControlRun:
     task = example_task(ex)
     recorder = PeakRecorder(controller)
     r = simulate(task, params, t_end=t_end, interaction=inter, elbow=1, controller=recorder,
-                 torque_limits=limits, progress=False)
+                 torque_limits=limits, progress=False, integrator=CONTROL_INTEGRATOR)
     ee, err, line = end_effector_error(MobileManipulator(params), task, r)
     return ControlRun(key=key, example=ex, interaction=inter, controller=ck,
                       limited=limits is not None, torque_limits=limits, result=r, ee=ee,
