@@ -51,8 +51,16 @@ def test_readme_real_arm_example_runs():
     assert ur5.effort_limits == (150.0, 150.0, 28.0) and round(ur5.mass, 2) == 20.99
     assert np.allclose(mm.end_effector(q), (0.6, 0.75), rtol=0, atol=1e-12)
     assert abs(mm.tool_angle(q)) < 1e-12 and round(float(tau[0]), 1) == -46.1
-    with pytest.raises(ns["pinmm"].NotSupportedError, match="issue 19"):
-        ns["pinmm"].simulate(ns["pinmm"].example_task(1), params=mm.params, model=mm)
+    r, c = ns["r"], ns["c"]
+    assert r.status == "finished" and r.q.shape == (301, 6)
+    assert round(float(abs(r.tau1).max()), 1) == 15.2 and abs(r.arm.tau3).max() < 1e-12
+    assert abs(r.arm.tool_angle_error).max() < 1e-12 and r.ee_error.max() < 1e-12
+    # under the controller: the errors the comments give, and the URDF's limits applied
+    assert c.status == "finished" and list(c.controller.torque_limits) == [150, 150, 28]
+    assert round(float(abs(c.arm.tool_angle_error).max()), 6) == 7.0e-5
+    assert round(float(c.ee_error.max()), 5) == 0.00095
+    f = ns["pinmm"].modes(ns["tray"], model=ns["mm"]).natural_frequencies
+    assert np.round(f, 2).tolist() == [1.99, 2.92]
 
 
 def test_readme_says_the_viewer_serves_until_ctrl_c_and_the_cli_help_agrees(capsys):

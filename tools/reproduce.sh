@@ -6,5 +6,6 @@ cd "$(dirname "$0")/.."
 PY=${PYTHON:-python3}
 [ -x .venv/bin/python ] || "$PY" -m venv .venv
 .venv/bin/python -m pip install -q --upgrade pip
-.venv/bin/python -m pip install -q .
+# the robots extra: the UR5 of Example 3 (Pinocchio's robot collection, example-robot-data)
+.venv/bin/python -m pip install -q ".[robots]"
 exec .venv/bin/pinmm reproduce --out "${1:-reproduce}"
