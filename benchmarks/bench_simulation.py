@@ -22,7 +22,7 @@ In one run:
    ``pinmm.simulate(example 1)`` (and once more with the model built beforehand,
    ``model=``: the run without the model's construction), both lean loops, and the controller
    runs ``ComputedTorque(400, 40, base="kinematic")`` and ``PDGravity(400, 40)`` (and the
-   computed-torque run with ``integrator="Adams"``, for comparison), each timed by the
+   computed-torque run with ``integrator="LSODA"``, the default before Adams, for comparison), each timed by the
    process's CPU time (``--clock wall``: the wall time; on a machine shared with other work
    the wall time counts the waits for a core). Ratios of the medians: pinmm / the faster lean
    loop (target <= 1.5; the ratio to each is reported) and each
@@ -94,10 +94,11 @@ LEAN_TARGET = 1.5
 CONTROLLER_TARGET = 1.5
 #: the lean loop's trajectory must equal pinmm's to this [m, rad]
 LEAN_AGREEMENT = 1e-7
-#: the computed-torque run again with integrator="Adams" (reported, not a target: the targets
-#: are of the default integrator)
+#: the computed-torque run again with integrator="LSODA" (reported, not a target: the targets
+#: are of the default integrator, Adams under a controller since issue 16's last stop, LSODA
+#: before)
 CT = "computed torque, kinematic (400, 40)"
-ADAMS = f"{CT}, integrator Adams"
+ADAMS = f"{CT}, integrator LSODA"
 ADAMS_NAME = f"pinmm {ADAMS}"
 
 
@@ -218,11 +219,10 @@ def make_runs() -> tuple:
     for name, ctrl in controllers.items():
         runs[f"pinmm {name}"] = (lambda ctrl=ctrl: pinmm.simulate(task, params, progress=False,
                                                                  controller=ctrl))
-    adams = "Adams" in pinmm.integrate.INTEGRATORS  # (not in pinmm before issue 16)
-    if adams:
-        runs[f"pinmm {ADAMS}"] = lambda: pinmm.simulate(task, params, progress=False,
-                                                        controller=controllers[CT],
-                                                        integrator="Adams")
+    adams = True  # the LSODA run (every pinmm has it)
+    runs[f"pinmm {ADAMS}"] = lambda: pinmm.simulate(task, params, progress=False,
+                                                    controller=controllers[CT],
+                                                    integrator="LSODA")
     return runs, list(controllers), adams
 
 
