@@ -1609,7 +1609,9 @@ def test_control_runs_are_each_example_controller_interaction_and_limits(repro):
                          interaction=cr.interaction,
                          controller=pinmm.control.controller_from_dict(
                              cr.result.controller.spec),
-                         torque_limits=cr.torque_limits, progress=False)
+                         torque_limits=cr.torque_limits, progress=False,
+                         integrator=report_runs.CONTROL_INTEGRATOR)
+        assert cr.result.integrator == report_runs.CONTROL_INTEGRATOR == "LSODA"
         np.testing.assert_array_equal(cr.result.q, again.q)
         np.testing.assert_array_equal(cr.result.tau1, again.tau1)
 
@@ -1671,7 +1673,8 @@ def test_limit_sweep_runs_numbers_report_and_figure(repro):
     cr = repro.limit_sweep["ex1_with_pd_gravity_limit0.9"]
     again = simulate(example_task(1), t_end=CONTROL_T_END, controller=pinmm.control
                      .controller_from_dict(cr.result.controller.spec),
-                     torque_limits=cr.torque_limits, progress=False)
+                     torque_limits=cr.torque_limits, progress=False,
+                     integrator=report_runs.CONTROL_INTEGRATOR)
     np.testing.assert_array_equal(cr.result.q, again.q)
     # the report's table
     text = _control_section(repro)
