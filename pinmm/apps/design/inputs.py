@@ -16,7 +16,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from ... import Params, StraightLine, example_task
-from ...errors import NotSupportedError
 from ...road import ISO8608_CLASSES, HarmonicRoad, ISO8608Road
 from .panels import DesignPanels, panels, speed_grid
 
@@ -79,24 +78,20 @@ class PageInputs:
     def panels(self) -> DesignPanels:
         """:func:`pinmm.apps.design.panels` on the page's speed grid (:func:`speed_grid`
         and the current speed), kept for the latest :data:`MAX_PANELS` inputs (the contact
-        model does not enter). Raises as ``panels`` (nothing is kept then), and
-        NotSupportedError with a URDF arm (the linear panels are the paper's arm's)."""
-        if self.arm is not None:
-            raise NotSupportedError(
-                f"the linear panels (modes, responses, wheel-load margins) are the paper's "
-                f"arm's: they do not support a URDF arm yet ({self.arm!r}; issue 19); the 3D "
-                "view shows it")
+        model does not enter; with a URDF arm, its linear model). Raises as ``panels``
+        (nothing is kept then)."""
         iso = self.road_name.startswith("ISO")
         return _panels(self.params, self.task, self.elbow, self.interaction,
-                       self.road_name if iso else None)
+                       self.road_name if iso else None, self.arm)
 
 
 @functools.lru_cache(maxsize=MAX_PANELS)
 def _panels(params: Params, task: StraightLine, elbow: int, interaction: bool,
-            iso_road: str | None) -> DesignPanels:
+            iso_road: str | None, arm=None) -> DesignPanels:
     grid = np.union1d(speed_grid(params), [params.v])
     road = PageInputs(params, task, road_name=iso_road).road() if iso_road else None
-    return panels(params, task, elbow=elbow, interaction=interaction, speeds=grid, road=road)
+    return panels(params, task, elbow=elbow, interaction=interaction, speeds=grid, road=road,
+                  arm=arm)
 
 
 @functools.lru_cache(maxsize=MAX_RUNS)
@@ -141,11 +136,10 @@ def warm_up(worker=None, examples=(1, 2), arm=None) -> None:
     Args:
         worker: the page's worker process, or None (no run).
         examples: the example lines (1, 2) whose panels are computed.
-        arm: the :class:`pinmm.Arm` on the vehicle (no panels then), or None.
+        arm: the :class:`pinmm.Arm` on the vehicle, or None.
     """
-    if arm is None:
-        for example in examples:
-            PageInputs.example(example).panels()
+    for example in examples:
+        PageInputs.example(example, arm).panels()
     if worker is not None:
         first = PageInputs.example(examples[0], arm)
         if stored_run(first) is None:

@@ -10,7 +10,8 @@ pitch psi of the vehicle in the world frame {S}, X forward, Y up):
   beside those of the vehicle alone: natural frequencies [Hz], damping ratios [-], critical
   speeds v = f lambda [m/s];
 - the steady-state amplitudes against travel speed (:func:`pinmm.frequency_response`, v_f = v)
-  of y [m], psi [rad], theta1, theta2 [rad], tau1, tau2 [N m] and the wheel loads N1, N2 [N],
+  of y [m], psi [rad], theta1, theta2 [rad], tau1, tau2 [N m] and the wheel loads N1, N2 [N]
+  (:func:`curve_outputs`: for a URDF arm of 3 joints also theta3 [rad] and tau3 [N m]),
   with and without interaction, and their values at the current speed ``params.v``;
 - the minimum wheel-load margin against speed, a LINEAR ESTIMATE: with N_i* the static wheel
   loads at the operating point and |N_i| the linear amplitude of the load about it,
@@ -23,6 +24,11 @@ pitch psi of the vehicle in the world frame {S}, X forward, Y up):
   the current speed, the operating point at or near an impasse (``SingularityError`` from
   :func:`pinmm.linear.linearize`), the line out of reach (``ReachError``), a line that is not
   level (no stationary operating point), and v_f != v (the linear panels assume v_f = v).
+
+With a real arm from a URDF (``arm``, a :class:`pinmm.Arm` of 2 or 3 joints) the coupled
+system is ``MobileManipulator(params, arm=arm)``, linearised with ``model=`` (an arm of 3 joints
+holds the task's tool angle, ``StraightLine(..., tool_angle=)``; None: as
+:func:`pinmm.linearize`); the vehicle alone's modes do not depend on the arm.
 
 The linear model is built once per call and per interaction setting: it does not depend on
 the speed when v_f = v (see :mod:`pinmm.linear`), so the values equal those of
@@ -40,6 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ... import Arm, MobileManipulator
 from ...errors import InputError, ParameterError, ReachError, SimulationError, SingularityError
 from ...linear import Modes, frequency_response, linearize, modes, random_response
 from ...params import Params
@@ -49,7 +56,7 @@ from ...studies import speed_runs
 from ...tasks import StraightLine, example_task
 
 __all__ = ["panels", "DesignPanels", "FIELD_GROUPS", "FIELD_RANGES", "CURVE_OUTPUTS",
-           "CURVE_UNITS", "check_field", "replace_field", "speed_grid", "margin", "lift_off_ranges"]
+           "CURVE_UNITS", "curve_outputs", "check_field", "replace_field", "speed_grid", "margin", "lift_off_ranges"]
 
 #: The Params fields by group, in the order the page shows them.
 FIELD_GROUPS = (
@@ -76,8 +83,16 @@ FIELD_RANGES = {
 
 #: Outputs drawn against speed (keys of ``DesignPanels.amplitudes[...]``).
 CURVE_OUTPUTS = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N1", "N2")
+#: The third joint's curves of a URDF arm of 3 joints.
+JOINT3_CURVES = ("theta3", "tau3")
 #: Their SI units, from the signal registry.
-CURVE_UNITS = dict(zip(CURVE_OUTPUTS, units(CURVE_OUTPUTS)))
+CURVE_UNITS = dict(zip(CURVE_OUTPUTS + JOINT3_CURVES, units(CURVE_OUTPUTS + JOINT3_CURVES)))
+
+
+def curve_outputs(n: int = 2) -> tuple:
+    """The outputs drawn against speed for an arm of ``n`` joints: :data:`CURVE_OUTPUTS`,
+    and for n = 3 also theta3 [rad] and tau3 [N m]."""
+    return CURVE_OUTPUTS + (JOINT3_CURVES if n == 3 else ())
 
 #: Number of speeds of the default grid (:func:`speed_grid`), and of the coarser grid of the
 #: random response (its quadrature costs ~0.25 ms per speed).
@@ -159,13 +174,14 @@ class DesignPanels:
         elbow: +1 / -1 inverse-kinematics branch.
         interaction: the setting the banners and the current-speed values refer to (the
             curves are computed both ways).
+        arm: the URDF arm (:class:`pinmm.Arm`) on the vehicle, or None (the paper's arm).
         speeds: (K,) travel speeds of the curves [m/s] (v_f = v at each).
         speed: the current speed ``params.v`` [m/s].
         modes: :class:`pinmm.linear.Modes` of the coupled system with interaction (None when
             it has no operating point: see ``banners``).
         modes_alone: modes of the vehicle alone.
         amplitudes: {"with": {name: (K,)}, "without": {name: (K,)}} steady-state amplitudes
-            for the road U0 sin(2 pi X / lambda) of ``CURVE_OUTPUTS`` in ``CURVE_UNITS``
+            for the road U0 sin(2 pi X / lambda) of :attr:`outputs` in ``CURVE_UNITS``
             (a setting without an operating point is missing).
         at_speed: the same at ``speed`` ({"with": {name: float}, ...}).
         static_loads: {"with": (N1*, N2*), "without": (N1*, N2*)} [N] at the operating point.
@@ -198,6 +214,12 @@ class DesignPanels:
     random: dict | None = None
     banners: list = field(default_factory=list)
     wall_time: float = 0.0
+    arm: object = None
+
+    @property
+    def outputs(self) -> tuple:
+        """The outputs drawn against speed (:func:`curve_outputs` of the arm's joints)."""
+        return curve_outputs(2 if self.arm is None else self.arm.n)
 
     def csv(self) -> str:
         """The curves as CSV text: one row per speed, columns ``v [m/s]``, then for "with"
@@ -207,7 +229,7 @@ class DesignPanels:
         for key in ("with", "without"):
             if key not in self.amplitudes:
                 continue
-            for name in CURVE_OUTPUTS:
+            for name in self.outputs:
                 cols.append((f"{name} {key} interaction [{CURVE_UNITS[name]}]",
                              self.amplitudes[key][name]))
             cols.append((f"margin {key} interaction [-]", self.margins[key]))
@@ -223,7 +245,7 @@ def _key(interaction: bool) -> str:
 
 def panels(params: Params | None = None, task: StraightLine | None = None, *,
            elbow: int = 1, interaction: bool = True, road=None,
-           speeds=None, impasse_tol: float = 1e-2) -> DesignPanels:
+           speeds=None, impasse_tol: float = 1e-2, arm=None) -> DesignPanels:
     """Everything the design page's panels show, for these inputs (see the module docstring).
 
     Args:
@@ -239,6 +261,8 @@ def panels(params: Params | None = None, task: StraightLine | None = None, *,
         speeds: speeds of the curves [m/s] (default :func:`speed_grid`).
         impasse_tol: passed to :func:`pinmm.linear.linearize`: an operating point whose servo
             system has det S below this fraction of det M_vv is refused (banner "impasse").
+        arm: a real arm from a URDF (:class:`pinmm.Arm`, 2 or 3 joints) on the vehicle, or
+            None (the paper's arm, from ``params``' l1, l2, m1, m2).
 
     Returns:
         A :class:`DesignPanels`. An operating point that cannot be linearised (impasse, line
@@ -246,7 +270,7 @@ def panels(params: Params | None = None, task: StraightLine | None = None, *,
         says why; the vehicle alone's modes are always there.
 
     Raises:
-        InputError: invalid ``task``, ``elbow``, ``road`` or ``speeds``.
+        InputError: invalid ``task``, ``elbow``, ``road``, ``speeds`` or ``arm``.
         ParameterError: ``params`` is not a Params.
     """
     start = time.perf_counter()
@@ -263,6 +287,9 @@ def panels(params: Params | None = None, task: StraightLine | None = None, *,
     if road is not None and not isinstance(road, ISO8608Road):
         raise InputError(f"road = {road!r} is invalid: must be None (the harmonic road U0 "
                          "sin(2 pi X / wavelength) of params) or a pinmm.road.ISO8608Road")
+    if arm is not None and not isinstance(arm, Arm):
+        raise InputError(f"arm = {arm!r} is invalid: must be None (the paper's arm) or a "
+                         "pinmm.Arm (pinmm.Arm.from_urdf)")
     interaction = bool(interaction)
     v = params.v
     if not v > 0:
@@ -271,9 +298,11 @@ def panels(params: Params | None = None, task: StraightLine | None = None, *,
     sp = speed_grid(params) if speeds is None else np.asarray(speeds, dtype=float).ravel()
     lin_params = params.replace(v_f=v)
     lin_task = task.with_speed(v)
+    mm = None if arm is None else MobileManipulator(lin_params, arm=arm)
+    names = curve_outputs(2 if mm is None else mm.nv - 3)
     out = DesignPanels(params=params, task=task.resolved(params), elbow=int(elbow),
                        interaction=interaction, speeds=sp, speed=float(v), modes=None,
-                       modes_alone=_modes_alone(params))
+                       modes_alone=_modes_alone(params), arm=arm)
     if abs(task.resolved(params).v_f - v) > 1e-12 * max(1.0, v):
         out.banners.append(("speed", f"v_f = {task.resolved(params).v_f:g} m/s differs from "
                                      f"v = {v:g} m/s: the linear panels assume v_f = v (a level "
@@ -283,7 +312,7 @@ def panels(params: Params | None = None, task: StraightLine | None = None, *,
         key = _key(inter)
         try:
             lm = linearize(lin_task, lin_params, interaction=inter, elbow=elbow,
-                           min_inertia_ratio=impasse_tol)
+                           min_inertia_ratio=impasse_tol, model=mm)
         except SingularityError as exc:
             if inter == interaction:
                 out.banners.append(("impasse", f"{'with' if inter else 'without'} interaction: "
@@ -304,12 +333,12 @@ def panels(params: Params | None = None, task: StraightLine | None = None, *,
                 f"with interaction, elbow {lm.elbow:+d}, {lm.task.describe()}",
                 (lin_params.m_B, lin_params.I_G))
         fr = frequency_response(sp, lin_task, lin_params, interaction=inter, elbow=elbow,
-                                outputs=CURVE_OUTPUTS, linear_model=lm)
+                                outputs=names, linear_model=lm)
         here = frequency_response([v], lin_task, lin_params, interaction=inter, elbow=elbow,
-                                  outputs=CURVE_OUTPUTS, linear_model=lm)
+                                  outputs=names, linear_model=lm)
         loads = tuple(float(x) for x in lm.operating_point["wheel_loads"])
-        out.amplitudes[key] = {n: fr.amplitudes[n] for n in CURVE_OUTPUTS}
-        out.at_speed[key] = {n: float(here.amplitudes[n][0]) for n in CURVE_OUTPUTS}
+        out.amplitudes[key] = {n: fr.amplitudes[n] for n in names}
+        out.at_speed[key] = {n: float(here.amplitudes[n][0]) for n in names}
         out.static_loads[key] = loads
         out.margins[key] = margin(out.amplitudes[key], loads)
         out.margin_at_speed[key] = float(margin(here.amplitudes, loads)[0])
@@ -317,7 +346,7 @@ def panels(params: Params | None = None, task: StraightLine | None = None, *,
         if inter == interaction:
             _lift_off_banner(out, key, loads)
             if road is not None:
-                _random(out, lin_task, lin_params, road, inter)
+                _random(out, lin_task, lin_params, road, inter, mm)
     out.wall_time = time.perf_counter() - start
     return out
 
@@ -340,16 +369,17 @@ def _lift_off_banner(out: DesignPanels, key: str, loads) -> None:
                                         "curves do not hold there"))
 
 
-def _random(out: DesignPanels, task, params, road, inter: bool) -> None:
+def _random(out: DesignPanels, task, params, road, inter: bool, mm=None) -> None:
     grid = np.linspace(out.speeds[0], out.speeds[-1], N_RANDOM_SPEEDS)
     grid = np.union1d(grid, [out.speed])
     try:
-        rr = random_response(grid, task, road, params, interaction=inter, elbow=out.elbow)
+        rr = random_response(grid, task, road, params, interaction=inter, elbow=out.elbow,
+                             model=mm)
     except (ParameterError, InputError, SimulationError) as exc:  # no two-wheel contact,
         out.banners.append(("random", f"no random response: {exc}"))  # or unstable
         return
     j = int(np.argmin(np.abs(grid - out.speed)))
-    names = CURVE_OUTPUTS
+    names = out.outputs
     out.random = {"speeds": grid, "rms": {n: rr.rms[n] for n in names},
                   "lift_off_probability": rr.lift_off_probability, "band": rr.band,
                   "road": road.describe(),

@@ -6,22 +6,18 @@ The page streams the run (:func:`run_stages`): its first ``FIRST_SECONDS`` come 
 that the 3D view moves after a fraction of the whole run's time, then the whole run replaces
 it (the animation goes on where it was).
 
-With a real arm from a URDF (``arm``, a :class:`pinmm.Arm`) the run is simulated with the
-vehicle carrying that arm; while :func:`pinmm.simulate` refuses such a model
-(:class:`pinmm.errors.NotSupportedError`), the view shows the arm at the start of the line
-instead (:func:`arm_at_start`, one sample, status "not simulated" and the reason)."""
+With a real arm from a URDF (``arm``, a :class:`pinmm.Arm` of 2 or 3 joints) the run is
+simulated with the vehicle carrying that arm (``simulate(..., model=MobileManipulator(params,
+arm=arm))``; an arm of 3 joints holds the task's tool angle)."""
 
 from __future__ import annotations
 
 import numpy as np
 
 from ... import MobileManipulator, Params, StraightLine, simulate
-from ...errors import NotSupportedError, PinmmError
-from ...kinematics import planar_inverse_kinematics
 from ...viz import SceneTrack
 
-__all__ = ["RUN_SECONDS", "RUN_DT", "FIRST_SECONDS", "compute_run", "run_stages", "run_scene",
-           "arm_at_start"]
+__all__ = ["RUN_SECONDS", "RUN_DT", "FIRST_SECONDS", "compute_run", "run_stages", "run_scene"]
 
 #: Duration [s] and sampling interval [s] of the background time-domain run.
 RUN_SECONDS = 10.0
@@ -36,47 +32,11 @@ def compute_run(params: Params, task: StraightLine, elbow: int, interaction: boo
     ``params``, ``elbow`` (+1 / -1), ``interaction`` (bool), ``contact`` ("unilateral" /
     "bilateral") and ``road`` (a road profile) for ``t_end`` [s] (default ``RUN_SECONDS``)
     sampled at ``RUN_DT`` [s], and its :func:`run_scene` (a module-level function, so that the
-    worker process can run it). With ``arm`` (a :class:`pinmm.Arm`), the vehicle carries it;
-    a run that simulate does not support yet is :func:`arm_at_start`."""
-    if arm is None:
-        mm, extra = MobileManipulator(params), {}
-    else:
-        mm = MobileManipulator(params, arm=arm)
-        extra = {"model": mm}
-    try:
-        result = simulate(task, params, t_end=t_end, dt=RUN_DT, interaction=interaction,
-                          elbow=elbow, road=road, contact=contact, progress=False, **extra)
-    except NotSupportedError as exc:
-        if arm is None:
-            raise
-        return arm_at_start(mm, task, elbow, road, str(exc))
+    worker process can run it). With ``arm`` (a :class:`pinmm.Arm`), the vehicle carries it."""
+    mm = MobileManipulator(params, road=road, arm=arm)
+    result = simulate(task, params, t_end=t_end, dt=RUN_DT, interaction=interaction,
+                      elbow=elbow, contact=contact, progress=False, model=mm)
     return run_scene(result, mm, road)
-
-
-def arm_at_start(mm: MobileManipulator, task: StraightLine, elbow: int, road,
-                 why: str) -> SceneTrack:
-    """One sample: the vehicle at rest (x = y = psi = 0) and the arm with its end effector
-    at the start of the line, (0, beta) [m] in {S} (a three-joint arm with its tool level,
-    angle 0 in {S}); at zero joint angles when that point is out of reach.
-
-    Args:
-        mm: the :class:`pinmm.MobileManipulator` carrying the URDF arm.
-        task: the :class:`pinmm.StraightLine` Y = alpha X + beta in {S}.
-        elbow: the inverse-kinematics branch, +1 or -1.
-        road: the road drawn (``height(X)`` [m] of X [m] in {S}).
-        why: the reason there is no run, in the track's message.
-    """
-    n = mm.model.nq - 3
-    where = "the arm at the start of the line"
-    try:
-        theta = planar_inverse_kinematics(mm, 0.0, 0.0, 0.0, (0.0, task.beta), elbow,
-                                          0.0 if n == 3 else None)
-    except PinmmError as exc:
-        theta, where = np.zeros(n), f"the arm at zero joint angles (the line's start: {exc})"
-    q = np.concatenate([np.zeros(3), theta])[None, :]
-    return SceneTrack.from_configurations(
-        mm, np.zeros(1), q, road=road, line=(float(task.alpha), float(task.beta)),
-        status="not simulated", message=f"{where}; {why}")
 
 
 def run_stages(params: Params, task: StraightLine, elbow: int, interaction: bool,

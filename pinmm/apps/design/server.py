@@ -76,7 +76,7 @@ class DesignServer:
     at ``fps`` frames/s; the time-domain runs go to one worker process. From its start the
     server computes what a new page shows first (:func:`pinmm.apps.design.inputs.warm_up`),
     so that the first page gets it at once. With ``arm`` (a :class:`pinmm.Arm`) the vehicle
-    carries that real arm (the 3D view; the linear panels are the paper arm's and say so).
+    carries that real arm (the 3D view, the run and the linear panels).
     Use as a context manager or call :meth:`stop`.
     Raises ViewerError when viser is not installed."""
 

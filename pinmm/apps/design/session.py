@@ -30,7 +30,8 @@ from ...signals import SIGNALS
 from .banners import banner_html, fmt, modes_html
 from .export import params_toml
 from .inputs import ROADS, PageInputs, store_run, stored_run
-from .panels import CURVE_OUTPUTS, FIELD_GROUPS, FIELD_RANGES, DesignPanels, check_field
+from .panels import (FIELD_GROUPS, FIELD_RANGES, JOINT3_CURVES, DesignPanels, check_field,
+                     curve_outputs)
 from .run import RUN_SECONDS, run_stages
 from .scene import ViserScene
 from .worker import drain
@@ -50,10 +51,11 @@ _P_FLOOR = 1e-9
 #: Each curve's (factor, unit) on the page: the registry's display unit (angles in deg),
 #: but lengths in mm.
 _PLOT_SCALE = {n: (1e3, "mm") if SIGNALS[n].unit == "m"
-               else (SIGNALS[n].display_scale, SIGNALS[n].display_unit) for n in CURVE_OUTPUTS}
+               else (SIGNALS[n].display_scale, SIGNALS[n].display_unit) for n in curve_outputs(3)}
 #: Each curve's name in its title (the unit comes from _PLOT_SCALE).
 _LABEL = {"y": "heave y", "psi": "pitch psi", "theta1": "theta1", "theta2": "theta2",
-          "tau1": "tau1", "tau2": "tau2", "N1": "rear wheel load N1", "N2": "front wheel load N2"}
+          "tau1": "tau1", "tau2": "tau2", "N1": "rear wheel load N1", "N2": "front wheel load N2",
+          **{n: n for n in JOINT3_CURVES}}
 
 
 class DesignSession:
@@ -283,7 +285,7 @@ class DesignSession:
             self.plots = {n: self._plot(*(c["plots"][n] if c is not None
                                           else (f"{_LABEL[n]} [{_PLOT_SCALE[n][1]}]", None)),
                                         present)
-                          for n in CURVE_OUTPUTS}
+                          for n in self._outputs()}
             self.random_html = gui.add_html(c["random_html"] if c is not None else "")
             random = c and c["random"]
             x = np.linspace(0.0, 1.0, 3)
@@ -303,6 +305,10 @@ class DesignSession:
         self.panel.dock_right()
         self.panel.set_width(430)
         self.gui.main_panel.dock_left()
+
+    def _outputs(self) -> tuple:
+        """The curves drawn (:func:`pinmm.apps.design.panels.curve_outputs` of the arm)."""
+        return curve_outputs(2 if self.arm is None else self.arm.n)
 
     def _plot(self, title: str, data, present: tuple):
         """A curve plot titled ``title`` with ``data`` (speeds, with, without, mark) or,
@@ -367,7 +373,7 @@ class DesignSession:
             for h in list(self.plots.values()) + [self.margin_plot]:
                 h.series = self._series(*c["present"])
             self._shown_series = c["present"]
-        for name in CURVE_OUTPUTS:
+        for name in self._outputs():
             self.plots[name].title, self.plots[name].data = c["plots"][name]
         self.margin_plot.data = c["margin"]
         self.margin_text.content = c["margin_text"]
@@ -512,7 +518,7 @@ def _content(d: DesignPanels) -> dict:
     zero = np.zeros(v.size)
     present = ("with" in d.amplitudes, "without" in d.amplitudes)
     plots = {}
-    for name in CURVE_OUTPUTS:
+    for name in d.outputs:
         k, unit = _PLOT_SCALE[name]
         w = d.amplitudes["with"][name] * k if present[0] else zero
         wo = d.amplitudes["without"][name] * k if present[1] else zero
