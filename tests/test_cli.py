@@ -596,7 +596,8 @@ def test_sweep_header_lists_only_what_its_table_shows(capsys):
     assert main(["sweep", "--method", "linear", "--speeds", "2", "--quiet"]) == 0
     lines = capsys.readouterr().out.splitlines()
     shown = [c.split(" [")[0] for c in lines[1].lstrip("# ").split("  ")[1:]]
-    assert shown == list(pinmm.cli.sweep.COLUMNS)
+    # the paper's arm has no third joint (theta3, tau3 are an --arm's of 3 joints)
+    assert shown == [k for k in pinmm.cli.sweep.COLUMNS if k not in ("theta3", "tau3")]
     assert "psi [deg]" in lines[1]  # the same unit as simulate's summary
     for name in ("N1", "N2", "ee_error"):
         assert name not in lines[0] and name not in lines[1]

@@ -12,7 +12,7 @@ import time
 
 from ..errors import InputError
 from ..params import Params
-from .options import add_model_options, model_from_args
+from .options import add_model_options, arm_from_args
 
 __all__ = ["add_design_arguments", "cli_design"]
 
@@ -24,7 +24,7 @@ def add_design_arguments(parser: argparse.ArgumentParser) -> None:
     :func:`pinmm.cli.options.add_model_options`; ``--urdf`` is refused)."""
     parser.add_argument("--example", type=int, choices=(1, 2), default=1,
                         help="the paper's example line to start from (1: Y = 1.2 m, level, "
-                             "with the linear panels; 2: Y = 0.35 X + 0.4 m, 3D run only) "
+                             "with the linear panels; 2: Y = 0.35 X + 0.4 m, not level: 3D run only) "
                              "[default 1]")
     parser.add_argument("--port", type=int, default=8080,
                         help="port on 127.0.0.1 (0: any free port) [default 8080]")
@@ -46,15 +46,11 @@ def cli_design(args, out=None, poll: float = 0.25) -> int:
     port = getattr(args, "port", 8080)
     if isinstance(port, bool) or not isinstance(port, int) or not 0 <= port <= 65535:
         raise InputError(f"--port = {port!r} is invalid: must be an integer in [0, 65535]")
-    if getattr(args, "arm", None) is None and any(
-            getattr(args, name, None) is not None for name in ("urdf", "joints", "end_effector")):
-        raise InputError("pinmm design takes a real arm (--arm PATH --joints ...), not a whole "
-                         "model (--urdf, or --joints / --end-effector without --arm)")
-    mm = model_from_args(args, Params())
+    arm = arm_from_args(args, Params(), "design")
     from ..apps.design.server import DesignServer  # here: pinocchio and viser cost start-up time
     timeout = getattr(args, "timeout", None)
     server = DesignServer(port=port, example=getattr(args, "example", 1),
-                          arm=None if mm is None else mm.arm)
+                          arm=arm)
     try:
         print(f"pinmm design: {server.url}  (listening on 127.0.0.1 only; each browser tab is "
               "its own session; Ctrl-C to stop)", file=out, flush=True)

@@ -1,6 +1,7 @@
 """Command-line options shared by several ``pinmm`` commands, and their conversion to pinmm
-objects: the task (``--example``, ``--alpha``, ``--beta``), the parameters (``--set``), the
-model (``--urdf``, ``--joints``, ``--end-effector``), the sample budget (``--max-samples``),
+objects: the task (``--example``, ``--alpha``, ``--beta``, ``--tool-angle``), the parameters
+(``--set``), the model (``--urdf``, ``--joints``, ``--end-effector``; a real arm: ``--arm``,
+``--lock``, ``--mount-rpy``), the sample budget (``--max-samples``),
 and the value checks of argparse ``type=`` converters (one line, exit status 2, on error).
 """
 
@@ -18,7 +19,8 @@ from ..params import Params
 # parser of ``pinmm --help`` or of a command that does not simulate needs none of them
 
 __all__ = ["add_param_options", "add_task_options", "add_model_options",
-           "add_max_samples_option", "params_from_args", "task_from_args", "model_from_args",
+           "add_max_samples_option", "add_tool_angle_option", "params_from_args",
+           "task_from_args", "model_from_args", "arm_from_args", "task_with_tool_angle",
            "check_output_option", "check_distinct_outputs", "positive_float", "finite_float",
            "positive_int", "joint_names", "locked_joints", "three_floats", "NUMBER_LIST_OPTIONS",
            "join_negative_values"]
@@ -208,6 +210,21 @@ def add_model_options(parser: argparse.ArgumentParser) -> None:
                         "[default end_effector; with --arm: tool0]")
 
 
+def add_tool_angle_option(parser: argparse.ArgumentParser) -> None:
+    """``--tool-angle RAD``: the tool angle phi_d [rad] in {S} that an ``--arm`` of 3 joints
+    holds (:meth:`pinmm.StraightLine.with_tool_angle`; a finite number).
+
+    Args:
+        parser: the argparse (sub)parser or argument group the option is added to (its value
+            goes to ``args.tool_angle``, default None).
+    """
+    parser.add_argument("--tool-angle", dest="tool_angle", type=finite_float, default=None,
+                        metavar="RAD",
+                        help="the tool angle phi_d [rad] in {S} that an --arm of 3 joints "
+                             "holds (default: its value at the arm's zero joint angles, "
+                             "vehicle level)")
+
+
 def add_max_samples_option(parser: argparse.ArgumentParser) -> None:
     """``--max-samples N``: refuse a simulation that would hold more output samples
     (default :data:`pinmm.simulate.MAX_SAMPLES`, simulate's own).
@@ -246,6 +263,40 @@ def task_from_args(args) -> StraightLine:
         task = StraightLine(task.alpha if args.alpha is None else args.alpha,
                             task.beta if args.beta is None else args.beta, name="custom")
     return task
+
+
+def task_with_tool_angle(args, task):
+    """``task`` (a :class:`pinmm.StraightLine`) with the ``--tool-angle`` [rad] of ``args``
+    when given (else unchanged).
+
+    Args:
+        args: the parsed arguments (argparse.Namespace); ``args.tool_angle`` may be missing.
+        task: the line in {S}.
+    """
+    angle = getattr(args, "tool_angle", None)
+    return task if angle is None else task.with_tool_angle(angle)
+
+
+def arm_from_args(args, params: Params, command: str):
+    """The real arm of ``--arm ...`` (:class:`pinmm.Arm`, :func:`model_from_args`), or None
+    when no model option is given: for the commands that take an arm, not a whole model.
+
+    Args:
+        args: the parsed arguments (argparse.Namespace) with the options of
+            :func:`add_model_options`.
+        params: the parameters (SI units) the model is checked with.
+        command: the command's name, e.g. ``"sweep"`` (for the message).
+
+    Raises:
+        InputError: ``--urdf``, or ``--joints`` / ``--end-effector`` without ``--arm``; as
+            :func:`model_from_args`.
+    """
+    if getattr(args, "arm", None) is None and any(
+            getattr(args, name, None) is not None for name in ("urdf", "joints", "end_effector")):
+        raise InputError(f"pinmm {command} takes a real arm (--arm PATH --joints ...), not a "
+                         "whole model (--urdf, or --joints / --end-effector without --arm)")
+    mm = model_from_args(args, params)
+    return None if mm is None else mm.arm
 
 
 def model_from_args(args, params: Params, always: bool = False) -> MobileManipulator | None:

@@ -15,8 +15,9 @@ from ..signals import SIGNALS
 from ..simulate import simulate
 from ..system.contact import CONTACT_MODELS
 from .options import (add_max_samples_option, add_model_options, add_task_options,
-                      check_distinct_outputs, check_output_option, model_from_args,
-                      params_from_args, positive_float, task_from_args)
+                      add_tool_angle_option, check_distinct_outputs, check_output_option,
+                      model_from_args, params_from_args, positive_float, task_from_args,
+                      task_with_tool_angle)
 
 __all__ = ["add_simulate_arguments", "cli_simulate", "controller_from_args", "CONTROLLERS"]
 
@@ -144,9 +145,7 @@ def add_simulate_arguments(parser: argparse.ArgumentParser) -> None:
     c.add_argument("--torque-limit", dest="torque_limit", default=None, metavar="T1,T2[,T3]",
                    help="clip tau_i to [-T_i, T_i] [N m] after the controller (one per arm "
                         "joint)")
-    g.add_argument("--tool-angle", dest="tool_angle", type=float, default=None, metavar="RAD",
-                   help="the tool angle phi_d [rad] in {S} that an --arm of 3 joints holds "
-                        "(default: its value at the arm's zero joint angles, vehicle level)")
+    add_tool_angle_option(g)
     add_max_samples_option(g)
     g.add_argument("--csv", default=None, metavar="FILE",
                    help="write the samples as CSV (the folder must exist)")
@@ -167,12 +166,7 @@ def cli_simulate(args) -> int:
     js = check_output_option(args.json, "--json", "JSON file")
     check_distinct_outputs({"--csv": csv, "--json": js})
     p = params_from_args(args)
-    task = task_from_args(args)
-    if getattr(args, "tool_angle", None) is not None:
-        if not math.isfinite(args.tool_angle):
-            raise InputError(f"--tool-angle {args.tool_angle!r} is invalid: must be a finite "
-                             "angle [rad]")
-        task = task.with_tool_angle(args.tool_angle)
+    task = task_with_tool_angle(args, task_from_args(args))
     model = model_from_args(args, p)
     road = road_from_spec(args.road) if args.road is not None else None
     if model is not None and road is not None:

@@ -29,8 +29,9 @@ from ..errors import InputError, OutputError, ViewerError
 from ..results import SimulationResult
 from ..viz import Viewer, export_html
 from ..viz.server import positive_timeout
-from .options import (add_model_options, add_task_options, model_from_args, params_from_args,
-                      positive_float, task_from_args)
+from .options import (add_model_options, add_task_options, add_tool_angle_option,
+                      model_from_args, params_from_args, positive_float, task_from_args,
+                      task_with_tool_angle)
 
 __all__ = ["add_view_arguments", "add_animate_arguments", "cli_view", "cli_animate"]
 
@@ -44,6 +45,7 @@ def _common_arguments(parser: argparse.ArgumentParser) -> None:
     src = parser.add_argument_group("what to show")
     src.add_argument("--t-end", type=positive_float, default=10.0, metavar="SECONDS",
                      help="simulated duration [s] (default 10)")
+    add_tool_angle_option(src)
     src.add_argument("--method", choices=("exact", "paper"), default="exact",
                      help="the exact servo-constraint method (default) or the paper's Section V")
     src.add_argument("--result", metavar="FILE",
@@ -148,13 +150,16 @@ def _result_from_args(args):
         if args.assignments:
             raise InputError("--set cannot change a saved --result (its parameters are stored "
                              "in the file); drop one of the two")
+        if getattr(args, "tool_angle", None) is not None:
+            raise InputError("--tool-angle cannot change a saved --result (its task is stored "
+                             "in the file); drop one of the two")
         result = SimulationResult.from_json(args.result)
         return result, model_from_args(args, result.params)
     from ..simulate import simulate
     params = params_from_args(args)
     model = model_from_args(args, params)
     extra = {} if model is None else {"model": model}
-    return simulate(task_from_args(args), params, t_end=args.t_end,
+    return simulate(task_with_tool_angle(args, task_from_args(args)), params, t_end=args.t_end,
                     interaction=args.interaction, elbow=args.elbow, method=args.method,
                     **extra), model
 
