@@ -21,7 +21,8 @@ def test_the_design_curves_and_the_report_extremes_take_the_registrys_units():
     from pinmm.apps.report.markdown import extreme_header
     from pinmm.apps.report.numbers import EXTREMES
     assert CURVE_UNITS == {"y": "m", "psi": "rad", "theta1": "rad", "theta2": "rad",
-                           "tau1": "N m", "tau2": "N m", "N1": "N", "N2": "N"}
+                           "tau1": "N m", "tau2": "N m", "N1": "N", "N2": "N",
+                           "theta3": "rad", "tau3": "N m"}  # a URDF arm of 3 joints
     # the numbers.json keys stay as they were (tools/compare_numbers.py reads them)
     assert EXTREMES["max_abs_traction"] == ("max_abs", "traction")
     assert extreme_header("max_abs_traction") == "max abs traction [N]"
