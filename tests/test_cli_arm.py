@@ -162,17 +162,26 @@ def test_the_linear_sweep_of_a_real_arm_is_the_api_frequency_response(capsys, tm
     assert ("theta3 [deg]" in text) == (which == "3") and ("tau3 [N m]" in text) == (which == "3")
 
 
-def test_the_time_sweep_of_a_real_arm_is_the_api_sweep(capsys, tmp_path):
+@pytest.mark.parametrize("which", ["3", "2"])
+def test_the_time_sweep_of_a_real_arm_is_the_api_sweep(capsys, tmp_path, which):
+    """``pinmm sweep --method time --arm ...``: the amplitudes of :func:`pinmm.sweep` with the
+    API's arm (for 3 joints also theta3 and tau3, printed)."""
     import pinmm
+    argv, model, angle = CASES[which]
     out = tmp_path / "sweep.json"
     assert main(["sweep", "--speeds", "2", "--v-min", "0.3", "--v-max", "0.9", "--beta",
-                 str(BETA), "--quiet", "--json", str(out), *ARGV2]) == 0
+                 str(BETA), "--quiet", "--json", str(out), *argv]) == 0
+    text = capsys.readouterr().out
     d = json.loads(out.read_text())
-    ref = pinmm.sweep(np.linspace(0.3, 0.9, 2), pinmm.StraightLine(0.0, BETA), PARAMS,
-                      method="time", arm=_api_model2().arm, progress=False)
-    assert set(d["amplitudes"]) == set(ref.amplitudes) and d["status"] == ref.status
+    names = ("y", "psi", "theta1", "theta2", "tau1", "tau2")
+    names += ("theta3", "tau3") if which == "3" else ()
+    ref = pinmm.sweep(np.linspace(0.3, 0.9, 2), pinmm.StraightLine(0.0, BETA, tool_angle=angle),
+                      PARAMS, method="time", arm=model().arm, progress=False, outputs=names)
+    assert set(d["amplitudes"]) == set(ref.amplitudes) == set(names)
+    assert d["status"] == ref.status == ["finished"] * 2
     for name, values in ref.amplitudes.items():
         np.testing.assert_allclose(d["amplitudes"][name], values, rtol=1e-12, atol=0)
+    assert ("theta3 [deg]" in text) == (which == "3")
 
 
 @pytest.mark.parametrize("argv, match", [
