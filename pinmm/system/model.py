@@ -24,7 +24,7 @@ import numpy as np
 import pinocchio as pin
 
 from .._checks import as_vector, vectors
-from ..errors import InputError, NotSupportedError
+from ..errors import InputError
 from ..params import Params
 from ..road import HarmonicRoad
 from .arm import Arm, mount_arm, read_chain
@@ -192,16 +192,6 @@ class MobileManipulator:
         return MobileManipulator(self.params, urdf, self.deflection, road, list(self.forces.user),
                                  joints=joints, end_effector=end_effector, axles=axles,
                                  arm=self.arm)
-
-    def require_paper_arm(self, what: str) -> None:
-        """Raise :class:`pinmm.errors.NotSupportedError` naming ``what`` (e.g. "simulate")
-        when this system carries a URDF arm, which ``what`` does not support yet (issue 19)."""
-        if self.arm is not None:
-            raise NotSupportedError(
-                f"{what} does not support a URDF arm yet ({self.arm!r}): the model-level "
-                "methods of MobileManipulator do (mass_matrix, bias_forces, inverse_dynamics, "
-                "forward_dynamics, end_effector, tool_angle, ...); the simulations follow in "
-                "issue 19")
 
     # ------------------------------------------------------------------ helpers
     def _q(self, q, name: str = "q") -> np.ndarray:
