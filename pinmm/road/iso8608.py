@@ -96,14 +96,14 @@ def _prepare(n, dn, A, phi):
 def _combine(x, B, iw, mats, which):
     """The sums for the 1-D positions x [m]: one complex exponential matrix
     [zb | za] = exp(i x (2 pi dn b | 2 pi dn B a + 2 pi n_0)), then Re sum_a za (zb @ C) for
-    the coefficient matrices C of ``which`` side by side (one matrix product)."""
+    the coefficient matrices C of ``which`` side by side (one matrix product, then one small
+    product with za per position: a row's values do not depend on the other rows)."""
     m = x.size
     if m == 1:  # one position through the same matrix-matrix product as many (bitwise equal)
         x = np.concatenate([x, x])
     e = np.exp(np.multiply.outer(x, iw))
-    zb, za = e[:, :B], e[:, B:]
-    P = (zb @ mats[which]).reshape(x.size, len(which), za.shape[1])
-    out = (P * za[:, None, :]).sum(axis=2).real
+    P = (e[:, :B] @ mats[which]).reshape(x.size, len(which), -1)
+    out = np.matmul(P, e[:, B:, None])[:, :, 0].real  # sum_a P_a za_a, one product per row
     return [out[:m, j] for j in range(len(which))]
 
 

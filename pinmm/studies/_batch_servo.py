@@ -182,6 +182,7 @@ class _IsoRoads:
         self.mats = np.ascontiguousarray(np.concatenate([Ch, Cs, Cc], axis=2))  # (D, B, 3 Na)
         self.B, self.Na = B, Na
         self._last = (None, None)
+        self._groups = None
         self.iw = 1j * np.concatenate([2.0 * np.pi * r0.dn * np.arange(B),
                                        2.0 * np.pi * (r0.dn * B * np.arange(Na) + n[0])])
 
@@ -197,6 +198,21 @@ class _IsoRoads:
         if last is not None and last[0].shape == road.shape and np.array_equal(last[0], road) \
                 and np.array_equal(last[1], X):
             return values
+        first, inverse = self._grouping(road, X)
+        values = tuple(a[inverse] for a in self._sums(road[first], X[first]))
+        self._last = ((road, X.copy()), values)
+        return values
+
+    def _grouping(self, road: np.ndarray, X: np.ndarray):
+        """(first, inverse): the rows ``first`` of the distinct (road, X) rows and, per row,
+        the index of its group in ``first``. The last grouping is kept and reused while every
+        row still equals its group's first row (the runs of one speed on one road stay
+        together from step to step); otherwise the rows are sorted again."""
+        kept = self._groups
+        if kept is not None and kept[0].shape == road.shape and np.array_equal(kept[0], road):
+            first, inverse = kept[1], kept[2]
+            if np.array_equal(X[first][inverse], X):
+                return first, inverse
         order = np.lexsort((X[:, 1], X[:, 0], road))
         rs, Xs = road[order], X[order]
         new = np.ones(road.size, dtype=bool)  # the first of each distinct (road, X) row
@@ -204,21 +220,28 @@ class _IsoRoads:
         inverse = np.empty(road.size, dtype=np.intp)
         inverse[order] = np.cumsum(new) - 1
         first = order[new]
-        values = tuple(a[inverse] for a in self._sums(road[first], X[first]))
-        self._last = ((road, X.copy()), values)
-        return values
+        self._groups = (road.copy(), first, inverse)
+        return first, inverse
 
     def _sums(self, roads: np.ndarray, X: np.ndarray):
         """(U, dU/dX, d^2U/dX^2) (m, 2) at the positions X (m, 2) [m] on the roads
-        ``roads`` (indices into the distinct roads)."""
-        e = np.exp(X[:, :, None] * self.iw)  # (m, 2, B + Na)
-        zb, za = e[:, :, :self.B], e[:, :, self.B:]
-        P = np.matmul(zb, self.mats[roads])  # (m, 2, 3 Na)
-        Na = self.Na
-        U = np.einsum("mwa,mwa->mw", P[:, :, :Na], za).real
-        S = np.einsum("mwa,mwa->mw", P[:, :, Na:2 * Na], za).real
-        K = np.einsum("mwa,mwa->mw", P[:, :, 2 * Na:], za).real
-        return U, S, K
+        ``roads`` (indices into the distinct roads): one matrix product per distinct road
+        (usually one) over all its rows and both wheels, then the three sums over a as one
+        batched product with za."""
+        m, B, Na = X.shape[0], self.B, self.Na
+        e = np.exp(np.multiply.outer(X.reshape(-1), self.iw))  # (2 m, B + Na)
+        zb, za = e[:, :B], e[:, B:]
+        if self.mats.shape[0] == 1:
+            P = zb @ self.mats[0]  # (2 m, 3 Na)
+        else:
+            P = np.empty((2 * m, 3 * Na), dtype=complex)
+            rows = np.repeat(roads, 2)
+            for d in np.unique(rows):
+                sel = rows == d
+                P[sel] = zb[sel] @ self.mats[d]
+        out = np.matmul(P.reshape(2 * m, 3, Na), za[:, :, None])[:, :, 0].real  # (2 m, 3)
+        out = out.reshape(m, 2, 3)
+        return out[:, :, 0], out[:, :, 1], out[:, :, 2]
 
 
 class _Sub:
