@@ -80,3 +80,25 @@ def test_batch_of_one_road_equals_the_plain_sum():
     U, S, K = iso.height_slope(np.arange(5), X)
     for got, want, sc in zip((U, S, K), plain(road, X), scales(road)):
         assert_close(got, want, sc)
+
+
+def test_repeated_positions_give_the_same_values_and_fresh_arrays():
+    """The values kept for recent calls: the same bits as a first evaluation on a new road,
+    arrays the caller may change without changing later answers."""
+    road = ISO8608Road("C", seed=3)
+    X = np.array([2.5, 3.1])
+    h, s = road.height_slope(X)
+    want = ISO8608Road("C", seed=3).height_slope(X.copy())
+    h[:] = 7.0  # the caller's array is its own
+    s += 1.0
+    for _ in range(3):
+        again = road.height_slope(X)
+        assert all(np.array_equal(a, b) for a, b in zip(again, want))
+        assert all(a.flags.writeable for a in again)
+    for other in ([2.5], [3.1], [0.4, 2.5]):  # other positions in between
+        U, S, _ = plain(road, np.array(other))
+        assert_close(road.height(np.array(other)), U, scales(road)[0])
+    assert np.array_equal(road.height(X), want[0]) and np.array_equal(road.slope(X), want[1])
+    assert np.array_equal(road.curvature(X), ISO8608Road("C", seed=3).curvature(X))
+    U, S, K = plain(road, X)
+    assert_close(road.curvature(X), K, scales(road)[2])

@@ -60,6 +60,16 @@ MAX_HARMONICS = 100_000
 #: coefficients, measured with tracemalloc) [bytes].
 BYTES_PER_HARMONIC = 180
 
+# the evaluations kept by ISO8608Road._eval: the last _RECENT_CALLS calls of at most
+# _RECENT_MAX_SIZE positions (a simulation's wheels ask for the same positions again)
+_RECENT_CALLS = 4
+_RECENT_MAX_SIZE = 8
+
+#: The largest matrix product m k n that :func:`serial_product` hands to BLAS at once:
+#: OpenBLAS computes a product on the calling thread up to 65536 x GEMM_MULTITHREAD_THRESHOLD
+#: (4 by default) = 262144; a quarter of that leaves room for other builds.
+SERIAL_MNK = 65536
+
 # complex exponentials per chunk of a vectorised evaluation (~32 MB of work arrays)
 _CHUNK_ELEMENTS = 2_000_000
 
@@ -96,15 +106,34 @@ def _prepare(n, dn, A, phi):
 def _combine(x, B, iw, mats, which):
     """The sums for the 1-D positions x [m]: one complex exponential matrix
     [zb | za] = exp(i x (2 pi dn b | 2 pi dn B a + 2 pi n_0)), then Re sum_a za (zb @ C) for
-    the coefficient matrices C of ``which`` side by side (one matrix product, then one small
-    product with za per position: a row's values do not depend on the other rows)."""
+    the coefficient matrices C of ``which`` side by side (one matrix product)."""
     m = x.size
     if m == 1:  # one position through the same matrix-matrix product as many (bitwise equal)
         x = np.concatenate([x, x])
     e = np.exp(np.multiply.outer(x, iw))
-    P = (e[:, :B] @ mats[which]).reshape(x.size, len(which), -1)
-    out = np.matmul(P, e[:, B:, None])[:, :, 0].real  # sum_a P_a za_a, one product per row
+    zb, za = e[:, :B], e[:, B:]
+    P = serial_product(zb, mats[which]).reshape(x.size, len(which), za.shape[1])
+    out = (P * za[:, None, :]).sum(axis=2).real
     return [out[:m, j] for j in range(len(which))]
+
+
+def serial_product(z: np.ndarray, mat: np.ndarray) -> np.ndarray:
+    """z @ mat (z (m, k), mat (k, n)) in blocks of rows small enough that a threaded BLAS
+    (numpy's OpenBLAS) computes each on the calling thread (m k n <= :data:`SERIAL_MNK`).
+
+    A threaded product wakes the BLAS threads, which then spin for a while: on the shared
+    cores a simulation on this road spent 2-4x its CPU time so (its sampled heights at a few
+    hundred positions). Each row of the product is the same dot products either way (the
+    rows do not depend on the block they are in: the values are bit for bit those of one
+    product)."""
+    m, k = z.shape
+    rows = max(2, SERIAL_MNK // max(1, k * mat.shape[1]))
+    if m <= rows:
+        return z @ mat
+    out = np.empty((m, mat.shape[1]), dtype=np.result_type(z, mat))
+    for i in range(0, m, rows):
+        np.matmul(z[i:i + rows], mat, out=out[i:i + rows])
+    return out
 
 
 class _DefaultClass(str):
@@ -191,6 +220,7 @@ class ISO8608Road(Road):
                 val.setflags(write=False)
             object.__setattr__(self, name, val)
         object.__setattr__(self, "_fact", _prepare(n, dn, A, phi))
+        object.__setattr__(self, "_recent", ())  # ((key, values), ...) of :meth:`_eval`
 
     def __reduce__(self):
         # pickle the arguments only; the arrays are rebuilt (same seed, same numbers)
@@ -269,8 +299,27 @@ class ISO8608Road(Road):
         """Re[sum_k C_k exp(i 2 pi n_k X)] for the coefficient sets ``which``: ("h", "s")
         (height and slope, always together, so that ``height``, ``slope`` and
         ``height_slope`` agree bit for bit) or ("c",), by the factorisation of
-        :func:`_prepare`."""
+        :func:`_prepare`. The values of the last :data:`_RECENT_CALLS` calls at a few
+        positions are kept (a simulation asks for the same wheel positions again: about half
+        of its calls) and given back bit for bit."""
         X = positions(X)
+        small = X.size <= _RECENT_MAX_SIZE
+        if small:  # a few positions: the values of a recent call at the same positions
+            key = (which, X.shape, X.tobytes())
+            for k, values in self._recent:
+                if k == key:
+                    return [v.copy() for v in values]
+        outs = self._sums(X, which)
+        if small:  # kept read-only; callers get copies. One assignment (thread-safe reads)
+            for o in outs:
+                o.setflags(write=False)
+            object.__setattr__(self, "_recent",
+                               ((key, outs),) + self._recent[:_RECENT_CALLS - 1])
+            return [o.copy() for o in outs]
+        return outs
+
+    def _sums(self, X, which):
+        """The sums of :meth:`_eval` at the checked positions X (any shape), in chunks."""
         B, iw, mats = self._fact
         flat = X.reshape(-1)
         m = flat.size

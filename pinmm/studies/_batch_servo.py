@@ -35,6 +35,7 @@ from ..formulations.servo import SINGULAR_RCOND, schur_determinant
 from ..kinematics import (ARRAYS, SINGULARITY_TOL, arm_base, elbow_angles, reach_limits,
                           target_in_arm_frame)
 from ..road import HarmonicRoad, ISO8608Road
+from ..road.iso8608 import serial_product
 from ..system.forces import spring_force
 from ..system.model import MobileManipulator
 
@@ -232,13 +233,13 @@ class _IsoRoads:
         e = np.exp(np.multiply.outer(X.reshape(-1), self.iw))  # (2 m, B + Na)
         zb, za = e[:, :B], e[:, B:]
         if self.mats.shape[0] == 1:
-            P = zb @ self.mats[0]  # (2 m, 3 Na)
+            P = serial_product(zb, self.mats[0])  # (2 m, 3 Na)
         else:
             P = np.empty((2 * m, 3 * Na), dtype=complex)
             rows = np.repeat(roads, 2)
             for d in np.unique(rows):
                 sel = rows == d
-                P[sel] = zb[sel] @ self.mats[d]
+                P[sel] = serial_product(zb[sel], self.mats[d])
         out = np.matmul(P.reshape(2 * m, 3, Na), za[:, :, None])[:, :, 0].real  # (2 m, 3)
         out = out.reshape(m, 2, 3)
         return out[:, :, 0], out[:, :, 1], out[:, :, 2]
