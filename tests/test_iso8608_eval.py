@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from pinmm.road import ISO8608Road
+from pinmm.road.iso8608 import serial_product
 from pinmm.studies._batch_servo import _IsoRoads
 
 #: Relative agreement asked of the fast evaluation: the error over the scale of each sum
@@ -102,3 +103,18 @@ def test_repeated_positions_give_the_same_values_and_fresh_arrays():
     assert np.array_equal(road.curvature(X), ISO8608Road("C", seed=3).curvature(X))
     U, S, K = plain(road, X)
     assert_close(road.curvature(X), K, scales(road)[2])
+
+
+@pytest.mark.parametrize("m", [1, 2, 15, 16, 17, 300])
+def test_serial_product_is_the_matrix_product(m):
+    """The blocked product against the sum over k written out, for row counts around and
+    beyond the block size (16 rows for the default road's 45 x 90 coefficients)."""
+    rng = np.random.default_rng(m)
+    z = rng.normal(size=(m, 45)) + 1j * rng.normal(size=(m, 45))
+    mat = rng.normal(size=(45, 90)) + 1j * rng.normal(size=(45, 90))
+    got = serial_product(z, mat)
+    want = (z[:, :, None] * mat[None, :, :]).sum(axis=1)
+    assert got.shape == (m, 90)
+    assert np.max(np.abs(got - want)) <= 1e-13 * np.max(np.abs(want))
+    blocks = [serial_product(z[i:i + 1], mat) for i in range(m)]  # a row alone: same row
+    assert np.max(np.abs(np.concatenate(blocks) - want)) <= 1e-13 * np.max(np.abs(want))
