@@ -65,9 +65,9 @@ BYTES_PER_HARMONIC = 180
 _RECENT_CALLS = 4
 _RECENT_MAX_SIZE = 8
 
-#: The largest matrix product m k n that :func:`serial_product` hands to BLAS at once:
-#: OpenBLAS computes a product on the calling thread up to 65536 x GEMM_MULTITHREAD_THRESHOLD
-#: (4 by default) = 262144; a quarter of that leaves room for other builds.
+#: The largest matrix product m k n that :func:`serial_product` hands to BLAS at once (16 rows
+#: of the default road's 45 x 90 coefficients): numpy's OpenBLAS was seen to thread the
+#: products of a few hundred rows (m k n ~ 1.2e6) and to keep small ones on the calling thread.
 SERIAL_MNK = 65536
 
 # complex exponentials per chunk of a vectorised evaluation (~32 MB of work arrays)
@@ -122,8 +122,8 @@ def serial_product(z: np.ndarray, mat: np.ndarray) -> np.ndarray:
     (numpy's OpenBLAS) computes each on the calling thread (m k n <= :data:`SERIAL_MNK`).
 
     A threaded product wakes the BLAS threads, which then spin for a while: on the shared
-    cores a simulation on this road spent 2-4x its CPU time so (its sampled heights at a few
-    hundred positions). Each row of the product is the same dot products either way (the
+    cores a simulation on this road spent 2-10x its CPU time so (the threaded products were
+    those of its sampled heights at a few hundred positions). Each row of the product is the same dot products either way (the
     rows do not depend on the block they are in: the values are bit for bit those of one
     product)."""
     m, k = z.shape
