@@ -371,3 +371,52 @@ def test_ur5_under_computed_torque(ur5):
     assert r.status == "finished"
     assert np.max(r.ee_error) < 2e-3 and np.max(np.abs(r.arm.tool_angle_error)) < 2e-2
     assert _balance(r) < 1e-7
+
+
+# ----------------------------------------------------- the SO-101 and the double pendulum (slow)
+def _reachable_line(mm) -> float:
+    """beta [m] of a level line whose point (0, beta) in {S} is at the middle of the set of
+    heights the arm reaches at X = 0 with the vehicle at rest (by the closed-form IK)."""
+    from pinmm.kinematics import planar_inverse_kinematics
+    phi = mm.chain.tool_angle0 if mm.chain.n == 3 else None
+    ok = []
+    for beta in np.linspace(-1.0, 1.5, 501):
+        try:
+            planar_inverse_kinematics(mm, 0.0, 0.0, 0.0, (0.0, beta), 1, phi)
+        except pinmm.PinmmError:
+            continue
+        ok.append(beta)
+    assert ok, "no reachable height at X = 0"
+    return float(ok[len(ok) // 2])
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("robot", ["so101", "double_pendulum"])
+def test_so101_and_double_pendulum_run_from_their_published_urdfs(robot):
+    """The other two arms of the issue run through simulate (servo and a controller) from the
+    URDFs of example-robot-data: the end effector on the line (and the SO-101's tool angle)
+    held to 1e-9, the work-energy balance to 1e-8 of the work range."""
+    from test_arm import aligning_rpy
+    if robot == "so101":
+        path = _robot("so_arm_description/urdf/so101.urdf")
+        locked = {"shoulder_pan": 0.0, "wrist_roll": 0.0, "gripper": 0.0}
+        arm = Arm.from_urdf(path, joints=("shoulder_lift", "elbow_flex", "wrist_flex"),
+                            end_effector="gripper_frame_link", locked=locked,
+                            mount_rpy=aligning_rpy(path, "shoulder_lift", locked))
+    else:
+        path = _robot("double_pendulum_description/urdf/double_pendulum.urdf")
+        arm = Arm.from_urdf(path, joints=("joint1", "joint2"), end_effector="link2",
+                            locked={}, mount_rpy=aligning_rpy(path, "joint1", {}),
+                            tool_offset=(0.0, 0.0, 0.2))
+    p = FIELD.replace(v=0.5, v_f=0.5, U0=0.02, wavelength=0.5)
+    mm = MobileManipulator(p, arm=arm)
+    task = StraightLine(0.0, _reachable_line(mm))
+    r = pinmm.simulate(task, p, t_end=2.0, model=mm, progress=False)
+    assert r.status == "finished" and r.q.shape == (201, 3 + arm.n)
+    _held(mm, r)
+    assert _balance(r) < 1e-8
+    assert (r.arm is not None) == (arm.n == 3)
+    c = pinmm.simulate(task, p, t_end=1.0, model=mm, progress=False,
+                       controller=ComputedTorque(400, 40, base="kinematic"))
+    assert c.status == "finished" and np.max(c.ee_error) < 1e-2
+    assert _balance(c) < 1e-7
