@@ -170,13 +170,9 @@ class Formulation:
         v = self.p.v
         x = v * t
         X, Y, vX, vY, aX, aY = target
-        if self.paper_arm:  # the built-in closed form (to the bit)
-            c, e, l1, l2 = self._geom
-            theta = inverse_kinematics(c, e, l1, l2, x, y, psi, X, Y, self.elbow, t)
-        else:
-            theta = self._ik(x, y, psi, X, Y, t, near)
+        theta = self._ik(x, y, psi, X, Y, t, near)
         q = np.array([x, y, psi, *theta])
-        J = pin.computeFrameJacobian(m, d, q, self._fee, _LWA)[self._task_rows].tolist()
+        J = self.task_rows(pin.computeFrameJacobian(m, d, q, self._fee, _LWA))
         k = self._k
         G = k.arm_inverse(J)
         thd = k.arm_rates(G, J, (v, dy, dpsi), (vX, vY) + self._phi_task)
@@ -250,8 +246,7 @@ class Formulation:
         w2 = dpsi * dpsi
         Fx = gen[0] - m_B * (-psidd * ry - w2 * rx - gx)
         Fy = gen[1] - m_B * (ydd + psidd * rx - w2 * ry - gy)
-        return cp * Fx + sp * Fy, -sp * Fx + cp * Fy, \
-            (gen[3] if self.paper_arm else self._s1 * gen[3])
+        return cp * Fx + sp * Fy, -sp * Fx + cp * Fy, self._s1 * gen[3]
 
     # -- the driver's protocol ----------------------------------------------------------
     def rhs(self, t: float, s, mode: Mode = IN_CONTACT):

@@ -76,6 +76,12 @@ __all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "start_run", "asse
 _COUNT = {2: "two", 3: "three"}
 
 
+def _torques_named(n: int, kind: str = "") -> str:
+    """'two torques (tau1, tau2) [N m]' for n = 2 (``kind`` before "torques")."""
+    return (f"{_COUNT.get(n, n)} {kind}torques "
+            f"({', '.join(f'tau{i}' for i in range(1, n + 1))}) [N m]")
+
+
 def state_names(n: int) -> tuple:
     """Names of the state entries for n arm joints, in order: y, psi, theta1 .. theta<n>,
     dy, dpsi, dtheta1 .. dtheta<n>, W_ext, W_trac, W_act."""
@@ -130,8 +136,7 @@ def _torques(t: float, value, n: int = 2) -> tuple:
         total = sum(out)  # finite only when each is (an overflow goes the careful way)
         if total - total == 0.0:
             return out
-    what = (f"{_COUNT.get(n, n)} torques "
-            f"({', '.join(f'tau{i}' for i in range(1, n + 1))}) [N m]")
+    what = _torques_named(n)
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError):
@@ -606,8 +611,8 @@ def start_run(model: MobileManipulator, task, controller, interaction: bool = Tr
         prob.evaluate(0.0, s0, full=True)
     except ControllerFault as exc:
         n = prob.n
-        raise InputError(f"{exc} (the controller must return {_COUNT.get(n, n)} finite torques "
-                         f"({', '.join(f'tau{i}' for i in range(1, n + 1))}) [N m])") from None
+        raise InputError(f"{exc} (the controller must return {_torques_named(n, 'finite ')})"
+                         ) from None
     return prob, s0, y0
 
 
