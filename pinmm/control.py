@@ -182,17 +182,12 @@ class Controller:
         self.gains(n)
 
     def _joint_gains(self, n: int) -> tuple:
-        """(kp, kd, the kernels of n joints) for an arm of n joints, cached (the hot path: the
-        last n asked first)."""
-        hot = self._hot
-        if hot is not None and hot[0] == n:
-            return hot[1]
-        cache = self._gain_cache
-        if n not in cache:
+        """(kp, kd, the kernels of n joints) for an arm of n joints, cached per n."""
+        out = self._gain_cache.get(n)
+        if out is None:
             g = self.gains(n)
-            cache[n] = (g["kp"], g["kd"], kernels_for(n))
-        self._hot = (n, cache[n])
-        return cache[n]
+            out = self._gain_cache[n] = (g["kp"], g["kd"], kernels_for(n))
+        return out
 
     def to_dict(self) -> dict:  # pragma: no cover - abstract
         raise NotImplementedError
@@ -212,7 +207,7 @@ class Controller:
     def __getstate__(self):  # the Pinocchio data is rebuilt on first use
         d = dict(self.__dict__)
         d["_pin"] = _Pin()
-        d["_gain_cache"], d["_hot"] = {}, None
+        d["_gain_cache"] = {}
         return d
 
 
@@ -251,7 +246,7 @@ class ComputedTorque(Controller):
             raise InputError(f"base = {base!r} is invalid: must be one of {BASES}")
         self.base = base
         self._pin = _Pin()
-        self._gain_cache, self._hot = {}, None
+        self._gain_cache = {}
 
     def reference_acceleration(self, state: ControlState, ydd: float = 0.0,
                                psidd: float = 0.0) -> np.ndarray:
@@ -322,7 +317,7 @@ class PDGravity(Controller):
         self.kp = _gains(kp, "kp", "N m/rad")
         self.kd = _gains(kd, "kd", "N m s/rad")
         self._pin = _Pin()
-        self._gain_cache, self._hot = {}, None
+        self._gain_cache = {}
 
     def __call__(self, t: float, state: ControlState):
         mdl = state.model
