@@ -295,7 +295,8 @@ def _check_grid(t_grid) -> np.ndarray:
 
 def run_forward(model: MobileManipulator, task, controller, *, t_grid, interaction: bool = True,
                 elbow: int = 1, torque_limits=None, rtol: float = 1e-9, atol: float = 1e-12,
-                work_atol: float | None = None, integrator: str = "Adams",
+                work_atol: float | None = None,
+                integrator: str = DEFAULT_INTEGRATORS["controller"],
                 y0=None, locate_switches: bool = False, contact: str = "unilateral",
                 progress=None) -> ForwardRun:
     """Integrate the arm under ``controller`` and sample every output at ``t_grid``.

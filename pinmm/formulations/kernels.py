@@ -93,7 +93,7 @@ def _src_mat_vec(n: int) -> str:
 
 
 def _src_arm_rates(n: int) -> str:
-    lines = [f"def arm_rates(G, J, vb, vdes):", f"    {_unpack_rows('G', n, n, 'g')}",
+    lines = ["def arm_rates(G, J, vb, vdes):", f"    {_unpack_rows('G', n, n, 'g')}",
              f"    {_unpack_rows('J', n, 3 + n, 'J')}", "    v, dy, dpsi = vb",
              f"    {', '.join(f'w{i}' for i in range(n))}, = vdes"]
     lines += [f"    r{i} = w{i} - (J{i}0 * v + J{i}1 * dy + J{i}2 * dpsi)" for i in range(n)]

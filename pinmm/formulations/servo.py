@@ -34,7 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
-from ..errors import InputError, ReachError, SimulationError
+from ..errors import ReachError, SimulationError
 from ..kinematics import (MATH_ARRAYS, SINGULARITY_TOL, elbow_angles,
                           reach_limits, target_in_arm_frame)
 from ..system.events import Event, EventFunction, Mode

@@ -35,7 +35,6 @@ from .._checks import params_or_default
 from ..params import Params
 from ..road import FlatRoad
 from ..signals import units
-from ..system.model import MobileManipulator
 from ..tasks import example_task
 from ..results import ResultIO, inputs_from_dict, inputs_to_dict, make_axes, task_dict
 from ._common import _array_dict, _matrix, _saved_inputs, _system_table
@@ -276,8 +275,7 @@ def linearize_closed_loop(controller, task=None, params: Params | None = None,
     servo = linearize(task, params, interaction=interaction, elbow=elbow,
                       deflection=deflection, forces=forces, model=model)
     task = servo.task
-    mm = servo._problem.mm if model is not None else \
-        MobileManipulator(params, deflection=deflection, road=FlatRoad(), forces=forces)
+    mm = servo._problem.mm  # the model linearised, on the flat road
     deflection = mm.deflection
     prob = ForwardProblem(mm, task, controller, interaction, elbow, torque_limits,
                           forces=mm.forces.with_road(FlatRoad()))

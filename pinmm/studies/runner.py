@@ -8,7 +8,6 @@ run gives the same row serially, on a process pool or on a Dask cluster.
 from __future__ import annotations
 
 from ..errors import PinmmError
-from ..road import HarmonicRoad
 from ..simulate import simulate
 from ..system.model import MobileManipulator
 from .outputs import evaluate
@@ -28,9 +27,8 @@ def simulate_keywords(run: Run, t_end: float | None = None) -> dict:
     if run.arm is None:
         return {**kw, "road": run.road}
     p = run.params
-    road = HarmonicRoad(p.U0, p.wavelength) if run.road is None else run.road
     kw["model"] = MobileManipulator(p, deflection=kw.pop("deflection", "small_angle"),
-                                    road=road, forces=kw.pop("forces", None), arm=run.arm)
+                                    road=run.road, forces=kw.pop("forces", None), arm=run.arm)
     return kw
 
 

@@ -244,7 +244,7 @@ def _task_dict(task: StraightLine) -> dict:
 
 
 #: The fields of :class:`pinmm.Params` that a URDF arm ignores (its links come from the URDF).
-ARM_IGNORED = ("l1", "l2", "m1", "m2")
+ARM_IGNORED = Arm.IGNORED_PARAMS
 
 
 def arm_dict(arm) -> dict:

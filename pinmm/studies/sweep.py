@@ -15,7 +15,6 @@ from ..errors import InputError
 from ..params import Params
 from ..results import SweepResult
 from ..signals import SIGNALS, SWEEP_SIGNALS
-from ..road import HarmonicRoad
 from ..simulate import MAX_SAMPLES, simulate
 from ..system.arm import Arm
 from ..system.model import MobileManipulator
@@ -43,7 +42,7 @@ def _arm_model(params: Params, arm):
     of ``params`` (private)."""
     if arm is None:
         return None
-    return MobileManipulator(params, road=HarmonicRoad(params.U0, params.wavelength), arm=arm)
+    return MobileManipulator(params, arm=arm)
 
 
 def _one_speed(args):

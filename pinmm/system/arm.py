@@ -288,6 +288,10 @@ class Arm:
         n: the number of active joints.
     """
 
+    #: The :class:`pinmm.Params` fields of the paper's arm that a URDF arm replaces (ignored
+    #: by ``MobileManipulator(params, arm=arm)``).
+    IGNORED_PARAMS = ("l1", "l2", "m1", "m2")
+
     def __init__(self, *, source, text, model, joints, links, locked, end_effector,
                  tool_offset, mount_rpy, chain, effort_limits, mass):
         """Use :meth:`from_urdf`. Keyword arguments (source, text, model, joints, links,

@@ -24,7 +24,7 @@ import numpy as np
 
 from ..system.urdf import BODY_HEIGHT, WHEEL_RADIUS
 from ._meshcat import import_meshcat
-from .arm_visuals import ArmVisualWarning, visual_geometry
+from .arm_visuals import visual_geometry
 from .shapes import dashed_ribbon, ground_fill, mesh, polyline_ribbon, spring_polyline
 from .track import COLORS, GROUND_OFFSET, SceneTrack
 
@@ -175,9 +175,7 @@ def build_scene(vis, result, mm, *, road=None, follow=True, play=True, q_static=
     root.set_transform(root_transform(view_center(0)))
 
     # -- robot from the URDF visuals (meshcat loads them), posed by the track ----------------
-    for note in track.notes:
-        warnings.warn(note, ArmVisualWarning, stacklevel=2)
-    geometry = visual_geometry(mm)  # the track's (kept per model)
+    geometry = visual_geometry(mm, warn=True)  # the track's (kept per model), its notes warned
     gmodel = geometry.gmodel
     mv = MeshcatVisualizer(mm.model, None, gmodel, data=mm.model.createData(),
                            visual_data=gmodel.createData())

@@ -120,8 +120,7 @@ def drawn_model(result, model=None):
                          "...))) to draw it")
     arm = getattr(model, "arm", None)
     if model is None or model.params != result.params:
-        model = (MobileManipulator(result.params) if arm is None else
-                 MobileManipulator(result.params, arm=arm))
+        model = MobileManipulator(result.params, arm=arm)
     if model.model.nq != nq:
         raise InputError(f"result.q has {nq} columns (3 + n coordinates) but the model has "
                          f"{model.model.nq} ({model!r}): draw the run with the model it was "

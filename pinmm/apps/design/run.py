@@ -12,8 +12,6 @@ arm=arm))``; an arm of 3 joints holds the task's tool angle)."""
 
 from __future__ import annotations
 
-import numpy as np
-
 from ... import MobileManipulator, Params, StraightLine, simulate
 from ...viz import SceneTrack
 

@@ -24,7 +24,7 @@ import time
 
 import numpy as np
 
-from ... import Params, PinmmError, example_task
+from ... import Arm, Params, PinmmError, example_task
 from ...errors import InputError
 from ...signals import SIGNALS
 from .banners import banner_html, fmt, modes_html
@@ -38,8 +38,6 @@ from .worker import drain
 
 __all__ = ["DesignSession", "FPS", "ROADS"]
 
-#: The Params fields of the paper's arm (left out with a URDF arm).
-_PAPER_ARM_FIELDS = ("l1", "l2", "m1", "m2")
 #: Frames per second of the 3D animation (samples are picked by the wall clock).
 FPS = 12.0
 #: Seconds without a change before the background run starts (a dragged slider settles).
@@ -168,7 +166,7 @@ class DesignSession:
         for group, names in FIELD_GROUPS:
             with gui.add_folder(group):
                 for name in names:
-                    if self.arm is not None and name in _PAPER_ARM_FIELDS:
+                    if self.arm is not None and name in Arm.IGNORED_PARAMS:
                         continue
                     lo, hi, step = FIELD_RANGES[name]
                     h = gui.add_slider(f"{name} [{units[name]}]", lo, hi, step, defaults[name],
