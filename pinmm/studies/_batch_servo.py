@@ -9,13 +9,15 @@ Per evaluation, for the m runs given:
   mass are read from the Pinocchio model built from the URDF (:class:`ChainGeometry`; tested
   against ``pin.computeFrameJacobian`` and ``pin.getFrameClassicalAcceleration``);
 * the dynamics from Pinocchio's batched RNEA (``pin.rneaInParallel`` on a ``pin.ModelPool``):
-  with dynamic interaction three RNEA products per run, r0 = RNEA(q, qd, a0) with the arm
-  accelerations a0 = [0, 0, 0, G e] that keep the end effector on the line when the vehicle
-  does not accelerate, and M u1, M u2 (RNEA on the zero-gravity twin with qd = 0) for the
-  directions u1, u2 along which the arm must follow a vehicle acceleration ydd, psidd. The
-  2x2 Schur complement of the servo system is then S = [rows y and psi - b sin(psi) x of
-  (M u1, M u2)], and M qdd + h = r0 + ydd M u1 + psidd M u2 gives tau1, tau2 and the traction
-  (rows theta1, theta2, x) with no further call;
+  with dynamic interaction the mass matrix's columns y, psi, theta1, theta2 (RNEA on the
+  zero-gravity twin with qd = 0 and unit accelerations) and b = h - Q (RNEA at qdd = 0 minus
+  the suspension and the weight compensation), then the servo formulation's own kernels
+  (:mod:`pinmm.formulations.kernels` on arrays: ``schur_complement``, ``schur_determinant``,
+  ``servo_solve``), so that the Schur complement, the traction elimination, the arm
+  accelerations, the traction f and the torques are the formulas of
+  :class:`pinmm.formulations.servo.ServoProblem`, written once; without interaction the
+  vehicle alone (:func:`pinmm.formulations.vehicle.vehicle_alone_accelerations`) and
+  ``arm_accelerations``;
 * the suspension (harmonic road or ISO 8608 road per run, small-angle or exact deflection).
 
 A run is flagged (it must leave the batch) when its target leaves the reach, a wheel load falls
@@ -32,6 +34,7 @@ import pinocchio as pin
 
 from ..formulations.kernels import kernels_for
 from ..formulations.servo import SINGULAR_RCOND, schur_determinant
+from ..formulations.vehicle import vehicle_alone_accelerations
 from ..kinematics import (ARRAYS, SINGULARITY_TOL, arm_base, elbow_angles, reach_limits,
                           target_in_arm_frame)
 from ..road import HarmonicRoad, ISO8608Road
@@ -267,6 +270,8 @@ class BatchServo:
         self.geo = geo = ChainGeometry(mm)
         self._k = kernels_for(2)  # the paper's two joints
         self._ones = (np.ones(0), np.zeros(0))
+        self._unit_acc = (np.zeros((5, 0)),)
+        self._traction = mm.forces.traction
         self.interaction = bool(interaction)
         self.small_angle = deflection == "small_angle"
         self.impasse_tol = float(impasse_tol)
@@ -320,6 +325,21 @@ class BatchServo:
         if self._ones[0].size != m:
             self._ones = (np.ones(m), np.zeros(m))
         return self._ones
+
+    def _mass_rows(self, q: np.ndarray, m: int) -> tuple:
+        """The rows of the mass matrix M (5 x 5, each entry (m,)) at the configurations q
+        (5, m), as the kernels read them (:mod:`pinmm.formulations.kernels`: rows of 5, the
+        upper triangle valid): its columns 1 .. 4 from one RNEA call on the zero-gravity twin
+        (qd = 0, qdd the unit vectors; M_i0 = M_0i below the diagonal); M_00, which no kernel
+        reads, is nan."""
+        if self._unit_acc[0].shape[1] != 4 * m:
+            a = np.zeros((5, 4 * m))
+            for j in range(4):
+                a[1 + j, j * m:(j + 1) * m] = 1.0
+            self._unit_acc = (a, np.zeros((5, 4 * m)), np.full(m, np.nan))
+        a, zero, nan = self._unit_acc
+        C = _rnea(self.pool0, np.tile(q, 4), zero, a).reshape(5, 4, m)  # C[i, j - 1] = M_ij
+        return tuple((nan if i == 0 else C[0, i - 1], *C[i]) for i in range(5))
 
     def _sub(self, ids: np.ndarray) -> _Sub:
         key, sub = self._cache
@@ -424,40 +444,26 @@ class BatchServo:
         qd[0], qd[1], qd[2], qd[3], qd[4] = v, dy, dpsi, thd1, thd2
         detS = None
         if self.interaction:
-            Fv = F1 + F2 + P.weight
-            Ge0, Ge1 = k.mat_vec(G, e)
-            (H00, H01), (H10, H11) = k.vehicle_columns(G, J)
-            a0 = np.zeros((5, m))
-            a0[3], a0[4] = Ge0, Ge1
-            u = np.zeros((5, 2 * m))
-            u[1, :m] = 1.0
-            u[2, m:] = 1.0
-            u[3, :m], u[4, :m], u[3, m:], u[4, m:] = -H00, -H10, -H01, -H11
-            rh = _rnea(self.pool, q, qd, a0)
-            qq = np.concatenate([q, q], axis=1)
-            Mu = _rnea(self.pool0, qq, np.zeros((5, 2 * m)), u)
-            c1, c2 = Mu[:, :m], Mu[:, m:]
+            # the mass matrix's columns y, psi, theta1, theta2 (RNEA on the zero-gravity twin
+            # with qd = 0 and unit accelerations) and b = h - Q (RNEA at qdd = 0 minus the
+            # suspension and the weight compensation); then the formulation's kernels
+            Mu = self._mass_rows(q, m)
+            b = _rnea(self.pool, q, qd, np.zeros((5, m)))
+            b[1] -= F1 + F2 + P.weight
+            b[2] -= Mv * cp
             bs = P.bt * sp
-            S00, S01 = c1[1], c2[1]
-            S10, S11 = c1[2] - bs * c1[0], c2[2] - bs * c2[0]
-            R0 = -(rh[1] - Fv)
-            R1 = -(rh[2] - Mv * cp - bs * rh[0])
-            detS, rcond = schur_determinant((S00, S01, S10, S11))
+            schur = k.schur_complement(Mu, bs, G, J)
+            detS, rcond = schur_determinant(schur[2])
             bad |= ~(rcond > SINGULAR_RCOND)
             if check_margin:
                 bad |= ~(detS / P.det0 > self.impasse_tol)
-            ydd = (S11 * R0 - S01 * R1) / detS
-            psidd = (-S10 * R0 + S00 * R1) / detS
-            th1dd = Ge0 - H00 * ydd - H01 * psidd
-            th2dd = Ge1 - H10 * ydd - H11 * psidd
-            gen = rh + ydd * c1 + psidd * c2  # M qdd + h (the vehicle's weight included)
-            f, tau1, tau2 = gen[0], gen[3], gen[4]
+            ydd, psidd, (th1dd, th2dd), f, (tau1, tau2) = k.servo_solve(
+                Mu, bs, schur, detS, G, e, b)
         else:
-            ydd = (F1 + F2) / P.m_B
-            psidd = Mv * cp / P.I_G
+            ydd, psidd = vehicle_alone_accelerations(P, (0.0, F1 + F2, Mv * cp))
             th1dd, th2dd = k.arm_accelerations(G, e, J, ydd, psidd)
             f = tau1 = tau2 = np.zeros(m)
-        P_f = f * (v + P.bt * sp * dpsi)
+        P_f = self._traction.power(psi, v, dpsi, f)
         P_a = k.power((tau1, tau2), (thd1, thd2))
         ds = np.column_stack([dy, dpsi, ydd, psidd, P_ext, P_f, P_a])
         bad |= ~np.isfinite(ds).all(axis=1)
@@ -475,8 +481,8 @@ class BatchServo:
             return ds, bad, {"watched": watched}
         qdd = np.empty((5, m))
         qdd[0], qdd[1], qdd[2], qdd[3], qdd[4] = 0.0, ydd, psidd, th1dd, th2dd
+        gen = _rnea(self.pool, q, qd, qdd)  # M qdd + h (the vehicle's weight included)
         if not self.interaction:  # what the actuators and the traction would need
-            gen = _rnea(self.pool, q, qd, qdd)
             f, tau1, tau2 = gen[0], gen[3], gen[4]
         # the force of the base on link 1 (the joint-1 force of RNEA): the whole system's
         # x, y force rows minus the vehicle's m_B (xdd, ydd + g), rotated into {0}
