@@ -231,6 +231,26 @@ def test_the_public_names_resolve_whatever_is_imported_first():
     assert out == "module 'pinmm' has no attribute 'no_such_name'"
 
 
+def test_the_system_offers_its_lru_map_lazily():
+    """pinmm.system's public name is the LRU map of the model cache (the design page keeps its
+    runs in one), imported on first use: ``import pinmm.system`` loads no Pinocchio. A miss
+    stores nothing; a put past maxsize drops the least recently used."""
+    assert public_surface()["pinmm.system"] == {"LRU"}
+    out = _fresh_python("import sys, pinmm.system as s\n"
+                        "print('pinocchio' in sys.modules, s.LRU.__module__)")
+    assert out == "False pinmm.system.cache"
+    from pinmm.system import LRU
+    from pinmm.system.cache import ModelCache
+    assert issubclass(ModelCache, LRU)
+    lru = LRU(2)
+    lru.put("a", 1)
+    assert lru.get("b") is None and lru.get("c", 0) == 0 and len(lru) == 1
+    lru.put("b", 2)
+    assert lru.get("a") == 1  # now the most recently used
+    lru.put("c", 3)
+    assert (lru.get("b"), lru.get("a"), lru.get("c")) == (None, 1, 3)
+
+
 def test_the_records_are_named_by_pinmm_results_not_the_top_level():
     """A run's optional parts (SimulationResult.contact, .controller, .servo, .paper) are
     reached as attributes; their classes are named in pinmm.results, not re-exported at the

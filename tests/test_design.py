@@ -199,3 +199,31 @@ def test_toml_export_reads_back():
     assert data["task"] == {"alpha": 0.0, "beta": 1.2}
     assert data["options"] == {"elbow": -1, "interaction": False, "contact": "bilateral",
                                "road": "harmonic"}
+
+
+# ------------------------------------------------------------------ the runs a process keeps
+def _inputs(k1: float):
+    from pinmm.apps.design.inputs import PageInputs
+    return PageInputs(pinmm.Params(k1=k1), pinmm.example_task(1))
+
+
+def test_looking_up_new_inputs_keeps_the_stored_runs():
+    """A lookup of inputs with no run stores nothing: however many new inputs are looked up,
+    the stored runs stay; storing MAX_RUNS more runs drops the least recently used."""
+    from pinmm.apps.design.inputs import MAX_RUNS, forget, store_run, stored_run
+    forget()
+    try:
+        kept = object()
+        store_run(_inputs(1000.0), kept)
+        for i in range(3 * MAX_RUNS):  # new inputs, looked up (a page's first question)
+            assert stored_run(_inputs(2000.0 + i)) is None
+        assert stored_run(_inputs(1000.0)) is kept
+        others = [object() for _ in range(MAX_RUNS)]
+        for i, other in enumerate(others[:-1]):
+            store_run(_inputs(3000.0 + i), other)
+        assert stored_run(_inputs(1000.0)) is kept  # MAX_RUNS stored: all kept
+        store_run(_inputs(4000.0), others[-1])  # one more: the least recently used goes
+        assert stored_run(_inputs(3000.0)) is None
+        assert stored_run(_inputs(1000.0)) is kept and stored_run(_inputs(4000.0)) is others[-1]
+    finally:
+        forget()

@@ -17,6 +17,7 @@ import numpy as np
 
 from ... import Params, StraightLine, example_task
 from ...road import ISO8608_CLASSES, HarmonicRoad, ISO8608Road
+from ...system import LRU
 from .panels import DesignPanels, panels, speed_grid
 
 __all__ = ["ROADS", "PageInputs", "stored_run", "store_run", "forget", "warm_up",
@@ -94,38 +95,36 @@ def _panels(params: Params, task: StraightLine, elbow: int, interaction: bool,
                   arm=arm)
 
 
-@functools.lru_cache(maxsize=MAX_RUNS)
-def _run_slot(inputs: PageInputs) -> list:
-    """The list that holds the run of ``inputs`` once it is computed (the latest
-    :data:`MAX_RUNS` inputs' lists are kept)."""
-    return []
+#: The runs computed in this process (only those: a lookup stores nothing).
+_RUNS = LRU(MAX_RUNS)
 
 
 def stored_run(inputs: PageInputs):
     """The :class:`pinmm.viz.SceneTrack` of the whole run computed for ``inputs`` in this
-    process (kept for the latest :data:`MAX_RUNS` inputs), or None.
+    process (kept for the latest :data:`MAX_RUNS` inputs whose runs were stored), or None.
+    A lookup, found or not, keeps every stored run.
 
     Args:
         inputs: the page's inputs.
     """
-    slot = _run_slot(inputs)
-    return slot[0] if slot else None
+    return _RUNS.get(inputs)
 
 
 def store_run(inputs: PageInputs, track) -> None:
-    """Keep ``track``, the whole run of ``inputs`` (see :func:`stored_run`).
+    """Keep ``track``, the whole run of ``inputs`` (see :func:`stored_run`; the least recently
+    used of :data:`MAX_RUNS` stored runs goes).
 
     Args:
         inputs: the page's inputs.
         track: its :class:`pinmm.viz.SceneTrack`.
     """
-    _run_slot(inputs)[:] = [track]
+    _RUNS.put(inputs, track)
 
 
 def forget() -> None:
     """Forget every panels and run kept in this process."""
     _panels.cache_clear()
-    _run_slot.cache_clear()
+    _RUNS.clear()
 
 
 def warm_up(worker=None, examples=(1, 2), arm=None) -> None:
