@@ -227,3 +227,46 @@ def test_looking_up_new_inputs_keeps_the_stored_runs():
         assert stored_run(_inputs(1000.0)) is kept and stored_run(_inputs(4000.0)) is others[-1]
     finally:
         forget()
+
+
+def test_a_run_asked_for_while_it_is_computed_is_computed_once():
+    """Two threads asking for the run of the same inputs at once (the server's warm-up and a
+    page that connected meanwhile): one computes it, the other waits and gets that run; a
+    failed computation is not stored, and the next caller computes the run itself."""
+    import threading
+    import time
+    from pinmm.apps.design.inputs import computed_run, forget, stored_run
+    forget()
+    calls, started = [], threading.Event()
+    track = object()
+
+    def compute():
+        calls.append(threading.current_thread().name)
+        started.set()
+        time.sleep(0.3)
+        return track
+
+    inputs = _inputs(1100.0)
+    out = {}
+    try:
+        first = threading.Thread(target=lambda: out.setdefault("first",
+                                                               computed_run(inputs, compute)))
+        first.start()
+        assert started.wait(10.0)
+        second = computed_run(inputs, compute)  # asked while the first thread computes
+        first.join(10.0)
+        assert len(calls) == 1
+        assert out["first"] == (track, True) and second == (track, False)
+        assert stored_run(inputs) is track
+
+        def failing():
+            calls.append("failing")
+            raise pinmm.ReachError("no run")
+
+        other = _inputs(1200.0)
+        with pytest.raises(pinmm.ReachError):
+            computed_run(other, failing)
+        assert stored_run(other) is None
+        assert computed_run(other, compute) == (track, True)
+    finally:
+        forget()

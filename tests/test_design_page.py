@@ -338,6 +338,44 @@ def test_a_new_page_starts_from_what_the_server_computed_before(server):
         s.close()
 
 
+def test_a_page_during_the_warm_up_does_not_compute_the_first_run_again(server, session):
+    """A page that asks for its run while the server's warm-up computes that same run (the
+    example's) waits for it: the worker computes the first run once (a counting worker), and
+    the page shows the warm-up's run as computed before."""
+    import threading
+    from pinmm.apps.design.inputs import PageInputs, forget, stored_run, warm_up
+    assert server.wait_ready(120.0)
+    track = stored_run(PageInputs.example(1))
+    assert track is not None
+    started = threading.Event()
+
+    class CountingWorker:
+        calls = 0
+
+        def call(self, name, *args, on_part=None):
+            assert name == "run_stages"
+            CountingWorker.calls += 1
+            started.set()
+            time.sleep(0.5)  # the run takes a while: the page connects meanwhile
+            return track
+
+    worker = CountingWorker()
+    session.reset()
+    assert session.inputs() == PageInputs.example(1)
+    forget()
+    kept, session.worker = session.worker, worker
+    warm = threading.Thread(target=warm_up, args=(worker, (1, 2)))
+    try:
+        warm.start()
+        assert started.wait(120.0)
+        got = session.run_now()  # the page, while the warm-up computes the run
+        warm.join(60.0)
+    finally:
+        session.worker = kept
+    assert CountingWorker.calls == 1
+    assert got is track and stored_run(PageInputs.example(1)) is track
+    assert "computed before" in session.run_text
+
 def test_the_run_is_streamed_its_first_second_first():
     """run_stages yields the first FIRST_SECONDS and returns the whole run, each equal to
     pinmm.simulate over that time; a run that stops within its first part is returned as is."""

@@ -11,6 +11,7 @@ Table I", finds its panels again.
 from __future__ import annotations
 
 import functools
+import threading
 from dataclasses import dataclass
 
 import numpy as np
@@ -20,8 +21,8 @@ from ...road import ISO8608_CLASSES, HarmonicRoad, ISO8608Road
 from ...system import LRU
 from .panels import DesignPanels, panels, speed_grid
 
-__all__ = ["ROADS", "PageInputs", "stored_run", "store_run", "forget", "warm_up",
-           "MAX_PANELS", "MAX_RUNS"]
+__all__ = ["ROADS", "PageInputs", "stored_run", "store_run", "computed_run", "forget",
+           "warm_up", "MAX_PANELS", "MAX_RUNS"]
 
 #: The road choices.
 ROADS = ("harmonic (U0, wavelength)",) + tuple(f"ISO 8608 class {c}" for c in ISO8608_CLASSES)
@@ -97,6 +98,9 @@ def _panels(params: Params, task: StraightLine, elbow: int, interaction: bool,
 
 #: The runs computed in this process (only those: a lookup stores nothing).
 _RUNS = LRU(MAX_RUNS)
+#: The runs being computed (:func:`computed_run`): inputs -> the lock its computer holds.
+_COMPUTING: dict = {}
+_COMPUTING_LOCK = threading.Lock()
 
 
 def stored_run(inputs: PageInputs):
@@ -121,6 +125,46 @@ def store_run(inputs: PageInputs, track) -> None:
     _RUNS.put(inputs, track)
 
 
+def computed_run(inputs: PageInputs, compute):
+    """The run of ``inputs`` computed once in this process: the stored one
+    (:func:`stored_run`), or the track ``compute()`` returns, then stored. While one thread
+    computes the run of some inputs (the server's warm-up, a page), another that asks for the
+    same inputs waits for it and gets its run instead of computing it again; should that
+    computation fail, the waiting thread computes the run itself.
+
+    Args:
+        inputs: the page's inputs.
+        compute: a function of no arguments that computes the run (its
+            :class:`pinmm.viz.SceneTrack`); its errors are raised here.
+
+    Returns:
+        (track, computed): the run and whether this call computed it.
+    """
+    while True:
+        track = _RUNS.get(inputs)
+        if track is not None:
+            return track, False
+        with _COMPUTING_LOCK:
+            busy = _COMPUTING.get(inputs)
+            if busy is None:
+                busy = _COMPUTING[inputs] = threading.Lock()
+                busy.acquire()
+                break
+        with busy:  # another thread computes this run: wait for it, then look again
+            pass
+    try:
+        track = _RUNS.get(inputs)  # stored by a thread that finished in between
+        if track is not None:
+            return track, False
+        track = compute()
+        store_run(inputs, track)
+        return track, True
+    finally:
+        with _COMPUTING_LOCK:
+            del _COMPUTING[inputs]
+        busy.release()
+
+
 def forget() -> None:
     """Forget every panels and run kept in this process."""
     _panels.cache_clear()
@@ -130,7 +174,8 @@ def forget() -> None:
 def warm_up(worker=None, examples=(1, 2), arm=None) -> None:
     """Compute what a new page shows first, before it asks: the panels of each of the
     paper's ``examples`` and the run of the first (in ``worker``, a
-    :class:`pinmm.apps.design.worker.RunWorker`, when given; kept: :func:`store_run`).
+    :class:`pinmm.apps.design.worker.RunWorker`, when given; kept, and computed once:
+    :func:`computed_run`, so that a page asking for it meanwhile waits for this run).
 
     Args:
         worker: the page's worker process, or None (no run).
@@ -141,5 +186,4 @@ def warm_up(worker=None, examples=(1, 2), arm=None) -> None:
         PageInputs.example(example, arm).panels()
     if worker is not None:
         first = PageInputs.example(examples[0], arm)
-        if stored_run(first) is None:
-            store_run(first, worker.call("run_stages", *first.run_args()))
+        computed_run(first, lambda: worker.call("run_stages", *first.run_args()))

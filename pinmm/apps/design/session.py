@@ -29,7 +29,7 @@ from ...errors import InputError
 from ...signals import SIGNALS
 from .banners import banner_html, fmt, modes_html
 from .export import params_toml
-from .inputs import ROADS, PageInputs, store_run, stored_run
+from .inputs import ROADS, PageInputs, computed_run, stored_run
 from .panels import (FIELD_GROUPS, FIELD_RANGES, JOINT3_CURVES, DesignPanels, check_field,
                      curve_outputs)
 from .run import RUN_SECONDS, run_stages
@@ -416,13 +416,10 @@ class DesignSession:
         one) and hand it to the animation, its first part as soon as it is there
         (:func:`pinmm.apps.design.run.run_stages`); returns the whole run's
         :class:`pinmm.viz.SceneTrack`, or None when the run cannot start (the reason is
-        shown). A run the process computed before for these inputs is not computed again."""
+        shown). A run the process computed before for these inputs, or computes now in
+        another thread (the server's warm-up), is not computed again (:func:`computed_run`)."""
         inputs = self.inputs()
         with self._run_lock:
-            track = stored_run(inputs)
-            if track is not None:
-                self._take_track(track, f"{self._run_line(track)} (computed before)")
-                return track
             start = time.perf_counter()
             parts = []
 
@@ -432,18 +429,22 @@ class DesignSession:
                 self._take_track(track, f"3D: the first {track.t[-1]:g} s of the time-domain "
                                         f"run (computing {RUN_SECONDS:g} s)...")
 
-            try:
+            def compute():
                 if self.worker is not None:
-                    track = self.worker.call("run_stages", *inputs.run_args(), on_part=part)
-                else:
-                    track = drain(run_stages(*inputs.run_args()), part)
+                    return self.worker.call("run_stages", *inputs.run_args(), on_part=part)
+                return drain(run_stages(*inputs.run_args()), part)
+
+            try:  # computed once: the run another thread computes now is waited for
+                track, computed = computed_run(inputs, compute)
             except PinmmError as exc:
                 self.run_text = f"time-domain run: {exc}"
                 self._show_status()
                 return None
+            if not computed:
+                self._take_track(track, f"{self._run_line(track)} (computed before)")
+                return track
             wall = time.perf_counter() - start
             self.run_wall = wall
-            store_run(inputs, track)
             self._take_track(track, f"{self._run_line(track)}; {track.t.size} samples "
                                     f"computed in {wall:.2f} s", extends=bool(parts))
             return track
