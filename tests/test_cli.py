@@ -303,6 +303,18 @@ def test_output_files_in_existing_folders(tmp_path, capsys):
     assert d["vehicle_alone"] == json.loads(json.dumps(pinmm.modes().to_dict()))
 
 
+def test_modes_beta_is_the_level_line_y_beta(tmp_path):
+    """``pinmm modes --beta B`` linearises about the level line Y = B (the example's slope,
+    0): its coupled modes are pinmm.modes' for StraightLine(0, B) at v_f = v."""
+    out = tmp_path / "modes.json"
+    assert main(["modes", "--beta", "1.05", "--json", str(out)]) == 0
+    p = pinmm.Params()
+    ref = pinmm.modes(pinmm.StraightLine(0.0, 1.05).with_speed(p.v), p, interaction=True)
+    assert json.loads(out.read_text())["coupled"] == json.loads(json.dumps(ref.to_dict()))
+    assert json.loads(out.read_text())["coupled"] != json.loads(json.dumps(pinmm.modes(
+        pinmm.example_task(1).with_speed(p.v), p, interaction=True).to_dict()))
+
+
 # ------------------------------------------------------------- 5. --dt help
 def _option_help(help_text: str, option: str) -> str:
     """The help of one option in an argparse --help text, as one line."""

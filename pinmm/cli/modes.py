@@ -10,10 +10,9 @@ import json
 
 from .._checks import output_path
 from ..linear import modes
-from ..tasks import StraightLine, example_task
 from .options import (add_model_options, add_param_options, add_tool_angle_option,
                       check_output_option, finite_float, model_from_args, params_from_args,
-                      task_with_tool_angle)
+                      task_from_args, task_with_tool_angle)
 
 __all__ = ["add_modes_arguments", "cli_modes"]
 
@@ -51,10 +50,7 @@ def cli_modes(args) -> int:
     """
     js = check_output_option(getattr(args, "json_path", None), "--json", "JSON file")
     params = params_from_args(args)
-    task = example_task(args.example)
-    if getattr(args, "beta", None) is not None:
-        task = StraightLine(task.alpha, args.beta, name="custom")
-    task = task_with_tool_angle(args, task).with_speed(params.v)
+    task = task_with_tool_angle(args, task_from_args(args)).with_speed(params.v)
     model = model_from_args(args, params)
     alone = modes(None, params)
     coupled = modes(task, params, interaction=True, elbow=args.elbow, model=model)

@@ -255,13 +255,15 @@ def task_from_args(args) -> StraightLine:
 
     Args:
         args: the parsed arguments (argparse.Namespace) with ``example`` (1 or 2), ``alpha``
-            [-] and ``beta`` [m] in {S} (None: the example's own).
+            [-] and ``beta`` [m] in {S} (None: the example's own; ``alpha`` missing for a
+            command without --alpha, e.g. ``pinmm modes``).
     """
     from ..tasks import StraightLine, example_task
     task = example_task(args.example)
-    if args.alpha is not None or args.beta is not None:
-        task = StraightLine(task.alpha if args.alpha is None else args.alpha,
-                            task.beta if args.beta is None else args.beta, name="custom")
+    alpha, beta = getattr(args, "alpha", None), args.beta
+    if alpha is not None or beta is not None:
+        task = StraightLine(task.alpha if alpha is None else alpha,
+                            task.beta if beta is None else beta, name="custom")
     return task
 
 
