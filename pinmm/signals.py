@@ -181,27 +181,36 @@ def _cop(r):
         return np.where(total > 0.0, r.params.a * loads[:, 1] / total, np.nan)
 
 
+#: The coordinates' signals: (name prefix, unit suffix, description prefix, the result's
+#: field, the TeX accent) of the coordinate, its rate and its acceleration.
+_ORDERS = (("", "", "", "q", ""), ("d", "/s", "rate of ", "qd", r"\dot "),
+           ("dd", "/s^2", "acceleration of ", "qdd", r"\ddot "))
+
+
+def _coordinate(order: tuple, name: str, unit: str, tex: str, get, description: str,
+                **kw) -> Signal:
+    """The signal of a coordinate ``name`` [``unit``] (its TeX ``tex``), or of its rate or
+    acceleration (``order``, one of :data:`_ORDERS`), read by ``get``; an angle is shown in
+    degrees."""
+    prefix, suffix, what, _, dots = order
+    angle = unit == "rad"
+    return Signal(prefix + name, unit + suffix, what + description, get,
+                  symbol=f"${dots}{{{tex}}}$" if prefix or tex.startswith("\\") else name,
+                  display_scale=_DEG if angle else 1.0,
+                  display_unit=("deg" + suffix) if angle else unit + suffix, **kw)
+
+
 def _build() -> dict[str, Signal]:
     s: list[Signal] = [Signal("t", "s", "time", lambda r: r.t)]
-    for prefix, suffix, what, attr in (("", "", "", "q"), ("d", "/s", "rate of ", "qd"),
-                                       ("dd", "/s^2", "acceleration of ", "qdd")):
+    for order in _ORDERS:
+        attr = order[3]
         for j, (name, unit, tex) in enumerate(zip(COORDINATE_NAMES, _COORD_UNITS, _COORD_TEX)):
-            angle = unit == "rad"
-            dots = {"": "", "d": r"\dot ", "dd": r"\ddot "}[prefix]
-            s.append(Signal(prefix + name, unit + suffix,
-                            f"{what}the coordinate {name} (MODEL.md)", _col(attr, j),
-                            symbol=f"${dots}{{{tex}}}$" if prefix or tex.startswith("\\")
-                            else name,
-                            display_scale=_DEG if angle else 1.0,
-                            display_unit=("deg" + suffix) if angle else unit + suffix,
-                            sweep=(prefix == "" and name != "x")))
-    for prefix, suffix, what, attr in (("", "", "", "q"), ("d", "/s", "rate of ", "qd"),
-                                       ("dd", "/s^2", "acceleration of ", "qdd")):
-        dots = {"": "", "d": r"\dot ", "dd": r"\ddot "}[prefix]
-        s.append(Signal(prefix + "theta3", "rad" + suffix,
-                        f"{what}the third arm joint's angle theta3 (a URDF arm of 3 joints)",
-                        _col_if(attr, 5), symbol=f"${dots}{{\\theta_3}}$", display_scale=_DEG,
-                        display_unit="deg" + suffix, optional=True))
+            s.append(_coordinate(order, name, unit, tex, _col(attr, j),
+                                 f"the coordinate {name} (MODEL.md)",
+                                 sweep=(order[0] == "" and name != "x")))
+    s += [_coordinate(order, "theta3", "rad", r"\theta_3", _col_if(order[3], 5),
+                      "the third arm joint's angle theta3 (a URDF arm of 3 joints)",
+                      optional=True) for order in _ORDERS]
     s += [
         Signal("tau1", "N m", "actuator torque on theta1 (reacts on the vehicle)",
                lambda r: r.tau1, symbol=r"$\tau_1$", sweep=True),
