@@ -7,11 +7,13 @@ import math
 
 import numpy as np
 
+from .._checks import params_or_default
 from .._checks import positive_values as _check_positive  # noqa: F401 (used by the linear modules)
 from ..errors import InputError
 from ..params import Params
 from ..results import check_outputs, inputs_from_dict, read_params_task
 from ..signals import units
+from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 
 #: State of the linear model (deviations from the operating point): heave y of the CoM and
@@ -49,6 +51,20 @@ FREQUENCY_RESPONSE_OUTPUTS = ("y", "psi", "theta1", "theta2", "tau1", "tau2", "N
 #: [m/s^2, rad/s^2] (a few ulps of the terms that cancel).
 _NEWTON_TOL = 1e-13
 _NEWTON_MAXITER = 30
+
+
+def params_of(params, model) -> Params:
+    """The parameters an entry point of :mod:`pinmm.linear` works with: ``params`` (a
+    :class:`pinmm.Params`, checked), else those of ``model`` (a
+    :class:`pinmm.MobileManipulator`), else Table I.
+
+    Args:
+        params: the caller's parameters [SI], or None.
+        model: the caller's model, or None.
+    """
+    if params is None and isinstance(model, MobileManipulator):
+        return model.params
+    return params_or_default(params)
 
 
 def _check_elbow(elbow) -> int:

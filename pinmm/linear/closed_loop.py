@@ -37,7 +37,7 @@ from ..road import FlatRoad
 from ..signals import units
 from ..tasks import example_task
 from ..results import ResultIO, inputs_from_dict, inputs_to_dict, make_axes, task_dict
-from ._common import _array_dict, _matrix, _saved_inputs, _system_table
+from ._common import _array_dict, _matrix, _saved_inputs, _system_table, params_of
 from .model import linearize
 from .statespace import to_statespace
 
@@ -269,8 +269,7 @@ def linearize_closed_loop(controller, task=None, params: Params | None = None,
             saturated equilibrium.
         SimulationError: Newton's method did not converge.
     """
-    params = model.params if params is None and model is not None else \
-        params_or_default(params)
+    params = params_of(params, model)
     task = example_task(1) if task is None else task
     servo = linearize(task, params, interaction=interaction, elbow=elbow,
                       deflection=deflection, forces=forces, model=model)

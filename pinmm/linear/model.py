@@ -52,7 +52,7 @@ from ._common import (_NEWTON_MAXITER, _NEWTON_TOL, INPUT_NAMES, INPUT_UNITS,
                       OUTPUT_NAMES, OUTPUT_UNITS, STATE_NAMES, STATE_UNITS, _array_dict,
                       _check_elbow, _matrix, _saved_inputs, _system_table,
                       _check_outputs, _check_positive, _check_stationary,
-                      _output_amplitudes, _road_phasors, output_names)
+                      _output_amplitudes, _road_phasors, output_names, params_of)
 from .modal import Modes
 from .statespace import to_statespace
 
@@ -659,8 +659,7 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
                          f"{torque_limits!r}) is now pinmm.linear.linearize_closed_loop("
                          "controller, task, params, ..., torque_limits=...): linearize is the "
                          "servo-constrained arm's linearisation only")
-    params = model.params if params is None and isinstance(model, MobileManipulator) else \
-        params_or_default(params)
+    params = params_of(params, model)
     task = example_task(1) if task is None else task
     task = _check_stationary(task, params)
     elbow = _check_elbow(elbow)

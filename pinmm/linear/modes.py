@@ -6,9 +6,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import InputError
-from .._checks import params_or_default
 from ..params import Params
 from ..system.model import MobileManipulator
+from ._common import params_of
 from .modal import Modes
 from .closed_loop import linearize_closed_loop
 from .model import linearize, vehicle_alone_matrices
@@ -48,8 +48,7 @@ def modes(task=None, params: Params | None = None, interaction: bool = True,
     >>> [round(float(v), 3) for v in m.critical_speeds]
     [0.477, 0.74]
     """
-    params = model.params if params is None and model is not None else \
-        params_or_default(params)
+    params = params_of(params, model)
     if model is not None and forces is not None:
         raise InputError("forces with a model: give the force elements to the model "
                          "(MobileManipulator(..., forces=...))")

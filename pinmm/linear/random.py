@@ -90,7 +90,7 @@ from ..tasks import StraightLine, example_task
 from ..results import (ResultIO, check_outputs, inputs_from_dict, inputs_to_dict,
                        read_params_task, task_dict)
 from ..signals import units as _units
-from ._common import _check_positive, _check_elbow, _short
+from ._common import _check_positive, _check_elbow, _short, params_of
 from .model import LinearModel, linearize, model_with_params
 
 __all__ = ["RandomResponse", "random_response", "RANDOM_SPECTRA"]
@@ -596,8 +596,7 @@ def random_response(speeds, task=None, road=None, params: Params | None = None,
         ReachError, SingularityError: from :func:`linearize` (line out of reach, impasse).
     """
     start = time.perf_counter()
-    params = model.params if params is None and model is not None else \
-        params_or_default(params)
+    params = params_of(params, model)
     sp = _check_positive(speeds, "speeds", "m/s")
     spectrum = _check_spectrum(spectrum)
     n_points = _check_n_points(n_points)

@@ -9,12 +9,11 @@ import time
 import numpy as np
 
 from ..errors import InputError
-from .._checks import params_or_default
 from ..params import Params
 from ..results import SweepResult
 from ..tasks import StraightLine, example_task
 from ._common import (_check_elbow, _check_outputs, _check_positive, _output_amplitudes,
-                      _road_phasors, response_outputs)
+                      _road_phasors, params_of, response_outputs)
 from .model import LinearModel, linearize, model_with_params
 
 __all__ = ["frequency_response"]
@@ -98,8 +97,7 @@ def frequency_response(speeds, task=None, params: Params | None = None,
             ``linear_model`` does not match the other inputs.
     """
     start = time.perf_counter()
-    params = model.params if params is None and model is not None else \
-        params_or_default(params)
+    params = params_of(params, model)
     sp = _check_positive(speeds, "speeds", "m/s")
     task = example_task(1) if task is None else task
     if not isinstance(task, StraightLine):
