@@ -309,6 +309,21 @@ def test_an_arm_model_keeps_its_arm_on_another_road(mm3):
     assert "arm=Arm('arm3r.urdf'" in repr(other)
 
 
+def test_an_arm_model_with_other_params_is_that_arm_built_with_them(mm3):
+    """with_road(road, params) (what pinmm.linear.model_with_params uses) keeps the arm, the
+    deflection and the user's forces and takes the new parameters: its mass matrix and road
+    are those of the model built from scratch with them."""
+    from pinmm.linear.model import model_with_params
+    p2 = mm3.params.replace(m_B=mm3.params.m_B + 7.0, k1=mm3.params.k1 * 1.3)
+    other = model_with_params(mm3, p2)
+    fresh = MobileManipulator(p2, arm=mm3.arm, road=pinmm.FlatRoad())
+    assert other.params == p2 and other.arm is mm3.arm and other.deflection == mm3.deflection
+    assert isinstance(other.road, pinmm.FlatRoad) and model_with_params(mm3, mm3.params) is mm3
+    q = np.array([0.3, 0.01, 0.05, 0.4, 0.6, -0.2])
+    np.testing.assert_array_equal(other.mass_matrix(q), fresh.mass_matrix(q))
+    assert not np.array_equal(other.mass_matrix(q), mm3.mass_matrix(q))
+
+
 def test_the_viewers_urdf_text_builds_the_geometry(mm3):
     geom = pin.buildGeomFromUrdfString(mm3.model, mm3.urdf_text, pin.VISUAL)
     parents = {mm3.model.frames[g.parentFrame].name for g in geom.geometryObjects}

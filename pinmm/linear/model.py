@@ -730,10 +730,7 @@ def model_with_params(model: MobileManipulator, params: Params) -> MobileManipul
         raise InputError(f"model must be a pinmm.MobileManipulator, got {model!r}")
     if model.params == params:
         return model
-    urdf, joints, end_effector, axles = model._urdf_args
-    return MobileManipulator(params, urdf, model.deflection, FlatRoad(),
-                             list(model.forces.user) or None, joints=joints,
-                             end_effector=end_effector, axles=axles, arm=model.arm)
+    return model.with_road(FlatRoad(), params)
 
 
 def _flat_model(params: Params, model, deflection: str, forces) -> MobileManipulator:

@@ -186,10 +186,16 @@ class MobileManipulator:
         """Pinocchio joint id of ``name``: "root", "theta1" or "theta2" (.. "theta<n>")."""
         return self._jid[name]
 
-    def with_road(self, road) -> "MobileManipulator":
-        """The same system (URDF or arm, deflection, the user's forces) on another road."""
+    def with_road(self, road, params: Params | None = None) -> "MobileManipulator":
+        """The same system (URDF or arm, deflection, the user's forces) on another road.
+
+        Args:
+            road: the road under the wheels (a :class:`pinmm.road.Road`).
+            params: other parameters [SI] to build it with, or None (its own).
+        """
         urdf, joints, end_effector, axles = self._urdf_args
-        return MobileManipulator(self.params, urdf, self.deflection, road, list(self.forces.user),
+        params = self.params if params is None else params
+        return MobileManipulator(params, urdf, self.deflection, road, list(self.forces.user),
                                  joints=joints, end_effector=end_effector, axles=axles,
                                  arm=self.arm)
 
