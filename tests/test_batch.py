@@ -137,27 +137,25 @@ def _road_sums(road, X):
 
 
 def test_mass_rows_are_pinocchios_crba(rng):
-    """The mass matrix the batch hands the servo kernels (its columns 1 .. 4 from RNEA with unit
-    accelerations) is Pinocchio's CRBA, entry by entry (the upper triangle and the entries
-    below it that the kernels read); M_00, read by no kernel, is nan."""
-    p = random_params(rng)
-    mm = pinmm.MobileManipulator(p)
-    run = {"params": p, "task": StraightLine(0.0, 1.2).resolved(p), "elbow": 1,
-           "road": HarmonicRoad(p.U0, p.wavelength)}
-    rhs = BatchServo(mm, [run], True, "small_angle", 1e-2)
-    qs = np.column_stack([rng.uniform(-2, 2, 7), rng.uniform(-0.2, 0.2, 7),
-                          rng.uniform(-0.5, 0.5, 7), rng.uniform(-np.pi, np.pi, (7, 2))])
-    Mu = rhs._mass_rows(np.ascontiguousarray(qs.T), 7)
-    m, d = mm.model, mm.model.createData()
-    for r, q in enumerate(qs):
-        M = pin.crba(m, d, q)
-        M = np.triu(M) + np.triu(M, 1).T
-        for i in range(5):
-            for j in range(5):
-                if (i, j) == (0, 0):
-                    assert np.isnan(Mu[0][0][r])
-                else:
-                    assert Mu[i][j][r] == pytest.approx(M[i, j], rel=1e-13, abs=1e-13), (i, j)
+    """The mass matrix the batch hands the servo kernels (ChainGeometry.mass_rows: the bodies'
+    CoM Jacobians and central inertias) is Pinocchio's CRBA, entry by entry, for random
+    parameters and configurations."""
+    for _ in range(4):
+        p = random_params(rng)
+        mm = pinmm.MobileManipulator(p)
+        geo = ChainGeometry(mm)
+        qs = np.column_stack([rng.uniform(-2, 2, 7), rng.uniform(-0.2, 0.2, 7),
+                              rng.uniform(-0.5, 0.5, 7), rng.uniform(-np.pi, np.pi, (7, 2))])
+        x, y, psi, th1, th2 = qs.T
+        p0, p2, _, angles = geo.points(x, y, psi, th1, th2)
+        Mu = geo.mass_rows(geo.link_centres(x, y, p0, p2, angles))
+        m, d = mm.model, mm.model.createData()
+        for r, q in enumerate(qs):
+            M = pin.crba(m, d, q)
+            M = np.triu(M) + np.triu(M, 1).T
+            got = np.array([[np.broadcast_to(Mu[i][j], (7,))[r] for j in range(5)]
+                            for i in range(5)])
+            np.testing.assert_allclose(got, M, rtol=0, atol=1e-13 * np.abs(M).max())
 
 
 def test_iso_roads_evaluate_each_distinct_road_and_position_once(rng):

@@ -8,16 +8,17 @@ Per evaluation, for the m runs given:
   joint placements (arm base (c, e) in {B}, joint 2, end-effector frame) and link centres of
   mass are read from the Pinocchio model built from the URDF (:class:`ChainGeometry`; tested
   against ``pin.computeFrameJacobian`` and ``pin.getFrameClassicalAcceleration``);
-* the dynamics from Pinocchio's batched RNEA (``pin.rneaInParallel`` on a ``pin.ModelPool``):
-  with dynamic interaction the mass matrix's columns y, psi, theta1, theta2 (RNEA on the
-  zero-gravity twin with qd = 0 and unit accelerations) and b = h - Q (RNEA at qdd = 0 minus
-  the suspension and the weight compensation), then the servo formulation's own kernels
+* the mass matrix of that chain (:meth:`ChainGeometry.mass_rows`: the bodies' CoM Jacobians
+  and central inertias, tested against ``pin.crba``; its CoM kinematics give the kinetic
+  energy too) and, with dynamic interaction, b = h - Q from Pinocchio's batched RNEA
+  (``pin.rneaInParallel`` on a ``pin.ModelPool``, at qdd = 0, minus the suspension and the
+  weight compensation); then the servo formulation's own kernels
   (:mod:`pinmm.formulations.kernels` on arrays: ``schur_complement``, ``schur_determinant``,
   ``servo_solve``), so that the Schur complement, the traction elimination, the arm
   accelerations, the traction f and the torques are the formulas of
   :class:`pinmm.formulations.servo.ServoProblem`, written once; without interaction the
   vehicle alone (:func:`pinmm.formulations.vehicle.vehicle_alone_accelerations`) and
-  ``arm_accelerations``;
+  ``arm_accelerations``; at the samples, M qdd + h by RNEA (the base wrench);
 * the suspension (harmonic road or ISO 8608 road per run, small-angle or exact deflection).
 
 A run is flagged (it must leave the batch) when its target leaves the reach, a wheel load falls
@@ -58,6 +59,12 @@ def road_kind(road) -> str | None:
     if type(road) is ISO8608Road:
         return "iso8608"
     return None
+
+
+def _turn(P, O) -> tuple:
+    """k x (P - O) in {S}: the velocity [m/rad] of the point P per unit rate of a rotation
+    about Z through O (P, O: (X, Y) pairs of floats or arrays)."""
+    return -(P[1] - O[1]), P[0] - O[0]
 
 
 class ChainGeometry:
@@ -117,8 +124,52 @@ class ChainGeometry:
         """(J02, J12, J03, J13, J04, J14): the psi, theta1 and theta2 columns of the end
         effector's Jacobian in {S} [m/rad] from the CoM (x, y) and the points p0, p2, ee of
         :meth:`points` (the x and y columns are the unit vectors)."""
-        return (-(ee[1] - y), ee[0] - x, -(ee[1] - p0[1]), ee[0] - p0[0],
-                -(ee[1] - p2[1]), ee[0] - p2[0])
+        return (*_turn(ee, (x, y)), *_turn(ee, p0), *_turn(ee, p2))
+
+    def link_centres(self, x, y, p0, p2, angles) -> tuple:
+        """Per link (1, 2): its centre of mass (X, Y) in {S} [m] and the psi, theta1 (and,
+        for link 2, theta2) columns of its velocity Jacobian [m/rad], each an (X, Y) pair
+        (the x and y columns are the unit vectors), from the CoM (x, y), the points p0, p2
+        and the angles of :meth:`points`."""
+        ca1, sa1, ca2, sa2 = angles
+        c1 = (p0[0] + self.com1 * ca1, p0[1] + self.com1 * sa1)
+        c2 = (p2[0] + self.com2 * ca2, p2[1] + self.com2 * sa2)
+        return ((c1, (_turn(c1, (x, y)), _turn(c1, p0))),
+                (c2, (_turn(c2, (x, y)), _turn(c2, p0), _turn(c2, p2))))
+
+    def mass_rows(self, links) -> tuple:
+        """The mass matrix M (5 x 5) [kg, kg m, kg m^2] as rows of entries (m,), the form
+        :mod:`pinmm.formulations.kernels` reads, from the links of :meth:`link_centres` at m
+        configurations: M = sum over the bodies of m J_c^T J_c + I J_w^T J_w, J_c the velocity
+        Jacobian of the body's centre of mass in {S} (the vehicle's: the root's, [I 0]), J_w
+        that of its angular rate ([0, 0, 1, 0, 0], [0, 0, 1, 1, 0], [0, 0, 1, 1, 1]) and I
+        its central inertia about Z (tested against ``pin.crba``)."""
+        (_, J1), (c2, J2) = links  # link 1 does not move with theta2 (two columns)
+        m1, m2 = self.m1, self.m2
+        shape = np.shape(c2[0])
+        total, zero = np.full(shape, self.m_B + m1 + m2), np.zeros(shape)
+
+        def moment(axis: int, k: int):  # sum of m times the CoM columns' component
+            return m2 * J2[k][axis] if k == 2 else m1 * J1[k][axis] + m2 * J2[k][axis]
+
+        def dot(a, b):
+            return a[0] * b[0] + a[1] * b[1]
+
+        # rows psi, theta1, theta2: the central inertias of the bodies that turn with both
+        # coordinates (the vehicle with psi; link 1 with psi, theta1; link 2 with all three)
+        # and the products of the CoM columns
+        I12 = self.I1 + self.I2
+        inertia = ((self.I_G + I12, I12, self.I2), (I12, I12, self.I2),
+                   (self.I2, self.I2, self.I2))
+        rot = [[None] * 3 for _ in range(3)]
+        for k in range(3):
+            for j in range(k, 3):
+                value = inertia[k][j] + m2 * dot(J2[k], J2[j]) if j == 2 else \
+                    inertia[k][j] + m1 * dot(J1[k], J1[j]) + m2 * dot(J2[k], J2[j])
+                rot[k][j] = rot[j][k] = value
+        mx, my = [moment(0, k) for k in range(3)], [moment(1, k) for k in range(3)]
+        return ((total, zero, *mx), (zero, total, *my),
+                *((mx[k], my[k], *rot[k]) for k in range(3)))
 
     @staticmethod
     def bias_from_points(x, y, p0, p2, ee, w0, w1, w2) -> tuple:
@@ -270,15 +321,11 @@ class BatchServo:
         self.geo = geo = ChainGeometry(mm)
         self._k = kernels_for(2)  # the paper's two joints
         self._ones = (np.ones(0), np.zeros(0))
-        self._unit_acc = (np.zeros((5, 0)),)
         self._traction = mm.forces.traction
         self.interaction = bool(interaction)
         self.small_angle = deflection == "small_angle"
         self.impasse_tol = float(impasse_tol)
         self.pool = pin.ModelPool(mm.model, 1)
-        m0 = mm.model.copy()
-        m0.gravity = pin.Motion.Zero()
-        self.pool0 = pin.ModelPool(m0, 1)
         R = len(runs)
         self.R = R
         get = lambda f: np.array([f(r) for r in runs], dtype=float)  # noqa: E731
@@ -325,21 +372,6 @@ class BatchServo:
         if self._ones[0].size != m:
             self._ones = (np.ones(m), np.zeros(m))
         return self._ones
-
-    def _mass_rows(self, q: np.ndarray, m: int) -> tuple:
-        """The rows of the mass matrix M (5 x 5, each entry (m,)) at the configurations q
-        (5, m), as the kernels read them (:mod:`pinmm.formulations.kernels`: rows of 5, the
-        upper triangle valid): its columns 1 .. 4 from one RNEA call on the zero-gravity twin
-        (qd = 0, qdd the unit vectors; M_i0 = M_0i below the diagonal); M_00, which no kernel
-        reads, is nan."""
-        if self._unit_acc[0].shape[1] != 4 * m:
-            a = np.zeros((5, 4 * m))
-            for j in range(4):
-                a[1 + j, j * m:(j + 1) * m] = 1.0
-            self._unit_acc = (a, np.zeros((5, 4 * m)), np.full(m, np.nan))
-        a, zero, nan = self._unit_acc
-        C = _rnea(self.pool0, np.tile(q, 4), zero, a).reshape(5, 4, m)  # C[i, j - 1] = M_ij
-        return tuple((nan if i == 0 else C[0, i - 1], *C[i]) for i in range(5))
 
     def _sub(self, ids: np.ndarray) -> _Sub:
         key, sub = self._cache
@@ -412,7 +444,8 @@ class BatchServo:
         bad = ~((self.lo2 < dd) & (dd < self.hi2))
         th1, th2 = elbow_angles(rx, ry, np.clip(dd, self.lo2, self.hi2), l1, l2, P.elbow,
                                 ARRAYS)
-        p0, p2, ee, (ca1, sa1, ca2, sa2) = geo.points(x, y, psi, th1, th2)
+        p0, p2, ee, angles = geo.points(x, y, psi, th1, th2)
+        links = geo.link_centres(x, y, p0, p2, angles) if self.interaction or full else None
         # the task rows of the Jacobian (J00 = J11 = 1, J01 = J10 = 0) and the formulations'
         # kernels (pinmm.formulations.kernels: G = J_a^-1, the arm rates, H = G J_v, ...)
         J02, J12, J03, J13, J04, J14 = geo.jacobian_columns(x, y, p0, p2, ee)
@@ -444,10 +477,9 @@ class BatchServo:
         qd[0], qd[1], qd[2], qd[3], qd[4] = v, dy, dpsi, thd1, thd2
         detS = None
         if self.interaction:
-            # the mass matrix's columns y, psi, theta1, theta2 (RNEA on the zero-gravity twin
-            # with qd = 0 and unit accelerations) and b = h - Q (RNEA at qdd = 0 minus the
-            # suspension and the weight compensation); then the formulation's kernels
-            Mu = self._mass_rows(q, m)
+            # the mass matrix of the chain and b = h - Q (RNEA at qdd = 0 minus the suspension
+            # and the weight compensation); then the formulation's kernels
+            Mu = geo.mass_rows(links)
             b = _rnea(self.pool, q, qd, np.zeros((5, m)))
             b[1] -= F1 + F2 + P.weight
             b[2] -= Mv * cp
@@ -489,17 +521,16 @@ class BatchServo:
         Fx = gen[0]
         Fy = gen[1] - geo.m_B * (ydd + geo.g)
         # kinetic energy of the rigid bodies (masses, centres of mass and inertias of the
-        # Pinocchio model): 1/2 m |v_c|^2 + 1/2 I_c w^2 each
-        v0x, v0y = v - dpsi * (p0[1] - y), dy + dpsi * (p0[0] - x)
-        v2x, v2y = v0x - w1 * (p2[1] - p0[1]), v0y + w1 * (p2[0] - p0[0])
-        vc1x, vc1y = v0x - w1 * geo.com1 * sa1, v0y + w1 * geo.com1 * ca1
-        vc2x, vc2y = v2x - w2 * geo.com2 * sa2, v2y + w2 * geo.com2 * ca2
-        kinetic = 0.5 * (geo.m_B * (v * v + dy * dy) + geo.I_G * dpsi * dpsi
-                         + geo.m1 * (vc1x * vc1x + vc1y * vc1y) + geo.I1 * w1 * w1
-                         + geo.m2 * (vc2x * vc2x + vc2y * vc2y) + geo.I2 * w2 * w2)
-        Yc1 = p0[1] + geo.com1 * sa1
-        Yc2 = p2[1] + geo.com2 * sa2
-        energy = kinetic + geo.g * (geo.m1 * Yc1 + geo.m2 * Yc2)
+        # Pinocchio model): 1/2 m |v_c|^2 + 1/2 I_c w^2 each, v_c = J_c qd (link_centres)
+        rates = (dpsi, thd1, thd2)
+        kinetic = geo.m_B * (v * v + dy * dy) + geo.I_G * dpsi * dpsi
+        for mass, inertia, w, (_, cols) in zip((geo.m1, geo.m2), (geo.I1, geo.I2), (w1, w2),
+                                               links):
+            vcx = v + sum(c[0] * r for c, r in zip(cols, rates))
+            vcy = dy + sum(c[1] * r for c, r in zip(cols, rates))
+            kinetic = kinetic + mass * (vcx * vcx + vcy * vcy) + inertia * w * w
+        (c1, _), (c2, _) = links
+        energy = 0.5 * kinetic + geo.g * (geo.m1 * c1[1] + geo.m2 * c2[1])
         extra = {"q": q.T, "qd": qd.T, "qdd": qdd.T, "tau": np.column_stack([tau1, tau2]),
                  "f": f, "F": np.column_stack([F1, F2]),
                  "det": detS if detS is not None else np.full(m, np.nan),
