@@ -114,3 +114,23 @@ def test_the_batch_size_finds_the_parabolas_first_zero(g, d, a):
     real = [r.real for r in np.atleast_1d(roots) if abs(r.imag) < 1e-12 and r.real > 0.0]
     expected = min(real) if real else np.inf
     assert driver._time_to_zero(g, d, a) == pytest.approx(expected, rel=1e-12)
+
+
+def test_the_margin_at_a_batchs_ends_has_the_bits_of_each_steps_value():
+    """The servo margin evaluated on arrays at the ends of many steps (``ends``) equals its
+    scalar ``value`` (one model evaluation per state) at each, to the bit, on states of an
+    Example 2 run up to its impasse."""
+    p = pinmm.Params()
+    model = pinmm.MobileManipulator(p)
+    task = pinmm.example_task(2).resolved(p)
+    r = pinmm.simulate(task, p, t_end=14.0, progress=False, model=model)
+    assert r.status == "impasse"
+    prob = pinmm.formulations.servo.ServoProblem(model, task)
+    mode, _, _ = prob.start(np.zeros(7))
+    impasse = prob.events(mode)[-1]
+    assert impasse.values is None and impasse.ends is not None  # checked at the step ends
+    S = np.zeros((7, r.t.size))
+    S[0], S[1], S[2], S[3] = r.y, r.psi, r.qd[:, 1], r.qd[:, 2]
+    ref = np.array([impasse.value(float(t), S[:, i]) for i, t in enumerate(r.t)]).T
+    np.testing.assert_array_equal(impasse.ends(r.t, S), ref)
+    assert ref[0, -1] < 0.05 * ref[0, 0]  # the run's end: the margin near its threshold

@@ -311,6 +311,44 @@ class ServoProblem(Formulation):
                heights[0], heights[1], float(airborne[0]), float(airborne[1]), *phi)
         return (ds, row) if _row else (ds, ServoState.from_row(row, self.n))
 
+    def _poses(self, x, y, psi, X, Y, cp, sp):
+        """(n, q (n, 5)): the paper arm's poses q = [x, y, psi, theta1, theta2] on the target
+        (X, Y) [m] for the vehicle poses (x, y [m], psi [rad], cp = cos psi, sp = sin psi),
+        arrays (N,): :func:`pinmm.kinematics.inverse_kinematics` element by element (the same
+        bits), for the first n, before the first pose out of reach."""
+        c0, e0, l1, l2 = self._geom
+        rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
+        dd = rx * rx + ry * ry
+        inner, outer = reach_limits(l1, l2)
+        lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
+        inside = (lo * lo < dd) & (dd < hi * hi)
+        n = x.size if inside.all() else int(np.argmin(inside))
+        th1, th2 = elbow_angles(rx[:n], ry[:n], dd[:n], l1, l2, self.elbow, MATH_ARRAYS)
+        return n, np.column_stack([x[:n], y[:n], psi[:n], th1, th2])
+
+    def _margin_dets(self, t, S):
+        """det S (K,) at the times t (K,) [s] and states S (n, K) (:meth:`_margin_det` on
+        arrays, the same bits at each: the impasse event at the ends of a batch of steps;
+        the paper's arm). Raises what :meth:`_margin_det` raises at the first state out of
+        reach."""
+        m, d, fee = self._m, self._d, self._fee
+        y, psi = S[0], S[1]
+        X, Y = target_arrays(self.task, t)[:2]
+        sp = np.sin(psi)
+        n, q = self._poses(self.p.v * t, y, psi, X, Y, np.cos(psi), sp)
+        if n < t.size:  # the scalar path's error
+            self._margin_det(float(t[n]), float(y[n]), float(psi[n]))
+        Ms = np.empty((n, 5, 5))
+        Js = np.empty((n, 2, 5))
+        for i, qi in enumerate(q):
+            Ms[i] = pin.crba(m, d, qi, _WORLD)
+            Js[i] = pin.getFrameJacobian(m, d, fee, _LWA)[:2]
+        k = self._k
+        J = (tuple(Js[:, 0].T), tuple(Js[:, 1].T))
+        Mu = tuple(tuple(Ms[:, i, j] for j in range(5)) for i in range(5))
+        return schur_determinant(k.schur_complement(Mu, self._b * sp, k.arm_inverse(J),
+                                                    J)[2])[0]
+
     # -- the sampled outputs -------------------------------------------------------------
     def sample(self, t: np.ndarray, S: np.ndarray, airborne: np.ndarray):
         """Every output at the samples of a run, evaluated for all of them at once.
@@ -353,23 +391,15 @@ class ServoProblem(Formulation):
         matrix and kinematics sample by sample, its RNEA batched). The paper's arm (n = 2)."""
         m, d, fee = self._m, self._d, self._fee
         v, n_base = self.p.v, self.n_base
-        c0, e0, l1, l2 = self._geom
         X, Y, vX, vY, aX, aY = target_arrays(self.task, t)
         y, psi = S[:, 0], S[:, 1]
         cp, sp = np.cos(psi), np.sin(psi)
         x = v * t
         # the arm pose: the inverse kinematics on arrays; the samples from the first one out
         # of reach go to the scalar path (its message)
-        rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
-        dd = rx * rx + ry * ry
-        inner, outer = reach_limits(l1, l2)
-        lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
-        inside = (lo * lo < dd) & (dd < hi * hi)
-        n = t.size if inside.all() else int(np.argmin(inside))
+        n, q = self._poses(x, y, psi, X, Y, cp, sp)
         if n == 0:
             return np.zeros((0, 35))
-        th1, th2 = elbow_angles(rx[:n], ry[:n], dd[:n], l1, l2, self.elbow, MATH_ARRAYS)
-        q = np.column_stack([x[:n], y[:n], psi[:n], th1, th2])
         Js = np.empty((n, 2, 5))
         Ms = np.empty((n, 5, 5)) if self.interaction else None
         EP = np.empty((n, 3))  # the end effector (X, Y) [m], the potential energy [J]
@@ -466,7 +496,11 @@ class ServoProblem(Formulation):
 
             def impasse(t, s):
                 return [self.margin(t, s, mode) - tol]
-            out.append(EventFunction((_IMPASSE,), impasse))
+
+            def impasse_ends(t, S):  # the same bits on arrays (the paper's arm)
+                return (self._margin_dets(t, S) / self.det0 - tol)[None, :]
+            out.append(EventFunction((_IMPASSE,), impasse,
+                                     ends=impasse_ends if self.paper_arm else None))
         return out
 
     def stop_event(self, mode: Mode, event, t: float, s):

@@ -23,7 +23,7 @@ happens.
 
 The steps are taken in batches (up to ``BATCH``, fewer where a function may soon reach 0):
 the functions are evaluated at the ends of a batch's steps together, on arrays where a group
-has ``values``, and the tests above that need no more than the ends' values and slopes run on
+has ``values`` (or ``ends``: the servo margin, checked at the step ends only), and the tests above that need no more than the ends' values and slopes run on
 arrays over the batch; only a step that may hold a crossing or a dip goes through the scalar
 check (and its scans) in turn. The steps of a batch past an event are discarded, so the
 results are those of a check after every step (to the last bit: tests/test_driver_batches.py).
@@ -444,8 +444,8 @@ def _batch_values(groups, t0: float, taken):
     (t1 [s], state, interpolant)) and, for a scannable group, their slopes D (k, K) [1/s]
     there by the same backward difference on each step's interpolant as
     :func:`_first_event` (None for a group without ``values``): per group lists. Each group
-    is evaluated on arrays over the batch (``values``); one without them (the servo margin)
-    step by step."""
+    is evaluated on arrays over the batch (``values``, or ``ends`` for one checked at the step
+    ends only: the servo margin), one with neither step by step."""
     T1 = np.array([t for t, _, _ in taken])
     Y1 = np.column_stack([y for _, y, _ in taken])
     G1, D1 = [], []
@@ -454,6 +454,8 @@ def _batch_values(groups, t0: float, taken):
         k = len(gr.events)
         if gr.values is not None:
             G = np.asarray(gr.values(T1, Y1), dtype=float).reshape(k, -1)
+        elif gr.ends is not None:
+            G = np.asarray(gr.ends(T1, Y1), dtype=float).reshape(k, -1)
         else:
             G = np.array([_floats(gr.value(t, y)) for t, y, _ in taken], dtype=float).T
         G1.append(G)

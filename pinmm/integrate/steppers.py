@@ -17,10 +17,16 @@ ODEPACK's and VODE's work arrays as scipy's own LSODA class does (the Nordsieck 
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 from scipy.integrate import BDF, DOP853, LSODA as _SCIPY_LSODA, OdeSolver, RK45, Radau, ode
 
 __all__ = ["INTEGRATORS", "LSODA", "Adams", "Nordsieck"]
+
+def _NO_JACOBIAN():
+    """The Jacobian placeholder that scipy's LSODA hands ODEPACK (jt = 2: none given)."""
+
 
 _POWERS = [np.arange(k + 1) for k in range(13)]  # LSODA's and VODE's orders are <= 12
 
@@ -58,6 +64,42 @@ class LSODA(_SCIPY_LSODA):
         self._lsoda_solver.f = fun
         integrator = self._lsoda_solver._integrator
         self._iwork, self._rwork = integrator.iwork, integrator.rwork
+        self._integrator, self._fun_raw = integrator, fun
+        self._y_work = self._lsoda_solver._y
+        self._jac = self._lsoda_solver.jac or _NO_JACOBIAN
+
+    def step(self):
+        """One LSODA step (itask 5: never past t_bound): scipy's ``OdeSolver.step``,
+        ``LSODA._step_impl`` and ``ode``'s ``lsoda.run`` in one call of the ODEPACK wrapper
+        with the same arguments (the same step, bit for bit; the same warning on a failure).
+        Returns None or the failure's message (the status "failed")."""
+        if self.status != "running":
+            raise RuntimeError("Attempt to step on a failed or finished solver.")
+        if self.t == self.t_bound:
+            self.t_old, self.status = self.t, "finished"
+            return None
+        ig = self._integrator
+        rtol, atol, _, istate, rwork, iwork, jt = ig.call_args
+        y1, t1, istate = ig.runner(self._fun_raw, self._y_work, self.t, self.t_bound, rtol,
+                                   atol, 5, istate, rwork, iwork, self._jac, jt, (), 1, (),
+                                   ig.state_doubles, ig.state_ints)
+        ig.istate = istate
+        if istate < 0:
+            warnings.warn(f"{type(ig).__name__}: "
+                          f"{ig.messages.get(istate, f'Unexpected istate={istate:d}')}",
+                          stacklevel=2)
+            ig.success = 0
+            self.status = "failed"
+            return "Unexpected istate in LSODA."
+        ig.call_args[3] = ig.istate = 2
+        ig.success = 1
+        self._y_work = y1
+        self.t_old, self.t = self.t, t1
+        self.y = y1.copy()  # the wrapper reuses y1's memory
+        self.njev = self.nlu = iwork[12]
+        if self.direction * (t1 - self.t_bound) >= 0:
+            self.status = "finished"
+        return None
 
     def dense_output(self):
         """The interpolant of the last step (a :class:`Nordsieck`; scipy's

@@ -68,12 +68,17 @@ class EventFunction:
             only, e.g. the servo margin, which costs a model evaluation).
         floors: (k,) noise floors in the components' units at rtol 1e-9, atol 1e-12 (None: 0;
             the driver scales them with looser tolerances), see :meth:`floor_values`.
+        ends: for a group without ``values``: ``(t (K,) [s], S (n, K)) -> (k, K)``, the values
+            at the ends of K accepted steps at once, each the bits of ``value`` there (the
+            group is still checked at the step ends only, not scanned), or None (``value``
+            step by step).
     """
 
     events: tuple
     value: Callable = field(repr=False)
     values: Callable | None = field(default=None, repr=False)
     floors: tuple | None = None
+    ends: Callable | None = field(default=None, repr=False)
 
     def floor_values(self) -> np.ndarray:
         """(k,) the components' noise floors (0 where none is given): a component that starts
