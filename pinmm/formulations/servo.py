@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ReachError, SimulationError
-from ..kinematics import (MATH_ARRAYS, SINGULARITY_TOL, elbow_angles,
+from ..kinematics import (SINGULARITY_TOL, elbow_angles,
                           reach_limits, target_in_arm_frame)
 from ..system.events import Event, EventFunction, Mode
 from ..system.forces import SpringDamper, WeightCompensation, call_force
@@ -315,7 +315,8 @@ class ServoProblem(Formulation):
         """(n, q (n, 5)): the paper arm's poses q = [x, y, psi, theta1, theta2] on the target
         (X, Y) [m] for the vehicle poses (x, y [m], psi [rad], cp = cos psi, sp = sin psi),
         arrays (N,): :func:`pinmm.kinematics.inverse_kinematics` element by element (the same
-        bits), for the first n, before the first pose out of reach."""
+        bits: its math on floats pose by pose), for the first n, before the first pose out of
+        reach."""
         c0, e0, l1, l2 = self._geom
         rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
         dd = rx * rx + ry * ry
@@ -323,8 +324,13 @@ class ServoProblem(Formulation):
         lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
         inside = (lo * lo < dd) & (dd < hi * hi)
         n = x.size if inside.all() else int(np.argmin(inside))
-        th1, th2 = elbow_angles(rx[:n], ry[:n], dd[:n], l1, l2, self.elbow, MATH_ARRAYS)
-        return n, np.column_stack([x[:n], y[:n], psi[:n], th1, th2])
+        elbow = self.elbow
+        th = [elbow_angles(a, b, c, l1, l2, elbow) for a, b, c in
+              zip(rx[:n].tolist(), ry[:n].tolist(), dd[:n].tolist())]
+        q = np.empty((n, 5))
+        q[:, 0], q[:, 1], q[:, 2] = x[:n], y[:n], psi[:n]
+        q[:, 3:] = th if n else 0.0
+        return n, q
 
     def _margin_dets(self, t, S):
         """det S (K,) at the times t (K,) [s] and states S (n, K) (:meth:`_margin_det` on

@@ -74,7 +74,7 @@ _FINE = 24
 #: Absolute tolerance [s] of an event's time.
 _XTOL = 1e-13
 #: The most accepted steps taken before their event functions are evaluated (together).
-BATCH = 64
+BATCH = 256
 
 
 @dataclass
@@ -140,6 +140,24 @@ class _Samples:
             if self.progress is not None:
                 self.progress.update(j - k)
         return j
+
+    def upto_steps(self, k: int, T1, taken, j: int, e: int, mode) -> tuple:
+        """:meth:`upto` for the steps j .. e - 1 of a batch (``taken``: their (end [s], state,
+        interpolant), ending at T1 [s]) in turn, the same indices: (the step after the last
+        one taken, at most e, the next grid index); the steps stop at the one that reaches
+        the grid's end."""
+        cut = T1[j:e] * (1 + 4 * _EPS) + 1e-300
+        ends = np.searchsorted(self.grid, cut, side="right").tolist()
+        pending, size, air, i = self._pending, self.grid.size, mode.airborne, j
+        for i, jk in enumerate(ends, start=j):
+            if jk > k:
+                pending.append((taken[i][2], k, jk, taken[i][0], air))
+                if self.progress is not None:
+                    self.progress.update(jk - k)
+                k = jk
+                if k >= size:
+                    break
+        return i + 1, k
 
     def trajectory(self, status, message, stop_time=None, margin=None, events=(),
                    switches=(), steps=0) -> Trajectory:
@@ -447,7 +465,7 @@ def _batch_values(groups, t0: float, taken):
     is evaluated on arrays over the batch (``values``, or ``ends`` for one checked at the step
     ends only: the servo margin), one with neither step by step."""
     T1 = np.array([t for t, _, _ in taken])
-    Y1 = np.column_stack([y for _, y, _ in taken])
+    Y1 = np.array([y for _, y, _ in taken]).T
     G1, D1 = [], []
     delta = None
     for gr in groups:
@@ -620,38 +638,49 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
         if T1 is not None:
             quiet, armed_after = _quiet_steps(g0, d0, armed, t_prev, T1, G1, D1, floors_of)
         last = None  # the last quiet step whose end values are not yet taken as the start's
-        for j, (t1, y1, dense) in enumerate(taken):
+        j = 0
+        while j < len(taken):
+            if j < quiet:  # no crossing in steps j .. quiet - 1: their ends' values suffice
+                e, k = run.upto_steps(k, T1, taken, j, quiet, mode)
+                steps += e - j
+                last = e - 1
+                t1, y1, _ = taken[last]
+                h_last = t1 - (taken[last - 1][0] if last > j else t_prev)
+                t_prev, s_prev = t1, y1
+                if k >= grid.size:
+                    return ("finished", k, t_prev, s_prev.copy(), steps)
+                j = e
+                continue
+            t1, y1, dense = taken[j]
             steps += 1
-            if j < quiet:  # no crossing in the step: its ends' values suffice
-                last = j
-            else:
-                if last is not None:
-                    g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
-                    last = None
-                try:
-                    hit, g0, d0, armed = _first_event(evs, g0, d0, armed, t_prev, t1, y1,
-                                                      dense, floors_of)
-                except faults as exc:  # an event function off the workspace: too far
-                    if retry is None:
-                        return ("retry", t_prev, s_prev.copy(), k,
-                                _horizon(t_prev, h_last, grid), steps)
-                    return ("stop", *prob.stop_reason(exc, t_prev), steps)
-                if hit is not None:
-                    ev, te = hit
-                    k = run.upto(k, te, dense, mode)
-                    return ("event", ev, te, np.asarray(dense(te), dtype=float), k, steps)
-                if T1 is not None and j + 1 < len(taken):  # the rest from this step's end
-                    j0 = j + 1
-                    n, armed_after = _quiet_steps(g0, d0, armed, t1, T1[j0:],
-                                                  [G[:, j0:] for G in G1],
-                                                  [None if D is None else D[:, j0:]
-                                                   for D in D1], floors_of)
-                    quiet = j0 + n
+            if last is not None:
+                g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
+                last = None
+            try:
+                hit, g0, d0, armed = _first_event(evs, g0, d0, armed, t_prev, t1, y1,
+                                                  dense, floors_of)
+            except faults as exc:  # an event function off the workspace: too far
+                if retry is None:
+                    return ("retry", t_prev, s_prev.copy(), k,
+                            _horizon(t_prev, h_last, grid), steps)
+                return ("stop", *prob.stop_reason(exc, t_prev), steps)
+            if hit is not None:
+                ev, te = hit
+                k = run.upto(k, te, dense, mode)
+                return ("event", ev, te, np.asarray(dense(te), dtype=float), k, steps)
+            if T1 is not None and j + 1 < len(taken):  # the rest from this step's end
+                j0 = j + 1
+                n, armed_after = _quiet_steps(g0, d0, armed, t1, T1[j0:],
+                                              [G[:, j0:] for G in G1],
+                                              [None if D is None else D[:, j0:]
+                                               for D in D1], floors_of)
+                quiet = j0 + n
             k = run.upto(k, t1, dense, mode)
             h_last = t1 - t_prev
             t_prev, s_prev = t1, y1
             if k >= grid.size:
                 return ("finished", k, t_prev, s_prev.copy(), steps)
+            j += 1
         if last is not None:
             g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
         if failure is not None:

@@ -135,9 +135,10 @@ class BilateralContact:
         j = first
         for i in (0, 1):
             el = self.suspension[i]
-            if not airborne[i]:
-                F[i] = el.vertical_force(t, x, y, psi, v, dy, dpsi)
-                Z[i] = el.road_input(x, v)[0]
+            if not airborne[i]:  # the road under the wheel, evaluated once
+                U, dU = el.road_input(x, v)
+                F[i] = el.force_on_road(U, dU, y, psi, dy, dpsi)
+                Z[i] = U
                 continue
             F[i] = self.airborne_force(i)
             Ya, dYa = self.axle_heave(i, y, psi, dy, dpsi)
