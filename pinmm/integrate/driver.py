@@ -434,17 +434,24 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
 
 def _states_at(denses, ts):
     """The states (n, K) at the times ts (K,) [s], each from its step's interpolant in
-    ``denses``: the :class:`Nordsieck` ones in one product (their histories padded with zeros
-    to the highest order; the sum in another order than the step's own call, so the last bits
-    may differ: for the slopes only), others one by one."""
+    ``denses``: the :class:`Nordsieck` ones all at once (their histories, gathered by order,
+    padded with zeros to the highest; the sum in another order than the step's own call, so
+    the last bits may differ: for the slopes only), others one by one."""
     if not all(type(dn) is Nordsieck for dn in denses):
         return np.column_stack([dn(t) for dn, t in zip(denses, ts.tolist())])
-    p = max(dn.p.size for dn in denses)
-    YH = np.zeros((len(denses), denses[0].yh.shape[0], p))
+    by_order: dict = {}
     for i, dn in enumerate(denses):
-        YH[i, :, :dn.p.size] = dn.yh
+        by_order.setdefault(dn.p.size, []).append(i)
+    p = max(by_order)
+    YH = np.zeros((len(denses), denses[0].yh.shape[0], p))
+    for size, idx in by_order.items():  # the histories of one order in one copy
+        YH[idx, :, :size] = [denses[i].yh for i in idx]
     u = (ts - np.array([dn.t for dn in denses])) / np.array([dn.h for dn in denses])
-    return np.einsum("knp,kp->nk", YH, u[:, None] ** np.arange(p))
+    W = np.empty((p, u.size))  # the powers u^0 .. u^(p - 1)
+    W[0] = 1.0
+    for j in range(1, p):
+        W[j] = W[j - 1] * u
+    return ((YH * W.T[:, None, :]).reshape(-1, p) @ np.ones(p)).reshape(u.size, -1).T
 
 
 def _nordsieck_at(denses, T):

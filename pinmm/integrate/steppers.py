@@ -105,11 +105,11 @@ class LSODA(_SCIPY_LSODA):
         """The interpolant of the last step (a :class:`Nordsieck`; scipy's
         ``_dense_output_impl``: the history up to the order of the last step, its last
         column rescaled when the order is to drop)."""
-        iwork, rwork, n = self._iwork, self._rwork, self.n
-        order = int(iwork[13])
-        h = float(rwork[11])
+        rwork, n = self._rwork, self.n
+        order, following = self._iwork[13:15].tolist()
+        h = rwork[11].item()
         yh = rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T.copy()
-        if iwork[14] < order:
+        if following < order:
             yh[:, -1] *= (h / rwork[10]) ** order
         return Nordsieck(self.t, h, yh, order)
 
