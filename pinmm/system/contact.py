@@ -174,12 +174,16 @@ class BilateralContact:
         """
         if airborne[0] or airborne[1]:  # both wheels' forces, in the current mode
             Fp, _, dZ = self.wheels(airborne, t, s, first, x, y, psi, v, dy, dpsi)
-            Fp += [el.vertical_force(t, x, y, psi, v, dy, dpsi) for el in point_forces[2:]]
         else:
-            Fp = [el.vertical_force(t, x, y, psi, v, dy, dpsi) for el in point_forces]
-            dZ = ()
+            Fp, dZ = [], ()
+        known = len(Fp)
         Fv = Mv = P_ext = 0.0
-        for el, count, F in zip(point_forces, counts, Fp):
+        for i, (el, count) in enumerate(zip(point_forces, counts)):
+            if i < known:
+                F = Fp[i]
+            else:
+                F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
+                Fp.append(F)
             Fv += F
             xb = el.x_body
             Mv += xb * F

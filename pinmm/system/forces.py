@@ -223,7 +223,8 @@ class SpringDamper(VehiclePointForce):
         {S}; dx, dy [m/s], dpsi [rad/s]: its rates (floats, or numpy arrays of one shape for
         x, y, psi, dy, dpsi: then F is an array)."""
         U, dU = self.road_input(x, dx)
-        return self.force_on_road(U, dU, y, psi, dy, dpsi)
+        s, ds = self.deflection_of(psi, dpsi)
+        return spring_force(self.k, self.c, U, dU, y, s, dy, ds)
 
     def force_on_road(self, U, dU, y, psi, dy, dpsi):
         """F [N] for the road height U [m] and its rate dU [m/s] under the point (its
