@@ -174,16 +174,12 @@ class BilateralContact:
         """
         if airborne[0] or airborne[1]:  # both wheels' forces, in the current mode
             Fp, _, dZ = self.wheels(airborne, t, s, first, x, y, psi, v, dy, dpsi)
+            Fp += [el.vertical_force(t, x, y, psi, v, dy, dpsi) for el in point_forces[2:]]
         else:
-            Fp, dZ = [], ()
-        known = len(Fp)
+            Fp = [el.vertical_force(t, x, y, psi, v, dy, dpsi) for el in point_forces]
+            dZ = ()
         Fv = Mv = P_ext = 0.0
-        for i, (el, count) in enumerate(zip(point_forces, counts)):
-            if i < known:
-                F = Fp[i]
-            else:
-                F = el.vertical_force(t, x, y, psi, v, dy, dpsi)
-                Fp.append(F)
+        for el, count, F in zip(point_forces, counts, Fp):
             Fv += F
             xb = el.x_body
             Mv += xb * F
