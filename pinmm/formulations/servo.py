@@ -345,10 +345,10 @@ class ServoProblem(Formulation):
         if n < t.size:  # the scalar path's error
             self._margin_det(float(t[n]), float(y[n]), float(psi[n]))
         Ms = np.empty((n, 5, 5))
-        Js = np.empty((n, 2, 5))
+        Js = np.empty((n, 6, 5))
         for i, qi in enumerate(q):
             Ms[i] = pin.crba(m, d, qi, _WORLD)
-            Js[i] = pin.getFrameJacobian(m, d, fee, _LWA)[:2]
+            Js[i] = pin.getFrameJacobian(m, d, fee, _LWA)
         k = self._k
         J = (tuple(Js[:, 0].T), tuple(Js[:, 1].T))
         Mu = tuple(tuple(Ms[:, i, j] for j in range(5)) for i in range(5))
@@ -406,17 +406,17 @@ class ServoProblem(Formulation):
         n, q = self._poses(x, y, psi, X, Y, cp, sp)
         if n == 0:
             return np.zeros((0, 35))
-        Js = np.empty((n, 2, 5))
+        Js = np.empty((n, 6, 5))
         Ms = np.empty((n, 5, 5)) if self.interaction else None
-        EP = np.empty((n, 3))  # the end effector (X, Y) [m], the potential energy [J]
-        for i in range(n):  # the calls of :meth:`evaluate` (the same values to the bit)
-            qi = q[i]
-            Js[i] = pin.computeFrameJacobian(m, d, qi, fee, _LWA)[:2]
+        EP = []  # the end effector (X, Y) [m], the potential energy [J]
+        for i, qi in enumerate(q):  # the calls of :meth:`evaluate` (the same values to the bit)
+            Js[i] = pin.computeFrameJacobian(m, d, qi, fee, _LWA)
             # the Jacobian's kinematics leave the placements in the data (CRBA keeps them)
-            EP[i] = (*pin.updateFramePlacement(m, d, fee).translation[:2].tolist(),
-                     pin.computePotentialEnergy(m, d))
+            X_ee, Y_ee, _ = pin.updateFramePlacement(m, d, fee).translation.tolist()
+            EP.append((X_ee, Y_ee, pin.computePotentialEnergy(m, d)))
             if Ms is not None:
                 Ms[i] = pin.crba(m, d, qi)
+        EP = np.array(EP)
         k = self._k
         J = (tuple(Js[:, 0].T), tuple(Js[:, 1].T))
         G = k.arm_inverse(J)
@@ -437,12 +437,13 @@ class ServoProblem(Formulation):
         thd1, thd2 = k.arm_rates(G, J, (v, dy, dpsi), (vX[:n], vY[:n]))
         qd = np.column_stack([np.full(n, v), dy, dpsi, thd1, thd2])
         # dJ/dt qd and the kinetic energy from Pinocchio's kinematics
-        AK = np.empty((n, 3))
+        AK = []
         zero = self._zero5
-        for i in range(n):
-            pin.forwardKinematics(m, d, q[i], qd[i], zero)
-            AK[i] = (*pin.getFrameClassicalAcceleration(m, d, fee, _LWA).linear[:2].tolist(),
-                     pin.computeKineticEnergy(m, d))
+        for qi, qdi in zip(q, qd):
+            pin.forwardKinematics(m, d, qi, qdi, zero)
+            ax, ay, _ = pin.getFrameClassicalAcceleration(m, d, fee, _LWA).linear.tolist()
+            AK.append((ax, ay, pin.computeKineticEnergy(m, d)))
+        AK = np.array(AK)
         e = (aX[:n] - AK[:, 0], aY[:n] - AK[:, 1])
         # the vertical point forces and the wheel heights, per contact mode
         Fv, Mv, P_ext = np.empty(n), np.empty(n), np.empty(n)
