@@ -262,8 +262,8 @@ def test_no_false_touchdown_on_the_rounding_noise_of_a_new_flight(integrator):
 
 
 def test_the_steppers_interpolants_are_scipys_and_join_the_steps():
-    """pinmm's LSODA gives scipy's steps and interpolant bit for bit (without scipy's Python
-    wrappers); Adams's interpolant (VODE's Nordsieck history) passes through the step's start
+    """pinmm's LSODA gives scipy's steps, status and interpolant bit for bit (one call of
+    the ODEPACK wrapper a step, without scipy's Python layers); Adams's interpolant (VODE's Nordsieck history) passes through the step's start
     and end states, and both solve y'' = -y to their tolerance."""
     from scipy.integrate import LSODA as ScipyLSODA
 
@@ -277,6 +277,7 @@ def test_the_steppers_interpolants_are_scipys_and_join_the_steps():
         ours.step()
         theirs.step()
         assert ours.t == theirs.t and np.array_equal(ours.y, theirs.y)
+        assert ours.status == theirs.status and ours.t_old == theirs.t_old
         ts = np.linspace(theirs.t_old, theirs.t, 7)
         assert np.array_equal(ours.dense_output()(ts), theirs.dense_output()(ts))
     adams = INTEGRATORS["Adams"](f, 0.0, np.array([1.0, 0.0]), 20.0, rtol=1e-9, atol=1e-12)

@@ -172,11 +172,14 @@ class _Samples:
         modes = np.zeros((K, 2), dtype=bool)
         wheels: dict = {}
         groups: dict = {}
+        run_start, run_air = 0, pending[0][4]  # the runs of samples in one mode
         for entry in pending:
             dense, k, j, _, air = entry
             if air not in wheels:
                 wheels[air] = [n + w for w in self.prob.contact.state_wheels(air)]
-            modes[k:j] = air
+            if air != run_air:
+                modes[run_start:k] = run_air
+                run_start, run_air = k, air
             if type(dense) is Nordsieck:  # gathered: same order, state size, count, mode
                 groups.setdefault((dense.p.size, dense.yh.shape[0], j - k, air),
                                   []).append(entry)
@@ -186,6 +189,7 @@ class _Samples:
             S[k:j, :n] = X[:n].T
             for i, col in enumerate(wheels[air]):
                 S[k:j, col] = X[n + i]
+        modes[run_start:K] = run_air
         for (p, m, _, air), entries in groups.items():
             rows, X = _nordsieck_samples(entries, grid)
             S[rows, :n] = X[:, :n]
