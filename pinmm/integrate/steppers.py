@@ -1,12 +1,14 @@
 """The steppers of the driver (:mod:`pinmm.integrate.driver`): scipy's, a lighter LSODA, and
 VODE's Adams method.
 
-:class:`LSODA` is scipy's ``scipy.integrate.LSODA`` with two costs of its Python layer taken
-out, the arithmetic unchanged (same steps, same interpolant, bit for bit):
+:class:`LSODA` is scipy's ``scipy.integrate.LSODA`` with three costs of its Python layer
+taken out, the arithmetic unchanged (same steps, same interpolant, bit for bit):
 
 * the right-hand side is handed to the ODEPACK wrapper as it is (scipy wraps it in two more
   Python functions that count the calls and convert the result: the formulations return float
   arrays and count their own calls);
+* a step is one call of the ODEPACK wrapper with the arguments scipy's ``OdeSolver.step``,
+  ``LSODA._step_impl`` and ``ode``'s ``lsoda.run`` would hand it (three Python layers);
 * the dense output of a step is a small :class:`Nordsieck` object (scipy's builds a
   ``DenseOutput`` with a checked ``__call__``, about 10 us a step, as much as the step).
 
