@@ -75,6 +75,9 @@ _FINE = 24
 _XTOL = 1e-13
 #: The most accepted steps taken before their event functions are evaluated (together).
 BATCH = 256
+#: The fewest steps of a batch at which a group's ``ends`` (its values on arrays, the same
+#: bits) replace its ``value`` step by step (below, the arrays' fixed cost is the larger).
+ENDS_MIN = 24
 
 
 @dataclass
@@ -473,8 +476,8 @@ def _batch_values(groups, t0: float, taken):
     (t1 [s], state, interpolant)) and, for a scannable group, their slopes D (k, K) [1/s]
     there by the same backward difference on each step's interpolant as
     :func:`_first_event` (None for a group without ``values``): per group lists. Each group
-    is evaluated on arrays over the batch (``values``, or ``ends`` for one checked at the step
-    ends only: the servo margin), one with neither step by step."""
+    is evaluated on arrays over the batch (``values``, or, from ``ENDS_MIN`` steps on,
+    ``ends`` for one checked at the step ends only: the servo margin), else step by step."""
     T1 = np.array([t for t, _, _ in taken])
     Y1 = np.array([y for _, y, _ in taken]).T
     G1, D1 = [], []
@@ -483,7 +486,7 @@ def _batch_values(groups, t0: float, taken):
         k = len(gr.events)
         if gr.values is not None:
             G = np.asarray(gr.values(T1, Y1), dtype=float).reshape(k, -1)
-        elif gr.ends is not None:
+        elif gr.ends is not None and T1.size >= ENDS_MIN:
             G = np.asarray(gr.ends(T1, Y1), dtype=float).reshape(k, -1)
         else:
             G = np.array([_floats(gr.value(t, y)) for t, y, _ in taken], dtype=float).T
