@@ -23,9 +23,10 @@ happens.
 
 The steps are taken in batches (up to ``BATCH``, fewer where a function may soon reach 0):
 the functions are evaluated at the ends of a batch's steps together, on arrays where a group
-has ``values`` (or ``ends``: the servo margin, checked at the step ends only), and the tests above that need no more than the ends' values and slopes run on
-arrays over the batch; only a step that may hold a crossing or a dip goes through the scalar
-check (and its scans) in turn. The steps of a batch past an event are discarded, so the
+has ``values`` (or ``ends``: the servo margin, checked at the step ends only), and the tests
+above that need no more than the ends' values and slopes run on arrays over the batch; only
+a step that may hold a crossing or a dip goes through the scalar check (and its scans) in
+turn. The steps of a batch past an event are discarded, so the
 results are those of a check after every step (to the last bit: tests/test_driver_batches.py).
 The samples of the LSODA and Adams steps are read from their Nordsieck histories in stacked
 products (the same bits as step by step).
