@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ReachError, SimulationError
-from ..kinematics import (MATH_ARRAYS, SINGULARITY_TOL, elbow_angles,
+from ..kinematics import (SINGULARITY_TOL, elbow_angles,
                           reach_limits, target_in_arm_frame)
 from ..system.events import Event, EventFunction, Mode
 from ..system.forces import SpringDamper, WeightCompensation, call_force
@@ -311,6 +311,50 @@ class ServoProblem(Formulation):
                heights[0], heights[1], float(airborne[0]), float(airborne[1]), *phi)
         return (ds, row) if _row else (ds, ServoState.from_row(row, self.n))
 
+    def _poses(self, x, y, psi, X, Y, cp, sp):
+        """(n, q (n, 5)): the paper arm's poses q = [x, y, psi, theta1, theta2] on the target
+        (X, Y) [m] for the vehicle poses (x, y [m], psi [rad], cp = cos psi, sp = sin psi),
+        arrays (N,): :func:`pinmm.kinematics.inverse_kinematics` element by element (the same
+        bits: its math on floats pose by pose), for the first n, before the first pose out of
+        reach."""
+        c0, e0, l1, l2 = self._geom
+        rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
+        dd = rx * rx + ry * ry
+        inner, outer = reach_limits(l1, l2)
+        lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
+        inside = (lo * lo < dd) & (dd < hi * hi)
+        n = x.size if inside.all() else int(np.argmin(inside))
+        elbow = self.elbow
+        th = [elbow_angles(a, b, c, l1, l2, elbow) for a, b, c in
+              zip(rx[:n].tolist(), ry[:n].tolist(), dd[:n].tolist())]
+        q = np.empty((n, 5))
+        q[:, 0], q[:, 1], q[:, 2] = x[:n], y[:n], psi[:n]
+        q[:, 3:] = th if n else 0.0
+        return n, q
+
+    def _margin_dets(self, t, S):
+        """det S (K,) at the times t (K,) [s] and states S (n, K) (:meth:`_margin_det` on
+        arrays, the same bits at each: the impasse event at the ends of a batch of steps;
+        the paper's arm). Raises what :meth:`_margin_det` raises at the first state out of
+        reach."""
+        m, d, fee = self._m, self._d, self._fee
+        y, psi = S[0], S[1]
+        X, Y = target_arrays(self.task, t)[:2]
+        sp = np.sin(psi)
+        n, q = self._poses(self.p.v * t, y, psi, X, Y, np.cos(psi), sp)
+        if n < t.size:  # the scalar path's error
+            self._margin_det(float(t[n]), float(y[n]), float(psi[n]))
+        Ms = np.empty((n, 5, 5))
+        Js = np.empty((n, 6, 5))
+        for i, qi in enumerate(q):
+            Ms[i] = pin.crba(m, d, qi, _WORLD)
+            Js[i] = pin.getFrameJacobian(m, d, fee, _LWA)
+        k = self._k
+        J = (tuple(Js[:, 0].T), tuple(Js[:, 1].T))
+        Mu = tuple(tuple(Ms[:, i, j] for j in range(5)) for i in range(5))
+        return schur_determinant(k.schur_complement(Mu, self._b * sp, k.arm_inverse(J),
+                                                    J)[2])[0]
+
     # -- the sampled outputs -------------------------------------------------------------
     def sample(self, t: np.ndarray, S: np.ndarray, airborne: np.ndarray):
         """Every output at the samples of a run, evaluated for all of them at once.
@@ -353,34 +397,26 @@ class ServoProblem(Formulation):
         matrix and kinematics sample by sample, its RNEA batched). The paper's arm (n = 2)."""
         m, d, fee = self._m, self._d, self._fee
         v, n_base = self.p.v, self.n_base
-        c0, e0, l1, l2 = self._geom
         X, Y, vX, vY, aX, aY = target_arrays(self.task, t)
         y, psi = S[:, 0], S[:, 1]
         cp, sp = np.cos(psi), np.sin(psi)
         x = v * t
         # the arm pose: the inverse kinematics on arrays; the samples from the first one out
         # of reach go to the scalar path (its message)
-        rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
-        dd = rx * rx + ry * ry
-        inner, outer = reach_limits(l1, l2)
-        lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
-        inside = (lo * lo < dd) & (dd < hi * hi)
-        n = t.size if inside.all() else int(np.argmin(inside))
+        n, q = self._poses(x, y, psi, X, Y, cp, sp)
         if n == 0:
             return np.zeros((0, 35))
-        th1, th2 = elbow_angles(rx[:n], ry[:n], dd[:n], l1, l2, self.elbow, MATH_ARRAYS)
-        q = np.column_stack([x[:n], y[:n], psi[:n], th1, th2])
-        Js = np.empty((n, 2, 5))
+        Js = np.empty((n, 6, 5))
         Ms = np.empty((n, 5, 5)) if self.interaction else None
-        EP = np.empty((n, 3))  # the end effector (X, Y) [m], the potential energy [J]
-        for i in range(n):  # the calls of :meth:`evaluate` (the same values to the bit)
-            qi = q[i]
-            Js[i] = pin.computeFrameJacobian(m, d, qi, fee, _LWA)[:2]
+        EP = []  # the end effector (X, Y) [m], the potential energy [J]
+        for i, qi in enumerate(q):  # the calls of :meth:`evaluate` (the same values to the bit)
+            Js[i] = pin.computeFrameJacobian(m, d, qi, fee, _LWA)
             # the Jacobian's kinematics leave the placements in the data (CRBA keeps them)
-            EP[i] = (*pin.updateFramePlacement(m, d, fee).translation[:2].tolist(),
-                     pin.computePotentialEnergy(m, d))
+            X_ee, Y_ee, _ = pin.updateFramePlacement(m, d, fee).translation.tolist()
+            EP.append((X_ee, Y_ee, pin.computePotentialEnergy(m, d)))
             if Ms is not None:
                 Ms[i] = pin.crba(m, d, qi)
+        EP = np.array(EP)
         k = self._k
         J = (tuple(Js[:, 0].T), tuple(Js[:, 1].T))
         G = k.arm_inverse(J)
@@ -401,12 +437,13 @@ class ServoProblem(Formulation):
         thd1, thd2 = k.arm_rates(G, J, (v, dy, dpsi), (vX[:n], vY[:n]))
         qd = np.column_stack([np.full(n, v), dy, dpsi, thd1, thd2])
         # dJ/dt qd and the kinetic energy from Pinocchio's kinematics
-        AK = np.empty((n, 3))
+        AK = []
         zero = self._zero5
-        for i in range(n):
-            pin.forwardKinematics(m, d, q[i], qd[i], zero)
-            AK[i] = (*pin.getFrameClassicalAcceleration(m, d, fee, _LWA).linear[:2].tolist(),
-                     pin.computeKineticEnergy(m, d))
+        for qi, qdi in zip(q, qd):
+            pin.forwardKinematics(m, d, qi, qdi, zero)
+            ax, ay, _ = pin.getFrameClassicalAcceleration(m, d, fee, _LWA).linear.tolist()
+            AK.append((ax, ay, pin.computeKineticEnergy(m, d)))
+        AK = np.array(AK)
         e = (aX[:n] - AK[:, 0], aY[:n] - AK[:, 1])
         # the vertical point forces and the wheel heights, per contact mode
         Fv, Mv, P_ext = np.empty(n), np.empty(n), np.empty(n)
@@ -466,7 +503,11 @@ class ServoProblem(Formulation):
 
             def impasse(t, s):
                 return [self.margin(t, s, mode) - tol]
-            out.append(EventFunction((_IMPASSE,), impasse))
+
+            def impasse_ends(t, S):  # the same bits on arrays (the paper's arm)
+                return (self._margin_dets(t, S) / self.det0 - tol)[None, :]
+            out.append(EventFunction((_IMPASSE,), impasse,
+                                     ends=impasse_ends if self.paper_arm else None))
         return out
 
     def stop_event(self, mode: Mode, event, t: float, s):

@@ -23,9 +23,10 @@ happens.
 
 The steps are taken in batches (up to ``BATCH``, fewer where a function may soon reach 0):
 the functions are evaluated at the ends of a batch's steps together, on arrays where a group
-has ``values``, and the tests above that need no more than the ends' values and slopes run on
-arrays over the batch; only a step that may hold a crossing or a dip goes through the scalar
-check (and its scans) in turn. The steps of a batch past an event are discarded, so the
+has ``values`` (or ``ends``: the servo margin, checked at the step ends only), and the tests
+above that need no more than the ends' values and slopes run on arrays over the batch; only
+a step that may hold a crossing or a dip goes through the scalar check (and its scans) in
+turn. The steps of a batch past an event are discarded, so the
 results are those of a check after every step (to the last bit: tests/test_driver_batches.py).
 The samples of the LSODA and Adams steps are read from their Nordsieck histories in stacked
 products (the same bits as step by step).
@@ -74,7 +75,10 @@ _FINE = 24
 #: Absolute tolerance [s] of an event's time.
 _XTOL = 1e-13
 #: The most accepted steps taken before their event functions are evaluated (together).
-BATCH = 64
+BATCH = 256
+#: The fewest steps of a batch at which a group's ``ends`` (its values on arrays, the same
+#: bits) replace its ``value`` step by step (below, the arrays' fixed cost is the larger).
+ENDS_MIN = 24
 
 
 @dataclass
@@ -141,6 +145,24 @@ class _Samples:
                 self.progress.update(j - k)
         return j
 
+    def upto_steps(self, k: int, T1, taken, j: int, e: int, mode) -> tuple:
+        """:meth:`upto` for the steps j .. e - 1 of a batch (``taken``: their (end [s], state,
+        interpolant), ending at T1 [s]) in turn, the same indices: (the step after the last
+        one taken, at most e, the next grid index); the steps stop at the one that reaches
+        the grid's end."""
+        cut = T1[j:e] * (1 + 4 * _EPS) + 1e-300
+        ends = np.searchsorted(self.grid, cut, side="right").tolist()
+        pending, size, air, i = self._pending, self.grid.size, mode.airborne, j
+        for i, jk in enumerate(ends, start=j):
+            if jk > k:
+                pending.append((taken[i][2], k, jk, taken[i][0], air))
+                if self.progress is not None:
+                    self.progress.update(jk - k)
+                k = jk
+                if k >= size:
+                    break
+        return i + 1, k
+
     def trajectory(self, status, message, stop_time=None, margin=None, events=(),
                    switches=(), steps=0) -> Trajectory:
         """The :class:`Trajectory` of the samples (the airborne wheels' heights in their
@@ -154,11 +176,14 @@ class _Samples:
         modes = np.zeros((K, 2), dtype=bool)
         wheels: dict = {}
         groups: dict = {}
+        run_start, run_air = 0, pending[0][4]  # the runs of samples in one mode
         for entry in pending:
             dense, k, j, _, air = entry
             if air not in wheels:
                 wheels[air] = [n + w for w in self.prob.contact.state_wheels(air)]
-            modes[k:j] = air
+            if air != run_air:
+                modes[run_start:k] = run_air
+                run_start, run_air = k, air
             if type(dense) is Nordsieck:  # gathered: same order, state size, count, mode
                 groups.setdefault((dense.p.size, dense.yh.shape[0], j - k, air),
                                   []).append(entry)
@@ -168,6 +193,7 @@ class _Samples:
             S[k:j, :n] = X[:n].T
             for i, col in enumerate(wheels[air]):
                 S[k:j, col] = X[n + i]
+        modes[run_start:K] = run_air
         for (p, m, _, air), entries in groups.items():
             rows, X = _nordsieck_samples(entries, grid)
             S[rows, :n] = X[:, :n]
@@ -416,17 +442,24 @@ def _first_event(groups, g0, d0, armed, t0: float, t1: float, y1, dense, floors_
 
 def _states_at(denses, ts):
     """The states (n, K) at the times ts (K,) [s], each from its step's interpolant in
-    ``denses``: the :class:`Nordsieck` ones in one product (their histories padded with zeros
-    to the highest order; the sum in another order than the step's own call, so the last bits
-    may differ: for the slopes only), others one by one."""
+    ``denses``: the :class:`Nordsieck` ones all at once (their histories, gathered by order,
+    padded with zeros to the highest; the sum in another order than the step's own call, so
+    the last bits may differ: for the slopes only), others one by one."""
     if not all(type(dn) is Nordsieck for dn in denses):
         return np.column_stack([dn(t) for dn, t in zip(denses, ts.tolist())])
-    p = max(dn.p.size for dn in denses)
-    YH = np.zeros((len(denses), denses[0].yh.shape[0], p))
+    by_order: dict = {}
     for i, dn in enumerate(denses):
-        YH[i, :, :dn.p.size] = dn.yh
+        by_order.setdefault(dn.p.size, []).append(i)
+    p = max(by_order)
+    YH = np.zeros((len(denses), denses[0].yh.shape[0], p))
+    for size, idx in by_order.items():  # the histories of one order in one copy
+        YH[idx, :, :size] = [denses[i].yh for i in idx]
     u = (ts - np.array([dn.t for dn in denses])) / np.array([dn.h for dn in denses])
-    return np.einsum("knp,kp->nk", YH, u[:, None] ** np.arange(p))
+    W = np.empty((p, u.size))  # the powers u^0 .. u^(p - 1)
+    W[0] = 1.0
+    for j in range(1, p):
+        W[j] = W[j - 1] * u
+    return ((YH * W.T[:, None, :]).reshape(-1, p) @ np.ones(p)).reshape(u.size, -1).T
 
 
 def _nordsieck_at(denses, T):
@@ -444,16 +477,18 @@ def _batch_values(groups, t0: float, taken):
     (t1 [s], state, interpolant)) and, for a scannable group, their slopes D (k, K) [1/s]
     there by the same backward difference on each step's interpolant as
     :func:`_first_event` (None for a group without ``values``): per group lists. Each group
-    is evaluated on arrays over the batch (``values``); one without them (the servo margin)
-    step by step."""
+    is evaluated on arrays over the batch (``values``, or, from ``ENDS_MIN`` steps on,
+    ``ends`` for one checked at the step ends only: the servo margin), else step by step."""
     T1 = np.array([t for t, _, _ in taken])
-    Y1 = np.column_stack([y for _, y, _ in taken])
+    Y1 = np.array([y for _, y, _ in taken]).T
     G1, D1 = [], []
     delta = None
     for gr in groups:
         k = len(gr.events)
         if gr.values is not None:
             G = np.asarray(gr.values(T1, Y1), dtype=float).reshape(k, -1)
+        elif gr.ends is not None and T1.size >= ENDS_MIN:
+            G = np.asarray(gr.ends(T1, Y1), dtype=float).reshape(k, -1)
         else:
             G = np.array([_floats(gr.value(t, y)) for t, y, _ in taken], dtype=float).T
         G1.append(G)
@@ -618,38 +653,49 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
         if T1 is not None:
             quiet, armed_after = _quiet_steps(g0, d0, armed, t_prev, T1, G1, D1, floors_of)
         last = None  # the last quiet step whose end values are not yet taken as the start's
-        for j, (t1, y1, dense) in enumerate(taken):
+        j = 0
+        while j < len(taken):
+            if j < quiet:  # no crossing in steps j .. quiet - 1: their ends' values suffice
+                e, k = run.upto_steps(k, T1, taken, j, quiet, mode)
+                steps += e - j
+                last = e - 1
+                t1, y1, _ = taken[last]
+                h_last = t1 - (taken[last - 1][0] if last > j else t_prev)
+                t_prev, s_prev = t1, y1
+                if k >= grid.size:
+                    return ("finished", k, t_prev, s_prev.copy(), steps)
+                j = e
+                continue
+            t1, y1, dense = taken[j]
             steps += 1
-            if j < quiet:  # no crossing in the step: its ends' values suffice
-                last = j
-            else:
-                if last is not None:
-                    g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
-                    last = None
-                try:
-                    hit, g0, d0, armed = _first_event(evs, g0, d0, armed, t_prev, t1, y1,
-                                                      dense, floors_of)
-                except faults as exc:  # an event function off the workspace: too far
-                    if retry is None:
-                        return ("retry", t_prev, s_prev.copy(), k,
-                                _horizon(t_prev, h_last, grid), steps)
-                    return ("stop", *prob.stop_reason(exc, t_prev), steps)
-                if hit is not None:
-                    ev, te = hit
-                    k = run.upto(k, te, dense, mode)
-                    return ("event", ev, te, np.asarray(dense(te), dtype=float), k, steps)
-                if T1 is not None and j + 1 < len(taken):  # the rest from this step's end
-                    j0 = j + 1
-                    n, armed_after = _quiet_steps(g0, d0, armed, t1, T1[j0:],
-                                                  [G[:, j0:] for G in G1],
-                                                  [None if D is None else D[:, j0:]
-                                                   for D in D1], floors_of)
-                    quiet = j0 + n
+            if last is not None:
+                g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
+                last = None
+            try:
+                hit, g0, d0, armed = _first_event(evs, g0, d0, armed, t_prev, t1, y1,
+                                                  dense, floors_of)
+            except faults as exc:  # an event function off the workspace: too far
+                if retry is None:
+                    return ("retry", t_prev, s_prev.copy(), k,
+                            _horizon(t_prev, h_last, grid), steps)
+                return ("stop", *prob.stop_reason(exc, t_prev), steps)
+            if hit is not None:
+                ev, te = hit
+                k = run.upto(k, te, dense, mode)
+                return ("event", ev, te, np.asarray(dense(te), dtype=float), k, steps)
+            if T1 is not None and j + 1 < len(taken):  # the rest from this step's end
+                j0 = j + 1
+                n, armed_after = _quiet_steps(g0, d0, armed, t1, T1[j0:],
+                                              [G[:, j0:] for G in G1],
+                                              [None if D is None else D[:, j0:]
+                                               for D in D1], floors_of)
+                quiet = j0 + n
             k = run.upto(k, t1, dense, mode)
             h_last = t1 - t_prev
             t_prev, s_prev = t1, y1
             if k >= grid.size:
                 return ("finished", k, t_prev, s_prev.copy(), steps)
+            j += 1
         if last is not None:
             g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
         if failure is not None:

@@ -226,6 +226,13 @@ class SpringDamper(VehiclePointForce):
         s, ds = self.deflection_of(psi, dpsi)
         return spring_force(self.k, self.c, U, dU, y, s, dy, ds)
 
+    def force_on_road(self, U, dU, y, psi, dy, dpsi):
+        """F [N] for the road height U [m] and its rate dU [m/s] under the point (its
+        :meth:`road_input`), the vehicle heave y [m], pitch psi [rad] and their rates dy
+        [m/s], dpsi [rad/s] (floats, or numpy arrays of one shape)."""
+        s, ds = self.deflection_of(psi, dpsi)
+        return spring_force(self.k, self.c, U, dU, y, s, dy, ds)
+
     def load(self, t: float, q, qd) -> float:
         """Normal load [N] of the wheel under this spring: preload + F.
 
