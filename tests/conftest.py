@@ -1,4 +1,5 @@
-"""Shared fixtures: random states and random (asymmetric) parameters."""
+"""Shared fixtures: random states and random (asymmetric) parameters, the session-wide ones
+(the Table I model, the viewer tests' run and browser), and the order of the test files."""
 
 from __future__ import annotations
 
@@ -44,6 +45,27 @@ def rng():
 @pytest.fixture(scope="session")
 def table_model():
     return pinmm.MobileManipulator()
+
+
+@pytest.fixture(scope="session")
+def result():
+    """Example 1, 2 s (the viewer tests' run; tests/test_viz_*.py): one per test process."""
+    return pinmm.simulate(pinmm.example_task(1), t_end=2.0)
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """One headless chromium (tests/test_viz_common.py says how) for every browser test of this
+    test process: a launch costs about a CPU-second, and each test opens its own pages."""
+    from test_viz_common import CHROMIUM, CHROMIUM_ARGS, need_chromium
+    need_chromium()
+    from playwright.sync_api import sync_playwright
+    with sync_playwright() as pw:
+        b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, timeout=30_000)
+        try:
+            yield b
+        finally:
+            b.close()
 
 
 #: The test files that cost the most (CPU seconds in the default run, the costliest first;

@@ -284,6 +284,7 @@ def test_computed_torque_tracks_with_three_joints(mm3, tmp_path):
     assert back.inputs["controller"] == r.inputs["controller"]
 
 
+@pytest.mark.slow
 def test_torque_limits_per_joint_and_their_switches(mm3):
     r = pinmm.simulate(TRAY, t_end=2.0, model=mm3, controller=PDGravity(400, 40),
                        torque_limits=(100.0, 100.0, 0.5), locate_switches=True, progress=False)

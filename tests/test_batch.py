@@ -286,6 +286,7 @@ def _check_against_single(jobs, bound=1e-6):
     return results
 
 
+@pytest.mark.slow
 def test_batch_agrees_with_single_path_sample():
     ex1 = StraightLine(0.0, 1.2)
     jobs = [dict(task=ex1, params=Params(v=v, v_f=v), t_end=3.0) for v in (0.05, 0.48, 1.0)]
@@ -314,6 +315,7 @@ def test_batch_agrees_with_single_path_sweep():
     _check_against_single(jobs)
 
 
+@pytest.mark.slow
 def test_events_and_unsupported_jobs_go_through_simulate():
     """Runs with a lift-off, an impasse, a negative bilateral load, a workspace exit and
     jobs with options the batch does not take: exactly the single path's results."""

@@ -162,6 +162,7 @@ def test_the_linear_sweep_of_a_real_arm_is_the_api_frequency_response(capsys, tm
     assert ("theta3 [deg]" in text) == (which == "3") and ("tau3 [N m]" in text) == (which == "3")
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("which", ["3", "2"])
 def test_the_time_sweep_of_a_real_arm_is_the_api_sweep(capsys, tmp_path, which):
     """``pinmm sweep --method time --arm ...``: the amplitudes of :func:`pinmm.sweep` with the

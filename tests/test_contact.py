@@ -131,6 +131,7 @@ def test_bad_contact_options():
     assert r.contact_model == "bilateral"
 
 
+@pytest.mark.slow
 def test_coupled_computed_torque_equals_the_servo_run_through_lift_offs(lifting):
     """The forward formulation under unilateral contact: coupled computed torque keeps the
     arm on the line, so it is the servo run, flights included."""
@@ -145,6 +146,7 @@ def test_coupled_computed_torque_equals_the_servo_run_through_lift_offs(lifting)
                                atol=1e-8)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("controller", [pinmm.control.PDGravity(500.0, 50.0),
                                         pinmm.control.ComputedTorque(400.0, 40.0,
                                                                      base="kinematic")])

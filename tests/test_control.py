@@ -212,6 +212,7 @@ def test_without_interaction_the_vehicle_moves_alone(table_model):
 
 
 # -- kinematic computed torque --------------------------------------------------------------
+@pytest.mark.slow
 def test_kinematic_computed_torque_error_falls_with_the_gain(table_model):
     """The vehicle's motion is a disturbance: the steady-state error (last 4 s of 10 s)
     falls as kp grows, at least 8x from kp = 100 to 1600 with kd = 2 sqrt(kp)."""
@@ -265,6 +266,7 @@ def test_work_energy_balance(ctrl, limits):
         assert not run.saturated.any()
 
 
+@pytest.mark.slow
 def test_integrators_agree(table_model):
     task = pinmm.example_task(1)
     ctrl = PDGravity(500.0, 50.0)

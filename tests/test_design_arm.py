@@ -31,7 +31,6 @@ from pinmm.viz.arm_visuals import FALLBACK_SUFFIX, ArmVisualWarning  # noqa: E40
 from test_arm import ARM2R_ARGS, FIELD  # noqa: E402
 from test_linear_arm import _check_equilibrium, _fd_state_matrix  # noqa: E402
 from test_viz_arm import ARM3R, ARM3R_ARGS, broken_arm  # noqa: E402
-from test_viz_common import browser  # noqa: E402,F401
 
 
 @pytest.fixture(scope="module")

@@ -13,7 +13,7 @@ from pinmm import Params  # noqa: E402
 from pinmm.apps.design.server import DesignServer  # noqa: E402
 from pinmm.viz import COLORS  # noqa: E402
 
-from test_viz_common import browser, hsv_mask, http_get, screenshot  # noqa: E402,F401
+from test_viz_common import hsv_mask, http_get, screenshot  # noqa: E402
 
 pytestmark = pytest.mark.browser
 VIEW = {"width": 1600, "height": 900}

@@ -155,6 +155,7 @@ def test_the_modes_are_the_eigenvalues_of_a(mm3, lm3):
     assert rel(np.sort(m.natural_frequencies), np.sort(np.abs(top) / (2 * math.pi))) < 1e-12
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("amplitude", [1e-3])
 def test_a_short_nonlinear_run_agrees_to_second_order(mm3, lm3, amplitude):
     """simulate from x* + a dx0 on a flat road, against x* + expm(A t) a dx0: the difference

@@ -68,6 +68,7 @@ def test_servo_solution_keeps_the_end_effector_on_the_line():
     assert np.allclose(lhs, Q, atol=1e-9 * np.max(np.abs(Q)))
 
 
+@pytest.mark.slow
 def test_short_run_equals_pinmm():
     """Table I, Example 1, 1 s: both wheels stay on the road and y, psi, theta1, theta2 equal
     pinmm.simulate's to 1e-8 [m, rad]."""

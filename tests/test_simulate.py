@@ -337,6 +337,7 @@ def test_result_records_its_options(ex1):
     assert d["paper"]["epsilon"] == 1e-3 and r.inputs["epsilon"] == 1e-3
 
 
+@pytest.mark.slow
 def test_every_integrator_gives_the_same_run():
     """LSODA (through scipy.integrate.ode, the default) and the solve_ivp steppers agree to
     their tolerances."""

@@ -25,7 +25,7 @@ from pinmm.system.model import MobileManipulator
 from pinmm.system.urdf import BODY_HEIGHT, WHEEL_RADIUS, generate_urdf
 from pinmm.viz.export import record_scene
 
-from test_viz_common import REPO, animation_tracks, pinmm_servers, result  # noqa: F401
+from test_viz_common import REPO, animation_tracks, pinmm_servers
 
 WHEELS = {"rear_wheel_0": 0, "front_wheel_0": 1}
 

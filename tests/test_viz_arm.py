@@ -30,8 +30,8 @@ from pinmm.viz.arm_visuals import (FALLBACK_RADIUS, FALLBACK_SUFFIX, ArmVisualWa
                                    visual_geometry)
 from pinmm.viz.export import export_html, record_scene, scene_html
 
-from test_viz_common import (ROBOT, animation_tracks, browser, decode,  # noqa: F401
-                             node_in_s, open_offline, pinmm_servers, seek)
+from test_viz_common import (ROBOT, animation_tracks, decode, node_in_s, open_offline,
+                             pinmm_servers, seek)
 
 DATA = Path(__file__).parent / "data"
 ARM3R = DATA / "arm3r.urdf"

@@ -13,8 +13,8 @@ from pinmm.system.model import MobileManipulator
 from pinmm.system.urdf import BODY_HEIGHT, WHEEL_RADIUS
 
 from test_viz import _urdf_with_extra_visual
-from test_viz_common import (EE_NODE, ROBOT, ROOT, browser, hsv_mask, node_in_s,  # noqa: F401
-                             open_offline, project, rect, result, screenshot, seek, set_visible)
+from test_viz_common import (EE_NODE, ROBOT, ROOT, hsv_mask, node_in_s, open_offline,
+                             project, rect, screenshot, seek, set_visible)
 
 pytestmark = pytest.mark.browser
 

@@ -20,8 +20,7 @@ import pytest
 import pinmm.cli.view as view
 from pinmm.errors import InputError, OutputError, ViewerError
 
-from test_viz_common import (REPO, VIEWPORT, browser, listening, pinmm_servers,  # noqa: F401
-                             port_of, result)
+from test_viz_common import REPO, VIEWPORT, listening, pinmm_servers, port_of
 
 
 def _parse(adder, argv):

@@ -17,9 +17,6 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pinmm.simulate import simulate
-from pinmm.tasks import example_task
-
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--headless", "--no-sandbox", "--enable-unsafe-swiftshader",
                  "--use-angle=swiftshader", "--disable-background-networking",
@@ -36,22 +33,8 @@ def need_chromium():
         pytest.skip(f"chromium not installed: {CHROMIUM} is missing (apt-get install chromium)")
 
 
-# ----------------------------------------------------------------------------- fixtures
-@pytest.fixture(scope="module")
-def result():
-    return simulate(example_task(1), t_end=2.0)
-
-
-@pytest.fixture(scope="module")
-def browser():
-    need_chromium()
-    from playwright.sync_api import sync_playwright
-    with sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS, timeout=30_000)
-        try:
-            yield b
-        finally:
-            b.close()
+# The fixtures ``result`` (Example 1, 2 s) and ``browser`` (one headless chromium) are in
+# tests/conftest.py, session-scoped: built once per test process for every file that uses them.
 
 
 def open_offline(browser, html_path):

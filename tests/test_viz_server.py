@@ -14,8 +14,8 @@ from pinmm.errors import InputError, ViewerError
 from pinmm.system.model import MobileManipulator
 from pinmm.viz.server import ServerWindow
 
-from test_viz_common import (EE_NODE, VIEWPORT, browser, listening, node_in_s,  # noqa: F401
-                             pinmm_servers, port_of, raw_http, result, seek, ws_upgrade)
+from test_viz_common import (EE_NODE, VIEWPORT, listening, node_in_s, pinmm_servers,
+                             port_of, raw_http, seek, ws_upgrade)
 
 
 @pytest.fixture(scope="module")
