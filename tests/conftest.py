@@ -68,22 +68,48 @@ def browser():
             b.close()
 
 
-#: The test files that cost the most (CPU seconds in the default run, the costliest first;
-#: measured with ``pytest -n 2`` and per-test CPU times). They are run first, so that the
-#: workers of pytest-xdist (``--dist loadfile``: a file is one worker's unit) end together
-#: rather than one running a costly file while the other has nothing left. Every other file
-#: keeps its place after them, in collection order; a stale list only orders less well.
-COSTLY_FIRST = ("test_report.py", "test_study.py", "test_control.py", "test_study_dask.py",
-                "test_batch.py", "test_cli.py", "test_bad_inputs.py", "test_study_cli.py",
-                "test_design_page.py", "test_events.py", "test_architecture.py",
-                "test_simulate.py", "test_readme.py", "test_contact.py", "test_viz_browser.py",
-                "test_viz_arm.py", "test_viz.py", "test_reference_contact.py",
-                "test_impasse.py", "test_viz_server.py", "test_defects_issue18.py",
-                "test_report_engineer.py", "test_road_iso8608.py", "test_linear.py")
+#: What the costliest test files cost [CPU-s] (their tests' setup, call and teardown, with the
+#: processes they start; measured with ``-n 0`` and a per-test CPU clock), in the default run
+#: (``-m 'not slow'``) and in CI's ``-m slow`` run. A run takes its files the costliest
+#: first, so that the workers of pytest-xdist (``--dist loadfile``: a file is one worker's
+#: unit, its module fixtures built once) end together rather than one running a costly file
+#: while the other has nothing left. Every other file keeps its place after them, in
+#: collection order; stale numbers only order less well.
+DEFAULT_COSTS = {
+    "test_report.py": 36.9, "test_study.py": 9.0, "test_control.py": 7.6,
+    "test_study_dask.py": 7.5, "test_bad_inputs.py": 5.8, "test_cli.py": 5.4,
+    "test_viz_browser.py": 4.1, "test_design_page.py": 4.1, "test_viz.py": 3.8,
+    "test_viz_arm.py": 3.2, "test_study_cli.py": 3.0, "test_architecture.py": 2.9,
+    "test_design_arm.py": 2.7, "test_road_iso8608.py": 2.6, "test_viz_server.py": 2.5,
+    "test_events.py": 2.4, "test_driver_batches.py": 2.1, "test_contact.py": 2.0,
+    "test_impasse.py": 1.8, "test_report_engineer.py": 1.7, "test_linear.py": 1.6,
+    "test_viz_guard.py": 1.5, "test_arm_simulate.py": 1.5, "test_simulate.py": 1.3,
+    "test_results_io.py": 1.3, "test_batch.py": 1.2, "test_model.py": 1.2,
+    "test_analysis.py": 1.1, "test_viz_cli.py": 1.0}
+SLOW_COSTS = {
+    "test_reference_contact.py": 105.3, "test_report_example3.py": 68.8,
+    "test_random_response.py": 12.9, "test_batch.py": 11.4, "test_design_browser.py": 9.1,
+    "test_simulate.py": 7.2, "test_design_page.py": 6.4, "test_impasse.py": 5.3,
+    "test_events.py": 4.5, "test_viz_cli.py": 3.9, "test_design_arm.py": 3.4,
+    "test_liftoff.py": 3.4, "test_viz_server.py": 3.4, "test_readme.py": 3.2,
+    "test_viz_arm.py": 3.1, "test_contact.py": 3.0, "test_cli_arm.py": 2.8,
+    "test_arm_simulate.py": 2.2, "test_control.py": 2.1, "test_linear.py": 1.5}
+
+
+def file_costs(markexpr: str) -> dict:
+    """The cost table [CPU-s] of a run selected by ``-m markexpr``: the default run's, the slow
+    run's, or (any other selection) their sum."""
+    expr = " ".join(markexpr.split())
+    if expr == "not slow":
+        return DEFAULT_COSTS
+    if expr == "slow":
+        return SLOW_COSTS
+    return {f: DEFAULT_COSTS.get(f, 0.0) + SLOW_COSTS.get(f, 0.0)
+            for f in DEFAULT_COSTS.keys() | SLOW_COSTS.keys()}
 
 
 def pytest_collection_modifyitems(config, items):
-    """Order the tests file by file, :data:`COSTLY_FIRST` first (a stable sort: the tests of
-    a file stay together and in their order)."""
-    rank = {name: i for i, name in enumerate(COSTLY_FIRST)}
-    items.sort(key=lambda item: rank.get(item.path.name, len(rank)))
+    """Order the tests file by file, the costliest files of :func:`file_costs` first (a
+    stable sort: the tests of a file stay together and in their order)."""
+    costs = file_costs(config.getoption("markexpr") or "")
+    items.sort(key=lambda item: -costs.get(item.path.name, 0.0))

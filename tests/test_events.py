@@ -117,6 +117,7 @@ def _agree(runs):
                                        atol=1e-6)
 
 
+@pytest.mark.slow
 def test_rough_road_events_do_not_depend_on_dt_or_the_integrator():
     runs = [_events(params=pinmm.Params(**ROUGH), t_end=8.0, dt=dt, integrator=name)
             for dt, name in SETTINGS]
@@ -177,6 +178,7 @@ def test_events_under_a_controller(contact):
         assert r.status == "contact_violated" and not kinds and r.contact is None
 
 
+@pytest.mark.slow
 def test_torque_limit_switches_with_lift_offs_at_two_dt_and_two_integrators():
     out = []
     for dt, name in SETTINGS:
@@ -199,6 +201,7 @@ def test_torque_limit_switches_with_lift_offs_at_two_dt_and_two_integrators():
             assert any(a.t[i] <= ts <= a.t[i + 1] for ts in times)
 
 
+@pytest.mark.slow
 def test_the_impasse_at_two_dt_and_two_integrators():
     stops = []
     for dt, name in SETTINGS:

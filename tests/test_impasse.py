@@ -62,6 +62,7 @@ def test_the_stop_is_on_the_threshold(ex2):
     assert prob.margin(r.stop_time, sol.y[:, -1]) == pytest.approx(IMPASSE_TOL, abs=1e-6)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("integrator", ["LSODA", "DOP853"])
 def test_same_stop_at_every_tolerance(integrator):
     stops = []
