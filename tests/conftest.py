@@ -76,7 +76,7 @@ def browser():
 #: while the other has nothing left. Every other file keeps its place after them, in
 #: collection order; stale numbers only order less well.
 DEFAULT_COSTS = {
-    "test_report.py": 36.9, "test_study.py": 9.0, "test_control.py": 7.6,
+    "test_report.py": 36.9, "test_study.py": 9.0, "test_control.py": 5.9,
     "test_study_dask.py": 7.5, "test_bad_inputs.py": 5.8, "test_cli.py": 5.4,
     "test_viz_browser.py": 4.1, "test_design_page.py": 4.1, "test_viz.py": 3.8,
     "test_viz_arm.py": 3.2, "test_study_cli.py": 3.0, "test_architecture.py": 2.9,
@@ -93,7 +93,7 @@ SLOW_COSTS = {
     "test_events.py": 4.5, "test_viz_cli.py": 3.9, "test_design_arm.py": 3.4,
     "test_liftoff.py": 3.4, "test_viz_server.py": 3.4, "test_readme.py": 3.2,
     "test_viz_arm.py": 3.1, "test_contact.py": 3.0, "test_cli_arm.py": 2.8,
-    "test_arm_simulate.py": 2.2, "test_control.py": 2.1, "test_linear.py": 1.5}
+    "test_arm_simulate.py": 2.2, "test_control.py": 3.8, "test_linear.py": 1.5}
 
 
 def file_costs(markexpr: str) -> dict:

@@ -176,6 +176,7 @@ def test_coupled_computed_torque_realises_its_reference(table_model, interaction
 
 
 # -- coupled computed torque = the servo run -----------------------------------------------
+@pytest.mark.slow
 @pytest.mark.parametrize("example", [1, 2])
 @pytest.mark.parametrize("gains", [(100.0, 20.0), ((400.0, 900.0), (10.0, 60.0))])
 def test_coupled_computed_torque_reproduces_the_servo_run(table_model, example, gains):
