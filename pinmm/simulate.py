@@ -76,7 +76,7 @@ def _check_resolvable(model: MobileManipulator, task, dt: float, t_end: float) -
 
 
 #: The integrator of ``simulate(..., integrator=None)``: per kind of run (see its docstring).
-DEFAULT_INTEGRATORS = {"servo": "LSODA", "controller": "Adams"}
+DEFAULT_INTEGRATORS = {"servo": "LSODA", "controller": "AdamsNewton"}
 
 
 def simulate(task, params: Params | None = None, t_end: float = 10.0, interaction: bool = True,
@@ -124,14 +124,17 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
         epsilon: convergence threshold of the "paper" iteration (the paper's 0.01).
         max_iterations: cap on the "paper" iterations per step.
         integrator: the scipy integrator of the exact method: "LSODA", "DOP853", "RK45",
-            "Radau", "BDF" or "Adams" (VODE's non-stiff method). None (default): LSODA under
-            the servo constraint and Adams under a controller (:data:`DEFAULT_INTEGRATORS`):
+            "Radau", "BDF", "Adams" (VODE's non-stiff method) or "AdamsNewton" (the same with
+            Newton's iteration on its corrector). None (default): LSODA under the servo
+            constraint and AdamsNewton under a controller (:data:`DEFAULT_INTEGRATORS`):
             LSODA takes the closed loop for stiff and spends most steps in its BDF method,
             while the closed loops' eigenvalues are moderate (|lambda| <= 35 1/s under
-            computed torque, a real mode near -150 1/s under PD + gravity); Adams reaches the
-            same error (2.1e-10 against 2.6e-10 for LSODA, Example 1 under
-            ComputedTorque(400, 40), max over y, psi, theta1, theta2 against DOP853 at rtol
-            1e-12) with 2922 right-hand-side calls instead of 5139.
+            computed torque, a real mode near -150 1/s under PD + gravity, which holds the
+            functional iteration of "Adams" to short steps); on Example 1 (10 s) AdamsNewton
+            reaches the same error (max over y, psi, theta1, theta2 against DOP853 at rtol
+            1e-12: 1.4e-10 under ComputedTorque(400, 40, base="kinematic"), 1.4e-10 under
+            PDGravity(400, 40); Adams 2.1e-10 and 2.0e-10, LSODA 2.6e-10 and 2.9e-10) with
+            1969 and 2997 right-hand-side calls (Adams 2922 and 5989, LSODA 5139 and 6172).
         impasse_tol: the run stops (status "impasse") where the servo margin
             det S / det S(0) falls to this value, 0 < impasse_tol < 1 (with interaction).
         max_samples: refuse a run of more output samples than this (the message gives the
@@ -314,7 +317,7 @@ def run_forward(model: MobileManipulator, task, controller, *, t_grid, interacti
             rad, m/s, rad/s]. work_atol: absolute tolerance on the work integrals [J]
             (default ``atol``).
         integrator: a key of :data:`pinmm.integrate.INTEGRATORS` (scipy's steppers; default
-            Adams: see :func:`simulate`).
+            AdamsNewton: see :func:`simulate`).
         y0: the vehicle's initial (y [m], psi [rad], dy [m/s], dpsi [rad/s]); zeros by
             default. The arm starts on the line with rates consistent with the line velocity.
         locate_switches: with ``torque_limits``, locate the times where a limit switches on

@@ -679,3 +679,29 @@ def test_adams_integrates_a_computed_torque_run_with_fewer_evaluations():
                         for k in ("y", "psi", "theta1", "theta2"))
         nfev[name] = r.nfev
     assert nfev["Adams"] < 0.7 * nfev["LSODA"] and err["Adams"] < max(2 * err["LSODA"], 1e-9)
+
+
+@pytest.mark.parametrize("ctrl", [PDGravity(400.0, 40.0),
+                                  ComputedTorque(400.0, 40.0, base="kinematic")],
+                         ids=["pd", "ct"])
+def test_the_default_controller_integrator_needs_fewer_evaluations_at_the_same_accuracy(ctrl):
+    """simulate's default under a controller (DEFAULT_INTEGRATORS: AdamsNewton, VODE's Adams
+    with Newton's iteration) against a tight DOP853 reference: at most the error of the
+    functional iteration's Adams (x 2, or 1e-9) with at most 0.7 of its right-hand-side
+    evaluations (PD + gravity's fast mode near -150 1/s held Adams's steps to its stability
+    limit)."""
+    from pinmm.simulate import DEFAULT_INTEGRATORS
+
+    task = pinmm.example_task(1)
+    ref = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator="DOP853", rtol=1e-12,
+                         atol=1e-14, progress=False)
+    err, nfev = {}, {}
+    for name in ("Adams", None):
+        r = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator=name, progress=False)
+        assert r.status == "finished"
+        assert r.integrator == (name or DEFAULT_INTEGRATORS["controller"])
+        err[name] = max(np.max(np.abs(getattr(r, k) - getattr(ref, k)))
+                        for k in ("y", "psi", "theta1", "theta2"))
+        nfev[name] = r.nfev
+    assert DEFAULT_INTEGRATORS["controller"] == "AdamsNewton"
+    assert nfev[None] < 0.7 * nfev["Adams"] and err[None] < max(2 * err["Adams"], 1e-9)

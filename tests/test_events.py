@@ -279,12 +279,38 @@ def test_the_steppers_interpolants_are_scipys_and_join_the_steps():
         assert ours.t == theirs.t and np.array_equal(ours.y, theirs.y)
         ts = np.linspace(theirs.t_old, theirs.t, 7)
         assert np.array_equal(ours.dense_output()(ts), theirs.dense_output()(ts))
-    adams = INTEGRATORS["Adams"](f, 0.0, np.array([1.0, 0.0]), 20.0, rtol=1e-9, atol=1e-12)
-    while adams.status == "running":
-        t0, y0 = adams.t, adams.y.copy()
-        adams.step()
-        dense = adams.dense_output()
-        assert np.max(np.abs(dense(t0) - y0)) < 1e-13 and np.array_equal(dense(adams.t), adams.y)
-        tm = 0.5 * (t0 + adams.t)
-        assert np.max(np.abs(dense(tm) - [np.cos(tm), -np.sin(tm)])) < 1e-7
-    assert adams.t == 20.0 and np.max(np.abs(adams.y - [np.cos(20.0), -np.sin(20.0)])) < 1e-7
+    _check_steps(INTEGRATORS["Adams"](f, 0.0, np.array([1.0, 0.0]), 20.0, rtol=1e-9,
+                                      atol=1e-12),
+                 lambda t: np.array([np.cos(t), -np.sin(t)]), 20.0, 1e-7)
+
+
+def _check_steps(stepper, exact, t_end: float, tol: float) -> None:
+    """Step ``stepper`` to t_end [s]: each step's interpolant passes through its start and end
+    states and is within tol of ``exact(t)`` at the step's midpoint; the end state too."""
+    while stepper.status == "running":
+        t0, y0 = stepper.t, stepper.y.copy()
+        stepper.step()
+        dense = stepper.dense_output()
+        assert np.max(np.abs(dense(t0) - y0)) < 1e-13
+        assert np.array_equal(dense(stepper.t), stepper.y)
+        tm = 0.5 * (t0 + stepper.t)
+        assert np.max(np.abs(dense(tm) - exact(tm))) < tol
+    assert stepper.t == t_end and np.max(np.abs(stepper.y - exact(t_end))) < tol
+
+
+def test_adams_with_newton_iteration_solves_a_linear_system_with_a_fast_mode():
+    """AdamsNewton (VODE's Adams with Newton's iteration) against the closed form expm(A t) y0
+    of a linear system with a fast damped mode (-150 1/s) beside a slow oscillation (-1 +- 10j
+    1/s), the shape of the PD + gravity closed loop: the end state and each step's interpolant
+    at its midpoint to the tolerance's level, the interpolant through the step's ends."""
+    from scipy.linalg import expm
+
+    from pinmm.integrate.steppers import INTEGRATORS
+
+    A = np.array([[-150.0, 0.0, 0.0], [0.0, -1.0, 10.0], [0.0, -10.0, -1.0]])
+    B = np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.3], [0.2, 0.0, 1.0]])  # couples the modes
+    A = B @ A @ np.linalg.inv(B)
+    y0 = np.array([1.0, -0.5, 0.25])
+    _check_steps(INTEGRATORS["AdamsNewton"](lambda t, y: A @ y, 0.0, y0, 3.0, rtol=1e-9,
+                                            atol=1e-12),
+                 lambda t: expm(A * t) @ y0, 3.0, 1e-8)
