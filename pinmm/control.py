@@ -83,7 +83,7 @@ class ControlState:
 
     __slots__ = ("t", "q", "qd", "target", "theta_d", "dtheta_d", "ddtheta_d0",
                  "ddtheta_d_jacobian", "Q", "traction_direction", "interaction",
-                 "base_acceleration", "model")
+                 "base_acceleration", "model", "_buf", "_floats", "_at")
 
     def __init__(self, t, q, qd, target, theta_d, dtheta_d, ddtheta_d0, ddtheta_d_jacobian, Q,
                  traction_direction, interaction, base_acceleration, model):
@@ -93,6 +93,46 @@ class ControlState:
         self.Q, self.traction_direction = Q, traction_direction
         self.interaction, self.base_acceleration, self.model = (interaction, base_acceleration,
                                                                  model)
+        self._buf = self._floats = self._at = None
+
+    @classmethod
+    def of_buffer(cls, t, buf, floats, at, interaction, base_acceleration, model):
+        """The state at time t [s] of one right-hand-side evaluation (``interaction``,
+        ``base_acceleration``, ``model``: the attributes) whose arrays are views of ``buf`` (a
+        float array), those other than q and qd made on first use: ``floats`` its entries as a tuple (read by the
+        built-in controllers without making the arrays), ``at`` the slices of q, qd, theta_d,
+        dtheta_d, ddtheta_d0, ddtheta_d_jacobian (n x 2, row by row), the target's first
+        index (position, velocity, acceleration follow, 2 each), Q and traction_direction.
+        ``floats`` must hold ``buf``'s entries as they are when the controller is called."""
+        st = cls.__new__(cls)
+        st.t, st._buf, st._floats, st._at = t, buf, floats, at
+        st.q, st.qd = buf[at[0]], buf[at[1]]
+        st.interaction, st.base_acceleration, st.model = interaction, base_acceleration, model
+        return st
+
+    def __getattr__(self, name):  # the views of a state of_buffer, made on first use
+        i = _VIEWS.get(name)
+        buf = self._buf if i is not None else None
+        if buf is None:
+            raise AttributeError(f"'ControlState' object has no attribute {name!r}")
+        at = self._at[i]
+        if name == "target":
+            value = (buf[at:at + 2], buf[at + 2:at + 4], buf[at + 4:at + 6])
+        elif name == "ddtheta_d_jacobian":
+            value = buf[at].reshape(-1, 2)
+        else:
+            value = buf[at]
+        setattr(self, name, value)
+        return value
+
+    def values(self, name: str):
+        """The entries of the array attribute ``name`` (q, qd, theta_d, dtheta_d, ddtheta_d0,
+        ddtheta_d_jacobian row by row, Q) as a sequence of floats (without making the array
+        where the state holds them as floats)."""
+        floats = self._floats
+        if floats is None:
+            return getattr(self, name).ravel().tolist()
+        return floats[self._at[_VIEWS[name]]]
 
     @property
     def theta(self) -> np.ndarray:
@@ -112,6 +152,11 @@ class ControlState:
     def __repr__(self) -> str:
         return (f"ControlState(t={self.t:g} s, theta={self.q[3:].tolist()} rad, "
                 f"theta_d={self.theta_d.tolist()} rad)")
+
+
+#: Index in ``ControlState._at`` of each array attribute made on first use.
+_VIEWS = {"q": 0, "qd": 1, "theta_d": 2, "dtheta_d": 3, "ddtheta_d0": 4, "ddtheta_d_jacobian": 5,
+          "target": 6, "Q": 7, "traction_direction": 8}
 
 
 def _gains(value, name: str, unit: str) -> np.ndarray:
@@ -168,7 +213,15 @@ class Controller:
     #: (attribute, unit) of the per-joint gains
     _gain_units = ()
 
-    def __call__(self, t: float, state: ControlState):  # pragma: no cover - abstract
+    def __call__(self, t: float, state: ControlState) -> np.ndarray:
+        """The torques (tau1 .. tau_n) (n,) [N m] at time t [s] in the :class:`ControlState`
+        ``state`` (those of :meth:`torque_list`)."""
+        return np.array(self.torque_list(t, state))
+
+    def torque_list(self, t: float, state: ControlState):  # pragma: no cover - abstract
+        """The torques at time t [s] in the :class:`ControlState` ``state`` as a sequence of
+        n floats [N m] (the forward formulation calls this directly when ``__call__`` is this
+        class's)."""
         raise NotImplementedError
 
     def gains(self, n: int) -> dict:
@@ -256,39 +309,42 @@ class ComputedTorque(Controller):
 
     def _reference(self, state: ControlState, ydd: float = 0.0, psidd: float = 0.0):
         """ddtheta* as n floats (the hot path of :meth:`__call__`)."""
-        a = state.ddtheta_d0.tolist()
+        a = state.values("ddtheta_d0")
         if ydd != 0.0 or psidd != 0.0:
-            a = [ai + D0 * ydd + D1 * psidd
-                 for ai, (D0, D1) in zip(a, state.ddtheta_d_jacobian.tolist())]
+            D = state.values("ddtheta_d_jacobian")
+            a = [ai + D0 * ydd + D1 * psidd for ai, D0, D1 in zip(a, D[0::2], D[1::2])]
         kp, kd, k = self._joint_gains(len(a))
-        return k.computed_torque_reference(a, kp, kd, state.theta_d.tolist(), state.q.tolist(),
-                                           state.dtheta_d.tolist(), state.qd.tolist())
+        return k.computed_torque_reference(a, kp, kd, state.values("theta_d"),
+                                           state.values("q"), state.values("dtheta_d"),
+                                           state.values("qd"))
 
-    def __call__(self, t: float, state: ControlState):
+    def torque_list(self, t: float, state: ControlState):
+        """The torques of :meth:`__call__` at time t [s] in the :class:`ControlState`
+        ``state``, as a sequence of n floats [N m] (the forward formulation's hot path)."""
         mdl = state.model
         m, d = mdl.model, self._pin.data(mdl)
         q, qd = state.q, state.qd
         c = self._reference(state)
         n = len(c)
         if self.base == "kinematic":
-            return pin.rnea(m, d, q, qd, np.array([0.0, 0.0, 0.0, *c]))[3:].copy()
+            return pin.rnea(m, d, q, qd, np.array([0.0, 0.0, 0.0, *c]))[3:].tolist()
         # coupled: theta_dd = c + D a_b, with c the ddtheta* for a_b = 0
-        D = state.ddtheta_d_jacobian.tolist()
-        Q = state.Q.tolist()
+        D = state.values("ddtheta_d_jacobian")  # row by row
+        Q = state.values("Q")
         if state.interaction:
             Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
             h = pin.rnea(m, d, q, qd, np.zeros(q.shape[0])).tolist()
             h[1] -= mdl.forces.weight.weight  # the vehicle's weight is compensated (MODEL.md)
             # rows x, y, psi of M qdd + h = Q + f e_f, qdd = [0, yd, pd, c + D (yd, pd)]
-            yd, pd = self._joint_gains(n)[2].coupled_base(Mu, D, c, Q, h,
-                                                          float(state.traction_direction[2]))
+            yd, pd = self._joint_gains(n)[2].coupled_base(
+                Mu, D, c, Q, h, float(state.values("traction_direction")[2]))
         else:
             yd, pd = (float(a) for a in state.base_acceleration)
-        acc = [ci + D0 * yd + D1 * pd for ci, (D0, D1) in zip(c, D)]
+        acc = [ci + D0 * yd + D1 * pd for ci, D0, D1 in zip(c, D[0::2], D[1::2])]
         if state.interaction:
-            return np.array(arm_forces(Mu, yd, pd, acc, [hi - Qi for hi, Qi in zip(h, Q)]))
+            return arm_forces(Mu, yd, pd, acc, [hi - Qi for hi, Qi in zip(h, Q)])
         r = pin.rnea(m, d, q, qd, np.array([0.0, yd, pd, *acc])).tolist()
-        return np.array([ri - Qi for ri, Qi in zip(r[3:], Q[3:])])
+        return [ri - Qi for ri, Qi in zip(r[3:], Q[3:])]
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "kp": self.kp.tolist(), "kd": self.kd.tolist(),
@@ -319,13 +375,14 @@ class PDGravity(Controller):
         self._pin = _Pin()
         self._gain_cache = {}
 
-    def __call__(self, t: float, state: ControlState):
+    def torque_list(self, t: float, state: ControlState):
+        """The torques of :meth:`__call__` at time t [s] in the :class:`ControlState`
+        ``state``, as a list of n floats [N m] (the forward formulation's hot path)."""
         mdl = state.model
-        q, qd = state.q, state.qd
-        g = pin.computeGeneralizedGravity(mdl.model, self._pin.data(mdl), q).tolist()
+        g = pin.computeGeneralizedGravity(mdl.model, self._pin.data(mdl), state.q).tolist()
         kp, kd, k = self._joint_gains(len(g) - 3)
-        return np.array(k.pd_gravity(g, kp, kd, state.theta_d.tolist(), q.tolist(),
-                                     state.dtheta_d.tolist(), qd.tolist()))
+        return k.pd_gravity(g, kp, kd, state.values("theta_d"), state.values("q"),
+                            state.values("dtheta_d"), state.values("qd"))
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "kp": self.kp.tolist(), "kd": self.kd.tolist()}

@@ -705,3 +705,40 @@ def test_the_default_controller_integrator_needs_fewer_evaluations_at_the_same_a
         nfev[name] = r.nfev
     assert DEFAULT_INTEGRATORS["controller"] == "AdamsNewton"
     assert nfev[None] < 0.7 * nfev["Adams"] and err[None] < max(2 * err["Adams"], 1e-9)
+
+
+def test_the_built_ins_float_path_is_their_call_and_a_subclass_call_is_honoured(table_model):
+    """The forward formulation calls a built-in's ``torque_list`` (floats) instead of its
+    ``__call__``: the same torques as ``__call__`` at the ControlState of a perturbed state,
+    the run equal to the one of a plain function wrapping the controller; a subclass that
+    overrides ``__call__`` is called (its torques applied); a non-finite torque from the float
+    path stops the run with the careful path's message."""
+    task = pinmm.example_task(1)
+    for ctrl in (PDGravity(400.0, 40.0), ComputedTorque(400.0, 40.0),
+                 ComputedTorque(400.0, 40.0, base="kinematic")):
+        prob = ForwardProblem(table_model, task, ctrl)
+        st = _state_at(prob, 0.2, _perturbed(prob))
+        np.testing.assert_array_equal(np.array(ctrl.torque_list(0.2, st)), ctrl(0.2, st))
+        fast = run_forward(table_model, task, ctrl, t_grid=T10[:101])
+        plain = run_forward(table_model, task, lambda t, s, c=ctrl: c(t, s), t_grid=T10[:101])
+        np.testing.assert_array_equal(fast.q, plain.q)
+        np.testing.assert_array_equal(fast.tau, plain.tau)
+
+    class Half(PDGravity):
+        def __call__(self, t, state):
+            return 0.5 * super().__call__(t, state)
+
+    prob = ForwardProblem(table_model, task, Half(400.0, 40.0))
+    s = _perturbed(prob)
+    st = _state_at(prob, 0.5, s)
+    row = prob.evaluate(0.5, s, full=True)[1]
+    np.testing.assert_allclose(row["tau"], 0.5 * PDGravity(400.0, 40.0)(0.5, st), rtol=1e-15)
+
+    class Broken(PDGravity):
+        def torque_list(self, t, state):
+            out = super().torque_list(t, state)
+            return [math.nan, out[1]] if t > 0.3 else out
+
+    bad = run_forward(table_model, task, Broken(400.0, 40.0), t_grid=T10[:101])
+    assert bad.status == "controller_error"
+    assert re.search(r"it returned non-finite torques \(nan, ", bad.message)

@@ -198,6 +198,11 @@ class ForwardProblem(Formulation):
                              "or False")
         n = self.n
         self.controller = check_controller(controller)
+        #: the built-ins' float path (the torques as floats, no array made or checked), for
+        #: this controller: (the controller, its ``torque_list``) or (None, None)
+        self._fast = ((self.controller, self.controller.torque_list)
+                      if isinstance(self.controller, Controller)
+                      and type(self.controller).__call__ is Controller.__call__ else (None, None))
         check_joints = getattr(self.controller, "check_joints", None)
         if isinstance(self.controller, Controller) and callable(check_joints):
             check_joints(n)  # the built-ins' gains: one value or n
@@ -268,7 +273,7 @@ class ForwardProblem(Formulation):
 
     def _coupled(self, q, qd, Q, tau, bs):
         """The float kernel of :meth:`coupled_accelerations`: (ydd, psidd, theta_1dd ..
-        theta_ndd, f); ``Q`` a list, ``tau`` n floats, ``bs`` = b sin(psi)."""
+        theta_ndd, f); ``Q`` a sequence of floats, ``tau`` n floats, ``bs`` = b sin(psi)."""
         m, d = self._m, self._d
         k = self._k
         a = pin.aba(m, d, q, qd, np.array(k.generalized_input(Q, self._weight, tau))).tolist()
@@ -335,35 +340,43 @@ class ForwardProblem(Formulation):
             airborne, self._pf, self._counts, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp)
         bs = self._b * sp
         # the measured state, the desired motion, the line target, Q and e_f in one buffer
-        buf = np.array((x, y, psi, *th, v, dy, dpsi, *dth, *kin, *target, 0.0, Fv, Mv * cp,
-                        *self._tail, bs, *self._zeros_n))
-        sq, sqd, sth, sthd, sdd0, sD, tg, sQ, sef = self._buf
+        floats = (x, y, psi, *th, v, dy, dpsi, *dth, *kin, *target, 0.0, Fv, Mv * cp,
+                  *self._tail, bs, *self._zeros_n)
+        buf = np.array(floats)
+        sq, sqd, _, _, _, _, _, sQ, _ = at = self._buf
         q, qd, Q = buf[sq], buf[sqd], buf[sQ]
-        for el in self._gf:  # the user's general elements
-            Qg = call_force(el, t, q, qd)
-            Q += Qg
-            P_ext += float(np.dot(Qg, qd))
+        if self._gf:
+            for el in self._gf:  # the user's general elements
+                Qg = call_force(el, t, q, qd)
+                Q += Qg
+                P_ext += float(np.dot(Qg, qd))
+            floats = tuple(buf.tolist())  # the controller's floats with Q updated
         base_acc = None if self.interaction else np.array(vehicle_alone_accelerations(p, Q))
-        state = ControlState(t, q, qd, (buf[tg:tg + 2], buf[tg + 2:tg + 4], buf[tg + 4:tg + 6]),
-                             buf[sth], buf[sthd], buf[sdd0], buf[sD].reshape(n, 2), Q, buf[sef],
-                             self.interaction, base_acc, self.mm)
+        state = ControlState.of_buffer(t, buf, floats, at, self.interaction, base_acc, self.mm)
+        ctrl, fast = self._fast
+        if ctrl is not self.controller:
+            ctrl, fast = self.controller, None
         try:
-            out = self.controller(t, state)
+            out = ctrl(t, state) if fast is None else fast(t, state)
         except (ControllerFault, KeyboardInterrupt):
             raise
         except Exception as exc:  # noqa: BLE001 - a user's controller failing stops the run
             raise ControllerFault(t, f"it raised {type(exc).__name__}: {exc}") from exc
-        c = _torques(t, out, n)
+        if fast is None:
+            c = _torques(t, out, n)
+        else:  # n floats: finite when their sum is (else the careful way, with its message)
+            total = sum(out)
+            c = out if total - total == 0.0 else _torques(t, out, n)
         tau, sat = self._clip(c)
         m, d = self._m, self._d
         if self.interaction:
-            *a, f = self._coupled(q, qd, Q.tolist(), tau, bs)
+            *a, f = self._coupled(q, qd, floats[sQ], tau, bs)
             P_f = self._traction.power(psi, v, dpsi, f)
         else:
             ydd, psidd = float(base_acc[0]), float(base_acc[1])
             Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
             r = pin.rnea(m, d, q, qd, np.array([0.0, ydd, psidd, *self._zeros_n])).tolist()
-            Ql = Q.tolist()
+            Ql = floats[sQ]
             rhs = tuple(Ql[3 + i] + tau[i] - r[3 + i] for i in range(n))
             a = [ydd, psidd, *solve([row[3:] for row in Mu[3:]], rhs)]
             f = math.nan
@@ -400,10 +413,15 @@ class ForwardProblem(Formulation):
             the exception (ControllerFault or ReachError) of sample K, or None (K = N).
         """
         n, cores, fault = self.n_base, [], None
+        modes = {}  # per contact mode: the state's columns, the Mode
         for ti, si, air in zip(t.tolist(), S, airborne.tolist()):
-            si = np.concatenate([si[:n], si[[n + w for w in self.contact.state_wheels(air)]]])
+            air = tuple(air)
+            at = modes.get(air)
+            if at is None:
+                at = modes[air] = (np.array(list(range(n)) + [
+                    n + w for w in self.contact.state_wheels(air)]), Mode(air))
             try:
-                cores.append(self.evaluate(ti, si, "core", Mode(tuple(air)))[1])
+                cores.append(self.evaluate(ti, si[at[0]], "core", at[1])[1])
             except (ControllerFault, ReachError) as exc:
                 fault = exc
                 break

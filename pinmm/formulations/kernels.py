@@ -241,7 +241,7 @@ def _src_coupled_base(n: int) -> str:
     k = 3 + n
     base = (("M01", "M02"), ("M11", "M12"), ("M12", "M22"))  # M_i1, M_i2 (upper triangle)
     lines = ["def coupled_base(Mu, D, c, Q, h, bs):", f"    {_mass_rows(n)}",
-             f"    {_unpack_rows('D', n, 2, 'D')}",
+             f"    {', '.join(f'D{a}{j}' for a in range(n) for j in (0, 1))}, = D",
              f"    {', '.join(f'c{a}' for a in range(n))}, = c",
              f"    {', '.join(f'Q{i}' for i in range(k))}, = Q",
              f"    {', '.join(f'h{i}' for i in range(k))}, = h"]
@@ -313,7 +313,8 @@ _DOCS = {
     "coupled_base": "(ydd [m/s^2], psidd [rad/s^2]) of the coupled equations M qdd + h = Q + "
                     "f e_f with xdd = 0 and the arm accelerations c + D (ydd, psidd): rows x, "
                     "y, psi, the traction f eliminated by row psi - b sin(psi) row x. Mu the "
-                    "mass matrix's rows (upper triangle valid), D (n rows of 2), c (n), Q, h "
+                    "mass matrix's rows (upper triangle valid), D (n x 2, row by row: 2 n "
+                    "entries), c (n), Q, h "
                     "(3 + n), bs = b sin psi [m].",
     "power": "The actuators' power sum_i tau_i dtheta_i [W].",
 }
