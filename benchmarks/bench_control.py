@@ -2,8 +2,8 @@
 
 In one run, side by side (best of --repeats, interleaved so that machine load hits both):
 1. a 10 s Example 1 run with interaction: the servo formulation (``pinmm.simulate``) and the
-   forward-dynamics formulation under each built-in controller (``run_forward``, LSODA,
-   rtol 1e-9, atol 1e-12, the same as the servo run's defaults): wall time, RHS evaluations,
+   forward-dynamics formulation under each built-in controller (``run_forward``, its default
+   integrator, rtol 1e-9, atol 1e-12, the servo run's defaults): wall time, RHS evaluations,
    ratio to the servo run (best against best, and the median of the back-to-back ratios of
    the rounds; target: within 2x), and the end-effector error;
 2. the cost of one right-hand-side call (servo, forward under each controller) against raw
@@ -102,8 +102,8 @@ def main(argv=None) -> dict:
     fns["pin.computeMinverse"] = lambda: pin.computeMinverse(m, d, q)
     calls = per_call(fns)
 
-    print(f"10 s Example 1 run with interaction, best of {args.repeats} (LSODA, rtol 1e-9, "
-          "atol 1e-12, 1001 samples); ratio = best / best of the servo run, median = median "
+    print(f"10 s Example 1 run with interaction, best of {args.repeats} (default integrator, "
+          "rtol 1e-9, atol 1e-12, 1001 samples); ratio = best / best of the servo run, median = median "
           "over the rounds of the back-to-back ratio")
     print(f"{'formulation':46s} {'wall [s]':>9s} {'ratio':>6s} {'median':>6s} "
           f"{'RHS calls':>9s} {'max |e| [m]':>12s}")
