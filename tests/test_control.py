@@ -719,6 +719,9 @@ def test_the_built_ins_float_path_is_their_call_and_a_subclass_call_is_honoured(
         prob = ForwardProblem(table_model, task, ctrl)
         st = _state_at(prob, 0.2, _perturbed(prob))
         np.testing.assert_array_equal(np.array(ctrl.torque_list(0.2, st)), ctrl(0.2, st))
+        for name in ("q", "qd", "theta_d", "dtheta_d", "ddtheta_d0", "ddtheta_d_jacobian", "Q",
+                     "traction_direction"):  # the floats the float path reads: the arrays'
+            assert list(st.values(name)) == getattr(st, name).ravel().tolist()
         fast = run_forward(table_model, task, ctrl, t_grid=T10[:101])
         plain = run_forward(table_model, task, lambda t, s, c=ctrl: c(t, s), t_grid=T10[:101])
         np.testing.assert_array_equal(fast.q, plain.q)
@@ -742,3 +745,21 @@ def test_the_built_ins_float_path_is_their_call_and_a_subclass_call_is_honoured(
     bad = run_forward(table_model, task, Broken(400.0, 40.0), t_grid=T10[:101])
     assert bad.status == "controller_error"
     assert re.search(r"it returned non-finite torques \(nan, ", bad.message)
+
+
+def test_the_float_path_sees_the_general_force_elements():
+    """With a user's general element (Drag) the controller's Q (the floats of the float path
+    and the array) is the model's external generalized force, and the coupled computed
+    torque's accelerations solve the equations of motion (a direct 5x5 solve)."""
+    mm = pinmm.MobileManipulator(forces=[Drag()])
+    ctrl = ComputedTorque(400.0, 40.0)
+    prob = ForwardProblem(mm, pinmm.example_task(1), ctrl)
+    s = _perturbed(prob)
+    st = _state_at(prob, 0.4, s)
+    Q = mm.external_generalized_forces(st.q, st.qd, 0.4)
+    np.testing.assert_allclose(st.values("Q"), Q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(st.Q, Q, rtol=0, atol=1e-12)
+    ds, row = prob.evaluate(0.4, s, full=True)
+    qdd_ref, f_ref = prob.direct_accelerations(0.4, row["q"], row["qd"], row["tau"])
+    assert np.max(np.abs(ds[4:8] - qdd_ref[1:])) <= 1e-12 * max(1.0, np.abs(qdd_ref).max())
+    assert abs(row["f"] - f_ref) <= 1e-12 * max(1.0, abs(f_ref))
