@@ -14,8 +14,9 @@ At each evaluation (with dynamic interaction):
    function of (ydd, psidd) (from dJ/dt qd_d, Pinocchio's classical acceleration);
 2. the force elements' generalized force Q (suspension and the user's elements,
    :mod:`pinmm.system.forces`; the vertical point forces on the vehicle summed as scalars);
-3. the controller's torques tau = controller(t, state) (:mod:`pinmm.control`), clipped to
-   the torque limits;
+3. the controller's torques tau = controller(t, state) (:mod:`pinmm.control`; a built-in
+   whose ``__call__`` is :class:`pinmm.control.Controller`'s is asked for its
+   ``torque_list``, the same torques as floats), clipped to the torque limits;
 4. the accelerations from **Pinocchio's ABA plus one column of M^-1**: the equations of
    motion M qdd + h = Q + f e_f + S^T tau (e_f = [1, 0, b sin psi, 0, 0]) make qdd affine in
    f, qdd = ABA(q, qd, Q + S^T tau + m_B g e_y) + f M^-1 e_f, with M^-1 e_f from
