@@ -99,8 +99,9 @@ class ControlState:
     def of_buffer(cls, t, buf, floats, at, interaction, base_acceleration, model):
         """The state at time t [s] of one right-hand-side evaluation (``interaction``,
         ``base_acceleration``, ``model``: the attributes) whose arrays are views of ``buf`` (a
-        float array), those other than q and qd made on first use: ``floats`` its entries as a tuple (read by the
-        built-in controllers without making the arrays), ``at`` the slices of q, qd, theta_d,
+        float array), those other than q and qd made on first use: ``floats`` its entries as
+        a tuple (read by the built-in controllers without making the arrays), ``at`` the
+        slices of q, qd, theta_d,
         dtheta_d, ddtheta_d0, ddtheta_d_jacobian (n x 2, row by row), the target's first
         index (position, velocity, acceleration follow, 2 each), Q and traction_direction.
         ``floats`` must hold ``buf``'s entries as they are when the controller is called."""
