@@ -132,9 +132,9 @@ def simulate(task, params: Params | None = None, t_end: float = 10.0, interactio
             computed torque, a real mode near -150 1/s under PD + gravity, which holds the
             functional iteration of "Adams" to short steps); on Example 1 (10 s) AdamsNewton
             reaches the same error (max over y, psi, theta1, theta2 against DOP853 at rtol
-            1e-12: 1.4e-10 under ComputedTorque(400, 40, base="kinematic"), 1.4e-10 under
+            1e-12: 8.4e-11 under ComputedTorque(400, 40, base="kinematic"), 2.1e-10 under
             PDGravity(400, 40); Adams 2.1e-10 and 2.0e-10, LSODA 2.6e-10 and 2.9e-10) with
-            1969 and 2997 right-hand-side calls (Adams 2922 and 5989, LSODA 5139 and 6172).
+            1805 and 2821 right-hand-side calls (Adams 2922 and 5989, LSODA 5139 and 6172).
         impasse_tol: the run stops (status "impasse") where the servo margin
             det S / det S(0) falls to this value, 0 < impasse_tol < 1 (with interaction).
         max_samples: refuse a run of more output samples than this (the message gives the

@@ -87,12 +87,15 @@ class Adams(OdeSolver):
 
     #: VODE's corrector iteration: functional (False) or Newton's (True, :class:`AdamsNewton`)
     newton = False
+    #: the highest order VODE may use (12: VODE's own limit for Adams)
+    max_order = 12
 
     def __init__(self, fun, t0, y0, t_bound, rtol=1e-3, atol=1e-6, **extraneous):
         super().__init__(fun, t0, y0, t_bound, vectorized=False)
         solver = ode(fun)
         solver.set_integrator("vode", method="adams", rtol=rtol, atol=atol,
-                              with_jacobian=self.newton, nsteps=2 ** 31 - 1)
+                              with_jacobian=self.newton, order=self.max_order,
+                              nsteps=2 ** 31 - 1)
         solver.set_initial_value(self.y, t0)
         integrator = solver._integrator
         integrator.rwork[0] = self.t_bound  # itask 5: one step, never past t_bound
@@ -122,14 +125,17 @@ class Adams(OdeSolver):
 class AdamsNewton(Adams):
     """VODE's Adams method (as :class:`Adams`) with Newton's iteration on the corrector, the
     Jacobian by VODE's finite differences, kept while the iteration converges
-    (``ode("vode", method="adams", with_jacobian=True)``, VODE's MF = 12). On the closed loops
-    of Examples 1 and 2 under PD + gravity (one fast, damped mode near -150 1/s) it needs
-    about half the right-hand-side calls of the functional iteration (Example 1 under
-    PDGravity(400, 40), 10 s: 2997 calls, the Jacobians' included, instead of 5989, at the
-    same error against a tight reference), under computed torque two thirds; not on every
-    problem (a linear system with such a mode can take more steps than :class:`Adams`)."""
+    (``ode("vode", method="adams", with_jacobian=True)``, VODE's MF = 12), and orders up to 6
+    (the higher Adams orders' small stability regions cost rejected steps on a mildly stiff
+    closed loop). On the closed loops of Examples 1 and 2 under PD + gravity (one fast,
+    damped mode near -150 1/s) it needs about half the right-hand-side calls of the
+    functional iteration (Example 1 under PDGravity(400, 40), 10 s: 2821 calls, the
+    Jacobians' included, instead of 5989, at the same error against a tight reference),
+    under computed torque about 0.6; not on every problem (a linear system with such a mode
+    can take more steps than :class:`Adams`)."""
 
     newton = True
+    max_order = 6
 
 
 #: The steppers accepted by ``simulate(..., integrator=...)``.
