@@ -682,3 +682,87 @@ def test_adams_integrates_a_computed_torque_run_with_fewer_evaluations():
                         for k in ("y", "psi", "theta1", "theta2"))
         nfev[name] = r.nfev
     assert nfev["Adams"] < 0.7 * nfev["LSODA"] and err["Adams"] < max(2 * err["LSODA"], 1e-9)
+
+
+@pytest.mark.parametrize("ctrl", [PDGravity(400.0, 40.0),
+                                  ComputedTorque(400.0, 40.0, base="kinematic")],
+                         ids=["pd", "ct"])
+def test_the_default_controller_integrator_needs_fewer_evaluations_at_the_same_accuracy(ctrl):
+    """simulate's default under a controller (DEFAULT_INTEGRATORS: AdamsNewton, VODE's Adams
+    with Newton's iteration) against a tight DOP853 reference: at most the error of the
+    functional iteration's Adams (x 2, or 1e-9) with at most 0.7 of its right-hand-side
+    evaluations (PD + gravity's fast mode near -150 1/s held Adams's steps to its stability
+    limit)."""
+    from pinmm.simulate import DEFAULT_INTEGRATORS
+
+    task = pinmm.example_task(1)
+    ref = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator="DOP853", rtol=1e-12,
+                         atol=1e-14, progress=False)
+    err, nfev = {}, {}
+    for name in ("Adams", None):
+        r = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator=name, progress=False)
+        assert r.status == "finished"
+        assert r.integrator == (name or DEFAULT_INTEGRATORS["controller"])
+        err[name] = max(np.max(np.abs(getattr(r, k) - getattr(ref, k)))
+                        for k in ("y", "psi", "theta1", "theta2"))
+        nfev[name] = r.nfev
+    assert DEFAULT_INTEGRATORS["controller"] == "AdamsNewton"
+    assert nfev[None] < 0.7 * nfev["Adams"] and err[None] < max(2 * err["Adams"], 1e-9)
+
+
+def test_the_built_ins_float_path_is_their_call_and_a_subclass_call_is_honoured(table_model):
+    """The forward formulation calls a built-in's ``torque_list`` (floats) instead of its
+    ``__call__``: the same torques as ``__call__`` at the ControlState of a perturbed state,
+    the run equal to the one of a plain function wrapping the controller; a subclass that
+    overrides ``__call__`` is called (its torques applied); a non-finite torque from the float
+    path stops the run with the careful path's message."""
+    task = pinmm.example_task(1)
+    for ctrl in (PDGravity(400.0, 40.0), ComputedTorque(400.0, 40.0),
+                 ComputedTorque(400.0, 40.0, base="kinematic")):
+        prob = ForwardProblem(table_model, task, ctrl)
+        st = _state_at(prob, 0.2, _perturbed(prob))
+        np.testing.assert_array_equal(np.array(ctrl.torque_list(0.2, st)), ctrl(0.2, st))
+        for name in ("q", "qd", "theta_d", "dtheta_d", "ddtheta_d0", "ddtheta_d_jacobian", "Q",
+                     "traction_direction"):  # the floats the float path reads: the arrays'
+            assert list(st.values(name)) == getattr(st, name).ravel().tolist()
+        fast = run_forward(table_model, task, ctrl, t_grid=T10[:101])
+        plain = run_forward(table_model, task, lambda t, s, c=ctrl: c(t, s), t_grid=T10[:101])
+        np.testing.assert_array_equal(fast.q, plain.q)
+        np.testing.assert_array_equal(fast.tau, plain.tau)
+
+    class Half(PDGravity):
+        def __call__(self, t, state):
+            return 0.5 * super().__call__(t, state)
+
+    prob = ForwardProblem(table_model, task, Half(400.0, 40.0))
+    s = _perturbed(prob)
+    st = _state_at(prob, 0.5, s)
+    row = prob.evaluate(0.5, s, full=True)[1]
+    np.testing.assert_allclose(row["tau"], 0.5 * PDGravity(400.0, 40.0)(0.5, st), rtol=1e-15)
+
+    class Broken(PDGravity):
+        def torque_list(self, t, state):
+            out = super().torque_list(t, state)
+            return [math.nan, out[1]] if t > 0.3 else out
+
+    bad = run_forward(table_model, task, Broken(400.0, 40.0), t_grid=T10[:101])
+    assert bad.status == "controller_error"
+    assert re.search(r"it returned non-finite torques \(nan, ", bad.message)
+
+
+def test_the_float_path_sees_the_general_force_elements():
+    """With a user's general element (Drag) the controller's Q (the floats of the float path
+    and the array) is the model's external generalized force, and the coupled computed
+    torque's accelerations solve the equations of motion (a direct 5x5 solve)."""
+    mm = pinmm.MobileManipulator(forces=[Drag()])
+    ctrl = ComputedTorque(400.0, 40.0)
+    prob = ForwardProblem(mm, pinmm.example_task(1), ctrl)
+    s = _perturbed(prob)
+    st = _state_at(prob, 0.4, s)
+    Q = mm.external_generalized_forces(st.q, st.qd, 0.4)
+    np.testing.assert_allclose(st.values("Q"), Q, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(st.Q, Q, rtol=0, atol=1e-12)
+    ds, row = prob.evaluate(0.4, s, full=True)
+    qdd_ref, f_ref = prob.direct_accelerations(0.4, row["q"], row["qd"], row["tau"])
+    assert np.max(np.abs(ds[4:8] - qdd_ref[1:])) <= 1e-12 * max(1.0, np.abs(qdd_ref).max())
+    assert abs(row["f"] - f_ref) <= 1e-12 * max(1.0, abs(f_ref))
