@@ -18,7 +18,9 @@ Per evaluation, for the m runs given:
   accelerations, the traction f and the torques are the formulas of
   :class:`pinmm.formulations.servo.ServoProblem`, written once; without interaction the
   vehicle alone (:func:`pinmm.formulations.vehicle.vehicle_alone_accelerations`) and
-  ``arm_accelerations``; at the samples, M qdd + h by RNEA (the base wrench);
+  ``arm_accelerations``; at the samples, M qdd + h by RNEA, the base wrench and the energy
+  by the formulation's own methods (:meth:`Formulation.base_wrench`,
+  :meth:`Formulation.energy_of`; the kinetic energy 1/2 qd^T M qd of the chain's mass rows);
 * the suspension (harmonic road or ISO 8608 road per run, small-angle or exact deflection).
 
 A run is flagged (it must leave the batch) when its target leaves the reach, a wheel load falls
@@ -33,6 +35,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from ..formulations.base import Formulation
 from ..formulations.kernels import kernels_for
 from ..formulations.servo import SINGULAR_RCOND, schur_determinant
 from ..formulations.vehicle import vehicle_alone_accelerations
@@ -322,6 +325,8 @@ class BatchServo:
         self._k = kernels_for(2)  # the paper's two joints
         self._ones = (np.ones(0), np.zeros(0))
         self._traction = mm.forces.traction
+        #: the formulation of the runs' shared rigid bodies: its base wrench and energy
+        self._form = Formulation(mm, runs[0]["task"], interaction, contact="bilateral")
         self.interaction = bool(interaction)
         self.small_angle = deflection == "small_angle"
         self.impasse_tol = float(impasse_tol)
@@ -421,7 +426,9 @@ class BatchServo:
                  check_margin: bool = True):
         """(ds (m, 7), bad (m,), extra) at the times t (m,) [s] and states s (m, 7) of the
         runs ``ids``; ``extra`` (with ``full``) holds q, qd, qdd (m, 5), tau (m, 2), f, F
-        (m, 2), det, ee (m, 2), wrench (m, 3), energy, heights (m, 2)."""
+        (m, 2), loads (m, 2) (the wheel loads N1, N2 [N], preload + F), det, ee (m, 2),
+        wrench (m, 3) (:meth:`Formulation.base_wrench`), energy
+        (:meth:`Formulation.energy_of`), heights (m, 2)."""
         P = self._sub(ids)
         geo = self.geo
         with np.errstate(all="ignore"):
@@ -467,7 +474,8 @@ class BatchServo:
             s2, ds2 = P.xb2 * sp, P.xb2 * cp * dpsi
         F1 = spring_force(P.k1, P.c1, U1, dU1, y, s1, dy, ds1)
         F2 = spring_force(P.k2, P.c2, U2, dU2, y, s2, dy, ds2)
-        bad |= ~((P.pre1 + F1 > 0.0) & (P.pre2 + F2 > 0.0))
+        N1, N2 = P.pre1 + F1, P.pre2 + F2  # the wheel loads [N]
+        bad |= ~((N1 > 0.0) & (N2 > 0.0))
         Mv = P.xb1 * F1 + P.xb2 * F2
         P_ext = F1 * (dy + P.xb1 * cp * dpsi) + F2 * (dy + P.xb2 * cp * dpsi)
         m = t.size
@@ -506,7 +514,7 @@ class BatchServo:
             rot = cp * psidd - sp * dpsi * dpsi
             dd1, dd2 = P.xb1 * rot, P.xb2 * rot
         watched = np.column_stack([
-            P.pre1 + F1, P.pre2 + F2,
+            N1, N2,
             spring_force(P.k1, P.c1, dU1, ddU[0], dy, ds1, ydd, dd1),
             spring_force(P.k2, P.c2, dU2, ddU[1], dy, ds2, ydd, dd2)])
         if not full:
@@ -516,25 +524,22 @@ class BatchServo:
         gen = _rnea(self.pool, q, qd, qdd)  # M qdd + h (the vehicle's weight included)
         if not self.interaction:  # what the actuators and the traction would need
             f, tau1, tau2 = gen[0], gen[3], gen[4]
-        # the force of the base on link 1 (the joint-1 force of RNEA): the whole system's
-        # x, y force rows minus the vehicle's m_B (xdd, ydd + g), rotated into {0}
-        Fx = gen[0]
-        Fy = gen[1] - geo.m_B * (ydd + geo.g)
-        # kinetic energy of the rigid bodies (masses, centres of mass and inertias of the
-        # Pinocchio model): 1/2 m |v_c|^2 + 1/2 I_c w^2 each, v_c = J_c qd (link_centres)
-        rates = (dpsi, thd1, thd2)
-        kinetic = geo.m_B * (v * v + dy * dy) + geo.I_G * dpsi * dpsi
-        for mass, inertia, w, (_, cols) in zip((geo.m1, geo.m2), (geo.I1, geo.I2), (w1, w2),
-                                               links):
-            vcx = v + sum(c[0] * r for c, r in zip(cols, rates))
-            vcy = dy + sum(c[1] * r for c, r in zip(cols, rates))
-            kinetic = kinetic + mass * (vcx * vcx + vcy * vcy) + inertia * w * w
+        # the force of the base on link 1 and its moment (the formulation's base wrench);
+        # the kinetic energy 1/2 qd^T M qd from the chain's mass rows, the gravity potential
+        # of the bodies' centres of mass (the vehicle's at (x, y)), the energy as the
+        # formulation counts it (the vehicle's weight taken out)
+        wrench = self._form.base_wrench(gen, ydd, psidd, psi, dpsi)
+        Mu = geo.mass_rows(links) if not self.interaction else Mu
+        rates = (v, dy, dpsi, thd1, thd2)
+        kinetic = sum(r * sum(Mu[i][j] * c for j, c in enumerate(rates))
+                      for i, r in enumerate(rates))
         (c1, _), (c2, _) = links
-        energy = 0.5 * kinetic + geo.g * (geo.m1 * c1[1] + geo.m2 * c2[1])
+        potential = geo.g * (geo.m_B * y + geo.m1 * c1[1] + geo.m2 * c2[1])
+        energy = self._form.energy_of(0.5 * kinetic, potential, y)
         extra = {"q": q.T, "qd": qd.T, "qdd": qdd.T, "tau": np.column_stack([tau1, tau2]),
                  "f": f, "F": np.column_stack([F1, F2]),
                  "det": detS if detS is not None else np.full(m, np.nan),
                  "ee": np.column_stack(ee),
-                 "wrench": np.column_stack([cp * Fx + sp * Fy, -sp * Fx + cp * Fy, tau1]),
+                 "wrench": np.column_stack(wrench), "loads": np.column_stack([N1, N2]),
                  "energy": energy, "heights": np.column_stack([U1, U2]), "watched": watched}
         return ds, bad, extra

@@ -46,6 +46,7 @@ import numpy as np
 from .._checks import as_vector
 from ..errors import InputError
 from ..integrate import IMPASSE_TOL
+from ..linear import vehicle_alone_matrices
 from ..params import Params
 from ..results import SimulationResult
 from ..results.records import ContactRecord, ServoRecord
@@ -203,17 +204,11 @@ def run_batch(jobs, guard: float = GUARD,
     return results
 
 
+@lru_cache(maxsize=4096)
 def _vehicle_modes(p: Params) -> np.ndarray:
     """Eigenvalues [1/s] of the vehicle alone on its suspension (heave and pitch, small
-    motions): the linear system M z'' + C z' + K z = 0, z = (y, psi)."""
-    l1, l2 = p.b, p.a - p.b
-    K = np.array([[p.k1 + p.k2, -p.k1 * l1 + p.k2 * l2],
-                  [-p.k1 * l1 + p.k2 * l2, p.k1 * l1 ** 2 + p.k2 * l2 ** 2]])
-    C = np.array([[p.c1 + p.c2, -p.c1 * l1 + p.c2 * l2],
-                  [-p.c1 * l1 + p.c2 * l2, p.c1 * l1 ** 2 + p.c2 * l2 ** 2]])
-    Minv = np.diag([1.0 / p.m_B, 1.0 / p.I_G])
-    A = np.block([[np.zeros((2, 2)), np.eye(2)], [-Minv @ K, -Minv @ C]])
-    return np.linalg.eigvals(A)
+    motions about psi = 0): those of :func:`pinmm.linear.vehicle_alone_matrices`' A."""
+    return np.linalg.eigvals(vehicle_alone_matrices(p)[0])
 
 
 @lru_cache(maxsize=4096)
@@ -274,7 +269,7 @@ def _result(spec: dict, rhs: BatchServo, r: int, grid: np.ndarray, S: np.ndarray
     p, task = spec["params"], spec["task"]
     t = grid.copy()
     Fs = F["F"]
-    loads = Fs + np.array(p.static_preload)
+    loads = F["loads"]
     Xd = task.v_f * t * task.direction[0]
     des = np.column_stack([Xd, task.alpha * Xd + task.beta])
     ee = F["ee"]
