@@ -39,8 +39,10 @@ import pinocchio as pin
 
 from .._checks import as_vector, params_or_default
 from ..errors import InputError, NotSupportedError, SimulationError, SingularityError
-from ..formulations.servo import ServoProblem, servo_matrix
-from ..formulations.vehicle import vehicle_alone_state_matrices
+from ..formulations.kernels import (arm_accelerations, arm_inverse, schur_complement,
+                                    schur_determinant, servo_solve, vehicle_columns)
+from ..formulations.servo import ServoProblem
+from ..formulations.vehicle import vehicle_alone_accelerations, vehicle_alone_state_matrices
 from ..params import Params
 from ..road import FlatRoad
 from ..system.forces import ForceSet, SpringDamper
@@ -131,8 +133,7 @@ def vehicle_alone_matrices(params: Params | None = None, psi: float = 0.0, force
     A = vehicle_alone_state_matrices(fs, 0.0, q, qd)[0]
     dQu = _input_jacobian(fs, p, psi)
     B = np.zeros((4, 4))
-    B[2] = dQu[1] / p.m_B
-    B[3] = dQu[2] / p.I_G
+    B[2], B[3] = vehicle_alone_accelerations(p, dQu)
     return A, B
 
 
@@ -405,7 +406,7 @@ class LinearModel(ResultIO):
         if base.n == 3:  # the tool-angle error phi - phi_d, wrapped to (-pi, pi]
             dphi = mm.tool_angle(st.q) - base.tool_angle
             ee = np.append(ee, math.remainder(dphi, 2.0 * math.pi))
-        N = np.array(st.F) + np.array(p.static_preload)
+        N = np.array(prob.contact.loads((False, False), st.F))
         out = np.concatenate([st.q[1:] - op["q"][1:], st.tau - op["tau"],
                               N - op["wheel_loads"], ee])
         return ds[:4].copy(), out
@@ -507,8 +508,9 @@ def _derivatives(prob: ServoProblem, twin, y: float, psi: float, interaction: bo
     cp = math.cos(psi)
     fee = mm.frame_id("end_effector")
     # servo constraint: theta(y, psi) with K = -J_a^-1 J_b, rates K (dy, dpsi)
-    J = np.array(prob.task_rows(pin.computeFrameJacobian(m, d, q, fee, _LWA)))
-    K = -np.linalg.solve(J[:, 3:], J[:, 1:3])
+    rows = prob.task_rows(pin.computeFrameJacobian(m, d, q, fee, _LWA))
+    J = np.array(rows)
+    K = -np.array(vehicle_columns(arm_inverse(rows), rows))  # the kernels' H = J_a^-1 J_b
     Pq = np.zeros((k, 8))
     Pq[1, 0] = Pq[2, 1] = 1.0
     Pq[3:, 0:2] = K
@@ -548,15 +550,21 @@ def _derivatives(prob: ServoProblem, twin, y: float, psi: float, interaction: bo
         dG = np.zeros((k + n, 8))
         dG[:k] = dID - dQs
         dG[2, 1] -= f * p.b * cp                 # traction f b sin(psi)
-        dG[k:] = dacc
-        A7 = servo_matrix(M, a_da, prob.forces.traction.direction(psi))
-        dz = -np.linalg.solve(A7, dG)
+        # the servo system's solve (the formulation's kernels, on the columns of dG): M dqdd +
+        # dG[:k] = S^T dtau + e_f df, J dqdd = -dG[k:] (e = -dacc)
+        Mu, Ja = M.tolist(), a_da.tolist()
+        Ga = arm_inverse(Ja)
+        bs = prob.forces.traction.b * math.sin(psi)
+        schur = schur_complement(Mu, bs, Ga, Ja)
+        ydd, psidd, thdd, df, dtau = servo_solve(Mu, bs, schur, schur_determinant(schur[2])[0],
+                                                 Ga, tuple(-dacc), dG[:k])
+        dz = np.array([ydd, psidd, *thdd, *dtau, df])
     else:
         # vehicle alone; the arm follows by kinematics, its torques by inverse dynamics
-        dz[0] = dQs[1] / p.m_B
-        dz[1] = dQs[2] / p.I_G
+        dz[0], dz[1] = vehicle_alone_accelerations(p, dQs)
         # task acceleration linearised: dacc + a_da[:, 1:3] dzb + a_da[:, 3:] dthdd = 0
-        dz[2:k - 1] = -np.linalg.solve(a_da[:, 3:], dacc + a_da[:, 1:3] @ dz[0:2])
+        Ja = a_da.tolist()
+        dz[2:k - 1] = arm_accelerations(arm_inverse(Ja), tuple(-dacc), Ja, dz[0], dz[1])
         dgen = dID + M[:, 1:] @ dz[0:k - 1] - dQs
         dz[k - 1:k - 1 + n] = dgen[3:]
         dz[k + n - 1] = dgen[0]
@@ -713,7 +721,7 @@ def linearize(task=None, params: Params | None = None, interaction: bool = True,
     ee_res = float(np.max(np.abs(rows[4 + 2 * n:])))
     op = {"q": st.q.copy(), "qd": st.qd.copy(), "tau": st.tau.copy(), "traction": float(st.f),
           "suspension_forces": np.array(st.F), "wheel_loads":
-              np.array(st.F) + np.array(params.static_preload),
+              np.array(prob.contact.loads((False, False), st.F)),
           "ee": mm.end_effector(st.q), "residual": float(np.max(np.abs(lin["ds"][2:4]))),
           "newton_iterations": it}
     return LinearModel(A=A, B=B, C=C, D=D, operating_point=op, K=K, ee_residual=ee_res,
