@@ -77,12 +77,14 @@ def test_what_an_arm_study_refuses(arm):
 
 
 def test_a_speed_sweep_of_an_arm(arm):
-    """sweep(..., arm=): each speed's amplitude against its own simulate run; the linear
-    sweep against frequency_response of the arm's model."""
+    """sweep(..., arm=): each speed's amplitude against its own simulate run, by default for
+    each of the arm's three joints (y, psi, theta1 .. theta3, tau1 .. tau3); the linear sweep
+    against frequency_response of the arm's model."""
     from pinmm.studies.sweep import steady_window, sweep
     speeds = [0.4]
-    res = sweep(speeds, TRAY, BASE, arm=arm, t_settle=1.0, outputs=("y", "theta3", "tau3"),
-                progress=False, max_workers=1)
+    res = sweep(speeds, TRAY, BASE, arm=arm, t_settle=1.0, progress=False, max_workers=1)
+    assert list(res.amplitudes) == ["y", "psi", "theta1", "theta2", "theta3", "tau1", "tau2",
+                                    "tau3"]
     p = BASE.replace(v=0.4, v_f=0.4)
     window = steady_window(0.4, p.wavelength)
     run = pinmm.simulate(TRAY.with_speed(0.4), t_end=window + 1.0 + 0.01, progress=False,
@@ -93,6 +95,8 @@ def test_a_speed_sweep_of_an_arm(arm):
                                                         rel=1e-12)
     assert res.amplitudes["tau3"][0] == pytest.approx(amplitude(run.arm.tau3, run.t, window),
                                                       rel=1e-12)
+    assert res.amplitudes["theta1"][0] == pytest.approx(amplitude(run.q[:, 3], run.t, window),
+                                                        rel=1e-12)
     lin = sweep(speeds, TRAY, BASE, arm=arm, method="linear", outputs=("theta3", "tau1"))
     ref = pinmm.frequency_response(speeds, TRAY, BASE, model=MobileManipulator(BASE, arm=arm))
     assert lin.amplitudes["theta3"][0] == pytest.approx(ref.amplitudes["theta3"][0], rel=1e-12)

@@ -94,12 +94,9 @@ def cli_sweep(args) -> int:
     task = task_with_tool_angle(args, task_from_args(args))
     arm = arm_from_args(args, p, "sweep")
     speeds = np.linspace(args.v_min, args.v_max, args.speeds)
-    # the time method's amplitudes are those printed (the linear method gives them all)
-    extra = {"outputs": COLUMNS} if args.method == "time" and arm is not None and \
-        arm.n == 3 else {}
     r = sweep(speeds, task, p, interaction=args.interaction, elbow=args.elbow,
               method=args.method, progress=not args.quiet, max_samples=args.max_samples,
-              arm=arm, **extra)
+              arm=arm)
     keys = [k for k in COLUMNS if k in r.amplitudes]
     sigs = [SIGNALS[k] for k in keys]
     print(f"# sweep: method {r.method}, interaction {r.interaction}, {r.speeds.size} speeds "

@@ -21,7 +21,8 @@ from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 from .amplitude import amplitude
 
-__all__ = ["steady_window", "sweep", "speed_runs", "SWEEP_OUTPUTS", "ARM3_OUTPUTS"]
+__all__ = ["steady_window", "sweep", "speed_runs", "default_outputs", "SWEEP_OUTPUTS",
+           "ARM3_OUTPUTS"]
 
 #: Outputs of a time-domain sweep: the registry's sweep signals (pinmm.signals).
 SWEEP_OUTPUTS = SWEEP_SIGNALS
@@ -35,6 +36,13 @@ def steady_window(v: float, wavelength: float, periods: float = 2.0, minimum: fl
 
 #: The outputs a sweep of a 3-joint URDF arm adds (the third joint, the tool angle's error).
 ARM3_OUTPUTS = ("theta3", "tau3", "tool_angle_error")
+
+
+def default_outputs(n: int) -> tuple:
+    """The amplitudes a time-method sweep computes by default for an arm of n joints: y, psi,
+    then theta_1 .. theta_n and tau_1 .. tau_n."""
+    return ("y", "psi", *(f"theta{i}" for i in range(1, n + 1)),
+            *(f"tau{i}" for i in range(1, n + 1)))
 
 
 def _arm_model(params: Params, arm):
@@ -60,8 +68,7 @@ def _one_speed(args):
 
 def sweep(speeds, task: StraightLine, params: Params | None = None, interaction: bool = True,
           elbow: int = 1, method: str = "time", *, t_settle: float = 5.0, dt: float = 0.01,
-          rtol: float = 1e-8, atol: float = 1e-10, outputs=("y", "psi", "theta1", "theta2",
-                                                            "tau1", "tau2"),
+          rtol: float = 1e-8, atol: float = 1e-10, outputs=None,
           executor: Executor | None = None, max_workers: int | None = None,
           progress: bool = True, max_samples: int = MAX_SAMPLES, arm=None) -> SweepResult:
     """Steady-state amplitudes against travel speed, with v_f = v (the paper's Figs. 13-16).
@@ -79,7 +86,9 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
         dt, rtol, atol: sampling and tolerances of each simulation.
         outputs: which amplitudes to compute (keys of ``SWEEP_OUTPUTS``, and
             ``ARM3_OUTPUTS`` for a 3-joint arm; for "linear" the keys of
-            :func:`pinmm.linear.response_outputs` (n)).
+            :func:`pinmm.linear.response_outputs` (n)). Default: for "time" those of
+            :func:`default_outputs` (y, psi and the angle and torque of each of the arm's n
+            joints), for "linear" every output of the frequency response.
         executor: any ``concurrent.futures.Executor`` (e.g. Dask's or Ray's) to run the
             simulations on; default a process pool over this machine's cores.
         max_workers: size of the default process pool.
@@ -110,8 +119,7 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
                          f"{executor!r}")
     if method == "linear":
         from ..linear import frequency_response, response_outputs
-        default = ("y", "psi", "theta1", "theta2", "tau1", "tau2")
-        wanted = None if tuple(outputs) == default else tuple(outputs)
+        wanted = None if outputs is None else tuple(outputs)
         valid = response_outputs(n)
         unknown = [k for k in (wanted or ()) if k not in valid]
         if unknown:
@@ -120,6 +128,7 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
                                   outputs=wanted, model=_arm_model(params, arm))
     if method != "time":
         raise InputError(f"method = {method!r} is invalid: must be 'time' or 'linear'")
+    outputs = default_outputs(n) if outputs is None else outputs
     valid = SWEEP_OUTPUTS + (ARM3_OUTPUTS if n == 3 else ())
     unknown = [k for k in outputs if k not in valid]
     if unknown:
