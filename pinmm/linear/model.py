@@ -39,9 +39,8 @@ import pinocchio as pin
 
 from .._checks import as_vector, params_or_default
 from ..errors import InputError, NotSupportedError, SimulationError, SingularityError
-from ..formulations.kernels import (arm_accelerations, arm_inverse, schur_complement,
-                                    schur_determinant, servo_solve, vehicle_columns)
-from ..formulations.servo import ServoProblem
+from ..formulations.kernels import arm_accelerations, arm_inverse
+from ..formulations.servo import ServoProblem, servo_matrix
 from ..formulations.vehicle import vehicle_alone_accelerations, vehicle_alone_state_matrices
 from ..params import Params
 from ..road import FlatRoad
@@ -508,9 +507,10 @@ def _derivatives(prob: ServoProblem, twin, y: float, psi: float, interaction: bo
     cp = math.cos(psi)
     fee = mm.frame_id("end_effector")
     # servo constraint: theta(y, psi) with K = -J_a^-1 J_b, rates K (dy, dpsi)
-    rows = prob.task_rows(pin.computeFrameJacobian(m, d, q, fee, _LWA))
-    J = np.array(rows)
-    K = -np.array(vehicle_columns(arm_inverse(rows), rows))  # the kernels' H = J_a^-1 J_b
+    # (a full solve, not the kernels' vehicle_columns: the coupled operating point, and the
+    # report's numbers computed from it, stay the same to the bit)
+    J = np.array(prob.task_rows(pin.computeFrameJacobian(m, d, q, fee, _LWA)))
+    K = -np.linalg.solve(J[:, 3:], J[:, 1:3])
     Pq = np.zeros((k, 8))
     Pq[1, 0] = Pq[2, 1] = 1.0
     Pq[3:, 0:2] = K
@@ -550,15 +550,12 @@ def _derivatives(prob: ServoProblem, twin, y: float, psi: float, interaction: bo
         dG = np.zeros((k + n, 8))
         dG[:k] = dID - dQs
         dG[2, 1] -= f * p.b * cp                 # traction f b sin(psi)
-        # the servo system's solve (the formulation's kernels, on the columns of dG): M dqdd +
-        # dG[:k] = S^T dtau + e_f df, J dqdd = -dG[k:] (e = -dacc)
-        Mu, Ja = M.tolist(), a_da.tolist()
-        Ga = arm_inverse(Ja)
-        bs = prob.forces.traction.b * math.sin(psi)
-        schur = schur_complement(Mu, bs, Ga, Ja)
-        ydd, psidd, thdd, df, dtau = servo_solve(Mu, bs, schur, schur_determinant(schur[2])[0],
-                                                 Ga, tuple(-dacc), dG[:k])
-        dz = np.array([ydd, psidd, *thdd, *dtau, df])
+        dG[k:] = dacc
+        # the servo system (MODEL.md) solved whole: its Schur form (the kernels' servo_solve)
+        # moves the operating point by rounding, and with it the report's ill-conditioned
+        # numbers computed from it (a double closed-loop eigenvalue, the lift-off bracket)
+        A7 = servo_matrix(M, a_da, prob.forces.traction.direction(psi))
+        dz = -np.linalg.solve(A7, dG)
     else:
         # vehicle alone; the arm follows by kinematics, its torques by inverse dynamics
         dz[0], dz[1] = vehicle_alone_accelerations(p, dQs)
