@@ -49,6 +49,8 @@ from ..system.model import MobileManipulator
 __all__ = ["ChainGeometry", "BatchServo", "Unsupported", "road_kind"]
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+#: The contact mode of a batched run: both wheels on the road (a lift-off leaves the batch).
+_ON_ROAD = (False, False)
 
 
 class Unsupported(Exception):
@@ -325,6 +327,10 @@ class BatchServo:
         self._k = kernels_for(2)  # the paper's two joints
         self._ones = (np.ones(0), np.zeros(0))
         self._traction = mm.forces.traction
+        # the (rear, front) suspension elements: their body points x_body [m], deflection law
+        # and preloads are the rigid-body parameters the runs of a batch share
+        self._springs = mm.forces.suspension
+        self._xb = tuple(e.x_body for e in self._springs)
         #: the formulation of the runs' shared rigid bodies: its base wrench and energy
         self._form = Formulation(mm, runs[0]["task"], interaction, contact="bilateral")
         self.interaction = bool(interaction)
@@ -344,11 +350,7 @@ class BatchServo:
         self.elbow = get(lambda r: r["elbow"])
         self.k1, self.c1 = get(lambda r: r["params"].k1), get(lambda r: r["params"].c1)
         self.k2, self.c2 = get(lambda r: r["params"].k2), get(lambda r: r["params"].c2)
-        self.xb1 = get(lambda r: -r["params"].b)
-        self.xb2 = get(lambda r: r["params"].a - r["params"].b)
         self.bt = get(lambda r: r["params"].b)  # traction at the rear axle
-        self.pre1 = get(lambda r: r["params"].static_preload[0])
-        self.pre2 = get(lambda r: r["params"].static_preload[1])
         self.weight = get(lambda r: r["params"].m_B * r["params"].g)
         self.m_B = get(lambda r: r["params"].m_B)
         self.I_G = get(lambda r: r["params"].I_G)
@@ -367,7 +369,7 @@ class BatchServo:
         self.hi2 = (outer - SINGULARITY_TOL) ** 2
         self.det0 = np.ones(R)
         self._names = ("v", "vfc", "vfs", "alpha", "beta", "elbow", "k1", "c1", "k2", "c2",
-                       "xb1", "xb2", "bt", "pre1", "pre2", "weight", "m_B", "I_G", "det0") + \
+                       "bt", "weight", "m_B", "I_G", "det0") + \
             (("kw", "U0", "ph") if self.road_kind == "harmonic" else ())
         self._cache = (None, None)
 
@@ -404,10 +406,10 @@ class BatchServo:
         """(U (2, m) [m], dU/dt (2, m) [m/s], d^2U/dt^2 (2, m) [m/s^2]) under the rear and
         front axles."""
         if self.road_kind == "harmonic":
-            a = P.kw * (x + np.stack([P.xb1, P.xb2])) + P.ph
+            a = P.kw * np.stack([x + xb for xb in self._xb]) + P.ph
             U = P.U0 * np.sin(a)
             return U, (P.U0 * P.kw * v) * np.cos(a), -(P.kw * v) ** 2 * U
-        U, S, K = self.iso.height_slope(ids, np.column_stack([x + P.xb1, x + P.xb2]))
+        U, S, K = self.iso.height_slope(ids, np.column_stack([x + xb for xb in self._xb]))
         return U.T, S.T * v, K.T * (v * v)
 
     def __call__(self, t, s, ids):
@@ -467,17 +469,16 @@ class BatchServo:
         e = (-aex, -aey)  # the line's acceleration is zero
         # suspension
         (U1, U2), (dU1, dU2), ddU = self.road(P, ids, x, v)
-        if self.small_angle:
-            s1, ds1, s2, ds2 = P.xb1 * psi, P.xb1 * dpsi, P.xb2 * psi, P.xb2 * dpsi
-        else:
-            s1, ds1 = P.xb1 * sp, P.xb1 * cp * dpsi
-            s2, ds2 = P.xb2 * sp, P.xb2 * cp * dpsi
+        rear, front = self._springs
+        xb1, xb2 = self._xb
+        s1, ds1 = rear.deflection_of(psi, dpsi)
+        s2, ds2 = front.deflection_of(psi, dpsi)
         F1 = spring_force(P.k1, P.c1, U1, dU1, y, s1, dy, ds1)
         F2 = spring_force(P.k2, P.c2, U2, dU2, y, s2, dy, ds2)
-        N1, N2 = P.pre1 + F1, P.pre2 + F2  # the wheel loads [N]
+        N1, N2 = self._form.contact.loads(_ON_ROAD, (F1, F2))  # the wheel loads [N]
         bad |= ~((N1 > 0.0) & (N2 > 0.0))
-        Mv = P.xb1 * F1 + P.xb2 * F2
-        P_ext = F1 * (dy + P.xb1 * cp * dpsi) + F2 * (dy + P.xb2 * cp * dpsi)
+        Mv = xb1 * F1 + xb2 * F2
+        P_ext = F1 * (dy + xb1 * cp * dpsi) + F2 * (dy + xb2 * cp * dpsi)
         m = t.size
         q = np.empty((5, m))
         q[0], q[1], q[2], q[3], q[4] = x, y, psi, th1, th2
@@ -509,10 +510,10 @@ class BatchServo:
         bad |= ~np.isfinite(ds).all(axis=1)
         # the loads' rates dN_i/dt: the suspension law on the time derivatives
         if self.small_angle:
-            dd1, dd2 = P.xb1 * psidd, P.xb2 * psidd
+            dd1, dd2 = xb1 * psidd, xb2 * psidd
         else:
             rot = cp * psidd - sp * dpsi * dpsi
-            dd1, dd2 = P.xb1 * rot, P.xb2 * rot
+            dd1, dd2 = xb1 * rot, xb2 * rot
         watched = np.column_stack([
             N1, N2,
             spring_force(P.k1, P.c1, dU1, ddU[0], dy, ds1, ydd, dd1),
