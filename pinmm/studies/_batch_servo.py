@@ -331,6 +331,9 @@ class BatchServo:
         # and preloads are the rigid-body parameters the runs of a batch share
         self._springs = mm.forces.suspension
         self._xb = tuple(e.x_body for e in self._springs)
+        #: the shared rigid-body parameters (m_B, I_G, b, ...) and the weight compensation
+        self._params = mm.params
+        self._weight = mm.forces.weight.weight
         #: the formulation of the runs' shared rigid bodies: its base wrench and energy
         self._form = Formulation(mm, runs[0]["task"], interaction, contact="bilateral")
         self.interaction = bool(interaction)
@@ -350,10 +353,6 @@ class BatchServo:
         self.elbow = get(lambda r: r["elbow"])
         self.k1, self.c1 = get(lambda r: r["params"].k1), get(lambda r: r["params"].c1)
         self.k2, self.c2 = get(lambda r: r["params"].k2), get(lambda r: r["params"].c2)
-        self.bt = get(lambda r: r["params"].b)  # traction at the rear axle
-        self.weight = get(lambda r: r["params"].m_B * r["params"].g)
-        self.m_B = get(lambda r: r["params"].m_B)
-        self.I_G = get(lambda r: r["params"].I_G)
         kinds = {road_kind(r["road"]) for r in runs}
         if len(kinds) != 1 or None in kinds:
             raise Unsupported("one batch takes one road kind (harmonic or ISO 8608)")
@@ -369,7 +368,7 @@ class BatchServo:
         self.hi2 = (outer - SINGULARITY_TOL) ** 2
         self.det0 = np.ones(R)
         self._names = ("v", "vfc", "vfs", "alpha", "beta", "elbow", "k1", "c1", "k2", "c2",
-                       "bt", "weight", "m_B", "I_G", "det0") + \
+                       "det0") + \
             (("kw", "U0", "ph") if self.road_kind == "harmonic" else ())
         self._cache = (None, None)
 
@@ -490,9 +489,9 @@ class BatchServo:
             # and the weight compensation); then the formulation's kernels
             Mu = geo.mass_rows(links)
             b = _rnea(self.pool, q, qd, np.zeros((5, m)))
-            b[1] -= F1 + F2 + P.weight
+            b[1] -= F1 + F2 + self._weight
             b[2] -= Mv * cp
-            bs = P.bt * sp
+            bs = self._traction.b * sp
             schur = k.schur_complement(Mu, bs, G, J)
             detS, rcond = schur_determinant(schur[2])
             bad |= ~(rcond > SINGULAR_RCOND)
@@ -501,7 +500,7 @@ class BatchServo:
             ydd, psidd, (th1dd, th2dd), f, (tau1, tau2) = k.servo_solve(
                 Mu, bs, schur, detS, G, e, b)
         else:
-            ydd, psidd = vehicle_alone_accelerations(P, (0.0, F1 + F2, Mv * cp))
+            ydd, psidd = vehicle_alone_accelerations(self._params, (0.0, F1 + F2, Mv * cp))
             th1dd, th2dd = k.arm_accelerations(G, e, J, ydd, psidd)
             f = tau1 = tau2 = np.zeros(m)
         P_f = self._traction.power(psi, v, dpsi, f)
