@@ -126,6 +126,43 @@ def test_rhs_matches_servo_problem(rng, interaction, deflection, roadkind):
                 state.det / prob.det0, rel=1e-10)
 
 
+@pytest.mark.parametrize("interaction", [True, False])
+@pytest.mark.parametrize("deflection", ["small_angle", "exact"])
+def test_watched_load_rates_are_the_loads_time_derivatives(rng, interaction, deflection):
+    """The batch's lift-off watch: its rates dN_i/dt (the suspension law on the time
+    derivatives, with SpringDamper.deflection_acceleration) equal central differences (one
+    Richardson step) of its loads N_i along the flow's tangent (t +- h, s +- h ds), which has
+    the flow's first derivative; harmonic and ISO 8608 roads."""
+    base = Params(v=0.4, v_f=0.4)
+    runs = []
+    for k in range(6):
+        p = base.replace(v=rng.uniform(0.1, 1.0), k1=rng.uniform(800, 2000),
+                         c2=rng.uniform(20, 150), U0=rng.uniform(0.0, 0.04))
+        road = (HarmonicRoad(p.U0, p.wavelength, rng.uniform(0, 6)) if k % 2
+                else ISO8608Road("C", seed=k, n_harmonics=400))
+        runs.append({"params": p, "task": StraightLine(0.0, 1.1 + 0.02 * k, v_f=p.v), "elbow": 1,
+                     "road": road})
+    for kind in ("harmonic", "iso8608"):
+        group = [r for r in runs if (type(r["road"]) is HarmonicRoad) == (kind == "harmonic")]
+        rhs = BatchServo(pinmm.MobileManipulator(base, deflection=deflection), group,
+                         interaction, deflection, 1e-2)
+        m = len(group)
+        ids = np.arange(m)
+        rhs.set_reference(np.zeros((m, 7)))
+        t = rng.uniform(0.0, 3.0, m)
+        s = np.column_stack([rng.normal(0, 0.01, m), rng.normal(0, 0.1, m),
+                             rng.normal(0, 0.1, m), rng.normal(0, 0.5, m),
+                             rng.normal(0, 1, (m, 3))])
+        ds, bad, extra = rhs.evaluate(t, s, ids)
+        assert not bad.any()
+        loads = lambda h: rhs.evaluate(t + h, s + h * ds, ids)[2]["watched"][:, :2]  # noqa: E731
+        d = lambda h: (loads(h) - loads(-h)) / (2 * h)  # noqa: E731
+        h = 2e-4
+        rate = (4 * d(h / 2) - d(h)) / 3
+        scale = np.max(np.abs(extra["watched"][:, 2:]))
+        np.testing.assert_allclose(extra["watched"][:, 2:], rate, rtol=0, atol=1e-9 * scale)
+
+
 def _road_sums(road, X):
     """U, dU/dX, d^2U/dX^2 of an ISO 8608 road at X [m] from its definition, term by term:
     sum_k A_k cos(2 pi n_k X + phi_k) and its derivatives."""

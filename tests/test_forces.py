@@ -192,3 +192,58 @@ def test_model_forces_argument_and_bad_elements():
 
     with pytest.raises(InputError, match="finite"):
         pinmm.MobileManipulator(forces=[Bad()]).external_generalized_forces(q, qd)
+
+
+def _trajectory(t):
+    """A smooth pitch psi(t) [rad] and heave y(t) [m] with their first and second time
+    derivatives (closed forms)."""
+    w1, w2 = 2.3, 0.7
+    psi = 0.4 * np.sin(w1 * t + 0.3) + 0.2 * np.cos(w2 * t)
+    dpsi = 0.4 * w1 * np.cos(w1 * t + 0.3) - 0.2 * w2 * np.sin(w2 * t)
+    ddpsi = -0.4 * w1 ** 2 * np.sin(w1 * t + 0.3) - 0.2 * w2 ** 2 * np.cos(w2 * t)
+    y, dy = 0.03 * np.sin(1.9 * t), 0.03 * 1.9 * np.cos(1.9 * t)
+    return y, psi, dy, dpsi, ddpsi
+
+
+def _richardson(f, t, h):
+    """d f/dt at t by central differences with one Richardson step (error O(h^4))."""
+    d = lambda k: (f(t + k) - f(t - k)) / (2 * k)  # noqa: E731
+    return (4 * d(h / 2) - d(h)) / 3
+
+
+@pytest.mark.parametrize("deflection", ["small_angle", "exact"])
+def test_point_kinematics_on_arrays_equal_the_float_path_bit_for_bit(deflection, rng):
+    """point_velocity, deflection_of and deflection_acceleration on numpy arrays give, entry
+    by entry, exactly the floats of the scalar path (math.cos / math.sin)."""
+    psi, dy, dpsi, ddpsi = (rng.normal(0, s, 50) for s in (0.8, 0.3, 1.0, 5.0))
+    for e in ForceSet(P, ROAD, deflection).suspension:
+        arrays = (e.point_velocity(psi, dy, dpsi), *e.deflection_of(psi, dpsi),
+                  e.deflection_acceleration(psi, dpsi, ddpsi))
+        floats = [[e.point_velocity(float(a), float(b), float(c)),
+                   *e.deflection_of(float(a), float(c)),
+                   e.deflection_acceleration(float(a), float(c), float(d))]
+                  for a, b, c, d in zip(psi, dy, dpsi, ddpsi)]
+        for out in floats:
+            assert all(type(v) is float for v in out)
+        for k, got in enumerate(arrays):
+            assert type(got) is np.ndarray and got.shape == psi.shape
+            np.testing.assert_array_equal(got, [out[k] for out in floats])
+
+
+@pytest.mark.parametrize("deflection", ["small_angle", "exact"])
+def test_point_velocity_and_deflection_rates_equal_differences_along_a_trajectory(deflection):
+    """Along a smooth (y(t), psi(t)): point_velocity is d/dt of the point's height
+    y + x_body sin(psi) in {S}, and deflection_acceleration is d/dt of deflection_of's rate
+    (central differences with a Richardson step); the small-angle law is x_body ddpsi."""
+    t = np.linspace(0.0, 6.0, 121)
+    y, psi, dy, dpsi, ddpsi = _trajectory(t)
+    for e in ForceSet(P, ROAD, deflection).suspension:
+        height = lambda tt: _trajectory(tt)[0] + e.x_body * np.sin(_trajectory(tt)[1])  # noqa: E731
+        v = e.point_velocity(psi, dy, dpsi)
+        np.testing.assert_allclose(v, _richardson(height, t, 1e-3), rtol=0, atol=1e-11)
+        rate = lambda tt: e.deflection_of(_trajectory(tt)[1], _trajectory(tt)[3])[1]  # noqa: E731
+        acc = e.deflection_acceleration(psi, dpsi, ddpsi)
+        scale = np.max(np.abs(acc))
+        np.testing.assert_allclose(acc, _richardson(rate, t, 1e-3), rtol=0, atol=1e-10 * scale)
+        if deflection == "small_angle":
+            np.testing.assert_array_equal(acc, e.x_body * ddpsi)

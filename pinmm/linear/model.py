@@ -150,14 +150,15 @@ def _input_jacobian(forces: ForceSet, p: Params, psi: float, size: int = 5) -> n
     """dQ/du (size x 4; size = 3 + n), u = (U1, U2, dU1, dU2): the road-driven
     spring-dampers' inputs."""
     dQu = np.zeros((size, 4))
-    cp = np.cos(psi)
     for e in forces.elements:
         if isinstance(e, SpringDamper):
             w = _wheel_of(e, p)
             dF = e.input_jacobian()
+            # the force F enters Q as F d(point velocity)/d(dy, dpsi)
+            gy, gpsi = e.point_velocity(psi, 1.0, 0.0), e.point_velocity(psi, 0.0, 1.0)
             for col, val in ((w, dF[0]), (w + 2, dF[1])):
-                dQu[1, col] += val
-                dQu[2, col] += e.x_body * cp * val
+                dQu[1, col] += gy * val
+                dQu[2, col] += gpsi * val
     return dQu
 
 

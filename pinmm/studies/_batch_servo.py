@@ -35,6 +35,7 @@ import math
 import numpy as np
 import pinocchio as pin
 
+from ..errors import InputError
 from ..formulations.base import Formulation
 from ..formulations.kernels import kernels_for
 from ..formulations.servo import SINGULAR_RCOND, schur_determinant
@@ -317,7 +318,8 @@ class BatchServo:
         runs: per run a dict with ``params`` (:class:`pinmm.Params`), ``task`` (a resolved
             :class:`pinmm.StraightLine`), ``elbow`` (+1 / -1), ``road`` (harmonic or ISO 8608).
         interaction: with or without the arm's reaction on the vehicle.
-        deflection: "small_angle" or "exact".
+        deflection: "small_angle" or "exact", the deflection law of ``mm``'s suspension (its
+            :meth:`SpringDamper.deflection_of` and ``deflection_acceleration`` are used).
         impasse_tol: the servo-margin threshold at which a run leaves the batch.
     """
 
@@ -337,7 +339,9 @@ class BatchServo:
         #: the formulation of the runs' shared rigid bodies: its base wrench and energy
         self._form = Formulation(mm, runs[0]["task"], interaction, contact="bilateral")
         self.interaction = bool(interaction)
-        self.small_angle = deflection == "small_angle"
+        if any(e.deflection != deflection for e in self._springs):
+            raise InputError(f"deflection = {deflection!r} is invalid: the batch's suspension "
+                             f"uses {self._springs[0].deflection!r}")
         self.impasse_tol = float(impasse_tol)
         self.pool = pin.ModelPool(mm.model, 1)
         R = len(runs)
@@ -477,7 +481,8 @@ class BatchServo:
         N1, N2 = self._form.contact.loads(_ON_ROAD, (F1, F2))  # the wheel loads [N]
         bad |= ~((N1 > 0.0) & (N2 > 0.0))
         Mv = xb1 * F1 + xb2 * F2
-        P_ext = F1 * (dy + xb1 * cp * dpsi) + F2 * (dy + xb2 * cp * dpsi)
+        P_ext = (F1 * rear.point_velocity(psi, dy, dpsi)
+                 + F2 * front.point_velocity(psi, dy, dpsi))
         m = t.size
         q = np.empty((5, m))
         q[0], q[1], q[2], q[3], q[4] = x, y, psi, th1, th2
@@ -508,11 +513,8 @@ class BatchServo:
         ds = np.column_stack([dy, dpsi, ydd, psidd, P_ext, P_f, P_a])
         bad |= ~np.isfinite(ds).all(axis=1)
         # the loads' rates dN_i/dt: the suspension law on the time derivatives
-        if self.small_angle:
-            dd1, dd2 = xb1 * psidd, xb2 * psidd
-        else:
-            rot = cp * psidd - sp * dpsi * dpsi
-            dd1, dd2 = xb1 * rot, xb2 * rot
+        dd1 = rear.deflection_acceleration(psi, dpsi, psidd)
+        dd2 = front.deflection_acceleration(psi, dpsi, psidd)
         watched = np.column_stack([
             N1, N2,
             spring_force(P.k1, P.c1, dU1, ddU[0], dy, ds1, ydd, dd1),

@@ -107,12 +107,16 @@ class VehiclePointForce(ForceElement):
         Q[1], Q[2] = F, self.x_body * F * math.cos(q[2])
         return Q
 
-    def point_velocity(self, psi: float, dy: float, dpsi: float) -> float:
-        """Vertical velocity [m/s] of the body point (x_body, 0) in {S}.
+    def point_velocity(self, psi, dy, dpsi):
+        """Vertical velocity [m/s] of the body point (x_body, 0) in {S}: dy + x_body cos(psi)
+        dpsi. Its partial derivatives in (dy, dpsi), (1, x_body cos psi), are the point's rows
+        of the generalized force [N per N].
 
-        psi [rad], dy [m/s], dpsi [rad/s]: the vehicle's pitch, heave rate and pitch rate.
+        psi [rad], dy [m/s], dpsi [rad/s]: the vehicle's pitch, heave rate and pitch rate
+        (floats, or numpy arrays of one shape: then the velocity is an array).
         """
-        return dy + self.x_body * math.cos(psi) * dpsi
+        c = np.cos(psi) if type(psi) is np.ndarray else math.cos(psi)
+        return dy + self.x_body * c * dpsi
 
 
 def spring_force(k, c, U, dU, y, s, dy, ds):
@@ -217,6 +221,20 @@ class SpringDamper(VehiclePointForce):
         if type(psi) is np.ndarray:
             return xb * np.sin(psi), xb * np.cos(psi) * dpsi
         return xb * math.sin(psi), xb * math.cos(psi) * dpsi
+
+    def deflection_acceleration(self, psi, dpsi, ddpsi):
+        """d^2 s/dt^2 [m/s^2] of the deflection (:meth:`deflection_of`) at the pitch psi [rad],
+        its rate dpsi [rad/s] and acceleration ddpsi [rad/s^2] (floats or numpy arrays of one
+        shape): x_body ddpsi ("small_angle") or x_body (cos(psi) ddpsi - sin(psi) dpsi^2)
+        ("exact")."""
+        xb = self.x_body
+        if self._small_angle:
+            return xb * ddpsi
+        if type(psi) is np.ndarray:
+            c, s = np.cos(psi), np.sin(psi)
+        else:
+            c, s = math.cos(psi), math.sin(psi)
+        return xb * (c * ddpsi - s * dpsi * dpsi)
 
     def vertical_force(self, t, x, y, psi, dx, dy, dpsi):
         """F [N] (see the class docstring). t: time [s]; x, y [m], psi [rad]: the vehicle pose in
