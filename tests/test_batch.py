@@ -434,6 +434,10 @@ def test_bad_arguments():
     with pytest.raises(InputError, match="batch_size"):
         batch.run_batch([], batch_size=0)
     assert batch.run_batch([]) == []
+    runs = [{"params": Params(), "task": StraightLine(0.0, 1.2, v_f=0.3), "elbow": 1,
+             "road": HarmonicRoad(0.02, 1.0)}]
+    with pytest.raises(InputError, match="deflection = 'exact' .* uses 'small_angle'"):
+        BatchServo(pinmm.MobileManipulator(), runs, True, "exact", 1e-2)
 
 
 def test_spec_groups_rigid_bodies():
