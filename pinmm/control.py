@@ -8,6 +8,12 @@ state, the line target, the desired joint motion and the model). The torques it 
 clipped to the torque limits, if any, and applied to theta1 .. theta_n (tau1 reacts on the
 vehicle).
 
+A controller that never reads the desired joint accelerations (``ddtheta_d0``,
+``ddtheta_d_jacobian``, ``ddtheta_d()``) may say so with a class attribute
+``reads_desired_accelerations = False`` (the built-in :class:`PDGravity` does): the
+formulation then computes them only if the controller reads them after all (on first read,
+the same values). Without the attribute a controller counts as one that reads them.
+
 A controller must be a function of (t, state) only: it is called at the integrator's trial
 stages (including rejected steps and finite-difference Jacobians), not once per time step,
 and again when the outputs are sampled. A controller with internal dynamics (an integral
@@ -83,7 +89,7 @@ class ControlState:
 
     __slots__ = ("t", "q", "qd", "target", "theta_d", "dtheta_d", "ddtheta_d0",
                  "ddtheta_d_jacobian", "Q", "traction_direction", "interaction",
-                 "base_acceleration", "model", "_buf", "_floats", "_at")
+                 "base_acceleration", "model", "_buf", "_floats", "_at", "_fill")
 
     def __init__(self, t, q, qd, target, theta_d, dtheta_d, ddtheta_d0, ddtheta_d_jacobian, Q,
                  traction_direction, interaction, base_acceleration, model):
@@ -93,10 +99,10 @@ class ControlState:
         self.Q, self.traction_direction = Q, traction_direction
         self.interaction, self.base_acceleration, self.model = (interaction, base_acceleration,
                                                                  model)
-        self._buf = self._floats = self._at = None
+        self._buf = self._floats = self._at = self._fill = None
 
     @classmethod
-    def of_buffer(cls, t, buf, floats, at, interaction, base_acceleration, model):
+    def of_buffer(cls, t, buf, floats, at, interaction, base_acceleration, model, fill=None):
         """The state at time t [s] of one right-hand-side evaluation (``interaction``,
         ``base_acceleration``, ``model``: the attributes) whose arrays are views of ``buf`` (a
         float array), those other than q and qd made on first use: ``floats`` its entries as
@@ -104,9 +110,12 @@ class ControlState:
         slices of q, qd, theta_d,
         dtheta_d, ddtheta_d0, ddtheta_d_jacobian (n x 2, row by row), the target's first
         index (position, velocity, acceleration follow, 2 each), Q and traction_direction.
-        ``floats`` must hold ``buf``'s entries as they are when the controller is called."""
+        ``floats`` must hold ``buf``'s entries as they are when the controller is called.
+        ``fill``: None, or a callable returning the entries of ddtheta_d0 and its Jacobian
+        (3 n floats, in the buffer's order) when ``buf`` does not hold them yet: it is called
+        on their first read, and its values go into ``buf`` and ``floats``."""
         st = cls.__new__(cls)
-        st.t, st._buf, st._floats, st._at = t, buf, floats, at
+        st.t, st._buf, st._floats, st._at, st._fill = t, buf, floats, at, fill
         st.q, st.qd = buf[at[0]], buf[at[1]]
         st.interaction, st.base_acceleration, st.model = interaction, base_acceleration, model
         return st
@@ -116,6 +125,8 @@ class ControlState:
         buf = self._buf if i is not None else None
         if buf is None:
             raise AttributeError(f"'ControlState' object has no attribute {name!r}")
+        if i in _LAZY and self._fill is not None:
+            self._complete()
         at = self._at[i]
         if name == "target":
             value = (buf[at:at + 2], buf[at + 2:at + 4], buf[at + 4:at + 6])
@@ -133,7 +144,21 @@ class ControlState:
         floats = self._floats
         if floats is None:
             return getattr(self, name).ravel().tolist()
-        return floats[self._at[_VIEWS[name]]]
+        i = _VIEWS[name]
+        if i in _LAZY and self._fill is not None:
+            floats = self._complete()
+        return floats[self._at[i]]
+
+    def _complete(self) -> tuple:
+        """Fill the desired accelerations (ddtheta_d0, its Jacobian) into the buffer and the
+        floats from ``fill`` (on their first read); returns the floats."""
+        values = self._fill()
+        self._fill = None
+        at = self._at
+        a, b = at[_LAZY[0]].start, at[_LAZY[1]].stop
+        self._buf[a:b] = values
+        floats = self._floats = self._floats[:a] + tuple(values) + self._floats[b:]
+        return floats
 
     @property
     def theta(self) -> np.ndarray:
@@ -158,6 +183,9 @@ class ControlState:
 #: Index in ``ControlState._at`` of each array attribute made on first use.
 _VIEWS = {"q": 0, "qd": 1, "theta_d": 2, "dtheta_d": 3, "ddtheta_d0": 4, "ddtheta_d_jacobian": 5,
           "target": 6, "Q": 7, "traction_direction": 8}
+#: The indices of the desired accelerations (ddtheta_d0, its Jacobian), adjacent in the buffer
+#: and filled on first read when the controller declared it does not read them.
+_LAZY = (4, 5)
 
 
 def _gains(value, name: str, unit: str) -> np.ndarray:
@@ -210,6 +238,10 @@ class Controller:
     """Base of the built-in controllers: ``describe()``, ``to_dict()``, ``__repr__``."""
 
     kind = "controller"
+
+    #: Whether the control law reads the desired joint accelerations (ddtheta_d0,
+    #: ddtheta_d_jacobian): when False the formulation computes them only on a first read.
+    reads_desired_accelerations = True
 
     #: (attribute, unit) of the per-joint gains
     _gain_units = ()
@@ -368,6 +400,7 @@ class PDGravity(Controller):
     """
 
     kind = "pd_gravity"
+    reads_desired_accelerations = False
     _gain_units = (("kp", "N m/rad"), ("kd", "N m s/rad"))
 
     def __init__(self, kp, kd):

@@ -766,3 +766,71 @@ def test_the_float_path_sees_the_general_force_elements():
     qdd_ref, f_ref = prob.direct_accelerations(0.4, row["q"], row["qd"], row["tau"])
     assert np.max(np.abs(ds[4:8] - qdd_ref[1:])) <= 1e-12 * max(1.0, np.abs(qdd_ref).max())
     assert abs(row["f"] - f_ref) <= 1e-12 * max(1.0, abs(f_ref))
+
+
+def test_desired_accelerations_on_first_read_for_a_controller_that_declares_it_skips_them(
+        table_model):
+    """PDGravity declares it does not read the desired accelerations (ComputedTorque and a
+    plain function count as readers): its right-hand side does not compute them, yet a
+    subclass that reads them anyway (as attributes, as floats, through ddtheta_d, in either
+    order) gets the values of ``ForwardProblem.desired_joints`` at the measured state, they
+    make the end-effector acceleration the line's (Pinocchio's, at q_d), and its run equals
+    PDGravity's to the bit (the read does not disturb the dynamics)."""
+    assert PDGravity.reads_desired_accelerations is False
+    assert ComputedTorque.reads_desired_accelerations is True
+    assert pinmm.control.Controller.reads_desired_accelerations is True
+    mm = table_model
+    task = pinmm.example_task(2)
+
+    class Reader(PDGravity):
+        def __init__(self, kp, kd, floats_first):
+            super().__init__(kp, kd)
+            self.floats_first, self.seen = floats_first, []
+
+        def torque_list(self, t, state):
+            th_d = state.theta_d.copy()
+            if self.floats_first:
+                fl = (state.values("ddtheta_d0"), state.values("ddtheta_d_jacobian"))
+                arr = (state.ddtheta_d0.copy(), state.ddtheta_d_jacobian.copy())
+            else:
+                arr = (state.ddtheta_d0.copy(), state.ddtheta_d_jacobian.copy())
+                fl = (state.values("ddtheta_d0"), state.values("ddtheta_d_jacobian"))
+            self.seen.append((t, state.q.copy(), state.qd.copy(), th_d, arr, fl,
+                              state.ddtheta_d(0.7, -1.1), state.theta_d.copy()))
+            return super().torque_list(t, state)
+
+    for floats_first in (True, False):
+        ctrl = Reader(400.0, 40.0, floats_first)
+        prob = ForwardProblem(mm, task, ctrl)
+        s = _perturbed(prob)
+        prob.evaluate(1.3, s)
+        t, q, qd, th_d, (a0, D), (f0, fD), acc_ab, th_d_after = ctrl.seen[-1]
+        ref = prob.desired_joints(t, q[1], q[2], qd[1], qd[2])
+        np.testing.assert_array_equal(th_d, ref[0])
+        np.testing.assert_array_equal(th_d_after, ref[0])
+        np.testing.assert_array_equal(a0, ref[2])
+        np.testing.assert_array_equal(D, ref[3])
+        assert list(f0) == ref[2].tolist() and list(fD) == ref[3].ravel().tolist()
+        qdes = np.concatenate([q[:3], ref[0]])
+        qd_d = np.concatenate([qd[:3], ref[1]])
+        for ab, dd in (((0.0, 0.0), a0), ((0.7, -1.1), acc_ab)):
+            qdd_d = np.array([0.0, *ab, *dd])
+            np.testing.assert_allclose(mm.end_effector_acceleration(qdes, qd_d, qdd_d),
+                                       task.desired(t)[2], rtol=0, atol=1e-11)
+    ctrl = Reader(400.0, 40.0, False)
+    read = run_forward(mm, task, ctrl, t_grid=T10[:101])
+    plain = run_forward(mm, task, PDGravity(400.0, 40.0), t_grid=T10[:101])
+    assert len(ctrl.seen) > 100
+    np.testing.assert_array_equal(read.q, plain.q)
+    np.testing.assert_array_equal(read.tau, plain.tau)
+
+    calls = []
+    for c, expect in ((PDGravity(400.0, 40.0), 0), (ComputedTorque(400.0, 40.0), 1),
+                      (lambda t, st: (0.0, 0.0), 1)):
+        prob = ForwardProblem(mm, task, c)
+        inner = prob.task_acceleration
+        prob.task_acceleration = lambda *a, inner=inner: calls.append(1) or inner(*a)
+        s = _perturbed(prob)
+        calls.clear()
+        prob.evaluate(1.3, s)
+        assert len(calls) == expect

@@ -166,20 +166,33 @@ class Formulation:
         angles are brought within pi of. Returns (theta (n), q (3 + n,), qd (3 + n,), dtheta (n),
         G = J_a^-1, J (the task rows, :meth:`task_rows`), e (n)), floats and numpy arrays.
         Raises ReachError / SingularityError off the workspace."""
+        theta, q, qd, thd, G, J = self.arm_rates(t, y, psi, dy, dpsi, target, near)
+        return theta, q, qd, thd, G, J, self.task_acceleration(q, qd, target)
+
+    def arm_rates(self, t: float, y: float, psi: float, dy: float, dpsi: float, target,
+                  near=None) -> tuple:
+        """The first six results of :meth:`arm_motion` (theta, q, qd, dtheta, G, J), without
+        the task acceleration (:meth:`task_acceleration`)."""
         m, d = self._m, self._d
         v = self.p.v
         x = v * t
-        X, Y, vX, vY, aX, aY = target
+        X, Y, vX, vY = target[:4]
         theta = self._ik(x, y, psi, X, Y, t, near)
         q = np.array([x, y, psi, *theta])
         J = self.task_rows(pin.computeFrameJacobian(m, d, q, self._fee, _LWA))
         k = self._k
         G = k.arm_inverse(J)
         thd = k.arm_rates(G, J, (v, dy, dpsi), (vX, vY) + self._phi_task)
-        qd = np.array([v, dy, dpsi, *thd])
+        return theta, q, np.array([v, dy, dpsi, *thd]), thd, G, J
+
+    def task_acceleration(self, q, qd, target) -> tuple:
+        """e = a_des - dJ/dt qd (n floats) of :meth:`arm_motion` at the arm pose q (3 + n,)
+        [m, rad] and rates qd [m/s, rad/s] on the task, for the target (X, Y, dX, dY, ddX,
+        ddY) in {S} (Pinocchio's classical acceleration with qdd = 0, in the Pinocchio data)."""
+        m, d = self._m, self._d
         pin.forwardKinematics(m, d, q, qd, self._zero5)
         ax, ay = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear[:2].tolist()
-        return theta, q, qd, thd, G, J, (aX - ax, aY - ay) + self._phi_task
+        return (target[4] - ax, target[5] - ay) + self._phi_task
 
     def tool_angle_of_kinematics(self) -> float:
         """The tool angle phi [rad] in {S} (wrapped to (-pi, pi]) of the end-effector frame

@@ -130,6 +130,12 @@ class ControllerFault(Exception):
         self.t, self.what = t, what
 
 
+def _reads_accelerations(controller) -> bool:
+    """Whether ``controller`` reads the desired joint accelerations: its
+    ``reads_desired_accelerations`` (True without the attribute)."""
+    return bool(getattr(controller, "reads_desired_accelerations", True))
+
+
 def _torques(t: float, value, n: int = 2) -> tuple:
     """[tau_1 .. tau_n] floats from a controller's return value, or ControllerFault."""
     if type(value) is np.ndarray and value.shape == (n,) and value.dtype == np.float64:
@@ -204,6 +210,9 @@ class ForwardProblem(Formulation):
         self._fast = ((self.controller, self.controller.torque_list)
                       if isinstance(self.controller, Controller)
                       and type(self.controller).__call__ is Controller.__call__ else (None, None))
+        #: the controller and whether it reads the desired accelerations (else they are
+        #: computed on its first read of them, :class:`pinmm.control.ControlState`)
+        self._reads = (self.controller, _reads_accelerations(self.controller))
         check_joints = getattr(self.controller, "check_joints", None)
         if isinstance(self.controller, Controller) and callable(check_joints):
             check_joints(n)  # the built-ins' gains: one value or n
@@ -226,6 +235,7 @@ class ForwardProblem(Formulation):
                      slice(tg + 6 + k, tg + 6 + 2 * k))
         self._tail = (0.0,) * n + (1.0, 0.0)  # Q's arm entries, e_f's x, y entries
         self._zeros_n = (0.0,) * n
+        self._unfilled = (math.nan,) * (3 * n)  # the desired accelerations before a read
         self._unclipped = (False,) * n  # the saturation flags without limits
 
     # -- kinematics ---------------------------------------------------------------------
@@ -246,8 +256,13 @@ class ForwardProblem(Formulation):
     def _desired(self, t, y, psi, dy, dpsi, target, near=None) -> tuple:
         """The float kernel of :meth:`desired_joints`: theta_d (n), dtheta_d (n), ddtheta_d0
         (n), then the rows of its Jacobian -H = -G J_v (2 each), one flat tuple."""
-        theta, _, _, thd, G, J, e = self.arm_motion(t, y, psi, dy, dpsi, target, near)
-        return (*theta, *thd, *self._k.desired_motion(G, J, e))
+        theta, q, qd, thd, G, J = self.arm_rates(t, y, psi, dy, dpsi, target, near)
+        return (*theta, *thd, *self._desired_accelerations(q, qd, G, J, target))
+
+    def _desired_accelerations(self, q, qd, G, J, target) -> tuple:
+        """ddtheta_d0 (n floats) then the rows of its Jacobian (2 each) at the desired arm
+        pose q, rates qd with G, J of :meth:`arm_rates` for the line target ``target``."""
+        return self._k.desired_motion(G, J, self.task_acceleration(q, qd, target))
 
     def initial_state(self, y0=None) -> np.ndarray:
         """s0 (2 (2 + n) + 3,) from the vehicle's y0 = (y, psi, dy, dpsi) [m, rad, m/s, rad/s]
@@ -332,7 +347,19 @@ class ForwardProblem(Formulation):
         t = float(t)
         x = v * t
         target = self.line_target(t)
-        kin = self._desired(t, y, psi, dy, dpsi, target, None if self.paper_arm else th)
+        near = None if self.paper_arm else th
+        ctrl, reads = self._reads
+        if ctrl is not self.controller:
+            reads = _reads_accelerations(self.controller)
+        if reads:
+            kin, fill = self._desired(t, y, psi, dy, dpsi, target, near), None
+        else:  # computed on the controller's first read of them
+            theta_d, q_d, qd_d, dtheta_d, G, J = self.arm_rates(t, y, psi, dy, dpsi, target,
+                                                                near)
+            kin = (*theta_d, *dtheta_d) + self._unfilled
+
+            def fill():
+                return self._desired_accelerations(q_d, qd_d, G, J, target)
         # vertical point forces on the vehicle (suspension, the user's), summed as scalars
         cp, sp = math.cos(psi), math.sin(psi)
         contact = self.contact
@@ -353,7 +380,8 @@ class ForwardProblem(Formulation):
                 P_ext += float(np.dot(Qg, qd))
             floats = tuple(buf.tolist())  # the controller's floats with Q updated
         base_acc = None if self.interaction else np.array(vehicle_alone_accelerations(p, Q))
-        state = ControlState.of_buffer(t, buf, floats, at, self.interaction, base_acc, self.mm)
+        state = ControlState.of_buffer(t, buf, floats, at, self.interaction, base_acc, self.mm,
+                                       fill)
         ctrl, fast = self._fast
         if ctrl is not self.controller:
             ctrl, fast = self.controller, None
