@@ -415,8 +415,12 @@ class PDGravity(Controller):
         mdl = state.model
         g = pin.computeGeneralizedGravity(mdl.model, self._pin.data(mdl), state.q).tolist()
         kp, kd, k = self._joint_gains(len(g) - 3)
-        return k.pd_gravity(g, kp, kd, state.values("theta_d"), state.values("q"),
-                            state.values("dtheta_d"), state.values("qd"))
+        fl = state._floats
+        if fl is None:
+            return k.pd_gravity(g, kp, kd, state.values("theta_d"), state.values("q"),
+                                state.values("dtheta_d"), state.values("qd"))
+        at = state._at  # the floats of a state of_buffer (read as ``values`` would)
+        return k.pd_gravity(g, kp, kd, fl[at[2]], fl[at[0]], fl[at[3]], fl[at[1]])
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "kp": self.kp.tolist(), "kd": self.kd.tolist()}

@@ -166,13 +166,14 @@ class Formulation:
         angles are brought within pi of. Returns (theta (n), q (3 + n,), qd (3 + n,), dtheta (n),
         G = J_a^-1, J (the task rows, :meth:`task_rows`), e (n)), floats and numpy arrays.
         Raises ReachError / SingularityError off the workspace."""
-        theta, q, qd, thd, G, J = self.arm_rates(t, y, psi, dy, dpsi, target, near)
-        return theta, q, qd, thd, G, J, self.task_acceleration(q, qd, target)
+        theta, q, thd, G, J = self.arm_rates(t, y, psi, dy, dpsi, target, near)
+        qd, e = self.task_acceleration(q, dy, dpsi, thd, target)
+        return theta, q, qd, thd, G, J, e
 
     def arm_rates(self, t: float, y: float, psi: float, dy: float, dpsi: float, target,
                   near=None) -> tuple:
-        """The first six results of :meth:`arm_motion` (theta, q, qd, dtheta, G, J), without
-        the task acceleration (:meth:`task_acceleration`)."""
+        """(theta, q, dtheta, G, J) of :meth:`arm_motion`, without the rates qd and the task
+        acceleration (:meth:`task_acceleration`)."""
         m, d = self._m, self._d
         v = self.p.v
         x = v * t
@@ -183,16 +184,19 @@ class Formulation:
         k = self._k
         G = k.arm_inverse(J)
         thd = k.arm_rates(G, J, (v, dy, dpsi), (vX, vY) + self._phi_task)
-        return theta, q, np.array([v, dy, dpsi, *thd]), thd, G, J
+        return theta, q, thd, G, J
 
-    def task_acceleration(self, q, qd, target) -> tuple:
-        """e = a_des - dJ/dt qd (n floats) of :meth:`arm_motion` at the arm pose q (3 + n,)
-        [m, rad] and rates qd [m/s, rad/s] on the task, for the target (X, Y, dX, dY, ddX,
-        ddY) in {S} (Pinocchio's classical acceleration with qdd = 0, in the Pinocchio data)."""
+    def task_acceleration(self, q, dy: float, dpsi: float, dtheta, target) -> tuple:
+        """(qd (3 + n,), e) of :meth:`arm_motion` at the arm pose q (3 + n,) [m, rad] on the
+        task with the vehicle rates dy [m/s], dpsi [rad/s] and the arm rates dtheta (n)
+        [rad/s]: qd = [v, dy, dpsi, dtheta] and e = a_des - dJ/dt qd (n floats) for the target
+        (X, Y, dX, dY, ddX, ddY) in {S} (Pinocchio's classical acceleration with qdd = 0, in
+        the Pinocchio data)."""
         m, d = self._m, self._d
+        qd = np.array([self.p.v, dy, dpsi, *dtheta])
         pin.forwardKinematics(m, d, q, qd, self._zero5)
         ax, ay = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear[:2].tolist()
-        return (target[4] - ax, target[5] - ay) + self._phi_task
+        return qd, (target[4] - ax, target[5] - ay) + self._phi_task
 
     def tool_angle_of_kinematics(self) -> float:
         """The tool angle phi [rad] in {S} (wrapped to (-pi, pi]) of the end-effector frame

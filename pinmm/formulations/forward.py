@@ -256,13 +256,15 @@ class ForwardProblem(Formulation):
     def _desired(self, t, y, psi, dy, dpsi, target, near=None) -> tuple:
         """The float kernel of :meth:`desired_joints`: theta_d (n), dtheta_d (n), ddtheta_d0
         (n), then the rows of its Jacobian -H = -G J_v (2 each), one flat tuple."""
-        theta, q, qd, thd, G, J = self.arm_rates(t, y, psi, dy, dpsi, target, near)
-        return (*theta, *thd, *self._desired_accelerations(q, qd, G, J, target))
+        theta, q, thd, G, J = self.arm_rates(t, y, psi, dy, dpsi, target, near)
+        return (*theta, *thd, *self._desired_accelerations(q, dy, dpsi, thd, G, J, target))
 
-    def _desired_accelerations(self, q, qd, G, J, target) -> tuple:
+    def _desired_accelerations(self, q, dy, dpsi, thd, G, J, target) -> tuple:
         """ddtheta_d0 (n floats) then the rows of its Jacobian (2 each) at the desired arm
-        pose q, rates qd with G, J of :meth:`arm_rates` for the line target ``target``."""
-        return self._k.desired_motion(G, J, self.task_acceleration(q, qd, target))
+        pose q with the vehicle rates dy, dpsi, the arm rates thd and G, J of
+        :meth:`arm_rates`, for the line target ``target``."""
+        return self._k.desired_motion(G, J, self.task_acceleration(q, dy, dpsi, thd,
+                                                                   target)[1])
 
     def initial_state(self, y0=None) -> np.ndarray:
         """s0 (2 (2 + n) + 3,) from the vehicle's y0 = (y, psi, dy, dpsi) [m, rad, m/s, rad/s]
@@ -354,12 +356,11 @@ class ForwardProblem(Formulation):
         if reads:
             kin, fill = self._desired(t, y, psi, dy, dpsi, target, near), None
         else:  # computed on the controller's first read of them
-            theta_d, q_d, qd_d, dtheta_d, G, J = self.arm_rates(t, y, psi, dy, dpsi, target,
-                                                                near)
+            theta_d, q_d, dtheta_d, G, J = self.arm_rates(t, y, psi, dy, dpsi, target, near)
             kin = (*theta_d, *dtheta_d) + self._unfilled
 
             def fill():
-                return self._desired_accelerations(q_d, qd_d, G, J, target)
+                return self._desired_accelerations(q_d, dy, dpsi, dtheta_d, G, J, target)
         # vertical point forces on the vehicle (suspension, the user's), summed as scalars
         cp, sp = math.cos(psi), math.sin(psi)
         contact = self.contact
@@ -372,16 +373,18 @@ class ForwardProblem(Formulation):
                   *self._tail, bs, *self._zeros_n)
         buf = np.array(floats)
         sq, sqd, _, _, _, _, _, sQ, _ = at = self._buf
-        q, qd, Q = buf[sq], buf[sqd], buf[sQ]
         if self._gf:
+            q, qd, Q = buf[sq], buf[sqd], buf[sQ]
             for el in self._gf:  # the user's general elements
                 Qg = call_force(el, t, q, qd)
                 Q += Qg
                 P_ext += float(np.dot(Qg, qd))
             floats = tuple(buf.tolist())  # the controller's floats with Q updated
-        base_acc = None if self.interaction else np.array(vehicle_alone_accelerations(p, Q))
+        base_acc = None if self.interaction else np.array(vehicle_alone_accelerations(
+            p, floats[sQ]))
         state = ControlState.of_buffer(t, buf, floats, at, self.interaction, base_acc, self.mm,
                                        fill)
+        q, qd = state.q, state.qd
         ctrl, fast = self._fast
         if ctrl is not self.controller:
             ctrl, fast = self.controller, None
@@ -416,7 +419,7 @@ class ForwardProblem(Formulation):
             return ds
         core = (x, y, psi, *th, v, dy, dpsi, *dth, 0.0, *a, *tau, *c,
                 *(float(si) for si in sat), f, Fp[0], Fp[1], target[0], target[1]) + \
-            kin[0:2 * n] + (P_ext, P_f, P_a, float(Q[0]))
+            kin[0:2 * n] + (P_ext, P_f, P_a, floats[sQ.start])
         if full == "core":  # the sampling (:meth:`sample`) completes the rows on arrays
             return ds, core
         Z = contact.heights(airborne, t, s, self.n_base, x, y, psi, v, dy, dpsi)
