@@ -22,9 +22,11 @@ In one run:
    ``pinmm.simulate(example 1)`` (and once more with the model built beforehand,
    ``model=``: the run without the model's construction), both lean loops, and the controller
    runs ``ComputedTorque(400, 40, base="kinematic")`` and ``PDGravity(400, 40)`` (and the
-   computed-torque run with ``integrator="LSODA"``, the default before Adams, for comparison), each timed by the
-   process's CPU time (``--clock wall``: the wall time; on a machine shared with other work
-   the wall time counts the waits for a core). Ratios of the medians: pinmm / the faster lean
+   computed-torque run with ``integrator="LSODA"``, the controller default before Adams and
+   AdamsNewton, for comparison; the controller runs use the default integrator under a
+   controller, AdamsNewton), each timed by the process's CPU time (``--clock wall``: the
+   wall time; on a machine shared with other work the wall time counts the waits for a
+   core). Ratios of the medians: pinmm / the faster lean
    loop (target <= 1.5; the ratio to each is reported) and each
    controller run with the default integrator / the servo run (target <= 1.5); each lean
    trajectory must equal pinmm's to 1e-7 (y [m], psi, theta1, theta2 [rad]) so that the
@@ -95,11 +97,11 @@ CONTROLLER_TARGET = 1.5
 #: the lean loop's trajectory must equal pinmm's to this [m, rad]
 LEAN_AGREEMENT = 1e-7
 #: the computed-torque run again with integrator="LSODA" (reported, not a target: the targets
-#: are of the default integrator, Adams under a controller since issue 16's last stop, LSODA
-#: before)
+#: are of the default integrator under a controller: AdamsNewton, after Adams and, before
+#: issue 16's last stops, LSODA)
 CT = "computed torque, kinematic (400, 40)"
-ADAMS = f"{CT}, integrator LSODA"
-ADAMS_NAME = f"pinmm {ADAMS}"
+CT_LSODA = f"{CT}, integrator LSODA"
+CT_LSODA_NAME = f"pinmm {CT_LSODA}"
 
 
 def lean_servo_rhs(params: "pinmm.Params", alpha: float = 0.0, beta: float = 1.2,
@@ -201,7 +203,7 @@ CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
 
 
 def make_runs() -> tuple:
-    """(runs, controller names, with Adams): the timed runs of the ratio rounds, name ->
+    """(runs, controller names, with the LSODA comparison): the timed runs of the ratio rounds, name ->
     callable (module docstring, item 5)."""
     task = pinmm.example_task(1)
     params = pinmm.Params()
@@ -219,11 +221,11 @@ def make_runs() -> tuple:
     for name, ctrl in controllers.items():
         runs[f"pinmm {name}"] = (lambda ctrl=ctrl: pinmm.simulate(task, params, progress=False,
                                                                  controller=ctrl))
-    adams = True  # the LSODA run (every pinmm has it)
-    runs[f"pinmm {ADAMS}"] = lambda: pinmm.simulate(task, params, progress=False,
-                                                    controller=controllers[CT],
-                                                    integrator="LSODA")
-    return runs, list(controllers), adams
+    lsoda = True  # the LSODA run (every pinmm has it)
+    runs[CT_LSODA_NAME] = lambda: pinmm.simulate(task, params, progress=False,
+                                                 controller=controllers[CT],
+                                                 integrator="LSODA")
+    return runs, list(controllers), lsoda
 
 
 def fairness(runs: dict) -> tuple:
@@ -245,7 +247,7 @@ def fairness(runs: dict) -> tuple:
     return agreement, nfev
 
 
-def summarize(times: dict, agreement: dict, nfev: dict, controllers: list, adams: bool,
+def summarize(times: dict, agreement: dict, nfev: dict, controllers: list, lsoda: bool,
               rounds: int, clock: str) -> dict:
     """The ratio record of the per-round ``times`` [s] of :func:`make_runs`'s runs."""
     med = {k: float(np.median(v)) for k, v in times.items()}
@@ -263,14 +265,14 @@ def summarize(times: dict, agreement: dict, nfev: dict, controllers: list, adams
            "lean_target": LEAN_TARGET, "controller_target": CONTROLLER_TARGET,
            "controller_over_servo": {}, "nfev": nfev}
     out["controller_over_servo_round_median"] = {}
-    for name in controllers + ([ADAMS] if adams else []):
+    for name in controllers + ([CT_LSODA] if lsoda else []):
         out["controller_over_servo"][name] = med[f"pinmm {name}"] / med["pinmm servo"]
         out["controller_over_servo_round_median"][name] = float(np.median(
             np.array(times[f"pinmm {name}"]) / np.array(servo)))
     out["lean_agreement_met"] = all(v <= LEAN_AGREEMENT for v in agreement.values())
     out["lean_target_met"] = out["servo_over_lean"] <= LEAN_TARGET
     out["controller_target_met"] = all(v <= CONTROLLER_TARGET for k, v in
-                                       out["controller_over_servo"].items() if k != ADAMS)
+                                       out["controller_over_servo"].items() if k != CT_LSODA)
     return out
 
 
@@ -278,7 +280,7 @@ def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
     """The issue-16 ratios measured in interleaved rounds (module docstring, item 5) on the
     ``clock`` of :data:`CLOCKS`."""
     now = CLOCKS[clock]
-    runs, controllers, adams = make_runs()
+    runs, controllers, lsoda = make_runs()
     agreement, nfev = fairness(runs)
     times = {k: [] for k in runs}
     for _ in range(rounds):
@@ -286,7 +288,7 @@ def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
             t0 = now()
             fn()
             times[name].append(now() - t0)
-    return summarize(times, agreement, nfev, controllers, adams, rounds, clock)
+    return summarize(times, agreement, nfev, controllers, lsoda, rounds, clock)
 
 
 def worker(clock: str) -> None:
@@ -294,12 +296,12 @@ def worker(clock: str) -> None:
     ROOT): one JSON request a line on stdin ({"cmd": "setup"} or {"cmd": "time", "name"}),
     one JSON reply a line on stdout (the run's time on ``clock`` [s])."""
     now = CLOCKS[clock]
-    runs, controllers, adams = make_runs()
+    runs, controllers, lsoda = make_runs()
     for line in sys.stdin:
         req = json.loads(line)
         if req["cmd"] == "setup":
             agreement, nfev = fairness(runs)
-            reply = {"names": list(runs), "controllers": controllers, "adams": adams,
+            reply = {"names": list(runs), "controllers": controllers, "lsoda": lsoda,
                      "agreement": agreement, "nfev": nfev, "pinmm": str(Path(pinmm.__file__))}
         else:
             t0 = now()
@@ -339,7 +341,7 @@ def side_by_side(baseline: str, rounds: int = 15, clock: str = "cpu") -> dict:
             p.stdin.close()
             p.wait()
     out = {key: summarize(times[key], setup[key]["agreement"], setup[key]["nfev"],
-                          setup[key]["controllers"], setup[key]["adams"] and ADAMS_NAME in
+                          setup[key]["controllers"], setup[key]["lsoda"] and CT_LSODA_NAME in
                           names, rounds, clock) for key in procs}
     for key in procs:
         out[key]["pinmm"] = setup[key]["pinmm"]
@@ -369,7 +371,7 @@ def print_ratios(rt: dict) -> None:
     print(f"pinmm servo with the model built once / the faster lean loop: "
           f"{rt['servo_model_built_once_over_lean']:.2f}")
     for k, v in rt["controller_over_servo"].items():
-        if k == ADAMS:
+        if k == CT_LSODA:
             print(f"controller {k} / servo run: {v:.2f} (for comparison)")
             continue
         print(f"controller {k} / servo run: {v:.2f} (target <= {CONTROLLER_TARGET}) "

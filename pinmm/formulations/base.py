@@ -157,23 +157,16 @@ class Formulation:
         return J[self._task_rows].tolist()
 
     def arm_motion(self, t: float, y: float, psi: float, dy: float, dpsi: float, target,
-                   near=None) -> tuple:
+                   near=None, accelerations: bool = True) -> tuple:
         """The desired arm motion at the vehicle state (y [m], psi [rad], dy [m/s], dpsi
         [rad/s]) at time t [s] for the target (X, Y, dX, dY, ddX, ddY) in {S}: the inverse
         kinematics, the arm rates from J qd = v_des and the task acceleration e = a_des -
         dJ/dt qd (Pinocchio's classical acceleration with qdd = 0; phi's term is 0, its
         Jacobian row being constant); ``near``: None or n angles [rad] that a URDF arm's
         angles are brought within pi of. Returns (theta (n), q (3 + n,), qd (3 + n,), dtheta (n),
-        G = J_a^-1, J (the task rows, :meth:`task_rows`), e (n)), floats and numpy arrays.
-        Raises ReachError / SingularityError off the workspace."""
-        theta, q, thd, G, J = self.arm_rates(t, y, psi, dy, dpsi, target, near)
-        qd, e = self.task_acceleration(q, dy, dpsi, thd, target)
-        return theta, q, qd, thd, G, J, e
-
-    def arm_rates(self, t: float, y: float, psi: float, dy: float, dpsi: float, target,
-                  near=None) -> tuple:
-        """(theta, q, dtheta, G, J) of :meth:`arm_motion`, without the rates qd and the task
-        acceleration (:meth:`task_acceleration`)."""
+        G = J_a^-1, J (the task rows, :meth:`task_rows`), e (n)), floats and numpy arrays; with
+        ``accelerations=False`` only (theta, q, dtheta, G, J) (qd and e, when needed, from
+        :meth:`task_acceleration`). Raises ReachError / SingularityError off the workspace."""
         m, d = self._m, self._d
         v = self.p.v
         x = v * t
@@ -184,7 +177,10 @@ class Formulation:
         k = self._k
         G = k.arm_inverse(J)
         thd = k.arm_rates(G, J, (v, dy, dpsi), (vX, vY) + self._phi_task)
-        return theta, q, thd, G, J
+        if not accelerations:
+            return theta, q, thd, G, J
+        qd, e = self.task_acceleration(q, dy, dpsi, thd, target)
+        return theta, q, qd, thd, G, J, e
 
     def task_acceleration(self, q, dy: float, dpsi: float, dtheta, target) -> tuple:
         """(qd (3 + n,), e) of :meth:`arm_motion` at the arm pose q (3 + n,) [m, rad] on the

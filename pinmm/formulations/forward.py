@@ -256,13 +256,14 @@ class ForwardProblem(Formulation):
     def _desired(self, t, y, psi, dy, dpsi, target, near=None) -> tuple:
         """The float kernel of :meth:`desired_joints`: theta_d (n), dtheta_d (n), ddtheta_d0
         (n), then the rows of its Jacobian -H = -G J_v (2 each), one flat tuple."""
-        theta, q, thd, G, J = self.arm_rates(t, y, psi, dy, dpsi, target, near)
-        return (*theta, *thd, *self._desired_accelerations(q, dy, dpsi, thd, G, J, target))
+        theta, _, _, thd, G, J, e = self.arm_motion(t, y, psi, dy, dpsi, target, near)
+        return (*theta, *thd, *self._k.desired_motion(G, J, e))
 
     def _desired_accelerations(self, q, dy, dpsi, thd, G, J, target) -> tuple:
-        """ddtheta_d0 (n floats) then the rows of its Jacobian (2 each) at the desired arm
-        pose q with the vehicle rates dy, dpsi, the arm rates thd and G, J of
-        :meth:`arm_rates`, for the line target ``target``."""
+        """The entries of :meth:`_desired` after theta_d, dtheta_d (ddtheta_d0 (n floats), the
+        rows of its Jacobian) from the desired arm pose q with the vehicle rates dy, dpsi,
+        the arm rates thd and G, J of ``arm_motion(..., accelerations=False)``, for the line
+        target ``target`` (what :meth:`_desired` computes, later)."""
         return self._k.desired_motion(G, J, self.task_acceleration(q, dy, dpsi, thd,
                                                                    target)[1])
 
@@ -356,7 +357,8 @@ class ForwardProblem(Formulation):
         if reads:
             kin, fill = self._desired(t, y, psi, dy, dpsi, target, near), None
         else:  # computed on the controller's first read of them
-            theta_d, q_d, dtheta_d, G, J = self.arm_rates(t, y, psi, dy, dpsi, target, near)
+            theta_d, q_d, dtheta_d, G, J = self.arm_motion(t, y, psi, dy, dpsi, target, near,
+                                                           False)
             kin = (*theta_d, *dtheta_d) + self._unfilled
 
             def fill():
