@@ -69,7 +69,9 @@ class ControlState:
             target's for the measured vehicle velocity (J(q_d) [v, dy, dpsi, dtheta_d] =
             target velocity, q_d = [x, y, psi, theta_d]).
         ddtheta_d0: the desired joint accelerations (n,) [rad/s^2] if the vehicle's
-            accelerations ydd, psidd were zero.
+            accelerations ydd, psidd were zero (for a controller whose
+            ``reads_desired_accelerations`` is False, computed on the first read of it or of
+            ddtheta_d_jacobian).
         ddtheta_d_jacobian: (n, 2) d(ddtheta_d)/d(ydd, psidd) [rad/m, -]: the desired joint
             accelerations for vehicle accelerations (ydd, psidd) are
             ``ddtheta_d0 + ddtheta_d_jacobian @ (ydd, psidd)`` (see :meth:`ddtheta_d`).
