@@ -7,11 +7,11 @@ after installing), timed as a whole and section by section.
   children's resource usage), and its stage wall times (``numbers.json``, ``timings_s``).
 * Sections: the same report with ``executor="serial"`` (every run in one process, one after
   the other), so that each stage's CPU time is that section's whole cost:
-  ``simulations`` (Examples 1 and 2, Example 2 to its end, the two time-domain sweeps),
+  ``example3`` (the UR5's runs), ``simulations`` (Examples 1 and 2, Example 2 to its end, the two time-domain sweeps),
   ``control_queue``, ``linear`` (linear sweeps and modes), ``real_roads`` (the lift-off map
   and the ISO 8608 random response), ``control`` (the controller comparison and its limit
   sweep), ``design`` (the suspension design study's batch), ``files`` (figures, HTML
-  animations, CSV and JSON); ``total`` includes the numbers, claims and report.md.
+  animations, CSV and JSON, Example 3's numbers and figures); ``total`` includes the numbers, claims and report.md.
   ``--no-sections`` skips this part.
 * ``--repeat N``: N whole runs (in turn with the baseline's); the smallest wall and CPU
   times count (the least disturbed by other work on a shared machine), all are recorded.
@@ -54,7 +54,7 @@ TARGET_WALL_S = 15.0
 #: Relative tolerance of the numbers check against ``--reference``.
 NUMBERS_RTOL = 1e-9
 #: The report's stages (:class:`pinmm.apps.report.ReproduceResult` ``timings``).
-SECTIONS = ("simulations", "control_queue", "linear", "real_roads", "control", "design",
+SECTIONS = ("example3", "simulations", "control_queue", "linear", "real_roads", "control", "design",
             "files", "total")
 
 _SERIAL = """

@@ -915,8 +915,8 @@ def test_cli_arguments_reach_reproduce(monkeypatch, repro, capsys):
 def test_reproduce_records_its_stages_consistently(repro):
     """Stages and totals agree between the result, numbers.json and report.md (the stages
     run one after another inside the total)."""
-    stages = ("simulations", "control_queue", "linear", "real_roads", "control", "design",
-              "files")
+    stages = ("example3", "simulations", "control_queue", "linear", "real_roads", "control",
+              "design", "files")
     assert list(repro.timings) == [*stages, "total"]
     assert sum(repro.timings[s] for s in stages) <= repro.timings["total"] <= repro.wall_time
     assert list(repro.cpu_times) == [*stages, "total"]  # this process's CPU, stage by stage

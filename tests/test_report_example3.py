@@ -278,3 +278,31 @@ def test_reproduce_with_and_without_example_robot_data(monkeypatch, tmp_path):
     assert not {ex3.TORQUE_FIGURE, ex3.SPEED_FIGURE} & set(res2.files)
     assert not (tmp_path / "without" / ex3.TORQUE_FIGURE).exists()
 
+
+
+@pytest.mark.slow
+def test_on_a_pool_the_bisection_and_figures_are_those_made_here(tmp_path):
+    """finish() with a pool (the report's path: the bisection's runs and the two figures made
+    on it, the roads' bisections at once) gives the numbers and the figures (pixel for pixel)
+    of finish() in this process. Limits at 8 % of the URDF's make the shoulder's peak cross its
+    limit between the grid's first two speeds on both roads (its peaks are 7.6-9.6 % of the
+    URDF's limit), so that both roads are bisected."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from PIL import Image
+
+    _robot(ex3.UR5_URDF)
+    pending = ex3.start(None)
+    pending = dict(pending, limits=tuple(0.08 * x for x in pending["limits"]))
+    for name in ("here", "pool"):
+        (tmp_path / name).mkdir()
+    here, files_here = ex3.finish(pending, tmp_path / "here")
+    with ThreadPoolExecutor(max_workers=2) as pool:
+        there, files_there = ex3.finish(pending, tmp_path / "pool", pool)
+    assert all(here["speed_sweep"][rn]["bisection_speeds_m_s"] for rn in ex3.ROADS)
+    assert there == here
+    assert sorted(files_there) == sorted(files_here) == sorted((ex3.TORQUE_FIGURE,
+                                                                ex3.SPEED_FIGURE))
+    for name in files_here:
+        assert np.array_equal(np.asarray(Image.open(files_here[name])),
+                              np.asarray(Image.open(files_there[name])))

@@ -26,8 +26,9 @@ from ...tasks import example_task
 from .definitions import (DESIGN_DT, DESIGN_ROAD_CLASS, DESIGN_SCALES, DESIGN_SEED,
                           DESIGN_SPEEDS, DESIGN_ZETAS, EX1_WINDOW, T_END)
 
-__all__ = ["DesignStudy", "design_params", "design_jobs", "design_runs", "run_design_study",
-           "check_design_grid", "design_outputs", "heave_damping_ratios", "static_margins"]
+__all__ = ["DesignStudy", "design_params", "design_jobs", "design_keys", "design_runs",
+           "run_design_study", "check_design_grid", "design_outputs", "heave_damping_ratios",
+           "static_margins"]
 
 
 def check_design_grid(design) -> tuple[tuple, tuple, tuple] | None:
@@ -77,16 +78,20 @@ def design_jobs(params: Params, scales, zetas, speeds,
     :data:`DESIGN_SEED`."""
     road = ISO8608Road(DESIGN_ROAD_CLASS, seed=DESIGN_SEED)
     task = example_task(1)
-    keys, jobs = [], []
-    for i, s in enumerate(scales):
-        for j, z in enumerate(zetas):
-            for k, v in enumerate(speeds):
-                p = design_params(params, s, z, v)
-                for inter in interactions:
-                    keys.append((i, j, k, inter))
-                    jobs.append({"task": task, "params": p, "t_end": T_END, "dt": DESIGN_DT,
-                                 "interaction": inter, "road": road})
+    keys = design_keys(scales, zetas, speeds, interactions)
+    grid = {(i, j, k): design_params(params, s, z, v)  # one per cell, for each interaction
+            for i, s in enumerate(scales) for j, z in enumerate(zetas)
+            for k, v in enumerate(speeds)}
+    jobs = [{"task": task, "params": grid[key[:3]], "t_end": T_END, "dt": DESIGN_DT,
+             "interaction": key[3], "road": road} for key in keys]
     return keys, jobs
+
+
+def design_keys(scales, zetas, speeds, interactions=(True, False)) -> list:
+    """The keys (i_scale, i_zeta, i_speed, interaction) of :func:`design_jobs`, in its order,
+    for ``scales``, ``zetas``, ``speeds`` (their lengths count) and ``interactions``."""
+    return [(i, j, k, bool(inter)) for i in range(len(scales)) for j in range(len(zetas))
+            for k in range(len(speeds)) for inter in interactions]
 
 
 def design_outputs(result) -> dict:
@@ -151,7 +156,7 @@ def run_design_study(params: Params, scales=DESIGN_SCALES, zetas=DESIGN_ZETAS,
     if runs is None:
         runs = {**design_runs(params, scales, zetas, speeds, True),
                 **design_runs(params, scales, zetas, speeds, False)}
-    keys, _ = design_jobs(params, scales, zetas, speeds)
+    keys = design_keys(scales, zetas, speeds)
     shape = (2, len(scales), len(zetas), len(speeds))
     arrs = {n: np.full(shape, math.nan) for n in ("tau1_peak", "tau2_peak", "min_load_margin")}
     status = np.empty(shape, dtype=object)

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import functools
 import math
-from concurrent.futures import Executor
+from concurrent.futures import Executor, ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
@@ -88,6 +88,8 @@ ROAD_LABELS = {"iso8608": f"ISO 8608 class {ISO_CLASS}", "harmonic": "harmonic"}
 #: The figures.
 TORQUE_FIGURE = "fig_example3_torques.png"
 SPEED_FIGURE = "fig_example3_speed.png"
+#: The runs the figures draw (keys of :func:`start`'s futures): servo and controller at SPEED.
+_FIGURE_RUNS = tuple((kind, rn, SPEED) for rn in ROADS for kind in ("servo", "controller"))
 
 
 # ------------------------------------------------------------------------------ the system
@@ -197,27 +199,41 @@ def start(pool: Executor | None, progress: bool = False) -> dict:
             "futures": {k: _submit(pool, j) for k, j in jobs.items()}}
 
 
-def finish(pending: dict, out: Path) -> tuple[dict, dict]:
+def finish(pending: dict, out: Path, pool: Executor | None = None) -> tuple[dict, dict]:
     """(numbers, files) of Example 3: the runs of ``pending`` (:func:`start`) collected (and
     the limits bisected), ``numbers["example3"]``'s dict, and the figures written into ``out``
-    (name -> path; none when unavailable)."""
+    (name -> path; none when unavailable). With a ``pool`` the bisection's runs and the two
+    figures are made on it (the two roads' bisections at once), without one here."""
     if "reason" in pending:
         return {"available": False, "reason": pending["reason"]}, {}
     runs = {k: f.result() for k, f in pending["futures"].items()}
     phi, limits = pending["phi"], pending["limits"]
 
     def peak_at(rn, v):
-        return _peak_ratio(run_job((rn, v, phi, False)), limits)
+        return _peak_ratio(_submit(pool, (rn, v, phi, False)).result(), limits)
 
-    sweeps = {}
-    for rn in ROADS:
+    def bisect(rn):
         ratios = [_peak_ratio(runs[("servo", rn, v)], limits) for v in SWEEP_SPEEDS[rn]]
-        sweeps[rn] = first_reached(SWEEP_SPEEDS[rn], ratios, lambda v, rn=rn: peak_at(rn, v))
+        return first_reached(SWEEP_SPEEDS[rn], ratios, lambda v: peak_at(rn, v))
+
+    if pool is None:
+        sweeps = {rn: bisect(rn) for rn in ROADS}
+    else:  # each road's bisection waits on its own runs: the roads in turn would be serial
+        with ThreadPoolExecutor(max_workers=len(ROADS)) as threads:
+            sweeps = dict(zip(ROADS, threads.map(bisect, ROADS)))
     nums = example3_numbers(runs, sweeps, phi, limits)
-    files = {}
-    for name, draw in ((TORQUE_FIGURE, _torque_figure), (SPEED_FIGURE, _speed_figure)):
-        files[name] = draw(out / name, runs, nums)
-    return nums, files
+    shown = {k: runs[k] for k in _FIGURE_RUNS}  # only these go to the pool's worker
+    jobs = [(draw, out / name, shown, nums) for name, draw in ((TORQUE_FIGURE, _torque_figure),
+                                                               (SPEED_FIGURE, _speed_figure))]
+    paths = ([_draw(j) for j in jobs] if pool is None else
+             [f.result() for f in [pool.submit(_draw, j) for j in jobs]])
+    return nums, {p.name: p for p in paths}
+
+
+def _draw(job) -> Path:
+    """One figure of Example 3: ``job`` = (figure function, path, runs, numbers)."""
+    draw, path, runs, nums = job
+    return draw(path, runs, nums)
 
 
 # ------------------------------------------------------------------------------ the numbers

@@ -213,7 +213,9 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
             design_futures = [pool.submit(design_runs, params, *design, inter)
                               for inter in (True, False)]
 
+    clock.start()
     ex3 = example3.start(pool, progress)  # Example 3 (UR5): its runs queued behind the study
+    clock.stop("example3")
     # 1. simulations: the example runs are queued first, then the two sweeps on the same pool
     clock.start()
     results, end_runs, sweeps, notes = run_simulations(params, speeds, pool, progress)
@@ -312,6 +314,9 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
     log(progress, f"{len(jobs)} figures{' and animations' if html else ''} into {out}")
     futs = [early.get(j[3]) or pool.submit(render, j) for j in jobs] if pool else None
     files.update(write_data(out, results, sweeps, numbers, real))
+    # Example 3's numbers and figures (its figures queued behind the others: the pool stays
+    # busy to the end, rather than this process drawing them after the pool has finished)
+    numbers["example3"], ex3_files = example3.finish(ex3, out, pool)
     outcomes = [f.result() for f in futs] if pool else [render(j) for j in jobs]
     for (kind, _, _, path), err in zip(jobs, outcomes):
         if err is None:
@@ -333,7 +338,6 @@ def _reproduce(out: Path, params, speeds, pool, progress, html, start,
                      + " not a file and was left alone: not an animation of this run")
     clock.stop("files")
 
-    numbers["example3"], ex3_files = example3.finish(ex3, out)  # its numbers and figures
     files.update(ex3_files)
     # 6. numbers.json and report.md
     files["numbers.json"] = out / "numbers.json"
