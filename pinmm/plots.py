@@ -275,7 +275,27 @@ def forces_figure(result) -> Figure:
 def save_figure(fig: Figure, path, dpi: int = 110) -> Path:
     """Write ``fig`` to ``path`` (format from the suffix, e.g. PNG) at ``dpi`` dots per inch;
     the folder must exist (:class:`pinmm.OutputError` otherwise, naming it); returns the path.
-    The figure is not kept anywhere by matplotlib afterwards."""
+    The figure is not kept anywhere by matplotlib afterwards.
+
+    A figure with a layout engine (``layout="constrained"``) is laid out here once, at
+    ``dpi``, and then drawn once: ``savefig`` would lay it out in a first draw with the
+    rendering turned off and draw it again (the same pixels, about a tenth more time)."""
+    engine = fig.get_layout_engine()
     with output_path(path, "figure") as p:
-        fig.savefig(p, dpi=dpi)
+        if engine is None:
+            fig.savefig(p, dpi=dpi)
+            return p
+        shown = fig.dpi
+        fig.dpi = dpi  # the layout measures the text at the dpi it is drawn at
+        try:
+            engine.execute(fig)
+        except ValueError:  # what Figure.draw tolerates of a layout engine
+            pass
+        finally:
+            fig.dpi = shown
+        fig.set_layout_engine(None)  # laid out: savefig draws once
+        try:
+            fig.savefig(p, dpi=dpi)
+        finally:
+            fig.set_layout_engine(engine)
     return p

@@ -316,6 +316,25 @@ def test_save_figure_writes_a_png_and_creates_no_folder(runs, tmp_path):
     assert not (tmp_path / "sub").exists()
 
 
+def test_save_figure_draws_the_pixels_of_matplotlibs_savefig(runs, tmp_path):
+    """save_figure lays a constrained figure out once and draws it once: the pixels are those
+    of matplotlib's own savefig (which lays it out in a first, silent draw), for a figure with
+    a twin axes (forces) and one with a legend outside the axes (a time history); the
+    figure keeps its layout engine and dpi."""
+    from PIL import Image
+
+    for name, make in (("forces", lambda: plots.forces_figure(runs[0])),
+                       ("psi", lambda: plots.time_history_figure(runs[0], runs[1], "psi"))):
+        ref = make()
+        ref.savefig(tmp_path / f"{name}_ref.png", dpi=110)
+        fig = make()
+        engine, dpi = fig.get_layout_engine(), fig.dpi
+        plots.save_figure(fig, tmp_path / f"{name}.png")
+        assert fig.get_layout_engine() is engine and fig.dpi == dpi
+        assert np.array_equal(np.asarray(Image.open(tmp_path / f"{name}.png")),
+                              np.asarray(Image.open(tmp_path / f"{name}_ref.png")))
+
+
 # --------------------------------------------------------------------------- report helpers
 def test_crossovers_interpolate_linearly_with_direction():
     v = np.array([0.1, 0.3, 0.5, 0.7, 0.9])
