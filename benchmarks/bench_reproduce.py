@@ -83,9 +83,10 @@ def _children_cpu() -> float:
 
 def _timed(cmd: list, root: Path = ROOT) -> tuple[float, float, str]:
     """(wall [s], CPU [s] of the process and its children, stdout) of ``cmd`` with the
-    checkout ``root`` first on the path."""
+    checkout ``root`` first on the path, run in ``root`` (``python -m`` puts the working
+    folder before PYTHONPATH: run elsewhere, a baseline would import another tree's pinmm)."""
     c0, w0 = _children_cpu(), time.perf_counter()
-    done = subprocess.run(cmd, env=_env(root), cwd=ROOT, capture_output=True, text=True)
+    done = subprocess.run(cmd, env=_env(root), cwd=root, capture_output=True, text=True)
     wall, cpu = time.perf_counter() - w0, _children_cpu() - c0
     if done.returncode not in (0, 3):  # 3: an example run stopped early (still a report)
         sys.stderr.write(done.stdout + done.stderr)
