@@ -147,6 +147,13 @@ def task(tool_angle: float, v: float = SPEED) -> StraightLine:
     return StraightLine(0.0, LINE_Y, float(v), tool_angle=float(tool_angle))
 
 
+#: The integrator of Example 3's controlled runs: VODE's Adams method, simulate's default under
+#: a controller when the section was added, so that its numbers stay those of that report
+#: (the default is AdamsNewton since: the two differ by up to 6e-8 relative in the peak torques,
+#: about 1.5e-10 N m, within both runs' integration error).
+CONTROL_INTEGRATOR = "Adams"
+
+
 def run_job(job):
     """One run of Example 3: ``job`` = (road name, v [m/s], tool angle [rad], controlled):
     the servo, or (controlled) the kinematic-base computed torque with :data:`GAINS` and the
@@ -158,7 +165,7 @@ def run_job(job):
     kw = {}
     if controlled:
         kw = dict(controller=ComputedTorque(GAINS["kp"], GAINS["kd"], base="kinematic"),
-                  torque_limits=ur5_arm().effort_limits)
+                  torque_limits=ur5_arm().effort_limits, integrator=CONTROL_INTEGRATOR)
     return simulate(task(phi, v), mm.params, t_end=T_END, model=mm, progress=False, **kw)
 
 

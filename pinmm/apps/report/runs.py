@@ -311,7 +311,7 @@ def job_limits(job) -> tuple | None:
 
 #: The integrator of the controller comparison: LSODA, as in every report since the comparison
 #: was added, so that its numbers stay comparable across versions (``simulate``'s default under
-#: a controller is Adams since; the saturated closed loops amplify the integrators' local
+#: a controller has been Adams, then AdamsNewton since; the saturated closed loops amplify the integrators' local
 #: errors, so the two differ by up to 5e-7 relative in the limit sweep's RMS errors, and by
 #: about 1e-10 in the unsaturated runs).
 CONTROL_INTEGRATOR = "LSODA"
