@@ -154,7 +154,8 @@ class BilateralContact:
         """(N1, N2) [N] per sample: the wheel loads N_i = N_s,i + F_i of the wheels on the road,
         exactly 0 for an airborne one. airborne: the (rear, front) flags, each an (N,) bool
         array; F: the spring-damper forces (F1, F2) [N], each (N,)."""
-        return tuple(np.where(airborne[i], 0.0, self.preloads[i] + F[i]) for i in (0, 1))
+        return tuple(np.where(airborne[i], 0.0, self.suspension[i].wheel_load(F[i]))
+                     for i in (0, 1))
 
     def sum_point_forces(self, airborne, point_forces, counts, t, s, first: int, x, y, psi, v,
                          dy, dpsi, cp):
@@ -181,10 +182,9 @@ class BilateralContact:
         Fv = Mv = P_ext = 0.0
         for el, count, F in zip(point_forces, counts, Fp):
             Fv += F
-            xb = el.x_body
-            Mv += xb * F
+            Mv += el.x_body * F
             if count:
-                P_ext += F * (dy + xb * cp * dpsi)
+                P_ext += F * el.point_velocity_cos(cp, dy, dpsi)
         return Fv, Mv, P_ext, Fp, dZ
 
     def heights(self, airborne, t, s, first: int, x, y, psi, v, dy, dpsi):
@@ -242,7 +242,7 @@ class UnilateralContact(BilateralContact):
         for i in (0, 1):
             el = self.suspension[i]
             if not airborne[i]:
-                out.append(el.preload + el.vertical_force(t, x, y, psi, v, dy, dpsi))
+                out.append(el.wheel_load(el.vertical_force(t, x, y, psi, v, dy, dpsi)))
                 continue
             if el.c > 0.0:
                 Z = s[j]

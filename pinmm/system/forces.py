@@ -116,7 +116,16 @@ class VehiclePointForce(ForceElement):
         (floats, or numpy arrays of one shape: then the velocity is an array).
         """
         c = np.cos(psi) if type(psi) is np.ndarray else math.cos(psi)
-        return dy + self.x_body * c * dpsi
+        return self.point_velocity_cos(c, dy, dpsi)
+
+    def point_velocity_cos(self, cp, dy, dpsi):
+        """:meth:`point_velocity` [m/s], dy + x_body cp dpsi, from cp = cos(psi) already at hand
+        (the right-hand sides' fast path computes it once per call).
+
+        cp [-]: the cosine of the vehicle's pitch; dy [m/s], dpsi [rad/s]: its heave rate and
+        pitch rate (floats, or numpy arrays of one shape: then the velocity is an array).
+        """
+        return dy + self.x_body * cp * dpsi
 
 
 def spring_force(k, c, U, dU, y, s, dy, ds):
@@ -252,12 +261,18 @@ class SpringDamper(VehiclePointForce):
         return spring_force(self.k, self.c, U, dU, y, s, dy, ds)
 
     def load(self, t: float, q, qd) -> float:
-        """Normal load [N] of the wheel under this spring: preload + F.
+        """Normal load [N] of the wheel under this spring: preload + F (:meth:`wheel_load`).
 
         t: time [s]; q, qd: the configuration (5,) [m, m, rad, rad, rad] and its rates [m/s,
         rad/s].
         """
-        return self.preload + self.vertical_force(t, q[0], q[1], q[2], qd[0], qd[1], qd[2])
+        return self.wheel_load(self.vertical_force(t, q[0], q[1], q[2], qd[0], qd[1], qd[2]))
+
+    def wheel_load(self, F):
+        """Normal load N = preload + F [N] of the wheel on the road under this spring, from its
+        force F [N] (:meth:`vertical_force`, positive up on the body; a float or a numpy
+        array: then N is an array, entry for entry the float's bits)."""
+        return self.preload + F
 
     def deflection_slope(self, psi: float) -> float:
         """d s / d psi [m/rad] of the deflection s(psi) at pitch psi [rad]."""
