@@ -3,7 +3,10 @@ element, and the numerical Jacobians."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
+import pinocchio as pin
 import pytest
 
 import pinmm
@@ -228,6 +231,76 @@ def test_point_kinematics_on_arrays_equal_the_float_path_bit_for_bit(deflection,
         for k, got in enumerate(arrays):
             assert type(got) is np.ndarray and got.shape == psi.shape
             np.testing.assert_array_equal(got, [out[k] for out in floats])
+
+
+@pytest.mark.parametrize("deflection", ["small_angle", "exact"])
+def test_wheel_load_and_point_velocity_cos_on_arrays_equal_the_float_path_bit_for_bit(
+        deflection, rng):
+    """The wheel load N = preload + F (wheel_load, which load, the contact's loads and its
+    lift-off events call) and point_velocity_cos (the velocity from cos psi at hand) give on
+    numpy arrays, entry by entry, exactly the floats of the scalar path; point_velocity_cos
+    with cos psi is point_velocity's bits; and the contact's loads are exactly 0 for an
+    airborne wheel, N_i for one on the road."""
+    from pinmm.system.contact import BilateralContact
+    n = 40
+    x, y, psi, dx, dy, dpsi = (rng.normal(0, s, n) for s in (3.0, 0.05, 0.3, 0.5, 0.3, 1.0))
+    suspension = ForceSet(P, ROAD, deflection).suspension
+    F = [e.vertical_force(0.0, x, y, psi, 0.7, dy, dpsi) for e in suspension]
+    for e, Fi in zip(suspension, F):
+        N, v = e.wheel_load(Fi), e.point_velocity_cos(np.cos(psi), dy, dpsi)
+        assert type(N) is np.ndarray and type(v) is np.ndarray
+        floats = [(e.wheel_load(float(f)), e.point_velocity_cos(math.cos(a), float(b),
+                                                                  float(c)))
+                  for f, a, b, c in zip(Fi, psi, dy, dpsi)]
+        np.testing.assert_array_equal(N, [f[0] for f in floats])
+        np.testing.assert_array_equal(v, [f[1] for f in floats])
+        np.testing.assert_array_equal(v, e.point_velocity(psi, dy, dpsi))
+        for k in range(n):
+            q = np.array([x[k], y[k], psi[k], 0.0, 0.0])
+            qd = np.array([0.7, dy[k], dpsi[k], 0.0, 0.0])
+            assert e.load(0.0, q, qd) == floats[k][0]
+    airborne = (rng.random(n) < 0.5, rng.random(n) < 0.5)
+    N1, N2 = BilateralContact(suspension).loads(airborne, F)
+    for Ni, air, e, Fi in zip((N1, N2), airborne, suspension, F):
+        np.testing.assert_array_equal(Ni[air], 0.0)
+        np.testing.assert_array_equal(Ni[~air], e.wheel_load(Fi)[~air])
+
+
+def test_wheel_loads_at_rest_on_a_flat_road_are_the_lever_rule():
+    """At the static equilibrium (q = 0, at rest) on a flat road the springs carry nothing
+    (F = 0) and the wheel loads are the lever rule's shares of m_B g, summing to m_B g."""
+    flat = pinmm.FlatRoad()
+    for deflection in ("small_angle", "exact"):
+        rear, front = ForceSet(P, flat, deflection).suspension
+        q = qd = np.zeros(5)
+        w = P.m_B * P.g
+        N1, N2 = rear.load(0.0, q, qd), front.load(0.0, q, qd)
+        assert N1 == pytest.approx(w * (P.a - P.b) / P.a, rel=1e-15)
+        assert N2 == pytest.approx(w * P.b / P.a, rel=1e-15)
+        assert N1 + N2 == pytest.approx(w, rel=1e-15)
+        # the moments about the CoM balance: N1 b = N2 (a - b)
+        assert N1 * P.b == pytest.approx(N2 * (P.a - P.b), rel=1e-14)
+
+
+def test_weight_out_of_an_energy_is_m_B_g_y_on_floats_and_arrays(rng):
+    """WeightCompensation.without_weight takes m_B g y [J] out of an energy (the element's
+    potential -m_B g y), on arrays entry for entry the floats' bits; the model's gravity
+    potential energy is then the links' m1 g Y_c1 + m2 g Y_c2 from their CoM heights."""
+    w = WeightCompensation(P.m_B * P.g)
+    E, y = rng.normal(0, 50.0, 30), rng.normal(0, 0.05, 30)
+    out = w.without_weight(E, y)
+    np.testing.assert_array_equal(out, [w.without_weight(float(a), float(b))
+                                        for a, b in zip(E, y)])
+    np.testing.assert_allclose(out, E - P.m_B * P.g * y, rtol=0, atol=1e-13)
+    mm = pinmm.MobileManipulator(P)
+    m, d = mm.model, mm.model.createData()
+    links = range(mm.joint_id("root") + 1, m.njoints)  # the arm's links after the vehicle
+    for q, _ in _states(rng, 5):
+        pin.forwardKinematics(m, d, q)
+        links_pe = sum(m.inertias[j].mass * P.g * d.oMi[j].act(m.inertias[j].lever)[1]
+                       for j in links)
+        assert sum(m.inertias[j].mass for j in links) == P.m1 + P.m2
+        assert mm.gravity_potential_energy(q) == pytest.approx(links_pe, rel=1e-13, abs=1e-12)
 
 
 @pytest.mark.parametrize("deflection", ["small_angle", "exact"])

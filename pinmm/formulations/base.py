@@ -216,8 +216,8 @@ class Formulation:
     def energy_of(self, kinetic, potential, y):
         """The energy [J] of :meth:`energy` from Pinocchio's kinetic and potential energies
         [J] and the vehicle heave y [m] (floats or arrays): the vehicle's weight m_B g y,
-        carried by the spring preload, taken out."""
-        return kinetic + potential - self._weight * y
+        carried by the spring preload, taken out (WeightCompensation.without_weight)."""
+        return self.forces.weight.without_weight(kinetic + potential, y)
 
     def mode_groups(self, S: np.ndarray, airborne: np.ndarray):
         """Per contact mode among the samples: (airborne flags, indices of its samples, their

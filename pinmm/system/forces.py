@@ -387,6 +387,12 @@ class WeightCompensation(VehiclePointForce):
         {S}; dx, dy [m/s], dpsi [rad/s]: its rates."""
         return self.weight
 
+    def without_weight(self, energy, y):
+        """energy - m_B g y [J]: an energy [J] whose gravity potential counts the vehicle's
+        weight m_B g [N] at the heave y [m] (Pinocchio's, gravity -g Y in {S}), with that
+        weight taken out, as this element cancels it (floats or numpy arrays of one shape)."""
+        return energy - self.weight * y
+
     def jacobians(self, t, q, qd):
         """Zero (the size of q): the force is constant. t: time [s]; q, qd: the configuration
         (5,) [m, m, rad, rad, rad] and its rates [m/s, rad/s]."""

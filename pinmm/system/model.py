@@ -492,7 +492,7 @@ class MobileManipulator:
         """
         q = self._q(q)
         pe = pin.computePotentialEnergy(self.model, self.data, q)
-        return float(pe - self.params.m_B * self.params.g * q[1])
+        return float(self.forces.weight.without_weight(pe, q[1]))
 
     def spring_potential_energy(self, q) -> float:
         """Potential of the springs for the ``"exact"`` deflection on the current road
