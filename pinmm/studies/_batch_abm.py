@@ -22,6 +22,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..integrate import hermite_min
+from ..integrate.driver import _H_MAX
 from ._batch_dop853 import integrate_batch
 
 __all__ = ["adams_coefficients", "integrate_abm", "ORDER", "stable_step"]
@@ -180,9 +181,10 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: in
         if not ids.size:
             break
         t1 = np.full(ids.size, (j + 1) * h)
-        yP = y + h * np.tensordot(bP, np.asarray(hist), 1)
+        H = np.asarray(hist).reshape(k, -1)  # the k past derivatives, one row each
+        yP = y + h * np.dot(bP[None], H).reshape(y.shape)  # np.tensordot(bP, hist, 1)
         fP, bad = fun(t1, yP, ids)[:2]
-        yC = y + h * (bC[0] * fP + np.tensordot(bC[1:], np.asarray(hist), 1))
+        yC = y + h * (bC[0] * fP + np.dot(bC[None, 1:], H).reshape(y.shape))
         if (j + 1) % m == 0:
             r = full(t1, yC, ids)
             bad |= store(j + 1, yC, ids, r)
@@ -221,9 +223,19 @@ def _dips(wa, wb, h: float) -> np.ndarray:
     if wa is None or wb is None:
         return np.zeros((wa if wb is None else wb).shape[0], dtype=bool)
     k = wa.shape[1] // 2
-    a, b = wa[:, :k], wb[:, :k]
-    low = hermite_min(a, b, wa[:, k:], wb[:, k:], h)
-    return np.any((low <= 0.0) | (low < 0.5 * np.minimum(a, b)), axis=1)
+    a, b, da, db = wa[:, :k], wb[:, :k], wa[:, k:], wb[:, k:]
+    # the cubic's lower bound of pinmm.integrate.driver's scan test: where it stays above half
+    # the lower end value (both ends > 0) the cubic cannot dip, its minimum is not computed
+    low = np.minimum(a, b)
+    safe = (low > 0.0) & (low - _H_MAX * h * (np.maximum(-da, 0.0) + np.maximum(db, 0.0))
+                          >= 0.5 * low)
+    out = np.zeros(wa.shape[0], dtype=bool)
+    rows = ~safe.all(axis=1)
+    if rows.any():
+        a, b, low = a[rows], b[rows], low[rows]
+        cubic = hermite_min(a, b, da[rows], db[rows], h)
+        out[rows] = np.any((cubic <= 0.0) | (cubic < 0.5 * low), axis=1)
+    return out
 
 
 def _by_run(Yg, extras, left, nfev, est):

@@ -67,6 +67,17 @@ def road_kind(road) -> str | None:
     return None
 
 
+def _columns(arrays) -> np.ndarray:
+    """(m, n): the n arrays (m,) as columns (np.column_stack's values, a transposed view)."""
+    return np.array(arrays).T
+
+
+def _same(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether the arrays a and b have one shape and equal entries (np.array_equal, faster on
+    the small arrays of one evaluation)."""
+    return a.shape == b.shape and bool((a == b).all())
+
+
 def _turn(P, O) -> tuple:
     """k x (P - O) in {S}: the velocity [m/rad] of the point P per unit rate of a rotation
     about Z through O (P, O: (X, Y) pairs of floats or arrays)."""
@@ -256,8 +267,7 @@ class _IsoRoads:
         (the corrector's evaluation at the predictor's time) reuses its values."""
         road = self.road_of[ids]
         last, values = self._last
-        if last is not None and last[0].shape == road.shape and np.array_equal(last[0], road) \
-                and np.array_equal(last[1], X):
+        if last is not None and _same(last[0], road) and _same(last[1], X):
             return values
         first, inverse = self._grouping(road, X)
         values = tuple(a[inverse] for a in self._sums(road[first], X[first]))
@@ -270,9 +280,9 @@ class _IsoRoads:
         row still equals its group's first row (the runs of one speed on one road stay
         together from step to step); otherwise the rows are sorted again."""
         kept = self._groups
-        if kept is not None and kept[0].shape == road.shape and np.array_equal(kept[0], road):
+        if kept is not None and _same(kept[0], road):
             first, inverse = kept[1], kept[2]
-            if np.array_equal(X[first][inverse], X):
+            if _same(X[first][inverse], X):
                 return first, inverse
         order = np.lexsort((X[:, 1], X[:, 0], road))
         rs, Xs = road[order], X[order]
@@ -385,7 +395,7 @@ class BatchServo:
 
     def _sub(self, ids: np.ndarray) -> _Sub:
         key, sub = self._cache
-        if key is not None and key.shape == ids.shape and np.array_equal(key, ids):
+        if key is not None and _same(key, ids):
             return sub
         sub = _Sub()
         for name in self._names:
@@ -412,7 +422,7 @@ class BatchServo:
             a = P.kw * np.stack([x + xb for xb in self._xb]) + P.ph
             U = P.U0 * np.sin(a)
             return U, (P.U0 * P.kw * v) * np.cos(a), -(P.kw * v) ** 2 * U
-        U, S, K = self.iso.height_slope(ids, np.column_stack([x + xb for xb in self._xb]))
+        U, S, K = self.iso.height_slope(ids, _columns([x + xb for xb in self._xb]))
         return U.T, S.T * v, K.T * (v * v)
 
     def __call__(self, t, s, ids):
@@ -484,10 +494,8 @@ class BatchServo:
         P_ext = (F1 * rear.point_velocity(psi, dy, dpsi)
                  + F2 * front.point_velocity(psi, dy, dpsi))
         m = t.size
-        q = np.empty((5, m))
-        q[0], q[1], q[2], q[3], q[4] = x, y, psi, th1, th2
-        qd = np.empty((5, m))
-        qd[0], qd[1], qd[2], qd[3], qd[4] = v, dy, dpsi, thd1, thd2
+        q = np.array([x, y, psi, th1, th2])  # (5, m)
+        qd = np.array([v, dy, dpsi, thd1, thd2])
         detS = None
         if self.interaction:
             # the mass matrix of the chain and b = h - Q (RNEA at qdd = 0 minus the suspension
@@ -510,12 +518,12 @@ class BatchServo:
             f = tau1 = tau2 = np.zeros(m)
         P_f = self._traction.power(psi, v, dpsi, f)
         P_a = k.power((tau1, tau2), (thd1, thd2))
-        ds = np.column_stack([dy, dpsi, ydd, psidd, P_ext, P_f, P_a])
+        ds = _columns([dy, dpsi, ydd, psidd, P_ext, P_f, P_a])
         bad |= ~np.isfinite(ds).all(axis=1)
         # the loads' rates dN_i/dt: the suspension law on the time derivatives
         dd1 = rear.deflection_acceleration(psi, dpsi, psidd)
         dd2 = front.deflection_acceleration(psi, dpsi, psidd)
-        watched = np.column_stack([
+        watched = _columns([
             N1, N2,
             spring_force(P.k1, P.c1, dU1, ddU[0], dy, ds1, ydd, dd1),
             spring_force(P.k2, P.c2, dU2, ddU[1], dy, ds2, ydd, dd2)])
