@@ -253,7 +253,6 @@ class _IsoRoads:
         Ch, Cs, Cc = blocks(C), blocks(1j * w * C), blocks(-(w * w) * C)
         self.mats = np.ascontiguousarray(np.concatenate([Ch, Cs, Cc], axis=2))  # (D, B, 3 Na)
         self.B, self.Na = B, Na
-        self._last = (None, None)
         self._groups = None
         self.iw = 1j * np.concatenate([2.0 * np.pi * r0.dn * np.arange(B),
                                        2.0 * np.pi * (r0.dn * B * np.arange(Na) + n[0])])
@@ -263,16 +262,11 @@ class _IsoRoads:
         runs ``ids``.
 
         The road depends only on the position: each distinct (road, X) row is evaluated once
-        (runs of one speed on one road share it), and a call with the rows of the last one
-        (the corrector's evaluation at the predictor's time) reuses its values."""
+        (runs of one speed on one road share it; :meth:`BatchServo.road` keeps the values of
+        the last time)."""
         road = self.road_of[ids]
-        last, values = self._last
-        if last is not None and _same(last[0], road) and _same(last[1], X):
-            return values
         first, inverse = self._grouping(road, X)
-        values = tuple(a[inverse] for a in self._sums(road[first], X[first]))
-        self._last = ((road, X.copy()), values)
-        return values
+        return tuple(a[inverse] for a in self._sums(road[first], X[first]))
 
     def _grouping(self, road: np.ndarray, X: np.ndarray):
         """(first, inverse): the rows ``first`` of the distinct (road, X) rows and, per row,
@@ -385,6 +379,8 @@ class BatchServo:
                        "det0") + \
             (("kw", "U0", "ph") if self.road_kind == "harmonic" else ())
         self._cache = (None, None)
+        #: (runs' parameters, positions [m], road values) of the last road evaluation
+        self._road_last = None
 
     def _unit(self, m: int):
         """(ones (m,), zeros (m,)): the Jacobian's constant entries J00 = J11 = 1, J01 = J10 = 0
@@ -417,13 +413,22 @@ class BatchServo:
 
     def road(self, P: _Sub, ids: np.ndarray, x: np.ndarray, v: np.ndarray):
         """(U (2, m) [m], dU/dt (2, m) [m/s], d^2U/dt^2 (2, m) [m/s^2]) under the rear and
-        front axles."""
+        front axles at the positions x (m,) [m] and speeds v (m,) [m/s] (those of the runs'
+        parameters ``P``). The road depends on the time only: a call for the runs of the last
+        one at the same positions (the corrector's evaluation at the predictor's time, the
+        sample's after it) returns the last values (arrays the caller does not change)."""
+        last = self._road_last
+        if last is not None and last[0] is P and _same(last[1], x):
+            return last[2]
         if self.road_kind == "harmonic":
             a = P.kw * np.stack([x + xb for xb in self._xb]) + P.ph
             U = P.U0 * np.sin(a)
-            return U, (P.U0 * P.kw * v) * np.cos(a), -(P.kw * v) ** 2 * U
-        U, S, K = self.iso.height_slope(ids, _columns([x + xb for xb in self._xb]))
-        return U.T, S.T * v, K.T * (v * v)
+            out = U, (P.U0 * P.kw * v) * np.cos(a), -(P.kw * v) ** 2 * U
+        else:
+            U, S, K = self.iso.height_slope(ids, _columns([x + xb for xb in self._xb]))
+            out = U.T, S.T * v, K.T * (v * v)
+        self._road_last = (P, x.copy(), out)
+        return out
 
     def __call__(self, t, s, ids):
         """(ds (m, 7), bad (m,), watched (m, 4)) at the times t (m,) [s] and states s (m, 7) of
