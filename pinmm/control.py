@@ -141,12 +141,14 @@ class ControlState:
 
     def values(self, name: str):
         """The entries of the array attribute ``name`` (q, qd, theta_d, dtheta_d, ddtheta_d0,
-        ddtheta_d_jacobian row by row, Q) as a sequence of floats (without making the array
+        ddtheta_d_jacobian row by row, Q, traction_direction) as a sequence of floats (without making the array
         where the state holds them as floats)."""
+        i = _VALUES.get(name)
+        if i is None:
+            raise InputError(f"values({name!r}): must be one of {tuple(_VALUES)}")
         floats = self._floats
         if floats is None:
-            return getattr(self, name).ravel().tolist()
-        i = _VIEWS[name]
+            return np.asarray(getattr(self, name), dtype=float).ravel().tolist()
         if i in _LAZY and self._fill is not None:
             floats = self._complete()
         return floats[self._at[i]]
@@ -155,11 +157,11 @@ class ControlState:
         """Fill the desired accelerations (ddtheta_d0, its Jacobian) into the buffer and the
         floats from ``fill`` (on their first read); returns the floats."""
         values = self._fill()
-        self._fill = None
         at = self._at
         a, b = at[_LAZY[0]].start, at[_LAZY[1]].stop
         self._buf[a:b] = values
         floats = self._floats = self._floats[:a] + tuple(values) + self._floats[b:]
+        self._fill = None  # last: a reader in between fills again rather than reads nan
         return floats
 
     @property
@@ -185,6 +187,9 @@ class ControlState:
 #: Index in ``ControlState._at`` of each array attribute made on first use.
 _VIEWS = {"q": 0, "qd": 1, "theta_d": 2, "dtheta_d": 3, "ddtheta_d0": 4, "ddtheta_d_jacobian": 5,
           "target": 6, "Q": 7, "traction_direction": 8}
+#: The attributes :meth:`ControlState.values` gives as floats (the target, a tuple of pairs, is
+#: read as the attribute).
+_VALUES = {k: i for k, i in _VIEWS.items() if k != "target"}
 #: The indices of the desired accelerations (ddtheta_d0, its Jacobian), adjacent in the buffer
 #: and filled on first read when the controller declared it does not read them.
 _LAZY = (4, 5)

@@ -834,3 +834,43 @@ def test_desired_accelerations_on_first_read_for_a_controller_that_declares_it_s
         calls.clear()
         prob.evaluate(1.3, s)
         assert len(calls) == expect
+
+
+@pytest.mark.parametrize("extra", [-1, 1])
+def test_a_built_in_subclass_returning_the_wrong_torque_count_stops_with_the_usual_message(extra):
+    """A PDGravity subclass whose ``torque_list`` (the float path) returns one torque too few or
+    too many is refused with the message naming what it returned and the two torques wanted, as
+    a wrong count through ``__call__`` is, with or without torque limits (never a raw unpacking
+    error or a silently dropped torque)."""
+    class Wrong(PDGravity):
+        def torque_list(self, t, state):
+            out = super().torque_list(t, state)
+            return out[:1] if extra < 0 else out + [1.0]
+
+    for limits in (None, (1e4, 1e4)):
+        with pytest.raises(InputError, match=r"failed at t = 0 s: it returned \[.*\] \(shape "
+                                             rf"\({2 + extra},\)\), not two torques"):
+            pinmm.simulate(pinmm.example_task(1), t_end=0.2, controller=Wrong(400.0, 40.0),
+                           torque_limits=limits, progress=False)
+
+
+def test_values_names_what_it_gives_and_refuses_the_rest():
+    """ControlState.values gives each named array's entries as floats, equal to the attribute
+    (a state of a run and one built by hand); the target (a tuple of pairs) and unknown names
+    are refused with the names it takes."""
+    seen = []
+
+    def ctrl(t, state):
+        seen.append({k: (state.values(k), np.ravel(getattr(state, k)).tolist())
+                     for k in ("q", "qd", "theta_d", "dtheta_d", "ddtheta_d0",
+                               "ddtheta_d_jacobian", "Q", "traction_direction")})
+        for bad in ("target", "theta"):
+            with pytest.raises(InputError, match=r"must be one of \('q', 'qd'"):
+                state.values(bad)
+        return PDGravity(400.0, 40.0)(t, state)
+
+    r = pinmm.simulate(pinmm.example_task(1), t_end=0.05, controller=ctrl, progress=False)
+    assert r.status == "finished" and seen
+    for entry in seen:
+        for k, (vals, arr) in entry.items():
+            assert list(vals) == arr, k

@@ -318,3 +318,20 @@ def test_adams_with_newton_iteration_solves_a_linear_system_with_a_fast_mode():
     _check_steps(INTEGRATORS["AdamsNewton"](lambda t, y: A @ y, 0.0, y0, 3.0, rtol=1e-9,
                                             atol=1e-12),
                  lambda t: expm(A * t) @ y0, 3.0, 1e-8)
+
+
+@pytest.mark.parametrize("name", ["Adams", "AdamsNewton"])
+def test_vode_adams_stops_where_the_right_hand_side_turns_nan(name):
+    """VODE reports success on a right-hand side that turns nan (t stays where it did); the
+    stepper fails there with a message naming the time instead of stepping in place forever
+    (LSODA's way: the step fails)."""
+    from pinmm.integrate.steppers import INTEGRATORS
+
+    s = INTEGRATORS[name](lambda t, y: np.array([np.nan if t > 1.0 else -y[0]]), 0.0,
+                          np.array([1.0]), 5.0, rtol=1e-9, atol=1e-12)
+    for _ in range(10_000):
+        message = s.step()
+        if s.status != "running":
+            break
+    assert s.status == "failed" and s.t <= 1.0 + 1e-12
+    assert "no progress at t = " in message and "not finite" in message

@@ -400,7 +400,7 @@ class ForwardProblem(Formulation):
             c = _torques(t, out, n)
         else:  # n floats: finite when their sum is (else the careful way, with its message)
             total = sum(out)
-            c = out if total - total == 0.0 else _torques(t, out, n)
+            c = out if len(out) == n and total - total == 0.0 else _torques(t, out, n)
         tau, sat = self._clip(c)
         m, d = self._m, self._d
         if self.interaction:

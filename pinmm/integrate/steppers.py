@@ -148,11 +148,16 @@ class Adams(OdeSolver):
 
     def _step_impl(self):
         solver = self._solver
+        t_old = solver.t
         solver._y, solver.t = self._integrator.run(solver.f, lambda: None, solver._y, solver.t,
                                                    self.t_bound, solver.f_params,
                                                    solver.jac_params)
         if not solver.successful():
             return False, "VODE (Adams) failed"
+        total = float(solver._y.sum())  # finite only when every entry is
+        if not solver.t > t_old or total - total != 0.0:  # VODE reports success on a nan RHS
+            return False, (f"VODE (Adams) made no progress at t = {t_old:.9g} s (the right-hand "
+                           f"side is not finite there)")
         self.t = solver.t
         self.y = solver._y.copy()
         return True, None
