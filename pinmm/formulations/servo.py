@@ -344,6 +344,8 @@ class ServoProblem(Formulation):
         n, q = self._poses(self.p.v * t, y, psi, X, Y, np.cos(psi), sp)
         if n < t.size:  # the scalar path's error
             self._margin_det(float(t[n]), float(y[n]), float(psi[n]))
+            raise ReachError(f"the target at t = {float(t[n]):.9g} s is out of the arm's reach "
+                             f"(the arrays' inverse kinematics; the scalar one found it within)")
         Ms = np.empty((n, 5, 5))
         Js = np.empty((n, 6, 5))
         for i, qi in enumerate(q):

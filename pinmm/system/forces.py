@@ -173,7 +173,8 @@ class SpringDamper(VehiclePointForce):
         road: the road profile (``height(X)`` [m], ``slope(X)`` [m/m]).
         deflection: "small_angle" or "exact".
         preload: static share of the vehicle's weight carried here [N] (0 for an added
-            spring): only used for :meth:`load`.
+            spring): the wheel load is preload + F (:meth:`wheel_load`, read by :meth:`load`
+            and by the contact models' loads and lift-off events).
         name: a label.
     """
 
@@ -250,8 +251,7 @@ class SpringDamper(VehiclePointForce):
         {S}; dx, dy [m/s], dpsi [rad/s]: its rates (floats, or numpy arrays of one shape for
         x, y, psi, dy, dpsi: then F is an array)."""
         U, dU = self.road_input(x, dx)
-        s, ds = self.deflection_of(psi, dpsi)
-        return spring_force(self.k, self.c, U, dU, y, s, dy, ds)
+        return self.force_on_road(U, dU, y, psi, dy, dpsi)
 
     def force_on_road(self, U, dU, y, psi, dy, dpsi):
         """F [N] for the road height U [m] and its rate dU [m/s] under the point (its
