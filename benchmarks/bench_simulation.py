@@ -203,8 +203,8 @@ CLOCKS = {"cpu": time.process_time, "wall": time.perf_counter}
 
 
 def make_runs() -> tuple:
-    """(runs, controller names, with the LSODA comparison): the timed runs of the ratio rounds, name ->
-    callable (module docstring, item 5)."""
+    """(runs, controller names): the timed runs of the ratio rounds, name -> callable (module
+    docstring, item 5)."""
     task = pinmm.example_task(1)
     params = pinmm.Params()
     rhs = lean_servo_rhs(params)
@@ -221,11 +221,10 @@ def make_runs() -> tuple:
     for name, ctrl in controllers.items():
         runs[f"pinmm {name}"] = (lambda ctrl=ctrl: pinmm.simulate(task, params, progress=False,
                                                                  controller=ctrl))
-    lsoda = True  # the LSODA run (every pinmm has it)
     runs[CT_LSODA_NAME] = lambda: pinmm.simulate(task, params, progress=False,
                                                  controller=controllers[CT],
                                                  integrator="LSODA")
-    return runs, list(controllers), lsoda
+    return runs, list(controllers)
 
 
 def fairness(runs: dict) -> tuple:
@@ -247,8 +246,8 @@ def fairness(runs: dict) -> tuple:
     return agreement, nfev
 
 
-def summarize(times: dict, agreement: dict, nfev: dict, controllers: list, lsoda: bool,
-              rounds: int, clock: str) -> dict:
+def summarize(times: dict, agreement: dict, nfev: dict, controllers: list, rounds: int,
+              clock: str) -> dict:
     """The ratio record of the per-round ``times`` [s] of :func:`make_runs`'s runs."""
     med = {k: float(np.median(v)) for k, v in times.items()}
     servo, lean_ode = times["pinmm servo"], times["lean (ode lsoda)"]
@@ -265,7 +264,7 @@ def summarize(times: dict, agreement: dict, nfev: dict, controllers: list, lsoda
            "lean_target": LEAN_TARGET, "controller_target": CONTROLLER_TARGET,
            "controller_over_servo": {}, "nfev": nfev}
     out["controller_over_servo_round_median"] = {}
-    for name in controllers + ([CT_LSODA] if lsoda else []):
+    for name in controllers + ([CT_LSODA] if CT_LSODA_NAME in times else []):
         out["controller_over_servo"][name] = med[f"pinmm {name}"] / med["pinmm servo"]
         out["controller_over_servo_round_median"][name] = float(np.median(
             np.array(times[f"pinmm {name}"]) / np.array(servo)))
@@ -280,7 +279,7 @@ def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
     """The issue-16 ratios measured in interleaved rounds (module docstring, item 5) on the
     ``clock`` of :data:`CLOCKS`."""
     now = CLOCKS[clock]
-    runs, controllers, lsoda = make_runs()
+    runs, controllers = make_runs()
     agreement, nfev = fairness(runs)
     times = {k: [] for k in runs}
     for _ in range(rounds):
@@ -288,7 +287,7 @@ def ratios(rounds: int = 15, clock: str = "cpu") -> dict:
             t0 = now()
             fn()
             times[name].append(now() - t0)
-    return summarize(times, agreement, nfev, controllers, lsoda, rounds, clock)
+    return summarize(times, agreement, nfev, controllers, rounds, clock)
 
 
 def worker(clock: str) -> None:
@@ -296,13 +295,13 @@ def worker(clock: str) -> None:
     ROOT): one JSON request a line on stdin ({"cmd": "setup"} or {"cmd": "time", "name"}),
     one JSON reply a line on stdout (the run's time on ``clock`` [s])."""
     now = CLOCKS[clock]
-    runs, controllers, lsoda = make_runs()
+    runs, controllers = make_runs()
     for line in sys.stdin:
         req = json.loads(line)
         if req["cmd"] == "setup":
             agreement, nfev = fairness(runs)
-            reply = {"names": list(runs), "controllers": controllers, "lsoda": lsoda,
-                     "agreement": agreement, "nfev": nfev, "pinmm": str(Path(pinmm.__file__))}
+            reply = {"names": list(runs), "controllers": controllers, "agreement": agreement,
+                      "nfev": nfev, "pinmm": str(Path(pinmm.__file__))}
         else:
             t0 = now()
             runs[req["name"]]()
@@ -341,8 +340,7 @@ def side_by_side(baseline: str, rounds: int = 15, clock: str = "cpu") -> dict:
             p.stdin.close()
             p.wait()
     out = {key: summarize(times[key], setup[key]["agreement"], setup[key]["nfev"],
-                          setup[key]["controllers"], setup[key]["lsoda"] and CT_LSODA_NAME in
-                          names, rounds, clock) for key in procs}
+                          setup[key]["controllers"], rounds, clock) for key in procs}
     for key in procs:
         out[key]["pinmm"] = setup[key]["pinmm"]
     # each run's time here over the baseline's, the median of the rounds' ratios (the two
