@@ -130,10 +130,15 @@ class ControllerFault(Exception):
         self.t, self.what = t, what
 
 
-def _reads_accelerations(controller) -> bool:
-    """Whether ``controller`` reads the desired joint accelerations: its
-    ``reads_desired_accelerations`` (True without the attribute)."""
-    return bool(getattr(controller, "reads_desired_accelerations", True))
+def _plan(controller) -> tuple:
+    """How the right-hand side asks ``controller``: (the controller, the built-ins' float path
+    (its ``torque_list``: the torques as floats, no array made or checked) or None, whether it
+    reads the desired joint accelerations (its ``reads_desired_accelerations``, True without
+    the attribute; else they are computed on its first read of them,
+    :class:`pinmm.control.ControlState`))."""
+    fast = (controller.torque_list if isinstance(controller, Controller)
+            and type(controller).__call__ is Controller.__call__ else None)
+    return controller, fast, bool(getattr(controller, "reads_desired_accelerations", True))
 
 
 def _torques(t: float, value, n: int = 2) -> tuple:
@@ -205,14 +210,7 @@ class ForwardProblem(Formulation):
                              "or False")
         n = self.n
         self.controller = check_controller(controller)
-        #: the built-ins' float path (the torques as floats, no array made or checked), for
-        #: this controller: (the controller, its ``torque_list``) or (None, None)
-        self._fast = ((self.controller, self.controller.torque_list)
-                      if isinstance(self.controller, Controller)
-                      and type(self.controller).__call__ is Controller.__call__ else (None, None))
-        #: the controller and whether it reads the desired accelerations (else they are
-        #: computed on its first read of them, :class:`pinmm.control.ControlState`)
-        self._reads = (self.controller, _reads_accelerations(self.controller))
+        self._plan = _plan(self.controller)  # made again if the controller is replaced
         check_joints = getattr(self.controller, "check_joints", None)
         if isinstance(self.controller, Controller) and callable(check_joints):
             check_joints(n)  # the built-ins' gains: one value or n
@@ -351,9 +349,9 @@ class ForwardProblem(Formulation):
         x = v * t
         target = self.line_target(t)
         near = None if self.paper_arm else th
-        ctrl, reads = self._reads
-        if ctrl is not self.controller:
-            reads = _reads_accelerations(self.controller)
+        if self._plan[0] is not self.controller:
+            self._plan = _plan(self.controller)
+        ctrl, fast, reads = self._plan
         if reads:
             kin, fill = self._desired(t, y, psi, dy, dpsi, target, near), None
         else:  # computed on the controller's first read of them
@@ -387,9 +385,6 @@ class ForwardProblem(Formulation):
         state = ControlState.of_buffer(t, buf, floats, at, self.interaction, base_acc, self.mm,
                                        fill)
         q, qd = state.q, state.qd
-        ctrl, fast = self._fast
-        if ctrl is not self.controller:
-            ctrl, fast = self.controller, None
         try:
             out = ctrl(t, state) if fast is None else fast(t, state)
         except (ControllerFault, KeyboardInterrupt):
