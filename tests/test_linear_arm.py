@@ -239,6 +239,10 @@ def test_a_saved_arm_model_round_trips_and_says_what_it_cannot_do(lm3):
         back.nonlinear()
     with pytest.raises(NotSupportedError, match=r"servo_mass_matrix .* \(issue 19\)"):
         servo_mass_matrix(back)
+    # saved again, the file still names the arm (a 2-joint URDF arm is known by it alone)
+    again = pinmm.linear.LinearModel.from_dict(back.to_dict())
+    assert again.to_dict()["arm"] == back.to_dict()["arm"] == repr(lm3.arm) is not None
+    assert again.urdf_arm
 
 
 def test_a_model_with_other_params_is_refused(mm3):

@@ -245,7 +245,7 @@ class LinearModel(ResultIO):
                 "deflection": self.deflection,
                 "forces": inputs_to_dict(forces=self.forces)["forces"],
                 "outputs": list(self.output_names),
-                "arm": None if self.arm is None else repr(self.arm),
+                "arm": self.arm_text,
                 "units": {"state": list(self.state_units), "input": list(self.input_units),
                           "output": list(self.output_units)}}
 
@@ -330,10 +330,16 @@ class LinearModel(ResultIO):
         return self._problem
 
     @property
+    def arm_text(self) -> str | None:
+        """The URDF arm's description (``repr`` of the arm linearised here, or the one a file
+        read by :meth:`from_dict` names, written again by :meth:`to_dict`); None for the
+        paper's arm."""
+        return repr(self.arm) if self.arm is not None else getattr(self, "_arm_text", None)
+
+    @property
     def urdf_arm(self) -> bool:
         """True for a URDF arm's model (linearised here, or read from a file that names it)."""
-        return bool(self.arm is not None or getattr(self, "_arm_text", None)
-                    or self.joint_count != 2)
+        return bool(self.arm_text or self.joint_count != 2)
 
     @property
     def joint_count(self) -> int:
