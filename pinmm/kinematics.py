@@ -30,7 +30,7 @@ from .params import Params
 __all__ = ["arm_inverse_kinematics", "inverse_kinematics", "chain_inverse_kinematics",
            "chain_reach",
            "planar_inverse_kinematics", "reach_limits", "target_reach", "arm_base",
-           "target_in_arm_frame", "elbow_angles", "ARRAYS", "MATH_ARRAYS", "SINGULARITY_TOL"]
+           "target_in_arm_frame", "elbow_angles", "ARRAYS", "SINGULARITY_TOL"]
 
 #: A target closer than this [m] to full stretch (l1 + l2) or full fold (|l1 - l2|) is singular.
 SINGULARITY_TOL = 1e-6
@@ -42,40 +42,6 @@ class ARRAYS:
     math's: sin, acos, atan2, copysign."""
 
     sin, acos, atan2, copysign = np.sin, np.arccos, np.arctan2, np.copysign
-
-
-class MATH_ARRAYS:
-    """The ``xp`` namespace that runs :func:`elbow_angles` on numpy arrays element by element
-    with ``math``'s functions: the same bits as on floats (numpy's arccos and arctan2 may
-    differ from math's in the last bit), for outputs that must equal the scalar path's (the
-    sampled outputs of a run)."""
-
-    @staticmethod
-    def _map(f, *args):
-        """f applied element by element to the arrays ``args`` (broadcast to the first's
-        shape), as a float array."""
-        return np.array([f(*v) for v in zip(*(np.broadcast_to(a, np.shape(args[0])).tolist()
-                                               for a in args))], dtype=float)
-
-    @staticmethod
-    def sin(x):
-        """math.sin of each element of the array x [rad]."""
-        return MATH_ARRAYS._map(math.sin, x)
-
-    @staticmethod
-    def acos(x):
-        """math.acos of each element of the array x."""
-        return MATH_ARRAYS._map(math.acos, x)
-
-    @staticmethod
-    def atan2(y, x):
-        """math.atan2 of each pair of elements of the arrays y, x."""
-        return MATH_ARRAYS._map(math.atan2, y, x)
-
-    @staticmethod
-    def copysign(x, y):
-        """math.copysign of each pair of elements of x and y (arrays or a number)."""
-        return MATH_ARRAYS._map(math.copysign, x, y)
 
 
 def arm_base(cp, sp, c, e, x, y):
