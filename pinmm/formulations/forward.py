@@ -141,10 +141,14 @@ def _plan(controller) -> tuple:
     return controller, fast, bool(getattr(controller, "reads_desired_accelerations", True))
 
 
-def _torques(t: float, value, n: int = 2) -> tuple:
-    """[tau_1 .. tau_n] floats from a controller's return value, or ControllerFault."""
-    if type(value) is np.ndarray and value.shape == (n,) and value.dtype == np.float64:
-        out = value.tolist()
+def _torques(t: float, value, n: int = 2, floats: bool = False) -> tuple:
+    """[tau_1 .. tau_n] floats from a controller's return value, or ControllerFault; with
+    ``floats`` the value is a sequence of floats (the built-ins' float path), taken as it is
+    when it has n finite entries."""
+    out = value if floats and len(value) == n else (
+        value.tolist() if type(value) is np.ndarray and value.shape == (n,)
+        and value.dtype == np.float64 else None)
+    if out is not None:
         total = sum(out)  # finite only when each is (an overflow goes the careful way)
         if total - total == 0.0:
             return out
@@ -391,11 +395,7 @@ class ForwardProblem(Formulation):
             raise
         except Exception as exc:  # noqa: BLE001 - a user's controller failing stops the run
             raise ControllerFault(t, f"it raised {type(exc).__name__}: {exc}") from exc
-        if fast is None:
-            c = _torques(t, out, n)
-        else:  # n floats: finite when their sum is (else the careful way, with its message)
-            total = sum(out)
-            c = out if len(out) == n and total - total == 0.0 else _torques(t, out, n)
+        c = _torques(t, out, n, fast is not None)
         tau, sat = self._clip(c)
         m, d = self._m, self._d
         if self.interaction:
