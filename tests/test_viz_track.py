@@ -123,3 +123,20 @@ def test_meshcat_animates_the_tracks_poses(run):
     values = np.array([key["value"] for key in pos["keys"]])
     assert values.shape == (len(r.t), 3)
     np.testing.assert_allclose(values[:, :2], track.ee, rtol=0, atol=1e-12)
+
+
+def test_the_drawn_model_of_other_params_keeps_the_models_system():
+    """A model whose params are not the result's is built again with the result's params and
+    keeps what it is (its deflection law and its user's force elements); a model with the
+    result's params is drawn as it is."""
+    from pinmm.system.forces import SpringDamper
+    from pinmm.viz.track import drawn_model
+
+    r = pinmm.simulate(pinmm.example_task(1), t_end=0.05, progress=False)
+    extra = SpringDamper(300.0, 10.0, 0.1, pinmm.HarmonicRoad(0.03, 0.3), name="extra spring")
+    mm = pinmm.MobileManipulator(pinmm.Params(l1=0.8), deflection="exact", forces=[extra])
+    drawn = drawn_model(r, mm)
+    assert drawn.params == r.params and drawn.deflection == "exact"
+    assert [e.name for e in drawn.forces.user] == ["extra spring"]
+    same = pinmm.MobileManipulator(r.params)
+    assert drawn_model(r, same) is same

@@ -99,8 +99,9 @@ def check_result(result):
 
 def drawn_model(result, model=None):
     """The :class:`pinmm.MobileManipulator` that draws ``result``: ``model`` when its
-    parameters are the result's, else one built from ``result.params`` (with ``model``'s
-    URDF arm when it has one; pinmm's own model when ``model`` is None and q has 5 columns).
+    parameters are the result's, else ``model`` built again with ``result.params``
+    (:meth:`pinmm.MobileManipulator.with_road`: its URDF or arm, deflection and forces kept;
+    pinmm's own model when ``model`` is None and q has 5 columns).
 
     Args:
         result: a :class:`pinmm.SimulationResult` (``params``; ``q`` (N, 3 + n)).
@@ -118,9 +119,10 @@ def drawn_model(result, model=None):
         raise InputError(f"result.q has {nq} columns: a run of a URDF arm of {nq - 3} joints; "
                          "pass its model (model=MobileManipulator(params, arm=Arm.from_urdf("
                          "...))) to draw it")
-    arm = getattr(model, "arm", None)
-    if model is None or model.params != result.params:
-        model = MobileManipulator(result.params, arm=arm)
+    if model is None:
+        model = MobileManipulator(result.params)
+    elif model.params != result.params:
+        model = model.with_road(model.road, result.params)
     if model.model.nq != nq:
         raise InputError(f"result.q has {nq} columns (3 + n coordinates) but the model has "
                          f"{model.model.nq} ({model!r}): draw the run with the model it was "
