@@ -158,10 +158,9 @@ def _result_from_args(args):
     from ..simulate import simulate
     params = params_from_args(args)
     model = model_from_args(args, params)
-    extra = {} if model is None else {"model": model}
     return simulate(task_with_tool_angle(args, task_from_args(args)), params, t_end=args.t_end,
                     interaction=args.interaction, elbow=args.elbow, method=args.method,
-                    **extra), model
+                    model=model), model
 
 
 @contextlib.contextmanager
