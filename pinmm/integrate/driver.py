@@ -81,6 +81,12 @@ BATCH = 256
 ENDS_MIN = 24
 
 
+def _cut(t):
+    """The last sample time a step ending at t [s] (a float or an array) takes: t and the
+    samples within a few ulps above it (a grid time the step's end rounds just below)."""
+    return t * (1 + 4 * _EPS) + 1e-300
+
+
 @dataclass
 class Trajectory:
     """Sampled states of one integration.
@@ -138,7 +144,7 @@ class _Samples:
     def upto(self, k: int, t_cut: float, dense, mode) -> int:
         """Take the grid samples from index k to the last one <= t_cut [s] from the step's
         interpolant ``dense`` (read later, all at once); the next index."""
-        j = bisect.bisect_right(self._times, t_cut * (1 + 4 * _EPS) + 1e-300, k)
+        j = bisect.bisect_right(self._times, _cut(t_cut), k)
         if j > k:
             self._pending.append((dense, k, j, t_cut, mode.airborne))
             if self.progress is not None:
@@ -150,8 +156,7 @@ class _Samples:
         interpolant), ending at T1 [s]) in turn, the same indices: (the step after the last
         one taken, at most e, the next grid index); the steps stop at the one that reaches
         the grid's end."""
-        cut = T1[j:e] * (1 + 4 * _EPS) + 1e-300
-        ends = np.searchsorted(self.grid, cut, side="right").tolist()
+        ends = np.searchsorted(self.grid, _cut(T1[j:e]), side="right").tolist()
         pending, size, air, i = self._pending, self.grid.size, mode.airborne, j
         for i, jk in enumerate(ends, start=j):
             if jk > k:
