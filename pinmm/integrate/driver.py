@@ -353,6 +353,14 @@ def hermite_min(g0, g1, d0, d1, h, xp=HERMITE_ARRAYS):
 _H_MAX = 4.0 / 27.0
 
 
+def hermite_lower_bound(low, h, d0, d1, xp=np):
+    """A lower bound of the Hermite cubic through a step's end values (the lower one ``low``)
+    with slopes d0, d1 [1/s] over the step h [s] (numpy arrays, or floats with
+    ``xp=HERMITE_FLOATS``): low - 4/27 h (max(-d0, 0) + max(d1, 0)) (:func:`_needs_scan`);
+    where it stays at or above half of ``low`` the cubic cannot dip there."""
+    return low - _H_MAX * h * (xp.maximum(-d0, 0.0) + xp.maximum(d1, 0.0))
+
+
 def _needs_scan(a, b, da, db, h: float) -> bool:
     """Whether the scan of a step is needed: a component whose values at the step's ends
     (a, b, lists of floats) are both > 0 and whose Hermite cubic (slopes da, db, step h [s])
@@ -368,8 +376,7 @@ def _needs_scan(a, b, da, db, h: float) -> bool:
     for g0, g1, d0, d1 in zip(a, b, da, db):
         if g0 > 0.0 and g1 > 0.0:
             low = g0 if g0 < g1 else g1
-            if low - _H_MAX * h * ((-d0 if d0 < 0.0 else 0.0) + (d1 if d1 > 0.0 else 0.0)) \
-                    >= 0.5 * low:
+            if hermite_lower_bound(low, h, d0, d1, HERMITE_FLOATS) >= 0.5 * low:
                 continue
             if hermite_min(g0, g1, d0, d1, h, HERMITE_FLOATS) < 0.5 * low:
                 return True
@@ -541,8 +548,7 @@ def _quiet_steps(g0, d0, armed, t0: float, T1, G1, D1, floors):
         if H is None:
             H = np.diff(np.concatenate([[t0], T1]))
         low = np.minimum(G0, G)
-        bound = low - _H_MAX * H * (np.maximum(-D0, 0.0) + np.maximum(D, 0.0))
-        maybe = (G0 > 0.0) & (G > 0.0) & ~(bound >= 0.5 * low)
+        maybe = (G0 > 0.0) & (G > 0.0) & ~(hermite_lower_bound(low, H, D0, D) >= 0.5 * low)
         if maybe.any():
             Hb = np.broadcast_to(H, G.shape)
             dips = np.zeros_like(maybe)

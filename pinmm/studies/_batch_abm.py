@@ -22,7 +22,7 @@ from functools import lru_cache
 import numpy as np
 
 from ..integrate import hermite_min
-from ..integrate.driver import _H_MAX
+from ..integrate.driver import hermite_lower_bound
 from ._batch_dop853 import integrate_batch
 
 __all__ = ["adams_coefficients", "integrate_abm", "ORDER", "stable_step"]
@@ -227,8 +227,7 @@ def _dips(wa, wb, h: float) -> np.ndarray:
     # the cubic's lower bound of pinmm.integrate.driver's scan test: where it stays above half
     # the lower end value (both ends > 0) the cubic cannot dip, its minimum is not computed
     low = np.minimum(a, b)
-    safe = (low > 0.0) & (low - _H_MAX * h * (np.maximum(-da, 0.0) + np.maximum(db, 0.0))
-                          >= 0.5 * low)
+    safe = (low > 0.0) & (hermite_lower_bound(low, h, da, db) >= 0.5 * low)
     out = np.zeros(wa.shape[0], dtype=bool)
     rows = ~safe.all(axis=1)
     if rows.any():
