@@ -756,6 +756,7 @@ def _flat_model(params: Params, model, deflection: str, forces) -> MobileManipul
         raise InputError("model.params differ from params: build the model with the params "
                          "that are linearised (MobileManipulator(params, arm=...)), or pass "
                          "params=model.params")
-    return model.with_road(FlatRoad())
+    # a model already on a flat road (model_with_params' for one) is not built again
+    return model if type(model.road) is FlatRoad else model.with_road(FlatRoad())
 
 
