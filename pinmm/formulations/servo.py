@@ -189,6 +189,8 @@ class ServoProblem(Formulation):
         # vertical point forces on the vehicle (rear, front, [weight], user's)
         self._pf = self.forces.vehicle_point_forces(include_weight=self.interaction)
         self._pf_work = tuple(not getattr(e, "cancels_vehicle_weight", False) for e in self._pf)
+        self._point_forces = self.contact.point_force_sum(self._pf, self._pf_work)
+        self._v = self.p.v
         # the sampled outputs on arrays: the paper's arm (its inverse kinematics on arrays)
         # with pinmm's point forces only (a user's force element may not take arrays: those
         # runs, and a URDF arm's, are sampled one sample at a time)
@@ -225,22 +227,18 @@ class ServoProblem(Formulation):
         self.last_det = detS
         return detS
 
-    def evaluate(self, t: float, s, full: bool = False, _row: bool = False,
-                 mode: Mode = IN_CONTACT):
-        """Derivative of s = (y, psi, dy, dpsi, W_ext, W_trac, W_act, airborne wheel heights)
-        at t [s] in ``mode``; with ``full`` also the :class:`ServoState` (or its row with
-        ``_row``; ``full="margin"`` stops once the Schur determinant is known, for
-        :meth:`margin`). Raises ReachError /
-        SingularityError (the arm) or :class:`Singular`. ``nfev`` counts the integrator's
-        calls (not the ``full`` ones used to sample the output)."""
-        if not full:
+    def rhs(self, t: float, s, mode: Mode = IN_CONTACT, _full: bool = False):
+        """ds/dt (an array) of s = (y, psi, dy, dpsi, W_ext, W_trac, W_act, airborne wheel
+        heights) at t [s] in ``mode``: the integrator's call, counted in ``nfev``. With
+        ``_full`` (:meth:`evaluate`'s, not counted) also what the sampled outputs need,
+        (ds, (theta, q, qd, thd, thdd, tau, f, Fp, P_ext, P_a, rcond, detS, Qg)). Raises
+        ReachError / SingularityError (the arm) or :class:`Singular`."""
+        if not _full:
             self.nfev += 1
-        m, d = self._m, self._d
         y, psi, dy, dpsi = s.tolist()[:4] if type(s) is np.ndarray else \
             (float(s[0]), float(s[1]), float(s[2]), float(s[3]))
-        if full == "margin" and self.interaction:
-            return self._margin_det(t, y, psi)
-        v = self.p.v
+        m, d = self._m, self._d
+        v = self._v
         x = v * t
         target = self.line_target(t)
         theta, q, qd, thd, G, J, e = self.arm_motion(t, y, psi, dy, dpsi, target, self.near)
@@ -256,10 +254,8 @@ class ServoProblem(Formulation):
                 raise Singular(t, rcond, y, psi, detS / self.det0)
         # force elements: vertical point forces on the vehicle summed as scalars (force Fv,
         # moment Mv about the CoM, power P_ext), the others as generalized forces
-        contact = self.contact
-        airborne = mode.airborne
-        Fv, Mv, P_ext, Fp, dZ = contact.sum_point_forces(
-            airborne, self._pf, self._pf_work, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp)
+        Fv, Mv, P_ext, Fp, dZ = self._point_forces(mode.airborne, t, s, self.n_base, x, y,
+                                                   psi, v, dy, dpsi, cp)
         Qg = None
         if self._gf:
             Qg = np.zeros(3 + self.n)
@@ -281,11 +277,37 @@ class ServoProblem(Formulation):
             thdd = k.arm_accelerations(G, e, J, ydd, psidd)
             f, tau = 0.0, (0.0,) * self.n  # the arm does not act back on the vehicle
         # powers [W]: external forces, traction, actuators
-        P_f = self._traction.power(psi, v, dpsi, f)
         P_a = k.power(tau, thd)
-        ds = np.array([dy, dpsi, ydd, psidd, P_ext, P_f, P_a, *dZ])
-        if not full:
+        ds = np.array([dy, dpsi, ydd, psidd, P_ext, self._traction.power(psi, v, dpsi, f), P_a,
+                       *dZ])
+        if not _full:
             return ds
+        return ds, (theta, q, qd, thd, thdd, tau, f, Fp, P_ext, P_a, rcond, detS, Qg)
+
+    def evaluate(self, t: float, s, full: bool = False, _row: bool = False,
+                 mode: Mode = IN_CONTACT):
+        """Derivative of s = (y, psi, dy, dpsi, W_ext, W_trac, W_act, airborne wheel heights)
+        at t [s] in ``mode`` (:meth:`rhs`); with ``full`` also the :class:`ServoState` (or its
+        row with ``_row``; ``full="margin"`` stops once the Schur determinant is known, for
+        :meth:`margin`). Raises ReachError /
+        SingularityError (the arm) or :class:`Singular`. ``nfev`` counts the integrator's
+        calls (not the ``full`` ones used to sample the output)."""
+        if not full:
+            return self.rhs(t, s, mode)
+        if full == "margin" and self.interaction:
+            y, psi = (float(s[0]), float(s[1]))
+            return self._margin_det(t, y, psi)
+        ds, (theta, q, qd, thd, thdd, tau, f, Fp, P_ext, P_a, rcond, detS, Qg) = self.rhs(
+            t, s, mode, True)
+        m, d = self._m, self._d
+        k = self._k
+        y, psi, dy, dpsi, P_f = (float(s[0]), float(s[1]), float(s[2]), float(s[3]),
+                                 float(ds[5]))
+        ydd, psidd = float(ds[2]), float(ds[3])
+        v = self.p.v
+        x = v * t
+        airborne = mode.airborne
+        contact = self.contact
         qdd = np.array([0.0, ydd, psidd, *thdd])
         # one more RNEA with the actual accelerations: the generalized forces M qdd + h
         gen = pin.rnea(m, d, q, qd, qdd).tolist()

@@ -29,7 +29,7 @@ import numpy as np
 
 from ..errors import InputError
 from .events import Event, EventFunction
-from .forces import SpringDamper
+from .forces import SpringDamper, WeightCompensation
 
 __all__ = ["BilateralContact", "UnilateralContact", "make_contact", "CONTACT_MODELS",
            "check_contact", "VehicleIndex"]
@@ -186,6 +186,42 @@ class BilateralContact:
             if count:
                 P_ext += F * el.point_velocity_cos(cp, dy, dpsi)
         return Fv, Mv, P_ext, Fp, dZ
+
+    def point_force_sum(self, point_forces, counts):
+        """:meth:`sum_point_forces` for the elements ``point_forces`` and ``counts`` bound, on
+        floats: f(airborne, t, s, first, x, y, psi, v, dy, dpsi, cp) (the right-hand sides'
+        fast path). For pinmm's own set, the (rear, front) suspension of this contact, then
+        at most the weight compensation (not counted in the external work), the elements
+        are summed without the generic loop (the same sums, to the bit) while both wheels
+        are on the road; any other set, or an airborne wheel, goes through
+        :meth:`sum_point_forces`.
+
+        Args: point_forces, counts: as for :meth:`sum_point_forces`."""
+        pf, counts = tuple(point_forces), tuple(counts)
+        summed = self.sum_point_forces
+
+        def general(airborne, t, s, first, x, y, psi, v, dy, dpsi, cp):
+            return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)
+        rear, front = self.suspension
+        rest = pf[2:]
+        if (len(pf) < 2 or pf[0] is not rear or pf[1] is not front or counts[:2] != (True, True)
+                or len(rest) > 1 or any(type(e) is not WeightCompensation or c
+                                        for e, c in zip(rest, counts[2:]))):
+            return general
+        xr, xf = rear.x_body, front.x_body
+        weight = rest[0].weight if rest else None
+
+        def own(airborne, t, s, first, x, y, psi, v, dy, dpsi, cp):
+            if airborne[0] or airborne[1]:
+                return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)
+            F1 = rear.vertical_force(t, x, y, psi, v, dy, dpsi)
+            F2 = front.vertical_force(t, x, y, psi, v, dy, dpsi)
+            P = F1 * rear.point_velocity_cos(cp, dy, dpsi) + F2 * front.point_velocity_cos(
+                cp, dy, dpsi)
+            if weight is None:
+                return F1 + F2, xr * F1 + xf * F2, P, [F1, F2], ()
+            return F1 + F2 + weight, xr * F1 + xf * F2, P, [F1, F2, weight], ()
+        return own
 
     def heights(self, airborne, t, s, first: int, x, y, psi, v, dy, dpsi):
         """(Z1, Z2) [m]: the wheels' heights in {S} (the road's in contact). Args (as for
