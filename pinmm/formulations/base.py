@@ -174,9 +174,7 @@ class Formulation:
         theta = self._ik(x, y, psi, X, Y, t, near)
         q = np.array([x, y, psi, *theta])
         J = self.task_rows(pin.computeFrameJacobian(m, d, q, self._fee, _LWA))
-        k = self._k
-        G = k.arm_inverse(J)
-        thd = k.arm_rates(G, J, (v, dy, dpsi), (vX, vY) + self._phi_task)
+        G, thd = self._k.arm_inverse_rates(J, (v, dy, dpsi), (vX, vY) + self._phi_task)
         if not accelerations:
             return theta, q, thd, G, J
         qd, e = self.task_acceleration(q, dy, dpsi, thd, target)

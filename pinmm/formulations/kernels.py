@@ -60,25 +60,46 @@ def _unpack_rows(name: str, rows: int, cols: int, prefix: str, upper: bool = Fal
     return ", ".join(out) + f" = {name}"
 
 
-def _src_arm_inverse(n: int) -> str:
-    head = f"def arm_inverse(J):\n    {_unpack_rows('J', n, 3 + n, 'J')}\n"
+def _rows_of(prefix: str, rows: int, cols: int) -> str:
+    """``((p00, p01,), (p10, ..),)``: the rows of the matrix held in the names p<i><j>."""
+    return _tup(_tup(f"{prefix}{i}{j}" for j in range(cols)) for i in range(rows))
+
+
+def _kernel(head: str, unpack: list, body: list, result: str) -> str:
+    """The source ``def head:`` with the ``unpack`` lines, the ``body`` lines (each formula's
+    lines, in the names of the module's notation) and ``return result``."""
+    return "\n".join([f"def {head}:"] + [f"    {line}" for line in unpack + body]
+                     + [f"    return {result}"]) + "\n"
+
+
+def _names(prefix: str, count: int) -> str:
+    """``p0, p1, ..,`` (for an unpacking)."""
+    return ", ".join(f"{prefix}{i}" for i in range(count)) + ","
+
+
+def _body_arm_inverse(n: int) -> list:
+    """G = J_a^-1 into g<i><j>, from the task rows J<i><j> (adjugate / determinant)."""
     a = [[f"J{i}{3 + j}" for j in range(n)] for i in range(n)]
     if n == 2:
-        return head + (f"    det = {a[0][0]} * {a[1][1]} - {a[0][1]} * {a[1][0]}\n"
-                       f"    return ({a[1][1]} / det, -{a[0][1]} / det), "
-                       f"(-{a[1][0]} / det, {a[0][0]} / det)\n")
+        return [f"detJ = {a[0][0]} * {a[1][1]} - {a[0][1]} * {a[1][0]}",
+                f"g00, g01 = {a[1][1]} / detJ, -{a[0][1]} / detJ",
+                f"g10, g11 = -{a[1][0]} / detJ, {a[0][0]} / detJ"]
     (a00, a01, a02), (a10, a11, a12), (a20, a21, a22) = a
-    return head + (
-        f"    c00 = {a11} * {a22} - {a12} * {a21}\n"
-        f"    c01 = {a12} * {a20} - {a10} * {a22}\n"
-        f"    c02 = {a10} * {a21} - {a11} * {a20}\n"
-        f"    det = {a00} * c00 + {a01} * c01 + {a02} * c02\n"
-        f"    return ((c00 / det, ({a02} * {a21} - {a01} * {a22}) / det, "
-        f"({a01} * {a12} - {a02} * {a11}) / det),\n"
-        f"            (c01 / det, ({a00} * {a22} - {a02} * {a20}) / det, "
-        f"({a02} * {a10} - {a00} * {a12}) / det),\n"
-        f"            (c02 / det, ({a01} * {a20} - {a00} * {a21}) / det, "
-        f"({a00} * {a11} - {a01} * {a10}) / det))\n")
+    return [f"c00 = {a11} * {a22} - {a12} * {a21}",
+            f"c01 = {a12} * {a20} - {a10} * {a22}",
+            f"c02 = {a10} * {a21} - {a11} * {a20}",
+            f"detJ = {a00} * c00 + {a01} * c01 + {a02} * c02",
+            f"g00, g01, g02 = (c00 / detJ, ({a02} * {a21} - {a01} * {a22}) / detJ, "
+            f"({a01} * {a12} - {a02} * {a11}) / detJ)",
+            f"g10, g11, g12 = (c01 / detJ, ({a00} * {a22} - {a02} * {a20}) / detJ, "
+            f"({a02} * {a10} - {a00} * {a12}) / detJ)",
+            f"g20, g21, g22 = (c02 / detJ, ({a01} * {a20} - {a00} * {a21}) / detJ, "
+            f"({a00} * {a11} - {a01} * {a10}) / detJ)"]
+
+
+def _src_arm_inverse(n: int) -> str:
+    return _kernel("arm_inverse(J)", [_unpack_rows('J', n, 3 + n, 'J')], _body_arm_inverse(n),
+                   _rows_of("g", n, n))
 
 
 def _gv(n: int, vec: str) -> str:
@@ -92,12 +113,28 @@ def _src_mat_vec(n: int) -> str:
             f"    return {_gv(n, 'e')}\n")
 
 
+def _body_arm_rates(n: int) -> list:
+    """The arm rates thd<i> = G (v_des - J_b qd_b) from g<i><j>, J<i><j>, the vehicle rates
+    v, dy, dpsi and the desired rates w<i>."""
+    lines = [f"r{i} = w{i} - (J{i}0 * v + J{i}1 * dy + J{i}2 * dpsi)" for i in range(n)]
+    return lines + [f"{_names('thd', n)} = {_gv(n, 'r')}"]
+
+
+def _rates_unpack(n: int) -> list:
+    return ["v, dy, dpsi = vb", f"{_names('w', n)} = vdes"]
+
+
 def _src_arm_rates(n: int) -> str:
-    lines = ["def arm_rates(G, J, vb, vdes):", f"    {_unpack_rows('G', n, n, 'g')}",
-             f"    {_unpack_rows('J', n, 3 + n, 'J')}", "    v, dy, dpsi = vb",
-             f"    {', '.join(f'w{i}' for i in range(n))}, = vdes"]
-    lines += [f"    r{i} = w{i} - (J{i}0 * v + J{i}1 * dy + J{i}2 * dpsi)" for i in range(n)]
-    return "\n".join(lines) + f"\n    return {_gv(n, 'r')}\n"
+    return _kernel("arm_rates(G, J, vb, vdes)",
+                   [_unpack_rows('G', n, n, 'g'), _unpack_rows('J', n, 3 + n, 'J')]
+                   + _rates_unpack(n), _body_arm_rates(n), _tup(f"thd{i}" for i in range(n)))
+
+
+def _src_arm_inverse_rates(n: int) -> str:
+    return _kernel("arm_inverse_rates(J, vb, vdes)",
+                   [_unpack_rows('J', n, 3 + n, 'J')] + _rates_unpack(n),
+                   _body_arm_inverse(n) + _body_arm_rates(n),
+                   f"{_rows_of('g', n, n)}, {_tup(f'thd{i}' for i in range(n))}")
 
 
 def _h(a: int, k: int, n: int) -> str:
@@ -119,23 +156,40 @@ def _src_arm_accelerations(n: int) -> str:
     return "\n".join(lines) + f"\n    return {_gv(n, 'c')}\n"
 
 
-def _src_schur_complement(n: int) -> str:
-    k = 3 + n
-    rows = "\n".join(f"    {', '.join(f'M{i}{j}' for j in range(k))} = Mu[{i}]" for i in range(3))
-    arm = range(3, k)
-    T = [f"M2{j} - bs * M0{j}" for j in arm]
-    H = [f"    h{a}0, h{a}1 = {_h(a, 0, n)}, {_h(a, 1, n)}" for a in range(n)]
+def _body_schur_complement(n: int) -> list:
+    """h<a>0, h<a>1 (H = G J_v), T11, T12, T<a> and S00, S01, S10, S11 from the mass matrix's
+    upper triangle M<i><j> (rows 0 .. 2), bs, g<i><j> and J<i><j>."""
+    T = [f"M2{j} - bs * M0{j}" for j in range(3, 3 + n)]
     S = [f"M11 - ({_sum(f'M1{3 + a} * h{a}0' for a in range(n))})",
          f"M12 - ({_sum(f'M1{3 + a} * h{a}1' for a in range(n))})",
          f"T11 - ({_sum(f'T{a} * h{a}0' for a in range(n))})",
          f"T12 - ({_sum(f'T{a} * h{a}1' for a in range(n))})"]
-    return (f"def schur_complement(Mu, bs, G, J):\n{rows}\n"
-            f"    {_unpack_rows('G', n, n, 'g')}\n    {_unpack_rows('J', n, 3 + n, 'J')}\n"
-            + "\n".join(H) + "\n"
-            f"    T11, T12 = M12 - bs * M01, M22 - bs * M02\n"
-            f"    {', '.join(f'T{a}' for a in range(n))}, = {_tup(T)}\n"
-            f"    return {_tup(f'T{a}' for a in range(n))}, "
-            f"{_tup(f'(h{a}0, h{a}1)' for a in range(n))}, ({', '.join(S)})\n")
+    return ([f"h{a}0, h{a}1 = {_h(a, 0, n)}, {_h(a, 1, n)}" for a in range(n)]
+            + ["T11, T12 = M12 - bs * M01, M22 - bs * M02", f"{_names('T', n)} = {_tup(T)}",
+               f"S00, S01, S10, S11 = {', '.join(S)}"])
+
+
+def _schur_result(n: int) -> str:
+    return (f"{_tup(f'T{a}' for a in range(n))}, {_tup(f'(h{a}0, h{a}1)' for a in range(n))}, "
+            "(S00, S01, S10, S11)")
+
+
+def _src_schur_complement(n: int) -> str:
+    rows = [f"{', '.join(f'M{i}{j}' for j in range(3 + n))} = Mu[{i}]" for i in range(3)]
+    return _kernel("schur_complement(Mu, bs, G, J)",
+                   rows + [_unpack_rows('G', n, n, 'g'), _unpack_rows('J', n, 3 + n, 'J')],
+                   _body_schur_complement(n), _schur_result(n))
+
+
+def _body_schur_determinant() -> list:
+    """detS and rcond (2 |det S| / ||S||_F^2) from S00, S01, S10, S11."""
+    return ["detS = S00 * S11 - S01 * S10",
+            "rcond = 2.0 * abs(detS) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)"]
+
+
+def _src_schur_determinant(n: int) -> str:
+    return _kernel("schur_determinant(S)", ["S00, S01, S10, S11 = S"],
+                   _body_schur_determinant(), "detS, rcond")
 
 
 def _tau_lines(n: int, th: str) -> list:
@@ -145,7 +199,7 @@ def _tau_lines(n: int, th: str) -> list:
     for a in range(n):
         terms = [f"M1{3 + a} * ydd", f"M2{3 + a} * psidd"]
         terms += [f"M{3 + min(c, a)}{3 + max(c, a)} * {th}{c}" for c in range(n)]
-        out.append(f"    tau{a} = {_sum(terms + [f'b{3 + a}'])}")
+        out.append(f"tau{a} = {_sum(terms + [f'b{3 + a}'])}")
     return out
 
 
@@ -154,26 +208,36 @@ def _mass_rows(n: int) -> str:
     return _unpack_rows("Mu", k, k, "M", upper=True)
 
 
+def _body_servo_solve(n: int) -> list:
+    """ydd, psidd, th<a>, f, tau<a> from the mass matrix's upper triangle M<i><j>, bs, the
+    Schur complement's T<a>, h<a>0, h<a>1, S00 .. S11 and detS, g<i><j>, e<j> and b<i>."""
+    lines = [f"{_names('G', n)} = {_gv(n, 'e')}",
+             "t0, t1 = b1, b2 - bs * b0",
+             f"R0 = -({_sum(['t0'] + [f'M1{3 + a} * G{a}' for a in range(n)])})",
+             f"R1 = -({_sum(['t1'] + [f'T{a} * G{a}' for a in range(n)])})",
+             "ydd = (S11 * R0 - S01 * R1) / detS",
+             "psidd = (-S10 * R0 + S00 * R1) / detS"]
+    lines += [f"th{a} = G{a} - h{a}0 * ydd - h{a}1 * psidd" for a in range(n)]
+    lines.append("# generalized forces S^T tau + f e_f = M qdd + b (rows x and the arm's)")
+    lines.append(f"f = {_sum(['M01 * ydd', 'M02 * psidd'] + [f'M0{3 + a} * th{a}' for a in range(n)] + ['b0'])}")
+    return lines + _tau_lines(n, "th")
+
+
+def _servo_unpack(n: int) -> list:
+    """The unpacking of servo_solve's e and b (3 + n)."""
+    return [f"{_names('b', 3 + n)} = b", f"{_names('e', n)} = e"]
+
+
+def _servo_result(n: int) -> str:
+    return f"ydd, psidd, {_tup(f'th{a}' for a in range(n))}, f, {_tup(f'tau{a}' for a in range(n))}"
+
+
 def _src_servo_solve(n: int) -> str:
-    k = 3 + n
-    lines = ["def servo_solve(Mu, bs, schur, detS, G, e, b):", f"    {_mass_rows(n)}",
-             f"    ({', '.join(f'T{a}' for a in range(n))},), "
-             f"({', '.join(f'(h{a}0, h{a}1)' for a in range(n))},), (S00, S01, S10, S11) = schur",
-             f"    {', '.join(f'b{i}' for i in range(k))}, = b",
-             f"    {_unpack_rows('G', n, n, 'g')}",
-             f"    {', '.join(f'e{j}' for j in range(n))}, = e",
-             f"    {', '.join(f'G{a}' for a in range(n))}, = {_gv(n, 'e')}",
-             "    t0, t1 = b1, b2 - bs * b0",
-             f"    R0 = -({_sum(['t0'] + [f'M1{3 + a} * G{a}' for a in range(n)])})",
-             f"    R1 = -({_sum(['t1'] + [f'T{a} * G{a}' for a in range(n)])})",
-             "    ydd = (S11 * R0 - S01 * R1) / detS",
-             "    psidd = (-S10 * R0 + S00 * R1) / detS"]
-    lines += [f"    th{a} = G{a} - h{a}0 * ydd - h{a}1 * psidd" for a in range(n)]
-    lines.append("    # generalized forces S^T tau + f e_f = M qdd + b (rows x and the arm's)")
-    lines.append(f"    f = {_sum(['M01 * ydd', 'M02 * psidd'] + [f'M0{3 + a} * th{a}' for a in range(n)] + ['b0'])}")
-    lines += _tau_lines(n, "th")
-    return "\n".join(lines) + (f"\n    return ydd, psidd, {_tup(f'th{a}' for a in range(n))}, f, "
-                               f"{_tup(f'tau{a}' for a in range(n))}\n")
+    return _kernel("servo_solve(Mu, bs, schur, detS, G, e, b)",
+                   [_mass_rows(n),
+                    f"({_names('T', n)}), ({', '.join(f'(h{a}0, h{a}1)' for a in range(n))},), "
+                    "(S00, S01, S10, S11) = schur", _unpack_rows('G', n, n, 'g')]
+                   + _servo_unpack(n), _body_servo_solve(n), _servo_result(n))
 
 
 def _src_arm_forces(n: int) -> str:
@@ -181,7 +245,7 @@ def _src_arm_forces(n: int) -> str:
     lines = ["def arm_forces(Mu, ydd, psidd, thdd, b):", f"    {_mass_rows(n)}",
              f"    {', '.join(f'a{c}' for c in range(n))}, = thdd",
              f"    {', '.join(f'b{i}' for i in range(k))}, = b"]
-    lines += _tau_lines(n, "a")
+    lines += [f"    {line}" for line in _tau_lines(n, "a")]
     return "\n".join(lines) + f"\n    return {_tup(f'tau{a}' for a in range(n))}\n"
 
 
@@ -255,14 +319,32 @@ def _src_coupled_base(n: int) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _body_power(n: int) -> list:
+    """P_a = sum_i tau<i> thd<i> (the actuators' power)."""
+    return [f"P_a = {_sum(f'tau{i} * thd{i}' for i in range(n))}"]
+
+
 def _src_power(n: int) -> str:
-    return (f"def power(tau, rates):\n    {', '.join(f't{i}' for i in range(n))}, = tau\n"
-            f"    {', '.join(f'w{i}' for i in range(n))}, = rates\n"
-            f"    return {_sum(f't{i} * w{i}' for i in range(n))}\n")
+    return _kernel("power(tau, rates)", [f"{_names('tau', n)} = tau", f"{_names('thd', n)} = rates"],
+                   _body_power(n), "P_a")
 
 
-_SOURCES = (_src_arm_inverse, _src_mat_vec, _src_arm_rates, _src_vehicle_columns,
-            _src_arm_accelerations, _src_schur_complement, _src_servo_solve, _src_arm_forces,
+def _src_servo_rhs(n: int) -> str:
+    """The servo solve of one right-hand side call (floats): the Schur complement, its
+    determinant, the singularity check, the solve and the actuators' power, one function
+    (the bodies above, in one scope: no intermediate tuples)."""
+    unpack = ([_mass_rows(n), _unpack_rows('G', n, n, 'g'), _unpack_rows('J', n, 3 + n, 'J')]
+              + _servo_unpack(n) + [f"{_names('thd', n)} = thd"])
+    body = (_body_schur_complement(n) + _body_schur_determinant()
+            + ["if not rcond > tol:", "    return detS, rcond, None"]
+            + _body_servo_solve(n) + _body_power(n))
+    return _kernel("servo_rhs(Mu, bs, G, J, e, b, thd, tol)", unpack, body,
+                   f"detS, rcond, ({_servo_result(n)}, P_a)")
+
+
+_SOURCES = (_src_arm_inverse, _src_mat_vec, _src_arm_rates, _src_arm_inverse_rates,
+            _src_vehicle_columns, _src_arm_accelerations, _src_schur_complement,
+            _src_schur_determinant, _src_servo_solve, _src_servo_rhs, _src_arm_forces,
             _src_traction_elimination, _src_desired_motion, _src_generalized_input,
             _src_computed_torque_reference, _src_pd_gravity, _src_coupled_base, _src_power)
 _DOCS = {
@@ -272,6 +354,8 @@ _DOCS = {
     "arm_rates": "The arm rates (n) [rad/s] from J qd = v_des: G (v_des - J_b qd_b); G = J_a^-1, "
                  "J the task rows, vb = (v [m/s], dy [m/s], dpsi [rad/s]), vdes the task's "
                  "desired rates (dX, dY [m/s], and dphi [rad/s] for n = 3).",
+    "arm_inverse_rates": "(G, arm rates): arm_inverse(J) and arm_rates(G, J, vb, vdes) in one "
+                         "call (the same bits).",
     "vehicle_columns": "H = G J_v (n rows of 2): per arm joint, minus its acceleration per unit "
                        "ydd [rad/m] and per unit psidd [-] that keeps the task.",
     "arm_accelerations": "The arm accelerations (n) [rad/s^2] that keep the task for the "
@@ -284,6 +368,16 @@ _DOCS = {
                         "G J_v (vehicle_columns). Mu: the mass matrix's rows (upper triangle "
                         "valid, at least 3 rows) [kg, kg m, kg m^2]; bs = b sin psi [m]; G = "
                         "J_a^-1; J the task rows.",
+    "schur_determinant": "(det S [kg^2 m^2], its reciprocal condition 2 |det S| / ||S||_F^2 "
+                         "[-]) of the Schur complement S = (S00, S01, S10, S11) of "
+                         "schur_complement.",
+    "servo_rhs": "(detS, rcond, (ydd, psidd, arm accelerations (n), f, tau (n), P_a)) of the "
+                 "servo system, one right-hand side's solve in one call (floats; the same bits "
+                 "as schur_complement, schur_determinant, servo_solve and power): Mu the mass "
+                 "matrix's rows (upper triangle valid), bs = b sin psi [m], G = J_a^-1, J the "
+                 "task rows, e = a_des - dJ/dt qd (n), b = h - Q (3 + n), thd the arm rates "
+                 "(n) [rad/s]; (detS, rcond, None) without the solve when rcond <= tol "
+                 "(numerically singular).",
     "servo_solve": "(ydd, psidd, arm accelerations (n), f, tau (n)) of the servo system by the "
                    "Schur complement: Mu the mass matrix's rows (upper triangle valid), bs = "
                    "b sin psi [m], schur = (T, H, S) of schur_complement, detS = det S, G = "
@@ -424,9 +518,7 @@ def power(tau, rates):
 def schur_determinant(S):
     """(det S [kg^2 m^2], its reciprocal condition 2 |det S| / ||S||_F^2 [-]) of the Schur
     complement S = (S00, S01, S10, S11) of :func:`schur_complement` (floats or arrays)."""
-    S00, S01, S10, S11 = S
-    det = S00 * S11 - S01 * S10
-    return det, 2.0 * abs(det) / (S00 * S00 + S01 * S01 + S10 * S10 + S11 * S11)
+    return _KERNELS[2].schur_determinant(S)
 
 
 def solve(A, b) -> tuple:

@@ -244,14 +244,6 @@ class ServoProblem(Formulation):
         theta, q, qd, thd, G, J, e = self.arm_motion(t, y, psi, dy, dpsi, target, self.near)
         cp, sp = math.cos(psi), math.sin(psi)
         k = self._k
-        if self.interaction:  # the Schur complement needs q only
-            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
-            bs = self._b * sp
-            S = k.schur_complement(Mu, bs, G, J)
-            detS, rcond = schur_determinant(S[2])
-            self.last_det = detS
-            if not rcond > SINGULAR_RCOND:
-                raise Singular(t, rcond, y, psi, detS / self.det0)
         # force elements: vertical point forces on the vehicle summed as scalars (force Fv,
         # moment Mv about the CoM, power P_ext), the others as generalized forces
         Fv, Mv, P_ext, Fp, dZ = self._point_forces(mode.airborne, t, s, self.n_base, x, y,
@@ -263,21 +255,27 @@ class ServoProblem(Formulation):
                 Qg += call_force(el, t, q, qd)
             P_ext += float(Qg @ qd)
         if self.interaction:
+            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
             # b = h - Q: RNEA minus the generalized forces of the elements
             b = pin.rnea(m, d, q, qd, self._zero5).tolist()
             b[1] -= Fv
             b[2] -= Mv * cp
             if Qg is not None:
                 b = [bi - Qi for bi, Qi in zip(b, Qg.tolist())]
-            ydd, psidd, thdd, f, tau = k.servo_solve(Mu, bs, S, detS, G, e, b)
+            # the Schur complement, its determinant (the margin), the solve, the power
+            detS, rcond, sol = k.servo_rhs(Mu, self._b * sp, G, J, e, b, thd, SINGULAR_RCOND)
+            self.last_det = detS
+            if sol is None:
+                raise Singular(t, rcond, y, psi, detS / self.det0)
+            ydd, psidd, thdd, f, tau, P_a = sol
         else:
             detS = rcond = math.nan
             Qv = (0.0, Fv, Mv * cp) if Qg is None else (0.0, Fv + Qg[1], Mv * cp + Qg[2])
             ydd, psidd = vehicle_alone_accelerations(self.p, Qv)
             thdd = k.arm_accelerations(G, e, J, ydd, psidd)
             f, tau = 0.0, (0.0,) * self.n  # the arm does not act back on the vehicle
+            P_a = k.power(tau, thd)
         # powers [W]: external forces, traction, actuators
-        P_a = k.power(tau, thd)
         ds = np.array([dy, dpsi, ydd, psidd, P_ext, self._traction.power(psi, v, dpsi, f), P_a,
                        *dZ])
         if not _full:
