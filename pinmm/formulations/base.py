@@ -96,6 +96,7 @@ class Formulation:
         self._task_rows = slice(0, 2) if n == 2 else _ROWS3
         self._phi_task = () if n == 2 else (0.0,)
         self.p = p = model.params
+        self._v = p.v  # the forward speed [m/s]
         self.task = task
         self.interaction = bool(interaction)
         self.elbow = int(elbow)
@@ -167,13 +168,13 @@ class Formulation:
         G = J_a^-1, J (the task rows, :meth:`task_rows`), e (n)), floats and numpy arrays; with
         ``accelerations=False`` only (theta, q, dtheta, G, J) (qd and e, when needed, from
         :meth:`task_acceleration`). Raises ReachError / SingularityError off the workspace."""
-        m, d = self._m, self._d
-        v = self.p.v
+        v = self._v
         x = v * t
         X, Y, vX, vY = target[:4]
         theta = self._ik(x, y, psi, X, Y, t, near)
         q = np.array([x, y, psi, *theta])
-        J = self.task_rows(pin.computeFrameJacobian(m, d, q, self._fee, _LWA))
+        J = pin.computeFrameJacobian(self._m, self._d, q, self._fee, _LWA)[
+            self._task_rows].tolist()  # the task rows (:meth:`task_rows`)
         G, thd = self._k.arm_inverse_rates(J, (v, dy, dpsi), (vX, vY) + self._phi_task)
         if not accelerations:
             return theta, q, thd, G, J
@@ -187,7 +188,7 @@ class Formulation:
         (X, Y, dX, dY, ddX, ddY) in {S} (Pinocchio's classical acceleration with qdd = 0, in
         the Pinocchio data)."""
         m, d = self._m, self._d
-        qd = np.array([self.p.v, dy, dpsi, *dtheta])
+        qd = np.array([self._v, dy, dpsi, *dtheta])
         pin.forwardKinematics(m, d, q, qd, self._zero5)
         ax, ay = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear[:2].tolist()
         return qd, (target[4] - ax, target[5] - ay) + self._phi_task

@@ -190,7 +190,6 @@ class ServoProblem(Formulation):
         self._pf = self.forces.vehicle_point_forces(include_weight=self.interaction)
         self._pf_work = tuple(not getattr(e, "cancels_vehicle_weight", False) for e in self._pf)
         self._point_forces = self.contact.point_force_sum(self._pf, self._pf_work)
-        self._v = self.p.v
         # the sampled outputs on arrays: the paper's arm (its inverse kinematics on arrays)
         # with pinmm's point forces only (a user's force element may not take arrays: those
         # runs, and a URDF arm's, are sampled one sample at a time)

@@ -209,15 +209,16 @@ class BilateralContact:
                                         for e, c in zip(rest, counts[2:]))):
             return general
         xr, xf = rear.x_body, front.x_body
+        force1, force2 = rear.vertical_force, front.vertical_force
+        velocity1, velocity2 = rear.point_velocity_cos, front.point_velocity_cos
         weight = rest[0].weight if rest else None
 
         def own(airborne, t, s, first, x, y, psi, v, dy, dpsi, cp):
             if airborne[0] or airborne[1]:
                 return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)
-            F1 = rear.vertical_force(t, x, y, psi, v, dy, dpsi)
-            F2 = front.vertical_force(t, x, y, psi, v, dy, dpsi)
-            P = F1 * rear.point_velocity_cos(cp, dy, dpsi) + F2 * front.point_velocity_cos(
-                cp, dy, dpsi)
+            F1 = force1(t, x, y, psi, v, dy, dpsi)
+            F2 = force2(t, x, y, psi, v, dy, dpsi)
+            P = F1 * velocity1(cp, dy, dpsi) + F2 * velocity2(cp, dy, dpsi)
             if weight is None:
                 return F1 + F2, xr * F1 + xf * F2, P, [F1, F2], ()
             return F1 + F2 + weight, xr * F1 + xf * F2, P, [F1, F2, weight], ()
