@@ -190,7 +190,7 @@ class Formulation:
         m, d = self._m, self._d
         qd = np.array([self._v, dy, dpsi, *dtheta])
         pin.forwardKinematics(m, d, q, qd, self._zero5)
-        ax, ay = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear[:2].tolist()
+        ax, ay, _ = pin.getFrameClassicalAcceleration(m, d, self._fee, _LWA).linear.tolist()
         return qd, (target[4] - ax, target[5] - ay) + self._phi_task
 
     def tool_angle_of_kinematics(self) -> float:

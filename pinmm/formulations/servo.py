@@ -60,6 +60,7 @@ _IMPASSE = Event("impasse", None, "stop")
 SINGULAR_RCOND = 1e-9
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _WORLD = pin.Convention.WORLD
+_LOCAL = pin.Convention.LOCAL
 
 
 class Singular(Exception):
@@ -254,7 +255,7 @@ class ServoProblem(Formulation):
                 Qg += call_force(el, t, q, qd)
             P_ext += float(Qg @ qd)
         if self.interaction:
-            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+            Mu = pin.crba(m, d, q, _LOCAL).tolist()  # upper triangle valid
             # b = h - Q: RNEA minus the generalized forces of the elements
             b = pin.rnea(m, d, q, qd, self._zero5).tolist()
             b[1] -= Fv
