@@ -223,6 +223,7 @@ class ForwardProblem(Formulation):
         self.locate_switches = bool(locate_switches) and self._lim is not None
         self._pf = self.forces.vehicle_point_forces(include_weight=False)
         self._counts = (True,) * len(self._pf)  # every one's power is external work
+        self._point_forces = self.contact.point_force_sum(self._pf, self._counts)
         #: names of the state entries; the layout of the sample rows (:func:`forward_row_layout`)
         self.state_names = state_names(n)
         self.row_layout = forward_row_layout(n)
@@ -369,8 +370,8 @@ class ForwardProblem(Formulation):
         cp, sp = math.cos(psi), math.sin(psi)
         contact = self.contact
         airborne = mode.airborne
-        Fv, Mv, P_ext, Fp, dZ = contact.sum_point_forces(
-            airborne, self._pf, self._counts, t, s, self.n_base, x, y, psi, v, dy, dpsi, cp)
+        Fv, Mv, P_ext, Fp, dZ = self._point_forces(airborne, t, s, self.n_base, x, y, psi, v,
+                                                   dy, dpsi, cp)
         bs = self._b * sp
         # the measured state, the desired motion, the line target, Q and e_f in one buffer
         floats = (x, y, psi, *th, v, dy, dpsi, *dth, *kin, *target, 0.0, Fv, Mv * cp,

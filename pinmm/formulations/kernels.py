@@ -22,8 +22,11 @@ Notation (MODEL.md, "Task"; q = [x, y, psi, theta_1 .. theta_n]):
   given vehicle accelerations (:func:`arm_accelerations`).
 
 Each formula is written once, as a generator of straight-line source over the joint count n
-(the ``_src_*`` functions below); :func:`kernels_for` compiles it for n = 2 and 3 (Python
-loops over the joints would cost the right-hand side several microseconds). The sums over
+(the ``_body_*`` functions below give a formula's lines in the notation's names, the ``_src_*``
+ones wrap them into kernels); :func:`kernels_for` compiles it for n = 2 and 3 (Python loops
+over the joints would cost the right-hand side several microseconds). The servo right-hand
+side's chain (Schur complement, determinant, solve, power) is also compiled as one function,
+``servo_rhs``, from the same bodies: one call and no intermediate tuples. The sums over
 the arm joints start from their first term in joint order, so for the paper's arm each result
 is the hand-unrolled two-joint formula to the last bit. :func:`kernel_source` shows the code.
 """
@@ -441,11 +444,13 @@ _KERNELS = {n: _compile(n) for n in JOINT_COUNTS}
 
 def kernels_for(n: int) -> SimpleNamespace:
     """The kernels compiled for n arm joints (n = 2 or 3): a namespace with ``arm_inverse``,
-    ``mat_vec``, ``arm_rates``, ``vehicle_columns``, ``arm_accelerations``,
-    ``schur_complement``, ``servo_solve``, ``arm_forces``, ``traction_elimination``,
-    ``desired_motion``, ``generalized_input``, ``computed_torque_reference``, ``pd_gravity``,
-    ``power`` (the module's functions
-    of the same names, without the dispatch on n)."""
+    ``mat_vec``, ``arm_rates``, ``arm_inverse_rates``, ``vehicle_columns``,
+    ``arm_accelerations``, ``schur_complement``, ``schur_determinant``, ``servo_solve``,
+    ``servo_rhs``, ``arm_forces``, ``traction_elimination``, ``desired_motion``,
+    ``generalized_input``, ``computed_torque_reference``, ``pd_gravity``, ``coupled_base``,
+    ``power`` (the module's functions of the same names, without the dispatch on n; the
+    fused ``arm_inverse_rates`` and ``servo_rhs`` of the servo right-hand side are built from
+    the same formula bodies as the kernels they chain)."""
     try:
         return _KERNELS[n]
     except KeyError:
