@@ -231,3 +231,15 @@ def test_point_force_sum_against_the_force_law():
     Fe = 1.0e3 * (p.U0 * math.sin(2.0 * math.pi * (x + 0.2) / p.wavelength) - y - 0.2 * psi)
     assert len(Fp) == 4 and Fp[3] == pytest.approx(Fe, rel=1e-12)
     assert Fv == pytest.approx(F1 + F2 + W + Fe, rel=1e-13)
+
+
+def test_problem_with_the_fast_sums_pickles():
+    """A servo problem (its bound point-force sum included) goes to a process pool: pickled
+    and back, it gives the same right-hand side to the bit."""
+    import pickle
+    p = pinmm.Params(U0=0.05)
+    prob = ServoProblem(pinmm.MobileManipulator(p), pinmm.example_task(1).resolved(p))
+    prob.set_reference(0.0, np.zeros(7))
+    back = pickle.loads(pickle.dumps(prob))
+    s = np.array([0.01, 0.02, 0.1, 0.05, 0.0, 0.0, 0.0])
+    assert np.array_equal(back.rhs(1.3, s, Mode()), prob.rhs(1.3, s, Mode()))

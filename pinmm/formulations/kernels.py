@@ -124,6 +124,7 @@ def _body_arm_rates(n: int) -> list:
 
 
 def _rates_unpack(n: int) -> list:
+    """The unpacking of the vehicle rates vb and the desired rates vdes (n)."""
     return ["v, dy, dpsi = vb", f"{_names('w', n)} = vdes"]
 
 
@@ -222,7 +223,8 @@ def _body_servo_solve(n: int) -> list:
              "psidd = (-S10 * R0 + S00 * R1) / detS"]
     lines += [f"th{a} = G{a} - h{a}0 * ydd - h{a}1 * psidd" for a in range(n)]
     lines.append("# generalized forces S^T tau + f e_f = M qdd + b (rows x and the arm's)")
-    lines.append(f"f = {_sum(['M01 * ydd', 'M02 * psidd'] + [f'M0{3 + a} * th{a}' for a in range(n)] + ['b0'])}")
+    f_terms = ['M01 * ydd', 'M02 * psidd'] + [f'M0{3 + a} * th{a}' for a in range(n)] + ['b0']
+    lines.append(f"f = {_sum(f_terms)}")
     return lines + _tau_lines(n, "th")
 
 
@@ -328,7 +330,8 @@ def _body_power(n: int) -> list:
 
 
 def _src_power(n: int) -> str:
-    return _kernel("power(tau, rates)", [f"{_names('tau', n)} = tau", f"{_names('thd', n)} = rates"],
+    return _kernel("power(tau, rates)",
+                   [f"{_names('tau', n)} = tau", f"{_names('thd', n)} = rates"],
                    _body_power(n), "P_a")
 
 

@@ -25,6 +25,8 @@ law, never the mode.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 from ..errors import InputError
@@ -190,39 +192,26 @@ class BilateralContact:
     def point_force_sum(self, point_forces, counts):
         """:meth:`sum_point_forces` for the elements ``point_forces`` and ``counts`` bound, on
         floats: f(airborne, t, s, first, x, y, psi, v, dy, dpsi, cp) (the right-hand sides'
-        fast path). For pinmm's own set, the (rear, front) suspension of this contact, then
-        at most the weight compensation (not counted in the external work), the elements
-        are summed without the generic loop (the same sums, to the bit) while both wheels
-        are on the road; any other set, or an airborne wheel, goes through
-        :meth:`sum_point_forces`.
+        fast path; a picklable callable). For pinmm's own set, the (rear, front)
+        :class:`SpringDamper` suspension of this contact, then at most the weight
+        compensation (not counted in the external work), the elements are summed without the
+        generic loop (the same sums, to the bit) while both wheels are on the road; any other
+        set, or an airborne wheel, goes through :meth:`sum_point_forces`.
 
         Args: point_forces, counts: as for :meth:`sum_point_forces`."""
         pf, counts = tuple(point_forces), tuple(counts)
-        summed = self.sum_point_forces
-
-        def general(airborne, t, s, first, x, y, psi, v, dy, dpsi, cp):
-            return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)
         rear, front = self.suspension
         rest = pf[2:]
         if (len(pf) < 2 or pf[0] is not rear or pf[1] is not front or counts[:2] != (True, True)
+                or type(rear) is not SpringDamper or type(front) is not SpringDamper
                 or len(rest) > 1 or any(type(e) is not WeightCompensation or c
                                         for e, c in zip(rest, counts[2:]))):
-            return general
-        xr, xf = rear.x_body, front.x_body
-        force1, force2 = rear.vertical_force, front.vertical_force
-        velocity1, velocity2 = rear.point_velocity_cos, front.point_velocity_cos
-        weight = rest[0].weight if rest else None
-
-        def own(airborne, t, s, first, x, y, psi, v, dy, dpsi, cp):
-            if airborne[0] or airborne[1]:
-                return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)
-            F1 = force1(t, x, y, psi, v, dy, dpsi)
-            F2 = force2(t, x, y, psi, v, dy, dpsi)
-            P = F1 * velocity1(cp, dy, dpsi) + F2 * velocity2(cp, dy, dpsi)
-            if weight is None:
-                return F1 + F2, xr * F1 + xf * F2, P, [F1, F2], ()
-            return F1 + F2 + weight, xr * F1 + xf * F2, P, [F1, F2, weight], ()
-        return own
+            return functools.partial(_general_sum, self.sum_point_forces, pf, counts)
+        return functools.partial(
+            _own_sum, self.sum_point_forces, pf, counts, rear.road_input, front.road_input,
+            rear.force_on_road, front.force_on_road, rear.point_velocity_cos,
+            front.point_velocity_cos, rear.x_body, front.x_body,
+            rest[0].weight if rest else None)
 
     def heights(self, airborne, t, s, first: int, x, y, psi, v, dy, dpsi):
         """(Z1, Z2) [m]: the wheels' heights in {S} (the road's in contact). Args (as for
@@ -314,6 +303,30 @@ class UnilateralContact(BilateralContact):
         if kind == "lift-off":
             Z[wheel] = self.suspension[wheel].road_input(idx.v * t, idx.v)[0]
         return after, np.concatenate([s[:n], [Z[i] for i in self.state_wheels(after)]])
+
+
+def _general_sum(summed, pf, counts, airborne, t, s, first, x, y, psi, v, dy, dpsi, cp):
+    """``summed(airborne, pf, counts, ...)``: :meth:`BilateralContact.sum_point_forces` with
+    the elements bound (:meth:`BilateralContact.point_force_sum`)."""
+    return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)
+
+
+def _own_sum(summed, pf, counts, road1, road2, force1, force2, velocity1, velocity2, xr, xf,
+             weight, airborne, t, s, first, x, y, psi, v, dy, dpsi, cp):
+    """:meth:`BilateralContact.sum_point_forces` of pinmm's own set (the suspension's road
+    inputs, forces and point velocities, their x_body [m], the weight compensation [N] or
+    None) without the generic loop while both wheels are on the road (the same sums, to the
+    bit; :meth:`BilateralContact.point_force_sum`)."""
+    if airborne[0] or airborne[1]:
+        return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)
+    U1, dU1 = road1(x, v)  # the spring-dampers' vertical_force, as in wheels()
+    U2, dU2 = road2(x, v)
+    F1 = force1(U1, dU1, y, psi, dy, dpsi)
+    F2 = force2(U2, dU2, y, psi, dy, dpsi)
+    P = F1 * velocity1(cp, dy, dpsi) + F2 * velocity2(cp, dy, dpsi)
+    if weight is None:
+        return F1 + F2, xr * F1 + xf * F2, P, [F1, F2], ()
+    return F1 + F2 + weight, xr * F1 + xf * F2, P, [F1, F2, weight], ()
 
 
 def make_contact(suspension, model: str = "unilateral") -> BilateralContact:
