@@ -133,7 +133,7 @@ def test_the_linear_panels_of_an_arm(which):
 
 
 def test_the_panels_refuse_what_is_not_an_arm():
-    with pytest.raises(InputError, match="arm = 'ur5' is invalid"):
+    with pytest.raises(InputError, match=r"arm must be a pinmm.Arm .* or None .*, got 'ur5'"):
         panels(SPEED, TASKS["2"], arm="ur5")
 
 
