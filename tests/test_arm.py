@@ -667,12 +667,16 @@ def test_so101_and_the_double_pendulum():
     assert Arm.from_urdf(pend, **pend_args).chain.links[0] == pytest.approx((0.0, 0.1), abs=1e-15)
 
 
+def _design_server(arm):
+    from pinmm.apps.design.server import DesignServer
+    return DesignServer(port=0, arm=arm)
+
+
 @pytest.mark.parametrize("build", [
     lambda arm: pinmm.MobileManipulator(pinmm.Params(), arm=arm),
     lambda arm: pinmm.studies.sweep([0.3], pinmm.example_task(1), arm=arm),
     lambda arm: pinmm.Study(pinmm.example_task(1), {"v": [0.3]}, arm=arm),
-    lambda arm: __import__("pinmm.apps.design.server", fromlist=["DesignServer"]).DesignServer(
-        port=0, arm=arm),
+    lambda arm: _design_server(arm),
 ])
 def test_every_entry_point_refuses_a_non_arm_by_name(build):
     """What is not a pinmm.Arm is refused with its value named, wherever it is given."""
