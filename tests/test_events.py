@@ -306,7 +306,10 @@ def test_adams_with_newton_iteration_solves_a_linear_system_with_a_fast_mode():
     """AdamsNewton (VODE's Adams with Newton's iteration) against the closed form expm(A t) y0
     of a linear system with a fast damped mode (-150 1/s) beside a slow oscillation (-1 +- 10j
     1/s), the shape of the PD + gravity closed loop: the end state and each step's interpolant
-    at its midpoint to the tolerance's level, the interpolant through the step's ends."""
+    at its midpoint to the tolerance's level, the interpolant through the step's ends.
+    expm(A t) y0 is written V exp(lambda t) V^-1 y0 from A's eigenvectors (checked against
+    scipy's expm at a few times): scipy's Pade expm at each of the ~2000 steps took 90% of the
+    test's time."""
     from scipy.linalg import expm
 
     from pinmm.integrate.steppers import INTEGRATORS
@@ -315,9 +318,17 @@ def test_adams_with_newton_iteration_solves_a_linear_system_with_a_fast_mode():
     B = np.array([[1.0, 0.5, 0.0], [0.0, 1.0, 0.3], [0.2, 0.0, 1.0]])  # couples the modes
     A = B @ A @ np.linalg.inv(B)
     y0 = np.array([1.0, -0.5, 0.25])
+    lam, V = np.linalg.eig(A)
+    coef = np.linalg.solve(V, y0)
+
+    def exact(t):
+        return (V @ (np.exp(lam * t) * coef)).real
+
+    for t in (0.0, 0.01, 0.37, 1.5, 3.0):
+        assert np.max(np.abs(exact(t) - expm(A * t) @ y0)) < 1e-14
     _check_steps(INTEGRATORS["AdamsNewton"](lambda t, y: A @ y, 0.0, y0, 3.0, rtol=1e-9,
                                             atol=1e-12),
-                 lambda t: expm(A * t) @ y0, 3.0, 1e-8)
+                 exact, 3.0, 1e-8)
 
 
 @pytest.mark.parametrize("name", ["Adams", "AdamsNewton"])

@@ -85,16 +85,69 @@ KEEP = {"example3.html": "<html>mine</html>", "notes.txt": "my notes",
         "example1.html.bak": "backup"}
 
 
-@pytest.fixture(scope="module")
-def repro(tmp_path_factory):
-    out = tmp_path_factory.mktemp("reproduce")
+def _quick_reproduce(out, executor):
+    """The quick reproduction (the settings above) into ``out``, which first holds the files
+    of an earlier run (STALE) and of the user (KEEP)."""
     for name in STALE:
         (out / name).write_text("<html>an earlier run</html>")
     for name, text in KEEP.items():
         (out / name).write_text(text)
-    return report.reproduce(out, speeds=SPEEDS, progress=False, html=False,
+    return report.reproduce(out, speeds=SPEEDS, progress=False, html=False, executor=executor,
                             lift_off_speeds=ROAD_SPEEDS, table_speeds=TABLE_SPEEDS,
                             control_t_end=CONTROL_T_END, design=DESIGN_GRID)
+
+
+@pytest.fixture(scope="module")
+def repro(tmp_path_factory):
+    """The quick reproduction, in this process (executor="serial"): its own process pool
+    costs 20-40 % more CPU (the workers build their models and figures again) on a test run
+    whose other worker leaves it no idle core; the pool writes the same files, byte for byte
+    but the timings (test_the_process_pool_writes_what_serial_writes, marked slow)."""
+    return _quick_reproduce(tmp_path_factory.mktemp("reproduce"), "serial")
+
+
+#: The files of a reproduction that carry its timings (wall seconds, never the same twice)
+#: and the JSON keys that hold them (compare_numbers ignores the same).
+TIMED_FILES = ("numbers.json", "report.md", "sweep.json")
+TIMING_KEYS = ("timings_s", "wall_time")
+
+
+def _untimed(x):
+    """A JSON document without its timings (TIMING_KEYS, at any depth)."""
+    if isinstance(x, dict):
+        return {k: _untimed(v) for k, v in x.items() if k not in TIMING_KEYS}
+    return [_untimed(v) for v in x] if isinstance(x, list) else x
+
+
+def _without_timings(name: str, data: bytes):
+    """A file's content without its timings: a JSON file's document, report.md without the
+    line of its Timings section."""
+    if name.endswith(".json"):
+        return _untimed(json.loads(data))
+    head, rest = data.decode().split("## Timings", 1)
+    return head, rest.strip().split("\n", 1)[1:]
+
+
+@pytest.mark.slow
+def test_the_process_pool_writes_what_serial_writes(repro, tmp_path):
+    """The quick reproduction on its own process pool (executor=None, what ``pinmm reproduce``
+    does) writes the same files as the serial one of the fixture: every figure, table and
+    CSV byte for byte, numbers.json, sweep.json and report.md but for their timings; and it
+    returns the same numbers, claims and notes."""
+    pooled = _quick_reproduce(tmp_path, None)
+    names = sorted(p.name for p in repro.out_dir.iterdir())
+    assert names == sorted(p.name for p in tmp_path.iterdir())
+    for name in names:
+        a, b = (repro.out_dir / name).read_bytes(), (tmp_path / name).read_bytes()
+        if name in TIMED_FILES:
+            assert _without_timings(name, a) == _without_timings(name, b), name
+        else:
+            assert a == b, name
+    assert {k: p.name for k, p in pooled.files.items()} == {
+        k: p.name for k, p in repro.files.items()}
+    assert _untimed(json.loads(json.dumps(pooled.numbers, default=repr))) == _untimed(
+        json.loads(json.dumps(repro.numbers, default=repr)))
+    assert pooled.claims == repro.claims and pooled.notes == repro.notes
 
 
 def _rows(text: str) -> dict:
