@@ -4,6 +4,7 @@ closed forms stay an independent check, no module reaches into another's private
 from __future__ import annotations
 
 import ast
+import functools
 import os
 import re
 import subprocess
@@ -36,8 +37,10 @@ def _unit(path: Path) -> str:
     return rel.parts[0].removesuffix(".py")
 
 
-def _imports(path: Path) -> set[str]:
-    """Top-level pinmm units imported by ``path`` (relative and absolute imports)."""
+@functools.lru_cache(maxsize=None)
+def _imports(path: Path) -> frozenset[str]:
+    """Top-level pinmm units imported by ``path`` (relative and absolute imports); parsed
+    once per test run (the layer test and the paper's test read every module)."""
     tree = ast.parse(path.read_text())
     rel = path.relative_to(PKG)
     out = set()
@@ -65,7 +68,7 @@ def _imports(path: Path) -> set[str]:
             for a in node.names:
                 if a.name.startswith("pinmm."):
                     out.add(a.name.split(".")[1])
-    return out
+    return frozenset(out)
 
 
 MODULES = sorted(p for p in PKG.rglob("*.py"))

@@ -1,14 +1,18 @@
 """Inputs that used to take the machine down or hang (issue 20): each is refused before
 anything of its size is allocated, in a subprocess under a 2 GB address-space limit, within
-10 s (a hang guard, not a timing assert), with exit status 2 and one line on stderr that gives
-the estimate and the option that raises the limit."""
+10 s each (a hang guard, not a timing assert), with exit status 2 and one line on stderr that
+gives the estimate and the option that raises the limit. The four commands run one after the
+other in one child Python (``python -m pinmm`` each, its stdout and stderr file descriptors
+captured apart): one interpreter start instead of four, about 1.5 CPU-s each."""
 
 from __future__ import annotations
 
+import json
 import os
 import resource
 import subprocess
 import sys
+import types
 from pathlib import Path
 
 import pytest
@@ -21,17 +25,71 @@ from pinmm.road.measured import MAX_PROFILE_BYTES, MAX_PROFILE_SAMPLES
 
 ROOT = Path(__file__).resolve().parent.parent
 LIMIT = 2 << 30  # 2 GiB of address space
+#: The hang guard of each command [s].
+TIMEOUT = 10
+
+#: What the child runs: each command as ``python -m pinmm ARGV`` does (runpy of pinmm's
+#: __main__, sys.argv set), with fds 1 and 2 on files of its own, catching its exit, under an
+#: alarm of TIMEOUT s; an exception that escapes (the alarm's TimeoutError too) is printed as
+#: a traceback on that stderr with status 1, as the interpreter would. It prints each
+#: command's status and stderr as JSON.
+CHILD = """
+import json, os, runpy, signal, sys, tempfile, traceback
+def alarm(signum, frame):
+    raise TimeoutError(f"still running after {timeout} s")
+signal.signal(signal.SIGALRM, alarm)
+out = {}
+timeout = int(sys.argv[2])
+for name, argv in json.loads(sys.argv[1]).items():
+    files = [tempfile.TemporaryFile(), tempfile.TemporaryFile()]
+    sys.stdout.flush(); sys.stderr.flush()
+    saved = [os.dup(1), os.dup(2)]
+    os.dup2(files[0].fileno(), 1); os.dup2(files[1].fileno(), 2)
+    sys.argv = ["pinmm", *argv]
+    signal.alarm(timeout)
+    try:
+        runpy.run_module("pinmm", run_name="__main__", alter_sys=True)
+        code = 0
+    except SystemExit as exc:
+        code = exc.code if isinstance(exc.code, int) else (0 if exc.code is None else 1)
+    except BaseException:
+        traceback.print_exc()
+        code = 1
+    signal.alarm(0)
+    sys.stdout.flush(); sys.stderr.flush()
+    os.dup2(saved[0], 1); os.dup2(saved[1], 2)
+    files[1].seek(0)
+    out[name] = {"returncode": code, "stderr": files[1].read().decode()}
+print(json.dumps(out))
+"""
 
 
 def _limit_memory():  # pragma: no cover (runs in the child)
     resource.setrlimit(resource.RLIMIT_AS, (LIMIT, LIMIT))
 
 
-def _pinmm(*argv, cwd):
+@pytest.fixture(scope="module")
+def refused(tmp_path_factory):
+    """Each command's exit status and stderr (types.SimpleNamespace), by name."""
+    tmp = tmp_path_factory.mktemp("bad_inputs")
+    spec = tmp / "spec.toml"
+    spec.write_text('t_end = 2.0\noutputs = ["amplitude:y"]\n[task]\nexample = 1\n[grid]\n'
+                    'v = {start = 0.1, stop = 1.0, num = 1000000000}\n')
+    commands = {
+        "harmonics": ["simulate", "--road", "iso8608:C:n_harmonics=1000000000", "--t-end", "2"],
+        "endless": ["simulate", "--road", "csv:/dev/zero"],
+        "grid": ["study", str(spec), "--out", str(tmp / "out")],
+        "nyquist": ["simulate", "--road", "iso8608:C:n_max=1e6", "--t-end", "2"]}
     env = dict(os.environ, PYTHONPATH=str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     env.pop("PINMM_DEBUG", None)
-    return subprocess.run([sys.executable, "-m", "pinmm", *argv], cwd=cwd, env=env,
-                          capture_output=True, text=True, timeout=10, preexec_fn=_limit_memory)
+    r = subprocess.run([sys.executable, "-c", CHILD, json.dumps(commands), str(TIMEOUT)],
+                       cwd=tmp, env=env,
+                       capture_output=True, text=True, timeout=TIMEOUT * len(commands),
+                       preexec_fn=_limit_memory)
+    assert r.returncode == 0, r.stderr[-2000:]
+    done = json.loads(r.stdout)
+    assert list(done) == list(commands)
+    return {"tmp": tmp, **{k: types.SimpleNamespace(**v) for k, v in done.items()}}
 
 
 def _one_line(r) -> str:
@@ -41,34 +99,29 @@ def _one_line(r) -> str:
     return lines[0]
 
 
-def test_a_billion_harmonics_are_refused_with_the_estimate(tmp_path):
-    line = _one_line(_pinmm("simulate", "--road", "iso8608:C:n_harmonics=1000000000",
-                            "--t-end", "2", cwd=tmp_path))
+def test_a_billion_harmonics_are_refused_with_the_estimate(refused):
+    line = _one_line(refused["harmonics"])
     # the estimate: 1e9 harmonics at BYTES_PER_HARMONIC bytes each
     assert f"{1e9 * BYTES_PER_HARMONIC / 1e9:.3g} GB" in line
     assert "1e+09 harmonics" in line and f"max_harmonics = {MAX_HARMONICS}" in line
     assert "max_harmonics=N" in line
 
 
-def test_an_endless_profile_file_is_read_up_to_the_limit_only(tmp_path):
-    line = _one_line(_pinmm("simulate", "--road", "csv:/dev/zero", cwd=tmp_path))
+def test_an_endless_profile_file_is_read_up_to_the_limit_only(refused):
+    line = _one_line(refused["endless"])
     assert "'/dev/zero'" in line and f"max_bytes = {MAX_PROFILE_BYTES}" in line
     assert "csv:<path>:max_bytes=N" in line
 
 
-def test_a_one_key_grid_of_a_billion_points_is_refused(tmp_path):
-    spec = tmp_path / "spec.toml"
-    spec.write_text('t_end = 2.0\noutputs = ["amplitude:y"]\n[task]\nexample = 1\n[grid]\n'
-                    'v = {start = 0.1, stop = 1.0, num = 1000000000}\n')
-    line = _one_line(_pinmm("study", str(spec), "--out", str(tmp_path / "out"), cwd=tmp_path))
+def test_a_one_key_grid_of_a_billion_points_is_refused(refused):
+    line = _one_line(refused["grid"])
     assert "1e+09 runs" in line and "grid.v.num = 1000000000" in line
     assert "max_runs = 10000" in line and "--max-runs N" in line
-    assert not (tmp_path / "out").exists()
+    assert not (refused["tmp"] / "out").exists()
 
 
-def test_a_band_above_the_nyquist_frequency_is_refused(tmp_path):
-    line = _one_line(_pinmm("simulate", "--road", "iso8608:C:n_max=1e6", "--t-end", "2",
-                            cwd=tmp_path))
+def test_a_band_above_the_nyquist_frequency_is_refused(refused):
+    line = _one_line(refused["nyquist"])
     # f = v n_max = 0.3 m/s x 1e6 cycles/m = 3e5 Hz against 1 / (2 x 0.01 s) = 50 Hz
     assert "= 3e+05 Hz" in line and "Nyquist frequency 1 / (2 dt) = 50 Hz" in line
     assert f"dt <= {0.5 / 3e5:.3g} s" in line and "n_max" in line
