@@ -54,6 +54,21 @@ def result():
 
 
 @pytest.fixture(scope="session")
+def design_server():
+    """One design page server (Example 1, the defaults of ``pinmm design``) for the tests of
+    this test process that need a running one and no other settings (tests/test_design_page.py,
+    test_viz_guard.py, test_report_engineer.py, one work unit of the test run: SHARED_UNITS):
+    each server starts a worker process and warms up (about 2 CPU-s); stopped at the end."""
+    pytest.importorskip("viser")
+    from pinmm.apps.design.server import DesignServer
+    s = DesignServer(port=0)
+    try:
+        yield s
+    finally:
+        s.stop()
+
+
+@pytest.fixture(scope="session")
 def browser():
     """One headless chromium (tests/test_viz_common.py says how) for every browser test of this
     test process: a launch costs about a CPU-second, and each test opens its own pages."""
@@ -67,6 +82,18 @@ def browser():
         finally:
             b.close()
 
+
+#: Test files that share a costly session fixture of this file, each group one work unit of
+#: pytest-xdist (one worker runs it all, so the fixture is built once per test run rather than
+#: once on each worker): the design page server (design_server), and the headless chromium
+#: (browser) with the viewer tests' run (result).
+SHARED_UNITS = {
+    "design server": ("test_design_page.py", "test_viz_guard.py", "test_report_engineer.py"),
+    "browser": ("test_viz_browser.py", "test_viz_arm.py", "test_viz_server.py",
+                "test_viz_cli.py", "test_design_arm.py", "test_design_browser.py",
+                "test_viz.py", "test_results_io.py"),
+}
+UNIT_OF = {f: unit for unit, files in SHARED_UNITS.items() for f in files}
 
 #: What the costliest test files cost [CPU-s] (their tests' setup, call and teardown, with the
 #: processes they start; measured with ``-n 0`` and a per-test CPU clock), in the default run
@@ -108,8 +135,40 @@ def file_costs(markexpr: str) -> dict:
             for f in DEFAULT_COSTS.keys() | SLOW_COSTS.keys()}
 
 
+def work_unit(nodeid: str) -> str:
+    """The work unit of pytest-xdist that runs a test: its file's SHARED_UNITS group, or its
+    file (``--dist loadfile``)."""
+    path = nodeid.split("::", 1)[0]
+    return UNIT_OF.get(path.rsplit("/", 1)[-1], path)
+
+
 def pytest_collection_modifyitems(config, items):
-    """Order the tests file by file, the costliest files of :func:`file_costs` first (a
-    stable sort: the tests of a file stay together and in their order)."""
+    """Order the tests work unit by work unit (a file, or a group of SHARED_UNITS), the
+    costliest units of :func:`file_costs` first (a stable sort: the tests of a file stay
+    together and in their order; units of no cost keep their place, after the others)."""
     costs = file_costs(config.getoption("markexpr") or "")
-    items.sort(key=lambda item: -costs.get(item.path.name, 0.0))
+    files = {item.nodeid.split("::", 1)[0] for item in items}
+    unit_cost: dict = {}
+    for path in files:
+        unit = work_unit(path)
+        unit_cost[unit] = unit_cost.get(unit, 0.0) + costs.get(path.rsplit("/", 1)[-1], 0.0)
+
+    def key(item):
+        unit = work_unit(item.nodeid)
+        return -unit_cost[unit], unit if unit_cost[unit] else ""
+
+    items.sort(key=key)
+
+
+@pytest.hookimpl(optionalhook=True)
+def pytest_xdist_make_scheduler(config, log):
+    """``--dist loadfile`` with the groups of SHARED_UNITS: each group is one work unit."""
+    if config.getvalue("dist") != "loadfile":
+        return None
+    from xdist.scheduler import LoadFileScheduling
+
+    class SharedFixtureScheduling(LoadFileScheduling):
+        def _split_scope(self, nodeid: str) -> str:
+            return work_unit(nodeid)
+
+    return SharedFixtureScheduling(config, log)

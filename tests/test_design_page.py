@@ -32,12 +32,9 @@ from test_viz_common import http_get, listening  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def server():
-    s = DesignServer(port=0)
-    try:
-        yield s
-    finally:
-        s.stop()
+def server(design_server):
+    """The test run's design page server (conftest.py: one per test process)."""
+    return design_server
 
 
 @pytest.fixture(scope="module")

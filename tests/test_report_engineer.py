@@ -13,20 +13,19 @@ pytest.importorskip("viser")
 
 import pinmm  # noqa: E402
 from pinmm.apps.design import panels  # noqa: E402
-from pinmm.apps.design.server import DesignServer  # noqa: E402
 from pinmm.apps.design.session import DesignSession  # noqa: E402
 from pinmm.apps.design.panels import speed_grid  # noqa: E402
 
 
 @pytest.fixture(scope="module")
-def session():
-    server = DesignServer(port=0)
-    s = DesignSession(server.viser.gui, server.viser.scene, animate=False, background=False)
+def session(design_server):
+    """A session on the test run's design page server (conftest.py)."""
+    s = DesignSession(design_server.viser.gui, design_server.viser.scene, animate=False,
+                      background=False)
     try:
         yield s
     finally:
         s.close()
-        server.stop()
 
 
 def test_design_page_plots_have_a_legend_naming_with_and_without_interaction(session):

@@ -89,11 +89,9 @@ def test_the_meshcat_viewer_follows_the_table():
         _check_server(port_of(v.url), "/static/", "/")
 
 
-def test_the_design_page_follows_the_table():
-    pytest.importorskip("viser")
-    from pinmm.apps.design.server import DesignServer
-    with DesignServer(port=0) as s:
-        before = s.guard.refused
-        _check_server(s.port, "/", "/")
-        # each refused row twice (page and websocket), and nothing else
-        assert s.guard.refused - before == 2 * sum(not ok for _, _, ok in _rows(s.port))
+def test_the_design_page_follows_the_table(design_server):
+    s = design_server  # the test run's (conftest.py)
+    before = s.guard.refused
+    _check_server(s.port, "/", "/")
+    # each refused row twice (page and websocket), and nothing else
+    assert s.guard.refused - before == 2 * sum(not ok for _, _, ok in _rows(s.port))
