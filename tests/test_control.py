@@ -666,17 +666,32 @@ def test_the_sampled_end_effector_is_at_the_measured_joint_angles(interaction):
     assert r.tracking_error()["rms"] > 1e-3     # a soft PD is far from the line
 
 
+_RUNS: dict = {}
+
+
+def _four_seconds(ctrl, integrator):
+    """Example 1 for 4 s under ``ctrl`` with ``integrator`` at its default tolerances, or
+    (DOP853) the tight reference of the integrator tests below (rtol 1e-12, atol 1e-14): each
+    run once per test process (the computed-torque runs serve two tests; the reference costs
+    ten times a tested run)."""
+    key = (repr(ctrl), integrator)
+    if key not in _RUNS:
+        tight = dict(rtol=1e-12, atol=1e-14) if integrator == "DOP853" else {}
+        _RUNS[key] = pinmm.simulate(pinmm.example_task(1), t_end=4.0, controller=ctrl,
+                                    integrator=integrator, progress=False, **tight)
+    return _RUNS[key]
+
+
 def test_adams_integrates_a_computed_torque_run_with_fewer_evaluations():
     """A computed-torque closed loop is not stiff (its poles are those of the gains, -20 1/s
     here), but LSODA's stiffness test sends it to BDF: VODE's Adams method (integrator
     "Adams") needs about half the right-hand-side evaluations at the same accuracy against a
     tight DOP853 reference."""
-    task, ctrl = pinmm.example_task(1), ComputedTorque(400.0, 40.0, base="kinematic")
-    ref = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator="DOP853", rtol=1e-12,
-                         atol=1e-14, progress=False)
+    ctrl = ComputedTorque(400.0, 40.0, base="kinematic")
+    ref = _four_seconds(ctrl, "DOP853")
     err, nfev = {}, {}
     for name in ("LSODA", "Adams"):
-        r = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator=name, progress=False)
+        r = _four_seconds(ctrl, name)
         assert r.status == "finished" and r.integrator == name
         err[name] = max(np.max(np.abs(getattr(r, k) - getattr(ref, k)))
                         for k in ("y", "psi", "theta1", "theta2"))
@@ -695,12 +710,10 @@ def test_the_default_controller_integrator_needs_fewer_evaluations_at_the_same_a
     limit)."""
     from pinmm.simulate import DEFAULT_INTEGRATORS
 
-    task = pinmm.example_task(1)
-    ref = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator="DOP853", rtol=1e-12,
-                         atol=1e-14, progress=False)
+    ref = _four_seconds(ctrl, "DOP853")
     err, nfev = {}, {}
     for name in ("Adams", None):
-        r = pinmm.simulate(task, t_end=4.0, controller=ctrl, integrator=name, progress=False)
+        r = _four_seconds(ctrl, name)
         assert r.status == "finished"
         assert r.integrator == (name or DEFAULT_INTEGRATORS["controller"])
         err[name] = max(np.max(np.abs(getattr(r, k) - getattr(ref, k)))

@@ -472,9 +472,10 @@ def test_bad_plot_requests(serial_table, args, kw, match):
 
 def test_resume_after_a_cut_anywhere_gives_the_same_table(tmp_path):
     """Cut the file at byte offsets spread over it (inside the spec line, the header, any
-    row): resuming always gives the uncut table, bit for bit."""
+    row): resuming always gives the uncut table, bit for bit. (The runs last T_END, as the
+    small study's: the file's mechanics do not depend on it.)"""
     def cheap():
-        return Study(pinmm.example_task(1), grid={"v": [0.2, 0.3, 0.4]}, t_end=2.0,
+        return Study(pinmm.example_task(1), grid={"v": [0.2, 0.3, 0.4]}, t_end=T_END,
                      window=1.0, outputs=["amplitude:y", "rms:psi"])
 
     path = tmp_path / "study.csv"
