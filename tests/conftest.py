@@ -101,26 +101,28 @@ UNIT_OF = {f: unit for unit, files in SHARED_UNITS.items() for f in files}
 #: first, so that the workers of pytest-xdist (``--dist loadfile``: a file is one worker's
 #: unit, its module fixtures built once) end together rather than one running a costly file
 #: while the other has nothing left. Every other file keeps its place after them, in
-#: collection order; stale numbers only order less well.
+#: collection order; stale numbers only order less well. A group of SHARED_UNITS costs the sum of
+#: its files.
 DEFAULT_COSTS = {
-    "test_report.py": 36.9, "test_study.py": 9.0, "test_control.py": 5.9,
-    "test_study_dask.py": 7.5, "test_bad_inputs.py": 5.8, "test_cli.py": 5.4,
-    "test_viz_browser.py": 4.1, "test_design_page.py": 4.1, "test_viz.py": 3.8,
-    "test_viz_arm.py": 3.2, "test_study_cli.py": 3.0, "test_architecture.py": 2.9,
+    "test_report.py": 40.0, "test_study.py": 9.0, "test_control.py": 5.5,
+    "test_study_dask.py": 7.5, "test_bad_inputs.py": 1.9, "test_cli.py": 5.4,
+    "test_viz_browser.py": 4.1, "test_design_page.py": 2.6, "test_viz.py": 3.8,
+    "test_viz_arm.py": 3.2, "test_study_cli.py": 3.0, "test_architecture.py": 2.5,
     "test_design_arm.py": 2.7, "test_road_iso8608.py": 2.6, "test_viz_server.py": 2.5,
-    "test_events.py": 2.4, "test_driver_batches.py": 2.1, "test_contact.py": 2.0,
-    "test_impasse.py": 1.8, "test_report_engineer.py": 1.7, "test_linear.py": 1.6,
-    "test_viz_guard.py": 1.5, "test_arm_simulate.py": 1.5, "test_simulate.py": 1.3,
+    "test_events.py": 2.0, "test_driver_batches.py": 2.1, "test_contact.py": 2.0,
+    "test_impasse.py": 1.8, "test_report_engineer.py": 0.3, "test_linear.py": 1.6,
+    "test_viz_guard.py": 0.5, "test_arm_simulate.py": 1.5, "test_simulate.py": 1.3,
     "test_results_io.py": 1.3, "test_batch.py": 1.2, "test_model.py": 1.2,
     "test_analysis.py": 1.1, "test_viz_cli.py": 1.0}
 SLOW_COSTS = {
     "test_reference_contact.py": 105.3, "test_report_example3.py": 68.8,
-    "test_random_response.py": 12.9, "test_batch.py": 11.4, "test_design_browser.py": 9.1,
-    "test_simulate.py": 7.2, "test_design_page.py": 6.4, "test_impasse.py": 5.3,
-    "test_events.py": 4.5, "test_viz_cli.py": 3.9, "test_design_arm.py": 3.4,
-    "test_liftoff.py": 3.4, "test_viz_server.py": 3.4, "test_readme.py": 3.2,
-    "test_viz_arm.py": 3.1, "test_contact.py": 3.0, "test_cli_arm.py": 2.8,
-    "test_arm_simulate.py": 2.2, "test_control.py": 3.8, "test_linear.py": 1.5}
+    "test_report.py": 55.0, "test_random_response.py": 12.9, "test_batch.py": 11.4,
+    "test_design_browser.py": 9.1, "test_simulate.py": 7.2, "test_design_page.py": 6.4,
+    "test_impasse.py": 5.3, "test_events.py": 4.5, "test_viz_cli.py": 3.9,
+    "test_design_arm.py": 3.4, "test_liftoff.py": 3.4, "test_viz_server.py": 3.4,
+    "test_readme.py": 3.2, "test_viz_arm.py": 3.1, "test_contact.py": 3.0,
+    "test_cli_arm.py": 2.8, "test_arm_simulate.py": 2.2, "test_control.py": 5.0,
+    "test_linear.py": 1.5}
 
 
 def file_costs(markexpr: str) -> dict:

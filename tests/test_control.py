@@ -699,9 +699,10 @@ def test_adams_integrates_a_computed_torque_run_with_fewer_evaluations():
     assert nfev["Adams"] < 0.7 * nfev["LSODA"] and err["Adams"] < max(2 * err["LSODA"], 1e-9)
 
 
-@pytest.mark.parametrize("ctrl", [PDGravity(400.0, 40.0),
-                                  ComputedTorque(400.0, 40.0, base="kinematic")],
-                         ids=["pd", "ct"])
+@pytest.mark.parametrize("ctrl", [
+    # slow: PD + gravity's DOP853 reference needs 22 000 evaluations (1.3 CPU-s)
+    pytest.param(PDGravity(400.0, 40.0), id="pd", marks=pytest.mark.slow),
+    pytest.param(ComputedTorque(400.0, 40.0, base="kinematic"), id="ct")])
 def test_the_default_controller_integrator_needs_fewer_evaluations_at_the_same_accuracy(ctrl):
     """simulate's default under a controller (DEFAULT_INTEGRATORS: AdamsNewton, VODE's Adams
     with Newton's iteration) against a tight DOP853 reference: at most the error of the
