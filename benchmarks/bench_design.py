@@ -275,6 +275,9 @@ def main() -> int:
 
     # the page's update path, on a running server (shared GUI), background runs on
     with DesignServer(port=0) as server:
+        # the warm-up's run first: a run_now during it waits for that run (computed once),
+        # which shows no first part of its own
+        server.wait_ready(120.0)
         session = DesignSession(server.viser.gui, server.viser.scene, animate=False,
                                 worker=server.worker)
         try:
