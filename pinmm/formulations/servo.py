@@ -311,20 +311,28 @@ class ServoProblem(Formulation):
                heights[0], heights[1], float(airborne[0]), float(airborne[1]), *phi)
         return (ds, row) if _row else (ds, ServoState.from_row(row, self.n))
 
-    def _poses(self, x, y, psi, X, Y, cp, sp):
-        """(n, q (n, 5)): the paper arm's poses q = [x, y, psi, theta1, theta2] on the target
-        (X, Y) [m] for the vehicle poses (x, y [m], psi [rad], cp = cos psi, sp = sin psi),
-        arrays (N,): :func:`pinmm.kinematics.inverse_kinematics` element by element (the same
-        bits: its math on floats pose by pose), for the first n, before the first pose out of
-        reach."""
+    def _within_reach(self, x, y, psi, X, Y, cp, sp):
+        """(n, rx, ry, dd): the number n of the vehicle poses (x, y [m], psi [rad], cp = cos psi,
+        sp = sin psi), arrays (N,), before the first one whose target (X, Y) [m] is out of the
+        paper arm's reach (within SINGULARITY_TOL of a limit), and the targets in {0} (rx, ry
+        [m], dd = rx^2 + ry^2 [m^2]): the test of
+        :func:`pinmm.kinematics.inverse_kinematics` on arrays."""
         c0, e0, l1, l2 = self._geom
         rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
         dd = rx * rx + ry * ry
         inner, outer = reach_limits(l1, l2)
         lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
         inside = (lo * lo < dd) & (dd < hi * hi)
-        n = x.size if inside.all() else int(np.argmin(inside))
-        elbow = self.elbow
+        return (x.size if inside.all() else int(np.argmin(inside))), rx, ry, dd
+
+    def _poses(self, x, y, psi, X, Y, cp, sp):
+        """(n, q (n, 5)): the paper arm's poses q = [x, y, psi, theta1, theta2] on the target
+        (X, Y) [m] for the vehicle poses (x, y [m], psi [rad], cp = cos psi, sp = sin psi),
+        arrays (N,): :func:`pinmm.kinematics.inverse_kinematics` element by element (the same
+        bits: its math on floats pose by pose), for the first n, before the first pose out of
+        reach."""
+        n, rx, ry, dd = self._within_reach(x, y, psi, X, Y, cp, sp)
+        l1, l2, elbow = self._geom[2], self._geom[3], self.elbow
         th = [elbow_angles(a, b, c, l1, l2, elbow) for a, b, c in
               zip(rx[:n].tolist(), ry[:n].tolist(), dd[:n].tolist())]
         q = np.empty((n, 5))
@@ -332,16 +340,20 @@ class ServoProblem(Formulation):
         q[:, 3:] = th if n else 0.0
         return n, q
 
-    def _margin_dets(self, t, S):
+    def _margin_dets(self, t, S, at=None):
         """det S (K,) at the times t (K,) [s] and states S (n, K) (:meth:`_margin_det` on
         arrays, the same bits at each: the impasse event at the ends of a batch of steps;
-        the paper's arm). Raises what :meth:`_margin_det` raises at the first state out of
-        reach."""
+        the paper's arm), or with ``at`` (indices, increasing) at t[at] only. Raises what
+        :meth:`_margin_det` raises at the first state out of reach (of all K)."""
         m, d, fee = self._m, self._d, self._fee
         y, psi = S[0], S[1]
         X, Y = target_arrays(self.task, t)[:2]
-        sp = np.sin(psi)
-        n, q = self._poses(self.p.v * t, y, psi, X, Y, np.cos(psi), sp)
+        cp, sp = np.cos(psi), np.sin(psi)
+        x = self.p.v * t
+        if at is not None and self._within_reach(x, y, psi, X, Y, cp, sp)[0] == t.size:
+            # all within reach: the poses at t[at]
+            x, y, psi, X, Y, cp, sp, t = x[at], y[at], psi[at], X[at], Y[at], cp[at], sp[at], t[at]
+        n, q = self._poses(x, y, psi, X, Y, cp, sp)
         if n < t.size:  # the scalar path's error
             self._margin_det(float(t[n]), float(y[n]), float(psi[n]))
             raise ReachError(f"the target at t = {float(t[n]):.9g} s is out of the arm's reach "
@@ -506,8 +518,8 @@ class ServoProblem(Formulation):
             def impasse(t, s):
                 return [self.margin(t, s, mode) - tol]
 
-            def impasse_ends(t, S):  # the same bits on arrays (the paper's arm)
-                return (self._margin_dets(t, S) / self.det0 - tol)[None, :]
+            def impasse_ends(t, S, at=None):  # the same bits on arrays (the paper's arm)
+                return (self._margin_dets(t, S, at) / self.det0 - tol)[None, :]
             out.append(EventFunction((_IMPASSE,), impasse,
                                      ends=impasse_ends if self.paper_arm else None))
         return out

@@ -79,6 +79,10 @@ BATCH = 256
 #: The fewest steps of a batch at which a group's ``ends`` (its values on arrays, the same
 #: bits) replace its ``value`` step by step (below, the arrays' fixed cost is the larger).
 ENDS_MIN = 24
+#: In a batch, a group with ``ends`` (the servo margin) is evaluated at the ends of every
+#: ENDS_STRIDE-th step and of the last (the knots); the ends between two knots too, unless the
+#: bound of :func:`_sparse_ends` keeps the group above half its lower knot value there.
+ENDS_STRIDE = 4
 
 
 def _cut(t):
@@ -484,26 +488,88 @@ def _nordsieck_at(denses, T):
     return np.matmul(np.stack([dn.yh for dn in denses]), U[:, None, :] ** denses[0].p[:, None])
 
 
-def _batch_values(groups, t0: float, taken):
+def _sparse_ends(gr, t0: float, g_start, T1, Y1):
+    """(G, evaluated): the values G (k, K) of a group with ``ends`` at the ends T1 (K,) [s]
+    (states Y1 (n, K)) of a batch's steps, the first starting at t0 [s] with the values
+    ``g_start`` (k,), evaluated at the knots (every ``ENDS_STRIDE``-th end and the last) and
+    at the ends between two knots unless the group provably stays positive there; those
+    (``evaluated`` False, (K,) bool, or None where every end was evaluated) filled in by
+    linear interpolation of the knots (positive: they decide nothing but the batch size).
+
+    Between the knots t_a < t_b (values g_a, g_b > 0) the group is taken for the Hermite
+    cubic through them with slopes of either sign as large as the steepest secant of this
+    interval and its two neighbours, L: its lower bound min(g_a, g_b) - 8/27 (t_b - t_a) L
+    (:func:`hermite_lower_bound`) must stay at or above half of min(g_a, g_b), the test of a
+    step's scan (:func:`_needs_scan`) over a few steps. A crossing lies between knots that
+    fail it, whose ends are all evaluated: it is found on its own step, as with every end
+    evaluated."""
+    k, K = len(gr.events), T1.size
+    knots = np.arange(ENDS_STRIDE - 1, K, ENDS_STRIDE)
+    if knots[-1] != K - 1:
+        knots = np.append(knots, K - 1)
+    G = np.empty((k, K))
+    G[:, knots] = np.asarray(gr.ends(T1, Y1, at=knots), dtype=float).reshape(k, -1)
+    tk = np.concatenate([[t0], T1[knots]])
+    gk = np.column_stack([np.asarray(g_start, dtype=float), G[:, knots]])
+    H = np.diff(tk)
+    secant = np.abs(np.diff(gk, axis=1)) / H
+    L = secant.copy()
+    L[:, 1:] = np.maximum(L[:, 1:], secant[:, :-1])
+    L[:, :-1] = np.maximum(L[:, :-1], secant[:, 1:])
+    low = np.minimum(gk[:, :-1], gk[:, 1:])
+    with np.errstate(invalid="ignore"):
+        quiet = ((low > 0.0) & (hermite_lower_bound(low, H, -L, L) >= 0.5 * low)).all(axis=0)
+    evaluated = np.zeros(K, dtype=bool)
+    first = np.concatenate([[0], knots[:-1] + 1])
+    for a, b in zip(first[~quiet].tolist(), knots[~quiet].tolist()):
+        evaluated[a:b] = True
+    if evaluated.any():
+        inner = np.nonzero(evaluated)[0]
+        G[:, inner] = np.asarray(gr.ends(T1, Y1, at=inner), dtype=float).reshape(k, -1)
+    evaluated[knots] = True
+    if evaluated.all():
+        return G, None
+    fill = np.nonzero(~evaluated)[0]
+    for r in range(k):
+        G[r, fill] = np.interp(T1[fill], tk, gk[r])
+    return G, evaluated
+
+
+def _exact_starts(groups, g0, E1, j: int, taken) -> list:
+    """The values g0 (per group, at the end of step j of a batch, ``taken``) with those that
+    :func:`_sparse_ends` filled in (``E1``: per group its ``evaluated`` flags or None)
+    evaluated there: the start of a step that :func:`_first_event` checks."""
+    for i, (gr, E) in enumerate(zip(groups, E1)):
+        if E is not None and not E[j]:
+            g0[i] = _floats(gr.value(taken[j][0], taken[j][1]))
+    return g0
+
+
+def _batch_values(groups, t0: float, g0, taken):
     """The event groups' values G (k, K) at the ends of a batch of K steps (``taken``: their
     (t1 [s], state, interpolant)) and, for a scannable group, their slopes D (k, K) [1/s]
     there by the same backward difference on each step's interpolant as
-    :func:`_first_event` (None for a group without ``values``): per group lists. Each group
+    :func:`_first_event` (None for a group without ``values``), and per group the flags of
+    the ends where it was evaluated (None: all; see below): per group lists. Each group
     is evaluated on arrays over the batch (``values``, or, from ``ENDS_MIN`` steps on,
-    ``ends`` for one checked at the step ends only: the servo margin), else step by step."""
+    ``ends`` for one checked at the step ends only, the servo margin, where
+    :func:`_sparse_ends` needs, from its values g0 at the batch's start t0 [s]), else step
+    by step."""
     T1 = np.array([t for t, _, _ in taken])
     Y1 = np.array([y for _, y, _ in taken]).T
-    G1, D1 = [], []
+    G1, D1, E1 = [], [], []
     delta = None
-    for gr in groups:
+    for gr, g_start in zip(groups, g0):
         k = len(gr.events)
+        evaluated = None
         if gr.values is not None:
             G = np.asarray(gr.values(T1, Y1), dtype=float).reshape(k, -1)
         elif gr.ends is not None and T1.size >= ENDS_MIN:
-            G = np.asarray(gr.ends(T1, Y1), dtype=float).reshape(k, -1)
+            G, evaluated = _sparse_ends(gr, t0, g_start, T1, Y1)
         else:
             G = np.array([_floats(gr.value(t, y)) for t, y, _ in taken], dtype=float).T
         G1.append(G)
+        E1.append(evaluated)
         if gr.values is None:
             D1.append(None)
             continue
@@ -514,7 +580,7 @@ def _batch_values(groups, t0: float, taken):
             YB = _states_at([dense for _, _, dense in taken], TB)
         GB = np.asarray(gr.values(TB, YB), dtype=float).reshape(k, -1)
         D1.append((G - GB) / delta)
-    return T1, G1, D1
+    return T1, G1, D1, E1
 
 
 def _quiet_steps(g0, d0, armed, t0: float, T1, G1, D1, floors):
@@ -657,7 +723,7 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
         T1 = G1 = D1 = None
         if evs and taken:
             try:
-                T1, G1, D1 = _batch_values(evs, t_prev, taken)
+                T1, G1, D1, E1 = _batch_values(evs, t_prev, g0, taken)
             except faults:  # an event function off the workspace: step by step below
                 T1 = None
         quiet, j0 = 0, 0  # steps from j0 on are quiet up to quiet
@@ -681,6 +747,7 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
             steps += 1
             if last is not None:
                 g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
+                g0 = _exact_starts(evs, g0, E1, last, taken)
                 last = None
             try:
                 hit, g0, d0, armed = _first_event(evs, g0, d0, armed, t_prev, t1, y1,
@@ -709,6 +776,7 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
             j += 1
         if last is not None:
             g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
+            g0 = _exact_starts(evs, g0, E1, last, taken)
         if failure is not None:
             if retry is None:
                 return ("retry", t_prev, s_prev.copy(), k, _horizon(t_prev, h_last, grid),
