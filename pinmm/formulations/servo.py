@@ -62,6 +62,30 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _WORLD = pin.Convention.WORLD
 
 
+class MATH_ON_ARRAYS:
+    """The ``xp`` namespace that runs :func:`pinmm.kinematics.elbow_angles` on numpy arrays
+    with math's functions element by element: the bits of the scalar inverse kinematics at
+    each element (numpy's arccos and arctan2 differ from math's in the last bit at some
+    arguments; the arithmetic between them is IEEE's either way)."""
+
+    copysign = np.copysign
+
+    @staticmethod
+    def sin(x):
+        """math.sin of each element of the array x [rad]."""
+        return np.fromiter(map(math.sin, x.tolist()), float, x.size)
+
+    @staticmethod
+    def acos(x):
+        """math.acos of each element of the array x [rad]."""
+        return np.fromiter(map(math.acos, x.tolist()), float, x.size)
+
+    @staticmethod
+    def atan2(y, x):
+        """math.atan2 of the elements of the arrays y and x."""
+        return np.fromiter(map(math.atan2, y.tolist(), x.tolist()), float, x.size)
+
+
 class Singular(Exception):
     """The coupled system is numerically singular at time t [s] and vehicle state (y [m],
     psi [rad]) (internal signal): ``rcond`` is the Schur complement's reciprocal condition,
@@ -332,12 +356,10 @@ class ServoProblem(Formulation):
         bits: its math on floats pose by pose), for the first n, before the first pose out of
         reach."""
         n, rx, ry, dd = self._within_reach(x, y, psi, X, Y, cp, sp)
-        l1, l2, elbow = self._geom[2], self._geom[3], self.elbow
-        th = [elbow_angles(a, b, c, l1, l2, elbow) for a, b, c in
-              zip(rx[:n].tolist(), ry[:n].tolist(), dd[:n].tolist())]
         q = np.empty((n, 5))
         q[:, 0], q[:, 1], q[:, 2] = x[:n], y[:n], psi[:n]
-        q[:, 3:] = th if n else 0.0
+        q[:, 3], q[:, 4] = elbow_angles(rx[:n], ry[:n], dd[:n], self._geom[2], self._geom[3],
+                                        self.elbow, MATH_ON_ARRAYS)
         return n, q
 
     def _margin_dets(self, t, S, at=None):

@@ -107,9 +107,9 @@ class LSODA(_SCIPY_LSODA):
         """The interpolant of the last step (a :class:`Nordsieck`; scipy's
         ``_dense_output_impl``: the history up to the order of the last step, its last
         column rescaled when the order is to drop)."""
-        rwork, n = self._rwork, self.n
-        order, following = self._iwork[13:15].tolist()
-        h = rwork[11].item()
+        rwork, n, iwork = self._rwork, self.n, self._iwork
+        order, following = iwork.item(13), iwork.item(14)
+        h = rwork.item(11)
         yh = rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T.copy()
         if following < order:
             yh[:, -1] *= (h / rwork[10]) ** order
