@@ -125,9 +125,9 @@ def target_arrays(task, t: np.ndarray) -> tuple:
     """(X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] in {S}: the task's target at the times t (N,)
     [s], each an (N,) array (:func:`target_function` for many samples at once). Args: task:
     an object with ``desired(t)``; t: the times."""
-    if type(task) is StraightLine and task.v_f is not None:
-        return tuple(np.broadcast_to(np.asarray(v, dtype=float), t.shape)
-                     for v in task.target(t))
+    if type(task) is StraightLine and task.v_f is not None:  # X, Y on arrays, rates floats
+        return tuple(v if type(v) is np.ndarray and v.shape == t.shape else
+                     np.full(t.shape, v, dtype=float) for v in task.target(t))
     f = target_function(task)
     rows = np.array([f(ti) for ti in t.tolist()], dtype=float).reshape(-1, 6)
     return tuple(rows.T)

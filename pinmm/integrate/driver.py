@@ -82,7 +82,7 @@ ENDS_MIN = 24
 #: In a batch, a group with ``ends`` (the servo margin) is evaluated at the ends of every
 #: ENDS_STRIDE-th step and of the last (the knots); the ends between two knots too, unless the
 #: bound of :func:`_sparse_ends` keeps the group above half its lower knot value there.
-ENDS_STRIDE = 4
+ENDS_STRIDE = 8
 
 
 def _cut(t):

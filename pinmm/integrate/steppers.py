@@ -166,9 +166,9 @@ class Adams(OdeSolver):
         """The interpolant of the last step: VODE's Nordsieck history of the order last used,
         scaled with the step last used."""
         iwork, rwork, n = self._integrator.iwork, self._integrator.rwork, self.n
-        order = int(iwork[13])
+        order = iwork.item(13)
         yh = rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T.copy()
-        return Nordsieck(self.t, float(rwork[10]), yh, order)
+        return Nordsieck(self.t, rwork.item(10), yh, order)
 
 
 class AdamsNewton(Adams):
