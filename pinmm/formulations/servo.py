@@ -531,8 +531,9 @@ class ServoProblem(Formulation):
 
     def events(self, mode: Mode) -> list:
         """The event functions watched in ``mode``: the contact's, and with interaction the
-        impasse: the servo margin minus ``impasse_tol`` (checked at the ends of each step: it
-        costs a model evaluation)."""
+        impasse: the servo margin minus ``impasse_tol`` (checked at the steps' ends, not
+        scanned: it costs a model evaluation; in a batch of steps at every few ends and where
+        a bound does not keep it from 0, :func:`pinmm.integrate.driver._sparse_ends`)."""
         out = super().events(mode)
         if self.interaction:
             tol = self.impasse_tol

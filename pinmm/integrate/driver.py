@@ -23,7 +23,9 @@ happens.
 
 The steps are taken in batches (up to ``BATCH``, fewer where a function may soon reach 0):
 the functions are evaluated at the ends of a batch's steps together, on arrays where a group
-has ``values`` (or ``ends``: the servo margin, checked at the step ends only), and the tests
+has ``values`` (or ``ends``: the servo margin, checked at the step ends only, and there at
+every ``ENDS_STRIDE``-th end with its slope, and at the ends between only where a Hermite
+bound does not keep it away from 0: :func:`_sparse_ends`), and the tests
 above that need no more than the ends' values and slopes run on arrays over the batch; only
 a step that may hold a crossing or a dip goes through the scalar check (and its scans) in
 turn. The steps of a batch past an event are discarded, so the
@@ -488,37 +490,55 @@ def _nordsieck_at(denses, T):
     return np.matmul(np.stack([dn.yh for dn in denses]), U[:, None, :] ** denses[0].p[:, None])
 
 
-def _sparse_ends(gr, t0: float, g_start, T1, Y1):
-    """(G, evaluated): the values G (k, K) of a group with ``ends`` at the ends T1 (K,) [s]
-    (states Y1 (n, K)) of a batch's steps, the first starting at t0 [s] with the values
-    ``g_start`` (k,), evaluated at the knots (every ``ENDS_STRIDE``-th end and the last) and
-    at the ends between two knots unless the group provably stays positive there; those
-    (``evaluated`` False, (K,) bool, or None where every end was evaluated) filled in by
-    linear interpolation of the knots (positive: they decide nothing but the batch size).
+def _sparse_ends(gr, t0: float, g_start, taken):
+    """(G, evaluated): the values G (k, K) of a group with ``ends`` at the ends of a batch's K
+    steps (``taken``: their (t1 [s], state, interpolant)), the first starting at t0 [s] with
+    the values ``g_start`` (k,), evaluated at the knots (every ``ENDS_STRIDE``-th end and the
+    last) and at the ends between two knots unless the bounds below keep the group above half
+    its lower knot value there; those (``evaluated`` False, (K,) bool, or None where every
+    end was evaluated) filled in by linear interpolation of the knots (positive: they decide
+    nothing but the batch size).
 
-    Between the knots t_a < t_b (values g_a, g_b > 0) the group is taken for the Hermite
-    cubic through them with slopes of either sign as large as the steepest secant of this
-    interval and its two neighbours, L: its lower bound min(g_a, g_b) - 8/27 (t_b - t_a) L
-    (:func:`hermite_lower_bound`) must stay at or above half of min(g_a, g_b), the test of a
-    step's scan (:func:`_needs_scan`) over a few steps. A crossing lies between knots that
-    fail it, whose ends are all evaluated: it is found on its own step, as with every end
-    evaluated."""
-    k, K = len(gr.events), T1.size
+    At each knot the group also gets its slope, by the backward difference on the step's
+    interpolant of :func:`_first_event` (one call of ``ends`` for the knots, those points and
+    the reach checks at every end). Between the knots t_a < t_b (values g_a, g_b > 0, low the
+    lower) two lower bounds of a cubic through the knots must stay at or above low / 2
+    (:func:`hermite_lower_bound`, the test of a step's scan, :func:`_needs_scan`, over a few
+    steps): the Hermite cubic's with the slopes at the knots (at t0, unknown, the steepest
+    descent of the next), and the cubic's with slopes of either sign as large as the steepest
+    secant of this interval and its two neighbours. A crossing lies between knots that fail
+    them, whose ends are all evaluated: it is found on its own step, as with every end
+    evaluated. A dip to 0 and back narrower than about ENDS_STRIDE steps that leaves both
+    knots' values and slopes unremarkable is not seen (as a dip within one step is not, with
+    every end evaluated)."""
+    k, K = len(gr.events), len(taken)
+    T1 = np.array([t for t, _, _ in taken])
+    Y1 = np.array([y for _, y, _ in taken]).T
     knots = np.arange(ENDS_STRIDE - 1, K, ENDS_STRIDE)
     if knots[-1] != K - 1:
         knots = np.append(knots, K - 1)
+    m = knots.size
+    delta = _SLOPE_STEP * (T1[knots] - np.concatenate([[t0], T1])[knots])
+    TB = T1[knots] - delta
+    YB = _states_at([taken[i][2] for i in knots.tolist()], TB)
+    GG = np.asarray(gr.ends(np.concatenate([T1, TB]), np.hstack([Y1, YB]),
+                            at=np.concatenate([knots, K + np.arange(m)])),
+                    dtype=float).reshape(k, -1)
     G = np.empty((k, K))
-    G[:, knots] = np.asarray(gr.ends(T1, Y1, at=knots), dtype=float).reshape(k, -1)
+    G[:, knots] = GG[:, :m]
+    slope = (GG[:, :m] - GG[:, m:]) / delta
     tk = np.concatenate([[t0], T1[knots]])
-    gk = np.column_stack([np.asarray(g_start, dtype=float), G[:, knots]])
+    gk = np.column_stack([np.asarray(g_start, dtype=float), GG[:, :m]])
     H = np.diff(tk)
     secant = np.abs(np.diff(gk, axis=1)) / H
     L = secant.copy()
     L[:, 1:] = np.maximum(L[:, 1:], secant[:, :-1])
     L[:, :-1] = np.maximum(L[:, :-1], secant[:, 1:])
+    d_start = np.column_stack([-np.maximum(L[:, 0], np.abs(slope[:, 0])), slope[:, :-1]])
     low = np.minimum(gk[:, :-1], gk[:, 1:])
     with np.errstate(invalid="ignore"):
-        quiet = ((low > 0.0) & (hermite_lower_bound(low, H, -L, L) >= 0.5 * low)).all(axis=0)
+        quiet = ((low > 0.0) & (hermite_lower_bound(low, H, -L, L) >= 0.5 * low)
+                 & (hermite_lower_bound(low, H, d_start, slope) >= 0.5 * low)).all(axis=0)
     evaluated = np.zeros(K, dtype=bool)
     first = np.concatenate([[0], knots[:-1] + 1])
     for a, b in zip(first[~quiet].tolist(), knots[~quiet].tolist()):
@@ -558,28 +578,26 @@ def _batch_values(groups, t0: float, g0, taken):
     T1 = np.array([t for t, _, _ in taken])
     Y1 = np.array([y for _, y, _ in taken]).T
     G1, D1, E1 = [], [], []
-    delta = None
+    K, delta = T1.size, None
     for gr, g_start in zip(groups, g0):
         k = len(gr.events)
-        evaluated = None
-        if gr.values is not None:
-            G = np.asarray(gr.values(T1, Y1), dtype=float).reshape(k, -1)
-        elif gr.ends is not None and T1.size >= ENDS_MIN:
-            G, evaluated = _sparse_ends(gr, t0, g_start, T1, Y1)
+        evaluated = slopes = None
+        if gr.values is not None:  # at the ends and just before them, in one call
+            if delta is None:
+                delta = _SLOPE_STEP * np.diff(np.concatenate([[t0], T1]))
+                TB = T1 - delta
+                TT = np.concatenate([T1, TB])
+                YY = np.hstack([Y1, _states_at([dense for _, _, dense in taken], TB)])
+            GG = np.asarray(gr.values(TT, YY), dtype=float).reshape(k, -1)
+            G = GG[:, :K]
+            slopes = (G - GG[:, K:]) / delta
+        elif gr.ends is not None and K >= ENDS_MIN:
+            G, evaluated = _sparse_ends(gr, t0, g_start, taken)
         else:
             G = np.array([_floats(gr.value(t, y)) for t, y, _ in taken], dtype=float).T
         G1.append(G)
         E1.append(evaluated)
-        if gr.values is None:
-            D1.append(None)
-            continue
-        if delta is None:
-            H = np.diff(np.concatenate([[t0], T1]))
-            delta = _SLOPE_STEP * H
-            TB = T1 - delta
-            YB = _states_at([dense for _, _, dense in taken], TB)
-        GB = np.asarray(gr.values(TB, YB), dtype=float).reshape(k, -1)
-        D1.append((G - GB) / delta)
+        D1.append(slopes)
     return T1, G1, D1, E1
 
 
