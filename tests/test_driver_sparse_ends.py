@@ -42,10 +42,12 @@ def _group(g):
 
 
 def _ends(K=100, t0=0.0, h=0.01):
-    """The ends T1 (K,) [s] of K steps of length h from t0 and the steps (end, state,
-    interpolant) of a state that stays 0 (the groups here depend on t only)."""
+    """The ends T1 (K,) [s] of K steps of length h from t0 and the arguments of _sparse_ends
+    after the group's: the ends, their states, the backward differences' steps [s] and the
+    states there (a state that stays 0: the groups here depend on t only)."""
     T1 = t0 + h * np.arange(1, K + 1)
-    return T1, [(t, np.zeros(7), lambda tau: np.zeros(7)) for t in T1.tolist()]
+    delta = driver._SLOPE_STEP * np.diff(np.concatenate([[t0], T1]))
+    return T1, (T1, np.zeros((7, K)), delta, np.zeros((7, K)))
 
 
 def test_a_slow_group_far_from_zero_is_evaluated_at_the_knots_only():
@@ -53,7 +55,7 @@ def test_a_slow_group_far_from_zero_is_evaluated_at_the_knots_only():
         return 0.6 + 0.05 * np.sin(3.0 * t)
     gr, calls = _group(g)
     T1, taken = _ends()
-    G, evaluated = driver._sparse_ends(gr, 0.0, [g(0.0)], taken)
+    G, evaluated = driver._sparse_ends(gr, 0.0, [g(0.0)], *taken)
     knots = np.r_[np.arange(driver.ENDS_STRIDE - 1, T1.size, driver.ENDS_STRIDE), T1.size - 1]
     knots = np.unique(knots)
     assert evaluated is not None and np.array_equal(np.nonzero(evaluated)[0], knots)
@@ -75,7 +77,7 @@ def test_a_falling_group_is_evaluated_at_every_end_about_its_crossing(t_cross):
         return 1.0 - t / t_cross
     gr, _ = _group(g)
     T1, taken = _ends()
-    G, evaluated = driver._sparse_ends(gr, 0.0, [g(0.0)], taken)
+    G, evaluated = driver._sparse_ends(gr, 0.0, [g(0.0)], *taken)
     truth = g(T1)
     first = int(np.argmax(truth <= 0.0))
     assert int(np.argmax(G[0] <= 0.0)) == first
@@ -92,7 +94,7 @@ def test_a_group_that_nears_zero_between_knots_is_evaluated_there():
         return 1.0 - 0.95 * np.exp(-((t - 0.5) / 0.02) ** 2)
     gr, _ = _group(g)
     T1, taken = _ends()
-    G, evaluated = driver._sparse_ends(gr, 0.0, [g(0.0)], taken)
+    G, evaluated = driver._sparse_ends(gr, 0.0, [g(0.0)], *taken)
     near = np.abs(T1 - 0.5) <= 0.02
     assert evaluated is None or evaluated[near].all()
     np.testing.assert_array_equal(G[0, near], g(T1[near]))

@@ -490,18 +490,18 @@ def _nordsieck_at(denses, T):
     return np.matmul(np.stack([dn.yh for dn in denses]), U[:, None, :] ** denses[0].p[:, None])
 
 
-def _sparse_ends(gr, t0: float, g_start, taken):
-    """(G, evaluated): the values G (k, K) of a group with ``ends`` at the ends of a batch's K
-    steps (``taken``: their (t1 [s], state, interpolant)), the first starting at t0 [s] with
-    the values ``g_start`` (k,), evaluated at the knots (every ``ENDS_STRIDE``-th end and the
+def _sparse_ends(gr, t0: float, g_start, T1, Y1, delta, YB):
+    """(G, evaluated): the values G (k, K) of a group with ``ends`` at the ends T1 (K,) [s]
+    (states Y1 (n, K)) of a batch's K steps, the first starting at t0 [s] with the values
+    ``g_start`` (k,), evaluated at the knots (every ``ENDS_STRIDE``-th end and the
     last) and at the ends between two knots unless the bounds below keep the group above half
     its lower knot value there; those (``evaluated`` False, (K,) bool, or None where every
     end was evaluated) filled in by linear interpolation of the knots (positive: they decide
     nothing but the batch size).
 
     At each knot the group also gets its slope, by the backward difference on the step's
-    interpolant of :func:`_first_event` (one call of ``ends`` for the knots, those points and
-    the reach checks at every end). Between the knots t_a < t_b (values g_a, g_b > 0, low the
+    interpolant of :func:`_first_event` (delta (K,) [s], the states YB (n, K) at T1 - delta;
+    one call of ``ends`` for the knots, those points and the reach checks at every end). Between the knots t_a < t_b (values g_a, g_b > 0, low the
     lower) two lower bounds of a cubic through the knots must stay at or above low / 2
     (:func:`hermite_lower_bound`, the test of a step's scan, :func:`_needs_scan`, over a few
     steps): the Hermite cubic's with the slopes at the knots (at t0, unknown, the steepest
@@ -511,17 +511,14 @@ def _sparse_ends(gr, t0: float, g_start, taken):
     evaluated. A dip to 0 and back narrower than about ENDS_STRIDE steps that leaves both
     knots' values and slopes unremarkable is not seen (as a dip within one step is not, with
     every end evaluated)."""
-    k, K = len(gr.events), len(taken)
-    T1 = np.array([t for t, _, _ in taken])
-    Y1 = np.array([y for _, y, _ in taken]).T
+    k, K = len(gr.events), T1.size
     knots = np.arange(ENDS_STRIDE - 1, K, ENDS_STRIDE)
     if knots[-1] != K - 1:
         knots = np.append(knots, K - 1)
     m = knots.size
-    delta = _SLOPE_STEP * (T1[knots] - np.concatenate([[t0], T1])[knots])
-    TB = T1[knots] - delta
-    YB = _states_at([taken[i][2] for i in knots.tolist()], TB)
-    GG = np.asarray(gr.ends(np.concatenate([T1, TB]), np.hstack([Y1, YB]),
+    delta = delta[knots]
+    GG = np.asarray(gr.ends(np.concatenate([T1, T1[knots] - delta]),
+                            np.hstack([Y1, YB[:, knots]]),
                             at=np.concatenate([knots, K + np.arange(m)])),
                     dtype=float).reshape(k, -1)
     G = np.empty((k, K))
@@ -582,17 +579,18 @@ def _batch_values(groups, t0: float, g0, taken):
     for gr, g_start in zip(groups, g0):
         k = len(gr.events)
         evaluated = slopes = None
+        sparse = gr.values is None and gr.ends is not None and K >= ENDS_MIN
+        if delta is None and (gr.values is not None or sparse):  # the slopes' points
+            delta = _SLOPE_STEP * np.diff(np.concatenate([[t0], T1]))
+            TB = T1 - delta
+            YB = _states_at([dense for _, _, dense in taken], TB)
         if gr.values is not None:  # at the ends and just before them, in one call
-            if delta is None:
-                delta = _SLOPE_STEP * np.diff(np.concatenate([[t0], T1]))
-                TB = T1 - delta
-                TT = np.concatenate([T1, TB])
-                YY = np.hstack([Y1, _states_at([dense for _, _, dense in taken], TB)])
-            GG = np.asarray(gr.values(TT, YY), dtype=float).reshape(k, -1)
+            GG = np.asarray(gr.values(np.concatenate([T1, TB]), np.hstack([Y1, YB])),
+                            dtype=float).reshape(k, -1)
             G = GG[:, :K]
             slopes = (G - GG[:, K:]) / delta
-        elif gr.ends is not None and K >= ENDS_MIN:
-            G, evaluated = _sparse_ends(gr, t0, g_start, taken)
+        elif sparse:
+            G, evaluated = _sparse_ends(gr, t0, g_start, T1, Y1, delta, YB)
         else:
             G = np.array([_floats(gr.value(t, y)) for t, y, _ in taken], dtype=float).T
         G1.append(G)
