@@ -352,9 +352,9 @@ class ServoProblem(Formulation):
     def _poses(self, x, y, psi, X, Y, cp, sp):
         """(n, q (n, 5)): the paper arm's poses q = [x, y, psi, theta1, theta2] on the target
         (X, Y) [m] for the vehicle poses (x, y [m], psi [rad], cp = cos psi, sp = sin psi),
-        arrays (N,): :func:`pinmm.kinematics.inverse_kinematics` element by element (the same
-        bits: its math on floats pose by pose), for the first n, before the first pose out of
-        reach."""
+        arrays (N,): :func:`pinmm.kinematics.inverse_kinematics` on arrays (the same bits:
+        math's functions element by element, :class:`MATH_ON_ARRAYS`), for the first n, before
+        the first pose out of reach."""
         n, rx, ry, dd = self._within_reach(x, y, psi, X, Y, cp, sp)
         q = np.empty((n, 5))
         q[:, 0], q[:, 1], q[:, 2] = x[:n], y[:n], psi[:n]

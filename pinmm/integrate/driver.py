@@ -501,12 +501,13 @@ def _sparse_ends(gr, t0: float, g_start, T1, Y1, delta, YB):
 
     At each knot the group also gets its slope, by the backward difference on the step's
     interpolant of :func:`_first_event` (delta (K,) [s], the states YB (n, K) at T1 - delta;
-    one call of ``ends`` for the knots, those points and the reach checks at every end). Between the knots t_a < t_b (values g_a, g_b > 0, low the
-    lower) two lower bounds of a cubic through the knots must stay at or above low / 2
-    (:func:`hermite_lower_bound`, the test of a step's scan, :func:`_needs_scan`, over a few
-    steps): the Hermite cubic's with the slopes at the knots (at t0, unknown, the steepest
-    descent of the next), and the cubic's with slopes of either sign as large as the steepest
-    secant of this interval and its two neighbours. A crossing lies between knots that fail
+    one call of ``ends`` for the knots, those points and the reach checks at every end).
+    Between the knots t_a < t_b (values g_a, g_b > 0, low the lower) two lower bounds of a
+    cubic through the knots must stay at or above low / 2 (:func:`hermite_lower_bound`, the
+    test of a step's scan, :func:`_needs_scan`, over a few steps): the Hermite cubic's with
+    the slopes at the knots (at t0, unknown, the steepest descent of the next), and the
+    cubic's with slopes of either sign as large as the steepest secant of this interval and
+    its two neighbours. A crossing lies between knots that fail
     them, whose ends are all evaluated: it is found on its own step, as with every end
     evaluated. A dip to 0 and back narrower than about ENDS_STRIDE steps that leaves both
     knots' values and slopes unremarkable is not seen (as a dip within one step is not, with
@@ -568,10 +569,10 @@ def _batch_values(groups, t0: float, g0, taken):
     there by the same backward difference on each step's interpolant as
     :func:`_first_event` (None for a group without ``values``), and per group the flags of
     the ends where it was evaluated (None: all; see below): per group lists. Each group
-    is evaluated on arrays over the batch (``values``, or, from ``ENDS_MIN`` steps on,
-    ``ends`` for one checked at the step ends only, the servo margin, where
-    :func:`_sparse_ends` needs, from its values g0 at the batch's start t0 [s]), else step
-    by step."""
+    is evaluated on arrays over the batch (``values``, at the ends and the backward
+    differences' points in one call; or, from ``ENDS_MIN`` steps on, ``ends`` for one
+    checked at the step ends only, the servo margin, at some ends by :func:`_sparse_ends`
+    from its values g0 at the batch's start t0 [s]), else step by step."""
     T1 = np.array([t for t, _, _ in taken])
     Y1 = np.array([y for _, y, _ in taken]).T
     G1, D1, E1 = [], [], []
@@ -736,7 +737,7 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
             taken.append((solver.t, solver.y, solver.dense_output()))
             if solver.status == "finished":
                 break
-        T1 = G1 = D1 = None
+        T1 = G1 = D1 = E1 = None
         if evs and taken:
             try:
                 T1, G1, D1, E1 = _batch_values(evs, t_prev, g0, taken)
