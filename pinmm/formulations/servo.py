@@ -355,46 +355,35 @@ class ServoProblem(Formulation):
                heights[0], heights[1], float(airborne[0]), float(airborne[1]), *phi)
         return (ds, row) if _row else (ds, ServoState.from_row(row, self.n))
 
-    def _within_reach(self, x, y, psi, X, Y, cp, sp):
-        """(n, rx, ry, dd): the number n of the vehicle poses (x, y [m], psi [rad], cp = cos psi,
-        sp = sin psi), arrays (N,), before the first one whose target (X, Y) [m] is out of the
-        paper arm's reach (within SINGULARITY_TOL of a limit), and the targets in {0} (rx, ry
-        [m], dd = rx^2 + ry^2 [m^2]): the test of
-        :func:`pinmm.kinematics.inverse_kinematics` on arrays."""
-        c0, e0, l1, l2 = self._geom
-        rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
-        dd = rx * rx + ry * ry
-        inner, outer = reach_limits(l1, l2)
-        lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
-        inside = (lo * lo < dd) & (dd < hi * hi)
-        return (x.size if inside.all() else int(np.argmin(inside))), rx, ry, dd
-
     def _poses(self, x, y, psi, X, Y, cp, sp):
         """(n, q (n, 5)): the paper arm's poses q = [x, y, psi, theta1, theta2] on the target
         (X, Y) [m] for the vehicle poses (x, y [m], psi [rad], cp = cos psi, sp = sin psi),
         arrays (N,): :func:`pinmm.kinematics.inverse_kinematics` on arrays (the same bits:
         math's functions element by element, :class:`MATH_ON_ARRAYS`), for the first n, before
         the first pose out of reach."""
-        n, rx, ry, dd = self._within_reach(x, y, psi, X, Y, cp, sp)
+        c0, e0, l1, l2 = self._geom
+        rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
+        dd = rx * rx + ry * ry
+        inner, outer = reach_limits(l1, l2)
+        lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
+        inside = (lo * lo < dd) & (dd < hi * hi)
+        n = x.size if inside.all() else int(np.argmin(inside))
         q = np.empty((n, 5))
         q[:, 0], q[:, 1], q[:, 2] = x[:n], y[:n], psi[:n]
-        q[:, 3], q[:, 4] = elbow_angles(rx[:n], ry[:n], dd[:n], self._geom[2], self._geom[3],
-                                        self.elbow, MATH_ON_ARRAYS)
+        q[:, 3], q[:, 4] = elbow_angles(rx[:n], ry[:n], dd[:n], l1, l2, self.elbow,
+                                        MATH_ON_ARRAYS)
         return n, q
 
-    def _margin_dets(self, t, S, at=None):
+    def _margin_dets(self, t, S):
         """det S (K,) at the times t (K,) [s] and states S (n, K) (:meth:`_margin_det` on
         arrays, the same bits at each: the impasse event at the ends of a batch of steps;
-        the paper's arm), or with ``at`` (indices, increasing) at t[at] only. Raises what
-        :meth:`_margin_det` raises at the first state out of reach (of all K)."""
+        the paper's arm). Raises what :meth:`_margin_det` raises at the first state out of
+        reach."""
         m, d, fee = self._m, self._d, self._fee
         y, psi = S[0], S[1]
         X, Y = target_arrays(self.task, t)[:2]
         cp, sp = np.cos(psi), np.sin(psi)
         x = self.p.v * t
-        if at is not None and self._within_reach(x, y, psi, X, Y, cp, sp)[0] == t.size:
-            # all within reach: the poses at t[at]
-            x, y, psi, X, Y, cp, sp, t = x[at], y[at], psi[at], X[at], Y[at], cp[at], sp[at], t[at]
         n, q = self._poses(x, y, psi, X, Y, cp, sp)
         if n < t.size:  # the scalar path's error
             self._margin_det(float(t[n]), float(y[n]), float(psi[n]))
@@ -551,9 +540,8 @@ class ServoProblem(Formulation):
 
     def events(self, mode: Mode) -> list:
         """The event functions watched in ``mode``: the contact's, and with interaction the
-        impasse: the servo margin minus ``impasse_tol`` (checked at the steps' ends, not
-        scanned: it costs a model evaluation; in a batch of steps at every few ends and where
-        a bound does not keep it from 0, :func:`pinmm.integrate.driver._sparse_ends`)."""
+        impasse: the servo margin minus ``impasse_tol`` (checked at every step's end, not
+        scanned: it costs a model evaluation)."""
         out = super().events(mode)
         if self.interaction:
             tol = self.impasse_tol
@@ -561,8 +549,8 @@ class ServoProblem(Formulation):
             def impasse(t, s):
                 return [self.margin(t, s, mode) - tol]
 
-            def impasse_ends(t, S, at=None):  # the same bits on arrays (the paper's arm)
-                return (self._margin_dets(t, S, at) / self.det0 - tol)[None, :]
+            def impasse_ends(t, S):  # the same bits on arrays (the paper's arm)
+                return (self._margin_dets(t, S) / self.det0 - tol)[None, :]
             out.append(EventFunction((_IMPASSE,), impasse,
                                      ends=impasse_ends if self.paper_arm else None))
         return out

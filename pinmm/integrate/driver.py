@@ -23,9 +23,7 @@ happens.
 
 The steps are taken in batches (up to ``BATCH``, fewer where a function may soon reach 0):
 the functions are evaluated at the ends of a batch's steps together, on arrays where a group
-has ``values`` (or ``ends``: the servo margin, checked at the step ends only, and there at
-every ``ENDS_STRIDE``-th end with its slope, and at the ends between only where a Hermite
-bound does not keep it away from 0: :func:`_sparse_ends`), and the tests
+has ``values`` (or ``ends``: the servo margin, checked at every step's end only), and the tests
 above that need no more than the ends' values and slopes run on arrays over the batch; only
 a step that may hold a crossing or a dip goes through the scalar check (and its scans) in
 turn. The steps of a batch past an event are discarded, so the
@@ -81,10 +79,6 @@ BATCH = 256
 #: The fewest steps of a batch at which a group's ``ends`` (its values on arrays, the same
 #: bits) replace its ``value`` step by step (below, the arrays' fixed cost is the larger).
 ENDS_MIN = 24
-#: In a batch, a group with ``ends`` (the servo margin) is evaluated at the ends of every
-#: ENDS_STRIDE-th step and of the last (the knots); the ends between two knots too, unless the
-#: bound of :func:`_sparse_ends` keeps the group above half its lower knot value there.
-ENDS_STRIDE = 8
 
 
 def _cut(t):
@@ -490,114 +484,37 @@ def _nordsieck_at(denses, T):
     return np.matmul(np.stack([dn.yh for dn in denses]), U[:, None, :] ** denses[0].p[:, None])
 
 
-def _sparse_ends(gr, t0: float, g_start, T1, Y1, delta, YB):
-    """(G, evaluated): the values G (k, K) of a group with ``ends`` at the ends T1 (K,) [s]
-    (states Y1 (n, K)) of a batch's K steps, the first starting at t0 [s] with the values
-    ``g_start`` (k,), evaluated at the knots (every ``ENDS_STRIDE``-th end and the
-    last) and at the ends between two knots unless the bounds below keep the group above half
-    its lower knot value there; those (``evaluated`` False, (K,) bool, or None where every
-    end was evaluated) filled in by linear interpolation of the knots (positive: they decide
-    nothing but the batch size).
-
-    At each knot the group also gets its slope, by the backward difference on the step's
-    interpolant of :func:`_first_event` (delta (K,) [s], the states YB (n, K) at T1 - delta;
-    one call of ``ends`` for the knots, those points and the reach checks at every end).
-    Between the knots t_a < t_b (values g_a, g_b > 0, low the lower) two lower bounds of a
-    cubic through the knots must stay at or above low / 2 (:func:`hermite_lower_bound`, the
-    test of a step's scan, :func:`_needs_scan`, over a few steps): the Hermite cubic's with
-    the slopes at the knots (at t0, unknown, the steepest descent of the next), and the
-    cubic's with slopes of either sign as large as the steepest secant of this interval and
-    its two neighbours. A crossing lies between knots that fail
-    them, whose ends are all evaluated: it is found on its own step, as with every end
-    evaluated. A dip to 0 and back narrower than about ENDS_STRIDE steps that leaves both
-    knots' values and slopes unremarkable is not seen (as a dip within one step is not, with
-    every end evaluated)."""
-    k, K = len(gr.events), T1.size
-    knots = np.arange(ENDS_STRIDE - 1, K, ENDS_STRIDE)
-    if knots[-1] != K - 1:
-        knots = np.append(knots, K - 1)
-    m = knots.size
-    delta = delta[knots]
-    GG = np.asarray(gr.ends(np.concatenate([T1, T1[knots] - delta]),
-                            np.hstack([Y1, YB[:, knots]]),
-                            at=np.concatenate([knots, K + np.arange(m)])),
-                    dtype=float).reshape(k, -1)
-    G = np.empty((k, K))
-    G[:, knots] = GG[:, :m]
-    slope = (GG[:, :m] - GG[:, m:]) / delta
-    tk = np.concatenate([[t0], T1[knots]])
-    gk = np.column_stack([np.asarray(g_start, dtype=float), GG[:, :m]])
-    H = np.diff(tk)
-    secant = np.abs(np.diff(gk, axis=1)) / H
-    L = secant.copy()
-    L[:, 1:] = np.maximum(L[:, 1:], secant[:, :-1])
-    L[:, :-1] = np.maximum(L[:, :-1], secant[:, 1:])
-    d_start = np.column_stack([-np.maximum(L[:, 0], np.abs(slope[:, 0])), slope[:, :-1]])
-    low = np.minimum(gk[:, :-1], gk[:, 1:])
-    with np.errstate(invalid="ignore"):
-        quiet = ((low > 0.0) & (hermite_lower_bound(low, H, -L, L) >= 0.5 * low)
-                 & (hermite_lower_bound(low, H, d_start, slope) >= 0.5 * low)).all(axis=0)
-    evaluated = np.zeros(K, dtype=bool)
-    first = np.concatenate([[0], knots[:-1] + 1])
-    for a, b in zip(first[~quiet].tolist(), knots[~quiet].tolist()):
-        evaluated[a:b] = True
-    if evaluated.any():
-        inner = np.nonzero(evaluated)[0]
-        G[:, inner] = np.asarray(gr.ends(T1, Y1, at=inner), dtype=float).reshape(k, -1)
-    evaluated[knots] = True
-    if evaluated.all():
-        return G, None
-    fill = np.nonzero(~evaluated)[0]
-    for r in range(k):
-        G[r, fill] = np.interp(T1[fill], tk, gk[r])
-    return G, evaluated
-
-
-def _exact_starts(groups, g0, E1, j: int, taken) -> list:
-    """The values g0 (per group, at the end of step j of a batch, ``taken``) with those that
-    :func:`_sparse_ends` filled in (``E1``: per group its ``evaluated`` flags or None)
-    evaluated there: the start of a step that :func:`_first_event` checks."""
-    for i, (gr, E) in enumerate(zip(groups, E1)):
-        if E is not None and not E[j]:
-            g0[i] = _floats(gr.value(taken[j][0], taken[j][1]))
-    return g0
-
-
-def _batch_values(groups, t0: float, g0, taken):
+def _batch_values(groups, t0: float, taken):
     """The event groups' values G (k, K) at the ends of a batch of K steps (``taken``: their
     (t1 [s], state, interpolant)) and, for a scannable group, their slopes D (k, K) [1/s]
     there by the same backward difference on each step's interpolant as
-    :func:`_first_event` (None for a group without ``values``), and per group the flags of
-    the ends where it was evaluated (None: all; see below): per group lists. Each group
+    :func:`_first_event` (None for a group without ``values``): per group lists. Each group
     is evaluated on arrays over the batch (``values``, at the ends and the backward
     differences' points in one call; or, from ``ENDS_MIN`` steps on, ``ends`` for one
-    checked at the step ends only, the servo margin, at some ends by :func:`_sparse_ends`
-    from its values g0 at the batch's start t0 [s]), else step by step."""
+    checked at the step ends only: the servo margin, at every end), else step by step."""
     T1 = np.array([t for t, _, _ in taken])
     Y1 = np.array([y for _, y, _ in taken]).T
-    G1, D1, E1 = [], [], []
+    G1, D1 = [], []
     K, delta = T1.size, None
-    for gr, g_start in zip(groups, g0):
+    for gr in groups:
         k = len(gr.events)
-        evaluated = slopes = None
-        sparse = gr.values is None and gr.ends is not None and K >= ENDS_MIN
-        if delta is None and (gr.values is not None or sparse):  # the slopes' points
-            delta = _SLOPE_STEP * np.diff(np.concatenate([[t0], T1]))
-            TB = T1 - delta
-            YB = _states_at([dense for _, _, dense in taken], TB)
+        slopes = None
         if gr.values is not None:  # at the ends and just before them, in one call
+            if delta is None:  # the slopes' points
+                delta = _SLOPE_STEP * np.diff(np.concatenate([[t0], T1]))
+                TB = T1 - delta
+                YB = _states_at([dense for _, _, dense in taken], TB)
             GG = np.asarray(gr.values(np.concatenate([T1, TB]), np.hstack([Y1, YB])),
                             dtype=float).reshape(k, -1)
             G = GG[:, :K]
             slopes = (G - GG[:, K:]) / delta
-        elif sparse:
-            G, evaluated = _sparse_ends(gr, t0, g_start, T1, Y1, delta, YB)
+        elif gr.ends is not None and K >= ENDS_MIN:
+            G = np.asarray(gr.ends(T1, Y1), dtype=float).reshape(k, -1)
         else:
             G = np.array([_floats(gr.value(t, y)) for t, y, _ in taken], dtype=float).T
         G1.append(G)
-        E1.append(evaluated)
         D1.append(slopes)
-    return T1, G1, D1, E1
+    return T1, G1, D1
 
 
 def _quiet_steps(g0, d0, armed, t0: float, T1, G1, D1, floors):
@@ -737,10 +654,10 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
             taken.append((solver.t, solver.y, solver.dense_output()))
             if solver.status == "finished":
                 break
-        T1 = G1 = D1 = E1 = None
+        T1 = G1 = D1 = None
         if evs and taken:
             try:
-                T1, G1, D1, E1 = _batch_values(evs, t_prev, g0, taken)
+                T1, G1, D1 = _batch_values(evs, t_prev, taken)
             except faults:  # an event function off the workspace: step by step below
                 T1 = None
         quiet, j0 = 0, 0  # steps from j0 on are quiet up to quiet
@@ -764,7 +681,6 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
             steps += 1
             if last is not None:
                 g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
-                g0 = _exact_starts(evs, g0, E1, last, taken)
                 last = None
             try:
                 hit, g0, d0, armed = _first_event(evs, g0, d0, armed, t_prev, t1, y1,
@@ -793,7 +709,6 @@ def _segment(prob, run: _Samples, stepper, t0: float, s0, mode, k: int, rtol, at
             j += 1
         if last is not None:
             g0, d0, armed = _ends_of(last, j0, G1, D1, armed_after)
-            g0 = _exact_starts(evs, g0, E1, last, taken)
         if failure is not None:
             if retry is None:
                 return ("retry", t_prev, s_prev.copy(), k, _horizon(t_prev, h_last, grid),

@@ -68,12 +68,10 @@ class EventFunction:
             only, e.g. the servo margin, which costs a model evaluation).
         floors: (k,) noise floors in the components' units at rtol 1e-9, atol 1e-12 (None: 0;
             the driver scales them with looser tolerances), see :meth:`floor_values`.
-        ends: for a group without ``values``: ``(t (K,) [s], S (n, K), at=None) -> (k, K)``,
-            the values at the ends of K accepted steps at once, each the bits of ``value``
-            there (the group is still checked at the step ends only, not scanned); with
-            ``at`` (increasing indices) the values at those ends only, (k, len(at)), after the
-            checks ``value`` makes (the arm's reach) at all K; or None (``value`` step by
-            step).
+        ends: for a group without ``values``: ``(t (K,) [s], S (n, K)) -> (k, K)``, the values
+            at the ends of K accepted steps at once, each the bits of ``value`` there (the
+            group is still checked at the step ends only, not scanned), or None (``value``
+            step by step).
     """
 
     events: tuple
