@@ -44,36 +44,111 @@ class ARRAYS:
     sin, acos, atan2, copysign = np.sin, np.arccos, np.arctan2, np.copysign
 
 
-def arm_base(cp, sp, c, e, x, y):
-    """(x0, y0) [m]: the arm base {0}, at the body point (c, e) [m] of {B}, in {S}, for the
+# ----------------------------------------------------------------- the formulas, once
+# Each formula is a body of straight-line source in the module's names (cp = cos psi,
+# sp = sin psi, the arm base (x0, y0), the target (rx, ry) in {0}, dd = rx^2 + ry^2); the public
+# functions below and the paper arm's whole inverse kinematics (one call on the right-hand
+# side's path, no intermediate calls) are compiled from the same bodies, so that they are the
+# same floating-point operations in the same order. ``f`` is the prefix of the math functions
+# ("" for the module's math names, "xp." for the namespace argument of elbow_angles).
+def _body_arm_base() -> list:
+    """x0, y0 from cp, sp, c, e, x, y."""
+    return ["x0 = x + cp * c - sp * e", "y0 = y + sp * c + cp * e"]
+
+
+def _body_target_in_arm_frame() -> list:
+    """rx, ry from x0, y0, cp, sp, X, Y."""
+    return ["dx, dy = X - x0, Y - y0", "rx, ry = cp * dx + sp * dy, -sp * dx + cp * dy"]
+
+
+def _body_reach_limits() -> list:
+    """inner, outer from l1, l2."""
+    return ["inner, outer = abs(l1 - l2), l1 + l2"]
+
+
+def _body_elbow_angles(f: str) -> list:
+    """th1, th2 from rx, ry, dd, l1, l2, elbow."""
+    return ["c2 = (dd - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)",
+            f"th2 = {f}copysign({f}acos(c2), elbow)",
+            f"th1 = {f}atan2(ry, rx) - {f}atan2(l2 * {f}sin(th2), l1 + l2 * c2)"]
+
+
+def _body_inverse_kinematics() -> list:
+    """th1, th2 of the paper's arm from c, e, l1, l2, x, y, psi, X, Y, elbow (t for the
+    messages), or the ReachError / SingularityError."""
+    return (["cp, sp = cos(psi), sin(psi)"] + _body_arm_base() + _body_target_in_arm_frame()
+            + ["dd = rx * rx + ry * ry"] + _body_reach_limits()
+            + ["lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL",
+               "if not lo * lo < dd < hi * hi:",
+               "    _unreachable(c, e, l1, l2, x, y, psi, X, Y, t)"]
+            + _body_elbow_angles(""))
+
+
+def _function(head: str, body: list, result: str) -> str:
+    return "\n".join([f"def {head}:"] + [f"    {line}" for line in body]
+                     + [f"    return {result}"]) + "\n"
+
+
+_SOURCES = {
+    "arm_base": _function("arm_base(cp, sp, c, e, x, y)", _body_arm_base(), "x0, y0"),
+    "target_in_arm_frame": _function("target_in_arm_frame(cp, sp, c, e, x, y, X, Y)",
+                                     _body_arm_base() + _body_target_in_arm_frame(), "rx, ry"),
+    "elbow_angles": _function("elbow_angles(rx, ry, dd, l1, l2, elbow, xp=math)",
+                              _body_elbow_angles("xp."), "th1, th2"),
+    "reach_limits": _function("reach_limits(l1, l2)", _body_reach_limits(), "inner, outer"),
+    "inverse_kinematics": _function(
+        "inverse_kinematics(c, e, l1, l2, x, y, psi, X, Y, elbow, t=None)",
+        _body_inverse_kinematics(), "th1, th2"),
+    # the same, with the arm's constants first (bound once by a formulation) and ``near``
+    # accepted (the paper's arm has no 2 pi ambiguity to resolve)
+    "_paper_inverse_kinematics": _function(
+        "_paper_inverse_kinematics(c, e, l1, l2, elbow, x, y, psi, X, Y, t=None, near=None)",
+        _body_inverse_kinematics(), "th1, th2"),
+}
+
+_DOCS = {
+    "arm_base": """(x0, y0) [m]: the arm base {0}, at the body point (c, e) [m] of {B}, in {S}, for the
     vehicle CoM at (x, y) [m] with pitch psi given as cp = cos psi, sp = sin psi (floats or
-    numpy arrays)."""
-    return x + cp * c - sp * e, y + sp * c + cp * e
-
-
-def target_in_arm_frame(cp, sp, c, e, x, y, X, Y):
-    """(rx, ry) [m]: the target (X, Y) [m] in {S} expressed in the arm base frame {0} (axes of
+    numpy arrays).""",
+    "target_in_arm_frame": """(rx, ry) [m]: the target (X, Y) [m] in {S} expressed in the arm base frame {0} (axes of
     {B}), for the arm base (c, e) [m] in {B} and the vehicle CoM at (x, y) [m] with pitch psi
-    given as cp = cos psi, sp = sin psi (floats or numpy arrays)."""
-    x0, y0 = arm_base(cp, sp, c, e, x, y)
-    dx, dy = X - x0, Y - y0
-    return cp * dx + sp * dy, -sp * dx + cp * dy
-
-
-def elbow_angles(rx, ry, dd, l1, l2, elbow, xp=math):
-    """(theta1, theta2) [rad] reaching the point (rx, ry) [m] of {0}, dd = rx^2 + ry^2 [m^2]
+    given as cp = cos psi, sp = sin psi (floats or numpy arrays).""",
+    "elbow_angles": """(theta1, theta2) [rad] reaching the point (rx, ry) [m] of {0}, dd = rx^2 + ry^2 [m^2]
     (which must lie strictly inside the reach, unchecked here), with the link lengths
     l1, l2 [m] on the elbow branch +1 (theta2 > 0) or -1 (floats, or arrays with
-    ``xp=ARRAYS``)."""
-    c2 = (dd - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)
-    th2 = xp.copysign(xp.acos(c2), elbow)
-    th1 = xp.atan2(ry, rx) - xp.atan2(l2 * xp.sin(th2), l1 + l2 * c2)
-    return th1, th2
+    ``xp=ARRAYS``).""",
+    "reach_limits": """(inner, outer) reach [m] of the arm: |l1 - l2| and l1 + l2.""",
+    "inverse_kinematics": """(theta1, theta2) [rad] putting the end effector at (X, Y) [m] in {S}: the unchecked
+    kernel (floats in, no validation) that every formulation calls.
+
+    Args:
+        c, e: the arm base {0} in {B} [m]; l1, l2: link lengths [m].
+        x, y: the vehicle CoM in {S} [m]; psi: its pitch [rad].
+        X, Y: the target in {S} [m]; elbow: +1 (theta2 > 0) or -1; t: time [s] for messages.
+
+    Raises:
+        ReachError: out of reach; SingularityError: within SINGULARITY_TOL of a limit.
+    """,
+    "_paper_inverse_kinematics": """:func:`inverse_kinematics` with the arm's constants (c, e, l1, l2 [m], elbow) first,
+    then (x, y [m], psi [rad], X, Y [m], t [s]); ``near`` is ignored (the closed form's
+    angles).""",
+}
 
 
-def reach_limits(l1: float, l2: float) -> tuple[float, float]:
-    """(inner, outer) reach [m] of the arm: |l1 - l2| and l1 + l2."""
-    return abs(l1 - l2), l1 + l2
+def kinematics_source() -> str:
+    """The source of the compiled inverse-kinematics functions (straight-line code)."""
+    return "\n\n".join(_SOURCES.values())
+
+
+def _compile() -> dict:
+    scope = {"math": math, "cos": math.cos, "sin": math.sin, "acos": math.acos,
+             "atan2": math.atan2, "copysign": math.copysign,
+             "SINGULARITY_TOL": SINGULARITY_TOL, "_unreachable": _unreachable}
+    exec(compile(kinematics_source(), "<pinmm kinematics>", "exec"), scope)  # noqa: S102
+    for name, doc in _DOCS.items():
+        scope[name].__doc__ = doc
+        scope[name].__module__ = __name__
+    return {name: scope[name] for name in _DOCS}
 
 
 def target_reach(c: float, e: float, l1: float, l2: float, x: float, y: float, psi: float,
@@ -113,27 +188,13 @@ def _reach_error(d, l1, l2, point, short, origin, t):
         f"{outer if stretch else inner:.9g} m: the arm is singular")
 
 
-def inverse_kinematics(c: float, e: float, l1: float, l2: float, x: float, y: float,
-                       psi: float, X: float, Y: float, elbow: int,
-                       t: float | None = None) -> tuple[float, float]:
-    """(theta1, theta2) [rad] putting the end effector at (X, Y) [m] in {S}: the unchecked
-    kernel (floats in, no validation) that every formulation calls.
-
-    Args:
-        c, e: the arm base {0} in {B} [m]; l1, l2: link lengths [m].
-        x, y: the vehicle CoM in {S} [m]; psi: its pitch [rad].
-        X, Y: the target in {S} [m]; elbow: +1 (theta2 > 0) or -1; t: time [s] for messages.
-
-    Raises:
-        ReachError: out of reach; SingularityError: within SINGULARITY_TOL of a limit.
-    """
-    rx, ry = target_in_arm_frame(math.cos(psi), math.sin(psi), c, e, x, y, X, Y)
-    dd = rx * rx + ry * ry
-    inner, outer = reach_limits(l1, l2)
-    lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
-    if not lo * lo < dd < hi * hi:
-        _unreachable(c, e, l1, l2, x, y, psi, X, Y, t)
-    return elbow_angles(rx, ry, dd, l1, l2, elbow)
+_COMPILED = _compile()
+arm_base = _COMPILED["arm_base"]
+target_in_arm_frame = _COMPILED["target_in_arm_frame"]
+elbow_angles = _COMPILED["elbow_angles"]
+reach_limits = _COMPILED["reach_limits"]
+inverse_kinematics = _COMPILED["inverse_kinematics"]
+_paper_inverse_kinematics = _COMPILED["_paper_inverse_kinematics"]
 
 
 def arm_inverse_kinematics(params: Params, x: float, y: float, psi: float, target,

@@ -243,3 +243,55 @@ def test_problem_with_the_fast_sums_pickles():
     back = pickle.loads(pickle.dumps(prob))
     s = np.array([0.01, 0.02, 0.1, 0.05, 0.0, 0.0, 0.0])
     assert np.array_equal(back.rhs(1.3, s, Mode()), prob.rhs(1.3, s, Mode()))
+
+
+@pytest.mark.parametrize("deflection", ["small_angle", "exact"])
+def test_fused_point_force_sums_on_other_roads_and_deflections(deflection):
+    """The fused sum of pinmm's own set for the other variants (a road that is not one
+    harmonic: its height and slope through the road; the exact deflection; no weight
+    compensation without interaction) against the suspension law written out from the
+    road's height and slope, and picklable where it was never compiled (a process pool's
+    worker compiles it when the problem arrives)."""
+    import pickle
+
+    from pinmm.system import contact as contact_module
+    p = pinmm.Params()
+    road = pinmm.road.HarmonicSumRoad((0.03, 0.01), (4.0, 1.3), (0.2, -0.5))
+    mm = pinmm.MobileManipulator(p, deflection=deflection, road=road)
+    for interaction in (True, False):
+        prob = ServoProblem(mm, pinmm.example_task(1).resolved(p), interaction=interaction)
+        W = p.m_B * p.g if interaction else 0.0
+        rng = np.random.default_rng(11)
+        for _ in range(10):
+            t = float(rng.uniform(0.0, 8.0))
+            y, psi, dy, dpsi = rng.normal(0.0, 0.05, 4).tolist()
+            x, v, cp = p.v * t, p.v, math.cos(psi)
+            s = np.array([y, psi, dy, dpsi, 0.0, 0.0, 0.0])
+            Fv, Mv, P, Fp, dZ = prob._point_forces((False, False), t, s, 7, x, y, psi, v, dy,
+                                                   dpsi, cp)
+            F, w = [], []
+            for k, c, xb in ((p.k1, p.c1, -p.b), (p.k2, p.c2, p.a - p.b)):
+                X = np.array([x + xb])
+                U, dU = float(road.height(X)[0]), float(road.slope(X)[0]) * v
+                if deflection == "exact":
+                    sd, dsd = xb * math.sin(psi), xb * math.cos(psi) * dpsi
+                else:
+                    sd, dsd = xb * psi, xb * dpsi
+                F.append(k * (U - y - sd) + c * (dU - dy - dsd))
+                w.append(dy + xb * cp * dpsi)
+            assert Fp[:2] == pytest.approx(F, rel=1e-13, abs=1e-9) and dZ == ()
+            assert len(Fp) == (3 if interaction else 2)
+            assert Fv == pytest.approx(F[0] + F[1] + W, rel=1e-13, abs=1e-9)
+            assert Mv == pytest.approx(-p.b * F[0] + (p.a - p.b) * F[1], rel=1e-12, abs=1e-9)
+            assert P == pytest.approx(F[0] * w[0] + F[1] * w[1], rel=1e-12, abs=1e-9)
+        # unpickled where the fused sum is not compiled yet (it is compiled on arrival)
+        if interaction:
+            prob.set_reference(0.0, np.zeros(7))
+        data = pickle.dumps(prob)
+        name = prob._point_forces.func.__name__
+        assert name == f"_own_sum_RR{'EE' if deflection == 'exact' else 'SS'}" \
+            f"{'W' if interaction else 'N'}"
+        del vars(contact_module)[name]
+        back = pickle.loads(data)
+        s = np.array([0.01, 0.02, 0.1, 0.05, 0.0, 0.0, 0.0])
+        assert np.array_equal(back.rhs(1.3, s, Mode()), prob.rhs(1.3, s, Mode()))

@@ -16,13 +16,14 @@ The driver's protocol:
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
 import pinocchio as pin
 
 from ..errors import InputError, ReachError, SingularityError
-from ..kinematics import (chain_inverse_kinematics, chain_reach, inverse_kinematics,
+from ..kinematics import (_paper_inverse_kinematics, chain_inverse_kinematics, chain_reach,
                           target_reach)
 from ..system.contact import VehicleIndex, make_contact
 from ..system.events import Mode
@@ -120,6 +121,8 @@ class Formulation:
         self.contact = make_contact(forces.suspension, contact)
         self.index = VehicleIndex(*self._vehicle_slots, self.n_base, p.v)
         self._geom = (p.c, p.e, p.l1, p.l2)
+        if self.paper_arm:  # the paper's closed form, its constants bound: one call (floats)
+            self._ik = functools.partial(_paper_inverse_kinematics, *self._geom, self.elbow)
         #: (X, Y, dX, dY, ddX, ddY) [m, m/s, m/s^2] of the task in {S} at t [s].
         self.line_target = target_function(task)
 
@@ -142,11 +145,11 @@ class Formulation:
         return self._ik(self.p.v * t, y, psi, X, Y, t, near)
 
     def _ik(self, x, y, psi, X, Y, t, near=None) -> tuple:
-        """The inverse kinematics (floats): the paper's closed form for its arm (to the bit),
-        :func:`pinmm.kinematics.chain_inverse_kinematics` for a URDF arm."""
+        """The inverse kinematics (floats) at the vehicle pose (x, y [m], psi [rad]) for the
+        target (X, Y) [m] in {S} at t [s]: :func:`pinmm.kinematics.chain_inverse_kinematics`
+        for a URDF arm; for the paper's arm the instance's ``_ik`` is the paper's closed form
+        (:func:`pinmm.kinematics.inverse_kinematics`, to the bit) with the arm bound."""
         c, e, l1, l2 = self._geom
-        if self.paper_arm:
-            return inverse_kinematics(c, e, l1, l2, x, y, psi, X, Y, self.elbow, t)
         return chain_inverse_kinematics(self.chain, c, e, x, y, psi, X, Y, self.elbow,
                                         self.tool_angle, t, near)
 

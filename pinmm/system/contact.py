@@ -31,7 +31,8 @@ import numpy as np
 
 from ..errors import InputError
 from .events import Event, EventFunction
-from .forces import SpringDamper, WeightCompensation
+from .forces import (SpringDamper, WeightCompensation, body_deflection, body_harmonic_road,
+                     body_point_velocity, body_road_point, body_spring_force, compile_bodies)
 
 __all__ = ["BilateralContact", "UnilateralContact", "make_contact", "CONTACT_MODELS",
            "check_contact", "VehicleIndex"]
@@ -207,11 +208,15 @@ class BilateralContact:
                 or len(rest) > 1 or any(type(e) is not WeightCompensation or c
                                         for e, c in zip(rest, counts[2:]))):
             return functools.partial(_general_sum, self.sum_point_forces, pf, counts)
-        return functools.partial(
-            _own_sum, self.sum_point_forces, pf, counts, rear.road_input, front.road_input,
-            rear.force_on_road, front.force_on_road, rear.point_velocity_cos,
-            front.point_velocity_cos, rear.x_body, front.x_body,
-            rest[0].weight if rest else None)
+        harmonic = (rear._harmonic is not None, front._harmonic is not None)
+        consts = []
+        for el, h in zip((rear, front), harmonic):
+            consts += [el.k, el.c, el.x_body, *(el._harmonic if h else (el.road_input,))]
+        if rest:
+            consts.append(rest[0].weight)
+        name = _own_sum_name(harmonic, (rear._small_angle, front._small_angle), bool(rest))
+        return functools.partial(globals().get(name) or __getattr__(name),
+                                 self.sum_point_forces, pf, counts, tuple(consts))
 
     def heights(self, airborne, t, s, first: int, x, y, psi, v, dy, dpsi):
         """(Z1, Z2) [m]: the wheels' heights in {S} (the road's in contact). Args (as for
@@ -311,22 +316,55 @@ def _general_sum(summed, pf, counts, airborne, t, s, first, x, y, psi, v, dy, dp
     return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)
 
 
-def _own_sum(summed, pf, counts, road1, road2, force1, force2, velocity1, velocity2, xr, xf,
-             weight, airborne, t, s, first, x, y, psi, v, dy, dpsi, cp):
-    """:meth:`BilateralContact.sum_point_forces` of pinmm's own set (the suspension's road
-    inputs, forces and point velocities, their x_body [m], the weight compensation [N] or
-    None) without the generic loop while both wheels are on the road (the same sums, to the
-    bit; :meth:`BilateralContact.point_force_sum`)."""
-    if airborne[0] or airborne[1]:
-        return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)
-    U1, dU1 = road1(x, v)  # the spring-dampers' vertical_force, as in wheels()
-    U2, dU2 = road2(x, v)
-    F1 = force1(U1, dU1, y, psi, dy, dpsi)
-    F2 = force2(U2, dU2, y, psi, dy, dpsi)
-    P = F1 * velocity1(cp, dy, dpsi) + F2 * velocity2(cp, dy, dpsi)
-    if weight is None:
-        return F1 + F2, xr * F1 + xf * F2, P, [F1, F2], ()
-    return F1 + F2 + weight, xr * F1 + xf * F2, P, [F1, F2, weight], ()
+def _own_sum_name(harmonic, small_angle, weight: bool) -> str:
+    """The name of the fused sum of pinmm's own set: per spring-damper (rear, front) a
+    harmonic road (H) or another (R), the small-angle (S) or exact (E) deflection; with the
+    weight compensation (W) or without (N)."""
+    return ("_own_sum_" + "".join("H" if h else "R" for h in harmonic)
+            + "".join("S" if a else "E" for a in small_angle) + ("W" if weight else "N"))
+
+
+def _own_sum_source(name: str) -> str:
+    """The source of the fused sum ``name`` (:func:`_own_sum_name`): the suspension law's
+    bodies (:mod:`pinmm.system.forces`) for both springs, in one scope, then the sums of
+    :meth:`BilateralContact.sum_point_forces` (the same operations in the same order)."""
+    code = name[len("_own_sum_"):]
+    harmonic, small_angle, weight = (code[0] == "H", code[1] == "H"), (
+        code[2] == "S", code[3] == "S"), code[4] == "W"
+    unpack, body = [], []
+    for i, h, a in zip("12", harmonic, small_angle):
+        unpack += [f"k{i}", f"c{i}", f"xb{i}"] + ([f"kw{i}", f"U0{i}", f"ph{i}"] if h
+                                                   else [f"road{i}"])
+        road = (body_road_point(i) + body_harmonic_road(i, dx="v") if h
+                else [f"U{i}, dU{i} = road{i}(x, v)"])
+        body += (road + body_deflection(a, i) + body_spring_force(i) + body_point_velocity(i))
+    if weight:
+        unpack.append("W")
+    F = "F1 + F2 + W" if weight else "F1 + F2"
+    Fp = "[F1, F2, W]" if weight else "[F1, F2]"
+    lines = [f"def {name}(summed, pf, counts, consts, airborne, t, s, first, x, y, psi, v, dy,"
+             " dpsi, cp):",
+             "    if airborne[0] or airborne[1]:",
+             "        return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)",
+             f"    {', '.join(unpack)}, = consts"]
+    lines += [f"    {line}" for line in body]
+    lines.append(f"    return {F}, xb1 * F1 + xb2 * F2, F1 * w1 + F2 * w2, {Fp}, ()")
+    return "\n".join(lines) + "\n"
+
+
+def __getattr__(name: str):
+    """The fused sums of pinmm's own set (``_own_sum_<code>``, :func:`_own_sum_name`),
+    compiled on first use (also when a problem is unpickled in another process)."""
+    if not name.startswith("_own_sum_") or len(name) != len("_own_sum_") + 5:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    fn = compile_bodies({name: _own_sum_source(name)}, {name: (
+        "BilateralContact.sum_point_forces of pinmm's own set (the suspension pair with "
+        "their constants in ``consts`` (k, c, x_body and the harmonic road's wavenumber, "
+        "amplitude, phase or its road_input, per spring), the weight compensation's m_B g) "
+        "without the generic loop while both wheels are on the road (the same sums, to the "
+        "bit; BilateralContact.point_force_sum).")}, __name__)[name]
+    globals()[name] = fn
+    return fn
 
 
 def make_contact(suspension, model: str = "unilateral") -> BilateralContact:

@@ -125,15 +125,100 @@ class VehiclePointForce(ForceElement):
         cp [-]: the cosine of the vehicle's pitch; dy [m/s], dpsi [rad/s]: its heave rate and
         pitch rate (floats, or numpy arrays of one shape: then the velocity is an array).
         """
-        return dy + self.x_body * cp * dpsi
+        return _point_velocity(self.x_body, cp, dy, dpsi)
 
 
-def spring_force(k, c, U, dU, y, s, dy, ds):
-    """The suspension law F = k (U - y - s) + c (dU - dy - ds) [N]: stiffness k [N/m] and
+# ----------------------------------------------------------------- the suspension law, once
+# Each formula is a body of straight-line source in the names of the class docstring (the
+# point X = x + x_body under which the road is U, dU; the deflection s, ds; the force F; the
+# point's vertical velocity w); ``i`` suffixes every name of one spring-damper (so that the
+# contact's fused sum of the suspension pair, :mod:`pinmm.system.contact`, holds both), ``f``
+# prefixes the math functions ("" for math's on floats, "np." for numpy's on arrays), ``dx``
+# names the forward speed. The functions below and the fused sum are compiled from the same
+# bodies: the same floating-point operations in the same order.
+def body_road_point(i: str = "") -> list:
+    """X<i> = x + xb<i>: the road position under the point."""
+    return [f"X{i} = x + xb{i}"]
+
+
+def body_harmonic_road(i: str = "", f: str = "", dx: str = "dx") -> list:
+    """U<i>, dU<i> of the harmonic road U0 sin(kw X + ph) at X<i> (speed ``dx``)."""
+    return [f"a{i} = kw{i} * X{i} + ph{i}",
+            f"U{i}, dU{i} = U0{i} * {f}sin(a{i}), U0{i} * kw{i} * {f}cos(a{i}) * {dx}"]
+
+
+def body_deflection(small_angle: bool, i: str = "", f: str = "") -> list:
+    """s<i>, ds<i>: xb psi, xb dpsi (small angle) or xb sin psi, xb cos(psi) dpsi (exact)."""
+    if small_angle:
+        return [f"s{i}, ds{i} = xb{i} * psi, xb{i} * dpsi"]
+    return [f"s{i}, ds{i} = xb{i} * {f}sin(psi), xb{i} * {f}cos(psi) * dpsi"]
+
+
+def body_spring_force(i: str = "") -> list:
+    """F<i> = k (U - y - s) + c (dU - dy - ds)."""
+    return [f"F{i} = k{i} * (U{i} - y - s{i}) + c{i} * (dU{i} - dy - ds{i})"]
+
+
+def body_point_velocity(i: str = "") -> list:
+    """w<i> = dy + xb cp dpsi (cp = cos psi)."""
+    return [f"w{i} = dy + xb{i} * cp * dpsi"]
+
+
+def compile_bodies(sources: dict, docs: dict, module: str) -> dict:
+    """The functions of ``sources`` (name -> source text, compiled with math's and numpy's
+    functions at hand), named in ``module`` with the ``docs`` (name -> docstring)."""
+    scope = {"np": np, "sin": math.sin, "cos": math.cos}
+    exec(compile("\n\n".join(sources.values()), f"<{module}>", "exec"), scope)  # noqa: S102
+    for name in sources:
+        scope[name].__doc__, scope[name].__module__ = docs[name], module
+    return {name: scope[name] for name in sources}
+
+
+def _function(head: str, body: list, result: str) -> str:
+    return "\n".join([f"def {head}:"] + [f"    {line}" for line in body]
+                     + [f"    return {result}"]) + "\n"
+
+
+_LAW = compile_bodies({
+    "spring_force": _function("spring_force(k, c, U, dU, y, s, dy, ds)",
+                              body_spring_force(), "F"),
+    "_harmonic_input": _function("_harmonic_input(X, dx, kw, U0, ph)",
+                                 body_harmonic_road(), "U, dU"),
+    "_harmonic_input_arrays": _function("_harmonic_input_arrays(X, dx, kw, U0, ph)",
+                                        body_harmonic_road(f="np."), "U, dU"),
+    "_small_angle": _function("_small_angle(xb, psi, dpsi)", body_deflection(True), "s, ds"),
+    "_exact": _function("_exact(xb, psi, dpsi)", body_deflection(False), "s, ds"),
+    "_exact_arrays": _function("_exact_arrays(xb, psi, dpsi)", body_deflection(False, f="np."),
+                               "s, ds"),
+    "_force_small_angle": _function("_force_small_angle(k, c, xb, U, dU, y, psi, dy, dpsi)",
+                                    body_deflection(True) + body_spring_force(), "F"),
+    "_force_exact": _function("_force_exact(k, c, xb, U, dU, y, psi, dy, dpsi)",
+                              body_deflection(False) + body_spring_force(), "F"),
+    "_force_exact_arrays": _function("_force_exact_arrays(k, c, xb, U, dU, y, psi, dy, dpsi)",
+                                     body_deflection(False, f="np.") + body_spring_force(), "F"),
+    "_point_velocity": _function("_point_velocity(xb, cp, dy, dpsi)", body_point_velocity(),
+                                 "w"),
+}, {
+    "spring_force": """The suspension law F = k (U - y - s) + c (dU - dy - ds) [N]: stiffness k [N/m] and
     damping c [N s/m] between the road height U [m] (rate dU [m/s]) and the body point at
     heave y + s [m] (rate dy + ds [m/s]), floats or numpy arrays. With every argument replaced
-    by its time derivative it gives dF/dt [N/s] (the batch's lift-off watch)."""
-    return k * (U - y - s) + c * (dU - dy - ds)
+    by its time derivative it gives dF/dt [N/s] (the batch's lift-off watch).""",
+    "_harmonic_input": "(U [m], dU/dt [m/s]) of the harmonic road (wavenumber kw [rad/m], "
+                       "amplitude U0 [m], phase ph [rad]) at X [m] for the speed dx [m/s].",
+    "_harmonic_input_arrays": "_harmonic_input on numpy arrays.",
+    "_small_angle": "(s [m], ds [m/s]) = (xb psi, xb dpsi).",
+    "_exact": "(s [m], ds [m/s]) = (xb sin psi, xb cos(psi) dpsi) (floats).",
+    "_exact_arrays": "_exact on numpy arrays.",
+    "_force_small_angle": "F [N] of the suspension law with the small-angle deflection.",
+    "_force_exact": "F [N] of the suspension law with the exact deflection (floats).",
+    "_force_exact_arrays": "_force_exact on numpy arrays.",
+    "_point_velocity": "dy + xb cp dpsi [m/s]: the vertical velocity of the body point xb [m].",
+}, __name__)
+spring_force = _LAW["spring_force"]
+_harmonic_input, _harmonic_input_arrays = _LAW["_harmonic_input"], _LAW["_harmonic_input_arrays"]
+_small_angle, _exact, _exact_arrays = _LAW["_small_angle"], _LAW["_exact"], _LAW["_exact_arrays"]
+_force_small_angle, _force_exact = _LAW["_force_small_angle"], _LAW["_force_exact"]
+_force_exact_arrays, _point_velocity = _LAW["_force_exact_arrays"], _LAW["_point_velocity"]
 
 
 def _size(nv) -> int:
@@ -207,11 +292,7 @@ class SpringDamper(VehiclePointForce):
         array = type(X) is np.ndarray
         h = self._harmonic
         if h is not None:
-            k, U0, ph = h
-            a = k * X + ph
-            if array:
-                return U0 * np.sin(a), U0 * k * np.cos(a) * dx
-            return U0 * math.sin(a), U0 * k * math.cos(a) * dx
+            return (_harmonic_input_arrays if array else _harmonic_input)(X, dx, *h)
         Xa = X if array else np.array([X])
         if self._height_slope is not None:
             U, S = self._height_slope(Xa)
@@ -225,12 +306,9 @@ class SpringDamper(VehiclePointForce):
         """(s [m], ds/dt [m/s]): the spring's deflection at the pitch psi [rad] and its rate
         dpsi [rad/s] (floats or numpy arrays), x_body psi ("small_angle") or
         x_body sin psi ("exact")."""
-        xb = self.x_body
         if self._small_angle:
-            return xb * psi, xb * dpsi
-        if type(psi) is np.ndarray:
-            return xb * np.sin(psi), xb * np.cos(psi) * dpsi
-        return xb * math.sin(psi), xb * math.cos(psi) * dpsi
+            return _small_angle(self.x_body, psi, dpsi)
+        return (_exact_arrays if type(psi) is np.ndarray else _exact)(self.x_body, psi, dpsi)
 
     def deflection_acceleration(self, psi, dpsi, ddpsi):
         """d^2 s/dt^2 [m/s^2] of the deflection (:meth:`deflection_of`) at the pitch psi [rad],
@@ -257,8 +335,9 @@ class SpringDamper(VehiclePointForce):
         """F [N] for the road height U [m] and its rate dU [m/s] under the point (its
         :meth:`road_input`), the vehicle heave y [m], pitch psi [rad] and their rates dy
         [m/s], dpsi [rad/s] (floats, or numpy arrays of one shape)."""
-        s, ds = self.deflection_of(psi, dpsi)
-        return spring_force(self.k, self.c, U, dU, y, s, dy, ds)
+        force = (_force_small_angle if self._small_angle else
+                 _force_exact_arrays if type(psi) is np.ndarray else _force_exact)
+        return force(self.k, self.c, self.x_body, U, dU, y, psi, dy, dpsi)
 
     def load(self, t: float, q, qd) -> float:
         """Normal load [N] of the wheel under this spring: preload + F (:meth:`wheel_load`).
