@@ -188,6 +188,19 @@ def test_fused_servo_kernel_against_dense_solve(n):
     assert sol is None and rcond <= 1e300
 
 
+def _sums_on_road(prob, seed: int, count: int):
+    """(t, s, (x, y, psi, v, dy, dpsi, cp), the problem's point-force sum) at ``count`` random
+    states with both wheels on the road."""
+    p = prob.p
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        t = float(rng.uniform(0.0, 8.0))
+        y, psi, dy, dpsi = rng.normal(0.0, 0.05, 4).tolist()
+        pose = (p.v * t, y, psi, p.v, dy, dpsi, math.cos(psi))
+        s = np.array([y, psi, dy, dpsi, 0.0, 0.0, 0.0])
+        yield t, s, pose, prob._point_forces((False, False), t, s, 7, *pose)
+
+
 def test_point_force_sum_against_the_force_law():
     """contact.point_force_sum for pinmm's own set (rear, front suspension, weight
     compensation): the total force, its moment and the external power from the springs'
@@ -197,15 +210,8 @@ def test_point_force_sum_against_the_force_law():
     mm = pinmm.MobileManipulator(p)
     prob = ServoProblem(mm, pinmm.example_task(1).resolved(p))
     contact = prob.contact
-    rng = np.random.default_rng(5)
     W = p.m_B * p.g
-    for _ in range(20):
-        t = float(rng.uniform(0.0, 8.0))
-        y, psi, dy, dpsi = rng.normal(0.0, 0.05, 4).tolist()
-        x, v, cp = p.v * t, p.v, math.cos(psi)
-        s = np.array([y, psi, dy, dpsi, 0.0, 0.0, 0.0])
-        Fv, Mv, P, Fp, dZ = prob._point_forces((False, False), t, s, 7, x, y, psi, v, dy,
-                                               dpsi, cp)
+    for t, s, (x, y, psi, v, dy, dpsi, cp), (Fv, Mv, P, Fp, dZ) in _sums_on_road(prob, 5, 20):
         F1, F2 = _suspension(p, x, y, psi, v, dy, dpsi)
         assert Fv == pytest.approx(F1 + F2 + W, rel=1e-13)
         assert Mv == pytest.approx(-p.b * F1 + (p.a - p.b) * F2, rel=1e-12, abs=1e-9)
@@ -261,14 +267,8 @@ def test_fused_point_force_sums_on_other_roads_and_deflections(deflection):
     for interaction in (True, False):
         prob = ServoProblem(mm, pinmm.example_task(1).resolved(p), interaction=interaction)
         W = p.m_B * p.g if interaction else 0.0
-        rng = np.random.default_rng(11)
-        for _ in range(10):
-            t = float(rng.uniform(0.0, 8.0))
-            y, psi, dy, dpsi = rng.normal(0.0, 0.05, 4).tolist()
-            x, v, cp = p.v * t, p.v, math.cos(psi)
-            s = np.array([y, psi, dy, dpsi, 0.0, 0.0, 0.0])
-            Fv, Mv, P, Fp, dZ = prob._point_forces((False, False), t, s, 7, x, y, psi, v, dy,
-                                                   dpsi, cp)
+        for _, _, (x, y, psi, v, dy, dpsi, cp), (Fv, Mv, P, Fp, dZ) in _sums_on_road(
+                prob, 11, 10):
             F, w = [], []
             for k, c, xb in ((p.k1, p.c1, -p.b), (p.k2, p.c2, p.a - p.b)):
                 X = np.array([x + xb])
