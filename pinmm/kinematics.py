@@ -24,6 +24,7 @@ import math
 import numpy as np
 
 from ._checks import as_scalar
+from ._codegen import compile_functions, function
 from .errors import InputError, ModelError, ReachError, SingularityError
 from .params import Params
 
@@ -84,42 +85,37 @@ def _body_inverse_kinematics() -> list:
             + _body_elbow_angles(""))
 
 
-def _function(head: str, body: list, result: str) -> str:
-    return "\n".join([f"def {head}:"] + [f"    {line}" for line in body]
-                     + [f"    return {result}"]) + "\n"
-
-
 _SOURCES = {
-    "arm_base": _function("arm_base(cp, sp, c, e, x, y)", _body_arm_base(), "x0, y0"),
-    "target_in_arm_frame": _function("target_in_arm_frame(cp, sp, c, e, x, y, X, Y)",
-                                     _body_arm_base() + _body_target_in_arm_frame(), "rx, ry"),
-    "elbow_angles": _function("elbow_angles(rx, ry, dd, l1, l2, elbow, xp=math)",
-                              _body_elbow_angles("xp."), "th1, th2"),
-    "reach_limits": _function("reach_limits(l1, l2)", _body_reach_limits(), "inner, outer"),
-    "inverse_kinematics": _function(
+    "arm_base": function("arm_base(cp, sp, c, e, x, y)", _body_arm_base(), "x0, y0"),
+    "target_in_arm_frame": function("target_in_arm_frame(cp, sp, c, e, x, y, X, Y)",
+                                    _body_arm_base() + _body_target_in_arm_frame(), "rx, ry"),
+    "elbow_angles": function("elbow_angles(rx, ry, dd, l1, l2, elbow, xp=math)",
+                             _body_elbow_angles("xp."), "th1, th2"),
+    "reach_limits": function("reach_limits(l1, l2)", _body_reach_limits(), "inner, outer"),
+    "inverse_kinematics": function(
         "inverse_kinematics(c, e, l1, l2, x, y, psi, X, Y, elbow, t=None)",
         _body_inverse_kinematics(), "th1, th2"),
     # the same, with the arm's constants first (bound once by a formulation) and ``near``
     # accepted (the paper's arm has no 2 pi ambiguity to resolve)
-    "_paper_inverse_kinematics": _function(
+    "_paper_inverse_kinematics": function(
         "_paper_inverse_kinematics(c, e, l1, l2, elbow, x, y, psi, X, Y, t=None, near=None)",
         _body_inverse_kinematics(), "th1, th2"),
 }
 
 _DOCS = {
-    "arm_base": """(x0, y0) [m]: the arm base {0}, at the body point (c, e) [m] of {B}, in {S}, for the
-    vehicle CoM at (x, y) [m] with pitch psi given as cp = cos psi, sp = sin psi (floats or
-    numpy arrays).""",
-    "target_in_arm_frame": """(rx, ry) [m]: the target (X, Y) [m] in {S} expressed in the arm base frame {0} (axes of
-    {B}), for the arm base (c, e) [m] in {B} and the vehicle CoM at (x, y) [m] with pitch psi
-    given as cp = cos psi, sp = sin psi (floats or numpy arrays).""",
-    "elbow_angles": """(theta1, theta2) [rad] reaching the point (rx, ry) [m] of {0}, dd = rx^2 + ry^2 [m^2]
-    (which must lie strictly inside the reach, unchecked here), with the link lengths
-    l1, l2 [m] on the elbow branch +1 (theta2 > 0) or -1 (floats, or arrays with
-    ``xp=ARRAYS``).""",
+    "arm_base": """(x0, y0) [m]: the arm base {0}, at the body point (c, e) [m] of {B}, in {S},
+    for the vehicle CoM at (x, y) [m] with pitch psi given as cp = cos psi, sp = sin psi
+    (floats or numpy arrays).""",
+    "target_in_arm_frame": """(rx, ry) [m]: the target (X, Y) [m] in {S} expressed in the arm
+    base frame {0} (axes of {B}), for the arm base (c, e) [m] in {B} and the vehicle CoM at
+    (x, y) [m] with pitch psi given as cp = cos psi, sp = sin psi (floats or numpy arrays).""",
+    "elbow_angles": """(theta1, theta2) [rad] reaching the point (rx, ry) [m] of {0},
+    dd = rx^2 + ry^2 [m^2] (which must lie strictly inside the reach, unchecked here), with
+    the link lengths l1, l2 [m] on the elbow branch +1 (theta2 > 0) or -1 (floats, or arrays
+    with ``xp=ARRAYS``).""",
     "reach_limits": """(inner, outer) reach [m] of the arm: |l1 - l2| and l1 + l2.""",
-    "inverse_kinematics": """(theta1, theta2) [rad] putting the end effector at (X, Y) [m] in {S}: the unchecked
-    kernel (floats in, no validation) that every formulation calls.
+    "inverse_kinematics": """(theta1, theta2) [rad] putting the end effector at (X, Y) [m] in
+    {S}: the unchecked kernel (floats in, no validation) that every formulation calls.
 
     Args:
         c, e: the arm base {0} in {B} [m]; l1, l2: link lengths [m].
@@ -129,26 +125,10 @@ _DOCS = {
     Raises:
         ReachError: out of reach; SingularityError: within SINGULARITY_TOL of a limit.
     """,
-    "_paper_inverse_kinematics": """:func:`inverse_kinematics` with the arm's constants (c, e, l1, l2 [m], elbow) first,
-    then (x, y [m], psi [rad], X, Y [m], t [s]); ``near`` is ignored (the closed form's
-    angles).""",
+    "_paper_inverse_kinematics": """:func:`inverse_kinematics` with the arm's constants (c, e,
+    l1, l2 [m], elbow) first, then (x, y [m], psi [rad], X, Y [m], t [s]); ``near`` is ignored
+    (the closed form's angles).""",
 }
-
-
-def kinematics_source() -> str:
-    """The source of the compiled inverse-kinematics functions (straight-line code)."""
-    return "\n\n".join(_SOURCES.values())
-
-
-def _compile() -> dict:
-    scope = {"math": math, "cos": math.cos, "sin": math.sin, "acos": math.acos,
-             "atan2": math.atan2, "copysign": math.copysign,
-             "SINGULARITY_TOL": SINGULARITY_TOL, "_unreachable": _unreachable}
-    exec(compile(kinematics_source(), "<pinmm kinematics>", "exec"), scope)  # noqa: S102
-    for name, doc in _DOCS.items():
-        scope[name].__doc__ = doc
-        scope[name].__module__ = __name__
-    return {name: scope[name] for name in _DOCS}
 
 
 def target_reach(c: float, e: float, l1: float, l2: float, x: float, y: float, psi: float,
@@ -188,7 +168,8 @@ def _reach_error(d, l1, l2, point, short, origin, t):
         f"{outer if stretch else inner:.9g} m: the arm is singular")
 
 
-_COMPILED = _compile()
+_COMPILED = compile_functions(_SOURCES, _DOCS, __name__, {
+    "SINGULARITY_TOL": SINGULARITY_TOL, "_unreachable": _unreachable})
 arm_base = _COMPILED["arm_base"]
 target_in_arm_frame = _COMPILED["target_in_arm_frame"]
 elbow_angles = _COMPILED["elbow_angles"]

@@ -17,7 +17,7 @@ PKG = Path(__file__).resolve().parent.parent / "pinmm"
 #: Layer of each top-level module or subpackage (README, "Architecture"); a module may import
 #: only from its own layer or lower ones.
 LAYERS = {
-    "errors": 1, "params": 1, "_checks": 1, "_lazy": 1, "signals": 1, "paths": 1,
+    "errors": 1, "params": 1, "_checks": 1, "_lazy": 1, "_codegen": 1, "signals": 1, "paths": 1,
     "road": 2, "system": 2,
     "tasks": 3, "kinematics": 3,
     "results": 4, "formulations": 4, "control": 4,

@@ -35,6 +35,8 @@ from __future__ import annotations
 
 from types import SimpleNamespace
 
+from .._codegen import compile_functions, function
+
 __all__ = ["kernels_for", "kernel_source", "arm_inverse", "solve", "mat_vec", "arm_rates",
            "vehicle_columns", "schur_complement", "schur_determinant", "servo_solve",
            "arm_forces", "arm_accelerations", "power", "traction_elimination", "JOINT_COUNTS"]
@@ -71,8 +73,7 @@ def _rows_of(prefix: str, rows: int, cols: int) -> str:
 def _kernel(head: str, unpack: list, body: list, result: str) -> str:
     """The source ``def head:`` with the ``unpack`` lines, the ``body`` lines (each formula's
     lines, in the names of the module's notation) and ``return result``."""
-    return "\n".join([f"def {head}:"] + [f"    {line}" for line in unpack + body]
-                     + [f"    return {result}"]) + "\n"
+    return function(head, unpack + body, result)
 
 
 def _names(prefix: str, count: int) -> str:
@@ -428,17 +429,12 @@ def kernel_source(n: int) -> str:
 
 
 def _compile(n: int) -> SimpleNamespace:
-    scope: dict = {}
-    exec(compile(kernel_source(n), f"<pinmm kernels n={n}>", "exec"), scope)  # noqa: S102
-    out = {}
-    for name, doc in _DOCS.items():
-        fn = scope[name]
-        fn.__doc__ = f"{doc} (n = {n}; floats or arrays)"
-        # a module-level name, so that pickle finds the function (a problem sent to a pool)
-        fn.__module__, fn.__name__ = __name__, f"_{name}_{n}"
-        fn.__qualname__ = fn.__name__
-        globals()[fn.__name__] = fn
-        out[name] = fn
+    out = compile_functions({src.__name__[len("_src_"):]: src(n) for src in _SOURCES},
+                            {name: f"{doc} (n = {n}; floats or arrays)"
+                             for name, doc in _DOCS.items()},
+                            __name__, name_of=lambda name: f"_{name}_{n}")
+    # module-level names, so that pickle finds the functions (a problem sent to a pool)
+    globals().update({fn.__name__: fn for fn in out.values()})
     return SimpleNamespace(n=n, **out)
 
 

@@ -31,8 +31,9 @@ import numpy as np
 
 from ..errors import InputError
 from .events import Event, EventFunction
+from .._codegen import compile_functions
 from .forces import (SpringDamper, WeightCompensation, body_deflection, body_harmonic_road,
-                     body_point_velocity, body_road_point, body_spring_force, compile_bodies)
+                     body_point_velocity, body_road_point, body_spring_force)
 
 __all__ = ["BilateralContact", "UnilateralContact", "make_contact", "CONTACT_MODELS",
            "check_contact", "VehicleIndex"]
@@ -345,7 +346,8 @@ def _own_sum_source(name: str) -> str:
     lines = [f"def {name}(summed, pf, counts, consts, airborne, t, s, first, x, y, psi, v, dy,"
              " dpsi, cp):",
              "    if airborne[0] or airborne[1]:",
-             "        return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi, cp)",
+             "        return summed(airborne, pf, counts, t, s, first, x, y, psi, v, dy, dpsi,"
+             " cp)",
              f"    {', '.join(unpack)}, = consts"]
     lines += [f"    {line}" for line in body]
     lines.append(f"    return {F}, xb1 * F1 + xb2 * F2, F1 * w1 + F2 * w2, {Fp}, ()")
@@ -357,7 +359,7 @@ def __getattr__(name: str):
     compiled on first use (also when a problem is unpickled in another process)."""
     if not name.startswith("_own_sum_") or len(name) != len("_own_sum_") + 5:
         raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    fn = compile_bodies({name: _own_sum_source(name)}, {name: (
+    fn = compile_functions({name: _own_sum_source(name)}, {name: (
         "BilateralContact.sum_point_forces of pinmm's own set (the suspension pair with "
         "their constants in ``consts`` (k, c, x_body and the harmonic road's wavenumber, "
         "amplitude, phase or its road_input, per spring), the weight compensation's m_B g) "

@@ -39,6 +39,7 @@ import math
 import numpy as np
 
 from .._checks import as_scalar, as_vector
+from .._codegen import compile_functions, function
 from ..errors import InputError, ParameterError
 from ..params import Params
 from ..road import HarmonicRoad, check_road, road_from_dict
@@ -164,45 +165,24 @@ def body_point_velocity(i: str = "") -> list:
     return [f"w{i} = dy + xb{i} * cp * dpsi"]
 
 
-def compile_bodies(sources: dict, docs: dict, module: str) -> dict:
-    """The functions of ``sources`` (name -> source text, compiled with math's and numpy's
-    functions at hand), named in ``module`` with the ``docs`` (name -> docstring)."""
-    scope = {"np": np, "sin": math.sin, "cos": math.cos}
-    exec(compile("\n\n".join(sources.values()), f"<{module}>", "exec"), scope)  # noqa: S102
-    for name in sources:
-        scope[name].__doc__, scope[name].__module__ = docs[name], module
-    return {name: scope[name] for name in sources}
-
-
-def _function(head: str, body: list, result: str) -> str:
-    return "\n".join([f"def {head}:"] + [f"    {line}" for line in body]
-                     + [f"    return {result}"]) + "\n"
-
-
-_LAW = compile_bodies({
-    "spring_force": _function("spring_force(k, c, U, dU, y, s, dy, ds)",
-                              body_spring_force(), "F"),
-    "_harmonic_input": _function("_harmonic_input(X, dx, kw, U0, ph)",
-                                 body_harmonic_road(), "U, dU"),
-    "_harmonic_input_arrays": _function("_harmonic_input_arrays(X, dx, kw, U0, ph)",
-                                        body_harmonic_road(f="np."), "U, dU"),
-    "_small_angle": _function("_small_angle(xb, psi, dpsi)", body_deflection(True), "s, ds"),
-    "_exact": _function("_exact(xb, psi, dpsi)", body_deflection(False), "s, ds"),
-    "_exact_arrays": _function("_exact_arrays(xb, psi, dpsi)", body_deflection(False, f="np."),
-                               "s, ds"),
-    "_force_small_angle": _function("_force_small_angle(k, c, xb, U, dU, y, psi, dy, dpsi)",
-                                    body_deflection(True) + body_spring_force(), "F"),
-    "_force_exact": _function("_force_exact(k, c, xb, U, dU, y, psi, dy, dpsi)",
-                              body_deflection(False) + body_spring_force(), "F"),
-    "_force_exact_arrays": _function("_force_exact_arrays(k, c, xb, U, dU, y, psi, dy, dpsi)",
-                                     body_deflection(False, f="np.") + body_spring_force(), "F"),
-    "_point_velocity": _function("_point_velocity(xb, cp, dy, dpsi)", body_point_velocity(),
-                                 "w"),
-}, {
-    "spring_force": """The suspension law F = k (U - y - s) + c (dU - dy - ds) [N]: stiffness k [N/m] and
-    damping c [N s/m] between the road height U [m] (rate dU [m/s]) and the body point at
-    heave y + s [m] (rate dy + ds [m/s]), floats or numpy arrays. With every argument replaced
-    by its time derivative it gives dF/dt [N/s] (the batch's lift-off watch).""",
+_FORCE_ARGS = "k, c, xb, U, dU, y, psi, dy, dpsi"
+_LAW = compile_functions({name: function(f"{name}({args})", body, result) for name, args, body,
+                          result in (
+    ("spring_force", "k, c, U, dU, y, s, dy, ds", body_spring_force(), "F"),
+    ("_harmonic_input", "X, dx, kw, U0, ph", body_harmonic_road(), "U, dU"),
+    ("_harmonic_input_arrays", "X, dx, kw, U0, ph", body_harmonic_road(f="np."), "U, dU"),
+    ("_small_angle", "xb, psi, dpsi", body_deflection(True), "s, ds"),
+    ("_exact", "xb, psi, dpsi", body_deflection(False), "s, ds"),
+    ("_exact_arrays", "xb, psi, dpsi", body_deflection(False, f="np."), "s, ds"),
+    ("_force_small_angle", _FORCE_ARGS, body_deflection(True) + body_spring_force(), "F"),
+    ("_force_exact", _FORCE_ARGS, body_deflection(False) + body_spring_force(), "F"),
+    ("_force_exact_arrays", _FORCE_ARGS, body_deflection(False, f="np.") + body_spring_force(),
+     "F"),
+    ("_point_velocity", "xb, cp, dy, dpsi", body_point_velocity(), "w"))}, {
+    "spring_force": """The suspension law F = k (U - y - s) + c (dU - dy - ds) [N]: stiffness
+    k [N/m] and damping c [N s/m] between the road height U [m] (rate dU [m/s]) and the body
+    point at heave y + s [m] (rate dy + ds [m/s]), floats or numpy arrays. With every argument
+    replaced by its time derivative it gives dF/dt [N/s] (the batch's lift-off watch).""",
     "_harmonic_input": "(U [m], dU/dt [m/s]) of the harmonic road (wavenumber kw [rad/m], "
                        "amplitude U0 [m], phase ph [rad]) at X [m] for the speed dx [m/s].",
     "_harmonic_input_arrays": "_harmonic_input on numpy arrays.",
