@@ -34,6 +34,7 @@ formulations sum them as scalars (the fast path of the right-hand side).
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -51,6 +52,96 @@ __all__ = ["ForceElement", "VehiclePointForce", "SpringDamper", "WeightCompensat
 #: The spring deflection options: "small_angle" (y + x_body psi, the paper's) or "exact"
 #: (y + x_body sin psi, a potential force).
 DEFLECTIONS = ("small_angle", "exact")
+
+
+# ----------------------------------------------------------------- the suspension law, once
+# Each formula is a body of straight-line source in the names of the class docstring (the
+# point X = x + x_body under which the road is U, dU; the deflection s, ds; the force F; the
+# point's vertical velocity w); ``i`` suffixes every name of one spring-damper (so that the
+# contact's fused sum of the suspension pair, :mod:`pinmm.system.contact`, holds both), ``f``
+# prefixes the math functions ("" for math's on floats, "np." for numpy's on arrays), ``dx``
+# names the forward speed. The functions below and the fused sum are compiled from the same
+# bodies: the same floating-point operations in the same order.
+def body_road_point(i: str = "") -> list:
+    """X<i> = x + xb<i>: the road position under the point."""
+    return [f"X{i} = x + xb{i}"]
+
+
+def body_harmonic_road(i: str = "", f: str = "", dx: str = "dx") -> list:
+    """U<i>, dU<i> of the harmonic road U0 sin(kw X + ph) at X<i> (speed ``dx``)."""
+    return [f"a{i} = kw{i} * X{i} + ph{i}",
+            f"U{i}, dU{i} = U0{i} * {f}sin(a{i}), U0{i} * kw{i} * {f}cos(a{i}) * {dx}"]
+
+
+def body_deflection(small_angle: bool, i: str = "", f: str = "") -> list:
+    """s<i>, ds<i>: xb psi, xb dpsi (small angle) or xb sin psi, xb cos(psi) dpsi (exact)."""
+    if small_angle:
+        return [f"s{i}, ds{i} = xb{i} * psi, xb{i} * dpsi"]
+    return [f"s{i}, ds{i} = xb{i} * {f}sin(psi), xb{i} * {f}cos(psi) * dpsi"]
+
+
+def body_spring_force(i: str = "") -> list:
+    """F<i> = k (U - y - s) + c (dU - dy - ds)."""
+    return [f"F{i} = k{i} * (U{i} - y - s{i}) + c{i} * (dU{i} - dy - ds{i})"]
+
+
+def body_point_velocity(i: str = "") -> list:
+    """w<i> = dy + xb cp dpsi (cp = cos psi)."""
+    return [f"w{i} = dy + xb{i} * cp * dpsi"]
+
+
+_FORCE_ARGS = "k, c, xb, U, dU, y, psi, dy, dpsi"
+_VERTICAL_ARGS = "k, c, xb, kw, U0, ph, x, dx, y, psi, dy, dpsi"
+_LAW = compile_functions({name: function(f"{name}({args})", body, result) for name, args, body,
+                          result in (
+    ("spring_force", "k, c, U, dU, y, s, dy, ds", body_spring_force(), "F"),
+    ("_harmonic_input", "X, dx, kw, U0, ph", body_harmonic_road(), "U, dU"),
+    ("_harmonic_input_arrays", "X, dx, kw, U0, ph", body_harmonic_road(f="np."), "U, dU"),
+    ("_small_angle", "xb, psi, dpsi", body_deflection(True), "s, ds"),
+    ("_exact", "xb, psi, dpsi", body_deflection(False), "s, ds"),
+    ("_exact_arrays", "xb, psi, dpsi", body_deflection(False, f="np."), "s, ds"),
+    ("_force_small_angle", _FORCE_ARGS, body_deflection(True) + body_spring_force(), "F"),
+    ("_force_exact", _FORCE_ARGS, body_deflection(False) + body_spring_force(), "F"),
+    ("_force_exact_arrays", _FORCE_ARGS, body_deflection(False, f="np.") + body_spring_force(),
+     "F"),
+    ("_vertical_small_angle", _VERTICAL_ARGS, body_road_point() + body_harmonic_road()
+     + body_deflection(True) + body_spring_force(), "F"),
+    ("_vertical_exact", _VERTICAL_ARGS, body_road_point() + body_harmonic_road()
+     + body_deflection(False) + body_spring_force(), "F"),
+    ("point_velocity_cos", "self, cp, dy, dpsi", ["xb = self.x_body"] + body_point_velocity(),
+     "w"))}, {
+    "spring_force": """The suspension law F = k (U - y - s) + c (dU - dy - ds) [N]: stiffness
+    k [N/m] and damping c [N s/m] between the road height U [m] (rate dU [m/s]) and the body
+    point at heave y + s [m] (rate dy + ds [m/s]), floats or numpy arrays. With every argument
+    replaced by its time derivative it gives dF/dt [N/s] (the batch's lift-off watch).""",
+    "_harmonic_input": "(U [m], dU/dt [m/s]) of the harmonic road (wavenumber kw [rad/m], "
+                       "amplitude U0 [m], phase ph [rad]) at X [m] for the speed dx [m/s].",
+    "_harmonic_input_arrays": "_harmonic_input on numpy arrays.",
+    "_small_angle": "(s [m], ds [m/s]) = (xb psi, xb dpsi).",
+    "_exact": "(s [m], ds [m/s]) = (xb sin psi, xb cos(psi) dpsi) (floats).",
+    "_exact_arrays": "_exact on numpy arrays.",
+    "_force_small_angle": "F [N] of the suspension law with the small-angle deflection.",
+    "_force_exact": "F [N] of the suspension law with the exact deflection (floats).",
+    "_force_exact_arrays": "_force_exact on numpy arrays.",
+    "_vertical_small_angle": "F [N] on the harmonic road (floats): road input, small-angle "
+                             "deflection and the law in one call (SpringDamper.vertical_force).",
+    "_vertical_exact": "F [N] on the harmonic road with the exact deflection (floats), in one "
+                       "call (SpringDamper.vertical_force).",
+    "point_velocity_cos": """:meth:`point_velocity` [m/s], dy + x_body cp dpsi, from
+        cp = cos(psi) already at hand (the right-hand sides' fast path computes it once per
+        call).
+
+        cp [-]: the cosine of the vehicle's pitch; dy [m/s], dpsi [rad/s]: its heave rate and
+        pitch rate (floats, or numpy arrays of one shape: then the velocity is an array).
+        """,
+}, __name__)
+spring_force = _LAW["spring_force"]
+_harmonic_input, _harmonic_input_arrays = _LAW["_harmonic_input"], _LAW["_harmonic_input_arrays"]
+_small_angle, _exact, _exact_arrays = _LAW["_small_angle"], _LAW["_exact"], _LAW["_exact_arrays"]
+_force_small_angle, _force_exact = _LAW["_force_small_angle"], _LAW["_force_exact"]
+_force_exact_arrays = _LAW["_force_exact_arrays"]
+_vertical_small_angle, _vertical_exact = _LAW["_vertical_small_angle"], _LAW["_vertical_exact"]
+_VERTICAL = {True: _vertical_small_angle, False: _vertical_exact}  # module names: picklable
 
 
 class ForceElement:
@@ -119,86 +210,9 @@ class VehiclePointForce(ForceElement):
         c = np.cos(psi) if type(psi) is np.ndarray else math.cos(psi)
         return self.point_velocity_cos(c, dy, dpsi)
 
-    def point_velocity_cos(self, cp, dy, dpsi):
-        """:meth:`point_velocity` [m/s], dy + x_body cp dpsi, from cp = cos(psi) already at hand
-        (the right-hand sides' fast path computes it once per call).
-
-        cp [-]: the cosine of the vehicle's pitch; dy [m/s], dpsi [rad/s]: its heave rate and
-        pitch rate (floats, or numpy arrays of one shape: then the velocity is an array).
-        """
-        return _point_velocity(self.x_body, cp, dy, dpsi)
-
-
-# ----------------------------------------------------------------- the suspension law, once
-# Each formula is a body of straight-line source in the names of the class docstring (the
-# point X = x + x_body under which the road is U, dU; the deflection s, ds; the force F; the
-# point's vertical velocity w); ``i`` suffixes every name of one spring-damper (so that the
-# contact's fused sum of the suspension pair, :mod:`pinmm.system.contact`, holds both), ``f``
-# prefixes the math functions ("" for math's on floats, "np." for numpy's on arrays), ``dx``
-# names the forward speed. The functions below and the fused sum are compiled from the same
-# bodies: the same floating-point operations in the same order.
-def body_road_point(i: str = "") -> list:
-    """X<i> = x + xb<i>: the road position under the point."""
-    return [f"X{i} = x + xb{i}"]
-
-
-def body_harmonic_road(i: str = "", f: str = "", dx: str = "dx") -> list:
-    """U<i>, dU<i> of the harmonic road U0 sin(kw X + ph) at X<i> (speed ``dx``)."""
-    return [f"a{i} = kw{i} * X{i} + ph{i}",
-            f"U{i}, dU{i} = U0{i} * {f}sin(a{i}), U0{i} * kw{i} * {f}cos(a{i}) * {dx}"]
-
-
-def body_deflection(small_angle: bool, i: str = "", f: str = "") -> list:
-    """s<i>, ds<i>: xb psi, xb dpsi (small angle) or xb sin psi, xb cos(psi) dpsi (exact)."""
-    if small_angle:
-        return [f"s{i}, ds{i} = xb{i} * psi, xb{i} * dpsi"]
-    return [f"s{i}, ds{i} = xb{i} * {f}sin(psi), xb{i} * {f}cos(psi) * dpsi"]
-
-
-def body_spring_force(i: str = "") -> list:
-    """F<i> = k (U - y - s) + c (dU - dy - ds)."""
-    return [f"F{i} = k{i} * (U{i} - y - s{i}) + c{i} * (dU{i} - dy - ds{i})"]
-
-
-def body_point_velocity(i: str = "") -> list:
-    """w<i> = dy + xb cp dpsi (cp = cos psi)."""
-    return [f"w{i} = dy + xb{i} * cp * dpsi"]
-
-
-_FORCE_ARGS = "k, c, xb, U, dU, y, psi, dy, dpsi"
-_LAW = compile_functions({name: function(f"{name}({args})", body, result) for name, args, body,
-                          result in (
-    ("spring_force", "k, c, U, dU, y, s, dy, ds", body_spring_force(), "F"),
-    ("_harmonic_input", "X, dx, kw, U0, ph", body_harmonic_road(), "U, dU"),
-    ("_harmonic_input_arrays", "X, dx, kw, U0, ph", body_harmonic_road(f="np."), "U, dU"),
-    ("_small_angle", "xb, psi, dpsi", body_deflection(True), "s, ds"),
-    ("_exact", "xb, psi, dpsi", body_deflection(False), "s, ds"),
-    ("_exact_arrays", "xb, psi, dpsi", body_deflection(False, f="np."), "s, ds"),
-    ("_force_small_angle", _FORCE_ARGS, body_deflection(True) + body_spring_force(), "F"),
-    ("_force_exact", _FORCE_ARGS, body_deflection(False) + body_spring_force(), "F"),
-    ("_force_exact_arrays", _FORCE_ARGS, body_deflection(False, f="np.") + body_spring_force(),
-     "F"),
-    ("_point_velocity", "xb, cp, dy, dpsi", body_point_velocity(), "w"))}, {
-    "spring_force": """The suspension law F = k (U - y - s) + c (dU - dy - ds) [N]: stiffness
-    k [N/m] and damping c [N s/m] between the road height U [m] (rate dU [m/s]) and the body
-    point at heave y + s [m] (rate dy + ds [m/s]), floats or numpy arrays. With every argument
-    replaced by its time derivative it gives dF/dt [N/s] (the batch's lift-off watch).""",
-    "_harmonic_input": "(U [m], dU/dt [m/s]) of the harmonic road (wavenumber kw [rad/m], "
-                       "amplitude U0 [m], phase ph [rad]) at X [m] for the speed dx [m/s].",
-    "_harmonic_input_arrays": "_harmonic_input on numpy arrays.",
-    "_small_angle": "(s [m], ds [m/s]) = (xb psi, xb dpsi).",
-    "_exact": "(s [m], ds [m/s]) = (xb sin psi, xb cos(psi) dpsi) (floats).",
-    "_exact_arrays": "_exact on numpy arrays.",
-    "_force_small_angle": "F [N] of the suspension law with the small-angle deflection.",
-    "_force_exact": "F [N] of the suspension law with the exact deflection (floats).",
-    "_force_exact_arrays": "_force_exact on numpy arrays.",
-    "_point_velocity": "dy + xb cp dpsi [m/s]: the vertical velocity of the body point xb [m].",
-}, __name__)
-spring_force = _LAW["spring_force"]
-_harmonic_input, _harmonic_input_arrays = _LAW["_harmonic_input"], _LAW["_harmonic_input_arrays"]
-_small_angle, _exact, _exact_arrays = _LAW["_small_angle"], _LAW["_exact"], _LAW["_exact_arrays"]
-_force_small_angle, _force_exact = _LAW["_force_small_angle"], _LAW["_force_exact"]
-_force_exact_arrays, _point_velocity = _LAW["_force_exact_arrays"], _LAW["_point_velocity"]
+    #: :meth:`point_velocity` from cp = cos(psi) at hand (the suspension law's body, compiled
+    #: as the method: the generic sum of the right-hand sides calls it per element)
+    point_velocity_cos = _LAW["point_velocity_cos"]
 
 
 def _size(nv) -> int:
@@ -264,6 +278,9 @@ class SpringDamper(VehiclePointForce):
         self._small_angle = deflection == "small_angle"
         hs = getattr(road, "height_slope", None)  # one evaluation for both (pinmm.road.Road)
         self._height_slope = hs if callable(hs) else None
+        # vertical_force on floats on the harmonic road: its constants bound, one call
+        self._vertical = (None if self._harmonic is None else functools.partial(
+            _VERTICAL[self._small_angle], self.k, self.c, self.x_body, *self._harmonic))
 
     def road_input(self, x, dx) -> tuple:
         """(U [m], dU/dt [m/s]) of the road under the point, at vehicle position x [m] and
@@ -308,6 +325,8 @@ class SpringDamper(VehiclePointForce):
         """F [N] (see the class docstring). t: time [s]; x, y [m], psi [rad]: the vehicle pose in
         {S}; dx, dy [m/s], dpsi [rad/s]: its rates (floats, or numpy arrays of one shape for
         x, y, psi, dy, dpsi: then F is an array)."""
+        if self._vertical is not None and type(x) is float and type(psi) is not np.ndarray:
+            return self._vertical(x, dx, y, psi, dy, dpsi)  # road_input + force_on_road
         U, dU = self.road_input(x, dx)
         return self.force_on_road(U, dU, y, psi, dy, dpsi)
 
