@@ -42,6 +42,12 @@ def test_suspension_elements_equal_the_closed_form_of_model_md(deflection, rng):
               + P.c2 * (dU2 - dy - (P.a - P.b) * ds * dpsi))
         assert rear.vertical_force(0.0, x, y, psi, dx, dy, dpsi) == pytest.approx(F1, rel=1e-13)
         assert front.vertical_force(0.0, x, y, psi, dx, dy, dpsi) == pytest.approx(F2, rel=1e-13)
+        # on Python floats (the right-hand sides' and the events' call: one bound function)
+        xf, yf, pf, dxf, dyf, dpf = (float(v) for v in (x, y, psi, dx, dy, dpsi))
+        for e, F in ((rear, F1), (front, F2)):
+            Ff = e.vertical_force(0.0, xf, yf, pf, dxf, dyf, dpf)
+            assert type(Ff) is float and Ff == pytest.approx(F, rel=1e-13)
+            assert Ff == e.force_on_road(*e.road_input(xf, dxf), yf, pf, dyf, dpf)
         Q = fs.generalized_force(0.0, q, qd, include_weight=False)
         expect = [0.0, F1 + F2, np.cos(psi) * (-P.b * F1 + (P.a - P.b) * F2), 0.0, 0.0]
         np.testing.assert_allclose(Q, expect, rtol=1e-13, atol=1e-12)
