@@ -67,6 +67,13 @@ def _body_reach_limits() -> list:
     return ["inner, outer = abs(l1 - l2), l1 + l2"]
 
 
+def _body_inside_reach() -> list:
+    """inside: dd = d^2 [m^2] strictly within the reach, SINGULARITY_TOL inside its limits."""
+    return _body_reach_limits() + [
+        "lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL",
+        "inside = lo * lo < dd < hi * hi"]
+
+
 def _body_elbow_angles(f: str) -> list:
     """th1, th2 from rx, ry, dd, l1, l2, elbow."""
     return ["c2 = (dd - l1 * l1 - l2 * l2) / (2.0 * l1 * l2)",
@@ -78,10 +85,8 @@ def _body_inverse_kinematics() -> list:
     """th1, th2 of the paper's arm from c, e, l1, l2, x, y, psi, X, Y, elbow (t for the
     messages), or the ReachError / SingularityError."""
     return (["cp, sp = cos(psi), sin(psi)"] + _body_arm_base() + _body_target_in_arm_frame()
-            + ["dd = rx * rx + ry * ry"] + _body_reach_limits()
-            + ["lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL",
-               "if not lo * lo < dd < hi * hi:",
-               "    _unreachable(c, e, l1, l2, x, y, psi, X, Y, t)"]
+            + ["dd = rx * rx + ry * ry"] + _body_inside_reach()
+            + ["if not inside:", "    _unreachable(c, e, l1, l2, x, y, psi, X, Y, t)"]
             + _body_elbow_angles(""))
 
 
@@ -92,6 +97,7 @@ _SOURCES = {
     "elbow_angles": function("elbow_angles(rx, ry, dd, l1, l2, elbow, xp=math)",
                              _body_elbow_angles("xp."), "th1, th2"),
     "reach_limits": function("reach_limits(l1, l2)", _body_reach_limits(), "inner, outer"),
+    "_inside_reach": function("_inside_reach(dd, l1, l2)", _body_inside_reach(), "inside"),
     "inverse_kinematics": function(
         "inverse_kinematics(c, e, l1, l2, x, y, psi, X, Y, elbow, t=None)",
         _body_inverse_kinematics(), "th1, th2"),
@@ -114,6 +120,8 @@ _DOCS = {
     the link lengths l1, l2 [m] on the elbow branch +1 (theta2 > 0) or -1 (floats, or arrays
     with ``xp=ARRAYS``).""",
     "reach_limits": """(inner, outer) reach [m] of the arm: |l1 - l2| and l1 + l2.""",
+    "_inside_reach": """True when the squared distance dd [m^2] from joint 1 lies strictly
+    between the reach limits of the links l1, l2 [m] moved SINGULARITY_TOL inwards.""",
     "inverse_kinematics": """(theta1, theta2) [rad] putting the end effector at (X, Y) [m] in
     {S}: the unchecked kernel (floats in, no validation) that every formulation calls.
 
@@ -174,6 +182,7 @@ arm_base = _COMPILED["arm_base"]
 target_in_arm_frame = _COMPILED["target_in_arm_frame"]
 elbow_angles = _COMPILED["elbow_angles"]
 reach_limits = _COMPILED["reach_limits"]
+_inside_reach = _COMPILED["_inside_reach"]
 inverse_kinematics = _COMPILED["inverse_kinematics"]
 _paper_inverse_kinematics = _COMPILED["_paper_inverse_kinematics"]
 
@@ -251,9 +260,7 @@ def chain_inverse_kinematics(chain, c: float, e: float, x: float, y: float, psi:
         raise ModelError(f"the chain's links r_1, r_2 have lengths ({l1:.6g}, {l2:.6g}) m: the "
                          "closed-form inverse kinematics needs both > 0")
     dd = px * px + py * py
-    inner, outer = reach_limits(l1, l2)
-    lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
-    if not lo * lo < dd < hi * hi:
+    if not _inside_reach(dd, l1, l2):
         _reach_error(math.sqrt(dd), l1, l2, point,
                      "the wrist point" if n == 3 else "end-effector target",
                      f"joint 1 {chain.joints[0]!r}", t)
