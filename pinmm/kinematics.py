@@ -15,6 +15,10 @@ angle phi_d; joints 1 and 2 then follow from the 2R solution above with the offs
 branch the sign of the angle from r_1 to r_2), and joint 3 closes the angle. For the paper's
 arm (r_0 = 0, r_1 = (l1, 0), r_2 = (l2, 0), s = +1) it is :func:`inverse_kinematics`, to the
 last bit.
+
+Each formula is written once, as a body of source lines (the ``_body_*`` functions), from which
+the public functions and the paper arm's whole inverse kinematics in one call (what a
+formulation binds for the right-hand side) are compiled (:mod:`pinmm._codegen`).
 """
 
 from __future__ import annotations

@@ -197,8 +197,10 @@ class BilateralContact:
         fast path; a picklable callable). For pinmm's own set, the (rear, front)
         :class:`SpringDamper` suspension of this contact, then at most the weight
         compensation (not counted in the external work), the elements are summed without the
-        generic loop (the same sums, to the bit) while both wheels are on the road; any other
-        set, or an airborne wheel, goes through :meth:`sum_point_forces`.
+        generic loop while both wheels are on the road, by one function compiled from the
+        suspension law's bodies (:mod:`pinmm.system.forces`) for the pair's roads and
+        deflections (the same operations, to the bit); any other set, or an airborne wheel,
+        goes through :meth:`sum_point_forces`.
 
         Args: point_forces, counts: as for :meth:`sum_point_forces`."""
         pf, counts = tuple(point_forces), tuple(counts)
@@ -209,13 +211,14 @@ class BilateralContact:
                 or len(rest) > 1 or any(type(e) is not WeightCompensation or c
                                         for e, c in zip(rest, counts[2:]))):
             return functools.partial(_general_sum, self.sum_point_forces, pf, counts)
-        harmonic = (rear._harmonic is not None, front._harmonic is not None)
+        harmonic = (rear.harmonic is not None, front.harmonic is not None)
         consts = []
         for el, h in zip((rear, front), harmonic):
-            consts += [el.k, el.c, el.x_body, *(el._harmonic if h else (el.road_input,))]
+            consts += [el.k, el.c, el.x_body, *(el.harmonic if h else (el.road_input,))]
         if rest:
             consts.append(rest[0].weight)
-        name = _own_sum_name(harmonic, (rear._small_angle, front._small_angle), bool(rest))
+        name = _own_sum_name(harmonic, tuple(el.deflection == "small_angle" for el in
+                                             (rear, front)), bool(rest))
         return functools.partial(globals().get(name) or __getattr__(name),
                                  self.sum_point_forces, pf, counts, tuple(consts))
 

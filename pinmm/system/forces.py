@@ -282,6 +282,13 @@ class SpringDamper(VehiclePointForce):
         self._vertical = (None if self._harmonic is None else functools.partial(
             _VERTICAL[self._small_angle], self.k, self.c, self.x_body, *self._harmonic))
 
+    @property
+    def harmonic(self):
+        """(wavenumber [rad/m], U0 [m], phase [rad]) of the road when it is one
+        :class:`pinmm.road.HarmonicRoad` (its closed form is then compiled into the
+        right-hand sides' sums), else None."""
+        return self._harmonic
+
     def road_input(self, x, dx) -> tuple:
         """(U [m], dU/dt [m/s]) of the road under the point, at vehicle position x [m] and
         forward speed dx [m/s] (floats, or x a numpy array: the arrays (U, dU))."""
