@@ -188,6 +188,19 @@ def test_fused_servo_kernel_against_dense_solve(n):
     assert sol is None and rcond <= 1e300
 
 
+def _sums_on_road(prob, seed: int, count: int):
+    """(t, s, (x, y, psi, v, dy, dpsi, cp), the problem's point-force sum) at ``count`` random
+    states with both wheels on the road."""
+    p = prob.p
+    rng = np.random.default_rng(seed)
+    for _ in range(count):
+        t = float(rng.uniform(0.0, 8.0))
+        y, psi, dy, dpsi = rng.normal(0.0, 0.05, 4).tolist()
+        pose = (p.v * t, y, psi, p.v, dy, dpsi, math.cos(psi))
+        s = np.array([y, psi, dy, dpsi, 0.0, 0.0, 0.0])
+        yield t, s, pose, prob._point_forces((False, False), t, s, 7, *pose)
+
+
 def test_point_force_sum_against_the_force_law():
     """contact.point_force_sum for pinmm's own set (rear, front suspension, weight
     compensation): the total force, its moment and the external power from the springs'
@@ -197,15 +210,8 @@ def test_point_force_sum_against_the_force_law():
     mm = pinmm.MobileManipulator(p)
     prob = ServoProblem(mm, pinmm.example_task(1).resolved(p))
     contact = prob.contact
-    rng = np.random.default_rng(5)
     W = p.m_B * p.g
-    for _ in range(20):
-        t = float(rng.uniform(0.0, 8.0))
-        y, psi, dy, dpsi = rng.normal(0.0, 0.05, 4).tolist()
-        x, v, cp = p.v * t, p.v, math.cos(psi)
-        s = np.array([y, psi, dy, dpsi, 0.0, 0.0, 0.0])
-        Fv, Mv, P, Fp, dZ = prob._point_forces((False, False), t, s, 7, x, y, psi, v, dy,
-                                               dpsi, cp)
+    for t, s, (x, y, psi, v, dy, dpsi, cp), (Fv, Mv, P, Fp, dZ) in _sums_on_road(prob, 5, 20):
         F1, F2 = _suspension(p, x, y, psi, v, dy, dpsi)
         assert Fv == pytest.approx(F1 + F2 + W, rel=1e-13)
         assert Mv == pytest.approx(-p.b * F1 + (p.a - p.b) * F2, rel=1e-12, abs=1e-9)
@@ -243,3 +249,49 @@ def test_problem_with_the_fast_sums_pickles():
     back = pickle.loads(pickle.dumps(prob))
     s = np.array([0.01, 0.02, 0.1, 0.05, 0.0, 0.0, 0.0])
     assert np.array_equal(back.rhs(1.3, s, Mode()), prob.rhs(1.3, s, Mode()))
+
+
+@pytest.mark.parametrize("deflection", ["small_angle", "exact"])
+def test_fused_point_force_sums_on_other_roads_and_deflections(deflection):
+    """The fused sum of pinmm's own set for the other variants (a road that is not one
+    harmonic: its height and slope through the road; the exact deflection; no weight
+    compensation without interaction) against the suspension law written out from the
+    road's height and slope, and picklable where it was never compiled (a process pool's
+    worker compiles it when the problem arrives)."""
+    import pickle
+
+    from pinmm.system import contact as contact_module
+    p = pinmm.Params()
+    road = pinmm.road.HarmonicSumRoad((0.03, 0.01), (4.0, 1.3), (0.2, -0.5))
+    mm = pinmm.MobileManipulator(p, deflection=deflection, road=road)
+    for interaction in (True, False):
+        prob = ServoProblem(mm, pinmm.example_task(1).resolved(p), interaction=interaction)
+        W = p.m_B * p.g if interaction else 0.0
+        for _, _, (x, y, psi, v, dy, dpsi, cp), (Fv, Mv, P, Fp, dZ) in _sums_on_road(
+                prob, 11, 10):
+            F, w = [], []
+            for k, c, xb in ((p.k1, p.c1, -p.b), (p.k2, p.c2, p.a - p.b)):
+                X = np.array([x + xb])
+                U, dU = float(road.height(X)[0]), float(road.slope(X)[0]) * v
+                if deflection == "exact":
+                    sd, dsd = xb * math.sin(psi), xb * math.cos(psi) * dpsi
+                else:
+                    sd, dsd = xb * psi, xb * dpsi
+                F.append(k * (U - y - sd) + c * (dU - dy - dsd))
+                w.append(dy + xb * cp * dpsi)
+            assert Fp[:2] == pytest.approx(F, rel=1e-13, abs=1e-9) and dZ == ()
+            assert len(Fp) == (3 if interaction else 2)
+            assert Fv == pytest.approx(F[0] + F[1] + W, rel=1e-13, abs=1e-9)
+            assert Mv == pytest.approx(-p.b * F[0] + (p.a - p.b) * F[1], rel=1e-12, abs=1e-9)
+            assert P == pytest.approx(F[0] * w[0] + F[1] * w[1], rel=1e-12, abs=1e-9)
+        # unpickled where the fused sum is not compiled yet (it is compiled on arrival)
+        if interaction:
+            prob.set_reference(0.0, np.zeros(7))
+        data = pickle.dumps(prob)
+        name = prob._point_forces.func.__name__
+        assert name == f"_own_sum_RR{'EE' if deflection == 'exact' else 'SS'}" \
+            f"{'W' if interaction else 'N'}"
+        del vars(contact_module)[name]
+        back = pickle.loads(data)
+        s = np.array([0.01, 0.02, 0.1, 0.05, 0.0, 0.0, 0.0])
+        assert np.array_equal(back.rhs(1.3, s, Mode()), prob.rhs(1.3, s, Mode()))
