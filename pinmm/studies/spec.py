@@ -46,7 +46,7 @@ from ..errors import InputError, ParameterError, PinmmError
 from ..params import Params
 from ..road import road_from_dict, road_from_spec
 from ..simulate import BYTES_PER_SAMPLE, MAX_SAMPLES, simulate
-from ..system.arm import Arm, check_arm, example_robot_urdf
+from ..system.arm import Arm, example_robot_urdf
 from ..tasks import StraightLine, example_task
 from .outputs import Output, parse_outputs
 from .sweep import steady_window
@@ -274,7 +274,7 @@ class StudySpec:
     def __init__(self, task, grid, *, params=None, road=None, t_end=10.0, outputs=(),
                  window=None, max_runs: int | None = MAX_RUNS, simulate_kwargs=None,
                  arm=None):
-        self.arm = check_arm(arm)
+        self.arm = Arm.check(arm)
         if not isinstance(task, StraightLine):
             raise InputError(f"task must be a pinmm.StraightLine (e.g. pinmm.example_task(1)), "
                              f"got {task!r}")

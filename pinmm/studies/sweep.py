@@ -16,7 +16,7 @@ from ..params import Params
 from ..results import SweepResult
 from ..signals import SIGNALS, SWEEP_SIGNALS
 from ..simulate import MAX_SAMPLES, simulate
-from ..system.arm import check_arm
+from ..system.arm import Arm
 from ..system.model import MobileManipulator
 from ..tasks import StraightLine
 from .amplitude import amplitude
@@ -105,7 +105,7 @@ def sweep(speeds, task: StraightLine, params: Params | None = None, interaction:
     """
     params = params_or_default(params)
     sp = positive_values(speeds, "speeds", "m/s")
-    check_arm(arm)
+    Arm.check(arm)
     n = 2 if arm is None else arm.n
     if not isinstance(task, StraightLine):
         raise InputError(f"task must be a pinmm.StraightLine, got {task!r}")

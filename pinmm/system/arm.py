@@ -47,7 +47,7 @@ from ..params import Params
 from .build import ROOT_JOINT, BuiltModel, root_joint
 from .urdf import read_tree, read_urdf, vehicle_urdf
 
-__all__ = ["Arm", "PlanarChain", "check_arm", "mount_arm", "mounted_urdf", "read_chain",
+__all__ = ["Arm", "PlanarChain", "mount_arm", "mounted_urdf", "read_chain",
            "example_robot_urdf", "AXIS_TOL", "MIN_JOINTS", "MAX_JOINTS", "MOUNT_JOINT",
            "VEHICLE_LINKS"]
 
@@ -292,6 +292,16 @@ class Arm:
     #: by ``MobileManipulator(params, arm=arm)``).
     IGNORED_PARAMS = ("l1", "l2", "m1", "m2")
 
+    @staticmethod
+    def check(arm, none: bool = True):
+        """``arm`` itself if it is an :class:`Arm` (or None where ``none``: the paper's arm);
+        else InputError naming the value."""
+        if isinstance(arm, Arm) or (none and arm is None):
+            return arm
+        alt = " or None (the paper's arm)" if none else ""
+        raise InputError(f"arm must be a pinmm.Arm (pinmm.Arm.from_urdf(...)){alt}, got "
+                         f"{arm!r}")
+
     def __init__(self, *, source, text, model, joints, links, locked, end_effector,
                  tool_offset, mount_rpy, chain, effort_limits, mass):
         """Use :meth:`from_urdf`. Keyword arguments (source, text, model, joints, links,
@@ -470,15 +480,6 @@ def _child_link(model: pin.Model, joint: int) -> str:
 
 
 # ------------------------------------------------------------------------------ mounting
-def check_arm(arm, none: bool = True):
-    """``arm`` itself if it is an :class:`Arm` (or None where ``none``: the paper's arm); else
-    InputError naming the value."""
-    if isinstance(arm, Arm) or (none and arm is None):
-        return arm
-    alt = " or None (the paper's arm)" if none else ""
-    raise InputError(f"arm must be a pinmm.Arm (pinmm.Arm.from_urdf(...)){alt}, got {arm!r}")
-
-
 def _mount(params: Params, arm: Arm) -> pin.SE3:
     """The arm's root link in {B}: the arm base (c, e, 0) [m], rotated by the mount."""
     return pin.SE3(arm.mount_rotation, np.array([params.c, params.e, 0.0]))
@@ -508,7 +509,7 @@ def mount_arm(params: Params, arm: Arm) -> BuiltModel:
     """
     if not isinstance(params, Params):
         raise InputError(f"params must be a pinmm.Params, got {type(params).__name__}")
-    check_arm(arm, none=False)
+    Arm.check(arm, none=False)
     vehicle = pin.buildModelFromXML(vehicle_urdf(params), root_joint(), ROOT_JOINT)
     clash = sorted({f.name for f in arm.model.frames[1:]}
                    & ({f.name for f in vehicle.frames} | {MOUNT_JOINT}))

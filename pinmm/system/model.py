@@ -27,7 +27,7 @@ from .._checks import as_vector, vectors
 from ..errors import InputError
 from ..params import Params
 from ..road import HarmonicRoad
-from .arm import Arm, check_arm, mount_arm, read_chain
+from .arm import Arm, mount_arm, read_chain
 from .cache import cached_model
 from .forces import DEFLECTIONS, ForceSet
 
@@ -540,7 +540,7 @@ class MobileManipulator:
 
 def _check_arm_arguments(arm, urdf, joints, end_effector, axles) -> None:
     """With ``arm=``, the arguments that describe the paper's arm's URDF must stay unset."""
-    check_arm(arm, none=False)
+    Arm.check(arm, none=False)
     given = [name for name, value, default in (
         ("urdf", urdf, None), ("joints", joints, ("theta1", "theta2")),
         ("end_effector", end_effector, "end_effector"),

@@ -46,8 +46,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ... import MobileManipulator
-from ...system.arm import check_arm
+from ... import Arm, MobileManipulator
 from ...errors import InputError, ParameterError, ReachError, SimulationError, SingularityError
 from ...linear import Modes, frequency_response, linearize, modes, random_response
 from ...params import Params
@@ -288,7 +287,7 @@ def panels(params: Params | None = None, task: StraightLine | None = None, *,
     if road is not None and not isinstance(road, ISO8608Road):
         raise InputError(f"road = {road!r} is invalid: must be None (the harmonic road U0 "
                          "sin(2 pi X / wavelength) of params) or a pinmm.road.ISO8608Road")
-    check_arm(arm)
+    Arm.check(arm)
     interaction = bool(interaction)
     v = params.v
     if not v > 0:

@@ -25,7 +25,7 @@ try:  # the optional extra: without it DesignServer says how to install it
 except ImportError:  # pragma: no cover - exercised by monkeypatching in the tests
     viser = None
 
-from ...system.arm import check_arm
+from ... import Arm
 from ...errors import InputError, ViewerError
 from ...viz import HostGuard
 from .inputs import warm_up
@@ -92,7 +92,7 @@ class DesignServer:
         if example not in (1, 2):
             raise InputError(f"example = {example!r} is invalid: must be 1 or 2")
         self.example = example
-        self.arm = check_arm(arm)
+        self.arm = Arm.check(arm)
         self.fps = float(fps)
         if not 0.0 < self.fps <= 60.0:
             raise InputError(f"fps = {fps!r} is invalid: must lie in (0, 60] frames/s")
