@@ -90,20 +90,27 @@ def stable_step(lams, order: int = ORDER, h_max: float = 1.0) -> float:
     return lo
 
 
-def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: int = ORDER,
+def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m, order: int = ORDER,
                   guard: float = 1e-5, amp_floor: float = 1e-4, guarded: int = 4):
     """Integrate R runs from y0 (R, n) at t = 0 on the sampling grid (G,) (uniform spacing
-    dt, grid[0] = 0) with the step dt / m.
+    dt, grid[0] = 0) with the step dt / m, m one count for every run or one per run.
 
     Args:
         fun: ``fun(t, y, ids) -> (dy, bad)`` (see :func:`integrate_batch`), or ``(dy, bad,
             watched)`` with watched (len(ids), 2 k): k event functions (the wheel loads [N])
             and their rates [1/s]; a run whose function's Hermite cubic over a step
             (:func:`pinmm.integrate.hermite_min`) dips to <= 0, or to below half its lower end
-            value (a dip the step may not resolve), leaves the batch.
+            value (a dip the step may not resolve), leaves the batch. ``t`` (len(ids),) holds
+            each run's own time [s].
         full: ``full(t, y, ids) -> (dy, bad, extra)``, extra a dict of (len(ids), ...) arrays
-            (the outputs at a sample).
-        m: steps per sampling interval (>= 1); order: the predictor's order k.
+            (the outputs at a sample); its ``dy`` and ``bad`` must be those of ``fun`` (it is
+            called for every run of a step on which one of them lands on a sample).
+        m: steps per sampling interval (>= 1): an int, or one per run (R,). The runs of one
+            m take their start-up together (:func:`integrate_batch`), then every run takes
+            its own steps of dt / m in lockstep with the others, one step each per
+            iteration, so that each run's arithmetic is that of a batch of its m alone (the
+            runs with fewer steps finish first).
+        order: the predictor's order k.
         guard, amp_floor: a run leaves when |y_C - y_P| > guard * (running max |y| +
             amp_floor) on one of the first ``guarded`` state components.
 
@@ -116,8 +123,7 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: in
     R, n = y0.shape
     G = grid.size
     dt = float(grid[1] - grid[0])
-    h = dt / m
-    nfine = (G - 1) * m
+    ms = np.broadcast_to(np.asarray(m, dtype=np.int64), (R,))
     k = order
     bP, bC = _weights(k)
     # sample-major storage (one contiguous row of runs per sample)
@@ -127,74 +133,105 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: in
     nfev = np.zeros(R, dtype=np.int64)
     est = np.zeros(R)
 
-    def store(j_fine, y, ids, ds_extra):
+    def store(g, y, ids, ds_extra, rows=None):
+        """Keep the states y and the outputs of ``ds_extra`` of the runs ``ids`` at their
+        samples g (the rows ``rows`` of them only, when given); returns the flags."""
         _, bad, extra = ds_extra
-        g = j_fine // m
-        Yg[g, ids] = y
+        Yg[g, ids if rows is None else ids[rows]] = y if rows is None else y[rows]
         for name, val in extra.items():
             if name == "watched":
                 continue
             if name not in extras:
                 extras[name] = np.empty((G, R) + val.shape[1:])
-            extras[name][g, ids] = val
+            extras[name][g, ids if rows is None else ids[rows]] = \
+                val if rows is None else val[rows]
         return bad
 
-    # start-up: the first k - 1 steps by DOP853 on the fine grid
-    nstart = min(k, nfine + 1)
-    fine_start = np.arange(nstart) * h
-    if nstart > 1:
-        start = integrate_batch(lambda t, y, ids: fun(t, y, ids)[:2], y0, fine_start,
-                                _START_RTOL, _START_ATOL, h)
-        left |= start.left
-        nfev += start.nfev
-        Ys = start.Y
-    else:
-        Ys = y0[:, None, :]
-    ids = np.nonzero(~left)[0]
-    hist = []
-    w_prev = None
-    for j in range(nstart):
-        t = np.full(ids.size, j * h)
-        y = Ys[ids, j]
-        if j % m == 0:
-            r = full(t, y, ids)
-            bad = store(j, y, ids, r)
-            f, w = r[0], r[2].get("watched")
+    # start-up, per step count: the first k - 1 steps by DOP853 on that fine grid
+    parts = []  # per step count: (ids, h, last fine step, y, hist, w_prev, amp)
+    for mv in np.unique(ms):
+        mv = int(mv)
+        h = dt / mv
+        nfine = (G - 1) * mv
+        runs = np.flatnonzero(ms == mv)
+        nstart = min(k, nfine + 1)
+        fine_start = np.arange(nstart) * h
+        if nstart > 1:
+            start = integrate_batch(lambda t, y, ids, runs=runs: fun(t, y, runs[ids])[:2],
+                                    y0[runs], fine_start, _START_RTOL, _START_ATOL, h)
+            left[runs] |= start.left
+            nfev[runs] += start.nfev
+            Ys = start.Y
         else:
-            out = fun(t, y, ids)
-            f, bad, w = out[0], out[1], _watched(out)
-        if w_prev is not None:
-            bad = bad | _dips(w_prev, w, h)
-        w_prev = w
-        nfev[ids] += 1
-        left[ids[bad]] = True
-        hist.insert(0, f)
-    keep = ~left[ids]
-    ids = ids[keep]
-    hist = [f[keep] for f in hist]
-    w_prev = None if w_prev is None else w_prev[keep]
-    y = Ys[ids, nstart - 1].copy()
-    amp = np.max(np.abs(Ys[ids, :nstart, :guarded]), axis=1)
-    if nstart < k:  # fewer steps than the order: the grid ended in the start-up
+            Ys = y0[runs][:, None, :]
+        loc = np.nonzero(~left[runs])[0]  # rows of Ys
+        hist = []
+        w_prev = None
+        for j in range(nstart):
+            ids = runs[loc]
+            t = np.full(ids.size, j * h)
+            y = Ys[loc, j]
+            if j % mv == 0:
+                r = full(t, y, ids)
+                bad = store(j // mv, y, ids, r)
+                f, w = r[0], r[2].get("watched")
+            else:
+                out = fun(t, y, ids)
+                f, bad, w = out[0], out[1], _watched(out)
+            if w_prev is not None:
+                bad = bad | _dips(w_prev, w, h)
+            w_prev = w
+            nfev[ids] += 1
+            left[ids[bad]] = True
+            hist.insert(0, f)
+        keep = ~left[runs[loc]]
+        loc = loc[keep]
+        if nstart < k or not loc.size:  # fewer steps than the order: the grid ended in the start-up
+            continue
+        parts.append((runs[loc], np.full(loc.size, h), np.full(loc.size, nfine),
+                      Ys[loc, nstart - 1].copy(), [f[keep] for f in hist],
+                      None if w_prev is None else w_prev[keep],
+                      np.max(np.abs(Ys[loc, :nstart, :guarded]), axis=1)))
+    if not parts:
         return _by_run(Yg, extras, left, nfev, est)
-    for j in range(k - 1, nfine):
+    ids = np.concatenate([p[0] for p in parts])
+    hs = np.concatenate([p[1] for p in parts])
+    last = np.concatenate([p[2] for p in parts])
+    y = np.concatenate([p[3] for p in parts])
+    hist = [np.concatenate([p[4][i] for p in parts]) for i in range(k)]
+    w_prev = None if any(p[5] is None for p in parts) else \
+        np.concatenate([p[5] for p in parts])
+    amp = np.concatenate([p[6] for p in parts])
+    mi = ms[ids]
+    hc = hs[:, None]
+    for j in range(k - 1, int(last.max())):
+        done = last <= j  # these runs have reached their last sample
+        if done.any():
+            keep = ~done
+            ids, y, amp, hs, hc, last, mi = (ids[keep], y[keep], amp[keep], hs[keep],
+                                             hc[keep], last[keep], mi[keep])
+            hist = [f[keep] for f in hist]
+            w_prev = None if w_prev is None else w_prev[keep]
         if not ids.size:
             break
-        t1 = np.full(ids.size, (j + 1) * h)
+        t1 = (j + 1) * hs
         H = np.asarray(hist).reshape(k, -1)  # the k past derivatives, one row each
-        yP = y + h * np.dot(bP[None], H).reshape(y.shape)  # np.tensordot(bP, hist, 1)
+        yP = y + hc * np.dot(bP[None], H).reshape(y.shape)  # np.tensordot(bP, hist, 1)
         fP, bad = fun(t1, yP, ids)[:2]
-        yC = y + h * (bC[0] * fP + np.dot(bC[None, 1:], H).reshape(y.shape))
-        if (j + 1) % m == 0:
+        yC = y + hc * (bC[0] * fP + np.dot(bC[None, 1:], H).reshape(y.shape))
+        at = (j + 1) % mi == 0  # the runs whose step lands on a sample
+        if at.any():
             r = full(t1, yC, ids)
-            bad |= store(j + 1, yC, ids, r)
+            every = bool(at.all())
+            bad |= store((j + 1) // mi if every else (j + 1) // mi[at], yC, ids, r,
+                         None if every else at)
             fC, wC = r[0], r[2].get("watched")
         else:
             out = fun(t1, yC, ids)
             fC, wC = out[0], _watched(out)
             bad |= out[1]
         if w_prev is not None:
-            bad |= _dips(w_prev, wC, h)
+            bad |= _dips(w_prev, wC, hc)
         w_prev = wC
         nfev[ids] += 2
         amp = np.maximum(amp, np.abs(yC[:, :guarded]))
@@ -206,7 +243,8 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m: int, order: in
         if bad.any():
             left[ids[bad]] = True
             keep = ~bad
-            ids, y, amp = ids[keep], y[keep], amp[keep]
+            ids, y, amp, hs, hc, last, mi = (ids[keep], y[keep], amp[keep], hs[keep],
+                                             hc[keep], last[keep], mi[keep])
             hist = [f[keep] for f in hist]
             w_prev = None if w_prev is None else w_prev[keep]
     return _by_run(Yg, extras, left, nfev, est)
@@ -217,9 +255,10 @@ def _watched(out):
     return out[2] if len(out) > 2 else None
 
 
-def _dips(wa, wb, h: float) -> np.ndarray:
+def _dips(wa, wb, h) -> np.ndarray:
     """(m,) bool: the runs whose watched functions (values and rates wa, wb (m, 2 k) at the
-    ends of a step of h [s]) dip inside it to <= 0 or below half their lower end value."""
+    ends of a step of h [s], a float or one per run (m, 1)) dip inside it to <= 0 or below
+    half their lower end value."""
     if wa is None or wb is None:
         return np.zeros((wa if wb is None else wb).shape[0], dtype=bool)
     k = wa.shape[1] // 2
@@ -232,7 +271,7 @@ def _dips(wa, wb, h: float) -> np.ndarray:
     rows = ~safe.all(axis=1)
     if rows.any():
         a, b, low = a[rows], b[rows], low[rows]
-        cubic = hermite_min(a, b, da[rows], db[rows], h)
+        cubic = hermite_min(a, b, da[rows], db[rows], h if np.ndim(h) == 0 else h[rows])
         out[rows] = np.any((cubic <= 0.0) | (cubic < 0.5 * low), axis=1)
     return out
 

@@ -3,8 +3,8 @@
 :func:`run_batch` takes a list of jobs, each a dict of :func:`pinmm.simulate` keyword arguments,
 and returns one :class:`pinmm.SimulationResult` per job, in the job order. Jobs the batch can
 take are grouped by what they share (the URDF's rigid-body parameters, so one Pinocchio model per
-group; interaction; deflection; t_end and dt; the road kind; the integrator's step) and
-integrated together:
+group; interaction; deflection; t_end and dt; the road kind) and integrated together, each
+run with its own step (runs of several steps in one lockstep, :func:`pinmm.studies._batch_abm.integrate_abm`):
 
 * the state and kinematics vectorised in numpy over the runs, the dynamics from Pinocchio's
   batched RNEA (``pin.rneaInParallel`` on a ``pin.ModelPool``), the 2x2 Schur solve vectorised
@@ -187,8 +187,8 @@ def run_batch(jobs, guard: float = GUARD,
         spec = _spec(job)
         if spec is not None:
             key, spec = spec
-            spec["substeps"] = m = _substeps(spec, spec["dt"])
-            groups.setdefault(key + (m,), []).append((i, spec))
+            spec["substeps"] = _substeps(spec, spec["dt"])
+            groups.setdefault(key, []).append((i, spec))
     for members in groups.values():
         for j in range(0, len(members), batch_size):
             chunk = members[j:j + batch_size]
@@ -249,7 +249,7 @@ def _run_group(specs: list, guard: float) -> list:
         rhs = BatchServo(mm, [specs[i] for i in keep], first["interaction"],
                          first["deflection"], first["impasse_tol"])
         rhs.set_reference(s0[keep])
-    m = first["substeps"]
+    m = np.array([specs[i]["substeps"] for i in keep])  # each run's own step dt / m
     Y, extras, left, nfev, _ = integrate_abm(rhs, rhs.full, s0[keep], grid, m, ORDER, guard,
                                           AMPLITUDE_FLOOR)
     wall = (time.perf_counter() - start) / len(specs)
@@ -259,7 +259,8 @@ def _run_group(specs: list, guard: float) -> list:
                                                  if k != "det" or first["interaction"])):
             continue
         i = keep[r]
-        out[i] = _result(specs[i], rhs, r, grid, Y[r], F, int(nfev[r]), wall, guard, m)
+        out[i] = _result(specs[i], rhs, r, grid, Y[r], F, int(nfev[r]), wall, guard,
+                         specs[i]["substeps"])
     return out
 
 
