@@ -279,15 +279,23 @@ def save_figure(fig: Figure, path, dpi: int = 110) -> Path:
 
     A figure with a layout engine (``layout="constrained"``) is laid out here once, at
     ``dpi``, and then drawn once: ``savefig`` would lay it out in a first draw with the
-    rendering turned off and draw it again (the same pixels, about a tenth more time)."""
+    rendering turned off and draw it again (the same pixels, about a tenth more time). A
+    raster figure is laid out and drawn by one Agg renderer, so that the drawing reuses the
+    text extents the layout measured, and every figure of this process shares one mathtext
+    parser (:func:`_mathtext`), whose cache then keeps the parsed labels (log-axis ticks,
+    symbols) from one figure to the next (the same pixels: the renderer and the parser keep
+    no other state)."""
     engine = fig.get_layout_engine()
     with output_path(path, "figure") as p:
         if engine is None:
             fig.savefig(p, dpi=dpi)
             return p
-        shown = fig.dpi
+        shown, canvas = fig.dpi, fig.canvas
+        agg = _raster_canvas(fig, p)
         fig.dpi = dpi  # the layout measures the text at the dpi it is drawn at
         try:
+            if agg is not None:
+                agg.get_renderer().mathtext_parser = _mathtext()
             engine.execute(fig)
         except ValueError:  # what Figure.draw tolerates of a layout engine
             pass
@@ -298,4 +306,30 @@ def save_figure(fig: Figure, path, dpi: int = 110) -> Path:
             fig.savefig(p, dpi=dpi)
         finally:
             fig.set_layout_engine(engine)
+            if agg is not None:
+                fig.set_canvas(canvas)
     return p
+
+
+#: Suffixes of the files :func:`save_figure` draws on one Agg canvas (raster formats).
+_RASTER = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".webp", ".raw", ".rgba")
+
+
+def _raster_canvas(fig: Figure, path: Path):
+    """An Agg canvas set on ``fig`` for a raster ``path`` (its layout and its drawing then
+    share the canvas's renderer), or None (another format: savefig picks the backend)."""
+    if Path(path).suffix.lower() not in _RASTER:
+        return None
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    return FigureCanvasAgg(fig)
+
+
+_MATHTEXT_PARSER = []
+
+
+def _mathtext():
+    """The one mathtext parser of the Agg renderers of :func:`save_figure` in this process."""
+    if not _MATHTEXT_PARSER:
+        from matplotlib.mathtext import MathTextParser
+        _MATHTEXT_PARSER.append(MathTextParser("path"))
+    return _MATHTEXT_PARSER[0]
