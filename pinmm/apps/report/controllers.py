@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ...control import ComputedTorque, PDGravity, describe_controller
+from ...control import ComputedTorque, Controller, PDGravity, describe_controller
 from ... import MobileManipulator
 from .definitions import CONTROL_BANDWIDTH_HZ, CONTROL_DAMPING
 
@@ -67,12 +67,19 @@ def control_key(example: int, interaction: bool, controller: str, limited: bool,
 
 def end_effector_error(model: MobileManipulator, task, result) -> tuple:
     """(ee (N, 2), error (N,), error_line (N, 2)) [m] of ``result`` recomputed from its
-    coordinates: the end effector of each sample's q by
-    :meth:`MobileManipulator.frame_positions` of ``model`` in {S}, its distance from
+    coordinates: the end effector of each sample's q in {S} (that of
+    :meth:`MobileManipulator.frame_positions` of ``model``: Pinocchio's forward kinematics,
+    then the placement of the end-effector frame alone), its distance from
     ``result.desired``, and ee - desired along and across the line ``task`` (a
     :class:`pinmm.StraightLine`; across = +90 deg from its direction)."""
-    ee = np.array([model.frame_positions(q)["end_effector"] for q in result.q],
-                  dtype=float).reshape(-1, 2)
+    import pinocchio as pin  # the report's modules import it on use
+
+    m, fid = model.model, model.frame_id("end_effector")
+    data = m.createData()
+    ee = np.empty((len(result.q), 2))
+    for i, q in enumerate(result.q):
+        pin.forwardKinematics(m, data, np.asarray(q, dtype=float))
+        ee[i] = pin.updateFramePlacement(m, data, fid).translation[:2]
     diff = ee - np.asarray(result.desired, dtype=float)
     c, s = task.direction
     line = np.column_stack([diff[:, 0] * c + diff[:, 1] * s, -diff[:, 0] * s + diff[:, 1] * c])
@@ -118,7 +125,20 @@ class PeakRecorder:
     largest |tau1|, |tau2| [N m] it returned (``peak``; inf once a value is not two finite
     numbers): what decides whether torque limits would ever have clipped the run
     (:func:`limited_twin`). Its ``describe()`` and ``to_dict`` are those of ``controller``,
-    so a run under it records the same controller."""
+    so a run under it records the same controller.
+
+    Around a built-in controller of :mod:`pinmm.control` (whose call is
+    :class:`pinmm.control.Controller`'s) the recorder is a built-in too
+    (:class:`_BuiltinPeakRecorder`): the forward formulation asks it for the torques as
+    floats (``torque_list``, the controller's own, no array made), and it reads the desired
+    joint accelerations only where the controller does (``reads_desired_accelerations``);
+    its call returns what the controller's returns (the array of those floats)."""
+
+    def __new__(cls, controller):
+        if cls is PeakRecorder and isinstance(controller, Controller) \
+                and type(controller).__call__ is Controller.__call__:
+            cls = _BuiltinPeakRecorder
+        return super().__new__(cls)
 
     def __init__(self, controller):
         self.controller = controller
@@ -129,7 +149,10 @@ class PeakRecorder:
         return describe_controller(self.controller)
 
     def __call__(self, t, state):
-        out = self.controller(t, state)
+        return self._record(self.controller(t, state))
+
+    def _record(self, out):
+        """Take the torques ``out`` into the peaks; returns ``out``."""
         try:  # called at every right-hand side: no generator on the way
             x, y = out
             a, b = abs(float(x)), abs(float(y))
@@ -142,6 +165,32 @@ class PeakRecorder:
         if not b <= peak[1]:
             peak[1] = b if b == b else math.inf
         return out
+
+
+class _BuiltinPeakRecorder(PeakRecorder, Controller):
+    """:class:`PeakRecorder` around a built-in controller (see there): a
+    :class:`pinmm.control.Controller` whose call is the base class's, so that the forward
+    formulation takes its float path (:meth:`torque_list`)."""
+
+    __call__ = Controller.__call__
+
+    def __init__(self, controller):
+        super().__init__(controller)
+        self.reads_desired_accelerations = getattr(controller, "reads_desired_accelerations",
+                                                   True)
+
+    def torque_list(self, t, state):
+        """The controller's torques as floats [N m], taken into the peaks."""
+        return self._record(self.controller.torque_list(t, state))
+
+    def check_joints(self, n: int) -> None:
+        self.controller.check_joints(n)
+
+    def describe(self) -> str:
+        return describe_controller(self.controller)
+
+    def __repr__(self) -> str:
+        return f"PeakRecorder({self.controller!r})"
 
 
 def limited_twin(twin: ControlRun, key: str, limits: tuple, fraction: float):
