@@ -12,7 +12,8 @@ after installing), timed as a whole and section by section.
   and the ISO 8608 random response), ``control`` (the controller comparison and its limit
   sweep), ``design`` (the suspension design study's batch), ``files`` (figures, HTML
   animations, CSV and JSON, Example 3's numbers and figures); ``total`` includes the numbers, claims and report.md.
-  ``--no-sections`` skips this part.
+  ``--no-sections`` skips this part. With ``--baseline`` the baseline's serial run is made
+  too (just before this tree's) and the table shows its CPU per section and the ratio.
 * ``--repeat N``: N whole runs (in turn with the baseline's); the smallest wall and CPU
   times count (the least disturbed by other work on a shared machine), all are recorded.
 * Targets (2 cores): the whole run within ``TARGET_CPU_S`` = 30 CPU-s and ``TARGET_WALL_S``
@@ -94,6 +95,15 @@ def _timed(cmd: list, root: Path = ROOT) -> tuple[float, float, str]:
     return wall, cpu, done.stdout
 
 
+def _sections(out: Path, root: Path = ROOT) -> dict:
+    """The serial run of the checkout ``root`` into ``out``: {"cpu": stage -> CPU [s],
+    "wall": stage -> wall [s], "process_cpu_s": the process's CPU with its start-up}."""
+    _, cpu, text = _timed([sys.executable, "-c", _SERIAL, str(out)], root)
+    sections = json.loads(text.strip().splitlines()[-1])
+    sections["process_cpu_s"] = cpu
+    return sections
+
+
 def _compare(reference: Path, new: Path) -> dict:
     """tools/compare_numbers.py at NUMBERS_RTOL: {"same": bool, "summary": its last line}."""
     done = subprocess.run([sys.executable, str(ROOT / "tools" / "compare_numbers.py"),
@@ -145,12 +155,12 @@ def main(argv=None) -> int:
         stage_wall = numbers.get("timings_s", {})
         check = _compare(args.reference, Path(out_dir) / "numbers.json") \
             if args.reference else None
-        sections = None
+        sections = base_sections = None
         if args.sections:
-            _, serial_cpu, text = _timed([sys.executable, "-c", _SERIAL,
-                                          str(Path(tmp) / "serial")])
-            sections = json.loads(text.strip().splitlines()[-1])
-            sections["process_cpu_s"] = serial_cpu
+            if args.baseline is not None:  # the baseline's serial run first, as above
+                base_sections = _sections(Path(tmp) / "serial_baseline",
+                                          args.baseline.resolve())
+            sections = _sections(Path(tmp) / "serial")
     load_end = os.getloadavg()[0]
 
     ok_cpu, ok_wall = cpu <= TARGET_CPU_S, wall <= TARGET_WALL_S
@@ -168,11 +178,23 @@ def main(argv=None) -> int:
     print("stage wall times of the whole run [s]: "
           + ", ".join(f"{k} {v:.2f}" for k, v in stage_wall.items()))
     if sections is not None:
-        print(f"\n{'section (serial run)':<34} {'wall [s]':>9} {'cpu [s]':>9}")
+        nan = float("nan")
+        head = f"\n{'section (serial run)':<34} {'wall [s]':>9} {'cpu [s]':>9}"
+        if base_sections is not None:
+            head += f" {'base cpu':>9} {'cpu/base':>9}"
+        print(head)
         for k in SECTIONS:
-            print(f"{k:<34} {sections['wall'].get(k, float('nan')):9.2f} "
-                  f"{sections['cpu'].get(k, float('nan')):9.2f}")
-        print(f"{'(process, with start-up)':<34} {'':9} {sections['process_cpu_s']:9.2f}")
+            row = (f"{k:<34} {sections['wall'].get(k, nan):9.2f} "
+                   f"{sections['cpu'].get(k, nan):9.2f}")
+            if base_sections is not None:
+                b = base_sections["cpu"].get(k, nan)
+                row += f" {b:9.2f} {sections['cpu'].get(k, nan) / b if b else nan:9.2f}"
+            print(row)
+        row = f"{'(process, with start-up)':<34} {'':9} {sections['process_cpu_s']:9.2f}"
+        if base_sections is not None:
+            b = base_sections["process_cpu_s"]
+            row += f" {b:9.2f} {sections['process_cpu_s'] / b:9.2f}"
+        print(row)
     if check is not None:
         print(f"\nnumbers.json against {args.reference} (rtol {NUMBERS_RTOL:g}): "
               f"{check['summary']} {'PASS' if ok_numbers else 'FAIL'}")
@@ -191,6 +213,11 @@ def main(argv=None) -> int:
             k: {"wall_s": sections["wall"].get(k), "cpu_s": sections["cpu"].get(k)}
             for k in SECTIONS},
         "serial_process_cpu_s": None if sections is None else sections["process_cpu_s"],
+        "baseline_sections_serial": None if base_sections is None else {
+            k: {"wall_s": base_sections["wall"].get(k), "cpu_s": base_sections["cpu"].get(k)}
+            for k in SECTIONS},
+        "baseline_serial_process_cpu_s": None if base_sections is None
+        else base_sections["process_cpu_s"],
         "baseline": None if base is None else {
             **base, "wall_ratio": wall / base["wall_s"], "cpu_ratio": cpu / base["cpu_s"]},
         "numbers_check": None if check is None else {

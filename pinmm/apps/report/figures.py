@@ -422,8 +422,10 @@ def design_study_figure(scales, zetas, stiffness, tau1_peak, margin, speed: floa
             for i in range(arr.shape[0]):
                 for j in range(arr.shape[1]):
                     if np.isfinite(arr[i, j]):
+                        # inside its cell: no part of the layout (not measured there)
                         ax.text(j, i, fmt_.format(arr[i, j]), ha="center", va="center",
-                                fontsize=6.5, color="white" if arr[i, j] < mid else "black")
+                                fontsize=6.5, color="white" if arr[i, j] < mid else "black",
+                                in_layout=False)
             ax.set_xticks(range(len(zetas)), [f"{z:g}" for z in zetas])
             ax.set_yticks(range(len(scales)), ylabels)
             ax.set_xlabel("heave damping ratio zeta [-]")
