@@ -16,6 +16,8 @@ after installing), timed as a whole and section by section.
   too (just before this tree's) and the table shows its CPU per section and the ratio.
 * ``--repeat N``: N whole runs (in turn with the baseline's); the smallest wall and CPU
   times count (the least disturbed by other work on a shared machine), all are recorded.
+  The serial section runs are repeated N times too (in turn with the baseline's), the
+  smallest time of each stage counting.
 * Targets (2 cores): the whole run within ``TARGET_CPU_S`` = 30 CPU-s and ``TARGET_WALL_S``
   = 15 s wall. The machine may be shared: CPU time is the steadier measure of the work
   done; the load average at the start and the end is recorded.
@@ -104,6 +106,14 @@ def _sections(out: Path, root: Path = ROOT) -> dict:
     return sections
 
 
+def _least(runs: list) -> dict:
+    """The smallest CPU and wall time of each stage (and of the process) over the serial
+    ``runs`` of :func:`_sections` (the least disturbed by other work)."""
+    return {"cpu": {k: min(r["cpu"][k] for r in runs) for k in runs[0]["cpu"]},
+            "wall": {k: min(r["wall"][k] for r in runs) for k in runs[0]["wall"]},
+            "process_cpu_s": min(r["process_cpu_s"] for r in runs)}
+
+
 def _compare(reference: Path, new: Path) -> dict:
     """tools/compare_numbers.py at NUMBERS_RTOL: {"same": bool, "summary": its last line}."""
     done = subprocess.run([sys.executable, str(ROOT / "tools" / "compare_numbers.py"),
@@ -157,10 +167,14 @@ def main(argv=None) -> int:
             if args.reference else None
         sections = base_sections = None
         if args.sections:
-            if args.baseline is not None:  # the baseline's serial run first, as above
-                base_sections = _sections(Path(tmp) / "serial_baseline",
-                                          args.baseline.resolve())
-            sections = _sections(Path(tmp) / "serial")
+            mine, theirs = [], []
+            for _ in range(max(1, args.repeat)):  # in turn, the baseline's first, as above
+                if args.baseline is not None:
+                    theirs.append(_sections(Path(tmp) / "serial_baseline",
+                                            args.baseline.resolve()))
+                mine.append(_sections(Path(tmp) / "serial"))
+            sections = _least(mine)
+            base_sections = _least(theirs) if theirs else None
     load_end = os.getloadavg()[0]
 
     ok_cpu, ok_wall = cpu <= TARGET_CPU_S, wall <= TARGET_WALL_S
