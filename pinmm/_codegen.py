@@ -10,6 +10,7 @@ made from one body runs the same floating-point operations in the same order.
 
 from __future__ import annotations
 
+import linecache
 import math
 
 import numpy as np
@@ -34,7 +35,11 @@ def compile_functions(sources: dict, docs: dict, module: str, scope: dict | None
     and named ``name_of(name)`` (default: the name) in ``module`` (a module-level name there,
     so that pickle finds it once the module binds it)."""
     ns = dict(_SCOPE, **(scope or {}))
-    exec(compile("\n\n".join(sources.values()), f"<{module}>", "exec"), ns)  # noqa: S102
+    text = "\n\n".join(sources.values())
+    filename = f"<{module}: {', '.join(sources)}>"
+    # the source in linecache: a traceback through a compiled body shows its lines
+    linecache.cache[filename] = (len(text), None, text.splitlines(True), filename)
+    exec(compile(text, filename, "exec"), ns)  # noqa: S102
     out = {}
     for name in sources:
         fn = ns[name]

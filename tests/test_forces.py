@@ -326,3 +326,22 @@ def test_point_velocity_and_deflection_rates_equal_differences_along_a_trajector
         np.testing.assert_allclose(acc, _richardson(rate, t, 1e-3), rtol=0, atol=1e-10 * scale)
         if deflection == "small_angle":
             np.testing.assert_array_equal(acc, e.x_body * ddpsi)
+
+
+def test_a_spring_dampers_fields_are_fixed_at_construction():
+    """Its constants are compiled into the right-hand sides' sums and its hash is of its
+    fields: setting one afterwards is refused with the field named (before, a float x kept
+    the old k while an array x read the new one)."""
+    from pinmm.errors import NotSupportedError
+    from pinmm.road import HarmonicRoad
+    sd = SpringDamper(1e4, 500.0, -0.5, HarmonicRoad(U0=0.05, wavelength=2.0))
+    F = sd.vertical_force(0.0, 0.3, 0.01, 0.02, 1.0, 0.1, 0.2)
+    for name in SpringDamper.FIELDS:
+        with pytest.raises(NotSupportedError, match=f"SpringDamper.{name} = "):
+            setattr(sd, name, getattr(sd, name))
+    assert sd.vertical_force(0.0, 0.3, 0.01, 0.02, 1.0, 0.1, 0.2) == F
+    stiffer = SpringDamper(2e4, 500.0, -0.5, sd.road)
+    U, dU = sd.road_input(0.3, 1.0)
+    s, ds = -0.5 * 0.02, -0.5 * 0.2  # the small-angle deflection x_body psi and its rate
+    assert stiffer.vertical_force(0.0, 0.3, 0.01, 0.02, 1.0, 0.1, 0.2) == pytest.approx(
+        2e4 * (U - 0.01 - s) + 500.0 * (dU - 0.1 - ds), rel=1e-14)

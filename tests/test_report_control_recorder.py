@@ -76,3 +76,16 @@ def test_end_effector_positions_are_the_models_end_effector():
     assert np.max(np.abs(ee - np.column_stack([X, Y]))) < 1e-12
     np.testing.assert_allclose(err, np.linalg.norm(ee - r.desired, axis=1), rtol=0,
                                atol=1e-15)
+
+
+def test_a_recorder_pickles_and_copies_with_its_peaks():
+    """A recorder sent to a process pool or copied keeps its kind, controller and peaks (its
+    __new__ takes no argument there)."""
+    import copy
+    import pickle
+    for ctrl in (pinmm.control.PDGravity(400.0, 40.0), abs):
+        rec = PeakRecorder(ctrl)
+        rec._record((3.0, -4.0))
+        for twin in (pickle.loads(pickle.dumps(rec)), copy.deepcopy(rec)):
+            assert type(twin) is type(rec) and twin.peak == [3.0, 4.0]
+            assert twin.describe() == rec.describe()

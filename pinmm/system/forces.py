@@ -41,7 +41,7 @@ import numpy as np
 
 from .._checks import as_scalar, as_vector
 from .._codegen import compile_functions, function
-from ..errors import InputError, ParameterError
+from ..errors import InputError, NotSupportedError, ParameterError
 from ..params import Params
 from ..road import HarmonicRoad, check_road, road_from_dict
 
@@ -215,6 +215,10 @@ class VehiclePointForce(ForceElement):
     point_velocity_cos = _LAW["point_velocity_cos"]
 
 
+# a method of the class (pickle finds it by its qualified name)
+VehiclePointForce.point_velocity_cos.__qualname__ = "VehiclePointForce.point_velocity_cos"
+
+
 def _size(nv) -> int:
     """``nv`` (the number of generalized coordinates, 3 + n for n = 1 .. 3 arm joints) or
     InputError."""
@@ -259,6 +263,18 @@ class SpringDamper(VehiclePointForce):
 
     #: The ``"type"`` of :meth:`to_dict`.
     kind = "spring_damper"
+    #: The fields of the law, fixed at construction (the element is a value: equal elements
+    #: hash alike, and the right-hand sides compile its constants in; :meth:`with_road` or a
+    #: new SpringDamper for another one).
+    FIELDS = ("k", "c", "x_body", "preload", "deflection", "road", "name")
+
+    def __setattr__(self, name, value):
+        if name in self.FIELDS and name in self.__dict__:
+            raise NotSupportedError(
+                f"SpringDamper.{name} = {value!r}: a spring-damper's fields are fixed at "
+                f"construction ({name} = {getattr(self, name)!r}); build a new SpringDamper "
+                "(or with_road) instead")
+        super().__setattr__(name, value)
 
     def __init__(self, k: float, c: float, x_body: float, road, deflection: str = "small_angle",
                  preload: float = 0.0, name: str = "spring-damper"):

@@ -134,7 +134,7 @@ class PeakRecorder:
     joint accelerations only where the controller does (``reads_desired_accelerations``);
     its call returns what the controller's returns (the array of those floats)."""
 
-    def __new__(cls, controller):
+    def __new__(cls, controller=None):  # no argument: pickle's and copy's reconstruction
         if cls is PeakRecorder and isinstance(controller, Controller) \
                 and type(controller).__call__ is Controller.__call__:
             cls = _BuiltinPeakRecorder
