@@ -44,6 +44,8 @@ import pinocchio as pin
 from .errors import InputError
 from .formulations.kernels import arm_forces, kernels_for
 
+_LOCAL = pin.Convention.LOCAL  # Pinocchio's default, given: its overload is found first
+
 __all__ = ["ControlState", "Controller", "ComputedTorque", "PDGravity", "BASES",
            "check_controller", "check_torque_limits", "controller_from_dict",
            "describe_controller"]
@@ -152,6 +154,16 @@ class ControlState:
         if i in _LAZY and self._fill is not None:
             floats = self._complete()
         return floats[self._at[i]]
+
+    def joint_values(self) -> tuple:
+        """(theta_d, q, dtheta_d, qd), each as :meth:`values` gives it (a sequence of floats),
+        read in one call (the built-in controllers' hot path)."""
+        fl = self._floats
+        if fl is None:
+            values = self.values
+            return values("theta_d"), values("q"), values("dtheta_d"), values("qd")
+        at = self._at  # none of them is filled late (_LAZY)
+        return fl[at[2]], fl[at[0]], fl[at[3]], fl[at[1]]
 
     def _complete(self) -> tuple:
         """Fill the desired accelerations (ddtheta_d0, its Jacobian) into the buffer and the
@@ -354,9 +366,7 @@ class ComputedTorque(Controller):
             D = state.values("ddtheta_d_jacobian")
             a = [ai + D0 * ydd + D1 * psidd for ai, D0, D1 in zip(a, D[0::2], D[1::2])]
         kp, kd, k = self._joint_gains(len(a))
-        return k.computed_torque_reference(a, kp, kd, state.values("theta_d"),
-                                           state.values("q"), state.values("dtheta_d"),
-                                           state.values("qd"))
+        return k.computed_torque_reference(a, kp, kd, *state.joint_values())
 
     def torque_list(self, t: float, state: ControlState):
         """The torques of :meth:`__call__` at time t [s] in the :class:`ControlState`
@@ -372,7 +382,7 @@ class ComputedTorque(Controller):
         D = state.values("ddtheta_d_jacobian")  # row by row
         Q = state.values("Q")
         if state.interaction:
-            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+            Mu = pin.crba(m, d, q, _LOCAL).tolist()  # upper triangle valid
             h = pin.rnea(m, d, q, qd, np.zeros(q.shape[0])).tolist()
             h[1] -= mdl.forces.weight.weight  # the vehicle's weight is compensated (MODEL.md)
             # rows x, y, psi of M qdd + h = Q + f e_f, qdd = [0, yd, pd, c + D (yd, pd)]
@@ -422,12 +432,7 @@ class PDGravity(Controller):
         mdl = state.model
         g = pin.computeGeneralizedGravity(mdl.model, self._pin.data(mdl), state.q).tolist()
         kp, kd, k = self._joint_gains(len(g) - 3)
-        fl = state._floats
-        if fl is None:
-            return k.pd_gravity(g, kp, kd, state.values("theta_d"), state.values("q"),
-                                state.values("dtheta_d"), state.values("qd"))
-        at = state._at  # the floats of a state of_buffer (read as ``values`` would)
-        return k.pd_gravity(g, kp, kd, fl[at[2]], fl[at[0]], fl[at[3]], fl[at[1]])
+        return k.pd_gravity(g, kp, kd, *state.joint_values())
 
     def to_dict(self) -> dict:
         return {"kind": self.kind, "kp": self.kp.tolist(), "kd": self.kd.tolist()}

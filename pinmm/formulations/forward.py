@@ -75,6 +75,7 @@ __all__ = ["ForwardProblem", "ForwardRun", "ControllerFault", "start_run", "asse
            "STATE_NAMES", "ROW", "result_fields", "state_names", "forward_row_layout"]
 
 _COUNT = {2: "two", 3: "three"}
+_LOCAL = pin.Convention.LOCAL
 
 
 def _torques_named(n: int, kind: str = "") -> str:
@@ -298,7 +299,8 @@ class ForwardProblem(Formulation):
         theta_ndd, f); ``Q`` a sequence of floats, ``tau`` n floats, ``bs`` = b sin(psi)."""
         m, d = self._m, self._d
         k = self._k
-        a = pin.aba(m, d, q, qd, np.array(k.generalized_input(Q, self._weight, tau))).tolist()
+        a = pin.aba(m, d, q, qd, np.array(k.generalized_input(Q, self._weight, tau)),
+                    _LOCAL).tolist()  # the default convention given: the overload found first
         # M^-1 (upper triangle valid): the column M^-1 e_f keeps xdd = 0
         return k.traction_elimination(a, pin.computeMinverse(m, d, q)[:3].tolist(), bs)
 
@@ -339,6 +341,11 @@ class ForwardProblem(Formulation):
         instant (keys and layout: :attr:`row_layout`, arrays for the vector entries;
         ``full="row"`` gives the flat tuple instead). Raises ReachError / SingularityError
         (theta_d out of reach from the measured pose) or :class:`ControllerFault`."""
+        return self.rhs(t, s, mode, full)
+
+    def rhs(self, t: float, s, mode: Mode = IN_CONTACT, full: bool = False):
+        """ds/dt at time t [s], state s, in ``mode`` (the driver's call, counted in
+        :attr:`nfev`); ``full``: as in :meth:`evaluate`, which this is."""
         if not full:
             self.nfev += 1
         p = self.p
@@ -404,7 +411,7 @@ class ForwardProblem(Formulation):
             P_f = self._traction.power(psi, v, dpsi, f)
         else:
             ydd, psidd = float(base_acc[0]), float(base_acc[1])
-            Mu = pin.crba(m, d, q).tolist()  # upper triangle valid
+            Mu = pin.crba(m, d, q, _LOCAL).tolist()  # upper triangle valid
             r = pin.rnea(m, d, q, qd, np.array([0.0, ydd, psidd, *self._zeros_n])).tolist()
             Ql = floats[sQ]
             rhs = tuple(Ql[3 + i] + tau[i] - r[3 + i] for i in range(n))
@@ -451,7 +458,7 @@ class ForwardProblem(Formulation):
                 at = modes[air] = (np.array(list(range(n)) + [
                     n + w for w in self.contact.state_wheels(air)]), Mode(air))
             try:
-                cores.append(self.evaluate(ti, si[at[0]], "core", at[1])[1])
+                cores.append(self.rhs(ti, si[at[0]], at[1], "core")[1])
             except (ControllerFault, ReachError) as exc:
                 fault = exc
                 break
