@@ -341,11 +341,6 @@ class ForwardProblem(Formulation):
         instant (keys and layout: :attr:`row_layout`, arrays for the vector entries;
         ``full="row"`` gives the flat tuple instead). Raises ReachError / SingularityError
         (theta_d out of reach from the measured pose) or :class:`ControllerFault`."""
-        return self.rhs(t, s, mode, full)
-
-    def rhs(self, t: float, s, mode: Mode = IN_CONTACT, full: bool = False):
-        """ds/dt at time t [s], state s, in ``mode`` (the driver's call, counted in
-        :attr:`nfev`); ``full``: as in :meth:`evaluate`, which this is."""
         if not full:
             self.nfev += 1
         p = self.p
@@ -458,7 +453,7 @@ class ForwardProblem(Formulation):
                 at = modes[air] = (np.array(list(range(n)) + [
                     n + w for w in self.contact.state_wheels(air)]), Mode(air))
             try:
-                cores.append(self.rhs(ti, si[at[0]], at[1], "core")[1])
+                cores.append(self.evaluate(ti, si[at[0]], "core", at[1])[1])
             except (ControllerFault, ReachError) as exc:
                 fault = exc
                 break
