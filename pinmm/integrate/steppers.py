@@ -19,6 +19,7 @@ ODEPACK's and VODE's work arrays as scipy's own LSODA class does (the Nordsieck 
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -136,7 +137,21 @@ class Adams(OdeSolver):
 
     def __init__(self, fun, t0, y0, t_bound, rtol=1e-3, atol=1e-6, **extraneous):
         super().__init__(fun, t0, y0, t_bound, vectorized=False)
-        solver = ode(fun)
+        self._raised = None
+        n = self.y.size
+
+        def guarded(t, y):
+            # VODE calls the right-hand side again after it raised, with the exception still
+            # set (a SystemError then): it is kept here, VODE gets nan, and the step raises it
+            if self._raised is not None:
+                return np.full(n, math.nan)
+            try:
+                return fun(t, y)
+            except BaseException as exc:
+                self._raised = exc
+                return np.full(n, math.nan)
+
+        solver = ode(guarded)
         solver.set_integrator("vode", method="adams", rtol=rtol, atol=atol,
                               with_jacobian=self.newton, order=self.max_order,
                               nsteps=2 ** 31 - 1)
@@ -152,6 +167,9 @@ class Adams(OdeSolver):
         solver._y, solver.t = self._integrator.run(solver.f, lambda: None, solver._y, solver.t,
                                                    self.t_bound, solver.f_params,
                                                    solver.jac_params)
+        if self._raised is not None:
+            raised, self._raised = self._raised, None
+            raise raised
         if not solver.successful():
             return False, "VODE (Adams) failed"
         total = float(solver._y.sum())  # finite only when every entry is
