@@ -453,15 +453,11 @@ class ServoProblem(Formulation):
             return np.zeros((0, 35))
         Js = np.empty((n, 6, 5))
         Ms = np.empty((n, 5, 5)) if self.interaction else None
-        EP = []  # the end effector (X, Y) [m], the potential energy [J]
+        jacobian, crba = pin.computeFrameJacobian, pin.crba
         for i, qi in enumerate(q):  # the calls of :meth:`evaluate` (the same values to the bit)
-            Js[i] = pin.computeFrameJacobian(m, d, qi, fee, _LWA)
-            # the Jacobian's kinematics leave the placements in the data (CRBA keeps them)
-            X_ee, Y_ee, _ = pin.updateFramePlacement(m, d, fee).translation.tolist()
-            EP.append((X_ee, Y_ee, pin.computePotentialEnergy(m, d)))
+            Js[i] = jacobian(m, d, qi, fee, _LWA)
             if Ms is not None:
-                Ms[i] = pin.crba(m, d, qi)
-        EP = np.array(EP)
+                Ms[i] = crba(m, d, qi)
         k = self._k
         J = (tuple(Js[:, 0].T), tuple(Js[:, 1].T))
         G = k.arm_inverse(J)
@@ -481,13 +477,19 @@ class ServoProblem(Formulation):
         y, dy, dpsi = S[:, 0], S[:, 2], S[:, 3]
         thd1, thd2 = k.arm_rates(G, J, (v, dy, dpsi), (vX[:n], vY[:n]))
         qd = np.column_stack([np.full(n, v), dy, dpsi, thd1, thd2])
-        # dJ/dt qd and the kinetic energy from Pinocchio's kinematics
+        # from Pinocchio's kinematics with velocities (one pass a sample): dJ/dt qd, the
+        # kinetic and potential energies [J] and the end effector (X, Y) [m] (the placements
+        # are those of the Jacobian's kinematics, to the bit)
         AK = []
         zero = self._zero5
+        kinematics, energies = pin.forwardKinematics, pin.computeMechanicalEnergy
+        acceleration, placement = pin.getFrameClassicalAcceleration, pin.updateFramePlacement
         for qi, qdi in zip(q, qd):
-            pin.forwardKinematics(m, d, qi, qdi, zero)
-            ax, ay, _ = pin.getFrameClassicalAcceleration(m, d, fee, _LWA).linear.tolist()
-            AK.append((ax, ay, pin.computeKineticEnergy(m, d)))
+            kinematics(m, d, qi, qdi, zero)
+            energies(m, d)
+            ax, ay, _ = acceleration(m, d, fee, _LWA).linear.tolist()
+            X_ee, Y_ee, _ = placement(m, d, fee).translation.tolist()
+            AK.append((ax, ay, d.kinetic_energy, d.potential_energy, X_ee, Y_ee))
         AK = np.array(AK)
         e = (aX[:n] - AK[:, 0], aY[:n] - AK[:, 1])
         # the vertical point forces and the wheel heights, per contact mode
@@ -516,9 +518,9 @@ class ServoProblem(Formulation):
         P_f = self._traction.power(psi, v, dpsi, f)
         P_a = k.power((tau1, tau2), (thd1, thd2))
         fx, fy, n2 = self.base_wrench(gen, ydd, psidd, psi, dpsi)
-        energy = self.energy_of(AK[:, 2], EP[:, 2], y)
+        energy = self.energy_of(AK[:, 2], AK[:, 3], y)
         return np.column_stack([
-            q, qd, qdd, tau1, tau2, f, F12, P_ext, P_f, P_a, rcond, fx, fy, n2, EP[:, :2], energy,
+            q, qd, qdd, tau1, tau2, f, F12, P_ext, P_f, P_a, rcond, fx, fy, n2, AK[:, 4:6], energy,
             detS, Z, airborne.astype(float)])
 
     # -- the driver's protocol ----------------------------------------------------------
