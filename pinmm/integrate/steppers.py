@@ -69,6 +69,11 @@ class LSODA(_SCIPY_LSODA):
         self._integrator, self._fun_raw = integrator, fun
         self._y_work = self._lsoda_solver._y
         self._jac = self._lsoda_solver.jac or _NO_JACOBIAN
+        # the Nordsieck history of each order as a view (n, order + 1) of ODEPACK's work
+        # array (written in place at every step): a step's dense output copies one
+        n, rwork = self.n, self._rwork
+        self._histories = [rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T
+                           for order in range(min(len(_POWERS), (rwork.size - 20) // n))]
 
     def step(self):
         """One LSODA step (itask 5: never past t_bound): scipy's ``OdeSolver.step``,
@@ -107,10 +112,10 @@ class LSODA(_SCIPY_LSODA):
         """The interpolant of the last step (a :class:`Nordsieck`; scipy's
         ``_dense_output_impl``: the history up to the order of the last step, its last
         column rescaled when the order is to drop)."""
-        rwork, n, iwork = self._rwork, self.n, self._iwork
+        rwork, iwork = self._rwork, self._iwork
         order, following = iwork.item(13), iwork.item(14)
         h = rwork.item(11)
-        yh = rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T.copy()
+        yh = self._histories[order].copy()  # C-ordered, as the history's transpose copied
         if following < order:
             yh[:, -1] *= (h / rwork[10]) ** order
         return Nordsieck(self.t, h, yh, order)
