@@ -464,8 +464,8 @@ def _states_at(denses, ts):
         by_order.setdefault(dn.p.size, []).append(i)
     p = max(by_order)
     YH = np.zeros((len(denses), denses[0].yh.shape[0], p))
-    for size, idx in by_order.items():  # the histories of one order in one copy (stacked
-        YH[idx, :, :size] = np.stack([denses[i].yh for i in idx])  # first: a list is slow)
+    for size, idx in by_order.items():  # the histories of one order in one copy
+        YH[idx, :, :size] = [denses[i].yh for i in idx]
     u = (ts - np.array([dn.t for dn in denses])) / np.array([dn.h for dn in denses])
     W = np.empty((p, u.size))  # the powers u^0 .. u^(p - 1)
     W[0] = 1.0
