@@ -288,6 +288,32 @@ def test_the_steppers_interpolants_are_scipys_and_join_the_steps():
                  lambda t: np.array([np.cos(t), -np.sin(t)]), 20.0, 1e-7)
 
 
+
+def test_lsoda_interpolants_kept_past_later_steps_stay_scipys():
+    """Each step's interpolant of pinmm's LSODA, kept while the stepper goes on (the driver
+    reads a batch's interpolants after its last step), equals scipy's interpolant of that
+    step bit for bit: it owns its Nordsieck history (ODEPACK rewrites its work array at every
+    step), over orders that rise and fall (a state of 3 components with a fast mode)."""
+    from scipy.integrate import LSODA as ScipyLSODA
+
+    from pinmm.integrate.steppers import LSODA
+
+    def f(t, y):
+        return np.array([y[1], -y[0] + 0.3 * np.sin(3.0 * t), -40.0 * (y[2] - np.cos(t))])
+    y0 = np.array([1.0, 0.0, 0.5])
+    ours = LSODA(f, 0.0, y0, 15.0, rtol=1e-9, atol=1e-12)
+    theirs = ScipyLSODA(f, 0.0, y0, 15.0, rtol=1e-9, atol=1e-12)
+    kept = []
+    while theirs.status == "running":
+        ours.step()
+        theirs.step()
+        kept.append((theirs.t_old, theirs.t, ours.dense_output(), theirs.dense_output()))
+    orders = {dense.p.size for _, _, dense, _ in kept}
+    assert len(kept) > 50 and len(orders) > 3
+    for t0, t1, mine, scipys in kept:
+        ts = np.linspace(t0, t1, 5)
+        assert np.array_equal(mine(ts), scipys(ts))
+
 def _check_steps(stepper, exact, t_end: float, tol: float) -> None:
     """Step ``stepper`` to t_end [s]: each step's interpolant passes through its start and end
     states and is within tol of ``exact(t)`` at the step's midpoint; the end state too."""
