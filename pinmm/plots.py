@@ -11,6 +11,7 @@ The paper's convention is kept: solid lines are *with* dynamic interaction, dash
 from __future__ import annotations
 
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -325,6 +326,11 @@ def _raster_canvas(fig: Figure, path: Path):
 
 
 _MATHTEXT_PARSER = []
+# a forked child (a process pool's worker) makes its own: the parser's cached fonts read their
+# font files through file offsets the fork shares with the parent and the other children
+# (FreeType then loads broken glyphs, "invalid outline"), as matplotlib's own font cache is
+# cleared at a fork for the same reason
+os.register_at_fork(after_in_child=_MATHTEXT_PARSER.clear)
 
 
 def _mathtext():

@@ -44,3 +44,27 @@ def test_vector_formats_are_left_to_savefig(tmp_path):
     an SVG document."""
     path = plots.save_figure(_figure(0), tmp_path / "f.svg")
     assert path.read_text()[:200].lstrip().startswith("<?xml")
+
+
+def _save_in_child(args):
+    k, path = args
+    plots.save_figure(_figure(k), path)
+    return path
+
+
+def test_forked_workers_draw_the_parents_pixels(tmp_path):
+    """The parser this process filled is not used by forked pool workers drawing at once (its
+    fonts read through file offsets shared across the fork: broken glyphs, "invalid
+    outline"): four figures drawn by two forked workers each have the pixels of matplotlib's
+    savefig in this process."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+    plots.save_figure(_figure(0), tmp_path / "parent.png")  # the shared parser, in use here
+    jobs = [(k % 2, tmp_path / f"child{k}.png") for k in range(8)]
+    with ProcessPoolExecutor(2, mp_context=multiprocessing.get_context("fork")) as pool:
+        done = list(pool.map(_save_in_child, jobs))
+    for (k, path), out in zip(jobs, done):
+        ref = tmp_path / f"ref{k}.png"
+        if not ref.exists():
+            _figure(k).savefig(ref, dpi=110)
+        assert np.array_equal(np.asarray(Image.open(out)), np.asarray(Image.open(ref)))
