@@ -6,6 +6,7 @@ cleanly on Ctrl-C."""
 
 from __future__ import annotations
 
+import functools
 import math
 import os
 import signal
@@ -200,8 +201,12 @@ def test_design_rejects_a_bad_port(capsys):
 @pytest.mark.slow
 def test_design_command_prints_its_url_and_stops_on_ctrl_c():
     env = dict(os.environ, PYTHONUNBUFFERED="1")
+    # Ctrl-C reaches the child even when this run was started in the background (a shell then
+    # starts it with SIGINT ignored, and a child inherits that)
     proc = subprocess.Popen([sys.executable, "-m", "pinmm", "design", "--port", "0"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env,
+                            preexec_fn=functools.partial(signal.signal, signal.SIGINT,
+                                                         signal.SIG_DFL))
     try:
         line = proc.stdout.readline()
         assert line.startswith("pinmm design: http://127.0.0.1:"), line

@@ -7,6 +7,7 @@ import argparse
 import io
 import os
 import re
+import functools
 import signal
 import subprocess
 import sys
@@ -144,7 +145,11 @@ def test_cli_view_end_to_end(browser):  # noqa: F811
     env = dict(os.environ, PYTHONPATH=str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", ""))
     proc = subprocess.Popen([sys.executable, "-u", "-m", "pinmm", "view", "--t-end", "0.5",
                              "--port", "0"], stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, text=True, env=env, cwd=REPO)
+                            stderr=subprocess.STDOUT, text=True, env=env, cwd=REPO,
+                            # Ctrl-C reaches it even when this run was started in the
+                            # background (SIGINT ignored there, and inherited)
+                            preexec_fn=functools.partial(signal.signal, signal.SIGINT,
+                                                         signal.SIG_DFL))
     lines: list[str] = []
     reader = threading.Thread(target=lambda: lines.extend(proc.stdout), daemon=True)
     reader.start()
