@@ -4,10 +4,10 @@ the offline animation, and a live view that serves until Ctrl-C."""
 from __future__ import annotations
 
 import argparse
+import functools
 import io
 import os
 import re
-import functools
 import signal
 import subprocess
 import sys
