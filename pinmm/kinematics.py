@@ -34,8 +34,9 @@ from .params import Params
 
 __all__ = ["arm_inverse_kinematics", "inverse_kinematics", "chain_inverse_kinematics",
            "chain_reach",
-           "planar_inverse_kinematics", "reach_limits", "target_reach", "arm_base",
-           "target_in_arm_frame", "elbow_angles", "ARRAYS", "SINGULARITY_TOL"]
+           "planar_inverse_kinematics", "reach_limits", "reach_squares", "inside_reach_arrays",
+           "target_reach", "arm_base",
+           "target_in_arm_frame", "elbow_angles", "ARRAYS", "MATH_ON_ARRAYS", "SINGULARITY_TOL"]
 
 #: A target closer than this [m] to full stretch (l1 + l2) or full fold (|l1 - l2|) is singular.
 SINGULARITY_TOL = 1e-6
@@ -47,6 +48,31 @@ class ARRAYS:
     math's: sin, acos, atan2, copysign."""
 
     sin, acos, atan2, copysign = np.sin, np.arccos, np.arctan2, np.copysign
+
+
+class MATH_ON_ARRAYS:
+    """The ``xp`` namespace that runs :func:`elbow_angles` on numpy arrays with math's
+    functions element by element: the bits of the scalar inverse kinematics at each element
+    (numpy's arccos and arctan2 differ from math's in the last bit at some arguments; the
+    arithmetic between them is IEEE's either way), for outputs that must equal the scalar
+    path's (a run's sampled outputs, its impasse margin on arrays)."""
+
+    copysign = np.copysign
+
+    @staticmethod
+    def sin(x):
+        """math.sin of each element of the array x [rad]."""
+        return np.fromiter(map(math.sin, x.tolist()), float, x.size)
+
+    @staticmethod
+    def acos(x):
+        """math.acos of each element of the array x [rad]."""
+        return np.fromiter(map(math.acos, x.tolist()), float, x.size)
+
+    @staticmethod
+    def atan2(y, x):
+        """math.atan2 of the elements of the arrays y and x."""
+        return np.fromiter(map(math.atan2, y.tolist(), x.tolist()), float, x.size)
 
 
 # ----------------------------------------------------------------- the formulas, once
@@ -71,11 +97,18 @@ def _body_reach_limits() -> list:
     return ["inner, outer = abs(l1 - l2), l1 + l2"]
 
 
-def _body_inside_reach() -> list:
-    """inside: dd = d^2 [m^2] strictly within the reach, SINGULARITY_TOL inside its limits."""
+def _body_reach_squares() -> list:
+    """lo2, hi2: the squared reach limits from l1, l2, SINGULARITY_TOL inside them."""
     return _body_reach_limits() + [
         "lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL",
-        "inside = lo * lo < dd < hi * hi"]
+        "lo2, hi2 = lo * lo, hi * hi"]
+
+
+def _body_inside_reach(arrays: bool = False) -> list:
+    """inside: dd = d^2 [m^2] strictly within the reach, SINGULARITY_TOL inside its limits
+    (a bool, or with ``arrays`` a bool array of the array dd)."""
+    return _body_reach_squares() + ["inside = (lo2 < dd) & (dd < hi2)" if arrays
+                                    else "inside = lo2 < dd < hi2"]
 
 
 def _body_elbow_angles(f: str) -> list:
@@ -102,6 +135,9 @@ _SOURCES = {
                              _body_elbow_angles("xp."), "th1, th2"),
     "reach_limits": function("reach_limits(l1, l2)", _body_reach_limits(), "inner, outer"),
     "_inside_reach": function("_inside_reach(dd, l1, l2)", _body_inside_reach(), "inside"),
+    "inside_reach_arrays": function("inside_reach_arrays(dd, l1, l2)", _body_inside_reach(True),
+                                    "inside"),
+    "reach_squares": function("reach_squares(l1, l2)", _body_reach_squares(), "lo2, hi2"),
     "inverse_kinematics": function(
         "inverse_kinematics(c, e, l1, l2, x, y, psi, X, Y, elbow, t=None)",
         _body_inverse_kinematics(), "th1, th2"),
@@ -126,6 +162,11 @@ _DOCS = {
     "reach_limits": """(inner, outer) reach [m] of the arm: |l1 - l2| and l1 + l2.""",
     "_inside_reach": """True when the squared distance dd [m^2] from joint 1 lies strictly
     between the reach limits of the links l1, l2 [m] moved SINGULARITY_TOL inwards.""",
+    "inside_reach_arrays": """Per element of the array dd [m^2] (squared distances from joint
+    1), whether it lies strictly between the reach limits of the links l1, l2 [m] moved
+    SINGULARITY_TOL inwards: a bool array (:func:`_inside_reach` on arrays).""",
+    "reach_squares": """(lo2, hi2) [m^2]: the squares of the reach limits of the links l1, l2
+    [m] moved SINGULARITY_TOL inwards (what :func:`_inside_reach` compares d^2 with).""",
     "inverse_kinematics": """(theta1, theta2) [rad] putting the end effector at (X, Y) [m] in
     {S}: the unchecked kernel (floats in, no validation) that every formulation calls.
 
@@ -187,6 +228,8 @@ target_in_arm_frame = _COMPILED["target_in_arm_frame"]
 elbow_angles = _COMPILED["elbow_angles"]
 reach_limits = _COMPILED["reach_limits"]
 _inside_reach = _COMPILED["_inside_reach"]
+inside_reach_arrays = _COMPILED["inside_reach_arrays"]
+reach_squares = _COMPILED["reach_squares"]
 inverse_kinematics = _COMPILED["inverse_kinematics"]
 _paper_inverse_kinematics = _COMPILED["_paper_inverse_kinematics"]
 

@@ -13,8 +13,8 @@ import pytest
 
 import pinmm
 from pinmm.errors import ReachError
-from pinmm.formulations.servo import MATH_ON_ARRAYS, ServoProblem
-from pinmm.kinematics import elbow_angles, inverse_kinematics, target_reach
+from pinmm.formulations.servo import ServoProblem
+from pinmm.kinematics import MATH_ON_ARRAYS, elbow_angles, inverse_kinematics, target_reach
 from pinmm.tasks import target_arrays
 
 
@@ -79,3 +79,20 @@ def test_the_lines_target_arrays_are_its_desired_motion():
         pos, vel, acc = task.desired(float(ti))
         np.testing.assert_allclose([r[i] for r in rows], np.concatenate([pos, vel, acc]),
                                    rtol=1e-15, atol=1e-15)
+
+
+def test_the_reach_test_on_arrays_is_the_scalar_one_and_the_geometrys():
+    """inside_reach_arrays at each element is the scalar test, and away from the limits the
+    geometry's: |l1 - l2| + tol < d < l1 + l2 - tol; reach_squares are those limits squared."""
+    from pinmm.kinematics import (SINGULARITY_TOL, _inside_reach, inside_reach_arrays,
+                                  reach_squares)
+    l1, l2, tol = 0.7, 0.5, SINGULARITY_TOL
+    lo2, hi2 = reach_squares(l1, l2)
+    assert lo2 == pytest.approx((0.2 + tol) ** 2, rel=1e-15)
+    assert hi2 == pytest.approx((1.2 - tol) ** 2, rel=1e-15)
+    d = np.concatenate([np.linspace(0.0, 1.5, 301), [0.2 + tol, 1.2 - tol]])
+    dd = d * d
+    inside = inside_reach_arrays(dd, l1, l2)
+    assert inside.tolist() == [_inside_reach(x, l1, l2) for x in dd.tolist()]
+    far = (np.abs(d - (0.2 + tol)) > 1e-9) & (np.abs(d - (1.2 - tol)) > 1e-9)
+    np.testing.assert_array_equal(inside[far], ((0.2 + tol < d) & (d < 1.2 - tol))[far])

@@ -35,8 +35,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import ReachError, SimulationError
-from ..kinematics import (SINGULARITY_TOL, elbow_angles,
-                          reach_limits, target_in_arm_frame)
+from ..kinematics import (MATH_ON_ARRAYS, elbow_angles, inside_reach_arrays,
+                          target_in_arm_frame)
 from ..system.events import Event, EventFunction, Mode
 from ..system.forces import SpringDamper, WeightCompensation, call_force
 from ..system.model import MobileManipulator
@@ -61,30 +61,6 @@ SINGULAR_RCOND = 1e-9
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 _WORLD = pin.Convention.WORLD
 _LOCAL = pin.Convention.LOCAL
-
-
-class MATH_ON_ARRAYS:
-    """The ``xp`` namespace that runs :func:`pinmm.kinematics.elbow_angles` on numpy arrays
-    with math's functions element by element: the bits of the scalar inverse kinematics at
-    each element (numpy's arccos and arctan2 differ from math's in the last bit at some
-    arguments; the arithmetic between them is IEEE's either way)."""
-
-    copysign = np.copysign
-
-    @staticmethod
-    def sin(x):
-        """math.sin of each element of the array x [rad]."""
-        return np.fromiter(map(math.sin, x.tolist()), float, x.size)
-
-    @staticmethod
-    def acos(x):
-        """math.acos of each element of the array x [rad]."""
-        return np.fromiter(map(math.acos, x.tolist()), float, x.size)
-
-    @staticmethod
-    def atan2(y, x):
-        """math.atan2 of the elements of the arrays y and x."""
-        return np.fromiter(map(math.atan2, y.tolist(), x.tolist()), float, x.size)
 
 
 class Singular(Exception):
@@ -359,14 +335,12 @@ class ServoProblem(Formulation):
         """(n, q (n, 5)): the paper arm's poses q = [x, y, psi, theta1, theta2] on the target
         (X, Y) [m] for the vehicle poses (x, y [m], psi [rad], cp = cos psi, sp = sin psi),
         arrays (N,): :func:`pinmm.kinematics.inverse_kinematics` on arrays (the same bits:
-        math's functions element by element, :class:`MATH_ON_ARRAYS`), for the first n, before
-        the first pose out of reach."""
+        math's functions element by element, :class:`pinmm.kinematics.MATH_ON_ARRAYS`), for
+        the first n, before the first pose out of reach."""
         c0, e0, l1, l2 = self._geom
         rx, ry = target_in_arm_frame(cp, sp, c0, e0, x, y, X, Y)
         dd = rx * rx + ry * ry
-        inner, outer = reach_limits(l1, l2)
-        lo, hi = inner + SINGULARITY_TOL, outer - SINGULARITY_TOL
-        inside = (lo * lo < dd) & (dd < hi * hi)
+        inside = inside_reach_arrays(dd, l1, l2)
         n = x.size if inside.all() else int(np.argmin(inside))
         q = np.empty((n, 5))
         q[:, 0], q[:, 1], q[:, 2] = x[:n], y[:n], psi[:n]

@@ -40,7 +40,7 @@ from ..formulations.base import Formulation
 from ..formulations.kernels import kernels_for
 from ..formulations.servo import SINGULAR_RCOND, schur_determinant
 from ..formulations.vehicle import vehicle_alone_accelerations
-from ..kinematics import (ARRAYS, SINGULARITY_TOL, arm_base, elbow_angles, reach_limits,
+from ..kinematics import (ARRAYS, arm_base, elbow_angles, reach_squares,
                           target_in_arm_frame)
 from ..road import HarmonicRoad, ISO8608Road
 from ..road.iso8608 import serial_product
@@ -371,9 +371,7 @@ class BatchServo:
             self.ph = get(lambda r: r["road"].phase)
         else:
             self.iso = _IsoRoads([r["road"] for r in runs])
-        inner, outer = reach_limits(geo.l1, geo.l2)
-        self.lo2 = (inner + SINGULARITY_TOL) ** 2
-        self.hi2 = (outer - SINGULARITY_TOL) ** 2
+        self.lo2, self.hi2 = reach_squares(geo.l1, geo.l2)
         self.det0 = np.ones(R)
         self._names = ("v", "vfc", "vfs", "alpha", "beta", "elbow", "k1", "c1", "k2", "c2",
                        "det0") + \
