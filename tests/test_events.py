@@ -314,6 +314,7 @@ def test_lsoda_interpolants_kept_past_later_steps_stay_scipys():
         ts = np.linspace(t0, t1, 5)
         assert np.array_equal(mine(ts), scipys(ts))
 
+
 def _check_steps(stepper, exact, t_end: float, tol: float) -> None:
     """Step ``stepper`` to t_end [s]: each step's interpolant passes through its start and end
     states and is within tol of ``exact(t)`` at the step's midpoint; the end state too."""

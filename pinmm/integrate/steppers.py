@@ -34,6 +34,15 @@ def _NO_JACOBIAN():
 _POWERS = [np.arange(k + 1) for k in range(13)]  # LSODA's and VODE's orders are <= 12
 
 
+def _histories(rwork: np.ndarray, n: int) -> list:
+    """The Nordsieck history of each order as a view (n, order + 1) of an ODEPACK or VODE
+    work array ``rwork`` (from its 21st entry; written in place at every step) for n states:
+    a step's dense output copies the one of its order (C-ordered, as the history's transpose
+    copied)."""
+    return [rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T
+            for order in range(min(len(_POWERS), (rwork.size - 20) // n))]
+
+
 class Nordsieck:
     """LSODA's (or VODE's) interpolant over its last step:
     y(t) = yh @ ((t - t1) / h)^(0..order), with yh (n, order + 1) the Nordsieck history scaled
@@ -70,11 +79,7 @@ class LSODA(_SCIPY_LSODA):
         self._integrator, self._fun_raw = integrator, fun
         self._y_work = self._lsoda_solver._y
         self._jac = self._lsoda_solver.jac or _NO_JACOBIAN
-        # the Nordsieck history of each order as a view (n, order + 1) of ODEPACK's work
-        # array (written in place at every step): a step's dense output copies one
-        n, rwork = self.n, self._rwork
-        self._histories = [rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T
-                           for order in range(min(len(_POWERS), (rwork.size - 20) // n))]
+        self._histories = _histories(self._rwork, self.n)
 
     def step(self):
         """One LSODA step (itask 5: never past t_bound): scipy's ``OdeSolver.step``,
@@ -116,7 +121,7 @@ class LSODA(_SCIPY_LSODA):
         rwork, iwork = self._rwork, self._iwork
         order, following = iwork.item(13), iwork.item(14)
         h = rwork.item(11)
-        yh = self._histories[order].copy()  # C-ordered, as the history's transpose copied
+        yh = self._histories[order].copy()
         if following < order:
             yh[:, -1] *= (h / rwork[10]) ** order
         return Nordsieck(self.t, h, yh, order)
@@ -165,6 +170,7 @@ class Adams(OdeSolver):
         integrator.rwork[0] = self.t_bound  # itask 5: one step, never past t_bound
         integrator.call_args[2] = 5
         self._solver, self._integrator = solver, integrator
+        self._histories = _histories(integrator.rwork, self.n)
 
     def _step_impl(self):
         solver = self._solver
@@ -188,10 +194,9 @@ class Adams(OdeSolver):
     def dense_output(self):
         """The interpolant of the last step: VODE's Nordsieck history of the order last used,
         scaled with the step last used."""
-        iwork, rwork, n = self._integrator.iwork, self._integrator.rwork, self.n
-        order = iwork.item(13)
-        yh = rwork[20:20 + (order + 1) * n].reshape(order + 1, n).T.copy()
-        return Nordsieck(self.t, rwork.item(10), yh, order)
+        order = self._integrator.iwork.item(13)
+        return Nordsieck(self.t, self._integrator.rwork.item(10),
+                         self._histories[order].copy(), order)
 
 
 class AdamsNewton(Adams):
