@@ -207,11 +207,8 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m, order: int = O
     for j in range(k - 1, int(last.max())):
         done = last <= j  # these runs have reached their last sample
         if done.any():
-            keep = ~done
-            ids, y, amp, hs, hc, last, mi = (ids[keep], y[keep], amp[keep], hs[keep],
-                                             hc[keep], last[keep], mi[keep])
-            hist = [f[keep] for f in hist]
-            w_prev = None if w_prev is None else w_prev[keep]
+            ids, y, amp, hs, hc, last, mi, w_prev, *hist = _rows(
+                ~done, ids, y, amp, hs, hc, last, mi, w_prev, *hist)
         if not ids.size:
             break
         t1 = (j + 1) * hs
@@ -242,12 +239,15 @@ def integrate_abm(fun, full, y0: np.ndarray, grid: np.ndarray, m, order: int = O
         hist = [fC] + hist[:-1]
         if bad.any():
             left[ids[bad]] = True
-            keep = ~bad
-            ids, y, amp, hs, hc, last, mi = (ids[keep], y[keep], amp[keep], hs[keep],
-                                             hc[keep], last[keep], mi[keep])
-            hist = [f[keep] for f in hist]
-            w_prev = None if w_prev is None else w_prev[keep]
+            ids, y, amp, hs, hc, last, mi, w_prev, *hist = _rows(
+                ~bad, ids, y, amp, hs, hc, last, mi, w_prev, *hist)
     return _by_run(Yg, extras, left, nfev, est)
+
+
+def _rows(keep, *arrays) -> list:
+    """The rows ``keep`` (a bool mask over the batch's runs) of each of ``arrays`` (None
+    stays None)."""
+    return [None if a is None else a[keep] for a in arrays]
 
 
 def _watched(out):

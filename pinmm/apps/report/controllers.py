@@ -186,9 +186,6 @@ class _BuiltinPeakRecorder(PeakRecorder, Controller):
     def check_joints(self, n: int) -> None:
         self.controller.check_joints(n)
 
-    def describe(self) -> str:
-        return describe_controller(self.controller)
-
     def __repr__(self) -> str:
         return f"PeakRecorder({self.controller!r})"
 
